@@ -1,0 +1,770 @@
+//! ASCII point clouds: XYZ, TXT, CSV, ASC — the exports of Geomagic, MATLAB and CloudCompare.
+//!
+//! - Fields separated by spaces, tabs, commas or semicolons (runs of separators count as one).
+//! - Blank lines and comment lines (`#`, `//`, `%`, `!`) are skipped anywhere; non-numeric lines before the
+//!   first data line are headers, and the last one with as many names as the data has columns names them
+//!   (`//X,Y,Z,R,G,B` as CloudCompare writes it, `x y z intensity`, …). A lone integer before the data is a
+//!   point-count line (as in PTS) and is skipped.
+//! - Columns: `x y z` first unless a header or [`Columns`] says otherwise; further columns become
+//!   intensity / RGB / label when named so, else named scalar fields (`column_4`, …).
+//!
+//! # Speed and memory
+//! The file is memory-mapped and cut into chunks at line ends; chunks are parsed in parallel straight into
+//! their slice of the final arrays (sized by a fast newline count), then compacted in place — no per-line
+//! allocation and no second copy of the points. Coordinates with up to five decimals are parsed as exact
+//! integers in 10 µm quanta (see [`crate::cloud`]); longer or exponent forms fall back to a float parse.
+
+use crate::cloud::{Frame, PointCloud, QUANTA_PER_METRE, Quanta, REACH_METRES};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::Path;
+use std::str::FromStr;
+
+/// What a column of an ASCII file holds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Column {
+    X,
+    Y,
+    Z,
+    Intensity,
+    R,
+    G,
+    B,
+    Label,
+    Scalar(String),
+    Skip,
+}
+
+impl Column {
+    /// Interprets a header name or a `--columns` entry.
+    pub fn from_name(name: &str) -> Column {
+        let n = name.trim().trim_start_matches("//").trim_matches('"').to_ascii_lowercase();
+        match n.as_str() {
+            "x" | "e" | "east" | "easting" => Column::X,
+            "y" | "n" | "north" | "northing" => Column::Y,
+            "z" | "h" | "height" | "elevation" => Column::Z,
+            "i" | "int" | "intensity" | "reflectance" => Column::Intensity,
+            "r" | "red" => Column::R,
+            "g" | "green" => Column::G,
+            "b" | "blue" => Column::B,
+            "label" | "class" | "classification" => Column::Label,
+            "_" | "-" | "skip" => Column::Skip,
+            _ => Column::Scalar(name.trim().trim_start_matches("//").trim_matches('"').to_string()),
+        }
+    }
+}
+
+/// The meaning of every column of an ASCII file, e.g. `x,y,z,intensity,r,g,b` or `x y z _ label`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Columns(pub Vec<Column>);
+
+impl FromStr for Columns {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let cols: Vec<Column> =
+            s.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|t| !t.is_empty()).map(Column::from_name).collect();
+        let columns = Columns(cols);
+        columns.validate()?;
+        Ok(columns)
+    }
+}
+
+impl Columns {
+    fn validate(&self) -> std::result::Result<(), String> {
+        for (want, name) in [(Column::X, "x"), (Column::Y, "y"), (Column::Z, "z")] {
+            match self.0.iter().filter(|c| **c == want).count() {
+                1 => {}
+                0 => return Err(format!("the columns name no `{name}`")),
+                _ => return Err(format!("the columns name `{name}` twice")),
+            }
+        }
+        let rgb = [Column::R, Column::G, Column::B].map(|c| self.0.contains(&c));
+        if rgb.iter().any(|&b| b) && !rgb.iter().all(|&b| b) {
+            return Err("colour needs all three of r, g and b".into());
+        }
+        Ok(())
+    }
+    /// Default meaning for `n` columns: x y z, then scalars named by their 1-based position.
+    fn positional(n: usize) -> Columns {
+        let mut v = vec![Column::X, Column::Y, Column::Z];
+        v.extend((4..=n).map(|i| Column::Scalar(format!("column_{i}"))));
+        Columns(v)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Byte-level parsing
+// ---------------------------------------------------------------------------------------------
+
+#[inline]
+fn is_sep(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b',' | b';')
+}
+#[inline]
+fn is_eol(b: u8) -> bool {
+    b == b'\n' || b == b'\r'
+}
+
+/// Why one field of a line could not be read.
+#[derive(Debug, Clone, PartialEq)]
+enum FieldError {
+    Malformed(String),
+    NonFinite(String),
+}
+
+fn token_at(b: &[u8], start: usize) -> (String, usize) {
+    let mut end = start;
+    while end < b.len() && !is_sep(b[end]) && !is_eol(b[end]) {
+        end += 1;
+    }
+    (String::from_utf8_lossy(&b[start..end]).into_owned(), end)
+}
+
+/// Parses a decimal at `b[*i..]` into 10 µm quanta, advancing `*i` past it.
+/// Exact for up to five decimals; otherwise correctly rounded through `f64`.
+#[inline]
+fn parse_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldError> {
+    let start = *i;
+    let mut p = start;
+    let neg = match b.get(p) {
+        Some(b'-') => {
+            p += 1;
+            true
+        }
+        Some(b'+') => {
+            p += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut acc: i64 = 0;
+    let mut digits = 0u32;
+    while let Some(&c) = b.get(p) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        acc = acc * 10 + d as i64;
+        digits += 1;
+        p += 1;
+        if digits > 13 {
+            return slow_quanta(b, i);
+        }
+    }
+    let mut frac = 0u32;
+    if b.get(p) == Some(&b'.') {
+        p += 1;
+        while let Some(&c) = b.get(p) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            if frac == 5 {
+                return slow_quanta(b, i);
+            }
+            acc = acc * 10 + d as i64;
+            frac += 1;
+            p += 1;
+        }
+    }
+    let ends = b.get(p).is_none_or(|&c| is_sep(c) || is_eol(c));
+    if !ends {
+        return slow_quanta(b, i);
+    }
+    if digits + frac == 0 {
+        return Err(FieldError::Malformed(token_at(b, start).0));
+    }
+    acc *= POW10[(5 - frac) as usize];
+    *i = p;
+    Ok(if neg { -acc } else { acc })
+}
+
+const POW10: [i64; 6] = [1, 10, 100, 1_000, 10_000, 100_000];
+
+#[cold]
+fn slow_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldError> {
+    let v = slow_f64(b, i)?;
+    crate::cloud::metres_to_quanta(v).ok_or_else(|| FieldError::Malformed(format!("{v}")))
+}
+
+#[cold]
+fn slow_f64(b: &[u8], i: &mut usize) -> std::result::Result<f64, FieldError> {
+    let (tok, end) = token_at(b, *i);
+    match tok.parse::<f64>() {
+        Ok(v) if v.is_finite() => {
+            *i = end;
+            Ok(v)
+        }
+        Ok(_) => Err(FieldError::NonFinite(tok)),
+        Err(_) => Err(FieldError::Malformed(tok)),
+    }
+}
+
+/// Parses a decimal into `f64` (attributes); the common short forms without a float parser.
+#[inline]
+fn parse_f64(b: &[u8], i: &mut usize) -> std::result::Result<f64, FieldError> {
+    let mut j = *i;
+    match parse_quanta(b, &mut j) {
+        Ok(q) => {
+            *i = j;
+            Ok(q as f64 / QUANTA_PER_METRE as f64)
+        }
+        Err(_) => slow_f64(b, i),
+    }
+}
+
+#[inline]
+fn skip_seps(b: &[u8], i: &mut usize) {
+    while *i < b.len() && is_sep(b[*i]) {
+        *i += 1;
+    }
+}
+
+#[inline]
+fn skip_line(b: &[u8], i: &mut usize) {
+    match memchr::memchr(b'\n', &b[*i..]) {
+        Some(k) => *i += k + 1,
+        None => *i = b.len(),
+    }
+}
+
+/// Is this line (starting at `i`, separators skipped) a comment?
+#[inline]
+fn is_comment(b: &[u8], i: usize) -> bool {
+    match b[i] {
+        b'#' | b'%' | b'!' => true,
+        b'/' => b.get(i + 1) == Some(&b'/'),
+        _ => false,
+    }
+}
+
+/// Splits a line into tokens (for headers and column counting; not on the hot path).
+fn tokens(line: &[u8]) -> Vec<String> {
+    line.split(|&c| is_sep(c) || is_eol(c))
+        .filter(|t| !t.is_empty())
+        .map(|t| String::from_utf8_lossy(t).into_owned())
+        .collect()
+}
+
+fn looks_numeric(tok: &str) -> bool {
+    let mut i = 0;
+    parse_f64(tok.as_bytes(), &mut i).is_ok() && i == tok.len()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------------------------
+
+/// What precedes the data: where it starts, on which line, how many columns it has, and their names.
+struct Prelude {
+    data_start: usize,
+    first_line: u64,
+    ncols: usize,
+    header: Option<Vec<String>>,
+}
+
+fn line_end(b: &[u8], start: usize) -> usize {
+    memchr::memchr(b'\n', &b[start..]).map_or(b.len(), |k| start + k)
+}
+
+fn read_prelude(path: &Path, b: &[u8]) -> Result<Option<Prelude>> {
+    let mut pos = 0;
+    let mut line = 1u64;
+    let mut candidates: Vec<Vec<String>> = Vec::new();
+    while pos < b.len() {
+        let end = line_end(b, pos);
+        let toks = tokens(&b[pos..end]);
+        let numeric = !toks.is_empty() && toks.iter().all(|t| looks_numeric(t));
+        if numeric && toks.len() == 1 && candidates.is_empty() && toks[0].bytes().all(|c| c.is_ascii_digit()) {
+            // A point-count line (PTS style); the data follows.
+        } else if numeric {
+            if toks.len() < 3 {
+                return Err(Error::at_line(path, line, format!("expected at least 3 columns (x y z), found {}", toks.len())));
+            }
+            let header = candidates.into_iter().rev().find(|h| h.len() == toks.len());
+            return Ok(Some(Prelude { data_start: pos, first_line: line, ncols: toks.len(), header }));
+        } else if !toks.is_empty() {
+            let mut names = toks;
+            if let Some(first) = names.first_mut() {
+                *first = first.trim_start_matches(['#', '/', '%', '!']).to_string();
+            }
+            names.retain(|n| !n.is_empty());
+            candidates.push(names);
+        }
+        pos = end + 1;
+        line += 1;
+    }
+    Ok(None)
+}
+
+/// One chunk's slice of the output arrays.
+struct Sink<'a> {
+    xyz: &'a mut [[i32; 3]],
+    extra: Vec<&'a mut [f32]>,
+}
+
+/// The outcome of parsing one chunk.
+struct ChunkResult {
+    points: usize,
+    /// Line (relative to the chunk start, 0-based) and reason of the first error.
+    error: Option<(u64, String)>,
+}
+
+/// Column layout used by the hot loop: for each file column, where its value goes.
+#[derive(Clone, Copy)]
+enum Slot {
+    Coord(usize),
+    Extra(usize),
+    Skip,
+}
+
+fn parse_chunk(b: &[u8], slots: &[Slot], frame: Frame, sink: &mut Sink) -> ChunkResult {
+    let mut i = 0;
+    let mut line = 0u64;
+    let mut n = 0usize;
+    let ncols = slots.len();
+    let origin = frame.origin_quanta();
+    let fail = |line: u64, n: usize, reason: String| ChunkResult { points: n, error: Some((line, reason)) };
+    while i < b.len() {
+        skip_seps(b, &mut i);
+        if i >= b.len() {
+            break;
+        }
+        if is_eol(b[i]) || is_comment(b, i) {
+            skip_line(b, &mut i);
+            line += 1;
+            continue;
+        }
+        let mut q = [0i64; 3];
+        for (col, slot) in slots.iter().enumerate() {
+            if i >= b.len() || is_eol(b[i]) {
+                return fail(line, n, format!("expected {ncols} columns as on the first data line, found {col}"));
+            }
+            let r = match slot {
+                Slot::Coord(k) => parse_quanta(b, &mut i).map(|v| q[*k] = v),
+                Slot::Extra(k) => parse_f64(b, &mut i).map(|v| sink.extra[*k][n] = v as f32),
+                Slot::Skip => parse_f64(b, &mut i).map(|_| ()),
+            };
+            if let Err(e) = r {
+                let reason = match e {
+                    FieldError::Malformed(t) => format!("malformed number `{t}` in column {}", col + 1),
+                    FieldError::NonFinite(t) => format!("not a finite number `{t}` in column {}", col + 1),
+                };
+                return fail(line, n, reason);
+            }
+            skip_seps(b, &mut i);
+        }
+        if i < b.len() && !is_eol(b[i]) {
+            let extra = tokens(&b[i..line_end(b, i)]).len();
+            return fail(line, n, format!("{} columns where the first data line has {ncols}", ncols + extra));
+        }
+        let local = [q[0] - origin[0], q[1] - origin[1], q[2] - origin[2]];
+        match (i32::try_from(local[0]), i32::try_from(local[1]), i32::try_from(local[2])) {
+            (Ok(x), Ok(y), Ok(z)) => sink.xyz[n] = [x, y, z],
+            _ => {
+                return fail(
+                    line,
+                    n,
+                    format!("point lies more than {:.0} m from the first point; split the file", REACH_METRES),
+                );
+            }
+        }
+        n += 1;
+        skip_line(b, &mut i);
+        line += 1;
+    }
+    ChunkResult { points: n, error: None }
+}
+
+/// Cuts `b` into about `n` pieces that end at line ends.
+fn split_lines(b: &[u8], n: usize) -> Vec<&[u8]> {
+    let target = b.len().div_ceil(n.max(1)).max(1);
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < b.len() {
+        let mut end = (start + target).min(b.len());
+        if end < b.len() {
+            end = memchr::memchr(b'\n', &b[end..]).map_or(b.len(), |k| end + k + 1);
+        }
+        out.push(&b[start..end]);
+        start = end;
+    }
+    out
+}
+
+fn count_lines(b: &[u8]) -> usize {
+    memchr::memchr_iter(b'\n', b).count() + usize::from(!b.is_empty() && *b.last().unwrap() != b'\n')
+}
+
+/// Reads an ASCII point cloud.
+pub fn read(path: &Path, columns: Option<&Columns>) -> Result<PointCloud> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
+    if len == 0 {
+        return Ok(PointCloud::empty(Frame::around([0.0; 3]).expect("zero")));
+    }
+    // SAFETY: the map is read-only and dropped before returning; a file truncated by another process
+    // while we read it is the one case memory maps cannot guard against, as for every mmap reader.
+    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, "map", e))?;
+    parse_bytes(path, &map, columns)
+}
+
+/// Parses ASCII point-cloud bytes (the body of [`read`], also used for PTS).
+pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<PointCloud> {
+    let Some(prelude) = read_prelude(path, b)? else {
+        return Ok(PointCloud::empty(Frame::around([0.0; 3]).expect("zero")));
+    };
+    let cols = match columns {
+        Some(c) => c.clone(),
+        None => match &prelude.header {
+            Some(names) => {
+                let c = Columns(names.iter().map(|n| Column::from_name(n)).collect());
+                if c.validate().is_ok() { c } else { Columns::positional(prelude.ncols) }
+            }
+            None => Columns::positional(prelude.ncols),
+        },
+    };
+    if cols.0.len() != prelude.ncols {
+        return Err(Error::at_line(
+            path,
+            prelude.first_line,
+            format!("{} columns given but the first data line has {}", cols.0.len(), prelude.ncols),
+        ));
+    }
+    // Frame: the first point rounded to whole metres.
+    let data = &b[prelude.data_start..];
+    let mut first = [0i64; 3];
+    {
+        let mut i = 0;
+        for (col, c) in cols.0.iter().enumerate() {
+            skip_seps(data, &mut i);
+            let k = match c {
+                Column::X => Some(0),
+                Column::Y => Some(1),
+                Column::Z => Some(2),
+                _ => None,
+            };
+            let r = match k {
+                Some(k) => parse_quanta(data, &mut i).map(|v| first[k] = v),
+                None => parse_f64(data, &mut i).map(|_| ()),
+            };
+            if let Err(FieldError::Malformed(t) | FieldError::NonFinite(t)) = r {
+                return Err(Error::at_line(path, prelude.first_line, format!("bad number `{t}` in column {}", col + 1)));
+            }
+        }
+    }
+    let frame = Frame::around_quanta(first);
+
+    let mut extra_cols: Vec<Column> = Vec::new();
+    let slots: Vec<Slot> = cols
+        .0
+        .iter()
+        .map(|c| match c {
+            Column::X => Slot::Coord(0),
+            Column::Y => Slot::Coord(1),
+            Column::Z => Slot::Coord(2),
+            Column::Skip => Slot::Skip,
+            other => {
+                extra_cols.push(other.clone());
+                Slot::Extra(extra_cols.len() - 1)
+            }
+        })
+        .collect();
+
+    let chunks = split_lines(data, rayon::current_num_threads() * 8);
+    let line_counts: Vec<usize> = chunks.par_iter().map(|c| count_lines(c)).collect();
+    let total: usize = line_counts.iter().sum();
+    let progress = crate::progress::bar(data.len() as u64, format!("reading {}", short_name(path)), true);
+
+    let mut xyz = vec![[0i32; 3]; total];
+    let mut extra: Vec<Vec<f32>> = extra_cols.iter().map(|_| vec![0f32; total]).collect();
+    let results: Vec<ChunkResult> = {
+        let mut xyz_parts = split_by_counts(&mut xyz, &line_counts);
+        let mut extra_parts: Vec<Vec<&mut [f32]>> = (0..chunks.len()).map(|_| Vec::new()).collect();
+        for col in extra.iter_mut() {
+            for (k, part) in split_by_counts(col, &line_counts).into_iter().enumerate() {
+                extra_parts[k].push(part);
+            }
+        }
+        chunks
+            .par_iter()
+            .zip(xyz_parts.par_drain(..))
+            .zip(extra_parts.into_par_iter())
+            .map(|((chunk, xyz), extra)| {
+                let mut sink = Sink { xyz, extra };
+                let r = parse_chunk(chunk, &slots, frame, &mut sink);
+                progress.inc(chunk.len() as u64);
+                r
+            })
+            .collect()
+    };
+    progress.finish_and_clear();
+
+    // The first error in file order, with its absolute line number.
+    let mut line_base = prelude.first_line;
+    for (r, &lines) in results.iter().zip(&line_counts) {
+        if let Some((l, reason)) = &r.error {
+            return Err(Error::at_line(path, line_base + l, reason.clone()));
+        }
+        line_base += lines as u64;
+    }
+
+    // Compact the chunk slices into one contiguous run.
+    let counts: Vec<usize> = results.iter().map(|r| r.points).collect();
+    compact(&mut xyz, &line_counts, &counts);
+    for col in extra.iter_mut() {
+        compact(col, &line_counts, &counts);
+    }
+    let mut cloud = PointCloud::new(frame, xyz);
+    assign_extra_columns(&mut cloud, &extra_cols, extra);
+    Ok(cloud)
+}
+
+fn short_name(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+fn split_by_counts<'a, T>(mut v: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(counts.len());
+    for &c in counts {
+        let (head, tail) = v.split_at_mut(c);
+        out.push(head);
+        v = tail;
+    }
+    out
+}
+
+/// Moves each chunk's `used` leading entries down so they follow each other; truncates the rest.
+fn compact<T: Copy>(v: &mut Vec<T>, capacities: &[usize], used: &[usize]) {
+    let mut src = 0;
+    let mut dst = 0;
+    for (&cap, &n) in capacities.iter().zip(used) {
+        if src != dst {
+            v.copy_within(src..src + n, dst);
+        }
+        dst += n;
+        src += cap;
+    }
+    v.truncate(dst);
+    v.shrink_to_fit();
+}
+
+fn assign_extra_columns(cloud: &mut PointCloud, cols: &[Column], mut values: Vec<Vec<f32>>) {
+    let take = |values: &mut Vec<Vec<f32>>, c: &Column| cols.iter().position(|x| x == c).map(|k| std::mem::take(&mut values[k]));
+    if let Some(i) = take(&mut values, &Column::Intensity) {
+        cloud.set_intensity(i);
+    }
+    if let (Some(r), Some(g), Some(b)) =
+        (take(&mut values, &Column::R), take(&mut values, &Column::G), take(&mut values, &Column::B))
+    {
+        // 8-bit colours (the common case in text files) are scaled to 16 bit like LAS; larger values are 16 bit.
+        let max = r.iter().chain(&g).chain(&b).fold(0f32, |m, &v| m.max(v));
+        let scale = if max <= 255.0 { 257.0 } else { 1.0 };
+        let to16 = |v: f32| (v * scale).round().clamp(0.0, 65535.0) as u16;
+        cloud.set_rgb(r.iter().zip(&g).zip(&b).map(|((&r, &g), &b)| [to16(r), to16(g), to16(b)]).collect());
+    }
+    if let Some(l) = take(&mut values, &Column::Label) {
+        cloud.set_label(l.iter().map(|&v| v.round().clamp(0.0, 255.0) as u8).collect());
+    }
+    for (c, v) in cols.iter().zip(values) {
+        if let Column::Scalar(name) = c {
+            cloud.set_scalar(name.clone(), v);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------------
+
+/// Formats quanta as a decimal with `decimals` (0–5) places, rounding half away from zero; exact.
+fn push_fixed(out: &mut Vec<u8>, q: Quanta, decimals: u8) {
+    let d = decimals.min(5) as usize;
+    let div = POW10[5 - d];
+    let mut mag = q.unsigned_abs() as i64;
+    mag = (mag + div / 2) / div;
+    if q < 0 && mag != 0 {
+        out.push(b'-');
+    }
+    let unit = POW10[d];
+    let int = mag / unit;
+    let frac = mag % unit;
+    let mut buf = itoa_buf(int as u64);
+    out.append(&mut buf);
+    if d > 0 {
+        out.push(b'.');
+        let f = itoa_buf(frac as u64);
+        out.extend(std::iter::repeat_n(b'0', d - f.len()));
+        out.extend_from_slice(&f);
+    }
+}
+
+fn itoa_buf(mut v: u64) -> Vec<u8> {
+    let mut tmp = [0u8; 20];
+    let mut k = tmp.len();
+    loop {
+        k -= 1;
+        tmp[k] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    tmp[k..].to_vec()
+}
+
+/// Shortest text that reads back as the same `f32`.
+fn push_f32(out: &mut Vec<u8>, v: f32) {
+    let _ = write!(out, "{v}");
+}
+
+/// Writes `x y z [intensity] [r g b] [label] [scalars…]`, space separated, with a `//` header naming the
+/// columns when there is more than x y z (the header this reader and CloudCompare understand).
+pub fn write<W: Write>(w: &mut W, cloud: &PointCloud, decimals: u8) -> std::io::Result<()> {
+    let attrs = cloud.attributes();
+    let rgb8 = cloud.rgb().is_some_and(|c| c.iter().all(|p| p.iter().all(|v| v % 257 == 0)));
+    let has_extra = attrs.intensity || attrs.rgb || attrs.label || !attrs.scalars.is_empty();
+    if has_extra {
+        let mut h = String::from("//x y z");
+        if attrs.intensity {
+            h.push_str(" intensity");
+        }
+        if attrs.rgb {
+            h.push_str(" red green blue");
+        }
+        if attrs.label {
+            h.push_str(" label");
+        }
+        for s in &attrs.scalars {
+            h.push(' ');
+            h.push_str(&s.replace(char::is_whitespace, "_"));
+        }
+        writeln!(w, "{h}")?;
+    }
+    const BLOCK: usize = 1 << 16;
+    let blocks: Vec<usize> = (0..cloud.len()).step_by(BLOCK).collect();
+    // Format blocks in parallel, a bounded number at a time, and write them in order.
+    for group in blocks.chunks(rayon::current_num_threads() * 4) {
+        let texts: Vec<Vec<u8>> = group
+            .par_iter()
+            .map(|&start| {
+                let end = (start + BLOCK).min(cloud.len());
+                let mut out = Vec::with_capacity((end - start) * 40);
+                for i in start..end {
+                    let q = cloud.world_quanta(i);
+                    for (k, v) in q.iter().enumerate() {
+                        if k > 0 {
+                            out.push(b' ');
+                        }
+                        push_fixed(&mut out, *v, decimals);
+                    }
+                    if let Some(it) = cloud.intensity() {
+                        out.push(b' ');
+                        push_f32(&mut out, it[i]);
+                    }
+                    if let Some(c) = cloud.rgb() {
+                        for v in c[i] {
+                            out.push(b' ');
+                            out.extend_from_slice(&itoa_buf(if rgb8 { v / 257 } else { v } as u64));
+                        }
+                    }
+                    if let Some(l) = cloud.label() {
+                        out.push(b' ');
+                        out.extend_from_slice(&itoa_buf(l[i] as u64));
+                    }
+                    for s in cloud.scalars() {
+                        out.push(b' ');
+                        push_f32(&mut out, s.values[i]);
+                    }
+                    out.push(b'\n');
+                }
+                out
+            })
+            .collect();
+        for t in texts {
+            w.write_all(&t)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<PointCloud> {
+        parse_bytes(Path::new("t.xyz"), text.as_bytes(), None)
+    }
+
+    #[test]
+    fn quanta_parsing_is_exact_and_rounds_long_decimals() {
+        let q = |s: &str| parse_quanta(s.as_bytes(), &mut 0);
+        assert_eq!(q("512345.6789"), Ok(51234567890));
+        assert_eq!(q("-0.00001"), Ok(-1));
+        assert_eq!(q("+12"), Ok(1200000));
+        assert_eq!(q(".5"), Ok(50000));
+        assert_eq!(q("1.234567"), Ok(123457));
+        assert_eq!(q("1e3"), Ok(100000000));
+        assert_eq!(q("abc"), Err(FieldError::Malformed("abc".into())));
+        assert_eq!(q("nan"), Err(FieldError::NonFinite("nan".into())));
+        assert_eq!(q("1.2.3"), Err(FieldError::Malformed("1.2.3".into())));
+    }
+
+    #[test]
+    fn separators_headers_comments_and_extra_columns() {
+        let c = parse("//X,Y,Z,Intensity,R,G,B\n# comment\n1.5,2.5,3.5,0.25,255,0,128\n\n4;5;6;0.5;0;255;0\r\n7\t8  9 1 1 2 3\n")
+            .unwrap();
+        assert_eq!(c.len(), 3);
+        assert_eq!(c.world(1), [4.0, 5.0, 6.0]);
+        assert_eq!(c.intensity().unwrap(), &[0.25, 0.5, 1.0]);
+        assert_eq!(c.rgb().unwrap()[0], [65535, 0, 128 * 257]);
+    }
+
+    #[test]
+    fn unnamed_extra_columns_become_scalars_and_count_lines_are_skipped() {
+        let c = parse("2\n1 2 3 9\n4 5 6 8\n").unwrap();
+        assert_eq!(c.len(), 2);
+        assert_eq!(c.scalar("column_4").unwrap(), &[9.0, 8.0]);
+    }
+
+    #[test]
+    fn errors_name_the_line_and_reason() {
+        let e = parse("1 2 3\n4 5 x\n").unwrap_err().to_string();
+        assert_eq!(e, "t.xyz:2: malformed number `x` in column 3");
+        let e = parse("1 2 3\n4 5\n").unwrap_err().to_string();
+        assert_eq!(e, "t.xyz:2: expected 3 columns as on the first data line, found 2");
+        let e = parse("x y z\n1 2 3\n4 5 6 7\n").unwrap_err().to_string();
+        assert_eq!(e, "t.xyz:3: 4 columns where the first data line has 3");
+        let e = parse("1 2 3\n4 NaN 6\n").unwrap_err().to_string();
+        assert_eq!(e, "t.xyz:2: not a finite number `NaN` in column 2");
+        let e = parse("1 2\n").unwrap_err().to_string();
+        assert_eq!(e, "t.xyz:1: expected at least 3 columns (x y z), found 2");
+    }
+
+    #[test]
+    fn error_line_numbers_are_right_across_chunks() {
+        let mut text = String::new();
+        for i in 0..200_000 {
+            text.push_str(&format!("{}.{:03} 6600000.25 100.125\n", 500000 + i / 1000, i % 1000));
+        }
+        text.push_str("500000 6600000 oops\n");
+        let e = parse(&text).unwrap_err().to_string();
+        assert_eq!(e, "t.xyz:200001: malformed number `oops` in column 3");
+    }
+
+    #[test]
+    fn fixed_formatting_rounds_half_away_from_zero() {
+        let f = |q, d| {
+            let mut v = Vec::new();
+            push_fixed(&mut v, q, d);
+            String::from_utf8(v).unwrap()
+        };
+        assert_eq!(f(51234567890, 4), "512345.6789");
+        assert_eq!(f(51234567895, 4), "512345.6790");
+        assert_eq!(f(-5, 4), "-0.0001");
+        assert_eq!(f(-4, 4), "0.0000");
+        assert_eq!(f(123, 0), "0");
+        assert_eq!(f(-150000, 0), "-2");
+    }
+}

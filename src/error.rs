@@ -1,0 +1,79 @@
+//! One error type for the whole toolkit.
+//!
+//! Every error that stems from user input names the file and, where it makes sense, the line
+//! (text formats), the record (binary formats: point index, scan index) or the byte offset, plus a
+//! reason a person can act on. The binary prints it and exits non-zero; nothing panics on bad input.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Where in an input file something went wrong.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Location {
+    /// Nowhere in particular (whole-file problems such as an unknown extension).
+    File,
+    /// 1-based line number of a text file.
+    Line(u64),
+    /// 0-based record (point, element, scan) of a binary file, with what kind of record it is.
+    Record { kind: &'static str, index: u64 },
+    /// The file header.
+    Header,
+    /// A byte offset into a binary file.
+    Byte(u64),
+    /// A key in a configuration file (dotted path).
+    Key(String),
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::File => Ok(()),
+            Location::Line(n) => write!(f, ":{n}"),
+            Location::Record { kind, index } => write!(f, ": {kind} {index}"),
+            Location::Header => write!(f, ": header"),
+            Location::Byte(b) => write!(f, ": byte {b}"),
+            Location::Key(k) => write!(f, ": key `{k}`"),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The operating system refused an operation on a file.
+    #[error("{}: {action}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The content of an input file is wrong.
+    #[error("{}{location}: {reason}", path.display())]
+    Input { path: PathBuf, location: Location, reason: String },
+    /// The user asked for something that cannot be done (bad flag combination, unsupported option).
+    #[error("{0}")]
+    Usage(String),
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    pub fn io(path: &Path, action: &'static str, source: std::io::Error) -> Self {
+        Error::Io { path: path.to_path_buf(), action, source }
+    }
+    pub fn input(path: &Path, location: Location, reason: impl Into<String>) -> Self {
+        Error::Input { path: path.to_path_buf(), location, reason: reason.into() }
+    }
+    pub fn at_line(path: &Path, line: u64, reason: impl Into<String>) -> Self {
+        Self::input(path, Location::Line(line), reason)
+    }
+    pub fn at_record(path: &Path, kind: &'static str, index: u64, reason: impl Into<String>) -> Self {
+        Self::input(path, Location::Record { kind, index }, reason)
+    }
+    pub fn in_header(path: &Path, reason: impl Into<String>) -> Self {
+        Self::input(path, Location::Header, reason)
+    }
+    pub fn in_file(path: &Path, reason: impl Into<String>) -> Self {
+        Self::input(path, Location::File, reason)
+    }
+}

@@ -1,0 +1,3 @@
+//! Reverse modelling: closed, outward-oriented solids lofted from element definitions.
+//!
+//! Built under issue #5.
