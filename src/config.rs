@@ -1,1 +1,367 @@
-pub fn placeholder() {}
+//! Project configuration: `asbuilt.toml`.
+//!
+//! Every option has a default (the values of [`Config::default`], which `templates/asbuilt.toml` spells out
+//! with comments and a test keeps equal), so an empty file — or none — is a valid project. Unknown keys are
+//! errors that name the key, the file and the line, because a misspelt option silently ignored is a model
+//! built with the wrong parameters. Command-line flags override the file through [`Overrides`]
+//! (`--set fit.girder.slice_spacing=0.25`). The JSON schema in `schemas/asbuilt.config.schema.json` is
+//! generated from these types (`asbuilt schema config`) and checked by a test.
+
+use crate::error::{Error, Location, Result};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The whole `asbuilt.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub project: Project,
+    pub input: Input,
+    pub tolerances: Tolerances,
+    pub fit: Fit,
+    pub output: Output,
+}
+
+/// What the bridge is and where it stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Project {
+    /// Bridge name, used for the IFC project/site and report titles.
+    pub name: String,
+    /// EPSG code of the projected coordinate reference system of the scans (e.g. 25832 for ETRS89 / UTM 32N);
+    /// 0 when unknown (no georeferencing is written).
+    pub epsg: u32,
+    /// Concrete strength class written to the material properties (EN 206 notation).
+    pub concrete_class: String,
+}
+
+impl Default for Project {
+    fn default() -> Self {
+        Project { name: "Bridge".into(), epsg: 0, concrete_class: "C35/45".into() }
+    }
+}
+
+/// Which scan files to read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Input {
+    /// Scan files (station scans or one merged cloud), relative to the configuration file.
+    pub files: Vec<PathBuf>,
+    /// Forces a point-cloud format instead of the file extension (xyz, pts, ptx, ply, las, laz, e57).
+    pub format: Option<crate::cloud::io::Format>,
+    /// Column meaning of ASCII files, e.g. "x y z intensity r g b"; unset: from the header line, else x y z.
+    pub columns: Option<String>,
+}
+
+/// Acceptance tolerances per element class, in millimetres (± around the model surface).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tolerances {
+    /// Name of the tolerance class, written into reports.
+    pub class: String,
+    pub girder_mm: f64,
+    pub pier_mm: f64,
+    pub foundation_mm: f64,
+    pub terrain_mm: f64,
+}
+
+impl Default for Tolerances {
+    /// NPRA R762 chapter 84, tolerance class B.
+    fn default() -> Self {
+        Tolerances { class: "NPRA R762 class B".into(), girder_mm: 30.0, pier_mm: 30.0, foundation_mm: 100.0, terrain_mm: 100.0 }
+    }
+}
+
+/// Fitting options per element kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Fit {
+    pub girder: GirderFit,
+    pub pier: PierFit,
+    pub foundation: FoundationFit,
+    pub terrain: TerrainFit,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct GirderFit {
+    /// Distance between cross-section slices along the axis, m.
+    pub slice_spacing: f64,
+    /// Half thickness of the slab of points that makes one slice, m.
+    pub slice_half_width: f64,
+    /// Shortest girder segment, m.
+    pub min_segment_length: f64,
+    /// Longest girder segment, m.
+    pub max_segment_length: f64,
+    /// Fit corner fillet radii.
+    pub fillets: bool,
+}
+
+impl Default for GirderFit {
+    fn default() -> Self {
+        GirderFit { slice_spacing: 0.5, slice_half_width: 0.05, min_segment_length: 3.0, max_segment_length: 16.5, fillets: false }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct PierFit {
+    /// Distance between slices along the pier axis, m.
+    pub slice_spacing: f64,
+    /// Half thickness of one slice, m.
+    pub slice_half_width: f64,
+}
+
+impl Default for PierFit {
+    fn default() -> Self {
+        PierFit { slice_spacing: 0.25, slice_half_width: 0.05 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct FoundationFit {
+    /// Distance between horizontal circle slices, m.
+    pub slice_spacing: f64,
+    /// Radius variation below which the footing is modelled as one exact cylinder, m.
+    pub cylinder_tolerance: f64,
+}
+
+impl Default for FoundationFit {
+    fn default() -> Self {
+        FoundationFit { slice_spacing: 0.5, cylinder_tolerance: 0.01 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct TerrainFit {
+    /// Grid cell of the terrain TIN, m.
+    pub cell: f64,
+    /// Contour line interval, m.
+    pub contour_interval: f64,
+}
+
+impl Default for TerrainFit {
+    fn default() -> Self {
+        TerrainFit { cell: 1.0, contour_interval: 1.0 }
+    }
+}
+
+/// An output format of the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputFormat {
+    Ifc4,
+    Ifc4x3,
+    Gltf,
+    Glb,
+    Usd,
+    Xlsx,
+    Csv,
+    Json,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Output folder, relative to the configuration file.
+    pub dir: PathBuf,
+    /// Model formats to write.
+    pub formats: Vec<OutputFormat>,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output { dir: PathBuf::from("out"), formats: vec![OutputFormat::Ifc4, OutputFormat::Glb, OutputFormat::Xlsx] }
+    }
+}
+
+/// `key=value` pairs from the command line that override the file (`--set`); the value is TOML
+/// (`0.25`, `true`, `"C40/50"`, `["ifc4", "glb"]`), a bare word is taken as a string.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides(pub Vec<(String, String)>);
+
+impl Overrides {
+    /// Parses `key=value` strings.
+    pub fn parse(items: &[String]) -> Result<Overrides> {
+        items
+            .iter()
+            .map(|s| match s.split_once('=') {
+                Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+                _ => Err(Error::Usage(format!("--set expects key=value, got `{s}`"))),
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Overrides)
+    }
+
+    fn apply(&self, doc: &mut toml::Table) -> Result<()> {
+        for (key, raw) in &self.0 {
+            let value = parse_value(raw);
+            let mut table = &mut *doc;
+            let parts: Vec<&str> = key.split('.').collect();
+            let (last, parents) = parts.split_last().expect("split yields one part");
+            for p in parents {
+                let entry = table.entry((*p).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                table = entry
+                    .as_table_mut()
+                    .ok_or_else(|| Error::Usage(format!("--set {key}: `{p}` is not a section")))?;
+            }
+            table.insert((*last).to_string(), value);
+        }
+        Ok(())
+    }
+}
+
+fn parse_value(raw: &str) -> toml::Value {
+    let doc = format!("v = {raw}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    }
+}
+
+/// The configuration file looked for when none is named.
+pub const DEFAULT_FILE: &str = "asbuilt.toml";
+
+/// A loaded configuration and where it came from (relative paths in it are relative to that folder).
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    pub config: Config,
+    pub source: Option<PathBuf>,
+}
+
+impl Loaded {
+    /// Resolves a path from the configuration against the configuration file's folder.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        match self.source.as_deref().and_then(Path::parent) {
+            Some(dir) if p.is_relative() => dir.join(p),
+            _ => p.to_path_buf(),
+        }
+    }
+}
+
+/// Loads `path`, or `./asbuilt.toml` when it exists, or the defaults; then applies the overrides.
+pub fn load(path: Option<&Path>, overrides: &Overrides) -> Result<Loaded> {
+    let source = match path {
+        Some(p) => Some(p.to_path_buf()),
+        None => Some(PathBuf::from(DEFAULT_FILE)).filter(|p| p.exists()),
+    };
+    let text = match &source {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| Error::io(p, "read", e))?,
+        None => String::new(),
+    };
+    let shown = source.clone().unwrap_or_else(|| PathBuf::from("(defaults)"));
+    let config = parse(&shown, &text, overrides)?;
+    Ok(Loaded { config, source })
+}
+
+/// Parses configuration text; errors name `path`, the line and the offending key.
+pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Config> {
+    let mut doc: toml::Table = text.parse().map_err(|e: toml::de::Error| toml_error(path, text, &e))?;
+    overrides.apply(&mut doc)?;
+    let value = toml::Value::Table(doc);
+    serde_path_to_error::deserialize::<_, Config>(value).map_err(|e| {
+        let key = e.path().to_string();
+        let line = find_key_line(text, &key);
+        let reason = format!("{} (key `{key}`)", e.inner().message());
+        match line {
+            Some(l) => Error::at_line(path, l, reason),
+            None => Error::input(path, Location::Key(key), e.inner().message().to_string()),
+        }
+    })
+}
+
+fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() as u64 + 1;
+            Error::at_line(path, line, e.message().to_string())
+        }
+        None => Error::in_file(path, e.message().to_string()),
+    }
+}
+
+/// The line on which a dotted key is set: its section header, then the key inside it.
+fn find_key_line(text: &str, dotted: &str) -> Option<u64> {
+    let parts: Vec<&str> = dotted.split('.').collect();
+    let (last, sections) = parts.split_last()?;
+    let want = sections.join(".");
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix('[').and_then(|s| s.strip_suffix(']')) {
+            current = h.trim().to_string();
+            if current == dotted || current.starts_with(&format!("{dotted}.")) {
+                return Some(i as u64 + 1);
+            }
+            continue;
+        }
+        let key = t.split('=').next().unwrap_or("").trim();
+        let (prefix, leaf) = match key.rsplit_once('.') {
+            Some((p, l)) => (if current.is_empty() { p.to_string() } else { format!("{current}.{p}") }, l),
+            None => (current.clone(), key),
+        };
+        if leaf == *last && prefix == want {
+            return Some(i as u64 + 1);
+        }
+    }
+    None
+}
+
+/// The commented template `asbuilt init` writes.
+pub const TEMPLATE: &str = include_str!("../templates/asbuilt.toml");
+
+/// The JSON schema of the configuration.
+pub fn schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(Config)).expect("schema serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(text: &str) -> Result<Config> {
+        parse(Path::new("asbuilt.toml"), text, &Overrides::default())
+    }
+
+    #[test]
+    fn template_spells_out_the_defaults() {
+        assert_eq!(p(TEMPLATE).unwrap(), Config::default());
+    }
+
+    #[test]
+    fn empty_file_is_all_defaults() {
+        assert_eq!(p("").unwrap(), Config::default());
+    }
+
+    #[test]
+    fn unknown_keys_name_key_file_and_line() {
+        let e = p("[project]\nname = \"A\"\n\n[fit.girder]\nslice_spacng = 0.5\n").unwrap_err().to_string();
+        assert!(e.starts_with("asbuilt.toml:5: unknown field `slice_spacng`"), "{e}");
+        assert!(e.ends_with("(key `fit.girder.slice_spacng`)"), "{e}");
+        let e = p("[projet]\nname = 1\n").unwrap_err().to_string();
+        assert!(e.starts_with("asbuilt.toml:1: unknown field `projet`"), "{e}");
+    }
+
+    #[test]
+    fn wrong_types_and_syntax_are_located() {
+        let e = p("[tolerances]\ngirder_mm = \"thirty\"\n").unwrap_err().to_string();
+        assert!(e.starts_with("asbuilt.toml:2: invalid type: string \"thirty\", expected f64"), "{e}");
+        let e = p("[output]\nformats = [\"ifc4\",\n").unwrap_err().to_string();
+        assert!(e.starts_with("asbuilt.toml:"), "{e}");
+    }
+
+    #[test]
+    fn overrides_beat_the_file() {
+        let o = Overrides::parse(&["fit.girder.slice_spacing=0.25".into(), "project.name=Dade".into()]).unwrap();
+        let c = parse(Path::new("a.toml"), "[fit.girder]\nslice_spacing = 1.0\n", &o).unwrap();
+        assert_eq!(c.fit.girder.slice_spacing, 0.25);
+        assert_eq!(c.project.name, "Dade");
+        let bad = Overrides::parse(&["fit.girder.nope=1".into()]).unwrap();
+        let e = parse(Path::new("a.toml"), "", &bad).unwrap_err().to_string();
+        assert!(e.contains("unknown field `nope`") && e.contains("fit.girder.nope"), "{e}");
+        assert!(Overrides::parse(&["novalue".into()]).is_err());
+    }
+}

@@ -15,6 +15,7 @@
 //! only come back to world coordinates ([`PointCloud::world`]) at the edges (export, reports).
 
 pub mod io;
+pub mod stats;
 
 use serde::Serialize;
 

@@ -125,6 +125,17 @@ fn token_at(b: &[u8], start: usize) -> (String, usize) {
 /// Exact for up to five decimals; otherwise correctly rounded through `f64`.
 #[inline]
 fn parse_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldError> {
+    match exact_quanta(b, i)? {
+        Some(q) => Ok(q),
+        None => slow_quanta(b, i),
+    }
+}
+
+/// The integer fast path: `Ok(Some(q))` for a plain decimal with at most five decimals and 13 integer
+/// digits, `Ok(None)` when the number needs a float parse (more decimals, an exponent), `Err` when the
+/// token is no number at all. Advances `*i` only on `Ok(Some)`.
+#[inline]
+fn exact_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Option<Quanta>, FieldError> {
     let start = *i;
     let mut p = start;
     let neg = match b.get(p) {
@@ -149,7 +160,7 @@ fn parse_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldErr
         digits += 1;
         p += 1;
         if digits > 13 {
-            return slow_quanta(b, i);
+            return Ok(None);
         }
     }
     let mut frac = 0u32;
@@ -161,23 +172,22 @@ fn parse_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldErr
                 break;
             }
             if frac == 5 {
-                return slow_quanta(b, i);
+                return Ok(None);
             }
             acc = acc * 10 + d as i64;
             frac += 1;
             p += 1;
         }
     }
-    let ends = b.get(p).is_none_or(|&c| is_sep(c) || is_eol(c));
-    if !ends {
-        return slow_quanta(b, i);
+    if !b.get(p).is_none_or(|&c| is_sep(c) || is_eol(c)) {
+        return Ok(None);
     }
     if digits + frac == 0 {
         return Err(FieldError::Malformed(token_at(b, start).0));
     }
     acc *= POW10[(5 - frac) as usize];
     *i = p;
-    Ok(if neg { -acc } else { acc })
+    Ok(Some(if neg { -acc } else { acc }))
 }
 
 const POW10: [i64; 6] = [1, 10, 100, 1_000, 10_000, 100_000];
@@ -204,13 +214,12 @@ fn slow_f64(b: &[u8], i: &mut usize) -> std::result::Result<f64, FieldError> {
 /// Parses a decimal into `f64` (attributes); the common short forms without a float parser.
 #[inline]
 fn parse_f64(b: &[u8], i: &mut usize) -> std::result::Result<f64, FieldError> {
-    let mut j = *i;
-    match parse_quanta(b, &mut j) {
-        Ok(q) => {
-            *i = j;
-            Ok(q as f64 / QUANTA_PER_METRE as f64)
-        }
-        Err(_) => slow_f64(b, i),
+    let negative = b.get(*i) == Some(&b'-');
+    match exact_quanta(b, i) {
+        // -0 keeps its sign, so that attribute values survive a round trip bit for bit.
+        Ok(Some(0)) if negative => Ok(-0.0),
+        Ok(Some(q)) => Ok(q as f64 / QUANTA_PER_METRE as f64),
+        _ => slow_f64(b, i),
     }
 }
 

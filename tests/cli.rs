@@ -1,0 +1,105 @@
+//! The `asbuilt` binary end to end: exit codes, messages, files written or not written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_asbuilt"));
+    c.arg("--quiet");
+    c
+}
+
+fn run(args: &[&str], cwd: &Path) -> Output {
+    bin().args(args).current_dir(cwd).output().expect("binary runs")
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("asbuilt-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn info_json_prints_full_projected_coordinates() {
+    let d = tempdir("info");
+    std::fs::write(d.join("a.xyz"), "512345.6789 6612345.6789 250.1234\n512346.6789 6612347.6789 251.1234\n").unwrap();
+    let o = run(&["info", "--json", "a.xyz"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v[0]["points"], 2);
+    assert_eq!(v[0]["format"], "xyz");
+    assert_eq!(v[0]["bounds"]["min"][0].as_f64().unwrap(), 512345.6789);
+    assert_eq!(v[0]["bounds"]["max"][1].as_f64().unwrap(), 6612347.6789);
+    assert!((v[0]["spacing"]["median"].as_f64().unwrap() - 6f64.sqrt()).abs() < 1e-5);
+}
+
+#[test]
+fn bad_input_names_file_and_line_and_writes_nothing() {
+    let d = tempdir("bad");
+    std::fs::write(d.join("bad.csv"), "x,y,z\n1,2,3\n4,5,inf\n").unwrap();
+    let o = run(&["convert", "bad.csv", "out.xyz"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).trim(), "error: bad.csv:3: not a finite number `inf` in column 3");
+    assert!(std::fs::read_dir(&d).unwrap().count() == 1, "nothing but the input is left");
+}
+
+#[test]
+fn convert_never_overwrites_its_input() {
+    let d = tempdir("overwrite");
+    std::fs::write(d.join("a.xyz"), "1 2 3\n").unwrap();
+    let o = run(&["convert", "a.xyz", "./a.xyz"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("refusing to overwrite input file"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(d.join("a.xyz")).unwrap(), "1 2 3\n");
+}
+
+#[test]
+fn xyz_conversion_is_lossless_and_deterministic() {
+    let d = tempdir("xyz");
+    let text = "//x y z intensity\n512345.6789 6612345.6789 250.1234 0.5\n512345.6788 6612345 1e2 1\n";
+    std::fs::write(d.join("a.txt"), text).unwrap();
+    assert!(run(&["convert", "a.txt", "b.xyz"], &d).status.success());
+    assert!(run(&["convert", "b.xyz", "c.xyz"], &d).status.success());
+    let b = std::fs::read_to_string(d.join("b.xyz")).unwrap();
+    assert_eq!(b, "//x y z intensity\n512345.6789 6612345.6789 250.1234 0.5\n512345.6788 6612345.0000 100.0000 1\n");
+    assert_eq!(b, std::fs::read_to_string(d.join("c.xyz")).unwrap());
+}
+
+#[test]
+fn init_writes_the_template_once() {
+    let d = tempdir("init");
+    assert!(run(&["init"], &d).status.success());
+    let t = std::fs::read_to_string(d.join("asbuilt.toml")).unwrap();
+    assert_eq!(t, asbuilt::config::TEMPLATE);
+    let again = run(&["init"], &d);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(stderr(&again).contains("exists; use --force"));
+    // The written template is picked up from the folder as the project configuration, and is valid.
+    std::fs::write(d.join("a.xyz"), "1 2 3\n").unwrap();
+    let o = run(&["info", "a.xyz"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn unknown_config_key_is_an_error_naming_file_line_and_key() {
+    let d = tempdir("cfg");
+    std::fs::write(d.join("asbuilt.toml"), "[fit.pier]\nslice_spacing = 0.25\nslice_widht = 1\n").unwrap();
+    std::fs::write(d.join("a.xyz"), "1 2 3\n").unwrap();
+    let o = run(&["info", "a.xyz"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.starts_with("error: asbuilt.toml:3: unknown field `slice_widht`"), "{e}");
+    assert!(e.contains("fit.pier.slice_widht"), "{e}");
+}
+
+#[test]
+fn committed_config_schema_is_current() {
+    let committed: serde_json::Value =
+        serde_json::from_str(include_str!("../schemas/asbuilt.config.schema.json")).unwrap();
+    assert_eq!(committed, asbuilt::config::schema(), "run `asbuilt schema config --out schemas/asbuilt.config.schema.json`");
+}
