@@ -8,6 +8,7 @@
 
 pub mod cloud;
 pub mod config;
+pub mod element;
 pub mod error;
 pub mod progress;
 

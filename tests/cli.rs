@@ -103,3 +103,10 @@ fn committed_config_schema_is_current() {
         serde_json::from_str(include_str!("../schemas/asbuilt.config.schema.json")).unwrap();
     assert_eq!(committed, asbuilt::config::schema(), "run `asbuilt schema config --out schemas/asbuilt.config.schema.json`");
 }
+
+#[test]
+fn committed_elements_schema_is_current() {
+    let committed: serde_json::Value =
+        serde_json::from_str(include_str!("../schemas/asbuilt.elements.schema.json")).unwrap();
+    assert_eq!(committed, asbuilt::element::schema(), "run `asbuilt schema elements --out schemas/asbuilt.elements.schema.json`");
+}

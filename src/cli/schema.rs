@@ -19,11 +19,14 @@ pub struct Args {
 enum Which {
     /// asbuilt.toml (the project configuration).
     Config,
+    /// elements.json (fitted element definitions, the input of modelling and export).
+    Elements,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let value = match a.which {
         Which::Config => asbuilt::config::schema(),
+        Which::Elements => asbuilt::element::schema(),
     };
     let mut text = serde_json::to_string_pretty(&value).map_err(|e| Error::Usage(e.to_string()))?;
     text.push('\n');

@@ -1,0 +1,423 @@
+//! Element definitions: the pivot between fitting and everything after it.
+//!
+//! Fitting produces them, modelling, export and inspection consume them, and a user can stop between the
+//! two, read `elements.json`, edit it and go on. They are the "characteristic values" of the reference
+//! workflow made explicit: cross-sections of intersection points along an axis, circles per slice, a TIN —
+//! in world (projected) coordinates, every vertex flagged `measured` or `inferred`, every element with its
+//! fit quality and provenance.
+//!
+//! The shapes make wrong states hard to write down: a girder section has exactly nine points, a pier section
+//! exactly four, a terrain triangle three vertex indices. [`ElementSet::validate`] checks what types cannot
+//! (at least two sections, stations increasing, indices in range, finite numbers) when a file is read.
+//! JSON numbers are written with the shortest representation that reads back to the same `f64`, so
+//! projected coordinates survive the file exactly.
+
+use crate::error::{Error, Location, Result};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Version of the `elements.json` layout; bumped on incompatible changes.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A point in world coordinates (projected E, N, H in metres).
+pub type World = [f64; 3];
+
+/// Whether a vertex was measured from scan points or inferred where the scan had none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum VertexStatus {
+    /// From face fits on points of this slice.
+    Measured,
+    /// Filled in (neighbouring slices, symmetry or extrapolation) because the faces had too few points.
+    Inferred,
+}
+
+/// One characteristic point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Vertex {
+    /// World coordinates, m.
+    pub p: World,
+    pub status: VertexStatus,
+}
+
+/// A girder cross-section: the nine intersection points in the reference numbering (IP1 bottom-flange/web
+/// corner, IP2 web/cantilever underside, IP3 cantilever underside/edge, IP4 edge/deck top, IP5 crown, IP6–IP9
+/// the mirror of IP4–IP1), going around the section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct GirderSection {
+    /// Distance along the girder axis from the axis start, m.
+    pub station: f64,
+    pub points: [Vertex; 9],
+    /// Corner fillet radii in the same order as `points`, m, where fitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fillet_radii: Option<[f64; 9]>,
+}
+
+/// A pier cross-section: the four corners, going around the section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PierSection {
+    /// Height along the pier axis from the axis start, m.
+    pub station: f64,
+    pub corners: [Vertex; 4],
+}
+
+/// How the end of an element was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ExtentSource {
+    /// Where the pier meets the girder soffit.
+    GirderSoffit,
+    /// Where the pier meets the foundation.
+    Foundation,
+    /// Where the element meets the terrain.
+    Terrain,
+    /// The extreme of the element's own points.
+    CloudExtreme,
+    /// The end of the girder's points along its axis.
+    GirderEnd,
+}
+
+/// One end of an element along its axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Extent {
+    /// Station along the element axis, m.
+    pub station: f64,
+    pub source: ExtentSource,
+}
+
+/// An element axis: a start point and a unit direction in world coordinates; stations are measured along it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Axis {
+    pub origin: World,
+    pub direction: [f64; 3],
+}
+
+/// A box-girder segment: consecutive segments share their boundary section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct GirderSegment {
+    /// 1-based position along the girder.
+    pub index: u32,
+    pub axis: Axis,
+    pub sections: Vec<GirderSection>,
+}
+
+/// A rectangular pier column.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Pier {
+    /// 1-based pier number.
+    pub index: u32,
+    pub axis: Axis,
+    pub sections: Vec<PierSection>,
+    /// Lower and upper end of the solid (may lie beyond the fitted sections).
+    pub bottom: Extent,
+    pub top: Extent,
+}
+
+/// A horizontal circle of a cylindrical footing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Circle {
+    /// Height of the slice, m (world).
+    pub z: f64,
+    /// Centre (E, N), m.
+    pub centre: [f64; 2],
+    pub radius: f64,
+    /// RMS of the point-to-circle distances of the slice, m.
+    pub residual_rms: f64,
+    pub points: u64,
+}
+
+/// A cylindrical foundation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Footing {
+    pub index: u32,
+    pub circles: Vec<Circle>,
+    /// Bottom and top height, m (world).
+    pub z_min: f64,
+    pub z_max: f64,
+}
+
+/// A terrain surface as a TIN.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Terrain {
+    pub vertices: Vec<World>,
+    /// Counter-clockwise seen from above.
+    pub triangles: Vec<[u32; 3]>,
+    /// Per triangle: true where it fills a hole (no scan points: under the bridge, pier shadows).
+    pub filled: Vec<bool>,
+    /// Contour lines: height and polyline vertices.
+    #[serde(default)]
+    pub contours: Vec<Contour>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Contour {
+    pub z: f64,
+    pub points: Vec<World>,
+}
+
+/// What an element is, with its geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Geometry {
+    GirderSegment(GirderSegment),
+    Pier(Pier),
+    Footing(Footing),
+    Terrain(Terrain),
+}
+
+/// The class an element belongs to, for tolerances and statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum ElementClass {
+    Girder,
+    Pier,
+    Foundation,
+    Terrain,
+}
+
+/// A slice left out of a fit, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct DroppedSlice {
+    pub station: f64,
+    pub reason: String,
+}
+
+/// How well an element was fitted.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+pub struct FitQuality {
+    /// Points of the element cloud that went into face / circle / surface fits.
+    pub points_used: u64,
+    /// RMS distance of those points to their fitted faces, m.
+    pub residual_rms: f64,
+    /// Slices tried and kept.
+    pub slices_total: u32,
+    pub slices_used: u32,
+    pub dropped: Vec<DroppedSlice>,
+    /// Share of vertices flagged inferred, 0–1.
+    pub inferred_share: f64,
+    pub warnings: Vec<String>,
+}
+
+/// Where an element came from.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+pub struct Provenance {
+    /// Point-cloud files the element was fitted from.
+    pub sources: Vec<PathBuf>,
+    /// The fitter and the parameters it used.
+    pub method: String,
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+}
+
+/// One bridge element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ElementDef {
+    /// Stable identity within the bridge ("girder_segment_3", "pier_2"): the key of derived GUIDs.
+    pub id: String,
+    /// Name people recognise ("Girder segment 3", "Pier 2").
+    pub name: String,
+    pub geometry: Geometry,
+    pub quality: FitQuality,
+    pub provenance: Provenance,
+}
+
+impl ElementDef {
+    pub fn class(&self) -> ElementClass {
+        match self.geometry {
+            Geometry::GirderSegment(_) => ElementClass::Girder,
+            Geometry::Pier(_) => ElementClass::Pier,
+            Geometry::Footing(_) => ElementClass::Foundation,
+            Geometry::Terrain(_) => ElementClass::Terrain,
+        }
+    }
+}
+
+/// The content of `elements.json`: a bridge's elements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ElementSet {
+    pub schema_version: u32,
+    /// Bridge name.
+    pub bridge: String,
+    /// EPSG code of the coordinates; 0 when unknown.
+    pub epsg: u32,
+    /// asbuilt version that wrote the file.
+    pub tool_version: String,
+    pub elements: Vec<ElementDef>,
+}
+
+impl ElementSet {
+    pub fn new(bridge: impl Into<String>, epsg: u32, elements: Vec<ElementDef>) -> Self {
+        ElementSet { schema_version: SCHEMA_VERSION, bridge: bridge.into(), epsg, tool_version: crate::VERSION.into(), elements }
+    }
+
+    /// Reads and validates `elements.json`.
+    pub fn read(path: &Path) -> Result<ElementSet> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+        let de = &mut serde_json::Deserializer::from_str(&text);
+        let set: ElementSet = serde_path_to_error::deserialize(de).map_err(|e| {
+            let inner = e.inner();
+            Error::input(path, Location::Line(inner.line() as u64), format!("{} (at `{}`)", inner, e.path()))
+        })?;
+        if set.schema_version != SCHEMA_VERSION {
+            return Err(Error::input(
+                path,
+                Location::Key("schema_version".into()),
+                format!("schema version {} is not supported (this asbuilt reads {SCHEMA_VERSION})", set.schema_version),
+            ));
+        }
+        set.validate().map_err(|(key, reason)| Error::input(path, Location::Key(key), reason))?;
+        Ok(set)
+    }
+
+    /// Writes `elements.json` (pretty, stable key order, all-or-nothing).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::Usage(format!("elements: {e}")))?;
+        text.push('\n');
+        crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
+    }
+
+    /// Checks what the types cannot: returns the dotted key of the first problem and the reason.
+    pub fn validate(&self) -> std::result::Result<(), (String, String)> {
+        let mut ids = std::collections::BTreeSet::new();
+        for (i, e) in self.elements.iter().enumerate() {
+            let key = |k: &str| format!("elements[{i}].{k}");
+            if !ids.insert(e.id.as_str()) {
+                return Err((key("id"), format!("duplicate element id `{}`", e.id)));
+            }
+            validate_geometry(&e.geometry).map_err(|(k, r)| (key(&k), r))?;
+        }
+        Ok(())
+    }
+}
+
+fn finite(p: &[f64]) -> bool {
+    p.iter().all(|v| v.is_finite())
+}
+
+fn check_stations(stations: impl Iterator<Item = f64>, what: &str) -> std::result::Result<(), (String, String)> {
+    let s: Vec<f64> = stations.collect();
+    if s.len() < 2 {
+        return Err((format!("geometry.{what}"), format!("needs at least 2 {what}, has {}", s.len())));
+    }
+    if let Some(k) = s.windows(2).position(|w| !(w[1] > w[0])) {
+        return Err((format!("geometry.{what}[{}].station", k + 1), "stations must increase".into()));
+    }
+    Ok(())
+}
+
+fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> {
+    let bad = |k: String| Err((k, "not a finite number".to_string()));
+    match g {
+        Geometry::GirderSegment(s) => {
+            check_stations(s.sections.iter().map(|x| x.station), "sections")?;
+            for (k, sec) in s.sections.iter().enumerate() {
+                if sec.points.iter().any(|v| !finite(&v.p)) {
+                    return bad(format!("geometry.sections[{k}].points"));
+                }
+            }
+        }
+        Geometry::Pier(p) => {
+            check_stations(p.sections.iter().map(|x| x.station), "sections")?;
+            if !(p.top.station > p.bottom.station) {
+                return Err(("geometry.top.station".into(), "top must lie above bottom".into()));
+            }
+            for (k, sec) in p.sections.iter().enumerate() {
+                if sec.corners.iter().any(|v| !finite(&v.p)) {
+                    return bad(format!("geometry.sections[{k}].corners"));
+                }
+            }
+        }
+        Geometry::Footing(f) => {
+            if f.circles.is_empty() {
+                return Err(("geometry.circles".into(), "needs at least 1 circle".into()));
+            }
+            if !(f.z_max > f.z_min) {
+                return Err(("geometry.z_max".into(), "z_max must exceed z_min".into()));
+            }
+            if let Some(k) = f.circles.iter().position(|c| !(c.radius > 0.0) || !finite(&c.centre)) {
+                return Err((format!("geometry.circles[{k}]"), "radius must be positive and centre finite".into()));
+            }
+        }
+        Geometry::Terrain(t) => {
+            let n = t.vertices.len() as u32;
+            if let Some(k) = t.triangles.iter().position(|tri| tri.iter().any(|&v| v >= n)) {
+                return Err((format!("geometry.triangles[{k}]"), format!("vertex index out of range (have {n} vertices)")));
+            }
+            if t.filled.len() != t.triangles.len() {
+                return Err(("geometry.filled".into(), "needs one flag per triangle".into()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The JSON schema of `elements.json`.
+pub fn schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(ElementSet)).expect("schema serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64, z: f64) -> Vertex {
+        Vertex { p: [x, y, z], status: VertexStatus::Measured }
+    }
+
+    fn pier() -> ElementDef {
+        let sec = |s: f64| PierSection {
+            station: s,
+            corners: [v(512345.6789, 6612345.6789, 250.1234 + s), v(1.0, 0.0, s), v(1.0, 1.0, s), v(0.0, 1.0, s)],
+        };
+        ElementDef {
+            id: "pier_1".into(),
+            name: "Pier 1".into(),
+            geometry: Geometry::Pier(Pier {
+                index: 1,
+                axis: Axis { origin: [0.0; 3], direction: [0.0, 0.0, 1.0] },
+                sections: vec![sec(0.0), sec(0.25)],
+                bottom: Extent { station: -0.5, source: ExtentSource::Terrain },
+                top: Extent { station: 1.0, source: ExtentSource::GirderSoffit },
+            }),
+            quality: FitQuality::default(),
+            provenance: Provenance::default(),
+        }
+    }
+
+    #[test]
+    fn json_round_trip_is_exact() {
+        let set = ElementSet::new("Test", 25832, vec![pier()]);
+        let dir = std::env::temp_dir().join(format!("asbuilt-elem-{}", std::process::id()));
+        let path = dir.join("elements.json");
+        set.write(&path).unwrap();
+        let back = ElementSet::read(&path).unwrap();
+        assert_eq!(back, set);
+        let Geometry::Pier(p) = &back.elements[0].geometry else { panic!("pier") };
+        assert_eq!(p.sections[0].corners[0].p, [512345.6789, 6612345.6789, 250.1234]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn invalid_sets_name_the_key() {
+        let mut e = pier();
+        if let Geometry::Pier(p) = &mut e.geometry {
+            p.sections[1].station = 0.0;
+        }
+        let set = ElementSet::new("T", 0, vec![e.clone(), pier()]);
+        assert_eq!(set.validate().unwrap_err().0, "elements[0].geometry.sections[1].station");
+        let set = ElementSet::new("T", 0, vec![pier(), pier()]);
+        assert_eq!(set.validate().unwrap_err(), ("elements[1].id".into(), "duplicate element id `pier_1`".into()));
+    }
+
+    #[test]
+    fn malformed_file_names_line_and_path() {
+        let dir = std::env::temp_dir().join(format!("asbuilt-elem-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("e.json");
+        std::fs::write(&path, "{\n \"schema_version\": 1,\n \"bridge\": 3\n}").unwrap();
+        let e = ElementSet::read(&path).unwrap_err().to_string();
+        assert!(e.contains("e.json:3: invalid type: integer `3`, expected a string"), "{e}");
+        assert!(e.ends_with("(at `bridge`)"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
