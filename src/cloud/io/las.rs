@@ -1,12 +1,618 @@
-//! ASPRS LAS 1.2–1.4 and LAZ.
-use crate::cloud::PointCloud;
+//! ASPRS LAS 1.0–1.4 and LAZ.
+//!
+//! # Reading
+//! The header (and, for LAZ, the decompression) comes from the `las` crate; the point records of an
+//! uncompressed file are decoded here, straight from a memory map and in parallel, because the crate's
+//! per-record path is several times slower than the 10-million-points-in-0.3-s budget. Both paths share
+//! one record decoder ([`Decoder`]), so LAS and LAZ give identical clouds.
+//!
+//! - **Coordinates** go into the cloud frame exactly: when the scale is a whole number of 10 µm quanta and
+//!   the offset a whole number of quanta (the usual 0.01 / 0.001 / 0.0001 m scales with any sane offset),
+//!   `quanta = raw × k + offset_quanta` is computed in integers; otherwise `raw × scale + offset` in `f64`
+//!   is rounded to the nearest quantum. The frame origin is the centre of the header bounds rounded to whole
+//!   metres (the first point when the bounds are absent or do not contain it).
+//! - **Attributes**: intensity (`u16` → `f32`, raw counts), colour (16 bit) when the point format has it,
+//!   classification → label. A column that is zero for every point is left out: that is what writers store
+//!   when the attribute was not recorded, and keeping it would invent black colours or zero intensities.
+//!   GPS time, returns, scan angle and extra bytes are ignored.
+//! - **Bad input**: a header claiming more points than the file can hold is refused before anything is
+//!   allocated (for LAZ, whose records have no fixed size, a count beyond [`LAZ_MAX_POINTS_PER_BYTE`] points
+//!   per file byte is refused, and nothing is ever pre-allocated from the header). Errors name the file and
+//!   the point.
+//!
+//! # Writing
+//! LAS 1.4 with point format 0 (no colour) or 2 (colour); formats 6 / 7 when a label exceeds 31, the
+//! largest classification the legacy formats hold. Offsets are the cloud frame origin and the scale is
+//! 10 µm, the cloud's own quantum, so a record's X is exactly the point's local offset and a round trip
+//! is lossless. Intensity: see [`intensity_to_u16`]. Every point is written as return 1 of 1. The header
+//! carries no date, a nil GUID and `asbuilt <version>` as generating software, so the same cloud always
+//! gives the same bytes.
+
+use crate::cloud::io::{atomic, check_claimed_count};
+use crate::cloud::{Frame, PointCloud, QUANTA_PER_METRE, Quanta, REACH_METRES, metres_to_quanta};
 use crate::error::{Error, Result};
+use rayon::prelude::*;
+use std::io::Cursor;
 use std::path::Path;
 
-pub fn read(path: &Path) -> Result<PointCloud> {
-    Err(Error::in_file(path, "LAS reading is not built yet"))
+/// Most points per byte a LAZ file is believed to hold: real files compress 3–15×, i.e. well under one
+/// point per byte; 50 leaves room for degenerate (constant) data while still refusing absurd headers.
+pub const LAZ_MAX_POINTS_PER_BYTE: u64 = 50;
+
+/// Points decoded per parallel work unit (and per LAZ batch ÷ 16).
+const CHUNK: usize = 1 << 16;
+
+// ---------------------------------------------------------------------------------------------
+// Record decoding
+// ---------------------------------------------------------------------------------------------
+
+/// How one axis of a raw record becomes world quanta.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Axis {
+    /// `quanta = raw × per_unit + offset`, exact integer arithmetic.
+    Exact { per_unit: i64, offset: Quanta },
+    /// `metres = raw × scale + offset` in `f64`, then rounded to a quantum.
+    Float { scale: f64, offset: f64 },
 }
 
-pub fn write(path: &Path, _cloud: &PointCloud, _compressed: bool) -> Result<()> {
-    Err(Error::in_file(path, "LAS writing is not built yet"))
+impl Axis {
+    fn new(t: las::Transform) -> Axis {
+        let per_unit = t.scale * QUANTA_PER_METRE as f64;
+        let offset = t.offset * QUANTA_PER_METRE as f64;
+        let whole = |v: f64, tol: f64| v.is_finite() && (v - v.round()).abs() <= tol && v.abs() < 9.0e13;
+        if per_unit >= 0.5 && whole(per_unit, 1e-9 * per_unit) && whole(offset, 1e-6) {
+            Axis::Exact { per_unit: per_unit.round() as i64, offset: offset.round() as i64 }
+        } else {
+            Axis::Float { scale: t.scale, offset: t.offset }
+        }
+    }
+
+    #[inline]
+    fn quanta(self, raw: i32) -> Option<Quanta> {
+        match self {
+            Axis::Exact { per_unit, offset } => Some(raw as i64 * per_unit + offset),
+            Axis::Float { scale, offset } => metres_to_quanta(raw as f64 * scale + offset),
+        }
+    }
+
+    fn metres(self, raw: i32) -> f64 {
+        match self {
+            Axis::Exact { per_unit, offset } => (raw as i64 * per_unit + offset) as f64 / QUANTA_PER_METRE as f64,
+            Axis::Float { scale, offset } => raw as f64 * scale + offset,
+        }
+    }
+}
+
+/// Decodes point records of one point format into cloud columns.
+#[derive(Debug, Clone)]
+struct Decoder {
+    stride: usize,
+    axes: [Axis; 3],
+    frame: Frame,
+    /// Byte of the classification and the mask of its bits (5 bits in legacy formats).
+    class_at: usize,
+    class_mask: u8,
+    rgb_at: Option<usize>,
+}
+
+/// Output slices for a run of records; all the same length.
+struct Columns<'a> {
+    xyz: &'a mut [[i32; 3]],
+    intensity: &'a mut [f32],
+    rgb: &'a mut [[u16; 3]],
+    label: &'a mut [u8],
+}
+
+/// Which attribute columns held a non-zero value.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Seen {
+    intensity: bool,
+    rgb: bool,
+    label: bool,
+}
+
+impl Seen {
+    fn or(self, o: Seen) -> Seen {
+        Seen { intensity: self.intensity | o.intensity, rgb: self.rgb | o.rgb, label: self.label | o.label }
+    }
+}
+
+#[inline]
+fn le_i32(r: &[u8], at: usize) -> i32 {
+    i32::from_le_bytes([r[at], r[at + 1], r[at + 2], r[at + 3]])
+}
+#[inline]
+fn le_u16(r: &[u8], at: usize) -> u16 {
+    u16::from_le_bytes([r[at], r[at + 1]])
+}
+
+impl Decoder {
+    /// A decoder for `format` with records of `stride` bytes (format length plus extra bytes).
+    fn new(format: &las::point::Format, stride: usize, transforms: &las::Vector<las::Transform>, frame: Frame) -> Decoder {
+        let rgb_at = format.has_color.then_some(if format.is_extended {
+            30
+        } else if format.has_gps_time {
+            28
+        } else {
+            20
+        });
+        let (class_at, class_mask) = if format.is_extended { (16, 0xff) } else { (15, 0x1f) };
+        Decoder {
+            stride,
+            axes: [Axis::new(transforms.x), Axis::new(transforms.y), Axis::new(transforms.z)],
+            frame,
+            class_at,
+            class_mask,
+            rgb_at,
+        }
+    }
+
+    /// Smallest record this decoder may index into without going out of bounds.
+    fn min_stride(&self) -> usize {
+        (self.class_at + 1).max(self.rgb_at.map_or(0, |c| c + 6)).max(20)
+    }
+
+    fn world_quanta(&self, r: &[u8]) -> Option<[Quanta; 3]> {
+        Some([self.axes[0].quanta(le_i32(r, 0))?, self.axes[1].quanta(le_i32(r, 4))?, self.axes[2].quanta(le_i32(r, 8))?])
+    }
+
+    /// World coordinates of a record in metres (for choosing the frame and for messages).
+    fn world(&self, r: &[u8]) -> [f64; 3] {
+        [self.axes[0].metres(le_i32(r, 0)), self.axes[1].metres(le_i32(r, 4)), self.axes[2].metres(le_i32(r, 8))]
+    }
+
+    /// Decodes `bytes` (whole records) into `out`; on failure, the index (within `bytes`) of the bad record.
+    fn decode_run(&self, bytes: &[u8], out: Columns) -> std::result::Result<Seen, usize> {
+        let mut seen = Seen::default();
+        let records = bytes.chunks_exact(self.stride);
+        let zipped = records.zip(out.xyz.iter_mut()).zip(out.intensity.iter_mut()).zip(out.label.iter_mut());
+        for (i, (((r, xyz), intensity), label)) in zipped.enumerate() {
+            *xyz = self.world_quanta(r).and_then(|q| self.frame.local_of_quanta(q)).ok_or(i)?;
+            let it = le_u16(r, 12);
+            *intensity = it as f32;
+            *label = r[self.class_at] & self.class_mask;
+            seen.intensity |= it != 0;
+            seen.label |= *label != 0;
+        }
+        if let Some(c) = self.rgb_at {
+            for (r, rgb) in bytes.chunks_exact(self.stride).zip(out.rgb.iter_mut()) {
+                *rgb = [le_u16(r, c), le_u16(r, c + 2), le_u16(r, c + 4)];
+                seen.rgb |= *rgb != [0; 3];
+            }
+        }
+        Ok(seen)
+    }
+
+    /// Decodes `bytes` into `out` in parallel; on failure the index of the first bad record.
+    fn decode(&self, bytes: &[u8], out: Columns, progress: &indicatif::ProgressBar) -> std::result::Result<Seen, usize> {
+        let results: Vec<std::result::Result<Seen, usize>> = bytes
+            .par_chunks(CHUNK * self.stride)
+            .zip(out.xyz.par_chunks_mut(CHUNK))
+            .zip(out.intensity.par_chunks_mut(CHUNK))
+            .zip(out.rgb.par_chunks_mut(CHUNK))
+            .zip(out.label.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(k, ((((b, xyz), intensity), rgb), label))| {
+                let r = self.decode_run(b, Columns { xyz, intensity, rgb, label }).map_err(|i| k * CHUNK + i);
+                progress.inc((b.len() / self.stride) as u64);
+                r
+            })
+            .collect();
+        results.into_iter().try_fold(Seen::default(), |acc, r| r.map(|s| acc.or(s)))
+    }
+
+    fn out_of_reach(&self, path: &Path, index: u64, record: Option<&[u8]>) -> Error {
+        let reason = match record {
+            Some(r) => {
+                let w = self.world(r);
+                let o = self.frame.origin();
+                format!(
+                    "coordinates ({:.3}, {:.3}, {:.3}) are not finite or lie more than {REACH_METRES:.0} m from the \
+                     cloud origin ({}, {}, {}); split the file",
+                    w[0], w[1], w[2], o[0], o[1], o[2]
+                )
+            }
+            None => "coordinates out of reach".to_string(),
+        };
+        Error::at_record(path, "point", index, reason)
+    }
+}
+
+/// Growable cloud columns; attributes are dropped at the end when never non-zero.
+#[derive(Default)]
+struct Builder {
+    xyz: Vec<[i32; 3]>,
+    intensity: Vec<f32>,
+    rgb: Vec<[u16; 3]>,
+    label: Vec<u8>,
+    seen: Seen,
+}
+
+impl Builder {
+    /// Columns of `n` points; zero-filled allocations cost nothing until written, so the colour column
+    /// of a format without colour never touches memory.
+    fn with_len(n: usize) -> Builder {
+        Builder { xyz: vec![[0; 3]; n], intensity: vec![0.0; n], rgb: vec![[0; 3]; n], label: vec![0; n], seen: Seen::default() }
+    }
+
+    /// Grows every column by `n` and returns the new tails.
+    fn grow(&mut self, n: usize) -> Columns<'_> {
+        let start = self.xyz.len();
+        self.xyz.resize(start + n, [0; 3]);
+        self.intensity.resize(start + n, 0.0);
+        self.rgb.resize(start + n, [0; 3]);
+        self.label.resize(start + n, 0);
+        Columns {
+            xyz: &mut self.xyz[start..],
+            intensity: &mut self.intensity[start..],
+            rgb: &mut self.rgb[start..],
+            label: &mut self.label[start..],
+        }
+    }
+
+    fn all(&mut self) -> Columns<'_> {
+        Columns { xyz: &mut self.xyz, intensity: &mut self.intensity, rgb: &mut self.rgb, label: &mut self.label }
+    }
+
+    fn finish(self, frame: Frame, has_color: bool) -> PointCloud {
+        let mut cloud = PointCloud::new(frame, self.xyz);
+        if self.seen.intensity {
+            cloud.set_intensity(self.intensity);
+        }
+        if has_color && self.seen.rgb {
+            cloud.set_rgb(self.rgb);
+        }
+        if self.seen.label {
+            cloud.set_label(self.label);
+        }
+        cloud
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------------------------
+
+fn las_err(path: &Path, e: las::Error) -> Error {
+    match e {
+        las::Error::InvalidFileSignature(_) => Error::in_file(path, "not a LAS/LAZ file (no `LASF` signature)"),
+        las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            Error::in_header(path, "file ends inside the LAS header or its records: truncated")
+        }
+        other => Error::in_header(path, other.to_string()),
+    }
+}
+
+/// Reads the fixed part of the header and refuses what the `las` crate would mis-handle: unknown
+/// versions and extended records whose claimed length runs past the end of the file (the crate would
+/// try to allocate it).
+fn check_raw_header(path: &Path, bytes: &[u8]) -> Result<las::raw::Header> {
+    if bytes.len() < 4 || &bytes[..4] != b"LASF" {
+        return Err(Error::in_file(path, "not a LAS/LAZ file (no `LASF` signature)"));
+    }
+    let raw = las::raw::Header::read_from(bytes).map_err(|e| las_err(path, e))?;
+    let (major, minor) = (raw.version.major, raw.version.minor);
+    if major != 1 || minor > 4 {
+        return Err(Error::in_header(path, format!("LAS version {major}.{minor} is not supported (1.0–1.4 are)")));
+    }
+    if let Some(evlr) = raw.evlr.as_ref().filter(|e| e.number_of_evlrs > 0) {
+        let start = evlr.start_of_first_evlr;
+        let len_at = start.saturating_add(20);
+        let claimed = usize::try_from(len_at)
+            .ok()
+            .and_then(|a| bytes.get(a..a.checked_add(8)?))
+            .map(|b| u64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]));
+        let fits = claimed.is_some_and(|l| start.saturating_add(60).saturating_add(l) <= bytes.len() as u64);
+        if !fits {
+            return Err(Error::in_header(
+                path,
+                format!("the extended variable-length record at byte {start} runs past the end of the file: truncated or corrupt"),
+            ));
+        }
+    }
+    Ok(raw)
+}
+
+/// Refuses a LAZ chunk table whose chunk count cannot fit the file (the decompressor would allocate
+/// a table of that many entries up front).
+fn check_laz_chunk_table(path: &Path, bytes: &[u8], point_data: u64) -> Result<()> {
+    let read_i64 = |at: u64| {
+        let a = usize::try_from(at).ok()?;
+        let b = bytes.get(a..a.checked_add(8)?)?;
+        Some(i64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
+    };
+    let mut table = read_i64(point_data).unwrap_or(-1);
+    if table <= point_data as i64 {
+        table = read_i64((bytes.len() as u64).saturating_sub(8)).unwrap_or(-1);
+    }
+    if table <= point_data as i64 {
+        return Ok(()); // no table: the decompressor reads sequentially without one.
+    }
+    let chunks = usize::try_from(table as u64 + 4)
+        .ok()
+        .and_then(|a| bytes.get(a..a.checked_add(4)?))
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
+    match chunks {
+        Some(n) if n <= bytes.len() as u64 => Ok(()),
+        Some(n) => Err(Error::in_header(path, format!("LAZ chunk table claims {n} chunks in a {}-byte file: corrupt", bytes.len()))),
+        None => Err(Error::in_header(path, format!("LAZ chunk table offset {table} lies past the end of the file: truncated"))),
+    }
+}
+
+/// The frame for a file: the header-bounds centre rounded to whole metres, unless the bounds are
+/// unusable (non-finite, inverted) or do not reach the first point, then the first point.
+fn choose_frame(header: &las::Header, decoder: &Decoder, first: Option<&[u8]>) -> Option<Frame> {
+    let b = header.bounds();
+    let centre = [(b.min.x + b.max.x) / 2.0, (b.min.y + b.max.y) / 2.0, (b.min.z + b.max.z) / 2.0];
+    let sane = b.min.x <= b.max.x && b.min.y <= b.max.y && b.min.z <= b.max.z;
+    let from_bounds = sane.then(|| Frame::around(centre)).flatten();
+    let Some(first) = first else {
+        return from_bounds.or_else(|| Frame::around([0.0; 3]));
+    };
+    let q = decoder.world_quanta(first);
+    match (from_bounds, q) {
+        (Some(f), Some(q)) if f.local_of_quanta(q).is_some() => Some(f),
+        (_, Some(q)) => Some(Frame::around_quanta(q)),
+        (f, None) => f,
+    }
+}
+
+/// Reads a LAS or LAZ file (the compression flag of the point format decides, not the extension).
+pub fn read(path: &Path) -> Result<PointCloud> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
+    if len == 0 {
+        return Err(Error::in_file(path, "empty file, not a LAS/LAZ file"));
+    }
+    // SAFETY: read-only map, dropped before returning; as for every mmap reader, only a concurrent
+    // truncation of the file by another process could invalidate it.
+    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, "map", e))?;
+    let raw = check_raw_header(path, &map)?;
+    let point_data = u64::from(raw.offset_to_point_data);
+    if point_data > len {
+        return Err(Error::in_header(path, format!("point data offset {point_data} lies past the end of the {len}-byte file")));
+    }
+    let header = las::Header::new(Cursor::new(&map[..])).map_err(|e| las_err(path, e))?;
+    let format = *header.point_format();
+    let stride = usize::from(format.len());
+    let claimed = header.number_of_points();
+    if format.is_compressed {
+        check_laz_chunk_table(path, &map, point_data)?;
+        let most = len.saturating_mul(LAZ_MAX_POINTS_PER_BYTE);
+        if claimed > most {
+            return Err(Error::in_header(
+                path,
+                format!("header claims {claimed} points but a {len}-byte LAZ file cannot hold more than {most}: corrupt"),
+            ));
+        }
+        drop(map);
+        return read_laz(path, file, header);
+    }
+    check_claimed_count(path, "points", claimed, len - point_data, stride as u64)?;
+    let n = claimed as usize; // fits: bounded by the file size above.
+    let start = point_data as usize;
+    let records = &map[start..start + n * stride];
+    let probe = Decoder::new(&format, stride, header.transforms(), Frame::around([0.0; 3]).expect("zero origin"));
+    if stride < probe.min_stride() {
+        return Err(Error::in_header(path, format!("point record length {stride} is too short for point format {}", format.to_u8().unwrap_or(0))));
+    }
+    let frame = choose_frame(&header, &probe, records.get(..stride)).ok_or_else(|| probe.out_of_reach(path, 0, records.get(..stride)))?;
+    let decoder = Decoder { frame, ..probe };
+    let progress = crate::progress::bar(n as u64, format!("reading {}", short_name(path)), false);
+    let mut cols = Builder::with_len(n);
+    let seen = decoder.decode(records, cols.all(), &progress);
+    progress.finish_and_clear();
+    cols.seen = seen.map_err(|i| decoder.out_of_reach(path, i as u64, records.get(i * stride..(i + 1) * stride)))?;
+    Ok(cols.finish(frame, format.has_color))
+}
+
+/// Reads the points of a LAZ file in batches through the `las` crate's decompressor; the columns grow
+/// with what is actually decoded, never with what the header claims.
+fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<PointCloud> {
+    let format = *header.point_format();
+    let claimed = header.number_of_points();
+    let reader_input = std::io::BufReader::with_capacity(1 << 20, file);
+    let mut reader = guard_panic(|| las::Reader::new(reader_input)).map_err(|e| match e {
+        Some(e) => las_err(path, e),
+        None => Error::in_header(path, "corrupt LAZ chunk table (the LAZ decoder gave up)"),
+    })?;
+    let stride = usize::from(format.len());
+    let probe = Decoder::new(&format, stride, header.transforms(), Frame::around([0.0; 3]).expect("zero origin"));
+    if stride < probe.min_stride() {
+        return Err(Error::in_header(path, format!("point record length {stride} is too short for its point format")));
+    }
+    let progress = crate::progress::bar(claimed, format!("reading {}", short_name(path)), false);
+    let mut batch = las::PointDataBuilder::new().for_header(&header).build();
+    let mut cols = Builder::default();
+    let mut decoder: Option<Decoder> = None;
+    let mut done = 0u64;
+    while done < claimed {
+        let got = guard_panic(|| reader.fill_points((CHUNK * 16) as u64, &mut batch))
+            .map_err(|e| {
+                let reason = match e {
+                    Some(las::Error::Io(io)) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+                        "file ends here: truncated".to_string()
+                    }
+                    Some(other) => format!("cannot decompress: {other}"),
+                    None => "corrupt compressed data at or after this point (the LAZ decoder gave up)".to_string(),
+                };
+                Error::at_record(path, "point", done, reason)
+            })?;
+        if got == 0 {
+            break;
+        }
+        let bytes = batch.raw_bytes();
+        let d = match &decoder {
+            Some(d) => d,
+            None => {
+                let frame = choose_frame(&header, &probe, bytes.get(..stride)).ok_or_else(|| probe.out_of_reach(path, 0, bytes.get(..stride)))?;
+                decoder.insert(Decoder { frame, ..probe.clone() })
+            }
+        };
+        let seen = d.decode(bytes, cols.grow(got as usize), &progress);
+        cols.seen = cols.seen.or(seen.map_err(|i| d.out_of_reach(path, done + i as u64, bytes.get(i * stride..(i + 1) * stride)))?);
+        done += got;
+    }
+    progress.finish_and_clear();
+    let frame = match decoder {
+        Some(d) => d.frame,
+        None => choose_frame(&header, &probe, None).unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")),
+    };
+    Ok(cols.finish(frame, format.has_color))
+}
+
+/// Runs a `las`/`laz` call that may panic on corrupt compressed data (the `laz` decoders assert on
+/// impossible symbols) and turns the panic into `Err(None)`, so bad input stays an error.
+fn guard_panic<T>(f: impl FnOnce() -> std::result::Result<T, las::Error>) -> std::result::Result<T, Option<las::Error>> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(Some),
+        Err(_) => Err(None),
+    }
+}
+
+fn short_name(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------------
+
+/// Converts cloud intensities to LAS `u16` counts.
+///
+/// Clouds carry intensity either as raw counts (LAS, PTS, most text files) or normalised to 0–1 (E57
+/// as read here, some text exports). A column whose values all lie in 0–1 and that has at least one
+/// fractional value is taken as normalised and scaled by 65535; anything else is rounded and clamped to
+/// 0–65535 (negative PTS reflectances become 0). Integer columns of only 0 and 1 stay counts.
+pub fn intensity_to_u16(values: &[f32]) -> Vec<u16> {
+    let normalised = values.iter().all(|v| (0.0..=1.0).contains(v)) && values.iter().any(|v| v.fract() != 0.0);
+    let scale = if normalised { 65535.0 } else { 1.0 };
+    values.iter().map(|&v| (v * scale).round().clamp(0.0, 65535.0) as u16).collect()
+}
+
+/// The point format a cloud is written with: colour or not, legacy or extended classification.
+fn write_format(cloud: &PointCloud, compressed: bool) -> Result<las::point::Format> {
+    let extended = cloud.label().is_some_and(|l| l.iter().any(|&c| c > 31));
+    let n = match (extended, cloud.rgb().is_some()) {
+        (false, false) => 0,
+        (false, true) => 2,
+        (true, false) => 6,
+        (true, true) => 7,
+    };
+    let mut format = las::point::Format::new(n).map_err(|e| Error::Usage(e.to_string()))?;
+    format.is_compressed = compressed;
+    Ok(format)
+}
+
+fn write_header(format: las::point::Format, frame: Frame) -> std::result::Result<las::Header, las::Error> {
+    let origin = frame.origin();
+    let t = |offset: f64| las::Transform { scale: 1.0 / QUANTA_PER_METRE as f64, offset };
+    let mut b = las::Builder::default();
+    b.version = las::Version::new(1, 4);
+    b.point_format = format;
+    b.transforms = las::Vector { x: t(origin[0]), y: t(origin[1]), z: t(origin[2]) };
+    b.generating_software = format!("asbuilt {}", env!("CARGO_PKG_VERSION"));
+    b.system_identifier = "asbuilt".to_string();
+    b.date = None;
+    b.guid = Default::default();
+    b.into_header()
+}
+
+/// Encodes points `range` of the cloud as raw records of `format` (on-disk layout, scale 10 µm, offset
+/// the frame origin: X is the local offset itself).
+fn encode(cloud: &PointCloud, intensity: Option<&[u16]>, format: &las::point::Format, range: std::ops::Range<usize>) -> Vec<u8> {
+    let stride = usize::from(format.len());
+    let probe = Decoder::new(format, stride, &las::Vector::default(), cloud.frame());
+    let mut out = vec![0u8; range.len() * stride];
+    let start = range.start;
+    out.par_chunks_mut(stride).enumerate().for_each(|(k, r)| {
+        let i = start + k;
+        let p = cloud.raw()[i];
+        for (a, v) in p.iter().enumerate() {
+            r[4 * a..4 * a + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        if let Some(it) = intensity {
+            r[12..14].copy_from_slice(&it[i].to_le_bytes());
+        }
+        // Return 1 of 1: bits 0–2 / 3–5 (legacy) or 0–3 / 4–7 (extended) of byte 14.
+        r[14] = if format.is_extended { 0x11 } else { 0x09 };
+        if let Some(l) = cloud.label() {
+            r[probe.class_at] = l[i] & probe.class_mask;
+        }
+        if let (Some(c), Some(rgb)) = (probe.rgb_at, cloud.rgb()) {
+            for (k, v) in rgb[i].iter().enumerate() {
+                r[c + 2 * k..c + 2 * k + 2].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+    });
+    out
+}
+
+/// Writes a cloud as LAS 1.4, or LAZ when `compressed`; the file appears only when complete.
+pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
+    let format = write_format(cloud, compressed)?;
+    let header = write_header(format, cloud.frame()).map_err(|e| Error::Usage(format!("{}: cannot build a LAS header: {e}", path.display())))?;
+    let intensity = cloud.intensity().map(intensity_to_u16);
+    let werr = |e: las::Error| match e {
+        las::Error::Io(io) => Error::io(path, "write", io),
+        other => Error::Usage(format!("{}: cannot write LAS: {other}", path.display())),
+    };
+    atomic::write_file_with(path, |file| {
+        let owned = file.try_clone().map_err(|e| Error::io(path, "write", e))?;
+        let mut writer = las::Writer::new(std::io::BufWriter::with_capacity(1 << 20, owned), header.clone()).map_err(werr)?;
+        let progress = crate::progress::bar(cloud.len() as u64, format!("writing {}", short_name(path)), false);
+        for start in (0..cloud.len()).step_by(CHUNK * 16) {
+            let end = (start + CHUNK * 16).min(cloud.len());
+            let bytes = encode(cloud, intensity.as_deref(), &format, start..end);
+            let mut slab_format = format;
+            slab_format.is_compressed = false;
+            let data = las::PointDataBuilder::new()
+                .with_format(slab_format)
+                .with_transforms(*header.transforms())
+                .build_from_bytes(bytes)
+                .map_err(werr)?;
+            writer.write_points(&data).map_err(werr)?;
+            progress.inc((end - start) as u64);
+        }
+        progress.finish_and_clear();
+        let buffered = writer.into_inner().map_err(werr)?;
+        buffered.into_inner().map_err(|e| Error::io(path, "write", e.into_error()))?;
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_axis_matches_float_axis() {
+        let t = las::Transform { scale: 0.001, offset: 512000.0 };
+        let exact = Axis::new(t);
+        assert_eq!(exact, Axis::Exact { per_unit: 100, offset: 51_200_000_000 });
+        let float = Axis::Float { scale: t.scale, offset: t.offset };
+        for raw in [-2_000_000_000, -12345, 0, 1, 345_679, 2_000_000_000] {
+            assert_eq!(exact.quanta(raw), float.quanta(raw), "raw {raw}");
+        }
+        // A scale that is no whole number of quanta falls back to floats.
+        assert!(matches!(Axis::new(las::Transform { scale: 0.3e-5, offset: 0.0 }), Axis::Float { .. }));
+        assert!(matches!(Axis::new(las::Transform { scale: 0.01, offset: 0.123456 }), Axis::Float { .. }));
+    }
+
+    #[test]
+    fn intensity_conversion_detects_normalised_values() {
+        assert_eq!(intensity_to_u16(&[0.0, 0.5, 1.0]), vec![0, 32768, 65535]);
+        assert_eq!(intensity_to_u16(&[0.0, 1.0, 1.0]), vec![0, 1, 1]);
+        assert_eq!(intensity_to_u16(&[-5.0, 300.4, 70000.0]), vec![0, 300, 65535]);
+    }
+
+    #[test]
+    fn write_format_follows_attributes() {
+        let mut c = PointCloud::from_world(&[[1.0, 2.0, 3.0]]).unwrap();
+        assert_eq!(write_format(&c, false).unwrap().to_u8().unwrap(), 0);
+        c.set_rgb(vec![[1, 2, 3]]);
+        assert_eq!(write_format(&c, false).unwrap().to_u8().unwrap(), 2);
+        c.set_label(vec![40]);
+        assert_eq!(write_format(&c, true).unwrap().to_u8().unwrap() & 0x3f, 7);
+    }
 }

@@ -1,0 +1,292 @@
+//! LAS / LAZ reading and writing through the public API, on files generated here.
+
+use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
+use asbuilt::cloud::PointCloud;
+use std::path::{Path, PathBuf};
+
+/// A scratch folder unique to one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("asbuilt-io-las-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Small deterministic generator (xorshift64*), so the tests need no extra crates.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    /// Uniform in [-1, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+const CENTRE: [f64; 3] = [512345.6789, 6612345.6789, 250.1234];
+
+/// The anchor point plus `n` random points within ±60 m (±8 m vertically), with attributes.
+fn projected_cloud(n: usize, max_label: u64) -> (Vec<[f64; 3]>, PointCloud) {
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut pts = vec![CENTRE];
+    for _ in 0..n {
+        pts.push([CENTRE[0] + 60.0 * rng.unit(), CENTRE[1] + 60.0 * rng.unit(), CENTRE[2] + 8.0 * rng.unit()]);
+    }
+    let mut cloud = PointCloud::from_world(&pts).unwrap();
+    let m = pts.len();
+    cloud.set_intensity((0..m).map(|_| (rng.next() % 65536) as f32).collect());
+    cloud.set_rgb((0..m).map(|_| [rng.next() as u16, rng.next() as u16, rng.next() as u16]).collect());
+    cloud.set_label((0..m).map(|_| (1 + rng.next() % max_label) as u8).collect());
+    (pts, cloud)
+}
+
+fn read_default(path: &Path) -> asbuilt::error::Result<PointCloud> {
+    read(path, &ReadOptions::default())
+}
+
+fn assert_same_cloud(truth: &[[f64; 3]], written: &PointCloud, back: &PointCloud) {
+    assert_eq!(back.len(), truth.len());
+    for (i, p) in truth.iter().enumerate() {
+        let w = back.world(i);
+        for k in 0..3 {
+            assert!((w[k] - p[k]).abs() < 1e-5, "point {i} axis {k}: {} vs {}", w[k], p[k]);
+        }
+        // The cloud's own quanta survive exactly (scale 10 µm, offset = frame origin).
+        assert_eq!(back.world_quanta(i), written.world_quanta(i), "point {i}");
+    }
+    assert_eq!(back.intensity(), written.intensity());
+    assert_eq!(back.rgb(), written.rgb());
+    assert_eq!(back.label(), written.label());
+}
+
+fn round_trip(ext: &str) {
+    let dir = scratch(&format!("round-trip-{ext}"));
+    let (truth, cloud) = projected_cloud(3000, 31);
+    let path = dir.join(format!("cloud.{ext}"));
+    write(&path, &cloud, &WriteOptions::default()).unwrap();
+    let back = read_default(&path).unwrap();
+    assert_same_cloud(&truth, &cloud, &back);
+    // Origin: the header bounds centre rounded to whole metres, near the anchor.
+    let o = back.frame().origin();
+    for k in 0..3 {
+        assert_eq!(o[k], o[k].round());
+        assert!((o[k] - CENTRE[k]).abs() < 61.0);
+    }
+    let reader = las::Reader::from_path(&path).unwrap();
+    let h = reader.header();
+    assert_eq!(h.version(), las::Version::new(1, 4));
+    assert_eq!(h.point_format().to_u8().unwrap() & 0x3f, 2);
+    assert_eq!(h.point_format().is_compressed, ext == "laz");
+    assert_eq!(h.generating_software(), format!("asbuilt {}", env!("CARGO_PKG_VERSION")));
+    assert!(h.date().is_none());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn las_round_trip_keeps_projected_coordinates_and_attributes() {
+    round_trip("las");
+}
+
+#[test]
+fn laz_round_trip_keeps_projected_coordinates_and_attributes() {
+    round_trip("laz");
+}
+
+#[test]
+fn labels_above_31_are_written_as_point_format_7() {
+    let dir = scratch("format7");
+    let (truth, cloud) = projected_cloud(500, 200);
+    assert!(cloud.label().unwrap().iter().any(|&l| l > 31));
+    let path = dir.join("classes.las");
+    write(&path, &cloud, &WriteOptions::default()).unwrap();
+    assert_eq!(las::Reader::from_path(&path).unwrap().header().point_format().to_u8().unwrap(), 7);
+    assert_same_cloud(&truth, &cloud, &read_default(&path).unwrap());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn clouds_without_colour_or_labels_stay_without_them() {
+    let dir = scratch("plain");
+    let cloud = PointCloud::from_world(&[[500000.25, 6600000.5, 100.0], [500001.0, 6600001.0, 101.0]]).unwrap();
+    let path = dir.join("plain.las");
+    write(&path, &cloud, &WriteOptions::default()).unwrap();
+    assert_eq!(las::Reader::from_path(&path).unwrap().header().point_format().to_u8().unwrap(), 0);
+    let back = read_default(&path).unwrap();
+    assert_eq!(back.world(0), [500000.25, 6600000.5, 100.0]);
+    assert!(back.intensity().is_none() && back.rgb().is_none() && back.label().is_none());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn writing_twice_gives_identical_bytes() {
+    let dir = scratch("identical");
+    let (_, cloud) = projected_cloud(2000, 31);
+    for ext in ["las", "laz"] {
+        let a = dir.join(format!("a.{ext}"));
+        let b = dir.join(format!("b.{ext}"));
+        write(&a, &cloud, &WriteOptions::default()).unwrap();
+        write(&b, &cloud, &WriteOptions::default()).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{ext}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// A LAS 1.2, format 3 file written by the `las` crate with millimetre scale and a non-round offset.
+fn write_las12(path: &Path, raws: &[[i32; 3]]) {
+    let mut b = las::Builder::from((1, 2));
+    b.point_format = las::point::Format::new(3).unwrap();
+    b.transforms = las::Vector {
+        x: las::Transform { scale: 0.001, offset: 512000.5 },
+        y: las::Transform { scale: 0.001, offset: 6612000.25 },
+        z: las::Transform { scale: 0.001, offset: -10.0 },
+    };
+    let header = b.into_header().unwrap();
+    let mut w = las::Writer::from_path(path, header).unwrap();
+    for (i, r) in raws.iter().enumerate() {
+        let t = w.header().transforms();
+        let p = las::Point {
+            x: t.x.direct(r[0]),
+            y: t.y.direct(r[1]),
+            z: t.z.direct(r[2]),
+            intensity: 100 * i as u16,
+            classification: las::point::Classification::Ground,
+            gps_time: Some(1000.0 + i as f64),
+            color: Some(las::Color::new(i as u16, 2 * i as u16, 65535)),
+            ..Default::default()
+        };
+        w.write_point(p).unwrap();
+    }
+    w.close().unwrap();
+}
+
+#[test]
+fn las12_with_millimetre_scale_reads_back_exactly() {
+    let dir = scratch("las12");
+    let raws = [[345_678, 345_679, 260_123], [-1, 0, 1], [400_000, -300_000, 12_345], [2_000_000, 1_999_999, 0]];
+    let path = dir.join("old.las");
+    write_las12(&path, &raws);
+    let c = read_default(&path).unwrap();
+    assert_eq!(c.len(), raws.len());
+    let offsets_q = [51_200_050_000i64, 661_200_025_000, -1_000_000];
+    for (i, r) in raws.iter().enumerate() {
+        let want = [0, 1, 2].map(|k| r[k] as i64 * 100 + offsets_q[k]);
+        assert_eq!(c.world_quanta(i), want, "point {i}");
+    }
+    assert_eq!(c.world(0), [512346.178, 6612345.929, 250.123]);
+    assert_eq!(c.intensity().unwrap(), &[0.0, 100.0, 200.0, 300.0]);
+    assert_eq!(c.label().unwrap(), &[2, 2, 2, 2]);
+    assert_eq!(c.rgb().unwrap()[3], [3, 6, 65535]);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed files
+// ---------------------------------------------------------------------------------------------
+
+fn written(dir: &Path, name: &str, n: usize) -> (PathBuf, Vec<u8>) {
+    let (_, cloud) = projected_cloud(n - 1, 31);
+    let path = dir.join(name);
+    write(&path, &cloud, &WriteOptions::default()).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    (path, bytes)
+}
+
+fn error_of(path: &Path) -> String {
+    read_default(path).unwrap_err().to_string()
+}
+
+#[test]
+fn truncated_las_is_refused_before_reading_points() {
+    let dir = scratch("truncated");
+    let (path, bytes) = written(&dir, "cut.las", 1000);
+    let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+    assert_eq!(bytes.len(), offset + 1000 * 26);
+    std::fs::write(&path, &bytes[..bytes.len() - 10]).unwrap();
+    assert_eq!(
+        error_of(&path),
+        format!(
+            "{}: header: header claims 1000 points but the file holds at most 999 ({} bytes left, at least 26 bytes \
+             each): truncated or corrupt",
+            path.display(),
+            1000 * 26 - 10
+        )
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_header_claiming_a_trillion_points_is_refused() {
+    let dir = scratch("trillion");
+    for name in ["big.las", "big.laz"] {
+        let (path, mut bytes) = written(&dir, name, 100);
+        // LAS 1.4: legacy count (byte 107, u32) zero, the 64-bit count at byte 247.
+        bytes[107..111].copy_from_slice(&0u32.to_le_bytes());
+        bytes[247..255].copy_from_slice(&1_000_000_000_000u64.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let len = bytes.len() as u64;
+        let want = if name.ends_with("las") {
+            let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as u64;
+            format!(
+                "{}: header: header claims 1000000000000 points but the file holds at most 100 ({} bytes left, at least \
+                 26 bytes each): truncated or corrupt",
+                path.display(),
+                len - offset
+            )
+        } else {
+            format!(
+                "{}: header: header claims 1000000000000 points but a {len}-byte LAZ file cannot hold more than {}: corrupt",
+                path.display(),
+                len * 50
+            )
+        };
+        assert_eq!(error_of(&path), want);
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn truncated_or_corrupt_laz_gives_a_clean_error() {
+    let dir = scratch("truncated-laz");
+    let (path, bytes) = written(&dir, "cut.laz", 200_000);
+    let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+    let table = i64::from_le_bytes(bytes[offset..offset + 8].try_into().unwrap());
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    assert_eq!(
+        error_of(&path),
+        format!("{}: header: LAZ chunk table offset {table} lies past the end of the file: truncated", path.display())
+    );
+    // Garbage in the middle of the compressed points: an error naming the file, not a panic.
+    let mut bad = bytes.clone();
+    let mid = offset + (bytes.len() - offset) / 2;
+    for (k, b) in bad[mid..mid + 4096].iter_mut().enumerate() {
+        *b = (k * 7919 % 251) as u8;
+    }
+    std::fs::write(&path, &bad).unwrap();
+    assert_eq!(
+        error_of(&path),
+        format!("{}: point 0: corrupt compressed data at or after this point (the LAZ decoder gave up)", path.display())
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn not_a_las_file_and_unknown_versions_are_named() {
+    let dir = scratch("not-las");
+    let text = dir.join("text.las");
+    std::fs::write(&text, "1 2 3\n4 5 6\n").unwrap();
+    assert_eq!(error_of(&text), format!("{}: not a LAS/LAZ file (no `LASF` signature)", text.display()));
+    let empty = dir.join("empty.las");
+    std::fs::write(&empty, "").unwrap();
+    assert_eq!(error_of(&empty), format!("{}: empty file, not a LAS/LAZ file", empty.display()));
+    let short = dir.join("short.las");
+    std::fs::write(&short, b"LASF\0\0\0\0").unwrap();
+    assert_eq!(error_of(&short), format!("{}: header: file ends inside the LAS header or its records: truncated", short.display()));
+    let (path, mut bytes) = written(&dir, "future.las", 10);
+    bytes[25] = 5;
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(error_of(&path), format!("{}: header: LAS version 1.5 is not supported (1.0–1.4 are)", path.display()));
+    std::fs::remove_dir_all(dir).unwrap();
+}
