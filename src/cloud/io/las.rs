@@ -162,20 +162,39 @@ impl Decoder {
     }
 
     /// Decodes `bytes` (whole records) into `out`; on failure, the index (within `bytes`) of the bad record.
+    /// Decodes `bytes` (whole records) into `out`; on failure, the index (within `bytes`) of the bad record.
     fn decode_run(&self, bytes: &[u8], out: Columns) -> std::result::Result<Seen, usize> {
+        // The common case (every axis exact) skips the per-axis dispatch and the i64 → quanta → local
+        // round trip: local = raw × k + (offset − origin), checked once for the i32 range.
+        if let [Axis::Exact { per_unit: kx, offset: ox }, Axis::Exact { per_unit: ky, offset: oy }, Axis::Exact { per_unit: kz, offset: oz }] =
+            self.axes
+        {
+            let o = self.frame.origin_quanta();
+            let (dx, dy, dz) = (ox - o[0], oy - o[1], oz - o[2]);
+            self.decode_with(bytes, out, |r| {
+                let x = i32::try_from(le_i32(r, 0) as i64 * kx + dx).ok()?;
+                let y = i32::try_from(le_i32(r, 4) as i64 * ky + dy).ok()?;
+                let z = i32::try_from(le_i32(r, 8) as i64 * kz + dz).ok()?;
+                Some([x, y, z])
+            })
+        } else {
+            self.decode_with(bytes, out, |r| self.world_quanta(r).and_then(|q| self.frame.local_of_quanta(q)))
+        }
+    }
+
+    #[inline(always)]
+    fn decode_with(&self, bytes: &[u8], out: Columns, local: impl Fn(&[u8]) -> Option<[i32; 3]>) -> std::result::Result<Seen, usize> {
         let mut seen = Seen::default();
         let records = bytes.chunks_exact(self.stride);
-        let zipped = records.zip(out.xyz.iter_mut()).zip(out.intensity.iter_mut()).zip(out.label.iter_mut());
-        for (i, (((r, xyz), intensity), label)) in zipped.enumerate() {
-            *xyz = self.world_quanta(r).and_then(|q| self.frame.local_of_quanta(q)).ok_or(i)?;
+        let zipped = records.zip(out.xyz.iter_mut()).zip(out.intensity.iter_mut()).zip(out.label.iter_mut()).zip(out.rgb.iter_mut());
+        for (i, ((((r, xyz), intensity), label), rgb)) in zipped.enumerate() {
+            *xyz = local(r).ok_or(i)?;
             let it = le_u16(r, 12);
             *intensity = it as f32;
             *label = r[self.class_at] & self.class_mask;
             seen.intensity |= it != 0;
             seen.label |= *label != 0;
-        }
-        if let Some(c) = self.rgb_at {
-            for (r, rgb) in bytes.chunks_exact(self.stride).zip(out.rgb.iter_mut()) {
+            if let Some(c) = self.rgb_at {
                 *rgb = [le_u16(r, c), le_u16(r, c + 2), le_u16(r, c + 4)];
                 seen.rgb |= *rgb != [0; 3];
             }
