@@ -117,6 +117,11 @@ fn clouds_without_colour_or_labels_stay_without_them() {
     let back = read_default(&path).unwrap();
     assert_eq!(back.world(0), [500000.25, 6600000.5, 100.0]);
     assert!(back.intensity().is_none() && back.rgb().is_none() && back.label().is_none());
+    for ext in ["las", "laz"] {
+        let empty = dir.join(format!("empty.{ext}"));
+        write(&empty, &PointCloud::empty(cloud.frame()), &WriteOptions::default()).unwrap();
+        assert!(read_default(&empty).unwrap().is_empty());
+    }
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -179,6 +184,24 @@ fn las12_with_millimetre_scale_reads_back_exactly() {
     assert_eq!(c.intensity().unwrap(), &[0.0, 100.0, 200.0, 300.0]);
     assert_eq!(c.label().unwrap(), &[2, 2, 2, 2]);
     assert_eq!(c.rgb().unwrap()[3], [3, 6, 65535]);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn points_out_of_reach_are_named() {
+    let dir = scratch("reach");
+    let path = dir.join("wide.las");
+    // Bounds centre 22.5 km from the first point: the frame falls back to the first point, and the
+    // third point, 45 km away, is out of reach.
+    write_las12(&path, &[[0, 0, 0], [1000, 0, 0], [45_000_000, 0, 0]]);
+    assert_eq!(
+        read_default(&path).unwrap_err().to_string(),
+        format!(
+            "{}: point 2: coordinates (557000.500, 6612000.250, -10.000) are not finite or lie more than 21475 m from \
+             the cloud origin (512001, 6612000, -10); split the file",
+            path.display()
+        )
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 
