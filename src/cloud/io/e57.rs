@@ -118,7 +118,7 @@ fn read_scan<R: Read + Seek>(
         let mut read = 0u64;
         for (i, p) in points.enumerate() {
             read += 1;
-            if read % 65536 == 0 {
+            if read.is_multiple_of(65536) {
                 progress.inc(65536);
             }
             let p = p?;

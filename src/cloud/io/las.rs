@@ -376,6 +376,23 @@ fn choose_frame(header: &las::Header, decoder: &Decoder, first: Option<&[u8]>) -
     }
 }
 
+/// A decoder for the file's point format, not yet placed in a frame; refuses records too short for it.
+fn probe_decoder(path: &Path, header: &las::Header) -> Result<Decoder> {
+    let format = header.point_format();
+    let stride = usize::from(format.len());
+    let probe = Decoder::new(format, stride, header.transforms(), Frame::around([0.0; 3]).expect("zero origin"));
+    if stride < probe.min_stride() {
+        return Err(Error::in_header(path, format!("point record length {stride} is too short for its point format")));
+    }
+    Ok(probe)
+}
+
+/// The probe decoder placed in the file's frame ([`choose_frame`]), given the first record if any.
+fn framed(path: &Path, header: &las::Header, probe: &Decoder, first: Option<&[u8]>) -> Result<Decoder> {
+    let frame = choose_frame(header, probe, first).ok_or_else(|| probe.out_of_reach(path, 0, first))?;
+    Ok(Decoder { frame, ..probe.clone() })
+}
+
 /// Reads a LAS or LAZ file (the compression flag of the point format decides, not the extension).
 pub fn read(path: &Path) -> Result<PointCloud> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
@@ -411,18 +428,14 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     let n = claimed as usize; // fits: bounded by the file size above.
     let start = point_data as usize;
     let records = &map[start..start + n * stride];
-    let probe = Decoder::new(&format, stride, header.transforms(), Frame::around([0.0; 3]).expect("zero origin"));
-    if stride < probe.min_stride() {
-        return Err(Error::in_header(path, format!("point record length {stride} is too short for point format {}", format.to_u8().unwrap_or(0))));
-    }
-    let frame = choose_frame(&header, &probe, records.get(..stride)).ok_or_else(|| probe.out_of_reach(path, 0, records.get(..stride)))?;
-    let decoder = Decoder { frame, ..probe };
+    let probe = probe_decoder(path, &header)?;
+    let decoder = framed(path, &header, &probe, records.get(..stride))?;
     let progress = crate::progress::bar(n as u64, format!("reading {}", short_name(path)), false);
     let mut cols = Builder::with_len(n);
     let seen = decoder.decode(records, cols.all(), &progress);
     progress.finish_and_clear();
     cols.seen = seen.map_err(|i| decoder.out_of_reach(path, i as u64, records.get(i * stride..(i + 1) * stride)))?;
-    Ok(cols.finish(frame, format.has_color))
+    Ok(cols.finish(decoder.frame, format.has_color))
 }
 
 /// Reads the points of a LAZ file in batches through the `las` crate's decompressor; the columns grow
@@ -436,10 +449,7 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
         None => Error::in_header(path, "corrupt LAZ chunk table (the LAZ decoder gave up)"),
     })?;
     let stride = usize::from(format.len());
-    let probe = Decoder::new(&format, stride, header.transforms(), Frame::around([0.0; 3]).expect("zero origin"));
-    if stride < probe.min_stride() {
-        return Err(Error::in_header(path, format!("point record length {stride} is too short for its point format")));
-    }
+    let probe = probe_decoder(path, &header)?;
     let progress = crate::progress::bar(claimed, format!("reading {}", short_name(path)), false);
     let mut batch = las::PointDataBuilder::new().for_header(&header).build();
     let mut cols = Builder::default();
@@ -461,12 +471,9 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
             break;
         }
         let bytes = batch.raw_bytes();
-        let d = match &decoder {
-            Some(d) => d,
-            None => {
-                let frame = choose_frame(&header, &probe, bytes.get(..stride)).ok_or_else(|| probe.out_of_reach(path, 0, bytes.get(..stride)))?;
-                decoder.insert(Decoder { frame, ..probe.clone() })
-            }
+        let d = match decoder {
+            Some(ref d) => d,
+            None => decoder.insert(framed(path, &header, &probe, bytes.get(..stride))?),
         };
         let seen = d.decode(bytes, cols.grow(got as usize), &progress);
         cols.seen = cols.seen.or(seen.map_err(|i| d.out_of_reach(path, done + i as u64, bytes.get(i * stride..(i + 1) * stride)))?);
