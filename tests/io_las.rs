@@ -126,6 +126,21 @@ fn clouds_without_colour_or_labels_stay_without_them() {
 }
 
 #[test]
+fn constant_points_compress_beyond_any_ratio_and_still_read() {
+    let dir = scratch("constant");
+    let n = 300_000;
+    let cloud = PointCloud::from_world(&vec![[500000.5, 6600000.5, 100.25]; n]).unwrap();
+    let path = dir.join("same.laz");
+    write(&path, &cloud, &WriteOptions::default()).unwrap();
+    let len = std::fs::metadata(&path).unwrap().len() as usize;
+    assert!(n / len > 50, "{n} points in {len} bytes");
+    let back = read_default(&path).unwrap();
+    assert_eq!(back.len(), n);
+    assert_eq!(back.world(n - 1), [500000.5, 6600000.5, 100.25]);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn writing_twice_gives_identical_bytes() {
     let dir = scratch("identical");
     let (_, cloud) = projected_cloud(2000, 31);
@@ -250,8 +265,8 @@ fn a_header_claiming_a_trillion_points_is_refused() {
         bytes[247..255].copy_from_slice(&1_000_000_000_000u64.to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
         let len = bytes.len() as u64;
+        let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as u64;
         let want = if name.ends_with("las") {
-            let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as u64;
             format!(
                 "{}: header: header claims 1000000000000 points but the file holds at most 100 ({} bytes left, at least \
                  26 bytes each): truncated or corrupt",
@@ -259,10 +274,12 @@ fn a_header_claiming_a_trillion_points_is_refused() {
                 len - offset
             )
         } else {
+            let (available, chunks) = (len - offset, (len - offset) / 20);
             format!(
-                "{}: header: header claims 1000000000000 points but a {len}-byte LAZ file cannot hold more than {}: corrupt",
+                "{}: header: header claims 1000000000000 points but {available} bytes of LAZ point data hold at most {} \
+                 ({chunks} chunks of 50000): truncated or corrupt",
                 path.display(),
-                len * 50
+                chunks * 50000
             )
         };
         assert_eq!(error_of(&path), want);
@@ -280,6 +297,20 @@ fn truncated_or_corrupt_laz_gives_a_clean_error() {
     assert_eq!(
         error_of(&path),
         format!("{}: header: LAZ chunk table offset {table} lies past the end of the file: truncated", path.display())
+    );
+    // A chunk table claiming 4 billion chunks: refused before the decompressor allocates the table.
+    let mut huge = bytes.clone();
+    let at = table as usize + 4;
+    huge[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+    std::fs::write(&path, &huge).unwrap();
+    let available = bytes.len() - offset;
+    assert_eq!(
+        error_of(&path),
+        format!(
+            "{}: header: LAZ chunk table claims 4294967295 chunks but {available} bytes of point data hold at most {}: corrupt",
+            path.display(),
+            available / 20
+        )
     );
     // Garbage in the middle of the compressed points: an error naming the file, not a panic.
     let mut bad = bytes.clone();

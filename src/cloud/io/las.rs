@@ -16,9 +16,9 @@
 //!   when the attribute was not recorded, and keeping it would invent black colours or zero intensities.
 //!   GPS time, returns, scan angle and extra bytes are ignored.
 //! - **Bad input**: a header claiming more points than the file can hold is refused before anything is
-//!   allocated (for LAZ, whose records have no fixed size, a count beyond [`LAZ_MAX_POINTS_PER_BYTE`] points
-//!   per file byte is refused, and nothing is ever pre-allocated from the header). Errors name the file and
-//!   the point.
+//!   allocated (for LAZ, whose records have no fixed size, a count beyond what its chunks can hold is
+//!   refused, see [`MIN_RECORD`], and nothing is ever pre-allocated from the header). Errors name the file
+//!   and the point.
 //!
 //! # Writing
 //! LAS 1.4 with point format 0 (no colour) or 2 (colour); formats 6 / 7 when a label exceeds 31, the
@@ -35,9 +35,11 @@ use rayon::prelude::*;
 use std::io::Cursor;
 use std::path::Path;
 
-/// Most points per byte a LAZ file is believed to hold: real files compress 3–15×, i.e. well under one
-/// point per byte; 50 leaves room for degenerate (constant) data while still refusing absurd headers.
-pub const LAZ_MAX_POINTS_PER_BYTE: u64 = 50;
+/// Bytes of the smallest point record (format 0). LAZ stores the first point of every chunk raw, so a
+/// chunk takes at least this much of the file: that bounds the chunk count, and with the fixed chunk
+/// size of the LAZ record, the point count (compression ratios alone bound nothing: constant points
+/// compress to over 100 per byte).
+const MIN_RECORD: u64 = 20;
 
 /// Points decoded per parallel work unit (and per LAZ batch ÷ 16).
 const CHUNK: usize = 1 << 16;
@@ -332,9 +334,12 @@ fn check_raw_header(path: &Path, bytes: &[u8]) -> Result<las::raw::Header> {
     Ok(raw)
 }
 
-/// Refuses a LAZ chunk table whose chunk count cannot fit the file (the decompressor would allocate
-/// a table of that many entries up front).
-fn check_laz_chunk_table(path: &Path, bytes: &[u8], point_data: u64) -> Result<()> {
+/// Refuses LAZ counts that cannot fit the file: a chunk table with more chunks than the point data can
+/// hold (the decompressor allocates the table up front) and, with fixed-size chunks, more points than
+/// those chunks hold.
+fn check_laz_counts(path: &Path, bytes: &[u8], point_data: u64, header: &las::Header) -> Result<()> {
+    let available = (bytes.len() as u64).saturating_sub(point_data);
+    let most_chunks = available / MIN_RECORD;
     let read_i64 = |at: u64| {
         let a = usize::try_from(at).ok()?;
         let b = bytes.get(a..a.checked_add(8)?)?;
@@ -344,18 +349,41 @@ fn check_laz_chunk_table(path: &Path, bytes: &[u8], point_data: u64) -> Result<(
     if table <= point_data as i64 {
         table = read_i64((bytes.len() as u64).saturating_sub(8)).unwrap_or(-1);
     }
-    if table <= point_data as i64 {
-        return Ok(()); // no table: the decompressor reads sequentially without one.
+    // A table offset at or before the points means there is none: the decompressor then reads sequentially.
+    if table > point_data as i64 {
+        let chunks = usize::try_from(table as u64 + 4)
+            .ok()
+            .and_then(|a| bytes.get(a..a.checked_add(4)?))
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
+        match chunks {
+            Some(n) if n <= most_chunks => {}
+            Some(n) => {
+                return Err(Error::in_header(
+                    path,
+                    format!("LAZ chunk table claims {n} chunks but {available} bytes of point data hold at most {most_chunks}: corrupt"),
+                ));
+            }
+            None => {
+                return Err(Error::in_header(path, format!("LAZ chunk table offset {table} lies past the end of the file: truncated")));
+            }
+        }
     }
-    let chunks = usize::try_from(table as u64 + 4)
-        .ok()
-        .and_then(|a| bytes.get(a..a.checked_add(4)?))
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
-    match chunks {
-        Some(n) if n <= bytes.len() as u64 => Ok(()),
-        Some(n) => Err(Error::in_header(path, format!("LAZ chunk table claims {n} chunks in a {}-byte file: corrupt", bytes.len()))),
-        None => Err(Error::in_header(path, format!("LAZ chunk table offset {table} lies past the end of the file: truncated"))),
+    let vlr = header.laz_vlr().map_err(|e| las_err(path, e))?;
+    let claimed = header.number_of_points();
+    if !vlr.uses_variable_size_chunks() {
+        let chunk = u64::from(vlr.chunk_size());
+        let most = most_chunks.saturating_mul(chunk);
+        if claimed > most {
+            return Err(Error::in_header(
+                path,
+                format!(
+                    "header claims {claimed} points but {available} bytes of LAZ point data hold at most {most} \
+                     ({most_chunks} chunks of {chunk}): truncated or corrupt"
+                ),
+            ));
+        }
     }
+    Ok(())
 }
 
 /// The frame for a file: the header-bounds centre rounded to whole metres, unless the bounds are
@@ -413,14 +441,7 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     let stride = usize::from(format.len());
     let claimed = header.number_of_points();
     if format.is_compressed {
-        check_laz_chunk_table(path, &map, point_data)?;
-        let most = len.saturating_mul(LAZ_MAX_POINTS_PER_BYTE);
-        if claimed > most {
-            return Err(Error::in_header(
-                path,
-                format!("header claims {claimed} points but a {len}-byte LAZ file cannot hold more than {most}: corrupt"),
-            ));
-        }
+        check_laz_counts(path, &map, point_data, &header)?;
         drop(map);
         return read_laz(path, file, header);
     }
