@@ -77,3 +77,33 @@ impl Error {
         Self::input(path, Location::File, reason)
     }
 }
+
+thread_local! {
+    /// Depth of [`guard_panics`] calls on this thread: panics inside are expected and reported as errors.
+    static GUARDED: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
+
+/// Runs a call into a third-party decoder that may panic on corrupt input (the `laz` decoders assert on
+/// impossible symbols, the `e57` crate indexes without checks) and turns a panic into `Err(None)`, so bad
+/// input stays an error with a file name instead of a crash. The panic hook of [`install_panic_hook`]
+/// keeps such expected panics off stderr.
+pub fn guard_panics<T, E>(f: impl FnOnce() -> std::result::Result<T, E>) -> std::result::Result<T, Option<E>> {
+    GUARDED.with(|g| g.set(g.get() + 1));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(g.get() - 1));
+    match r {
+        Ok(r) => r.map_err(Some),
+        Err(_) => Err(None),
+    }
+}
+
+/// Installs a panic hook that stays silent for panics caught by [`guard_panics`] and reports all others
+/// as the default hook does.
+pub fn install_panic_hook() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if GUARDED.with(|g| g.get()) == 0 {
+            default(info);
+        }
+    }));
+}

@@ -63,6 +63,7 @@ impl Context {
 }
 
 pub fn main() -> ExitCode {
+    asbuilt::error::install_panic_hook();
     let cli = Cli::parse();
     asbuilt::progress::set_quiet(cli.quiet);
     let result = Overrides::parse(&cli.set).and_then(|overrides| {

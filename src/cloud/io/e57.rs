@@ -184,10 +184,7 @@ impl std::fmt::Display for Failure {
 }
 
 fn guarded<T>(f: impl FnOnce() -> e57::Result<T>) -> std::result::Result<T, Failure> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(r) => r.map_err(Failure::E57),
-        Err(_) => Err(Failure::Panic),
-    }
+    crate::error::guard_panics(f).map_err(|e| e.map_or(Failure::Panic, Failure::E57))
 }
 
 fn short_name(path: &Path) -> String {

@@ -465,7 +465,7 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
     let format = *header.point_format();
     let claimed = header.number_of_points();
     let reader_input = std::io::BufReader::with_capacity(1 << 20, file);
-    let mut reader = guard_panic(|| las::Reader::new(reader_input)).map_err(|e| match e {
+    let mut reader = crate::error::guard_panics(|| las::Reader::new(reader_input)).map_err(|e| match e {
         Some(e) => las_err(path, e),
         None => Error::in_header(path, "corrupt LAZ chunk table (the LAZ decoder gave up)"),
     })?;
@@ -477,7 +477,7 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
     let mut decoder: Option<Decoder> = None;
     let mut done = 0u64;
     while done < claimed {
-        let got = guard_panic(|| reader.fill_points((CHUNK * 16) as u64, &mut batch))
+        let got = crate::error::guard_panics(|| reader.fill_points((CHUNK * 16) as u64, &mut batch))
             .map_err(|e| {
                 let reason = match e {
                     Some(las::Error::Io(io)) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
@@ -508,14 +508,6 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
     Ok(cols.finish(frame, format.has_color))
 }
 
-/// Runs a `las`/`laz` call that may panic on corrupt compressed data (the `laz` decoders assert on
-/// impossible symbols) and turns the panic into `Err(None)`, so bad input stays an error.
-fn guard_panic<T>(f: impl FnOnce() -> std::result::Result<T, las::Error>) -> std::result::Result<T, Option<las::Error>> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(r) => r.map_err(Some),
-        Err(_) => Err(None),
-    }
-}
 
 fn short_name(path: &Path) -> String {
     path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
