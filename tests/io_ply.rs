@@ -246,8 +246,14 @@ fn malformed_files_give_exact_errors() {
         )
     );
 
-    let p = file("no_z.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n");
-    assert_eq!(read_err(&p), format!("{d}/no_z.ply: header: element vertex has no property `z` (x, y and z are required)"));
+    let p = file(
+        "no_z.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n",
+    );
+    assert_eq!(
+        read_err(&p),
+        format!("{d}/no_z.ply: header: element vertex has no property `z` (x, y and z are required)")
+    );
 
     let p = file(
         "bad_number.ply",
@@ -265,7 +271,9 @@ fn malformed_files_give_exact_errors() {
     let p = file("format.ply", b"ply\nformat utf8 1.0\nend_header\n");
     assert_eq!(
         read_err(&p),
-        format!("{d}/format.ply:2: unknown PLY format `utf8` (expected ascii, binary_little_endian or binary_big_endian)")
+        format!(
+            "{d}/format.ply:2: unknown PLY format `utf8` (expected ascii, binary_little_endian or binary_big_endian)"
+        )
     );
 
     let p = file("type.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty real x\nend_header\n");

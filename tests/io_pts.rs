@@ -74,14 +74,21 @@ fn pts_count_mismatch() {
 #[test]
 fn pts_concatenated_blocks_keep_line_numbers_and_attributes() {
     let dir = temp_dir("blocks");
-    let c = load(&write_file(&dir, "b.pts", "2\n500000 6600000 10 1\n500001 6600001 11 2\n1\n500002.5 6600002.5 12 3 10 20 30\n"))
-        .unwrap();
+    let c = load(&write_file(
+        &dir,
+        "b.pts",
+        "2\n500000 6600000 10 1\n500001 6600001 11 2\n1\n500002.5 6600002.5 12 3 10 20 30\n",
+    ))
+    .unwrap();
     assert_eq!(c.len(), 3);
     assert_eq!(c.world(2), [500002.5, 6600002.5, 12.0]);
     assert_eq!(c.intensity().unwrap(), &[1.0, 2.0, 3.0]);
     assert_eq!(c.rgb().unwrap()[2], [2570, 5140, 7710]);
     let p = write_file(&dir, "e.pts", "1\n1 2 3 4\n2\n1 2 3 4\n1 2 x 4\n");
-    assert_eq!(load(&p).unwrap_err().to_string(), format!("{}: malformed number `x` in column 3", dir.join("e.pts:5").display()));
+    assert_eq!(
+        load(&p).unwrap_err().to_string(),
+        format!("{}: malformed number `x` in column 3", dir.join("e.pts:5").display())
+    );
 }
 
 /// Rotation about z by `deg` degrees applied to a column vector, then translation: the independent model.
@@ -160,7 +167,10 @@ fn ptx_errors_name_the_line() {
     let p = write_file(&dir, "short.ptx", &text);
     assert_eq!(
         load(&p).unwrap_err().to_string(),
-        format!("{}: the scan claims 3 × 3 = 9 points but only 5 lines remain: truncated", dir.join("short.ptx:1").display())
+        format!(
+            "{}: the scan claims 3 × 3 = 9 points but only 5 lines remain: truncated",
+            dir.join("short.ptx:1").display()
+        )
     );
     let mut text = String::new();
     ptx_scan(&mut text, 0.0, [1.0, 2.0, 3.0], 3, 3, &lines);
@@ -168,7 +178,10 @@ fn ptx_errors_name_the_line() {
     let p = write_file(&dir, "header.ptx", &text);
     assert_eq!(
         load(&p).unwrap_err().to_string(),
-        format!("{}: expected 4 numbers (row 4 of the transformation matrix), found `1 2 3`", dir.join("header.ptx:10").display())
+        format!(
+            "{}: expected 4 numbers (row 4 of the transformation matrix), found `1 2 3`",
+            dir.join("header.ptx:10").display()
+        )
     );
     let mut text = String::new();
     ptx_scan(&mut text, 0.0, [1.0, 2.0, 3.0], 3, 3, &lines);
@@ -178,4 +191,42 @@ fn ptx_errors_name_the_line() {
         load(&p).unwrap_err().to_string(),
         format!("{}: not a finite number `nan` in column 3", dir.join("nan.ptx:15").display())
     );
+}
+
+/// Timing of large files; run with `cargo test --release --test io_pts -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn reads_large_pts_and_ptx() {
+    let dir = temp_dir("speed");
+    let n = 5_000_000usize;
+    let mut pts = format!("{n}\n");
+    for i in 0..n {
+        writeln!(
+            pts,
+            "{:.4} {:.4} 250.1234 {} 10 20 30",
+            512000.0 + (i % 2000) as f64 * 0.01,
+            6612000.0 + (i / 2000) as f64 * 0.01,
+            i % 4096
+        )
+        .unwrap();
+    }
+    let p = write_file(&dir, "big.pts", &pts);
+    let t = std::time::Instant::now();
+    let c = load(&p).unwrap();
+    println!("PTS: {} points ({} MB) in {:.3} s", c.len(), pts.len() >> 20, t.elapsed().as_secs_f64());
+    assert_eq!(c.len(), n);
+    drop(pts);
+    let (cols, rows) = (2000usize, n / 2000);
+    let lines: Vec<String> = (0..n)
+        .map(|i| format!("{:.6} {:.6} {:.6} 0.5", (i % cols) as f64 * 0.01 + 1.0, (i / cols) as f64 * 0.01, 1.5))
+        .collect();
+    let mut ptx = String::new();
+    ptx_scan(&mut ptx, 30.0, [500000.0, 6600000.0, 100.0], cols, rows, &lines);
+    drop(lines);
+    let p = write_file(&dir, "big.ptx", &ptx);
+    let t = std::time::Instant::now();
+    let c = load(&p).unwrap();
+    println!("PTX: {} points ({} MB) in {:.3} s", c.len(), ptx.len() >> 20, t.elapsed().as_secs_f64());
+    assert_eq!(c.len(), n);
+    let _ = std::fs::remove_dir_all(&dir);
 }

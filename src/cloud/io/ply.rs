@@ -15,14 +15,19 @@
 //! Property names are matched case-insensitively; the first property of a role wins and later duplicates
 //! become scalar fields.
 //!
-//! Binary files are memory-mapped and decoded in parallel in chunks of [`CHUNK`] vertices: chunk starts
+//! Binary files are memory-mapped and decoded in parallel in chunks of `CHUNK` (65 536) vertices: chunk starts
 //! are computed directly when every vertex record has the same size, or found by one sequential pass over
 //! the list lengths otherwise. ASCII files are cut into chunks at line ends the same way; one record is
 //! one line, as every PLY writer produces.
 //!
 //! # Errors
 //! Every error names the file and the header line, the vertex (binary) or the line (ASCII) and the reason.
-//! A vertex count the file cannot hold is refused before anything of that size is allocated.
+//! A vertex count the file cannot hold is refused before anything of that size is allocated:
+//! - binary, fixed-size records: the exact data size is known, so a short file is reported at the vertex
+//!   where the data ends, with the claimed count (a corrupt count of 10¹² is refused the same way);
+//! - binary with list properties: [`check_claimed_count`] with the smallest possible record, then the
+//!   sequential pass over the lists names the vertex where the data runs out;
+//! - ASCII: [`check_claimed_count`] with two bytes per property, then the line where the file ends.
 //!
 //! # Writing
 //! Binary little endian with `double x y z` world coordinates (projected coordinates need more than the 24
@@ -30,6 +35,7 @@
 //! per scalar field. The header carries the tool version but no timestamp, so the same cloud always gives
 //! the same bytes.
 
+use crate::cloud::io::check_claimed_count;
 use crate::cloud::{Frame, PointCloud, REACH_METRES};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -109,10 +115,13 @@ impl Element {
     }
     /// The fewest bytes one binary record can take (lists empty).
     fn min_size(&self) -> usize {
-        self.props.iter().map(|p| match p.kind {
-            Kind::Scalar(t) => t.size(),
-            Kind::List { count, .. } => count.size(),
-        }).sum()
+        self.props
+            .iter()
+            .map(|p| match p.kind {
+                Kind::Scalar(t) => t.size(),
+                Kind::List { count, .. } => count.size(),
+            })
+            .sum()
     }
 }
 
@@ -284,7 +293,10 @@ impl Plan {
         }
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
             let Some(i) = coords[k] else {
-                return Err(Error::in_header(path, format!("element vertex has no property `{axis}` (x, y and z are required)")));
+                return Err(Error::in_header(
+                    path,
+                    format!("element vertex has no property `{axis}` (x, y and z are required)"),
+                ));
             };
             if let Some(t) = scalar_ty(&vertex.props[i]).filter(|t| !t.is_float()) {
                 return Err(Error::in_header(
@@ -368,7 +380,8 @@ struct BinFields<'a, const BIG: bool> {
 impl<const BIG: bool> BinFields<'_, BIG> {
     #[inline]
     fn take<const N: usize>(&mut self) -> std::result::Result<[u8; N], Bad> {
-        let bytes: [u8; N] = self.b.get(self.pos..self.pos + N).and_then(|s| s.try_into().ok()).ok_or(Bad::Truncated)?;
+        let bytes: [u8; N] =
+            self.b.get(self.pos..self.pos + N).and_then(|s| s.try_into().ok()).ok_or(Bad::Truncated)?;
         self.pos += N;
         Ok(bytes)
     }
@@ -592,12 +605,34 @@ fn store(out: &mut Out, j: usize, dest: Dest, v: f64) {
 }
 
 /// Decodes the vertices of one chunk, starting with a cursor at its first record.
-fn decode_chunk<F: Fields>(f: &mut F, fields: &[(Kind, Dest)], frame: Frame, out: &mut Out) -> std::result::Result<(), (usize, usize, Bad)> {
+fn decode_chunk<F: Fields>(
+    f: &mut F,
+    fields: &[(Kind, Dest)],
+    frame: Frame,
+    out: &mut Out,
+) -> std::result::Result<(), (usize, usize, Bad)> {
+    let origin = frame.origin_quanta();
     for j in 0..out.xyz.len() {
         let xyz = decode_vertex(f, fields, |dest, v| store(out, j, dest, v)).map_err(|(p, e)| (j, p, e))?;
-        out.xyz[j] = frame.local_of_world(xyz).ok_or((j, fields.len(), Bad::OutOfReach))?;
+        out.xyz[j] = quantise(origin, xyz).ok_or((j, fields.len(), Bad::OutOfReach))?;
     }
     Ok(())
+}
+
+/// World metres to local quanta around `origin`, as [`Frame::local_of_world`] does, but rounding half away
+/// from zero by an integer conversion: `f64::round` is a library call on baseline x86-64 and took a quarter
+/// of the time of a binary read. (The two differ only within 10⁻²² m of a rounding tie.)
+#[inline]
+fn quantise(origin: [i64; 3], w: [f64; 3]) -> Option<[i32; 3]> {
+    let q = |k: usize| {
+        let s = w[k] * crate::cloud::QUANTA_PER_METRE as f64;
+        // Bounded like `metres_to_quanta`: far inside i64, and NaN fails the comparison.
+        if !(s.abs() < 9.0e13) {
+            return None;
+        }
+        i32::try_from((s + 0.5f64.copysign(s)) as i64 - origin[k]).ok()
+    };
+    Some([q(0)?, q(1)?, q(2)?])
 }
 
 /// The vertex element's place in the file and how to decode it.
@@ -631,7 +666,8 @@ fn decode_all<F: Fields>(
         .zip(v.starts.par_iter())
         .enumerate()
         .map(|(c, (mut out, &start))| {
-            let r = decode_chunk(&mut cursor(start), fields, frame, &mut out).map_err(|(j, p, e)| (c * CHUNK + j, p, e));
+            let r =
+                decode_chunk(&mut cursor(start), fields, frame, &mut out).map_err(|(j, p, e)| (c * CHUNK + j, p, e));
             progress.inc(out.xyz.len() as u64);
             r
         })
@@ -682,7 +718,7 @@ fn locate_binary<F: Fields>(
             let (count, starts) = match e.fixed_size() {
                 Some(size) => fixed_starts(path, e.count, size, left, pos)?,
                 None => {
-                    crate::cloud::io::check_claimed_count(path, "vertices", e.count, left, e.min_size() as u64)?;
+                    check_claimed_count(path, "vertices", e.count, left, e.min_size() as u64)?;
                     walk_records(e.count, &kinds, cursor(pos), &pos_of)
                         .map_err(|(k, _, _)| truncated(path, "vertex", k, e.count))?
                         .1
@@ -698,9 +734,11 @@ fn locate_binary<F: Fields>(
                 }
                 pos + bytes as usize
             }
-            None => walk_records(e.count, &kinds, cursor(pos), &pos_of)
-                .map_err(|(k, _, _)| truncated(path, "record", k, e.count).in_element(&e.name))?
-                .0,
+            None => {
+                walk_records(e.count, &kinds, cursor(pos), &pos_of)
+                    .map_err(|(k, _, _)| truncated(path, "record", k, e.count).in_element(&e.name))?
+                    .0
+            }
         };
     }
     Err(Error::in_header(path, "no `element vertex`: the file holds no points"))
@@ -744,7 +782,12 @@ fn walk_records<F: Fields>(
 }
 
 fn truncated(path: &Path, kind: &'static str, index: u64, claimed: u64) -> Error {
-    Error::at_record(path, kind, index, format!("the file ends inside this {kind} (the header claims {claimed}): truncated"))
+    Error::at_record(
+        path,
+        kind,
+        index,
+        format!("the file ends inside this {kind} (the header claims {claimed}): truncated"),
+    )
 }
 
 /// Adds the element name to a truncation error of an element before `vertex`.
@@ -773,7 +816,7 @@ fn locate_ascii(path: &Path, header: &Header, body: &[u8]) -> Result<(VertexData
             let plan = Plan::of(path, e)?;
             let scalars = e.props.len().max(1) as u64;
             // An ASCII vertex needs at least one digit and one separator per property.
-            crate::cloud::io::check_claimed_count(path, "vertices", e.count, (body.len() - pos) as u64, 2 * scalars)?;
+            check_claimed_count(path, "vertices", e.count, (body.len() - pos) as u64, 2 * scalars)?;
             if found < e.count {
                 return Err(ended_early(path, line + found, found, e));
             }
@@ -837,9 +880,12 @@ fn parse_bytes(path: &Path, b: &[u8]) -> Result<PointCloud> {
         Encoding::BinaryBe => read_binary::<true>(path, &header, body),
         Encoding::Ascii => {
             let (v, first_line) = locate_ascii(path, &header, body)?;
-            decode_all(path, &v, |pos| TextFields { b: body, pos }, |j, r| {
-                Error::at_line(path, first_line + j, format!("vertex {j}: {r}"))
-            })
+            decode_all(
+                path,
+                &v,
+                |pos| TextFields { b: body, pos },
+                |j, r| Error::at_line(path, first_line + j, format!("vertex {j}: {r}")),
+            )
         }
     }
 }
@@ -865,7 +911,8 @@ struct Layout {
 impl Layout {
     fn of(cloud: &PointCloud) -> Layout {
         let rgb8 = cloud.rgb().is_some_and(|c| c.iter().all(|p| p.iter().all(|v| v % 257 == 0)));
-        let mut used: Vec<String> = ["x", "y", "z", "intensity", "red", "green", "blue", "label"].map(String::from).into();
+        let mut used: Vec<String> =
+            ["x", "y", "z", "intensity", "red", "green", "blue", "label"].map(String::from).into();
         let scalar_names = cloud.scalars().iter().map(|s| unique_name(&s.name, &mut used)).collect();
         let record = 24
             + 4 * usize::from(cloud.intensity().is_some())
@@ -989,7 +1036,10 @@ mod tests {
             err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n"),
             "t.ply:4: unknown property type `float128`"
         );
-        assert_eq!(err(b"ply\nformat ascii 1.0\nelement vertex 1\n"), "t.ply: header: no `end_header` line: the header is incomplete");
+        assert_eq!(
+            err(b"ply\nformat ascii 1.0\nelement vertex 1\n"),
+            "t.ply: header: no `end_header` line: the header is incomplete"
+        );
         assert_eq!(
             err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty int x\nproperty int y\nproperty int z\nend_header\n1 2 3\n"),
             "t.ply: header: property `x` has type I32; coordinates must be float or double"
@@ -1044,6 +1094,20 @@ mod tests {
         b.push(0);
         let c = parse(&b).unwrap();
         assert_eq!(c.world(1), [4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn fast_quantisation_agrees_with_the_frame() {
+        let frame = Frame::around([512345.6789, 6612345.6789, 250.1234]).unwrap();
+        let mut x = 0.123456789f64;
+        for i in 0..10_000 {
+            x = (x * 3.987654321 + 0.1).fract();
+            let w = [512300.0 + x * 100.0, 6612300.0 - x * 77.0, -(i as f64) * 1.00000499 + x];
+            assert_eq!(quantise(frame.origin_quanta(), w), frame.local_of_world(w), "{w:?}");
+        }
+        assert_eq!(quantise(frame.origin_quanta(), [f64::NAN, 0.0, 0.0]), None);
+        assert_eq!(quantise(frame.origin_quanta(), [512345.0 + 30_000.0, 6612345.0, 250.0]), None);
+        assert_eq!(quantise(frame.origin_quanta(), [512346.00001, 6612345.99999, 250.0]), Some([1, -1, 0]));
     }
 
     #[test]

@@ -64,22 +64,51 @@ impl<'a> Lines<'a> {
     fn new(b: &'a [u8]) -> Self {
         Lines { b, pos: 0, line: 1 }
     }
-    /// The current line without its end-of-line bytes, or `None` at the end of the file.
-    fn peek(&self) -> Option<&'a [u8]> {
+    /// The current line without its end-of-line bytes and the bytes to step over it, or `None` at the end.
+    fn split(&self) -> Option<(&'a [u8], usize)> {
         let rest = self.b.get(self.pos..).filter(|r| !r.is_empty())?;
-        let end = memchr::memchr(b'\n', rest).unwrap_or(rest.len());
-        Some(rest[..end].strip_suffix(b"\r").unwrap_or(&rest[..end]))
+        let (line, len) = match memchr::memchr(b'\n', rest) {
+            Some(k) => (&rest[..k], k + 1),
+            None => (rest, rest.len()),
+        };
+        Some((line.strip_suffix(b"\r").unwrap_or(line), len))
+    }
+    fn peek(&self) -> Option<&'a [u8]> {
+        self.split().map(|(l, _)| l)
     }
     fn advance(&mut self) {
-        let rest = &self.b[self.pos..];
-        self.pos += memchr::memchr(b'\n', rest).map_or(rest.len(), |k| k + 1);
-        self.line += 1;
+        if let Some((_, len)) = self.split() {
+            self.pos += len;
+            self.line += 1;
+        }
     }
     /// Returns the current line and moves past it.
     fn next_line(&mut self) -> Option<&'a [u8]> {
-        let l = self.peek()?;
-        self.advance();
-        Some(l)
+        let (line, len) = self.split()?;
+        self.pos += len;
+        self.line += 1;
+        Some(line)
+    }
+    /// Steps over lines until `want` of them are counted (blank lines count only if `blank_counts`),
+    /// pushing the start of every [`CHUNK`]-th counted line to `starts`; returns how many were counted.
+    /// One newline search per line: this walk precedes every parse, so it has to be cheap.
+    fn step(&mut self, want: u64, blank_counts: bool, mut starts: Option<&mut Vec<usize>>) -> u64 {
+        let mut counted = 0u64;
+        while counted < want && self.pos < self.b.len() {
+            let rest = &self.b[self.pos..];
+            let len = memchr::memchr(b'\n', rest).map_or(rest.len(), |k| k + 1);
+            // A line that starts with a digit or sign is not blank; only others need a full look.
+            let blank = !matches!(rest[0], b'0'..=b'9' | b'-' | b'+' | b'.') && is_blank(&rest[..len]);
+            if blank_counts || !blank {
+                if let Some(s) = starts.as_deref_mut().filter(|_| counted % CHUNK as u64 == 0) {
+                    s.push(self.pos);
+                }
+                counted += 1;
+            }
+            self.pos += len;
+            self.line += 1;
+        }
+        counted
     }
     fn skip_blank(&mut self) {
         while self.peek().is_some_and(is_blank) {
@@ -181,16 +210,14 @@ fn pts_blocks(path: &Path, b: &[u8]) -> Result<Vec<Block>> {
         };
         let (start, count_line) = (lines.pos, lines.line);
         lines.advance();
-        let mut found = 0u64;
-        while found < claimed {
-            let Some(l) = lines.next_line() else { break };
-            found += u64::from(!is_blank(l));
-        }
+        let mut found = lines.step(claimed, false, None);
         if found < claimed {
             return Err(Error::at_line(
                 path,
                 count_line,
-                format!("the count line claims {claimed} points but only {found} follow before the end of the file: truncated"),
+                format!(
+                    "the count line claims {claimed} points but only {found} follow before the end of the file: truncated"
+                ),
             ));
         }
         // Points beyond the claim, up to the next count line.
@@ -292,8 +319,34 @@ fn numbers<const N: usize>(path: &Path, lines: &mut Lines, what: &str) -> Result
     Ok(out)
 }
 
+/// Parses a decimal number. A plain `[-+]digits[.digits]` of at most 15 digits is computed as
+/// `integer / 10^decimals`: both are exact in `f64`, so the one division rounds correctly (the classic
+/// fast path of float parsing) and the result equals the standard parser's. Anything else goes to it.
 fn parse_f64(tok: &[u8]) -> Option<f64> {
-    std::str::from_utf8(tok).ok()?.parse().ok()
+    const POW10: [f64; 16] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15];
+    let slow = || std::str::from_utf8(tok).ok()?.parse().ok();
+    let (neg, body) = match tok.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
+        _ => (false, tok),
+    };
+    let (mut mantissa, mut digits, mut decimals, mut dot) = (0u64, 0usize, 0usize, false);
+    for &c in body {
+        match c {
+            b'0'..=b'9' if digits < 15 => {
+                mantissa = mantissa * 10 + u64::from(c - b'0');
+                digits += 1;
+                decimals += usize::from(dot);
+            }
+            b'.' if !dot => dot = true,
+            _ => return slow(),
+        }
+    }
+    if digits == 0 {
+        return slow();
+    }
+    let v = mantissa as f64 / POW10[decimals];
+    Some(if neg { -v } else { v })
 }
 
 /// Reads a line holding one grid dimension.
@@ -301,7 +354,11 @@ fn dimension(path: &Path, lines: &mut Lines, what: &str) -> Result<u64> {
     let line = lines.line;
     let text = lines.next_line().unwrap_or_default();
     as_count(text).ok_or_else(|| {
-        Error::at_line(path, line, format!("expected the {what} of a PTX scan (a whole number), found `{}`", shown(text)))
+        Error::at_line(
+            path,
+            line,
+            format!("expected the {what} of a PTX scan (a whole number), found `{}`", shown(text)),
+        )
     })
 }
 
@@ -341,7 +398,14 @@ struct Part {
 }
 
 /// Parses `count` point lines of a scan; `line0` is the line number of the first. Error: (line, reason).
-fn ptx_part(b: &[u8], line0: u64, count: usize, ncols: usize, scan: &ScanHeader, frame: Frame) -> std::result::Result<Part, (u64, String)> {
+fn ptx_part(
+    b: &[u8],
+    line0: u64,
+    count: usize,
+    ncols: usize,
+    scan: &ScanHeader,
+    frame: Frame,
+) -> std::result::Result<Part, (u64, String)> {
     let mut lines = Lines { b, pos: 0, line: line0 };
     let mut part = Part::default();
     for _ in 0..count {
@@ -350,8 +414,12 @@ fn ptx_part(b: &[u8], line0: u64, count: usize, ncols: usize, scan: &ScanHeader,
         let mut v = [0.0f64; 7];
         let mut n = 0;
         for tok in fields(text) {
-            let slot = v.get_mut(n).filter(|_| n < ncols).ok_or((line, format!("more than the {ncols} values of the scan's first point line")))?;
-            *slot = parse_f64(tok).ok_or_else(|| (line, format!("malformed number `{}` in column {}", shown(tok), n + 1)))?;
+            let slot = v
+                .get_mut(n)
+                .filter(|_| n < ncols)
+                .ok_or_else(|| (line, format!("more than the {ncols} values of the scan's first point line")))?;
+            *slot = parse_f64(tok)
+                .ok_or_else(|| (line, format!("malformed number `{}` in column {}", shown(tok), n + 1)))?;
             if !slot.is_finite() {
                 return Err((line, format!("not a finite number `{}` in column {}", shown(tok), n + 1)));
             }
@@ -364,9 +432,9 @@ fn ptx_part(b: &[u8], line0: u64, count: usize, ncols: usize, scan: &ScanHeader,
             continue; // no return in this grid cell
         }
         let w = scan.to_world([v[0], v[1], v[2]]);
-        let q = frame
-            .local_of_world(w)
-            .ok_or_else(|| (line, format!("point lies more than {REACH_METRES:.0} m from the first scan's position")))?;
+        let q = frame.local_of_world(w).ok_or_else(|| {
+            (line, format!("point lies more than {REACH_METRES:.0} m from the first scan's position"))
+        })?;
         part.xyz.push(q);
         if ncols >= 4 {
             part.intensity.push(v[3] as f32);
@@ -379,19 +447,18 @@ fn ptx_part(b: &[u8], line0: u64, count: usize, ncols: usize, scan: &ScanHeader,
 }
 
 /// Reads the point grid of one scan, starting at the current line, in parallel chunks of lines.
-fn scan_points(path: &Path, lines: &mut Lines, header_line: u64, scan: &ScanHeader, frame: Frame) -> Result<PointCloud> {
+fn scan_points(
+    path: &Path,
+    lines: &mut Lines,
+    header_line: u64,
+    scan: &ScanHeader,
+    frame: Frame,
+) -> Result<PointCloud> {
     let claimed = scan.columns.checked_mul(scan.rows).unwrap_or(u64::MAX);
     let first_line = lines.line;
     // Find the chunk starts first: nothing is allocated in proportion to the claim, only to the lines found.
     let mut starts = Vec::new();
-    let mut found = 0u64;
-    while found < claimed && lines.peek().is_some() {
-        if found % CHUNK as u64 == 0 {
-            starts.push(lines.pos);
-        }
-        lines.advance();
-        found += 1;
-    }
+    let found = lines.step(claimed, true, Some(&mut starts));
     if found < claimed {
         return Err(Error::at_line(
             path,
@@ -484,7 +551,10 @@ mod tests {
             pts("3\n1 2 3 4\n").unwrap_err().to_string(),
             "t.pts:1: the count line claims 3 points but only 1 follow before the end of the file: truncated"
         );
-        assert_eq!(pts("1 2 3\n").unwrap_err().to_string(), "t.pts:1: expected the point count of a PTS block, found `1 2 3`");
+        assert_eq!(
+            pts("1 2 3\n").unwrap_err().to_string(),
+            "t.pts:1: expected the point count of a PTS block, found `1 2 3`"
+        );
     }
 
     #[test]
@@ -495,7 +565,46 @@ mod tests {
         let e = scan_header(Path::new("t.ptx"), &mut Lines::new(b"two\n")).unwrap_err();
         assert_eq!(e.to_string(), "t.ptx:1: expected the column count of a PTX scan (a whole number), found `two`");
         let e = scan_header(Path::new("t.ptx"), &mut Lines::new(format!("{header}5 5 5 0\n").as_bytes())).unwrap_err();
-        assert!(e.to_string().starts_with("t.ptx:7: the transformation matrix must have 0 0 0 1 as its last column"), "{e}");
+        assert!(
+            e.to_string().starts_with("t.ptx:7: the transformation matrix must have 0 0 0 1 as its last column"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn fast_number_parsing_equals_the_standard_parser() {
+        for t in [
+            "0",
+            "-0",
+            "12.032272",
+            "-2.613480",
+            "0.500000",
+            "558312.218127",
+            "5240857.469093",
+            "+7",
+            ".5",
+            "1.",
+            "123456789012345",
+            "1234567890123456",
+            "0.000000000000001",
+            "1e3",
+            "-1.5E-2",
+            "nan",
+            "inf",
+        ] {
+            let want: f64 = t.parse().unwrap();
+            let got = parse_f64(t.as_bytes()).unwrap();
+            assert!(got == want || (got.is_nan() && want.is_nan()), "{t}: {got} vs {want}");
+            assert_eq!(got.is_sign_negative(), want.is_sign_negative(), "{t}");
+        }
+        for t in ["", "-", ".", "1.2.3", "1,5", "x"] {
+            assert_eq!(parse_f64(t.as_bytes()), None, "{t}");
+        }
+        // Every 6-decimal value of a range, as scanners write them.
+        for i in -200_000i64..200_000 {
+            let t = format!("{:.6}", i as f64 * 0.000731 + 12.5);
+            assert_eq!(parse_f64(t.as_bytes()), t.parse().ok(), "{t}");
+        }
     }
 
     #[test]
