@@ -357,7 +357,7 @@ enum Bad {
     /// An ASCII line has values after the last property.
     TooMany,
     Malformed(String),
-    BadListLength(f64),
+    ListLength(f64),
     NonFinite(usize, f64),
     OutOfReach,
 }
@@ -474,7 +474,7 @@ impl Fields for TextFields<'_> {
 #[inline]
 fn list_len<F: Fields>(f: &mut F, count: Ty) -> std::result::Result<u64, Bad> {
     let n = f.value(count)?;
-    if n >= 0.0 && n.fract() == 0.0 && n < u64::MAX as f64 { Ok(n as u64) } else { Err(Bad::BadListLength(n)) }
+    if n >= 0.0 && n.fract() == 0.0 && n < u64::MAX as f64 { Ok(n as u64) } else { Err(Bad::ListLength(n)) }
 }
 
 /// Skips one record of any element. The error carries the index of the property where it happened.
@@ -627,7 +627,7 @@ fn quantise(origin: [i64; 3], w: [f64; 3]) -> Option<[i32; 3]> {
     let q = |k: usize| {
         let s = w[k] * crate::cloud::QUANTA_PER_METRE as f64;
         // Bounded like `metres_to_quanta`: far inside i64, and NaN fails the comparison.
-        if !(s.abs() < 9.0e13) {
+        if s.is_nan() || s.abs() >= 9.0e13 {
             return None;
         }
         i32::try_from((s + 0.5f64.copysign(s)) as i64 - origin[k]).ok()
@@ -687,7 +687,7 @@ fn reason(plan: &Plan, p: usize, e: Bad) -> String {
         Bad::Missing => format!("the line ends before {prop}"),
         Bad::TooMany => format!("more values than the {} vertex properties of the header", plan.names.len()),
         Bad::Malformed(t) => format!("malformed number `{t}` for {prop}"),
-        Bad::BadListLength(n) => format!("invalid list length {n} for {prop}"),
+        Bad::ListLength(n) => format!("invalid list length {n} for {prop}"),
         Bad::NonFinite(k, v) => format!("coordinate {} is not finite ({v})", ["x", "y", "z"][k]),
         Bad::OutOfReach => format!("vertex lies more than {REACH_METRES:.0} m from the first vertex; split the file"),
     }
@@ -719,9 +719,9 @@ fn locate_binary<F: Fields>(
                 Some(size) => fixed_starts(path, e.count, size, left, pos)?,
                 None => {
                     check_claimed_count(path, "vertices", e.count, left, e.min_size() as u64)?;
-                    walk_records(e.count, &kinds, cursor(pos), &pos_of)
-                        .map_err(|(k, _, _)| truncated(path, "vertex", k, e.count))?
-                        .1
+                    let (_, starts) = walk_records(e.count, &kinds, cursor(pos), &pos_of)
+                        .map_err(|fail| walk_error(path, e, "vertex", fail))?;
+                    (e.count as usize, starts)
                 }
             };
             return Ok(VertexData { starts, count, plan });
@@ -730,13 +730,13 @@ fn locate_binary<F: Fields>(
             Some(size) => {
                 let bytes = e.count as u128 * size as u128;
                 if bytes > left as u128 {
-                    return Err(truncated(path, "record", left / size.max(1) as u64, e.count).in_element(&e.name));
+                    return Err(walk_error(path, e, "record", (left / size.max(1) as u64, 0, Bad::Truncated)));
                 }
                 pos + bytes as usize
             }
             None => {
                 walk_records(e.count, &kinds, cursor(pos), &pos_of)
-                    .map_err(|(k, _, _)| truncated(path, "record", k, e.count).in_element(&e.name))?
+                    .map_err(|fail| walk_error(path, e, "record", fail))?
                     .0
             }
         };
@@ -763,47 +763,36 @@ fn fixed_starts(path: &Path, count: u64, size: usize, left: u64, pos: usize) -> 
     Ok((count, (0..count.div_ceil(CHUNK)).map(|c| pos + c * CHUNK * size).collect()))
 }
 
-/// Walks `count` variable-size records sequentially; returns the end offset and every chunk's start,
-/// or the index of the record where the data ran out.
+/// A record that could not be stepped over: its index, the property index and why.
+type WalkFailure = (u64, usize, Bad);
+
+/// Walks `count` variable-size records sequentially; returns the end offset and every chunk's start.
 fn walk_records<F: Fields>(
     count: u64,
     kinds: &[Kind],
     mut f: F,
     pos_of: impl Fn(&F) -> usize,
-) -> std::result::Result<(usize, (usize, Vec<usize>)), (u64, usize, Bad)> {
+) -> std::result::Result<(usize, Vec<usize>), WalkFailure> {
     let mut starts = Vec::new();
     for k in 0..count {
-        if k % CHUNK as u64 == 0 {
+        if k.is_multiple_of(CHUNK as u64) {
             starts.push(pos_of(&f));
         }
         skip_record(&mut f, kinds).map_err(|(p, e)| (k, p, e))?;
     }
-    Ok((pos_of(&f), (count as usize, starts)))
+    Ok((pos_of(&f), starts))
 }
 
-fn truncated(path: &Path, kind: &'static str, index: u64, claimed: u64) -> Error {
-    Error::at_record(
-        path,
-        kind,
-        index,
-        format!("the file ends inside this {kind} (the header claims {claimed}): truncated"),
-    )
-}
-
-/// Adds the element name to a truncation error of an element before `vertex`.
-trait InElement {
-    fn in_element(self, name: &str) -> Error;
-}
-
-impl InElement for Error {
-    fn in_element(self, name: &str) -> Error {
-        match self {
-            Error::Input { path, location, reason } => {
-                Error::Input { path, location, reason: format!("element `{name}`: {reason}") }
-            }
-            other => other,
-        }
-    }
+/// The error for a record of element `e` that could not be stepped over (`kind` names the record).
+fn walk_error(path: &Path, e: &Element, kind: &'static str, (k, p, bad): WalkFailure) -> Error {
+    let prop = e.props.get(p).map_or("", |p| p.name.as_str());
+    let reason = match bad {
+        Bad::Truncated => format!("the file ends inside this {kind} (the header claims {}): truncated", e.count),
+        Bad::ListLength(n) => format!("invalid list length {n} for property `{prop}`"),
+        other => format!("unreadable property `{prop}`: {other:?}"),
+    };
+    let reason = if e.name == "vertex" { reason } else { format!("element `{}`: {reason}", e.name) };
+    Error::at_record(path, kind, k, reason)
 }
 
 /// ASCII layout: skips the lines of elements before `vertex`; returns the vertex data and its first line.
@@ -845,7 +834,7 @@ fn walk_lines(b: &[u8], mut pos: usize, count: u64) -> (usize, Vec<usize>, u64) 
     let mut starts = Vec::new();
     let mut k = 0u64;
     while k < count && pos < b.len() {
-        if k % CHUNK as u64 == 0 {
+        if k.is_multiple_of(CHUNK as u64) {
             starts.push(pos);
         }
         pos = memchr::memchr(b'\n', &b[pos..]).map_or(b.len(), |e| pos + e + 1);
@@ -1094,6 +1083,59 @@ mod tests {
         b.push(0);
         let c = parse(&b).unwrap();
         assert_eq!(c.world(1), [4.0, 5.0, 6.0]);
+        // A negative length of a signed count type.
+        let at = b.windows(14).position(|w| w == b"list uchar int").unwrap();
+        b[at..at + 14].copy_from_slice(b"list char  int");
+        b.pop();
+        b.push(0xff);
+        assert_eq!(err(&b), "t.ply: vertex 1: invalid list length -1 for property `ids`");
+    }
+
+    /// Every prefix and many single-byte corruptions of valid files parse or fail cleanly, never panic.
+    #[test]
+    fn truncated_and_corrupted_files_never_panic() {
+        let mut files = Vec::new();
+        for format in ["binary_little_endian", "binary_big_endian"] {
+            let mut b = format!(
+                "ply\nformat {format} 1.0\nelement pre 1\nproperty list uchar short p\nelement vertex 2\n\
+                 property double x\nproperty double y\nproperty float z\nproperty list uchar int ids\n\
+                 property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n"
+            )
+            .into_bytes();
+            let big = format.ends_with("big_endian");
+            let f64b = |v: f64| if big { v.to_be_bytes() } else { v.to_le_bytes() };
+            let f32b = |v: f32| if big { v.to_be_bytes() } else { v.to_le_bytes() };
+            b.extend_from_slice(&[1, 0, 7]);
+            for (x, n) in [(500000.25, 1u8), (500001.5, 0)] {
+                b.extend_from_slice(&f64b(x));
+                b.extend_from_slice(&f64b(6600000.0));
+                b.extend_from_slice(&f32b(12.5));
+                b.push(n);
+                b.extend(std::iter::repeat_n(0u8, 4 * n as usize));
+                b.extend_from_slice(&[1, 2, 3]);
+            }
+            files.push(b);
+        }
+        files.push(
+            b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n\
+              property list uchar int ids\nproperty uchar label\nend_header\n1 2 3 2 4 5 6\n7 8 9 0 1\n"
+                .to_vec(),
+        );
+        for bytes in files {
+            assert!(parse(&bytes).is_ok(), "{:?}", parse(&bytes));
+            // (An ASCII file is complete without its final newline.)
+            let complete = usize::from(bytes.starts_with(b"ply\nformat ascii"));
+            for cut in 0..bytes.len() - complete {
+                assert!(parse(&bytes[..cut]).is_err(), "prefix of {cut} bytes accepted");
+            }
+            for i in 0..bytes.len() {
+                for junk in [0u8, 0xff, 0x7f, b'\n', b' ', b'9', b'-'] {
+                    let mut b = bytes.clone();
+                    b[i] = junk;
+                    let _ = parse(&b);
+                }
+            }
+        }
     }
 
     #[test]

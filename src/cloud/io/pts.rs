@@ -100,7 +100,7 @@ impl<'a> Lines<'a> {
             // A line that starts with a digit or sign is not blank; only others need a full look.
             let blank = !matches!(rest[0], b'0'..=b'9' | b'-' | b'+' | b'.') && is_blank(&rest[..len]);
             if blank_counts || !blank {
-                if let Some(s) = starts.as_deref_mut().filter(|_| counted % CHUNK as u64 == 0) {
+                if let Some(s) = starts.as_deref_mut().filter(|_| counted.is_multiple_of(CHUNK as u64)) {
                     s.push(self.pos);
                 }
                 counted += 1;
@@ -266,14 +266,17 @@ fn read_pts_block(path: &Path, b: &[u8], block: &Block) -> Result<PointCloud> {
 
 /// Reads a Leica PTS file (one or more blocks).
 pub fn read_pts(path: &Path) -> Result<PointCloud> {
-    with_map(path, |b| {
-        let mut acc = None;
-        for block in pts_blocks(path, b)? {
-            let cloud = read_pts_block(path, b, &block)?;
-            accumulate(path, &mut acc, cloud)?;
-        }
-        Ok(acc.unwrap_or_else(empty_cloud))
-    })
+    with_map(path, |b| parse_pts(path, b))
+}
+
+/// Parses PTS bytes (the body of [`read_pts`]).
+fn parse_pts(path: &Path, b: &[u8]) -> Result<PointCloud> {
+    let mut acc = None;
+    for block in pts_blocks(path, b)? {
+        let cloud = read_pts_block(path, b, &block)?;
+        accumulate(path, &mut acc, cloud)?;
+    }
+    Ok(acc.unwrap_or_else(empty_cloud))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -454,7 +457,7 @@ fn scan_points(
     scan: &ScanHeader,
     frame: Frame,
 ) -> Result<PointCloud> {
-    let claimed = scan.columns.checked_mul(scan.rows).unwrap_or(u64::MAX);
+    let claimed = scan.columns.saturating_mul(scan.rows);
     let first_line = lines.line;
     // Find the chunk starts first: nothing is allocated in proportion to the claim, only to the lines found.
     let mut starts = Vec::new();
@@ -507,28 +510,31 @@ fn scan_points(
 
 /// Reads a Leica PTX file (one or more scans), every point transformed into world coordinates.
 pub fn read_ptx(path: &Path) -> Result<PointCloud> {
-    with_map(path, |b| {
-        let mut lines = Lines::new(b);
-        let mut frame = None;
-        let mut acc = None;
-        loop {
-            lines.skip_blank();
-            if lines.peek().is_none() {
-                break;
-            }
-            let header_line = lines.line;
-            let scan = scan_header(path, &mut lines)?;
-            let frame = *match &mut frame {
-                Some(f) => f,
-                None => frame.insert(Frame::around(scan.translation()).ok_or_else(|| {
-                    Error::at_line(path, header_line + 9, "the scan translation is not a usable coordinate")
-                })?),
-            };
-            let cloud = scan_points(path, &mut lines, header_line, &scan, frame)?;
-            accumulate(path, &mut acc, cloud)?;
+    with_map(path, |b| parse_ptx(path, b))
+}
+
+/// Parses PTX bytes (the body of [`read_ptx`]).
+fn parse_ptx(path: &Path, b: &[u8]) -> Result<PointCloud> {
+    let mut lines = Lines::new(b);
+    let mut frame = None;
+    let mut acc = None;
+    loop {
+        lines.skip_blank();
+        if lines.peek().is_none() {
+            break;
         }
-        Ok(acc.unwrap_or_else(empty_cloud))
-    })
+        let header_line = lines.line;
+        let scan = scan_header(path, &mut lines)?;
+        let frame = *match &mut frame {
+            Some(f) => f,
+            None => frame.insert(Frame::around(scan.translation()).ok_or_else(|| {
+                Error::at_line(path, header_line + 9, "the scan translation is not a usable coordinate")
+            })?),
+        };
+        let cloud = scan_points(path, &mut lines, header_line, &scan, frame)?;
+        accumulate(path, &mut acc, cloud)?;
+    }
+    Ok(acc.unwrap_or_else(empty_cloud))
 }
 
 #[cfg(test)]
@@ -604,6 +610,29 @@ mod tests {
         for i in -200_000i64..200_000 {
             let t = format!("{:.6}", i as f64 * 0.000731 + 12.5);
             assert_eq!(parse_f64(t.as_bytes()), t.parse().ok(), "{t}");
+        }
+    }
+
+    /// Every prefix and many single-byte corruptions of valid files parse or fail cleanly, never panic.
+    #[test]
+    fn truncated_and_corrupted_files_never_panic() {
+        let pts = b"2\n1.5 2.5 3.5 -12 1 2 3\n4 5 6 100 4 5 6\n1\n7 8 9 1 1 1 1\n".to_vec();
+        let ptx = b"2\n2\n10 20 30\n1 0 0\n0 1 0\n0 0 1\n0.8660254 0.5 0 0\n-0.5 0.8660254 0 0\n0 0 1 0\n\
+            500000 6600000 100 1\n1 2 3 0.5\n0 0 0 0.5\n-1.25 4 0.5 0.25\n3 3 3 0.75\n"
+            .to_vec();
+        for (bytes, parse) in [(pts, parse_pts as fn(&Path, &[u8]) -> Result<PointCloud>), (ptx, parse_ptx)] {
+            let path = Path::new("t");
+            assert!(parse(path, &bytes).is_ok());
+            for cut in 0..bytes.len() {
+                let _ = parse(path, &bytes[..cut]);
+            }
+            for i in 0..bytes.len() {
+                for junk in [b'x', b'\n', b' ', b'9', b'-', 0xff] {
+                    let mut b = bytes.clone();
+                    b[i] = junk;
+                    let _ = parse(path, &b);
+                }
+            }
         }
     }
 
