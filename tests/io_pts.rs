@@ -48,6 +48,8 @@ fn pts_without_colours_and_plain_xyz() {
     assert!(c.rgb().is_none());
     let c = load(&write_file(&dir, "xyz.pts", "2\n1 2 3\n4 5 6\n")).unwrap();
     assert_eq!((c.len(), c.intensity()), (2, None));
+    let c = load(&write_file(&dir, "comma.pts", "1\n1.25,2,3,-7\n")).unwrap();
+    assert_eq!((c.world(0), c.intensity().unwrap()), ([1.25, 2.0, 3.0], &[-7.0][..]));
 }
 
 #[test]

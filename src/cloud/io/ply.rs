@@ -84,6 +84,10 @@ impl Ty {
             Ty::F64 => 8,
         }
     }
+    /// The PLY 1.0 name of the type, for messages.
+    fn name(self) -> &'static str {
+        ["char", "uchar", "short", "ushort", "int", "uint", "float", "double"][self as usize]
+    }
     fn is_float(self) -> bool {
         matches!(self, Ty::F32 | Ty::F64)
     }
@@ -301,7 +305,7 @@ impl Plan {
             if let Some(t) = scalar_ty(&vertex.props[i]).filter(|t| !t.is_float()) {
                 return Err(Error::in_header(
                     path,
-                    format!("property `{axis}` has type {t:?}; coordinates must be float or double"),
+                    format!("property `{axis}` has type {}; coordinates must be float or double", t.name()),
                 ));
             }
         }
@@ -1031,7 +1035,7 @@ mod tests {
         );
         assert_eq!(
             err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty int x\nproperty int y\nproperty int z\nend_header\n1 2 3\n"),
-            "t.ply: header: property `x` has type I32; coordinates must be float or double"
+            "t.ply: header: property `x` has type int; coordinates must be float or double"
         );
     }
 

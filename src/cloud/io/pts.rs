@@ -260,7 +260,9 @@ fn read_pts_block(path: &Path, b: &[u8], block: &Block) -> Result<PointCloud> {
     lines.advance();
     lines.skip_blank();
     let Some(first) = lines.peek() else { return Ok(empty_cloud()) };
-    let columns = pts_columns(path, block.count_line + lines.line - 1, fields(first).count())?;
+    // Counted with the separators of the ASCII parser, which reads the points.
+    let values = first.split(|&c| c.is_ascii_whitespace() || c == b',' || c == b';').filter(|t| !t.is_empty()).count();
+    let columns = pts_columns(path, block.count_line + lines.line - 1, values)?;
     ascii::parse_bytes(path, bytes, Some(&columns)).map_err(|e| shift_line(e, block.count_line - 1))
 }
 
