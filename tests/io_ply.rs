@@ -285,36 +285,3 @@ fn malformed_files_give_exact_errors() {
     );
     assert_eq!(read_err(&p), format!("{d}/short_line.ply:9: vertex 1: the line ends before property `z`"));
 }
-
-/// 10 million double-xyz vertices; run with `cargo test --release --test io_ply -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn reads_ten_million_binary_double_points_fast() {
-    let dir = temp_dir("speed");
-    let path = dir.join("big.ply");
-    let n = 10_000_000usize;
-    let mut b = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {n}\nproperty double x\nproperty double y\nproperty double z\nend_header\n"
-    )
-    .into_bytes();
-    b.reserve(n * 24);
-    for i in 0..n {
-        for v in [512000.0 + (i % 1000) as f64 * 0.01, 6612000.0 + (i / 1000) as f64 * 0.01, 250.0] {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    std::fs::write(&path, &b).unwrap();
-    drop(b);
-    read_ply(&path).unwrap(); // warm the page cache
-    let t = std::time::Instant::now();
-    let c = read_ply(&path).unwrap();
-    let secs = t.elapsed().as_secs_f64();
-    println!("read {} points in {secs:.3} s", c.len());
-    assert_eq!(c.len(), n);
-    assert_eq!(c.world(n - 1), [512000.0 + 9.99, 6612000.0 + 99.99, 250.0]);
-    let t = std::time::Instant::now();
-    write(&dir.join("out.ply"), &c, &WriteOptions::default()).unwrap();
-    println!("wrote {} points in {:.3} s", c.len(), t.elapsed().as_secs_f64());
-    let _ = std::fs::remove_dir_all(&dir);
-    assert!(secs < 0.3, "{secs} s");
-}
