@@ -484,7 +484,7 @@ pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<P
     let chunks = split_lines(data, rayon::current_num_threads() * 8);
     let line_counts: Vec<usize> = chunks.par_iter().map(|c| count_lines(c)).collect();
     let total: usize = line_counts.iter().sum();
-    let progress = crate::progress::bar(data.len() as u64, format!("reading {}", short_name(path)), true);
+    let progress = crate::progress::bar(data.len() as u64, format!("reading {}", super::file_label(path)), true);
 
     let mut xyz = vec![[0i32; 3]; total];
     let mut extra: Vec<Vec<f32>> = extra_cols.iter().map(|_| vec![0f32; total]).collect();
@@ -530,9 +530,6 @@ pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<P
     Ok(cloud)
 }
 
-fn short_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-}
 
 fn split_by_counts<'a, T>(mut v: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(counts.len());

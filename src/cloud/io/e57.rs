@@ -68,7 +68,7 @@ pub fn read(path: &Path) -> Result<PointCloud> {
         .map_err(|e| Error::in_file(path, format!("not a readable E57 file: {e}")))?;
     let scans = reader.pointclouds();
     let total: u64 = scans.iter().map(|s| s.records).fold(0, u64::saturating_add);
-    let progress = crate::progress::bar(total, format!("reading {}", short_name(path)), false);
+    let progress = crate::progress::bar(total, format!("reading {}", super::file_label(path)), false);
     let mut frame = scans
         .first()
         .and_then(|s| s.transform.as_ref())
@@ -187,9 +187,6 @@ fn guarded<T>(f: impl FnOnce() -> e57::Result<T>) -> std::result::Result<T, Fail
     crate::error::guard_panics(f).map_err(|e| e.map_or(Failure::Panic, Failure::E57))
 }
 
-fn short_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-}
 
 #[cfg(test)]
 mod tests {

@@ -451,7 +451,7 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     let records = &map[start..start + n * stride];
     let probe = probe_decoder(path, &header)?;
     let decoder = framed(path, &header, &probe, records.get(..stride))?;
-    let progress = crate::progress::bar(n as u64, format!("reading {}", short_name(path)), false);
+    let progress = crate::progress::bar(n as u64, format!("reading {}", super::file_label(path)), false);
     let mut cols = Builder::with_len(n);
     let seen = decoder.decode(records, cols.all(), &progress);
     progress.finish_and_clear();
@@ -471,7 +471,7 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
     })?;
     let stride = usize::from(format.len());
     let probe = probe_decoder(path, &header)?;
-    let progress = crate::progress::bar(claimed, format!("reading {}", short_name(path)), false);
+    let progress = crate::progress::bar(claimed, format!("reading {}", super::file_label(path)), false);
     let mut batch = las::PointDataBuilder::new().for_header(&header).build();
     let mut cols = Builder::default();
     let mut decoder: Option<Decoder> = None;
@@ -509,9 +509,6 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
 }
 
 
-fn short_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-}
 
 // ---------------------------------------------------------------------------------------------
 // Writing
@@ -599,7 +596,7 @@ pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
     atomic::write_file_with(path, |file| {
         let owned = file.try_clone().map_err(|e| Error::io(path, "write", e))?;
         let mut writer = las::Writer::new(std::io::BufWriter::with_capacity(1 << 20, owned), header.clone()).map_err(werr)?;
-        let progress = crate::progress::bar(cloud.len() as u64, format!("writing {}", short_name(path)), false);
+        let progress = crate::progress::bar(cloud.len() as u64, format!("writing {}", super::file_label(path)), false);
         for start in (0..cloud.len()).step_by(CHUNK * 16) {
             let end = (start + CHUNK * 16).min(cloud.len());
             let bytes = encode(cloud, intensity.as_deref(), &format, start..end);

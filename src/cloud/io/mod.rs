@@ -146,3 +146,8 @@ pub fn check_claimed_count(path: &Path, what: &str, claimed: u64, bytes_availabl
     }
     Ok(())
 }
+
+/// The file name alone, for progress-bar labels.
+pub(crate) fn file_label(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}

@@ -662,7 +662,7 @@ fn decode_all<F: Fields>(
     let describe = |(j, p, e): (usize, usize, Bad)| locate(j as u64, reason(&v.plan, p, e));
     let first = decode_vertex(&mut cursor(first_start), fields, |_, _| {}).map_err(|(p, e)| describe((0, p, e)))?;
     let frame = Frame::around(first).ok_or_else(|| describe((0, fields.len(), Bad::OutOfReach)))?;
-    let progress = crate::progress::bar(v.count as u64, format!("reading {}", short_name(path)), false);
+    let progress = crate::progress::bar(v.count as u64, format!("reading {}", super::file_label(path)), false);
     let mut arrays = Arrays::new(&v.plan, v.count);
     let results: Vec<std::result::Result<(), (usize, usize, Bad)>> = arrays
         .parts(v.starts.len())
@@ -697,9 +697,6 @@ fn reason(plan: &Plan, p: usize, e: Bad) -> String {
     }
 }
 
-fn short_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-}
 
 // ---------------------------------------------------------------------------------------------
 // Locating the vertex data
