@@ -1,7 +1,10 @@
 //! The `asbuilt` binary end to end: exit codes, messages, files written or not written.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
+
+mod common;
+use common::{scratch};
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_asbuilt"));
@@ -13,20 +16,13 @@ fn run(args: &[&str], cwd: &Path) -> Output {
     bin().args(args).current_dir(cwd).output().expect("binary runs")
 }
 
-fn tempdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("asbuilt-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]
 fn info_json_prints_full_projected_coordinates() {
-    let d = tempdir("info");
+    let d = scratch("cli", "info");
     std::fs::write(d.join("a.xyz"), "512345.6789 6612345.6789 250.1234\n512346.6789 6612347.6789 251.1234\n").unwrap();
     let o = run(&["info", "--json", "a.xyz"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -40,7 +36,7 @@ fn info_json_prints_full_projected_coordinates() {
 
 #[test]
 fn bad_input_names_file_and_line_and_writes_nothing() {
-    let d = tempdir("bad");
+    let d = scratch("cli", "bad");
     std::fs::write(d.join("bad.csv"), "x,y,z\n1,2,3\n4,5,inf\n").unwrap();
     let o = run(&["convert", "bad.csv", "out.xyz"], &d);
     assert_eq!(o.status.code(), Some(2));
@@ -50,7 +46,7 @@ fn bad_input_names_file_and_line_and_writes_nothing() {
 
 #[test]
 fn convert_never_overwrites_its_input() {
-    let d = tempdir("overwrite");
+    let d = scratch("cli", "overwrite");
     std::fs::write(d.join("a.xyz"), "1 2 3\n").unwrap();
     let o = run(&["convert", "a.xyz", "./a.xyz"], &d);
     assert_eq!(o.status.code(), Some(2));
@@ -60,7 +56,7 @@ fn convert_never_overwrites_its_input() {
 
 #[test]
 fn xyz_conversion_is_lossless_and_deterministic() {
-    let d = tempdir("xyz");
+    let d = scratch("cli", "xyz");
     let text = "//x y z intensity\n512345.6789 6612345.6789 250.1234 0.5\n512345.6788 6612345 1e2 1\n";
     std::fs::write(d.join("a.txt"), text).unwrap();
     assert!(run(&["convert", "a.txt", "b.xyz"], &d).status.success());
@@ -72,7 +68,7 @@ fn xyz_conversion_is_lossless_and_deterministic() {
 
 #[test]
 fn init_writes_the_template_once() {
-    let d = tempdir("init");
+    let d = scratch("cli", "init");
     assert!(run(&["init"], &d).status.success());
     let t = std::fs::read_to_string(d.join("asbuilt.toml")).unwrap();
     assert_eq!(t, asbuilt::config::TEMPLATE);
@@ -87,7 +83,7 @@ fn init_writes_the_template_once() {
 
 #[test]
 fn unknown_config_key_is_an_error_naming_file_line_and_key() {
-    let d = tempdir("cfg");
+    let d = scratch("cli", "cfg");
     std::fs::write(d.join("asbuilt.toml"), "[fit.pier]\nslice_spacing = 0.25\nslice_widht = 1\n").unwrap();
     std::fs::write(d.join("a.xyz"), "1 2 3\n").unwrap();
     let o = run(&["info", "a.xyz"], &d);

@@ -3,15 +3,14 @@
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use asbuilt::cloud::PointCloud;
 
+mod common;
+use common::{Rng, scratch};
+
 #[test]
 fn xyz_round_trip_keeps_projected_coordinates_and_attributes() {
-    let dir = std::env::temp_dir().join(format!("asbuilt-io-ascii-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut s = 12345u64;
-    let mut r = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let dir = scratch("io-ascii", "round-trip");
+    let mut rng = Rng(12345);
+    let mut r = || rng.f01();
     let pts: Vec<[f64; 3]> = (0..5000)
         .map(|_| [512345.6789 + r() * 130.0 - 65.0, 6612345.6789 + r() * 33.0 - 16.0, 250.1234 - r() * 20.0])
         .collect();

@@ -3,28 +3,10 @@
 use asbuilt::cloud::io::{ReadOptions, read};
 use e57::{E57Writer, Quaternion, Record, RecordValue, Transform, Translation};
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("asbuilt-io-e57-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Small deterministic generator (xorshift64*).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    /// Uniform in [lo, hi).
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
+mod common;
+use common::{scratch, Rng};
 
 type Mat = [[f64; 3]; 3];
 
@@ -91,8 +73,8 @@ fn write_fixture(path: &Path) -> Truth {
         } else {
             [rng.range(-30.0, 30.0), rng.range(-30.0, 30.0), rng.range(-5.0, 5.0)]
         };
-        let intensity = (rng.next() % 65536) as u16;
-        let rgb = [rng.next() as u8, rng.next() as u8, rng.next() as u8];
+        let intensity = (rng.u64() % 65536) as u16;
+        let rgb = [rng.u64() as u8, rng.u64() as u8, rng.u64() as u8];
         if state == 0 {
             truth.world.push(place(r_a, T_A, p));
             truth.intensity.push(intensity);
@@ -137,7 +119,7 @@ fn write_fixture(path: &Path) -> Truth {
 
 #[test]
 fn two_posed_scans_cartesian_and_spherical_read_in_world_coordinates() {
-    let dir = scratch("two-scans");
+    let dir = scratch("io-e57", "two-scans");
     let path = dir.join("site.e57");
     let truth = write_fixture(&path);
     let c = read(&path, &ReadOptions::default()).unwrap();
@@ -170,7 +152,7 @@ fn two_posed_scans_cartesian_and_spherical_read_in_world_coordinates() {
 
 #[test]
 fn corrupt_and_foreign_files_give_clean_errors() {
-    let dir = scratch("corrupt");
+    let dir = scratch("io-e57", "corrupt");
     let path = dir.join("site.e57");
     write_fixture(&path);
     let good = std::fs::read(&path).unwrap();
@@ -221,7 +203,7 @@ fn corrupt_and_foreign_files_give_clean_errors() {
 
 #[test]
 fn a_scan_without_pose_is_framed_at_its_first_point() {
-    let dir = scratch("no-pose");
+    let dir = scratch("io-e57", "no-pose");
     let path = dir.join("world.e57");
     let pts = [[512345.6789, 6612345.6789, 250.1234], [512350.0, 6612340.5, 251.0]];
     let mut w = E57Writer::from_file(&path, "asbuilt-test-no-pose").unwrap();

@@ -4,27 +4,8 @@ use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use asbuilt::cloud::PointCloud;
 use std::path::{Path, PathBuf};
 
-/// A scratch folder unique to one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("asbuilt-io-las-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Small deterministic generator (xorshift64*), so the tests need no extra crates.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    /// Uniform in [-1, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-}
+mod common;
+use common::{scratch, Rng};
 
 const CENTRE: [f64; 3] = [512345.6789, 6612345.6789, 250.1234];
 
@@ -33,13 +14,13 @@ fn projected_cloud(n: usize, max_label: u64) -> (Vec<[f64; 3]>, PointCloud) {
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
     let mut pts = vec![CENTRE];
     for _ in 0..n {
-        pts.push([CENTRE[0] + 60.0 * rng.unit(), CENTRE[1] + 60.0 * rng.unit(), CENTRE[2] + 8.0 * rng.unit()]);
+        pts.push([CENTRE[0] + 60.0 * rng.signed(), CENTRE[1] + 60.0 * rng.signed(), CENTRE[2] + 8.0 * rng.signed()]);
     }
     let mut cloud = PointCloud::from_world(&pts).unwrap();
     let m = pts.len();
-    cloud.set_intensity((0..m).map(|_| (rng.next() % 65536) as f32).collect());
-    cloud.set_rgb((0..m).map(|_| [rng.next() as u16, rng.next() as u16, rng.next() as u16]).collect());
-    cloud.set_label((0..m).map(|_| (1 + rng.next() % max_label) as u8).collect());
+    cloud.set_intensity((0..m).map(|_| (rng.u64() % 65536) as f32).collect());
+    cloud.set_rgb((0..m).map(|_| [rng.u64() as u16, rng.u64() as u16, rng.u64() as u16]).collect());
+    cloud.set_label((0..m).map(|_| (1 + rng.u64() % max_label) as u8).collect());
     (pts, cloud)
 }
 
@@ -63,7 +44,7 @@ fn assert_same_cloud(truth: &[[f64; 3]], written: &PointCloud, back: &PointCloud
 }
 
 fn round_trip(ext: &str) {
-    let dir = scratch(&format!("round-trip-{ext}"));
+    let dir = scratch("io-las", &format!("round-trip-{ext}"));
     let (truth, cloud) = projected_cloud(3000, 31);
     let path = dir.join(format!("cloud.{ext}"));
     write(&path, &cloud, &WriteOptions::default()).unwrap();
@@ -97,7 +78,7 @@ fn laz_round_trip_keeps_projected_coordinates_and_attributes() {
 
 #[test]
 fn labels_above_31_are_written_as_point_format_7() {
-    let dir = scratch("format7");
+    let dir = scratch("io-las", "format7");
     let (truth, cloud) = projected_cloud(500, 200);
     assert!(cloud.label().unwrap().iter().any(|&l| l > 31));
     let path = dir.join("classes.las");
@@ -109,7 +90,7 @@ fn labels_above_31_are_written_as_point_format_7() {
 
 #[test]
 fn clouds_without_colour_or_labels_stay_without_them() {
-    let dir = scratch("plain");
+    let dir = scratch("io-las", "plain");
     let cloud = PointCloud::from_world(&[[500000.25, 6600000.5, 100.0], [500001.0, 6600001.0, 101.0]]).unwrap();
     let path = dir.join("plain.las");
     write(&path, &cloud, &WriteOptions::default()).unwrap();
@@ -127,7 +108,7 @@ fn clouds_without_colour_or_labels_stay_without_them() {
 
 #[test]
 fn constant_points_compress_beyond_any_ratio_and_still_read() {
-    let dir = scratch("constant");
+    let dir = scratch("io-las", "constant");
     let n = 300_000;
     let cloud = PointCloud::from_world(&vec![[500000.5, 6600000.5, 100.25]; n]).unwrap();
     let path = dir.join("same.laz");
@@ -142,7 +123,7 @@ fn constant_points_compress_beyond_any_ratio_and_still_read() {
 
 #[test]
 fn writing_twice_gives_identical_bytes() {
-    let dir = scratch("identical");
+    let dir = scratch("io-las", "identical");
     let (_, cloud) = projected_cloud(2000, 31);
     for ext in ["las", "laz"] {
         let a = dir.join(format!("a.{ext}"));
@@ -184,7 +165,7 @@ fn write_las12(path: &Path, raws: &[[i32; 3]]) {
 
 #[test]
 fn las12_with_millimetre_scale_reads_back_exactly() {
-    let dir = scratch("las12");
+    let dir = scratch("io-las", "las12");
     let raws = [[345_678, 345_679, 260_123], [-1, 0, 1], [400_000, -300_000, 12_345], [2_000_000, 1_999_999, 0]];
     let path = dir.join("old.las");
     write_las12(&path, &raws);
@@ -204,7 +185,7 @@ fn las12_with_millimetre_scale_reads_back_exactly() {
 
 #[test]
 fn points_out_of_reach_are_named() {
-    let dir = scratch("reach");
+    let dir = scratch("io-las", "reach");
     let path = dir.join("wide.las");
     // Bounds centre 22.5 km from the first point: the frame falls back to the first point, and the
     // third point, 45 km away, is out of reach.
@@ -238,7 +219,7 @@ fn error_of(path: &Path) -> String {
 
 #[test]
 fn truncated_las_is_refused_before_reading_points() {
-    let dir = scratch("truncated");
+    let dir = scratch("io-las", "truncated");
     let (path, bytes) = written(&dir, "cut.las", 1000);
     let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
     assert_eq!(bytes.len(), offset + 1000 * 26);
@@ -257,7 +238,7 @@ fn truncated_las_is_refused_before_reading_points() {
 
 #[test]
 fn a_header_claiming_a_trillion_points_is_refused() {
-    let dir = scratch("trillion");
+    let dir = scratch("io-las", "trillion");
     for name in ["big.las", "big.laz"] {
         let (path, mut bytes) = written(&dir, name, 100);
         // LAS 1.4: legacy count (byte 107, u32) zero, the 64-bit count at byte 247.
@@ -289,7 +270,7 @@ fn a_header_claiming_a_trillion_points_is_refused() {
 
 #[test]
 fn truncated_or_corrupt_laz_gives_a_clean_error() {
-    let dir = scratch("truncated-laz");
+    let dir = scratch("io-las", "truncated-laz");
     let (path, bytes) = written(&dir, "cut.laz", 200_000);
     let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
     let table = i64::from_le_bytes(bytes[offset..offset + 8].try_into().unwrap());
@@ -328,7 +309,7 @@ fn truncated_or_corrupt_laz_gives_a_clean_error() {
 
 #[test]
 fn not_a_las_file_and_unknown_versions_are_named() {
-    let dir = scratch("not-las");
+    let dir = scratch("io-las", "not-las");
     let text = dir.join("text.las");
     std::fs::write(&text, "1 2 3\n4 5 6\n").unwrap();
     assert_eq!(error_of(&text), format!("{}: not a LAS/LAZ file (no `LASF` signature)", text.display()));

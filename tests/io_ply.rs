@@ -2,26 +2,10 @@
 
 use asbuilt::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// A fresh folder for one test.
-fn temp_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("asbuilt-io-ply-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Deterministic pseudo-random numbers in [0, 1) (xorshift64*), so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+mod common;
+use common::{scratch, Rng};
 
 fn read_ply(path: &Path) -> asbuilt::Result<PointCloud> {
     read(path, &ReadOptions::default())
@@ -37,18 +21,18 @@ fn projected_cloud(n: usize, rgb16: bool) -> (Vec<[f64; 3]>, PointCloud) {
     let mut pts = vec![[512345.6789, 6612345.6789, 250.1234]];
     while pts.len() < n {
         pts.push([
-            512345.6789 + (rng.next() - 0.5) * 100.0,
-            6612345.6789 + (rng.next() - 0.5) * 100.0,
-            250.1234 + (rng.next() - 0.5) * 20.0,
+            512345.6789 + (rng.f01() - 0.5) * 100.0,
+            6612345.6789 + (rng.f01() - 0.5) * 100.0,
+            250.1234 + (rng.f01() - 0.5) * 20.0,
         ]);
     }
     let mut c = PointCloud::from_world(&pts).unwrap();
-    c.set_intensity((0..n).map(|_| (rng.next() * 4095.0 - 2048.0) as f32).collect());
-    let channel = |rng: &mut Rng| if rgb16 { (rng.next() * 65535.0) as u16 } else { (rng.next() * 255.0) as u16 * 257 };
+    c.set_intensity((0..n).map(|_| (rng.f01() * 4095.0 - 2048.0) as f32).collect());
+    let channel = |rng: &mut Rng| if rgb16 { (rng.f01() * 65535.0) as u16 } else { (rng.f01() * 255.0) as u16 * 257 };
     c.set_rgb((0..n).map(|_| [channel(&mut rng), channel(&mut rng), channel(&mut rng)]).collect());
-    c.set_label((0..n).map(|_| (rng.next() * 20.0) as u8).collect());
-    c.set_scalar("deviation", (0..n).map(|_| (rng.next() - 0.5) as f32 * 0.01).collect());
-    c.set_scalar("nx", (0..n).map(|_| rng.next() as f32).collect());
+    c.set_label((0..n).map(|_| (rng.f01() * 20.0) as u8).collect());
+    c.set_scalar("deviation", (0..n).map(|_| (rng.f01() - 0.5) as f32 * 0.01).collect());
+    c.set_scalar("nx", (0..n).map(|_| rng.f01() as f32).collect());
     (pts, c)
 }
 
@@ -69,7 +53,7 @@ fn assert_same_cloud(pts: &[[f64; 3]], a: &PointCloud, b: &PointCloud) {
 
 #[test]
 fn round_trip_keeps_projected_coordinates_and_attributes() {
-    let dir = temp_dir("round_trip");
+    let dir = scratch("io-ply", "round_trip");
     for rgb16 in [false, true] {
         let (pts, cloud) = projected_cloud(5000, rgb16);
         let path = dir.join(format!("cloud-{rgb16}.ply"));
@@ -86,7 +70,7 @@ fn round_trip_keeps_projected_coordinates_and_attributes() {
 
 #[test]
 fn writing_is_byte_identical_for_the_same_cloud() {
-    let dir = temp_dir("identical");
+    let dir = scratch("io-ply", "identical");
     let (_, cloud) = projected_cloud(3000, false);
     let (a, b) = (dir.join("a.ply"), dir.join("b.ply"));
     write(&a, &cloud, &WriteOptions::default()).unwrap();
@@ -100,7 +84,7 @@ fn writing_is_byte_identical_for_the_same_cloud() {
 
 #[test]
 fn empty_cloud_round_trips() {
-    let dir = temp_dir("empty");
+    let dir = scratch("io-ply", "empty");
     let path = dir.join("empty.ply");
     write(&path, &PointCloud::from_world(&[]).unwrap(), &WriteOptions::default()).unwrap();
     assert_eq!(read_ply(&path).unwrap().len(), 0);
@@ -108,7 +92,7 @@ fn empty_cloud_round_trips() {
 
 #[test]
 fn hand_written_ascii_with_lists_and_extra_elements() {
-    let dir = temp_dir("ascii");
+    let dir = scratch("io-ply", "ascii");
     let path = dir.join("hand.ply");
     std::fs::write(
         &path,
@@ -143,7 +127,7 @@ fn be(out: &mut Vec<u8>, f: &[f64]) {
 
 #[test]
 fn binary_big_endian_built_byte_by_byte() {
-    let dir = temp_dir("big_endian");
+    let dir = scratch("io-ply", "big_endian");
     let path = dir.join("be.ply");
     let mut b = b"ply\nformat binary_big_endian 1.0\nobj_info test\n\
         element vertex 2\nproperty double x\nproperty double y\nproperty double z\n\
@@ -202,7 +186,7 @@ fn float_ply(header_count: &str, pts: &[[f32; 3]]) -> Vec<u8> {
 
 #[test]
 fn malformed_files_give_exact_errors() {
-    let dir = temp_dir("malformed");
+    let dir = scratch("io-ply", "malformed");
     let file = |name: &str, bytes: &[u8]| {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();

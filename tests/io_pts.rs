@@ -5,12 +5,8 @@ use asbuilt::cloud::io::{ReadOptions, read};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-fn temp_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("asbuilt-io-pts-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{scratch};
 
 fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -24,7 +20,7 @@ fn load(path: &Path) -> asbuilt::Result<PointCloud> {
 
 #[test]
 fn pts_with_colours() {
-    let dir = temp_dir("colours");
+    let dir = scratch("io-pts", "colours");
     let p = write_file(
         &dir,
         "c.pts",
@@ -41,7 +37,7 @@ fn pts_with_colours() {
 
 #[test]
 fn pts_without_colours_and_plain_xyz() {
-    let dir = temp_dir("plain");
+    let dir = scratch("io-pts", "plain");
     let c = load(&write_file(&dir, "i.pts", "2\r\n1.5 2.5 3.5 -12\r\n4 5 6 100\r\n")).unwrap();
     assert_eq!(c.world(1), [4.0, 5.0, 6.0]);
     assert_eq!(c.intensity().unwrap(), &[-12.0, 100.0]);
@@ -54,7 +50,7 @@ fn pts_without_colours_and_plain_xyz() {
 
 #[test]
 fn pts_count_mismatch() {
-    let dir = temp_dir("mismatch");
+    let dir = scratch("io-pts", "mismatch");
     let p = write_file(&dir, "short.pts", "5\n1 2 3 0\n4 5 6 0\n");
     assert_eq!(
         load(&p).unwrap_err().to_string(),
@@ -75,7 +71,7 @@ fn pts_count_mismatch() {
 
 #[test]
 fn pts_concatenated_blocks_keep_line_numbers_and_attributes() {
-    let dir = temp_dir("blocks");
+    let dir = scratch("io-pts", "blocks");
     let c = load(&write_file(
         &dir,
         "b.pts",
@@ -135,7 +131,7 @@ fn scan_lines(seed: u64, n: usize, rgb: bool) -> (Vec<String>, Vec<[f64; 3]>) {
 
 #[test]
 fn ptx_two_scans_with_poses_in_world_coordinates() {
-    let dir = temp_dir("ptx");
+    let dir = scratch("io-pts", "ptx");
     let poses = [(30.0, [500000.0, 6600000.0, 100.0]), (-47.5, [500012.345, 6600021.5, 101.25])];
     let mut text = String::new();
     let mut expected = Vec::new();
@@ -162,7 +158,7 @@ fn ptx_two_scans_with_poses_in_world_coordinates() {
 
 #[test]
 fn ptx_errors_name_the_line() {
-    let dir = temp_dir("ptx_errors");
+    let dir = scratch("io-pts", "ptx_errors");
     let (lines, _) = scan_lines(1, 9, false);
     let mut text = String::new();
     ptx_scan(&mut text, 30.0, [500000.0, 6600000.0, 100.0], 3, 3, &lines[..5]);
