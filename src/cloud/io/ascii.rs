@@ -408,15 +408,7 @@ fn count_lines(b: &[u8]) -> usize {
 
 /// Reads an ASCII point cloud.
 pub fn read(path: &Path, columns: Option<&Columns>) -> Result<PointCloud> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
-    if len == 0 {
-        return Ok(PointCloud::empty(Frame::around([0.0; 3]).expect("zero")));
-    }
-    // SAFETY: the map is read-only and dropped before returning; a file truncated by another process
-    // while we read it is the one case memory maps cannot guard against, as for every mmap reader.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, "map", e))?;
-    parse_bytes(path, &map, columns)
+    super::with_bytes(path, |b| parse_bytes(path, b, columns))
 }
 
 /// Parses ASCII point-cloud bytes (the body of [`read`], also used for PTS).

@@ -423,15 +423,28 @@ fn framed(path: &Path, header: &las::Header, probe: &Decoder, first: Option<&[u8
 
 /// Reads a LAS or LAZ file (the compression flag of the point format decides, not the extension).
 pub fn read(path: &Path) -> Result<PointCloud> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
-    if len == 0 {
+    match super::with_bytes(path, |map| read_mapped(path, map))? {
+        Mapped::Points(cloud) => Ok(cloud),
+        // The LAZ decompressor wants an owned reader, so the file is opened again for it.
+        Mapped::Laz(header) => {
+            let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
+            read_laz(path, file, header)
+        }
+    }
+}
+
+/// What the mapped file gave: the points (uncompressed LAS), or a checked header to decompress from.
+enum Mapped {
+    Points(PointCloud),
+    Laz(las::Header),
+}
+
+fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
+    if map.is_empty() {
         return Err(Error::in_file(path, "empty file, not a LAS/LAZ file"));
     }
-    // SAFETY: read-only map, dropped before returning; as for every mmap reader, only a concurrent
-    // truncation of the file by another process could invalidate it.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, "map", e))?;
-    let raw = check_raw_header(path, &map)?;
+    let len = map.len() as u64;
+    let raw = check_raw_header(path, map)?;
     let point_data = u64::from(raw.offset_to_point_data);
     if point_data > len {
         return Err(Error::in_header(path, format!("point data offset {point_data} lies past the end of the {len}-byte file")));
@@ -441,9 +454,8 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     let stride = usize::from(format.len());
     let claimed = header.number_of_points();
     if format.is_compressed {
-        check_laz_counts(path, &map, point_data, &header)?;
-        drop(map);
-        return read_laz(path, file, header);
+        check_laz_counts(path, map, point_data, &header)?;
+        return Ok(Mapped::Laz(header));
     }
     check_claimed_count(path, "points", claimed, len - point_data, stride as u64)?;
     let n = claimed as usize; // fits: bounded by the file size above.
@@ -456,7 +468,7 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     let seen = decoder.decode(records, cols.all(), &progress);
     progress.finish_and_clear();
     cols.seen = seen.map_err(|i| decoder.out_of_reach(path, i as u64, records.get(i * stride..(i + 1) * stride)))?;
-    Ok(cols.finish(decoder.frame, format.has_color))
+    Ok(Mapped::Points(cols.finish(decoder.frame, format.has_color)))
 }
 
 /// Reads the points of a LAZ file in batches through the `las` crate's decompressor; the columns grow

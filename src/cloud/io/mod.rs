@@ -151,3 +151,19 @@ pub fn check_claimed_count(path: &Path, what: &str, claimed: u64, bytes_availabl
 pub(crate) fn file_label(path: &Path) -> String {
     path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
 }
+
+/// Runs `body` over the bytes of `path` (memory-mapped; `&[]` for an empty file, which cannot be mapped).
+///
+/// The map is pre-faulted (`MAP_POPULATE`): the kernel then fills the page tables in one pass instead of
+/// taking one fault per 4 KiB page while the parsers run, which was a tenth of the read time of a 340 MB file.
+pub(crate) fn with_bytes<T>(path: &Path, body: impl FnOnce(&[u8]) -> Result<T>) -> Result<T> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
+    if len == 0 {
+        return body(&[]);
+    }
+    // SAFETY: the map is read-only and dropped before returning; a file truncated by another process
+    // while we read it is the one case memory maps cannot guard against, as for every mmap reader.
+    let map = unsafe { memmap2::MmapOptions::new().populate().map(&file) }.map_err(|e| Error::io(path, "map", e))?;
+    body(&map)
+}

@@ -850,15 +850,12 @@ fn walk_lines(b: &[u8], mut pos: usize, count: u64) -> (usize, Vec<usize>, u64) 
 
 /// Reads the vertices of a PLY file.
 pub fn read(path: &Path) -> Result<PointCloud> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
-    if len == 0 {
-        return Err(Error::at_line(path, 1, "not a PLY file: the file is empty"));
-    }
-    // SAFETY: the map is read-only and dropped before returning; a file truncated by another process
-    // while we read it is the one case memory maps cannot guard against, as for every mmap reader.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, "map", e))?;
-    parse_bytes(path, &map)
+    super::with_bytes(path, |map| {
+        if map.is_empty() {
+            return Err(Error::at_line(path, 1, "not a PLY file: the file is empty"));
+        }
+        parse_bytes(path, map)
+    })
 }
 
 /// Parses PLY bytes (the body of [`read`]).

@@ -40,18 +40,6 @@ use std::path::Path;
 /// Lines per parallel work unit of a PTX scan.
 const CHUNK: usize = 1 << 16;
 
-/// Maps a file read-only; an empty file gives an empty slice without mapping.
-fn with_map<T>(path: &Path, body: impl FnOnce(&[u8]) -> Result<T>) -> Result<T> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-    let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();
-    if len == 0 {
-        return body(&[]);
-    }
-    // SAFETY: the map is read-only and dropped before returning; a file truncated by another process
-    // while we read it is the one case memory maps cannot guard against, as for every mmap reader.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, "map", e))?;
-    body(&map)
-}
 
 /// A cursor over the lines of a text file that knows its 1-based line number.
 struct Lines<'a> {
@@ -268,7 +256,7 @@ fn read_pts_block(path: &Path, b: &[u8], block: &Block) -> Result<PointCloud> {
 
 /// Reads a Leica PTS file (one or more blocks).
 pub fn read_pts(path: &Path) -> Result<PointCloud> {
-    with_map(path, |b| parse_pts(path, b))
+    super::with_bytes(path, |b| parse_pts(path, b))
 }
 
 /// Parses PTS bytes (the body of [`read_pts`]).
@@ -512,7 +500,7 @@ fn scan_points(
 
 /// Reads a Leica PTX file (one or more scans), every point transformed into world coordinates.
 pub fn read_ptx(path: &Path) -> Result<PointCloud> {
-    with_map(path, |b| parse_ptx(path, b))
+    super::with_bytes(path, |b| parse_ptx(path, b))
 }
 
 /// Parses PTX bytes (the body of [`read_ptx`]).
