@@ -30,8 +30,9 @@ pub type Quanta = i64;
 /// Converts metres to quanta, rounding to the nearest 10 µm; `None` for non-finite or absurd values.
 pub fn metres_to_quanta(m: f64) -> Option<Quanta> {
     let q = (m * QUANTA_PER_METRE as f64).round();
-    // ±9·10¹³ quanta is ±9·10⁸ m: beyond any projected coordinate, and safely inside i64 and f64's exact range.
-    (q.is_finite() && q.abs() < 9.0e13).then_some(q as i64)
+    // 10¹⁴ quanta is 10⁹ m: beyond any projected coordinate, and safely inside i64 and f64's exact range.
+    // The ASCII parser's integer path takes at most nine integer digits for the same bound.
+    (q.is_finite() && q.abs() < 1.0e14).then_some(q as i64)
 }
 
 /// Converts quanta to metres; exact to the last bit f64 can hold.

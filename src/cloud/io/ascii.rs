@@ -123,7 +123,7 @@ fn token_at(b: &[u8], start: usize) -> (String, usize) {
 
 /// Parses a decimal at `b[*i..]` into 10 µm quanta, advancing `*i` past it.
 /// Exact for up to five decimals; otherwise correctly rounded through `f64`.
-#[inline]
+#[inline(always)]
 fn parse_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldError> {
     match exact_quanta(b, i)? {
         Some(q) => Ok(q),
@@ -131,63 +131,113 @@ fn parse_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Quanta, FieldErr
     }
 }
 
-/// The integer fast path: `Ok(Some(q))` for a plain decimal with at most five decimals and 13 integer
+/// The integer fast path: `Ok(Some(q))` for a plain decimal with at most five decimals and 9 integer
 /// digits, `Ok(None)` when the number needs a float parse (more decimals, an exponent), `Err` when the
 /// token is no number at all. Advances `*i` only on `Ok(Some)`.
-#[inline]
+#[inline(always)]
 fn exact_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Option<Quanta>, FieldError> {
+    let n = b.len();
     let start = *i;
     let mut p = start;
-    let neg = match b.get(p) {
-        Some(b'-') => {
-            p += 1;
-            true
-        }
-        Some(b'+') => {
-            p += 1;
-            false
-        }
-        _ => false,
-    };
-    let mut acc: i64 = 0;
-    let mut digits = 0u32;
-    while let Some(&c) = b.get(p) {
-        let d = c.wrapping_sub(b'0');
+    let neg = p < n && b[p] == b'-';
+    if p < n && (b[p] == b'-' || b[p] == b'+') {
+        p += 1;
+    }
+    if let Some(q) = swar_quanta(b, p) {
+        let (v, end) = q;
+        *i = end;
+        return Ok(Some(if neg { -v } else { v }));
+    }
+    // Digits accumulate with wrapping arithmetic: a number long enough to wrap is sent to the float
+    // path by the digit-count checks below before its value is used.
+    let mut acc: u64 = 0;
+    let int_start = p;
+    while p < n {
+        let d = b[p].wrapping_sub(b'0');
         if d > 9 {
             break;
         }
-        acc = acc * 10 + d as i64;
-        digits += 1;
+        acc = acc.wrapping_mul(10).wrapping_add(d as u64);
         p += 1;
-        if digits > 13 {
-            return Ok(None);
-        }
     }
-    let mut frac = 0u32;
-    if b.get(p) == Some(&b'.') {
+    let int_digits = p - int_start;
+    let mut frac = 0usize;
+    if p < n && b[p] == b'.' {
         p += 1;
-        while let Some(&c) = b.get(p) {
-            let d = c.wrapping_sub(b'0');
+        let frac_start = p;
+        while p < n {
+            let d = b[p].wrapping_sub(b'0');
             if d > 9 {
                 break;
             }
-            if frac == 5 {
-                return Ok(None);
-            }
-            acc = acc * 10 + d as i64;
-            frac += 1;
+            acc = acc.wrapping_mul(10).wrapping_add(d as u64);
             p += 1;
         }
+        frac = p - frac_start;
     }
-    if !b.get(p).is_none_or(|&c| is_sep(c) || is_eol(c)) {
+    if int_digits > 9 || frac > 5 || (p < n && !is_sep(b[p]) && !is_eol(b[p])) {
         return Ok(None);
     }
-    if digits + frac == 0 {
+    if int_digits + frac == 0 {
         return Err(FieldError::Malformed(token_at(b, start).0));
     }
-    acc *= POW10[(5 - frac) as usize];
+    let q = acc as i64 * POW10[5 - frac];
     *i = p;
-    Ok(Some(if neg { -acc } else { acc }))
+    Ok(Some(if neg { -q } else { q }))
+}
+
+/// Eight bytes at `p` as a little-endian word, if the slice holds them.
+#[inline(always)]
+fn word_at(b: &[u8], p: usize) -> Option<u64> {
+    let w: [u8; 8] = b.get(p..p + 8)?.try_into().ok()?;
+    Some(u64::from_le_bytes(w))
+}
+
+/// How many leading bytes of `w` are ASCII digits, and their value (SWAR: no per-byte loop).
+///
+/// `x = w ^ '0'…` turns digits into 0–9; adding 0x76 to a byte sets its top bit exactly when it is ≥ 10,
+/// and a carry can only leave a byte that is already a non-digit, so the lowest flagged byte is exact.
+/// The digits are then moved to the top bytes (leading zeros below) and combined pairwise in three
+/// multiplications (the classic 8-digit parse).
+#[inline(always)]
+fn swar_digits(w: u64) -> (u64, usize) {
+    let x = w ^ 0x3030_3030_3030_3030;
+    let flags = (x.wrapping_add(0x7676_7676_7676_7676) | x) & 0x8080_8080_8080_8080;
+    let k = (flags.trailing_zeros() / 8) as usize;
+    if k == 0 {
+        return (0, 0);
+    }
+    let mut y = if k == 8 { x } else { x << (8 * (8 - k)) };
+    y = (y.wrapping_mul(10).wrapping_add(y >> 8)) & 0x00FF_00FF_00FF_00FF;
+    y = (y.wrapping_mul(100).wrapping_add(y >> 16)) & 0x0000_FFFF_0000_FFFF;
+    y = (y.wrapping_mul(10_000).wrapping_add(y >> 32)) & 0x0000_0000_FFFF_FFFF;
+    (y, k)
+}
+
+/// The common case of a coordinate — at most 7 integer digits, at most 5 decimals, 16 bytes of room —
+/// parsed word-wise: returns the unsigned quanta and the end position, or `None` for the general path.
+#[inline(always)]
+fn swar_quanta(b: &[u8], p: usize) -> Option<(i64, usize)> {
+    let (int, k) = swar_digits(word_at(b, p)?);
+    if k == 8 {
+        return None;
+    }
+    let mut end = p + k;
+    let (mut value, mut frac) = (int, 0usize);
+    if b.get(end) == Some(&b'.') {
+        let (f, fk) = swar_digits(word_at(b, end + 1)?);
+        if fk > 5 {
+            return None;
+        }
+        value = int * POW10[fk] as u64 + f;
+        frac = fk;
+        end += 1 + fk;
+    }
+    let terminated = b.get(end).is_some_and(|&c| is_sep(c) || is_eol(c));
+    if !terminated || k + frac == 0 {
+        return None;
+    }
+    Some((value as i64 * POW10[5 - frac], end))
 }
 
 const POW10: [i64; 6] = [1, 10, 100, 1_000, 10_000, 100_000];
@@ -380,7 +430,13 @@ fn parse_chunk(b: &[u8], slots: &[Slot], frame: Frame, sink: &mut Sink) -> Chunk
             }
         }
         n += 1;
-        skip_line(b, &mut i);
+        // The parse stopped at the line end: step over it without a search.
+        if i < b.len() && b[i] == b'\r' {
+            i += 1;
+        }
+        if i < b.len() && b[i] == b'\n' {
+            i += 1;
+        }
         line += 1;
     }
     ChunkResult { points: n, error: None }
@@ -707,6 +763,48 @@ mod tests {
         assert_eq!(q("abc"), Err(FieldError::Malformed("abc".into())));
         assert_eq!(q("nan"), Err(FieldError::NonFinite("nan".into())));
         assert_eq!(q("1.2.3"), Err(FieldError::Malformed("1.2.3".into())));
+    }
+
+    #[test]
+    fn word_parser_agrees_with_the_float_parser() {
+        // Every length of integer and fraction part the word path takes or declines, signs, and
+        // each terminator, checked against `f64` parsing rounded to quanta.
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for _ in 0..200_000 {
+            let r = next();
+            let int_len = (r % 10) as usize;
+            let frac_len = ((r >> 8) % 8) as usize;
+            let mut tok = String::new();
+            match (r >> 16) % 3 {
+                0 => tok.push('-'),
+                1 => tok.push('+'),
+                _ => {}
+            }
+            for k in 0..int_len {
+                tok.push((b'0' + ((r >> (20 + 3 * k)) % 10) as u8) as char);
+            }
+            if frac_len > 0 || (r >> 60) & 1 == 1 {
+                tok.push('.');
+            }
+            let f = next();
+            for k in 0..frac_len {
+                tok.push((b'0' + ((f >> (4 * k)) % 10) as u8) as char);
+            }
+            let term = [" 1 2 3\n", "\n", ",", ";", "\t", "\r\n"][(f >> 40) as usize % 6];
+            let text = format!("{tok}{term}");
+            let got = parse_quanta(text.as_bytes(), &mut 0);
+            let want = tok.parse::<f64>().ok().and_then(crate::cloud::metres_to_quanta);
+            match want {
+                Some(q) => assert_eq!(got, Ok(q), "token `{tok}`"),
+                None => assert!(got.is_err(), "token `{tok}` gave {got:?}"),
+            }
+        }
     }
 
     #[test]
