@@ -133,6 +133,8 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(py) = &a.python {
         let (peer_rows, miss) = run_peers(py, &a.dir, a.repeat, &files)?;
         for (tool, fmt, secs, n) in peer_rows {
+            // The raw read counts bytes, not points; it is a floor for the PLY file's read time.
+            let n = if tool == "raw read" { a.points } else { n };
             let bytes = files.iter().find(|f| f.extension().and_then(|e| e.to_str()) == Some(fmt.as_str())).map_or(0, |f| size(f));
             rows.push(row(&tool, &fmt, secs, n, bytes));
         }
@@ -148,7 +150,11 @@ pub fn run(a: Args) -> Result<()> {
         println!("{:<10} {:<6} {:>9.3} {:>10.1} {:>9.0}", r.tool, r.format, r.seconds, r.mpoints_per_s, r.mb_per_s);
     }
     for (what, x) in &report.ratios {
-        println!("{what}: asbuilt is {x:.1}× faster");
+        if *x >= 1.0 {
+            println!("{what}: asbuilt is {x:.1}× faster");
+        } else {
+            println!("{what}: asbuilt is {:.1}× slower", 1.0 / x);
+        }
     }
     if !report.missing_peers.is_empty() {
         println!("not measured (not installed): {}", report.missing_peers.join(", "));
