@@ -1,0 +1,575 @@
+//! Reverse modelling: closed, outward-oriented solids lofted from element definitions.
+//!
+//! [`build`] turns an [`ElementSet`] (world coordinates) into a [`Model`]: one [`Solid`] per element, in a
+//! local frame near the origin ([`LocalFrame`]: a whole-metre projected offset plus an optional rotation)
+//! so that f64 geometry keeps sub-micrometre precision and the IFC file can put the large offset into
+//! IfcMapConversion. Every body has passed [`mesh::Mesh::check`] before it leaves this module, and its
+//! quantities (length, volume, areas, section areas) are computed from the body itself.
+//!
+//! - Girder segments are lofted section to section; consecutive segments share their boundary section
+//!   (the first section of the next segment ends the previous one: no gaps, no overlaps). Crown (IP5)
+//!   smoothing and corner fillets are options, off by default, so measured deformations survive.
+//! - Piers run from their bottom to their top extent: sections beyond the extents are dropped, the end
+//!   sections interpolated or extrapolated by a regression over the nearest fitted sections.
+//! - Footings are lofted circles, or one exact cylinder when radius and centre are constant within a tolerance.
+//! - Terrain stays an open TIN.
+
+pub mod loft;
+pub mod mesh;
+pub mod sample;
+
+use crate::element::{Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain};
+use loft::Cap;
+use mesh::{Kind, Mesh, dot, norm, polygon_area, sub};
+
+/// Sections used for the regression that extends a solid beyond its fitted sections (the reference
+/// workflow used the 5 lowest / 3 highest corner points).
+pub const REGRESSION_SECTIONS: usize = 5;
+
+/// A section nearer to a solid end than this angle allows (gap / longest section edge) is dropped, so the
+/// side triangles of the last piece stay well above the sliver limit.
+const MIN_GAP_ANGLE_DEG: f64 = 1.0;
+
+/// Modelling options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Replace the crown points (IP5) by a straight regression line along the girder (off: keep deformations).
+    pub smooth_crown: bool,
+    /// Model fitted corner fillets as arcs of extra polygon vertices.
+    pub fillets: bool,
+    /// Pieces per fillet arc.
+    pub fillet_segments: usize,
+    /// Radius and centre spread below which a footing is one exact cylinder, m.
+    pub cylinder_tolerance: f64,
+    /// Largest gap between a lofted circle and its polygon (sagitta), m.
+    pub circle_sagitta: f64,
+    /// Turn the local x axis along the first girder segment (written as the IfcMapConversion rotation).
+    pub align_to_girder: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { smooth_crown: false, fillets: false, fillet_segments: 4, cylinder_tolerance: 0.01, circle_sagitta: 0.001, align_to_girder: false }
+    }
+}
+
+/// World = origin + R(rotation) · local, R turning about the vertical axis (counter-clockwise from East).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalFrame {
+    /// Projected E, N, H of the local origin, whole metres.
+    pub origin: [f64; 3],
+    /// Angle of the local x axis from grid East, radians.
+    pub rotation: f64,
+}
+
+impl LocalFrame {
+    pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
+        let (s, c) = self.rotation.sin_cos();
+        let d = sub(w, self.origin);
+        [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]]
+    }
+    pub fn to_world(&self, l: [f64; 3]) -> [f64; 3] {
+        let (s, c) = self.rotation.sin_cos();
+        [self.origin[0] + c * l[0] - s * l[1], self.origin[1] + s * l[0] + c * l[1], self.origin[2] + l[2]]
+    }
+    /// A direction (no translation) into the local frame.
+    pub fn dir_to_local(&self, d: [f64; 3]) -> [f64; 3] {
+        let (s, c) = self.rotation.sin_cos();
+        [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]]
+    }
+}
+
+/// An exact vertical cylinder (a footing of constant radius), local coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cylinder {
+    /// Centre of the bottom face.
+    pub base: [f64; 3],
+    pub radius: f64,
+    pub height: f64,
+}
+
+/// The shape of a solid.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Body {
+    /// A closed lofted mesh.
+    Loft(Mesh),
+    /// An exact cylinder; `mesh` is its tessellation (checked like any solid, used by inspection).
+    Cylinder { cylinder: Cylinder, mesh: Mesh },
+    /// An open surface (terrain); `filled` flags triangles that fill scan holes.
+    Surface { mesh: Mesh, filled: Vec<bool> },
+}
+
+impl Body {
+    pub fn mesh(&self) -> &Mesh {
+        match self {
+            Body::Loft(m) | Body::Cylinder { mesh: m, .. } | Body::Surface { mesh: m, .. } => m,
+        }
+    }
+}
+
+/// Quantities computed from the body (m, m², m³).
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct Quantities {
+    /// Along the axis (girder, pier); the diameter for a footing.
+    pub length: f64,
+    /// Footing: diameter across; terrain: none.
+    pub width: Option<f64>,
+    /// Footing height.
+    pub height: Option<f64>,
+    /// Mean cross-section area (volume / length for beams and columns, the base area for footings).
+    pub cross_section_area: Option<f64>,
+    /// Area of every section the solid was lofted through, in order.
+    pub section_areas: Vec<f64>,
+    /// Surface without the end faces.
+    pub outer_surface_area: f64,
+    /// Whole surface.
+    pub gross_surface_area: f64,
+    pub volume: Option<f64>,
+}
+
+/// One modelled element.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solid {
+    /// The element's stable id (key of derived GUIDs).
+    pub id: String,
+    pub name: String,
+    pub class: ElementClass,
+    /// 1-based number within its class.
+    pub index: u32,
+    pub body: Body,
+    pub quantities: Quantities,
+    pub quality: FitQuality,
+    pub provenance: Provenance,
+    /// Median distance between fitted sections / slices, m (none for terrain).
+    pub slice_spacing: Option<f64>,
+}
+
+/// The modelled bridge in a local frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub bridge: String,
+    /// EPSG code of the projected coordinates; 0 when unknown.
+    pub epsg: u32,
+    pub frame: LocalFrame,
+    pub solids: Vec<Solid>,
+}
+
+/// Why an element could not be modelled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildError {
+    /// Position in the element set.
+    pub element: usize,
+    pub id: String,
+    pub reason: String,
+}
+
+impl BuildError {
+    /// The crate error for the elements file `path`, naming the element.
+    pub fn at(self, path: &std::path::Path) -> crate::Error {
+        crate::Error::input(path, crate::error::Location::Key(format!("elements[{}]", self.element)), format!("{}: {}", self.id, self.reason))
+    }
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "elements[{}] ({}): {}", self.element, self.id, self.reason)
+    }
+}
+
+/// A section: a station along the element axis and its ring of vertices (local coordinates).
+#[derive(Debug, Clone, PartialEq)]
+struct Section {
+    s: f64,
+    ring: Vec<[f64; 3]>,
+}
+
+/// Models every element of `set`.
+pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
+    let frame = choose_frame(set, opts);
+    let mut solids: Vec<Option<Solid>> = vec![None; set.elements.len()];
+    let girder: Vec<usize> = {
+        let mut g: Vec<usize> = (0..set.elements.len()).filter(|&i| set.elements[i].class() == ElementClass::Girder).collect();
+        g.sort_by_key(|&i| match &set.elements[i].geometry {
+            Geometry::GirderSegment(s) => s.index,
+            _ => 0,
+        });
+        g
+    };
+    for (i, solid) in girder_solids(set, &girder, &frame, opts)? {
+        solids[i] = Some(solid);
+    }
+    for (i, e) in set.elements.iter().enumerate() {
+        let err = |reason: String| BuildError { element: i, id: e.id.clone(), reason };
+        let made = match &e.geometry {
+            Geometry::GirderSegment(_) => continue,
+            Geometry::Pier(p) => pier_solid(e, p, &frame),
+            Geometry::Footing(f) => footing_solid(e, f, &frame, opts),
+            Geometry::Terrain(t) => terrain_solid(e, t, &frame),
+        };
+        solids[i] = Some(made.map_err(err)?);
+    }
+    Ok(Model { bridge: set.bridge.clone(), epsg: set.epsg, frame, solids: solids.into_iter().flatten().collect() })
+}
+
+/// A whole-metre origin at the centre of the elements in plan and at their lowest point in height, and the
+/// rotation of the first girder segment when asked for.
+fn choose_frame(set: &ElementSet, opts: &Options) -> LocalFrame {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for e in &set.elements {
+        for p in world_points(&e.geometry) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    let origin = if lo[0].is_finite() { [((lo[0] + hi[0]) / 2.0).round(), ((lo[1] + hi[1]) / 2.0).round(), lo[2].floor()] } else { [0.0; 3] };
+    let rotation = set
+        .elements
+        .iter()
+        .find_map(|e| match &e.geometry {
+            Geometry::GirderSegment(s) if opts.align_to_girder => Some(s.axis.direction[1].atan2(s.axis.direction[0])),
+            _ => None,
+        })
+        .unwrap_or(0.0);
+    LocalFrame { origin, rotation }
+}
+
+fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
+    match g {
+        Geometry::GirderSegment(s) => s.sections.iter().flat_map(|x| x.points.iter().map(|v| v.p)).collect(),
+        Geometry::Pier(p) => p.sections.iter().flat_map(|x| x.corners.iter().map(|v| v.p)).collect(),
+        Geometry::Footing(f) => f.circles.iter().map(|c| [c.centre[0], c.centre[1], c.z]).chain([[f64::NAN, f64::NAN, f.z_min], [f64::NAN, f64::NAN, f.z_max]]).filter(|p| p[0].is_finite()).collect(),
+        Geometry::Terrain(t) => t.vertices.clone(),
+    }
+}
+
+/// The girder's segments in index order, junctions shared, lofted.
+fn girder_solids(set: &ElementSet, order: &[usize], frame: &LocalFrame, opts: &Options) -> Result<Vec<(usize, Solid)>, BuildError> {
+    let seg = |i: usize| match &set.elements[i].geometry {
+        Geometry::GirderSegment(s) => s,
+        _ => unreachable!("girder order holds girder segments only"),
+    };
+    let err = |i: usize, reason: String| BuildError { element: i, id: set.elements[i].id.clone(), reason };
+    let mut sections: Vec<Vec<Section>> = order.iter().map(|&i| girder_sections(seg(i), frame)).collect();
+    if opts.smooth_crown {
+        smooth_crown(&mut sections, order.first().map(|&i| local_axis(&seg(i).axis, frame)));
+    }
+    if opts.fillets {
+        let segs: Vec<&GirderSegment> = order.iter().map(|&i| seg(i)).collect();
+        apply_fillets(&segs, &mut sections, opts.fillet_segments);
+    }
+    for k in 1..sections.len() {
+        let axis = local_axis(&seg(order[k]).axis, frame);
+        let boundary = sections[k][0].clone();
+        let prev = &mut sections[k - 1];
+        let gap = min_gap(&boundary.ring);
+        let t_b = dot(centroid(&boundary.ring), axis.direction);
+        prev.retain(|s| dot(centroid(&s.ring), axis.direction) < t_b - gap);
+        if prev.is_empty() {
+            return Err(err(order[k - 1], format!("segment {} overlaps it entirely", seg(order[k]).index)));
+        }
+        prev.push(boundary);
+    }
+    order
+        .iter()
+        .zip(sections)
+        .map(|(&i, secs)| {
+            let e = &set.elements[i];
+            let axis = local_axis(&seg(i).axis, frame);
+            lofted_solid(e, seg(i).index, &secs, Cap::EarClip, |m, secs| {
+                let length = dot(sub(centroid(&secs[secs.len() - 1].ring), centroid(&secs[0].ring)), axis.direction);
+                beam_quantities(m, secs, length)
+            })
+            .map(|s| (i, s))
+            .map_err(|r| err(i, r))
+        })
+        .collect()
+}
+
+/// The fitted sections of a segment in local coordinates, nine points each (IP1..IP9).
+fn girder_sections(g: &GirderSegment, frame: &LocalFrame) -> Vec<Section> {
+    g.sections.iter().map(|s| Section { s: s.station, ring: s.points.iter().map(|v| frame.to_local(v.p)).collect() }).collect()
+}
+
+/// Rounds the corners that have a fitted radius in every section of the girder (the same corners in all
+/// rings of all segments, so the loft still pairs vertices across the shared junctions). Each arc gets at
+/// most `segments` pieces, and fewer where a piece would be so short against the section spacing that the
+/// side triangles became slivers (a single piece is a chamfer).
+fn apply_fillets(segs: &[&GirderSegment], sections: &mut [Vec<Section>], segments: usize) {
+    let pairs = || segs.iter().zip(sections.iter()).flat_map(|(g, secs)| g.sections.iter().zip(secs.iter()));
+    let spacing = sections.iter().flat_map(|secs| secs.windows(2).map(|w| w[1].s - w[0].s)).fold(0.0, f64::max);
+    let limit = spacing * (2.0 * MIN_GAP_ANGLE_DEG).to_radians().tan();
+    let pieces: Vec<usize> = (0..9)
+        .map(|j| {
+            let ok = pairs().all(|(d, s)| d.fillet_radii.is_some_and(|r| loft::can_fillet(&s.ring, j, r[j])));
+            if !ok {
+                return 0;
+            }
+            let arc = pairs().map(|(d, s)| d.fillet_radii.map_or(0.0, |r| r[j]) * loft::corner_turn(&s.ring, j)).fold(f64::INFINITY, f64::min);
+            ((arc / limit.max(1e-9)).floor() as usize).clamp(1, segments.max(1))
+        })
+        .collect();
+    if pieces.iter().all(|&k| k == 0) {
+        return;
+    }
+    for (g, secs) in segs.iter().zip(sections.iter_mut()) {
+        for (d, s) in g.sections.iter().zip(secs.iter_mut()) {
+            if let Some(r) = d.fillet_radii {
+                s.ring = loft::fillet_ring(&s.ring, &r, &pieces);
+            }
+        }
+    }
+    densify(sections, FILLET_EDGE_LENGTH);
+}
+
+/// Longest ring edge once fillets are modelled, m. The arc of a concave fillet (IP2, IP8) sees no vertex
+/// but the far ends of the long deck and flange edges, so its short pieces would hang on them as cap
+/// slivers; splitting long edges gives the cap triangulation nearby vertices.
+const FILLET_EDGE_LENGTH: f64 = 2.0;
+
+/// Splits every ring edge longer than `max_len` (in any ring) evenly, the same way in all rings.
+fn densify(sections: &mut [Vec<Section>], max_len: f64) {
+    let Some(n) = sections.first().and_then(|s| s.first()).map(|s| s.ring.len()) else { return };
+    let all = || sections.iter().flatten();
+    let pieces: Vec<usize> = (0..n)
+        .map(|j| all().map(|s| norm(sub(s.ring[(j + 1) % n], s.ring[j]))).fold(0.0, f64::max))
+        .map(|len| ((len / max_len).ceil() as usize).max(1))
+        .collect();
+    let pieces = &pieces;
+    for s in sections.iter_mut().flatten() {
+        let ring = &s.ring;
+        s.ring = (0..n)
+            .flat_map(|j| {
+                let (a, b) = (ring[j], ring[(j + 1) % n]);
+                (0..pieces[j]).map(move |k| {
+                    let t = k as f64 / pieces[j] as f64;
+                    [0, 1, 2].map(|c| a[c] + t * (b[c] - a[c]))
+                })
+            })
+            .collect();
+    }
+}
+
+/// Crown points (IP5, ring index 4; before fillets add vertices) onto a least-squares line along the
+/// girder axis.
+fn smooth_crown(sections: &mut [Vec<Section>], axis: Option<Axis>) {
+    let Some(axis) = axis else { return };
+    const IP5: usize = 4;
+    let crown = |s: &Section| (IP5, s.ring[IP5]);
+    let samples: Vec<(f64, [f64; 3])> = sections.iter().flatten().map(|s| {
+        let p = crown(s).1;
+        (dot(sub(p, axis.origin), axis.direction), p)
+    }).collect();
+    let lines: Vec<(f64, f64)> = (0..3).map(|k| line_fit(samples.iter().map(|(t, p)| (*t, p[k])))).collect();
+    for s in sections.iter_mut().flatten() {
+        let (i, p) = crown(s);
+        let t = dot(sub(p, axis.origin), axis.direction);
+        s.ring[i] = [0, 1, 2].map(|k| lines[k].0 + lines[k].1 * t);
+    }
+}
+
+/// Least-squares line y = a + b·x; a constant when all x coincide.
+fn line_fit(pts: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
+    let pts: Vec<(f64, f64)> = pts.collect();
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    (my - b * mx, b)
+}
+
+fn local_axis(a: &Axis, frame: &LocalFrame) -> Axis {
+    let d = frame.dir_to_local(a.direction);
+    let len = norm(d);
+    Axis { origin: frame.to_local(a.origin), direction: if len > 0.0 { mesh::scale(d, 1.0 / len) } else { [0.0, 0.0, 1.0] } }
+}
+
+fn centroid(ring: &[[f64; 3]]) -> [f64; 3] {
+    mesh::scale(ring.iter().fold([0.0; 3], |s, p| mesh::add(s, *p)), 1.0 / ring.len() as f64)
+}
+
+/// Smallest distance between two lofted sections that keeps side triangles above [`MIN_GAP_ANGLE_DEG`].
+fn min_gap(ring: &[[f64; 3]]) -> f64 {
+    let longest = (0..ring.len()).map(|j| norm(sub(ring[(j + 1) % ring.len()], ring[j]))).fold(0.0, f64::max);
+    longest * MIN_GAP_ANGLE_DEG.to_radians().tan()
+}
+
+/// The ring at station `s`: interpolated between the neighbouring sections, or extrapolated by a
+/// least-squares line per vertex coordinate over the nearest [`REGRESSION_SECTIONS`] sections.
+fn ring_at(sections: &[Section], s: f64) -> Vec<[f64; 3]> {
+    let (first, last) = (&sections[0], &sections[sections.len() - 1]);
+    let near: &[Section] = if s < first.s {
+        &sections[..sections.len().min(REGRESSION_SECTIONS)]
+    } else if s > last.s {
+        &sections[sections.len().saturating_sub(REGRESSION_SECTIONS)..]
+    } else {
+        let k = sections.windows(2).position(|w| s <= w[1].s).unwrap_or(0);
+        let (a, b) = (&sections[k], &sections[k + 1]);
+        let t = if b.s > a.s { (s - a.s) / (b.s - a.s) } else { 0.0 };
+        return a.ring.iter().zip(&b.ring).map(|(p, q)| [0, 1, 2].map(|c| p[c] + t * (q[c] - p[c]))).collect();
+    };
+    (0..first.ring.len())
+        .map(|j| {
+            [0, 1, 2].map(|c| {
+                let (a, b) = line_fit(near.iter().map(|x| (x.s, x.ring[j][c])));
+                a + b * s
+            })
+        })
+        .collect()
+}
+
+/// Sections from `lo` to `hi`: the two end rings plus the fitted ones strictly between (and not too close).
+fn sections_between(sections: &[Section], lo: f64, hi: f64) -> Vec<Section> {
+    let start = Section { s: lo, ring: ring_at(sections, lo) };
+    let end = Section { s: hi, ring: ring_at(sections, hi) };
+    let gap = |r: &[[f64; 3]]| min_gap(r);
+    let mut out = vec![start];
+    for s in sections {
+        let g = gap(&s.ring);
+        if s.s > lo + g && s.s < hi - g {
+            out.push(s.clone());
+        }
+    }
+    out.push(end);
+    out
+}
+
+fn pier_solid(e: &ElementDef, p: &Pier, frame: &LocalFrame) -> Result<Solid, String> {
+    let fitted: Vec<Section> = p.sections.iter().map(|s| Section { s: s.station, ring: s.corners.iter().map(|v| frame.to_local(v.p)).collect() }).collect();
+    let secs = sections_between(&fitted, p.bottom.station, p.top.station);
+    let length = p.top.station - p.bottom.station;
+    let mut solid = lofted_solid(e, p.index, &secs, Cap::EarClip, |m, secs| beam_quantities(m, secs, length))?;
+    solid.slice_spacing = median_spacing(p.sections.iter().map(|s| s.station));
+    Ok(solid)
+}
+
+fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
+    let r_max = f.circles.iter().map(|c| c.radius).fold(0.0, f64::max);
+    let n = circle_vertices(r_max, opts.circle_sagitta);
+    let centre = |c: &crate::element::Circle| frame.to_local([c.centre[0], c.centre[1], c.z]);
+    let ring = |c: [f64; 3], r: f64| -> Vec<[f64; 3]> {
+        (0..n).map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / n as f64;
+            [c[0] + r * a.cos(), c[1] + r * a.sin(), c[2]]
+        }).collect()
+    };
+    let fitted: Vec<Section> = f.circles.iter().map(|c| Section { s: c.z, ring: ring(centre(c), c.radius) }).collect();
+    let height = f.z_max - f.z_min;
+    let mut solid = match constant_circle(f, frame, opts.cylinder_tolerance) {
+        Some((c, r)) => {
+            let base = [c[0], c[1], f.z_min - frame.origin[2]];
+            let top = [c[0], c[1], f.z_max - frame.origin[2]];
+            let mesh = loft::loft(&[ring(base, r), ring(top, r)], Cap::Fan)?;
+            mesh.check(Kind::Solid)?;
+            let area = std::f64::consts::PI * r * r;
+            let lateral = std::f64::consts::TAU * r * height;
+            let quantities = Quantities {
+                length: 2.0 * r,
+                width: Some(2.0 * r),
+                height: Some(height),
+                cross_section_area: Some(area),
+                section_areas: vec![area, area],
+                outer_surface_area: lateral,
+                gross_surface_area: lateral + 2.0 * area,
+                volume: Some(area * height),
+            };
+            let body = Body::Cylinder { cylinder: Cylinder { base, radius: r, height }, mesh };
+            solid_of(e, f.index, body, quantities)
+        }
+        None => {
+            let secs = sections_between(&fitted, f.z_min, f.z_max);
+            lofted_solid(e, f.index, &secs, Cap::Fan, |m, secs| {
+                let mut q = beam_quantities(m, secs, height);
+                q.length = 2.0 * r_max;
+                q.width = Some(2.0 * r_max);
+                q.height = Some(height);
+                q.cross_section_area = secs.first().map(|s| polygon_area(&s.ring));
+                q
+            })?
+        }
+    };
+    solid.slice_spacing = median_spacing(f.circles.iter().map(|c| c.z));
+    Ok(solid)
+}
+
+/// Vertices per circle so the polygon stays within `sagitta` of the circle (a multiple of 4, at least 16).
+pub fn circle_vertices(radius: f64, sagitta: f64) -> usize {
+    let half = (1.0 - (sagitta / radius).min(1.0)).acos();
+    let n = (std::f64::consts::PI / half.max(1e-3)).ceil() as usize;
+    n.div_ceil(4).max(4) * 4
+}
+
+/// Mean centre (local) and radius when every circle lies within `tol` of them.
+fn constant_circle(f: &Footing, frame: &LocalFrame, tol: f64) -> Option<([f64; 3], f64)> {
+    let n = f.circles.len() as f64;
+    let r = f.circles.iter().map(|c| c.radius).sum::<f64>() / n;
+    let cx = f.circles.iter().map(|c| c.centre[0]).sum::<f64>() / n;
+    let cy = f.circles.iter().map(|c| c.centre[1]).sum::<f64>() / n;
+    let ok = f.circles.iter().all(|c| (c.radius - r).abs() <= tol && (c.centre[0] - cx).hypot(c.centre[1] - cy) <= tol);
+    ok.then(|| (frame.to_local([cx, cy, frame.origin[2]]), r))
+}
+
+fn terrain_solid(e: &ElementDef, t: &Terrain, frame: &LocalFrame) -> Result<Solid, String> {
+    let mesh = Mesh { vertices: t.vertices.iter().map(|p| frame.to_local(*p)).collect(), triangles: t.triangles.clone() };
+    mesh.check(Kind::Surface)?;
+    let area = mesh.area();
+    let quantities = Quantities { outer_surface_area: area, gross_surface_area: area, ..Default::default() };
+    Ok(solid_of(e, 1, Body::Surface { mesh, filled: t.filled.clone() }, quantities))
+}
+
+/// Lofts `secs`, checks the mesh, and computes the quantities with `quantities`.
+fn lofted_solid(e: &ElementDef, index: u32, secs: &[Section], cap: Cap, quantities: impl Fn(&Mesh, &[Section]) -> Quantities) -> Result<Solid, String> {
+    if let Some(s) = secs.iter().find(|s| !loft::is_simple(&s.ring)) {
+        return Err(format!("the section at station {:.3} m intersects itself (corners out of order?)", s.s));
+    }
+    let rings: Vec<Vec<[f64; 3]>> = secs.iter().map(|s| s.ring.clone()).collect();
+    let mesh = loft::loft(&rings, cap)?;
+    mesh.check(Kind::Solid)?;
+    let q = quantities(&mesh, secs);
+    let mut solid = solid_of(e, index, Body::Loft(mesh), q);
+    solid.slice_spacing = median_spacing(secs.iter().map(|s| s.s));
+    Ok(solid)
+}
+
+fn solid_of(e: &ElementDef, index: u32, body: Body, quantities: Quantities) -> Solid {
+    Solid {
+        id: e.id.clone(),
+        name: e.name.clone(),
+        class: e.class(),
+        index,
+        body,
+        quantities,
+        quality: e.quality.clone(),
+        provenance: e.provenance.clone(),
+        slice_spacing: None,
+    }
+}
+
+/// Quantities of a lofted beam or column of axis length `length`.
+fn beam_quantities(m: &Mesh, secs: &[Section], length: f64) -> Quantities {
+    let section_areas: Vec<f64> = secs.iter().map(|s| polygon_area(&s.ring)).collect();
+    let ends = section_areas.first().copied().unwrap_or(0.0) + section_areas.last().copied().unwrap_or(0.0);
+    let volume = m.volume();
+    let area = m.area();
+    Quantities {
+        length,
+        width: None,
+        height: None,
+        cross_section_area: (length > 0.0).then(|| volume / length),
+        section_areas,
+        outer_surface_area: area - ends,
+        gross_surface_area: area,
+        volume: Some(volume),
+    }
+}
+
+fn median_spacing(stations: impl Iterator<Item = f64>) -> Option<f64> {
+    let s: Vec<f64> = stations.collect();
+    let mut d: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    d.sort_by(f64::total_cmp);
+    d.get(d.len() / 2).copied()
+}
