@@ -3,6 +3,7 @@
 
 mod bench;
 mod convert;
+mod export;
 mod info;
 mod init;
 mod schema;
@@ -48,6 +49,7 @@ enum Command {
     Init(init::Args),
     Schema(schema::Args),
     Bench(bench::Args),
+    Export(export::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -73,6 +75,7 @@ pub fn main() -> ExitCode {
             Command::Init(a) => init::run(a),
             Command::Schema(a) => schema::run(a),
             Command::Bench(a) => bench::run(a),
+            Command::Export(a) => export::run(&ctx, a),
         }
     });
     match result {
