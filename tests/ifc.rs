@@ -176,3 +176,17 @@ fn cli_export_refuses_bad_input_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite input file"), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read(d.join("good.json")).unwrap(), std::fs::read(data()).unwrap());
 }
+
+#[test]
+fn a_broken_mesh_is_refused_before_writing() {
+    let mut m = model::build(&sample::small_bridge(), &Options::default()).unwrap();
+    if let model::Body::Loft(mesh) = &mut m.solids[3].body {
+        mesh.triangles[0].swap(1, 2);
+    }
+    let e = Ifc4 { options: options() }.document(&m, "x.ifc").unwrap_err();
+    assert!(e.0.starts_with("pier_1: edge ") && e.0.ends_with("not manifold or not consistently oriented"), "{}", e.0);
+    let d = tempdir("broken");
+    let err = asbuilt::export::Exporter::export(&Ifc4 { options: options() }, &m, &d.join("x.ifc")).unwrap_err().to_string();
+    assert!(err.contains("x.ifc: cannot encode IFC: pier_1: edge "), "{err}");
+    assert!(!d.join("x.ifc").exists());
+}

@@ -268,3 +268,35 @@ fn bad_sections_are_refused_with_the_element_named() {
     let reason = e.reason.clone();
     assert_eq!(e.at(std::path::Path::new("e.json")).to_string(), format!("e.json: key `elements[3]`: pier_1: {reason}"));
 }
+
+#[test]
+fn pier_cut_inside_its_fitted_sections_keeps_only_the_inner_ones() {
+    let mut set = sample::small_bridge();
+    let Geometry::Pier(p) = &mut set.elements[3].geometry else { panic!("pier at 3") };
+    p.bottom.station = 1.2; // a damaged base cut above the first fitted slices
+    p.top.station = 8.3;
+    let m = model::build(&set, &Options::default()).unwrap();
+    let s = solid(&m, "pier_1");
+    let exact = sample::PIER_SIZE[0] * sample::PIER_SIZE[1] * 7.1;
+    assert!(rel(s.quantities.volume.unwrap(), exact) < 1e-9);
+    // Ends at 1.2 and 8.3; fitted 1.5 … 8.0 in between (nearer than 0.103 m = 5.9 m · tan 1° are dropped).
+    assert_eq!(s.quantities.section_areas.len(), 2 + 14);
+}
+
+#[test]
+fn overlapping_segment_is_trimmed_at_the_next_segments_first_section() {
+    let mut set = sample::small_bridge();
+    let reference = model::build(&set, &Options::default()).unwrap();
+    if let Geometry::GirderSegment(g) = &mut set.elements[0].geometry {
+        // Segment 1 fitted 5 m into segment 2 (with the segment-2 geometry there).
+        for station in [42.5, 45.0] {
+            let yz = sample::section_yz(station);
+            let points = std::array::from_fn(|i| Vertex { p: sample::girder_point(station, yz[i][0], yz[i][1]), status: VertexStatus::Measured });
+            g.sections.push(GirderSection { station, points, fillet_radii: None });
+        }
+    }
+    let m = model::build(&set, &Options::default()).unwrap();
+    let (a, b) = (solid(&m, "girder_segment_1"), solid(&reference, "girder_segment_1"));
+    assert_eq!(a.body.mesh(), b.body.mesh());
+    assert_eq!(a.quantities, b.quantities);
+}

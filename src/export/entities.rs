@@ -59,12 +59,6 @@ impl ToStep for Measure {
     }
 }
 
-impl<T: ToStep + ?Sized> ToStep for &T {
-    fn write_step(&self, out: &mut String) -> Result<()> {
-        (**self).write_step(out)
-    }
-}
-
 crate::entities! {
     IfcProject = "IFCPROJECT" {
         global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,

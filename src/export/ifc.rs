@@ -18,6 +18,7 @@ use super::entities::*;
 use super::guid;
 use super::step::{Derived, Enum, Header, Id, StepError, StepFile};
 use crate::element::ElementClass;
+use crate::model::mesh::Kind;
 use crate::model::{Body, Model, Solid};
 use crate::{Error, Result};
 use serde::Serialize;
@@ -373,7 +374,7 @@ impl Doc<'_> {
     /// The element with its body, placement and property sets.
     fn element(&mut self, solid: &Solid, container_placement: Id, opts: &Options) -> R<(Id, ObjectReport)> {
         let placement = self.placement(Some(container_placement))?;
-        let (item, representation) = self.body(&solid.body)?;
+        let (item, representation) = self.body(&solid.id, &solid.body)?;
         let rep = self.f.add(IfcShapeRepresentation {
             context_of_items: self.shared.body_context,
             representation_identifier: Some("Body".into()),
@@ -427,8 +428,12 @@ impl Doc<'_> {
         Ok((id, report))
     }
 
-    /// The body item and its representation type.
-    fn body(&mut self, body: &Body) -> R<(Id, &'static str)> {
+    /// The body item and its representation type. Meshes are checked again here (closed and outward,
+    /// no slivers or duplicates): a [`Model`] can be built by hand, and IfcOpenShell reports 0 m³ for a
+    /// mixed-orientation shell without any error.
+    fn body(&mut self, id: &str, body: &Body) -> R<(Id, &'static str)> {
+        let kind = if matches!(body, Body::Surface { .. }) { Kind::Surface } else { Kind::Solid };
+        body.mesh().check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
         match body {
             Body::Loft(mesh) | Body::Surface { mesh, .. } => {
                 let coordinates = self.f.add(IfcCartesianPointList3D { coord_list: mesh.vertices.clone() })?;

@@ -101,6 +101,12 @@ impl ToStep for String {
     }
 }
 
+impl<T: ToStep + ?Sized> ToStep for &T {
+    fn write_step(&self, out: &mut String) -> Result<()> {
+        (**self).write_step(out)
+    }
+}
+
 impl ToStep for Id {
     fn write_step(&self, out: &mut String) -> Result<()> {
         let _ = write!(out, "#{}", self.0);

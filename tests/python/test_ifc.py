@@ -179,3 +179,47 @@ def test_known_vertices_in_world_coordinates(asbuilt, tmp_path, elements, flags)
     # Local coordinates stay small: no placement or vertex carries the projected offset.
     for el in els.values():
         assert np.abs(up.get_local_placement(el.ObjectPlacement)[:3, 3]).max() < 1e-9
+
+
+def bridge_requirements():
+    """What an authority could ask of an as-built bridge model, as IDS 1.0 (ifctester)."""
+    from ifctester import ids
+
+    doc = ids.Ids(title="asbuilt as-built bridge", description="Classes, names, status, material, quantities, provenance")
+
+    def spec(name, entity, predefined=None, container="IFCBUILDINGSTOREY"):
+        s = ids.Specification(name=name, minOccurs=1, ifcVersion=["IFC4"])
+        s.applicability.append(ids.Entity(name=entity, predefinedType=predefined))
+        s.requirements.append(ids.PartOf(name=container, relation="IFCRELCONTAINEDINSPATIALSTRUCTURE"))
+        s.requirements.append(ids.Property(propertySet="Asbuilt_Fit", baseName="PointsUsed", dataType="IFCINTEGER"))
+        s.requirements.append(ids.Property(propertySet="Asbuilt_Fit", baseName="ResidualRms", dataType="IFCLENGTHMEASURE"))
+        doc.specifications.append(s)
+        return s
+
+    for name, entity, pset, qto, pattern in [
+        ("Girder segments", "IFCBEAM", "Pset_BeamCommon", "Qto_BeamBaseQuantities", "Girder segment [0-9]+"),
+        ("Piers", "IFCCOLUMN", "Pset_ColumnCommon", "Qto_ColumnBaseQuantities", "Pier [0-9]+"),
+        ("Foundations", "IFCFOOTING", "Pset_FootingCommon", "Qto_FootingBaseQuantities", "Foundation"),
+    ]:
+        s = spec(name, entity)
+        s.requirements.append(ids.Attribute(name="Name", value=ids.Restriction(options={"pattern": pattern})))
+        s.requirements.append(ids.Property(propertySet=pset, baseName="Status", value="EXISTING", dataType="IFCLABEL"))
+        s.requirements.append(ids.Property(propertySet=qto, baseName="NetVolume", dataType="IFCVOLUMEMEASURE"))
+        s.requirements.append(ids.Material(value="Concrete"))
+    s = spec("Terrain", "IFCGEOGRAPHICELEMENT", predefined="TERRAIN", container="IFCSITE")
+    s.requirements.append(ids.Attribute(name="Name", value="Terrain"))
+    return doc
+
+
+def test_model_meets_an_ids_of_bridge_requirements(exported, tmp_path):
+    from ifctester import ids, reporter
+
+    f, _, _ = exported
+    path = tmp_path / "bridge.ids"
+    bridge_requirements().to_xml(str(path))
+    specs = ids.open(str(path), validate=True)  # the IDS itself is valid against the IDS 1.0 XSD
+    specs.validate(f)
+    report = reporter.Json(specs).report()
+    failed = [(s["name"], [r["description"] for r in s["requirements"] if not r["status"]]) for s in report["specifications"] if not s["status"]]
+    assert report["status"] is True, failed
+    assert report["total_specifications_pass"] == 4
