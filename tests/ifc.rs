@@ -148,7 +148,7 @@ fn cli_export_writes_the_file_and_report() {
     assert_eq!(report["elements"].as_array().unwrap().len(), 7);
     assert_eq!(report["elements"][0]["property_sets"]["Pset_BeamCommon"]["Status"], serde_json::json!(["EXISTING"]));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.starts_with("wrote bridge.ifc: 3 girder segments (IfcBeam), 2 piers (IfcColumn), 1 foundations (IfcFooting), 1 terrain;"), "{stderr}");
+    assert!(stderr.starts_with("wrote bridge.ifc: 3 girder segments (IfcBeam), 2 piers (IfcColumn), 1 foundation (IfcFooting), 1 terrain (IfcGeographicElement); 11735.1 m³ concrete"), "{stderr}");
 }
 
 #[test]

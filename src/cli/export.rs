@@ -96,13 +96,16 @@ fn time_stamp(elements: &Path) -> Result<String> {
 
 fn summary(m: &model::Model) -> String {
     use asbuilt::element::ElementClass as C;
-    let count = |c: C| m.solids.iter().filter(|s| s.class == c).count();
+    let count = |c: C, one: &str, many: &str, class: &str| {
+        let n = m.solids.iter().filter(|s| s.class == c).count();
+        format!("{n} {} ({class})", if n == 1 { one } else { many })
+    };
     let concrete: f64 = m.solids.iter().filter_map(|s| s.quantities.volume).sum();
     format!(
-        "{} girder segments (IfcBeam), {} piers (IfcColumn), {} foundations (IfcFooting), {} terrain; {concrete:.1} m³ concrete",
-        count(C::Girder),
-        count(C::Pier),
-        count(C::Foundation),
-        count(C::Terrain)
+        "{}, {}, {}, {}; {concrete:.1} m³ concrete",
+        count(C::Girder, "girder segment", "girder segments", "IfcBeam"),
+        count(C::Pier, "pier", "piers", "IfcColumn"),
+        count(C::Foundation, "foundation", "foundations", "IfcFooting"),
+        count(C::Terrain, "terrain", "terrains", "IfcGeographicElement"),
     )
 }

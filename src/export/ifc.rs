@@ -548,10 +548,10 @@ fn property_sets(s: &Solid, opts: &Options) -> Vec<(&'static str, Vec<Prop>)> {
         }
         ElementClass::Terrain => {}
     }
-    if s.class != ElementClass::Terrain {
-        if let Some(class) = opts.concrete_class.as_ref().filter(|c| !c.is_empty()) {
-            sets.push(("Pset_ConcreteElementGeneral", vec![Prop::Single("StrengthClass", Measure::Label(class.clone()))]));
-        }
+    if s.class != ElementClass::Terrain
+        && let Some(class) = opts.concrete_class.as_ref().filter(|c| !c.is_empty())
+    {
+        sets.push(("Pset_ConcreteElementGeneral", vec![Prop::Single("StrengthClass", Measure::Label(class.clone()))]));
     }
     sets.push(("Asbuilt_Fit", fit_properties(s)));
     sets

@@ -182,10 +182,10 @@ impl Mesh {
                 }
             }
         }
-        if kind == Kind::Solid {
-            if let Some(((a, b), k)) = directed.iter().find(|(e, _)| !directed.contains_key(&(e.1, e.0))) {
-                return Err(format!("edge {a}–{b} of triangle {k} is on an open boundary: the solid is not closed"));
-            }
+        if kind == Kind::Solid
+            && let Some(((a, b), k)) = directed.iter().find(|(e, _)| !directed.contains_key(&(e.1, e.0)))
+        {
+            return Err(format!("edge {a}–{b} of triangle {k} is on an open boundary: the solid is not closed"));
         }
         Ok(())
     }
