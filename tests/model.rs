@@ -300,3 +300,21 @@ fn overlapping_segment_is_trimmed_at_the_next_segments_first_section() {
     assert_eq!(a.body.mesh(), b.body.mesh());
     assert_eq!(a.quantities, b.quantities);
 }
+
+#[test]
+fn footing_slices_in_any_order_and_repeated_heights_loft_cleanly() {
+    let mut set = sample::small_bridge();
+    let Geometry::Footing(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
+    for (k, c) in f.circles.iter_mut().enumerate() {
+        c.radius = 5.5 + 0.01 * k as f64;
+    }
+    let sorted = model::build(&set, &Options::default()).unwrap();
+    let Geometry::Footing(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
+    f.circles.reverse();
+    let twice = f.circles[2];
+    f.circles.push(twice);
+    let m = model::build(&set, &Options::default()).unwrap();
+    let (a, b) = (solid(&sorted, "foundation_1"), solid(&m, "foundation_1"));
+    assert_eq!(b.body.mesh().check(Kind::Solid), Ok(()));
+    assert!(rel(a.quantities.volume.unwrap(), b.quantities.volume.unwrap()) < 1e-12);
+}

@@ -240,7 +240,7 @@ fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
     match g {
         Geometry::GirderSegment(s) => s.sections.iter().flat_map(|x| x.points.iter().map(|v| v.p)).collect(),
         Geometry::Pier(p) => p.sections.iter().flat_map(|x| x.corners.iter().map(|v| v.p)).collect(),
-        Geometry::Footing(f) => f.circles.iter().map(|c| [c.centre[0], c.centre[1], c.z]).chain([[f64::NAN, f64::NAN, f.z_min], [f64::NAN, f64::NAN, f.z_max]]).filter(|p| p[0].is_finite()).collect(),
+        Geometry::Footing(f) => f.circles.iter().flat_map(|c| [[c.centre[0], c.centre[1], f.z_min], [c.centre[0], c.centre[1], f.z_max]]).collect(),
         Geometry::Terrain(t) => t.vertices.clone(),
     }
 }
@@ -422,15 +422,16 @@ fn ring_at(sections: &[Section], s: f64) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Sections from `lo` to `hi`: the two end rings plus the fitted ones strictly between (and not too close).
+/// Sections from `lo` to `hi`: the two end rings plus the fitted ones strictly between, leaving out any
+/// nearer than [`min_gap`] to an end or to the previous section kept (slices fitted twice at one height).
 fn sections_between(sections: &[Section], lo: f64, hi: f64) -> Vec<Section> {
     let start = Section { s: lo, ring: ring_at(sections, lo) };
     let end = Section { s: hi, ring: ring_at(sections, hi) };
-    let gap = |r: &[[f64; 3]]| min_gap(r);
     let mut out = vec![start];
     for s in sections {
-        let g = gap(&s.ring);
-        if s.s > lo + g && s.s < hi - g {
+        let g = min_gap(&s.ring);
+        let last = out[out.len() - 1].s;
+        if s.s > last + g && s.s < hi - g {
             out.push(s.clone());
         }
     }
@@ -457,7 +458,6 @@ fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options
             [c[0] + r * a.cos(), c[1] + r * a.sin(), c[2]]
         }).collect()
     };
-    let fitted: Vec<Section> = f.circles.iter().map(|c| Section { s: c.z, ring: ring(centre(c), c.radius) }).collect();
     let height = f.z_max - f.z_min;
     let mut solid = match constant_circle(f, frame, opts.cylinder_tolerance) {
         Some((c, r)) => {
@@ -481,6 +481,9 @@ fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options
             solid_of(e, f.index, body, quantities)
         }
         None => {
+            // Slices in height order (the elements file does not require it).
+            let mut fitted: Vec<Section> = f.circles.iter().map(|c| Section { s: c.z, ring: ring(centre(c), c.radius) }).collect();
+            fitted.sort_by(|a, b| a.s.total_cmp(&b.s));
             let secs = sections_between(&fitted, f.z_min, f.z_max);
             lofted_solid(e, f.index, &secs, Cap::Fan, |m, secs| {
                 let mut q = beam_quantities(m, secs, height);
