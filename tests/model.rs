@@ -318,3 +318,18 @@ fn footing_slices_in_any_order_and_repeated_heights_loft_cleanly() {
     assert_eq!(b.body.mesh().check(Kind::Solid), Ok(()));
     assert!(rel(a.quantities.volume.unwrap(), b.quantities.volume.unwrap()) < 1e-12);
 }
+
+/// Straight lofting of the parabolic depth converges with the square of the section spacing: at the
+/// reference workflow's 0.5 m the girder volume is within 1e-5 of the exact integral (2.5 m: ~1.5e-4).
+#[test]
+fn girder_volume_converges_quadratically_with_section_spacing() {
+    let err = |spacing: f64| {
+        let m = model::build(&sample::bridge(spacing), &Options::default()).unwrap();
+        let v: f64 = m.solids.iter().filter(|s| s.class == ElementClass::Girder).map(|s| s.quantities.volume.unwrap()).sum();
+        rel(v, exact_girder_volume(0.0, 130.0))
+    };
+    let (coarse, fine) = (err(2.5), err(0.5));
+    assert!(fine < 1e-5, "{fine}");
+    let ratio = coarse / fine;
+    assert!((ratio - 25.0).abs() < 1.0, "error ratio {ratio} for 5× finer sections");
+}

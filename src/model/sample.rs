@@ -87,12 +87,12 @@ fn vertex(p: [f64; 3], status: VertexStatus) -> Vertex {
     Vertex { p, status }
 }
 
-fn girder_segment(index: u32, from: f64, to: f64) -> ElementDef {
+fn girder_segment(index: u32, from: f64, to: f64, spacing: f64) -> ElementDef {
     let (d, _) = girder_frame();
-    let n = ((to - from) / SECTION_SPACING).round() as usize;
+    let n = ((to - from) / spacing).round() as usize;
     let sections = (0..=n)
         .map(|k| {
-            let station = k as f64 * SECTION_SPACING;
+            let station = k as f64 * spacing;
             let u = from + station;
             let yz = section_yz(u);
             // The far cantilever edge (IP6, IP7) is occluded over the first segment, as on the reference bridge.
@@ -217,9 +217,14 @@ fn terrain() -> ElementDef {
     }
 }
 
-/// The sample bridge.
+/// The sample bridge (girder sections every [`SECTION_SPACING`]).
 pub fn small_bridge() -> ElementSet {
-    let mut elements: Vec<ElementDef> = (0..3).map(|k| girder_segment(k as u32 + 1, SEGMENT_ENDS[k], SEGMENT_ENDS[k + 1])).collect();
+    bridge(SECTION_SPACING)
+}
+
+/// The sample bridge with girder sections every `spacing` metres (a divisor of the segment lengths).
+pub fn bridge(spacing: f64) -> ElementSet {
+    let mut elements: Vec<ElementDef> = (0..3).map(|k| girder_segment(k as u32 + 1, SEGMENT_ENDS[k], SEGMENT_ENDS[k + 1], spacing)).collect();
     elements.extend([pier(1), pier(2), footing(), terrain()]);
     ElementSet::new("Sample bridge (Brücke)", 25832, elements)
 }
