@@ -19,8 +19,8 @@ use std::path::{Path, PathBuf};
 #[command(after_help = "Examples:\n  \
     asbuilt export --elements tests/data/elements_small.json --out bridge.ifc\n  \
     asbuilt export --elements out/elements.json --out out/bridge.ifc --epsg 25832 --report out/ifc-report.json\n\n\
-    The file is the same byte for byte for the same input (GlobalIds derive from the element ids, the time\n\
-    stamp from the elements file's modification time, or SOURCE_DATE_EPOCH when set).")]
+    The file is the same byte for byte for the same input: GlobalIds derive from the element ids, and the\n\
+    header time stamp is 1970-01-01T00:00:00 unless you ask for one (--stamp-time, or SOURCE_DATE_EPOCH).")]
 pub struct Args {
     /// Element definitions (elements.json, as written by `asbuilt fit`).
     #[arg(long, value_name = "FILE")]
@@ -44,6 +44,9 @@ pub struct Args {
     /// Model fitted corner fillets as arcs (default: fit.girder.fillets of the configuration).
     #[arg(long)]
     fillets: bool,
+    /// Put the current time into the file header (by default a fixed time, so the output is reproducible).
+    #[arg(long)]
+    stamp_time: bool,
 }
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
@@ -61,7 +64,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     model.epsg = a.epsg.or((cfg.project.epsg > 0).then_some(cfg.project.epsg)).unwrap_or(set.epsg);
     let exporter = Ifc4 {
         options: ifc::Options {
-            time_stamp: time_stamp(&a.elements)?,
+            time_stamp: time_stamp(a.stamp_time),
             concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
             source: file_name(&a.elements),
         },
@@ -81,17 +84,15 @@ fn file_name(p: &Path) -> String {
     p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
-/// SOURCE_DATE_EPOCH when set (reproducible builds), else the elements file's modification time.
-fn time_stamp(elements: &Path) -> Result<String> {
-    if let Some(secs) = std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
-        return Ok(ifc::iso8601(secs));
-    }
-    let modified = std::fs::metadata(elements).and_then(|m| m.modified()).map_err(|e| Error::io(elements, "stat", e))?;
-    let secs = match modified.duration_since(std::time::UNIX_EPOCH) {
-        Ok(d) => d.as_secs() as i64,
-        Err(e) => -(e.duration().as_secs() as i64),
+/// The header time: SOURCE_DATE_EPOCH when set (reproducible builds), now with `--stamp-time`, else the
+/// Unix epoch — outputs carry no time unless asked, so the same input always gives the same bytes.
+fn time_stamp(now: bool) -> String {
+    let secs = match std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
+        Some(secs) => secs,
+        None if now => std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64),
+        None => 0,
     };
-    Ok(ifc::iso8601(secs))
+    ifc::iso8601(secs)
 }
 
 fn summary(m: &model::Model) -> String {
