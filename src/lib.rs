@@ -17,6 +17,7 @@ pub mod inspect;
 pub mod model;
 pub mod prep;
 pub mod segment;
+pub mod synth;
 
 pub use cloud::PointCloud;
 pub use error::{Error, Result};

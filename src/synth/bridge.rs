@@ -1,0 +1,624 @@
+//! The parametric bridge: parameters and presets, the sharp (truth) geometry of every element, and the
+//! filleted solids the scanner sees.
+//!
+//! Local frame: `x` along the bridge axis from its start (the *station*), `y` to the left, `z` up, all in
+//! metres; [`Placement`] puts it at projected coordinates. The girder cross-section has the 9
+//! intersection points of the reference workflow (figures.md, Figure 4.3), numbered around the section:
+//! 1 bottom-flange/web, 2 web/cantilever underside, 3 cantilever underside/edge, 4 edge/deck top, 5 crown,
+//! 6–9 the mirror of 4–1 (IP 1–4 on the left, +y, side).
+
+use super::mesh::{Mesh, V3};
+use super::rng::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Where the local frame sits in the world.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    /// World coordinates (E, N, H) of local (0, 0, 0): the start of the axis at datum height.
+    pub origin: [f64; 3],
+    /// Bearing of the bridge axis (+x), degrees clockwise from grid north.
+    pub azimuth_deg: f64,
+}
+
+impl Placement {
+    fn axes(&self) -> ([f64; 2], [f64; 2]) {
+        let (s, c) = self.azimuth_deg.to_radians().sin_cos();
+        ([s, c], [-c, s]) // along the axis, and to its left
+    }
+    /// World (E, N, H) of a local point.
+    pub fn to_world(&self, p: &V3) -> [f64; 3] {
+        let (d, n) = self.axes();
+        let o = self.origin;
+        [o[0] + p.x * d[0] + p.y * n[0], o[1] + p.x * d[1] + p.y * n[1], o[2] + p.z]
+    }
+    /// Local coordinates of a world point (the inverse of [`Placement::to_world`]).
+    pub fn to_local(&self, w: [f64; 3]) -> V3 {
+        let (d, n) = self.axes();
+        let (e, no) = (w[0] - self.origin[0], w[1] - self.origin[1]);
+        V3::new(e * d[0] + no * d[1], e * n[0] + no * n[1], w[2] - self.origin[2])
+    }
+}
+
+/// The box-girder cross-section and how its depth varies along the span.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SectionParams {
+    /// Half the deck width (IP4 / IP6 at ±half_width).
+    pub half_width: f64,
+    /// Height of the crown (IP5).
+    pub crown_height: f64,
+    /// Cross fall of the deck top from the crown to the edges (m/m).
+    pub cross_slope: f64,
+    /// Height of the cantilever edge face (IP3–IP4).
+    pub edge_depth: f64,
+    /// How much lower the cantilever underside is at the web (IP2) than at the edge (IP3).
+    pub cantilever_drop: f64,
+    /// Offset of the web top (IP2) from the axis.
+    pub web_top_half: f64,
+    /// Web inclination: horizontal inward run per metre of drop.
+    pub web_batter: f64,
+    /// Depth from crown to soffit away from the haunch.
+    pub depth_min: f64,
+    /// Depth from crown to soffit at the haunch peak (over the main piers).
+    pub depth_max: f64,
+    /// Station of the deepest section.
+    pub depth_peak: f64,
+    /// Distance from the peak over which the depth falls parabolically to `depth_min`.
+    pub haunch_length: f64,
+}
+
+impl SectionParams {
+    /// Girder depth at station `s`: a parabola with its vertex `haunch_length` from the peak.
+    pub fn depth(&self, s: f64) -> f64 {
+        let u = ((s - self.depth_peak).abs() / self.haunch_length).min(1.0);
+        self.depth_min + (self.depth_max - self.depth_min) * (1.0 - u) * (1.0 - u)
+    }
+
+    /// The 9 sharp intersection points `(y, z)` at station `s`, IP1 first.
+    pub fn sharp_points(&self, s: f64) -> [[f64; 2]; 9] {
+        let hw = self.half_width;
+        let z5 = self.crown_height;
+        let z4 = z5 - self.cross_slope * hw;
+        let z3 = z4 - self.edge_depth;
+        let z2 = z3 - self.cantilever_drop;
+        let z1 = z5 - self.depth(s);
+        let y1 = self.web_top_half - self.web_batter * (z2 - z1);
+        let left = [[y1, z1], [self.web_top_half, z2], [hw, z3], [hw, z4]];
+        let m = |[y, z]: [f64; 2]| [-y, z];
+        [left[0], left[1], left[2], left[3], [0.0, z5], m(left[3]), m(left[2]), m(left[1]), m(left[0])]
+    }
+
+    /// Height of the soffit (bottom flange underside) at station `s`.
+    pub fn soffit(&self, s: f64) -> f64 {
+        self.crown_height - self.depth(s)
+    }
+
+    /// Height of the deck top at offset `y`.
+    pub fn deck_top(&self, y: f64) -> f64 {
+        self.crown_height - self.cross_slope * y.abs().min(self.half_width)
+    }
+}
+
+/// A rectangular pier column; its sides are parallel to the axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PierParams {
+    pub station: f64,
+    pub offset: f64,
+    /// Size along the axis at the bottom and at the top (equal for a constant section).
+    pub along: [f64; 2],
+    /// Size across the axis at the bottom and at the top.
+    pub across: [f64; 2],
+    /// Stands on the foundation (else on the terrain, embedded below it).
+    pub on_foundation: bool,
+}
+
+/// The cylindrical foundation (the turntable of a swivel-built bridge in the reference).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FoundationParams {
+    pub station: f64,
+    pub offset: f64,
+    pub radius: f64,
+    /// Full height of the cylinder, of which `embed` is below the terrain.
+    pub height: f64,
+    pub embed: f64,
+}
+
+/// A smooth terrain height field: plane plus a gentle undulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TerrainParams {
+    /// Terrain extends this far beyond the bridge ends…
+    pub margin_along: f64,
+    /// …and this far to each side of the axis.
+    pub half_width: f64,
+    pub base: f64,
+    pub slope_along: f64,
+    pub slope_across: f64,
+    pub amplitude: f64,
+    pub wavelength: f64,
+    /// Grid cell of the terrain mesh.
+    pub cell: f64,
+}
+
+impl TerrainParams {
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        let k = std::f64::consts::TAU / self.wavelength;
+        self.base + self.slope_along * x + self.slope_across * y + self.amplitude * (k * x).sin() * (0.7 * k * y).cos()
+    }
+}
+
+/// Things that are not the bridge but stand in the scanner's way.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClutterParams {
+    pub railings: bool,
+    pub post_spacing: f64,
+    pub rail_height: f64,
+    /// Lamp posts on both deck edges every this many metres (0: none).
+    pub lamp_spacing: f64,
+    pub lamp_height: f64,
+    /// Bushes around every pier bottom (or the foundation).
+    pub bushes_per_pier: usize,
+    /// A van parked under the first span.
+    pub vehicle: bool,
+}
+
+/// Where the scanner stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StationLayout {
+    /// Ground stations, split over both sides of the bridge.
+    pub ground: usize,
+    /// Stations on the deck crown.
+    pub deck: usize,
+    /// Distance of the ground stations from the deck edge.
+    pub ground_offset: f64,
+    pub instrument_height: f64,
+    /// Elevation window of ground stations, degrees (the upper end is cut to what the structure needs).
+    pub ground_elevation_deg: [f64; 2],
+    pub deck_elevation_deg: [f64; 2],
+    /// Default angular step of the preset, degrees.
+    pub angular_step_deg: f64,
+}
+
+/// Everything that defines a synthetic bridge scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BridgeParams {
+    pub length: f64,
+    pub section: SectionParams,
+    pub piers: Vec<PierParams>,
+    pub foundation: Option<FoundationParams>,
+    pub terrain: TerrainParams,
+    pub clutter: ClutterParams,
+    pub stations: StationLayout,
+    /// Radius of the rounded corners of girder and piers (the truth's sharp points stay sharp).
+    pub fillet_radius: f64,
+    /// Spacing of the girder truth sections (and of the girder mesh rings).
+    pub section_step: f64,
+    /// Spacing of the pier truth sections.
+    pub pier_step: f64,
+}
+
+impl BridgeParams {
+    /// The reference bridge's scale (figures.md): 130 m, 33.5 m deck, 3.2–6.7 m deep girder, 6 piers with
+    /// the mid-span pair flaring on a 5.5 m cylindrical foundation.
+    pub fn dade() -> BridgeParams {
+        let end_pier = |station, offset| PierParams { station, offset, along: [2.2; 2], across: [5.9; 2], on_foundation: false };
+        let mid_pier = |offset| PierParams { station: 65.0, offset, along: [5.0, 8.0], across: [2.2; 2], on_foundation: true };
+        BridgeParams {
+            length: 130.0,
+            section: SectionParams {
+                half_width: 16.75,
+                crown_height: 19.0,
+                cross_slope: 0.02,
+                edge_depth: 0.35,
+                cantilever_drop: 0.45,
+                web_top_half: 13.0,
+                web_batter: 0.25,
+                depth_min: 3.2,
+                depth_max: 6.7,
+                depth_peak: 65.0,
+                haunch_length: 55.0,
+            },
+            piers: vec![end_pier(5.0, 7.0), end_pier(5.0, -7.0), mid_pier(3.0), mid_pier(-3.0), end_pier(125.0, 7.0), end_pier(125.0, -7.0)],
+            foundation: Some(FoundationParams { station: 65.0, offset: 0.0, radius: 5.5, height: 4.0, embed: 0.5 }),
+            terrain: TerrainParams {
+                margin_along: 40.0,
+                half_width: 62.0,
+                base: -1.4,
+                slope_along: 0.025,
+                slope_across: 0.004,
+                amplitude: 0.4,
+                wavelength: 40.0,
+                cell: 1.0,
+            },
+            clutter: ClutterParams {
+                railings: true,
+                post_spacing: 2.0,
+                rail_height: 1.1,
+                lamp_spacing: 30.0,
+                lamp_height: 8.0,
+                bushes_per_pier: 4,
+                vehicle: true,
+            },
+            stations: StationLayout {
+                ground: 6,
+                deck: 2,
+                ground_offset: 20.0,
+                instrument_height: 1.5,
+                ground_elevation_deg: [-25.0, 80.0],
+                deck_elevation_deg: [-40.0, 35.0],
+                angular_step_deg: 0.1,
+            },
+            fillet_radius: 0.1,
+            section_step: 0.5,
+            pier_step: 0.25,
+        }
+    }
+
+    /// A 30 m, 2-pier bridge with every element kind, for fast tests.
+    pub fn small() -> BridgeParams {
+        let pier = |offset| PierParams { station: 15.0, offset, along: [2.4, 3.6], across: [1.0; 2], on_foundation: true };
+        BridgeParams {
+            length: 30.0,
+            section: SectionParams {
+                half_width: 6.0,
+                crown_height: 10.0,
+                cross_slope: 0.02,
+                edge_depth: 0.25,
+                cantilever_drop: 0.3,
+                web_top_half: 4.5,
+                web_batter: 0.2,
+                depth_min: 1.8,
+                depth_max: 3.0,
+                depth_peak: 15.0,
+                haunch_length: 14.0,
+            },
+            piers: vec![pier(1.2), pier(-1.2)],
+            foundation: Some(FoundationParams { station: 15.0, offset: 0.0, radius: 2.5, height: 2.0, embed: 0.3 }),
+            terrain: TerrainParams {
+                margin_along: 15.0,
+                half_width: 24.0,
+                base: 0.0,
+                slope_along: 0.01,
+                slope_across: 0.0,
+                amplitude: 0.2,
+                wavelength: 20.0,
+                cell: 1.0,
+            },
+            clutter: ClutterParams {
+                railings: true,
+                post_spacing: 2.0,
+                rail_height: 1.1,
+                lamp_spacing: 15.0,
+                lamp_height: 6.0,
+                bushes_per_pier: 2,
+                vehicle: true,
+            },
+            stations: StationLayout {
+                ground: 4,
+                deck: 1,
+                ground_offset: 8.0,
+                instrument_height: 1.5,
+                ground_elevation_deg: [-25.0, 80.0],
+                deck_elevation_deg: [-40.0, 35.0],
+                angular_step_deg: 0.25,
+            },
+            fillet_radius: 0.1,
+            section_step: 0.5,
+            pier_step: 0.25,
+        }
+    }
+
+    /// Bottom of pier `i`'s solid: the foundation top, or below the lowest terrain under its footprint.
+    pub fn pier_bottom(&self, p: &PierParams) -> f64 {
+        match (&self.foundation, p.on_foundation) {
+            (Some(f), true) => self.foundation_bottom(f) + f.height,
+            _ => {
+                let (a, b) = (p.along[0] / 2.0, p.across[0] / 2.0);
+                let corners = [(-a, -b), (a, -b), (a, b), (-a, b)];
+                corners.iter().map(|(dx, dy)| self.terrain.height(p.station + dx, p.offset + dy)).fold(f64::INFINITY, f64::min)
+                    - PIER_EMBED
+            }
+        }
+    }
+
+    pub fn foundation_bottom(&self, f: &FoundationParams) -> f64 {
+        self.terrain.height(f.station, f.offset) - f.embed
+    }
+}
+
+/// How deep a terrain-standing pier reaches below the lowest ground under it.
+const PIER_EMBED: f64 = 0.5;
+/// How far a pier solid reaches up into the girder above the soffit, so no gap shows between them.
+const PIER_INTO_GIRDER: f64 = 0.3;
+/// Arc segments per filleted corner.
+const FILLET_SEGMENTS: usize = 6;
+
+impl PierParams {
+    /// Plan size (along, across) at height fraction `t` of the pier: a quadratic flare, so the change
+    /// quickens towards the top as on the reference's mid-span piers.
+    pub fn size_at(&self, t: f64) -> [f64; 2] {
+        let f = |v: [f64; 2]| v[0] + (v[1] - v[0]) * t * t;
+        [f(self.along), f(self.across)]
+    }
+    /// The 4 sharp corners `(x, y)` at height fraction `t`, counter-clockwise from (−along, −across).
+    pub fn corners_at(&self, t: f64) -> [[f64; 2]; 4] {
+        let [a, b] = self.size_at(t).map(|v| v / 2.0);
+        let (x, y) = (self.station, self.offset);
+        [[x - a, y - b], [x + a, y - b], [x + a, y + b], [x - a, y + b]]
+    }
+}
+
+/// Replaces every corner of a closed polygon by a circular arc of `radius` tangent to both sides
+/// (`segments` chords, `segments + 1` points per corner; a straight corner gives coincident points so
+/// that rings of a loft keep one vertex count). The radius shrinks where a side is too short for it.
+pub fn fillet(poly: &[[f64; 2]], radius: f64, segments: usize) -> Vec<[f64; 2]> {
+    let n = poly.len();
+    let mut out = Vec::with_capacity(n * (segments + 1));
+    for i in 0..n {
+        let (prev, p, next) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
+        let (la, lb) = (dist(prev, p), dist(p, next));
+        let a = [(p[0] - prev[0]) / la, (p[1] - prev[1]) / la];
+        let b = [(next[0] - p[0]) / lb, (next[1] - p[1]) / lb];
+        let turn = (a[0] * b[1] - a[1] * b[0]).atan2(a[0] * b[0] + a[1] * b[1]);
+        let half_tan = (turn.abs() / 2.0).tan();
+        let tangent = (radius * half_tan).min(0.45 * la.min(lb));
+        let r = if half_tan > 1e-12 { tangent / half_tan } else { 0.0 };
+        let t1 = [p[0] - a[0] * tangent, p[1] - a[1] * tangent];
+        // The centre lies on the inner side of the turn, a radius off the incoming side.
+        let side = turn.signum();
+        let c = [t1[0] - a[1] * r * side, t1[1] + a[0] * r * side];
+        let start = (t1[1] - c[1]).atan2(t1[0] - c[0]);
+        for k in 0..=segments {
+            let ang = start + turn * k as f64 / segments as f64;
+            out.push(if r > 0.0 { [c[0] + r * ang.cos(), c[1] + r * ang.sin()] } else { p });
+        }
+    }
+    out
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Stations from `from` to `to` every `step` (the last one exactly at `to`).
+pub fn stations(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let n = ((to - from) / step - 1e-9).ceil().max(1.0) as usize;
+    (0..=n).map(|k| if k == n { to } else { from + k as f64 * step }).collect()
+}
+
+/// The girder solid: filleted sections lofted every `section_step`.
+pub fn girder_mesh(p: &BridgeParams) -> Mesh {
+    let rings: Vec<Vec<V3>> = stations(0.0, p.length, p.section_step)
+        .into_iter()
+        .map(|s| {
+            let sharp = p.section.sharp_points(s);
+            fillet(&sharp, p.fillet_radius, FILLET_SEGMENTS).into_iter().map(|[y, z]| V3::new(s, y, z)).collect()
+        })
+        .collect();
+    Mesh::loft(&rings)
+}
+
+/// Truth extents of a pier: solid bottom, where it meets the ground (or foundation) and the soffit.
+#[derive(Debug, Clone, Copy)]
+pub struct PierExtent {
+    pub bottom: f64,
+    pub ground: f64,
+    pub top: f64,
+}
+
+pub fn pier_extent(p: &BridgeParams, pier: &PierParams) -> PierExtent {
+    let bottom = p.pier_bottom(pier);
+    let ground = if pier.on_foundation { bottom } else { p.terrain.height(pier.station, pier.offset) };
+    PierExtent { bottom, ground, top: p.section.soffit(pier.station) }
+}
+
+/// A pier solid: filleted plan rectangles from its bottom up into the girder.
+pub fn pier_mesh(p: &BridgeParams, pier: &PierParams) -> Mesh {
+    let e = pier_extent(p, pier);
+    let [half_along, _] = pier.size_at(1.0).map(|v| v / 2.0);
+    // The soffit is lowest over the haunch peak: reach above the highest soffit over the pier's length.
+    let top = [-half_along, 0.0, half_along]
+        .iter()
+        .map(|dx| p.section.soffit(pier.station + dx))
+        .fold(f64::NEG_INFINITY, f64::max)
+        + PIER_INTO_GIRDER;
+    let rings: Vec<Vec<V3>> = stations(e.bottom, top, p.pier_step)
+        .into_iter()
+        .map(|z| {
+            let t = (z - e.bottom) / (e.top - e.bottom);
+            fillet(&pier.corners_at(t), p.fillet_radius, FILLET_SEGMENTS).into_iter().map(|[x, y]| V3::new(x, y, z)).collect()
+        })
+        .collect();
+    Mesh::loft(&rings)
+}
+
+/// Sides of the foundation cylinder: 180 keeps the chord error under 1 mm at 5.5 m radius.
+pub const FOUNDATION_SEGMENTS: usize = 180;
+
+pub fn foundation_mesh(p: &BridgeParams, f: &FoundationParams) -> Mesh {
+    let z0 = p.foundation_bottom(f);
+    Mesh::cylinder([f.station, f.offset], f.radius, z0, z0 + f.height, FOUNDATION_SEGMENTS)
+}
+
+/// The terrain extent in local (x, y): `[x0, x1, y0, y1]`.
+pub fn terrain_extent(p: &BridgeParams) -> [f64; 4] {
+    let t = &p.terrain;
+    [-t.margin_along, p.length + t.margin_along, -t.half_width, t.half_width]
+}
+
+/// The terrain as a regular grid of the height field, two triangles a cell, facing up.
+pub fn terrain_mesh(p: &BridgeParams) -> Mesh {
+    let [x0, x1, y0, y1] = terrain_extent(p);
+    let xs = stations(x0, x1, p.terrain.cell);
+    let ys = stations(y0, y1, p.terrain.cell);
+    let mut m = Mesh::default();
+    for &x in &xs {
+        for &y in &ys {
+            m.vertices.push(V3::new(x, y, p.terrain.height(x, y)));
+        }
+    }
+    let ny = ys.len() as u32;
+    for i in 0..xs.len() as u32 - 1 {
+        for j in 0..ny - 1 {
+            let (a, b, c, d) = (i * ny + j, (i + 1) * ny + j, (i + 1) * ny + j + 1, i * ny + j + 1);
+            m.triangles.push([a, b, c]);
+            m.triangles.push([a, c, d]);
+        }
+    }
+    m
+}
+
+/// Railings and lamp posts on both deck edges.
+pub fn deck_furniture(p: &BridgeParams) -> (Mesh, Mesh) {
+    let c = &p.clutter;
+    let s = &p.section;
+    let mut rails = Mesh::default();
+    let mut lamps = Mesh::default();
+    for side in [1.0, -1.0] {
+        let y = side * (s.half_width - 0.25);
+        let z = s.deck_top(y) - 0.05;
+        if c.railings {
+            let posts = stations(0.25, p.length - 0.25, c.post_spacing);
+            for (k, &x) in posts.iter().enumerate() {
+                rails.append(&Mesh::cuboid(V3::new(x - 0.04, y - 0.04, z), V3::new(x + 0.04, y + 0.04, z + c.rail_height)));
+                if let Some(&next) = posts.get(k + 1) {
+                    for h in [c.rail_height / 2.0, c.rail_height - 0.03] {
+                        rails.append(&Mesh::cuboid(V3::new(x, y - 0.03, z + h - 0.03), V3::new(next, y + 0.03, z + h + 0.03)));
+                    }
+                }
+            }
+        }
+        if c.lamp_spacing > 0.0 {
+            let y = side * (s.half_width - 0.6);
+            let mut x = c.lamp_spacing / 2.0;
+            while x < p.length {
+                let top = z + c.lamp_height;
+                lamps.append(&Mesh::cuboid(V3::new(x - 0.1, y - 0.1, z), V3::new(x + 0.1, y + 0.1, top)));
+                let inward = -side * 1.5;
+                let (ya, yb) = if inward < 0.0 { (y + inward, y) } else { (y, y + inward) };
+                lamps.append(&Mesh::cuboid(V3::new(x - 0.05, ya, top - 0.1), V3::new(x + 0.05, yb, top)));
+                let yh = y + inward;
+                lamps.append(&Mesh::cuboid(V3::new(x - 0.25, yh - 0.15, top - 0.3), V3::new(x + 0.25, yh + 0.15, top - 0.1)));
+                x += c.lamp_spacing;
+            }
+        }
+    }
+    (rails, lamps)
+}
+
+/// A bush: a lumpy ellipsoid, half sunk into the ground.
+fn bush(centre: V3, radius: f64, rng: &mut Rng) -> Mesh {
+    const LON: usize = 10;
+    let rings: Vec<Vec<V3>> = (1..6)
+        .map(|k| {
+            let lat = std::f64::consts::PI * (k as f64 / 6.0 - 0.5);
+            (0..LON)
+                .map(|j| {
+                    let lon = std::f64::consts::TAU * j as f64 / LON as f64;
+                    let r = radius * rng.range(0.75, 1.2);
+                    centre + V3::new(r * lat.cos() * lon.cos(), r * lat.cos() * lon.sin(), 0.8 * r * lat.sin())
+                })
+                .collect()
+        })
+        .collect();
+    Mesh::loft(&rings)
+}
+
+/// Bushes around the bottom of every pier (around the foundation for piers standing on it).
+pub fn vegetation(p: &BridgeParams, rng: &mut Rng) -> Mesh {
+    let mut m = Mesh::default();
+    let mut around = |cx: f64, cy: f64, clear: f64, m: &mut Mesh| {
+        for _ in 0..p.clutter.bushes_per_pier {
+            let a = rng.range(0.0, std::f64::consts::TAU);
+            let d = clear + rng.range(1.0, 4.0);
+            let (x, y) = (cx + d * a.cos(), cy + d * a.sin());
+            let r = rng.range(0.6, 1.6);
+            m.append(&bush(V3::new(x, y, p.terrain.height(x, y) + 0.2 * r), r, rng));
+        }
+    };
+    for pier in p.piers.iter().filter(|q| !q.on_foundation) {
+        let clear = pier.along[0].max(pier.across[0]) / 2.0;
+        around(pier.station, pier.offset, clear, &mut m);
+    }
+    if let Some(f) = &p.foundation {
+        around(f.station, f.offset, f.radius, &mut m);
+    }
+    m
+}
+
+/// A van parked under the first span: body, cabin and four wheels.
+pub fn vehicle(p: &BridgeParams) -> Mesh {
+    let x = 0.3 * p.length;
+    let y = 0.45 * p.section.web_top_half;
+    let g = p.terrain.height(x, y);
+    let mut m = Mesh::cuboid(V3::new(x - 2.4, y - 0.95, g + 0.35), V3::new(x + 2.4, y + 0.95, g + 1.4));
+    m.append(&Mesh::cuboid(V3::new(x - 2.4, y - 0.9, g + 1.4), V3::new(x + 0.6, y + 0.9, g + 2.1)));
+    for (dx, dy) in [(-1.6, -0.7), (1.6, -0.7), (-1.6, 0.7), (1.6, 0.7)] {
+        m.append(&Mesh::cuboid(V3::new(x + dx - 0.33, y + dy - 0.12, g - 0.05), V3::new(x + dx + 0.33, y + dy + 0.12, g + 0.6)));
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placement_round_trips_and_axis_points_at_azimuth() {
+        let pl = Placement { origin: [500000.0, 6600000.0, 150.0], azimuth_deg: 90.0 };
+        let w = pl.to_world(&V3::new(10.0, 2.0, 3.0));
+        // Axis due east: +x is east, left (+y) is north.
+        assert!((w[0] - 500010.0).abs() < 1e-9 && (w[1] - 6600002.0).abs() < 1e-9 && w[2] == 153.0, "{w:?}");
+        let pl = Placement { azimuth_deg: 37.0, ..pl };
+        let p = V3::new(61.5, -12.25, 7.0);
+        assert!((pl.to_local(pl.to_world(&p)) - p).norm() < 1e-9);
+    }
+
+    #[test]
+    fn fillet_arcs_are_tangent_and_at_radius() {
+        let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
+        let f = fillet(&square, 0.5, 4);
+        assert_eq!(f.len(), 20);
+        // Corner (2, 0) is points 5–9: tangent points (1.5, 0) and (2, 0.5), centre (1.5, 0.5).
+        assert!(dist(f[5], [1.5, 0.0]) < 1e-12 && dist(f[9], [2.0, 0.5]) < 1e-12, "{:?}", &f[5..10]);
+        for q in &f[5..10] {
+            assert!((dist(*q, [1.5, 0.5]) - 0.5).abs() < 1e-12);
+        }
+        // A concave corner (the web / cantilever joint) adds material on the outside.
+        let l = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]];
+        let f = fillet(&l, 0.2, 4);
+        let mid = f[3 * 5 + 2]; // middle of the arc at (1, 1)
+        assert!(mid[0] > 1.0 && mid[1] > 1.0, "{mid:?}");
+    }
+
+    #[test]
+    fn girder_depth_is_parabolic_and_section_symmetric() {
+        let p = BridgeParams::dade();
+        let s = &p.section;
+        assert_eq!(s.depth(65.0), 6.7);
+        assert_eq!(s.depth(0.0), 3.2);
+        // Half-way up the haunch: a quarter of the extra depth.
+        assert!((s.depth(65.0 - 27.5) - (3.2 + 3.5 * 0.25)).abs() < 1e-12);
+        let ip = s.sharp_points(40.0);
+        for k in 0..4 {
+            assert_eq!(ip[k][0], -ip[8 - k][0]);
+            assert_eq!(ip[k][1], ip[8 - k][1]);
+        }
+        assert!((ip[2][0] - ip[6][0] - 33.5).abs() < 1e-12, "deck width");
+    }
+
+    #[test]
+    fn solids_are_closed_with_positive_volume() {
+        let p = BridgeParams::small();
+        let g = girder_mesh(&p);
+        // Volume of the filleted loft is close to the sharp sections' area integrated along the span.
+        let area = |s: f64| {
+            let ip = p.section.sharp_points(s);
+            (0..9).map(|i| ip[i][0] * ip[(i + 1) % 9][1] - ip[(i + 1) % 9][0] * ip[i][1]).sum::<f64>().abs() / 2.0
+        };
+        let sharp: f64 = stations(0.0, 30.0, 0.5).windows(2).map(|w| (area(w[0]) + area(w[1])) / 2.0 * (w[1] - w[0])).sum();
+        let v = g.signed_volume();
+        assert!(v > 0.0 && (v - sharp).abs() / sharp < 0.01, "{v} vs {sharp}");
+        for pier in &p.piers {
+            assert!(pier_mesh(&p, pier).signed_volume() > 0.0);
+        }
+    }
+}

@@ -1,0 +1,456 @@
+//! Synthetic laser scans of box-girder bridges with known truth (`asbuilt synth`).
+//!
+//! No public scan of the reference bridge exists, so asbuilt makes its own: a parametric bridge
+//! ([`bridge`]: girder with the 9-point cross-section and parabolic depth, rectangular and flaring piers,
+//! a cylindrical foundation, terrain, clutter) scanned by a simulated terrestrial laser scanner
+//! ([`scanner`]: station grids, first returns through a BVH, range noise, mixed pixels, outliers) —
+//! the embedded default of `asbuilt demo` and the fixture of every accuracy test.
+//!
+//! [`generate`] builds everything in memory; [`write_outputs`] writes the folder:
+//! ```text
+//! scan.las, scan.xyz            merged scan, truth label per point (LAS classification / label column)
+//! stations/station_K.ply        per-station scans (own scanner frame with --misregister, else world)
+//! stations.json                 station poses, applied registration errors, point counts
+//! segmented/girder.ply …        merged scan split by element; clutter goes to the nearest element
+//! truth.json                    all parameters and the sharp truth geometry per element
+//! truth/girder.ply …            truth surfaces (filleted, as scanned) per element, binary PLY meshes
+//! preview_top.png, preview_side.png   plan and elevation of the merged scan, coloured by label
+//! ```
+//! Same options (seed included) → byte-identical files.
+
+pub mod bridge;
+pub mod bvh;
+pub mod mesh;
+mod output;
+pub mod rng;
+pub mod scanner;
+pub mod scene;
+pub mod truth;
+
+pub use bridge::{BridgeParams, Placement};
+pub use output::write_outputs;
+pub use truth::Truth;
+
+use crate::cloud::io::Format;
+use crate::cloud::{Frame, PointCloud};
+use crate::error::{Error, Result};
+use mesh::{Mesh, V3};
+use nalgebra::{Matrix3, Rotation3, Unit};
+use rayon::prelude::*;
+use rng::Rng;
+use scanner::{RawScan, ScanSettings, Station};
+use serde::{Deserialize, Serialize};
+
+/// Truth label codes, written as LAS classification: ASPRS codes where one fits, user codes (≥ 64) else.
+pub mod label {
+    use super::truth::LabelInfo;
+    pub const TERRAIN: u8 = 2;
+    pub const VEGETATION: u8 = 4;
+    /// Mixed pixel: a return between two surfaces at a depth edge (ASPRS "low noise").
+    pub const MIXED: u8 = 7;
+    /// ASPRS "bridge deck".
+    pub const GIRDER: u8 = 17;
+    /// Scattered outlier (ASPRS "high noise").
+    pub const OUTLIER: u8 = 18;
+    pub const RAILING: u8 = 64;
+    pub const LAMP: u8 = 65;
+    pub const VEHICLE: u8 = 66;
+    pub const FOUNDATION: u8 = 70;
+    /// Most piers a scene may have (their codes run up to 255).
+    pub const MAX_PIERS: usize = 185;
+
+    /// Code of pier `k` (1-based).
+    pub const fn pier(k: usize) -> u8 {
+        FOUNDATION + k as u8
+    }
+
+    /// Element file name of a structural label (`girder`, `pier_3` …); `None` for clutter and noise.
+    pub fn element_name(code: u8) -> Option<String> {
+        match code {
+            GIRDER => Some("girder".into()),
+            FOUNDATION => Some("foundation".into()),
+            TERRAIN => Some("terrain".into()),
+            c if c > FOUNDATION => Some(format!("pier_{}", c - FOUNDATION)),
+            _ => None,
+        }
+    }
+
+    /// Rough diffuse reflectivity per material, for the intensity channel.
+    pub fn reflectivity(code: u8) -> f64 {
+        match code {
+            TERRAIN => 0.25,
+            VEGETATION => 0.45,
+            RAILING | LAMP => 0.6,
+            VEHICLE => 0.7,
+            _ => 0.35, // concrete
+        }
+    }
+
+    /// Every code a scene with `piers` piers uses, with its meaning.
+    pub fn table(piers: usize) -> Vec<LabelInfo> {
+        let mut t: Vec<(u8, String)> = vec![
+            (TERRAIN, "terrain".into()),
+            (VEGETATION, "vegetation".into()),
+            (MIXED, "mixed pixel".into()),
+            (GIRDER, "girder".into()),
+            (OUTLIER, "outlier".into()),
+            (RAILING, "railing".into()),
+            (LAMP, "lamp post".into()),
+            (VEHICLE, "vehicle".into()),
+            (FOUNDATION, "foundation".into()),
+        ];
+        t.extend((1..=piers).map(|k| (pier(k), format!("pier_{k}"))));
+        t.into_iter().map(|(code, name)| LabelInfo { code, name }).collect()
+    }
+}
+
+/// A built-in bridge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The reference bridge's scale: 130 m, 6 piers, a foundation, 8 stations.
+    #[default]
+    Dade,
+    /// A 30 m, 2-pier bridge on a foundation, 5 stations: seconds, for tests.
+    Small,
+}
+
+/// Everything `asbuilt synth` can be told.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SynthOptions {
+    pub preset: Preset,
+    /// A full bridge definition instead of the preset's (a serde config).
+    pub bridge: Option<BridgeParams>,
+    pub seed: u64,
+    /// About this many points in the merged scan: sets the angular step.
+    pub points: Option<u64>,
+    /// Angular step of every station, degrees (default: the preset's); ignored when `points` is set.
+    pub angular_step_deg: Option<f64>,
+    /// Removes one girder side (the cantilever edge region) over half the span from every station.
+    pub missing_side: bool,
+    /// Gives each station a small rigid error (0.01–0.05°, 1–5 cm) and writes stations in their own frames.
+    pub misregister: bool,
+    /// Share of returns replaced by scattered outliers (0–0.5).
+    pub outliers: f64,
+    /// Chance that a return at a depth edge is a mixed pixel (0–1).
+    pub mixed_pixels: f64,
+    /// Corner radius of girder and piers, m (default: the preset's).
+    pub fillet_radius: Option<f64>,
+    /// Bearing of the bridge axis, degrees clockwise from grid north.
+    pub azimuth_deg: f64,
+    /// World coordinates of the axis start at datum height.
+    pub origin_e: f64,
+    pub origin_n: f64,
+    pub origin_h: f64,
+    pub max_range: f64,
+    /// Writes every cloud in this format instead of LAS + XYZ (merged) and PLY (stations, segments).
+    pub cloud_format: Option<Format>,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            preset: Preset::Dade,
+            bridge: None,
+            seed: 1,
+            points: None,
+            angular_step_deg: None,
+            missing_side: false,
+            misregister: false,
+            outliers: 0.0,
+            mixed_pixels: 0.3,
+            fillet_radius: None,
+            azimuth_deg: 48.0,
+            origin_e: 500_000.0,
+            origin_n: 6_600_000.0,
+            origin_h: 150.0,
+            max_range: 270.0,
+            cloud_format: None,
+        }
+    }
+}
+
+impl SynthOptions {
+    /// The bridge these options describe: the custom one or the preset, with overrides applied.
+    pub fn bridge_params(&self) -> BridgeParams {
+        let mut p = self.bridge.clone().unwrap_or_else(|| match self.preset {
+            Preset::Dade => BridgeParams::dade(),
+            Preset::Small => BridgeParams::small(),
+        });
+        if let Some(r) = self.fillet_radius {
+            p.fillet_radius = r;
+        }
+        p
+    }
+
+    pub fn placement(&self) -> Placement {
+        Placement { origin: [self.origin_e, self.origin_n, self.origin_h], azimuth_deg: self.azimuth_deg }
+    }
+
+    /// Refuses options that cannot give a sensible scan, naming the option.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: &str| Err(Error::Usage(format!("synth: {what}")));
+        let p = self.bridge_params();
+        if let Some(step) = self.angular_step_deg.filter(|_| self.points.is_none()) {
+            if !(0.005..=5.0).contains(&step) {
+                return bad(&format!("angular step {step}° is outside 0.005–5°"));
+            }
+        }
+        if let Some(n) = self.points {
+            if !(1_000..=500_000_000).contains(&n) {
+                return bad(&format!("--points {n} is outside 1000–500000000"));
+            }
+        }
+        if !(0.0..=0.5).contains(&self.outliers) {
+            return bad(&format!("outlier share {} is outside 0–0.5", self.outliers));
+        }
+        if !(0.0..=1.0).contains(&self.mixed_pixels) {
+            return bad(&format!("mixed-pixel chance {} is outside 0–1", self.mixed_pixels));
+        }
+        if !(0.0..=1.0).contains(&p.fillet_radius) {
+            return bad(&format!("fillet radius {} m is outside 0–1 m", p.fillet_radius));
+        }
+        if !(1.0..=2000.0).contains(&self.max_range) {
+            return bad(&format!("maximum range {} m is outside 1–2000 m", self.max_range));
+        }
+        if ![self.origin_e, self.origin_n, self.origin_h, self.azimuth_deg].iter().all(|v| v.is_finite() && v.abs() < 1e8) {
+            return bad("origin and azimuth must be finite numbers below 10⁸");
+        }
+        if p.piers.len() > label::MAX_PIERS {
+            return bad(&format!("{} piers: at most {} have label codes", p.piers.len(), label::MAX_PIERS));
+        }
+        if !(p.length > 0.0 && p.section_step > 0.0 && p.pier_step > 0.0 && p.terrain.cell > 0.0) {
+            return bad("bridge length, section step, pier step and terrain cell must be positive");
+        }
+        if p.length / p.section_step > 1e5 || p.terrain.cell < 0.05 {
+            return bad("bridge too finely sectioned (more than 10⁵ sections, or terrain cells under 5 cm)");
+        }
+        Ok(())
+    }
+}
+
+/// A rigid transform: `world = rotation · p + translation`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Row-major 3×3 rotation.
+    pub rotation: [[f64; 3]; 3],
+    pub translation: [f64; 3],
+}
+
+impl Pose {
+    fn new(r: &Matrix3<f64>, t: V3) -> Pose {
+        Pose { rotation: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]), translation: [t.x, t.y, t.z] }
+    }
+    fn matrix(&self) -> Matrix3<f64> {
+        let r = self.rotation;
+        Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
+    }
+    pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        let w = self.matrix() * V3::from(p) + V3::from(self.translation);
+        [w.x, w.y, w.z]
+    }
+    /// The inverse transform applied: world → this pose's frame.
+    pub fn apply_inverse(&self, w: [f64; 3]) -> [f64; 3] {
+        let p = self.matrix().transpose() * (V3::from(w) - V3::from(self.translation));
+        [p.x, p.y, p.z]
+    }
+}
+
+/// The rigid error given to a station by `misregister`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseError {
+    pub rotation_deg: f64,
+    /// Unit rotation axis (world), the rotation being about the scanner centre.
+    pub axis: [f64; 3],
+    /// World translation, m.
+    pub translation: [f64; 3],
+}
+
+/// What stations.json says of one station.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StationRecord {
+    pub station: Station,
+    pub file: String,
+    /// `world` (already registered) or `station` (the scanner's own frame, with `misregister`).
+    pub frame: String,
+    /// Scanner frame → world, exactly.
+    pub true_pose: Pose,
+    /// The pose a user has from rough registration: scanner frame → world with the error applied; the
+    /// merged scan is built with it.
+    pub pose: Pose,
+    pub error: Option<PoseError>,
+    pub rays: u64,
+    pub points: usize,
+}
+
+/// A whole synthetic survey, in memory.
+pub struct Synthetic {
+    pub options: SynthOptions,
+    pub params: BridgeParams,
+    pub truth: Truth,
+    pub angular_step_deg: f64,
+    pub stations: Vec<StationRecord>,
+    /// Per-station scans, truth label and intensity per point, in the frame `stations[k].frame` says.
+    pub station_clouds: Vec<PointCloud>,
+    /// All stations in world coordinates (through `stations[k].pose`).
+    pub merged: PointCloud,
+    /// The merged scan split by element: `girder`, `pier_1` …, `foundation`, `terrain`.
+    pub segmented: Vec<(String, PointCloud)>,
+    /// Truth surfaces per element (local frame; `truth.placement` puts them in the world).
+    pub meshes: Vec<(String, Mesh)>,
+}
+
+/// Builds the scene, scans it from every station and splits the result: everything but the files.
+pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
+    opts.validate()?;
+    let params = opts.bridge_params();
+    let placement = opts.placement();
+    let scene = scene::build(&params, opts.seed);
+    let stations = scanner::layout(&params, &scene, opts.seed);
+    let section = &params.section;
+    let mut settings = ScanSettings {
+        step_deg: opts.angular_step_deg.unwrap_or(params.stations.angular_step_deg),
+        max_range: opts.max_range,
+        noise_base: 0.0012,
+        noise_ppm: 10.0,
+        mixed_pixels: opts.mixed_pixels,
+        outliers: opts.outliers,
+        // The outer half of the right cantilever (IP6–IP7 region) over the first half of the span.
+        missing: opts.missing_side.then(|| {
+            let inner = (section.web_top_half + section.half_width) / 2.0;
+            [f64::NEG_INFINITY, params.length / 2.0, f64::NEG_INFINITY, -inner]
+        }),
+        seed: opts.seed,
+    };
+    if let Some(n) = opts.points {
+        settings.step_deg = scanner::step_for_points(&scene, &stations, &settings, n);
+    }
+    let bar = crate::progress::bar(stations.len() as u64, "scanning stations", false);
+    let raws: Vec<RawScan> = stations
+        .iter()
+        .map(|st| {
+            let r = scanner::scan(&scene, st, &settings);
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+
+    let world_frame = Frame::around(placement.origin).ok_or_else(|| Error::Usage("synth: origin out of range".into()))?;
+    let mut merged = PointCloud::empty(world_frame);
+    let mut records = Vec::new();
+    let mut station_clouds = Vec::new();
+    for (st, raw) in stations.iter().zip(&raws) {
+        let (record, own, world) = place_station(opts, &placement, world_frame, st, raw)?;
+        merged.append(&world).map_err(|i| reach_error(st, i))?;
+        records.push(record);
+        station_clouds.push(own);
+    }
+    let segmented = split_by_element(&merged, params.piers.len());
+    let meshes = scene.elements.iter().map(|e| (e.name.clone(), e.mesh.clone())).collect();
+    Ok(Synthetic {
+        options: opts.clone(),
+        truth: truth::compute(&params, &placement),
+        params,
+        angular_step_deg: settings.step_deg,
+        stations: records,
+        station_clouds,
+        merged,
+        segmented,
+        meshes,
+    })
+}
+
+fn reach_error(st: &Station, i: usize) -> Error {
+    Error::Usage(format!("synth: point {i} of station {} is beyond the ±21 km reach of the cloud frame", st.index))
+}
+
+/// The station's pose (and error), its cloud in its own frame, and its cloud in the world as merged.
+fn place_station(
+    opts: &SynthOptions,
+    pl: &Placement,
+    world_frame: Frame,
+    st: &Station,
+    raw: &RawScan,
+) -> Result<(StationRecord, PointCloud, PointCloud)> {
+    // The scanner's x axis in world terms: local +x points along the bearing, i.e. at 90° − azimuth
+    // counter-clockwise from east.
+    let theta = (90.0 - pl.azimuth_deg + st.heading_deg).to_radians();
+    let rot = *Rotation3::from_axis_angle(&V3::z_axis(), theta).matrix();
+    let true_pose = Pose::new(&rot, V3::from(pl.to_world(&V3::from(st.position))));
+    let (pose, error) = if opts.misregister {
+        let mut rng = Rng::stream(opts.seed, 0xE220, st.index as u64);
+        let angle = rng.range(0.01, 0.05);
+        let axis = rng.unit_vector();
+        let shift = V3::from(rng.unit_vector()) * rng.range(0.01, 0.05);
+        let r_err = *Rotation3::from_axis_angle(&Unit::new_normalize(V3::from(axis)), angle.to_radians()).matrix();
+        let pose = Pose::new(&(r_err * rot), V3::from(true_pose.translation) + shift);
+        (pose, Some(PoseError { rotation_deg: angle, axis, translation: [shift.x, shift.y, shift.z] }))
+    } else {
+        (true_pose.clone(), None)
+    };
+    // Scanner-frame coordinates of every return, then the world as registered (with any error).
+    let own: Vec<[f64; 3]> = raw.points.par_iter().map(|p| true_pose.apply_inverse(pl.to_world(p))).collect();
+    let world: Vec<[f64; 3]> = own.par_iter().map(|p| pose.apply(*p)).collect();
+    let to_cloud = |frame: Frame, pts: &[[f64; 3]]| -> Result<PointCloud> {
+        let xyz = pts.par_iter().map(|p| frame.local_of_world(*p)).collect::<Option<Vec<_>>>();
+        let xyz = xyz.ok_or_else(|| {
+            let i = pts.iter().position(|p| frame.local_of_world(*p).is_none()).unwrap_or(0);
+            reach_error(st, i)
+        })?;
+        let mut c = PointCloud::new(frame, xyz);
+        c.set_label(raw.labels.clone());
+        c.set_intensity(raw.intensity.clone());
+        Ok(c)
+    };
+    let world_cloud = to_cloud(world_frame, &world)?;
+    let own_cloud = if opts.misregister { to_cloud(Frame::around([0.0; 3]).unwrap_or(world_frame), &own)? } else { world_cloud.clone() };
+    let record = StationRecord {
+        station: st.clone(),
+        file: String::new(),
+        frame: if opts.misregister { "station" } else { "world" }.into(),
+        true_pose,
+        pose,
+        error,
+        rays: raw.rays,
+        points: raw.points.len(),
+    };
+    Ok((record, own_cloud, world_cloud))
+}
+
+/// Splits a labelled cloud by element, as hand segmentation would: structural points by their label,
+/// clutter and noise points to the element of the nearest structural point.
+pub fn split_by_element(cloud: &PointCloud, piers: usize) -> Vec<(String, PointCloud)> {
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    let Some(labels) = cloud.label() else { return Vec::new() };
+    let structural: Vec<usize> = (0..cloud.len()).filter(|&i| label::element_name(labels[i]).is_some()).collect();
+    let mut element_of: Vec<u8> = labels.to_vec();
+    if !structural.is_empty() {
+        let pts: Vec<[f32; 3]> = structural.iter().map(|&i| cloud.local(i).map(|v| v as f32)).collect();
+        let tree = ImmutableKdTree::<f32, 3>::new_from_slice(&pts).expect("non-empty tree");
+        let clutter: Vec<usize> = (0..cloud.len()).filter(|&i| label::element_name(labels[i]).is_none()).collect();
+        let nearest: Vec<(usize, u8)> = clutter
+            .par_iter()
+            .map(|&i| {
+                let q = cloud.local(i).map(|v| v as f32);
+                let n = tree.query(&q).nearest_one::<SquaredEuclidean<f32>>().execute();
+                (i, labels[structural[n.item as usize]])
+            })
+            .collect();
+        for (i, l) in nearest {
+            element_of[i] = l;
+        }
+    }
+    let mut order = vec![label::GIRDER];
+    order.extend((1..=piers).map(label::pier));
+    order.extend([label::FOUNDATION, label::TERRAIN]);
+    order
+        .into_iter()
+        .filter_map(|code| {
+            let idx: Vec<usize> = (0..cloud.len()).filter(|&i| element_of[i] == code).collect();
+            let name = label::element_name(code)?;
+            (!idx.is_empty()).then(|| (name, cloud.select(&idx)))
+        })
+        .collect()
+}

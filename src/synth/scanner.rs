@@ -1,0 +1,247 @@
+//! A terrestrial laser scanner simulator: a regular azimuth/elevation grid per station, first return
+//! only, range noise along the ray, mixed pixels at depth edges and optional scattered outliers.
+//!
+//! Every ray draws its random numbers from its own stream ([`Rng::stream`]), so the result is the same
+//! whatever order rayon runs the rays in: same seed, same points.
+
+use super::bridge::BridgeParams;
+use super::label;
+use super::mesh::V3;
+use super::rng::Rng;
+use super::scene::Scene;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The instrument and the campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScanSettings {
+    pub step_deg: f64,
+    pub max_range: f64,
+    /// Range noise σ = `noise_base` + `noise_ppm`·10⁻⁶·range (Leica P50 mode 3: 1.2 mm + 10 ppm).
+    pub noise_base: f64,
+    pub noise_ppm: f64,
+    /// Chance that a return next to a depth jump is a mixed pixel.
+    pub mixed_pixels: f64,
+    /// Share of returns replaced by a scattered outlier in front of the surface.
+    pub outliers: f64,
+    /// Girder returns inside this local box `[x0, x1, y0, y1]` are missing from every station.
+    pub missing: Option<[f64; 4]>,
+    pub seed: u64,
+}
+
+/// Depth jump (m) between neighbouring returns above which the beam footprint straddles an edge.
+const EDGE_JUMP: f64 = 0.3;
+/// Neighbouring returns whose surface normals differ by more than ~45° straddle a crease.
+const CREASE_COS: f64 = 0.7;
+
+/// A scanner set-up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Station {
+    /// 1-based, as in the output file names.
+    pub index: usize,
+    /// `ground` or `deck`.
+    pub kind: String,
+    /// Scanner centre in the local bridge frame.
+    pub position: [f64; 3],
+    /// Direction of the scanner's own x axis, degrees counter-clockwise from the local +x.
+    pub heading_deg: f64,
+    /// Scanned window, degrees: azimuth (counter-clockwise from local +x) and elevation.
+    pub azimuth_deg: [f64; 2],
+    pub elevation_deg: [f64; 2],
+}
+
+/// The returns of one station, in the local bridge frame.
+#[derive(Debug, Clone, Default)]
+pub struct RawScan {
+    pub points: Vec<V3>,
+    pub labels: Vec<u8>,
+    pub intensity: Vec<f32>,
+    /// Rays fired (hits and misses).
+    pub rays: u64,
+}
+
+/// Stations as in the reference campaign: ground stations on both sides of the bridge, evenly along
+/// it, and deck stations on the crown; each pointed at the structure with a reduced field of view.
+pub fn layout(p: &BridgeParams, scene: &Scene, seed: u64) -> Vec<Station> {
+    let l = &p.stations;
+    let mut rng = Rng::stream(seed, 0x57A7, 0);
+    let mut out = Vec::new();
+    let per_side = [l.ground.div_ceil(2), l.ground / 2];
+    for (side, n) in [1.0, -1.0].into_iter().zip(per_side) {
+        for k in 0..n {
+            let x = p.length * (k as f64 + 0.5) / n as f64;
+            let y = side * (p.section.half_width + l.ground_offset);
+            let z = p.terrain.height(x, y) + l.instrument_height;
+            out.push(aim("ground", [x, y, z], l.ground_elevation_deg, scene, &mut rng));
+        }
+    }
+    for k in 0..l.deck {
+        let x = p.length * (k as f64 + 0.5) / l.deck as f64;
+        let z = p.section.crown_height + l.instrument_height;
+        out.push(aim("deck", [x, 0.0, z], l.deck_elevation_deg, scene, &mut rng));
+    }
+    for (i, s) in out.iter_mut().enumerate() {
+        s.index = i + 1;
+    }
+    out
+}
+
+/// A station at `pos` whose window covers the structure's box (all around when it stands inside it).
+fn aim(kind: &str, pos: [f64; 3], elevation: [f64; 2], scene: &Scene, rng: &mut Rng) -> Station {
+    let ([x0, x1, y0, y1], [z0, z1]) = scene.structure_box;
+    let inside = pos[0] > x0 - 1.0 && pos[0] < x1 + 1.0 && pos[1] > y0 - 1.0 && pos[1] < y1 + 1.0;
+    let corners: Vec<[f64; 3]> = [x0, x1]
+        .iter()
+        .flat_map(|&x| [y0, y1].map(|y| [x, y]))
+        .flat_map(|[x, y]| [z0, z1].map(|z| [x - pos[0], y - pos[1], z - pos[2]]))
+        .collect();
+    const MARGIN: f64 = 3.0;
+    let azimuth_deg = if inside {
+        [0.0, 360.0]
+    } else {
+        let centre = ((y0 + y1) / 2.0 - pos[1]).atan2((x0 + x1) / 2.0 - pos[0]);
+        let rel = |c: &[f64; 3]| {
+            let d = c[1].atan2(c[0]) - centre;
+            (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        };
+        let lo = corners.iter().map(rel).fold(f64::INFINITY, f64::min);
+        let hi = corners.iter().map(rel).fold(f64::NEG_INFINITY, f64::max);
+        [(centre + lo).to_degrees() - MARGIN, (centre + hi).to_degrees() + MARGIN]
+    };
+    let top = if inside {
+        elevation[1]
+    } else {
+        let e = corners.iter().map(|c| c[2].atan2(c[0].hypot(c[1])).to_degrees()).fold(f64::NEG_INFINITY, f64::max);
+        (e + MARGIN).min(elevation[1])
+    };
+    Station {
+        index: 0,
+        kind: kind.into(),
+        position: pos,
+        heading_deg: rng.range(0.0, 360.0),
+        azimuth_deg,
+        elevation_deg: [elevation[0], top.max(elevation[0] + 1.0)],
+    }
+}
+
+/// Grid size (azimuth columns, elevation rows) of a station at a step.
+pub fn grid(st: &Station, step_deg: f64) -> (usize, usize) {
+    let cols = ((st.azimuth_deg[1] - st.azimuth_deg[0]) / step_deg).ceil().max(1.0) as usize;
+    let rows = ((st.elevation_deg[1] - st.elevation_deg[0]) / step_deg).floor() as usize + 1;
+    (cols, rows)
+}
+
+fn direction(st: &Station, step_deg: f64, col: usize, row: usize) -> V3 {
+    let az = (st.azimuth_deg[0] + col as f64 * step_deg).to_radians();
+    let el = (st.elevation_deg[0] + row as f64 * step_deg).to_radians();
+    V3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+}
+
+/// A first return: range and triangle.
+#[derive(Clone, Copy)]
+struct Return {
+    range: f64,
+    tri: u32,
+}
+
+/// Scans the scene from one station.
+pub fn scan(scene: &Scene, st: &Station, s: &ScanSettings) -> RawScan {
+    let (cols, rows) = grid(st, s.step_deg);
+    let origin = V3::from(st.position);
+    // Pass 1: first returns on the whole grid (a column is one turn of the scanner's mirror).
+    let returns: Vec<Vec<Option<Return>>> = (0..cols)
+        .into_par_iter()
+        .map(|c| {
+            (0..rows)
+                .map(|r| {
+                    let d = direction(st, s.step_deg, c, r);
+                    let hit = scene.bvh.first_hit(origin, d, s.max_range)?;
+                    Some(Return { range: hit.t, tri: hit.id })
+                })
+                .collect()
+        })
+        .collect();
+    // Pass 2: turn returns into measured points, which needs the neighbours for mixed pixels.
+    let columns: Vec<RawScan> = (0..cols)
+        .into_par_iter()
+        .map(|c| {
+            let mut out = RawScan::default();
+            for r in 0..rows {
+                let Some(ret) = returns[c][r] else { continue };
+                let neighbours = [returns[c].get(r + 1).copied().flatten(), returns.get(c + 1).and_then(|col| col[r])];
+                let id = ((st.index as u64) << 40) | (c * rows + r) as u64;
+                let mut rng = Rng::stream(s.seed, 0x5CA4, id);
+                if let Some((p, lab, int)) = measure(scene, st, s, c, r, ret, &neighbours, &mut rng) {
+                    out.points.push(p);
+                    out.labels.push(lab);
+                    out.intensity.push(int);
+                }
+            }
+            out
+        })
+        .collect();
+    let mut all = RawScan { rays: (cols * rows) as u64, ..RawScan::default() };
+    for col in columns {
+        all.points.extend(col.points);
+        all.labels.extend(col.labels);
+        all.intensity.extend(col.intensity);
+    }
+    all
+}
+
+/// The measured point of one return: noisy range, or a mixed pixel, or an outlier; `None` if the
+/// return falls in the missing region.
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    scene: &Scene,
+    st: &Station,
+    s: &ScanSettings,
+    c: usize,
+    r: usize,
+    ret: Return,
+    neighbours: &[Option<Return>; 2],
+    rng: &mut Rng,
+) -> Option<(V3, u8, f32)> {
+    let origin = V3::from(st.position);
+    let d = direction(st, s.step_deg, c, r);
+    let true_label = scene.tri_label[ret.tri as usize];
+    if let (Some([x0, x1, y0, y1]), label::GIRDER) = (s.missing, true_label) {
+        let p = origin + d * ret.range;
+        if p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1 {
+            return None;
+        }
+    }
+    let (u_outlier, u_mixed) = (rng.uniform(), rng.uniform());
+    let (range, lab) = if u_outlier < s.outliers {
+        (rng.range(1.0, ret.range), label::OUTLIER)
+    } else {
+        // A depth jump onto another element or across a crease is an edge; a jump along one smooth
+        // surface seen at grazing incidence (terrain far away) is not.
+        let normal = scene.tri_normal[ret.tri as usize];
+        let edge = neighbours.iter().flatten().find(|n| {
+            let other = n.tri as usize;
+            (n.range - ret.range).abs() > EDGE_JUMP
+                && (scene.tri_label[other] != true_label || scene.tri_normal[other].dot(&normal).abs() < CREASE_COS)
+        });
+        match edge {
+            Some(n) if u_mixed < s.mixed_pixels => (ret.range + rng.uniform() * (n.range - ret.range), label::MIXED),
+            _ => {
+                let sigma = s.noise_base + s.noise_ppm * 1e-6 * ret.range;
+                (ret.range + sigma * rng.normal(), true_label)
+            }
+        }
+    };
+    let cos = scene.tri_normal[ret.tri as usize].dot(&d).abs();
+    let reflect = label::reflectivity(true_label);
+    let intensity = (reflect * (0.3 + 0.7 * cos) * (-ret.range / 400.0).exp() + 0.02 * rng.normal()).clamp(0.0, 1.0);
+    Some((origin + d * range, lab, intensity as f32))
+}
+
+/// Hits per station at a coarse step, to choose the step that gives about a wanted point count.
+pub fn step_for_points(scene: &Scene, stations: &[Station], s: &ScanSettings, points: u64) -> f64 {
+    const PROBE_STEP: f64 = 0.5;
+    let probe = ScanSettings { step_deg: PROBE_STEP, ..s.clone() };
+    let hits: usize = stations.iter().map(|st| scan(scene, st, &probe).points.len()).sum();
+    // Points scale with 1/step² on a fixed window.
+    PROBE_STEP * (hits.max(1) as f64 / points.max(1) as f64).sqrt()
+}

@@ -1,0 +1,92 @@
+//! The scene the scanner sees: every element's solid with its truth label, and one BVH over all of them.
+
+use super::bridge::{self, BridgeParams};
+use super::bvh::Bvh;
+use super::label;
+use super::mesh::{Mesh, V3};
+use super::rng::Rng;
+
+/// What an element of the scene is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Girder,
+    Pier,
+    Foundation,
+    Terrain,
+    /// Not part of the bridge model: railings, lamp posts, vegetation, vehicles.
+    Clutter,
+}
+
+/// One element: a name (`girder`, `pier_3`, `railings` …), its kind and label, and its surface.
+#[derive(Debug, Clone)]
+pub struct Element {
+    pub name: String,
+    pub kind: Kind,
+    pub label: u8,
+    pub mesh: Mesh,
+}
+
+pub struct Scene {
+    pub elements: Vec<Element>,
+    pub bvh: Bvh,
+    /// Label of every triangle, by the id the BVH reports.
+    pub tri_label: Vec<u8>,
+    /// Unit normal of every triangle (for the intensity model).
+    pub tri_normal: Vec<V3>,
+    /// Plan box `[x0, x1, y0, y1]` and height range `[z0, z1]` of everything but the terrain: what a
+    /// scanner operator points the scanner at.
+    pub structure_box: ([f64; 4], [f64; 2]),
+}
+
+/// Builds every element of the bridge; `seed` places the vegetation.
+pub fn build(p: &BridgeParams, seed: u64) -> Scene {
+    let mut elements = vec![Element { name: "girder".into(), kind: Kind::Girder, label: label::GIRDER, mesh: bridge::girder_mesh(p) }];
+    for (k, pier) in p.piers.iter().enumerate() {
+        elements.push(Element {
+            name: format!("pier_{}", k + 1),
+            kind: Kind::Pier,
+            label: label::pier(k + 1),
+            mesh: bridge::pier_mesh(p, pier),
+        });
+    }
+    if let Some(f) = &p.foundation {
+        elements.push(Element { name: "foundation".into(), kind: Kind::Foundation, label: label::FOUNDATION, mesh: bridge::foundation_mesh(p, f) });
+    }
+    elements.push(Element { name: "terrain".into(), kind: Kind::Terrain, label: label::TERRAIN, mesh: bridge::terrain_mesh(p) });
+    let (rails, lamps) = bridge::deck_furniture(p);
+    let mut rng = Rng::stream(seed, 0x5CE2E, 0);
+    let clutter = [
+        ("railings", label::RAILING, rails),
+        ("lamp_posts", label::LAMP, lamps),
+        ("vegetation", label::VEGETATION, bridge::vegetation(p, &mut rng)),
+        ("vehicle", label::VEHICLE, if p.clutter.vehicle { bridge::vehicle(p) } else { Mesh::default() }),
+    ];
+    for (name, label, mesh) in clutter {
+        if !mesh.triangles.is_empty() {
+            elements.push(Element { name: name.into(), kind: Kind::Clutter, label, mesh });
+        }
+    }
+    index(elements)
+}
+
+fn index(elements: Vec<Element>) -> Scene {
+    let mut tris = Vec::new();
+    let mut tri_label = Vec::new();
+    let mut tri_normal = Vec::new();
+    let (mut lo, mut hi) = (V3::repeat(f64::INFINITY), V3::repeat(f64::NEG_INFINITY));
+    for e in &elements {
+        for t in &e.mesh.triangles {
+            let c = t.map(|i| e.mesh.vertices[i as usize]);
+            tris.push((c, tris.len() as u32));
+            tri_label.push(e.label);
+            tri_normal.push((c[1] - c[0]).cross(&(c[2] - c[0])).try_normalize(0.0).unwrap_or(V3::z()));
+            if e.kind != Kind::Terrain {
+                for v in c {
+                    lo = lo.inf(&v);
+                    hi = hi.sup(&v);
+                }
+            }
+        }
+    }
+    Scene { elements, bvh: Bvh::build(tris), tri_label, tri_normal, structure_box: ([lo.x, hi.x, lo.y, hi.y], [lo.z, hi.z]) }
+}

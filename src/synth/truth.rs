@@ -1,0 +1,169 @@
+//! The ground truth of a synthetic scene, in world coordinates: what fitting should recover.
+
+use super::bridge::{self, BridgeParams, Placement};
+use super::label;
+use super::mesh::V3;
+use serde::{Deserialize, Serialize};
+
+/// One girder cross-section: the 9 sharp intersection points (IP1…IP9) at a station.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GirderSection {
+    /// Distance along the axis from the girder start (m).
+    pub station: f64,
+    /// Crown-to-soffit depth (m).
+    pub depth: f64,
+    /// World (E, N, H) of IP1…IP9.
+    pub points: Vec<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GirderTruth {
+    pub label: u8,
+    /// World (E, N, H) of the axis start and end at crown height.
+    pub axis: [[f64; 3]; 2],
+    pub fillet_radius: f64,
+    pub sections: Vec<GirderSection>,
+}
+
+/// One pier section: the 4 sharp corners at a height.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PierSection {
+    /// World height H of the section.
+    pub z: f64,
+    /// World (E, N, H) of the corners, counter-clockwise seen from above.
+    pub corners: Vec<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PierTruth {
+    pub name: String,
+    pub label: u8,
+    /// World (E, N) of the pier axis.
+    pub centre: [f64; 2],
+    /// World heights: bottom of the solid, where it meets the ground or foundation, and the soffit.
+    pub bottom_z: f64,
+    pub ground_z: f64,
+    pub top_z: f64,
+    /// `foundation` or `terrain`.
+    pub bottom_meets: String,
+    pub top_meets: String,
+    pub sections: Vec<PierSection>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FoundationTruth {
+    pub label: u8,
+    pub centre: [f64; 2],
+    pub radius: f64,
+    pub bottom_z: f64,
+    pub top_z: f64,
+    /// Terrain height at the centre: the visible part of the cylinder starts about here.
+    pub ground_z: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TerrainTruth {
+    pub label: u8,
+    /// World (E, N) of the local extent's corners, counter-clockwise.
+    pub outline: Vec<[f64; 2]>,
+    pub min_z: f64,
+    pub max_z: f64,
+}
+
+/// A truth label code and what it stands for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LabelInfo {
+    pub code: u8,
+    pub name: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    pub tool_version: String,
+    pub placement: Placement,
+    pub labels: Vec<LabelInfo>,
+    pub girder: GirderTruth,
+    pub piers: Vec<PierTruth>,
+    pub foundation: Option<FoundationTruth>,
+    pub terrain: TerrainTruth,
+}
+
+/// Computes the truth of a bridge placed in the world.
+pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
+    let w = |x: f64, y: f64, z: f64| pl.to_world(&V3::new(x, y, z));
+    let sections = bridge::stations(0.0, p.length, p.section_step)
+        .into_iter()
+        .map(|s| GirderSection {
+            station: s,
+            depth: p.section.depth(s),
+            points: p.section.sharp_points(s).iter().map(|&[y, z]| w(s, y, z)).collect(),
+        })
+        .collect();
+    let zc = p.section.crown_height;
+    let girder = GirderTruth {
+        label: label::GIRDER,
+        axis: [w(0.0, 0.0, zc), w(p.length, 0.0, zc)],
+        fillet_radius: p.fillet_radius,
+        sections,
+    };
+    let piers = p
+        .piers
+        .iter()
+        .enumerate()
+        .map(|(k, pier)| {
+            let e = bridge::pier_extent(p, pier);
+            let sections = bridge::stations(e.ground, e.top, p.pier_step)
+                .into_iter()
+                .map(|z| {
+                    let t = (z - e.bottom) / (e.top - e.bottom);
+                    PierSection { z: z + pl.origin[2], corners: pier.corners_at(t).iter().map(|&[x, y]| w(x, y, z)).collect() }
+                })
+                .collect();
+            let c = w(pier.station, pier.offset, 0.0);
+            PierTruth {
+                name: format!("pier_{}", k + 1),
+                label: label::pier(k + 1),
+                centre: [c[0], c[1]],
+                bottom_z: e.bottom + pl.origin[2],
+                ground_z: e.ground + pl.origin[2],
+                top_z: e.top + pl.origin[2],
+                bottom_meets: if pier.on_foundation { "foundation" } else { "terrain" }.into(),
+                top_meets: "girder soffit".into(),
+                sections,
+            }
+        })
+        .collect();
+    let foundation = p.foundation.as_ref().map(|f| {
+        let c = w(f.station, f.offset, 0.0);
+        let bottom = p.foundation_bottom(f);
+        FoundationTruth {
+            label: label::FOUNDATION,
+            centre: [c[0], c[1]],
+            radius: f.radius,
+            bottom_z: bottom + pl.origin[2],
+            top_z: bottom + f.height + pl.origin[2],
+            ground_z: p.terrain.height(f.station, f.offset) + pl.origin[2],
+        }
+    });
+    let [x0, x1, y0, y1] = bridge::terrain_extent(p);
+    let mesh = bridge::terrain_mesh(p);
+    let (min_z, max_z) = mesh.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v.z), hi.max(v.z)));
+    let terrain = TerrainTruth {
+        label: label::TERRAIN,
+        outline: [[x0, y0], [x1, y0], [x1, y1], [x0, y1]].iter().map(|&[x, y]| {
+            let c = w(x, y, 0.0);
+            [c[0], c[1]]
+        }).collect(),
+        min_z: min_z + pl.origin[2],
+        max_z: max_z + pl.origin[2],
+    };
+    Truth {
+        tool_version: crate::VERSION.into(),
+        placement: *pl,
+        labels: label::table(p.piers.len()),
+        girder,
+        piers,
+        foundation,
+        terrain,
+    }
+}
