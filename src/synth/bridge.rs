@@ -544,9 +544,9 @@ pub fn vegetation(p: &BridgeParams, rng: &mut Rng) -> Mesh {
     m
 }
 
-/// A van parked under the first span: body, cabin and four wheels.
+/// A van parked under the first span (clear of piers and foundation): body, cabin and four wheels.
 pub fn vehicle(p: &BridgeParams) -> Mesh {
-    let x = 0.3 * p.length;
+    let x = 0.2 * p.length;
     let y = 0.45 * p.section.web_top_half;
     let g = p.terrain.height(x, y);
     let mut m = Mesh::cuboid(V3::new(x - 2.4, y - 0.95, g + 0.35), V3::new(x + 2.4, y + 0.95, g + 1.4));

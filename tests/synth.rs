@@ -1,0 +1,299 @@
+//! Synthetic scans: the scene, the scanner and the outputs, checked on the `small` preset.
+
+use asbuilt::PointCloud;
+use asbuilt::cloud::io::{self, Format, ReadOptions};
+use asbuilt::synth::{self, Preset, SynthOptions, Synthetic, label};
+use nalgebra::{Matrix2, Matrix3, SymmetricEigen, Vector2, Vector3};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+type V3 = Vector3<f64>;
+
+fn small_opts() -> SynthOptions {
+    SynthOptions { preset: Preset::Small, cloud_format: Some(Format::Xyz), ..SynthOptions::default() }
+}
+
+/// The default small survey, generated once for the tests that only read it.
+fn small() -> &'static Synthetic {
+    static S: OnceLock<Synthetic> = OnceLock::new();
+    S.get_or_init(|| synth::generate(&small_opts()).expect("small preset"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("asbuilt-synth-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Local (bridge-frame) coordinates and labels of a cloud's points.
+fn local_points(s: &Synthetic, c: &PointCloud) -> Vec<(V3, u8)> {
+    let labels = c.label().expect("labels");
+    (0..c.len()).map(|i| (s.truth.placement.to_local(c.world(i)), labels[i])).collect()
+}
+
+#[test]
+fn small_scene_has_every_element_labelled_and_segmented() {
+    let s = small();
+    let names: Vec<&str> = s.segmented.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["girder", "pier_1", "pier_2", "foundation", "terrain"]);
+    for (name, c) in &s.segmented {
+        assert!(c.len() > 1000, "{name}: only {} points", c.len());
+        // Structural points of a segment all belong to it; only clutter and noise may join them.
+        let own = c.label().unwrap().iter().filter(|&&l| label::element_name(l).is_some()).all(|&l| label::element_name(l).as_deref() == Some(name));
+        assert!(own, "{name} holds another element's points");
+    }
+    assert_eq!(s.segmented.iter().map(|(_, c)| c.len()).sum::<usize>(), s.merged.len());
+    assert_eq!(s.stations.len(), 5);
+    assert_eq!(s.station_clouds.iter().map(PointCloud::len).sum::<usize>(), s.merged.len());
+    let labels = s.merged.label().unwrap();
+    for code in [label::RAILING, label::LAMP, label::VEGETATION, label::VEHICLE, label::MIXED] {
+        let n = labels.iter().filter(|&&l| l == code).count();
+        assert!(n > 20, "label {code}: {n} points");
+    }
+    let mixed = labels.iter().filter(|&&l| l == label::MIXED).count() as f64 / labels.len() as f64;
+    assert!(mixed < 0.02, "mixed pixels are {:.1} % of the scan: they belong to edges only", mixed * 100.0);
+    assert!(s.merged.intensity().is_some_and(|v| v.iter().all(|i| (0.0..=1.0).contains(i))));
+}
+
+/// Least-squares plane through points: unit normal `n`, offset `d` (n·p = d) and RMS distance.
+fn fit_plane(pts: &[V3]) -> (V3, f64, f64) {
+    let c = pts.iter().sum::<V3>() / pts.len() as f64;
+    let cov = pts.iter().fold(Matrix3::zeros(), |m, p| m + (p - c) * (p - c).transpose());
+    let e = SymmetricEigen::new(cov);
+    let n: V3 = e.eigenvectors.column(e.eigenvalues.imin()).into();
+    let rms = (pts.iter().map(|p| (p - c).dot(&n).powi(2)).sum::<f64>() / pts.len() as f64).sqrt();
+    (n, n.dot(&c), rms)
+}
+
+/// Girder points on face `f` (from IP f+1 to IP f+2, cyclic) within `half` metres of `station`,
+/// away from the rounded corners: the face is chosen with the section formulas, fitted from the scan.
+fn face_points(s: &Synthetic, girder: &[(V3, u8)], station: f64, f: usize, half: f64) -> Vec<V3> {
+    let margin = s.params.fillet_radius + 0.05;
+    girder
+        .iter()
+        .filter(|(p, l)| *l == label::GIRDER && (p.x - station).abs() < half)
+        .filter(|(p, _)| {
+            let sec = s.params.section.sharp_points(p.x);
+            let (a, b) = (Vector2::from(sec[f]), Vector2::from(sec[(f + 1) % 9]));
+            let (u, q) = (b - a, Vector2::new(p.y, p.z) - a);
+            let len = u.norm();
+            let t = q.dot(&u) / len;
+            let off = (q.x * u.y - q.y * u.x).abs() / len;
+            off < 0.02 && t > margin && t < len - margin
+        })
+        .map(|(p, _)| *p)
+        .collect()
+}
+
+#[test]
+fn truth_sharp_points_agree_with_planes_fitted_to_the_scan() {
+    let s = small();
+    let girder = local_points(s, &s.segmented[0].1);
+    let (mut checked, mut worst, mut rms_range) = (0, 0.0f64, (f64::INFINITY, 0.0f64));
+    for station in [6.0, 10.0, 21.0, 24.0] {
+        let truth = s.truth.girder.sections.iter().find(|t| (t.station - station).abs() < 1e-9).expect("truth section");
+        for ip in [1usize, 2, 8, 9] {
+            let faces = [(ip + 7) % 9, ip - 1]; // the faces ending and starting at IP `ip`
+            let planes: Vec<(V3, f64, f64)> = faces
+                .iter()
+                .map(|&f| {
+                    let pts = face_points(s, &girder, station, f, 0.3);
+                    assert!(pts.len() > 30, "station {station} IP{ip} face {f}: {} points", pts.len());
+                    fit_plane(&pts)
+                })
+                .collect();
+            for (_, _, rms) in &planes {
+                // Scanner noise is 1.2 mm + 10 ppm along the ray: a plane fit must see about that.
+                assert!(*rms > 0.3e-3 && *rms < 3e-3, "station {station} IP{ip}: plane RMS {rms}");
+                rms_range = (rms_range.0.min(*rms), rms_range.1.max(*rms));
+            }
+            // Both planes meet the section plane x = station in a line; the lines meet at the corner.
+            let (n1, d1, _) = planes[0];
+            let (n2, d2, _) = planes[1];
+            let m = Matrix2::new(n1.y, n1.z, n2.y, n2.z);
+            let yz = m.lu().solve(&Vector2::new(d1 - n1.x * station, d2 - n2.x * station)).expect("faces not parallel");
+            let want = s.truth.placement.to_local(truth.points[ip - 1]);
+            assert!((want.x - station).abs() < 1e-6);
+            let err = ((yz.x - want.y).powi(2) + (yz.y - want.z).powi(2)).sqrt();
+            assert!(err < 1.5e-3, "station {station} IP{ip}: scan gives ({:.4}, {:.4}), truth ({:.4}, {:.4}): {:.1} mm", yz.x, yz.y, want.y, want.z, err * 1e3);
+            worst = worst.max(err);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 16);
+    eprintln!("sharp points from fitted planes: worst {:.2} mm; plane RMS {:.2}–{:.2} mm", worst * 1e3, rms_range.0 * 1e3, rms_range.1 * 1e3);
+}
+
+#[test]
+fn pier_truth_meets_the_soffit_and_the_foundation_and_the_scan_shows_the_flare() {
+    let s = small();
+    let f = s.truth.foundation.as_ref().expect("foundation");
+    let soffit = s.truth.girder.sections.iter().find(|t| t.station == 15.0).unwrap().points[0][2];
+    let pts = local_points(s, &s.segmented[1].1);
+    for (k, p) in s.truth.piers.iter().enumerate() {
+        assert!((p.top_z - soffit).abs() < 1e-9, "pier {k} top {} vs soffit {soffit}", p.top_z);
+        assert!((p.bottom_z - f.top_z).abs() < 1e-9 && p.bottom_meets == "foundation");
+        let n = ((p.top_z - p.ground_z) / 0.25).ceil() as usize + 1;
+        assert_eq!(p.sections.len(), n);
+        let along = |sec: &synth::truth::PierSection| {
+            let [a, b] = [sec.corners[0], sec.corners[1]];
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+        };
+        assert!((along(&p.sections[0]) - 2.4).abs() < 1e-9 && (along(p.sections.last().unwrap()) - 3.6).abs() < 1e-9);
+    }
+    // The scanned pier_1 is as wide along the axis as the truth at its bottom and top.
+    let (bottom, top) = (f.top_z - s.truth.placement.origin[2], soffit - s.truth.placement.origin[2]);
+    let half_extent = |z0: f64, z1: f64| {
+        pts.iter().filter(|(p, l)| *l == label::pier(1) && p.z > z0 && p.z < z1).map(|(p, _)| (p.x - 15.0).abs()).fold(0.0, f64::max)
+    };
+    let half_along = |z: f64| s.params.piers[0].size_at((z - bottom) / (top - bottom))[0] / 2.0;
+    let (lo, hi) = (half_extent(bottom + 0.2, bottom + 0.5), half_extent(top - 0.4, top - 0.1));
+    assert!((lo - half_along(bottom + 0.5)).abs() < 0.01, "bottom half-length {lo} vs {}", half_along(bottom + 0.5));
+    assert!((hi - half_along(top - 0.1)).abs() < 0.01, "top half-length {hi} vs {}", half_along(top - 0.1));
+    assert!(hi - lo > 0.5, "the flare shows in the scan");
+}
+
+#[test]
+fn clutter_goes_to_the_element_it_touches() {
+    let s = small();
+    let holds = |name: &str, code: u8| {
+        s.segmented.iter().find(|(n, _)| n == name).map_or(0, |(_, c)| c.label().unwrap().iter().filter(|&&l| l == code).count())
+    };
+    let total = |code: u8| s.merged.label().unwrap().iter().filter(|&&l| l == code).count();
+    assert_eq!(holds("girder", label::RAILING), total(label::RAILING));
+    assert_eq!(holds("girder", label::LAMP), total(label::LAMP));
+    assert_eq!(holds("terrain", label::VEHICLE), total(label::VEHICLE));
+}
+
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() { out.extend(files_under(&p)) } else { out.push(p) }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn outputs_are_byte_identical_for_a_seed_and_read_back() {
+    let s = small();
+    let (a, b) = (temp_dir("a"), temp_dir("b"));
+    let written = synth::write_outputs(s, &a).unwrap();
+    synth::write_outputs(&synth::generate(&small_opts()).unwrap(), &b).unwrap();
+    let fa = files_under(&a);
+    assert_eq!(fa.len(), written.len());
+    for f in &fa {
+        let rel = f.strip_prefix(&a).unwrap();
+        assert!(std::fs::read(f).unwrap() == std::fs::read(b.join(rel)).unwrap(), "{} differs between runs", rel.display());
+    }
+    let rel: Vec<String> = fa.iter().map(|f| f.strip_prefix(&a).unwrap().to_string_lossy().into_owned()).collect();
+    for want in ["scan.xyz", "stations/station_5.xyz", "segmented/pier_2.xyz", "stations.json", "truth.json", "truth/girder.ply", "truth/foundation.ply", "preview_top.png"] {
+        assert!(rel.iter().any(|r| r == want), "{want} missing from {rel:?}");
+    }
+    // The merged XYZ holds the scan to 0.05 mm (4 decimals) and the labels exactly.
+    let back = io::read(&a.join("scan.xyz"), &ReadOptions::default()).unwrap();
+    assert_eq!(back.len(), s.merged.len());
+    assert_eq!(back.label(), s.merged.label());
+    let worst = (0..back.len()).step_by(97).map(|i| (0..3).map(|k| (back.world(i)[k] - s.merged.world(i)[k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+    assert!(worst <= 5.1e-5, "XYZ round trip off by {worst} m");
+    // truth.json: 61 girder sections of 9 world points at projected coordinates.
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("truth.json")).unwrap()).unwrap();
+    let sections = truth["truth"]["girder"]["sections"].as_array().unwrap();
+    assert_eq!(sections.len(), 61);
+    assert_eq!(sections[0]["points"].as_array().unwrap().len(), 9);
+    assert!(sections[0]["points"][0][1].as_f64().unwrap() > 6.5e6);
+    assert_eq!(truth["truth"]["piers"].as_array().unwrap().len(), 2);
+    // The preview is a real picture with points in it.
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(a.join("preview_side.png")).unwrap()));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.width, 1600);
+    assert!(buf.iter().filter(|&&v| v > 0).count() > 10_000);
+    // Another seed, another scan.
+    let c = temp_dir("c");
+    synth::write_outputs(&synth::generate(&SynthOptions { seed: 2, ..small_opts() }).unwrap(), &c).unwrap();
+    assert!(std::fs::read(c.join("scan.xyz")).unwrap() != std::fs::read(a.join("scan.xyz")).unwrap());
+    for d in [a, b, c] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn misregistered_stations_are_in_their_own_frames_with_the_recorded_error() {
+    let s = small();
+    let m = synth::generate(&SynthOptions { misregister: true, ..small_opts() }).unwrap();
+    for (k, rec) in m.stations.iter().enumerate() {
+        assert_eq!(rec.frame, "station");
+        let e = rec.error.as_ref().unwrap();
+        let shift = V3::from(e.translation).norm();
+        assert!((0.01..=0.05).contains(&e.rotation_deg) && (0.01..=0.05).contains(&shift), "{e:?}");
+        let (own, truth) = (&m.station_clouds[k], &s.station_clouds[k]);
+        assert_eq!(own.len(), truth.len());
+        let mut worst_true = 0.0f64;
+        let mut worst_nominal = 0.0f64;
+        for i in (0..own.len()).step_by(11) {
+            let p = own.world(i);
+            assert!(V3::from(p).norm() < 270.0, "station frame coordinates are within range of the scanner");
+            let t = V3::from(truth.world(i));
+            worst_true = worst_true.max((V3::from(rec.true_pose.apply(p)) - t).norm());
+            worst_nominal = worst_nominal.max((V3::from(rec.pose.apply(p)) - t).norm());
+        }
+        assert!(worst_true < 3e-5, "station {}: true pose maps its file onto the truth to {worst_true} m", k + 1);
+        // The registered pose is off by the error: at least the shift, at most shift + range × angle.
+        let reach = 270.0 * e.rotation_deg.to_radians();
+        assert!(worst_nominal > 0.5 * shift && worst_nominal < shift + reach, "station {}: {worst_nominal} m", k + 1);
+    }
+    assert_eq!(m.merged.len(), s.merged.len());
+}
+
+#[test]
+fn missing_side_removes_one_cantilever_edge_over_half_the_span() {
+    let s = small();
+    let m = synth::generate(&SynthOptions { missing_side: true, ..small_opts() }).unwrap();
+    let sec = &s.params.section;
+    // 1 cm inside the region's edges: range noise moves returns from just outside across them.
+    let edge = -(sec.web_top_half + sec.half_width) / 2.0 - 0.01;
+    let half = s.params.length / 2.0;
+    let count = |syn: &Synthetic, first_half: bool| {
+        local_points(syn, &syn.merged)
+            .iter()
+            .filter(|(p, l)| *l == label::GIRDER && p.y < edge && if first_half { p.x < half - 0.01 } else { p.x > half + 0.01 })
+            .count()
+    };
+    assert_eq!(count(&m, true), 0);
+    assert!(count(s, true) > 1000, "{}", count(s, true));
+    assert_eq!(count(&m, false), count(s, false));
+}
+
+#[test]
+fn point_target_sets_the_step_and_outliers_are_scattered() {
+    let m = synth::generate(&SynthOptions { points: Some(150_000), outliers: 0.01, ..small_opts() }).unwrap();
+    let n = m.merged.len() as f64;
+    assert!((n / 150_000.0 - 1.0).abs() < 0.15, "{n} points for a target of 150000 (step {})", m.angular_step_deg);
+    let outliers = m.merged.label().unwrap().iter().filter(|&&l| l == label::OUTLIER).count() as f64 / n;
+    assert!((0.007..0.013).contains(&outliers), "outlier share {outliers}");
+}
+
+#[test]
+fn bad_options_are_refused_with_the_reason() {
+    let err = |o: SynthOptions| synth::generate(&o).err().expect("refused").to_string();
+    assert_eq!(err(SynthOptions { outliers: 0.7, ..small_opts() }), "synth: outlier share 0.7 is outside 0–0.5");
+    assert_eq!(err(SynthOptions { angular_step_deg: Some(0.0), ..small_opts() }), "synth: angular step 0° is outside 0.005–5°");
+    assert_eq!(err(SynthOptions { points: Some(10), ..small_opts() }), "synth: --points 10 is outside 1000–500000000");
+    assert_eq!(err(SynthOptions { fillet_radius: Some(-0.1), ..small_opts() }), "synth: fillet radius -0.1 m is outside 0–1 m");
+    assert_eq!(err(SynthOptions { origin_e: f64::NAN, ..small_opts() }), "synth: origin and azimuth must be finite numbers below 10⁸");
+}
+
+#[test]
+fn options_round_trip_through_json_and_reject_unknown_keys() {
+    let o = SynthOptions { seed: 9, missing_side: true, ..small_opts() };
+    let text = serde_json::to_string(&o).unwrap();
+    assert_eq!(serde_json::from_str::<SynthOptions>(&text).unwrap(), o);
+    let partial: SynthOptions = serde_json::from_str(r#"{"preset": "small", "seed": 4}"#).unwrap();
+    assert_eq!(partial, SynthOptions { preset: Preset::Small, seed: 4, ..SynthOptions::default() });
+    let e = serde_json::from_str::<SynthOptions>(r#"{"sead": 4}"#).unwrap_err().to_string();
+    assert!(e.starts_with("unknown field `sead`"), "{e}");
+}
+
