@@ -184,6 +184,16 @@ impl SynthOptions {
         p
     }
 
+    /// Formats of the merged scan: LAS (for viewers and classification) and XYZ, or the forced one.
+    pub fn merged_formats(&self) -> Vec<Format> {
+        self.cloud_format.map_or(vec![Format::Las, Format::Xyz], |f| vec![f])
+    }
+
+    /// Format of station and segment files: PLY (labels as a property), or the forced one.
+    pub fn part_format(&self) -> Format {
+        self.cloud_format.unwrap_or(Format::Ply)
+    }
+
     pub fn placement(&self) -> Placement {
         Placement { origin: [self.origin_e, self.origin_n, self.origin_h], azimuth_deg: self.azimuth_deg }
     }
@@ -271,6 +281,7 @@ pub struct PoseError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StationRecord {
     pub station: Station,
+    /// The station's cloud, relative to the output folder.
     pub file: String,
     /// `world` (already registered) or `station` (the scanner's own frame, with `misregister`).
     pub frame: String,
@@ -408,7 +419,7 @@ fn place_station(
     let own_cloud = if opts.misregister { to_cloud(Frame::around([0.0; 3]).unwrap_or(world_frame), &own)? } else { world_cloud.clone() };
     let record = StationRecord {
         station: st.clone(),
-        file: String::new(),
+        file: format!("stations/station_{}.{}", st.index, opts.part_format().name()),
         frame: if opts.misregister { "station" } else { "world" }.into(),
         true_pose,
         pose,

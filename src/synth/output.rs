@@ -1,7 +1,7 @@
 //! Writing a synthetic survey to a folder (layout in the [module docs](super)).
 
 use super::{Synthetic, label};
-use crate::cloud::io::{self, Format, WriteOptions, atomic};
+use crate::cloud::io::{self, WriteOptions, atomic};
 use crate::cloud::PointCloud;
 use crate::error::{Error, Result};
 use serde::Serialize;
@@ -10,30 +10,25 @@ use std::path::{Path, PathBuf};
 /// Writes every file of the survey under `out_dir`; returns their paths in writing order.
 pub fn write_outputs(s: &Synthetic, out_dir: &Path) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
-    let forced = s.options.cloud_format;
-    let merged_formats = forced.map_or(vec![Format::Las, Format::Xyz], |f| vec![f]);
-    let part_format = forced.unwrap_or(Format::Ply);
     let opts = WriteOptions::default();
     let mut cloud = |path: PathBuf, c: &PointCloud| -> Result<()> {
         io::write(&path, c, &opts)?;
         written.push(path);
         Ok(())
     };
-    for f in merged_formats {
+    for f in s.options.merged_formats() {
         cloud(out_dir.join(format!("scan.{}", f.name())), &s.merged)?;
     }
-    let mut records = s.stations.clone();
-    for (rec, c) in records.iter_mut().zip(&s.station_clouds) {
-        rec.file = format!("stations/station_{}.{}", rec.station.index, part_format.name());
+    for (rec, c) in s.stations.iter().zip(&s.station_clouds) {
         cloud(out_dir.join(&rec.file), c)?;
     }
     for (name, c) in &s.segmented {
-        cloud(out_dir.join(format!("segmented/{name}.{}", part_format.name())), c)?;
+        cloud(out_dir.join(format!("segmented/{name}.{}", s.options.part_format().name())), c)?;
     }
     let stations_json = StationsFile {
         angular_step_deg: s.angular_step_deg,
         frame_note: "pose maps a station file's coordinates to world (E, N, H); frame `world` files are already registered",
-        stations: &records,
+        stations: &s.stations,
     };
     written.push(json(&out_dir.join("stations.json"), &stations_json)?);
     let truth_file = TruthFile { options: &s.options, params: &s.params, angular_step_deg: s.angular_step_deg, scan: summary(s), truth: &s.truth };
