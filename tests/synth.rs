@@ -284,6 +284,12 @@ fn bad_options_are_refused_with_the_reason() {
     assert_eq!(err(SynthOptions { points: Some(10), ..small_opts() }), "synth: --points 10 is outside 1000–500000000");
     assert_eq!(err(SynthOptions { fillet_radius: Some(-0.1), ..small_opts() }), "synth: fillet radius -0.1 m is outside 0–1 m");
     assert_eq!(err(SynthOptions { origin_e: f64::NAN, ..small_opts() }), "synth: origin and azimuth must be finite numbers below 10⁸");
+    let mut bridge = synth::BridgeParams::small();
+    bridge.terrain.cell = 0.01;
+    assert_eq!(err(SynthOptions { bridge: Some(bridge), ..small_opts() }), "synth: bridge: the terrain grid would have 28800000 cells (at most 4·10⁶)");
+    let mut bridge = synth::BridgeParams::small();
+    bridge.piers[1].across[0] = 0.0;
+    assert_eq!(err(SynthOptions { bridge: Some(bridge), ..small_opts() }), "synth: bridge: pier 2 needs positive sizes");
 }
 
 #[test]

@@ -202,15 +202,12 @@ impl SynthOptions {
     pub fn validate(&self) -> Result<()> {
         let bad = |what: &str| Err(Error::Usage(format!("synth: {what}")));
         let p = self.bridge_params();
-        if let Some(step) = self.angular_step_deg.filter(|_| self.points.is_none()) {
-            if !(0.005..=5.0).contains(&step) {
-                return bad(&format!("angular step {step}° is outside 0.005–5°"));
-            }
+        let step = self.angular_step_deg.unwrap_or(p.stations.angular_step_deg);
+        if self.points.is_none() && !(0.005..=5.0).contains(&step) {
+            return bad(&format!("angular step {step}° is outside 0.005–5°"));
         }
-        if let Some(n) = self.points {
-            if !(1_000..=500_000_000).contains(&n) {
-                return bad(&format!("--points {n} is outside 1000–500000000"));
-            }
+        if let Some(n) = self.points.filter(|n| !(1_000..=500_000_000).contains(n)) {
+            return bad(&format!("--points {n} is outside 1000–500000000"));
         }
         if !(0.0..=0.5).contains(&self.outliers) {
             return bad(&format!("outlier share {} is outside 0–0.5", self.outliers));
@@ -227,17 +224,61 @@ impl SynthOptions {
         if ![self.origin_e, self.origin_n, self.origin_h, self.azimuth_deg].iter().all(|v| v.is_finite() && v.abs() < 1e8) {
             return bad("origin and azimuth must be finite numbers below 10⁸");
         }
-        if p.piers.len() > label::MAX_PIERS {
-            return bad(&format!("{} piers: at most {} have label codes", p.piers.len(), label::MAX_PIERS));
-        }
-        if !(p.length > 0.0 && p.section_step > 0.0 && p.pier_step > 0.0 && p.terrain.cell > 0.0) {
-            return bad("bridge length, section step, pier step and terrain cell must be positive");
-        }
-        if p.length / p.section_step > 1e5 || p.terrain.cell < 0.05 {
-            return bad("bridge too finely sectioned (more than 10⁵ sections, or terrain cells under 5 cm)");
-        }
-        Ok(())
+        check_bridge(&p).or_else(|why| bad(&format!("bridge: {why}")))
     }
+}
+
+/// Refuses a bridge definition (a user's config) whose geometry cannot be built or would not fit in
+/// memory, before anything is allocated.
+fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
+    let s = &p.section;
+    let t = &p.terrain;
+    let positive = [
+        ("length", p.length),
+        ("section_step", p.section_step),
+        ("pier_step", p.pier_step),
+        ("section.web_top_half", s.web_top_half),
+        ("section.haunch_length", s.haunch_length),
+        ("section.edge_depth", s.edge_depth),
+        ("terrain.cell", t.cell),
+        ("terrain.wavelength", t.wavelength),
+    ];
+    if let Some((name, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        return Err(format!("{name} = {v} must be a positive number"));
+    }
+    if p.length / p.section_step > 1e5 || p.length / p.pier_step > 1e5 {
+        return Err("more than 10⁵ sections: the section or pier step is too fine".into());
+    }
+    let cells = (p.length + 2.0 * t.margin_along) * 2.0 * t.half_width / (t.cell * t.cell);
+    if !(cells.is_finite() && t.margin_along >= 0.0 && cells <= 4e6) {
+        return Err(format!("the terrain grid would have {cells:.0} cells (at most 4·10⁶)"));
+    }
+    if !(s.half_width > s.web_top_half && t.half_width > s.half_width) {
+        return Err("need terrain.half_width > section.half_width > section.web_top_half".into());
+    }
+    if !(s.depth_min > s.edge_depth + s.cantilever_drop + s.cross_slope * s.half_width && s.depth_max >= s.depth_min) {
+        return Err("the girder depth must reach below the cantilevers (depth_max ≥ depth_min > edge and cantilever)".into());
+    }
+    for (k, q) in p.piers.iter().enumerate() {
+        if !q.along.iter().chain(&q.across).all(|v| v.is_finite() && *v > 0.0) {
+            return Err(format!("pier {} needs positive sizes", k + 1));
+        }
+        let e = bridge::pier_extent(p, q);
+        if !(e.top - e.bottom > p.pier_step) {
+            return Err(format!("pier {} would be {:.2} m tall: its bottom is not below the soffit", k + 1, e.top - e.bottom));
+        }
+    }
+    if p.piers.len() > label::MAX_PIERS {
+        return Err(format!("{} piers: at most {} have label codes", p.piers.len(), label::MAX_PIERS));
+    }
+    if p.piers.iter().any(|q| q.on_foundation) && p.foundation.is_none() {
+        return Err("a pier stands on the foundation but there is none".into());
+    }
+    let n = p.stations.ground + p.stations.deck;
+    if !(1..=100).contains(&n) {
+        return Err(format!("{n} stations (1–100)"));
+    }
+    Ok(())
 }
 
 /// A rigid transform: `world = rotation · p + translation`.
@@ -358,7 +399,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         records.push(record);
         station_clouds.push(own);
     }
-    let segmented = split_by_element(&merged, params.piers.len());
+    let segmented = split_by_element(&merged, params.piers.len())?;
     let meshes = scene.elements.iter().map(|e| (e.name.clone(), e.mesh.clone())).collect();
     Ok(Synthetic {
         options: opts.clone(),
@@ -432,14 +473,15 @@ fn place_station(
 
 /// Splits a labelled cloud by element, as hand segmentation would: structural points by their label,
 /// clutter and noise points to the element of the nearest structural point.
-pub fn split_by_element(cloud: &PointCloud, piers: usize) -> Vec<(String, PointCloud)> {
+pub fn split_by_element(cloud: &PointCloud, piers: usize) -> Result<Vec<(String, PointCloud)>> {
     use kiddo::{ImmutableKdTree, SquaredEuclidean};
-    let Some(labels) = cloud.label() else { return Vec::new() };
+    let Some(labels) = cloud.label() else { return Ok(Vec::new()) };
     let structural: Vec<usize> = (0..cloud.len()).filter(|&i| label::element_name(labels[i]).is_some()).collect();
     let mut element_of: Vec<u8> = labels.to_vec();
     if !structural.is_empty() {
         let pts: Vec<[f32; 3]> = structural.iter().map(|&i| cloud.local(i).map(|v| v as f32)).collect();
-        let tree = ImmutableKdTree::<f32, 3>::new_from_slice(&pts).expect("non-empty tree");
+        let tree = ImmutableKdTree::<f32, 3>::new_from_slice(&pts)
+            .map_err(|e| Error::Usage(format!("synth: indexing the scan for segmentation: {e}")))?;
         let clutter: Vec<usize> = (0..cloud.len()).filter(|&i| label::element_name(labels[i]).is_none()).collect();
         let nearest: Vec<(usize, u8)> = clutter
             .par_iter()
@@ -456,12 +498,12 @@ pub fn split_by_element(cloud: &PointCloud, piers: usize) -> Vec<(String, PointC
     let mut order = vec![label::GIRDER];
     order.extend((1..=piers).map(label::pier));
     order.extend([label::FOUNDATION, label::TERRAIN]);
-    order
+    Ok(order
         .into_iter()
         .filter_map(|code| {
             let idx: Vec<usize> = (0..cloud.len()).filter(|&i| element_of[i] == code).collect();
             let name = label::element_name(code)?;
             (!idx.is_empty()).then(|| (name, cloud.select(&idx)))
         })
-        .collect()
+        .collect())
 }
