@@ -264,8 +264,9 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
             return Err(format!("pier {} needs positive sizes", k + 1));
         }
         let e = bridge::pier_extent(p, q);
-        if !(e.top - e.bottom > p.pier_step) {
-            return Err(format!("pier {} would be {:.2} m tall: its bottom is not below the soffit", k + 1, e.top - e.bottom));
+        let height = e.top - e.bottom;
+        if height.is_nan() || height <= p.pier_step {
+            return Err(format!("pier {} would be {height:.2} m tall: its bottom is not below the soffit", k + 1));
         }
     }
     if p.piers.len() > label::MAX_PIERS {
