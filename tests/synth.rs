@@ -204,6 +204,13 @@ fn outputs_are_byte_identical_for_a_seed_and_read_back() {
     assert_eq!(sections[0]["points"].as_array().unwrap().len(), 9);
     assert!(sections[0]["points"][0][1].as_f64().unwrap() > 6.5e6);
     assert_eq!(truth["truth"]["piers"].as_array().unwrap().len(), 2);
+    // Truth meshes: binary PLY with as many vertices and faces as the in-memory surfaces.
+    for (name, mesh) in &s.meshes {
+        let bytes = std::fs::read(a.join(format!("truth/{name}.ply"))).unwrap();
+        let head = String::from_utf8_lossy(&bytes[..bytes.len().min(400)]).into_owned();
+        let want = format!("element vertex {}\n", mesh.vertices.len());
+        assert!(head.contains(&want) && head.contains(&format!("element face {}\n", mesh.triangles.len())), "{name}: {head}");
+    }
     // The preview is a real picture with points in it.
     let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(a.join("preview_side.png")).unwrap()));
     let mut reader = dec.read_info().unwrap();
@@ -303,3 +310,29 @@ fn options_round_trip_through_json_and_reject_unknown_keys() {
     assert!(e.starts_with("unknown field `sead`"), "{e}");
 }
 
+
+#[test]
+fn dade_truth_has_the_reference_bridge_scale() {
+    let p = synth::BridgeParams::dade();
+    let t = synth::truth::compute(&p, &SynthOptions::default().placement());
+    let d = |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    assert_eq!(t.girder.sections.len(), 261); // every 0.5 m over 130 m
+    let mid = t.girder.sections.iter().find(|s| s.station == 65.0).unwrap();
+    let end = &t.girder.sections[0];
+    assert!((d(mid.points[2], mid.points[6]) - 33.5).abs() < 1e-9, "deck width IP3–IP7");
+    assert!((mid.points[4][2] - mid.points[0][2] - 6.7).abs() < 1e-9 && (end.points[4][2] - end.points[0][2] - 3.2).abs() < 1e-9);
+    // The crown is the highest point and the section symmetric about it.
+    assert!((d(mid.points[4], mid.points[3]) - d(mid.points[4], mid.points[5])).abs() < 1e-9);
+    let heights: Vec<f64> = t.piers.iter().map(|p| p.top_z - p.ground_z).collect();
+    assert_eq!(heights.len(), 6);
+    for (k, h) in heights.iter().enumerate() {
+        // Reference (figures.md, Table 4.6): 16.9 / 17.4 at one end, 9.9 mid-span, 13.3 / 13.4 at the other.
+        let want = [(15.0, 18.0), (15.0, 18.0), (8.0, 10.5), (8.0, 10.5), (12.5, 15.5), (12.5, 15.5)][k];
+        assert!(*h > want.0 && *h < want.1, "pier {} is {h:.2} m tall", k + 1);
+    }
+    let f = t.foundation.unwrap();
+    assert_eq!(f.radius, 5.5);
+    assert!((f.top_z - f.ground_z - 3.5).abs() < 1e-9, "visible foundation height");
+    // Projected coordinates near the defaults.
+    assert!((t.girder.axis[0][0] - 500_000.0).abs() < 1.0 && (t.girder.axis[0][1] - 6_600_000.0).abs() < 1.0);
+}

@@ -137,15 +137,13 @@ fn centroid(t: &Tri) -> V3 {
 /// Entry distance of the ray into the node's box, or +∞ when it misses.
 #[inline]
 fn slab(node: &Node, o: V3, inv: V3) -> f64 {
-    let mut t0: f64 = 0.0;
-    let mut t1 = f64::INFINITY;
-    for k in 0..3 {
-        let a = (node.min[k] - o[k]) * inv[k];
-        let b = (node.max[k] - o[k]) * inv[k];
-        // NaN (0·∞ for a ray in a box face plane) is ignored by min/max, keeping the other bound.
-        t0 = t0.max(a.min(b));
-        t1 = t1.min(a.max(b));
-    }
+    // Written out per axis: the innermost loop of the scanner, and unoptimised test builds do not
+    // unroll a `for` over 0..3. NaN (0·∞ for a ray in a box face plane) is ignored by min/max.
+    let (ax, bx) = ((node.min.x - o.x) * inv.x, (node.max.x - o.x) * inv.x);
+    let (ay, by) = ((node.min.y - o.y) * inv.y, (node.max.y - o.y) * inv.y);
+    let (az, bz) = ((node.min.z - o.z) * inv.z, (node.max.z - o.z) * inv.z);
+    let t0 = ax.min(bx).max(ay.min(by)).max(az.min(bz)).max(0.0);
+    let t1 = ax.max(bx).min(ay.max(by)).min(az.max(bz));
     if t0 <= t1 { t0 } else { f64::INFINITY }
 }
 
