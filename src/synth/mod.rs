@@ -401,7 +401,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         station_clouds.push(own);
     }
     let segmented = split_by_element(&merged, params.piers.len())?;
-    let meshes = scene.elements.iter().map(|e| (e.name.clone(), e.mesh.clone())).collect();
+    let meshes = scene.elements.into_iter().map(|e| (e.name, e.mesh)).collect();
     Ok(Synthetic {
         options: opts.clone(),
         truth: truth::compute(&params, &placement),

@@ -41,7 +41,7 @@ pub struct Station {
     pub index: usize,
     /// `ground` or `deck`.
     pub kind: String,
-    /// Scanner centre in the local bridge frame.
+    /// Scanner centre in the local bridge frame (in the world: the translation of its pose).
     pub position: [f64; 3],
     /// Direction of the scanner's own x axis, degrees counter-clockwise from the local +x.
     pub heading_deg: f64,
