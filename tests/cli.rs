@@ -106,3 +106,22 @@ fn committed_elements_schema_is_current() {
         serde_json::from_str(include_str!("../schemas/asbuilt.elements.schema.json")).unwrap();
     assert_eq!(committed, asbuilt::element::schema(), "run `asbuilt schema elements --out schemas/asbuilt.elements.schema.json`");
 }
+
+#[test]
+fn synth_small_writes_a_labelled_scan_that_info_reads() {
+    let d = scratch("cli", "synth");
+    let o = run(&["synth", "--preset", "small", "--step", "0.6", "--out", "s", "--json"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let points = summary["points"].as_u64().unwrap();
+    assert!(points > 10_000, "{points}");
+    let info = run(&["info", "--json", "--no-spacing", "s/scan.las", "s/segmented/girder.ply"], &d);
+    assert!(info.status.success(), "{}", stderr(&info));
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(v[0]["points"].as_u64().unwrap(), points);
+    assert_eq!(v[0]["attributes"]["label"], true);
+    // Projected coordinates near the synth default origin (E 500000, N 6600000).
+    assert!((v[0]["bounds"]["min"][0].as_f64().unwrap() - 500_000.0).abs() < 1_000.0);
+    let girder = summary["elements"].as_array().unwrap().iter().find(|e| e[0] == "girder").unwrap()[1].as_u64().unwrap();
+    assert_eq!(v[1]["points"].as_u64().unwrap(), girder);
+}

@@ -7,6 +7,7 @@ mod export;
 mod info;
 mod init;
 mod schema;
+mod synth;
 
 use asbuilt::config::{self, Overrides};
 use asbuilt::{Error, Result};
@@ -48,6 +49,7 @@ enum Command {
     Convert(convert::Args),
     Init(init::Args),
     Schema(schema::Args),
+    Synth(synth::Args),
     Bench(bench::Args),
     Export(export::Args),
 }
@@ -75,6 +77,7 @@ pub fn main() -> ExitCode {
             Command::Convert(a) => convert::run(&ctx, a),
             Command::Init(a) => init::run(a),
             Command::Schema(a) => schema::run(a),
+            Command::Synth(a) => synth::run(a),
             Command::Bench(a) => bench::run(a),
             Command::Export(a) => export::run(&ctx, a),
         }

@@ -1,0 +1,121 @@
+//! `asbuilt synth`: a synthetic laser scan of a box-girder bridge with known truth.
+
+use asbuilt::synth::{self, Preset, SynthOptions};
+use asbuilt::{Error, Result};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Simulate terrestrial laser scans of a parametric box-girder bridge, with ground truth.
+///
+/// Stations on the ground and the deck scan a regular azimuth/elevation grid with first-return occlusion,
+/// range noise (1.2 mm + 10 ppm), mixed pixels at depth jumps and clutter (railings, lamp posts,
+/// vegetation, a vehicle). Writes the merged scan, per-station scans, the scan split by element (as hand
+/// segmentation would), truth.json with every sharp intersection point, truth meshes and PNG previews.
+/// The same seed gives byte-identical files.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+    asbuilt synth --preset small --out synth-small\n  \
+    asbuilt synth --preset dade --points 5000000 --missing-side --out dade\n  \
+    asbuilt synth --preset dade --misregister --seed 7 --out dade-misregistered\n\n\
+    Output: scan.las + scan.xyz (merged, truth label as classification), stations/station_K.ply,\n\
+    stations.json (poses, applied errors), segmented/{girder,pier_K,foundation,terrain}.ply, truth.json,\n\
+    truth/<element>.ply, preview_top.png, preview_side.png.")]
+pub struct Args {
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Built-in bridge: dade (130 m, 6 piers, the reference's scale) or small (30 m, 2 piers, for tests).
+    #[arg(long, value_enum, default_value_t = Preset::Dade)]
+    preset: Preset,
+    /// Options as a JSON file (every field of the synth options, e.g. a full custom bridge); flags override it.
+    #[arg(long, value_name = "FILE")]
+    options: Option<PathBuf>,
+    /// Random seed (noise, clutter, station errors).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// About this many points in the merged scan (sets the angular step).
+    #[arg(long)]
+    points: Option<u64>,
+    /// Angular step of every station, degrees (ignored with --points).
+    #[arg(long, value_name = "DEG")]
+    step: Option<f64>,
+    /// Remove one cantilever edge region over half the span from every station (as in the reference scan).
+    #[arg(long)]
+    missing_side: bool,
+    /// Give each station a small rigid error and write stations in their own frames.
+    #[arg(long)]
+    misregister: bool,
+    /// Share of returns replaced by scattered outliers (0–0.5).
+    #[arg(long)]
+    outliers: Option<f64>,
+    /// Corner fillet radius of girder and piers, m.
+    #[arg(long, value_name = "M")]
+    fillet: Option<f64>,
+    /// Bearing of the bridge axis, degrees clockwise from grid north.
+    #[arg(long, value_name = "DEG")]
+    azimuth: Option<f64>,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    out: PathBuf,
+    angular_step_deg: f64,
+    stations: usize,
+    points: usize,
+    elements: Vec<(String, usize)>,
+    files: Vec<PathBuf>,
+}
+
+fn options(a: &Args) -> Result<SynthOptions> {
+    let mut o = match &a.options {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "read", e))?;
+            serde_json::from_str(&text).map_err(|e| Error::at_line(p, e.line() as u64, e.to_string()))?
+        }
+        None => SynthOptions { preset: a.preset, ..SynthOptions::default() },
+    };
+    if a.options.is_some() && a.preset != Preset::Dade {
+        o.preset = a.preset;
+    }
+    o.seed = a.seed.unwrap_or(o.seed);
+    o.points = a.points.or(o.points);
+    o.angular_step_deg = a.step.or(o.angular_step_deg);
+    o.missing_side |= a.missing_side;
+    o.misregister |= a.misregister;
+    o.outliers = a.outliers.unwrap_or(o.outliers);
+    o.fillet_radius = a.fillet.or(o.fillet_radius);
+    o.azimuth_deg = a.azimuth.unwrap_or(o.azimuth_deg);
+    Ok(o)
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let opts = options(&a)?;
+    let s = synth::generate(&opts)?;
+    let files = synth::write_outputs(&s, &a.out)?;
+    let summary = Summary {
+        out: a.out.clone(),
+        angular_step_deg: s.angular_step_deg,
+        stations: s.station_clouds.len(),
+        points: s.merged.len(),
+        elements: s.segmented.iter().map(|(n, c)| (n.clone(), c.len())).collect(),
+        files,
+    };
+    if a.json {
+        return super::print_json(&summary);
+    }
+    println!(
+        "{} points from {} stations (angular step {:.3}°) in {}",
+        summary.points,
+        summary.stations,
+        summary.angular_step_deg,
+        a.out.display()
+    );
+    for (name, n) in &summary.elements {
+        println!("  {name:<12} {n:>10} points");
+    }
+    println!("{} files written; truth in {}", summary.files.len(), a.out.join("truth.json").display());
+    Ok(())
+}
