@@ -378,17 +378,71 @@ enum Slot {
     Skip,
 }
 
+/// A signed coordinate on the word path (see [`swar_quanta`]).
+#[inline(always)]
+fn swar_signed(b: &[u8], p: usize) -> Option<(i64, usize)> {
+    let (neg, start) = match b.get(p) {
+        Some(b'-') => (true, p + 1),
+        Some(b'+') => (false, p + 1),
+        _ => (false, p),
+    };
+    let (q, end) = swar_quanta(b, start)?;
+    Some((if neg { -q } else { q }, end))
+}
+
+/// Separators after a field: at least one, then any run.
+#[inline(always)]
+fn after_seps(b: &[u8], mut p: usize) -> Option<usize> {
+    let start = p;
+    while p < b.len() && is_sep(b[p]) {
+        p += 1;
+    }
+    (p > start).then_some(p)
+}
+
+/// The fast path for the commonest file there is — `x y z` per line, plain decimals — parsing a whole
+/// line without per-column dispatch. Returns the three quanta and the start of the next line, or `None`
+/// to let the general path parse (and, if need be, report on) the line.
+#[inline(always)]
+fn fast_xyz_line(b: &[u8], i: usize) -> Option<([i64; 3], usize)> {
+    let (x, p) = swar_signed(b, i)?;
+    let (y, p) = swar_signed(b, after_seps(b, p)?)?;
+    let (z, mut p) = swar_signed(b, after_seps(b, p)?)?;
+    while p < b.len() && is_sep(b[p]) {
+        p += 1;
+    }
+    if p < b.len() && b[p] == b'\r' {
+        p += 1;
+    }
+    match b.get(p) {
+        Some(b'\n') => Some(([x, y, z], p + 1)),
+        None => Some(([x, y, z], p)),
+        _ => None,
+    }
+}
+
 fn parse_chunk(b: &[u8], slots: &[Slot], frame: Frame, sink: &mut Sink) -> ChunkResult {
     let mut i = 0;
     let mut line = 0u64;
     let mut n = 0usize;
     let ncols = slots.len();
     let origin = frame.origin_quanta();
+    let xyz_only = matches!(slots, [Slot::Coord(0), Slot::Coord(1), Slot::Coord(2)]);
     let fail = |line: u64, n: usize, reason: String| ChunkResult { points: n, error: Some((line, reason)) };
     while i < b.len() {
         skip_seps(b, &mut i);
         if i >= b.len() {
             break;
+        }
+        if xyz_only && let Some((q, next)) = fast_xyz_line(b, i) {
+            let local = [q[0] - origin[0], q[1] - origin[1], q[2] - origin[2]];
+            if let (Ok(x), Ok(y), Ok(z)) = (i32::try_from(local[0]), i32::try_from(local[1]), i32::try_from(local[2])) {
+                sink.xyz[n] = [x, y, z];
+                n += 1;
+                line += 1;
+                i = next;
+                continue;
+            }
         }
         if is_eol(b[i]) || is_comment(b, i) {
             skip_line(b, &mut i);
@@ -815,6 +869,22 @@ mod tests {
         assert_eq!(c.world(1), [4.0, 5.0, 6.0]);
         assert_eq!(c.intensity().unwrap(), &[0.25, 0.5, 1.0]);
         assert_eq!(c.rgb().unwrap()[0], [65535, 0, 128 * 257]);
+    }
+
+    #[test]
+    fn fast_xyz_lines_equal_the_general_parse() {
+        // Plain x y z lines take the word path; the same values with a fourth column take the general one.
+        let lines = ["500000.12345 6600000.5 -12.25", "+500001 6600001.0 -0.00001  ", "500002.1,6600002.22;3.333\r", "500003.75\t6600003\t1e1"];
+        let xyz: String = lines.iter().map(|l| format!("{l}\n")).collect();
+        let with_extra: String = lines.iter().map(|l| format!("{} 7\n", l.trim_end_matches('\r').trim_end())).collect();
+        let (a, b) = (parse(&xyz).unwrap(), parse(&with_extra).unwrap());
+        assert_eq!(a.len(), 4);
+        for i in 0..4 {
+            assert_eq!(a.world(i), b.world(i), "line {i}");
+        }
+        assert_eq!(a.world(0), [500000.12345, 6600000.5, -12.25]);
+        assert_eq!(a.world(1), [500001.0, 6600001.0, -0.00001]);
+        assert_eq!(a.world(3), [500003.75, 6600003.0, 10.0]);
     }
 
     #[test]
