@@ -150,30 +150,15 @@ fn exact_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Option<Quanta>, 
     }
     // Digits accumulate with wrapping arithmetic: a number long enough to wrap is sent to the float
     // path by the digit-count checks below before its value is used.
-    let mut acc: u64 = 0;
-    let int_start = p;
-    while p < n {
-        let d = b[p].wrapping_sub(b'0');
-        if d > 9 {
-            break;
-        }
-        acc = acc.wrapping_mul(10).wrapping_add(d as u64);
-        p += 1;
-    }
-    let int_digits = p - int_start;
+    let (mut acc, int_end) = scan_digits(b, p, 0);
+    let int_digits = int_end - p;
+    p = int_end;
     let mut frac = 0usize;
     if p < n && b[p] == b'.' {
-        p += 1;
-        let frac_start = p;
-        while p < n {
-            let d = b[p].wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            acc = acc.wrapping_mul(10).wrapping_add(d as u64);
-            p += 1;
-        }
-        frac = p - frac_start;
+        let (v, frac_end) = scan_digits(b, p + 1, acc);
+        frac = frac_end - (p + 1);
+        acc = v;
+        p = frac_end;
     }
     if int_digits > 9 || frac > 5 || (p < n && !is_sep(b[p]) && !is_eol(b[p])) {
         return Ok(None);
@@ -184,6 +169,20 @@ fn exact_quanta(b: &[u8], i: &mut usize) -> std::result::Result<Option<Quanta>, 
     let q = acc as i64 * POW10[5 - frac];
     *i = p;
     Ok(Some(if neg { -q } else { q }))
+}
+
+/// Appends the decimal digits from `p` on to `acc`; returns the value and where the digits end.
+#[inline(always)]
+fn scan_digits(b: &[u8], mut p: usize, mut acc: u64) -> (u64, usize) {
+    while p < b.len() {
+        let d = b[p].wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        acc = acc.wrapping_mul(10).wrapping_add(d as u64);
+        p += 1;
+    }
+    (acc, p)
 }
 
 /// Eight bytes at `p` as a little-endian word, if the slice holds them.
