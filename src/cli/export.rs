@@ -1,33 +1,40 @@
-//! `asbuilt export`: element definitions → solids → IFC4 file.
+//! `asbuilt export`: element definitions → solids → IFC4, glTF 2.0 and USD files (format by extension).
 
 use super::Context;
 use asbuilt::cloud::io::atomic;
 use asbuilt::element::ElementSet;
 use asbuilt::export::Exporter;
+use asbuilt::export::gltf::{Container, Gltf};
 use asbuilt::export::ifc::{self, Ifc4};
+use asbuilt::export::usd::Usd;
 use asbuilt::model::{self, Options};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// Model fitted elements as closed solids and write them as an IFC4 (ADD2 TC1, Reference View) file.
+/// Model fitted elements as closed solids and write them as IFC4 (ADD2 TC1, Reference View), glTF 2.0 or
+/// USD files: the format follows each --out extension (.ifc, .glb, .gltf, .usda).
 ///
 /// Girder segments become IfcBeam, piers IfcColumn, foundations IfcFooting, the terrain an
 /// IfcGeographicElement, in IfcSite → IfcBuilding 'Bridge' → storeys 'Superstructure' / 'Substructure',
 /// with Pset_*Common, Qto_*BaseQuantities, material 'Concrete' and the fit quality ('Asbuilt_Fit').
-/// Geometry is written near the origin; the projected offset goes into IfcMapConversion.
+/// Geometry is written near the origin; the projected offset goes into IfcMapConversion (glTF: the asset
+/// extras; USD: the bridge prim's asbuilt:origin). glTF is turned to Y-up; USD keeps Z-up. glTF extras and
+/// USD custom attributes carry the same GlobalIds and property sets as the IFC file.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt export --elements tests/data/elements_small.json --out bridge.ifc\n  \
-    asbuilt export --elements out/elements.json --out out/bridge.ifc --epsg 25832 --report out/ifc-report.json\n\n\
-    The file is the same byte for byte for the same input: GlobalIds derive from the element ids, and the\n\
-    header time stamp is 1970-01-01T00:00:00 unless you ask for one (--stamp-time, or SOURCE_DATE_EPOCH).")]
+    asbuilt export --elements out/elements.json --out out/bridge.ifc --epsg 25832 --report out/ifc-report.json\n  \
+    asbuilt export --elements out/elements.json --out bridge.ifc --out bridge.glb --out bridge.usda\n\n\
+    Each file is the same byte for byte for the same input: GlobalIds derive from the element ids, and the\n\
+    IFC header time stamp is 1970-01-01T00:00:00 unless you ask for one (--stamp-time, or SOURCE_DATE_EPOCH).")]
 pub struct Args {
     /// Element definitions (elements.json, as written by `asbuilt fit`).
     #[arg(long, value_name = "FILE")]
     elements: PathBuf,
-    /// IFC file to write.
-    #[arg(long, value_name = "FILE")]
-    out: PathBuf,
+    /// File to write, its format from the extension: .ifc (IFC4), .glb (binary glTF 2.0), .gltf (glTF 2.0
+    /// JSON, buffer embedded), .usda (USD text). Repeat for several formats from one modelling run.
+    #[arg(long, value_name = "FILE", required = true)]
+    out: Vec<PathBuf>,
     /// EPSG code of the projected coordinates (default: project.epsg of the configuration, else the one in
     /// the elements file; 0 = unknown).
     #[arg(long, value_name = "N")]
@@ -52,6 +59,8 @@ pub struct Args {
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cfg = ctx.config()?.config;
     atomic::protect_input(&a.elements);
+    // Every output is checked before the modelling starts, so a typo in the last --out writes nothing.
+    let formats = a.out.iter().map(|p| atomic::check_not_input(p).and_then(|_| Format::of(p)).map(|f| (f, p))).collect::<Result<Vec<_>>>()?;
     let set = ElementSet::read(&a.elements)?;
     let opts = Options {
         smooth_crown: a.smooth_crown,
@@ -62,22 +71,59 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     };
     let mut model = model::build(&set, &opts).map_err(|e| e.at(&a.elements))?;
     model.epsg = a.epsg.or((cfg.project.epsg > 0).then_some(cfg.project.epsg)).unwrap_or(set.epsg);
-    let exporter = Ifc4 {
-        options: ifc::Options {
-            time_stamp: time_stamp(a.stamp_time),
-            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
-            source: file_name(&a.elements),
-        },
+    let options = ifc::Options {
+        time_stamp: time_stamp(a.stamp_time),
+        concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
+        source: file_name(&a.elements),
     };
-    exporter.export(&model, &a.out)?;
+    for (format, path) in &formats {
+        format.exporter(&options).export(&model, path)?;
+    }
     if let Some(path) = &a.report {
-        let (_, report) = exporter.document(&model, &file_name(&a.out)).map_err(|e| Error::Usage(e.to_string()))?;
+        let ifc_name = formats.iter().find(|(f, _)| *f == Format::Ifc).map_or_else(String::new, |(_, p)| file_name(p));
+        let (_, report) = Ifc4 { options }.document(&model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
         let mut text = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(format!("report: {e}")))?;
         text.push('\n');
         atomic::write_bytes(path, text.as_bytes())?;
     }
-    eprintln!("wrote {}: {}", a.out.display(), summary(&model));
+    let written: Vec<String> = a.out.iter().map(|p| p.display().to_string()).collect();
+    eprintln!("wrote {}: {}", written.join(", "), summary(&model));
     Ok(())
+}
+
+/// An output format, chosen by the file name extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Ifc,
+    Glb,
+    Gltf,
+    Usda,
+}
+
+impl Format {
+    const KNOWN: &str = ".ifc, .glb, .gltf or .usda";
+
+    fn of(path: &Path) -> Result<Format> {
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        match ext.as_str() {
+            "ifc" => Ok(Format::Ifc),
+            "glb" => Ok(Format::Glb),
+            "gltf" => Ok(Format::Gltf),
+            "usda" => Ok(Format::Usda),
+            "" => Err(Error::Usage(format!("--out {}: no extension to choose the format by (use {})", path.display(), Format::KNOWN))),
+            other => Err(Error::Usage(format!("--out {}: unknown format '.{other}' (use {})", path.display(), Format::KNOWN))),
+        }
+    }
+
+    fn exporter(self, options: &ifc::Options) -> Box<dyn Exporter> {
+        let options = options.clone();
+        match self {
+            Format::Ifc => Box::new(Ifc4 { options }),
+            Format::Glb => Box::new(Gltf { options, container: Container::Glb }),
+            Format::Gltf => Box::new(Gltf { options, container: Container::Embedded }),
+            Format::Usda => Box::new(Usd { options }),
+        }
+    }
 }
 
 fn file_name(p: &Path) -> String {

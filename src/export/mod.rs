@@ -3,9 +3,12 @@
 //! by [`crate::cloud::io`].
 
 pub mod entities;
+pub mod gltf;
 pub mod guid;
 pub mod ifc;
+pub mod scene;
 pub mod step;
+pub mod usd;
 
 use crate::Result;
 use crate::model::Model;

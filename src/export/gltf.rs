@@ -1,0 +1,313 @@
+//! glTF 2.0 export of a [`Model`] (binary GLB, or one .gltf with the buffer embedded), through `gltf-json`.
+//!
+//! For web viewers, game engines and digital-twin platforms. The node tree is bridge → Superstructure /
+//! Substructure / Terrain → one node per element with one mesh; nodes and meshes are named after the
+//! elements, and each mesh's `extras` holds the element's IFC GlobalId, class and property / quantity sets
+//! (the same values as the IFC file, see [`super::scene`]).
+//!
+//! Coordinates are the model's local frame (metres, whole-metre projected offset removed) so that the
+//! 32-bit floats of glTF keep ~10 µm precision; the offset, rotation and CRS are in the asset's `extras`.
+//! glTF is Y-up and the model Z-up: vertices are turned by −90° about x, (x, y, z) → (x, z, −y), a proper
+//! rotation, so the outward counter-clockwise winding of the solids stays outward.
+//!
+//! No NORMAL attribute: the meshes share vertices between faces, so smooth per-vertex normals would round
+//! the girder edges, and glTF requires viewers to shade flat when normals are absent — exactly right for
+//! these faceted solids, and without tripling the vertex count. The scan deviation layer of issue #8 (a
+//! POINTS primitive coloured by deviation) is not written yet: it needs `asbuilt inspect`'s output.
+
+use super::Exporter;
+use super::ifc;
+use super::scene::{self, Element, Scene};
+use crate::element::ElementClass;
+use crate::{Error, Result};
+use crate::model::Model;
+use gltf_json as json;
+use json::validation::{Checked::Valid, USize64};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// How the buffer is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Container {
+    /// One binary .glb file (JSON chunk + BIN chunk).
+    Glb,
+    /// One .gltf JSON file with the buffer as a base64 data URI (readable, ~33 % larger).
+    Embedded,
+}
+
+/// The glTF 2.0 exporter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gltf {
+    /// As for the IFC file: the property sets in `extras` are the IFC file's.
+    pub options: ifc::Options,
+    pub container: Container,
+}
+
+impl Exporter for Gltf {
+    fn format(&self) -> &'static str {
+        "gltf2"
+    }
+    fn extension(&self) -> &'static str {
+        match self.container {
+            Container::Glb => "glb",
+            Container::Embedded => "gltf",
+        }
+    }
+    fn export(&self, model: &Model, path: &Path) -> Result<()> {
+        let bytes = self.bytes(model, path)?;
+        crate::cloud::io::atomic::write_bytes(path, &bytes)
+    }
+}
+
+impl Gltf {
+    /// The file contents (`path` names the output in errors).
+    pub fn bytes(&self, model: &Model, path: &Path) -> Result<Vec<u8>> {
+        let scene = scene::describe(model, &self.options, path)?;
+        let (mut root, bin) = document(&scene).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
+        let encode = |e: json::Error| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()));
+        match self.container {
+            Container::Glb => Ok(glb(&root.to_vec().map_err(encode)?, &bin)),
+            Container::Embedded => {
+                if let Some(b) = root.buffers.first_mut() {
+                    b.uri = Some(format!("data:application/octet-stream;base64,{}", base64(&bin)));
+                }
+                let mut text = root.to_vec_pretty().map_err(encode)?;
+                text.push(b'\n');
+                Ok(text)
+            }
+        }
+    }
+}
+
+/// A local Z-up point as a glTF Y-up position.
+pub fn y_up(p: [f64; 3]) -> [f32; 3] {
+    [p[0] as f32, p[2] as f32, -p[1] as f32]
+}
+
+/// Base colour (linear RGBA), and whether both sides are drawn: terrain is an open surface seen from below
+/// as well, solids are closed and need only their outside.
+fn material_of(class: ElementClass) -> (&'static str, [f32; 4], bool) {
+    match class {
+        ElementClass::Terrain => ("Terrain", [0.30, 0.36, 0.22, 1.0], true),
+        _ => ("Concrete", [0.55, 0.55, 0.52, 1.0], false),
+    }
+}
+
+/// The glTF document being assembled and its binary buffer.
+struct Builder {
+    root: json::Root,
+    bin: Vec<u8>,
+    materials: BTreeMap<&'static str, json::Index<json::Material>>,
+}
+
+type R<T> = std::result::Result<T, String>;
+
+/// The JSON document and its binary buffer for `scene`.
+fn document(scene: &Scene) -> R<(json::Root, Vec<u8>)> {
+    let model = scene.model;
+    let mut b = Builder { root: json::Root::default(), bin: Vec::new(), materials: BTreeMap::new() };
+    b.root.asset = json::Asset {
+        copyright: None,
+        extensions: None,
+        extras: raw(&serde_json::json!({
+            "georeference": scene.georeference(),
+            "ifcProjectGlobalId": scene.project_global_id,
+            "upAxis": "glTF +Y = model +z (up); glTF +X = model +x; glTF +Z = model -y",
+        }))?,
+        generator: Some(format!("asbuilt {}", crate::VERSION)),
+        min_version: None,
+        version: "2.0".into(),
+    };
+    let mut groups = Vec::new();
+    for g in &scene.groups {
+        let children = g.elements.iter().map(|e| b.element(e)).collect::<R<Vec<_>>>()?;
+        groups.push(b.root.push(json::Node { name: Some(g.name.into()), children: Some(children), ..Default::default() }));
+    }
+    let bridge = b.root.push(json::Node {
+        name: Some(model.bridge.clone()),
+        children: Some(groups),
+        extras: raw(&serde_json::json!({ "ifcProjectGlobalId": scene.project_global_id }))?,
+        ..Default::default()
+    });
+    let s = b.root.push(json::Scene { extensions: None, extras: None, name: Some(model.bridge.clone()), nodes: vec![bridge] });
+    b.root.scene = Some(s);
+    if !b.bin.is_empty() {
+        b.root.push(json::Buffer { byte_length: USize64::from(b.bin.len()), name: None, uri: None, extensions: None, extras: None });
+    }
+    Ok((b.root, b.bin))
+}
+
+impl Builder {
+    /// The element's node with its mesh.
+    fn element(&mut self, e: &Element) -> R<json::Index<json::Node>> {
+        let mesh = e.solid.body.mesh();
+        let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(|&p| y_up(p)).collect();
+        let position = self.positions(&positions)?;
+        let indices = self.indices(&mesh.triangles);
+        let material = self.material(e.solid.class);
+        let primitive = json::mesh::Primitive {
+            attributes: BTreeMap::from([(Valid(json::mesh::Semantic::Positions), position)]),
+            extensions: None,
+            extras: None,
+            indices: Some(indices),
+            material: Some(material),
+            mode: Valid(json::mesh::Mode::Triangles),
+            targets: None,
+        };
+        let m = self.root.push(json::Mesh { extensions: None, extras: raw(&e.info())?, name: Some(e.solid.name.clone()), primitives: vec![primitive], weights: None });
+        let extras = raw(&serde_json::json!({ "id": e.solid.id, "ifcGlobalId": e.global_id }))?;
+        Ok(self.root.push(json::Node { name: Some(e.solid.name.clone()), mesh: Some(m), extras, ..Default::default() }))
+    }
+
+    /// Appends `bytes` as a buffer view (4-byte aligned, as every component type here needs).
+    fn view(&mut self, bytes: &[u8], target: json::buffer::Target) -> json::Index<json::buffer::View> {
+        self.bin.resize(self.bin.len().next_multiple_of(4), 0);
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.root.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64::from(bytes.len()),
+            byte_offset: Some(USize64::from(offset)),
+            byte_stride: None,
+            name: None,
+            target: Some(Valid(target)),
+            extensions: None,
+            extras: None,
+        })
+    }
+
+    /// A VEC3 float accessor with the exact min / max of the stored values (the validator checks them).
+    fn positions(&mut self, p: &[[f32; 3]]) -> R<json::Index<json::Accessor>> {
+        let (lo, hi) = scene::bounds(p).ok_or("a mesh has no vertices")?;
+        let bytes: Vec<u8> = p.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let view = self.view(&bytes, json::buffer::Target::ArrayBuffer);
+        let vec = |v: [f32; 3]| Value::from(v.map(f64::from).to_vec());
+        Ok(self.accessor(view, p.len(), json::accessor::ComponentType::F32, json::accessor::Type::Vec3, Some((vec(lo), vec(hi)))))
+    }
+
+    /// A SCALAR u32 index accessor, three per triangle.
+    fn indices(&mut self, t: &[[u32; 3]]) -> json::Index<json::Accessor> {
+        let bytes: Vec<u8> = t.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes, json::buffer::Target::ElementArrayBuffer);
+        self.accessor(view, t.len() * 3, json::accessor::ComponentType::U32, json::accessor::Type::Scalar, None)
+    }
+
+    fn accessor(
+        &mut self,
+        view: json::Index<json::buffer::View>,
+        count: usize,
+        component: json::accessor::ComponentType,
+        type_: json::accessor::Type,
+        min_max: Option<(Value, Value)>,
+    ) -> json::Index<json::Accessor> {
+        let (min, max) = min_max.unzip();
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(component)),
+            extensions: None,
+            extras: None,
+            type_: Valid(type_),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    }
+
+    /// The shared material of a class, created on first use.
+    fn material(&mut self, class: ElementClass) -> json::Index<json::Material> {
+        let (name, colour, double_sided) = material_of(class);
+        if let Some(&m) = self.materials.get(name) {
+            return m;
+        }
+        let m = self.root.push(json::Material {
+            name: Some(name.into()),
+            double_sided,
+            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                base_color_factor: json::material::PbrBaseColorFactor(colour),
+                metallic_factor: json::material::StrengthFactor(0.0),
+                roughness_factor: json::material::StrengthFactor(0.9),
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        self.materials.insert(name, m);
+        m
+    }
+}
+
+/// `extras` holding `v`.
+fn raw(v: &Value) -> R<json::Extras> {
+    serde_json::value::to_raw_value(v).map(Some).map_err(|e| e.to_string())
+}
+
+/// The GLB container: 12-byte header, the JSON chunk padded with spaces and the BIN chunk padded with
+/// zeros to 4 bytes (glTF 2.0 §4.4). The BIN chunk is left out when there is no binary data.
+pub fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
+    let pad = |n: usize| n.next_multiple_of(4);
+    let total = 12 + 8 + pad(json.len()) + if bin.is_empty() { 0 } else { 8 + pad(bin.len()) };
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    let mut chunk = |kind: &[u8; 4], data: &[u8], fill: u8| {
+        out.extend_from_slice(&(pad(data.len()) as u32).to_le_bytes());
+        out.extend_from_slice(kind);
+        out.extend_from_slice(data);
+        out.resize(out.len() + pad(data.len()) - data.len(), fill);
+    };
+    chunk(b"JSON", json, b' ');
+    if !bin.is_empty() {
+        chunk(b"BIN\0", bin, 0);
+    }
+    out
+}
+
+/// Standard base64 with padding (RFC 4648 §4), for the embedded buffer's data URI.
+pub fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let n = chunk.iter().enumerate().fold(0u32, |n, (i, &b)| n | u32::from(b) << (16 - 8 * i));
+        for i in 0..4 {
+            s.push(if i <= chunk.len() { ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char } else { '=' });
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc_4648_vectors() {
+        for (plain, coded) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")] {
+            assert_eq!(base64(plain.as_bytes()), coded);
+        }
+        assert_eq!(base64(&[0xff, 0xfe, 0x00]), "//4A");
+    }
+
+    #[test]
+    fn glb_chunks_are_padded_and_sized() {
+        let g = glb(b"{}", &[1, 2, 3, 4, 5]);
+        assert_eq!(&g[..4], b"glTF");
+        assert_eq!(u32::from_le_bytes(g[8..12].try_into().unwrap()) as usize, g.len());
+        assert_eq!(g.len(), 12 + 8 + 4 + 8 + 8);
+        assert_eq!(&g[12..24], &[4, 0, 0, 0, b'J', b'S', b'O', b'N', b'{', b'}', b' ', b' ']);
+        assert_eq!(&g[24..32], &[8, 0, 0, 0, b'B', b'I', b'N', 0]);
+        assert_eq!(&g[32..], &[1, 2, 3, 4, 5, 0, 0, 0]);
+    }
+
+    #[test]
+    fn y_up_is_a_proper_rotation() {
+        assert_eq!(y_up([1.0, 2.0, 3.0]), [1.0, 3.0, -2.0]);
+        // Right-handed before and after: y_up(x) × y_up(y) = y_up(z), so windings keep their sense.
+        let [x, y, z] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|a| y_up(a).map(f64::from));
+        assert_eq!(crate::model::mesh::cross(x, y), z);
+    }
+}
