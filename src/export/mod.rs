@@ -1,6 +1,6 @@
 //! Exporters behind one trait, one module per format: IFC4 ADD2 TC1 ([`ifc`], over the typed STEP writer
-//! [`step`]) now; IFC4X3, glTF, USD, XLSX and JSON under issues #8 and #9. Point-cloud formats are written
-//! by [`crate::cloud::io`].
+//! [`step`]), glTF 2.0 ([`gltf`]) and USDA ([`usd`]), the last two over the shared [`scene`]; IFC4X3, XLSX
+//! and JSON under issue #9. Point-cloud formats are written by [`crate::cloud::io`].
 
 pub mod entities;
 pub mod gltf;
