@@ -67,7 +67,7 @@ impl Gltf {
         let (mut root, bin) = document(&scene).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
         let encode = |e: json::Error| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()));
         match self.container {
-            Container::Glb => Ok(glb(&root.to_vec().map_err(encode)?, &bin)),
+            Container::Glb => glb(&root.to_vec().map_err(encode)?, &bin).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),
             Container::Embedded => {
                 if let Some(b) = root.buffers.first_mut() {
                     b.uri = Some(format!("data:application/octet-stream;base64,{}", base64(&bin)));
@@ -83,15 +83,6 @@ impl Gltf {
 /// A local Z-up point as a glTF Y-up position.
 pub fn y_up(p: [f64; 3]) -> [f32; 3] {
     [p[0] as f32, p[2] as f32, -p[1] as f32]
-}
-
-/// Base colour (linear RGBA), and whether both sides are drawn: terrain is an open surface seen from below
-/// as well, solids are closed and need only their outside.
-fn material_of(class: ElementClass) -> (&'static str, [f32; 4], bool) {
-    match class {
-        ElementClass::Terrain => ("Terrain", [0.30, 0.36, 0.22, 1.0], true),
-        _ => ("Concrete", [0.55, 0.55, 0.52, 1.0], false),
-    }
 }
 
 /// The glTF document being assembled and its binary buffer.
@@ -220,7 +211,7 @@ impl Builder {
 
     /// The shared material of a class, created on first use.
     fn material(&mut self, class: ElementClass) -> json::Index<json::Material> {
-        let (name, colour, double_sided) = material_of(class);
+        let (name, [r, g, b], double_sided) = scene::appearance(class);
         if let Some(&m) = self.materials.get(name) {
             return m;
         }
@@ -228,7 +219,7 @@ impl Builder {
             name: Some(name.into()),
             double_sided,
             pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_factor: json::material::PbrBaseColorFactor(colour),
+                base_color_factor: json::material::PbrBaseColorFactor([r, g, b, 1.0]),
                 metallic_factor: json::material::StrengthFactor(0.0),
                 roughness_factor: json::material::StrengthFactor(0.9),
                 ..Default::default()
@@ -246,14 +237,16 @@ fn raw(v: &Value) -> R<json::Extras> {
 }
 
 /// The GLB container: 12-byte header, the JSON chunk padded with spaces and the BIN chunk padded with
-/// zeros to 4 bytes (glTF 2.0 §4.4). The BIN chunk is left out when there is no binary data.
-pub fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
+/// zeros to 4 bytes (glTF 2.0 §4.4). The BIN chunk is left out when there is no binary data. Lengths are
+/// 32-bit: a model beyond 4 GiB is refused rather than written with a wrapped length.
+pub fn glb(json: &[u8], bin: &[u8]) -> R<Vec<u8>> {
     let pad = |n: usize| n.next_multiple_of(4);
     let total = 12 + 8 + pad(json.len()) + if bin.is_empty() { 0 } else { 8 + pad(bin.len()) };
+    let length = u32::try_from(total).map_err(|_| format!("{total} bytes exceed the 4 GiB a GLB file can hold"))?;
     let mut out = Vec::with_capacity(total);
     out.extend_from_slice(b"glTF");
     out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&length.to_le_bytes());
     let mut chunk = |kind: &[u8; 4], data: &[u8], fill: u8| {
         out.extend_from_slice(&(pad(data.len()) as u32).to_le_bytes());
         out.extend_from_slice(kind);
@@ -264,7 +257,7 @@ pub fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
     if !bin.is_empty() {
         chunk(b"BIN\0", bin, 0);
     }
-    out
+    Ok(out)
 }
 
 /// Standard base64 with padding (RFC 4648 §4), for the embedded buffer's data URI.
@@ -294,7 +287,7 @@ mod tests {
 
     #[test]
     fn glb_chunks_are_padded_and_sized() {
-        let g = glb(b"{}", &[1, 2, 3, 4, 5]);
+        let g = glb(b"{}", &[1, 2, 3, 4, 5]).unwrap();
         assert_eq!(&g[..4], b"glTF");
         assert_eq!(u32::from_le_bytes(g[8..12].try_into().unwrap()) as usize, g.len());
         assert_eq!(g.len(), 12 + 8 + 4 + 8 + 8);

@@ -51,8 +51,18 @@ pub fn group_of(class: ElementClass) -> &'static str {
     }
 }
 
+/// How a class looks in a viewer: material name, linear RGB base colour, and whether both sides are drawn
+/// (terrain is an open surface also seen from below; solids are closed and need only their outside).
+pub fn appearance(class: ElementClass) -> (&'static str, [f32; 3], bool) {
+    match class {
+        ElementClass::Terrain => ("Terrain", [0.30, 0.36, 0.22], true),
+        _ => ("Concrete", [0.55, 0.55, 0.52], false),
+    }
+}
+
 /// Describes `model` with the IFC exporter's identities and property sets (`options` as for the IFC file,
-/// so the concrete class and provenance are the same). `path` names the output in errors.
+/// so the concrete class and provenance are the same). `path` names the output in errors. The IFC exporter
+/// checks every mesh again (closed, outward, no slivers), so a hand-built broken model fails here too.
 pub fn describe<'a>(model: &'a Model, options: &ifc::Options, path: &Path) -> Result<Scene<'a>> {
     let (_, report) = Ifc4 { options: options.clone() }
         .document(model, "")

@@ -16,9 +16,8 @@
 use super::Exporter;
 use super::ifc;
 use super::scene::{self, Element, Group, Scene};
-use crate::element::ElementClass;
-use crate::model::Model;
 use crate::Result;
+use crate::model::Model;
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -91,20 +90,12 @@ fn group(out: &mut String, g: &Group) {
     out.push_str("    }\n");
 }
 
-/// Display colour (sRGB-ish, as in the glTF materials) and whether both sides are drawn.
-fn look(class: ElementClass) -> ([f32; 3], bool) {
-    match class {
-        ElementClass::Terrain => ([0.30, 0.36, 0.22], true),
-        _ => ([0.55, 0.55, 0.52], false),
-    }
-}
-
 fn mesh(out: &mut String, name: &str, e: &Element) {
     let s = e.solid;
     let m = s.body.mesh();
     let points: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();
     let _ = write!(out, "        def Mesh \"{name}\" (\n            displayName = {}\n        )\n        {{\n", quote(&s.name));
-    let (colour, double_sided) = look(s.class);
+    let (_, colour, double_sided) = scene::appearance(s.class);
     let d = 3;
     if double_sided {
         attribute(out, d, "uniform bool", "doubleSided", "1");
