@@ -198,3 +198,22 @@ fn cli_refuses_unknown_extensions_and_writes_nothing() {
     assert_eq!(String::from_utf8_lossy(&o.stderr).trim(), "error: --out bridge: no extension to choose the format by (use .ifc, .glb, .gltf or .usda)");
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "nothing written");
 }
+
+#[test]
+fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
+    let m = model::build(&sample::small_bridge(), &model::Options { align_to_girder: true, ..model::Options::default() }).unwrap();
+    let g = gltf::Gltf::from_slice(&bytes(&m, Container::Glb)).unwrap();
+    let geo = extras(&g.document.as_json().asset.extras)["georeference"].clone();
+    let angle = geo["rotationDegrees"].as_f64().unwrap();
+    assert!((angle - 30.0).abs() < 1e-9, "{angle}");
+    let origin: Vec<f64> = geo["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    // What the note in the extras says: world = origin + Rz(rotation) · local, local = (x, -z, y) of glTF.
+    let q = g.meshes().next().unwrap().primitives().next().unwrap().reader(|_| g.blob.as_deref()).read_positions().unwrap().next().unwrap();
+    let local = [q[0] as f64, -q[2] as f64, q[1] as f64];
+    let (s, c) = angle.to_radians().sin_cos();
+    let world = [origin[0] + c * local[0] - s * local[1], origin[1] + s * local[0] + c * local[1], origin[2] + local[2]];
+    let set = sample::small_bridge();
+    let asbuilt::element::Geometry::GirderSegment(seg) = &set.elements[0].geometry else { panic!() };
+    let truth = seg.sections[0].points[0].p;
+    assert!((0..3).all(|k| (world[k] - truth[k]).abs() < 1e-4), "{world:?} vs {truth:?}");
+}
