@@ -2,7 +2,8 @@
 (npm gltf-validator, pinned in tests/js/package.json, run by tests/js/validate.mjs): zero errors and zero
 warnings, the validator's counts against the IFC report, and a deliberately broken file that it must reject.
 
-Needs node and `npm ci` in tests/js (scripts/test does it); skipped only when node itself is absent.
+The validator tests need node and `npm ci` in tests/js (scripts/test does it); they skip only when node itself
+is absent, and fail when node is there but the validator is not installed.
 """
 import json
 import pathlib
@@ -17,11 +18,12 @@ ELEMENTS = ROOT / "tests" / "data" / "elements_small.json"
 JS = ROOT / "tests" / "js"
 NODE = shutil.which("node")
 
-pytestmark = pytest.mark.skipif(NODE is None, reason="node is not installed: the Khronos glTF validator runs on node")
 
 
 @pytest.fixture(scope="module")
 def validator():
+    if NODE is None:
+        pytest.skip("node is not installed: the Khronos glTF validator runs on node")
     if not (JS / "node_modules" / "gltf-validator" / "package.json").exists():
         pytest.fail(f"gltf-validator is not installed: run `npm ci` in {JS} (scripts/test does)")
     return JS / "validate.mjs"
