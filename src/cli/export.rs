@@ -3,10 +3,8 @@
 use super::Context;
 use asbuilt::cloud::io::atomic;
 use asbuilt::element::ElementSet;
-use asbuilt::export::Exporter;
-use asbuilt::export::gltf::{Container, Gltf};
 use asbuilt::export::ifc::{self, Ifc4};
-use asbuilt::export::usd::Usd;
+use asbuilt::export::{ModelFormat as Format, time_stamp};
 use asbuilt::model::{self, Options};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -60,7 +58,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cfg = ctx.config()?.config;
     atomic::protect_input(&a.elements);
     // Every output is checked before the modelling starts, so a typo in the last --out writes nothing.
-    let formats = a.out.iter().map(|p| atomic::check_not_input(p).and_then(|_| Format::of(p)).map(|f| (f, p))).collect::<Result<Vec<_>>>()?;
+    let formats = a.out.iter().map(|p| atomic::check_not_input(p).and_then(|_| Format::of(p).map_err(|e| Error::Usage(format!("--out {e}")))).map(|f| (f, p))).collect::<Result<Vec<_>>>()?;
     let set = ElementSet::read(&a.elements)?;
     let opts = Options {
         smooth_crown: a.smooth_crown,
@@ -91,54 +89,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     Ok(())
 }
 
-/// An output format, chosen by the file name extension.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Format {
-    Ifc,
-    Glb,
-    Gltf,
-    Usda,
-}
-
-impl Format {
-    const KNOWN: &str = ".ifc, .glb, .gltf or .usda";
-
-    fn of(path: &Path) -> Result<Format> {
-        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-        match ext.as_str() {
-            "ifc" => Ok(Format::Ifc),
-            "glb" => Ok(Format::Glb),
-            "gltf" => Ok(Format::Gltf),
-            "usda" => Ok(Format::Usda),
-            "" => Err(Error::Usage(format!("--out {}: no extension to choose the format by (use {})", path.display(), Format::KNOWN))),
-            other => Err(Error::Usage(format!("--out {}: unknown format '.{other}' (use {})", path.display(), Format::KNOWN))),
-        }
-    }
-
-    fn exporter(self, options: &ifc::Options) -> Box<dyn Exporter> {
-        let options = options.clone();
-        match self {
-            Format::Ifc => Box::new(Ifc4 { options }),
-            Format::Glb => Box::new(Gltf { options, container: Container::Glb }),
-            Format::Gltf => Box::new(Gltf { options, container: Container::Embedded }),
-            Format::Usda => Box::new(Usd { options }),
-        }
-    }
-}
-
 fn file_name(p: &Path) -> String {
     p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-}
-
-/// The header time: SOURCE_DATE_EPOCH when set (reproducible builds), now with `--stamp-time`, else the
-/// Unix epoch — outputs carry no time unless asked, so the same input always gives the same bytes.
-fn time_stamp(now: bool) -> String {
-    let secs = match std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
-        Some(secs) => secs,
-        None if now => std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64),
-        None => 0,
-    };
-    ifc::iso8601(secs)
 }
 
 fn summary(m: &model::Model) -> String {

@@ -10,7 +10,7 @@ pub mod scene;
 pub mod step;
 pub mod usd;
 
-use crate::Result;
+use crate::{Error, Result};
 use crate::model::Model;
 use std::path::Path;
 
@@ -23,3 +23,52 @@ pub trait Exporter {
     /// Writes `model` to `path`, all or nothing (through [`crate::cloud::io::atomic`]).
     fn export(&self, model: &Model, path: &Path) -> Result<()>;
 }
+
+/// A model file format, chosen by the file name extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelFormat {
+    Ifc,
+    Glb,
+    Gltf,
+    Usda,
+}
+
+impl ModelFormat {
+    const KNOWN: &str = ".ifc, .glb, .gltf or .usda";
+
+    /// The format of an output path, from its extension.
+    pub fn of(path: &Path) -> Result<ModelFormat> {
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        match ext.as_str() {
+            "ifc" => Ok(ModelFormat::Ifc),
+            "glb" => Ok(ModelFormat::Glb),
+            "gltf" => Ok(ModelFormat::Gltf),
+            "usda" => Ok(ModelFormat::Usda),
+            "" => Err(Error::Usage(format!("{}: no extension to choose the format by (use {})", path.display(), ModelFormat::KNOWN))),
+            other => Err(Error::Usage(format!("{}: unknown format '.{other}' (use {})", path.display(), ModelFormat::KNOWN))),
+        }
+    }
+
+    /// The exporter that writes this format.
+    pub fn exporter(self, options: &ifc::Options) -> Box<dyn Exporter> {
+        let options = options.clone();
+        match self {
+            ModelFormat::Ifc => Box::new(ifc::Ifc4 { options }),
+            ModelFormat::Glb => Box::new(gltf::Gltf { options, container: gltf::Container::Glb }),
+            ModelFormat::Gltf => Box::new(gltf::Gltf { options, container: gltf::Container::Embedded }),
+            ModelFormat::Usda => Box::new(usd::Usd { options }),
+        }
+    }
+}
+
+/// The header time: SOURCE_DATE_EPOCH when set (reproducible builds), now with `--stamp-time`, else the
+/// Unix epoch — outputs carry no time unless asked, so the same input always gives the same bytes.
+pub fn time_stamp(now: bool) -> String {
+    let secs = match std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
+        Some(secs) => secs,
+        None if now => std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64),
+        None => 0,
+    };
+    ifc::iso8601(secs)
+}
+
