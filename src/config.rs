@@ -96,11 +96,17 @@ pub struct GirderFit {
     pub max_segment_length: f64,
     /// Fit corner fillet radii.
     pub fillets: bool,
+    /// How far from each corner points are left out of the face fits (fillets, mixed pixels), m; at most
+    /// 30 % of a face's length is left out at each end.
+    pub corner_exclusion: f64,
+    /// A segment ends where its inner sections leave the straight interpolation between its end sections
+    /// by more than this, m (so segments are shorter where the depth changes fastest).
+    pub segment_tolerance: f64,
 }
 
 impl Default for GirderFit {
     fn default() -> Self {
-        GirderFit { slice_spacing: 0.5, slice_half_width: 0.05, min_segment_length: 3.0, max_segment_length: 16.5, fillets: false }
+        GirderFit { slice_spacing: 0.5, slice_half_width: 0.05, min_segment_length: 3.0, max_segment_length: 16.5, fillets: false, corner_exclusion: 0.15, segment_tolerance: 0.01 }
     }
 }
 
@@ -141,11 +147,13 @@ pub struct TerrainFit {
     pub cell: f64,
     /// Contour line interval, m.
     pub contour_interval: f64,
+    /// Largest vertical distance of a ground point from the decimated TIN, m.
+    pub max_error: f64,
 }
 
 impl Default for TerrainFit {
     fn default() -> Self {
-        TerrainFit { cell: 1.0, contour_interval: 1.0 }
+        TerrainFit { cell: 1.0, contour_interval: 1.0, max_error: 0.02 }
     }
 }
 

@@ -1,0 +1,95 @@
+//! Cylindrical footing: one circle per horizontal slice — RANSAC consensus, Kåsa's algebraic fit on it,
+//! then an orthogonal-distance (geometric) refinement with Tukey weights that rejects the outliers —
+//! with centre, radius and residual per slice, and the height range of the points on the cylinder.
+
+use super::robust::{self, P2, Rng};
+use super::{Fitter, Points};
+use crate::config::FoundationFit;
+use crate::element::*;
+
+pub struct FootingFitter<'a> {
+    pub cfg: &'a FoundationFit,
+}
+
+/// Distance from a candidate circle within which points count for its consensus, m.
+const CONSENSUS: f64 = 0.02;
+/// Fewest points for a slice circle.
+const MIN_POINTS: usize = 20;
+
+impl Fitter for FootingFitter<'_> {
+    fn fit(&self, pts: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String> {
+        let sp = self.cfg.slice_spacing;
+        let mut z: Vec<f64> = pts.xyz.iter().map(|p| p[2]).collect();
+        if z.len() < MIN_POINTS {
+            return Err(format!("a footing needs at least {MIN_POINTS} points, the cloud has {}", z.len()));
+        }
+        let (lo, hi) = (robust::quantile(&mut z, 0.0), robust::quantile(&mut z, 1.0));
+        let n = ((hi - lo) / sp).ceil().max(1.0) as usize;
+        if n > 100_000 {
+            return Err(format!("the points span {:.0} m in height: not one footing", hi - lo));
+        }
+        let mut slabs: Vec<Vec<P2>> = vec![Vec::new(); n];
+        for p in &pts.xyz {
+            slabs[(((p[2] - lo) / sp) as usize).min(n - 1)].push([p[0], p[1]]);
+        }
+        let mut rng = Rng::new(11);
+        let (mut circles, mut dropped) = (Vec::new(), Vec::new());
+        for (k, s) in slabs.iter().enumerate() {
+            let zc = lo + (k as f64 + 0.5) * sp;
+            let fit = if s.len() >= MIN_POINTS { robust::robust_circle(s, CONSENSUS, &mut rng) } else { None };
+            match fit.filter(|f| f.inliers >= MIN_POINTS) {
+                Some(f) => circles.push(Circle {
+                    z: pts.world([0.0, 0.0, zc])[2],
+                    centre: [pts.origin[0] + f.centre[0], pts.origin[1] + f.centre[1]],
+                    radius: f.radius,
+                    residual_rms: f.rms,
+                    points: f.inliers as u64,
+                }),
+                None => dropped.push(DroppedSlice { station: pts.world([0.0, 0.0, zc])[2], reason: format!("no circle in {} points", s.len()) }),
+            }
+        }
+        if circles.is_empty() {
+            return Err(format!("no circle could be fitted in any of {n} slices"));
+        }
+        let (z_min, z_max) = z_extent(pts, &circles);
+        let mut warnings = Vec::new();
+        let (rmin, rmax) = circles.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.radius), b.max(c.radius)));
+        if rmax - rmin > self.cfg.cylinder_tolerance {
+            warnings.push(format!("radius varies by {:.1} mm over the height", (rmax - rmin) * 1000.0));
+        }
+        if !dropped.is_empty() {
+            warnings.push(format!("{} slices without a circle", dropped.len()));
+        }
+        let used: u64 = circles.iter().map(|c| c.points).sum();
+        let ss: f64 = circles.iter().map(|c| c.residual_rms.powi(2) * c.points as f64).sum();
+        let quality = FitQuality {
+            points_used: used,
+            residual_rms: (ss / used.max(1) as f64).sqrt(),
+            slices_total: n as u32,
+            slices_used: circles.len() as u32,
+            dropped,
+            inferred_share: 0.0,
+            warnings,
+        };
+        Ok(vec![ElementDef {
+            id: format!("footing_{index}"),
+            name: format!("Footing {index}"),
+            geometry: Geometry::Footing(Footing { index, circles, z_min, z_max }),
+            quality,
+            provenance: Provenance { sources: Vec::new(), method: "cylindrical footing: RANSAC, Kåsa, geometric circle per slice".into(), parameters: super::params(self.cfg) },
+        }])
+    }
+}
+
+/// Height range of the points on or inside the cylinder of the median circle (its mantle and top face),
+/// so ground and clutter around it do not stretch it.
+fn z_extent(pts: &Points, circles: &[Circle]) -> (f64, f64) {
+    let mut r: Vec<f64> = circles.iter().map(|c| c.radius).collect();
+    let mut cx: Vec<f64> = circles.iter().map(|c| c.centre[0] - pts.origin[0]).collect();
+    let mut cy: Vec<f64> = circles.iter().map(|c| c.centre[1] - pts.origin[1]).collect();
+    let (r, cx, cy) = (robust::median(&mut r), robust::median(&mut cx), robust::median(&mut cy));
+    let mut z: Vec<f64> = pts.xyz.iter().filter(|p| (p[0] - cx).hypot(p[1] - cy) <= r + CONSENSUS).map(|p| p[2]).collect();
+    let (lo, hi) = (robust::quantile(&mut z, 0.0005), robust::quantile(&mut z, 0.9995));
+    let (a, b) = (pts.world([0.0, 0.0, lo])[2], pts.world([0.0, 0.0, hi])[2]);
+    if b > a { (a, b) } else { (a, a + 1e-3) }
+}

@@ -1,0 +1,510 @@
+//! Box girder: an axis from the footprint, cross-section slices along it, nine robust face fits per slice
+//! and their intersections (the reference's nine intersection points), then occlusion inference, ragged-end
+//! trimming and automatic segmentation.
+//!
+//! Faces go around the section with the points: face `k` joins IP`k+1` and IP`k+2` (face 0 the left web
+//! IP1–IP2, 1 the left cantilever underside, 2 the left edge, 3 the left deck top, 4 the right deck top,
+//! …, 7 the right web, 8 the bottom flange IP9–IP1). "Left" is +y, to the left of the axis direction; the
+//! axis points into the half-plane of positive easting (north for an exact north–south girder), which
+//! fixes the numbering for any orientation.
+
+use super::robust::{self, Line2, LineFit, P2, Rng};
+use super::section::{polygon, vertex_faces};
+use super::{Fitter, Points};
+use crate::config::GirderFit;
+use crate::element::*;
+
+/// Faces and vertices of the cross-section.
+const N: usize = 9;
+/// Mirror face of each face about the section's symmetry axis.
+const MIRROR: [usize; N] = [7, 6, 5, 4, 3, 2, 1, 0, 8];
+/// Width of the profile bins of the initial partition, m.
+const BIN: f64 = 0.1;
+/// Below this angle between the two deck faces their intersection is ill-conditioned (a 1 mm height error
+/// moves it by 1 mm / angle sideways), so the crown is put on the section's symmetry axis instead.
+const CROWN_MIN_ANGLE_DEG: f64 = 10.0;
+
+pub struct GirderFitter<'a> {
+    pub cfg: &'a GirderFit,
+}
+
+/// The girder's straight reference axis in the points' local frame.
+#[derive(Debug, Clone, Copy)]
+pub struct AxisFrame {
+    /// Horizontal point of the axis at station 0.
+    pub o: P2,
+    /// Unit horizontal direction.
+    pub d: P2,
+}
+
+impl AxisFrame {
+    /// Station, offset to the left, height.
+    pub fn to_section(&self, p: [f64; 3]) -> [f64; 3] {
+        let (dx, dy) = (p[0] - self.o[0], p[1] - self.o[1]);
+        [dx * self.d[0] + dy * self.d[1], -dx * self.d[1] + dy * self.d[0], p[2]]
+    }
+    pub fn to_local(&self, s: f64, y: f64, z: f64) -> [f64; 3] {
+        [self.o[0] + s * self.d[0] - y * self.d[1], self.o[1] + s * self.d[1] + y * self.d[0], z]
+    }
+}
+
+impl AxisFrame {
+    /// The frame turned and moved onto the centre line `y = offset + slope · s` of the current frame.
+    fn shifted(&self, offset: f64, slope: f64) -> AxisFrame {
+        let n = [-self.d[1], self.d[0]];
+        let k = 1.0 / (1.0 + slope * slope).sqrt();
+        AxisFrame { o: [self.o[0] + offset * n[0], self.o[1] + offset * n[1]], d: [k * (self.d[0] + slope * n[0]), k * (self.d[1] + slope * n[1])] }
+    }
+}
+
+/// The girder's centre line in the current frame from the slices' symmetry axes (robust straight line
+/// through (station, offset)): the footprint direction is only a start, as a girder piece can be nearly as
+/// wide as it is long; slices cut square to the refined axis.
+fn centreline(fits: &[Option<SliceFit>]) -> Option<(f64, f64)> {
+    let c: Vec<P2> = fits.iter().flatten().filter_map(|f| Some([f.station, symmetry_axis(f, &polygon(&f.lines)?)?])).collect();
+    if c.len() < 3 {
+        return None;
+    }
+    let l = robust::robust_line(&c, None)?.line;
+    (l.d[0].abs() > 0.5).then(|| (l.y_at(0.0).unwrap_or(0.0), l.d[1] / l.d[0]))
+}
+
+/// Axis from the robust footprint direction, oriented to positive easting, starting at the points' first
+/// station.
+fn axis_frame(pts: &Points) -> Option<AxisFrame> {
+    let (p, mut d) = robust::footprint_direction(pts.xyz.iter().map(|q| [q[0], q[1]]), 0.5)?;
+    if d[0] < 0.0 || (d[0] == 0.0 && d[1] < 0.0) {
+        d = [-d[0], -d[1]];
+    }
+    Some(AxisFrame { o: p, d })
+}
+
+type SliceFit = super::section::SliceFit<N>;
+
+/// Upper and lower envelope of the section points in `BIN`-wide offset bins.
+struct Profile {
+    upper: Vec<Option<P2>>,
+    lower: Vec<Option<P2>>,
+}
+
+impl Profile {
+    fn new(pts: &[P2]) -> Option<Profile> {
+        let mut ys: Vec<f64> = pts.iter().map(|p| p[0]).collect();
+        let (lo, hi) = (robust::quantile(&mut ys, 0.0), robust::quantile(&mut ys, 1.0));
+        let n = ((hi - lo) / BIN).ceil() as usize + 1;
+        if !(lo.is_finite() && hi.is_finite()) || n > 5000 {
+            return None;
+        }
+        let (mut upper, mut lower) = (vec![None::<P2>; n], vec![None::<P2>; n]);
+        for &p in pts {
+            let b = (((p[0] - lo) / BIN) as usize).min(n - 1);
+            if upper[b].is_none_or(|u| p[1] > u[1]) {
+                upper[b] = Some(p);
+            }
+            if lower[b].is_none_or(|u| p[1] < u[1]) {
+                lower[b] = Some(p);
+            }
+        }
+        Some(Profile { upper, lower })
+    }
+    /// The envelope's points (one per bin, in offset order) whose offset passes `keep`.
+    fn points(&self, env: &[Option<P2>], keep: impl Fn(f64) -> bool) -> Vec<P2> {
+        env.iter().flatten().copied().filter(|p| keep(p[0])).collect()
+    }
+}
+
+fn gentle(max_slope: f64) -> impl Fn(&Line2) -> bool {
+    move |l: &Line2| l.d[0].abs() > 1e-6 && (l.d[1] / l.d[0]).abs() < max_slope
+}
+
+/// Splits an envelope run ordered by offset into two straight pieces (web, then underside) at the break
+/// with the least robust cost (squared residuals capped at 5 cm, so stray points in the hollow of the
+/// box cannot choose the break).
+fn two_pieces(run: &[P2]) -> Option<(Line2, Line2)> {
+    let cost = |l: &Line2, pts: &[P2]| pts.iter().map(|&q| l.dist(q).powi(2).min(0.0025)).sum::<f64>();
+    let mut best: Option<(f64, Line2, Line2)> = None;
+    for k in 3..run.len().saturating_sub(2) {
+        let (a, b) = run.split_at(k);
+        let (Some(la), Some(lb)) = (robust::robust_line(a, None), robust::robust_line(b, None)) else {
+            continue;
+        };
+        let e = cost(&la.line, a) + cost(&lb.line, b);
+        if best.as_ref().is_none_or(|(m, _, _)| e < *m) {
+            best = Some((e, la.line, lb.line));
+        }
+    }
+    best.map(|(_, a, b)| (a, b))
+}
+
+/// A first guess of the nine face lines from the section's envelopes, for the slice where tracking starts:
+/// deck tops are the upper envelope on each side of its median offset, the bottom flange the longest
+/// gentle line of the lower envelope, and between the flange end and the deck edge the lower envelope
+/// breaks from the steep web into the cantilever underside.
+fn initial_lines(pts: &[P2], rng: &mut Rng) -> Option<[Line2; N]> {
+    let prof = Profile::new(pts)?;
+    let mut top_y: Vec<f64> = prof.points(&prof.upper, |_| true).iter().map(|p| p[0]).collect();
+    let c0 = robust::median(&mut top_y);
+    let deck = |left: bool, rng: &mut Rng| {
+        let side = prof.points(&prof.upper, |y| if left { y > c0 + 0.3 } else { y < c0 - 0.3 });
+        robust::ransac_line(&side, 0.02, gentle(0.15), rng)
+    };
+    let (dl, dr) = (deck(true, rng)?, deck(false, rng)?);
+    let edge_of = |f: &LineFit| {
+        let ys = prof.points(&prof.upper, |_| true).into_iter().filter(|&q| f.line.dist(q).abs() < 0.03).map(|q| q[0]);
+        ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)))
+    };
+    let (yl, yr) = (edge_of(&dl).1 + BIN / 2.0, edge_of(&dr).0 - BIN / 2.0);
+    let under = prof.points(&prof.lower, |y| y > yr && y < yl);
+    let bottom = robust::ransac_line(&under, 0.03, gentle(0.15), rng)?;
+    let flange: Vec<f64> = under.iter().filter(|&&q| bottom.line.dist(q).abs() < 0.03).map(|q| q[0]).collect();
+    let (fr, fl) = flange.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
+    let left_run: Vec<P2> = under.iter().copied().filter(|q| q[0] > fl && q[0] < yl - BIN).collect();
+    let mut right_run: Vec<P2> = under.iter().copied().filter(|q| q[0] < fr && q[0] > yr + BIN).collect();
+    right_run.reverse();
+    let (wl, ul) = two_pieces(&left_run)?;
+    let (wr, ur) = two_pieces(&right_run)?;
+    let vertical = |y: f64| Line2 { p: [y, 0.0], d: [0.0, 1.0] };
+    Some([wl, ul, vertical(yl), dl.line, dr.line, vertical(yr), ur, wr, bottom.line])
+}
+
+/// Slices of the girder: (station, section points), every `spacing` over the points' extent.
+fn slices(sec: &[[f64; 3]], s_range: (f64, f64), cfg: &GirderFit) -> Vec<(f64, Vec<P2>)> {
+    let n = ((s_range.1 - s_range.0) / cfg.slice_spacing).floor() as usize + 1;
+    let mut out: Vec<(f64, Vec<P2>)> = (0..n).map(|k| (s_range.0 + k as f64 * cfg.slice_spacing, Vec::new())).collect();
+    for p in sec {
+        let k = ((p[0] - s_range.0) / cfg.slice_spacing).round();
+        if k < 0.0 || k as usize >= n {
+            continue;
+        }
+        let (s, v) = &mut out[k as usize];
+        if (p[0] - *s).abs() <= cfg.slice_half_width {
+            v.push([p[1], p[2]]);
+        }
+    }
+    out
+}
+
+/// The girder's real ends along the axis: the first and last 0.1 m station bin holding at least a tenth
+/// of the median bin's points, so stray points beyond the ends do not stretch it.
+fn station_range(sec: &[[f64; 3]]) -> Option<(f64, f64)> {
+    let mut s: Vec<f64> = sec.iter().map(|p| p[0]).collect();
+    let (lo, hi) = (robust::quantile(&mut s, 0.0), robust::quantile(&mut s, 1.0));
+    let n = ((hi - lo) / 0.1).ceil() as usize + 1;
+    if !(hi > lo) || n > 1_000_000 {
+        return None;
+    }
+    let mut count = vec![0f64; n];
+    for &x in &s {
+        count[(((x - lo) / 0.1) as usize).min(n - 1)] += 1.0;
+    }
+    let mut c = count.clone();
+    let m = robust::median(&mut c) * 0.1;
+    let first = count.iter().position(|&c| c >= m)?;
+    let last = count.iter().rposition(|&c| c >= m)?;
+    Some((lo + first as f64 * 0.1, lo + (last + 1) as f64 * 0.1))
+}
+
+/// Fits every slice, tracked outward from the middle; the envelope guess starts the first slice.
+fn fit_slices(raw: &[(f64, Vec<P2>)], corner: f64) -> Vec<Option<SliceFit>> {
+    let mut rng = Rng::new(4);
+    super::section::track(raw, corner, N - 1, |pts| initial_lines(pts, &mut rng))
+}
+
+/// Drops slices at either end whose section is incomplete compared with the slices inside them
+/// (fewer points or fewer measured faces): the ragged ends of a hand-cut cloud.
+fn trim_ragged(fits: &mut [Option<SliceFit>], dropped: &mut Vec<DroppedSlice>, stations: &[f64]) {
+    let mut counts: Vec<f64> = fits.iter().flatten().map(|f| f.points as f64).collect();
+    let med = robust::median(&mut counts);
+    let ragged = |fits: &[Option<SliceFit>], i: usize, inward: &[usize]| -> Option<String> {
+        let Some(f) = &fits[i] else { return Some("no section could be fitted".into()) };
+        if (f.points as f64) < 0.6 * med {
+            return Some(format!("ragged end: {} points, median slice has {med:.0}", f.points));
+        }
+        let inner: Vec<usize> = inward.iter().filter_map(|&j| fits[j].as_ref().map(|g| g.measured_count())).collect();
+        let reference = inner.iter().copied().min().unwrap_or(0);
+        (f.measured_count() < reference).then(|| format!("ragged end: {} of {N} faces measured, inner slices {reference}", f.measured_count()))
+    };
+    let n = fits.len();
+    for forward in [true, false] {
+        for step in 0..n {
+            let i = if forward { step } else { n - 1 - step };
+            let inward: Vec<usize> = (1..=4).filter_map(|k| if forward { Some(i + k).filter(|&j| j < n) } else { i.checked_sub(k) }).collect();
+            match ragged(fits, i, &inward) {
+                Some(reason) => {
+                    if fits[i].is_some() || !dropped.iter().any(|d| d.station == stations[i]) {
+                        dropped.push(DroppedSlice { station: stations[i], reason });
+                    }
+                    fits[i] = None;
+                }
+                None => break,
+            }
+        }
+    }
+}
+
+/// The section's lateral symmetry axis from the first vertex pair whose four faces were measured.
+fn symmetry_axis(f: &SliceFit, poly: &[P2; N]) -> Option<f64> {
+    [(0usize, 8usize), (1, 7), (3, 5), (2, 6)].into_iter().find_map(|(a, b)| {
+        let ok = |v: usize| {
+            let (x, y) = vertex_faces::<N>(v);
+            f.measured(x) && f.measured(y)
+        };
+        (ok(a) && ok(b)).then(|| (poly[a][0] + poly[b][0]) / 2.0)
+    })
+}
+
+/// A cross-section in the axis frame, with per-vertex status.
+#[derive(Debug, Clone)]
+struct Section2 {
+    station: f64,
+    v: [P2; N],
+    measured: [bool; N],
+}
+
+/// Completes every kept slice: a face without enough points takes the mirror image of its symmetric
+/// face in the same slice (box girders are symmetric by design, and the mirror follows the depth
+/// change of this very slice), else the interpolation of its own lines in the nearest slices that
+/// measured it. Vertices touching such a face are flagged inferred.
+fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut Vec<DroppedSlice>) -> Vec<Section2> {
+    let kept: Vec<&SliceFit> = fits.iter().flatten().collect();
+    let mut out = Vec::new();
+    let (mut by_mirror, mut by_neighbours) = (0usize, 0usize);
+    for (i, f) in kept.iter().enumerate() {
+        let Some(poly0) = polygon(&f.lines) else {
+            dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
+            continue;
+        };
+        let c = symmetry_axis(f, &poly0);
+        let mut lines = f.lines;
+        let mut ok = true;
+        for k in 0..N {
+            if f.measured(k) {
+                continue;
+            }
+            let m = MIRROR[k];
+            if let (true, Some(c)) = (f.measured(m) && m != k, c) {
+                lines[k] = f.lines[m].mirrored(c);
+                by_mirror += 1;
+            } else if let Some(l) = super::section::neighbour_line(&kept, i, k) {
+                lines[k] = l;
+                by_neighbours += 1;
+            } else {
+                ok = false;
+            }
+        }
+        let poly = if ok { polygon(&lines) } else { None };
+        let Some(mut v) = poly else {
+            dropped.push(DroppedSlice { station: f.station, reason: "too few faces measured to infer the section".into() });
+            continue;
+        };
+        let measured: [bool; N] = std::array::from_fn(|j| {
+            let (a, b) = vertex_faces::<N>(j);
+            f.measured(a) && f.measured(b)
+        });
+        if let (Some(c), true) = (c, lines[3].sin_angle(&lines[4]) < CROWN_MIN_ANGLE_DEG.to_radians().sin()) {
+            if let (Some(za), Some(zb)) = (lines[3].y_at(c), lines[4].y_at(c)) {
+                v[4] = [c, (za + zb) / 2.0];
+            }
+        }
+        out.push(Section2 { station: f.station, v, measured });
+    }
+    if by_mirror + by_neighbours > 0 {
+        warnings.push(format!(
+            "{} face fits inferred ({by_mirror} from the symmetric face, {by_neighbours} from neighbouring slices): too few points",
+            by_mirror + by_neighbours
+        ));
+    }
+    out
+}
+
+/// A section at the girder's real end, extrapolated by straight regression through up to five kept
+/// sections next to it (what the reference did by hand for its first and last segment).
+fn end_section(near: &[&Section2], station: f64) -> Section2 {
+    let mut v = [[0.0; 2]; N];
+    for (j, vj) in v.iter_mut().enumerate() {
+        for (c, out) in vj.iter_mut().enumerate() {
+            let xs: Vec<(f64, f64)> = near.iter().map(|s| (s.station, s.v[j][c])).collect();
+            *out = regress_at(&xs, station);
+        }
+    }
+    Section2 { station, v, measured: [false; N] }
+}
+
+fn regress_at(xs: &[(f64, f64)], at: f64) -> f64 {
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().map(|p| p.0).sum::<f64>() / n, xs.iter().map(|p| p.1).sum::<f64>() / n);
+    let sxx: f64 = xs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = xs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    if sxx < 1e-12 { my } else { my + sxy / sxx * (at - mx) }
+}
+
+/// Segment boundaries (indices into `secs`): greedy from the start, each segment as long as its inner
+/// sections stay within `tol` of the straight interpolation between its end sections and no longer than
+/// the maximum; at least the minimum length, and no leftover shorter than it.
+fn segment_bounds(secs: &[Section2], cfg: &GirderFit) -> Vec<usize> {
+    let last = secs.len() - 1;
+    let mut bounds = vec![0usize];
+    let mut a = 0;
+    while a < last {
+        let mut b = a + 1;
+        while b < last && secs[b + 1].station - secs[a].station <= cfg.max_segment_length && linear_within(secs, a, b + 1, cfg.segment_tolerance) {
+            b += 1;
+        }
+        while b < last && secs[b].station - secs[a].station < cfg.min_segment_length {
+            b += 1;
+        }
+        if b < last && secs[last].station - secs[b].station < cfg.min_segment_length {
+            b = if secs[last].station - secs[a].station <= cfg.max_segment_length {
+                last
+            } else {
+                let mid = (secs[a].station + secs[last].station) / 2.0;
+                (a + 1..last).min_by(|&x, &y| (secs[x].station - mid).abs().total_cmp(&(secs[y].station - mid).abs())).unwrap_or(last)
+            };
+        }
+        bounds.push(b);
+        a = b;
+    }
+    bounds
+}
+
+fn linear_within(secs: &[Section2], a: usize, b: usize, tol: f64) -> bool {
+    let (sa, sb) = (&secs[a], &secs[b]);
+    (a + 1..b).all(|j| {
+        let t = (secs[j].station - sa.station) / (sb.station - sa.station);
+        (0..N).all(|v| (0..2).all(|c| (sa.v[v][c] + t * (sb.v[v][c] - sa.v[v][c]) - secs[j].v[v][c]).abs() <= tol))
+    })
+}
+
+/// Statistics of the face fits of the slices in a station range.
+fn quality(fits: &[Option<SliceFit>], range: (f64, f64), secs: &[Section2], dropped: &[DroppedSlice], warnings: &[String]) -> FitQuality {
+    let inside = |s: f64| s >= range.0 - 1e-9 && s <= range.1 + 1e-9;
+    let (mut used, mut ss) = (0u64, 0.0);
+    for f in fits.iter().flatten().filter(|f| inside(f.station)) {
+        for lf in f.fits.iter().flatten() {
+            used += lf.inliers as u64;
+            ss += lf.rms * lf.rms * lf.inliers as f64;
+        }
+    }
+    let dropped: Vec<DroppedSlice> = dropped.iter().filter(|d| inside(d.station)).cloned().collect();
+    let n_vert = (secs.len() * N) as f64;
+    let inferred = secs.iter().map(|s| s.measured.iter().filter(|m| !**m).count()).sum::<usize>() as f64;
+    let used_slices = secs.iter().filter(|s| s.measured.iter().any(|m| *m)).count() as u32;
+    FitQuality {
+        points_used: used,
+        residual_rms: if used > 0 { (ss / used as f64).sqrt() } else { 0.0 },
+        slices_total: used_slices + dropped.len() as u32,
+        slices_used: used_slices,
+        dropped,
+        inferred_share: if n_vert > 0.0 { inferred / n_vert } else { 0.0 },
+        warnings: warnings.to_vec(),
+    }
+}
+
+impl Fitter for GirderFitter<'_> {
+    fn fit(&self, pts: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String> {
+        let cfg = self.cfg;
+        if pts.xyz.len() < 100 {
+            return Err(format!("a girder needs at least 100 points, the cloud has {}", pts.xyz.len()));
+        }
+        let mut frame = axis_frame(pts).ok_or("no axis direction could be found in the footprint")?;
+        let (mut range, mut raw, mut fits) = ((0.0, 0.0), Vec::new(), Vec::new());
+        for pass in 0..4 {
+            let sec: Vec<[f64; 3]> = pts.xyz.iter().map(|&p| frame.to_section(p)).collect();
+            range = station_range(&sec).ok_or("the points do not extend along an axis")?;
+            raw = slices(&sec, range, cfg);
+            fits = fit_slices(&raw, cfg.corner_exclusion);
+            match centreline(&fits) {
+                Some((offset, slope)) if pass < 3 && (slope.abs() > 1e-5 || offset.abs() > 1e-3) => frame = frame.shifted(offset, slope),
+                _ => break,
+            }
+        }
+        let stations: Vec<f64> = raw.iter().map(|r| r.0).collect();
+        let (mut dropped, mut warnings) = (Vec::new(), Vec::new());
+        trim_ragged(&mut fits, &mut dropped, &stations);
+        for (i, f) in fits.iter().enumerate() {
+            if f.is_none() && !dropped.iter().any(|d| d.station == stations[i]) {
+                dropped.push(DroppedSlice { station: stations[i], reason: "no section could be fitted".into() });
+            }
+        }
+        let mut secs = complete(&fits, &mut warnings, &mut dropped);
+        if secs.len() < 2 {
+            return Err(format!("no girder cross-section could be fitted in {} slices", raw.len()));
+        }
+        extend_to_ends(&mut secs, range, &mut warnings);
+        dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
+        let bounds = segment_bounds(&secs, cfg);
+        let defs = bounds
+            .windows(2)
+            .enumerate()
+            .map(|(k, w)| {
+                let part = &secs[w[0]..=w[1]];
+                let r = (part[0].station, part[part.len() - 1].station);
+                let q = quality(&fits, r, part, &dropped, &warnings);
+                segment_def(pts, &frame, part, index, k as u32 + 1, q, cfg)
+            })
+            .collect();
+        Ok(defs)
+    }
+}
+
+/// Adds extrapolated sections where the kept slices stop short of the girder's real ends.
+fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Vec<String>) {
+    let n = secs.len();
+    let (first, last) = (secs[0].station, secs[n - 1].station);
+    if last - first < 1e-6 {
+        return;
+    }
+    if first - range.0 > 0.01 {
+        let near: Vec<&Section2> = secs.iter().take(5).collect();
+        let s = end_section(&near, range.0);
+        warnings.push(format!("start section extrapolated {:.2} m beyond the first fitted slice", first - range.0));
+        secs.insert(0, s);
+    }
+    if range.1 - last > 0.01 {
+        let near: Vec<&Section2> = secs.iter().rev().take(5).collect();
+        let s = end_section(&near, range.1);
+        warnings.push(format!("end section extrapolated {:.2} m beyond the last fitted slice", range.1 - last));
+        secs.push(s);
+    }
+}
+
+fn segment_def(pts: &Points, frame: &AxisFrame, part: &[Section2], girder: u32, k: u32, quality: FitQuality, cfg: &GirderFit) -> ElementDef {
+    let s0 = part[0].station;
+    let crown_z = part[0].v[4][1];
+    let axis = Axis { origin: pts.world(frame.to_local(s0, 0.0, crown_z)), direction: [frame.d[0], frame.d[1], 0.0] };
+    let sections = part
+        .iter()
+        .map(|s| GirderSection {
+            station: s.station - s0,
+            points: std::array::from_fn(|j| Vertex {
+                p: pts.world(frame.to_local(s.station, s.v[j][0], s.v[j][1])),
+                status: if s.measured[j] { VertexStatus::Measured } else { VertexStatus::Inferred },
+            }),
+            fillet_radii: None,
+        })
+        .collect();
+    let id = if girder > 1 { format!("girder_{girder}_segment_{k}") } else { format!("girder_segment_{k}") };
+    ElementDef {
+        id,
+        name: format!("Girder segment {k}"),
+        geometry: Geometry::GirderSegment(GirderSegment { index: k, axis, sections }),
+        quality,
+        provenance: Provenance { sources: Vec::new(), method: "box girder: 9 robust face lines per slice".into(), parameters: super::params(cfg) },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::section::lerp_line;
+    use super::*;
+
+    #[test]
+    fn lines_interpolate_in_normal_form() {
+        let a = Line2::through([0.0, 1.0], [1.0, 1.0]).unwrap();
+        let b = Line2::through([0.0, 3.0], [1.0, 3.0]).unwrap();
+        let m = lerp_line(&a, &b, 0.5);
+        assert!((m.y_at(5.0).unwrap() - 2.0).abs() < 1e-12);
+        let v = Line2 { p: [2.0, 0.0], d: [0.0, 1.0] }.mirrored(1.5);
+        assert!((v.p[0] - 1.0).abs() < 1e-12);
+    }
+}

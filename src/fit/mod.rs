@@ -1,0 +1,166 @@
+//! Fitting of characteristic parameters per element kind (box girder cross-sections, rectangular pier
+//! corners, footing circles, terrain TIN) into element definitions — the pivot of the pipeline.
+//!
+//! Every kind has a [`Fitter`]: one element's points in, [`ElementDef`]s out (a girder gives one definition
+//! per segment). Fitters never assume anything about the bridge's position, orientation or size beyond the
+//! element kind; they find axes, faces and extents from the points, and collect what they had to guess
+//! (inferred vertices, dropped slices, low coverage) into [`FitQuality`](crate::element::FitQuality).
+//! The kind of a file comes from its name ([`Kind::from_path`]), as a hand-segmented folder names them.
+
+pub mod footing;
+pub mod girder;
+pub mod pier;
+pub mod robust;
+pub mod section;
+pub mod terrain;
+
+use crate::cloud::PointCloud;
+use crate::config::Fit;
+use crate::element::{ElementDef, ElementSet, World};
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// One element's points in metres from a whole-metre origin: f64 differences stay exact to far below
+/// the 10 µm quantum, while raw projected coordinates (6.6e6 m) would cost the fits digits.
+#[derive(Debug, Clone)]
+pub struct Points {
+    pub origin: [f64; 3],
+    pub xyz: Vec<[f64; 3]>,
+}
+
+impl Points {
+    pub fn from_cloud(cloud: &PointCloud) -> Points {
+        Points { origin: cloud.frame().origin(), xyz: (0..cloud.len()).map(|i| cloud.local(i)).collect() }
+    }
+
+    /// Points from world coordinates (tests, generated data): the origin is the first point, rounded.
+    pub fn from_world(world: &[[f64; 3]]) -> Points {
+        let origin = world.first().map(|p| p.map(f64::round)).unwrap_or([0.0; 3]);
+        Points { origin, xyz: world.iter().map(|p| [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]]).collect() }
+    }
+
+    /// World coordinates of a point given in this set's local frame.
+    pub fn world(&self, l: [f64; 3]) -> World {
+        [self.origin[0] + l[0], self.origin[1] + l[1], self.origin[2] + l[2]]
+    }
+}
+
+/// A fitter: points of one element in, element definitions out. `Err` is a reason (the caller names the
+/// file); a fitter errs only when the points hold no element of its kind at all.
+pub trait Fitter {
+    fn fit(&self, points: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String>;
+}
+
+/// Element kinds a segmented file can hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+pub enum Kind {
+    Girder,
+    Pier,
+    Footing,
+    Terrain,
+}
+
+impl Kind {
+    /// Kind from the file-name prefix (case-insensitive): girder/box, pier, foundation/footing, terrain/ground.
+    pub fn from_path(path: &Path) -> Option<Kind> {
+        let name = path.file_name()?.to_string_lossy().to_lowercase();
+        const PREFIXES: [(&str, Kind); 7] = [
+            ("girder", Kind::Girder),
+            ("box", Kind::Girder),
+            ("pier", Kind::Pier),
+            ("foundation", Kind::Footing),
+            ("footing", Kind::Footing),
+            ("terrain", Kind::Terrain),
+            ("ground", Kind::Terrain),
+        ];
+        PREFIXES.iter().find(|(p, _)| name.starts_with(p)).map(|&(_, k)| k)
+    }
+
+    /// Fitting order within a folder: piers and footings look up their neighbours afterwards.
+    fn fitter<'a>(self, cfg: &'a Fit) -> Box<dyn Fitter + 'a> {
+        match self {
+            Kind::Girder => Box::new(girder::GirderFitter { cfg: &cfg.girder }),
+            Kind::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
+            Kind::Footing => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
+            Kind::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain }),
+        }
+    }
+}
+
+/// The element number in a file name (`pier_2.las` → 2), else `fallback`.
+pub fn index_from_name(path: &Path, fallback: u32) -> u32 {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let digits: String = stem.chars().rev().skip_while(|c| !c.is_ascii_digit()).take_while(|c| c.is_ascii_digit()).collect();
+    digits.chars().rev().collect::<String>().parse().unwrap_or(fallback)
+}
+
+/// Fits one element's points; the error names the file.
+pub fn fit_points(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &Fit) -> Result<Vec<ElementDef>> {
+    let mut defs = kind.fitter(cfg).fit(points, index).map_err(|r| Error::in_file(source, r))?;
+    for d in &mut defs {
+        d.provenance.sources = vec![source.to_path_buf()];
+    }
+    Ok(defs)
+}
+
+/// Fits a list of (kind, file) pairs into an element set; pier extents are then tied to the girder
+/// soffit and the footing or terrain they meet.
+pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions, cfg: &Fit, bridge: &str, epsg: u32) -> Result<ElementSet> {
+    let mut counters = std::collections::BTreeMap::new();
+    let mut elements = Vec::new();
+    let mut ordered: Vec<&(Kind, PathBuf)> = files.iter().collect();
+    ordered.sort();
+    for (kind, path) in ordered {
+        let cloud = crate::cloud::io::read(path, read)?;
+        let n = counters.entry(*kind).or_insert(0u32);
+        *n += 1;
+        let index = index_from_name(path, *n);
+        elements.extend(fit_points(*kind, &Points::from_cloud(&cloud), index, path, cfg)?);
+    }
+    pier::attach_extents(&mut elements);
+    let set = ElementSet::new(bridge, epsg, elements);
+    set.validate().map_err(|(k, r)| Error::Usage(format!("fitted elements are inconsistent at {k}: {r}")))?;
+    Ok(set)
+}
+
+/// Every point-cloud file of a segmented folder whose name gives its kind, sorted by name; files with
+/// other names are returned separately so the caller can say they were skipped.
+pub fn scan_folder(dir: &Path) -> Result<(Vec<(Kind, PathBuf)>, Vec<PathBuf>)> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, "read folder", e))?;
+    let mut paths: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()).collect();
+    paths.sort();
+    let (mut known, mut other) = (Vec::new(), Vec::new());
+    for p in paths {
+        let is_cloud = crate::cloud::io::Format::from_path(&p).is_ok();
+        match Kind::from_path(&p) {
+            Some(k) if is_cloud => known.push((k, p)),
+            _ => other.push(p),
+        }
+    }
+    Ok((known, other))
+}
+
+/// Builds a JSON parameter map for provenance.
+fn params(value: impl serde::Serialize) -> serde_json::Map<String, serde_json::Value> {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::Object(m)) => m,
+        _ => serde_json::Map::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kind_and_index_come_from_the_file_name() {
+        assert_eq!(Kind::from_path(Path::new("seg/Girder_all.las")), Some(Kind::Girder));
+        assert_eq!(Kind::from_path(Path::new("BOX.xyz")), Some(Kind::Girder));
+        assert_eq!(Kind::from_path(Path::new("Foundation.e57")), Some(Kind::Footing));
+        assert_eq!(Kind::from_path(Path::new("ground-points.ply")), Some(Kind::Terrain));
+        assert_eq!(Kind::from_path(Path::new("railing.las")), None);
+        assert_eq!(index_from_name(Path::new("pier_12.las"), 1), 12);
+        assert_eq!(index_from_name(Path::new("pier3b.las"), 1), 3);
+        assert_eq!(index_from_name(Path::new("pier.las"), 4), 4);
+    }
+}

@@ -1,0 +1,283 @@
+//! Rectangular pier: orientation from the footprint, horizontal slices every `slice_spacing`, four robust
+//! face lines per slice (tracked from the middle of the pier outward, so ground clutter at the foot
+//! starts from clean lines), corners from their intersections, and the axis through the section centres.
+//!
+//! A face with too few or badly spread points (vegetation, the ground, a shadow) takes the interpolation of
+//! its own lines in the nearest slices that measured it, and its corners are flagged inferred; a slice
+//! with fewer than two measured faces is dropped as damaged. Each slice is fitted on its own, so faces
+//! that flare (mid-span piers) are followed.
+
+use super::robust::{self, Line2, P2};
+use super::section::{SliceFit, neighbour_line, polygon, track};
+use super::{Fitter, Points};
+use crate::config::PierFit;
+use crate::element::*;
+
+pub struct PierFitter<'a> {
+    pub cfg: &'a PierFit,
+}
+
+/// Points this close to a pier corner stay out of the face fits, m.
+const CORNER: f64 = 0.15;
+
+/// Horizontal frame of the pier: `u` along its long side, `v` across.
+#[derive(Debug, Clone, Copy)]
+struct Frame2 {
+    o: P2,
+    d: P2,
+}
+
+impl Frame2 {
+    fn to_uv(&self, p: [f64; 3]) -> P2 {
+        let (dx, dy) = (p[0] - self.o[0], p[1] - self.o[1]);
+        [dx * self.d[0] + dy * self.d[1], -dx * self.d[1] + dy * self.d[0]]
+    }
+    fn to_xy(&self, q: P2) -> P2 {
+        [self.o[0] + q[0] * self.d[0] - q[1] * self.d[1], self.o[1] + q[0] * self.d[1] + q[1] * self.d[0]]
+    }
+}
+
+/// The height range holding the pier: first and last 0.1 m bin with a tenth of the median bin's points.
+fn z_range(pts: &Points) -> Option<(f64, f64)> {
+    let mut z: Vec<f64> = pts.xyz.iter().map(|p| p[2]).collect();
+    let (lo, hi) = (robust::quantile(&mut z, 0.0), robust::quantile(&mut z, 1.0));
+    let n = ((hi - lo) / 0.1).ceil() as usize + 1;
+    if !(hi > lo) || n > 100_000 {
+        return None;
+    }
+    let mut count = vec![0f64; n];
+    for &x in &z {
+        count[(((x - lo) / 0.1) as usize).min(n - 1)] += 1.0;
+    }
+    let mut c = count.clone();
+    let m = robust::median(&mut c) * 0.1;
+    Some((lo + count.iter().position(|&c| c >= m)? as f64 * 0.1, lo + (count.iter().rposition(|&c| c >= m)? + 1) as f64 * 0.1))
+}
+
+/// First guess of the four face lines from the 2nd and 98th percentiles of the slice in the pier frame.
+fn initial_rectangle(pts: &[P2]) -> Option<[Line2; 4]> {
+    if pts.len() < 16 {
+        return None;
+    }
+    let mut u: Vec<f64> = pts.iter().map(|p| p[0]).collect();
+    let mut v: Vec<f64> = pts.iter().map(|p| p[1]).collect();
+    let (u0, u1) = (robust::quantile(&mut u, 0.02), robust::quantile(&mut u, 0.98));
+    let (v0, v1) = (robust::quantile(&mut v, 0.02), robust::quantile(&mut v, 0.98));
+    if !(u1 - u0 > 0.1 && v1 - v0 > 0.1) {
+        return None;
+    }
+    // Counter-clockwise: bottom, right, top, left; corner k joins faces k-1 and k.
+    Some([
+        Line2 { p: [u0, v0], d: [1.0, 0.0] },
+        Line2 { p: [u1, v0], d: [0.0, 1.0] },
+        Line2 { p: [u1, v1], d: [-1.0, 0.0] },
+        Line2 { p: [u0, v1], d: [0.0, -1.0] },
+    ])
+}
+
+impl Fitter for PierFitter<'_> {
+    fn fit(&self, pts: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String> {
+        let cfg = self.cfg;
+        if pts.xyz.len() < 50 {
+            return Err(format!("a pier needs at least 50 points, the cloud has {}", pts.xyz.len()));
+        }
+        let (o, d) = robust::footprint_direction(pts.xyz.iter().map(|q| [q[0], q[1]]), 0.05).ok_or("no pier orientation in the footprint")?;
+        let frame = Frame2 { o, d };
+        let (z0, z1) = z_range(pts).ok_or("the points have no height extent")?;
+        let n = ((z1 - z0) / cfg.slice_spacing).floor() as usize + 1;
+        let mut raw: Vec<(f64, Vec<P2>)> = (0..n).map(|k| (z0 + k as f64 * cfg.slice_spacing, Vec::new())).collect();
+        for &p in &pts.xyz {
+            let k = ((p[2] - z0) / cfg.slice_spacing).round();
+            if k >= 0.0 && (k as usize) < n && (p[2] - raw[k as usize].0).abs() <= cfg.slice_half_width {
+                raw[k as usize].1.push(frame.to_uv(p));
+            }
+        }
+        let fits = track(&raw, CORNER, 4, initial_rectangle);
+        let (sections, q) = complete(&fits, &raw, pts, &frame)?;
+        let centres: Vec<[f64; 3]> = sections.iter().map(|s| centre(s)).collect();
+        let axis = axis_through(&centres, pts.world([0.0, 0.0, z0])[2]).ok_or("the section centres give no axis")?;
+        let station = |p: [f64; 3]| (0..3).map(|i| (p[i] - axis.origin[i]) * axis.direction[i]).sum::<f64>();
+        let secs: Vec<PierSection> = sections.into_iter().map(|mut s| {
+            s.station = station(centre(&s));
+            s
+        }).collect();
+        let top_w = pts.world([0.0, 0.0, z1]);
+        let top = (top_w[2] - axis.origin[2]) / axis.direction[2];
+        Ok(vec![ElementDef {
+            id: format!("pier_{index}"),
+            name: format!("Pier {index}"),
+            geometry: Geometry::Pier(Pier {
+                index,
+                axis,
+                sections: secs,
+                bottom: Extent { station: 0.0, source: ExtentSource::CloudExtreme },
+                top: Extent { station: top, source: ExtentSource::CloudExtreme },
+            }),
+            quality: q,
+            provenance: Provenance { sources: Vec::new(), method: "rectangular pier: 4 robust face lines per slice".into(), parameters: super::params(cfg) },
+        }])
+    }
+}
+
+fn centre(s: &PierSection) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for v in &s.corners {
+        for i in 0..3 {
+            c[i] += v.p[i] / 4.0;
+        }
+    }
+    c
+}
+
+/// Axis: the least-squares line through the section centres, pointing up, starting at height `z0`
+/// `zb` (the pier's lowest points, world height).
+fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
+    let n = c.len() as f64;
+    let m: [f64; 3] = std::array::from_fn(|i| c.iter().map(|p| p[i]).sum::<f64>() / n);
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for p in c {
+        let v = nalgebra::Vector3::new(p[0] - m[0], p[1] - m[1], p[2] - m[2]);
+        cov += v * v.transpose();
+    }
+    let e = cov.symmetric_eigen();
+    let k = (0..3).max_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))?;
+    let mut d = [e.eigenvectors[(0, k)], e.eigenvectors[(1, k)], e.eigenvectors[(2, k)]];
+    if d[2] < 0.0 {
+        d = d.map(|x| -x);
+    }
+    // A pier must stand: a tilt beyond 30° means the centres are noise, keep it plumb.
+    if !(d[2] > 0.866) {
+        d = [0.0, 0.0, 1.0];
+    }
+    let t = (zb - m[2]) / d[2];
+    Some(Axis { origin: [m[0] + t * d[0], m[1] + t * d[1], zb], direction: d })
+}
+
+/// Completes the kept slices (inferring faces from neighbouring slices), converts corners to world
+/// coordinates and collects the fit quality. Sections get provisional stations (their height).
+fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, frame: &Frame2) -> std::result::Result<(Vec<PierSection>, FitQuality), String> {
+    let mut dropped = Vec::new();
+    for (i, f) in fits.iter().enumerate() {
+        match f {
+            None => dropped.push(DroppedSlice { station: raw[i].0, reason: format!("no rectangle fitted ({} points)", raw[i].1.len()) }),
+            Some(f) if f.measured_count() < 2 => {
+                dropped.push(DroppedSlice { station: f.station, reason: format!("damaged: {} of 4 faces covered", f.measured_count()) })
+            }
+            _ => {}
+        }
+    }
+    let kept: Vec<&SliceFit<4>> = fits.iter().flatten().filter(|f| f.measured_count() >= 2).collect();
+    let (mut used, mut ss, mut inferred) = (0u64, 0.0, 0usize);
+    let mut sections = Vec::new();
+    for (i, f) in kept.iter().enumerate() {
+        let mut lines = f.lines;
+        for (k, l) in lines.iter_mut().enumerate() {
+            if !f.measured(k) {
+                *l = neighbour_line(&kept, i, k).unwrap_or(*l);
+            }
+        }
+        let Some(poly) = polygon(&lines) else {
+            dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
+            continue;
+        };
+        for lf in f.fits.iter().flatten() {
+            used += lf.inliers as u64;
+            ss += lf.rms * lf.rms * lf.inliers as f64;
+        }
+        let corners = std::array::from_fn(|j| {
+            let ok = f.measured((j + 3) % 4) && f.measured(j);
+            inferred += usize::from(!ok);
+            let xy = frame.to_xy(poly[j]);
+            Vertex { p: pts.world([xy[0], xy[1], f.station]), status: if ok { VertexStatus::Measured } else { VertexStatus::Inferred } }
+        });
+        sections.push(PierSection { station: f.station, corners });
+    }
+    if sections.len() < 2 {
+        return Err(format!("only {} of {} pier slices could be fitted", sections.len(), raw.len()));
+    }
+    dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
+    let mut warnings = Vec::new();
+    if inferred > 0 {
+        warnings.push(format!("{inferred} corners inferred from neighbouring slices (faces partly covered)"));
+    }
+    if !dropped.is_empty() {
+        warnings.push(format!("{} damaged or empty slices dropped", dropped.len()));
+    }
+    let q = FitQuality {
+        points_used: used,
+        residual_rms: if used > 0 { (ss / used as f64).sqrt() } else { 0.0 },
+        slices_total: raw.len() as u32,
+        slices_used: sections.len() as u32,
+        inferred_share: inferred as f64 / (4 * sections.len()) as f64,
+        dropped: dropped.into_iter().map(|mut d| {
+            d.station = pts.world([0.0, 0.0, d.station])[2];
+            d
+        }).collect(),
+        warnings,
+    };
+    Ok((sections, q))
+}
+
+/// Ties pier extents to their neighbours once every element of a bridge is fitted: the top to the girder
+/// soffit above the pier centre, the bottom to the footing it stands on, else to the terrain under it.
+/// Extents move only outward from the pier's own points (a neighbour never shortens a pier).
+pub fn attach_extents(elements: &mut [ElementDef]) {
+    let soffits: Vec<[World; 2]> = elements
+        .iter()
+        .filter_map(|e| match &e.geometry {
+            Geometry::GirderSegment(g) => Some(g.sections.iter().map(|s| [s.points[8].p, s.points[0].p]).collect::<Vec<_>>()),
+            _ => None,
+        })
+        .flatten()
+        .collect();
+    let footings: Vec<(P2, f64, f64)> = elements
+        .iter()
+        .filter_map(|e| match &e.geometry {
+            Geometry::Footing(f) => f.circles.last().map(|c| (c.centre, c.radius, f.z_max)),
+            _ => None,
+        })
+        .collect();
+    let terrains: Vec<Terrain> = elements.iter().filter_map(|e| if let Geometry::Terrain(t) = &e.geometry { Some(t.clone()) } else { None }).collect();
+    for e in elements.iter_mut() {
+        let Geometry::Pier(p) = &mut e.geometry else { continue };
+        let (Some(first), Some(last)) = (p.sections.first(), p.sections.last()) else { continue };
+        let (cb, ct) = (centre(first), centre(last));
+        let dz = p.axis.direction[2];
+        if let Some(z) = soffit_above(&soffits, ct) {
+            let s = (z - p.axis.origin[2]) / dz;
+            if s >= p.top.station - 0.05 {
+                p.top = Extent { station: s, source: ExtentSource::GirderSoffit };
+            }
+        }
+        let below = footings
+            .iter()
+            .find(|(c, r, _)| (cb[0] - c[0]).hypot(cb[1] - c[1]) < *r)
+            .map(|f| (f.2, ExtentSource::Foundation))
+            .or_else(|| terrains.iter().find_map(|t| super::terrain::height_at(t, [cb[0], cb[1]])).map(|z| (z, ExtentSource::Terrain)));
+        if let Some((z, source)) = below {
+            let s = (z - p.axis.origin[2]) / dz;
+            if s <= p.bottom.station + 0.05 && s < p.top.station {
+                p.bottom = Extent { station: s, source };
+            }
+        }
+    }
+}
+
+/// Height of the girder soffit (bottom flange line IP9–IP1) over a point, from the nearest section whose
+/// flange spans it.
+fn soffit_above(soffits: &[[World; 2]], c: [f64; 3]) -> Option<f64> {
+    let mut best: Option<(f64, f64)> = None;
+    for [a, b] in soffits {
+        let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = ux * ux + uy * uy;
+        if l2 < 1e-6 {
+            continue;
+        }
+        let t = ((c[0] - a[0]) * ux + (c[1] - a[1]) * uy) / l2;
+        let off = ((c[0] - a[0]) * uy - (c[1] - a[1]) * ux).abs() / l2.sqrt();
+        if (0.0..=1.0).contains(&t) && off < 1.0 && best.is_none_or(|(o, _)| off < o) {
+            best = Some((off, a[2] + t * (b[2] - a[2])));
+        }
+    }
+    best.map(|(_, z)| z)
+}

@@ -1,0 +1,374 @@
+//! Robust primitives shared by the fitters: quantiles and scale, 2-D lines (total least squares with Tukey
+//! re-weighting, RANSAC), circles (Kåsa, then orthogonal-distance refinement), and the principal direction
+//! of a footprint.
+//!
+//! Scan data is never clean, so every estimator here starts from something outliers cannot move (a
+//! median, a consensus set) and then down-weights points by their residual relative to a robust scale
+//! (MAD), which keeps railing posts, vegetation and mixed pixels out of the result.
+
+/// A deterministic random generator (SplitMix64): fits must give the same answer on every run.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform index below `n` (n > 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+}
+
+/// The `q`-quantile (0–1) of `v` by selection; NaN for an empty slice. Reorders `v`.
+pub fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((v.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
+    let (_, x, _) = v.select_nth_unstable_by(k, f64::total_cmp);
+    *x
+}
+
+pub fn median(v: &mut [f64]) -> f64 {
+    quantile(v, 0.5)
+}
+
+/// Robust standard deviation of residuals around zero: 1.4826 × median |r|.
+pub fn mad_sigma(r: &[f64]) -> f64 {
+    let mut a: Vec<f64> = r.iter().map(|x| x.abs()).collect();
+    1.4826 * median(&mut a)
+}
+
+/// Tukey biweight for residual `r` at tuning scale `c`.
+fn tukey(r: f64, c: f64) -> f64 {
+    let u = r / c;
+    if u.abs() >= 1.0 { 0.0 } else { (1.0 - u * u).powi(2) }
+}
+
+pub type P2 = [f64; 2];
+
+fn sub(a: P2, b: P2) -> P2 {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn cross(a: P2, b: P2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+/// An infinite 2-D line through `p` with unit direction `d`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line2 {
+    pub p: P2,
+    pub d: P2,
+}
+
+impl Line2 {
+    pub fn through(a: P2, b: P2) -> Option<Line2> {
+        let d = sub(b, a);
+        let n = d[0].hypot(d[1]);
+        (n > 1e-12).then(|| Line2 { p: a, d: [d[0] / n, d[1] / n] })
+    }
+    /// Signed distance of `q` from the line (positive to the left of `d`).
+    pub fn dist(&self, q: P2) -> f64 {
+        cross(self.d, sub(q, self.p))
+    }
+    /// Position of the foot of `q` along the line.
+    pub fn along(&self, q: P2) -> f64 {
+        let v = sub(q, self.p);
+        v[0] * self.d[0] + v[1] * self.d[1]
+    }
+    pub fn at(&self, t: f64) -> P2 {
+        [self.p[0] + t * self.d[0], self.p[1] + t * self.d[1]]
+    }
+    /// The intersection point, or None for (nearly) parallel lines.
+    pub fn intersect(&self, o: &Line2) -> Option<P2> {
+        let den = cross(self.d, o.d);
+        if den.abs() < 1e-9 {
+            return None;
+        }
+        let t = cross(sub(o.p, self.p), o.d) / den;
+        Some(self.at(t))
+    }
+    /// Sine of the angle between two lines (0 for parallel).
+    pub fn sin_angle(&self, o: &Line2) -> f64 {
+        cross(self.d, o.d).abs()
+    }
+    /// Mirror image in the vertical line `x = c` (the section's symmetry axis).
+    pub fn mirrored(&self, c: f64) -> Line2 {
+        Line2 { p: [2.0 * c - self.p[0], self.p[1]], d: [-self.d[0], self.d[1]] }
+    }
+    /// The height of the line at abscissa `x` (None for a vertical line).
+    pub fn y_at(&self, x: f64) -> Option<f64> {
+        (self.d[0].abs() > 1e-9).then(|| self.p[1] + (x - self.p[0]) / self.d[0] * self.d[1])
+    }
+}
+
+/// Weighted total-least-squares line (principal axis of the weighted scatter).
+pub fn tls_line(pts: &[P2], w: &[f64]) -> Option<Line2> {
+    let sw: f64 = w.iter().sum();
+    if pts.len() < 2 || !(sw > 0.0) {
+        return None;
+    }
+    let mut m = [0.0; 2];
+    for (p, &wi) in pts.iter().zip(w) {
+        m[0] += wi * p[0];
+        m[1] += wi * p[1];
+    }
+    m = [m[0] / sw, m[1] / sw];
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for (p, &wi) in pts.iter().zip(w) {
+        let (dx, dy) = (p[0] - m[0], p[1] - m[1]);
+        sxx += wi * dx * dx;
+        sxy += wi * dx * dy;
+        syy += wi * dy * dy;
+    }
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let d = [theta.cos(), theta.sin()];
+    d.iter().all(|v| v.is_finite()).then_some(Line2 { p: m, d })
+}
+
+/// A robust line fit and its statistics.
+#[derive(Debug, Clone, Copy)]
+pub struct LineFit {
+    pub line: Line2,
+    /// Robust scale of the residuals, m.
+    pub sigma: f64,
+    /// RMS of the inlier residuals, m.
+    pub rms: f64,
+    pub inliers: usize,
+    /// Extent of the inliers along the line: first and last position.
+    pub span: [f64; 2],
+}
+
+/// Smallest residual scale the re-weighting assumes, m: below the noise of any scanner, it keeps the
+/// weights from collapsing onto a handful of points on exactly synthetic data.
+const SIGMA_FLOOR: f64 = 5e-4;
+
+/// IRLS with Tukey weights (c = 4.685 σ, σ from the MAD) from `init` (or the plain TLS line).
+pub fn robust_line(pts: &[P2], init: Option<Line2>) -> Option<LineFit> {
+    let mut line = match init {
+        Some(l) => l,
+        None => tls_line(pts, &vec![1.0; pts.len()])?,
+    };
+    let mut w = vec![1.0; pts.len()];
+    let mut sigma = SIGMA_FLOOR;
+    for _ in 0..8 {
+        let r: Vec<f64> = pts.iter().map(|&q| line.dist(q)).collect();
+        sigma = mad_sigma(&r).max(SIGMA_FLOOR);
+        for (wi, ri) in w.iter_mut().zip(&r) {
+            *wi = tukey(*ri, 4.685 * sigma);
+        }
+        let next = tls_line(pts, &w)?;
+        let moved = (next.dist(line.p)).abs() + next.sin_angle(&line);
+        line = next;
+        if moved < 1e-7 {
+            break;
+        }
+    }
+    let cut = 3.0 * sigma;
+    let (mut n, mut ss, mut lo, mut hi) = (0usize, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+    for &q in pts {
+        let r = line.dist(q);
+        if r.abs() <= cut {
+            n += 1;
+            ss += r * r;
+            let t = line.along(q);
+            lo = lo.min(t);
+            hi = hi.max(t);
+        }
+    }
+    (n >= 2).then(|| LineFit { line, sigma, rms: (ss / n as f64).sqrt(), inliers: n, span: [lo, hi] })
+}
+
+/// RANSAC: the line through two sample points with most points within `tol`, refined robustly.
+pub fn ransac_line(pts: &[P2], tol: f64, accept: impl Fn(&Line2) -> bool, rng: &mut Rng) -> Option<LineFit> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let mut best: Option<(usize, Line2)> = None;
+    for _ in 0..200 {
+        let (a, b) = (pts[rng.below(pts.len())], pts[rng.below(pts.len())]);
+        let Some(l) = Line2::through(a, b) else { continue };
+        if !accept(&l) {
+            continue;
+        }
+        let n = pts.iter().filter(|&&q| l.dist(q).abs() <= tol).count();
+        if best.is_none_or(|(m, _)| n > m) {
+            best = Some((n, l));
+        }
+    }
+    let (_, l) = best?;
+    let inl: Vec<P2> = pts.iter().copied().filter(|&q| l.dist(q).abs() <= tol).collect();
+    robust_line(&inl, Some(l))
+}
+
+/// A fitted circle.
+#[derive(Debug, Clone, Copy)]
+pub struct CircleFit {
+    pub centre: P2,
+    pub radius: f64,
+    pub rms: f64,
+    pub inliers: usize,
+}
+
+/// Kåsa's algebraic circle: least squares of x² + y² + D x + E y + F = 0 (weighted). Biased on short
+/// arcs and pulled by outliers, so only a starting value.
+pub fn kasa(pts: &[P2], w: &[f64]) -> Option<(P2, f64)> {
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    let sw: f64 = w.iter().sum();
+    if !(sw > 0.0) {
+        return None;
+    }
+    // Centre the data: the normal equations of raw projected coordinates are hopelessly ill-conditioned.
+    let m = pts.iter().zip(w).fold([0.0; 2], |m, (p, &wi)| [m[0] + wi * p[0] / sw, m[1] + wi * p[1] / sw]);
+    for (p, &wi) in pts.iter().zip(w) {
+        let (x, y) = (p[0] - m[0], p[1] - m[1]);
+        let row = nalgebra::Vector3::new(x, y, 1.0);
+        a += wi * row * row.transpose();
+        b += wi * row * -(x * x + y * y);
+    }
+    let s = a.lu().solve(&b)?;
+    let c = [-s[0] / 2.0, -s[1] / 2.0];
+    let r2 = c[0] * c[0] + c[1] * c[1] - s[2];
+    (r2 > 0.0).then(|| ([c[0] + m[0], c[1] + m[1]], r2.sqrt()))
+}
+
+/// Orthogonal-distance circle by Gauss–Newton with Tukey re-weighting, from a starting circle.
+pub fn geometric_circle(pts: &[P2], init: (P2, f64)) -> Option<CircleFit> {
+    let (mut c, mut r) = init;
+    let mut sigma = SIGMA_FLOOR;
+    for _ in 0..30 {
+        let res: Vec<f64> = pts.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1]) - r).collect();
+        sigma = mad_sigma(&res).max(SIGMA_FLOOR);
+        let mut jtj = nalgebra::Matrix3::<f64>::zeros();
+        let mut jtr = nalgebra::Vector3::<f64>::zeros();
+        for (p, &ri) in pts.iter().zip(&res) {
+            let wi = tukey(ri, 4.685 * sigma);
+            let d = (p[0] - c[0]).hypot(p[1] - c[1]);
+            if wi == 0.0 || d < 1e-12 {
+                continue;
+            }
+            let j = nalgebra::Vector3::new(-(p[0] - c[0]) / d, -(p[1] - c[1]) / d, -1.0);
+            jtj += wi * j * j.transpose();
+            jtr += wi * j * ri;
+        }
+        let step = jtj.lu().solve(&(-jtr))?;
+        c = [c[0] + step[0], c[1] + step[1]];
+        r += step[2];
+        if step.norm() < 1e-8 {
+            break;
+        }
+    }
+    let (mut n, mut ss) = (0usize, 0.0);
+    for p in pts {
+        let ri = (p[0] - c[0]).hypot(p[1] - c[1]) - r;
+        if ri.abs() <= 3.0 * sigma {
+            n += 1;
+            ss += ri * ri;
+        }
+    }
+    (n >= 3 && r > 0.0 && r.is_finite()).then(|| CircleFit { centre: c, radius: r, rms: (ss / n as f64).sqrt(), inliers: n })
+}
+
+/// Circle through three points.
+fn circle3(a: P2, b: P2, c: P2) -> Option<(P2, f64)> {
+    let d = 2.0 * (a[0] * (b[1] - c[1]) + b[0] * (c[1] - a[1]) + c[0] * (a[1] - b[1]));
+    if d.abs() < 1e-12 {
+        return None;
+    }
+    let (a2, b2, c2) = (a[0] * a[0] + a[1] * a[1], b[0] * b[0] + b[1] * b[1], c[0] * c[0] + c[1] * c[1]);
+    let ux = (a2 * (b[1] - c[1]) + b2 * (c[1] - a[1]) + c2 * (a[1] - b[1])) / d;
+    let uy = (a2 * (c[0] - b[0]) + b2 * (a[0] - c[0]) + c2 * (b[0] - a[0])) / d;
+    Some(([ux, uy], (a[0] - ux).hypot(a[1] - uy)))
+}
+
+/// Robust circle: RANSAC consensus (so clutter cannot drag the start), Kåsa on the consensus set,
+/// then the geometric refinement on all points.
+pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let mut best: Option<(usize, (P2, f64))> = None;
+    for _ in 0..300 {
+        let Some(c) = circle3(pts[rng.below(pts.len())], pts[rng.below(pts.len())], pts[rng.below(pts.len())]) else {
+            continue;
+        };
+        let n = pts.iter().filter(|p| ((p[0] - c.0[0]).hypot(p[1] - c.0[1]) - c.1).abs() <= tol).count();
+        if best.is_none_or(|(m, _)| n > m) {
+            best = Some((n, c));
+        }
+    }
+    let (_, c0) = best?;
+    let inl: Vec<P2> = pts.iter().copied().filter(|p| ((p[0] - c0.0[0]).hypot(p[1] - c0.0[1]) - c0.1).abs() <= tol).collect();
+    let start = kasa(&inl, &vec![1.0; inl.len()]).unwrap_or(c0);
+    geometric_circle(pts, start)
+}
+
+/// Principal direction of a horizontal footprint, robust to density: every occupied `cell` counts once,
+/// so the dense deck top near a scanner does not tilt the axis, and cells far off the main band (lamp
+/// posts, stray points) are trimmed in a second pass.
+pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P2, P2)> {
+    let mut cells = std::collections::HashSet::new();
+    for p in xy {
+        cells.insert(((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64));
+    }
+    let mut c: Vec<P2> = cells.into_iter().map(|(i, j)| [(i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell]).collect();
+    c.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let mut line = tls_line(&c, &vec![1.0; c.len()])?;
+    for _ in 0..2 {
+        let mut d: Vec<f64> = c.iter().map(|&q| line.dist(q).abs()).collect();
+        let lim = quantile(&mut d, 0.98) + cell;
+        let w: Vec<f64> = c.iter().map(|&q| if line.dist(q).abs() <= lim { 1.0 } else { 0.0 }).collect();
+        line = tls_line(&c, &w)?;
+    }
+    Some((line.p, line.d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robust_line_ignores_outliers() {
+        let mut rng = Rng::new(1);
+        let mut pts: Vec<P2> = (0..200).map(|i| [i as f64 * 0.01, 2.0 + 0.5 * i as f64 * 0.01]).collect();
+        for _ in 0..60 {
+            pts.push([rng.below(200) as f64 * 0.01, 3.0 + rng.below(100) as f64 * 0.01]);
+        }
+        let f = robust_line(&pts, None).unwrap();
+        assert!(f.line.dist([1.0, 2.5]).abs() < 1e-6, "{f:?}");
+        assert!((f.line.d[1] / f.line.d[0] - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn circle_fit_recovers_an_arc_with_clutter() {
+        let mut rng = Rng::new(7);
+        let mut pts: Vec<P2> =
+            (0..300).map(|i| (i as f64 / 300.0 * 2.0).sin_cos()).map(|(s, c)| [512345.0 + 5.5 * c, 6612345.0 + 5.5 * s]).collect();
+        for _ in 0..50 {
+            pts.push([512345.0 + rng.below(1000) as f64 * 0.01, 6612345.0 + rng.below(1000) as f64 * 0.01]);
+        }
+        let f = robust_circle(&pts, 0.02, &mut rng).unwrap();
+        assert!((f.radius - 5.5).abs() < 1e-6 && (f.centre[0] - 512345.0).abs() < 1e-6, "{f:?}");
+    }
+
+    #[test]
+    fn quantiles_and_intersections() {
+        let mut v = vec![5.0, 1.0, 3.0, 2.0, 4.0];
+        assert_eq!(median(&mut v), 3.0);
+        assert_eq!(quantile(&mut v, 1.0), 5.0);
+        let a = Line2::through([0.0, 0.0], [1.0, 1.0]).unwrap();
+        let b = Line2::through([0.0, 2.0], [2.0, 0.0]).unwrap();
+        let p = a.intersect(&b).unwrap();
+        assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12);
+        assert!(a.intersect(&a).is_none());
+    }
+}

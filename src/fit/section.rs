@@ -1,0 +1,201 @@
+//! Shared cross-section machinery of the girder and pier fitters: a section is a closed polygon of `M`
+//! face lines; points are partitioned by the nearest face (corners left out), every face is refitted
+//! robustly, and a face without enough well-spread points is reported as not measured.
+
+use super::robust::{self, Line2, LineFit, P2};
+
+/// Fewest inlier points for a face to count as measured in a slice.
+const MIN_FACE_POINTS: usize = 8;
+/// Share of a face's usable length its inliers must cover.
+const MIN_COVERAGE: f64 = 0.4;
+
+/// Vertex `v` lies between faces `v-1` and `v`.
+pub fn vertex_faces<const M: usize>(v: usize) -> (usize, usize) {
+    ((v + M - 1) % M, v)
+}
+
+/// The closed polygon of consecutive face lines: vertex `v` is the intersection of faces `v-1` and `v`.
+pub fn polygon<const M: usize>(lines: &[Line2; M]) -> Option<[P2; M]> {
+    let mut out = [[0.0; 2]; M];
+    for (v, o) in out.iter_mut().enumerate() {
+        let (a, b) = vertex_faces::<M>(v);
+        *o = lines[a].intersect(&lines[b])?;
+    }
+    Some(out)
+}
+
+/// Distance from `q` to segment `a`–`b` and the position along it.
+fn segment_dist(q: P2, a: P2, b: P2) -> (f64, f64, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    if len < 1e-9 {
+        return ((q[0] - a[0]).hypot(q[1] - a[1]), 0.0, 0.0);
+    }
+    let t = ((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / len;
+    let tc = t.clamp(0.0, len);
+    let (px, py) = (a[0] + tc * dx / len, a[1] + tc * dy / len);
+    ((q[0] - px).hypot(q[1] - py), t, len)
+}
+
+/// Partitions the slice by the nearest face of the current polygon (corner regions left out, points
+/// farther than `band` ignored) and refits every face robustly; three rounds with a shrinking band.
+pub fn refine<const M: usize>(pts: &[P2], start: [Line2; M], corner: f64) -> Option<([Line2; M], [Option<LineFit>; M])> {
+    let mut lines = start;
+    let mut fits = [None; M];
+    for band in [0.25, 0.05, 0.02] {
+        let poly = polygon(&lines)?;
+        let mut groups: Vec<Vec<P2>> = vec![Vec::new(); M];
+        let mut usable = [0.0; M];
+        for &q in pts {
+            let mut best = (f64::INFINITY, 0usize, 0.0, 0.0);
+            for k in 0..M {
+                let (d, t, len) = segment_dist(q, poly[k], poly[(k + 1) % M]);
+                if d < best.0 {
+                    best = (d, k, t, len);
+                }
+            }
+            let (d, k, t, len) = best;
+            let ex = corner.min(0.3 * len);
+            usable[k] = len - 2.0 * ex;
+            if d <= band && t >= ex && t <= len - ex {
+                groups[k].push(q);
+            }
+        }
+        for k in 0..M {
+            fits[k] = robust::robust_line(&groups[k], Some(lines[k])).filter(|f| covers(f, &groups[k], usable[k]));
+            if let Some(f) = fits[k] {
+                lines[k] = f.line;
+            }
+        }
+    }
+    Some((lines, fits))
+}
+
+/// Whether a face fit has enough inliers spread over enough of the face's usable length.
+fn covers(f: &LineFit, pts: &[P2], usable: f64) -> bool {
+    if f.inliers < MIN_FACE_POINTS || !(usable > 0.0) {
+        return false;
+    }
+    let mut occupied = [false; 10];
+    for &q in pts {
+        if f.line.dist(q).abs() <= 3.0 * f.sigma {
+            let u = (f.line.along(q) - f.span[0]) / usable.max(f.span[1] - f.span[0]);
+            occupied[((u * 10.0) as usize).min(9)] = true;
+        }
+    }
+    let span_share = (f.span[1] - f.span[0]) / usable;
+    occupied.iter().filter(|&&o| o).count() as f64 / 10.0 * span_share.min(1.0) >= MIN_COVERAGE
+}
+
+/// A line in normal form (angle of the normal, offset), which interpolates between slices.
+pub fn normal_form(l: &Line2) -> (f64, f64) {
+    let n = [-l.d[1], l.d[0]];
+    let (mut th, mut rho) = (n[1].atan2(n[0]), n[0] * l.p[0] + n[1] * l.p[1]);
+    if rho < 0.0 {
+        th += std::f64::consts::PI;
+        rho = -rho;
+    }
+    (th, rho)
+}
+
+pub fn from_normal_form(th: f64, rho: f64) -> Line2 {
+    let n = [th.cos(), th.sin()];
+    Line2 { p: [n[0] * rho, n[1] * rho], d: [-n[1], n[0]] }
+}
+
+pub fn lerp_line(a: &Line2, b: &Line2, t: f64) -> Line2 {
+    let ((ta, ra), (mut tb, rb)) = (normal_form(a), normal_form(b));
+    while tb - ta > std::f64::consts::PI {
+        tb -= std::f64::consts::TAU;
+    }
+    while ta - tb > std::f64::consts::PI {
+        tb += std::f64::consts::TAU;
+    }
+    from_normal_form(ta + t * (tb - ta), ra + t * (rb - ra))
+}
+
+
+/// One slice's fit: a line per face, whether it was measured, and its statistics.
+#[derive(Debug, Clone)]
+pub struct SliceFit<const M: usize> {
+    pub station: f64,
+    pub points: usize,
+    pub lines: [Line2; M],
+    pub fits: [Option<LineFit>; M],
+}
+
+impl<const M: usize> SliceFit<M> {
+    pub fn measured(&self, k: usize) -> bool {
+        self.fits[k].is_some()
+    }
+    pub fn measured_count(&self) -> usize {
+        self.fits.iter().filter(|f| f.is_some()).count()
+    }
+}
+
+/// Face `k`'s line interpolated between the nearest slices before and after `i` that measured it
+/// (copied from one side where only one has it).
+pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize) -> Option<Line2> {
+    let before = (0..i).rev().find(|&j| kept[j].measured(k));
+    let after = (i + 1..kept.len()).find(|&j| kept[j].measured(k));
+    match (before, after) {
+        (Some(a), Some(b)) => {
+            let t = (kept[i].station - kept[a].station) / (kept[b].station - kept[a].station);
+            Some(lerp_line(&kept[a].lines[k], &kept[b].lines[k], t))
+        }
+        (Some(a), None) => Some(kept[a].lines[k]),
+        (None, Some(b)) => Some(kept[b].lines[k]),
+        (None, None) => None,
+    }
+}
+
+
+/// Fits every slice, tracking the face lines outward from the middle slice (which the envelope guess
+/// starts, the first slice whose fit measures at least `min_first` faces), so a slice at a ragged end or with a missing face starts from its neighbour's lines.
+pub fn track<const M: usize>(
+    raw: &[(f64, Vec<P2>)],
+    corner: f64,
+    min_first: usize,
+    mut initial: impl FnMut(&[P2]) -> Option<[Line2; M]>,
+) -> Vec<Option<SliceFit<M>>> {
+    let n = raw.len();
+    let mut out: Vec<Option<SliceFit<M>>> = vec![None; n];
+    let fit_from = |i: usize, start: [Line2; M]| {
+        let (station, pts) = &raw[i];
+        refine(pts, start, corner).map(|(lines, fits)| SliceFit { station: *station, points: pts.len(), lines, fits })
+    };
+    let mid = n / 2;
+    let outward = (0..n).filter_map(|k| if k % 2 == 0 { Some(mid + k / 2) } else { mid.checked_sub(1 + k / 2) }).filter(|&i| i < n);
+    let mut anchor = None;
+    for i in outward {
+        if let Some(f) = initial(&raw[i].1).and_then(|s| fit_from(i, s)).filter(|f| f.measured_count() >= min_first) {
+            anchor = Some((i, f));
+            break;
+        }
+    }
+    let Some((a, first)) = anchor else { return out };
+    let start = first.lines;
+    out[a] = Some(first);
+    let forward: Vec<usize> = (a + 1..n).collect();
+    let backward: Vec<usize> = (0..a).rev().collect();
+    for dir in [forward, backward] {
+        let (mut seed, mut had) = (start, M);
+        for i in dir {
+            let mut best = fit_from(i, seed);
+            // A face lost while tracking may just have moved out of the band: a fresh guess may find it.
+            if best.as_ref().is_none_or(|f| f.measured_count() < had) {
+                if let Some(g) = initial(&raw[i].1).and_then(|s| fit_from(i, s)) {
+                    if best.as_ref().is_none_or(|f| g.measured_count() > f.measured_count()) {
+                        best = Some(g);
+                    }
+                }
+            }
+            if let Some(f) = best {
+                (seed, had) = (f.lines, f.measured_count());
+                out[i] = Some(f);
+            }
+        }
+    }
+    out
+}
+

@@ -1,0 +1,278 @@
+//! Terrain: a TIN from the ground points by Delaunay triangulation on xy (spade, exact predicates, in
+//! the points' local frame so projected coordinates lose nothing), decimated to a vertical error bound by
+//! greedy insertion, with hole triangles flagged and contour lines.
+//!
+//! Decimation starts from the convex hull and one point per grid cell (the median height, so a stray
+//! return does not become a vertex), then inserts, per triangle, the ground point farthest from it
+//! vertically until every point is within `max_error`. Triangles with no point under them that are larger
+//! than a grid cell fill a hole (under the bridge, pier shadows) and are flagged.
+
+use super::{Fitter, Points};
+use crate::config::TerrainFit;
+use crate::element::*;
+use spade::{DelaunayTriangulation, HasPosition, Point2, PositionInTriangulation, Triangulation};
+use std::collections::HashMap;
+
+pub struct TerrainFitter<'a> {
+    pub cfg: &'a TerrainFit,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct V {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl HasPosition for V {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        Point2::new(self.x, self.y)
+    }
+}
+
+type Tin = DelaunayTriangulation<V>;
+
+/// Rounds of greedy insertion at most (each round inserts up to one point per triangle).
+const MAX_ROUNDS: usize = 24;
+
+/// Convex hull (Andrew's monotone chain) of the points' xy, as indices.
+fn hull(p: &[[f64; 3]]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..p.len()).collect();
+    idx.sort_by(|&a, &b| p[a][0].total_cmp(&p[b][0]).then(p[a][1].total_cmp(&p[b][1])));
+    let cross = |o: usize, a: usize, b: usize| (p[a][0] - p[o][0]) * (p[b][1] - p[o][1]) - (p[a][1] - p[o][1]) * (p[b][0] - p[o][0]);
+    let mut h: Vec<usize> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Box<dyn Iterator<Item = &usize>> = if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
+        for &i in it {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], i) <= 0.0 {
+                h.pop();
+            }
+            h.push(i);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// The inner face a position falls in, if any.
+fn face_of(tin: &Tin, q: Point2<f64>) -> Option<spade::handles::FixedFaceHandle<spade::handles::InnerTag>> {
+    match tin.locate(q) {
+        PositionInTriangulation::OnFace(f) => Some(f),
+        PositionInTriangulation::OnEdge(e) => {
+            let e = tin.directed_edge(e);
+            e.face().as_inner().or_else(|| e.rev().face().as_inner()).map(|f| f.fix())
+        }
+        _ => None,
+    }
+}
+
+/// Vertical distance of `p` from the TIN face it lies in (0 on a vertex or outside).
+fn error_at(tin: &Tin, p: [f64; 3]) -> Option<(usize, f64)> {
+    let q = Point2::new(p[0], p[1]);
+    let f = tin.face(face_of(tin, q)?);
+    let w = f.barycentric_interpolation(q);
+    let [a, b, c] = f.vertices();
+    let z = w[0] * a.data().z + w[1] * b.data().z + w[2] * c.data().z;
+    Some((f.fix().index(), (p[2] - z).abs()))
+}
+
+/// One point per occupied grid cell: the one with the median height.
+fn cell_medians(p: &[[f64; 3]], cell: f64) -> Vec<usize> {
+    let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for (i, q) in p.iter().enumerate() {
+        cells.entry(((q[0] / cell).floor() as i64, (q[1] / cell).floor() as i64)).or_default().push(i);
+    }
+    let mut keys: Vec<_> = cells.keys().copied().collect();
+    keys.sort();
+    keys.iter()
+        .map(|k| {
+            let mut v = cells[k].clone();
+            let m = v.len() / 2;
+            v.select_nth_unstable_by(m, |&a, &b| p[a][2].total_cmp(&p[b][2]));
+            v[m]
+        })
+        .collect()
+}
+
+fn insert(tin: &mut Tin, p: [f64; 3]) {
+    // Only non-finite input can fail, and the reader never yields it; a failure just skips the point.
+    let _ = tin.insert(V { x: p[0], y: p[1], z: p[2] });
+}
+
+/// Builds the decimated TIN; returns it with the number of points under each face.
+fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, Vec<u32>, f64) {
+    let mut tin = Tin::new();
+    for i in hull(p).into_iter().chain(cell_medians(p, cfg.cell)) {
+        insert(&mut tin, p[i]);
+    }
+    // Visit points cell by cell so each location walk starts next to the last one.
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    let key = |q: &[f64; 3]| ((q[1] / cfg.cell).floor() as i64, (q[0] / cfg.cell).floor() as i64);
+    order.sort_by_key(|&i| key(&p[i]));
+    let mut worst_left = 0.0;
+    for _ in 0..MAX_ROUNDS {
+        let mut worst: HashMap<usize, (f64, usize)> = HashMap::new();
+        worst_left = 0.0f64;
+        for &i in &order {
+            if let Some((f, e)) = error_at(&tin, p[i]) {
+                if e > cfg.max_error && worst.get(&f).is_none_or(|w| e > w.0) {
+                    worst.insert(f, (e, i));
+                }
+                worst_left = worst_left.max(e);
+            }
+        }
+        if worst.is_empty() {
+            break;
+        }
+        let mut add: Vec<usize> = worst.values().map(|w| w.1).collect();
+        add.sort_unstable();
+        for i in add {
+            insert(&mut tin, p[i]);
+        }
+    }
+    let mut count = vec![0u32; tin.num_all_faces()];
+    for &i in &order {
+        if let Some(f) = face_of(&tin, Point2::new(p[i][0], p[i][1])) {
+            count[f.index()] += 1;
+        }
+    }
+    (tin, count, worst_left)
+}
+
+impl Fitter for TerrainFitter<'_> {
+    fn fit(&self, pts: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String> {
+        let cfg = self.cfg;
+        if pts.xyz.len() < 3 {
+            return Err(format!("a terrain needs at least 3 points, the cloud has {}", pts.xyz.len()));
+        }
+        let (tin, count, worst) = build(&pts.xyz, cfg);
+        if tin.num_inner_faces() == 0 {
+            return Err("the ground points are collinear: no surface".into());
+        }
+        let vertices: Vec<World> = tin.vertices().map(|v| pts.world([v.data().x, v.data().y, v.data().z])).collect();
+        let (mut triangles, mut filled) = (Vec::new(), Vec::new());
+        for f in tin.inner_faces() {
+            let vs = f.vertices();
+            let longest = (0..3).map(|k| {
+                let (a, b) = (vs[k].data(), vs[(k + 1) % 3].data());
+                (a.x - b.x).hypot(a.y - b.y)
+            });
+            triangles.push(vs.map(|v| v.fix().index() as u32));
+            filled.push(count[f.fix().index()] == 0 && longest.fold(0.0, f64::max) > 2.0 * cfg.cell);
+        }
+        let mut warnings = Vec::new();
+        let n_filled = filled.iter().filter(|&&f| f).count();
+        if n_filled > 0 {
+            warnings.push(format!("{n_filled} triangles fill holes without ground points"));
+        }
+        if worst > cfg.max_error {
+            warnings.push(format!("decimation stopped with a point {:.0} mm off the TIN", worst * 1000.0));
+        }
+        let mut t = Terrain { vertices, triangles, filled, contours: Vec::new() };
+        t.contours = contours(&t, cfg.contour_interval);
+        let quality = FitQuality {
+            points_used: pts.xyz.len() as u64,
+            residual_rms: 0.0,
+            slices_total: 0,
+            slices_used: 0,
+            dropped: Vec::new(),
+            inferred_share: n_filled as f64 / t.triangles.len().max(1) as f64,
+            warnings,
+        };
+        let quality = FitQuality { residual_rms: rms_error(&tin, &pts.xyz), ..quality };
+        Ok(vec![ElementDef {
+            id: format!("terrain_{index}"),
+            name: format!("Terrain {index}"),
+            geometry: Geometry::Terrain(t),
+            quality,
+            provenance: Provenance { sources: Vec::new(), method: "terrain: Delaunay TIN decimated to a vertical error bound".into(), parameters: super::params(cfg) },
+        }])
+    }
+}
+
+fn rms_error(tin: &Tin, p: &[[f64; 3]]) -> f64 {
+    let (n, ss) = p.iter().filter_map(|&q| error_at(tin, q)).fold((0usize, 0.0), |(n, s), (_, e)| (n + 1, s + e * e));
+    if n > 0 { (ss / n as f64).sqrt() } else { 0.0 }
+}
+
+/// Contour polylines every `interval` m: one segment per triangle crossing a level, chained over shared edges.
+pub fn contours(t: &Terrain, interval: f64) -> Vec<Contour> {
+    let vz = |i: u32| t.vertices[i as usize][2];
+    let (lo, hi) = t.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v[2]), b.max(v[2])));
+    if !(interval > 0.0) || !(hi > lo) || (hi - lo) / interval > 10_000.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut level = (lo / interval).ceil() * interval;
+    while level <= hi {
+        // A vertex exactly on the level counts as just above it, so every crossing is on an edge interior.
+        let above = |i: u32| vz(i) >= level;
+        let mut segs: Vec<[(u32, u32); 2]> = Vec::new();
+        for tri in &t.triangles {
+            let cut: Vec<(u32, u32)> =
+                (0..3).map(|k| (tri[k], tri[(k + 1) % 3])).filter(|&(a, b)| above(a) != above(b)).map(|(a, b)| (a.min(b), a.max(b))).collect();
+            if let [a, b] = cut[..] {
+                segs.push([a, b]);
+            }
+        }
+        let at = |(a, b): (u32, u32)| {
+            let (pa, pb) = (t.vertices[a as usize], t.vertices[b as usize]);
+            let s = (level - pa[2]) / (pb[2] - pa[2]);
+            [pa[0] + s * (pb[0] - pa[0]), pa[1] + s * (pb[1] - pa[1]), level]
+        };
+        for chain in chain_segments(&segs) {
+            out.push(Contour { z: level, points: chain.into_iter().map(at).collect() });
+        }
+        level += interval;
+    }
+    out
+}
+
+/// Chains segments that share edge keys into polylines (closed ones repeat their first key at the end).
+fn chain_segments(segs: &[[(u32, u32); 2]]) -> Vec<Vec<(u32, u32)>> {
+    let mut by_key: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (i, s) in segs.iter().enumerate() {
+        for k in s {
+            by_key.entry(*k).or_default().push(i);
+        }
+    }
+    let mut used = vec![false; segs.len()];
+    let mut out = Vec::new();
+    for start in 0..segs.len() {
+        if used[start] {
+            continue;
+        }
+        used[start] = true;
+        let mut line = vec![segs[start][0], segs[start][1]];
+        for forward in [true, false] {
+            loop {
+                let end = if forward { line[line.len() - 1] } else { line[0] };
+                let next = by_key.get(&end).and_then(|v| v.iter().copied().find(|&j| !used[j]));
+                let Some(j) = next else { break };
+                used[j] = true;
+                let other = if segs[j][0] == end { segs[j][1] } else { segs[j][0] };
+                if forward { line.push(other) } else { line.insert(0, other) }
+            }
+        }
+        out.push(line);
+    }
+    out
+}
+
+/// Height of the TIN at a world xy, where a triangle covers it.
+pub fn height_at(t: &Terrain, xy: [f64; 2]) -> Option<f64> {
+    t.triangles.iter().find_map(|tri| {
+        let [a, b, c] = tri.map(|i| t.vertices.get(i as usize).copied());
+        let (a, b, c) = (a?, b?, c?);
+        let det = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1]);
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        let l1 = ((b[1] - c[1]) * (xy[0] - c[0]) + (c[0] - b[0]) * (xy[1] - c[1])) / det;
+        let l2 = ((c[1] - a[1]) * (xy[0] - c[0]) + (a[0] - c[0]) * (xy[1] - c[1])) / det;
+        let l3 = 1.0 - l1 - l2;
+        (l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9).then(|| l1 * a[2] + l2 * b[2] + l3 * c[2])
+    })
+}
