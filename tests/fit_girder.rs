@@ -77,3 +77,65 @@ fn girder_intersection_points_match_truth_on_three_seeds() {
         assert!(rms(&e.inferred) <= 0.020, "inferred RMS {:.2} mm", rms(&e.inferred) * 1e3);
     }
 }
+
+fn sections(defs: &[ElementDef]) -> Vec<&asbuilt::element::GirderSegment> {
+    defs.iter().map(|d| if let Geometry::GirderSegment(s) = &d.geometry { s } else { panic!("segment") }).collect()
+}
+
+#[test]
+fn occluded_side_gives_inferred_vertices_not_failures() {
+    let g = Girder::reference(40.0);
+    let az = 40.0;
+    let place = Placement::new(az);
+    let s = GirderScan { missing_side: true, ..scan(5, az) };
+    let defs = fit(&girder_cloud(&g, &s));
+    let e = errors(&defs, &g, &place);
+    eprintln!("missing side: measured n={} rms={:.2} mm max={:.2} mm; inferred n={} rms={:.2} mm max={:.2} mm",
+        e.measured.len(), rms(&e.measured) * 1e3, max(&e.measured) * 1e3, e.inferred.len(), rms(&e.inferred) * 1e3, max(&e.inferred) * 1e3);
+    assert!(rms(&e.measured) <= 0.005 && max(&e.measured) <= 0.020, "measured {:.2} / {:.2} mm", rms(&e.measured) * 1e3, max(&e.measured) * 1e3);
+    assert!(rms(&e.inferred) <= 0.020, "inferred RMS {:.2} mm", rms(&e.inferred) * 1e3);
+    // Over the occluded first half IP6 and IP7 (the right edge face's ends) are inferred in every
+    // section; over the second half they are mostly measured.
+    let (mut first, mut second) = ((0, 0), (0, 0));
+    for seg in sections(&defs) {
+        for sec in &seg.sections {
+            let st = place.to_local(sec.points[4].p)[0];
+            let inferred = [5, 6].iter().all(|&j| sec.points[j].status == VertexStatus::Inferred);
+            let bucket = if st < 19.0 { &mut first } else if st > 21.0 { &mut second } else { continue };
+            bucket.0 += 1;
+            bucket.1 += usize::from(inferred);
+        }
+    }
+    assert_eq!(first.1, first.0, "every section of the occluded half has IP6/IP7 inferred");
+    assert!(second.1 * 4 < second.0, "{} of {} sections of the scanned half inferred", second.1, second.0);
+    assert!(defs.iter().any(|d| d.quality.warnings.iter().any(|w| w.contains("symmetric face"))), "the inference is reported");
+}
+
+#[test]
+fn segments_share_boundaries_and_reach_the_girder_ends() {
+    let g = Girder::reference(40.0);
+    let az = 40.0;
+    let place = Placement::new(az);
+    let defs = fit(&girder_cloud(&g, &scan(6, az)));
+    let segs = sections(&defs);
+    let cfg = GirderFit::default();
+    for w in segs.windows(2) {
+        assert_eq!(w[0].sections.last().unwrap().points, w[1].sections[0].points, "consecutive segments share their boundary section");
+    }
+    let lengths: Vec<f64> = segs.iter().map(|s| s.sections.last().unwrap().station).collect();
+    eprintln!("segment lengths {lengths:.2?}");
+    assert!(lengths.iter().all(|&l| l >= cfg.min_segment_length - 1e-9 && l <= cfg.max_segment_length + 1e-9), "{lengths:?}");
+    // The haunch's curvature cuts the girder well below the longest segment length.
+    let mean = lengths.iter().sum::<f64>() / lengths.len() as f64;
+    assert!(mean < 0.6 * cfg.max_segment_length, "{lengths:?}");
+    let start = place.to_local(segs[0].sections[0].points[4].p)[0];
+    let end = place.to_local(segs[segs.len() - 1].sections.last().unwrap().points[4].p)[0];
+    assert!(start.abs() < 0.15 && (end - 40.0).abs() < 0.15, "extent {start:.3} … {end:.3} m, girder 0 … 40 m");
+    let dropped: usize = defs.iter().map(|d| d.quality.dropped.len()).sum();
+    assert!(dropped >= 2, "the ragged ends' slices are dropped ({dropped})");
+    for d in &defs {
+        for (k, s) in sections(std::slice::from_ref(d))[0].sections.iter().enumerate() {
+            assert!(k == 0 || s.station > 0.0);
+        }
+    }
+}

@@ -343,11 +343,12 @@ fn regress_at(xs: &[(f64, f64)], at: f64) -> f64 {
 /// the maximum; at least the minimum length, and no leftover shorter than it.
 fn segment_bounds(secs: &[Section2], cfg: &GirderFit) -> Vec<usize> {
     let last = secs.len() - 1;
+    let smooth = smoothed(secs);
     let mut bounds = vec![0usize];
     let mut a = 0;
     while a < last {
         let mut b = a + 1;
-        while b < last && secs[b + 1].station - secs[a].station <= cfg.max_segment_length && linear_within(secs, a, b + 1, cfg.segment_tolerance) {
+        while b < last && secs[b + 1].station - secs[a].station <= cfg.max_segment_length && linear_within(&smooth, secs, a, b + 1, cfg.segment_tolerance) {
             b += 1;
         }
         while b < last && secs[b].station - secs[a].station < cfg.min_segment_length {
@@ -367,12 +368,28 @@ fn segment_bounds(secs: &[Section2], cfg: &GirderFit) -> Vec<usize> {
     bounds
 }
 
-fn linear_within(secs: &[Section2], a: usize, b: usize, tol: f64) -> bool {
-    let (sa, sb) = (&secs[a], &secs[b]);
+/// Whether the (noise-smoothed) sections strictly between `a` and `b` stay within `tol` of the straight
+/// interpolation between the smoothed sections `a` and `b`.
+fn linear_within(smooth: &[[P2; N]], secs: &[Section2], a: usize, b: usize, tol: f64) -> bool {
+    let (sa, sb) = (&smooth[a], &smooth[b]);
+    let span = secs[b].station - secs[a].station;
     (a + 1..b).all(|j| {
-        let t = (secs[j].station - sa.station) / (sb.station - sa.station);
-        (0..N).all(|v| (0..2).all(|c| (sa.v[v][c] + t * (sb.v[v][c] - sa.v[v][c]) - secs[j].v[v][c]).abs() <= tol))
+        let t = (secs[j].station - secs[a].station) / span;
+        (0..N).all(|v| (0..2).all(|c| (sa[v][c] + t * (sb[v][c] - sa[v][c]) - smooth[j][v][c]).abs() <= tol))
     })
+}
+
+/// Sections averaged over their neighbours (five at most), so scan noise does not cut segments.
+fn smoothed(secs: &[Section2]) -> Vec<[P2; N]> {
+    (0..secs.len())
+        .map(|i| {
+            let w = &secs[i.saturating_sub(2)..(i + 3).min(secs.len())];
+            std::array::from_fn(|v| {
+                let m = |c: usize| w.iter().map(|s| s.v[v][c]).sum::<f64>() / w.len() as f64;
+                [m(0), m(1)]
+            })
+        })
+        .collect()
 }
 
 /// Statistics of the face fits of the slices in a station range.

@@ -5,7 +5,7 @@
 use super::robust::{self, Line2, LineFit, P2};
 
 /// Fewest inlier points for a face to count as measured in a slice.
-const MIN_FACE_POINTS: usize = 8;
+const MIN_FACE_POINTS: usize = 6;
 /// Share of a face's usable length its inliers must cover.
 const MIN_COVERAGE: f64 = 0.4;
 
@@ -76,15 +76,13 @@ fn covers(f: &LineFit, pts: &[P2], usable: f64) -> bool {
     if f.inliers < MIN_FACE_POINTS || !(usable > 0.0) {
         return false;
     }
-    let mut occupied = [false; 10];
-    for &q in pts {
-        if f.line.dist(q).abs() <= 3.0 * f.sigma {
-            let u = (f.line.along(q) - f.span[0]) / usable.max(f.span[1] - f.span[0]);
-            occupied[((u * 10.0) as usize).min(9)] = true;
-        }
-    }
-    let span_share = (f.span[1] - f.span[0]) / usable;
-    occupied.iter().filter(|&&o| o).count() as f64 / 10.0 * span_share.min(1.0) >= MIN_COVERAGE
+    let mut t: Vec<f64> = pts.iter().filter(|&&q| f.line.dist(q).abs() <= 3.0 * f.sigma).map(|&q| f.line.along(q)).collect();
+    t.sort_by(f64::total_cmp);
+    // Covered length: the inliers' extent less its largest gap (points bunched at both ends of a face
+    // whose middle is hidden do not make a measured face).
+    let gap = t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    let covered = t.last().zip(t.first()).map_or(0.0, |(b, a)| b - a) - gap;
+    covered / usable >= MIN_COVERAGE
 }
 
 /// A line in normal form (angle of the normal, offset), which interpolates between slices.

@@ -103,7 +103,7 @@ impl Girder {
 pub struct GirderScan {
     pub seed: u64,
     pub azimuth_deg: f64,
-    /// Points per m² of surface (faces under 1 m tall get 5×, as a scanner near them would give).
+    /// Points per m² of surface (faces under 1 m tall get 10×, as a scanner near them would give).
     pub density: f64,
     pub outliers: f64,
     pub railings: bool,
@@ -151,7 +151,7 @@ pub fn girder_cloud(g: &Girder, scan: &GirderScan) -> Vec<[f64; 3]> {
     for k in 0..9 {
         let (a, b) = (nominal[k], nominal[(k + 1) % 9]);
         let len = (a[0] - b[0]).hypot(a[1] - b[1]);
-        let mult = if len < 1.0 { 5.0 } else { 1.0 };
+        let mult = if len < 1.0 { 10.0 } else { 1.0 };
         let n = (scan.density * mult * len * g.length) as usize;
         for _ in 0..n {
             let s = uniform(&mut rng) * g.length;
