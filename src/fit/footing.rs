@@ -24,7 +24,8 @@ impl Fitter for FootingFitter<'_> {
             return Err(format!("a footing needs at least {MIN_POINTS} points, the cloud has {}", z.len()));
         }
         let (lo, hi) = (robust::quantile(&mut z, 0.0), robust::quantile(&mut z, 1.0));
-        let n = ((hi - lo) / sp).ceil().max(1.0) as usize;
+        // Whole slices over the height; the top few millimetres of noise join the last one.
+        let n = ((hi - lo) / sp).round().max(1.0) as usize;
         if n > 100_000 {
             return Err(format!("the points span {:.0} m in height: not one footing", hi - lo));
         }

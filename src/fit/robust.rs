@@ -312,15 +312,19 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
     geometric_circle(pts, start)
 }
 
-/// Principal direction of a horizontal footprint, robust to density: every occupied `cell` counts once,
-/// so the dense deck top near a scanner does not tilt the axis, and cells far off the main band (lamp
-/// posts, stray points) are trimmed in a second pass.
+/// Principal direction of a horizontal footprint, robust to density and clutter: points are counted in
+/// `cell`-sized cells, cells holding less than a twentieth of the 99th-percentile count (stray returns,
+/// vegetation, outliers) are left out, and every remaining cell counts once, so the dense deck top near
+/// a scanner does not tilt the axis; a second pass trims cells far off the main band (lamp posts).
 pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P2, P2)> {
-    let mut cells = std::collections::HashSet::new();
+    let mut cells: std::collections::HashMap<(i64, i64), u32> = std::collections::HashMap::new();
     for p in xy {
-        cells.insert(((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64));
+        *cells.entry(((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)).or_default() += 1;
     }
-    let mut c: Vec<P2> = cells.into_iter().map(|(i, j)| [(i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell]).collect();
+    let mut counts: Vec<f64> = cells.values().map(|&c| c as f64).collect();
+    let min = 0.05 * quantile(&mut counts, 0.99);
+    let mut c: Vec<P2> =
+        cells.into_iter().filter(|&(_, n)| n as f64 >= min).map(|((i, j), _)| [(i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell]).collect();
     c.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     let mut line = tls_line(&c, &vec![1.0; c.len()])?;
     for _ in 0..2 {

@@ -4,8 +4,8 @@
 //!
 //! Decimation starts from the convex hull and one point per grid cell (the median height, so a stray
 //! return does not become a vertex), then inserts, per triangle, the ground point farthest from it
-//! vertically until every point is within `max_error`. Triangles with no point under them that are larger
-//! than a grid cell fill a hole (under the bridge, pier shadows) and are flagged.
+//! vertically until every point is within `max_error`. Triangles whose centre falls in a grid cell without
+//! ground points fill a hole (under the bridge, pier shadows) and are flagged.
 
 use super::{Fitter, Points};
 use crate::config::TerrainFit;
@@ -78,11 +78,15 @@ fn error_at(tin: &Tin, p: [f64; 3]) -> Option<(usize, f64)> {
     Some((f.fix().index(), (p[2] - z).abs()))
 }
 
+fn cell_of(p: [f64; 2], cell: f64) -> (i64, i64) {
+    ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)
+}
+
 /// One point per occupied grid cell: the one with the median height.
 fn cell_medians(p: &[[f64; 3]], cell: f64) -> Vec<usize> {
     let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
     for (i, q) in p.iter().enumerate() {
-        cells.entry(((q[0] / cell).floor() as i64, (q[1] / cell).floor() as i64)).or_default().push(i);
+        cells.entry(cell_of([q[0], q[1]], cell)).or_default().push(i);
     }
     let mut keys: Vec<_> = cells.keys().copied().collect();
     keys.sort();
@@ -101,8 +105,8 @@ fn insert(tin: &mut Tin, p: [f64; 3]) {
     let _ = tin.insert(V { x: p[0], y: p[1], z: p[2] });
 }
 
-/// Builds the decimated TIN; returns it with the number of points under each face.
-fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, Vec<u32>, f64) {
+/// Builds the decimated TIN; returns it with the largest vertical error left.
+fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64) {
     let mut tin = Tin::new();
     for i in hull(p).into_iter().chain(cell_medians(p, cfg.cell)) {
         insert(&mut tin, p[i]);
@@ -132,13 +136,7 @@ fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, Vec<u32>, f64) {
             insert(&mut tin, p[i]);
         }
     }
-    let mut count = vec![0u32; tin.num_all_faces()];
-    for &i in &order {
-        if let Some(f) = face_of(&tin, Point2::new(p[i][0], p[i][1])) {
-            count[f.index()] += 1;
-        }
-    }
-    (tin, count, worst_left)
+    (tin, worst_left)
 }
 
 impl Fitter for TerrainFitter<'_> {
@@ -147,7 +145,8 @@ impl Fitter for TerrainFitter<'_> {
         if pts.xyz.len() < 3 {
             return Err(format!("a terrain needs at least 3 points, the cloud has {}", pts.xyz.len()));
         }
-        let (tin, count, worst) = build(&pts.xyz, cfg);
+        let (tin, worst) = build(&pts.xyz, cfg);
+        let occupied: std::collections::HashSet<(i64, i64)> = pts.xyz.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
         if tin.num_inner_faces() == 0 {
             return Err("the ground points are collinear: no surface".into());
         }
@@ -155,12 +154,12 @@ impl Fitter for TerrainFitter<'_> {
         let (mut triangles, mut filled) = (Vec::new(), Vec::new());
         for f in tin.inner_faces() {
             let vs = f.vertices();
-            let longest = (0..3).map(|k| {
-                let (a, b) = (vs[k].data(), vs[(k + 1) % 3].data());
-                (a.x - b.x).hypot(a.y - b.y)
-            });
+            let [a, b, c] = vs.map(|v| *v.data());
+            let centre = [(a.x + b.x + c.x) / 3.0, (a.y + b.y + c.y) / 3.0];
             triangles.push(vs.map(|v| v.fix().index() as u32));
-            filled.push(count[f.fix().index()] == 0 && longest.fold(0.0, f64::max) > 2.0 * cfg.cell);
+            // No ground point in the grid cell of its centre: it spans a hole (its corners stand on the
+            // hole's rim, so points near the rim may still lie under it).
+            filled.push(!occupied.contains(&cell_of(centre, cfg.cell)));
         }
         let mut warnings = Vec::new();
         let n_filled = filled.iter().filter(|&&f| f).count();

@@ -218,7 +218,7 @@ impl PierShape {
     }
 }
 
-/// Pier points: four faces with 10 mm fillets' worth of rounding left out, noise, outliers, and bushes
+/// Pier points: four sharp faces with noise, 2 % outliers around the pier, and (optionally) bushes
 /// around the foot.
 pub fn pier_cloud(p: &PierShape, seed: u64, per_m2: f64, bushes: bool) -> Vec<[f64; 3]> {
     let mut rng = Rng::new(seed);
