@@ -3,6 +3,7 @@
 
 mod bench;
 mod convert;
+mod fit;
 mod info;
 mod init;
 mod schema;
@@ -45,6 +46,7 @@ struct Cli {
 enum Command {
     Info(info::Args),
     Convert(convert::Args),
+    Fit(fit::Args),
     Init(init::Args),
     Schema(schema::Args),
     Bench(bench::Args),
@@ -71,6 +73,7 @@ pub fn main() -> ExitCode {
         match cli.command {
             Command::Info(a) => info::run(&ctx, a),
             Command::Convert(a) => convert::run(&ctx, a),
+            Command::Fit(a) => fit::run(&ctx, a),
             Command::Init(a) => init::run(a),
             Command::Schema(a) => schema::run(a),
             Command::Bench(a) => bench::run(a),

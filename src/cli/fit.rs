@@ -1,0 +1,90 @@
+//! `asbuilt fit`: element points → element definitions (`elements.json`).
+
+use super::{Context, ReadFlags};
+use asbuilt::element::{ElementSet, Geometry};
+use asbuilt::fit::{self, Kind};
+use asbuilt::{Error, Result};
+use std::path::PathBuf;
+
+/// Fit characteristic parameters (girder sections, pier corners, footing circles, terrain TIN) to
+/// segmented element clouds and write them as element definitions with their fit quality.
+#[derive(clap::Args)]
+#[command(after_help = "The kind of each file comes from its name (case-insensitive prefix): girder*/box* → box girder,\n\
+    pier* → rectangular pier, foundation*/footing* → cylindrical footing, terrain*/ground* → terrain TIN.\n\n\
+    Examples:\n  asbuilt fit --segmented segmented/ --out elements.json\n  asbuilt fit girder.las pier_1.las pier_2.las --out elements.json\n  asbuilt fit --kind pier column.e57 --out pier.json")]
+pub struct Args {
+    /// Folder of segmented element clouds.
+    #[arg(long, value_name = "DIR", conflicts_with = "files")]
+    segmented: Option<PathBuf>,
+    /// Element clouds (instead of --segmented).
+    files: Vec<PathBuf>,
+    /// Kind of every given file, instead of the file-name prefix.
+    #[arg(long, value_enum)]
+    kind: Option<Kind>,
+    /// Output element definitions.
+    #[arg(long, default_value = "elements.json")]
+    out: PathBuf,
+    #[command(flatten)]
+    read: ReadFlags,
+}
+
+pub fn run(ctx: &Context, a: Args) -> Result<()> {
+    let cfg = ctx.config()?.config;
+    let files = inputs(&a)?;
+    for (_, f) in &files {
+        asbuilt::cloud::io::atomic::protect_input(f);
+    }
+    let set = fit::fit_files(&files, &a.read.options(&cfg)?, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+    set.write(&a.out)?;
+    print_summary(&set);
+    eprintln!("wrote {} elements to {}", set.elements.len(), a.out.display());
+    Ok(())
+}
+
+/// The (kind, file) pairs to fit: the folder's recognised files, or the listed files with their kind.
+fn inputs(a: &Args) -> Result<Vec<(Kind, PathBuf)>> {
+    if let Some(dir) = &a.segmented {
+        let (known, other) = fit::scan_folder(dir)?;
+        for o in &other {
+            eprintln!("skipped {}: the name does not start with an element kind", o.display());
+        }
+        if known.is_empty() {
+            return Err(Error::Usage(format!("{}: no girder*, pier*, foundation*/footing* or terrain*/ground* point clouds", dir.display())));
+        }
+        return Ok(known.into_iter().map(|(k, p)| (a.kind.unwrap_or(k), p)).collect());
+    }
+    if a.files.is_empty() {
+        return Err(Error::Usage("give --segmented DIR or element point-cloud files".into()));
+    }
+    a.files
+        .iter()
+        .map(|f| {
+            a.kind.or_else(|| Kind::from_path(f)).map(|k| (k, f.clone())).ok_or_else(|| {
+                Error::Usage(format!("{}: cannot tell the element kind from the name; use --kind", f.display()))
+            })
+        })
+        .collect()
+}
+
+/// One line per element, then its warnings.
+fn print_summary(set: &ElementSet) {
+    for e in &set.elements {
+        let what = match &e.geometry {
+            Geometry::GirderSegment(g) => format!("{} sections", g.sections.len()),
+            Geometry::Pier(p) => format!("{} sections, {:.2} m high", p.sections.len(), p.top.station - p.bottom.station),
+            Geometry::Footing(f) => format!("{} circles, r {:.3} m", f.circles.len(), f.circles.iter().map(|c| c.radius).sum::<f64>() / f.circles.len() as f64),
+            Geometry::Terrain(t) => format!("{} vertices, {} triangles", t.vertices.len(), t.triangles.len()),
+        };
+        let q = &e.quality;
+        println!(
+            "{:<22} {what}; rms {:.1} mm, {:.0} % inferred, {} slices dropped",
+            e.id,
+            q.residual_rms * 1e3,
+            q.inferred_share * 100.0,
+            q.dropped.len()
+        );
+        for w in &q.warnings {
+            println!("  warning: {w}");
+        }
+    }
+}
