@@ -32,7 +32,19 @@ fn fit_a_segmented_folder_into_one_element_set() {
     write(&dir.join("FOUNDATION.xyz"), &footing_cloud([20.0, 0.0], 5.5, 3.0, 5.0, 5, 20_000));
     write(&dir.join("railing.xyz"), &[[512345.0, 6612345.0, 260.0]; 3]);
     let out = dir.join("elements.json");
-    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("fit").arg("--segmented").arg(&dir).arg("--out").arg(&out).output().unwrap();
+    let xlsx = dir.join("values");
+    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+        .arg("fit")
+        .arg("--segmented")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .arg("--xlsx")
+        .arg(&xlsx)
+        .arg("--csv")
+        .arg(dir.join("values.csv"))
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
@@ -49,6 +61,18 @@ fn fit_a_segmented_folder_into_one_element_set() {
     eprintln!("pier bottom {:.4} top {:.4} (truth 253.0, {:.4})", bottom_z, top_z, 250.0 + soffit);
     assert!((top_z - (250.0 + soffit)).abs() < 0.01, "top at {top_z:.4}, soffit at {:.4}", 250.0 + soffit);
     assert!((bottom_z - 253.0).abs() < 0.01, "bottom at {bottom_z:.4}");
+    // The girder segment's characteristic values read back from its workbook.
+    let seg = set.elements.iter().find(|e| e.id == "girder_segment_1").unwrap();
+    let back = asbuilt::fit::table::read_xlsx(&xlsx.join("girder_segment_1.xlsx"), 1).unwrap();
+    let (Geometry::GirderSegment(a), Geometry::GirderSegment(b)) = (&seg.geometry, &back.geometry) else { panic!() };
+    assert_eq!(a.sections.len(), b.sections.len());
+    for (sa, sb) in a.sections.iter().zip(&b.sections) {
+        assert!((sa.station - sb.station).abs() < 1e-3, "stations along the crown line");
+        for (va, vb) in sa.points.iter().zip(&sb.points) {
+            assert!((0..3).all(|k| (va.p[k] - vb.p[k]).abs() < 1e-9) && va.status == vb.status);
+        }
+    }
+    assert!(std::fs::read_to_string(dir.join("values.csv")).unwrap().lines().count() > 9 * a.sections.len());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

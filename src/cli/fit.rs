@@ -24,6 +24,12 @@ pub struct Args {
     /// Output element definitions.
     #[arg(long, default_value = "elements.json")]
     out: PathBuf,
+    /// Also write each girder segment's and pier's characteristic values as DIR/<id>.xlsx (reference layout).
+    #[arg(long, value_name = "DIR")]
+    xlsx: Option<PathBuf>,
+    /// Also write all characteristic values as one CSV table.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
     #[command(flatten)]
     read: ReadFlags,
 }
@@ -36,6 +42,14 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     }
     let set = fit::fit_files(&files, &a.read.options(&cfg)?, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
     set.write(&a.out)?;
+    if let Some(dir) = &a.xlsx {
+        for e in &set.elements {
+            fit::table::write_xlsx(&dir.join(format!("{}.xlsx", e.id)), e)?;
+        }
+    }
+    if let Some(csv) = &a.csv {
+        fit::table::write_csv(csv, &set)?;
+    }
     print_summary(&set);
     eprintln!("wrote {} elements to {}", set.elements.len(), a.out.display());
     Ok(())

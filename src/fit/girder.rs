@@ -39,11 +39,11 @@ pub struct AxisFrame {
 
 impl AxisFrame {
     /// Station, offset to the left, height.
-    pub fn to_section(&self, p: [f64; 3]) -> [f64; 3] {
+    pub fn to_section(self, p: [f64; 3]) -> [f64; 3] {
         let (dx, dy) = (p[0] - self.o[0], p[1] - self.o[1]);
         [dx * self.d[0] + dy * self.d[1], -dx * self.d[1] + dy * self.d[0], p[2]]
     }
-    pub fn to_local(&self, s: f64, y: f64, z: f64) -> [f64; 3] {
+    pub fn to_local(self, s: f64, y: f64, z: f64) -> [f64; 3] {
         [self.o[0] + s * self.d[0] - y * self.d[1], self.o[1] + s * self.d[1] + y * self.d[0], z]
     }
 }
@@ -301,10 +301,11 @@ fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut
             let (a, b) = vertex_faces::<N>(j);
             f.measured(a) && f.measured(b)
         });
-        if let (Some(c), true) = (c, lines[3].sin_angle(&lines[4]) < CROWN_MIN_ANGLE_DEG.to_radians().sin()) {
-            if let (Some(za), Some(zb)) = (lines[3].y_at(c), lines[4].y_at(c)) {
-                v[4] = [c, (za + zb) / 2.0];
-            }
+        let flat_crown = lines[3].sin_angle(&lines[4]) < CROWN_MIN_ANGLE_DEG.to_radians().sin();
+        if let (true, Some(c)) = (flat_crown, c)
+            && let (Some(za), Some(zb)) = (lines[3].y_at(c), lines[4].y_at(c))
+        {
+            v[4] = [c, (za + zb) / 2.0];
         }
         out.push(Section2 { station: f.station, v, measured });
     }

@@ -12,6 +12,7 @@ pub mod girder;
 pub mod pier;
 pub mod robust;
 pub mod section;
+pub mod table;
 pub mod terrain;
 
 use crate::cloud::PointCloud;
@@ -103,7 +104,10 @@ pub fn fit_points(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &
     Ok(defs)
 }
 
-/// Fits a list of (kind, file) pairs into an element set; pier extents are then tied to the girder
+/// A file to fit and the kind of element it holds.
+pub type Job = (Kind, PathBuf);
+
+/// Fits a list of (kind, file) pairs into an element set (XLSX files are read as characteristic values); pier extents are then tied to the girder
 /// soffit and the footing or terrain they meet.
 pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions, cfg: &Fit, bridge: &str, epsg: u32) -> Result<ElementSet> {
     let mut counters = std::collections::BTreeMap::new();
@@ -111,10 +115,14 @@ pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions
     let mut ordered: Vec<&(Kind, PathBuf)> = files.iter().collect();
     ordered.sort();
     for (kind, path) in ordered {
-        let cloud = crate::cloud::io::read(path, read)?;
         let n = counters.entry(*kind).or_insert(0u32);
         *n += 1;
         let index = index_from_name(path, *n);
+        if is_xlsx(path) {
+            elements.push(table::read_xlsx(path, index)?);
+            continue;
+        }
+        let cloud = crate::cloud::io::read(path, read)?;
         elements.extend(fit_points(*kind, &Points::from_cloud(&cloud), index, path, cfg)?);
     }
     pier::attach_extents(&mut elements);
@@ -125,19 +133,24 @@ pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions
 
 /// Every point-cloud file of a segmented folder whose name gives its kind, sorted by name; files with
 /// other names are returned separately so the caller can say they were skipped.
-pub fn scan_folder(dir: &Path) -> Result<(Vec<(Kind, PathBuf)>, Vec<PathBuf>)> {
+pub fn scan_folder(dir: &Path) -> Result<(Vec<Job>, Vec<PathBuf>)> {
     let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, "read folder", e))?;
     let mut paths: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()).collect();
     paths.sort();
     let (mut known, mut other) = (Vec::new(), Vec::new());
     for p in paths {
-        let is_cloud = crate::cloud::io::Format::from_path(&p).is_ok();
+        let is_cloud = crate::cloud::io::Format::from_path(&p).is_ok() || is_xlsx(&p);
         match Kind::from_path(&p) {
             Some(k) if is_cloud => known.push((k, p)),
             _ => other.push(p),
         }
     }
     Ok((known, other))
+}
+
+/// Characteristic values in the reference XLSX layout rather than points.
+pub fn is_xlsx(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xlsx"))
 }
 
 /// Builds a JSON parameter map for provenance.

@@ -28,11 +28,11 @@ struct Frame2 {
 }
 
 impl Frame2 {
-    fn to_uv(&self, p: [f64; 3]) -> P2 {
+    fn to_uv(self, p: [f64; 3]) -> P2 {
         let (dx, dy) = (p[0] - self.o[0], p[1] - self.o[1]);
         [dx * self.d[0] + dy * self.d[1], -dx * self.d[1] + dy * self.d[0]]
     }
-    fn to_xy(&self, q: P2) -> P2 {
+    fn to_xy(self, q: P2) -> P2 {
         [self.o[0] + q[0] * self.d[0] - q[1] * self.d[1], self.o[1] + q[0] * self.d[1] + q[1] * self.d[0]]
     }
 }
@@ -94,7 +94,7 @@ impl Fitter for PierFitter<'_> {
         }
         let fits = track(&raw, CORNER, 4, initial_rectangle);
         let (sections, q) = complete(&fits, &raw, pts, &frame)?;
-        let centres: Vec<[f64; 3]> = sections.iter().map(|s| centre(s)).collect();
+        let centres: Vec<[f64; 3]> = sections.iter().map(centre).collect();
         let axis = axis_through(&centres, pts.world([0.0, 0.0, z0])[2]).ok_or("the section centres give no axis")?;
         let station = |p: [f64; 3]| (0..3).map(|i| (p[i] - axis.origin[i]) * axis.direction[i]).sum::<f64>();
         let secs: Vec<PierSection> = sections.into_iter().map(|mut s| {
@@ -120,13 +120,7 @@ impl Fitter for PierFitter<'_> {
 }
 
 fn centre(s: &PierSection) -> [f64; 3] {
-    let mut c = [0.0; 3];
-    for v in &s.corners {
-        for i in 0..3 {
-            c[i] += v.p[i] / 4.0;
-        }
-    }
-    c
+    std::array::from_fn(|i| s.corners.iter().map(|v| v.p[i]).sum::<f64>() / 4.0)
 }
 
 /// Axis: the least-squares line through the section centres, pointing up, starting at height `z0`

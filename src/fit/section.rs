@@ -181,12 +181,11 @@ pub fn track<const M: usize>(
         for i in dir {
             let mut best = fit_from(i, seed);
             // A face lost while tracking may just have moved out of the band: a fresh guess may find it.
-            if best.as_ref().is_none_or(|f| f.measured_count() < had) {
-                if let Some(g) = initial(&raw[i].1).and_then(|s| fit_from(i, s)) {
-                    if best.as_ref().is_none_or(|f| g.measured_count() > f.measured_count()) {
-                        best = Some(g);
-                    }
-                }
+            if best.as_ref().is_none_or(|f| f.measured_count() < had)
+                && let Some(g) = initial(&raw[i].1).and_then(|s| fit_from(i, s))
+                && best.as_ref().is_none_or(|f| g.measured_count() > f.measured_count())
+            {
+                best = Some(g);
             }
             if let Some(f) = best {
                 (seed, had) = (f.lines, f.measured_count());

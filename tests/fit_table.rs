@@ -1,0 +1,80 @@
+//! Characteristic values through XLSX (reference layout) and CSV: exact round trip of fitted vertices and
+//! their status, errors naming sheet and cell.
+
+mod fit_support;
+
+use asbuilt::config::PierFit;
+use asbuilt::element::{ElementSet, Geometry, VertexStatus};
+use asbuilt::fit::{Fitter, Points, pier::PierFitter, table};
+use fit_support::*;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("asbuilt-fit-table-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn pier_values_round_trip_through_xlsx_and_csv() {
+    let shape = PierShape { centre: [3.0, -2.0], rotation_deg: 30.0, along: [5.9, 5.9], across: 2.2, height: 6.0 };
+    let cfg = PierFit::default();
+    let mut e = PierFitter { cfg: &cfg }.fit(&Points::from_world(&pier_cloud(&shape, 3, 300.0, false)), 2).unwrap().remove(0);
+    if let Geometry::Pier(p) = &mut e.geometry {
+        p.sections[1].corners[2].status = VertexStatus::Inferred;
+    }
+    let dir = tmp("rt");
+    let x = dir.join("pier_2.xlsx");
+    assert_eq!(table::write_xlsx(&x, &e).unwrap(), Some(()));
+    let back = table::read_xlsx(&x, 2).unwrap();
+    let (Geometry::Pier(a), Geometry::Pier(b)) = (&e.geometry, &back.geometry) else { panic!("piers") };
+    assert_eq!(a.sections.len(), b.sections.len());
+    for (sa, sb) in a.sections.iter().zip(&b.sections) {
+        for (va, vb) in sa.corners.iter().zip(&sb.corners) {
+            assert_eq!(va.status, vb.status);
+            for k in 0..3 {
+                assert!((va.p[k] - vb.p[k]).abs() < 1e-9, "{:?} vs {:?}", va.p, vb.p);
+            }
+        }
+    }
+    assert_eq!(back.id, "pier_2");
+    let csv = dir.join("values.csv");
+    table::write_csv(&csv, &ElementSet::new("T", 0, vec![e.clone()])).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "element,point,slice,station_m,x_m,y_m,z_m,status");
+    assert_eq!(lines.len(), 1 + 4 * a.sections.len());
+    let f: Vec<&str> = lines[1].split(',').collect();
+    assert_eq!((f[0], f[1], f[2]), ("pier_2", "P1", "1"));
+    assert_eq!(f[4].parse::<f64>().unwrap(), a.sections[0].corners[0].p[0]);
+    assert!(text.contains(",P3,2,") && text.lines().any(|l| l.contains(",P3,2,") && l.ends_with(",inferred")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_cells_are_named_by_sheet_and_cell() {
+    let dir = tmp("bad");
+    let path = dir.join("girder_segment_1.xlsx");
+    let mut wb = rust_xlsxwriter::Workbook::new();
+    for k in 1..=9 {
+        let ws = wb.add_worksheet();
+        ws.set_name(format!("IP{k}")).unwrap();
+        for (c, h) in ["slice", "x [mm]", "y [mm]", "z [mm]"].iter().enumerate() {
+            ws.write_string(0, c as u16, *h).unwrap();
+        }
+        for r in 1..=3u32 {
+            ws.write_number(r, 0, r as f64).unwrap();
+            ws.write_number(r, 1, 512345000.0 + 1000.0 * r as f64).unwrap();
+            if k == 3 && r == 2 {
+                ws.write_string(r, 2, "n/a").unwrap();
+            } else {
+                ws.write_number(r, 2, 6612345000.0 + 100.0 * k as f64).unwrap();
+            }
+            ws.write_number(r, 3, 250000.0).unwrap();
+        }
+    }
+    wb.save(&path).unwrap();
+    let e = table::read_xlsx(&path, 1).unwrap_err().to_string();
+    assert!(e.contains("girder_segment_1.xlsx") && e.contains("IP3!C3") && e.contains("expected a number (mm)"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
