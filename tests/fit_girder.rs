@@ -139,3 +139,25 @@ fn segments_share_boundaries_and_reach_the_girder_ends() {
         }
     }
 }
+
+#[test]
+fn fillet_radii_are_fitted_where_asked() {
+    let g = Girder::reference(40.0);
+    let cfg = GirderFit { fillets: true, ..GirderFit::default() };
+    let cloud = girder_cloud(&g, &GirderScan { density: 200.0, ..scan(7, 40.0) });
+    let defs = GirderFitter { cfg: &cfg }.fit(&Points::from_world(&cloud), 1).unwrap();
+    // The generator rounds every corner with r = 0.1 m; IP1/IP9 (web/flange) and IP2/IP8 (web/underside)
+    // have plenty of points around them.
+    let mut radii = Vec::new();
+    for seg in sections(&defs) {
+        for sec in &seg.sections {
+            if let Some(r) = sec.fillet_radii {
+                radii.extend([0usize, 1, 7, 8].iter().map(|&j| r[j]).filter(|&r| r > 0.0));
+            }
+        }
+    }
+    radii.sort_by(f64::total_cmp);
+    let median = radii[radii.len() / 2];
+    eprintln!("fillet radii: n={} median {:.1} mm", radii.len(), median * 1e3);
+    assert!(radii.len() > 100 && (median - 0.1).abs() < 0.01, "n={} median {median:.4}", radii.len());
+}

@@ -259,6 +259,7 @@ struct Section2 {
     station: f64,
     v: [P2; N],
     measured: [bool; N],
+    fillets: Option<[f64; N]>,
 }
 
 /// Completes every kept slice: a face without enough points takes the mirror image of its symmetric
@@ -307,7 +308,7 @@ fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut
         {
             v[4] = [c, (za + zb) / 2.0];
         }
-        out.push(Section2 { station: f.station, v, measured });
+        out.push(Section2 { station: f.station, v, measured, fillets: None });
     }
     if by_mirror + by_neighbours > 0 {
         warnings.push(format!(
@@ -328,7 +329,7 @@ fn end_section(near: &[&Section2], station: f64) -> Section2 {
             *out = regress_at(&xs, station);
         }
     }
-    Section2 { station, v, measured: [false; N] }
+    Section2 { station, v, measured: [false; N], fillets: None }
 }
 
 fn regress_at(xs: &[(f64, f64)], at: f64) -> f64 {
@@ -448,6 +449,9 @@ impl Fitter for GirderFitter<'_> {
         if secs.len() < 2 {
             return Err(format!("no girder cross-section could be fitted in {} slices", raw.len()));
         }
+        if cfg.fillets {
+            fit_fillets(&mut secs, &raw, cfg.corner_exclusion * 2.0);
+        }
         extend_to_ends(&mut secs, range, &mut warnings);
         dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
         let bounds = segment_bounds(&secs, cfg);
@@ -462,6 +466,19 @@ impl Fitter for GirderFitter<'_> {
             })
             .collect();
         Ok(defs)
+    }
+}
+
+/// Fillet radius per measured corner from the slice's points (0 where a corner is inferred or too flat
+/// to tell, such as the crown).
+fn fit_fillets(secs: &mut [Section2], raw: &[(f64, Vec<P2>)], r_max: f64) {
+    for s in secs.iter_mut() {
+        let Some((_, pts)) = raw.iter().find(|r| (r.0 - s.station).abs() < 1e-9) else { continue };
+        s.fillets = Some(std::array::from_fn(|j| {
+            let ok = s.measured[j];
+            let r = ok.then(|| super::fillet::corner_radius(pts, s.v[(j + N - 1) % N], s.v[j], s.v[(j + 1) % N], r_max)).flatten();
+            r.unwrap_or(0.0)
+        }));
     }
 }
 
@@ -498,7 +515,7 @@ fn segment_def(pts: &Points, frame: &AxisFrame, part: &[Section2], girder: u32, 
                 p: pts.world(frame.to_local(s.station, s.v[j][0], s.v[j][1])),
                 status: if s.measured[j] { VertexStatus::Measured } else { VertexStatus::Inferred },
             }),
-            fillet_radii: None,
+            fillet_radii: s.fillets,
         })
         .collect();
     let id = if girder > 1 { format!("girder_{girder}_segment_{k}") } else { format!("girder_segment_{k}") };

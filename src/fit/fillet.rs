@@ -1,0 +1,80 @@
+//! Corner fillet radius from the points near a corner of a fitted section: the radius whose rounded
+//! corner (an arc tangent to both face lines, straight faces beyond the tangent points) fits the points
+//! best, found by golden-section search with residuals capped so stray points cannot steer it.
+
+use super::robust::P2;
+
+fn unit(a: P2) -> Option<P2> {
+    let n = a[0].hypot(a[1]);
+    (n > 1e-12).then(|| [a[0] / n, a[1] / n])
+}
+
+fn cross(a: P2, b: P2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+/// Distance from `p` to the rounded corner at `v` between rays `u1`, `u2` (unit), radius `r`.
+fn rounded_distance(p: P2, v: P2, u1: P2, u2: P2, half: f64, r: f64) -> f64 {
+    let t = r / half.tan();
+    let b = unit([u1[0] + u2[0], u1[1] + u2[1]]).unwrap_or(u1);
+    let c = [v[0] + b[0] * r / half.sin(), v[1] + b[1] * r / half.sin()];
+    let (t1, t2) = ([v[0] + u1[0] * t, v[1] + u1[1] * t], [v[0] + u2[0] * t, v[1] + u2[1] * t]);
+    let (a1, a2, q) = ([t1[0] - c[0], t1[1] - c[1]], [t2[0] - c[0], t2[1] - c[1]], [p[0] - c[0], p[1] - c[1]]);
+    let s = cross(a1, a2).signum();
+    if cross(a1, q) * s >= 0.0 && cross(q, a2) * s >= 0.0 {
+        return (q[0].hypot(q[1]) - r).abs();
+    }
+    // Beyond the tangent points: distance to the straight face.
+    let ray = |u: P2| {
+        let w = [p[0] - v[0], p[1] - v[1]];
+        let along = (w[0] * u[0] + w[1] * u[1]).max(t);
+        (w[0] - along * u[0]).hypot(w[1] - along * u[1])
+    };
+    ray(u1).min(ray(u2))
+}
+
+/// Fillet radius (m, 0 … `r_max`) of the corner `v` whose faces run towards `prev` and `next`, from the
+/// section points within the corner region; None for a nearly straight corner (over 160°) or too few points.
+pub fn corner_radius(pts: &[P2], prev: P2, v: P2, next: P2, r_max: f64) -> Option<f64> {
+    let (u1, u2) = (unit([prev[0] - v[0], prev[1] - v[1]])?, unit([next[0] - v[0], next[1] - v[1]])?);
+    let half = (u1[0] * u2[0] + u1[1] * u2[1]).clamp(-1.0, 1.0).acos() / 2.0;
+    if half > 80f64.to_radians() || half < 5f64.to_radians() {
+        return None;
+    }
+    let reach = 1.5 * r_max / half.tan();
+    let near: Vec<P2> = pts.iter().copied().filter(|p| (p[0] - v[0]).hypot(p[1] - v[1]) <= reach).collect();
+    if near.len() < 8 {
+        return None;
+    }
+    let cost = |r: f64| near.iter().map(|&p| rounded_distance(p, v, u1, u2, half, r).min(0.02).powi(2)).sum::<f64>();
+    let (mut a, mut b) = (0.0, r_max);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..40 {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        if cost(x1) <= cost(x2) { b = x2 } else { a = x1 }
+    }
+    Some((a + b) / 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn radius_of_a_rounded_right_angle() {
+        // Corner at the origin between the +x and +y faces, rounded with r = 0.1.
+        let mut pts = Vec::new();
+        for i in 0..200 {
+            let t = i as f64 / 200.0 * 0.5;
+            if t > 0.1 {
+                pts.push([t, 0.0]);
+                pts.push([0.0, t]);
+            }
+            let a = std::f64::consts::FRAC_PI_2 * i as f64 / 200.0;
+            pts.push([0.1 - 0.1 * a.cos(), 0.1 - 0.1 * a.sin()]);
+        }
+        let r = corner_radius(&pts, [1.0, 0.0], [0.0, 0.0], [0.0, 1.0], 0.3).unwrap();
+        assert!((r - 0.1).abs() < 1e-4, "{r}");
+        assert!(corner_radius(&pts, [1.0, 0.0], [0.0, 0.0], [-1.0, 0.001], 0.3).is_none());
+    }
+}
