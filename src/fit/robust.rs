@@ -278,6 +278,9 @@ pub fn geometric_circle(pts: &[P2], init: (P2, f64)) -> Option<CircleFit> {
     (n >= 3 && r > 0.0 && r.is_finite()).then(|| CircleFit { centre: c, radius: r, rms: (ss / n as f64).sqrt(), inliers: n })
 }
 
+/// Points on which RANSAC counts its consensus.
+const CONSENSUS_SAMPLE: usize = 2000;
+
 /// Circle through three points.
 fn circle3(a: P2, b: P2, c: P2) -> Option<(P2, f64)> {
     let d = 2.0 * (a[0] * (b[1] - c[1]) + b[0] * (c[1] - a[1]) + c[0] * (a[1] - b[1]));
@@ -296,12 +299,14 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
     if pts.len() < 3 {
         return None;
     }
+    // Consensus is counted on a random subset: a few thousand points decide as well as all of them.
+    let sample: Vec<P2> = if pts.len() > CONSENSUS_SAMPLE { (0..CONSENSUS_SAMPLE).map(|_| pts[rng.below(pts.len())]).collect() } else { pts.to_vec() };
     let mut best: Option<(usize, (P2, f64))> = None;
     for _ in 0..300 {
-        let Some(c) = circle3(pts[rng.below(pts.len())], pts[rng.below(pts.len())], pts[rng.below(pts.len())]) else {
+        let Some(c) = circle3(sample[rng.below(sample.len())], sample[rng.below(sample.len())], sample[rng.below(sample.len())]) else {
             continue;
         };
-        let n = pts.iter().filter(|p| ((p[0] - c.0[0]).hypot(p[1] - c.0[1]) - c.1).abs() <= tol).count();
+        let n = sample.iter().filter(|p| ((p[0] - c.0[0]).hypot(p[1] - c.0[1]) - c.1).abs() <= tol).count();
         if best.is_none_or(|(m, _)| n > m) {
             best = Some((n, c));
         }

@@ -34,7 +34,7 @@ impl HasPosition for V {
 type Tin = DelaunayTriangulation<V>;
 
 /// Rounds of greedy insertion at most (each round inserts up to one point per triangle).
-const MAX_ROUNDS: usize = 24;
+const MAX_ROUNDS: usize = 40;
 
 /// Convex hull (Andrew's monotone chain) of the points' xy, as indices.
 fn hull(p: &[[f64; 3]]) -> Vec<usize> {
@@ -100,41 +100,57 @@ fn cell_medians(p: &[[f64; 3]], cell: f64) -> Vec<usize> {
         .collect()
 }
 
+fn vertex(p: [f64; 3]) -> V {
+    V { x: p[0], y: p[1], z: p[2] }
+}
+
 fn insert(tin: &mut Tin, p: [f64; 3]) {
     // Only non-finite input can fail, and the reader never yields it; a failure just skips the point.
-    let _ = tin.insert(V { x: p[0], y: p[1], z: p[2] });
+    let _ = tin.insert(vertex(p));
+}
+
+/// (point, face, vertical error) of the listed points, in parallel.
+fn errors(tin: &Tin, p: &[[f64; 3]], which: &[usize]) -> Vec<(usize, usize, f64)> {
+    use rayon::prelude::*;
+    which.par_chunks(8192).flat_map_iter(|c| c.iter().filter_map(|&i| error_at(tin, p[i]).map(|(f, e)| (i, f, e))).collect::<Vec<_>>()).collect()
 }
 
 /// Builds the decimated TIN; returns it with the largest vertical error left.
+///
+/// Each round checks only the points that were within a factor two of the bound or beyond it (inserting
+/// nearby vertices rarely makes a good point bad); when a round inserts nothing, every point is checked
+/// once more, so the bound holds for all of them when this returns.
 fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64) {
-    let mut tin = Tin::new();
-    for i in hull(p).into_iter().chain(cell_medians(p, cfg.cell)) {
-        insert(&mut tin, p[i]);
-    }
+    let init: Vec<V> = hull(p).into_iter().chain(cell_medians(p, cfg.cell)).map(|i| vertex(p[i])).collect();
+    let mut tin = Tin::bulk_load(init).unwrap_or_default();
     // Visit points cell by cell so each location walk starts next to the last one.
-    let mut order: Vec<usize> = (0..p.len()).collect();
+    let mut all: Vec<usize> = (0..p.len()).collect();
     let key = |q: &[f64; 3]| ((q[1] / cfg.cell).floor() as i64, (q[0] / cfg.cell).floor() as i64);
-    order.sort_by_key(|&i| key(&p[i]));
+    all.sort_by_key(|&i| key(&p[i]));
+    let mut candidates = all.clone();
     let mut worst_left = 0.0;
     for _ in 0..MAX_ROUNDS {
+        let errs = errors(&tin, p, &candidates);
         let mut worst: HashMap<usize, (f64, usize)> = HashMap::new();
-        worst_left = 0.0f64;
-        for &i in &order {
-            if let Some((f, e)) = error_at(&tin, p[i]) {
-                if e > cfg.max_error && worst.get(&f).is_none_or(|w| e > w.0) {
-                    worst.insert(f, (e, i));
-                }
-                worst_left = worst_left.max(e);
+        worst_left = errs.iter().map(|e| e.2).fold(0.0, f64::max);
+        for &(i, f, e) in &errs {
+            if e > cfg.max_error && worst.get(&f).is_none_or(|w| e > w.0) {
+                worst.insert(f, (e, i));
             }
         }
         if worst.is_empty() {
-            break;
+            if candidates.len() == all.len() {
+                break;
+            }
+            candidates = all.clone();
+            continue;
         }
         let mut add: Vec<usize> = worst.values().map(|w| w.1).collect();
         add.sort_unstable();
         for i in add {
             insert(&mut tin, p[i]);
         }
+        candidates = errs.iter().filter(|e| e.2 > cfg.max_error / 2.0).map(|e| e.0).collect();
     }
     (tin, worst_left)
 }
@@ -192,7 +208,8 @@ impl Fitter for TerrainFitter<'_> {
 }
 
 fn rms_error(tin: &Tin, p: &[[f64; 3]]) -> f64 {
-    let (n, ss) = p.iter().filter_map(|&q| error_at(tin, q)).fold((0usize, 0.0), |(n, s), (_, e)| (n + 1, s + e * e));
+    let all: Vec<usize> = (0..p.len()).collect();
+    let (n, ss) = errors(tin, p, &all).iter().fold((0usize, 0.0), |(n, s), e| (n + 1, s + e.2 * e.2));
     if n > 0 { (ss / n as f64).sqrt() } else { 0.0 }
 }
 
