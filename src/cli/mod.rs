@@ -3,10 +3,12 @@
 
 mod bench;
 mod convert;
+mod export;
 mod fit;
 mod info;
 mod init;
 mod schema;
+mod synth;
 
 use asbuilt::config::{self, Overrides};
 use asbuilt::{Error, Result};
@@ -49,7 +51,9 @@ enum Command {
     Fit(fit::Args),
     Init(init::Args),
     Schema(schema::Args),
+    Synth(synth::Args),
     Bench(bench::Args),
+    Export(export::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -76,7 +80,9 @@ pub fn main() -> ExitCode {
             Command::Fit(a) => fit::run(&ctx, a),
             Command::Init(a) => init::run(a),
             Command::Schema(a) => schema::run(a),
+            Command::Synth(a) => synth::run(a),
             Command::Bench(a) => bench::run(a),
+            Command::Export(a) => export::run(&ctx, a),
         }
     });
     match result {
