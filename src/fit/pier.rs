@@ -212,9 +212,13 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
     Ok((sections, q))
 }
 
+/// How far from a pier's own extreme points a neighbour surface may be to end the pier, m.
+const NEIGHBOUR_REACH: f64 = 1.5;
+
 /// Ties pier extents to their neighbours once every element of a bridge is fitted: the top to the girder
 /// soffit above the pier centre, the bottom to the footing it stands on, else to the terrain under it.
-/// Extents move only outward from the pier's own points (a neighbour never shortens a pier).
+/// A neighbour counts when it lies within [`NEIGHBOUR_REACH`] of the pier's own extreme points (which
+/// stop short where the scanner could not see, or reach past the joint through mixed pixels).
 pub fn attach_extents(elements: &mut [ElementDef]) {
     let soffits: Vec<[World; 2]> = elements
         .iter()
@@ -239,7 +243,7 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
         let dz = p.axis.direction[2];
         if let Some(z) = soffit_above(&soffits, ct) {
             let s = (z - p.axis.origin[2]) / dz;
-            if s >= p.top.station - 0.05 {
+            if (s - p.top.station).abs() <= NEIGHBOUR_REACH {
                 p.top = Extent { station: s, source: ExtentSource::GirderSoffit };
             }
         }
@@ -250,7 +254,7 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
             .or_else(|| terrains.iter().find_map(|t| super::terrain::height_at(t, [cb[0], cb[1]])).map(|z| (z, ExtentSource::Terrain)));
         if let Some((z, source)) = below {
             let s = (z - p.axis.origin[2]) / dz;
-            if s <= p.bottom.station + 0.05 && s < p.top.station {
+            if (s - p.bottom.station).abs() <= NEIGHBOUR_REACH && s < p.top.station {
                 p.bottom = Extent { station: s, source };
             }
         }

@@ -2,6 +2,7 @@
 //! the points' local frame so projected coordinates lose nothing), decimated to a vertical error bound by
 //! greedy insertion, with hole triangles flagged and contour lines.
 //!
+//! Points standing above the lowest surface around them (vegetation, vehicles) are left out first.
 //! Decimation starts from the convex hull and one point per grid cell (the median height, so a stray
 //! return does not become a vertex), then inserts, per triangle, the ground point farthest from it
 //! vertically until every point is within `max_error`. Triangles whose centre falls in a grid cell without
@@ -80,6 +81,28 @@ fn error_at(tin: &Tin, p: [f64; 3]) -> Option<(usize, f64)> {
 
 fn cell_of(p: [f64; 2], cell: f64) -> (i64, i64) {
     ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)
+}
+
+/// Height above the local lowest surface beyond which a point is not ground, m.
+const GROUND_BAND: f64 = 0.15;
+
+/// The ground points: those within [`GROUND_BAND`] of the lowest surface around them (the lowest of the
+/// 5th-percentile heights of their grid cell and its eight neighbours). Bushes, vehicles and people stand
+/// on the ground, so their returns lie above it; a shallow slope costs a few centimetres of the band.
+fn ground(p: &[[f64; 3]], cell: f64) -> Vec<[f64; 3]> {
+    let mut cells: HashMap<(i64, i64), Vec<f64>> = HashMap::new();
+    for q in p {
+        cells.entry(cell_of([q[0], q[1]], cell)).or_default().push(q[2]);
+    }
+    let low: HashMap<(i64, i64), f64> = cells.into_iter().map(|(k, mut z)| (k, super::robust::quantile(&mut z, 0.05))).collect();
+    p.iter()
+        .copied()
+        .filter(|q| {
+            let (i, j) = cell_of([q[0], q[1]], cell);
+            let r = (-1..=1).flat_map(|a| (-1..=1).map(move |b| (i + a, j + b))).filter_map(|k| low.get(&k)).fold(f64::INFINITY, |m, &z| m.min(z));
+            q[2] <= r + GROUND_BAND
+        })
+        .collect()
 }
 
 /// One point per occupied grid cell: the one with the median height.
@@ -161,8 +184,9 @@ impl Fitter for TerrainFitter<'_> {
         if pts.xyz.len() < 3 {
             return Err(format!("a terrain needs at least 3 points, the cloud has {}", pts.xyz.len()));
         }
-        let (tin, worst) = build(&pts.xyz, cfg);
-        let occupied: std::collections::HashSet<(i64, i64)> = pts.xyz.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
+        let ground = ground(&pts.xyz, cfg.cell);
+        let (tin, worst) = build(&ground, cfg);
+        let occupied: std::collections::HashSet<(i64, i64)> = ground.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
         if tin.num_inner_faces() == 0 {
             return Err("the ground points are collinear: no surface".into());
         }
@@ -178,6 +202,9 @@ impl Fitter for TerrainFitter<'_> {
             filled.push(!occupied.contains(&cell_of(centre, cfg.cell)));
         }
         let mut warnings = Vec::new();
+        if ground.len() < pts.xyz.len() {
+            warnings.push(format!("{} points above the ground surface (vegetation, vehicles) left out", pts.xyz.len() - ground.len()));
+        }
         let n_filled = filled.iter().filter(|&&f| f).count();
         if n_filled > 0 {
             warnings.push(format!("{n_filled} triangles fill holes without ground points"));
@@ -188,7 +215,7 @@ impl Fitter for TerrainFitter<'_> {
         let mut t = Terrain { vertices, triangles, filled, contours: Vec::new() };
         t.contours = contours(&t, cfg.contour_interval);
         let quality = FitQuality {
-            points_used: pts.xyz.len() as u64,
+            points_used: ground.len() as u64,
             residual_rms: 0.0,
             slices_total: 0,
             slices_used: 0,
@@ -196,7 +223,7 @@ impl Fitter for TerrainFitter<'_> {
             inferred_share: n_filled as f64 / t.triangles.len().max(1) as f64,
             warnings,
         };
-        let quality = FitQuality { residual_rms: rms_error(&tin, &pts.xyz), ..quality };
+        let quality = FitQuality { residual_rms: rms_error(&tin, &ground), ..quality };
         Ok(vec![ElementDef {
             id: format!("terrain_{index}"),
             name: format!("Terrain {index}"),
