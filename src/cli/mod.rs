@@ -4,6 +4,7 @@
 mod bench;
 mod convert;
 mod export;
+mod fit;
 mod info;
 mod init;
 mod schema;
@@ -47,6 +48,7 @@ struct Cli {
 enum Command {
     Info(info::Args),
     Convert(convert::Args),
+    Fit(fit::Args),
     Init(init::Args),
     Schema(schema::Args),
     Synth(synth::Args),
@@ -75,6 +77,7 @@ pub fn main() -> ExitCode {
         match cli.command {
             Command::Info(a) => info::run(&ctx, a),
             Command::Convert(a) => convert::run(&ctx, a),
+            Command::Fit(a) => fit::run(&ctx, a),
             Command::Init(a) => init::run(a),
             Command::Schema(a) => schema::run(a),
             Command::Synth(a) => synth::run(a),
