@@ -16,6 +16,7 @@ pub mod export;
 pub mod fit;
 pub mod inspect;
 pub mod model;
+pub mod pipeline;
 pub mod prep;
 pub mod segment;
 pub mod synth;

@@ -3,9 +3,11 @@
 
 mod bench;
 mod convert;
+mod demo;
 mod export;
 mod fit;
 mod info;
+mod run;
 mod init;
 mod schema;
 mod synth;
@@ -46,6 +48,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    Demo(demo::Args),
+    Run(run::Args),
     Info(info::Args),
     Convert(convert::Args),
     Fit(fit::Args),
@@ -75,6 +79,8 @@ pub fn main() -> ExitCode {
     let result = Overrides::parse(&cli.set).and_then(|overrides| {
         let ctx = Context { config_path: cli.config, overrides };
         match cli.command {
+            Command::Demo(a) => demo::run(&ctx, a),
+            Command::Run(a) => run::run(&ctx, a),
             Command::Info(a) => info::run(&ctx, a),
             Command::Convert(a) => convert::run(&ctx, a),
             Command::Fit(a) => fit::run(&ctx, a),

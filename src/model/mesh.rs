@@ -79,6 +79,29 @@ pub fn min_angle_deg(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 }
 
 impl Mesh {
+    /// Removes sliver triangles (smallest angle under [`MIN_ANGLE_DEG`]) from an open surface, with the
+    /// matching entries of `flags`; returns how many went.
+    ///
+    /// Importers break on slivers (Revit below ~0.3°). In a TIN they come from nearly collinear points —
+    /// along the hull, and where decimation or hole filling left long edges — and have next to no area, so
+    /// leaving them out changes the surface by a crack of negligible width. Solids are never treated so:
+    /// [`Mesh::check`] refuses their slivers.
+    pub fn drop_slivers(&mut self, flags: &mut Vec<bool>) -> usize {
+        let drop: Vec<bool> = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = self.corners(t);
+                !(min_angle_deg(a, b, c) >= MIN_ANGLE_DEG)
+            })
+            .collect();
+        let mut keep = drop.iter().map(|d| !d);
+        self.triangles.retain(|_| keep.next().unwrap_or(true));
+        let mut keep = drop.iter().map(|d| !d);
+        flags.retain(|_| keep.next().unwrap_or(true));
+        drop.iter().filter(|&&d| d).count()
+    }
+
     fn corners(&self, t: &[u32; 3]) -> [[f64; 3]; 3] {
         t.map(|i| self.vertices[i as usize])
     }
@@ -246,6 +269,20 @@ mod tests {
         let t = m.triangles[0];
         m.triangles.push([t[1], t[2], t[0]]);
         assert!(m.check(Kind::Solid).unwrap_err().contains("triangles 0 and 12 are the same"));
+    }
+
+    #[test]
+    fn slivers_are_dropped_from_surfaces() {
+        // A unit square split in two, plus a needle on its lower edge (an almost collinear boundary point).
+        let mut m = Mesh {
+            vertices: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.5, -0.001, 0.0]],
+            triangles: vec![[0, 1, 2], [0, 2, 3], [0, 4, 1]],
+        };
+        let mut flags = vec![false, false, true];
+        assert_eq!(m.drop_slivers(&mut flags), 1);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(flags, vec![false, false]);
+        assert_eq!(m.drop_slivers(&mut flags), 0);
     }
 
     #[test]

@@ -20,7 +20,7 @@ pub mod sample;
 
 use crate::element::{Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain};
 use loft::Cap;
-use mesh::{Kind, Mesh, dot, norm, polygon_area, sub};
+use mesh::{Kind, MIN_ANGLE_DEG, Mesh, dot, norm, polygon_area, sub};
 
 /// Sections used for the regression that extends a solid beyond its fitted sections (the reference
 /// workflow used the 5 lowest / 3 highest corner points).
@@ -517,11 +517,17 @@ fn constant_circle(f: &Footing, frame: &LocalFrame, tol: f64) -> Option<([f64; 3
 }
 
 fn terrain_solid(e: &ElementDef, t: &Terrain, frame: &LocalFrame) -> Result<Solid, String> {
-    let mesh = Mesh { vertices: t.vertices.iter().map(|p| frame.to_local(*p)).collect(), triangles: t.triangles.clone() };
+    let mut mesh = Mesh { vertices: t.vertices.iter().map(|p| frame.to_local(*p)).collect(), triangles: t.triangles.clone() };
+    let mut filled = t.filled.clone();
+    let peeled = mesh.drop_slivers(&mut filled);
     mesh.check(Kind::Surface)?;
     let area = mesh.area();
     let quantities = Quantities { outer_surface_area: area, gross_surface_area: area, ..Default::default() };
-    Ok(solid_of(e, 1, Body::Surface { mesh, filled: t.filled.clone() }, quantities))
+    let mut solid = solid_of(e, 1, Body::Surface { mesh, filled }, quantities);
+    if peeled > 0 {
+        solid.quality.warnings.push(format!("{peeled} sliver triangles (smallest angle < {MIN_ANGLE_DEG}°) left out of the surface"));
+    }
+    Ok(solid)
 }
 
 /// Lofts `secs`, checks the mesh, and computes the quantities with `quantities`.

@@ -1,0 +1,54 @@
+//! `asbuilt demo`: the whole job on the embedded default — a synthetic scan of a reference-scale bridge.
+
+use super::Context;
+use asbuilt::cloud::io::ReadOptions;
+use asbuilt::synth::{self, Preset, SynthOptions};
+use asbuilt::{pipeline, Result};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Scan a synthetic box-girder bridge, fit it, model it and write the IFC, glTF, USD and characteristic
+/// values — then, because the scan is synthetic, measure the model against the known truth.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  asbuilt demo\n  asbuilt demo --preset small --out demo-small\n  asbuilt demo --seed 3 --points 3000000\n\n\
+    Writes into --out: synth/ (the scan, its truth and previews), elements.json, characteristic_values/*.xlsx,\n\
+    bridge.ifc, bridge.glb, bridge.usda and run.json. Open bridge.ifc in any IFC viewer (IfcOpenShell/Bonsai,\n\
+    BIMvision, Revit), bridge.glb in a glTF viewer, bridge.usda in usdview.")]
+pub struct Args {
+    /// Output folder.
+    #[arg(long, default_value = "demo-out")]
+    out: PathBuf,
+    /// Built-in bridge: dade (130 m, 6 piers, the reference's scale) or small (30 m, 2 piers).
+    #[arg(long, value_enum, default_value_t = Preset::Dade)]
+    preset: Preset,
+    /// Random seed of the synthetic scan.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// About this many points in the synthetic scan.
+    #[arg(long, default_value_t = 3_000_000)]
+    points: u64,
+}
+
+pub fn run(ctx: &Context, a: Args) -> Result<()> {
+    let mut cfg = ctx.config()?.config;
+    if !cfg.output.formats.contains(&asbuilt::config::OutputFormat::Usd) {
+        cfg.output.formats.push(asbuilt::config::OutputFormat::Usd);
+    }
+    let t = Instant::now();
+    let opts = SynthOptions { preset: a.preset, seed: a.seed, points: Some(a.points), ..SynthOptions::default() };
+    let s = synth::generate(&opts)?;
+    let scan_dir = a.out.join("synth");
+    synth::write_outputs(&s, &scan_dir)?;
+    println!("synth    {:>7.2} s  {} points from {} stations", t.elapsed().as_secs_f64(), s.merged.len(), s.station_clouds.len());
+    let (report, set, _) = pipeline::run_segmented(&cfg, &ReadOptions::default(), &scan_dir.join("segmented"), &a.out)?;
+    pipeline::write_report(&report, &a.out)?;
+    super::run::print_report(&report);
+    let used: u64 = set.elements.iter().map(|e| e.quality.points_used).sum();
+    println!("{} elements fitted from {used} points", set.elements.len());
+    println!("\nError of the fitted characteristic points against the synthetic truth (known only because the scan is synthetic):");
+    for e in synth::compare::errors(&set, &s.truth) {
+        println!("  {:<10} {:<8} {:>6} values  RMS {:>6.1} mm  max {:>6.1} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);
+    }
+    println!("\nOpen {} in an IFC viewer, {} in a glTF viewer.", a.out.join("bridge.ifc").display(), a.out.join("bridge.glb").display());
+    Ok(())
+}

@@ -1,0 +1,160 @@
+//! The stages chained: element clouds → fitted definitions → solids → model files, as `asbuilt run` and
+//! `asbuilt demo` do it. Each stage is the library function its own subcommand calls; this module only
+//! sequences them, names the output files and records what each stage did and how long it took.
+
+use crate::config::{Config, OutputFormat};
+use crate::element::ElementSet;
+use crate::error::{Error, Result};
+use crate::export::{ModelFormat, ifc, time_stamp};
+use crate::model::{self, Model};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What one stage did.
+#[derive(Debug, Clone, Serialize)]
+pub struct Stage {
+    pub name: &'static str,
+    /// Wall time, s. Printed, never written into output files (they stay byte-identical).
+    #[serde(skip)]
+    pub seconds: f64,
+    pub summary: String,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    pub tool_version: &'static str,
+    pub segmented: PathBuf,
+    pub stages: Vec<Stage>,
+    /// Files written, in order.
+    pub files: Vec<PathBuf>,
+    /// Formats asked for in the configuration that this version cannot write yet.
+    pub skipped_formats: Vec<String>,
+    pub warnings: Vec<String>,
+}
+
+/// Runs `f` as stage `name` and records it.
+fn stage<T>(stages: &mut Vec<Stage>, name: &'static str, f: impl FnOnce() -> Result<(T, String)>) -> Result<T> {
+    let t = Instant::now();
+    let (value, summary) = f()?;
+    stages.push(Stage { name, seconds: t.elapsed().as_secs_f64(), summary });
+    Ok(value)
+}
+
+/// The model file names written for the configured formats: `bridge.ifc`, `bridge.glb`, …
+fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, PathBuf)>, Vec<String>) {
+    let mut files = Vec::new();
+    let mut skipped = Vec::new();
+    for f in &cfg.output.formats {
+        let (format, ext) = match f {
+            OutputFormat::Ifc4 => (ModelFormat::Ifc, "ifc"),
+            OutputFormat::Glb => (ModelFormat::Glb, "glb"),
+            OutputFormat::Gltf => (ModelFormat::Gltf, "gltf"),
+            OutputFormat::Usd => (ModelFormat::Usda, "usda"),
+            // Written by the fit stage (characteristic values), or always (elements.json).
+            OutputFormat::Xlsx | OutputFormat::Csv | OutputFormat::Json => continue,
+            OutputFormat::Ifc4x3 => {
+                skipped.push("ifc4x3 (IFC 4.3 export is not built yet)".to_string());
+                continue;
+            }
+        };
+        files.push((format, out.join(format!("bridge.{ext}"))));
+    }
+    (files, skipped)
+}
+
+/// Fits every element cloud of `segmented` (kinds from the file names), writes `elements.json` and the
+/// characteristic values, models the solids and writes the model files the configuration asks for.
+pub fn run_segmented(cfg: &Config, read: &crate::cloud::io::ReadOptions, segmented: &Path, out: &Path) -> Result<(RunReport, ElementSet, Model)> {
+    let mut stages = Vec::new();
+    let mut files = Vec::new();
+    let mut warnings = Vec::new();
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, "create folder", e))?;
+
+    let set = stage(&mut stages, "fit", || {
+        let (jobs, other) = crate::fit::scan_folder(segmented)?;
+        for o in other {
+            warnings.push(format!("skipped {}: the name does not start with an element kind", o.display()));
+        }
+        if jobs.is_empty() {
+            return Err(Error::Usage(format!(
+                "{}: no girder*, pier*, foundation*/footing* or terrain*/ground* point clouds",
+                segmented.display()
+            )));
+        }
+        for (_, f) in &jobs {
+            crate::cloud::io::atomic::protect_input(f);
+        }
+        let set = crate::fit::fit_files(&jobs, read, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+        let summary = format!("{} elements from {} files", set.elements.len(), jobs.len());
+        Ok((set, summary))
+    })?;
+    for e in &set.elements {
+        warnings.extend(e.quality.warnings.iter().map(|w| format!("{}: {w}", e.id)));
+    }
+    let elements_path = out.join("elements.json");
+    set.write(&elements_path)?;
+    files.push(elements_path);
+    if cfg.output.formats.contains(&OutputFormat::Xlsx) {
+        let dir = out.join("characteristic_values");
+        for e in &set.elements {
+            let path = dir.join(format!("{}.xlsx", e.id));
+            if crate::fit::table::write_xlsx(&path, e)?.is_some() {
+                files.push(path);
+            }
+        }
+    }
+    if cfg.output.formats.contains(&OutputFormat::Csv) {
+        let path = out.join("characteristic_values.csv");
+        crate::fit::table::write_csv(&path, &set)?;
+        files.push(path);
+    }
+
+    let model = stage(&mut stages, "model", || {
+        let opts = model::Options {
+            fillets: cfg.fit.girder.fillets,
+            cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance,
+            ..model::Options::default()
+        };
+        let mut m = model::build(&set, &opts).map_err(|e| e.at(&out.join("elements.json")))?;
+        m.epsg = cfg.project.epsg;
+        let volume: f64 = m.solids.iter().filter_map(|s| s.quantities.volume).sum();
+        let summary = format!("{} solids, {volume:.1} m³", m.solids.len());
+        Ok((m, summary))
+    })?;
+
+    let (outputs, skipped) = model_outputs(cfg, out);
+    stage(&mut stages, "export", || {
+        let options = ifc::Options {
+            time_stamp: time_stamp(false),
+            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
+            source: "elements.json".into(),
+        };
+        for (format, path) in &outputs {
+            format.exporter(&options).export(&model, path)?;
+        }
+        let names: Vec<String> = outputs.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+        Ok(((), names.join(", ")))
+    })?;
+    files.extend(outputs.into_iter().map(|(_, p)| p));
+
+    let report = RunReport {
+        tool_version: crate::VERSION,
+        segmented: segmented.to_path_buf(),
+        stages,
+        files,
+        skipped_formats: skipped,
+        warnings,
+    };
+    Ok((report, set, model))
+}
+
+/// Writes `run.json` (no times, so it is reproducible) into `out`.
+pub fn write_report(report: &RunReport, out: &Path) -> Result<PathBuf> {
+    let path = out.join("run.json");
+    let mut text = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(format!("run report: {e}")))?;
+    text.push('\n');
+    crate::cloud::io::atomic::write_bytes(&path, text.as_bytes())?;
+    Ok(path)
+}
