@@ -1,0 +1,407 @@
+//! Exact signed distance from points to triangle meshes.
+//!
+//! A bounding-volume hierarchy over the triangles of every element, in f64 model-local coordinates (near
+//! the origin, so a 10 µm scan quantum is resolved ~10⁹ times over), answers "nearest triangle within a
+//! cut-off" exactly: each candidate triangle is measured with the closed-form closest point (Ericson,
+//! *Real-Time Collision Detection* §5.1.5), and a subtree is skipped only when its box is provably farther
+//! than the best triangle found so far. No float32, no sampling, no approximation.
+//!
+//! The sign comes from the angle-weighted pseudo-normal of the closest *feature* (Bærentzen & Aanæs 2005):
+//! the face normal when the closest point is inside a face, the sum of the two face normals on an edge,
+//! the angle-weighted sum of the incident face normals at a vertex. With these, `dot(p − closest, n)` has
+//! the right sign for every point near a closed, consistently oriented mesh, including points beyond
+//! edges and corners, where a plain face normal gets it wrong. For an open surface (terrain) the same rule
+//! gives "above" as positive; a boundary edge keeps its single face normal.
+
+use std::collections::HashMap;
+
+type V = [f64; 3];
+
+#[inline]
+fn sub(a: V, b: V) -> V {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn add_scaled(a: V, b: V, s: f64) -> V {
+    [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s]
+}
+fn cross(a: V, b: V) -> V {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn normalized(a: V) -> V {
+    let n = dot(a, a).sqrt();
+    if n > 0.0 { [a[0] / n, a[1] / n, a[2] / n] } else { a }
+}
+
+/// Which part of a triangle a closest point lies on: the sign needs the feature's pseudo-normal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    Face,
+    /// Edge `k` runs from corner `k` to corner `(k + 1) % 3`.
+    Edge(u8),
+    Vertex(u8),
+}
+
+/// The closest point of triangle `abc` to `p`, and the feature it lies on.
+pub fn closest_on_triangle(p: V, a: V, b: V, c: V) -> (V, Feature) {
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, Feature::Vertex(0));
+    }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (add_scaled(a, ab, d1 / (d1 - d3)), Feature::Edge(0));
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (add_scaled(a, ac, d2 / (d2 - d6)), Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (add_scaled(b, sub(c, b), w), Feature::Edge(1));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    (add_scaled(add_scaled(a, ab, v), ac, w), Feature::Face)
+}
+
+/// A mesh to index: vertices and counter-clockwise (outward / upward) triangles, local coordinates.
+pub struct MeshRef<'a> {
+    pub vertices: &'a [[f64; 3]],
+    pub triangles: &'a [[u32; 3]],
+}
+
+/// A triangle in the index, corners copied so a query touches one cache line run.
+#[derive(Debug, Clone, Copy)]
+struct Tri {
+    v: [V; 3],
+    /// Element (position of its mesh in the build list).
+    element: u32,
+    /// Triangle number within the element's mesh.
+    id: u32,
+}
+
+/// Pseudo-normals of one triangle's features.
+#[derive(Debug, Clone, Copy)]
+struct Normals {
+    face: V,
+    edge: [V; 3],
+    vertex: [V; 3],
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    min: V,
+    max: V,
+    /// Leaf: first triangle; inner node: the left child (the right child is the next node).
+    first: u32,
+    /// Triangles of a leaf; 0 for an inner node.
+    count: u32,
+}
+
+/// The nearest surface point of a query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    /// Signed distance, m: positive outside / above the surface, negative inside / below.
+    pub distance: f64,
+    pub element: u32,
+    /// Triangle number within the element's mesh.
+    pub triangle: u32,
+    /// The closest surface point (local coordinates).
+    pub point: [f64; 3],
+    pub feature: Feature,
+}
+
+/// Triangles per leaf: small leaves keep the exact tests few, and the box tests are cheap.
+const LEAF: usize = 4;
+
+/// The search structure over every element mesh.
+pub struct Index {
+    nodes: Vec<Node>,
+    tris: Vec<Tri>,
+    normals: Vec<Normals>,
+}
+
+impl Index {
+    /// Indexes `meshes` (element `k` = `meshes[k]`). Triangle indices must be in range (checked meshes).
+    pub fn build(meshes: &[MeshRef]) -> Index {
+        let mut tris = Vec::new();
+        let mut normals = Vec::new();
+        for (e, m) in meshes.iter().enumerate() {
+            let n = pseudo_normals(m);
+            for (id, (t, nn)) in m.triangles.iter().zip(n).enumerate() {
+                tris.push(Tri { v: t.map(|i| m.vertices[i as usize]), element: e as u32, id: id as u32 });
+                normals.push(nn);
+            }
+        }
+        let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        let centroids: Vec<V> = tris.iter().map(|t| [0, 1, 2].map(|k| (t.v[0][k] + t.v[1][k] + t.v[2][k]) / 3.0)).collect();
+        let mut nodes = vec![Node { min: [0.0; 3], max: [0.0; 3], first: 0, count: 0 }];
+        if !tris.is_empty() {
+            split(&mut nodes, 0, &mut order, 0, &tris, &centroids);
+        }
+        let tris_sorted: Vec<Tri> = order.iter().map(|&i| tris[i as usize]).collect();
+        let normals_sorted: Vec<Normals> = order.iter().map(|&i| normals[i as usize]).collect();
+        Index { nodes, tris: tris_sorted, normals: normals_sorted }
+    }
+
+    pub fn triangles(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// The nearest triangle to `p` no farther than `max_distance`, exactly. `hint` (a slot returned by an
+    /// earlier query, e.g. for the previous point of a scan line) only speeds the search up.
+    pub fn nearest(&self, p: [f64; 3], max_distance: f64, hint: Option<u32>) -> Option<(Nearest, u32)> {
+        if self.tris.is_empty() {
+            return None;
+        }
+        let mut best_d2 = max_distance * max_distance;
+        let mut best: Option<(u32, V, Feature)> = None;
+        let mut consider = |slot: u32, best_d2: &mut f64| {
+            let t = &self.tris[slot as usize];
+            let (q, f) = closest_on_triangle(p, t.v[0], t.v[1], t.v[2]);
+            let d = sub(p, q);
+            let d2 = dot(d, d);
+            if d2 < *best_d2 || (best.is_none() && d2 <= *best_d2) {
+                *best_d2 = d2;
+                best = Some((slot, q, f));
+            }
+        };
+        if let Some(h) = hint.filter(|&h| (h as usize) < self.tris.len()) {
+            consider(h, &mut best_d2);
+        }
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            if box_d2(node, p) > best_d2 {
+                continue;
+            }
+            if node.count > 0 {
+                for slot in node.first..node.first + node.count {
+                    consider(slot, &mut best_d2);
+                }
+                continue;
+            }
+            let (l, r) = (node.first, node.first + 1);
+            let (dl, dr) = (box_d2(&self.nodes[l as usize], p), box_d2(&self.nodes[r as usize], p));
+            // Nearer child on top of the stack, so it is searched first and tightens the bound.
+            let (near, far, dn, df) = if dl <= dr { (l, r, dl, dr) } else { (r, l, dr, dl) };
+            if df <= best_d2 {
+                stack[top] = far;
+                top += 1;
+            }
+            if dn <= best_d2 {
+                stack[top] = near;
+                top += 1;
+            }
+        }
+        let (slot, q, feature) = best?;
+        let t = &self.tris[slot as usize];
+        let n = &self.normals[slot as usize];
+        let normal = match feature {
+            Feature::Face => n.face,
+            Feature::Edge(k) => n.edge[k as usize],
+            Feature::Vertex(k) => n.vertex[k as usize],
+        };
+        let d = sub(p, q);
+        let unsigned = dot(d, d).sqrt();
+        let distance = if dot(d, normal) < 0.0 { -unsigned } else { unsigned };
+        Some((Nearest { distance, element: t.element, triangle: t.id, point: q, feature }, slot))
+    }
+}
+
+/// Squared distance from `p` to a node's box (0 inside).
+#[inline]
+fn box_d2(n: &Node, p: V) -> f64 {
+    let mut s = 0.0;
+    for k in 0..3 {
+        let d = (n.min[k] - p[k]).max(p[k] - n.max[k]).max(0.0);
+        s += d * d;
+    }
+    s
+}
+
+/// Builds node `at` over `order[..]` (triangle slots starting at `offset`): median split on the longest
+/// axis of the centroids, which keeps the tree balanced (depth ≈ log₂(n/4), far below the 64-deep stack).
+fn split(nodes: &mut Vec<Node>, at: usize, order: &mut [u32], offset: usize, tris: &[Tri], centroids: &[V]) {
+    let (mut min, mut max) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    let (mut cmin, mut cmax) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for &i in order.iter() {
+        for v in &tris[i as usize].v {
+            for k in 0..3 {
+                min[k] = min[k].min(v[k]);
+                max[k] = max[k].max(v[k]);
+            }
+        }
+        let c = centroids[i as usize];
+        for k in 0..3 {
+            cmin[k] = cmin[k].min(c[k]);
+            cmax[k] = cmax[k].max(c[k]);
+        }
+    }
+    nodes[at].min = min;
+    nodes[at].max = max;
+    if order.len() <= LEAF {
+        nodes[at].first = offset as u32;
+        nodes[at].count = order.len() as u32;
+        return;
+    }
+    let axis = (0..3).max_by(|&a, &b| (cmax[a] - cmin[a]).total_cmp(&(cmax[b] - cmin[b]))).unwrap_or(0);
+    let mid = order.len() / 2;
+    order.select_nth_unstable_by(mid, |&a, &b| centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis]));
+    let left = nodes.len();
+    nodes.push(Node { min, max, first: 0, count: 0 });
+    nodes.push(Node { min, max, first: 0, count: 0 });
+    nodes[at].first = left as u32;
+    nodes[at].count = 0;
+    let (lo, hi) = order.split_at_mut(mid);
+    split(nodes, left, lo, offset, tris, centroids);
+    split(nodes, left + 1, hi, offset + mid, tris, centroids);
+}
+
+/// Face, edge and angle-weighted vertex pseudo-normals of every triangle of a mesh.
+fn pseudo_normals(m: &MeshRef) -> Vec<Normals> {
+    let corner = |t: &[u32; 3], k: usize| m.vertices[t[k] as usize];
+    let faces: Vec<V> = m.triangles.iter().map(|t| normalized(cross(sub(corner(t, 1), corner(t, 0)), sub(corner(t, 2), corner(t, 0))))).collect();
+    let mut vertex = vec![[0.0; 3]; m.vertices.len()];
+    let mut edge: HashMap<(u32, u32), V> = HashMap::with_capacity(m.triangles.len() * 3 / 2);
+    for (t, n) in m.triangles.iter().zip(&faces) {
+        for k in 0..3 {
+            let (a, b, c) = (corner(t, k), corner(t, (k + 1) % 3), corner(t, (k + 2) % 3));
+            let (u, w) = (normalized(sub(b, a)), normalized(sub(c, a)));
+            let angle = dot(cross(u, w), cross(u, w)).sqrt().atan2(dot(u, w));
+            vertex[t[k] as usize] = add_scaled(vertex[t[k] as usize], *n, angle);
+            let key = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+            let e = edge.entry(key).or_insert([0.0; 3]);
+            *e = add_scaled(*e, *n, 1.0);
+        }
+    }
+    m.triangles
+        .iter()
+        .zip(&faces)
+        .map(|(t, &face)| Normals {
+            face,
+            edge: [0, 1, 2].map(|k| normalized(edge[&(t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))])),
+            vertex: [0, 1, 2].map(|k| normalized(vertex[t[k] as usize])),
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The unit cube [0,1]³ as 12 outward triangles.
+    pub fn cube() -> (Vec<V>, Vec<[u32; 3]>) {
+        let v: Vec<V> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let t = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+        (v, t)
+    }
+
+    fn signed(p: V) -> f64 {
+        let (v, t) = cube();
+        let idx = Index::build(&[MeshRef { vertices: &v, triangles: &t }]);
+        idx.nearest(p, 10.0, None).unwrap().0.distance
+    }
+
+    #[test]
+    fn cube_faces_face_outward() {
+        let (v, t) = cube();
+        let vol: f64 = t.iter().map(|t| dot(v[t[0] as usize], cross(v[t[1] as usize], v[t[2] as usize])) / 6.0).sum();
+        assert!((vol - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn distances_above_below_and_beside_faces() {
+        assert!((signed([0.5, 0.5, 1.25]) - 0.25).abs() < 1e-12);
+        assert!((signed([0.5, 0.5, 0.9]) + 0.1).abs() < 1e-12);
+        assert!((signed([-0.3, 0.4, 0.6]) - 0.3).abs() < 1e-12);
+        assert!((signed([0.5, 0.5, 0.5]) + 0.5).abs() < 1e-12, "centre of the closed box is 0.5 m inside");
+        assert!((signed([0.2, 0.9, 0.5]) + 0.1).abs() < 1e-12, "inside, nearest to the y = 1 face");
+    }
+
+    #[test]
+    fn edges_and_corners_get_the_right_sign() {
+        // Beyond an edge: the closest point is on the edge, and the face normals alone would disagree.
+        let d = signed([1.3, 0.5, 1.4]);
+        assert!((d - 0.5).abs() < 1e-12, "{d}");
+        let d = signed([1.0 + 1e-4, 0.5, 1.0 + 1e-4]);
+        assert!((d - 2f64.sqrt() * 1e-4).abs() < 1e-12, "{d}");
+        // Beyond a corner, where 3 faces (6 triangles of unequal corner angles) meet.
+        let d = signed([1.2, 1.2, 1.2]);
+        assert!((d - 3f64.sqrt() * 0.2).abs() < 1e-12, "{d}");
+        let d = signed([-0.1, -0.2, -0.2]);
+        assert!((d - 0.3).abs() < 1e-12, "{d}");
+        // Just inside an edge and a corner.
+        assert!((signed([0.99, 0.5, 0.98]) + 0.01).abs() < 1e-12);
+        assert!((signed([0.995, 0.995, 0.99]) + 0.005).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cut_off_and_hint() {
+        let (v, t) = cube();
+        let idx = Index::build(&[MeshRef { vertices: &v, triangles: &t }]);
+        assert!(idx.nearest([0.5, 0.5, 1.6], 0.5, None).is_none());
+        assert!(idx.nearest([0.5, 0.5, 1.5], 0.5, None).is_some(), "exactly at the cut-off is compared");
+        let (a, slot) = idx.nearest([0.5, 0.5, 1.2], 1.0, None).unwrap();
+        // A hint to a far triangle must not change the answer.
+        for h in 0..12 {
+            let (b, _) = idx.nearest([0.5, 0.5, 1.2], 1.0, Some(h)).unwrap();
+            assert_eq!(a.distance, b.distance);
+        }
+        assert_eq!(idx.nearest([0.5, 0.5, 1.2], 1.0, Some(slot)).unwrap().0.distance, a.distance);
+    }
+
+    /// Brute force over every triangle agrees with the tree on random points around many boxes.
+    #[test]
+    fn tree_matches_brute_force() {
+        let (v, t) = cube();
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for k in 0..40 {
+            let off = [(k % 7) as f64 * 1.5, (k / 7) as f64 * 1.3, (k % 3) as f64 * 0.7];
+            let base = verts.len() as u32;
+            verts.extend(v.iter().map(|p| [p[0] + off[0], p[1] + off[1], p[2] + off[2]]));
+            tris.extend(t.iter().map(|t| t.map(|i| i + base)));
+        }
+        let idx = Index::build(&[MeshRef { vertices: &verts, triangles: &tris }]);
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let p = [rnd() * 11.0 - 1.0, rnd() * 9.0 - 1.0, rnd() * 3.0 - 1.0];
+            let brute = tris
+                .iter()
+                .map(|t| {
+                    let (q, _) = closest_on_triangle(p, verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]);
+                    dot(sub(p, q), sub(p, q)).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let got = idx.nearest(p, 100.0, None).unwrap().0.distance;
+            assert!((got.abs() - brute).abs() < 1e-12, "{p:?}: {got} vs {brute}");
+        }
+    }
+}

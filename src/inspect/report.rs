@@ -1,0 +1,154 @@
+//! The content of report.json: every figure of the deviation analysis and the parameters that made it.
+//! The JSON schema in `schemas/asbuilt.report.schema.json` is generated from these types ([`schema`]).
+
+use super::stats::{Histogram, Stats};
+use crate::config::Tolerances;
+use crate::element::ElementClass;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Version of the report layout; raised when a field changes meaning.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Statistics of one scope, for every compared point and, when the scan carries segmentation labels,
+/// for structural points and clutter apart (clutter inside the cut-off would otherwise inflate every figure).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Group {
+    /// Every compared point; absent when none.
+    pub all: Option<Stats>,
+    /// Points labelled as a structural element (girder, pier, foundation, terrain).
+    pub structural: Option<Stats>,
+    /// Points labelled otherwise (railings, vegetation, vehicles, mixed pixels, outliers).
+    pub clutter: Option<Stats>,
+}
+
+/// Point counts of the whole analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Counts {
+    /// Points read from the scans.
+    pub total: u64,
+    /// Points within the cut-off of some element.
+    pub compared: u64,
+    /// Points farther than the cut-off from every element (railings, clutter, other objects).
+    pub not_compared: u64,
+    /// With labels: structural / clutter points among the not compared ones.
+    pub not_compared_structural: Option<u64>,
+    pub not_compared_clutter: Option<u64>,
+}
+
+/// The parameters of the analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Parameters {
+    /// Points farther than this from every element are not compared, m.
+    pub cutoff_m: f64,
+    /// Tolerances per class, and the name of the tolerance class.
+    pub tolerances: Tolerances,
+    /// Whether the scan's labels split structural points from clutter.
+    pub labels_used: bool,
+    /// Bins of each class histogram (over ± twice the class tolerance).
+    pub histogram_bins: usize,
+    /// Edge of the grid cells that connect out-of-tolerance points into clusters, m.
+    pub cluster_cell_m: f64,
+    /// Fewest points a listed cluster has.
+    pub cluster_min_points: usize,
+    /// Sign convention of the deviations.
+    pub sign: String,
+}
+
+/// One element's results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ElementReport {
+    pub id: String,
+    pub name: String,
+    pub class: ElementClass,
+    pub tolerance_mm: f64,
+    pub stats: Group,
+}
+
+/// One class's results (girder, pier, foundation, terrain).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ClassReport {
+    pub class: ElementClass,
+    pub tolerance_mm: f64,
+    pub elements: usize,
+    pub stats: Group,
+    /// Of the structural points when labels are used, else of all compared points of the class.
+    pub histogram: Histogram,
+}
+
+/// A point of a 2D compare with a large deviation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Gap {
+    pub element: String,
+    pub deviation_mm: f64,
+    /// World E, N, H.
+    pub at: [f64; 3],
+    /// Position in the section plane, m: horizontal offset from the section origin (right of the normal
+    /// seen along it) and height above it.
+    pub offset_m: f64,
+    pub height_m: f64,
+}
+
+/// A 2D compare: the deviations of the points within a thin slab around a plane.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct SectionReport {
+    pub name: String,
+    /// World E, N, H of a point on the plane, and its unit normal.
+    pub origin: [f64; 3],
+    pub normal: [f64; 3],
+    pub half_width_m: f64,
+    /// Classes whose points are used; all when empty.
+    pub classes: Vec<ElementClass>,
+    pub stats: Option<Stats>,
+    /// Per element met by the slab.
+    pub elements: Vec<(String, Stats)>,
+    /// The largest |deviations| in the slab, largest first.
+    pub largest_gaps: Vec<Gap>,
+}
+
+/// A connected region of out-of-tolerance points on one element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Cluster {
+    pub element: String,
+    pub class: ElementClass,
+    pub points: u64,
+    /// World E, N, H: mean position and bounding box.
+    pub centre: [f64; 3],
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// Bounding-box size in the model frame, m.
+    pub extent_m: [f64; 3],
+    /// The deviation of largest magnitude, with its sign, and where it is.
+    pub max_gap_mm: f64,
+    pub max_gap_at: [f64; 3],
+    pub mean_mm: f64,
+}
+
+/// report.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Report {
+    pub schema_version: u32,
+    pub tool_version: String,
+    pub bridge: String,
+    /// The model file (element definitions) and the scan files compared.
+    pub model: String,
+    pub scans: Vec<String>,
+    pub parameters: Parameters,
+    pub counts: Counts,
+    /// Whole bridge: each point judged at its own element's tolerance.
+    pub bridge_stats: Group,
+    pub classes: Vec<ClassReport>,
+    pub elements: Vec<ElementReport>,
+    pub sections: Vec<SectionReport>,
+    /// Out-of-tolerance clusters, largest |gap| first.
+    pub clusters: Vec<Cluster>,
+    /// Out-of-tolerance points in clusters too small to list.
+    pub scattered_out_of_tolerance: u64,
+    /// What this analysis does not (yet) do, so nobody mistakes an absence for a result.
+    pub notes: Vec<String>,
+}
+
+/// The JSON schema of report.json.
+pub fn schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(Report)).expect("schema serialises")
+}

@@ -1,0 +1,251 @@
+//! Deviation statistics in the fields of the reference report (Geomagic Control X "3D Compare"), plus
+//! percentiles, mean |d| and the USIBD level-of-accuracy bands; histograms.
+//!
+//! Inputs are signed deviations in metres with each point's own tolerance (a whole-bridge figure mixes
+//! classes: a girder point is judged at ±30 mm, a terrain point at ±100 mm). Outputs are millimetres.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Slack of the tolerance test, m: a point *at* the tolerance is in tolerance, and coordinates stored
+/// in 10 µm steps must not fall out by a rounding of 10⁻¹⁷ m.
+pub const TOLERANCE_SLACK: f64 = 1e-9;
+
+/// Share of points in the USIBD LOA bands of |deviation|, percent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct LoaBands {
+    /// 0–1 mm.
+    pub loa50_pct: f64,
+    /// Over 1 up to 5 mm.
+    pub loa40_pct: f64,
+    /// Over 5 up to 15 mm.
+    pub loa30_pct: f64,
+    /// Over 15 up to 50 mm.
+    pub loa20_pct: f64,
+    /// Over 50 mm.
+    pub loa10_pct: f64,
+}
+
+/// Statistics of a set of compared points, millimetres unless named otherwise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Stats {
+    /// Points compared.
+    pub count: u64,
+    pub min_mm: f64,
+    pub max_mm: f64,
+    /// Mean signed deviation.
+    pub avg_mm: f64,
+    /// Root mean square of the signed deviations.
+    pub rms_mm: f64,
+    /// Population standard deviation (about the mean).
+    pub std_dev_mm: f64,
+    /// Population variance, mm².
+    pub var_mm2: f64,
+    /// Mean of the positive deviations ("+Avg"; points outside / in front of the model); 0 when none.
+    pub pos_avg_mm: f64,
+    /// Mean of the negative deviations ("−Avg"; inside / behind); 0 when none.
+    pub neg_avg_mm: f64,
+    pub pos_count: u64,
+    pub neg_count: u64,
+    /// Within ± the point's tolerance (boundary included).
+    pub in_tol_pct: f64,
+    /// Outside it: over + under.
+    pub out_tol_pct: f64,
+    /// Above + tolerance.
+    pub over_tol_pct: f64,
+    /// Below − tolerance.
+    pub under_tol_pct: f64,
+    pub in_tol_count: u64,
+    pub over_tol_count: u64,
+    pub under_tol_count: u64,
+    /// Nearest-rank percentiles of the signed deviation.
+    pub p5_mm: f64,
+    pub p50_mm: f64,
+    pub p95_mm: f64,
+    pub p99_mm: f64,
+    /// Mean |deviation| (the thesis' "average gap distance" is instead the mean of |+Avg| and |−Avg|).
+    pub mean_abs_mm: f64,
+    pub loa: LoaBands,
+}
+
+/// Where a deviation lies against its tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    In,
+    Over,
+    Under,
+}
+
+/// Judges a deviation `d` against `± tol` (metres).
+pub fn verdict(d: f64, tol: f64) -> Verdict {
+    if d > tol + TOLERANCE_SLACK {
+        Verdict::Over
+    } else if d < -tol - TOLERANCE_SLACK {
+        Verdict::Under
+    } else {
+        Verdict::In
+    }
+}
+
+/// Statistics of `(deviation m, tolerance m)` pairs; `None` when there are none.
+pub fn compute(points: &[(f64, f64)]) -> Option<Stats> {
+    if points.is_empty() {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mm = |v: f64| v * 1000.0;
+    let (mut min, mut max, mut sum, mut sum2, mut sum_abs) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0.0);
+    let (mut pos, mut neg, mut pos_n, mut neg_n) = (0.0, 0.0, 0u64, 0u64);
+    let (mut over, mut under) = (0u64, 0u64);
+    let mut loa = [0u64; 5];
+    for &(d, tol) in points {
+        min = min.min(d);
+        max = max.max(d);
+        sum += d;
+        sum2 += d * d;
+        sum_abs += d.abs();
+        if d > 0.0 {
+            pos += d;
+            pos_n += 1;
+        } else if d < 0.0 {
+            neg += d;
+            neg_n += 1;
+        }
+        match verdict(d, tol) {
+            Verdict::Over => over += 1,
+            Verdict::Under => under += 1,
+            Verdict::In => {}
+        }
+        loa[loa_band(d)] += 1;
+    }
+    let avg = sum / n;
+    let var = points.iter().map(|&(d, _)| (d - avg) * (d - avg)).sum::<f64>() / n;
+    let mut sorted: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let pct = |count: u64| 100.0 * count as f64 / n;
+    let count = points.len() as u64;
+    let inside = count - over - under;
+    Some(Stats {
+        count,
+        min_mm: mm(min),
+        max_mm: mm(max),
+        avg_mm: mm(avg),
+        rms_mm: mm((sum2 / n).sqrt()),
+        std_dev_mm: mm(var.sqrt()),
+        var_mm2: var * 1e6,
+        pos_avg_mm: if pos_n > 0 { mm(pos / pos_n as f64) } else { 0.0 },
+        neg_avg_mm: if neg_n > 0 { mm(neg / neg_n as f64) } else { 0.0 },
+        pos_count: pos_n,
+        neg_count: neg_n,
+        in_tol_pct: pct(inside),
+        out_tol_pct: pct(over + under),
+        over_tol_pct: pct(over),
+        under_tol_pct: pct(under),
+        in_tol_count: inside,
+        over_tol_count: over,
+        under_tol_count: under,
+        p5_mm: mm(percentile(&mut sorted, 5.0)),
+        p50_mm: mm(percentile(&mut sorted, 50.0)),
+        p95_mm: mm(percentile(&mut sorted, 95.0)),
+        p99_mm: mm(percentile(&mut sorted, 99.0)),
+        mean_abs_mm: mm(sum_abs / n),
+        loa: LoaBands { loa50_pct: pct(loa[0]), loa40_pct: pct(loa[1]), loa30_pct: pct(loa[2]), loa20_pct: pct(loa[3]), loa10_pct: pct(loa[4]) },
+    })
+}
+
+/// USIBD band of |d|: 0 = LOA50 (≤ 1 mm) … 4 = LOA10 (> 50 mm).
+fn loa_band(d: f64) -> usize {
+    let a = d.abs();
+    [0.001, 0.005, 0.015, 0.050].iter().position(|&lim| a <= lim + TOLERANCE_SLACK).unwrap_or(4)
+}
+
+/// Nearest-rank percentile `q` (0–100) of `v` (reordered in place; linear time, no full sort).
+pub fn percentile(v: &mut [f64], q: f64) -> f64 {
+    let k = ((q / 100.0) * (v.len() - 1) as f64).round() as usize;
+    *v.select_nth_unstable_by(k.min(v.len() - 1), f64::total_cmp).1
+}
+
+/// A histogram of signed deviations over ± twice the tolerance, with the points beyond counted apart.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Histogram {
+    pub lo_mm: f64,
+    pub hi_mm: f64,
+    pub bin_mm: f64,
+    /// Points per bin, from `lo_mm` upwards.
+    pub counts: Vec<u64>,
+    /// Points below `lo_mm` / above `hi_mm`.
+    pub below: u64,
+    pub above: u64,
+}
+
+/// Histogram of `deviations` (m) in `bins` bins over ±2·`tol` (m).
+pub fn histogram(deviations: impl Iterator<Item = f64>, tol: f64, bins: usize) -> Histogram {
+    let bins = bins.max(1);
+    let (lo, hi) = (-2.0 * tol * 1000.0, 2.0 * tol * 1000.0);
+    let width = (hi - lo) / bins as f64;
+    let mut h = Histogram { lo_mm: lo, hi_mm: hi, bin_mm: width, counts: vec![0; bins], below: 0, above: 0 };
+    for d in deviations.map(|d| d * 1000.0) {
+        if d < lo {
+            h.below += 1;
+        } else if d > hi {
+            h.above += 1;
+        } else {
+            let k = (((d - lo) / width) as usize).min(bins - 1);
+            h.counts[k] += 1;
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-9
+    }
+
+    #[test]
+    fn hand_computed_figures() {
+        // Deviations −40, −10, 0, 10, 20, 60 mm at ±30 mm.
+        let d = [-0.040, -0.010, 0.0, 0.010, 0.020, 0.060];
+        let s = compute(&d.map(|d| (d, 0.030))).unwrap();
+        assert_eq!(s.count, 6);
+        assert!(close(s.min_mm, -40.0) && close(s.max_mm, 60.0));
+        assert!(close(s.avg_mm, 40.0 / 6.0), "{}", s.avg_mm);
+        let ms = (1600.0 + 100.0 + 0.0 + 100.0 + 400.0 + 3600.0) / 6.0;
+        assert!(close(s.rms_mm, f64::sqrt(ms)));
+        assert!(close(s.var_mm2, ms - (40.0f64 / 6.0).powi(2)));
+        assert!(close(s.std_dev_mm, s.var_mm2.sqrt()));
+        assert!(close(s.pos_avg_mm, 30.0) && close(s.neg_avg_mm, -25.0));
+        assert_eq!((s.pos_count, s.neg_count), (3, 2));
+        assert_eq!((s.in_tol_count, s.over_tol_count, s.under_tol_count), (4, 1, 1));
+        assert!(close(s.in_tol_pct, 400.0 / 6.0) && close(s.out_tol_pct, 200.0 / 6.0));
+        assert!(close(s.over_tol_pct, 100.0 / 6.0) && close(s.under_tol_pct, 100.0 / 6.0));
+        assert!(close(s.mean_abs_mm, 140.0 / 6.0));
+        // Nearest rank over 6 sorted values: p50 → index round(2.5) = 3 (10 mm), p5 → 0, p95/p99 → 5.
+        assert!(close(s.p50_mm, 10.0) && close(s.p5_mm, -40.0) && close(s.p95_mm, 60.0) && close(s.p99_mm, 60.0));
+        // LOA bands: 0 → 50; 10, 10, 20, 40, 60 → 30, 30, 20, 20, 10.
+        assert!(close(s.loa.loa50_pct, 100.0 / 6.0) && close(s.loa.loa40_pct, 0.0));
+        assert!(close(s.loa.loa30_pct, 200.0 / 6.0) && close(s.loa.loa20_pct, 200.0 / 6.0) && close(s.loa.loa10_pct, 100.0 / 6.0));
+    }
+
+    #[test]
+    fn tolerance_boundary_is_in_tolerance() {
+        // 30 mm above a face as 10 µm coordinates give it: 1.03 m − 1.0 m.
+        let at = 103_000.0 * 1e-5 - 1.0;
+        assert!(at > 0.030, "the rounding this slack exists for");
+        assert_eq!(verdict(at, 0.030), Verdict::In);
+        assert_eq!(verdict(-at, 0.030), Verdict::In);
+        assert_eq!(verdict(0.03001, 0.030), Verdict::Over);
+        assert_eq!(verdict(-0.03001, 0.030), Verdict::Under);
+        assert!(compute(&[]).is_none());
+    }
+
+    #[test]
+    fn histogram_bins_and_tails() {
+        let h = histogram([-0.1, -0.06, -0.0001, 0.0, 0.0299, 0.06, 0.2].into_iter(), 0.030, 4);
+        assert_eq!((h.lo_mm, h.hi_mm, h.bin_mm), (-60.0, 60.0, 30.0));
+        assert_eq!(h.counts, vec![1, 1, 2, 1]);
+        assert_eq!((h.below, h.above), (1, 1));
+    }
+}
