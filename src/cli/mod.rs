@@ -6,6 +6,7 @@ mod convert;
 mod export;
 mod info;
 mod init;
+mod inspect;
 mod schema;
 mod synth;
 
@@ -52,6 +53,7 @@ enum Command {
     Synth(synth::Args),
     Bench(bench::Args),
     Export(export::Args),
+    Inspect(inspect::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -80,6 +82,7 @@ pub fn main() -> ExitCode {
             Command::Synth(a) => synth::run(a),
             Command::Bench(a) => bench::run(a),
             Command::Export(a) => export::run(&ctx, a),
+            Command::Inspect(a) => inspect::run(&ctx, a),
         }
     });
     match result {

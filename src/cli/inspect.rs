@@ -1,0 +1,127 @@
+//! `asbuilt inspect`: deviation of the scan from the model, with report and coloured clouds.
+
+use super::{Context, ReadFlags, print_json};
+use asbuilt::cloud::PointCloud;
+use asbuilt::cloud::io::{self, atomic};
+use asbuilt::element::ElementSet;
+use asbuilt::inspect::{self, Options, Reference, Slab};
+use asbuilt::model;
+use asbuilt::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Compare scans with the model: signed distance of every point to its nearest element, statistics per
+/// element, class and bridge against the tolerances, 2D compares, out-of-tolerance clusters.
+///
+/// Distances are exact (f64, point to triangle over a BVH, sign from angle-weighted pseudo-normals):
+/// positive where the scan lies outside the model surface, negative inside. Points farther than the
+/// cut-off from every element are counted as not compared. Where the scan carries segmentation labels
+/// (asbuilt / ASPRS codes), structural points and clutter get separate figures.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+    asbuilt inspect --model out/elements.json --scan out/scan.las --out out/inspect\n  \
+    asbuilt inspect --model elements.json --scan st1.e57 st2.e57 --out inspect --station 20 --height 160.5\n\n\
+    Output: report.json (schema: schemas/asbuilt.report.schema.json), report.html (self-contained),\n\
+    deviation.ply (scalar_deviation in m, NaN = not compared, colour), deviation.las (colour only:\n\
+    no LAS extra bytes yet). Tolerances come from [tolerances] of the configuration.")]
+pub struct Args {
+    /// The model: elements.json (asbuilt's element definitions). Reading IFC back is not supported yet.
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+    /// Scan files (any supported format); several are merged.
+    #[arg(long, required = true, num_args = 1.., value_name = "FILE")]
+    scan: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    #[command(flatten)]
+    read: ReadFlags,
+    /// Points farther than this from every element are not compared, m.
+    #[arg(long, default_value_t = 0.5, value_name = "M")]
+    cutoff: f64,
+    /// 2D compare of the girder cross-section at this station along the first segment's axis, m (repeatable).
+    #[arg(long, value_name = "M")]
+    station: Vec<f64>,
+    /// 2D compare of the piers at this world height H, m (repeatable).
+    #[arg(long, value_name = "H")]
+    height: Vec<f64>,
+    /// Half thickness of the 2D compare slabs, m.
+    #[arg(long, default_value_t = 0.05, value_name = "M")]
+    slab: f64,
+    /// Ignore the scan's labels (no structural / clutter split).
+    #[arg(long)]
+    no_labels: bool,
+    /// Print the whole-bridge figures as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Reads and merges the scans, naming the file whose points do not fit the first one's frame.
+fn read_scans(files: &[PathBuf], opts: &io::ReadOptions) -> Result<PointCloud> {
+    let mut merged: Option<PointCloud> = None;
+    for f in files {
+        atomic::protect_input(f);
+        let c = io::read(f, opts)?;
+        match merged.as_mut() {
+            None => merged = Some(c),
+            Some(m) => m.append(&c).map_err(|i| Error::at_record(f, "point", i as u64, "lies beyond the ±21 km reach of the first scan's frame"))?,
+        }
+    }
+    merged.ok_or_else(|| Error::Usage("inspect: no scan given".into()))
+}
+
+fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(ElementSet, Reference)> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ifc")) {
+        return Err(Error::Usage(format!(
+            "{}: reading an IFC model is not supported yet; give the elements.json it was exported from",
+            path.display()
+        )));
+    }
+    atomic::protect_input(path);
+    let set = ElementSet::read(path)?;
+    let opts = model::Options { fillets: cfg.fit.girder.fillets, cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance, ..model::Options::default() };
+    let m = model::build(&set, &opts).map_err(|e| e.at(path))?;
+    Ok((set, Reference::from_model(&m)))
+}
+
+fn name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+pub fn run(ctx: &Context, a: Args) -> Result<()> {
+    if !(a.cutoff.is_finite() && a.cutoff > 0.0) || !(a.slab.is_finite() && a.slab > 0.0) {
+        return Err(Error::Usage(format!("inspect: --cutoff ({}) and --slab ({}) must be positive lengths in metres", a.cutoff, a.slab)));
+    }
+    let cfg = ctx.config()?.config;
+    let (set, reference) = reference(&a.model, &cfg)?;
+    let cloud = read_scans(&a.scan, &a.read.options(&cfg)?)?;
+    let mut slabs = Vec::new();
+    for &s in &a.station {
+        slabs.push(Slab::girder_station(&set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder segment 1 with a horizontal axis")))?);
+    }
+    slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
+    let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };
+    let scans: Vec<String> = a.scan.iter().map(|p| name(p)).collect();
+    let ins = inspect::inspect(&reference, &cloud, &opts, &name(&a.model), &scans);
+    let files = inspect::output::write_outputs(&reference, &cloud, &ins, &a.out)?;
+    let r = &ins.report;
+    if a.json {
+        return print_json(&serde_json::json!({ "counts": r.counts, "bridge": r.bridge_stats, "files": files }));
+    }
+    println!("{} of {} points compared ({} farther than {} m from the model)", r.counts.compared, r.counts.total, r.counts.not_compared, a.cutoff);
+    let line = |what: &str, s: &Option<inspect::stats::Stats>| {
+        if let Some(s) = s {
+            println!(
+                "  {what:<22} avg {:+7.2}  rms {:6.2}  std {:6.2}  min {:+8.1}  max {:+8.1} mm  in tol {:5.1} %",
+                s.avg_mm, s.rms_mm, s.std_dev_mm, s.min_mm, s.max_mm, s.in_tol_pct
+            );
+        }
+    };
+    line("whole bridge", &r.bridge_stats.all);
+    line("  structural", &r.bridge_stats.structural);
+    line("  clutter", &r.bridge_stats.clutter);
+    for c in &r.classes {
+        line(&format!("{:?} (±{} mm)", c.class, c.tolerance_mm).to_lowercase(), &c.stats.structural.clone().or(c.stats.all.clone()));
+    }
+    println!("{} out-of-tolerance clusters; report in {}", r.clusters.len(), a.out.join("report.html").display());
+    Ok(())
+}

@@ -1,0 +1,201 @@
+//! Deviation analysis: hand-computed cases through the public API, agreement with the simulated noise of
+//! a synthetic scan, the command line end to end, and the committed report schema.
+
+mod common;
+
+use asbuilt::PointCloud;
+use asbuilt::cloud::Frame;
+use asbuilt::cloud::io::{self, ReadOptions};
+use asbuilt::element::ElementClass;
+use asbuilt::inspect::{self, Element, Options, Reference};
+use asbuilt::model::LocalFrame;
+use asbuilt::model::mesh::Mesh;
+use asbuilt::synth::{self, Preset, SynthOptions, label};
+use std::path::Path;
+use std::process::Command;
+
+/// A box [x0, x1] × [y0, y1] × [z0, z1] as 12 outward triangles.
+fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let v: Vec<[f64; 3]> = (0..8).map(|i| [[lo[0], hi[0]][i & 1], [lo[1], hi[1]][(i >> 1) & 1], [lo[2], hi[2]][(i >> 2) & 1]]).collect();
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    Mesh { vertices: v, triangles: quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect() }
+}
+
+/// A pier-like box standing at projected coordinates, in a local frame with a whole-metre origin.
+fn box_reference() -> Reference {
+    Reference {
+        bridge: "Box".into(),
+        frame: LocalFrame { origin: [512_000.0, 6_612_000.0, 250.0], rotation: 0.0 },
+        elements: vec![Element { id: "pier_1".into(), name: "Pier 1".into(), class: ElementClass::Pier, mesh: cuboid([0.0; 3], [2.0, 1.0, 4.0]) }],
+    }
+}
+
+fn cloud_at(reference: &Reference, local: &[[f64; 3]]) -> PointCloud {
+    let world: Vec<[f64; 3]> = local.iter().map(|p| reference.frame.to_world(*p)).collect();
+    PointCloud::from_world(&world).unwrap()
+}
+
+#[test]
+fn hand_computed_points_around_a_box_at_projected_coordinates() {
+    let r = box_reference();
+    let pts = [
+        [1.0, 0.5, 4.010],  // 10 mm above the top
+        [1.0, -0.020, 2.0], // 20 mm in front of the y = 0 face
+        [1.0, 0.5, 3.970],  // 30 mm below the top, inside: exactly at the tolerance
+        [2.030, 0.5, 2.0],  // 30 mm beyond x = 2: at the tolerance
+        [2.040, 0.5, 2.0],  // 40 mm: over
+        [1.0, 0.5, 2.0],    // centre: 0.5 m inside (nearest the y faces): under
+        [2.24, 1.32, 2.0],  // beyond the vertical edge x = 2, y = 1 by 0.4 m (3-4-5): over
+        [2.0, 0.5, 5.0],    // 1 m above: not compared
+        [2.003, 1.004, 4.0], // beyond the edge by 5 mm (3-4-5)
+    ];
+    let cloud = cloud_at(&r, &pts);
+    let index = r.index();
+    let d = inspect::deviations(&r, &index, &cloud, 0.5);
+    let want = [0.010, 0.020, -0.030, 0.030, 0.040, -0.5, 0.4, f64::NAN, 0.005];
+    for (k, (&got, &w)) in d.distance.iter().zip(&want).enumerate() {
+        if w.is_nan() {
+            assert!(got.is_nan() && !d.compared(k), "point {k}: {got}");
+        } else {
+            assert!((got - w).abs() < 1e-9, "point {k}: {got} vs {w}");
+        }
+    }
+    let rep = inspect::analyse(&r, &cloud, &d, None, &Options::default(), "box", &[]);
+    assert_eq!((rep.counts.total, rep.counts.compared, rep.counts.not_compared), (9, 8, 1));
+    let s = rep.elements[0].stats.all.as_ref().unwrap();
+    assert_eq!((s.in_tol_count, s.over_tol_count, s.under_tol_count), (5, 2, 1));
+    assert_eq!(s.count, 8);
+    assert!((s.max_mm - 400.0).abs() < 1e-6 && (s.min_mm + 500.0).abs() < 1e-6);
+    assert!(rep.bridge_stats.structural.is_none(), "no labels, no split");
+}
+
+
+#[test]
+fn labels_split_structural_points_from_clutter_and_clusters_locate_a_bulge() {
+    let r = box_reference();
+    // A 10 × 10 grid of points on the top, a 3 × 3 patch of it raised 80 mm; 5 clutter points 0.2 m above.
+    let mut pts = Vec::new();
+    let mut labels = Vec::new();
+    for i in 0..10 {
+        for j in 0..10 {
+            let bulge = (3..6).contains(&i) && (3..6).contains(&j);
+            pts.push([0.1 + 0.2 * i as f64, 0.05 + 0.1 * j as f64, if bulge { 4.08 } else { 4.0 }]);
+            labels.push(label::pier(1));
+        }
+    }
+    for k in 0..5 {
+        pts.push([0.2 + 0.3 * k as f64, 0.5, 4.2]);
+        labels.push(label::RAILING);
+    }
+    let mut cloud = cloud_at(&r, &pts);
+    cloud.set_label(labels);
+    let opts = Options { cluster_min_points: 5, ..Options::default() };
+    let ins = inspect::inspect(&r, &cloud, &opts, "box", &[]);
+    let g = &ins.report.bridge_stats;
+    let (s, c) = (g.structural.as_ref().unwrap(), g.clutter.as_ref().unwrap());
+    assert_eq!((s.count, c.count, g.all.as_ref().unwrap().count), (100, 5, 105));
+    assert!((c.avg_mm - 200.0).abs() < 1e-6 && (c.std_dev_mm).abs() < 1e-6);
+    assert_eq!(s.over_tol_count, 9);
+    assert!((s.max_mm - 80.0).abs() < 1e-6 && (s.p50_mm).abs() < 1e-6);
+    // The clutter is out of tolerance too, but only structural points make clusters.
+    assert_eq!(ins.report.clusters.len(), 1, "{:?}", ins.report.clusters);
+    let cl = &ins.report.clusters[0];
+    assert_eq!((cl.points, cl.element.as_str()), (9, "pier_1"));
+    assert!((cl.max_gap_mm - 80.0).abs() < 1e-6 && (cl.mean_mm - 80.0).abs() < 1e-6);
+    let centre = r.frame.to_world([0.9, 0.45, 4.08]);
+    assert!((0..3).all(|k| (cl.centre[k] - centre[k]).abs() < 1e-6), "{:?} vs {centre:?}", cl.centre);
+    assert!((cl.extent_m[0] - 0.4).abs() < 1e-6 && (cl.extent_m[1] - 0.2).abs() < 1e-6);
+    // The histogram holds the structural points only: 91 in the zero bin, 9 above +60 mm (2 × tolerance).
+    let h = &ins.report.classes[0].histogram;
+    assert_eq!((h.counts.iter().sum::<u64>(), h.above, h.below), (91, 9, 0));
+}
+
+#[test]
+fn section_slab_lists_the_largest_gaps() {
+    let r = box_reference();
+    // Points on the x = 2 face at heights 0.5 … 3.5 m, one 60 mm proud at 2.5 m; a horizontal slab at
+    // H = 252.5 (local z = 2.5) takes only the points within ±5 cm of it.
+    let pts: Vec<[f64; 3]> = (0..7).map(|k| [if k == 4 { 2.06 } else { 2.0 }, 0.5, 0.5 + 0.5 * k as f64]).collect();
+    let cloud = cloud_at(&r, &pts);
+    let opts = Options { slabs: vec![inspect::Slab::pier_height(252.5, 0.05)], ..Options::default() };
+    let ins = inspect::inspect(&r, &cloud, &opts, "box", &[]);
+    let sec = &ins.report.sections[0];
+    assert_eq!(sec.stats.as_ref().unwrap().count, 1);
+    let gap = &sec.largest_gaps[0];
+    assert!((gap.deviation_mm - 60.0).abs() < 1e-6 && gap.element == "pier_1");
+    let at = r.frame.to_world([2.06, 0.5, 2.5]);
+    assert!((0..3).all(|k| (gap.at[k] - at[k]).abs() < 1e-6));
+}
+
+/// The nearest-element search against the truth surfaces of a synthetic scan gives back the simulated
+/// noise: range noise σ = 1.2 mm + 10 ppm·range along the ray, i.e. σ·|cos θ| along the surface normal.
+#[test]
+fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
+    let t0 = std::time::Instant::now();
+    let opts = SynthOptions { preset: Preset::Small, angular_step_deg: Some(0.4), ..SynthOptions::default() };
+    let s = synth::generate(&opts).unwrap();
+    let pl = s.truth.placement;
+    let structural = |name: &str| match name {
+        "girder" => Some(ElementClass::Girder),
+        "foundation" => Some(ElementClass::Foundation),
+        "terrain" => Some(ElementClass::Terrain),
+        n if n.starts_with("pier_") => Some(ElementClass::Pier),
+        _ => None,
+    };
+    let elements: Vec<Element> = s
+        .meshes
+        .iter()
+        .filter_map(|(name, m)| {
+            let class = structural(name)?;
+            let mesh = Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+            Some(Element { id: name.clone(), name: name.clone(), class, mesh })
+        })
+        .collect();
+    assert_eq!(elements.len(), 2 + s.params.piers.len() + usize::from(s.params.foundation.is_some()));
+    // Placement: local x along the bearing (clockwise from north) = 90° − bearing counter-clockwise from east.
+    let frame = LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() };
+    let reference = Reference { bridge: "small".into(), frame, elements };
+    let ins = inspect::inspect(&reference, &s.merged, &Options::default(), "truth", &["synth".into()]);
+    let d = &ins.deviations;
+    let labels = s.merged.label().unwrap();
+    // Station of every point: the merged scan is the stations in order.
+    let station: Vec<[f64; 3]> = s.stations.iter().flat_map(|r| std::iter::repeat_n(r.true_pose.translation, r.points)).collect();
+    assert_eq!(station.len(), s.merged.len());
+    let index = reference.index();
+    let (mut sum, mut sum2, mut expected2, mut n) = (0.0, 0.0, 0.0, 0usize);
+    for i in 0..s.merged.len() {
+        if label::element_name(labels[i]).is_none() {
+            continue;
+        }
+        assert!(d.compared(i), "structural point {i} not compared");
+        let p = reference.local_of(&s.merged, i);
+        let (near, _) = index.nearest(p, 0.5, None).unwrap();
+        let e = &reference.elements[near.element as usize];
+        let t = e.mesh.triangles[near.triangle as usize].map(|k| e.mesh.vertices[k as usize]);
+        let (u, v) = ([0, 1, 2].map(|k| t[1][k] - t[0][k]), [0, 1, 2].map(|k| t[2][k] - t[0][k]));
+        let nrm = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let w = s.merged.world(i);
+        let ray = [0, 1, 2].map(|k| w[k] - station[i][k]);
+        let range = ray.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let nn = nrm.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let ray_local = frame.dir_to_local(ray);
+        let cos = (0..3).map(|k| ray_local[k] * nrm[k]).sum::<f64>().abs() / (range * nn);
+        let sigma = 0.0012 + 10e-6 * range;
+        expected2 += (sigma * cos).powi(2);
+        sum += d.distance[i];
+        sum2 += d.distance[i] * d.distance[i];
+        n += 1;
+    }
+    let nf = n as f64;
+    let (avg, std) = (sum / nf, (sum2 / nf - (sum / nf).powi(2)).sqrt());
+    let expected = (expected2 / nf).sqrt();
+    eprintln!("{n} structural points: avg {:.4} mm, std {:.4} mm, expected σ⊥ {:.4} mm ({:.1} s)", avg * 1e3, std * 1e3, expected * 1e3, t0.elapsed().as_secs_f64());
+    assert!(n > 10_000, "{n} points");
+    assert!(avg.abs() < 0.0005, "avg {avg}");
+    assert!((std / expected - 1.0).abs() < 0.10, "std {std} vs expected {expected}");
+    // The report's structural figures are the same numbers.
+    let rs = ins.report.bridge_stats.structural.as_ref().unwrap();
+    assert_eq!(rs.count as usize, n);
+    assert!((rs.avg_mm - avg * 1e3).abs() < 1e-6 && (rs.std_dev_mm - std * 1e3).abs() < 1e-6);
+    assert!(rs.in_tol_pct > 99.9, "{}", rs.in_tol_pct);
+}
