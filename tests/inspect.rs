@@ -4,8 +4,7 @@
 mod common;
 
 use asbuilt::PointCloud;
-use asbuilt::cloud::Frame;
-use asbuilt::cloud::io::{self, ReadOptions};
+use asbuilt::cloud::io;
 use asbuilt::element::ElementClass;
 use asbuilt::inspect::{self, Element, Options, Reference};
 use asbuilt::model::LocalFrame;
@@ -198,4 +197,146 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
     assert_eq!(rs.count as usize, n);
     assert!((rs.avg_mm - avg * 1e3).abs() < 1e-6 && (rs.std_dev_mm - std * 1e3).abs() < 1e-6);
     assert!(rs.in_tol_pct > 99.9, "{}", rs.in_tol_pct);
+}
+
+/// Points on the outer faces of the sample bridge's model, pushed off along the face normal by a known
+/// amount per class, labelled like a segmented scan; plus clutter near and far.
+fn offset_scan(m: &asbuilt::model::Model) -> (PointCloud, Vec<f64>) {
+    let offset = |c: ElementClass| match c {
+        ElementClass::Girder => 0.005,
+        ElementClass::Pier => -0.008,
+        ElementClass::Foundation => 0.020,
+        ElementClass::Terrain => 0.040,
+    };
+    let code = |c: ElementClass| match c {
+        ElementClass::Girder => label::GIRDER,
+        ElementClass::Pier => label::pier(1),
+        ElementClass::Foundation => label::FOUNDATION,
+        ElementClass::Terrain => label::TERRAIN,
+    };
+    let mut rng = common::Rng(7);
+    let (mut world, mut labels, mut want) = (Vec::new(), Vec::new(), Vec::new());
+    for s in &m.solids {
+        let mesh = s.body.mesh();
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|k| mesh.vertices[k as usize]);
+            let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
+            let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let len = n.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let n = n.map(|x| x / len);
+            // Outer faces only: no girder junction or end caps, no pier tops / bottoms, no footing caps.
+            let horizontal_axis_face = s.class == ElementClass::Girder && n[2].abs() < 0.2 && {
+                let along = [0.866_025_403_784_438_6, 0.5];
+                (n[0] * along[0] + n[1] * along[1]).abs() > 0.9
+            };
+            let cap = matches!(s.class, ElementClass::Pier | ElementClass::Foundation) && n[2].abs() > 0.9;
+            if horizontal_axis_face || cap {
+                continue;
+            }
+            let count = (len / 2.0 / 0.5).ceil() as usize; // about one point per 0.5 m²
+            for _ in 0..count {
+                let (mut x, mut y) = (rng.f01(), rng.f01());
+                if x + y > 1.0 {
+                    (x, y) = (1.0 - x, 1.0 - y);
+                }
+                let d = offset(s.class);
+                let p = [0, 1, 2].map(|k| a[k] + x * u[k] + y * v[k] + d * n[k]);
+                world.push(m.frame.to_world(p));
+                labels.push(code(s.class));
+                want.push(d);
+            }
+        }
+    }
+    // Clutter: railings 0.2 m above the deck (compared, as clutter) and birds 3 m above (not compared).
+    let mid = asbuilt::model::sample::MID;
+    for (k, h) in [0.2, 3.0].into_iter().enumerate() {
+        for j in 0..50 {
+            world.push([mid[0] + 0.5 * j as f64 * 0.866, mid[1] + 0.5 * j as f64 * 0.5, mid[2] + 0.5 * k as f64 + h]);
+            labels.push(label::RAILING);
+            want.push(f64::NAN);
+        }
+    }
+    let mut cloud = PointCloud::from_world(&world).unwrap();
+    cloud.set_label(labels);
+    (cloud, want)
+}
+
+fn bin(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("--quiet").args(args).current_dir(dir).output().unwrap()
+}
+
+#[test]
+fn command_line_writes_report_and_deviation_clouds() {
+    let dir = common::scratch("inspect", "cli");
+    let elements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
+    let set = asbuilt::element::ElementSet::read(&elements).unwrap();
+    let model = asbuilt::model::build(&set, &Default::default()).unwrap();
+    let (cloud, want) = offset_scan(&model);
+    io::write(&dir.join("scan.las"), &cloud, &Default::default()).unwrap();
+    let el = elements.to_str().unwrap();
+    let o = bin(&["inspect", "--model", el, "--scan", "scan.las", "--out", "out", "--station", "20", "--height", "252", "--json"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["counts"]["total"], cloud.len());
+    let report: inspect::Report = serde_json::from_str(&std::fs::read_to_string(dir.join("out/report.json")).unwrap()).unwrap();
+    assert_eq!(report.counts.not_compared, 50);
+    assert_eq!((report.counts.not_compared_structural, report.counts.not_compared_clutter), (Some(0), Some(50)));
+    let clutter = report.bridge_stats.clutter.as_ref().unwrap();
+    assert_eq!(clutter.count, 50);
+    for (c, mm) in report.classes.iter().zip([5.0, -8.0, 20.0, 40.0]) {
+        let s = c.stats.structural.as_ref().unwrap();
+        // Coordinates are stored in 10 µm steps: a point's deviation is exact to ≤ 9 µm.
+        assert!((s.p50_mm - mm).abs() < 0.01 && (s.avg_mm - mm).abs() < 0.5, "{:?}: p50 {} avg {} (want {mm})", c.class, s.p50_mm, s.avg_mm);
+    }
+    assert_eq!(report.elements.len(), model.solids.len());
+    assert_eq!(report.sections.len(), 2);
+    let girder_section = &report.sections[0];
+    assert!((girder_section.stats.as_ref().unwrap().p50_mm - 5.0).abs() < 0.01, "{girder_section:?}");
+    assert!(report.clusters.is_empty(), "all offsets are within tolerance: {:?}", report.clusters);
+
+    // deviation.ply: the signed deviation per point as `scalar_deviation` (m), NaN where not compared.
+    let ply = io::read(&dir.join("out/deviation.ply"), &Default::default()).unwrap();
+    let dev = ply.scalar("scalar_deviation").expect("scalar_deviation read back");
+    assert_eq!(ply.len(), cloud.len());
+    let exact = dev.iter().zip(&want).filter(|(d, w)| w.is_finite() && (**d as f64 - **w).abs() < 1e-5).count();
+    let structural = want.iter().filter(|w| w.is_finite()).count();
+    assert!(exact as f64 > 0.99 * structural as f64, "{exact} of {structural} exact");
+    assert!(dev[dev.len() - 1].is_nan() && ply.rgb().unwrap()[dev.len() - 1] == [160 * 257; 3]);
+    // deviation.las: the same colours (no extra bytes), labels kept.
+    let las = io::read(&dir.join("out/deviation.las"), &Default::default()).unwrap();
+    assert_eq!(las.rgb(), ply.rgb());
+    assert_eq!(las.label(), cloud.label());
+
+    let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,iVBOR") && html.contains("<svg"), "embedded plan/elevation and histograms");
+    assert!(!html.contains("{{") && !html.contains("<script") && !html.contains("src=\"http") && !html.contains("href=\"http"));
+    assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
+}
+
+#[test]
+fn command_line_refuses_an_ifc_model_and_bad_lengths() {
+    let dir = common::scratch("inspect", "refuse");
+    std::fs::write(dir.join("a.xyz"), "1 2 3\n").unwrap();
+    std::fs::write(dir.join("bridge.ifc"), "ISO-10303-21;\n").unwrap();
+    let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(e.trim(), "error: bridge.ifc: reading an IFC model is not supported yet; give the elements.json it was exported from");
+    let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "a.xyz", "--out", "out", "--cutoff=-1"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--cutoff (-1)"));
+    assert!(!dir.join("out").exists());
+}
+
+/// `schemas/asbuilt.report.schema.json` is the schema of the report types (rewrite it with
+/// `ASBUILT_BLESS=1 cargo test --test inspect report_schema`).
+#[test]
+fn report_schema_is_committed() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/asbuilt.report.schema.json");
+    let schema = inspect::schema();
+    if std::env::var_os("ASBUILT_BLESS").is_some() {
+        std::fs::write(&path, serde_json::to_string_pretty(&schema).unwrap() + "\n").unwrap();
+    }
+    let committed: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(committed, schema, "report types changed: rewrite the schema with ASBUILT_BLESS=1");
 }
