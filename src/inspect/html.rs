@@ -124,8 +124,14 @@ fn principal_direction(pts: &[[f64; 3]]) -> [f64; 2] {
 /// Plan (along × across) and elevation (along × height) of the scan coloured by deviation.
 pub fn views(reference: &Reference, cloud: &PointCloud, d: &Deviations, structural: Option<&[bool]>, tol: &[f64]) -> [View; 2] {
     let pts: Vec<[f64; 3]> = (0..cloud.len()).map(|i| reference.local_of(cloud, i)).collect();
-    let comp: Vec<[f64; 3]> = pts.iter().enumerate().filter(|&(i, _)| primary(d, structural, i)).map(|(_, p)| *p).collect();
-    let [cx, cy] = principal_direction(if comp.is_empty() { &pts } else { &comp });
+    // The girder's points give the bridge axis (the terrain around it may spread wider the other way).
+    let of_class = |want: Option<crate::element::ElementClass>| -> Vec<[f64; 3]> {
+        let keep = |i: usize| primary(d, structural, i) && want.is_none_or(|c| reference.elements[d.element[i] as usize].class == c);
+        pts.iter().enumerate().filter(|&(i, _)| keep(i)).map(|(_, p)| *p).collect()
+    };
+    let girder = of_class(Some(crate::element::ElementClass::Girder));
+    let axis_points = if girder.len() >= 2 { girder } else { of_class(None) };
+    let [cx, cy] = principal_direction(if axis_points.len() < 2 { &pts } else { &axis_points });
     let along = |p: &[f64; 3]| p[0] * cx + p[1] * cy;
     let across = |p: &[f64; 3]| -p[0] * cy + p[1] * cx;
     let top = raster(&pts, d, structural, tol, &along, &across);
