@@ -91,6 +91,8 @@ pub struct MeshRef<'a> {
 #[derive(Debug, Clone, Copy)]
 struct Tri {
     v: [V; 3],
+    /// Unit normal (zero for a degenerate triangle), for the plane-distance lower bound.
+    n: V,
     /// Element (position of its mesh in the build list).
     element: u32,
     /// Triangle number within the element's mesh.
@@ -146,7 +148,7 @@ impl Index {
         for (e, m) in meshes.iter().enumerate() {
             let n = pseudo_normals(m);
             for (id, (t, nn)) in m.triangles.iter().zip(n).enumerate() {
-                tris.push(Tri { v: t.map(|i| m.vertices[i as usize]), element: e as u32, id: id as u32 });
+                tris.push(Tri { v: t.map(|i| m.vertices[i as usize]), n: nn.face, element: e as u32, id: id as u32 });
                 normals.push(nn);
             }
         }
@@ -175,6 +177,9 @@ impl Index {
         let mut best: Option<(u32, V, Feature)> = None;
         let mut consider = |slot: u32, best_d2: &mut f64| {
             let t = &self.tris[slot as usize];
+            if lower_bound_d2(t, p) > *best_d2 {
+                return;
+            }
             let (q, f) = closest_on_triangle(p, t.v[0], t.v[1], t.v[2]);
             let d = sub(p, q);
             let d2 = dot(d, d);
@@ -226,6 +231,22 @@ impl Index {
         let distance = if dot(d, normal) < 0.0 { -unsigned } else { unsigned };
         Some((Nearest { distance, element: t.element, triangle: t.id, point: q, feature }, slot))
     }
+}
+
+/// A cheap lower bound of the squared distance from `p` to a triangle: the larger of the distances to
+/// its bounding box and to its plane. Most triangles of a leaf fail against the current best on this
+/// alone, so the exact closest-point test runs for few.
+#[inline]
+fn lower_bound_d2(t: &Tri, p: V) -> f64 {
+    let mut s = 0.0;
+    for k in 0..3 {
+        let lo = t.v[0][k].min(t.v[1][k]).min(t.v[2][k]);
+        let hi = t.v[0][k].max(t.v[1][k]).max(t.v[2][k]);
+        let d = (lo - p[k]).max(p[k] - hi).max(0.0);
+        s += d * d;
+    }
+    let h = dot(sub(p, t.v[0]), t.n);
+    s.max(h * h)
 }
 
 /// Squared distance from `p` to a node's box (0 inside).
