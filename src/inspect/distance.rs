@@ -133,6 +133,9 @@ pub struct Nearest {
 /// Triangles per leaf: small leaves keep the exact tests few, and the box tests are cheap.
 const LEAF: usize = 4;
 
+/// Bound (m) up to which a point always joins its run's shared candidate list.
+const RUN_FLOOR: f64 = 0.05;
+
 /// The search structure over every element mesh.
 pub struct Index {
     nodes: Vec<Node>,
@@ -219,6 +222,11 @@ impl Index {
             }
         }
         let (slot, q, feature) = best?;
+        Some((self.signed(p, slot, q, feature), slot))
+    }
+
+    /// The result for `p` whose closest point `q` lies on `feature` of the triangle in `slot`.
+    fn signed(&self, p: V, slot: u32, q: V, feature: Feature) -> Nearest {
         let t = &self.tris[slot as usize];
         let n = &self.normals[slot as usize];
         let normal = match feature {
@@ -229,7 +237,104 @@ impl Index {
         let d = sub(p, q);
         let unsigned = dot(d, d).sqrt();
         let distance = if dot(d, normal) < 0.0 { -unsigned } else { unsigned };
-        Some((Nearest { distance, element: t.element, triangle: t.id, point: q, feature }, slot))
+        Nearest { distance, element: t.element, triangle: t.id, point: q, feature }
+    }
+
+    /// [`Index::nearest`] for a run of nearby points (consecutive on a space-filling curve), with the
+    /// same results, faster: the triangle found for the previous point bounds each point's distance,
+    /// one tree walk collects every triangle within the largest such bound of the run's box, and each
+    /// point then tests only those (most fail the cheap box / plane bound). Points whose bound is far
+    /// above the run's median (outliers, clutter) take the ordinary search, so they do not widen the
+    /// walk for all. `hint` carries the last triangle found into the next run; `scratch` is reused.
+    pub fn nearest_run(&self, pts: &[V], max_distance: f64, hint: &mut Option<u32>, scratch: &mut Vec<u32>) -> Vec<Option<(Nearest, u32)>> {
+        let mut out = vec![None; pts.len()];
+        if self.tris.is_empty() || pts.is_empty() {
+            return out;
+        }
+        let cut2 = max_distance * max_distance;
+        if hint.is_none_or(|h| h as usize >= self.tris.len()) {
+            *hint = self.nearest(pts[0], max_distance, None).map(|r| r.1);
+        }
+        let Some(h) = *hint else {
+            for (o, &p) in out.iter_mut().zip(pts) {
+                *o = self.nearest(p, max_distance, None);
+            }
+            return out;
+        };
+        let ht = &self.tris[h as usize];
+        let seeds: Vec<(f64, V, Feature)> = pts
+            .iter()
+            .map(|&p| {
+                let (q, f) = closest_on_triangle(p, ht.v[0], ht.v[1], ht.v[2]);
+                (dot(sub(p, q), sub(p, q)), q, f)
+            })
+            .collect();
+        let mut bounds: Vec<f64> = seeds.iter().map(|s| s.0.min(cut2)).collect();
+        let k = bounds.len() / 2;
+        let median = *bounds.select_nth_unstable_by(k, f64::total_cmp).1;
+        // Within 3× the median bound, and never below 5 cm: a run's walk then stays small.
+        let limit = (9.0 * median).max(RUN_FLOOR * RUN_FLOOR);
+        let in_run = |i: usize| seeds[i].0.min(cut2) <= limit;
+        let (mut lo, mut hi, mut u2) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0.0f64);
+        for (i, p) in pts.iter().enumerate().filter(|&(i, _)| in_run(i)) {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+            u2 = u2.max(seeds[i].0.min(cut2));
+        }
+        self.collect(lo, hi, u2, scratch);
+        for (i, &p) in pts.iter().enumerate() {
+            if !in_run(i) {
+                out[i] = self.nearest(p, max_distance, *hint);
+            } else {
+                let (s2, q, f) = seeds[i];
+                let (mut best_d2, mut best) = if s2 <= cut2 { (s2, Some((h, q, f))) } else { (cut2, None) };
+                for &slot in scratch.iter() {
+                    let t = &self.tris[slot as usize];
+                    if lower_bound_d2(t, p) > best_d2 {
+                        continue;
+                    }
+                    let (q, f) = closest_on_triangle(p, t.v[0], t.v[1], t.v[2]);
+                    let d2 = dot(sub(p, q), sub(p, q));
+                    if d2 < best_d2 || (best.is_none() && d2 <= best_d2) {
+                        best_d2 = d2;
+                        best = Some((slot, q, f));
+                    }
+                }
+                out[i] = best.map(|(slot, q, f)| (self.signed(p, slot, q, f), slot));
+            }
+            if let Some((_, slot)) = out[i] {
+                *hint = Some(slot);
+            }
+        }
+        out
+    }
+
+    /// Every triangle slot of the leaves within `sqrt(r2)` of the box `lo`–`hi`, into `out`.
+    fn collect(&self, lo: V, hi: V, r2: f64, out: &mut Vec<u32>) {
+        out.clear();
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            let mut s = 0.0;
+            for k in 0..3 {
+                let d = (node.min[k] - hi[k]).max(lo[k] - node.max[k]).max(0.0);
+                s += d * d;
+            }
+            if s > r2 {
+                continue;
+            }
+            if node.count > 0 {
+                out.extend(node.first..node.first + node.count);
+            } else {
+                stack[top] = node.first;
+                stack[top + 1] = node.first + 1;
+                top += 2;
+            }
+        }
     }
 }
 
@@ -390,6 +495,42 @@ mod tests {
             assert_eq!(a.distance, b.distance);
         }
         assert_eq!(idx.nearest([0.5, 0.5, 1.2], 1.0, Some(slot)).unwrap().0.distance, a.distance);
+    }
+
+    /// Runs of nearby points (with outliers among them) get exactly what single queries get.
+    #[test]
+    fn runs_match_single_queries() {
+        let (v, t) = cube();
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for k in 0..20 {
+            let off = [(k % 5) as f64 * 1.2, (k / 5) as f64 * 1.1, 0.0];
+            let base = verts.len() as u32;
+            verts.extend(v.iter().map(|p| [p[0] + off[0], p[1] + off[1], p[2] + off[2]]));
+            tris.extend(t.iter().map(|t| t.map(|i| i + base)));
+        }
+        let idx = Index::build(&[MeshRef { vertices: &verts, triangles: &tris }]);
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut hint, mut scratch) = (None, Vec::new());
+        for run in 0..200 {
+            let c = [rnd() * 6.0 - 0.5, rnd() * 4.5 - 0.5, rnd() * 1.4 - 0.2];
+            let spread = if run % 3 == 0 { 0.5 } else { 0.02 };
+            let pts: Vec<V> = (0..16).map(|k| {
+                let far = if k == 5 { 0.3 } else { 0.0 };
+                [c[0] + spread * (rnd() - 0.5), c[1] + spread * (rnd() - 0.5), c[2] + spread * (rnd() - 0.5) + far]
+            }).collect();
+            let got = idx.nearest_run(&pts, 0.4, &mut hint, &mut scratch);
+            for (p, g) in pts.iter().zip(got) {
+                let want = idx.nearest(*p, 0.4, None).map(|r| r.0.distance);
+                assert_eq!(g.map(|r| r.0.distance), want, "{p:?}");
+            }
+        }
     }
 
     /// Brute force over every triangle agrees with the tree on random points around many boxes.

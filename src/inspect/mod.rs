@@ -141,6 +141,9 @@ impl Deviations {
 /// every search with the previous point's triangle, so most searches start with a tight bound.
 const CHUNK: usize = 2048;
 
+/// Points that share one candidate collection ([`Index::nearest_run`]).
+const RUN: usize = 16;
+
 /// Signed distance of every point of `cloud` to the nearest element within `cutoff`.
 pub fn deviations(reference: &Reference, index: &Index, cloud: &PointCloud, cutoff: f64) -> Deviations {
     let n = cloud.len();
@@ -150,17 +153,13 @@ pub fn deviations(reference: &Reference, index: &Index, cloud: &PointCloud, cuto
     let sorted: Vec<(f64, u32)> = order
         .par_chunks(CHUNK)
         .flat_map_iter(|chunk| {
-            let mut hint = None;
-            let out: Vec<(f64, u32)> = chunk
-                .iter()
-                .map(|&i| match index.nearest(local[i as usize], cutoff, hint) {
-                    Some((near, slot)) => {
-                        hint = Some(slot);
-                        (near.distance, near.element)
-                    }
-                    None => (f64::NAN, NONE),
-                })
-                .collect();
+            let (mut hint, mut scratch) = (None, Vec::new());
+            let mut out: Vec<(f64, u32)> = Vec::with_capacity(chunk.len());
+            for run in chunk.chunks(RUN) {
+                let pts: Vec<[f64; 3]> = run.iter().map(|&i| local[i as usize]).collect();
+                let found = index.nearest_run(&pts, cutoff, &mut hint, &mut scratch);
+                out.extend(found.into_iter().map(|r| r.map_or((f64::NAN, NONE), |(near, _)| (near.distance, near.element))));
+            }
             bar.inc(chunk.len() as u64);
             out
         })
