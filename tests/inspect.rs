@@ -340,3 +340,15 @@ fn report_schema_is_committed() {
     let committed: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(committed, schema, "report types changed: rewrite the schema with ASBUILT_BLESS=1");
 }
+
+#[test]
+fn ground_classified_scans_are_not_split_by_label() {
+    // An ordinary ASPRS classification (ground 2, the rest unclassified 1) says nothing about clutter.
+    let r = box_reference();
+    let mut cloud = cloud_at(&r, &[[1.0, 0.5, 4.01], [1.0, 0.5, 4.02]]);
+    cloud.set_label(vec![label::TERRAIN, 1]);
+    assert!(inspect::structural_mask(&cloud, true).is_none());
+    cloud.set_label(vec![label::pier(1), 1]);
+    assert_eq!(inspect::structural_mask(&cloud, true), Some(vec![true, false]));
+    assert!(inspect::structural_mask(&cloud, false).is_none());
+}

@@ -208,13 +208,16 @@ fn spread(v: u64) -> u64 {
     x
 }
 
-/// Structural / clutter split of the points by label, when the scan has labels and uses asbuilt's
-/// (ASPRS-compatible) codes; `None` when labels are off or absent.
+/// Structural / clutter split of the points by label: structural are asbuilt's element codes (terrain 2,
+/// girder 17 = ASPRS bridge deck, foundation 70, piers 71…), clutter every other code. Used only when
+/// labels are on and the scan was segmented for a bridge — some point carries the girder, foundation or
+/// a pier code — so an ordinary ASPRS-classified scan (ground 2, everything else unclassified 1) does
+/// not have its whole bridge counted as clutter. `None` otherwise.
 pub fn structural_mask(cloud: &PointCloud, use_labels: bool) -> Option<Vec<bool>> {
     let labels = cloud.label().filter(|_| use_labels)?;
     let is_structural = |c: u8| crate::synth::label::element_name(c).is_some();
-    let mask: Vec<bool> = labels.par_iter().map(|&c| is_structural(c)).collect();
-    mask.iter().any(|&s| s).then_some(mask)
+    let segmented = labels.par_iter().any(|&c| is_structural(c) && c != crate::synth::label::TERRAIN);
+    segmented.then(|| labels.par_iter().map(|&c| is_structural(c)).collect())
 }
 
 /// Everything `asbuilt inspect` computes.
@@ -335,6 +338,9 @@ pub fn analyse(
         sections,
         clusters,
         scattered_out_of_tolerance: scattered,
-        notes: vec!["The results are not yet written into an IFC property set: that is part of `asbuilt run`, which does not exist yet.".into()],
+        notes: vec![
+            "The results are not yet written into an IFC property set: that is part of `asbuilt run`, which does not exist yet.".into(),
+            "deviation.las carries the deviation colour only (no LAS extra bytes yet); the value itself is `scalar_deviation` in deviation.ply.".into(),
+        ],
     }
 }
