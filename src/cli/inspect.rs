@@ -88,7 +88,8 @@ fn name(p: &Path) -> String {
 }
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
-    if !(a.cutoff.is_finite() && a.cutoff > 0.0) || !(a.slab.is_finite() && a.slab > 0.0) {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(a.cutoff) || !positive(a.slab) {
         return Err(Error::Usage(format!("inspect: --cutoff ({}) and --slab ({}) must be positive lengths in metres", a.cutoff, a.slab)));
     }
     let cfg = ctx.config()?.config;
