@@ -9,6 +9,7 @@ mod fit;
 mod info;
 mod run;
 mod init;
+mod inspect;
 mod schema;
 mod synth;
 
@@ -58,6 +59,7 @@ enum Command {
     Synth(synth::Args),
     Bench(bench::Args),
     Export(export::Args),
+    Inspect(inspect::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -89,6 +91,7 @@ pub fn main() -> ExitCode {
             Command::Synth(a) => synth::run(a),
             Command::Bench(a) => bench::run(a),
             Command::Export(a) => export::run(&ctx, a),
+            Command::Inspect(a) => inspect::run(&ctx, a),
         }
     });
     match result {
