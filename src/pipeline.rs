@@ -66,14 +66,21 @@ fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, PathBuf)>, Vec<
 
 /// Fits every element cloud of `segmented` (kinds from the file names), writes `elements.json` and the
 /// characteristic values, models the solids and writes the model files the configuration asks for.
-pub fn run_segmented(cfg: &Config, read: &crate::cloud::io::ReadOptions, segmented: &Path, out: &Path) -> Result<(RunReport, ElementSet, Model)> {
+pub fn run_segmented(
+    cfg: &Config,
+    read: &crate::cloud::io::ReadOptions,
+    segmented: &Path,
+    out: &Path,
+) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
     let mut stages = Vec::new();
     let mut files = Vec::new();
     let mut warnings = Vec::new();
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, "create folder", e))?;
 
+    let mut job_files: Vec<PathBuf> = Vec::new();
     let set = stage(&mut stages, "fit", || {
         let (jobs, other) = crate::fit::scan_folder(segmented)?;
+        job_files = jobs.iter().map(|(_, f)| f.clone()).collect();
         for o in other {
             warnings.push(format!("skipped {}: the name does not start with an element kind", o.display()));
         }
@@ -139,6 +146,21 @@ pub fn run_segmented(cfg: &Config, read: &crate::cloud::io::ReadOptions, segment
     })?;
     files.extend(outputs.into_iter().map(|(_, p)| p));
 
+    let inspection = stage(&mut stages, "inspect", || {
+        let cloud = merged(&job_files, read)?;
+        let reference = crate::inspect::Reference::from_model(&model);
+        let opts = crate::inspect::Options { tolerances: cfg.tolerances.clone(), ..crate::inspect::Options::default() };
+        let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
+        let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
+        files.extend(crate::inspect::output::write_outputs(&reference, &cloud, &ins, &out.join("inspect"))?);
+        let c = &ins.report.counts;
+        let summary = match &ins.report.bridge_stats.all {
+            Some(st) => format!("{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance", c.compared, c.total, st.rms_mm, st.in_tol_pct),
+            None => format!("none of {} points within the cut-off", c.total),
+        };
+        Ok((ins.report, summary))
+    })?;
+
     let report = RunReport {
         tool_version: crate::VERSION,
         segmented: segmented.to_path_buf(),
@@ -147,7 +169,20 @@ pub fn run_segmented(cfg: &Config, read: &crate::cloud::io::ReadOptions, segment
         skipped_formats: skipped,
         warnings,
     };
-    Ok((report, set, model))
+    Ok((report, set, model, inspection))
+}
+
+/// The element clouds as one cloud (for the deviation analysis).
+fn merged(files: &[PathBuf], read: &crate::cloud::io::ReadOptions) -> Result<crate::cloud::PointCloud> {
+    let mut all: Option<crate::cloud::PointCloud> = None;
+    for f in files {
+        let c = crate::cloud::io::read(f, read)?;
+        match all.as_mut() {
+            None => all = Some(c),
+            Some(m) => m.append(&c).map_err(|i| Error::at_record(f, "point", i as u64, "lies beyond the ±21 km reach of the first file's frame"))?,
+        }
+    }
+    all.ok_or_else(|| Error::Usage("no element clouds".into()))
 }
 
 /// Writes `run.json` (no times, so it is reproducible) into `out`.

@@ -40,11 +40,25 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let scan_dir = a.out.join("synth");
     synth::write_outputs(&s, &scan_dir)?;
     println!("synth    {:>7.2} s  {} points from {} stations", t.elapsed().as_secs_f64(), s.merged.len(), s.station_clouds.len());
-    let (report, set, _) = pipeline::run_segmented(&cfg, &ReadOptions::default(), &scan_dir.join("segmented"), &a.out)?;
+    let (report, set, _, deviation) = pipeline::run_segmented(&cfg, &ReadOptions::default(), &scan_dir.join("segmented"), &a.out)?;
     pipeline::write_report(&report, &a.out)?;
     super::run::print_report(&report);
     let used: u64 = set.elements.iter().map(|e| e.quality.points_used).sum();
     println!("{} elements fitted from {used} points", set.elements.len());
+    println!("\nDeviation of the scan from the model (what an inspector would see; report in inspect/report.html):");
+    for c in &deviation.classes {
+        if let Some(st) = c.stats.structural.as_ref().or(c.stats.all.as_ref()) {
+            println!(
+                "  {:<10} ±{:>3} mm  avg {:+6.2}  RMS {:6.2}  std {:6.2} mm  {:5.1} % within tolerance",
+                format!("{:?}", c.class).to_lowercase(),
+                c.tolerance_mm,
+                st.avg_mm,
+                st.rms_mm,
+                st.std_dev_mm,
+                st.in_tol_pct
+            );
+        }
+    }
     println!("\nError of the fitted characteristic points against the synthetic truth (known only because the scan is synthetic):");
     for e in synth::compare::errors(&set, &s.truth) {
         println!("  {:<10} {:<8} {:>6} values  RMS {:>6.1} mm  max {:>6.1} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);

@@ -32,7 +32,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let loaded = ctx.config()?;
     let cfg = &loaded.config;
     let out = a.out.clone().unwrap_or_else(|| loaded.resolve(&cfg.output.dir));
-    let (report, _, _) = pipeline::run_segmented(cfg, &a.read.options(cfg)?, &a.segmented, &out)?;
+    let (report, _, _, _) = pipeline::run_segmented(cfg, &a.read.options(cfg)?, &a.segmented, &out)?;
     pipeline::write_report(&report, &out)?;
     if a.json {
         return super::print_json(&report);
