@@ -8,7 +8,7 @@
 //! axis points into the half-plane of positive easting (north for an exact north–south girder), which
 //! fixes the numbering for any orientation.
 
-use super::robust::{self, Line2, LineFit, P2, Rng};
+use super::robust::{self, Line2, P2, Rng};
 use super::section::{polygon, vertex_faces};
 use super::{Fitter, Points};
 use crate::config::GirderFit;
@@ -149,12 +149,21 @@ fn initial_lines(pts: &[P2], rng: &mut Rng) -> Option<[Line2; N]> {
         robust::ransac_line(&side, 0.02, gentle(0.15), rng)
     };
     let (dl, dr) = (deck(true, rng)?, deck(false, rng)?);
-    let edge_of = |f: &LineFit| {
-        let ys = prof.points(&prof.upper, |_| true).into_iter().filter(|&q| f.line.dist(q).abs() < 0.03).map(|q| q[0]);
-        ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)))
-    };
-    let (yl, yr) = (edge_of(&dl).1 + BIN / 2.0, edge_of(&dr).0 - BIN / 2.0);
-    let under = prof.points(&prof.lower, |y| y > yr && y < yl);
+    // Deck edges: the outermost points of the slab just under the deck top (the edge faces), robustly;
+    // railings and lamp posts stand above the deck top and do not count.
+    let deck_z = |y: f64| if y >= c0 { dl.line.y_at(y) } else { dr.line.y_at(y) };
+    let slab = |q: &P2| deck_z(q[0]).is_some_and(|z| q[1] < z + 0.03 && q[1] > z - 1.0);
+    let mut left: Vec<f64> = pts.iter().filter(|q| q[0] > c0 && slab(q)).map(|q| q[0]).collect();
+    let mut right: Vec<f64> = pts.iter().filter(|q| q[0] < c0 && slab(q)).map(|q| q[0]).collect();
+    let (yl, yr) = (robust::quantile(&mut left, 0.995), robust::quantile(&mut right, 0.005));
+    if !(yl.is_finite() && yr.is_finite()) {
+        return None;
+    }
+    // The lower envelope of what lies under the deck slab's top: where a sparse scan leaves a bin without
+    // soffit points, the deck top must not stand in for it.
+    let below: Vec<P2> = pts.iter().copied().filter(|q| deck_z(q[0]).is_some_and(|z| q[1] < z - 0.05)).collect();
+    let low = Profile::new(&below)?;
+    let under = low.points(&low.lower, |y| y > yr && y < yl);
     let bottom = robust::ransac_line(&under, 0.03, gentle(0.15), rng)?;
     let flange: Vec<f64> = under.iter().filter(|&&q| bottom.line.dist(q).abs() < 0.03).map(|q| q[0]).collect();
     let (fr, fl) = flange.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
@@ -265,11 +274,12 @@ struct Section2 {
 /// Completes every kept slice: a face without enough points takes the mirror image of its symmetric
 /// face in the same slice (box girders are symmetric by design, and the mirror follows the depth
 /// change of this very slice), else the interpolation of its own lines in the nearest slices that
-/// measured it. Vertices touching such a face are flagged inferred.
+/// measured it, else (a face no slice measured, such as a thin edge in a sparse scan) the envelope
+/// guess it was tracked from. Vertices touching such a face are flagged inferred.
 fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut Vec<DroppedSlice>) -> Vec<Section2> {
     let kept: Vec<&SliceFit> = fits.iter().flatten().collect();
     let mut out = Vec::new();
-    let (mut by_mirror, mut by_neighbours) = (0usize, 0usize);
+    let (mut by_mirror, mut by_neighbours, mut by_guess) = (0usize, 0usize, 0usize);
     for (i, f) in kept.iter().enumerate() {
         let Some(poly0) = polygon(&f.lines) else {
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
@@ -277,11 +287,7 @@ fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut
         };
         let c = symmetry_axis(f, &poly0);
         let mut lines = f.lines;
-        let mut ok = true;
-        for k in 0..N {
-            if f.measured(k) {
-                continue;
-            }
+        for k in (0..N).filter(|&k| !f.measured(k)) {
             let m = MIRROR[k];
             if let (true, Some(c)) = (f.measured(m) && m != k, c) {
                 lines[k] = f.lines[m].mirrored(c);
@@ -290,12 +296,12 @@ fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut
                 lines[k] = l;
                 by_neighbours += 1;
             } else {
-                ok = false;
+                // Never measured anywhere: the tracked first guess (envelope-based) stands.
+                by_guess += 1;
             }
         }
-        let poly = if ok { polygon(&lines) } else { None };
-        let Some(mut v) = poly else {
-            dropped.push(DroppedSlice { station: f.station, reason: "too few faces measured to infer the section".into() });
+        let Some(mut v) = polygon(&lines) else {
+            dropped.push(DroppedSlice { station: f.station, reason: "the face lines do not close a section".into() });
             continue;
         };
         let measured: [bool; N] = std::array::from_fn(|j| {
@@ -310,10 +316,11 @@ fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut
         }
         out.push(Section2 { station: f.station, v, measured, fillets: None });
     }
-    if by_mirror + by_neighbours > 0 {
+    if by_mirror + by_neighbours + by_guess > 0 {
         warnings.push(format!(
-            "{} face fits inferred ({by_mirror} from the symmetric face, {by_neighbours} from neighbouring slices): too few points",
-            by_mirror + by_neighbours
+            "{} face fits inferred ({by_mirror} from the symmetric face, {by_neighbours} from neighbouring slices, {by_guess} from the \
+             section envelope): too few points",
+            by_mirror + by_neighbours + by_guess
         ));
     }
     out

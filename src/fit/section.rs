@@ -164,13 +164,20 @@ pub fn track<const M: usize>(
     };
     let mid = n / 2;
     let outward = (0..n).filter_map(|k| if k % 2 == 0 { Some(mid + k / 2) } else { mid.checked_sub(1 + k / 2) }).filter(|&i| i < n);
-    let mut anchor = None;
+    // The anchor: the first slice from the middle outward whose guess measures `min_first` faces, else
+    // (sparse scans) the slice measuring most faces, if that is at least half of them.
+    let mut anchor: Option<(usize, SliceFit<M>)> = None;
     for i in outward {
-        if let Some(f) = initial(&raw[i].1).and_then(|s| fit_from(i, s)).filter(|f| f.measured_count() >= min_first) {
+        let Some(f) = initial(&raw[i].1).and_then(|s| fit_from(i, s)) else { continue };
+        let enough = f.measured_count() >= min_first;
+        if anchor.as_ref().is_none_or(|(_, b)| f.measured_count() > b.measured_count()) {
             anchor = Some((i, f));
+        }
+        if enough {
             break;
         }
     }
+    let anchor = anchor.filter(|(_, f)| 2 * f.measured_count() >= M);
     let Some((a, first)) = anchor else { return out };
     let start = first.lines;
     out[a] = Some(first);
