@@ -138,12 +138,13 @@ fn errors(tin: &Tin, p: &[[f64; 3]], which: &[usize]) -> Vec<(usize, usize, f64)
     which.par_chunks(8192).flat_map_iter(|c| c.iter().filter_map(|&i| error_at(tin, p[i]).map(|(f, e)| (i, f, e))).collect::<Vec<_>>()).collect()
 }
 
-/// Builds the decimated TIN; returns it with the largest vertical error left.
+/// Builds the decimated TIN; returns it with the largest vertical error left and the RMS vertical error
+/// of all points.
 ///
 /// Each round checks only the points that were within a factor two of the bound or beyond it (inserting
 /// nearby vertices rarely makes a good point bad); when a round inserts nothing, every point is checked
 /// once more, so the bound holds for all of them when this returns.
-fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64) {
+fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64, f64) {
     let init: Vec<V> = hull(p).into_iter().chain(cell_medians(p, cfg.cell)).map(|i| vertex(p[i])).collect();
     let mut tin = Tin::bulk_load(init).unwrap_or_default();
     // Visit points cell by cell so each location walk starts next to the last one.
@@ -163,7 +164,7 @@ fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64) {
         }
         if worst.is_empty() {
             if candidates.len() == all.len() {
-                break;
+                return (tin, worst_left, rms(&errs));
             }
             candidates = all.clone();
             continue;
@@ -175,7 +176,12 @@ fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64) {
         }
         candidates = errs.iter().filter(|e| e.2 > cfg.max_error / 2.0).map(|e| e.0).collect();
     }
-    (tin, worst_left)
+    let errs = errors(&tin, p, &all);
+    (tin, errs.iter().map(|e| e.2).fold(worst_left, f64::max), rms(&errs))
+}
+
+fn rms(errs: &[(usize, usize, f64)]) -> f64 {
+    (errs.iter().map(|e| e.2 * e.2).sum::<f64>() / errs.len().max(1) as f64).sqrt()
 }
 
 impl Fitter for TerrainFitter<'_> {
@@ -185,7 +191,7 @@ impl Fitter for TerrainFitter<'_> {
             return Err(format!("a terrain needs at least 3 points, the cloud has {}", pts.xyz.len()));
         }
         let ground = ground(&pts.xyz, cfg.cell);
-        let (tin, worst) = build(&ground, cfg);
+        let (tin, worst, residual) = build(&ground, cfg);
         let occupied: std::collections::HashSet<(i64, i64)> = ground.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
         if tin.num_inner_faces() == 0 {
             return Err("the ground points are collinear: no surface".into());
@@ -216,14 +222,13 @@ impl Fitter for TerrainFitter<'_> {
         t.contours = contours(&t, cfg.contour_interval);
         let quality = FitQuality {
             points_used: ground.len() as u64,
-            residual_rms: 0.0,
+            residual_rms: residual,
             slices_total: 0,
             slices_used: 0,
             dropped: Vec::new(),
             inferred_share: n_filled as f64 / t.triangles.len().max(1) as f64,
             warnings,
         };
-        let quality = FitQuality { residual_rms: rms_error(&tin, &ground), ..quality };
         Ok(vec![ElementDef {
             id: format!("terrain_{index}"),
             name: format!("Terrain {index}"),
@@ -232,12 +237,6 @@ impl Fitter for TerrainFitter<'_> {
             provenance: Provenance { sources: Vec::new(), method: "terrain: Delaunay TIN decimated to a vertical error bound".into(), parameters: super::params(cfg) },
         }])
     }
-}
-
-fn rms_error(tin: &Tin, p: &[[f64; 3]]) -> f64 {
-    let all: Vec<usize> = (0..p.len()).collect();
-    let (n, ss) = errors(tin, p, &all).iter().fold((0usize, 0.0), |(n, s), e| (n + 1, s + e.2 * e.2));
-    if n > 0 { (ss / n as f64).sqrt() } else { 0.0 }
 }
 
 /// Contour polylines every `interval` m: one segment per triangle crossing a level, chained over shared edges.
