@@ -125,3 +125,26 @@ fn synth_small_writes_a_labelled_scan_that_info_reads() {
     let girder = summary["elements"].as_array().unwrap().iter().find(|e| e[0] == "girder").unwrap()[1].as_u64().unwrap();
     assert_eq!(v[1]["points"].as_u64().unwrap(), girder);
 }
+
+#[test]
+fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
+    let d = scratch("cli", "run");
+    let o = run(&["synth", "--preset", "small", "--step", "0.3", "--out", "s"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["run", "--segmented", "s/segmented", "--out", "out", "--json"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(stages, ["fit", "model", "export", "inspect"]);
+    for f in ["elements.json", "bridge.ifc", "bridge.glb", "run.json", "inspect/report.json", "inspect/deviation.ply"] {
+        assert!(d.join("out").join(f).is_file(), "{f} missing");
+    }
+    let listed: Vec<String> = report["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap().to_string()).collect();
+    assert!(listed.iter().all(|f| d.join(f).is_file()), "{listed:?}");
+    // run.json has no times, so a second run gives the same bytes.
+    let first = std::fs::read(d.join("out/run.json")).unwrap();
+    let ifc = std::fs::read(d.join("out/bridge.ifc")).unwrap();
+    assert!(run(&["run", "--segmented", "s/segmented", "--out", "out"], &d).status.success());
+    assert_eq!(std::fs::read(d.join("out/run.json")).unwrap(), first);
+    assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
+}
