@@ -21,12 +21,15 @@ enum Which {
     Config,
     /// elements.json (fitted element definitions, the input of modelling and export).
     Elements,
+    /// report.json of `asbuilt inspect` (deviation statistics).
+    Report,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let value = match a.which {
         Which::Config => asbuilt::config::schema(),
         Which::Elements => asbuilt::element::schema(),
+        Which::Report => asbuilt::inspect::report::schema(),
     };
     let mut text = serde_json::to_string_pretty(&value).map_err(|e| Error::Usage(e.to_string()))?;
     text.push('\n');
