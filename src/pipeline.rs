@@ -131,21 +131,6 @@ pub fn run_segmented(
         Ok((m, summary))
     })?;
 
-    let (outputs, skipped) = model_outputs(cfg, out);
-    stage(&mut stages, "export", || {
-        let options = ifc::Options {
-            time_stamp: time_stamp(false),
-            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
-            source: "elements.json".into(),
-        };
-        for (format, path) in &outputs {
-            format.exporter(&options).export(&model, path)?;
-        }
-        let names: Vec<String> = outputs.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
-        Ok(((), names.join(", ")))
-    })?;
-    files.extend(outputs.into_iter().map(|(_, p)| p));
-
     let inspection = stage(&mut stages, "inspect", || {
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
@@ -161,6 +146,22 @@ pub fn run_segmented(
         Ok((ins.report, summary))
     })?;
 
+    let (outputs, skipped) = model_outputs(cfg, out);
+    stage(&mut stages, "export", || {
+        let options = ifc::Options {
+            time_stamp: time_stamp(false),
+            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
+            source: "elements.json".into(),
+            deviations: deviations(&inspection, &cfg.tolerances.class),
+        };
+        for (format, path) in &outputs {
+            format.exporter(&options).export(&model, path)?;
+        }
+        let names: Vec<String> = outputs.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+        Ok(((), names.join(", ")))
+    })?;
+    files.extend(outputs.into_iter().map(|(_, p)| p));
+
     let report = RunReport {
         tool_version: crate::VERSION,
         segmented: segmented.to_path_buf(),
@@ -170,6 +171,31 @@ pub fn run_segmented(
         warnings,
     };
     Ok((report, set, model, inspection))
+}
+
+/// Per element, the deviation results that go into the IFC: of the structural points where the scan has
+/// labels, else of all compared points.
+fn deviations(r: &crate::inspect::report::Report, tolerance_class: &str) -> std::collections::BTreeMap<String, ifc::Deviation> {
+    r.elements
+        .iter()
+        .filter_map(|e| {
+            let s = e.stats.structural.as_ref().or(e.stats.all.as_ref())?;
+            let d = ifc::Deviation {
+                tolerance_class: tolerance_class.to_string(),
+                tolerance: e.tolerance_mm / 1e3,
+                points: s.count,
+                mean: s.avg_mm / 1e3,
+                rms: s.rms_mm / 1e3,
+                std_dev: s.std_dev_mm / 1e3,
+                min: s.min_mm / 1e3,
+                max: s.max_mm / 1e3,
+                in_tolerance: s.in_tol_pct / 100.0,
+                over_tolerance: s.over_tol_pct / 100.0,
+                under_tolerance: s.under_tol_pct / 100.0,
+            };
+            Some((e.id.clone(), d))
+        })
+        .collect()
 }
 
 /// The element clouds as one cloud (for the deviation analysis).

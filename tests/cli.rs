@@ -135,12 +135,15 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert!(o.status.success(), "{}", stderr(&o));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-    assert_eq!(stages, ["fit", "model", "export", "inspect"]);
+    assert_eq!(stages, ["fit", "model", "inspect", "export"]);
     for f in ["elements.json", "bridge.ifc", "bridge.glb", "run.json", "inspect/report.json", "inspect/deviation.ply"] {
         assert!(d.join("out").join(f).is_file(), "{f} missing");
     }
     let listed: Vec<String> = report["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap().to_string()).collect();
     assert!(listed.iter().all(|f| d.join(f).is_file()), "{listed:?}");
+    // The deviation results went into the IFC, one set per inspected element.
+    let text = std::fs::read_to_string(d.join("out/bridge.ifc")).unwrap();
+    assert!(text.matches("'Asbuilt_Deviation'").count() >= 4, "deviation property sets missing");
     // run.json has no times, so a second run gives the same bytes.
     let first = std::fs::read(d.join("out/run.json")).unwrap();
     let ifc = std::fs::read(d.join("out/bridge.ifc")).unwrap();

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn options() -> ifc::Options {
-    ifc::Options { time_stamp: "1970-01-01T00:00:00".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into() }
+    ifc::Options { time_stamp: "1970-01-01T00:00:00".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into(), deviations: Default::default() }
 }
 
 fn model() -> Model {

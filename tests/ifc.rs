@@ -30,7 +30,7 @@ fn sample_elements_file_equals_the_builder() {
 }
 
 fn options() -> ifc::Options {
-    ifc::Options { time_stamp: "2026-01-02T03:04:05".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into() }
+    ifc::Options { time_stamp: "2026-01-02T03:04:05".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into(), deviations: Default::default() }
 }
 
 fn document(opts: &Options) -> (model::Model, String, ifc::Report) {

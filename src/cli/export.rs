@@ -73,6 +73,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         time_stamp: time_stamp(a.stamp_time),
         concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
         source: file_name(&a.elements),
+        deviations: Default::default(),
     };
     for (format, path) in &formats {
         format.exporter(&options).export(&model, path)?;

@@ -34,6 +34,28 @@ pub struct Options {
     pub concrete_class: Option<String>,
     /// The elements file the model came from (project provenance).
     pub source: String,
+    /// Deviation results by element id, written as 'Asbuilt_Deviation' (empty until inspected).
+    pub deviations: BTreeMap<String, Deviation>,
+}
+
+/// One element's deviation of the scan from the model (`asbuilt inspect`), in metres and ratios.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Deviation {
+    /// Name of the tolerance class ("NPRA R762 class B").
+    pub tolerance_class: String,
+    /// ± tolerance, m.
+    pub tolerance: f64,
+    /// Points compared.
+    pub points: u64,
+    pub mean: f64,
+    pub rms: f64,
+    pub std_dev: f64,
+    pub min: f64,
+    pub max: f64,
+    /// Shares of the compared points within, above and below the tolerance.
+    pub in_tolerance: f64,
+    pub over_tolerance: f64,
+    pub under_tolerance: f64,
 }
 
 /// The IFC4 ADD2 TC1 exporter.
@@ -554,7 +576,27 @@ fn property_sets(s: &Solid, opts: &Options) -> Vec<(&'static str, Vec<Prop>)> {
         sets.push(("Pset_ConcreteElementGeneral", vec![Prop::Single("StrengthClass", Measure::Label(class.clone()))]));
     }
     sets.push(("Asbuilt_Fit", fit_properties(s)));
+    if let Some(d) = opts.deviations.get(&s.id) {
+        sets.push(("Asbuilt_Deviation", deviation_properties(d)));
+    }
     sets
+}
+
+/// The deviation results of an inspected element.
+fn deviation_properties(d: &Deviation) -> Vec<Prop> {
+    vec![
+        Prop::Single("ToleranceClass", Measure::Label(d.tolerance_class.clone())),
+        Prop::Single("Tolerance", Measure::LengthMeasure(d.tolerance)),
+        Prop::Single("PointsCompared", Measure::Integer(d.points as i64)),
+        Prop::Single("MeanDeviation", Measure::LengthMeasure(d.mean)),
+        Prop::Single("RmsDeviation", Measure::LengthMeasure(d.rms)),
+        Prop::Single("StdDevDeviation", Measure::LengthMeasure(d.std_dev)),
+        Prop::Single("MinDeviation", Measure::LengthMeasure(d.min)),
+        Prop::Single("MaxDeviation", Measure::LengthMeasure(d.max)),
+        Prop::Single("InToleranceShare", Measure::RatioMeasure(d.in_tolerance)),
+        Prop::Single("OverToleranceShare", Measure::RatioMeasure(d.over_tolerance)),
+        Prop::Single("UnderToleranceShare", Measure::RatioMeasure(d.under_tolerance)),
+    ]
 }
 
 /// Provenance and fit quality: where the element came from and how well it was fitted.

@@ -132,7 +132,7 @@ mod tests {
     #[test]
     fn groups_follow_the_ifc_structure_with_its_guids() {
         let m = model::build(&sample::small_bridge(), &model::Options::default()).unwrap();
-        let opts = ifc::Options { time_stamp: String::new(), concrete_class: None, source: "x.json".into() };
+        let opts = ifc::Options { time_stamp: String::new(), concrete_class: None, source: "x.json".into(), deviations: Default::default() };
         let scene = describe(&m, &opts, Path::new("out.glb")).unwrap();
         let names: Vec<(&str, Vec<&str>)> = scene.groups.iter().map(|g| (g.name, g.elements.iter().map(|e| e.solid.id.as_str()).collect())).collect();
         assert_eq!(
