@@ -226,7 +226,9 @@ fn trim_ragged(fits: &mut [Option<SliceFit>], dropped: &mut Vec<DroppedSlice>, s
     let med = robust::median(&mut counts);
     let ragged = |fits: &[Option<SliceFit>], i: usize, inward: &[usize]| -> Option<String> {
         let Some(f) = &fits[i] else { return Some("no section could be fitted".into()) };
-        if (f.points as f64) < 0.6 * med {
+        // Scan density falls off towards the ends anyway, so only a slice far below the median is ragged
+        // by its point count; an incomplete section shows in its measured faces.
+        if (f.points as f64) < 0.25 * med {
             return Some(format!("ragged end: {} points, median slice has {med:.0}", f.points));
         }
         let inner: Vec<usize> = inward.iter().filter_map(|&j| fits[j].as_ref().map(|g| g.measured_count())).collect();

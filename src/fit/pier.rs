@@ -147,6 +147,28 @@ fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
     Some(Axis { origin: [m[0] + t * d[0], m[1] + t * d[1], zb], direction: d })
 }
 
+/// A face no slice measured (turned away from every station): parallel to the opposite face, where the
+/// two faces beside it end — they run up to the hidden face.
+fn hidden_face(pts: &[P2], lines: &[Line2; 4], k: usize) -> Option<Line2> {
+    let opp = lines[(k + 2) % 4];
+    let side = opp.dist(lines[k].p).signum();
+    let (a, b) = (lines[(k + 3) % 4], lines[(k + 1) % 4]);
+    let mut reach: Vec<f64> = pts.iter().filter(|&&q| a.dist(q).abs() < 0.02 || b.dist(q).abs() < 0.02).map(|&q| side * opp.dist(q)).collect();
+    if reach.len() < 8 {
+        return None;
+    }
+    // The faces end where their points thin out: mixed pixels behind the silhouette corner run on along
+    // the line of sight, sparsely. Density = points within 2 cm behind each point.
+    reach.sort_by(f64::total_cmp);
+    let density: Vec<usize> = (0..reach.len()).map(|i| i + 1 - reach.partition_point(|&t| t < reach[i] - 0.02)).collect();
+    let mut d = density.iter().map(|&c| c as f64).collect::<Vec<_>>();
+    let typical = robust::median(&mut d);
+    let end = (0..reach.len()).rev().find(|&i| density[i] as f64 >= 0.3 * typical)?;
+    let off = reach[end];
+    let n = [-opp.d[1] * side, opp.d[0] * side];
+    Some(Line2 { p: [opp.p[0] + n[0] * off, opp.p[1] + n[1] * off], d: opp.d })
+}
+
 /// Completes the kept slices (inferring faces from neighbouring slices), converts corners to world
 /// coordinates and collects the fit quality. Sections get provisional stations (their height).
 fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, frame: &Frame2) -> std::result::Result<(Vec<PierSection>, FitQuality), String> {
@@ -165,10 +187,9 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
     let mut sections = Vec::new();
     for (i, f) in kept.iter().enumerate() {
         let mut lines = f.lines;
-        for (k, l) in lines.iter_mut().enumerate() {
-            if !f.measured(k) {
-                *l = neighbour_line(&kept, i, k).unwrap_or(*l);
-            }
+        let slice = raw.iter().find(|r| r.0 == f.station).map_or(&[][..], |r| &r.1[..]);
+        for k in (0..4).filter(|&k| !f.measured(k)) {
+            lines[k] = neighbour_line(&kept, i, k).or_else(|| hidden_face(slice, &f.lines, k)).unwrap_or(f.lines[k]);
         }
         let Some(poly) = polygon(&lines) else {
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
@@ -261,10 +282,10 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
     }
 }
 
-/// Height of the girder soffit (bottom flange line IP9–IP1) over a point, from the nearest section whose
-/// flange spans it.
+/// Height of the girder soffit (bottom flange line IP9–IP1) over a point: interpolated between the
+/// nearest sections on either side of it along the girder (or the nearest one, within a metre).
 fn soffit_above(soffits: &[[World; 2]], c: [f64; 3]) -> Option<f64> {
-    let mut best: Option<(f64, f64)> = None;
+    let (mut before, mut after): (Option<(f64, f64)>, Option<(f64, f64)>) = (None, None);
     for [a, b] in soffits {
         let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
         let l2 = ux * ux + uy * uy;
@@ -272,10 +293,19 @@ fn soffit_above(soffits: &[[World; 2]], c: [f64; 3]) -> Option<f64> {
             continue;
         }
         let t = ((c[0] - a[0]) * ux + (c[1] - a[1]) * uy) / l2;
-        let off = ((c[0] - a[0]) * uy - (c[1] - a[1]) * ux).abs() / l2.sqrt();
-        if (0.0..=1.0).contains(&t) && off < 1.0 && best.is_none_or(|(o, _)| off < o) {
-            best = Some((off, a[2] + t * (b[2] - a[2])));
+        let off = ((c[0] - a[0]) * uy - (c[1] - a[1]) * ux) / l2.sqrt();
+        if !(0.0..=1.0).contains(&t) || off.abs() > 20.0 {
+            continue;
+        }
+        let z = a[2] + t * (b[2] - a[2]);
+        let slot = if off < 0.0 { &mut before } else { &mut after };
+        if slot.is_none_or(|(o, _)| off.abs() < o) {
+            *slot = Some((off.abs(), z));
         }
     }
-    best.map(|(_, z)| z)
+    match (before, after) {
+        (Some((da, za)), Some((db, zb))) if da + db > 1e-9 => Some(za + (zb - za) * da / (da + db)),
+        (Some((d, z)), _) | (_, Some((d, z))) if d <= 1.0 => Some(z),
+        _ => None,
+    }
 }
