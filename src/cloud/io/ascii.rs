@@ -587,8 +587,8 @@ pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<P
     let total: usize = line_counts.iter().sum();
     let progress = crate::progress::bar(data.len() as u64, format!("reading {}", super::file_label(path)), true);
 
-    let mut xyz = vec![[0i32; 3]; total];
-    let mut extra: Vec<Vec<f32>> = extra_cols.iter().map(|_| vec![0f32; total]).collect();
+    let mut xyz: Vec<[i32; 3]> = crate::cloud::zeroed(total);
+    let mut extra: Vec<Vec<f32>> = extra_cols.iter().map(|_| crate::cloud::zeroed(total)).collect();
     let results: Vec<ChunkResult> = {
         let mut xyz_parts = split_by_counts(&mut xyz, &line_counts);
         let mut extra_parts: Vec<Vec<&mut [f32]>> = (0..chunks.len()).map(|_| Vec::new()).collect();

@@ -253,7 +253,8 @@ impl Builder {
     /// Columns of `n` points; zero-filled allocations cost nothing until written, so the colour column
     /// of a format without colour never touches memory.
     fn with_len(n: usize) -> Builder {
-        Builder { xyz: vec![[0; 3]; n], intensity: vec![0.0; n], rgb: vec![[0; 3]; n], label: vec![0; n], seen: Seen::default() }
+        use crate::cloud::zeroed;
+        Builder { xyz: zeroed(n), intensity: zeroed(n), rgb: zeroed(n), label: zeroed(n), seen: Seen::default() }
     }
 
     /// Grows every column by `n` and returns the new tails.

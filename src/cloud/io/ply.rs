@@ -545,7 +545,7 @@ impl Arrays {
     fn new(plan: &Plan, n: usize) -> Arrays {
         let sized = |on: bool| if on { n } else { 0 };
         Arrays {
-            xyz: vec![[0; 3]; n],
+            xyz: crate::cloud::zeroed(n),
             intensity: vec![0.0; sized(plan.intensity)],
             rgb: vec![[0; 3]; sized(plan.rgb)],
             label: vec![0; sized(plan.label)],
