@@ -11,6 +11,7 @@ pub mod config;
 pub mod element;
 pub mod error;
 pub mod progress;
+pub mod rng;
 
 pub mod export;
 pub mod fit;

@@ -6,25 +6,8 @@
 //! median, a consensus set) and then down-weights points by their residual relative to a robust scale
 //! (MAD), which keeps railing posts, vegetation and mixed pixels out of the result.
 
-/// A deterministic random generator (SplitMix64): fits must give the same answer on every run.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform index below `n` (n > 0).
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n.max(1) as u64) as usize
-    }
-}
+/// Deterministic randomness for RANSAC: fits must give the same answer on every run.
+pub use crate::rng::Rng;
 
 /// The `q`-quantile (0–1) of `v` by selection; NaN for an empty slice. Reorders `v`.
 pub fn quantile(v: &mut [f64], q: f64) -> f64 {

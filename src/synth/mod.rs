@@ -23,7 +23,7 @@ pub mod bvh;
 pub mod compare;
 pub mod mesh;
 mod output;
-pub mod rng;
+pub use crate::rng;
 pub mod scanner;
 pub mod scene;
 pub mod truth;

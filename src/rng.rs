@@ -1,7 +1,7 @@
-//! A small seeded random-number generator.
+//! A small seeded random-number generator, shared by the synthetic scanner and the RANSAC steps of fitting.
 //!
-//! Hand-written instead of `rand` because the synthetic scans promise *byte-identical output for the same
-//! seed* across builds: `rand`'s `StdRng` may change algorithm between versions, and the scanner needs
+//! Hand-written instead of `rand` because outputs promise byte-identical results for the same input across
+//! builds (`rand`'s `StdRng` may change algorithm between versions), and the scanner needs
 //! independent streams per ray (so rayon's scheduling cannot change any number), which a counter-based
 //! SplitMix64 gives in a few lines.
 
@@ -34,6 +34,11 @@ impl Rng {
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(GOLDEN);
         mix(self.state)
+    }
+
+    /// Uniform index below `n` (0 for `n == 0`).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
     }
 
     /// Uniform in [0, 1) with 53 random bits.
