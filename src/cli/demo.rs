@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// About this many points in the synthetic scan.
-    #[arg(long, default_value_t = 3_000_000)]
+    #[arg(long, default_value_t = 5_000_000)]
     points: u64,
 }
 
