@@ -196,21 +196,7 @@ fn slices(sec: &[[f64; 3]], s_range: (f64, f64), cfg: &GirderFit) -> Vec<(f64, V
 /// The girder's real ends along the axis: the first and last 0.1 m station bin holding at least a tenth
 /// of the median bin's points, so stray points beyond the ends do not stretch it.
 fn station_range(sec: &[[f64; 3]]) -> Option<(f64, f64)> {
-    let mut s: Vec<f64> = sec.iter().map(|p| p[0]).collect();
-    let (lo, hi) = (robust::quantile(&mut s, 0.0), robust::quantile(&mut s, 1.0));
-    let n = ((hi - lo) / 0.1).ceil() as usize + 1;
-    if !(hi > lo) || n > 1_000_000 {
-        return None;
-    }
-    let mut count = vec![0f64; n];
-    for &x in &s {
-        count[(((x - lo) / 0.1) as usize).min(n - 1)] += 1.0;
-    }
-    let mut c = count.clone();
-    let m = robust::median(&mut c) * 0.1;
-    let first = count.iter().position(|&c| c >= m)?;
-    let last = count.iter().rposition(|&c| c >= m)?;
-    Some((lo + first as f64 * 0.1, lo + (last + 1) as f64 * 0.1))
+    robust::dense_extent(sec.iter().map(|p| p[0]).collect(), 1_000_000)
 }
 
 /// Fits every slice, tracked outward from the middle; the envelope guess starts the first slice.

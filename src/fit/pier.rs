@@ -39,19 +39,7 @@ impl Frame2 {
 
 /// The height range holding the pier: first and last 0.1 m bin with a tenth of the median bin's points.
 fn z_range(pts: &Points) -> Option<(f64, f64)> {
-    let mut z: Vec<f64> = pts.xyz.iter().map(|p| p[2]).collect();
-    let (lo, hi) = (robust::quantile(&mut z, 0.0), robust::quantile(&mut z, 1.0));
-    let n = ((hi - lo) / 0.1).ceil() as usize + 1;
-    if !(hi > lo) || n > 100_000 {
-        return None;
-    }
-    let mut count = vec![0f64; n];
-    for &x in &z {
-        count[(((x - lo) / 0.1) as usize).min(n - 1)] += 1.0;
-    }
-    let mut c = count.clone();
-    let m = robust::median(&mut c) * 0.1;
-    Some((lo + count.iter().position(|&c| c >= m)? as f64 * 0.1, lo + (count.iter().rposition(|&c| c >= m)? + 1) as f64 * 0.1))
+    robust::dense_extent(pts.xyz.iter().map(|p| p[2]).collect(), 100_000)
 }
 
 /// First guess of the four face lines from the 2nd and 98th percentiles of the slice in the pier frame.

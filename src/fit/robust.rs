@@ -9,6 +9,26 @@
 /// Deterministic randomness for RANSAC: fits must give the same answer on every run.
 pub use crate::rng::Rng;
 
+/// The extent of the dense part of 1-D coordinates: the first and last 0.1 m bin holding at least a
+/// tenth of the median bin's count, so stray points beyond an element's real ends do not stretch it.
+/// `None` without spread or when more than `max_bins` bins would be needed (a wild outlier).
+pub fn dense_extent(mut v: Vec<f64>, max_bins: usize) -> Option<(f64, f64)> {
+    const BIN: f64 = 0.1;
+    let (lo, hi) = (quantile(&mut v, 0.0), quantile(&mut v, 1.0));
+    let n = ((hi - lo) / BIN).ceil() as usize + 1;
+    if !(hi > lo) || n > max_bins {
+        return None;
+    }
+    let mut count = vec![0f64; n];
+    for &x in &v {
+        count[(((x - lo) / BIN) as usize).min(n - 1)] += 1.0;
+    }
+    let m = median(&mut count.clone()) * 0.1;
+    let first = count.iter().position(|&c| c >= m)?;
+    let last = count.iter().rposition(|&c| c >= m)?;
+    Some((lo + first as f64 * BIN, lo + (last + 1) as f64 * BIN))
+}
+
 /// The `q`-quantile (0–1) of `v` by selection; NaN for an empty slice. Reorders `v`.
 pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
