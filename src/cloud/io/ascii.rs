@@ -749,51 +749,36 @@ pub fn write<W: Write>(w: &mut W, cloud: &PointCloud, decimals: u8) -> std::io::
         }
         writeln!(w, "{h}")?;
     }
-    const BLOCK: usize = 1 << 16;
-    let blocks: Vec<usize> = (0..cloud.len()).step_by(BLOCK).collect();
-    // Format blocks in parallel, a bounded number at a time, and write them in order.
-    for group in blocks.chunks(rayon::current_num_threads() * 4) {
-        let texts: Vec<Vec<u8>> = group
-            .par_iter()
-            .map(|&start| {
-                let end = (start + BLOCK).min(cloud.len());
-                let mut out = Vec::with_capacity((end - start) * 40);
-                for i in start..end {
-                    let q = cloud.world_quanta(i);
-                    for (k, v) in q.iter().enumerate() {
-                        if k > 0 {
-                            out.push(b' ');
-                        }
-                        push_fixed(&mut out, *v, decimals);
-                    }
-                    if let Some(it) = cloud.intensity() {
-                        out.push(b' ');
-                        push_f32(&mut out, it[i]);
-                    }
-                    if let Some(c) = cloud.rgb() {
-                        for v in c[i] {
-                            out.push(b' ');
-                            out.extend_from_slice(&itoa_buf(if rgb8 { v / 257 } else { v } as u64));
-                        }
-                    }
-                    if let Some(l) = cloud.label() {
-                        out.push(b' ');
-                        out.extend_from_slice(&itoa_buf(l[i] as u64));
-                    }
-                    for s in cloud.scalars() {
-                        out.push(b' ');
-                        push_f32(&mut out, s.values[i]);
-                    }
-                    out.push(b'\n');
+    super::write_blocks(w, cloud.len(), 40, |range, out| {
+        for i in range {
+            let q = cloud.world_quanta(i);
+            for (k, v) in q.iter().enumerate() {
+                if k > 0 {
+                    out.push(b' ');
                 }
-                out
-            })
-            .collect();
-        for t in texts {
-            w.write_all(&t)?;
+                push_fixed(out, *v, decimals);
+            }
+            if let Some(it) = cloud.intensity() {
+                out.push(b' ');
+                push_f32(out, it[i]);
+            }
+            if let Some(c) = cloud.rgb() {
+                for v in c[i] {
+                    out.push(b' ');
+                    out.extend_from_slice(&itoa_buf(if rgb8 { v / 257 } else { v } as u64));
+                }
+            }
+            if let Some(l) = cloud.label() {
+                out.push(b' ');
+                out.extend_from_slice(&itoa_buf(l[i] as u64));
+            }
+            for s in cloud.scalars() {
+                out.push(b' ');
+                push_f32(out, s.values[i]);
+            }
+            out.push(b'\n');
         }
-    }
-    Ok(())
+    })
 }
 
 #[cfg(test)]

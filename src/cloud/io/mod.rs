@@ -168,3 +168,31 @@ pub(crate) fn with_bytes<T>(path: &Path, body: impl FnOnce(&[u8]) -> Result<T>) 
     let map = unsafe { memmap2::MmapOptions::new().map(&file) }.map_err(|e| Error::io(path, "map", e))?;
     body(&map)
 }
+
+/// Writes `n` records encoded by `encode(range, out)` in parallel: blocks of 65 536 records, a bounded
+/// number of blocks in memory at a time, written in order — so the output is the same bytes as a serial
+/// encoding, at the speed of all cores, without holding the whole file in memory.
+pub(crate) fn write_blocks<W, F>(w: &mut W, n: usize, bytes_per_record: usize, encode: F) -> std::io::Result<()>
+where
+    W: std::io::Write,
+    F: Fn(std::ops::Range<usize>, &mut Vec<u8>) + Sync,
+{
+    use rayon::prelude::*;
+    const BLOCK: usize = 1 << 16;
+    let blocks: Vec<usize> = (0..n).step_by(BLOCK).collect();
+    for group in blocks.chunks(rayon::current_num_threads() * 4) {
+        let encoded: Vec<Vec<u8>> = group
+            .par_iter()
+            .map(|&start| {
+                let end = (start + BLOCK).min(n);
+                let mut out = Vec::with_capacity((end - start) * bytes_per_record);
+                encode(start..end, &mut out);
+                out
+            })
+            .collect();
+        for block in encoded {
+            w.write_all(&block)?;
+        }
+    }
+    Ok(())
+}

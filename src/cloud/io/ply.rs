@@ -982,22 +982,7 @@ fn encode(cloud: &PointCloud, layout: &Layout, range: std::ops::Range<usize>, ou
 pub fn write<W: Write>(w: &mut W, cloud: &PointCloud) -> std::io::Result<()> {
     let layout = Layout::of(cloud);
     w.write_all(header_text(cloud, &layout).as_bytes())?;
-    let blocks: Vec<usize> = (0..cloud.len()).step_by(CHUNK).collect();
-    for group in blocks.chunks(rayon::current_num_threads() * 4) {
-        let encoded: Vec<Vec<u8>> = group
-            .par_iter()
-            .map(|&start| {
-                let end = (start + CHUNK).min(cloud.len());
-                let mut out = Vec::with_capacity((end - start) * layout.record);
-                encode(cloud, &layout, start..end, &mut out);
-                out
-            })
-            .collect();
-        for block in encoded {
-            w.write_all(&block)?;
-        }
-    }
-    Ok(())
+    super::write_blocks(w, cloud.len(), layout.record, |range, out| encode(cloud, &layout, range, out))
 }
 
 #[cfg(test)]
