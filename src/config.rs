@@ -117,11 +117,13 @@ pub struct PierFit {
     pub slice_spacing: f64,
     /// Half thickness of one slice, m.
     pub slice_half_width: f64,
+    /// Fit a corner fillet radius per corner (from the points near the corners seen whole).
+    pub fillets: bool,
 }
 
 impl Default for PierFit {
     fn default() -> Self {
-        PierFit { slice_spacing: 0.25, slice_half_width: 0.05 }
+        PierFit { slice_spacing: 0.25, slice_half_width: 0.05, fillets: false }
     }
 }
 

@@ -112,6 +112,10 @@ pub struct Pier {
     /// Lower and upper end of the solid (may lie beyond the fitted sections).
     pub bottom: Extent,
     pub top: Extent,
+    /// Corner fillet radius per corner (in the order of the section corners), m, where fitted: one radius
+    /// per corner over the pier's height (a formwork's rounding does not change along a column).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fillet_radii: Option<[f64; 4]>,
 }
 
 /// A horizontal circle of a cylindrical footing.
@@ -378,6 +382,7 @@ mod tests {
                 sections: vec![sec(0.0), sec(0.25)],
                 bottom: Extent { station: -0.5, source: ExtentSource::Terrain },
                 top: Extent { station: 1.0, source: ExtentSource::GirderSoffit },
+                fillet_radii: None,
             }),
             quality: FitQuality::default(),
             provenance: Provenance::default(),

@@ -120,7 +120,7 @@ pub fn run_segmented(
 
     let model = stage(&mut stages, "model", || {
         let opts = model::Options {
-            fillets: cfg.fit.girder.fillets,
+            fillets: cfg.fit.girder.fillets || cfg.fit.pier.fillets,
             cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance,
             ..model::Options::default()
         };

@@ -145,6 +145,7 @@ fn tapered_pier_is_extended_by_regression() {
             sections,
             bottom: Extent { station: 0.0, source: ExtentSource::Terrain },
             top: Extent { station: 10.0, source: ExtentSource::GirderSoffit },
+            fillet_radii: None,
         }),
         quality: FitQuality::default(),
         provenance: Provenance::default(),

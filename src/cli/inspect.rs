@@ -78,7 +78,7 @@ fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(ElementSet, 
     }
     atomic::protect_input(path);
     let set = ElementSet::read(path)?;
-    let opts = model::Options { fillets: cfg.fit.girder.fillets, cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance, ..model::Options::default() };
+    let opts = model::Options { fillets: cfg.fit.girder.fillets || cfg.fit.pier.fillets, cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance, ..model::Options::default() };
     let m = model::build(&set, &opts).map_err(|e| e.at(path))?;
     Ok((set, Reference::from_model(&m)))
 }

@@ -14,14 +14,15 @@ fn cross(a: P2, b: P2) -> f64 {
 }
 
 /// Distance from `p` to the rounded corner at `v` between rays `u1`, `u2` (unit), radius `r`.
-fn rounded_distance(p: P2, v: P2, u1: P2, u2: P2, half: f64, r: f64) -> f64 {
+pub fn rounded_distance(p: P2, v: P2, u1: P2, u2: P2, half: f64, r: f64) -> f64 {
     let t = r / half.tan();
     let b = unit([u1[0] + u2[0], u1[1] + u2[1]]).unwrap_or(u1);
     let c = [v[0] + b[0] * r / half.sin(), v[1] + b[1] * r / half.sin()];
     let (t1, t2) = ([v[0] + u1[0] * t, v[1] + u1[1] * t], [v[0] + u2[0] * t, v[1] + u2[1] * t]);
     let (a1, a2, q) = ([t1[0] - c[0], t1[1] - c[1]], [t2[0] - c[0], t2[1] - c[1]], [p[0] - c[0], p[1] - c[1]]);
     let s = cross(a1, a2).signum();
-    if cross(a1, q) * s >= 0.0 && cross(q, a2) * s >= 0.0 {
+    // A sharp corner (r = 0) has no arc: only the two straight faces.
+    if r > 1e-9 && cross(a1, q) * s >= 0.0 && cross(q, a2) * s >= 0.0 {
         return (q[0].hypot(q[1]) - r).abs();
     }
     // Beyond the tangent points: distance to the straight face.

@@ -324,7 +324,8 @@ fn end_section(near: &[&Section2], station: f64) -> Section2 {
             *out = regress_at(&xs, station);
         }
     }
-    Section2 { station, v, measured: [false; N], fillets: None }
+    // The corner radii run on along the girder (they are the same at every section).
+    Section2 { station, v, measured: [false; N], fillets: near.first().and_then(|s| s.fillets) }
 }
 
 fn regress_at(xs: &[(f64, f64)], at: f64) -> f64 {
@@ -464,16 +465,22 @@ impl Fitter for GirderFitter<'_> {
     }
 }
 
-/// Fillet radius per measured corner from the slice's points (0 where a corner is inferred or too flat
-/// to tell, such as the crown).
+/// Corner fillet radii of the girder: per corner, the median of the radii fitted at the sections where
+/// the corner was measured (one formwork rounds a corner the same all along, and single slices see
+/// an edge corner from a few points only); a corner measured nowhere takes its mirror corner's radius,
+/// else none (0). Every section gets the same radii, so the modelled arcs run straight along the girder.
 fn fit_fillets(secs: &mut [Section2], raw: &[(f64, Vec<P2>)], r_max: f64) {
-    for s in secs.iter_mut() {
+    let mut per: [Vec<f64>; N] = Default::default();
+    for s in secs.iter() {
         let Some((_, pts)) = raw.iter().find(|r| (r.0 - s.station).abs() < 1e-9) else { continue };
-        s.fillets = Some(std::array::from_fn(|j| {
-            let ok = s.measured[j];
-            let r = ok.then(|| super::fillet::corner_radius(pts, s.v[(j + N - 1) % N], s.v[j], s.v[(j + 1) % N], r_max)).flatten();
-            r.unwrap_or(0.0)
-        }));
+        for j in (0..N).filter(|&j| s.measured[j]) {
+            per[j].extend(super::fillet::corner_radius(pts, s.v[(j + N - 1) % N], s.v[j], s.v[(j + 1) % N], r_max));
+        }
+    }
+    let own: [Option<f64>; N] = std::array::from_fn(|j| (!per[j].is_empty()).then(|| robust::median(&mut per[j].clone())));
+    let radii: [f64; N] = std::array::from_fn(|j| own[j].or(own[N - 1 - j]).unwrap_or(0.0));
+    for s in secs.iter_mut() {
+        s.fillets = Some(radii);
     }
 }
 

@@ -8,6 +8,7 @@
 //! The kind of a file comes from its name ([`Kind::from_path`]), as a hand-segmented folder names them.
 
 pub mod fillet;
+pub mod hidden_face;
 pub mod footing;
 pub mod girder;
 pub mod pier;
@@ -108,23 +109,56 @@ pub fn fit_points(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &
 /// A file to fit and the kind of element it holds.
 pub type Job = (Kind, PathBuf);
 
-/// Fits a list of (kind, file) pairs into an element set (XLSX files are read as characteristic values); pier extents are then tied to the girder
-/// soffit and the footing or terrain they meet.
+/// One element cloud to fit: its kind, its number within the kind, and the name of its source.
+pub struct Item<'a> {
+    pub kind: Kind,
+    pub index: u32,
+    pub source: &'a Path,
+    pub cloud: &'a PointCloud,
+}
+
+/// Fits element clouds in parallel, one element per task; a list of definitions per item, in order.
+fn fit_each(items: &[Item], cfg: &Fit) -> Result<Vec<Vec<ElementDef>>> {
+    use rayon::prelude::*;
+    items.par_iter().map(|it| fit_points(it.kind, &Points::from_cloud(it.cloud), it.index, it.source, cfg)).collect()
+}
+
+/// Fits element clouds (in parallel, the result in the order of `items`), then ties pier extents to the
+/// girder soffit and the footing or terrain they meet.
+pub fn fit_clouds(items: &[Item], cfg: &Fit) -> Result<Vec<ElementDef>> {
+    let mut elements: Vec<ElementDef> = fit_each(items, cfg)?.into_iter().flatten().collect();
+    pier::attach_extents(&mut elements);
+    Ok(elements)
+}
+
+/// Fits a list of (kind, file) pairs into an element set, ordered by kind and file name: XLSX files are
+/// read as characteristic values, point clouds fitted in parallel; pier extents are then tied to the
+/// girder soffit and the footing or terrain they meet.
 pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions, cfg: &Fit, bridge: &str, epsg: u32) -> Result<ElementSet> {
     let mut counters = std::collections::BTreeMap::new();
-    let mut elements = Vec::new();
     let mut ordered: Vec<&(Kind, PathBuf)> = files.iter().collect();
     ordered.sort();
+    // Per file: the element read from a table, or the position of its cloud among those to fit.
+    let (mut slots, mut clouds) = (Vec::new(), Vec::new());
     for (kind, path) in ordered {
         let n = counters.entry(*kind).or_insert(0u32);
         *n += 1;
         let index = index_from_name(path, *n);
         if is_xlsx(path) {
-            elements.push(table::read_xlsx(path, index)?);
-            continue;
+            slots.push(Err(table::read_xlsx(path, index)?));
+        } else {
+            slots.push(Ok(clouds.len()));
+            clouds.push((*kind, index, path, crate::cloud::io::read(path, read)?));
         }
-        let cloud = crate::cloud::io::read(path, read)?;
-        elements.extend(fit_points(*kind, &Points::from_cloud(&cloud), index, path, cfg)?);
+    }
+    let items: Vec<Item> = clouds.iter().map(|(kind, index, source, cloud)| Item { kind: *kind, index: *index, source, cloud }).collect();
+    let mut fitted: Vec<Option<Vec<ElementDef>>> = fit_each(&items, cfg)?.into_iter().map(Some).collect();
+    let mut elements = Vec::new();
+    for slot in slots {
+        match slot {
+            Ok(k) => elements.extend(fitted[k].take().unwrap_or_default()),
+            Err(table) => elements.push(table),
+        }
     }
     pier::attach_extents(&mut elements);
     let set = ElementSet::new(bridge, epsg, elements);

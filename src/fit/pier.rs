@@ -9,7 +9,7 @@
 
 use super::robust::{self, Line2, P2};
 use super::section::{SliceFit, neighbour_line, polygon, track};
-use super::{Fitter, Points};
+use super::{Fitter, Points, hidden_face};
 use crate::config::PierFit;
 use crate::element::*;
 
@@ -81,7 +81,7 @@ impl Fitter for PierFitter<'_> {
             }
         }
         let fits = track(&raw, CORNER, 4, initial_rectangle);
-        let (sections, q) = complete(&fits, &raw, pts, &frame)?;
+        let (sections, q, radii) = complete(&fits, &raw, pts, &frame)?;
         let centres: Vec<[f64; 3]> = sections.iter().map(centre).collect();
         let axis = axis_through(&centres, pts.world([0.0, 0.0, z0])[2]).ok_or("the section centres give no axis")?;
         let station = |p: [f64; 3]| (0..3).map(|i| (p[i] - axis.origin[i]) * axis.direction[i]).sum::<f64>();
@@ -100,6 +100,7 @@ impl Fitter for PierFitter<'_> {
                 sections: secs,
                 bottom: Extent { station: 0.0, source: ExtentSource::CloudExtreme },
                 top: Extent { station: top, source: ExtentSource::CloudExtreme },
+                fillet_radii: radii.filter(|_| cfg.fillets),
             }),
             quality: q,
             provenance: Provenance { sources: Vec::new(), method: "rectangular pier: 4 robust face lines per slice".into(), parameters: super::params(cfg) },
@@ -135,31 +136,25 @@ fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
     Some(Axis { origin: [m[0] + t * d[0], m[1] + t * d[1], zb], direction: d })
 }
 
-/// A face no slice measured (turned away from every station): parallel to the opposite face, where the
-/// two faces beside it end — they run up to the hidden face.
-fn hidden_face(pts: &[P2], lines: &[Line2; 4], k: usize) -> Option<Line2> {
-    let opp = lines[(k + 2) % 4];
-    let side = opp.dist(lines[k].p).signum();
-    let (a, b) = (lines[(k + 3) % 4], lines[(k + 1) % 4]);
-    let mut reach: Vec<f64> = pts.iter().filter(|&&q| a.dist(q).abs() < 0.02 || b.dist(q).abs() < 0.02).map(|&q| side * opp.dist(q)).collect();
-    if reach.len() < 8 {
-        return None;
-    }
-    // The faces end where their points thin out: mixed pixels behind the silhouette corner run on along
-    // the line of sight, sparsely. Density = points within 2 cm behind each point.
-    reach.sort_by(f64::total_cmp);
-    let density: Vec<usize> = (0..reach.len()).map(|i| i + 1 - reach.partition_point(|&t| t < reach[i] - 0.02)).collect();
-    let mut d = density.iter().map(|&c| c as f64).collect::<Vec<_>>();
-    let typical = robust::median(&mut d);
-    let end = (0..reach.len()).rev().find(|&i| density[i] as f64 >= 0.3 * typical)?;
-    let off = reach[end];
-    let n = [-opp.d[1] * side, opp.d[0] * side];
-    Some(Line2 { p: [opp.p[0] + n[0] * off, opp.p[1] + n[1] * off], d: opp.d })
+/// For every face that no kept slice measured, its offset from the opposite face as a function of the
+/// slice height (see [`hidden_face`]).
+fn hidden_faces<'a>(kept: &[&SliceFit<4>], slice_points: impl Fn(f64) -> Option<&'a [P2]> + Copy, radius: f64) -> [Option<hidden_face::OffsetModel>; 4] {
+    std::array::from_fn(|k| {
+        if kept.iter().any(|f| f.measured(k)) {
+            return None;
+        }
+        let samples: Vec<(f64, f64)> = kept
+            .iter()
+            .filter_map(|f| hidden_face::slice_offset(slice_points(f.station)?, &f.lines, k, radius).map(|a| (f.station, a)))
+            .collect();
+        hidden_face::OffsetModel::fit(&samples)
+    })
 }
 
 /// Completes the kept slices (inferring faces from neighbouring slices), converts corners to world
 /// coordinates and collects the fit quality. Sections get provisional stations (their height).
-fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, frame: &Frame2) -> std::result::Result<(Vec<PierSection>, FitQuality), String> {
+/// Also returns the pier's corner fillet radii where its corners were seen.
+fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, frame: &Frame2) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
     let mut dropped = Vec::new();
     for (i, f) in fits.iter().enumerate() {
         match f {
@@ -173,11 +168,15 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
     let kept: Vec<&SliceFit<4>> = fits.iter().flatten().filter(|f| f.measured_count() >= 2).collect();
     let (mut used, mut ss, mut inferred) = (0u64, 0.0, 0usize);
     let mut sections = Vec::new();
+    let slice_points = |z: f64| raw.iter().find(|r| r.0 == z).map(|r| &r.1[..]);
+    let radii = hidden_face::corner_radii(&kept, slice_points);
+    let hidden = hidden_faces(&kept, slice_points, hidden_face::hidden_corner_radius(radii));
     for (i, f) in kept.iter().enumerate() {
         let mut lines = f.lines;
-        let slice = raw.iter().find(|r| r.0 == f.station).map_or(&[][..], |r| &r.1[..]);
         for k in (0..4).filter(|&k| !f.measured(k)) {
-            lines[k] = neighbour_line(&kept, i, k).or_else(|| hidden_face(slice, &f.lines, k)).unwrap_or(f.lines[k]);
+            lines[k] = neighbour_line(&kept, i, k)
+                .or_else(|| hidden[k].map(|m| hidden_face::line_at(&f.lines, k, m.at(f.station))))
+                .unwrap_or(f.lines[k]);
         }
         let Some(poly) = polygon(&lines) else {
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
@@ -218,7 +217,7 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
         }).collect(),
         warnings,
     };
-    Ok((sections, q))
+    Ok((sections, q, radii))
 }
 
 /// How far from a pier's own extreme points a neighbour surface may be to end the pier, m.
@@ -250,7 +249,10 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
         let (Some(first), Some(last)) = (p.sections.first(), p.sections.last()) else { continue };
         let (cb, ct) = (centre(first), centre(last));
         let dz = p.axis.direction[2];
-        if let Some(z) = soffit_above(&soffits, ct) {
+        // The soffit may rise towards the pier's ends (a haunch peak over the pier): the pier reaches the
+        // highest soffit over its top section, so no gap shows under it.
+        let highest = corners_and_centre(last, ct).filter_map(|c| soffit_above(&soffits, c)).reduce(f64::max);
+        if let Some(z) = highest {
             let s = (z - p.axis.origin[2]) / dz;
             if (s - p.top.station).abs() <= NEIGHBOUR_REACH {
                 p.top = Extent { station: s, source: ExtentSource::GirderSoffit };
@@ -260,7 +262,7 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
             .iter()
             .find(|(c, r, _)| (cb[0] - c[0]).hypot(cb[1] - c[1]) < *r)
             .map(|f| (f.2, ExtentSource::Foundation))
-            .or_else(|| terrains.iter().find_map(|t| super::terrain::height_at(t, [cb[0], cb[1]])).map(|z| (z, ExtentSource::Terrain)));
+            .or_else(|| lowest_ground(&terrains, corners_and_centre(first, cb)).map(|z| (z, ExtentSource::Terrain)));
         if let Some((z, source)) = below {
             let s = (z - p.axis.origin[2]) / dz;
             if (s - p.bottom.station).abs() <= NEIGHBOUR_REACH && s < p.top.station {
@@ -268,6 +270,16 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
             }
         }
     }
+}
+
+/// The lowest terrain under any of `at` (a pier's faces reach down to the ground on its downhill side).
+fn lowest_ground(terrains: &[Terrain], at: impl Iterator<Item = [f64; 3]>) -> Option<f64> {
+    at.filter_map(|c| terrains.iter().find_map(|t| super::terrain::height_at(t, [c[0], c[1]]))).reduce(f64::min)
+}
+
+/// The corners of a section and a centre point, as positions to look up neighbours at.
+fn corners_and_centre(s: &PierSection, c: [f64; 3]) -> impl Iterator<Item = [f64; 3]> + '_ {
+    s.corners.iter().map(|v| v.p).chain(std::iter::once(c))
 }
 
 /// Height of the girder soffit (bottom flange line IP9–IP1) over a point: interpolated between the

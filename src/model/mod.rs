@@ -202,7 +202,7 @@ pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
         let err = |reason: String| BuildError { element: i, id: e.id.clone(), reason };
         let made = match &e.geometry {
             Geometry::GirderSegment(_) => continue,
-            Geometry::Pier(p) => pier_solid(e, p, &frame),
+            Geometry::Pier(p) => pier_solid(e, p, &frame, opts),
             Geometry::Footing(f) => footing_solid(e, f, &frame, opts),
             Geometry::Terrain(t) => terrain_solid(e, t, &frame),
         };
@@ -257,8 +257,8 @@ fn girder_solids(set: &ElementSet, order: &[usize], frame: &LocalFrame, opts: &O
         smooth_crown(&mut sections, order.first().map(|&i| local_axis(&seg(i).axis, frame)));
     }
     if opts.fillets {
-        let segs: Vec<&GirderSegment> = order.iter().map(|&i| seg(i)).collect();
-        apply_fillets(&segs, &mut sections, opts.fillet_segments);
+        let radii: Vec<Option<&[f64]>> = order.iter().flat_map(|&i| seg(i).sections.iter().map(|s| s.fillet_radii.as_ref().map(|r| &r[..]))).collect();
+        apply_fillets(&radii, &mut sections, opts.fillet_segments);
     }
     for k in 1..sections.len() {
         let axis = local_axis(&seg(order[k]).axis, frame);
@@ -293,32 +293,32 @@ fn girder_sections(g: &GirderSegment, frame: &LocalFrame) -> Vec<Section> {
     g.sections.iter().map(|s| Section { s: s.station, ring: s.points.iter().map(|v| frame.to_local(v.p)).collect() }).collect()
 }
 
-/// Rounds the corners that have a fitted radius in every section of the girder (the same corners in all
-/// rings of all segments, so the loft still pairs vertices across the shared junctions). Each arc gets at
-/// most `segments` pieces, and fewer where a piece would be so short against the section spacing that the
-/// side triangles became slivers (a single piece is a chamfer).
-fn apply_fillets(segs: &[&GirderSegment], sections: &mut [Vec<Section>], segments: usize) {
-    let pairs = || segs.iter().zip(sections.iter()).flat_map(|(g, secs)| g.sections.iter().zip(secs.iter()));
+/// Rounds the corners that have a fitted radius in every section (`radii` in the order of the flattened
+/// `sections`): the same corners in all rings — of all segments of a girder — so the loft still pairs
+/// vertices across shared junctions. Each arc gets at most `segments` pieces, and fewer where a piece
+/// would be so short against the section spacing that the side triangles became slivers (a single
+/// piece is a chamfer).
+fn apply_fillets(radii: &[Option<&[f64]>], sections: &mut [Vec<Section>], segments: usize) {
+    let Some(n) = sections.first().and_then(|s| s.first()).map(|s| s.ring.len()) else { return };
+    let pairs = || radii.iter().zip(sections.iter().flatten());
     let spacing = sections.iter().flat_map(|secs| secs.windows(2).map(|w| w[1].s - w[0].s)).fold(0.0, f64::max);
     let limit = spacing * (2.0 * MIN_GAP_ANGLE_DEG).to_radians().tan();
-    let pieces: Vec<usize> = (0..9)
+    let pieces: Vec<usize> = (0..n)
         .map(|j| {
-            let ok = pairs().all(|(d, s)| d.fillet_radii.is_some_and(|r| loft::can_fillet(&s.ring, j, r[j])));
+            let ok = pairs().all(|(r, s)| r.is_some_and(|r| r.len() == n && loft::can_fillet(&s.ring, j, r[j])));
             if !ok {
                 return 0;
             }
-            let arc = pairs().map(|(d, s)| d.fillet_radii.map_or(0.0, |r| r[j]) * loft::corner_turn(&s.ring, j)).fold(f64::INFINITY, f64::min);
+            let arc = pairs().map(|(r, s)| r.map_or(0.0, |r| r[j]) * loft::corner_turn(&s.ring, j)).fold(f64::INFINITY, f64::min);
             ((arc / limit.max(1e-9)).floor() as usize).clamp(1, segments.max(1))
         })
         .collect();
     if pieces.iter().all(|&k| k == 0) {
         return;
     }
-    for (g, secs) in segs.iter().zip(sections.iter_mut()) {
-        for (d, s) in g.sections.iter().zip(secs.iter_mut()) {
-            if let Some(r) = d.fillet_radii {
-                s.ring = loft::fillet_ring(&s.ring, &r, &pieces);
-            }
+    for (r, s) in radii.iter().zip(sections.iter_mut().flatten()) {
+        if let Some(r) = r {
+            s.ring = loft::fillet_ring(&s.ring, r, &pieces);
         }
     }
     densify(sections, FILLET_EDGE_LENGTH);
@@ -439,9 +439,13 @@ fn sections_between(sections: &[Section], lo: f64, hi: f64) -> Vec<Section> {
     out
 }
 
-fn pier_solid(e: &ElementDef, p: &Pier, frame: &LocalFrame) -> Result<Solid, String> {
+fn pier_solid(e: &ElementDef, p: &Pier, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
     let fitted: Vec<Section> = p.sections.iter().map(|s| Section { s: s.station, ring: s.corners.iter().map(|v| frame.to_local(v.p)).collect() }).collect();
-    let secs = sections_between(&fitted, p.bottom.station, p.top.station);
+    let mut nested = vec![fitted];
+    if opts.fillets {
+        apply_fillets(&vec![p.fillet_radii.as_ref().map(|r| &r[..]); p.sections.len()], &mut nested, opts.fillet_segments);
+    }
+    let secs = sections_between(&nested[0], p.bottom.station, p.top.station);
     let length = p.top.station - p.bottom.station;
     let mut solid = lofted_solid(e, p.index, &secs, Cap::EarClip, |m, secs| beam_quantities(m, secs, length))?;
     solid.slice_spacing = median_spacing(p.sections.iter().map(|s| s.station));

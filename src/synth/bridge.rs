@@ -410,16 +410,17 @@ pub fn pier_extent(p: &BridgeParams, pier: &PierParams) -> PierExtent {
     PierExtent { bottom, ground, top: p.section.soffit(pier.station) }
 }
 
+/// The highest soffit over a pier's length: the soffit is lowest over the haunch peak, so a pier's faces
+/// show above the soffit height at its centre towards its ends.
+pub fn highest_soffit(p: &BridgeParams, pier: &PierParams) -> f64 {
+    let [half_along, _] = pier.size_at(1.0).map(|v| v / 2.0);
+    [-half_along, 0.0, half_along].iter().map(|dx| p.section.soffit(pier.station + dx)).fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// A pier solid: filleted plan rectangles from its bottom up into the girder.
 pub fn pier_mesh(p: &BridgeParams, pier: &PierParams) -> Mesh {
     let e = pier_extent(p, pier);
-    let [half_along, _] = pier.size_at(1.0).map(|v| v / 2.0);
-    // The soffit is lowest over the haunch peak: reach above the highest soffit over the pier's length.
-    let top = [-half_along, 0.0, half_along]
-        .iter()
-        .map(|dx| p.section.soffit(pier.station + dx))
-        .fold(f64::NEG_INFINITY, f64::max)
-        + PIER_INTO_GIRDER;
+    let top = highest_soffit(p, pier) + PIER_INTO_GIRDER;
     let rings: Vec<Vec<V3>> = stations(e.bottom, top, p.pier_step)
         .into_iter()
         .map(|z| {

@@ -20,6 +20,7 @@
 
 pub mod bridge;
 pub mod bvh;
+pub mod accuracy;
 pub mod compare;
 pub mod mesh;
 mod output;

@@ -47,6 +47,8 @@ pub struct PierTruth {
     /// `foundation` or `terrain`.
     pub bottom_meets: String,
     pub top_meets: String,
+    /// Sharp corners of the solid from its bottom to the highest soffit over it (faces show above
+    /// `top_z` towards the pier ends where the soffit rises).
     pub sections: Vec<PierSection>,
 }
 
@@ -112,7 +114,9 @@ pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
         .enumerate()
         .map(|(k, pier)| {
             let e = bridge::pier_extent(p, pier);
-            let sections = bridge::stations(e.ground, e.top, p.pier_step)
+            // The solid's sharp corners over all of its visible height: from its bottom (below the
+            // ground at its centre where the terrain slopes) to the highest soffit over it.
+            let sections = bridge::stations(e.bottom, bridge::highest_soffit(p, pier), p.pier_step)
                 .into_iter()
                 .map(|z| {
                     let t = (z - e.bottom) / (e.top - e.bottom);

@@ -1,0 +1,104 @@
+//! Accuracy and speed of fitting and modelling on the reference-scale `dade` preset, against the synthetic
+//! truth, over several scenes (seed, bearing, corner radius, a missing girder side):
+//!
+//! - characteristic points (girder IPs, pier corners) against the truth's sharp points, measured and
+//!   inferred apart (issue 4: RMS ≤ 5 mm and max ≤ 20 mm measured, RMS ≤ 20 mm inferred; footing centre
+//!   and radius within 3 mm; terrain TIN ≤ 30 mm RMS);
+//! - the model's solids against the visible truth surfaces (issue 5: RMS ≤ 5 mm for girder, piers and
+//!   foundation, largest ≤ 30 mm; terrain RMS ≤ 30 mm);
+//! - the time to fit all elements of a ≈5 M-point scan (issue 4: under 10 s).
+//!
+//! `cargo bench --bench accuracy` runs all scenes; `cargo bench --bench accuracy -- 2` only scene 2.
+//! With `ASBUILT_BENCH_OUT=DIR` the fitted elements are written as DIR/scene_K_elements.json.
+//! Girder and pier fillet radii are fitted and modelled (the truth's corners are rounded with the scene's radius).
+
+use asbuilt::config::Fit;
+use asbuilt::element::ElementSet;
+use asbuilt::fit::{self, Item, Kind};
+use asbuilt::model;
+use asbuilt::synth::{self, Preset, SynthOptions, accuracy, compare};
+use std::path::PathBuf;
+use std::time::Instant;
+
+struct Scene {
+    seed: u64,
+    azimuth_deg: f64,
+    fillet_radius: Option<f64>,
+    missing_side: bool,
+}
+
+const SCENES: [Scene; 4] = [
+    Scene { seed: 1, azimuth_deg: 48.0, fillet_radius: None, missing_side: false },
+    Scene { seed: 2, azimuth_deg: 112.0, fillet_radius: None, missing_side: true },
+    Scene { seed: 3, azimuth_deg: 20.0, fillet_radius: Some(0.05), missing_side: false },
+    Scene { seed: 4, azimuth_deg: 300.0, fillet_radius: Some(0.15), missing_side: false },
+];
+
+fn kind_of(name: &str) -> Kind {
+    match name {
+        "girder" => Kind::Girder,
+        "foundation" => Kind::Footing,
+        "terrain" => Kind::Terrain,
+        _ => Kind::Pier,
+    }
+}
+
+fn main() {
+    let only: Option<usize> = std::env::args().skip(1).find_map(|a| a.parse().ok());
+    let mut cfg = Fit::default();
+    cfg.girder.fillets = true;
+    cfg.pier.fillets = true;
+    for (k, sc) in SCENES.iter().enumerate().filter(|(k, _)| only.is_none_or(|o| o == k + 1)) {
+        let opts = SynthOptions {
+            preset: Preset::Dade,
+            seed: sc.seed,
+            azimuth_deg: sc.azimuth_deg,
+            fillet_radius: sc.fillet_radius,
+            missing_side: sc.missing_side,
+            ..SynthOptions::default()
+        };
+        let s = synth::generate(&opts).expect("synth");
+        let sources: Vec<PathBuf> = s.segmented.iter().map(|(n, _)| PathBuf::from(n)).collect();
+        let items: Vec<Item> = s
+            .segmented
+            .iter()
+            .zip(&sources)
+            .map(|((name, cloud), src)| Item { kind: kind_of(name), index: fit::index_from_name(src, 1), source: src, cloud })
+            .collect();
+        let t = Instant::now();
+        let elements = fit::fit_clouds(&items, &cfg).expect("fit");
+        let fit_s = t.elapsed().as_secs_f64();
+        let set = ElementSet::new("dade", 0, elements);
+        if let Ok(dir) = std::env::var("ASBUILT_BENCH_OUT") {
+            set.write(&std::path::Path::new(&dir).join(format!("scene_{}_elements.json", k + 1))).expect("write elements");
+        }
+        let t = Instant::now();
+        let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
+        let model_s = t.elapsed().as_secs_f64();
+        println!(
+            "scene {}: seed {} bearing {}° fillet r {} m{}: {} points, fit {fit_s:.2} s on {} threads, model {model_s:.2} s",
+            k + 1,
+            sc.seed,
+            sc.azimuth_deg,
+            opts.bridge_params().fillet_radius,
+            if sc.missing_side { ", girder side missing" } else { "" },
+            s.merged.len(),
+            rayon::current_num_threads()
+        );
+        for e in compare::errors(&set, &s.truth) {
+            println!("  points   {:<10} {:<9} n {:>6}  RMS {:6.2} mm  max {:7.2} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);
+        }
+        for e in accuracy::surface_errors(&m, &s) {
+            println!(
+                "  surface  {:<10} n {:>7} (missing {})  RMS {:6.2} mm  p99 {:6.2} mm  max {:7.2} mm at {:.3?}",
+                format!("{:?}", e.class).to_lowercase(),
+                e.samples,
+                e.missing,
+                e.rms_mm,
+                e.p99_mm,
+                e.max_mm,
+                e.worst_at
+            );
+        }
+    }
+}

@@ -1,0 +1,223 @@
+//! A pier face that no station saw (the side turned to an abutment, or to the twin column of an end
+//! support): where is it?
+//!
+//! Only its two neighbouring faces tell: they run up to it, and each ends in the rounded corner it
+//! shares with the hidden face. A face's straight points stop a fillet radius short of the sharp corner
+//! and its arc bends away from the line, so "where the side points end" misses the face by roughly the
+//! radius (≈ 90 mm on the reference-scale synthetic bridge). Instead, per slice, the hidden face's
+//! offset from the opposite face is the one whose two rounded corners — arcs of the pier's own fillet
+//! radius, measured at the corners that were seen — fit the side points best (residuals capped, so
+//! mixed pixels trailing off the silhouette and bushes at the foot cannot steer it). A face nobody saw
+//! can only be inferred as the simplest shape its neighbours allow, so the per-slice offsets are then
+//! replaced by one robust straight line over the pier's height (a plane, tapering if the data says so):
+//! slices polluted by vegetation fall out as outliers instead of bending the face.
+
+use super::fillet::{corner_radius, rounded_distance};
+use super::robust::{self, Line2, P2};
+use super::section::{SliceFit, polygon};
+
+/// Residual cap of the rounded-corner fit, m: about eight times the range noise of a survey scanner.
+const CAP: f64 = 0.01;
+/// Largest fillet radius looked for, m.
+const R_MAX: f64 = 0.3;
+/// Search step of the offset, m (then refined by golden section).
+const STEP: f64 = 0.002;
+
+fn unit(a: P2) -> Option<P2> {
+    let n = a[0].hypot(a[1]);
+    (n > 1e-12).then(|| [a[0] / n, a[1] / n])
+}
+
+/// Corner fillet radii of a pier: per corner, the median of the radii fitted in the kept slices where
+/// both of its faces were measured; a corner never seen whole takes the median over the other corners
+/// (one formwork made them all). `None` when no corner was seen whole in any slice.
+pub fn corner_radii<'a>(kept: &[&SliceFit<4>], slice_points: impl Fn(f64) -> Option<&'a [P2]>) -> Option<[f64; 4]> {
+    let mut per: [Vec<f64>; 4] = Default::default();
+    for f in kept {
+        let (Some(poly), Some(pts)) = (polygon(&f.lines), slice_points(f.station)) else { continue };
+        for j in (0..4).filter(|&j| f.measured((j + 3) % 4) && f.measured(j)) {
+            per[j].extend(corner_radius(pts, poly[(j + 3) % 4], poly[j], poly[(j + 1) % 4], R_MAX));
+        }
+    }
+    let mut all: Vec<f64> = per.iter().flatten().copied().collect();
+    if all.is_empty() {
+        return None;
+    }
+    let overall = robust::median(&mut all);
+    Some(per.map(|mut r| if r.is_empty() { overall } else { robust::median(&mut r) }))
+}
+
+/// The radius a hidden corner is fitted with: the median of the pier's corner radii (0 without any).
+pub fn hidden_corner_radius(radii: Option<[f64; 4]>) -> f64 {
+    radii.map_or(0.0, |mut r| robust::median(&mut r))
+}
+
+/// The line of face `k` at offset `a` from the opposite face, towards face `k`.
+fn shifted(opp: &Line2, normal: P2, a: f64) -> Line2 {
+    Line2 { p: [opp.p[0] + normal[0] * a, opp.p[1] + normal[1] * a], d: opp.d }
+}
+
+/// Offset of hidden face `k` from its opposite face in one slice (`lines` from the slice's fit, face
+/// `k`'s own line only a placeholder), from the rounded corners at the ends of the two side faces.
+/// `None` when the side faces show too little of their far ends.
+pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Option<f64> {
+    let opp = lines[(k + 2) % 4];
+    let side = opp.dist(lines[k].p).signum();
+    let normal = [-opp.d[1] * side, opp.d[0] * side];
+    let sides = [lines[(k + 3) % 4], lines[(k + 1) % 4]];
+    let reach = |q: P2| side * opp.dist(q);
+    // The side faces' points from where they end back to a radius and 0.3 m before it, straight or
+    // bending away from their line towards the hidden face.
+    let far = reach_extent(pts, &sides, reach)?;
+    let near: Vec<P2> =
+        pts.iter().copied().filter(|&q| reach(q) > far - radius - 0.3 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03)).collect();
+    if near.len() < 12 {
+        return None;
+    }
+    let cost = |a: f64| {
+        let line = shifted(&opp, normal, a);
+        let corners: Vec<(P2, P2, P2, f64)> = sides
+            .iter()
+            .enumerate()
+            .filter_map(|(j, s)| {
+                let v = s.intersect(&line)?;
+                let back = unit([s.intersect(&opp)?[0] - v[0], s.intersect(&opp)?[1] - v[1]])?;
+                let other = sides[1 - j].intersect(&line)?;
+                let across = unit([other[0] - v[0], other[1] - v[1]])?;
+                let half = (back[0] * across[0] + back[1] * across[1]).clamp(-1.0, 1.0).acos() / 2.0;
+                Some((v, back, across, half))
+            })
+            .collect();
+        if corners.len() < 2 {
+            return f64::INFINITY;
+        }
+        near.iter()
+            .map(|&q| {
+                corners.iter().map(|&(v, u1, u2, half)| rounded_distance(q, v, u1, u2, half, radius)).fold(f64::INFINITY, f64::min).min(CAP).powi(2)
+            })
+            .sum::<f64>()
+    };
+    // The face lies at or beyond the dense end of the side points, by up to a radius and a bit.
+    let (lo, hi) = (far - 0.03, far + radius + 0.05);
+    let n = ((hi - lo) / STEP).ceil() as usize;
+    let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
+    let (mut a, mut b) = (best - STEP, best + STEP);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..30 {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        if cost(x1) <= cost(x2) { b = x2 } else { a = x1 }
+    }
+    Some((a + b) / 2.0)
+}
+
+/// Where the side faces' points end, towards the hidden face: the last point whose 2 cm neighbourhood
+/// still holds a third of the typical density (mixed pixels behind the silhouette run on sparsely).
+fn reach_extent(pts: &[P2], sides: &[Line2; 2], reach: impl Fn(P2) -> f64) -> Option<f64> {
+    let mut r: Vec<f64> = pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < 0.02)).map(|&q| reach(q)).collect();
+    if r.len() < 8 {
+        return None;
+    }
+    r.sort_by(f64::total_cmp);
+    let density: Vec<usize> = (0..r.len()).map(|i| i + 1 - r.partition_point(|&t| t < r[i] - 0.02)).collect();
+    let mut d: Vec<f64> = density.iter().map(|&c| c as f64).collect();
+    let typical = robust::median(&mut d);
+    let end = (0..r.len()).rev().find(|&i| density[i] as f64 >= 0.3 * typical)?;
+    Some(r[end])
+}
+
+/// The hidden face's offset over the pier's height: a robust straight line through the per-slice
+/// offsets, or their median when fewer than three slices gave one (or the line is not a function of
+/// height).
+#[derive(Debug, Clone, Copy)]
+pub struct OffsetModel {
+    line: Option<Line2>,
+    median: f64,
+}
+
+impl OffsetModel {
+    /// From `(height, offset)` samples; `None` without any.
+    pub fn fit(samples: &[(f64, f64)]) -> Option<OffsetModel> {
+        if samples.is_empty() {
+            return None;
+        }
+        let mut a: Vec<f64> = samples.iter().map(|s| s.1).collect();
+        let median = robust::median(&mut a);
+        let line = if samples.len() >= 3 {
+            let pts: Vec<P2> = samples.iter().map(|&(z, a)| [z, a]).collect();
+            robust::robust_line(&pts, Line2::through([0.0, median], [1.0, median])).map(|f| f.line).filter(|l| l.d[0].abs() > 0.99)
+        } else {
+            None
+        };
+        Some(OffsetModel { line, median })
+    }
+
+    pub fn at(&self, z: f64) -> f64 {
+        self.line.and_then(|l| l.y_at(z)).unwrap_or(self.median)
+    }
+}
+
+/// The line of hidden face `k` at `offset` from the opposite face of `lines`.
+pub fn line_at(lines: &[Line2; 4], k: usize, offset: f64) -> Line2 {
+    let opp = lines[(k + 2) % 4];
+    let side = opp.dist(lines[k].p).signum();
+    shifted(&opp, [-opp.d[1] * side, opp.d[0] * side], offset)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2 × 1 m rectangle section with corners rounded at `r`, sampled every 2 mm, seen from below
+    /// and the left only: the right face (k = 1 of bottom, right, top, left) is hidden.
+    fn section(r: f64) -> (Vec<P2>, [Line2; 4]) {
+        let (w, h) = (2.0, 1.0);
+        let mut pts = Vec::new();
+        let mut t = r;
+        while t <= w - r {
+            pts.push([t, 0.0]); // bottom
+            pts.push([t, h]); // top
+            t += 0.002;
+        }
+        let mut t = r;
+        while t <= h - r {
+            pts.push([0.0, t]); // left
+            t += 0.002;
+        }
+        // The arcs at the right end of the bottom and top faces, as far as they turn (the half facing away
+        // from the scanner stays unseen).
+        for i in 0..30 {
+            let a = std::f64::consts::FRAC_PI_4 * i as f64 / 30.0;
+            pts.push([w - r + r * a.sin(), r - r * a.cos()]);
+            pts.push([w - r + r * a.sin(), h - r + r * a.cos()]);
+        }
+        let lines = [
+            Line2 { p: [0.0, 0.0], d: [1.0, 0.0] },
+            Line2 { p: [1.5, 0.0], d: [0.0, 1.0] }, // wrong placeholder
+            Line2 { p: [w, h], d: [-1.0, 0.0] },
+            Line2 { p: [0.0, h], d: [0.0, -1.0] },
+        ];
+        (pts, lines)
+    }
+
+    #[test]
+    fn a_hidden_face_is_placed_from_the_rounded_corners_of_its_neighbours() {
+        for r in [0.05, 0.1, 0.2] {
+            let (pts, lines) = section(r);
+            let a = slice_offset(&pts, &lines, 1, r).unwrap();
+            // Offset from the left face (x = 0) to the right face (x = 2).
+            assert!((a - 2.0).abs() < 0.002, "r {r}: offset {a}");
+            // Where the straight points end is a radius short: the error this module exists to remove.
+            let end = pts.iter().filter(|q| q[1].abs() < 0.002).map(|q| q[0]).fold(0.0, f64::max);
+            assert!(2.0 - end > 0.5 * r, "r {r}: straight points end at {end}");
+        }
+    }
+
+    #[test]
+    fn the_offset_line_over_the_height_ignores_polluted_slices() {
+        let mut s: Vec<(f64, f64)> = (0..40).map(|i| (i as f64 * 0.25, 5.9 + 0.001 * ((i * 7 % 5) as f64 - 2.0))).collect();
+        s[3].1 += 0.6; // a bush
+        s[4].1 += 0.4;
+        let m = OffsetModel::fit(&s).unwrap();
+        assert!((m.at(0.75) - 5.9).abs() < 0.003 && (m.at(9.0) - 5.9).abs() < 0.003, "{} {}", m.at(0.75), m.at(9.0));
+    }
+}
