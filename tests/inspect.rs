@@ -313,15 +313,62 @@ fn command_line_writes_report_and_deviation_clouds() {
     assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
 }
 
+/// The same synthetic scan compared with elements.json and with the bridge.ifc exported from it gives the
+/// same figures: the IFC reader recovers ids, classes and the very surfaces (the footing's cylinder is
+/// tessellated by the same rule), in the frame of IfcMapConversion.
 #[test]
-fn command_line_refuses_an_ifc_model_and_bad_lengths() {
+fn command_line_reads_the_exported_ifc_as_the_model() {
+    let dir = common::scratch("inspect", "ifc");
+    let elements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
+    let set = asbuilt::element::ElementSet::read(&elements).unwrap();
+    let model = asbuilt::model::build(&set, &Default::default()).unwrap();
+    let (cloud, _) = offset_scan(&model);
+    io::write(&dir.join("scan.las"), &cloud, &Default::default()).unwrap();
+    let el = elements.to_str().unwrap();
+    for args in [&["export", "--elements", el, "--out", "bridge.ifc"][..], &["export", "--elements", el, "--out", "turned.ifc", "--align-to-girder"]] {
+        let o = bin(args, &dir);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let report = |model: &str, out: &str| -> inspect::Report {
+        let o = bin(&["inspect", "--model", model, "--scan", "scan.las", "--out", out, "--height", "252"], &dir);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.stderr.is_empty(), "no warnings: {}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(dir.join(out).join("report.json")).unwrap()).unwrap()
+    };
+    let want = report(el, "json");
+    for (ifc, out) in [("bridge.ifc", "ifc"), ("turned.ifc", "turned")] {
+        let got = report(ifc, out);
+        assert_eq!(got.counts.compared, want.counts.compared, "{ifc}");
+        assert_eq!(got.classes.len(), 4);
+        for (g, w) in got.classes.iter().zip(&want.classes) {
+            assert_eq!(g.class, w.class);
+            let (g, w) = (g.stats.structural.as_ref().unwrap(), w.stats.structural.as_ref().unwrap());
+            assert_eq!(g.count, w.count, "{ifc} {:?}", w);
+            assert!((g.rms_mm - w.rms_mm).abs() < 0.01 && (g.avg_mm - w.avg_mm).abs() < 0.01, "{ifc}: {g:?} vs {w:?}");
+        }
+        let ids = |r: &inspect::Report| r.elements.iter().map(|e| (e.id.clone(), e.name.clone(), e.class)).collect::<Vec<_>>();
+        assert_eq!(ids(&got), ids(&want), "{ifc}: ids, names and classes recovered");
+    }
+    let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "scan.las", "--out", "x", "--station", "20"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--station needs"));
+}
+
+#[test]
+fn command_line_names_the_line_of_a_corrupt_ifc_and_refuses_bad_lengths() {
     let dir = common::scratch("inspect", "refuse");
     std::fs::write(dir.join("a.xyz"), "1 2 3\n").unwrap();
-    std::fs::write(dir.join("bridge.ifc"), "ISO-10303-21;\n").unwrap();
+    let head = "ISO-10303-21;\nHEADER;\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n";
+    std::fs::write(dir.join("bridge.ifc"), format!("{head}#1=IFCCARTESIANPOINT((0.,0.,0.));\n#2=IFCDIRECTION((1.,,0.));\nENDSEC;\nEND-ISO-10303-21;\n")).unwrap();
     let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(e.trim(), "error: bridge.ifc: reading an IFC model is not supported yet; give the elements.json it was exported from");
+    assert_eq!(e.trim(), "error: bridge.ifc:7: expected a value, found ','");
+    std::fs::write(dir.join("empty.ifc"), format!("{head}#1=IFCBEAM('g',$,'Girder',$,$,$,#9,'g1',$);\nENDSEC;\nEND-ISO-10303-21;\n")).unwrap();
+    let o = bin(&["inspect", "--model", "empty.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("error: empty.ifc: no usable element") && e.contains("#1 IFCBEAM 'Girder' left out: #9 is referenced but not defined"), "{e}");
     let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "a.xyz", "--out", "out", "--cutoff=-1"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--cutoff (-1)"));

@@ -168,11 +168,11 @@ fn constant_footing_is_an_exact_cylinder() {
     assert_eq!((cylinder.radius, cylinder.height), (r, h));
     assert!(rel(s.quantities.volume.unwrap(), PI * r * r * h) < 1e-12);
     assert!(rel(s.quantities.gross_surface_area, 2.0 * PI * r * r + 2.0 * PI * r * h) < 1e-12);
-    // The tessellation is the inscribed n-gon prism, within the 1 mm sagitta of the circle.
-    let n = model::circle_vertices(r, 0.001) as f64;
+    // The tessellation is the inscribed n-gon prism, within the 0.1 mm sagitta of the circle.
+    let n = model::circle_vertices(r, model::CIRCLE_SAGITTA) as f64;
     let ngon = n / 2.0 * r * r * (2.0 * PI / n).sin() * h;
     assert!(rel(mesh.volume(), ngon) < 1e-12);
-    assert!(rel(mesh.volume(), PI * r * r * h) < 3e-4);
+    assert!(rel(mesh.volume(), PI * r * r * h) < 3e-5);
 }
 
 #[test]
@@ -190,8 +190,8 @@ fn varying_footing_is_lofted_circles() {
     let r = |z: f64| 5.5 + 0.02 * (z - 248.75);
     let (z0, z1) = (sample::FOOTING_Z[0], sample::FOOTING_Z[1]);
     let frustum = PI * (z1 - z0) / 3.0 * (r(z0).powi(2) + r(z0) * r(z1) + r(z1).powi(2));
-    // The lofted 168-gons lie within the 1 mm sagitta: 2.3e-4 less area than the circles.
-    assert!(rel(s.quantities.volume.unwrap(), frustum) < 3e-4, "{} vs {frustum}", s.quantities.volume.unwrap());
+    // The lofted polygons lie within the 0.1 mm sagitta: less than 3e-5 less area than the circles.
+    assert!(rel(s.quantities.volume.unwrap(), frustum) < 3e-5, "{} vs {frustum}", s.quantities.volume.unwrap());
 }
 
 #[test]

@@ -4,6 +4,7 @@ use super::{Context, ReadFlags, print_json};
 use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io::{self, atomic};
 use asbuilt::element::ElementSet;
+use asbuilt::export::ifc_read;
 use asbuilt::inspect::{self, Options, Reference, Slab};
 use asbuilt::model;
 use asbuilt::{Error, Result};
@@ -24,7 +25,8 @@ use std::path::{Path, PathBuf};
     deviation.ply (scalar_deviation in m, NaN = not compared, colour), deviation.las (colour only:\n\
     no LAS extra bytes yet). Tolerances come from [tolerances] of the configuration.")]
 pub struct Args {
-    /// The model: elements.json (asbuilt's element definitions). Reading IFC back is not supported yet.
+    /// The model: elements.json (asbuilt's element definitions) or an IFC file written by asbuilt
+    /// (bridge.ifc; its girder segments, piers, footings and terrain are read back as surfaces).
     #[arg(long, value_name = "FILE")]
     model: PathBuf,
     /// Scan files (any supported format); several are merged.
@@ -69,18 +71,21 @@ fn read_scans(files: &[PathBuf], opts: &io::ReadOptions) -> Result<PointCloud> {
     merged.ok_or_else(|| Error::Usage("inspect: no scan given".into()))
 }
 
-fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(ElementSet, Reference)> {
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ifc")) {
-        return Err(Error::Usage(format!(
-            "{}: reading an IFC model is not supported yet; give the elements.json it was exported from",
-            path.display()
-        )));
-    }
+/// The model to compare with, and its element definitions when it was given as elements.json (an IFC file
+/// holds only the surfaces).
+fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(Option<ElementSet>, Reference)> {
     atomic::protect_input(path);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ifc")) {
+        let loaded = ifc_read::read(path)?;
+        for w in &loaded.warnings {
+            eprintln!("warning: {}: {w}", path.display());
+        }
+        return Ok((None, loaded.reference));
+    }
     let set = ElementSet::read(path)?;
     let opts = model::Options { fillets: cfg.fit.girder.fillets, cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance, ..model::Options::default() };
     let m = model::build(&set, &opts).map_err(|e| e.at(path))?;
-    Ok((set, Reference::from_model(&m)))
+    Ok((Some(set), Reference::from_model(&m)))
 }
 
 fn name(p: &Path) -> String {
@@ -97,7 +102,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cloud = read_scans(&a.scan, &a.read.options(&cfg)?)?;
     let mut slabs = Vec::new();
     for &s in &a.station {
-        slabs.push(Slab::girder_station(&set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder segment 1 with a horizontal axis")))?);
+        let set = set.as_ref().ok_or_else(|| Error::Usage(format!("inspect: --station needs the girder axis of the element definitions; give elements.json instead of {}", a.model.display())))?;
+        slabs.push(Slab::girder_station(set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder segment 1 with a horizontal axis")))?);
     }
     slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
     let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };

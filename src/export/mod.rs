@@ -1,13 +1,16 @@
 //! Exporters behind one trait, one module per format: IFC4 ADD2 TC1 ([`ifc`], over the typed STEP writer
 //! [`step`]), glTF 2.0 ([`gltf`]) and USDA ([`usd`]), the last two over the shared [`scene`]; IFC4X3, XLSX
-//! and JSON under issue #9. Point-cloud formats are written by [`crate::cloud::io`].
+//! and JSON under issue #9.
+//! [`ifc_read`] (over [`step_read`]) reads asbuilt's own IFC back for inspection. Point-cloud formats are written by [`crate::cloud::io`].
 
 pub mod entities;
 pub mod gltf;
 pub mod guid;
 pub mod ifc;
+pub mod ifc_read;
 pub mod scene;
 pub mod step;
+pub mod step_read;
 pub mod usd;
 
 use crate::{Error, Result};

@@ -49,7 +49,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { smooth_crown: false, fillets: false, fillet_segments: 4, cylinder_tolerance: 0.01, circle_sagitta: 0.001, align_to_girder: false }
+        Options { smooth_crown: false, fillets: false, fillet_segments: 4, cylinder_tolerance: 0.01, circle_sagitta: CIRCLE_SAGITTA, align_to_girder: false }
     }
 }
 
@@ -79,6 +79,10 @@ impl LocalFrame {
     }
 }
 
+/// Default largest gap between a circle and the polygon that stands for it (sagitta), m: 0.1 mm, so the
+/// tessellation of a footing biases the deviation analysis by less than a tenth of a millimetre.
+pub const CIRCLE_SAGITTA: f64 = 1e-4;
+
 /// An exact vertical cylinder (a footing of constant radius), local coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cylinder {
@@ -86,6 +90,43 @@ pub struct Cylinder {
     pub base: [f64; 3],
     pub radius: f64,
     pub height: f64,
+}
+
+impl Cylinder {
+    /// The closed tessellation: [`circle_prism`] moved to the base.
+    pub fn mesh(&self, sagitta: f64) -> Result<Mesh, String> {
+        let mut m = circle_prism(self.radius, [0.0, 0.0, self.height], sagitta)?;
+        for v in &mut m.vertices {
+            *v = mesh::add(*v, self.base);
+        }
+        Ok(m)
+    }
+}
+
+/// `n` points of the horizontal circle of radius `r` about `c`, counter-clockwise from +x.
+pub fn circle_ring(c: [f64; 3], r: f64, n: usize) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / n as f64;
+            [c[0] + r * a.cos(), c[1] + r * a.sin(), c[2]]
+        })
+        .collect()
+}
+
+/// The closed, outward prism of the circle of `radius` about the origin in the xy plane swept by `sweep`
+/// (an extrusion): [`circle_vertices`] per ring for the `sagitta`, fan caps from the ring centres. Shared by
+/// the model's cylinders and the IFC reader's extruded circle profiles, so both give the same triangles.
+pub fn circle_prism(radius: f64, sweep: [f64; 3], sagitta: f64) -> Result<Mesh, String> {
+    if !(radius > 0.0) || sweep[2] == 0.0 {
+        return Err(format!("a circle prism needs a positive radius and a sweep out of its plane (radius {radius}, sweep {sweep:?})"));
+    }
+    let base = circle_ring([0.0; 3], radius, circle_vertices(radius, sagitta));
+    let top: Vec<[f64; 3]> = base.iter().map(|p| mesh::add(*p, sweep)).collect();
+    let mut m = loft::loft(&[base, top], Cap::Fan)?;
+    if sweep[2] < 0.0 {
+        m.flip();
+    }
+    Ok(m)
 }
 
 /// The shape of a solid.
@@ -452,18 +493,13 @@ fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options
     let r_max = f.circles.iter().map(|c| c.radius).fold(0.0, f64::max);
     let n = circle_vertices(r_max, opts.circle_sagitta);
     let centre = |c: &crate::element::Circle| frame.to_local([c.centre[0], c.centre[1], c.z]);
-    let ring = |c: [f64; 3], r: f64| -> Vec<[f64; 3]> {
-        (0..n).map(|j| {
-            let a = std::f64::consts::TAU * j as f64 / n as f64;
-            [c[0] + r * a.cos(), c[1] + r * a.sin(), c[2]]
-        }).collect()
-    };
+    let ring = |c: [f64; 3], r: f64| circle_ring(c, r, n);
     let height = f.z_max - f.z_min;
     let mut solid = match constant_circle(f, frame, opts.cylinder_tolerance) {
         Some((c, r)) => {
             let base = [c[0], c[1], f.z_min - frame.origin[2]];
-            let top = [c[0], c[1], f.z_max - frame.origin[2]];
-            let mesh = loft::loft(&[ring(base, r), ring(top, r)], Cap::Fan)?;
+            let cylinder = Cylinder { base, radius: r, height };
+            let mesh = cylinder.mesh(opts.circle_sagitta)?;
             mesh.check(Kind::Solid)?;
             let area = std::f64::consts::PI * r * r;
             let lateral = std::f64::consts::TAU * r * height;
@@ -477,7 +513,7 @@ fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options
                 gross_surface_area: lateral + 2.0 * area,
                 volume: Some(area * height),
             };
-            let body = Body::Cylinder { cylinder: Cylinder { base, radius: r, height }, mesh };
+            let body = Body::Cylinder { cylinder, mesh };
             solid_of(e, f.index, body, quantities)
         }
         None => {
