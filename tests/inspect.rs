@@ -302,9 +302,11 @@ fn command_line_writes_report_and_deviation_clouds() {
     let structural = want.iter().filter(|w| w.is_finite()).count();
     assert!(exact as f64 > 0.99 * structural as f64, "{exact} of {structural} exact");
     assert!(dev[dev.len() - 1].is_nan() && ply.rgb().unwrap()[dev.len() - 1] == [160 * 257; 3]);
-    // deviation.las: the same colours (no extra bytes), labels kept.
+    // deviation.las: the same colours and labels, the deviation as the extra bytes field `deviation`.
     let las = io::read(&dir.join("out/deviation.las"), &Default::default()).unwrap();
     assert_eq!(las.rgb(), ply.rgb());
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(las.scalar("deviation").expect("extra bytes read back")), bits(dev));
     assert_eq!(las.label(), cloud.label());
 
     let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();

@@ -325,3 +325,29 @@ fn not_a_las_file_and_unknown_versions_are_named() {
     assert_eq!(error_of(&path), format!("{}: header: LAS version 1.5 is not supported (1.0–1.4 are)", path.display()));
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// Scalar fields go out as LAS 1.4 extra bytes (f32, Extra Bytes VLR) and come back bit for bit, NaN
+/// included, in LAS and LAZ; the PLY prefix `scalar_` is dropped from the LAS name.
+#[test]
+fn scalar_fields_round_trip_as_extra_bytes() {
+    let dir = scratch("io_las", "extra_bytes");
+    let (_, mut cloud) = projected_cloud(3000, 31);
+    let mut rng = Rng(11);
+    let dev: Vec<f32> = (0..cloud.len()).map(|i| if i % 97 == 0 { f32::NAN } else { (0.05 * rng.signed()) as f32 }).collect();
+    let other: Vec<f32> = (0..cloud.len()).map(|_| (1e6 * rng.signed()) as f32).collect();
+    cloud.set_scalar("scalar_deviation", dev.clone());
+    cloud.set_scalar("range", other.clone());
+    for ext in ["las", "laz"] {
+        let path = dir.join(format!("extra.{ext}"));
+        write(&path, &cloud, &WriteOptions::default()).unwrap();
+        let back = read_default(&path).unwrap();
+        let names: Vec<&str> = back.scalars().iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["deviation", "range"], "{ext}");
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(back.scalar("deviation").unwrap()), bits(&dev), "{ext}");
+        assert_eq!(bits(back.scalar("range").unwrap()), bits(&other), "{ext}");
+        assert_eq!(back.rgb(), cloud.rgb());
+        assert_eq!(back.label(), cloud.label());
+        assert_eq!(back.raw(), cloud.raw());
+    }
+}

@@ -20,10 +20,11 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt inspect --model out/elements.json --scan out/scan.las --out out/inspect\n  \
+    asbuilt inspect --model out/bridge.ifc --scan out/scan.las --out out/inspect-ifc\n  \
     asbuilt inspect --model elements.json --scan st1.e57 st2.e57 --out inspect --station 20 --height 160.5\n\n\
     Output: report.json (schema: schemas/asbuilt.report.schema.json), report.html (self-contained),\n\
-    deviation.ply (scalar_deviation in m, NaN = not compared, colour), deviation.las (colour only:\n\
-    no LAS extra bytes yet). Tolerances come from [tolerances] of the configuration.")]
+    deviation.ply (scalar_deviation in m, NaN = not compared, colour), deviation.las (the same as the\n\
+    LAS 1.4 extra bytes field `deviation`, and colour). Tolerances come from [tolerances] of the configuration.")]
 pub struct Args {
     /// The model: elements.json (asbuilt's element definitions) or an IFC file written by asbuilt
     /// (bridge.ifc; its girder segments, piers, footings and terrain are read back as surfaces).

@@ -8,7 +8,7 @@
 //!   for the whole bridge, structural points and clutter apart where the scan has labels; histograms,
 //!   2D compares ([`section`]) and clusters ([`clusters`]).
 //! - [`output`]: report.json, report.html, and the scan coloured by deviation (PLY with `scalar_deviation`,
-//!   LAS with the colour).
+//!   LAS with the extra bytes field `deviation`).
 //!
 //! Sign: positive where the scan lies outside (in front of) the model surface, negative inside / behind.
 
@@ -339,8 +339,8 @@ pub fn analyse(
         clusters,
         scattered_out_of_tolerance: scattered,
         notes: vec![
-            "The results are not yet written into an IFC property set: that is part of `asbuilt run`, which does not exist yet.".into(),
-            "deviation.las carries the deviation colour only (no LAS extra bytes yet); the value itself is `scalar_deviation` in deviation.ply.".into(),
+            "`asbuilt run` writes each element's results into bridge.ifc as the property set 'Asbuilt_Deviation'.".into(),
+            "The signed deviation per point, m (NaN = not compared): `scalar_deviation` in deviation.ply, the LAS 1.4 extra bytes field `deviation` (f32) in deviation.las.".into(),
         ],
     }
 }

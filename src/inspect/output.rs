@@ -2,8 +2,9 @@
 //!
 //! - deviation.ply: every scan point with `scalar_deviation` (signed, metres like the coordinates, NaN
 //!   where not compared — CloudCompare's "invalid" value) and the colour of the report's palette.
-//! - deviation.las: the same points and colour, labels kept. Our LAS writer has no extra-bytes support,
-//!   so the deviation value itself is only in the PLY.
+//! - deviation.las: the same points, colour and labels, the deviation as the LAS 1.4 extra bytes field
+//!   `deviation` (f32, metres, NaN where not compared): the LAS writer drops CloudCompare's PLY prefix
+//!   `scalar_`, so CloudCompare shows the same scalar field name for both files.
 
 use super::html;
 use super::{Inspection, Reference, tolerance};

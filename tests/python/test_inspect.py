@@ -42,4 +42,10 @@ def test_deviation_ply_carries_the_signed_distance(asbuilt, tmp_path):
 
     las = laspy.read(str(out / "deviation.las"))
     assert len(las.points) == len(pts)
+    # The deviation as LAS 1.4 extra bytes: a float32 dimension `deviation`, equal to the PLY value per
+    # point (NaN where not compared).
+    assert "deviation" in list(las.point_format.extra_dimension_names)
+    las_dev = np.asarray(las["deviation"])
+    assert las_dev.dtype == np.float32
+    np.testing.assert_array_equal(las_dev, dev)
     assert (np.column_stack([las.red, las.green, las.blue])[~compared] == 160 * 257).all()

@@ -14,7 +14,8 @@
 //! - **Attributes**: intensity (`u16` → `f32`, raw counts), colour (16 bit) when the point format has it,
 //!   classification → label. A column that is zero for every point is left out: that is what writers store
 //!   when the attribute was not recorded, and keeping it would invent black colours or zero intensities.
-//!   GPS time, returns, scan angle and extra bytes are ignored.
+//!   Extra bytes described by an Extra Bytes VLR become named scalar fields ([`super::las_extra`]). GPS
+//!   time, returns and scan angle are ignored.
 //! - **Bad input**: a header claiming more points than the file can hold is refused before anything is
 //!   allocated (for LAZ, whose records have no fixed size, a count beyond what its chunks can hold is
 //!   refused, see [`MIN_RECORD`], and nothing is ever pre-allocated from the header). Errors name the file
@@ -24,11 +25,12 @@
 //! LAS 1.4 with point format 0 (no colour) or 2 (colour); formats 6 / 7 when a label exceeds 31, the
 //! largest classification the legacy formats hold. Offsets are the cloud frame origin and the scale is
 //! 10 µm, the cloud's own quantum, so a record's X is exactly the point's local offset and a round trip
-//! is lossless. Intensity: see [`intensity_to_u16`]. Every point is written as return 1 of 1. The header
+//! is lossless. Scalar fields go out as f32 LAS 1.4 extra bytes with their Extra Bytes VLR. Intensity: see
+//! [`intensity_to_u16`]. Every point is written as return 1 of 1. The header
 //! carries no date, a nil GUID and `asbuilt <version>` as generating software, so the same cloud always
 //! gives the same bytes.
 
-use crate::cloud::io::{atomic, check_claimed_count};
+use crate::cloud::io::{atomic, check_claimed_count, las_extra};
 use crate::cloud::{Frame, PointCloud, QUANTA_PER_METRE, Quanta, REACH_METRES, metres_to_quanta};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -422,6 +424,28 @@ fn framed(path: &Path, header: &las::Header, probe: &Decoder, first: Option<&[u8
     Ok(Decoder { frame, ..probe.clone() })
 }
 
+/// The extra-bytes fields of the file's point records.
+fn extra_fields(path: &Path, header: &las::Header) -> Result<Vec<las_extra::Field>> {
+    let format = header.point_format();
+    let stride = usize::from(format.len());
+    las_extra::fields(header.vlrs(), stride - usize::from(format.extra_bytes), stride).map_err(|e| Error::in_header(path, e))
+}
+
+/// Appends the values of every extra-bytes field of the records in `bytes` to its column.
+fn decode_extras(fields: &[las_extra::Field], bytes: &[u8], stride: usize, columns: &mut [Vec<f32>]) {
+    for (f, c) in fields.iter().zip(columns.iter_mut()) {
+        c.par_extend(bytes.par_chunks_exact(stride).map(|r| f.value(r)));
+    }
+}
+
+/// The cloud with the extra-bytes columns as scalar fields.
+fn with_extras(mut cloud: PointCloud, fields: &[las_extra::Field], columns: Vec<Vec<f32>>) -> PointCloud {
+    for (f, c) in fields.iter().zip(columns) {
+        cloud.set_scalar(f.name.clone(), c);
+    }
+    cloud
+}
+
 /// Reads a LAS or LAZ file (the compression flag of the point format decides, not the extension).
 pub fn read(path: &Path) -> Result<PointCloud> {
     match super::with_bytes(path, |map| read_mapped(path, map))? {
@@ -463,13 +487,16 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
     let start = point_data as usize;
     let records = &map[start..start + n * stride];
     let probe = probe_decoder(path, &header)?;
+    let fields = extra_fields(path, &header)?;
     let decoder = framed(path, &header, &probe, records.get(..stride))?;
     let progress = crate::progress::bar(n as u64, format!("reading {}", super::file_label(path)), false);
     let mut cols = Builder::with_len(n);
     let seen = decoder.decode(records, cols.all(), &progress);
     progress.finish_and_clear();
     cols.seen = seen.map_err(|i| decoder.out_of_reach(path, i as u64, records.get(i * stride..(i + 1) * stride)))?;
-    Ok(Mapped::Points(cols.finish(decoder.frame, format.has_color)))
+    let mut extras = vec![Vec::with_capacity(n); fields.len()];
+    decode_extras(&fields, records, stride, &mut extras);
+    Ok(Mapped::Points(with_extras(cols.finish(decoder.frame, format.has_color), &fields, extras)))
 }
 
 /// Reads the points of a LAZ file in batches through the `las` crate's decompressor; the columns grow
@@ -484,6 +511,8 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
     })?;
     let stride = usize::from(format.len());
     let probe = probe_decoder(path, &header)?;
+    let fields = extra_fields(path, &header)?;
+    let mut extras = vec![Vec::new(); fields.len()];
     let progress = crate::progress::bar(claimed, format!("reading {}", super::file_label(path)), false);
     let mut batch = las::PointDataBuilder::new().for_header(&header).build();
     let mut cols = Builder::default();
@@ -511,6 +540,7 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
         };
         let seen = d.decode(bytes, cols.grow(got as usize), &progress);
         cols.seen = cols.seen.or(seen.map_err(|i| d.out_of_reach(path, done + i as u64, bytes.get(i * stride..(i + 1) * stride)))?);
+        decode_extras(&fields, bytes, stride, &mut extras);
         done += got;
     }
     progress.finish_and_clear();
@@ -518,7 +548,7 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
         Some(d) => d.frame,
         None => choose_frame(&header, &probe, None).unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")),
     };
-    Ok(cols.finish(frame, format.has_color))
+    Ok(with_extras(cols.finish(frame, format.has_color), &fields, extras))
 }
 
 
@@ -550,11 +580,12 @@ fn write_format(cloud: &PointCloud, compressed: bool) -> Result<las::point::Form
     };
     let mut format = las::point::Format::new(n).map_err(|e| Error::Usage(e.to_string()))?;
     format.is_compressed = compressed;
+    format.extra_bytes = las_extra::record_bytes(cloud);
     Ok(format)
 }
 
-fn write_header(format: las::point::Format, frame: Frame) -> std::result::Result<las::Header, las::Error> {
-    let origin = frame.origin();
+fn write_header(format: las::point::Format, cloud: &PointCloud) -> std::result::Result<las::Header, las::Error> {
+    let origin = cloud.frame().origin();
     let t = |offset: f64| las::Transform { scale: 1.0 / QUANTA_PER_METRE as f64, offset };
     let mut b = las::Builder::default();
     b.version = las::Version::new(1, 4);
@@ -564,6 +595,7 @@ fn write_header(format: las::point::Format, frame: Frame) -> std::result::Result
     b.system_identifier = "asbuilt".to_string();
     b.date = None;
     b.guid = Default::default();
+    b.vlrs.extend(las_extra::vlr(cloud));
     b.into_header()
 }
 
@@ -593,6 +625,7 @@ fn encode(cloud: &PointCloud, intensity: Option<&[u16]>, format: &las::point::Fo
                 r[c + 2 * k..c + 2 * k + 2].copy_from_slice(&v.to_le_bytes());
             }
         }
+        las_extra::encode(cloud, i, r, stride - usize::from(format.extra_bytes));
     });
     out
 }
@@ -600,7 +633,7 @@ fn encode(cloud: &PointCloud, intensity: Option<&[u16]>, format: &las::point::Fo
 /// Writes a cloud as LAS 1.4, or LAZ when `compressed`; the file appears only when complete.
 pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
     let format = write_format(cloud, compressed)?;
-    let header = write_header(format, cloud.frame()).map_err(|e| Error::Usage(format!("{}: cannot build a LAS header: {e}", path.display())))?;
+    let header = write_header(format, cloud).map_err(|e| Error::Usage(format!("{}: cannot build a LAS header: {e}", path.display())))?;
     let intensity = cloud.intensity().map(intensity_to_u16);
     let werr = |e: las::Error| match e {
         las::Error::Io(io) => Error::io(path, "write", io),

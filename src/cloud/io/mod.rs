@@ -8,6 +8,7 @@ pub mod ascii;
 pub mod atomic;
 pub mod e57;
 pub mod las;
+pub mod las_extra;
 pub mod ply;
 pub mod pts;
 
