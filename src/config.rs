@@ -178,11 +178,13 @@ pub struct Output {
     pub dir: PathBuf,
     /// Model formats to write.
     pub formats: Vec<OutputFormat>,
+    /// Scan points in the glTF deviation layer (evenly spaced compared points; 0 = no layer).
+    pub deviation_points: usize,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Output { dir: PathBuf::from("out"), formats: vec![OutputFormat::Ifc4, OutputFormat::Glb, OutputFormat::Xlsx] }
+        Output { dir: PathBuf::from("out"), formats: vec![OutputFormat::Ifc4, OutputFormat::Glb, OutputFormat::Xlsx], deviation_points: 200_000 }
     }
 }
 

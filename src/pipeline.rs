@@ -5,7 +5,7 @@
 use crate::config::{Config, OutputFormat};
 use crate::element::ElementSet;
 use crate::error::{Error, Result};
-use crate::export::{ModelFormat, ifc, time_stamp};
+use crate::export::{Exporter, ModelFormat, gltf, ifc, time_stamp};
 use crate::model::{self, Model};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -138,13 +138,15 @@ pub fn run_segmented(
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
         files.extend(crate::inspect::output::write_outputs(&reference, &cloud, &ins, &out.join("inspect"))?);
+        let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {
             Some(st) => format!("{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance", c.compared, c.total, st.rms_mm, st.in_tol_pct),
             None => format!("none of {} points within the cut-off", c.total),
         };
-        Ok((ins.report, summary))
+        Ok(((ins.report, layer), summary))
     })?;
+    let (inspection, layer) = inspection;
 
     let (outputs, skipped) = model_outputs(cfg, out);
     stage(&mut stages, "export", || {
@@ -155,7 +157,15 @@ pub fn run_segmented(
             deviations: deviations(&inspection, &cfg.tolerances.class),
         };
         for (format, path) in &outputs {
-            format.exporter(&options).export(&model, path)?;
+            let container = match format {
+                ModelFormat::Glb => Some(gltf::Container::Glb),
+                ModelFormat::Gltf => Some(gltf::Container::Embedded),
+                _ => None,
+            };
+            match (container, &layer) {
+                (Some(container), Some(_)) => gltf::Gltf { options: options.clone(), container, points: layer.clone() }.export(&model, path)?,
+                _ => format.exporter(&options).export(&model, path)?,
+            }
         }
         let names: Vec<String> = outputs.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
         Ok(((), names.join(", ")))

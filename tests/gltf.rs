@@ -21,7 +21,7 @@ fn model() -> Model {
 }
 
 fn bytes(m: &Model, container: Container) -> Vec<u8> {
-    Gltf { options: options(), container }.bytes(m, Path::new("bridge.glb")).unwrap()
+    Gltf { options: options(), container, points: None }.bytes(m, Path::new("bridge.glb")).unwrap()
 }
 
 fn extras(e: &gltf::json::Extras) -> Value {
@@ -154,7 +154,7 @@ fn a_broken_mesh_is_refused_before_writing() {
     }
     let d = common::scratch("gltf", "broken");
     let path = d.join("x.glb");
-    let err = Gltf { options: options(), container: Container::Glb }.export(&m, &path).unwrap_err().to_string();
+    let err = Gltf { options: options(), container: Container::Glb, points: None }.export(&m, &path).unwrap_err().to_string();
     assert!(err.contains("x.glb: cannot describe the model: pier_1: edge "), "{err}");
     assert!(!path.exists());
 }
@@ -216,4 +216,60 @@ fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
     let asbuilt::element::Geometry::GirderSegment(seg) = &set.elements[0].geometry else { panic!() };
     let truth = seg.sections[0].points[0].p;
     assert!((0..3).all(|k| (world[k] - truth[k]).abs() < 1e-4), "{world:?} vs {truth:?}");
+}
+
+/// The deviation layer read back: one POINTS primitive under the bridge, no more points than asked for,
+/// positions the scan's in the Y-up local frame, COLOR_0 the report palette's colours (linear, so back to
+/// sRGB they are the palette's bytes), the colour scale in the node's extras.
+#[test]
+fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
+    use asbuilt::export::gltf::srgb_to_linear;
+    use asbuilt::inspect::{self, Reference, html};
+    let m = model();
+    let reference = Reference::from_model(&m);
+    // Points on and off the model: vertices of every element pushed up by 0 … 80 mm.
+    let mut world = Vec::new();
+    for s in &m.solids {
+        for (k, v) in s.body.mesh().vertices.iter().enumerate() {
+            world.push(m.frame.to_world([v[0], v[1], v[2] + 0.001 * (k % 80) as f64]));
+        }
+    }
+    let cloud = asbuilt::cloud::PointCloud::from_world(&world).unwrap();
+    let ins = inspect::inspect(&reference, &cloud, &inspect::Options::default(), "m", &[]);
+    let limit = 700;
+    let layer = inspect::output::gltf_layer(&reference, &cloud, &ins, limit).expect("a layer");
+    assert!(inspect::output::gltf_layer(&reference, &cloud, &ins, 0).is_none(), "0 = off");
+    let glb = Gltf { options: options(), container: Container::Glb, points: Some(layer.clone()) }.bytes(&m, Path::new("b.glb")).unwrap();
+    let doc = gltf::Gltf::from_slice(&glb).unwrap();
+    let blob = doc.blob.as_deref().expect("BIN chunk");
+    let node = doc.nodes().find(|n| n.name() == Some("Deviation (scan)")).expect("layer node");
+    let bridge = doc.default_scene().unwrap().nodes().next().unwrap();
+    assert!(bridge.children().any(|c| c.index() == node.index()), "the layer hangs under the bridge");
+    let prim = node.mesh().unwrap().primitives().next().unwrap();
+    assert_eq!(prim.mode(), gltf::mesh::Mode::Points);
+    let reader = prim.reader(|_| Some(blob));
+    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let colours: Vec<[f32; 3]> = reader.read_colors(0).unwrap().into_rgb_f32().collect();
+    assert_eq!((positions.len(), colours.len()), (limit, limit));
+    // Every point of the layer is a scan point; its colour is the palette's for its deviation.
+    let by_position: std::collections::HashMap<[u32; 3], usize> =
+        (0..cloud.len()).map(|i| (y_up(reference.local_of(&cloud, i)).map(f32::to_bits), i)).collect();
+    let tol = |i: usize| inspect::tolerance(&ins.report.parameters.tolerances, reference.elements[ins.deviations.element[i] as usize].class);
+    let mut seen = std::collections::BTreeSet::new();
+    for (p, c) in positions.iter().zip(&colours) {
+        let i = by_position[&p.map(f32::to_bits)];
+        assert!(ins.deviations.compared(i));
+        let want = html::colour(ins.deviations.distance[i] / tol(i));
+        assert_eq!(*c, want.map(srgb_to_linear), "point {i}");
+        seen.insert(want);
+    }
+    assert!(seen.len() > 5, "the layer shows several colours: {seen:?}");
+    let bounds = prim.bounding_box();
+    let (lo, hi) = asbuilt::export::scene::bounds(&positions).unwrap();
+    assert_eq!((bounds.min, bounds.max), (lo, hi), "exact accessor bounds");
+    let scale = extras(node.extras())["deviationLayer"].clone();
+    assert_eq!(scale["units"], "mm");
+    assert_eq!(scale["points"], limit);
+    assert_eq!(scale["classes"]["girder"]["stops_mm"], serde_json::json!([-60.0, -30.0, 0.0, 30.0, 60.0]));
+    assert_eq!(scale["colourMap"][4]["srgb"], serde_json::json!([255.0, 0.0, 0.0]));
 }

@@ -12,8 +12,12 @@
 //!
 //! No NORMAL attribute: the meshes share vertices between faces, so smooth per-vertex normals would round
 //! the girder edges, and glTF requires viewers to shade flat when normals are absent — exactly right for
-//! these faceted solids, and without tripling the vertex count. The scan deviation layer of issue #8 (a
-//! POINTS primitive coloured by deviation) is not written yet: it needs `asbuilt inspect`'s output.
+//! these faceted solids, and without tripling the vertex count.
+//!
+//! Optional deviation layer ([`PointLayer`], from `asbuilt inspect`'s results): a node under the bridge
+//! with one POINTS primitive — POSITION in the same Y-up local frame as the meshes, COLOR_0 the report's
+//! deviation colours (float RGB, converted from sRGB to the linear values glTF vertex colours are) — and
+//! the colour scale in the node's extras.
 
 use super::Exporter;
 use super::ifc;
@@ -42,6 +46,27 @@ pub struct Gltf {
     /// As for the IFC file: the property sets in `extras` are the IFC file's.
     pub options: ifc::Options,
     pub container: Container,
+    /// The scan coloured by deviation, written as a POINTS layer when given.
+    pub points: Option<PointLayer>,
+}
+
+/// Scan points for the deviation layer.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PointLayer {
+    /// Node and mesh name.
+    pub name: String,
+    /// Model-local Z-up coordinates (the model's frame), m.
+    pub positions: Vec<[f64; 3]>,
+    /// sRGB colours, one per point.
+    pub colours: Vec<[u8; 3]>,
+    /// The node's extras (the colour scale).
+    pub extras: Value,
+}
+
+/// An sRGB 0–255 component as the linear 0–1 value glTF vertex colours hold (IEC 61966-2-1).
+pub fn srgb_to_linear(c: u8) -> f32 {
+    let v = f64::from(c) / 255.0;
+    (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
 }
 
 impl Exporter for Gltf {
@@ -64,7 +89,7 @@ impl Gltf {
     /// The file contents (`path` names the output in errors).
     pub fn bytes(&self, model: &Model, path: &Path) -> Result<Vec<u8>> {
         let scene = scene::describe(model, &self.options, path)?;
-        let (mut root, bin) = document(&scene).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
+        let (mut root, bin) = document(&scene, self.points.as_ref()).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
         let encode = |e: json::Error| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()));
         match self.container {
             Container::Glb => glb(&root.to_vec().map_err(encode)?, &bin).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),
@@ -95,7 +120,7 @@ struct Builder {
 type R<T> = std::result::Result<T, String>;
 
 /// The JSON document and its binary buffer for `scene`.
-fn document(scene: &Scene) -> R<(json::Root, Vec<u8>)> {
+fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8>)> {
     let model = scene.model;
     let mut b = Builder { root: json::Root::default(), bin: Vec::new(), materials: BTreeMap::new() };
     b.root.asset = json::Asset {
@@ -114,6 +139,9 @@ fn document(scene: &Scene) -> R<(json::Root, Vec<u8>)> {
     for g in &scene.groups {
         let children = g.elements.iter().map(|e| b.element(e)).collect::<R<Vec<_>>>()?;
         groups.push(b.root.push(json::Node { name: Some(g.name.into()), children: Some(children), ..Default::default() }));
+    }
+    if let Some(layer) = points.filter(|l| !l.positions.is_empty()) {
+        groups.push(b.points(layer)?);
     }
     let bridge = b.root.push(json::Node {
         name: Some(model.bridge.clone()),
@@ -149,6 +177,38 @@ impl Builder {
         let m = self.root.push(json::Mesh { extensions: None, extras: raw(&e.info())?, name: Some(e.solid.name.clone()), primitives: vec![primitive], weights: None });
         let extras = raw(&serde_json::json!({ "id": e.solid.id, "ifcGlobalId": e.global_id }))?;
         Ok(self.root.push(json::Node { name: Some(e.solid.name.clone()), mesh: Some(m), extras, ..Default::default() }))
+    }
+
+    /// The deviation layer's node: one POINTS primitive with POSITION and COLOR_0.
+    fn points(&mut self, layer: &PointLayer) -> R<json::Index<json::Node>> {
+        if layer.colours.len() != layer.positions.len() {
+            return Err(format!("{}: {} colours for {} points", layer.name, layer.colours.len(), layer.positions.len()));
+        }
+        let positions: Vec<[f32; 3]> = layer.positions.iter().map(|&p| y_up(p)).collect();
+        let position = self.positions(&positions)?;
+        let bytes: Vec<u8> = layer.colours.iter().flatten().flat_map(|&c| srgb_to_linear(c).to_le_bytes()).collect();
+        let view = self.view(&bytes, json::buffer::Target::ArrayBuffer);
+        let colour = self.accessor(view, layer.colours.len(), json::accessor::ComponentType::F32, json::accessor::Type::Vec3, None);
+        let material = self.root.push(json::Material {
+            name: Some("Deviation colours".into()),
+            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                metallic_factor: json::material::StrengthFactor(0.0),
+                roughness_factor: json::material::StrengthFactor(1.0),
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        let primitive = json::mesh::Primitive {
+            attributes: BTreeMap::from([(Valid(json::mesh::Semantic::Positions), position), (Valid(json::mesh::Semantic::Colors(0)), colour)]),
+            extensions: None,
+            extras: None,
+            indices: None,
+            material: Some(material),
+            mode: Valid(json::mesh::Mode::Points),
+            targets: None,
+        };
+        let m = self.root.push(json::Mesh { extensions: None, extras: None, name: Some(layer.name.clone()), primitives: vec![primitive], weights: None });
+        Ok(self.root.push(json::Node { name: Some(layer.name.clone()), mesh: Some(m), extras: raw(&layer.extras)?, ..Default::default() }))
     }
 
     /// Appends `bytes` as a buffer view (4-byte aligned, as every component type here needs).

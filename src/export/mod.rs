@@ -57,8 +57,8 @@ impl ModelFormat {
         let options = options.clone();
         match self {
             ModelFormat::Ifc => Box::new(ifc::Ifc4 { options }),
-            ModelFormat::Glb => Box::new(gltf::Gltf { options, container: gltf::Container::Glb }),
-            ModelFormat::Gltf => Box::new(gltf::Gltf { options, container: gltf::Container::Embedded }),
+            ModelFormat::Glb => Box::new(gltf::Gltf { options, container: gltf::Container::Glb, points: None }),
+            ModelFormat::Gltf => Box::new(gltf::Gltf { options, container: gltf::Container::Embedded, points: None }),
             ModelFormat::Usda => Box::new(usd::Usd { options }),
         }
     }

@@ -18,11 +18,15 @@ pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+/// The stops of [`colour`]: deviation in units of the tolerance, sRGB 0–255 (linear in between, clamped
+/// beyond the ends).
+pub const COLOUR_STOPS: [(f64, [f64; 3]); 5] =
+    [(-2.0, [0.0, 0.0, 255.0]), (-1.0, [0.0, 200.0, 255.0]), (0.0, [0.0, 190.0, 0.0]), (1.0, [255.0, 220.0, 0.0]), (2.0, [255.0, 0.0, 0.0])];
+
 /// Colour of a deviation `t` in units of its tolerance: blue (≤ −2) – cyan (−1) – green (0) – yellow (+1)
 /// – red (≥ +2), the usual inspection palette.
 pub fn colour(t: f64) -> [u8; 3] {
-    const STOPS: [(f64, [f64; 3]); 5] =
-        [(-2.0, [0.0, 0.0, 255.0]), (-1.0, [0.0, 200.0, 255.0]), (0.0, [0.0, 190.0, 0.0]), (1.0, [255.0, 220.0, 0.0]), (2.0, [255.0, 0.0, 0.0])];
+    const STOPS: [(f64, [f64; 3]); 5] = COLOUR_STOPS;
     let t = if t.is_finite() { t.clamp(-2.0, 2.0) } else { 0.0 };
     let k = STOPS.windows(2).position(|w| t <= w[1].0).unwrap_or(3);
     let ((t0, a), (t1, b)) = (STOPS[k], STOPS[k + 1]);

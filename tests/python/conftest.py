@@ -27,3 +27,14 @@ def asbuilt(asbuilt_bin):
         return p
 
     return run
+
+
+@pytest.fixture(scope="session")
+def run_out(asbuilt_bin, tmp_path_factory):
+    """The output folder of `asbuilt run` on a small synthetic scan (shared by test_run and test_gltf)."""
+    d = tmp_path_factory.mktemp("run")
+    for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s"],
+                 ["run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
+        p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+    return d / "out"

@@ -95,3 +95,22 @@ def test_validator_rejects_a_wrong_bound(validator, exported, tmp_path):
     result, code, stderr = validate(validator, broken)
     assert code == 1 and "1 error(s)" in stderr
     assert [m["code"] for m in result["issues"]["messages"]] == ["ACCESSOR_MAX_MISMATCH"]
+
+
+def test_run_glb_with_the_deviation_layer_validates(validator, run_out):
+    """bridge.glb of `asbuilt run` carries the scan as a POINTS layer coloured by deviation, with the colour
+    scale in the node's extras, and the validator still reports nothing."""
+    result, code, stderr = validate(validator, run_out / "bridge.glb")
+    issues = result["issues"]
+    assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), json.dumps(issues["messages"], indent=1)
+    doc, _ = glb_chunks((run_out / "bridge.glb").read_bytes())
+    layer = [n for n in doc["nodes"] if n.get("name") == "Deviation (scan)"]
+    assert len(layer) == 1
+    prim = doc["meshes"][layer[0]["mesh"]]["primitives"][0]
+    assert prim["mode"] == 0 and set(prim["attributes"]) == {"POSITION", "COLOR_0"}
+    count = doc["accessors"][prim["attributes"]["POSITION"]]["count"]
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    assert 0 < count <= min(200000, report["counts"]["compared"])
+    scale = layer[0]["extras"]["deviationLayer"]
+    assert scale["units"] == "mm" and scale["points"] == count
+    assert scale["classes"]["girder"]["stops_mm"] == [-60.0, -30.0, 0.0, 30.0, 60.0]

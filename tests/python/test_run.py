@@ -1,4 +1,5 @@
-"""`asbuilt run` on a synthetic scan: the IFC it writes validates and carries the deviation results."""
+"""`asbuilt run` on a synthetic scan (the `run_out` fixture of conftest.py): the IFC it writes validates and
+carries the deviation results."""
 import json
 
 import pytest
@@ -6,18 +7,6 @@ import pytest
 import ifcopenshell
 import ifcopenshell.util.element as ue
 import ifcopenshell.validate
-
-
-@pytest.fixture(scope="module")
-def run_out(asbuilt_bin, tmp_path_factory):
-    import subprocess
-
-    d = tmp_path_factory.mktemp("run")
-    for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s"],
-                 ["run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
-        p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
-        assert p.returncode == 0, p.stderr
-    return d / "out"
 
 
 def test_run_ifc_validates_with_express_rules(run_out):
