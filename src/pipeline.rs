@@ -104,12 +104,9 @@ pub fn run_segmented(
     set.write(&elements_path)?;
     files.push(elements_path);
     if cfg.output.formats.contains(&OutputFormat::Xlsx) {
-        let dir = out.join("characteristic_values");
-        for e in &set.elements {
-            let path = dir.join(format!("{}.xlsx", e.id));
-            if crate::fit::table::write_xlsx(&path, e)?.is_some() {
-                files.push(path);
-            }
+        let path = out.join("characteristic_values.xlsx");
+        if crate::fit::table::write_workbook(&path, &set)? {
+            files.push(path);
         }
     }
     if cfg.output.formats.contains(&OutputFormat::Csv) {

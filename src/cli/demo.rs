@@ -11,7 +11,7 @@ use std::time::Instant;
 /// values — then, because the scan is synthetic, measure the model against the known truth.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  asbuilt demo\n  asbuilt demo --preset small --out demo-small\n  asbuilt demo --seed 3 --points 3000000\n\n\
-    Writes into --out: synth/ (the scan, its truth and previews), elements.json, characteristic_values/*.xlsx,\n\
+    Writes into --out: synth/ (the scan, its truth and previews), elements.json, characteristic_values.xlsx,\n\
     bridge.ifc, bridge.glb, bridge.usda and run.json. Open bridge.ifc in any IFC viewer (IfcOpenShell/Bonsai,\n\
     BIMvision, Revit), bridge.glb in a glTF viewer, bridge.usda in usdview.")]
 pub struct Args {
