@@ -265,16 +265,21 @@ fn bin(args: &[&str], dir: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("--quiet").args(args).current_dir(dir).output().unwrap()
 }
 
-#[test]
-fn command_line_writes_report_and_deviation_clouds() {
-    let dir = common::scratch("inspect", "cli");
+/// The sample bridge's model and [`offset_scan`] of it, written as `dir`/scan.las; the elements file path.
+fn sample_scan(dir: &Path) -> (asbuilt::model::Model, PointCloud, Vec<f64>, String) {
     let elements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
     let set = asbuilt::element::ElementSet::read(&elements).unwrap();
     let model = asbuilt::model::build(&set, &Default::default()).unwrap();
     let (cloud, want) = offset_scan(&model);
     io::write(&dir.join("scan.las"), &cloud, &Default::default()).unwrap();
-    let el = elements.to_str().unwrap();
-    let o = bin(&["inspect", "--model", el, "--scan", "scan.las", "--out", "out", "--station", "20", "--height", "252", "--json"], &dir);
+    (model, cloud, want, elements.to_str().unwrap().to_string())
+}
+
+#[test]
+fn command_line_writes_report_and_deviation_clouds() {
+    let dir = common::scratch("inspect", "cli");
+    let (model, cloud, want, el) = sample_scan(&dir);
+    let o = bin(&["inspect", "--model", &el, "--scan", "scan.las", "--out", "out", "--station", "20", "--height", "252", "--json"], &dir);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["counts"]["total"], cloud.len());
@@ -321,12 +326,8 @@ fn command_line_writes_report_and_deviation_clouds() {
 #[test]
 fn command_line_reads_the_exported_ifc_as_the_model() {
     let dir = common::scratch("inspect", "ifc");
-    let elements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
-    let set = asbuilt::element::ElementSet::read(&elements).unwrap();
-    let model = asbuilt::model::build(&set, &Default::default()).unwrap();
-    let (cloud, _) = offset_scan(&model);
-    io::write(&dir.join("scan.las"), &cloud, &Default::default()).unwrap();
-    let el = elements.to_str().unwrap();
+    let (_, _, _, el) = sample_scan(&dir);
+    let el = el.as_str();
     for args in [&["export", "--elements", el, "--out", "bridge.ifc"][..], &["export", "--elements", el, "--out", "turned.ifc", "--align-to-girder"]] {
         let o = bin(args, &dir);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -174,6 +174,15 @@ impl Parser<'_> {
         }
     }
 
+    /// Moves past the bytes that satisfy `keep`; where they started.
+    fn skip(&mut self, keep: impl Fn(u8) -> bool) -> usize {
+        let start = self.pos;
+        while self.s.get(self.pos).is_some_and(|&c| keep(c)) {
+            self.pos += 1;
+        }
+        start
+    }
+
     fn describe(b: Option<u8>) -> String {
         match b {
             None => "the end of the file".into(),
@@ -199,9 +208,7 @@ impl Parser<'_> {
         }
         let start = self.pos;
         self.pos += 1;
-        while self.s.get(self.pos).is_some_and(|c| c.is_ascii_alphanumeric() || *c == b'_' || *c == b'-') {
-            self.pos += 1;
-        }
+        self.skip(|c| c.is_ascii_alphanumeric() || c == b'_' || c == b'-');
         Ok(String::from_utf8_lossy(&self.s[start..self.pos]).to_ascii_uppercase())
     }
 
@@ -239,10 +246,7 @@ impl Parser<'_> {
     }
 
     fn digits(&mut self) -> R<String> {
-        let start = self.pos;
-        while self.s.get(self.pos).is_some_and(u8::is_ascii_digit) {
-            self.pos += 1;
-        }
+        let start = self.skip(|c| c.is_ascii_digit());
         if start == self.pos {
             return self.fail(format!("expected digits, found {}", Self::describe(self.s.get(self.pos).copied())));
         }
@@ -304,10 +308,7 @@ impl Parser<'_> {
 
     fn enumeration(&mut self) -> R<Value> {
         self.pos += 1;
-        let start = self.pos;
-        while self.s.get(self.pos).is_some_and(|c| c.is_ascii_alphanumeric() || *c == b'_') {
-            self.pos += 1;
-        }
+        let start = self.skip(|c| c.is_ascii_alphanumeric() || c == b'_');
         if start == self.pos || self.s.get(self.pos) != Some(&b'.') {
             return self.fail("an enumeration value must look like .NAME.");
         }
@@ -327,9 +328,7 @@ impl Parser<'_> {
         if at(self, self.pos) == Some(b'.') {
             real = true;
             self.pos += 1;
-            while at(self, self.pos).is_some_and(|c| c.is_ascii_digit()) {
-                self.pos += 1;
-            }
+            self.skip(|c| c.is_ascii_digit());
             if matches!(at(self, self.pos), Some(b'E' | b'e')) {
                 self.pos += 1;
                 if matches!(at(self, self.pos), Some(b'+' | b'-')) {
@@ -353,10 +352,7 @@ impl Parser<'_> {
 
     fn binary(&mut self) -> R<Value> {
         self.pos += 1;
-        let start = self.pos;
-        while self.s.get(self.pos).is_some_and(u8::is_ascii_hexdigit) {
-            self.pos += 1;
-        }
+        let start = self.skip(|c| c.is_ascii_hexdigit());
         if self.s.get(self.pos) != Some(&b'"') {
             return self.fail("a binary value holds hex digits between double quotes");
         }
