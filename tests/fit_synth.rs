@@ -103,8 +103,11 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool) {
         for (k, t) in s.truth.piers.iter().enumerate() {
             let Some(Geometry::Pier(p)) = all.iter().find(|e| e.id == format!("pier_{}", k + 1)).map(|e| &e.geometry) else { panic!() };
             let z = |st: f64| p.axis.origin[2] + st * p.axis.direction[2];
-            eprintln!("  {}: bottom {:?} {:+.1} mm, top {:?} {:+.1} mm", t.name, p.bottom.source, (z(p.bottom.station) - t.ground_z) * 1e3, p.top.source, (z(p.top.station) - t.top_z) * 1e3);
-            assert!((z(p.top.station) - t.top_z).abs() < 0.02 && (z(p.bottom.station) - t.ground_z).abs() < 0.03);
+            // The top: the highest soffit over the pier (the haunch rises towards its ends), not the
+            // soffit at its centre (`top_z`).
+            let top = synth::bridge::highest_soffit(&s.params, &s.params.piers[k]) + s.truth.placement.origin[2];
+            eprintln!("  {}: bottom {:?} {:+.1} mm, top {:?} {:+.1} mm", t.name, p.bottom.source, (z(p.bottom.station) - t.ground_z) * 1e3, p.top.source, (z(p.top.station) - top) * 1e3);
+            assert!((z(p.top.station) - top).abs() < 0.02 && (z(p.bottom.station) - t.ground_z).abs() < 0.03);
         }
         // Terrain: the TIN against the truth height field at the ground points' positions.
         let terrain = fit(&s, "terrain", Kind::Terrain).remove(0);
