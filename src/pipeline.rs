@@ -42,24 +42,22 @@ fn stage<T>(stages: &mut Vec<Stage>, name: &'static str, f: impl FnOnce() -> Res
     Ok(value)
 }
 
-/// The model file names written for the configured formats: `bridge.ifc`, `bridge.glb`, …
-fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, PathBuf)>, Vec<String>) {
+/// The model file names written for the configured formats: `bridge.ifc` (IFC4), `bridge_ifc4x3.ifc`,
+/// `bridge.glb`, …, each with the IFC schema it is written in.
+fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, ifc::Schema, PathBuf)>, Vec<String>) {
     let mut files = Vec::new();
-    let mut skipped = Vec::new();
+    let skipped = Vec::new();
     for f in &cfg.output.formats {
-        let (format, ext) = match f {
-            OutputFormat::Ifc4 => (ModelFormat::Ifc, "ifc"),
-            OutputFormat::Glb => (ModelFormat::Glb, "glb"),
-            OutputFormat::Gltf => (ModelFormat::Gltf, "gltf"),
-            OutputFormat::Usd => (ModelFormat::Usda, "usda"),
+        let (format, schema, name) = match f {
+            OutputFormat::Ifc4 => (ModelFormat::Ifc, ifc::Schema::Ifc4, "bridge.ifc"),
+            OutputFormat::Ifc4x3 => (ModelFormat::Ifc, ifc::Schema::Ifc4x3, "bridge_ifc4x3.ifc"),
+            OutputFormat::Glb => (ModelFormat::Glb, ifc::Schema::Ifc4, "bridge.glb"),
+            OutputFormat::Gltf => (ModelFormat::Gltf, ifc::Schema::Ifc4, "bridge.gltf"),
+            OutputFormat::Usd => (ModelFormat::Usda, ifc::Schema::Ifc4, "bridge.usda"),
             // Written by the fit stage (characteristic values), or always (elements.json).
             OutputFormat::Xlsx | OutputFormat::Csv | OutputFormat::Json => continue,
-            OutputFormat::Ifc4x3 => {
-                skipped.push("ifc4x3 (IFC 4.3 export is not built yet)".to_string());
-                continue;
-            }
         };
-        files.push((format, out.join(format!("bridge.{ext}"))));
+        files.push((format, schema, out.join(name)));
     }
     (files, skipped)
 }
@@ -154,13 +152,13 @@ pub fn run_segmented(
             source: "elements.json".into(),
             deviations: deviations(&inspection, &cfg.tolerances.class),
         };
-        for (format, path) in &outputs {
-            format.exporter(&options).export(&model, path)?;
+        for (format, schema, path) in &outputs {
+            format.exporter_in(&options, *schema).export(&model, path)?;
         }
-        let names: Vec<String> = outputs.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> = outputs.iter().map(|(_, _, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
         Ok(((), names.join(", ")))
     })?;
-    files.extend(outputs.into_iter().map(|(_, p)| p));
+    files.extend(outputs.into_iter().map(|(_, _, p)| p));
 
     let report = RunReport {
         tool_version: crate::VERSION,

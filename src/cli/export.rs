@@ -3,7 +3,7 @@
 use super::Context;
 use asbuilt::cloud::io::atomic;
 use asbuilt::element::ElementSet;
-use asbuilt::export::ifc::{self, Ifc4};
+use asbuilt::export::ifc;
 use asbuilt::export::{ModelFormat as Format, time_stamp};
 use asbuilt::model::{self, Options};
 use asbuilt::{Error, Result};
@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 #[command(after_help = "Examples:\n  \
     asbuilt export --elements tests/data/elements_small.json --out bridge.ifc\n  \
     asbuilt export --elements out/elements.json --out out/bridge.ifc --epsg 25832 --report out/ifc-report.json\n  \
-    asbuilt export --elements out/elements.json --out bridge.ifc --out bridge.glb --out bridge.usda\n\n\
+    asbuilt export --elements out/elements.json --out bridge.ifc --out bridge.glb --out bridge.usda\n  \
+    asbuilt export --elements out/elements.json --out bridge43.ifc --schema IFC4X3\n\n\
     Each file is the same byte for byte for the same input: GlobalIds derive from the element ids, and the\n\
     IFC header time stamp is 1970-01-01T00:00:00 unless you ask for one (--stamp-time, or SOURCE_DATE_EPOCH).")]
 pub struct Args {
@@ -52,6 +53,11 @@ pub struct Args {
     /// Put the current time into the file header (by default a fixed time, so the output is reproducible).
     #[arg(long)]
     stamp_time: bool,
+    /// IFC schema of .ifc outputs: IFC4 (ADD2 TC1, Reference View; what every importer reads) or IFC4X3
+    /// (ADD2: IfcBridge / IfcBridgePart, GIRDER_SEGMENT, PIERSTEM, a terrain TIN, the girder axis as an
+    /// IfcAlignment and the girder segments also as sections swept along it).
+    #[arg(long, value_name = "SCHEMA", default_value = "IFC4")]
+    schema: ifc::Schema,
 }
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
@@ -76,11 +82,11 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         deviations: Default::default(),
     };
     for (format, path) in &formats {
-        format.exporter(&options).export(&model, path)?;
+        format.exporter_in(&options, a.schema).export(&model, path)?;
     }
     if let Some(path) = &a.report {
         let ifc_name = formats.iter().find(|(f, _)| *f == Format::Ifc).map_or_else(String::new, |(_, p)| file_name(p));
-        let (_, report) = Ifc4 { options }.document(&model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
+        let (_, report) = ifc::document(a.schema, &options, &model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
         let mut text = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(format!("report: {e}")))?;
         text.push('\n');
         atomic::write_bytes(path, text.as_bytes())?;

@@ -174,3 +174,88 @@ crate::entities! {
         related_objects: Vec<Id>, relating_material: Id,
     }
 }
+
+/// A value of IfcCurveMeasureSelect / a length written with its type (`IFCLENGTHMEASURE(12.5)`).
+pub fn length_measure(value: f64) -> Typed<f64> {
+    Typed { type_name: "IFCLENGTHMEASURE", value }
+}
+
+/// A segment of an IfcIndexedPolyCurve (IfcSegmentIndexSelect): straight pieces through 1-based indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineIndex(pub Vec<u32>);
+
+impl ToStep for LineIndex {
+    fn write_step(&self, out: &mut String) -> Result<()> {
+        Typed { type_name: "IFCLINEINDEX", value: &self.0 }.write_step(out)
+    }
+}
+
+// IFC4X3_ADD2 only, or where 4.3 adds an attribute (checked against the IFC4X3_ADD2 schema compiled into
+// IfcOpenShell 0.9: `ifcopenshell_wrapper.schema_by_name("IFC4X3_ADD2").declaration_by_name(..)`).
+crate::entities! {
+    /// 4.3 adds TagList to the point lists.
+    IfcCartesianPointList3DX3 = "IFCCARTESIANPOINTLIST3D" { coord_list: Vec<[f64; 3]>, tag_list: Option<Vec<String>> }
+    IfcCartesianPointList2DX3 = "IFCCARTESIANPOINTLIST2D" { coord_list: Vec<[f64; 2]>, tag_list: Option<Vec<String>> }
+    IfcBridge = "IFCBRIDGE" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, long_name: Option<String>,
+        composition_type: Option<Enum>, predefined_type: Option<Enum>,
+    }
+    /// An IfcFacilityPart: UsageType is mandatory.
+    IfcBridgePart = "IFCBRIDGEPART" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, long_name: Option<String>,
+        composition_type: Option<Enum>, usage_type: Enum, predefined_type: Option<Enum>,
+    }
+    /// Terrain TIN: Closed must be .F.; one flag per triangle (0 = no breaklines).
+    IfcTriangulatedIrregularNetwork = "IFCTRIANGULATEDIRREGULARNETWORK" {
+        coordinates: Id, normals: Option<Vec<[f64; 3]>>, closed: Option<bool>, coord_index: Vec<[u32; 3]>, pn_index: Option<Vec<u32>>, flags: Vec<i64>,
+    }
+    IfcAlignment = "IFCALIGNMENT" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, predefined_type: Option<Enum>,
+    }
+    IfcAlignmentHorizontal = "IFCALIGNMENTHORIZONTAL" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>,
+    }
+    IfcAlignmentVertical = "IFCALIGNMENTVERTICAL" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>,
+    }
+    IfcAlignmentSegment = "IFCALIGNMENTSEGMENT" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, design_parameters: Id,
+    }
+    /// StartDirection in the project plane-angle unit (radians).
+    IfcAlignmentHorizontalSegment = "IFCALIGNMENTHORIZONTALSEGMENT" {
+        start_tag: Option<String>, end_tag: Option<String>, start_point: Id, start_direction: f64,
+        start_radius_of_curvature: f64, end_radius_of_curvature: f64, segment_length: f64,
+        gravity_center_line_height: Option<f64>, predefined_type: Enum,
+    }
+    IfcAlignmentVerticalSegment = "IFCALIGNMENTVERTICALSEGMENT" {
+        start_tag: Option<String>, end_tag: Option<String>, start_dist_along: f64, horizontal_length: f64,
+        start_height: f64, start_gradient: f64, end_gradient: f64, radius_of_curvature: Option<f64>, predefined_type: Enum,
+    }
+    IfcRelNests = "IFCRELNESTS" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        relating_object: Id, related_objects: Vec<Id>,
+    }
+    IfcRelReferencedInSpatialStructure = "IFCRELREFERENCEDINSPATIALSTRUCTURE" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        related_elements: Vec<Id>, relating_structure: Id,
+    }
+    IfcAxis2Placement2D = "IFCAXIS2PLACEMENT2D" { location: Id, ref_direction: Option<Id> }
+    IfcVector = "IFCVECTOR" { orientation: Id, magnitude: f64 }
+    IfcLine = "IFCLINE" { pnt: Id, dir: Id }
+    IfcCurveSegment = "IFCCURVESEGMENT" { transition: Enum, placement: Id, segment_start: Typed<f64>, segment_length: Typed<f64>, parent_curve: Id }
+    IfcCompositeCurve = "IFCCOMPOSITECURVE" { segments: Vec<Id>, self_intersect: bool }
+    IfcGradientCurve = "IFCGRADIENTCURVE" { segments: Vec<Id>, self_intersect: bool, base_curve: Id, end_point: Option<Id> }
+    IfcIndexedPolyCurve = "IFCINDEXEDPOLYCURVE" { points: Id, segments: Option<Vec<LineIndex>>, self_intersect: Option<bool> }
+    IfcArbitraryClosedProfileDef = "IFCARBITRARYCLOSEDPROFILEDEF" { profile_type: Enum, profile_name: Option<String>, outer_curve: Id }
+    IfcPointByDistanceExpression = "IFCPOINTBYDISTANCEEXPRESSION" {
+        distance_along: Typed<f64>, offset_lateral: Option<f64>, offset_vertical: Option<f64>, offset_longitudinal: Option<f64>, basis_curve: Id,
+    }
+    IfcAxis2PlacementLinear = "IFCAXIS2PLACEMENTLINEAR" { location: Id, axis: Option<Id>, ref_direction: Option<Id> }
+    IfcSectionedSolidHorizontal = "IFCSECTIONEDSOLIDHORIZONTAL" { directrix: Id, cross_sections: Vec<Id>, cross_section_positions: Vec<Id> }
+}

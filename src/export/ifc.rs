@@ -1,4 +1,13 @@
-//! IFC4 ADD2 TC1 (Reference View) export of a [`Model`].
+//! IFC4 ADD2 TC1 (Reference View) and IFC4X3 ADD2 export of a [`Model`]: one writer, the schema a
+//! parameter ([`Schema`]) where the two differ.
+//!
+//! IFC4X3 ([`Ifc4x3`]) has real bridge classes: IfcProject → IfcSite (terrain, IfcTriangulatedIrregularNetwork)
+//! → IfcBridge GIRDER → IfcBridgePart SUPERSTRUCTURE (IfcBeam GIRDER_SEGMENT) and SUBSTRUCTURE (IfcColumn
+//! PIERSTEM, IfcFooting PAD_FOOTING), both parts a VERTICAL division of the bridge (IfcFacilityUsageEnum). The
+//! girder axis is an IfcAlignment ([`super::alignment`]) aggregated to the project and referenced in the site,
+//! and each girder segment carries, after its tessellated 'Body', its fitted sections swept along that
+//! alignment (IfcSectionedSolidHorizontal of IfcArbitraryClosedProfileDef, 'AdvancedSweptSolid'). Where an
+//! element was inspected, 4.3 also gets Pset_Tolerance with the acceptance tolerance.
 //!
 //! IFC4 has no bridge classes, so the spatial structure is the one importers expect (ifc-notes, design
 //! table): IfcProject → IfcSite (terrain contained here) → IfcBuilding (the bridge, ObjectType 'Bridge') →
@@ -14,6 +23,7 @@
 //! [`Report`] of every value written, so tests can read the file back and compare.
 
 use super::Exporter;
+use super::alignment::Alignment;
 use super::entities::*;
 use super::guid;
 use super::step::{Derived, Enum, Header, Id, StepError, StepFile};
@@ -58,10 +68,61 @@ pub struct Deviation {
     pub under_tolerance: f64,
 }
 
+/// The IFC schema written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum Schema {
+    /// IFC4 ADD2 TC1, Reference View (the default: what every importer reads).
+    #[default]
+    Ifc4,
+    /// IFC4X3 ADD2 (ISO 16739-1:2024), with bridge classes and the alignment.
+    Ifc4x3,
+}
+
+impl Schema {
+    /// The FILE_SCHEMA identifier.
+    pub fn identifier(self) -> &'static str {
+        match self {
+            Schema::Ifc4 => "IFC4",
+            Schema::Ifc4x3 => "IFC4X3_ADD2",
+        }
+    }
+}
+
+impl std::str::FromStr for Schema {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Schema, String> {
+        match s.to_ascii_uppercase().as_str() {
+            "IFC4" => Ok(Schema::Ifc4),
+            "IFC4X3" | "IFC4X3_ADD2" => Ok(Schema::Ifc4x3),
+            _ => Err(format!("unknown IFC schema '{s}' (use IFC4 or IFC4X3)")),
+        }
+    }
+}
+
 /// The IFC4 ADD2 TC1 exporter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ifc4 {
     pub options: Options,
+}
+
+/// The IFC4X3 ADD2 exporter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ifc4x3 {
+    pub options: Options,
+}
+
+/// The exporter of `schema`.
+pub fn exporter(schema: Schema, options: Options) -> Box<dyn Exporter> {
+    match schema {
+        Schema::Ifc4 => Box::new(Ifc4 { options }),
+        Schema::Ifc4x3 => Box::new(Ifc4x3 { options }),
+    }
+}
+
+fn export_file(schema: Schema, options: &Options, model: &Model, path: &Path) -> Result<()> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let (text, _) = document(schema, options, model, &name).map_err(|e| Error::Usage(format!("{}: cannot encode IFC: {e}", path.display())))?;
+    crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
 }
 
 impl Exporter for Ifc4 {
@@ -72,21 +133,48 @@ impl Exporter for Ifc4 {
         "ifc"
     }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let (text, _) = self.document(model, &name).map_err(|e| Error::Usage(format!("{}: cannot encode IFC: {e}", path.display())))?;
-        crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
+        export_file(Schema::Ifc4, &self.options, model, path)
+    }
+}
+
+impl Exporter for Ifc4x3 {
+    fn format(&self) -> &'static str {
+        "ifc4x3"
+    }
+    fn extension(&self) -> &'static str {
+        "ifc"
+    }
+    fn export(&self, model: &Model, path: &Path) -> Result<()> {
+        export_file(Schema::Ifc4x3, &self.options, model, path)
     }
 }
 
 /// Every value written per object, as IfcOpenShell reads it back.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// FILE_SCHEMA ("IFC4", "IFC4X3_ADD2").
     pub schema: &'static str,
     pub project: ObjectReport,
     /// Eastings, northings, orthogonal height, x axis abscissa and ordinate of IfcMapConversion.
     pub map_conversion: [f64; 5],
     pub crs: String,
     pub elements: Vec<ObjectReport>,
+    /// IFC4X3: the girder alignment written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alignment: Option<AlignmentReport>,
+}
+
+/// The alignment as written (local coordinates, m).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AlignmentReport {
+    pub global_id: String,
+    pub start: [f64; 2],
+    pub direction: [f64; 2],
+    pub length: f64,
+    /// Vertical layout knots: distance along, height.
+    pub knots: Vec<[f64; 2]>,
+    pub plan_residual: f64,
+    pub height_residual: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -117,12 +205,17 @@ enum Quantity {
     Volume(&'static str, f64),
 }
 
+/// The two spatial containers of the bridge's elements (IFC4 storeys, IFC4X3 bridge parts).
+const STRUCTURES: [&str; 2] = ["Superstructure", "Substructure"];
+
 /// PEnum_ElementStatus (IFC4).
 const ELEMENT_STATUS: [&str; 6] = ["NEW", "EXISTING", "DEMOLISH", "TEMPORARY", "OTHER", "NOTKNOWN"];
 
 /// The instances every element refers to.
 struct Shared {
     body_context: Id,
+    /// IFC4X3: the 'Axis' subcontext of the alignment curves.
+    axis_context: Option<Id>,
     identity: Id,
     z: Id,
     status_enum: Option<Id>,
@@ -132,37 +225,62 @@ struct Shared {
 struct Doc<'a> {
     f: StepFile,
     model: &'a Model,
+    schema: Schema,
     shared: Shared,
+    /// IFC4X3: the fitted girder alignment and its 3D curve (IfcGradientCurve), once written.
+    alignment: Option<(Alignment, Id)>,
 }
 
 type R<T> = std::result::Result<T, StepError>;
 
+/// The IFC4X3-only parts: the alignment and the girder segments swept along it.
+#[path = "ifc43.rs"]
+mod ifc43;
+
 impl Ifc4 {
     /// The file text (named `file_name` in its header) and the report of what it holds.
     pub fn document(&self, model: &Model, file_name: &str) -> R<(String, Report)> {
+        document(Schema::Ifc4, &self.options, model, file_name)
+    }
+}
+
+impl Ifc4x3 {
+    /// The file text (named `file_name` in its header) and the report of what it holds.
+    pub fn document(&self, model: &Model, file_name: &str) -> R<(String, Report)> {
+        document(Schema::Ifc4x3, &self.options, model, file_name)
+    }
+}
+
+/// The file text of `model` in `schema` and the report of what it holds.
+pub fn document(schema: Schema, options: &Options, model: &Model, file_name: &str) -> R<(String, Report)> {
+    {
+        let view = match schema {
+            Schema::Ifc4 => "ViewDefinition [ReferenceView_V1.2]",
+            Schema::Ifc4x3 => "ViewDefinition [Alignment-basedReferenceView]",
+        };
         let header = Header {
-            description: vec!["ViewDefinition [ReferenceView_V1.2]".into()],
+            description: vec![view.into()],
             implementation_level: "2;1".into(),
             name: file_name.into(),
-            time_stamp: self.options.time_stamp.clone(),
+            time_stamp: options.time_stamp.clone(),
             author: vec!["asbuilt".into()],
             organization: vec![String::new()],
             preprocessor_version: format!("asbuilt {}", crate::VERSION),
             originating_system: format!("asbuilt {}", crate::VERSION),
             authorization: String::new(),
-            schema: vec!["IFC4".into()],
+            schema: vec![schema.identifier().into()],
         };
         let mut f = StepFile::new(header);
-        let (context, shared, units) = write_contexts(&mut f, model)?;
-        let mut doc = Doc { f, model, shared };
-        let report = doc.write(&self.options, context, units)?;
+        let (context, shared, units) = write_contexts(&mut f, model, schema)?;
+        let mut doc = Doc { f, model, schema, shared, alignment: None };
+        let report = doc.write(options, context, units)?;
         Ok((doc.f.finish(), report))
     }
 }
 
 /// Units, the 'Model' context with its 'Body' subcontext, the georeferencing. Returns the context, the
 /// shared instances and the unit assignment.
-fn write_contexts(f: &mut StepFile, model: &Model) -> R<(Id, Shared, Id)> {
+fn write_contexts(f: &mut StepFile, model: &Model, schema: Schema) -> R<(Id, Shared, Id)> {
     let unit = |f: &mut StepFile, t: &'static str, prefix: Option<&'static str>, name: &'static str| {
         f.add(IfcSIUnit { dimensions: Derived, unit_type: Enum(t), prefix: prefix.map(Enum), name: Enum(name) })
     };
@@ -188,18 +306,22 @@ fn write_contexts(f: &mut StepFile, model: &Model) -> R<(Id, Shared, Id)> {
         world_coordinate_system: identity,
         true_north: Some(north),
     })?;
-    let body_context = f.add(IfcGeometricRepresentationSubContext {
-        context_identifier: Some("Body".into()),
-        context_type: Some("Model".into()),
-        coordinate_space_dimension: Derived,
-        precision: Derived,
-        world_coordinate_system: Derived,
-        true_north: Derived,
-        parent_context: context,
-        target_scale: None,
-        target_view: Enum("MODEL_VIEW"),
-        user_defined_target_view: None,
-    })?;
+    let mut subcontext = |identifier: &str| {
+        f.add(IfcGeometricRepresentationSubContext {
+            context_identifier: Some(identifier.into()),
+            context_type: Some("Model".into()),
+            coordinate_space_dimension: Derived,
+            precision: Derived,
+            world_coordinate_system: Derived,
+            true_north: Derived,
+            parent_context: context,
+            target_scale: None,
+            target_view: Enum("MODEL_VIEW"),
+            user_defined_target_view: None,
+        })
+    };
+    let body_context = subcontext("Body")?;
+    let axis_context = if schema == Schema::Ifc4x3 { Some(subcontext("Axis")?) } else { None };
     let crs = f.add(IfcProjectedCRS {
         name: crs_name(model.epsg),
         description: Some(if model.epsg > 0 { "Projected coordinates of the scans".into() } else { "Projected coordinates of the scans; EPSG code not configured".into() }),
@@ -221,7 +343,7 @@ fn write_contexts(f: &mut StepFile, model: &Model) -> R<(Id, Shared, Id)> {
         scale: Some(1.0),
     })?;
     let z = f.add(IfcDirection { direction_ratios: vec![0.0, 0.0, 1.0] })?;
-    Ok((context, Shared { body_context, identity, z, status_enum: None }, units))
+    Ok((context, Shared { body_context, axis_context, identity, z, status_enum: None }, units))
 }
 
 /// ISO 8601 UTC date and time of a Unix time (civil-from-days, proleptic Gregorian).
@@ -243,13 +365,17 @@ fn crs_name(epsg: u32) -> String {
     if epsg > 0 { format!("EPSG:{epsg}") } else { "unknown".into() }
 }
 
-/// IFC class, predefined type and (for USERDEFINED) object type of a solid.
-fn ifc_class(c: ElementClass) -> (&'static str, &'static str, Option<&'static str>) {
-    match c {
-        ElementClass::Girder => ("IfcBeam", "USERDEFINED", Some("GIRDER_SEGMENT")),
-        ElementClass::Pier => ("IfcColumn", "COLUMN", None),
-        ElementClass::Foundation => ("IfcFooting", "PAD_FOOTING", None),
-        ElementClass::Terrain => ("IfcGeographicElement", "TERRAIN", None),
+/// IFC class, predefined type and (for USERDEFINED) object type of a solid. IFC4 has no girder segment
+/// or pier stem; 4.3 does. A cylindrical foundation under the piers is a PAD_FOOTING in both ("transfers
+/// the load of a single column or pier"; CAISSON_FOUNDATION is deprecated in 4.3).
+fn ifc_class(c: ElementClass, schema: Schema) -> (&'static str, &'static str, Option<&'static str>) {
+    match (c, schema) {
+        (ElementClass::Girder, Schema::Ifc4) => ("IfcBeam", "USERDEFINED", Some("GIRDER_SEGMENT")),
+        (ElementClass::Girder, Schema::Ifc4x3) => ("IfcBeam", "GIRDER_SEGMENT", None),
+        (ElementClass::Pier, Schema::Ifc4) => ("IfcColumn", "COLUMN", None),
+        (ElementClass::Pier, Schema::Ifc4x3) => ("IfcColumn", "PIERSTEM", None),
+        (ElementClass::Foundation, _) => ("IfcFooting", "PAD_FOOTING", None),
+        (ElementClass::Terrain, _) => ("IfcGeographicElement", "TERRAIN", None),
     }
 }
 
@@ -309,41 +435,17 @@ impl Doc<'_> {
             land_title_number: None,
             site_address: None,
         })?;
-        let building_placement = self.placement(Some(site_placement))?;
-        let building = self.f.add(IfcBuilding {
-            global_id: self.guid("building"),
-            owner_history: None,
-            name: Some(model.bridge.clone()),
-            description: None,
-            object_type: Some("Bridge".into()),
-            object_placement: Some(building_placement),
-            representation: None,
-            long_name: None,
-            composition_type: Some(Enum("ELEMENT")),
-            elevation_of_ref_height: None,
-            elevation_of_terrain: None,
-            building_address: None,
-        })?;
-        let mut storeys = Vec::new();
-        for name in ["Superstructure", "Substructure"] {
-            let placement = self.placement(Some(building_placement))?;
-            let id = self.f.add(IfcBuildingStorey {
-                global_id: self.guid(&format!("storey/{name}")),
-                owner_history: None,
-                name: Some(name.into()),
-                description: None,
-                object_type: None,
-                object_placement: Some(placement),
-                representation: None,
-                long_name: None,
-                composition_type: Some(Enum("ELEMENT")),
-                elevation: Some(0.0),
-            })?;
-            storeys.push((name, id, placement));
+        let (facility, storeys) = match self.schema {
+            Schema::Ifc4 => self.building(site_placement)?,
+            Schema::Ifc4x3 => self.bridge(site_placement)?,
+        };
+        let mut top = vec![site];
+        if let Some(alignment) = self.alignment(site, site_placement)? {
+            top.push(alignment);
         }
-        self.aggregate("project", project, vec![site])?;
-        self.aggregate("site", site, vec![building])?;
-        self.aggregate("building", building, storeys.iter().map(|s| s.1).collect())?;
+        self.aggregate("project", project, top)?;
+        self.aggregate("site", site, vec![facility])?;
+        self.aggregate("building", facility, storeys.iter().map(|s| s.1).collect())?;
 
         let mut contained: BTreeMap<&str, Vec<Id>> = BTreeMap::new();
         let mut concrete = Vec::new();
@@ -390,7 +492,90 @@ impl Doc<'_> {
         self.property_set("project", project, "Asbuilt_Project", project_props, &mut project_report)?;
         let o = model.frame.origin;
         let (sin, cos) = model.frame.rotation.sin_cos();
-        Ok(Report { schema: "IFC4", project: project_report, map_conversion: [o[0], o[1], o[2], cos, sin], crs: crs_name(model.epsg), elements })
+        let alignment = self.alignment.as_ref().map(|(a, _)| AlignmentReport {
+            global_id: self.guid("alignment"),
+            start: a.start,
+            direction: a.direction,
+            length: a.length,
+            knots: a.knots.clone(),
+            plan_residual: a.plan_residual,
+            height_residual: a.height_residual,
+        });
+        let schema = self.schema.identifier();
+        Ok(Report { schema, project: project_report, map_conversion: [o[0], o[1], o[2], cos, sin], crs: crs_name(model.epsg), elements, alignment })
+    }
+
+    /// IFC4: the bridge as IfcBuilding 'Bridge' with storeys 'Superstructure' and 'Substructure'.
+    fn building(&mut self, site_placement: Id) -> R<(Id, Vec<(&'static str, Id, Id)>)> {
+        let building_placement = self.placement(Some(site_placement))?;
+        let building = self.f.add(IfcBuilding {
+            global_id: self.guid("building"),
+            owner_history: None,
+            name: Some(self.model.bridge.clone()),
+            description: None,
+            object_type: Some("Bridge".into()),
+            object_placement: Some(building_placement),
+            representation: None,
+            long_name: None,
+            composition_type: Some(Enum("ELEMENT")),
+            elevation_of_ref_height: None,
+            elevation_of_terrain: None,
+            building_address: None,
+        })?;
+        let mut storeys = Vec::new();
+        for name in STRUCTURES {
+            let placement = self.placement(Some(building_placement))?;
+            let id = self.f.add(IfcBuildingStorey {
+                global_id: self.guid(&format!("storey/{name}")),
+                owner_history: None,
+                name: Some(name.into()),
+                description: None,
+                object_type: None,
+                object_placement: Some(placement),
+                representation: None,
+                long_name: None,
+                composition_type: Some(Enum("ELEMENT")),
+                elevation: Some(0.0),
+            })?;
+            storeys.push((name, id, placement));
+        }
+        Ok((building, storeys))
+    }
+
+    /// IFC4X3: IfcBridge GIRDER with the parts SUPERSTRUCTURE and SUBSTRUCTURE, a VERTICAL division.
+    fn bridge(&mut self, site_placement: Id) -> R<(Id, Vec<(&'static str, Id, Id)>)> {
+        let bridge_placement = self.placement(Some(site_placement))?;
+        let bridge = self.f.add(IfcBridge {
+            global_id: self.guid("building"),
+            owner_history: None,
+            name: Some(self.model.bridge.clone()),
+            description: None,
+            object_type: None,
+            object_placement: Some(bridge_placement),
+            representation: None,
+            long_name: None,
+            composition_type: Some(Enum("ELEMENT")),
+            predefined_type: Some(Enum("GIRDER")),
+        })?;
+        let mut parts = Vec::new();
+        for (name, part) in STRUCTURES.into_iter().zip(["SUPERSTRUCTURE", "SUBSTRUCTURE"]) {
+            let placement = self.placement(Some(bridge_placement))?;
+            let id = self.f.add(IfcBridgePart {
+                global_id: self.guid(&format!("storey/{name}")),
+                owner_history: None,
+                name: Some(name.into()),
+                description: None,
+                object_type: None,
+                object_placement: Some(placement),
+                representation: None,
+                long_name: None,
+                composition_type: Some(Enum("ELEMENT")),
+                usage_type: Enum("VERTICAL"),
+                predefined_type: Some(Enum(part)),
+            })?;
+            parts.push((name, id, placement));
+        }
+        Ok((bridge, parts))
     }
 
     /// The element with its body, placement and property sets.
@@ -403,8 +588,16 @@ impl Doc<'_> {
             representation_type: Some(representation.into()),
             items: vec![item],
         })?;
-        let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations: vec![rep] })?;
-        let (class, predefined, object_type) = ifc_class(solid.class);
+        let mut representations = vec![rep];
+        // IFC4X3: the girder segment also as its sections swept along the alignment, after the tessellated
+        // body that every viewer reads.
+        if solid.class == ElementClass::Girder
+            && let Some(swept) = self.sectioned_solid(solid)?
+        {
+            representations.push(swept);
+        }
+        let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations })?;
+        let (class, predefined, object_type) = ifc_class(solid.class, self.schema);
         let global_id = self.guid(&solid.id);
         let name = Some(solid.name.clone());
         let object_type = object_type.map(String::from);
@@ -441,7 +634,7 @@ impl Doc<'_> {
             volume: solid.quantities.volume,
             property_sets: BTreeMap::new(),
         };
-        for (name, props) in property_sets(solid, opts) {
+        for (name, props) in property_sets(solid, opts, self.schema) {
             self.property_set(&solid.id, id, name, props, &mut report)?;
         }
         if let Some((name, quantities)) = quantity_set(solid) {
@@ -458,10 +651,16 @@ impl Doc<'_> {
         body.mesh().check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
         match body {
             Body::Loft(mesh) | Body::Surface { mesh, .. } => {
-                let coordinates = self.f.add(IfcCartesianPointList3D { coord_list: mesh.vertices.clone() })?;
-                let coord_index = mesh.triangles.iter().map(|t| t.map(|i| i + 1)).collect();
+                let coordinates = self.point_list(mesh.vertices.clone())?;
+                let coord_index: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| t.map(|i| i + 1)).collect();
                 let closed = Some(matches!(body, Body::Loft(_)));
-                let item = self.f.add(IfcTriangulatedFaceSet { coordinates, normals: None, closed, coord_index, pn_index: None })?;
+                let item = if self.schema == Schema::Ifc4x3 && matches!(body, Body::Surface { .. }) {
+                    // Filled triangles are interpolated surface, not holes or voids: flag 0 (no breaklines).
+                    let flags = vec![0; coord_index.len()];
+                    self.f.add(IfcTriangulatedIrregularNetwork { coordinates, normals: None, closed, coord_index, pn_index: None, flags })?
+                } else {
+                    self.f.add(IfcTriangulatedFaceSet { coordinates, normals: None, closed, coord_index, pn_index: None })?
+                };
                 Ok((item, "Tessellation"))
             }
             Body::Cylinder { cylinder, .. } => {
@@ -476,6 +675,14 @@ impl Doc<'_> {
                 let item = self.f.add(IfcExtrudedAreaSolid { swept_area: profile, position: Some(position), extruded_direction: self.shared.z, depth: cylinder.height })?;
                 Ok((item, "SweptSolid"))
             }
+        }
+    }
+
+    /// An IfcCartesianPointList3D (4.3 adds TagList, written unset).
+    fn point_list(&mut self, coord_list: Vec<[f64; 3]>) -> R<Id> {
+        match self.schema {
+            Schema::Ifc4 => self.f.add(IfcCartesianPointList3D { coord_list }),
+            Schema::Ifc4x3 => self.f.add(IfcCartesianPointList3DX3 { coord_list, tag_list: None }),
         }
     }
 
@@ -550,7 +757,7 @@ impl Doc<'_> {
 }
 
 /// Standard and asbuilt property sets of a solid.
-fn property_sets(s: &Solid, opts: &Options) -> Vec<(&'static str, Vec<Prop>)> {
+fn property_sets(s: &Solid, opts: &Options, schema: Schema) -> Vec<(&'static str, Vec<Prop>)> {
     let common = |load_bearing: bool| {
         vec![
             Prop::Single("Reference", Measure::Identifier(s.id.clone())),
@@ -578,6 +785,16 @@ fn property_sets(s: &Solid, opts: &Options) -> Vec<(&'static str, Vec<Prop>)> {
     sets.push(("Asbuilt_Fit", fit_properties(s)));
     if let Some(d) = opts.deviations.get(&s.id) {
         sets.push(("Asbuilt_Deviation", deviation_properties(d)));
+        // The acceptance tolerance the element was judged by (Pset_Tolerance applies to IfcProduct in 4.3).
+        if schema == Schema::Ifc4x3 && d.tolerance > 0.0 {
+            sets.push((
+                "Pset_Tolerance",
+                vec![
+                    Prop::Single("ToleranceDescription", Measure::Text(format!("{}: \u{b1}{} mm about the model surface", d.tolerance_class, d.tolerance * 1e3))),
+                    Prop::Single("OverallTolerance", Measure::PositiveLengthMeasure(d.tolerance)),
+                ],
+            ));
+        }
     }
     sets
 }

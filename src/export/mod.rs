@@ -1,7 +1,8 @@
-//! Exporters behind one trait, one module per format: IFC4 ADD2 TC1 ([`ifc`], over the typed STEP writer
-//! [`step`]), glTF 2.0 ([`gltf`]) and USDA ([`usd`]), the last two over the shared [`scene`]; IFC4X3, XLSX
-//! and JSON under issue #9. Point-cloud formats are written by [`crate::cloud::io`].
+//! Exporters behind one trait, one module per format: IFC4 ADD2 TC1 and IFC4X3 ADD2 ([`ifc`], over the typed
+//! STEP writer [`step`]; the 4.3 girder alignment in [`alignment`]), glTF 2.0 ([`gltf`]) and USDA ([`usd`]),
+//! the last two over the shared [`scene`]. Point-cloud formats are written by [`crate::cloud::io`].
 
+pub mod alignment;
 pub mod entities;
 pub mod gltf;
 pub mod guid;
@@ -49,11 +50,16 @@ impl ModelFormat {
         }
     }
 
-    /// The exporter that writes this format.
+    /// The exporter that writes this format (IFC as IFC4).
     pub fn exporter(self, options: &ifc::Options) -> Box<dyn Exporter> {
+        self.exporter_in(options, ifc::Schema::Ifc4)
+    }
+
+    /// The exporter that writes this format, IFC in `schema`.
+    pub fn exporter_in(self, options: &ifc::Options, schema: ifc::Schema) -> Box<dyn Exporter> {
         let options = options.clone();
         match self {
-            ModelFormat::Ifc => Box::new(ifc::Ifc4 { options }),
+            ModelFormat::Ifc => ifc::exporter(schema, options),
             ModelFormat::Glb => Box::new(gltf::Gltf { options, container: gltf::Container::Glb }),
             ModelFormat::Gltf => Box::new(gltf::Gltf { options, container: gltf::Container::Embedded }),
             ModelFormat::Usda => Box::new(usd::Usd { options }),

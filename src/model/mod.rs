@@ -142,6 +142,10 @@ pub struct Solid {
     pub provenance: Provenance,
     /// Median distance between fitted sections / slices, m (none for terrain).
     pub slice_spacing: Option<f64>,
+    /// The sections a lofted body runs through, in order, local coordinates (each ring has the same vertex
+    /// count, vertex `j` joined to vertex `j` of the next); empty for cylinders and terrain. IFC4X3 writes
+    /// them as the cross-sections of the parametric girder (IfcSectionedSolidHorizontal).
+    pub rings: Vec<Vec<[f64; 3]>>,
 }
 
 /// The modelled bridge in a local frame.
@@ -541,6 +545,7 @@ fn lofted_solid(e: &ElementDef, index: u32, secs: &[Section], cap: Cap, quantiti
     let q = quantities(&mesh, secs);
     let mut solid = solid_of(e, index, Body::Loft(mesh), q);
     solid.slice_spacing = median_spacing(secs.iter().map(|s| s.s));
+    solid.rings = rings;
     Ok(solid)
 }
 
@@ -555,6 +560,7 @@ fn solid_of(e: &ElementDef, index: u32, body: Body, quantities: Quantities) -> S
         quality: e.quality.clone(),
         provenance: e.provenance.clone(),
         slice_spacing: None,
+        rings: Vec::new(),
     }
 }
 

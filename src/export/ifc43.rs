@@ -1,0 +1,232 @@
+//! IFC4X3 ADD2 only: the girder alignment (business layout and geometry) and the girder segments as their
+//! fitted sections swept along it. Attribute orders: the IFC4X3_ADD2 schema compiled into IfcOpenShell 0.9;
+//! the curve mapping follows IfcOpenShell's own alignment API (`ifcopenshell.api.alignment`: an IfcLine of
+//! unit direction placed by an IfcAxis2Placement2D per segment; a gradient segment's length is its run
+//! divided by cos(atan(gradient))), which is what its geometry kernel tessellates.
+
+use super::super::alignment::Alignment;
+use super::super::entities::*;
+use super::super::step::{Enum, Id};
+use super::{Doc, R, Schema};
+use crate::element::ElementClass;
+use crate::model::Solid;
+
+impl Doc<'_> {
+    /// IFC4X3: fits and writes the girder alignment; returns the IfcAlignment (aggregated to the project by
+    /// the caller, referenced in `site` here). `None` in IFC4 or without girder sections.
+    pub(super) fn alignment(&mut self, site: Id, placement_rel_to: Id) -> R<Option<Id>> {
+        if self.schema != Schema::Ifc4x3 {
+            return Ok(None);
+        }
+        let mut girder: Vec<&Solid> = self.model.solids.iter().filter(|s| s.class == ElementClass::Girder).collect();
+        girder.sort_by_key(|s| s.index);
+        let Some(a) = Alignment::fit(&girder) else { return Ok(None) };
+        let (footprint, axis) = self.alignment_curves(&a)?;
+        let context = self.shared.axis_context.unwrap_or(self.shared.body_context);
+        let axis_rep = self.f.add(IfcShapeRepresentation {
+            context_of_items: context,
+            representation_identifier: Some("Axis".into()),
+            representation_type: Some("Curve3D".into()),
+            items: vec![axis],
+        })?;
+        let footprint_rep = self.f.add(IfcShapeRepresentation {
+            context_of_items: context,
+            representation_identifier: Some("FootPrint".into()),
+            representation_type: Some("Curve2D".into()),
+            items: vec![footprint],
+        })?;
+        let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations: vec![axis_rep, footprint_rep] })?;
+        let placement = self.placement(Some(placement_rel_to))?;
+        let description = format!(
+            "Fitted to the girder sections: plan line through their centroids (largest offset {:.3} m), crown heights by one gradient per girder segment (largest residual {:.3} m)",
+            a.plan_residual, a.height_residual
+        );
+        let alignment = self.f.add(IfcAlignment {
+            global_id: self.guid("alignment"),
+            owner_history: None,
+            name: Some("Girder axis".into()),
+            description: Some(description),
+            object_type: None,
+            object_placement: Some(placement),
+            representation: Some(shape),
+            predefined_type: None,
+        })?;
+        let horizontal = self.horizontal_layout(&a)?;
+        let vertical = self.vertical_layout(&a)?;
+        self.nest("alignment", alignment, vec![horizontal, vertical])?;
+        let global_id = self.guid("rel/referenced/alignment");
+        self.f.add(IfcRelReferencedInSpatialStructure { global_id, owner_history: None, name: None, description: None, related_elements: vec![alignment], relating_structure: site })?;
+        self.alignment = Some((a, axis));
+        Ok(Some(alignment))
+    }
+
+    fn nest(&mut self, key: &str, parent: Id, children: Vec<Id>) -> R<()> {
+        let global_id = self.guid(&format!("rel/nests/{key}"));
+        self.f.add(IfcRelNests { global_id, owner_history: None, name: None, description: None, relating_object: parent, related_objects: children })?;
+        Ok(())
+    }
+
+    fn point_2d(&mut self, p: [f64; 2]) -> R<Id> {
+        self.f.add(IfcCartesianPoint { coordinates: p.to_vec() })
+    }
+
+    /// A curve segment along a unit line placed at `at` heading `dir`, `length` long.
+    fn line_segment(&mut self, at: [f64; 2], dir: [f64; 2], length: f64, last: bool) -> R<Id> {
+        let location = self.point_2d(at)?;
+        let ref_direction = Some(self.f.add(IfcDirection { direction_ratios: dir.to_vec() })?);
+        let placement = self.f.add(IfcAxis2Placement2D { location, ref_direction })?;
+        let pnt = self.point_2d([0.0, 0.0])?;
+        let orientation = self.f.add(IfcDirection { direction_ratios: vec![1.0, 0.0] })?;
+        let vector = self.f.add(IfcVector { orientation, magnitude: 1.0 })?;
+        let parent_curve = self.f.add(IfcLine { pnt, dir: vector })?;
+        let transition = Enum(if last { "DISCONTINUOUS" } else { "CONTINUOUS" });
+        self.f.add(IfcCurveSegment { transition, placement, segment_start: length_measure(0.0), segment_length: length_measure(length), parent_curve })
+    }
+
+    /// The plan curve (IfcCompositeCurve) and the 3D axis (IfcGradientCurve over it).
+    fn alignment_curves(&mut self, a: &Alignment) -> R<(Id, Id)> {
+        let plan = self.line_segment(a.start, a.direction, a.length, true)?;
+        let footprint = self.f.add(IfcCompositeCurve { segments: vec![plan], self_intersect: false })?;
+        let gradients = a.gradients();
+        let mut segments = Vec::with_capacity(gradients.len());
+        for (k, g) in gradients.iter().enumerate() {
+            let angle = g.gradient.atan();
+            let seg = self.line_segment([g.start, g.height], [angle.cos(), angle.sin()], g.length / angle.cos(), k + 1 == gradients.len())?;
+            segments.push(seg);
+        }
+        let axis = self.f.add(IfcGradientCurve { segments, self_intersect: false, base_curve: footprint, end_point: None })?;
+        Ok((footprint, axis))
+    }
+
+    fn layout_segment(&mut self, key: String, name: String, design_parameters: Id) -> R<Id> {
+        self.f.add(IfcAlignmentSegment {
+            global_id: self.guid(&key),
+            owner_history: None,
+            name: Some(name),
+            description: None,
+            object_type: None,
+            object_placement: None,
+            representation: None,
+            design_parameters,
+        })
+    }
+
+    /// IfcAlignmentHorizontal: one LINE and the zero-length segment that closes a layout (IFC 4.3).
+    fn horizontal_layout(&mut self, a: &Alignment) -> R<Id> {
+        let layout = self.f.add(IfcAlignmentHorizontal {
+            global_id: self.guid("alignment/horizontal"),
+            owner_history: None,
+            name: Some("Horizontal layout".into()),
+            description: None,
+            object_type: None,
+            object_placement: None,
+            representation: None,
+        })?;
+        let direction = a.direction[1].atan2(a.direction[0]);
+        let end = [a.start[0] + a.length * a.direction[0], a.start[1] + a.length * a.direction[1]];
+        let mut segments = Vec::new();
+        for (k, (start, length)) in [(a.start, a.length), (end, 0.0)].into_iter().enumerate() {
+            let start_point = self.point_2d(start)?;
+            let params = self.f.add(IfcAlignmentHorizontalSegment {
+                start_tag: None,
+                end_tag: None,
+                start_point,
+                start_direction: direction,
+                start_radius_of_curvature: 0.0,
+                end_radius_of_curvature: 0.0,
+                segment_length: length,
+                gravity_center_line_height: None,
+                predefined_type: Enum("LINE"),
+            })?;
+            segments.push(self.layout_segment(format!("alignment/horizontal/{k}"), format!("H{}", k + 1), params)?);
+        }
+        self.nest("alignment/horizontal", layout, segments)?;
+        Ok(layout)
+    }
+
+    /// IfcAlignmentVertical: one CONSTANTGRADIENT per girder segment and a closing zero-length segment.
+    fn vertical_layout(&mut self, a: &Alignment) -> R<Id> {
+        let layout = self.f.add(IfcAlignmentVertical {
+            global_id: self.guid("alignment/vertical"),
+            owner_history: None,
+            name: Some("Vertical layout (girder crown)".into()),
+            description: None,
+            object_type: None,
+            object_placement: None,
+            representation: None,
+        })?;
+        let mut pieces: Vec<(f64, f64, f64, f64)> = a.gradients().iter().map(|g| (g.start, g.length, g.height, g.gradient)).collect();
+        if let Some(&(s, l, h, g)) = pieces.last() {
+            pieces.push((s + l, 0.0, h + g * l, g));
+        }
+        let mut segments = Vec::new();
+        for (k, (start, length, height, gradient)) in pieces.into_iter().enumerate() {
+            let params = self.f.add(IfcAlignmentVerticalSegment {
+                start_tag: None,
+                end_tag: None,
+                start_dist_along: start,
+                horizontal_length: length,
+                start_height: height,
+                start_gradient: gradient,
+                end_gradient: gradient,
+                radius_of_curvature: None,
+                predefined_type: Enum("CONSTANTGRADIENT"),
+            })?;
+            segments.push(self.layout_segment(format!("alignment/vertical/{k}"), format!("V{}", k + 1), params)?);
+        }
+        self.nest("alignment/vertical", layout, segments)?;
+        Ok(layout)
+    }
+
+    /// IFC4X3: the girder segment as its lofted sections swept along the alignment — profiles in the
+    /// alignment's (left offset, height above the crown line) coordinates at their distance along it, so
+    /// IfcOpenShell's interpolation between them follows the tessellated loft. `None` in IFC4, without an
+    /// alignment, or when the sections do not advance along it.
+    pub(super) fn sectioned_solid(&mut self, solid: &Solid) -> R<Option<Id>> {
+        let Some((a, curve)) = self.alignment.clone().filter(|_| self.schema == Schema::Ifc4x3 && solid.rings.len() >= 2) else {
+            return Ok(None);
+        };
+        let profiles: Vec<(f64, Vec<[f64; 2]>)> = solid.rings.iter().map(|r| a.profile(r)).collect();
+        if profiles.windows(2).any(|w| !(w[1].0 > w[0].0)) {
+            return Ok(None);
+        }
+        // Counter-clockwise profiles (the loft pairs vertex j with vertex j, so reversing all keeps that).
+        let ccw = signed_area(&profiles[0].1) > 0.0;
+        let mut sections = Vec::with_capacity(profiles.len());
+        let mut positions = Vec::with_capacity(profiles.len());
+        for (k, (s, mut pts)) in profiles.into_iter().enumerate() {
+            if !ccw {
+                pts.reverse();
+            }
+            let n = pts.len() as u32;
+            let points = self.f.add(IfcCartesianPointList2DX3 { coord_list: pts, tag_list: None })?;
+            let index = LineIndex((1..=n).chain(std::iter::once(1)).collect());
+            let outer_curve = self.f.add(IfcIndexedPolyCurve { points, segments: Some(vec![index]), self_intersect: Some(false) })?;
+            let profile_name = Some(format!("{} section {} at {s:.3} m", solid.name, k + 1));
+            sections.push(self.f.add(IfcArbitraryClosedProfileDef { profile_type: Enum("AREA"), profile_name, outer_curve })?);
+            let location = self.f.add(IfcPointByDistanceExpression {
+                distance_along: length_measure(s),
+                offset_lateral: None,
+                offset_vertical: None,
+                offset_longitudinal: None,
+                basis_curve: curve,
+            })?;
+            positions.push(self.f.add(IfcAxis2PlacementLinear { location, axis: None, ref_direction: None })?);
+        }
+        let item = self.f.add(IfcSectionedSolidHorizontal { directrix: curve, cross_sections: sections, cross_section_positions: positions })?;
+        let rep = self.f.add(IfcShapeRepresentation {
+            context_of_items: self.shared.body_context,
+            representation_identifier: Some("Body".into()),
+            representation_type: Some("AdvancedSweptSolid".into()),
+            items: vec![item],
+        })?;
+        Ok(Some(rep))
+    }
+}
+
+fn signed_area(p: &[[f64; 2]]) -> f64 {
+    (0..p.len()).map(|i| {
+        let (a, b) = (p[i], p[(i + 1) % p.len()]);
+        a[0] * b[1] - a[1] * b[0]
+    }).sum::<f64>() / 2.0
+}
