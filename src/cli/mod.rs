@@ -2,6 +2,7 @@
 //! parse flags, load the configuration, call the stage, print a human summary or `--json`.
 
 mod bench;
+mod check_ids;
 mod convert;
 mod demo;
 mod export;
@@ -60,6 +61,7 @@ enum Command {
     Bench(bench::Args),
     Export(export::Args),
     Inspect(inspect::Args),
+    CheckIds(check_ids::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -92,6 +94,7 @@ pub fn main() -> ExitCode {
             Command::Bench(a) => bench::run(a),
             Command::Export(a) => export::run(&ctx, a),
             Command::Inspect(a) => inspect::run(&ctx, a),
+            Command::CheckIds(a) => check_ids::run(&ctx, a),
         }
     });
     match result {
