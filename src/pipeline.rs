@@ -129,6 +129,7 @@ pub fn run_segmented(
         Ok((m, summary))
     })?;
 
+    let mut snapshot_points = Vec::new();
     let inspection = stage(&mut stages, "inspect", || {
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
@@ -136,6 +137,8 @@ pub fn run_segmented(
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
         files.extend(crate::inspect::output::write_outputs(&reference, &cloud, &ins, &out.join("inspect"))?);
+        let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
+        snapshot_points = crate::export::bcf::cluster_points(&coloured, &ins.report.clusters);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {
             Some(st) => format!("{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance", c.compared, c.total, st.rms_mm, st.in_tol_pct),
@@ -158,7 +161,22 @@ pub fn run_segmented(
         let names: Vec<String> = outputs.iter().map(|(_, _, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
         Ok(((), names.join(", ")))
     })?;
-    files.extend(outputs.into_iter().map(|(_, _, p)| p));
+    files.extend(outputs.iter().map(|(_, _, p)| p.clone()));
+
+    // The out-of-tolerance clusters as BCF topics on the (first) IFC file written.
+    if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {
+        let path = out.join("findings.bcf");
+        stage(&mut stages, "bcf", || {
+            let guids: Vec<String> = inspection.clusters.iter().map(|c| crate::export::guid::derive(&inspection.bridge, &c.element)).collect();
+            let model_ref = crate::export::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
+            let points = |c: &crate::inspect::report::Cluster| {
+                inspection.clusters.iter().position(|x| std::ptr::eq(x, c)).and_then(|k| snapshot_points.get(k).cloned()).unwrap_or_default()
+            };
+            let topics = crate::export::bcf::write(&path, crate::export::bcf::Version::V3_0, &inspection, &model_ref, &time_stamp(false), points)?;
+            Ok(((), format!("{} topics on {}", topics.len(), model_ref.file_name)))
+        })?;
+        files.push(path);
+    }
 
     let report = RunReport {
         tool_version: crate::VERSION,

@@ -1,6 +1,7 @@
 //! Command-line interface. Each subcommand lives in its own module and is a thin layer over the library:
 //! parse flags, load the configuration, call the stage, print a human summary or `--json`.
 
+mod bcf;
 mod bench;
 mod check_ids;
 mod convert;
@@ -62,6 +63,7 @@ enum Command {
     Export(export::Args),
     Inspect(inspect::Args),
     CheckIds(check_ids::Args),
+    Bcf(bcf::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -95,6 +97,7 @@ pub fn main() -> ExitCode {
             Command::Export(a) => export::run(&ctx, a),
             Command::Inspect(a) => inspect::run(&ctx, a),
             Command::CheckIds(a) => check_ids::run(&ctx, a),
+            Command::Bcf(a) => bcf::run(&ctx, a),
         }
     });
     match result {

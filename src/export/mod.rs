@@ -3,6 +3,7 @@
 //! the last two over the shared [`scene`]. Point-cloud formats are written by [`crate::cloud::io`].
 
 pub mod alignment;
+pub mod bcf;
 pub mod entities;
 pub mod gltf;
 pub mod guid;

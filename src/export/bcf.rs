@@ -1,0 +1,373 @@
+//! BCF (BIM Collaboration Format) 3.0 and 2.1 archives of the out-of-tolerance clusters of an inspection,
+//! so inspectors see the findings in their BIM viewer, on the elements of the IFC delivery.
+//!
+//! One topic per cluster (report.json `clusters`, largest |gap| first): title, a description with the
+//! largest gap and the shares out of tolerance, the element's GlobalId (the same [`super::guid::derive`]
+//! as the IFC, checked to be in the model file), a perspective viewpoint looking at the cluster from above
+//! and aside, and a snapshot PNG of the cluster's scan points in deviation colours (or of its bounding box
+//! when no deviation cloud is given). Viewpoint coordinates are the IFC's local ones: the world position of
+//! the cluster less the IfcMapConversion of the model. Deterministic: topic, viewpoint and comment GUIDs are
+//! UUIDv5 of the bridge, cluster rank and element; CreationDate is the fixed header time
+//! ([`super::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
+
+use super::guid;
+use crate::inspect::report::{Cluster, Report};
+use crate::{Error, Result};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+use uuid::Uuid;
+
+/// The BCF version written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Version {
+    V2_1,
+    #[default]
+    V3_0,
+}
+
+impl std::str::FromStr for Version {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Version, String> {
+        match s {
+            "2.1" => Ok(Version::V2_1),
+            "3.0" | "3" => Ok(Version::V3_0),
+            _ => Err(format!("unknown BCF version '{s}' (use 3.0 or 2.1)")),
+        }
+    }
+}
+
+impl Version {
+    pub fn id(self) -> &'static str {
+        match self {
+            Version::V2_1 => "2.1",
+            Version::V3_0 => "3.0",
+        }
+    }
+}
+
+/// The IFC model the findings refer to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelRef {
+    /// File name as referenced from the BCF header.
+    pub file_name: String,
+    pub project_guid: String,
+    /// Local = R(−θ)·(world − offset): the IfcMapConversion eastings, northings, height and x axis.
+    pub offset: [f64; 3],
+    pub x_axis: [f64; 2],
+}
+
+impl ModelRef {
+    /// Reads what BCF needs from an IFC written by asbuilt: the IfcMapConversion line (the local frame)
+    /// and, for each GlobalId in `guids`, that it is in the file. Not a STEP reader: asbuilt's own files
+    /// only, one instance per line.
+    pub fn from_ifc(path: &Path, bridge: &str, guids: &[String]) -> Result<ModelRef> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+        let conv = text
+            .lines()
+            .find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()))
+            .ok_or_else(|| Error::in_file(path, "no IFCMAPCONVERSION: not an IFC file written by asbuilt"))?;
+        let v: Vec<f64> = conv.split(',').skip(2).map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
+        if v.len() < 5 || v[..5].iter().any(|x| !x.is_finite()) {
+            return Err(Error::in_file(path, format!("cannot read IFCMAPCONVERSION({conv})")));
+        }
+        let project_guid = guid::derive(bridge, "project");
+        for g in std::iter::once(&project_guid).chain(guids) {
+            if !text.contains(&format!("('{g}',")) {
+                return Err(Error::in_file(path, format!("GlobalId {g} of bridge '{bridge}' is not in the model: was it written from the same elements?")));
+            }
+        }
+        let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        Ok(ModelRef { file_name, project_guid, offset: [v[0], v[1], v[2]], x_axis: [v[3], v[4]] })
+    }
+
+    /// World (E, N, H) → model-local coordinates.
+    pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
+        let (dx, dy) = (w[0] - self.offset[0], w[1] - self.offset[1]);
+        let n = self.x_axis[0].hypot(self.x_axis[1]).max(1e-12);
+        let (c, s) = (self.x_axis[0] / n, self.x_axis[1] / n);
+        [c * dx + s * dy, -s * dx + c * dy, w[2] - self.offset[2]]
+    }
+}
+
+/// A scan point of a snapshot: world position and colour.
+pub type ColouredPoint = ([f64; 3], [u8; 3]);
+
+/// One topic as written (for the caller's summary and tests).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Topic {
+    pub guid: String,
+    pub title: String,
+    pub element_guid: String,
+}
+
+/// Stable UUID of a BCF object.
+fn uuid(bridge: &str, key: &str) -> String {
+    Uuid::new_v5(&guid::namespace(), format!("{bridge}\u{0}bcf/{key}").as_bytes()).to_string()
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// Share of an element's compared points above and below its tolerance, %.
+fn shares(report: &Report, element: &str) -> Option<(f64, f64)> {
+    let e = report.elements.iter().find(|e| e.id == element)?;
+    let s = e.stats.structural.as_ref().or(e.stats.all.as_ref())?;
+    Some((s.over_tol_pct, s.under_tol_pct))
+}
+
+fn description(report: &Report, c: &Cluster, rank: usize) -> String {
+    let tol = report.elements.iter().find(|e| e.id == c.element).map_or(f64::NAN, |e| e.tolerance_mm);
+    let mut d = format!(
+        "Cluster {rank} of {}: {} scan points out of tolerance (±{tol:.0} mm, {}) on {}. Largest gap {:+.1} mm at E {:.3} N {:.3} H {:.3}; mean {:+.1} mm; extent {:.2} × {:.2} × {:.2} m.",
+        report.clusters.len(),
+        c.points,
+        report.parameters.tolerances.class,
+        c.element,
+        c.max_gap_mm,
+        c.max_gap_at[0],
+        c.max_gap_at[1],
+        c.max_gap_at[2],
+        c.mean_mm,
+        c.extent_m[0],
+        c.extent_m[1],
+        c.extent_m[2]
+    );
+    if let Some((over, under)) = shares(report, &c.element) {
+        let _ = write!(d, " Element: {over:.1} % of its compared points above, {under:.1} % below the tolerance.");
+    }
+    d
+}
+
+/// The camera: from above and aside of the cluster, far enough to see all of it.
+fn camera(model: &ModelRef, c: &Cluster) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let target = model.to_local(c.centre);
+    let size = c.extent_m.iter().fold(0.0f64, |m, v| m.max(*v));
+    let dist = 2.0 * size + 8.0;
+    let from: [f64; 3] = [-0.55, -0.65, 0.52];
+    let n = (from[0] * from[0] + from[1] * from[1] + from[2] * from[2]).sqrt();
+    let eye = [0, 1, 2].map(|k| target[k] + dist * from[k] / n);
+    let dir = [0, 1, 2].map(|k| -from[k] / n);
+    // Up: world z made perpendicular to the view direction.
+    let dz = dir[2];
+    let up = [-dz * dir[0], -dz * dir[1], 1.0 - dz * dir[2]];
+    let un = (up[0] * up[0] + up[1] * up[1] + up[2] * up[2]).sqrt();
+    (eye, dir, up.map(|v| v / un))
+}
+
+fn xyz(tag: &str, v: [f64; 3]) -> String {
+    format!("<{tag}><X>{}</X><Y>{}</Y><Z>{}</Z></{tag}>", v[0], v[1], v[2])
+}
+
+fn viewpoint(version: Version, guid_vp: &str, element: &str, eye: [f64; 3], dir: [f64; 3], up: [f64; 3]) -> String {
+    let aspect = if version == Version::V3_0 { "<AspectRatio>1.3333333333333333</AspectRatio>" } else { "" };
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<VisualizationInfo Guid=\"{guid_vp}\">\n  <Components>\n    <Selection>\n      <Component IfcGuid=\"{element}\"/>\n    </Selection>\n    <Visibility DefaultVisibility=\"true\"/>\n  </Components>\n  <PerspectiveCamera>{}{}{}<FieldOfView>60</FieldOfView>{aspect}</PerspectiveCamera>\n</VisualizationInfo>\n",
+        xyz("CameraViewPoint", eye),
+        xyz("CameraDirection", dir),
+        xyz("CameraUpVector", up)
+    )
+}
+
+struct TopicXml<'a> {
+    guid: &'a str,
+    title: &'a str,
+    description: &'a str,
+    date: &'a str,
+    element_class: &'a str,
+    viewpoint_guid: &'a str,
+    rank: usize,
+}
+
+fn markup(version: Version, model: &ModelRef, date: &str, t: &TopicXml) -> String {
+    let (g, title, desc) = (t.guid, esc(t.title), esc(t.description));
+    let file = match version {
+        Version::V3_0 => format!(
+            "  <Header>\n    <Files>\n      <File IfcProject=\"{}\" IsExternal=\"true\">\n        <Filename>{}</Filename>\n        <Date>{date}</Date>\n        <Reference>{}</Reference>\n      </File>\n    </Files>\n  </Header>\n",
+            model.project_guid,
+            esc(&model.file_name),
+            esc(&model.file_name)
+        ),
+        Version::V2_1 => format!(
+            "  <Header>\n    <File IfcProject=\"{}\" isExternal=\"true\">\n      <Filename>{}</Filename>\n      <Date>{date}</Date>\n      <Reference>{}</Reference>\n    </File>\n  </Header>\n",
+            model.project_guid,
+            esc(&model.file_name),
+            esc(&model.file_name)
+        ),
+    };
+    let vp = format!("<ViewPoint Guid=\"{}\"><Viewpoint>viewpoint.bcfv</Viewpoint><Snapshot>snapshot.png</Snapshot></ViewPoint>", t.viewpoint_guid);
+    let labels = match version {
+        Version::V3_0 => format!("    <Labels><Label>asbuilt</Label><Label>{}</Label></Labels>\n", t.element_class),
+        Version::V2_1 => format!("    <Labels>asbuilt</Labels>\n    <Labels>{}</Labels>\n", t.element_class),
+    };
+    let head = format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Markup>\n{file}  <Topic Guid=\"{g}\" TopicType=\"Issue\" TopicStatus=\"Open\">\n    <Title>{title}</Title>\n    <Priority>{}</Priority>\n", if t.rank == 1 { "High" } else { "Normal" });
+    let index = if version == Version::V2_1 { format!("    <Index>{}</Index>\n", t.rank) } else { String::new() };
+    let body = format!("{labels}    <CreationDate>{}</CreationDate>\n    <CreationAuthor>asbuilt</CreationAuthor>\n    <Description>{desc}</Description>\n", t.date);
+    match version {
+        Version::V3_0 => format!("{head}{body}    <Viewpoints>{vp}</Viewpoints>\n  </Topic>\n</Markup>\n"),
+        Version::V2_1 => format!("{head}{index}{body}  </Topic>\n  <Viewpoints Guid=\"{}\"><Viewpoint>viewpoint.bcfv</Viewpoint><Snapshot>snapshot.png</Snapshot></Viewpoints>\n</Markup>\n", t.viewpoint_guid),
+    }
+}
+
+fn version_file(version: Version) -> String {
+    match version {
+        Version::V3_0 => "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Version VersionId=\"3.0\"/>\n".into(),
+        Version::V2_1 => "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Version VersionId=\"2.1\">\n  <DetailedVersion>2.1</DetailedVersion>\n</Version>\n".into(),
+    }
+}
+
+fn extensions() -> String {
+    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Extensions>\n  <TopicTypes><TopicType>Issue</TopicType></TopicTypes>\n  <TopicStatuses><TopicStatus>Open</TopicStatus><TopicStatus>Closed</TopicStatus></TopicStatuses>\n  <Priorities><Priority>High</Priority><Priority>Normal</Priority></Priorities>\n  <TopicLabels><TopicLabel>asbuilt</TopicLabel><TopicLabel>girder</TopicLabel><TopicLabel>pier</TopicLabel><TopicLabel>foundation</TopicLabel><TopicLabel>terrain</TopicLabel></TopicLabels>\n</Extensions>\n".into()
+}
+
+/// Snapshot size, pixels.
+const SNAPSHOT: (u32, u32) = (320, 240);
+
+/// A PNG of the cluster seen along the viewpoint's direction: its scan points in their deviation colour
+/// (2×2 pixels each, farther ones first) or, without points, its bounding box edges.
+pub fn snapshot(model: &ModelRef, c: &Cluster, points: &[ColouredPoint]) -> Vec<u8> {
+    let (_, dir, up) = camera(model, c);
+    let right = [dir[1] * up[2] - dir[2] * up[1], dir[2] * up[0] - dir[0] * up[2], dir[0] * up[1] - dir[1] * up[0]];
+    let centre = model.to_local(c.centre);
+    let project = |w: [f64; 3]| {
+        let l = model.to_local(w);
+        let d = [l[0] - centre[0], l[1] - centre[1], l[2] - centre[2]];
+        let dot = |a: [f64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+        (dot(right), dot(up), dot(dir))
+    };
+    let mut marks: Vec<(f64, f64, f64, [u8; 3])> = points.iter().map(|(w, rgb)| {
+        let (x, y, z) = project(*w);
+        (x, y, z, *rgb)
+    }).collect();
+    if marks.is_empty() {
+        let (lo, hi) = (c.min, c.max);
+        for k in 0..=40 {
+            let t = k as f64 / 40.0;
+            for (a, b) in box_edges(lo, hi) {
+                let p = [0, 1, 2].map(|i| a[i] + t * (b[i] - a[i]));
+                let (x, y, z) = project(p);
+                marks.push((x, y, z, [200, 30, 30]));
+            }
+        }
+    }
+    let (w, h) = SNAPSHOT;
+    let half = marks.iter().fold(0.5f64, |m, p| m.max(p.0.abs() * 0.75).max(p.1.abs())) * 1.1;
+    let scale = (h as f64 / 2.0) / half;
+    let mut img = vec![245u8; (w * h * 3) as usize];
+    marks.sort_by(|a, b| b.2.total_cmp(&a.2));
+    for (x, y, _, rgb) in marks {
+        let px = (w as f64 / 2.0 + x * scale).round() as i64;
+        let py = (h as f64 / 2.0 - y * scale).round() as i64;
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let (u, v) = (px + dx, py + dy);
+            if (0..w as i64).contains(&u) && (0..h as i64).contains(&v) {
+                let i = ((v as u32 * w + u as u32) * 3) as usize;
+                img[i..i + 3].copy_from_slice(&rgb);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().expect("PNG header into memory");
+        writer.write_image_data(&img).expect("PNG data into memory");
+    }
+    out
+}
+
+fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
+    let corner = |i: usize| [if i & 1 == 0 { lo[0] } else { hi[0] }, if i & 2 == 0 { lo[1] } else { hi[1] }, if i & 4 == 0 { lo[2] } else { hi[2] }];
+    (0..8).flat_map(|i| [1, 2, 4].into_iter().filter(move |b| i & b == 0).map(move |b| (corner(i), corner(i | b)))).collect()
+}
+
+/// Writes the BCF archive of `report`'s clusters on `model` to `path` (all or nothing). `date` is the ISO
+/// 8601 creation date; `points(cluster)` gives the scan points of a cluster's snapshot (may be empty).
+pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, date: &str, points: impl Fn(&Cluster) -> Vec<ColouredPoint>) -> Result<Vec<Topic>> {
+    let date = if date.ends_with('Z') { date.to_string() } else { format!("{date}Z") };
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let mut topics = Vec::new();
+    {
+        let mut zip = zip::ZipWriter::new(&mut buf);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .last_modified_time(zip::DateTime::default());
+        let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
+            zip.start_file(name, opts).and_then(|_| zip.write_all(bytes).map_err(Into::into)).map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))
+        };
+        put("bcf.version", version_file(version).as_bytes())?;
+        if version == Version::V3_0 {
+            put("extensions.xml", extensions().as_bytes())?;
+        }
+        for (k, c) in report.clusters.iter().enumerate() {
+            let rank = k + 1;
+            let key = format!("cluster/{rank}/{}", c.element);
+            let topic_guid = uuid(&report.bridge, &key);
+            let vp_guid = uuid(&report.bridge, &format!("{key}/viewpoint"));
+            let element_guid = guid::derive(&report.bridge, &c.element);
+            let title = format!("Out of tolerance: {} ({:+.0} mm, {} points)", c.element, c.max_gap_mm, c.points);
+            let desc = description(report, c, rank);
+            let class = format!("{:?}", c.class).to_lowercase();
+            let t = TopicXml { guid: &topic_guid, title: &title, description: &desc, date: &date, element_class: &class, viewpoint_guid: &vp_guid, rank };
+            let (eye, dir, up) = camera(model, c);
+            put(&format!("{topic_guid}/markup.bcf"), markup(version, model, &date, &t).as_bytes())?;
+            put(&format!("{topic_guid}/viewpoint.bcfv"), viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes())?;
+            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(c)))?;
+            topics.push(Topic { guid: topic_guid, title, element_guid });
+        }
+        zip.finish().map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))?;
+    }
+    crate::cloud::io::atomic::write_bytes(path, &buf.into_inner())?;
+    Ok(topics)
+}
+
+/// Most points drawn in one snapshot (evenly thinned beyond).
+const SNAPSHOT_POINTS: usize = 20_000;
+
+/// The coloured scan points (deviation.ply colours) within 0.5 m of each cluster's bounding box, one pass.
+pub fn cluster_points(cloud: &crate::cloud::PointCloud, clusters: &[Cluster]) -> Vec<Vec<ColouredPoint>> {
+    let mut out = vec![Vec::new(); clusters.len()];
+    let Some(rgb) = cloud.rgb() else { return out };
+    const MARGIN: f64 = 0.5;
+    for i in 0..cloud.len() {
+        let w = cloud.world(i);
+        for (c, pts) in clusters.iter().zip(out.iter_mut()) {
+            if (0..3).all(|k| w[k] >= c.min[k] - MARGIN && w[k] <= c.max[k] + MARGIN) {
+                pts.push((w, rgb[i].map(|v| (v >> 8) as u8)));
+            }
+        }
+    }
+    for pts in &mut out {
+        if pts.len() > SNAPSHOT_POINTS {
+            let step = pts.len().div_ceil(SNAPSHOT_POINTS);
+            *pts = pts.iter().step_by(step).copied().collect();
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn local_frame_inverts_the_map_conversion() {
+        let (s, c) = 0.5f64.sin_cos();
+        let m = ModelRef { file_name: "b.ifc".into(), project_guid: "x".into(), offset: [500000.0, 6600000.0, 200.0], x_axis: [c, s] };
+        let local = [12.5, -3.0, 4.0];
+        let world = [500000.0 + c * local[0] - s * local[1], 6600000.0 + s * local[0] + c * local[1], 204.0];
+        let back = m.to_local(world);
+        assert!((0..3).all(|k| (back[k] - local[k]).abs() < 1e-9), "{back:?}");
+    }
+
+    #[test]
+    fn versions_parse_and_uuids_are_stable() {
+        assert_eq!("2.1".parse::<Version>().unwrap(), Version::V2_1);
+        assert!("2.0".parse::<Version>().is_err());
+        assert_eq!(uuid("B", "cluster/1/pier_1"), uuid("B", "cluster/1/pier_1"));
+        assert_ne!(uuid("B", "cluster/1/pier_1"), uuid("B", "cluster/2/pier_1"));
+        assert_eq!(esc("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+    }
+}
