@@ -218,7 +218,7 @@ fn version_file(version: Version) -> String {
 }
 
 fn extensions() -> String {
-    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Extensions>\n  <TopicTypes><TopicType>Issue</TopicType></TopicTypes>\n  <TopicStatuses><TopicStatus>Open</TopicStatus><TopicStatus>Closed</TopicStatus></TopicStatuses>\n  <Priorities><Priority>High</Priority><Priority>Normal</Priority></Priorities>\n  <TopicLabels><TopicLabel>asbuilt</TopicLabel><TopicLabel>girder</TopicLabel><TopicLabel>pier</TopicLabel><TopicLabel>foundation</TopicLabel><TopicLabel>terrain</TopicLabel></TopicLabels>\n</Extensions>\n".into()
+    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Extensions>\n  <TopicTypes><TopicType>Issue</TopicType></TopicTypes>\n  <TopicStatuses><TopicStatus>Open</TopicStatus><TopicStatus>Closed</TopicStatus></TopicStatuses>\n  <Priorities><Priority>High</Priority><Priority>Normal</Priority></Priorities>\n  <TopicLabels><TopicLabel>asbuilt</TopicLabel><TopicLabel>girder</TopicLabel><TopicLabel>pier</TopicLabel><TopicLabel>foundation</TopicLabel><TopicLabel>terrain</TopicLabel></TopicLabels>\n  <Users><User>asbuilt</User></Users>\n  <SnippetTypes/>\n  <Stages/>\n</Extensions>\n".into()
 }
 
 /// Snapshot size, pixels.

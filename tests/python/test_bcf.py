@@ -1,0 +1,128 @@
+"""BCF findings of `asbuilt run` (findings.bcf, 3.0) and `asbuilt bcf --version 2.1|3.0` on a small synthetic
+bridge: every file of the archive validates against schemas/bcf/<version>/*.xsd (xmlschema), the archive
+opens with bcf-client, there is one topic per out-of-tolerance cluster of report.json, each topic selects the
+IFC element of its cluster (same GlobalId in the IFC, read with IfcOpenShell), the viewpoint looks at the
+cluster in the IFC's local coordinates, snapshots are PNGs, and the archive is byte-identical across runs.
+"""
+import json
+import pathlib
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+import xmlschema
+
+import ifcopenshell
+import ifcopenshell.util.geolocation as geo
+from bcf import bcfxml
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+XSD = ROOT / "schemas" / "bcf"
+KIND = {"bcf.version": "version", "extensions.xml": "extensions", "markup.bcf": "markup", "viewpoint.bcfv": "visinfo"}
+
+
+@pytest.fixture(scope="module")
+def run_out(asbuilt_bin, tmp_path_factory):
+    d = tmp_path_factory.mktemp("bcf")
+    for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s"],
+                 ["--set", 'output.formats=["ifc4","ifc4x3"]', "run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
+        p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+    return d / "out"
+
+
+def bcf(asbuilt_bin, out, model, path, version, check=True):
+    p = subprocess.run([str(asbuilt_bin), "--quiet", "bcf", "--report", out / "inspect" / "report.json", "--model", model, "--out", path, "--version", version], capture_output=True, text=True)
+    if check:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def archives(asbuilt_bin, run_out, tmp_path):
+    yield "3.0", run_out / "findings.bcf", run_out / "bridge.ifc"
+    for version in ["3.0", "2.1"]:
+        path = tmp_path / f"findings{version}.bcf"
+        bcf(asbuilt_bin, run_out, run_out / "bridge_ifc4x3.ifc", path, version)
+        yield version, path, run_out / "bridge_ifc4x3.ifc"
+
+
+def test_archives_validate_against_the_xsds(asbuilt_bin, run_out, tmp_path):
+    for version, path, _ in archives(asbuilt_bin, run_out, tmp_path):
+        schemas = {k: xmlschema.XMLSchema(str(XSD / version / f"{k}.xsd")) for k in set(KIND.values()) if (XSD / version / f"{k}.xsd").exists()}
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+            assert names[0] == "bcf.version"
+            checked = 0
+            for name in names:
+                kind = KIND.get(name.split("/")[-1])
+                if kind:
+                    schemas[kind].validate(z.read(name).decode())
+                    checked += 1
+                elif name.endswith("snapshot.png"):
+                    assert z.read(name)[:8] == b"\x89PNG\r\n\x1a\n"
+            assert checked >= 3
+    # The schemas are not vacuous: a markup without its Title is refused.
+    with zipfile.ZipFile(run_out / "findings.bcf") as z:
+        markup = z.read(next(n for n in z.namelist() if n.endswith("markup.bcf"))).decode()
+    bad = markup.replace(markup[markup.index("<Title>"):markup.index("</Title>") + 8], "")
+    assert not xmlschema.XMLSchema(str(XSD / "3.0" / "markup.xsd")).is_valid(bad)
+
+
+def test_opens_with_bcf_client_one_topic_per_cluster_on_the_ifc_elements(asbuilt_bin, run_out, tmp_path):
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    clusters = report["clusters"]
+    assert len(clusters) >= 2
+    for version, path, model in archives(asbuilt_bin, run_out, tmp_path):
+        f = ifcopenshell.open(str(model))
+        by_tag = {e.Tag: e for e in f.by_type("IfcElement")}
+        with bcfxml.load(str(path)) as b:
+            assert b.version.version_id == version
+            topics = list(b.topics.values())
+            assert len(topics) == len(clusters)
+            titles = [t.topic.title for t in topics]
+            for rank, c in enumerate(clusters, 1):
+                element = by_tag[c["element"]]
+                (topic,) = [t for t in topics if t.topic.description.startswith(f"Cluster {rank} of {len(clusters)}: ")]
+                assert c["element"] in topic.topic.title and f"{c['points']} points" in topic.topic.title
+                assert f"{c['max_gap_mm']:+.1f} mm" in topic.topic.description
+                (vp,) = topic.viewpoints.values()
+                guids = [comp.ifc_guid for comp in vp.visualization_info.components.selection.component]
+                assert guids == [element.GlobalId]
+                header = topic.header.files.file[0] if version == "3.0" else topic.header.file[0]
+                assert header.ifc_project == f.by_type("IfcProject")[0].GlobalId
+                assert header.filename == model.name
+                # The camera looks at the cluster: its centre lies on the view ray (local coordinates).
+                cam = vp.visualization_info.perspective_camera
+                eye = np.array([cam.camera_view_point.x, cam.camera_view_point.y, cam.camera_view_point.z])
+                d = np.array([cam.camera_direction.x, cam.camera_direction.y, cam.camera_direction.z])
+                centre = np.array(geo.auto_enh2xyz(f, *c["centre"]))
+                to = centre - eye
+                assert np.linalg.norm(np.cross(to, d)) / np.linalg.norm(to) < 1e-6 and to @ d > 0
+            assert len({t.topic.guid for t in topics}) == len(clusters)
+
+
+def test_byte_identical_and_model_mismatch_refused(asbuilt_bin, run_out, tmp_path):
+    a, b = tmp_path / "a.bcf", tmp_path / "b.bcf"
+    for p in (a, b):
+        bcf(asbuilt_bin, run_out, run_out / "bridge.ifc", p, "3.0")
+    assert a.read_bytes() == b.read_bytes()
+    # A model of another bridge does not have the cluster elements: refused with a clear message.
+    other = tmp_path / "other.ifc"
+    subprocess.run([str(asbuilt_bin), "--quiet", "export", "--elements", ROOT / "tests" / "data" / "elements_small.json", "--out", other], check=True)
+    p = bcf(asbuilt_bin, run_out, other, tmp_path / "c.bcf", "3.0", check=False)
+    assert p.returncode == 2 and "is not in the model" in p.stderr
+    assert not (tmp_path / "c.bcf").exists()
+
+
+def test_xsds_are_current():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bcf_xsd
+
+    import tempfile
+
+    made = pathlib.Path(tempfile.mkdtemp())
+    bcf_xsd.main(made)
+    for f in sorted(XSD.glob("*/*.xsd")):
+        assert (made / f.parent.name / f.name).read_text() == f.read_text(), f
