@@ -126,3 +126,33 @@ def test_xsds_are_current():
     bcf_xsd.main(made)
     for f in sorted(XSD.glob("*/*.xsd")):
         assert (made / f.parent.name / f.name).read_text() == f.read_text(), f
+
+
+def test_run_ifc4x3_of_the_synthetic_bridge(run_out):
+    """The IFC4X3 file `run` writes for a scanned (synthetic) bridge: valid with rules, its tolerance and
+    deviation sets present, and it meets the delivery IDS including the deviation specification."""
+    import ifcopenshell.util.element as ue
+    import ifcopenshell.validate
+    from ifctester import ids
+
+    path = run_out / "bridge_ifc4x3.ifc"
+    log = ifcopenshell.validate.json_logger()
+    ifcopenshell.validate.validate(str(path), log, express_rules=True)
+    assert log.statements == []
+    f = ifcopenshell.open(str(path))
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    tol = {e["id"]: e["tolerance_mm"] / 1e3 for e in report["elements"]}
+    checked = 0
+    for el in f.by_type("IfcElement"):
+        psets = ue.get_psets(el)
+        if "Asbuilt_Deviation" in psets:
+            assert psets["Pset_Tolerance"]["OverallTolerance"] == pytest.approx(tol[el.Tag])
+            checked += 1
+    assert checked >= 4
+    assert len(f.by_type("IfcAlignment")) == 1 and all(len(b.Representation.Representations) == 2 for b in f.by_type("IfcBeam"))
+    specs = ids.open(str(ROOT / "templates" / "ids" / "asbuilt-bridge.ids"))
+    specs.validate(f)
+    status = {s.name: s.status for s in specs.specifications if s.is_ifc_version}
+    assert all(status.values()), status
+    deviation = next(s for s in specs.specifications if s.name == "Deviation results")
+    assert len(deviation.applicable_entities) == checked
