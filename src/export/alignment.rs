@@ -14,7 +14,7 @@ use crate::model::Solid;
 use nalgebra::{DMatrix, DVector};
 
 /// A fitted alignment in model-local coordinates (metres).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Alignment {
     /// Plan position of distance 0 (the first girder section) and the unit direction of travel.
     pub start: [f64; 2],

@@ -168,13 +168,8 @@ pub struct Report {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AlignmentReport {
     pub global_id: String,
-    pub start: [f64; 2],
-    pub direction: [f64; 2],
-    pub length: f64,
-    /// Vertical layout knots: distance along, height.
-    pub knots: Vec<[f64; 2]>,
-    pub plan_residual: f64,
-    pub height_residual: f64,
+    #[serde(flatten)]
+    pub alignment: Alignment,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -232,6 +227,25 @@ struct Doc<'a> {
 }
 
 type R<T> = std::result::Result<T, StepError>;
+
+/// Adds a spatial structure element of type `$t`: the nine attributes they all share (named, placed, an
+/// ELEMENT composition, no representation), then the type's own.
+macro_rules! spatial {
+    ($doc:ident, $t:ident { key: $key:expr, name: $name:expr, object_type: $object_type:expr, placement: $placement:expr, $($extra:tt)* }) => {
+        $doc.f.add($t {
+            global_id: $doc.guid($key),
+            owner_history: None,
+            name: Some($name),
+            description: None,
+            object_type: $object_type,
+            object_placement: Some($placement),
+            representation: None,
+            long_name: None,
+            composition_type: Some(Enum("ELEMENT")),
+            $($extra)*
+        })?
+    };
+}
 
 /// The IFC4X3-only parts: the alignment and the girder segments swept along it.
 #[path = "ifc43.rs"]
@@ -419,22 +433,10 @@ impl Doc<'_> {
             units_in_context: Some(units),
         })?;
         let site_placement = self.placement(None)?;
-        let site = self.f.add(IfcSite {
-            global_id: self.guid("site"),
-            owner_history: None,
-            name: Some("Site".into()),
-            description: None,
-            object_type: None,
-            object_placement: Some(site_placement),
-            representation: None,
-            long_name: None,
-            composition_type: Some(Enum("ELEMENT")),
-            ref_latitude: None,
-            ref_longitude: None,
-            ref_elevation: Some(model.frame.origin[2]),
-            land_title_number: None,
-            site_address: None,
-        })?;
+        let site = spatial!(self, IfcSite {
+            key: "site", name: "Site".into(), object_type: None, placement: site_placement,
+            ref_latitude: None, ref_longitude: None, ref_elevation: Some(model.frame.origin[2]), land_title_number: None, site_address: None,
+        });
         let (facility, storeys) = match self.schema {
             Schema::Ifc4 => self.building(site_placement)?,
             Schema::Ifc4x3 => self.bridge(site_placement)?,
@@ -492,15 +494,7 @@ impl Doc<'_> {
         self.property_set("project", project, "Asbuilt_Project", project_props, &mut project_report)?;
         let o = model.frame.origin;
         let (sin, cos) = model.frame.rotation.sin_cos();
-        let alignment = self.alignment.as_ref().map(|(a, _)| AlignmentReport {
-            global_id: self.guid("alignment"),
-            start: a.start,
-            direction: a.direction,
-            length: a.length,
-            knots: a.knots.clone(),
-            plan_residual: a.plan_residual,
-            height_residual: a.height_residual,
-        });
+        let alignment = self.alignment.as_ref().map(|(a, _)| AlignmentReport { global_id: self.guid("alignment"), alignment: a.clone() });
         let schema = self.schema.identifier();
         Ok(Report { schema, project: project_report, map_conversion: [o[0], o[1], o[2], cos, sin], crs: crs_name(model.epsg), elements, alignment })
     }
@@ -508,35 +502,16 @@ impl Doc<'_> {
     /// IFC4: the bridge as IfcBuilding 'Bridge' with storeys 'Superstructure' and 'Substructure'.
     fn building(&mut self, site_placement: Id) -> R<(Id, Vec<(&'static str, Id, Id)>)> {
         let building_placement = self.placement(Some(site_placement))?;
-        let building = self.f.add(IfcBuilding {
-            global_id: self.guid("building"),
-            owner_history: None,
-            name: Some(self.model.bridge.clone()),
-            description: None,
-            object_type: Some("Bridge".into()),
-            object_placement: Some(building_placement),
-            representation: None,
-            long_name: None,
-            composition_type: Some(Enum("ELEMENT")),
-            elevation_of_ref_height: None,
-            elevation_of_terrain: None,
-            building_address: None,
-        })?;
+        let building = spatial!(self, IfcBuilding {
+            key: "building", name: self.model.bridge.clone(), object_type: Some("Bridge".into()), placement: building_placement,
+            elevation_of_ref_height: None, elevation_of_terrain: None, building_address: None,
+        });
         let mut storeys = Vec::new();
         for name in STRUCTURES {
             let placement = self.placement(Some(building_placement))?;
-            let id = self.f.add(IfcBuildingStorey {
-                global_id: self.guid(&format!("storey/{name}")),
-                owner_history: None,
-                name: Some(name.into()),
-                description: None,
-                object_type: None,
-                object_placement: Some(placement),
-                representation: None,
-                long_name: None,
-                composition_type: Some(Enum("ELEMENT")),
-                elevation: Some(0.0),
-            })?;
+            let id = spatial!(self, IfcBuildingStorey {
+                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, elevation: Some(0.0),
+            });
             storeys.push((name, id, placement));
         }
         Ok((building, storeys))
@@ -545,34 +520,17 @@ impl Doc<'_> {
     /// IFC4X3: IfcBridge GIRDER with the parts SUPERSTRUCTURE and SUBSTRUCTURE, a VERTICAL division.
     fn bridge(&mut self, site_placement: Id) -> R<(Id, Vec<(&'static str, Id, Id)>)> {
         let bridge_placement = self.placement(Some(site_placement))?;
-        let bridge = self.f.add(IfcBridge {
-            global_id: self.guid("building"),
-            owner_history: None,
-            name: Some(self.model.bridge.clone()),
-            description: None,
-            object_type: None,
-            object_placement: Some(bridge_placement),
-            representation: None,
-            long_name: None,
-            composition_type: Some(Enum("ELEMENT")),
+        let bridge = spatial!(self, IfcBridge {
+            key: "building", name: self.model.bridge.clone(), object_type: None, placement: bridge_placement,
             predefined_type: Some(Enum("GIRDER")),
-        })?;
+        });
         let mut parts = Vec::new();
         for (name, part) in STRUCTURES.into_iter().zip(["SUPERSTRUCTURE", "SUBSTRUCTURE"]) {
             let placement = self.placement(Some(bridge_placement))?;
-            let id = self.f.add(IfcBridgePart {
-                global_id: self.guid(&format!("storey/{name}")),
-                owner_history: None,
-                name: Some(name.into()),
-                description: None,
-                object_type: None,
-                object_placement: Some(placement),
-                representation: None,
-                long_name: None,
-                composition_type: Some(Enum("ELEMENT")),
-                usage_type: Enum("VERTICAL"),
-                predefined_type: Some(Enum(part)),
-            })?;
+            let id = spatial!(self, IfcBridgePart {
+                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement,
+                usage_type: Enum("VERTICAL"), predefined_type: Some(Enum(part)),
+            });
             parts.push((name, id, placement));
         }
         Ok((bridge, parts))
