@@ -135,8 +135,8 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert!(o.status.success(), "{}", stderr(&o));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-    assert_eq!(stages, ["fit", "model", "inspect", "export"]);
-    for f in ["elements.json", "bridge.ifc", "bridge.glb", "run.json", "inspect/report.json", "inspect/deviation.ply"] {
+    assert_eq!(stages, ["fit", "model", "inspect", "export", "bcf"]);
+    for f in ["elements.json", "bridge.ifc", "bridge.glb", "run.json", "inspect/report.json", "inspect/deviation.ply", "findings.bcf"] {
         assert!(d.join("out").join(f).is_file(), "{f} missing");
     }
     let listed: Vec<String> = report["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap().to_string()).collect();
