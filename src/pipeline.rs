@@ -42,24 +42,22 @@ fn stage<T>(stages: &mut Vec<Stage>, name: &'static str, f: impl FnOnce() -> Res
     Ok(value)
 }
 
-/// The model file names written for the configured formats: `bridge.ifc`, `bridge.glb`, …
-fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, PathBuf)>, Vec<String>) {
+/// The model file names written for the configured formats: `bridge.ifc` (IFC4), `bridge_ifc4x3.ifc`,
+/// `bridge.glb`, …, each with the IFC schema it is written in.
+fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, ifc::Schema, PathBuf)>, Vec<String>) {
     let mut files = Vec::new();
-    let mut skipped = Vec::new();
+    let skipped = Vec::new();
     for f in &cfg.output.formats {
-        let (format, ext) = match f {
-            OutputFormat::Ifc4 => (ModelFormat::Ifc, "ifc"),
-            OutputFormat::Glb => (ModelFormat::Glb, "glb"),
-            OutputFormat::Gltf => (ModelFormat::Gltf, "gltf"),
-            OutputFormat::Usd => (ModelFormat::Usda, "usda"),
+        let (format, schema, name) = match f {
+            OutputFormat::Ifc4 => (ModelFormat::Ifc, ifc::Schema::Ifc4, "bridge.ifc"),
+            OutputFormat::Ifc4x3 => (ModelFormat::Ifc, ifc::Schema::Ifc4x3, "bridge_ifc4x3.ifc"),
+            OutputFormat::Glb => (ModelFormat::Glb, ifc::Schema::Ifc4, "bridge.glb"),
+            OutputFormat::Gltf => (ModelFormat::Gltf, ifc::Schema::Ifc4, "bridge.gltf"),
+            OutputFormat::Usd => (ModelFormat::Usda, ifc::Schema::Ifc4, "bridge.usda"),
             // Written by the fit stage (characteristic values), or always (elements.json).
             OutputFormat::Xlsx | OutputFormat::Csv | OutputFormat::Json => continue,
-            OutputFormat::Ifc4x3 => {
-                skipped.push("ifc4x3 (IFC 4.3 export is not built yet)".to_string());
-                continue;
-            }
         };
-        files.push((format, out.join(format!("bridge.{ext}"))));
+        files.push((format, schema, out.join(name)));
     }
     (files, skipped)
 }
@@ -128,6 +126,7 @@ pub fn run_segmented(
         Ok((m, summary))
     })?;
 
+    let mut snapshot_points = Vec::new();
     let inspection = stage(&mut stages, "inspect", || {
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
@@ -136,6 +135,8 @@ pub fn run_segmented(
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
         files.extend(crate::inspect::output::write_outputs(&reference, &cloud, &ins, &out.join("inspect"))?);
         let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
+        let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
+        snapshot_points = crate::export::bcf::cluster_points(&coloured, &ins.report.clusters);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {
             Some(st) => format!("{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance", c.compared, c.total, st.rms_mm, st.in_tol_pct),
@@ -153,7 +154,7 @@ pub fn run_segmented(
             source: "elements.json".into(),
             deviations: deviations(&inspection, &cfg.tolerances.class),
         };
-        for (format, path) in &outputs {
+        for (format, schema, path) in &outputs {
             let container = match format {
                 ModelFormat::Glb => Some(gltf::Container::Glb),
                 ModelFormat::Gltf => Some(gltf::Container::Embedded),
@@ -161,13 +162,28 @@ pub fn run_segmented(
             };
             match (container, &layer) {
                 (Some(container), Some(_)) => gltf::Gltf { options: options.clone(), container, points: layer.clone() }.export(&model, path)?,
-                _ => format.exporter(&options).export(&model, path)?,
+                _ => format.exporter_in(&options, *schema).export(&model, path)?,
             }
         }
-        let names: Vec<String> = outputs.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> = outputs.iter().map(|(_, _, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
         Ok(((), names.join(", ")))
     })?;
-    files.extend(outputs.into_iter().map(|(_, p)| p));
+    files.extend(outputs.iter().map(|(_, _, p)| p.clone()));
+
+    // The out-of-tolerance clusters as BCF topics on the (first) IFC file written.
+    if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {
+        let path = out.join("findings.bcf");
+        stage(&mut stages, "bcf", || {
+            let guids: Vec<String> = inspection.clusters.iter().map(|c| crate::export::guid::derive(&inspection.bridge, &c.element)).collect();
+            let model_ref = crate::export::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
+            let points = |c: &crate::inspect::report::Cluster| {
+                inspection.clusters.iter().position(|x| std::ptr::eq(x, c)).and_then(|k| snapshot_points.get(k).cloned()).unwrap_or_default()
+            };
+            let topics = crate::export::bcf::write(&path, crate::export::bcf::Version::V3_0, &inspection, &model_ref, &time_stamp(false), points)?;
+            Ok(((), format!("{} topics on {}", topics.len(), model_ref.file_name)))
+        })?;
+        files.push(path);
+    }
 
     let report = RunReport {
         tool_version: crate::VERSION,
