@@ -20,6 +20,8 @@ use super::section::{SliceFit, polygon};
 const CAP: f64 = 0.01;
 /// Largest fillet radius looked for, m.
 const R_MAX: f64 = 0.3;
+/// Points this close to a face line count as on its straight part, m (a few times the range noise).
+const STRAIGHT: f64 = 0.003;
 /// Search step of the offset, m (then refined by golden section).
 const STEP: f64 = 0.002;
 
@@ -68,11 +70,15 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     let reach = |q: P2| side * opp.dist(q);
     // The side faces' points from where they end back to a radius and 0.3 m before it, straight or
     // bending away from their line towards the hidden face.
-    let far = reach_extent(pts, &sides, reach)?;
+    let far = reach_extent(pts, &sides, 0.02, reach)?;
     let near: Vec<P2> =
-        pts.iter().copied().filter(|&q| reach(q) > far - radius - 0.3 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03)).collect();
+        pts.iter().copied().filter(|&q| reach(q) > far - radius - 0.5 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03)).collect();
+    // Where the side faces show no arc (seen at grazing angles, sparsely), their straight points end at
+    // the tangent point: the face lies a radius beyond. That is also the prior of the fit below, so weak
+    // (a centimetre from it costs a tenth of one point off its arc) that any arc seen outweighs it.
+    let prior = reach_extent(pts, &sides, STRAIGHT, reach).unwrap_or(far) + radius;
     if near.len() < 12 {
-        return None;
+        return Some(prior);
     }
     let cost = |a: f64| {
         let line = shifted(&opp, normal, a);
@@ -100,6 +106,7 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     // The face lies at or beyond the dense end of the side points, by up to a radius and a bit.
     let (lo, hi) = (far - 0.03, far + radius + 0.05);
     let n = ((hi - lo) / STEP).ceil() as usize;
+    let cost = |a: f64| cost(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
     let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
     let (mut a, mut b) = (best - STEP, best + STEP);
     let g = (5f64.sqrt() - 1.0) / 2.0;
@@ -110,10 +117,10 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     Some((a + b) / 2.0)
 }
 
-/// Where the side faces' points end, towards the hidden face: the last point whose 2 cm neighbourhood
+/// Where the side faces' points within `band` of their lines end, towards the hidden face: the last point whose 2 cm neighbourhood
 /// still holds a third of the typical density (mixed pixels behind the silhouette run on sparsely).
-fn reach_extent(pts: &[P2], sides: &[Line2; 2], reach: impl Fn(P2) -> f64) -> Option<f64> {
-    let mut r: Vec<f64> = pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < 0.02)).map(|&q| reach(q)).collect();
+fn reach_extent(pts: &[P2], sides: &[Line2; 2], band: f64, reach: impl Fn(P2) -> f64) -> Option<f64> {
+    let mut r: Vec<f64> = pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < band)).map(|&q| reach(q)).collect();
     if r.len() < 8 {
         return None;
     }
@@ -210,6 +217,19 @@ mod tests {
             let end = pts.iter().filter(|q| q[1].abs() < 0.002).map(|q| q[0]).fold(0.0, f64::max);
             assert!(2.0 - end > 0.5 * r, "r {r}: straight points end at {end}");
         }
+    }
+
+    #[test]
+    fn sparse_side_faces_without_an_arc_put_the_face_a_radius_beyond_their_ends() {
+        // Side faces seen at grazing angles: a point every 65 mm up to a tangent point, no arc.
+        let r = 0.05;
+        let (mut pts, lines) = section(r);
+        pts.retain(|q| (q[1].abs() < 1e-9 || (q[1] - 1.0).abs() < 1e-9) && q[0] <= 2.0 - r);
+        pts = pts.into_iter().enumerate().filter(|(i, _)| i % 66 == 0).map(|(_, q)| q).collect();
+        let a = slice_offset(&pts, &lines, 1, r).unwrap();
+        assert!((a - 2.0).abs() < 0.07, "offset {a}");
+        let end = pts.iter().map(|q| q[0]).fold(0.0, f64::max);
+        assert!(a > end + 0.5 * r, "offset {a}, points end at {end}");
     }
 
     #[test]
