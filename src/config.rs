@@ -20,6 +20,7 @@ pub struct Config {
     pub input: Input,
     pub tolerances: Tolerances,
     pub fit: Fit,
+    pub segment: Segment,
     pub output: Output,
 }
 
@@ -154,6 +155,52 @@ pub struct TerrainFit {
 impl Default for TerrainFit {
     fn default() -> Self {
         TerrainFit { cell: 1.0, contour_interval: 1.0, max_error: 0.02 }
+    }
+}
+
+/// Automatic segmentation of a merged scan into element clouds (`asbuilt segment`); see `segment` module docs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Segment {
+    /// Cell of the plan grid on which ground, girder footprint, soffit and deck top are rastered, m.
+    pub cell: f64,
+    /// Steepest terrain slope the ground filter keeps (rise per run).
+    pub ground_max_slope: f64,
+    /// Widest object without ground returns below it (the girder where the terrain is occluded), m.
+    pub ground_max_window: f64,
+    /// Points up to this height above the ground surface are terrain, m.
+    pub ground_tolerance: f64,
+    /// Voxel edge of the isolated-point test, m.
+    pub noise_voxel: f64,
+    /// A point whose voxel and its 26 neighbours hold fewer points than this is an isolated outlier.
+    pub noise_min_neighbours: u32,
+    /// Height of the slices in which piers are followed from mid-height up and down, m.
+    pub slice: f64,
+    /// How far outside a pier's outline in the previous slice its points may lie, m.
+    pub pier_margin: f64,
+    /// Points this far below the girder's underside (soffit) still belong to the girder, m.
+    pub surface_tolerance: f64,
+    /// Points more than this above the deck top surface are deck furniture (railings, lamp posts), m.
+    pub deck_clutter_height: f64,
+    /// Fewest points of a pier cloud.
+    pub min_pier_points: usize,
+}
+
+impl Default for Segment {
+    fn default() -> Self {
+        Segment {
+            cell: 0.5,
+            ground_max_slope: 0.3,
+            ground_max_window: 40.0,
+            ground_tolerance: 0.15,
+            noise_voxel: 0.25,
+            noise_min_neighbours: 4,
+            slice: 0.25,
+            pier_margin: 0.15,
+            surface_tolerance: 0.05,
+            deck_clutter_height: 0.08,
+            min_pier_points: 200,
+        }
     }
 }
 

@@ -1,0 +1,685 @@
+//! Segmentation of a merged bridge scan into element clouds: terrain, girder, piers, foundation and
+//! clutter (railings, lamp posts, vegetation, vehicles, noise) — `asbuilt segment`.
+//!
+//! Nothing is assumed about the bridge's position, bearing or size beyond "a box-girder bridge over
+//! terrain"; all geometry is done in local f64 metres relative to the cloud's frame origin, and the
+//! input's classification (if any) is never read. The steps, each on one shared plan grid ([`grid`]) so
+//! that 5·10⁶ points take about a second:
+//! 1. **Ground** ([`ground`]): progressive morphological filter on the grid of lowest points; points up to
+//!    `ground_tolerance` above the filled surface are terrain, points far below it low noise.
+//! 2. **Isolated points** ([`noise`]): outliers and mixed pixels hanging in the air, by a voxel count.
+//! 3. **Girder footprint**: the largest plan-connected region of cells holding high points (above half
+//!    the median height above ground of everything not ground — the girder holds most of those points),
+//!    closed and hole-filled; its axis is the robust principal direction of the footprint.
+//! 4. **Piers** ([`pier`]): clusters half-way between ground and soffit, followed slice by slice.
+//! 5. **Soffit**: per footprint cell the lowest high point, cells at piers left out, dips (mixed pixels)
+//!    rejected against the neighbourhood median, holes filled from around; everything in the footprint
+//!    from just under the soffit up is the girder, pier points below it are the piers.
+//! 6. **Deck furniture**: a morphological opening of the girder's top raster removes railings and lamp
+//!    posts (narrow, raised) and keeps the deck surface; points above it are furniture.
+//! 7. **Footing** ([`footing`]): a cylinder around the foot of a pier that ends above the ground.
+//! 8. **Feet**: element points within a few centimetres above the ground (taken as terrain in step 1)
+//!    are given back to the pier or footing they belong to, the threshold from the local ground noise.
+//!
+//! Piers are numbered along the girder axis (direction with a positive east component), piers at one
+//! station from left to right.
+//!
+//! # Label codes (LAS classification of `labelled.las`)
+//! | code | meaning |
+//! |---|---|
+//! | 2 | ground (terrain) |
+//! | 3, 4, 5 | other objects above ground (vegetation, vehicles) below 0.5 m, 0.5–2 m, above 2 m |
+//! | 7 | low noise (below the ground surface) |
+//! | 17 | bridge deck: the girder |
+//! | 18 | high noise: isolated points, stray returns under the girder |
+//! | 64 | deck furniture up to 1.5 m over the deck: railings |
+//! | 65 | tall deck furniture: lamp posts, signs |
+//! | 70 | foundation (footing) |
+//! | 70 + k | pier k (k = 1…185) |
+//!
+//! These are the codes of `asbuilt synth`'s truth labels ([`crate::synth::label`]), so a synthetic scan's
+//! classification can be compared class by class ([`truth`]).
+
+pub mod footing;
+pub mod grid;
+pub mod ground;
+pub mod noise;
+pub mod pier;
+pub mod truth;
+
+use crate::cloud::PointCloud;
+use crate::error::{Error, Result};
+use grid::Grid;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub use crate::config::Segment as SegmentOptions;
+
+/// Label codes written by segmentation (see the module docs).
+pub mod code {
+    pub const TERRAIN: u8 = 2;
+    pub const LOW_OBJECT: u8 = 3;
+    pub const MEDIUM_OBJECT: u8 = 4;
+    pub const HIGH_OBJECT: u8 = 5;
+    pub const LOW_NOISE: u8 = 7;
+    pub const GIRDER: u8 = 17;
+    pub const HIGH_NOISE: u8 = 18;
+    pub const RAILING: u8 = 64;
+    pub const LAMP: u8 = 65;
+    pub const FOUNDATION: u8 = 70;
+    /// Most piers that have a code.
+    pub const MAX_PIERS: usize = 185;
+    pub const fn pier(k: usize) -> u8 {
+        FOUNDATION + k as u8
+    }
+    /// Pier number of a code, if it is one.
+    pub fn pier_of(c: u8) -> Option<usize> {
+        (c > FOUNDATION).then(|| (c - FOUNDATION) as usize)
+    }
+    /// Human name of a code.
+    pub fn name(c: u8) -> String {
+        match c {
+            0 => "unclassified".into(),
+            TERRAIN => "terrain".into(),
+            LOW_OBJECT => "low object".into(),
+            MEDIUM_OBJECT => "medium object".into(),
+            HIGH_OBJECT => "high object".into(),
+            LOW_NOISE => "low noise".into(),
+            GIRDER => "girder".into(),
+            HIGH_NOISE => "high noise".into(),
+            RAILING => "railing".into(),
+            LAMP => "lamp post".into(),
+            FOUNDATION => "foundation".into(),
+            c if c > FOUNDATION => format!("pier_{}", c - FOUNDATION),
+            c => format!("code {c}"),
+        }
+    }
+}
+
+/// A pier as found.
+#[derive(Debug, Clone, Serialize)]
+pub struct PierReport {
+    pub index: usize,
+    pub points: usize,
+    /// World plan position of the seed outline's centre.
+    pub centre: [f64; 2],
+    /// Station along the girder axis and offset to its left, m.
+    pub station: f64,
+    pub offset: f64,
+    /// World height of the pier's foot.
+    pub foot_z: f64,
+    /// Index of the footing it stands on, if any.
+    pub footing: Option<usize>,
+}
+
+/// A footing as found.
+#[derive(Debug, Clone, Serialize)]
+pub struct FootingReport {
+    pub index: usize,
+    pub points: usize,
+    pub centre: [f64; 2],
+    pub radius: f64,
+    pub top_z: f64,
+}
+
+/// The girder axis in world plan coordinates.
+#[derive(Debug, Clone, Serialize)]
+pub struct AxisReport {
+    pub origin: [f64; 2],
+    pub direction: [f64; 2],
+}
+
+/// What `segment.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub points: usize,
+    /// Points per class name.
+    pub classes: BTreeMap<String, usize>,
+    pub axis: Option<AxisReport>,
+    pub piers: Vec<PierReport>,
+    pub footings: Vec<FootingReport>,
+    pub warnings: Vec<String>,
+    pub options: SegmentOptions,
+}
+
+/// The result: a label per point (codes of [`code`]) and the report.
+#[derive(Debug, Clone)]
+pub struct Segmentation {
+    pub labels: Vec<u8>,
+    pub report: Report,
+}
+
+impl Segmentation {
+    /// The element clouds `asbuilt fit` reads, in order: girder, pier_1…pier_K, foundation (or
+    /// foundation_k for several), terrain; empty ones are left out. Points carry the segmentation's label.
+    pub fn element_clouds(&self, cloud: &PointCloud) -> Vec<(String, PointCloud)> {
+        let mut names: Vec<(String, Box<dyn Fn(u8) -> bool>)> = vec![("girder".into(), Box::new(|c| c == code::GIRDER))];
+        for k in 1..=self.report.piers.len() {
+            names.push((format!("pier_{k}"), Box::new(move |c| c == code::pier(k))));
+        }
+        names.push(("foundation".into(), Box::new(|c| c == code::FOUNDATION)));
+        names.push(("terrain".into(), Box::new(|c| c == code::TERRAIN)));
+        let mut labelled = cloud.clone();
+        labelled.set_label(self.labels.clone());
+        names
+            .into_iter()
+            .filter_map(|(name, is)| {
+                let idx: Vec<usize> = (0..self.labels.len()).filter(|&i| is(self.labels[i])).collect();
+                (!idx.is_empty()).then(|| (name, labelled.select(&idx)))
+            })
+            .collect()
+    }
+}
+
+/// Checks the options, naming the bad one.
+fn validate(o: &SegmentOptions) -> Result<()> {
+    let positive = [
+        ("cell", o.cell),
+        ("ground_max_window", o.ground_max_window),
+        ("ground_tolerance", o.ground_tolerance),
+        ("noise_voxel", o.noise_voxel),
+        ("slice", o.slice),
+        ("pier_margin", o.pier_margin),
+        ("surface_tolerance", o.surface_tolerance),
+        ("deck_clutter_height", o.deck_clutter_height),
+    ];
+    if let Some((k, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        return Err(Error::Usage(format!("segment.{k} = {v} must be a positive number")));
+    }
+    if !(o.ground_max_slope.is_finite() && o.ground_max_slope >= 0.0) {
+        return Err(Error::Usage(format!("segment.ground_max_slope = {} must be ≥ 0", o.ground_max_slope)));
+    }
+    if o.cell > 5.0 || o.slice > 5.0 {
+        return Err(Error::Usage("segment.cell and segment.slice must be at most 5 m".into()));
+    }
+    Ok(())
+}
+
+/// Height above the terrain below which a pier foot counts as standing on the ground, m.
+const ON_GROUND: f64 = 0.5;
+/// Seed band of piers as fractions of the typical girder clearance.
+const SEED_BAND: [f64; 2] = [0.4, 0.7];
+/// Plan cell of the pier seed clusters, m: two piers this far apart stay two.
+const SEED_CELL: f64 = 0.2;
+/// Tall deck furniture: reaches this far above the deck, m.
+const LAMP_HEIGHT: f64 = 1.5;
+
+/// Segments a merged scan. Never reads the cloud's labels.
+pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation> {
+    validate(opts)?;
+    let n = cloud.len();
+    let xyz: Vec<[f64; 3]> = (0..n).into_par_iter().map(|i| cloud.local(i)).collect();
+    let mut warnings = Vec::new();
+    let mut labels = vec![0u8; n];
+    if n == 0 {
+        warnings.push("the cloud is empty".into());
+        return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
+    }
+    let g = Grid::new(&xyz, opts.cell);
+    let ground = ground::filter(&g, &xyz, opts.ground_max_slope, opts.ground_max_window, opts.ground_tolerance);
+    let h: Vec<f64> = xyz.par_iter().map(|p| p[2] - g.bilinear(&ground.surface, p[0], p[1])).collect();
+    let tol = opts.ground_tolerance;
+    let below = -(2.0 * tol).max(0.3);
+    for i in 0..n {
+        labels[i] = if h[i] < below {
+            code::LOW_NOISE
+        } else if h[i] <= tol {
+            code::TERRAIN
+        } else {
+            0
+        };
+    }
+    let above: Vec<u32> = (0..n as u32).filter(|&i| labels[i as usize] == 0).collect();
+    let iso = noise::isolated(&xyz, &above, opts.noise_voxel, opts.noise_min_neighbours);
+    for (&i, &b) in above.iter().zip(&iso) {
+        if b {
+            labels[i as usize] = code::HIGH_NOISE;
+        }
+    }
+    let cand: Vec<bool> = labels.iter().map(|&l| l == 0).collect();
+    let mut hs: Vec<f64> = (0..n).filter(|&i| cand[i]).map(|i| h[i]).collect();
+    if hs.len() < 100 {
+        warnings.push("almost nothing stands above the ground: no bridge found".into());
+        label_objects(&mut labels, &h, &cand, None, f64::INFINITY);
+        return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
+    }
+    let high = 0.5 * crate::fit::robust::median(&mut hs);
+    let footprint = girder_footprint(&g, &h, &cand, high);
+    let Some(in_f) = footprint else {
+        warnings.push("no girder footprint found".into());
+        label_objects(&mut labels, &h, &cand, None, f64::INFINITY);
+        return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
+    };
+    let axis = girder_axis(&g, &in_f);
+    // Typical clearance under the girder: a low quantile of the lowest high point per footprint cell.
+    let mut lowest: Vec<f64> = (0..g.len())
+        .filter(|&c| in_f[c])
+        .map(|c| g.points(c).iter().filter(|&&i| cand[i as usize] && h[i as usize] >= high).map(|&i| h[i as usize]).fold(f64::NAN, f64::min))
+        .filter(|v| !v.is_nan())
+        .collect();
+    let clearance = crate::fit::robust::quantile(&mut lowest, 0.25);
+    let girder_low = high.min(0.5 * clearance);
+
+    // Piers.
+    let seed_ok: Vec<bool> = (0..n).map(|i| cand[i] && in_f[g.cell_of[i] as usize]).collect();
+    let seeds = pier::seeds(&g, &xyz, &h, &seed_ok, SEED_BAND[0] * clearance, SEED_BAND[1] * clearance, opts.slice, SEED_CELL);
+    let mut taken = vec![false; n];
+    let mut tracked = Vec::new();
+    for s in &seeds {
+        let hull = pier::Hull::of(s.iter().map(|&i| [xyz[i as usize][0], xyz[i as usize][1]]));
+        let (lo, hi) = hull.bbox();
+        let e = (0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1])).max(2.0);
+        let pool: Vec<u32> = g.cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e]).flat_map(|c| g.points(c).iter().copied()).filter(|&i| cand[i as usize]).collect();
+        let t = pier::track(&xyz, s, &pool, &taken, opts.slice, opts.pier_margin);
+        if t.points.len() < opts.min_pier_points {
+            warnings.push(format!("a vertical cluster of {} points near ({:.1}, {:.1}) is too small for a pier", t.points.len(), hull.centroid()[0], hull.centroid()[1]));
+            continue;
+        }
+        for &i in &t.points {
+            taken[i as usize] = true;
+        }
+        tracked.push(t);
+    }
+    if tracked.len() > code::MAX_PIERS {
+        warnings.push(format!("{} piers found, only the first {} get codes", tracked.len(), code::MAX_PIERS));
+        tracked.truncate(code::MAX_PIERS);
+    }
+    number_piers(&mut tracked, axis.as_ref());
+
+    // Soffit and girder.
+    let soffit = soffit_raster(&g, &xyz, &h, &cand, &in_f, &taken, girder_low, axis.as_ref());
+    let tol_s = opts.surface_tolerance;
+    let girder_cand: Vec<bool> = (0..n)
+        .into_par_iter()
+        .map(|i| cand[i] && in_f[g.cell_of[i] as usize] && xyz[i][2] >= g.bilinear(&soffit, xyz[i][0], xyz[i][1]) - tol_s)
+        .collect();
+    let top: Vec<f64> = g.per_cell(|pts| pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max));
+    let deck = grid::opening(&top, g.nx, g.ny, 2);
+    let lamp_cells = tall_furniture(&g, &xyz, &girder_cand, &deck, opts.deck_clutter_height);
+    for i in 0..n {
+        if !girder_cand[i] {
+            continue;
+        }
+        let c = g.cell_of[i] as usize;
+        labels[i] = if xyz[i][2] > deck[c] + opts.deck_clutter_height {
+            if lamp_cells[c] { code::LAMP } else { code::RAILING }
+        } else {
+            code::GIRDER
+        };
+    }
+    for (k, t) in tracked.iter().enumerate() {
+        for &i in &t.points {
+            let i = i as usize;
+            if !girder_cand[i] {
+                labels[i] = code::pier(k + 1);
+            }
+        }
+    }
+
+    // Footings and feet.
+    let mut cylinders: Vec<footing::Cylinder> = Vec::new();
+    let mut on_footing = vec![None; tracked.len()];
+    for (k, t) in tracked.iter().enumerate() {
+        let c = t.bottom_hull.centroid();
+        let ground_z = g.bilinear(&ground.surface, c[0], c[1]);
+        if t.bottom_z - ground_z <= ON_GROUND {
+            give_back_feet(&g, &xyz, &h, &mut labels, &t.bottom_hull, t.bottom_z + opts.slice, code::pier(k + 1), tol);
+            continue;
+        }
+        if let Some(j) = cylinders.iter().position(|f| f.holds(c)) {
+            cylinders[j].top = cylinders[j].top.min(t.bottom_z);
+            on_footing[k] = Some(j);
+            continue;
+        }
+        let (lo, hi) = t.bottom_hull.bbox();
+        let e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
+        let region: Vec<u32> = g.cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e]).flat_map(|c| g.points(c).iter().copied()).collect();
+        let pts: Vec<[f64; 2]> = region
+            .iter()
+            .filter(|&&i| labels[i as usize] == 0 && xyz[i as usize][2] < t.bottom_z + opts.slice)
+            .map(|&i| [xyz[i as usize][0], xyz[i as usize][1]])
+            .collect();
+        match footing::fit(&pts, &t.bottom_hull, k as u64 + 1) {
+            Some(mut f) => {
+                f.top = t.bottom_z;
+                on_footing[k] = Some(cylinders.len());
+                cylinders.push(f);
+            }
+            None => warnings.push(format!("pier {} ends {:.2} m above the ground and no footing was found under it", k + 1, t.bottom_z - ground_z)),
+        }
+    }
+    for f in &cylinders {
+        let r = f.radius + f.band;
+        let t_low = local_ground_threshold(&g, &xyz, &h, &labels, f, tol);
+        for c in g.cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r]).collect::<Vec<_>>() {
+            for &i in g.points(c) {
+                let i = i as usize;
+                let p = [xyz[i][0], xyz[i][1]];
+                if xyz[i][2] > f.top + opts.slice || !f.holds(p) {
+                    continue;
+                }
+                let free = labels[i] == 0;
+                let foot = labels[i] == code::TERRAIN && h[i] > t_low && f.on_mantle(p);
+                if free || foot {
+                    labels[i] = code::FOUNDATION;
+                }
+            }
+        }
+    }
+    label_objects(&mut labels, &h, &cand, Some(&in_f), girder_low);
+    let piers = pier_reports(cloud, &tracked, axis.as_ref(), &on_footing, &labels);
+    let footings = cylinders
+        .iter()
+        .enumerate()
+        .map(|(j, f)| {
+            let o = cloud.frame().origin();
+            FootingReport {
+                index: j + 1,
+                points: labels.iter().filter(|&&l| l == code::FOUNDATION).count(),
+                centre: [o[0] + f.centre[0], o[1] + f.centre[1]],
+                radius: f.radius,
+                top_z: o[2] + f.top,
+            }
+        })
+        .collect();
+    if cylinders.len() > 1 {
+        warnings.push(format!("{} footings found: all are labelled foundation and written to one cloud", cylinders.len()));
+    }
+    if tracked.is_empty() {
+        warnings.push("no piers found".into());
+    }
+    let axis_report = axis.map(|(o, d)| {
+        let w = cloud.frame().origin();
+        AxisReport { origin: [w[0] + o[0], w[1] + o[1]], direction: d }
+    });
+    Ok(finish(cloud, labels, axis_report, piers, footings, warnings, opts))
+}
+
+fn finish(
+    cloud: &PointCloud,
+    labels: Vec<u8>,
+    axis: Option<AxisReport>,
+    piers: Vec<PierReport>,
+    footings: Vec<FootingReport>,
+    warnings: Vec<String>,
+    opts: &SegmentOptions,
+) -> Segmentation {
+    let mut classes = BTreeMap::new();
+    for &l in &labels {
+        *classes.entry(code::name(l)).or_insert(0) += 1;
+    }
+    Segmentation { report: Report { points: cloud.len(), classes, axis, piers, footings, warnings, options: opts.clone() }, labels }
+}
+
+/// Cells of the girder footprint: the largest (by points) plan-connected region of cells with at least
+/// three high points, closed by one cell and with its holes (pier tops, occlusion) filled.
+fn girder_footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bool>> {
+    let count: Vec<usize> = g.per_cell(|pts| pts.iter().filter(|&&i| cand[i as usize] && h[i as usize] >= high).count());
+    let on: Vec<bool> = count.iter().map(|&k| k >= 3).collect();
+    let (id, m) = grid::components(&on, g.nx, g.ny);
+    let mut weight = vec![0usize; m];
+    for c in 0..g.len() {
+        if id[c] != u32::MAX {
+            weight[id[c] as usize] += count[c];
+        }
+    }
+    let best = (0..m).max_by_key(|&k| (weight[k], std::cmp::Reverse(k)))? as u32;
+    let mut f: Vec<f64> = id.iter().map(|&k| if k == best { 1.0 } else { f64::NAN }).collect();
+    // Closing by one cell: dilation then erosion of the indicator.
+    let dil = grid::extreme_filter(&f, g.nx, g.ny, 1, true);
+    let dil: Vec<f64> = dil.iter().map(|v| if v.is_nan() { 0.0 } else { *v }).collect();
+    let ero = grid::extreme_filter(&dil, g.nx, g.ny, 1, false);
+    for c in 0..g.len() {
+        f[c] = if ero[c] >= 1.0 || id[c] == best { 1.0 } else { f64::NAN };
+    }
+    // Holes: outside cells not connected to the grid border.
+    let outside: Vec<bool> = f.iter().map(|v| v.is_nan()).collect();
+    let (oid, _) = grid::components(&outside, g.nx, g.ny);
+    let mut border = std::collections::BTreeSet::new();
+    for c in 0..g.len() {
+        let (i, j) = (c % g.nx, c / g.nx);
+        if outside[c] && (i == 0 || j == 0 || i == g.nx - 1 || j == g.ny - 1) {
+            border.insert(oid[c]);
+        }
+    }
+    Some((0..g.len()).map(|c| !outside[c] || !border.contains(&oid[c])).collect())
+}
+
+/// Robust principal direction of the footprint cells (local origin, unit direction with a positive x
+/// component — east in a projected frame).
+fn girder_axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
+    let centres = (0..g.len()).filter(|&c| in_f[c]).map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
+    let (o, d) = crate::fit::robust::footprint_direction(centres, g.cell)?;
+    let d = if d[0] < 0.0 || (d[0] == 0.0 && d[1] < 0.0) { [-d[0], -d[1]] } else { d };
+    Some((o, d))
+}
+
+/// Station and left offset of a local plan point along the axis.
+fn station_offset(axis: Option<&([f64; 2], [f64; 2])>, p: [f64; 2]) -> (f64, f64) {
+    match axis {
+        Some((o, d)) => {
+            let (dx, dy) = (p[0] - o[0], p[1] - o[1]);
+            (dx * d[0] + dy * d[1], -dx * d[1] + dy * d[0])
+        }
+        None => (p[0], p[1]),
+    }
+}
+
+/// Orders piers by station along the axis; piers within a metre of one station from left to right.
+fn number_piers(piers: &mut [pier::TrackedPier], axis: Option<&([f64; 2], [f64; 2])>) {
+    let key = |t: &pier::TrackedPier| station_offset(axis, t.seed_hull.centroid());
+    piers.sort_by(|a, b| key(a).0.total_cmp(&key(b).0));
+    let mut k = 0;
+    while k < piers.len() {
+        let s0 = key(&piers[k]).0;
+        let end = (k..piers.len()).take_while(|&j| key(&piers[j]).0 - s0 < 1.0).last().unwrap_or(k) + 1;
+        piers[k..end].sort_by(|a, b| key(b).1.total_cmp(&key(a).1));
+        k = end;
+    }
+}
+
+/// Thickness of the bottom layer of a cell whose mean height stands for the soffit there, m.
+const SOFFIT_LAYER: f64 = 0.1;
+
+/// Per footprint cell the girder's underside: the mean height of the bottom 10 cm of its high points
+/// (unbiased on a sloping soffit, unlike the minimum), cells at piers left out, dips (mixed pixels,
+/// stray returns) rejected against the 5×5 median. Gaps are filled across the axis — the girder is a
+/// section swept along it, so at one station the soffit is flat or cross-sloped, while along the axis it
+/// kinks over the piers (haunches), where an isotropic fill would lift it.
+#[allow(clippy::too_many_arguments)]
+fn soffit_raster(g: &Grid, xyz: &[[f64; 3]], h: &[f64], cand: &[bool], in_f: &[bool], pier: &[bool], low: f64, axis: Option<&([f64; 2], [f64; 2])>) -> Vec<f64> {
+    let at_pier: Vec<bool> = g.per_cell(|pts| pts.iter().any(|&i| pier[i as usize]));
+    let near_pier: Vec<bool> = (0..g.len()).map(|c| at_pier[c] || grid::neighbours(c, g.nx, g.ny).any(|m| at_pier[m])).collect();
+    let raw: Vec<f64> = (0..g.len())
+        .into_par_iter()
+        .map(|c| {
+            if !in_f[c] || near_pier[c] {
+                return f64::NAN;
+            }
+            let z: Vec<f64> = g.points(c).iter().filter(|&&i| cand[i as usize] && h[i as usize] >= low && !pier[i as usize]).map(|&i| xyz[i as usize][2]).collect();
+            let lo = z.iter().copied().fold(f64::NAN, f64::min);
+            let (s, k) = z.iter().filter(|&&v| v <= lo + SOFFIT_LAYER).fold((0.0, 0), |(s, k), v| (s + v, k + 1));
+            if k > 0 { s / k as f64 } else { f64::NAN }
+        })
+        .collect();
+    let mut s: Vec<f64> = (0..g.len())
+        .into_par_iter()
+        .map(|c| {
+            if raw[c].is_nan() {
+                return f64::NAN;
+            }
+            let (i, j) = ((c % g.nx) as i64, (c / g.nx) as i64);
+            let mut around: Vec<f64> = (-2..=2)
+                .flat_map(|dj| (-2..=2).map(move |di| (i + di, j + dj)))
+                .filter(|&(a, b)| a >= 0 && b >= 0 && (a as usize) < g.nx && (b as usize) < g.ny)
+                .map(|(a, b)| raw[b as usize * g.nx + a as usize])
+                .filter(|v| !v.is_nan())
+                .collect();
+            let med = crate::fit::robust::median(&mut around);
+            if raw[c] < med - 0.3 { f64::NAN } else { raw[c] }
+        })
+        .collect();
+    if let Some((_, d)) = axis {
+        let across = [-d[1], d[0]];
+        let filled: Vec<(usize, f64)> = (0..g.len())
+            .into_par_iter()
+            .filter(|&c| in_f[c] && s[c].is_nan())
+            .filter_map(|c| fill_across(g, &s, c, across).map(|v| (c, v)))
+            .collect();
+        for (c, v) in filled {
+            s[c] = v;
+        }
+    }
+    grid::fill_holes(&mut s, g.nx, g.ny, |c| in_f[c]);
+    s
+}
+
+/// Farthest a gap in the soffit raster is bridged across the axis, m.
+const ACROSS_REACH: f64 = 30.0;
+
+/// The soffit at cell `c` interpolated linearly between the nearest valid cells on both sides across the
+/// axis (one side's value if only one has data).
+fn fill_across(g: &Grid, s: &[f64], c: usize, across: [f64; 2]) -> Option<f64> {
+    let (x, y) = (g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell);
+    let side = |sign: f64| {
+        let steps = (ACROSS_REACH / (0.5 * g.cell)) as usize;
+        (1..=steps).find_map(|k| {
+            let t = k as f64 * 0.5 * g.cell;
+            let cell = g.cell_at(x + sign * t * across[0], y + sign * t * across[1])?;
+            (!s[cell].is_nan()).then(|| (t, s[cell]))
+        })
+    };
+    match (side(1.0), side(-1.0)) {
+        (Some((t1, v1)), Some((t2, v2))) => Some((v1 * t2 + v2 * t1) / (t1 + t2)),
+        (Some((_, v)), None) | (None, Some((_, v))) => Some(v),
+        (None, None) => None,
+    }
+}
+
+/// Cells (dilated by one) where deck furniture rises more than [`LAMP_HEIGHT`] over the deck.
+fn tall_furniture(g: &Grid, xyz: &[[f64; 3]], girder: &[bool], deck: &[f64], clutter: f64) -> Vec<bool> {
+    let tall: Vec<bool> = (0..g.len())
+        .into_par_iter()
+        .map(|c| !deck[c].is_nan() && g.points(c).iter().any(|&i| girder[i as usize] && xyz[i as usize][2] > deck[c] + LAMP_HEIGHT.max(clutter)))
+        .collect();
+    (0..g.len()).map(|c| tall[c] || grid::neighbours(c, g.nx, g.ny).any(|m| tall[m])).collect()
+}
+
+/// Threshold above the ground for the foot of a footing: four robust σ of the ground heights in a 1 m
+/// ring around it (plus 5 mm), between 1 cm and the ground tolerance.
+fn local_ground_threshold(g: &Grid, xyz: &[[f64; 3]], h: &[f64], labels: &[u8], f: &footing::Cylinder, tol: f64) -> f64 {
+    let r = f.radius + f.band + 1.0;
+    let hs: Vec<f64> = g
+        .cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r])
+        .flat_map(|c| g.points(c).iter().copied())
+        .filter(|&i| {
+            let p = xyz[i as usize];
+            let d = (p[0] - f.centre[0]).hypot(p[1] - f.centre[1]);
+            labels[i as usize] == code::TERRAIN && d > f.radius + f.band && d <= r
+        })
+        .map(|i| h[i as usize])
+        .collect();
+    if hs.len() < 20 {
+        return tol;
+    }
+    let mut v = hs.clone();
+    let med = crate::fit::robust::median(&mut v);
+    let sigma = crate::fit::robust::mad_sigma(&hs.iter().map(|x| x - med).collect::<Vec<_>>());
+    (med + 4.0 * sigma + 0.005).clamp(0.01, tol)
+}
+
+/// Gives terrain points just above the ground under a pier's foot outline back to the pier.
+#[allow(clippy::too_many_arguments)]
+fn give_back_feet(g: &Grid, xyz: &[[f64; 3]], h: &[f64], labels: &mut [u8], foot: &pier::Hull, z_max: f64, code: u8, tol: f64) {
+    let (lo, hi) = foot.bbox();
+    let cells: Vec<usize> = g.cells_in([lo[0] - 0.1, lo[1] - 0.1], [hi[0] + 0.1, hi[1] + 0.1]).collect();
+    let near = |i: usize| foot.outside([xyz[i][0], xyz[i][1]]) <= 0.03;
+    let ring: Vec<f64> = cells.iter().flat_map(|&c| g.points(c).iter().copied()).map(|i| i as usize).filter(|&i| labels[i] == code::TERRAIN && !near(i)).map(|i| h[i]).collect();
+    let t_low = if ring.len() >= 20 {
+        let mut v = ring.clone();
+        let med = crate::fit::robust::median(&mut v);
+        (med + 4.0 * crate::fit::robust::mad_sigma(&ring.iter().map(|x| x - med).collect::<Vec<_>>()) + 0.005).clamp(0.01, tol)
+    } else {
+        tol
+    };
+    for c in cells {
+        for &i in g.points(c) {
+            let i = i as usize;
+            if labels[i] == code::TERRAIN && h[i] > t_low && xyz[i][2] <= z_max && near(i) {
+                labels[i] = code;
+            }
+        }
+    }
+}
+
+/// Labels what is left above the ground: stray returns in the air over the footprint are high noise,
+/// everything else an object by its height above ground.
+fn label_objects(labels: &mut [u8], h: &[f64], cand: &[bool], in_f: Option<&[bool]>, girder_low: f64) {
+    let _ = in_f;
+    for i in 0..labels.len() {
+        if labels[i] != 0 || !cand[i] {
+            continue;
+        }
+        labels[i] = if h[i] >= girder_low {
+            code::HIGH_NOISE
+        } else if h[i] < 0.5 {
+            code::LOW_OBJECT
+        } else if h[i] < 2.0 {
+            code::MEDIUM_OBJECT
+        } else {
+            code::HIGH_OBJECT
+        };
+    }
+}
+
+fn pier_reports(cloud: &PointCloud, piers: &[pier::TrackedPier], axis: Option<&([f64; 2], [f64; 2])>, on_footing: &[Option<usize>], labels: &[u8]) -> Vec<PierReport> {
+    let o = cloud.frame().origin();
+    let mut counts = vec![0usize; piers.len()];
+    for &l in labels {
+        if let Some(k) = code::pier_of(l).filter(|&k| k <= piers.len()) {
+            counts[k - 1] += 1;
+        }
+    }
+    piers
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let c = t.seed_hull.centroid();
+            let (station, offset) = station_offset(axis, c);
+            PierReport {
+                index: k + 1,
+                points: counts[k],
+                centre: [o[0] + c[0], o[1] + c[1]],
+                station,
+                offset,
+                foot_z: o[2] + t.bottom_z,
+                footing: on_footing[k].map(|j| j + 1),
+            }
+        })
+        .collect()
+}
+
+/// Writes the element clouds (`girder.ply`, `pier_K.ply`, `foundation.ply`, `terrain.ply`), `labelled.las`
+/// and `segment.json` into `dir`; returns the files written.
+pub fn write_folder(cloud: &PointCloud, seg: &Segmentation, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create folder", e))?;
+    let mut written = Vec::new();
+    let wo = crate::cloud::io::WriteOptions::default();
+    for (name, part) in seg.element_clouds(cloud) {
+        let p = dir.join(format!("{name}.ply"));
+        crate::cloud::io::write(&p, &part, &wo)?;
+        written.push(p);
+    }
+    let mut labelled = cloud.clone();
+    labelled.set_label(seg.labels.clone());
+    let p = dir.join("labelled.las");
+    crate::cloud::io::write(&p, &labelled, &wo)?;
+    written.push(p);
+    let p = dir.join("segment.json");
+    let text = serde_json::to_string_pretty(&seg.report).map_err(|e| Error::Usage(format!("segment.json: {e}")))?;
+    crate::cloud::io::atomic::write_bytes(&p, format!("{text}\n").as_bytes())?;
+    written.push(p);
+    Ok(written)
+}

@@ -1,0 +1,222 @@
+//! Piers: seeds at mid-clearance, then each pier followed slice by slice up to the soffit and down to the
+//! ground or its footing.
+//!
+//! Why this way: half-way between the ground and the girder's underside nothing but piers stands (vehicles
+//! and bushes are lower, the girder higher), so plan-connected clusters of points in that band are the
+//! piers, one cluster per pier, even when two stand side by side on one footing. From there a pier is
+//! followed through horizontal slices: a slice's points belong to it when they lie within a margin of the
+//! convex outline of the slice before, so a flaring or battered pier is followed while a bush or the
+//! foundation's mantle beside its foot is not swallowed (growth downwards is limited to a third of the
+//! margin per slice, since clutter gathers at the foot). Convex outlines suit solid piers of any plan shape
+//! (rectangular, round, oblong).
+
+use super::grid::Grid;
+use std::collections::BTreeMap;
+
+pub type P2 = [f64; 2];
+
+/// A convex polygon, counter-clockwise.
+#[derive(Debug, Clone, Default)]
+pub struct Hull(pub Vec<P2>);
+
+impl Hull {
+    /// Convex hull (Andrew's monotone chain).
+    pub fn of(points: impl Iterator<Item = P2>) -> Hull {
+        let mut p: Vec<P2> = points.collect();
+        p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        p.dedup();
+        if p.len() < 3 {
+            return Hull(p);
+        }
+        let cross = |o: P2, a: P2, b: P2| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+        let mut h: Vec<P2> = Vec::with_capacity(2 * p.len());
+        for pass in 0..2 {
+            let start = h.len();
+            let iter: Box<dyn Iterator<Item = &P2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+            for &q in iter {
+                while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                    h.pop();
+                }
+                h.push(q);
+            }
+            h.pop();
+        }
+        Hull(h)
+    }
+
+    /// Distance outside the polygon (max over edges of the signed distance; ≤ 0 inside). Slightly under-
+    /// states the distance off a vertex, which only widens the margin at corners.
+    pub fn outside(&self, q: P2) -> f64 {
+        let h = &self.0;
+        match h.len() {
+            0 => f64::INFINITY,
+            1 => (q[0] - h[0][0]).hypot(q[1] - h[0][1]),
+            _ => {
+                let mut d = f64::NEG_INFINITY;
+                for k in 0..h.len() {
+                    let (a, b) = (h[k], h[(k + 1) % h.len()]);
+                    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                    let l = ex.hypot(ey);
+                    if l > 0.0 {
+                        d = d.max(((q[0] - a[0]) * ey - (q[1] - a[1]) * ex) / l);
+                    }
+                }
+                if h.len() == 2 { d.abs() } else { d }
+            }
+        }
+    }
+
+    pub fn area(&self) -> f64 {
+        let h = &self.0;
+        (0..h.len()).map(|k| h[k][0] * h[(k + 1) % h.len()][1] - h[(k + 1) % h.len()][0] * h[k][1]).sum::<f64>().abs() / 2.0
+    }
+
+    pub fn centroid(&self) -> P2 {
+        let n = self.0.len().max(1) as f64;
+        [self.0.iter().map(|p| p[0]).sum::<f64>() / n, self.0.iter().map(|p| p[1]).sum::<f64>() / n]
+    }
+
+    /// Plan bounding box.
+    pub fn bbox(&self) -> (P2, P2) {
+        self.0.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+            ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+        })
+    }
+}
+
+/// A pier found in the scan.
+#[derive(Debug, Clone)]
+pub struct TrackedPier {
+    /// Points (indices into the cloud) of the pier, before the cut at the soffit.
+    pub points: Vec<u32>,
+    /// Outline of the lowest slice with points, and that slice's bottom height (local z).
+    pub bottom_hull: Hull,
+    pub bottom_z: f64,
+    /// Outline of the seed band, for numbering and reports.
+    pub seed_hull: Hull,
+}
+
+/// Seed clusters: plan-connected cells (of `cell` metres, at least three points each) holding points of
+/// the band `[lo, hi]` of height above ground, whose points cover most of the band's height (a pier spans
+/// it; junk in the air does not). The cells are finer than the main grid so that two piers a metre apart
+/// stay apart even when mixed pixels hang between them.
+pub fn seeds(grid: &Grid, xyz: &[[f64; 3]], h: &[f64], candidate: &[bool], lo: f64, hi: f64, slice: f64, cell: f64) -> Vec<Vec<u32>> {
+    let band: Vec<u32> = (0..grid.len())
+        .flat_map(|c| grid.points(c).iter().copied())
+        .filter(|&i| candidate[i as usize] && h[i as usize] >= lo && h[i as usize] <= hi)
+        .collect();
+    let key = |i: u32| ((xyz[i as usize][0] / cell).floor() as i64, (xyz[i as usize][1] / cell).floor() as i64);
+    let mut cells: BTreeMap<(i64, i64), Vec<u32>> = BTreeMap::new();
+    for &i in &band {
+        cells.entry(key(i)).or_default().push(i);
+    }
+    cells.retain(|_, v| v.len() >= 3);
+    let mut seen: BTreeMap<(i64, i64), bool> = cells.keys().map(|&k| (k, false)).collect();
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    for &k0 in cells.keys() {
+        if seen[&k0] {
+            continue;
+        }
+        seen.insert(k0, true);
+        let (mut stack, mut m) = (vec![k0], Vec::new());
+        while let Some(k) = stack.pop() {
+            m.extend_from_slice(&cells[&k]);
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    let q = (k.0 + di, k.1 + dj);
+                    if seen.get(&q) == Some(&false) {
+                        seen.insert(q, true);
+                        stack.push(q);
+                    }
+                }
+            }
+        }
+        members.push(m);
+    }
+    let bins = ((hi - lo) / slice).ceil().max(1.0) as usize;
+    members
+        .into_iter()
+        .filter(|m| {
+            let mut occupied = vec![false; bins];
+            for &i in m {
+                occupied[(((h[i as usize] - lo) / slice) as usize).min(bins - 1)] = true;
+            }
+            m.len() >= 20 && occupied.iter().filter(|&&b| b).count() as f64 >= 0.6 * bins as f64
+        })
+        .map(|mut m| {
+            m.sort_unstable();
+            m
+        })
+        .collect()
+}
+
+/// Follows one pier from its seed through slices of height `slice`, taking points of `pool` (not yet
+/// taken by another pier) within `margin` of the previous slice's outline.
+pub fn track(xyz: &[[f64; 3]], seed: &[u32], pool: &[u32], taken: &[bool], slice: f64, margin: f64) -> TrackedPier {
+    let xy = |i: u32| [xyz[i as usize][0], xyz[i as usize][1]];
+    let seed_hull = Hull::of(seed.iter().map(|&i| xy(i)));
+    let (zlo, zhi) = seed.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(xyz[i as usize][2]), b.max(xyz[i as usize][2])));
+    let mut pool: Vec<u32> = pool.iter().copied().filter(|&i| !taken[i as usize]).collect();
+    pool.sort_by(|&a, &b| xyz[a as usize][2].total_cmp(&xyz[b as usize][2]).then(a.cmp(&b)));
+    let z_of = |i: u32| xyz[i as usize][2];
+    let lo_idx = pool.partition_point(|&i| z_of(i) < zlo);
+    let hi_idx = pool.partition_point(|&i| z_of(i) <= zhi);
+    let mut points: Vec<u32> = pool[lo_idx..hi_idx].iter().copied().filter(|&i| seed_hull.outside(xy(i)) <= margin).collect();
+    let seed_count = points.len().max(1) as f64;
+    let per_slice = seed_count * slice / (zhi - zlo).max(slice);
+    let min_count = (0.05 * per_slice).max(3.0) as usize;
+    // Upwards: the outline may grow by the whole margin per slice (flare towards the girder).
+    let mut hull = seed_hull.clone();
+    let mut k = hi_idx;
+    let mut misses = 0;
+    while k < pool.len() && misses < 2 {
+        let z0 = z_of(pool[k]);
+        let end = pool.partition_point(|&i| z_of(i) < z0 + slice).max(k + 1);
+        let got: Vec<u32> = pool[k..end].iter().copied().filter(|&i| hull.outside(xy(i)) <= margin).collect();
+        if got.len() >= min_count {
+            hull = Hull::of(got.iter().map(|&i| xy(i)).chain(hull.0.iter().copied()));
+            misses = 0;
+        } else {
+            misses += 1;
+        }
+        points.extend(got);
+        k = end;
+    }
+    // Downwards: growth limited to a third of the margin per slice.
+    let mut hull = seed_hull.clone();
+    let (mut bottom_hull, mut bottom_z) = (seed_hull.clone(), zlo);
+    let mut k = lo_idx;
+    let mut misses = 0;
+    while k > 0 && misses < 2 {
+        let z1 = z_of(pool[k - 1]);
+        let begin = pool.partition_point(|&i| z_of(i) <= z1 - slice).min(k - 1);
+        let got: Vec<u32> = pool[begin..k].iter().copied().filter(|&i| hull.outside(xy(i)) <= margin / 3.0).collect();
+        if got.len() >= min_count {
+            let slice_hull = Hull::of(got.iter().map(|&i| xy(i)));
+            hull = Hull::of(slice_hull.0.iter().copied().chain(hull.0.iter().copied()));
+            bottom_hull = slice_hull;
+            bottom_z = got.iter().map(|&i| z_of(i)).fold(f64::INFINITY, f64::min);
+            misses = 0;
+        } else {
+            misses += 1;
+        }
+        points.extend(got);
+        k = begin;
+    }
+    points.sort_unstable();
+    TrackedPier { points, bottom_hull, bottom_z, seed_hull }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_and_distance() {
+        let h = Hull::of([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0], [1.0, 0.5]].into_iter());
+        assert_eq!(h.0.len(), 4);
+        assert!((h.area() - 2.0).abs() < 1e-12);
+        assert!(h.outside([1.0, 0.5]) < 0.0);
+        assert!((h.outside([3.0, 0.5]) - 1.0).abs() < 1e-12);
+    }
+}
