@@ -11,6 +11,7 @@ mod run;
 mod init;
 mod inspect;
 mod schema;
+mod segment;
 mod synth;
 
 use asbuilt::config::{self, Overrides};
@@ -60,6 +61,7 @@ enum Command {
     Bench(bench::Args),
     Export(export::Args),
     Inspect(inspect::Args),
+    Segment(segment::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -92,6 +94,7 @@ pub fn main() -> ExitCode {
             Command::Bench(a) => bench::run(a),
             Command::Export(a) => export::run(&ctx, a),
             Command::Inspect(a) => inspect::run(&ctx, a),
+            Command::Segment(a) => segment::run(&ctx, a),
         }
     });
     match result {

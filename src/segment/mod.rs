@@ -142,6 +142,9 @@ pub struct Report {
     pub footings: Vec<FootingReport>,
     pub warnings: Vec<String>,
     pub options: SegmentOptions,
+    /// Precision and recall against truth labels, when the caller compared (`--truth-labels`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub truth: Option<Vec<truth::ClassScore>>,
 }
 
 /// The result: a label per point (codes of [`code`]) and the report.
@@ -410,7 +413,7 @@ fn finish(
     for &l in &labels {
         *classes.entry(code::name(l)).or_insert(0) += 1;
     }
-    Segmentation { report: Report { points: cloud.len(), classes, axis, piers, footings, warnings, options: opts.clone() }, labels }
+    Segmentation { report: Report { points: cloud.len(), classes, axis, piers, footings, warnings, options: opts.clone(), truth: None }, labels }
 }
 
 /// Cells of the girder footprint: the largest (by points) plan-connected region of cells with at least
