@@ -320,6 +320,27 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
     geometric_circle(pts, start)
 }
 
+/// Convex hull (Andrew's monotone chain) of plan points, as indices, counter-clockwise; collinear and
+/// repeated points are left out.
+pub fn convex_hull(p: &[P2]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..p.len()).collect();
+    idx.sort_by(|&a, &b| p[a][0].total_cmp(&p[b][0]).then(p[a][1].total_cmp(&p[b][1])));
+    let cross = |o: usize, a: usize, b: usize| (p[a][0] - p[o][0]) * (p[b][1] - p[o][1]) - (p[a][1] - p[o][1]) * (p[b][0] - p[o][0]);
+    let mut h: Vec<usize> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Box<dyn Iterator<Item = &usize>> = if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
+        for &i in it {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], i) <= 0.0 {
+                h.pop();
+            }
+            h.push(i);
+        }
+        h.pop();
+    }
+    h
+}
+
 /// Principal direction of a horizontal footprint, robust to density and clutter: points are counted in
 /// `cell`-sized cells, cells holding less than a twentieth of the 99th-percentile count (stray returns,
 /// vegetation, outliers) are left out, and every remaining cell counts once, so the dense deck top near

@@ -37,24 +37,10 @@ type Tin = DelaunayTriangulation<V>;
 /// Rounds of greedy insertion at most (each round inserts up to one point per triangle).
 const MAX_ROUNDS: usize = 40;
 
-/// Convex hull (Andrew's monotone chain) of the points' xy, as indices.
+/// Convex hull of the points' xy, as indices.
 fn hull(p: &[[f64; 3]]) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..p.len()).collect();
-    idx.sort_by(|&a, &b| p[a][0].total_cmp(&p[b][0]).then(p[a][1].total_cmp(&p[b][1])));
-    let cross = |o: usize, a: usize, b: usize| (p[a][0] - p[o][0]) * (p[b][1] - p[o][1]) - (p[a][1] - p[o][1]) * (p[b][0] - p[o][0]);
-    let mut h: Vec<usize> = Vec::new();
-    for pass in 0..2 {
-        let start = h.len();
-        let it: Box<dyn Iterator<Item = &usize>> = if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
-        for &i in it {
-            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], i) <= 0.0 {
-                h.pop();
-            }
-            h.push(i);
-        }
-        h.pop();
-    }
-    h
+    let xy: Vec<[f64; 2]> = p.iter().map(|q| [q[0], q[1]]).collect();
+    super::robust::convex_hull(&xy)
 }
 
 /// The inner face a position falls in, if any.

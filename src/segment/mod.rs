@@ -41,6 +41,7 @@
 //! classification can be compared class by class ([`truth`]).
 
 pub mod footing;
+pub mod girder;
 pub mod grid;
 pub mod ground;
 pub mod noise;
@@ -57,23 +58,17 @@ use std::path::{Path, PathBuf};
 
 pub use crate::config::Segment as SegmentOptions;
 
-/// Label codes written by segmentation (see the module docs).
+/// Label codes written by segmentation (see the module docs): `asbuilt synth`'s truth codes where one
+/// fits, the ASPRS vegetation classes for other objects above ground.
 pub mod code {
-    pub const TERRAIN: u8 = 2;
+    pub use crate::synth::label::{FOUNDATION, GIRDER, LAMP, MAX_PIERS, RAILING, TERRAIN, pier};
     pub const LOW_OBJECT: u8 = 3;
     pub const MEDIUM_OBJECT: u8 = 4;
     pub const HIGH_OBJECT: u8 = 5;
-    pub const LOW_NOISE: u8 = 7;
-    pub const GIRDER: u8 = 17;
-    pub const HIGH_NOISE: u8 = 18;
-    pub const RAILING: u8 = 64;
-    pub const LAMP: u8 = 65;
-    pub const FOUNDATION: u8 = 70;
-    /// Most piers that have a code.
-    pub const MAX_PIERS: usize = 185;
-    pub const fn pier(k: usize) -> u8 {
-        FOUNDATION + k as u8
-    }
+    /// ASPRS low noise (synth's mixed pixels carry it too).
+    pub const LOW_NOISE: u8 = crate::synth::label::MIXED;
+    /// ASPRS high noise (synth's outliers carry it too).
+    pub const HIGH_NOISE: u8 = crate::synth::label::OUTLIER;
     /// Pier number of a code, if it is one.
     pub fn pier_of(c: u8) -> Option<usize> {
         (c > FOUNDATION).then(|| (c - FOUNDATION) as usize)
@@ -245,17 +240,17 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     let mut hs: Vec<f64> = (0..n).filter(|&i| cand[i]).map(|i| h[i]).collect();
     if hs.len() < 100 {
         warnings.push("almost nothing stands above the ground: no bridge found".into());
-        label_objects(&mut labels, &h, &cand, None, f64::INFINITY);
+        label_objects(&mut labels, &h, &cand, f64::INFINITY);
         return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
     }
     let high = 0.5 * crate::fit::robust::median(&mut hs);
-    let footprint = girder_footprint(&g, &h, &cand, high);
+    let footprint = girder::footprint(&g, &h, &cand, high);
     let Some(in_f) = footprint else {
         warnings.push("no girder footprint found".into());
-        label_objects(&mut labels, &h, &cand, None, f64::INFINITY);
+        label_objects(&mut labels, &h, &cand, f64::INFINITY);
         return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
     };
-    let axis = girder_axis(&g, &in_f);
+    let axis = girder::axis(&g, &in_f);
     // Typical clearance under the girder: a low quantile of the lowest high point per footprint cell.
     let mut lowest: Vec<f64> = (0..g.len())
         .filter(|&c| in_f[c])
@@ -292,7 +287,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     number_piers(&mut tracked, axis.as_ref());
 
     // Soffit and girder.
-    let soffit = soffit_raster(&g, &xyz, &h, &cand, &in_f, &taken, girder_low, axis.as_ref());
+    let soffit = girder::soffit_raster(&g, &xyz, &h, &cand, &in_f, &taken, girder_low, axis.as_ref());
     let tol_s = opts.surface_tolerance;
     let girder_cand: Vec<bool> = (0..n)
         .into_par_iter()
@@ -300,7 +295,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         .collect();
     let top: Vec<f64> = g.per_cell(|pts| pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max));
     let deck = grid::opening(&top, g.nx, g.ny, 2);
-    let lamp_cells = tall_furniture(&g, &xyz, &girder_cand, &deck, opts.deck_clutter_height);
+    let lamp_cells = girder::tall_furniture(&g, &xyz, &girder_cand, &deck, opts.deck_clutter_height, LAMP_HEIGHT);
     for i in 0..n {
         if !girder_cand[i] {
             continue;
@@ -353,7 +348,8 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
             None => warnings.push(format!("pier {} ends {:.2} m above the ground and no footing was found under it", k + 1, t.bottom_z - ground_z)),
         }
     }
-    for f in &cylinders {
+    let mut footing_points = vec![0usize; cylinders.len()];
+    for (j, f) in cylinders.iter().enumerate() {
         let r = f.radius + f.band;
         let t_low = local_ground_threshold(&g, &xyz, &h, &labels, f, tol);
         for c in g.cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r]).collect::<Vec<_>>() {
@@ -367,11 +363,12 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
                 let foot = labels[i] == code::TERRAIN && h[i] > t_low && f.on_mantle(p);
                 if free || foot {
                     labels[i] = code::FOUNDATION;
+                    footing_points[j] += 1;
                 }
             }
         }
     }
-    label_objects(&mut labels, &h, &cand, Some(&in_f), girder_low);
+    label_objects(&mut labels, &h, &cand, girder_low);
     let piers = pier_reports(cloud, &tracked, axis.as_ref(), &on_footing, &labels);
     let footings = cylinders
         .iter()
@@ -380,7 +377,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
             let o = cloud.frame().origin();
             FootingReport {
                 index: j + 1,
-                points: labels.iter().filter(|&&l| l == code::FOUNDATION).count(),
+                points: footing_points[j],
                 centre: [o[0] + f.centre[0], o[1] + f.centre[1]],
                 radius: f.radius,
                 top_z: o[2] + f.top,
@@ -416,49 +413,6 @@ fn finish(
     Segmentation { report: Report { points: cloud.len(), classes, axis, piers, footings, warnings, options: opts.clone(), truth: None }, labels }
 }
 
-/// Cells of the girder footprint: the largest (by points) plan-connected region of cells with at least
-/// three high points, closed by one cell and with its holes (pier tops, occlusion) filled.
-fn girder_footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bool>> {
-    let count: Vec<usize> = g.per_cell(|pts| pts.iter().filter(|&&i| cand[i as usize] && h[i as usize] >= high).count());
-    let on: Vec<bool> = count.iter().map(|&k| k >= 3).collect();
-    let (id, m) = grid::components(&on, g.nx, g.ny);
-    let mut weight = vec![0usize; m];
-    for c in 0..g.len() {
-        if id[c] != u32::MAX {
-            weight[id[c] as usize] += count[c];
-        }
-    }
-    let best = (0..m).max_by_key(|&k| (weight[k], std::cmp::Reverse(k)))? as u32;
-    let mut f: Vec<f64> = id.iter().map(|&k| if k == best { 1.0 } else { f64::NAN }).collect();
-    // Closing by one cell: dilation then erosion of the indicator.
-    let dil = grid::extreme_filter(&f, g.nx, g.ny, 1, true);
-    let dil: Vec<f64> = dil.iter().map(|v| if v.is_nan() { 0.0 } else { *v }).collect();
-    let ero = grid::extreme_filter(&dil, g.nx, g.ny, 1, false);
-    for c in 0..g.len() {
-        f[c] = if ero[c] >= 1.0 || id[c] == best { 1.0 } else { f64::NAN };
-    }
-    // Holes: outside cells not connected to the grid border.
-    let outside: Vec<bool> = f.iter().map(|v| v.is_nan()).collect();
-    let (oid, _) = grid::components(&outside, g.nx, g.ny);
-    let mut border = std::collections::BTreeSet::new();
-    for c in 0..g.len() {
-        let (i, j) = (c % g.nx, c / g.nx);
-        if outside[c] && (i == 0 || j == 0 || i == g.nx - 1 || j == g.ny - 1) {
-            border.insert(oid[c]);
-        }
-    }
-    Some((0..g.len()).map(|c| !outside[c] || !border.contains(&oid[c])).collect())
-}
-
-/// Robust principal direction of the footprint cells (local origin, unit direction with a positive x
-/// component — east in a projected frame).
-fn girder_axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
-    let centres = (0..g.len()).filter(|&c| in_f[c]).map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
-    let (o, d) = crate::fit::robust::footprint_direction(centres, g.cell)?;
-    let d = if d[0] < 0.0 || (d[0] == 0.0 && d[1] < 0.0) { [-d[0], -d[1]] } else { d };
-    Some((o, d))
-}
-
 /// Station and left offset of a local plan point along the axis.
 fn station_offset(axis: Option<&([f64; 2], [f64; 2])>, p: [f64; 2]) -> (f64, f64) {
     match axis {
@@ -481,93 +435,6 @@ fn number_piers(piers: &mut [pier::TrackedPier], axis: Option<&([f64; 2], [f64; 
         piers[k..end].sort_by(|a, b| key(b).1.total_cmp(&key(a).1));
         k = end;
     }
-}
-
-/// Thickness of the bottom layer of a cell whose mean height stands for the soffit there, m.
-const SOFFIT_LAYER: f64 = 0.1;
-
-/// Per footprint cell the girder's underside: the mean height of the bottom 10 cm of its high points
-/// (unbiased on a sloping soffit, unlike the minimum), cells at piers left out, dips (mixed pixels,
-/// stray returns) rejected against the 5×5 median. Gaps are filled across the axis — the girder is a
-/// section swept along it, so at one station the soffit is flat or cross-sloped, while along the axis it
-/// kinks over the piers (haunches), where an isotropic fill would lift it.
-#[allow(clippy::too_many_arguments)]
-fn soffit_raster(g: &Grid, xyz: &[[f64; 3]], h: &[f64], cand: &[bool], in_f: &[bool], pier: &[bool], low: f64, axis: Option<&([f64; 2], [f64; 2])>) -> Vec<f64> {
-    let at_pier: Vec<bool> = g.per_cell(|pts| pts.iter().any(|&i| pier[i as usize]));
-    let near_pier: Vec<bool> = (0..g.len()).map(|c| at_pier[c] || grid::neighbours(c, g.nx, g.ny).any(|m| at_pier[m])).collect();
-    let raw: Vec<f64> = (0..g.len())
-        .into_par_iter()
-        .map(|c| {
-            if !in_f[c] || near_pier[c] {
-                return f64::NAN;
-            }
-            let z: Vec<f64> = g.points(c).iter().filter(|&&i| cand[i as usize] && h[i as usize] >= low && !pier[i as usize]).map(|&i| xyz[i as usize][2]).collect();
-            let lo = z.iter().copied().fold(f64::NAN, f64::min);
-            let (s, k) = z.iter().filter(|&&v| v <= lo + SOFFIT_LAYER).fold((0.0, 0), |(s, k), v| (s + v, k + 1));
-            if k > 0 { s / k as f64 } else { f64::NAN }
-        })
-        .collect();
-    let mut s: Vec<f64> = (0..g.len())
-        .into_par_iter()
-        .map(|c| {
-            if raw[c].is_nan() {
-                return f64::NAN;
-            }
-            let (i, j) = ((c % g.nx) as i64, (c / g.nx) as i64);
-            let mut around: Vec<f64> = (-2..=2)
-                .flat_map(|dj| (-2..=2).map(move |di| (i + di, j + dj)))
-                .filter(|&(a, b)| a >= 0 && b >= 0 && (a as usize) < g.nx && (b as usize) < g.ny)
-                .map(|(a, b)| raw[b as usize * g.nx + a as usize])
-                .filter(|v| !v.is_nan())
-                .collect();
-            let med = crate::fit::robust::median(&mut around);
-            if raw[c] < med - 0.3 { f64::NAN } else { raw[c] }
-        })
-        .collect();
-    if let Some((_, d)) = axis {
-        let across = [-d[1], d[0]];
-        let filled: Vec<(usize, f64)> = (0..g.len())
-            .into_par_iter()
-            .filter(|&c| in_f[c] && s[c].is_nan())
-            .filter_map(|c| fill_across(g, &s, c, across).map(|v| (c, v)))
-            .collect();
-        for (c, v) in filled {
-            s[c] = v;
-        }
-    }
-    grid::fill_holes(&mut s, g.nx, g.ny, |c| in_f[c]);
-    s
-}
-
-/// Farthest a gap in the soffit raster is bridged across the axis, m.
-const ACROSS_REACH: f64 = 30.0;
-
-/// The soffit at cell `c` interpolated linearly between the nearest valid cells on both sides across the
-/// axis (one side's value if only one has data).
-fn fill_across(g: &Grid, s: &[f64], c: usize, across: [f64; 2]) -> Option<f64> {
-    let (x, y) = (g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell);
-    let side = |sign: f64| {
-        let steps = (ACROSS_REACH / (0.5 * g.cell)) as usize;
-        (1..=steps).find_map(|k| {
-            let t = k as f64 * 0.5 * g.cell;
-            let cell = g.cell_at(x + sign * t * across[0], y + sign * t * across[1])?;
-            (!s[cell].is_nan()).then(|| (t, s[cell]))
-        })
-    };
-    match (side(1.0), side(-1.0)) {
-        (Some((t1, v1)), Some((t2, v2))) => Some((v1 * t2 + v2 * t1) / (t1 + t2)),
-        (Some((_, v)), None) | (None, Some((_, v))) => Some(v),
-        (None, None) => None,
-    }
-}
-
-/// Cells (dilated by one) where deck furniture rises more than [`LAMP_HEIGHT`] over the deck.
-fn tall_furniture(g: &Grid, xyz: &[[f64; 3]], girder: &[bool], deck: &[f64], clutter: f64) -> Vec<bool> {
-    let tall: Vec<bool> = (0..g.len())
-        .into_par_iter()
-        .map(|c| !deck[c].is_nan() && g.points(c).iter().any(|&i| girder[i as usize] && xyz[i as usize][2] > deck[c] + LAMP_HEIGHT.max(clutter)))
-        .collect();
-    (0..g.len()).map(|c| tall[c] || grid::neighbours(c, g.nx, g.ny).any(|m| tall[m])).collect()
 }
 
 /// Threshold above the ground for the foot of a footing: four robust σ of the ground heights in a 1 m
@@ -619,8 +486,7 @@ fn give_back_feet(g: &Grid, xyz: &[[f64; 3]], h: &[f64], labels: &mut [u8], foot
 
 /// Labels what is left above the ground: stray returns in the air over the footprint are high noise,
 /// everything else an object by its height above ground.
-fn label_objects(labels: &mut [u8], h: &[f64], cand: &[bool], in_f: Option<&[bool]>, girder_low: f64) {
-    let _ = in_f;
+fn label_objects(labels: &mut [u8], h: &[f64], cand: &[bool], girder_low: f64) {
     for i in 0..labels.len() {
         if labels[i] != 0 || !cand[i] {
             continue;

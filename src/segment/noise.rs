@@ -2,60 +2,59 @@
 //! whose voxel and its 26 neighbours hold fewer than a handful of points.
 //!
 //! A surface sampled at spacing s puts about (3v/s)² points in a 3×3×3 block of voxels of edge v, a
-//! return hanging in the air almost none; counting in a hash of voxels is linear in the point count and
-//! needs no k-d tree, which matters at 10⁷ points.
+//! return hanging in the air almost none; counting voxels is linear in the point count and needs no k-d
+//! tree, which matters at 10⁷ points. Voxel keys are sorted (in parallel) rather than hashed: a voxel's
+//! 27-neighbourhood is then nine runs of at most three consecutive keys, each found by one binary search.
 
 use rayon::prelude::*;
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
-
-/// A multiply-xor hasher for packed voxel keys (SipHash is several times slower and needs no
-/// protection from adversarial keys here).
-#[derive(Default)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ b as u64).wrapping_mul(0x100_0000_01B3);
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (v ^ (v >> 29)).wrapping_mul(0xBF58_476D_1CE4_E5B9) ^ (v >> 32);
-    }
-}
-
-type VoxelMap = HashMap<u64, u32, BuildHasherDefault<KeyHasher>>;
-
-fn key(i: i64, j: i64, k: i64) -> u64 {
-    const M: i64 = (1 << 21) - 1;
-    (((i & M) as u64) << 42) | (((j & M) as u64) << 21) | ((k & M) as u64)
-}
 
 /// `true` for every point of `idx` that is isolated at voxel edge `voxel`.
 pub fn isolated(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32) -> Vec<bool> {
-    let vox = |p: &[f64; 3]| [0, 1, 2].map(|k| (p[k] / voxel).floor() as i64);
-    let keys: Vec<[i64; 3]> = idx.par_iter().map(|&i| vox(&xyz[i as usize])).collect();
-    let mut map = VoxelMap::default();
-    for v in &keys {
-        *map.entry(key(v[0], v[1], v[2])).or_default() += 1;
+    if idx.is_empty() {
+        return Vec::new();
     }
-    keys.par_iter()
-        .map(|v| {
-            let mut n = 0u32;
-            for di in -1..=1 {
-                for dj in -1..=1 {
-                    for dk in -1..=1 {
-                        n += map.get(&key(v[0] + di, v[1] + dj, v[2] + dk)).copied().unwrap_or(0);
+    let mut lo = [f64::INFINITY; 3];
+    for &i in idx {
+        for k in 0..3 {
+            lo[k] = lo[k].min(xyz[i as usize][k]);
+        }
+    }
+    // Indices start at 1 so that the neighbour at -1 never wraps; 21 bits an axis (2·10⁶ voxels).
+    const M: u64 = (1 << 21) - 1;
+    let key = |v: [u64; 3]| (v[0].min(M) << 42) | (v[1].min(M) << 21) | v[2].min(M);
+    let vox = |i: u32| [0, 1, 2].map(|k| ((xyz[i as usize][k] - lo[k]) / voxel) as u64 + 1);
+    let mut keyed: Vec<(u64, u32)> = idx.par_iter().enumerate().map(|(n, &i)| (key(vox(i)), n as u32)).collect();
+    keyed.par_sort_unstable();
+    let mut unique: Vec<u64> = Vec::new();
+    let mut count: Vec<u32> = Vec::new();
+    let mut voxel_of = vec![0u32; idx.len()];
+    for &(k, n) in &keyed {
+        if unique.last() != Some(&k) {
+            unique.push(k);
+            count.push(0);
+        }
+        *count.last_mut().expect("pushed") += 1;
+        voxel_of[n as usize] = (unique.len() - 1) as u32;
+    }
+    let total: Vec<u32> = unique
+        .par_iter()
+        .map(|&k| {
+            let (i, j, z) = (k >> 42, (k >> 21) & M, k & M);
+            let mut n = 0;
+            for a in i - 1..=i + 1 {
+                for b in j - 1..=j + 1 {
+                    let (first, last) = (key([a, b, z - 1]), key([a, b, z + 1]));
+                    let mut p = unique.partition_point(|&u| u < first);
+                    while p < unique.len() && unique[p] <= last {
+                        n += count[p];
+                        p += 1;
                     }
                 }
             }
-            n < min_neighbours
+            n
         })
-        .collect()
+        .collect();
+    voxel_of.par_iter().map(|&v| total[v as usize] < min_neighbours).collect()
 }
 
 #[cfg(test)]

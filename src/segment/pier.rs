@@ -20,28 +20,15 @@ pub type P2 = [f64; 2];
 pub struct Hull(pub Vec<P2>);
 
 impl Hull {
-    /// Convex hull (Andrew's monotone chain).
+    /// Convex hull of plan points.
     pub fn of(points: impl Iterator<Item = P2>) -> Hull {
-        let mut p: Vec<P2> = points.collect();
-        p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-        p.dedup();
+        let p: Vec<P2> = points.collect();
         if p.len() < 3 {
-            return Hull(p);
+            let mut q = p;
+            q.dedup();
+            return Hull(q);
         }
-        let cross = |o: P2, a: P2, b: P2| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-        let mut h: Vec<P2> = Vec::with_capacity(2 * p.len());
-        for pass in 0..2 {
-            let start = h.len();
-            let iter: Box<dyn Iterator<Item = &P2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
-            for &q in iter {
-                while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-                    h.pop();
-                }
-                h.push(q);
-            }
-            h.pop();
-        }
-        Hull(h)
+        Hull(crate::fit::robust::convex_hull(&p).into_iter().map(|i| p[i]).collect())
     }
 
     /// Distance outside the polygon (max over edges of the signed distance; ≤ 0 inside). Slightly under-
