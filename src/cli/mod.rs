@@ -13,6 +13,7 @@ mod run;
 mod init;
 mod inspect;
 mod schema;
+mod segment;
 mod synth;
 
 use asbuilt::config::{self, Overrides};
@@ -64,6 +65,7 @@ enum Command {
     Inspect(inspect::Args),
     CheckIds(check_ids::Args),
     Bcf(bcf::Args),
+    Segment(segment::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -98,6 +100,7 @@ pub fn main() -> ExitCode {
             Command::Inspect(a) => inspect::run(&ctx, a),
             Command::CheckIds(a) => check_ids::run(&ctx, a),
             Command::Bcf(a) => bcf::run(&ctx, a),
+            Command::Segment(a) => segment::run(&ctx, a),
         }
     });
     match result {

@@ -1,0 +1,73 @@
+//! Isolated points (scattered outliers, mixed pixels strung along a ray between two surfaces): points
+//! whose voxel and its 26 neighbours hold fewer than a handful of points.
+//!
+//! A surface sampled at spacing s puts about (3v/s)² points in a 3×3×3 block of voxels of edge v, a
+//! return hanging in the air almost none; counting voxels is linear in the point count and needs no k-d
+//! tree, which matters at 10⁷ points. Voxel keys are sorted (in parallel) rather than hashed: a voxel's
+//! 27-neighbourhood is then nine runs of at most three consecutive keys, each found by one binary search.
+
+use rayon::prelude::*;
+
+/// `true` for every point of `idx` that is isolated at voxel edge `voxel`.
+pub fn isolated(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32) -> Vec<bool> {
+    if idx.is_empty() {
+        return Vec::new();
+    }
+    let mut lo = [f64::INFINITY; 3];
+    for &i in idx {
+        for k in 0..3 {
+            lo[k] = lo[k].min(xyz[i as usize][k]);
+        }
+    }
+    // Indices start at 1 so that the neighbour at -1 never wraps; 21 bits an axis (2·10⁶ voxels).
+    const M: u64 = (1 << 21) - 1;
+    let key = |v: [u64; 3]| (v[0].min(M) << 42) | (v[1].min(M) << 21) | v[2].min(M);
+    let vox = |i: u32| [0, 1, 2].map(|k| ((xyz[i as usize][k] - lo[k]) / voxel) as u64 + 1);
+    let mut keyed: Vec<(u64, u32)> = idx.par_iter().enumerate().map(|(n, &i)| (key(vox(i)), n as u32)).collect();
+    keyed.par_sort_unstable();
+    let mut unique: Vec<u64> = Vec::new();
+    let mut count: Vec<u32> = Vec::new();
+    let mut voxel_of = vec![0u32; idx.len()];
+    for &(k, n) in &keyed {
+        if unique.last() != Some(&k) {
+            unique.push(k);
+            count.push(0);
+        }
+        *count.last_mut().expect("pushed") += 1;
+        voxel_of[n as usize] = (unique.len() - 1) as u32;
+    }
+    let total: Vec<u32> = unique
+        .par_iter()
+        .map(|&k| {
+            let (i, j, z) = (k >> 42, (k >> 21) & M, k & M);
+            let mut n = 0;
+            for a in i - 1..=i + 1 {
+                for b in j - 1..=j + 1 {
+                    let (first, last) = (key([a, b, z - 1]), key([a, b, z + 1]));
+                    let mut p = unique.partition_point(|&u| u < first);
+                    while p < unique.len() && unique[p] <= last {
+                        n += count[p];
+                        p += 1;
+                    }
+                }
+            }
+            n
+        })
+        .collect();
+    voxel_of.par_iter().map(|&v| total[v as usize] < min_neighbours).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lone_point_is_isolated_and_a_plane_is_not() {
+        let mut xyz: Vec<[f64; 3]> = (0..400).map(|k| [(k % 20) as f64 * 0.05, (k / 20) as f64 * 0.05, 0.0]).collect();
+        xyz.push([0.5, 0.5, 3.0]);
+        let idx: Vec<u32> = (0..xyz.len() as u32).collect();
+        let iso = isolated(&xyz, &idx, 0.25, 4);
+        assert!(iso[400]);
+        assert_eq!(iso.iter().filter(|&&b| b).count(), 1);
+    }
+}
