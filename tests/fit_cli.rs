@@ -59,7 +59,9 @@ fn fit_a_segmented_folder_into_one_element_set() {
     let top_z = pier.axis.origin[2] + pier.top.station * pier.axis.direction[2];
     let bottom_z = pier.axis.origin[2] + pier.bottom.station * pier.axis.direction[2];
     eprintln!("pier bottom {:.4} top {:.4} (truth 253.0, {:.4})", bottom_z, top_z, 250.0 + soffit);
-    assert!((top_z - (250.0 + soffit)).abs() < 0.01, "top at {top_z:.4}, soffit at {:.4}", 250.0 + soffit);
+    // The pier reaches the highest soffit over its top section (the girder deepens along it).
+    let highest = [20.0 - 1.1, 20.0, 20.0 + 1.1].map(|s| g.crown - g.depth(s)).into_iter().fold(f64::NEG_INFINITY, f64::max);
+    assert!((top_z - (250.0 + highest)).abs() < 0.01, "top at {top_z:.4}, highest soffit at {:.4}", 250.0 + highest);
     assert!((bottom_z - 253.0).abs() < 0.01, "bottom at {bottom_z:.4}");
     // The girder segment's characteristic values read back from its workbook.
     let seg = set.elements.iter().find(|e| e.id == "girder_segment_1").unwrap();

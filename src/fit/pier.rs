@@ -42,6 +42,71 @@ fn z_range(pts: &Points) -> Option<(f64, f64)> {
     robust::dense_extent(pts.xyz.iter().map(|p| p[2]).collect(), 100_000)
 }
 
+/// The last resort for a scan too sparse for any face fit: the pier as the prism of the robust plan
+/// envelope (2nd–98th percentiles in its frame) of all its points, from `z0` to `z1`, every corner inferred.
+fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
+    let uv: Vec<P2> = pts.xyz.iter().map(|&p| frame.to_uv(p)).collect();
+    let lines = initial_rectangle(&uv).ok_or_else(|| format!("too few or too clustered points for a pier ({})", uv.len()))?;
+    let poly = polygon(&lines).ok_or("the pier's plan envelope has no corners")?;
+    let section = |z: f64| PierSection {
+        station: z,
+        corners: std::array::from_fn(|j| {
+            let xy = frame.to_xy(poly[j]);
+            Vertex { p: pts.world([xy[0], xy[1], z]), status: VertexStatus::Inferred }
+        }),
+    };
+    let q = FitQuality {
+        points_used: uv.len() as u64,
+        slices_total: 2,
+        slices_used: 2,
+        inferred_share: 1.0,
+        warnings: vec!["too sparse for face fits: the pier is the plan envelope of all its points, every corner inferred".into()],
+        ..FitQuality::default()
+    };
+    Ok((vec![section(z0), section(z1)], q, None))
+}
+
+/// Fewest points a slice should hold on average; thinner scans get thicker slices.
+const SLICE_POINTS: usize = 120;
+
+/// The horizontal slices of the pier in its frame: `n` slices from `z0`, each the points within the
+/// configured half thickness of its height — thickened (up to half the spacing) when the scan is so
+/// sparse that the median slice holds fewer than [`SLICE_POINTS`]. Slices at the ends whose points do not
+/// reach both halves of the slab (the pier ends inside it, so their points sit off the slice's height)
+/// are left empty and returned apart. Also returns the half thickness used.
+fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Vec<(f64, Vec<P2>)>, Vec<f64>, f64) {
+    let spacing = cfg.slice_spacing;
+    let collect = |half: f64| {
+        let mut raw: Vec<(f64, Vec<P2>, [f64; 2])> = (0..n).map(|k| (z0 + k as f64 * spacing, Vec::new(), [0.0; 2])).collect();
+        for &p in &pts.xyz {
+            let k = ((p[2] - z0) / spacing).round();
+            if k >= 0.0 && (k as usize) < n && (p[2] - raw[k as usize].0).abs() <= half {
+                let s = &mut raw[k as usize];
+                let dz = p[2] - s.0;
+                s.2 = [s.2[0].min(dz), s.2[1].max(dz)];
+                s.1.push(frame.to_uv(p));
+            }
+        }
+        raw
+    };
+    let mut half = cfg.slice_half_width;
+    let mut raw = collect(half);
+    let mut counts: Vec<f64> = raw.iter().map(|s| s.1.len() as f64).collect();
+    let median = robust::median(&mut counts);
+    if median < SLICE_POINTS as f64 && spacing / 2.0 > half {
+        half = (half * SLICE_POINTS as f64 / median.max(1.0)).min(spacing / 2.0);
+        raw = collect(half);
+    }
+    let mut partial = Vec::new();
+    for s in raw.iter_mut() {
+        if !s.1.is_empty() && (s.2[0] > -0.5 * half || s.2[1] < 0.5 * half) {
+            s.1.clear();
+            partial.push(s.0);
+        }
+    }
+    (raw.into_iter().map(|(z, p, _)| (z, p)).collect(), partial, half)
+}
+
 /// First guess of the four face lines from the 2nd and 98th percentiles of the slice in the pier frame.
 fn initial_rectangle(pts: &[P2]) -> Option<[Line2; 4]> {
     if pts.len() < 16 {
@@ -72,16 +137,32 @@ impl Fitter for PierFitter<'_> {
         let (o, d) = robust::footprint_direction(pts.xyz.iter().map(|q| [q[0], q[1]]), 0.05).ok_or("no pier orientation in the footprint")?;
         let frame = Frame2 { o, d };
         let (z0, z1) = z_range(pts).ok_or("the points have no height extent")?;
-        let n = ((z1 - z0) / cfg.slice_spacing).floor() as usize + 1;
-        let mut raw: Vec<(f64, Vec<P2>)> = (0..n).map(|k| (z0 + k as f64 * cfg.slice_spacing, Vec::new())).collect();
-        for &p in &pts.xyz {
-            let k = ((p[2] - z0) / cfg.slice_spacing).round();
-            if k >= 0.0 && (k as usize) < n && (p[2] - raw[k as usize].0).abs() <= cfg.slice_half_width {
-                raw[k as usize].1.push(frame.to_uv(p));
+        // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
+        // at all: the spacing doubles until at least two slices hold a section.
+        let mut spaced = cfg.clone();
+        let (partial, half, (sections, mut q, radii)) = loop {
+            let n = ((z1 - z0) / spaced.slice_spacing).floor() as usize + 1;
+            let (raw, partial, half) = slices(pts, &frame, z0, n, &spaced);
+            let fits = track(&raw, CORNER, 4, initial_rectangle);
+            match complete(&fits, &raw, pts, &frame) {
+                Ok(done) => break (partial, half, done),
+                Err(_) if n <= 3 => break (Vec::new(), spaced.slice_half_width, envelope(pts, &frame, z0, z1)?),
+                Err(_) => {
+                    spaced.slice_spacing *= 2.0;
+                    spaced.slice_half_width = spaced.slice_half_width.max(spaced.slice_spacing / 4.0);
+                }
             }
+        };
+        if spaced.slice_spacing > cfg.slice_spacing {
+            q.warnings.push(format!("sparse scan: slices every {:.2} m instead of {:.2} m", spaced.slice_spacing, cfg.slice_spacing));
         }
-        let fits = track(&raw, CORNER, 4, initial_rectangle);
-        let (sections, q, radii) = complete(&fits, &raw, pts, &frame)?;
+        for z in partial {
+            q.dropped.push(DroppedSlice { station: pts.world([0.0, 0.0, z])[2], reason: "the pier ends inside the slice".into() });
+        }
+        q.dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
+        if half > cfg.slice_half_width {
+            q.warnings.push(format!("sparse scan: slices thickened to ±{:.0} mm to hold enough points", half * 1e3));
+        }
         let centres: Vec<[f64; 3]> = sections.iter().map(centre).collect();
         let axis = axis_through(&centres, pts.world([0.0, 0.0, z0])[2]).ok_or("the section centres give no axis")?;
         let station = |p: [f64; 3]| (0..3).map(|i| (p[i] - axis.origin[i]) * axis.direction[i]).sum::<f64>();
