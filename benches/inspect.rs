@@ -17,9 +17,11 @@ use asbuilt::model::LocalFrame;
 use asbuilt::model::mesh::Mesh;
 use asbuilt::synth::{BridgeParams, rng::Rng, scene};
 use rayon::prelude::*;
-use std::io::Write;
-use std::path::Path;
 use std::time::Instant;
+
+#[path = "support/npy.rs"]
+mod npy;
+use npy::{f64_bytes, write_npy};
 
 const MIN_TRIANGLES: usize = 200_000;
 
@@ -99,25 +101,6 @@ fn points(r: &Reference, n: usize) -> Vec<[f64; 3]> {
             r.frame.to_world([0, 1, 2].map(|j| a[j] + x * u[j] + y * v[j] + off * nrm[j] / len))
         })
         .collect()
-}
-
-/// A little-endian `.npy` file of an n × 3 (or n) array.
-fn write_npy(path: &Path, descr: &str, cols: usize, rows: usize, bytes: &[u8]) {
-    let shape = if cols == 1 { format!("({rows},)") } else { format!("({rows}, {cols})") };
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    f.write_all(b"\x93NUMPY\x01\x00").unwrap();
-    f.write_all(&(header.len() as u16).to_le_bytes()).unwrap();
-    f.write_all(header.as_bytes()).unwrap();
-    f.write_all(bytes).unwrap();
-}
-
-fn f64_bytes(v: impl Iterator<Item = f64>) -> Vec<u8> {
-    v.flat_map(|x| x.to_le_bytes()).collect()
 }
 
 const OPEN3D: &str = r#"

@@ -21,6 +21,7 @@ pub struct Config {
     pub tolerances: Tolerances,
     pub fit: Fit,
     pub output: Output,
+    pub clean: Clean,
 }
 
 /// What the bridge is and where it stands.
@@ -154,6 +155,32 @@ pub struct TerrainFit {
 impl Default for TerrainFit {
     fn default() -> Self {
         TerrainFit { cell: 1.0, contour_interval: 1.0, max_error: 0.02 }
+    }
+}
+
+/// `asbuilt clean`: outlier filters and downsampling (a zero switches a step off).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Clean {
+    /// Statistical outlier removal: neighbours per point (0 = off).
+    pub sor_k: usize,
+    /// Statistical outlier removal: points whose mean neighbour distance exceeds mean + this × std go.
+    pub sor_sigma: f64,
+    /// Radius outlier removal: search radius, m (0 = off).
+    pub radius: f64,
+    /// Radius outlier removal: fewest other points within the radius to stay.
+    pub radius_min_neighbours: usize,
+    /// Small-cluster removal: points closer than this are connected, m (0 = off).
+    pub cluster_radius: f64,
+    /// Small-cluster removal: connected components with fewer points go.
+    pub cluster_min_points: usize,
+    /// Voxel downsampling: voxel size, m (0 = off).
+    pub voxel: f64,
+}
+
+impl Default for Clean {
+    fn default() -> Self {
+        Clean { sor_k: 16, sor_sigma: 3.0, radius: 0.0, radius_min_neighbours: 4, cluster_radius: 0.1, cluster_min_points: 50, voxel: 0.0 }
     }
 }
 

@@ -2,6 +2,7 @@
 //! parse flags, load the configuration, call the stage, print a human summary or `--json`.
 
 mod bench;
+mod clean;
 mod convert;
 mod demo;
 mod export;
@@ -10,6 +11,7 @@ mod info;
 mod run;
 mod init;
 mod inspect;
+mod register;
 mod schema;
 mod synth;
 
@@ -60,6 +62,8 @@ enum Command {
     Bench(bench::Args),
     Export(export::Args),
     Inspect(inspect::Args),
+    Register(register::Args),
+    Clean(clean::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -92,6 +96,8 @@ pub fn main() -> ExitCode {
             Command::Bench(a) => bench::run(a),
             Command::Export(a) => export::run(&ctx, a),
             Command::Inspect(a) => inspect::run(&ctx, a),
+            Command::Register(a) => register::run(&ctx, a),
+            Command::Clean(a) => clean::run(&ctx, a),
         }
     });
     match result {

@@ -1,0 +1,143 @@
+//! `asbuilt register`: station scans into one frame, merged.
+
+use super::{Context, ReadFlags, print_json};
+use asbuilt::cloud::io::{self, WriteOptions, atomic};
+use asbuilt::prep::{self, Pose, RegisterOptions};
+use asbuilt::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Register station scans into one frame and write the merged cloud.
+///
+/// Multi-station point-to-plane ICP: PCA normals, Tukey-robust residuals (outliers, vegetation and
+/// mixed pixels weigh nothing), a coarse-to-fine voxel pyramid (25 → 2 cm) whose correspondence distance
+/// shrinks level by level (only overlapping parts pair up), each station placed against the ones already
+/// placed, then all stations refined jointly so errors do not pile up along the chain. Works at raw
+/// projected coordinates: all arithmetic is f64 relative to the stations' own centres.
+///
+/// Initial poses: the files' own (E57 and PTX poses are applied on reading, so those stations are already
+/// in one frame: give no --poses), or --poses. ICP refines poses good to a few decimetres and tenths of a
+/// degree (a GNSS/compass set-up, targets, a rough manual alignment); it does not search from nothing.
+/// The reference station stays where its initial pose puts it: it is the datum.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+    asbuilt register st1.e57 st2.e57 st3.e57 --out merged.las\n  \
+    asbuilt synth --preset small --misregister --out sm\n  \
+    asbuilt register sm/stations/station_*.ply --poses sm/stations.json --out merged.ply --json\n\n\
+    Per station it reports the RMS of the point-to-plane residuals against the other stations, the overlap\n\
+    (share of its planar samples that found a partner), the ICP iterations and the correction applied\n\
+    (translation in mm, rotation in degrees). --json adds the registered poses (file → world).\n\
+    The merged cloud keeps every attribute and adds a `station` scalar (PLY; LAS has no extra bytes yet).")]
+pub struct Args {
+    /// Station scans, one file per station, any supported format.
+    #[arg(required = true, num_args = 1.., value_name = "STATION")]
+    stations: Vec<PathBuf>,
+    /// The merged, registered cloud (.ply .las .laz .xyz).
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+    /// Initial poses (file coordinates → world), one per station in the order given: the stations.json of
+    /// `asbuilt synth` (its `pose` entries) or a JSON list of {"rotation": 3×3 rows, "translation": [E, N, H]}.
+    /// Without it every station starts at identity (files already in one frame).
+    #[arg(long, value_name = "JSON")]
+    poses: Option<PathBuf>,
+    /// The station held fixed as the datum, 1-based.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    reference: usize,
+    /// Voxel size of the finest pyramid level, m (coarser levels: 2×, 5×, 12.5× of it).
+    #[arg(long, default_value_t = 0.02, value_name = "M")]
+    voxel: f64,
+    /// Farthest correspondence at the coarsest level, m (shrinks with the voxel size).
+    #[arg(long, default_value_t = 0.6, value_name = "M")]
+    max_distance: f64,
+    #[command(flatten)]
+    read: ReadFlags,
+    /// Print the per-station report and the poses as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum PoseFile {
+    Synth { stations: Vec<SynthStation> },
+    List(Vec<Pose>),
+}
+
+#[derive(serde::Deserialize)]
+struct SynthStation {
+    pose: Pose,
+}
+
+fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
+    atomic::protect_input(path);
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+    let poses = match serde_json::from_str::<PoseFile>(&text) {
+        Ok(PoseFile::Synth { stations }) => stations.into_iter().map(|s| s.pose).collect::<Vec<_>>(),
+        Ok(PoseFile::List(p)) => p,
+        Err(e) => return Err(Error::in_file(path, format!("not a pose list or a synth stations.json: {e}"))),
+    };
+    if poses.len() != n {
+        return Err(Error::in_file(path, format!("{} poses for {n} stations", poses.len())));
+    }
+    Ok(poses)
+}
+
+/// The pyramid from the finest voxel and the coarsest correspondence distance.
+fn options(a: &Args) -> Result<RegisterOptions> {
+    if !(a.voxel.is_finite() && a.voxel >= 0.001 && a.max_distance.is_finite() && a.max_distance > a.voxel) {
+        return Err(Error::Usage(format!("register: --voxel {} must be ≥ 1 mm and below --max-distance {}", a.voxel, a.max_distance)));
+    }
+    let mut o = RegisterOptions::default();
+    let (v0, d0) = (o.levels.last().map_or(0.02, |l| l.voxel), o.levels[0].max_distance);
+    for l in &mut o.levels {
+        l.voxel *= a.voxel / v0;
+        l.max_distance *= a.max_distance / d0;
+    }
+    o.reference = a.reference.checked_sub(1).filter(|&r| r < a.stations.len()).ok_or_else(|| Error::Usage(format!("register: --reference {} is not one of the {} stations", a.reference, a.stations.len())))?;
+    Ok(o)
+}
+
+pub fn run(ctx: &Context, a: Args) -> Result<()> {
+    let cfg = ctx.config()?.config;
+    let opts = options(&a)?;
+    let read = a.read.options(&cfg)?;
+    let initial = match &a.poses {
+        Some(p) => read_poses(p, a.stations.len())?,
+        None => vec![prep::identity(); a.stations.len()],
+    };
+    let bar = asbuilt::progress::bar(a.stations.len() as u64, "reading stations", false);
+    let mut clouds = Vec::new();
+    for f in &a.stations {
+        atomic::protect_input(f);
+        clouds.push(io::read(f, &read)?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let bar = asbuilt::progress::bar(1, "registering (ICP)", false);
+    bar.tick();
+    let reg = prep::register(clouds, initial, &opts)?;
+    bar.finish_and_clear();
+    io::write(&a.out, &reg.cloud, &WriteOptions::default())?;
+    for w in &reg.alignment.warnings {
+        eprintln!("warning: {w}");
+    }
+    if a.json {
+        return print_json(&reg.alignment);
+    }
+    println!("station  points     rms mm  overlap  iterations  correction mm  correction °");
+    for (s, f) in reg.alignment.stations.iter().zip(&a.stations) {
+        println!(
+            "{:>3}{} {:>10} {:>9.2} {:>7.1} % {:>10} {:>14.2} {:>13.4}  {}",
+            s.station + 1,
+            if s.reference { "*" } else { " " },
+            s.points,
+            s.rms_mm,
+            s.overlap * 100.0,
+            s.iterations,
+            s.correction.distance_mm,
+            s.correction.rotation_deg,
+            f.display()
+        );
+    }
+    println!("* reference (datum); {} points written to {}", reg.cloud.len(), a.out.display());
+    Ok(())
+}

@@ -1,0 +1,242 @@
+//! Cleaning a scan: outlier filters, then voxel downsampling; every step says how many points it removed.
+//!
+//! In order (each step sees the survivors of the previous one; downsampling comes last so the filters
+//! judge the full density):
+//! 1. **Statistical outlier removal** (as Open3D's `remove_statistical_outlier`, PCL's
+//!    `StatisticalOutlierRemoval`): per point the mean distance to its k nearest neighbours; points whose
+//!    mean exceeds μ + σ-multiplier · std of all means are removed. Scattered returns and mixed pixels go.
+//! 2. **Radius outlier removal**: points with fewer than N other points within R are removed.
+//! 3. **Small-cluster removal** (Geomagic's "filter noise" / disconnected components): connected components
+//!    of the graph linking points closer than R (union-find); components under N points are removed —
+//!    birds, dust, a passing person: dense but detached.
+//! 4. **Voxel downsampling**: one point per occupied voxel, the measured point nearest the voxel centroid
+//!    ([`super::voxel::representatives`]), so the output is a subset with every attribute kept.
+//!
+//! Neighbour search: one k-d tree per step ([`super::knn`], f32 offsets from the cloud's centre for the
+//! selection); the distances that decide are recomputed in f64 from the exact 10 µm coordinates. Queries run
+//! in parallel and results are collected in point order, so the output is the same for any thread count.
+
+use super::knn::{self, Index};
+use super::voxel;
+use crate::cloud::{PointCloud, QUANTUM};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Which cleaning steps run, with their parameters (`None` skips a step).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CleanOptions {
+    /// Statistical outlier removal: (k neighbours, σ multiplier).
+    pub sor: Option<(usize, f64)>,
+    /// Radius outlier removal: (radius m, minimum neighbours).
+    pub radius: Option<(f64, usize)>,
+    /// Small-cluster removal: (link radius m, minimum points per component).
+    pub min_cluster: Option<(f64, usize)>,
+    /// Voxel downsampling: voxel size, m.
+    pub voxel: Option<f64>,
+}
+
+impl Default for CleanOptions {
+    fn default() -> Self {
+        Self::from_config(&crate::config::Clean::default())
+    }
+}
+
+impl CleanOptions {
+    /// From the `[clean]` configuration section (a zero switches a step off).
+    pub fn from_config(c: &crate::config::Clean) -> CleanOptions {
+        CleanOptions {
+            sor: (c.sor_k > 0).then_some((c.sor_k, c.sor_sigma)),
+            radius: (c.radius > 0.0 && c.radius_min_neighbours > 0).then_some((c.radius, c.radius_min_neighbours)),
+            min_cluster: (c.cluster_radius > 0.0 && c.cluster_min_points > 1).then_some((c.cluster_radius, c.cluster_min_points)),
+            voxel: (c.voxel > 0.0).then_some(c.voxel),
+        }
+    }
+
+    /// Refuses parameters no step can work with, naming the step.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: String| Err(Error::Usage(format!("clean: {what}")));
+        if let Some((k, s)) = self.sor {
+            if !(1..=1000).contains(&k) || !(s.is_finite() && s > 0.0) {
+                return bad(format!("statistical filter k = {k} (1–1000), σ multiplier {s} (> 0)"));
+            }
+        }
+        for (what, p) in [("radius filter", self.radius), ("cluster filter", self.min_cluster)] {
+            if let Some((r, n)) = p {
+                if !(r.is_finite() && r > 0.0) || n == 0 || n > 1_000_000 {
+                    return bad(format!("{what} radius {r} m (> 0) and count {n} (1–10⁶)"));
+                }
+            }
+        }
+        if let Some(v) = self.voxel.filter(|v| !(v.is_finite() && *v >= QUANTUM)) {
+            return bad(format!("voxel size {v} m (≥ 10 µm)"));
+        }
+        Ok(())
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepReport {
+    /// `statistical`, `radius`, `min_cluster` or `voxel`.
+    pub step: String,
+    /// The parameters, readable.
+    pub parameters: String,
+    pub before: usize,
+    pub removed: usize,
+    /// For the statistical filter: the distance threshold it derived, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// For the cluster filter: components found and removed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub components: Option<(usize, usize)>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CleanReport {
+    pub input: usize,
+    pub output: usize,
+    pub steps: Vec<StepReport>,
+}
+
+impl CleanReport {
+    pub fn removed(&self) -> usize {
+        self.input - self.output
+    }
+}
+
+/// A cleaned cloud and what was removed.
+#[derive(Debug, Clone)]
+pub struct Cleaned {
+    pub cloud: PointCloud,
+    pub report: CleanReport,
+}
+
+/// Runs the configured steps in order.
+pub fn clean(cloud: &PointCloud, opts: &CleanOptions) -> Result<Cleaned> {
+    opts.validate()?;
+    let mut current = cloud.clone();
+    let mut steps = Vec::new();
+    let mut step = |current: &mut PointCloud, name: &str, parameters: String, keep: Vec<usize>, threshold, components| {
+        steps.push(StepReport { step: name.into(), parameters, before: current.len(), removed: current.len() - keep.len(), threshold, components });
+        *current = current.select(&keep);
+    };
+    if let Some((k, sigma)) = opts.sor {
+        let (keep, threshold) = statistical(&current, k, sigma);
+        step(&mut current, "statistical", format!("k = {k}, σ × {sigma}"), keep, Some(threshold), None);
+    }
+    if let Some((r, n)) = opts.radius {
+        let keep = radius(&current, r, n);
+        step(&mut current, "radius", format!("≥ {n} neighbours within {r} m"), keep, None, None);
+    }
+    if let Some((r, n)) = opts.min_cluster {
+        let (keep, found, dropped) = min_cluster(&current, r, n);
+        step(&mut current, "min_cluster", format!("components of ≥ {n} points linked within {r} m"), keep, None, Some((found, dropped)));
+    }
+    if let Some(v) = opts.voxel {
+        let keep = voxel::representatives(&current, v)?;
+        step(&mut current, "voxel", format!("{v} m voxels, point nearest each centroid"), keep, None, None);
+    }
+    Ok(Cleaned { report: CleanReport { input: cloud.len(), output: current.len(), steps }, cloud: current })
+}
+
+/// Local f64 point `i` (metres from the frame origin).
+#[inline]
+fn at(raw: &[[i32; 3]], i: usize) -> [f64; 3] {
+    raw[i].map(|v| v as f64 * QUANTUM)
+}
+
+/// The k-d tree of a cloud around its box centre.
+fn index(cloud: &PointCloud) -> Option<Index> {
+    let raw = cloud.raw();
+    let b = cloud.bounds()?;
+    let o = cloud.frame().origin();
+    let c = [0, 1, 2].map(|k| (b.min[k] + b.max[k]) / 2.0 - o[k]);
+    let pts: Vec<[f32; 3]> = raw.par_iter().map(|p| [0, 1, 2].map(|k| (p[k] as f64 * QUANTUM - c[k]) as f32)).collect();
+    Index::from_f32(&pts, c)
+}
+
+/// Statistical outlier removal: the kept indices (ascending) and the distance threshold.
+pub fn statistical(cloud: &PointCloud, k: usize, sigma: f64) -> (Vec<usize>, f64) {
+    let Some(tree) = index(cloud) else { return ((0..cloud.len()).collect(), f64::NAN) };
+    let raw = cloud.raw();
+    let mean: Vec<f64> = (0..raw.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            let p = at(raw, i);
+            let mut d: Vec<f64> = tree.knn(p, k + 1).into_iter().map(|j| knn::dist2(p, at(raw, j)).sqrt()).collect();
+            d.sort_by(f64::total_cmp);
+            // The nearest is the point itself (or a duplicate at distance 0): its k neighbours follow.
+            d.iter().skip(1).sum::<f64>() / (d.len().max(2) - 1) as f64
+        })
+        .collect();
+    // Sequential sums: the same bits whatever the thread count.
+    let n = mean.len() as f64;
+    let mu = mean.iter().sum::<f64>() / n;
+    let var = mean.iter().map(|m| (m - mu) * (m - mu)).sum::<f64>() / (n - 1.0).max(1.0);
+    let threshold = mu + sigma * var.sqrt();
+    ((0..raw.len()).filter(|&i| mean[i] <= threshold).collect(), threshold)
+}
+
+/// Radius outlier removal: indices of the points with at least `n` others within `r`.
+pub fn radius(cloud: &PointCloud, r: f64, n: usize) -> Vec<usize> {
+    let Some(tree) = index(cloud) else { return Vec::new() };
+    let raw = cloud.raw();
+    // Counting in the tree's f32 offsets; a neighbour within 15 µm of the radius may count either way.
+    let keep: Vec<bool> = (0..raw.len()).into_par_iter().with_min_len(1024).map(|i| tree.count_within(at(raw, i), r, n + 1) > n).collect();
+    (0..raw.len()).filter(|&i| keep[i]).collect()
+}
+
+/// Disjoint sets with path halving and union by lower root (deterministic roots).
+struct Sets(Vec<u32>);
+
+impl Sets {
+    fn root(&mut self, mut i: u32) -> u32 {
+        while self.0[i as usize] != i {
+            let up = self.0[self.0[i as usize] as usize];
+            self.0[i as usize] = up;
+            i = up;
+        }
+        i
+    }
+    fn join(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.root(a), self.root(b));
+        if a != b {
+            self.0[a.max(b) as usize] = a.min(b);
+        }
+    }
+}
+
+/// Small-cluster removal: kept indices, components found, components removed.
+pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
+    let Some(tree) = index(cloud) else { return (Vec::new(), 0, 0) };
+    let raw = cloud.raw();
+    let mut sets = Sets((0..raw.len() as u32).collect());
+    const CHUNK: usize = 1 << 15;
+    for start in (0..raw.len()).step_by(CHUNK) {
+        let end = (start + CHUNK).min(raw.len());
+        let links: Vec<Vec<u32>> = (start..end)
+            .into_par_iter()
+            .map(|i| {
+                let mut out = Vec::new();
+                tree.within(at(raw, i), r, &mut out);
+                out.retain(|&j| (j as usize) > i);
+                out
+            })
+            .collect();
+        for (i, js) in (start..end).zip(links) {
+            for j in js {
+                sets.join(i as u32, j);
+            }
+        }
+    }
+    let roots: Vec<u32> = (0..raw.len() as u32).map(|i| sets.root(i)).collect();
+    let mut size = vec![0u32; raw.len()];
+    for &root in &roots {
+        size[root as usize] += 1;
+    }
+    let found = size.iter().filter(|&&s| s > 0).count();
+    let dropped = size.iter().filter(|&&s| s > 0 && (s as usize) < n).count();
+    ((0..raw.len()).filter(|&i| size[roots[i] as usize] as usize >= n).collect(), found, dropped)
+}

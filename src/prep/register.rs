@@ -1,0 +1,320 @@
+//! Multi-station registration: every station into one frame, coarse to fine, with a global refinement.
+//!
+//! # Frames and numbers
+//! A station's cloud comes in its own file frame (the scanner frame for PTX/E57 without applied poses or
+//! for `asbuilt synth --misregister`, or already the project frame). Its *pose* maps those coordinates
+//! (metres) to the world. All arithmetic runs in `f64` in a common frame whose origin is the reference
+//! station's centre rounded to whole metres, on body coordinates relative to each station's own box centre:
+//! raw projected coordinates (E ≈ 5·10⁵, N ≈ 6.6·10⁶) never enter a sum of squares or an `f32`.
+//!
+//! # Datum
+//! Point clouds fix only where stations are *relative to each other*. The reference station (the first,
+//! unless told otherwise) is held at its initial pose — in practice the station set up over control or
+//! resected on targets — and every other pose is solved for. A set-up where every station carries its own
+//! GNSS/compass pose to a few centimetres therefore gets a network consistent to the millimetre whose
+//! absolute placement is that of the reference station.
+//!
+//! # Procedure
+//! 1. Pyramid per station: voxel centroids at each level's size (finest from the points, coarser from the
+//!    finer level), PCA normals (k nearest neighbours) per level, a k-d tree per level.
+//! 2. Placement: the reference first, then repeatedly the unplaced station whose box overlaps the placed
+//!    ones most, registered over the coarser levels against the union of the placed stations (they stay
+//!    fixed).
+//! 3. Global refinement: the finer levels again with every station but the reference free, all pairs
+//!    solved jointly ([`super::icp`]), so no station inherits the error of the one placed before it.
+
+use super::icp::{self, Iso, Level, Surface, V3};
+use super::Pose;
+use crate::cloud::{Frame, PointCloud};
+use crate::error::{Error, Result};
+use nalgebra::{Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Options of [`register`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegisterOptions {
+    /// Pyramid levels, coarse to fine.
+    pub levels: Vec<Level>,
+    /// Neighbours of the PCA normals.
+    pub normal_k: usize,
+    /// Correspondence sources per station and level (evenly thinned planar centroids).
+    pub max_samples: usize,
+    /// Iterations per level at most.
+    pub max_iterations: usize,
+    /// How many of the finest levels the global refinement runs again with all stations free.
+    pub global_levels: usize,
+    /// The station (0-based) held at its initial pose: the datum.
+    pub reference: usize,
+}
+
+impl Default for RegisterOptions {
+    fn default() -> Self {
+        RegisterOptions {
+            levels: vec![
+                Level { voxel: 0.25, max_distance: 0.6 },
+                Level { voxel: 0.1, max_distance: 0.25 },
+                Level { voxel: 0.04, max_distance: 0.1 },
+                Level { voxel: 0.02, max_distance: 0.05 },
+            ],
+            normal_k: 12,
+            max_samples: 20_000,
+            max_iterations: 20,
+            global_levels: 2,
+            reference: 0,
+        }
+    }
+}
+
+/// The rigid correction registration applied to a station: final pose ∘ initial pose⁻¹.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Correction {
+    /// Displacement of the station's centre, world axes, mm.
+    pub translation_mm: [f64; 3],
+    /// Its length, mm.
+    pub distance_mm: f64,
+    /// Rotation angle, degrees.
+    pub rotation_deg: f64,
+}
+
+/// What registration did to one station.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StationReport {
+    /// 0-based position in the input.
+    pub station: usize,
+    pub points: usize,
+    /// Held fixed as the datum.
+    pub reference: bool,
+    /// RMS of the inlier point-to-plane residuals against the other stations at the finest level, mm.
+    pub rms_mm: f64,
+    /// Share of the station's planar finest-level samples that found a correspondence in another station.
+    pub overlap: f64,
+    /// Correspondences (inliers) at the finest level.
+    pub correspondences: usize,
+    /// ICP iterations the station was free in, all stages.
+    pub iterations: usize,
+    pub correction: Correction,
+    /// The registered pose: station file coordinates → world.
+    pub pose: Pose,
+}
+
+/// Registration result without the merged cloud.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Alignment {
+    pub stations: Vec<StationReport>,
+    pub warnings: Vec<String>,
+    pub options: RegisterOptions,
+}
+
+/// Registered stations merged into one cloud.
+#[derive(Debug, Clone)]
+pub struct Registered {
+    /// All stations in the world, in input order; scalar `station` holds the 0-based station index.
+    pub cloud: PointCloud,
+    pub alignment: Alignment,
+}
+
+/// A station prepared for ICP: where its body coordinates sit in its file frame, and its pyramid.
+struct Body {
+    /// File-frame coordinates of the body origin (frame origin + box centre), m.
+    anchor: V3,
+    levels: Vec<Option<Surface>>,
+}
+
+fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
+    let local: Vec<[f64; 3]> = (0..cloud.len()).into_par_iter().map(|i| cloud.local(i)).collect();
+    let centre = super::knn::box_centre(&local);
+    let pts: Vec<[f64; 3]> = local.par_iter().map(|p| [0, 1, 2].map(|k| p[k] - centre[k])).collect();
+    let o = cloud.frame().origin();
+    let anchor = V3::new(o[0] + centre[0], o[1] + centre[1], o[2] + centre[2]);
+    let mut levels: Vec<Option<Surface>> = Vec::with_capacity(opts.levels.len());
+    let mut finer: Option<Vec<[f64; 3]>> = None;
+    for level in opts.levels.iter().rev() {
+        let c = super::voxel::centroids(finer.as_deref().unwrap_or(&pts), level.voxel)?;
+        levels.push(Surface::build(c.clone(), opts.normal_k, opts.max_samples));
+        finer = Some(c);
+    }
+    levels.reverse();
+    Ok(Body { anchor, levels })
+}
+
+fn rotation(p: &Pose) -> Matrix3<f64> {
+    let r = p.rotation;
+    Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
+}
+
+/// A pose's rotation as a unit quaternion, re-orthonormalised (poses come from text files).
+fn unit_rotation(p: &Pose, what: usize) -> Result<UnitQuaternion<f64>> {
+    let m = rotation(p);
+    if !m.iter().all(|v| v.is_finite()) || (m.determinant() - 1.0).abs() > 1e-3 || !p.translation.iter().all(|v| v.is_finite()) {
+        return Err(Error::Usage(format!("register: the initial pose of station {} is not a rotation and a translation", what + 1)));
+    }
+    Ok(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&m)))
+}
+
+/// Initial body → common-frame pose: `world = R (anchor + b) + t`, common = world − origin.
+fn to_common(p: &Pose, b: &Body, origin: V3, k: usize) -> Result<Iso> {
+    let r = unit_rotation(p, k)?;
+    let t = r * b.anchor + V3::from(p.translation) - origin;
+    Ok(Iso::from_parts(Translation3::from(t), r))
+}
+
+fn to_pose(iso: &Iso, b: &Body, origin: V3) -> Pose {
+    let r = iso.rotation.to_rotation_matrix();
+    let m = r.matrix();
+    let t = iso.translation.vector + origin - r * b.anchor;
+    Pose { rotation: [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]), translation: [t.x, t.y, t.z] }
+}
+
+/// Registers the stations and reports per station; poses only, no merged cloud.
+///
+/// `initial[k]` maps station k's file coordinates to the world (identity when the files are already in a
+/// common frame, e.g. E57/PTX whose poses the reader applied). Needs initial poses within roughly half the
+/// coarsest level's maximum distance (0.3 m, a few tenths of a degree by default): ICP refines, it does not
+/// search.
+pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) -> Result<Alignment> {
+    let n = stations.len();
+    if n == 0 || initial.len() != n {
+        return Err(Error::Usage(format!("register: {n} stations but {} initial poses", initial.len())));
+    }
+    if opts.reference >= n || opts.levels.is_empty() {
+        return Err(Error::Usage(format!("register: reference station {} of {n}", opts.reference + 1)));
+    }
+    let bodies: Vec<Body> = stations.iter().map(|c| body(c, opts)).collect::<Result<_>>()?;
+    let r0 = unit_rotation(&initial[opts.reference], opts.reference)?;
+    let world0 = r0 * bodies[opts.reference].anchor + V3::from(initial[opts.reference].translation);
+    let origin = V3::from(Frame::around([world0.x, world0.y, world0.z]).ok_or_else(|| Error::Usage("register: reference pose out of range".into()))?.origin());
+    let start: Vec<Iso> = (0..n).map(|k| to_common(&initial[k], &bodies[k], origin, k)).collect::<Result<_>>()?;
+    let mut poses = start.clone();
+    let mut iterations = vec![0usize; n];
+    let mut warnings = Vec::new();
+    let level_surfaces = |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref()).map(|s| s.unwrap_or_else(|| empty())).collect() };
+
+    // Placement: each station against the union of those placed before it.
+    let mut placed = vec![false; n];
+    placed[opts.reference] = true;
+    while let Some(next) = next_station(&bodies, &poses, &placed) {
+        let mut active = placed.clone();
+        active[next] = true;
+        let free: Vec<bool> = (0..n).map(|k| k == next).collect();
+        let coarse = opts.levels.len().saturating_sub(opts.global_levels).max(1);
+        for (l, level) in opts.levels.iter().enumerate().take(coarse) {
+            let run = icp::run_level(&level_surfaces(l), &mut poses, &active, &free, *level, opts.max_iterations)?;
+            iterations[next] += run.iterations;
+        }
+        placed[next] = true;
+    }
+    // Global refinement: all stations but the reference free, the finer levels again.
+    let last = opts.levels.len() - 1;
+    let mut fits = Vec::new();
+    let free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
+    for l in (opts.levels.len().saturating_sub(opts.global_levels.max(1)))..=last {
+        let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, opts.levels[l], opts.max_iterations)?;
+        for (k, it) in iterations.iter_mut().enumerate() {
+            if free[k] {
+                *it += run.iterations;
+            }
+        }
+        fits = run.fits;
+    }
+    let reports = (0..n)
+        .map(|k| {
+            let fit = fits.get(k).cloned().unwrap_or_default();
+            if fit.overlap() < 0.05 {
+                warnings.push(format!(
+                    "station {}: only {:.1} % of its planar samples overlap another station; its pose is uncertain",
+                    k + 1,
+                    fit.overlap() * 100.0
+                ));
+            }
+            let d = poses[k].translation.vector - start[k].translation.vector;
+            StationReport {
+                station: k,
+                points: stations[k].len(),
+                reference: k == opts.reference,
+                rms_mm: fit.rms() * 1e3,
+                overlap: fit.overlap(),
+                correspondences: fit.inliers,
+                iterations: iterations[k],
+                correction: Correction {
+                    translation_mm: [d.x * 1e3, d.y * 1e3, d.z * 1e3],
+                    distance_mm: d.norm() * 1e3,
+                    rotation_deg: poses[k].rotation.angle_to(&start[k].rotation).to_degrees(),
+                },
+                pose: to_pose(&poses[k], &bodies[k], origin),
+            }
+        })
+        .collect();
+    Ok(Alignment { stations: reports, warnings, options: opts.clone() })
+}
+
+/// A surface with nothing in it, for stations too small to have a level.
+fn empty() -> &'static Surface {
+    static EMPTY: std::sync::OnceLock<Surface> = std::sync::OnceLock::new();
+    EMPTY.get_or_init(|| {
+        let pts: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 1e3, 0.0, 0.0]).collect();
+        let mut s = Surface::build(pts, 3, 1).expect("ten points");
+        s.samples.clear();
+        s
+    })
+}
+
+/// The unplaced station whose world box overlaps the placed stations' boxes most (ties: lowest index).
+fn next_station(bodies: &[Body], poses: &[Iso], placed: &[bool]) -> Option<usize> {
+    let boxes: Vec<Option<(V3, V3)>> = bodies
+        .iter()
+        .zip(poses)
+        .map(|(b, p)| {
+            let s = b.levels.iter().flatten().last()?;
+            let w: Vec<V3> = s.points.iter().map(|q| (p * Point3::from(*q)).coords).collect();
+            let lo = w.iter().fold(V3::repeat(f64::INFINITY), |m, v| m.inf(v));
+            let hi = w.iter().fold(V3::repeat(f64::NEG_INFINITY), |m, v| m.sup(v));
+            Some((lo, hi))
+        })
+        .collect();
+    let overlap = |a: &(V3, V3), b: &(V3, V3)| (0..3).map(|k| (a.1[k].min(b.1[k]) - a.0[k].max(b.0[k])).max(0.0)).product::<f64>();
+    (0..bodies.len())
+        .filter(|&k| !placed[k])
+        .map(|k| {
+            let v = boxes[k].as_ref().map_or(0.0, |bk| (0..bodies.len()).filter(|&j| placed[j]).filter_map(|j| boxes[j].as_ref()).map(|bj| overlap(bk, bj)).sum());
+            (k, v)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|(k, _)| k)
+}
+
+/// Registers the stations and merges them into one world cloud (attributes kept, scalar `station` added).
+pub fn register(stations: Vec<PointCloud>, initial: Vec<Pose>, opts: &RegisterOptions) -> Result<Registered> {
+    let alignment = align(&stations, &initial, opts)?;
+    let r0 = &alignment.stations[opts.reference].pose;
+    let c0 = stations[opts.reference].bounds().map_or([0.0; 3], |b| [0, 1, 2].map(|k| (b.min[k] + b.max[k]) / 2.0));
+    let frame = Frame::around(r0.apply(c0)).ok_or_else(|| Error::Usage("register: result out of range".into()))?;
+    let mut merged = PointCloud::empty(frame);
+    for (k, (cloud, rep)) in stations.iter().zip(&alignment.stations).enumerate() {
+        let mut moved = transformed(cloud, &rep.pose, frame).ok_or_else(|| Error::Usage(format!("register: station {} lands beyond the ±21 km reach of the merged frame", k + 1)))?;
+        moved.set_scalar("station", vec![k as f32; moved.len()]);
+        merged.append(&moved).map_err(|_| Error::Usage(format!("register: station {} out of reach", k + 1)))?;
+    }
+    Ok(Registered { cloud: merged, alignment })
+}
+
+/// `cloud` moved by `pose` into `frame`, attributes kept. The pose is applied to coordinates relative to
+/// the cloud's own origin and the result re-based on `frame` in f64 of small numbers, then rounded to the
+/// 10 µm quantum.
+pub fn transformed(cloud: &PointCloud, pose: &Pose, frame: Frame) -> Option<PointCloud> {
+    let r = rotation(pose);
+    let o = V3::from(cloud.frame().origin());
+    let shift = r * o + V3::from(pose.translation) - V3::from(frame.origin());
+    let xyz: Option<Vec<[i32; 3]>> = (0..cloud.len())
+        .into_par_iter()
+        .map(|i| {
+            let w = r * V3::from(cloud.local(i)) + shift;
+            let q = |v: f64| {
+                let x = (v * crate::cloud::QUANTA_PER_METRE as f64).round();
+                (x.abs() < i32::MAX as f64).then_some(x as i32)
+            };
+            Some([q(w.x)?, q(w.y)?, q(w.z)?])
+        })
+        .collect();
+    Some(cloud.with_coordinates(frame, xyz?))
+}
