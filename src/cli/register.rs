@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 /// Register station scans into one frame and write the merged cloud.
 ///
 /// Multi-station point-to-plane ICP: PCA normals, Tukey-robust residuals (outliers, vegetation and
-/// mixed pixels weigh nothing), a coarse-to-fine voxel pyramid (25 → 2 cm) whose correspondence distance
+/// mixed pixels weigh nothing), a coarse-to-fine voxel pyramid (25 → 4 cm) whose correspondence distance
 /// shrinks level by level (only overlapping parts pair up), each station placed against the ones already
 /// placed, then all stations refined jointly so errors do not pile up along the chain. Works at raw
 /// projected coordinates: all arithmetic is f64 relative to the stations' own centres.
@@ -42,8 +42,8 @@ pub struct Args {
     /// The station held fixed as the datum, 1-based.
     #[arg(long, default_value_t = 1, value_name = "K")]
     reference: usize,
-    /// Voxel size of the finest pyramid level, m (coarser levels: 2×, 5×, 12.5× of it).
-    #[arg(long, default_value_t = 0.02, value_name = "M")]
+    /// Voxel size of the finest pyramid level, m (coarser levels: 2.5× and 6.25× of it).
+    #[arg(long, default_value_t = 0.04, value_name = "M")]
     voxel: f64,
     /// Farthest correspondence at the coarsest level, m (shrinks with the voxel size).
     #[arg(long, default_value_t = 0.6, value_name = "M")]
@@ -87,7 +87,7 @@ fn options(a: &Args) -> Result<RegisterOptions> {
         return Err(Error::Usage(format!("register: --voxel {} must be ≥ 1 mm and below --max-distance {}", a.voxel, a.max_distance)));
     }
     let mut o = RegisterOptions::default();
-    let (v0, d0) = (o.levels.last().map_or(0.02, |l| l.voxel), o.levels[0].max_distance);
+    let (v0, d0) = (o.levels.last().map_or(0.04, |l| l.voxel), o.levels[0].max_distance);
     for l in &mut o.levels {
         l.voxel *= a.voxel / v0;
         l.max_distance *= a.max_distance / d0;

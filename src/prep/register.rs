@@ -52,10 +52,11 @@ impl Default for RegisterOptions {
     fn default() -> Self {
         RegisterOptions {
             levels: vec![
+                // 4 cm at the finest: planes are planes at any density, and a 2 cm level costs 3× the
+                // normals for no measurable gain (0.3 mm either way on the dade bench).
                 Level { voxel: 0.25, max_distance: 0.6 },
                 Level { voxel: 0.1, max_distance: 0.25 },
                 Level { voxel: 0.04, max_distance: 0.1 },
-                Level { voxel: 0.02, max_distance: 0.05 },
             ],
             normal_k: 12,
             max_samples: 20_000,
