@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 fn survey() -> &'static Synthetic {
     static S: OnceLock<Synthetic> = OnceLock::new();
     S.get_or_init(|| {
-        let o = SynthOptions { preset: Preset::Small, misregister: true, points: Some(100_000), seed: 3, ..SynthOptions::default() };
+        let o = SynthOptions { preset: Preset::Small, misregister: true, points: Some(150_000), seed: 3, ..SynthOptions::default() };
         synth::generate(&o).expect("synth")
     })
 }
@@ -43,7 +43,7 @@ fn error(got: &Pose, truth: &Pose) -> (f64, f64) {
 
 /// Lighter sampling than the default, so the debug-build test stays short; the pyramid is the default one.
 fn options() -> RegisterOptions {
-    RegisterOptions { max_samples: 4_000, ..RegisterOptions::default() }
+    RegisterOptions { max_samples: 10_000, max_iterations: 40, ..RegisterOptions::default() }
 }
 
 fn check(recovered: &[Pose], s: &Synthetic) {

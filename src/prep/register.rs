@@ -27,7 +27,7 @@ use super::icp::{self, Iso, Level, Surface, V3};
 use super::Pose;
 use crate::cloud::{Frame, PointCloud};
 use crate::error::{Error, Result};
-use nalgebra::{Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
+use nalgebra::{Point3, Rotation3, Translation3, UnitQuaternion};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -139,14 +139,9 @@ fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
     Ok(Body { anchor, levels })
 }
 
-fn rotation(p: &Pose) -> Matrix3<f64> {
-    let r = p.rotation;
-    Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
-}
-
 /// A pose's rotation as a unit quaternion, re-orthonormalised (poses come from text files).
 fn unit_rotation(p: &Pose, what: usize) -> Result<UnitQuaternion<f64>> {
-    let m = rotation(p);
+    let m = p.matrix();
     if !m.iter().all(|v| v.is_finite()) || (m.determinant() - 1.0).abs() > 1e-3 || !p.translation.iter().all(|v| v.is_finite()) {
         return Err(Error::Usage(format!("register: the initial pose of station {} is not a rotation and a translation", what + 1)));
     }
@@ -303,7 +298,7 @@ pub fn register(stations: Vec<PointCloud>, initial: Vec<Pose>, opts: &RegisterOp
 /// the cloud's own origin and the result re-based on `frame` in f64 of small numbers, then rounded to the
 /// 10 µm quantum.
 pub fn transformed(cloud: &PointCloud, pose: &Pose, frame: Frame) -> Option<PointCloud> {
-    let r = rotation(pose);
+    let r = pose.matrix();
     let o = V3::from(cloud.frame().origin());
     let shift = r * o + V3::from(pose.translation) - V3::from(frame.origin());
     let xyz: Option<Vec<[i32; 3]>> = (0..cloud.len())

@@ -295,7 +295,8 @@ impl Pose {
     fn new(r: &Matrix3<f64>, t: V3) -> Pose {
         Pose { rotation: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]), translation: [t.x, t.y, t.z] }
     }
-    fn matrix(&self) -> Matrix3<f64> {
+    /// The rotation as a matrix.
+    pub fn matrix(&self) -> Matrix3<f64> {
         let r = self.rotation;
         Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
     }
