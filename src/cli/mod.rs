@@ -4,6 +4,7 @@
 mod bcf;
 mod bench;
 mod check_ids;
+mod clean;
 mod convert;
 mod demo;
 mod export;
@@ -12,6 +13,7 @@ mod info;
 mod run;
 mod init;
 mod inspect;
+mod register;
 mod schema;
 mod segment;
 mod synth;
@@ -66,6 +68,8 @@ enum Command {
     CheckIds(check_ids::Args),
     Bcf(bcf::Args),
     Segment(segment::Args),
+    Register(register::Args),
+    Clean(clean::Args),
 }
 
 /// What every subcommand gets besides its own flags.
@@ -101,6 +105,8 @@ pub fn main() -> ExitCode {
             Command::CheckIds(a) => check_ids::run(&ctx, a),
             Command::Bcf(a) => bcf::run(&ctx, a),
             Command::Segment(a) => segment::run(&ctx, a),
+            Command::Register(a) => register::run(&ctx, a),
+            Command::Clean(a) => clean::run(&ctx, a),
         }
     });
     match result {
