@@ -1,5 +1,6 @@
-//! The stages chained: element clouds → fitted definitions → solids → model files, as `asbuilt run` and
-//! `asbuilt demo` do it. Each stage is the library function its own subcommand calls; this module only
+//! The stages chained: station scans → registered, cleaned, segmented element clouds ([`run_stations`]),
+//! element clouds → fitted definitions → solids → model files and inspection ([`run_segmented`]), as
+//! `asbuilt run` and `asbuilt demo` do it. Each stage is the library function its own subcommand calls; this module only
 //! sequences them, names the output files and records what each stage did and how long it took.
 
 use crate::config::{Config, OutputFormat};
@@ -241,4 +242,67 @@ pub fn write_report(report: &RunReport, out: &Path) -> Result<PathBuf> {
     text.push('\n');
     crate::cloud::io::atomic::write_bytes(&path, text.as_bytes())?;
     Ok(path)
+}
+
+/// From station scans to the model with no hand work: registration of the stations into one frame
+/// (skipped for a single, already merged scan without poses), cleaning, segmentation into
+/// `out/segmented/`, then [`run_segmented`] on that folder. The report lists every stage.
+///
+/// `poses` are the stations' initial poses (file coordinates → world, e.g. from a total-station set-up
+/// or `asbuilt synth`'s stations.json); without them every station starts where its file puts it (E57
+/// and PTX poses are applied by the readers).
+pub fn run_stations(
+    cfg: &Config,
+    read: &crate::cloud::io::ReadOptions,
+    inputs: &[PathBuf],
+    poses: Option<Vec<crate::prep::Pose>>,
+    out: &Path,
+) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
+    use crate::prep;
+    let mut stages = Vec::new();
+    let mut warnings = Vec::new();
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, "create folder", e))?;
+    for p in inputs {
+        crate::cloud::io::atomic::protect_input(p);
+    }
+    let merged = stage(&mut stages, "register", || {
+        let mut clouds = inputs.iter().map(|p| crate::cloud::io::read(p, read)).collect::<Result<Vec<_>>>()?;
+        if clouds.len() == 1 && poses.is_none() {
+            let c = clouds.remove(0);
+            let summary = format!("one scan of {} points: nothing to register", c.len());
+            return Ok((c, summary));
+        }
+        let initial = poses.clone().unwrap_or_else(|| vec![prep::identity(); clouds.len()]);
+        if initial.len() != clouds.len() {
+            return Err(Error::Usage(format!("{} initial poses for {} stations", initial.len(), clouds.len())));
+        }
+        let reg = prep::register(clouds, initial, &prep::RegisterOptions::default())?;
+        warnings.extend(reg.alignment.warnings.iter().cloned());
+        let s = &reg.alignment.stations;
+        let largest = s.iter().map(|r| r.correction.distance_mm).fold(0.0, f64::max);
+        let rms = s.iter().filter(|r| !r.reference).map(|r| r.rms_mm).fold(0.0, f64::max);
+        let summary = format!("{} stations, {} points; corrections up to {largest:.1} mm, residual RMS up to {rms:.2} mm", s.len(), reg.cloud.len());
+        Ok((reg.cloud, summary))
+    })?;
+    let cleaned = stage(&mut stages, "clean", || {
+        let c = prep::clean(&merged, &prep::CleanOptions::from_config(&cfg.clean))?;
+        let summary = format!("{} of {} points kept", c.cloud.len(), c.report.input);
+        Ok((c.cloud, summary))
+    })?;
+    drop(merged);
+    let dir = out.join("segmented");
+    stage(&mut stages, "segment", || {
+        let seg = crate::segment::segment(&cleaned, &cfg.segment)?;
+        warnings.extend(seg.report.warnings.iter().cloned());
+        crate::segment::write_folder(&cleaned, &seg, &dir)?;
+        let summary = format!("{} piers, {} footings into {}", seg.report.piers.len(), seg.report.footings.len(), dir.display());
+        Ok(((), summary))
+    })?;
+    drop(cleaned);
+    let (mut report, set, model, inspection) = run_segmented(cfg, &crate::cloud::io::ReadOptions::default(), &dir, out)?;
+    stages.append(&mut report.stages);
+    report.stages = stages;
+    warnings.append(&mut report.warnings);
+    report.warnings = warnings;
+    Ok((report, set, model, inspection))
 }

@@ -151,3 +151,25 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert_eq!(std::fs::read(d.join("out/run.json")).unwrap(), first);
     assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
 }
+
+#[test]
+fn run_from_a_raw_scan_cleans_segments_fits_and_inspects() {
+    let d = scratch("cli", "run-input");
+    let o = run(&["synth", "--preset", "small", "--step", "0.3", "--out", "s"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["run", "--input", "s/scan.las", "--out", "out", "--json"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(stages, ["register", "clean", "segment", "fit", "model", "inspect", "export", "bcf"]);
+    for f in ["segmented/girder.ply", "segmented/pier_1.ply", "segmented/pier_2.ply", "segmented/foundation.ply", "segmented/terrain.ply", "elements.json", "bridge.ifc"] {
+        assert!(d.join("out").join(f).is_file(), "{f} missing");
+    }
+    let set = asbuilt::element::ElementSet::read(&d.join("out/elements.json")).unwrap();
+    let piers = set.elements.iter().filter(|e| e.class() == asbuilt::element::ElementClass::Pier).count();
+    let footings = set.elements.iter().filter(|e| e.class() == asbuilt::element::ElementClass::Foundation).count();
+    assert_eq!((piers, footings), (2, 1));
+    // Poses given for a run from one scan must match it, and --poses needs --input.
+    let o = run(&["run", "--segmented", "s/segmented", "--poses", "s/stations.json", "--out", "o2"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

@@ -67,7 +67,7 @@ struct SynthStation {
     pose: Pose,
 }
 
-fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
+pub(crate) fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
     atomic::protect_input(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
     let poses = match serde_json::from_str::<PoseFile>(&text) {

@@ -5,19 +5,31 @@ use asbuilt::pipeline::{self, RunReport};
 use asbuilt::Result;
 use std::path::PathBuf;
 
-/// Fit → model → export in one go: element clouds in, elements.json, characteristic values and the model
-/// files (formats from `output.formats` of the configuration: bridge.ifc, bridge.glb, …) out.
+/// The whole job in one go: station scans (--input) or element clouds (--segmented) in; elements.json,
+/// characteristic values, the model files (formats from `output.formats`: bridge.ifc, bridge.glb, …), the
+/// deviation report and run.json out.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt run --segmented scans/segmented --out out\n  \
     asbuilt run --segmented synth/segmented --out out --set 'output.formats=[\"ifc4\",\"glb\",\"usd\",\"xlsx\"]'\n\n\
     The element kind of each file comes from its name (girder*, pier*, foundation*/footing*, terrain*/ground*),\n\
-    as `asbuilt synth` writes them and as a hand segmentation is usually named. Starting from raw station\n\
-    scans (registration, cleaning, segmentation) is not built yet.")]
+    as `asbuilt synth` writes them and as a hand segmentation is usually named.\n\n\
+    With --input the scans go through register (when there are several stations) → clean → segment\n\
+    (into DIR/segmented/) first:\n  \
+    asbuilt run --input st1.e57 st2.e57 st3.e57 --out out\n  \
+    asbuilt run --input sm/stations/station_*.ply --poses sm/stations.json --out out\n  \
+    asbuilt run --input merged.las --out out")]
 pub struct Args {
     /// Folder of element point clouds.
-    #[arg(long, value_name = "DIR")]
-    segmented: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "input", conflicts_with = "input")]
+    segmented: Option<PathBuf>,
+    /// Station scans (one file per station) or one merged scan: registered, cleaned and segmented first.
+    #[arg(long, value_name = "SCAN", num_args = 1..)]
+    input: Vec<PathBuf>,
+    /// Initial station poses for --input (file coordinates → world): a synth stations.json or a JSON list
+    /// of {"rotation", "translation"}; without it every station starts where its file puts it.
+    #[arg(long, value_name = "JSON", requires = "input")]
+    poses: Option<PathBuf>,
     /// Output folder (default: output.dir of the configuration).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -32,7 +44,17 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let loaded = ctx.config()?;
     let cfg = &loaded.config;
     let out = a.out.clone().unwrap_or_else(|| loaded.resolve(&cfg.output.dir));
-    let (report, _, _, _) = pipeline::run_segmented(cfg, &a.read.options(cfg)?, &a.segmented, &out)?;
+    if a.poses.is_some() && a.input.is_empty() {
+        return Err(asbuilt::Error::Usage("--poses gives the initial poses of --input station scans".into()));
+    }
+    let read = a.read.options(cfg)?;
+    let (report, _, _, _) = match &a.segmented {
+        Some(dir) => pipeline::run_segmented(cfg, &read, dir, &out)?,
+        None => {
+            let poses = a.poses.as_deref().map(|p| super::register::read_poses(p, a.input.len())).transpose()?;
+            pipeline::run_stations(cfg, &read, &a.input, poses, &out)?
+        }
+    };
     pipeline::write_report(&report, &out)?;
     if a.json {
         return super::print_json(&report);

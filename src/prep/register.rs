@@ -200,18 +200,38 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         }
         placed[next] = true;
     }
-    // Global refinement: all stations but the reference free, the finer levels again.
+    // Global refinement: all stations but the reference free, the finer levels again. A station that ends
+    // up overlapping the others too little to be held by them (a deck station seeing mostly its own
+    // deck) slides along what little it shares: it goes back to its initial pose, held fixed, and the
+    // refinement runs again without it moving.
     let last = opts.levels.len() - 1;
     let mut fits = Vec::new();
-    let free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
-    for l in (opts.levels.len().saturating_sub(opts.global_levels.max(1)))..=last {
-        let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, opts.levels[l], opts.max_iterations)?;
-        for (k, it) in iterations.iter_mut().enumerate() {
-            if free[k] {
-                *it += run.iterations;
+    let mut free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
+    let placed_poses = poses.clone();
+    for _round in 0..2 {
+        poses = (0..n).map(|k| if free[k] { placed_poses[k] } else { start[k] }).collect();
+        poses[opts.reference] = placed_poses[opts.reference];
+        for l in (opts.levels.len().saturating_sub(opts.global_levels.max(1)))..=last {
+            let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, opts.levels[l], opts.max_iterations)?;
+            for (k, it) in iterations.iter_mut().enumerate() {
+                if free[k] {
+                    *it += run.iterations;
+                }
             }
+            fits = run.fits;
         }
-        fits = run.fits;
+        let weak: Vec<usize> = (0..n).filter(|&k| free[k] && fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
+        if weak.is_empty() {
+            break;
+        }
+        for k in weak {
+            free[k] = false;
+            warnings.push(format!(
+                "station {}: only {:.1} % of its planar samples overlap the other stations, too little to register it; kept at its initial pose",
+                k + 1,
+                fits[k].overlap() * 100.0
+            ));
+        }
     }
     let reports = (0..n)
         .map(|k| {
@@ -243,6 +263,10 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         .collect();
     Ok(Alignment { stations: reports, warnings, options: opts.clone() })
 }
+
+/// Share of a station's planar samples that must find partners in the other stations for its registered
+/// pose to be trusted; well-overlapping ground stations reach 0.6 on the synthetic scans.
+const MIN_OVERLAP: f64 = 0.2;
 
 /// A surface with nothing in it, for stations too small to have a level.
 fn empty() -> &'static Surface {
