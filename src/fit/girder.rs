@@ -257,18 +257,24 @@ struct Section2 {
     v: [P2; N],
     measured: [bool; N],
     fillets: Option<[f64; N]>,
+    /// Faces of this section inferred: from the symmetric face, from neighbouring slices, from the
+    /// section envelope (reported per segment, so each segment's warning counts its own).
+    inferred: [usize; 3],
 }
+
+/// A warning about the girder at one station; it goes to the segment holding that station.
+type Located = (f64, String);
 
 /// Completes every kept slice: a face without enough points takes the mirror image of its symmetric
 /// face in the same slice (box girders are symmetric by design, and the mirror follows the depth
 /// change of this very slice), else the interpolation of its own lines in the nearest slices that
 /// measured it, else (a face no slice measured, such as a thin edge in a sparse scan) the envelope
 /// guess it was tracked from. Vertices touching such a face are flagged inferred.
-fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut Vec<DroppedSlice>) -> Vec<Section2> {
+fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<Section2> {
     let kept: Vec<&SliceFit> = fits.iter().flatten().collect();
     let mut out = Vec::new();
-    let (mut by_mirror, mut by_neighbours, mut by_guess) = (0usize, 0usize, 0usize);
     for (i, f) in kept.iter().enumerate() {
+        let (mut by_mirror, mut by_neighbours, mut by_guess) = (0usize, 0usize, 0usize);
         let Some(poly0) = polygon(&f.lines) else {
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
             continue;
@@ -302,14 +308,7 @@ fn complete(fits: &[Option<SliceFit>], warnings: &mut Vec<String>, dropped: &mut
         {
             v[4] = [c, (za + zb) / 2.0];
         }
-        out.push(Section2 { station: f.station, v, measured, fillets: None });
-    }
-    if by_mirror + by_neighbours + by_guess > 0 {
-        warnings.push(format!(
-            "{} face fits inferred ({by_mirror} from the symmetric face, {by_neighbours} from neighbouring slices, {by_guess} from the \
-             section envelope): too few points",
-            by_mirror + by_neighbours + by_guess
-        ));
+        out.push(Section2 { station: f.station, v, measured, fillets: None, inferred: [by_mirror, by_neighbours, by_guess] });
     }
     out
 }
@@ -325,7 +324,7 @@ fn end_section(near: &[&Section2], station: f64) -> Section2 {
         }
     }
     // The corner radii run on along the girder (they are the same at every section).
-    Section2 { station, v, measured: [false; N], fillets: near.first().and_then(|s| s.fillets) }
+    Section2 { station, v, measured: [false; N], fillets: near.first().and_then(|s| s.fillets), inferred: [0; 3] }
 }
 
 fn regress_at(xs: &[(f64, f64)], at: f64) -> f64 {
@@ -391,8 +390,18 @@ fn smoothed(secs: &[Section2]) -> Vec<[P2; N]> {
 }
 
 /// Statistics of the face fits of the slices in a station range.
-fn quality(fits: &[Option<SliceFit>], range: (f64, f64), secs: &[Section2], dropped: &[DroppedSlice], warnings: &[String]) -> FitQuality {
+fn quality(fits: &[Option<SliceFit>], range: (f64, f64), secs: &[Section2], dropped: &[DroppedSlice], located: &[Located]) -> FitQuality {
     let inside = |s: f64| s >= range.0 - 1e-9 && s <= range.1 + 1e-9;
+    let [by_mirror, by_neighbours, by_guess] = secs.iter().fold([0; 3], |a, s| std::array::from_fn(|k| a[k] + s.inferred[k]));
+    let mut warnings = Vec::new();
+    if by_mirror + by_neighbours + by_guess > 0 {
+        warnings.push(format!(
+            "{} face fits inferred ({by_mirror} from the symmetric face, {by_neighbours} from neighbouring slices, {by_guess} from the \
+             section envelope): too few points",
+            by_mirror + by_neighbours + by_guess
+        ));
+    }
+    warnings.extend(located.iter().filter(|(s, _)| inside(*s)).map(|(_, w)| w.clone()));
     let (mut used, mut ss) = (0u64, 0.0);
     for f in fits.iter().flatten().filter(|f| inside(f.station)) {
         for lf in f.fits.iter().flatten() {
@@ -411,7 +420,7 @@ fn quality(fits: &[Option<SliceFit>], range: (f64, f64), secs: &[Section2], drop
         slices_used: used_slices,
         dropped,
         inferred_share: if n_vert > 0.0 { inferred / n_vert } else { 0.0 },
-        warnings: warnings.to_vec(),
+        warnings,
     }
 }
 
@@ -441,7 +450,7 @@ impl Fitter for GirderFitter<'_> {
                 dropped.push(DroppedSlice { station: stations[i], reason: "no section could be fitted".into() });
             }
         }
-        let mut secs = complete(&fits, &mut warnings, &mut dropped);
+        let mut secs = complete(&fits, &mut dropped);
         if secs.len() < 2 {
             return Err(format!("no girder cross-section could be fitted in {} slices", raw.len()));
         }
@@ -485,7 +494,7 @@ fn fit_fillets(secs: &mut [Section2], raw: &[(f64, Vec<P2>)], r_max: f64) {
 }
 
 /// Adds extrapolated sections where the kept slices stop short of the girder's real ends.
-fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Vec<String>) {
+fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Vec<Located>) {
     let n = secs.len();
     let (first, last) = (secs[0].station, secs[n - 1].station);
     if last - first < 1e-6 {
@@ -494,13 +503,13 @@ fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Ve
     if first - range.0 > 0.01 {
         let near: Vec<&Section2> = secs.iter().take(5).collect();
         let s = end_section(&near, range.0);
-        warnings.push(format!("start section extrapolated {:.2} m beyond the first fitted slice", first - range.0));
+        warnings.push((range.0, format!("start section extrapolated {:.2} m beyond the first fitted slice", first - range.0)));
         secs.insert(0, s);
     }
     if range.1 - last > 0.01 {
         let near: Vec<&Section2> = secs.iter().rev().take(5).collect();
         let s = end_section(&near, range.1);
-        warnings.push(format!("end section extrapolated {:.2} m beyond the last fitted slice", range.1 - last));
+        warnings.push((range.1, format!("end section extrapolated {:.2} m beyond the last fitted slice", range.1 - last)));
         secs.push(s);
     }
 }
