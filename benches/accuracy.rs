@@ -14,10 +14,9 @@
 
 use asbuilt::config::Fit;
 use asbuilt::element::ElementSet;
-use asbuilt::fit::{self, Item, Kind};
+use asbuilt::fit;
 use asbuilt::model;
 use asbuilt::synth::{self, Preset, SynthOptions, accuracy, compare};
-use std::path::PathBuf;
 use std::time::Instant;
 
 struct Scene {
@@ -34,15 +33,6 @@ const SCENES: [Scene; 4] = [
     Scene { seed: 4, azimuth_deg: 300.0, fillet_radius: Some(0.15), missing_side: false },
 ];
 
-fn kind_of(name: &str) -> Kind {
-    match name {
-        "girder" => Kind::Girder,
-        "foundation" => Kind::Footing,
-        "terrain" => Kind::Terrain,
-        _ => Kind::Pier,
-    }
-}
-
 fn main() {
     let only: Option<usize> = std::env::args().skip(1).find_map(|a| a.parse().ok());
     let mut cfg = Fit::default();
@@ -58,15 +48,8 @@ fn main() {
             ..SynthOptions::default()
         };
         let s = synth::generate(&opts).expect("synth");
-        let sources: Vec<PathBuf> = s.segmented.iter().map(|(n, _)| PathBuf::from(n)).collect();
-        let items: Vec<Item> = s
-            .segmented
-            .iter()
-            .zip(&sources)
-            .map(|((name, cloud), src)| Item { kind: kind_of(name), index: fit::index_from_name(src, 1), source: src, cloud })
-            .collect();
         let t = Instant::now();
-        let elements = fit::fit_clouds(&items, &cfg).expect("fit");
+        let elements = fit::fit_named(&s.segmented, &cfg).expect("fit");
         let fit_s = t.elapsed().as_secs_f64();
         let set = ElementSet::new("dade", 0, elements);
         if let Ok(dir) = std::env::var("ASBUILT_BENCH_OUT") {

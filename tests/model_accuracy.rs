@@ -4,19 +4,9 @@
 
 use asbuilt::config::Fit;
 use asbuilt::element::{ElementClass, ElementSet};
-use asbuilt::fit::{self, Item, Kind};
+use asbuilt::fit::{self, Kind};
 use asbuilt::model;
 use asbuilt::synth::{self, Preset, SynthOptions, accuracy};
-use std::path::PathBuf;
-
-fn kind_of(name: &str) -> Kind {
-    match name {
-        "girder" => Kind::Girder,
-        "foundation" => Kind::Footing,
-        "terrain" => Kind::Terrain,
-        _ => Kind::Pier,
-    }
-}
 
 /// Fits and models a synthetic scan; the fitted element set and the model's surface errors.
 fn model_errors(opts: &SynthOptions) -> (ElementSet, Vec<accuracy::SurfaceError>) {
@@ -24,14 +14,7 @@ fn model_errors(opts: &SynthOptions) -> (ElementSet, Vec<accuracy::SurfaceError>
     let mut cfg = Fit::default();
     cfg.girder.fillets = true;
     cfg.pier.fillets = true;
-    let sources: Vec<PathBuf> = s.segmented.iter().map(|(n, _)| PathBuf::from(n)).collect();
-    let items: Vec<Item> = s
-        .segmented
-        .iter()
-        .zip(&sources)
-        .map(|((name, cloud), src)| Item { kind: kind_of(name), index: fit::index_from_name(src, 1), source: src, cloud })
-        .collect();
-    let set = ElementSet::new("small", 0, fit::fit_clouds(&items, &cfg).expect("fit"));
+    let set = ElementSet::new("small", 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
     let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
     let errors = accuracy::surface_errors(&m, &s);
     (set, errors)

@@ -131,6 +131,15 @@ pub fn fit_clouds(items: &[Item], cfg: &Fit) -> Result<Vec<ElementDef>> {
     Ok(elements)
 }
 
+/// Fits named element clouds (`girder`, `pier_2`, `foundation` … — kind and number from the name, as in
+/// a segmented folder, e.g. `asbuilt synth`'s in memory); names of no element kind are left out.
+pub fn fit_named(clouds: &[(String, PointCloud)], cfg: &Fit) -> Result<Vec<ElementDef>> {
+    let named: Vec<(Kind, PathBuf, &PointCloud)> =
+        clouds.iter().filter_map(|(name, cloud)| Kind::from_path(Path::new(name)).map(|k| (k, PathBuf::from(name), cloud))).collect();
+    let items: Vec<Item> = named.iter().map(|(kind, source, cloud)| Item { kind: *kind, index: index_from_name(source, 1), source, cloud }).collect();
+    fit_clouds(&items, cfg)
+}
+
 /// Fits a list of (kind, file) pairs into an element set, ordered by kind and file name: XLSX files are
 /// read as characteristic values, point clouds fitted in parallel; pier extents are then tied to the
 /// girder soffit and the footing or terrain they meet.
