@@ -133,13 +133,20 @@ fn pier_truth_meets_the_soffit_and_the_foundation_and_the_scan_shows_the_flare()
     for (k, p) in s.truth.piers.iter().enumerate() {
         assert!((p.top_z - soffit).abs() < 1e-9, "pier {k} top {} vs soffit {soffit}", p.top_z);
         assert!((p.bottom_z - f.top_z).abs() < 1e-9 && p.bottom_meets == "foundation");
-        let n = ((p.top_z - p.ground_z) / 0.25).ceil() as usize + 1;
-        assert_eq!(p.sections.len(), n);
+        // Truth sections cover the solid's visible height: from its bottom to the highest soffit over it.
+        let highest = synth::bridge::highest_soffit(&s.params, &s.params.piers[k]) + s.truth.placement.origin[2];
+        assert!(highest >= p.top_z);
+        assert_eq!(p.sections.len(), synth::bridge::stations(p.bottom_z, highest, 0.25).len());
+        assert!((p.sections.last().unwrap().z - highest).abs() < 1e-9);
         let along = |sec: &synth::truth::PierSection| {
             let [a, b] = [sec.corners[0], sec.corners[1]];
             ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
         };
-        assert!((along(&p.sections[0]) - 2.4).abs() < 1e-9 && (along(p.sections.last().unwrap()) - 3.6).abs() < 1e-9);
+        // 2.4 m at the bottom, 3.6 m where the pier meets the soffit at its centre, flaring on above.
+        let t = |z: f64| (z - p.bottom_z) / (p.top_z - p.bottom_z);
+        let last = p.sections.last().unwrap();
+        assert!((along(&p.sections[0]) - 2.4).abs() < 1e-9 && (along(last) - s.params.piers[k].size_at(t(last.z))[0]).abs() < 1e-9);
+        assert!((s.params.piers[k].size_at(t(p.top_z))[0] - 3.6).abs() < 1e-9);
     }
     // The scanned pier_1 is as wide along the axis as the truth at its bottom and top.
     let (bottom, top) = (f.top_z - s.truth.placement.origin[2], soffit - s.truth.placement.origin[2]);
