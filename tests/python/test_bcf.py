@@ -27,7 +27,10 @@ KIND = {"bcf.version": "version", "extensions.xml": "extensions", "markup.bcf": 
 def run_out(asbuilt_bin, tmp_path_factory):
     d = tmp_path_factory.mktemp("bcf")
     for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s"],
-                 ["--set", 'output.formats=["ifc4","ifc4x3"]', "run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
+                 # Tolerances tighter than class B (±20 mm), so the well-fitted synthetic bridge still has
+                 # several out-of-tolerance clusters to become topics.
+                 ["--set", 'output.formats=["ifc4","ifc4x3"]', "--set", "tolerances.girder_mm=20", "--set", "tolerances.pier_mm=20",
+                  "run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
         p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
         assert p.returncode == 0, p.stderr
     return d / "out"
