@@ -134,9 +134,9 @@ pub fn run_segmented(
         let opts = crate::inspect::Options { tolerances: cfg.tolerances.clone(), ..crate::inspect::Options::default() };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
-        files.extend(crate::inspect::output::write_outputs(&reference, &cloud, &ins, &out.join("inspect"))?);
-        let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
         let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
+        files.extend(crate::inspect::output::write_outputs(&reference, &coloured, &ins, &out.join("inspect"))?);
+        let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
         snapshot_points = crate::export::bcf::cluster_points(&coloured, &ins.report.clusters);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {

@@ -110,7 +110,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };
     let scans: Vec<String> = a.scan.iter().map(|p| name(p)).collect();
     let ins = inspect::inspect(&reference, &cloud, &opts, &name(&a.model), &scans);
-    let files = inspect::output::write_outputs(&reference, &cloud, &ins, &a.out)?;
+    let coloured = inspect::output::deviation_cloud(&reference, &cloud, &ins);
+    let files = inspect::output::write_outputs(&reference, &coloured, &ins, &a.out)?;
     let r = &ins.report;
     if a.json {
         return print_json(&serde_json::json!({ "counts": r.counts, "bridge": r.bridge_stats, "files": files }));

@@ -84,8 +84,9 @@ pub fn gltf_layer(reference: &Reference, cloud: &PointCloud, ins: &Inspection, l
     })
 }
 
-/// Writes every output into `dir` (created if missing); returns the paths written.
-pub fn write_outputs(reference: &Reference, cloud: &PointCloud, ins: &Inspection, dir: &Path) -> Result<Vec<PathBuf>> {
+/// Writes every output into `dir` (created if missing); returns the paths written. `coloured` is the
+/// inspected scan as [`deviation_cloud`] makes it (built once by the caller, who may need it again).
+pub fn write_outputs(reference: &Reference, coloured: &PointCloud, ins: &Inspection, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create", e))?;
     let mut written = Vec::new();
     let json = dir.join("report.json");
@@ -94,14 +95,13 @@ pub fn write_outputs(reference: &Reference, cloud: &PointCloud, ins: &Inspection
     atomic::write_bytes(&json, text.as_bytes())?;
     written.push(json);
     let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&ins.report.parameters.tolerances, e.class)).collect();
-    let views = html::views(reference, cloud, &ins.deviations, ins.structural.as_deref(), &tol);
+    let views = html::views(reference, coloured, &ins.deviations, ins.structural.as_deref(), &tol);
     let page = dir.join("report.html");
     atomic::write_bytes(&page, html::render(&ins.report, &views).as_bytes())?;
     written.push(page);
-    let coloured = deviation_cloud(reference, cloud, ins);
     for name in ["deviation.ply", "deviation.las"] {
         let p = dir.join(name);
-        io::write(&p, &coloured, &WriteOptions::default())?;
+        io::write(&p, coloured, &WriteOptions::default())?;
         written.push(p);
     }
     Ok(written)
