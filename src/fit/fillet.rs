@@ -48,13 +48,7 @@ pub fn corner_radius(pts: &[P2], prev: P2, v: P2, next: P2, r_max: f64) -> Optio
         return None;
     }
     let cost = |r: f64| near.iter().map(|&p| rounded_distance(p, v, u1, u2, half, r).min(0.02).powi(2)).sum::<f64>();
-    let (mut a, mut b) = (0.0, r_max);
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..40 {
-        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
-        if cost(x1) <= cost(x2) { b = x2 } else { a = x1 }
-    }
-    Some((a + b) / 2.0)
+    Some(super::robust::golden_min(cost, 0.0, r_max, 40))
 }
 
 #[cfg(test)]

@@ -54,21 +54,27 @@ pub fn hidden_corner_radius(radii: Option<[f64; 4]>) -> f64 {
     radii.map_or(0.0, |mut r| robust::median(&mut r))
 }
 
+/// The face opposite face `k` and the unit normal from it towards face `k`.
+fn opposite(lines: &[Line2; 4], k: usize) -> (Line2, P2) {
+    let opp = lines[(k + 2) % 4];
+    let side = opp.dist(lines[k].p).signum();
+    (opp, [-opp.d[1] * side, opp.d[0] * side])
+}
+
 /// The line of face `k` at offset `a` from the opposite face, towards face `k`.
 fn shifted(opp: &Line2, normal: P2, a: f64) -> Line2 {
     Line2 { p: [opp.p[0] + normal[0] * a, opp.p[1] + normal[1] * a], d: opp.d }
 }
 
 /// Offset of hidden face `k` from its opposite face in one slice (`lines` from the slice's fit, face
-/// `k`'s own line only a placeholder), from the rounded corners at the ends of the two side faces.
-/// `None` when the side faces show too little of their far ends.
+/// `k`'s own line only a placeholder), from the rounded corners at the ends of the two side faces (a
+/// radius beyond their straight points where too few points show them). `None` when the side faces
+/// show too little of their far ends.
 pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Option<f64> {
-    let opp = lines[(k + 2) % 4];
-    let side = opp.dist(lines[k].p).signum();
-    let normal = [-opp.d[1] * side, opp.d[0] * side];
+    let (opp, normal) = opposite(lines, k);
     let sides = [lines[(k + 3) % 4], lines[(k + 1) % 4]];
-    let reach = |q: P2| side * opp.dist(q);
-    // The side faces' points from where they end back to a radius and 0.3 m before it, straight or
+    let reach = |q: P2| (q[0] - opp.p[0]) * normal[0] + (q[1] - opp.p[1]) * normal[1];
+    // The side faces' points from where they end back to a radius and 0.5 m before it, straight or
     // bending away from their line towards the hidden face.
     let far = reach_extent(pts, &sides, 0.02, reach)?;
     let near: Vec<P2> =
@@ -87,7 +93,8 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
             .enumerate()
             .filter_map(|(j, s)| {
                 let v = s.intersect(&line)?;
-                let back = unit([s.intersect(&opp)?[0] - v[0], s.intersect(&opp)?[1] - v[1]])?;
+                let foot = s.intersect(&opp)?;
+                let back = unit([foot[0] - v[0], foot[1] - v[1]])?;
                 let other = sides[1 - j].intersect(&line)?;
                 let across = unit([other[0] - v[0], other[1] - v[1]])?;
                 let half = (back[0] * across[0] + back[1] * across[1]).clamp(-1.0, 1.0).acos() / 2.0;
@@ -108,13 +115,7 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     let n = ((hi - lo) / STEP).ceil() as usize;
     let cost = |a: f64| cost(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
     let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
-    let (mut a, mut b) = (best - STEP, best + STEP);
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..30 {
-        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
-        if cost(x1) <= cost(x2) { b = x2 } else { a = x1 }
-    }
-    Some((a + b) / 2.0)
+    Some(robust::golden_min(cost, best - STEP, best + STEP, 30))
 }
 
 /// Where the side faces' points within `band` of their lines end, towards the hidden face: the last point whose 2 cm neighbourhood
@@ -165,9 +166,8 @@ impl OffsetModel {
 
 /// The line of hidden face `k` at `offset` from the opposite face of `lines`.
 pub fn line_at(lines: &[Line2; 4], k: usize, offset: f64) -> Line2 {
-    let opp = lines[(k + 2) % 4];
-    let side = opp.dist(lines[k].p).signum();
-    shifted(&opp, [-opp.d[1] * side, opp.d[0] * side], offset)
+    let (opp, normal) = opposite(lines, k);
+    shifted(&opp, normal, offset)
 }
 
 #[cfg(test)]

@@ -29,6 +29,16 @@ pub fn dense_extent(mut v: Vec<f64>, max_bins: usize) -> Option<(f64, f64)> {
     Some((lo + first as f64 * BIN, lo + (last + 1) as f64 * BIN))
 }
 
+/// The minimum of a unimodal `f` on `[a, b]` by golden-section search, `iterations` shrinking steps.
+pub fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, iterations: usize) -> f64 {
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..iterations {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        if f(x1) <= f(x2) { b = x2 } else { a = x1 }
+    }
+    (a + b) / 2.0
+}
+
 /// The `q`-quantile (0–1) of `v` by selection; NaN for an empty slice. Reorders `v`.
 pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
