@@ -29,18 +29,27 @@ fn truth_ips(s: &Synthetic, st: f64) -> [[f64; 3]; 9] {
     std::array::from_fn(|j| std::array::from_fn(|c| a.points[j][c] + t * (b.points[j][c] - a.points[j][c])))
 }
 
+/// Station along the truth axis (arc length on a curved bridge) of a world point, and the axis's unit
+/// world tangent there.
+fn truth_station(s: &Synthetic, w: [f64; 3]) -> (f64, [f64; 2]) {
+    let (pl, plan) = (&s.truth.placement, s.params.plan());
+    let st = plan.unbend(pl.to_local(w)).x;
+    let at = |x: f64| pl.to_world(&plan.bend(nalgebra::Vector3::new(x, 0.0, 0.0)));
+    let (a, b) = (at(st - 0.01), at(st + 0.01));
+    let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+    (st, [(b[0] - a[0]) / l, (b[1] - a[1]) / l])
+}
+
 /// (measured, inferred) distances of fitted girder vertices from the truth in the section plane.
 fn girder_errors(s: &Synthetic, defs: &[ElementDef]) -> (Vec<f64>, Vec<f64>) {
-    let [a0, a1] = s.truth.girder.axis;
-    let l = (a1[0] - a0[0]).hypot(a1[1] - a0[1]);
-    let d = [(a1[0] - a0[0]) / l, (a1[1] - a0[1]) / l];
     let (mut m, mut i) = (Vec::new(), Vec::new());
     for e in defs {
         let Geometry::GirderSegment(g) = &e.geometry else { panic!("segment") };
-        let same = g.axis.direction[0] * d[0] + g.axis.direction[1] * d[1] > 0.0;
+        let (_, d0) = truth_station(s, g.axis.origin);
+        let same = g.axis.direction[0] * d0[0] + g.axis.direction[1] * d0[1] > 0.0;
         for sec in &g.sections {
             for (j, v) in sec.points.iter().enumerate() {
-                let st = (v.p[0] - a0[0]) * d[0] + (v.p[1] - a0[1]) * d[1];
+                let (st, d) = truth_station(s, v.p);
                 let t = truth_ips(s, st)[if same { j } else { 8 - j }];
                 let off = [v.p[0] - t[0], v.p[1] - t[1], v.p[2] - t[2]];
                 let along = off[0] * d[0] + off[1] * d[1];
@@ -72,13 +81,13 @@ fn pier_errors(s: &Synthetic, k: usize, e: &ElementDef) -> (Vec<f64>, Vec<f64>) 
 }
 
 /// Fits every element of one small-preset scene and checks it against the truth.
-fn check_scene(seed: u64, azimuth: f64, missing_side: bool) {
+fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<f64>) {
     {
-        let opts = SynthOptions { preset: Preset::Small, seed, azimuth_deg: azimuth, missing_side, ..SynthOptions::default() };
+        let opts = SynthOptions { preset: Preset::Small, seed, azimuth_deg: azimuth, missing_side, plan_radius, ..SynthOptions::default() };
         let s = synth::generate(&opts).expect("small preset");
         let girder = fit(&s, "girder", Kind::Girder);
         let (gm, gi) = girder_errors(&s, &girder);
-        eprintln!("seed {seed} az {azimuth} missing {missing_side}: girder measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
+        eprintln!("seed {seed} az {azimuth} missing {missing_side} plan radius {plan_radius:?}: girder measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
             gm.len(), rms(&gm) * 1e3, max(&gm) * 1e3, gi.len(), rms(&gi) * 1e3);
         assert!(gm.len() > 200 && rms(&gm) <= 0.005 && max(&gm) <= 0.020 && rms(&gi) <= 0.020);
         let mut all = girder;
@@ -118,7 +127,7 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool) {
         for i in (0..ground.len()).step_by((ground.len() / 3000).max(1)).filter(|&i| labels[i] == synth::label::TERRAIN) {
             let w = ground.world(i);
             if let Some(z) = asbuilt::fit::terrain::height_at(t, [w[0], w[1]]) {
-                let l = s.truth.placement.to_local(w);
+                let l = s.params.plan().unbend(s.truth.placement.to_local(w));
                 errs.push(z - s.truth.placement.origin[2] - s.params.terrain.height(l.x, l.y));
             }
         }
@@ -129,15 +138,26 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool) {
 
 #[test]
 fn small_preset_seed_1_fits_within_the_accuracy_targets() {
-    check_scene(1, 48.0, false);
+    check_scene(1, 48.0, false, None);
 }
 
 #[test]
 fn small_preset_seed_2_with_a_missing_side_fits_within_the_accuracy_targets() {
-    check_scene(2, 112.0, true);
+    check_scene(2, 112.0, true, None);
 }
 
 #[test]
 fn small_preset_seed_3_fits_within_the_accuracy_targets() {
-    check_scene(3, 20.0, false);
+    check_scene(3, 20.0, false, None);
+}
+
+#[test]
+fn small_preset_curved_in_plan_fits_within_the_accuracy_targets() {
+    // A 90 m radius turning right: the 30 m girder's axis bends 1.2 m off its chord.
+    check_scene(4, 300.0, false, Some(-90.0));
+}
+
+#[test]
+fn small_preset_curved_left_with_a_missing_side_fits_within_the_accuracy_targets() {
+    check_scene(5, 170.0, true, Some(150.0));
 }

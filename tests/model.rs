@@ -228,6 +228,39 @@ fn crown_smoothing_straightens_ip5_and_is_off_by_default() {
 }
 
 #[test]
+fn crown_smoothing_follows_a_girder_curved_in_plan() {
+    // The sample girder bent onto a 400 m plan radius about its mid-span: every vertex's station and
+    // offset become arc length and radial offset, as on a curved alignment (sagitta 5.3 m over 130 m).
+    let mut set = sample::small_bridge();
+    let (d, l) = sample::girder_frame();
+    let r = 400.0;
+    let bend = |p: [f64; 3]| {
+        let q = [p[0] - sample::MID[0], p[1] - sample::MID[1]];
+        let (u, v) = (q[0] * d[0] + q[1] * d[1], q[0] * l[0] + q[1] * l[1]);
+        let th = u / r;
+        let (x, y) = ((r - v) * th.sin(), r - (r - v) * th.cos());
+        [sample::MID[0] + x * d[0] + y * l[0], sample::MID[1] + x * d[1] + y * l[1], p[2]]
+    };
+    for e in &mut set.elements {
+        if let Geometry::GirderSegment(g) = &mut e.geometry {
+            for s in &mut g.sections {
+                s.points.iter_mut().for_each(|v| v.p = bend(v.p));
+            }
+        }
+    }
+    let crowns = |m: &model::Model| -> Vec<[f64; 3]> {
+        let body = solid(m, "girder_segment_2").body.mesh();
+        (0..4).map(|k| body.vertices[k * 9 + 4]).collect()
+    };
+    let kept = model::build(&set, &Options::default()).unwrap();
+    let smooth = model::build(&set, &Options { smooth_crown: true, ..Options::default() }).unwrap();
+    for (a, b) in crowns(&kept).iter().zip(crowns(&smooth)) {
+        let moved = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        assert!(moved < 0.001, "the crown of an exactly curved girder moved {moved} m");
+    }
+}
+
+#[test]
 fn fillets_add_arc_vertices_and_reduce_the_section() {
     let mut set = sample::small_bridge();
     for e in &mut set.elements {

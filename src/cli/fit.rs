@@ -30,6 +30,10 @@ pub struct Args {
     /// Also write all characteristic values as one CSV table.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// A synthetic scan's truth.json (`asbuilt synth`): also print the fitted points' error against it
+    /// (RMS and max per element class, measured and inferred vertices apart).
+    #[arg(long, value_name = "FILE")]
+    truth: Option<PathBuf>,
     #[command(flatten)]
     read: ReadFlags,
 }
@@ -51,7 +55,25 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         fit::table::write_csv(csv, &set)?;
     }
     print_summary(&set);
+    if let Some(t) = &a.truth {
+        print_truth_errors(&set, t)?;
+    }
     eprintln!("wrote {} elements to {}", set.elements.len(), a.out.display());
+    Ok(())
+}
+
+/// The fitted characteristic points against a synthetic truth (what no real survey can measure).
+fn print_truth_errors(set: &asbuilt::element::ElementSet, path: &std::path::Path) -> Result<()> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+    let bad = |e: serde_json::Error| Error::at_line(path, e.line() as u64, e.to_string());
+    // synth writes the truth inside a record of the options and parameters that made it.
+    let mut doc: serde_json::Value = serde_json::from_str(&text).map_err(bad)?;
+    let doc = doc.get_mut("truth").map(serde_json::Value::take).unwrap_or(doc);
+    let truth: asbuilt::synth::truth::Truth = serde_json::from_value(doc).map_err(|e| Error::in_file(path, format!("not a synth truth: {e}")))?;
+    println!("error against {}:", path.display());
+    for e in asbuilt::synth::compare::errors(set, &truth) {
+        println!("  {:<10} {:<8} {:>6} values  RMS {:>6.2} mm  max {:>6.2} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);
+    }
     Ok(())
 }
 

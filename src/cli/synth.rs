@@ -54,6 +54,11 @@ pub struct Args {
     /// Bearing of the bridge axis, degrees clockwise from grid north.
     #[arg(long, value_name = "DEG")]
     azimuth: Option<f64>,
+    /// Bend the bridge axis in plan on a circular arc of this radius, m: positive turns left, negative right
+    /// (default: the preset's straight axis). Piers and the foundation stay rectangular and round, set square
+    /// to the axis at their station.
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    plan_radius: Option<f64>,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     json: bool,
@@ -88,6 +93,7 @@ fn options(a: &Args) -> Result<SynthOptions> {
     o.outliers = a.outliers.unwrap_or(o.outliers);
     o.fillet_radius = a.fillet.or(o.fillet_radius);
     o.azimuth_deg = a.azimuth.unwrap_or(o.azimuth_deg);
+    o.plan_radius = a.plan_radius.or(o.plan_radius);
     Ok(o)
 }
 

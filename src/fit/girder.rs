@@ -10,7 +10,9 @@
 
 use super::robust::{self, Line2, P2, Rng};
 use super::section::{polygon, vertex_faces};
+use super::centreline::Centreline;
 use super::{Fitter, Points};
+use rayon::prelude::*;
 use crate::config::GirderFit;
 use crate::element::*;
 
@@ -18,6 +20,9 @@ use crate::element::*;
 const N: usize = 9;
 /// Mirror face of each face about the section's symmetry axis.
 const MIRROR: [usize; N] = [7, 6, 5, 4, 3, 2, 1, 0, 8];
+/// Passes of slicing, fitting and refining the axis from the section centres (straight axes settle in
+/// two, curved ones in three or four).
+const MAX_AXIS_PASSES: usize = 5;
 /// Width of the profile bins of the initial partition, m.
 const BIN: f64 = 0.1;
 /// Below this angle between the two deck faces their intersection is ill-conditioned (a 1 mm height error
@@ -50,23 +55,18 @@ impl AxisFrame {
 
 impl AxisFrame {
     /// The frame turned and moved onto the centre line `y = offset + slope · s` of the current frame.
-    fn shifted(&self, offset: f64, slope: f64) -> AxisFrame {
+    pub fn shifted(&self, offset: f64, slope: f64) -> AxisFrame {
         let n = [-self.d[1], self.d[0]];
         let k = 1.0 / (1.0 + slope * slope).sqrt();
         AxisFrame { o: [self.o[0] + offset * n[0], self.o[1] + offset * n[1]], d: [k * (self.d[0] + slope * n[0]), k * (self.d[1] + slope * n[1])] }
     }
 }
 
-/// The girder's centre line in the current frame from the slices' symmetry axes (robust straight line
-/// through (station, offset)): the footprint direction is only a start, as a girder piece can be nearly as
-/// wide as it is long; slices cut square to the refined axis.
-fn centreline(fits: &[Option<SliceFit>]) -> Option<(f64, f64)> {
-    let c: Vec<P2> = fits.iter().flatten().filter_map(|f| Some([f.station, symmetry_axis(f, &polygon(&f.lines)?)?])).collect();
-    if c.len() < 3 {
-        return None;
-    }
-    let l = robust::robust_line(&c, None)?.line;
-    (l.d[0].abs() > 0.5).then(|| (l.y_at(0.0).unwrap_or(0.0), l.d[1] / l.d[0]))
+/// The sections' centres (station, offset of the symmetry axis) in the current axis frame: the footprint
+/// direction is only a start, as a girder piece can be nearly as wide as it is long, and a curved girder's
+/// axis is found from them ([`Centreline::refined`]); slices cut square to the refined axis.
+fn section_centres(fits: &[Option<SliceFit>]) -> Vec<P2> {
+    fits.iter().flatten().filter_map(|f| Some([f.station, symmetry_axis(f, &polygon(&f.lines)?)?])).collect()
 }
 
 /// Axis from the robust footprint direction, oriented to positive easting, starting at the points' first
@@ -430,15 +430,15 @@ impl Fitter for GirderFitter<'_> {
         if pts.xyz.len() < 100 {
             return Err(format!("a girder needs at least 100 points, the cloud has {}", pts.xyz.len()));
         }
-        let mut frame = axis_frame(pts).ok_or("no axis direction could be found in the footprint")?;
+        let mut axis = Centreline::straight(axis_frame(pts).ok_or("no axis direction could be found in the footprint")?);
         let (mut range, mut raw, mut fits) = ((0.0, 0.0), Vec::new(), Vec::new());
-        for pass in 0..4 {
-            let sec: Vec<[f64; 3]> = pts.xyz.iter().map(|&p| frame.to_section(p)).collect();
+        for pass in 0..MAX_AXIS_PASSES {
+            let sec: Vec<[f64; 3]> = pts.xyz.par_iter().map(|&p| axis.to_section(p)).collect();
             range = station_range(&sec).ok_or("the points do not extend along an axis")?;
             raw = slices(&sec, range, cfg);
             fits = fit_slices(&raw, cfg.corner_exclusion);
-            match centreline(&fits) {
-                Some((offset, slope)) if pass < 3 && (slope.abs() > 1e-5 || offset.abs() > 1e-3) => frame = frame.shifted(offset, slope),
+            match axis.refined(&section_centres(&fits)) {
+                Some(next) if pass + 1 < MAX_AXIS_PASSES => axis = next,
                 _ => break,
             }
         }
@@ -467,7 +467,7 @@ impl Fitter for GirderFitter<'_> {
                 let part = &secs[w[0]..=w[1]];
                 let r = (part[0].station, part[part.len() - 1].station);
                 let q = quality(&fits, r, part, &dropped, &warnings);
-                segment_def(pts, &frame, part, index, k as u32 + 1, q, cfg)
+                segment_def(pts, &axis, part, index, k as u32 + 1, q, cfg)
             })
             .collect();
         Ok(defs)
@@ -514,10 +514,12 @@ fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Ve
     }
 }
 
-fn segment_def(pts: &Points, frame: &AxisFrame, part: &[Section2], girder: u32, k: u32, quality: FitQuality, cfg: &GirderFit) -> ElementDef {
+fn segment_def(pts: &Points, frame: &Centreline, part: &[Section2], girder: u32, k: u32, quality: FitQuality, cfg: &GirderFit) -> ElementDef {
     let s0 = part[0].station;
     let crown_z = part[0].v[4][1];
-    let axis = Axis { origin: pts.world(frame.to_local(s0, 0.0, crown_z)), direction: [frame.d[0], frame.d[1], 0.0] };
+    // A segment's own axis is straight: along its chord (the girder's direction when that is straight).
+    let d = frame.chord(s0, part[part.len() - 1].station);
+    let axis = Axis { origin: pts.world(frame.to_local(s0, 0.0, crown_z)), direction: [d[0], d[1], 0.0] };
     let sections = part
         .iter()
         .map(|s| GirderSection {
@@ -550,6 +552,10 @@ mod tests {
         let b = Line2::through([0.0, 3.0], [1.0, 3.0]).unwrap();
         let m = lerp_line(&a, &b, 0.5);
         assert!((m.y_at(5.0).unwrap() - 2.0).abs() < 1e-12);
+        // Lines through the origin, given with opposite directions, stay horizontal halfway.
+        let (c, d) = (Line2 { p: [-1.0, 0.001], d: [1.0, 0.0] }, Line2 { p: [1.0, -0.001], d: [-1.0, 0.0] });
+        let h = lerp_line(&c, &d, 0.5);
+        assert!(h.d[1].abs() < 1e-9 && h.y_at(3.0).unwrap().abs() < 1e-9, "{h:?}");
         let v = Line2 { p: [2.0, 0.0], d: [0.0, 1.0] }.mirrored(1.5);
         assert!((v.p[0] - 1.0).abs() < 1e-12);
     }

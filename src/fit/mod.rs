@@ -7,6 +7,7 @@
 //! (inferred vertices, dropped slices, low coverage) into [`FitQuality`](crate::element::FitQuality).
 //! The kind of a file comes from its name ([`Kind::from_path`]), as a hand-segmented folder names them.
 
+pub mod centreline;
 pub mod fillet;
 pub mod hidden_face;
 pub mod footing;

@@ -60,7 +60,7 @@ pub fn mad_sigma(r: &[f64]) -> f64 {
 }
 
 /// Tukey biweight for residual `r` at tuning scale `c`.
-fn tukey(r: f64, c: f64) -> f64 {
+pub(crate) fn tukey(r: f64, c: f64) -> f64 {
     let u = r / c;
     if u.abs() >= 1.0 { 0.0 } else { (1.0 - u * u).powi(2) }
 }

@@ -85,33 +85,30 @@ fn covers(f: &LineFit, pts: &[P2], usable: f64) -> bool {
     covered / usable >= MIN_COVERAGE
 }
 
-/// A line in normal form (angle of the normal, offset), which interpolates between slices.
-pub fn normal_form(l: &Line2) -> (f64, f64) {
+/// A line in normal form: angle of its normal and signed offset from the origin along it.
+fn normal_form(l: &Line2) -> (f64, f64) {
     let n = [-l.d[1], l.d[0]];
-    let (mut th, mut rho) = (n[1].atan2(n[0]), n[0] * l.p[0] + n[1] * l.p[1]);
-    if rho < 0.0 {
-        th += std::f64::consts::PI;
-        rho = -rho;
-    }
-    (th, rho)
+    (n[1].atan2(n[0]), n[0] * l.p[0] + n[1] * l.p[1])
 }
 
-pub fn from_normal_form(th: f64, rho: f64) -> Line2 {
+fn from_normal_form(th: f64, rho: f64) -> Line2 {
     let n = [th.cos(), th.sin()];
     Line2 { p: [n[0] * rho, n[1] * rho], d: [-n[1], n[0]] }
 }
 
+/// The line between `a` (t = 0) and `b` (t = 1), interpolated in normal form with both normals on the
+/// same side: a line's normal may point either way, and pairing opposite normals would turn the result
+/// through a right angle halfway — which happened to lines through the origin, where a sign convention on
+/// the offset flips the normal between two slices.
 pub fn lerp_line(a: &Line2, b: &Line2, t: f64) -> Line2 {
-    let ((ta, ra), (mut tb, rb)) = (normal_form(a), normal_form(b));
-    while tb - ta > std::f64::consts::PI {
-        tb -= std::f64::consts::TAU;
+    let ((ta, ra), (mut tb, mut rb)) = (normal_form(a), normal_form(b));
+    if (tb - ta).cos() < 0.0 {
+        tb += std::f64::consts::PI;
+        rb = -rb;
     }
-    while ta - tb > std::f64::consts::PI {
-        tb += std::f64::consts::TAU;
-    }
-    from_normal_form(ta + t * (tb - ta), ra + t * (rb - ra))
+    let turn = (tb - ta).sin().atan2((tb - ta).cos());
+    from_normal_form(ta + t * turn, ra + t * (rb - ra))
 }
-
 
 /// One slice's fit: a line per face, whether it was measured, and its statistics.
 #[derive(Debug, Clone)]

@@ -397,21 +397,20 @@ fn densify(sections: &mut [Vec<Section>], max_len: f64) {
     }
 }
 
-/// Crown points (IP5, ring index 4; before fillets add vertices) onto a least-squares line along the
-/// girder axis.
+/// Crown points (IP5, ring index 4; before fillets add vertices) smoothed along the girder: the crown's
+/// offset from the middle of the deck edges (IP4, IP6) onto a least-squares line along the girder axis.
+/// The offset, not the crown itself, is smoothed, so the crown follows a girder that curves in plan or
+/// sags, while its ill-conditioned sideways scatter (two nearly parallel deck faces) is averaged out.
 fn smooth_crown(sections: &mut [Vec<Section>], axis: Option<Axis>) {
     let Some(axis) = axis else { return };
-    const IP5: usize = 4;
-    let crown = |s: &Section| (IP5, s.ring[IP5]);
-    let samples: Vec<(f64, [f64; 3])> = sections.iter().flatten().map(|s| {
-        let p = crown(s).1;
-        (dot(sub(p, axis.origin), axis.direction), p)
-    }).collect();
+    let (ip4, ip5, ip6) = (3usize, 4usize, 5usize);
+    let edges_mid = |s: &Section| mesh::scale(mesh::add(s.ring[ip4], s.ring[ip6]), 0.5);
+    let along = |s: &Section| dot(sub(s.ring[ip5], axis.origin), axis.direction);
+    let samples: Vec<(f64, [f64; 3])> = sections.iter().flatten().map(|s| (along(s), sub(s.ring[ip5], edges_mid(s)))).collect();
     let lines: Vec<(f64, f64)> = (0..3).map(|k| line_fit(samples.iter().map(|(t, p)| (*t, p[k])))).collect();
     for s in sections.iter_mut().flatten() {
-        let (i, p) = crown(s);
-        let t = dot(sub(p, axis.origin), axis.direction);
-        s.ring[i] = [0, 1, 2].map(|k| lines[k].0 + lines[k].1 * t);
+        let t = along(s);
+        s.ring[ip5] = mesh::add(edges_mid(s), [0, 1, 2].map(|k| lines[k].0 + lines[k].1 * t));
     }
 }
 

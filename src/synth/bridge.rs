@@ -8,6 +8,7 @@
 //! 6–9 the mirror of 4–1 (IP 1–4 on the left, +y, side).
 
 use super::mesh::{Mesh, V3};
+use super::plan::PlanCurve;
 use super::rng::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -193,9 +194,18 @@ pub struct BridgeParams {
     pub section_step: f64,
     /// Spacing of the pier truth sections.
     pub pier_step: f64,
+    /// Plan radius of the axis, m: a circular arc turning left (positive) or right (negative); none for a
+    /// straight bridge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_radius: Option<f64>,
 }
 
 impl BridgeParams {
+    /// The axis in plan, which puts every element of the straight design frame in place.
+    pub fn plan(&self) -> PlanCurve {
+        PlanCurve::new(self.plan_radius)
+    }
+
     /// The reference bridge's scale (figures.md): 130 m, 33.5 m deck, 3.2–6.7 m deep girder, 6 piers with
     /// the mid-span pair flaring on a 5.5 m cylindrical foundation.
     pub fn dade() -> BridgeParams {
@@ -249,6 +259,7 @@ impl BridgeParams {
             fillet_radius: 0.1,
             section_step: 0.5,
             pier_step: 0.25,
+            plan_radius: None,
         }
     }
 
@@ -303,6 +314,7 @@ impl BridgeParams {
             fillet_radius: 0.1,
             section_step: 0.5,
             pier_step: 0.25,
+            plan_radius: None,
         }
     }
 
@@ -393,7 +405,7 @@ pub fn girder_mesh(p: &BridgeParams) -> Mesh {
             fillet(&sharp, p.fillet_radius, FILLET_SEGMENTS).into_iter().map(|[y, z]| V3::new(s, y, z)).collect()
         })
         .collect();
-    Mesh::loft(&rings)
+    p.plan().bend_mesh(Mesh::loft(&rings))
 }
 
 /// Truth extents of a pier: solid bottom, where it meets the ground (or foundation) and the soffit.
@@ -428,7 +440,7 @@ pub fn pier_mesh(p: &BridgeParams, pier: &PierParams) -> Mesh {
             fillet(&pier.corners_at(t), p.fillet_radius, FILLET_SEGMENTS).into_iter().map(|[x, y]| V3::new(x, y, z)).collect()
         })
         .collect();
-    Mesh::loft(&rings)
+    p.plan().carry_mesh(pier.station, Mesh::loft(&rings))
 }
 
 /// Sides of the foundation cylinder: 180 keeps the chord error under 1 mm at 5.5 m radius.
@@ -436,7 +448,7 @@ pub const FOUNDATION_SEGMENTS: usize = 180;
 
 pub fn foundation_mesh(p: &BridgeParams, f: &FoundationParams) -> Mesh {
     let z0 = p.foundation_bottom(f);
-    Mesh::cylinder([f.station, f.offset], f.radius, z0, z0 + f.height, FOUNDATION_SEGMENTS)
+    p.plan().carry_mesh(f.station, Mesh::cylinder([f.station, f.offset], f.radius, z0, z0 + f.height, FOUNDATION_SEGMENTS))
 }
 
 /// The terrain extent in local (x, y): `[x0, x1, y0, y1]`.
@@ -464,7 +476,7 @@ pub fn terrain_mesh(p: &BridgeParams) -> Mesh {
             m.triangles.push([a, c, d]);
         }
     }
-    m
+    p.plan().bend_mesh(m)
 }
 
 /// Railings and lamp posts on both deck edges.
@@ -502,7 +514,7 @@ pub fn deck_furniture(p: &BridgeParams) -> (Mesh, Mesh) {
             }
         }
     }
-    (rails, lamps)
+    (p.plan().bend_mesh(rails), p.plan().bend_mesh(lamps))
 }
 
 /// A bush: a lumpy ellipsoid, half sunk into the ground.
@@ -542,7 +554,7 @@ pub fn vegetation(p: &BridgeParams, rng: &mut Rng) -> Mesh {
     if let Some(f) = &p.foundation {
         around(f.station, f.offset, f.radius, &mut m);
     }
-    m
+    p.plan().bend_mesh(m)
 }
 
 /// A van parked under the first span (clear of piers and foundation): body, cabin and four wheels.
@@ -555,7 +567,7 @@ pub fn vehicle(p: &BridgeParams) -> Mesh {
     for (dx, dy) in [(-1.6, -0.7), (1.6, -0.7), (-1.6, 0.7), (1.6, 0.7)] {
         m.append(&Mesh::cuboid(V3::new(x + dx - 0.33, y + dy - 0.12, g - 0.05), V3::new(x + dx + 0.33, y + dy + 0.12, g + 0.6)));
     }
-    m
+    p.plan().carry_mesh(x, m)
 }
 
 #[cfg(test)]
@@ -604,6 +616,33 @@ mod tests {
             assert_eq!(ip[k][1], ip[8 - k][1]);
         }
         assert!((ip[2][0] - ip[6][0] - 33.5).abs() < 1e-12, "deck width");
+    }
+
+    #[test]
+    fn curved_solids_keep_their_volume_and_piers_stay_rectangular() {
+        let straight = BridgeParams::small();
+        let curved = BridgeParams { plan_radius: Some(-90.0), ..BridgeParams::small() };
+        // Bending about the axis keeps a symmetric section's volume (Pappus: the centroid is on the axis).
+        let (vs, vc) = (girder_mesh(&straight).signed_volume(), girder_mesh(&curved).signed_volume());
+        assert!((vc - vs).abs() / vs < 1e-3, "{vc} vs {vs}");
+        for pier in &curved.piers {
+            let (a, b) = (pier_mesh(&straight, pier), pier_mesh(&curved, pier));
+            assert!((a.signed_volume() - b.signed_volume()).abs() < 1e-9);
+            // Carried rigidly: every edge keeps its length.
+            for t in &b.triangles {
+                for k in 0..3 {
+                    let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                    let d = |m: &Mesh| (m.vertices[i] - m.vertices[j]).norm();
+                    assert!((d(&a) - d(&b)).abs() < 1e-9);
+                }
+            }
+        }
+        // The crown line of the curved girder lies on the 90 m circle about (0, −90).
+        let t = crate::synth::truth::compute(&curved, &Placement { origin: [0.0; 3], azimuth_deg: 90.0 });
+        for sec in &t.girder.sections {
+            let c = sec.points[4];
+            assert!((c[0].hypot(c[1] + 90.0) - 90.0).abs() < 1e-9, "{c:?}");
+        }
     }
 
     #[test]

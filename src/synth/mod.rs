@@ -23,6 +23,7 @@ pub mod bvh;
 pub mod accuracy;
 pub mod compare;
 pub mod mesh;
+pub mod plan;
 mod output;
 pub use crate::rng;
 pub mod scanner;
@@ -139,8 +140,10 @@ pub struct SynthOptions {
     pub mixed_pixels: f64,
     /// Corner radius of girder and piers, m (default: the preset's).
     pub fillet_radius: Option<f64>,
-    /// Bearing of the bridge axis, degrees clockwise from grid north.
+    /// Bearing of the bridge axis at its start, degrees clockwise from grid north.
     pub azimuth_deg: f64,
+    /// Plan radius of the axis, m (positive turns left, negative right; default: the preset's, straight).
+    pub plan_radius: Option<f64>,
     /// World coordinates of the axis start at datum height.
     pub origin_e: f64,
     pub origin_n: f64,
@@ -164,6 +167,7 @@ impl Default for SynthOptions {
             mixed_pixels: 0.3,
             fillet_radius: None,
             azimuth_deg: 48.0,
+            plan_radius: None,
             origin_e: 500_000.0,
             origin_n: 6_600_000.0,
             origin_h: 150.0,
@@ -182,6 +186,9 @@ impl SynthOptions {
         });
         if let Some(r) = self.fillet_radius {
             p.fillet_radius = r;
+        }
+        if self.plan_radius.is_some() {
+            p.plan_radius = self.plan_radius;
         }
         p
     }
@@ -276,6 +283,16 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
     }
     if p.piers.iter().any(|q| q.on_foundation) && p.foundation.is_none() {
         return Err("a pier stands on the foundation but there is none".into());
+    }
+    if let Some(r) = p.plan_radius {
+        // The terrain is bent with the axis: its far edge must stay on this side of the arc's centre, and
+        // a turn beyond a right angle would fold the station layout and the terrain grid over itself.
+        let (min, turn) = (2.0 * t.half_width, (p.length + 2.0 * t.margin_along) / r.abs());
+        if !(r.is_finite() && r.abs() >= min && turn <= std::f64::consts::FRAC_PI_2) {
+            return Err(format!(
+                "plan radius {r} m: |radius| must be at least {min} m (twice the terrain half width) and turn the axis and terrain by at most 90°"
+            ));
+        }
     }
     let n = p.stations.ground + p.stations.deck;
     if !(1..=100).contains(&n) {
@@ -377,6 +394,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
             let inner = (section.web_top_half + section.half_width) / 2.0;
             [f64::NEG_INFINITY, params.length / 2.0, f64::NEG_INFINITY, -inner]
         }),
+        plan: params.plan(),
         seed: opts.seed,
     };
     if let Some(n) = opts.points {

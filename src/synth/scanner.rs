@@ -7,6 +7,7 @@
 use super::bridge::BridgeParams;
 use super::label;
 use super::mesh::V3;
+use super::plan::PlanCurve;
 use super::rng::Rng;
 use super::scene::Scene;
 use rayon::prelude::*;
@@ -24,8 +25,11 @@ pub struct ScanSettings {
     pub mixed_pixels: f64,
     /// Share of returns replaced by a scattered outlier in front of the surface.
     pub outliers: f64,
-    /// Girder returns inside this local box `[x0, x1, y0, y1]` are missing from every station.
+    /// Girder returns inside this box `[x0, x1, y0, y1]` of the straight design frame (station, offset) are
+    /// missing from every station.
     pub missing: Option<[f64; 4]>,
+    /// The plan curve that bent the scene, to find a return's station and offset.
+    pub plan: PlanCurve,
     pub seed: u64,
 }
 
@@ -72,13 +76,13 @@ pub fn layout(p: &BridgeParams, scene: &Scene, seed: u64) -> Vec<Station> {
             let x = p.length * (k as f64 + 0.5) / n as f64;
             let y = side * (p.section.half_width + l.ground_offset);
             let z = p.terrain.height(x, y) + l.instrument_height;
-            out.push(aim("ground", [x, y, z], l.ground_elevation_deg, scene, &mut rng));
+            out.push(aim("ground", p.plan().bend(V3::new(x, y, z)).into(), l.ground_elevation_deg, scene, &mut rng));
         }
     }
     for k in 0..l.deck {
         let x = p.length * (k as f64 + 0.5) / l.deck as f64;
         let z = p.section.crown_height + l.instrument_height;
-        out.push(aim("deck", [x, 0.0, z], l.deck_elevation_deg, scene, &mut rng));
+        out.push(aim("deck", p.plan().bend(V3::new(x, 0.0, z)).into(), l.deck_elevation_deg, scene, &mut rng));
     }
     for (i, s) in out.iter_mut().enumerate() {
         s.index = i + 1;
@@ -206,7 +210,7 @@ fn measure(
     let d = direction(st, s.step_deg, c, r);
     let true_label = scene.tri_label[ret.tri as usize];
     if let (Some([x0, x1, y0, y1]), label::GIRDER) = (s.missing, true_label) {
-        let p = origin + d * ret.range;
+        let p = s.plan.unbend(origin + d * ret.range);
         if p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1 {
             return None;
         }

@@ -21,6 +21,9 @@ pub struct GirderTruth {
     pub label: u8,
     /// World (E, N, H) of the axis start and end at crown height.
     pub axis: [[f64; 3]; 2],
+    /// Plan radius of the axis between them (none: straight), m; positive turns left.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_radius: Option<f64>,
     pub fillet_radius: f64,
     pub sections: Vec<GirderSection>,
 }
@@ -66,7 +69,8 @@ pub struct FoundationTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TerrainTruth {
     pub label: u8,
-    /// World (E, N) of the local extent's corners, counter-clockwise.
+    /// World (E, N) of the extent's boundary, counter-clockwise: the 4 corners, and points every 5 m along
+    /// the long sides of a curved bridge's terrain.
     pub outline: Vec<[f64; 2]>,
     pub min_z: f64,
     pub max_z: f64,
@@ -92,7 +96,11 @@ pub struct Truth {
 
 /// Computes the truth of a bridge placed in the world.
 pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
-    let w = |x: f64, y: f64, z: f64| pl.to_world(&V3::new(x, y, z));
+    // Points that follow the axis are bent with it; a pier's corners are carried with the axis frame at its
+    // station (see `synth::plan`).
+    let plan = p.plan();
+    let w = |x: f64, y: f64, z: f64| pl.to_world(&plan.bend(V3::new(x, y, z)));
+    let carried = |s0: f64, x: f64, y: f64, z: f64| pl.to_world(&plan.carry(s0, V3::new(x, y, z)));
     let sections = bridge::stations(0.0, p.length, p.section_step)
         .into_iter()
         .map(|s| GirderSection {
@@ -105,6 +113,7 @@ pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
     let girder = GirderTruth {
         label: label::GIRDER,
         axis: [w(0.0, 0.0, zc), w(p.length, 0.0, zc)],
+        plan_radius: p.plan_radius,
         fillet_radius: p.fillet_radius,
         sections,
     };
@@ -120,7 +129,7 @@ pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
                 .into_iter()
                 .map(|z| {
                     let t = (z - e.bottom) / (e.top - e.bottom);
-                    PierSection { z: z + pl.origin[2], corners: pier.corners_at(t).iter().map(|&[x, y]| w(x, y, z)).collect() }
+                    PierSection { z: z + pl.origin[2], corners: pier.corners_at(t).iter().map(|&[x, y]| carried(pier.station, x, y, z)).collect() }
                 })
                 .collect();
             let c = w(pier.station, pier.offset, 0.0);
@@ -154,10 +163,15 @@ pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
     let (min_z, max_z) = mesh.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v.z), hi.max(v.z)));
     let terrain = TerrainTruth {
         label: label::TERRAIN,
-        outline: [[x0, y0], [x1, y0], [x1, y1], [x0, y1]].iter().map(|&[x, y]| {
-            let c = w(x, y, 0.0);
-            [c[0], c[1]]
-        }).collect(),
+        outline: {
+            // A bent terrain's long sides are arcs: sampled every 5 m.
+            let along = if plan.is_straight() { vec![x0, x1] } else { bridge::stations(x0, x1, 5.0) };
+            let side = |y: f64| along.clone().into_iter().map(move |x| (x, y));
+            side(y0).chain(side(y1).rev()).map(|(x, y)| {
+                let c = w(x, y, 0.0);
+                [c[0], c[1]]
+            }).collect()
+        },
         min_z: min_z + pl.origin[2],
         max_z: max_z + pl.origin[2],
     };
