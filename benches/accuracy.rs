@@ -1,5 +1,5 @@
 //! Accuracy and speed of fitting and modelling on the reference-scale `dade` preset, against the synthetic
-//! truth, over several scenes (seed, bearing, corner radius, a missing girder side):
+//! truth, over several scenes (seed, bearing, corner radius, a missing girder side, a curved axis):
 //!
 //! - characteristic points (girder IPs, pier corners) against the truth's sharp points, measured and
 //!   inferred apart (issue 4: RMS ≤ 5 mm and max ≤ 20 mm measured, RMS ≤ 20 mm inferred; footing centre
@@ -24,13 +24,18 @@ struct Scene {
     azimuth_deg: f64,
     fillet_radius: Option<f64>,
     missing_side: bool,
+    /// Plan radius of a curved bridge, m.
+    plan_radius: Option<f64>,
 }
 
-const SCENES: [Scene; 4] = [
-    Scene { seed: 1, azimuth_deg: 48.0, fillet_radius: None, missing_side: false },
-    Scene { seed: 2, azimuth_deg: 112.0, fillet_radius: None, missing_side: true },
-    Scene { seed: 3, azimuth_deg: 20.0, fillet_radius: Some(0.05), missing_side: false },
-    Scene { seed: 4, azimuth_deg: 300.0, fillet_radius: Some(0.15), missing_side: false },
+const SCENES: [Scene; 6] = [
+    Scene { seed: 1, azimuth_deg: 48.0, fillet_radius: None, missing_side: false, plan_radius: None },
+    Scene { seed: 2, azimuth_deg: 112.0, fillet_radius: None, missing_side: true, plan_radius: None },
+    Scene { seed: 3, azimuth_deg: 20.0, fillet_radius: Some(0.05), missing_side: false, plan_radius: None },
+    Scene { seed: 4, azimuth_deg: 300.0, fillet_radius: Some(0.15), missing_side: false, plan_radius: None },
+    // Curved in plan: 7 m off the chord over the 130 m girder, turning left; then right with a side missing.
+    Scene { seed: 5, azimuth_deg: 150.0, fillet_radius: None, missing_side: false, plan_radius: Some(300.0) },
+    Scene { seed: 6, azimuth_deg: 75.0, fillet_radius: None, missing_side: true, plan_radius: Some(-500.0) },
 ];
 
 fn main() {
@@ -45,6 +50,7 @@ fn main() {
             azimuth_deg: sc.azimuth_deg,
             fillet_radius: sc.fillet_radius,
             missing_side: sc.missing_side,
+            plan_radius: sc.plan_radius,
             ..SynthOptions::default()
         };
         let s = synth::generate(&opts).expect("synth");
@@ -59,12 +65,13 @@ fn main() {
         let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
         let model_s = t.elapsed().as_secs_f64();
         println!(
-            "scene {}: seed {} bearing {}° fillet r {} m{}: {} points, fit {fit_s:.2} s on {} threads, model {model_s:.2} s",
+            "scene {}: seed {} bearing {}° fillet r {} m{}{}: {} points, fit {fit_s:.2} s on {} threads, model {model_s:.2} s",
             k + 1,
             sc.seed,
             sc.azimuth_deg,
             opts.bridge_params().fillet_radius,
             if sc.missing_side { ", girder side missing" } else { "" },
+            sc.plan_radius.map_or(String::new(), |r| format!(", plan radius {r} m")),
             s.merged.len(),
             rayon::current_num_threads()
         );

@@ -176,21 +176,39 @@ fn initial_lines(pts: &[P2], rng: &mut Rng) -> Option<[Line2; N]> {
     Some([wl, ul, vertical(yl), dl.line, dr.line, vertical(yr), ur, wr, bottom.line])
 }
 
-/// Slices of the girder: (station, section points), every `spacing` over the points' extent.
-fn slices(sec: &[[f64; 3]], s_range: (f64, f64), cfg: &GirderFit) -> Vec<(f64, Vec<P2>)> {
-    let n = ((s_range.1 - s_range.0) / cfg.slice_spacing).floor() as usize + 1;
-    let mut out: Vec<(f64, Vec<P2>)> = (0..n).map(|k| (s_range.0 + k as f64 * cfg.slice_spacing, Vec::new())).collect();
-    for p in sec {
-        let k = ((p[0] - s_range.0) / cfg.slice_spacing).round();
-        if k < 0.0 || k as usize >= n {
-            continue;
+/// Fewest points a girder slice should hold on average (nine faces of several points each, with railings
+/// and clutter among them); thinner scans get thicker slices.
+const SLICE_POINTS: f64 = 400.0;
+
+/// Slices of the girder: (station, section points), every `spacing` over the points' extent, each the
+/// points within the configured half thickness of its station — thickened (up to half the spacing) when
+/// the median slice would hold fewer than [`SLICE_POINTS`]. Also returns the half thickness used.
+fn slices(sec: &[[f64; 3]], s_range: (f64, f64), cfg: &GirderFit) -> (Vec<(f64, Vec<P2>)>, f64) {
+    let spacing = cfg.slice_spacing;
+    let n = ((s_range.1 - s_range.0) / spacing).floor() as usize + 1;
+    let collect = |half: f64| {
+        let mut out: Vec<(f64, Vec<P2>)> = (0..n).map(|k| (s_range.0 + k as f64 * spacing, Vec::new())).collect();
+        for p in sec {
+            let k = ((p[0] - s_range.0) / spacing).round();
+            if k < 0.0 || k as usize >= n {
+                continue;
+            }
+            let (s, v) = &mut out[k as usize];
+            if (p[0] - *s).abs() <= half {
+                v.push([p[1], p[2]]);
+            }
         }
-        let (s, v) = &mut out[k as usize];
-        if (p[0] - *s).abs() <= cfg.slice_half_width {
-            v.push([p[1], p[2]]);
-        }
+        out
+    };
+    let half = cfg.slice_half_width;
+    let out = collect(half);
+    let mut counts: Vec<f64> = out.iter().map(|s| s.1.len() as f64).collect();
+    let median = robust::median(&mut counts);
+    if median < SLICE_POINTS && spacing / 2.0 > half {
+        let thick = (half * SLICE_POINTS / median.max(1.0)).min(spacing / 2.0);
+        return (collect(thick), thick);
     }
-    out
+    (out, half)
 }
 
 /// The girder's real ends along the axis: the first and last 0.1 m station bin holding at least a tenth
@@ -424,36 +442,83 @@ fn quality(fits: &[Option<SliceFit>], range: (f64, f64), secs: &[Section2], drop
     }
 }
 
+/// The girder's fitted sections along its axis, and what they came from.
+struct Sectioned {
+    axis: Centreline,
+    /// The girder's extent along the axis.
+    range: (f64, f64),
+    raw: Vec<(f64, Vec<P2>)>,
+    fits: Vec<Option<SliceFit>>,
+    secs: Vec<Section2>,
+    dropped: Vec<DroppedSlice>,
+    /// Half thickness of the slices used, m.
+    half: f64,
+}
+
+/// Slices the girder square to its axis, refining the axis from the sections' centres, fits every slice
+/// and completes the kept ones.
+fn sectioned(pts: &Points, cfg: &GirderFit) -> std::result::Result<Sectioned, String> {
+    let mut axis = Centreline::straight(axis_frame(pts).ok_or("no axis direction could be found in the footprint")?);
+    let (mut range, mut raw, mut fits, mut half) = ((0.0, 0.0), Vec::new(), Vec::new(), cfg.slice_half_width);
+    for pass in 0..MAX_AXIS_PASSES {
+        let sec: Vec<[f64; 3]> = pts.xyz.par_iter().map(|&p| axis.to_section(p)).collect();
+        range = station_range(&sec).ok_or("the points do not extend along an axis")?;
+        (raw, half) = slices(&sec, range, cfg);
+        fits = fit_slices(&raw, cfg.corner_exclusion);
+        match axis.refined(&section_centres(&fits)) {
+            Some(next) if pass + 1 < MAX_AXIS_PASSES => axis = next,
+            _ => break,
+        }
+    }
+    let stations: Vec<f64> = raw.iter().map(|r| r.0).collect();
+    let mut dropped = Vec::new();
+    trim_ragged(&mut fits, &mut dropped, &stations);
+    for (i, f) in fits.iter().enumerate() {
+        if f.is_none() && !dropped.iter().any(|d| d.station == stations[i]) {
+            dropped.push(DroppedSlice { station: stations[i], reason: "no section could be fitted".into() });
+        }
+    }
+    let secs = complete(&fits, &mut dropped);
+    if secs.len() < 2 {
+        return Err(format!("no girder cross-section could be fitted in {} slices", raw.len()));
+    }
+    Ok(Sectioned { axis, range, raw, fits, secs, dropped, half })
+}
+
+/// Fewest slices along a girder: a sparse scan is fitted with fewer, longer-spaced slices, but no fewer.
+const MIN_SLICES: f64 = 4.0;
+
 impl Fitter for GirderFitter<'_> {
     fn fit(&self, pts: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String> {
         let cfg = self.cfg;
         if pts.xyz.len() < 100 {
             return Err(format!("a girder needs at least 100 points, the cloud has {}", pts.xyz.len()));
         }
-        let mut axis = Centreline::straight(axis_frame(pts).ok_or("no axis direction could be found in the footprint")?);
-        let (mut range, mut raw, mut fits) = ((0.0, 0.0), Vec::new(), Vec::new());
-        for pass in 0..MAX_AXIS_PASSES {
-            let sec: Vec<[f64; 3]> = pts.xyz.par_iter().map(|&p| axis.to_section(p)).collect();
-            range = station_range(&sec).ok_or("the points do not extend along an axis")?;
-            raw = slices(&sec, range, cfg);
-            fits = fit_slices(&raw, cfg.corner_exclusion);
-            match axis.refined(&section_centres(&fits)) {
-                Some(next) if pass + 1 < MAX_AXIS_PASSES => axis = next,
-                _ => break,
+        // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
+        // at all: the spacing doubles until at least two slices hold a section.
+        let frame = axis_frame(pts).ok_or("no axis direction could be found in the footprint")?;
+        let length = station_range(&pts.xyz.iter().map(|&p| frame.to_section(p)).collect::<Vec<_>>()).map_or(0.0, |(a, b)| b - a);
+        let mut used = cfg.clone();
+        let Sectioned { axis, range, raw, fits, mut secs, mut dropped, half } = loop {
+            match sectioned(pts, &used) {
+                Ok(done) => break done,
+                Err(e) => {
+                    if length / (used.slice_spacing * 2.0) < MIN_SLICES {
+                        return Err(e);
+                    }
+                    used.slice_spacing *= 2.0;
+                    used.slice_half_width = used.slice_half_width.max(used.slice_spacing / 4.0);
+                }
             }
+        };
+        let mut sparse = Vec::new();
+        if used.slice_spacing > cfg.slice_spacing {
+            sparse.push(format!("sparse scan: slices every {:.2} m instead of {:.2} m", used.slice_spacing, cfg.slice_spacing));
         }
-        let stations: Vec<f64> = raw.iter().map(|r| r.0).collect();
-        let (mut dropped, mut warnings) = (Vec::new(), Vec::new());
-        trim_ragged(&mut fits, &mut dropped, &stations);
-        for (i, f) in fits.iter().enumerate() {
-            if f.is_none() && !dropped.iter().any(|d| d.station == stations[i]) {
-                dropped.push(DroppedSlice { station: stations[i], reason: "no section could be fitted".into() });
-            }
+        if half > cfg.slice_half_width {
+            sparse.push(format!("sparse scan: slices thickened to ±{:.0} mm to hold enough points", half * 1e3));
         }
-        let mut secs = complete(&fits, &mut dropped);
-        if secs.len() < 2 {
-            return Err(format!("no girder cross-section could be fitted in {} slices", raw.len()));
-        }
+        let mut warnings = Vec::new();
         if cfg.fillets {
             fit_fillets(&mut secs, &raw, cfg.corner_exclusion * 2.0);
         }
@@ -466,8 +531,9 @@ impl Fitter for GirderFitter<'_> {
             .map(|(k, w)| {
                 let part = &secs[w[0]..=w[1]];
                 let r = (part[0].station, part[part.len() - 1].station);
-                let q = quality(&fits, r, part, &dropped, &warnings);
-                segment_def(pts, &axis, part, index, k as u32 + 1, q, cfg)
+                let mut q = quality(&fits, r, part, &dropped, &warnings);
+                q.warnings.extend(sparse.iter().cloned());
+                segment_def(pts, &axis, part, index, k as u32 + 1, q, &used)
             })
             .collect();
         Ok(defs)
