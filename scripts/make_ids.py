@@ -76,21 +76,29 @@ def build():
          *structural("IFCBEAM", "Pset_BeamCommon", "Qto_BeamBaseQuantities", predefined="GIRDER_SEGMENT", part="SUPERSTRUCTURE"))
     spec(doc, "Piers (IFC4)", "Pier columns as IfcColumn COLUMN", ["IFC4"],
          *structural("IFCCOLUMN", "Pset_ColumnCommon", "Qto_ColumnBaseQuantities", predefined="COLUMN"))
-    spec(doc, "Piers (IFC4X3)", "Pier stems as IfcColumn PIERSTEM in the substructure", ["IFC4X3_ADD2"],
-         *structural("IFCCOLUMN", "Pset_ColumnCommon", "Qto_ColumnBaseQuantities", predefined="PIERSTEM", part="SUBSTRUCTURE"))
+    spec(doc, "Piers (IFC4X3)", "Pier stems as IfcColumn PIERSTEM, each in its PIER part of the substructure", ["IFC4X3_ADD2"],
+         *structural("IFCCOLUMN", "Pset_ColumnCommon", "Qto_ColumnBaseQuantities", predefined="PIERSTEM", part="PIER"))
     app, reqs = structural("IFCFOOTING", "Pset_FootingCommon", "Qto_FootingBaseQuantities", predefined="PAD_FOOTING")
     reqs = [r for r in reqs if not (isinstance(r, ids.Property) and r.baseName == "GrossSurfaceArea")]
     reqs.append(ids.Property(propertySet="Qto_FootingBaseQuantities", baseName="Width", dataType="IFCLENGTHMEASURE", value=rng(0.0)))
     spec(doc, "Foundations", "Cylindrical pier foundations as IfcFooting PAD_FOOTING", BOTH, app, reqs, min_occurs=0)
+    spec(doc, "Foundation part (IFC4X3)", "Footings contained in the FOUNDATION part of the bridge", ["IFC4X3_ADD2"],
+         [ids.Entity(name="IFCFOOTING")],
+         [ids.PartOf(name="IFCBRIDGEPART", predefinedType="FOUNDATION", relation="IFCRELCONTAINEDINSPATIALSTRUCTURE")], min_occurs=0)
     spec(doc, "Terrain", "The terrain TIN as IfcGeographicElement TERRAIN contained in the site", BOTH,
          [ids.Entity(name="IFCGEOGRAPHICELEMENT", predefinedType="TERRAIN")],
          [ids.PartOf(name="IFCSITE", relation="IFCRELCONTAINEDINSPATIALSTRUCTURE"),
           *fit([ids.Property(propertySet="Asbuilt_Fit", baseName="SurfaceArea", dataType="IFCAREAMEASURE", value=rng(0.0)),
                 ids.Property(propertySet="Asbuilt_Fit", baseName="FilledTriangleShare", dataType="IFCRATIOMEASURE", value=rng(0.0, 1.0))])],
          min_occurs=0)
-    spec(doc, "Bridge (IFC4X3)", "One IfcBridge with its superstructure and substructure parts", ["IFC4X3_ADD2"],
-         [ids.Entity(name="IFCBRIDGEPART")],
+    vertical = ids.Restriction(options={"enumeration": ["SUPERSTRUCTURE", "SUBSTRUCTURE", "FOUNDATION"]})
+    spec(doc, "Bridge (IFC4X3)", "One IfcBridge divided vertically into superstructure, substructure and foundation parts", ["IFC4X3_ADD2"],
+         [ids.Entity(name="IFCBRIDGEPART", predefinedType=vertical)],
          [ids.PartOf(name="IFCBRIDGE", relation="IFCRELAGGREGATES"), ids.Attribute(name="UsageType", value="VERTICAL"), ids.Attribute(name="Name")])
+    spec(doc, "Pier parts (IFC4X3)", "One PIER part per pier, a longitudinal division of the substructure", ["IFC4X3_ADD2"],
+         [ids.Entity(name="IFCBRIDGEPART", predefinedType="PIER")],
+         [ids.PartOf(name="IFCBRIDGEPART", predefinedType="SUBSTRUCTURE", relation="IFCRELAGGREGATES"), ids.Attribute(name="UsageType", value="LONGITUDINAL"), ids.Attribute(name="Name")],
+         min_occurs=0)
     spec(doc, "Girder alignment (IFC4X3)", "The girder axis as an IfcAlignment", ["IFC4X3_ADD2"],
          [ids.Entity(name="IFCALIGNMENT")], [ids.Attribute(name="Name"), ids.Attribute(name="Representation")])
     deviation = [

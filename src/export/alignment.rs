@@ -1,29 +1,103 @@
-//! The girder axis as a road-style alignment: a straight horizontal layout and a piecewise-linear vertical
-//! layout (one constant gradient per girder segment), fitted to the lofted girder sections.
+//! The girder axis as a road-style alignment: a horizontal layout of straight (LINE) and circular
+//! (CIRCULARARC) pieces and a piecewise-linear vertical layout (one constant gradient per girder segment),
+//! fitted to the lofted girder sections.
 //!
 //! IFC4X3 writes it as IfcAlignment (the business layout) with its IfcCompositeCurve / IfcGradientCurve
 //! geometry, and sweeps each girder segment's fitted cross-sections along it (IfcSectionedSolidHorizontal).
-//! Plan: the total-least-squares line through the section centroids ([`crate::fit::robust::tls_line`]).
+//! Plan: the section centroids in girder order are split greedily into the longest runs that one line
+//! ([`crate::fit::robust::tls_line`]) or one circle (Kåsa, then orthogonal distance:
+//! [`crate::fit::robust::geometric_circle`]) passes within [`PLAN_TOLERANCE`] of, a line preferred where
+//! both fit. A straight girder is one LINE, a girder curved on one radius one CIRCULARARC. Pieces are
+//! fitted independently, so consecutive pieces meet within twice the tolerance but not necessarily
+//! tangentially (the IFC transition codes say which).
 //! Height: the crown (highest vertex of each section), least squares over a linear spline whose knots are
 //! the girder segment junctions, so each segment gets one gradient and the profile stays continuous.
-//! A curved girder in plan is not fitted by an arc yet: the largest plan residual is reported so the caller
-//! can warn (the parametric solid then still follows the line, its profiles offset sideways).
 
-use crate::fit::robust::tls_line;
+use crate::fit::robust::{geometric_circle, kasa, tls_line};
 use crate::model::Solid;
 use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
+
+/// Largest plan distance of a section centroid from its fitted piece, m. The centroids of a fitted girder
+/// scatter by millimetres; 10 mm keeps a straight or single-radius girder in one piece without hiding a
+/// real kink (a 0.1° bend over 20 m is 35 mm).
+pub const PLAN_TOLERANCE: f64 = 0.01;
+
+/// A circle flatter than this (radius, m) over its run is written as a line.
+const STRAIGHT_RADIUS: f64 = 1.0e6;
+
+/// One piece of the horizontal layout, in model-local coordinates (metres, radians).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PlanPiece {
+    /// Plan position where the piece starts and the heading there (from the local x axis, counter-clockwise).
+    pub start: [f64; 2],
+    pub heading: f64,
+    /// Length along the piece.
+    pub length: f64,
+    /// Signed radius: positive turns left (counter-clockwise), negative right; 0 for a straight piece
+    /// (the IFC convention of IfcAlignmentHorizontalSegment).
+    pub radius: f64,
+}
+
+impl PlanPiece {
+    fn curvature(&self) -> f64 {
+        if self.radius == 0.0 { 0.0 } else { 1.0 / self.radius }
+    }
+
+    /// Heading at `t` along the piece.
+    pub fn heading_at(&self, t: f64) -> f64 {
+        self.heading + self.curvature() * t
+    }
+
+    /// Plan point at `t` along the piece (extended beyond its ends on the same line or circle).
+    pub fn at(&self, t: f64) -> [f64; 2] {
+        let (s0, c0) = self.heading.sin_cos();
+        if self.radius == 0.0 {
+            return [self.start[0] + t * c0, self.start[1] + t * s0];
+        }
+        let (s1, c1) = self.heading_at(t).sin_cos();
+        [self.start[0] + self.radius * (s1 - s0), self.start[1] - self.radius * (c1 - c0)]
+    }
+
+    /// Foot of `q` on the piece: its position along and its signed offset to the left.
+    pub fn project(&self, q: [f64; 2]) -> (f64, f64) {
+        let (s0, c0) = self.heading.sin_cos();
+        if self.radius == 0.0 {
+            let v = [q[0] - self.start[0], q[1] - self.start[1]];
+            return (v[0] * c0 + v[1] * s0, c0 * v[1] - s0 * v[0]);
+        }
+        let r = self.radius;
+        let centre = [self.start[0] - r * s0, self.start[1] + r * c0];
+        let v = [q[0] - centre[0], q[1] - centre[1]];
+        let d = v[0].hypot(v[1]);
+        let sign = r.signum();
+        // On the circle p − centre = r (sin θ, −cos θ) for heading θ.
+        let theta = (sign * v[0]).atan2(-sign * v[1]);
+        let turn = wrap(theta - self.heading);
+        (turn * r, sign * (r.abs() - d))
+    }
+
+    fn end(&self) -> ([f64; 2], f64) {
+        (self.at(self.length), self.heading_at(self.length))
+    }
+}
+
+/// An angle in (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let w = a.rem_euclid(2.0 * PI);
+    if w > PI { w - 2.0 * PI } else { w }
+}
 
 /// A fitted alignment in model-local coordinates (metres).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Alignment {
-    /// Plan position of distance 0 (the first girder section) and the unit direction of travel.
-    pub start: [f64; 2],
-    pub direction: [f64; 2],
-    /// Horizontal length, first to last girder section.
+    /// The horizontal layout, first to last girder section.
+    pub plan: Vec<PlanPiece>,
+    /// Horizontal length, first to last girder section (the pieces' lengths summed).
     pub length: f64,
     /// Vertical layout: (distance along, crown height) at the segment junctions, first at 0, last at `length`.
     pub knots: Vec<[f64; 2]>,
-    /// Largest plan distance of a section centroid from the line, m.
+    /// Largest plan distance of a section centroid from the horizontal layout, m.
     pub plan_residual: f64,
     /// Largest distance of a crown height from the vertical layout, m.
     pub height_residual: f64,
@@ -49,6 +123,62 @@ fn crown(ring: &[[f64; 3]]) -> f64 {
     ring.iter().map(|p| p[2]).fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The straight piece through `pts` (in travel order) and its largest offset from them.
+fn fit_line(pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
+    let line = tls_line(pts, &vec![1.0; pts.len()])?;
+    let (first, last) = (pts[0], pts[pts.len() - 1]);
+    let d = if line.along(last) >= line.along(first) { line.d } else { [-line.d[0], -line.d[1]] };
+    let t0 = (first[0] - line.p[0]) * d[0] + (first[1] - line.p[1]) * d[1];
+    let t1 = (last[0] - line.p[0]) * d[0] + (last[1] - line.p[1]) * d[1];
+    let start = [line.p[0] + t0 * d[0], line.p[1] + t0 * d[1]];
+    let residual = pts.iter().map(|p| line.dist(*p).abs()).fold(0.0, f64::max);
+    Some((PlanPiece { start, heading: d[1].atan2(d[0]), length: t1 - t0, radius: 0.0 }, residual))
+}
+
+/// The circular piece through `pts` (in travel order, turning less than a full circle) and its largest
+/// offset from them; `None` for fewer than three points or a circle too flat to tell from a line.
+fn fit_arc(pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let circle = geometric_circle(pts, kasa(pts, &vec![1.0; pts.len()])?)?;
+    let (c, r) = (circle.centre, circle.radius);
+    if r > STRAIGHT_RADIUS {
+        return None;
+    }
+    let angle = |p: [f64; 2]| (p[1] - c[1]).atan2(p[0] - c[0]);
+    let turn: f64 = pts.windows(2).map(|w| wrap(angle(w[1]) - angle(w[0]))).sum();
+    let radius = r * turn.signum();
+    let a0 = angle(pts[0]);
+    let start = [c[0] + r * a0.cos(), c[1] + r * a0.sin()];
+    // Counter-clockwise travel heads a quarter turn ahead of the radius, clockwise a quarter behind.
+    let heading = wrap(a0 + turn.signum() * PI / 2.0);
+    let residual = pts.iter().map(|p| ((p[0] - c[0]).hypot(p[1] - c[1]) - r).abs()).fold(0.0, f64::max);
+    Some((PlanPiece { start, heading, length: turn.abs() * r, radius }, residual))
+}
+
+/// The horizontal layout through `pts`: greedily the longest run from the current point that a line
+/// (preferred) or a circle fits within `tol`, the next run starting at the point the last one ended on.
+fn fit_plan(pts: &[[f64; 2]], tol: f64) -> Option<Vec<PlanPiece>> {
+    let mut pieces = Vec::new();
+    let mut i = 0;
+    while i + 1 < pts.len() {
+        let mut best = None;
+        for j in i + 1..pts.len() {
+            let run = &pts[i..=j];
+            let fit = fit_line(run).filter(|f| f.1 <= tol || j == i + 1).or_else(|| fit_arc(run).filter(|f| f.1 <= tol));
+            match fit {
+                Some((piece, _)) => best = Some((piece, j)),
+                None => break,
+            }
+        }
+        let (piece, j) = best?;
+        pieces.push(piece);
+        i = j;
+    }
+    (!pieces.is_empty()).then_some(pieces)
+}
+
 impl Alignment {
     /// Fits the alignment to girder segments given in girder order; `None` without sections to fit to.
     pub fn fit(girder: &[&Solid]) -> Option<Alignment> {
@@ -60,15 +190,10 @@ impl Alignment {
             let c = centroid(r);
             [c[0], c[1]]
         }).collect();
-        let line = tls_line(&plan, &vec![1.0; plan.len()])?;
-        // Travel from the first section to the last.
-        let forward = line.along(plan[plan.len() - 1]) > line.along(plan[0]);
-        let d = if forward { line.d } else { [-line.d[0], -line.d[1]] };
-        let t0 = plan.iter().map(|p| (p[0] - line.p[0]) * d[0] + (p[1] - line.p[1]) * d[1]).fold(f64::INFINITY, f64::min);
-        let t1 = plan.iter().map(|p| (p[0] - line.p[0]) * d[0] + (p[1] - line.p[1]) * d[1]).fold(f64::NEG_INFINITY, f64::max);
-        let start = [line.p[0] + t0 * d[0], line.p[1] + t0 * d[1]];
-        let mut a = Alignment { start, direction: d, length: t1 - t0, knots: Vec::new(), plan_residual: 0.0, height_residual: 0.0 };
-        a.plan_residual = plan.iter().map(|p| line.dist(*p).abs()).fold(0.0, f64::max);
+        let pieces = fit_plan(&plan, PLAN_TOLERANCE)?;
+        let length = pieces.iter().map(|p| p.length).sum();
+        let mut a = Alignment { plan: pieces, length, knots: Vec::new(), plan_residual: 0.0, height_residual: 0.0 };
+        a.plan_residual = plan.iter().map(|p| a.locate(*p).2.abs()).fold(0.0, f64::max);
         // Knots at the junctions: the first section of every segment, and the end.
         let mut knots: Vec<f64> = girder.iter().filter_map(|s| s.rings.first()).map(|r| a.along(centroid(r))).collect();
         knots.push(a.length);
@@ -81,14 +206,45 @@ impl Alignment {
         Some(a)
     }
 
-    /// Horizontal distance along the alignment of the foot of `p`.
-    pub fn along(&self, p: [f64; 3]) -> f64 {
-        (p[0] - self.start[0]) * self.direction[0] + (p[1] - self.start[1]) * self.direction[1]
+    /// Distance along of each piece's start.
+    fn piece_starts(&self) -> Vec<f64> {
+        self.plan.iter().scan(0.0, |s, p| {
+            let start = *s;
+            *s += p.length;
+            Some(start)
+        }).collect()
     }
 
-    /// Plan unit vector to the left of the direction of travel.
-    pub fn left(&self) -> [f64; 2] {
-        [-self.direction[1], self.direction[0]]
+    /// The piece `q` lies beside (the one its foot falls on with the smallest offset; before the first
+    /// or past the last piece, that piece extended): (piece index, distance along, offset to the left).
+    fn locate(&self, q: [f64; 2]) -> (usize, f64, f64) {
+        let starts = self.piece_starts();
+        let feet: Vec<(f64, f64)> = self.plan.iter().map(|p| p.project(q)).collect();
+        let on = |k: usize| feet[k].0 >= -1e-6 && feet[k].0 <= self.plan[k].length + 1e-6;
+        let k = (0..self.plan.len())
+            .filter(|&k| on(k))
+            .min_by(|&a, &b| feet[a].1.abs().total_cmp(&feet[b].1.abs()))
+            .unwrap_or(if feet[0].0 < 0.0 { 0 } else { self.plan.len() - 1 });
+        (k, starts[k] + feet[k].0, feet[k].1)
+    }
+
+    /// The piece at distance `s` and the position along it.
+    fn piece_at(&self, s: f64) -> (&PlanPiece, f64) {
+        let starts = self.piece_starts();
+        let k = starts.iter().rposition(|&s0| s >= s0).unwrap_or(0);
+        (&self.plan[k], s - starts[k])
+    }
+
+    /// Horizontal distance along the alignment of the foot of `p`.
+    pub fn along(&self, p: [f64; 3]) -> f64 {
+        self.locate([p[0], p[1]]).1
+    }
+
+    /// Plan unit vector to the left of the direction of travel at distance `s`.
+    pub fn left(&self, s: f64) -> [f64; 2] {
+        let (piece, t) = self.piece_at(s);
+        let (sin, cos) = piece.heading_at(t).sin_cos();
+        [-sin, cos]
     }
 
     /// Height of the vertical layout at distance `s` (extended by the end gradients beyond the ends).
@@ -100,7 +256,14 @@ impl Alignment {
 
     /// The point of the 3D axis at distance `s`.
     pub fn point(&self, s: f64) -> [f64; 3] {
-        [self.start[0] + s * self.direction[0], self.start[1] + s * self.direction[1], self.height(s)]
+        let (piece, t) = self.piece_at(s);
+        let p = piece.at(t);
+        [p[0], p[1], self.height(s)]
+    }
+
+    /// Where the plan pieces end: the last piece's end point and heading.
+    pub fn end(&self) -> ([f64; 2], f64) {
+        self.plan.last().map_or(([0.0; 2], 0.0), PlanPiece::end)
     }
 
     /// The constant-gradient pieces between consecutive knots.
@@ -119,7 +282,7 @@ impl Alignment {
     pub fn profile(&self, ring: &[[f64; 3]]) -> (f64, Vec<[f64; 2]>) {
         let s = self.along(centroid(ring));
         let axis = self.point(s);
-        let l = self.left();
+        let l = self.left(s);
         let pts = ring.iter().map(|p| [(p[0] - axis[0]) * l[0] + (p[1] - axis[1]) * l[1], p[2] - axis[2]]).collect();
         (s, pts)
     }
@@ -166,8 +329,10 @@ mod tests {
         let b: Vec<_> = [30.0, 35.0, 40.0, 45.0, 50.0].iter().map(|&x| ring(x, 5.0, h(x))).collect();
         let (sa, sb) = (solid(a), solid(b));
         let al = Alignment::fit(&[&sa, &sb]).unwrap();
-        assert!((al.start[0] - 10.0).abs() < 1e-9 && (al.start[1] - 5.0).abs() < 1e-9, "{:?}", al.start);
-        assert!((al.direction[0] - 1.0).abs() < 1e-12);
+        assert_eq!(al.plan.len(), 1);
+        let p = al.plan[0];
+        assert!((p.start[0] - 10.0).abs() < 1e-9 && (p.start[1] - 5.0).abs() < 1e-9, "{p:?}");
+        assert!(p.heading.abs() < 1e-12 && p.radius == 0.0);
         assert!((al.length - 40.0).abs() < 1e-9);
         let g = al.gradients();
         assert_eq!(g.len(), 2);
@@ -183,7 +348,56 @@ mod tests {
         let rings: Vec<_> = [50.0, 40.0, 30.0].iter().map(|&x| ring(x, 0.0, 10.0)).collect();
         let s = solid(rings);
         let al = Alignment::fit(&[&s]).unwrap();
-        assert!((al.direction[0] + 1.0).abs() < 1e-12 && (al.start[0] - 50.0).abs() < 1e-9);
+        let p = al.plan[0];
+        assert!((p.heading.abs() - PI).abs() < 1e-12 && (p.start[0] - 50.0).abs() < 1e-9, "{p:?}");
         assert!(Alignment::fit(&[&solid(vec![ring(0.0, 0.0, 1.0)])]).is_none());
+    }
+
+    /// Radial sections every 2.5 m of arc on a circle of `radius` (signed: positive turns left).
+    fn arc_rings(radius: f64, from: f64, to: f64) -> Vec<Vec<[f64; 3]>> {
+        let c = [0.0, radius];
+        let n = ((to - from) / 2.5).round() as usize;
+        (0..=n)
+            .map(|k| {
+                let t = from + (to - from) * k as f64 / n as f64;
+                let piece = PlanPiece { start: [0.0, 0.0], heading: 0.0, length: 0.0, radius };
+                let p = piece.at(t);
+                let (s, cs) = piece.heading_at(t).sin_cos();
+                assert!(((p[0] - c[0]).hypot(p[1] - c[1]) - radius.abs()).abs() < 1e-9);
+                [-1.0, 1.0, 1.0, -1.0].iter().zip([-2.0, -2.0, 0.0, 0.0]).map(|(o, z)| [p[0] - o * s, p[1] + o * cs, 20.0 + z]).collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fits_one_arc_to_sections_on_a_circle() {
+        for radius in [300.0, -1000.0] {
+            let s = solid(arc_rings(radius, 0.0, 130.0));
+            let al = Alignment::fit(&[&s]).unwrap();
+            assert_eq!(al.plan.len(), 1, "{:?}", al.plan);
+            let p = al.plan[0];
+            assert!((p.radius - radius).abs() < 1e-6 * radius.abs(), "{p:?}");
+            assert!((p.length - 130.0).abs() < 1e-6 && p.start[0].abs() < 1e-6 && p.start[1].abs() < 1e-6 && p.heading.abs() < 1e-9, "{p:?}");
+            assert!(al.plan_residual < 1e-6);
+            // Every section centre is on the axis at its distance, and its profile is symmetric about it.
+            for (k, r) in s.rings.iter().enumerate() {
+                let (d, prof) = al.profile(r);
+                assert!((d - 2.5 * k as f64).abs() < 1e-6, "{d}");
+                assert!((prof[0][0] + 1.0).abs() < 1e-6 && (prof[1][0] - 1.0).abs() < 1e-6, "{prof:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_straight_run_then_an_arc_is_a_line_and_an_arc() {
+        // Straight along x for 40 m, then turning left on 300 m: the arc's sections shifted to start at x = 40.
+        let mut rings: Vec<_> = (0..16).map(|k| ring(2.5 * k as f64, 0.0, 20.0)).collect();
+        rings.extend(arc_rings(300.0, 0.0, 60.0).into_iter().map(|r| r.into_iter().map(|p| [p[0] + 40.0, p[1], p[2]]).collect()));
+        let s = solid(rings);
+        let al = Alignment::fit(&[&s]).unwrap();
+        let kinds: Vec<bool> = al.plan.iter().map(|p| p.radius == 0.0).collect();
+        assert_eq!(kinds, [true, false], "{:?}", al.plan);
+        assert!((al.plan[1].radius - 300.0).abs() < 0.5 && (al.length - 100.0).abs() < 0.05, "{:?}", al.plan);
+        assert!(al.plan_residual <= PLAN_TOLERANCE);
     }
 }

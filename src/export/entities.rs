@@ -248,6 +248,8 @@ crate::entities! {
     IfcAxis2Placement2D = "IFCAXIS2PLACEMENT2D" { location: Id, ref_direction: Option<Id> }
     IfcVector = "IFCVECTOR" { orientation: Id, magnitude: f64 }
     IfcLine = "IFCLINE" { pnt: Id, dir: Id }
+    /// Position is an IfcAxis2Placement (2D here: the parent curve of a circular alignment segment).
+    IfcCircle = "IFCCIRCLE" { position: Id, radius: f64 }
     IfcCurveSegment = "IFCCURVESEGMENT" { transition: Enum, placement: Id, segment_start: Typed<f64>, segment_length: Typed<f64>, parent_curve: Id }
     IfcCompositeCurve = "IFCCOMPOSITECURVE" { segments: Vec<Id>, self_intersect: bool }
     IfcGradientCurve = "IFCGRADIENTCURVE" { segments: Vec<Id>, self_intersect: bool, base_curve: Id, end_point: Option<Id> }

@@ -2,8 +2,9 @@
 //! parameter ([`Schema`]) where the two differ.
 //!
 //! IFC4X3 ([`Ifc4x3`]) has real bridge classes: IfcProject → IfcSite (terrain, IfcTriangulatedIrregularNetwork)
-//! → IfcBridge GIRDER → IfcBridgePart SUPERSTRUCTURE (IfcBeam GIRDER_SEGMENT) and SUBSTRUCTURE (IfcColumn
-//! PIERSTEM, IfcFooting PAD_FOOTING), both parts a VERTICAL division of the bridge (IfcFacilityUsageEnum). The
+//! → IfcBridge GIRDER → IfcBridgePart SUPERSTRUCTURE (IfcBeam GIRDER_SEGMENT), SUBSTRUCTURE (a COMPLEX of
+//! one PIER part per pier, each with its IfcColumn PIERSTEM) and FOUNDATION (IfcFooting PAD_FOOTING), the
+//! three a VERTICAL division of the bridge, the piers a LONGITUDINAL one (IfcFacilityUsageEnum). The
 //! girder axis is an IfcAlignment ([`super::alignment`]) aggregated to the project and referenced in the site,
 //! and each girder segment carries, after its tessellated 'Body', its fitted sections swept along that
 //! alignment (IfcSectionedSolidHorizontal of IfcArbitraryClosedProfileDef, 'AdvancedSweptSolid'). Where an
@@ -200,8 +201,18 @@ enum Quantity {
     Volume(&'static str, f64),
 }
 
-/// The two spatial containers of the bridge's elements (IFC4 storeys, IFC4X3 bridge parts).
+/// The two vertical divisions of the bridge (IFC4 storeys, IFC4X3 bridge parts).
 const STRUCTURES: [&str; 2] = ["Superstructure", "Substructure"];
+
+/// IFC4X3: the bridge part holding the footings, and the name of the part of pier `index`.
+const FOUNDATION_PART: &str = "Foundation";
+
+fn pier_part_name(index: u32) -> String {
+    format!("Pier {index}")
+}
+
+/// A spatial container of elements: name, instance, placement.
+type Container = (String, Id, Id);
 
 /// PEnum_ElementStatus (IFC4).
 const ELEMENT_STATUS: [&str; 6] = ["NEW", "EXISTING", "DEMOLISH", "TEMPORARY", "OTHER", "NOTKNOWN"];
@@ -229,9 +240,9 @@ struct Doc<'a> {
 type R<T> = std::result::Result<T, StepError>;
 
 /// Adds a spatial structure element of type `$t`: the nine attributes they all share (named, placed, an
-/// ELEMENT composition, no representation), then the type's own.
+/// ELEMENT composition unless `composition:` says otherwise, no representation), then the type's own.
 macro_rules! spatial {
-    ($doc:ident, $t:ident { key: $key:expr, name: $name:expr, object_type: $object_type:expr, placement: $placement:expr, $($extra:tt)* }) => {
+    ($doc:ident, $t:ident { key: $key:expr, name: $name:expr, object_type: $object_type:expr, placement: $placement:expr, composition: $composition:expr, $($extra:tt)* }) => {
         $doc.f.add($t {
             global_id: $doc.guid($key),
             owner_history: None,
@@ -241,9 +252,12 @@ macro_rules! spatial {
             object_placement: Some($placement),
             representation: None,
             long_name: None,
-            composition_type: Some(Enum("ELEMENT")),
+            composition_type: Some(Enum($composition)),
             $($extra)*
         })?
+    };
+    ($doc:ident, $t:ident { key: $key:expr, name: $name:expr, object_type: $object_type:expr, placement: $placement:expr, $($extra:tt)* }) => {
+        spatial!($doc, $t { key: $key, name: $name, object_type: $object_type, placement: $placement, composition: "ELEMENT", $($extra)* })
     };
 }
 
@@ -437,7 +451,7 @@ impl Doc<'_> {
             key: "site", name: "Site".into(), object_type: None, placement: site_placement,
             ref_latitude: None, ref_longitude: None, ref_elevation: Some(model.frame.origin[2]), land_title_number: None, site_address: None,
         });
-        let (facility, storeys) = match self.schema {
+        let (facility, top_parts, containers) = match self.schema {
             Schema::Ifc4 => self.building(site_placement)?,
             Schema::Ifc4x3 => self.bridge(site_placement)?,
         };
@@ -447,26 +461,23 @@ impl Doc<'_> {
         }
         self.aggregate("project", project, top)?;
         self.aggregate("site", site, vec![facility])?;
-        self.aggregate("building", facility, storeys.iter().map(|s| s.1).collect())?;
+        self.aggregate("building", facility, top_parts)?;
 
-        let mut contained: BTreeMap<&str, Vec<Id>> = BTreeMap::new();
+        let mut contained: BTreeMap<String, Vec<Id>> = BTreeMap::new();
         let mut concrete = Vec::new();
         let mut elements = Vec::new();
         for solid in &model.solids {
-            let (container, structure_placement) = match solid.class {
-                ElementClass::Girder => ("Superstructure", storeys[0].2),
-                ElementClass::Pier | ElementClass::Foundation => ("Substructure", storeys[1].2),
-                ElementClass::Terrain => ("Site", site_placement),
-            };
+            let container = self.container_name(solid);
+            let structure_placement = containers.iter().find(|c| c.0 == container).map_or(site_placement, |c| c.2);
             let (id, mut report) = self.element(solid, structure_placement, opts)?;
-            report.container = container.into();
+            report.container = container.clone();
             contained.entry(container).or_default().push(id);
             if solid.class != ElementClass::Terrain {
                 concrete.push(id);
             }
             elements.push(report);
         }
-        for (name, id, _) in &storeys {
+        for (name, id, _) in &containers {
             self.contain(name, *id, contained.remove(name).unwrap_or_default())?;
         }
         self.contain("Site", site, contained.remove("Site").unwrap_or_default())?;
@@ -499,8 +510,20 @@ impl Doc<'_> {
         Ok(Report { schema, project: project_report, map_conversion: [o[0], o[1], o[2], cos, sin], crs: crs_name(model.epsg), elements, alignment })
     }
 
-    /// IFC4: the bridge as IfcBuilding 'Bridge' with storeys 'Superstructure' and 'Substructure'.
-    fn building(&mut self, site_placement: Id) -> R<(Id, Vec<(&'static str, Id, Id)>)> {
+    /// The spatial structure (storey, bridge part or site) a solid is contained in, by name.
+    fn container_name(&self, solid: &Solid) -> String {
+        match (solid.class, self.schema) {
+            (ElementClass::Girder, _) => STRUCTURES[0].into(),
+            (ElementClass::Pier | ElementClass::Foundation, Schema::Ifc4) => STRUCTURES[1].into(),
+            (ElementClass::Pier, Schema::Ifc4x3) => pier_part_name(solid.index),
+            (ElementClass::Foundation, Schema::Ifc4x3) => FOUNDATION_PART.into(),
+            (ElementClass::Terrain, _) => "Site".into(),
+        }
+    }
+
+    /// IFC4: the bridge as IfcBuilding 'Bridge' with storeys 'Superstructure' and 'Substructure'. Returns
+    /// the building, the storeys it aggregates, and every container as (name, instance, placement).
+    fn building(&mut self, site_placement: Id) -> R<(Id, Vec<Id>, Vec<Container>)> {
         let building_placement = self.placement(Some(site_placement))?;
         let building = spatial!(self, IfcBuilding {
             key: "building", name: self.model.bridge.clone(), object_type: Some("Bridge".into()), placement: building_placement,
@@ -512,28 +535,61 @@ impl Doc<'_> {
             let id = spatial!(self, IfcBuildingStorey {
                 key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, elevation: Some(0.0),
             });
-            storeys.push((name, id, placement));
+            storeys.push((name.to_string(), id, placement));
         }
-        Ok((building, storeys))
+        Ok((building, storeys.iter().map(|s| s.1).collect(), storeys))
     }
 
-    /// IFC4X3: IfcBridge GIRDER with the parts SUPERSTRUCTURE and SUBSTRUCTURE, a VERTICAL division.
-    fn bridge(&mut self, site_placement: Id) -> R<(Id, Vec<(&'static str, Id, Id)>)> {
+    /// IFC4X3: IfcBridge GIRDER divided vertically (IfcBridgePartTypeEnum, IFC 4.3) into the SUPERSTRUCTURE
+    /// (the girder segments: they carry the traffic load structurally, so no DECK part, which the standard
+    /// keeps for non-structural traffic-carrying elements), the SUBSTRUCTURE, a COMPLEX of one PIER part per
+    /// pier (a LONGITUDINAL division, each containing its pier stem), and, where foundations were fitted,
+    /// the FOUNDATION part with the footings. Returns the bridge, the parts it aggregates, and every
+    /// container as (name, instance, placement).
+    fn bridge(&mut self, site_placement: Id) -> R<(Id, Vec<Id>, Vec<Container>)> {
         let bridge_placement = self.placement(Some(site_placement))?;
         let bridge = spatial!(self, IfcBridge {
             key: "building", name: self.model.bridge.clone(), object_type: None, placement: bridge_placement,
             predefined_type: Some(Enum("GIRDER")),
         });
+        let mut piers: Vec<u32> = self.model.solids.iter().filter(|s| s.class == ElementClass::Pier).map(|s| s.index).collect();
+        piers.sort_unstable();
+        piers.dedup();
+        let has_foundation = self.model.solids.iter().any(|s| s.class == ElementClass::Foundation);
         let mut parts = Vec::new();
         for (name, part) in STRUCTURES.into_iter().zip(["SUPERSTRUCTURE", "SUBSTRUCTURE"]) {
             let placement = self.placement(Some(bridge_placement))?;
+            let composition = if part == "SUBSTRUCTURE" && !piers.is_empty() { "COMPLEX" } else { "ELEMENT" };
             let id = spatial!(self, IfcBridgePart {
-                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement,
+                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, composition: composition,
                 usage_type: Enum("VERTICAL"), predefined_type: Some(Enum(part)),
             });
-            parts.push((name, id, placement));
+            parts.push((name.to_string(), id, placement));
         }
-        Ok((bridge, parts))
+        let mut pier_parts = Vec::new();
+        for index in piers {
+            let name = pier_part_name(index);
+            let placement = self.placement(Some(parts[1].2))?;
+            let id = spatial!(self, IfcBridgePart {
+                key: &format!("part/pier/{index}"), name: name.clone(), object_type: None, placement: placement,
+                usage_type: Enum("LONGITUDINAL"), predefined_type: Some(Enum("PIER")),
+            });
+            pier_parts.push((name, id, placement));
+        }
+        if !pier_parts.is_empty() {
+            self.aggregate("substructure", parts[1].1, pier_parts.iter().map(|p| p.1).collect())?;
+        }
+        if has_foundation {
+            let placement = self.placement(Some(bridge_placement))?;
+            let id = spatial!(self, IfcBridgePart {
+                key: "part/foundation", name: FOUNDATION_PART.into(), object_type: None, placement: placement,
+                usage_type: Enum("VERTICAL"), predefined_type: Some(Enum("FOUNDATION")),
+            });
+            parts.push((FOUNDATION_PART.to_string(), id, placement));
+        }
+        let top = parts.iter().map(|p| p.1).collect();
+        parts.extend(pier_parts);
+        Ok((bridge, top, parts))
     }
 
     /// The element with its body, placement and property sets.

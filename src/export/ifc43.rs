@@ -1,10 +1,10 @@
 //! IFC4X3 ADD2 only: the girder alignment (business layout and geometry) and the girder segments as their
 //! fitted sections swept along it. Attribute orders: the IFC4X3_ADD2 schema compiled into IfcOpenShell 0.9;
 //! the curve mapping follows IfcOpenShell's own alignment API (`ifcopenshell.api.alignment`: an IfcLine of
-//! unit direction placed by an IfcAxis2Placement2D per segment; a gradient segment's length is its run
+//! unit direction or an IfcCircle at the origin, placed by an IfcAxis2Placement2D per segment; a gradient segment's length is its run
 //! divided by cos(atan(gradient))), which is what its geometry kernel tessellates.
 
-use super::super::alignment::Alignment;
+use super::super::alignment::{Alignment, PlanPiece, wrap};
 use super::super::entities::*;
 use super::super::step::{Enum, Id};
 use super::{Doc, R, Schema};
@@ -37,9 +37,10 @@ impl Doc<'_> {
         })?;
         let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations: vec![axis_rep, footprint_rep] })?;
         let placement = self.placement(Some(placement_rel_to))?;
+        let arcs = a.plan.iter().filter(|p| p.radius != 0.0).count();
         let description = format!(
-            "Fitted to the girder sections: plan line through their centroids (largest offset {:.3} m), crown heights by one gradient per girder segment (largest residual {:.3} m)",
-            a.plan_residual, a.height_residual
+            "Fitted to the girder sections: plan of {} line and {arcs} circular arc pieces through their centroids (largest offset {:.3} m), crown heights by one gradient per girder segment (largest residual {:.3} m)",
+            a.plan.len() - arcs, a.plan_residual, a.height_residual
         );
         let alignment = self.f.add(IfcAlignment {
             global_id: self.guid("alignment"),
@@ -70,28 +71,42 @@ impl Doc<'_> {
         self.f.add(IfcCartesianPoint { coordinates: p.to_vec() })
     }
 
-    /// A curve segment along a unit line placed at `at` heading `dir`, `length` long.
-    fn line_segment(&mut self, at: [f64; 2], dir: [f64; 2], length: f64, last: bool) -> R<Id> {
+    /// A curve segment `length` long placed at `at` heading `dir` (unit vector): along a unit line, or, for
+    /// a non-zero signed `radius`, along a circle of that radius centred on the origin — the curve
+    /// segment's placement puts the parent curve's start on `at` (IfcOpenShell's alignment mapping writes
+    /// the arc the same way: the circle at the origin, the length signed by the turn).
+    fn curve_segment(&mut self, at: [f64; 2], dir: [f64; 2], length: f64, radius: f64, transition: &'static str) -> R<Id> {
         let location = self.point_2d(at)?;
         let ref_direction = Some(self.f.add(IfcDirection { direction_ratios: dir.to_vec() })?);
         let placement = self.f.add(IfcAxis2Placement2D { location, ref_direction })?;
-        let pnt = self.point_2d([0.0, 0.0])?;
-        let orientation = self.f.add(IfcDirection { direction_ratios: vec![1.0, 0.0] })?;
-        let vector = self.f.add(IfcVector { orientation, magnitude: 1.0 })?;
-        let parent_curve = self.f.add(IfcLine { pnt, dir: vector })?;
-        let transition = Enum(if last { "DISCONTINUOUS" } else { "CONTINUOUS" });
-        self.f.add(IfcCurveSegment { transition, placement, segment_start: length_measure(0.0), segment_length: length_measure(length), parent_curve })
+        let origin = self.point_2d([0.0, 0.0])?;
+        let x = self.f.add(IfcDirection { direction_ratios: vec![1.0, 0.0] })?;
+        let parent_curve = if radius == 0.0 {
+            let vector = self.f.add(IfcVector { orientation: x, magnitude: 1.0 })?;
+            self.f.add(IfcLine { pnt: origin, dir: vector })?
+        } else {
+            let position = self.f.add(IfcAxis2Placement2D { location: origin, ref_direction: Some(x) })?;
+            self.f.add(IfcCircle { position, radius: radius.abs() })?
+        };
+        let segment_length = length_measure(length * if radius < 0.0 { -1.0 } else { 1.0 });
+        self.f.add(IfcCurveSegment { transition: Enum(transition), placement, segment_start: length_measure(0.0), segment_length, parent_curve })
     }
 
-    /// The plan curve (IfcCompositeCurve) and the 3D axis (IfcGradientCurve over it).
+    /// The plan curve (IfcCompositeCurve of the plan pieces) and the 3D axis (IfcGradientCurve over it).
     fn alignment_curves(&mut self, a: &Alignment) -> R<(Id, Id)> {
-        let plan = self.line_segment(a.start, a.direction, a.length, true)?;
-        let footprint = self.f.add(IfcCompositeCurve { segments: vec![plan], self_intersect: false })?;
+        let mut plan = Vec::with_capacity(a.plan.len());
+        for (k, piece) in a.plan.iter().enumerate() {
+            let (sin, cos) = piece.heading.sin_cos();
+            let transition = a.plan.get(k + 1).map_or("DISCONTINUOUS", |next| transition(piece, next));
+            plan.push(self.curve_segment(piece.start, [cos, sin], piece.length, piece.radius, transition)?);
+        }
+        let footprint = self.f.add(IfcCompositeCurve { segments: plan, self_intersect: false })?;
         let gradients = a.gradients();
         let mut segments = Vec::with_capacity(gradients.len());
         for (k, g) in gradients.iter().enumerate() {
             let angle = g.gradient.atan();
-            let seg = self.line_segment([g.start, g.height], [angle.cos(), angle.sin()], g.length / angle.cos(), k + 1 == gradients.len())?;
+            let transition = if k + 1 == gradients.len() { "DISCONTINUOUS" } else { "CONTINUOUS" };
+            let seg = self.curve_segment([g.start, g.height], [angle.cos(), angle.sin()], g.length / angle.cos(), 0.0, transition)?;
             segments.push(seg);
         }
         let axis = self.f.add(IfcGradientCurve { segments, self_intersect: false, base_curve: footprint, end_point: None })?;
@@ -111,7 +126,8 @@ impl Doc<'_> {
         })
     }
 
-    /// IfcAlignmentHorizontal: one LINE and the zero-length segment that closes a layout (IFC 4.3).
+    /// IfcAlignmentHorizontal: a LINE or CIRCULARARC per plan piece and the zero-length segment that
+    /// closes a layout (IFC 4.3).
     fn horizontal_layout(&mut self, a: &Alignment) -> R<Id> {
         let layout = self.f.add(IfcAlignmentHorizontal {
             global_id: self.guid("alignment/horizontal"),
@@ -122,21 +138,21 @@ impl Doc<'_> {
             object_placement: None,
             representation: None,
         })?;
-        let direction = a.direction[1].atan2(a.direction[0]);
-        let end = [a.start[0] + a.length * a.direction[0], a.start[1] + a.length * a.direction[1]];
+        let (end, end_heading) = a.end();
+        let closing = PlanPiece { start: end, heading: end_heading, length: 0.0, radius: 0.0 };
         let mut segments = Vec::new();
-        for (k, (start, length)) in [(a.start, a.length), (end, 0.0)].into_iter().enumerate() {
-            let start_point = self.point_2d(start)?;
+        for (k, piece) in a.plan.iter().chain(std::iter::once(&closing)).enumerate() {
+            let start_point = self.point_2d(piece.start)?;
             let params = self.f.add(IfcAlignmentHorizontalSegment {
                 start_tag: None,
                 end_tag: None,
                 start_point,
-                start_direction: direction,
-                start_radius_of_curvature: 0.0,
-                end_radius_of_curvature: 0.0,
-                segment_length: length,
+                start_direction: wrap(piece.heading),
+                start_radius_of_curvature: piece.radius,
+                end_radius_of_curvature: piece.radius,
+                segment_length: piece.length,
                 gravity_center_line_height: None,
-                predefined_type: Enum("LINE"),
+                predefined_type: Enum(if piece.radius == 0.0 { "LINE" } else { "CIRCULARARC" }),
             })?;
             segments.push(self.layout_segment(format!("alignment/horizontal/{k}"), format!("H{}", k + 1), params)?);
         }
@@ -221,6 +237,19 @@ impl Doc<'_> {
             items: vec![item],
         })?;
         Ok(Some(rep))
+    }
+}
+
+/// The IfcTransitionCode from one plan piece to the next: where they meet (within 0.1 mm) and whether
+/// their headings agree there (within 1e-6 rad).
+fn transition(piece: &PlanPiece, next: &PlanPiece) -> &'static str {
+    let end = piece.at(piece.length);
+    let gap = (end[0] - next.start[0]).hypot(end[1] - next.start[1]);
+    let kink = wrap(piece.heading_at(piece.length) - next.heading).abs();
+    match (gap < 1e-4, kink < 1e-6) {
+        (true, true) => "CONTSAMEGRADIENT",
+        (true, false) => "CONTINUOUS",
+        _ => "DISCONTINUOUS",
     }
 }
 

@@ -135,13 +135,11 @@ def test_run_ifc4x3_of_the_synthetic_bridge(run_out):
     """The IFC4X3 file `run` writes for a scanned (synthetic) bridge: valid with rules, its tolerance and
     deviation sets present, and it meets the delivery IDS including the deviation specification."""
     import ifcopenshell.util.element as ue
-    import ifcopenshell.validate
+    from ifc_checks import validation_issues
     from ifctester import ids
 
     path = run_out / "bridge_ifc4x3.ifc"
-    log = ifcopenshell.validate.json_logger()
-    ifcopenshell.validate.validate(str(path), log, express_rules=True)
-    assert log.statements == []
+    assert validation_issues(path) == []
     f = ifcopenshell.open(str(path))
     report = json.loads((run_out / "inspect" / "report.json").read_text())
     tol = {e["id"]: e["tolerance_mm"] / 1e3 for e in report["elements"]}
@@ -154,20 +152,9 @@ def test_run_ifc4x3_of_the_synthetic_bridge(run_out):
     assert checked >= 4
     assert len(f.by_type("IfcAlignment")) == 1 and all(len(b.Representation.Representations) == 2 for b in f.by_type("IfcBeam"))
     # The fitted girder segments swept along the fitted alignment agree with their lofts (0.5 %).
-    import ifcopenshell.geom
-    from test_ifc43 import section_area
+    from test_ifc43 import check_swept_girders
 
-    plan = next(s.DesignParameters for r in f.by_type("IfcAlignmentHorizontal")[0].IsNestedBy for s in r.RelatedObjects)
-    start, d = plan.StartPoint.Coordinates, (np.cos(plan.StartDirection), np.sin(plan.StartDirection))
-    settings = ifcopenshell.geom.settings()
-    for beam in f.by_type("IfcBeam"):
-        tess, swept = (ifcopenshell.geom.create_shape(settings, r.Items[0]) for r in beam.Representation.Representations)
-        pos = beam.Representation.Representations[1].Items[0].CrossSectionPositions
-        first, last = (p.Location.DistanceAlong.wrappedValue for p in (pos[0], pos[-1]))
-        stations = np.linspace(first + 0.6, last - 0.6, 8)
-        a_t = np.array([section_area(tess, start, d, x) for x in stations])
-        a_s = np.array([section_area(swept, start, d, x) for x in stations])
-        assert np.abs(a_s / a_t - 1).max() < 5e-3, (beam.Name, a_t, a_s)
+    assert len(check_swept_girders(f)) == len(f.by_type("IfcBeam")) >= 1
     specs = ids.open(str(ROOT / "templates" / "ids" / "asbuilt-bridge.ids"))
     specs.validate(f)
     status = {s.name: s.status for s in specs.specifications if s.is_ifc_version}

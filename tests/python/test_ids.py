@@ -62,7 +62,7 @@ def test_outputs_pass_the_template(models, schema, asbuilt_bin):
     status = check(models[schema])
     applicable = {n: s for n, s in status.items() if s is not None}
     assert all(applicable.values()), {n: s for n, s in applicable.items() if not s}
-    version_specific = {"IFC4": 4, "IFC4X3": 2}[schema]
+    version_specific = {"IFC4": 6, "IFC4X3": 2}[schema]
     assert len(status) - len(applicable) == version_specific
     code, result, p = check_ids(asbuilt_bin, models[schema])
     assert code == 0, p.stderr

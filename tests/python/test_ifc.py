@@ -19,7 +19,8 @@ import ifcopenshell.util.geolocation as geo
 import ifcopenshell.util.placement as up
 import ifcopenshell.util.shape as us
 import ifcopenshell.util.unit as uu
-import ifcopenshell.validate
+
+from ifc_checks import validation_issues
 
 ELEMENTS = pathlib.Path(__file__).resolve().parents[1] / "data" / "elements_small.json"
 
@@ -48,9 +49,7 @@ def by_guid(f, report):
 
 def test_validates_with_express_rules_without_issues(exported):
     _, _, path = exported
-    log = ifcopenshell.validate.json_logger()
-    ifcopenshell.validate.validate(str(path), log, express_rules=True)
-    assert log.statements == []
+    assert validation_issues(path) == []
 
 
 def test_counts_names_structure_and_material(exported):

@@ -4,12 +4,9 @@ segments swept along it (agreeing with their tessellated bodies), georeferencing
 
 Input: tests/data/elements_small.json (the sample bridge).
 
-IfcOpenShell 0.9.0.post1 tessellates IfcSectionedSolidHorizontal into a shell that is not a closed 2-manifold:
-the start cap comes out twice (both orientations) and a stray cap is left at the first interpolation step
-inside the solid. Its signed volume therefore depends on where the solid lies (a 1 m² bar swept 50 m gave
-50.17 / 56.83 / 43.50 m³ starting at x = 0 / 10 / -10). `closed_volume` removes exactly those two defects
-(keeps the cap copy oriented like its neighbours, drops the interior cap) and asserts the rest is a closed,
-consistently oriented shell before it measures the volume; the raw figure is printed for the record.
+The swept solid is compared by volume with IfcOpenShell's own tessellation of it, through
+`ifc_checks.closed_volume`, which removes the two faces IfcOpenShell 0.9 adds to every
+IfcSectionedSolidHorizontal (see ifc_checks; reproducer tests/data/sectioned_solid_defect.ifc).
 """
 import json
 import math
@@ -25,9 +22,11 @@ import ifcopenshell.util.element as ue
 import ifcopenshell.util.geolocation as geo
 import ifcopenshell.util.placement as up
 import ifcopenshell.util.shape as us
-import ifcopenshell.validate
 
-ELEMENTS = pathlib.Path(__file__).resolve().parents[1] / "data" / "elements_small.json"
+from ifc_checks import axis_point, closed_volume, validation_issues
+
+DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
+ELEMENTS = DATA / "elements_small.json"
 
 
 def export(asbuilt, out_dir, *flags):
@@ -49,21 +48,29 @@ def exported(asbuilt_bin, tmp_path_factory):
 
 def test_validates_with_express_rules_without_issues(exported):
     _, _, path = exported
-    log = ifcopenshell.validate.json_logger()
-    ifcopenshell.validate.validate(str(path), log, express_rules=True)
-    assert log.statements == []
+    assert validation_issues(path) == []
 
 
 def test_bridge_structure_classes_and_predefined_types(exported):
     f, report, _ = exported
     assert f.schema_identifier == "IFC4X3_ADD2" and report["schema"] == "IFC4X3_ADD2"
     counts = {c: len(f.by_type(c)) for c in ["IfcBeam", "IfcColumn", "IfcFooting", "IfcGeographicElement", "IfcSite", "IfcBridge", "IfcBridgePart", "IfcBuilding", "IfcBuildingStorey", "IfcAlignment"]}
-    assert counts == {"IfcBeam": 3, "IfcColumn": 2, "IfcFooting": 1, "IfcGeographicElement": 1, "IfcSite": 1, "IfcBridge": 1, "IfcBridgePart": 2, "IfcBuilding": 0, "IfcBuildingStorey": 0, "IfcAlignment": 1}
+    assert counts == {"IfcBeam": 3, "IfcColumn": 2, "IfcFooting": 1, "IfcGeographicElement": 1, "IfcSite": 1, "IfcBridge": 1, "IfcBridgePart": 5, "IfcBuilding": 0, "IfcBuildingStorey": 0, "IfcAlignment": 1}
     bridge = f.by_type("IfcBridge")[0]
     assert bridge.PredefinedType == "GIRDER" and ue.get_aggregate(bridge).is_a("IfcSite")
-    parts = {p.PredefinedType: p for p in f.by_type("IfcBridgePart")}
-    assert set(parts) == {"SUPERSTRUCTURE", "SUBSTRUCTURE"}
-    assert all(p.UsageType == "VERTICAL" and ue.get_aggregate(p) == bridge for p in parts.values())
+    by_type = defaultdict(list)
+    for p in f.by_type("IfcBridgePart"):
+        by_type[p.PredefinedType].append(p)
+    assert {t: len(ps) for t, ps in by_type.items()} == {"SUPERSTRUCTURE": 1, "SUBSTRUCTURE": 1, "FOUNDATION": 1, "PIER": 2}
+    parts = {t: ps[0] for t, ps in by_type.items()}
+    # The bridge divided vertically into superstructure, substructure and foundation; the substructure a
+    # COMPLEX of one PIER part per pier, a longitudinal division.
+    assert sorted(p.PredefinedType for p in ue.get_parts(bridge)) == ["FOUNDATION", "SUBSTRUCTURE", "SUPERSTRUCTURE"]
+    assert all(parts[t].UsageType == "VERTICAL" and ue.get_aggregate(parts[t]) == bridge for t in ["SUPERSTRUCTURE", "SUBSTRUCTURE", "FOUNDATION"])
+    assert parts["SUBSTRUCTURE"].CompositionType == "COMPLEX" and parts["SUPERSTRUCTURE"].CompositionType == "ELEMENT"
+    piers = {p.Name: p for p in by_type["PIER"]}
+    assert sorted(piers) == ["Pier 1", "Pier 2"]
+    assert all(p.UsageType == "LONGITUDINAL" and p.CompositionType == "ELEMENT" and ue.get_aggregate(p) == parts["SUBSTRUCTURE"] for p in piers.values())
     assert {b.PredefinedType for b in f.by_type("IfcBeam")} == {"GIRDER_SEGMENT"}
     assert all(b.ObjectType is None for b in f.by_type("IfcBeam"))
     assert {c.PredefinedType for c in f.by_type("IfcColumn")} == {"PIERSTEM"}
@@ -73,11 +80,16 @@ def test_bridge_structure_classes_and_predefined_types(exported):
     tin = terrain.Representation.Representations[0].Items[0]
     assert tin.is_a("IfcTriangulatedIrregularNetwork") and tin.Closed is False
     assert len(tin.Flags) == len(tin.CoordIndex) and set(tin.Flags) == {0}
-    expected = {"IfcBeam": parts["SUPERSTRUCTURE"], "IfcColumn": parts["SUBSTRUCTURE"], "IfcFooting": parts["SUBSTRUCTURE"], "IfcGeographicElement": f.by_type("IfcSite")[0]}
+    defs = {e["id"]: e for e in json.loads(ELEMENTS.read_text())["elements"]}
+    expected = {"IfcBeam": lambda e: parts["SUPERSTRUCTURE"], "IfcFooting": lambda e: parts["FOUNDATION"], "IfcGeographicElement": lambda e: f.by_type("IfcSite")[0],
+                "IfcColumn": lambda e: piers[f"Pier {defs[e['id']]['geometry']['index']}"]}
     for e in report["elements"]:
         el = f.by_guid(e["global_id"])
         assert el.is_a() == e["ifc_class"]
-        assert ue.get_container(el) == expected[el.is_a()], e["id"]
+        assert ue.get_container(el) == expected[el.is_a()](e), e["id"]
+        assert e["container"] == ue.get_container(el).Name, e["id"]
+        # Every element in exactly one spatial container.
+        assert len(el.ContainedInStructure) == 1, e["id"]
         assert el.Name == e["name"]
         got = {n: {k: v for k, v in p.items() if k != "id"} for n, p in ue.get_psets(el).items()}
         assert got == e["property_sets"], e["id"]
@@ -116,68 +128,54 @@ def test_alignment_layout_and_geometry(exported):
     assert np.allclose(pts[:, 2] + origin_h, 267.7, atol=1e-6)
 
 
-def section_area(shape, origin, d, station):
-    """Area of the section of a triangulated solid by the vertical plane `station` m along the horizontal unit
-    direction `d` from `origin`: the intersection segments, oriented by the triangle normals, summed by
-    Green's theorem (no loop assembly needed; exact for any closed, consistently oriented shell)."""
-    v = np.array(shape.verts).reshape(-1, 3)
-    t = np.array(shape.faces).reshape(-1, 3)
-    n3 = np.array([d[0], d[1], 0.0])
-    left = np.array([-d[1], d[0], 0.0])
-    h = (v - np.array([origin[0], origin[1], 0.0])) @ n3 - station
-    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-    ha, hb, hc = h[t[:, 0]], h[t[:, 1]], h[t[:, 2]]
-    normal = np.cross(b - a, c - a)
-    total = 0.0
-    for k in np.nonzero((np.minimum(np.minimum(ha, hb), hc) < 0) & (np.maximum(np.maximum(ha, hb), hc) > 0))[0]:
-        p = [(v_i, h_i) for v_i, h_i in ((a[k], ha[k]), (b[k], hb[k]), (c[k], hc[k]))]
-        pts = []
-        for i in range(3):
-            (p0, h0), (p1, h1) = p[i], p[(i + 1) % 3]
-            if (h0 < 0) != (h1 < 0):
-                pts.append(p0 + (p1 - p0) * (h0 / (h0 - h1)))
-        if len(pts) != 2:
-            continue
-        seg = pts[1] - pts[0]
-        if np.cross(n3, normal[k]) @ seg < 0:
-            pts.reverse()
-        (u0, w0), (u1, w1) = [(q @ left, q[2]) for q in pts]
-        total += 0.5 * (u0 * w1 - u1 * w0)
-    return abs(total)
-
-
-def test_swept_girder_agrees_with_its_tessellated_body(exported):
-    f, report, _ = exported
+def check_swept_girders(f, report=None, rel=5e-3):
+    """Every girder segment's IfcSectionedSolidHorizontal along the alignment: well formed, and IfcOpenShell's
+    tessellation of it holds the volume of the tessellated body within `rel`, lies where that body does,
+    Returns (name, tessellated m³, swept
+    m³, triangles removed as the 0.9 defect) per segment. With the export `report`, the body's volume is also
+    checked against the one written."""
     settings = ifcopenshell.geom.settings()
-    volumes = {e["global_id"]: e["volume"] for e in report["elements"]}
-    alignment = report["alignment"]
+    volumes = {e["global_id"]: e["volume"] for e in report["elements"]} if report else {}
+    axis = f.by_type("IfcAlignment")[0].Representation.Representations[0].Items[0]
+    rows = []
     for beam in f.by_type("IfcBeam"):
         reps = beam.Representation.Representations
         assert [(r.RepresentationIdentifier, r.RepresentationType) for r in reps] == [("Body", "Tessellation"), ("Body", "AdvancedSweptSolid")]
         solid = reps[1].Items[0]
-        assert solid.is_a("IfcSectionedSolidHorizontal") and solid.Directrix.is_a("IfcGradientCurve")
-        assert solid.Directrix == f.by_type("IfcAlignment")[0].Representation.Representations[0].Items[0]
+        assert solid.is_a("IfcSectionedSolidHorizontal") and solid.Directrix.is_a("IfcGradientCurve") and solid.Directrix == axis
         assert len(solid.CrossSections) == len(solid.CrossSectionPositions) >= 2
         assert all(p.is_a("IfcArbitraryClosedProfileDef") and p.OuterCurve.is_a("IfcIndexedPolyCurve") for p in solid.CrossSections)
-        assert all(p.Location.is_a("IfcPointByDistanceExpression") for p in solid.CrossSectionPositions)
+        assert all(p.Location.is_a("IfcPointByDistanceExpression") and p.Location.BasisCurve == axis for p in solid.CrossSectionPositions)
         tess = ifcopenshell.geom.create_shape(settings, reps[0].Items[0])
         swept = ifcopenshell.geom.create_shape(settings, solid)
-        tv = us.get_volume(tess)
-        assert tv == pytest.approx(volumes[beam.GlobalId], rel=1e-6)
-        # Volume between the first and last section, 1 m in from each end (clear of the start-cap defect), by
-        # the midpoint rule over 0.5 m slices of both shells, and the same for the whole tessellated body.
-        first = solid.CrossSectionPositions[0].Location.DistanceAlong.wrappedValue
-        last = solid.CrossSectionPositions[-1].Location.DistanceAlong.wrappedValue
-        n = int(round((last - first - 2.0) / 0.5))
-        stations = first + 1.0 + 0.5 * (np.arange(n) + 0.5)
-        vt = sum(section_area(tess, alignment["start"], alignment["direction"], s) for s in stations) * 0.5
-        vs = sum(section_area(swept, alignment["start"], alignment["direction"], s) for s in stations) * 0.5
-        print(f"{beam.Name}: tessellated body {tv:.3f} m³; {first + 1:.1f}–{last - 1:.1f} m: tessellated {vt:.3f}, swept {vs:.3f} m³ ({(vs / vt - 1) * 100:+.3f} %); IfcOpenShell's signed volume of the sweep {us.get_volume(swept):.3f} m³")
-        assert vs == pytest.approx(vt, rel=5e-3)
-        assert vt == pytest.approx(tv * (last - first - 2.0) / (last - first), rel=0.05)
-        # Same extent: the sweep lies where the loft does.
+        vt, removed_t = closed_volume(tess)
+        vs, removed = closed_volume(swept)
+        assert removed_t == 0 and vt == pytest.approx(volumes.get(beam.GlobalId, vt), rel=1e-6)
+        print(f"{beam.Name}: tessellated body {vt:.3f} m³, swept solid {vs:.3f} m³ ({(vs / vt - 1) * 100:+.5f} %); "
+              f"{removed} defect triangles removed, IfcOpenShell's raw signed volume {us.get_volume(swept):.3f} m³")
+        assert vs == pytest.approx(vt, rel=rel)
         a, b = (np.array(s.verts).reshape(-1, 3) for s in (tess, swept))
         assert np.abs(a.min(0) - b.min(0)).max() < 0.02 and np.abs(a.max(0) - b.max(0)).max() < 0.02
+        rows.append((beam.Name, vt, vs, removed))
+    return rows
+
+
+def test_swept_girder_agrees_with_its_tessellated_body(exported):
+    f, report, _ = exported
+    rows = check_swept_girders(f, report)
+    assert len(rows) == 3
+
+
+def test_sweep_defect_reproducer_is_repaired_exactly():
+    """The minimal file: a 1 m × 1 m square swept 50 m along x from x = 10. IfcOpenShell's raw signed volume is
+    50 m³ once the defect is fixed, 56.833 m³ (= 50 + (10 + 10.5)/3) with it; the repaired volume is 50 either way."""
+    f = ifcopenshell.open(str(DATA / "sectioned_solid_defect.ifc"))
+    shape = ifcopenshell.geom.create_shape(ifcopenshell.geom.settings(), f.by_type("IfcSectionedSolidHorizontal")[0])
+    raw = us.get_volume(shape)
+    volume, removed = closed_volume(shape)
+    print(f"IfcOpenShell {ifcopenshell.version}: raw {raw:.4f} m³, repaired {volume:.4f} m³, {removed} triangles removed")
+    assert volume == pytest.approx(50.0, abs=1e-9)
+    assert (raw, removed) == (pytest.approx(50.0, abs=1e-9), 0) or (raw, removed) == (pytest.approx(50.0 + 20.5 / 3, abs=1e-9), 4)
 
 
 def test_known_vertex_georeferenced_within_a_tenth_of_a_millimetre(exported):
