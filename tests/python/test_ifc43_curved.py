@@ -1,0 +1,116 @@
+"""IFC4X3 export of girders curved in plan: the sample bridge's elements bent onto circles of 300 m (turning
+left) and 1000 m (turning right), and left straight, as hand-built element files. The horizontal layout must
+be one CIRCULARARC of that radius (one LINE for the straight girder), the alignment as IfcOpenShell evaluates
+it must pass through every section centre, the file must validate, and every girder segment's swept solid
+must hold its tessellated body's volume.
+
+Tolerance for the alignment through the section centres: 1 mm. The sections are exact (built on the circle),
+so the fit itself is exact to rounding; what is left is IfcOpenShell's evaluation of the curve segments and
+our placement of the arc, whose errors would show at this scale long before they reach the 10 mm plan
+tolerance of the fit (alignment.rs PLAN_TOLERANCE) or the ±20 mm deviation tolerances the inspection uses.
+"""
+import json
+import math
+import pathlib
+
+import numpy as np
+import pytest
+
+import ifcopenshell
+import ifcopenshell.geom
+import ifcopenshell.util.geolocation as geo
+
+from ifc_checks import axis_point, validation_issues
+from test_ifc43 import check_swept_girders
+
+ELEMENTS = pathlib.Path(__file__).resolve().parents[1] / "data" / "elements_small.json"
+
+
+def bend(elements, radius):
+    """The elements with every girder, pier and foundation point moved onto a circle of signed `radius`
+    (positive turns left) that starts tangent to the straight girder at its first section: a point `u` along
+    and `v` left of the straight axis goes to the circle's point `u` along, `v` towards its left normal."""
+    girder = elements["elements"][0]["geometry"]["axis"]
+    o, d = np.array(girder["origin"][:2]), np.array(girder["direction"][:2])
+    h0 = math.atan2(d[1], d[0])
+
+    def move(p):
+        q = np.array(p[:2]) - o
+        u, v = q @ d, q @ np.array([-d[1], d[0]])
+        h = h0 + u / radius
+        c = o + radius * np.array([math.sin(h) - math.sin(h0), -math.cos(h) + math.cos(h0)])
+        return [*(c + v * np.array([-math.sin(h), math.cos(h)])), *p[2:]], h
+
+    for e in elements["elements"]:
+        g = e["geometry"]
+        for s in g.get("sections", []):
+            for pt in s.get("points", []) + s.get("corners", []):
+                pt["p"] = move(pt["p"])[0]
+        for c in g.get("circles", []):
+            c["centre"] = move(c["centre"])[0]
+        if g["kind"] == "girder_segment":
+            origin, h = move(g["axis"]["origin"])
+            g["axis"] = {"origin": origin, "direction": [math.cos(h), math.sin(h), 0.0]}
+    return elements
+
+
+@pytest.fixture(scope="module", params=[300.0, -1000.0, None], ids=["R300-left", "R1000-right", "straight"])
+def curved(request, asbuilt_bin, tmp_path_factory):
+    import subprocess
+
+    radius = request.param
+    elements = json.loads(ELEMENTS.read_text())
+    if radius is not None:
+        elements = bend(elements, radius)
+    out = tmp_path_factory.mktemp("curved")
+    src, ifc, report = out / "elements.json", out / "bridge43.ifc", out / "report.json"
+    src.write_text(json.dumps(elements))
+    p = subprocess.run([str(asbuilt_bin), "--quiet", "export", "--elements", str(src), "--out", str(ifc), "--report", str(report), "--schema", "IFC4X3"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    return radius, elements, ifcopenshell.open(str(ifc)), json.loads(report.read_text()), ifc
+
+
+def test_validates_with_express_rules_without_issues(curved):
+    assert validation_issues(curved[4]) == []
+
+
+def test_horizontal_layout_is_one_arc_of_the_radius(curved):
+    radius, _, f, report, _ = curved
+    layout = f.by_type("IfcAlignmentHorizontal")[0]
+    h = [s.DesignParameters for rel in layout.IsNestedBy for s in rel.RelatedObjects]
+    # The girder centroids: the sample's 130 m of straight girder, bent without stretching its centre line.
+    if radius is None:
+        assert [s.PredefinedType for s in h] == ["LINE", "LINE"]
+    else:
+        assert [s.PredefinedType for s in h] == ["CIRCULARARC", "LINE"]
+        assert h[0].StartRadiusOfCurvature == pytest.approx(radius, rel=1e-6) and h[0].EndRadiusOfCurvature == h[0].StartRadiusOfCurvature
+        geometry = f.by_type("IfcCompositeCurve")[0].Segments[0]
+        assert geometry.ParentCurve.is_a("IfcCircle") and geometry.ParentCurve.Radius == pytest.approx(abs(radius), rel=1e-6)
+    assert h[0].SegmentLength == pytest.approx(130.0, abs=1e-3)
+    assert h[-1].SegmentLength == 0.0
+    assert report["alignment"]["plan_residual"] < 1e-6
+
+
+def test_alignment_passes_through_every_section_centre(curved):
+    """Each cross-section position of the swept girders, evaluated by IfcOpenShell on the 3D alignment curve,
+    is the section's centroid in plan and its crown in height."""
+    radius, elements, f, _, _ = curved
+    settings = ifcopenshell.geom.settings()
+    girders = {e["name"]: e for e in elements["elements"] if e["geometry"]["kind"] == "girder_segment"}
+    worst_plan = worst_height = 0.0
+    for beam in f.by_type("IfcBeam"):
+        sections = girders[beam.Name]["geometry"]["sections"]
+        positions = beam.Representation.Representations[1].Items[0].CrossSectionPositions
+        assert len(positions) == len(sections)
+        for section, position in zip(sections, positions):
+            pts = np.array([p["p"] for p in section["points"]])
+            got = np.array(geo.auto_xyz2enh(f, *axis_point(settings, position)))
+            worst_plan = max(worst_plan, float(np.hypot(*(got[:2] - pts[:, :2].mean(0)))))
+            worst_height = max(worst_height, abs(float(got[2] - pts[:, 2].max())))
+    print(f"radius {radius}: largest plan distance of the evaluated alignment from a section centroid {worst_plan:.2e} m, from a crown {worst_height:.2e} m")
+    assert worst_plan < 1e-3 and worst_height < 1e-3
+
+
+def test_swept_girders_agree_with_their_tessellated_bodies(curved):
+    rows = check_swept_girders(curved[2], curved[3])
+    assert len(rows) == 3
