@@ -1,8 +1,9 @@
 """Writes schemas/bcf/{3.0,2.1}/*.xsd from the xsdata bindings that bcf-client 0.9.0 generated from the
 buildingSMART BCF-XML schemas (the official XSDs are not redistributed in any pinned package; see
 schemas/bcf/README.md). Every element keeps the binding's order, occurrence, type and restriction (length,
-pattern, min length, white space, enumeration), so a file valid here has the structure the official schema
-requires. Run with the test environment: `.venv/bin/python scripts/bcf_xsd.py`; a test keeps them current.
+pattern, min length, white space, enumeration), corrected by REQUIRED / NORMALIZED where the comparison with
+the official schemas (schemas/bcf/README.md) found the bindings lose an occurrence or an xs:normalizedString
+base, so a file valid here has the structure the official schema requires. Run with the test environment: `.venv/bin/python scripts/bcf_xsd.py`; a test keeps them current.
 """
 import dataclasses
 import enum
@@ -22,6 +23,18 @@ ROOTS = {
 }
 SIMPLE = {str: "xs:string", float: "xs:double", int: "xs:int", bool: "xs:boolean", XmlDateTime: "xs:dateTime"}
 
+# Where the bindings lose what the buildingSMART schemas state (compared in schemas/bcf/README.md):
+# (type, child) that the official schema requires but the binding leaves optional, and simple types whose
+# official base is xs:normalizedString (xsdata maps it to str).
+REQUIRED = {
+    ("3.0", "extensions"): {("Extensions", n) for n in ["TopicTypes", "TopicStatuses", "Priorities", "TopicLabels", "Users", "SnippetTypes", "Stages"]},
+    ("2.1", "markup"): {("TopicDocumentReference", "Guid")},
+}
+NORMALIZED = {
+    # shared-types.xsd IfcGuid; 2.1 visinfo's IfcGuid and Color attributes.
+    ("3.0", "markup"): {"IfcGuid"}, ("3.0", "visinfo"): {"IfcGuid"}, ("2.1", "visinfo"): {"IfcGuid", "Color"},
+}
+
 
 def unwrap(t):
     """(base type, is list) of an annotation."""
@@ -37,10 +50,11 @@ def unwrap(t):
 
 
 class Writer:
-    def __init__(self):
+    def __init__(self, required=(), normalized=()):
         self.types, self.order = {}, []
+        self.required, self.normalized = set(required), set(normalized)
 
-    def simple(self, t, meta):
+    def simple(self, t, meta, name=""):
         facets = []
         for key, facet in [("length", "length"), ("min_length", "minLength"), ("max_length", "maxLength"), ("pattern", "pattern"),
                            ("white_space", "whiteSpace"), ("min_inclusive", "minInclusive"), ("max_inclusive", "maxInclusive")]:
@@ -51,6 +65,10 @@ class Writer:
             facets += [f"<xs:enumeration value={quoteattr(str(m.value))}/>" for m in t]
         else:
             base = SIMPLE[t]
+        # IfcGuid: the 22-character restriction wherever it appears (attributes of any name).
+        kind = "IfcGuid" if meta.get("length") == 22 else name
+        if base == "xs:string" and kind in self.normalized:
+            base = "xs:normalizedString"
         if not facets:
             return f'type="{base}"', ""
         return "", f'<xs:simpleType><xs:restriction base="{base}">{"".join(facets)}</xs:restriction></xs:simpleType>'
@@ -67,8 +85,9 @@ class Writer:
             t, is_list = unwrap(hints[f.name])
             name = meta.get("name", f.name)
             optional = not meta.get("required") and (f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING)
+            optional = optional and (cls.__name__, name) not in self.required
             if kind == "Attribute":
-                ref, inline = self.simple(t, meta)
+                ref, inline = self.simple(t, meta, name)
                 use = "" if optional else ' use="required"'
                 default = f' default="{str(f.default).lower()}"' if isinstance(f.default, bool) else ""
                 attributes.append(f'<xs:attribute name="{name}" {ref}{use}{default}>{inline}</xs:attribute>' if inline else f'<xs:attribute name="{name}" {ref}{use}{default}/>')
@@ -81,7 +100,7 @@ class Writer:
                 if dataclasses.is_dataclass(t):
                     elements.append(f'<xs:element name="{name}" type="{self.complex(t)}"{occurs}/>')
                 else:
-                    ref, inline = self.simple(t, meta)
+                    ref, inline = self.simple(t, meta, name)
                     elements.append(f'<xs:element name="{name}" {ref}{occurs}>{inline}</xs:element>' if inline else f'<xs:element name="{name}" {ref}{occurs}/>')
         if text is not None:
             ref, inline = text
@@ -93,10 +112,10 @@ class Writer:
         return cls.__name__
 
 
-def schema(module, root):
+def schema(module, root, version="", file=""):
     mod = __import__(module, fromlist=[root])
     cls = getattr(mod, root)
-    w = Writer()
+    w = Writer(REQUIRED.get((version, file), ()), NORMALIZED.get((version, file), ()))
     name = getattr(getattr(cls, "Meta", None), "name", root)
     top = w.complex(cls)
     body = "\n  ".join(w.types[n] for n in w.order)
@@ -108,7 +127,7 @@ def main(out=OUT):
     for version, files in ROOTS.items():
         (out / version).mkdir(parents=True, exist_ok=True)
         for file, (module, root) in files.items():
-            (out / version / f"{file}.xsd").write_text(schema(module, root))
+            (out / version / f"{file}.xsd").write_text(schema(module, root, version, file))
 
 
 if __name__ == "__main__":

@@ -51,21 +51,31 @@ def archives(asbuilt_bin, run_out, tmp_path):
         yield version, path, run_out / "bridge_ifc4x3.ifc"
 
 
+def validate_archive(version, path):
+    """Every XML file of the archive against schemas/bcf/<version>; snapshots are PNGs. Returns the files checked."""
+    schemas = {k: xmlschema.XMLSchema(str(XSD / version / f"{k}.xsd")) for k in set(KIND.values()) if (XSD / version / f"{k}.xsd").exists()}
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+        assert names[0] == "bcf.version"
+        checked = 0
+        for name in names:
+            kind = KIND.get(name.split("/")[-1])
+            if kind:
+                text = z.read(name).decode()
+                schemas[kind].validate(text)
+                checked += 1
+                # Also within the stricter limits of the 2.1-era official visinfo (README): 45–60° field of view.
+                if kind == "visinfo":
+                    fov = float(text.split("<FieldOfView>")[1].split("<")[0])
+                    assert 45.0 <= fov <= 60.0
+            elif name.endswith("snapshot.png"):
+                assert z.read(name)[:8] == b"\x89PNG\r\n\x1a\n"
+    return checked
+
+
 def test_archives_validate_against_the_xsds(asbuilt_bin, run_out, tmp_path):
     for version, path, _ in archives(asbuilt_bin, run_out, tmp_path):
-        schemas = {k: xmlschema.XMLSchema(str(XSD / version / f"{k}.xsd")) for k in set(KIND.values()) if (XSD / version / f"{k}.xsd").exists()}
-        with zipfile.ZipFile(path) as z:
-            names = z.namelist()
-            assert names[0] == "bcf.version"
-            checked = 0
-            for name in names:
-                kind = KIND.get(name.split("/")[-1])
-                if kind:
-                    schemas[kind].validate(z.read(name).decode())
-                    checked += 1
-                elif name.endswith("snapshot.png"):
-                    assert z.read(name)[:8] == b"\x89PNG\r\n\x1a\n"
-            assert checked >= 3
+        assert validate_archive(version, path) >= 3
     # The schemas are not vacuous: a markup without its Title is refused.
     with zipfile.ZipFile(run_out / "findings.bcf") as z:
         markup = z.read(next(n for n in z.namelist() if n.endswith("markup.bcf"))).decode()
@@ -104,6 +114,32 @@ def test_opens_with_bcf_client_one_topic_per_cluster_on_the_ifc_elements(asbuilt
                 to = centre - eye
                 assert np.linalg.norm(np.cross(to, d)) / np.linalg.norm(to) < 1e-6 and to @ d > 0
             assert len({t.topic.guid for t in topics}) == len(clusters)
+
+
+def test_many_clusters_validate_and_open(asbuilt_bin, run_out, tmp_path):
+    """A bridge with many findings: the report's clusters repeated (shifted 1 cm per repeat) to 60 topics;
+    both versions validate file by file and open with bcf-client with one topic per cluster."""
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    base = report["clusters"]
+    clusters = []
+    for k in range(60):
+        c = json.loads(json.dumps(base[k % len(base)]))
+        shift = 0.01 * (k // len(base))
+        for key in ["centre", "min", "max", "max_gap_at"]:
+            c[key] = [c[key][0] + shift, c[key][1] + shift, c[key][2]]
+        c["points"] += k
+        clusters.append(c)
+    report["clusters"] = clusters
+    many = tmp_path / "many.json"
+    many.write_text(json.dumps(report))
+    for version in ["3.0", "2.1"]:
+        path = tmp_path / f"many{version}.bcf"
+        p = subprocess.run([str(asbuilt_bin), "--quiet", "bcf", "--report", many, "--model", run_out / "bridge_ifc4x3.ifc", "--out", path, "--version", version], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        assert validate_archive(version, path) == 2 * 60 + 1 + (version == "3.0")
+        with bcfxml.load(str(path)) as b:
+            topics = list(b.topics.values())
+            assert len(topics) == 60 and len({t.topic.guid for t in topics}) == 60
 
 
 def test_byte_identical_and_model_mismatch_refused(asbuilt_bin, run_out, tmp_path):
