@@ -177,9 +177,7 @@ pub fn run_segmented(
         stage(&mut stages, "bcf", || {
             let guids: Vec<String> = inspection.clusters.iter().map(|c| crate::export::guid::derive(&inspection.bridge, &c.element)).collect();
             let model_ref = crate::export::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
-            let points = |c: &crate::inspect::report::Cluster| {
-                inspection.clusters.iter().position(|x| std::ptr::eq(x, c)).and_then(|k| snapshot_points.get(k).cloned()).unwrap_or_default()
-            };
+            let points = |k: usize| snapshot_points.get(k).cloned().unwrap_or_default();
             let topics = crate::export::bcf::write(&path, crate::export::bcf::Version::V3_0, &inspection, &model_ref, &time_stamp(false), points)?;
             Ok(((), format!("{} topics on {}", topics.len(), model_ref.file_name)))
         })?;

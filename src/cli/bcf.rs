@@ -52,9 +52,7 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
         Some(p) => bcf::cluster_points(&io::read(p, &io::ReadOptions::default())?, &report.clusters),
         None => vec![Vec::new(); report.clusters.len()],
     };
-    let topics = bcf::write(&a.out, a.version, &report, &model, &time_stamp(a.stamp_time), |c| {
-        report.clusters.iter().position(|x| std::ptr::eq(x, c)).map(|k| points[k].clone()).unwrap_or_default()
-    })?;
+    let topics = bcf::write(&a.out, a.version, &report, &model, &time_stamp(a.stamp_time), |k| points.get(k).cloned().unwrap_or_default())?;
     eprintln!("wrote {}: BCF {} with {} topics on {}", a.out.display(), a.version.id(), topics.len(), model.file_name);
     Ok(())
 }

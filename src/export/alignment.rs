@@ -7,9 +7,11 @@
 //! Plan: the section centroids in girder order are split greedily into the longest runs that one line
 //! ([`crate::fit::robust::tls_line`]) or one circle (Kåsa, then orthogonal distance:
 //! [`crate::fit::robust::geometric_circle`]) passes within [`PLAN_TOLERANCE`] of, a line preferred where
-//! both fit. A straight girder is one LINE, a girder curved on one radius one CIRCULARARC. Pieces are
-//! fitted independently, so consecutive pieces meet within twice the tolerance but not necessarily
-//! tangentially (the IFC transition codes say which).
+//! both fit. A straight girder is one LINE, a girder curved on one radius one CIRCULARARC. After the first
+//! piece, each one starts at the end of the one before — tangentially where a line on its heading or the
+//! tangent arc of best curvature fits, else as the best arc through that point — so the layout is
+//! continuous in position (IFC allows DISCONTINUOUS only at the end of a composite curve). No transition
+//! curves (clothoids) are fitted.
 //! Height: the crown (highest vertex of each section), least squares over a linear spline whose knots are
 //! the girder segment junctions, so each segment gets one gradient and the profile stays continuous.
 
@@ -142,8 +144,13 @@ fn fit_arc(pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
         return None;
     }
     let circle = geometric_circle(pts, kasa(pts, &vec![1.0; pts.len()])?)?;
-    let (c, r) = (circle.centre, circle.radius);
-    if r > STRAIGHT_RADIUS {
+    arc_piece(circle.centre, circle.radius, pts)
+}
+
+/// The piece along the circle (`c`, `r`) from the foot of the first point to the last, and the largest
+/// offset of `pts` from the circle.
+fn arc_piece(c: [f64; 2], r: f64, pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
+    if !(r < STRAIGHT_RADIUS) {
         return None;
     }
     let angle = |p: [f64; 2]| (p[1] - c[1]).atan2(p[0] - c[0]);
@@ -157,19 +164,94 @@ fn fit_arc(pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
     Some((PlanPiece { start, heading, length: turn.abs() * r, radius }, residual))
 }
 
+/// The circle through `start` that fits `pts` best (orthogonal distances, Gauss–Newton on the centre from
+/// the algebraic circle of all of them): the arc that continues a piece from its end point when no tangent
+/// continuation fits. `None` for fewer than two points.
+fn arc_from(start: [f64; 2], pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let all: Vec<[f64; 2]> = std::iter::once(start).chain(pts.iter().copied()).collect();
+    let (mut c, _) = kasa(&all, &vec![1.0; all.len()])?;
+    for _ in 0..30 {
+        let r0 = (start[0] - c[0]).hypot(start[1] - c[1]);
+        let u0 = [(c[0] - start[0]) / r0, (c[1] - start[1]) / r0];
+        let (mut jtj, mut jtr) = (nalgebra::Matrix2::<f64>::zeros(), nalgebra::Vector2::<f64>::zeros());
+        for p in pts {
+            let d = (p[0] - c[0]).hypot(p[1] - c[1]);
+            let j = nalgebra::Vector2::new((c[0] - p[0]) / d - u0[0], (c[1] - p[1]) / d - u0[1]);
+            jtj += j * j.transpose();
+            jtr += j * (d - r0);
+        }
+        let step = jtj.lu().solve(&(-jtr))?;
+        c = [c[0] + step[0], c[1] + step[1]];
+        if step.norm() < 1e-9 {
+            break;
+        }
+    }
+    arc_piece(c, (start[0] - c[0]).hypot(start[1] - c[1]), &all)
+}
+
+/// The straight piece from `start` on `heading` (continuing the previous piece) through `pts`.
+fn continue_line(start: [f64; 2], heading: f64, pts: &[[f64; 2]]) -> (PlanPiece, f64) {
+    let piece = PlanPiece { start, heading, length: 0.0, radius: 0.0 };
+    fit_along(piece, pts)
+}
+
+/// The circular piece leaving `start` tangent to `heading` (continuing the previous piece) whose curvature
+/// fits `pts` best: a point (a, b) in the tangent frame is on the circle of curvature κ when
+/// κ (a² + b²) = 2 b, linear least squares in κ. `None` when the points need no turn.
+fn continue_arc(start: [f64; 2], heading: f64, pts: &[[f64; 2]]) -> Option<(PlanPiece, f64)> {
+    let (sin, cos) = heading.sin_cos();
+    let (mut num, mut den) = (0.0, 0.0);
+    for p in pts {
+        let (x, y) = (p[0] - start[0], p[1] - start[1]);
+        let (a, b) = (x * cos + y * sin, y * cos - x * sin);
+        let s = a * a + b * b;
+        num += 2.0 * b * s;
+        den += s * s;
+    }
+    let curvature = num / den;
+    if !(curvature.abs() * STRAIGHT_RADIUS > 1.0) {
+        return None;
+    }
+    Some(fit_along(PlanPiece { start, heading, length: 0.0, radius: 1.0 / curvature }, pts))
+}
+
+/// `piece` ending at the foot of the last point, and the largest offset of `pts` from it.
+fn fit_along(mut piece: PlanPiece, pts: &[[f64; 2]]) -> (PlanPiece, f64) {
+    piece.length = piece.project(pts[pts.len() - 1]).0;
+    let residual = pts.iter().map(|p| piece.project(*p).1.abs()).fold(0.0, f64::max);
+    (piece, residual)
+}
+
 /// The horizontal layout through `pts`: greedily the longest run from the current point that a line
-/// (preferred) or a circle fits within `tol`, the next run starting at the point the last one ended on.
+/// (preferred) or a circle fits within `tol`. The first piece is fitted freely; every later one starts at
+/// the previous piece's end: tangentially if a line on its heading or a tangent arc fits (as road and rail
+/// layouts are built), else as the best arc through that end point (a kink, CONTINUOUS in IFC). A run of
+/// two points always has an arc through them and the end point, and the last point a line, so it advances.
 fn fit_plan(pts: &[[f64; 2]], tol: f64) -> Option<Vec<PlanPiece>> {
-    let mut pieces = Vec::new();
+    let mut pieces: Vec<PlanPiece> = Vec::new();
     let mut i = 0;
     while i + 1 < pts.len() {
         let mut best = None;
         for j in i + 1..pts.len() {
-            let run = &pts[i..=j];
-            let fit = fit_line(run).filter(|f| f.1 <= tol || j == i + 1).or_else(|| fit_arc(run).filter(|f| f.1 <= tol));
+            let fit = match pieces.last() {
+                None => fit_line(&pts[i..=j]).filter(|f| f.1 <= tol || j == i + 1).or_else(|| fit_arc(&pts[i..=j]).filter(|f| f.1 <= tol)),
+                Some(prev) => {
+                    let (start, heading) = prev.end();
+                    let run = &pts[i + 1..=j];
+                    let exact = run.len() <= 2;
+                    Some(continue_line(start, heading, run))
+                        .filter(|f| f.1 <= tol)
+                        .or_else(|| continue_arc(start, heading, run).filter(|f| f.1 <= tol))
+                        .or_else(|| arc_from(start, run).filter(|f| f.1 <= tol || exact))
+                        .or_else(|| (j + 1 == pts.len() && run.len() == 1).then(|| fit_line(&[start, run[0]])).flatten())
+                }
+            };
             match fit {
-                Some((piece, _)) => best = Some((piece, j)),
-                None => break,
+                Some((piece, _)) if piece.length > 0.0 => best = Some((piece, j)),
+                _ => break,
             }
         }
         let (piece, j) = best?;
@@ -397,7 +479,10 @@ mod tests {
         let al = Alignment::fit(&[&s]).unwrap();
         let kinds: Vec<bool> = al.plan.iter().map(|p| p.radius == 0.0).collect();
         assert_eq!(kinds, [true, false], "{:?}", al.plan);
-        assert!((al.plan[1].radius - 300.0).abs() < 0.5 && (al.length - 100.0).abs() < 0.05, "{:?}", al.plan);
+        assert!((al.plan[1].radius - 300.0).abs() < 3.0 && (al.length - 100.0).abs() < 0.05, "{:?}", al.plan);
         assert!(al.plan_residual <= PLAN_TOLERANCE);
+        // The arc starts where the line ends (the greedy line takes one arc section, so with a small kink).
+        let (end, heading) = al.plan[0].end();
+        assert!((end[0] - al.plan[1].start[0]).hypot(end[1] - al.plan[1].start[1]) < 1e-9 && (heading - al.plan[1].heading).abs() < 0.02);
     }
 }

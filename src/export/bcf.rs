@@ -284,8 +284,9 @@ fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
 }
 
 /// Writes the BCF archive of `report`'s clusters on `model` to `path` (all or nothing). `date` is the ISO
-/// 8601 creation date; `points(cluster)` gives the scan points of a cluster's snapshot (may be empty).
-pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, date: &str, points: impl Fn(&Cluster) -> Vec<ColouredPoint>) -> Result<Vec<Topic>> {
+/// 8601 creation date; `points(k)` gives the scan points of the snapshot of cluster `k` (its index in
+/// `report.clusters`; may be empty).
+pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, date: &str, points: impl Fn(usize) -> Vec<ColouredPoint>) -> Result<Vec<Topic>> {
     let date = if date.ends_with('Z') { date.to_string() } else { format!("{date}Z") };
     let mut buf = std::io::Cursor::new(Vec::new());
     let mut topics = Vec::new();
@@ -314,7 +315,7 @@ pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, d
             let (eye, dir, up) = camera(model, c);
             put(&format!("{topic_guid}/markup.bcf"), markup(version, model, &date, &t).as_bytes())?;
             put(&format!("{topic_guid}/viewpoint.bcfv"), viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes())?;
-            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(c)))?;
+            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(k)))?;
             topics.push(Topic { guid: topic_guid, title, element_guid });
         }
         zip.finish().map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))?;

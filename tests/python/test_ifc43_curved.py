@@ -26,17 +26,21 @@ from test_ifc43 import check_swept_girders
 ELEMENTS = pathlib.Path(__file__).resolve().parents[1] / "data" / "elements_small.json"
 
 
-def bend(elements, radius):
+def bend(elements, radius, straight=0.0):
     """The elements with every girder, pier and foundation point moved onto a circle of signed `radius`
-    (positive turns left) that starts tangent to the straight girder at its first section: a point `u` along
-    and `v` left of the straight axis goes to the circle's point `u` along, `v` towards its left normal."""
+    (positive turns left) that starts tangent to the straight girder `straight` m after its first section: a
+    point `u` along and `v` left of the straight axis goes to the circle's point `u − straight` along, `v`
+    towards its left normal (points before that stay)."""
     girder = elements["elements"][0]["geometry"]["axis"]
-    o, d = np.array(girder["origin"][:2]), np.array(girder["direction"][:2])
+    d = np.array(girder["direction"][:2])
+    o = np.array(girder["origin"][:2]) + straight * d
     h0 = math.atan2(d[1], d[0])
 
     def move(p):
         q = np.array(p[:2]) - o
         u, v = q @ d, q @ np.array([-d[1], d[0]])
+        if u <= 0.0:
+            return list(p), h0
         h = h0 + u / radius
         c = o + radius * np.array([math.sin(h) - math.sin(h0), -math.cos(h) + math.cos(h0)])
         return [*(c + v * np.array([-math.sin(h), math.cos(h)])), *p[2:]], h
@@ -54,20 +58,20 @@ def bend(elements, radius):
     return elements
 
 
-@pytest.fixture(scope="module", params=[300.0, -1000.0, None], ids=["R300-left", "R1000-right", "straight"])
+@pytest.fixture(scope="module", params=[(300.0, 0.0), (-1000.0, 0.0), (None, 0.0), (300.0, 50.0)], ids=["R300-left", "R1000-right", "straight", "line-then-R300"])
 def curved(request, asbuilt_bin, tmp_path_factory):
     import subprocess
 
-    radius = request.param
+    radius, straight = request.param
     elements = json.loads(ELEMENTS.read_text())
     if radius is not None:
-        elements = bend(elements, radius)
+        elements = bend(elements, radius, straight)
     out = tmp_path_factory.mktemp("curved")
     src, ifc, report = out / "elements.json", out / "bridge43.ifc", out / "report.json"
     src.write_text(json.dumps(elements))
     p = subprocess.run([str(asbuilt_bin), "--quiet", "export", "--elements", str(src), "--out", str(ifc), "--report", str(report), "--schema", "IFC4X3"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
-    return radius, elements, ifcopenshell.open(str(ifc)), json.loads(report.read_text()), ifc
+    return (radius, straight), elements, ifcopenshell.open(str(ifc)), json.loads(report.read_text()), ifc
 
 
 def test_validates_with_express_rules_without_issues(curved):
@@ -75,26 +79,33 @@ def test_validates_with_express_rules_without_issues(curved):
 
 
 def test_horizontal_layout_is_one_arc_of_the_radius(curved):
-    radius, _, f, report, _ = curved
+    (radius, straight), _, f, report, _ = curved
     layout = f.by_type("IfcAlignmentHorizontal")[0]
     h = [s.DesignParameters for rel in layout.IsNestedBy for s in rel.RelatedObjects]
+    plan = f.by_type("IfcCompositeCurve")[0].Segments
+    assert len(plan) == len(h) - 1 and h[-1].SegmentLength == 0.0
     # The girder centroids: the sample's 130 m of straight girder, bent without stretching its centre line.
+    assert sum(s.SegmentLength for s in h) == pytest.approx(130.0, abs=0.05 if straight else 1e-3)
     if radius is None:
         assert [s.PredefinedType for s in h] == ["LINE", "LINE"]
+        assert report["alignment"]["plan_residual"] < 1e-6
+        return
+    arc = h[-2]
+    kinds = ["CIRCULARARC", "LINE"] if not straight else ["LINE", "CIRCULARARC", "LINE"]
+    assert [s.PredefinedType for s in h] == kinds
+    assert arc.StartRadiusOfCurvature == pytest.approx(radius, rel=1e-6 if not straight else 5e-3) and arc.EndRadiusOfCurvature == arc.StartRadiusOfCurvature
+    assert plan[-1].ParentCurve.is_a("IfcCircle") and plan[-1].ParentCurve.Radius == pytest.approx(abs(radius), rel=5e-3)
+    if straight:
+        # The sections either side of the tangent point are fitted by separate pieces: within the plan tolerance.
+        assert h[0].SegmentLength == pytest.approx(straight, abs=2.5) and report["alignment"]["plan_residual"] <= 0.01
     else:
-        assert [s.PredefinedType for s in h] == ["CIRCULARARC", "LINE"]
-        assert h[0].StartRadiusOfCurvature == pytest.approx(radius, rel=1e-6) and h[0].EndRadiusOfCurvature == h[0].StartRadiusOfCurvature
-        geometry = f.by_type("IfcCompositeCurve")[0].Segments[0]
-        assert geometry.ParentCurve.is_a("IfcCircle") and geometry.ParentCurve.Radius == pytest.approx(abs(radius), rel=1e-6)
-    assert h[0].SegmentLength == pytest.approx(130.0, abs=1e-3)
-    assert h[-1].SegmentLength == 0.0
-    assert report["alignment"]["plan_residual"] < 1e-6
+        assert report["alignment"]["plan_residual"] < 1e-6
 
 
 def test_alignment_passes_through_every_section_centre(curved):
     """Each cross-section position of the swept girders, evaluated by IfcOpenShell on the 3D alignment curve,
     is the section's centroid in plan and its crown in height."""
-    radius, elements, f, _, _ = curved
+    (radius, straight), elements, f, report, _ = curved
     settings = ifcopenshell.geom.settings()
     girders = {e["name"]: e for e in elements["elements"] if e["geometry"]["kind"] == "girder_segment"}
     worst_plan = worst_height = 0.0
@@ -107,8 +118,9 @@ def test_alignment_passes_through_every_section_centre(curved):
             got = np.array(geo.auto_xyz2enh(f, *axis_point(settings, position)))
             worst_plan = max(worst_plan, float(np.hypot(*(got[:2] - pts[:, :2].mean(0)))))
             worst_height = max(worst_height, abs(float(got[2] - pts[:, 2].max())))
-    print(f"radius {radius}: largest plan distance of the evaluated alignment from a section centroid {worst_plan:.2e} m, from a crown {worst_height:.2e} m")
-    assert worst_plan < 1e-3 and worst_height < 1e-3
+    print(f"radius {radius}, straight {straight} m first: largest plan distance of the evaluated alignment from a section centroid {worst_plan:.2e} m, from a crown {worst_height:.2e} m")
+    # Straight-then-arc: the pieces are fitted within PLAN_TOLERANCE, so the centres are that close.
+    assert worst_plan < (1e-3 if not straight else report["alignment"]["plan_residual"] + 1e-3) and worst_height < 1e-3
 
 
 def test_swept_girders_agree_with_their_tessellated_bodies(curved):
