@@ -87,6 +87,18 @@ def test_removed_pset_fails_the_right_specification(models, asbuilt_bin, tmp_pat
     assert "FAIL" in subprocess.run([str(asbuilt_bin), "check-ids", str(broken), str(IDS)], capture_output=True, text=True, env=dict(os.environ, ASBUILT_PYTHON=sys.executable)).stdout
 
 
+def test_pier_outside_its_pier_part_fails_the_right_specification(models, tmp_path):
+    """A pier stem moved from its PIER part into the SUBSTRUCTURE part itself fails exactly "Piers (IFC4X3)"."""
+    f = ifcopenshell.open(str(models["IFC4X3"]))
+    column = f.by_type("IfcColumn")[0]
+    substructure = next(p for p in f.by_type("IfcBridgePart") if p.PredefinedType == "SUBSTRUCTURE")
+    ifcopenshell.api.run("spatial.assign_container", f, products=[column], relating_structure=substructure)
+    broken = tmp_path / "pier_moved.ifc"
+    f.write(str(broken))
+    status = check(broken)
+    assert [n for n, s in status.items() if s is False] == ["Piers (IFC4X3)"]
+
+
 def test_missing_python_is_a_clear_error(asbuilt_bin, models, tmp_path):
     env = {"PATH": str(tmp_path), "HOME": str(tmp_path)}  # no python3 on PATH, no managed environment
     p = subprocess.run([str(asbuilt_bin), "check-ids", str(models["IFC4"]), str(IDS)], capture_output=True, text=True, env=env, cwd=tmp_path)
