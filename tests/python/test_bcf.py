@@ -51,21 +51,31 @@ def archives(asbuilt_bin, run_out, tmp_path):
         yield version, path, run_out / "bridge_ifc4x3.ifc"
 
 
+def validate_archive(version, path):
+    """Every XML file of the archive against schemas/bcf/<version>; snapshots are PNGs. Returns the files checked."""
+    schemas = {k: xmlschema.XMLSchema(str(XSD / version / f"{k}.xsd")) for k in set(KIND.values()) if (XSD / version / f"{k}.xsd").exists()}
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+        assert names[0] == "bcf.version"
+        checked = 0
+        for name in names:
+            kind = KIND.get(name.split("/")[-1])
+            if kind:
+                text = z.read(name).decode()
+                schemas[kind].validate(text)
+                checked += 1
+                # Also within the stricter limits of the 2.1-era official visinfo (README): 45–60° field of view.
+                if kind == "visinfo":
+                    fov = float(text.split("<FieldOfView>")[1].split("<")[0])
+                    assert 45.0 <= fov <= 60.0
+            elif name.endswith("snapshot.png"):
+                assert z.read(name)[:8] == b"\x89PNG\r\n\x1a\n"
+    return checked
+
+
 def test_archives_validate_against_the_xsds(asbuilt_bin, run_out, tmp_path):
     for version, path, _ in archives(asbuilt_bin, run_out, tmp_path):
-        schemas = {k: xmlschema.XMLSchema(str(XSD / version / f"{k}.xsd")) for k in set(KIND.values()) if (XSD / version / f"{k}.xsd").exists()}
-        with zipfile.ZipFile(path) as z:
-            names = z.namelist()
-            assert names[0] == "bcf.version"
-            checked = 0
-            for name in names:
-                kind = KIND.get(name.split("/")[-1])
-                if kind:
-                    schemas[kind].validate(z.read(name).decode())
-                    checked += 1
-                elif name.endswith("snapshot.png"):
-                    assert z.read(name)[:8] == b"\x89PNG\r\n\x1a\n"
-            assert checked >= 3
+        assert validate_archive(version, path) >= 3
     # The schemas are not vacuous: a markup without its Title is refused.
     with zipfile.ZipFile(run_out / "findings.bcf") as z:
         markup = z.read(next(n for n in z.namelist() if n.endswith("markup.bcf"))).decode()
@@ -106,6 +116,32 @@ def test_opens_with_bcf_client_one_topic_per_cluster_on_the_ifc_elements(asbuilt
             assert len({t.topic.guid for t in topics}) == len(clusters)
 
 
+def test_many_clusters_validate_and_open(asbuilt_bin, run_out, tmp_path):
+    """A bridge with many findings: the report's clusters repeated (shifted 1 cm per repeat) to 60 topics;
+    both versions validate file by file and open with bcf-client with one topic per cluster."""
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    base = report["clusters"]
+    clusters = []
+    for k in range(60):
+        c = json.loads(json.dumps(base[k % len(base)]))
+        shift = 0.01 * (k // len(base))
+        for key in ["centre", "min", "max", "max_gap_at"]:
+            c[key] = [c[key][0] + shift, c[key][1] + shift, c[key][2]]
+        c["points"] += k
+        clusters.append(c)
+    report["clusters"] = clusters
+    many = tmp_path / "many.json"
+    many.write_text(json.dumps(report))
+    for version in ["3.0", "2.1"]:
+        path = tmp_path / f"many{version}.bcf"
+        p = subprocess.run([str(asbuilt_bin), "--quiet", "bcf", "--report", many, "--model", run_out / "bridge_ifc4x3.ifc", "--out", path, "--version", version], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        assert validate_archive(version, path) == 2 * 60 + 1 + (version == "3.0")
+        with bcfxml.load(str(path)) as b:
+            topics = list(b.topics.values())
+            assert len(topics) == 60 and len({t.topic.guid for t in topics}) == 60
+
+
 def test_byte_identical_and_model_mismatch_refused(asbuilt_bin, run_out, tmp_path):
     a, b = tmp_path / "a.bcf", tmp_path / "b.bcf"
     for p in (a, b):
@@ -135,13 +171,11 @@ def test_run_ifc4x3_of_the_synthetic_bridge(run_out):
     """The IFC4X3 file `run` writes for a scanned (synthetic) bridge: valid with rules, its tolerance and
     deviation sets present, and it meets the delivery IDS including the deviation specification."""
     import ifcopenshell.util.element as ue
-    import ifcopenshell.validate
+    from ifc_checks import validation_issues
     from ifctester import ids
 
     path = run_out / "bridge_ifc4x3.ifc"
-    log = ifcopenshell.validate.json_logger()
-    ifcopenshell.validate.validate(str(path), log, express_rules=True)
-    assert log.statements == []
+    assert validation_issues(path) == []
     f = ifcopenshell.open(str(path))
     report = json.loads((run_out / "inspect" / "report.json").read_text())
     tol = {e["id"]: e["tolerance_mm"] / 1e3 for e in report["elements"]}
@@ -154,20 +188,9 @@ def test_run_ifc4x3_of_the_synthetic_bridge(run_out):
     assert checked >= 4
     assert len(f.by_type("IfcAlignment")) == 1 and all(len(b.Representation.Representations) == 2 for b in f.by_type("IfcBeam"))
     # The fitted girder segments swept along the fitted alignment agree with their lofts (0.5 %).
-    import ifcopenshell.geom
-    from test_ifc43 import section_area
+    from test_ifc43 import check_swept_girders
 
-    plan = next(s.DesignParameters for r in f.by_type("IfcAlignmentHorizontal")[0].IsNestedBy for s in r.RelatedObjects)
-    start, d = plan.StartPoint.Coordinates, (np.cos(plan.StartDirection), np.sin(plan.StartDirection))
-    settings = ifcopenshell.geom.settings()
-    for beam in f.by_type("IfcBeam"):
-        tess, swept = (ifcopenshell.geom.create_shape(settings, r.Items[0]) for r in beam.Representation.Representations)
-        pos = beam.Representation.Representations[1].Items[0].CrossSectionPositions
-        first, last = (p.Location.DistanceAlong.wrappedValue for p in (pos[0], pos[-1]))
-        stations = np.linspace(first + 0.6, last - 0.6, 8)
-        a_t = np.array([section_area(tess, start, d, x) for x in stations])
-        a_s = np.array([section_area(swept, start, d, x) for x in stations])
-        assert np.abs(a_s / a_t - 1).max() < 5e-3, (beam.Name, a_t, a_s)
+    assert len(check_swept_girders(f)) == len(f.by_type("IfcBeam")) >= 1
     specs = ids.open(str(ROOT / "templates" / "ids" / "asbuilt-bridge.ids"))
     specs.validate(f)
     status = {s.name: s.status for s in specs.specifications if s.is_ifc_version}
