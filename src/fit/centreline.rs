@@ -18,6 +18,8 @@ pub const STRAIGHT_TOLERANCE: f64 = 0.005;
 /// Spacing of the spline's knots along the girder, m: several sections per piece for averaging, short
 /// enough that a 100 m radius deviates from a cubic by far less than a millimetre.
 pub const KNOT_SPACING: f64 = 10.0;
+/// A refit that moves a curved axis by less than this has converged, m.
+const CONVERGED: f64 = 2e-4;
 /// Step of the arc-length table, m.
 const ARC_STEP: f64 = 0.1;
 /// How far the arc-length table reaches beyond the fitted centres, m: over the ragged ends and extrapolated
@@ -264,9 +266,13 @@ impl Centreline {
         let span = base.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[0]), b.max(p[0])));
         let cells = (((span.1 - span.0) / KNOT_SPACING).round() as usize).clamp(1, 40);
         let offset = Offset::fit(&base, cells)?;
-        let moved = centres.iter().map(|c| c[1].abs()).fold(0.0, f64::max);
-        let next = Centreline { base: self.base, curve: Some(Curve::new(offset)) };
-        (moved > 1e-4 || self.curve.is_none()).then_some(next)
+        // Settled when the refit moves the axis by less than CONVERGED anywhere over the centres (the
+        // centres themselves scatter by their noise; the spline averages it).
+        let moved = match &self.curve {
+            None => f64::INFINITY,
+            Some(c) => base.iter().map(|p| (offset.eval(p[0])[0] - c.offset.eval(p[0])[0]).abs()).fold(0.0, f64::max),
+        };
+        (moved > CONVERGED).then(|| Centreline { base: self.base, curve: Some(Curve::new(offset)) })
     }
 
     /// Whether the centres depart from the line `offset + slope · s` by more than the straight tolerance

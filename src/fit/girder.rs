@@ -21,8 +21,10 @@ const N: usize = 9;
 /// Mirror face of each face about the section's symmetry axis.
 const MIRROR: [usize; N] = [7, 6, 5, 4, 3, 2, 1, 0, 8];
 /// Passes of slicing, fitting and refining the axis from the section centres (straight axes settle in
-/// two, curved ones in three or four).
+/// two, curved ones in three).
 const MAX_AXIS_PASSES: usize = 5;
+/// Slices the axis is refined from: several per spline piece of the axis, every slice on short girders.
+const AXIS_SLICES: f64 = 60.0;
 /// Width of the profile bins of the initial partition, m.
 const BIN: f64 = 0.1;
 /// Below this angle between the two deck faces their intersection is ill-conditioned (a 1 mm height error
@@ -459,17 +461,25 @@ struct Sectioned {
 /// and completes the kept ones.
 fn sectioned(pts: &Points, cfg: &GirderFit) -> std::result::Result<Sectioned, String> {
     let mut axis = Centreline::straight(axis_frame(pts).ok_or("no axis direction could be found in the footprint")?);
-    let (mut range, mut raw, mut fits, mut half) = ((0.0, 0.0), Vec::new(), Vec::new(), cfg.slice_half_width);
-    for pass in 0..MAX_AXIS_PASSES {
+    let to_sections = |axis: &Centreline| -> std::result::Result<(Vec<[f64; 3]>, (f64, f64)), String> {
         let sec: Vec<[f64; 3]> = pts.xyz.par_iter().map(|&p| axis.to_section(p)).collect();
-        range = station_range(&sec).ok_or("the points do not extend along an axis")?;
-        (raw, half) = slices(&sec, range, cfg);
-        fits = fit_slices(&raw, cfg.corner_exclusion);
+        let range = station_range(&sec).ok_or("the points do not extend along an axis")?;
+        Ok((sec, range))
+    };
+    // The axis is found on every few slices (at most AXIS_SLICES of them): as many centres as it needs,
+    // for a fraction of the face fits; the sections are then fitted on every slice.
+    for pass in 0..MAX_AXIS_PASSES {
+        let (sec, range) = to_sections(&axis)?;
+        let coarse = GirderFit { slice_spacing: cfg.slice_spacing.max((range.1 - range.0) / AXIS_SLICES), ..cfg.clone() };
+        let fits = fit_slices(&slices(&sec, range, &coarse).0, cfg.corner_exclusion);
         match axis.refined(&section_centres(&fits)) {
             Some(next) if pass + 1 < MAX_AXIS_PASSES => axis = next,
             _ => break,
         }
     }
+    let (sec, range) = to_sections(&axis)?;
+    let (raw, half) = slices(&sec, range, cfg);
+    let mut fits = fit_slices(&raw, cfg.corner_exclusion);
     let stations: Vec<f64> = raw.iter().map(|r| r.0).collect();
     let mut dropped = Vec::new();
     trim_ragged(&mut fits, &mut dropped, &stations);
