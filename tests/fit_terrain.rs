@@ -70,3 +70,29 @@ fn terrain_tin_is_accurate_decimated_and_flags_its_holes() {
         }
     }
 }
+
+#[test]
+fn needles_along_the_outline_are_peeled_without_cracking_the_surface() {
+    // A flat 20 m × 20 m patch whose south edge carries nearly collinear points (a scan edge): the
+    // Delaunay hull joins them with needle triangles a few millimetres wide.
+    let place = Placement::new(0.0);
+    let mut rng = Rng::new(5);
+    let mut cloud: Vec<[f64; 3]> = (0..4000).map(|_| place.to_world([20.0 * uniform(&mut rng), 0.5 + 19.5 * uniform(&mut rng), 0.0])).collect();
+    for k in 0..=40 {
+        let x = k as f64 * 0.5;
+        cloud.push(place.to_world([x, 0.002 * (x * 0.7).sin(), 0.0]));
+    }
+    let cfg = TerrainFit { max_error: 0.001, ..TerrainFit::default() };
+    let defs = TerrainFitter { cfg: &cfg }.fit(&Points::from_world(&cloud), 1).expect("terrain fits");
+    let Geometry::Terrain(t) = &defs[0].geometry else { panic!("terrain") };
+    let v = |i: u32| t.vertices[i as usize];
+    let worst = t.triangles.iter().map(|tr| asbuilt::model::mesh::min_angle_deg(v(tr[0]), v(tr[1]), v(tr[2]))).fold(f64::INFINITY, f64::min);
+    assert!(worst >= asbuilt::model::mesh::MIN_ANGLE_DEG, "a needle of {worst}° is left");
+    assert!(defs[0].quality.warnings.iter().any(|w| w.contains("needle")), "{:?}", defs[0].quality.warnings);
+    // No crack: every interior edge still has two triangles, so the area stays close to the patch's.
+    let area: f64 = t.triangles.iter().map(|tr| {
+        let (a, b, c) = (v(tr[0]), v(tr[1]), v(tr[2]));
+        ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs() / 2.0
+    }).sum();
+    assert!(area > 0.99 * 20.0 * 20.0, "area {area}");
+}

@@ -11,6 +11,7 @@
 use super::{Fitter, Points};
 use crate::config::TerrainFit;
 use crate::element::*;
+use crate::model::mesh::{MIN_ANGLE_DEG, min_angle_deg};
 use spade::{DelaunayTriangulation, HasPosition, Point2, PositionInTriangulation, Triangulation};
 use std::collections::HashMap;
 
@@ -166,6 +167,44 @@ fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64, f64) {
     (tin, errs.iter().map(|e| e.2).fold(worst_left, f64::max), rms(&errs))
 }
 
+/// Peels sliver triangles (smallest angle under the model's [`MIN_ANGLE_DEG`]) off the TIN's outline,
+/// repeatedly, so that newly exposed ones go too. Delaunay triangulates the convex hull, and nearly
+/// collinear ground points along a scan's edge leave needles there that importers reject; peeling only
+/// from the outline keeps the surface free of cracks (interior triangles stay, however thin). Returns how
+/// many were removed.
+fn peel_boundary_slivers(v: &[[f64; 3]], triangles: &mut Vec<[u32; 3]>, filled: &mut Vec<bool>) -> usize {
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let edges = |t: &[u32; 3]| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])];
+    let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
+    for t in triangles.iter() {
+        for e in edges(t) {
+            *uses.entry(e).or_default() += 1;
+        }
+    }
+    let sliver = |t: &[u32; 3]| !(min_angle_deg(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]) >= MIN_ANGLE_DEG);
+    let mut alive = vec![true; triangles.len()];
+    loop {
+        let mut changed = false;
+        for (k, t) in triangles.iter().enumerate() {
+            if alive[k] && sliver(t) && edges(t).iter().any(|e| uses[e] == 1) {
+                alive[k] = false;
+                changed = true;
+                for e in edges(t) {
+                    *uses.get_mut(&e).expect("edge of a triangle") -= 1;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut keep = alive.iter();
+    triangles.retain(|_| *keep.next().unwrap_or(&true));
+    let mut keep = alive.iter();
+    filled.retain(|_| *keep.next().unwrap_or(&true));
+    alive.iter().filter(|a| !**a).count()
+}
+
 fn rms(errs: &[(usize, usize, f64)]) -> f64 {
     (errs.iter().map(|e| e.2 * e.2).sum::<f64>() / errs.len().max(1) as f64).sqrt()
 }
@@ -193,7 +232,12 @@ impl Fitter for TerrainFitter<'_> {
             // hole's rim, so points near the rim may still lie under it).
             filled.push(!occupied.contains(&cell_of(centre, cfg.cell)));
         }
+        let local: Vec<[f64; 3]> = tin.vertices().map(|v| [v.data().x, v.data().y, v.data().z]).collect();
+        let peeled = peel_boundary_slivers(&local, &mut triangles, &mut filled);
         let mut warnings = Vec::new();
+        if peeled > 0 {
+            warnings.push(format!("{peeled} needle triangles peeled off the outline (nearly collinear points along the scan's edge)"));
+        }
         if ground.len() < pts.xyz.len() {
             warnings.push(format!("{} points above the ground surface (vegetation, vehicles) left out", pts.xyz.len() - ground.len()));
         }
