@@ -104,7 +104,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let mut slabs = Vec::new();
     for &s in &a.station {
         let set = set.as_ref().ok_or_else(|| Error::Usage(format!("inspect: --station needs the girder axis of the element definitions; give elements.json instead of {}", a.model.display())))?;
-        slabs.push(Slab::girder_station(set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder segment 1 with a horizontal axis")))?);
+        slabs.push(Slab::girder_station(set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder sections to station along")))?);
     }
     slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
     let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };
