@@ -301,6 +301,10 @@ fn bad_options_are_refused_with_the_reason() {
     let mut bridge = synth::BridgeParams::small();
     bridge.terrain.cell = 0.01;
     assert_eq!(err(SynthOptions { bridge: Some(bridge), ..small_opts() }), "synth: bridge: the terrain grid would have 28800000 cells (at most 4·10⁶)");
+    assert_eq!(
+        err(SynthOptions { plan_radius: Some(30.0), ..small_opts() }),
+        "synth: bridge: plan radius 30 m: |radius| must be at least 48 m (twice the terrain half width) and turn the axis and terrain by at most 90°"
+    );
     let mut bridge = synth::BridgeParams::small();
     bridge.piers[1].across[0] = 0.0;
     assert_eq!(err(SynthOptions { bridge: Some(bridge), ..small_opts() }), "synth: bridge: pier 2 needs positive sizes");
@@ -342,4 +346,33 @@ fn dade_truth_has_the_reference_bridge_scale() {
     assert!((f.top_z - f.ground_z - 3.5).abs() < 1e-9, "visible foundation height");
     // Projected coordinates near the defaults.
     assert!((t.girder.axis[0][0] - 500_000.0).abs() < 1.0 && (t.girder.axis[0][1] - 6_600_000.0).abs() < 1.0);
+}
+
+#[test]
+fn a_curved_bridge_is_scanned_and_fitted_from_the_command_line() {
+    let dir = temp_dir("curved");
+    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).current_dir(std::env::temp_dir()).output().unwrap();
+    let out = dir.to_str().unwrap();
+    let o = run(&["synth", "--preset", "small", "--plan-radius", "-70", "--quiet", "--out", out]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The truth's crown line turns right on the 70 m circle: its chord's sagitta over 30 m is 1.6 m.
+    let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
+    assert_eq!(truth["params"]["plan_radius"], -70.0);
+    let crown: Vec<[f64; 2]> = truth["truth"]["girder"]["sections"].as_array().unwrap().iter().map(|s| {
+        let p = &s["points"][4];
+        [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()]
+    }).collect();
+    let (a, b, m) = (crown[0], crown[crown.len() - 1], crown[crown.len() / 2]);
+    let sagitta = ((b[0] - a[0]) * (m[1] - a[1]) - (b[1] - a[1]) * (m[0] - a[0])).abs() / (b[0] - a[0]).hypot(b[1] - a[1]);
+    assert!((sagitta - 70.0 * (1.0 - (15.0f64 / 70.0).cos())).abs() < 0.01, "sagitta {sagitta}");
+    let seg = dir.join("segmented");
+    let o = run(&["fit", "--segmented", seg.to_str().unwrap(), "--out", dir.join("elements.json").to_str().unwrap(), "--truth", dir.join("truth.json").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let rms = |what: &str| -> f64 {
+        let line = text.lines().find(|l| l.split_whitespace().take(2).eq(["girder", what])).unwrap_or_else(|| panic!("{what} in {text}"));
+        line.split("RMS").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
+    };
+    assert!(rms("measured") < 5.0 && rms("inferred") < 20.0, "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
