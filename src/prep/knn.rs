@@ -9,6 +9,7 @@
 //! measurable, and `f32` halves the tree's memory and makes queries faster than `f64`.
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
 use std::num::NonZero;
 
 type D = SquaredEuclidean<f32>;
@@ -93,4 +94,394 @@ pub fn box_centre(points: &[[f64; 3]]) -> [f64; 3] {
 #[inline]
 pub fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
+// ───────────── Whole-cloud self queries: a Morton-sorted implicit octree ─────────────
+
+/// Bits per axis of a Morton key (3 × 21 = 63 bits).
+const BITS: u32 = 21;
+
+/// Spreads the low 21 bits of `v` to every third bit.
+#[inline]
+fn spread(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+#[inline]
+fn morton(c: [u64; 3]) -> u64 {
+    spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
+}
+
+/// One neighbour of a query: squared distance in quanta² and the neighbour's index in the input.
+pub type Neighbour = (u64, u32);
+
+/// Exact k nearest neighbours of *every* point of a cloud at once — the query SOR and normal estimation
+/// make — on the points sorted along a Morton curve.
+///
+/// # How
+/// Coordinates are integers (the cloud's own 10 µm quanta, or `f64` points rounded to a quantum) counted
+/// from the minimum corner; their Morton keys, sorted, form an implicit octree: every aligned cube of side
+/// 2^L base cells is one contiguous run of the sorted array. The array is cut into leaves, the largest
+/// cubes holding at most a few times k points, so a leaf's size follows the local density (dense near a
+/// scanner, sparse far from it). All queries of one leaf share one candidate set: the points of the 3×3×3
+/// block of same-size cubes around the leaf. A query is answered when its k-th distance is *below* its
+/// distance to the block's boundary (integers, so the proof is exact); the few that are not (a sparse
+/// edge, an isolated outlier) retry with the block of the parent cube, until the block holds the whole
+/// cloud. Memory access is local (a leaf and its neighbours are close in the array), leaves run in
+/// parallel, and the output is in input order, the same for any thread count.
+///
+/// # Exact
+/// Distances are exact integers (squared quanta in `u64`); ties are broken by the lower input index. So
+/// the answer is *the* k nearest under that order, equal to a brute-force search (tested).
+pub struct Grid {
+    /// Morton keys of the sorted points (base cells of 2^shift quanta).
+    keys: Vec<u64>,
+    /// Integer coordinates from the minimum corner, sorted.
+    pts: Vec<[i32; 3]>,
+    /// Input index of every sorted point.
+    order: Vec<u32>,
+    shift: u32,
+    quantum: f64,
+}
+
+/// A leaf of the implicit octree: sorted positions `start..end`, a cube of 2^level base cells.
+#[derive(Clone, Copy)]
+struct Leaf {
+    start: u32,
+    end: u32,
+    level: u32,
+}
+
+impl Grid {
+    /// From integer coordinates in units of `quantum` metres (a [`PointCloud`](crate::PointCloud)'s raw
+    /// offsets); `None` for no points, more than 2³² − 1 or an extent of 2³¹ quanta or more (21 km at
+    /// 10 µm).
+    pub fn from_quanta(raw: &[[i32; 3]], quantum: f64) -> Option<Grid> {
+        if raw.is_empty() || raw.len() >= u32::MAX as usize {
+            return None;
+        }
+        let lo = raw.par_iter().copied().reduce(|| [i32::MAX; 3], |a, b| [0, 1, 2].map(|k| a[k].min(b[k])));
+        let rel: Vec<[i64; 3]> = raw.par_iter().map(|p| [0, 1, 2].map(|k| p[k] as i64 - lo[k] as i64)).collect();
+        Self::from_offsets(rel, quantum)
+    }
+
+    /// From `f64` points rounded to `quantum` metres (10 µm keeps every neighbour selection within the
+    /// scanner's noise of the exact one); `None` as for [`Grid::from_quanta`] or for non-finite points.
+    pub fn from_points(points: &[[f64; 3]], quantum: f64) -> Option<Grid> {
+        if points.is_empty() || !points.iter().all(|p| p.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let lo = points.iter().fold([f64::INFINITY; 3], |m, p| [0, 1, 2].map(|k| m[k].min(p[k])));
+        let rel: Vec<[i64; 3]> = points.par_iter().map(|p| [0, 1, 2].map(|k| ((p[k] - lo[k]) / quantum).round() as i64)).collect();
+        Self::from_offsets(rel, quantum)
+    }
+
+    fn from_offsets(rel: Vec<[i64; 3]>, quantum: f64) -> Option<Grid> {
+        if rel.len() >= u32::MAX as usize {
+            return None;
+        }
+        let hi = rel.par_iter().map(|p| p[0].max(p[1]).max(p[2])).max()?;
+        if hi >= 1 << 31 {
+            return None;
+        }
+        let bits = 64 - (hi as u64).leading_zeros();
+        let shift = bits.saturating_sub(BITS);
+        let mut keyed: Vec<(u64, u32)> =
+            rel.par_iter().enumerate().map(|(i, p)| (morton(p.map(|v| (v as u64) >> shift)), i as u32)).collect();
+        keyed.par_sort_unstable();
+        let pts = keyed.par_iter().map(|&(_, i)| rel[i as usize].map(|v| v as i32)).collect();
+        let (keys, order) = keyed.into_par_iter().unzip();
+        Some(Grid { keys, pts, order, shift, quantum })
+    }
+
+    /// Metres per coordinate unit (distances are reported in these units, squared).
+    pub fn quantum(&self) -> f64 {
+        self.quantum
+    }
+
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// Cuts the sorted points into the largest aligned cubes holding at most `cap` points (a cube of one
+    /// base cell is a leaf whatever it holds: duplicates).
+    fn leaves(&self, cap: usize) -> Vec<Leaf> {
+        fn split(keys: &[u64], base: usize, level: u32, cap: usize, out: &mut Vec<Leaf>) {
+            if keys.len() <= cap || level == 0 {
+                out.push(Leaf { start: base as u32, end: (base + keys.len()) as u32, level });
+                return;
+            }
+            let s = 3 * (level - 1);
+            let mut start = 0;
+            while start < keys.len() {
+                let child = keys[start] >> s;
+                let end = start + keys[start..].partition_point(|&k| k >> s == child);
+                split(&keys[start..end], base + start, level - 1, cap, out);
+                start = end;
+            }
+        }
+        let mut out = Vec::with_capacity(self.keys.len() / cap.max(1) * 2);
+        split(&self.keys, 0, BITS, cap, &mut out);
+        out
+    }
+
+    /// Sorted positions of the points in the 3×3×3 block of level-`level` cubes around cube `c`, own cube
+    /// first, as ranges appended to `out`.
+    fn block(&self, c: [i64; 3], level: u32, out: &mut Vec<(usize, usize)>) {
+        let cells = 1i64 << (BITS - level);
+        let s = 3 * level;
+        let mut push = |d: [i64; 3]| {
+            let n = [0, 1, 2].map(|k| c[k] + d[k]);
+            if n.iter().any(|&v| v < 0 || v >= cells) {
+                return;
+            }
+            let lo_key = morton(n.map(|v| v as u64)) << s;
+            let a = self.keys.partition_point(|&k| k < lo_key);
+            let b = a + self.keys[a..].partition_point(|&k| (k >> s) << s == lo_key);
+            if b > a {
+                out.push((a, b));
+            }
+        };
+        push([0, 0, 0]);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if (dx, dy, dz) != (0, 0, 0) {
+                        push([dx, dy, dz]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// For every point, `f(input index, its k nearest other points)` with the neighbours sorted by
+    /// (squared distance in quanta², input index); fewer than k only when the cloud has ≤ k points.
+    /// Results in input order.
+    pub fn map_knn<T, F>(&self, k: usize, f: F) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[Neighbour]) -> T + Sync,
+    {
+        let n = self.len();
+        let k = k.min(n.saturating_sub(1));
+        if k == 0 {
+            return (0..n).map(|i| f(i, &[])).collect();
+        }
+        let leaves = self.leaves((2 * k).max(8));
+        // Groups of leaves of about 4096 points: the unit of parallel work and of buffer reuse.
+        let mut groups = vec![0usize];
+        let mut count = 0;
+        for (i, l) in leaves.iter().enumerate() {
+            count += (l.end - l.start) as usize;
+            if count >= 4096 {
+                groups.push(i + 1);
+                count = 0;
+            }
+        }
+        if *groups.last().unwrap_or(&0) != leaves.len() {
+            groups.push(leaves.len());
+        }
+        let sorted: Vec<Vec<T>> = groups
+            .par_windows(2)
+            .map(|w| {
+                let mut s = Scratch::default();
+                let mut res = Vec::new();
+                for leaf in &leaves[w[0]..w[1]] {
+                    self.leaf_knn(*leaf, k, &mut s, &mut |pos, nb| res.push(f(self.order[pos] as usize, nb)));
+                }
+                res
+            })
+            .collect();
+        let sorted: Vec<T> = sorted.into_iter().flatten().collect();
+        let mut rank = vec![0u32; n];
+        for (pos, &i) in self.order.iter().enumerate() {
+            rank[i as usize] = pos as u32;
+        }
+        rank.into_par_iter().map(|r| sorted[r as usize]).collect()
+    }
+
+    /// The k nearest of every point of one leaf, handed to `emit` in sorted order.
+    fn leaf_knn(&self, leaf: Leaf, k: usize, s: &mut Scratch, emit: &mut impl FnMut(usize, &[Neighbour])) {
+        let (start, end) = (leaf.start as usize, leaf.end as usize);
+        s.pending.clear();
+        s.pending.extend(start..end);
+        let mut found = std::mem::take(&mut s.found);
+        found.clear();
+        found.resize((end - start) * k, (0, 0));
+        let mut level = leaf.level;
+        while !s.pending.is_empty() {
+            let side = 1i64 << (self.shift + level);
+            let c = self.pts[start].map(|v| v as i64 >> (self.shift + level));
+            s.ranges.clear();
+            self.block(c, level, &mut s.ranges);
+            s.gather(self);
+            let whole = level == BITS;
+            let (lo, hi) = (c.map(|v| (v - 1) * side), c.map(|v| (v + 2) * side));
+            let mut still = std::mem::take(&mut s.pending);
+            still.retain(|&pos| {
+                let q = self.pts[pos];
+                let best = s.nearest(q, self.order[pos], k);
+                let margin = (0..3).map(|a| (q[a] as i64 - lo[a]).min(hi[a] - q[a] as i64)).min().unwrap_or(0) as u64;
+                let proven = whole || (best.len() == k && best.last().is_none_or(|b| b.0 < margin.saturating_mul(margin)));
+                if proven {
+                    let slot = (pos - start) * k;
+                    found[slot..slot + k].copy_from_slice(best);
+                }
+                !proven
+            });
+            s.pending = still;
+            level += 1;
+        }
+        for pos in start..end {
+            let slot = (pos - start) * k;
+            emit(pos, &found[slot..slot + k]);
+        }
+        s.found = found;
+    }
+}
+
+/// Per-thread buffers of [`Grid::leaf_knn`].
+#[derive(Default)]
+struct Scratch {
+    pending: Vec<usize>,
+    ranges: Vec<(usize, usize)>,
+    /// Candidates, structure of arrays (vectorised distances).
+    x: Vec<i32>,
+    y: Vec<i32>,
+    z: Vec<i32>,
+    id: Vec<u32>,
+    d2: Vec<u64>,
+    best: Vec<Neighbour>,
+    found: Vec<Neighbour>,
+}
+
+impl Scratch {
+    fn gather(&mut self, g: &Grid) {
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+        self.id.clear();
+        for &(a, b) in &self.ranges {
+            for p in &g.pts[a..b] {
+                self.x.push(p[0]);
+                self.y.push(p[1]);
+                self.z.push(p[2]);
+            }
+            self.id.extend_from_slice(&g.order[a..b]);
+        }
+    }
+
+    /// The k nearest candidates of `q` other than `me`, sorted by (distance², index).
+    fn nearest(&mut self, q: [i32; 3], me: u32, k: usize) -> &[Neighbour] {
+        let m = self.x.len();
+        self.d2.clear();
+        self.d2.extend((0..m).map(|j| {
+            let (dx, dy, dz) = ((self.x[j] - q[0]) as i64, (self.y[j] - q[1]) as i64, (self.z[j] - q[2]) as i64);
+            (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64
+        }));
+        let best = &mut self.best;
+        best.clear();
+        let mut worst = u64::MAX;
+        for (j, &d) in self.d2.iter().enumerate() {
+            if d > worst {
+                continue;
+            }
+            let id = self.id[j];
+            if id == me {
+                continue;
+            }
+            if best.len() == k {
+                if (d, id) >= best[k - 1] {
+                    continue;
+                }
+                best.pop();
+            }
+            let at = best.partition_point(|&b| b < (d, id));
+            best.insert(at, (d, id));
+            if best.len() == k {
+                worst = best[k - 1].0;
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// xorshift64*, for reproducible clouds.
+    struct Rng(u64);
+    impl Rng {
+        fn f01(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The k nearest others of every point by sorting all of them: the definition itself.
+    fn brute(raw: &[[i32; 3]], k: usize) -> Vec<Vec<Neighbour>> {
+        (0..raw.len())
+            .map(|i| {
+                let mut all: Vec<Neighbour> = (0..raw.len())
+                    .filter(|&j| j != i)
+                    .map(|j| ((0..3).map(|a| ((raw[i][a] - raw[j][a]) as i64).pow(2) as u64).sum(), j as u32))
+                    .collect();
+                all.sort_unstable();
+                all.truncate(k);
+                all
+            })
+            .collect()
+    }
+
+    /// A fingerprint of a neighbour list (FNV-1a over distances and indices, in order).
+    fn print(nb: &[Neighbour]) -> (usize, u64) {
+        let h = nb.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &(d, i)| ((h ^ d).wrapping_mul(0x100_0000_01b3) ^ i as u64).wrapping_mul(0x100_0000_01b3));
+        (nb.len(), h)
+    }
+
+    fn check(raw: &[[i32; 3]], k: usize) {
+        let g = Grid::from_quanta(raw, 1e-5).unwrap();
+        let got = g.map_knn(k, |_, nb| print(nb));
+        let want: Vec<(usize, u64)> = brute(raw, k).iter().map(|w| print(w)).collect();
+        for i in 0..raw.len() {
+            assert_eq!(got[i], want[i], "point {i} of {}, k = {k}", raw.len());
+        }
+    }
+
+    #[test]
+    fn grid_knn_equals_brute_force_on_random_clustered_and_duplicated_points() {
+        let mut r = Rng(42);
+        // Uniform in a 3 m cube.
+        let uniform: Vec<[i32; 3]> = (0..1500).map(|_| [0; 3].map(|_| (r.f01() * 3e5) as i32)).collect();
+        check(&uniform, 16);
+        // A scan-like cloud: dense near the scanner (radius ∝ u³), sparse far, on a plane, plus duplicates
+        // and a few isolated far outliers.
+        let mut scan: Vec<[i32; 3]> = (0..1500)
+            .map(|_| {
+                let (d, a) = (r.f01().powi(3) * 4e6, r.f01() * std::f64::consts::TAU);
+                [(d * a.cos()) as i32, (d * a.sin()) as i32, (r.f01() * 200.0) as i32]
+            })
+            .collect();
+        let dup: Vec<[i32; 3]> = scan[..40].to_vec();
+        scan.extend(dup.iter().chain(dup.iter()));
+        scan.extend([[9_000_000, 0, 0], [-9_000_000, 5, 5], [0, 0, 3_000_000]]);
+        check(&scan, 16);
+        check(&scan, 1);
+        // Everything on one spot and tiny clouds.
+        check(&vec![[5, 5, 5]; 30], 8);
+        check(&[[0, 0, 0], [1, 0, 0]], 5);
+    }
 }
