@@ -12,8 +12,9 @@
 //! 4. **Voxel downsampling**: one point per occupied voxel, the measured point nearest the voxel centroid
 //!    ([`super::voxel::representatives`]), so the output is a subset with every attribute kept.
 //!
-//! Neighbour search: one k-d tree per step ([`super::knn`], f32 offsets from the cloud's centre for the
-//! selection); the distances that decide are recomputed in f64 from the exact 10 µm coordinates. Queries run
+//! Neighbour search: the statistical filter's k nearest come from one exact whole-cloud pass of
+//! [`knn::Grid`] on the integer 10 µm coordinates; the radius and cluster filters use a k-d tree
+//! ([`super::knn::Index`], f32 offsets from the cloud's centre). Queries run
 //! in parallel and results are collected in point order, so the output is the same for any thread count.
 
 use super::knn::{self, Index};
@@ -157,26 +158,19 @@ fn index(cloud: &PointCloud) -> Option<Index> {
 }
 
 /// Statistical outlier removal: the kept indices (ascending) and the distance threshold.
+///
+/// The k nearest of every point come from one whole-cloud [`knn::Grid`] pass over the exact integer
+/// coordinates (a point's duplicates count as neighbours at distance 0, as in Open3D and PCL).
 pub fn statistical(cloud: &PointCloud, k: usize, sigma: f64) -> (Vec<usize>, f64) {
-    let Some(tree) = index(cloud) else { return ((0..cloud.len()).collect(), f64::NAN) };
-    let raw = cloud.raw();
-    let mean: Vec<f64> = (0..raw.len())
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|i| {
-            let p = at(raw, i);
-            let mut d: Vec<f64> = tree.knn(p, k + 1).into_iter().map(|j| knn::dist2(p, at(raw, j)).sqrt()).collect();
-            d.sort_by(f64::total_cmp);
-            // The nearest is the point itself (or a duplicate at distance 0): its k neighbours follow.
-            d.iter().skip(1).sum::<f64>() / (d.len().max(2) - 1) as f64
-        })
-        .collect();
+    let Some(grid) = knn::Grid::from_quanta(cloud.raw(), QUANTUM) else { return ((0..cloud.len()).collect(), f64::NAN) };
+    let q = grid.quantum();
+    let mean: Vec<f64> = grid.map_knn(k, |_, nb| nb.iter().map(|n| (n.0 as f64).sqrt()).sum::<f64>() * q / nb.len().max(1) as f64);
     // Sequential sums: the same bits whatever the thread count.
     let n = mean.len() as f64;
     let mu = mean.iter().sum::<f64>() / n;
     let var = mean.iter().map(|m| (m - mu) * (m - mu)).sum::<f64>() / (n - 1.0).max(1.0);
     let threshold = mu + sigma * var.sqrt();
-    ((0..raw.len()).filter(|&i| mean[i] <= threshold).collect(), threshold)
+    ((0..mean.len()).filter(|&i| mean[i] <= threshold).collect(), threshold)
 }
 
 /// Radius outlier removal: indices of the points with at least `n` others within `r`.

@@ -182,6 +182,16 @@ impl Grid {
         Self::from_offsets(rel, quantum)
     }
 
+    /// From `f64` points at the finest quantum their extent allows (2³⁰ units across: 0.3 µm for a
+    /// 300 m station), so the selection is that of the exact points but for sub-micrometre near-ties.
+    pub fn from_points_finest(points: &[[f64; 3]]) -> Option<Grid> {
+        let (lo, hi) = points.iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(lo, hi), p| {
+            ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
+        });
+        let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+        Self::from_points(points, (extent / (1u64 << 30) as f64).max(1e-12))
+    }
+
     fn from_offsets(rel: Vec<[i64; 3]>, quantum: f64) -> Option<Grid> {
         if rel.len() >= u32::MAX as usize {
             return None;

@@ -6,7 +6,7 @@
 //! λ₀ / (λ₀ + λ₁ + λ₂) says how planar the neighbourhood is: ≈ 0 on a face, up to 1/3 on a corner,
 //! vegetation or scattered noise; registration uses only planar points.
 
-use super::knn::Index;
+use super::knn::{Grid, Index};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use rayon::prelude::*;
 
@@ -17,21 +17,35 @@ pub struct Normal {
     pub variation: f64,
 }
 
-/// The normal of every point of `points` from its `k` nearest neighbours in `index` (built over the same
-/// points); in parallel, in input order.
+/// The normal of every point of `points` from its `k` nearest neighbours (the point itself included);
+/// in parallel, in input order.
+///
+/// The neighbours come from one whole-cloud [`Grid`] pass (points rounded to a sub-micrometre quantum for
+/// the selection only, the fit uses the exact `f64` points), several times faster than a k-d tree query per point;
+/// `index` (built over the same points) answers instead when the grid cannot hold the points (spread
+/// over more than 21 km, or not finite).
 pub fn estimate(points: &[[f64; 3]], index: &Index, k: usize) -> Vec<Normal> {
-    points.par_iter().map(|&p| fit(points, &index.knn(p, k))).collect()
+    match Grid::from_points_finest(points) {
+        Some(grid) => grid.map_knn(k.saturating_sub(1), |i, nb| fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))),
+        None => points.par_iter().map(|&p| fit(points, &index.knn(p, k))).collect(),
+    }
 }
 
 /// The PCA normal of the points `idx` of `points`; a degenerate neighbourhood gets variation 1.
 pub fn fit(points: &[[f64; 3]], idx: &[usize]) -> Normal {
+    fit_iter(points, idx.iter().copied())
+}
+
+/// [`fit`] over any (re-iterable) sequence of indices.
+fn fit_iter(points: &[[f64; 3]], idx: impl Iterator<Item = usize> + Clone) -> Normal {
     let bad = Normal { n: [0.0, 0.0, 1.0], variation: 1.0 };
-    if idx.len() < 3 {
+    let count = idx.clone().count();
+    if count < 3 {
         return bad;
     }
-    let m = idx.iter().fold(Vector3::zeros(), |a, &i| a + Vector3::from(points[i])) / idx.len() as f64;
+    let m = idx.clone().fold(Vector3::zeros(), |a, i| a + Vector3::from(points[i])) / count as f64;
     let mut c = Matrix3::zeros();
-    for &i in idx {
+    for i in idx {
         let d = Vector3::from(points[i]) - m;
         c += d * d.transpose();
     }
@@ -70,6 +84,28 @@ mod tests {
         for n in normals {
             assert!(Vector3::from(n.n).dot(&want).abs() > 1.0 - 1e-9, "{n:?}");
             assert!(n.variation < 1e-9);
+        }
+    }
+
+    #[test]
+    fn grid_neighbours_give_the_k_d_tree_normals() {
+        // A wavy surface with a 1 mm jitter (no distance ties): both selections find the same neighbours.
+        let mut pts = Vec::new();
+        let mut h = 12345u64;
+        for i in 0..60 {
+            for j in 0..40 {
+                h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let jit = (h >> 40) as f64 / (1u64 << 24) as f64 * 1e-3;
+                let (x, y) = (i as f64 * 0.03 + jit, j as f64 * 0.025 - jit);
+                pts.push([x, y, (x * 2.0).sin() * 0.3 + y * y * 0.1]);
+            }
+        }
+        let index = Index::new(&pts, super::super::knn::box_centre(&pts)).unwrap();
+        let grid = estimate(&pts, &index, 12);
+        let tree: Vec<Normal> = pts.iter().map(|&p| fit(&pts, &index.knn(p, 12))).collect();
+        for (a, b) in grid.iter().zip(&tree) {
+            assert!(Vector3::from(a.n).dot(&Vector3::from(b.n)).abs() > 1.0 - 1e-9, "{a:?} {b:?}");
+            assert!((a.variation - b.variation).abs() < 1e-9);
         }
     }
 }
