@@ -203,7 +203,144 @@ impl Sets {
 }
 
 /// Small-cluster removal: kept indices, components found, components removed.
+///
+/// The components of the graph linking points at most `r` apart, on a grid of cubes of side r/√3 (exact
+/// integer coordinates): the points of one cube are all linked to each other, so components are unions of
+/// cubes, and two cubes (at most two apart on every axis) are joined when any pair of their points is
+/// within `r`. The cube pairs inside one 3×3×3 block are tested first; the outer ones only when the two
+/// cubes are not already in one component, which on a dense surface is nearly never.
 pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
+    let raw = cloud.raw();
+    if raw.is_empty() {
+        return (Vec::new(), 0, 0);
+    }
+    let Some(cubes) = Cubes::new(raw, r) else { return min_cluster_tree(cloud, r, n) };
+    let mut sets = Sets((0..cubes.len() as u32).collect());
+    let near: Vec<[i64; 3]> = offsets(1);
+    let far: Vec<[i64; 3]> = offsets(2).into_iter().filter(|d| d.iter().any(|v| v.abs() == 2) && cubes.may_link(*d)).collect();
+    for (pass, offs) in [near, far].iter().enumerate() {
+        let roots: Vec<u32> = (0..cubes.len() as u32).map(|c| sets.root(c)).collect();
+        let links: Vec<Vec<u32>> = (0..cubes.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|a| {
+                offs.iter()
+                    .filter_map(|d| cubes.find(a, *d))
+                    .filter(|&b| pass == 0 || roots[a] != roots[b as usize])
+                    .filter(|&b| cubes.linked(a, b as usize))
+                    .collect()
+            })
+            .collect();
+        for (a, bs) in links.into_iter().enumerate() {
+            for b in bs {
+                sets.join(a as u32, b);
+            }
+        }
+    }
+    let mut size = vec![0usize; cubes.len()];
+    let roots: Vec<u32> = (0..cubes.len() as u32).map(|c| sets.root(c)).collect();
+    for c in 0..cubes.len() {
+        size[roots[c] as usize] += cubes.count(c);
+    }
+    let found = size.iter().filter(|&&s| s > 0).count();
+    let dropped = size.iter().filter(|&&s| s > 0 && s < n).count();
+    let mut keep: Vec<usize> =
+        (0..cubes.len()).filter(|&c| size[roots[c] as usize] >= n).flat_map(|c| cubes.members(c).iter().map(|&i| i as usize)).collect();
+    keep.par_sort_unstable();
+    (keep, found, dropped)
+}
+
+/// Forward offsets (lexicographically after zero) of the (2h+1)³ block.
+fn offsets(h: i64) -> Vec<[i64; 3]> {
+    let mut out = Vec::new();
+    for dx in -h..=h {
+        for dy in -h..=h {
+            for dz in -h..=h {
+                if [dx, dy, dz] > [0, 0, 0] {
+                    out.push([dx, dy, dz]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Points grouped by cube of side r/√3 (row-major cube keys, sorted).
+struct Cubes<'a> {
+    raw: &'a [[i32; 3]],
+    /// Cube coordinates of every occupied cube, ascending.
+    keys: Vec<[i64; 3]>,
+    /// Members of cube c: `members[start[c]..start[c + 1]]` (input indices).
+    start: Vec<usize>,
+    members: Vec<u32>,
+    side: i64,
+    r2: i64,
+}
+
+impl<'a> Cubes<'a> {
+    /// `None` when the radius is below two quanta or the cloud holds 2³² points or more.
+    fn new(raw: &'a [[i32; 3]], r: f64) -> Option<Cubes<'a>> {
+        let rq = r / QUANTUM;
+        let side = (rq / 3f64.sqrt()).floor() as i64;
+        if side < 1 || raw.len() >= u32::MAX as usize || !(rq < 4e9) {
+            return None;
+        }
+        let r2 = (rq * rq).floor() as i64;
+        let mut keyed: Vec<([i64; 3], u32)> = raw.par_iter().enumerate().map(|(i, p)| (p.map(|v| (v as i64).div_euclid(side)), i as u32)).collect();
+        keyed.par_sort_unstable();
+        let mut keys = Vec::new();
+        let mut start = Vec::new();
+        for (i, (k, _)) in keyed.iter().enumerate() {
+            if i == 0 || keyed[i - 1].0 != *k {
+                keys.push(*k);
+                start.push(i);
+            }
+        }
+        start.push(keyed.len());
+        Some(Cubes { raw, keys, start, members: keyed.into_iter().map(|(_, i)| i).collect(), side, r2 })
+    }
+
+    fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    fn count(&self, c: usize) -> usize {
+        self.start[c + 1] - self.start[c]
+    }
+
+    fn members(&self, c: usize) -> &[u32] {
+        &self.members[self.start[c]..self.start[c + 1]]
+    }
+
+    /// Whether cubes `d` apart can hold two points within r at all.
+    fn may_link(&self, d: [i64; 3]) -> bool {
+        d.iter().map(|v| ((v.abs() - 1).max(0) * self.side).pow(2)).sum::<i64>() <= self.r2
+    }
+
+    /// The occupied cube at offset `d` from cube `a`.
+    fn find(&self, a: usize, d: [i64; 3]) -> Option<u32> {
+        let k = [0, 1, 2].map(|i| self.keys[a][i] + d[i]);
+        self.keys.binary_search(&k).ok().map(|b| b as u32)
+    }
+
+    /// Whether some point of cube `a` and some point of cube `b` are at most r apart. Points of each
+    /// cube farther than r from the other cube's box are skipped first.
+    fn linked(&self, a: usize, b: usize) -> bool {
+        let close = |c: usize, other: usize| -> Vec<[i64; 3]> {
+            let lo = self.keys[other].map(|v| v * self.side);
+            self.members(c)
+                .iter()
+                .map(|&i| self.raw[i as usize].map(|v| v as i64))
+                .filter(|p| (0..3).map(|k| (lo[k] - p[k]).max(p[k] - (lo[k] + self.side - 1)).max(0).pow(2)).sum::<i64>() <= self.r2)
+                .collect()
+        };
+        let (pa, pb) = (close(a, b), close(b, a));
+        pa.iter().any(|p| pb.iter().any(|q| (0..3).map(|k| (p[k] - q[k]).pow(2)).sum::<i64>() <= self.r2))
+    }
+}
+
+/// [`min_cluster`] by k-d tree radius queries, for radii under two quanta.
+fn min_cluster_tree(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
     let Some(tree) = index(cloud) else { return (Vec::new(), 0, 0) };
     let raw = cloud.raw();
     let mut sets = Sets((0..raw.len() as u32).collect());
