@@ -133,8 +133,7 @@ pub type Neighbour = (u64, u32);
 /// block of same-size cubes around the leaf. A query is answered when its k-th distance is *below* its
 /// distance to the block's boundary (integers, so the proof is exact); the few that are not (a sparse
 /// edge, an isolated outlier) retry with the block of the parent cube, until the block holds the whole
-/// cloud. Neighbour cubes much denser than the leaf are opened into sub-cubes and only those within one
-/// cube side of the leaf are searched, which keeps a sparse leaf beside a dense region cheap. Memory access is local (a leaf and its neighbours are close in the array), leaves run in
+/// cloud. Memory access is local (a leaf and its neighbours are close in the array), leaves run in
 /// parallel, and the output is in input order, the same for any thread count.
 ///
 /// # Exact
@@ -246,52 +245,32 @@ impl Grid {
         out
     }
 
-    /// Sorted positions of the points in the 3×3×3 block of level-`level` cubes around cube `c` that can
-    /// lie within `reach` of the box `lo..=hi`, as ranges appended to `out`. A dense neighbour cube (a
-    /// sparse leaf next to a dense region) is opened into its sub-cubes and the far ones are skipped, so
-    /// the candidates stay a few times k wherever density changes.
-    fn block(&self, c: [i64; 3], level: u32, (lo, hi): ([i64; 3], [i64; 3]), reach: u64, cap: usize, out: &mut Vec<(usize, usize)>) {
+    /// Sorted positions of the points in the 3×3×3 block of level-`level` cubes around cube `c`, own cube
+    /// first, as ranges appended to `out`.
+    fn block(&self, c: [i64; 3], level: u32, out: &mut Vec<(usize, usize)>) {
         let cells = 1i64 << (BITS - level);
         let s = 3 * level;
+        let mut push = |d: [i64; 3]| {
+            let n = [0, 1, 2].map(|k| c[k] + d[k]);
+            if n.iter().any(|&v| v < 0 || v >= cells) {
+                return;
+            }
+            let lo_key = morton(n.map(|v| v as u64)) << s;
+            let a = self.keys.partition_point(|&k| k < lo_key);
+            let b = a + self.keys[a..].partition_point(|&k| (k >> s) << s == lo_key);
+            if b > a {
+                out.push((a, b));
+            }
+        };
+        push([0, 0, 0]);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    let n = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    if n.iter().any(|&v| v < 0 || v >= cells) {
-                        continue;
-                    }
-                    let lo_key = morton(n.map(|v| v as u64)) << s;
-                    let a = self.keys.partition_point(|&k| k < lo_key);
-                    let b = a + self.keys[a..].partition_point(|&k| (k >> s) << s == lo_key);
-                    if b > a {
-                        self.open(a, b, level, (lo, hi), reach, cap, out);
+                    if (dx, dy, dz) != (0, 0, 0) {
+                        push([dx, dy, dz]);
                     }
                 }
             }
-        }
-    }
-
-    /// Appends the run `a..b` (one level-`level` cube) if its cube comes within `reach` of the box, opening
-    /// it into sub-cubes while it holds more than `cap` points.
-    #[allow(clippy::too_many_arguments)]
-    fn open(&self, a: usize, b: usize, level: u32, (lo, hi): ([i64; 3], [i64; 3]), reach: u64, cap: usize, out: &mut Vec<(usize, usize)>) {
-        let side = 1i64 << (self.shift + level);
-        let cube = self.pts[a].map(|v| (v as i64 >> (self.shift + level)) * side);
-        let gap2: u64 = (0..3).map(|k| ((cube[k] - hi[k]).max(lo[k] - (cube[k] + side - 1)).max(0) as u64).pow(2)).sum();
-        if gap2 > reach {
-            return;
-        }
-        if b - a <= cap || level == 0 {
-            out.push((a, b));
-            return;
-        }
-        let s = 3 * (level - 1);
-        let mut i = a;
-        while i < b {
-            let child = self.keys[i] >> s;
-            let j = i + self.keys[i..b].partition_point(|&k| k >> s == child);
-            self.open(i, j, level - 1, (lo, hi), reach, cap, out);
-            i = j;
         }
     }
 
@@ -350,16 +329,11 @@ impl Grid {
         found.clear();
         found.resize((end - start) * k, (0, 0));
         let mut level = leaf.level;
-        // The leaf's bounding box: candidates farther than one cube side from it are not needed.
-        let bbox = self.pts[start..end].iter().fold(([i64::MAX; 3], [i64::MIN; 3]), |(lo, hi), p| {
-            ([0, 1, 2].map(|k| lo[k].min(p[k] as i64)), [0, 1, 2].map(|k| hi[k].max(p[k] as i64)))
-        });
         while !s.pending.is_empty() {
             let side = 1i64 << (self.shift + level);
             let c = self.pts[start].map(|v| v as i64 >> (self.shift + level));
-            let reach = (side as u64).pow(2);
             s.ranges.clear();
-            self.block(c, level, bbox, reach, 4 * k.max(8), &mut s.ranges);
+            self.block(c, level, &mut s.ranges);
             s.gather(self);
             let whole = level == BITS;
             let (lo, hi) = (c.map(|v| (v - 1) * side), c.map(|v| (v + 2) * side));
@@ -368,8 +342,7 @@ impl Grid {
                 let q = self.pts[pos];
                 let best = s.nearest(q, self.order[pos], k);
                 let margin = (0..3).map(|a| (q[a] as i64 - lo[a]).min(hi[a] - q[a] as i64)).min().unwrap_or(0) as u64;
-                // Unseen points are outside the block (≥ margin away) or in a skipped sub-cube (> side away).
-                let proven = whole || (best.len() == k && best.last().is_none_or(|b| b.0 < margin.saturating_mul(margin) && b.0 <= reach));
+                let proven = whole || (best.len() == k && best.last().is_none_or(|b| b.0 < margin.saturating_mul(margin)));
                 if proven {
                     let slot = (pos - start) * k;
                     found[slot..slot + k].copy_from_slice(best);
