@@ -371,3 +371,23 @@ fn min_cluster_tree(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize,
     let dropped = size.iter().filter(|&&s| s > 0 && (s as usize) < n).count();
     ((0..raw.len()).filter(|&i| size[roots[i] as usize] as usize >= n).collect(), found, dropped)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cube_components_equal_the_k_d_tree_components() {
+        let mut h = 99u64;
+        let mut f = || {
+            h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (h >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Sparse random points in a 4 m × 4 m × 1 m box: many components of every size near r = 0.1 m.
+        let pts: Vec<[f64; 3]> = (0..3000).map(|_| [500_000.0 + 4.0 * f(), 6_600_000.0 + 4.0 * f(), 150.0 + f()]).collect();
+        let c = PointCloud::from_world(&pts).unwrap();
+        for (r, n) in [(0.1, 5), (0.2, 50), (0.05, 2)] {
+            assert_eq!(min_cluster(&c, r, n), min_cluster_tree(&c, r, n), "r = {r}, n = {n}");
+        }
+    }
+}
