@@ -139,6 +139,11 @@ pub type Neighbour = (u64, u32);
 /// # Exact
 /// Distances are exact integers (squared quanta in `u64`); ties are broken by the lower input index. So
 /// the answer is *the* k nearest under that order, equal to a brute-force search (tested).
+///
+/// # Measured
+/// `cargo bench --bench prep` (10 M dade points, k = 16, 2 shared cores under load): kiddo queries
+/// 26.9 s (0.82× Open3D); this grid 33.4 s against Open3D's 40.4 s in the same run (1.21×; 1.90× in an
+/// earlier, more loaded run), the same points removed as Open3D. Short of the 4× target: see issue 7.
 pub struct Grid {
     /// Morton keys of the sorted points (base cells of 2^shift quanta).
     keys: Vec<u64>,
