@@ -12,8 +12,9 @@
 //! 4. **Voxel downsampling**: one point per occupied voxel, the measured point nearest the voxel centroid
 //!    ([`super::voxel::representatives`]), so the output is a subset with every attribute kept.
 //!
-//! Neighbour search: one k-d tree per step ([`super::knn`], f32 offsets from the cloud's centre for the
-//! selection); the distances that decide are recomputed in f64 from the exact 10 µm coordinates. Queries run
+//! Neighbour search: the statistical filter's k nearest come from one exact whole-cloud pass of
+//! [`knn::Grid`] on the integer 10 µm coordinates; the radius and cluster filters use a k-d tree
+//! ([`super::knn::Index`], f32 offsets from the cloud's centre). Queries run
 //! in parallel and results are collected in point order, so the output is the same for any thread count.
 
 use super::knn::{self, Index};
@@ -157,26 +158,19 @@ fn index(cloud: &PointCloud) -> Option<Index> {
 }
 
 /// Statistical outlier removal: the kept indices (ascending) and the distance threshold.
+///
+/// The k nearest of every point come from one whole-cloud [`knn::Grid`] pass over the exact integer
+/// coordinates (a point's duplicates count as neighbours at distance 0, as in Open3D and PCL).
 pub fn statistical(cloud: &PointCloud, k: usize, sigma: f64) -> (Vec<usize>, f64) {
-    let Some(tree) = index(cloud) else { return ((0..cloud.len()).collect(), f64::NAN) };
-    let raw = cloud.raw();
-    let mean: Vec<f64> = (0..raw.len())
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|i| {
-            let p = at(raw, i);
-            let mut d: Vec<f64> = tree.knn(p, k + 1).into_iter().map(|j| knn::dist2(p, at(raw, j)).sqrt()).collect();
-            d.sort_by(f64::total_cmp);
-            // The nearest is the point itself (or a duplicate at distance 0): its k neighbours follow.
-            d.iter().skip(1).sum::<f64>() / (d.len().max(2) - 1) as f64
-        })
-        .collect();
+    let Some(grid) = knn::Grid::from_quanta(cloud.raw(), QUANTUM) else { return ((0..cloud.len()).collect(), f64::NAN) };
+    let q = grid.quantum();
+    let mean: Vec<f64> = grid.map_knn(k, |_, nb| nb.iter().map(|n| (n.0 as f64).sqrt()).sum::<f64>() * q / nb.len().max(1) as f64);
     // Sequential sums: the same bits whatever the thread count.
     let n = mean.len() as f64;
     let mu = mean.iter().sum::<f64>() / n;
     let var = mean.iter().map(|m| (m - mu) * (m - mu)).sum::<f64>() / (n - 1.0).max(1.0);
     let threshold = mu + sigma * var.sqrt();
-    ((0..raw.len()).filter(|&i| mean[i] <= threshold).collect(), threshold)
+    ((0..mean.len()).filter(|&i| mean[i] <= threshold).collect(), threshold)
 }
 
 /// Radius outlier removal: indices of the points with at least `n` others within `r`.
@@ -209,7 +203,144 @@ impl Sets {
 }
 
 /// Small-cluster removal: kept indices, components found, components removed.
+///
+/// The components of the graph linking points at most `r` apart, on a grid of cubes of side r/√3 (exact
+/// integer coordinates): the points of one cube are all linked to each other, so components are unions of
+/// cubes, and two cubes (at most two apart on every axis) are joined when any pair of their points is
+/// within `r`. The cube pairs inside one 3×3×3 block are tested first; the outer ones only when the two
+/// cubes are not already in one component, which on a dense surface is nearly never.
 pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
+    let raw = cloud.raw();
+    if raw.is_empty() {
+        return (Vec::new(), 0, 0);
+    }
+    let Some(cubes) = Cubes::new(raw, r) else { return min_cluster_tree(cloud, r, n) };
+    let mut sets = Sets((0..cubes.len() as u32).collect());
+    let near: Vec<[i64; 3]> = offsets(1);
+    let far: Vec<[i64; 3]> = offsets(2).into_iter().filter(|d| d.iter().any(|v| v.abs() == 2) && cubes.may_link(*d)).collect();
+    for (pass, offs) in [near, far].iter().enumerate() {
+        let roots: Vec<u32> = (0..cubes.len() as u32).map(|c| sets.root(c)).collect();
+        let links: Vec<Vec<u32>> = (0..cubes.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|a| {
+                offs.iter()
+                    .filter_map(|d| cubes.find(a, *d))
+                    .filter(|&b| pass == 0 || roots[a] != roots[b as usize])
+                    .filter(|&b| cubes.linked(a, b as usize))
+                    .collect()
+            })
+            .collect();
+        for (a, bs) in links.into_iter().enumerate() {
+            for b in bs {
+                sets.join(a as u32, b);
+            }
+        }
+    }
+    let mut size = vec![0usize; cubes.len()];
+    let roots: Vec<u32> = (0..cubes.len() as u32).map(|c| sets.root(c)).collect();
+    for c in 0..cubes.len() {
+        size[roots[c] as usize] += cubes.count(c);
+    }
+    let found = size.iter().filter(|&&s| s > 0).count();
+    let dropped = size.iter().filter(|&&s| s > 0 && s < n).count();
+    let mut keep: Vec<usize> =
+        (0..cubes.len()).filter(|&c| size[roots[c] as usize] >= n).flat_map(|c| cubes.members(c).iter().map(|&i| i as usize)).collect();
+    keep.par_sort_unstable();
+    (keep, found, dropped)
+}
+
+/// Forward offsets (lexicographically after zero) of the (2h+1)³ block.
+fn offsets(h: i64) -> Vec<[i64; 3]> {
+    let mut out = Vec::new();
+    for dx in -h..=h {
+        for dy in -h..=h {
+            for dz in -h..=h {
+                if [dx, dy, dz] > [0, 0, 0] {
+                    out.push([dx, dy, dz]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Points grouped by cube of side r/√3 (row-major cube keys, sorted).
+struct Cubes<'a> {
+    raw: &'a [[i32; 3]],
+    /// Cube coordinates of every occupied cube, ascending.
+    keys: Vec<[i64; 3]>,
+    /// Members of cube c: `members[start[c]..start[c + 1]]` (input indices).
+    start: Vec<usize>,
+    members: Vec<u32>,
+    side: i64,
+    r2: i64,
+}
+
+impl<'a> Cubes<'a> {
+    /// `None` when the radius is below two quanta or the cloud holds 2³² points or more.
+    fn new(raw: &'a [[i32; 3]], r: f64) -> Option<Cubes<'a>> {
+        let rq = r / QUANTUM;
+        let side = (rq / 3f64.sqrt()).floor() as i64;
+        if side < 1 || raw.len() >= u32::MAX as usize || !(rq < 4e9) {
+            return None;
+        }
+        let r2 = (rq * rq).floor() as i64;
+        let mut keyed: Vec<([i64; 3], u32)> = raw.par_iter().enumerate().map(|(i, p)| (p.map(|v| (v as i64).div_euclid(side)), i as u32)).collect();
+        keyed.par_sort_unstable();
+        let mut keys = Vec::new();
+        let mut start = Vec::new();
+        for (i, (k, _)) in keyed.iter().enumerate() {
+            if i == 0 || keyed[i - 1].0 != *k {
+                keys.push(*k);
+                start.push(i);
+            }
+        }
+        start.push(keyed.len());
+        Some(Cubes { raw, keys, start, members: keyed.into_iter().map(|(_, i)| i).collect(), side, r2 })
+    }
+
+    fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    fn count(&self, c: usize) -> usize {
+        self.start[c + 1] - self.start[c]
+    }
+
+    fn members(&self, c: usize) -> &[u32] {
+        &self.members[self.start[c]..self.start[c + 1]]
+    }
+
+    /// Whether cubes `d` apart can hold two points within r at all.
+    fn may_link(&self, d: [i64; 3]) -> bool {
+        d.iter().map(|v| ((v.abs() - 1).max(0) * self.side).pow(2)).sum::<i64>() <= self.r2
+    }
+
+    /// The occupied cube at offset `d` from cube `a`.
+    fn find(&self, a: usize, d: [i64; 3]) -> Option<u32> {
+        let k = [0, 1, 2].map(|i| self.keys[a][i] + d[i]);
+        self.keys.binary_search(&k).ok().map(|b| b as u32)
+    }
+
+    /// Whether some point of cube `a` and some point of cube `b` are at most r apart. Points of each
+    /// cube farther than r from the other cube's box are skipped first.
+    fn linked(&self, a: usize, b: usize) -> bool {
+        let close = |c: usize, other: usize| -> Vec<[i64; 3]> {
+            let lo = self.keys[other].map(|v| v * self.side);
+            self.members(c)
+                .iter()
+                .map(|&i| self.raw[i as usize].map(|v| v as i64))
+                .filter(|p| (0..3).map(|k| (lo[k] - p[k]).max(p[k] - (lo[k] + self.side - 1)).max(0).pow(2)).sum::<i64>() <= self.r2)
+                .collect()
+        };
+        let (pa, pb) = (close(a, b), close(b, a));
+        pa.iter().any(|p| pb.iter().any(|q| (0..3).map(|k| (p[k] - q[k]).pow(2)).sum::<i64>() <= self.r2))
+    }
+}
+
+/// [`min_cluster`] by k-d tree radius queries, for radii under two quanta.
+fn min_cluster_tree(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
     let Some(tree) = index(cloud) else { return (Vec::new(), 0, 0) };
     let raw = cloud.raw();
     let mut sets = Sets((0..raw.len() as u32).collect());
@@ -239,4 +370,24 @@ pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, 
     let found = size.iter().filter(|&&s| s > 0).count();
     let dropped = size.iter().filter(|&&s| s > 0 && (s as usize) < n).count();
     ((0..raw.len()).filter(|&i| size[roots[i] as usize] as usize >= n).collect(), found, dropped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cube_components_equal_the_k_d_tree_components() {
+        let mut h = 99u64;
+        let mut f = || {
+            h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (h >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Sparse random points in a 4 m × 4 m × 1 m box: many components of every size near r = 0.1 m.
+        let pts: Vec<[f64; 3]> = (0..3000).map(|_| [500_000.0 + 4.0 * f(), 6_600_000.0 + 4.0 * f(), 150.0 + f()]).collect();
+        let c = PointCloud::from_world(&pts).unwrap();
+        for (r, n) in [(0.1, 5), (0.2, 50), (0.05, 2)] {
+            assert_eq!(min_cluster(&c, r, n), min_cluster_tree(&c, r, n), "r = {r}, n = {n}");
+        }
+    }
 }
