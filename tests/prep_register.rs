@@ -43,7 +43,7 @@ fn error(got: &Pose, truth: &Pose) -> (f64, f64) {
 
 /// Lighter sampling than the default, so the debug-build test stays short; the pyramid is the default one.
 fn options() -> RegisterOptions {
-    RegisterOptions { max_samples: 10_000, max_iterations: 40, ..RegisterOptions::default() }
+    RegisterOptions { max_iterations: 40, ..RegisterOptions::default() }
 }
 
 fn check(recovered: &[Pose], s: &Synthetic) {

@@ -1,25 +1,36 @@
 //! Joint point-to-plane ICP of several stations at once, one pyramid level at a time.
 //!
 //! Every station is a rigid body `world = R·b + t` over its own body coordinates `b` (metres relative to
-//! its bounding-box centre, so the unknowns are well conditioned). In one iteration:
-//! 1. **Correspondences**, for every ordered pair (i, j) of active stations with one of them free and
-//!    overlapping boxes: each sample of i (a planar voxel centroid) is moved to the world, into j's body
-//!    frame, and matched to j's nearest voxel centroid. A match is kept only if it is within the level's
-//!    maximum distance (overlap-aware: non-overlapping parts find nothing near), j's point is planar, and
-//!    the two normals agree within 45° (a point on a web never pairs with the soffit it is near).
-//! 2. **Robust weights**: residual r = n_j·(p − q); scale σ = 1.4826·MAD(r) over all matches (floored at
+//! its bounding-box centre, so the unknowns are well conditioned). Per level:
+//! 1. **Overlap, once**: for every ordered pair (i, j) of active stations with one of them free and
+//!    overlapping boxes, every planar sample of i (a voxel centroid) that lands inside j's box is matched
+//!    to j's nearest compatible centroid within the level's maximum distance (a bounded search, so samples
+//!    over empty space cost almost nothing). The samples that found a partner are the pair's overlap; it is
+//!    thinned evenly to a per-pair budget. Sampling per *pair* keeps every match of a weakly overlapping
+//!    pair (a deck station sees the ground stations' surfaces only on lamp posts) while large overlaps are
+//!    thinned; a per-station budget would thin the few shared surfaces away with the rest.
+//! 2. **Correspondences**, every iteration, for the pair's overlap samples only: moved to the world, into
+//!    j's body frame and paired with the nearest compatible centroid: planar, and with a normal within 45°
+//!    of the sample's. Normals are oriented towards their scanner when its position is known, so the two
+//!    faces of a rail, a post or a thin web (seen from opposite sides by different stations) never pair.
+//! 3. **Robust weights**: residual r = n_j·(p − q); scale σ = 1.4826·MAD(r) over all matches (floored at
 //!    0.1 mm), Tukey biweight with c = 4.685 σ — mixed pixels, vegetation and moving clutter fall out.
-//! 3. **Joint normal equations**: r is linearised in both poses (left increments (ω, v) about each
+//! 4. **Joint normal equations**: r is linearised in both poses (left increments (ω, v) about each
 //!    station's centre), so each match adds to the 6×6 blocks of *both* stations and their coupling; the
-//!    6F×6F system of the F free stations is solved at once (Cholesky, light Levenberg damping). Solving
-//!    every station against every other jointly is what keeps errors from accumulating along a chain.
+//!    6F×6F system of the F free stations is solved at once. Solving every station against every other
+//!    jointly is what keeps errors from accumulating along a chain.
+//! 5. **Degeneracy**: the system is solved in its eigenbasis (rotations scaled by a 10 m lever so they
+//!    compare with translations). A direction whose standard error σ/√λ exceeds [`MAX_STD`] is not
+//!    determined by the overlap — a station seeing one plane, or a group of stations tied to the rest only
+//!    by a few parallel faces — and gets no update: it keeps its initial value instead of drifting on noise,
+//!    and is reported ([`Degenerate`]). Only those directions are constrained; the others are solved freely.
 //!
 //! Deterministic: matches are collected in sample order, sums run sequentially per pair, pairs in order.
 
-use super::knn::Index;
+use super::knn::{Index, dist2};
 use super::normals::{self, Normal};
 use crate::error::Result;
-use nalgebra::{DMatrix, DVector, Isometry3, Point3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Isometry3, Point3, SMatrix, SVector, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
 pub type V3 = Vector3<f64>;
@@ -39,8 +50,12 @@ pub struct Surface {
     pub points: Vec<[f64; 3]>,
     pub normals: Vec<Normal>,
     index: Index,
-    /// Planar points used as correspondence sources (evenly thinned to the sample budget).
+    /// Planar points: the correspondence sources.
     pub samples: Vec<u32>,
+    /// Per point: planar and two-dimensional (see [`spread_ratio`]) — a plane that can be matched.
+    planar: Vec<bool>,
+    /// Normals point towards the station's scanner.
+    oriented: bool,
     /// Body-frame bounding box.
     lo: V3,
     hi: V3,
@@ -52,21 +67,49 @@ const MAX_VARIATION: f64 = 0.02;
 const MIN_SIGMA: f64 = 1e-4;
 /// Cosine of the largest angle between matched normals.
 const MIN_NORMAL_COS: f64 = 0.7;
+/// Smallest ratio of the in-plane spreads of a planar neighbourhood: a row of centroids along a rail, a
+/// post or an edge has a tiny surface variation too, but no defined normal about its own axis.
+const MIN_SPREAD_RATIO: f64 = 0.15;
+/// Lever arm that turns a rotation into a displacement when rotations and translations are compared
+/// (degeneracy test, convergence): 10 m, the scale of a station's overlap with its neighbours.
+pub const LEVER: f64 = 10.0;
+/// Largest standard error (m, rotations at [`LEVER`]) of a direction the overlap is trusted to fix: above
+/// it the initial pose (GNSS, targets: a few centimetres) is the better estimate and the direction is held.
+pub const MAX_STD: f64 = 0.005;
 
 impl Surface {
     /// Builds a level from body-frame points (already voxel centroids); `None` when fewer than 10 points.
-    pub fn build(points: Vec<[f64; 3]>, k: usize, max_samples: usize) -> Option<Surface> {
+    /// With `viewpoint` (the scanner, body coordinates) every normal is turned to face it.
+    pub fn build(points: Vec<[f64; 3]>, k: usize, viewpoint: Option<V3>) -> Option<Surface> {
         if points.len() < 10 {
             return None;
         }
         let index = Index::new(&points, [0.0; 3])?;
-        let normals = normals::estimate(&points, &index, k);
-        let planar: Vec<u32> = (0..points.len() as u32).filter(|&i| normals[i as usize].variation < MAX_VARIATION).collect();
-        let step = planar.len().div_ceil(max_samples.max(1)).max(1);
-        let samples = planar.into_iter().step_by(step).collect();
+        let mut normals = normals::estimate(&points, &index, k);
+        if let Some(v) = viewpoint {
+            normals.par_iter_mut().zip(&points).for_each(|(n, p)| {
+                if V3::from(n.n).dot(&(v - V3::from(*p))) < 0.0 {
+                    n.n = n.n.map(|c| -c);
+                }
+            });
+        }
+        let planar: Vec<bool> = points
+            .par_iter()
+            .zip(&normals)
+            .map(|(p, n)| n.variation < MAX_VARIATION && spread_ratio(&points, &index.knn(*p, k), &V3::from(n.n)) > MIN_SPREAD_RATIO)
+            .collect();
+        let samples = (0..points.len() as u32).filter(|&i| planar[i as usize]).collect();
         let lo = points.iter().fold(V3::repeat(f64::INFINITY), |m, p| m.inf(&V3::from(*p)));
         let hi = points.iter().fold(V3::repeat(f64::NEG_INFINITY), |m, p| m.sup(&V3::from(*p)));
-        Some(Surface { points, normals, index, samples, lo, hi })
+        Some(Surface { points, normals, index, samples, planar, oriented: viewpoint.is_some(), lo, hi })
+    }
+
+    /// A surface with no samples and no points anyone can match (a station too small for a level).
+    pub fn empty() -> Surface {
+        let points: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 1e3, 0.0, 0.0]).collect();
+        let index = Index::new(&points, [0.0; 3]).expect("ten points");
+        let normals = vec![Normal { n: [0.0, 0.0, 1.0], variation: 1.0 }; points.len()];
+        Surface { points, normals, index, samples: Vec::new(), planar: vec![false; 10], oriented: false, lo: V3::zeros(), hi: V3::zeros() }
     }
 
     /// World-axis box of the body box placed by `pose`, grown by `margin`.
@@ -85,42 +128,92 @@ impl Surface {
         }
         (lo.add_scalar(-margin), hi.add_scalar(margin))
     }
+
+    /// The nearest planar point within `max_d` of body point `q` whose normal agrees with `n` (body
+    /// frame; sign-aware when both surfaces are oriented), by f64 distance, ties to the lower index.
+    fn partner(&self, q: [f64; 3], n: &V3, oriented: bool, max_d: f64, buf: &mut Vec<u32>) -> Option<usize> {
+        buf.clear();
+        self.index.within(q, max_d, buf);
+        let max_d2 = max_d * max_d;
+        let mut best: Option<(f64, usize)> = None;
+        for &m in buf.iter() {
+            let m = m as usize;
+            let nm = &self.normals[m];
+            let c = V3::from(nm.n).dot(n);
+            if !self.planar[m] || (if oriented { c } else { c.abs() }) < MIN_NORMAL_COS {
+                continue;
+            }
+            let d = dist2(self.points[m], q);
+            if d <= max_d2 && best.is_none_or(|(bd, bm)| d < bd || (d == bd && m < bm)) {
+                best = Some((d, m));
+            }
+        }
+        best.map(|(_, m)| m)
+    }
+}
+
+/// Ratio (≤ 1) of the smaller to the larger principal spread of the neighbours `idx` projected on the plane
+/// of normal `n`: ≈ 1 for a patch of a face, ≈ 0 for points along a line. Closed-form 2×2 eigenvalues.
+fn spread_ratio(points: &[[f64; 3]], idx: &[usize], n: &V3) -> f64 {
+    if idx.len() < 3 {
+        return 0.0;
+    }
+    let u = n.cross(&if n.x.abs() < 0.9 { V3::x() } else { V3::y() }).normalize();
+    let v = n.cross(&u);
+    let m = idx.iter().fold(V3::zeros(), |a, &i| a + V3::from(points[i])) / idx.len() as f64;
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for &i in idx {
+        let d = V3::from(points[i]) - m;
+        let (x, y) = (d.dot(&u), d.dot(&v));
+        a += x * x;
+        b += x * y;
+        c += y * y;
+    }
+    let mean = (a + c) / 2.0;
+    let r = (((a - c) / 2.0).powi(2) + b * b).sqrt();
+    if mean + r <= 0.0 { 0.0 } else { (mean - r) / (mean + r) }
+}
+
+fn inside(p: &V3, b: &(V3, V3)) -> bool {
+    (0..3).all(|k| p[k] >= b.0[k] && p[k] <= b.1[k])
 }
 
 /// One kept correspondence: source sample, world points, target normal, residual.
 #[derive(Clone, Copy)]
 struct Match {
-    sample: u32,
     p: V3,
     q: V3,
     n: V3,
     r: f64,
 }
 
-fn matches(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, max_d: f64) -> Vec<Match> {
-    let max_d2 = max_d * max_d;
+/// The correspondence of source sample `s` of `src` (at `pi`) in `dst` (at `pj`), if any.
+fn pair_up(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, s: u32, max_d: f64, buf: &mut Vec<u32>) -> Option<Match> {
+    let p = pi * Point3::from(src.points[s as usize]);
+    let in_j = pj.inverse_transform_point(&p);
+    let ns = pj.rotation.inverse_transform_vector(&(pi.rotation * V3::from(src.normals[s as usize].n)));
+    let m = dst.partner([in_j.x, in_j.y, in_j.z], &ns, src.oriented && dst.oriented, max_d, buf)?;
+    let n = pj.rotation * V3::from(dst.normals[m].n);
+    let q = pj * Point3::from(dst.points[m]);
+    Some(Match { p: p.coords, q: q.coords, n, r: n.dot(&(p.coords - q.coords)) })
+}
+
+/// The samples of `src` with a partner in `dst`: the pair's overlap, in sample order.
+fn overlap(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, max_d: f64) -> Vec<u32> {
+    let b = dst.world_box(pj, max_d);
     src.samples
         .par_iter()
-        .with_min_len(512)
-        .filter_map(|&s| {
-            let b = Point3::from(src.points[s as usize]);
-            let p = pi * b;
-            let in_j = pj.inverse_transform_point(&p);
-            let (m, _) = dst.index.nearest([in_j.x, in_j.y, in_j.z]);
-            let qb = V3::from(dst.points[m]);
-            if (in_j.coords - qb).norm_squared() > max_d2 || dst.normals[m].variation >= MAX_VARIATION {
-                return None;
-            }
-            let n = pj.rotation * V3::from(dst.normals[m].n);
-            let ns = pi.rotation * V3::from(src.normals[s as usize].n);
-            if n.dot(&ns).abs() < MIN_NORMAL_COS {
-                return None;
-            }
-            let q = pj * Point3::from(qb);
-            let r = n.dot(&(p.coords - q.coords));
-            Some(Match { sample: s, p: p.coords, q: q.coords, n, r })
+        .with_min_len(1024)
+        .map_init(Vec::new, |buf, &s| {
+            let p = (pi * Point3::from(src.points[s as usize])).coords;
+            (inside(&p, &b) && pair_up(src, pi, dst, pj, s, max_d, buf).is_some()).then_some(s)
         })
+        .flatten()
         .collect()
+}
+
+fn matches(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, samples: &[u32], max_d: f64) -> Vec<Match> {
+    samples.par_iter().with_min_len(256).map_init(Vec::new, |buf, &s| pair_up(src, pi, dst, pj, s, max_d, buf)).flatten().collect()
 }
 
 /// Tukey biweight.
@@ -130,13 +223,13 @@ fn tukey(r: f64, c: f64) -> f64 {
     if u.abs() >= 1.0 { 0.0 } else { (1.0 - u * u).powi(2) }
 }
 
-/// What one iteration measured for one station as the source of correspondences.
+/// What one level measured for one station as the source of correspondences.
 #[derive(Debug, Clone, Default)]
 pub struct Fit {
-    /// Samples with at least one correspondence.
+    /// Planar samples with a partner in at least one other station, and all planar samples.
     pub matched: usize,
     pub samples: usize,
-    /// Inlier (non-zero weight) residuals: count and sum of squares, m².
+    /// Inlier (non-zero weight) residuals of the last iteration: count and sum of squares, m².
     pub inliers: usize,
     pub sum_r2: f64,
 }
@@ -150,79 +243,124 @@ impl Fit {
     }
 }
 
+/// A direction of the joint system the overlap does not determine (held at its value).
+#[derive(Debug, Clone)]
+pub struct Degenerate {
+    /// Standard error the overlap would give it, m (rotations at [`LEVER`]); infinite for none at all.
+    pub std: f64,
+    /// Per station its part of the direction: (rotation axis × angle at [`LEVER`], translation).
+    pub parts: Vec<(usize, V3, V3)>,
+}
+
 /// Result of iterating one level.
 pub struct LevelRun {
     pub iterations: usize,
-    /// Per station, from the last iteration's correspondences.
+    /// Per station: overlap of the level, residuals of the last iteration.
     pub fits: Vec<Fit>,
+    /// Directions held in the last iteration.
+    pub degenerate: Vec<Degenerate>,
+}
+
+/// How one level is run.
+#[derive(Debug, Clone, Copy)]
+pub struct Schedule {
+    pub level: Level,
+    /// Correspondence samples per ordered pair of stations at most.
+    pub pair_samples: usize,
+    pub max_iterations: usize,
 }
 
 type Block = (SMatrix<f64, 12, 12>, SVector<f64, 12>);
 
-/// Iterates one level until the largest update is below a thousandth of the voxel size (20 µm at 2 cm)
-/// and the same over 100 m in rotation, or `max_iterations`.
-/// `active` stations take part, `free` ones move (free ⊆ active); the poses are updated in place.
-pub fn run_level(surfaces: &[&Surface], poses: &mut [Iso], active: &[bool], free: &[bool], level: Level, max_iterations: usize) -> Result<LevelRun> {
+/// Ordered pairs (i, j) of active stations, one of them free, whose boxes overlap.
+fn pairs(surfaces: &[&Surface], poses: &[Iso], active: &[bool], free: &[bool], max_d: f64) -> Vec<(usize, usize)> {
     let n = surfaces.len();
-    let mut fits = vec![Fit::default(); n];
+    (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .filter(|&(i, j)| i != j && active[i] && active[j] && (free[i] || free[j]))
+        .filter(|&(i, j)| {
+            let (a, b) = (surfaces[i].world_box(&poses[i], max_d), surfaces[j].world_box(&poses[j], 0.0));
+            (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k])
+        })
+        .collect()
+}
+
+/// Iterates one level until the largest update is below 1/400 of the voxel size (0.1 mm at 4 cm;
+/// rotations at [`LEVER`]) or `max_iterations`. `active` stations take part, `free` ones move
+/// (free ⊆ active); the poses are updated in place.
+pub fn run_level(surfaces: &[&Surface], poses: &mut [Iso], active: &[bool], free: &[bool], sch: Schedule) -> Result<LevelRun> {
+    let n = surfaces.len();
+    let level = sch.level;
+    let pairs = pairs(surfaces, poses, active, free, level.max_distance);
+    let full: Vec<Vec<u32>> = pairs.iter().map(|&(i, j)| overlap(surfaces[i], &poses[i], surfaces[j], &poses[j], level.max_distance)).collect();
+    let mut fits = overlap_fits(n, surfaces, active, &pairs, &full);
+    let thinned: Vec<Vec<u32>> = full
+        .into_iter()
+        .map(|s| {
+            let step = s.len().div_ceil(sch.pair_samples.max(1)).max(1);
+            s.into_iter().step_by(step).collect()
+        })
+        .collect();
     let mut iterations = 0;
-    while iterations < max_iterations {
+    let mut degenerate = Vec::new();
+    let tolerance = level.voxel / 400.0;
+    while iterations < sch.max_iterations {
         iterations += 1;
-        let pairs: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| i != j && active[i] && active[j] && (free[i] || free[j]))
-            .filter(|&(i, j)| {
-                let (a, b) = (surfaces[i].world_box(&poses[i], level.max_distance), surfaces[j].world_box(&poses[j], 0.0));
-                (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k])
-            })
-            .collect();
-        let found: Vec<Vec<Match>> = pairs.iter().map(|&(i, j)| matches(surfaces[i], &poses[i], surfaces[j], &poses[j], level.max_distance)).collect();
+        let found: Vec<Vec<Match>> = pairs.iter().zip(&thinned).map(|(&(i, j), s)| matches(surfaces[i], &poses[i], surfaces[j], &poses[j], s, level.max_distance)).collect();
         let mut abs: Vec<f64> = found.iter().flatten().map(|m| m.r.abs()).collect();
         if abs.is_empty() {
             break;
         }
         let sigma = (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA);
         let c = (4.685 * sigma).min(level.max_distance);
-        fits = measure(n, surfaces, active, &pairs, &found, c);
+        residuals(&mut fits, &pairs, &found, c);
         let blocks: Vec<Block> = pairs
             .par_iter()
             .zip(&found)
             .map(|(&(i, j), ms)| accumulate(ms, poses[i].translation.vector, poses[j].translation.vector, c))
             .collect();
-        let Some(steps) = solve(n, free, &pairs, &blocks) else { break };
+        let Some((steps, held)) = solve(n, free, &pairs, &blocks, sigma) else { break };
+        degenerate = held;
         let mut largest: f64 = 0.0;
         for (i, step) in steps.iter().enumerate() {
             let Some((w, v)) = step else { continue };
             let rot = UnitQuaternion::from_scaled_axis(*w);
             let t = poses[i].translation.vector + v;
             poses[i] = Iso::from_parts(Translation3::from(t), rot * poses[i].rotation);
-            largest = largest.max(v.norm() / (1e-3 * level.voxel)).max(w.norm() / (1e-5 * level.voxel));
+            largest = largest.max(v.norm()).max(w.norm() * LEVER);
         }
-        if largest < 1.0 {
+        if largest < tolerance {
             break;
         }
     }
-    Ok(LevelRun { iterations, fits })
+    Ok(LevelRun { iterations, fits, degenerate })
 }
 
-/// Per-station overlap and inlier residuals of one iteration's matches.
-fn measure(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usize, usize)], found: &[Vec<Match>], c: f64) -> Vec<Fit> {
+/// Per active station: its planar samples and how many found a partner in some other station.
+fn overlap_fits(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usize, usize)], full: &[Vec<u32>]) -> Vec<Fit> {
     let mut hit: Vec<Vec<bool>> = surfaces.iter().map(|s| vec![false; s.points.len()]).collect();
-    let mut fits = vec![Fit::default(); n];
-    for (&(i, _), ms) in pairs.iter().zip(found) {
-        for m in ms {
-            hit[i][m.sample as usize] = true;
-            if m.r.abs() < c {
-                fits[i].inliers += 1;
-                fits[i].sum_r2 += m.r * m.r;
-            }
+    for (&(i, _), s) in pairs.iter().zip(full) {
+        for &k in s {
+            hit[i][k as usize] = true;
         }
     }
-    for i in (0..n).filter(|&i| active[i]) {
-        fits[i].samples = surfaces[i].samples.len();
-        fits[i].matched = surfaces[i].samples.iter().filter(|&&s| hit[i][s as usize]).count();
+    (0..n)
+        .map(|i| if active[i] { Fit { samples: surfaces[i].samples.len(), matched: hit[i].iter().filter(|&&h| h).count(), ..Fit::default() } } else { Fit::default() })
+        .collect()
+}
+
+/// Inlier residual counts and sums of one iteration, per source station.
+fn residuals(fits: &mut [Fit], pairs: &[(usize, usize)], found: &[Vec<Match>], c: f64) {
+    for f in fits.iter_mut() {
+        f.inliers = 0;
+        f.sum_r2 = 0.0;
     }
-    fits
+    for (&(i, _), ms) in pairs.iter().zip(found) {
+        for m in ms.iter().filter(|m| m.r.abs() < c) {
+            fits[i].inliers += 1;
+            fits[i].sum_r2 += m.r * m.r;
+        }
+    }
 }
 
 /// The 12×12 normal-equation block of one ordered pair: unknowns (ω_i, v_i, ω_j, v_j) about the
@@ -244,8 +382,11 @@ fn accumulate(ms: &[Match], ci: V3, cj: V3, c: f64) -> Block {
     (h, g)
 }
 
-/// Assembles and solves the joint system; per station `Some((ω, v))` for the free ones.
-fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block]) -> Option<Vec<Option<(V3, V3)>>> {
+type Steps = Vec<Option<(V3, V3)>>;
+
+/// Assembles and solves the joint system; per station `Some((ω, v))` for the free ones, and the
+/// directions left out as undetermined (standard error σ/√λ above [`MAX_STD`]).
+fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block], sigma: f64) -> Option<(Steps, Vec<Degenerate>)> {
     let slot: Vec<Option<usize>> = {
         let mut k = 0;
         free.iter().map(|&f| f.then(|| { k += 1; k - 1 })).collect()
@@ -254,6 +395,8 @@ fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block]) ->
     if f == 0 {
         return None;
     }
+    // Unknowns y = (LEVER·ω, v) per station: H_y = S⁻¹ H S⁻¹, g_y = S⁻¹ g with S = diag(LEVER ×3, 1 ×3).
+    let s = |r: usize| if r % 6 < 3 { 1.0 / LEVER } else { 1.0 };
     let mut h = DMatrix::<f64>::zeros(6 * f, 6 * f);
     let mut g = DVector::<f64>::zeros(6 * f);
     for (&(i, j), (bh, bg)) in pairs.iter().zip(blocks) {
@@ -261,22 +404,38 @@ fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block]) ->
         for &(a, oa) in &ends {
             let Some(a) = a else { continue };
             for r in 0..6 {
-                g[6 * a + r] += bg[oa + r];
+                g[6 * a + r] += bg[oa + r] * s(r);
             }
             for &(b, ob) in &ends {
                 let Some(b) = b else { continue };
                 for r in 0..6 {
                     for c in 0..6 {
-                        h[(6 * a + r, 6 * b + c)] += bh[(oa + r, ob + c)];
+                        h[(6 * a + r, 6 * b + c)] += bh[(oa + r, ob + c)] * s(r) * s(c);
                     }
                 }
             }
         }
     }
-    let scale = (0..6 * f).map(|k| h[(k, k)]).sum::<f64>() / (6 * f) as f64;
-    for k in 0..6 * f {
-        h[(k, k)] += 1e-9 * scale + 1e-12;
+    let e = SymmetricEigen::new(h);
+    let threshold = (sigma / MAX_STD).powi(2);
+    let mut y = DVector::<f64>::zeros(6 * f);
+    let mut held = Vec::new();
+    // Eigenvalues in ascending order, so the report lists the least determined first.
+    let mut order: Vec<usize> = (0..6 * f).collect();
+    order.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
+    for k in order {
+        let (lambda, v) = (e.eigenvalues[k], e.eigenvectors.column(k));
+        if lambda >= threshold {
+            y.axpy(-v.dot(&g) / lambda, &v, 1.0);
+            continue;
+        }
+        let parts = (0..n)
+            .filter_map(|i| slot[i].map(|a| (i, V3::new(v[6 * a], v[6 * a + 1], v[6 * a + 2]), V3::new(v[6 * a + 3], v[6 * a + 4], v[6 * a + 5]))))
+            .collect();
+        held.push(Degenerate { std: if lambda > 0.0 { sigma / lambda.sqrt() } else { f64::INFINITY }, parts });
     }
-    let x = h.cholesky()?.solve(&(-g));
-    Some((0..n).map(|i| slot[i].map(|s| (V3::new(x[6 * s], x[6 * s + 1], x[6 * s + 2]), V3::new(x[6 * s + 3], x[6 * s + 4], x[6 * s + 5])))).collect())
+    let steps = (0..n)
+        .map(|i| slot[i].map(|a| (V3::new(y[6 * a], y[6 * a + 1], y[6 * a + 2]) / LEVER, V3::new(y[6 * a + 3], y[6 * a + 4], y[6 * a + 5]))))
+        .collect();
+    Some((steps, held))
 }

@@ -38,8 +38,8 @@ pub struct RegisterOptions {
     pub levels: Vec<Level>,
     /// Neighbours of the PCA normals.
     pub normal_k: usize,
-    /// Correspondence sources per station and level (evenly thinned planar centroids).
-    pub max_samples: usize,
+    /// Correspondence sources per ordered pair of stations and level: the pair's overlap, evenly thinned.
+    pub pair_samples: usize,
     /// Iterations per level at most.
     pub max_iterations: usize,
     /// How many of the finest levels the global refinement runs again with all stations free.
@@ -59,7 +59,7 @@ impl Default for RegisterOptions {
                 Level { voxel: 0.04, max_distance: 0.1 },
             ],
             normal_k: 12,
-            max_samples: 20_000,
+            pair_samples: 8_000,
             max_iterations: 20,
             global_levels: 2,
             reference: 0,
@@ -128,15 +128,25 @@ fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
     let pts: Vec<[f64; 3]> = local.par_iter().map(|p| [0, 1, 2].map(|k| p[k] - centre[k])).collect();
     let o = cloud.frame().origin();
     let anchor = V3::new(o[0] + centre[0], o[1] + centre[1], o[2] + centre[2]);
+    let viewpoint = scanner(&pts, -anchor);
     let mut levels: Vec<Option<Surface>> = Vec::with_capacity(opts.levels.len());
     let mut finer: Option<Vec<[f64; 3]>> = None;
     for level in opts.levels.iter().rev() {
         let c = super::voxel::centroids(finer.as_deref().unwrap_or(&pts), level.voxel)?;
-        levels.push(Surface::build(c.clone(), opts.normal_k, opts.max_samples));
+        levels.push(Surface::build(c.clone(), opts.normal_k, viewpoint));
         finer = Some(c);
     }
     levels.reverse();
     Ok(Body { anchor, levels })
+}
+
+/// The scanner's position in body coordinates, when the file is in the scanner's own frame: its origin
+/// (`origin`, body coordinates) then lies among the points, within their box. A file already moved into a
+/// project frame has its origin kilometres away and gives `None`: its normals stay unoriented.
+fn scanner(pts: &[[f64; 3]], origin: V3) -> Option<V3> {
+    let lo = pts.iter().fold(V3::repeat(f64::INFINITY), |m, p| m.inf(&V3::from(*p)));
+    let hi = pts.iter().fold(V3::repeat(f64::NEG_INFINITY), |m, p| m.sup(&V3::from(*p)));
+    (0..3).all(|k| origin[k] >= lo[k] - 1.0 && origin[k] <= hi[k] + 1.0).then_some(origin)
 }
 
 /// A pose's rotation as a unit quaternion, re-orthonormalised (poses come from text files).
@@ -184,42 +194,43 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     let mut poses = start.clone();
     let mut iterations = vec![0usize; n];
     let mut warnings = Vec::new();
-    let level_surfaces = |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref()).map(|s| s.unwrap_or_else(|| empty())).collect() };
+    let empty = Surface::empty();
+    let level_surfaces = |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref().unwrap_or(&empty)).collect() };
+    let schedule = |l: usize| icp::Schedule { level: opts.levels[l], pair_samples: opts.pair_samples, max_iterations: opts.max_iterations };
 
-    // Placement: each station against the union of those placed before it.
+    // Placement: each station against the union of those placed before it, over the coarser levels.
+    let coarse = opts.levels.len().saturating_sub(opts.global_levels).max(1);
     let mut placed = vec![false; n];
     placed[opts.reference] = true;
     while let Some(next) = next_station(&bodies, &poses, &placed) {
         let mut active = placed.clone();
         active[next] = true;
         let free: Vec<bool> = (0..n).map(|k| k == next).collect();
-        let coarse = opts.levels.len().saturating_sub(opts.global_levels).max(1);
-        for (l, level) in opts.levels.iter().enumerate().take(coarse) {
-            let run = icp::run_level(&level_surfaces(l), &mut poses, &active, &free, *level, opts.max_iterations)?;
-            iterations[next] += run.iterations;
+        for l in 0..coarse {
+            iterations[next] += icp::run_level(&level_surfaces(l), &mut poses, &active, &free, schedule(l))?.iterations;
         }
         placed[next] = true;
     }
-    // Global refinement: all stations but the reference free, the finer levels again. A station that ends
-    // up overlapping the others too little to be held by them (a deck station seeing mostly its own
-    // deck) slides along what little it shares: it goes back to its initial pose, held fixed, and the
-    // refinement runs again without it moving.
-    let last = opts.levels.len() - 1;
-    let mut fits = Vec::new();
+    // Global refinement: all stations but the reference free, the finer levels again, jointly. The
+    // directions a station's overlap does not determine keep their initial value and are reported. A
+    // station whose planar samples find partners in the others too rarely (a deck station sharing only
+    // lamp posts with the ground stations) is not trusted to move at all: it goes back to its initial
+    // pose, held, and the refinement runs again without it (see the module docs: not solved yet).
     let mut free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
     let placed_poses = poses.clone();
+    let mut last = None;
     for _round in 0..2 {
-        poses = (0..n).map(|k| if free[k] { placed_poses[k] } else { start[k] }).collect();
-        poses[opts.reference] = placed_poses[opts.reference];
-        for l in (opts.levels.len().saturating_sub(opts.global_levels.max(1)))..=last {
-            let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, opts.levels[l], opts.max_iterations)?;
+        poses = (0..n).map(|k| if free[k] || k == opts.reference { placed_poses[k] } else { start[k] }).collect();
+        for l in opts.levels.len().saturating_sub(opts.global_levels.max(1))..opts.levels.len() {
+            let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, schedule(l))?;
             for (k, it) in iterations.iter_mut().enumerate() {
                 if free[k] {
                     *it += run.iterations;
                 }
             }
-            fits = run.fits;
+            last = Some(run);
         }
+        let fits = last.as_ref().map_or(&[][..], |r| &r.fits[..]);
         let weak: Vec<usize> = (0..n).filter(|&k| free[k] && fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
         if weak.is_empty() {
             break;
@@ -233,6 +244,8 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
             ));
         }
     }
+    let (fits, held) = last.map_or_else(|| (Vec::new(), Vec::new()), |r| (r.fits, r.degenerate));
+    warnings.extend(degeneracy_warnings(&held));
     let reports = (0..n)
         .map(|k| {
             let fit = fits.get(k).cloned().unwrap_or_default();
@@ -264,19 +277,28 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     Ok(Alignment { stations: reports, warnings, options: opts.clone() })
 }
 
-/// Share of a station's planar samples that must find partners in the other stations for its registered
-/// pose to be trusted; well-overlapping ground stations reach 0.6 on the synthetic scans.
+/// Share of a station's planar samples that must find partners in the other stations for it to be moved;
+/// well-overlapping ground stations reach 0.6–0.7 on the synthetic scans, deck stations 0.01–0.07.
 const MIN_OVERLAP: f64 = 0.2;
 
-/// A surface with nothing in it, for stations too small to have a level.
-fn empty() -> &'static Surface {
-    static EMPTY: std::sync::OnceLock<Surface> = std::sync::OnceLock::new();
-    EMPTY.get_or_init(|| {
-        let pts: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 1e3, 0.0, 0.0]).collect();
-        let mut s = Surface::build(pts, 3, 1).expect("ten points");
-        s.samples.clear();
-        s
-    })
+/// One warning per station taking part in a direction the overlap does not determine: which way (world
+/// axes), how well the overlap would fix it, and that it kept its initial value.
+fn degeneracy_warnings(held: &[icp::Degenerate]) -> Vec<String> {
+    let mut out = Vec::new();
+    for d in held {
+        for (k, w, v) in d.parts.iter().filter(|(_, w, v)| w.norm_squared() + v.norm_squared() > 0.1) {
+            let (what, axis) = if v.norm() >= w.norm() { ("translation along", v.normalize()) } else { ("rotation about", w.normalize()) };
+            let std = if d.std.is_finite() { format!("±{:.0} mm", d.std * 1e3) } else { "nothing".into() };
+            out.push(format!(
+                "station {}: its overlap does not determine the {what} ({:.2}, {:.2}, {:.2}) (it would fix it to {std}); kept at the initial pose in that direction",
+                k + 1,
+                axis.x,
+                axis.y,
+                axis.z
+            ));
+        }
+    }
+    out
 }
 
 /// The unplaced station whose world box overlaps the placed stations' boxes most (ties: lowest index).
