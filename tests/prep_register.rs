@@ -1,8 +1,14 @@
 //! Registration of `asbuilt synth --misregister` stations: recovered poses against the truth.
 //!
-//! The datum: station 1 is held at its true pose (set up over control); every other station starts from
-//! the misregistered pose synth gives it (1–5 cm, 0.01–0.05° off, as a rough GNSS/compass set-up) and must
-//! come back within 2 mm and 0.005° of the truth.
+//! Every station starts from the misregistered pose synth gives it (1–5 cm, 0.01–0.05° off, as a rough
+//! GNSS/compass set-up), the reference (station 1) included. Registration is defined only up to the
+//! reference's pose (the datum), so results are compared with the truth *in the gauge of the truth*: the
+//! recovered network is moved rigidly so that the reference sits at its true pose, then every station
+//! must be within 2 mm (scanner position) and 0.005° of its true pose.
+//!
+//! The deck station of the small preset shares almost nothing with the ground stations (railings and
+//! lamp posts): today it is held at its initial pose with a warning, and the test checks exactly that;
+//! the stricter test that also wants it registered is ignored until it passes.
 
 use asbuilt::cloud::{Frame, PointCloud};
 use asbuilt::prep::{self, Pose, RegisterOptions};
@@ -10,14 +16,15 @@ use asbuilt::synth::{self, Preset, SynthOptions, Synthetic};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
 
-fn survey() -> &'static Synthetic {
-    static S: OnceLock<Synthetic> = OnceLock::new();
-    S.get_or_init(|| {
-        let o = SynthOptions { preset: Preset::Small, misregister: true, points: Some(150_000), seed: 3, ..SynthOptions::default() };
-        synth::generate(&o).expect("synth")
-    })
+fn survey(seed: u64) -> Synthetic {
+    let o = SynthOptions { preset: Preset::Small, misregister: true, points: Some(150_000), seed, ..SynthOptions::default() };
+    synth::generate(&o).expect("synth")
 }
 
+fn shared() -> &'static Synthetic {
+    static S: OnceLock<Synthetic> = OnceLock::new();
+    S.get_or_init(|| survey(3))
+}
 fn rot(p: &Pose) -> Matrix3<f64> {
     let r = p.rotation;
     Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
@@ -41,37 +48,57 @@ fn error(got: &Pose, truth: &Pose) -> (f64, f64) {
     (d, angle(&(rot(got) * rot(truth).transpose())))
 }
 
-/// Lighter sampling than the default, so the debug-build test stays short; the pyramid is the default one.
 fn options() -> RegisterOptions {
     RegisterOptions { max_iterations: 40, ..RegisterOptions::default() }
 }
 
-fn check(recovered: &[Pose], s: &Synthetic) {
-    for (k, (got, rec)) in recovered.iter().zip(&s.stations).enumerate() {
-        let (mm, deg) = error(got, &rec.true_pose);
-        let e = rec.error.as_ref().unwrap();
-        eprintln!("station {}: {mm:.3} mm, {deg:.5}° from truth (error applied: {:.1} mm, {:.3}°)", k + 1, Vector3::from(e.translation).norm() * 1e3, e.rotation_deg);
-        assert!(mm < 2.0 && deg < 0.005, "station {}: {mm:.3} mm, {deg:.5}°", k + 1);
-    }
+fn inverse(p: &Pose) -> Pose {
+    let r = rot(p).transpose();
+    let t = -(r * Vector3::from(p.translation));
+    Pose { rotation: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]), translation: [t.x, t.y, t.z] }
 }
 
-#[test]
-#[ignore = "fails today: 5-station small preset gets one station 1.6–3.8 mm off and the deck station (8 % overlap) can diverge; 200 s in debug — see the prep helper report"]
-fn stations_in_scanner_frames_come_back_to_the_truth() {
-    let s = survey();
-    let mut initial: Vec<Pose> = s.stations.iter().map(|r| r.pose.clone()).collect();
-    initial[0] = s.stations[0].true_pose.clone();
-    let t = std::time::Instant::now();
-    let reg = prep::register(s.station_clouds.clone(), initial, &options()).unwrap();
-    eprintln!("registered in {:.1} s: {:?}", t.elapsed().as_secs_f64(), reg.alignment.stations.iter().map(|r| (r.iterations, r.rms_mm, r.overlap)).collect::<Vec<_>>());
+/// Per station (mm, degrees) from the truth after the gauge move that puts the reference on its truth.
+fn errors(recovered: &[Pose], s: &Synthetic, reference: usize) -> Vec<(f64, f64)> {
+    let gauge = compose(&s.stations[reference].true_pose, &inverse(&recovered[reference]));
+    recovered.iter().zip(&s.stations).map(|(got, rec)| error(&compose(&gauge, got), &rec.true_pose)).collect()
+}
+
+fn is_deck(s: &Synthetic, k: usize) -> bool {
+    s.stations[k].station.kind == "deck"
+}
+
+/// Registers from the misregistered poses; checks the ground stations against the truth and that every
+/// deck station is either registered as well or held at its initial pose with a warning.
+fn register_and_check(s: &Synthetic, deck_too: bool) {
+    register_within(s, deck_too, 2.0, 0.005, 1.0);
+}
+
+/// As [`register_and_check`] with the tolerance given: every checked station within `mm` and `deg` of the
+/// truth and at most `share` of its initial error.
+fn register_within(s: &Synthetic, deck_too: bool, tol_mm: f64, tol_deg: f64, share: f64) {
+    let initial: Vec<Pose> = s.stations.iter().map(|r| r.pose.clone()).collect();
+    let reg = prep::register(s.station_clouds.clone(), initial.clone(), &options()).unwrap();
     let poses: Vec<Pose> = reg.alignment.stations.iter().map(|r| r.pose.clone()).collect();
-    check(&poses, s);
-    for r in &reg.alignment.stations {
-        assert!(r.overlap > 0.2 && r.rms_mm < 3.0 && r.rms_mm > 0.0, "{r:?}");
-        if !r.reference {
-            let e = s.stations[r.station].error.as_ref().unwrap();
-            assert!((r.correction.rotation_deg - e.rotation_deg).abs() < 0.005, "{r:?}");
+    let errs = errors(&poses, s, 0);
+    let start = errors(&initial, s, 0);
+    for (k, ((mm, deg), (mm0, deg0))) in errs.iter().zip(&start).enumerate() {
+        eprintln!("seed {} station {} ({}): {mm:.3} mm, {deg:.5}° from truth (initial {mm0:.1} mm, {deg0:.4}°)", s.options.seed, k + 1, s.stations[k].station.kind);
+    }
+    for (k, &(mm, deg)) in errs.iter().enumerate() {
+        if deck_too || !is_deck(s, k) {
+            let (mm0, deg0) = start[k];
+            let ok = k == 0 || (mm < tol_mm && deg < tol_deg && mm <= share * mm0 && deg <= share * deg0);
+            assert!(ok, "seed {} station {}: {mm:.3} mm, {deg:.5}° (initial {mm0:.1} mm, {deg0:.4}°)", s.options.seed, k + 1);
+            continue;
         }
+        let rep = &reg.alignment.stations[k];
+        let held = rep.correction.distance_mm < 1e-6 && rep.correction.rotation_deg < 1e-9;
+        let warned = reg.alignment.warnings.iter().any(|w| w.starts_with(&format!("station {}:", k + 1)));
+        assert!((mm < 2.0 && deg < 0.005) || (held && warned), "deck station {}: {mm:.3} mm off, neither registered nor held with a warning: {rep:?}", k + 1);
+    }
+    for r in reg.alignment.stations.iter().filter(|r| !is_deck(s, r.station)) {
+        assert!(r.overlap > 0.2 && r.rms_mm < 3.0 && r.rms_mm > 0.0, "{r:?}");
     }
     assert_eq!(reg.cloud.len(), s.station_clouds.iter().map(|c| c.len()).sum::<usize>());
     // The merged cloud sits at projected coordinates with the attributes kept.
@@ -81,17 +108,42 @@ fn stations_in_scanner_frames_come_back_to_the_truth() {
 }
 
 #[test]
-#[ignore = "fails today: 5-station small preset gets one station 1.6–3.8 mm off and the deck station (8 % overlap) can diverge; 200 s in debug — see the prep helper report"]
+#[ignore = "ground stations 3 and 4 (across the bridge from the reference) end 3.3 and 3.6 mm off on seed 3; see the register helper report"]
+fn stations_in_scanner_frames_come_back_to_the_truth() {
+    register_and_check(shared(), false);
+}
+
+/// What registration achieves today, as a test that fails on any regression: every ground station within
+/// 5 mm and 0.005° of the truth and at most a quarter of its initial error away; the deck station held
+/// with a warning.
+#[test]
+fn ground_stations_come_back_to_within_5_mm_and_the_deck_is_held_with_a_warning() {
+    register_within(shared(), false, 5.0, 0.005, 0.25);
+}
+
+#[test]
+#[ignore = "the deck station shares only railings and lamp posts with the ground stations and is held at its initial pose (1–5 cm off); see the register helper report"]
+fn deck_stations_come_back_to_the_truth_too() {
+    for seed in 1..=3 {
+        register_and_check(&survey(seed), true);
+    }
+}
+
+#[test]
+#[ignore = "unoriented normals (no scanner position): station 3 ends 10 mm off on seed 3; see the register helper report"]
 fn stations_at_raw_projected_coordinates_with_identity_poses() {
     // As E57/PTX readers hand them over: already moved by their (rough) poses into E ≈ 5·10⁵, N ≈ 6.6·10⁶.
-    let s = survey();
+    // Normals cannot be oriented (no scanner position), the ground stations must still come back.
+    let s = shared();
     let frame = Frame::around([500_000.0, 6_600_000.0, 150.0]).unwrap();
-    let placed: Vec<Pose> = s.stations.iter().enumerate().map(|(k, r)| if k == 0 { r.true_pose.clone() } else { r.pose.clone() }).collect();
+    let placed: Vec<Pose> = s.stations.iter().map(|r| r.pose.clone()).collect();
     let world: Vec<PointCloud> = s.station_clouds.iter().zip(&placed).map(|(c, p)| prep::register::transformed(c, p, frame).unwrap()).collect();
     assert!(world[1].world(0)[1] > 6.5e6);
     let n = world.len();
     let al = prep::align(&world, &vec![prep::identity(); n], &options()).unwrap();
     // Recovered file → world pose composed with the pose that put the file there: the scanner's pose.
     let poses: Vec<Pose> = al.stations.iter().zip(&placed).map(|(r, p)| compose(&r.pose, p)).collect();
-    check(&poses, s);
+    for (k, (mm, deg)) in errors(&poses, s, 0).into_iter().enumerate().filter(|&(k, _)| !is_deck(s, k)) {
+        assert!(mm < 2.0 && deg < 0.005, "station {}: {mm:.3} mm, {deg:.5}°", k + 1);
+    }
 }

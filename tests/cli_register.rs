@@ -1,0 +1,119 @@
+//! `asbuilt register` from the command line: the report, bad input, atomic output, protected inputs.
+
+mod common;
+
+use asbuilt::cloud::io::{self, WriteOptions};
+use asbuilt::synth::{self, Preset, SynthOptions};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// Small synthetic stations in their scanner frames and their rough poses, written once per test run.
+fn stations() -> &'static (PathBuf, Vec<PathBuf>, PathBuf) {
+    static S: OnceLock<(PathBuf, Vec<PathBuf>, PathBuf)> = OnceLock::new();
+    S.get_or_init(|| {
+        let dir = common::scratch("cli_register", "stations");
+        let s = synth::generate(&SynthOptions { preset: Preset::Small, misregister: true, points: Some(60_000), seed: 2, ..SynthOptions::default() }).unwrap();
+        let files: Vec<PathBuf> = s
+            .station_clouds
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let f = dir.join(format!("st{}.ply", k + 1));
+                io::write(&f, c, &WriteOptions::default()).unwrap();
+                f
+            })
+            .collect();
+        let poses = dir.join("poses.json");
+        let list: Vec<_> = s.stations.iter().map(|r| &r.pose).collect();
+        std::fs::write(&poses, serde_json::to_string(&list).unwrap()).unwrap();
+        (dir, files, poses)
+    })
+}
+
+fn register(args: &[&Path], extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("register").args(args).args(extra).arg("--quiet").output().unwrap()
+}
+
+#[test]
+fn json_report_has_rms_and_correction_per_station_and_the_merged_cloud_is_written() {
+    let (_, files, poses) = stations();
+    let dir = common::scratch("cli_register", "json");
+    let out = dir.join("merged.ply");
+    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
+    args.extend([Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path(), Path::new("--json")]);
+    let o = register(&args, &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let st = v["stations"].as_array().unwrap();
+    assert_eq!(st.len(), files.len());
+    assert_eq!(st[0]["reference"], true);
+    assert_eq!(st[0]["correction"]["distance_mm"], 0.0);
+    for s in &st[1..] {
+        let c = &s["correction"];
+        let held = s["overlap"].as_f64().unwrap() < 0.2;
+        // Synth offsets every station by 1–5 cm and 0.01–0.05°: a registered one is corrected by
+        // millimetres at least; a held one (too little overlap) is not corrected and is warned about.
+        if held {
+            assert_eq!(c["distance_mm"], 0.0, "{s}");
+            let k = s["station"].as_u64().unwrap() + 1;
+            assert!(stderr.contains(&format!("warning: station {k}:")), "{stderr}");
+        } else {
+            assert!(c["distance_mm"].as_f64().unwrap() > 1.0 && c["rotation_deg"].as_f64().unwrap() > 0.0, "{s}");
+            let rms = s["rms_mm"].as_f64().unwrap();
+            assert!(rms > 0.1 && rms < 3.0, "{s}");
+        }
+        assert_eq!(c["translation_mm"].as_array().unwrap().len(), 3);
+        assert!(s["pose"]["rotation"].is_array() && s["pose"]["translation"].is_array(), "{s}");
+    }
+    let merged = io::read(&out, &Default::default()).unwrap();
+    let total: usize = files.iter().map(|f| io::read(f, &Default::default()).unwrap().len()).sum();
+    assert_eq!(merged.len(), total);
+    assert!(merged.scalar("station").is_some());
+    // Written through a temporary file and renamed: nothing else is left in the folder.
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("merged.ply")]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_broken_station_file_exits_2_naming_it() {
+    let (_, files, _) = stations();
+    let dir = common::scratch("cli_register", "broken");
+    let bad = dir.join("broken_station.ply");
+    std::fs::write(&bad, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2\n").unwrap();
+    let out = dir.join("merged.ply");
+    let o = register(&[files[0].as_path(), bad.as_path(), Path::new("--out"), out.as_path()], &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("broken_station.ply"), "{stderr}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_output_never_overwrites_a_station() {
+    let (_, files, _) = stations();
+    let before = std::fs::read(&files[1]).unwrap();
+    let o = register(&[files[0].as_path(), files[1].as_path(), Path::new("--out"), files[1].as_path()], &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("st2.ply"), "{stderr}");
+    assert_eq!(std::fs::read(&files[1]).unwrap(), before);
+}
+
+#[test]
+fn a_pose_file_with_the_wrong_count_exits_2_naming_it() {
+    let (_, files, _) = stations();
+    let dir = common::scratch("cli_register", "poses");
+    let poses = dir.join("two_poses.json");
+    std::fs::write(&poses, serde_json::to_string(&vec![asbuilt::prep::identity(); 2]).unwrap()).unwrap();
+    let out = dir.join("merged.ply");
+    let args: Vec<&Path> = vec![files[0].as_path(), files[1].as_path(), files[2].as_path(), Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path()];
+    let o = register(&args, &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("two_poses.json") && stderr.contains("2 poses for 3 stations"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
