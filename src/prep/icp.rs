@@ -70,6 +70,9 @@ const MIN_NORMAL_COS: f64 = 0.7;
 /// Smallest ratio of the in-plane spreads of a planar neighbourhood: a row of centroids along a rail, a
 /// post or an edge has a tiny surface variation too, but no defined normal about its own axis.
 const MIN_SPREAD_RATIO: f64 = 0.15;
+/// How many samples per pair the overlap search tries, in pair budgets: enough that a pair overlapping
+/// by a few per cent still fills its budget, without searching every centroid of a million-point station.
+const OVERLAP_SCAN: usize = 12;
 /// Lever arm that turns a rotation into a displacement when rotations and translations are compared
 /// (degeneracy test, convergence): 10 m, the scale of a station's overlap with its neighbours.
 pub const LEVER: f64 = 10.0;
@@ -199,9 +202,10 @@ fn pair_up(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, s: u32, max_d: f64,
 }
 
 /// The samples of `src` with a partner in `dst`: the pair's overlap, in sample order.
-fn overlap(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, max_d: f64) -> Vec<u32> {
+/// At most `scan` samples, evenly spread ([`tried`]), are tried.
+fn overlap(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, max_d: f64, scan: usize) -> Vec<u32> {
     let b = dst.world_box(pj, max_d);
-    src.samples
+    tried(src, scan)
         .par_iter()
         .with_min_len(1024)
         .map_init(Vec::new, |buf, &s| {
@@ -210,6 +214,12 @@ fn overlap(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, max_d: f64) -> Vec<
         })
         .flatten()
         .collect()
+}
+
+/// The samples of `src` the overlap search tries: every one, or an even `scan` of them.
+fn tried(src: &Surface, scan: usize) -> Vec<u32> {
+    let step = src.samples.len().div_ceil(scan).max(1);
+    src.samples.iter().copied().step_by(step).collect()
 }
 
 fn matches(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, samples: &[u32], max_d: f64) -> Vec<Match> {
@@ -292,8 +302,9 @@ pub fn run_level(surfaces: &[&Surface], poses: &mut [Iso], active: &[bool], free
     let n = surfaces.len();
     let level = sch.level;
     let pairs = pairs(surfaces, poses, active, free, level.max_distance);
-    let full: Vec<Vec<u32>> = pairs.iter().map(|&(i, j)| overlap(surfaces[i], &poses[i], surfaces[j], &poses[j], level.max_distance)).collect();
-    let mut fits = overlap_fits(n, surfaces, active, &pairs, &full);
+    let scan = OVERLAP_SCAN * sch.pair_samples.max(1);
+    let full: Vec<Vec<u32>> = pairs.iter().map(|&(i, j)| overlap(surfaces[i], &poses[i], surfaces[j], &poses[j], level.max_distance, scan)).collect();
+    let mut fits = overlap_fits(n, surfaces, active, &pairs, &full, scan);
     let thinned: Vec<Vec<u32>> = full
         .into_iter()
         .map(|s| {
@@ -336,8 +347,8 @@ pub fn run_level(surfaces: &[&Surface], poses: &mut [Iso], active: &[bool], free
     Ok(LevelRun { iterations, fits, degenerate })
 }
 
-/// Per active station: its planar samples and how many found a partner in some other station.
-fn overlap_fits(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usize, usize)], full: &[Vec<u32>]) -> Vec<Fit> {
+/// Per active station: the planar samples tried and how many found a partner in some other station.
+fn overlap_fits(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usize, usize)], full: &[Vec<u32>], scan: usize) -> Vec<Fit> {
     let mut hit: Vec<Vec<bool>> = surfaces.iter().map(|s| vec![false; s.points.len()]).collect();
     for (&(i, _), s) in pairs.iter().zip(full) {
         for &k in s {
@@ -345,7 +356,7 @@ fn overlap_fits(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usiz
         }
     }
     (0..n)
-        .map(|i| if active[i] { Fit { samples: surfaces[i].samples.len(), matched: hit[i].iter().filter(|&&h| h).count(), ..Fit::default() } } else { Fit::default() })
+        .map(|i| if active[i] { Fit { samples: tried(surfaces[i], scan).len(), matched: hit[i].iter().filter(|&&h| h).count(), ..Fit::default() } } else { Fit::default() })
         .collect()
 }
 

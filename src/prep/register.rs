@@ -217,32 +217,34 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     // lamp posts with the ground stations) is not trusted to move at all: it goes back to its initial
     // pose, held, and the refinement runs again without it (see the module docs: not solved yet).
     let mut free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
-    let placed_poses = poses.clone();
     let mut last = None;
-    for _round in 0..2 {
-        poses = (0..n).map(|k| if free[k] || k == opts.reference { placed_poses[k] } else { start[k] }).collect();
-        for l in opts.levels.len().saturating_sub(opts.global_levels.max(1))..opts.levels.len() {
-            let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, schedule(l))?;
-            for (k, it) in iterations.iter_mut().enumerate() {
-                if free[k] {
-                    *it += run.iterations;
-                }
+    let first = opts.levels.len().saturating_sub(opts.global_levels.max(1));
+    let mut l = first;
+    while l < opts.levels.len() {
+        let before = poses.clone();
+        let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, schedule(l))?;
+        for (k, it) in iterations.iter_mut().enumerate() {
+            if free[k] {
+                *it += run.iterations;
             }
-            last = Some(run);
         }
-        let fits = last.as_ref().map_or(&[][..], |r| &r.fits[..]);
-        let weak: Vec<usize> = (0..n).filter(|&k| free[k] && fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
-        if weak.is_empty() {
-            break;
+        // Weak stations are found at the first global level; they go back to their initial pose and the
+        // level runs again from where it started without them moving.
+        let weak: Vec<usize> = (0..n).filter(|&k| free[k] && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
+        if l == first && !weak.is_empty() {
+            for &k in &weak {
+                free[k] = false;
+                warnings.push(format!(
+                    "station {}: only {:.1} % of its planar samples overlap the other stations, too little to register it; kept at its initial pose",
+                    k + 1,
+                    run.fits[k].overlap() * 100.0
+                ));
+            }
+            poses = (0..n).map(|k| if free[k] || k == opts.reference { before[k] } else { start[k] }).collect();
+            continue;
         }
-        for k in weak {
-            free[k] = false;
-            warnings.push(format!(
-                "station {}: only {:.1} % of its planar samples overlap the other stations, too little to register it; kept at its initial pose",
-                k + 1,
-                fits[k].overlap() * 100.0
-            ));
-        }
+        last = Some(run);
+        l += 1;
     }
     let (fits, held) = last.map_or_else(|| (Vec::new(), Vec::new()), |r| (r.fits, r.degenerate));
     warnings.extend(degeneracy_warnings(&held));
