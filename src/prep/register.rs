@@ -22,6 +22,11 @@
 //!    fixed).
 //! 3. Global refinement: the finer levels again with every station but the reference free, all pairs
 //!    solved jointly ([`super::icp`]), so no station inherits the error of the one placed before it.
+//!    Directions of the joint system the overlap does not determine keep their value (warning). A
+//!    station whose planar samples find partners in the others less than 20 % of the time at the first
+//!    refinement level is put back to its initial pose and held (warning). Known gap: the deck stations
+//!    of the synthetic bridges share only lamp posts and railing posts with the ground stations, so they
+//!    are held today, 1–8 cm off in the truth's gauge.
 
 use super::icp::{self, Iso, Level, Surface, V3};
 use super::Pose;
