@@ -79,11 +79,10 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     let far = reach_extent(pts, &sides, 0.02, reach)?;
     let near: Vec<P2> =
         pts.iter().copied().filter(|&q| reach(q) > far - radius - 0.5 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03)).collect();
-    // Where the side faces show no arc (seen at grazing angles, sparsely), their straight points end
-    // where the arc leaves the STRAIGHT band, a little past the tangent point: the face lies a radius
-    // beyond the tangent point. That is also the prior of the fit below, so weak
+    // Where the side faces show no arc (seen at grazing angles, sparsely), their straight points end at
+    // the tangent point: the face lies a radius beyond. That is also the prior of the fit below, so weak
     // (a centimetre from it costs a tenth of one point off its arc) that any arc seen outweighs it.
-    let prior = reach_extent(pts, &sides, STRAIGHT, reach).unwrap_or(far) + radius - straight_run(radius);
+    let prior = reach_extent(pts, &sides, STRAIGHT, reach).unwrap_or(far) + radius;
     if near.len() < 12 {
         return Some(prior);
     }
@@ -117,13 +116,6 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     let cost = |a: f64| cost(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
     let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
     Some(robust::golden_min(cost, best - STEP, best + STEP, 30))
-}
-
-/// How far past its tangent point a corner arc of `radius` stays within [`STRAIGHT`] of the side's line
-/// (√(r² − (r − b)²)): the straight points of a side run on that far onto the arc (24 mm at r = 0.1 m).
-fn straight_run(radius: f64) -> f64 {
-    let b = STRAIGHT.min(radius);
-    (radius * radius - (radius - b) * (radius - b)).sqrt()
 }
 
 /// Where the side faces' points within `band` of their lines end, towards the hidden face: the last point whose 2 cm neighbourhood
