@@ -457,29 +457,34 @@ struct Sectioned {
     half: f64,
 }
 
-/// Slices the girder square to its axis, refining the axis from the sections' centres, fits every slice
-/// and completes the kept ones.
-fn sectioned(pts: &Points, cfg: &GirderFit) -> std::result::Result<Sectioned, String> {
-    let mut axis = Centreline::straight(axis_frame(pts).ok_or("no axis direction could be found in the footprint")?);
-    let to_sections = |axis: &Centreline| -> std::result::Result<(Vec<[f64; 3]>, (f64, f64)), String> {
+/// Slices the girder square to its axis (starting from `frame`), refining the axis from the sections'
+/// centres, fits every slice and completes the kept ones.
+fn sectioned(pts: &Points, frame: AxisFrame, cfg: &GirderFit) -> std::result::Result<Sectioned, String> {
+    let mut axis = Centreline::straight(frame);
+    // The axis is found on every few slices (at most AXIS_SLICES of them): as many centres as it needs,
+    // for a fraction of the face fits; the sections are then fitted on every slice — by the last pass
+    // already when it sliced at the configured spacing (a short girder).
+    let mut pass = 0;
+    let (sec, range, last) = loop {
         let sec: Vec<[f64; 3]> = pts.xyz.par_iter().map(|&p| axis.to_section(p)).collect();
         let range = station_range(&sec).ok_or("the points do not extend along an axis")?;
-        Ok((sec, range))
-    };
-    // The axis is found on every few slices (at most AXIS_SLICES of them): as many centres as it needs,
-    // for a fraction of the face fits; the sections are then fitted on every slice.
-    for pass in 0..MAX_AXIS_PASSES {
-        let (sec, range) = to_sections(&axis)?;
         let coarse = GirderFit { slice_spacing: cfg.slice_spacing.max((range.1 - range.0) / AXIS_SLICES), ..cfg.clone() };
-        let fits = fit_slices(&slices(&sec, range, &coarse).0, cfg.corner_exclusion);
+        let (raw, half) = slices(&sec, range, &coarse);
+        let fits = fit_slices(&raw, cfg.corner_exclusion);
         match axis.refined(&section_centres(&fits)) {
-            Some(next) if pass + 1 < MAX_AXIS_PASSES => axis = next,
-            _ => break,
+            Some(next) if pass + 1 < MAX_AXIS_PASSES => {
+                axis = next;
+                pass += 1;
+            }
+            // Settled (or out of passes): `sec` is still in this axis's frame.
+            _ => break (sec, range, (coarse.slice_spacing == cfg.slice_spacing).then_some((raw, half, fits))),
         }
-    }
-    let (sec, range) = to_sections(&axis)?;
-    let (raw, half) = slices(&sec, range, cfg);
-    let mut fits = fit_slices(&raw, cfg.corner_exclusion);
+    };
+    let (raw, half, mut fits) = last.unwrap_or_else(|| {
+        let (raw, half) = slices(&sec, range, cfg);
+        let fits = fit_slices(&raw, cfg.corner_exclusion);
+        (raw, half, fits)
+    });
     let stations: Vec<f64> = raw.iter().map(|r| r.0).collect();
     let mut dropped = Vec::new();
     trim_ragged(&mut fits, &mut dropped, &stations);
@@ -507,13 +512,14 @@ impl Fitter for GirderFitter<'_> {
         // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
         // at all: the spacing doubles until at least two slices hold a section.
         let frame = axis_frame(pts).ok_or("no axis direction could be found in the footprint")?;
-        let length = station_range(&pts.xyz.iter().map(|&p| frame.to_section(p)).collect::<Vec<_>>()).map_or(0.0, |(a, b)| b - a);
+        // The girder's length along the first axis, for the fewest slices; only a sparse scan needs it.
+        let length = || station_range(&pts.xyz.iter().map(|&p| frame.to_section(p)).collect::<Vec<_>>()).map_or(0.0, |(a, b)| b - a);
         let mut used = cfg.clone();
         let Sectioned { axis, range, raw, fits, mut secs, mut dropped, half } = loop {
-            match sectioned(pts, &used) {
+            match sectioned(pts, frame, &used) {
                 Ok(done) => break done,
                 Err(e) => {
-                    if length / (used.slice_spacing * 2.0) < MIN_SLICES {
+                    if length() / (used.slice_spacing * 2.0) < MIN_SLICES {
                         return Err(e);
                     }
                     used.slice_spacing *= 2.0;
