@@ -46,7 +46,7 @@ fn subdivide(m: &Mesh) -> Mesh {
 
 fn model() -> Reference {
     let p = BridgeParams::dade();
-    let sc = scene::build(&p, 1);
+    let sc = scene::build(&p, 1, &[]);
     let class = |name: &str| match name {
         "girder" => Some(ElementClass::Girder),
         "foundation" => Some(ElementClass::Foundation),

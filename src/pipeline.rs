@@ -16,9 +16,12 @@ use std::time::Instant;
 #[derive(Debug, Clone, Serialize)]
 pub struct Stage {
     pub name: &'static str,
-    /// Wall time, s. Printed, never written into output files (they stay byte-identical).
+    /// Wall time, s. Printed; written into run.json only when asked ([`RunReport::with_timings`]), so
+    /// that outputs stay byte-identical run to run.
     #[serde(skip)]
     pub seconds: f64,
+    #[serde(rename = "seconds", skip_serializing_if = "Option::is_none")]
+    pub recorded_seconds: Option<f64>,
     pub summary: String,
 }
 
@@ -33,13 +36,27 @@ pub struct RunReport {
     /// Formats asked for in the configuration that this version cannot write yet.
     pub skipped_formats: Vec<String>,
     pub warnings: Vec<String>,
+    /// Sum of the stages' wall times, s, with [`RunReport::with_timings`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_seconds: Option<f64>,
+}
+
+impl RunReport {
+    /// The report with every stage's wall time (and their total) in what is written: `run --timings`.
+    pub fn with_timings(mut self) -> RunReport {
+        for s in &mut self.stages {
+            s.recorded_seconds = Some((s.seconds * 1e3).round() / 1e3);
+        }
+        self.total_seconds = Some((self.stages.iter().map(|s| s.seconds).sum::<f64>() * 1e3).round() / 1e3);
+        self
+    }
 }
 
 /// Runs `f` as stage `name` and records it.
 fn stage<T>(stages: &mut Vec<Stage>, name: &'static str, f: impl FnOnce() -> Result<(T, String)>) -> Result<T> {
     let t = Instant::now();
     let (value, summary) = f()?;
-    stages.push(Stage { name, seconds: t.elapsed().as_secs_f64(), summary });
+    stages.push(Stage { name, seconds: t.elapsed().as_secs_f64(), recorded_seconds: None, summary });
     Ok(value)
 }
 
@@ -191,6 +208,7 @@ pub fn run_segmented(
         files,
         skipped_formats: skipped,
         warnings,
+        total_seconds: None,
     };
     Ok((report, set, model, inspection))
 }

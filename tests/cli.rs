@@ -150,6 +150,14 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert!(run(&["run", "--segmented", "s/segmented", "--out", "out"], &d).status.success());
     assert_eq!(std::fs::read(d.join("out/run.json")).unwrap(), first);
     assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
+    assert!(!String::from_utf8_lossy(&first).contains("seconds"));
+    // --timings records every stage's wall time and their total, and changes nothing else.
+    assert!(run(&["run", "--segmented", "s/segmented", "--out", "out", "--timings"], &d).status.success());
+    let timed: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("out/run.json")).unwrap()).unwrap();
+    let secs: Vec<f64> = timed["stages"].as_array().unwrap().iter().map(|s| s["seconds"].as_f64().unwrap()).collect();
+    assert!(secs.len() == 5 && secs.iter().all(|&s| s >= 0.0) && secs[0] > 0.0, "{timed}");
+    assert!((timed["total_seconds"].as_f64().unwrap() - secs.iter().sum::<f64>()).abs() < 0.01, "{timed}");
+    assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
 }
 
 #[test]

@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-/// Small synthetic stations in their scanner frames and their rough poses, written once per test run.
+/// Small synthetic stations in their scanner frames (sphere targets fine-scanned, as `synth --misregister`
+/// does) and their rough poses, written once per test run.
 fn stations() -> &'static (PathBuf, Vec<PathBuf>, PathBuf) {
     static S: OnceLock<(PathBuf, Vec<PathBuf>, PathBuf)> = OnceLock::new();
     S.get_or_init(|| {
         let dir = common::scratch("cli_register", "stations");
-        let s = synth::generate(&SynthOptions { preset: Preset::Small, misregister: true, points: Some(60_000), seed: 2, ..SynthOptions::default() }).unwrap();
+        let s = synth::generate(&SynthOptions { preset: Preset::Small, misregister: true, targets: true, points: Some(60_000), seed: 2, ..SynthOptions::default() }).unwrap();
         let files: Vec<PathBuf> = s
             .station_clouds
             .iter()
@@ -52,18 +53,13 @@ fn json_report_has_rms_and_correction_per_station_and_the_merged_cloud_is_writte
     assert_eq!(st[0]["correction"]["distance_mm"], 0.0);
     for s in &st[1..] {
         let c = &s["correction"];
-        let held = s["overlap"].as_f64().unwrap() < 0.2;
-        // Synth offsets every station by 1–5 cm and 0.01–0.05°: a registered one is corrected by
-        // millimetres at least; a held one (too little overlap) is not corrected and is warned about.
-        if held {
-            assert_eq!(c["distance_mm"], 0.0, "{s}");
-            let k = s["station"].as_u64().unwrap() + 1;
-            assert!(stderr.contains(&format!("warning: station {k}:")), "{stderr}");
-        } else {
-            assert!(c["distance_mm"].as_f64().unwrap() > 1.0 && c["rotation_deg"].as_f64().unwrap() > 0.0, "{s}");
-            let rms = s["rms_mm"].as_f64().unwrap();
-            assert!(rms > 0.1 && rms < 3.0, "{s}");
-        }
+        // Synth offsets every station by 1–5 cm and 0.01–0.05°: every one, the deck station too (tied by
+        // the targets), is corrected by millimetres at least, and its target centres meet the others'.
+        assert!(c["distance_mm"].as_f64().unwrap() > 1.0 && c["rotation_deg"].as_f64().unwrap() > 0.0, "{s}");
+        let rms = s["rms_mm"].as_f64().unwrap();
+        assert!(rms > 0.1 && rms < 3.0, "{s}");
+        assert!(s["targets_shared"].as_u64().unwrap() >= 3, "{s}");
+        assert!(s["target_rms_mm"].as_f64().unwrap() < 0.5, "{s}");
         assert_eq!(c["translation_mm"].as_array().unwrap().len(), 3);
         assert!(s["pose"]["rotation"].is_array() && s["pose"]["translation"].is_array(), "{s}");
     }
@@ -74,6 +70,26 @@ fn json_report_has_rms_and_correction_per_station_and_the_merged_cloud_is_writte
     // Written through a temporary file and renamed: nothing else is left in the folder.
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("merged.ply")]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn without_targets_the_deck_station_is_held_at_its_initial_pose_with_a_warning() {
+    let (_, files, poses) = stations();
+    let dir = common::scratch("cli_register", "no_targets");
+    let out = dir.join("merged.ply");
+    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
+    args.extend([Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path(), Path::new("--json")]);
+    let o = register(&args, &["--no-targets"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let st = v["stations"].as_array().unwrap();
+    assert!(st.iter().all(|s| s["targets_found"] == 0 && s["target_rms_mm"].is_null()), "{v}");
+    // The small preset's one deck station (the last) shares only railings and lamp posts with the others.
+    let deck = st.last().unwrap();
+    assert_eq!(deck["correction"]["distance_mm"], 0.0, "{deck}");
+    assert!(stderr.contains(&format!("warning: station {}: only", st.len())), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

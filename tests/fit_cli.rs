@@ -17,7 +17,7 @@ fn write(path: &Path, pts: &[[f64; 3]]) {
 
 #[test]
 fn fit_a_segmented_folder_into_one_element_set() {
-    let dir = std::env::temp_dir().join(format!("asbuilt-fit-cli-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("asbuilt-fit-cli");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let g = Girder::reference(40.0);

@@ -9,7 +9,7 @@ use asbuilt::fit::{Fitter, Points, pier::PierFitter, table};
 use fit_support::*;
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("asbuilt-fit-table-{}-{name}", std::process::id()));
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("asbuilt-fit-table-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

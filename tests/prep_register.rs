@@ -6,9 +6,12 @@
 //! recovered network is moved rigidly so that the reference sits at its true pose, then every station
 //! must be within 2 mm (scanner position) and 0.005° of its true pose.
 //!
-//! The deck station of the small preset shares almost nothing with the ground stations (railings and
-//! lamp posts): today it is held at its initial pose with a warning, and the test checks exactly that;
-//! the stricter test that also wants it registered is ignored until it passes.
+//! The survey places sphere targets as `asbuilt synth --misregister` does (railings and tripods under the
+//! spans): with them every station, the deck station included, must come back. Without them (surfaces
+//! only) the deck station, which shares only railings and lamp posts with the ground stations, is held
+//! at its initial pose with a warning, and the ground stations across the bridge end a few millimetres
+//! off: their shared surfaces (soffit, pier ends) barely fix the across-bridge direction. Both behaviours
+//! are tested.
 
 use asbuilt::cloud::{Frame, PointCloud};
 use asbuilt::prep::{self, Pose, RegisterOptions};
@@ -16,14 +19,21 @@ use asbuilt::synth::{self, Preset, SynthOptions, Synthetic};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
 
-fn survey(seed: u64) -> Synthetic {
-    let o = SynthOptions { preset: Preset::Small, misregister: true, points: Some(150_000), seed, ..SynthOptions::default() };
+fn survey(seed: u64, targets: bool) -> Synthetic {
+    let o = SynthOptions { preset: Preset::Small, misregister: true, targets, points: Some(150_000), seed, ..SynthOptions::default() };
     synth::generate(&o).expect("synth")
 }
 
+/// Seed 3 with targets.
 fn shared() -> &'static Synthetic {
     static S: OnceLock<Synthetic> = OnceLock::new();
-    S.get_or_init(|| survey(3))
+    S.get_or_init(|| survey(3, true))
+}
+
+/// Seed 3 without targets: surfaces only.
+fn surfaces_only() -> &'static Synthetic {
+    static S: OnceLock<Synthetic> = OnceLock::new();
+    S.get_or_init(|| survey(3, false))
 }
 fn rot(p: &Pose) -> Matrix3<f64> {
     let r = p.rotation;
@@ -108,29 +118,51 @@ fn register_within(s: &Synthetic, deck_too: bool, tol_mm: f64, tol_deg: f64, sha
 }
 
 #[test]
-#[ignore = "ground stations 3 and 4 (across the bridge from the reference) end 3.3 and 3.6 mm off on seed 3; see the register helper report"]
-fn stations_in_scanner_frames_come_back_to_the_truth() {
-    register_and_check(shared(), false);
-}
-
-/// What registration achieves today, as a test that fails on any regression: every ground station within
-/// 5 mm and 0.005° of the truth and at most a quarter of its initial error away; the deck station held
-/// with a warning.
-#[test]
-fn ground_stations_come_back_to_within_5_mm_and_the_deck_is_held_with_a_warning() {
-    register_within(shared(), false, 5.0, 0.005, 0.25);
-}
-
-#[test]
-#[ignore = "the deck station shares only railings and lamp posts with the ground stations and is held at its initial pose (1–5 cm off); see the register helper report"]
-fn deck_stations_come_back_to_the_truth_too() {
-    for seed in 1..=3 {
-        register_and_check(&survey(seed), true);
+fn with_targets_every_station_the_deck_too_comes_back_within_2_mm_and_0_005_degrees() {
+    register_and_check(shared(), true);
+    for seed in [1, 2] {
+        register_and_check(&survey(seed, true), true);
     }
 }
 
+/// Cloud to cloud only, what the surfaces alone achieve, as a test that fails on any regression: every
+/// ground station within 5 mm and 0.005° of the truth and at most a quarter of its initial error away;
+/// the deck station held with a warning.
 #[test]
-#[ignore = "unoriented normals (no scanner position): station 3 ends 10 mm off on seed 3; see the register helper report"]
+fn without_targets_ground_stations_come_back_to_within_5_mm_and_the_deck_is_held_with_a_warning() {
+    let s = surfaces_only();
+    assert!(s.station_clouds.iter().all(|c| c.label().unwrap().iter().all(|&l| l != synth::label::TARGET)));
+    register_within(s, false, 5.0, 0.005, 0.25);
+}
+
+#[test]
+fn every_target_a_station_fine_scanned_is_found_within_half_a_millimetre_of_its_centre() {
+    let s = shared();
+    assert!(s.truth.targets.len() >= 8, "{} targets", s.truth.targets.len());
+    for (k, (cloud, rec)) in s.station_clouds.iter().zip(&s.stations).enumerate() {
+        let pts: Vec<[f64; 3]> = (0..cloud.len()).map(|i| cloud.world(i)).collect();
+        // The files are in the scanner's own frame: the scanner sits at their origin.
+        let found = prep::targets::detect(&pts, Some(Vector3::zeros()), prep::register::DEFAULT_TARGET_RADIUS);
+        // Targets with returns in this station's file (labelled), to compare the count with.
+        let labels = cloud.label().unwrap();
+        let seen = s.truth.targets.iter().filter(|t| {
+            let c = Vector3::from(t.centre);
+            (0..cloud.len()).filter(|&i| labels[i] == synth::label::TARGET).any(|i| (apply(&rec.true_pose, cloud.world(i)) - c).norm() < 0.1)
+        }).count();
+        assert!(found.len() == seen && seen >= 3, "station {}: {} found, {seen} scanned", k + 1, found.len());
+        for f in &found {
+            let w = apply(&rec.true_pose, [f.centre.x, f.centre.y, f.centre.z]);
+            let err = s.truth.targets.iter().map(|t| (w - Vector3::from(t.centre)).norm()).fold(f64::INFINITY, f64::min);
+            assert!(err < 5e-4 && f.rms < 2e-3 && f.points > 100, "station {}: target {f:?} {:.2} mm from the nearest true centre", k + 1, err * 1e3);
+        }
+    }
+}
+
+fn apply(p: &Pose, x: [f64; 3]) -> Vector3<f64> {
+    rot(p) * Vector3::from(x) + Vector3::from(p.translation)
+}
+
+#[test]
 fn stations_at_raw_projected_coordinates_with_identity_poses() {
     // As E57/PTX readers hand them over: already moved by their (rough) poses into E ≈ 5·10⁵, N ≈ 6.6·10⁶.
     // Normals cannot be oriented (no scanner position), the ground stations must still come back.

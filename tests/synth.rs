@@ -20,7 +20,7 @@ fn small() -> &'static Synthetic {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("asbuilt-synth-{name}-{}", std::process::id()));
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("asbuilt-synth-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
@@ -325,7 +325,7 @@ fn options_round_trip_through_json_and_reject_unknown_keys() {
 #[test]
 fn dade_truth_has_the_reference_bridge_scale() {
     let p = synth::BridgeParams::dade();
-    let t = synth::truth::compute(&p, &SynthOptions::default().placement());
+    let t = synth::truth::compute(&p, &SynthOptions::default().placement(), &[]);
     let d = |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     assert_eq!(t.girder.sections.len(), 261); // every 0.5 m over 130 m
     let mid = t.girder.sections.iter().find(|s| s.station == 65.0).unwrap();
@@ -351,7 +351,7 @@ fn dade_truth_has_the_reference_bridge_scale() {
 #[test]
 fn a_curved_bridge_is_scanned_and_fitted_from_the_command_line() {
     let dir = temp_dir("curved");
-    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).current_dir(std::env::temp_dir()).output().unwrap();
+    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).current_dir(env!("CARGO_TARGET_TMPDIR")).output().unwrap();
     let out = dir.to_str().unwrap();
     let o = run(&["synth", "--preset", "small", "--plan-radius", "-70", "--quiet", "--out", out]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -374,5 +374,53 @@ fn a_curved_bridge_is_scanned_and_fitted_from_the_command_line() {
         line.split("RMS").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
     };
     assert!(rms("measured") < 5.0 && rms("inferred") < 20.0, "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn targets_are_fine_scanned_from_every_station_that_sees_them_and_lie_on_their_spheres() {
+    let plain = small();
+    let s = synth::generate(&SynthOptions { misregister: true, targets: true, ..small_opts() }).unwrap();
+    assert!(plain.truth.targets.is_empty());
+    let t = &s.truth.targets;
+    assert!(t.len() >= 8, "{} targets", t.len());
+    for (k, (rec, cloud)) in s.stations.iter().zip(&s.station_clouds).enumerate() {
+        let labels = cloud.label().unwrap();
+        let on: Vec<V3> = (0..cloud.len()).filter(|&i| labels[i] == label::TARGET).map(|i| V3::from(rec.true_pose.apply(cloud.world(i)))).collect();
+        // Per target the returns on it: a fine scan gives hundreds, the overview scan alone a handful.
+        let per: Vec<usize> = t.iter().map(|tg| on.iter().filter(|p| (*p - V3::from(tg.centre)).norm() < 2.0 * tg.radius).count()).collect();
+        let scanned = per.iter().filter(|&&n| n >= 200).count();
+        assert!(scanned >= 3, "station {}: {per:?}", k + 1);
+        // Every target return lies on its sphere to the scanner's noise (1.2 mm + 10 ppm, facets 0.05 mm).
+        let mut d: Vec<f64> = on
+            .iter()
+            .map(|p| t.iter().map(|tg| ((p - V3::from(tg.centre)).norm() - tg.radius).abs()).fold(f64::INFINITY, f64::min))
+            .collect();
+        d.sort_by(f64::total_cmp);
+        let p95 = d[d.len() * 95 / 100];
+        assert!(p95 < 4e-3, "station {}: 95 % of target returns within {:.2} mm of their sphere", k + 1, p95 * 1e3);
+        assert!(rec.points == cloud.len());
+    }
+}
+
+#[test]
+fn synth_misregister_places_targets_unless_told_not_to() {
+    let dir = temp_dir("targets-cli");
+    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).output().unwrap();
+    let count = |sub: &str| -> usize {
+        let out = dir.join(sub);
+        let o = run(&["synth", "--preset", "small", "--points", "40000", "--misregister", "--quiet", "--out", out.to_str().unwrap()]
+            .into_iter()
+            .chain((sub == "none").then_some("--no-targets"))
+            .collect::<Vec<_>>());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap()).unwrap();
+        truth["truth"]["targets"].as_array().map_or(0, |a| a.len())
+    };
+    assert!(count("with") >= 8);
+    assert_eq!(count("none"), 0);
+    // --no-targets only means something with --misregister.
+    let o = run(&["synth", "--preset", "small", "--no-targets", "--out", dir.join("x").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }

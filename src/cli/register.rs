@@ -18,13 +18,19 @@ use std::path::{Path, PathBuf};
 /// in one frame: give no --poses), or --poses. ICP refines poses good to a few decimetres and tenths of a
 /// degree (a GNSS/compass set-up, targets, a rough manual alignment); it does not search from nothing.
 /// The reference station stays where its initial pose puts it: it is the datum.
+///
+/// Sphere targets: every station's cloud is searched for spheres of --target-radius (145 mm spheres by
+/// default); a target two stations saw ties them point to point, with more weight than their surfaces.
+/// Survey with shared targets where stations share little surface — a deck station and the ground
+/// stations, two sides of a bridge: three shared targets fix a station on their own.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt register st1.e57 st2.e57 st3.e57 --out merged.las\n  \
     asbuilt synth --preset small --misregister --out sm\n  \
     asbuilt register sm/stations/station_*.ply --poses sm/stations.json --out merged.ply --json\n\n\
     Per station it reports the RMS of the point-to-plane residuals against the other stations, the overlap\n\
-    (share of its planar samples that found a partner), the ICP iterations and the correction applied\n\
+    (share of its planar samples that found a partner), the sphere targets it shares with other stations\n\
+    and found in all, the RMS gap of its target centres to theirs, the ICP iterations and the correction applied\n\
     (translation in mm, rotation in degrees). --json adds the registered poses (file → world).\n\
     The merged cloud keeps every attribute and adds a `station` scalar (PLY; LAS has no extra bytes yet).")]
 pub struct Args {
@@ -48,6 +54,12 @@ pub struct Args {
     /// Farthest correspondence at the coarsest level, m (shrinks with the voxel size).
     #[arg(long, default_value_t = 0.6, value_name = "M")]
     max_distance: f64,
+    /// Radius of the sphere targets to find, m.
+    #[arg(long, default_value_t = prep::register::DEFAULT_TARGET_RADIUS, value_name = "M")]
+    target_radius: f64,
+    /// Do not look for sphere targets: surfaces only (cloud to cloud).
+    #[arg(long)]
+    no_targets: bool,
     #[command(flatten)]
     read: ReadFlags,
     /// Print the per-station report and the poses as JSON on stdout.
@@ -92,6 +104,10 @@ fn options(a: &Args) -> Result<RegisterOptions> {
         l.voxel *= a.voxel / v0;
         l.max_distance *= a.max_distance / d0;
     }
+    if !(a.target_radius.is_finite() && a.target_radius >= 0.01 && a.target_radius <= 1.0) {
+        return Err(Error::Usage(format!("register: --target-radius {} m is not a sphere target's (0.01–1 m)", a.target_radius)));
+    }
+    o.target_radius = (!a.no_targets).then_some(a.target_radius);
     o.reference = a.reference.checked_sub(1).filter(|&r| r < a.stations.len()).ok_or_else(|| Error::Usage(format!("register: --reference {} is not one of the {} stations", a.reference, a.stations.len())))?;
     Ok(o)
 }
@@ -123,15 +139,18 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     if a.json {
         return print_json(&reg.alignment);
     }
-    println!("station  points     rms mm  overlap  iterations  correction mm  correction °");
+    println!("station  points     rms mm  overlap  targets  target gap mm  iterations  correction mm  correction °");
     for (s, f) in reg.alignment.stations.iter().zip(&a.stations) {
         println!(
-            "{:>3}{} {:>10} {:>9.2} {:>7.1} % {:>10} {:>14.2} {:>13.4}  {}",
+            "{:>3}{} {:>10} {:>9.2} {:>7.1} % {:>4}/{:<3} {:>13} {:>11} {:>14.2} {:>13.4}  {}",
             s.station + 1,
             if s.reference { "*" } else { " " },
             s.points,
             s.rms_mm,
             s.overlap * 100.0,
+            s.targets_shared,
+            s.targets_found,
+            s.target_rms_mm.map_or("-".into(), |r| format!("{r:.2}")),
             s.iterations,
             s.correction.distance_mm,
             s.correction.rotation_deg,

@@ -18,7 +18,9 @@ use std::path::PathBuf;
     (into DIR/segmented/) first:\n  \
     asbuilt run --input st1.e57 st2.e57 st3.e57 --out out\n  \
     asbuilt run --input sm/stations/station_*.ply --poses sm/stations.json --out out\n  \
-    asbuilt run --input merged.las --out out")]
+    asbuilt run --input merged.las --out out\n\n\
+    run.json lists per stage what it did (points, elements, RMS …), the files written and every warning;\n\
+    --timings adds the stages' wall times.")]
 pub struct Args {
     /// Folder of element point clouds.
     #[arg(long, value_name = "DIR", required_unless_present = "input", conflicts_with = "input")]
@@ -38,6 +40,10 @@ pub struct Args {
     /// Print the run report as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Record every stage's wall time (s) and their total in run.json (and --json). Off by default, so
+    /// that the same input gives a byte-identical run.json; the console shows the times either way.
+    #[arg(long)]
+    timings: bool,
 }
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
@@ -48,13 +54,16 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         return Err(asbuilt::Error::Usage("--poses gives the initial poses of --input station scans".into()));
     }
     let read = a.read.options(cfg)?;
-    let (report, _, _, _) = match &a.segmented {
+    let (mut report, _, _, _) = match &a.segmented {
         Some(dir) => pipeline::run_segmented(cfg, &read, dir, &out)?,
         None => {
             let poses = a.poses.as_deref().map(|p| super::register::read_poses(p, a.input.len())).transpose()?;
             pipeline::run_stations(cfg, &read, &a.input, poses, &out)?
         }
     };
+    if a.timings {
+        report = report.with_timings();
+    }
     pipeline::write_report(&report, &out)?;
     if a.json {
         return super::print_json(&report);

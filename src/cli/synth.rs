@@ -42,9 +42,15 @@ pub struct Args {
     /// Remove one cantilever edge region over half the span from every station (as in the reference scan).
     #[arg(long)]
     missing_side: bool,
-    /// Give each station a small rigid error and write stations in their own frames.
+    /// Give each station a small rigid error and write stations in their own frames. The survey then also
+    /// places registration targets (145 mm spheres on the railings and on tripods under the spans) and
+    /// every station fine-scans the ones it sees, as a surveyor does for set-ups that share little
+    /// surface (deck and ground stations); truth.json lists their centres.
     #[arg(long)]
     misregister: bool,
+    /// With --misregister: no registration targets (cloud-to-cloud registration only).
+    #[arg(long, requires = "misregister")]
+    no_targets: bool,
     /// Share of returns replaced by scattered outliers (0–0.5).
     #[arg(long)]
     outliers: Option<f64>,
@@ -90,6 +96,7 @@ fn options(a: &Args) -> Result<SynthOptions> {
     o.angular_step_deg = a.step.or(o.angular_step_deg);
     o.missing_side |= a.missing_side;
     o.misregister |= a.misregister;
+    o.targets = (o.targets || a.misregister) && !a.no_targets;
     o.outliers = a.outliers.unwrap_or(o.outliers);
     o.fillet_radius = a.fillet.or(o.fillet_radius);
     o.azimuth_deg = a.azimuth.unwrap_or(o.azimuth_deg);

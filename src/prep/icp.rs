@@ -271,6 +271,31 @@ pub struct LevelRun {
     pub degenerate: Vec<Degenerate>,
 }
 
+/// A registration target seen by two stations: its centre in each one's body frame. The pair's residual is
+/// the 3-D gap between the two centres once both are placed; it enters the joint system like three
+/// point-to-plane matches along the world axes, weighted by [`TIE_WEIGHT`] and `weight`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tie {
+    pub a: usize,
+    pub b: usize,
+    pub in_a: V3,
+    pub in_b: V3,
+    /// Share of one target's weight (a target seen by m stations gives m(m−1)/2 ties of 2/m each).
+    pub weight: f64,
+}
+
+/// What one tie weighs, in pair budgets of cloud matches: a quarter of a pair's whole overlap per axis.
+/// A sphere centre fitted to hundreds of returns is good to a few tenths of a millimetre and independent
+/// of the surfaces around it, whereas the cloud matches of a pair share their systematic errors (mixed
+/// pixels on rails, centroids on curved faces): in the directions a pair's surfaces barely fix, those
+/// errors would otherwise decide, and the targets must.
+pub const TIE_WEIGHT: f64 = 0.25;
+
+/// The gap between a tie's two centres, world axes.
+pub fn tie_gap(t: &Tie, poses: &[Iso]) -> V3 {
+    (poses[t.a] * Point3::from(t.in_a)).coords - (poses[t.b] * Point3::from(t.in_b)).coords
+}
+
 /// How one level is run.
 #[derive(Debug, Clone, Copy)]
 pub struct Schedule {
@@ -298,7 +323,7 @@ fn pairs(surfaces: &[&Surface], poses: &[Iso], active: &[bool], free: &[bool], m
 /// Iterates one level until the largest update is below 1/400 of the voxel size (0.1 mm at 4 cm;
 /// rotations at [`LEVER`]) or `max_iterations`. `active` stations take part, `free` ones move
 /// (free ⊆ active); the poses are updated in place.
-pub fn run_level(surfaces: &[&Surface], poses: &mut [Iso], active: &[bool], free: &[bool], sch: Schedule) -> Result<LevelRun> {
+pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active: &[bool], free: &[bool], sch: Schedule) -> Result<LevelRun> {
     let n = surfaces.len();
     let level = sch.level;
     let pairs = pairs(surfaces, poses, active, free, level.max_distance);
@@ -325,12 +350,17 @@ pub fn run_level(surfaces: &[&Surface], poses: &mut [Iso], active: &[bool], free
         let sigma = (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA);
         let c = (4.685 * sigma).min(level.max_distance);
         residuals(&mut fits, &pairs, &found, c);
-        let blocks: Vec<Block> = pairs
+        let mut blocks: Vec<Block> = pairs
             .par_iter()
             .zip(&found)
-            .map(|(&(i, j), ms)| accumulate(ms, poses[i].translation.vector, poses[j].translation.vector, c))
+            .map(|(&(i, j), ms)| accumulate(ms, poses[i].translation.vector, poses[j].translation.vector, |m| tukey(m.r, c)))
             .collect();
-        let Some((steps, held)) = solve(n, free, &pairs, &blocks, sigma) else { break };
+        let mut all_pairs = pairs.clone();
+        for t in ties.iter().filter(|t| active[t.a] && active[t.b] && (free[t.a] || free[t.b])) {
+            all_pairs.push((t.a, t.b));
+            blocks.push(tie_block(t, poses, level.max_distance / 2.0, TIE_WEIGHT * sch.pair_samples as f64));
+        }
+        let Some((steps, held)) = solve(n, free, &all_pairs, &blocks, sigma) else { break };
         degenerate = held;
         let mut largest: f64 = 0.0;
         for (i, step) in steps.iter().enumerate() {
@@ -374,13 +404,23 @@ fn residuals(fits: &mut [Fit], pairs: &[(usize, usize)], found: &[Vec<Match>], c
     }
 }
 
+/// A tie's block: its three axis residuals as matches, all weighted `weight` × Tukey of the gap's length
+/// at `c` (a target matched wrongly, metres off, weighs nothing).
+fn tie_block(t: &Tie, poses: &[Iso], c: f64, weight: f64) -> Block {
+    let p = (poses[t.a] * Point3::from(t.in_a)).coords;
+    let q = (poses[t.b] * Point3::from(t.in_b)).coords;
+    let w = weight * t.weight * tukey((p - q).norm(), c);
+    let axes = [V3::x(), V3::y(), V3::z()].map(|n| Match { p, q, n, r: n.dot(&(p - q)) });
+    accumulate(&axes, poses[t.a].translation.vector, poses[t.b].translation.vector, |_| w)
+}
+
 /// The 12×12 normal-equation block of one ordered pair: unknowns (ω_i, v_i, ω_j, v_j) about the
-/// stations' centres `ci`, `cj`.
-fn accumulate(ms: &[Match], ci: V3, cj: V3, c: f64) -> Block {
+/// stations' centres `ci`, `cj`; `weight` per match.
+fn accumulate(ms: &[Match], ci: V3, cj: V3, weight: impl Fn(&Match) -> f64) -> Block {
     let mut h = SMatrix::<f64, 12, 12>::zeros();
     let mut g = SVector::<f64, 12>::zeros();
     for m in ms {
-        let w = tukey(m.r, c);
+        let w = weight(m);
         if w == 0.0 {
             continue;
         }

@@ -21,6 +21,7 @@ pub mod icp;
 pub mod knn;
 pub mod normals;
 pub mod register;
+pub mod targets;
 pub mod voxel;
 
 pub use crate::synth::Pose;

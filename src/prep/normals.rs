@@ -25,10 +25,14 @@ pub struct Normal {
 /// `index` (built over the same points) answers instead when the grid cannot hold the points (spread
 /// over more than 21 km, or not finite).
 pub fn estimate(points: &[[f64; 3]], index: &Index, k: usize) -> Vec<Normal> {
-    match Grid::from_points_finest(points) {
-        Some(grid) => grid.map_knn(k.saturating_sub(1), |i, nb| fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))),
-        None => points.par_iter().map(|&p| fit(points, &index.knn(p, k))).collect(),
-    }
+    estimate_on_grid(points, k).unwrap_or_else(|| points.par_iter().map(|&p| fit(points, &index.knn(p, k))).collect())
+}
+
+/// [`estimate`] by the whole-cloud [`Grid`] alone, with no k-d tree to fall back on: `None` when the grid
+/// cannot hold the points.
+pub fn estimate_on_grid(points: &[[f64; 3]], k: usize) -> Option<Vec<Normal>> {
+    let grid = Grid::from_points_finest(points)?;
+    Some(grid.map_knn(k.saturating_sub(1), |i, nb| fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))))
 }
 
 /// The PCA normal of the points `idx` of `points`; a degenerate neighbourhood gets variation 1.

@@ -16,7 +16,9 @@
 //!
 //! # Procedure
 //! 1. Pyramid per station: voxel centroids at each level's size (finest from the points, coarser from the
-//!    finer level), PCA normals (k nearest neighbours) per level, a k-d tree per level.
+//!    finer level), PCA normals (k nearest neighbours) per level, a k-d tree per level. Sphere targets
+//!    ([`super::targets`]) are found in every station; the ones two stations saw (grouped by where the
+//!    initial poses put them) tie those stations point to point in every ICP iteration below.
 //! 2. Placement: the reference first, then repeatedly the unplaced station whose box overlaps the placed
 //!    ones most, registered over the coarser levels against the union of the placed stations (they stay
 //!    fixed).
@@ -24,9 +26,17 @@
 //!    solved jointly ([`super::icp`]), so no station inherits the error of the one placed before it.
 //!    Directions of the joint system the overlap does not determine keep their value (warning). A
 //!    station whose planar samples find partners in the others less than 20 % of the time at the first
-//!    refinement level is put back to its initial pose and held (warning). Known gap: the deck stations
-//!    of the synthetic bridges share only lamp posts and railing posts with the ground stations, so they
-//!    are held today, 1–8 cm off in the truth's gauge.
+//!    refinement level, and that shares fewer than three targets with them, is put back to its initial
+//!    pose and held (warning).
+//!
+//! # Why targets
+//! Surfaces alone do not tie every set-up. The deck stations of the synthetic bridges share only lamp and
+//! railing posts with the ground stations: at the *true* poses, the point-to-plane optimum of those
+//! matches is 13–17 mm off vertically (mixed pixels and thin rails), and set free they drift by decimetres.
+//! Ground stations across the bridge share the soffit and pier ends, which fix the across-bridge
+//! direction only through grazing views of rounded corners: on the small preset the optimum lies 7–9 mm
+//! from the truth. Shared targets fix both: with them every synthetic station, the deck stations too,
+//! comes back within 0.2 mm and 0.001° (dade and small presets, `tests/prep_register.rs`).
 
 use super::icp::{self, Iso, Level, Surface, V3};
 use super::Pose;
@@ -51,6 +61,8 @@ pub struct RegisterOptions {
     pub global_levels: usize,
     /// The station (0-based) held at its initial pose: the datum.
     pub reference: usize,
+    /// Radius of the sphere targets to find and tie the stations with, m; `None`: cloud-to-cloud only.
+    pub target_radius: Option<f64>,
 }
 
 impl Default for RegisterOptions {
@@ -68,9 +80,13 @@ impl Default for RegisterOptions {
             max_iterations: 20,
             global_levels: 2,
             reference: 0,
+            target_radius: Some(DEFAULT_TARGET_RADIUS),
         }
     }
 }
+
+/// 145 mm spheres, the common size for terrestrial scans up to ~50 m (and `asbuilt synth`'s).
+pub const DEFAULT_TARGET_RADIUS: f64 = 0.0725;
 
 /// The rigid correction registration applied to a station: final pose ∘ initial pose⁻¹.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -99,6 +115,11 @@ pub struct StationReport {
     pub correspondences: usize,
     /// ICP iterations the station was free in, all stages.
     pub iterations: usize,
+    /// Sphere targets found in the station, and how many of them another station saw too.
+    pub targets_found: usize,
+    pub targets_shared: usize,
+    /// RMS of the gaps between this station's target centres and the other stations' once registered, mm.
+    pub target_rms_mm: Option<f64>,
     pub correction: Correction,
     /// The registered pose: station file coordinates → world.
     pub pose: Pose,
@@ -125,6 +146,8 @@ struct Body {
     /// File-frame coordinates of the body origin (frame origin + box centre), m.
     anchor: V3,
     levels: Vec<Option<Surface>>,
+    /// Sphere target centres, body coordinates.
+    targets: Vec<V3>,
 }
 
 fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
@@ -142,7 +165,8 @@ fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
         finer = Some(c);
     }
     levels.reverse();
-    Ok(Body { anchor, levels })
+    let targets = opts.target_radius.map_or_else(Vec::new, |r| super::targets::detect(&pts, viewpoint, r).into_iter().map(|s| s.centre).collect());
+    Ok(Body { anchor, levels, targets })
 }
 
 /// The scanner's position in body coordinates, when the file is in the scanner's own frame: its origin
@@ -201,6 +225,9 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     let mut warnings = Vec::new();
     let empty = Surface::empty();
     let level_surfaces = |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref().unwrap_or(&empty)).collect() };
+    let (ties, tie_warnings) = tie_targets(&bodies, &start);
+    warnings.extend(tie_warnings);
+    let shared: Vec<usize> = (0..n).map(|k| shared_targets(&ties, k)).collect();
     let schedule = |l: usize| icp::Schedule { level: opts.levels[l], pair_samples: opts.pair_samples, max_iterations: opts.max_iterations };
 
     // Placement: each station against the union of those placed before it, over the coarser levels.
@@ -212,7 +239,7 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         active[next] = true;
         let free: Vec<bool> = (0..n).map(|k| k == next).collect();
         for l in 0..coarse {
-            iterations[next] += icp::run_level(&level_surfaces(l), &mut poses, &active, &free, schedule(l))?.iterations;
+            iterations[next] += icp::run_level(&level_surfaces(l), &ties, &mut poses, &active, &free, schedule(l))?.iterations;
         }
         placed[next] = true;
     }
@@ -227,7 +254,7 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     let mut l = first;
     while l < opts.levels.len() {
         let before = poses.clone();
-        let run = icp::run_level(&level_surfaces(l), &mut poses, &vec![true; n], &free, schedule(l))?;
+        let run = icp::run_level(&level_surfaces(l), &ties, &mut poses, &vec![true; n], &free, schedule(l))?;
         for (k, it) in iterations.iter_mut().enumerate() {
             if free[k] {
                 *it += run.iterations;
@@ -235,7 +262,8 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         }
         // Weak stations are found at the first global level; they go back to their initial pose and the
         // level runs again from where it started without them moving.
-        let weak: Vec<usize> = (0..n).filter(|&k| free[k] && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
+        // Three shared targets fix a station whatever its surfaces overlap.
+        let weak: Vec<usize> = (0..n).filter(|&k| free[k] && shared[k] < 3 && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
         if l == first && !weak.is_empty() {
             for &k in &weak {
                 free[k] = false;
@@ -256,7 +284,7 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     let reports = (0..n)
         .map(|k| {
             let fit = fits.get(k).cloned().unwrap_or_default();
-            if fit.overlap() < 0.05 {
+            if fit.overlap() < 0.05 && shared[k] < 3 {
                 warnings.push(format!(
                     "station {}: only {:.1} % of its planar samples overlap another station; its pose is uncertain",
                     k + 1,
@@ -272,6 +300,9 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
                 overlap: fit.overlap(),
                 correspondences: fit.inliers,
                 iterations: iterations[k],
+                targets_found: bodies[k].targets.len(),
+                targets_shared: shared[k],
+                target_rms_mm: tie_rms(&ties, &poses, k).map(|r| r * 1e3),
                 correction: Correction {
                     translation_mm: [d.x * 1e3, d.y * 1e3, d.z * 1e3],
                     distance_mm: d.norm() * 1e3,
@@ -282,6 +313,81 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         })
         .collect();
     Ok(Alignment { stations: reports, warnings, options: opts.clone() })
+}
+
+/// Targets of different stations closer than this once placed by the initial poses are the same target:
+/// well above the initial poses' error (centimetres), well below the spacing of targets (metres).
+const SAME_TARGET: f64 = 0.5;
+
+/// The targets every station saw, grouped across stations by where the initial poses put them, as ties:
+/// every pair of stations that saw a target. A group with two centres from one station (two targets
+/// closer than [`SAME_TARGET`], or a pose too far off) is ambiguous and left out with a warning.
+fn tie_targets(bodies: &[Body], start: &[Iso]) -> (Vec<icp::Tie>, Vec<String>) {
+    let seen: Vec<(usize, V3, V3)> = bodies
+        .iter()
+        .enumerate()
+        .flat_map(|(k, b)| b.targets.iter().map(move |t| (k, *t, (start[k] * Point3::from(*t)).coords)))
+        .collect();
+    // Union–find over all detections, linking those of different stations within SAME_TARGET.
+    let mut root: Vec<usize> = (0..seen.len()).collect();
+    fn find(root: &mut [usize], mut i: usize) -> usize {
+        while root[i] != i {
+            root[i] = root[root[i]];
+            i = root[i];
+        }
+        i
+    }
+    for i in 0..seen.len() {
+        for j in i + 1..seen.len() {
+            if seen[i].0 != seen[j].0 && (seen[i].2 - seen[j].2).norm() < SAME_TARGET {
+                let (a, b) = (find(&mut root, i), find(&mut root, j));
+                root[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for i in 0..seen.len() {
+        let r = find(&mut root, i);
+        groups.entry(r).or_default().push(i);
+    }
+    let (mut ties, mut warnings) = (Vec::new(), Vec::new());
+    for members in groups.values().filter(|m| m.len() > 1) {
+        let mut stations: Vec<usize> = members.iter().map(|&i| seen[i].0).collect();
+        stations.sort();
+        if stations.windows(2).any(|w| w[0] == w[1]) {
+            let c = seen[members[0]].2;
+            warnings.push(format!(
+                "a target near ({:.1}, {:.1}, {:.1}) m from the reference appears twice in one station; not used",
+                c.x, c.y, c.z
+            ));
+            continue;
+        }
+        let weight = 2.0 / members.len() as f64;
+        for (x, &i) in members.iter().enumerate() {
+            for &j in &members[x + 1..] {
+                ties.push(icp::Tie { a: seen[i].0, b: seen[j].0, in_a: seen[i].1, in_b: seen[j].1, weight });
+            }
+        }
+    }
+    (ties, warnings)
+}
+
+/// How many distinct targets station `k` shares with the others.
+fn shared_targets(ties: &[icp::Tie], k: usize) -> usize {
+    let mut mine: Vec<[u64; 3]> = ties
+        .iter()
+        .filter_map(|t| if t.a == k { Some(t.in_a) } else if t.b == k { Some(t.in_b) } else { None })
+        .map(|v| [v.x, v.y, v.z].map(f64::to_bits))
+        .collect();
+    mine.sort();
+    mine.dedup();
+    mine.len()
+}
+
+/// RMS of the gaps of station `k`'s ties at `poses`, m; `None` without ties.
+fn tie_rms(ties: &[icp::Tie], poses: &[Iso], k: usize) -> Option<f64> {
+    let gaps: Vec<f64> = ties.iter().filter(|t| t.a == k || t.b == k).map(|t| icp::tie_gap(t, poses).norm_squared()).collect();
+    (!gaps.is_empty()).then(|| (gaps.iter().sum::<f64>() / gaps.len() as f64).sqrt())
 }
 
 /// Share of a station's planar samples that must find partners in the other stations for it to be moved;

@@ -638,7 +638,7 @@ mod tests {
             }
         }
         // The crown line of the curved girder lies on the 90 m circle about (0, −90).
-        let t = crate::synth::truth::compute(&curved, &Placement { origin: [0.0; 3], azimuth_deg: 90.0 });
+        let t = crate::synth::truth::compute(&curved, &Placement { origin: [0.0; 3], azimuth_deg: 90.0 }, &[]);
         for sec in &t.girder.sections {
             let c = sec.points[4];
             assert!((c[0].hypot(c[1] + 90.0) - 90.0).abs() < 1e-9, "{c:?}");

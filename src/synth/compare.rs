@@ -130,7 +130,7 @@ mod tests {
     #[test]
     fn truth_against_itself_is_exact_and_an_offset_is_measured() {
         let opts = crate::synth::SynthOptions { preset: crate::synth::Preset::Small, ..Default::default() };
-        let truth = crate::synth::truth::compute(&opts.bridge_params(), &opts.placement());
+        let truth = crate::synth::truth::compute(&opts.bridge_params(), &opts.placement(), &[]);
         let exact = errors(&girder_from_truth(&truth, [0.0; 3]), &truth);
         assert_eq!(exact.len(), 1);
         assert!(exact[0].max_mm < 1e-6, "{exact:?}");

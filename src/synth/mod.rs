@@ -28,6 +28,7 @@ mod output;
 pub use crate::rng;
 pub mod scanner;
 pub mod scene;
+pub mod targets;
 pub mod truth;
 
 pub use bridge::{BridgeParams, Placement};
@@ -58,6 +59,8 @@ pub mod label {
     pub const RAILING: u8 = 64;
     pub const LAMP: u8 = 65;
     pub const VEHICLE: u8 = 66;
+    /// A registration target (sphere), see [`super::targets`].
+    pub const TARGET: u8 = 67;
     pub const FOUNDATION: u8 = 70;
     /// Most piers a scene may have (their codes run up to 255).
     pub const MAX_PIERS: usize = 185;
@@ -84,6 +87,7 @@ pub mod label {
             TERRAIN => 0.25,
             VEGETATION => 0.45,
             RAILING | LAMP => 0.6,
+            TARGET => 0.9,
             VEHICLE => 0.7,
             _ => 0.35, // concrete
         }
@@ -100,6 +104,7 @@ pub mod label {
             (RAILING, "railing".into()),
             (LAMP, "lamp post".into()),
             (VEHICLE, "vehicle".into()),
+            (TARGET, "registration target".into()),
             (FOUNDATION, "foundation".into()),
         ];
         t.extend((1..=piers).map(|k| (pier(k), format!("pier_{k}"))));
@@ -134,6 +139,9 @@ pub struct SynthOptions {
     pub missing_side: bool,
     /// Gives each station a small rigid error (0.01–0.05°, 1–5 cm) and writes stations in their own frames.
     pub misregister: bool,
+    /// Places registration targets (spheres, [`targets`]) and fine-scans them from every station that
+    /// sees them.
+    pub targets: bool,
     /// Share of returns replaced by scattered outliers (0–0.5).
     pub outliers: f64,
     /// Chance that a return at a depth edge is a mixed pixel (0–1).
@@ -163,6 +171,7 @@ impl Default for SynthOptions {
             angular_step_deg: None,
             missing_side: false,
             misregister: false,
+            targets: false,
             outliers: 0.0,
             mixed_pixels: 0.3,
             fillet_radius: None,
@@ -379,7 +388,8 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     opts.validate()?;
     let params = opts.bridge_params();
     let placement = opts.placement();
-    let scene = scene::build(&params, opts.seed);
+    let target_centres = if opts.targets { targets::place(&params) } else { Vec::new() };
+    let scene = scene::build(&params, opts.seed, &target_centres);
     let stations = scanner::layout(&params, &scene, opts.seed);
     let section = &params.section;
     let mut settings = ScanSettings {
@@ -404,7 +414,8 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let raws: Vec<RawScan> = stations
         .iter()
         .map(|st| {
-            let r = scanner::scan(&scene, st, &settings);
+            let mut r = scanner::scan(&scene, st, &settings);
+            r.append(scanner::scan_targets(&scene, st, &settings, &target_centres, targets::RADIUS));
             bar.inc(1);
             r
         })
@@ -425,7 +436,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let meshes = scene.elements.into_iter().map(|e| (e.name, e.mesh)).collect();
     Ok(Synthetic {
         options: opts.clone(),
-        truth: truth::compute(&params, &placement),
+        truth: truth::compute(&params, &placement, &target_centres),
         params,
         angular_step_deg: settings.step_deg,
         stations: records,

@@ -64,6 +64,16 @@ pub struct RawScan {
     pub rays: u64,
 }
 
+impl RawScan {
+    /// Adds another scan's returns (and rays) after this one's.
+    pub fn append(&mut self, other: RawScan) {
+        self.rays += other.rays;
+        self.points.extend(other.points);
+        self.labels.extend(other.labels);
+        self.intensity.extend(other.intensity);
+    }
+}
+
 /// Stations as in the reference campaign: ground stations on both sides of the bridge, evenly along
 /// it, and deck stations on the crown; each pointed at the structure with a reduced field of view.
 pub fn layout(p: &BridgeParams, scene: &Scene, seed: u64) -> Vec<Station> {
@@ -130,15 +140,40 @@ fn aim(kind: &str, pos: [f64; 3], elevation: [f64; 2], scene: &Scene, rng: &mut 
 
 /// Grid size (azimuth columns, elevation rows) of a station at a step.
 pub fn grid(st: &Station, step_deg: f64) -> (usize, usize) {
-    let cols = ((st.azimuth_deg[1] - st.azimuth_deg[0]) / step_deg).ceil().max(1.0) as usize;
-    let rows = ((st.elevation_deg[1] - st.elevation_deg[0]) / step_deg).floor() as usize + 1;
-    (cols, rows)
+    let w = Window::station(st, step_deg);
+    (w.cols, w.rows)
 }
 
-fn direction(st: &Station, step_deg: f64, col: usize, row: usize) -> V3 {
-    let az = (st.azimuth_deg[0] + col as f64 * step_deg).to_radians();
-    let el = (st.elevation_deg[0] + row as f64 * step_deg).to_radians();
-    V3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+/// A regular azimuth/elevation grid of rays: a station's whole scan, or a fine scan of one target.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    azimuth0_deg: f64,
+    elevation0_deg: f64,
+    step_deg: f64,
+    cols: usize,
+    rows: usize,
+}
+
+impl Window {
+    fn station(st: &Station, step_deg: f64) -> Window {
+        let cols = ((st.azimuth_deg[1] - st.azimuth_deg[0]) / step_deg).ceil().max(1.0) as usize;
+        let rows = ((st.elevation_deg[1] - st.elevation_deg[0]) / step_deg).floor() as usize + 1;
+        Window { azimuth0_deg: st.azimuth_deg[0], elevation0_deg: st.elevation_deg[0], step_deg, cols, rows }
+    }
+
+    /// A square window of half-size `half_deg` around direction `d`, at `step_deg`.
+    fn around(d: V3, half_deg: f64, step_deg: f64) -> Window {
+        let az = d.y.atan2(d.x).to_degrees();
+        let el = d.z.atan2(d.x.hypot(d.y)).to_degrees();
+        let n = (2.0 * half_deg / step_deg).ceil() as usize + 1;
+        Window { azimuth0_deg: az - half_deg, elevation0_deg: el - half_deg, step_deg, cols: n, rows: n }
+    }
+
+    fn direction(&self, col: usize, row: usize) -> V3 {
+        let az = (self.azimuth0_deg + col as f64 * self.step_deg).to_radians();
+        let el = (self.elevation0_deg + row as f64 * self.step_deg).to_radians();
+        V3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+    }
 }
 
 /// A first return: range and triangle.
@@ -150,7 +185,41 @@ struct Return {
 
 /// Scans the scene from one station.
 pub fn scan(scene: &Scene, st: &Station, s: &ScanSettings) -> RawScan {
-    let (cols, rows) = grid(st, s.step_deg);
+    scan_window(scene, st, s, &Window::station(st, s.step_deg), |c, r, rows| Rng::stream(s.seed, 0x5CA4, ((st.index as u64) << 40) | (c * rows + r) as u64))
+}
+
+/// Point spacing of a target scan on the target, m: a few hundred returns on a 145 mm sphere.
+const TARGET_SPACING: f64 = 0.004;
+
+/// Fine scans of the registration targets (sphere centres, local frame) the station sees, as a
+/// surveyor's scanner makes them after the overview scan: a small window around each target at a step
+/// giving [`TARGET_SPACING`] on it. A target out of range or hidden behind something (its centre ray
+/// does not hit it first) is not scanned.
+pub fn scan_targets(scene: &Scene, st: &Station, s: &ScanSettings, targets: &[V3], radius: f64) -> RawScan {
+    let origin = V3::from(st.position);
+    let mut all = RawScan::default();
+    for (k, c) in targets.iter().enumerate() {
+        let to = c - origin;
+        let range = to.norm();
+        if range > s.max_range || range <= radius {
+            continue;
+        }
+        let d = to / range;
+        let first = scene.bvh.first_hit(origin, d, s.max_range);
+        if first.is_none_or(|h| scene.tri_label[h.id as usize] != label::TARGET || h.t > range) {
+            continue;
+        }
+        let half = (radius / range).asin().to_degrees() * 1.5;
+        let w = Window::around(d, half, (TARGET_SPACING / range).to_degrees());
+        let part = scan_window(scene, st, s, &w, |c, r, rows| Rng::stream(s.seed, 0x7A26, ((st.index as u64) << 40) | ((k as u64) << 24) | (c * rows + r) as u64));
+        all.append(part);
+    }
+    all
+}
+
+/// Scans one window; `rng(col, row, rows)` gives every ray its own random stream.
+fn scan_window(scene: &Scene, st: &Station, s: &ScanSettings, w: &Window, rng: impl Fn(usize, usize, usize) -> Rng + Sync) -> RawScan {
+    let (cols, rows) = (w.cols, w.rows);
     let origin = V3::from(st.position);
     // Pass 1: first returns on the whole grid (a column is one turn of the scanner's mirror).
     let returns: Vec<Vec<Option<Return>>> = (0..cols)
@@ -158,8 +227,7 @@ pub fn scan(scene: &Scene, st: &Station, s: &ScanSettings) -> RawScan {
         .map(|c| {
             (0..rows)
                 .map(|r| {
-                    let d = direction(st, s.step_deg, c, r);
-                    let hit = scene.bvh.first_hit(origin, d, s.max_range)?;
+                    let hit = scene.bvh.first_hit(origin, w.direction(c, r), s.max_range)?;
                     Some(Return { range: hit.t, tri: hit.id })
                 })
                 .collect()
@@ -173,9 +241,8 @@ pub fn scan(scene: &Scene, st: &Station, s: &ScanSettings) -> RawScan {
             for r in 0..rows {
                 let Some(ret) = returns[c][r] else { continue };
                 let neighbours = [returns[c].get(r + 1).copied().flatten(), returns.get(c + 1).and_then(|col| col[r])];
-                let id = ((st.index as u64) << 40) | (c * rows + r) as u64;
-                let mut rng = Rng::stream(s.seed, 0x5CA4, id);
-                if let Some((p, lab, int)) = measure(scene, st, s, c, r, ret, &neighbours, &mut rng) {
+                let mut rng = rng(c, r, rows);
+                if let Some((p, lab, int)) = measure(scene, st, s, w.direction(c, r), ret, &neighbours, &mut rng) {
                     out.points.push(p);
                     out.labels.push(lab);
                     out.intensity.push(int);
@@ -184,30 +251,18 @@ pub fn scan(scene: &Scene, st: &Station, s: &ScanSettings) -> RawScan {
             out
         })
         .collect();
-    let mut all = RawScan { rays: (cols * rows) as u64, ..RawScan::default() };
+    let mut all = RawScan::default();
     for col in columns {
-        all.points.extend(col.points);
-        all.labels.extend(col.labels);
-        all.intensity.extend(col.intensity);
+        all.append(col);
     }
+    all.rays = (cols * rows) as u64;
     all
 }
 
 /// The measured point of one return: noisy range, or a mixed pixel, or an outlier; `None` if the
 /// return falls in the missing region.
-#[allow(clippy::too_many_arguments)]
-fn measure(
-    scene: &Scene,
-    st: &Station,
-    s: &ScanSettings,
-    c: usize,
-    r: usize,
-    ret: Return,
-    neighbours: &[Option<Return>; 2],
-    rng: &mut Rng,
-) -> Option<(V3, u8, f32)> {
+fn measure(scene: &Scene, st: &Station, s: &ScanSettings, d: V3, ret: Return, neighbours: &[Option<Return>; 2], rng: &mut Rng) -> Option<(V3, u8, f32)> {
     let origin = V3::from(st.position);
-    let d = direction(st, s.step_deg, c, r);
     let true_label = scene.tri_label[ret.tri as usize];
     if let (Some([x0, x1, y0, y1]), label::GIRDER) = (s.missing, true_label) {
         let p = s.plan.unbend(origin + d * ret.range);

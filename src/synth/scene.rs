@@ -38,8 +38,9 @@ pub struct Scene {
     pub structure_box: ([f64; 4], [f64; 2]),
 }
 
-/// Builds every element of the bridge; `seed` places the vegetation.
-pub fn build(p: &BridgeParams, seed: u64) -> Scene {
+/// Builds every element of the bridge, and registration targets at `targets` (local frame, may be none);
+/// `seed` places the vegetation.
+pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
     let mut elements = vec![Element { name: "girder".into(), kind: Kind::Girder, label: label::GIRDER, mesh: bridge::girder_mesh(p) }];
     for (k, pier) in p.piers.iter().enumerate() {
         elements.push(Element {
@@ -60,6 +61,7 @@ pub fn build(p: &BridgeParams, seed: u64) -> Scene {
         ("lamp_posts", label::LAMP, lamps),
         ("vegetation", label::VEGETATION, bridge::vegetation(p, &mut rng)),
         ("vehicle", label::VEHICLE, if p.clutter.vehicle { bridge::vehicle(p) } else { Mesh::default() }),
+        ("targets", label::TARGET, super::targets::mesh(targets)),
     ];
     for (name, label, mesh) in clutter {
         if !mesh.triangles.is_empty() {

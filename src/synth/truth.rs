@@ -92,10 +92,21 @@ pub struct Truth {
     pub piers: Vec<PierTruth>,
     pub foundation: Option<FoundationTruth>,
     pub terrain: TerrainTruth,
+    /// Registration target spheres (world), when the survey placed them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub targets: Vec<TargetTruth>,
 }
 
-/// Computes the truth of a bridge placed in the world.
-pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
+/// A registration target sphere.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TargetTruth {
+    /// Centre, world (E, N, H).
+    pub centre: [f64; 3],
+    pub radius: f64,
+}
+
+/// Computes the truth of a bridge placed in the world, with registration targets at `targets` (local).
+pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
     // Points that follow the axis are bent with it; a pier's corners are carried with the axis frame at its
     // station (see `synth::plan`).
     let plan = p.plan();
@@ -183,5 +194,6 @@ pub fn compute(p: &BridgeParams, pl: &Placement) -> Truth {
         piers,
         foundation,
         terrain,
+        targets: targets.iter().map(|c| TargetTruth { centre: pl.to_world(c), radius: super::targets::RADIUS }).collect(),
     }
 }

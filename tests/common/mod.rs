@@ -3,9 +3,10 @@
 
 use std::path::PathBuf;
 
-/// A fresh, empty folder for one test of one suite (removed and made again, so reruns start clean).
+/// A fresh, empty folder for one test of one suite (removed and made again, so reruns start clean), under
+/// cargo's per-target scratch folder (target/tmp): reruns reuse it and nothing piles up in /tmp.
 pub fn scratch(suite: &str, test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("asbuilt-{suite}-{test}-{}", std::process::id()));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("asbuilt-{suite}-{test}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
