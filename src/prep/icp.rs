@@ -52,7 +52,7 @@ pub struct Surface {
     index: Index,
     /// Planar points: the correspondence sources.
     pub samples: Vec<u32>,
-    /// Per point: planar and two-dimensional (see [`spread_ratio`]) — a plane that can be matched.
+    /// Per point: planar and two-dimensional ([`Normal::spread`]) — a plane that can be matched.
     planar: Vec<bool>,
     /// Normals point towards the station's scanner.
     oriented: bool,
@@ -96,11 +96,7 @@ impl Surface {
                 }
             });
         }
-        let planar: Vec<bool> = points
-            .par_iter()
-            .zip(&normals)
-            .map(|(p, n)| n.variation < MAX_VARIATION && spread_ratio(&points, &index.knn(*p, k), &V3::from(n.n)) > MIN_SPREAD_RATIO)
-            .collect();
+        let planar: Vec<bool> = normals.iter().map(|n| n.variation < MAX_VARIATION && n.spread > MIN_SPREAD_RATIO).collect();
         let samples = (0..points.len() as u32).filter(|&i| planar[i as usize]).collect();
         let lo = points.iter().fold(V3::repeat(f64::INFINITY), |m, p| m.inf(&V3::from(*p)));
         let hi = points.iter().fold(V3::repeat(f64::NEG_INFINITY), |m, p| m.sup(&V3::from(*p)));
@@ -111,7 +107,7 @@ impl Surface {
     pub fn empty() -> Surface {
         let points: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 1e3, 0.0, 0.0]).collect();
         let index = Index::new(&points, [0.0; 3]).expect("ten points");
-        let normals = vec![Normal { n: [0.0, 0.0, 1.0], variation: 1.0 }; points.len()];
+        let normals = vec![Normal::NONE; points.len()];
         Surface { points, normals, index, samples: Vec::new(), planar: vec![false; 10], oriented: false, lo: V3::zeros(), hi: V3::zeros() }
     }
 
@@ -153,28 +149,6 @@ impl Surface {
         }
         best.map(|(_, m)| m)
     }
-}
-
-/// Ratio (≤ 1) of the smaller to the larger principal spread of the neighbours `idx` projected on the plane
-/// of normal `n`: ≈ 1 for a patch of a face, ≈ 0 for points along a line. Closed-form 2×2 eigenvalues.
-fn spread_ratio(points: &[[f64; 3]], idx: &[usize], n: &V3) -> f64 {
-    if idx.len() < 3 {
-        return 0.0;
-    }
-    let u = n.cross(&if n.x.abs() < 0.9 { V3::x() } else { V3::y() }).normalize();
-    let v = n.cross(&u);
-    let m = idx.iter().fold(V3::zeros(), |a, &i| a + V3::from(points[i])) / idx.len() as f64;
-    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
-    for &i in idx {
-        let d = V3::from(points[i]) - m;
-        let (x, y) = (d.dot(&u), d.dot(&v));
-        a += x * x;
-        b += x * y;
-        c += y * y;
-    }
-    let mean = (a + c) / 2.0;
-    let r = (((a - c) / 2.0).powi(2) + b * b).sqrt();
-    if mean + r <= 0.0 { 0.0 } else { (mean - r) / (mean + r) }
 }
 
 fn inside(p: &V3, b: &(V3, V3)) -> bool {
