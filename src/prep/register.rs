@@ -191,7 +191,8 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     if opts.reference >= n || opts.levels.is_empty() {
         return Err(Error::Usage(format!("register: reference station {} of {n}", opts.reference + 1)));
     }
-    let bodies: Vec<Body> = stations.iter().map(|c| body(c, opts)).collect::<Result<_>>()?;
+    // Stations in parallel as well as within: each pyramid has sequential parts (boxes, tree builds).
+    let bodies: Vec<Body> = stations.par_iter().map(|c| body(c, opts)).collect::<Result<_>>()?;
     let r0 = unit_rotation(&initial[opts.reference], opts.reference)?;
     let world0 = r0 * bodies[opts.reference].anchor + V3::from(initial[opts.reference].translation);
     let origin = V3::from(Frame::around([world0.x, world0.y, world0.z]).ok_or_else(|| Error::Usage("register: reference pose out of range".into()))?.origin());
