@@ -40,10 +40,11 @@ fn angle(m: &Matrix3<f64>) -> f64 {
     ((m.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos().to_degrees()
 }
 
-/// Every `step`-th point, for stations a little over the target size.
+/// `target` points evenly spread over the station (all of them when it has fewer). A whole-number step
+/// would halve a station only a little over the target (1.004 M → 502 k).
 fn thin(c: &PointCloud, target: usize) -> PointCloud {
-    let step = c.len().div_ceil(target).max(1);
-    c.filter(|i| i % step == 0)
+    let n = c.len().max(1);
+    c.filter(|i| target >= n || (i * target) / n != ((i + 1) * target) / n)
 }
 
 const OPEN3D: &str = r#"
