@@ -6,7 +6,8 @@
 //!    Open3D's point-to-plane `registration_icp` plus its `estimate_normals` on the target. Station 1 is the
 //!    fixed datum at its true pose; station 2 starts from its misregistered pose. Open3D gets the clouds
 //!    *re-centred* on the frame origin (at raw projected coordinates its float32 / float64 mix returns
-//!    fitness 0), asbuilt the raw clouds. Both final errors are measured against synth's true pose.
+//!    fitness 0), asbuilt the raw clouds. Both final errors are measured against synth's true pose. The
+//!    scan has no sphere targets and asbuilt does not look for them: surfaces only on both sides.
 //! 2. **Statistical outlier removal** of the merged scan, 16 neighbours, σ × 3, against Open3D's
 //!    `remove_statistical_outlier(nb_neighbors = 17, std_ratio = 3)` — Open3D counts the point itself
 //!    among its neighbours, so 17 there is the same 16 neighbours.
@@ -86,7 +87,7 @@ fn main() {
     let (true_a, rough_b, true_b) = (s.stations[a].true_pose.clone(), s.stations[b].pose.clone(), &s.stations[b].true_pose);
     let (e0_mm, e0_deg) = error(&rot(&rough_b), &Vector3::from(rough_b.translation), true_b);
     let t = Instant::now();
-    let al = prep::align(&[ca.clone(), cb.clone()], &[true_a.clone(), rough_b.clone()], &RegisterOptions::default()).expect("align");
+    let al = prep::align(&[ca.clone(), cb.clone()], &[true_a.clone(), rough_b.clone()], &RegisterOptions { target_radius: None, ..RegisterOptions::default() }).expect("align");
     let t_ours = t.elapsed().as_secs_f64();
     let got = &al.stations[1].pose;
     let (mm, deg) = error(&rot(got), &Vector3::from(got.translation), true_b);
