@@ -250,21 +250,26 @@ impl Grid {
         out
     }
 
-    /// Sorted positions of the points in the 3×3×3 block of level-`level` cubes around cube `c`, own cube
-    /// first, as ranges appended to `out`.
-    fn block(&self, c: [i64; 3], level: u32, out: &mut Vec<(usize, usize)>) {
+    /// The occupied cubes of the 3×3×3 block of level-`level` cubes around cube `c`, own cube first,
+    /// appended to `out`. Each cube's run is found by a galloping search from `near` (a position inside
+    /// cube `c`): neighbours are mostly close along the curve, so the search stays in cached memory where
+    /// a binary search over the whole array would miss the cache on every step.
+    fn block(&self, c: [i64; 3], level: u32, near: usize, out: &mut Vec<Cube>) {
         let cells = 1i64 << (BITS - level);
         let s = 3 * level;
+        let side = 1i64 << (self.shift + level);
         let mut push = |d: [i64; 3]| {
             let n = [0, 1, 2].map(|k| c[k] + d[k]);
             if n.iter().any(|&v| v < 0 || v >= cells) {
                 return;
             }
+            // Keys are below 2⁶³ and cube-aligned, so the next cube's first key does not overflow.
             let lo_key = morton(n.map(|v| v as u64)) << s;
-            let a = self.keys.partition_point(|&k| k < lo_key);
-            let b = a + self.keys[a..].partition_point(|&k| (k >> s) << s == lo_key);
-            if b > a {
-                out.push((a, b));
+            let start = gallop(&self.keys, near, lo_key);
+            let end = gallop(&self.keys, start, lo_key + (1u64 << s));
+            if end > start {
+                let lo = n.map(|v| v * side);
+                out.push(Cube { start, end, lo, hi: lo.map(|v| v + side - 1) });
             }
         };
         push([0, 0, 0]);
@@ -337,15 +342,14 @@ impl Grid {
         while !s.pending.is_empty() {
             let side = 1i64 << (self.shift + level);
             let c = self.pts[start].map(|v| v as i64 >> (self.shift + level));
-            s.ranges.clear();
-            self.block(c, level, &mut s.ranges);
-            s.gather(self);
+            s.cubes.clear();
+            self.block(c, level, start, &mut s.cubes);
             let whole = level == BITS;
             let (lo, hi) = (c.map(|v| (v - 1) * side), c.map(|v| (v + 2) * side));
             let mut still = std::mem::take(&mut s.pending);
             still.retain(|&pos| {
                 let q = self.pts[pos];
-                let best = s.nearest(q, self.order[pos], k);
+                let best = s.nearest(self, pos, k);
                 let margin = (0..3).map(|a| (q[a] as i64 - lo[a]).min(hi[a] - q[a] as i64)).min().unwrap_or(0) as u64;
                 let proven = whole || (best.len() == k && best.last().is_none_or(|b| b.0 < margin.saturating_mul(margin)));
                 if proven {
@@ -365,70 +369,116 @@ impl Grid {
     }
 }
 
+/// First position of `keys` (ascending) holding a key ≥ `key`, searched outward from `near` with doubling
+/// steps, then by bisection of the last step: O(log distance) reads, all near `near` when it is close.
+fn gallop(keys: &[u64], near: usize, key: u64) -> usize {
+    let n = keys.len();
+    let first_at_or_after = |a: usize, b: usize| a + keys[a..b].partition_point(|&v| v < key);
+    let near = near.min(n);
+    let mut step = 1;
+    if near < n && keys[near] < key {
+        let mut below = near;
+        loop {
+            let probe = below + step;
+            if probe >= n || keys[probe] >= key {
+                return first_at_or_after(below + 1, probe.min(n));
+            }
+            below = probe;
+            step *= 2;
+        }
+    }
+    let mut above = near;
+    loop {
+        if above < step {
+            return first_at_or_after(0, above);
+        }
+        let probe = above - step;
+        if keys[probe] < key {
+            return first_at_or_after(probe + 1, above);
+        }
+        above = probe;
+        step *= 2;
+    }
+}
+
+/// One occupied cube of a leaf's block: its sorted positions and its box (inclusive integer bounds).
+struct Cube {
+    start: usize,
+    end: usize,
+    lo: [i64; 3],
+    hi: [i64; 3],
+}
+
+impl Cube {
+    /// Squared distance from `q` to the box: no point of the cube is nearer.
+    #[inline]
+    fn dist2(&self, q: [i64; 3]) -> u64 {
+        (0..3).map(|a| (self.lo[a] - q[a]).max(q[a] - self.hi[a]).max(0).pow(2) as u64).sum()
+    }
+}
+
 /// Per-thread buffers of [`Grid::leaf_knn`].
 #[derive(Default)]
 struct Scratch {
     pending: Vec<usize>,
-    ranges: Vec<(usize, usize)>,
-    /// Candidates, structure of arrays (vectorised distances).
-    x: Vec<i32>,
-    y: Vec<i32>,
-    z: Vec<i32>,
-    id: Vec<u32>,
-    d2: Vec<u64>,
+    cubes: Vec<Cube>,
+    /// (box distance², cube) in visiting order.
+    visit: Vec<(u64, u32)>,
     best: Vec<Neighbour>,
     found: Vec<Neighbour>,
 }
 
 impl Scratch {
-    fn gather(&mut self, g: &Grid) {
-        self.x.clear();
-        self.y.clear();
-        self.z.clear();
-        self.id.clear();
-        for &(a, b) in &self.ranges {
-            for p in &g.pts[a..b] {
-                self.x.push(p[0]);
-                self.y.push(p[1]);
-                self.z.push(p[2]);
-            }
-            self.id.extend_from_slice(&g.order[a..b]);
-        }
-    }
-
-    /// The k nearest candidates of `q` other than `me`, sorted by (distance², index).
-    fn nearest(&mut self, q: [i32; 3], me: u32, k: usize) -> &[Neighbour] {
-        let m = self.x.len();
-        self.d2.clear();
-        self.d2.extend((0..m).map(|j| {
-            let (dx, dy, dz) = ((self.x[j] - q[0]) as i64, (self.y[j] - q[1]) as i64, (self.z[j] - q[2]) as i64);
-            (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64
-        }));
+    /// The k nearest points of the block's cubes to sorted point `pos`, other than itself, sorted by
+    /// (distance², index). Cubes are visited nearest box first and skipped once their box is farther
+    /// than the k-th candidate; a candidate is tested against the k-th distance before anything else.
+    fn nearest(&mut self, g: &Grid, pos: usize, k: usize) -> &[Neighbour] {
+        let q = g.pts[pos].map(|v| v as i64);
+        let me = g.order[pos];
+        self.visit.clear();
+        self.visit.extend(self.cubes.iter().enumerate().map(|(i, c)| (c.dist2(q), i as u32)));
+        self.visit.sort_unstable();
         let best = &mut self.best;
         best.clear();
         let mut worst = u64::MAX;
-        for (j, &d) in self.d2.iter().enumerate() {
-            if d > worst {
-                continue;
+        for &(reach, ci) in &self.visit {
+            if reach > worst {
+                break;
             }
-            let id = self.id[j];
-            if id == me {
-                continue;
-            }
-            if best.len() == k {
-                if (d, id) >= best[k - 1] {
+            let c = &self.cubes[ci as usize];
+            for (j, p) in (c.start..c.end).zip(&g.pts[c.start..c.end]) {
+                let (dx, dy, dz) = (p[0] as i64 - q[0], p[1] as i64 - q[1], p[2] as i64 - q[2]);
+                let d = (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64;
+                if d > worst {
                     continue;
                 }
-                best.pop();
-            }
-            let at = best.partition_point(|&b| b < (d, id));
-            best.insert(at, (d, id));
-            if best.len() == k {
-                worst = best[k - 1].0;
+                let id = g.order[j];
+                if id == me || (best.len() == k && (d, id) >= best[k - 1]) {
+                    continue;
+                }
+                insert(best, k, (d, id));
+                if best.len() == k {
+                    worst = best[k - 1].0;
+                }
             }
         }
         best
     }
+}
+
+/// Inserts `nb` into the ascending list `best` of at most `k` (dropping the last when full), by shifting
+/// the larger entries one place: no call into `memmove` for a handful of elements.
+#[inline]
+fn insert(best: &mut Vec<Neighbour>, k: usize, nb: Neighbour) {
+    if best.len() < k {
+        best.push(nb);
+    }
+    let mut i = best.len() - 1;
+    while i > 0 && best[i - 1] > nb {
+        best[i] = best[i - 1];
+        i -= 1;
+    }
+    best[i] = nb;
 }
 
 #[cfg(test)]
