@@ -426,6 +426,8 @@ struct Scratch {
     visit: Vec<(u64, u32)>,
     best: Vec<Neighbour>,
     found: Vec<Neighbour>,
+    /// The last query with k candidates and its k-th distance² (see [`Scratch::bound`]).
+    last: Option<([i64; 3], u64)>,
 }
 
 impl Scratch {
@@ -435,12 +437,13 @@ impl Scratch {
     fn nearest(&mut self, g: &Grid, pos: usize, k: usize) -> &[Neighbour] {
         let q = g.pts[pos].map(|v| v as i64);
         let me = g.order[pos];
+        let mut worst = self.bound(q);
         self.visit.clear();
         self.visit.extend(self.cubes.iter().enumerate().map(|(i, c)| (c.dist2(q), i as u32)));
         self.visit.sort_unstable();
-        let best = &mut self.best;
-        best.clear();
-        let mut worst = u64::MAX;
+        self.best.resize(k, (0, 0));
+        let best = &mut self.best[..k];
+        let mut len = 0;
         for &(reach, ci) in &self.visit {
             if reach > worst {
                 break;
@@ -453,32 +456,47 @@ impl Scratch {
                     continue;
                 }
                 let id = g.order[j];
-                if id == me || (best.len() == k && (d, id) >= best[k - 1]) {
+                if id == me || (len == k && (d, id) >= best[k - 1]) {
                     continue;
                 }
-                insert(best, k, (d, id));
-                if best.len() == k {
+                len = insert(best, len, (d, id));
+                if len == k {
                     worst = best[k - 1].0;
                 }
             }
         }
-        best
+        if len == k {
+            self.last = Some((q, best[k - 1].0));
+        }
+        &self.best[..len]
+    }
+
+    /// An upper bound of the k-th distance² from `q` to the other points of the cloud, from the last
+    /// query that found k candidates (k points within √w of p are within √w + |q − p| of q, and at least
+    /// k of them are not q): mostly a neighbour along the curve, so candidates beyond the bound are
+    /// skipped before the first k are found. Rounded up with slack far above f64's rounding (2⁻⁵³
+    /// relative per step); `u64::MAX` with no such query or when the bound does not fit.
+    #[inline]
+    fn bound(&self, q: [i64; 3]) -> u64 {
+        let Some((p, w)) = self.last else { return u64::MAX };
+        let e = (0..3).map(|a| ((q[a] - p[a]) as f64).powi(2)).sum::<f64>();
+        let r = ((w as f64).sqrt() + e.sqrt()).powi(2) * (1.0 + 1e-9) + 1.0;
+        if r < u64::MAX as f64 { r as u64 } else { u64::MAX }
     }
 }
 
-/// Inserts `nb` into the ascending list `best` of at most `k` (dropping the last when full), by shifting
-/// the larger entries one place: no call into `memmove` for a handful of elements.
+/// Inserts `nb` into the ascending `best[..len]` (dropping the last entry when `len` is already
+/// `best.len()`) by shifting the larger entries one place, no call into `memmove` for a handful of
+/// elements; the new length.
 #[inline]
-fn insert(best: &mut Vec<Neighbour>, k: usize, nb: Neighbour) {
-    if best.len() < k {
-        best.push(nb);
-    }
-    let mut i = best.len() - 1;
+fn insert(best: &mut [Neighbour], len: usize, nb: Neighbour) -> usize {
+    let mut i = len.min(best.len() - 1);
     while i > 0 && best[i - 1] > nb {
         best[i] = best[i - 1];
         i -= 1;
     }
     best[i] = nb;
+    (len + 1).min(best.len())
 }
 
 #[cfg(test)]
