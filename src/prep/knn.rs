@@ -172,8 +172,7 @@ impl Grid {
             return None;
         }
         let lo = raw.par_iter().copied().reduce(|| [i32::MAX; 3], |a, b| [0, 1, 2].map(|k| a[k].min(b[k])));
-        let rel: Vec<[i64; 3]> = raw.par_iter().map(|p| [0, 1, 2].map(|k| p[k] as i64 - lo[k] as i64)).collect();
-        Self::from_offsets(rel, quantum)
+        Self::from_offsets(raw.len(), |i| [0, 1, 2].map(|k| raw[i][k] as i64 - lo[k] as i64), quantum)
     }
 
     /// From `f64` points rounded to `quantum` metres (10 µm keeps every neighbour selection within the
@@ -184,7 +183,7 @@ impl Grid {
         }
         let lo = points.iter().fold([f64::INFINITY; 3], |m, p| [0, 1, 2].map(|k| m[k].min(p[k])));
         let rel: Vec<[i64; 3]> = points.par_iter().map(|p| [0, 1, 2].map(|k| ((p[k] - lo[k]) / quantum).round() as i64)).collect();
-        Self::from_offsets(rel, quantum)
+        Self::from_offsets(rel.len(), |i| rel[i], quantum)
     }
 
     /// From `f64` points at the finest quantum their extent allows (2³⁰ units across: 0.3 µm for a
@@ -197,20 +196,20 @@ impl Grid {
         Self::from_points(points, (extent / (1u64 << 30) as f64).max(1e-12))
     }
 
-    fn from_offsets(rel: Vec<[i64; 3]>, quantum: f64) -> Option<Grid> {
-        if rel.len() >= u32::MAX as usize {
+    /// From `len` non-negative integer offsets, `rel(i)` (computed on the fly: no copy of the cloud).
+    fn from_offsets(len: usize, rel: impl Fn(usize) -> [i64; 3] + Sync, quantum: f64) -> Option<Grid> {
+        if len >= u32::MAX as usize {
             return None;
         }
-        let hi = rel.par_iter().map(|p| p[0].max(p[1]).max(p[2])).max()?;
+        let hi = (0..len).into_par_iter().map(|i| rel(i).into_iter().max().unwrap_or(0)).max()?;
         if hi >= 1 << 31 {
             return None;
         }
         let bits = 64 - (hi as u64).leading_zeros();
         let shift = bits.saturating_sub(BITS);
-        let mut keyed: Vec<(u64, u32)> =
-            rel.par_iter().enumerate().map(|(i, p)| (morton(p.map(|v| (v as u64) >> shift)), i as u32)).collect();
+        let mut keyed: Vec<(u64, u32)> = (0..len).into_par_iter().map(|i| (morton(rel(i).map(|v| (v as u64) >> shift)), i as u32)).collect();
         keyed.par_sort_unstable();
-        let pts = keyed.par_iter().map(|&(_, i)| rel[i as usize].map(|v| v as i32)).collect();
+        let pts = keyed.par_iter().map(|&(_, i)| rel(i as usize).map(|v| v as i32)).collect();
         let (keys, order) = keyed.into_par_iter().unzip();
         Some(Grid { keys, pts, order, shift, quantum })
     }
