@@ -130,20 +130,27 @@ pub type Neighbour = (u64, u32);
 /// 2^L base cells is one contiguous run of the sorted array. The array is cut into leaves, the largest
 /// cubes holding at most a few times k points, so a leaf's size follows the local density (dense near a
 /// scanner, sparse far from it). All queries of one leaf share one candidate set: the points of the 3×3×3
-/// block of same-size cubes around the leaf. A query is answered when its k-th distance is *below* its
-/// distance to the block's boundary (integers, so the proof is exact); the few that are not (a sparse
-/// edge, an isolated outlier) retry with the block of the parent cube, until the block holds the whole
-/// cloud. Memory access is local (a leaf and its neighbours are close in the array), leaves run in
-/// parallel, and the output is in input order, the same for any thread count.
+/// block of same-size cubes around the leaf, each cube's run found by a galloping search from the leaf
+/// (neighbours are mostly close along the curve). Per query the cubes are visited nearest box first and
+/// skipped once their box is farther than the k-th candidate so far, which starts at a proven upper
+/// bound from the previous query (its k-th distance plus their separation), so most far candidates are
+/// rejected by one compare. A query is answered when its k-th distance is *below* its distance to the
+/// block's boundary (integers, so the proof is exact); the few that are not (a sparse edge, an isolated
+/// outlier) retry with the block of the parent cube, until the block holds the whole cloud. Memory
+/// access is local (a leaf and its neighbours are close in the array), leaves run in parallel, and the
+/// output is in input order, the same for any thread count.
 ///
 /// # Exact
 /// Distances are exact integers (squared quanta in `u64`); ties are broken by the lower input index. So
 /// the answer is *the* k nearest under that order, equal to a brute-force search (tested).
 ///
 /// # Measured
-/// `cargo bench --bench prep` (10 M dade points, k = 16, 2 shared cores under load): kiddo queries
-/// 26.9 s (0.82× Open3D); this grid 33.4 s against Open3D's 40.4 s in the same run (1.21×; 1.90× in an
-/// earlier, more loaded run), the same points removed as Open3D. Short of the 4× target: see issue 7.
+/// `cargo bench --bench prep -- 10000000 sor` (10 M dade points, k = 16, 2 shared cores under load): SOR
+/// 5.10 s against Open3D's 14.51 s in the same run (2.84×; 9.99 s = 1.46× before the galloping search,
+/// box-ordered visits and the carried bound), the same points removed as Open3D. Short of the 4×
+/// target: see issue 7. Tried and slower: opening dense neighbour cubes into their children (more boxes
+/// to order per query than candidates saved), ranking everything under a fixed guess of 1.5 × the last
+/// k-th distance² (more candidates than the running bound), leaves of k to 3k points (flat).
 pub struct Grid {
     /// Morton keys of the sorted points (base cells of 2^shift quanta).
     keys: Vec<u64>,
@@ -562,6 +569,15 @@ mod tests {
         scan.extend([[9_000_000, 0, 0], [-9_000_000, 5, 5], [0, 0, 3_000_000]]);
         check(&scan, 16);
         check(&scan, 1);
+        // A lattice: many exact ties, where the order of equal distances (lower index first), the box
+        // reach equal to the k-th distance and the carried bound must all keep the tied candidates; in
+        // shuffled input order so the curve order differs from the index order.
+        let mut lattice: Vec<[i32; 3]> = (0..1000).map(|i| [i % 10, i / 10 % 10, i / 100].map(|v| v * 1000)).collect();
+        for i in (1..lattice.len()).rev() {
+            lattice.swap(i, (r.f01() * (i + 1) as f64) as usize);
+        }
+        check(&lattice, 16);
+        check(&lattice, 6);
         // Everything on one spot and tiny clouds.
         check(&vec![[5, 5, 5]; 30], 8);
         check(&[[0, 0, 0], [1, 0, 0]], 5);
