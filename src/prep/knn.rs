@@ -130,20 +130,27 @@ pub type Neighbour = (u64, u32);
 /// 2^L base cells is one contiguous run of the sorted array. The array is cut into leaves, the largest
 /// cubes holding at most a few times k points, so a leaf's size follows the local density (dense near a
 /// scanner, sparse far from it). All queries of one leaf share one candidate set: the points of the 3×3×3
-/// block of same-size cubes around the leaf. A query is answered when its k-th distance is *below* its
-/// distance to the block's boundary (integers, so the proof is exact); the few that are not (a sparse
-/// edge, an isolated outlier) retry with the block of the parent cube, until the block holds the whole
-/// cloud. Memory access is local (a leaf and its neighbours are close in the array), leaves run in
-/// parallel, and the output is in input order, the same for any thread count.
+/// block of same-size cubes around the leaf, each cube's run found by a galloping search from the leaf
+/// (neighbours are mostly close along the curve). Per query the cubes are visited nearest box first and
+/// skipped once their box is farther than the k-th candidate so far, which starts at a proven upper
+/// bound from the previous query (its k-th distance plus their separation), so most far candidates are
+/// rejected by one compare. A query is answered when its k-th distance is *below* its distance to the
+/// block's boundary (integers, so the proof is exact); the few that are not (a sparse edge, an isolated
+/// outlier) retry with the block of the parent cube, until the block holds the whole cloud. Memory
+/// access is local (a leaf and its neighbours are close in the array), leaves run in parallel, and the
+/// output is in input order, the same for any thread count.
 ///
 /// # Exact
 /// Distances are exact integers (squared quanta in `u64`); ties are broken by the lower input index. So
 /// the answer is *the* k nearest under that order, equal to a brute-force search (tested).
 ///
 /// # Measured
-/// `cargo bench --bench prep` (10 M dade points, k = 16, 2 shared cores under load): kiddo queries
-/// 26.9 s (0.82× Open3D); this grid 33.4 s against Open3D's 40.4 s in the same run (1.21×; 1.90× in an
-/// earlier, more loaded run), the same points removed as Open3D. Short of the 4× target: see issue 7.
+/// `cargo bench --bench prep -- 10000000 sor` (10 M dade points, k = 16, 2 shared cores under load): SOR
+/// 5.10 s against Open3D's 14.51 s in the same run (2.84×; 9.99 s = 1.46× before the galloping search,
+/// box-ordered visits and the carried bound), the same points removed as Open3D. Short of the 4×
+/// target: see issue 7. Tried and slower: opening dense neighbour cubes into their children (more boxes
+/// to order per query than candidates saved), ranking everything under a fixed guess of 1.5 × the last
+/// k-th distance² (more candidates than the running bound), leaves of k to 3k points (flat).
 pub struct Grid {
     /// Morton keys of the sorted points (base cells of 2^shift quanta).
     keys: Vec<u64>,
@@ -172,8 +179,7 @@ impl Grid {
             return None;
         }
         let lo = raw.par_iter().copied().reduce(|| [i32::MAX; 3], |a, b| [0, 1, 2].map(|k| a[k].min(b[k])));
-        let rel: Vec<[i64; 3]> = raw.par_iter().map(|p| [0, 1, 2].map(|k| p[k] as i64 - lo[k] as i64)).collect();
-        Self::from_offsets(rel, quantum)
+        Self::from_offsets(raw.len(), |i| [0, 1, 2].map(|k| raw[i][k] as i64 - lo[k] as i64), quantum)
     }
 
     /// From `f64` points rounded to `quantum` metres (10 µm keeps every neighbour selection within the
@@ -184,7 +190,7 @@ impl Grid {
         }
         let lo = points.iter().fold([f64::INFINITY; 3], |m, p| [0, 1, 2].map(|k| m[k].min(p[k])));
         let rel: Vec<[i64; 3]> = points.par_iter().map(|p| [0, 1, 2].map(|k| ((p[k] - lo[k]) / quantum).round() as i64)).collect();
-        Self::from_offsets(rel, quantum)
+        Self::from_offsets(rel.len(), |i| rel[i], quantum)
     }
 
     /// From `f64` points at the finest quantum their extent allows (2³⁰ units across: 0.3 µm for a
@@ -197,20 +203,20 @@ impl Grid {
         Self::from_points(points, (extent / (1u64 << 30) as f64).max(1e-12))
     }
 
-    fn from_offsets(rel: Vec<[i64; 3]>, quantum: f64) -> Option<Grid> {
-        if rel.len() >= u32::MAX as usize {
+    /// From `len` non-negative integer offsets, `rel(i)` (computed on the fly: no copy of the cloud).
+    fn from_offsets(len: usize, rel: impl Fn(usize) -> [i64; 3] + Sync, quantum: f64) -> Option<Grid> {
+        if len >= u32::MAX as usize {
             return None;
         }
-        let hi = rel.par_iter().map(|p| p[0].max(p[1]).max(p[2])).max()?;
+        let hi = (0..len).into_par_iter().map(|i| rel(i).into_iter().max().unwrap_or(0)).max()?;
         if hi >= 1 << 31 {
             return None;
         }
         let bits = 64 - (hi as u64).leading_zeros();
         let shift = bits.saturating_sub(BITS);
-        let mut keyed: Vec<(u64, u32)> =
-            rel.par_iter().enumerate().map(|(i, p)| (morton(p.map(|v| (v as u64) >> shift)), i as u32)).collect();
+        let mut keyed: Vec<(u64, u32)> = (0..len).into_par_iter().map(|i| (morton(rel(i).map(|v| (v as u64) >> shift)), i as u32)).collect();
         keyed.par_sort_unstable();
-        let pts = keyed.par_iter().map(|&(_, i)| rel[i as usize].map(|v| v as i32)).collect();
+        let pts = keyed.par_iter().map(|&(_, i)| rel(i as usize).map(|v| v as i32)).collect();
         let (keys, order) = keyed.into_par_iter().unzip();
         Some(Grid { keys, pts, order, shift, quantum })
     }
@@ -250,21 +256,26 @@ impl Grid {
         out
     }
 
-    /// Sorted positions of the points in the 3×3×3 block of level-`level` cubes around cube `c`, own cube
-    /// first, as ranges appended to `out`.
-    fn block(&self, c: [i64; 3], level: u32, out: &mut Vec<(usize, usize)>) {
+    /// The occupied cubes of the 3×3×3 block of level-`level` cubes around cube `c`, own cube first,
+    /// appended to `out`. Each cube's run is found by a galloping search from `near` (a position inside
+    /// cube `c`): neighbours are mostly close along the curve, so the search stays in cached memory where
+    /// a binary search over the whole array would miss the cache on every step.
+    fn block(&self, c: [i64; 3], level: u32, near: usize, out: &mut Vec<Cube>) {
         let cells = 1i64 << (BITS - level);
         let s = 3 * level;
+        let side = 1i64 << (self.shift + level);
         let mut push = |d: [i64; 3]| {
             let n = [0, 1, 2].map(|k| c[k] + d[k]);
             if n.iter().any(|&v| v < 0 || v >= cells) {
                 return;
             }
+            // Keys are below 2⁶³ and cube-aligned, so the next cube's first key does not overflow.
             let lo_key = morton(n.map(|v| v as u64)) << s;
-            let a = self.keys.partition_point(|&k| k < lo_key);
-            let b = a + self.keys[a..].partition_point(|&k| (k >> s) << s == lo_key);
-            if b > a {
-                out.push((a, b));
+            let start = gallop(&self.keys, near, lo_key);
+            let end = gallop(&self.keys, start, lo_key + (1u64 << s));
+            if end > start {
+                let lo = n.map(|v| v * side);
+                out.push(Cube { start, end, lo, hi: lo.map(|v| v + side - 1) });
             }
         };
         push([0, 0, 0]);
@@ -337,15 +348,14 @@ impl Grid {
         while !s.pending.is_empty() {
             let side = 1i64 << (self.shift + level);
             let c = self.pts[start].map(|v| v as i64 >> (self.shift + level));
-            s.ranges.clear();
-            self.block(c, level, &mut s.ranges);
-            s.gather(self);
+            s.cubes.clear();
+            self.block(c, level, start, &mut s.cubes);
             let whole = level == BITS;
             let (lo, hi) = (c.map(|v| (v - 1) * side), c.map(|v| (v + 2) * side));
             let mut still = std::mem::take(&mut s.pending);
             still.retain(|&pos| {
                 let q = self.pts[pos];
-                let best = s.nearest(q, self.order[pos], k);
+                let best = s.nearest(self, pos, k);
                 let margin = (0..3).map(|a| (q[a] as i64 - lo[a]).min(hi[a] - q[a] as i64)).min().unwrap_or(0) as u64;
                 let proven = whole || (best.len() == k && best.last().is_none_or(|b| b.0 < margin.saturating_mul(margin)));
                 if proven {
@@ -365,70 +375,134 @@ impl Grid {
     }
 }
 
+/// First position of `keys` (ascending) holding a key ≥ `key`, searched outward from `near` with doubling
+/// steps, then by bisection of the last step: O(log distance) reads, all near `near` when it is close.
+fn gallop(keys: &[u64], near: usize, key: u64) -> usize {
+    let n = keys.len();
+    let first_at_or_after = |a: usize, b: usize| a + keys[a..b].partition_point(|&v| v < key);
+    let near = near.min(n);
+    let mut step = 1;
+    if near < n && keys[near] < key {
+        let mut below = near;
+        loop {
+            let probe = below + step;
+            if probe >= n || keys[probe] >= key {
+                return first_at_or_after(below + 1, probe.min(n));
+            }
+            below = probe;
+            step *= 2;
+        }
+    }
+    let mut above = near;
+    loop {
+        if above < step {
+            return first_at_or_after(0, above);
+        }
+        let probe = above - step;
+        if keys[probe] < key {
+            return first_at_or_after(probe + 1, above);
+        }
+        above = probe;
+        step *= 2;
+    }
+}
+
+/// One occupied cube of a leaf's block: its sorted positions and its box (inclusive integer bounds).
+struct Cube {
+    start: usize,
+    end: usize,
+    lo: [i64; 3],
+    hi: [i64; 3],
+}
+
+impl Cube {
+    /// Squared distance from `q` to the box: no point of the cube is nearer.
+    #[inline]
+    fn dist2(&self, q: [i64; 3]) -> u64 {
+        (0..3).map(|a| (self.lo[a] - q[a]).max(q[a] - self.hi[a]).max(0).pow(2) as u64).sum()
+    }
+}
+
 /// Per-thread buffers of [`Grid::leaf_knn`].
 #[derive(Default)]
 struct Scratch {
     pending: Vec<usize>,
-    ranges: Vec<(usize, usize)>,
-    /// Candidates, structure of arrays (vectorised distances).
-    x: Vec<i32>,
-    y: Vec<i32>,
-    z: Vec<i32>,
-    id: Vec<u32>,
-    d2: Vec<u64>,
+    cubes: Vec<Cube>,
+    /// (box distance², cube) in visiting order.
+    visit: Vec<(u64, u32)>,
     best: Vec<Neighbour>,
     found: Vec<Neighbour>,
+    /// The last query with k candidates and its k-th distance² (see [`Scratch::bound`]).
+    last: Option<([i64; 3], u64)>,
 }
 
 impl Scratch {
-    fn gather(&mut self, g: &Grid) {
-        self.x.clear();
-        self.y.clear();
-        self.z.clear();
-        self.id.clear();
-        for &(a, b) in &self.ranges {
-            for p in &g.pts[a..b] {
-                self.x.push(p[0]);
-                self.y.push(p[1]);
-                self.z.push(p[2]);
+    /// The k nearest points of the block's cubes to sorted point `pos`, other than itself, sorted by
+    /// (distance², index). Cubes are visited nearest box first and skipped once their box is farther
+    /// than the k-th candidate; a candidate is tested against the k-th distance before anything else.
+    fn nearest(&mut self, g: &Grid, pos: usize, k: usize) -> &[Neighbour] {
+        let q = g.pts[pos].map(|v| v as i64);
+        let me = g.order[pos];
+        let mut worst = self.bound(q);
+        self.visit.clear();
+        self.visit.extend(self.cubes.iter().enumerate().map(|(i, c)| (c.dist2(q), i as u32)));
+        self.visit.sort_unstable();
+        self.best.resize(k, (0, 0));
+        let best = &mut self.best[..k];
+        let mut len = 0;
+        for &(reach, ci) in &self.visit {
+            if reach > worst {
+                break;
             }
-            self.id.extend_from_slice(&g.order[a..b]);
-        }
-    }
-
-    /// The k nearest candidates of `q` other than `me`, sorted by (distance², index).
-    fn nearest(&mut self, q: [i32; 3], me: u32, k: usize) -> &[Neighbour] {
-        let m = self.x.len();
-        self.d2.clear();
-        self.d2.extend((0..m).map(|j| {
-            let (dx, dy, dz) = ((self.x[j] - q[0]) as i64, (self.y[j] - q[1]) as i64, (self.z[j] - q[2]) as i64);
-            (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64
-        }));
-        let best = &mut self.best;
-        best.clear();
-        let mut worst = u64::MAX;
-        for (j, &d) in self.d2.iter().enumerate() {
-            if d > worst {
-                continue;
-            }
-            let id = self.id[j];
-            if id == me {
-                continue;
-            }
-            if best.len() == k {
-                if (d, id) >= best[k - 1] {
+            let c = &self.cubes[ci as usize];
+            for (j, p) in (c.start..c.end).zip(&g.pts[c.start..c.end]) {
+                let (dx, dy, dz) = (p[0] as i64 - q[0], p[1] as i64 - q[1], p[2] as i64 - q[2]);
+                let d = (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64;
+                if d > worst {
                     continue;
                 }
-                best.pop();
-            }
-            let at = best.partition_point(|&b| b < (d, id));
-            best.insert(at, (d, id));
-            if best.len() == k {
-                worst = best[k - 1].0;
+                let id = g.order[j];
+                if id == me || (len == k && (d, id) >= best[k - 1]) {
+                    continue;
+                }
+                len = insert(best, len, (d, id));
+                if len == k {
+                    worst = best[k - 1].0;
+                }
             }
         }
-        best
+        if len == k {
+            self.last = Some((q, best[k - 1].0));
+        }
+        &self.best[..len]
     }
+
+    /// An upper bound of the k-th distance² from `q` to the other points of the cloud, from the last
+    /// query that found k candidates (k points within √w of p are within √w + |q − p| of q, and at least
+    /// k of them are not q): mostly a neighbour along the curve, so candidates beyond the bound are
+    /// skipped before the first k are found. Rounded up with slack far above f64's rounding (2⁻⁵³
+    /// relative per step); `u64::MAX` with no such query or when the bound does not fit.
+    #[inline]
+    fn bound(&self, q: [i64; 3]) -> u64 {
+        let Some((p, w)) = self.last else { return u64::MAX };
+        let e = (0..3).map(|a| ((q[a] - p[a]) as f64).powi(2)).sum::<f64>();
+        let r = ((w as f64).sqrt() + e.sqrt()).powi(2) * (1.0 + 1e-9) + 1.0;
+        if r < u64::MAX as f64 { r as u64 } else { u64::MAX }
+    }
+}
+
+/// Inserts `nb` into the ascending `best[..len]` (dropping the last entry when `len` is already
+/// `best.len()`) by shifting the larger entries one place, no call into `memmove` for a handful of
+/// elements; the new length.
+#[inline]
+fn insert(best: &mut [Neighbour], len: usize, nb: Neighbour) -> usize {
+    let mut i = len.min(best.len() - 1);
+    while i > 0 && best[i - 1] > nb {
+        best[i] = best[i - 1];
+        i -= 1;
+    }
+    best[i] = nb;
+    (len + 1).min(best.len())
 }
 
 #[cfg(test)]
@@ -495,6 +569,15 @@ mod tests {
         scan.extend([[9_000_000, 0, 0], [-9_000_000, 5, 5], [0, 0, 3_000_000]]);
         check(&scan, 16);
         check(&scan, 1);
+        // A lattice: many exact ties, where the order of equal distances (lower index first), the box
+        // reach equal to the k-th distance and the carried bound must all keep the tied candidates; in
+        // shuffled input order so the curve order differs from the index order.
+        let mut lattice: Vec<[i32; 3]> = (0..1000).map(|i| [i % 10, i / 10 % 10, i / 100].map(|v| v * 1000)).collect();
+        for i in (1..lattice.len()).rev() {
+            lattice.swap(i, (r.f01() * (i + 1) as f64) as usize);
+        }
+        check(&lattice, 16);
+        check(&lattice, 6);
         // Everything on one spot and tiny clouds.
         check(&vec![[5, 5, 5]; 30], 8);
         check(&[[0, 0, 0], [1, 0, 0]], 5);
