@@ -151,19 +151,27 @@ struct Body {
 }
 
 fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
-    let local: Vec<[f64; 3]> = (0..cloud.len()).into_par_iter().map(|i| cloud.local(i)).collect();
-    let centre = super::knn::box_centre(&local);
-    let pts: Vec<[f64; 3]> = local.par_iter().map(|p| [0, 1, 2].map(|k| p[k] - centre[k])).collect();
+    // The box from the integer offsets: local(i) = offset × quantum is monotone, so these are exactly the
+    // bounds of the f64 points, and the body points' box is theirs shifted.
+    let (lo, hi) = quanta_box(cloud.raw());
+    let q = |v: i32| v as f64 * crate::cloud::QUANTUM;
+    let (lo, hi) = (lo.map(q), hi.map(q));
+    let centre: [f64; 3] = [0, 1, 2].map(|k| (lo[k] + hi[k]) / 2.0);
+    let pts: Vec<[f64; 3]> = (0..cloud.len()).into_par_iter().map(|i| {
+        let p = cloud.local(i);
+        [0, 1, 2].map(|k| p[k] - centre[k])
+    }).collect();
     let o = cloud.frame().origin();
     let anchor = V3::new(o[0] + centre[0], o[1] + centre[1], o[2] + centre[2]);
-    let viewpoint = scanner(&pts, -anchor);
-    let mut levels: Vec<Option<Surface>> = Vec::with_capacity(opts.levels.len());
-    let mut finer: Option<Vec<[f64; 3]>> = None;
+    let body_box = (V3::from([0, 1, 2].map(|k| lo[k] - centre[k])), V3::from([0, 1, 2].map(|k| hi[k] - centre[k])));
+    let viewpoint = scanner(body_box, -anchor);
+    // Each level's centroids from the finer level's, then all levels' surfaces at once.
+    let mut sets: Vec<Vec<[f64; 3]>> = Vec::with_capacity(opts.levels.len());
     for level in opts.levels.iter().rev() {
-        let c = super::voxel::centroids(finer.as_deref().unwrap_or(&pts), level.voxel)?;
-        levels.push(Surface::build(c.clone(), opts.normal_k, viewpoint));
-        finer = Some(c);
+        let c = super::voxel::centroids(sets.last().map_or(&pts, |f| f), level.voxel)?;
+        sets.push(c);
     }
+    let mut levels: Vec<Option<Surface>> = sets.into_par_iter().map(|c| Surface::build(c, opts.normal_k, viewpoint)).collect();
     levels.reverse();
     let targets = opts.target_radius.map_or_else(Vec::new, |r| super::targets::detect(&pts, viewpoint, r).into_iter().map(|s| s.centre).collect());
     Ok(Body { anchor, levels, targets })
@@ -172,10 +180,17 @@ fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
 /// The scanner's position in body coordinates, when the file is in the scanner's own frame: its origin
 /// (`origin`, body coordinates) then lies among the points, within their box. A file already moved into a
 /// project frame has its origin kilometres away and gives `None`: its normals stay unoriented.
-fn scanner(pts: &[[f64; 3]], origin: V3) -> Option<V3> {
-    let lo = pts.iter().fold(V3::repeat(f64::INFINITY), |m, p| m.inf(&V3::from(*p)));
-    let hi = pts.iter().fold(V3::repeat(f64::NEG_INFINITY), |m, p| m.sup(&V3::from(*p)));
+fn scanner((lo, hi): (V3, V3), origin: V3) -> Option<V3> {
     (0..3).all(|k| origin[k] >= lo[k] - 1.0 && origin[k] <= hi[k] + 1.0).then_some(origin)
+}
+
+/// Per-axis minimum and maximum of integer offsets (zeros for none).
+fn quanta_box(raw: &[[i32; 3]]) -> ([i32; 3], [i32; 3]) {
+    let first = raw.first().copied().unwrap_or([0; 3]);
+    raw.par_iter().fold(|| (first, first), |(lo, hi), p| ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))).reduce(
+        || (first, first),
+        |a, b| ([0, 1, 2].map(|k| a.0[k].min(b.0[k])), [0, 1, 2].map(|k| a.1[k].max(b.1[k]))),
+    )
 }
 
 /// A pose's rotation as a unit quaternion, re-orthonormalised (poses come from text files).
