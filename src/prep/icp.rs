@@ -265,6 +265,9 @@ pub struct Tie {
 /// errors would otherwise decide, and the targets must.
 pub const TIE_WEIGHT: f64 = 0.25;
 
+/// Robust scale assumed when a level has ties but no surface matches, m.
+const TIES_ONLY_SIGMA: f64 = 1e-3;
+
 /// The gap between a tie's two centres, world axes.
 pub fn tie_gap(t: &Tie, poses: &[Iso]) -> V3 {
     (poses[t.a] * Point3::from(t.in_a)).coords - (poses[t.b] * Point3::from(t.in_b)).coords
@@ -318,10 +321,13 @@ pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active:
         iterations += 1;
         let found: Vec<Vec<Match>> = pairs.iter().zip(&thinned).map(|(&(i, j), s)| matches(surfaces[i], &poses[i], surfaces[j], &poses[j], s, level.max_distance)).collect();
         let mut abs: Vec<f64> = found.iter().flatten().map(|m| m.r.abs()).collect();
-        if abs.is_empty() {
+        let tied: Vec<&Tie> = ties.iter().filter(|t| active[t.a] && active[t.b] && (free[t.a] || free[t.b])).collect();
+        if abs.is_empty() && tied.is_empty() {
             break;
         }
-        let sigma = (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA);
+        // Targets alone (no surface matches) still place a station; the scale then only sets the
+        // degeneracy threshold, at a scanner's noise.
+        let sigma = if abs.is_empty() { TIES_ONLY_SIGMA } else { (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA) };
         let c = (4.685 * sigma).min(level.max_distance);
         residuals(&mut fits, &pairs, &found, c);
         let mut blocks: Vec<Block> = pairs
@@ -330,7 +336,7 @@ pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active:
             .map(|(&(i, j), ms)| accumulate(ms, poses[i].translation.vector, poses[j].translation.vector, |m| tukey(m.r, c)))
             .collect();
         let mut all_pairs = pairs.clone();
-        for t in ties.iter().filter(|t| active[t.a] && active[t.b] && (free[t.a] || free[t.b])) {
+        for t in tied {
             all_pairs.push((t.a, t.b));
             blocks.push(tie_block(t, poses, level.max_distance / 2.0, TIE_WEIGHT * sch.pair_samples as f64));
         }
@@ -463,4 +469,37 @@ fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block], si
         .map(|i| slot[i].map(|a| (V3::new(y[6 * a], y[6 * a + 1], y[6 * a + 2]) / LEVER, V3::new(y[6 * a + 3], y[6 * a + 4], y[6 * a + 5]))))
         .collect();
     Some((steps, held))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4 m × 4 m plane of points at height `z`, centred on (`x`, 0).
+    fn plane(x: f64, z: f64) -> Vec<[f64; 3]> {
+        (0..40).flat_map(|i| (0..40).map(move |j| [x - 2.0 + i as f64 * 0.1, -2.0 + j as f64 * 0.1, z])).collect()
+    }
+
+    #[test]
+    fn three_shared_targets_place_a_station_whose_surfaces_overlap_nothing() {
+        // Two stations 100 m apart: their surfaces never pair, only the targets tie them.
+        let a = Surface::build(plane(0.0, 0.0), 8, None).unwrap();
+        let b = Surface::build(plane(100.0, 0.0), 8, None).unwrap();
+        let targets = [V3::new(40.0, 5.0, 1.0), V3::new(50.0, -6.0, 2.0), V3::new(60.0, 4.0, 0.5)];
+        let truth = Iso::identity();
+        let start = Iso::from_parts(Translation3::new(0.03, -0.02, 0.01), UnitQuaternion::from_euler_angles(2e-4, -3e-4, 5e-4));
+        // Station b's body frame is the world moved by its true pose (identity): centres as b measured them.
+        let ties: Vec<Tie> = targets.iter().map(|c| Tie { a: 0, b: 1, in_a: *c, in_b: truth.inverse_transform_point(&Point3::from(*c)).coords, weight: 1.0 }).collect();
+        let mut poses = vec![Iso::identity(), start];
+        let sch = Schedule { level: Level { voxel: 0.1, max_distance: 0.25 }, pair_samples: 1000, max_iterations: 20 };
+        let run = run_level(&[&a, &b], &ties, &mut poses, &[true, true], &[false, true], sch).unwrap();
+        assert!(run.iterations > 1);
+        let moved = poses[1].translation.vector.norm();
+        let turned = poses[1].rotation.angle();
+        assert!(moved < 1e-6 && turned < 1e-8, "{moved} m, {turned} rad off after {} iterations", run.iterations);
+        // Without the ties nothing pairs and the station stays where it started.
+        let mut held = vec![Iso::identity(), start];
+        run_level(&[&a, &b], &[], &mut held, &[true, true], &[false, true], sch).unwrap();
+        assert_eq!(held[1], start);
+    }
 }
