@@ -131,8 +131,9 @@ pub type Neighbour = (u64, u32);
 /// cubes holding at most a few times k points, so a leaf's size follows the local density (dense near a
 /// scanner, sparse far from it). All queries of one leaf share one candidate set: the points of the 3×3×3
 /// block of same-size cubes around the leaf, each cube's run found by a galloping search from the leaf
-/// (neighbours are mostly close along the curve). Per query the cubes are visited nearest box first and
-/// skipped once their box is farther than the k-th candidate so far, which starts at a proven upper
+/// (neighbours are mostly close along the curve). The cubes are visited own cube first, then the face,
+/// edge and corner neighbours (nearest box first as seen from the leaf, one order for all its queries:
+/// no per-query sort), each skipped when its box is farther than the k-th candidate so far, which starts at a proven upper
 /// bound from the previous query (its k-th distance plus their separation), so most far candidates are
 /// rejected by one compare. A query is answered when its k-th distance is *below* its distance to the
 /// block's boundary (integers, so the proof is exact); the few that are not (a sparse edge, an isolated
@@ -278,12 +279,15 @@ impl Grid {
                 out.push(Cube { start, end, lo, hi: lo.map(|v| v + side - 1) });
             }
         };
-        push([0, 0, 0]);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if (dx, dy, dz) != (0, 0, 0) {
-                        push([dx, dy, dz]);
+        // Own cube, then the 6 face, 12 edge and 8 corner neighbours: nearest box first for every
+        // query of the leaf alike, so no query sorts the cubes.
+        for touching in 0..=3 {
+            for dx in -1..=1i64 {
+                for dy in -1..=1i64 {
+                    for dz in -1..=1i64 {
+                        if dx.abs() + dy.abs() + dz.abs() == touching {
+                            push([dx, dy, dz]);
+                        }
                     }
                 }
             }
@@ -428,8 +432,6 @@ impl Cube {
 struct Scratch {
     pending: Vec<usize>,
     cubes: Vec<Cube>,
-    /// (box distance², cube) in visiting order.
-    visit: Vec<(u64, u32)>,
     best: Vec<Neighbour>,
     found: Vec<Neighbour>,
     /// The last query with k candidates and its k-th distance² (see [`Scratch::bound`]).
@@ -438,23 +440,19 @@ struct Scratch {
 
 impl Scratch {
     /// The k nearest points of the block's cubes to sorted point `pos`, other than itself, sorted by
-    /// (distance², index). Cubes are visited nearest box first and skipped once their box is farther
+    /// (distance², index). Cubes are visited in the block's order and skipped when their box is farther
     /// than the k-th candidate; a candidate is tested against the k-th distance before anything else.
     fn nearest(&mut self, g: &Grid, pos: usize, k: usize) -> &[Neighbour] {
         let q = g.pts[pos].map(|v| v as i64);
         let me = g.order[pos];
         let mut worst = self.bound(q);
-        self.visit.clear();
-        self.visit.extend(self.cubes.iter().enumerate().map(|(i, c)| (c.dist2(q), i as u32)));
-        self.visit.sort_unstable();
         self.best.resize(k, (0, 0));
         let best = &mut self.best[..k];
         let mut len = 0;
-        for &(reach, ci) in &self.visit {
-            if reach > worst {
-                break;
+        for c in &self.cubes {
+            if c.dist2(q) > worst {
+                continue;
             }
-            let c = &self.cubes[ci as usize];
             for (j, p) in (c.start..c.end).zip(&g.pts[c.start..c.end]) {
                 let (dx, dy, dz) = (p[0] as i64 - q[0], p[1] as i64 - q[1], p[2] as i64 - q[2]);
                 let d = (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64;
