@@ -36,17 +36,24 @@ fn register(args: &[&Path], extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("register").args(args).args(extra).arg("--quiet").output().unwrap()
 }
 
+/// Registers every station with its rough pose into `out`, `--json` and `extra`; the exit must be 0.
+/// Returns the report and stderr.
+fn register_all_json(out: &Path, extra: &[&str]) -> (serde_json::Value, String) {
+    let (_, files, poses) = stations();
+    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
+    args.extend([Path::new("--poses"), poses.as_path(), Path::new("--out"), out, Path::new("--json")]);
+    let o = register(&args, extra);
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{stderr}");
+    (serde_json::from_slice(&o.stdout).unwrap(), stderr)
+}
+
 #[test]
 fn json_report_has_rms_and_correction_per_station_and_the_merged_cloud_is_written() {
-    let (_, files, poses) = stations();
+    let (_, files, _) = stations();
     let dir = common::scratch("cli_register", "json");
     let out = dir.join("merged.ply");
-    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
-    args.extend([Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path(), Path::new("--json")]);
-    let o = register(&args, &[]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{stderr}");
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (v, _) = register_all_json(&out, &[]);
     let st = v["stations"].as_array().unwrap();
     assert_eq!(st.len(), files.len());
     assert_eq!(st[0]["reference"], true);
@@ -75,15 +82,8 @@ fn json_report_has_rms_and_correction_per_station_and_the_merged_cloud_is_writte
 
 #[test]
 fn without_targets_the_deck_station_is_held_at_its_initial_pose_with_a_warning() {
-    let (_, files, poses) = stations();
     let dir = common::scratch("cli_register", "no_targets");
-    let out = dir.join("merged.ply");
-    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
-    args.extend([Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path(), Path::new("--json")]);
-    let o = register(&args, &["--no-targets"]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{stderr}");
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (v, stderr) = register_all_json(&dir.join("merged.ply"), &["--no-targets"]);
     let st = v["stations"].as_array().unwrap();
     assert!(st.iter().all(|s| s["targets_found"] == 0 && s["target_rms_mm"].is_null()), "{v}");
     // The small preset's one deck station (the last) shares only railings and lamp posts with the others.

@@ -17,6 +17,7 @@
 //! ([`super::knn::Index`], f32 offsets from the cloud's centre). Queries run
 //! in parallel and results are collected in point order, so the output is the same for any thread count.
 
+use super::sets::Sets;
 use super::knn::{self, Index};
 use super::voxel;
 use crate::cloud::{PointCloud, QUANTUM};
@@ -182,26 +183,6 @@ pub fn radius(cloud: &PointCloud, r: f64, n: usize) -> Vec<usize> {
     (0..raw.len()).filter(|&i| keep[i]).collect()
 }
 
-/// Disjoint sets with path halving and union by lower root (deterministic roots).
-struct Sets(Vec<u32>);
-
-impl Sets {
-    fn root(&mut self, mut i: u32) -> u32 {
-        while self.0[i as usize] != i {
-            let up = self.0[self.0[i as usize] as usize];
-            self.0[i as usize] = up;
-            i = up;
-        }
-        i
-    }
-    fn join(&mut self, a: u32, b: u32) {
-        let (a, b) = (self.root(a), self.root(b));
-        if a != b {
-            self.0[a.max(b) as usize] = a.min(b);
-        }
-    }
-}
-
 /// Small-cluster removal: kept indices, components found, components removed.
 ///
 /// The components of the graph linking points at most `r` apart, on a grid of cubes of side r/√3 (exact
@@ -215,7 +196,7 @@ pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, 
         return (Vec::new(), 0, 0);
     }
     let Some(cubes) = Cubes::new(raw, r) else { return min_cluster_tree(cloud, r, n) };
-    let mut sets = Sets((0..cubes.len() as u32).collect());
+    let mut sets = Sets::new(cubes.len());
     let near: Vec<[i64; 3]> = offsets(1);
     let far: Vec<[i64; 3]> = offsets(2).into_iter().filter(|d| d.iter().any(|v| v.abs() == 2) && cubes.may_link(*d)).collect();
     for (pass, offs) in [near, far].iter().enumerate() {
@@ -343,7 +324,7 @@ impl<'a> Cubes<'a> {
 fn min_cluster_tree(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
     let Some(tree) = index(cloud) else { return (Vec::new(), 0, 0) };
     let raw = cloud.raw();
-    let mut sets = Sets((0..raw.len() as u32).collect());
+    let mut sets = Sets::new(raw.len());
     const CHUNK: usize = 1 << 15;
     for start in (0..raw.len()).step_by(CHUNK) {
         let end = (start + CHUNK).min(raw.len());

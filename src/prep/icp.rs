@@ -268,9 +268,15 @@ pub const TIE_WEIGHT: f64 = 0.25;
 /// Robust scale assumed when a level has ties but no surface matches, m.
 const TIES_ONLY_SIGMA: f64 = 1e-3;
 
+/// A tie's two centres placed by `poses`, world axes.
+fn tie_ends(t: &Tie, poses: &[Iso]) -> (V3, V3) {
+    ((poses[t.a] * Point3::from(t.in_a)).coords, (poses[t.b] * Point3::from(t.in_b)).coords)
+}
+
 /// The gap between a tie's two centres, world axes.
 pub fn tie_gap(t: &Tie, poses: &[Iso]) -> V3 {
-    (poses[t.a] * Point3::from(t.in_a)).coords - (poses[t.b] * Point3::from(t.in_b)).coords
+    let (p, q) = tie_ends(t, poses);
+    p - q
 }
 
 /// How one level is run.
@@ -387,8 +393,7 @@ fn residuals(fits: &mut [Fit], pairs: &[(usize, usize)], found: &[Vec<Match>], c
 /// A tie's block: its three axis residuals as matches, all weighted `weight` × Tukey of the gap's length
 /// at `c` (a target matched wrongly, metres off, weighs nothing).
 fn tie_block(t: &Tie, poses: &[Iso], c: f64, weight: f64) -> Block {
-    let p = (poses[t.a] * Point3::from(t.in_a)).coords;
-    let q = (poses[t.b] * Point3::from(t.in_b)).coords;
+    let (p, q) = tie_ends(t, poses);
     let w = weight * t.weight * tukey((p - q).norm(), c);
     let axes = [V3::x(), V3::y(), V3::z()].map(|n| Match { p, q, n, r: n.dot(&(p - q)) });
     accumulate(&axes, poses[t.a].translation.vector, poses[t.b].translation.vector, |_| w)

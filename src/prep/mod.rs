@@ -21,6 +21,7 @@ pub mod icp;
 pub mod knn;
 pub mod normals;
 pub mod register;
+mod sets;
 pub mod targets;
 pub mod voxel;
 

@@ -262,8 +262,8 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     // Global refinement: all stations but the reference free, the finer levels again, jointly. The
     // directions a station's overlap does not determine keep their initial value and are reported. A
     // station whose planar samples find partners in the others too rarely (a deck station sharing only
-    // lamp posts with the ground stations) is not trusted to move at all: it goes back to its initial
-    // pose, held, and the refinement runs again without it (see the module docs: not solved yet).
+    // lamp posts with the ground stations) and shares fewer than three targets with them is not trusted
+    // to move at all: it goes back to its initial pose, held, and the refinement runs again without it.
     let mut free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
     let mut last = None;
     let first = opts.levels.len().saturating_sub(opts.global_levels.max(1));
@@ -277,8 +277,8 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
             }
         }
         // Weak stations are found at the first global level; they go back to their initial pose and the
-        // level runs again from where it started without them moving.
-        // Three shared targets fix a station whatever its surfaces overlap.
+        // level runs again from where it started without them moving. Three shared targets fix a station
+        // whatever its surfaces overlap.
         let weak: Vec<usize> = (0..n).filter(|&k| free[k] && shared[k] < 3 && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
         if l == first && !weak.is_empty() {
             for &k in &weak {
@@ -345,26 +345,17 @@ fn tie_targets(bodies: &[Body], start: &[Iso]) -> (Vec<icp::Tie>, Vec<String>) {
         .flat_map(|(k, b)| b.targets.iter().map(move |t| (k, *t, (start[k] * Point3::from(*t)).coords)))
         .collect();
     // Union–find over all detections, linking those of different stations within SAME_TARGET.
-    let mut root: Vec<usize> = (0..seen.len()).collect();
-    fn find(root: &mut [usize], mut i: usize) -> usize {
-        while root[i] != i {
-            root[i] = root[root[i]];
-            i = root[i];
-        }
-        i
-    }
+    let mut sets = super::sets::Sets::new(seen.len());
     for i in 0..seen.len() {
         for j in i + 1..seen.len() {
             if seen[i].0 != seen[j].0 && (seen[i].2 - seen[j].2).norm() < SAME_TARGET {
-                let (a, b) = (find(&mut root, i), find(&mut root, j));
-                root[a.max(b)] = a.min(b);
+                sets.join(i as u32, j as u32);
             }
         }
     }
-    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    let mut groups: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
     for i in 0..seen.len() {
-        let r = find(&mut root, i);
-        groups.entry(r).or_default().push(i);
+        groups.entry(sets.root(i as u32)).or_default().push(i);
     }
     let (mut ties, mut warnings) = (Vec::new(), Vec::new());
     for members in groups.values().filter(|m| m.len() > 1) {

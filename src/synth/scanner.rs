@@ -138,12 +138,6 @@ fn aim(kind: &str, pos: [f64; 3], elevation: [f64; 2], scene: &Scene, rng: &mut 
     }
 }
 
-/// Grid size (azimuth columns, elevation rows) of a station at a step.
-pub fn grid(st: &Station, step_deg: f64) -> (usize, usize) {
-    let w = Window::station(st, step_deg);
-    (w.cols, w.rows)
-}
-
 /// A regular azimuth/elevation grid of rays: a station's whole scan, or a fine scan of one target.
 #[derive(Debug, Clone, Copy)]
 struct Window {
