@@ -1,8 +1,10 @@
 //! Benchmark of registration and cleaning against Open3D, on the same data in the same run.
 //!
-//! `cargo bench --bench prep [-- POINTS] [icp|sor|voxel]…` (default 10 million points, every task) scans
-//! the synthetic `dade` bridge with `--misregister` and then times the tasks named (and their Open3D
-//! counterparts):
+//! `cargo bench --bench prep [-- POINTS] [icp|sor|voxel]… [--repeat N]` (default 10 million points, every
+//! task, best of 3) scans the synthetic `dade` bridge with `--misregister` and then times the tasks named
+//! (and their Open3D counterparts). Each side runs every task N times in the same process and reports the
+//! fastest (and every time): a shared machine's background load otherwise moves single timings by 20–30 %,
+//! and the fastest of several is the least disturbed measure of either tool.
 //! 1. **ICP of two ≈1 M-point stations**: asbuilt [`prep::align`] (pyramid, normals and all) against
 //!    Open3D's point-to-plane `registration_icp` plus its `estimate_normals` on the target. Station 1 is the
 //!    fixed datum at its true pose; station 2 starts from its misregistered pose. Open3D gets the clouds
@@ -54,40 +56,77 @@ import sys, time, json, numpy as np, open3d as o3d
 d = sys.argv[1]
 out = {}
 tasks = sys.argv[2].split(",")
+repeat = int(sys.argv[3])
 if "icp" in tasks:
   src, tgt = np.load(f"{d}/icp_source.npy"), np.load(f"{d}/icp_target.npy")
-  s = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
-  t = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
-  t0 = time.perf_counter()
-  t.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=0.1, max_nn=30))
-  t1 = time.perf_counter()
-  reg = o3d.pipelines.registration.registration_icp(s, t, 0.1, np.eye(4),
-      o3d.pipelines.registration.TransformationEstimationPointToPlane(),
-      o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=50))
-  t2 = time.perf_counter()
-  out["icp"] = {"normals": t1 - t0, "icp": t2 - t1, "fitness": reg.fitness, "rmse": reg.inlier_rmse, "T": np.asarray(reg.transformation).tolist()}
-  del s, t
+  runs = []
+  for _ in range(repeat):
+    s = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
+    t = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
+    t0 = time.perf_counter()
+    t.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=0.1, max_nn=30))
+    t1 = time.perf_counter()
+    reg = o3d.pipelines.registration.registration_icp(s, t, 0.1, np.eye(4),
+        o3d.pipelines.registration.TransformationEstimationPointToPlane(),
+        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=50))
+    t2 = time.perf_counter()
+    runs.append({"normals": t1 - t0, "icp": t2 - t1, "fitness": reg.fitness, "rmse": reg.inlier_rmse, "T": np.asarray(reg.transformation).tolist()})
+    del s, t
+  out["icp"] = min(runs, key=lambda r: r["normals"] + r["icp"])
+  out["icp"]["all"] = [r["normals"] + r["icp"] for r in runs]
 if "sor" in tasks or "voxel" in tasks:
   pts = np.load(f"{d}/merged.npy")
   pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
 if "sor" in tasks:
-  t0 = time.perf_counter(); _, kept = pc.remove_statistical_outlier(nb_neighbors=17, std_ratio=3.0); t1 = time.perf_counter()
-  out["sor"] = {"seconds": t1 - t0, "kept": len(kept), "kept_idx_sum": int(np.asarray(kept, dtype=np.int64).sum())}
+  times = []
+  for _ in range(repeat):
+    t0 = time.perf_counter(); _, kept = pc.remove_statistical_outlier(nb_neighbors=17, std_ratio=3.0); t1 = time.perf_counter()
+    times.append(t1 - t0)
+  out["sor"] = {"seconds": min(times), "all": times, "kept": len(kept), "kept_idx_sum": int(np.asarray(kept, dtype=np.int64).sum())}
 if "voxel" in tasks:
-  t0 = time.perf_counter(); v = pc.voxel_down_sample(0.02); t1 = time.perf_counter()
-  out["voxel"] = {"seconds": t1 - t0, "points": len(v.points)}
+  times = []
+  for _ in range(repeat):
+    t0 = time.perf_counter(); v = pc.voxel_down_sample(0.02); t1 = time.perf_counter()
+    times.append(t1 - t0)
+  out["voxel"] = {"seconds": min(times), "all": times, "points": len(v.points)}
 print(json.dumps(out))
 "#;
 
+/// The fastest of `repeat` runs of `f` (seconds), its result and every time.
+fn best_of<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T, Vec<f64>) {
+    let mut times = Vec::new();
+    let mut best: Option<(f64, T)> = None;
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        let r = f();
+        let s = t.elapsed().as_secs_f64();
+        times.push(s);
+        if best.as_ref().is_none_or(|b| s < b.0) {
+            best = Some((s, r));
+        }
+    }
+    let (s, r) = best.expect("at least one run");
+    (s, r, times)
+}
+
+/// Times as "1.23, 1.31, 1.27 s".
+fn list(times: &[f64]) -> String {
+    times.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", ") + " s"
+}
+
 fn main() {
-    let n: u64 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(10_000_000);
-    let named: Vec<String> = std::env::args().skip(1).filter(|a| ["icp", "sor", "voxel"].contains(&a.as_str())).collect();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let repeat_at = args.iter().position(|a| a == "--repeat");
+    let repeat: usize = repeat_at.and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("--repeat N: a whole number")).unwrap_or(3);
+    let positional: Vec<&String> = args.iter().enumerate().filter(|(i, _)| repeat_at.is_none_or(|r| *i != r && *i != r + 1)).map(|(_, a)| a).collect();
+    let n: u64 = positional.iter().find_map(|a| a.parse().ok()).unwrap_or(10_000_000);
+    let named: Vec<String> = positional.iter().filter(|a| ["icp", "sor", "voxel"].contains(&a.as_str())).map(|a| a.to_string()).collect();
     let run = |task: &str| named.is_empty() || named.iter().any(|a| a == task);
     let tasks: Vec<&str> = ["icp", "sor", "voxel"].into_iter().filter(|t| run(t)).collect();
     let threads = rayon::current_num_threads();
     let t = Instant::now();
     let s = synth::generate(&SynthOptions { preset: Preset::Dade, misregister: true, points: Some(n), ..SynthOptions::default() }).expect("synth");
-    println!("synth dade --misregister: {} points, {} stations in {:.1} s ({threads} threads)", s.merged.len(), s.stations.len(), t.elapsed().as_secs_f64());
+    println!("synth dade --misregister: {} points, {} stations in {:.1} s ({threads} threads); every task best of {repeat}", s.merged.len(), s.stations.len(), t.elapsed().as_secs_f64());
 
     // 1. Two stations: the two largest ground stations next to each other (first two in synth's layout).
     let (a, b) = (0usize, 1usize);
@@ -97,14 +136,15 @@ fn main() {
     let (e0_mm, e0_deg) = error(&rot(&rough_b), &Vector3::from(rough_b.translation), true_b);
     let mut t_ours = f64::NAN;
     if run("icp") {
-        let t = Instant::now();
-        let al = prep::align(&[ca.clone(), cb.clone()], &[true_a.clone(), rough_b.clone()], &RegisterOptions { target_radius: None, ..RegisterOptions::default() }).expect("align");
-        t_ours = t.elapsed().as_secs_f64();
+        let (best, al, times) = best_of(repeat, || {
+            prep::align(&[ca.clone(), cb.clone()], &[true_a.clone(), rough_b.clone()], &RegisterOptions { target_radius: None, ..RegisterOptions::default() }).expect("align")
+        });
+        t_ours = best;
         let got = &al.stations[1].pose;
         let (mm, deg) = error(&rot(got), &Vector3::from(got.translation), true_b);
         println!(
-            "asbuilt ICP: stations {} + {} ({} + {} points), start {e0_mm:.1} mm / {e0_deg:.4}° off → {mm:.3} mm / {deg:.5}° from truth in {t_ours:.2} s (normals included), rms {:.2} mm, overlap {:.0} %",
-            a + 1, b + 1, ca.len(), cb.len(), al.stations[1].rms_mm, al.stations[1].overlap * 100.0
+            "asbuilt ICP: stations {} + {} ({} + {} points), start {e0_mm:.1} mm / {e0_deg:.4}° off → {mm:.3} mm / {deg:.5}° from truth in {t_ours:.2} s (normals included; runs {}), rms {:.2} mm, overlap {:.0} %",
+            a + 1, b + 1, ca.len(), cb.len(), list(&times), al.stations[1].rms_mm, al.stations[1].overlap * 100.0
         );
     }
 
@@ -112,18 +152,15 @@ fn main() {
     let merged = &s.merged;
     let (mut kept, mut t_sor) = (Vec::new(), f64::NAN);
     if run("sor") {
-        let t = Instant::now();
-        let threshold;
-        (kept, threshold) = prep::clean::statistical(merged, 16, 3.0);
-        t_sor = t.elapsed().as_secs_f64();
-        println!("asbuilt statistical outlier removal: {} points, k = 16, σ × 3: {} removed (threshold {:.1} mm) in {t_sor:.2} s", merged.len(), merged.len() - kept.len(), threshold * 1e3);
+        let (best, (k, threshold), times) = best_of(repeat, || prep::clean::statistical(merged, 16, 3.0));
+        (t_sor, kept) = (best, k);
+        println!("asbuilt statistical outlier removal: {} points, k = 16, σ × 3: {} removed (threshold {:.1} mm) in {t_sor:.2} s (runs {})", merged.len(), merged.len() - kept.len(), threshold * 1e3, list(&times));
     }
     let mut t_vox = f64::NAN;
     if run("voxel") {
-        let t = Instant::now();
-        let vox = prep::voxel::representatives(merged, 0.02).expect("voxel");
-        t_vox = t.elapsed().as_secs_f64();
-        println!("asbuilt voxel downsampling 2 cm: {} → {} points in {t_vox:.2} s", merged.len(), vox.len());
+        let (best, vox, times) = best_of(repeat, || prep::voxel::representatives(merged, 0.02).expect("voxel"));
+        t_vox = best;
+        println!("asbuilt voxel downsampling 2 cm: {} → {} points in {t_vox:.2} s (runs {})", merged.len(), vox.len(), list(&times));
     }
 
     let Some(python) = std::env::var_os("ASBUILT_BENCH_PYTHON") else {
@@ -146,13 +183,14 @@ fn main() {
     if run("sor") || run("voxel") {
         write_npy(&dir.join("merged.npy"), "<f8", 3, merged.len(), &f64_bytes((0..merged.len()).flat_map(|i| merged.world(i))));
     }
-    let out = std::process::Command::new(python).arg("-c").arg(OPEN3D).arg(&dir).arg(tasks.join(",")).output().expect("python runs");
+    let out = std::process::Command::new(python).arg("-c").arg(OPEN3D).arg(&dir).arg(tasks.join(",")).arg(repeat.to_string()).output().expect("python runs");
     let _ = std::fs::remove_dir_all(&dir);
     if !out.status.success() {
         println!("open3d failed: {}", String::from_utf8_lossy(&out.stderr));
         return;
     }
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("open3d json");
+    let all = |task: &serde_json::Value| -> Vec<f64> { task["all"].as_array().map(|a| a.iter().filter_map(|t| t.as_f64()).collect()).unwrap_or_default() };
     if run("icp") {
         let icp = &v["icp"];
         let tm: Vec<Vec<f64>> = serde_json::from_value(icp["T"].clone()).unwrap();
@@ -164,8 +202,8 @@ fn main() {
         let (o_mm, o_deg) = error(&r, &tr, true_b);
         let (o_n, o_icp) = (icp["normals"].as_f64().unwrap(), icp["icp"].as_f64().unwrap());
         println!(
-            "open3d ICP (re-centred): estimate_normals {o_n:.2} s + point-to-plane registration_icp {o_icp:.2} s = {:.2} s, fitness {:.3}, {o_mm:.3} mm / {o_deg:.5}° from truth",
-            o_n + o_icp, icp["fitness"].as_f64().unwrap()
+            "open3d ICP (re-centred): estimate_normals {o_n:.2} s + point-to-plane registration_icp {o_icp:.2} s = {:.2} s (runs {}), fitness {:.3}, {o_mm:.3} mm / {o_deg:.5}° from truth",
+            o_n + o_icp, list(&all(icp)), icp["fitness"].as_f64().unwrap()
         );
         println!("ratio ICP: asbuilt is {:.2}× faster than open3d (normals included on both sides)", (o_n + o_icp) / t_ours);
     }
@@ -173,13 +211,13 @@ fn main() {
         let sor = &v["sor"];
         let (o_sor, o_kept) = (sor["seconds"].as_f64().unwrap(), sor["kept"].as_u64().unwrap());
         let same = o_kept as usize == kept.len() && sor["kept_idx_sum"].as_u64().unwrap() == kept.iter().map(|&i| i as u64).sum::<u64>();
-        println!("open3d remove_statistical_outlier: {o_sor:.2} s, {} removed ({})", merged.len() as u64 - o_kept, if same { "the same points as asbuilt" } else { "not the same set as asbuilt" });
+        println!("open3d remove_statistical_outlier: {o_sor:.2} s (runs {}), {} removed ({})", list(&all(sor)), merged.len() as u64 - o_kept, if same { "the same points as asbuilt" } else { "not the same set as asbuilt" });
         println!("ratio SOR: asbuilt is {:.2}× faster than open3d", o_sor / t_sor);
     }
     if run("voxel") {
         let vx = &v["voxel"];
         let o_vox = vx["seconds"].as_f64().unwrap();
-        println!("open3d voxel_down_sample 2 cm: {o_vox:.2} s, {} points (centroids; asbuilt keeps measured points)", vx["points"].as_u64().unwrap());
+        println!("open3d voxel_down_sample 2 cm: {o_vox:.2} s (runs {}), {} points (centroids; asbuilt keeps measured points)", list(&all(vx)), vx["points"].as_u64().unwrap());
         println!("ratio voxel: asbuilt is {:.2}× faster than open3d", o_vox / t_vox);
     }
 }

@@ -165,7 +165,7 @@ fn index(cloud: &PointCloud) -> Option<Index> {
 pub fn statistical(cloud: &PointCloud, k: usize, sigma: f64) -> (Vec<usize>, f64) {
     let Some(grid) = knn::Grid::from_quanta(cloud.raw(), QUANTUM) else { return ((0..cloud.len()).collect(), f64::NAN) };
     let q = grid.quantum();
-    let mean: Vec<f64> = grid.map_knn(k, |_, nb| nb.iter().map(|n| (n.0 as f64).sqrt()).sum::<f64>() * q / nb.len().max(1) as f64);
+    let mean: Vec<f64> = grid.map_knn_distances(k, |_, nb| nb.iter().map(|&d| (d as f64).sqrt()).sum::<f64>() * q / nb.len().max(1) as f64);
     // Sequential sums: the same bits whatever the thread count.
     let n = mean.len() as f64;
     let mu = mean.iter().sum::<f64>() / n;

@@ -9,6 +9,7 @@
 //! measurable, and `f32` halves the tree's memory and makes queries faster than `f64`.
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use super::sieve::sieve;
 use rayon::prelude::*;
 use std::num::NonZero;
 
@@ -132,26 +133,31 @@ pub type Neighbour = (u64, u32);
 /// scanner, sparse far from it). All queries of one leaf share one candidate set: the points of the 3×3×3
 /// block of same-size cubes around the leaf, each cube's run found by a galloping search from the leaf
 /// (neighbours are mostly close along the curve). The cubes are visited own cube first, then the face,
-/// edge and corner neighbours (nearest box first as seen from the leaf, one order for all its queries:
-/// no per-query sort), each skipped when its box is farther than the k-th candidate so far, which starts at a proven upper
-/// bound from the previous query (its k-th distance plus their separation), so most far candidates are
-/// rejected by one compare. A query is answered when its k-th distance is *below* its distance to the
-/// block's boundary (integers, so the proof is exact); the few that are not (a sparse edge, an isolated
-/// outlier) retry with the block of the parent cube, until the block holds the whole cloud. Memory
-/// access is local (a leaf and its neighbours are close in the array), leaves run in parallel, and the
-/// output is in input order, the same for any thread count.
+/// edge and corner neighbours, each skipped when its box is farther than a threshold. A query gathers
+/// every candidate within the threshold with no branch (each distance is written and kept by advancing
+/// the end) and selects the k smallest at the end: a running sorted top-k costs a mispredicted branch on
+/// most candidates. The threshold is a guess, 1.15 × the k-th distance² of the previous query (a
+/// neighbour along the curve), capped by a proven upper bound (that k-th distance plus their
+/// separation); when fewer than k candidates lie within the guess, the query gathers again under the
+/// bound. A query is answered when its k-th distance is *below* its distance to the block's boundary
+/// (integers, so the proof is exact); the few that are not (a sparse edge, an isolated outlier) retry
+/// with the block of the parent cube, until the block holds the whole cloud. Memory access is local (a
+/// leaf and its neighbours are close in the array), leaves run in parallel, and the output is in input
+/// order, the same for any thread count.
 ///
 /// # Exact
 /// Distances are exact integers (squared quanta in `u64`); ties are broken by the lower input index. So
-/// the answer is *the* k nearest under that order, equal to a brute-force search (tested).
+/// the answer is *the* k nearest under that order, equal to a brute-force search (tested), whether
+/// handed on sorted, unordered or as distances alone.
 ///
 /// # Measured
-/// `cargo bench --bench prep -- 10000000 sor` (10 M dade points, k = 16, 2 shared cores under load): SOR
-/// 5.10 s against Open3D's 14.51 s in the same run (2.84×; 9.99 s = 1.46× before the galloping search,
-/// box-ordered visits and the carried bound), the same points removed as Open3D. Short of the 4×
-/// target: see issue 7. Tried and slower: opening dense neighbour cubes into their children (more boxes
-/// to order per query than candidates saved), ranking everything under a fixed guess of 1.5 × the last
-/// k-th distance² (more candidates than the running bound), leaves of k to 3k points (flat).
+/// `cargo bench --bench prep` (10 M dade points, k = 16, 2 shared cores, best of 3 on both sides): SOR
+/// 3.25 s against Open3D's 15.95 s in the same run (4.91×), the same points removed as Open3D. The
+/// steps, timing the grid alone: 9.99 s before the galloping cube search; 5.1 s with box-ordered
+/// visits, a running top-k and the carried bound; 4.1 s gathering and selecting; 3.2–3.7 s with the
+/// guessed threshold; 2.9 s with the AVX-512 sieve (`prep::sieve`). Tried and not faster: opening dense neighbour
+/// cubes into their children (more boxes tested than candidates saved, with the running top-k and
+/// again with the gathered threshold), an AVX2 distance kernel for the running top-k.
 pub struct Grid {
     /// Morton keys of the sorted points (base cells of 2^shift quanta).
     keys: Vec<u64>,
@@ -273,8 +279,9 @@ impl Grid {
             // Keys are below 2⁶³ and cube-aligned, so the next cube's first key does not overflow.
             let lo_key = morton(n.map(|v| v as u64)) << s;
             let start = gallop(&self.keys, near, lo_key);
-            let end = gallop(&self.keys, start, lo_key + (1u64 << s));
-            if end > start {
+            // Most of the 27 cubes are empty on a surface: one look past `start` tells.
+            if self.keys.get(start).is_some_and(|&k| k < lo_key + (1u64 << s)) {
+                let end = gallop(&self.keys, start, lo_key + (1u64 << s));
                 let lo = n.map(|v| v * side);
                 out.push(Cube { start, end, lo, hi: lo.map(|v| v + side - 1) });
             }
@@ -302,12 +309,43 @@ impl Grid {
         T: Copy + Send + Sync,
         F: Fn(usize, &[Neighbour]) -> T + Sync,
     {
+        self.map(k, true, f)
+    }
+
+    /// As [`Grid::map_knn`], the same k neighbours in no particular order (the same order for any thread
+    /// count): for fits over the set, such as a normal's covariance, it saves the sort.
+    pub fn map_knn_unordered<T, F>(&self, k: usize, f: F) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[Neighbour]) -> T + Sync,
+    {
+        self.map(k, false, f)
+    }
+
+    /// For every point, `f(input index, the squared distances to its k nearest other points)` in no
+    /// particular order (the same for any thread count), in quanta²: for statistics over the set, such
+    /// as SOR's mean distance. Faster than [`Grid::map_knn_unordered`]: no indices to carry.
+    pub fn map_knn_distances<T, F>(&self, k: usize, f: F) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[u64]) -> T + Sync,
+    {
+        self.map(k, false, f)
+    }
+
+    /// The k nearest of every point, sorted or not, through `f`, in input order.
+    fn map<C, T, F>(&self, k: usize, sorted: bool, f: F) -> Vec<T>
+    where
+        C: Candidate,
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[C]) -> T + Sync,
+    {
         let n = self.len();
         let k = k.min(n.saturating_sub(1));
         if k == 0 {
             return (0..n).map(|i| f(i, &[])).collect();
         }
-        let leaves = self.leaves((2 * k).max(8));
+        let leaves = self.leaves((LEAF_CAP * k).max(8));
         // Groups of leaves of about 4096 points: the unit of parallel work and of buffer reuse.
         let mut groups = vec![0usize];
         let mut count = 0;
@@ -324,10 +362,10 @@ impl Grid {
         let sorted: Vec<Vec<T>> = groups
             .par_windows(2)
             .map(|w| {
-                let mut s = Scratch::default();
+                let mut s = Scratch::<C>::default();
                 let mut res = Vec::new();
                 for leaf in &leaves[w[0]..w[1]] {
-                    self.leaf_knn(*leaf, k, &mut s, &mut |pos, nb| res.push(f(self.order[pos] as usize, nb)));
+                    self.leaf_knn(*leaf, k, sorted, &mut s, &mut |pos, nb| res.push(f(self.order[pos] as usize, nb)));
                 }
                 res
             })
@@ -340,14 +378,14 @@ impl Grid {
         rank.into_par_iter().map(|r| sorted[r as usize]).collect()
     }
 
-    /// The k nearest of every point of one leaf, handed to `emit` in sorted order.
-    fn leaf_knn(&self, leaf: Leaf, k: usize, s: &mut Scratch, emit: &mut impl FnMut(usize, &[Neighbour])) {
+    /// The k nearest of every point of one leaf (sorted or not), handed to `emit`.
+    fn leaf_knn<C: Candidate>(&self, leaf: Leaf, k: usize, sorted: bool, s: &mut Scratch<C>, emit: &mut impl FnMut(usize, &[C])) {
         let (start, end) = (leaf.start as usize, leaf.end as usize);
         s.pending.clear();
         s.pending.extend(start..end);
         let mut found = std::mem::take(&mut s.found);
         found.clear();
-        found.resize((end - start) * k, (0, 0));
+        found.resize((end - start) * k, C::default());
         let mut level = leaf.level;
         while !s.pending.is_empty() {
             let side = 1i64 << (self.shift + level);
@@ -359,9 +397,9 @@ impl Grid {
             let mut still = std::mem::take(&mut s.pending);
             still.retain(|&pos| {
                 let q = self.pts[pos];
-                let best = s.nearest(self, pos, k);
+                let (best, kth) = s.nearest(self, pos, k, sorted);
                 let margin = (0..3).map(|a| (q[a] as i64 - lo[a]).min(hi[a] - q[a] as i64)).min().unwrap_or(0) as u64;
-                let proven = whole || (best.len() == k && best.last().is_none_or(|b| b.0 < margin.saturating_mul(margin)));
+                let proven = whole || kth.is_some_and(|d| d < margin.saturating_mul(margin));
                 if proven {
                     let slot = (pos - start) * k;
                     found[slot..slot + k].copy_from_slice(best);
@@ -411,6 +449,23 @@ fn gallop(keys: &[u64], near: usize, key: u64) -> usize {
     }
 }
 
+/// The k smallest of `c` moved to its front, that front returned (all of `c` when it has at most k).
+/// With a few too many, as after a good guess, dropping the largest one by one is cheaper than a
+/// general selection.
+fn keep_smallest<C: Ord + Copy>(c: &mut [C], k: usize) -> &mut [C] {
+    let mut len = c.len();
+    if len > k + 4 {
+        c.select_nth_unstable(k - 1);
+        len = k;
+    }
+    while len > k {
+        let top = (1..len).fold(0, |m, i| if c[i] > c[m] { i } else { m });
+        c.swap(top, len - 1);
+        len -= 1;
+    }
+    &mut c[..len]
+}
+
 /// One occupied cube of a leaf's block: its sorted positions and its box (inclusive integer bounds).
 struct Cube {
     start: usize,
@@ -427,52 +482,132 @@ impl Cube {
     }
 }
 
+/// What a query keeps of each candidate: its squared distance and index ([`Neighbour`]) or only the
+/// squared distance (`u64`). Either way the order among candidates is (distance², index), so both kinds
+/// select the same k.
+trait Candidate: Copy + Ord + Default + Send {
+    fn dist2(self) -> u64;
+    /// Writes the candidates at sorted positions `run` within `worst` of `q` to the front of `out` (at
+    /// least `run.len()` long); how many.
+    fn gather_run(g: &Grid, q: [i32; 3], run: std::ops::Range<usize>, worst: u64, out: &mut [Self]) -> usize;
+}
+
+impl Candidate for Neighbour {
+    #[inline]
+    fn dist2(self) -> u64 {
+        self.0
+    }
+    /// Every candidate is written and kept by advancing the end: no branch on the threshold. (The
+    /// AVX-512 [`sieve`] with positions compressed alongside, then paired with indices, was slower here:
+    /// runs are short and every kept one needs its index looked up anyway.)
+    #[inline]
+    fn gather_run(g: &Grid, q: [i32; 3], run: std::ops::Range<usize>, worst: u64, out: &mut [Self]) -> usize {
+        let mut m = 0;
+        for (p, &id) in g.pts[run.clone()].iter().zip(&g.order[run]) {
+            let d: u64 = (0..3).map(|a| (p[a] as i64 - q[a] as i64).pow(2) as u64).sum();
+            out[m] = (d, id);
+            m += (d <= worst) as usize;
+        }
+        m
+    }
+}
+
+/// Distances alone: equal distances are interchangeable, so ranking by distance picks the same
+/// distances as ranking by (distance, index).
+impl Candidate for u64 {
+    #[inline]
+    fn dist2(self) -> u64 {
+        self
+    }
+    #[inline]
+    fn gather_run(g: &Grid, q: [i32; 3], run: std::ops::Range<usize>, worst: u64, out: &mut [Self]) -> usize {
+        sieve(&g.pts[run], q, worst, out)
+    }
+}
+
+/// Leaves hold at most this many times k points. Larger leaves share one block's cube search among more
+/// queries; smaller ones let fewer far candidates into the block. Measured on 10 M dade points, k = 16:
+/// 2k 3.95 s, 3k 3.87 s, 4k 3.77 s, 6k 3.91 s, 8k 3.98 s (whole SOR).
+const LEAF_CAP: usize = 4;
+
+/// A query first gathers only the candidates within this many times the previous query's k-th
+/// distance² (its neighbour along the curve, so mostly a close guess), falling back to the proven bound
+/// when fewer than k are that near. Measured as for [`LEAF_CAP`]: 1.0 3.87 s (too many fall-backs),
+/// 1.08 3.34 s, 1.15 3.23 s, 1.3 3.37 s, 1.5 3.41 s, 2 3.56 s, no guess 4.09 s.
+const GUESS: f64 = 1.15;
+
 /// Per-thread buffers of [`Grid::leaf_knn`].
-#[derive(Default)]
-struct Scratch {
+struct Scratch<C> {
     pending: Vec<usize>,
     cubes: Vec<Cube>,
-    best: Vec<Neighbour>,
-    found: Vec<Neighbour>,
+    /// Candidates of the current query; only the first `len` are live (the buffer never shrinks, so
+    /// gathering writes into it with no bounds to grow).
+    best: Vec<C>,
+    len: usize,
+    found: Vec<C>,
     /// The last query with k candidates and its k-th distance² (see [`Scratch::bound`]).
     last: Option<([i64; 3], u64)>,
 }
 
-impl Scratch {
-    /// The k nearest points of the block's cubes to sorted point `pos`, other than itself, sorted by
-    /// (distance², index). Cubes are visited in the block's order and skipped when their box is farther
-    /// than the k-th candidate; a candidate is tested against the k-th distance before anything else.
-    fn nearest(&mut self, g: &Grid, pos: usize, k: usize) -> &[Neighbour] {
+impl<C> Default for Scratch<C> {
+    fn default() -> Self {
+        Scratch { pending: Vec::new(), cubes: Vec::new(), best: Vec::new(), len: 0, found: Vec::new(), last: None }
+    }
+}
+
+impl<C: Candidate> Scratch<C> {
+    /// The k nearest points of the block's cubes to sorted point `pos`, other than itself, sorted or
+    /// not, and the k-th distance² when there are k.
+    ///
+    /// Candidates are gathered under a threshold and the k smallest selected from them: a gathered
+    /// candidate costs one distance and one compare with no branch (it is written either way and kept
+    /// by advancing the end), where keeping a running top-k costs a mispredicted branch for most of
+    /// them. The threshold is a guess near the k-th distance (see [`GUESS`]), else the proven bound;
+    /// when more than `2k` are gathered the k smallest are selected and the threshold tightened to their
+    /// k-th. Ties pass the threshold, so equal distances are ranked by index as in the sorted definition.
+    fn nearest(&mut self, g: &Grid, pos: usize, k: usize, sorted: bool) -> (&[C], Option<u64>) {
         let q = g.pts[pos].map(|v| v as i64);
-        let me = g.order[pos];
-        let mut worst = self.bound(q);
-        self.best.resize(k, (0, 0));
-        let best = &mut self.best[..k];
-        let mut len = 0;
+        let proven = self.bound(q);
+        let guess = self.last.map_or(u64::MAX, |(_, w)| (w as f64 * GUESS) as u64 + 1).min(proven);
+        if !self.gather(g, q, pos, guess, k) && guess < proven {
+            self.gather(g, q, pos, proven, k);
+        }
+        let best = keep_smallest(&mut self.best[..self.len], k);
+        if sorted {
+            best.sort_unstable();
+        }
+        let kth = (best.len() == k).then(|| best.iter().map(|b| b.dist2()).max().unwrap_or(0));
+        if let Some(w) = kth {
+            self.last = Some((q, w));
+        }
+        (best, kth)
+    }
+
+    /// Gathers the block's candidates within `t` (squared quanta) of `q`, other than sorted position
+    /// `me` (the query itself), into `best[..len]`, tightening `t` on the way; whether at least k were
+    /// found.
+    fn gather(&mut self, g: &Grid, q: [i64; 3], me: usize, t: u64, k: usize) -> bool {
+        let mut worst = t;
+        self.len = 0;
         for c in &self.cubes {
             if c.dist2(q) > worst {
                 continue;
             }
-            for (j, p) in (c.start..c.end).zip(&g.pts[c.start..c.end]) {
-                let (dx, dy, dz) = (p[0] as i64 - q[0], p[1] as i64 - q[1], p[2] as i64 - q[2]);
-                let d = (dx * dx) as u64 + (dy * dy) as u64 + (dz * dz) as u64;
-                if d > worst {
-                    continue;
+            // The query's own position splits its cube in two runs.
+            let (a, b) = if (c.start..c.end).contains(&me) { (me, me + 1) } else { (c.end, c.end) };
+            for run in [c.start..a, b..c.end] {
+                if self.best.len() < self.len + run.len() {
+                    self.best.resize(self.len + run.len(), C::default());
                 }
-                let id = g.order[j];
-                if id == me || (len == k && (d, id) >= best[k - 1]) {
-                    continue;
-                }
-                len = insert(best, len, (d, id));
-                if len == k {
-                    worst = best[k - 1].0;
-                }
+                self.len += C::gather_run(g, g.pts[me], run, worst, &mut self.best[self.len..]);
+            }
+            if self.len >= 2 * k {
+                let kept = keep_smallest(&mut self.best[..self.len], k);
+                worst = kept.iter().map(|b| b.dist2()).max().unwrap_or(0);
+                self.len = k;
             }
         }
-        if len == k {
-            self.last = Some((q, best[k - 1].0));
-        }
-        &self.best[..len]
+        self.len >= k
     }
 
     /// An upper bound of the k-th distance² from `q` to the other points of the cloud, from the last
@@ -487,20 +622,6 @@ impl Scratch {
         let r = ((w as f64).sqrt() + e.sqrt()).powi(2) * (1.0 + 1e-9) + 1.0;
         if r < u64::MAX as f64 { r as u64 } else { u64::MAX }
     }
-}
-
-/// Inserts `nb` into the ascending `best[..len]` (dropping the last entry when `len` is already
-/// `best.len()`) by shifting the larger entries one place, no call into `memmove` for a handful of
-/// elements; the new length.
-#[inline]
-fn insert(best: &mut [Neighbour], len: usize, nb: Neighbour) -> usize {
-    let mut i = len.min(best.len() - 1);
-    while i > 0 && best[i - 1] > nb {
-        best[i] = best[i - 1];
-        i -= 1;
-    }
-    best[i] = nb;
-    (len + 1).min(best.len())
 }
 
 #[cfg(test)]
@@ -542,9 +663,29 @@ mod tests {
     fn check(raw: &[[i32; 3]], k: usize) {
         let g = Grid::from_quanta(raw, 1e-5).unwrap();
         let got = g.map_knn(k, |_, nb| print(nb));
-        let want: Vec<(usize, u64)> = brute(raw, k).iter().map(|w| print(w)).collect();
+        let truth = brute(raw, k);
+        let want: Vec<(usize, u64)> = truth.iter().map(|w| print(w)).collect();
         for i in 0..raw.len() {
             assert_eq!(got[i], want[i], "point {i} of {}, k = {k}", raw.len());
+        }
+        // Unordered: the same neighbours once sorted.
+        let unordered = g.map_knn_unordered(k, |_, nb| {
+            let mut nb = nb.to_vec();
+            nb.sort_unstable();
+            print(&nb)
+        });
+        for i in 0..raw.len() {
+            assert_eq!(unordered[i], want[i], "unordered, point {i} of {}, k = {k}", raw.len());
+        }
+        // The distances alone: the same multiset, so each sorted list fingerprints the same.
+        let dist = g.map_knn_distances(k, |_, d| {
+            let mut d: Vec<Neighbour> = d.iter().map(|&d| (d, 0)).collect();
+            d.sort_unstable();
+            print(&d)
+        });
+        for i in 0..raw.len() {
+            let w: Vec<Neighbour> = truth[i].iter().map(|n| (n.0, 0)).collect();
+            assert_eq!(dist[i], print(&w), "distances of point {i} of {}, k = {k}", raw.len());
         }
     }
 

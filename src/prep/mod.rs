@@ -22,6 +22,7 @@ pub mod knn;
 pub mod normals;
 pub mod register;
 mod sets;
+mod sieve;
 pub mod targets;
 pub mod voxel;
 

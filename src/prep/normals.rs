@@ -46,7 +46,7 @@ pub fn estimate(points: &[[f64; 3]], index: &Index, k: usize) -> Vec<Normal> {
 /// cannot hold the points.
 pub fn estimate_on_grid(points: &[[f64; 3]], k: usize) -> Option<Vec<Normal>> {
     let grid = Grid::from_points_finest(points)?;
-    Some(grid.map_knn(k.saturating_sub(1), |i, nb| fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))))
+    Some(grid.map_knn_unordered(k.saturating_sub(1), |i, nb| fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))))
 }
 
 /// The PCA normal of the points `idx` of `points`; a degenerate neighbourhood gets variation 1.
