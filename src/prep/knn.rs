@@ -526,13 +526,14 @@ impl Candidate for u64 {
 }
 
 /// Leaves hold at most this many times k points. Larger leaves share one block's cube search among more
-/// queries; smaller ones let fewer far candidates into the block. Measured on 10 M dade points, k = 16:
-/// 2k 3.95 s, 3k 3.87 s, 4k 3.77 s, 6k 3.91 s, 8k 3.98 s (whole SOR).
+/// queries; smaller ones let fewer far candidates into the block. Measured on 10 M dade points, k = 16,
+/// grid build and search, gathering under the proven bound (before the guess and the sieve): 2k 3.95 s,
+/// 3k 3.87 s, 4k 3.77 s, 6k 3.91 s, 8k 3.98 s.
 const LEAF_CAP: usize = 4;
 
 /// A query first gathers only the candidates within this many times the previous query's k-th
 /// distance² (its neighbour along the curve, so mostly a close guess), falling back to the proven bound
-/// when fewer than k are that near. Measured as for [`LEAF_CAP`]: 1.0 3.87 s (too many fall-backs),
+/// when fewer than k are that near. Measured as for [`LEAF_CAP`], leaves of 4k: 1.0 3.87 s (too many fall-backs),
 /// 1.08 3.34 s, 1.15 3.23 s, 1.3 3.37 s, 1.5 3.41 s, 2 3.56 s, no guess 4.09 s.
 const GUESS: f64 = 1.15;
 
@@ -563,12 +564,12 @@ impl<C: Candidate> Scratch<C> {
     /// candidate costs one distance and one compare with no branch (it is written either way and kept
     /// by advancing the end), where keeping a running top-k costs a mispredicted branch for most of
     /// them. The threshold is a guess near the k-th distance (see [`GUESS`]), else the proven bound;
-    /// when more than `2k` are gathered the k smallest are selected and the threshold tightened to their
+    /// once `2k` or more are gathered the k smallest are selected and the threshold tightened to their
     /// k-th. Ties pass the threshold, so equal distances are ranked by index as in the sorted definition.
     fn nearest(&mut self, g: &Grid, pos: usize, k: usize, sorted: bool) -> (&[C], Option<u64>) {
         let q = g.pts[pos].map(|v| v as i64);
         let proven = self.bound(q);
-        let guess = self.last.map_or(u64::MAX, |(_, w)| (w as f64 * GUESS) as u64 + 1).min(proven);
+        let guess = self.last.map_or(u64::MAX, |(_, w)| (w as f64 * GUESS) as u64).saturating_add(1).min(proven);
         if !self.gather(g, q, pos, guess, k) && guess < proven {
             self.gather(g, q, pos, proven, k);
         }
