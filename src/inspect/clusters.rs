@@ -8,17 +8,10 @@ use super::report::Cluster;
 use super::stats::{Verdict, verdict};
 use super::{Deviations, Options, Reference, primary};
 use crate::cloud::PointCloud;
+use crate::prep::sets::Sets;
 use std::collections::HashMap;
 
 type Cell = (u32, [i64; 3]);
-
-fn find_root(parent: &mut [usize], mut i: usize) -> usize {
-    while parent[i] != i {
-        parent[i] = parent[parent[i]];
-        i = parent[i];
-    }
-    i
-}
 
 /// The clusters with at least `opts.cluster_min_points` points (largest |gap| first, at most
 /// `opts.max_clusters`) and the number of out-of-tolerance points not in a listed cluster.
@@ -38,22 +31,21 @@ pub fn find(reference: &Reference, cloud: &PointCloud, d: &Deviations, structura
             *cells.entry(key).or_insert(n)
         })
         .collect();
-    let mut parent: Vec<usize> = (0..cells.len()).collect();
+    let mut sets = Sets::new(cells.len());
     for (&(e, c), &id) in &cells {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
                     if let Some(&other) = cells.get(&(e, [c[0] + dx, c[1] + dy, c[2] + dz])) {
-                        let (a, b) = (find_root(&mut parent, id), find_root(&mut parent, other));
-                        parent[a.max(b)] = a.min(b);
+                        sets.join(id as u32, other as u32);
                     }
                 }
             }
         }
     }
-    let mut members: HashMap<usize, Vec<usize>> = HashMap::new();
+    let mut members: HashMap<u32, Vec<usize>> = HashMap::new();
     for (k, &c) in cell_of.iter().enumerate() {
-        members.entry(find_root(&mut parent, c)).or_default().push(k);
+        members.entry(sets.root(c as u32)).or_default().push(k);
     }
     let mut clusters: Vec<Cluster> = Vec::new();
     let mut scattered = 0u64;

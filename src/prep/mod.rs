@@ -21,7 +21,7 @@ pub mod icp;
 pub mod knn;
 pub mod normals;
 pub mod register;
-mod sets;
+pub(crate) mod sets;
 mod sieve;
 pub mod targets;
 pub mod voxel;

@@ -1,5 +1,5 @@
-//! Disjoint sets (union–find) for the preparation stages: small-cluster removal joins cubes of points,
-//! registration joins the target detections of different stations.
+//! Disjoint sets (union–find): small-cluster removal joins cubes of points, registration joins the
+//! target detections of different stations, inspection joins the cells of out-of-tolerance clusters.
 
 /// Disjoint sets with path halving and union by lower root, so roots do not depend on the order of joins
 /// within a component's history and results stay deterministic.
