@@ -57,6 +57,12 @@ d = sys.argv[1]
 out = {}
 tasks = sys.argv[2].split(",")
 repeat = int(sys.argv[3])
+def best(f):
+  """The fastest of `repeat` runs of f (seconds), every time, and the last result."""
+  times = []
+  for _ in range(repeat):
+    t0 = time.perf_counter(); r = f(); times.append(time.perf_counter() - t0)
+  return min(times), times, r
 if "icp" in tasks:
   src, tgt = np.load(f"{d}/icp_source.npy"), np.load(f"{d}/icp_target.npy")
   runs = []
@@ -78,17 +84,11 @@ if "sor" in tasks or "voxel" in tasks:
   pts = np.load(f"{d}/merged.npy")
   pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
 if "sor" in tasks:
-  times = []
-  for _ in range(repeat):
-    t0 = time.perf_counter(); _, kept = pc.remove_statistical_outlier(nb_neighbors=17, std_ratio=3.0); t1 = time.perf_counter()
-    times.append(t1 - t0)
-  out["sor"] = {"seconds": min(times), "all": times, "kept": len(kept), "kept_idx_sum": int(np.asarray(kept, dtype=np.int64).sum())}
+  t, times, (_, kept) = best(lambda: pc.remove_statistical_outlier(nb_neighbors=17, std_ratio=3.0))
+  out["sor"] = {"seconds": t, "all": times, "kept": len(kept), "kept_idx_sum": int(np.asarray(kept, dtype=np.int64).sum())}
 if "voxel" in tasks:
-  times = []
-  for _ in range(repeat):
-    t0 = time.perf_counter(); v = pc.voxel_down_sample(0.02); t1 = time.perf_counter()
-    times.append(t1 - t0)
-  out["voxel"] = {"seconds": min(times), "all": times, "points": len(v.points)}
+  t, times, v = best(lambda: pc.voxel_down_sample(0.02))
+  out["voxel"] = {"seconds": t, "all": times, "points": len(v.points)}
 print(json.dumps(out))
 "#;
 

@@ -155,9 +155,9 @@ pub type Neighbour = (u64, u32);
 /// 3.25 s against Open3D's 15.95 s in the same run (4.91×), the same points removed as Open3D. The
 /// steps, timing the grid alone: 9.99 s before the galloping cube search; 5.1 s with box-ordered
 /// visits, a running top-k and the carried bound; 4.1 s gathering and selecting; 3.2–3.7 s with the
-/// guessed threshold; 2.9 s with the AVX-512 sieve (`prep::sieve`). Tried and not faster: opening dense neighbour
-/// cubes into their children (more boxes tested than candidates saved, with the running top-k and
-/// again with the gathered threshold), an AVX2 distance kernel for the running top-k.
+/// guessed threshold; 2.9 s with the AVX-512 sieve (`prep::sieve`). Tried and not faster: opening
+/// dense neighbour cubes into their children (more boxes tested than candidates saved, with the
+/// running top-k and again with the gathered threshold), an AVX2 distance kernel for the running top-k.
 pub struct Grid {
     /// Morton keys of the sorted points (base cells of 2^shift quanta).
     keys: Vec<u64>,
