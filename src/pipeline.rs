@@ -33,8 +33,6 @@ pub struct RunReport {
     pub stages: Vec<Stage>,
     /// Files written, in order.
     pub files: Vec<PathBuf>,
-    /// Formats asked for in the configuration that this version cannot write yet.
-    pub skipped_formats: Vec<String>,
     pub warnings: Vec<String>,
     /// Sum of the stages' wall times, s, with [`RunReport::with_timings`].
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -61,10 +59,10 @@ fn stage<T>(stages: &mut Vec<Stage>, name: &'static str, f: impl FnOnce() -> Res
 }
 
 /// The model file names written for the configured formats: `bridge.ifc` (IFC4), `bridge_ifc4x3.ifc`,
-/// `bridge.glb`, …, each with the IFC schema it is written in.
-fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, ifc::Schema, PathBuf)>, Vec<String>) {
+/// `bridge.glb`, …, each with the IFC schema it is written in. Every configurable format is written (the
+/// match has no wildcard, so a new one must say where it goes).
+fn model_outputs(cfg: &Config, out: &Path) -> Vec<(ModelFormat, ifc::Schema, PathBuf)> {
     let mut files = Vec::new();
-    let skipped = Vec::new();
     for f in &cfg.output.formats {
         let (format, schema, name) = match f {
             OutputFormat::Ifc4 => (ModelFormat::Ifc, ifc::Schema::Ifc4, "bridge.ifc"),
@@ -77,7 +75,7 @@ fn model_outputs(cfg: &Config, out: &Path) -> (Vec<(ModelFormat, ifc::Schema, Pa
         };
         files.push((format, schema, out.join(name)));
     }
-    (files, skipped)
+    files
 }
 
 /// Fits every element cloud of `segmented` (kinds from the file names), writes `elements.json` and the
@@ -132,12 +130,7 @@ pub fn run_segmented(
     }
 
     let model = stage(&mut stages, "model", || {
-        let opts = model::Options {
-            fillets: cfg.fit.girder.fillets || cfg.fit.pier.fillets,
-            cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance,
-            ..model::Options::default()
-        };
-        let mut m = model::build(&set, &opts).map_err(|e| e.at(&out.join("elements.json")))?;
+        let mut m = model::build(&set, &model::Options::from_config(cfg)).map_err(|e| e.at(&out.join("elements.json")))?;
         m.epsg = cfg.project.epsg;
         let volume: f64 = m.solids.iter().filter_map(|s| s.quantities.volume).sum();
         let summary = format!("{} solids, {volume:.1} m³", m.solids.len());
@@ -164,13 +157,11 @@ pub fn run_segmented(
     })?;
     let (inspection, layer) = inspection;
 
-    let (outputs, skipped) = model_outputs(cfg, out);
+    let outputs = model_outputs(cfg, out);
     stage(&mut stages, "export", || {
         let options = ifc::Options {
-            time_stamp: time_stamp(false),
-            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
-            source: "elements.json".into(),
             deviations: deviations(&inspection, &cfg.tolerances.class),
+            ..ifc::Options::from_config(cfg, "elements.json", false)
         };
         for (format, schema, path) in &outputs {
             let container = match format {
@@ -206,7 +197,6 @@ pub fn run_segmented(
         segmented: segmented.to_path_buf(),
         stages,
         files,
-        skipped_formats: skipped,
         warnings,
         total_seconds: None,
     };

@@ -4,7 +4,7 @@ use super::Context;
 use asbuilt::cloud::io::atomic;
 use asbuilt::element::ElementSet;
 use asbuilt::export::ifc;
-use asbuilt::export::{ModelFormat as Format, time_stamp};
+use asbuilt::export::ModelFormat as Format;
 use asbuilt::model::{self, Options};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -66,21 +66,11 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     // Every output is checked before the modelling starts, so a typo in the last --out writes nothing.
     let formats = a.out.iter().map(|p| atomic::check_not_input(p).and_then(|_| Format::of(p).map_err(|e| Error::Usage(format!("--out {e}")))).map(|f| (f, p))).collect::<Result<Vec<_>>>()?;
     let set = ElementSet::read(&a.elements)?;
-    let opts = Options {
-        smooth_crown: a.smooth_crown,
-        fillets: a.fillets || cfg.fit.girder.fillets,
-        cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance,
-        align_to_girder: a.align_to_girder,
-        ..Options::default()
-    };
+    let base = Options::from_config(&cfg);
+    let opts = Options { smooth_crown: a.smooth_crown, fillets: a.fillets || base.fillets, align_to_girder: a.align_to_girder, ..base };
     let mut model = model::build(&set, &opts).map_err(|e| e.at(&a.elements))?;
     model.epsg = a.epsg.or((cfg.project.epsg > 0).then_some(cfg.project.epsg)).unwrap_or(set.epsg);
-    let options = ifc::Options {
-        time_stamp: time_stamp(a.stamp_time),
-        concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
-        source: file_name(&a.elements),
-        deviations: Default::default(),
-    };
+    let options = ifc::Options::from_config(&cfg, file_name(&a.elements), a.stamp_time);
     for (format, path) in &formats {
         format.exporter_in(&options, a.schema).export(&model, path)?;
     }

@@ -84,8 +84,7 @@ fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(Option<Eleme
         return Ok((None, loaded.reference));
     }
     let set = ElementSet::read(path)?;
-    let opts = model::Options { fillets: cfg.fit.girder.fillets || cfg.fit.pier.fillets, cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance, ..model::Options::default() };
-    let m = model::build(&set, &opts).map_err(|e| e.at(path))?;
+    let m = model::build(&set, &model::Options::from_config(cfg)).map_err(|e| e.at(path))?;
     Ok((Some(set), Reference::from_model(&m)))
 }
 

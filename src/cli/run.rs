@@ -80,8 +80,5 @@ pub fn print_report(r: &RunReport) {
     for w in &r.warnings {
         println!("warning: {w}");
     }
-    for s in &r.skipped_formats {
-        println!("not written: {s}");
-    }
     println!("wrote {} files, listed in run.json", r.files.len() + 1);
 }

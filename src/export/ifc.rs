@@ -49,6 +49,21 @@ pub struct Options {
     pub deviations: BTreeMap<String, Deviation>,
 }
 
+impl Options {
+    /// What a configuration asks the file to carry besides the model, for the model read from `source`:
+    /// every command that writes IFC (`run`, `export`) builds its options here. `stamp_time` writes the
+    /// current time (else `SOURCE_DATE_EPOCH` or the epoch, so the same input gives the same bytes); the
+    /// deviations are empty until an inspection fills them.
+    pub fn from_config(cfg: &crate::config::Config, source: impl Into<String>, stamp_time: bool) -> Options {
+        Options {
+            time_stamp: super::time_stamp(stamp_time),
+            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
+            source: source.into(),
+            deviations: BTreeMap::new(),
+        }
+    }
+}
+
 /// One element's deviation of the scan from the model (`asbuilt inspect`), in metres and ratios.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Deviation {

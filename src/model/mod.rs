@@ -53,6 +53,19 @@ impl Default for Options {
     }
 }
 
+impl Options {
+    /// The modelling options a configuration asks for. Every command that builds solids (`run`, `export`,
+    /// `inspect`) starts from these, so one `elements.json` gives the same solids whichever command reads it;
+    /// only `export`'s own flags (`--smooth-crown`, `--align-to-girder`, `--fillets`) may add to them.
+    pub fn from_config(cfg: &crate::config::Config) -> Options {
+        Options {
+            fillets: cfg.fit.girder.fillets || cfg.fit.pier.fillets,
+            cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance,
+            ..Options::default()
+        }
+    }
+}
+
 /// World = origin + R(rotation) · local, R turning about the vertical axis (counter-clockwise from East).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocalFrame {
