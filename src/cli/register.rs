@@ -41,7 +41,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
     /// Initial poses (file coordinates → world), one per station in the order given: the stations.json of
-    /// `asbuilt synth` (its `pose` entries) or a JSON list of {"rotation": 3×3 rows, "translation": [E, N, H]}.
+    /// `asbuilt synth` (its `pose` entries), stations whose `pose` is a 4 × 4 row-major matrix (PTX,
+    /// CloudCompare, Cyclone), or a JSON list of either form ({"rotation": 3×3 rows, "translation": [E, N, H]}).
     /// Without it every station starts at identity (files already in one frame).
     #[arg(long, value_name = "JSON")]
     poses: Option<PathBuf>,
@@ -71,22 +72,59 @@ pub struct Args {
 #[serde(untagged)]
 enum PoseFile {
     Synth { stations: Vec<SynthStation> },
-    List(Vec<Pose>),
+    List(Vec<PoseSpec>),
 }
 
 #[derive(serde::Deserialize)]
 struct SynthStation {
-    pose: Pose,
+    pose: PoseSpec,
+}
+
+/// A pose as written: asbuilt's {"rotation", "translation"}, or a 4 × 4 row-major homogeneous matrix
+/// (file coordinates → world) as PTX headers, CloudCompare and Cyclone give it.
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum PoseSpec {
+    Parts(Pose),
+    Matrix([[f64; 4]; 4]),
+}
+
+impl PoseSpec {
+    /// The rigid pose; a matrix whose last row is not (0, 0, 0, 1) is projective, not a pose, and refused
+    /// (row-major is asked for: a column-major matrix puts the translation in that row).
+    fn pose(self, k: usize) -> std::result::Result<Pose, String> {
+        match self {
+            PoseSpec::Parts(p) => Ok(p),
+            PoseSpec::Matrix(m) => {
+                let last = m[3];
+                let off = last[0].abs().max(last[1].abs()).max(last[2].abs()).max((last[3] - 1.0).abs());
+                if !(off <= 1e-9) {
+                    return Err(format!(
+                        "pose {}: the last row of a 4 × 4 matrix must be 0 0 0 1 (row-major, file → world), found {:?}",
+                        k + 1,
+                        last
+                    ));
+                }
+                Ok(Pose { rotation: [0, 1, 2].map(|i| [m[i][0], m[i][1], m[i][2]]), translation: [m[0][3], m[1][3], m[2][3]] })
+            }
+        }
+    }
 }
 
 pub(crate) fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
     atomic::protect_input(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
-    let poses = match serde_json::from_str::<PoseFile>(&text) {
+    let specs = match serde_json::from_str::<PoseFile>(&text) {
         Ok(PoseFile::Synth { stations }) => stations.into_iter().map(|s| s.pose).collect::<Vec<_>>(),
         Ok(PoseFile::List(p)) => p,
-        Err(e) => return Err(Error::in_file(path, format!("not a pose list or a synth stations.json: {e}"))),
+        Err(e) => {
+            return Err(Error::in_file(
+                path,
+                format!("not a pose list (rotation + translation, or 4 × 4 row-major matrices) nor stations with a pose: {e}"),
+            ));
+        }
     };
+    let poses = specs.into_iter().enumerate().map(|(k, s)| s.pose(k)).collect::<std::result::Result<Vec<_>, _>>().map_err(|e| Error::in_file(path, e))?;
     if poses.len() != n {
         return Err(Error::in_file(path, format!("{} poses for {n} stations", poses.len())));
     }

@@ -230,7 +230,11 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         };
     }
     let above: Vec<u32> = (0..n as u32).filter(|&i| labels[i as usize] == 0).collect();
-    let iso = noise::isolated(&xyz, &above, opts.noise_voxel, opts.noise_min_neighbours);
+    let voxel = noise::voxel_for(&xyz, &above, opts.noise_voxel, opts.noise_min_neighbours);
+    if voxel > opts.noise_voxel {
+        warnings.push(format!("sparse scan: isolated points tested on {voxel:.3} m voxels (segment.noise_voxel = {})", opts.noise_voxel));
+    }
+    let iso = noise::isolated(&xyz, &above, voxel, opts.noise_min_neighbours);
     for (&i, &b) in above.iter().zip(&iso) {
         if b {
             labels[i as usize] = code::HIGH_NOISE;
@@ -322,13 +326,23 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     for (k, t) in tracked.iter().enumerate() {
         let c = t.bottom_hull.centroid();
         let ground_z = g.bilinear(&ground.surface, c[0], c[1]);
-        if t.bottom_z - ground_z <= ON_GROUND {
-            give_back_feet(&g, &xyz, &h, &mut labels, &t.bottom_hull, t.bottom_z + opts.slice, code::pier(k + 1), tol);
-            continue;
-        }
         if let Some(j) = cylinders.iter().position(|f| f.holds(c)) {
             cylinders[j].top = cylinders[j].top.min(t.bottom_z);
             on_footing[k] = Some(j);
+            continue;
+        }
+        if t.bottom_z - ground_z <= ON_GROUND {
+            // The ground filter keeps the top of a pad wider than its windows allow for its height, and
+            // ground stations do not see that top: the pier then seems to stand on the ground. A mantle
+            // round its foot that stands clear of the ground outside it tells the footing apart.
+            if let Some(f) = footing_on_seeming_ground(&g, &xyz, &labels, t, k, opts.slice) {
+                on_footing[k] = Some(cylinders.len());
+                cylinders.push(f);
+                continue;
+            }
+        }
+        if t.bottom_z - ground_z <= ON_GROUND {
+            give_back_feet(&g, &xyz, &h, &mut labels, &t.bottom_hull, t.bottom_z + opts.slice, code::pier(k + 1), tol);
             continue;
         }
         let (lo, hi) = t.bottom_hull.bbox();
@@ -352,6 +366,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     for (j, f) in cylinders.iter().enumerate() {
         let r = f.radius + f.band;
         let t_low = local_ground_threshold(&g, &xyz, &h, &labels, f, tol);
+        let z_low = ground_outside(&g, &xyz, f).map_or(f64::INFINITY, |(z, s)| z + (4.0 * s + 0.005).clamp(0.01, tol));
         for c in g.cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r]).collect::<Vec<_>>() {
             for &i in g.points(c) {
                 let i = i as usize;
@@ -361,7 +376,9 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
                 }
                 let free = labels[i] == 0;
                 let foot = labels[i] == code::TERRAIN && h[i] > t_low && f.on_mantle(p);
-                if free || foot {
+                // Clear of the ground outside: the mantle and top of a pad the ground surface runs over.
+                let clear = matches!(labels[i], code::TERRAIN | code::LOW_NOISE) && xyz[i][2] > z_low;
+                if free || foot || clear {
                     labels[i] = code::FOUNDATION;
                     footing_points[j] += 1;
                 }
@@ -435,6 +452,49 @@ fn number_piers(piers: &mut [pier::TrackedPier], axis: Option<&([f64; 2], [f64; 
         piers[k..end].sort_by(|a, b| key(b).1.total_cmp(&key(a).1));
         k = end;
     }
+}
+
+/// Height (local z) and robust σ of the ground in a 1 m ring outside a footing's mantle: the low half of the
+/// points there below the footing's top (bushes and the pier stand above it), `None` with fewer than 20.
+fn ground_outside(g: &Grid, xyz: &[[f64; 3]], f: &footing::Cylinder) -> Option<(f64, f64)> {
+    let r = f.radius + f.band + 1.0;
+    let mut z: Vec<f64> = g
+        .cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r])
+        .flat_map(|c| g.points(c).iter().copied())
+        .map(|i| xyz[i as usize])
+        .filter(|p| {
+            let d = (p[0] - f.centre[0]).hypot(p[1] - f.centre[1]);
+            d > f.radius + f.band && d <= r && p[2] < f.top
+        })
+        .map(|p| p[2])
+        .collect();
+    if z.len() < 20 {
+        return None;
+    }
+    z.sort_by(f64::total_cmp);
+    let low = &z[..z.len().div_ceil(2)];
+    let mut v = low.to_vec();
+    let med = crate::fit::robust::median(&mut v);
+    Some((med, crate::fit::robust::mad_sigma(&low.iter().map(|x| x - med).collect::<Vec<_>>())))
+}
+
+/// A footing under a pier whose foot the ground surface reaches (the surface ran over the pad's top): a
+/// mantle fitted to the points around the foot that are not yet an element, accepted when the ground
+/// outside it lies more than [`ON_GROUND`] below the foot.
+fn footing_on_seeming_ground(g: &Grid, xyz: &[[f64; 3]], labels: &[u8], t: &pier::TrackedPier, k: usize, slice: f64) -> Option<footing::Cylinder> {
+    let (lo, hi) = t.bottom_hull.bbox();
+    let e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
+    let pts: Vec<[f64; 2]> = g
+        .cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e])
+        .flat_map(|c| g.points(c).iter().copied())
+        .map(|i| i as usize)
+        .filter(|&i| matches!(labels[i], 0 | code::TERRAIN | code::LOW_NOISE) && xyz[i][2] < t.bottom_z + slice)
+        .map(|i| [xyz[i][0], xyz[i][1]])
+        .collect();
+    let mut f = footing::fit(&pts, &t.bottom_hull, k as u64 + 1)?;
+    f.top = t.bottom_z;
+    let (z, _) = ground_outside(g, xyz, &f)?;
+    (t.bottom_z - z > ON_GROUND).then_some(f)
 }
 
 /// Threshold above the ground for the foot of a footing: four robust σ of the ground heights in a 1 m

@@ -57,6 +57,33 @@ pub fn isolated(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32) 
     voxel_of.par_iter().map(|&v| total[v as usize] < min_neighbours).collect()
 }
 
+/// Share of points whose nearest-neighbour spacing the voxel must still serve: all but the sparsest tenth
+/// (isolated returns are a small fraction, so this quantile measures surfaces, not them).
+const SPACING_QUANTILE: f64 = 0.9;
+/// Points sampled for the spacing estimate (spread evenly over the index order).
+const SPACING_SAMPLE: usize = 20_000;
+
+/// The voxel edge the isolated-point test needs on this scan: at least `voxel`, and large enough that a
+/// single scan column at the scan's sparse spacing s (the 90th percentile of nearest-neighbour distances)
+/// still counts `min_neighbours` points in its 3-voxel-high block (3v / s ≥ min_neighbours). A quarter-
+/// density scan thus keeps its sparse pier faces instead of losing them as outliers.
+pub fn voxel_for(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32) -> f64 {
+    if idx.len() < 2 {
+        return voxel;
+    }
+    let pts: Vec<[f64; 3]> = idx.iter().map(|&i| xyz[i as usize]).collect();
+    let Some(ix) = crate::prep::knn::Index::new(&pts, crate::prep::knn::box_centre(&pts)) else { return voxel };
+    let step = pts.len().div_ceil(SPACING_SAMPLE);
+    let mut d: Vec<f64> = (0..pts.len())
+        .step_by(step)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|&k| ix.knn(pts[k], 2).iter().map(|&j| crate::prep::knn::dist2(pts[k], pts[j])).fold(0.0, f64::max).sqrt())
+        .collect();
+    let s = crate::fit::robust::quantile(&mut d, SPACING_QUANTILE);
+    if s.is_finite() { voxel.max(min_neighbours as f64 * s / 3.0) } else { voxel }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -120,6 +120,7 @@ pub fn seeds(grid: &Grid, xyz: &[[f64; 3]], h: &[f64], candidate: &[bool], lo: f
         }
         members.push(m);
     }
+    let members = join_fragments(xyz, members);
     let bins = ((hi - lo) / slice).ceil().max(1.0) as usize;
     members
         .into_iter()
@@ -128,13 +129,84 @@ pub fn seeds(grid: &Grid, xyz: &[[f64; 3]], h: &[f64], candidate: &[bool], lo: f
             for &i in m {
                 occupied[(((h[i as usize] - lo) / slice) as usize).min(bins - 1)] = true;
             }
-            m.len() >= 20 && occupied.iter().filter(|&&b| b).count() as f64 >= 0.6 * bins as f64
+            m.len() >= MIN_SEED_POINTS && occupied.iter().filter(|&&b| b).count() as f64 >= 0.6 * bins as f64
         })
         .map(|mut m| {
             m.sort_unstable();
             m
         })
         .collect()
+}
+
+/// Fewest points of a seed cluster.
+const MIN_SEED_POINTS: usize = 20;
+
+/// Steepest incidence at which a face still returns usable points, degrees. A face seen at incidence i
+/// holds scan columns spaced s / cos i apart, s being the spacing along a column (range × angular step);
+/// past about 80° a face returns too little (and too many mixed pixels) to be surveyed.
+const MAX_INCIDENCE_DEG: f64 = 80.0;
+
+/// Joins seed clusters that are scan columns of one face. A wall seen at a grazing angle is sampled in
+/// columns farther apart than the seed cell, each its own cluster; the gap a face can show between its
+/// columns follows from the sampling, which each cluster measures for itself: the median spacing of its
+/// points (along a column) over cos [`MAX_INCIDENCE_DEG`]. Two clusters whose plan distance is below the
+/// larger of their two gaps are one element. Distinct piers stand further apart than that: their gap is
+/// empty at every height, while a face's columns are a fraction of the sampling apart. The link is
+/// measured, so a denser scan joins over shorter gaps and a sparse one over longer.
+fn join_fragments(xyz: &[[f64; 3]], members: Vec<Vec<u32>>) -> Vec<Vec<u32>> {
+    if members.len() < 2 {
+        return members;
+    }
+    let cos_max = MAX_INCIDENCE_DEG.to_radians().cos();
+    let flat = |i: u32| [xyz[i as usize][0], xyz[i as usize][1], 0.0];
+    let mut link = Vec::with_capacity(members.len());
+    let mut boxes = Vec::with_capacity(members.len());
+    let mut plans = Vec::with_capacity(members.len());
+    for m in &members {
+        let pts: Vec<[f64; 3]> = m.iter().map(|&i| xyz[i as usize]).collect();
+        let centre = crate::prep::knn::box_centre(&pts);
+        let spacing = crate::prep::knn::Index::new(&pts, centre).and_then(|ix| {
+            let mut d: Vec<f64> = pts
+                .iter()
+                .map(|&p| {
+                    let nn = ix.knn(p, 2);
+                    nn.iter().map(|&j| crate::prep::knn::dist2(p, pts[j])).fold(0.0, f64::max).sqrt()
+                })
+                .filter(|d| *d > 0.0)
+                .collect();
+            (!d.is_empty()).then(|| crate::fit::robust::median(&mut d))
+        });
+        link.push(spacing.map_or(0.0, |s| s / cos_max));
+        let (lo, hi) = m.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), &i| {
+            let p = xyz[i as usize];
+            ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+        });
+        boxes.push((lo, hi));
+        let plan: Vec<[f64; 3]> = m.iter().map(|&i| flat(i)).collect();
+        plans.push(crate::prep::knn::Index::new(&plan, crate::prep::knn::box_centre(&plan)));
+    }
+    // Clusters too small to be kept as seeds (stray returns, mixed pixels between two piers) bridge nothing.
+    let big: Vec<bool> = members.iter().map(|m| m.len() >= MIN_SEED_POINTS).collect();
+    let mut sets = crate::prep::sets::Sets::new(members.len());
+    for a in (0..members.len()).filter(|&a| big[a]) {
+        for b in (a + 1..members.len()).filter(|&b| big[b]) {
+            let d = link[a].max(link[b]);
+            let ((la, ha), (lb, hb)) = (boxes[a], boxes[b]);
+            if d <= 0.0 || la[0] > hb[0] + d || lb[0] > ha[0] + d || la[1] > hb[1] + d || lb[1] > ha[1] + d {
+                continue;
+            }
+            let Some(ix) = &plans[a] else { continue };
+            let near = members[b].iter().any(|&i| (ix.nearest(flat(i)).1 as f64) < d * d);
+            if near {
+                sets.join(a as u32, b as u32);
+            }
+        }
+    }
+    let mut joined: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    for (k, m) in members.into_iter().enumerate() {
+        joined.entry(sets.root(k as u32)).or_default().extend(m);
+    }
+    joined.into_values().collect()
 }
 
 /// Follows one pier from its seed through slices of height `slice`, taking points of `pool` (not yet
