@@ -133,3 +133,47 @@ fn a_pose_file_with_the_wrong_count_exits_2_naming_it() {
     assert!(stderr.contains("two_poses.json") && stderr.contains("2 poses for 3 stations"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A pose as the 4 × 4 row-major matrix (file → world) PTX, CloudCompare and Cyclone write.
+fn matrix(p: &asbuilt::prep::Pose) -> [[f64; 4]; 4] {
+    let (r, t) = (p.rotation, p.translation);
+    [[r[0][0], r[0][1], r[0][2], t[0]], [r[1][0], r[1][1], r[1][2], t[1]], [r[2][0], r[2][1], r[2][2], t[2]], [0.0, 0.0, 0.0, 1.0]]
+}
+
+#[test]
+fn four_by_four_matrices_register_as_the_same_poses_and_a_projective_one_is_refused() {
+    let (_, files, poses) = stations();
+    let list: Vec<asbuilt::prep::Pose> = serde_json::from_str(&std::fs::read_to_string(poses).unwrap()).unwrap();
+    let dir = common::scratch("cli_register", "matrices");
+    let (reference, _) = register_all_json(&dir.join("ref.ply"), &[]);
+    // Stations with a `pose` matrix (the foreign scans' stations.json form) and a bare list of matrices.
+    let stations_file = dir.join("stations.json");
+    let st: Vec<serde_json::Value> = list.iter().enumerate().map(|(k, p)| serde_json::json!({"name": format!("station_{}", k + 1), "pose": matrix(p)})).collect();
+    std::fs::write(&stations_file, serde_json::to_string(&serde_json::json!({ "stations": st })).unwrap()).unwrap();
+    let list_file = dir.join("matrices.json");
+    std::fs::write(&list_file, serde_json::to_string(&list.iter().map(matrix).collect::<Vec<_>>()).unwrap()).unwrap();
+    for f in [&stations_file, &list_file] {
+        let out = dir.join("m.ply");
+        let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
+        args.extend([Path::new("--poses"), f.as_path(), Path::new("--out"), out.as_path(), Path::new("--json")]);
+        let o = register(&args, &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["stations"], reference["stations"], "{}: registered poses differ from the rotation + translation form", f.display());
+    }
+    // A column-major matrix (translation in the last row) is not a pose.
+    let bad = dir.join("column_major.json");
+    let cols: Vec<[[f64; 4]; 4]> = list.iter().map(|p| {
+        let m = matrix(p);
+        [0, 1, 2, 3].map(|i| [m[0][i], m[1][i], m[2][i], m[3][i]])
+    }).collect();
+    std::fs::write(&bad, serde_json::to_string(&cols).unwrap()).unwrap();
+    let out = dir.join("bad.ply");
+    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
+    args.extend([Path::new("--poses"), bad.as_path(), Path::new("--out"), out.as_path()]);
+    let o = register(&args, &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("column_major.json") && stderr.contains("last row"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -105,3 +105,74 @@ fn bare_ground_and_empty_clouds_give_warnings_not_panics() {
     let bad = SegmentOptions { cell: 0.0, ..SegmentOptions::default() };
     assert!(segment::segment(&flat, &bad).unwrap_err().to_string().contains("segment.cell"));
 }
+
+/// The foreign scans beside the crate (`../shared/foreign-scans`), when they are there (CI copies them);
+/// `ASBUILT_FOREIGN_SCANS` names the folder for a checkout that sits elsewhere (a git worktree).
+fn foreign(case: &str) -> Option<std::path::PathBuf> {
+    let root = std::env::var_os("ASBUILT_FOREIGN_SCANS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/foreign-scans"));
+    let d = root.join(case);
+    if d.join("merged.laz").is_file() && d.join("segmented").is_dir() {
+        Some(d)
+    } else {
+        eprintln!("skipped: {} is absent (the foreign scans sit in ../shared beside the crate)", d.display());
+        None
+    }
+}
+
+/// A point's world position at the files' 0.1 mm resolution: the key matching hand clouds to the merged scan.
+fn key(c: &PointCloud, i: usize) -> [i64; 3] {
+    c.world(i).map(|v| (v * 1e4).round() as i64)
+}
+
+/// p1 of the foreign scans (an independent simulator: twin flared mid walls on a cylindrical footing, end
+/// piers in bushes, full-dome stations merged and cropped): segmentation finds the six piers and the
+/// footing, and each is scored against the surveyor's hand segmentation, matched point by point. The hand
+/// clouds keep the vegetation touching a pier or the footing (up to 11 % of a pier's points), which
+/// segmentation separates on purpose, so recall is held to what the structure alone gives; precision is
+/// not diluted that way and is held to 97 %. Measured: piers precision ≥ 99.4 %, recall 79–96 %,
+/// foundation 97.4 / 82.1 % (girder, by scripts/score_segment.py: 100.0 / 99.6 %).
+#[test]
+fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
+    let Some(dir) = foreign("p1") else { return };
+    let t = std::time::Instant::now();
+    let cloud = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
+    let seg = segment::segment(&cloud, &SegmentOptions::default()).expect("segments");
+    assert_eq!(seg.report.piers.len(), 6, "piers found: {:?}", seg.report.piers.iter().map(|p| p.points).collect::<Vec<_>>());
+    assert_eq!(seg.report.footings.len(), 1, "footings found");
+    // Only points segmentation did not give the girder need looking up: a hand pier or footing point
+    // missing from the map was taken for the girder, which is no share of any pier or the footing.
+    let row: std::collections::HashMap<[i64; 3], usize> =
+        (0..cloud.len()).filter(|&i| !matches!(seg.labels[i], segment::code::GIRDER | segment::code::RAILING | segment::code::LAMP)).map(|i| (key(&cloud, i), i)).collect();
+    let element = |c: u8| -> Option<String> {
+        use segment::code;
+        match c {
+            code::GIRDER | code::RAILING | code::LAMP => Some("girder".into()),
+            code::FOUNDATION => Some("foundation".into()),
+            c => code::pier_of(c).map(|k| format!("pier_{k}")),
+        }
+    };
+    let mut found: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+    for &l in &seg.labels {
+        if let Some(e) = element(l) {
+            *found.entry(e).or_default() += 1;
+        }
+    }
+    let mut paired = std::collections::BTreeSet::new();
+    for name in ["pier_1", "pier_2", "pier_3", "pier_4", "pier_5", "pier_6", "foundation"] {
+        let hand = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default()).expect("hand cloud");
+        let mut shared: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+        for i in 0..hand.len() {
+            if let Some(e) = row.get(&key(&hand, i)).and_then(|&r| element(seg.labels[r])).filter(|e| e.split('_').next() == name.split('_').next()) {
+                *shared.entry(e).or_default() += 1;
+            }
+        }
+        let (best, n) = shared.into_iter().max_by_key(|&(_, n)| n).unwrap_or_else(|| panic!("{name}: no segmented element holds its points"));
+        assert!(paired.insert(best.clone()), "{name}: {best} already stands for another hand element");
+        let (precision, recall) = (n as f64 / found[&best] as f64, n as f64 / hand.len() as f64);
+        eprintln!("{name:<10} → {best:<10} precision {:6.2} %  recall {:6.2} %", 100.0 * precision, 100.0 * recall);
+        assert!(precision >= 0.97 && recall >= 0.75, "{name}: precision {precision:.4} recall {recall:.4}");
+    }
+    eprintln!("p1 scored in {:.1} s", t.elapsed().as_secs_f64());
+}
