@@ -6,6 +6,20 @@
 //! built with the wrong parameters. Command-line flags override the file through [`Overrides`]
 //! (`--set fit.girder.slice_spacing=0.25`). The JSON schema in `schemas/asbuilt.config.schema.json` is
 //! generated from these types (`asbuilt schema config`) and checked by a test.
+//!
+//! # Ranges
+//! Values are range-checked when the file is loaded, before any work starts: a zero or `nan` slice
+//! spacing used to loop forever, `1e-9` to ask for 960 GB, a negative tolerance to report 0 % within it,
+//! and a `nan` to fail at export after six files were written. The ranges live in the schema
+//! (`#[schemars(range(...))]`, shown by `asbuilt schema config`) and [`validate`] checks a configuration
+//! against that same schema, so the documentation and the check cannot disagree. Every number must be
+//! finite. The limits follow from the data, not from a case:
+//! - lengths that step through space (slice spacings and widths, segment lengths, contour interval): at
+//!   least 1 mm, below the scanner's 1.2 mm range noise, so a finer step adds work and memory, not data;
+//! - plan-grid cells and voxels: at least 1 cm, a cell must be able to hold scan points (terrestrial scans
+//!   of a bridge site are several millimetres apart at best), and the cell count grows with 1/cell²;
+//! - tolerances: at least 0.01 mm, the cloud's 10 µm quantum (nothing finer can be measured);
+//! - distances, margins and thresholds: not negative (0 switches the `clean` steps off).
 
 use crate::error::{Error, Location, Result};
 use schemars::JsonSchema;
@@ -62,9 +76,13 @@ pub struct Input {
 pub struct Tolerances {
     /// Name of the tolerance class, written into reports.
     pub class: String,
+    #[schemars(range(min = 0.01))]
     pub girder_mm: f64,
+    #[schemars(range(min = 0.01))]
     pub pier_mm: f64,
+    #[schemars(range(min = 0.01))]
     pub foundation_mm: f64,
+    #[schemars(range(min = 0.01))]
     pub terrain_mm: f64,
 }
 
@@ -89,20 +107,26 @@ pub struct Fit {
 #[serde(deny_unknown_fields, default)]
 pub struct GirderFit {
     /// Distance between cross-section slices along the axis, m.
+    #[schemars(range(min = 0.001))]
     pub slice_spacing: f64,
     /// Half thickness of the slab of points that makes one slice, m.
+    #[schemars(range(min = 0.001))]
     pub slice_half_width: f64,
     /// Shortest girder segment, m.
+    #[schemars(range(min = 0.001))]
     pub min_segment_length: f64,
     /// Longest girder segment, m.
+    #[schemars(range(min = 0.001))]
     pub max_segment_length: f64,
     /// Fit corner fillet radii.
     pub fillets: bool,
     /// How far from each corner points are left out of the face fits (fillets, mixed pixels), m; at most
     /// 30 % of a face's length is left out at each end.
+    #[schemars(range(min = 0.0))]
     pub corner_exclusion: f64,
     /// A segment ends where its inner sections leave the straight interpolation between its end sections
     /// by more than this, m (so segments are shorter where the depth changes fastest).
+    #[schemars(range(min = 0.0))]
     pub segment_tolerance: f64,
 }
 
@@ -116,8 +140,10 @@ impl Default for GirderFit {
 #[serde(deny_unknown_fields, default)]
 pub struct PierFit {
     /// Distance between slices along the pier axis, m.
+    #[schemars(range(min = 0.001))]
     pub slice_spacing: f64,
     /// Half thickness of one slice, m.
+    #[schemars(range(min = 0.001))]
     pub slice_half_width: f64,
     /// Fit a corner fillet radius per corner (from the points near the corners seen whole).
     pub fillets: bool,
@@ -133,8 +159,10 @@ impl Default for PierFit {
 #[serde(deny_unknown_fields, default)]
 pub struct FoundationFit {
     /// Distance between horizontal circle slices, m.
+    #[schemars(range(min = 0.001))]
     pub slice_spacing: f64,
     /// Radius variation below which the footing is modelled as one exact cylinder, m.
+    #[schemars(range(min = 0.0))]
     pub cylinder_tolerance: f64,
 }
 
@@ -148,10 +176,13 @@ impl Default for FoundationFit {
 #[serde(deny_unknown_fields, default)]
 pub struct TerrainFit {
     /// Grid cell of the terrain TIN, m.
+    #[schemars(range(min = 0.01))]
     pub cell: f64,
     /// Contour line interval, m.
+    #[schemars(range(min = 0.001))]
     pub contour_interval: f64,
     /// Largest vertical distance of a ground point from the decimated TIN, m.
+    #[schemars(range(min = 0.0))]
     pub max_error: f64,
 }
 
@@ -166,24 +197,33 @@ impl Default for TerrainFit {
 #[serde(deny_unknown_fields, default)]
 pub struct Segment {
     /// Cell of the plan grid on which ground, girder footprint, soffit and deck top are rastered, m.
+    #[schemars(range(min = 0.01))]
     pub cell: f64,
     /// Steepest terrain slope the ground filter keeps (rise per run).
+    #[schemars(range(min = 0.0))]
     pub ground_max_slope: f64,
     /// Widest object without ground returns below it (the girder where the terrain is occluded), m.
+    #[schemars(range(min = 0.001))]
     pub ground_max_window: f64,
     /// Points up to this height above the ground surface are terrain, m.
+    #[schemars(range(min = 0.0))]
     pub ground_tolerance: f64,
     /// Voxel edge of the isolated-point test, m.
+    #[schemars(range(min = 0.01))]
     pub noise_voxel: f64,
     /// A point whose voxel and its 26 neighbours hold fewer points than this is an isolated outlier.
     pub noise_min_neighbours: u32,
     /// Height of the slices in which piers are followed from mid-height up and down, m.
+    #[schemars(range(min = 0.001))]
     pub slice: f64,
     /// How far outside a pier's outline in the previous slice its points may lie, m.
+    #[schemars(range(min = 0.0))]
     pub pier_margin: f64,
     /// Points this far below the girder's underside (soffit) still belong to the girder, m.
+    #[schemars(range(min = 0.0))]
     pub surface_tolerance: f64,
     /// Points more than this above the deck top surface are deck furniture (railings, lamp posts), m.
+    #[schemars(range(min = 0.0))]
     pub deck_clutter_height: f64,
     /// Fewest points of a pier cloud.
     pub min_pier_points: usize,
@@ -214,16 +254,20 @@ pub struct Clean {
     /// Statistical outlier removal: neighbours per point (0 = off).
     pub sor_k: usize,
     /// Statistical outlier removal: points whose mean neighbour distance exceeds mean + this × std go.
+    #[schemars(range(min = 0.0))]
     pub sor_sigma: f64,
     /// Radius outlier removal: search radius, m (0 = off).
+    #[schemars(range(min = 0.0))]
     pub radius: f64,
     /// Radius outlier removal: fewest other points within the radius to stay.
     pub radius_min_neighbours: usize,
     /// Small-cluster removal: points closer than this are connected, m (0 = off).
+    #[schemars(range(min = 0.0))]
     pub cluster_radius: f64,
     /// Small-cluster removal: connected components with fewer points go.
     pub cluster_min_points: usize,
     /// Voxel downsampling: voxel size, m (0 = off).
+    #[schemars(range(min = 0.0))]
     pub voxel: f64,
 }
 
@@ -345,6 +389,78 @@ pub fn load(path: Option<&Path>, overrides: &Overrides) -> Result<Loaded> {
 
 /// Parses configuration text; errors name `path`, the line and the offending key.
 pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Config> {
+    let config = deserialize(path, text, overrides)?;
+    validate(&config).map_err(|(key, reason)| match find_key_line(text, &key) {
+        Some(l) => Error::at_line(path, l, format!("{reason} (key `{key}`)")),
+        None => Error::input(path, Location::Key(key), reason),
+    })?;
+    Ok(config)
+}
+
+/// Checks every number of `config` against the ranges of its schema (see the module docs); on failure
+/// the dotted key and the reason.
+pub fn validate(config: &Config) -> std::result::Result<(), (String, String)> {
+    let schema = schema();
+    let value = serde_json::to_value(config).map_err(|e| (String::new(), format!("cannot check the configuration: {e}")))?;
+    check_node(&schema, &schema, &value, "")?;
+    let g = &config.fit.girder;
+    if g.max_segment_length < g.min_segment_length {
+        return Err((
+            "fit.girder.max_segment_length".into(),
+            format!("{} is less than min_segment_length {}", g.max_segment_length, g.min_segment_length),
+        ));
+    }
+    Ok(())
+}
+
+/// Walks one schema node and its value: objects by property, numbers against `minimum` / `maximum`.
+/// Non-finite numbers serialise to JSON `null`, which a number-typed node does not accept.
+fn check_node(root: &serde_json::Value, node: &serde_json::Value, value: &serde_json::Value, key: &str) -> std::result::Result<(), (String, String)> {
+    use serde_json::Value;
+    let node = match node.get("$ref").and_then(Value::as_str).and_then(|r| r.strip_prefix("#/")) {
+        Some(pointer) => root.pointer(&format!("/{pointer}")).unwrap_or(node),
+        None => node,
+    };
+    if let (Some(props), Value::Object(map)) = (node.get("properties").and_then(Value::as_object), value) {
+        for (name, sub) in props {
+            if let Some(v) = map.get(name) {
+                let dotted = if key.is_empty() { name.clone() } else { format!("{key}.{name}") };
+                check_node(root, sub, v, &dotted)?;
+            }
+        }
+        return Ok(());
+    }
+    let types: Vec<&str> = match node.get("type") {
+        Some(Value::String(t)) => vec![t.as_str()],
+        Some(Value::Array(ts)) => ts.iter().filter_map(Value::as_str).collect(),
+        _ => Vec::new(),
+    };
+    let numeric = types.iter().any(|t| *t == "number" || *t == "integer");
+    if !numeric {
+        return Ok(());
+    }
+    match value {
+        Value::Null if !types.contains(&"null") => Err((key.to_string(), "must be a finite number, not nan or infinity".into())),
+        Value::Number(n) => {
+            let v = n.as_f64().unwrap_or(f64::NAN);
+            if let Some(min) = node.get("minimum").and_then(Value::as_f64)
+                && !(v >= min)
+            {
+                return Err((key.to_string(), format!("{v} is below the smallest allowed value {min}")));
+            }
+            if let Some(max) = node.get("maximum").and_then(Value::as_f64)
+                && !(v <= max)
+            {
+                return Err((key.to_string(), format!("{v} is above the largest allowed value {max}")));
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Parses configuration text into the types, without range checks.
+fn deserialize(path: &Path, text: &str, overrides: &Overrides) -> Result<Config> {
     let mut doc: toml::Table = text.parse().map_err(|e: toml::de::Error| toml_error(path, text, &e))?;
     overrides.apply(&mut doc)?;
     let value = toml::Value::Table(doc);
@@ -437,6 +553,30 @@ mod tests {
         assert!(e.starts_with("asbuilt.toml:2: invalid type: string \"thirty\", expected f64"), "{e}");
         let e = p("[output]\nformats = [\"ifc4\",\n").unwrap_err().to_string();
         assert!(e.starts_with("asbuilt.toml:"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_key_and_line() {
+        let e = p("[fit.girder]\nslice_spacing = 0\n").unwrap_err().to_string();
+        assert_eq!(e, "asbuilt.toml:2: 0 is below the smallest allowed value 0.001 (key `fit.girder.slice_spacing`)");
+        let e = p("[fit]\npier.slice_spacing = nan\n").unwrap_err().to_string();
+        assert_eq!(e, "asbuilt.toml:2: must be a finite number, not nan or infinity (key `fit.pier.slice_spacing`)");
+        let e = p("[tolerances]\ngirder_mm = -30\n").unwrap_err().to_string();
+        assert!(e.starts_with("asbuilt.toml:2: -30 is below"), "{e}");
+        let o = Overrides::parse(&["clean.voxel=-1".into()]).unwrap();
+        let e = parse(Path::new("a.toml"), "", &o).unwrap_err().to_string();
+        assert_eq!(e, "a.toml: key `clean.voxel`: -1 is below the smallest allowed value 0");
+        // Zero still switches a clean step off, and every default is in range.
+        assert!(p("[clean]\nvoxel = 0\nradius = 0\n").is_ok());
+        assert_eq!(validate(&Config::default()), Ok(()));
+    }
+
+    #[test]
+    fn the_schema_carries_the_ranges() {
+        let s = schema();
+        assert_eq!(s["$defs"]["GirderFit"]["properties"]["slice_spacing"]["minimum"], 0.001);
+        assert_eq!(s["$defs"]["Tolerances"]["properties"]["girder_mm"]["minimum"], 0.01);
+        assert_eq!(s["$defs"]["TerrainFit"]["properties"]["cell"]["minimum"], 0.01);
     }
 
     #[test]

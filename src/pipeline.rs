@@ -315,6 +315,9 @@ pub fn run_stations(
         Ok(((), summary))
     })?;
     drop(cleaned);
+    // The fit below reads the segmented clouds back: they must be in place (a segmentation that
+    // succeeded is a consistent output of its own; the model files still appear all together).
+    crate::cloud::io::atomic::Transaction::commit_so_far()?;
     let (mut report, set, model, inspection) = run_segmented(cfg, &crate::cloud::io::ReadOptions::default(), &dir, out)?;
     stages.append(&mut report.stages);
     report.stages = stages;

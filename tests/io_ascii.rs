@@ -41,3 +41,45 @@ fn xyz_round_trip_keeps_projected_coordinates_and_attributes() {
     assert!(diff.is_none() && t1.len() == t2.len(), "second round trip differs: {diff:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// One line of a million columns parses in linear time: x y z and 999 997 scalar fields. (Assigning the
+/// fields one by one searched the fields so far each time: 100 000 columns took 32 s, a million would take
+/// an hour.)
+#[test]
+fn a_million_column_line_parses_in_linear_time() {
+    let dir = scratch("io-ascii", "wide");
+    let n = 1_000_000;
+    let mut line = String::from("500000.5 6600000.25 100.125");
+    for i in 3..n {
+        line.push(' ');
+        line.push_str(&(i % 1000).to_string());
+    }
+    line.push('\n');
+    let path = dir.join("wide.xyz");
+    std::fs::write(&path, &line).unwrap();
+    let t = std::time::Instant::now();
+    let c = read(&path, &ReadOptions::default()).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert_eq!(c.len(), 1);
+    assert_eq!(c.world(0), [500000.5, 6600000.25, 100.125]);
+    assert_eq!(c.scalars().len(), n - 3);
+    assert_eq!(c.scalars()[0].name, "column_4");
+    assert_eq!(c.scalar("column_1000000"), Some(&[999.0f32][..]));
+    // Linear work is well under a second even unoptimised; the quadratic assignment was 5·10¹¹ comparisons.
+    assert!(secs < 20.0, "{secs:.1} s");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn decimal_comma_files_read_the_same_as_decimal_point_files() {
+    let dir = scratch("io-ascii", "decimal-comma");
+    let comma = dir.join("comma.csv");
+    let point = dir.join("point.xyz");
+    std::fs::write(&comma, "\u{feff}x;y;z;intensity\n500009,6944;6600009,2320;156,9091;12,5\n500010;6600011,75;-0,5;3\n").unwrap();
+    std::fs::write(&point, "x y z intensity\n500009.6944 6600009.2320 156.9091 12.5\n500010 6600011.75 -0.5 3\n").unwrap();
+    let a = read(&comma, &ReadOptions::default()).unwrap();
+    let b = read(&point, &ReadOptions::default()).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.world(1), [500010.0, 6600011.75, -0.5]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

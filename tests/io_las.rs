@@ -300,10 +300,92 @@ fn truncated_or_corrupt_laz_gives_a_clean_error() {
         *b = (k * 7919 % 251) as u8;
     }
     std::fs::write(&path, &bad).unwrap();
+    // The error names the chunk it happened in, not point 0: the garbage lies in the second half of the
+    // data, past the first of the four 50 000-point chunks. (A release build's decoder may instead
+    // decode garbage points, which the bounds check then names.)
+    let e = error_of(&path);
+    let point: u64 = e
+        .strip_prefix(&format!("{}: point ", path.display()))
+        .and_then(|r| r.split(':').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no point named: {e}"));
+    assert!(point >= 50_000, "{e}");
+    assert!(e.contains("in LAZ chunk") || e.contains("outside the header's bounds"), "{e}");
+    if let Some(rest) = e.split("in LAZ chunk ").nth(1) {
+        let chunk: u64 = rest.split(' ').next().unwrap().parse().unwrap();
+        assert!(rest.contains(&format!("(points {}–{})", chunk * 50_000, chunk * 50_000 + 49_999)), "{e}");
+        assert_eq!(point, chunk * 50_000, "{e}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_las_point_outside_the_header_bounds_is_named() {
+    let dir = scratch("io-las", "bounds");
+    let path = dir.join("bad.las");
+    write_las12(&path, &[[0, 0, 0], [1000, 2000, 3000], [500, 500, 500]]);
+    let mut bytes = std::fs::read(&path).unwrap();
+    let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+    let stride = u16::from_le_bytes(bytes[105..107].try_into().unwrap()) as usize;
+    // Point 2's z: 5 km higher, far outside the bounds (−10 … −7 m) but well within the frame's reach.
+    let at = offset + 2 * stride + 8;
+    bytes[at..at + 4].copy_from_slice(&5_000_000i32.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
     assert_eq!(
         error_of(&path),
-        format!("{}: point 0: corrupt compressed data at or after this point (the LAZ decoder gave up)", path.display())
+        format!(
+            "{}: point 2: coordinates (512001.000, 6612000.750, 4990.000) lie outside the header's bounds \
+             (512000.500…512001.500, 6612000.250…6612002.250, -10.000…-7.000): corrupt point data, or a writer that left \
+             wrong bounds",
+            path.display()
+        )
     );
+    // A point one scale step beyond the bounds is within the tolerance (writers round the bounds).
+    let mut edge = std::fs::read(&path).unwrap();
+    edge[at..at + 4].copy_from_slice(&3001i32.to_le_bytes());
+    std::fs::write(&path, &edge).unwrap();
+    assert_eq!(read_default(&path).unwrap().len(), 3);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Single-byte corruptions all over the compressed points: whatever the decoder makes of them, a cloud
+/// that is returned holds no point outside the header's bounds (LAZ has no checksum: a flipped byte can
+/// decode to points kilometres away, which the bounds check must catch).
+#[test]
+fn corrupt_laz_never_yields_points_outside_the_header_bounds() {
+    let dir = scratch("io-las", "corrupt-laz");
+    let (path, bytes) = written(&dir, "c.laz", 20_000);
+    let offset = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+    let header = las::Reader::from_path(&path).unwrap().header().clone();
+    let b = header.bounds();
+    let (lo, hi) = ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]);
+    let (mut refused, mut read) = (0, 0);
+    let tries = 120;
+    for k in 0..tries {
+        let mut bad = bytes.clone();
+        // Past the chunk-table offset (8 bytes) and the first raw point, up to the chunk table at the end.
+        let at = offset + 8 + 30 + k * (bytes.len() - offset - 200) / tries;
+        bad[at] ^= 0x5A;
+        std::fs::write(&path, &bad).unwrap();
+        match read_default(&path) {
+            Ok(c) => {
+                read += 1;
+                for i in 0..c.len() {
+                    let w = c.world(i);
+                    for a in 0..3 {
+                        assert!(w[a] >= lo[a] - 4.1e-5 && w[a] <= hi[a] + 4.1e-5, "byte {at}: point {i} axis {a} = {} outside {}…{}", w[a], lo[a], hi[a]);
+                    }
+                }
+            }
+            Err(e) => {
+                refused += 1;
+                let e = e.to_string();
+                assert!(e.starts_with(&path.display().to_string()), "{e}");
+            }
+        }
+    }
+    assert_eq!(refused + read, tries);
+    assert!(refused > 0, "no corruption was noticed at all");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

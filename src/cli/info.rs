@@ -37,36 +37,73 @@ struct FileInfo {
     spacing: Option<stats::Spacing>,
 }
 
+/// One file of the report: what is in it, or why it could not be read.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Entry {
+    Read(FileInfo),
+    Failed { file: PathBuf, error: String },
+}
+
+fn describe(f: &PathBuf, opts: &io::ReadOptions, spacing: bool) -> Result<FileInfo> {
+    let format = match opts.format {
+        Some(x) => x,
+        None => Format::from_path(f)?,
+    };
+    let cloud = io::read(f, opts)?;
+    let bounds = cloud.bounds();
+    Ok(FileInfo {
+        file: f.clone(),
+        format: format.name(),
+        bytes: std::fs::metadata(f).map(|m| m.len()).unwrap_or(0),
+        points: cloud.len(),
+        origin: cloud.frame().origin(),
+        size: bounds.map(|b| b.size()),
+        bounds,
+        attributes: cloud.attributes(),
+        spacing: if spacing { stats::spacing(&cloud, 20_000) } else { None },
+    })
+}
+
+/// Every file is reported, those that fail too (as `{"file", "error"}` in JSON, on stderr otherwise): one
+/// bad file among fifty must not hide the other 49. The command fails if any file did.
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cfg = ctx.config()?.config;
     let opts = a.read.options(&cfg)?;
-    let mut infos = Vec::new();
+    if let [f] = a.files.as_slice() {
+        let info = describe(f, &opts, !a.no_spacing)?;
+        if a.json {
+            return print_json(&[info]);
+        }
+        print_human(&info);
+        return Ok(());
+    }
+    let mut entries = Vec::new();
+    let mut failed = 0;
     for f in &a.files {
-        let format = match opts.format {
-            Some(x) => x,
-            None => Format::from_path(f)?,
-        };
-        let cloud = io::read(f, &opts)?;
-        let bounds = cloud.bounds();
-        infos.push(FileInfo {
-            file: f.clone(),
-            format: format.name(),
-            bytes: std::fs::metadata(f).map(|m| m.len()).unwrap_or(0),
-            points: cloud.len(),
-            origin: cloud.frame().origin(),
-            size: bounds.map(|b| b.size()),
-            bounds,
-            attributes: cloud.attributes(),
-            spacing: if a.no_spacing { None } else { stats::spacing(&cloud, 20_000) },
-        });
-        if !a.json {
-            print_human(infos.last().expect("just pushed"));
+        match describe(f, &opts, !a.no_spacing) {
+            Ok(info) => {
+                if !a.json {
+                    print_human(&info);
+                }
+                entries.push(Entry::Read(info));
+            }
+            Err(e) => {
+                failed += 1;
+                if !a.json {
+                    eprintln!("error: {e}");
+                }
+                entries.push(Entry::Failed { file: f.clone(), error: e.to_string() });
+            }
         }
     }
     if a.json {
-        print_json(&infos)?;
+        print_json(&entries)?;
     }
-    Ok(())
+    match failed {
+        0 => Ok(()),
+        n => Err(asbuilt::Error::Usage(format!("{n} of {} files could not be read", a.files.len()))),
+    }
 }
 
 fn print_human(i: &FileInfo) {

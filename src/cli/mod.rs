@@ -86,11 +86,25 @@ impl Context {
 
 pub fn main() -> ExitCode {
     asbuilt::error::install_panic_hook();
+    // A closed stdout (`asbuilt info f.ply | head -1`) ends the process quietly, as it does every Unix
+    // tool, instead of `println!` panicking on EPIPE (Rust ignores SIGPIPE by default).
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of one signal, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     asbuilt::progress::set_quiet(cli.quiet);
+    // Commands whose outputs belong together write them all or none (see `atomic::Transaction`); the
+    // others write one file, or read back what they wrote (demo, synth, bench).
+    let transactional = matches!(
+        cli.command,
+        Command::Run(_) | Command::Fit(_) | Command::Export(_) | Command::Inspect(_) | Command::Segment(_) | Command::Bcf(_) | Command::Clean(_) | Command::Convert(_)
+    );
     let result = Overrides::parse(&cli.set).and_then(|overrides| {
         let ctx = Context { config_path: cli.config, overrides };
-        match cli.command {
+        let tx = if transactional { Some(asbuilt::cloud::io::atomic::Transaction::begin()?) } else { None };
+        let result = match cli.command {
             Command::Demo(a) => demo::run(&ctx, a),
             Command::Run(a) => run::run(&ctx, a),
             Command::Info(a) => info::run(&ctx, a),
@@ -107,6 +121,10 @@ pub fn main() -> ExitCode {
             Command::Segment(a) => segment::run(&ctx, a),
             Command::Register(a) => register::run(&ctx, a),
             Command::Clean(a) => clean::run(&ctx, a),
+        };
+        match (result, tx) {
+            (Ok(()), Some(tx)) => tx.commit(),
+            (result, _) => result,
         }
     });
     match result {

@@ -254,6 +254,24 @@ impl PointCloud {
         }
     }
 
+    /// Adds or replaces many named scalar fields (a later one wins over an earlier one of the same name),
+    /// in time linear in their number, where one [`set_scalar`](Self::set_scalar) per field would search
+    /// the fields so far each time.
+    pub fn set_scalars(&mut self, fields: impl IntoIterator<Item = Scalar>) {
+        let mut index: std::collections::HashMap<String, usize> =
+            self.scalars.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
+        for f in fields {
+            assert_eq!(f.values.len(), self.len(), "scalar length");
+            match index.get(&f.name) {
+                Some(&i) => self.scalars[i].values = f.values,
+                None => {
+                    index.insert(f.name.clone(), self.scalars.len());
+                    self.scalars.push(f);
+                }
+            }
+        }
+    }
+
     pub fn attributes(&self) -> AttributeSet {
         AttributeSet {
             intensity: self.intensity.is_some(),

@@ -62,7 +62,7 @@ impl ModelRef {
     /// and, for each GlobalId in `guids`, that it is in the file. Not a STEP reader: asbuilt's own files
     /// only, one instance per line.
     pub fn from_ifc(path: &Path, bridge: &str, guids: &[String]) -> Result<ModelRef> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+        let text = std::fs::read_to_string(crate::cloud::io::atomic::pending(path)).map_err(|e| Error::io(path, "read", e))?;
         let conv = text
             .lines()
             .find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()))

@@ -195,7 +195,7 @@ pub fn real(x: f64) -> Result<String> {
 }
 
 /// Appends a STEP string literal: quotes doubled, backslashes doubled, printable ASCII as is, every run of
-/// other characters as one `\X2\` group of 4-hex-digit UTF-16 units.
+/// other characters as one `\X2\` group of 4-hex-digit UTF-16 units, those beyond U+FFFF as `\X4\`.
 pub fn string(s: &str, out: &mut String) {
     out.push('\'');
     let mut wide = false;
@@ -209,6 +209,15 @@ pub fn string(s: &str, out: &mut String) {
             '\'' => out.push_str("''"),
             '\\' => out.push_str("\\\\"),
             _ if plain => out.push(c),
+            // Beyond the Basic Multilingual Plane: `\X4\` with 8 hex digits (ISO 10303-21; IfcOpenShell drops
+            // UTF-16 surrogate pairs inside `\X2\`).
+            _ if u32::from(c) > 0xFFFF => {
+                if wide {
+                    out.push_str("\\X0\\");
+                    wide = false;
+                }
+                let _ = write!(out, "\\X4\\{:08X}\\X0\\", u32::from(c));
+            }
             _ => {
                 if !wide {
                     out.push_str("\\X2\\");
@@ -381,7 +390,8 @@ mod tests {
         assert_eq!(s(r"C:\scans\a.laz"), r"'C:\\scans\\a.laz'");
         assert_eq!(s("Brücke"), r"'Br\X2\00FC\X0\cke'");
         assert_eq!(s("Ærø bru"), r"'\X2\00C6\X0\r\X2\00F8\X0\ bru'");
-        assert_eq!(s("🌉"), r"'\X2\D83CDF09\X0\'");
+        assert_eq!(s("🌉"), r"'\X4\0001F309\X0\'");
+        assert_eq!(s("ø🌉ø"), r"'\X2\00F8\X0\\X4\0001F309\X0\\X2\00F8\X0\'");
         assert_eq!(s("a\nb"), r"'a\X2\000A\X0\b'");
         assert_eq!(s("ÅÄ"), r"'\X2\00C500C4\X0\'");
         assert_eq!(s(""), "''");

@@ -180,13 +180,16 @@ pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions
 /// other names are returned separately so the caller can say they were skipped.
 pub fn scan_folder(dir: &Path) -> Result<(Vec<Job>, Vec<PathBuf>)> {
     let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, "read folder", e))?;
-    let mut paths: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()).collect();
+    let mut paths: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
     paths.sort();
     let (mut known, mut other) = (Vec::new(), Vec::new());
     for p in paths {
         let is_cloud = crate::cloud::io::Format::from_path(&p).is_ok() || is_xlsx(&p);
         match Kind::from_path(&p) {
+            // A folder named like an element cloud (`girder.ply/`) is kept, so that reading it fails
+            // loudly instead of the bridge being built without that element.
             Some(k) if is_cloud => known.push((k, p)),
+            _ if !p.is_file() => {}
             _ => other.push(p),
         }
     }

@@ -56,7 +56,14 @@ fn write_sheet(wb: &mut rust_xlsxwriter::Workbook, name: &str, rows: &[Vertex]) 
 }
 
 fn save(path: &Path, wb: XlsxResult<rust_xlsxwriter::Workbook>) -> Result<()> {
-    let bytes = wb.and_then(|mut wb| wb.save_to_buffer()).map_err(|x| Error::Usage(format!("{}: {x}", path.display())))?;
+    // A fixed creation time (1980-01-01, the zip epoch the archive entries carry too): otherwise the
+    // workbook records when it was written, and two identical runs give different files.
+    let fixed = |mut wb: rust_xlsxwriter::Workbook| -> XlsxResult<Vec<u8>> {
+        let date = rust_xlsxwriter::ExcelDateTime::from_ymd(1980, 1, 1)?;
+        wb.set_properties(&rust_xlsxwriter::DocProperties::new().set_creation_datetime(&date));
+        wb.save_to_buffer()
+    };
+    let bytes = wb.and_then(fixed).map_err(|x| Error::Usage(format!("{}: {x}", path.display())))?;
     crate::cloud::io::atomic::write_bytes(path, &bytes)
 }
 

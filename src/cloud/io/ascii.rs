@@ -7,6 +7,16 @@
 //!   point-count line (as in PTS) and is skipped.
 //! - Columns: `x y z` first unless a header or [`Columns`] says otherwise; further columns become
 //!   intensity / RGB / label when named so, else named scalar fields (`column_4`, …).
+//! - **Decimal commas** (European spreadsheet exports, `500009,6944;6600009,2320;156,9091`) are read as
+//!   such when the file says so unambiguously: fields separated by semicolons, tabs or spaces that are
+//!   each one number once their single comma is a decimal point, with either a semicolon on the line or a
+//!   header naming as many columns as that reading gives. When commas could be either (`1,5 2,5 3,5`
+//!   without a header) the file is refused rather than guessed: read as separators, each point would come
+//!   out as two wrong ones. Such a file is parsed from a copy with the commas turned into points.
+//! - A header naming `x`, `y` and `z` but a different number of columns than the data has is refused: the
+//!   columns would be assigned by position and silently mean something else.
+//! - A UTF-8 byte-order mark (Windows editors) is skipped. A file without any data line (empty, only
+//!   headers, or not text at all) is an error, not a cloud of 0 points.
 //!
 //! # Speed and memory
 //! The file is memory-mapped and cut into chunks at line ends; chunks are parsed in parallel straight into
@@ -320,6 +330,30 @@ struct Prelude {
     first_line: u64,
     ncols: usize,
     header: Option<Vec<String>>,
+    /// Commas are decimal commas (see the module docs): parse a copy with points instead.
+    decimal_comma: bool,
+}
+
+/// The fields of a line split at semicolons, tabs and spaces only, if each is one number once its
+/// (at most one) comma is read as a decimal point and at least one comma was there.
+fn decimal_comma_fields(line: &[u8]) -> Option<usize> {
+    let mut n = 0;
+    let mut commas = 0;
+    for t in line.split(|&c| matches!(c, b' ' | b'\t' | b';') || is_eol(c)).filter(|t| !t.is_empty()) {
+        let k = t.iter().filter(|&&c| c == b',').count();
+        // A decimal comma sits between digits; `1, 2, 3` is a comma-and-space separated line.
+        let between_digits = |i: usize| i > 0 && t[i - 1].is_ascii_digit() && t.get(i + 1).is_some_and(u8::is_ascii_digit);
+        if k > 1 || (k == 1 && !t.iter().position(|&c| c == b',').is_some_and(between_digits)) {
+            return None;
+        }
+        commas += k;
+        let fixed: Vec<u8> = t.iter().map(|&c| if c == b',' { b'.' } else { c }).collect();
+        if !looks_numeric(std::str::from_utf8(&fixed).ok()?) {
+            return None;
+        }
+        n += 1;
+    }
+    (commas > 0 && n >= 3).then_some(n)
 }
 
 fn line_end(b: &[u8], start: usize) -> usize {
@@ -336,12 +370,46 @@ fn read_prelude(path: &Path, b: &[u8]) -> Result<Option<Prelude>> {
         let numeric = !toks.is_empty() && toks.iter().all(|t| looks_numeric(t));
         if numeric && toks.len() == 1 && candidates.is_empty() && toks[0].bytes().all(|c| c.is_ascii_digit()) {
             // A point-count line (PTS style); the data follows.
-        } else if numeric {
+        } else if numeric || decimal_comma_fields(&b[pos..end]).is_some() {
+            let line_bytes = &b[pos..end];
+            let named = candidates.last().map(Vec::len);
+            if let Some(n) = decimal_comma_fields(line_bytes) {
+                let semicolons = line_bytes.contains(&b';');
+                if semicolons || named == Some(n) {
+                    return Ok(Some(Prelude { data_start: pos, first_line: line, ncols: n, header: None, decimal_comma: true }));
+                }
+                if named != Some(toks.len()) {
+                    return Err(Error::at_line(
+                        path,
+                        line,
+                        format!(
+                            "ambiguous commas: read as separators the line has {} columns, read as decimal commas {n}; \
+                             give a header line naming the columns, or separate the columns with semicolons",
+                            toks.len()
+                        ),
+                    ));
+                }
+            }
             if toks.len() < 3 {
                 return Err(Error::at_line(path, line, format!("expected at least 3 columns (x y z), found {}", toks.len())));
             }
-            let header = candidates.into_iter().rev().find(|h| h.len() == toks.len());
-            return Ok(Some(Prelude { data_start: pos, first_line: line, ncols: toks.len(), header }));
+            let header = candidates.iter().rev().find(|h| h.len() == toks.len()).cloned();
+            if header.is_none()
+                && let Some(h) = candidates.last()
+                && Columns(h.iter().map(|n| Column::from_name(n)).collect()).validate().is_ok()
+            {
+                return Err(Error::at_line(
+                    path,
+                    line,
+                    format!(
+                        "the header names {} columns ({}) but this first data line has {}: check the separators",
+                        h.len(),
+                        h.join(" "),
+                        toks.len()
+                    ),
+                ));
+            }
+            return Ok(Some(Prelude { data_start: pos, first_line: line, ncols: toks.len(), header, decimal_comma: false }));
         } else if !toks.is_empty() {
             let mut names = toks;
             if let Some(first) = names.first_mut() {
@@ -522,9 +590,14 @@ pub fn read(path: &Path, columns: Option<&Columns>) -> Result<PointCloud> {
 
 /// Parses ASCII point-cloud bytes (the body of [`read`], also used for PTS).
 pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<PointCloud> {
+    let b = b.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(b);
     let Some(prelude) = read_prelude(path, b)? else {
-        return Ok(PointCloud::empty(Frame::around([0.0; 3]).expect("zero")));
+        return Err(Error::in_file(path, "no data line (x y z …) in the file: empty, only headers, or not an ASCII point cloud"));
     };
+    if prelude.decimal_comma {
+        let copy: Vec<u8> = b.iter().map(|&c| if c == b',' { b'.' } else { c }).collect();
+        return parse_bytes(path, &copy, columns);
+    }
     let cols = match columns {
         Some(c) => c.clone(),
         None => match &prelude.header {
@@ -674,11 +747,13 @@ fn assign_extra_columns(cloud: &mut PointCloud, cols: &[Column], mut values: Vec
     if let Some(l) = take(&mut values, &Column::Label) {
         cloud.set_label(l.iter().map(|&v| v.round().clamp(0.0, 255.0) as u8).collect());
     }
-    for (c, v) in cols.iter().zip(values) {
-        if let Column::Scalar(name) = c {
-            cloud.set_scalar(name.clone(), v);
-        }
-    }
+    // All at once: one `set_scalar` per column searches the fields so far, quadratic in the column count
+    // (a 100 000-column line took 32 s).
+    let scalars = cols.iter().zip(values).filter_map(|(c, values)| match c {
+        Column::Scalar(name) => Some(crate::cloud::Scalar { name: name.clone(), values }),
+        _ => None,
+    });
+    cloud.set_scalars(scalars);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -20,6 +20,14 @@
 //!   allocated (for LAZ, whose records have no fixed size, a count beyond what its chunks can hold is
 //!   refused, see [`MIN_RECORD`], and nothing is ever pre-allocated from the header). Errors name the file
 //!   and the point.
+//! - **Plausibility**: LAZ carries no checksum, so a flipped byte in the compressed points decodes to other,
+//!   wrong points without any error from the decompressor. Every decoded point must lie within the
+//!   header's bounds, widened by three scale steps (writers round the bounds from scaled or unscaled
+//!   coordinates, half a step either way) plus one 10 µm quantum (our rounding); the first point outside is
+//!   named and the file refused. Bounds left all zero (writers that never fill them) or inverted are no
+//!   evidence and are not checked against. Scale factors of zero or non-finite scales / offsets are refused,
+//!   and so are geographic files (longitude / latitude in degrees, see [`check_transforms`]): read as metres
+//!   they would be quantised to 10 µm, which is up to 0.55 m on the ground.
 //!
 //! # Writing
 //! LAS 1.4 with point format 0 (no colour) or 2 (colour); formats 6 / 7 when a label exceeds 31, the
@@ -389,6 +397,98 @@ fn check_laz_counts(path: &Path, bytes: &[u8], point_data: u64, header: &las::He
     Ok(())
 }
 
+/// Refuses transforms that cannot give metres: zero or non-finite scales and offsets, and geographic
+/// coordinates (longitude / latitude in degrees).
+///
+/// Geographic is what the CRS records say (a WKT VLR whose CRS is `GEOGCS` / `GEOGCRS`, or GeoTIFF keys
+/// with model type 2 = geographic), or, without them, what the numbers say: x / y scales finer than our
+/// 10 µm quantum (degree files use 1e-7 or finer; a metric file that fine could not be kept by the cloud
+/// anyway) together with bounds inside longitude −180…360 and latitude −90…90.
+fn check_transforms(path: &Path, header: &las::Header) -> Result<()> {
+    let t = header.transforms();
+    for (name, a) in [("x", t.x), ("y", t.y), ("z", t.z)] {
+        if !a.scale.is_finite() || a.scale == 0.0 || !a.offset.is_finite() {
+            return Err(Error::in_header(
+                path,
+                format!("{name} scale factor {} with offset {}: a LAS scale must be a finite, non-zero number", a.scale, a.offset),
+            ));
+        }
+    }
+    let b = header.bounds();
+    let fine = t.x.scale.abs() < crate::cloud::QUANTUM && t.y.scale.abs() < crate::cloud::QUANTUM;
+    let in_degrees = b.min.x >= -180.0 && b.max.x <= 360.0 && b.min.y >= -90.0 && b.max.y <= 90.0;
+    if crs_is_geographic(header) == Some(true) || (crs_is_geographic(header).is_none() && fine && in_degrees) {
+        return Err(Error::in_header(
+            path,
+            format!(
+                "coordinates look geographic (longitude {:.7}…{:.7}, latitude {:.7}…{:.7} in degrees, scale {:e}): asbuilt \
+                 works in metres; reproject the file to a projected CRS first (e.g. ETRS89 / UTM, with PDAL's \
+                 filters.reprojection or LAStools' las2las)",
+                b.min.x, b.max.x, b.min.y, b.max.y, t.x.scale
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// What the file's CRS records say: `Some(true)` geographic, `Some(false)` projected or other, `None` no
+/// CRS record.
+fn crs_is_geographic(header: &las::Header) -> Option<bool> {
+    let vlrs = || header.vlrs().iter().chain(header.evlrs().iter()).filter(|v| v.user_id == "LASF_Projection");
+    if let Some(wkt) = vlrs().find(|v| v.record_id == 2112) {
+        let text = String::from_utf8_lossy(&wkt.data);
+        let t = text.trim_start().to_ascii_uppercase();
+        return Some(t.starts_with("GEOGCS") || t.starts_with("GEOGCRS") || t.starts_with("GEODCRS"));
+    }
+    let keys = vlrs().find(|v| v.record_id == 34735)?;
+    let w: Vec<u16> = keys.data.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
+    // Header (version, revision, minor, count), then entries (key, location, count, value).
+    let count = usize::from(*w.get(3)?);
+    let model = w.get(4..)?.chunks_exact(4).take(count).find(|e| e[0] == 1024)?;
+    Some(model[1] == 0 && model[3] == 2)
+}
+
+/// The header's bounds in the decoder's local quanta, widened by the tolerance of the module docs;
+/// `None` when the bounds are no evidence (all zero, inverted or not finite).
+fn bounds_in_frame(header: &las::Header, decoder: &Decoder) -> Option<([i64; 3], [i64; 3])> {
+    let b = header.bounds();
+    let (lo, hi) = ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]);
+    if lo.iter().chain(&hi).all(|&v| v == 0.0) || (0..3).any(|k| !(lo[k] <= hi[k]) || !lo[k].is_finite() || !hi[k].is_finite()) {
+        return None;
+    }
+    let t = header.transforms();
+    let scales = [t.x.scale, t.y.scale, t.z.scale];
+    let o = decoder.frame.origin_quanta();
+    let mut out = ([0i64; 3], [0i64; 3]);
+    for k in 0..3 {
+        let tol = (3.0 * scales[k].abs() * QUANTA_PER_METRE as f64).ceil() + 1.0;
+        let q = |m: f64| (m * QUANTA_PER_METRE as f64).round();
+        out.0[k] = (q(lo[k]) - tol).clamp(-9.0e15, 9.0e15) as i64 - o[k];
+        out.1[k] = (q(hi[k]) + tol).clamp(-9.0e15, 9.0e15) as i64 - o[k];
+    }
+    Some(out)
+}
+
+/// Refuses the first of `xyz` (points `base…` of the file) outside the header's bounds.
+fn check_bounds(path: &Path, header: &las::Header, decoder: &Decoder, xyz: &[[i32; 3]], base: u64) -> Result<()> {
+    let Some((lo, hi)) = bounds_in_frame(header, decoder) else { return Ok(()) };
+    let outside = |p: &[i32; 3]| (0..3).any(|k| (p[k] as i64) < lo[k] || (p[k] as i64) > hi[k]);
+    let Some(i) = xyz.par_iter().position_first(outside) else { return Ok(()) };
+    let o = decoder.frame.origin_quanta();
+    let w = [0, 1, 2].map(|k| crate::cloud::quanta_to_metres(o[k] + xyz[i][k] as i64));
+    let b = header.bounds();
+    Err(Error::at_record(
+        path,
+        "point",
+        base + i as u64,
+        format!(
+            "coordinates ({:.3}, {:.3}, {:.3}) lie outside the header's bounds ({:.3}…{:.3}, {:.3}…{:.3}, {:.3}…{:.3}): \
+             corrupt point data, or a writer that left wrong bounds",
+            w[0], w[1], w[2], b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
+        ),
+    ))
+}
+
 /// The frame for a file: the header-bounds centre rounded to whole metres, unless the bounds are
 /// unusable (non-finite, inverted) or do not reach the first point, then the first point.
 fn choose_frame(header: &las::Header, decoder: &Decoder, first: Option<&[u8]>) -> Option<Frame> {
@@ -475,6 +575,7 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
         return Err(Error::in_header(path, format!("point data offset {point_data} lies past the end of the {len}-byte file")));
     }
     let header = las::Header::new(Cursor::new(&map[..])).map_err(|e| las_err(path, e))?;
+    check_transforms(path, &header)?;
     let format = *header.point_format();
     let stride = usize::from(format.len());
     let claimed = header.number_of_points();
@@ -494,6 +595,7 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
     let seen = decoder.decode(records, cols.all(), &progress);
     progress.finish_and_clear();
     cols.seen = seen.map_err(|i| decoder.out_of_reach(path, i as u64, records.get(i * stride..(i + 1) * stride)))?;
+    check_bounds(path, &header, &decoder, &cols.xyz, 0)?;
     let mut extras = vec![Vec::with_capacity(n); fields.len()];
     decode_extras(&fields, records, stride, &mut extras);
     Ok(Mapped::Points(with_extras(cols.finish(decoder.frame, format.has_color), &fields, extras)))
@@ -517,18 +619,27 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
     let mut batch = las::PointDataBuilder::new().for_header(&header).build();
     let mut cols = Builder::default();
     let mut decoder: Option<Decoder> = None;
+    // One fixed-size chunk per batch, so that a decoder failure names the chunk (and its points) it
+    // happened in; variable-size chunks (and absurd chunk sizes) fall back to 1 M-point batches.
+    let chunk = header.laz_vlr().ok().filter(|v| !v.uses_variable_size_chunks()).map(|v| u64::from(v.chunk_size()));
+    let batch_len = chunk.filter(|&c| c > 0 && c <= (CHUNK * 16) as u64).unwrap_or((CHUNK * 16) as u64);
     let mut done = 0u64;
     while done < claimed {
-        let got = crate::error::guard_panics(|| reader.fill_points((CHUNK * 16) as u64, &mut batch))
+        let got = crate::error::guard_panics(|| reader.fill_points(batch_len.min(claimed - done), &mut batch))
             .map_err(|e| {
                 let reason = match e {
                     Some(las::Error::Io(io)) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
                         "file ends here: truncated".to_string()
                     }
                     Some(other) => format!("cannot decompress: {other}"),
-                    None => "corrupt compressed data at or after this point (the LAZ decoder gave up)".to_string(),
+                    None => "corrupt compressed data (the LAZ decoder gave up)".to_string(),
                 };
-                Error::at_record(path, "point", done, reason)
+                let last = (done + batch_len).min(claimed) - 1;
+                let place = match chunk {
+                    Some(c) if c == batch_len => format!("in LAZ chunk {} (points {done}–{last})", done / c),
+                    _ => format!("in points {done}–{last}"),
+                };
+                Error::at_record(path, "point", done, format!("{reason} {place}"))
             })?;
         if got == 0 {
             break;
@@ -538,8 +649,10 @@ fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<Poi
             Some(ref d) => d,
             None => decoder.insert(framed(path, &header, &probe, bytes.get(..stride))?),
         };
+        let start = cols.xyz.len();
         let seen = d.decode(bytes, cols.grow(got as usize), &progress);
         cols.seen = cols.seen.or(seen.map_err(|i| d.out_of_reach(path, done + i as u64, bytes.get(i * stride..(i + 1) * stride)))?);
+        check_bounds(path, &header, d, &cols.xyz[start..], done)?;
         decode_extras(&fields, bytes, stride, &mut extras);
         done += got;
     }
@@ -643,21 +756,34 @@ pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
         let owned = file.try_clone().map_err(|e| Error::io(path, "write", e))?;
         let mut writer = las::Writer::new(std::io::BufWriter::with_capacity(1 << 20, owned), header.clone()).map_err(werr)?;
         let progress = crate::progress::bar(cloud.len() as u64, format!("writing {}", super::file_label(path)), false);
-        for start in (0..cloud.len()).step_by(CHUNK * 16) {
-            let end = (start + CHUNK * 16).min(cloud.len());
-            let bytes = encode(cloud, intensity.as_deref(), &format, start..end);
-            let mut slab_format = format;
-            slab_format.is_compressed = false;
-            let data = las::PointDataBuilder::new()
-                .with_format(slab_format)
-                .with_transforms(*header.transforms())
-                .build_from_bytes(bytes)
-                .map_err(werr)?;
-            writer.write_points(&data).map_err(werr)?;
-            progress.inc((end - start) as u64);
-        }
+        let written = (|| {
+            for start in (0..cloud.len()).step_by(CHUNK * 16) {
+                let end = (start + CHUNK * 16).min(cloud.len());
+                let bytes = encode(cloud, intensity.as_deref(), &format, start..end);
+                let mut slab_format = format;
+                slab_format.is_compressed = false;
+                let data = las::PointDataBuilder::new()
+                    .with_format(slab_format)
+                    .with_transforms(*header.transforms())
+                    .build_from_bytes(bytes)
+                    .map_err(werr)?;
+                writer.write_points(&data).map_err(werr)?;
+                progress.inc((end - start) as u64);
+            }
+            Ok(())
+        })();
         progress.finish_and_clear();
-        let buffered = writer.into_inner().map_err(werr)?;
+        // The `las` writer closes itself on drop and panics when that fails (a full disk): after an error,
+        // and for the closing write itself, the drop runs inside `guard_panics`.
+        let unwritable = || Error::io(path, "write", std::io::Error::other("the LAS writer could not finish the file (disk full?)"));
+        if let Err(e) = written {
+            let _ = crate::error::guard_panics(move || {
+                drop(writer);
+                Ok::<(), ()>(())
+            });
+            return Err(e);
+        }
+        let buffered = crate::error::guard_panics(move || writer.into_inner()).map_err(|e| e.map_or_else(unwritable, werr))?;
         buffered.into_inner().map_err(|e| Error::io(path, "write", e.into_error()))?;
         Ok(())
     })

@@ -98,6 +98,10 @@ impl Default for WriteOptions {
 
 /// Reads a point cloud from any supported format.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<PointCloud> {
+    // A folder named like a cloud (`girder.ply/`) is a mistake to report, not a file to skip or map.
+    if path.is_dir() {
+        return Err(Error::in_file(path, "is a folder, not a point-cloud file"));
+    }
     let format = match opts.format {
         Some(f) => f,
         None => Format::from_path(path)?,
