@@ -309,10 +309,24 @@ fn check_stations(stations: impl Iterator<Item = f64>, what: &str) -> std::resul
     Ok(())
 }
 
+/// An axis must have a finite origin and a direction of non-zero length: a zero direction cannot be
+/// normalised, and the solids and quantities built along it would be invalid (a negative IfcQuantityLength).
+fn check_axis(a: &Axis) -> std::result::Result<(), (String, String)> {
+    let len = a.direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !finite(&a.origin) {
+        return Err(("geometry.axis.origin".into(), "not a finite number".into()));
+    }
+    if !(len.is_finite() && len > 0.0) {
+        return Err(("geometry.axis.direction".into(), format!("the axis direction {:?} has no length: it must point along the element", a.direction)));
+    }
+    Ok(())
+}
+
 fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> {
     let bad = |k: String| Err((k, "not a finite number".to_string()));
     match g {
         Geometry::GirderSegment(s) => {
+            check_axis(&s.axis)?;
             check_stations(s.sections.iter().map(|x| x.station), "sections")?;
             for (k, sec) in s.sections.iter().enumerate() {
                 if sec.points.iter().any(|v| !finite(&v.p)) {
@@ -321,6 +335,7 @@ fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> 
             }
         }
         Geometry::Pier(p) => {
+            check_axis(&p.axis)?;
             check_stations(p.sections.iter().map(|x| x.station), "sections")?;
             if !(p.top.station > p.bottom.station) {
                 return Err(("geometry.top.station".into(), "top must lie above bottom".into()));

@@ -147,9 +147,13 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     // run.json has no times, so a second run gives the same bytes.
     let first = std::fs::read(d.join("out/run.json")).unwrap();
     let ifc = std::fs::read(d.join("out/bridge.ifc")).unwrap();
+    let xlsx = std::fs::read(d.join("out/characteristic_values.xlsx")).unwrap();
+    // The workbook's creation time has whole seconds: a second run a second later must still match.
+    std::thread::sleep(std::time::Duration::from_millis(1100));
     assert!(run(&["run", "--segmented", "s/segmented", "--out", "out"], &d).status.success());
     assert_eq!(std::fs::read(d.join("out/run.json")).unwrap(), first);
     assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
+    assert!(std::fs::read(d.join("out/characteristic_values.xlsx")).unwrap() == xlsx, "the workbook differs between identical runs");
     assert!(!String::from_utf8_lossy(&first).contains("seconds"));
     // --timings records every stage's wall time and their total, and changes nothing else.
     assert!(run(&["run", "--segmented", "s/segmented", "--out", "out", "--timings"], &d).status.success());
@@ -158,6 +162,20 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert!(secs.len() == 5 && secs.iter().all(|&s| s >= 0.0) && secs[0] > 0.0, "{timed}");
     assert!((timed["total_seconds"].as_f64().unwrap() - secs.iter().sum::<f64>()).abs() < 0.01, "{timed}");
     assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
+    // A run that fails at the last model file (bridge.glb is a folder) replaces none of the outputs: not
+    // elements.json nor the workbook beside the older bridge.ifc, and leaves no temporary file.
+    std::fs::write(d.join("out/elements.json"), "older\n").unwrap();
+    std::fs::remove_file(d.join("out/characteristic_values.xlsx")).unwrap();
+    std::fs::remove_file(d.join("out/bridge.glb")).unwrap();
+    std::fs::create_dir(d.join("out/bridge.glb")).unwrap();
+    let o = run(&["run", "--segmented", "s/segmented", "--out", "out"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bridge.glb is a folder"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(d.join("out/elements.json")).unwrap(), "older\n");
+    assert!(!d.join("out/characteristic_values.xlsx").exists());
+    assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
+    let partial = std::fs::read_dir(d.join("out")).unwrap().flatten().any(|e| e.file_name().to_string_lossy().ends_with(".partial"));
+    assert!(!partial, "temporary files left");
 }
 
 #[test]

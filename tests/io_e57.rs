@@ -220,3 +220,27 @@ fn a_scan_without_pose_is_framed_at_its_first_point() {
     assert!(c.intensity().is_none() && c.rgb().is_none());
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A scan of no points (the writer leaves its binary section void) reads as 0 points, as libE57Format
+/// reads it, and does not stop the other scans of the file from being read.
+#[test]
+fn a_zero_point_scan_reads_as_no_points() {
+    let dir = scratch("io-e57", "zero");
+    let path = dir.join("zero.e57");
+    let proto = || vec![Record::CARTESIAN_X_F64, Record::CARTESIAN_Y_F64, Record::CARTESIAN_Z_F64];
+    let mut w = E57Writer::from_file(&path, "asbuilt-test-zero").unwrap();
+    w.add_pointcloud("empty", proto()).unwrap().finalize().unwrap();
+    let mut s = w.add_pointcloud("one", proto()).unwrap();
+    s.add_point([512345.6789, 6612345.6789, 250.1234].iter().map(|&v| RecordValue::Double(v)).collect()).unwrap();
+    s.finalize().unwrap();
+    w.finalize().unwrap();
+    let c = read(&path, &ReadOptions::default()).unwrap();
+    assert_eq!(c.len(), 1);
+    assert_eq!(c.world(0), [512345.6789, 6612345.6789, 250.1234]);
+    let only = dir.join("only-empty.e57");
+    let mut w = E57Writer::from_file(&only, "asbuilt-test-zero").unwrap();
+    w.add_pointcloud("empty", proto()).unwrap().finalize().unwrap();
+    w.finalize().unwrap();
+    assert_eq!(read(&only, &ReadOptions::default()).unwrap().len(), 0);
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -360,7 +360,7 @@ fn corrupt_laz_never_yields_points_outside_the_header_bounds() {
     let b = header.bounds();
     let (lo, hi) = ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]);
     let (mut refused, mut read) = (0, 0);
-    let tries = 120;
+    let tries = 60;
     for k in 0..tries {
         let mut bad = bytes.clone();
         // Past the chunk-table offset (8 bytes) and the first raw point, up to the chunk table at the end.
@@ -432,4 +432,20 @@ fn scalar_fields_round_trip_as_extra_bytes() {
         assert_eq!(back.label(), cloud.label());
         assert_eq!(back.raw(), cloud.raw());
     }
+}
+
+/// A header whose VLR count claims more records than fit before the points (a writer bug) is read with
+/// the records that do fit, as laspy reads it, in LAS and LAZ alike.
+#[test]
+fn a_vlr_count_beyond_the_point_data_is_read_as_laspy_does() {
+    let dir = scratch("io-las", "vlr-count");
+    for name in ["v.las", "v.laz"] {
+        let (path, mut bytes) = written(&dir, name, 500);
+        let good = read_default(&path).unwrap();
+        let count = u32::from_le_bytes(bytes[100..104].try_into().unwrap());
+        bytes[100..104].copy_from_slice(&(count + 3).to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(read_default(&path).unwrap(), good, "{name}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
 }

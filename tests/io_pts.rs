@@ -142,7 +142,8 @@ fn ptx_two_scans_with_poses_in_world_coordinates() {
     }
     let c = load(&write_file(&dir, "two.ptx", &text)).unwrap();
     assert_eq!(c.len(), 2 * 80, "missing returns are dropped");
-    assert_eq!(c.frame().origin(), [500000.0, 6600000.0, 100.0]);
+    // The frame: the first returned point rounded to whole metres.
+    assert_eq!(c.frame().origin(), expected[0].map(f64::round));
     for (i, e) in expected.iter().enumerate() {
         let w = c.world(i);
         for k in 0..3 {
@@ -189,4 +190,23 @@ fn ptx_errors_name_the_line() {
         load(&p).unwrap_err().to_string(),
         format!("{}: not a finite number `nan` in column 3", dir.join("nan.ptx:15").display())
     );
+}
+
+/// A scan whose points lie far from its scanner position (here a pose in another frame: scanner at the
+/// origin, points in projected coordinates) is read when the points themselves spread little: the frame
+/// comes from the first returned point, not the scanner position.
+#[test]
+fn ptx_points_far_from_the_scanner_are_read() {
+    let dir = scratch("io-pts", "ptx-far");
+    let path = dir.join("far.ptx");
+    let text = "1\n3\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n\
+                0 0 0 0.5\n512345.6789 6612345.6789 250.1234 0.5\n512346.6789 6612344.6789 251.1234 0.25\n";
+    std::fs::write(&path, text).unwrap();
+    let c = asbuilt::cloud::io::read(&path, &asbuilt::cloud::io::ReadOptions::default()).unwrap();
+    assert_eq!(c.len(), 2, "the 0 0 0 cell is no return");
+    let w = c.world(1);
+    for (k, want) in [512346.6789, 6612344.6789, 251.1234].iter().enumerate() {
+        assert!((w[k] - want).abs() < 6e-6, "axis {k}: {}", w[k]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -278,3 +278,19 @@ fn stale_partial_files_of_a_killed_run_are_cleaned_by_the_next() {
     assert!(!d.join(".out.ply.4194305.partial").exists());
     assert!(d.join("out.ply").is_file());
 }
+
+#[test]
+fn a_zero_axis_direction_in_elements_json_is_named_not_exported() {
+    let d = scratch("robustness", "zero-axis");
+    let elements = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(elements).unwrap()).unwrap();
+    v["elements"][0]["geometry"]["axis"]["direction"] = serde_json::json!([0.0, 0.0, 0.0]);
+    std::fs::write(d.join("e.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    case(
+        &d,
+        &["export", "--elements", "e.json", "--out", "m.ifc"],
+        2,
+        &["e.json: key `elements[0].geometry.axis.direction`: the axis direction [0.0, 0.0, 0.0] has no length"],
+    );
+    assert!(!d.join("m.ifc").exists());
+}

@@ -77,6 +77,11 @@ pub fn read(path: &Path) -> Result<PointCloud> {
         .and_then(Frame::around);
     let mut merged: Option<PointCloud> = None;
     for (k, scan) in scans.iter().enumerate() {
+        // A scan of no records may point at a void binary section that the decoder refuses; libE57Format
+        // reads it as the 0 points it declares.
+        if scan.records == 0 {
+            continue;
+        }
         let cloud = read_scan(path, &mut reader, k, scan, &mut frame, &progress)?;
         match merged.as_mut() {
             None => merged = Some(cloud),

@@ -551,17 +551,82 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     match super::with_bytes(path, |map| read_mapped(path, map))? {
         Mapped::Points(cloud) => Ok(cloud),
         // The LAZ decompressor wants an owned reader, so the file is opened again for it.
-        Mapped::Laz(header) => {
+        Mapped::Laz(header, patch) => {
             let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-            read_laz(path, file, header)
+            read_laz(path, Overlay::new(std::io::BufReader::with_capacity(1 << 20, file), patch), header)
         }
     }
 }
 
-/// What the mapped file gave: the points (uncompressed LAS), or a checked header to decompress from.
+/// What the mapped file gave: the points (uncompressed LAS), or a checked header to decompress from
+/// (with the header patch the file needs, see [`vlr_count_patch`]).
 enum Mapped {
     Points(PointCloud),
-    Laz(las::Header),
+    Laz(las::Header, Option<Patch>),
+}
+
+/// Four bytes to read in place of the file's at a byte offset.
+type Patch = (u64, [u8; 4]);
+
+/// Byte of the VLR count in the public header block.
+const VLR_COUNT_AT: u64 = 100;
+
+/// The patch for a header whose VLR count claims more records than fit before the point data (a writer
+/// bug seen in the wild): the count of those that do fit, as laspy reads such a file. Without it the
+/// `las` crate reads point records as VLRs and fails with "truncated".
+fn vlr_count_patch(bytes: &[u8], raw: &las::raw::Header) -> Option<Patch> {
+    let end = usize::try_from(raw.offset_to_point_data).ok()?.min(bytes.len());
+    let mut pos = usize::from(raw.header_size);
+    let mut fit = 0u32;
+    while fit < raw.number_of_variable_length_records && pos + 54 <= end {
+        let len = usize::from(u16::from_le_bytes([bytes[pos + 20], bytes[pos + 21]]));
+        if pos + 54 + len > end {
+            break;
+        }
+        pos += 54 + len;
+        fit += 1;
+    }
+    (fit < raw.number_of_variable_length_records).then_some((VLR_COUNT_AT, fit.to_le_bytes()))
+}
+
+/// A reader that shows [`Patch`] bytes in place of the underlying ones.
+#[derive(Debug)]
+struct Overlay<R> {
+    inner: R,
+    pos: u64,
+    patch: Option<Patch>,
+}
+
+impl<R> Overlay<R> {
+    fn new(inner: R, patch: Option<Patch>) -> Self {
+        Overlay { inner, pos: 0, patch }
+    }
+}
+
+impl<R: std::io::Read> std::io::Read for Overlay<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if let Some((at, bytes)) = self.patch
+            && self.pos < at + 4
+            && self.pos + n as u64 > at
+        {
+            for (k, b) in buf[..n].iter_mut().enumerate() {
+                let p = self.pos + k as u64;
+                if (at..at + 4).contains(&p) {
+                    *b = bytes[(p - at) as usize];
+                }
+            }
+        }
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+impl<R: std::io::Seek> std::io::Seek for Overlay<R> {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.pos = self.inner.seek(to)?;
+        Ok(self.pos)
+    }
 }
 
 fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
@@ -574,14 +639,15 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
     if point_data > len {
         return Err(Error::in_header(path, format!("point data offset {point_data} lies past the end of the {len}-byte file")));
     }
-    let header = las::Header::new(Cursor::new(&map[..])).map_err(|e| las_err(path, e))?;
+    let patch = vlr_count_patch(map, &raw);
+    let header = las::Header::new(Overlay::new(Cursor::new(map), patch)).map_err(|e| las_err(path, e))?;
     check_transforms(path, &header)?;
     let format = *header.point_format();
     let stride = usize::from(format.len());
     let claimed = header.number_of_points();
     if format.is_compressed {
         check_laz_counts(path, map, point_data, &header)?;
-        return Ok(Mapped::Laz(header));
+        return Ok(Mapped::Laz(header, patch));
     }
     check_claimed_count(path, "points", claimed, len - point_data, stride as u64)?;
     let n = claimed as usize; // fits: bounded by the file size above.
@@ -603,10 +669,9 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
 
 /// Reads the points of a LAZ file in batches through the `las` crate's decompressor; the columns grow
 /// with what is actually decoded, never with what the header claims.
-fn read_laz(path: &Path, file: std::fs::File, header: las::Header) -> Result<PointCloud> {
+fn read_laz<R: std::io::Read + std::io::Seek + Send + Sync + 'static>(path: &Path, reader_input: R, header: las::Header) -> Result<PointCloud> {
     let format = *header.point_format();
     let claimed = header.number_of_points();
-    let reader_input = std::io::BufReader::with_capacity(1 << 20, file);
     let mut reader = crate::error::guard_panics(|| las::Reader::new(reader_input)).map_err(|e| match e {
         Some(e) => las_err(path, e),
         None => Error::in_header(path, "corrupt LAZ chunk table (the LAZ decoder gave up)"),

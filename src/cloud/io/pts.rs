@@ -28,7 +28,8 @@
 //! ```
 //! The matrix is authoritative (the position and axis lines repeat it for registered scans and are
 //! ignored). Each point is transformed in `f64` and only then quantised into the cloud frame, whose origin
-//! is the first scan's translation rounded to whole metres. Grid cells without a return are written as
+//! is the file's first returned point rounded to whole metres (not the scanner position, which the points
+//! may lie more than the frame's ±21 km reach away from). Grid cells without a return are written as
 //! `0 0 0` (usually with intensity 0.5) and are dropped.
 
 use super::ascii::{self, Column, Columns};
@@ -426,7 +427,7 @@ fn ptx_part(
         }
         let w = scan.to_world([v[0], v[1], v[2]]);
         let q = frame.local_of_world(w).ok_or_else(|| {
-            (line, format!("point lies more than {REACH_METRES:.0} m from the first scan's position"))
+            (line, format!("point lies more than {REACH_METRES:.0} m from the first point of the file; split the file"))
         })?;
         part.xyz.push(q);
         if ncols >= 4 {
@@ -439,13 +440,30 @@ fn ptx_part(
     Ok(part)
 }
 
+/// The first point of a scan grid that is a return (not `0 0 0`), in the scanner frame; `None` if the
+/// lines hold none or cannot be read (the parse proper then reports them).
+fn first_return(b: &[u8], starts: &[usize], claimed: u64) -> Option<[f64; 3]> {
+    let mut lines = Lines::new(b.get(*starts.first()?..)?);
+    for _ in 0..claimed {
+        let mut v = fields(lines.next_line()?).map(parse_f64);
+        let p = [v.next()??, v.next()??, v.next()??];
+        if !p.iter().all(|c| c.is_finite()) {
+            return None;
+        }
+        if p != [0.0; 3] {
+            return Some(p);
+        }
+    }
+    None
+}
+
 /// Reads the point grid of one scan, starting at the current line, in parallel chunks of lines.
 fn scan_points(
     path: &Path,
     lines: &mut Lines,
     header_line: u64,
     scan: &ScanHeader,
-    frame: Frame,
+    frame: Option<Frame>,
 ) -> Result<PointCloud> {
     let claimed = scan.columns.saturating_mul(scan.rows);
     let first_line = lines.line;
@@ -462,6 +480,18 @@ fn scan_points(
             ),
         ));
     }
+    // The frame of the file: given by an earlier scan, else the first returned point of this one. Not the
+    // scanner position: a scan's points may lie far from it (a pose in another frame, a long-range scan)
+    // while spreading over far less than the frame's reach.
+    let frame = match frame {
+        Some(f) => f,
+        None => {
+            let first = first_return(lines.b, &starts, claimed).map(|p| scan.to_world(p));
+            first.and_then(Frame::around).or_else(|| Frame::around(scan.translation())).ok_or_else(|| {
+                Error::at_line(path, header_line + 9, "the scan translation is not a usable coordinate")
+            })?
+        }
+    };
     let Some(&start) = starts.first() else { return Ok(PointCloud::empty(frame)) };
     let ncols = match fields(lines.b.get(start..).and_then(|r| Lines::new(r).peek()).unwrap_or_default()).count() {
         n @ (3 | 4 | 7) => n,
@@ -515,13 +545,8 @@ fn parse_ptx(path: &Path, b: &[u8]) -> Result<PointCloud> {
         }
         let header_line = lines.line;
         let scan = scan_header(path, &mut lines)?;
-        let frame = *match &mut frame {
-            Some(f) => f,
-            None => frame.insert(Frame::around(scan.translation()).ok_or_else(|| {
-                Error::at_line(path, header_line + 9, "the scan translation is not a usable coordinate")
-            })?),
-        };
         let cloud = scan_points(path, &mut lines, header_line, &scan, frame)?;
+        frame.get_or_insert(cloud.frame());
         accumulate(path, &mut acc, cloud)?;
     }
     Ok(acc.unwrap_or_else(empty_cloud))
