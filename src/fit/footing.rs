@@ -84,13 +84,42 @@ impl Fitter for FootingFitter<'_> {
 
 /// Height range of the points on or inside the cylinder of the median circle (its mantle and top face),
 /// so ground and clutter around it do not stretch it.
+///
+/// The top is the footing's flat top face where the scan saw it: the densest height among the points
+/// well inside the circle (within 0.9 of its radius, clear of any rounding of the top edge), the median
+/// of those within a window of four times the circles' residual RMS (the scan's noise as the mantle
+/// shows it) around that height. A high quantile of all points instead lets a few returns from
+/// vegetation or a person on the top raise it by centimetres (32 mm on the p1 foreign scan, whose top
+/// holds 192 points). Without points on the top face the high quantile stands.
 fn z_extent(pts: &Points, circles: &[Circle]) -> (f64, f64) {
     let mut r: Vec<f64> = circles.iter().map(|c| c.radius).collect();
     let mut cx: Vec<f64> = circles.iter().map(|c| c.centre[0] - pts.origin[0]).collect();
     let mut cy: Vec<f64> = circles.iter().map(|c| c.centre[1] - pts.origin[1]).collect();
     let (r, cx, cy) = (robust::median(&mut r), robust::median(&mut cx), robust::median(&mut cy));
     let mut z: Vec<f64> = pts.xyz.iter().filter(|p| (p[0] - cx).hypot(p[1] - cy) <= r + CONSENSUS).map(|p| p[2]).collect();
-    let (lo, hi) = (robust::quantile(&mut z, 0.0005), robust::quantile(&mut z, 0.9995));
+    let (lo, mut hi) = (robust::quantile(&mut z, 0.0005), robust::quantile(&mut z, 0.9995));
+    let mut rms: Vec<f64> = circles.iter().map(|c| c.residual_rms).collect();
+    let window = (4.0 * robust::median(&mut rms)).max(1e-3);
+    let mut top: Vec<f64> = pts.xyz.iter().filter(|p| (p[0] - cx).hypot(p[1] - cy) <= 0.9 * r).map(|p| p[2]).collect();
+    if let Some(face) = densest_height(&mut top, window) {
+        hi = face;
+    }
     let (a, b) = (pts.world([0.0, 0.0, lo])[2], pts.world([0.0, 0.0, hi])[2]);
     if b > a { (a, b) } else { (a, a + 1e-3) }
+}
+
+/// The median of the heights in the `window`-wide band holding most of them, when that band holds at
+/// least [`MIN_POINTS`] (a face, not a few stray returns). Reorders `z`.
+fn densest_height(z: &mut [f64], window: f64) -> Option<f64> {
+    z.sort_by(f64::total_cmp);
+    let (mut best, mut at, mut j) = (0usize, 0usize, 0usize);
+    for i in 0..z.len() {
+        while z[i] - z[j] > window {
+            j += 1;
+        }
+        if i + 1 - j > best {
+            (best, at) = (i + 1 - j, j);
+        }
+    }
+    (best >= MIN_POINTS).then(|| z[at + best / 2])
 }

@@ -80,13 +80,14 @@ impl Kind {
         PREFIXES.iter().find(|(p, _)| name.starts_with(p)).map(|&(_, k)| k)
     }
 
-    /// Fitting order within a folder: piers and footings look up their neighbours afterwards.
-    fn fitter<'a>(self, cfg: &'a Fit) -> Box<dyn Fitter + 'a> {
+    /// Fitting order within a folder: piers and footings look up their neighbours afterwards. `roi`:
+    /// the region a terrain must cover (see [`terrain::Roi`]).
+    fn fitter<'a>(self, cfg: &'a Fit, roi: Option<terrain::Roi>) -> Box<dyn Fitter + 'a> {
         match self {
             Kind::Girder => Box::new(girder::GirderFitter { cfg: &cfg.girder }),
             Kind::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
             Kind::Footing => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
-            Kind::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain }),
+            Kind::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, roi }),
         }
     }
 }
@@ -98,9 +99,15 @@ pub fn index_from_name(path: &Path, fallback: u32) -> u32 {
     digits.chars().rev().collect::<String>().parse().unwrap_or(fallback)
 }
 
-/// Fits one element's points; the error names the file.
+/// Fits one element's points; the error names the file. A terrain fitted this way covers its points'
+/// extent only (see [`fit_points_in`]).
 pub fn fit_points(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &Fit) -> Result<Vec<ElementDef>> {
-    let mut defs = kind.fitter(cfg).fit(points, index).map_err(|r| Error::in_file(source, r))?;
+    fit_points_in(kind, points, index, source, cfg, None)
+}
+
+/// [`fit_points`], a terrain covering `roi` as well (its outline beyond the ground extrapolated).
+pub fn fit_points_in(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &Fit, roi: Option<terrain::Roi>) -> Result<Vec<ElementDef>> {
+    let mut defs = kind.fitter(cfg, roi).fit(points, index).map_err(|r| Error::in_file(source, r))?;
     for d in &mut defs {
         d.provenance.sources = vec![source.to_path_buf()];
     }
@@ -119,9 +126,22 @@ pub struct Item<'a> {
 }
 
 /// Fits element clouds in parallel, one element per task; a list of definitions per item, in order.
+/// Terrains are fitted last, to cover the region of interest around the girder fitted first
+/// ([`terrain::Roi::around_girder`]).
 fn fit_each(items: &[Item], cfg: &Fit) -> Result<Vec<Vec<ElementDef>>> {
     use rayon::prelude::*;
-    items.par_iter().map(|it| fit_points(it.kind, &Points::from_cloud(it.cloud), it.index, it.source, cfg)).collect()
+    let fit = |it: &Item, roi| fit_points_in(it.kind, &Points::from_cloud(it.cloud), it.index, it.source, cfg, roi);
+    let mut out: Vec<Option<Vec<ElementDef>>> =
+        items.par_iter().map(|it| (it.kind != Kind::Terrain).then(|| fit(it, None)).transpose()).collect::<Result<_>>()?;
+    let roi = terrain::Roi::around_girder(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>());
+    let terrains: Vec<Vec<ElementDef>> = items.par_iter().filter(|it| it.kind == Kind::Terrain).map(|it| fit(it, roi)).collect::<Result<_>>()?;
+    let mut terrains = terrains.into_iter();
+    for (slot, it) in out.iter_mut().zip(items) {
+        if it.kind == Kind::Terrain {
+            *slot = terrains.next();
+        }
+    }
+    Ok(out.into_iter().map(Option::unwrap_or_default).collect())
 }
 
 /// Fits element clouds (in parallel, the result in the order of `items`), then ties pier extents to the

@@ -11,22 +11,50 @@ pub use crate::rng::Rng;
 
 /// The extent of the dense part of 1-D coordinates: the first and last 0.1 m bin holding at least a
 /// tenth of the median bin's count, so stray points beyond an element's real ends do not stretch it.
+/// The bins only find the ends; each end is then placed on the points themselves: the same density rule
+/// on 10 mm bins inside the end bin (a tenth of the median density, scaled to the finer bin), and the
+/// outermost point of the last such fine bin. Returning a coarse bin's edge would put an end face up to
+/// 0.1 m (on average 50 mm) beyond the last point of the element.
 /// `None` without spread or when more than `max_bins` bins would be needed (a wild outlier).
 pub fn dense_extent(mut v: Vec<f64>, max_bins: usize) -> Option<(f64, f64)> {
     const BIN: f64 = 0.1;
+    const FINE: f64 = 0.01;
     let (lo, hi) = (quantile(&mut v, 0.0), quantile(&mut v, 1.0));
     let n = ((hi - lo) / BIN).ceil() as usize + 1;
     if !(hi > lo) || n > max_bins {
         return None;
     }
+    let bin = |x: f64| (((x - lo) / BIN) as usize).min(n - 1);
     let mut count = vec![0f64; n];
     for &x in &v {
-        count[(((x - lo) / BIN) as usize).min(n - 1)] += 1.0;
+        count[bin(x)] += 1.0;
     }
     let m = median(&mut count.clone()) * 0.1;
     let first = count.iter().position(|&c| c >= m)?;
     let last = count.iter().rposition(|&c| c >= m)?;
-    Some((lo + first as f64 * BIN, lo + (last + 1) as f64 * BIN))
+    // Fine bins over end bin `k`; `outer_low`: the end is at its low side.
+    let refine = |k: usize, outer_low: bool| -> f64 {
+        let b0 = lo + k as f64 * BIN;
+        let nf = (BIN / FINE).round() as usize;
+        let mut fine = vec![Vec::new(); nf];
+        for &x in v.iter().filter(|&&x| bin(x) == k) {
+            fine[(((x - b0) / FINE) as usize).min(nf - 1)].push(x);
+        }
+        let mf = m * FINE / BIN;
+        let pick = if outer_low { fine.iter().find(|f| f.len() as f64 >= mf) } else { fine.iter().rev().find(|f| f.len() as f64 >= mf) };
+        // A bin that is dense as a whole but in no 10 mm part of it: its points are spread evenly, and
+        // its outermost point is the end.
+        let nonempty = |f: &&Vec<f64>| !f.is_empty();
+        let pts = pick.or_else(|| if outer_low { fine.iter().find(nonempty) } else { fine.iter().rev().find(nonempty) });
+        match pts {
+            Some(p) if outer_low => p.iter().copied().fold(f64::INFINITY, f64::min),
+            Some(p) => p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            // Unreachable (a dense bin holds points), but the bin's edge is the answer it refines.
+            None if outer_low => b0,
+            None => b0 + BIN,
+        }
+    };
+    Some((refine(first, true), refine(last, false)))
 }
 
 /// The minimum of a unimodal `f` on `[a, b]` by golden-section search, `iterations` shrinking steps.

@@ -128,8 +128,8 @@ impl<const M: usize> SliceFit<M> {
     }
 }
 
-/// Face `k`'s line interpolated between the nearest slices before and after `i` that measured it
-/// (copied from one side where only one has it).
+/// Face `k`'s line interpolated between the nearest slices before and after `i` that measured it; where
+/// only one side has it, extrapolated from that side's trend ([`extrapolated_line`]).
 pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize) -> Option<Line2> {
     let before = (0..i).rev().find(|&j| kept[j].measured(k));
     let after = (i + 1..kept.len()).find(|&j| kept[j].measured(k));
@@ -138,12 +138,63 @@ pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize)
             let t = (kept[i].station - kept[a].station) / (kept[b].station - kept[a].station);
             Some(lerp_line(&kept[a].lines[k], &kept[b].lines[k], t))
         }
-        (Some(a), None) => Some(kept[a].lines[k]),
-        (None, Some(b)) => Some(kept[b].lines[k]),
+        (Some(_), None) => Some(extrapolated_line(kept, i, k, (0..i).rev())),
+        (None, Some(_)) => Some(extrapolated_line(kept, i, k, i + 1..kept.len())),
         (None, None) => None,
     }
 }
 
+/// Fewest measured slices a trend is taken from.
+const TREND_SLICES: usize = 3;
+
+/// Face `k`'s line at slice `i` beyond the last slice that measured it (`side`: the slices on the side
+/// that has it, nearest first): the straight-line trend of its normal form along the stations, fitted to
+/// the measured slices within as long a run as the gap it bridges (at least [`TREND_SLICES`]), so the
+/// lever arm of the extrapolation never exceeds the run it rests on. A face that runs on at a slope (a
+/// deck top on a longitudinal grade, a pier face that tapers) keeps its slope across the gap; copying
+/// the nearest line instead would leave a 1 % grade 0.2 m off after 20 m. With one measured slice only,
+/// its line is copied.
+pub fn extrapolated_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize, side: impl Iterator<Item = usize>) -> Line2 {
+    let measured: Vec<usize> = side.filter(|&j| kept[j].measured(k)).collect();
+    let near = kept[measured[0]];
+    let gap = (kept[i].station - near.station).abs();
+    let run: Vec<usize> = measured
+        .iter()
+        .copied()
+        .enumerate()
+        .take_while(|&(n, j)| n < TREND_SLICES || (kept[j].station - near.station).abs() <= gap)
+        .map(|(_, j)| j)
+        .collect();
+    if run.len() < 2 {
+        return near.lines[k];
+    }
+    // Normal forms aligned with the nearest slice's (a line's normal may point either way).
+    let (t0, _) = normal_form(&near.lines[k]);
+    let samples: Vec<(f64, f64, f64)> = run
+        .iter()
+        .map(|&j| {
+            let (mut t, mut r) = normal_form(&kept[j].lines[k]);
+            if (t - t0).cos() < 0.0 {
+                t += std::f64::consts::PI;
+                r = -r;
+            }
+            let turn = (t - t0).sin().atan2((t - t0).cos());
+            (kept[j].station, t0 + turn, r)
+        })
+        .collect();
+    let n = samples.len() as f64;
+    let ms = samples.iter().map(|s| s.0).sum::<f64>() / n;
+    let sxx: f64 = samples.iter().map(|s| (s.0 - ms).powi(2)).sum();
+    if sxx < 1e-12 {
+        return near.lines[k];
+    }
+    let at = |c: fn(&(f64, f64, f64)) -> f64| {
+        let m = samples.iter().map(c).sum::<f64>() / n;
+        let sxy: f64 = samples.iter().map(|s| (s.0 - ms) * (c(s) - m)).sum();
+        m + sxy / sxx * (kept[i].station - ms)
+    };
+    from_normal_form(at(|s| s.1), at(|s| s.2))
+}
 
 /// Fits every slice, tracking the face lines outward from the middle slice (which the envelope guess
 /// starts, the first slice whose fit measures at least `min_first` faces), so a slice at a ragged end or with a missing face starts from its neighbour's lines.

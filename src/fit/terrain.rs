@@ -17,6 +17,174 @@ use std::collections::HashMap;
 
 pub struct TerrainFitter<'a> {
     pub cfg: &'a TerrainFit,
+    /// The region the TIN must cover (the girder's footprint and a margin), when a girder was fitted.
+    pub roi: Option<Roi>,
+}
+
+/// How far beyond the deck's footprint the terrain is modelled, m: the region of interest of issue 22
+/// (deck footprint + 15 m), what a surveyor crops a bridge scan to.
+pub const ROI_MARGIN: f64 = 15.0;
+
+/// A rectangle in plan, world coordinates: origin, unit direction of its long axis, and its extents
+/// along (`s`) and across (`t`, to the left) that axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Roi {
+    pub o: [f64; 2],
+    pub d: [f64; 2],
+    pub s: (f64, f64),
+    pub t: (f64, f64),
+}
+
+impl Roi {
+    /// The girder's footprint (every section point of every girder segment, in the frame of the chord
+    /// from the first to the last section centre) grown by [`ROI_MARGIN`]; `None` without a girder.
+    pub fn around_girder(elements: &[ElementDef]) -> Option<Roi> {
+        let pts: Vec<[f64; 2]> = elements
+            .iter()
+            .filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None })
+            .flat_map(|g| g.sections.iter().flat_map(|s| s.points.iter().map(|v| [v.p[0], v.p[1]])))
+            .collect();
+        let segs: Vec<&GirderSegment> = elements.iter().filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None }).collect();
+        let centre = |s: &GirderSection| {
+            let n = s.points.len().max(1) as f64;
+            [s.points.iter().map(|v| v.p[0]).sum::<f64>() / n, s.points.iter().map(|v| v.p[1]).sum::<f64>() / n]
+        };
+        let (a, b) = (centre(segs.first()?.sections.first()?), centre(segs.last()?.sections.last()?));
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy);
+        let d = if l > 1e-6 { [dx / l, dy / l] } else { [segs[0].axis.direction[0], segs[0].axis.direction[1]] };
+        if !(d[0].hypot(d[1]) > 0.5) {
+            return None;
+        }
+        let mut r = Roi { o: a, d, s: (f64::INFINITY, f64::NEG_INFINITY), t: (f64::INFINITY, f64::NEG_INFINITY) };
+        for p in &pts {
+            let (s, t) = r.to_st(*p);
+            r.s = (r.s.0.min(s), r.s.1.max(s));
+            r.t = (r.t.0.min(t), r.t.1.max(t));
+        }
+        r.s = (r.s.0 - ROI_MARGIN, r.s.1 + ROI_MARGIN);
+        r.t = (r.t.0 - ROI_MARGIN, r.t.1 + ROI_MARGIN);
+        (r.s.0.is_finite() && r.t.0.is_finite()).then_some(r)
+    }
+
+    fn to_st(&self, p: [f64; 2]) -> (f64, f64) {
+        let (x, y) = (p[0] - self.o[0], p[1] - self.o[1]);
+        (x * self.d[0] + y * self.d[1], -x * self.d[1] + y * self.d[0])
+    }
+
+    fn to_xy(&self, s: f64, t: f64) -> [f64; 2] {
+        [self.o[0] + s * self.d[0] - t * self.d[1], self.o[1] + s * self.d[1] + t * self.d[0]]
+    }
+
+    /// Points along the rectangle's outline, corners included, at most `spacing` apart (world xy).
+    pub fn outline(&self, spacing: f64) -> Vec<[f64; 2]> {
+        let c = [(self.s.0, self.t.0), (self.s.1, self.t.0), (self.s.1, self.t.1), (self.s.0, self.t.1)];
+        let mut out = Vec::new();
+        for k in 0..4 {
+            let (a, b) = (c[k], c[(k + 1) % 4]);
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
+            let n = ((len / spacing).ceil() as usize).clamp(1, 1_000_000);
+            for i in 0..n {
+                let f = i as f64 / n as f64;
+                out.push(self.to_xy(a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)));
+            }
+        }
+        out
+    }
+}
+
+/// Ground points a height outside the ground's cover is extrapolated from.
+const EXTRAPOLATION_POINTS: usize = 16;
+
+/// Vertices on the outline of `roi` (local coordinates of `p`) where it lies outside the ground points'
+/// convex hull, each at the height of the least-squares plane through the [`EXTRAPOLATION_POINTS`]
+/// nearest ground points (held within the band of their heights widened by its own width on either
+/// side, so a plane tilted by clutter cannot run away over a long distance). With them in the TIN,
+/// it covers the whole region of interest; the triangles they span have no ground points and are
+/// flagged as filling a hole.
+fn roi_vertices(p: &[[f64; 3]], origin: [f64; 3], roi: &Roi, cell: f64) -> Vec<[f64; 3]> {
+    let xy: Vec<[f64; 2]> = p.iter().map(|q| [q[0], q[1]]).collect();
+    let h: Vec<[f64; 2]> = super::robust::convex_hull(&xy).into_iter().map(|i| xy[i]).collect();
+    if h.len() < 3 {
+        return Vec::new();
+    }
+    // Counter-clockwise hull: inside when left of (or on) every edge.
+    let inside = |q: [f64; 2]| {
+        (0..h.len()).all(|k| {
+            let (a, b) = (h[k], h[(k + 1) % h.len()]);
+            (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) >= -1e-9
+        })
+    };
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for (i, q) in xy.iter().enumerate() {
+        grid.entry(cell_of(*q, cell)).or_default().push(i);
+    }
+    let (lo, hi) = xy.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(l, h), q| ([l[0].min(q[0]), l[1].min(q[1])], [h[0].max(q[0]), h[1].max(q[1])]));
+    let reach = (((hi[0] - lo[0]).max(hi[1] - lo[1]) / cell).ceil() as i64 + 2).min(100_000);
+    let mut out = Vec::new();
+    for w in roi.outline(cell) {
+        let q = [w[0] - origin[0], w[1] - origin[1]];
+        if inside(q) {
+            continue;
+        }
+        // Rings of cells outward from the vertex until enough points are found, and one ring more (a
+        // point in the next ring may be nearer than one in a corner of this ring).
+        let c = cell_of(q, cell);
+        let mut near: Vec<usize> = Vec::new();
+        let mut extra = None;
+        for r in 0..=reach {
+            for a in -r..=r {
+                for b in -r..=r {
+                    if a.abs() == r || b.abs() == r {
+                        near.extend(grid.get(&(c.0 + a, c.1 + b)).into_iter().flatten());
+                    }
+                }
+            }
+            if extra.is_none() && near.len() >= EXTRAPOLATION_POINTS {
+                extra = Some(r + 1);
+            }
+            if extra == Some(r) {
+                break;
+            }
+        }
+        let d2 = |i: usize| (xy[i][0] - q[0]).powi(2) + (xy[i][1] - q[1]).powi(2);
+        near.sort_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)));
+        near.truncate(EXTRAPOLATION_POINTS);
+        if let Some(z) = plane_height(p, &near, q) {
+            out.push([q[0], q[1], z]);
+        }
+    }
+    out
+}
+
+/// Height at `q` of the least-squares plane through the points `which` of `p`, held within their height
+/// band widened by its width on either side; their mean height when they do not span a plane.
+fn plane_height(p: &[[f64; 3]], which: &[usize], q: [f64; 2]) -> Option<f64> {
+    if which.is_empty() {
+        return None;
+    }
+    let n = which.len() as f64;
+    let m: [f64; 3] = std::array::from_fn(|k| which.iter().map(|&i| p[i][k]).sum::<f64>() / n);
+    let (zl, zh) = which.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(p[i][2]), b.max(p[i][2])));
+    let (mut sxx, mut sxy, mut syy, mut sxz, mut syz) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &i in which {
+        let (x, y, z) = (p[i][0] - m[0], p[i][1] - m[1], p[i][2] - m[2]);
+        sxx += x * x;
+        sxy += x * y;
+        syy += y * y;
+        sxz += x * z;
+        syz += y * z;
+    }
+    let det = sxx * syy - sxy * sxy;
+    let z = if det > 1e-9 * (sxx + syy).powi(2).max(1e-12) {
+        let gx = (sxz * syy - syz * sxy) / det;
+        let gy = (syz * sxx - sxz * sxy) / det;
+        m[2] + gx * (q[0] - m[0]) + gy * (q[1] - m[1])
+    } else {
+        m[2]
+    };
+    let w = zh - zl;
+    Some(z.clamp(zl - w, zh + w))
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -125,14 +293,15 @@ fn errors(tin: &Tin, p: &[[f64; 3]], which: &[usize]) -> Vec<(usize, usize, f64)
     which.par_chunks(8192).flat_map_iter(|c| c.iter().filter_map(|&i| error_at(tin, p[i]).map(|(f, e)| (i, f, e))).collect::<Vec<_>>()).collect()
 }
 
-/// Builds the decimated TIN; returns it with the largest vertical error left and the RMS vertical error
+/// Builds the decimated TIN, starting from the `fixed` vertices too (the region of interest's outline
+/// where no ground reaches it); returns it with the largest vertical error left and the RMS vertical error
 /// of all points.
 ///
 /// Each round checks only the points that were within a factor two of the bound or beyond it (inserting
 /// nearby vertices rarely makes a good point bad); when a round inserts nothing, every point is checked
 /// once more, so the bound holds for all of them when this returns.
-fn build(p: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64, f64) {
-    let init: Vec<V> = hull(p).into_iter().chain(cell_medians(p, cfg.cell)).map(|i| vertex(p[i])).collect();
+fn build(p: &[[f64; 3]], fixed: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64, f64) {
+    let init: Vec<V> = hull(p).into_iter().chain(cell_medians(p, cfg.cell)).map(|i| vertex(p[i])).chain(fixed.iter().map(|&q| vertex(q))).collect();
     let mut tin = Tin::bulk_load(init).unwrap_or_default();
     // Visit points cell by cell so each location walk starts next to the last one.
     let mut all: Vec<usize> = (0..p.len()).collect();
@@ -216,7 +385,8 @@ impl Fitter for TerrainFitter<'_> {
             return Err(format!("a terrain needs at least 3 points, the cloud has {}", pts.xyz.len()));
         }
         let ground = ground(&pts.xyz, cfg.cell);
-        let (tin, worst, residual) = build(&ground, cfg);
+        let cover = self.roi.map(|r| roi_vertices(&ground, pts.origin, &r, cfg.cell)).unwrap_or_default();
+        let (tin, worst, residual) = build(&ground, &cover, cfg);
         let occupied: std::collections::HashSet<(i64, i64)> = ground.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
         if tin.num_inner_faces() == 0 {
             return Err("the ground points are collinear: no surface".into());
@@ -240,6 +410,12 @@ impl Fitter for TerrainFitter<'_> {
         }
         if ground.len() < pts.xyz.len() {
             warnings.push(format!("{} points above the ground surface (vegetation, vehicles) left out", pts.xyz.len() - ground.len()));
+        }
+        if !cover.is_empty() {
+            warnings.push(format!(
+                "{} vertices on the outline of the region of interest (deck footprint + {ROI_MARGIN:.0} m) beyond the ground points, heights extrapolated from the nearest ground; the triangles they span are flagged filled",
+                cover.len()
+            ));
         }
         let n_filled = filled.iter().filter(|&&f| f).count();
         if n_filled > 0 {
