@@ -306,7 +306,7 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
             if let (true, Some(c)) = (f.measured(m) && m != k, c) {
                 lines[k] = f.lines[m].mirrored(c);
                 by_mirror += 1;
-            } else if let Some(l) = super::section::neighbour_line(&kept, i, k) {
+            } else if let Some(l) = super::section::neighbour_line(&kept, i, k, true) {
                 lines[k] = l;
                 by_neighbours += 1;
             } else {

@@ -255,7 +255,7 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
     for (i, f) in kept.iter().enumerate() {
         let mut lines = f.lines;
         for k in (0..4).filter(|&k| !f.measured(k)) {
-            lines[k] = neighbour_line(&kept, i, k)
+            lines[k] = neighbour_line(&kept, i, k, false)
                 .or_else(|| hidden[k].map(|m| hidden_face::line_at(&f.lines, k, m.at(f.station))))
                 .unwrap_or(f.lines[k]);
         }

@@ -408,6 +408,18 @@ mod tests {
     use super::*;
 
     #[test]
+    fn dense_extent_ends_on_the_points_not_on_a_bin_edge() {
+        // Points every 2 mm over [0.037, 10.0137], an end face of 200 points at 10.0137, and stray
+        // returns up to 0.6 m beyond: the ends are the points', not a 0.1 m bin's.
+        let mut v: Vec<f64> = (0..4989).map(|i| 0.037 + i as f64 * 0.002).collect();
+        v.extend((0..200).map(|i| 10.0137 - (i % 3) as f64 * 1e-4));
+        v.extend([10.3, 10.45, 10.6, -0.4]);
+        let (a, b) = dense_extent(v, 1000).expect("an extent");
+        assert!((a - 0.037).abs() < 0.002, "start {a}");
+        assert!((b - 10.0137).abs() < 0.002, "end {b}");
+    }
+
+    #[test]
     fn robust_line_ignores_outliers() {
         let mut rng = Rng::new(1);
         let mut pts: Vec<P2> = (0..200).map(|i| [i as f64 * 0.01, 2.0 + 0.5 * i as f64 * 0.01]).collect();

@@ -129,8 +129,12 @@ impl<const M: usize> SliceFit<M> {
 }
 
 /// Face `k`'s line interpolated between the nearest slices before and after `i` that measured it; where
-/// only one side has it, extrapolated from that side's trend ([`extrapolated_line`]).
-pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize) -> Option<Line2> {
+/// only one side has it, extrapolated from that side's trend ([`extrapolated_line`]) when `trend`, else
+/// copied from the nearest. The girder asks for the trend (its deck top runs on a grade for tens of
+/// metres beyond the last slice that saw it); the pier does not: its gaps are a few slices at the foot
+/// or head, where a trend of sparse slices (the foreign p4 case, ~1 k points a pier) ran a face 0.3 m
+/// off where the copy stays within 0.08 m.
+pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize, trend: bool) -> Option<Line2> {
     let before = (0..i).rev().find(|&j| kept[j].measured(k));
     let after = (i + 1..kept.len()).find(|&j| kept[j].measured(k));
     match (before, after) {
@@ -138,8 +142,8 @@ pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize)
             let t = (kept[i].station - kept[a].station) / (kept[b].station - kept[a].station);
             Some(lerp_line(&kept[a].lines[k], &kept[b].lines[k], t))
         }
-        (Some(_), None) => Some(extrapolated_line(kept, i, k, (0..i).rev())),
-        (None, Some(_)) => Some(extrapolated_line(kept, i, k, i + 1..kept.len())),
+        (Some(a), None) => Some(if trend { extrapolated_line(kept, i, k, (0..i).rev()) } else { kept[a].lines[k] }),
+        (None, Some(b)) => Some(if trend { extrapolated_line(kept, i, k, i + 1..kept.len()) } else { kept[b].lines[k] }),
         (None, None) => None,
     }
 }
@@ -148,52 +152,69 @@ pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize)
 const TREND_SLICES: usize = 3;
 
 /// Face `k`'s line at slice `i` beyond the last slice that measured it (`side`: the slices on the side
-/// that has it, nearest first): the straight-line trend of its normal form along the stations, fitted to
-/// the measured slices within as long a run as the gap it bridges (at least [`TREND_SLICES`]), so the
-/// lever arm of the extrapolation never exceeds the run it rests on. A face that runs on at a slope (a
-/// deck top on a longitudinal grade, a pier face that tapers) keeps its slope across the gap; copying
-/// the nearest line instead would leave a 1 % grade 0.2 m off after 20 m. With one measured slice only,
-/// its line is copied.
+/// that has it, nearest first): the straight-line trend of its normal form along the stations. The run
+/// it is fitted to grows from the nearest [`TREND_SLICES`] measured slices outward while the face stays
+/// straight along it (every slice's offset within three times the faces' own point scatter of the
+/// trend, the tolerance of the straight line) and no longer than the gap it bridges, so a face that
+/// curves (a web along a haunch) is only carried on from its nearest straight part. (Requiring the
+/// straight run to be as long as the gap, and copying otherwise, was tried: on the foreign p2 case, one
+/// girder side unseen over half the span, a section then came out self-intersecting.) A face that runs
+/// on at a slope (a deck top on a longitudinal grade, a tapering pier face) keeps its slope across the
+/// gap; copying the nearest line instead leaves a 1 % grade 0.2 m off after 20 m. Where even the nearest slices do not lie on a line, or only one slice
+/// measured the face, the nearest line is copied.
 pub fn extrapolated_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize, side: impl Iterator<Item = usize>) -> Line2 {
     let measured: Vec<usize> = side.filter(|&j| kept[j].measured(k)).collect();
     let near = kept[measured[0]];
     let gap = (kept[i].station - near.station).abs();
-    let run: Vec<usize> = measured
-        .iter()
-        .copied()
-        .enumerate()
-        .take_while(|&(n, j)| n < TREND_SLICES || (kept[j].station - near.station).abs() <= gap)
-        .map(|(_, j)| j)
-        .collect();
-    if run.len() < 2 {
-        return near.lines[k];
-    }
     // Normal forms aligned with the nearest slice's (a line's normal may point either way).
     let (t0, _) = normal_form(&near.lines[k]);
-    let samples: Vec<(f64, f64, f64)> = run
-        .iter()
-        .map(|&j| {
-            let (mut t, mut r) = normal_form(&kept[j].lines[k]);
-            if (t - t0).cos() < 0.0 {
-                t += std::f64::consts::PI;
-                r = -r;
-            }
-            let turn = (t - t0).sin().atan2((t - t0).cos());
-            (kept[j].station, t0 + turn, r)
-        })
-        .collect();
+    let sample = |j: usize| {
+        let (mut t, mut r) = normal_form(&kept[j].lines[k]);
+        if (t - t0).cos() < 0.0 {
+            t += std::f64::consts::PI;
+            r = -r;
+        }
+        let turn = (t - t0).sin().atan2((t - t0).cos());
+        (kept[j].station, t0 + turn, r)
+    };
+    let mut scatter: Vec<f64> = measured.iter().take(4 * TREND_SLICES).filter_map(|&j| kept[j].fits[k].as_ref().map(|f| f.rms)).collect();
+    let tol = 3.0 * super::robust::median(&mut scatter).max(1e-4);
+    let mut best: Option<Line2> = None;
+    let mut samples: Vec<(f64, f64, f64)> = Vec::new();
+    for (n, &j) in measured.iter().enumerate() {
+        if n >= TREND_SLICES && (kept[j].station - near.station).abs() > gap {
+            break;
+        }
+        samples.push(sample(j));
+        if samples.len() < TREND_SLICES.min(measured.len()).max(2) {
+            continue;
+        }
+        let Some((line, worst)) = trend_at(&samples, kept[i].station) else { break };
+        if worst > tol {
+            break;
+        }
+        best = Some(line);
+    }
+    best.unwrap_or(near.lines[k])
+}
+
+/// The normal-form trend of (station, angle, offset) samples at `station`, and the largest offset
+/// residual of the samples from it; `None` when the samples share one station.
+fn trend_at(samples: &[(f64, f64, f64)], station: f64) -> Option<(Line2, f64)> {
     let n = samples.len() as f64;
     let ms = samples.iter().map(|s| s.0).sum::<f64>() / n;
     let sxx: f64 = samples.iter().map(|s| (s.0 - ms).powi(2)).sum();
     if sxx < 1e-12 {
-        return near.lines[k];
+        return None;
     }
-    let at = |c: fn(&(f64, f64, f64)) -> f64| {
+    let fit = |c: fn(&(f64, f64, f64)) -> f64| {
         let m = samples.iter().map(c).sum::<f64>() / n;
-        let sxy: f64 = samples.iter().map(|s| (s.0 - ms) * (c(s) - m)).sum();
-        m + sxy / sxx * (kept[i].station - ms)
+        let slope = samples.iter().map(|s| (s.0 - ms) * (c(s) - m)).sum::<f64>() / sxx;
+        move |x: f64| m + slope * (x - ms)
     };
-    from_normal_form(at(|s| s.1), at(|s| s.2))
+    let (th, rho) = (fit(|s| s.1), fit(|s| s.2));
+    let worst = samples.iter().map(|s| (rho(s.0) - s.2).abs()).fold(0.0, f64::max);
+    Some((from_normal_form(th(station), rho(station)), worst))
 }
 
 /// Fits every slice, tracking the face lines outward from the middle slice (which the envelope guess
@@ -251,3 +272,41 @@ pub fn track<const M: usize>(
     out
 }
 
+
+#[cfg(test)]
+mod trend_tests {
+    use super::*;
+    use crate::fit::robust::LineFit;
+
+    /// A slice measuring one face, a horizontal line at height `z` (`measured`), at `station`.
+    fn slice(station: f64, z: f64, measured: bool) -> SliceFit<1> {
+        let line = Line2 { p: [0.0, z], d: [1.0, 0.0] };
+        let fit = LineFit { line, sigma: 0.001, rms: 0.001, inliers: 100, span: [-5.0, 5.0] };
+        SliceFit { station, points: 100, lines: [line], fits: [measured.then_some(fit)] }
+    }
+
+    #[test]
+    fn a_face_on_a_grade_keeps_its_slope_across_a_gap() {
+        // Measured from station 0 to 20 on a 1 % grade, then hidden for 10 m.
+        let fits: Vec<SliceFit<1>> = (0..=30).map(|k| slice(k as f64, 0.01 * k as f64, k <= 20)).collect();
+        let kept: Vec<&SliceFit<1>> = fits.iter().collect();
+        let l = neighbour_line(&kept, 30, 0, true).expect("a line");
+        let z = l.y_at(0.0).expect("not vertical");
+        assert!((z - 0.30).abs() < 1e-6, "extrapolated height {z}, the grade gives 0.30");
+    }
+
+    #[test]
+    fn a_curving_face_is_carried_on_from_its_straight_part_only() {
+        // Flat (z = 0) over stations 0–5, then curving up fast (a haunch) up to station 15; hidden
+        // below station 0: the flat part is carried on, the curve does not tilt it.
+        let fits: Vec<SliceFit<1>> = (-10..=15)
+            .map(|k| {
+                let s = k as f64;
+                slice(s, if s > 5.0 { 0.02 * (s - 5.0).powi(2) } else { 0.0 }, k >= 0)
+            })
+            .collect();
+        let kept: Vec<&SliceFit<1>> = fits.iter().collect();
+        let z = neighbour_line(&kept, 0, 0, true).and_then(|l| l.y_at(0.0)).expect("a line");
+        assert!(z.abs() < 1e-6, "carried-on height {z}, the flat part is at 0");
+    }
+}

@@ -1,0 +1,97 @@
+//! Fitting hand-segmented clouds of a bridge asbuilt did not generate (the shared foreign-scans case
+//! p1: an independent simulator's scanner, terrain and vegetation) against that simulator's truth:
+//! the footing's top, the terrain's cover of the region of interest, and where the piers end below.
+//! Reads `../shared/foreign-scans` beside the crate (or `$ASBUILT_FOREIGN_SCANS`) and skips, saying
+//! why, when it is absent. The girder cloud (1.5 M points) is left out to keep the test fast.
+
+use asbuilt::config::Fit;
+use asbuilt::element::{ElementDef, Geometry};
+use asbuilt::fit::terrain::{Roi, height_at};
+use asbuilt::fit::{Kind, Points, fit_points, fit_points_in, pier};
+use std::path::{Path, PathBuf};
+
+fn case_dir(case: &str) -> Option<PathBuf> {
+    let root = std::env::var_os("ASBUILT_FOREIGN_SCANS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/foreign-scans"));
+    let dir = root.join(case);
+    if dir.join("truth.json").is_file() && dir.join("segmented").is_dir() {
+        Some(dir)
+    } else {
+        eprintln!("skipped: no foreign-scans case at {} (set ASBUILT_FOREIGN_SCANS or place shared/ beside the crate)", dir.display());
+        None
+    }
+}
+
+fn points(dir: &Path, name: &str) -> Points {
+    let cloud = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default()).expect("a readable cloud");
+    Points::from_cloud(&cloud)
+}
+
+fn num(v: &serde_json::Value) -> f64 {
+    v.as_f64().expect("a number")
+}
+
+/// The truth's region of interest (a rectangle given by its four world corners) as a [`Roi`].
+fn truth_roi(truth: &serde_json::Value) -> Roi {
+    let c: Vec<[f64; 2]> = truth["roi"]["world_polygon_xy"].as_array().expect("ROI corners").iter().map(|p| [num(&p[0]), num(&p[1])]).collect();
+    let (dx, dy) = (c[1][0] - c[0][0], c[1][1] - c[0][1]);
+    let l = dx.hypot(dy);
+    let d = [dx / l, dy / l];
+    // The fourth corner's side of the first edge gives the sign of the across extent.
+    let t3 = -(c[3][0] - c[0][0]) * d[1] + (c[3][1] - c[0][1]) * d[0];
+    Roi { o: c[0], d, s: (0.0, l), t: (t3.min(0.0), t3.max(0.0)) }
+}
+
+#[test]
+fn foreign_p1_footing_terrain_and_pier_feet() {
+    let Some(dir) = case_dir("p1") else { return };
+    let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("truth JSON");
+    let cfg = Fit::default();
+    let mut elements: Vec<ElementDef> = Vec::new();
+
+    // Footing: its top face at the truth's, though vegetation and stray returns lie above it.
+    let f = fit_points(Kind::Footing, &points(&dir, "foundation"), 1, Path::new("foundation"), &cfg).expect("a footing");
+    let Geometry::Footing(fd) = &f[0].geometry else { panic!("not a footing") };
+    let top = num(&truth["foundation"]["zmax"]);
+    assert!((fd.z_max - top).abs() < 0.005, "footing top {:.4} m, truth {top:.4} m", fd.z_max);
+    elements.extend(f);
+
+    // Terrain: the TIN covers the whole region of interest, the parts no ground point reached included.
+    let roi = truth_roi(&truth);
+    let t = fit_points_in(Kind::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, Some(roi)).expect("a terrain");
+    let Geometry::Terrain(tin) = &t[0].geometry else { panic!("not a terrain") };
+    let (mut inside, mut covered) = (0usize, 0usize);
+    let step = 2.0;
+    let (ns, nt) = (((roi.s.1 - roi.s.0) / step) as usize, ((roi.t.1 - roi.t.0) / step) as usize);
+    for i in 0..=ns {
+        for j in 0..=nt {
+            // Half a metre inside the outline: sliver triangles peeled off the edge may leave a seam.
+            let s = (roi.s.0 + 0.5 + i as f64 * step).min(roi.s.1 - 0.5);
+            let tt = (roi.t.0 + 0.5 + j as f64 * step).min(roi.t.1 - 0.5);
+            let xy = [roi.o[0] + s * roi.d[0] - tt * roi.d[1], roi.o[1] + s * roi.d[1] + tt * roi.d[0]];
+            inside += 1;
+            covered += usize::from(height_at(tin, xy).is_some());
+        }
+    }
+    let share = covered as f64 / inside as f64;
+    assert!(share > 0.998, "the TIN covers {:.2} % of the region of interest", share * 100.0);
+    elements.extend(t);
+
+    // Piers: each reaches down to the ground or the footing it stands on (no gap under it), and not
+    // below where the truth buries it.
+    for p in truth["piers"].as_array().expect("piers") {
+        let name = p["name"].as_str().expect("a pier name");
+        let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
+        elements.extend(fit_points(Kind::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
+    }
+    pier::attach_extents(&mut elements);
+    for p in truth["piers"].as_array().expect("piers") {
+        let name = p["name"].as_str().expect("a pier name");
+        let e = elements.iter().find(|e| e.id == name).expect("the fitted pier");
+        let Geometry::Pier(pd) = &e.geometry else { panic!("not a pier") };
+        let bottom = pd.axis.origin[2] + pd.bottom.station * pd.axis.direction[2];
+        let (ground_max, buried) = (num(&p["z_ground_max"]), num(&p["z_mesh_bottom"]));
+        assert!(bottom <= ground_max + 0.02 && bottom >= buried, "{name}: bottom at {bottom:.3} m, the ground reaches {ground_max:.3} m, the truth solid {buried:.3} m");
+    }
+}
