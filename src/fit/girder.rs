@@ -306,7 +306,10 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
             if let (true, Some(c)) = (f.measured(m) && m != k, c) {
                 lines[k] = f.lines[m].mirrored(c);
                 by_mirror += 1;
-            } else if let Some(l) = super::section::neighbour_line(&kept, i, k, true) {
+            // The deck top faces (3, 4) follow the road's grade, straight for tens of metres, and are
+            // carried on along their trend; webs and flanges follow the depth law (haunches), where a
+            // trend ran inferred vertices 58 mm RMS off on the small preset with a missing side.
+            } else if let Some(l) = super::section::neighbour_line(&kept, i, k, k == 3 || k == 4) {
                 lines[k] = l;
                 by_neighbours += 1;
             } else {
