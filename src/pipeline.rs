@@ -187,6 +187,9 @@ pub fn run_segmented(
         Ok(((), names.join(", ")))
     })?;
     files.extend(outputs.iter().map(|(_, _, p)| p.clone()));
+    if layer.as_ref().is_some_and(|l| !l.positions.is_empty()) {
+        files.extend(outputs.iter().filter(|(f, _, _)| matches!(f, ModelFormat::Glb | ModelFormat::Gltf)).map(|(_, _, p)| gltf::deviation_path(p)));
+    }
 
     // The out-of-tolerance clusters as BCF topics on the (first) IFC file written.
     if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {

@@ -218,7 +218,7 @@ fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
     assert!((0..3).all(|k| (world[k] - truth[k]).abs() < 1e-4), "{world:?} vs {truth:?}");
 }
 
-/// The deviation layer read back: one POINTS primitive under the bridge, no more points than asked for,
+/// The deviation layer read back from its own file: one POINTS primitive under the bridge, no more points than asked for,
 /// positions the scan's in the Y-up local frame, COLOR_0 the report palette's colours (linear, so back to
 /// sRGB they are the palette's bytes), the colour scale in the node's extras.
 #[test]
@@ -239,8 +239,15 @@ fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
     let limit = 700;
     let layer = inspect::output::gltf_layer(&reference, &cloud, &ins, limit).expect("a layer");
     assert!(inspect::output::gltf_layer(&reference, &cloud, &ins, 0).is_none(), "0 = off");
-    let glb = Gltf { options: options(), container: Container::Glb, points: Some(layer.clone()) }.bytes(&m, Path::new("b.glb")).unwrap();
+    let exporter = Gltf { options: options(), container: Container::Glb, points: Some(layer.clone()) };
+    // The model file holds the model only; the layer is a file of its own.
+    let model_glb = gltf::Gltf::from_slice(&exporter.bytes(&m, Path::new("b.glb")).unwrap()).unwrap();
+    assert!(model_glb.meshes().flat_map(|me| me.primitives().collect::<Vec<_>>()).all(|p| p.mode() == gltf::mesh::Mode::Triangles));
+    assert!(model_glb.nodes().all(|n| n.name() != Some("Deviation (scan)")));
+    assert_eq!(asbuilt::export::gltf::deviation_path(Path::new("out/b.glb")), Path::new("out/b_deviation.glb"));
+    let glb = exporter.deviation_bytes(&m, Path::new("b.glb")).unwrap().expect("a layer file");
     let doc = gltf::Gltf::from_slice(&glb).unwrap();
+    assert_eq!(doc.meshes().count(), 1, "the layer file holds the layer only");
     let blob = doc.blob.as_deref().expect("BIN chunk");
     let node = doc.nodes().find(|n| n.name() == Some("Deviation (scan)")).expect("layer node");
     let bridge = doc.default_scene().unwrap().nodes().next().unwrap();

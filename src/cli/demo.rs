@@ -12,7 +12,7 @@ use std::time::Instant;
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  asbuilt demo\n  asbuilt demo --preset small --out demo-small\n  asbuilt demo --seed 3 --points 3000000\n\n\
     Writes into --out: synth/ (the scan, its truth and previews), elements.json, characteristic_values.xlsx,\n\
-    bridge.ifc, bridge.glb, bridge.usda and run.json. Open bridge.ifc in any IFC viewer (IfcOpenShell/Bonsai,\n\
+    bridge.ifc (IFC4), bridge_ifc4x3.ifc (IFC 4.3), bridge.glb, bridge.usda and run.json. Open bridge.ifc in any IFC viewer (IfcOpenShell/Bonsai,\n\
     BIMvision, Revit), bridge.glb in a glTF viewer, bridge.usda in usdview.")]
 pub struct Args {
     /// Output folder.
@@ -27,12 +27,27 @@ pub struct Args {
     /// About this many points in the synthetic scan.
     #[arg(long, default_value_t = 5_000_000)]
     points: u64,
+    /// EPSG code written as the IFC georeference. The synthetic scans are in ETRS89 / UTM zone 32N
+    /// (EPSG:25832): origin E 500 000 (the zone's central meridian, 9° E), N 6 600 000 (about 59.5° N, in
+    /// southern Norway, where the NPRA tolerances the inspection uses apply); 0 writes none.
+    #[arg(long, default_value_t = SYNTH_EPSG)]
+    epsg: u32,
 }
+
+/// The CRS of `asbuilt synth`'s projected coordinates (see [`Args::epsg`]).
+pub const SYNTH_EPSG: u32 = 25832;
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let mut cfg = ctx.config()?.config;
-    if !cfg.output.formats.contains(&asbuilt::config::OutputFormat::Usd) {
-        cfg.output.formats.push(asbuilt::config::OutputFormat::Usd);
+    cfg.project.epsg = a.epsg;
+    if cfg.project.epsg == 0 {
+        eprintln!("{}", asbuilt::export::ifc::no_crs_warning());
+    }
+    // The demo shows every model format: USD and the IFC 4.3 file besides the configured ones.
+    for f in [asbuilt::config::OutputFormat::Usd, asbuilt::config::OutputFormat::Ifc4x3] {
+        if !cfg.output.formats.contains(&f) {
+            cfg.output.formats.push(f);
+        }
     }
     let t = Instant::now();
     let opts = SynthOptions { preset: a.preset, seed: a.seed, points: Some(a.points), ..SynthOptions::default() };

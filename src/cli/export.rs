@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE", required = true)]
     out: Vec<PathBuf>,
     /// EPSG code of the projected coordinates (default: project.epsg of the configuration, else the one in
-    /// the elements file; 0 = unknown).
+    /// the elements file; 0 = none known: no IfcMapConversion is written, with a warning).
     #[arg(long, value_name = "N")]
     epsg: Option<u32>,
     /// Also write a JSON report of every value written (GlobalIds, property sets, quantities, georeferencing).
@@ -55,7 +55,7 @@ pub struct Args {
     stamp_time: bool,
     /// IFC schema of .ifc outputs: IFC4 (ADD2 TC1, Reference View; what every importer reads) or IFC4X3
     /// (ADD2: IfcBridge / IfcBridgePart, GIRDER_SEGMENT, PIERSTEM, a terrain TIN, the girder axis as an
-    /// IfcAlignment and the girder segments also as sections swept along it).
+    /// IfcAlignment).
     #[arg(long, value_name = "SCHEMA", default_value = "IFC4")]
     schema: ifc::Schema,
 }
@@ -75,6 +75,9 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     };
     let mut model = model::build(&set, &opts).map_err(|e| e.at(&a.elements))?;
     model.epsg = a.epsg.or((cfg.project.epsg > 0).then_some(cfg.project.epsg)).unwrap_or(set.epsg);
+    if model.epsg == 0 {
+        eprintln!("{}", ifc::no_crs_warning());
+    }
     let options = ifc::Options {
         time_stamp: time_stamp(a.stamp_time),
         concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),

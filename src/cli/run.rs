@@ -37,6 +37,10 @@ pub struct Args {
     out: Option<PathBuf>,
     #[command(flatten)]
     read: ReadFlags,
+    /// EPSG code of the scans' projected coordinates, written as the IFC georeference (overrides
+    /// project.epsg; 0 = none known: no IfcMapConversion, with a warning).
+    #[arg(long, value_name = "N")]
+    epsg: Option<u32>,
     /// Print the run report as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -48,7 +52,14 @@ pub struct Args {
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let loaded = ctx.config()?;
-    let cfg = &loaded.config;
+    let mut cfg = loaded.config.clone();
+    if let Some(epsg) = a.epsg {
+        cfg.project.epsg = epsg;
+    }
+    if cfg.project.epsg == 0 {
+        eprintln!("{}", asbuilt::export::ifc::no_crs_warning());
+    }
+    let cfg = &cfg;
     let out = a.out.clone().unwrap_or_else(|| loaded.resolve(&cfg.output.dir));
     if a.poses.is_some() && a.input.is_empty() {
         return Err(asbuilt::Error::Usage("--poses gives the initial poses of --input station scans".into()));

@@ -63,14 +63,30 @@ impl ModelRef {
     /// only, one instance per line.
     pub fn from_ifc(path: &Path, bridge: &str, guids: &[String]) -> Result<ModelRef> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
-        let conv = text
-            .lines()
-            .find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()))
-            .ok_or_else(|| Error::in_file(path, "no IFCMAPCONVERSION: not an IFC file written by asbuilt"))?;
-        let v: Vec<f64> = conv.split(',').skip(2).map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
-        if v.len() < 5 || v[..5].iter().any(|x| !x.is_finite()) {
-            return Err(Error::in_file(path, format!("cannot read IFCMAPCONVERSION({conv})")));
-        }
+        let conv = text.lines().find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()));
+        let v: Vec<f64> = match conv {
+            Some(conv) => {
+                let v: Vec<f64> = conv.split(',').skip(2).map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
+                if v.len() < 5 || v[..5].iter().any(|x| !x.is_finite()) {
+                    return Err(Error::in_file(path, format!("cannot read IFCMAPCONVERSION({conv})")));
+                }
+                v
+            }
+            // Without a CRS asbuilt writes no IfcMapConversion: the local origin is in 'Asbuilt_Project'.
+            None => {
+                let property = |name: &str| {
+                    let key = format!("IFCPROPERTYSINGLEVALUE('{name}',$,");
+                    text.lines().find_map(|l| l.split_once(&key)).and_then(|(_, rest)| rest.split_once('(')).and_then(|(_, rest)| rest.split_once(')')).and_then(|(x, _)| x.trim().parse::<f64>().ok())
+                };
+                match (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight")) {
+                    (Some(e), Some(n), Some(h)) => {
+                        let (sin, cos) = property("LocalRotation").unwrap_or(0.0).sin_cos();
+                        vec![e, n, h, cos, sin]
+                    }
+                    _ => return Err(Error::in_file(path, "no IFCMAPCONVERSION and no local origin: not an IFC file written by asbuilt")),
+                }
+            }
+        };
         let project_guid = guid::derive(bridge, "project");
         for g in std::iter::once(&project_guid).chain(guids) {
             if !text.contains(&format!("('{g}',")) {

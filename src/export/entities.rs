@@ -16,6 +16,8 @@ pub enum Measure {
     AreaMeasure(f64),
     VolumeMeasure(f64),
     RatioMeasure(f64),
+    /// In the project's plane angle unit (radians).
+    PlaneAngleMeasure(f64),
 }
 
 impl Measure {
@@ -31,6 +33,7 @@ impl Measure {
             Measure::AreaMeasure(_) => "IFCAREAMEASURE",
             Measure::VolumeMeasure(_) => "IFCVOLUMEMEASURE",
             Measure::RatioMeasure(_) => "IFCRATIOMEASURE",
+            Measure::PlaneAngleMeasure(_) => "IFCPLANEANGLEMEASURE",
         }
     }
 
@@ -40,7 +43,7 @@ impl Measure {
             Measure::Label(s) | Measure::Text(s) | Measure::Identifier(s) => s.clone().into(),
             Measure::Boolean(b) => (*b).into(),
             Measure::Integer(i) => (*i).into(),
-            Measure::LengthMeasure(x) | Measure::PositiveLengthMeasure(x) | Measure::AreaMeasure(x) | Measure::VolumeMeasure(x) | Measure::RatioMeasure(x) => (*x).into(),
+            Measure::LengthMeasure(x) | Measure::PositiveLengthMeasure(x) | Measure::AreaMeasure(x) | Measure::VolumeMeasure(x) | Measure::RatioMeasure(x) | Measure::PlaneAngleMeasure(x) => (*x).into(),
         }
     }
 }
@@ -52,7 +55,7 @@ impl ToStep for Measure {
             Measure::Label(s) | Measure::Text(s) | Measure::Identifier(s) => Typed { type_name, value: s.as_str() }.write_step(out),
             Measure::Boolean(b) => Typed { type_name, value: *b }.write_step(out),
             Measure::Integer(i) => Typed { type_name, value: *i }.write_step(out),
-            Measure::LengthMeasure(x) | Measure::PositiveLengthMeasure(x) | Measure::AreaMeasure(x) | Measure::VolumeMeasure(x) | Measure::RatioMeasure(x) => {
+            Measure::LengthMeasure(x) | Measure::PositiveLengthMeasure(x) | Measure::AreaMeasure(x) | Measure::VolumeMeasure(x) | Measure::RatioMeasure(x) | Measure::PlaneAngleMeasure(x) => {
                 Typed { type_name, value: *x }.write_step(out)
             }
         }
@@ -172,6 +175,27 @@ crate::entities! {
     IfcRelAssociatesMaterial = "IFCRELASSOCIATESMATERIAL" {
         global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
         related_objects: Vec<Id>, relating_material: Id,
+    }
+    // Presentation (IFC4 and IFC4X3_ADD2 alike; attribute orders from both schemas compiled into IfcOpenShell
+    // 0.9, `declaration_by_name(..).all_attributes()`).
+    /// Components 0..1, display (sRGB) values as CAD colours are given.
+    IfcColourRgb = "IFCCOLOURRGB" { name: Option<String>, red: f64, green: f64, blue: f64 }
+    /// The shading most viewers read (web-ifc, IfcOpenShell, Revit): SurfaceColour, Transparency (0 = opaque),
+    /// the optional colours unset, ReflectanceMethod.
+    IfcSurfaceStyleRendering = "IFCSURFACESTYLERENDERING" {
+        surface_colour: Id, transparency: Option<f64>, diffuse_colour: Option<Id>, transmission_colour: Option<Id>,
+        diffuse_transmission_colour: Option<Id>, reflection_colour: Option<Id>, specular_colour: Option<Id>,
+        specular_highlight: Option<Id>, reflectance_method: Enum,
+    }
+    /// Side: POSITIVE (outside of a closed solid) or BOTH (an open surface); Styles: its shading.
+    IfcSurfaceStyle = "IFCSURFACESTYLE" { name: Option<String>, side: Enum, styles: Vec<Id> }
+    /// Item unset when the style is a material's (inside an IfcStyledRepresentation).
+    IfcStyledItem = "IFCSTYLEDITEM" { item: Option<Id>, styles: Vec<Id>, name: Option<String> }
+    IfcStyledRepresentation = "IFCSTYLEDREPRESENTATION" {
+        context_of_items: Id, representation_identifier: Option<String>, representation_type: Option<String>, items: Vec<Id>,
+    }
+    IfcMaterialDefinitionRepresentation = "IFCMATERIALDEFINITIONREPRESENTATION" {
+        name: Option<String>, description: Option<String>, representations: Vec<Id>, represented_material: Id,
     }
 }
 

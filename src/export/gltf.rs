@@ -14,8 +14,11 @@
 //! the girder edges, and glTF requires viewers to shade flat when normals are absent — exactly right for
 //! these faceted solids, and without tripling the vertex count.
 //!
-//! Optional deviation layer ([`PointLayer`], from `asbuilt inspect`'s results): a node under the bridge
-//! with one POINTS primitive — POSITION in the same Y-up local frame as the meshes, COLOR_0 the report's
+//! Optional deviation layer ([`PointLayer`], from `asbuilt inspect`'s results), in its own file beside the
+//! model ([`deviation_path`]: `bridge_deviation.glb` next to `bridge.glb`), so that the model file holds the
+//! model only: `<model-viewer>` and most glTF viewers show every node of a scene and cannot hide one, and
+//! 200 000 points cover the model. The layer file has the same bridge node (same name, same frame), with one
+//! node under it with one POINTS primitive — POSITION in the same Y-up local frame as the meshes, COLOR_0 the report's
 //! deviation colours (float RGB, converted from sRGB to the linear values glTF vertex colours are) — and
 //! the colour scale in the node's extras.
 
@@ -46,7 +49,8 @@ pub struct Gltf {
     /// As for the IFC file: the property sets in `extras` are the IFC file's.
     pub options: ifc::Options,
     pub container: Container,
-    /// The scan coloured by deviation, written as a POINTS layer when given.
+    /// The scan coloured by deviation, written as a POINTS layer in its own file ([`deviation_path`]) when
+    /// given.
     pub points: Option<PointLayer>,
 }
 
@@ -81,15 +85,39 @@ impl Exporter for Gltf {
     }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         let bytes = self.bytes(model, path)?;
-        crate::cloud::io::atomic::write_bytes(path, &bytes)
+        crate::cloud::io::atomic::write_bytes(path, &bytes)?;
+        if let Some(layer) = self.deviation_bytes(model, path)? {
+            crate::cloud::io::atomic::write_bytes(&deviation_path(path), &layer)?;
+        }
+        Ok(())
     }
 }
 
+/// Where the deviation layer of the model file `path` goes: `bridge.glb` → `bridge_deviation.glb`.
+pub fn deviation_path(path: &Path) -> std::path::PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    path.with_file_name(format!("{stem}_deviation{ext}"))
+}
+
 impl Gltf {
-    /// The file contents (`path` names the output in errors).
+    /// The model file's contents, the model only (`path` names the output in errors).
     pub fn bytes(&self, model: &Model, path: &Path) -> Result<Vec<u8>> {
+        self.encode(model, path, None)
+    }
+
+    /// The deviation layer's file contents, `None` without a layer (or an empty one).
+    pub fn deviation_bytes(&self, model: &Model, path: &Path) -> Result<Option<Vec<u8>>> {
+        match self.points.as_ref().filter(|l| !l.positions.is_empty()) {
+            Some(layer) => self.encode(model, &deviation_path(path), Some(layer)).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The model (`points` = `None`) or the deviation layer alone, in the container asked for.
+    fn encode(&self, model: &Model, path: &Path, points: Option<&PointLayer>) -> Result<Vec<u8>> {
         let scene = scene::describe(model, &self.options, path)?;
-        let (mut root, bin) = document(&scene, self.points.as_ref()).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
+        let (mut root, bin) = document(&scene, points).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
         let encode = |e: json::Error| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()));
         match self.container {
             Container::Glb => glb(&root.to_vec().map_err(encode)?, &bin).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),
@@ -119,7 +147,8 @@ struct Builder {
 
 type R<T> = std::result::Result<T, String>;
 
-/// The JSON document and its binary buffer for `scene`.
+/// The JSON document and its binary buffer: the model of `scene`, or with `points` that layer alone (under
+/// a bridge node of the same name, in the same frame).
 fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8>)> {
     let model = scene.model;
     let mut b = Builder { root: json::Root::default(), bin: Vec::new(), materials: BTreeMap::new() };
@@ -136,12 +165,14 @@ fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8
         version: "2.0".into(),
     };
     let mut groups = Vec::new();
-    for g in &scene.groups {
-        let children = g.elements.iter().map(|e| b.element(e)).collect::<R<Vec<_>>>()?;
-        groups.push(b.root.push(json::Node { name: Some(g.name.into()), children: Some(children), ..Default::default() }));
-    }
-    if let Some(layer) = points.filter(|l| !l.positions.is_empty()) {
-        groups.push(b.points(layer)?);
+    match points {
+        Some(layer) => groups.push(b.points(layer)?),
+        None => {
+            for g in &scene.groups {
+                let children = g.elements.iter().map(|e| b.element(e)).collect::<R<Vec<_>>>()?;
+                groups.push(b.root.push(json::Node { name: Some(g.name.into()), children: Some(children), ..Default::default() }));
+            }
+        }
     }
     let bridge = b.root.push(json::Node {
         name: Some(model.bridge.clone()),
@@ -160,7 +191,7 @@ fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8
 impl Builder {
     /// The element's node with its mesh.
     fn element(&mut self, e: &Element) -> R<json::Index<json::Node>> {
-        let mesh = e.solid.body.mesh();
+        let mesh = super::tin::display_mesh(&e.solid.body);
         let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(|&p| y_up(p)).collect();
         let position = self.positions(&positions)?;
         let indices = self.indices(&mesh.triangles);

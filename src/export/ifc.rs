@@ -6,8 +6,8 @@
 //! one PIER part per pier, each with its IfcColumn PIERSTEM) and FOUNDATION (IfcFooting PAD_FOOTING), the
 //! three a VERTICAL division of the bridge, the piers a LONGITUDINAL one (IfcFacilityUsageEnum). The
 //! girder axis is an IfcAlignment ([`super::alignment`]) aggregated to the project and referenced in the site,
-//! and each girder segment carries, after its tessellated 'Body', its fitted sections swept along that
-//! alignment (IfcSectionedSolidHorizontal of IfcArbitraryClosedProfileDef, 'AdvancedSweptSolid'). Where an
+//! and the girder segments are their closed tessellated bodies, one 'Body' each (why not also the sweep
+//! along the alignment: [`ifc43`]). Where an
 //! element was inspected, 4.3 also gets Pset_Tolerance with the acceptance tolerance.
 //!
 //! IFC4 has no bridge classes, so the spatial structure is the one importers expect (ifc-notes, design
@@ -211,8 +211,9 @@ fn pier_part_name(index: u32) -> String {
     format!("Pier {index}")
 }
 
-/// A spatial container of elements: name, instance, placement.
-type Container = (String, Id, Id);
+/// A spatial container of elements: name, instance, placement, and the height of that placement in the
+/// local frame (an IFC4 storey is placed at its elevation; its elements are placed back down by as much).
+type Container = (String, Id, Id, f64);
 
 /// PEnum_ElementStatus (IFC4).
 const ELEMENT_STATUS: [&str; 6] = ["NEW", "EXISTING", "DEMOLISH", "TEMPORARY", "OTHER", "NOTKNOWN"];
@@ -225,6 +226,8 @@ struct Shared {
     identity: Id,
     z: Id,
     status_enum: Option<Id>,
+    /// IfcSurfaceStyle per appearance name ("Concrete", "Terrain"), created on first use.
+    styles: BTreeMap<&'static str, Id>,
 }
 
 /// One document being written.
@@ -350,28 +353,33 @@ fn write_contexts(f: &mut StepFile, model: &Model, schema: Schema) -> R<(Id, Sha
     };
     let body_context = subcontext("Body")?;
     let axis_context = if schema == Schema::Ifc4x3 { Some(subcontext("Axis")?) } else { None };
-    let crs = f.add(IfcProjectedCRS {
-        name: crs_name(model.epsg),
-        description: Some(if model.epsg > 0 { "Projected coordinates of the scans".into() } else { "Projected coordinates of the scans; EPSG code not configured".into() }),
-        geodetic_datum: None,
-        vertical_datum: None,
-        map_projection: None,
-        map_zone: None,
-        map_unit: Some(metre),
-    })?;
-    let o = model.frame.origin;
-    f.add(IfcMapConversion {
-        source_crs: context,
-        target_crs: crs,
-        eastings: o[0],
-        northings: o[1],
-        orthogonal_height: o[2],
-        x_axis_abscissa: Some(cos),
-        x_axis_ordinate: Some(sin),
-        scale: Some(1.0),
-    })?;
+    // The projected offset and rotation, once: in IfcMapConversion when the CRS is known. Without one there
+    // is no IfcMapConversion (its TargetCRS is mandatory, and a CRS named 'unknown' is of no use to anyone);
+    // the site's RefElevation then carries the height and 'Asbuilt_Project' the local origin.
+    if let Some(crs) = Crs::of(model.epsg) {
+        let crs = f.add(IfcProjectedCRS {
+            name: crs.name.clone(),
+            description: Some(crs.description.clone()),
+            geodetic_datum: crs.geodetic_datum.clone(),
+            vertical_datum: None,
+            map_projection: crs.map_projection.clone(),
+            map_zone: crs.map_zone.clone(),
+            map_unit: Some(metre),
+        })?;
+        let o = model.frame.origin;
+        f.add(IfcMapConversion {
+            source_crs: context,
+            target_crs: crs,
+            eastings: o[0],
+            northings: o[1],
+            orthogonal_height: o[2],
+            x_axis_abscissa: Some(cos),
+            x_axis_ordinate: Some(sin),
+            scale: Some(1.0),
+        })?;
+    }
     let z = f.add(IfcDirection { direction_ratios: vec![0.0, 0.0, 1.0] })?;
-    Ok((context, Shared { body_context, axis_context, identity, z, status_enum: None }, units))
+    Ok((context, Shared { body_context, axis_context, identity, z, status_enum: None, styles: BTreeMap::new() }, units))
 }
 
 /// ISO 8601 UTC date and time of a Unix time (civil-from-days, proleptic Gregorian).
@@ -389,8 +397,53 @@ pub fn iso8601(secs: i64) -> String {
     format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
+/// The name written for the project's CRS: `EPSG:n`, or that none is configured.
 fn crs_name(epsg: u32) -> String {
-    if epsg > 0 { format!("EPSG:{epsg}") } else { "unknown".into() }
+    if epsg > 0 { format!("EPSG:{epsg}") } else { NO_CRS.into() }
+}
+
+/// The warning for a model without a CRS (EPSG code 0): what is written instead of a georeference.
+pub fn no_crs_warning() -> String {
+    "warning: no coordinate reference system (project.epsg = 0 and none given): the IFC gets no IfcMapConversion; \
+     the height goes into IfcSite.RefElevation and the projected origin into 'Asbuilt_Project' (set project.epsg or --epsg)"
+        .into()
+}
+
+/// What 'Asbuilt_Project'.CoordinateReferenceSystem says when `project.epsg` is 0.
+pub const NO_CRS: &str = "none configured (project.epsg = 0)";
+
+/// An IfcProjectedCRS as written: the EPSG name, and for the UTM families whose parameters follow from
+/// the code alone (ETRS89 / UTM zone 28N–38N = EPSG:25828–25838, WGS 84 / UTM zone 1N–60N = 32601–32660,
+/// 1S–60S = 32701–32760) the datum, projection and zone; other codes carry the name only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crs {
+    pub name: String,
+    pub description: String,
+    pub geodetic_datum: Option<String>,
+    pub map_projection: Option<String>,
+    pub map_zone: Option<String>,
+}
+
+impl Crs {
+    /// `None` for EPSG code 0 (not configured).
+    pub fn of(epsg: u32) -> Option<Crs> {
+        if epsg == 0 {
+            return None;
+        }
+        let utm = |datum: &str, zone: u32, hemisphere: char| Crs {
+            name: format!("EPSG:{epsg}"),
+            description: format!("{datum} / UTM zone {zone}{hemisphere}"),
+            geodetic_datum: Some(datum.into()),
+            map_projection: Some("UTM".into()),
+            map_zone: Some(format!("{zone}{hemisphere}")),
+        };
+        Some(match epsg {
+            25828..=25838 => utm("ETRS89", epsg - 25800, 'N'),
+            32601..=32660 => utm("WGS 84", epsg - 32600, 'N'),
+            32701..=32760 => utm("WGS 84", epsg - 32700, 'S'),
+            _ => Crs { name: format!("EPSG:{epsg}"), description: "Projected coordinates of the scans".into(), geodetic_datum: None, map_projection: None, map_zone: None },
+        })
+    }
 }
 
 /// IFC class, predefined type and (for USERDEFINED) object type of a solid. IFC4 has no girder segment
@@ -415,6 +468,23 @@ impl Doc<'_> {
     fn placement(&mut self, relative_to: Option<Id>) -> R<Id> {
         let relative_placement = self.shared.identity;
         self.f.add(IfcLocalPlacement { placement_rel_to: relative_to, relative_placement })
+    }
+
+    /// A placement `dz` above (below, when negative) the one it is relative to; the identity for 0.
+    fn placement_up(&mut self, relative_to: Option<Id>, dz: f64) -> R<Id> {
+        if dz == 0.0 {
+            return self.placement(relative_to);
+        }
+        let location = self.f.add(IfcCartesianPoint { coordinates: vec![0.0, 0.0, dz] })?;
+        let relative_placement = self.f.add(IfcAxis2Placement3D { location, axis: None, ref_direction: None })?;
+        self.f.add(IfcLocalPlacement { placement_rel_to: relative_to, relative_placement })
+    }
+
+    /// The storey elevation of the container `name`: the lowest point of the elements in it (local frame,
+    /// m above the IfcMapConversion height, rounded to the millimetre as levels are given); 0 when empty.
+    fn elevation_of(&self, name: &str) -> f64 {
+        let low = self.model.solids.iter().filter(|s| self.container_name(s) == name).flat_map(|s| s.body.mesh().vertices.iter().map(|v| v[2]).collect::<Vec<_>>()).fold(f64::INFINITY, f64::min);
+        if low.is_finite() { (low * 1e3).round() / 1e3 } else { 0.0 }
     }
 
     fn aggregate(&mut self, key: &str, parent: Id, children: Vec<Id>) -> R<()> {
@@ -449,7 +519,10 @@ impl Doc<'_> {
         let site_placement = self.placement(None)?;
         let site = spatial!(self, IfcSite {
             key: "site", name: "Site".into(), object_type: None, placement: site_placement,
-            ref_latitude: None, ref_longitude: None, ref_elevation: Some(model.frame.origin[2]), land_title_number: None, site_address: None,
+            // With a CRS the height is IfcMapConversion.OrthogonalHeight; writing it here too would let a tool
+            // that adds both put the model that much too high.
+            ref_latitude: None, ref_longitude: None, ref_elevation: if model.epsg > 0 { None } else { Some(model.frame.origin[2]) },
+            land_title_number: None, site_address: None,
         });
         let (facility, top_parts, containers) = match self.schema {
             Schema::Ifc4 => self.building(site_placement)?,
@@ -468,8 +541,8 @@ impl Doc<'_> {
         let mut elements = Vec::new();
         for solid in &model.solids {
             let container = self.container_name(solid);
-            let structure_placement = containers.iter().find(|c| c.0 == container).map_or(site_placement, |c| c.2);
-            let (id, mut report) = self.element(solid, structure_placement, opts)?;
+            let (structure_placement, height) = containers.iter().find(|c| c.0 == container).map_or((site_placement, 0.0), |c| (c.2, c.3));
+            let (id, mut report) = self.element(solid, structure_placement, height, opts)?;
             report.container = container.clone();
             contained.entry(container).or_default().push(id);
             if solid.class != ElementClass::Terrain {
@@ -477,12 +550,22 @@ impl Doc<'_> {
             }
             elements.push(report);
         }
-        for (name, id, _) in &containers {
+        for (name, id, _, _) in &containers {
             self.contain(name, *id, contained.remove(name).unwrap_or_default())?;
         }
         self.contain("Site", site, contained.remove("Site").unwrap_or_default())?;
         if !concrete.is_empty() {
             let material = self.f.add(IfcMaterial { name: "Concrete".into(), description: opts.concrete_class.clone(), category: Some("concrete".into()) })?;
+            // The material's own look, the same style as its bodies (what a viewer shows for the material).
+            let style = self.surface_style(ElementClass::Girder)?;
+            let styled = self.f.add(IfcStyledItem { item: None, styles: vec![style], name: None })?;
+            let representation = self.f.add(IfcStyledRepresentation {
+                context_of_items: self.shared.body_context,
+                representation_identifier: Some("Style".into()),
+                representation_type: Some("Material".into()),
+                items: vec![styled],
+            })?;
+            self.f.add(IfcMaterialDefinitionRepresentation { name: None, description: None, representations: vec![representation], represented_material: material })?;
             let global_id = self.guid("rel/material/concrete");
             self.f.add(IfcRelAssociatesMaterial { global_id, owner_history: None, name: None, description: None, related_objects: concrete, relating_material: material })?;
         }
@@ -501,6 +584,12 @@ impl Doc<'_> {
             Prop::Single("ElementsFile", Measure::Text(opts.source.clone())),
             Prop::Single("ElementCount", Measure::Integer(model.solids.len() as i64)),
             Prop::Single("CoordinateReferenceSystem", Measure::Label(crs_name(model.epsg))),
+            // The local origin in projected coordinates: also in IfcMapConversion when a CRS is known, and the
+            // only record of the horizontal offset when none is.
+            Prop::Single("LocalOriginEastings", Measure::LengthMeasure(model.frame.origin[0])),
+            Prop::Single("LocalOriginNorthings", Measure::LengthMeasure(model.frame.origin[1])),
+            Prop::Single("LocalOriginHeight", Measure::LengthMeasure(model.frame.origin[2])),
+            Prop::Single("LocalRotation", Measure::PlaneAngleMeasure(model.frame.rotation)),
         ];
         self.property_set("project", project, "Asbuilt_Project", project_props, &mut project_report)?;
         let o = model.frame.origin;
@@ -531,11 +620,13 @@ impl Doc<'_> {
         });
         let mut storeys = Vec::new();
         for name in STRUCTURES {
-            let placement = self.placement(Some(building_placement))?;
+            // Placed at its elevation, so that a tool reading either the placement or Elevation gets the level.
+            let elevation = self.elevation_of(name);
+            let placement = self.placement_up(Some(building_placement), elevation)?;
             let id = spatial!(self, IfcBuildingStorey {
-                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, elevation: Some(0.0),
+                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, elevation: Some(elevation),
             });
-            storeys.push((name.to_string(), id, placement));
+            storeys.push((name.to_string(), id, placement, elevation));
         }
         Ok((building, storeys.iter().map(|s| s.1).collect(), storeys))
     }
@@ -564,7 +655,7 @@ impl Doc<'_> {
                 key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, composition: composition,
                 usage_type: Enum("VERTICAL"), predefined_type: Some(Enum(part)),
             });
-            parts.push((name.to_string(), id, placement));
+            parts.push((name.to_string(), id, placement, 0.0));
         }
         let mut pier_parts = Vec::new();
         for index in piers {
@@ -574,7 +665,7 @@ impl Doc<'_> {
                 key: &format!("part/pier/{index}"), name: name.clone(), object_type: None, placement: placement,
                 usage_type: Enum("LONGITUDINAL"), predefined_type: Some(Enum("PIER")),
             });
-            pier_parts.push((name, id, placement));
+            pier_parts.push((name, id, placement, 0.0));
         }
         if !pier_parts.is_empty() {
             self.aggregate("substructure", parts[1].1, pier_parts.iter().map(|p| p.1).collect())?;
@@ -585,31 +676,29 @@ impl Doc<'_> {
                 key: "part/foundation", name: FOUNDATION_PART.into(), object_type: None, placement: placement,
                 usage_type: Enum("VERTICAL"), predefined_type: Some(Enum("FOUNDATION")),
             });
-            parts.push((FOUNDATION_PART.to_string(), id, placement));
+            parts.push((FOUNDATION_PART.to_string(), id, placement, 0.0));
         }
         let top = parts.iter().map(|p| p.1).collect();
         parts.extend(pier_parts);
         Ok((bridge, top, parts))
     }
 
-    /// The element with its body, placement and property sets.
-    fn element(&mut self, solid: &Solid, container_placement: Id, opts: &Options) -> R<(Id, ObjectReport)> {
-        let placement = self.placement(Some(container_placement))?;
+    /// The element with its body, placement (back at the local origin from a container placed `height` up)
+    /// and property sets.
+    fn element(&mut self, solid: &Solid, container_placement: Id, height: f64, opts: &Options) -> R<(Id, ObjectReport)> {
+        let placement = self.placement_up(Some(container_placement), -height)?;
         let (item, representation) = self.body(&solid.id, &solid.body)?;
+        let style = self.surface_style(solid.class)?;
+        self.f.add(IfcStyledItem { item: Some(item), styles: vec![style], name: None })?;
         let rep = self.f.add(IfcShapeRepresentation {
             context_of_items: self.shared.body_context,
             representation_identifier: Some("Body".into()),
             representation_type: Some(representation.into()),
             items: vec![item],
         })?;
-        let mut representations = vec![rep];
-        // IFC4X3: the girder segment also as its sections swept along the alignment, after the tessellated
-        // body that every viewer reads.
-        if solid.class == ElementClass::Girder
-            && let Some(swept) = self.sectioned_solid(solid)?
-        {
-            representations.push(swept);
-        }
+        // One representation: a second one, whatever its identifier, is meshed too by both IfcOpenShell 0.9
+        // and web-ifc 0.0.81 (measured), so a product would be drawn twice (see ifc43.rs on the sweep).
+        let representations = vec![rep];
         let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations })?;
         let (class, predefined, object_type) = ifc_class(solid.class, self.schema);
         let global_id = self.guid(&solid.id);
@@ -664,7 +753,10 @@ impl Doc<'_> {
         let kind = if matches!(body, Body::Surface { .. }) { Kind::Surface } else { Kind::Solid };
         body.mesh().check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
         match body {
-            Body::Loft(mesh) | Body::Surface { mesh, .. } => {
+            Body::Loft(_) | Body::Surface { .. } => {
+                // The terrain without edges under 2 mm or slivers under 1° (Revit drops the former).
+                let mesh = super::tin::display_mesh(body);
+                mesh.check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
                 let coordinates = self.point_list(mesh.vertices.clone())?;
                 let coord_index: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| t.map(|i| i + 1)).collect();
                 let closed = Some(matches!(body, Body::Loft(_)));
@@ -698,6 +790,33 @@ impl Doc<'_> {
             Schema::Ifc4 => self.f.add(IfcCartesianPointList3D { coord_list }),
             Schema::Ifc4x3 => self.f.add(IfcCartesianPointList3DX3 { coord_list, tag_list: None }),
         }
+    }
+
+    /// The IfcSurfaceStyle of a class's appearance (the glTF / USD material's colour, written as display
+    /// sRGB as IFC colours are), created on first use: rendering with the surface colour, opaque; both sides
+    /// for the open terrain surface, the outside for the closed solids.
+    fn surface_style(&mut self, class: ElementClass) -> R<Id> {
+        let (name, linear, double_sided) = super::scene::appearance(class);
+        if let Some(&id) = self.shared.styles.get(name) {
+            return Ok(id);
+        }
+        let [red, green, blue] = linear.map(super::scene::linear_to_srgb);
+        let colour = self.f.add(IfcColourRgb { name: Some(name.into()), red, green, blue })?;
+        let rendering = self.f.add(IfcSurfaceStyleRendering {
+            surface_colour: colour,
+            transparency: Some(0.0),
+            diffuse_colour: None,
+            transmission_colour: None,
+            diffuse_transmission_colour: None,
+            reflection_colour: None,
+            specular_colour: None,
+            specular_highlight: None,
+            reflectance_method: Enum("NOTDEFINED"),
+        })?;
+        let side = Enum(if double_sided { "BOTH" } else { "POSITIVE" });
+        let id = self.f.add(IfcSurfaceStyle { name: Some(name.into()), side, styles: vec![rendering] })?;
+        self.shared.styles.insert(name, id);
+        Ok(id)
     }
 
     fn status_enumeration(&mut self) -> R<Id> {

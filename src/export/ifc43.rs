@@ -1,5 +1,13 @@
-//! IFC4X3 ADD2 only: the girder alignment (business layout and geometry) and the girder segments as their
-//! fitted sections swept along it. Attribute orders: the IFC4X3_ADD2 schema compiled into IfcOpenShell 0.9;
+//! IFC4X3 ADD2 only: the girder alignment (business layout and geometry).
+//!
+//! The girder segments are not also written as their sections swept along it (IfcSectionedSolidHorizontal)
+//! any more. Both engines were measured on that second representation: web-ifc 0.0.81 meshes the sweep
+//! closed with the tessellated body's volume (3 123.58 m³ against 3 123.58 m³ for the sample's first
+//! segment), so the sweep was right; IfcOpenShell 0.9 meshes it open (the start cap doubled and a stray
+//! cap inside, reproduced by tests/data/sectioned_solid_defect.ifc, a plain square swept along a line), so
+//! its volumes were wrong. And neither engine skips a second representation, whatever its identifier
+//! ('Body', 'Body-FallBack', 'Reference', 'Surface' all meshed, measured): every girder was drawn twice.
+//! One 'Body', the closed tessellation both mesh the same, is what every viewer can show. Attribute orders: the IFC4X3_ADD2 schema compiled into IfcOpenShell 0.9;
 //! the curve mapping follows IfcOpenShell's own alignment API (`ifcopenshell.api.alignment`: an IfcLine of
 //! unit direction or an IfcCircle at the origin, placed by an IfcAxis2Placement2D per segment; a gradient segment's length is its run
 //! divided by cos(atan(gradient))), which is what its geometry kernel tessellates.
@@ -193,51 +201,6 @@ impl Doc<'_> {
         self.nest("alignment/vertical", layout, segments)?;
         Ok(layout)
     }
-
-    /// IFC4X3: the girder segment as its lofted sections swept along the alignment — profiles in the
-    /// alignment's (left offset, height above the crown line) coordinates at their distance along it, so
-    /// IfcOpenShell's interpolation between them follows the tessellated loft. `None` in IFC4, without an
-    /// alignment, or when the sections do not advance along it.
-    pub(super) fn sectioned_solid(&mut self, solid: &Solid) -> R<Option<Id>> {
-        let Some((a, curve)) = self.alignment.clone().filter(|_| self.schema == Schema::Ifc4x3 && solid.rings.len() >= 2) else {
-            return Ok(None);
-        };
-        let profiles: Vec<(f64, Vec<[f64; 2]>)> = solid.rings.iter().map(|r| a.profile(r)).collect();
-        if profiles.windows(2).any(|w| !(w[1].0 > w[0].0)) {
-            return Ok(None);
-        }
-        // Counter-clockwise profiles (the loft pairs vertex j with vertex j, so reversing all keeps that).
-        let ccw = signed_area(&profiles[0].1) > 0.0;
-        let mut sections = Vec::with_capacity(profiles.len());
-        let mut positions = Vec::with_capacity(profiles.len());
-        for (k, (s, mut pts)) in profiles.into_iter().enumerate() {
-            if !ccw {
-                pts.reverse();
-            }
-            let n = pts.len() as u32;
-            let points = self.f.add(IfcCartesianPointList2DX3 { coord_list: pts, tag_list: None })?;
-            let index = LineIndex((1..=n).chain(std::iter::once(1)).collect());
-            let outer_curve = self.f.add(IfcIndexedPolyCurve { points, segments: Some(vec![index]), self_intersect: Some(false) })?;
-            let profile_name = Some(format!("{} section {} at {s:.3} m", solid.name, k + 1));
-            sections.push(self.f.add(IfcArbitraryClosedProfileDef { profile_type: Enum("AREA"), profile_name, outer_curve })?);
-            let location = self.f.add(IfcPointByDistanceExpression {
-                distance_along: length_measure(s),
-                offset_lateral: None,
-                offset_vertical: None,
-                offset_longitudinal: None,
-                basis_curve: curve,
-            })?;
-            positions.push(self.f.add(IfcAxis2PlacementLinear { location, axis: None, ref_direction: None })?);
-        }
-        let item = self.f.add(IfcSectionedSolidHorizontal { directrix: curve, cross_sections: sections, cross_section_positions: positions })?;
-        let rep = self.f.add(IfcShapeRepresentation {
-            context_of_items: self.shared.body_context,
-            representation_identifier: Some("Body".into()),
-            representation_type: Some("AdvancedSweptSolid".into()),
-            items: vec![item],
-        })?;
-        Ok(Some(rep))
-    }
 }
 
 /// The IfcTransitionCode from one plan piece to the next: where they meet (within 0.1 mm) and whether
@@ -251,11 +214,4 @@ fn transition(piece: &PlanPiece, next: &PlanPiece) -> &'static str {
         (true, false) => "CONTINUOUS",
         _ => "DISCONTINUOUS",
     }
-}
-
-fn signed_area(p: &[[f64; 2]]) -> f64 {
-    (0..p.len()).map(|i| {
-        let (a, b) = (p[i], p[(i + 1) % p.len()]);
-        a[0] * b[1] - a[1] * b[0]
-    }).sum::<f64>() / 2.0
 }

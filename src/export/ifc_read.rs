@@ -276,6 +276,17 @@ fn map_conversion(data: &Data, warnings: &mut Vec<String>) -> W<(LocalFrame, f64
     let mut ids: Vec<u32> = data.instances.values().filter(|i| i.keyword == "IFCMAPCONVERSION").map(|i| i.id).collect();
     ids.sort_unstable();
     let Some(&id) = ids.first() else {
+        // asbuilt writes no IfcMapConversion without a CRS; the local origin is then in 'Asbuilt_Project'.
+        let property = |name: &str| {
+            data.instances.values().filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name)).find_map(|i| match i.attributes.get(2) {
+                Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
+                _ => None,
+            })
+        };
+        if let (Some(e), Some(n), Some(h)) = (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight")) {
+            warnings.push("no IfcMapConversion (no CRS): the local origin is taken from 'Asbuilt_Project'".into());
+            return Ok((LocalFrame { origin: [e, n, h], rotation: property("LocalRotation").unwrap_or(0.0) }, 1.0));
+        }
         warnings.push("no IfcMapConversion: the model coordinates are taken as projected coordinates".into());
         return Ok((LocalFrame { origin: [0.0; 3], rotation: 0.0 }, 1.0));
     };

@@ -1,6 +1,6 @@
 //! Exporters behind one trait, one module per format: IFC4 ADD2 TC1 and IFC4X3 ADD2 ([`ifc`], over the typed
 //! STEP writer [`step`]; the 4.3 girder alignment in [`alignment`]), glTF 2.0 ([`gltf`]) and USDA ([`usd`]),
-//! the last two over the shared [`scene`]. Point-cloud formats are written by [`crate::cloud::io`].
+//! the last two over the shared [`scene`]; all three write the terrain TIN cleaned by [`tin`]. Point-cloud formats are written by [`crate::cloud::io`].
 //! [`ifc_read`] (over [`step_read`]) reads asbuilt's own IFC back for inspection.
 
 pub mod alignment;
@@ -13,6 +13,7 @@ pub mod ifc_read;
 pub mod scene;
 pub mod step;
 pub mod step_read;
+pub mod tin;
 pub mod usd;
 
 use crate::{Error, Result};

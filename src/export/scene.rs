@@ -60,6 +60,15 @@ pub fn appearance(class: ElementClass) -> (&'static str, [f32; 3], bool) {
     }
 }
 
+/// The sRGB (display) value of a linear colour component, IEC 61966-2-1: what IFC colours are given in,
+/// so the IFC styles show the glTF / USD materials' colour.
+/// Rounded to 0.001 (finer than an 8-bit channel step), so the file carries short, stable numbers.
+pub fn linear_to_srgb(c: f32) -> f64 {
+    let c = f64::from(c).clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 1e3).round() / 1e3
+}
+
 /// Describes `model` with the IFC exporter's identities and property sets (`options` as for the IFC file,
 /// so the concrete class and provenance are the same). `path` names the output in errors. The IFC exporter
 /// checks every mesh again (closed, outward, no slivers), so a hand-built broken model fails here too.
@@ -84,7 +93,8 @@ impl Scene<'_> {
     pub fn georeference(&self) -> Value {
         let f = &self.model.frame;
         json!({
-            "crs": if self.model.epsg > 0 { format!("EPSG:{}", self.model.epsg) } else { "unknown".into() },
+            // No CRS name is invented when none is configured: null, as the IFC file then has no IfcProjectedCRS.
+            "crs": if self.model.epsg > 0 { Some(format!("EPSG:{}", self.model.epsg)) } else { None },
             "origin": f.origin,
             "rotationDegrees": f.rotation.to_degrees(),
             "note": "world = origin + Rz(rotation) * local; local axes: x east (before rotation), y north, z up, metres",

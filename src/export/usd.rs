@@ -63,7 +63,7 @@ fn layer(scene: &Scene) -> String {
     out.push_str("    metersPerUnit = 1\n    upAxis = \"Z\"\n)\n\n");
     let _ = writeln!(out, "def Xform \"{ROOT}\" (\n    displayName = {}\n    kind = \"component\"\n)\n{{", quote(&model.bridge));
     let f = &model.frame;
-    let crs = if model.epsg > 0 { format!("EPSG:{}", model.epsg) } else { "unknown".into() };
+    let crs = if model.epsg > 0 { format!("EPSG:{}", model.epsg) } else { super::ifc::NO_CRS.into() };
     attribute(&mut out, 1, "string", "asbuilt:crs", &quote(&crs));
     attribute(&mut out, 1, "string", "asbuilt:ifcProjectGlobalId", &quote(&scene.project_global_id));
     attribute(&mut out, 1, "double3", "asbuilt:origin", &format!("({}, {}, {})", f.origin[0], f.origin[1], f.origin[2]));
@@ -92,7 +92,7 @@ fn group(out: &mut String, g: &Group) {
 
 fn mesh(out: &mut String, name: &str, e: &Element) {
     let s = e.solid;
-    let m = s.body.mesh();
+    let m = super::tin::display_mesh(&s.body);
     let points: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();
     let _ = write!(out, "        def Mesh \"{name}\" (\n            displayName = {}\n        )\n        {{\n", quote(&s.name));
     let (_, colour, double_sided) = scene::appearance(s.class);

@@ -186,11 +186,11 @@ def test_run_ifc4x3_of_the_synthetic_bridge(run_out):
             assert psets["Pset_Tolerance"]["OverallTolerance"] == pytest.approx(tol[el.Tag])
             checked += 1
     assert checked >= 4
-    assert len(f.by_type("IfcAlignment")) == 1 and all(len(b.Representation.Representations) == 2 for b in f.by_type("IfcBeam"))
-    # The fitted girder segments swept along the fitted alignment agree with their lofts (0.5 %).
-    from test_ifc43 import check_swept_girders
+    assert len(f.by_type("IfcAlignment")) == 1 and all(len(b.Representation.Representations) == 1 for b in f.by_type("IfcBeam"))
+    # One closed body per fitted girder segment.
+    from test_ifc43 import check_girder_bodies
 
-    assert len(check_swept_girders(f)) == len(f.by_type("IfcBeam")) >= 1
+    assert len(check_girder_bodies(f)) == len(f.by_type("IfcBeam")) >= 1
     specs = ids.open(str(ROOT / "templates" / "ids" / "asbuilt-bridge.ids"))
     specs.validate(f)
     status = {s.name: s.status for s in specs.specifications if s.is_ifc_version}

@@ -98,12 +98,16 @@ def test_validator_rejects_a_wrong_bound(validator, exported, tmp_path):
 
 
 def test_run_glb_with_the_deviation_layer_validates(validator, run_out):
-    """bridge.glb of `asbuilt run` carries the scan as a POINTS layer coloured by deviation, with the colour
-    scale in the node's extras, and the validator still reports nothing."""
-    result, code, stderr = validate(validator, run_out / "bridge.glb")
-    issues = result["issues"]
-    assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), json.dumps(issues["messages"], indent=1)
-    doc, _ = glb_chunks((run_out / "bridge.glb").read_bytes())
+    """bridge.glb of `asbuilt run` holds the model only; bridge_deviation.glb beside it carries the scan as a
+    POINTS layer coloured by deviation, with the colour scale in the node's extras, and the validator
+    reports nothing on either."""
+    for name in ["bridge.glb", "bridge_deviation.glb"]:
+        result, code, stderr = validate(validator, run_out / name)
+        issues = result["issues"]
+        assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), (name, json.dumps(issues["messages"], indent=1))
+    model, _ = glb_chunks((run_out / "bridge.glb").read_bytes())
+    assert all(p.get("mode", 4) == 4 for m in model["meshes"] for p in m["primitives"]), "points in the model file"
+    doc, _ = glb_chunks((run_out / "bridge_deviation.glb").read_bytes())
     layer = [n for n in doc["nodes"] if n.get("name") == "Deviation (scan)"]
     assert len(layer) == 1
     prim = doc["meshes"][layer[0]["mesh"]]["primitives"][0]

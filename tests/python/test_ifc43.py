@@ -1,12 +1,12 @@
 """The IFC4X3_ADD2 file of `asbuilt export --schema IFC4X3`, re-read with IfcOpenShell 0.9: validation with
-EXPRESS rules, bridge spatial structure, predefined types, the terrain TIN, the girder alignment, the girder
-segments swept along it (agreeing with their tessellated bodies), georeferencing and determinism.
+EXPRESS rules, bridge spatial structure, predefined types, the terrain TIN, the girder alignment, one closed body
+per girder segment, georeferencing and determinism.
 
 Input: tests/data/elements_small.json (the sample bridge).
 
-The swept solid is compared by volume with IfcOpenShell's own tessellation of it, through
-`ifc_checks.closed_volume`, which removes the two faces IfcOpenShell 0.9 adds to every
-IfcSectionedSolidHorizontal (see ifc_checks; reproducer tests/data/sectioned_solid_defect.ifc).
+The girder segments are one closed tessellated 'Body' each: IfcOpenShell 0.9 meshes an
+IfcSectionedSolidHorizontal open (it adds two faces, see ifc_checks; reproducer
+tests/data/sectioned_solid_defect.ifc), and a second representation would be drawn too.
 """
 import json
 import math
@@ -128,41 +128,27 @@ def test_alignment_layout_and_geometry(exported):
     assert np.allclose(pts[:, 2] + origin_h, 267.7, atol=1e-6)
 
 
-def check_swept_girders(f, report=None, rel=5e-3):
-    """Every girder segment's IfcSectionedSolidHorizontal along the alignment: well formed, and IfcOpenShell's
-    tessellation of it holds the volume of the tessellated body within `rel`, lies where that body does,
-    Returns (name, tessellated m³, swept
-    m³, triangles removed as the 0.9 defect) per segment. With the export `report`, the body's volume is also
-    checked against the one written."""
+def check_girder_bodies(f, report=None):
+    """Every girder segment has exactly one representation, its closed tessellated 'Body' (a second one,
+    the sections swept along the alignment, was meshed too by IfcOpenShell and web-ifc: drawn twice), and
+    IfcOpenShell meshes it closed with the volume written. Returns (name, m³) per segment."""
     settings = ifcopenshell.geom.settings()
     volumes = {e["global_id"]: e["volume"] for e in report["elements"]} if report else {}
-    axis = f.by_type("IfcAlignment")[0].Representation.Representations[0].Items[0]
     rows = []
     for beam in f.by_type("IfcBeam"):
         reps = beam.Representation.Representations
-        assert [(r.RepresentationIdentifier, r.RepresentationType) for r in reps] == [("Body", "Tessellation"), ("Body", "AdvancedSweptSolid")]
-        solid = reps[1].Items[0]
-        assert solid.is_a("IfcSectionedSolidHorizontal") and solid.Directrix.is_a("IfcGradientCurve") and solid.Directrix == axis
-        assert len(solid.CrossSections) == len(solid.CrossSectionPositions) >= 2
-        assert all(p.is_a("IfcArbitraryClosedProfileDef") and p.OuterCurve.is_a("IfcIndexedPolyCurve") for p in solid.CrossSections)
-        assert all(p.Location.is_a("IfcPointByDistanceExpression") and p.Location.BasisCurve == axis for p in solid.CrossSectionPositions)
+        assert [(r.RepresentationIdentifier, r.RepresentationType) for r in reps] == [("Body", "Tessellation")]
         tess = ifcopenshell.geom.create_shape(settings, reps[0].Items[0])
-        swept = ifcopenshell.geom.create_shape(settings, solid)
-        vt, removed_t = closed_volume(tess)
-        vs, removed = closed_volume(swept)
-        assert removed_t == 0 and vt == pytest.approx(volumes.get(beam.GlobalId, vt), rel=1e-6)
-        print(f"{beam.Name}: tessellated body {vt:.3f} m³, swept solid {vs:.3f} m³ ({(vs / vt - 1) * 100:+.5f} %); "
-              f"{removed} defect triangles removed, IfcOpenShell's raw signed volume {us.get_volume(swept):.3f} m³")
-        assert vs == pytest.approx(vt, rel=rel)
-        a, b = (np.array(s.verts).reshape(-1, 3) for s in (tess, swept))
-        assert np.abs(a.min(0) - b.min(0)).max() < 0.02 and np.abs(a.max(0) - b.max(0)).max() < 0.02
-        rows.append((beam.Name, vt, vs, removed))
+        vt, removed = closed_volume(tess)
+        assert removed == 0 and vt == pytest.approx(volumes.get(beam.GlobalId, vt), rel=1e-6)
+        rows.append((beam.Name, vt))
+    assert not f.by_type("IfcSectionedSolidHorizontal")
     return rows
 
 
-def test_swept_girder_agrees_with_its_tessellated_body(exported):
+def test_every_girder_has_one_closed_body(exported):
     f, report, _ = exported
-    rows = check_swept_girders(f, report)
+    rows = check_girder_bodies(f, report)
     assert len(rows) == 3
 
 

@@ -21,7 +21,7 @@ import ifcopenshell.geom
 import ifcopenshell.util.geolocation as geo
 
 from ifc_checks import axis_point, validation_issues
-from test_ifc43 import check_swept_girders
+from test_ifc43 import check_girder_bodies
 
 ELEMENTS = pathlib.Path(__file__).resolve().parents[1] / "data" / "elements_small.json"
 
@@ -123,6 +123,6 @@ def test_alignment_passes_through_every_section_centre(curved):
     assert worst_plan < (1e-3 if not straight else report["alignment"]["plan_residual"] + 1e-3) and worst_height < 1e-3
 
 
-def test_swept_girders_agree_with_their_tessellated_bodies(curved):
-    rows = check_swept_girders(curved[2], curved[3])
+def test_curved_girders_have_one_closed_body_each(curved):
+    rows = check_girder_bodies(curved[2], curved[3])
     assert len(rows) == 3
