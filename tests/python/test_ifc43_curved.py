@@ -103,21 +103,26 @@ def test_horizontal_layout_is_one_arc_of_the_radius(curved):
 
 
 def test_alignment_passes_through_every_section_centre(curved):
-    """Each cross-section position of the swept girders, evaluated by IfcOpenShell on the 3D alignment curve,
-    is the section's centroid in plan and its crown in height."""
+    """The 3D alignment curve, tessellated by IfcOpenShell and put in world coordinates, passes through each
+    girder section's centroid in plan and its crown in height (the girders are single tessellated bodies
+    now, so the curve is measured against the fitted sections themselves)."""
     (radius, straight), elements, f, report, _ = curved
     settings = ifcopenshell.geom.settings()
-    girders = {e["name"]: e for e in elements["elements"] if e["geometry"]["kind"] == "girder_segment"}
+    axis = f.by_type("IfcAlignment")[0].Representation.Representations[0].Items[0]
+    local = np.array(ifcopenshell.geom.create_shape(settings, axis).verts).reshape(-1, 3)
+    curve = np.array([geo.auto_xyz2enh(f, *p) for p in local])
+    # Densify the polyline so the nearest vertex is within millimetres of the nearest curve point.
+    dense = np.concatenate([a + (b - a) * t for a, b in zip(curve[:-1], curve[1:]) for t in [np.linspace(0, 1, 200, endpoint=False)[:, None]]] + [curve[-1:]])
     worst_plan = worst_height = 0.0
-    for beam in f.by_type("IfcBeam"):
-        sections = girders[beam.Name]["geometry"]["sections"]
-        positions = beam.Representation.Representations[1].Items[0].CrossSectionPositions
-        assert len(positions) == len(sections)
-        for section, position in zip(sections, positions):
+    for e in elements["elements"]:
+        if e["geometry"]["kind"] != "girder_segment":
+            continue
+        for section in e["geometry"]["sections"]:
             pts = np.array([p["p"] for p in section["points"]])
-            got = np.array(geo.auto_xyz2enh(f, *axis_point(settings, position)))
-            worst_plan = max(worst_plan, float(np.hypot(*(got[:2] - pts[:, :2].mean(0)))))
-            worst_height = max(worst_height, abs(float(got[2] - pts[:, 2].max())))
+            centre = pts[:, :2].mean(axis=0)
+            k = np.argmin(np.linalg.norm(dense[:, :2] - centre, axis=1))
+            worst_plan = max(worst_plan, float(np.linalg.norm(dense[k, :2] - centre)))
+            worst_height = max(worst_height, abs(float(dense[k, 2] - pts[:, 2].max())))
     print(f"radius {radius}, straight {straight} m first: largest plan distance of the evaluated alignment from a section centroid {worst_plan:.2e} m, from a crown {worst_height:.2e} m")
     # Straight-then-arc: the pieces are fitted within PLAN_TOLERANCE, so the centres are that close.
     assert worst_plan < (1e-3 if not straight else report["alignment"]["plan_residual"] + 1e-3) and worst_height < 1e-3
