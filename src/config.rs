@@ -19,6 +19,7 @@ pub struct Config {
     pub project: Project,
     pub input: Input,
     pub tolerances: Tolerances,
+    pub findings: Findings,
     pub fit: Fit,
     pub segment: Segment,
     pub output: Output,
@@ -72,6 +73,60 @@ impl Default for Tolerances {
     /// NPRA R762 chapter 84, tolerance class B.
     fn default() -> Self {
         Tolerances { class: "NPRA R762 class B".into(), girder_mm: 30.0, pier_mm: 30.0, foundation_mm: 100.0, terrain_mm: 100.0 }
+    }
+}
+
+/// What makes a region of deviations a finding (`asbuilt inspect`): a surface region, not a speck.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Findings {
+    pub girder: FindingRule,
+    pub pier: FindingRule,
+    pub foundation: FindingRule,
+    pub terrain: FindingRule,
+    /// Fewest scan points per m² of a finding's surface: sparser regions are too thinly sampled to tell
+    /// a defect from noise.
+    pub min_density_per_m2: f64,
+}
+
+/// The smallest defect worth a finding on one element class.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FindingRule {
+    /// Smallest area of a finding, m².
+    pub min_area_m2: f64,
+    /// Smallest depth (recess) or height (bulge) of a finding, mm.
+    pub min_depth_mm: f64,
+}
+
+impl Default for Findings {
+    /// Concrete: spalling of 0.1 m² and 20 mm is what a bridge inspection records (a hand-sized spall
+    /// exposes no reinforcement). Terrain: nothing smaller than its tolerance over a few square metres.
+    fn default() -> Self {
+        let concrete = FindingRule { min_area_m2: 0.1, min_depth_mm: 20.0 };
+        Findings {
+            girder: concrete.clone(),
+            pier: concrete.clone(),
+            foundation: concrete,
+            terrain: FindingRule { min_area_m2: 2.0, min_depth_mm: 100.0 },
+            min_density_per_m2: 100.0,
+        }
+    }
+}
+
+impl Findings {
+    /// Refuses rules that cannot select anything, naming the key.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let rules = [("girder", &self.girder), ("pier", &self.pier), ("foundation", &self.foundation), ("terrain", &self.terrain)];
+        for (name, r) in rules {
+            if !(r.min_area_m2.is_finite() && r.min_area_m2 > 0.0 && r.min_depth_mm.is_finite() && r.min_depth_mm > 0.0) {
+                return Err(format!("findings.{name}: min_area_m2 and min_depth_mm must be positive numbers"));
+            }
+        }
+        if !(self.min_density_per_m2.is_finite() && self.min_density_per_m2 >= 0.0) {
+            return Err("findings.min_density_per_m2 must be a number ≥ 0".into());
+        }
+        Ok(())
     }
 }
 

@@ -148,13 +148,14 @@ pub fn run_segmented(
     let inspection = stage(&mut stages, "inspect", || {
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
-        let opts = crate::inspect::Options { tolerances: cfg.tolerances.clone(), ..crate::inspect::Options::default() };
+        cfg.findings.check().map_err(crate::Error::Usage)?;
+        let opts = crate::inspect::Options { tolerances: cfg.tolerances.clone(), findings: cfg.findings.clone(), ..crate::inspect::Options::default() };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
         let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
         files.extend(crate::inspect::output::write_outputs(&reference, &coloured, &ins, &out.join("inspect"))?);
         let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
-        snapshot_points = crate::export::bcf::cluster_points(&coloured, &ins.report.clusters);
+        snapshot_points = crate::export::bcf::finding_points(&coloured, &ins.report.findings);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {
             Some(st) => format!("{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance", c.compared, c.total, st.rms_mm, st.in_tol_pct),
@@ -188,11 +189,11 @@ pub fn run_segmented(
     })?;
     files.extend(outputs.iter().map(|(_, _, p)| p.clone()));
 
-    // The out-of-tolerance clusters as BCF topics on the (first) IFC file written.
+    // The findings as BCF topics on the (first) IFC file written.
     if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {
         let path = out.join("findings.bcf");
         stage(&mut stages, "bcf", || {
-            let guids: Vec<String> = inspection.clusters.iter().map(|c| crate::export::guid::derive(&inspection.bridge, &c.element)).collect();
+            let guids: Vec<String> = inspection.findings.iter().map(|c| crate::export::guid::derive(&inspection.bridge, &c.element)).collect();
             let model_ref = crate::export::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
             let points = |k: usize| snapshot_points.get(k).cloned().unwrap_or_default();
             let topics = crate::export::bcf::write(&path, crate::export::bcf::Version::V3_0, &inspection, &model_ref, &time_stamp(false), points)?;

@@ -1,4 +1,4 @@
-//! `asbuilt bcf`: the out-of-tolerance clusters of an inspection as a BCF 3.0 or 2.1 archive.
+//! `asbuilt bcf`: the findings of an inspection as a BCF 3.0 or 2.1 archive.
 
 use super::Context;
 use asbuilt::cloud::io::{self, atomic};
@@ -8,14 +8,15 @@ use asbuilt::inspect::report::Report;
 use asbuilt::{Error, Result};
 use std::path::PathBuf;
 
-/// Write the out-of-tolerance clusters of `asbuilt inspect` as BCF topics on the IFC model, one topic per
-/// cluster: title, description (largest gap, share out of tolerance), the element's GlobalId, a viewpoint
-/// looking at the cluster and a snapshot of its scan points in deviation colours.
+/// Write the findings of `asbuilt inspect` as BCF topics on the IFC model, one topic per finding, most
+/// severe first: title, description (region, area, depth, mean and largest deviation, tolerance,
+/// confidence: the numbers of report.json), the element's GlobalId, a viewpoint looking at the finding
+/// and a snapshot of its scan points in deviation colours. Specks and residue are never topics.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt bcf --report out/inspect/report.json --model out/bridge.ifc --out out/findings.bcf\n  \
     asbuilt bcf --report out/inspect/report.json --model out/bridge.ifc --out findings21.bcf --version 2.1\n\n\
-    The archive is the same byte for byte for the same input: GUIDs derive from the bridge and the clusters,\n\
+    The archive is the same byte for byte for the same input: GUIDs derive from the bridge and the findings,\n\
     dates are the fixed header time (1970-01-01T00:00:00Z unless --stamp-time or SOURCE_DATE_EPOCH).")]
 pub struct Args {
     /// report.json of `asbuilt inspect` (or of `asbuilt run`, in out/inspect/).
@@ -45,12 +46,12 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
     atomic::check_not_input(&a.out)?;
     let text = std::fs::read_to_string(&a.report).map_err(|e| Error::io(&a.report, "read", e))?;
     let report: Report = serde_json::from_str(&text).map_err(|e| Error::in_file(&a.report, format!("not an inspection report: {e}")))?;
-    let guids: Vec<String> = report.clusters.iter().map(|c| asbuilt::export::guid::derive(&report.bridge, &c.element)).collect();
+    let guids: Vec<String> = report.findings.iter().map(|c| asbuilt::export::guid::derive(&report.bridge, &c.element)).collect();
     let model = ModelRef::from_ifc(&a.model, &report.bridge, &guids)?;
     let cloud_path = a.deviations.clone().or_else(|| a.report.parent().map(|d| d.join("deviation.ply")).filter(|p| p.is_file()));
     let points = match &cloud_path {
-        Some(p) => bcf::cluster_points(&io::read(p, &io::ReadOptions::default())?, &report.clusters),
-        None => vec![Vec::new(); report.clusters.len()],
+        Some(p) => bcf::finding_points(&io::read(p, &io::ReadOptions::default())?, &report.findings),
+        None => vec![Vec::new(); report.findings.len()],
     };
     let topics = bcf::write(&a.out, a.version, &report, &model, &time_stamp(a.stamp_time), |k| points.get(k).cloned().unwrap_or_default())?;
     eprintln!("wrote {}: BCF {} with {} topics on {}", a.out.display(), a.version.id(), topics.len(), model.file_name);

@@ -107,7 +107,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         slabs.push(Slab::girder_station(set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder sections to station along")))?);
     }
     slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
-    let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };
+    cfg.findings.check().map_err(Error::Usage)?;
+    let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), findings: cfg.findings.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };
     let scans: Vec<String> = a.scan.iter().map(|p| name(p)).collect();
     let ins = inspect::inspect(&reference, &cloud, &opts, &name(&a.model), &scans);
     let coloured = inspect::output::deviation_cloud(&reference, &cloud, &ins);
@@ -131,6 +132,15 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     for c in &r.classes {
         line(&format!("{:?} (±{} mm)", c.class, c.tolerance_mm).to_lowercase(), &c.stats.structural.clone().or(c.stats.all.clone()));
     }
-    println!("{} out-of-tolerance clusters; report in {}", r.clusters.len(), a.out.join("report.html").display());
+    println!("{} findings ({} raw out-of-tolerance clusters); report in {}", r.findings.len(), r.clusters.len(), a.out.join("report.html").display());
+    for f in &r.findings {
+        println!(
+            "  {}. {} {}: {} {:.2} m², depth {:+.1} mm (mean {:+.1}, max {:+.1}), tolerance ±{:.0} mm, confidence {}",
+            f.rank, f.element, f.region, f.direction, f.area_m2, f.depth_mm, f.mean_mm, f.max_mm, f.tolerance_mm, f.confidence
+        );
+    }
+    for l in &r.residue {
+        println!("  residue: {}", l.summary);
+    }
     Ok(())
 }

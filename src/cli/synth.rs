@@ -65,6 +65,10 @@ pub struct Args {
     /// to the axis at their station.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     plan_radius: Option<f64>,
+    /// Plant a defect (repeatable): spall:ELEMENT:FACE:AT:AREA_M2:DEPTH_MM, bulge:ELEMENT:FACE:AT:AREA_M2:HEIGHT_MM,
+    /// railing:SIDE:FROM:LENGTH, settle:PIER:MM (see synth::defects); its truth goes into truth.json.
+    #[arg(long, value_name = "SPEC")]
+    defect: Vec<asbuilt::synth::defects::Defect>,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     json: bool,
@@ -101,6 +105,7 @@ fn options(a: &Args) -> Result<SynthOptions> {
     o.fillet_radius = a.fillet.or(o.fillet_radius);
     o.azimuth_deg = a.azimuth.unwrap_or(o.azimuth_deg);
     o.plan_radius = a.plan_radius.or(o.plan_radius);
+    o.defects.extend(a.defect.iter().cloned());
     Ok(o)
 }
 

@@ -1,17 +1,18 @@
-//! BCF (BIM Collaboration Format) 3.0 and 2.1 archives of the out-of-tolerance clusters of an inspection,
-//! so inspectors see the findings in their BIM viewer, on the elements of the IFC delivery.
+//! BCF (BIM Collaboration Format) 3.0 and 2.1 archives of the findings of an inspection, so inspectors
+//! see them in their BIM viewer, on the elements of the IFC delivery.
 //!
-//! One topic per cluster (report.json `clusters`, largest |gap| first): title, a description with the
-//! largest gap and the shares out of tolerance, the element's GlobalId (the same [`super::guid::derive`]
+//! One topic per finding (report.json `findings`, most severe first; never the raw clusters or the
+//! residue, which are specks): title, a description with the same numbers as the report (region, area,
+//! depth, mean and largest deviation, tolerance, confidence and notes), the element's GlobalId (the same [`super::guid::derive`]
 //! as the IFC, checked to be in the model file), a perspective viewpoint looking at the cluster from above
 //! and aside, and a snapshot PNG of the cluster's scan points in deviation colours (or of its bounding box
 //! when no deviation cloud is given). Viewpoint coordinates are the IFC's local ones: the world position of
-//! the cluster less the IfcMapConversion of the model. Deterministic: topic, viewpoint and comment GUIDs are
+//! the finding less the IfcMapConversion of the model. Deterministic: topic, viewpoint and comment GUIDs are
 //! UUIDv5 of the bridge, cluster rank and element; CreationDate is the fixed header time
 //! ([`super::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
 
 use super::guid;
-use crate::inspect::report::{Cluster, Report};
+use crate::inspect::report::{Finding, Report};
 use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -110,38 +111,38 @@ fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// Share of an element's compared points above and below its tolerance, %.
-fn shares(report: &Report, element: &str) -> Option<(f64, f64)> {
-    let e = report.elements.iter().find(|e| e.id == element)?;
-    let s = e.stats.structural.as_ref().or(e.stats.all.as_ref())?;
-    Some((s.over_tol_pct, s.under_tol_pct))
-}
-
-fn description(report: &Report, c: &Cluster, rank: usize) -> String {
-    let tol = report.elements.iter().find(|e| e.id == c.element).map_or(f64::NAN, |e| e.tolerance_mm);
+/// The topic text: the finding's figures as report.json has them.
+fn description(report: &Report, f: &Finding) -> String {
     let mut d = format!(
-        "Cluster {rank} of {}: {} scan points out of tolerance (±{tol:.0} mm, {}) on {}. Largest gap {:+.1} mm at E {:.3} N {:.3} H {:.3}; mean {:+.1} mm; extent {:.2} × {:.2} × {:.2} m.",
-        report.clusters.len(),
-        c.points,
+        "Finding {} of {}: {} on {}, {} ({} points, {:.0} points/m²). Area {:.2} m²; depth {:+.1} mm (median), mean {:+.1} mm, largest {:+.1} mm at E {:.3} N {:.3} H {:.3}; tolerance ±{:.0} mm ({}), {}; severity {:.2}; confidence {}.",
+        f.rank,
+        report.findings.len(),
+        f.direction,
+        f.element,
+        f.region,
+        f.points,
+        f.density_per_m2,
+        f.area_m2,
+        f.depth_mm,
+        f.mean_mm,
+        f.max_mm,
+        f.max_at[0],
+        f.max_at[1],
+        f.max_at[2],
+        f.tolerance_mm,
         report.parameters.tolerances.class,
-        c.element,
-        c.max_gap_mm,
-        c.max_gap_at[0],
-        c.max_gap_at[1],
-        c.max_gap_at[2],
-        c.mean_mm,
-        c.extent_m[0],
-        c.extent_m[1],
-        c.extent_m[2]
+        if f.out_of_tolerance { "out of tolerance" } else { "within tolerance" },
+        f.severity,
+        f.confidence
     );
-    if let Some((over, under)) = shares(report, &c.element) {
-        let _ = write!(d, " Element: {over:.1} % of its compared points above, {under:.1} % below the tolerance.");
+    for n in &f.notes {
+        let _ = write!(d, " Note: {n}.");
     }
     d
 }
 
-/// The camera: from above and aside of the cluster, far enough to see all of it.
-fn camera(model: &ModelRef, c: &Cluster) -> ([f64; 3], [f64; 3], [f64; 3]) {
+/// The camera: from above and aside of the finding, far enough to see all of it.
+fn camera(model: &ModelRef, c: &Finding) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let target = model.to_local(c.centre);
     let size = c.extent_m.iter().fold(0.0f64, |m, v| m.max(*v));
     let dist = 2.0 * size + 8.0;
@@ -224,9 +225,9 @@ fn extensions() -> String {
 /// Snapshot size, pixels.
 const SNAPSHOT: (u32, u32) = (320, 240);
 
-/// A PNG of the cluster seen along the viewpoint's direction: its scan points in their deviation colour
+/// A PNG of the finding seen along the viewpoint's direction: its scan points in their deviation colour
 /// (2×2 pixels each, farther ones first) or, without points, its bounding box edges.
-pub fn snapshot(model: &ModelRef, c: &Cluster, points: &[ColouredPoint]) -> Vec<u8> {
+pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Vec<u8> {
     let (_, dir, up) = camera(model, c);
     let right = [dir[1] * up[2] - dir[2] * up[1], dir[2] * up[0] - dir[0] * up[2], dir[0] * up[1] - dir[1] * up[0]];
     let centre = model.to_local(c.centre);
@@ -283,9 +284,9 @@ fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
     (0..8).flat_map(|i| [1, 2, 4].into_iter().filter(move |b| i & b == 0).map(move |b| (corner(i), corner(i | b)))).collect()
 }
 
-/// Writes the BCF archive of `report`'s clusters on `model` to `path` (all or nothing). `date` is the ISO
-/// 8601 creation date; `points(k)` gives the scan points of the snapshot of cluster `k` (its index in
-/// `report.clusters`; may be empty).
+/// Writes the BCF archive of `report`'s findings on `model` to `path` (all or nothing). `date` is the ISO
+/// 8601 creation date; `points(k)` gives the scan points of the snapshot of finding `k` (its index in
+/// `report.findings`; may be empty).
 pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, date: &str, points: impl Fn(usize) -> Vec<ColouredPoint>) -> Result<Vec<Topic>> {
     let date = if date.ends_with('Z') { date.to_string() } else { format!("{date}Z") };
     let mut buf = std::io::Cursor::new(Vec::new());
@@ -302,14 +303,14 @@ pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, d
         if version == Version::V3_0 {
             put("extensions.xml", extensions().as_bytes())?;
         }
-        for (k, c) in report.clusters.iter().enumerate() {
-            let rank = k + 1;
-            let key = format!("cluster/{rank}/{}", c.element);
+        for (k, c) in report.findings.iter().enumerate() {
+            let rank = c.rank;
+            let key = format!("finding/{rank}/{}", c.element);
             let topic_guid = uuid(&report.bridge, &key);
             let vp_guid = uuid(&report.bridge, &format!("{key}/viewpoint"));
             let element_guid = guid::derive(&report.bridge, &c.element);
-            let title = format!("Out of tolerance: {} ({:+.0} mm, {} points)", c.element, c.max_gap_mm, c.points);
-            let desc = description(report, c, rank);
+            let title = format!("{} {}: {} {:+.0} mm over {:.2} m² ({})", capital(&c.direction), c.element, c.region, c.depth_mm, c.area_m2, if c.out_of_tolerance { "out of tolerance" } else { "within tolerance" });
+            let desc = description(report, c);
             let class = format!("{:?}", c.class).to_lowercase();
             let t = TopicXml { guid: &topic_guid, title: &title, description: &desc, date: &date, element_class: &class, viewpoint_guid: &vp_guid, rank };
             let (eye, dir, up) = camera(model, c);
@@ -324,11 +325,16 @@ pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, d
     Ok(topics)
 }
 
+fn capital(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
+}
+
 /// Most points drawn in one snapshot (evenly thinned beyond).
 const SNAPSHOT_POINTS: usize = 20_000;
 
-/// The coloured scan points (deviation.ply colours) within 0.5 m of each cluster's bounding box, one pass.
-pub fn cluster_points(cloud: &crate::cloud::PointCloud, clusters: &[Cluster]) -> Vec<Vec<ColouredPoint>> {
+/// The coloured scan points (deviation.ply colours) within 0.5 m of each finding's bounding box, one pass.
+pub fn finding_points(cloud: &crate::cloud::PointCloud, clusters: &[Finding]) -> Vec<Vec<ColouredPoint>> {
     let mut out = vec![Vec::new(); clusters.len()];
     let Some(rgb) = cloud.rgb() else { return out };
     const MARGIN: f64 = 0.5;
@@ -367,8 +373,8 @@ mod tests {
     fn versions_parse_and_uuids_are_stable() {
         assert_eq!("2.1".parse::<Version>().unwrap(), Version::V2_1);
         assert!("2.0".parse::<Version>().is_err());
-        assert_eq!(uuid("B", "cluster/1/pier_1"), uuid("B", "cluster/1/pier_1"));
-        assert_ne!(uuid("B", "cluster/1/pier_1"), uuid("B", "cluster/2/pier_1"));
+        assert_eq!(uuid("B", "finding/1/pier_1"), uuid("B", "finding/1/pier_1"));
+        assert_ne!(uuid("B", "finding/1/pier_1"), uuid("B", "finding/2/pier_1"));
         assert_eq!(esc("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 }

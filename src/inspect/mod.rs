@@ -7,6 +7,8 @@
 //! - [`analyse`]: the figures of the reference report (Geomagic "3D Compare") per element, per class and
 //!   for the whole bridge, structural points and clutter apart where the scan has labels; histograms,
 //!   2D compares ([`section`]) and clusters ([`clusters`]).
+//! - [`findings`]: the regions an inspector acts on (area, depth, consistency, no clutter or edge
+//!   returns), ranked by severity; the rest of the out-of-tolerance points as one line per element.
 //! - [`output`]: report.json, report.html, and the scan coloured by deviation (PLY with `scalar_deviation`,
 //!   LAS with the extra bytes field `deviation`).
 //!
@@ -14,6 +16,7 @@
 
 pub mod clusters;
 pub mod distance;
+pub mod findings;
 pub mod html;
 pub mod output;
 pub mod report;
@@ -21,7 +24,7 @@ pub mod section;
 pub mod stats;
 
 use crate::cloud::{PointCloud, QUANTA_PER_METRE, QUANTUM};
-use crate::config::Tolerances;
+use crate::config::{Findings, Tolerances};
 use crate::element::ElementClass;
 use crate::model::mesh::Mesh;
 use crate::model::{LocalFrame, Model};
@@ -92,6 +95,8 @@ pub struct Options {
     pub max_clusters: usize,
     /// 2D compares.
     pub slabs: Vec<Slab>,
+    /// What makes a region a finding.
+    pub findings: Findings,
 }
 
 impl Default for Options {
@@ -105,6 +110,7 @@ impl Default for Options {
             cluster_min_points: 10,
             max_clusters: 200,
             slabs: Vec::new(),
+            findings: Findings::default(),
         }
     }
 }
@@ -315,6 +321,7 @@ pub fn analyse(
         not_compared_clutter: not(false),
     };
     let (clusters, scattered) = clusters::find(reference, cloud, d, structural, &tol, opts);
+    let found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
     let sections = opts.slabs.iter().map(|s| section::compare(s, reference, cloud, d, structural, &tol)).collect();
     Report {
         schema_version: report::SCHEMA_VERSION,
@@ -329,6 +336,7 @@ pub fn analyse(
             histogram_bins: opts.histogram_bins,
             cluster_cell_m: opts.cluster_cell,
             cluster_min_points: opts.cluster_min_points,
+            findings: opts.findings.clone(),
             sign: "positive: scan outside / in front of the model surface; negative: inside / behind".into(),
         },
         counts,
@@ -338,6 +346,8 @@ pub fn analyse(
         sections,
         clusters,
         scattered_out_of_tolerance: scattered,
+        findings: found.findings,
+        residue: found.residue,
         notes: vec![
             "`asbuilt run` writes each element's results into bridge.ifc as the property set 'Asbuilt_Deviation'.".into(),
             "The signed deviation per point, m (NaN = not compared): `scalar_deviation` in deviation.ply, the LAS 1.4 extra bytes field `deviation` (f32) in deviation.las.".into(),

@@ -2,13 +2,13 @@
 //! The JSON schema in `schemas/asbuilt.report.schema.json` is generated from these types ([`schema`]).
 
 use super::stats::{Histogram, Stats};
-use crate::config::Tolerances;
+use crate::config::{Findings, Tolerances};
 use crate::element::ElementClass;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Version of the report layout; raised when a field changes meaning.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Statistics of one scope, for every compared point and, when the scan carries segmentation labels,
 /// for structural points and clutter apart (clutter inside the cut-off would otherwise inflate every figure).
@@ -51,6 +51,8 @@ pub struct Parameters {
     pub cluster_cell_m: f64,
     /// Fewest points a listed cluster has.
     pub cluster_min_points: usize,
+    /// What makes a region a finding (`[findings]` of the configuration).
+    pub findings: Findings,
     /// Sign convention of the deviations.
     pub sign: String,
 }
@@ -124,6 +126,56 @@ pub struct Cluster {
     pub mean_mm: f64,
 }
 
+/// A finding: a surface region of one element displaced consistently, large enough to act on
+/// ([`super::findings`]). The BCF topics are these, with these numbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Finding {
+    /// 1 = most severe.
+    pub rank: usize,
+    pub element: String,
+    pub class: ElementClass,
+    /// The face, from the region's mean outward normal in the model frame (x along the axis, y left, z up):
+    /// top, underside, left side, right side, start face, end face.
+    pub face: String,
+    /// Where on the element, e.g. "left side, chainage 42.0–44.5 m".
+    pub region: String,
+    /// `bulge` (scan in front of the model surface) or `recess` (behind it: spalling, a hollow).
+    pub direction: String,
+    /// Surface area of the region, m²: its outline in its own plane grown by half the point spacing.
+    pub area_m2: f64,
+    pub points: u64,
+    pub density_per_m2: f64,
+    /// Depth (negative, recess) or height (positive, bulge): the median deviation magnitude, signed, mm.
+    pub depth_mm: f64,
+    pub mean_mm: f64,
+    /// The deviation of largest magnitude, with its sign, and where it is (world E, N, H).
+    pub max_mm: f64,
+    pub max_at: [f64; 3],
+    pub tolerance_mm: f64,
+    /// |depth| / tolerance: the ranking key (then area).
+    pub severity: f64,
+    pub out_of_tolerance: bool,
+    /// `high`, or `low` where segmentation is unsure (see `notes`).
+    pub confidence: String,
+    pub notes: Vec<String>,
+    /// World E, N, H: mean position and bounding box; bounding-box size in the model frame, m.
+    pub centre: [f64; 3],
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub extent_m: [f64; 3],
+}
+
+/// Out-of-tolerance points of one element in no finding: one summary line, never a topic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Residue {
+    pub element: String,
+    pub points: u64,
+    pub largest_mm: f64,
+    /// Candidate points beyond an edge or corner of the element (mixed pixels, grazing returns).
+    pub edge_returns: u64,
+    pub summary: String,
+}
+
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Report {
@@ -144,6 +196,10 @@ pub struct Report {
     pub clusters: Vec<Cluster>,
     /// Out-of-tolerance points in clusters too small to list.
     pub scattered_out_of_tolerance: u64,
+    /// What an inspector acts on, most severe first; the BCF topics.
+    pub findings: Vec<Finding>,
+    /// One line per element for its out-of-tolerance points outside every finding.
+    pub residue: Vec<Residue>,
     /// What this analysis does not (yet) do, so nobody mistakes an absence for a result.
     pub notes: Vec<String>,
 }

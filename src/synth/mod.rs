@@ -22,6 +22,7 @@ pub mod bridge;
 pub mod bvh;
 pub mod accuracy;
 pub mod compare;
+pub mod defects;
 pub mod mesh;
 pub mod plan;
 mod output;
@@ -159,6 +160,9 @@ pub struct SynthOptions {
     pub max_range: f64,
     /// Writes every cloud in this format instead of LAS + XYZ (merged) and PLY (stations, segments).
     pub cloud_format: Option<Format>,
+    /// Planted defects ([`defects`]), their truth in truth.json.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub defects: Vec<defects::Defect>,
 }
 
 impl Default for SynthOptions {
@@ -182,6 +186,7 @@ impl Default for SynthOptions {
             origin_h: 150.0,
             max_range: 270.0,
             cloud_format: None,
+            defects: Vec::new(),
         }
     }
 }
@@ -389,7 +394,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let params = opts.bridge_params();
     let placement = opts.placement();
     let target_centres = if opts.targets { targets::place(&params) } else { Vec::new() };
-    let scene = scene::build(&params, opts.seed, &target_centres);
+    let (scene, mut planted) = defects::edit_scene(&opts.defects, scene::build(&params, opts.seed, &target_centres), |v| placement.to_world(&v))?;
     let stations = scanner::layout(&params, &scene, opts.seed);
     let section = &params.section;
     let mut settings = ScanSettings {
@@ -411,7 +416,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         settings.step_deg = scanner::step_for_points(&scene, &stations, &settings, n);
     }
     let bar = crate::progress::bar(stations.len() as u64, "scanning stations", false);
-    let raws: Vec<RawScan> = stations
+    let mut raws: Vec<RawScan> = stations
         .iter()
         .map(|st| {
             let mut r = scanner::scan(&scene, st, &settings);
@@ -421,6 +426,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         })
         .collect();
     bar.finish_and_clear();
+    planted.extend(defects::apply(&opts.defects, &scene, &stations, &mut raws, |v| placement.to_world(&v))?);
 
     let world_frame = Frame::around(placement.origin).ok_or_else(|| Error::Usage("synth: origin out of range".into()))?;
     let mut merged = PointCloud::empty(world_frame);
@@ -436,7 +442,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let meshes = scene.elements.into_iter().map(|e| (e.name, e.mesh)).collect();
     Ok(Synthetic {
         options: opts.clone(),
-        truth: truth::compute(&params, &placement, &target_centres),
+        truth: Truth { defects: planted, ..truth::compute(&params, &placement, &target_centres) },
         params,
         angular_step_deg: settings.step_deg,
         stations: records,

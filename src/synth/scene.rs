@@ -71,7 +71,7 @@ pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
     index(elements)
 }
 
-fn index(elements: Vec<Element>) -> Scene {
+pub(crate) fn index(elements: Vec<Element>) -> Scene {
     let mut tris = Vec::new();
     let mut tri_label = Vec::new();
     let mut tri_normal = Vec::new();

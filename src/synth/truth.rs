@@ -95,6 +95,9 @@ pub struct Truth {
     /// Registration target spheres (world), when the survey placed them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub targets: Vec<TargetTruth>,
+    /// Planted defects (`synth --defect`), when any.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub defects: Vec<super::defects::Planted>,
 }
 
 /// A registration target sphere.
@@ -195,5 +198,6 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
         foundation,
         terrain,
         targets: targets.iter().map(|c| TargetTruth { centre: pl.to_world(c), radius: super::targets::RADIUS }).collect(),
+        defects: Vec::new(),
     }
 }
