@@ -402,3 +402,84 @@ fn ground_classified_scans_are_not_split_by_label() {
     assert_eq!(inspect::structural_mask(&cloud, true), Some(vec![true, false]));
     assert!(inspect::structural_mask(&cloud, false).is_none());
 }
+
+/// The truth surfaces of a synthetic survey (as scanned: with any settled pier moved) as the reference.
+fn truth_reference(s: &synth::Synthetic) -> Reference {
+    let class = |name: &str| match name {
+        "girder" => Some(ElementClass::Girder),
+        "foundation" => Some(ElementClass::Foundation),
+        "terrain" => Some(ElementClass::Terrain),
+        n if n.starts_with("pier_") => Some(ElementClass::Pier),
+        _ => None,
+    };
+    let elements = s
+        .meshes
+        .iter()
+        .filter_map(|(name, m)| {
+            let mesh = Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+            Some(Element { id: name.clone(), name: name.clone(), class: class(name)?, mesh })
+        })
+        .collect();
+    let pl = s.truth.placement;
+    Reference { bridge: "small".into(), frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() }, elements }
+}
+
+/// Findings on the small synthetic bridge against its truth surfaces, three seeds: none without defects
+/// (mixed pixels at every edge, railings, lamp posts, bushes and a vehicle in the scan), and with planted
+/// defects each spall and bulge of ≥ 0.1 m² and ≥ 20 mm found once on its element, with its direction,
+/// area within 30 % and depth within 5 mm, and nothing else (a missing railing is clutter; a settled
+/// pier moves parallel to its faces and is no surface deviation).
+#[test]
+fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
+    let t0 = std::time::Instant::now();
+    let defects: Vec<synth::defects::Defect> = ["spall:girder:left:8:0.4:40", "spall:girder:underside:24:0.25:25", "bulge:pier_1:left:2:0.3:30", "railing:left:20:4", "settle:pier_2:30"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    for seed in [1, 2, 3] {
+        for planted in [false, true] {
+            let opts = SynthOptions {
+                preset: Preset::Small,
+                seed,
+                angular_step_deg: Some(0.3),
+                defects: if planted { defects.clone() } else { Vec::new() },
+                ..SynthOptions::default()
+            };
+            let s = synth::generate(&opts).unwrap();
+            let reference = truth_reference(&s);
+            let r = inspect::inspect(&reference, &s.merged, &Options::default(), "truth", &["synth".into()]).report;
+            let summary: Vec<String> = r.findings.iter().map(|f| format!("{} {} {:.3} m² {:+.1} mm", f.element, f.region, f.area_m2, f.depth_mm)).collect();
+            eprintln!("seed {seed}, defects planted {planted}: {} findings {summary:?}", r.findings.len());
+            let surface: Vec<_> = s.truth.defects.iter().filter(|p| p.area_m2 >= 0.1 && p.depth_mm.abs() >= 20.0).collect();
+            assert_eq!(s.truth.defects.len(), if planted { defects.len() } else { 0 });
+            assert_eq!(r.findings.len(), surface.len(), "seed {seed}, planted {planted}: {summary:#?}");
+            for p in surface {
+                let dist = |f: &inspect::report::Finding| (0..3).map(|k| (f.centre[k] - p.centre[k]).powi(2)).sum::<f64>().sqrt();
+                let f = r.findings.iter().filter(|f| f.element == p.element && dist(f) < p.area_m2.sqrt()).min_by(|a, b| dist(a).total_cmp(&dist(b)));
+                let f = f.unwrap_or_else(|| panic!("seed {seed}: {:?} not found: {summary:#?}", p.defect));
+                assert_eq!(f.direction, if p.depth_mm > 0.0 { "bulge" } else { "recess" });
+                assert!((f.area_m2 / p.area_m2 - 1.0).abs() <= 0.3, "seed {seed}: area {} vs planted {}", f.area_m2, p.area_m2);
+                assert!((f.depth_mm - p.depth_mm).abs() <= 5.0, "seed {seed}: depth {} vs planted {}", f.depth_mm, p.depth_mm);
+                assert!(f.confidence == "high" && f.severity > 0.0);
+            }
+            // Ranked by severity; the residue is one line per element.
+            assert!(r.findings.windows(2).all(|w| w[0].severity >= w[1].severity));
+            let mut ids: Vec<&str> = r.residue.iter().map(|l| l.element.as_str()).collect();
+            ids.dedup();
+            assert_eq!(ids.len(), r.residue.len());
+        }
+    }
+    eprintln!("six synthetic surveys inspected in {:.1} s", t0.elapsed().as_secs_f64());
+}
+
+#[test]
+fn defect_specs_parse_or_say_why_not() {
+    use synth::defects::Defect;
+    assert!(matches!("spall:girder:left:8:0.4:40".parse::<Defect>(), Ok(Defect::Spall { depth_mm: 40.0, .. })));
+    assert!("spall:girder:sideways:8:0.4:40".parse::<Defect>().unwrap_err().contains("face"));
+    assert!("bulge:pier_1:left:2:0.3".parse::<Defect>().unwrap_err().contains("expected"));
+    assert!("crack:girder".parse::<Defect>().unwrap_err().contains("unknown defect"));
+    assert!("settle:pier_1:-3".parse::<Defect>().is_err());
+    let opts = SynthOptions { preset: Preset::Small, angular_step_deg: Some(1.0), defects: vec!["spall:pier_9:left:2:0.3:30".parse().unwrap()], ..SynthOptions::default() };
+    assert!(synth::generate(&opts).err().unwrap().to_string().contains("pier_9"));
+}

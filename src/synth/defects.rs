@@ -1,0 +1,273 @@
+//! Planted defects (`asbuilt synth --defect …`), so a test can show that a real defect is found.
+//!
+//! - `spall:ELEMENT:FACE:AT:AREA:DEPTH` — a flat-bottomed recess of DEPTH mm over a square of AREA m² on
+//!   FACE of ELEMENT (`girder`, `pier_2`, `foundation`), centred AT: the chainage (local x, m) on the
+//!   girder, the height above the element's lowest point (m) on the others. FACE is `left`, `right`,
+//!   `underside`, `top`, `start` or `end` (model frame: x along the axis, y left, z up).
+//! - `bulge:ELEMENT:FACE:AT:AREA:HEIGHT` — the same standing HEIGHT mm proud of the face.
+//! - `railing:SIDE:FROM:LENGTH` — the railing on SIDE (`left`, `right`) missing over LENGTH m from
+//!   chainage FROM: every post and rail piece wholly inside is taken out of the scene before scanning.
+//! - `settle:PIER:MM` — pier PIER (`pier_1` …) sunk by MM mm: its solid moved down before scanning.
+//!
+//! Spalls and bulges move the returns of the patch, after scanning, along their own rays onto the plane
+//! DEPTH behind (or HEIGHT in front of) the face: exactly where the beam would meet a recessed or raised
+//! flat surface, so the deviation of every moved point from the face is the planted depth plus the
+//! scanner's noise. Returns more grazing than 78° (|cos| < 0.2) to the face are dropped: the rim of a
+//! recess (the flank of a bulge) would hide or catch them. The flanks themselves are not simulated.
+//! Every defect's truth (where, how large, how many returns it moved) goes into truth.json `defects`.
+
+use super::label;
+use super::mesh::{Mesh, V3};
+use super::scanner::{RawScan, Station};
+use super::scene::{Element, Kind, Scene};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// One defect as asked for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Defect {
+    Spall { element: String, face: String, at: f64, area_m2: f64, depth_mm: f64 },
+    Bulge { element: String, face: String, at: f64, area_m2: f64, height_mm: f64 },
+    Railing { side: String, from: f64, length: f64 },
+    Settle { pier: String, offset_mm: f64 },
+}
+
+impl std::str::FromStr for Defect {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Defect, String> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let num = |k: usize, what: &str| -> std::result::Result<f64, String> {
+            let v: f64 = parts.get(k).ok_or(format!("'{s}': {what} missing"))?.parse().map_err(|_| format!("'{s}': {what} is not a number"))?;
+            if v.is_finite() { Ok(v) } else { Err(format!("'{s}': {what} is not finite")) }
+        };
+        let want = |n: usize, form: &str| if parts.len() == n { Ok(()) } else { Err(format!("'{s}': expected {form}")) };
+        let d = match parts[0] {
+            "spall" | "bulge" => {
+                want(6, &format!("{}:ELEMENT:FACE:AT:AREA_M2:MM", parts[0]))?;
+                let (element, face, at, area_m2, mm) = (parts[1].to_string(), parts[2].to_string(), num(3, "AT")?, num(4, "AREA")?, num(5, "MM")?);
+                if parts[0] == "spall" { Defect::Spall { element, face, at, area_m2, depth_mm: mm } } else { Defect::Bulge { element, face, at, area_m2, height_mm: mm } }
+            }
+            "railing" => {
+                want(4, "railing:SIDE:FROM:LENGTH")?;
+                Defect::Railing { side: parts[1].into(), from: num(2, "FROM")?, length: num(3, "LENGTH")? }
+            }
+            "settle" => {
+                want(3, "settle:PIER:MM")?;
+                Defect::Settle { pier: parts[1].into(), offset_mm: num(2, "MM")? }
+            }
+            k => return Err(format!("'{s}': unknown defect '{k}' (spall, bulge, railing, settle)")),
+        };
+        d.check().map(|_| d)
+    }
+}
+
+impl Defect {
+    /// Refuses sizes no bridge defect has, naming the value.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let face_ok = |f: &str| face_dir(f).is_some();
+        match self {
+            Defect::Spall { face, area_m2, depth_mm: mm, .. } | Defect::Bulge { face, area_m2, height_mm: mm, .. } => {
+                if !face_ok(face) {
+                    return Err(format!("face '{face}' (left, right, underside, top, start, end)"));
+                }
+                if !(0.001..=25.0).contains(area_m2) || !(1.0..=500.0).contains(mm) {
+                    return Err(format!("area {area_m2} m² (0.001–25) or depth {mm} mm (1–500) out of range"));
+                }
+            }
+            Defect::Railing { side, length, .. } => {
+                if !matches!(side.as_str(), "left" | "right") || !(*length > 0.0) {
+                    return Err(format!("railing side '{side}' (left, right) and a positive length ({length} m)"));
+                }
+            }
+            Defect::Settle { offset_mm, .. } => {
+                if !(0.0 < *offset_mm && *offset_mm <= 1000.0) {
+                    return Err(format!("settlement {offset_mm} mm (0–1000)"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The truth of one planted defect, in truth.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Planted {
+    pub defect: Defect,
+    /// Structural element it is on (the pier that settled; `railings` for a railing).
+    pub element: String,
+    /// Planted area, m² (spall, bulge), and signed depth, mm: negative recess, positive bulge or rise,
+    /// the settlement negative.
+    pub area_m2: f64,
+    pub depth_mm: f64,
+    /// World E, N, H of the patch centre (spall, bulge) or of the element's changed part.
+    pub centre: [f64; 3],
+    /// Outward unit normal of the face (model frame), for spall and bulge.
+    pub normal: [f64; 3],
+    /// Returns moved (spall, bulge) or scene triangles removed / moved (railing, settle).
+    pub count: u64,
+}
+
+fn face_dir(f: &str) -> Option<V3> {
+    Some(match f {
+        "left" => V3::new(0.0, 1.0, 0.0),
+        "right" => V3::new(0.0, -1.0, 0.0),
+        "top" => V3::new(0.0, 0.0, 1.0),
+        "underside" => V3::new(0.0, 0.0, -1.0),
+        "start" => V3::new(-1.0, 0.0, 0.0),
+        "end" => V3::new(1.0, 0.0, 0.0),
+        _ => return None,
+    })
+}
+
+fn bad(s: String) -> Error {
+    Error::Usage(format!("synth: --defect {s}"))
+}
+
+/// Scene changes made before scanning (missing railing, settled pier); the scene is re-indexed when
+/// anything changed. Returns the truth of those defects.
+pub fn edit_scene(defects: &[Defect], scene: Scene, to_world: impl Fn(V3) -> [f64; 3]) -> Result<(Scene, Vec<Planted>)> {
+    if !defects.iter().any(|d| matches!(d, Defect::Railing { .. } | Defect::Settle { .. })) {
+        return Ok((scene, Vec::new()));
+    }
+    let mut elements: Vec<Element> = scene.elements;
+    let mut planted = Vec::new();
+    for d in defects {
+        match d {
+            Defect::Railing { side, from, length } => {
+                let e = elements.iter_mut().find(|e| e.label == label::RAILING).ok_or_else(|| bad("railing: this bridge has no railings".into()))?;
+                let want_left = side == "left";
+                let (kept, removed, centre) = drop_pieces(&e.mesh, |lo, hi| lo.x >= *from && hi.x <= from + length && ((lo.y + hi.y > 0.0) == want_left));
+                if removed == 0 {
+                    return Err(bad(format!("railing:{side}:{from}:{length}: no railing piece lies wholly in that range")));
+                }
+                e.mesh = kept;
+                planted.push(Planted { defect: d.clone(), element: "railings".into(), area_m2: 0.0, depth_mm: 0.0, centre: to_world(centre), normal: [0.0; 3], count: removed as u64 });
+            }
+            Defect::Settle { pier, offset_mm } => {
+                let e = elements.iter_mut().find(|e| e.kind == Kind::Pier && &e.name == pier).ok_or_else(|| bad(format!("settle: no pier '{pier}'")))?;
+                for v in &mut e.mesh.vertices {
+                    v.z -= offset_mm * 1e-3;
+                }
+                let n = e.mesh.vertices.len().max(1) as f64;
+                let c = e.mesh.vertices.iter().fold(V3::zeros(), |a, v| a + v) / n;
+                planted.push(Planted { defect: d.clone(), element: pier.clone(), area_m2: 0.0, depth_mm: -offset_mm, centre: to_world(c), normal: [0.0; 3], count: e.mesh.triangles.len() as u64 });
+            }
+            _ => {}
+        }
+    }
+    Ok((super::scene::index(elements), planted))
+}
+
+/// The mesh without its connected pieces (shared vertices) whose bounding box `drop(lo, hi)` selects;
+/// the number of triangles removed and the centre of what was removed.
+fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
+    let mut sets = crate::prep::sets::Sets::new(m.vertices.len());
+    for t in &m.triangles {
+        sets.join(t[0], t[1]);
+        sets.join(t[1], t[2]);
+    }
+    let mut boxes: std::collections::HashMap<u32, (V3, V3)> = std::collections::HashMap::new();
+    for (i, v) in m.vertices.iter().enumerate() {
+        let b = boxes.entry(sets.root(i as u32)).or_insert((*v, *v));
+        b.0 = b.0.inf(v);
+        b.1 = b.1.sup(v);
+    }
+    let mut out = Mesh::default();
+    let (mut removed, mut sum, mut n) = (0, V3::zeros(), 0.0);
+    let mut keep_tris = Vec::new();
+    for t in &m.triangles {
+        let (lo, hi) = boxes[&sets.root(t[0])];
+        if drop(lo, hi) {
+            removed += 1;
+            sum += (lo + hi) / 2.0;
+            n += 1.0;
+        } else {
+            keep_tris.push(*t);
+        }
+    }
+    out.vertices = m.vertices.clone();
+    out.triangles = keep_tris;
+    (out, removed, if n > 0.0 { sum / n } else { V3::zeros() })
+}
+
+/// Where a spall or bulge goes: the centre on the face, the outward normal and two in-plane axes.
+fn locate(e: &Element, face: &str, at: f64) -> Option<(V3, V3, V3, V3)> {
+    let f = face_dir(face)?;
+    let axis = if e.kind == Kind::Girder { V3::x() } else { V3::z() };
+    let base = if e.kind == Kind::Girder { 0.0 } else { e.mesh.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min) };
+    let target = base + at;
+    // The largest triangle facing that way whose span along the axis holds the position: the web or
+    // the pier face, not a chamfer or a cantilever edge.
+    let mut best: Option<(f64, V3, V3)> = None;
+    for t in &e.mesh.triangles {
+        let [a, b, c] = t.map(|i| e.mesh.vertices[i as usize]);
+        let cr = (b - a).cross(&(c - a));
+        let area = cr.norm() / 2.0;
+        let Some(n) = cr.try_normalize(0.0) else { continue };
+        let (lo, hi) = ([a, b, c].iter().map(|v| v.dot(&axis)).fold(f64::INFINITY, f64::min), [a, b, c].iter().map(|v| v.dot(&axis)).fold(f64::NEG_INFINITY, f64::max));
+        if n.dot(&f) >= 0.5 && lo <= target && target <= hi && best.is_none_or(|(ba, _, _)| area > ba) {
+            best = Some((area, (a + b + c) / 3.0, n));
+        }
+    }
+    let (_, g, n) = best?;
+    let u = (axis - n * axis.dot(&n)).try_normalize(1e-9)?;
+    let centre = g + u * ((target - g.dot(&axis)) / u.dot(&axis));
+    let w = n.cross(&u);
+    Some((centre, n, u, w))
+}
+
+/// Most grazing return kept on a displaced patch: |cos| of the incidence angle (78°).
+const MIN_COS: f64 = 0.2;
+
+/// Moves the returns of every spall and bulge patch (after scanning, per station) and gives their truth.
+pub fn apply(defects: &[Defect], scene: &Scene, stations: &[Station], raws: &mut [RawScan], to_world: impl Fn(V3) -> [f64; 3]) -> Result<Vec<Planted>> {
+    let mut planted = Vec::new();
+    for d in defects {
+        let (element, face, at, area, signed_mm) = match d {
+            Defect::Spall { element, face, at, area_m2, depth_mm } => (element, face, *at, *area_m2, -depth_mm),
+            Defect::Bulge { element, face, at, area_m2, height_mm } => (element, face, *at, *area_m2, *height_mm),
+            _ => continue,
+        };
+        let e = scene.elements.iter().find(|e| &e.name == element && e.kind != Kind::Clutter && e.kind != Kind::Terrain).ok_or_else(|| bad(format!("{element}: no such structural element (girder, pier_K, foundation)")))?;
+        let (c, n, u, w) = locate(e, face, at).ok_or_else(|| bad(format!("{element}: no {face} face at {at} m")))?;
+        let half = area.sqrt() / 2.0;
+        let shift = signed_mm * 1e-3;
+        let mut moved = 0u64;
+        for (st, raw) in stations.iter().zip(raws.iter_mut()) {
+            let o = V3::from(st.position);
+            let mut keep = vec![true; raw.points.len()];
+            for (k, p) in raw.points.iter_mut().enumerate() {
+                if raw.labels[k] != e.label {
+                    continue;
+                }
+                let r = *p - c;
+                if r.dot(&n).abs() > 0.05 || r.dot(&u).abs() > half || r.dot(&w).abs() > half {
+                    continue;
+                }
+                let ray = (*p - o).normalize();
+                let cos = ray.dot(&n);
+                if cos > -MIN_COS {
+                    keep[k] = false;
+                    continue;
+                }
+                // Along the ray onto the plane `shift` in front of the face: (p + s·ray − p)·n = shift.
+                *p += ray * (shift / cos);
+                moved += 1;
+            }
+            if keep.iter().any(|k| !k) {
+                let mut j = 0;
+                raw.points.retain(|_| (keep[j], j += 1).0);
+                j = 0;
+                raw.labels.retain(|_| (keep[j], j += 1).0);
+                j = 0;
+                raw.intensity.retain(|_| (keep[j], j += 1).0);
+            }
+        }
+        if moved == 0 {
+            return Err(bad(format!("{element}:{face}:{at}: no scan return falls on the patch (not seen from any station?)")));
+        }
+        planted.push(Planted { defect: d.clone(), element: element.clone(), area_m2: area, depth_mm: signed_mm, centre: to_world(c), normal: n.into(), count: moved });
+    }
+    Ok(planted)
+}
