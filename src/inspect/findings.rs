@@ -19,11 +19,15 @@
 //!    sign) make a region. Seen in its own plane, a displaced surface is single valued: within one cell
 //!    the deviations agree to the noise. A railing post, lamp post, bush or vehicle stands off the
 //!    surface, so one cell of it holds deviations that span much more than that: such a region is clutter
-//!    and never a finding (with labels, clutter is excluded before all this).
+//!    and never a finding (with labels, clutter is excluded before all this). So is a region standing off
+//!    by more than half its narrowest width (a railing bar hovering within the cut-off over the deck):
+//!    concrete defects are shallow against their width.
 //! 5. **Large enough.** Area (the outline of the region in its plane, grown by half the point spacing,
 //!    since the outermost points lie half a spacing inside the defect's edge) at least the class's
 //!    `min_area_m2`, a density of at least `min_density_per_m2`, and a depth (median |deviation|) of at
-//!    least the class's `min_depth_mm` less twice the element's noise.
+//!    least the class's `min_depth_mm` less twice the element's noise, and a narrowest width of at least
+//!    the cell edge (a third of the smallest finding's side): a strip a few centimetres wide along a
+//!    corner is the fillet the model does not have, not a spall.
 //!
 //! Regions that touch an element of another class (within a cell edge of its bounding box) are flagged: that is
 //! where segmentation decides which element a point belongs to, so it may have decided wrong. Out-of-
@@ -228,7 +232,7 @@ pub fn find(reference: &Reference, cloud: &PointCloud, d: &Deviations, structura
         let e = d.element[kept[ks[0]].point] as usize;
         let r = describe(reference, d, &kept, ks, e, sigma[e], tol[e], cell[e]);
         let depth_ok = r.depth_mm.abs() >= rule_of[e].min_depth_mm - 2e3 * sigma[e];
-        if r.clutter || !depth_ok || r.area_m2 < rule_of[e].min_area_m2 || r.density_per_m2 < rules.min_density_per_m2 {
+        if r.clutter || !depth_ok || r.width < cell[e] || r.area_m2 < rule_of[e].min_area_m2 || r.density_per_m2 < rules.min_density_per_m2 {
             continue;
         }
         in_finding.extend(ks.iter().map(|&k| kept[k].point));
@@ -250,6 +254,8 @@ struct Described {
     depth_mm: f64,
     area_m2: f64,
     density_per_m2: f64,
+    /// Narrowest in-plane width, m.
+    width: f64,
     clutter: bool,
 }
 
@@ -340,7 +346,12 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
     let depth = super::stats::percentile(&mut abs, 50.0);
     let spread = if spreads.is_empty() { 0.0 } else { super::stats::percentile(&mut spreads, 50.0) };
     // Noise alone spreads a few points of one cell over about ±3σ; a standing object over its height.
-    let clutter = spread > (8.0 * sigma).max(0.5 * depth);
+    // A concrete surface defect (spall, bulge, honeycomb) is shallow against its width; a "bulge" standing
+    // proud by more than half its narrowest width is an object on the surface (a railing bar or lamp
+    // base hovering within the cut-off), a "recess" that deep a hole.
+    let ext = |k: usize| plane.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max) - plane.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min);
+    let width = ext(0).min(ext(1)) + spacing;
+    let clutter = spread > (8.0 * sigma).max(0.5 * depth) || depth > width / 2.0;
     let up = dev.iter().filter(|v| **v > 0.0).count() * 2 > n;
     let mean = dev.iter().sum::<f64>() / n as f64;
     let worst = ks.iter().copied().max_by(|&a, &b| d.distance[kept[a].point].abs().total_cmp(&d.distance[kept[b].point].abs())).unwrap_or(ks[0]);
@@ -400,7 +411,7 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
         max: wld(hi),
         extent_m: [0, 1, 2].map(|a| hi[a] - lo[a]),
     };
-    Described { finding, depth_mm: depth * 1e3, area_m2: area, density_per_m2: density, clutter }
+    Described { finding, depth_mm: depth * 1e3, area_m2: area, density_per_m2: density, width, clutter }
 }
 
 /// One line per element with out-of-tolerance points outside every finding.
