@@ -350,7 +350,8 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
     // proud by more than half its narrowest width is an object on the surface (a railing bar or lamp
     // base hovering within the cut-off), a "recess" that deep a hole.
     let ext = |k: usize| plane.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max) - plane.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min);
-    let width = ext(0).min(ext(1)) + spacing;
+    // Narrowest width: the smaller extent, or the mean width across the longer one (a bar along the deck).
+    let width = ext(0).min(ext(1)).min(hull / ext(0).max(ext(1)).max(1e-9)) + spacing;
     let clutter = spread > (8.0 * sigma).max(0.5 * depth) || depth > width / 2.0;
     let up = dev.iter().filter(|v| **v > 0.0).count() * 2 > n;
     let mean = dev.iter().sum::<f64>() / n as f64;

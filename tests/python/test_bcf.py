@@ -1,8 +1,8 @@
 """BCF findings of `asbuilt run` (findings.bcf, 3.0) and `asbuilt bcf --version 2.1|3.0` on a small synthetic
 bridge: every file of the archive validates against schemas/bcf/<version>/*.xsd (xmlschema), the archive
-opens with bcf-client, there is one topic per out-of-tolerance cluster of report.json, each topic selects the
-IFC element of its cluster (same GlobalId in the IFC, read with IfcOpenShell), the viewpoint looks at the
-cluster in the IFC's local coordinates, snapshots are PNGs, and the archive is byte-identical across runs.
+opens with bcf-client, there is one topic per finding of report.json (never per raw cluster), each topic
+selects the IFC element of its finding (same GlobalId in the IFC, read with IfcOpenShell) and carries the
+report's numbers, the viewpoint looks at the finding in the IFC's local coordinates, snapshots are PNGs, and the archive is byte-identical across runs.
 """
 import json
 import pathlib
@@ -26,11 +26,10 @@ KIND = {"bcf.version": "version", "extensions.xml": "extensions", "markup.bcf": 
 @pytest.fixture(scope="module")
 def run_out(asbuilt_bin, tmp_path_factory):
     d = tmp_path_factory.mktemp("bcf")
-    for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s"],
-                 # Tolerances tighter than class B (±20 mm), so the well-fitted synthetic bridge still has
-                 # several out-of-tolerance clusters to become topics.
-                 ["--set", 'output.formats=["ifc4","ifc4x3"]', "--set", "tolerances.girder_mm=20", "--set", "tolerances.pier_mm=20",
-                  "run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
+    # Planted defects (a girder spall, a pier bulge) become findings; the sound rest of the bridge does not.
+    for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s",
+                  "--defect", "spall:girder:left:8:0.4:40", "--defect", "bulge:pier_1:left:2:0.3:30"],
+                 ["--set", 'output.formats=["ifc4","ifc4x3"]', "run", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
         p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
         assert p.returncode == 0, p.stderr
     return d / "out"
@@ -83,9 +82,9 @@ def test_archives_validate_against_the_xsds(asbuilt_bin, run_out, tmp_path):
     assert not xmlschema.XMLSchema(str(XSD / "3.0" / "markup.xsd")).is_valid(bad)
 
 
-def test_opens_with_bcf_client_one_topic_per_cluster_on_the_ifc_elements(asbuilt_bin, run_out, tmp_path):
+def test_opens_with_bcf_client_one_topic_per_finding_on_the_ifc_elements(asbuilt_bin, run_out, tmp_path):
     report = json.loads((run_out / "inspect" / "report.json").read_text())
-    clusters = report["clusters"]
+    clusters = report["findings"]
     assert len(clusters) >= 2
     for version, path, model in archives(asbuilt_bin, run_out, tmp_path):
         f = ifcopenshell.open(str(model))
@@ -97,9 +96,12 @@ def test_opens_with_bcf_client_one_topic_per_cluster_on_the_ifc_elements(asbuilt
             titles = [t.topic.title for t in topics]
             for rank, c in enumerate(clusters, 1):
                 element = by_tag[c["element"]]
-                (topic,) = [t for t in topics if t.topic.description.startswith(f"Cluster {rank} of {len(clusters)}: ")]
-                assert c["element"] in topic.topic.title and f"{c['points']} points" in topic.topic.title
-                assert f"{c['max_gap_mm']:+.1f} mm" in topic.topic.description
+                (topic,) = [t for t in topics if t.topic.description.startswith(f"Finding {rank} of {len(clusters)}: ")]
+                assert c["rank"] == rank
+                assert c["element"] in topic.topic.title and f"{c['area_m2']:.2f} m²" in topic.topic.title
+                for key in ["depth_mm", "mean_mm", "max_mm"]:
+                    assert f"{c[key]:+.1f} mm" in topic.topic.description
+                assert f"Area {c['area_m2']:.2f} m²" in topic.topic.description and c["region"] in topic.topic.description
                 (vp,) = topic.viewpoints.values()
                 guids = [comp.ifc_guid for comp in vp.visualization_info.components.selection.component]
                 assert guids == [element.GlobalId]
@@ -117,19 +119,20 @@ def test_opens_with_bcf_client_one_topic_per_cluster_on_the_ifc_elements(asbuilt
 
 
 def test_many_clusters_validate_and_open(asbuilt_bin, run_out, tmp_path):
-    """A bridge with many findings: the report's clusters repeated (shifted 1 cm per repeat) to 60 topics;
-    both versions validate file by file and open with bcf-client with one topic per cluster."""
+    """A bridge with many findings: the report's findings repeated (shifted 1 cm per repeat) to 60 topics;
+    both versions validate file by file and open with bcf-client with one topic per finding."""
     report = json.loads((run_out / "inspect" / "report.json").read_text())
-    base = report["clusters"]
+    base = report["findings"]
     clusters = []
     for k in range(60):
         c = json.loads(json.dumps(base[k % len(base)]))
         shift = 0.01 * (k // len(base))
-        for key in ["centre", "min", "max", "max_gap_at"]:
+        for key in ["centre", "min", "max", "max_at"]:
             c[key] = [c[key][0] + shift, c[key][1] + shift, c[key][2]]
         c["points"] += k
+        c["rank"] = k + 1
         clusters.append(c)
-    report["clusters"] = clusters
+    report["findings"] = clusters
     many = tmp_path / "many.json"
     many.write_text(json.dumps(report))
     for version in ["3.0", "2.1"]:
@@ -147,7 +150,7 @@ def test_byte_identical_and_model_mismatch_refused(asbuilt_bin, run_out, tmp_pat
     for p in (a, b):
         bcf(asbuilt_bin, run_out, run_out / "bridge.ifc", p, "3.0")
     assert a.read_bytes() == b.read_bytes()
-    # A model of another bridge does not have the cluster elements: refused with a clear message.
+    # A model of another bridge does not have the finding elements: refused with a clear message.
     other = tmp_path / "other.ifc"
     subprocess.run([str(asbuilt_bin), "--quiet", "export", "--elements", ROOT / "tests" / "data" / "elements_small.json", "--out", other], check=True)
     p = bcf(asbuilt_bin, run_out, other, tmp_path / "c.bcf", "3.0", check=False)
