@@ -424,3 +424,174 @@ fn synth_misregister_places_targets_unless_told_not_to() {
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---- Field phenomena (`asbuilt synth --field`): full-dome stations over a valley, shrubs, twin walls,
+// a van by a pier, sparse scans. Coarse steps keep them fast; every figure is measured on the output.
+
+/// The dade bridge with every field phenomenon, at a 1° step (~50 k merged points).
+fn dade_field() -> &'static Synthetic {
+    static S: OnceLock<Synthetic> = OnceLock::new();
+    S.get_or_init(|| {
+        let o = SynthOptions { field: synth::Phenomena::ALL, angular_step_deg: Some(1.0), seed: 2, ..SynthOptions::default() };
+        synth::generate(&o).expect("dade field")
+    })
+}
+
+fn small_field(density: Option<f64>) -> Synthetic {
+    let o = SynthOptions { field: synth::Phenomena::ALL, angular_step_deg: Some(0.5), density, seed: 3, ..small_opts() };
+    synth::generate(&o).expect("small field")
+}
+
+#[test]
+fn field_stations_scan_the_whole_dome_uncropped_and_the_merged_scan_is_cropped_to_the_bridge() {
+    let s = dade_field();
+    let (l, hw) = (s.params.length, s.params.section.half_width);
+    let mut union = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    for (rec, c) in s.stations.iter().zip(&s.station_clouds) {
+        assert_eq!(rec.station.azimuth_deg, [0.0, 360.0]);
+        assert_eq!(rec.station.elevation_deg, [-60.0, 90.0]);
+        let o = V3::from(rec.station.position);
+        let pts = local_points(s, c);
+        // All round: returns in every 45° sector of azimuth, and reaching far from the set-up.
+        let mut sectors = [0usize; 8];
+        let mut far = 0.0f64;
+        for (p, _) in &pts {
+            let d = p - o;
+            sectors[((d.y.atan2(d.x) + std::f64::consts::PI) / (std::f64::consts::PI / 4.0)) as usize % 8] += 1;
+            far = far.max(d.x.hypot(d.y));
+            union = [union[0].min(p.x), union[1].max(p.x), union[2].min(p.y), union[3].max(p.y)];
+        }
+        assert!(sectors.iter().all(|&n| n > 100), "station {}: returns per sector {sectors:?}", rec.station.index);
+        assert!(far > 150.0, "station {} reaches only {far:.0} m", rec.station.index);
+    }
+    // Together the stations see the valley: more than 3 bridge lengths along and 2.5 across.
+    assert!(union[1] - union[0] > 3.0 * l && union[3] - union[2] > 2.5 * l, "stations cover {union:?}");
+    // The merged scan keeps the region of interest: the deck footprint + 15 m.
+    let m = 15.0 + 1e-6;
+    for (p, _) in local_points(s, &s.merged) {
+        assert!(p.x >= -m && p.x <= l + m && p.y.abs() <= hw + m, "merged point {p:?} outside the region of interest");
+    }
+    let in_stations: usize = s.station_clouds.iter().map(PointCloud::len).sum();
+    assert!(s.merged.len() < in_stations / 2, "{} merged of {in_stations}", s.merged.len());
+}
+
+#[test]
+fn field_valley_rises_towards_both_deck_ends_and_beyond() {
+    let s = dade_field();
+    let (l, hw) = (s.params.length, s.params.section.half_width);
+    let v = s.params.terrain.valley.as_ref().expect("valley");
+    let ground = |c: &PointCloud, x: f64| -> f64 {
+        let mut z: Vec<f64> = local_points(s, c).iter().filter(|(p, lab)| *lab == label::TERRAIN && (p.x - x).abs() < 6.0 && p.y.abs() < hw).map(|(p, _)| p.z).collect();
+        assert!(z.len() > 10, "{} terrain points near x = {x}", z.len());
+        z.sort_by(f64::total_cmp);
+        z[z.len() / 2]
+    };
+    let mid = ground(&s.merged, l / 2.0 - 15.0).min(ground(&s.merged, l / 2.0 + 15.0));
+    let clearance = s.params.section.soffit(0.0) - mid;
+    for end in [0.0, l] {
+        let rise = ground(&s.merged, end) - mid;
+        // The drawn rise is 20–45 % of the clearance; mounds and the cross fall move it a little.
+        assert!(rise > 0.5 * v.rise && rise > 0.1 * clearance, "ground at x = {end} only {rise:.2} m above mid-span (valley rise {:.2})", v.rise);
+    }
+    // Beyond the ends the slopes go on up: seen by the stations, 1.5 bridge lengths beyond them.
+    let all: Vec<&PointCloud> = s.station_clouds.iter().collect();
+    for (end, out) in [(0.0, -0.6 * l), (l, 1.6 * l)] {
+        let mut z: Vec<f64> = all.iter().flat_map(|c| local_points(s, c)).filter(|(p, lab)| *lab == label::TERRAIN && (p.x - out).abs() < 10.0 && p.y.abs() < hw).map(|(p, _)| p.z).collect();
+        assert!(z.len() > 10, "{} terrain points near x = {out}", z.len());
+        z.sort_by(f64::total_cmp);
+        let beyond = z[z.len() / 2];
+        assert!(beyond > ground(&s.merged, end) + 0.5 * v.rise, "valley side at x = {out}: {beyond:.2} m");
+    }
+}
+
+#[test]
+fn field_shrubs_stand_against_pier_feet_and_round_the_foundation() {
+    let s = dade_field();
+    let pts = local_points(s, &s.merged);
+    let veg: Vec<&V3> = pts.iter().filter(|(_, l)| *l == label::VEGETATION).map(|(p, _)| p).collect();
+    // Plan distance of a point outside a pier foot's rectangle.
+    let near_pier = |q: &synth::bridge::PierParams, p: &V3| {
+        let dx = ((p.x - q.station).abs() - q.along[0] / 2.0).max(0.0);
+        let dy = ((p.y - q.offset).abs() - q.across[0] / 2.0).max(0.0);
+        dx.hypot(dy) < 2.0 && p.z < s.params.terrain.height(p.x, p.y) + 3.5
+    };
+    let feet: Vec<usize> = s.params.piers.iter().filter(|q| !q.on_foundation).map(|q| veg.iter().filter(|p| near_pier(q, p)).count()).collect();
+    assert_eq!(feet.len(), 4);
+    // At a 1° step (0.5–1 m between returns at these ranges) a shrub gets a few returns per station.
+    assert!(feet.iter().all(|&n| n > 0) && feet.iter().sum::<usize>() > 15, "vegetation points at the end pier feet: {feet:?}");
+    let f = s.params.foundation.as_ref().unwrap();
+    let round = veg.iter().filter(|p| ((p.x - f.station).hypot(p.y - f.offset) - f.radius) < 3.5).count();
+    assert!(round > 20, "{round} vegetation points round the foundation");
+    // Leaves, not a closed hull: thousands of facets a beam can pass between.
+    let shrubs = s.meshes.iter().find(|(n, _)| n == "shrubs").map(|(_, m)| m).expect("shrub mesh");
+    assert!(shrubs.triangles.len() > 10_000, "{} leaf facets", shrubs.triangles.len());
+    assert!(veg.len() > 200, "{} vegetation points", veg.len());
+}
+
+#[test]
+fn field_van_parks_under_the_deck_near_a_pier() {
+    let s = dade_field();
+    let [x, y, _] = s.params.clutter.van.expect("van");
+    assert!(!s.params.clutter.vehicle, "the field van replaces the preset's");
+    let van: Vec<V3> = local_points(s, &s.merged).into_iter().filter(|(_, l)| *l == label::VEHICLE).map(|(p, _)| p).collect();
+    assert!(van.len() > 10, "{} van points", van.len());
+    let c = van.iter().sum::<V3>() / van.len() as f64;
+    assert!((c.x - x).hypot(c.y - y) < 3.0 && c.y.abs() < s.params.section.half_width, "van points centred at {c:?}, van at ({x}, {y})");
+    // Near a support: its centre within 12 m of a pier or the foundation.
+    let d = s.params.piers.iter().map(|q| (q.station - x).hypot(q.offset - y)).chain(s.params.foundation.iter().map(|f| (f.station - x).hypot(f.offset - y))).fold(f64::INFINITY, f64::min);
+    assert!(d < 12.0, "van {d:.1} m from the nearest support");
+}
+
+#[test]
+fn field_twin_walls_stand_close_together_and_flare() {
+    let s = small_field(None);
+    let f = s.params.foundation.as_ref().unwrap();
+    let walls: Vec<Vec<V3>> = ["pier_1", "pier_2"]
+        .iter()
+        .map(|n| {
+            let c = &s.segmented.iter().find(|(m, _)| m == n).expect(n).1;
+            local_points(&s, c).into_iter().filter(|(_, l)| label::element_name(*l).as_deref() == Some(*n)).map(|(p, _)| p).collect()
+        })
+        .collect();
+    let (q1, q2) = (&s.params.piers[0], &s.params.piers[1]);
+    let gap = (q2.station - q1.station) - q1.along[0];
+    assert!(gap > 0.4 * f.radius && gap < 0.6 * f.radius, "gap {gap:.2} m on a {} m foundation", f.radius);
+    // Measured from the points: the inner faces, facing each other across the gap.
+    let inner1 = walls[0].iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
+    let inner2 = walls[1].iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+    assert!(((inner2 - inner1) - gap).abs() < 0.05, "measured gap {:.3} m, truth {gap:.3} m", inner2 - inner1);
+    // Walls across the axis, wider at the top than at the foot.
+    let e = synth::bridge::pier_extent(&s.params, q1);
+    let width = |pts: &[V3], z0: f64, z1: f64| {
+        let ys: Vec<f64> = pts.iter().filter(|p| p.z > z0 && p.z < z1).map(|p| p.y).collect();
+        ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) - ys.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let h = e.top - e.bottom;
+    for w in &walls {
+        let (low, high) = (width(w, e.bottom, e.bottom + 0.25 * h), width(w, e.top - 0.25 * h, e.top - 0.05 * h));
+        assert!(low > 2.0 * q1.along[0] && high > low + 0.3 * (q1.across[1] - q1.across[0]), "wall widths {low:.2} → {high:.2} m");
+    }
+}
+
+#[test]
+fn field_density_scales_the_points_and_the_survey_is_repeatable() {
+    let full = small_field(None);
+    let quarter = small_field(Some(0.25));
+    assert!((quarter.angular_step_deg - 1.0).abs() < 1e-12, "step {}", quarter.angular_step_deg);
+    let ratio = quarter.merged.len() as f64 / full.merged.len() as f64;
+    assert!((0.2..0.3).contains(&ratio), "quarter density gives {ratio:.3} of the points");
+    // Per element too: a quarter of the points on each pier.
+    let count = |s: &Synthetic, n: &str| s.segmented.iter().find(|(m, _)| m == n).map_or(0, |(_, c)| c.len()) as f64;
+    for n in ["pier_1", "pier_2", "foundation"] {
+        let r = count(&quarter, n) / count(&full, n);
+        assert!((0.15..0.35).contains(&r), "{n}: {r:.3}");
+    }
+    let again = small_field(Some(0.25));
+    assert_eq!(again.merged.len(), quarter.merged.len());
+    assert!((0..again.merged.len()).all(|i| again.merged.world(i) == quarter.merged.world(i)), "same options, same points");
+    // Off by default, and then absent from the options file.
+    let text = serde_json::to_string(&SynthOptions::default()).unwrap();
+    assert!(!text.contains("field") && !text.contains("density"), "{text}");
+    let err = synth::generate(&SynthOptions { density: Some(0.0), ..small_opts() }).err().expect("refused").to_string();
+    assert_eq!(err, "synth: density 0 is outside 0.01–16");
+}

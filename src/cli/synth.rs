@@ -16,7 +16,8 @@ use std::path::PathBuf;
 #[command(after_help = "Examples:\n  \
     asbuilt synth --preset small --out synth-small\n  \
     asbuilt synth --preset dade --points 5000000 --missing-side --out dade\n  \
-    asbuilt synth --preset dade --misregister --seed 7 --out dade-misregistered\n\n\
+    asbuilt synth --preset dade --misregister --seed 7 --out dade-misregistered\n  \
+    asbuilt synth --preset dade --field --density 0.25 --seed 3 --out dade-field-sparse\n\n\
     Output: scan.las + scan.xyz (merged, truth label as classification), stations/station_K.ply,\n\
     stations.json (poses, applied errors), segmented/{girder,pier_K,foundation,terrain}.ply, truth.json,\n\
     truth/<element>.ply, preview_top.png, preview_side.png.")]
@@ -65,6 +66,31 @@ pub struct Args {
     /// to the axis at their station.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     plan_radius: Option<f64>,
+    /// Every field phenomenon at once: --dome --valley --shrubs --twin-walls --van.
+    #[arg(long)]
+    field: bool,
+    /// Full-dome stations (360°, −60…90° elevation) to full range, at drawn distances from the deck; the
+    /// station clouds stay uncropped, the merged scan is cropped to the deck footprint + 15 m.
+    #[arg(long)]
+    dome: bool,
+    /// A wide valley (a few bridge lengths each way) rising towards both deck ends and beyond, with
+    /// mounds, a ripple and a levelled pad round the foundation.
+    #[arg(long)]
+    valley: bool,
+    /// Porous shrubs (leaves filling a crown, so beams reach into it) against the pier feet, round the
+    /// foundation and scattered nearby; labelled vegetation (4).
+    #[arg(long)]
+    shrubs: bool,
+    /// The piers on the foundation become two walls across the axis with a small gap, flaring upward.
+    #[arg(long)]
+    twin_walls: bool,
+    /// A van (label 66) parked under the deck near a pier, at any heading.
+    #[arg(long)]
+    van: bool,
+    /// Point density relative to the preset's step (or --step, or --points): 0.25 gives a quarter of the
+    /// points (the step twice as coarse).
+    #[arg(long, value_name = "SHARE")]
+    density: Option<f64>,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     json: bool,
@@ -101,6 +127,13 @@ fn options(a: &Args) -> Result<SynthOptions> {
     o.fillet_radius = a.fillet.or(o.fillet_radius);
     o.azimuth_deg = a.azimuth.unwrap_or(o.azimuth_deg);
     o.plan_radius = a.plan_radius.or(o.plan_radius);
+    let f = &mut o.field;
+    f.dome |= a.dome || a.field;
+    f.valley |= a.valley || a.field;
+    f.shrubs |= a.shrubs || a.field;
+    f.twin_walls |= a.twin_walls || a.field;
+    f.van |= a.van || a.field;
+    o.density = a.density.or(o.density);
     Ok(o)
 }
 

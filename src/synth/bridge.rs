@@ -110,6 +110,10 @@ pub struct PierParams {
     pub across: [f64; 2],
     /// Stands on the foundation (else on the terrain, embedded below it).
     pub on_foundation: bool,
+    /// Exponent `e` of the flare law `size = bottom + (top − bottom)·tᵉ` (none: 2, the quadratic flare of
+    /// the reference's mid piers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flare_exponent: Option<f64>,
 }
 
 /// The cylindrical foundation (the turntable of a swivel-built bridge in the reference).
@@ -137,10 +141,61 @@ pub struct TerrainParams {
     pub wavelength: f64,
     /// Grid cell of the terrain mesh.
     pub cell: f64,
+    /// A valley the bridge crosses instead of the plane and undulation ([`Valley`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub valley: Option<Valley>,
+}
+
+/// A valley across the bridge (`asbuilt synth --valley`): the ground is lowest at mid-length and rises
+/// towards both deck ends and on beyond them, as the slopes of a valley a viaduct spans do, with a cross
+/// fall, gaussian mounds and hollows, a short ripple, and a flat pad round the foundation.
+///
+/// Height above `base`: `rise·ξ²(1+k)/(1+kξ²) + cross_slope·y + Σ bumps + ripple`, with
+/// `ξ = (x − L/2)/(L/2)` (so exactly `rise` at the deck ends, growing without bound but ever more slowly,
+/// towards `rise·(1+k)/k`, beyond them); inside the pad the ground is the pad centre's height, blended
+/// back to the valley with a smoothstep over `pad[3]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Valley {
+    /// Bridge length the profile is scaled to (ξ = ±1 at the deck ends).
+    pub length: f64,
+    /// How much higher the ground is at the deck ends than at mid-length.
+    pub rise: f64,
+    /// Flattening of the slopes beyond the ends (k above).
+    pub flattening: f64,
+    pub cross_slope: f64,
+    /// Gaussian mounds (+) and hollows (−): `[x, y, amplitude, σ]`.
+    pub bumps: Vec<[f64; 4]>,
+    /// A plane wave `[amplitude, wavelength, direction (rad from +x), phase]`.
+    pub ripple: [f64; 4],
+    /// Levelled pad `[x, y, radius, blend]` (none without a foundation).
+    pub pad: Option<[f64; 4]>,
+}
+
+impl Valley {
+    fn shape(&self, x: f64, y: f64) -> f64 {
+        let xi = (x - self.length / 2.0) / (self.length / 2.0);
+        let k = self.flattening;
+        let bumps: f64 = self.bumps.iter().map(|[bx, by, a, s]| a * (-((x - bx).powi(2) + (y - by).powi(2)) / (2.0 * s * s)).exp()).sum();
+        let [a, wl, dir, ph] = self.ripple;
+        let wave = a * (std::f64::consts::TAU * (x * dir.cos() + y * dir.sin()) / wl + ph).sin();
+        self.rise * xi * xi * (1.0 + k) / (1.0 + k * xi * xi) + self.cross_slope * y + bumps + wave
+    }
+
+    /// Height above the terrain base at local (x, y).
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        let h = self.shape(x, y);
+        let Some([px, py, r, blend]) = self.pad else { return h };
+        let centre = self.shape(px, py);
+        let t = (((x - px).hypot(y - py) - r) / blend).clamp(0.0, 1.0);
+        centre + t * t * (3.0 - 2.0 * t) * (h - centre)
+    }
 }
 
 impl TerrainParams {
     pub fn height(&self, x: f64, y: f64) -> f64 {
+        if let Some(v) = &self.valley {
+            return self.base + v.height(x, y);
+        }
         let k = std::f64::consts::TAU / self.wavelength;
         self.base + self.slope_along * x + self.slope_across * y + self.amplitude * (k * x).sin() * (0.7 * k * y).cos()
     }
@@ -159,6 +214,35 @@ pub struct ClutterParams {
     pub bushes_per_pier: usize,
     /// A van parked under the first span.
     pub vehicle: bool,
+    /// Porous shrubs round pier feet and the foundation and scattered over the ground ([`Shrubs`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shrubs: Option<Shrubs>,
+    /// Another van, parked at `[x, y, heading°]` (local frame, heading counter-clockwise from +x) near a
+    /// pier (`asbuilt synth --van`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub van: Option<[f64; 3]>,
+}
+
+/// Shrubs as a laser sees them: leaves (small facets at random orientations) filling an ellipsoidal
+/// crown, and a few stems, so a beam may pass a gap and return from deeper in the shrub or from what is
+/// behind it. How far a beam gets follows from the leaf area density (LAD, m² of leaf per m³ of crown):
+/// with random leaf orientation, half the leaf area faces the beam, so the mean free path is
+/// 1 / (0.5·LAD), about a metre for the 1.5–3 m²/m³ of dense shrubs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Shrubs {
+    /// Shrubs against each pier that stands on the terrain.
+    pub per_pier: [usize; 2],
+    /// Shrubs round the foundation.
+    pub foundation: [usize; 2],
+    /// Shrubs scattered over the ground near the bridge (within `spread` m of the deck footprint).
+    pub scattered: [usize; 2],
+    pub spread: f64,
+    /// Crown radius range, m.
+    pub radius: [f64; 2],
+    /// Leaf area density range, m²/m³.
+    pub leaf_area_density: [f64; 2],
+    /// Leaf size (facet side) range, m.
+    pub leaf_size: [f64; 2],
 }
 
 /// Where the scanner stands.
@@ -176,6 +260,22 @@ pub struct StationLayout {
     pub deck_elevation_deg: [f64; 2],
     /// Default angular step of the preset, degrees.
     pub angular_step_deg: f64,
+    /// Full-dome set-ups instead of windows aimed at the structure ([`Dome`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dome: Option<Dome>,
+}
+
+/// Full-dome stations (`asbuilt synth --dome`): every set-up scans all round (360° × the elevation
+/// window) to the scanner's full range, as a surveyor does who scans a whole site rather than aiming at
+/// the structure; ground stations stand at drawn distances from the deck edge and along the bridge.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Dome {
+    /// Distance of a ground station from the deck edge, m (drawn in this range).
+    pub ground_offset: [f64; 2],
+    /// Instrument height range, m.
+    pub instrument_height: [f64; 2],
+    /// Elevation window of every station, degrees.
+    pub elevation_deg: [f64; 2],
 }
 
 /// Everything that defines a synthetic bridge scene.
@@ -209,8 +309,8 @@ impl BridgeParams {
     /// The reference bridge's scale (figures.md): 130 m, 33.5 m deck, 3.2–6.7 m deep girder, 6 piers with
     /// the mid-span pair flaring on a 5.5 m cylindrical foundation.
     pub fn dade() -> BridgeParams {
-        let end_pier = |station, offset| PierParams { station, offset, along: [2.2; 2], across: [5.9; 2], on_foundation: false };
-        let mid_pier = |offset| PierParams { station: 65.0, offset, along: [5.0, 8.0], across: [2.2; 2], on_foundation: true };
+        let end_pier = |station, offset| PierParams { station, offset, along: [2.2; 2], across: [5.9; 2], on_foundation: false, flare_exponent: None };
+        let mid_pier = |offset| PierParams { station: 65.0, offset, along: [5.0, 8.0], across: [2.2; 2], on_foundation: true, flare_exponent: None };
         BridgeParams {
             length: 130.0,
             section: SectionParams {
@@ -237,6 +337,7 @@ impl BridgeParams {
                 amplitude: 0.4,
                 wavelength: 40.0,
                 cell: 1.0,
+                valley: None,
             },
             clutter: ClutterParams {
                 railings: true,
@@ -246,6 +347,8 @@ impl BridgeParams {
                 lamp_height: 8.0,
                 bushes_per_pier: 4,
                 vehicle: true,
+                shrubs: None,
+                van: None,
             },
             stations: StationLayout {
                 ground: 6,
@@ -255,6 +358,7 @@ impl BridgeParams {
                 ground_elevation_deg: [-25.0, 80.0],
                 deck_elevation_deg: [-40.0, 35.0],
                 angular_step_deg: 0.1,
+                dome: None,
             },
             fillet_radius: 0.1,
             section_step: 0.5,
@@ -265,7 +369,7 @@ impl BridgeParams {
 
     /// A 30 m, 2-pier bridge with every element kind, for fast tests.
     pub fn small() -> BridgeParams {
-        let pier = |offset| PierParams { station: 15.0, offset, along: [2.4, 3.6], across: [1.0; 2], on_foundation: true };
+        let pier = |offset| PierParams { station: 15.0, offset, along: [2.4, 3.6], across: [1.0; 2], on_foundation: true, flare_exponent: None };
         BridgeParams {
             length: 30.0,
             section: SectionParams {
@@ -292,6 +396,7 @@ impl BridgeParams {
                 amplitude: 0.2,
                 wavelength: 20.0,
                 cell: 1.0,
+                valley: None,
             },
             clutter: ClutterParams {
                 railings: true,
@@ -301,6 +406,8 @@ impl BridgeParams {
                 lamp_height: 6.0,
                 bushes_per_pier: 2,
                 vehicle: true,
+                shrubs: None,
+                van: None,
             },
             stations: StationLayout {
                 ground: 4,
@@ -310,6 +417,7 @@ impl BridgeParams {
                 ground_elevation_deg: [-25.0, 80.0],
                 deck_elevation_deg: [-40.0, 35.0],
                 angular_step_deg: 0.25,
+                dome: None,
             },
             fillet_radius: 0.1,
             section_step: 0.5,
@@ -347,7 +455,11 @@ impl PierParams {
     /// Plan size (along, across) at height fraction `t` of the pier: a quadratic flare, so the change
     /// quickens towards the top as on the reference's mid-span piers.
     pub fn size_at(&self, t: f64) -> [f64; 2] {
-        let f = |v: [f64; 2]| v[0] + (v[1] - v[0]) * t * t;
+        let w = match self.flare_exponent {
+            Some(e) => t.max(0.0).powf(e),
+            None => t * t,
+        };
+        let f = |v: [f64; 2]| v[0] + (v[1] - v[0]) * w;
         [f(self.along), f(self.across)]
     }
     /// The 4 sharp corners `(x, y)` at height fraction `t`, counter-clockwise from (−along, −across).

@@ -22,6 +22,7 @@ pub mod bridge;
 pub mod bvh;
 pub mod accuracy;
 pub mod compare;
+pub mod field;
 pub mod mesh;
 pub mod plan;
 mod output;
@@ -32,6 +33,7 @@ pub mod targets;
 pub mod truth;
 
 pub use bridge::{BridgeParams, Placement};
+pub use field::Phenomena;
 pub use output::write_outputs;
 pub use truth::Truth;
 
@@ -159,6 +161,13 @@ pub struct SynthOptions {
     pub max_range: f64,
     /// Writes every cloud in this format instead of LAS + XYZ (merged) and PLY (stations, segments).
     pub cloud_format: Option<Format>,
+    /// Field phenomena ([`field`]): full-dome stations, a valley, shrubs, twin walls, a van by a pier.
+    #[serde(skip_serializing_if = "Phenomena::is_off")]
+    pub field: Phenomena,
+    /// Point density relative to the preset's (or the chosen step's, or `points`): 0.25 is a quarter of
+    /// the points, the angular step twice as coarse.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
 }
 
 impl Default for SynthOptions {
@@ -182,6 +191,8 @@ impl Default for SynthOptions {
             origin_h: 150.0,
             max_range: 270.0,
             cloud_format: None,
+            field: Phenomena::default(),
+            density: None,
         }
     }
 }
@@ -199,7 +210,23 @@ impl SynthOptions {
         if self.plan_radius.is_some() {
             p.plan_radius = self.plan_radius;
         }
+        if !self.field.is_off() {
+            field::apply(&mut p, &self.field, self.seed);
+        }
         p
+    }
+
+    /// The angular step with `density` applied (points scale with 1/step²).
+    fn step_deg(&self, p: &BridgeParams) -> f64 {
+        self.angular_step_deg.unwrap_or(p.stations.angular_step_deg) / self.density.unwrap_or(1.0).sqrt()
+    }
+
+    /// The wanted point count with `density` applied.
+    fn points_wanted(&self) -> Option<u64> {
+        self.points.map(|n| match self.density {
+            Some(d) => (n as f64 * d).round() as u64,
+            None => n,
+        })
     }
 
     /// Formats of the merged scan: LAS (for viewers and classification) and XYZ, or the forced one.
@@ -219,13 +246,19 @@ impl SynthOptions {
     /// Refuses options that cannot give a sensible scan, naming the option.
     pub fn validate(&self) -> Result<()> {
         let bad = |what: &str| Err(Error::Usage(format!("synth: {what}")));
+        if let Some(d) = self.density.filter(|d| !(0.01..=16.0).contains(d)) {
+            return bad(&format!("density {d} is outside 0.01–16"));
+        }
         let p = self.bridge_params();
-        let step = self.angular_step_deg.unwrap_or(p.stations.angular_step_deg);
+        let step = self.step_deg(&p);
         if self.points.is_none() && !(0.005..=5.0).contains(&step) {
             return bad(&format!("angular step {step}° is outside 0.005–5°"));
         }
         if let Some(n) = self.points.filter(|n| !(1_000..=500_000_000).contains(n)) {
             return bad(&format!("--points {n} is outside 1000–500000000"));
+        }
+        if let Some(n) = self.points_wanted().filter(|n| !(1_000..=500_000_000).contains(n)) {
+            return bad(&format!("--points × --density = {n} is outside 1000–500000000"));
         }
         if !(0.0..=0.5).contains(&self.outliers) {
             return bad(&format!("outlier share {} is outside 0–0.5", self.outliers));
@@ -393,7 +426,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let stations = scanner::layout(&params, &scene, opts.seed);
     let section = &params.section;
     let mut settings = ScanSettings {
-        step_deg: opts.angular_step_deg.unwrap_or(params.stations.angular_step_deg),
+        step_deg: opts.step_deg(&params),
         max_range: opts.max_range,
         noise_base: 0.0012,
         noise_ppm: 10.0,
@@ -407,7 +440,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         plan: params.plan(),
         seed: opts.seed,
     };
-    if let Some(n) = opts.points {
+    if let Some(n) = opts.points_wanted() {
         settings.step_deg = scanner::step_for_points(&scene, &stations, &settings, n);
     }
     let bar = crate::progress::bar(stations.len() as u64, "scanning stations", false);
@@ -426,8 +459,24 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let mut merged = PointCloud::empty(world_frame);
     let mut records = Vec::new();
     let mut station_clouds = Vec::new();
+    // Full-dome stations are not cropped; the merged scan is, to the region of interest, as a surveyor
+    // crops the registered survey to the bridge.
+    let roi = field::roi(&params);
+    let plan = params.plan();
     for (st, raw) in stations.iter().zip(&raws) {
         let (record, own, world) = place_station(opts, &placement, world_frame, st, raw)?;
+        let world = match roi {
+            Some([x0, x1, y0, y1]) => {
+                let keep: Vec<usize> = (0..raw.points.len())
+                    .filter(|&i| {
+                        let q = plan.unbend(raw.points[i]);
+                        (x0..=x1).contains(&q.x) && (y0..=y1).contains(&q.y)
+                    })
+                    .collect();
+                world.select(&keep)
+            }
+            None => world,
+        };
         merged.append(&world).map_err(|i| reach_error(st, i))?;
         records.push(record);
         station_clouds.push(own);

@@ -115,7 +115,7 @@ const PREVIEW_WIDTH: usize = 1600;
 /// logarithm of the points per pixel, so shadows (no points) are black and uneven density shows.
 fn preview(s: &Synthetic, view: View, path: &Path) -> Result<()> {
     let pl = s.truth.placement;
-    let [x0, x1, y0, y1] = super::bridge::terrain_extent(&s.params);
+    let [x0, x1, y0, y1] = super::field::roi(&s.params).unwrap_or_else(|| super::bridge::terrain_extent(&s.params));
     let (z0, z1) = (s.truth.terrain.min_z - pl.origin[2] - 1.0, s.params.section.crown_height + s.params.clutter.lamp_height + 2.0);
     let (v0, v1) = match view {
         View::Top => (y0, y1),

@@ -78,6 +78,9 @@ impl RawScan {
 /// it, and deck stations on the crown; each pointed at the structure with a reduced field of view.
 pub fn layout(p: &BridgeParams, scene: &Scene, seed: u64) -> Vec<Station> {
     let l = &p.stations;
+    if let Some(d) = &l.dome {
+        return dome_layout(p, d, seed);
+    }
     let mut rng = Rng::stream(seed, 0x57A7, 0);
     let mut out = Vec::new();
     let per_side = [l.ground.div_ceil(2), l.ground / 2];
@@ -98,6 +101,41 @@ pub fn layout(p: &BridgeParams, scene: &Scene, seed: u64) -> Vec<Station> {
         s.index = i + 1;
     }
     out
+}
+
+/// Full-dome set-ups: ground stations on both sides, each in its own stretch of the bridge (jittered
+/// within it) at a drawn distance from the deck edge and instrument height, deck stations on the crown;
+/// every one scans all round over the dome's elevation window.
+fn dome_layout(p: &BridgeParams, d: &super::bridge::Dome, seed: u64) -> Vec<Station> {
+    let l = &p.stations;
+    let mut rng = Rng::stream(seed, super::field::DOME, 0);
+    let station = |kind: &str, x: f64, y: f64, z: f64, rng: &mut Rng| Station {
+        index: 0,
+        kind: kind.into(),
+        position: p.plan().bend(V3::new(x, y, z)).into(),
+        heading_deg: rng.range(0.0, 360.0),
+        azimuth_deg: [0.0, 360.0],
+        elevation_deg: d.elevation_deg,
+    };
+    let per_side = [l.ground.div_ceil(2), l.ground / 2];
+    let mut made = Vec::new();
+    for (side, n) in [1.0, -1.0].into_iter().zip(per_side) {
+        for k in 0..n {
+            let x = p.length * (k as f64 + 0.5 + rng.range(-0.3, 0.3)) / n as f64;
+            let y = side * (p.section.half_width + rng.range(d.ground_offset[0], d.ground_offset[1]));
+            let z = p.terrain.height(x, y) + rng.range(d.instrument_height[0], d.instrument_height[1]);
+            made.push(station("ground", x, y, z, &mut rng));
+        }
+    }
+    for k in 0..l.deck {
+        let x = p.length * (k as f64 + 0.5 + rng.range(-0.15, 0.15)) / l.deck as f64;
+        let z = p.section.crown_height + rng.range(d.instrument_height[0], d.instrument_height[1]);
+        made.push(station("deck", x, 0.0, z, &mut rng));
+    }
+    for (i, s) in made.iter_mut().enumerate() {
+        s.index = i + 1;
+    }
+    made
 }
 
 /// A station at `pos` whose window covers the structure's box (all around when it stands inside it).

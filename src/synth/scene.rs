@@ -61,6 +61,8 @@ pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
         ("lamp_posts", label::LAMP, lamps),
         ("vegetation", label::VEGETATION, bridge::vegetation(p, &mut rng)),
         ("vehicle", label::VEHICLE, if p.clutter.vehicle { bridge::vehicle(p) } else { Mesh::default() }),
+        ("shrubs", label::VEGETATION, super::field::shrubs_mesh(p, seed)),
+        ("van", label::VEHICLE, super::field::van_mesh(p)),
         ("targets", label::TARGET, super::targets::mesh(targets)),
     ];
     for (name, label, mesh) in clutter {
