@@ -5,6 +5,9 @@
 //! a cylindrical foundation, terrain, clutter) scanned by a simulated terrestrial laser scanner
 //! ([`scanner`]: station grids, first returns through a BVH, range noise, mixed pixels, outliers) —
 //! the embedded default of `asbuilt demo` and the fixture of every accuracy test.
+//! [`field`] adds, on request, what field scans of real sites have and this survey lacks: full-dome
+//! uncropped stations over a wide valley, porous shrubs at pier feet, twin walls close together, a van
+//! by a pier; `density` thins any survey (0.25: a quarter of the points).
 //!
 //! [`generate`] builds everything in memory; [`write_outputs`] writes the folder:
 //! ```text
