@@ -59,7 +59,8 @@ fn main() {
         let fit_s = t.elapsed().as_secs_f64();
         let set = ElementSet::new("dade", 0, elements);
         if let Ok(dir) = std::env::var("ASBUILT_BENCH_OUT") {
-            set.write(&std::path::Path::new(&dir).join(format!("scene_{}_elements.json", k + 1))).expect("write elements");
+            set.write(&std::path::Path::new(&dir).join(format!("scene_{}_elements.json", k + 1)))
+                .expect("write elements");
         }
         let t = Instant::now();
         let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
@@ -76,7 +77,14 @@ fn main() {
             rayon::current_num_threads()
         );
         for e in compare::errors(&set, &s.truth) {
-            println!("  points   {:<10} {:<9} n {:>6}  RMS {:6.2} mm  max {:7.2} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);
+            println!(
+                "  points   {:<10} {:<9} n {:>6}  RMS {:6.2} mm  max {:7.2} mm",
+                format!("{:?}", e.class).to_lowercase(),
+                e.what,
+                e.count,
+                e.rms_mm,
+                e.max_mm
+            );
         }
         for e in accuracy::surface_errors(&m, &s) {
             println!(

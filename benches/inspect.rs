@@ -59,7 +59,10 @@ fn model() -> Reference {
         .iter()
         .filter_map(|e| {
             let c = class(&e.name)?;
-            let mesh = Mesh { vertices: e.mesh.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: e.mesh.triangles.clone() };
+            let mesh = Mesh {
+                vertices: e.mesh.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(),
+                triangles: e.mesh.triangles.clone(),
+            };
             Some(Element { id: e.name.clone(), name: e.name.clone(), class: c, mesh })
         })
         .collect();
@@ -70,13 +73,22 @@ fn model() -> Reference {
         e.mesh = subdivide(&e.mesh);
     }
     let pl = asbuilt::synth::SynthOptions::default().placement();
-    Reference { bridge: "dade".into(), frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() }, elements }
+    Reference {
+        bridge: "dade".into(),
+        frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() },
+        elements,
+    }
 }
 
 /// `n` world points near the surfaces, in random order.
 fn points(r: &Reference, n: usize) -> Vec<[f64; 3]> {
-    let tris: Vec<[[f64; 3]; 3]> = r.elements.iter().flat_map(|e| e.mesh.triangles.iter().map(|t| t.map(|k| e.mesh.vertices[k as usize]))).collect();
-    let cross = |u: [f64; 3], v: [f64; 3]| [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let tris: Vec<[[f64; 3]; 3]> = r
+        .elements
+        .iter()
+        .flat_map(|e| e.mesh.triangles.iter().map(|t| t.map(|k| e.mesh.vertices[k as usize])))
+        .collect();
+    let cross =
+        |u: [f64; 3], v: [f64; 3]| [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
     let mut cdf = Vec::with_capacity(tris.len());
     let mut total = 0.0;
     for [a, b, c] in &tris {
@@ -158,7 +170,13 @@ fn main() {
         tris.extend(e.mesh.triangles.iter().flat_map(|t| t.map(|k| k + base)));
     }
     write_npy(&dir.join("vertices.npy"), "<f8", 3, verts.len() / 3, &f64_bytes(verts.into_iter()));
-    write_npy(&dir.join("triangles.npy"), "<u4", 3, tris.len() / 3, &tris.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
+    write_npy(
+        &dir.join("triangles.npy"),
+        "<u4",
+        3,
+        tris.len() / 3,
+        &tris.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(),
+    );
     write_npy(&dir.join("points.npy"), "<f8", 3, n, &f64_bytes((0..n).flat_map(|i| cloud.world(i))));
     write_npy(&dir.join("origin.npy"), "<f8", 1, 3, &f64_bytes(r.frame.origin.into_iter()));
     write_npy(&dir.join("ours.npy"), "<f8", 1, n, &f64_bytes(d.distance.iter().copied()));
@@ -171,10 +189,21 @@ fn main() {
     let text = String::from_utf8_lossy(&out.stdout);
     let v: Vec<f64> = text.split_whitespace().filter_map(|x| x.parse().ok()).collect();
     if let [signed, unsigned, median, p99, sign, local, local_p99] = v[..] {
-        println!("open3d RaycastingScene: compute_signed_distance {signed:.2} s, compute_distance {unsigned:.2} s (float32, raw coordinates)");
-        println!("  open3d error against the exact distances: median {median:.3} mm, p99 {p99:.3} mm, sign differs for {sign:.3} % of points");
-        println!("  open3d in model-centred coordinates: compute_signed_distance {local:.2} s, p99 error {local_p99:.4} mm");
-        println!("ratio: asbuilt is {:.2}× faster than open3d's signed distance ({:.2}× its unsigned distance; {:.2}× its signed distance in centred coordinates)", signed / t_ours, unsigned / t_ours, local / t_ours);
+        println!(
+            "open3d RaycastingScene: compute_signed_distance {signed:.2} s, compute_distance {unsigned:.2} s (float32, raw coordinates)"
+        );
+        println!(
+            "  open3d error against the exact distances: median {median:.3} mm, p99 {p99:.3} mm, sign differs for {sign:.3} % of points"
+        );
+        println!(
+            "  open3d in model-centred coordinates: compute_signed_distance {local:.2} s, p99 error {local_p99:.4} mm"
+        );
+        println!(
+            "ratio: asbuilt is {:.2}× faster than open3d's signed distance ({:.2}× its unsigned distance; {:.2}× its signed distance in centred coordinates)",
+            signed / t_ours,
+            unsigned / t_ours,
+            local / t_ours
+        );
     } else {
         println!("unexpected open3d output: {text}");
     }

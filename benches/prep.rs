@@ -117,34 +117,64 @@ fn list(times: &[f64]) -> String {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let repeat_at = args.iter().position(|a| a == "--repeat");
-    let repeat: usize = repeat_at.and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("--repeat N: a whole number")).unwrap_or(3);
-    let positional: Vec<&String> = args.iter().enumerate().filter(|(i, _)| repeat_at.is_none_or(|r| *i != r && *i != r + 1)).map(|(_, a)| a).collect();
+    let repeat: usize =
+        repeat_at.and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("--repeat N: a whole number")).unwrap_or(3);
+    let positional: Vec<&String> = args
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| repeat_at.is_none_or(|r| *i != r && *i != r + 1))
+        .map(|(_, a)| a)
+        .collect();
     let n: u64 = positional.iter().find_map(|a| a.parse().ok()).unwrap_or(10_000_000);
-    let named: Vec<String> = positional.iter().filter(|a| ["icp", "sor", "voxel"].contains(&a.as_str())).map(|a| a.to_string()).collect();
+    let named: Vec<String> =
+        positional.iter().filter(|a| ["icp", "sor", "voxel"].contains(&a.as_str())).map(|a| a.to_string()).collect();
     let run = |task: &str| named.is_empty() || named.iter().any(|a| a == task);
     let tasks: Vec<&str> = ["icp", "sor", "voxel"].into_iter().filter(|t| run(t)).collect();
     let threads = rayon::current_num_threads();
     let t = Instant::now();
-    let s = synth::generate(&SynthOptions { preset: Preset::Dade, misregister: true, points: Some(n), ..SynthOptions::default() }).expect("synth");
-    println!("synth dade --misregister: {} points, {} stations in {:.1} s ({threads} threads); every task best of {repeat}", s.merged.len(), s.stations.len(), t.elapsed().as_secs_f64());
+    let s = synth::generate(&SynthOptions {
+        preset: Preset::Dade,
+        misregister: true,
+        points: Some(n),
+        ..SynthOptions::default()
+    })
+    .expect("synth");
+    println!(
+        "synth dade --misregister: {} points, {} stations in {:.1} s ({threads} threads); every task best of {repeat}",
+        s.merged.len(),
+        s.stations.len(),
+        t.elapsed().as_secs_f64()
+    );
 
     // 1. Two stations: the two largest ground stations next to each other (first two in synth's layout).
     let (a, b) = (0usize, 1usize);
     let ca = thin(&s.station_clouds[a], 1_000_000);
     let cb = thin(&s.station_clouds[b], 1_000_000);
-    let (true_a, rough_b, true_b) = (s.stations[a].true_pose.clone(), s.stations[b].pose.clone(), &s.stations[b].true_pose);
+    let (true_a, rough_b, true_b) =
+        (s.stations[a].true_pose.clone(), s.stations[b].pose.clone(), &s.stations[b].true_pose);
     let (e0_mm, e0_deg) = error(&rot(&rough_b), &Vector3::from(rough_b.translation), true_b);
     let mut t_ours = f64::NAN;
     if run("icp") {
         let (best, al, times) = best_of(repeat, || {
-            prep::align(&[ca.clone(), cb.clone()], &[true_a.clone(), rough_b.clone()], &RegisterOptions { target_radius: None, ..RegisterOptions::default() }).expect("align")
+            prep::align(
+                &[ca.clone(), cb.clone()],
+                &[true_a.clone(), rough_b.clone()],
+                &RegisterOptions { target_radius: None, ..RegisterOptions::default() },
+            )
+            .expect("align")
         });
         t_ours = best;
         let got = &al.stations[1].pose;
         let (mm, deg) = error(&rot(got), &Vector3::from(got.translation), true_b);
         println!(
             "asbuilt ICP: stations {} + {} ({} + {} points), start {e0_mm:.1} mm / {e0_deg:.4}° off → {mm:.3} mm / {deg:.5}° from truth in {t_ours:.2} s (normals included; runs {}), rms {:.2} mm, overlap {:.0} %",
-            a + 1, b + 1, ca.len(), cb.len(), list(&times), al.stations[1].rms_mm, al.stations[1].overlap * 100.0
+            a + 1,
+            b + 1,
+            ca.len(),
+            cb.len(),
+            list(&times),
+            al.stations[1].rms_mm,
+            al.stations[1].overlap * 100.0
         );
     }
 
@@ -154,13 +184,24 @@ fn main() {
     if run("sor") {
         let (best, (k, threshold), times) = best_of(repeat, || prep::clean::statistical(merged, 16, 3.0));
         (t_sor, kept) = (best, k);
-        println!("asbuilt statistical outlier removal: {} points, k = 16, σ × 3: {} removed (threshold {:.1} mm) in {t_sor:.2} s (runs {})", merged.len(), merged.len() - kept.len(), threshold * 1e3, list(&times));
+        println!(
+            "asbuilt statistical outlier removal: {} points, k = 16, σ × 3: {} removed (threshold {:.1} mm) in {t_sor:.2} s (runs {})",
+            merged.len(),
+            merged.len() - kept.len(),
+            threshold * 1e3,
+            list(&times)
+        );
     }
     let mut t_vox = f64::NAN;
     if run("voxel") {
         let (best, vox, times) = best_of(repeat, || prep::voxel::representatives(merged, 0.02).expect("voxel"));
         t_vox = best;
-        println!("asbuilt voxel downsampling 2 cm: {} → {} points in {t_vox:.2} s (runs {})", merged.len(), vox.len(), list(&times));
+        println!(
+            "asbuilt voxel downsampling 2 cm: {} → {} points in {t_vox:.2} s (runs {})",
+            merged.len(),
+            vox.len(),
+            list(&times)
+        );
     }
 
     let Some(python) = std::env::var_os("ASBUILT_BENCH_PYTHON") else {
@@ -171,26 +212,43 @@ fn main() {
     std::fs::create_dir_all(&dir).unwrap();
     let o = Vector3::from(merged.frame().origin());
     let world = |c: &PointCloud, p: &Pose| -> Vec<f64> {
-        (0..c.len()).flat_map(|i| {
-            let w = rot(p) * Vector3::from(c.world(i)) + Vector3::from(p.translation) - o;
-            [w.x, w.y, w.z]
-        }).collect()
+        (0..c.len())
+            .flat_map(|i| {
+                let w = rot(p) * Vector3::from(c.world(i)) + Vector3::from(p.translation) - o;
+                [w.x, w.y, w.z]
+            })
+            .collect()
     };
     if run("icp") {
         write_npy(&dir.join("icp_target.npy"), "<f8", 3, ca.len(), &f64_bytes(world(&ca, &true_a).into_iter()));
         write_npy(&dir.join("icp_source.npy"), "<f8", 3, cb.len(), &f64_bytes(world(&cb, &rough_b).into_iter()));
     }
     if run("sor") || run("voxel") {
-        write_npy(&dir.join("merged.npy"), "<f8", 3, merged.len(), &f64_bytes((0..merged.len()).flat_map(|i| merged.world(i))));
+        write_npy(
+            &dir.join("merged.npy"),
+            "<f8",
+            3,
+            merged.len(),
+            &f64_bytes((0..merged.len()).flat_map(|i| merged.world(i))),
+        );
     }
-    let out = std::process::Command::new(python).arg("-c").arg(OPEN3D).arg(&dir).arg(tasks.join(",")).arg(repeat.to_string()).output().expect("python runs");
+    let out = std::process::Command::new(python)
+        .arg("-c")
+        .arg(OPEN3D)
+        .arg(&dir)
+        .arg(tasks.join(","))
+        .arg(repeat.to_string())
+        .output()
+        .expect("python runs");
     let _ = std::fs::remove_dir_all(&dir);
     if !out.status.success() {
         println!("open3d failed: {}", String::from_utf8_lossy(&out.stderr));
         return;
     }
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("open3d json");
-    let all = |task: &serde_json::Value| -> Vec<f64> { task["all"].as_array().map(|a| a.iter().filter_map(|t| t.as_f64()).collect()).unwrap_or_default() };
+    let all = |task: &serde_json::Value| -> Vec<f64> {
+        task["all"].as_array().map(|a| a.iter().filter_map(|t| t.as_f64()).collect()).unwrap_or_default()
+    };
     if run("icp") {
         let icp = &v["icp"];
         let tm: Vec<Vec<f64>> = serde_json::from_value(icp["T"].clone()).unwrap();
@@ -203,21 +261,36 @@ fn main() {
         let (o_n, o_icp) = (icp["normals"].as_f64().unwrap(), icp["icp"].as_f64().unwrap());
         println!(
             "open3d ICP (re-centred): estimate_normals {o_n:.2} s + point-to-plane registration_icp {o_icp:.2} s = {:.2} s (runs {}), fitness {:.3}, {o_mm:.3} mm / {o_deg:.5}° from truth",
-            o_n + o_icp, list(&all(icp)), icp["fitness"].as_f64().unwrap()
+            o_n + o_icp,
+            list(&all(icp)),
+            icp["fitness"].as_f64().unwrap()
         );
-        println!("ratio ICP: asbuilt is {:.2}× faster than open3d (normals included on both sides)", (o_n + o_icp) / t_ours);
+        println!(
+            "ratio ICP: asbuilt is {:.2}× faster than open3d (normals included on both sides)",
+            (o_n + o_icp) / t_ours
+        );
     }
     if run("sor") {
         let sor = &v["sor"];
         let (o_sor, o_kept) = (sor["seconds"].as_f64().unwrap(), sor["kept"].as_u64().unwrap());
-        let same = o_kept as usize == kept.len() && sor["kept_idx_sum"].as_u64().unwrap() == kept.iter().map(|&i| i as u64).sum::<u64>();
-        println!("open3d remove_statistical_outlier: {o_sor:.2} s (runs {}), {} removed ({})", list(&all(sor)), merged.len() as u64 - o_kept, if same { "the same points as asbuilt" } else { "not the same set as asbuilt" });
+        let same = o_kept as usize == kept.len()
+            && sor["kept_idx_sum"].as_u64().unwrap() == kept.iter().map(|&i| i as u64).sum::<u64>();
+        println!(
+            "open3d remove_statistical_outlier: {o_sor:.2} s (runs {}), {} removed ({})",
+            list(&all(sor)),
+            merged.len() as u64 - o_kept,
+            if same { "the same points as asbuilt" } else { "not the same set as asbuilt" }
+        );
         println!("ratio SOR: asbuilt is {:.2}× faster than open3d", o_sor / t_sor);
     }
     if run("voxel") {
         let vx = &v["voxel"];
         let o_vox = vx["seconds"].as_f64().unwrap();
-        println!("open3d voxel_down_sample 2 cm: {o_vox:.2} s (runs {}), {} points (centroids; asbuilt keeps measured points)", list(&all(vx)), vx["points"].as_u64().unwrap());
+        println!(
+            "open3d voxel_down_sample 2 cm: {o_vox:.2} s (runs {}), {} points (centroids; asbuilt keeps measured points)",
+            list(&all(vx)),
+            vx["points"].as_u64().unwrap()
+        );
         println!("ratio voxel: asbuilt is {:.2}× faster than open3d", o_vox / t_vox);
     }
 }

@@ -12,7 +12,8 @@ fn main() {
     let seeds: Vec<u64> = args.iter().skip(1).filter_map(|s| s.parse().ok()).collect();
     let sets: Vec<String> = args.iter().filter(|a| a.contains('=')).cloned().collect();
     let overrides = asbuilt::config::Overrides::parse(&sets).expect("KEY=VALUE");
-    let opts: SegmentOptions = asbuilt::config::parse(std::path::Path::new("(args)"), "", &overrides).expect("options").segment;
+    let opts: SegmentOptions =
+        asbuilt::config::parse(std::path::Path::new("(args)"), "", &overrides).expect("options").segment;
     let seeds = if seeds.is_empty() { vec![1, 2, 3] } else { seeds };
     for seed in seeds {
         let s = synth::generate(&SynthOptions { preset, seed, ..SynthOptions::default() }).expect("synth");
@@ -22,7 +23,12 @@ fn main() {
         let t = Instant::now();
         let seg = segment::segment(&cloud, &opts).expect("segment");
         let dt = t.elapsed().as_secs_f64();
-        println!("{preset:?} seed {seed}: {} points, segmented in {dt:.2} s, {} piers, {} footings", cloud.len(), seg.report.piers.len(), seg.report.footings.len());
+        println!(
+            "{preset:?} seed {seed}: {} points, segmented in {dt:.2} s, {} piers, {} footings",
+            cloud.len(),
+            seg.report.piers.len(),
+            seg.report.footings.len()
+        );
         print!("{}", segment::truth::table(&segment::truth::compare(&truth, &seg.labels)));
         if std::env::var_os("CONFUSION").is_some() {
             let mut m = std::collections::BTreeMap::new();

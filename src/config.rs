@@ -90,7 +90,13 @@ pub struct Tolerances {
 impl Default for Tolerances {
     /// NPRA R762 chapter 84, tolerance class B.
     fn default() -> Self {
-        Tolerances { class: "NPRA R762 class B".into(), girder_mm: 30.0, pier_mm: 30.0, foundation_mm: 100.0, terrain_mm: 100.0 }
+        Tolerances {
+            class: "NPRA R762 class B".into(),
+            girder_mm: 30.0,
+            pier_mm: 30.0,
+            foundation_mm: 100.0,
+            terrain_mm: 100.0,
+        }
     }
 }
 
@@ -135,9 +141,15 @@ impl Default for Findings {
 impl Findings {
     /// Refuses rules that cannot select anything, naming the key.
     pub fn check(&self) -> std::result::Result<(), String> {
-        let rules = [("girder", &self.girder), ("pier", &self.pier), ("foundation", &self.foundation), ("terrain", &self.terrain)];
+        let rules = [
+            ("girder", &self.girder),
+            ("pier", &self.pier),
+            ("foundation", &self.foundation),
+            ("terrain", &self.terrain),
+        ];
         for (name, r) in rules {
-            if !(r.min_area_m2.is_finite() && r.min_area_m2 > 0.0 && r.min_depth_mm.is_finite() && r.min_depth_mm > 0.0) {
+            if !(r.min_area_m2.is_finite() && r.min_area_m2 > 0.0 && r.min_depth_mm.is_finite() && r.min_depth_mm > 0.0)
+            {
                 return Err(format!("findings.{name}: min_area_m2 and min_depth_mm must be positive numbers"));
             }
         }
@@ -187,7 +199,15 @@ pub struct GirderFit {
 
 impl Default for GirderFit {
     fn default() -> Self {
-        GirderFit { slice_spacing: 0.5, slice_half_width: 0.05, min_segment_length: 3.0, max_segment_length: 16.5, fillets: false, corner_exclusion: 0.15, segment_tolerance: 0.01 }
+        GirderFit {
+            slice_spacing: 0.5,
+            slice_half_width: 0.05,
+            min_segment_length: 3.0,
+            max_segment_length: 16.5,
+            fillets: false,
+            corner_exclusion: 0.15,
+            segment_tolerance: 0.01,
+        }
     }
 }
 
@@ -328,7 +348,15 @@ pub struct Clean {
 
 impl Default for Clean {
     fn default() -> Self {
-        Clean { sor_k: 16, sor_sigma: 3.0, radius: 0.0, radius_min_neighbours: 4, cluster_radius: 0.1, cluster_min_points: 50, voxel: 0.0 }
+        Clean {
+            sor_k: 16,
+            sor_sigma: 3.0,
+            radius: 0.0,
+            radius_min_neighbours: 4,
+            cluster_radius: 0.1,
+            cluster_min_points: 50,
+            voxel: 0.0,
+        }
     }
 }
 
@@ -359,7 +387,11 @@ pub struct Output {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { dir: PathBuf::from("out"), formats: vec![OutputFormat::Ifc4, OutputFormat::Glb, OutputFormat::Xlsx], deviation_points: 200_000 }
+        Output {
+            dir: PathBuf::from("out"),
+            formats: vec![OutputFormat::Ifc4, OutputFormat::Glb, OutputFormat::Xlsx],
+            deviation_points: 200_000,
+        }
     }
 }
 
@@ -389,9 +421,8 @@ impl Overrides {
             let (last, parents) = parts.split_last().expect("split yields one part");
             for p in parents {
                 let entry = table.entry((*p).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-                table = entry
-                    .as_table_mut()
-                    .ok_or_else(|| Error::Usage(format!("--set {key}: `{p}` is not a section")))?;
+                table =
+                    entry.as_table_mut().ok_or_else(|| Error::Usage(format!("--set {key}: `{p}` is not a section")))?;
             }
             table.insert((*last).to_string(), value);
         }
@@ -456,7 +487,8 @@ pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Config> {
 /// the dotted key and the reason.
 pub fn validate(config: &Config) -> std::result::Result<(), (String, String)> {
     let schema = schema();
-    let value = serde_json::to_value(config).map_err(|e| (String::new(), format!("cannot check the configuration: {e}")))?;
+    let value =
+        serde_json::to_value(config).map_err(|e| (String::new(), format!("cannot check the configuration: {e}")))?;
     check_node(&schema, &schema, &value, "")?;
     let g = &config.fit.girder;
     if g.max_segment_length < g.min_segment_length {
@@ -470,7 +502,12 @@ pub fn validate(config: &Config) -> std::result::Result<(), (String, String)> {
 
 /// Walks one schema node and its value: objects by property, numbers against `minimum` / `maximum`.
 /// Non-finite numbers serialise to JSON `null`, which a number-typed node does not accept.
-fn check_node(root: &serde_json::Value, node: &serde_json::Value, value: &serde_json::Value, key: &str) -> std::result::Result<(), (String, String)> {
+fn check_node(
+    root: &serde_json::Value,
+    node: &serde_json::Value,
+    value: &serde_json::Value,
+    key: &str,
+) -> std::result::Result<(), (String, String)> {
     use serde_json::Value;
     let node = match node.get("$ref").and_then(Value::as_str).and_then(|r| r.strip_prefix("#/")) {
         Some(pointer) => root.pointer(&format!("/{pointer}")).unwrap_or(node),
@@ -495,7 +532,9 @@ fn check_node(root: &serde_json::Value, node: &serde_json::Value, value: &serde_
         return Ok(());
     }
     match value {
-        Value::Null if !types.contains(&"null") => Err((key.to_string(), "must be a finite number, not nan or infinity".into())),
+        Value::Null if !types.contains(&"null") => {
+            Err((key.to_string(), "must be a finite number, not nan or infinity".into()))
+        }
         Value::Number(n) => {
             let v = n.as_f64().unwrap_or(f64::NAN);
             if let Some(min) = node.get("minimum").and_then(Value::as_f64)

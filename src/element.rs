@@ -251,7 +251,13 @@ pub struct ElementSet {
 
 impl ElementSet {
     pub fn new(bridge: impl Into<String>, epsg: u32, elements: Vec<ElementDef>) -> Self {
-        ElementSet { schema_version: SCHEMA_VERSION, bridge: bridge.into(), epsg, tool_version: crate::VERSION.into(), elements }
+        ElementSet {
+            schema_version: SCHEMA_VERSION,
+            bridge: bridge.into(),
+            epsg,
+            tool_version: crate::VERSION.into(),
+            elements,
+        }
     }
 
     /// Reads and validates `elements.json`.
@@ -317,7 +323,10 @@ fn check_axis(a: &Axis) -> std::result::Result<(), (String, String)> {
         return Err(("geometry.axis.origin".into(), "not a finite number".into()));
     }
     if !(len.is_finite() && len > 0.0) {
-        return Err(("geometry.axis.direction".into(), format!("the axis direction {:?} has no length: it must point along the element", a.direction)));
+        return Err((
+            "geometry.axis.direction".into(),
+            format!("the axis direction {:?} has no length: it must point along the element", a.direction),
+        ));
     }
     Ok(())
 }
@@ -360,7 +369,10 @@ fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> 
         Geometry::Terrain(t) => {
             let n = t.vertices.len() as u32;
             if let Some(k) = t.triangles.iter().position(|tri| tri.iter().any(|&v| v >= n)) {
-                return Err((format!("geometry.triangles[{k}]"), format!("vertex index out of range (have {n} vertices)")));
+                return Err((
+                    format!("geometry.triangles[{k}]"),
+                    format!("vertex index out of range (have {n} vertices)"),
+                ));
             }
             if t.filled.len() != t.triangles.len() {
                 return Err(("geometry.filled".into(), "needs one flag per triangle".into()));

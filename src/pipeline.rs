@@ -130,7 +130,8 @@ pub fn run_segmented(
     }
 
     let model = stage(&mut stages, "model", || {
-        let mut m = model::build(&set, &model::Options::from_config(cfg)).map_err(|e| e.at(&out.join("elements.json")))?;
+        let mut m =
+            model::build(&set, &model::Options::from_config(cfg)).map_err(|e| e.at(&out.join("elements.json")))?;
         m.epsg = cfg.project.epsg;
         let volume: f64 = m.solids.iter().filter_map(|s| s.quantities.volume).sum();
         let summary = format!("{} solids, {volume:.1} m³", m.solids.len());
@@ -142,7 +143,11 @@ pub fn run_segmented(
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
         cfg.findings.check().map_err(crate::Error::Usage)?;
-        let opts = crate::inspect::Options { tolerances: cfg.tolerances.clone(), findings: cfg.findings.clone(), ..crate::inspect::Options::default() };
+        let opts = crate::inspect::Options {
+            tolerances: cfg.tolerances.clone(),
+            findings: cfg.findings.clone(),
+            ..crate::inspect::Options::default()
+        };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
         let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
@@ -151,7 +156,10 @@ pub fn run_segmented(
         snapshot_points = crate::export::bcf::finding_points(&coloured, &ins.report.findings);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {
-            Some(st) => format!("{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance", c.compared, c.total, st.rms_mm, st.in_tol_pct),
+            Some(st) => format!(
+                "{} of {} points compared: RMS {:.1} mm, {:.1} % within tolerance",
+                c.compared, c.total, st.rms_mm, st.in_tol_pct
+            ),
             None => format!("none of {} points within the cut-off", c.total),
         };
         Ok(((ins.report, layer), summary))
@@ -171,26 +179,45 @@ pub fn run_segmented(
                 _ => None,
             };
             match (container, &layer) {
-                (Some(container), Some(_)) => gltf::Gltf { options: options.clone(), container, points: layer.clone() }.export(&model, path)?,
+                (Some(container), Some(_)) => {
+                    gltf::Gltf { options: options.clone(), container, points: layer.clone() }.export(&model, path)?
+                }
                 _ => format.exporter_in(&options, *schema).export(&model, path)?,
             }
         }
-        let names: Vec<String> = outputs.iter().map(|(_, _, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> =
+            outputs.iter().map(|(_, _, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
         Ok(((), names.join(", ")))
     })?;
     files.extend(outputs.iter().map(|(_, _, p)| p.clone()));
     if layer.as_ref().is_some_and(|l| !l.positions.is_empty()) {
-        files.extend(outputs.iter().filter(|(f, _, _)| matches!(f, ModelFormat::Glb | ModelFormat::Gltf)).map(|(_, _, p)| gltf::deviation_path(p)));
+        files.extend(
+            outputs
+                .iter()
+                .filter(|(f, _, _)| matches!(f, ModelFormat::Glb | ModelFormat::Gltf))
+                .map(|(_, _, p)| gltf::deviation_path(p)),
+        );
     }
 
     // The findings as BCF topics on the (first) IFC file written.
     if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {
         let path = out.join("findings.bcf");
         stage(&mut stages, "bcf", || {
-            let guids: Vec<String> = inspection.findings.iter().map(|c| crate::export::guid::derive(&inspection.bridge, &c.element)).collect();
+            let guids: Vec<String> = inspection
+                .findings
+                .iter()
+                .map(|c| crate::export::guid::derive(&inspection.bridge, &c.element))
+                .collect();
             let model_ref = crate::export::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
             let points = |k: usize| snapshot_points.get(k).cloned().unwrap_or_default();
-            let topics = crate::export::bcf::write(&path, crate::export::bcf::Version::V3_0, &inspection, &model_ref, &time_stamp(false), points)?;
+            let topics = crate::export::bcf::write(
+                &path,
+                crate::export::bcf::Version::V3_0,
+                &inspection,
+                &model_ref,
+                &time_stamp(false),
+                points,
+            )?;
             Ok(((), format!("{} topics on {}", topics.len(), model_ref.file_name)))
         })?;
         files.push(path);
@@ -209,7 +236,10 @@ pub fn run_segmented(
 
 /// Per element, the deviation results that go into the IFC: of the structural points where the scan has
 /// labels, else of all compared points.
-fn deviations(r: &crate::inspect::report::Report, tolerance_class: &str) -> std::collections::BTreeMap<String, ifc::Deviation> {
+fn deviations(
+    r: &crate::inspect::report::Report,
+    tolerance_class: &str,
+) -> std::collections::BTreeMap<String, ifc::Deviation> {
     r.elements
         .iter()
         .filter_map(|e| {
@@ -239,7 +269,9 @@ fn merged(files: &[PathBuf], read: &crate::cloud::io::ReadOptions) -> Result<cra
         let c = crate::cloud::io::read(f, read)?;
         match all.as_mut() {
             None => all = Some(c),
-            Some(m) => m.append(&c).map_err(|i| Error::at_record(f, "point", i as u64, "lies beyond the ±21 km reach of the first file's frame"))?,
+            Some(m) => m.append(&c).map_err(|i| {
+                Error::at_record(f, "point", i as u64, "lies beyond the ±21 km reach of the first file's frame")
+            })?,
         }
     }
     all.ok_or_else(|| Error::Usage("no element clouds".into()))
@@ -291,7 +323,11 @@ pub fn run_stations(
         let s = &reg.alignment.stations;
         let largest = s.iter().map(|r| r.correction.distance_mm).fold(0.0, f64::max);
         let rms = s.iter().filter(|r| !r.reference).map(|r| r.rms_mm).fold(0.0, f64::max);
-        let summary = format!("{} stations, {} points; corrections up to {largest:.1} mm, residual RMS up to {rms:.2} mm", s.len(), reg.cloud.len());
+        let summary = format!(
+            "{} stations, {} points; corrections up to {largest:.1} mm, residual RMS up to {rms:.2} mm",
+            s.len(),
+            reg.cloud.len()
+        );
         Ok((reg.cloud, summary))
     })?;
     let cleaned = stage(&mut stages, "clean", || {
@@ -305,14 +341,16 @@ pub fn run_stations(
         let seg = crate::segment::segment(&cleaned, &cfg.segment)?;
         warnings.extend(seg.report.warnings.iter().cloned());
         crate::segment::write_folder(&cleaned, &seg, &dir)?;
-        let summary = format!("{} piers, {} footings into {}", seg.report.piers.len(), seg.report.footings.len(), dir.display());
+        let summary =
+            format!("{} piers, {} footings into {}", seg.report.piers.len(), seg.report.footings.len(), dir.display());
         Ok(((), summary))
     })?;
     drop(cleaned);
     // The fit below reads the segmented clouds back: they must be in place (a segmentation that
     // succeeded is a consistent output of its own; the model files still appear all together).
     crate::cloud::io::atomic::Transaction::commit_so_far()?;
-    let (mut report, set, model, inspection) = run_segmented(cfg, &crate::cloud::io::ReadOptions::default(), &dir, out)?;
+    let (mut report, set, model, inspection) =
+        run_segmented(cfg, &crate::cloud::io::ReadOptions::default(), &dir, out)?;
     stages.append(&mut report.stages);
     report.stages = stages;
     warnings.append(&mut report.warnings);

@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{scratch};
+use common::scratch;
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_asbuilt"));
@@ -97,14 +97,22 @@ fn unknown_config_key_is_an_error_naming_file_line_and_key() {
 fn committed_config_schema_is_current() {
     let committed: serde_json::Value =
         serde_json::from_str(include_str!("../schemas/asbuilt.config.schema.json")).unwrap();
-    assert_eq!(committed, asbuilt::config::schema(), "run `asbuilt schema config --out schemas/asbuilt.config.schema.json`");
+    assert_eq!(
+        committed,
+        asbuilt::config::schema(),
+        "run `asbuilt schema config --out schemas/asbuilt.config.schema.json`"
+    );
 }
 
 #[test]
 fn committed_elements_schema_is_current() {
     let committed: serde_json::Value =
         serde_json::from_str(include_str!("../schemas/asbuilt.elements.schema.json")).unwrap();
-    assert_eq!(committed, asbuilt::element::schema(), "run `asbuilt schema elements --out schemas/asbuilt.elements.schema.json`");
+    assert_eq!(
+        committed,
+        asbuilt::element::schema(),
+        "run `asbuilt schema elements --out schemas/asbuilt.elements.schema.json`"
+    );
 }
 
 #[test]
@@ -122,7 +130,8 @@ fn synth_small_writes_a_labelled_scan_that_info_reads() {
     assert_eq!(v[0]["attributes"]["label"], true);
     // Projected coordinates near the synth default origin (E 500000, N 6600000).
     assert!((v[0]["bounds"]["min"][0].as_f64().unwrap() - 500_000.0).abs() < 1_000.0);
-    let girder = summary["elements"].as_array().unwrap().iter().find(|e| e[0] == "girder").unwrap()[1].as_u64().unwrap();
+    let girder =
+        summary["elements"].as_array().unwrap().iter().find(|e| e[0] == "girder").unwrap()[1].as_u64().unwrap();
     assert_eq!(v[1]["points"].as_u64().unwrap(), girder);
 }
 
@@ -136,10 +145,19 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
     assert_eq!(stages, ["fit", "model", "inspect", "export", "bcf"]);
-    for f in ["elements.json", "bridge.ifc", "bridge.glb", "run.json", "inspect/report.json", "inspect/deviation.ply", "findings.bcf"] {
+    for f in [
+        "elements.json",
+        "bridge.ifc",
+        "bridge.glb",
+        "run.json",
+        "inspect/report.json",
+        "inspect/deviation.ply",
+        "findings.bcf",
+    ] {
         assert!(d.join("out").join(f).is_file(), "{f} missing");
     }
-    let listed: Vec<String> = report["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap().to_string()).collect();
+    let listed: Vec<String> =
+        report["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap().to_string()).collect();
     assert!(listed.iter().all(|f| d.join(f).is_file()), "{listed:?}");
     // The deviation results went into the IFC, one set per inspected element.
     let text = std::fs::read_to_string(d.join("out/bridge.ifc")).unwrap();
@@ -153,7 +171,10 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert!(run(&["run", "--segmented", "s/segmented", "--out", "out"], &d).status.success());
     assert_eq!(std::fs::read(d.join("out/run.json")).unwrap(), first);
     assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
-    assert!(std::fs::read(d.join("out/characteristic_values.xlsx")).unwrap() == xlsx, "the workbook differs between identical runs");
+    assert!(
+        std::fs::read(d.join("out/characteristic_values.xlsx")).unwrap() == xlsx,
+        "the workbook differs between identical runs"
+    );
     assert!(!String::from_utf8_lossy(&first).contains("seconds"));
     // --timings records every stage's wall time and their total, and changes nothing else.
     assert!(run(&["run", "--segmented", "s/segmented", "--out", "out", "--timings"], &d).status.success());
@@ -174,7 +195,10 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
     assert_eq!(std::fs::read_to_string(d.join("out/elements.json")).unwrap(), "older\n");
     assert!(!d.join("out/characteristic_values.xlsx").exists());
     assert_eq!(std::fs::read(d.join("out/bridge.ifc")).unwrap(), ifc);
-    let partial = std::fs::read_dir(d.join("out")).unwrap().flatten().any(|e| e.file_name().to_string_lossy().ends_with(".partial"));
+    let partial = std::fs::read_dir(d.join("out"))
+        .unwrap()
+        .flatten()
+        .any(|e| e.file_name().to_string_lossy().ends_with(".partial"));
     assert!(!partial, "temporary files left");
 }
 
@@ -188,7 +212,15 @@ fn run_from_a_raw_scan_cleans_segments_fits_and_inspects() {
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let stages: Vec<&str> = report["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
     assert_eq!(stages, ["register", "clean", "segment", "fit", "model", "inspect", "export", "bcf"]);
-    for f in ["segmented/girder.ply", "segmented/pier_1.ply", "segmented/pier_2.ply", "segmented/foundation.ply", "segmented/terrain.ply", "elements.json", "bridge.ifc"] {
+    for f in [
+        "segmented/girder.ply",
+        "segmented/pier_1.ply",
+        "segmented/pier_2.ply",
+        "segmented/foundation.ply",
+        "segmented/terrain.ply",
+        "elements.json",
+        "bridge.ifc",
+    ] {
         assert!(d.join("out").join(f).is_file(), "{f} missing");
     }
     let set = asbuilt::element::ElementSet::read(&d.join("out/elements.json")).unwrap();

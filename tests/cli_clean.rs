@@ -14,7 +14,8 @@ const INJECTED: u8 = 99;
 
 /// The small synthetic bridge (≈ 60 000 points) plus 150 isolated points 3–15 m above it, labelled 99.
 fn scan_with_outliers(path: &Path) -> PointCloud {
-    let s = synth::generate(&SynthOptions { preset: Preset::Small, points: Some(60_000), ..SynthOptions::default() }).unwrap();
+    let s = synth::generate(&SynthOptions { preset: Preset::Small, points: Some(60_000), ..SynthOptions::default() })
+        .unwrap();
     let c = &s.merged;
     let b = c.bounds().unwrap();
     let mut pts: Vec<[f64; 3]> = (0..c.len()).map(|i| c.world(i)).collect();
@@ -44,7 +45,16 @@ fn injected_outliers_go_the_bridge_stays_and_the_report_adds_up() {
     let (input, out) = (dir.join("scan.las"), dir.join("clean.las"));
     let scan = scan_with_outliers(&input);
     let before = std::fs::read(&input).unwrap();
-    let o = clean(&[input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--sor", "16,3", "--min-cluster", "0.5,20", "--json"]);
+    let o = clean(&[
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--sor",
+        "16,3",
+        "--min-cluster",
+        "0.5,20",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json prints JSON");
     let cleaned = io::read(&out, &ReadOptions::default()).unwrap();
@@ -70,7 +80,11 @@ fn injected_outliers_go_the_bridge_stays_and_the_report_adds_up() {
     // The input is untouched, and a second run writes the same bytes.
     assert_eq!(std::fs::read(&input).unwrap(), before);
     let again = dir.join("again.las");
-    assert!(clean(&[input.to_str().unwrap(), "--out", again.to_str().unwrap(), "--sor", "16,3", "--min-cluster", "0.5,20"]).status.success());
+    assert!(
+        clean(&[input.to_str().unwrap(), "--out", again.to_str().unwrap(), "--sor", "16,3", "--min-cluster", "0.5,20"])
+            .status
+            .success()
+    );
     assert_eq!(std::fs::read(&again).unwrap(), std::fs::read(&out).unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }

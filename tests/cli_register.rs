@@ -14,7 +14,15 @@ fn stations() -> &'static (PathBuf, Vec<PathBuf>, PathBuf) {
     static S: OnceLock<(PathBuf, Vec<PathBuf>, PathBuf)> = OnceLock::new();
     S.get_or_init(|| {
         let dir = common::scratch("cli_register", "stations");
-        let s = synth::generate(&SynthOptions { preset: Preset::Small, misregister: true, targets: true, points: Some(60_000), seed: 2, ..SynthOptions::default() }).unwrap();
+        let s = synth::generate(&SynthOptions {
+            preset: Preset::Small,
+            misregister: true,
+            targets: true,
+            points: Some(60_000),
+            seed: 2,
+            ..SynthOptions::default()
+        })
+        .unwrap();
         let files: Vec<PathBuf> = s
             .station_clouds
             .iter()
@@ -126,7 +134,15 @@ fn a_pose_file_with_the_wrong_count_exits_2_naming_it() {
     let poses = dir.join("two_poses.json");
     std::fs::write(&poses, serde_json::to_string(&vec![asbuilt::prep::identity(); 2]).unwrap()).unwrap();
     let out = dir.join("merged.ply");
-    let args: Vec<&Path> = vec![files[0].as_path(), files[1].as_path(), files[2].as_path(), Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path()];
+    let args: Vec<&Path> = vec![
+        files[0].as_path(),
+        files[1].as_path(),
+        files[2].as_path(),
+        Path::new("--poses"),
+        poses.as_path(),
+        Path::new("--out"),
+        out.as_path(),
+    ];
     let o = register(&args, &[]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
@@ -137,7 +153,12 @@ fn a_pose_file_with_the_wrong_count_exits_2_naming_it() {
 /// A pose as the 4 × 4 row-major matrix (file → world) PTX, CloudCompare and Cyclone write.
 fn matrix(p: &asbuilt::prep::Pose) -> [[f64; 4]; 4] {
     let (r, t) = (p.rotation, p.translation);
-    [[r[0][0], r[0][1], r[0][2], t[0]], [r[1][0], r[1][1], r[1][2], t[1]], [r[2][0], r[2][1], r[2][2], t[2]], [0.0, 0.0, 0.0, 1.0]]
+    [
+        [r[0][0], r[0][1], r[0][2], t[0]],
+        [r[1][0], r[1][1], r[1][2], t[1]],
+        [r[2][0], r[2][1], r[2][2], t[2]],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
 }
 
 #[test]
@@ -148,7 +169,11 @@ fn four_by_four_matrices_register_as_the_same_poses_and_a_projective_one_is_refu
     let (reference, _) = register_all_json(&dir.join("ref.ply"), &[]);
     // Stations with a `pose` matrix (the foreign scans' stations.json form) and a bare list of matrices.
     let stations_file = dir.join("stations.json");
-    let st: Vec<serde_json::Value> = list.iter().enumerate().map(|(k, p)| serde_json::json!({"name": format!("station_{}", k + 1), "pose": matrix(p)})).collect();
+    let st: Vec<serde_json::Value> = list
+        .iter()
+        .enumerate()
+        .map(|(k, p)| serde_json::json!({"name": format!("station_{}", k + 1), "pose": matrix(p)}))
+        .collect();
     std::fs::write(&stations_file, serde_json::to_string(&serde_json::json!({ "stations": st })).unwrap()).unwrap();
     let list_file = dir.join("matrices.json");
     std::fs::write(&list_file, serde_json::to_string(&list.iter().map(matrix).collect::<Vec<_>>()).unwrap()).unwrap();
@@ -159,14 +184,22 @@ fn four_by_four_matrices_register_as_the_same_poses_and_a_projective_one_is_refu
         let o = register(&args, &[]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert_eq!(v["stations"], reference["stations"], "{}: registered poses differ from the rotation + translation form", f.display());
+        assert_eq!(
+            v["stations"],
+            reference["stations"],
+            "{}: registered poses differ from the rotation + translation form",
+            f.display()
+        );
     }
     // A column-major matrix (translation in the last row) is not a pose.
     let bad = dir.join("column_major.json");
-    let cols: Vec<[[f64; 4]; 4]> = list.iter().map(|p| {
-        let m = matrix(p);
-        [0, 1, 2, 3].map(|i| [m[0][i], m[1][i], m[2][i], m[3][i]])
-    }).collect();
+    let cols: Vec<[[f64; 4]; 4]> = list
+        .iter()
+        .map(|p| {
+            let m = matrix(p);
+            [0, 1, 2, 3].map(|i| [m[0][i], m[1][i], m[2][i], m[3][i]])
+        })
+        .collect();
     std::fs::write(&bad, serde_json::to_string(&cols).unwrap()).unwrap();
     let out = dir.join("bad.ply");
     let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();

@@ -9,7 +9,12 @@ use std::path::Path;
 use std::process::Command;
 
 fn asbuilt(dir: &Path, args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("--quiet").args(args).current_dir(dir).output().expect("run asbuilt");
+    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+        .arg("--quiet")
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run asbuilt");
     assert!(o.status.success(), "asbuilt {} failed:\n{}", args.join(" "), String::from_utf8_lossy(&o.stderr));
 }
 
@@ -19,7 +24,11 @@ fn geometry_lines(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).expect("read IFC");
     text.lines()
         .filter_map(|l| l.split_once('=').map(|(_, rhs)| rhs.to_string()))
-        .filter(|rhs| rhs.starts_with("IFCCARTESIANPOINTLIST3D(") || rhs.starts_with("IFCCARTESIANPOINT(") || rhs.starts_with("IFCTRIANGULATEDFACESET("))
+        .filter(|rhs| {
+            rhs.starts_with("IFCCARTESIANPOINTLIST3D(")
+                || rhs.starts_with("IFCCARTESIANPOINT(")
+                || rhs.starts_with("IFCTRIANGULATEDFACESET(")
+        })
         .map(|rhs| blank_references(&rhs))
         .collect()
 }
@@ -67,7 +76,9 @@ fn run_export_and_inspect_build_the_same_solids_from_one_elements_file() {
     let mut args = vec!["--set", fillets, "inspect", "--model", "run/elements.json", "--out", "inspect", "--scan"];
     args.extend(scans.iter().map(String::as_str));
     asbuilt(&d, &args);
-    let read = |p: &str| -> serde_json::Value { serde_json::from_slice(&std::fs::read(d.join(p)).expect("report")).expect("json") };
+    let read = |p: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join(p)).expect("report")).expect("json")
+    };
     let (by_run, by_inspect) = (read("run/inspect/report.json"), read("inspect/report.json"));
     assert!(by_run["elements"].as_array().is_some_and(|e| e.len() > 3), "the run's report lists its elements");
     for key in ["counts", "bridge_stats", "classes", "elements"] {

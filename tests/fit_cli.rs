@@ -21,13 +21,28 @@ fn fit_a_segmented_folder_into_one_element_set() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let g = Girder::reference(40.0);
-    let scan = GirderScan { seed: 8, azimuth_deg: 0.0, density: 100.0, outliers: 0.01, railings: true, missing_side: false, ragged: 0.5 };
+    let scan = GirderScan {
+        seed: 8,
+        azimuth_deg: 0.0,
+        density: 100.0,
+        outliers: 0.01,
+        railings: true,
+        missing_side: false,
+        ragged: 0.5,
+    };
     write(&dir.join("Girder.xyz"), &girder_cloud(&g, &scan));
     // A pier under the girder at station 20, standing on a footing 3 m high; its points stop 0.4 m below
     // the soffit (shadowed), as scanned.
     let soffit = g.crown - g.depth(20.0);
-    let shape = PierShape { centre: [20.0, 0.0], rotation_deg: 0.0, along: [2.2, 2.2], across: 5.9, height: soffit - 3.0 - 0.4 };
-    let pier: Vec<[f64; 3]> = pier_cloud(&shape, 4, 300.0, false).into_iter().map(|p| [p[0], p[1], p[2] + 3.0]).collect();
+    let shape = PierShape {
+        centre: [20.0, 0.0],
+        rotation_deg: 0.0,
+        along: [2.2, 2.2],
+        across: 5.9,
+        height: soffit - 3.0 - 0.4,
+    };
+    let pier: Vec<[f64; 3]> =
+        pier_cloud(&shape, 4, 300.0, false).into_iter().map(|p| [p[0], p[1], p[2] + 3.0]).collect();
     write(&dir.join("pier_3.xyz"), &pier);
     write(&dir.join("FOUNDATION.xyz"), &footing_cloud([20.0, 0.0], 5.5, 3.0, 5.0, 5, 20_000));
     write(&dir.join("railing.xyz"), &[[512345.0, 6612345.0, 260.0]; 3]);
@@ -49,10 +64,17 @@ fn fit_a_segmented_folder_into_one_element_set() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     assert!(stderr.contains("skipped") && stderr.contains("railing.xyz"), "{stderr}");
-    assert!(stdout.contains("pier_3") && stdout.contains("footing_1") && stdout.contains("girder_segment_1"), "{stdout}");
+    assert!(
+        stdout.contains("pier_3") && stdout.contains("footing_1") && stdout.contains("girder_segment_1"),
+        "{stdout}"
+    );
     assert!(stdout.contains("warning:"), "warnings are printed: {stdout}");
     let set = ElementSet::read(&out).expect("valid elements.json");
-    let pier = set.elements.iter().find_map(|e| if let Geometry::Pier(p) = &e.geometry { Some(p) } else { None }).expect("a pier");
+    let pier = set
+        .elements
+        .iter()
+        .find_map(|e| if let Geometry::Pier(p) = &e.geometry { Some(p) } else { None })
+        .expect("a pier");
     assert_eq!(pier.index, 3);
     assert_eq!(pier.top.source, ExtentSource::GirderSoffit);
     assert_eq!(pier.bottom.source, ExtentSource::Foundation);
@@ -60,7 +82,8 @@ fn fit_a_segmented_folder_into_one_element_set() {
     let bottom_z = pier.axis.origin[2] + pier.bottom.station * pier.axis.direction[2];
     eprintln!("pier bottom {:.4} top {:.4} (truth 253.0, {:.4})", bottom_z, top_z, 250.0 + soffit);
     // The pier reaches the highest soffit over its top section (the girder deepens along it).
-    let highest = [20.0 - 1.1, 20.0, 20.0 + 1.1].map(|s| g.crown - g.depth(s)).into_iter().fold(f64::NEG_INFINITY, f64::max);
+    let highest =
+        [20.0 - 1.1, 20.0, 20.0 + 1.1].map(|s| g.crown - g.depth(s)).into_iter().fold(f64::NEG_INFINITY, f64::max);
     assert!((top_z - (250.0 + highest)).abs() < 0.01, "top at {top_z:.4}, highest soffit at {:.4}", 250.0 + highest);
     assert!((bottom_z - 253.0).abs() < 0.01, "bottom at {bottom_z:.4}");
     // The girder segment's characteristic values read back from its workbook.

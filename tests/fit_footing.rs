@@ -24,8 +24,14 @@ fn footing_circles_match_truth_on_three_seeds() {
             worst_r = worst_r.max((c.radius - radius).abs());
             assert!(c.residual_rms < 0.004, "residual {:.2} mm", c.residual_rms * 1e3);
         }
-        eprintln!("footing seed {seed} arc {arc:.1} rad: {} circles, centre max {:.2} mm, radius max {:.2} mm, z {:.3}…{:.3}",
-            f.circles.len(), worst_c * 1e3, worst_r * 1e3, f.z_min - truth[2], f.z_max - truth[2]);
+        eprintln!(
+            "footing seed {seed} arc {arc:.1} rad: {} circles, centre max {:.2} mm, radius max {:.2} mm, z {:.3}…{:.3}",
+            f.circles.len(),
+            worst_c * 1e3,
+            worst_r * 1e3,
+            f.z_min - truth[2],
+            f.z_max - truth[2]
+        );
         assert_eq!(f.circles.len(), 7);
         assert!(worst_c <= 0.003 && worst_r <= 0.003);
         assert!((f.z_min - truth[2]).abs() < 0.02 && (f.z_max - truth[2] - height).abs() < 0.02);

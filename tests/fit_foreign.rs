@@ -18,13 +18,17 @@ fn case_dir(case: &str) -> Option<PathBuf> {
     if dir.join("truth.json").is_file() && dir.join("segmented").is_dir() {
         Some(dir)
     } else {
-        eprintln!("skipped: no foreign-scans case at {} (set ASBUILT_FOREIGN_SCANS or place shared/ beside the crate)", dir.display());
+        eprintln!(
+            "skipped: no foreign-scans case at {} (set ASBUILT_FOREIGN_SCANS or place shared/ beside the crate)",
+            dir.display()
+        );
         None
     }
 }
 
 fn points(dir: &Path, name: &str) -> Points {
-    let cloud = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default()).expect("a readable cloud");
+    let cloud = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default())
+        .expect("a readable cloud");
     Points::from_cloud(&cloud)
 }
 
@@ -34,7 +38,12 @@ fn num(v: &serde_json::Value) -> f64 {
 
 /// The truth's region of interest (a rectangle given by its four world corners) as a [`Roi`].
 fn truth_roi(truth: &serde_json::Value) -> Roi {
-    let c: Vec<[f64; 2]> = truth["roi"]["world_polygon_xy"].as_array().expect("ROI corners").iter().map(|p| [num(&p[0]), num(&p[1])]).collect();
+    let c: Vec<[f64; 2]> = truth["roi"]["world_polygon_xy"]
+        .as_array()
+        .expect("ROI corners")
+        .iter()
+        .map(|p| [num(&p[0]), num(&p[1])])
+        .collect();
     let (dx, dy) = (c[1][0] - c[0][0], c[1][1] - c[0][1]);
     let l = dx.hypot(dy);
     let d = [dx / l, dy / l];
@@ -46,12 +55,15 @@ fn truth_roi(truth: &serde_json::Value) -> Roi {
 #[test]
 fn foreign_p1_footing_terrain_and_pier_feet() {
     let Some(dir) = case_dir("p1") else { return };
-    let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("truth JSON");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
+            .expect("truth JSON");
     let cfg = Fit::default();
     let mut elements: Vec<ElementDef> = Vec::new();
 
     // Footing: its top face at the truth's, though vegetation and stray returns lie above it.
-    let f = fit_points(Kind::Footing, &points(&dir, "foundation"), 1, Path::new("foundation"), &cfg).expect("a footing");
+    let f =
+        fit_points(Kind::Footing, &points(&dir, "foundation"), 1, Path::new("foundation"), &cfg).expect("a footing");
     let Geometry::Footing(fd) = &f[0].geometry else { panic!("not a footing") };
     let top = num(&truth["foundation"]["zmax"]);
     assert!((fd.z_max - top).abs() < 0.005, "footing top {:.4} m, truth {top:.4} m", fd.z_max);
@@ -59,7 +71,8 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
 
     // Terrain: the TIN covers the whole region of interest, the parts no ground point reached included.
     let roi = truth_roi(&truth);
-    let t = fit_points_in(Kind::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, Some(roi)).expect("a terrain");
+    let t = fit_points_in(Kind::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, Some(roi))
+        .expect("a terrain");
     let Geometry::Terrain(tin) = &t[0].geometry else { panic!("not a terrain") };
     let (mut inside, mut covered) = (0usize, 0usize);
     let step = 2.0;
@@ -92,6 +105,9 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
         let Geometry::Pier(pd) = &e.geometry else { panic!("not a pier") };
         let bottom = pd.axis.origin[2] + pd.bottom.station * pd.axis.direction[2];
         let (ground_max, buried) = (num(&p["z_ground_max"]), num(&p["z_mesh_bottom"]));
-        assert!(bottom <= ground_max + 0.02 && bottom >= buried, "{name}: bottom at {bottom:.3} m, the ground reaches {ground_max:.3} m, the truth solid {buried:.3} m");
+        assert!(
+            bottom <= ground_max + 0.02 && bottom >= buried,
+            "{name}: bottom at {bottom:.3} m, the ground reaches {ground_max:.3} m, the truth solid {buried:.3} m"
+        );
     }
 }

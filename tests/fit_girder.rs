@@ -34,7 +34,14 @@ fn errors(defs: &[ElementDef], g: &Girder, place: &Placement) -> Errors {
                 let truth = g.sharp(l[0])[if same { j } else { 8 - j }];
                 let err = (l[1] - truth[0]).hypot(l[2] - truth[1]);
                 if std::env::var("DBG").is_ok() {
-                    eprintln!("IP{} {:?} s {:.2} dy {:.1} dz {:.1}", j + 1, v.status, l[0], (l[1] - truth[0]) * 1e3, (l[2] - truth[1]) * 1e3);
+                    eprintln!(
+                        "IP{} {:?} s {:.2} dy {:.1} dz {:.1}",
+                        j + 1,
+                        v.status,
+                        l[0],
+                        (l[1] - truth[0]) * 1e3,
+                        (l[2] - truth[1]) * 1e3
+                    );
                 }
                 match v.status {
                     VertexStatus::Measured => e.measured.push(err),
@@ -90,9 +97,21 @@ fn occluded_side_gives_inferred_vertices_not_failures() {
     let s = GirderScan { missing_side: true, ..scan(5, az) };
     let defs = fit(&girder_cloud(&g, &s));
     let e = errors(&defs, &g, &place);
-    eprintln!("missing side: measured n={} rms={:.2} mm max={:.2} mm; inferred n={} rms={:.2} mm max={:.2} mm",
-        e.measured.len(), rms(&e.measured) * 1e3, max(&e.measured) * 1e3, e.inferred.len(), rms(&e.inferred) * 1e3, max(&e.inferred) * 1e3);
-    assert!(rms(&e.measured) <= 0.005 && max(&e.measured) <= 0.020, "measured {:.2} / {:.2} mm", rms(&e.measured) * 1e3, max(&e.measured) * 1e3);
+    eprintln!(
+        "missing side: measured n={} rms={:.2} mm max={:.2} mm; inferred n={} rms={:.2} mm max={:.2} mm",
+        e.measured.len(),
+        rms(&e.measured) * 1e3,
+        max(&e.measured) * 1e3,
+        e.inferred.len(),
+        rms(&e.inferred) * 1e3,
+        max(&e.inferred) * 1e3
+    );
+    assert!(
+        rms(&e.measured) <= 0.005 && max(&e.measured) <= 0.020,
+        "measured {:.2} / {:.2} mm",
+        rms(&e.measured) * 1e3,
+        max(&e.measured) * 1e3
+    );
     assert!(rms(&e.inferred) <= 0.020, "inferred RMS {:.2} mm", rms(&e.inferred) * 1e3);
     // Over the occluded first half IP6 and IP7 (the right edge face's ends) are inferred in every
     // section; over the second half they are mostly measured.
@@ -101,14 +120,23 @@ fn occluded_side_gives_inferred_vertices_not_failures() {
         for sec in &seg.sections {
             let st = place.to_local(sec.points[4].p)[0];
             let inferred = [5, 6].iter().all(|&j| sec.points[j].status == VertexStatus::Inferred);
-            let bucket = if st < 19.0 { &mut first } else if st > 21.0 { &mut second } else { continue };
+            let bucket = if st < 19.0 {
+                &mut first
+            } else if st > 21.0 {
+                &mut second
+            } else {
+                continue;
+            };
             bucket.0 += 1;
             bucket.1 += usize::from(inferred);
         }
     }
     assert_eq!(first.1, first.0, "every section of the occluded half has IP6/IP7 inferred");
     assert!(second.1 * 4 < second.0, "{} of {} sections of the scanned half inferred", second.1, second.0);
-    assert!(defs.iter().any(|d| d.quality.warnings.iter().any(|w| w.contains("symmetric face"))), "the inference is reported");
+    assert!(
+        defs.iter().any(|d| d.quality.warnings.iter().any(|w| w.contains("symmetric face"))),
+        "the inference is reported"
+    );
 }
 
 #[test]
@@ -120,11 +148,18 @@ fn segments_share_boundaries_and_reach_the_girder_ends() {
     let segs = sections(&defs);
     let cfg = GirderFit::default();
     for w in segs.windows(2) {
-        assert_eq!(w[0].sections.last().unwrap().points, w[1].sections[0].points, "consecutive segments share their boundary section");
+        assert_eq!(
+            w[0].sections.last().unwrap().points,
+            w[1].sections[0].points,
+            "consecutive segments share their boundary section"
+        );
     }
     let lengths: Vec<f64> = segs.iter().map(|s| s.sections.last().unwrap().station).collect();
     eprintln!("segment lengths {lengths:.2?}");
-    assert!(lengths.iter().all(|&l| l >= cfg.min_segment_length - 1e-9 && l <= cfg.max_segment_length + 1e-9), "{lengths:?}");
+    assert!(
+        lengths.iter().all(|&l| l >= cfg.min_segment_length - 1e-9 && l <= cfg.max_segment_length + 1e-9),
+        "{lengths:?}"
+    );
     // The haunch's curvature cuts the girder well below the longest segment length.
     let mean = lengths.iter().sum::<f64>() / lengths.len() as f64;
     assert!(mean < 0.6 * cfg.max_segment_length, "{lengths:?}");

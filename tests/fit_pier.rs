@@ -40,19 +40,31 @@ fn fit(shape: &PierShape, seed: u64, bushes: bool) -> asbuilt::element::Pier {
 fn pier_corners_match_truth_on_three_seeds() {
     let place = Placement::new(0.0);
     for (seed, rot, flare) in [(1u64, 38.0, 0.0), (2, 121.0, 0.0), (3, 75.0, 3.0)] {
-        let shape = PierShape { centre: [3.0, -2.0], rotation_deg: rot, along: [5.9, 5.9 + flare], across: 2.2, height: 12.0 };
+        let shape =
+            PierShape { centre: [3.0, -2.0], rotation_deg: rot, along: [5.9, 5.9 + flare], across: 2.2, height: 12.0 };
         let p = fit(&shape, seed, true);
         let (m, i) = corner_errors(&p, &shape, &place);
         let max = m.iter().copied().fold(0.0, f64::max);
-        eprintln!("pier seed {seed} rot {rot} flare {flare}: {} sections, measured n={} rms={:.2} mm max={:.2} mm, inferred n={} rms={:.2} mm",
-            p.sections.len(), m.len(), rms(&m) * 1e3, max * 1e3, i.len(), rms(&i) * 1e3);
+        eprintln!(
+            "pier seed {seed} rot {rot} flare {flare}: {} sections, measured n={} rms={:.2} mm max={:.2} mm, inferred n={} rms={:.2} mm",
+            p.sections.len(),
+            m.len(),
+            rms(&m) * 1e3,
+            max * 1e3,
+            i.len(),
+            rms(&i) * 1e3
+        );
         assert!(p.sections.len() >= 40, "{} sections", p.sections.len());
         assert!(rms(&m) <= 0.005 && max <= 0.020, "measured rms {:.2} max {:.2} mm", rms(&m) * 1e3, max * 1e3);
         assert!(rms(&i) <= 0.020, "inferred rms {:.2} mm", rms(&i) * 1e3);
         // Axis vertical, extents from the cloud's extremes.
         assert!(p.axis.direction[2] > 0.9999, "{:?}", p.axis.direction);
         assert_eq!((p.bottom.source, p.top.source), (ExtentSource::CloudExtreme, ExtentSource::CloudExtreme));
-        assert!((p.top.station - p.bottom.station - 12.0).abs() < 0.15, "height {:.3}", p.top.station - p.bottom.station);
+        assert!(
+            (p.top.station - p.bottom.station - 12.0).abs() < 0.15,
+            "height {:.3}",
+            p.top.station - p.bottom.station
+        );
     }
 }
 
@@ -64,7 +76,11 @@ fn a_face_hidden_over_the_lower_part_is_inferred() {
     // Hide the face between corners 2 and 3 (one long side) below 4 m.
     let c = shape.corners(0.0);
     let (a, b) = (c[2], c[3]);
-    let n = { let d = [b[0] - a[0], b[1] - a[1]]; let l = d[0].hypot(d[1]); [-d[1] / l, d[0] / l] };
+    let n = {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let l = d[0].hypot(d[1]);
+        [-d[1] / l, d[0] / l]
+    };
     cloud.retain(|w| {
         let l = place.to_local(*w);
         let off = (l[0] - a[0]) * n[0] + (l[1] - a[1]) * n[1];
@@ -75,7 +91,10 @@ fn a_face_hidden_over_the_lower_part_is_inferred() {
     let Geometry::Pier(p) = &defs[0].geometry else { panic!() };
     let low: Vec<_> = p.sections.iter().filter(|s| place.to_local(s.corners[0].p)[2] < 3.8).collect();
     assert!(!low.is_empty());
-    assert!(low.iter().all(|s| s.corners.iter().filter(|v| v.status == VertexStatus::Inferred).count() == 2), "two corners inferred low down");
+    assert!(
+        low.iter().all(|s| s.corners.iter().filter(|v| v.status == VertexStatus::Inferred).count() == 2),
+        "two corners inferred low down"
+    );
     let (m, i) = corner_errors(p, &shape, &place);
     eprintln!("hidden face: measured rms {:.2} mm, inferred n={} rms {:.2} mm", rms(&m) * 1e3, i.len(), rms(&i) * 1e3);
     assert!(rms(&i) <= 0.020 && rms(&m) <= 0.005);

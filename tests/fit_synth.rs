@@ -72,7 +72,8 @@ fn pier_errors(s: &Synthetic, k: usize, e: &ElementDef) -> (Vec<f64>, Vec<f64>) 
             let ts = &truth.sections;
             let Some(k) = ts.windows(2).position(|w| w[0].z <= v.p[2] && v.p[2] <= w[1].z) else { continue };
             let t = (v.p[2] - ts[k].z) / (ts[k + 1].z - ts[k].z);
-            let corner = |c: usize| [0, 1].map(|x| ts[k].corners[c][x] + t * (ts[k + 1].corners[c][x] - ts[k].corners[c][x]));
+            let corner =
+                |c: usize| [0, 1].map(|x| ts[k].corners[c][x] + t * (ts[k + 1].corners[c][x] - ts[k].corners[c][x]));
             let err = (0..4).map(corner).map(|c| (c[0] - v.p[0]).hypot(c[1] - v.p[1])).fold(f64::INFINITY, f64::min);
             if v.status == VertexStatus::Measured { m.push(err) } else { i.push(err) }
         }
@@ -83,39 +84,79 @@ fn pier_errors(s: &Synthetic, k: usize, e: &ElementDef) -> (Vec<f64>, Vec<f64>) 
 /// Fits every element of one small-preset scene and checks it against the truth.
 fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<f64>) {
     {
-        let opts = SynthOptions { preset: Preset::Small, seed, azimuth_deg: azimuth, missing_side, plan_radius, ..SynthOptions::default() };
+        let opts = SynthOptions {
+            preset: Preset::Small,
+            seed,
+            azimuth_deg: azimuth,
+            missing_side,
+            plan_radius,
+            ..SynthOptions::default()
+        };
         let s = synth::generate(&opts).expect("small preset");
         let girder = fit(&s, "girder", Kind::Girder);
         let (gm, gi) = girder_errors(&s, &girder);
-        eprintln!("seed {seed} az {azimuth} missing {missing_side} plan radius {plan_radius:?}: girder measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
-            gm.len(), rms(&gm) * 1e3, max(&gm) * 1e3, gi.len(), rms(&gi) * 1e3);
+        eprintln!(
+            "seed {seed} az {azimuth} missing {missing_side} plan radius {plan_radius:?}: girder measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
+            gm.len(),
+            rms(&gm) * 1e3,
+            max(&gm) * 1e3,
+            gi.len(),
+            rms(&gi) * 1e3
+        );
         assert!(gm.len() > 200 && rms(&gm) <= 0.005 && max(&gm) <= 0.020 && rms(&gi) <= 0.020);
         let mut all = girder;
         for k in 0..s.truth.piers.len() {
             let name = &s.truth.piers[k].name;
             let pier = fit(&s, name, Kind::Pier).remove(0);
             let (pm, pi) = pier_errors(&s, k, &pier);
-            eprintln!("  {name}: measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm", pm.len(), rms(&pm) * 1e3, max(&pm) * 1e3, pi.len(), rms(&pi) * 1e3);
+            eprintln!(
+                "  {name}: measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
+                pm.len(),
+                rms(&pm) * 1e3,
+                max(&pm) * 1e3,
+                pi.len(),
+                rms(&pi) * 1e3
+            );
             assert!(pm.len() > 20 && rms(&pm) <= 0.005 && max(&pm) <= 0.020 && rms(&pi) <= 0.020);
             all.push(ElementDef { id: format!("pier_{}", k + 1), ..pier });
         }
         let ft = s.truth.foundation.as_ref().expect("small preset has a foundation");
         let footing = fit(&s, "foundation", Kind::Footing).remove(0);
         let Geometry::Footing(f) = &footing.geometry else { panic!() };
-        let dc = f.circles.iter().map(|c| (c.centre[0] - ft.centre[0]).hypot(c.centre[1] - ft.centre[1])).fold(0.0, f64::max);
+        let dc = f
+            .circles
+            .iter()
+            .map(|c| (c.centre[0] - ft.centre[0]).hypot(c.centre[1] - ft.centre[1]))
+            .fold(0.0, f64::max);
         let dr = f.circles.iter().map(|c| (c.radius - ft.radius).abs()).fold(0.0, f64::max);
-        eprintln!("  foundation: {} circles, centre max {:.2} mm, radius max {:.2} mm, top {:+.1} mm", f.circles.len(), dc * 1e3, dr * 1e3, (f.z_max - ft.top_z) * 1e3);
+        eprintln!(
+            "  foundation: {} circles, centre max {:.2} mm, radius max {:.2} mm, top {:+.1} mm",
+            f.circles.len(),
+            dc * 1e3,
+            dr * 1e3,
+            (f.z_max - ft.top_z) * 1e3
+        );
         assert!(dc <= 0.003 && dr <= 0.003);
         all.push(footing);
         // Pier ends from the neighbours: the soffit above, the foundation below.
         asbuilt::fit::pier::attach_extents(&mut all);
         for (k, t) in s.truth.piers.iter().enumerate() {
-            let Some(Geometry::Pier(p)) = all.iter().find(|e| e.id == format!("pier_{}", k + 1)).map(|e| &e.geometry) else { panic!() };
+            let Some(Geometry::Pier(p)) = all.iter().find(|e| e.id == format!("pier_{}", k + 1)).map(|e| &e.geometry)
+            else {
+                panic!()
+            };
             let z = |st: f64| p.axis.origin[2] + st * p.axis.direction[2];
             // The top: the highest soffit over the pier (the haunch rises towards its ends), not the
             // soffit at its centre (`top_z`).
             let top = synth::bridge::highest_soffit(&s.params, &s.params.piers[k]) + s.truth.placement.origin[2];
-            eprintln!("  {}: bottom {:?} {:+.1} mm, top {:?} {:+.1} mm", t.name, p.bottom.source, (z(p.bottom.station) - t.ground_z) * 1e3, p.top.source, (z(p.top.station) - top) * 1e3);
+            eprintln!(
+                "  {}: bottom {:?} {:+.1} mm, top {:?} {:+.1} mm",
+                t.name,
+                p.bottom.source,
+                (z(p.bottom.station) - t.ground_z) * 1e3,
+                p.top.source,
+                (z(p.top.station) - top) * 1e3
+            );
             assert!((z(p.top.station) - top).abs() < 0.02 && (z(p.bottom.station) - t.ground_z).abs() < 0.03);
         }
         // Terrain: the TIN against the truth height field at the ground points' positions.
@@ -124,14 +165,21 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<
         let (_, ground) = s.segmented.iter().find(|(n, _)| n == "terrain").unwrap();
         let mut errs = Vec::new();
         let labels = ground.label().expect("synth labels");
-        for i in (0..ground.len()).step_by((ground.len() / 3000).max(1)).filter(|&i| labels[i] == synth::label::TERRAIN) {
+        for i in (0..ground.len()).step_by((ground.len() / 3000).max(1)).filter(|&i| labels[i] == synth::label::TERRAIN)
+        {
             let w = ground.world(i);
             if let Some(z) = asbuilt::fit::terrain::height_at(t, [w[0], w[1]]) {
                 let l = s.params.plan().unbend(s.truth.placement.to_local(w));
                 errs.push(z - s.truth.placement.origin[2] - s.params.terrain.height(l.x, l.y));
             }
         }
-        eprintln!("  terrain: {} vertices, {} triangles, TIN vs truth rms {:.1} mm (n={})", t.vertices.len(), t.triangles.len(), rms(&errs) * 1e3, errs.len());
+        eprintln!(
+            "  terrain: {} vertices, {} triangles, TIN vs truth rms {:.1} mm (n={})",
+            t.vertices.len(),
+            t.triangles.len(),
+            rms(&errs) * 1e3,
+            errs.len()
+        );
         assert!(rms(&errs) <= 0.030);
     }
 }

@@ -19,7 +19,8 @@ fn tmp(name: &str) -> std::path::PathBuf {
 fn pier_values_round_trip_through_xlsx_and_csv() {
     let shape = PierShape { centre: [3.0, -2.0], rotation_deg: 30.0, along: [5.9, 5.9], across: 2.2, height: 6.0 };
     let cfg = PierFit::default();
-    let mut e = PierFitter { cfg: &cfg }.fit(&Points::from_world(&pier_cloud(&shape, 3, 300.0, false)), 2).unwrap().remove(0);
+    let mut e =
+        PierFitter { cfg: &cfg }.fit(&Points::from_world(&pier_cloud(&shape, 3, 300.0, false)), 2).unwrap().remove(0);
     if let Geometry::Pier(p) = &mut e.geometry {
         p.sections[1].corners[2].status = VertexStatus::Inferred;
     }
@@ -85,18 +86,25 @@ fn bad_cells_are_named_by_sheet_and_cell() {
 fn run_workbook_round_trips_every_sectioned_element() {
     use asbuilt::model::sample;
     let mut set = sample::small_bridge();
-    if let Geometry::Pier(p) = &mut set.elements.iter_mut().find(|e| matches!(e.geometry, Geometry::Pier(_))).unwrap().geometry {
+    if let Geometry::Pier(p) =
+        &mut set.elements.iter_mut().find(|e| matches!(e.geometry, Geometry::Pier(_))).unwrap().geometry
+    {
         p.sections[0].corners[3].status = VertexStatus::Inferred;
     }
     let dir = tmp("workbook");
     let path = dir.join("characteristic_values.xlsx");
     assert!(table::write_workbook(&path, &set).unwrap());
-    let sectioned: Vec<_> = set.elements.iter().filter(|e| matches!(e.geometry, Geometry::GirderSegment(_) | Geometry::Pier(_))).collect();
+    let sectioned: Vec<_> =
+        set.elements.iter().filter(|e| matches!(e.geometry, Geometry::GirderSegment(_) | Geometry::Pier(_))).collect();
     let back = table::read_workbook(&path).unwrap();
     assert_eq!(back.len(), sectioned.len());
     let vertices = |e: &asbuilt::element::ElementDef| -> (u32, Vec<f64>, Vec<asbuilt::element::Vertex>) {
         match &e.geometry {
-            Geometry::GirderSegment(g) => (g.index, g.sections.iter().map(|s| s.station - g.sections[0].station).collect(), g.sections.iter().flat_map(|s| s.points).collect()),
+            Geometry::GirderSegment(g) => (
+                g.index,
+                g.sections.iter().map(|s| s.station - g.sections[0].station).collect(),
+                g.sections.iter().flat_map(|s| s.points).collect(),
+            ),
             Geometry::Pier(p) => (p.index, vec![], p.sections.iter().flat_map(|s| s.corners).collect()),
             _ => unreachable!(),
         }
@@ -125,10 +133,14 @@ fn run_workbook_round_trips_every_sectioned_element() {
     let csv = dir.join("characteristic_values.csv");
     table::write_csv(&csv, &set).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
-    let pairs: std::collections::BTreeSet<String> = text.lines().skip(1).map(|l| {
-        let f: Vec<&str> = l.split(',').collect();
-        format!("{} {}", f[0], f[1])
-    }).collect();
+    let pairs: std::collections::BTreeSet<String> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            format!("{} {}", f[0], f[1])
+        })
+        .collect();
     let sheets: std::collections::BTreeSet<String> = names[1..].iter().cloned().collect();
     assert_eq!(pairs, sheets);
     // A broken index row is named by its cell.

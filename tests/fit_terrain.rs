@@ -6,7 +6,10 @@ mod fit_support;
 use asbuilt::config::TerrainFit;
 use asbuilt::element::Geometry;
 use asbuilt::fit::robust::Rng;
-use asbuilt::fit::{Fitter, Points, terrain::{TerrainFitter, height_at}};
+use asbuilt::fit::{
+    Fitter, Points,
+    terrain::{TerrainFitter, height_at},
+};
 use fit_support::*;
 
 /// Under the bridge: no ground points here.
@@ -44,15 +47,29 @@ fn terrain_tin_is_accurate_decimated_and_flags_its_holes() {
     }
     let rms = (ss / n as f64).sqrt();
     let filled = t.filled.iter().filter(|&&f| f).count();
-    eprintln!("terrain: {} vertices from {} points, {} triangles ({filled} filled), rms {:.1} mm, max {:.1} mm, {} contours",
-        t.vertices.len(), cloud.len(), t.triangles.len(), rms * 1e3, worst * 1e3, t.contours.len());
+    eprintln!(
+        "terrain: {} vertices from {} points, {} triangles ({filled} filled), rms {:.1} mm, max {:.1} mm, {} contours",
+        t.vertices.len(),
+        cloud.len(),
+        t.triangles.len(),
+        rms * 1e3,
+        worst * 1e3,
+        t.contours.len()
+    );
     assert!(rms <= 0.030 && worst <= 0.06, "rms {:.1} mm max {:.1} mm", rms * 1e3, worst * 1e3);
     assert!(t.vertices.len() * 4 < cloud.len(), "decimated: {} vertices", t.vertices.len());
-    assert!(defs[0].quality.residual_rms <= cfg.max_error, "points within the bound: {:.1} mm", defs[0].quality.residual_rms * 1e3);
+    assert!(
+        defs[0].quality.residual_rms <= cfg.max_error,
+        "points within the bound: {:.1} mm",
+        defs[0].quality.residual_rms * 1e3
+    );
     // Filled triangles lie over the hole and cover it.
     assert!(filled > 0);
     for (tri, _) in t.triangles.iter().zip(&t.filled).filter(|(_, f)| **f) {
-        let c = tri.iter().fold([0.0; 3], |a, &i| { let v = place.to_local(t.vertices[i as usize]); [a[0] + v[0] / 3.0, a[1] + v[1] / 3.0, 0.0] });
+        let c = tri.iter().fold([0.0; 3], |a, &i| {
+            let v = place.to_local(t.vertices[i as usize]);
+            [a[0] + v[0] / 3.0, a[1] + v[1] / 3.0, 0.0]
+        });
         assert!((18.0..34.0).contains(&c[0]) && (-8.0..8.0).contains(&c[1]), "filled triangle off the hole at {c:?}");
     }
     // Contours every metre, on their level, on the truth surface within the error bound.
@@ -65,7 +82,11 @@ fn terrain_tin_is_accurate_decimated_and_flags_its_holes() {
             let near_hole = (19.0..33.0).contains(&l[0]) && (-7.0..7.0).contains(&l[1]);
             let near_rim = !(1.0..59.0).contains(&l[0]) || !(-19.0..19.0).contains(&l[1]);
             if !near_hole && !near_rim {
-                assert!((l[2] - terrain_height(l[0], l[1])).abs() < 0.05, "contour off the surface by {:.3}", l[2] - terrain_height(l[0], l[1]));
+                assert!(
+                    (l[2] - terrain_height(l[0], l[1])).abs() < 0.05,
+                    "contour off the surface by {:.3}",
+                    l[2] - terrain_height(l[0], l[1])
+                );
             }
         }
     }
@@ -77,7 +98,8 @@ fn needles_along_the_outline_are_peeled_without_cracking_the_surface() {
     // Delaunay hull joins them with needle triangles a few millimetres wide.
     let place = Placement::new(0.0);
     let mut rng = Rng::new(5);
-    let mut cloud: Vec<[f64; 3]> = (0..4000).map(|_| place.to_world([20.0 * uniform(&mut rng), 0.5 + 19.5 * uniform(&mut rng), 0.0])).collect();
+    let mut cloud: Vec<[f64; 3]> =
+        (0..4000).map(|_| place.to_world([20.0 * uniform(&mut rng), 0.5 + 19.5 * uniform(&mut rng), 0.0])).collect();
     for k in 0..=40 {
         let x = k as f64 * 0.5;
         cloud.push(place.to_world([x, 0.002 * (x * 0.7).sin(), 0.0]));
@@ -86,13 +108,21 @@ fn needles_along_the_outline_are_peeled_without_cracking_the_surface() {
     let defs = TerrainFitter { cfg: &cfg, roi: None }.fit(&Points::from_world(&cloud), 1).expect("terrain fits");
     let Geometry::Terrain(t) = &defs[0].geometry else { panic!("terrain") };
     let v = |i: u32| t.vertices[i as usize];
-    let worst = t.triangles.iter().map(|tr| asbuilt::model::mesh::min_angle_deg(v(tr[0]), v(tr[1]), v(tr[2]))).fold(f64::INFINITY, f64::min);
+    let worst = t
+        .triangles
+        .iter()
+        .map(|tr| asbuilt::model::mesh::min_angle_deg(v(tr[0]), v(tr[1]), v(tr[2])))
+        .fold(f64::INFINITY, f64::min);
     assert!(worst >= asbuilt::model::mesh::MIN_ANGLE_DEG, "a needle of {worst}° is left");
     assert!(defs[0].quality.warnings.iter().any(|w| w.contains("needle")), "{:?}", defs[0].quality.warnings);
     // No crack: every interior edge still has two triangles, so the area stays close to the patch's.
-    let area: f64 = t.triangles.iter().map(|tr| {
-        let (a, b, c) = (v(tr[0]), v(tr[1]), v(tr[2]));
-        ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs() / 2.0
-    }).sum();
+    let area: f64 = t
+        .triangles
+        .iter()
+        .map(|tr| {
+            let (a, b, c) = (v(tr[0]), v(tr[1]), v(tr[2]));
+            ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs() / 2.0
+        })
+        .sum();
     assert!(area > 0.99 * 20.0 * 20.0, "area {area}");
 }

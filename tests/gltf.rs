@@ -13,7 +13,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn options() -> ifc::Options {
-    ifc::Options { time_stamp: "1970-01-01T00:00:00".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into(), deviations: Default::default() }
+    ifc::Options {
+        time_stamp: "1970-01-01T00:00:00".into(),
+        concrete_class: Some("C35/45".into()),
+        source: "elements_small.json".into(),
+        deviations: Default::default(),
+    }
 }
 
 fn model() -> Model {
@@ -107,7 +112,18 @@ fn geometry_is_the_model_turned_y_up_near_the_origin() {
     // f32 near the origin: ≤ 4 µm off the f64 model (well under the 0.1 mm the model promises).
     assert!(worst < 4e-6, "worst vertex error {worst} m");
     // Back to projected coordinates: the first girder vertex is IP1 of its first fitted section.
-    let q = g.meshes().next().unwrap().primitives().next().unwrap().reader(|_| Some(blob)).read_positions().unwrap().next().unwrap();
+    let q = g
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap()
+        .reader(|_| Some(blob))
+        .read_positions()
+        .unwrap()
+        .next()
+        .unwrap();
     let world = m.frame.to_world([q[0] as f64, -q[2] as f64, q[1] as f64]);
     let set = sample::small_bridge();
     let asbuilt::element::Geometry::GirderSegment(s) = &set.elements[0].geometry else { panic!() };
@@ -117,7 +133,9 @@ fn geometry_is_the_model_turned_y_up_near_the_origin() {
 
 /// Standard base64 back to bytes (the embedded buffer's data URI).
 fn unbase64(s: &str) -> Vec<u8> {
-    let value = |c: u8| b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/".iter().position(|&a| a == c).unwrap() as u32;
+    let value = |c: u8| {
+        b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/".iter().position(|&a| a == c).unwrap() as u32
+    };
     let digits: Vec<u32> = s.bytes().filter(|&c| c != b'=').map(value).collect();
     let mut out = Vec::new();
     for chunk in digits.chunks(4) {
@@ -154,7 +172,8 @@ fn a_broken_mesh_is_refused_before_writing() {
     }
     let d = common::scratch("gltf", "broken");
     let path = d.join("x.glb");
-    let err = Gltf { options: options(), container: Container::Glb, points: None }.export(&m, &path).unwrap_err().to_string();
+    let err =
+        Gltf { options: options(), container: Container::Glb, points: None }.export(&m, &path).unwrap_err().to_string();
     assert!(err.contains("x.glb: cannot describe the model: pier_1: edge "), "{err}");
     assert!(!path.exists());
 }
@@ -172,7 +191,8 @@ fn cli_writes_every_format_by_extension() {
     let d = common::scratch("gltf", "cli");
     let elements = data();
     let e = elements.to_str().unwrap();
-    let o = bin(&d, &["export", "--elements", e, "--out", "b.ifc", "--out", "b.glb", "--out", "b.gltf", "--out", "b.usda"]);
+    let o =
+        bin(&d, &["export", "--elements", e, "--out", "b.ifc", "--out", "b.glb", "--out", "b.gltf", "--out", "b.usda"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.starts_with("wrote b.ifc, b.glb, b.gltf, b.usda: 3 girder segments (IfcBeam)"), "{stderr}");
@@ -193,25 +213,45 @@ fn cli_refuses_unknown_extensions_and_writes_nothing() {
     let e = e.to_str().unwrap();
     let o = bin(&d, &["export", "--elements", e, "--out", "b.glb", "--out", "b.obj"]);
     assert_eq!(o.status.code(), Some(2));
-    assert_eq!(String::from_utf8_lossy(&o.stderr).trim(), "error: --out b.obj: unknown format '.obj' (use .ifc, .glb, .gltf or .usda)");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim(),
+        "error: --out b.obj: unknown format '.obj' (use .ifc, .glb, .gltf or .usda)"
+    );
     let o = bin(&d, &["export", "--elements", e, "--out", "bridge"]);
-    assert_eq!(String::from_utf8_lossy(&o.stderr).trim(), "error: --out bridge: no extension to choose the format by (use .ifc, .glb, .gltf or .usda)");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim(),
+        "error: --out bridge: no extension to choose the format by (use .ifc, .glb, .gltf or .usda)"
+    );
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "nothing written");
 }
 
 #[test]
 fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
-    let m = model::build(&sample::small_bridge(), &model::Options { align_to_girder: true, ..model::Options::default() }).unwrap();
+    let m =
+        model::build(&sample::small_bridge(), &model::Options { align_to_girder: true, ..model::Options::default() })
+            .unwrap();
     let g = gltf::Gltf::from_slice(&bytes(&m, Container::Glb)).unwrap();
     let geo = extras(&g.document.as_json().asset.extras)["georeference"].clone();
     let angle = geo["rotationDegrees"].as_f64().unwrap();
     assert!((angle - 30.0).abs() < 1e-9, "{angle}");
     let origin: Vec<f64> = geo["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
     // What the note in the extras says: world = origin + Rz(rotation) · local, local = (x, -z, y) of glTF.
-    let q = g.meshes().next().unwrap().primitives().next().unwrap().reader(|_| g.blob.as_deref()).read_positions().unwrap().next().unwrap();
+    let q = g
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap()
+        .reader(|_| g.blob.as_deref())
+        .read_positions()
+        .unwrap()
+        .next()
+        .unwrap();
     let local = [q[0] as f64, -q[2] as f64, q[1] as f64];
     let (s, c) = angle.to_radians().sin_cos();
-    let world = [origin[0] + c * local[0] - s * local[1], origin[1] + s * local[0] + c * local[1], origin[2] + local[2]];
+    let world =
+        [origin[0] + c * local[0] - s * local[1], origin[1] + s * local[0] + c * local[1], origin[2] + local[2]];
     let set = sample::small_bridge();
     let asbuilt::element::Geometry::GirderSegment(seg) = &set.elements[0].geometry else { panic!() };
     let truth = seg.sections[0].points[0].p;
@@ -242,7 +282,12 @@ fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
     let exporter = Gltf { options: options(), container: Container::Glb, points: Some(layer.clone()) };
     // The model file holds the model only; the layer is a file of its own.
     let model_glb = gltf::Gltf::from_slice(&exporter.bytes(&m, Path::new("b.glb")).unwrap()).unwrap();
-    assert!(model_glb.meshes().flat_map(|me| me.primitives().collect::<Vec<_>>()).all(|p| p.mode() == gltf::mesh::Mode::Triangles));
+    assert!(
+        model_glb
+            .meshes()
+            .flat_map(|me| me.primitives().collect::<Vec<_>>())
+            .all(|p| p.mode() == gltf::mesh::Mode::Triangles)
+    );
     assert!(model_glb.nodes().all(|n| n.name() != Some("Deviation (scan)")));
     assert_eq!(asbuilt::export::gltf::deviation_path(Path::new("out/b.glb")), Path::new("out/b_deviation.glb"));
     let glb = exporter.deviation_bytes(&m, Path::new("b.glb")).unwrap().expect("a layer file");
@@ -261,7 +306,12 @@ fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
     // Every point of the layer is a scan point; its colour is the palette's for its deviation.
     let by_position: std::collections::HashMap<[u32; 3], usize> =
         (0..cloud.len()).map(|i| (y_up(reference.local_of(&cloud, i)).map(f32::to_bits), i)).collect();
-    let tol = |i: usize| inspect::tolerance(&ins.report.parameters.tolerances, reference.elements[ins.deviations.element[i] as usize].class);
+    let tol = |i: usize| {
+        inspect::tolerance(
+            &ins.report.parameters.tolerances,
+            reference.elements[ins.deviations.element[i] as usize].class,
+        )
+    };
     let mut seen = std::collections::BTreeSet::new();
     for (p, c) in positions.iter().zip(&colours) {
         let i = by_position[&p.map(f32::to_bits)];

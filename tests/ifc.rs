@@ -30,7 +30,12 @@ fn sample_elements_file_equals_the_builder() {
 }
 
 fn options() -> ifc::Options {
-    ifc::Options { time_stamp: "2026-01-02T03:04:05".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into(), deviations: Default::default() }
+    ifc::Options {
+        time_stamp: "2026-01-02T03:04:05".into(),
+        concrete_class: Some("C35/45".into()),
+        source: "elements_small.json".into(),
+        deviations: Default::default(),
+    }
 }
 
 fn document(opts: &Options) -> (model::Model, String, ifc::Report) {
@@ -56,9 +61,20 @@ fn count(text: &str, keyword: &str) -> usize {
 fn document_has_the_bridge_structure() {
     let (_, text, report) = document(&Options::default());
     for (keyword, n) in [
-        ("IFCPROJECT", 1), ("IFCSITE", 1), ("IFCBUILDING", 1), ("IFCBUILDINGSTOREY", 2), ("IFCBEAM", 3), ("IFCCOLUMN", 2),
-        ("IFCFOOTING", 1), ("IFCGEOGRAPHICELEMENT", 1), ("IFCTRIANGULATEDFACESET", 6), ("IFCEXTRUDEDAREASOLID", 1),
-        ("IFCMAPCONVERSION", 1), ("IFCPROJECTEDCRS", 1), ("IFCMATERIAL", 1), ("IFCPROPERTYENUMERATION", 1),
+        ("IFCPROJECT", 1),
+        ("IFCSITE", 1),
+        ("IFCBUILDING", 1),
+        ("IFCBUILDINGSTOREY", 2),
+        ("IFCBEAM", 3),
+        ("IFCCOLUMN", 2),
+        ("IFCFOOTING", 1),
+        ("IFCGEOGRAPHICELEMENT", 1),
+        ("IFCTRIANGULATEDFACESET", 6),
+        ("IFCEXTRUDEDAREASOLID", 1),
+        ("IFCMAPCONVERSION", 1),
+        ("IFCPROJECTEDCRS", 1),
+        ("IFCMATERIAL", 1),
+        ("IFCPROPERTYENUMERATION", 1),
     ] {
         assert_eq!(count(&text, keyword), n, "{keyword}");
     }
@@ -68,9 +84,15 @@ fn document_has_the_bridge_structure() {
     assert!(text.contains("IFCMATERIAL('Concrete','C35/45','concrete');"));
     assert!(text.contains("IFCPROPERTYSINGLEVALUE('StrengthClass',$,IFCLABEL('C35/45'),$);"));
     let names: Vec<&str> = report.elements.iter().map(|e| e.name.as_str()).collect();
-    assert_eq!(names, ["Girder segment 1", "Girder segment 2", "Girder segment 3", "Pier 1", "Pier 2", "Foundation", "Terrain"]);
+    assert_eq!(
+        names,
+        ["Girder segment 1", "Girder segment 2", "Girder segment 3", "Pier 1", "Pier 2", "Foundation", "Terrain"]
+    );
     let containers: Vec<&str> = report.elements.iter().map(|e| e.container.as_str()).collect();
-    assert_eq!(containers, ["Superstructure", "Superstructure", "Superstructure", "Substructure", "Substructure", "Substructure", "Site"]);
+    assert_eq!(
+        containers,
+        ["Superstructure", "Superstructure", "Superstructure", "Substructure", "Substructure", "Substructure", "Site"]
+    );
     assert_eq!(report.elements[5].representation, "SweptSolid");
     // Every line is one instance; ids are consecutive from 1.
     let data: Vec<&str> = text.lines().filter(|l| l.starts_with('#')).collect();
@@ -102,7 +124,10 @@ fn geometry_is_local_and_the_offset_is_in_the_map_conversion() {
     for s in &m.solids {
         assert!(s.body.mesh().vertices.iter().all(|p| p.iter().all(|c| c.abs() < 100.0)), "{}", s.id);
     }
-    assert!(!text.contains("512345.") && !text.contains("6612345.6"), "large coordinates appear only in IfcMapConversion");
+    assert!(
+        !text.contains("512345.") && !text.contains("6612345.6"),
+        "large coordinates appear only in IfcMapConversion"
+    );
     // The first vertex of girder segment 1 is IP1 of its first section, back to world within 1e-9 m.
     let set = sample::small_bridge();
     let asbuilt::element::Geometry::GirderSegment(g) = &set.elements[0].geometry else { panic!() };
@@ -120,7 +145,11 @@ fn aligned_model_writes_the_rotation() {
     // Along the local x axis now: girder segment 1's axis runs from x ≈ -65 m at y ≈ 0.
     let v = m.solids[0].body.mesh().vertices[4];
     assert!((v[0] + 65.0).abs() < 1.0 && v[1].abs() < 1.0, "{v:?}");
-    assert!(text.contains(&format!(",{},{},1.);", asbuilt::export::step::real(c).unwrap(), asbuilt::export::step::real(s).unwrap())));
+    assert!(text.contains(&format!(
+        ",{},{},1.);",
+        asbuilt::export::step::real(c).unwrap(),
+        asbuilt::export::step::real(s).unwrap()
+    )));
 }
 
 #[test]
@@ -132,19 +161,29 @@ fn time_stamps_are_iso_8601_utc() {
 }
 
 fn bin(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("--quiet").args(args).current_dir(dir).env("SOURCE_DATE_EPOCH", "1700000000").output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+        .arg("--quiet")
+        .args(args)
+        .current_dir(dir)
+        .env("SOURCE_DATE_EPOCH", "1700000000")
+        .output()
+        .unwrap()
 }
 
 #[test]
 fn cli_export_writes_the_file_and_report() {
     let d = tempdir("cli");
     std::fs::copy(data(), d.join("elements.json")).unwrap();
-    let o = bin(&d, &["export", "--elements", "elements.json", "--out", "bridge.ifc", "--report", "report.json", "--epsg", "25833"]);
+    let o = bin(
+        &d,
+        &["export", "--elements", "elements.json", "--out", "bridge.ifc", "--report", "report.json", "--epsg", "25833"],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(d.join("bridge.ifc")).unwrap();
     assert!(text.contains("FILE_NAME('bridge.ifc','2023-11-14T22:13:20',"));
     assert!(text.contains("IFCPROJECTEDCRS('EPSG:25833',"), "--epsg wins over the elements file");
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["elements"].as_array().unwrap().len(), 7);
     assert_eq!(report["elements"][0]["property_sets"]["Pset_BeamCommon"]["Status"], serde_json::json!(["EXISTING"]));
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -166,14 +205,26 @@ fn cli_export_refuses_bad_input_and_writes_nothing() {
         "error: bad.json: key `elements[4]`: pier_2: the section at station 0.000 m intersects itself (corners out of order?)"
     );
     assert!(!d.join("bridge.ifc").exists());
-    std::fs::write(d.join("broken.json"), "{\"schema_version\": 1, \"bridge\": \"B\", \"epsg\": 0,\n \"tool_version\": \"x\", \"elements\": [{]}").unwrap();
+    std::fs::write(
+        d.join("broken.json"),
+        "{\"schema_version\": 1, \"bridge\": \"B\", \"epsg\": 0,\n \"tool_version\": \"x\", \"elements\": [{]}",
+    )
+    .unwrap();
     let o = bin(&d, &["export", "--elements", "broken.json", "--out", "bridge.ifc"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: broken.json:2: key must be a string"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).starts_with("error: broken.json:2: key must be a string"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     std::fs::copy(data(), d.join("good.json")).unwrap();
     let o = bin(&d, &["export", "--elements", "good.json", "--out", "./good.json"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite input file"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite input file"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(std::fs::read(d.join("good.json")).unwrap(), std::fs::read(data()).unwrap());
 }
 
@@ -186,7 +237,8 @@ fn a_broken_mesh_is_refused_before_writing() {
     let e = Ifc4 { options: options() }.document(&m, "x.ifc").unwrap_err();
     assert!(e.0.starts_with("pier_1: edge ") && e.0.ends_with("not manifold or not consistently oriented"), "{}", e.0);
     let d = tempdir("broken");
-    let err = asbuilt::export::Exporter::export(&Ifc4 { options: options() }, &m, &d.join("x.ifc")).unwrap_err().to_string();
+    let err =
+        asbuilt::export::Exporter::export(&Ifc4 { options: options() }, &m, &d.join("x.ifc")).unwrap_err().to_string();
     assert!(err.contains("x.ifc: cannot encode IFC: pier_1: edge "), "{err}");
     assert!(!d.join("x.ifc").exists());
 }

@@ -15,7 +15,8 @@ use std::process::Command;
 
 /// A box [x0, x1] × [y0, y1] × [z0, z1] as 12 outward triangles.
 fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
-    let v: Vec<[f64; 3]> = (0..8).map(|i| [[lo[0], hi[0]][i & 1], [lo[1], hi[1]][(i >> 1) & 1], [lo[2], hi[2]][(i >> 2) & 1]]).collect();
+    let v: Vec<[f64; 3]> =
+        (0..8).map(|i| [[lo[0], hi[0]][i & 1], [lo[1], hi[1]][(i >> 1) & 1], [lo[2], hi[2]][(i >> 2) & 1]]).collect();
     let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
     Mesh { vertices: v, triangles: quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect() }
 }
@@ -25,7 +26,12 @@ fn box_reference() -> Reference {
     Reference {
         bridge: "Box".into(),
         frame: LocalFrame { origin: [512_000.0, 6_612_000.0, 250.0], rotation: 0.0 },
-        elements: vec![Element { id: "pier_1".into(), name: "Pier 1".into(), class: ElementClass::Pier, mesh: cuboid([0.0; 3], [2.0, 1.0, 4.0]) }],
+        elements: vec![Element {
+            id: "pier_1".into(),
+            name: "Pier 1".into(),
+            class: ElementClass::Pier,
+            mesh: cuboid([0.0; 3], [2.0, 1.0, 4.0]),
+        }],
     }
 }
 
@@ -38,14 +44,14 @@ fn cloud_at(reference: &Reference, local: &[[f64; 3]]) -> PointCloud {
 fn hand_computed_points_around_a_box_at_projected_coordinates() {
     let r = box_reference();
     let pts = [
-        [1.0, 0.5, 4.010],  // 10 mm above the top
-        [1.0, -0.020, 2.0], // 20 mm in front of the y = 0 face
-        [1.0, 0.5, 3.970],  // 30 mm below the top, inside: exactly at the tolerance
-        [2.030, 0.5, 2.0],  // 30 mm beyond x = 2: at the tolerance
-        [2.040, 0.5, 2.0],  // 40 mm: over
-        [1.0, 0.5, 2.0],    // centre: 0.5 m inside (nearest the y faces): under
-        [2.24, 1.32, 2.0],  // beyond the vertical edge x = 2, y = 1 by 0.4 m (3-4-5): over
-        [2.0, 0.5, 5.0],    // 1 m above: not compared
+        [1.0, 0.5, 4.010],   // 10 mm above the top
+        [1.0, -0.020, 2.0],  // 20 mm in front of the y = 0 face
+        [1.0, 0.5, 3.970],   // 30 mm below the top, inside: exactly at the tolerance
+        [2.030, 0.5, 2.0],   // 30 mm beyond x = 2: at the tolerance
+        [2.040, 0.5, 2.0],   // 40 mm: over
+        [1.0, 0.5, 2.0],     // centre: 0.5 m inside (nearest the y faces): under
+        [2.24, 1.32, 2.0],   // beyond the vertical edge x = 2, y = 1 by 0.4 m (3-4-5): over
+        [2.0, 0.5, 5.0],     // 1 m above: not compared
         [2.003, 1.004, 4.0], // beyond the edge by 5 mm (3-4-5)
     ];
     let cloud = cloud_at(&r, &pts);
@@ -67,7 +73,6 @@ fn hand_computed_points_around_a_box_at_projected_coordinates() {
     assert!((s.max_mm - 400.0).abs() < 1e-6 && (s.min_mm + 500.0).abs() < 1e-6);
     assert!(rep.bridge_stats.structural.is_none(), "no labels, no split");
 }
-
 
 #[test]
 fn labels_split_structural_points_from_clutter_and_clusters_locate_a_bulge() {
@@ -146,7 +151,8 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
         .iter()
         .filter_map(|(name, m)| {
             let class = structural(name)?;
-            let mesh = Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+            let mesh =
+                Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
             Some(Element { id: name.clone(), name: name.clone(), class, mesh })
         })
         .collect();
@@ -158,7 +164,8 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
     let d = &ins.deviations;
     let labels = s.merged.label().unwrap();
     // Station of every point: the merged scan is the stations in order.
-    let station: Vec<[f64; 3]> = s.stations.iter().flat_map(|r| std::iter::repeat_n(r.true_pose.translation, r.points)).collect();
+    let station: Vec<[f64; 3]> =
+        s.stations.iter().flat_map(|r| std::iter::repeat_n(r.true_pose.translation, r.points)).collect();
     assert_eq!(station.len(), s.merged.len());
     let index = reference.index();
     let (mut sum, mut sum2, mut expected2, mut n) = (0.0, 0.0, 0.0, 0usize);
@@ -188,7 +195,13 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
     let nf = n as f64;
     let (avg, std) = (sum / nf, (sum2 / nf - (sum / nf).powi(2)).sqrt());
     let expected = (expected2 / nf).sqrt();
-    eprintln!("{n} structural points: avg {:.4} mm, std {:.4} mm, expected σ⊥ {:.4} mm ({:.1} s)", avg * 1e3, std * 1e3, expected * 1e3, t0.elapsed().as_secs_f64());
+    eprintln!(
+        "{n} structural points: avg {:.4} mm, std {:.4} mm, expected σ⊥ {:.4} mm ({:.1} s)",
+        avg * 1e3,
+        std * 1e3,
+        expected * 1e3,
+        t0.elapsed().as_secs_f64()
+    );
     assert!(n > 10_000, "{n} points");
     assert!(avg.abs() < 0.0005, "avg {avg}");
     assert!((std / expected - 1.0).abs() < 0.10, "std {std} vs expected {expected}");
@@ -279,11 +292,28 @@ fn sample_scan(dir: &Path) -> (asbuilt::model::Model, PointCloud, Vec<f64>, Stri
 fn command_line_writes_report_and_deviation_clouds() {
     let dir = common::scratch("inspect", "cli");
     let (model, cloud, want, el) = sample_scan(&dir);
-    let o = bin(&["inspect", "--model", &el, "--scan", "scan.las", "--out", "out", "--station", "20", "--height", "252", "--json"], &dir);
+    let o = bin(
+        &[
+            "inspect",
+            "--model",
+            &el,
+            "--scan",
+            "scan.las",
+            "--out",
+            "out",
+            "--station",
+            "20",
+            "--height",
+            "252",
+            "--json",
+        ],
+        &dir,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["counts"]["total"], cloud.len());
-    let report: inspect::Report = serde_json::from_str(&std::fs::read_to_string(dir.join("out/report.json")).unwrap()).unwrap();
+    let report: inspect::Report =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/report.json")).unwrap()).unwrap();
     assert_eq!(report.counts.not_compared, 50);
     assert_eq!((report.counts.not_compared_structural, report.counts.not_compared_clutter), (Some(0), Some(50)));
     let clutter = report.bridge_stats.clutter.as_ref().unwrap();
@@ -291,7 +321,13 @@ fn command_line_writes_report_and_deviation_clouds() {
     for (c, mm) in report.classes.iter().zip([5.0, -8.0, 20.0, 40.0]) {
         let s = c.stats.structural.as_ref().unwrap();
         // Coordinates are stored in 10 µm steps: a point's deviation is exact to ≤ 9 µm.
-        assert!((s.p50_mm - mm).abs() < 0.01 && (s.avg_mm - mm).abs() < 0.5, "{:?}: p50 {} avg {} (want {mm})", c.class, s.p50_mm, s.avg_mm);
+        assert!(
+            (s.p50_mm - mm).abs() < 0.01 && (s.avg_mm - mm).abs() < 0.5,
+            "{:?}: p50 {} avg {} (want {mm})",
+            c.class,
+            s.p50_mm,
+            s.avg_mm
+        );
     }
     assert_eq!(report.elements.len(), model.solids.len());
     assert_eq!(report.sections.len(), 2);
@@ -315,8 +351,16 @@ fn command_line_writes_report_and_deviation_clouds() {
     assert_eq!(las.label(), cloud.label());
 
     let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();
-    assert!(html.contains("data:image/png;base64,iVBOR") && html.contains("<svg"), "embedded plan/elevation and histograms");
-    assert!(!html.contains("{{") && !html.contains("<script") && !html.contains("src=\"http") && !html.contains("href=\"http"));
+    assert!(
+        html.contains("data:image/png;base64,iVBOR") && html.contains("<svg"),
+        "embedded plan/elevation and histograms"
+    );
+    assert!(
+        !html.contains("{{")
+            && !html.contains("<script")
+            && !html.contains("src=\"http")
+            && !html.contains("href=\"http")
+    );
     assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
 }
 
@@ -328,7 +372,10 @@ fn command_line_reads_the_exported_ifc_as_the_model() {
     let dir = common::scratch("inspect", "ifc");
     let (_, _, _, el) = sample_scan(&dir);
     let el = el.as_str();
-    for args in [&["export", "--elements", el, "--out", "bridge.ifc"][..], &["export", "--elements", el, "--out", "turned.ifc", "--align-to-girder"]] {
+    for args in [
+        &["export", "--elements", el, "--out", "bridge.ifc"][..],
+        &["export", "--elements", el, "--out", "turned.ifc", "--align-to-girder"],
+    ] {
         let o = bin(args, &dir);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
@@ -349,7 +396,9 @@ fn command_line_reads_the_exported_ifc_as_the_model() {
             assert_eq!(g.count, w.count, "{ifc} {:?}", w);
             assert!((g.rms_mm - w.rms_mm).abs() < 0.01 && (g.avg_mm - w.avg_mm).abs() < 0.01, "{ifc}: {g:?} vs {w:?}");
         }
-        let ids = |r: &inspect::Report| r.elements.iter().map(|e| (e.id.clone(), e.name.clone(), e.class)).collect::<Vec<_>>();
+        let ids = |r: &inspect::Report| {
+            r.elements.iter().map(|e| (e.id.clone(), e.name.clone(), e.class)).collect::<Vec<_>>()
+        };
         assert_eq!(ids(&got), ids(&want), "{ifc}: ids, names and classes recovered");
     }
     let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "scan.las", "--out", "x", "--station", "20"], &dir);
@@ -362,16 +411,28 @@ fn command_line_names_the_line_of_a_corrupt_ifc_and_refuses_bad_lengths() {
     let dir = common::scratch("inspect", "refuse");
     std::fs::write(dir.join("a.xyz"), "1 2 3\n").unwrap();
     let head = "ISO-10303-21;\nHEADER;\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n";
-    std::fs::write(dir.join("bridge.ifc"), format!("{head}#1=IFCCARTESIANPOINT((0.,0.,0.));\n#2=IFCDIRECTION((1.,,0.));\nENDSEC;\nEND-ISO-10303-21;\n")).unwrap();
+    std::fs::write(
+        dir.join("bridge.ifc"),
+        format!("{head}#1=IFCCARTESIANPOINT((0.,0.,0.));\n#2=IFCDIRECTION((1.,,0.));\nENDSEC;\nEND-ISO-10303-21;\n"),
+    )
+    .unwrap();
     let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(e.trim(), "error: bridge.ifc:7: expected a value, found ','");
-    std::fs::write(dir.join("empty.ifc"), format!("{head}#1=IFCBEAM('g',$,'Girder',$,$,$,#9,'g1',$);\nENDSEC;\nEND-ISO-10303-21;\n")).unwrap();
+    std::fs::write(
+        dir.join("empty.ifc"),
+        format!("{head}#1=IFCBEAM('g',$,'Girder',$,$,$,#9,'g1',$);\nENDSEC;\nEND-ISO-10303-21;\n"),
+    )
+    .unwrap();
     let o = bin(&["inspect", "--model", "empty.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("error: empty.ifc: no usable element") && e.contains("#1 IFCBEAM 'Girder' left out: #9 is referenced but not defined"), "{e}");
+    assert!(
+        e.contains("error: empty.ifc: no usable element")
+            && e.contains("#1 IFCBEAM 'Girder' left out: #9 is referenced but not defined"),
+        "{e}"
+    );
     let o = bin(&["inspect", "--model", "bridge.ifc", "--scan", "a.xyz", "--out", "out", "--cutoff=-1"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--cutoff (-1)"));
@@ -416,12 +477,17 @@ fn truth_reference(s: &synth::Synthetic) -> Reference {
         .meshes
         .iter()
         .filter_map(|(name, m)| {
-            let mesh = Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+            let mesh =
+                Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
             Some(Element { id: name.clone(), name: name.clone(), class: class(name)?, mesh })
         })
         .collect();
     let pl = s.truth.placement;
-    Reference { bridge: "small".into(), frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() }, elements }
+    Reference {
+        bridge: "small".into(),
+        frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() },
+        elements,
+    }
 }
 
 /// Findings on the small synthetic bridge against its truth surfaces, three seeds: none without defects
@@ -432,10 +498,16 @@ fn truth_reference(s: &synth::Synthetic) -> Reference {
 #[test]
 fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
     let t0 = std::time::Instant::now();
-    let defects: Vec<synth::defects::Defect> = ["spall:girder:left:8:0.4:40", "spall:girder:underside:24:0.25:25", "bulge:pier_1:left:2:0.3:30", "railing:left:20:4", "settle:pier_2:30"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let defects: Vec<synth::defects::Defect> = [
+        "spall:girder:left:8:0.4:40",
+        "spall:girder:underside:24:0.25:25",
+        "bulge:pier_1:left:2:0.3:30",
+        "railing:left:20:4",
+        "settle:pier_2:30",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
     for seed in [1, 2, 3] {
         for planted in [false, true] {
             let opts = SynthOptions {
@@ -448,18 +520,39 @@ fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
             let s = synth::generate(&opts).unwrap();
             let reference = truth_reference(&s);
             let r = inspect::inspect(&reference, &s.merged, &Options::default(), "truth", &["synth".into()]).report;
-            let summary: Vec<String> = r.findings.iter().map(|f| format!("{} {} {:.3} m² {:+.1} mm", f.element, f.region, f.area_m2, f.depth_mm)).collect();
+            let summary: Vec<String> = r
+                .findings
+                .iter()
+                .map(|f| format!("{} {} {:.3} m² {:+.1} mm", f.element, f.region, f.area_m2, f.depth_mm))
+                .collect();
             eprintln!("seed {seed}, defects planted {planted}: {} findings {summary:?}", r.findings.len());
-            let surface: Vec<_> = s.truth.defects.iter().filter(|p| p.area_m2 >= 0.1 && p.depth_mm.abs() >= 20.0).collect();
+            let surface: Vec<_> =
+                s.truth.defects.iter().filter(|p| p.area_m2 >= 0.1 && p.depth_mm.abs() >= 20.0).collect();
             assert_eq!(s.truth.defects.len(), if planted { defects.len() } else { 0 });
             assert_eq!(r.findings.len(), surface.len(), "seed {seed}, planted {planted}: {summary:#?}");
             for p in surface {
-                let dist = |f: &inspect::report::Finding| (0..3).map(|k| (f.centre[k] - p.centre[k]).powi(2)).sum::<f64>().sqrt();
-                let f = r.findings.iter().filter(|f| f.element == p.element && dist(f) < p.area_m2.sqrt()).min_by(|a, b| dist(a).total_cmp(&dist(b)));
+                let dist = |f: &inspect::report::Finding| {
+                    (0..3).map(|k| (f.centre[k] - p.centre[k]).powi(2)).sum::<f64>().sqrt()
+                };
+                let f = r
+                    .findings
+                    .iter()
+                    .filter(|f| f.element == p.element && dist(f) < p.area_m2.sqrt())
+                    .min_by(|a, b| dist(a).total_cmp(&dist(b)));
                 let f = f.unwrap_or_else(|| panic!("seed {seed}: {:?} not found: {summary:#?}", p.defect));
                 assert_eq!(f.direction, if p.depth_mm > 0.0 { "bulge" } else { "recess" });
-                assert!((f.area_m2 / p.area_m2 - 1.0).abs() <= 0.3, "seed {seed}: area {} vs planted {}", f.area_m2, p.area_m2);
-                assert!((f.depth_mm - p.depth_mm).abs() <= 5.0, "seed {seed}: depth {} vs planted {}", f.depth_mm, p.depth_mm);
+                assert!(
+                    (f.area_m2 / p.area_m2 - 1.0).abs() <= 0.3,
+                    "seed {seed}: area {} vs planted {}",
+                    f.area_m2,
+                    p.area_m2
+                );
+                assert!(
+                    (f.depth_mm - p.depth_mm).abs() <= 5.0,
+                    "seed {seed}: depth {} vs planted {}",
+                    f.depth_mm,
+                    p.depth_mm
+                );
                 assert!(f.confidence == "high" && f.severity > 0.0);
             }
             // Ranked by severity; the residue is one line per element.
@@ -480,6 +573,11 @@ fn defect_specs_parse_or_say_why_not() {
     assert!("bulge:pier_1:left:2:0.3".parse::<Defect>().unwrap_err().contains("expected"));
     assert!("crack:girder".parse::<Defect>().unwrap_err().contains("unknown defect"));
     assert!("settle:pier_1:-3".parse::<Defect>().is_err());
-    let opts = SynthOptions { preset: Preset::Small, angular_step_deg: Some(1.0), defects: vec!["spall:pier_9:left:2:0.3:30".parse().unwrap()], ..SynthOptions::default() };
+    let opts = SynthOptions {
+        preset: Preset::Small,
+        angular_step_deg: Some(1.0),
+        defects: vec!["spall:pier_9:left:2:0.3:30".parse().unwrap()],
+        ..SynthOptions::default()
+    };
     assert!(synth::generate(&opts).err().unwrap().to_string().contains("pier_9"));
 }

@@ -1,7 +1,7 @@
 //! ASCII round trips at projected coordinates through the public API.
 
-use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use asbuilt::cloud::PointCloud;
+use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 
 mod common;
 use common::{Rng, scratch};
@@ -75,8 +75,13 @@ fn decimal_comma_files_read_the_same_as_decimal_point_files() {
     let dir = scratch("io-ascii", "decimal-comma");
     let comma = dir.join("comma.csv");
     let point = dir.join("point.xyz");
-    std::fs::write(&comma, "\u{feff}x;y;z;intensity\n500009,6944;6600009,2320;156,9091;12,5\n500010;6600011,75;-0,5;3\n").unwrap();
-    std::fs::write(&point, "x y z intensity\n500009.6944 6600009.2320 156.9091 12.5\n500010 6600011.75 -0.5 3\n").unwrap();
+    std::fs::write(
+        &comma,
+        "\u{feff}x;y;z;intensity\n500009,6944;6600009,2320;156,9091;12,5\n500010;6600011,75;-0,5;3\n",
+    )
+    .unwrap();
+    std::fs::write(&point, "x y z intensity\n500009.6944 6600009.2320 156.9091 12.5\n500010 6600011.75 -0.5 3\n")
+        .unwrap();
     let a = read(&comma, &ReadOptions::default()).unwrap();
     let b = read(&point, &ReadOptions::default()).unwrap();
     assert_eq!(a, b);

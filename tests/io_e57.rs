@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 mod common;
-use common::{scratch, Rng};
+use common::{Rng, scratch};
 
 type Mat = [[f64; 3]; 3];
 
@@ -67,7 +67,13 @@ fn write_fixture(path: &Path) -> Truth {
     }));
     let r_a = rot_z(30f64.to_radians());
     for i in 0..400 {
-        let state = if i % 7 == 3 { 2 } else if i % 11 == 5 { 1 } else { 0 };
+        let state = if i % 7 == 3 {
+            2
+        } else if i % 11 == 5 {
+            1
+        } else {
+            0
+        };
         let p = if state == 2 {
             [1e9, -1e9, 1e9]
         } else {
@@ -98,18 +104,34 @@ fn write_fixture(path: &Path) -> Truth {
     let (hz, hx) = (60f64.to_radians(), 2.5f64.to_radians());
     // q = q_z(120°) · q_x(5°), multiplied out by hand.
     b.set_transform(Some(Transform {
-        rotation: Quaternion { w: hz.cos() * hx.cos(), x: hz.cos() * hx.sin(), y: hz.sin() * hx.sin(), z: hx.cos() * hz.sin() },
+        rotation: Quaternion {
+            w: hz.cos() * hx.cos(),
+            x: hz.cos() * hx.sin(),
+            y: hz.sin() * hx.sin(),
+            z: hx.cos() * hz.sin(),
+        },
         translation: Translation { x: T_B[0], y: T_B[1], z: T_B[2] },
     }));
     let r_b = mul(rot_z(120f64.to_radians()), rot_x(5f64.to_radians()));
     for i in 0..300 {
-        let state = if i % 5 == 2 { 1 } else if i % 13 == 7 { 2 } else { 0 };
+        let state = if i % 5 == 2 {
+            1
+        } else if i % 13 == 7 {
+            2
+        } else {
+            0
+        };
         let (range, az, el) = (rng.range(2.0, 60.0), rng.range(-PI, PI), rng.range(-0.5, 0.8));
         if state == 0 {
             let local = [range * el.cos() * az.cos(), range * el.cos() * az.sin(), range * el.sin()];
             truth.world.push(place(r_b, T_B, local));
         }
-        let values = vec![RecordValue::Double(range), RecordValue::Double(az), RecordValue::Double(el), RecordValue::Integer(state)];
+        let values = vec![
+            RecordValue::Double(range),
+            RecordValue::Double(az),
+            RecordValue::Double(el),
+            RecordValue::Integer(state),
+        ];
         b.add_point(values).unwrap();
     }
     b.finalize().unwrap();
@@ -163,11 +185,14 @@ fn corrupt_and_foreign_files_give_clean_errors() {
     let broken = dir.join("broken.e57");
     std::fs::write(&broken, &bad).unwrap();
     let e = read(&broken, &ReadOptions::default()).unwrap_err().to_string();
-    assert_eq!(e, format!(
+    assert_eq!(
+        e,
+        format!(
             "{}: scan 0: Failed to read E57: Failed to read data packet buffers: Detected invalid checksum \
              (expected: [215, 10, 34, 196], actual: [156, 22, 193, 229]) for page 1",
             broken.display()
-        ));
+        )
+    );
 
     // Cut in half: the file size no longer fits the page layout.
     let cut = dir.join("cut.e57");
@@ -196,7 +221,10 @@ fn corrupt_and_foreign_files_give_clean_errors() {
     std::fs::write(&text, "1 2 3\n".repeat(200)).unwrap();
     assert_eq!(
         read(&text, &ReadOptions::default()).unwrap_err().to_string(),
-        format!("{}: not a readable E57 file: Invalid E57 content: Found unsupported signature in header", text.display())
+        format!(
+            "{}: not a readable E57 file: Invalid E57 content: Found unsupported signature in header",
+            text.display()
+        )
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -207,7 +235,9 @@ fn a_scan_without_pose_is_framed_at_its_first_point() {
     let path = dir.join("world.e57");
     let pts = [[512345.6789, 6612345.6789, 250.1234], [512350.0, 6612340.5, 251.0]];
     let mut w = E57Writer::from_file(&path, "asbuilt-test-no-pose").unwrap();
-    let mut s = w.add_pointcloud("scan", vec![Record::CARTESIAN_X_F64, Record::CARTESIAN_Y_F64, Record::CARTESIAN_Z_F64]).unwrap();
+    let mut s = w
+        .add_pointcloud("scan", vec![Record::CARTESIAN_X_F64, Record::CARTESIAN_Y_F64, Record::CARTESIAN_Z_F64])
+        .unwrap();
     for p in pts {
         s.add_point(p.iter().map(|&v| RecordValue::Double(v)).collect()).unwrap();
     }

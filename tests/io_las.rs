@@ -1,11 +1,11 @@
 //! LAS / LAZ reading and writing through the public API, on files generated here.
 
-use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use asbuilt::cloud::PointCloud;
+use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{scratch, Rng};
+use common::{Rng, scratch};
 
 const CENTRE: [f64; 3] = [512345.6789, 6612345.6789, 250.1234];
 
@@ -373,7 +373,13 @@ fn corrupt_laz_never_yields_points_outside_the_header_bounds() {
                 for i in 0..c.len() {
                     let w = c.world(i);
                     for a in 0..3 {
-                        assert!(w[a] >= lo[a] - 4.1e-5 && w[a] <= hi[a] + 4.1e-5, "byte {at}: point {i} axis {a} = {} outside {}…{}", w[a], lo[a], hi[a]);
+                        assert!(
+                            w[a] >= lo[a] - 4.1e-5 && w[a] <= hi[a] + 4.1e-5,
+                            "byte {at}: point {i} axis {a} = {} outside {}…{}",
+                            w[a],
+                            lo[a],
+                            hi[a]
+                        );
                     }
                 }
             }
@@ -400,7 +406,10 @@ fn not_a_las_file_and_unknown_versions_are_named() {
     assert_eq!(error_of(&empty), format!("{}: empty file, not a LAS/LAZ file", empty.display()));
     let short = dir.join("short.las");
     std::fs::write(&short, b"LASF\0\0\0\0").unwrap();
-    assert_eq!(error_of(&short), format!("{}: header: file ends inside the LAS header or its records: truncated", short.display()));
+    assert_eq!(
+        error_of(&short),
+        format!("{}: header: file ends inside the LAS header or its records: truncated", short.display())
+    );
     let (path, mut bytes) = written(&dir, "future.las", 10);
     bytes[25] = 5;
     std::fs::write(&path, &bytes).unwrap();
@@ -415,7 +424,8 @@ fn scalar_fields_round_trip_as_extra_bytes() {
     let dir = scratch("io_las", "extra_bytes");
     let (_, mut cloud) = projected_cloud(3000, 31);
     let mut rng = Rng(11);
-    let dev: Vec<f32> = (0..cloud.len()).map(|i| if i % 97 == 0 { f32::NAN } else { (0.05 * rng.signed()) as f32 }).collect();
+    let dev: Vec<f32> =
+        (0..cloud.len()).map(|i| if i % 97 == 0 { f32::NAN } else { (0.05 * rng.signed()) as f32 }).collect();
     let other: Vec<f32> = (0..cloud.len()).map(|_| (1e6 * rng.signed()) as f32).collect();
     cloud.set_scalar("scalar_deviation", dev.clone());
     cloud.set_scalar("range", other.clone());

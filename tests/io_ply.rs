@@ -5,7 +5,7 @@ use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use std::path::Path;
 
 mod common;
-use common::{scratch, Rng};
+use common::{Rng, scratch};
 
 fn read_ply(path: &Path) -> asbuilt::Result<PointCloud> {
     read(path, &ReadOptions::default())

@@ -19,10 +19,20 @@ fn solid<'a>(m: &'a model::Model, id: &str) -> &'a model::Solid {
 fn exact_girder_volume(a: f64, b: f64) -> f64 {
     let n = 2000;
     let h = (b - a) / n as f64;
-    (0..=n).map(|k| {
-        let w = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
-        w * sample::section_area(a + k as f64 * h)
-    }).sum::<f64>() * h / 3.0
+    (0..=n)
+        .map(|k| {
+            let w = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * sample::section_area(a + k as f64 * h)
+        })
+        .sum::<f64>()
+        * h
+        / 3.0
 }
 
 #[test]
@@ -47,7 +57,9 @@ fn girder_volumes_match_the_exact_section_integral() {
         let (a, b) = (sample::SEGMENT_ENDS[k], sample::SEGMENT_ENDS[k + 1]);
         let v = s.quantities.volume.unwrap();
         // Against the prismatoid formula per pair of sections (what a straight loft between them is)…
-        let stations: Vec<f64> = (0..=((b - a) / sample::SECTION_SPACING) as usize).map(|i| a + i as f64 * sample::SECTION_SPACING).collect();
+        let stations: Vec<f64> = (0..=((b - a) / sample::SECTION_SPACING) as usize)
+            .map(|i| a + i as f64 * sample::SECTION_SPACING)
+            .collect();
         let prismatoids = prismatoid_sum(&stations);
         assert!(rel(v, prismatoids) < 1e-6, "segment {}: {v} vs {prismatoids}", k + 1);
         // …and against the exact solid: straight lofting of a parabolic depth every 2.5 m loses < 0.02 %.
@@ -95,7 +107,12 @@ fn a_gap_between_segments_is_closed_by_the_previous_segment() {
 
 /// Σ h/6 (A0 + 4 Am + A1) over consecutive stations, from the closed-form sections.
 fn prismatoid_sum(stations: &[f64]) -> f64 {
-    stations.windows(2).map(|w| (w[1] - w[0]) / 6.0 * (sample::section_area(w[0]) + 4.0 * mid_area(w[0], w[1]) + sample::section_area(w[1]))).sum()
+    stations
+        .windows(2)
+        .map(|w| {
+            (w[1] - w[0]) / 6.0 * (sample::section_area(w[0]) + 4.0 * mid_area(w[0], w[1]) + sample::section_area(w[1]))
+        })
+        .sum()
 }
 
 /// Area of the vertex-wise average of the sections at `a` and `b` (the mid-section of a straight loft).
@@ -132,8 +149,14 @@ fn tapered_pier_is_extended_by_regression() {
         .map(|k| {
             let s = 2.0 + 0.5 * k as f64;
             let (a, b) = size(s);
-            let c = |x: f64, y: f64| Vertex { p: [origin[0] + x, origin[1] + y, origin[2] + s], status: VertexStatus::Measured };
-            PierSection { station: s, corners: [c(-a / 2.0, -b / 2.0), c(a / 2.0, -b / 2.0), c(a / 2.0, b / 2.0), c(-a / 2.0, b / 2.0)] }
+            let c = |x: f64, y: f64| Vertex {
+                p: [origin[0] + x, origin[1] + y, origin[2] + s],
+                status: VertexStatus::Measured,
+            };
+            PierSection {
+                station: s,
+                corners: [c(-a / 2.0, -b / 2.0), c(a / 2.0, -b / 2.0), c(a / 2.0, b / 2.0), c(-a / 2.0, b / 2.0)],
+            }
         })
         .collect();
     let pier = ElementDef {
@@ -216,7 +239,8 @@ fn crown_smoothing_straightens_ip5_and_is_off_by_default() {
     if let Geometry::GirderSegment(g) = &mut set.elements[1].geometry {
         g.sections[4].points[4].p[2] += 0.02;
     }
-    let crown_z = |m: &model::Model| solid(m, "girder_segment_2").body.mesh().vertices[4 * 9 + 4][2] + m.frame.origin[2];
+    let crown_z =
+        |m: &model::Model| solid(m, "girder_segment_2").body.mesh().vertices[4 * 9 + 4][2] + m.frame.origin[2];
     let kept = model::build(&set, &Options::default()).unwrap();
     assert!((crown_z(&kept) - (sample::MID[2] + 0.02)).abs() < 1e-9);
     let smooth = model::build(&set, &Options { smooth_crown: true, ..Options::default() }).unwrap();
@@ -300,7 +324,10 @@ fn bad_sections_are_refused_with_the_element_named() {
     assert_eq!((e.element, e.id.as_str()), (3, "pier_1"));
     assert_eq!(e.reason, "the section at station 2.000 m intersects itself (corners out of order?)");
     let reason = e.reason.clone();
-    assert_eq!(e.at(std::path::Path::new("e.json")).to_string(), format!("e.json: key `elements[3]`: pier_1: {reason}"));
+    assert_eq!(
+        e.at(std::path::Path::new("e.json")).to_string(),
+        format!("e.json: key `elements[3]`: pier_1: {reason}")
+    );
 }
 
 #[test]
@@ -325,7 +352,10 @@ fn overlapping_segment_is_trimmed_at_the_next_segments_first_section() {
         // Segment 1 fitted 5 m into segment 2 (with the segment-2 geometry there).
         for station in [42.5, 45.0] {
             let yz = sample::section_yz(station);
-            let points = std::array::from_fn(|i| Vertex { p: sample::girder_point(station, yz[i][0], yz[i][1]), status: VertexStatus::Measured });
+            let points = std::array::from_fn(|i| Vertex {
+                p: sample::girder_point(station, yz[i][0], yz[i][1]),
+                status: VertexStatus::Measured,
+            });
             g.sections.push(GirderSection { station, points, fillet_radii: None });
         }
     }
@@ -359,7 +389,8 @@ fn footing_slices_in_any_order_and_repeated_heights_loft_cleanly() {
 fn girder_volume_converges_quadratically_with_section_spacing() {
     let err = |spacing: f64| {
         let m = model::build(&sample::bridge(spacing), &Options::default()).unwrap();
-        let v: f64 = m.solids.iter().filter(|s| s.class == ElementClass::Girder).map(|s| s.quantities.volume.unwrap()).sum();
+        let v: f64 =
+            m.solids.iter().filter(|s| s.class == ElementClass::Girder).map(|s| s.quantities.volume.unwrap()).sum();
         rel(v, exact_girder_volume(0.0, 130.0))
     };
     let (coarse, fine) = (err(2.5), err(0.5));

@@ -46,17 +46,34 @@ fn small_preset_models_lie_on_the_visible_truth_surfaces() {
 
 #[test]
 fn another_seed_bearing_and_corner_radius_too() {
-    check(SynthOptions { preset: Preset::Small, seed: 5, azimuth_deg: 203.0, fillet_radius: Some(0.06), ..SynthOptions::default() });
+    check(SynthOptions {
+        preset: Preset::Small,
+        seed: 5,
+        azimuth_deg: 203.0,
+        fillet_radius: Some(0.06),
+        ..SynthOptions::default()
+    });
 }
 
 #[test]
 fn a_sparse_scan_still_gives_every_pier_with_warnings() {
     // Four times the default angular step: too few points per slice for the configured pier slices.
-    let s = synth::generate(&SynthOptions { preset: Preset::Small, seed: 2, angular_step_deg: Some(0.8), ..SynthOptions::default() }).expect("synth");
+    let s = synth::generate(&SynthOptions {
+        preset: Preset::Small,
+        seed: 2,
+        angular_step_deg: Some(0.8),
+        ..SynthOptions::default()
+    })
+    .expect("synth");
     for (name, cloud) in s.segmented.iter().filter(|(n, _)| n.starts_with("pier")) {
         let pts = fit::Points::from_cloud(cloud);
-        let defs = fit::fit_points(Kind::Pier, &pts, 1, std::path::Path::new(name), &Fit::default()).expect("a sparse pier still fits");
+        let defs = fit::fit_points(Kind::Pier, &pts, 1, std::path::Path::new(name), &Fit::default())
+            .expect("a sparse pier still fits");
         assert_eq!(defs.len(), 1);
-        assert!(defs[0].quality.warnings.iter().any(|w| w.contains("sparse")), "{name}: {:?}", defs[0].quality.warnings);
+        assert!(
+            defs[0].quality.warnings.iter().any(|w| w.contains("sparse")),
+            "{name}: {:?}",
+            defs[0].quality.warnings
+        );
     }
 }

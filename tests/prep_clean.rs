@@ -79,13 +79,15 @@ fn small_far_cluster_is_removed_large_parts_stay() {
 #[test]
 fn voxel_grid_keeps_one_point_per_occupied_voxel_deterministically() {
     let mut rng = Rng(10);
-    let pts: Vec<[f64; 3]> = (0..20_000).map(|_| [E + 3.0 * rng.f01(), N + 2.0 * rng.f01(), 150.0 + rng.f01()]).collect();
+    let pts: Vec<[f64; 3]> =
+        (0..20_000).map(|_| [E + 3.0 * rng.f01(), N + 2.0 * rng.f01(), 150.0 + rng.f01()]).collect();
     let c = PointCloud::from_world(&pts).unwrap();
     let size = 0.1;
     // Occupied voxels counted independently, on the exact coordinates from the cloud's minimum corner.
     let raw = c.raw();
     let lo = [0, 1, 2].map(|k| raw.iter().map(|p| p[k]).min().unwrap() as i64);
-    let cells: std::collections::BTreeSet<[i64; 3]> = raw.iter().map(|p| [0, 1, 2].map(|k| (p[k] as i64 - lo[k]) / 10_000)).collect();
+    let cells: std::collections::BTreeSet<[i64; 3]> =
+        raw.iter().map(|p| [0, 1, 2].map(|k| (p[k] as i64 - lo[k]) / 10_000)).collect();
     let a = prep::clean(&c, &CleanOptions { voxel: Some(size), ..off() }).unwrap();
     let b = prep::clean(&c, &CleanOptions { voxel: Some(size), ..off() }).unwrap();
     assert_eq!(a.cloud.len(), cells.len());
@@ -100,7 +102,8 @@ fn steps_chain_and_report_in_order() {
     let mut rng = Rng(11);
     let mut pts = plane(&mut rng);
     pts.push([E + 1.0, N + 1.0, 152.0]);
-    let o = CleanOptions { sor: Some((8, 2.0)), radius: Some((0.05, 2)), min_cluster: Some((0.05, 10)), voxel: Some(0.05) };
+    let o =
+        CleanOptions { sor: Some((8, 2.0)), radius: Some((0.05, 2)), min_cluster: Some((0.05, 10)), voxel: Some(0.05) };
     let out = prep::clean(&PointCloud::from_world(&pts).unwrap(), &o).unwrap();
     let names: Vec<&str> = out.report.steps.iter().map(|s| s.step.as_str()).collect();
     assert_eq!(names, ["statistical", "radius", "min_cluster", "voxel"]);

@@ -20,7 +20,14 @@ use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
 
 fn survey(seed: u64, targets: bool) -> Synthetic {
-    let o = SynthOptions { preset: Preset::Small, misregister: true, targets, points: Some(150_000), seed, ..SynthOptions::default() };
+    let o = SynthOptions {
+        preset: Preset::Small,
+        misregister: true,
+        targets,
+        points: Some(150_000),
+        seed,
+        ..SynthOptions::default()
+    };
     synth::generate(&o).expect("synth")
 }
 
@@ -93,19 +100,33 @@ fn register_within(s: &Synthetic, deck_too: bool, tol_mm: f64, tol_deg: f64, sha
     let errs = errors(&poses, s, 0);
     let start = errors(&initial, s, 0);
     for (k, ((mm, deg), (mm0, deg0))) in errs.iter().zip(&start).enumerate() {
-        eprintln!("seed {} station {} ({}): {mm:.3} mm, {deg:.5}° from truth (initial {mm0:.1} mm, {deg0:.4}°)", s.options.seed, k + 1, s.stations[k].station.kind);
+        eprintln!(
+            "seed {} station {} ({}): {mm:.3} mm, {deg:.5}° from truth (initial {mm0:.1} mm, {deg0:.4}°)",
+            s.options.seed,
+            k + 1,
+            s.stations[k].station.kind
+        );
     }
     for (k, &(mm, deg)) in errs.iter().enumerate() {
         if deck_too || !is_deck(s, k) {
             let (mm0, deg0) = start[k];
             let ok = k == 0 || (mm < tol_mm && deg < tol_deg && mm <= share * mm0 && deg <= share * deg0);
-            assert!(ok, "seed {} station {}: {mm:.3} mm, {deg:.5}° (initial {mm0:.1} mm, {deg0:.4}°)", s.options.seed, k + 1);
+            assert!(
+                ok,
+                "seed {} station {}: {mm:.3} mm, {deg:.5}° (initial {mm0:.1} mm, {deg0:.4}°)",
+                s.options.seed,
+                k + 1
+            );
             continue;
         }
         let rep = &reg.alignment.stations[k];
         let held = rep.correction.distance_mm < 1e-6 && rep.correction.rotation_deg < 1e-9;
         let warned = reg.alignment.warnings.iter().any(|w| w.starts_with(&format!("station {}:", k + 1)));
-        assert!((mm < 2.0 && deg < 0.005) || (held && warned), "deck station {}: {mm:.3} mm off, neither registered nor held with a warning: {rep:?}", k + 1);
+        assert!(
+            (mm < 2.0 && deg < 0.005) || (held && warned),
+            "deck station {}: {mm:.3} mm off, neither registered nor held with a warning: {rep:?}",
+            k + 1
+        );
     }
     for r in reg.alignment.stations.iter().filter(|r| !is_deck(s, r.station)) {
         assert!(r.overlap > 0.2 && r.rms_mm < 3.0 && r.rms_mm > 0.0, "{r:?}");
@@ -145,15 +166,28 @@ fn every_target_a_station_fine_scanned_is_found_within_half_a_millimetre_of_its_
         let found = prep::targets::detect(&pts, Some(Vector3::zeros()), prep::register::DEFAULT_TARGET_RADIUS);
         // Targets with returns in this station's file (labelled), to compare the count with.
         let labels = cloud.label().unwrap();
-        let seen = s.truth.targets.iter().filter(|t| {
-            let c = Vector3::from(t.centre);
-            (0..cloud.len()).filter(|&i| labels[i] == synth::label::TARGET).any(|i| (apply(&rec.true_pose, cloud.world(i)) - c).norm() < 0.1)
-        }).count();
+        let seen = s
+            .truth
+            .targets
+            .iter()
+            .filter(|t| {
+                let c = Vector3::from(t.centre);
+                (0..cloud.len())
+                    .filter(|&i| labels[i] == synth::label::TARGET)
+                    .any(|i| (apply(&rec.true_pose, cloud.world(i)) - c).norm() < 0.1)
+            })
+            .count();
         assert!(found.len() == seen && seen >= 3, "station {}: {} found, {seen} scanned", k + 1, found.len());
         for f in &found {
             let w = apply(&rec.true_pose, [f.centre.x, f.centre.y, f.centre.z]);
-            let err = s.truth.targets.iter().map(|t| (w - Vector3::from(t.centre)).norm()).fold(f64::INFINITY, f64::min);
-            assert!(err < 5e-4 && f.rms < 2e-3 && f.points > 100, "station {}: target {f:?} {:.2} mm from the nearest true centre", k + 1, err * 1e3);
+            let err =
+                s.truth.targets.iter().map(|t| (w - Vector3::from(t.centre)).norm()).fold(f64::INFINITY, f64::min);
+            assert!(
+                err < 5e-4 && f.rms < 2e-3 && f.points > 100,
+                "station {}: target {f:?} {:.2} mm from the nearest true centre",
+                k + 1,
+                err * 1e3
+            );
         }
     }
 }
@@ -169,7 +203,8 @@ fn stations_at_raw_projected_coordinates_with_identity_poses() {
     let s = shared();
     let frame = Frame::around([500_000.0, 6_600_000.0, 150.0]).unwrap();
     let placed: Vec<Pose> = s.stations.iter().map(|r| r.pose.clone()).collect();
-    let world: Vec<PointCloud> = s.station_clouds.iter().zip(&placed).map(|(c, p)| prep::register::transformed(c, p, frame).unwrap()).collect();
+    let world: Vec<PointCloud> =
+        s.station_clouds.iter().zip(&placed).map(|(c, p)| prep::register::transformed(c, p, frame).unwrap()).collect();
     assert!(world[1].world(0)[1] > 6.5e6);
     let n = world.len();
     let al = prep::align(&world, &vec![prep::identity(); n], &options()).unwrap();

@@ -59,7 +59,8 @@ fn case(dir: &Path, args: &[&str], code: i32, needles: &[&str]) -> Output {
     o
 }
 
-const Q: &str = "500009.6944 6600009.2320 156.9091\n500010.1000 6600011.0000 157.5000\n500012.0000 6600008.5000 158.2500\n";
+const Q: &str =
+    "500009.6944 6600009.2320 156.9091\n500010.1000 6600011.0000 157.5000\n500012.0000 6600008.5000 158.2500\n";
 
 #[test]
 fn outputs_that_are_inputs_through_any_path_are_refused() {
@@ -104,13 +105,19 @@ fn decimal_commas_are_read_right_or_refused_when_ambiguous() {
     case(&d, &["info", "--no-spacing", "spaced.csv"], 0, &[]);
     // A header naming x y z over a different number of columns is refused, not assigned by position.
     std::fs::write(d.join("mismatch.csv"), "x,y,z\n1 2 3 4\n").unwrap();
-    case(&d, &["info", "mismatch.csv"], 2, &["mismatch.csv:2: the header names 3 columns (x y z) but this first data line has 4"]);
+    case(
+        &d,
+        &["info", "mismatch.csv"],
+        2,
+        &["mismatch.csv:2: the header names 3 columns (x y z) but this first data line has 4"],
+    );
 }
 
 #[test]
 fn byte_order_marks_empty_and_random_files() {
     let d = scratch("robustness", "text");
-    std::fs::write(d.join("bom.xyz"), [&b"\xEF\xBB\xBFx y z intensity\n"[..], b"1 2 3 10\n4 5 6 20\n"].concat()).unwrap();
+    std::fs::write(d.join("bom.xyz"), [&b"\xEF\xBB\xBFx y z intensity\n"[..], b"1 2 3 10\n4 5 6 20\n"].concat())
+        .unwrap();
     let o = case(&d, &["info", "--json", "--no-spacing", "bom.xyz"], 0, &[]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v[0]["points"], 2);
@@ -142,12 +149,18 @@ fn las_with(path: &Path, scale: f64, offsets: [f64; 3], raws: &[[i32; 3]]) {
     let mut b = las::Builder::from((1, 2));
     b.point_format = las::point::Format::new(0).unwrap();
     let t = |offset| las::Transform { scale, offset };
-    b.transforms = las::Vector { x: t(offsets[0]), y: t(offsets[1]), z: las::Transform { scale: 0.001, offset: offsets[2] } };
+    b.transforms =
+        las::Vector { x: t(offsets[0]), y: t(offsets[1]), z: las::Transform { scale: 0.001, offset: offsets[2] } };
     let mut w = las::Writer::from_path(path, b.into_header().unwrap()).unwrap();
     for r in raws {
         let tr = *w.header().transforms();
-        w.write_point(las::Point { x: tr.x.direct(r[0]), y: tr.y.direct(r[1]), z: tr.z.direct(r[2]), ..Default::default() })
-            .unwrap();
+        w.write_point(las::Point {
+            x: tr.x.direct(r[0]),
+            y: tr.y.direct(r[1]),
+            z: tr.z.direct(r[2]),
+            ..Default::default()
+        })
+        .unwrap();
     }
     w.close().unwrap();
 }
@@ -156,7 +169,12 @@ fn las_with(path: &Path, scale: f64, offsets: [f64; 3], raws: &[[i32; 3]]) {
 fn geographic_and_zero_scale_las_are_refused() {
     let d = scratch("robustness", "las");
     // Oslo in degrees at 1e-7°: read as metres it would be quantised to 10 µm (1e-5°, ~0.5 m).
-    las_with(&d.join("geo.las"), 1e-7, [0.0; 3], &[[107_500_000, 599_100_000, 10_000], [107_500_123, 599_100_456, 10_500]]);
+    las_with(
+        &d.join("geo.las"),
+        1e-7,
+        [0.0; 3],
+        &[[107_500_000, 599_100_000, 10_000], [107_500_123, 599_100_456, 10_500]],
+    );
     case(&d, &["info", "geo.las"], 2, &["geo.las: header: coordinates look geographic", "reproject"]);
     las_with(&d.join("zero.las"), 0.001, [500000.0, 6600000.0, 0.0], &[[1, 2, 3], [4, 5, 6]]);
     let mut bytes = std::fs::read(d.join("zero.las")).unwrap();
@@ -182,7 +200,8 @@ fn config_values_out_of_range_name_the_key() {
     }
     std::fs::write(d.join("asbuilt.toml"), "[fit.girder]\nslice_spacing = nan\n").unwrap();
     case(&d, &["info", "q.xyz"], 2, &["asbuilt.toml:2: must be a finite number", "(key `fit.girder.slice_spacing`)"]);
-    std::fs::write(d.join("asbuilt.toml"), "[fit.girder]\nmin_segment_length = 5.0\nmax_segment_length = 4.0\n").unwrap();
+    std::fs::write(d.join("asbuilt.toml"), "[fit.girder]\nmin_segment_length = 5.0\nmax_segment_length = 4.0\n")
+        .unwrap();
     case(&d, &["info", "q.xyz"], 2, &["asbuilt.toml:3:", "less than min_segment_length"]);
     // The ranges are in the schema `asbuilt schema config` prints.
     let o = run(&["schema", "config"], &d);
@@ -195,7 +214,12 @@ fn info_over_several_files_reports_each_and_failures_too() {
     let d = scratch("robustness", "info-many");
     std::fs::write(d.join("a.xyz"), Q).unwrap();
     std::fs::write(d.join("bad.xyz"), "1 2 3\n4 5 x\n").unwrap();
-    let o = case(&d, &["info", "--json", "--no-spacing", "a.xyz", "bad.xyz", "a.xyz"], 2, &["1 of 3 files could not be read"]);
+    let o = case(
+        &d,
+        &["info", "--json", "--no-spacing", "a.xyz", "bad.xyz", "a.xyz"],
+        2,
+        &["1 of 3 files could not be read"],
+    );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v.as_array().unwrap().len(), 3);
     assert_eq!(v[0]["points"], 3);
@@ -211,7 +235,13 @@ fn a_closed_stdout_ends_the_command_without_a_panic() {
     use std::os::unix::process::ExitStatusExt;
     let d = scratch("robustness", "pipe");
     std::fs::write(d.join("a.xyz"), Q).unwrap();
-    let mut child = bin().args(["info", "a.xyz", "a.xyz", "a.xyz"]).current_dir(&d).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut child = bin()
+        .args(["info", "a.xyz", "a.xyz", "a.xyz"])
+        .current_dir(&d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     drop(child.stdout.take());
     let o = child.wait_with_output().unwrap();
     let err = stderr(&o);
@@ -226,7 +256,12 @@ fn a_full_disk_while_writing_las_is_an_error_and_leaves_nothing() {
     let mut text = String::new();
     let mut rng = Rng(3);
     for _ in 0..60_000 {
-        text += &format!("{:.4} {:.4} {:.4}\n", 500000.0 + 50.0 * rng.f01(), 6600000.0 + 50.0 * rng.f01(), 100.0 + rng.f01());
+        text += &format!(
+            "{:.4} {:.4} {:.4}\n",
+            500000.0 + 50.0 * rng.f01(),
+            6600000.0 + 50.0 * rng.f01(),
+            100.0 + rng.f01()
+        );
     }
     std::fs::write(d.join("big.xyz"), text).unwrap();
     for out in ["out.las", "out.laz", "out.ply"] {
@@ -258,12 +293,21 @@ fn a_failing_export_leaves_every_earlier_output_as_it_was() {
     std::fs::copy(&elements, d.join("e.json")).unwrap();
     std::fs::write(d.join("m.ifc"), "old model\n").unwrap();
     std::fs::create_dir(d.join("m.glb")).unwrap();
-    case(&d, &["export", "--elements", "e.json", "--out", "m.ifc", "--out", "m.usda", "--out", "m.glb"], 2, &["m.glb is a folder"]);
+    case(
+        &d,
+        &["export", "--elements", "e.json", "--out", "m.ifc", "--out", "m.usda", "--out", "m.glb"],
+        2,
+        &["m.glb is a folder"],
+    );
     assert_eq!(std::fs::read_to_string(d.join("m.ifc")).unwrap(), "old model\n");
     assert!(!d.join("m.usda").exists(), "the usda written before the failure was not moved in");
     // The same export to files succeeds and writes all three.
     std::fs::remove_dir(d.join("m.glb")).unwrap();
-    assert!(run(&["export", "--elements", "e.json", "--out", "m.ifc", "--out", "m.usda", "--out", "m.glb"], &d).status.success());
+    assert!(
+        run(&["export", "--elements", "e.json", "--out", "m.ifc", "--out", "m.usda", "--out", "m.glb"], &d)
+            .status
+            .success()
+    );
     assert!(std::fs::read_to_string(d.join("m.ifc")).unwrap().starts_with("ISO-10303-21;"));
     assert!(d.join("m.usda").is_file() && d.join("m.glb").is_file());
 }

@@ -33,7 +33,13 @@ fn check(opts: SynthOptions) {
             "foundation" | "terrain" => 0.95,
             other => panic!("unexpected class {other}"),
         };
-        assert!(s.precision >= need && s.recall >= need, "{what}: {} precision {:.4} recall {:.4} (need {need})", s.class, s.precision, s.recall);
+        assert!(
+            s.precision >= need && s.recall >= need,
+            "{what}: {} precision {:.4} recall {:.4} (need {need})",
+            s.class,
+            s.precision,
+            s.recall
+        );
     }
     // The input's labels are never read: segmenting the labelled scan gives the same answer.
     let mut labelled = cloud.clone();
@@ -54,7 +60,13 @@ fn other_bearing_with_outliers_meets_the_accuracy_targets() {
 
 #[test]
 fn third_seed_and_bearing_meet_the_accuracy_targets() {
-    check(SynthOptions { seed: 3, azimuth_deg: 291.5, origin_e: 612_345.0, origin_n: 6_512_345.0, ..SynthOptions::default() });
+    check(SynthOptions {
+        seed: 3,
+        azimuth_deg: 291.5,
+        origin_e: 612_345.0,
+        origin_n: 6_512_345.0,
+        ..SynthOptions::default()
+    });
 }
 
 #[test]
@@ -63,45 +75,70 @@ fn segment_cli_folder_fits_with_the_right_pier_count() {
     let s = synth::generate(&SynthOptions { preset: Preset::Small, seed: 4, ..SynthOptions::default() }).unwrap();
     asbuilt::cloud::io::write(&d.join("scan.las"), &s.merged, &Default::default()).unwrap();
     let bin = env!("CARGO_BIN_EXE_asbuilt");
-    let o = Command::new(bin).args(["--quiet", "segment", "scan.las", "--out", "seg", "--json", "--truth-labels"]).current_dir(&d).output().unwrap();
+    let o = Command::new(bin)
+        .args(["--quiet", "segment", "scan.las", "--out", "seg", "--json", "--truth-labels"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["report"]["piers"].as_array().unwrap().len(), 2);
     for row in v["truth"].as_array().unwrap() {
         assert!(row["recall"].as_f64().unwrap() >= 0.95, "{row}");
     }
-    for f in ["girder.ply", "pier_1.ply", "pier_2.ply", "foundation.ply", "terrain.ply", "labelled.las", "segment.json"] {
+    for f in ["girder.ply", "pier_1.ply", "pier_2.ply", "foundation.ply", "terrain.ply", "labelled.las", "segment.json"]
+    {
         assert!(d.join("seg").join(f).is_file(), "{f} written");
     }
     // The labelled cloud carries the segmentation's codes for every input point.
     let labelled = asbuilt::cloud::io::read(&d.join("seg/labelled.las"), &Default::default()).unwrap();
     assert_eq!(labelled.len(), s.merged.len());
     assert!(labelled.label().unwrap().iter().any(|&c| c == segment::code::pier(2)));
-    let o = Command::new(bin).args(["--quiet", "fit", "--segmented", "seg", "--out", "elements.json"]).current_dir(&d).output().unwrap();
+    let o = Command::new(bin)
+        .args(["--quiet", "fit", "--segmented", "seg", "--out", "elements.json"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let set: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("elements.json")).unwrap()).unwrap();
+    let set: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("elements.json")).unwrap()).unwrap();
     let ids: Vec<&str> = set["elements"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap()).collect();
     assert_eq!(ids.iter().filter(|i| i.starts_with("pier_")).count(), 2, "{ids:?}");
     assert!(ids.iter().any(|i| i.starts_with("footing_")) && ids.iter().any(|i| i.starts_with("terrain_")), "{ids:?}");
     // Same input, same files.
     let first = std::fs::read(d.join("seg/segment.json")).unwrap();
-    let o = Command::new(bin).args(["--quiet", "segment", "scan.las", "--out", "seg2"]).current_dir(&d).output().unwrap();
+    let o =
+        Command::new(bin).args(["--quiet", "segment", "scan.las", "--out", "seg2"]).current_dir(&d).output().unwrap();
     assert!(o.status.success());
     for f in ["girder.ply", "pier_2.ply", "labelled.las"] {
-        assert!(std::fs::read(d.join("seg").join(f)).unwrap() == std::fs::read(d.join("seg2").join(f)).unwrap(), "{f} differs");
+        assert!(
+            std::fs::read(d.join("seg").join(f)).unwrap() == std::fs::read(d.join("seg2").join(f)).unwrap(),
+            "{f} differs"
+        );
     }
     assert!(!first.is_empty());
 }
 
 #[test]
 fn bare_ground_and_empty_clouds_give_warnings_not_panics() {
-    let pts: Vec<[f64; 3]> = (0..10_000).map(|k| [500_000.0 + (k % 100) as f64 * 0.2, 6_600_000.0 + (k / 100) as f64 * 0.2, 150.0 + 0.01 * (k % 100) as f64]).collect();
+    let pts: Vec<[f64; 3]> = (0..10_000)
+        .map(|k| {
+            [500_000.0 + (k % 100) as f64 * 0.2, 6_600_000.0 + (k / 100) as f64 * 0.2, 150.0 + 0.01 * (k % 100) as f64]
+        })
+        .collect();
     let flat = PointCloud::from_world(&pts).unwrap();
     let seg = segment::segment(&flat, &SegmentOptions::default()).unwrap();
     assert!(seg.labels.iter().all(|&c| c == segment::code::TERRAIN));
     assert!(!seg.report.warnings.is_empty());
     let empty = PointCloud::from_world(&[]).unwrap();
-    assert!(segment::segment(&empty, &SegmentOptions::default()).unwrap().report.warnings.iter().any(|w| w.contains("empty")));
+    assert!(
+        segment::segment(&empty, &SegmentOptions::default())
+            .unwrap()
+            .report
+            .warnings
+            .iter()
+            .any(|w| w.contains("empty"))
+    );
     let bad = SegmentOptions { cell: 0.0, ..SegmentOptions::default() };
     assert!(segment::segment(&flat, &bad).unwrap_err().to_string().contains("segment.cell"));
 }
@@ -139,12 +176,19 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
     let t = std::time::Instant::now();
     let cloud = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
     let seg = segment::segment(&cloud, &SegmentOptions::default()).expect("segments");
-    assert_eq!(seg.report.piers.len(), 6, "piers found: {:?}", seg.report.piers.iter().map(|p| p.points).collect::<Vec<_>>());
+    assert_eq!(
+        seg.report.piers.len(),
+        6,
+        "piers found: {:?}",
+        seg.report.piers.iter().map(|p| p.points).collect::<Vec<_>>()
+    );
     assert_eq!(seg.report.footings.len(), 1, "footings found");
     // Only points segmentation did not give the girder need looking up: a hand pier or footing point
     // missing from the map was taken for the girder, which is no share of any pier or the footing.
-    let row: std::collections::HashMap<[i64; 3], usize> =
-        (0..cloud.len()).filter(|&i| !matches!(seg.labels[i], segment::code::GIRDER | segment::code::RAILING | segment::code::LAMP)).map(|i| (key(&cloud, i), i)).collect();
+    let row: std::collections::HashMap<[i64; 3], usize> = (0..cloud.len())
+        .filter(|&i| !matches!(seg.labels[i], segment::code::GIRDER | segment::code::RAILING | segment::code::LAMP))
+        .map(|i| (key(&cloud, i), i))
+        .collect();
     let element = |c: u8| -> Option<String> {
         use segment::code;
         match c {
@@ -161,14 +205,22 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
     }
     let mut paired = std::collections::BTreeSet::new();
     for name in ["pier_1", "pier_2", "pier_3", "pier_4", "pier_5", "pier_6", "foundation"] {
-        let hand = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default()).expect("hand cloud");
+        let hand = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default())
+            .expect("hand cloud");
         let mut shared: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
         for i in 0..hand.len() {
-            if let Some(e) = row.get(&key(&hand, i)).and_then(|&r| element(seg.labels[r])).filter(|e| e.split('_').next() == name.split('_').next()) {
+            if let Some(e) = row
+                .get(&key(&hand, i))
+                .and_then(|&r| element(seg.labels[r]))
+                .filter(|e| e.split('_').next() == name.split('_').next())
+            {
                 *shared.entry(e).or_default() += 1;
             }
         }
-        let (best, n) = shared.into_iter().max_by_key(|&(_, n)| n).unwrap_or_else(|| panic!("{name}: no segmented element holds its points"));
+        let (best, n) = shared
+            .into_iter()
+            .max_by_key(|&(_, n)| n)
+            .unwrap_or_else(|| panic!("{name}: no segmented element holds its points"));
         assert!(paired.insert(best.clone()), "{name}: {best} already stands for another hand element");
         let (precision, recall) = (n as f64 / found[&best] as f64, n as f64 / hand.len() as f64);
         eprintln!("{name:<10} → {best:<10} precision {:6.2} %  recall {:6.2} %", 100.0 * precision, 100.0 * recall);

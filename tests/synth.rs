@@ -39,7 +39,12 @@ fn small_scene_has_every_element_labelled_and_segmented() {
     for (name, c) in &s.segmented {
         assert!(c.len() > 1000, "{name}: only {} points", c.len());
         // Structural points of a segment all belong to it; only clutter and noise may join them.
-        let own = c.label().unwrap().iter().filter(|&&l| label::element_name(l).is_some()).all(|&l| label::element_name(l).as_deref() == Some(name));
+        let own = c
+            .label()
+            .unwrap()
+            .iter()
+            .filter(|&&l| label::element_name(l).is_some())
+            .all(|&l| label::element_name(l).as_deref() == Some(name));
         assert!(own, "{name} holds another element's points");
     }
     assert_eq!(s.segmented.iter().map(|(_, c)| c.len()).sum::<usize>(), s.merged.len());
@@ -115,13 +120,26 @@ fn truth_sharp_points_agree_with_planes_fitted_to_the_scan() {
             let want = s.truth.placement.to_local(truth.points[ip - 1]);
             assert!((want.x - station).abs() < 1e-6);
             let err = ((yz.x - want.y).powi(2) + (yz.y - want.z).powi(2)).sqrt();
-            assert!(err < 1.5e-3, "station {station} IP{ip}: scan gives ({:.4}, {:.4}), truth ({:.4}, {:.4}): {:.1} mm", yz.x, yz.y, want.y, want.z, err * 1e3);
+            assert!(
+                err < 1.5e-3,
+                "station {station} IP{ip}: scan gives ({:.4}, {:.4}), truth ({:.4}, {:.4}): {:.1} mm",
+                yz.x,
+                yz.y,
+                want.y,
+                want.z,
+                err * 1e3
+            );
             worst = worst.max(err);
             checked += 1;
         }
     }
     assert_eq!(checked, 16);
-    eprintln!("sharp points from fitted planes: worst {:.2} mm; plane RMS {:.2}–{:.2} mm", worst * 1e3, rms_range.0 * 1e3, rms_range.1 * 1e3);
+    eprintln!(
+        "sharp points from fitted planes: worst {:.2} mm; plane RMS {:.2}–{:.2} mm",
+        worst * 1e3,
+        rms_range.0 * 1e3,
+        rms_range.1 * 1e3
+    );
 }
 
 #[test]
@@ -145,13 +163,19 @@ fn pier_truth_meets_the_soffit_and_the_foundation_and_the_scan_shows_the_flare()
         // 2.4 m at the bottom, 3.6 m where the pier meets the soffit at its centre, flaring on above.
         let t = |z: f64| (z - p.bottom_z) / (p.top_z - p.bottom_z);
         let last = p.sections.last().unwrap();
-        assert!((along(&p.sections[0]) - 2.4).abs() < 1e-9 && (along(last) - s.params.piers[k].size_at(t(last.z))[0]).abs() < 1e-9);
+        assert!(
+            (along(&p.sections[0]) - 2.4).abs() < 1e-9
+                && (along(last) - s.params.piers[k].size_at(t(last.z))[0]).abs() < 1e-9
+        );
         assert!((s.params.piers[k].size_at(t(p.top_z))[0] - 3.6).abs() < 1e-9);
     }
     // The scanned pier_1 is as wide along the axis as the truth at its bottom and top.
     let (bottom, top) = (f.top_z - s.truth.placement.origin[2], soffit - s.truth.placement.origin[2]);
     let half_extent = |z0: f64, z1: f64| {
-        pts.iter().filter(|(p, l)| *l == label::pier(1) && p.z > z0 && p.z < z1).map(|(p, _)| (p.x - 15.0).abs()).fold(0.0, f64::max)
+        pts.iter()
+            .filter(|(p, l)| *l == label::pier(1) && p.z > z0 && p.z < z1)
+            .map(|(p, _)| (p.x - 15.0).abs())
+            .fold(0.0, f64::max)
     };
     let half_along = |z: f64| s.params.piers[0].size_at((z - bottom) / (top - bottom))[0] / 2.0;
     let (lo, hi) = (half_extent(bottom + 0.2, bottom + 0.5), half_extent(top - 0.4, top - 0.1));
@@ -164,7 +188,10 @@ fn pier_truth_meets_the_soffit_and_the_foundation_and_the_scan_shows_the_flare()
 fn clutter_goes_to_the_element_it_touches() {
     let s = small();
     let holds = |name: &str, code: u8| {
-        s.segmented.iter().find(|(n, _)| n == name).map_or(0, |(_, c)| c.label().unwrap().iter().filter(|&&l| l == code).count())
+        s.segmented
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(0, |(_, c)| c.label().unwrap().iter().filter(|&&l| l == code).count())
     };
     let total = |code: u8| s.merged.label().unwrap().iter().filter(|&&l| l == code).count();
     assert_eq!(holds("girder", label::RAILING), total(label::RAILING));
@@ -192,17 +219,33 @@ fn outputs_are_byte_identical_for_a_seed_and_read_back() {
     assert_eq!(fa.len(), written.len());
     for f in &fa {
         let rel = f.strip_prefix(&a).unwrap();
-        assert!(std::fs::read(f).unwrap() == std::fs::read(b.join(rel)).unwrap(), "{} differs between runs", rel.display());
+        assert!(
+            std::fs::read(f).unwrap() == std::fs::read(b.join(rel)).unwrap(),
+            "{} differs between runs",
+            rel.display()
+        );
     }
     let rel: Vec<String> = fa.iter().map(|f| f.strip_prefix(&a).unwrap().to_string_lossy().into_owned()).collect();
-    for want in ["scan.xyz", "stations/station_5.xyz", "segmented/pier_2.xyz", "stations.json", "truth.json", "truth/girder.ply", "truth/foundation.ply", "preview_top.png"] {
+    for want in [
+        "scan.xyz",
+        "stations/station_5.xyz",
+        "segmented/pier_2.xyz",
+        "stations.json",
+        "truth.json",
+        "truth/girder.ply",
+        "truth/foundation.ply",
+        "preview_top.png",
+    ] {
         assert!(rel.iter().any(|r| r == want), "{want} missing from {rel:?}");
     }
     // The merged XYZ holds the scan to 0.05 mm (4 decimals) and the labels exactly.
     let back = io::read(&a.join("scan.xyz"), &ReadOptions::default()).unwrap();
     assert_eq!(back.len(), s.merged.len());
     assert_eq!(back.label(), s.merged.label());
-    let worst = (0..back.len()).step_by(97).map(|i| (0..3).map(|k| (back.world(i)[k] - s.merged.world(i)[k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+    let worst = (0..back.len())
+        .step_by(97)
+        .map(|i| (0..3).map(|k| (back.world(i)[k] - s.merged.world(i)[k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
     assert!(worst <= 5.1e-5, "XYZ round trip off by {worst} m");
     // truth.json: 61 girder sections of 9 world points at projected coordinates.
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("truth.json")).unwrap()).unwrap();
@@ -216,7 +259,10 @@ fn outputs_are_byte_identical_for_a_seed_and_read_back() {
         let bytes = std::fs::read(a.join(format!("truth/{name}.ply"))).unwrap();
         let head = String::from_utf8_lossy(&bytes[..bytes.len().min(400)]).into_owned();
         let want = format!("element vertex {}\n", mesh.vertices.len());
-        assert!(head.contains(&want) && head.contains(&format!("element face {}\n", mesh.triangles.len())), "{name}: {head}");
+        assert!(
+            head.contains(&want) && head.contains(&format!("element face {}\n", mesh.triangles.len())),
+            "{name}: {head}"
+        );
     }
     // The preview is a real picture with points in it.
     let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(a.join("preview_side.png")).unwrap()));
@@ -273,7 +319,9 @@ fn missing_side_removes_one_cantilever_edge_over_half_the_span() {
     let count = |syn: &Synthetic, first_half: bool| {
         local_points(syn, &syn.merged)
             .iter()
-            .filter(|(p, l)| *l == label::GIRDER && p.y < edge && if first_half { p.x < half - 0.01 } else { p.x > half + 0.01 })
+            .filter(|(p, l)| {
+                *l == label::GIRDER && p.y < edge && if first_half { p.x < half - 0.01 } else { p.x > half + 0.01 }
+            })
             .count()
     };
     assert_eq!(count(&m, true), 0);
@@ -294,20 +342,35 @@ fn point_target_sets_the_step_and_outliers_are_scattered() {
 fn bad_options_are_refused_with_the_reason() {
     let err = |o: SynthOptions| synth::generate(&o).err().expect("refused").to_string();
     assert_eq!(err(SynthOptions { outliers: 0.7, ..small_opts() }), "synth: outlier share 0.7 is outside 0–0.5");
-    assert_eq!(err(SynthOptions { angular_step_deg: Some(0.0), ..small_opts() }), "synth: angular step 0° is outside 0.005–5°");
+    assert_eq!(
+        err(SynthOptions { angular_step_deg: Some(0.0), ..small_opts() }),
+        "synth: angular step 0° is outside 0.005–5°"
+    );
     assert_eq!(err(SynthOptions { points: Some(10), ..small_opts() }), "synth: --points 10 is outside 1000–500000000");
-    assert_eq!(err(SynthOptions { fillet_radius: Some(-0.1), ..small_opts() }), "synth: fillet radius -0.1 m is outside 0–1 m");
-    assert_eq!(err(SynthOptions { origin_e: f64::NAN, ..small_opts() }), "synth: origin and azimuth must be finite numbers below 10⁸");
+    assert_eq!(
+        err(SynthOptions { fillet_radius: Some(-0.1), ..small_opts() }),
+        "synth: fillet radius -0.1 m is outside 0–1 m"
+    );
+    assert_eq!(
+        err(SynthOptions { origin_e: f64::NAN, ..small_opts() }),
+        "synth: origin and azimuth must be finite numbers below 10⁸"
+    );
     let mut bridge = synth::BridgeParams::small();
     bridge.terrain.cell = 0.01;
-    assert_eq!(err(SynthOptions { bridge: Some(bridge), ..small_opts() }), "synth: bridge: the terrain grid would have 28800000 cells (at most 4·10⁶)");
+    assert_eq!(
+        err(SynthOptions { bridge: Some(bridge), ..small_opts() }),
+        "synth: bridge: the terrain grid would have 28800000 cells (at most 4·10⁶)"
+    );
     assert_eq!(
         err(SynthOptions { plan_radius: Some(30.0), ..small_opts() }),
         "synth: bridge: plan radius 30 m: |radius| must be at least 48 m (twice the terrain half width) and turn the axis and terrain by at most 90°"
     );
     let mut bridge = synth::BridgeParams::small();
     bridge.piers[1].across[0] = 0.0;
-    assert_eq!(err(SynthOptions { bridge: Some(bridge), ..small_opts() }), "synth: bridge: pier 2 needs positive sizes");
+    assert_eq!(
+        err(SynthOptions { bridge: Some(bridge), ..small_opts() }),
+        "synth: bridge: pier 2 needs positive sizes"
+    );
 }
 
 #[test]
@@ -321,7 +384,6 @@ fn options_round_trip_through_json_and_reject_unknown_keys() {
     assert!(e.starts_with("unknown field `sead`"), "{e}");
 }
 
-
 #[test]
 fn dade_truth_has_the_reference_bridge_scale() {
     let p = synth::BridgeParams::dade();
@@ -331,7 +393,10 @@ fn dade_truth_has_the_reference_bridge_scale() {
     let mid = t.girder.sections.iter().find(|s| s.station == 65.0).unwrap();
     let end = &t.girder.sections[0];
     assert!((d(mid.points[2], mid.points[6]) - 33.5).abs() < 1e-9, "deck width IP3–IP7");
-    assert!((mid.points[4][2] - mid.points[0][2] - 6.7).abs() < 1e-9 && (end.points[4][2] - end.points[0][2] - 3.2).abs() < 1e-9);
+    assert!(
+        (mid.points[4][2] - mid.points[0][2] - 6.7).abs() < 1e-9
+            && (end.points[4][2] - end.points[0][2] - 3.2).abs() < 1e-9
+    );
     // The crown is the highest point and the section symmetric about it.
     assert!((d(mid.points[4], mid.points[3]) - d(mid.points[4], mid.points[5])).abs() < 1e-9);
     let heights: Vec<f64> = t.piers.iter().map(|p| p.top_z - p.ground_z).collect();
@@ -351,26 +416,50 @@ fn dade_truth_has_the_reference_bridge_scale() {
 #[test]
 fn a_curved_bridge_is_scanned_and_fitted_from_the_command_line() {
     let dir = temp_dir("curved");
-    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).current_dir(env!("CARGO_TARGET_TMPDIR")).output().unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+            .args(args)
+            .current_dir(env!("CARGO_TARGET_TMPDIR"))
+            .output()
+            .unwrap()
+    };
     let out = dir.to_str().unwrap();
     let o = run(&["synth", "--preset", "small", "--plan-radius", "-70", "--quiet", "--out", out]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The truth's crown line turns right on the 70 m circle: its chord's sagitta over 30 m is 1.6 m.
-    let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
     assert_eq!(truth["params"]["plan_radius"], -70.0);
-    let crown: Vec<[f64; 2]> = truth["truth"]["girder"]["sections"].as_array().unwrap().iter().map(|s| {
-        let p = &s["points"][4];
-        [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()]
-    }).collect();
+    let crown: Vec<[f64; 2]> = truth["truth"]["girder"]["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let p = &s["points"][4];
+            [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()]
+        })
+        .collect();
     let (a, b, m) = (crown[0], crown[crown.len() - 1], crown[crown.len() / 2]);
-    let sagitta = ((b[0] - a[0]) * (m[1] - a[1]) - (b[1] - a[1]) * (m[0] - a[0])).abs() / (b[0] - a[0]).hypot(b[1] - a[1]);
+    let sagitta =
+        ((b[0] - a[0]) * (m[1] - a[1]) - (b[1] - a[1]) * (m[0] - a[0])).abs() / (b[0] - a[0]).hypot(b[1] - a[1]);
     assert!((sagitta - 70.0 * (1.0 - (15.0f64 / 70.0).cos())).abs() < 0.01, "sagitta {sagitta}");
     let seg = dir.join("segmented");
-    let o = run(&["fit", "--segmented", seg.to_str().unwrap(), "--out", dir.join("elements.json").to_str().unwrap(), "--truth", dir.join("truth.json").to_str().unwrap()]);
+    let o = run(&[
+        "fit",
+        "--segmented",
+        seg.to_str().unwrap(),
+        "--out",
+        dir.join("elements.json").to_str().unwrap(),
+        "--truth",
+        dir.join("truth.json").to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     let rms = |what: &str| -> f64 {
-        let line = text.lines().find(|l| l.split_whitespace().take(2).eq(["girder", what])).unwrap_or_else(|| panic!("{what} in {text}"));
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().take(2).eq(["girder", what]))
+            .unwrap_or_else(|| panic!("{what} in {text}"));
         line.split("RMS").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
     };
     assert!(rms("measured") < 5.0 && rms("inferred") < 20.0, "{text}");
@@ -386,15 +475,23 @@ fn targets_are_fine_scanned_from_every_station_that_sees_them_and_lie_on_their_s
     assert!(t.len() >= 8, "{} targets", t.len());
     for (k, (rec, cloud)) in s.stations.iter().zip(&s.station_clouds).enumerate() {
         let labels = cloud.label().unwrap();
-        let on: Vec<V3> = (0..cloud.len()).filter(|&i| labels[i] == label::TARGET).map(|i| V3::from(rec.true_pose.apply(cloud.world(i)))).collect();
+        let on: Vec<V3> = (0..cloud.len())
+            .filter(|&i| labels[i] == label::TARGET)
+            .map(|i| V3::from(rec.true_pose.apply(cloud.world(i))))
+            .collect();
         // Per target the returns on it: a fine scan gives hundreds, the overview scan alone a handful.
-        let per: Vec<usize> = t.iter().map(|tg| on.iter().filter(|p| (*p - V3::from(tg.centre)).norm() < 2.0 * tg.radius).count()).collect();
+        let per: Vec<usize> = t
+            .iter()
+            .map(|tg| on.iter().filter(|p| (*p - V3::from(tg.centre)).norm() < 2.0 * tg.radius).count())
+            .collect();
         let scanned = per.iter().filter(|&&n| n >= 200).count();
         assert!(scanned >= 3, "station {}: {per:?}", k + 1);
         // Every target return lies on its sphere to the scanner's noise (1.2 mm + 10 ppm, facets 0.05 mm).
         let mut d: Vec<f64> = on
             .iter()
-            .map(|p| t.iter().map(|tg| ((p - V3::from(tg.centre)).norm() - tg.radius).abs()).fold(f64::INFINITY, f64::min))
+            .map(|p| {
+                t.iter().map(|tg| ((p - V3::from(tg.centre)).norm() - tg.radius).abs()).fold(f64::INFINITY, f64::min)
+            })
             .collect();
         d.sort_by(f64::total_cmp);
         let p95 = d[d.len() * 95 / 100];
@@ -409,12 +506,23 @@ fn synth_misregister_places_targets_unless_told_not_to() {
     let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).output().unwrap();
     let count = |sub: &str| -> usize {
         let out = dir.join(sub);
-        let o = run(&["synth", "--preset", "small", "--points", "40000", "--misregister", "--quiet", "--out", out.to_str().unwrap()]
-            .into_iter()
-            .chain((sub == "none").then_some("--no-targets"))
-            .collect::<Vec<_>>());
+        let o = run(&[
+            "synth",
+            "--preset",
+            "small",
+            "--points",
+            "40000",
+            "--misregister",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .into_iter()
+        .chain((sub == "none").then_some("--no-targets"))
+        .collect::<Vec<_>>());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap()).unwrap();
+        let truth: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap()).unwrap();
         truth["truth"]["targets"].as_array().map_or(0, |a| a.len())
     };
     assert!(count("with") >= 8);
@@ -432,13 +540,19 @@ fn synth_misregister_places_targets_unless_told_not_to() {
 fn dade_field() -> &'static Synthetic {
     static S: OnceLock<Synthetic> = OnceLock::new();
     S.get_or_init(|| {
-        let o = SynthOptions { field: synth::Phenomena::ALL, angular_step_deg: Some(1.0), seed: 2, ..SynthOptions::default() };
+        let o = SynthOptions {
+            field: synth::Phenomena::ALL,
+            angular_step_deg: Some(1.0),
+            seed: 2,
+            ..SynthOptions::default()
+        };
         synth::generate(&o).expect("dade field")
     })
 }
 
 fn small_field(density: Option<f64>) -> Synthetic {
-    let o = SynthOptions { field: synth::Phenomena::ALL, angular_step_deg: Some(0.5), density, seed: 3, ..small_opts() };
+    let o =
+        SynthOptions { field: synth::Phenomena::ALL, angular_step_deg: Some(0.5), density, seed: 3, ..small_opts() };
     synth::generate(&o).expect("small field")
 }
 
@@ -481,7 +595,11 @@ fn field_valley_rises_towards_both_deck_ends_and_beyond() {
     let (l, hw) = (s.params.length, s.params.section.half_width);
     let v = s.params.terrain.valley.as_ref().expect("valley");
     let ground = |c: &PointCloud, x: f64| -> f64 {
-        let mut z: Vec<f64> = local_points(s, c).iter().filter(|(p, lab)| *lab == label::TERRAIN && (p.x - x).abs() < 6.0 && p.y.abs() < hw).map(|(p, _)| p.z).collect();
+        let mut z: Vec<f64> = local_points(s, c)
+            .iter()
+            .filter(|(p, lab)| *lab == label::TERRAIN && (p.x - x).abs() < 6.0 && p.y.abs() < hw)
+            .map(|(p, _)| p.z)
+            .collect();
         assert!(z.len() > 10, "{} terrain points near x = {x}", z.len());
         z.sort_by(f64::total_cmp);
         z[z.len() / 2]
@@ -491,12 +609,21 @@ fn field_valley_rises_towards_both_deck_ends_and_beyond() {
     for end in [0.0, l] {
         let rise = ground(&s.merged, end) - mid;
         // The drawn rise is 20–45 % of the clearance; mounds and the cross fall move it a little.
-        assert!(rise > 0.5 * v.rise && rise > 0.1 * clearance, "ground at x = {end} only {rise:.2} m above mid-span (valley rise {:.2})", v.rise);
+        assert!(
+            rise > 0.5 * v.rise && rise > 0.1 * clearance,
+            "ground at x = {end} only {rise:.2} m above mid-span (valley rise {:.2})",
+            v.rise
+        );
     }
     // Beyond the ends the slopes go on up: seen by the stations, 1.5 bridge lengths beyond them.
     let all: Vec<&PointCloud> = s.station_clouds.iter().collect();
     for (end, out) in [(0.0, -0.6 * l), (l, 1.6 * l)] {
-        let mut z: Vec<f64> = all.iter().flat_map(|c| local_points(s, c)).filter(|(p, lab)| *lab == label::TERRAIN && (p.x - out).abs() < 10.0 && p.y.abs() < hw).map(|(p, _)| p.z).collect();
+        let mut z: Vec<f64> = all
+            .iter()
+            .flat_map(|c| local_points(s, c))
+            .filter(|(p, lab)| *lab == label::TERRAIN && (p.x - out).abs() < 10.0 && p.y.abs() < hw)
+            .map(|(p, _)| p.z)
+            .collect();
         assert!(z.len() > 10, "{} terrain points near x = {out}", z.len());
         z.sort_by(f64::total_cmp);
         let beyond = z[z.len() / 2];
@@ -515,10 +642,19 @@ fn field_shrubs_stand_against_pier_feet_and_round_the_foundation() {
         let dy = ((p.y - q.offset).abs() - q.across[0] / 2.0).max(0.0);
         dx.hypot(dy) < 2.0 && p.z < s.params.terrain.height(p.x, p.y) + 3.5
     };
-    let feet: Vec<usize> = s.params.piers.iter().filter(|q| !q.on_foundation).map(|q| veg.iter().filter(|p| near_pier(q, p)).count()).collect();
+    let feet: Vec<usize> = s
+        .params
+        .piers
+        .iter()
+        .filter(|q| !q.on_foundation)
+        .map(|q| veg.iter().filter(|p| near_pier(q, p)).count())
+        .collect();
     assert_eq!(feet.len(), 4);
     // At a 1° step (0.5–1 m between returns at these ranges) a shrub gets a few returns per station.
-    assert!(feet.iter().all(|&n| n > 0) && feet.iter().sum::<usize>() > 15, "vegetation points at the end pier feet: {feet:?}");
+    assert!(
+        feet.iter().all(|&n| n > 0) && feet.iter().sum::<usize>() > 15,
+        "vegetation points at the end pier feet: {feet:?}"
+    );
     let f = s.params.foundation.as_ref().unwrap();
     let round = veg.iter().filter(|p| ((p.x - f.station).hypot(p.y - f.offset) - f.radius) < 3.5).count();
     // Under the deck and behind the walls the foundation's shrubs get few returns at a 1° step, but
@@ -526,7 +662,8 @@ fn field_shrubs_stand_against_pier_feet_and_round_the_foundation() {
     assert!(round > 0, "no vegetation points round the foundation");
     // Leaves, not a closed hull: thousands of facets a beam can pass between.
     let shrubs = s.meshes.iter().find(|(n, _)| n == "shrubs").map(|(_, m)| m).expect("shrub mesh");
-    let leaves_round = shrubs.vertices.iter().filter(|p| ((p.x - f.station).hypot(p.y - f.offset) - f.radius) < 3.5).count();
+    let leaves_round =
+        shrubs.vertices.iter().filter(|p| ((p.x - f.station).hypot(p.y - f.offset) - f.radius) < 3.5).count();
     assert!(leaves_round > 1000, "{leaves_round} leaf vertices round the foundation");
     assert!(shrubs.triangles.len() > 10_000, "{} leaf facets", shrubs.triangles.len());
     assert!(veg.len() > 50, "{} vegetation points", veg.len());
@@ -537,12 +674,22 @@ fn field_van_parks_under_the_deck_near_a_pier() {
     let s = dade_field();
     let [x, y, _] = s.params.clutter.van.expect("van");
     assert!(!s.params.clutter.vehicle, "the field van replaces the preset's");
-    let van: Vec<V3> = local_points(s, &s.merged).into_iter().filter(|(_, l)| *l == label::VEHICLE).map(|(p, _)| p).collect();
+    let van: Vec<V3> =
+        local_points(s, &s.merged).into_iter().filter(|(_, l)| *l == label::VEHICLE).map(|(p, _)| p).collect();
     assert!(van.len() > 10, "{} van points", van.len());
     let c = van.iter().sum::<V3>() / van.len() as f64;
-    assert!((c.x - x).hypot(c.y - y) < 3.0 && c.y.abs() < s.params.section.half_width, "van points centred at {c:?}, van at ({x}, {y})");
+    assert!(
+        (c.x - x).hypot(c.y - y) < 3.0 && c.y.abs() < s.params.section.half_width,
+        "van points centred at {c:?}, van at ({x}, {y})"
+    );
     // Near a support: its centre within 12 m of a pier or the foundation.
-    let d = s.params.piers.iter().map(|q| (q.station - x).hypot(q.offset - y)).chain(s.params.foundation.iter().map(|f| (f.station - x).hypot(f.offset - y))).fold(f64::INFINITY, f64::min);
+    let d = s
+        .params
+        .piers
+        .iter()
+        .map(|q| (q.station - x).hypot(q.offset - y))
+        .chain(s.params.foundation.iter().map(|f| (f.station - x).hypot(f.offset - y)))
+        .fold(f64::INFINITY, f64::min);
     assert!(d < 12.0, "van {d:.1} m from the nearest support");
 }
 
@@ -554,7 +701,11 @@ fn field_twin_walls_stand_close_together_and_flare() {
         .iter()
         .map(|n| {
             let c = &s.segmented.iter().find(|(m, _)| m == n).expect(n).1;
-            local_points(&s, c).into_iter().filter(|(_, l)| label::element_name(*l).as_deref() == Some(*n)).map(|(p, _)| p).collect()
+            local_points(&s, c)
+                .into_iter()
+                .filter(|(_, l)| label::element_name(*l).as_deref() == Some(*n))
+                .map(|(p, _)| p)
+                .collect()
         })
         .collect();
     let (q1, q2) = (&s.params.piers[0], &s.params.piers[1]);
@@ -573,7 +724,10 @@ fn field_twin_walls_stand_close_together_and_flare() {
     let h = e.top - e.bottom;
     for w in &walls {
         let (low, high) = (width(w, e.bottom, e.bottom + 0.25 * h), width(w, e.top - 0.25 * h, e.top - 0.05 * h));
-        assert!(low > 2.0 * q1.along[0] && high > low + 0.3 * (q1.across[1] - q1.across[0]), "wall widths {low:.2} → {high:.2} m");
+        assert!(
+            low > 2.0 * q1.along[0] && high > low + 0.3 * (q1.across[1] - q1.across[0]),
+            "wall widths {low:.2} → {high:.2} m"
+        );
     }
 }
 
@@ -592,7 +746,10 @@ fn field_density_scales_the_points_and_the_survey_is_repeatable() {
     }
     let again = small_field(Some(0.25));
     assert_eq!(again.merged.len(), quarter.merged.len());
-    assert!((0..again.merged.len()).all(|i| again.merged.world(i) == quarter.merged.world(i)), "same options, same points");
+    assert!(
+        (0..again.merged.len()).all(|i| again.merged.world(i) == quarter.merged.world(i)),
+        "same options, same points"
+    );
     // Off by default, and then absent from the options file.
     let text = serde_json::to_string(&SynthOptions::default()).unwrap();
     assert!(!text.contains("field") && !text.contains("density"), "{text}");

@@ -12,7 +12,12 @@ use std::path::Path;
 use std::process::Command;
 
 fn options() -> ifc::Options {
-    ifc::Options { time_stamp: "1970-01-01T00:00:00".into(), concrete_class: Some("C35/45".into()), source: "elements_small.json".into(), deviations: Default::default() }
+    ifc::Options {
+        time_stamp: "1970-01-01T00:00:00".into(),
+        concrete_class: Some("C35/45".into()),
+        source: "elements_small.json".into(),
+        deviations: Default::default(),
+    }
 }
 
 fn model() -> Model {
@@ -44,7 +49,10 @@ fn block<'a>(t: &'a str, name: &str) -> &'a str {
 
 /// The value of attribute `name` (declared with any type) in `block`.
 fn value<'a>(block: &'a str, name: &str) -> &'a str {
-    block.lines().find_map(|l| l.split_once(&format!(" {name} = ")).map(|x| x.1)).unwrap_or_else(|| panic!("no attribute {name}"))
+    block
+        .lines()
+        .find_map(|l| l.split_once(&format!(" {name} = ")).map(|x| x.1))
+        .unwrap_or_else(|| panic!("no attribute {name}"))
 }
 
 /// A list of numbers or tuples of numbers, flattened.
@@ -77,7 +85,9 @@ fn stage_metadata_and_prim_tree() {
             p(2, "Mesh", "terrain"),
         ]
     );
-    assert!(t.contains("def Xform \"Bridge\" (\n    displayName = \"Sample bridge (Brücke)\"\n    kind = \"component\"\n)"));
+    assert!(
+        t.contains("def Xform \"Bridge\" (\n    displayName = \"Sample bridge (Brücke)\"\n    kind = \"component\"\n)")
+    );
     assert!(t.contains("    custom double3 asbuilt:origin = (512346, 6612345, 248)\n"));
     assert!(t.contains("    custom string asbuilt:crs = \"EPSG:25832\"\n"));
     // Balanced braces and parentheses: the layer nests as written.
@@ -159,13 +169,16 @@ fn output_is_deterministic_and_carries_no_time() {
     let b = run("1700000000", "b.usda");
     assert!(a == b, "the time must not reach the USD layer");
     assert!(a == text(&model()), "CLI and library output differ");
-    let e = Usd { options: options() }.export(&{
-        let mut m = model();
-        if let model::Body::Loft(mesh) = &mut m.solids[0].body {
-            mesh.triangles.pop();
-        }
-        m
-    }, &d.join("broken.usda"));
+    let e = Usd { options: options() }.export(
+        &{
+            let mut m = model();
+            if let model::Body::Loft(mesh) = &mut m.solids[0].body {
+                mesh.triangles.pop();
+            }
+            m
+        },
+        &d.join("broken.usda"),
+    );
     assert!(e.unwrap_err().to_string().contains("broken.usda: cannot describe the model: girder_segment_1: edge "));
     assert!(!d.join("broken.usda").exists());
 }

@@ -45,15 +45,20 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
     }
     atomic::check_not_input(&a.out)?;
     let text = std::fs::read_to_string(&a.report).map_err(|e| Error::io(&a.report, "read", e))?;
-    let report: Report = serde_json::from_str(&text).map_err(|e| Error::in_file(&a.report, format!("not an inspection report: {e}")))?;
-    let guids: Vec<String> = report.findings.iter().map(|c| asbuilt::export::guid::derive(&report.bridge, &c.element)).collect();
+    let report: Report =
+        serde_json::from_str(&text).map_err(|e| Error::in_file(&a.report, format!("not an inspection report: {e}")))?;
+    let guids: Vec<String> =
+        report.findings.iter().map(|c| asbuilt::export::guid::derive(&report.bridge, &c.element)).collect();
     let model = ModelRef::from_ifc(&a.model, &report.bridge, &guids)?;
-    let cloud_path = a.deviations.clone().or_else(|| a.report.parent().map(|d| d.join("deviation.ply")).filter(|p| p.is_file()));
+    let cloud_path =
+        a.deviations.clone().or_else(|| a.report.parent().map(|d| d.join("deviation.ply")).filter(|p| p.is_file()));
     let points = match &cloud_path {
         Some(p) => bcf::finding_points(&io::read(p, &io::ReadOptions::default())?, &report.findings),
         None => vec![Vec::new(); report.findings.len()],
     };
-    let topics = bcf::write(&a.out, a.version, &report, &model, &time_stamp(a.stamp_time), |k| points.get(k).cloned().unwrap_or_default())?;
+    let topics = bcf::write(&a.out, a.version, &report, &model, &time_stamp(a.stamp_time), |k| {
+        points.get(k).cloned().unwrap_or_default()
+    })?;
     eprintln!("wrote {}: BCF {} with {} topics on {}", a.out.display(), a.version.id(), topics.len(), model.file_name);
     Ok(())
 }

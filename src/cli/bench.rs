@@ -13,7 +13,9 @@ use std::time::Instant;
 /// Measure reader speed on a generated cloud, and compare with pandas / Open3D / laspy when a Python with
 /// them is given (scripts/bench sets one up).
 #[derive(clap::Args)]
-#[command(after_help = "Example (what scripts/bench runs):\n  asbuilt bench io --points 10000000 --python .venv-bench/bin/python")]
+#[command(
+    after_help = "Example (what scripts/bench runs):\n  asbuilt bench io --points 10000000 --python .venv-bench/bin/python"
+)]
 pub struct Args {
     #[arg(value_enum)]
     what: What,
@@ -135,13 +137,22 @@ pub fn run(a: Args) -> Result<()> {
         for (tool, fmt, secs, n) in peer_rows {
             // The raw read counts bytes, not points; it is a floor for the PLY file's read time.
             let n = if tool == "raw read" { a.points } else { n };
-            let bytes = files.iter().find(|f| f.extension().and_then(|e| e.to_str()) == Some(fmt.as_str())).map_or(0, |f| size(f));
+            let bytes = files
+                .iter()
+                .find(|f| f.extension().and_then(|e| e.to_str()) == Some(fmt.as_str()))
+                .map_or(0, |f| size(f));
             rows.push(row(&tool, &fmt, secs, n, bytes));
         }
         missing = miss;
     }
     let ratios = ratios(&rows);
-    let report = Report { points: a.points, files: files.iter().map(|f| (f.display().to_string(), size(f))).collect(), rows, ratios, missing_peers: missing };
+    let report = Report {
+        points: a.points,
+        files: files.iter().map(|f| (f.display().to_string(), size(f))).collect(),
+        rows,
+        ratios,
+        missing_peers: missing,
+    };
     if a.json {
         return super::print_json(&report);
     }
@@ -185,14 +196,23 @@ fn run_peers(py: &Path, dir: &Path, repeat: usize, files: &[PathBuf; 3]) -> Resu
     if !out.status.success() {
         return Err(Error::Usage(format!("peer benchmark failed: {}", String::from_utf8_lossy(&out.stderr))));
     }
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| Error::Usage(format!("peer benchmark output: {e}")))?;
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).map_err(|e| Error::Usage(format!("peer benchmark output: {e}")))?;
     let mut rows = Vec::new();
     if let Some(t) = v["timings"].as_object() {
         for (k, r) in t {
             let (tool, fmt) = k.split_once('/').unwrap_or((k, "?"));
-            rows.push((tool.to_string(), fmt.to_string(), r["seconds"].as_f64().unwrap_or(f64::NAN), r["points"].as_u64().unwrap_or(0) as usize));
+            rows.push((
+                tool.to_string(),
+                fmt.to_string(),
+                r["seconds"].as_f64().unwrap_or(f64::NAN),
+                r["points"].as_u64().unwrap_or(0) as usize,
+            ));
         }
     }
-    let missing = v["missing"].as_array().map(|a| a.iter().filter_map(|m| m.as_str().map(String::from)).collect()).unwrap_or_default();
+    let missing = v["missing"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|m| m.as_str().map(String::from)).collect())
+        .unwrap_or_default();
     Ok((rows, missing))
 }

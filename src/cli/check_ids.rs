@@ -83,9 +83,14 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
         let last = err.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
-        return Err(Error::Usage(format!("ifctester could not check {} against {}: {last}", a.model.display(), a.ids.display())));
+        return Err(Error::Usage(format!(
+            "ifctester could not check {} against {}: {last}",
+            a.model.display(),
+            a.ids.display()
+        )));
     }
-    let outcome: Outcome = serde_json::from_slice(&out.stdout).map_err(|e| Error::Usage(format!("unexpected ifctester output: {e}")))?;
+    let outcome: Outcome =
+        serde_json::from_slice(&out.stdout).map_err(|e| Error::Usage(format!("unexpected ifctester output: {e}")))?;
     if a.json {
         super::print_json(&outcome)?;
     } else {
@@ -107,7 +112,8 @@ fn table(o: &Outcome) -> String {
             Some(false) => "FAIL",
             None => "n/a",
         };
-        let elements = if s.applies { s.applicable_elements.to_string() } else { format!("(for {})", s.ifc_versions.join(", ")) };
+        let elements =
+            if s.applies { s.applicable_elements.to_string() } else { format!("(for {})", s.ifc_versions.join(", ")) };
         t += &format!("{:<width$}  {result:<6}  {elements}\n", s.name);
         for f in &s.failed_requirements {
             t += &format!("{:<width$}    - {} ({} failing; first: {})\n", "", f.requirement, f.failures, f.first);
@@ -124,21 +130,35 @@ fn has_ifctester(python: &Path) -> bool {
 }
 
 fn managed_env() -> Option<PathBuf> {
-    let cache = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
     Some(cache.join("asbuilt").join("ids-venv"))
 }
 
 /// The interpreter to run ifctester with; creates the managed environment when needed.
 fn find_python(explicit: Option<&Path>) -> Result<PathBuf> {
     if let Some(p) = explicit {
-        return if has_ifctester(p) { Ok(p.to_path_buf()) } else { Err(Error::Usage(format!("--python {}: cannot import ifctester and ifcopenshell with it", p.display()))) };
+        return if has_ifctester(p) {
+            Ok(p.to_path_buf())
+        } else {
+            Err(Error::Usage(format!("--python {}: cannot import ifctester and ifcopenshell with it", p.display())))
+        };
     }
     let env = managed_env();
-    let candidates = [std::env::var_os("ASBUILT_PYTHON").map(PathBuf::from), Some(PathBuf::from(".venv/bin/python")), env.as_ref().map(|e| e.join("bin/python"))];
+    let candidates = [
+        std::env::var_os("ASBUILT_PYTHON").map(PathBuf::from),
+        Some(PathBuf::from(".venv/bin/python")),
+        env.as_ref().map(|e| e.join("bin/python")),
+    ];
     if let Some(p) = candidates.iter().flatten().find(|p| has_ifctester(p)) {
         return Ok(p.clone());
     }
-    let Some(env) = env else { return Err(Error::Usage("no HOME or XDG_CACHE_HOME for the managed ifctester environment; use --python".into())) };
+    let Some(env) = env else {
+        return Err(Error::Usage(
+            "no HOME or XDG_CACHE_HOME for the managed ifctester environment; use --python".into(),
+        ));
+    };
     let python3 = Command::new("python3").arg("--version").output();
     if !python3.is_ok_and(|o| o.status.success()) {
         return Err(Error::Usage(
@@ -147,8 +167,16 @@ fn find_python(explicit: Option<&Path>) -> Result<PathBuf> {
     }
     eprintln!("creating {} with {} (once)", env.display(), PACKAGES.join(", "));
     let ok = |c: &mut Command| c.status().is_ok_and(|s| s.success());
-    if !ok(Command::new("python3").arg("-m").arg("venv").arg(&env)) || !ok(Command::new(env.join("bin/pip")).args(["install", "--quiet", "--disable-pip-version-check"]).args(PACKAGES)) {
-        return Err(Error::Usage(format!("could not create the ifctester environment {} (python3 -m venv, then pip install {})", env.display(), PACKAGES.join(" "))));
+    if !ok(Command::new("python3").arg("-m").arg("venv").arg(&env))
+        || !ok(Command::new(env.join("bin/pip"))
+            .args(["install", "--quiet", "--disable-pip-version-check"])
+            .args(PACKAGES))
+    {
+        return Err(Error::Usage(format!(
+            "could not create the ifctester environment {} (python3 -m venv, then pip install {})",
+            env.display(),
+            PACKAGES.join(" ")
+        )));
     }
     Ok(env.join("bin/python"))
 }

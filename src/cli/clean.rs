@@ -69,7 +69,10 @@ fn options(a: &Args, cfg: &asbuilt::config::Config) -> Result<CleanOptions> {
     if let Some(v) = &a.voxel {
         o.voxel = match v.as_str() {
             "off" | "0" => None,
-            s => Some(s.parse().map_err(|_| Error::Usage(format!("clean: --voxel expects a size in m or `off`, got `{s}`")))?),
+            s => Some(
+                s.parse()
+                    .map_err(|_| Error::Usage(format!("clean: --voxel expects a size in m or `off`, got `{s}`")))?,
+            ),
         };
     }
     o.validate()?;

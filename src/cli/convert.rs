@@ -1,13 +1,15 @@
 //! `asbuilt convert`: one point-cloud format to another.
 
 use super::{Context, ReadFlags};
-use asbuilt::cloud::io::{self, Format, WriteOptions, atomic};
 use asbuilt::Result;
+use asbuilt::cloud::io::{self, Format, WriteOptions, atomic};
 use std::path::PathBuf;
 
 /// Convert a point cloud between formats (written all-or-nothing; the input is never overwritten).
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  asbuilt convert scan.e57 scan.las\n  asbuilt convert export.txt export.ply --columns \"x y z intensity\"")]
+#[command(
+    after_help = "Examples:\n  asbuilt convert scan.e57 scan.las\n  asbuilt convert export.txt export.ply --columns \"x y z intensity\""
+)]
 pub struct Args {
     /// Input point cloud.
     input: PathBuf,

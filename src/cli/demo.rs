@@ -3,17 +3,19 @@
 use super::Context;
 use asbuilt::cloud::io::ReadOptions;
 use asbuilt::synth::{self, Preset, SynthOptions};
-use asbuilt::{pipeline, Result};
+use asbuilt::{Result, pipeline};
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Scan a synthetic box-girder bridge, fit it, model it and write the IFC, glTF, USD and characteristic
 /// values — then, because the scan is synthetic, measure the model against the known truth.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  asbuilt demo\n  asbuilt demo --preset small --out demo-small\n  asbuilt demo --seed 3 --points 3000000\n\n\
+#[command(
+    after_help = "Examples:\n  asbuilt demo\n  asbuilt demo --preset small --out demo-small\n  asbuilt demo --seed 3 --points 3000000\n\n\
     Writes into --out: synth/ (the scan, its truth and previews), elements.json, characteristic_values.xlsx,\n\
     bridge.ifc (IFC4), bridge_ifc4x3.ifc (IFC 4.3), bridge.glb, bridge.usda and run.json. Open bridge.ifc in any IFC viewer (IfcOpenShell/Bonsai,\n\
-    BIMvision, Revit), bridge.glb in a glTF viewer, bridge.usda in usdview.")]
+    BIMvision, Revit), bridge.glb in a glTF viewer, bridge.usda in usdview."
+)]
 pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "demo-out")]
@@ -54,8 +56,14 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let s = synth::generate(&opts)?;
     let scan_dir = a.out.join("synth");
     synth::write_outputs(&s, &scan_dir)?;
-    println!("synth    {:>7.2} s  {} points from {} stations", t.elapsed().as_secs_f64(), s.merged.len(), s.station_clouds.len());
-    let (report, set, _, deviation) = pipeline::run_segmented(&cfg, &ReadOptions::default(), &scan_dir.join("segmented"), &a.out)?;
+    println!(
+        "synth    {:>7.2} s  {} points from {} stations",
+        t.elapsed().as_secs_f64(),
+        s.merged.len(),
+        s.station_clouds.len()
+    );
+    let (report, set, _, deviation) =
+        pipeline::run_segmented(&cfg, &ReadOptions::default(), &scan_dir.join("segmented"), &a.out)?;
     pipeline::write_report(&report, &a.out)?;
     super::run::print_report(&report);
     let used: u64 = set.elements.iter().map(|e| e.quality.points_used).sum();
@@ -74,10 +82,23 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
             );
         }
     }
-    println!("\nError of the fitted characteristic points against the synthetic truth (known only because the scan is synthetic):");
+    println!(
+        "\nError of the fitted characteristic points against the synthetic truth (known only because the scan is synthetic):"
+    );
     for e in synth::compare::errors(&set, &s.truth) {
-        println!("  {:<10} {:<8} {:>6} values  RMS {:>6.1} mm  max {:>6.1} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);
+        println!(
+            "  {:<10} {:<8} {:>6} values  RMS {:>6.1} mm  max {:>6.1} mm",
+            format!("{:?}", e.class).to_lowercase(),
+            e.what,
+            e.count,
+            e.rms_mm,
+            e.max_mm
+        );
     }
-    println!("\nOpen {} in an IFC viewer, {} in a glTF viewer.", a.out.join("bridge.ifc").display(), a.out.join("bridge.glb").display());
+    println!(
+        "\nOpen {} in an IFC viewer, {} in a glTF viewer.",
+        a.out.join("bridge.ifc").display(),
+        a.out.join("bridge.glb").display()
+    );
     Ok(())
 }

@@ -3,8 +3,8 @@
 use super::Context;
 use asbuilt::cloud::io::atomic;
 use asbuilt::element::ElementSet;
-use asbuilt::export::ifc;
 use asbuilt::export::ModelFormat as Format;
+use asbuilt::export::ifc;
 use asbuilt::model::{self, Options};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -64,10 +64,23 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cfg = ctx.config()?.config;
     atomic::protect_input(&a.elements);
     // Every output is checked before the modelling starts, so a typo in the last --out writes nothing.
-    let formats = a.out.iter().map(|p| atomic::check_not_input(p).and_then(|_| Format::of(p).map_err(|e| Error::Usage(format!("--out {e}")))).map(|f| (f, p))).collect::<Result<Vec<_>>>()?;
+    let formats = a
+        .out
+        .iter()
+        .map(|p| {
+            atomic::check_not_input(p)
+                .and_then(|_| Format::of(p).map_err(|e| Error::Usage(format!("--out {e}"))))
+                .map(|f| (f, p))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let set = ElementSet::read(&a.elements)?;
     let base = Options::from_config(&cfg);
-    let opts = Options { smooth_crown: a.smooth_crown, fillets: a.fillets || base.fillets, align_to_girder: a.align_to_girder, ..base };
+    let opts = Options {
+        smooth_crown: a.smooth_crown,
+        fillets: a.fillets || base.fillets,
+        align_to_girder: a.align_to_girder,
+        ..base
+    };
     let mut model = model::build(&set, &opts).map_err(|e| e.at(&a.elements))?;
     model.epsg = a.epsg.or((cfg.project.epsg > 0).then_some(cfg.project.epsg)).unwrap_or(set.epsg);
     if model.epsg == 0 {
@@ -79,7 +92,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     }
     if let Some(path) = &a.report {
         let ifc_name = formats.iter().find(|(f, _)| *f == Format::Ifc).map_or_else(String::new, |(_, p)| file_name(p));
-        let (_, report) = ifc::document(a.schema, &options, &model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
+        let (_, report) =
+            ifc::document(a.schema, &options, &model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
         let mut text = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(format!("report: {e}")))?;
         text.push('\n');
         atomic::write_bytes(path, text.as_bytes())?;

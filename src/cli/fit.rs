@@ -9,9 +9,11 @@ use std::path::PathBuf;
 /// Fit characteristic parameters (girder sections, pier corners, footing circles, terrain TIN) to
 /// segmented element clouds and write them as element definitions with their fit quality.
 #[derive(clap::Args)]
-#[command(after_help = "The kind of each file comes from its name (case-insensitive prefix): girder*/box* → box girder,\n\
+#[command(
+    after_help = "The kind of each file comes from its name (case-insensitive prefix): girder*/box* → box girder,\n\
     pier* → rectangular pier, foundation*/footing* → cylindrical footing, terrain*/ground* → terrain TIN.\n\n\
-    Examples:\n  asbuilt fit --segmented segmented/ --out elements.json\n  asbuilt fit girder.las pier_1.las pier_2.las --out elements.json\n  asbuilt fit --kind pier column.e57 --out pier.json")]
+    Examples:\n  asbuilt fit --segmented segmented/ --out elements.json\n  asbuilt fit girder.las pier_1.las pier_2.las --out elements.json\n  asbuilt fit --kind pier column.e57 --out pier.json"
+)]
 pub struct Args {
     /// Folder of segmented element clouds.
     #[arg(long, value_name = "DIR", conflicts_with = "files")]
@@ -69,10 +71,18 @@ fn print_truth_errors(set: &asbuilt::element::ElementSet, path: &std::path::Path
     // synth writes the truth inside a record of the options and parameters that made it.
     let mut doc: serde_json::Value = serde_json::from_str(&text).map_err(bad)?;
     let doc = doc.get_mut("truth").map(serde_json::Value::take).unwrap_or(doc);
-    let truth: asbuilt::synth::truth::Truth = serde_json::from_value(doc).map_err(|e| Error::in_file(path, format!("not a synth truth: {e}")))?;
+    let truth: asbuilt::synth::truth::Truth =
+        serde_json::from_value(doc).map_err(|e| Error::in_file(path, format!("not a synth truth: {e}")))?;
     println!("error against {}:", path.display());
     for e in asbuilt::synth::compare::errors(set, &truth) {
-        println!("  {:<10} {:<8} {:>6} values  RMS {:>6.2} mm  max {:>6.2} mm", format!("{:?}", e.class).to_lowercase(), e.what, e.count, e.rms_mm, e.max_mm);
+        println!(
+            "  {:<10} {:<8} {:>6} values  RMS {:>6.2} mm  max {:>6.2} mm",
+            format!("{:?}", e.class).to_lowercase(),
+            e.what,
+            e.count,
+            e.rms_mm,
+            e.max_mm
+        );
     }
     Ok(())
 }
@@ -85,7 +95,10 @@ fn inputs(a: &Args) -> Result<Vec<(Kind, PathBuf)>> {
             eprintln!("skipped {}: the name does not start with an element kind", o.display());
         }
         if known.is_empty() {
-            return Err(Error::Usage(format!("{}: no girder*, pier*, foundation*/footing* or terrain*/ground* point clouds", dir.display())));
+            return Err(Error::Usage(format!(
+                "{}: no girder*, pier*, foundation*/footing* or terrain*/ground* point clouds",
+                dir.display()
+            )));
         }
         return Ok(known.into_iter().map(|(k, p)| (a.kind.unwrap_or(k), p)).collect());
     }
@@ -107,8 +120,14 @@ fn print_summary(set: &ElementSet) {
     for e in &set.elements {
         let what = match &e.geometry {
             Geometry::GirderSegment(g) => format!("{} sections", g.sections.len()),
-            Geometry::Pier(p) => format!("{} sections, {:.2} m high", p.sections.len(), p.top.station - p.bottom.station),
-            Geometry::Footing(f) => format!("{} circles, r {:.3} m", f.circles.len(), f.circles.iter().map(|c| c.radius).sum::<f64>() / f.circles.len() as f64),
+            Geometry::Pier(p) => {
+                format!("{} sections, {:.2} m high", p.sections.len(), p.top.station - p.bottom.station)
+            }
+            Geometry::Footing(f) => format!(
+                "{} circles, r {:.3} m",
+                f.circles.len(),
+                f.circles.iter().map(|c| c.radius).sum::<f64>() / f.circles.len() as f64
+            ),
             Geometry::Terrain(t) => format!("{} vertices, {} triangles", t.vertices.len(), t.triangles.len()),
         };
         let q = &e.quality;

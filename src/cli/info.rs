@@ -1,15 +1,17 @@
 //! `asbuilt info`: what is in a point-cloud file.
 
 use super::{Context, ReadFlags, print_json};
+use asbuilt::Result;
 use asbuilt::cloud::io::{self, Format};
 use asbuilt::cloud::{AttributeSet, Bounds, stats};
-use asbuilt::Result;
 use serde::Serialize;
 use std::path::PathBuf;
 
 /// Show format, point count, bounding box (full projected coordinates), attributes and point spacing.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  asbuilt info scan.las\n  asbuilt info --json station_*.e57\n  asbuilt info --columns \"x y z _ label\" export.txt")]
+#[command(
+    after_help = "Examples:\n  asbuilt info scan.las\n  asbuilt info --json station_*.e57\n  asbuilt info --columns \"x y z _ label\" export.txt"
+)]
 pub struct Args {
     /// Point-cloud files.
     #[arg(required = true)]
@@ -130,6 +132,11 @@ fn print_human(i: &FileInfo) {
     names.extend(at.scalars.iter().cloned());
     println!("  attributes  {}", if names.is_empty() { "none".to_string() } else { names.join(", ") });
     if let Some(s) = i.spacing {
-        println!("  spacing     {:.1} mm median, {:.1} mm mean nearest-neighbour (from {} points)", s.median * 1e3, s.mean * 1e3, s.sample);
+        println!(
+            "  spacing     {:.1} mm median, {:.1} mm mean nearest-neighbour (from {} points)",
+            s.median * 1e3,
+            s.mean * 1e3,
+            s.sample
+        );
     }
 }

@@ -66,7 +66,9 @@ fn read_scans(files: &[PathBuf], opts: &io::ReadOptions) -> Result<PointCloud> {
         let c = io::read(f, opts)?;
         match merged.as_mut() {
             None => merged = Some(c),
-            Some(m) => m.append(&c).map_err(|i| Error::at_record(f, "point", i as u64, "lies beyond the ±21 km reach of the first scan's frame"))?,
+            Some(m) => m.append(&c).map_err(|i| {
+                Error::at_record(f, "point", i as u64, "lies beyond the ±21 km reach of the first scan's frame")
+            })?,
         }
     }
     merged.ok_or_else(|| Error::Usage("inspect: no scan given".into()))
@@ -95,19 +97,36 @@ fn name(p: &Path) -> String {
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !positive(a.cutoff) || !positive(a.slab) {
-        return Err(Error::Usage(format!("inspect: --cutoff ({}) and --slab ({}) must be positive lengths in metres", a.cutoff, a.slab)));
+        return Err(Error::Usage(format!(
+            "inspect: --cutoff ({}) and --slab ({}) must be positive lengths in metres",
+            a.cutoff, a.slab
+        )));
     }
     let cfg = ctx.config()?.config;
     let (set, reference) = reference(&a.model, &cfg)?;
     let cloud = read_scans(&a.scan, &a.read.options(&cfg)?)?;
     let mut slabs = Vec::new();
     for &s in &a.station {
-        let set = set.as_ref().ok_or_else(|| Error::Usage(format!("inspect: --station needs the girder axis of the element definitions; give elements.json instead of {}", a.model.display())))?;
-        slabs.push(Slab::girder_station(set, s, a.slab).ok_or_else(|| Error::Usage(format!("inspect: --station {s}: the model has no girder sections to station along")))?);
+        let set = set.as_ref().ok_or_else(|| {
+            Error::Usage(format!(
+                "inspect: --station needs the girder axis of the element definitions; give elements.json instead of {}",
+                a.model.display()
+            ))
+        })?;
+        slabs.push(Slab::girder_station(set, s, a.slab).ok_or_else(|| {
+            Error::Usage(format!("inspect: --station {s}: the model has no girder sections to station along"))
+        })?);
     }
     slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
     cfg.findings.check().map_err(Error::Usage)?;
-    let opts = Options { cutoff: a.cutoff, tolerances: cfg.tolerances.clone(), findings: cfg.findings.clone(), use_labels: !a.no_labels, slabs, ..Options::default() };
+    let opts = Options {
+        cutoff: a.cutoff,
+        tolerances: cfg.tolerances.clone(),
+        findings: cfg.findings.clone(),
+        use_labels: !a.no_labels,
+        slabs,
+        ..Options::default()
+    };
     let scans: Vec<String> = a.scan.iter().map(|p| name(p)).collect();
     let ins = inspect::inspect(&reference, &cloud, &opts, &name(&a.model), &scans);
     let coloured = inspect::output::deviation_cloud(&reference, &cloud, &ins);
@@ -116,7 +135,10 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     if a.json {
         return print_json(&serde_json::json!({ "counts": r.counts, "bridge": r.bridge_stats, "files": files }));
     }
-    println!("{} of {} points compared ({} farther than {} m from the model)", r.counts.compared, r.counts.total, r.counts.not_compared, a.cutoff);
+    println!(
+        "{} of {} points compared ({} farther than {} m from the model)",
+        r.counts.compared, r.counts.total, r.counts.not_compared, a.cutoff
+    );
     let line = |what: &str, s: &Option<inspect::stats::Stats>| {
         if let Some(s) = s {
             println!(
@@ -129,13 +151,30 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     line("  structural", &r.bridge_stats.structural);
     line("  clutter", &r.bridge_stats.clutter);
     for c in &r.classes {
-        line(&format!("{:?} (±{} mm)", c.class, c.tolerance_mm).to_lowercase(), &c.stats.structural.clone().or(c.stats.all.clone()));
+        line(
+            &format!("{:?} (±{} mm)", c.class, c.tolerance_mm).to_lowercase(),
+            &c.stats.structural.clone().or(c.stats.all.clone()),
+        );
     }
-    println!("{} findings ({} raw out-of-tolerance clusters); report in {}", r.findings.len(), r.clusters.len(), a.out.join("report.html").display());
+    println!(
+        "{} findings ({} raw out-of-tolerance clusters); report in {}",
+        r.findings.len(),
+        r.clusters.len(),
+        a.out.join("report.html").display()
+    );
     for f in &r.findings {
         println!(
             "  {}. {} {}: {} {:.2} m², depth {:+.1} mm (mean {:+.1}, max {:+.1}), tolerance ±{:.0} mm, confidence {}",
-            f.rank, f.element, f.region, f.direction, f.area_m2, f.depth_mm, f.mean_mm, f.max_mm, f.tolerance_mm, f.confidence
+            f.rank,
+            f.element,
+            f.region,
+            f.direction,
+            f.area_m2,
+            f.depth_mm,
+            f.mean_mm,
+            f.max_mm,
+            f.tolerance_mm,
+            f.confidence
         );
     }
     for l in &r.residue {

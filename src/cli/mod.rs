@@ -10,10 +10,10 @@ mod demo;
 mod export;
 mod fit;
 mod info;
-mod run;
 mod init;
 mod inspect;
 mod register;
+mod run;
 mod schema;
 mod segment;
 mod synth;
@@ -99,7 +99,14 @@ pub fn main() -> ExitCode {
     // others write one file, or read back what they wrote (demo, synth, bench).
     let transactional = matches!(
         cli.command,
-        Command::Run(_) | Command::Fit(_) | Command::Export(_) | Command::Inspect(_) | Command::Segment(_) | Command::Bcf(_) | Command::Clean(_) | Command::Convert(_)
+        Command::Run(_)
+            | Command::Fit(_)
+            | Command::Export(_)
+            | Command::Inspect(_)
+            | Command::Segment(_)
+            | Command::Bcf(_)
+            | Command::Clean(_)
+            | Command::Convert(_)
     );
     let result = Overrides::parse(&cli.set).and_then(|overrides| {
         let ctx = Context { config_path: cli.config, overrides };

@@ -105,7 +105,10 @@ impl PoseSpec {
                         last
                     ));
                 }
-                Ok(Pose { rotation: [0, 1, 2].map(|i| [m[i][0], m[i][1], m[i][2]]), translation: [m[0][3], m[1][3], m[2][3]] })
+                Ok(Pose {
+                    rotation: [0, 1, 2].map(|i| [m[i][0], m[i][1], m[i][2]]),
+                    translation: [m[0][3], m[1][3], m[2][3]],
+                })
             }
         }
     }
@@ -120,11 +123,18 @@ pub(crate) fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
         Err(e) => {
             return Err(Error::in_file(
                 path,
-                format!("not a pose list (rotation + translation, or 4 × 4 row-major matrices) nor stations with a pose: {e}"),
+                format!(
+                    "not a pose list (rotation + translation, or 4 × 4 row-major matrices) nor stations with a pose: {e}"
+                ),
             ));
         }
     };
-    let poses = specs.into_iter().enumerate().map(|(k, s)| s.pose(k)).collect::<std::result::Result<Vec<_>, _>>().map_err(|e| Error::in_file(path, e))?;
+    let poses = specs
+        .into_iter()
+        .enumerate()
+        .map(|(k, s)| s.pose(k))
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(|e| Error::in_file(path, e))?;
     if poses.len() != n {
         return Err(Error::in_file(path, format!("{} poses for {n} stations", poses.len())));
     }
@@ -134,7 +144,10 @@ pub(crate) fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
 /// The pyramid from the finest voxel and the coarsest correspondence distance.
 fn options(a: &Args) -> Result<RegisterOptions> {
     if !(a.voxel.is_finite() && a.voxel >= 0.001 && a.max_distance.is_finite() && a.max_distance > a.voxel) {
-        return Err(Error::Usage(format!("register: --voxel {} must be ≥ 1 mm and below --max-distance {}", a.voxel, a.max_distance)));
+        return Err(Error::Usage(format!(
+            "register: --voxel {} must be ≥ 1 mm and below --max-distance {}",
+            a.voxel, a.max_distance
+        )));
     }
     let mut o = RegisterOptions::default();
     let (v0, d0) = (o.levels.last().map_or(0.04, |l| l.voxel), o.levels[0].max_distance);
@@ -143,10 +156,15 @@ fn options(a: &Args) -> Result<RegisterOptions> {
         l.max_distance *= a.max_distance / d0;
     }
     if !(a.target_radius.is_finite() && a.target_radius >= 0.01 && a.target_radius <= 1.0) {
-        return Err(Error::Usage(format!("register: --target-radius {} m is not a sphere target's (0.01–1 m)", a.target_radius)));
+        return Err(Error::Usage(format!(
+            "register: --target-radius {} m is not a sphere target's (0.01–1 m)",
+            a.target_radius
+        )));
     }
     o.target_radius = (!a.no_targets).then_some(a.target_radius);
-    o.reference = a.reference.checked_sub(1).filter(|&r| r < a.stations.len()).ok_or_else(|| Error::Usage(format!("register: --reference {} is not one of the {} stations", a.reference, a.stations.len())))?;
+    o.reference = a.reference.checked_sub(1).filter(|&r| r < a.stations.len()).ok_or_else(|| {
+        Error::Usage(format!("register: --reference {} is not one of the {} stations", a.reference, a.stations.len()))
+    })?;
     Ok(o)
 }
 

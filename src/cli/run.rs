@@ -1,8 +1,8 @@
 //! `asbuilt run`: the stages chained, from element clouds to model files.
 
 use super::{Context, ReadFlags};
-use asbuilt::pipeline::{self, RunReport};
 use asbuilt::Result;
+use asbuilt::pipeline::{self, RunReport};
 use std::path::PathBuf;
 
 /// The whole job in one go: station scans (--input) or element clouds (--segmented) in; elements.json,

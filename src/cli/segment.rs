@@ -69,12 +69,24 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         return super::print_json(&Summary { report: &seg.report, truth: scores.as_deref(), files });
     }
     let r = &seg.report;
-    eprintln!("segmented {} points in {seconds:.2} s: {} piers, {} footings", r.points, r.piers.len(), r.footings.len());
+    eprintln!(
+        "segmented {} points in {seconds:.2} s: {} piers, {} footings",
+        r.points,
+        r.piers.len(),
+        r.footings.len()
+    );
     for (class, n) in &r.classes {
         println!("{class:<14} {n:>10}");
     }
     for p in &r.piers {
-        println!("pier_{:<9} {:>10} points, station {:.2} m, offset {:+.2} m{}", p.index, p.points, p.station, p.offset, p.footing.map_or(String::new(), |f| format!(", on footing {f}")));
+        println!(
+            "pier_{:<9} {:>10} points, station {:.2} m, offset {:+.2} m{}",
+            p.index,
+            p.points,
+            p.station,
+            p.offset,
+            p.footing.map_or(String::new(), |f| format!(", on footing {f}"))
+        );
     }
     for w in &r.warnings {
         println!("warning: {w}");

@@ -329,7 +329,14 @@ impl PointCloud {
     /// The same points' attributes with new coordinates (one per point) in `frame`: a rigidly moved copy.
     pub fn with_coordinates(&self, frame: Frame, xyz: Vec<[i32; 3]>) -> PointCloud {
         assert_eq!(xyz.len(), self.len(), "coordinate count");
-        PointCloud { frame, xyz, intensity: self.intensity.clone(), rgb: self.rgb.clone(), label: self.label.clone(), scalars: self.scalars.clone() }
+        PointCloud {
+            frame,
+            xyz,
+            intensity: self.intensity.clone(),
+            rgb: self.rgb.clone(),
+            label: self.label.clone(),
+            scalars: self.scalars.clone(),
+        }
     }
 
     /// A new cloud with the points whose index `keep` returns true for, attributes carried along.

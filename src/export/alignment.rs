@@ -237,7 +237,9 @@ fn fit_plan(pts: &[[f64; 2]], tol: f64) -> Option<Vec<PlanPiece>> {
         let mut best = None;
         for j in i + 1..pts.len() {
             let fit = match pieces.last() {
-                None => fit_line(&pts[i..=j]).filter(|f| f.1 <= tol || j == i + 1).or_else(|| fit_arc(&pts[i..=j]).filter(|f| f.1 <= tol)),
+                None => fit_line(&pts[i..=j])
+                    .filter(|f| f.1 <= tol || j == i + 1)
+                    .or_else(|| fit_arc(&pts[i..=j]).filter(|f| f.1 <= tol)),
                 Some(prev) => {
                     let (start, heading) = prev.end();
                     let run = &pts[i + 1..=j];
@@ -246,7 +248,9 @@ fn fit_plan(pts: &[[f64; 2]], tol: f64) -> Option<Vec<PlanPiece>> {
                         .filter(|f| f.1 <= tol)
                         .or_else(|| continue_arc(start, heading, run).filter(|f| f.1 <= tol))
                         .or_else(|| arc_from(start, run).filter(|f| f.1 <= tol || exact))
-                        .or_else(|| (j + 1 == pts.len() && run.len() == 1).then(|| fit_line(&[start, run[0]])).flatten())
+                        .or_else(|| {
+                            (j + 1 == pts.len() && run.len() == 1).then(|| fit_line(&[start, run[0]])).flatten()
+                        })
                 }
             };
             match fit {
@@ -268,10 +272,13 @@ impl Alignment {
         if rings.len() < 2 {
             return None;
         }
-        let plan: Vec<[f64; 2]> = rings.iter().map(|r| {
-            let c = centroid(r);
-            [c[0], c[1]]
-        }).collect();
+        let plan: Vec<[f64; 2]> = rings
+            .iter()
+            .map(|r| {
+                let c = centroid(r);
+                [c[0], c[1]]
+            })
+            .collect();
         let pieces = fit_plan(&plan, PLAN_TOLERANCE)?;
         let length = pieces.iter().map(|p| p.length).sum();
         let mut a = Alignment { plan: pieces, length, knots: Vec::new(), plan_residual: 0.0, height_residual: 0.0 };
@@ -290,11 +297,14 @@ impl Alignment {
 
     /// Distance along of each piece's start.
     fn piece_starts(&self) -> Vec<f64> {
-        self.plan.iter().scan(0.0, |s, p| {
-            let start = *s;
-            *s += p.length;
-            Some(start)
-        }).collect()
+        self.plan
+            .iter()
+            .scan(0.0, |s, p| {
+                let start = *s;
+                *s += p.length;
+                Some(start)
+            })
+            .collect()
     }
 
     /// The piece `q` lies beside (the one its foot falls on with the smallest offset; before the first
@@ -393,7 +403,8 @@ mod tests {
     use super::*;
 
     fn solid(rings: Vec<Vec<[f64; 3]>>) -> Solid {
-        let model = crate::model::build(&crate::model::sample::small_bridge(), &crate::model::Options::default()).unwrap();
+        let model =
+            crate::model::build(&crate::model::sample::small_bridge(), &crate::model::Options::default()).unwrap();
         let mut s = model.solids.into_iter().next().unwrap();
         s.rings = rings;
         s
@@ -446,7 +457,11 @@ mod tests {
                 let p = piece.at(t);
                 let (s, cs) = piece.heading_at(t).sin_cos();
                 assert!(((p[0] - c[0]).hypot(p[1] - c[1]) - radius.abs()).abs() < 1e-9);
-                [-1.0, 1.0, 1.0, -1.0].iter().zip([-2.0, -2.0, 0.0, 0.0]).map(|(o, z)| [p[0] - o * s, p[1] + o * cs, 20.0 + z]).collect()
+                [-1.0, 1.0, 1.0, -1.0]
+                    .iter()
+                    .zip([-2.0, -2.0, 0.0, 0.0])
+                    .map(|(o, z)| [p[0] - o * s, p[1] + o * cs, 20.0 + z])
+                    .collect()
             })
             .collect()
     }
@@ -459,7 +474,13 @@ mod tests {
             assert_eq!(al.plan.len(), 1, "{:?}", al.plan);
             let p = al.plan[0];
             assert!((p.radius - radius).abs() < 1e-6 * radius.abs(), "{p:?}");
-            assert!((p.length - 130.0).abs() < 1e-6 && p.start[0].abs() < 1e-6 && p.start[1].abs() < 1e-6 && p.heading.abs() < 1e-9, "{p:?}");
+            assert!(
+                (p.length - 130.0).abs() < 1e-6
+                    && p.start[0].abs() < 1e-6
+                    && p.start[1].abs() < 1e-6
+                    && p.heading.abs() < 1e-9,
+                "{p:?}"
+            );
             assert!(al.plan_residual < 1e-6);
             // Every section centre is on the axis at its distance, and its profile is symmetric about it.
             for (k, r) in s.rings.iter().enumerate() {
@@ -474,7 +495,9 @@ mod tests {
     fn a_straight_run_then_an_arc_is_a_line_and_an_arc() {
         // Straight along x for 40 m, then turning left on 300 m: the arc's sections shifted to start at x = 40.
         let mut rings: Vec<_> = (0..16).map(|k| ring(2.5 * k as f64, 0.0, 20.0)).collect();
-        rings.extend(arc_rings(300.0, 0.0, 60.0).into_iter().map(|r| r.into_iter().map(|p| [p[0] + 40.0, p[1], p[2]]).collect()));
+        rings.extend(
+            arc_rings(300.0, 0.0, 60.0).into_iter().map(|r| r.into_iter().map(|p| [p[0] + 40.0, p[1], p[2]]).collect()),
+        );
         let s = solid(rings);
         let al = Alignment::fit(&[&s]).unwrap();
         let kinds: Vec<bool> = al.plan.iter().map(|p| p.radius == 0.0).collect();
@@ -483,6 +506,9 @@ mod tests {
         assert!(al.plan_residual <= PLAN_TOLERANCE);
         // The arc starts where the line ends (the greedy line takes one arc section, so with a small kink).
         let (end, heading) = al.plan[0].end();
-        assert!((end[0] - al.plan[1].start[0]).hypot(end[1] - al.plan[1].start[1]) < 1e-9 && (heading - al.plan[1].heading).abs() < 0.02);
+        assert!(
+            (end[0] - al.plan[1].start[0]).hypot(end[1] - al.plan[1].start[1]) < 1e-9
+                && (heading - al.plan[1].heading).abs() < 0.02
+        );
     }
 }

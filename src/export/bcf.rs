@@ -63,11 +63,15 @@ impl ModelRef {
     /// and, for each GlobalId in `guids`, that it is in the file. Not a STEP reader: asbuilt's own files
     /// only, one instance per line.
     pub fn from_ifc(path: &Path, bridge: &str, guids: &[String]) -> Result<ModelRef> {
-        let text = std::fs::read_to_string(crate::cloud::io::atomic::pending(path)).map_err(|e| Error::io(path, "read", e))?;
-        let conv = text.lines().find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()));
+        let text =
+            std::fs::read_to_string(crate::cloud::io::atomic::pending(path)).map_err(|e| Error::io(path, "read", e))?;
+        let conv = text
+            .lines()
+            .find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()));
         let v: Vec<f64> = match conv {
             Some(conv) => {
-                let v: Vec<f64> = conv.split(',').skip(2).map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
+                let v: Vec<f64> =
+                    conv.split(',').skip(2).map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
                 if v.len() < 5 || v[..5].iter().any(|x| !x.is_finite()) {
                     return Err(Error::in_file(path, format!("cannot read IFCMAPCONVERSION({conv})")));
                 }
@@ -77,21 +81,36 @@ impl ModelRef {
             None => {
                 let property = |name: &str| {
                     let key = format!("IFCPROPERTYSINGLEVALUE('{name}',$,");
-                    text.lines().find_map(|l| l.split_once(&key)).and_then(|(_, rest)| rest.split_once('(')).and_then(|(_, rest)| rest.split_once(')')).and_then(|(x, _)| x.trim().parse::<f64>().ok())
+                    text.lines()
+                        .find_map(|l| l.split_once(&key))
+                        .and_then(|(_, rest)| rest.split_once('('))
+                        .and_then(|(_, rest)| rest.split_once(')'))
+                        .and_then(|(x, _)| x.trim().parse::<f64>().ok())
                 };
-                match (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight")) {
+                match (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight"))
+                {
                     (Some(e), Some(n), Some(h)) => {
                         let (sin, cos) = property("LocalRotation").unwrap_or(0.0).sin_cos();
                         vec![e, n, h, cos, sin]
                     }
-                    _ => return Err(Error::in_file(path, "no IFCMAPCONVERSION and no local origin: not an IFC file written by asbuilt")),
+                    _ => {
+                        return Err(Error::in_file(
+                            path,
+                            "no IFCMAPCONVERSION and no local origin: not an IFC file written by asbuilt",
+                        ));
+                    }
                 }
             }
         };
         let project_guid = guid::derive(bridge, "project");
         for g in std::iter::once(&project_guid).chain(guids) {
             if !text.contains(&format!("('{g}',")) {
-                return Err(Error::in_file(path, format!("GlobalId {g} of bridge '{bridge}' is not in the model: was it written from the same elements?")));
+                return Err(Error::in_file(
+                    path,
+                    format!(
+                        "GlobalId {g} of bridge '{bridge}' is not in the model: was it written from the same elements?"
+                    ),
+                ));
             }
         }
         let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -213,17 +232,29 @@ fn markup(version: Version, model: &ModelRef, date: &str, t: &TopicXml) -> Strin
             esc(&model.file_name)
         ),
     };
-    let vp = format!("<ViewPoint Guid=\"{}\"><Viewpoint>viewpoint.bcfv</Viewpoint><Snapshot>snapshot.png</Snapshot></ViewPoint>", t.viewpoint_guid);
+    let vp = format!(
+        "<ViewPoint Guid=\"{}\"><Viewpoint>viewpoint.bcfv</Viewpoint><Snapshot>snapshot.png</Snapshot></ViewPoint>",
+        t.viewpoint_guid
+    );
     let labels = match version {
         Version::V3_0 => format!("    <Labels><Label>asbuilt</Label><Label>{}</Label></Labels>\n", t.element_class),
         Version::V2_1 => format!("    <Labels>asbuilt</Labels>\n    <Labels>{}</Labels>\n", t.element_class),
     };
-    let head = format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Markup>\n{file}  <Topic Guid=\"{g}\" TopicType=\"Issue\" TopicStatus=\"Open\">\n    <Title>{title}</Title>\n    <Priority>{}</Priority>\n", if t.rank == 1 { "High" } else { "Normal" });
+    let head = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Markup>\n{file}  <Topic Guid=\"{g}\" TopicType=\"Issue\" TopicStatus=\"Open\">\n    <Title>{title}</Title>\n    <Priority>{}</Priority>\n",
+        if t.rank == 1 { "High" } else { "Normal" }
+    );
     let index = if version == Version::V2_1 { format!("    <Index>{}</Index>\n", t.rank) } else { String::new() };
-    let body = format!("{labels}    <CreationDate>{}</CreationDate>\n    <CreationAuthor>asbuilt</CreationAuthor>\n    <Description>{desc}</Description>\n", t.date);
+    let body = format!(
+        "{labels}    <CreationDate>{}</CreationDate>\n    <CreationAuthor>asbuilt</CreationAuthor>\n    <Description>{desc}</Description>\n",
+        t.date
+    );
     match version {
         Version::V3_0 => format!("{head}{body}    <Viewpoints>{vp}</Viewpoints>\n  </Topic>\n</Markup>\n"),
-        Version::V2_1 => format!("{head}{index}{body}  </Topic>\n  <Viewpoints Guid=\"{}\"><Viewpoint>viewpoint.bcfv</Viewpoint><Snapshot>snapshot.png</Snapshot></Viewpoints>\n</Markup>\n", t.viewpoint_guid),
+        Version::V2_1 => format!(
+            "{head}{index}{body}  </Topic>\n  <Viewpoints Guid=\"{}\"><Viewpoint>viewpoint.bcfv</Viewpoint><Snapshot>snapshot.png</Snapshot></Viewpoints>\n</Markup>\n",
+            t.viewpoint_guid
+        ),
     }
 }
 
@@ -253,10 +284,13 @@ pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Vec<
         let dot = |a: [f64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
         (dot(right), dot(up), dot(dir))
     };
-    let mut marks: Vec<(f64, f64, f64, [u8; 3])> = points.iter().map(|(w, rgb)| {
-        let (x, y, z) = project(*w);
-        (x, y, z, *rgb)
-    }).collect();
+    let mut marks: Vec<(f64, f64, f64, [u8; 3])> = points
+        .iter()
+        .map(|(w, rgb)| {
+            let (x, y, z) = project(*w);
+            (x, y, z, *rgb)
+        })
+        .collect();
     if marks.is_empty() {
         let (lo, hi) = (c.min, c.max);
         for k in 0..=40 {
@@ -296,14 +330,29 @@ pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Vec<
 }
 
 fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
-    let corner = |i: usize| [if i & 1 == 0 { lo[0] } else { hi[0] }, if i & 2 == 0 { lo[1] } else { hi[1] }, if i & 4 == 0 { lo[2] } else { hi[2] }];
-    (0..8).flat_map(|i| [1, 2, 4].into_iter().filter(move |b| i & b == 0).map(move |b| (corner(i), corner(i | b)))).collect()
+    let corner = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    (0..8)
+        .flat_map(|i| [1, 2, 4].into_iter().filter(move |b| i & b == 0).map(move |b| (corner(i), corner(i | b))))
+        .collect()
 }
 
 /// Writes the BCF archive of `report`'s findings on `model` to `path` (all or nothing). `date` is the ISO
 /// 8601 creation date; `points(k)` gives the scan points of the snapshot of finding `k` (its index in
 /// `report.findings`; may be empty).
-pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, date: &str, points: impl Fn(usize) -> Vec<ColouredPoint>) -> Result<Vec<Topic>> {
+pub fn write(
+    path: &Path,
+    version: Version,
+    report: &Report,
+    model: &ModelRef,
+    date: &str,
+    points: impl Fn(usize) -> Vec<ColouredPoint>,
+) -> Result<Vec<Topic>> {
     let date = if date.ends_with('Z') { date.to_string() } else { format!("{date}Z") };
     let mut buf = std::io::Cursor::new(Vec::new());
     let mut topics = Vec::new();
@@ -313,7 +362,9 @@ pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, d
             .compression_method(zip::CompressionMethod::Deflated)
             .last_modified_time(zip::DateTime::default());
         let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
-            zip.start_file(name, opts).and_then(|_| zip.write_all(bytes).map_err(Into::into)).map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))
+            zip.start_file(name, opts)
+                .and_then(|_| zip.write_all(bytes).map_err(Into::into))
+                .map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))
         };
         put("bcf.version", version_file(version).as_bytes())?;
         if version == Version::V3_0 {
@@ -325,13 +376,32 @@ pub fn write(path: &Path, version: Version, report: &Report, model: &ModelRef, d
             let topic_guid = uuid(&report.bridge, &key);
             let vp_guid = uuid(&report.bridge, &format!("{key}/viewpoint"));
             let element_guid = guid::derive(&report.bridge, &c.element);
-            let title = format!("{} {}: {} {:+.0} mm over {:.2} m² ({})", capital(&c.direction), c.element, c.region, c.depth_mm, c.area_m2, if c.out_of_tolerance { "out of tolerance" } else { "within tolerance" });
+            let title = format!(
+                "{} {}: {} {:+.0} mm over {:.2} m² ({})",
+                capital(&c.direction),
+                c.element,
+                c.region,
+                c.depth_mm,
+                c.area_m2,
+                if c.out_of_tolerance { "out of tolerance" } else { "within tolerance" }
+            );
             let desc = description(report, c);
             let class = format!("{:?}", c.class).to_lowercase();
-            let t = TopicXml { guid: &topic_guid, title: &title, description: &desc, date: &date, element_class: &class, viewpoint_guid: &vp_guid, rank };
+            let t = TopicXml {
+                guid: &topic_guid,
+                title: &title,
+                description: &desc,
+                date: &date,
+                element_class: &class,
+                viewpoint_guid: &vp_guid,
+                rank,
+            };
             let (eye, dir, up) = camera(model, c);
             put(&format!("{topic_guid}/markup.bcf"), markup(version, model, &date, &t).as_bytes())?;
-            put(&format!("{topic_guid}/viewpoint.bcfv"), viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes())?;
+            put(
+                &format!("{topic_guid}/viewpoint.bcfv"),
+                viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes(),
+            )?;
             put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(k)))?;
             topics.push(Topic { guid: topic_guid, title, element_guid });
         }
@@ -378,7 +448,12 @@ mod tests {
     #[test]
     fn local_frame_inverts_the_map_conversion() {
         let (s, c) = 0.5f64.sin_cos();
-        let m = ModelRef { file_name: "b.ifc".into(), project_guid: "x".into(), offset: [500000.0, 6600000.0, 200.0], x_axis: [c, s] };
+        let m = ModelRef {
+            file_name: "b.ifc".into(),
+            project_guid: "x".into(),
+            offset: [500000.0, 6600000.0, 200.0],
+            x_axis: [c, s],
+        };
         let local = [12.5, -3.0, 4.0];
         let world = [500000.0 + c * local[0] - s * local[1], 6600000.0 + s * local[0] + c * local[1], 204.0];
         let back = m.to_local(world);

@@ -43,7 +43,12 @@ impl Measure {
             Measure::Label(s) | Measure::Text(s) | Measure::Identifier(s) => s.clone().into(),
             Measure::Boolean(b) => (*b).into(),
             Measure::Integer(i) => (*i).into(),
-            Measure::LengthMeasure(x) | Measure::PositiveLengthMeasure(x) | Measure::AreaMeasure(x) | Measure::VolumeMeasure(x) | Measure::RatioMeasure(x) | Measure::PlaneAngleMeasure(x) => (*x).into(),
+            Measure::LengthMeasure(x)
+            | Measure::PositiveLengthMeasure(x)
+            | Measure::AreaMeasure(x)
+            | Measure::VolumeMeasure(x)
+            | Measure::RatioMeasure(x)
+            | Measure::PlaneAngleMeasure(x) => (*x).into(),
         }
     }
 }
@@ -52,12 +57,17 @@ impl ToStep for Measure {
     fn write_step(&self, out: &mut String) -> Result<()> {
         let type_name = self.type_name();
         match self {
-            Measure::Label(s) | Measure::Text(s) | Measure::Identifier(s) => Typed { type_name, value: s.as_str() }.write_step(out),
+            Measure::Label(s) | Measure::Text(s) | Measure::Identifier(s) => {
+                Typed { type_name, value: s.as_str() }.write_step(out)
+            }
             Measure::Boolean(b) => Typed { type_name, value: *b }.write_step(out),
             Measure::Integer(i) => Typed { type_name, value: *i }.write_step(out),
-            Measure::LengthMeasure(x) | Measure::PositiveLengthMeasure(x) | Measure::AreaMeasure(x) | Measure::VolumeMeasure(x) | Measure::RatioMeasure(x) | Measure::PlaneAngleMeasure(x) => {
-                Typed { type_name, value: *x }.write_step(out)
-            }
+            Measure::LengthMeasure(x)
+            | Measure::PositiveLengthMeasure(x)
+            | Measure::AreaMeasure(x)
+            | Measure::VolumeMeasure(x)
+            | Measure::RatioMeasure(x)
+            | Measure::PlaneAngleMeasure(x) => Typed { type_name, value: *x }.write_step(out),
         }
     }
 }

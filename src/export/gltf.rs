@@ -26,8 +26,8 @@ use super::Exporter;
 use super::ifc;
 use super::scene::{self, Element, Scene};
 use crate::element::ElementClass;
-use crate::{Error, Result};
 use crate::model::Model;
+use crate::{Error, Result};
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
 use serde_json::Value;
@@ -117,10 +117,12 @@ impl Gltf {
     /// The model (`points` = `None`) or the deviation layer alone, in the container asked for.
     fn encode(&self, model: &Model, path: &Path, points: Option<&PointLayer>) -> Result<Vec<u8>> {
         let scene = scene::describe(model, &self.options, path)?;
-        let (mut root, bin) = document(&scene, points).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
+        let (mut root, bin) = document(&scene, points)
+            .map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
         let encode = |e: json::Error| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()));
         match self.container {
-            Container::Glb => glb(&root.to_vec().map_err(encode)?, &bin).map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),
+            Container::Glb => glb(&root.to_vec().map_err(encode)?, &bin)
+                .map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),
             Container::Embedded => {
                 if let Some(b) = root.buffers.first_mut() {
                     b.uri = Some(format!("data:application/octet-stream;base64,{}", base64(&bin)));
@@ -170,7 +172,11 @@ fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8
         None => {
             for g in &scene.groups {
                 let children = g.elements.iter().map(|e| b.element(e)).collect::<R<Vec<_>>>()?;
-                groups.push(b.root.push(json::Node { name: Some(g.name.into()), children: Some(children), ..Default::default() }));
+                groups.push(b.root.push(json::Node {
+                    name: Some(g.name.into()),
+                    children: Some(children),
+                    ..Default::default()
+                }));
             }
         }
     }
@@ -180,10 +186,21 @@ fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8
         extras: raw(&serde_json::json!({ "ifcProjectGlobalId": scene.project_global_id }))?,
         ..Default::default()
     });
-    let s = b.root.push(json::Scene { extensions: None, extras: None, name: Some(model.bridge.clone()), nodes: vec![bridge] });
+    let s = b.root.push(json::Scene {
+        extensions: None,
+        extras: None,
+        name: Some(model.bridge.clone()),
+        nodes: vec![bridge],
+    });
     b.root.scene = Some(s);
     if !b.bin.is_empty() {
-        b.root.push(json::Buffer { byte_length: USize64::from(b.bin.len()), name: None, uri: None, extensions: None, extras: None });
+        b.root.push(json::Buffer {
+            byte_length: USize64::from(b.bin.len()),
+            name: None,
+            uri: None,
+            extensions: None,
+            extras: None,
+        });
     }
     Ok((b.root, b.bin))
 }
@@ -205,7 +222,13 @@ impl Builder {
             mode: Valid(json::mesh::Mode::Triangles),
             targets: None,
         };
-        let m = self.root.push(json::Mesh { extensions: None, extras: raw(&e.info())?, name: Some(e.solid.name.clone()), primitives: vec![primitive], weights: None });
+        let m = self.root.push(json::Mesh {
+            extensions: None,
+            extras: raw(&e.info())?,
+            name: Some(e.solid.name.clone()),
+            primitives: vec![primitive],
+            weights: None,
+        });
         let extras = raw(&serde_json::json!({ "id": e.solid.id, "ifcGlobalId": e.global_id }))?;
         Ok(self.root.push(json::Node { name: Some(e.solid.name.clone()), mesh: Some(m), extras, ..Default::default() }))
     }
@@ -213,13 +236,24 @@ impl Builder {
     /// The deviation layer's node: one POINTS primitive with POSITION and COLOR_0.
     fn points(&mut self, layer: &PointLayer) -> R<json::Index<json::Node>> {
         if layer.colours.len() != layer.positions.len() {
-            return Err(format!("{}: {} colours for {} points", layer.name, layer.colours.len(), layer.positions.len()));
+            return Err(format!(
+                "{}: {} colours for {} points",
+                layer.name,
+                layer.colours.len(),
+                layer.positions.len()
+            ));
         }
         let positions: Vec<[f32; 3]> = layer.positions.iter().map(|&p| y_up(p)).collect();
         let position = self.positions(&positions)?;
         let bytes: Vec<u8> = layer.colours.iter().flatten().flat_map(|&c| srgb_to_linear(c).to_le_bytes()).collect();
         let view = self.view(&bytes, json::buffer::Target::ArrayBuffer);
-        let colour = self.accessor(view, layer.colours.len(), json::accessor::ComponentType::F32, json::accessor::Type::Vec3, None);
+        let colour = self.accessor(
+            view,
+            layer.colours.len(),
+            json::accessor::ComponentType::F32,
+            json::accessor::Type::Vec3,
+            None,
+        );
         let material = self.root.push(json::Material {
             name: Some("Deviation colours".into()),
             pbr_metallic_roughness: json::material::PbrMetallicRoughness {
@@ -230,7 +264,10 @@ impl Builder {
             ..Default::default()
         });
         let primitive = json::mesh::Primitive {
-            attributes: BTreeMap::from([(Valid(json::mesh::Semantic::Positions), position), (Valid(json::mesh::Semantic::Colors(0)), colour)]),
+            attributes: BTreeMap::from([
+                (Valid(json::mesh::Semantic::Positions), position),
+                (Valid(json::mesh::Semantic::Colors(0)), colour),
+            ]),
             extensions: None,
             extras: None,
             indices: None,
@@ -238,8 +275,19 @@ impl Builder {
             mode: Valid(json::mesh::Mode::Points),
             targets: None,
         };
-        let m = self.root.push(json::Mesh { extensions: None, extras: None, name: Some(layer.name.clone()), primitives: vec![primitive], weights: None });
-        Ok(self.root.push(json::Node { name: Some(layer.name.clone()), mesh: Some(m), extras: raw(&layer.extras)?, ..Default::default() }))
+        let m = self.root.push(json::Mesh {
+            extensions: None,
+            extras: None,
+            name: Some(layer.name.clone()),
+            primitives: vec![primitive],
+            weights: None,
+        });
+        Ok(self.root.push(json::Node {
+            name: Some(layer.name.clone()),
+            mesh: Some(m),
+            extras: raw(&layer.extras)?,
+            ..Default::default()
+        }))
     }
 
     /// Appends `bytes` as a buffer view (4-byte aligned, as every component type here needs).
@@ -265,7 +313,13 @@ impl Builder {
         let bytes: Vec<u8> = p.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
         let view = self.view(&bytes, json::buffer::Target::ArrayBuffer);
         let vec = |v: [f32; 3]| Value::from(v.map(f64::from).to_vec());
-        Ok(self.accessor(view, p.len(), json::accessor::ComponentType::F32, json::accessor::Type::Vec3, Some((vec(lo), vec(hi)))))
+        Ok(self.accessor(
+            view,
+            p.len(),
+            json::accessor::ComponentType::F32,
+            json::accessor::Type::Vec3,
+            Some((vec(lo), vec(hi))),
+        ))
     }
 
     /// A SCALAR u32 index accessor, three per triangle.
@@ -370,7 +424,15 @@ mod tests {
 
     #[test]
     fn base64_matches_rfc_4648_vectors() {
-        for (plain, coded) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")] {
+        for (plain, coded) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
             assert_eq!(base64(plain.as_bytes()), coded);
         }
         assert_eq!(base64(&[0xff, 0xfe, 0x00]), "//4A");

@@ -137,7 +137,8 @@ pub fn exporter(schema: Schema, options: Options) -> Box<dyn Exporter> {
 
 fn export_file(schema: Schema, options: &Options, model: &Model, path: &Path) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let (text, _) = document(schema, options, model, &name).map_err(|e| Error::Usage(format!("{}: cannot encode IFC: {e}", path.display())))?;
+    let (text, _) = document(schema, options, model, &name)
+        .map_err(|e| Error::Usage(format!("{}: cannot encode IFC: {e}", path.display())))?;
     crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
 }
 
@@ -456,7 +457,13 @@ impl Crs {
             25828..=25838 => utm("ETRS89", epsg - 25800, 'N'),
             32601..=32660 => utm("WGS 84", epsg - 32600, 'N'),
             32701..=32760 => utm("WGS 84", epsg - 32700, 'S'),
-            _ => Crs { name: format!("EPSG:{epsg}"), description: "Projected coordinates of the scans".into(), geodetic_datum: None, map_projection: None, map_zone: None },
+            _ => Crs {
+                name: format!("EPSG:{epsg}"),
+                description: "Projected coordinates of the scans".into(),
+                geodetic_datum: None,
+                map_projection: None,
+                map_zone: None,
+            },
         })
     }
 }
@@ -498,13 +505,26 @@ impl Doc<'_> {
     /// The storey elevation of the container `name`: the lowest point of the elements in it (local frame,
     /// m above the IfcMapConversion height, rounded to the millimetre as levels are given); 0 when empty.
     fn elevation_of(&self, name: &str) -> f64 {
-        let low = self.model.solids.iter().filter(|s| self.container_name(s) == name).flat_map(|s| s.body.mesh().vertices.iter().map(|v| v[2]).collect::<Vec<_>>()).fold(f64::INFINITY, f64::min);
+        let low = self
+            .model
+            .solids
+            .iter()
+            .filter(|s| self.container_name(s) == name)
+            .flat_map(|s| s.body.mesh().vertices.iter().map(|v| v[2]).collect::<Vec<_>>())
+            .fold(f64::INFINITY, f64::min);
         if low.is_finite() { (low * 1e3).round() / 1e3 } else { 0.0 }
     }
 
     fn aggregate(&mut self, key: &str, parent: Id, children: Vec<Id>) -> R<()> {
         let global_id = self.guid(&format!("rel/aggregates/{key}"));
-        self.f.add(IfcRelAggregates { global_id, owner_history: None, name: None, description: None, relating_object: parent, related_objects: children })?;
+        self.f.add(IfcRelAggregates {
+            global_id,
+            owner_history: None,
+            name: None,
+            description: None,
+            relating_object: parent,
+            related_objects: children,
+        })?;
         Ok(())
     }
 
@@ -513,7 +533,14 @@ impl Doc<'_> {
             return Ok(());
         }
         let global_id = self.guid(&format!("rel/contained/{key}"));
-        self.f.add(IfcRelContainedInSpatialStructure { global_id, owner_history: None, name: None, description: None, related_elements: elements, relating_structure: structure })?;
+        self.f.add(IfcRelContainedInSpatialStructure {
+            global_id,
+            owner_history: None,
+            name: None,
+            description: None,
+            related_elements: elements,
+            relating_structure: structure,
+        })?;
         Ok(())
     }
 
@@ -532,13 +559,22 @@ impl Doc<'_> {
             units_in_context: Some(units),
         })?;
         let site_placement = self.placement(None)?;
-        let site = spatial!(self, IfcSite {
-            key: "site", name: "Site".into(), object_type: None, placement: site_placement,
-            // With a CRS the height is IfcMapConversion.OrthogonalHeight; writing it here too would let a tool
-            // that adds both put the model that much too high.
-            ref_latitude: None, ref_longitude: None, ref_elevation: if model.epsg > 0 { None } else { Some(model.frame.origin[2]) },
-            land_title_number: None, site_address: None,
-        });
+        let site = spatial!(
+            self,
+            IfcSite {
+                key: "site",
+                name: "Site".into(),
+                object_type: None,
+                placement: site_placement,
+                // With a CRS the height is IfcMapConversion.OrthogonalHeight; writing it here too would let a tool
+                // that adds both put the model that much too high.
+                ref_latitude: None,
+                ref_longitude: None,
+                ref_elevation: if model.epsg > 0 { None } else { Some(model.frame.origin[2]) },
+                land_title_number: None,
+                site_address: None,
+            }
+        );
         let (facility, top_parts, containers) = match self.schema {
             Schema::Ifc4 => self.building(site_placement)?,
             Schema::Ifc4x3 => self.bridge(site_placement)?,
@@ -556,7 +592,8 @@ impl Doc<'_> {
         let mut elements = Vec::new();
         for solid in &model.solids {
             let container = self.container_name(solid);
-            let (structure_placement, height) = containers.iter().find(|c| c.0 == container).map_or((site_placement, 0.0), |c| (c.2, c.3));
+            let (structure_placement, height) =
+                containers.iter().find(|c| c.0 == container).map_or((site_placement, 0.0), |c| (c.2, c.3));
             let (id, mut report) = self.element(solid, structure_placement, height, opts)?;
             report.container = container.clone();
             contained.entry(container).or_default().push(id);
@@ -570,7 +607,11 @@ impl Doc<'_> {
         }
         self.contain("Site", site, contained.remove("Site").unwrap_or_default())?;
         if !concrete.is_empty() {
-            let material = self.f.add(IfcMaterial { name: "Concrete".into(), description: opts.concrete_class.clone(), category: Some("concrete".into()) })?;
+            let material = self.f.add(IfcMaterial {
+                name: "Concrete".into(),
+                description: opts.concrete_class.clone(),
+                category: Some("concrete".into()),
+            })?;
             // The material's own look, the same style as its bodies (what a viewer shows for the material).
             let style = self.surface_style(ElementClass::Girder)?;
             let styled = self.f.add(IfcStyledItem { item: None, styles: vec![style], name: None })?;
@@ -580,9 +621,21 @@ impl Doc<'_> {
                 representation_type: Some("Material".into()),
                 items: vec![styled],
             })?;
-            self.f.add(IfcMaterialDefinitionRepresentation { name: None, description: None, representations: vec![representation], represented_material: material })?;
+            self.f.add(IfcMaterialDefinitionRepresentation {
+                name: None,
+                description: None,
+                representations: vec![representation],
+                represented_material: material,
+            })?;
             let global_id = self.guid("rel/material/concrete");
-            self.f.add(IfcRelAssociatesMaterial { global_id, owner_history: None, name: None, description: None, related_objects: concrete, relating_material: material })?;
+            self.f.add(IfcRelAssociatesMaterial {
+                global_id,
+                owner_history: None,
+                name: None,
+                description: None,
+                related_objects: concrete,
+                relating_material: material,
+            })?;
         }
         let mut project_report = ObjectReport {
             id: "project".into(),
@@ -609,9 +662,19 @@ impl Doc<'_> {
         self.property_set("project", project, "Asbuilt_Project", project_props, &mut project_report)?;
         let o = model.frame.origin;
         let (sin, cos) = model.frame.rotation.sin_cos();
-        let alignment = self.alignment.as_ref().map(|(a, _)| AlignmentReport { global_id: self.guid("alignment"), alignment: a.clone() });
+        let alignment = self
+            .alignment
+            .as_ref()
+            .map(|(a, _)| AlignmentReport { global_id: self.guid("alignment"), alignment: a.clone() });
         let schema = self.schema.identifier();
-        Ok(Report { schema, project: project_report, map_conversion: [o[0], o[1], o[2], cos, sin], crs: crs_name(model.epsg), elements, alignment })
+        Ok(Report {
+            schema,
+            project: project_report,
+            map_conversion: [o[0], o[1], o[2], cos, sin],
+            crs: crs_name(model.epsg),
+            elements,
+            alignment,
+        })
     }
 
     /// The spatial structure (storey, bridge part or site) a solid is contained in, by name.
@@ -629,18 +692,33 @@ impl Doc<'_> {
     /// the building, the storeys it aggregates, and every container as (name, instance, placement).
     fn building(&mut self, site_placement: Id) -> R<(Id, Vec<Id>, Vec<Container>)> {
         let building_placement = self.placement(Some(site_placement))?;
-        let building = spatial!(self, IfcBuilding {
-            key: "building", name: self.model.bridge.clone(), object_type: Some("Bridge".into()), placement: building_placement,
-            elevation_of_ref_height: None, elevation_of_terrain: None, building_address: None,
-        });
+        let building = spatial!(
+            self,
+            IfcBuilding {
+                key: "building",
+                name: self.model.bridge.clone(),
+                object_type: Some("Bridge".into()),
+                placement: building_placement,
+                elevation_of_ref_height: None,
+                elevation_of_terrain: None,
+                building_address: None,
+            }
+        );
         let mut storeys = Vec::new();
         for name in STRUCTURES {
             // Placed at its elevation, so that a tool reading either the placement or Elevation gets the level.
             let elevation = self.elevation_of(name);
             let placement = self.placement_up(Some(building_placement), elevation)?;
-            let id = spatial!(self, IfcBuildingStorey {
-                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, elevation: Some(elevation),
-            });
+            let id = spatial!(
+                self,
+                IfcBuildingStorey {
+                    key: &format!("storey/{name}"),
+                    name: name.into(),
+                    object_type: None,
+                    placement: placement,
+                    elevation: Some(elevation),
+                }
+            );
             storeys.push((name.to_string(), id, placement, elevation));
         }
         Ok((building, storeys.iter().map(|s| s.1).collect(), storeys))
@@ -654,11 +732,18 @@ impl Doc<'_> {
     /// container as (name, instance, placement).
     fn bridge(&mut self, site_placement: Id) -> R<(Id, Vec<Id>, Vec<Container>)> {
         let bridge_placement = self.placement(Some(site_placement))?;
-        let bridge = spatial!(self, IfcBridge {
-            key: "building", name: self.model.bridge.clone(), object_type: None, placement: bridge_placement,
-            predefined_type: Some(Enum("GIRDER")),
-        });
-        let mut piers: Vec<u32> = self.model.solids.iter().filter(|s| s.class == ElementClass::Pier).map(|s| s.index).collect();
+        let bridge = spatial!(
+            self,
+            IfcBridge {
+                key: "building",
+                name: self.model.bridge.clone(),
+                object_type: None,
+                placement: bridge_placement,
+                predefined_type: Some(Enum("GIRDER")),
+            }
+        );
+        let mut piers: Vec<u32> =
+            self.model.solids.iter().filter(|s| s.class == ElementClass::Pier).map(|s| s.index).collect();
         piers.sort_unstable();
         piers.dedup();
         let has_foundation = self.model.solids.iter().any(|s| s.class == ElementClass::Foundation);
@@ -666,20 +751,35 @@ impl Doc<'_> {
         for (name, part) in STRUCTURES.into_iter().zip(["SUPERSTRUCTURE", "SUBSTRUCTURE"]) {
             let placement = self.placement(Some(bridge_placement))?;
             let composition = if part == "SUBSTRUCTURE" && !piers.is_empty() { "COMPLEX" } else { "ELEMENT" };
-            let id = spatial!(self, IfcBridgePart {
-                key: &format!("storey/{name}"), name: name.into(), object_type: None, placement: placement, composition: composition,
-                usage_type: Enum("VERTICAL"), predefined_type: Some(Enum(part)),
-            });
+            let id = spatial!(
+                self,
+                IfcBridgePart {
+                    key: &format!("storey/{name}"),
+                    name: name.into(),
+                    object_type: None,
+                    placement: placement,
+                    composition: composition,
+                    usage_type: Enum("VERTICAL"),
+                    predefined_type: Some(Enum(part)),
+                }
+            );
             parts.push((name.to_string(), id, placement, 0.0));
         }
         let mut pier_parts = Vec::new();
         for index in piers {
             let name = pier_part_name(index);
             let placement = self.placement(Some(parts[1].2))?;
-            let id = spatial!(self, IfcBridgePart {
-                key: &format!("part/pier/{index}"), name: name.clone(), object_type: None, placement: placement,
-                usage_type: Enum("LONGITUDINAL"), predefined_type: Some(Enum("PIER")),
-            });
+            let id = spatial!(
+                self,
+                IfcBridgePart {
+                    key: &format!("part/pier/{index}"),
+                    name: name.clone(),
+                    object_type: None,
+                    placement: placement,
+                    usage_type: Enum("LONGITUDINAL"),
+                    predefined_type: Some(Enum("PIER")),
+                }
+            );
             pier_parts.push((name, id, placement, 0.0));
         }
         if !pier_parts.is_empty() {
@@ -687,10 +787,17 @@ impl Doc<'_> {
         }
         if has_foundation {
             let placement = self.placement(Some(bridge_placement))?;
-            let id = spatial!(self, IfcBridgePart {
-                key: "part/foundation", name: FOUNDATION_PART.into(), object_type: None, placement: placement,
-                usage_type: Enum("VERTICAL"), predefined_type: Some(Enum("FOUNDATION")),
-            });
+            let id = spatial!(
+                self,
+                IfcBridgePart {
+                    key: "part/foundation",
+                    name: FOUNDATION_PART.into(),
+                    object_type: None,
+                    placement: placement,
+                    usage_type: Enum("VERTICAL"),
+                    predefined_type: Some(Enum("FOUNDATION")),
+                }
+            );
             parts.push((FOUNDATION_PART.to_string(), id, placement, 0.0));
         }
         let top = parts.iter().map(|p| p.1).collect();
@@ -700,7 +807,13 @@ impl Doc<'_> {
 
     /// The element with its body, placement (back at the local origin from a container placed `height` up)
     /// and property sets.
-    fn element(&mut self, solid: &Solid, container_placement: Id, height: f64, opts: &Options) -> R<(Id, ObjectReport)> {
+    fn element(
+        &mut self,
+        solid: &Solid,
+        container_placement: Id,
+        height: f64,
+        opts: &Options,
+    ) -> R<(Id, ObjectReport)> {
         let placement = self.placement_up(Some(container_placement), -height)?;
         let (item, representation) = self.body(&solid.id, &solid.body)?;
         let style = self.surface_style(solid.class)?;
@@ -778,9 +891,22 @@ impl Doc<'_> {
                 let item = if self.schema == Schema::Ifc4x3 && matches!(body, Body::Surface { .. }) {
                     // Filled triangles are interpolated surface, not holes or voids: flag 0 (no breaklines).
                     let flags = vec![0; coord_index.len()];
-                    self.f.add(IfcTriangulatedIrregularNetwork { coordinates, normals: None, closed, coord_index, pn_index: None, flags })?
+                    self.f.add(IfcTriangulatedIrregularNetwork {
+                        coordinates,
+                        normals: None,
+                        closed,
+                        coord_index,
+                        pn_index: None,
+                        flags,
+                    })?
                 } else {
-                    self.f.add(IfcTriangulatedFaceSet { coordinates, normals: None, closed, coord_index, pn_index: None })?
+                    self.f.add(IfcTriangulatedFaceSet {
+                        coordinates,
+                        normals: None,
+                        closed,
+                        coord_index,
+                        pn_index: None,
+                    })?
                 };
                 Ok((item, "Tessellation"))
             }
@@ -793,7 +919,12 @@ impl Doc<'_> {
                 })?;
                 let base = self.f.add(IfcCartesianPoint { coordinates: cylinder.base.to_vec() })?;
                 let position = self.f.add(IfcAxis2Placement3D { location: base, axis: None, ref_direction: None })?;
-                let item = self.f.add(IfcExtrudedAreaSolid { swept_area: profile, position: Some(position), extruded_direction: self.shared.z, depth: cylinder.height })?;
+                let item = self.f.add(IfcExtrudedAreaSolid {
+                    swept_area: profile,
+                    position: Some(position),
+                    extruded_direction: self.shared.z,
+                    depth: cylinder.height,
+                })?;
                 Ok((item, "SweptSolid"))
             }
         }
@@ -839,19 +970,35 @@ impl Doc<'_> {
             return Ok(id);
         }
         let enumeration_values = ELEMENT_STATUS.iter().map(|s| Measure::Label((*s).into())).collect();
-        let id = self.f.add(IfcPropertyEnumeration { name: "PEnum_ElementStatus".into(), enumeration_values, unit: None })?;
+        let id = self.f.add(IfcPropertyEnumeration {
+            name: "PEnum_ElementStatus".into(),
+            enumeration_values,
+            unit: None,
+        })?;
         self.shared.status_enum = Some(id);
         Ok(id)
     }
 
-    fn property_set(&mut self, owner_key: &str, owner: Id, name: &str, props: Vec<Prop>, report: &mut ObjectReport) -> R<()> {
+    fn property_set(
+        &mut self,
+        owner_key: &str,
+        owner: Id,
+        name: &str,
+        props: Vec<Prop>,
+        report: &mut ObjectReport,
+    ) -> R<()> {
         let mut ids = Vec::with_capacity(props.len());
         let values = report.property_sets.entry(name.into()).or_default();
         for p in props {
             let id = match p {
                 Prop::Single(n, v) => {
                     values.insert(n.into(), v.json());
-                    self.f.add(IfcPropertySingleValue { name: n.into(), description: None, nominal_value: Some(v), unit: None })?
+                    self.f.add(IfcPropertySingleValue {
+                        name: n.into(),
+                        description: None,
+                        nominal_value: Some(v),
+                        unit: None,
+                    })?
                 }
                 Prop::Status(v) => {
                     values.insert("Status".into(), serde_json::json!([v]));
@@ -867,39 +1014,84 @@ impl Doc<'_> {
             ids.push(id);
         }
         let global_id = self.guid(&format!("{owner_key}/pset/{name}"));
-        let set = self.f.add(IfcPropertySet { global_id, owner_history: None, name: Some(name.into()), description: None, has_properties: ids })?;
+        let set = self.f.add(IfcPropertySet {
+            global_id,
+            owner_history: None,
+            name: Some(name.into()),
+            description: None,
+            has_properties: ids,
+        })?;
         self.define(owner_key, owner, name, set)
     }
 
-    fn quantity_set(&mut self, owner_key: &str, owner: Id, name: &str, quantities: Vec<Quantity>, report: &mut ObjectReport) -> R<()> {
+    fn quantity_set(
+        &mut self,
+        owner_key: &str,
+        owner: Id,
+        name: &str,
+        quantities: Vec<Quantity>,
+        report: &mut ObjectReport,
+    ) -> R<()> {
         let mut ids = Vec::with_capacity(quantities.len());
         let values = report.property_sets.entry(name.into()).or_default();
         for q in quantities {
             let id = match q {
                 Quantity::Length(n, v) => {
                     values.insert(n.into(), v.into());
-                    self.f.add(IfcQuantityLength { name: n.into(), description: None, unit: None, length_value: v, formula: None })?
+                    self.f.add(IfcQuantityLength {
+                        name: n.into(),
+                        description: None,
+                        unit: None,
+                        length_value: v,
+                        formula: None,
+                    })?
                 }
                 Quantity::Area(n, v) => {
                     values.insert(n.into(), v.into());
-                    self.f.add(IfcQuantityArea { name: n.into(), description: None, unit: None, area_value: v, formula: None })?
+                    self.f.add(IfcQuantityArea {
+                        name: n.into(),
+                        description: None,
+                        unit: None,
+                        area_value: v,
+                        formula: None,
+                    })?
                 }
                 Quantity::Volume(n, v) => {
                     values.insert(n.into(), v.into());
-                    self.f.add(IfcQuantityVolume { name: n.into(), description: None, unit: None, volume_value: v, formula: None })?
+                    self.f.add(IfcQuantityVolume {
+                        name: n.into(),
+                        description: None,
+                        unit: None,
+                        volume_value: v,
+                        formula: None,
+                    })?
                 }
             };
             ids.push(id);
         }
         let global_id = self.guid(&format!("{owner_key}/qto/{name}"));
         let method_of_measurement = Some("Computed by asbuilt from the modelled solid".into());
-        let set = self.f.add(IfcElementQuantity { global_id, owner_history: None, name: Some(name.into()), description: None, method_of_measurement, quantities: ids })?;
+        let set = self.f.add(IfcElementQuantity {
+            global_id,
+            owner_history: None,
+            name: Some(name.into()),
+            description: None,
+            method_of_measurement,
+            quantities: ids,
+        })?;
         self.define(owner_key, owner, name, set)
     }
 
     fn define(&mut self, owner_key: &str, owner: Id, name: &str, set: Id) -> R<()> {
         let global_id = self.guid(&format!("{owner_key}/rel/{name}"));
-        self.f.add(IfcRelDefinesByProperties { global_id, owner_history: None, name: None, description: None, related_objects: vec![owner], relating_property_definition: set })?;
+        self.f.add(IfcRelDefinesByProperties {
+            global_id,
+            owner_history: None,
+            name: None,
+            description: None,
+            related_objects: vec![owner],
+            relating_property_definition: set,
+        })?;
         Ok(())
     }
 }
@@ -938,7 +1130,14 @@ fn property_sets(s: &Solid, opts: &Options, schema: Schema) -> Vec<(&'static str
             sets.push((
                 "Pset_Tolerance",
                 vec![
-                    Prop::Single("ToleranceDescription", Measure::Text(format!("{}: \u{b1}{} mm about the model surface", d.tolerance_class, d.tolerance * 1e3))),
+                    Prop::Single(
+                        "ToleranceDescription",
+                        Measure::Text(format!(
+                            "{}: \u{b1}{} mm about the model surface",
+                            d.tolerance_class,
+                            d.tolerance * 1e3
+                        )),
+                    ),
                     Prop::Single("OverallTolerance", Measure::PositiveLengthMeasure(d.tolerance)),
                 ],
             ));

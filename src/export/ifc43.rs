@@ -43,12 +43,18 @@ impl Doc<'_> {
             representation_type: Some("Curve2D".into()),
             items: vec![footprint],
         })?;
-        let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations: vec![axis_rep, footprint_rep] })?;
+        let shape = self.f.add(IfcProductDefinitionShape {
+            name: None,
+            description: None,
+            representations: vec![axis_rep, footprint_rep],
+        })?;
         let placement = self.placement(Some(placement_rel_to))?;
         let arcs = a.plan.iter().filter(|p| p.radius != 0.0).count();
         let description = format!(
             "Fitted to the girder sections: plan of {} line and {arcs} circular arc pieces through their centroids (largest offset {:.3} m), crown heights by one gradient per girder segment (largest residual {:.3} m)",
-            a.plan.len() - arcs, a.plan_residual, a.height_residual
+            a.plan.len() - arcs,
+            a.plan_residual,
+            a.height_residual
         );
         let alignment = self.f.add(IfcAlignment {
             global_id: self.guid("alignment"),
@@ -64,14 +70,28 @@ impl Doc<'_> {
         let vertical = self.vertical_layout(&a)?;
         self.nest("alignment", alignment, vec![horizontal, vertical])?;
         let global_id = self.guid("rel/referenced/alignment");
-        self.f.add(IfcRelReferencedInSpatialStructure { global_id, owner_history: None, name: None, description: None, related_elements: vec![alignment], relating_structure: site })?;
+        self.f.add(IfcRelReferencedInSpatialStructure {
+            global_id,
+            owner_history: None,
+            name: None,
+            description: None,
+            related_elements: vec![alignment],
+            relating_structure: site,
+        })?;
         self.alignment = Some((a, axis));
         Ok(Some(alignment))
     }
 
     fn nest(&mut self, key: &str, parent: Id, children: Vec<Id>) -> R<()> {
         let global_id = self.guid(&format!("rel/nests/{key}"));
-        self.f.add(IfcRelNests { global_id, owner_history: None, name: None, description: None, relating_object: parent, related_objects: children })?;
+        self.f.add(IfcRelNests {
+            global_id,
+            owner_history: None,
+            name: None,
+            description: None,
+            relating_object: parent,
+            related_objects: children,
+        })?;
         Ok(())
     }
 
@@ -83,7 +103,14 @@ impl Doc<'_> {
     /// a non-zero signed `radius`, along a circle of that radius centred on the origin — the curve
     /// segment's placement puts the parent curve's start on `at` (IfcOpenShell's alignment mapping writes
     /// the arc the same way: the circle at the origin, the length signed by the turn).
-    fn curve_segment(&mut self, at: [f64; 2], dir: [f64; 2], length: f64, radius: f64, transition: &'static str) -> R<Id> {
+    fn curve_segment(
+        &mut self,
+        at: [f64; 2],
+        dir: [f64; 2],
+        length: f64,
+        radius: f64,
+        transition: &'static str,
+    ) -> R<Id> {
         let location = self.point_2d(at)?;
         let ref_direction = Some(self.f.add(IfcDirection { direction_ratios: dir.to_vec() })?);
         let placement = self.f.add(IfcAxis2Placement2D { location, ref_direction })?;
@@ -97,7 +124,13 @@ impl Doc<'_> {
             self.f.add(IfcCircle { position, radius: radius.abs() })?
         };
         let segment_length = length_measure(length * if radius < 0.0 { -1.0 } else { 1.0 });
-        self.f.add(IfcCurveSegment { transition: Enum(transition), placement, segment_start: length_measure(0.0), segment_length, parent_curve })
+        self.f.add(IfcCurveSegment {
+            transition: Enum(transition),
+            placement,
+            segment_start: length_measure(0.0),
+            segment_length,
+            parent_curve,
+        })
     }
 
     /// The plan curve (IfcCompositeCurve of the plan pieces) and the 3D axis (IfcGradientCurve over it).
@@ -114,10 +147,17 @@ impl Doc<'_> {
         for (k, g) in gradients.iter().enumerate() {
             let angle = g.gradient.atan();
             let transition = if k + 1 == gradients.len() { "DISCONTINUOUS" } else { "CONTINUOUS" };
-            let seg = self.curve_segment([g.start, g.height], [angle.cos(), angle.sin()], g.length / angle.cos(), 0.0, transition)?;
+            let seg = self.curve_segment(
+                [g.start, g.height],
+                [angle.cos(), angle.sin()],
+                g.length / angle.cos(),
+                0.0,
+                transition,
+            )?;
             segments.push(seg);
         }
-        let axis = self.f.add(IfcGradientCurve { segments, self_intersect: false, base_curve: footprint, end_point: None })?;
+        let axis =
+            self.f.add(IfcGradientCurve { segments, self_intersect: false, base_curve: footprint, end_point: None })?;
         Ok((footprint, axis))
     }
 
@@ -179,7 +219,8 @@ impl Doc<'_> {
             object_placement: None,
             representation: None,
         })?;
-        let mut pieces: Vec<(f64, f64, f64, f64)> = a.gradients().iter().map(|g| (g.start, g.length, g.height, g.gradient)).collect();
+        let mut pieces: Vec<(f64, f64, f64, f64)> =
+            a.gradients().iter().map(|g| (g.start, g.length, g.height, g.gradient)).collect();
         if let Some(&(s, l, h, g)) = pieces.last() {
             pieces.push((s + l, 0.0, h + g * l, g));
         }

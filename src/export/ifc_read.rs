@@ -80,20 +80,29 @@ fn entity<'a>(data: &'a Data, id: u32, keywords: &[&str]) -> W<&'a Instance> {
 }
 
 fn attr(i: &Instance, k: usize) -> W<&Value> {
-    i.attributes.get(k).ok_or_else(|| format!("#{} {} has {} attributes, attribute {} missing", i.id, i.keyword, i.attributes.len(), k + 1))
+    i.attributes.get(k).ok_or_else(|| {
+        format!("#{} {} has {} attributes, attribute {} missing", i.id, i.keyword, i.attributes.len(), k + 1)
+    })
 }
 
 fn reference_at(i: &Instance, k: usize) -> W<Option<u32>> {
     match attr(i, k)? {
         Value::Null => Ok(None),
-        v => v.reference().map(Some).ok_or_else(|| format!("#{} {}: attribute {} should be a reference", i.id, i.keyword, k + 1)),
+        v => v
+            .reference()
+            .map(Some)
+            .ok_or_else(|| format!("#{} {}: attribute {} should be a reference", i.id, i.keyword, k + 1)),
     }
 }
 
 fn number_at(i: &Instance, k: usize) -> W<Option<f64>> {
     match attr(i, k)? {
         Value::Null => Ok(None),
-        v => v.number().filter(|x| x.is_finite()).map(Some).ok_or_else(|| format!("#{} {}: attribute {} should be a number", i.id, i.keyword, k + 1)),
+        v => v
+            .number()
+            .filter(|x| x.is_finite())
+            .map(Some)
+            .ok_or_else(|| format!("#{} {}: attribute {} should be a number", i.id, i.keyword, k + 1)),
     }
 }
 
@@ -167,17 +176,31 @@ fn item_mesh(data: &Data, id: u32) -> W<Mesh> {
     match i.keyword.as_str() {
         "IFCTRIANGULATEDFACESET" => face_set(data, i),
         "IFCEXTRUDEDAREASOLID" => extruded_circle(data, i),
-        other => Err(format!("#{id}: {other} is not a body item asbuilt reads (IfcTriangulatedFaceSet, IfcExtrudedAreaSolid)")),
+        other => Err(format!(
+            "#{id}: {other} is not a body item asbuilt reads (IfcTriangulatedFaceSet, IfcExtrudedAreaSolid)"
+        )),
     }
 }
 
 fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
-    let list = entity(data, reference_at(i, 0)?.ok_or_else(|| format!("#{} has no Coordinates", i.id))?, &["IFCCARTESIANPOINTLIST3D"])?;
+    let list = entity(
+        data,
+        reference_at(i, 0)?.ok_or_else(|| format!("#{} has no Coordinates", i.id))?,
+        &["IFCCARTESIANPOINTLIST3D"],
+    )?;
     let coords = attr(list, 0)?.list().ok_or_else(|| format!("#{} CoordList should be a list", list.id))?;
     let vertices = coords
         .iter()
         .enumerate()
-        .map(|(k, c)| numbers(c, 3, &format!("#{} point {}", list.id, k + 1)).and_then(|v| if v.len() == 3 { Ok([v[0], v[1], v[2]]) } else { Err(format!("#{} point {} is not 3D", list.id, k + 1)) }))
+        .map(|(k, c)| {
+            numbers(c, 3, &format!("#{} point {}", list.id, k + 1)).and_then(|v| {
+                if v.len() == 3 {
+                    Ok([v[0], v[1], v[2]])
+                } else {
+                    Err(format!("#{} point {} is not 3D", list.id, k + 1))
+                }
+            })
+        })
         .collect::<W<Vec<_>>>()?;
     let index = attr(i, 3)?.list().ok_or_else(|| format!("#{} CoordIndex should be a list", i.id))?;
     let n = vertices.len() as i64;
@@ -185,7 +208,10 @@ fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
         .iter()
         .enumerate()
         .map(|(k, t)| {
-            let t = t.list().filter(|t| t.len() == 3).ok_or_else(|| format!("#{} CoordIndex[{}] is not a triple", i.id, k + 1))?;
+            let t = t
+                .list()
+                .filter(|t| t.len() == 3)
+                .ok_or_else(|| format!("#{} CoordIndex[{}] is not a triple", i.id, k + 1))?;
             let mut out = [0u32; 3];
             for (o, v) in out.iter_mut().zip(t) {
                 match v {
@@ -204,9 +230,14 @@ fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
 
 /// IfcExtrudedAreaSolid of an IfcCircleProfileDef (optionally placed in its plane), in the solid's Position.
 fn extruded_circle(data: &Data, i: &Instance) -> W<Mesh> {
-    let profile = entity(data, reference_at(i, 0)?.ok_or_else(|| format!("#{} has no SweptArea", i.id))?, &["IFCCIRCLEPROFILEDEF"])
-        .map_err(|e| format!("#{}: {e} (the only profile asbuilt writes)", i.id))?;
-    let radius = number_at(profile, 3)?.filter(|r| *r > 0.0).ok_or_else(|| format!("#{} has no positive Radius", profile.id))?;
+    let profile = entity(
+        data,
+        reference_at(i, 0)?.ok_or_else(|| format!("#{} has no SweptArea", i.id))?,
+        &["IFCCIRCLEPROFILEDEF"],
+    )
+    .map_err(|e| format!("#{}: {e} (the only profile asbuilt writes)", i.id))?;
+    let radius =
+        number_at(profile, 3)?.filter(|r| *r > 0.0).ok_or_else(|| format!("#{} has no positive Radius", profile.id))?;
     let in_plane = match reference_at(profile, 2)? {
         None => IDENTITY,
         Some(p) => {
@@ -254,7 +285,12 @@ fn body(data: &Data, product: &Instance, warnings: &mut Vec<String>) -> W<Mesh> 
     };
     let placement = reference_at(product, 5)?.map(|p| local_placement(data, p)).transpose()?.unwrap_or(IDENTITY);
     let mut mesh = Mesh::default();
-    for item in attr(rep, 3)?.list().ok_or_else(|| format!("#{} Items should be a list", rep.id))?.iter().filter_map(Value::reference) {
+    for item in attr(rep, 3)?
+        .list()
+        .ok_or_else(|| format!("#{} Items should be a list", rep.id))?
+        .iter()
+        .filter_map(Value::reference)
+    {
         match item_mesh(data, item) {
             Ok(mut m) => {
                 transform(&mut m, &placement);
@@ -278,12 +314,17 @@ fn map_conversion(data: &Data, warnings: &mut Vec<String>) -> W<(LocalFrame, f64
     let Some(&id) = ids.first() else {
         // asbuilt writes no IfcMapConversion without a CRS; the local origin is then in 'Asbuilt_Project'.
         let property = |name: &str| {
-            data.instances.values().filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name)).find_map(|i| match i.attributes.get(2) {
-                Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
-                _ => None,
-            })
+            data.instances
+                .values()
+                .filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name))
+                .find_map(|i| match i.attributes.get(2) {
+                    Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
+                    _ => None,
+                })
         };
-        if let (Some(e), Some(n), Some(h)) = (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight")) {
+        if let (Some(e), Some(n), Some(h)) =
+            (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight"))
+        {
             warnings.push("no IfcMapConversion (no CRS): the local origin is taken from 'Asbuilt_Project'".into());
             return Ok((LocalFrame { origin: [e, n, h], rotation: property("LocalRotation").unwrap_or(0.0) }, 1.0));
         }
@@ -333,11 +374,15 @@ pub fn reference(data: &Data) -> W<Loaded> {
                 let id = text_at(p, 7).or_else(|| text_at(p, 0)).unwrap_or_else(|| format!("#{}", p.id));
                 elements.push(Element { id, name, class, mesh });
             }
-            Err(e) => warnings.push(format!("#{} {} '{}' left out: {e}", p.id, p.keyword, text_at(p, 2).unwrap_or_default())),
+            Err(e) => {
+                warnings.push(format!("#{} {} '{}' left out: {e}", p.id, p.keyword, text_at(p, 2).unwrap_or_default()))
+            }
         }
     }
     if elements.is_empty() {
-        let mut reason = "no usable element (IfcBeam, IfcColumn, IfcFooting or IfcGeographicElement with a body asbuilt reads)".to_string();
+        let mut reason =
+            "no usable element (IfcBeam, IfcColumn, IfcFooting or IfcGeographicElement with a body asbuilt reads)"
+                .to_string();
         if !warnings.is_empty() {
             reason = format!("{reason}: {}", warnings.join("; "));
         }

@@ -16,8 +16,8 @@ pub mod step_read;
 pub mod tin;
 pub mod usd;
 
-use crate::{Error, Result};
 use crate::model::Model;
+use crate::{Error, Result};
 use std::path::Path;
 
 /// A file format for models: model in, file out.
@@ -50,8 +50,14 @@ impl ModelFormat {
             "glb" => Ok(ModelFormat::Glb),
             "gltf" => Ok(ModelFormat::Gltf),
             "usda" => Ok(ModelFormat::Usda),
-            "" => Err(Error::Usage(format!("{}: no extension to choose the format by (use {})", path.display(), ModelFormat::KNOWN))),
-            other => Err(Error::Usage(format!("{}: unknown format '.{other}' (use {})", path.display(), ModelFormat::KNOWN))),
+            "" => Err(Error::Usage(format!(
+                "{}: no extension to choose the format by (use {})",
+                path.display(),
+                ModelFormat::KNOWN
+            ))),
+            other => {
+                Err(Error::Usage(format!("{}: unknown format '.{other}' (use {})", path.display(), ModelFormat::KNOWN)))
+            }
         }
     }
 
@@ -77,9 +83,10 @@ impl ModelFormat {
 pub fn time_stamp(now: bool) -> String {
     let secs = match std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
         Some(secs) => secs,
-        None if now => std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64),
+        None if now => {
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64)
+        }
         None => 0,
     };
     ifc::iso8601(secs)
 }
-

@@ -142,9 +142,15 @@ mod tests {
     #[test]
     fn groups_follow_the_ifc_structure_with_its_guids() {
         let m = model::build(&sample::small_bridge(), &model::Options::default()).unwrap();
-        let opts = ifc::Options { time_stamp: String::new(), concrete_class: None, source: "x.json".into(), deviations: Default::default() };
+        let opts = ifc::Options {
+            time_stamp: String::new(),
+            concrete_class: None,
+            source: "x.json".into(),
+            deviations: Default::default(),
+        };
         let scene = describe(&m, &opts, Path::new("out.glb")).unwrap();
-        let names: Vec<(&str, Vec<&str>)> = scene.groups.iter().map(|g| (g.name, g.elements.iter().map(|e| e.solid.id.as_str()).collect())).collect();
+        let names: Vec<(&str, Vec<&str>)> =
+            scene.groups.iter().map(|g| (g.name, g.elements.iter().map(|e| e.solid.id.as_str()).collect())).collect();
         assert_eq!(
             names,
             [
@@ -163,6 +169,9 @@ mod tests {
     #[test]
     fn bounds_per_axis() {
         assert_eq!(bounds::<f32>(&[]), None);
-        assert_eq!(bounds(&[[1.0, -2.0, 3.0], [0.5, 4.0, 3.0], [2.0, 0.0, -1.0]]), Some(([0.5, -2.0, -1.0], [2.0, 4.0, 3.0])));
+        assert_eq!(
+            bounds(&[[1.0, -2.0, 3.0], [0.5, 4.0, 3.0], [2.0, 0.0, -1.0]]),
+            Some(([0.5, -2.0, -1.0], [2.0, 4.0, 3.0]))
+        );
     }
 }

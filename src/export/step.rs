@@ -419,14 +419,25 @@ mod tests {
         });
         let p = f.add(TestPoint { coordinates: vec![0.0, 1.5, -2.0] }).unwrap();
         let value = Some(Typed { type_name: "IFCBOOLEAN", value: true });
-        let t = f.add(TestThing { name: None, kind: Enum("ELEMENT"), derived: Derived, value, refs: vec![p], index: vec![[1, 2, 3]] }).unwrap();
+        let t = f
+            .add(TestThing {
+                name: None,
+                kind: Enum("ELEMENT"),
+                derived: Derived,
+                value,
+                refs: vec![p],
+                index: vec![[1, 2, 3]],
+            })
+            .unwrap();
         assert_eq!((p.number(), t.number()), (1, 2));
         let e = f.add(TestPoint { coordinates: vec![0.0, f64::NAN] }).unwrap_err();
         assert_eq!(e.0, "IFCCARTESIANPOINT.coordinates[1]: NaN is not a finite number");
         assert_eq!(f.len(), 2, "a refused entity takes no id");
         let text = f.finish();
         assert!(text.contains("FILE_DESCRIPTION(('ViewDefinition [ReferenceView_V1.2]'),'2;1');\n"));
-        assert!(text.contains("FILE_NAME('x.ifc','2025-01-01T00:00:00',('a'),('o'),'p','s','');\nFILE_SCHEMA(('IFC4'));\n"));
+        assert!(
+            text.contains("FILE_NAME('x.ifc','2025-01-01T00:00:00',('a'),('o'),'p','s','');\nFILE_SCHEMA(('IFC4'));\n")
+        );
         assert!(text.contains("DATA;\n#1=IFCCARTESIANPOINT((0.,1.5,-2.));\n#2=IFCTHING($,.ELEMENT.,*,IFCBOOLEAN(.T.),(#1),((1,2,3)));\nENDSEC;\nEND-ISO-10303-21;\n"), "{text}");
     }
 }

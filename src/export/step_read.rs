@@ -119,7 +119,10 @@ pub fn parse(text: &str) -> R<Data> {
             let inst = p.instance()?;
             let line = inst.line;
             if let Some(prev) = data.instances.insert(inst.id, inst) {
-                return Err(ParseError { line, reason: format!("#{} is defined twice (first on line {})", prev.id, prev.line) });
+                return Err(ParseError {
+                    line,
+                    reason: format!("#{} is defined twice (first on line {})", prev.id, prev.line),
+                });
             }
         }
         p.expect_keyword("ENDSEC")?;
@@ -158,7 +161,9 @@ impl Parser<'_> {
                     self.pos += 2;
                     loop {
                         match self.s.get(self.pos) {
-                            None => return Err(ParseError { line: start, reason: "comment not closed with */".into() }),
+                            None => {
+                                return Err(ParseError { line: start, reason: "comment not closed with */".into() });
+                            }
                             Some(b'*') if self.s.get(self.pos + 1) == Some(&b'/') => {
                                 self.pos += 2;
                                 break;
@@ -402,7 +407,11 @@ impl Parser<'_> {
     }
 
     fn hex(&mut self, n: usize) -> R<u32> {
-        let digits = self.s.get(self.pos..self.pos + n).and_then(|d| std::str::from_utf8(d).ok()).filter(|d| d.bytes().all(|b| b.is_ascii_hexdigit()));
+        let digits = self
+            .s
+            .get(self.pos..self.pos + n)
+            .and_then(|d| std::str::from_utf8(d).ok())
+            .filter(|d| d.bytes().all(|b| b.is_ascii_hexdigit()));
         match digits.and_then(|d| u32::from_str_radix(d, 16).ok()) {
             Some(v) => {
                 self.pos += n;
@@ -446,12 +455,17 @@ impl Parser<'_> {
         } else if self.take(b"X4\\") {
             while !self.take(b"\\X0\\") {
                 let v = self.hex(8)?;
-                out.push(char::from_u32(v).ok_or(()).or_else(|_| self.fail(format!("\\X4\\ code point {v:X} is not a character")))?);
+                out.push(
+                    char::from_u32(v)
+                        .ok_or(())
+                        .or_else(|_| self.fail(format!("\\X4\\ code point {v:X} is not a character")))?,
+                );
             }
         } else if self.s.get(self.pos) == Some(&b'P') && self.s.get(self.pos + 2) == Some(&b'\\') {
             self.pos += 3; // code page switch: the \S\ characters are read as ISO 8859-1 regardless
         } else {
-            return self.fail("unknown escape after '\\' in a string (expected \\\\, \\S\\, \\P?\\, \\X\\, \\X2\\ or \\X4\\)");
+            return self
+                .fail("unknown escape after '\\' in a string (expected \\\\, \\S\\, \\P?\\, \\X\\, \\X2\\ or \\X4\\)");
         }
         Ok(())
     }
@@ -462,7 +476,9 @@ mod tests {
     use super::*;
 
     fn file(data: &str) -> String {
-        format!("ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('x'),'2;1');\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n{data}ENDSEC;\nEND-ISO-10303-21;\n")
+        format!(
+            "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('x'),'2;1');\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n{data}ENDSEC;\nEND-ISO-10303-21;\n"
+        )
     }
 
     fn one(data: &str) -> Instance {
@@ -472,7 +488,9 @@ mod tests {
 
     #[test]
     fn strings_decode_every_escape() {
-        let i = one(r"#1=X('it''s','C:\\a','Br\X2\00FC\X0\cke','\X2\D83CDF09\X0\','\X\E9','\S\i','\X4\0001F309\X0\','a\X2\000A\X0\b','');");
+        let i = one(
+            r"#1=X('it''s','C:\\a','Br\X2\00FC\X0\cke','\X2\D83CDF09\X0\','\X\E9','\S\i','\X4\0001F309\X0\','a\X2\000A\X0\b','');",
+        );
         let s: Vec<&str> = i.attributes.iter().map(|v| v.text().unwrap()).collect();
         assert_eq!(s, ["it's", r"C:\a", "Brücke", "🌉", "é", "é", "🌉", "a\nb", ""]);
     }
@@ -489,7 +507,9 @@ mod tests {
 
     #[test]
     fn numbers_enums_lists_and_typed_values() {
-        let i = one("#12=IFCTHING($,.ELEMENT.,*,IFCBOOLEAN(.T.),(#1,#2),((1,2,3),(4,5,6)),1.,-1.5E-20,6612345.6789,-7,\"0FF\",());\n");
+        let i = one(
+            "#12=IFCTHING($,.ELEMENT.,*,IFCBOOLEAN(.T.),(#1,#2),((1,2,3),(4,5,6)),1.,-1.5E-20,6612345.6789,-7,\"0FF\",());\n",
+        );
         assert_eq!(i.id, 12);
         assert_eq!(i.keyword, "IFCTHING");
         use Value::*;
@@ -498,7 +518,10 @@ mod tests {
         assert_eq!(i.attributes[2], Derived);
         assert_eq!(i.attributes[3], Typed("IFCBOOLEAN".into(), Box::new(Enum("T".into()))));
         assert_eq!(i.attributes[4], List(vec![Ref(1), Ref(2)]));
-        assert_eq!(i.attributes[5], List(vec![List(vec![Integer(1), Integer(2), Integer(3)]), List(vec![Integer(4), Integer(5), Integer(6)])]));
+        assert_eq!(
+            i.attributes[5],
+            List(vec![List(vec![Integer(1), Integer(2), Integer(3)]), List(vec![Integer(4), Integer(5), Integer(6)])])
+        );
         assert_eq!(i.attributes[6], Real(1.0));
         assert_eq!(i.attributes[7], Real(-1.5e-20));
         assert_eq!(i.attributes[8], Real(6612345.6789));

@@ -15,8 +15,8 @@
 //! the new surface (vertical distance); if any is farther than [`MAX_SHIFT`], or the result fails the model's
 //! surface checks, the fitted TIN is returned unchanged instead — the surface never moves more than that.
 
-use crate::model::mesh::Mesh;
 use crate::model::Body;
+use crate::model::mesh::Mesh;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Shortest edge kept, m (see the module doc).
@@ -108,7 +108,8 @@ pub fn clean(original: &Mesh) -> Cleaned {
                 edges.entry((a.min(b), a.max(b))).or_default().push(k);
             }
         }
-        let boundary: BTreeSet<u32> = edges.iter().filter(|(_, ts)| ts.len() == 1).flat_map(|(&(a, b), _)| [a, b]).collect();
+        let boundary: BTreeSet<u32> =
+            edges.iter().filter(|(_, ts)| ts.len() == 1).flat_map(|(&(a, b), _)| [a, b]).collect();
         let mut touched = vec![false; v.len()];
         // 1. Short edges: collapse v into w (v interior), the removal that moves the surface least.
         for (&(a, b), _) in &edges {
@@ -160,7 +161,9 @@ pub fn clean(original: &Mesh) -> Cleaned {
                 continue;
             }
             // The longest edge (e, e+1), opposite vertex e+2.
-            let e = (0..3).max_by(|&i, &j| len(sub(p[i], p[(i + 1) % 3])).total_cmp(&len(sub(p[j], p[(j + 1) % 3])))).unwrap_or(0);
+            let e = (0..3)
+                .max_by(|&i, &j| len(sub(p[i], p[(i + 1) % 3])).total_cmp(&len(sub(p[j], p[(j + 1) % 3]))))
+                .unwrap_or(0);
             let (a, b, c) = (t[e], t[(e + 1) % 3], t[(e + 2) % 3]);
             let shared = &edges[&(a.min(b), a.max(b))];
             if shared.len() == 1 {
@@ -168,7 +171,9 @@ pub fn clean(original: &Mesh) -> Cleaned {
                 // boundary (else cutting it would pinch the surface at one vertex).
                 let (pa, pb, pc) = (v[a as usize], v[b as usize], v[c as usize]);
                 let ab = sub(pb, pa);
-                let cross = |u: [f64; 3], w: [f64; 3]| [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+                let cross = |u: [f64; 3], w: [f64; 3]| {
+                    [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]]
+                };
                 let dist = len(cross(ab, sub(pc, pa))) / len(ab).max(f64::MIN_POSITIVE);
                 if dist <= MAX_SHIFT && !boundary.contains(&c) {
                     tris[k] = None;
@@ -315,7 +320,8 @@ struct Grid {
 
 impl Grid {
     fn new(m: &Mesh) -> Grid {
-        let lengths: Vec<f64> = m.triangles.iter().map(|t| len(sub(m.vertices[t[0] as usize], m.vertices[t[1] as usize]))).collect();
+        let lengths: Vec<f64> =
+            m.triangles.iter().map(|t| len(sub(m.vertices[t[0] as usize], m.vertices[t[1] as usize]))).collect();
         let mean = lengths.iter().sum::<f64>() / lengths.len().max(1) as f64;
         let cell = mean.max(1e-3) * 2.0;
         let origin = m.vertices.first().map_or([0.0, 0.0], |p| [p[0], p[1]]);
@@ -334,7 +340,10 @@ impl Grid {
     }
 
     fn height(&self, m: &Mesh, p: [f64; 2]) -> Option<f64> {
-        let key = (((p[0] - self.origin[0]) / self.cell).floor() as i64, ((p[1] - self.origin[1]) / self.cell).floor() as i64);
+        let key = (
+            ((p[0] - self.origin[0]) / self.cell).floor() as i64,
+            ((p[1] - self.origin[1]) / self.cell).floor() as i64,
+        );
         for &k in self.cells.get(&key)? {
             let t = m.triangles[k].map(|i| m.vertices[i as usize]);
             if contains(t[0], t[1], t[2], p) {

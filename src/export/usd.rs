@@ -59,14 +59,28 @@ fn layer(scene: &Scene) -> String {
     let mut out = String::new();
     out.push_str("#usda 1.0\n(\n");
     let _ = writeln!(out, "    defaultPrim = \"{ROOT}\"");
-    let _ = writeln!(out, "    doc = {}", quote(&format!("As-built model of {}, written by asbuilt {}", model.bridge, crate::VERSION)));
+    let _ = writeln!(
+        out,
+        "    doc = {}",
+        quote(&format!("As-built model of {}, written by asbuilt {}", model.bridge, crate::VERSION))
+    );
     out.push_str("    metersPerUnit = 1\n    upAxis = \"Z\"\n)\n\n");
-    let _ = writeln!(out, "def Xform \"{ROOT}\" (\n    displayName = {}\n    kind = \"component\"\n)\n{{", quote(&model.bridge));
+    let _ = writeln!(
+        out,
+        "def Xform \"{ROOT}\" (\n    displayName = {}\n    kind = \"component\"\n)\n{{",
+        quote(&model.bridge)
+    );
     let f = &model.frame;
     let crs = if model.epsg > 0 { format!("EPSG:{}", model.epsg) } else { super::ifc::NO_CRS.into() };
     attribute(&mut out, 1, "string", "asbuilt:crs", &quote(&crs));
     attribute(&mut out, 1, "string", "asbuilt:ifcProjectGlobalId", &quote(&scene.project_global_id));
-    attribute(&mut out, 1, "double3", "asbuilt:origin", &format!("({}, {}, {})", f.origin[0], f.origin[1], f.origin[2]));
+    attribute(
+        &mut out,
+        1,
+        "double3",
+        "asbuilt:origin",
+        &format!("({}, {}, {})", f.origin[0], f.origin[1], f.origin[2]),
+    );
     attribute(&mut out, 1, "double", "asbuilt:rotationDegrees", &f.rotation.to_degrees().to_string());
     for g in &scene.groups {
         group(&mut out, g);
@@ -83,7 +97,10 @@ fn group(out: &mut String, g: &Group) {
             out.push('\n');
         }
         let base = identifier(&e.solid.id);
-        let name = (1..).map(|k| if k == 1 { base.clone() } else { format!("{base}_{k}") }).find(|n| !taken.contains(n)).unwrap_or(base);
+        let name = (1..)
+            .map(|k| if k == 1 { base.clone() } else { format!("{base}_{k}") })
+            .find(|n| !taken.contains(n))
+            .unwrap_or(base);
         mesh(out, &name, e);
         taken.insert(name);
     }
@@ -94,7 +111,11 @@ fn mesh(out: &mut String, name: &str, e: &Element) {
     let s = e.solid;
     let m = super::tin::display_mesh(&s.body);
     let points: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();
-    let _ = write!(out, "        def Mesh \"{name}\" (\n            displayName = {}\n        )\n        {{\n", quote(&s.name));
+    let _ = write!(
+        out,
+        "        def Mesh \"{name}\" (\n            displayName = {}\n        )\n        {{\n",
+        quote(&s.name)
+    );
     let (_, colour, double_sided) = scene::appearance(s.class);
     let d = 3;
     if double_sided {
@@ -107,9 +128,18 @@ fn mesh(out: &mut String, name: &str, e: &Element) {
     attribute(out, d, "int[]", "faceVertexIndices", &list(m.triangles.iter().flatten().map(u32::to_string)));
     attribute(out, d, "uniform token", "orientation", "\"rightHanded\"");
     attribute(out, d, "point3f[]", "points", &list(points.iter().map(|&p| tuple(p))));
-    let _ = writeln!(out, "{}color3f[] primvars:displayColor = [{}] (\n{}    interpolation = \"constant\"\n{})", indent(d), tuple(colour), indent(d), indent(d));
+    let _ = writeln!(
+        out,
+        "{}color3f[] primvars:displayColor = [{}] (\n{}    interpolation = \"constant\"\n{})",
+        indent(d),
+        tuple(colour),
+        indent(d),
+        indent(d)
+    );
     attribute(out, d, "uniform token", "subdivisionScheme", "\"none\"");
-    for (key, value) in [("id", &s.id), ("ifcClass", &e.ifc_class.to_string()), ("ifcGlobalId", &e.global_id), ("name", &s.name)] {
+    for (key, value) in
+        [("id", &s.id), ("ifcClass", &e.ifc_class.to_string()), ("ifcGlobalId", &e.global_id), ("name", &s.name)]
+    {
         attribute(out, d, "string", &format!("asbuilt:{key}"), &quote(value));
     }
     let class = serde_json::to_value(s.class).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();

@@ -86,7 +86,13 @@ impl Offset {
             let dot = |k: usize| (0..4).map(|j| b[k][j] * self.coef[i + j]).sum::<f64>();
             [dot(0), dot(1) / self.h, dot(2) / (self.h * self.h)]
         };
-        let end = if u < self.u0 { self.u0 } else if u > self.u1() { self.u1() } else { return inside(u) };
+        let end = if u < self.u0 {
+            self.u0
+        } else if u > self.u1() {
+            self.u1()
+        } else {
+            return inside(u);
+        };
         let [v, d, dd] = inside(end);
         let x = u - end;
         [v + d * x + dd * x * x / 2.0, d + dd * x, dd]
@@ -163,7 +169,8 @@ impl Curve {
         let last = self.arc.len() - 1;
         let x = (u - self.a0) / ARC_STEP;
         if x <= 0.0 || x >= last as f64 {
-            let (end_u, end_s) = if x <= 0.0 { (self.a0, self.arc[0]) } else { (self.a0 + last as f64 * ARC_STEP, self.arc[last]) };
+            let (end_u, end_s) =
+                if x <= 0.0 { (self.a0, self.arc[0]) } else { (self.a0 + last as f64 * ARC_STEP, self.arc[last]) };
             return end_s + (u - end_u) * self.offset.eval(end_u)[1].hypot(1.0);
         }
         let k = x.floor() as usize;
@@ -283,7 +290,8 @@ impl Centreline {
         let cells = (((span.1 - span.0) / KNOT_SPACING).round() as usize).clamp(1, 40);
         let Some(spline) = Offset::fit(&r, cells) else { return false };
         let steps = ((span.1 - span.0) / 1.0).ceil().max(1.0) as usize;
-        (0..=steps).any(|k| spline.eval(span.0 + (span.1 - span.0) * k as f64 / steps as f64)[0].abs() > STRAIGHT_TOLERANCE)
+        (0..=steps)
+            .any(|k| spline.eval(span.0 + (span.1 - span.0) * k as f64 / steps as f64)[0].abs() > STRAIGHT_TOLERANCE)
     }
 }
 
@@ -297,11 +305,13 @@ mod tests {
 
     /// Centres measured from a straight frame on an arc of radius `r` starting at the base origin.
     fn arc_centres(r: f64, len: f64) -> Vec<P2> {
-        (0..=(len as usize * 2)).map(|k| {
-            let s = k as f64 * 0.5;
-            let th = s / r;
-            [r * th.sin(), r * (1.0 - th.cos())]
-        }).collect()
+        (0..=(len as usize * 2))
+            .map(|k| {
+                let s = k as f64 * 0.5;
+                let th = s / r;
+                [r * th.sin(), r * (1.0 - th.cos())]
+            })
+            .collect()
     }
 
     #[test]
@@ -317,11 +327,14 @@ mod tests {
         let r = 150.0;
         let mut c = Centreline::straight(base());
         for _ in 0..3 {
-            let cs: Vec<P2> = arc_centres(r, 60.0).iter().map(|&[u, v]| {
-                let p = base().to_local(u, v, 0.0);
-                let q = c.to_section(p);
-                [q[0], q[1]]
-            }).collect();
+            let cs: Vec<P2> = arc_centres(r, 60.0)
+                .iter()
+                .map(|&[u, v]| {
+                    let p = base().to_local(u, v, 0.0);
+                    let q = c.to_section(p);
+                    [q[0], q[1]]
+                })
+                .collect();
             match c.refined(&cs) {
                 Some(n) => c = n,
                 None => break,
@@ -350,6 +363,9 @@ mod tests {
         assert!((v - 24.01).abs() < 1e-3 && (d - 0.98).abs() < 1e-3, "{v} {d}");
         // Beyond the samples the parabola continues with its end curvature.
         let [v2, d2, dd2] = o.eval(59.0);
-        assert!((v2 - 0.01 * 59.0f64.powi(2)).abs() < 1e-3 && (d2 - 1.18).abs() < 1e-3 && (dd2 - 0.02).abs() < 1e-4, "{v2} {d2} {dd2}");
+        assert!(
+            (v2 - 0.01 * 59.0f64.powi(2)).abs() < 1e-3 && (d2 - 1.18).abs() < 1e-3 && (dd2 - 0.02).abs() < 1e-4,
+            "{v2} {d2} {dd2}"
+        );
     }
 }

@@ -46,7 +46,10 @@ impl Fitter for FootingFitter<'_> {
                     residual_rms: f.rms,
                     points: f.inliers as u64,
                 }),
-                None => dropped.push(DroppedSlice { station: pts.world([0.0, 0.0, zc])[2], reason: format!("no circle in {} points", s.len()) }),
+                None => dropped.push(DroppedSlice {
+                    station: pts.world([0.0, 0.0, zc])[2],
+                    reason: format!("no circle in {} points", s.len()),
+                }),
             }
         }
         if circles.is_empty() {
@@ -54,7 +57,8 @@ impl Fitter for FootingFitter<'_> {
         }
         let (z_min, z_max) = z_extent(pts, &circles);
         let mut warnings = Vec::new();
-        let (rmin, rmax) = circles.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.radius), b.max(c.radius)));
+        let (rmin, rmax) =
+            circles.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.radius), b.max(c.radius)));
         if rmax - rmin > self.cfg.cylinder_tolerance {
             warnings.push(format!("radius varies by {:.1} mm over the height", (rmax - rmin) * 1000.0));
         }
@@ -77,7 +81,11 @@ impl Fitter for FootingFitter<'_> {
             name: format!("Footing {index}"),
             geometry: Geometry::Footing(Footing { index, circles, z_min, z_max }),
             quality,
-            provenance: Provenance { sources: Vec::new(), method: "cylindrical footing: RANSAC, Kåsa, geometric circle per slice".into(), parameters: super::params(self.cfg) },
+            provenance: Provenance {
+                sources: Vec::new(),
+                method: "cylindrical footing: RANSAC, Kåsa, geometric circle per slice".into(),
+                parameters: super::params(self.cfg),
+            },
         }])
     }
 }
@@ -96,7 +104,8 @@ fn z_extent(pts: &Points, circles: &[Circle]) -> (f64, f64) {
     let mut cx: Vec<f64> = circles.iter().map(|c| c.centre[0] - pts.origin[0]).collect();
     let mut cy: Vec<f64> = circles.iter().map(|c| c.centre[1] - pts.origin[1]).collect();
     let (r, cx, cy) = (robust::median(&mut r), robust::median(&mut cx), robust::median(&mut cy));
-    let mut z: Vec<f64> = pts.xyz.iter().filter(|p| (p[0] - cx).hypot(p[1] - cy) <= r + CONSENSUS).map(|p| p[2]).collect();
+    let mut z: Vec<f64> =
+        pts.xyz.iter().filter(|p| (p[0] - cx).hypot(p[1] - cy) <= r + CONSENSUS).map(|p| p[2]).collect();
     let (lo, mut hi) = (robust::quantile(&mut z, 0.0005), robust::quantile(&mut z, 0.9995));
     let mut rms: Vec<f64> = circles.iter().map(|c| c.residual_rms).collect();
     let window = (4.0 * robust::median(&mut rms)).max(1e-3);

@@ -8,13 +8,13 @@
 //! axis points into the half-plane of positive easting (north for an exact north–south girder), which
 //! fixes the numbering for any orientation.
 
+use super::centreline::Centreline;
 use super::robust::{self, Line2, P2, Rng};
 use super::section::{polygon, vertex_faces};
-use super::centreline::Centreline;
 use super::{Fitter, Points};
-use rayon::prelude::*;
 use crate::config::GirderFit;
 use crate::element::*;
+use rayon::prelude::*;
 
 /// Faces and vertices of the cross-section.
 const N: usize = 9;
@@ -60,7 +60,10 @@ impl AxisFrame {
     pub fn shifted(&self, offset: f64, slope: f64) -> AxisFrame {
         let n = [-self.d[1], self.d[0]];
         let k = 1.0 / (1.0 + slope * slope).sqrt();
-        AxisFrame { o: [self.o[0] + offset * n[0], self.o[1] + offset * n[1]], d: [k * (self.d[0] + slope * n[0]), k * (self.d[1] + slope * n[1])] }
+        AxisFrame {
+            o: [self.o[0] + offset * n[0], self.o[1] + offset * n[1]],
+            d: [k * (self.d[0] + slope * n[0]), k * (self.d[1] + slope * n[1])],
+        }
     }
 }
 
@@ -239,13 +242,16 @@ fn trim_ragged(fits: &mut [Option<SliceFit>], dropped: &mut Vec<DroppedSlice>, s
         }
         let inner: Vec<usize> = inward.iter().filter_map(|&j| fits[j].as_ref().map(|g| g.measured_count())).collect();
         let reference = inner.iter().copied().min().unwrap_or(0);
-        (f.measured_count() < reference).then(|| format!("ragged end: {} of {N} faces measured, inner slices {reference}", f.measured_count()))
+        (f.measured_count() < reference)
+            .then(|| format!("ragged end: {} of {N} faces measured, inner slices {reference}", f.measured_count()))
     };
     let n = fits.len();
     for forward in [true, false] {
         for step in 0..n {
             let i = if forward { step } else { n - 1 - step };
-            let inward: Vec<usize> = (1..=4).filter_map(|k| if forward { Some(i + k).filter(|&j| j < n) } else { i.checked_sub(k) }).collect();
+            let inward: Vec<usize> = (1..=4)
+                .filter_map(|k| if forward { Some(i + k).filter(|&j| j < n) } else { i.checked_sub(k) })
+                .collect();
             match ragged(fits, i, &inward) {
                 Some(reason) => {
                     if fits[i].is_some() || !dropped.iter().any(|d| d.station == stations[i]) {
@@ -331,7 +337,13 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
         {
             v[4] = [c, (za + zb) / 2.0];
         }
-        out.push(Section2 { station: f.station, v, measured, fillets: None, inferred: [by_mirror, by_neighbours, by_guess] });
+        out.push(Section2 {
+            station: f.station,
+            v,
+            measured,
+            fillets: None,
+            inferred: [by_mirror, by_neighbours, by_guess],
+        });
     }
     out
 }
@@ -368,7 +380,10 @@ fn segment_bounds(secs: &[Section2], cfg: &GirderFit) -> Vec<usize> {
     let mut a = 0;
     while a < last {
         let mut b = a + 1;
-        while b < last && secs[b + 1].station - secs[a].station <= cfg.max_segment_length && linear_within(&smooth, secs, a, b + 1, cfg.segment_tolerance) {
+        while b < last
+            && secs[b + 1].station - secs[a].station <= cfg.max_segment_length
+            && linear_within(&smooth, secs, a, b + 1, cfg.segment_tolerance)
+        {
             b += 1;
         }
         while b < last && secs[b].station - secs[a].station < cfg.min_segment_length {
@@ -379,7 +394,9 @@ fn segment_bounds(secs: &[Section2], cfg: &GirderFit) -> Vec<usize> {
                 last
             } else {
                 let mid = (secs[a].station + secs[last].station) / 2.0;
-                (a + 1..last).min_by(|&x, &y| (secs[x].station - mid).abs().total_cmp(&(secs[y].station - mid).abs())).unwrap_or(last)
+                (a + 1..last)
+                    .min_by(|&x, &y| (secs[x].station - mid).abs().total_cmp(&(secs[y].station - mid).abs()))
+                    .unwrap_or(last)
             };
         }
         bounds.push(b);
@@ -413,9 +430,16 @@ fn smoothed(secs: &[Section2]) -> Vec<[P2; N]> {
 }
 
 /// Statistics of the face fits of the slices in a station range.
-fn quality(fits: &[Option<SliceFit>], range: (f64, f64), secs: &[Section2], dropped: &[DroppedSlice], located: &[Located]) -> FitQuality {
+fn quality(
+    fits: &[Option<SliceFit>],
+    range: (f64, f64),
+    secs: &[Section2],
+    dropped: &[DroppedSlice],
+    located: &[Located],
+) -> FitQuality {
     let inside = |s: f64| s >= range.0 - 1e-9 && s <= range.1 + 1e-9;
-    let [by_mirror, by_neighbours, by_guess] = secs.iter().fold([0; 3], |a, s| std::array::from_fn(|k| a[k] + s.inferred[k]));
+    let [by_mirror, by_neighbours, by_guess] =
+        secs.iter().fold([0; 3], |a, s| std::array::from_fn(|k| a[k] + s.inferred[k]));
     let mut warnings = Vec::new();
     if by_mirror + by_neighbours + by_guess > 0 {
         warnings.push(format!(
@@ -471,7 +495,8 @@ fn sectioned(pts: &Points, frame: AxisFrame, cfg: &GirderFit) -> std::result::Re
     let (sec, range, last) = loop {
         let sec: Vec<[f64; 3]> = pts.xyz.par_iter().map(|&p| axis.to_section(p)).collect();
         let range = station_range(&sec).ok_or("the points do not extend along an axis")?;
-        let coarse = GirderFit { slice_spacing: cfg.slice_spacing.max((range.1 - range.0) / AXIS_SLICES), ..cfg.clone() };
+        let coarse =
+            GirderFit { slice_spacing: cfg.slice_spacing.max((range.1 - range.0) / AXIS_SLICES), ..cfg.clone() };
         let (raw, half) = slices(&sec, range, &coarse);
         let fits = fit_slices(&raw, cfg.corner_exclusion);
         match axis.refined(&section_centres(&fits)) {
@@ -516,7 +541,9 @@ impl Fitter for GirderFitter<'_> {
         // at all: the spacing doubles until at least two slices hold a section.
         let frame = axis_frame(pts).ok_or("no axis direction could be found in the footprint")?;
         // The girder's length along the first axis, for the fewest slices; only a sparse scan needs it.
-        let length = || station_range(&pts.xyz.iter().map(|&p| frame.to_section(p)).collect::<Vec<_>>()).map_or(0.0, |(a, b)| b - a);
+        let length = || {
+            station_range(&pts.xyz.iter().map(|&p| frame.to_section(p)).collect::<Vec<_>>()).map_or(0.0, |(a, b)| b - a)
+        };
         let mut used = cfg.clone();
         let Sectioned { axis, range, raw, fits, mut secs, mut dropped, half } = loop {
             match sectioned(pts, frame, &used) {
@@ -532,7 +559,10 @@ impl Fitter for GirderFitter<'_> {
         };
         let mut sparse = Vec::new();
         if used.slice_spacing > cfg.slice_spacing {
-            sparse.push(format!("sparse scan: slices every {:.2} m instead of {:.2} m", used.slice_spacing, cfg.slice_spacing));
+            sparse.push(format!(
+                "sparse scan: slices every {:.2} m instead of {:.2} m",
+                used.slice_spacing, cfg.slice_spacing
+            ));
         }
         if half > cfg.slice_half_width {
             sparse.push(format!("sparse scan: slices thickened to ±{:.0} mm to hold enough points", half * 1e3));
@@ -571,7 +601,8 @@ fn fit_fillets(secs: &mut [Section2], raw: &[(f64, Vec<P2>)], r_max: f64) {
             per[j].extend(super::fillet::corner_radius(pts, s.v[(j + N - 1) % N], s.v[j], s.v[(j + 1) % N], r_max));
         }
     }
-    let own: [Option<f64>; N] = std::array::from_fn(|j| (!per[j].is_empty()).then(|| robust::median(&mut per[j].clone())));
+    let own: [Option<f64>; N] =
+        std::array::from_fn(|j| (!per[j].is_empty()).then(|| robust::median(&mut per[j].clone())));
     let radii: [f64; N] = std::array::from_fn(|j| own[j].or(own[N - 1 - j]).unwrap_or(0.0));
     for s in secs.iter_mut() {
         s.fillets = Some(radii);
@@ -588,18 +619,30 @@ fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Ve
     if first - range.0 > 0.01 {
         let near: Vec<&Section2> = secs.iter().take(5).collect();
         let s = end_section(&near, range.0);
-        warnings.push((range.0, format!("start section extrapolated {:.2} m beyond the first fitted slice", first - range.0)));
+        warnings.push((
+            range.0,
+            format!("start section extrapolated {:.2} m beyond the first fitted slice", first - range.0),
+        ));
         secs.insert(0, s);
     }
     if range.1 - last > 0.01 {
         let near: Vec<&Section2> = secs.iter().rev().take(5).collect();
         let s = end_section(&near, range.1);
-        warnings.push((range.1, format!("end section extrapolated {:.2} m beyond the last fitted slice", range.1 - last)));
+        warnings
+            .push((range.1, format!("end section extrapolated {:.2} m beyond the last fitted slice", range.1 - last)));
         secs.push(s);
     }
 }
 
-fn segment_def(pts: &Points, frame: &Centreline, part: &[Section2], girder: u32, k: u32, quality: FitQuality, cfg: &GirderFit) -> ElementDef {
+fn segment_def(
+    pts: &Points,
+    frame: &Centreline,
+    part: &[Section2],
+    girder: u32,
+    k: u32,
+    quality: FitQuality,
+    cfg: &GirderFit,
+) -> ElementDef {
     let s0 = part[0].station;
     let crown_z = part[0].v[4][1];
     // A segment's own axis is straight: along its chord (the girder's direction when that is straight).
@@ -622,7 +665,11 @@ fn segment_def(pts: &Points, frame: &Centreline, part: &[Section2], girder: u32,
         name: format!("Girder segment {k}"),
         geometry: Geometry::GirderSegment(GirderSegment { index: k, axis, sections }),
         quality,
-        provenance: Provenance { sources: Vec::new(), method: "box girder: 9 robust face lines per slice".into(), parameters: super::params(cfg) },
+        provenance: Provenance {
+            sources: Vec::new(),
+            method: "box girder: 9 robust face lines per slice".into(),
+            parameters: super::params(cfg),
+        },
     }
 }
 

@@ -77,8 +77,11 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     // The side faces' points from where they end back to a radius and 0.5 m before it, straight or
     // bending away from their line towards the hidden face.
     let far = reach_extent(pts, &sides, 0.02, reach)?;
-    let near: Vec<P2> =
-        pts.iter().copied().filter(|&q| reach(q) > far - radius - 0.5 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03)).collect();
+    let near: Vec<P2> = pts
+        .iter()
+        .copied()
+        .filter(|&q| reach(q) > far - radius - 0.5 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03))
+        .collect();
     // Where the side faces show no arc (seen at grazing angles, sparsely), their straight points end at
     // the tangent point: the face lies a radius beyond. That is also the prior of the fit below, so weak
     // (a centimetre from it costs a tenth of one point off its arc) that any arc seen outweighs it.
@@ -106,7 +109,12 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
         }
         near.iter()
             .map(|&q| {
-                corners.iter().map(|&(v, u1, u2, half)| rounded_distance(q, v, u1, u2, half, radius)).fold(f64::INFINITY, f64::min).min(CAP).powi(2)
+                corners
+                    .iter()
+                    .map(|&(v, u1, u2, half)| rounded_distance(q, v, u1, u2, half, radius))
+                    .fold(f64::INFINITY, f64::min)
+                    .min(CAP)
+                    .powi(2)
             })
             .sum::<f64>()
     };
@@ -121,7 +129,8 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
 /// Where the side faces' points within `band` of their lines end, towards the hidden face: the last point whose 2 cm neighbourhood
 /// still holds a third of the typical density (mixed pixels behind the silhouette run on sparsely).
 fn reach_extent(pts: &[P2], sides: &[Line2; 2], band: f64, reach: impl Fn(P2) -> f64) -> Option<f64> {
-    let mut r: Vec<f64> = pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < band)).map(|&q| reach(q)).collect();
+    let mut r: Vec<f64> =
+        pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < band)).map(|&q| reach(q)).collect();
     if r.len() < 8 {
         return None;
     }
@@ -152,7 +161,9 @@ impl OffsetModel {
         let median = robust::median(&mut a);
         let line = if samples.len() >= 3 {
             let pts: Vec<P2> = samples.iter().map(|&(z, a)| [z, a]).collect();
-            robust::robust_line(&pts, Line2::through([0.0, median], [1.0, median])).map(|f| f.line).filter(|l| l.d[0].abs() > 0.99)
+            robust::robust_line(&pts, Line2::through([0.0, median], [1.0, median]))
+                .map(|f| f.line)
+                .filter(|l| l.d[0].abs() > 0.99)
         } else {
             None
         };
@@ -234,7 +245,8 @@ mod tests {
 
     #[test]
     fn the_offset_line_over_the_height_ignores_polluted_slices() {
-        let mut s: Vec<(f64, f64)> = (0..40).map(|i| (i as f64 * 0.25, 5.9 + 0.001 * ((i * 7 % 5) as f64 - 2.0))).collect();
+        let mut s: Vec<(f64, f64)> =
+            (0..40).map(|i| (i as f64 * 0.25, 5.9 + 0.001 * ((i * 7 % 5) as f64 - 2.0))).collect();
         s[3].1 += 0.6; // a bush
         s[4].1 += 0.4;
         let m = OffsetModel::fit(&s).unwrap();

@@ -9,9 +9,9 @@
 
 pub mod centreline;
 pub mod fillet;
-pub mod hidden_face;
 pub mod footing;
 pub mod girder;
+pub mod hidden_face;
 pub mod pier;
 pub mod robust;
 pub mod section;
@@ -95,7 +95,8 @@ impl Kind {
 /// The element number in a file name (`pier_2.las` → 2), else `fallback`.
 pub fn index_from_name(path: &Path, fallback: u32) -> u32 {
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let digits: String = stem.chars().rev().skip_while(|c| !c.is_ascii_digit()).take_while(|c| c.is_ascii_digit()).collect();
+    let digits: String =
+        stem.chars().rev().skip_while(|c| !c.is_ascii_digit()).take_while(|c| c.is_ascii_digit()).collect();
     digits.chars().rev().collect::<String>().parse().unwrap_or(fallback)
 }
 
@@ -106,7 +107,14 @@ pub fn fit_points(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &
 }
 
 /// [`fit_points`], a terrain covering `roi` as well (its outline beyond the ground extrapolated).
-pub fn fit_points_in(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &Fit, roi: Option<terrain::Roi>) -> Result<Vec<ElementDef>> {
+pub fn fit_points_in(
+    kind: Kind,
+    points: &Points,
+    index: u32,
+    source: &Path,
+    cfg: &Fit,
+    roi: Option<terrain::Roi>,
+) -> Result<Vec<ElementDef>> {
     let mut defs = kind.fitter(cfg, roi).fit(points, index).map_err(|r| Error::in_file(source, r))?;
     for d in &mut defs {
         d.provenance.sources = vec![source.to_path_buf()];
@@ -131,10 +139,13 @@ pub struct Item<'a> {
 fn fit_each(items: &[Item], cfg: &Fit) -> Result<Vec<Vec<ElementDef>>> {
     use rayon::prelude::*;
     let fit = |it: &Item, roi| fit_points_in(it.kind, &Points::from_cloud(it.cloud), it.index, it.source, cfg, roi);
-    let mut out: Vec<Option<Vec<ElementDef>>> =
-        items.par_iter().map(|it| (it.kind != Kind::Terrain).then(|| fit(it, None)).transpose()).collect::<Result<_>>()?;
+    let mut out: Vec<Option<Vec<ElementDef>>> = items
+        .par_iter()
+        .map(|it| (it.kind != Kind::Terrain).then(|| fit(it, None)).transpose())
+        .collect::<Result<_>>()?;
     let roi = terrain::Roi::around_girder(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>());
-    let terrains: Vec<Vec<ElementDef>> = items.par_iter().filter(|it| it.kind == Kind::Terrain).map(|it| fit(it, roi)).collect::<Result<_>>()?;
+    let terrains: Vec<Vec<ElementDef>> =
+        items.par_iter().filter(|it| it.kind == Kind::Terrain).map(|it| fit(it, roi)).collect::<Result<_>>()?;
     let mut terrains = terrains.into_iter();
     for (slot, it) in out.iter_mut().zip(items) {
         if it.kind == Kind::Terrain {
@@ -155,16 +166,27 @@ pub fn fit_clouds(items: &[Item], cfg: &Fit) -> Result<Vec<ElementDef>> {
 /// Fits named element clouds (`girder`, `pier_2`, `foundation` … — kind and number from the name, as in
 /// a segmented folder, e.g. `asbuilt synth`'s in memory); names of no element kind are left out.
 pub fn fit_named(clouds: &[(String, PointCloud)], cfg: &Fit) -> Result<Vec<ElementDef>> {
-    let named: Vec<(Kind, PathBuf, &PointCloud)> =
-        clouds.iter().filter_map(|(name, cloud)| Kind::from_path(Path::new(name)).map(|k| (k, PathBuf::from(name), cloud))).collect();
-    let items: Vec<Item> = named.iter().map(|(kind, source, cloud)| Item { kind: *kind, index: index_from_name(source, 1), source, cloud }).collect();
+    let named: Vec<(Kind, PathBuf, &PointCloud)> = clouds
+        .iter()
+        .filter_map(|(name, cloud)| Kind::from_path(Path::new(name)).map(|k| (k, PathBuf::from(name), cloud)))
+        .collect();
+    let items: Vec<Item> = named
+        .iter()
+        .map(|(kind, source, cloud)| Item { kind: *kind, index: index_from_name(source, 1), source, cloud })
+        .collect();
     fit_clouds(&items, cfg)
 }
 
 /// Fits a list of (kind, file) pairs into an element set, ordered by kind and file name: XLSX files are
 /// read as characteristic values, point clouds fitted in parallel; pier extents are then tied to the
 /// girder soffit and the footing or terrain they meet.
-pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions, cfg: &Fit, bridge: &str, epsg: u32) -> Result<ElementSet> {
+pub fn fit_files(
+    files: &[(Kind, PathBuf)],
+    read: &crate::cloud::io::ReadOptions,
+    cfg: &Fit,
+    bridge: &str,
+    epsg: u32,
+) -> Result<ElementSet> {
     let mut counters = std::collections::BTreeMap::new();
     let mut ordered: Vec<&(Kind, PathBuf)> = files.iter().collect();
     ordered.sort();
@@ -181,7 +203,8 @@ pub fn fit_files(files: &[(Kind, PathBuf)], read: &crate::cloud::io::ReadOptions
             clouds.push((*kind, index, path, crate::cloud::io::read(path, read)?));
         }
     }
-    let items: Vec<Item> = clouds.iter().map(|(kind, index, source, cloud)| Item { kind: *kind, index: *index, source, cloud }).collect();
+    let items: Vec<Item> =
+        clouds.iter().map(|(kind, index, source, cloud)| Item { kind: *kind, index: *index, source, cloud }).collect();
     let mut fitted: Vec<Option<Vec<ElementDef>>> = fit_each(&items, cfg)?.into_iter().map(Some).collect();
     let mut elements = Vec::new();
     for slot in slots {

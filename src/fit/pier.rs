@@ -44,9 +44,15 @@ fn z_range(pts: &Points) -> Option<(f64, f64)> {
 
 /// The last resort for a scan too sparse for any face fit: the pier as the prism of the robust plan
 /// envelope (2nd–98th percentiles in its frame) of all its points, from `z0` to `z1`, every corner inferred.
-fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
+fn envelope(
+    pts: &Points,
+    frame: &Frame2,
+    z0: f64,
+    z1: f64,
+) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
     let uv: Vec<P2> = pts.xyz.iter().map(|&p| frame.to_uv(p)).collect();
-    let lines = initial_rectangle(&uv).ok_or_else(|| format!("too few or too clustered points for a pier ({})", uv.len()))?;
+    let lines =
+        initial_rectangle(&uv).ok_or_else(|| format!("too few or too clustered points for a pier ({})", uv.len()))?;
     let poly = polygon(&lines).ok_or("the pier's plan envelope has no corners")?;
     let section = |z: f64| PierSection {
         station: z,
@@ -60,7 +66,9 @@ fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Resu
         slices_total: 2,
         slices_used: 2,
         inferred_share: 1.0,
-        warnings: vec!["too sparse for face fits: the pier is the plan envelope of all its points, every corner inferred".into()],
+        warnings: vec![
+            "too sparse for face fits: the pier is the plan envelope of all its points, every corner inferred".into(),
+        ],
         ..FitQuality::default()
     };
     Ok((vec![section(z0), section(z1)], q, None))
@@ -77,7 +85,8 @@ const SLICE_POINTS: usize = 120;
 fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Vec<(f64, Vec<P2>)>, Vec<f64>, f64) {
     let spacing = cfg.slice_spacing;
     let collect = |half: f64| {
-        let mut raw: Vec<(f64, Vec<P2>, [f64; 2])> = (0..n).map(|k| (z0 + k as f64 * spacing, Vec::new(), [0.0; 2])).collect();
+        let mut raw: Vec<(f64, Vec<P2>, [f64; 2])> =
+            (0..n).map(|k| (z0 + k as f64 * spacing, Vec::new(), [0.0; 2])).collect();
         for &p in &pts.xyz {
             let k = ((p[2] - z0) / spacing).round();
             if k >= 0.0 && (k as usize) < n && (p[2] - raw[k as usize].0).abs() <= half {
@@ -134,7 +143,8 @@ impl Fitter for PierFitter<'_> {
         if pts.xyz.len() < 50 {
             return Err(format!("a pier needs at least 50 points, the cloud has {}", pts.xyz.len()));
         }
-        let (o, d) = robust::footprint_direction(pts.xyz.iter().map(|q| [q[0], q[1]]), 0.05).ok_or("no pier orientation in the footprint")?;
+        let (o, d) = robust::footprint_direction(pts.xyz.iter().map(|q| [q[0], q[1]]), 0.05)
+            .ok_or("no pier orientation in the footprint")?;
         let frame = Frame2 { o, d };
         let (z0, z1) = z_range(pts).ok_or("the points have no height extent")?;
         // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
@@ -154,10 +164,16 @@ impl Fitter for PierFitter<'_> {
             }
         };
         if spaced.slice_spacing > cfg.slice_spacing {
-            q.warnings.push(format!("sparse scan: slices every {:.2} m instead of {:.2} m", spaced.slice_spacing, cfg.slice_spacing));
+            q.warnings.push(format!(
+                "sparse scan: slices every {:.2} m instead of {:.2} m",
+                spaced.slice_spacing, cfg.slice_spacing
+            ));
         }
         for z in partial {
-            q.dropped.push(DroppedSlice { station: pts.world([0.0, 0.0, z])[2], reason: "the pier ends inside the slice".into() });
+            q.dropped.push(DroppedSlice {
+                station: pts.world([0.0, 0.0, z])[2],
+                reason: "the pier ends inside the slice".into(),
+            });
         }
         q.dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
         if half > cfg.slice_half_width {
@@ -166,10 +182,13 @@ impl Fitter for PierFitter<'_> {
         let centres: Vec<[f64; 3]> = sections.iter().map(centre).collect();
         let axis = axis_through(&centres, pts.world([0.0, 0.0, z0])[2]).ok_or("the section centres give no axis")?;
         let station = |p: [f64; 3]| (0..3).map(|i| (p[i] - axis.origin[i]) * axis.direction[i]).sum::<f64>();
-        let secs: Vec<PierSection> = sections.into_iter().map(|mut s| {
-            s.station = station(centre(&s));
-            s
-        }).collect();
+        let secs: Vec<PierSection> = sections
+            .into_iter()
+            .map(|mut s| {
+                s.station = station(centre(&s));
+                s
+            })
+            .collect();
         let top_w = pts.world([0.0, 0.0, z1]);
         let top = (top_w[2] - axis.origin[2]) / axis.direction[2];
         Ok(vec![ElementDef {
@@ -184,7 +203,11 @@ impl Fitter for PierFitter<'_> {
                 fillet_radii: radii.filter(|_| cfg.fillets),
             }),
             quality: q,
-            provenance: Provenance { sources: Vec::new(), method: "rectangular pier: 4 robust face lines per slice".into(), parameters: super::params(cfg) },
+            provenance: Provenance {
+                sources: Vec::new(),
+                method: "rectangular pier: 4 robust face lines per slice".into(),
+                parameters: super::params(cfg),
+            },
         }])
     }
 }
@@ -219,14 +242,20 @@ fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
 
 /// For every face that no kept slice measured, its offset from the opposite face as a function of the
 /// slice height (see [`hidden_face`]).
-fn hidden_faces<'a>(kept: &[&SliceFit<4>], slice_points: impl Fn(f64) -> Option<&'a [P2]> + Copy, radius: f64) -> [Option<hidden_face::OffsetModel>; 4] {
+fn hidden_faces<'a>(
+    kept: &[&SliceFit<4>],
+    slice_points: impl Fn(f64) -> Option<&'a [P2]> + Copy,
+    radius: f64,
+) -> [Option<hidden_face::OffsetModel>; 4] {
     std::array::from_fn(|k| {
         if kept.iter().any(|f| f.measured(k)) {
             return None;
         }
         let samples: Vec<(f64, f64)> = kept
             .iter()
-            .filter_map(|f| hidden_face::slice_offset(slice_points(f.station)?, &f.lines, k, radius).map(|a| (f.station, a)))
+            .filter_map(|f| {
+                hidden_face::slice_offset(slice_points(f.station)?, &f.lines, k, radius).map(|a| (f.station, a))
+            })
             .collect();
         hidden_face::OffsetModel::fit(&samples)
     })
@@ -235,14 +264,23 @@ fn hidden_faces<'a>(kept: &[&SliceFit<4>], slice_points: impl Fn(f64) -> Option<
 /// Completes the kept slices (inferring faces from neighbouring slices), converts corners to world
 /// coordinates and collects the fit quality. Sections get provisional stations (their height).
 /// Also returns the pier's corner fillet radii where its corners were seen.
-fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, frame: &Frame2) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
+fn complete(
+    fits: &[Option<SliceFit<4>>],
+    raw: &[(f64, Vec<P2>)],
+    pts: &Points,
+    frame: &Frame2,
+) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
     let mut dropped = Vec::new();
     for (i, f) in fits.iter().enumerate() {
         match f {
-            None => dropped.push(DroppedSlice { station: raw[i].0, reason: format!("no rectangle fitted ({} points)", raw[i].1.len()) }),
-            Some(f) if f.measured_count() < 2 => {
-                dropped.push(DroppedSlice { station: f.station, reason: format!("damaged: {} of 4 faces covered", f.measured_count()) })
-            }
+            None => dropped.push(DroppedSlice {
+                station: raw[i].0,
+                reason: format!("no rectangle fitted ({} points)", raw[i].1.len()),
+            }),
+            Some(f) if f.measured_count() < 2 => dropped.push(DroppedSlice {
+                station: f.station,
+                reason: format!("damaged: {} of 4 faces covered", f.measured_count()),
+            }),
             _ => {}
         }
     }
@@ -271,7 +309,10 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
             let ok = f.measured((j + 3) % 4) && f.measured(j);
             inferred += usize::from(!ok);
             let xy = frame.to_xy(poly[j]);
-            Vertex { p: pts.world([xy[0], xy[1], f.station]), status: if ok { VertexStatus::Measured } else { VertexStatus::Inferred } }
+            Vertex {
+                p: pts.world([xy[0], xy[1], f.station]),
+                status: if ok { VertexStatus::Measured } else { VertexStatus::Inferred },
+            }
         });
         sections.push(PierSection { station: f.station, corners });
     }
@@ -292,10 +333,13 @@ fn complete(fits: &[Option<SliceFit<4>>], raw: &[(f64, Vec<P2>)], pts: &Points, 
         slices_total: raw.len() as u32,
         slices_used: sections.len() as u32,
         inferred_share: inferred as f64 / (4 * sections.len()) as f64,
-        dropped: dropped.into_iter().map(|mut d| {
-            d.station = pts.world([0.0, 0.0, d.station])[2];
-            d
-        }).collect(),
+        dropped: dropped
+            .into_iter()
+            .map(|mut d| {
+                d.station = pts.world([0.0, 0.0, d.station])[2];
+                d
+            })
+            .collect(),
         warnings,
     };
     Ok((sections, q, radii))
@@ -312,7 +356,9 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
     let soffits: Vec<[World; 2]> = elements
         .iter()
         .filter_map(|e| match &e.geometry {
-            Geometry::GirderSegment(g) => Some(g.sections.iter().map(|s| [s.points[8].p, s.points[0].p]).collect::<Vec<_>>()),
+            Geometry::GirderSegment(g) => {
+                Some(g.sections.iter().map(|s| [s.points[8].p, s.points[0].p]).collect::<Vec<_>>())
+            }
             _ => None,
         })
         .flatten()
@@ -324,7 +370,10 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
             _ => None,
         })
         .collect();
-    let terrains: Vec<Terrain> = elements.iter().filter_map(|e| if let Geometry::Terrain(t) = &e.geometry { Some(t.clone()) } else { None }).collect();
+    let terrains: Vec<Terrain> = elements
+        .iter()
+        .filter_map(|e| if let Geometry::Terrain(t) = &e.geometry { Some(t.clone()) } else { None })
+        .collect();
     for e in elements.iter_mut() {
         let Geometry::Pier(p) = &mut e.geometry else { continue };
         let (Some(first), Some(last)) = (p.sections.first(), p.sections.last()) else { continue };

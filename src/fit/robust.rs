@@ -41,11 +41,16 @@ pub fn dense_extent(mut v: Vec<f64>, max_bins: usize) -> Option<(f64, f64)> {
             fine[(((x - b0) / FINE) as usize).min(nf - 1)].push(x);
         }
         let mf = m * FINE / BIN;
-        let pick = if outer_low { fine.iter().find(|f| f.len() as f64 >= mf) } else { fine.iter().rev().find(|f| f.len() as f64 >= mf) };
+        let pick = if outer_low {
+            fine.iter().find(|f| f.len() as f64 >= mf)
+        } else {
+            fine.iter().rev().find(|f| f.len() as f64 >= mf)
+        };
         // A bin that is dense as a whole but in no 10 mm part of it: its points are spread evenly, and
         // its outermost point is the end.
         let nonempty = |f: &&Vec<f64>| !f.is_empty();
-        let pts = pick.or_else(|| if outer_low { fine.iter().find(nonempty) } else { fine.iter().rev().find(nonempty) });
+        let pts =
+            pick.or_else(|| if outer_low { fine.iter().find(nonempty) } else { fine.iter().rev().find(nonempty) });
         match pts {
             Some(p) if outer_low => p.iter().copied().fold(f64::INFINITY, f64::min),
             Some(p) => p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
@@ -316,7 +321,12 @@ pub fn geometric_circle(pts: &[P2], init: (P2, f64)) -> Option<CircleFit> {
             ss += ri * ri;
         }
     }
-    (n >= 3 && r > 0.0 && r.is_finite()).then(|| CircleFit { centre: c, radius: r, rms: (ss / n as f64).sqrt(), inliers: n })
+    (n >= 3 && r > 0.0 && r.is_finite()).then(|| CircleFit {
+        centre: c,
+        radius: r,
+        rms: (ss / n as f64).sqrt(),
+        inliers: n,
+    })
 }
 
 /// Points on which RANSAC counts its consensus.
@@ -341,10 +351,16 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
         return None;
     }
     // Consensus is counted on a random subset: a few thousand points decide as well as all of them.
-    let sample: Vec<P2> = if pts.len() > CONSENSUS_SAMPLE { (0..CONSENSUS_SAMPLE).map(|_| pts[rng.below(pts.len())]).collect() } else { pts.to_vec() };
+    let sample: Vec<P2> = if pts.len() > CONSENSUS_SAMPLE {
+        (0..CONSENSUS_SAMPLE).map(|_| pts[rng.below(pts.len())]).collect()
+    } else {
+        pts.to_vec()
+    };
     let mut best: Option<(usize, (P2, f64))> = None;
     for _ in 0..300 {
-        let Some(c) = circle3(sample[rng.below(sample.len())], sample[rng.below(sample.len())], sample[rng.below(sample.len())]) else {
+        let Some(c) =
+            circle3(sample[rng.below(sample.len())], sample[rng.below(sample.len())], sample[rng.below(sample.len())])
+        else {
             continue;
         };
         let n = sample.iter().filter(|p| ((p[0] - c.0[0]).hypot(p[1] - c.0[1]) - c.1).abs() <= tol).count();
@@ -353,7 +369,8 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
         }
     }
     let (_, c0) = best?;
-    let inl: Vec<P2> = pts.iter().copied().filter(|p| ((p[0] - c0.0[0]).hypot(p[1] - c0.0[1]) - c0.1).abs() <= tol).collect();
+    let inl: Vec<P2> =
+        pts.iter().copied().filter(|p| ((p[0] - c0.0[0]).hypot(p[1] - c0.0[1]) - c0.1).abs() <= tol).collect();
     let start = kasa(&inl, &vec![1.0; inl.len()]).unwrap_or(c0);
     geometric_circle(pts, start)
 }
@@ -363,11 +380,14 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
 pub fn convex_hull(p: &[P2]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..p.len()).collect();
     idx.sort_by(|&a, &b| p[a][0].total_cmp(&p[b][0]).then(p[a][1].total_cmp(&p[b][1])));
-    let cross = |o: usize, a: usize, b: usize| (p[a][0] - p[o][0]) * (p[b][1] - p[o][1]) - (p[a][1] - p[o][1]) * (p[b][0] - p[o][0]);
+    let cross = |o: usize, a: usize, b: usize| {
+        (p[a][0] - p[o][0]) * (p[b][1] - p[o][1]) - (p[a][1] - p[o][1]) * (p[b][0] - p[o][0])
+    };
     let mut h: Vec<usize> = Vec::new();
     for pass in 0..2 {
         let start = h.len();
-        let it: Box<dyn Iterator<Item = &usize>> = if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
+        let it: Box<dyn Iterator<Item = &usize>> =
+            if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
         for &i in it {
             while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], i) <= 0.0 {
                 h.pop();
@@ -390,8 +410,11 @@ pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P
     }
     let mut counts: Vec<f64> = cells.values().map(|&c| c as f64).collect();
     let min = 0.05 * quantile(&mut counts, 0.99);
-    let mut c: Vec<P2> =
-        cells.into_iter().filter(|&(_, n)| n as f64 >= min).map(|((i, j), _)| [(i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell]).collect();
+    let mut c: Vec<P2> = cells
+        .into_iter()
+        .filter(|&(_, n)| n as f64 >= min)
+        .map(|((i, j), _)| [(i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell])
+        .collect();
     c.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     let mut line = tls_line(&c, &vec![1.0; c.len()])?;
     for _ in 0..2 {
@@ -434,8 +457,10 @@ mod tests {
     #[test]
     fn circle_fit_recovers_an_arc_with_clutter() {
         let mut rng = Rng::new(7);
-        let mut pts: Vec<P2> =
-            (0..300).map(|i| (i as f64 / 300.0 * 2.0).sin_cos()).map(|(s, c)| [512345.0 + 5.5 * c, 6612345.0 + 5.5 * s]).collect();
+        let mut pts: Vec<P2> = (0..300)
+            .map(|i| (i as f64 / 300.0 * 2.0).sin_cos())
+            .map(|(s, c)| [512345.0 + 5.5 * c, 6612345.0 + 5.5 * s])
+            .collect();
         for _ in 0..50 {
             pts.push([512345.0 + rng.below(1000) as f64 * 0.01, 6612345.0 + rng.below(1000) as f64 * 0.01]);
         }

@@ -39,7 +39,11 @@ fn segment_dist(q: P2, a: P2, b: P2) -> (f64, f64, f64) {
 
 /// Partitions the slice by the nearest face of the current polygon (corner regions left out, points
 /// farther than `band` ignored) and refits every face robustly; three rounds with a shrinking band.
-pub fn refine<const M: usize>(pts: &[P2], start: [Line2; M], corner: f64) -> Option<([Line2; M], [Option<LineFit>; M])> {
+pub fn refine<const M: usize>(
+    pts: &[P2],
+    start: [Line2; M],
+    corner: f64,
+) -> Option<([Line2; M], [Option<LineFit>; M])> {
     let mut lines = start;
     let mut fits = [None; M];
     for band in [0.25, 0.05, 0.02] {
@@ -76,7 +80,8 @@ fn covers(f: &LineFit, pts: &[P2], usable: f64) -> bool {
     if f.inliers < MIN_FACE_POINTS || !(usable > 0.0) {
         return false;
     }
-    let mut t: Vec<f64> = pts.iter().filter(|&&q| f.line.dist(q).abs() <= 3.0 * f.sigma).map(|&q| f.line.along(q)).collect();
+    let mut t: Vec<f64> =
+        pts.iter().filter(|&&q| f.line.dist(q).abs() <= 3.0 * f.sigma).map(|&q| f.line.along(q)).collect();
     t.sort_by(f64::total_cmp);
     // Covered length: the inliers' extent less its largest gap (points bunched at both ends of a face
     // whose middle is hidden do not make a measured face).
@@ -143,7 +148,9 @@ pub fn neighbour_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize,
             Some(lerp_line(&kept[a].lines[k], &kept[b].lines[k], t))
         }
         (Some(a), None) => Some(if trend { extrapolated_line(kept, i, k, (0..i).rev()) } else { kept[a].lines[k] }),
-        (None, Some(b)) => Some(if trend { extrapolated_line(kept, i, k, i + 1..kept.len()) } else { kept[b].lines[k] }),
+        (None, Some(b)) => {
+            Some(if trend { extrapolated_line(kept, i, k, i + 1..kept.len()) } else { kept[b].lines[k] })
+        }
         (None, None) => None,
     }
 }
@@ -162,7 +169,12 @@ const TREND_SLICES: usize = 3;
 /// on at a slope (a deck top on a longitudinal grade, a tapering pier face) keeps its slope across the
 /// gap; copying the nearest line instead leaves a 1 % grade 0.2 m off after 20 m. Where even the nearest slices do not lie on a line, or only one slice
 /// measured the face, the nearest line is copied.
-pub fn extrapolated_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usize, side: impl Iterator<Item = usize>) -> Line2 {
+pub fn extrapolated_line<const M: usize>(
+    kept: &[&SliceFit<M>],
+    i: usize,
+    k: usize,
+    side: impl Iterator<Item = usize>,
+) -> Line2 {
     let measured: Vec<usize> = side.filter(|&j| kept[j].measured(k)).collect();
     let near = kept[measured[0]];
     let gap = (kept[i].station - near.station).abs();
@@ -177,7 +189,8 @@ pub fn extrapolated_line<const M: usize>(kept: &[&SliceFit<M>], i: usize, k: usi
         let turn = (t - t0).sin().atan2((t - t0).cos());
         (kept[j].station, t0 + turn, r)
     };
-    let mut scatter: Vec<f64> = measured.iter().take(4 * TREND_SLICES).filter_map(|&j| kept[j].fits[k].as_ref().map(|f| f.rms)).collect();
+    let mut scatter: Vec<f64> =
+        measured.iter().take(4 * TREND_SLICES).filter_map(|&j| kept[j].fits[k].as_ref().map(|f| f.rms)).collect();
     let tol = 3.0 * super::robust::median(&mut scatter).max(1e-4);
     let mut best: Option<Line2> = None;
     let mut samples: Vec<(f64, f64, f64)> = Vec::new();
@@ -232,7 +245,9 @@ pub fn track<const M: usize>(
         refine(pts, start, corner).map(|(lines, fits)| SliceFit { station: *station, points: pts.len(), lines, fits })
     };
     let mid = n / 2;
-    let outward = (0..n).filter_map(|k| if k % 2 == 0 { Some(mid + k / 2) } else { mid.checked_sub(1 + k / 2) }).filter(|&i| i < n);
+    let outward = (0..n)
+        .filter_map(|k| if k % 2 == 0 { Some(mid + k / 2) } else { mid.checked_sub(1 + k / 2) })
+        .filter(|&i| i < n);
     // The anchor: the first slice from the middle outward whose guess measures `min_first` faces, else
     // (sparse scans) the slice measuring most faces, if that is at least half of them.
     let mut anchor: Option<(usize, SliceFit<M>)> = None;
@@ -271,7 +286,6 @@ pub fn track<const M: usize>(
     }
     out
 }
-
 
 #[cfg(test)]
 mod trend_tests {

@@ -23,7 +23,9 @@ fn sheets(e: &ElementDef) -> Option<Vec<(String, Vec<Vertex>)>> {
         Geometry::GirderSegment(g) => {
             Some((0..9).map(|j| (format!("IP{}", j + 1), g.sections.iter().map(|s| s.points[j]).collect())).collect())
         }
-        Geometry::Pier(p) => Some((0..4).map(|j| (format!("P{}", j + 1), p.sections.iter().map(|s| s.corners[j]).collect())).collect()),
+        Geometry::Pier(p) => {
+            Some((0..4).map(|j| (format!("P{}", j + 1), p.sections.iter().map(|s| s.corners[j]).collect())).collect())
+        }
         _ => None,
     }
 }
@@ -97,7 +99,8 @@ fn sheet_name(id: &str, point: &str, taken: &mut Vec<String>) -> String {
         let room = SHEET_NAME_MAX.saturating_sub(tail.chars().count());
         let name: String = clean.chars().take(room).collect::<String>() + &tail;
         let lower = name.to_lowercase();
-        if lower != INDEX_SHEET.to_lowercase() && lower != "history" && !taken.iter().any(|t| t.to_lowercase() == lower) {
+        if lower != INDEX_SHEET.to_lowercase() && lower != "history" && !taken.iter().any(|t| t.to_lowercase() == lower)
+        {
             taken.push(name.clone());
             return name;
         }
@@ -120,13 +123,16 @@ const INDEX_HEAD: [&str; 5] = ["element", "name", "kind", "index", "slices"];
 /// sheet, then the element's sheets in the reference layout. `false` (nothing written) when no element has
 /// sections.
 pub fn write_workbook(path: &Path, set: &ElementSet) -> Result<bool> {
-    let elements: Vec<(&ElementDef, Vec<(String, Vec<Vertex>)>)> = set.elements.iter().filter_map(|e| sheets(e).map(|s| (e, s))).collect();
+    let elements: Vec<(&ElementDef, Vec<(String, Vec<Vertex>)>)> =
+        set.elements.iter().filter_map(|e| sheets(e).map(|s| (e, s))).collect();
     if elements.is_empty() {
         return Ok(false);
     }
     let mut taken = Vec::new();
-    let named: Vec<Vec<(String, &Vec<Vertex>)>> =
-        elements.iter().map(|(e, sheets)| sheets.iter().map(|(point, rows)| (sheet_name(&e.id, point, &mut taken), rows)).collect()).collect();
+    let named: Vec<Vec<(String, &Vec<Vertex>)>> = elements
+        .iter()
+        .map(|(e, sheets)| sheets.iter().map(|(point, rows)| (sheet_name(&e.id, point, &mut taken), rows)).collect())
+        .collect();
     let wb = (|| {
         let mut wb = rust_xlsxwriter::Workbook::new();
         let index = wb.add_worksheet();
@@ -176,7 +182,8 @@ pub fn write_csv(path: &Path, set: &ElementSet) -> Result<()> {
             for (name, rows) in sheets(e).unwrap_or_default() {
                 for (r, v) in rows.iter().enumerate() {
                     let [x, y, z] = v.p;
-                    writeln!(w, "{},{name},{},{},{x},{y},{z},{}", e.id, r + 1, stations[r], status_name(v.status)).map_err(io)?;
+                    writeln!(w, "{},{name},{},{},{x},{y},{z},{}", e.id, r + 1, stations[r], status_name(v.status))
+                        .map_err(io)?;
                 }
             }
         }
@@ -192,7 +199,10 @@ fn cell(sheet: &str, row: usize, col: usize) -> Location {
 /// Reads one sheet's vertices (x, y, z by header, mm → m; status optional).
 fn read_sheet(path: &Path, name: &str, range: &calamine::Range<calamine::Data>) -> Result<Vec<Vertex>> {
     let mut rows = range.rows();
-    let header: Vec<String> = rows.next().map(|r| r.iter().map(|c| c.as_string().unwrap_or_default().to_lowercase()).collect()).unwrap_or_default();
+    let header: Vec<String> = rows
+        .next()
+        .map(|r| r.iter().map(|c| c.as_string().unwrap_or_default().to_lowercase()).collect())
+        .unwrap_or_default();
     let col = |k: &str| header.iter().position(|h| h.trim_start().starts_with(k));
     let (Some(cx), Some(cy), Some(cz)) = (col("x"), col("y"), col("z")) else {
         return Err(Error::input(path, cell(name, 0, 0), "the first row must name the x, y and z columns"));
@@ -205,15 +215,24 @@ fn read_sheet(path: &Path, name: &str, range: &calamine::Range<calamine::Data>) 
         }
         let mut p = [0.0; 3];
         for (k, &c) in [cx, cy, cz].iter().enumerate() {
-            p[k] = row.get(c).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).ok_or_else(|| {
-                Error::input(path, cell(name, r + 1, c), "expected a number (mm)")
-            })? / 1000.0;
+            p[k] = row
+                .get(c)
+                .and_then(|v| v.as_f64())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| Error::input(path, cell(name, r + 1, c), "expected a number (mm)"))?
+                / 1000.0;
         }
         let status = match cs.and_then(|c| row.get(c)).and_then(|v| v.as_string()).map(|s| s.to_lowercase()) {
             Some(s) if s == "inferred" => VertexStatus::Inferred,
             Some(s) if s == "measured" || s.is_empty() => VertexStatus::Measured,
             None => VertexStatus::Measured,
-            Some(s) => return Err(Error::input(path, cell(name, r + 1, cs.unwrap_or(0)), format!("status `{s}` is neither measured nor inferred"))),
+            Some(s) => {
+                return Err(Error::input(
+                    path,
+                    cell(name, r + 1, cs.unwrap_or(0)),
+                    format!("status `{s}` is neither measured nor inferred"),
+                ));
+            }
         };
         out.push(Vertex { p, status });
     }
@@ -227,7 +246,11 @@ pub fn read_xlsx(path: &Path, index: u32) -> Result<ElementDef> {
     let mut wb = open(path)?;
     let names = wb.sheet_names();
     let has = |n: &str| names.iter().any(|s| s.eq_ignore_ascii_case(n));
-    let (prefix, count) = if has("IP1") { ("IP", 9) } else if has("P1") { ("P", 4) } else {
+    let (prefix, count) = if has("IP1") {
+        ("IP", 9)
+    } else if has("P1") {
+        ("P", 4)
+    } else {
         return Err(Error::in_file(path, "no sheet IP1 (girder segment) or P1 (pier)"));
     };
     let wanted: Vec<String> = (1..=count).map(|k| format!("{prefix}{k}")).collect();
@@ -240,11 +263,19 @@ fn open(path: &Path) -> Result<calamine::Xlsx<std::io::BufReader<std::fs::File>>
 }
 
 /// The vertices of the named sheets (names matched ignoring case), in order.
-fn read_sheets(path: &Path, wb: &mut calamine::Xlsx<std::io::BufReader<std::fs::File>>, wanted: &[String]) -> Result<Vec<(String, Vec<Vertex>)>> {
+fn read_sheets(
+    path: &Path,
+    wb: &mut calamine::Xlsx<std::io::BufReader<std::fs::File>>,
+    wanted: &[String],
+) -> Result<Vec<(String, Vec<Vertex>)>> {
     let names = wb.sheet_names();
     let mut columns = Vec::new();
     for want in wanted {
-        let name = names.iter().find(|s| s.eq_ignore_ascii_case(want)).cloned().ok_or_else(|| Error::in_file(path, format!("sheet {want} is missing")))?;
+        let name = names
+            .iter()
+            .find(|s| s.eq_ignore_ascii_case(want))
+            .cloned()
+            .ok_or_else(|| Error::in_file(path, format!("sheet {want} is missing")))?;
         let range = wb.worksheet_range(&name).map_err(|e| Error::in_file(path, format!("sheet {name}: {e}")))?;
         columns.push((name.clone(), read_sheet(path, &name, &range)?));
     }
@@ -274,7 +305,11 @@ fn element_from_columns(path: &Path, index: u32, columns: Vec<(String, Vec<Verte
             other => other,
         },
         quality: FitQuality::default(),
-        provenance: Provenance { sources: vec![path.to_path_buf()], method: "characteristic values read from XLSX".into(), parameters: Default::default() },
+        provenance: Provenance {
+            sources: vec![path.to_path_buf()],
+            method: "characteristic values read from XLSX".into(),
+            parameters: Default::default(),
+        },
     };
     let check = ElementSet::new("", 0, vec![e]);
     check.validate().map_err(|(k, r)| Error::in_file(path, format!("{k}: {r}")))?;
@@ -285,22 +320,44 @@ fn element_from_columns(path: &Path, index: u32, columns: Vec<(String, Vec<Verte
 /// name and index given there; errors name the index cell or the element's sheet and cell.
 pub fn read_workbook(path: &Path) -> Result<Vec<ElementDef>> {
     let mut wb = open(path)?;
-    let range = wb.worksheet_range(INDEX_SHEET).map_err(|e| Error::in_file(path, format!("no readable sheet {INDEX_SHEET}: {e}")))?;
+    let range = wb
+        .worksheet_range(INDEX_SHEET)
+        .map_err(|e| Error::in_file(path, format!("no readable sheet {INDEX_SHEET}: {e}")))?;
     let mut out = Vec::new();
     for (r, row) in range.rows().enumerate().skip(1) {
         if row.iter().all(|c| c.is_empty()) {
             continue;
         }
         let text = |c: usize| row.get(c).and_then(|v| v.as_string()).filter(|s| !s.is_empty());
-        let need = |c: usize| text(c).ok_or_else(|| Error::input(path, cell(INDEX_SHEET, r, c), format!("expected the {}", INDEX_HEAD[c])));
+        let need = |c: usize| {
+            text(c)
+                .ok_or_else(|| Error::input(path, cell(INDEX_SHEET, r, c), format!("expected the {}", INDEX_HEAD[c])))
+        };
         let (id, name, kind) = (need(0)?, need(1)?, need(2)?);
         let count = match kind.as_str() {
             "girder_segment" => 9,
             "pier" => 4,
-            other => return Err(Error::input(path, cell(INDEX_SHEET, r, 2), format!("kind `{other}` has no characteristic-value sheets"))),
+            other => {
+                return Err(Error::input(
+                    path,
+                    cell(INDEX_SHEET, r, 2),
+                    format!("kind `{other}` has no characteristic-value sheets"),
+                ));
+            }
         };
-        let index = row.get(3).and_then(|v| v.as_f64()).filter(|v| *v >= 1.0 && v.fract() == 0.0).ok_or_else(|| Error::input(path, cell(INDEX_SHEET, r, 3), "expected the element's number (1, 2, …)"))? as u32;
-        let wanted = (0..count).map(|k| text(INDEX_HEAD.len() + k).ok_or_else(|| Error::input(path, cell(INDEX_SHEET, r, INDEX_HEAD.len() + k), "expected a sheet name"))).collect::<Result<Vec<_>>>()?;
+        let index = row
+            .get(3)
+            .and_then(|v| v.as_f64())
+            .filter(|v| *v >= 1.0 && v.fract() == 0.0)
+            .ok_or_else(|| Error::input(path, cell(INDEX_SHEET, r, 3), "expected the element's number (1, 2, …)"))?
+            as u32;
+        let wanted = (0..count)
+            .map(|k| {
+                text(INDEX_HEAD.len() + k).ok_or_else(|| {
+                    Error::input(path, cell(INDEX_SHEET, r, INDEX_HEAD.len() + k), "expected a sheet name")
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
         let columns = read_sheets(path, &mut wb, &wanted)?;
         let mut e = element_from_columns(path, index, columns)?;
         (e.id, e.name) = (id, name);
@@ -318,7 +375,11 @@ fn girder_from_rows(n: usize, row: &dyn Fn(usize) -> Vec<Vertex>) -> Geometry {
         .map(|i| {
             let r = row(i);
             let c = r[4].p;
-            GirderSection { station: (c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1], points: std::array::from_fn(|j| r[j]), fillet_radii: None }
+            GirderSection {
+                station: (c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1],
+                points: std::array::from_fn(|j| r[j]),
+                fillet_radii: None,
+            }
         })
         .collect();
     Geometry::GirderSegment(GirderSegment { index: 1, axis: Axis { origin: a, direction: d }, sections })
@@ -327,7 +388,9 @@ fn girder_from_rows(n: usize, row: &dyn Fn(usize) -> Vec<Vertex>) -> Geometry {
 fn pier_from_rows(n: usize, row: &dyn Fn(usize) -> Vec<Vertex>, index: u32) -> Geometry {
     let centre = |i: usize| -> World { std::array::from_fn(|k| row(i).iter().map(|v| v.p[k]).sum::<f64>() / 4.0) };
     let o = centre(0);
-    let sections: Vec<PierSection> = (0..n).map(|i| PierSection { station: centre(i)[2] - o[2], corners: std::array::from_fn(|j| row(i)[j]) }).collect();
+    let sections: Vec<PierSection> = (0..n)
+        .map(|i| PierSection { station: centre(i)[2] - o[2], corners: std::array::from_fn(|j| row(i)[j]) })
+        .collect();
     let top = sections.last().map_or(0.0, |s| s.station);
     Geometry::Pier(Pier {
         index,

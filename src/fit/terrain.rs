@@ -44,7 +44,10 @@ impl Roi {
             .filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None })
             .flat_map(|g| g.sections.iter().flat_map(|s| s.points.iter().map(|v| [v.p[0], v.p[1]])))
             .collect();
-        let segs: Vec<&GirderSegment> = elements.iter().filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None }).collect();
+        let segs: Vec<&GirderSegment> = elements
+            .iter()
+            .filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None })
+            .collect();
         let centre = |s: &GirderSection| {
             let n = s.points.len().max(1) as f64;
             [s.points.iter().map(|v| v.p[0]).sum::<f64>() / n, s.points.iter().map(|v| v.p[1]).sum::<f64>() / n]
@@ -119,7 +122,9 @@ fn roi_vertices(p: &[[f64; 3]], origin: [f64; 3], roi: &Roi, cell: f64) -> Vec<[
     for (i, q) in xy.iter().enumerate() {
         grid.entry(cell_of(*q, cell)).or_default().push(i);
     }
-    let (lo, hi) = xy.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(l, h), q| ([l[0].min(q[0]), l[1].min(q[1])], [h[0].max(q[0]), h[1].max(q[1])]));
+    let (lo, hi) = xy.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(l, h), q| {
+        ([l[0].min(q[0]), l[1].min(q[1])], [h[0].max(q[0]), h[1].max(q[1])])
+    });
     let reach = (((hi[0] - lo[0]).max(hi[1] - lo[1]) / cell).ceil() as i64 + 2).min(100_000);
     let mut out = Vec::new();
     for w in roi.outline(cell) {
@@ -249,12 +254,16 @@ fn ground(p: &[[f64; 3]], cell: f64) -> Vec<[f64; 3]> {
     for q in p {
         cells.entry(cell_of([q[0], q[1]], cell)).or_default().push(q[2]);
     }
-    let low: HashMap<(i64, i64), f64> = cells.into_iter().map(|(k, mut z)| (k, super::robust::quantile(&mut z, 0.05))).collect();
+    let low: HashMap<(i64, i64), f64> =
+        cells.into_iter().map(|(k, mut z)| (k, super::robust::quantile(&mut z, 0.05))).collect();
     p.iter()
         .copied()
         .filter(|q| {
             let (i, j) = cell_of([q[0], q[1]], cell);
-            let r = (-1..=1).flat_map(|a| (-1..=1).map(move |b| (i + a, j + b))).filter_map(|k| low.get(&k)).fold(f64::INFINITY, |m, &z| m.min(z));
+            let r = (-1..=1)
+                .flat_map(|a| (-1..=1).map(move |b| (i + a, j + b)))
+                .filter_map(|k| low.get(&k))
+                .fold(f64::INFINITY, |m, &z| m.min(z));
             q[2] <= r + GROUND_BAND
         })
         .collect()
@@ -290,7 +299,10 @@ fn insert(tin: &mut Tin, p: [f64; 3]) {
 /// (point, face, vertical error) of the listed points, in parallel.
 fn errors(tin: &Tin, p: &[[f64; 3]], which: &[usize]) -> Vec<(usize, usize, f64)> {
     use rayon::prelude::*;
-    which.par_chunks(8192).flat_map_iter(|c| c.iter().filter_map(|&i| error_at(tin, p[i]).map(|(f, e)| (i, f, e))).collect::<Vec<_>>()).collect()
+    which
+        .par_chunks(8192)
+        .flat_map_iter(|c| c.iter().filter_map(|&i| error_at(tin, p[i]).map(|(f, e)| (i, f, e))).collect::<Vec<_>>())
+        .collect()
 }
 
 /// Builds the decimated TIN, starting from the `fixed` vertices too (the region of interest's outline
@@ -301,7 +313,12 @@ fn errors(tin: &Tin, p: &[[f64; 3]], which: &[usize]) -> Vec<(usize, usize, f64)
 /// nearby vertices rarely makes a good point bad); when a round inserts nothing, every point is checked
 /// once more, so the bound holds for all of them when this returns.
 fn build(p: &[[f64; 3]], fixed: &[[f64; 3]], cfg: &TerrainFit) -> (Tin, f64, f64) {
-    let init: Vec<V> = hull(p).into_iter().chain(cell_medians(p, cfg.cell)).map(|i| vertex(p[i])).chain(fixed.iter().map(|&q| vertex(q))).collect();
+    let init: Vec<V> = hull(p)
+        .into_iter()
+        .chain(cell_medians(p, cfg.cell))
+        .map(|i| vertex(p[i]))
+        .chain(fixed.iter().map(|&q| vertex(q)))
+        .collect();
     let mut tin = Tin::bulk_load(init).unwrap_or_default();
     // Visit points cell by cell so each location walk starts next to the last one.
     let mut all: Vec<usize> = (0..p.len()).collect();
@@ -387,7 +404,8 @@ impl Fitter for TerrainFitter<'_> {
         let ground = ground(&pts.xyz, cfg.cell);
         let cover = self.roi.map(|r| roi_vertices(&ground, pts.origin, &r, cfg.cell)).unwrap_or_default();
         let (tin, worst, residual) = build(&ground, &cover, cfg);
-        let occupied: std::collections::HashSet<(i64, i64)> = ground.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
+        let occupied: std::collections::HashSet<(i64, i64)> =
+            ground.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
         if tin.num_inner_faces() == 0 {
             return Err("the ground points are collinear: no surface".into());
         }
@@ -406,10 +424,15 @@ impl Fitter for TerrainFitter<'_> {
         let peeled = peel_boundary_slivers(&local, &mut triangles, &mut filled);
         let mut warnings = Vec::new();
         if peeled > 0 {
-            warnings.push(format!("{peeled} needle triangles peeled off the outline (nearly collinear points along the scan's edge)"));
+            warnings.push(format!(
+                "{peeled} needle triangles peeled off the outline (nearly collinear points along the scan's edge)"
+            ));
         }
         if ground.len() < pts.xyz.len() {
-            warnings.push(format!("{} points above the ground surface (vegetation, vehicles) left out", pts.xyz.len() - ground.len()));
+            warnings.push(format!(
+                "{} points above the ground surface (vegetation, vehicles) left out",
+                pts.xyz.len() - ground.len()
+            ));
         }
         if !cover.is_empty() {
             warnings.push(format!(
@@ -440,7 +463,11 @@ impl Fitter for TerrainFitter<'_> {
             name: format!("Terrain {index}"),
             geometry: Geometry::Terrain(t),
             quality,
-            provenance: Provenance { sources: Vec::new(), method: "terrain: Delaunay TIN decimated to a vertical error bound".into(), parameters: super::params(cfg) },
+            provenance: Provenance {
+                sources: Vec::new(),
+                method: "terrain: Delaunay TIN decimated to a vertical error bound".into(),
+                parameters: super::params(cfg),
+            },
         }])
     }
 }
@@ -459,8 +486,11 @@ pub fn contours(t: &Terrain, interval: f64) -> Vec<Contour> {
         let above = |i: u32| vz(i) >= level;
         let mut segs: Vec<[(u32, u32); 2]> = Vec::new();
         for tri in &t.triangles {
-            let cut: Vec<(u32, u32)> =
-                (0..3).map(|k| (tri[k], tri[(k + 1) % 3])).filter(|&(a, b)| above(a) != above(b)).map(|(a, b)| (a.min(b), a.max(b))).collect();
+            let cut: Vec<(u32, u32)> = (0..3)
+                .map(|k| (tri[k], tri[(k + 1) % 3]))
+                .filter(|&(a, b)| above(a) != above(b))
+                .map(|(a, b)| (a.min(b), a.max(b)))
+                .collect();
             if let [a, b] = cut[..] {
                 segs.push([a, b]);
             }

@@ -15,7 +15,14 @@ type Cell = (u32, [i64; 3]);
 
 /// The clusters with at least `opts.cluster_min_points` points (largest |gap| first, at most
 /// `opts.max_clusters`) and the number of out-of-tolerance points not in a listed cluster.
-pub fn find(reference: &Reference, cloud: &PointCloud, d: &Deviations, structural: Option<&[bool]>, tol: &[f64], opts: &Options) -> (Vec<Cluster>, u64) {
+pub fn find(
+    reference: &Reference,
+    cloud: &PointCloud,
+    d: &Deviations,
+    structural: Option<&[bool]>,
+    tol: &[f64],
+    opts: &Options,
+) -> (Vec<Cluster>, u64) {
     let out: Vec<usize> = (0..cloud.len())
         .filter(|&i| primary(d, structural, i) && verdict(d.distance[i], tol[d.element[i] as usize]) != Verdict::In)
         .collect();

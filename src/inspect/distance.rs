@@ -156,7 +156,8 @@ impl Index {
             }
         }
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
-        let centroids: Vec<V> = tris.iter().map(|t| [0, 1, 2].map(|k| (t.v[0][k] + t.v[1][k] + t.v[2][k]) / 3.0)).collect();
+        let centroids: Vec<V> =
+            tris.iter().map(|t| [0, 1, 2].map(|k| (t.v[0][k] + t.v[1][k] + t.v[2][k]) / 3.0)).collect();
         let mut nodes = vec![Node { min: [0.0; 3], max: [0.0; 3], first: 0, count: 0 }];
         if !tris.is_empty() {
             split(&mut nodes, 0, &mut order, 0, &tris, &centroids);
@@ -246,7 +247,13 @@ impl Index {
     /// point then tests only those (most fail the cheap box / plane bound). Points whose bound is far
     /// above the run's median (outliers, clutter) take the ordinary search, so they do not widen the
     /// walk for all. `hint` carries the last triangle found into the next run; `scratch` is reused.
-    pub fn nearest_run(&self, pts: &[V], max_distance: f64, hint: &mut Option<u32>, scratch: &mut Vec<u32>) -> Vec<Option<(Nearest, u32)>> {
+    pub fn nearest_run(
+        &self,
+        pts: &[V],
+        max_distance: f64,
+        hint: &mut Option<u32>,
+        scratch: &mut Vec<u32>,
+    ) -> Vec<Option<(Nearest, u32)>> {
         let mut out = vec![None; pts.len()];
         if self.tris.is_empty() || pts.is_empty() {
             return out;
@@ -406,7 +413,11 @@ fn split(nodes: &mut Vec<Node>, at: usize, order: &mut [u32], offset: usize, tri
 /// Face, edge and angle-weighted vertex pseudo-normals of every triangle of a mesh.
 fn pseudo_normals(m: &MeshRef) -> Vec<Normals> {
     let corner = |t: &[u32; 3], k: usize| m.vertices[t[k] as usize];
-    let faces: Vec<V> = m.triangles.iter().map(|t| normalized(cross(sub(corner(t, 1), corner(t, 0)), sub(corner(t, 2), corner(t, 0))))).collect();
+    let faces: Vec<V> = m
+        .triangles
+        .iter()
+        .map(|t| normalized(cross(sub(corner(t, 1), corner(t, 0)), sub(corner(t, 2), corner(t, 0)))))
+        .collect();
     let mut vertex = vec![[0.0; 3]; m.vertices.len()];
     let mut edge: HashMap<(u32, u32), V> = HashMap::with_capacity(m.triangles.len() * 3 / 2);
     for (t, n) in m.triangles.iter().zip(&faces) {
@@ -521,10 +532,12 @@ mod tests {
         for run in 0..200 {
             let c = [rnd() * 6.0 - 0.5, rnd() * 4.5 - 0.5, rnd() * 1.4 - 0.2];
             let spread = if run % 3 == 0 { 0.5 } else { 0.02 };
-            let pts: Vec<V> = (0..16).map(|k| {
-                let far = if k == 5 { 0.3 } else { 0.0 };
-                [c[0] + spread * (rnd() - 0.5), c[1] + spread * (rnd() - 0.5), c[2] + spread * (rnd() - 0.5) + far]
-            }).collect();
+            let pts: Vec<V> = (0..16)
+                .map(|k| {
+                    let far = if k == 5 { 0.3 } else { 0.0 };
+                    [c[0] + spread * (rnd() - 0.5), c[1] + spread * (rnd() - 0.5), c[2] + spread * (rnd() - 0.5) + far]
+                })
+                .collect();
             let got = idx.nearest_run(&pts, 0.4, &mut hint, &mut scratch);
             for (p, g) in pts.iter().zip(got) {
                 let want = idx.nearest(*p, 0.4, None).map(|r| r.0.distance);
@@ -558,7 +571,8 @@ mod tests {
             let brute = tris
                 .iter()
                 .map(|t| {
-                    let (q, _) = closest_on_triangle(p, verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]);
+                    let (q, _) =
+                        closest_on_triangle(p, verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]);
                     dot(sub(p, q), sub(p, q)).sqrt()
                 })
                 .fold(f64::INFINITY, f64::min);

@@ -105,7 +105,14 @@ pub struct Result {
 }
 
 /// The findings of a comparison and the residue per element. `tol` is each element's tolerance, m.
-pub fn find(reference: &Reference, cloud: &PointCloud, d: &Deviations, structural: Option<&[bool]>, tol: &[f64], rules: &Findings) -> Result {
+pub fn find(
+    reference: &Reference,
+    cloud: &PointCloud,
+    d: &Deviations,
+    structural: Option<&[bool]>,
+    tol: &[f64],
+    rules: &Findings,
+) -> Result {
     let ne = reference.elements.len();
     let sigma = noise(d, structural, ne);
     let rule_of: Vec<&FindingRule> = reference.elements.iter().map(|e| rule(rules, e.class)).collect();
@@ -114,7 +121,9 @@ pub fn find(reference: &Reference, cloud: &PointCloud, d: &Deviations, structura
     let key = |e: usize, p: V| -> (u32, [i64; 3]) { (e as u32, p.map(|v| (v / cell[e]).floor() as i64)) };
 
     // Candidates and the cells around them.
-    let candidates: Vec<usize> = (0..cloud.len()).filter(|&i| primary(d, structural, i) && d.distance[i].abs() >= threshold[d.element[i] as usize]).collect();
+    let candidates: Vec<usize> = (0..cloud.len())
+        .filter(|&i| primary(d, structural, i) && d.distance[i].abs() >= threshold[d.element[i] as usize])
+        .collect();
     let cand_local: Vec<V> = candidates.iter().map(|&i| reference.local_of(cloud, i)).collect();
     let mut around: HashSet<(u32, [i64; 3])> = HashSet::new();
     for (&i, &p) in candidates.iter().zip(&cand_local) {
@@ -232,14 +241,23 @@ pub fn find(reference: &Reference, cloud: &PointCloud, d: &Deviations, structura
         let e = d.element[kept[ks[0]].point] as usize;
         let r = describe(reference, d, &kept, ks, e, sigma[e], tol[e], cell[e]);
         let depth_ok = r.depth_mm.abs() >= rule_of[e].min_depth_mm - 2e3 * sigma[e];
-        if r.clutter || !depth_ok || r.width < cell[e] || r.area_m2 < rule_of[e].min_area_m2 || r.density_per_m2 < rules.min_density_per_m2 {
+        if r.clutter
+            || !depth_ok
+            || r.width < cell[e]
+            || r.area_m2 < rule_of[e].min_area_m2
+            || r.density_per_m2 < rules.min_density_per_m2
+        {
             continue;
         }
         in_finding.extend(ks.iter().map(|&k| kept[k].point));
         findings.push(r.finding);
     }
     findings.sort_by(|a, b| {
-        b.severity.total_cmp(&a.severity).then(b.area_m2.total_cmp(&a.area_m2)).then(a.element.cmp(&b.element)).then(a.centre[0].total_cmp(&b.centre[0]))
+        b.severity
+            .total_cmp(&a.severity)
+            .then(b.area_m2.total_cmp(&a.area_m2))
+            .then(a.element.cmp(&b.element))
+            .then(a.centre[0].total_cmp(&b.centre[0]))
     });
     for (k, f) in findings.iter_mut().enumerate() {
         f.rank = k + 1;
@@ -270,7 +288,8 @@ fn hull_area(mut p: Vec<[f64; 2]>) -> (f64, f64) {
     let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
     for pass in 0..2 {
         let start = h.len();
-        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        let it: Box<dyn Iterator<Item = &[f64; 2]>> =
+            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
         for &q in it {
             while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
                 h.pop();
@@ -306,7 +325,16 @@ fn face_name(n: V) -> &'static str {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], e: usize, sigma: f64, tol: f64, cell: f64) -> Described {
+fn describe(
+    reference: &Reference,
+    d: &Deviations,
+    kept: &[Kept],
+    ks: &[usize],
+    e: usize,
+    sigma: f64,
+    tol: f64,
+    cell: f64,
+) -> Described {
     let el = &reference.elements[e];
     let n = ks.len();
     let dev: Vec<f64> = ks.iter().map(|&k| d.distance[kept[k].point]).collect();
@@ -328,7 +356,8 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
     let u0 = [seed[0] - s * normal[0], seed[1] - s * normal[1], seed[2] - s * normal[2]];
     let ul = dot(u0, u0).sqrt();
     let u = u0.map(|v| v / ul);
-    let w = [normal[1] * u[2] - normal[2] * u[1], normal[2] * u[0] - normal[0] * u[2], normal[0] * u[1] - normal[1] * u[0]];
+    let w =
+        [normal[1] * u[2] - normal[2] * u[1], normal[2] * u[0] - normal[0] * u[2], normal[0] * u[1] - normal[1] * u[0]];
     let plane: Vec<[f64; 2]> = ks.iter().map(|&k| [dot(kept[k].local, u), dot(kept[k].local, w)]).collect();
     let (hull, perimeter) = hull_area(plane.clone());
     let spacing = if n > 0 && hull > 0.0 { (hull / n as f64).sqrt() } else { cell };
@@ -336,7 +365,11 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
     // Single-valued test: deviation spread within plane cells of the consistency cell edge.
     let mut by_cell: BTreeMap<[i64; 2], (f64, f64, u32)> = BTreeMap::new();
     for (q, &v) in plane.iter().zip(&dev) {
-        let c = by_cell.entry([(q[0] / cell).floor() as i64, (q[1] / cell).floor() as i64]).or_insert((f64::INFINITY, f64::NEG_INFINITY, 0));
+        let c = by_cell.entry([(q[0] / cell).floor() as i64, (q[1] / cell).floor() as i64]).or_insert((
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0,
+        ));
         c.0 = c.0.min(v);
         c.1 = c.1.max(v);
         c.2 += 1;
@@ -349,13 +382,20 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
     // A concrete surface defect (spall, bulge, honeycomb) is shallow against its width; a "bulge" standing
     // proud by more than half its narrowest width is an object on the surface (a railing bar or lamp
     // base hovering within the cut-off), a "recess" that deep a hole.
-    let ext = |k: usize| plane.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max) - plane.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min);
+    let ext = |k: usize| {
+        plane.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max)
+            - plane.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min)
+    };
     // Narrowest width: the smaller extent, or the mean width across the longer one (a bar along the deck).
     let width = ext(0).min(ext(1)).min(hull / ext(0).max(ext(1)).max(1e-9)) + spacing;
     let clutter = spread > (8.0 * sigma).max(0.5 * depth) || depth > width / 2.0;
     let up = dev.iter().filter(|v| **v > 0.0).count() * 2 > n;
     let mean = dev.iter().sum::<f64>() / n as f64;
-    let worst = ks.iter().copied().max_by(|&a, &b| d.distance[kept[a].point].abs().total_cmp(&d.distance[kept[b].point].abs())).unwrap_or(ks[0]);
+    let worst = ks
+        .iter()
+        .copied()
+        .max_by(|&a, &b| d.distance[kept[a].point].abs().total_cmp(&d.distance[kept[b].point].abs()))
+        .unwrap_or(ks[0]);
     let cnt = [0, 1, 2].map(|a| sum[a] / n as f64);
     let wld = |p: V| reference.frame.to_world(p);
     // Where: chainage from the start of the element along x for the girder, height for the others.
@@ -379,10 +419,15 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
         if j == e || other.class == el.class || other.mesh.vertices.is_empty() {
             continue;
         }
-        let (omin, omax) = other.mesh.vertices.iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(a, b), v| {
-            ([a[0].min(v[0]), a[1].min(v[1]), a[2].min(v[2])], [b[0].max(v[0]), b[1].max(v[1]), b[2].max(v[2])])
-        });
-        if (0..3).all(|a| lo[a] <= omax[a] + cell && hi[a] >= omin[a] - cell) && ks.iter().any(|&k| (0..3).all(|a| kept[k].local[a] >= omin[a] - cell && kept[k].local[a] <= omax[a] + cell)) {
+        let (omin, omax) =
+            other.mesh.vertices.iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(a, b), v| {
+                ([a[0].min(v[0]), a[1].min(v[1]), a[2].min(v[2])], [b[0].max(v[0]), b[1].max(v[1]), b[2].max(v[2])])
+            });
+        if (0..3).all(|a| lo[a] <= omax[a] + cell && hi[a] >= omin[a] - cell)
+            && ks
+                .iter()
+                .any(|&k| (0..3).all(|a| kept[k].local[a] >= omin[a] - cell && kept[k].local[a] <= omax[a] + cell))
+        {
             notes.push(format!("touches {}: segmentation between the two is uncertain here", other.id));
         }
     }
@@ -416,7 +461,15 @@ fn describe(reference: &Reference, d: &Deviations, kept: &[Kept], ks: &[usize], 
 }
 
 /// One line per element with out-of-tolerance points outside every finding.
-fn residue(reference: &Reference, d: &Deviations, structural: Option<&[bool]>, tol: &[f64], in_finding: &HashSet<usize>, findings: &[Finding], edge_returns: &[u64]) -> Vec<Residue> {
+fn residue(
+    reference: &Reference,
+    d: &Deviations,
+    structural: Option<&[bool]>,
+    tol: &[f64],
+    in_finding: &HashSet<usize>,
+    findings: &[Finding],
+    edge_returns: &[u64],
+) -> Vec<Residue> {
     let ne = reference.elements.len();
     let (mut count, mut worst) = (vec![0u64; ne], vec![0.0f64; ne]);
     for i in 0..d.distance.len() {

@@ -20,8 +20,13 @@ pub fn escape(s: &str) -> String {
 
 /// The stops of [`colour`]: deviation in units of the tolerance, sRGB 0–255 (linear in between, clamped
 /// beyond the ends).
-pub const COLOUR_STOPS: [(f64, [f64; 3]); 5] =
-    [(-2.0, [0.0, 0.0, 255.0]), (-1.0, [0.0, 200.0, 255.0]), (0.0, [0.0, 190.0, 0.0]), (1.0, [255.0, 220.0, 0.0]), (2.0, [255.0, 0.0, 0.0])];
+pub const COLOUR_STOPS: [(f64, [f64; 3]); 5] = [
+    (-2.0, [0.0, 0.0, 255.0]),
+    (-1.0, [0.0, 200.0, 255.0]),
+    (0.0, [0.0, 190.0, 0.0]),
+    (1.0, [255.0, 220.0, 0.0]),
+    (2.0, [255.0, 0.0, 0.0]),
+];
 
 /// Colour of a deviation `t` in units of its tolerance: blue (≤ −2) – cyan (−1) – green (0) – yellow (+1)
 /// – red (≥ +2), the usual inspection palette.
@@ -47,8 +52,27 @@ const STATS_HEAD: &str = "<tr><th>Scope</th><th>Points</th><th>Min</th><th>Max</
 
 fn stats_row(scope: &str, s: &Stats) -> String {
     let cells = [
-        s.min_mm, s.max_mm, s.avg_mm, s.rms_mm, s.std_dev_mm, s.var_mm2, s.pos_avg_mm, s.neg_avg_mm, s.in_tol_pct, s.out_tol_pct, s.over_tol_pct,
-        s.under_tol_pct, s.p5_mm, s.p50_mm, s.p95_mm, s.p99_mm, s.mean_abs_mm, s.loa.loa50_pct, s.loa.loa40_pct, s.loa.loa30_pct, s.loa.loa20_pct,
+        s.min_mm,
+        s.max_mm,
+        s.avg_mm,
+        s.rms_mm,
+        s.std_dev_mm,
+        s.var_mm2,
+        s.pos_avg_mm,
+        s.neg_avg_mm,
+        s.in_tol_pct,
+        s.out_tol_pct,
+        s.over_tol_pct,
+        s.under_tol_pct,
+        s.p5_mm,
+        s.p50_mm,
+        s.p95_mm,
+        s.p99_mm,
+        s.mean_abs_mm,
+        s.loa.loa50_pct,
+        s.loa.loa40_pct,
+        s.loa.loa30_pct,
+        s.loa.loa20_pct,
         s.loa.loa10_pct,
     ];
     let mut row = format!("<tr><td>{}</td><td>{}</td>", escape(scope), s.count);
@@ -74,8 +98,16 @@ fn histogram_svg(h: &Histogram, tol_mm: f64) -> String {
     let (w, ht, pad) = (480.0, 160.0, 24.0);
     let max = h.counts.iter().copied().max().unwrap_or(0).max(1) as f64;
     let x = |mm: f64| pad + (mm - h.lo_mm) / (h.hi_mm - h.lo_mm) * (w - 2.0 * pad);
-    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{}\" viewBox=\"0 0 {w} {}\">", ht + 30.0, ht + 30.0);
-    s.push_str(&format!("<rect x=\"{:.1}\" y=\"0\" width=\"{:.1}\" height=\"{ht}\" fill=\"#e8f5e8\"/>", x(-tol_mm), x(tol_mm) - x(-tol_mm)));
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{}\" viewBox=\"0 0 {w} {}\">",
+        ht + 30.0,
+        ht + 30.0
+    );
+    s.push_str(&format!(
+        "<rect x=\"{:.1}\" y=\"0\" width=\"{:.1}\" height=\"{ht}\" fill=\"#e8f5e8\"/>",
+        x(-tol_mm),
+        x(tol_mm) - x(-tol_mm)
+    ));
     for (k, &c) in h.counts.iter().enumerate() {
         let lo = h.lo_mm + k as f64 * h.bin_mm;
         let bh = c as f64 / max * (ht - 10.0);
@@ -90,7 +122,11 @@ fn histogram_svg(h: &Histogram, tol_mm: f64) -> String {
         ));
     }
     for mm in [h.lo_mm, -tol_mm, 0.0, tol_mm, h.hi_mm] {
-        s.push_str(&format!("<text x=\"{:.1}\" y=\"{}\" font-size=\"11\" text-anchor=\"middle\">{mm:.0}</text>", x(mm), ht + 14.0));
+        s.push_str(&format!(
+            "<text x=\"{:.1}\" y=\"{}\" font-size=\"11\" text-anchor=\"middle\">{mm:.0}</text>",
+            x(mm),
+            ht + 14.0
+        ));
     }
     s.push_str(&format!(
         "<text x=\"{}\" y=\"{}\" font-size=\"11\" text-anchor=\"middle\">mm ({} below, {} above the range)</text></svg>",
@@ -126,11 +162,19 @@ fn principal_direction(pts: &[[f64; 3]]) -> [f64; 2] {
 }
 
 /// Plan (along × across) and elevation (along × height) of the scan coloured by deviation.
-pub fn views(reference: &Reference, cloud: &PointCloud, d: &Deviations, structural: Option<&[bool]>, tol: &[f64]) -> [View; 2] {
+pub fn views(
+    reference: &Reference,
+    cloud: &PointCloud,
+    d: &Deviations,
+    structural: Option<&[bool]>,
+    tol: &[f64],
+) -> [View; 2] {
     let pts: Vec<[f64; 3]> = (0..cloud.len()).map(|i| reference.local_of(cloud, i)).collect();
     // The girder's points give the bridge axis (the terrain around it may spread wider the other way).
     let of_class = |want: Option<crate::element::ElementClass>| -> Vec<[f64; 3]> {
-        let keep = |i: usize| primary(d, structural, i) && want.is_none_or(|c| reference.elements[d.element[i] as usize].class == c);
+        let keep = |i: usize| {
+            primary(d, structural, i) && want.is_none_or(|c| reference.elements[d.element[i] as usize].class == c)
+        };
         pts.iter().enumerate().filter(|&(i, _)| keep(i)).map(|(_, p)| *p).collect()
     };
     let girder = of_class(Some(crate::element::ElementClass::Girder));
@@ -143,7 +187,14 @@ pub fn views(reference: &Reference, cloud: &PointCloud, d: &Deviations, structur
     [top, side]
 }
 
-fn raster(pts: &[[f64; 3]], d: &Deviations, structural: Option<&[bool]>, tol: &[f64], u: &dyn Fn(&[f64; 3]) -> f64, v: &dyn Fn(&[f64; 3]) -> f64) -> View {
+fn raster(
+    pts: &[[f64; 3]],
+    d: &Deviations,
+    structural: Option<&[bool]>,
+    tol: &[f64],
+    u: &dyn Fn(&[f64; 3]) -> f64,
+    v: &dyn Fn(&[f64; 3]) -> f64,
+) -> View {
     let (mut ulo, mut uhi, mut vlo, mut vhi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for p in pts {
         ulo = ulo.min(u(p));
@@ -175,7 +226,15 @@ fn raster(pts: &[[f64; 3]], d: &Deviations, structural: Option<&[bool]>, tol: &[
     let rgb = best
         .iter()
         .zip(&seen)
-        .flat_map(|(&t, &s)| if !t.is_nan() { colour(t) } else if s { GREY } else { [255, 255, 255] })
+        .flat_map(|(&t, &s)| {
+            if !t.is_nan() {
+                colour(t)
+            } else if s {
+                GREY
+            } else {
+                [255, 255, 255]
+            }
+        })
         .collect();
     View { width, height, rgb }
 }
@@ -284,10 +343,22 @@ pub fn render(r: &Report, views: &[View; 2]) -> String {
     for c in &r.classes {
         let name = format!("{:?}", c.class).to_lowercase();
         classes.push_str(&group_rows(&format!("{name} (±{} mm)", c.tolerance_mm), &c.stats));
-        histograms.push_str(&format!("<figure><figcaption>{name}, ±{} mm</figcaption>{}</figure>", c.tolerance_mm, histogram_svg(&c.histogram, c.tolerance_mm)));
+        histograms.push_str(&format!(
+            "<figure><figcaption>{name}, ±{} mm</figcaption>{}</figure>",
+            c.tolerance_mm,
+            histogram_svg(&c.histogram, c.tolerance_mm)
+        ));
     }
-    let elements: String = r.elements.iter().map(|e| group_rows(&format!("{} (±{} mm)", e.name, e.tolerance_mm), &e.stats)).collect();
-    let img = |v: &View, alt: &str| format!("<img alt=\"{alt}\" width=\"{}\" height=\"{}\" src=\"data:image/png;base64,{}\">", v.width, v.height, base64(&png(v)));
+    let elements: String =
+        r.elements.iter().map(|e| group_rows(&format!("{} (±{} mm)", e.name, e.tolerance_mm), &e.stats)).collect();
+    let img = |v: &View, alt: &str| {
+        format!(
+            "<img alt=\"{alt}\" width=\"{}\" height=\"{}\" src=\"data:image/png;base64,{}\">",
+            v.width,
+            v.height,
+            base64(&png(v))
+        )
+    };
     let c = &r.counts;
     let counts = format!(
         "{} points read; {} compared; {} not compared (farther than {} m from every element){}.",
@@ -305,9 +376,19 @@ pub fn render(r: &Report, views: &[View; 2]) -> String {
         "<ul><li>Tolerance class: {} — girder ±{} mm, piers ±{} mm, foundation ±{} mm, terrain ±{} mm</li>\
          <li>Cut-off: {} m</li><li>Labels split structural points from clutter: {}</li><li>Sign: {}</li>\
          <li>Clusters: {} m cells, at least {} points</li><li>Scans: {}</li><li>Model: {}</li><li>asbuilt {}</li></ul>",
-        escape(&t.class), t.girder_mm, t.pier_mm, t.foundation_mm, t.terrain_mm, p.cutoff_m,
-        if p.labels_used { "yes" } else { "no" }, escape(&p.sign), p.cluster_cell_m, p.cluster_min_points,
-        escape(&r.scans.join(", ")), escape(&r.model), escape(&r.tool_version)
+        escape(&t.class),
+        t.girder_mm,
+        t.pier_mm,
+        t.foundation_mm,
+        t.terrain_mm,
+        p.cutoff_m,
+        if p.labels_used { "yes" } else { "no" },
+        escape(&p.sign),
+        p.cluster_cell_m,
+        p.cluster_min_points,
+        escape(&r.scans.join(", ")),
+        escape(&r.model),
+        escape(&r.tool_version)
     );
     let notes: String = r.notes.iter().map(|n| format!("<li>{}</li>", escape(n))).collect();
     TEMPLATE
@@ -332,7 +413,15 @@ mod tests {
 
     #[test]
     fn base64_matches_rfc4648_vectors() {
-        let cases = [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")];
+        let cases = [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ];
         for (i, o) in cases {
             assert_eq!(base64(i.as_bytes()), o);
         }

@@ -64,7 +64,11 @@ impl Reference {
 
     /// The search structure over every element.
     pub fn index(&self) -> Index {
-        let meshes: Vec<MeshRef> = self.elements.iter().map(|e| MeshRef { vertices: &e.mesh.vertices, triangles: &e.mesh.triangles }).collect();
+        let meshes: Vec<MeshRef> = self
+            .elements
+            .iter()
+            .map(|e| MeshRef { vertices: &e.mesh.vertices, triangles: &e.mesh.triangles })
+            .collect();
         Index::build(&meshes)
     }
 
@@ -164,7 +168,9 @@ pub fn deviations(reference: &Reference, index: &Index, cloud: &PointCloud, cuto
             for run in chunk.chunks(RUN) {
                 let pts: Vec<[f64; 3]> = run.iter().map(|&i| local[i as usize]).collect();
                 let found = index.nearest_run(&pts, cutoff, &mut hint, &mut scratch);
-                out.extend(found.into_iter().map(|r| r.map_or((f64::NAN, NONE), |(near, _)| (near.distance, near.element))));
+                out.extend(
+                    found.into_iter().map(|r| r.map_or((f64::NAN, NONE), |(near, _)| (near.distance, near.element))),
+                );
             }
             bar.inc(chunk.len() as u64);
             out
@@ -182,13 +188,16 @@ pub fn deviations(reference: &Reference, index: &Index, cloud: &PointCloud, cuto
 /// Point indices in Morton (Z-curve) order of their positions: neighbours in the order are neighbours in
 /// space whatever order the scan file had, which keeps the tree walk in cache and the hints good.
 fn morton_order(local: &[[f64; 3]]) -> Vec<u32> {
-    let (lo, hi) = local.par_iter().fold(
-        || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-        |(lo, hi), p| ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k]))),
-    ).reduce(
-        || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-        |a, b| ([0, 1, 2].map(|k| a.0[k].min(b.0[k])), [0, 1, 2].map(|k| a.1[k].max(b.1[k]))),
-    );
+    let (lo, hi) = local
+        .par_iter()
+        .fold(
+            || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |(lo, hi), p| ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k]))),
+        )
+        .reduce(
+            || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |a, b| ([0, 1, 2].map(|k| a.0[k].min(b.0[k])), [0, 1, 2].map(|k| a.1[k].max(b.1[k]))),
+        );
     let span = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max).max(1e-9);
     let scale = ((1u64 << 21) - 1) as f64 / span;
     let mut keys: Vec<(u64, u32)> = local
@@ -257,7 +266,11 @@ fn points_by_element(d: &Deviations, elements: usize) -> Vec<Vec<u32>> {
 /// The statistics of the points `idx` (each judged at its element's tolerance), split by labels.
 fn group(idx: &[u32], d: &Deviations, tol: &[f64], structural: Option<&[bool]>) -> report::Group {
     let pairs = |keep: &dyn Fn(usize) -> bool| -> Vec<(f64, f64)> {
-        idx.iter().map(|&i| i as usize).filter(|&i| keep(i)).map(|i| (d.distance[i], tol[d.element[i] as usize])).collect()
+        idx.iter()
+            .map(|&i| i as usize)
+            .filter(|&i| keep(i))
+            .map(|i| (d.distance[i], tol[d.element[i] as usize]))
+            .collect()
     };
     let all = stats::compute(&pairs(&|_| true));
     let (s, c) = match structural {
@@ -268,7 +281,8 @@ fn group(idx: &[u32], d: &Deviations, tol: &[f64], structural: Option<&[bool]>) 
 }
 
 /// The classes in report order.
-pub const CLASSES: [ElementClass; 4] = [ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation, ElementClass::Terrain];
+pub const CLASSES: [ElementClass; 4] =
+    [ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation, ElementClass::Terrain];
 
 /// The "primary" points of figures that show one population (histograms, clusters, 2D compares, views):
 /// structural points when labels are used, else every compared point.
@@ -293,15 +307,28 @@ pub fn analyse(
         .iter()
         .zip(&by)
         .zip(&tol)
-        .map(|((e, idx), &t)| report::ElementReport { id: e.id.clone(), name: e.name.clone(), class: e.class, tolerance_mm: t * 1e3, stats: group(idx, d, &tol, structural) })
+        .map(|((e, idx), &t)| report::ElementReport {
+            id: e.id.clone(),
+            name: e.name.clone(),
+            class: e.class,
+            tolerance_mm: t * 1e3,
+            stats: group(idx, d, &tol, structural),
+        })
         .collect();
     let classes = CLASSES
         .iter()
         .filter(|&&c| reference.elements.iter().any(|e| e.class == c))
         .map(|&c| {
-            let idx: Vec<u32> = reference.elements.iter().zip(&by).filter(|(e, _)| e.class == c).flat_map(|(_, v)| v.iter().copied()).collect();
+            let idx: Vec<u32> = reference
+                .elements
+                .iter()
+                .zip(&by)
+                .filter(|(e, _)| e.class == c)
+                .flat_map(|(_, v)| v.iter().copied())
+                .collect();
             let t = tolerance(&opts.tolerances, c);
-            let primary_d = idx.iter().map(|&i| i as usize).filter(|&i| primary(d, structural, i)).map(|i| d.distance[i]);
+            let primary_d =
+                idx.iter().map(|&i| i as usize).filter(|&i| primary(d, structural, i)).map(|i| d.distance[i]);
             report::ClassReport {
                 class: c,
                 tolerance_mm: t * 1e3,
@@ -312,7 +339,8 @@ pub fn analyse(
         })
         .collect();
     let compared: Vec<u32> = (0..cloud.len() as u32).filter(|&i| d.compared(i as usize)).collect();
-    let not = |want: bool| structural.map(|m| (0..cloud.len()).filter(|&i| !d.compared(i) && m[i] == want).count() as u64);
+    let not =
+        |want: bool| structural.map(|m| (0..cloud.len()).filter(|&i| !d.compared(i) && m[i] == want).count() as u64);
     let counts = report::Counts {
         total: cloud.len() as u64,
         compared: compared.len() as u64,

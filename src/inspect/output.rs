@@ -31,7 +31,8 @@ pub fn deviation_cloud(reference: &Reference, cloud: &PointCloud, ins: &Inspecti
 /// The report palette's colour of point `i`: its deviation in units of its element's tolerance, grey where
 /// not compared.
 fn point_colours<'a>(reference: &Reference, ins: &'a Inspection) -> impl Fn(usize) -> [u8; 3] + 'a {
-    let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&ins.report.parameters.tolerances, e.class)).collect();
+    let tol: Vec<f64> =
+        reference.elements.iter().map(|e| tolerance(&ins.report.parameters.tolerances, e.class)).collect();
     let d = &ins.deviations;
     move |i| if d.compared(i) { html::colour(d.distance[i] / tol[d.element[i] as usize]) } else { html::GREY }
 }
@@ -47,7 +48,8 @@ pub fn gltf_layer(reference: &Reference, cloud: &PointCloud, ins: &Inspection, l
         return None;
     }
     let n = limit.min(compared.len());
-    let chosen: Vec<usize> = (0..n).map(|k| compared[(k as u128 * compared.len() as u128 / n as u128) as usize]).collect();
+    let chosen: Vec<usize> =
+        (0..n).map(|k| compared[(k as u128 * compared.len() as u128 / n as u128) as usize]).collect();
     let colour = point_colours(reference, ins);
     let tolerances = &ins.report.parameters.tolerances;
     let mut classes: Vec<_> = reference.elements.iter().map(|e| e.class).collect();
@@ -86,7 +88,12 @@ pub fn gltf_layer(reference: &Reference, cloud: &PointCloud, ins: &Inspection, l
 
 /// Writes every output into `dir` (created if missing); returns the paths written. `coloured` is the
 /// inspected scan as [`deviation_cloud`] makes it (built once by the caller, who may need it again).
-pub fn write_outputs(reference: &Reference, coloured: &PointCloud, ins: &Inspection, dir: &Path) -> Result<Vec<PathBuf>> {
+pub fn write_outputs(
+    reference: &Reference,
+    coloured: &PointCloud,
+    ins: &Inspection,
+    dir: &Path,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create", e))?;
     let mut written = Vec::new();
     let json = dir.join("report.json");
@@ -94,7 +101,8 @@ pub fn write_outputs(reference: &Reference, coloured: &PointCloud, ins: &Inspect
     text.push('\n');
     atomic::write_bytes(&json, text.as_bytes())?;
     written.push(json);
-    let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&ins.report.parameters.tolerances, e.class)).collect();
+    let tol: Vec<f64> =
+        reference.elements.iter().map(|e| tolerance(&ins.report.parameters.tolerances, e.class)).collect();
     let views = html::views(reference, coloured, &ins.deviations, ins.structural.as_deref(), &tol);
     let page = dir.join("report.html");
     atomic::write_bytes(&page, html::render(&ins.report, &views).as_bytes())?;

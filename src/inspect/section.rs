@@ -45,12 +45,24 @@ impl Slab {
         }
         let normal = [(b[0] - a[0]) / h, (b[1] - a[1]) / h, 0.0];
         let origin = at(station)?;
-        Some(Slab { name: format!("girder station {station:.3} m"), origin, normal, half_width, classes: vec![ElementClass::Girder] })
+        Some(Slab {
+            name: format!("girder station {station:.3} m"),
+            origin,
+            normal,
+            half_width,
+            classes: vec![ElementClass::Girder],
+        })
     }
 
     /// The horizontal section of the piers at world height `h`.
     pub fn pier_height(h: f64, half_width: f64) -> Slab {
-        Slab { name: format!("piers at H {h:.3} m"), origin: [0.0, 0.0, h], normal: [0.0, 0.0, 1.0], half_width, classes: vec![ElementClass::Pier] }
+        Slab {
+            name: format!("piers at H {h:.3} m"),
+            origin: [0.0, 0.0, h],
+            normal: [0.0, 0.0, 1.0],
+            half_width,
+            classes: vec![ElementClass::Pier],
+        }
     }
 }
 
@@ -71,7 +83,9 @@ fn centre_line(set: &ElementSet) -> Vec<(f64, [f64; 3])> {
             _ => None,
         })
         .collect();
-    let Some(first) = segs.iter().min_by_key(|(id, g)| (girder_of(id), g.index)).map(|(id, _)| girder_of(id)) else { return Vec::new() };
+    let Some(first) = segs.iter().min_by_key(|(id, g)| (girder_of(id), g.index)).map(|(id, _)| girder_of(id)) else {
+        return Vec::new();
+    };
     segs.retain(|(id, _)| girder_of(id) == first);
     segs.sort_by_key(|(_, g)| g.index);
     let mut line = Vec::new();
@@ -94,13 +108,24 @@ fn unit(v: [f64; 3]) -> [f64; 3] {
 }
 
 /// The 2D compare of one slab; `tol` holds each element's tolerance, m.
-pub fn compare(slab: &Slab, reference: &Reference, cloud: &PointCloud, d: &Deviations, structural: Option<&[bool]>, tol: &[f64]) -> SectionReport {
+pub fn compare(
+    slab: &Slab,
+    reference: &Reference,
+    cloud: &PointCloud,
+    d: &Deviations,
+    structural: Option<&[bool]>,
+    tol: &[f64],
+) -> SectionReport {
     let frame = &reference.frame;
     let o = frame.to_local(slab.origin);
     let nrm = unit(frame.dir_to_local(unit(slab.normal)));
     // In-plane axes: "right" horizontal (up × normal, or local x for a horizontal plane) and "up".
     let right = if nrm[2].abs() > 0.999 { [1.0, 0.0, 0.0] } else { unit([nrm[1], -nrm[0], 0.0]) };
-    let up = [right[1] * nrm[2] - right[2] * nrm[1], right[2] * nrm[0] - right[0] * nrm[2], right[0] * nrm[1] - right[1] * nrm[0]];
+    let up = [
+        right[1] * nrm[2] - right[2] * nrm[1],
+        right[2] * nrm[0] - right[0] * nrm[2],
+        right[0] * nrm[1] - right[1] * nrm[0],
+    ];
     let dotp = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let wanted = |i: usize| {
         let e = &reference.elements[d.element[i] as usize];
@@ -114,10 +139,13 @@ pub fn compare(slab: &Slab, reference: &Reference, cloud: &PointCloud, d: &Devia
             (dotp(rel, nrm).abs() <= slab.half_width).then_some((i, rel))
         })
         .collect();
-    let stats_of = |pts: &[(usize, [f64; 3])]| stats::compute(&pts.iter().map(|&(i, _)| (d.distance[i], tol[d.element[i] as usize])).collect::<Vec<_>>());
+    let stats_of = |pts: &[(usize, [f64; 3])]| {
+        stats::compute(&pts.iter().map(|&(i, _)| (d.distance[i], tol[d.element[i] as usize])).collect::<Vec<_>>())
+    };
     let mut elements = Vec::new();
     for (k, e) in reference.elements.iter().enumerate() {
-        let mine: Vec<(usize, [f64; 3])> = inside.iter().copied().filter(|&(i, _)| d.element[i] as usize == k).collect();
+        let mine: Vec<(usize, [f64; 3])> =
+            inside.iter().copied().filter(|&(i, _)| d.element[i] as usize == k).collect();
         if let Some(s) = stats_of(&mine) {
             elements.push((e.id.clone(), s));
         }
@@ -159,7 +187,10 @@ mod tests {
         let slab = Slab::girder_station(&set, 20.0, 0.05).unwrap();
         let start = sample::girder_point(0.0, 0.0, 0.0);
         let along = (0..2).map(|k| (slab.origin[k] - start[k]) * d[k]).sum::<f64>();
-        assert!((along - 20.0).abs() < 1e-6 && (slab.normal[0] - d[0]).abs() < 1e-9 && (slab.normal[1] - d[1]).abs() < 1e-9, "{slab:?}");
+        assert!(
+            (along - 20.0).abs() < 1e-6 && (slab.normal[0] - d[0]).abs() < 1e-9 && (slab.normal[1] - d[1]).abs() < 1e-9,
+            "{slab:?}"
+        );
         // Bent onto a 400 m radius about the girder start: at arc length 100 m the plane is square to the
         // arc there, 100/400 rad round from the start direction.
         let r = 400.0;

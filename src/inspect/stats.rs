@@ -148,7 +148,13 @@ pub fn compute(points: &[(f64, f64)]) -> Option<Stats> {
         p95_mm: mm(percentile(&mut sorted, 95.0)),
         p99_mm: mm(percentile(&mut sorted, 99.0)),
         mean_abs_mm: mm(sum_abs / n),
-        loa: LoaBands { loa50_pct: pct(loa[0]), loa40_pct: pct(loa[1]), loa30_pct: pct(loa[2]), loa20_pct: pct(loa[3]), loa10_pct: pct(loa[4]) },
+        loa: LoaBands {
+            loa50_pct: pct(loa[0]),
+            loa40_pct: pct(loa[1]),
+            loa30_pct: pct(loa[2]),
+            loa20_pct: pct(loa[3]),
+            loa10_pct: pct(loa[4]),
+        },
     })
 }
 
@@ -226,7 +232,11 @@ mod tests {
         assert!(close(s.p50_mm, 10.0) && close(s.p5_mm, -40.0) && close(s.p95_mm, 60.0) && close(s.p99_mm, 60.0));
         // LOA bands: 0 → 50; 10, 10, 20, 40, 60 → 30, 30, 20, 20, 10.
         assert!(close(s.loa.loa50_pct, 100.0 / 6.0) && close(s.loa.loa40_pct, 0.0));
-        assert!(close(s.loa.loa30_pct, 200.0 / 6.0) && close(s.loa.loa20_pct, 200.0 / 6.0) && close(s.loa.loa10_pct, 100.0 / 6.0));
+        assert!(
+            close(s.loa.loa30_pct, 200.0 / 6.0)
+                && close(s.loa.loa20_pct, 200.0 / 6.0)
+                && close(s.loa.loa10_pct, 100.0 / 6.0)
+        );
     }
 
     #[test]

@@ -48,14 +48,20 @@ pub fn loft(rings: &[Vec<[f64; 3]>], cap: Cap) -> Result<Mesh, String> {
 /// Quad `a b c d` (a, d on one ring, b, c on the next) as two triangles keeping the quad's winding.
 fn split_quad(v: &[[f64; 3]], a: u32, b: u32, c: u32, d: u32) -> [[u32; 3]; 2] {
     let p = |i: u32| v[i as usize];
-    let worst = |t: [[u32; 3]; 2]| t.iter().map(|t| min_angle_deg(p(t[0]), p(t[1]), p(t[2]))).fold(f64::INFINITY, f64::min);
+    let worst =
+        |t: [[u32; 3]; 2]| t.iter().map(|t| min_angle_deg(p(t[0]), p(t[1]), p(t[2]))).fold(f64::INFINITY, f64::min);
     let ac = [[a, b, c], [a, c, d]];
     let bd = [[a, b, d], [d, b, c]];
     if worst(bd) > worst(ac) { bd } else { ac }
 }
 
 /// Triangles of a cap with the winding of the ring (vertex indices offset by `base`).
-fn cap_triangles(vertices: &mut Vec<[f64; 3]>, ring: &[[f64; 3]], base: u32, cap: Cap) -> Result<Vec<[u32; 3]>, String> {
+fn cap_triangles(
+    vertices: &mut Vec<[f64; 3]>,
+    ring: &[[f64; 3]],
+    base: u32,
+    cap: Cap,
+) -> Result<Vec<[u32; 3]>, String> {
     match cap {
         Cap::EarClip => Ok(ear_clip(ring)?.into_iter().map(|t| t.map(|i| base + i as u32)).collect()),
         Cap::Fan => {
@@ -108,9 +114,11 @@ fn improve_by_flips(pts: &[[f64; 2]], tris: &mut [[usize; 3]]) {
         for i in 0..tris.len() {
             for e in 0..3 {
                 let (a, b, c) = (tris[i][e], tris[i][(e + 1) % 3], tris[i][(e + 2) % 3]);
-                let Some((j, d)) = tris.iter().enumerate().find_map(|(j, t)| {
-                    (0..3).find(|&f| t[f] == b && t[(f + 1) % 3] == a).map(|f| (j, t[(f + 2) % 3]))
-                }) else {
+                let Some((j, d)) = tris
+                    .iter()
+                    .enumerate()
+                    .find_map(|(j, t)| (0..3).find(|&f| t[f] == b && t[(f + 1) % 3] == a).map(|f| (j, t[(f + 2) % 3])))
+                else {
                     continue;
                 };
                 // Quad a d b c (counter-clockwise); the new diagonal c–d must lie inside it.
@@ -244,7 +252,8 @@ mod tests {
     #[test]
     fn ear_clipping_handles_reflex_vertices() {
         // An L shape: one reflex corner, area 3.
-        let l = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [1.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 2.0, 0.0]];
+        let l =
+            vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [1.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 2.0, 0.0]];
         let tris = ear_clip(&l).unwrap();
         let area: f64 = tris.iter().map(|t| polygon_area(&[l[t[0]], l[t[1]], l[t[2]]])).sum();
         assert_eq!(tris.len(), 4);

@@ -108,26 +108,35 @@ impl Mesh {
 
     /// Signed volume by the divergence theorem, m³ (positive for an outward closed mesh).
     pub fn volume(&self) -> f64 {
-        self.triangles.iter().map(|t| {
-            let [a, b, c] = self.corners(t);
-            dot(a, cross(b, c)) / 6.0
-        }).sum()
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = self.corners(t);
+                dot(a, cross(b, c)) / 6.0
+            })
+            .sum()
     }
 
     /// Total triangle area, m².
     pub fn area(&self) -> f64 {
-        self.triangles.iter().map(|t| {
-            let [a, b, c] = self.corners(t);
-            norm(cross(sub(b, a), sub(c, a))) / 2.0
-        }).sum()
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = self.corners(t);
+                norm(cross(sub(b, a), sub(c, a))) / 2.0
+            })
+            .sum()
     }
 
     /// The smallest triangle angle of the mesh, degrees.
     pub fn min_angle(&self) -> f64 {
-        self.triangles.iter().map(|t| {
-            let [a, b, c] = self.corners(t);
-            min_angle_deg(a, b, c)
-        }).fold(f64::INFINITY, f64::min)
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = self.corners(t);
+                min_angle_deg(a, b, c)
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Reverses every triangle (turns an inward mesh outward).
@@ -232,8 +241,14 @@ mod tests {
     pub fn cuboid() -> Mesh {
         let (x, y, z) = (2.0, 3.0, 4.0);
         let vertices = vec![
-            [0.0, 0.0, 0.0], [x, 0.0, 0.0], [x, y, 0.0], [0.0, y, 0.0],
-            [0.0, 0.0, z], [x, 0.0, z], [x, y, z], [0.0, y, z],
+            [0.0, 0.0, 0.0],
+            [x, 0.0, 0.0],
+            [x, y, 0.0],
+            [0.0, y, 0.0],
+            [0.0, 0.0, z],
+            [x, 0.0, z],
+            [x, y, z],
+            [0.0, y, z],
         ];
         let quads = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
         let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
@@ -287,10 +302,12 @@ mod tests {
 
     #[test]
     fn slivers_are_refused() {
-        let m = Mesh { vertices: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [5.0, 0.02, 0.0]], triangles: vec![[0, 1, 2]] };
+        let m =
+            Mesh { vertices: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [5.0, 0.02, 0.0]], triangles: vec![[0, 1, 2]] };
         let e = m.check(Kind::Surface).unwrap_err();
         assert!(e.starts_with("triangle 0 is a sliver (smallest angle 0.229°"), "{e}");
-        let ok = Mesh { vertices: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [5.0, 0.05, 0.0]], triangles: vec![[0, 1, 2]] };
+        let ok =
+            Mesh { vertices: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [5.0, 0.05, 0.0]], triangles: vec![[0, 1, 2]] };
         assert_eq!(ok.check(Kind::Surface), Ok(()));
         let mut down = ok.clone();
         down.flip();

@@ -18,7 +18,9 @@ pub mod loft;
 pub mod mesh;
 pub mod sample;
 
-use crate::element::{Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain};
+use crate::element::{
+    Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain,
+};
 use loft::Cap;
 use mesh::{Kind, MIN_ANGLE_DEG, Mesh, dot, norm, polygon_area, sub};
 
@@ -49,7 +51,14 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { smooth_crown: false, fillets: false, fillet_segments: 4, cylinder_tolerance: 0.01, circle_sagitta: CIRCLE_SAGITTA, align_to_girder: false }
+        Options {
+            smooth_crown: false,
+            fillets: false,
+            fillet_segments: 4,
+            cylinder_tolerance: 0.01,
+            circle_sagitta: CIRCLE_SAGITTA,
+            align_to_girder: false,
+        }
     }
 }
 
@@ -131,7 +140,9 @@ pub fn circle_ring(c: [f64; 3], r: f64, n: usize) -> Vec<[f64; 3]> {
 /// the model's cylinders and the IFC reader's extruded circle profiles, so both give the same triangles.
 pub fn circle_prism(radius: f64, sweep: [f64; 3], sagitta: f64) -> Result<Mesh, String> {
     if !(radius > 0.0) || sweep[2] == 0.0 {
-        return Err(format!("a circle prism needs a positive radius and a sweep out of its plane (radius {radius}, sweep {sweep:?})"));
+        return Err(format!(
+            "a circle prism needs a positive radius and a sweep out of its plane (radius {radius}, sweep {sweep:?})"
+        ));
     }
     let base = circle_ring([0.0; 3], radius, circle_vertices(radius, sagitta));
     let top: Vec<[f64; 3]> = base.iter().map(|p| mesh::add(*p, sweep)).collect();
@@ -224,7 +235,11 @@ pub struct BuildError {
 impl BuildError {
     /// The crate error for the elements file `path`, naming the element.
     pub fn at(self, path: &std::path::Path) -> crate::Error {
-        crate::Error::input(path, crate::error::Location::Key(format!("elements[{}]", self.element)), format!("{}: {}", self.id, self.reason))
+        crate::Error::input(
+            path,
+            crate::error::Location::Key(format!("elements[{}]", self.element)),
+            format!("{}: {}", self.id, self.reason),
+        )
     }
 }
 
@@ -246,7 +261,8 @@ pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
     let frame = choose_frame(set, opts);
     let mut solids: Vec<Option<Solid>> = vec![None; set.elements.len()];
     let girder: Vec<usize> = {
-        let mut g: Vec<usize> = (0..set.elements.len()).filter(|&i| set.elements[i].class() == ElementClass::Girder).collect();
+        let mut g: Vec<usize> =
+            (0..set.elements.len()).filter(|&i| set.elements[i].class() == ElementClass::Girder).collect();
         g.sort_by_key(|&i| match &set.elements[i].geometry {
             Geometry::GirderSegment(s) => s.index,
             _ => 0,
@@ -282,7 +298,11 @@ fn choose_frame(set: &ElementSet, opts: &Options) -> LocalFrame {
             }
         }
     }
-    let origin = if lo[0].is_finite() { [((lo[0] + hi[0]) / 2.0).round(), ((lo[1] + hi[1]) / 2.0).round(), lo[2].floor()] } else { [0.0; 3] };
+    let origin = if lo[0].is_finite() {
+        [((lo[0] + hi[0]) / 2.0).round(), ((lo[1] + hi[1]) / 2.0).round(), lo[2].floor()]
+    } else {
+        [0.0; 3]
+    };
     let rotation = set
         .elements
         .iter()
@@ -298,13 +318,22 @@ fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
     match g {
         Geometry::GirderSegment(s) => s.sections.iter().flat_map(|x| x.points.iter().map(|v| v.p)).collect(),
         Geometry::Pier(p) => p.sections.iter().flat_map(|x| x.corners.iter().map(|v| v.p)).collect(),
-        Geometry::Footing(f) => f.circles.iter().flat_map(|c| [[c.centre[0], c.centre[1], f.z_min], [c.centre[0], c.centre[1], f.z_max]]).collect(),
+        Geometry::Footing(f) => f
+            .circles
+            .iter()
+            .flat_map(|c| [[c.centre[0], c.centre[1], f.z_min], [c.centre[0], c.centre[1], f.z_max]])
+            .collect(),
         Geometry::Terrain(t) => t.vertices.clone(),
     }
 }
 
 /// The girder's segments in index order, junctions shared, lofted.
-fn girder_solids(set: &ElementSet, order: &[usize], frame: &LocalFrame, opts: &Options) -> Result<Vec<(usize, Solid)>, BuildError> {
+fn girder_solids(
+    set: &ElementSet,
+    order: &[usize],
+    frame: &LocalFrame,
+    opts: &Options,
+) -> Result<Vec<(usize, Solid)>, BuildError> {
     let seg = |i: usize| match &set.elements[i].geometry {
         Geometry::GirderSegment(s) => s,
         _ => unreachable!("girder order holds girder segments only"),
@@ -315,7 +344,10 @@ fn girder_solids(set: &ElementSet, order: &[usize], frame: &LocalFrame, opts: &O
         smooth_crown(&mut sections, order.first().map(|&i| local_axis(&seg(i).axis, frame)));
     }
     if opts.fillets {
-        let radii: Vec<Option<&[f64]>> = order.iter().flat_map(|&i| seg(i).sections.iter().map(|s| s.fillet_radii.as_ref().map(|r| &r[..]))).collect();
+        let radii: Vec<Option<&[f64]>> = order
+            .iter()
+            .flat_map(|&i| seg(i).sections.iter().map(|s| s.fillet_radii.as_ref().map(|r| &r[..])))
+            .collect();
         apply_fillets(&radii, &mut sections, opts.fillet_segments);
     }
     for k in 1..sections.len() {
@@ -348,7 +380,10 @@ fn girder_solids(set: &ElementSet, order: &[usize], frame: &LocalFrame, opts: &O
 
 /// The fitted sections of a segment in local coordinates, nine points each (IP1..IP9).
 fn girder_sections(g: &GirderSegment, frame: &LocalFrame) -> Vec<Section> {
-    g.sections.iter().map(|s| Section { s: s.station, ring: s.points.iter().map(|v| frame.to_local(v.p)).collect() }).collect()
+    g.sections
+        .iter()
+        .map(|s| Section { s: s.station, ring: s.points.iter().map(|v| frame.to_local(v.p)).collect() })
+        .collect()
 }
 
 /// Rounds the corners that have a fitted radius in every section (`radii` in the order of the flattened
@@ -367,7 +402,9 @@ fn apply_fillets(radii: &[Option<&[f64]>], sections: &mut [Vec<Section>], segmen
             if !ok {
                 return 0;
             }
-            let arc = pairs().map(|(r, s)| r.map_or(0.0, |r| r[j]) * loft::corner_turn(&s.ring, j)).fold(f64::INFINITY, f64::min);
+            let arc = pairs()
+                .map(|(r, s)| r.map_or(0.0, |r| r[j]) * loft::corner_turn(&s.ring, j))
+                .fold(f64::INFINITY, f64::min);
             ((arc / limit.max(1e-9)).floor() as usize).clamp(1, segments.max(1))
         })
         .collect();
@@ -419,7 +456,8 @@ fn smooth_crown(sections: &mut [Vec<Section>], axis: Option<Axis>) {
     let (ip4, ip5, ip6) = (3usize, 4usize, 5usize);
     let edges_mid = |s: &Section| mesh::scale(mesh::add(s.ring[ip4], s.ring[ip6]), 0.5);
     let along = |s: &Section| dot(sub(s.ring[ip5], axis.origin), axis.direction);
-    let samples: Vec<(f64, [f64; 3])> = sections.iter().flatten().map(|s| (along(s), sub(s.ring[ip5], edges_mid(s)))).collect();
+    let samples: Vec<(f64, [f64; 3])> =
+        sections.iter().flatten().map(|s| (along(s), sub(s.ring[ip5], edges_mid(s)))).collect();
     let lines: Vec<(f64, f64)> = (0..3).map(|k| line_fit(samples.iter().map(|(t, p)| (*t, p[k])))).collect();
     for s in sections.iter_mut().flatten() {
         let t = along(s);
@@ -442,7 +480,10 @@ fn line_fit(pts: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
 fn local_axis(a: &Axis, frame: &LocalFrame) -> Axis {
     let d = frame.dir_to_local(a.direction);
     let len = norm(d);
-    Axis { origin: frame.to_local(a.origin), direction: if len > 0.0 { mesh::scale(d, 1.0 / len) } else { [0.0, 0.0, 1.0] } }
+    Axis {
+        origin: frame.to_local(a.origin),
+        direction: if len > 0.0 { mesh::scale(d, 1.0 / len) } else { [0.0, 0.0, 1.0] },
+    }
 }
 
 fn centroid(ring: &[[f64; 3]]) -> [f64; 3] {
@@ -497,10 +538,18 @@ fn sections_between(sections: &[Section], lo: f64, hi: f64) -> Vec<Section> {
 }
 
 fn pier_solid(e: &ElementDef, p: &Pier, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
-    let fitted: Vec<Section> = p.sections.iter().map(|s| Section { s: s.station, ring: s.corners.iter().map(|v| frame.to_local(v.p)).collect() }).collect();
+    let fitted: Vec<Section> = p
+        .sections
+        .iter()
+        .map(|s| Section { s: s.station, ring: s.corners.iter().map(|v| frame.to_local(v.p)).collect() })
+        .collect();
     let mut nested = vec![fitted];
     if opts.fillets {
-        apply_fillets(&vec![p.fillet_radii.as_ref().map(|r| &r[..]); p.sections.len()], &mut nested, opts.fillet_segments);
+        apply_fillets(
+            &vec![p.fillet_radii.as_ref().map(|r| &r[..]); p.sections.len()],
+            &mut nested,
+            opts.fillet_segments,
+        );
     }
     let secs = sections_between(&nested[0], p.bottom.station, p.top.station);
     let length = p.top.station - p.bottom.station;
@@ -538,7 +587,8 @@ fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options
         }
         None => {
             // Slices in height order (the elements file does not require it).
-            let mut fitted: Vec<Section> = f.circles.iter().map(|c| Section { s: c.z, ring: ring(centre(c), c.radius) }).collect();
+            let mut fitted: Vec<Section> =
+                f.circles.iter().map(|c| Section { s: c.z, ring: ring(centre(c), c.radius) }).collect();
             fitted.sort_by(|a, b| a.s.total_cmp(&b.s));
             let secs = sections_between(&fitted, f.z_min, f.z_max);
             lofted_solid(e, f.index, &secs, Cap::Fan, |m, secs| {
@@ -573,7 +623,8 @@ fn constant_circle(f: &Footing, frame: &LocalFrame, tol: f64) -> Option<([f64; 3
 }
 
 fn terrain_solid(e: &ElementDef, t: &Terrain, frame: &LocalFrame) -> Result<Solid, String> {
-    let mut mesh = Mesh { vertices: t.vertices.iter().map(|p| frame.to_local(*p)).collect(), triangles: t.triangles.clone() };
+    let mut mesh =
+        Mesh { vertices: t.vertices.iter().map(|p| frame.to_local(*p)).collect(), triangles: t.triangles.clone() };
     let mut filled = t.filled.clone();
     let peeled = mesh.drop_slivers(&mut filled);
     mesh.check(Kind::Surface)?;
@@ -581,13 +632,22 @@ fn terrain_solid(e: &ElementDef, t: &Terrain, frame: &LocalFrame) -> Result<Soli
     let quantities = Quantities { outer_surface_area: area, gross_surface_area: area, ..Default::default() };
     let mut solid = solid_of(e, 1, Body::Surface { mesh, filled }, quantities);
     if peeled > 0 {
-        solid.quality.warnings.push(format!("{peeled} sliver triangles (smallest angle < {MIN_ANGLE_DEG}°) left out of the surface"));
+        solid
+            .quality
+            .warnings
+            .push(format!("{peeled} sliver triangles (smallest angle < {MIN_ANGLE_DEG}°) left out of the surface"));
     }
     Ok(solid)
 }
 
 /// Lofts `secs`, checks the mesh, and computes the quantities with `quantities`.
-fn lofted_solid(e: &ElementDef, index: u32, secs: &[Section], cap: Cap, quantities: impl Fn(&Mesh, &[Section]) -> Quantities) -> Result<Solid, String> {
+fn lofted_solid(
+    e: &ElementDef,
+    index: u32,
+    secs: &[Section],
+    cap: Cap,
+    quantities: impl Fn(&Mesh, &[Section]) -> Quantities,
+) -> Result<Solid, String> {
     if let Some(s) = secs.iter().find(|s| !loft::is_simple(&s.ring)) {
         return Err(format!("the section at station {:.3} m intersects itself (corners out of order?)", s.s));
     }

@@ -77,10 +77,14 @@ pub fn section_yz(u: f64) -> [[f64; 2]; 9] {
 /// Exact cross-section area at station `u` (shoelace formula on [`section_yz`]).
 pub fn section_area(u: f64) -> f64 {
     let p = section_yz(u);
-    (0..9).map(|i| {
-        let (a, b) = (p[i], p[(i + 1) % 9]);
-        a[0] * b[1] - b[0] * a[1]
-    }).sum::<f64>().abs() / 2.0
+    (0..9)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % 9]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        .abs()
+        / 2.0
 }
 
 fn vertex(p: [f64; 3], status: VertexStatus) -> Vertex {
@@ -96,7 +100,9 @@ fn girder_segment(index: u32, from: f64, to: f64, spacing: f64) -> ElementDef {
             let u = from + station;
             let yz = section_yz(u);
             // The far cantilever edge (IP6, IP7) is occluded over the first segment, as on the reference bridge.
-            let status = |i: usize| if index == 1 && (i == 5 || i == 6) { VertexStatus::Inferred } else { VertexStatus::Measured };
+            let status = |i: usize| {
+                if index == 1 && (i == 5 || i == 6) { VertexStatus::Inferred } else { VertexStatus::Measured }
+            };
             let points = std::array::from_fn(|i| vertex(girder_point(u, yz[i][0], yz[i][1]), status(i)));
             GirderSection { station, points, fillet_radii: None }
         })
@@ -106,7 +112,11 @@ fn girder_segment(index: u32, from: f64, to: f64, spacing: f64) -> ElementDef {
     ElementDef {
         id: format!("girder_segment_{index}"),
         name: format!("Girder segment {index}"),
-        geometry: Geometry::GirderSegment(GirderSegment { index, axis: Axis { origin: girder_point(from, 0.0, 0.0), direction: d }, sections }),
+        geometry: Geometry::GirderSegment(GirderSegment {
+            index,
+            axis: Axis { origin: girder_point(from, 0.0, 0.0), direction: d },
+            sections,
+        }),
         quality: quality(120_000 * slices as u64 / 10, 0.0031, slices, inferred, index == 1),
         provenance: provenance("girder.laz", "box girder: 9 face lines per slice, intersected"),
     }
@@ -118,14 +128,26 @@ fn quality(points: u64, rms: f64, slices: u32, inferred: f64, occluded: bool) ->
         residual_rms: rms,
         slices_total: slices + u32::from(occluded),
         slices_used: slices,
-        dropped: if occluded { vec![DroppedSlice { station: 1.25, reason: "too few points on the web faces".into() }] } else { vec![] },
+        dropped: if occluded {
+            vec![DroppedSlice { station: 1.25, reason: "too few points on the web faces".into() }]
+        } else {
+            vec![]
+        },
         inferred_share: inferred,
-        warnings: if occluded { vec!["cantilever edge IP6–IP7 inferred from neighbouring slices".into()] } else { vec![] },
+        warnings: if occluded {
+            vec!["cantilever edge IP6–IP7 inferred from neighbouring slices".into()]
+        } else {
+            vec![]
+        },
     }
 }
 
 fn provenance(file: &str, method: &str) -> Provenance {
-    Provenance { sources: vec![format!("scans/{file}").into()], method: method.into(), parameters: serde_json::Map::new() }
+    Provenance {
+        sources: vec![format!("scans/{file}").into()],
+        method: method.into(),
+        parameters: serde_json::Map::new(),
+    }
 }
 
 /// Pier `index` (1-based) at [`PIER_STATIONS`]: fitted every 0.5 m from 0.5 m to 9 m above the foundation,
@@ -140,7 +162,8 @@ fn pier(index: u32) -> ElementDef {
     let sections: Vec<PierSection> = (1..=18)
         .map(|k| {
             let s = 0.5 * k as f64;
-            let corners = [(-a, -b), (a, -b), (a, b), (-a, b)].map(|(x, y)| vertex(corner(s, x, y), VertexStatus::Measured));
+            let corners =
+                [(-a, -b), (a, -b), (a, b), (-a, b)].map(|(x, y)| vertex(corner(s, x, y), VertexStatus::Measured));
             PierSection { station: s, corners }
         })
         .collect();
@@ -225,7 +248,8 @@ pub fn small_bridge() -> ElementSet {
 
 /// The sample bridge with girder sections every `spacing` metres (a divisor of the segment lengths).
 pub fn bridge(spacing: f64) -> ElementSet {
-    let mut elements: Vec<ElementDef> = (0..3).map(|k| girder_segment(k as u32 + 1, SEGMENT_ENDS[k], SEGMENT_ENDS[k + 1], spacing)).collect();
+    let mut elements: Vec<ElementDef> =
+        (0..3).map(|k| girder_segment(k as u32 + 1, SEGMENT_ENDS[k], SEGMENT_ENDS[k + 1], spacing)).collect();
     elements.extend([pier(1), pier(2), footing(), terrain()]);
     ElementSet::new("Sample bridge (Brücke)", 25832, elements)
 }

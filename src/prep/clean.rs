@@ -17,8 +17,8 @@
 //! ([`super::knn::Index`], f32 offsets from the cloud's centre). Queries run
 //! in parallel and results are collected in point order, so the output is the same for any thread count.
 
-use super::sets::Sets;
 use super::knn::{self, Index};
+use super::sets::Sets;
 use super::voxel;
 use crate::cloud::{PointCloud, QUANTUM};
 use crate::error::{Error, Result};
@@ -50,7 +50,8 @@ impl CleanOptions {
         CleanOptions {
             sor: (c.sor_k > 0).then_some((c.sor_k, c.sor_sigma)),
             radius: (c.radius > 0.0 && c.radius_min_neighbours > 0).then_some((c.radius, c.radius_min_neighbours)),
-            min_cluster: (c.cluster_radius > 0.0 && c.cluster_min_points > 1).then_some((c.cluster_radius, c.cluster_min_points)),
+            min_cluster: (c.cluster_radius > 0.0 && c.cluster_min_points > 1)
+                .then_some((c.cluster_radius, c.cluster_min_points)),
             voxel: (c.voxel > 0.0).then_some(c.voxel),
         }
     }
@@ -119,10 +120,18 @@ pub fn clean(cloud: &PointCloud, opts: &CleanOptions) -> Result<Cleaned> {
     opts.validate()?;
     let mut current = cloud.clone();
     let mut steps = Vec::new();
-    let mut step = |current: &mut PointCloud, name: &str, parameters: String, keep: Vec<usize>, threshold, components| {
-        steps.push(StepReport { step: name.into(), parameters, before: current.len(), removed: current.len() - keep.len(), threshold, components });
-        *current = current.select(&keep);
-    };
+    let mut step =
+        |current: &mut PointCloud, name: &str, parameters: String, keep: Vec<usize>, threshold, components| {
+            steps.push(StepReport {
+                step: name.into(),
+                parameters,
+                before: current.len(),
+                removed: current.len() - keep.len(),
+                threshold,
+                components,
+            });
+            *current = current.select(&keep);
+        };
     if let Some((k, sigma)) = opts.sor {
         let (keep, threshold) = statistical(&current, k, sigma);
         step(&mut current, "statistical", format!("k = {k}, σ × {sigma}"), keep, Some(threshold), None);
@@ -133,7 +142,14 @@ pub fn clean(cloud: &PointCloud, opts: &CleanOptions) -> Result<Cleaned> {
     }
     if let Some((r, n)) = opts.min_cluster {
         let (keep, found, dropped) = min_cluster(&current, r, n);
-        step(&mut current, "min_cluster", format!("components of ≥ {n} points linked within {r} m"), keep, None, Some((found, dropped)));
+        step(
+            &mut current,
+            "min_cluster",
+            format!("components of ≥ {n} points linked within {r} m"),
+            keep,
+            None,
+            Some((found, dropped)),
+        );
     }
     if let Some(v) = opts.voxel {
         let keep = voxel::representatives(&current, v)?;
@@ -163,9 +179,12 @@ fn index(cloud: &PointCloud) -> Option<Index> {
 /// The k nearest of every point come from one whole-cloud [`knn::Grid`] pass over the exact integer
 /// coordinates (a point's duplicates count as neighbours at distance 0, as in Open3D and PCL).
 pub fn statistical(cloud: &PointCloud, k: usize, sigma: f64) -> (Vec<usize>, f64) {
-    let Some(grid) = knn::Grid::from_quanta(cloud.raw(), QUANTUM) else { return ((0..cloud.len()).collect(), f64::NAN) };
+    let Some(grid) = knn::Grid::from_quanta(cloud.raw(), QUANTUM) else {
+        return ((0..cloud.len()).collect(), f64::NAN);
+    };
     let q = grid.quantum();
-    let mean: Vec<f64> = grid.map_knn_distances(k, |_, nb| nb.iter().map(|&d| (d as f64).sqrt()).sum::<f64>() * q / nb.len().max(1) as f64);
+    let mean: Vec<f64> = grid
+        .map_knn_distances(k, |_, nb| nb.iter().map(|&d| (d as f64).sqrt()).sum::<f64>() * q / nb.len().max(1) as f64);
     // Sequential sums: the same bits whatever the thread count.
     let n = mean.len() as f64;
     let mu = mean.iter().sum::<f64>() / n;
@@ -179,7 +198,11 @@ pub fn radius(cloud: &PointCloud, r: f64, n: usize) -> Vec<usize> {
     let Some(tree) = index(cloud) else { return Vec::new() };
     let raw = cloud.raw();
     // Counting in the tree's f32 offsets; a neighbour within 15 µm of the radius may count either way.
-    let keep: Vec<bool> = (0..raw.len()).into_par_iter().with_min_len(1024).map(|i| tree.count_within(at(raw, i), r, n + 1) > n).collect();
+    let keep: Vec<bool> = (0..raw.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| tree.count_within(at(raw, i), r, n + 1) > n)
+        .collect();
     (0..raw.len()).filter(|&i| keep[i]).collect()
 }
 
@@ -198,7 +221,8 @@ pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, 
     let Some(cubes) = Cubes::new(raw, r) else { return min_cluster_tree(cloud, r, n) };
     let mut sets = Sets::new(cubes.len());
     let near: Vec<[i64; 3]> = offsets(1);
-    let far: Vec<[i64; 3]> = offsets(2).into_iter().filter(|d| d.iter().any(|v| v.abs() == 2) && cubes.may_link(*d)).collect();
+    let far: Vec<[i64; 3]> =
+        offsets(2).into_iter().filter(|d| d.iter().any(|v| v.abs() == 2) && cubes.may_link(*d)).collect();
     for (pass, offs) in [near, far].iter().enumerate() {
         let roots: Vec<u32> = (0..cubes.len() as u32).map(|c| sets.root(c)).collect();
         let links: Vec<Vec<u32>> = (0..cubes.len())
@@ -225,8 +249,10 @@ pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, 
     }
     let found = size.iter().filter(|&&s| s > 0).count();
     let dropped = size.iter().filter(|&&s| s > 0 && s < n).count();
-    let mut keep: Vec<usize> =
-        (0..cubes.len()).filter(|&c| size[roots[c] as usize] >= n).flat_map(|c| cubes.members(c).iter().map(|&i| i as usize)).collect();
+    let mut keep: Vec<usize> = (0..cubes.len())
+        .filter(|&c| size[roots[c] as usize] >= n)
+        .flat_map(|c| cubes.members(c).iter().map(|&i| i as usize))
+        .collect();
     keep.par_sort_unstable();
     (keep, found, dropped)
 }
@@ -267,7 +293,8 @@ impl<'a> Cubes<'a> {
             return None;
         }
         let r2 = (rq * rq).floor() as i64;
-        let mut keyed: Vec<([i64; 3], u32)> = raw.par_iter().enumerate().map(|(i, p)| (p.map(|v| (v as i64).div_euclid(side)), i as u32)).collect();
+        let mut keyed: Vec<([i64; 3], u32)> =
+            raw.par_iter().enumerate().map(|(i, p)| (p.map(|v| (v as i64).div_euclid(side)), i as u32)).collect();
         keyed.par_sort_unstable();
         let mut keys = Vec::new();
         let mut start = Vec::new();
@@ -312,7 +339,10 @@ impl<'a> Cubes<'a> {
             self.members(c)
                 .iter()
                 .map(|&i| self.raw[i as usize].map(|v| v as i64))
-                .filter(|p| (0..3).map(|k| (lo[k] - p[k]).max(p[k] - (lo[k] + self.side - 1)).max(0).pow(2)).sum::<i64>() <= self.r2)
+                .filter(|p| {
+                    (0..3).map(|k| (lo[k] - p[k]).max(p[k] - (lo[k] + self.side - 1)).max(0).pow(2)).sum::<i64>()
+                        <= self.r2
+                })
                 .collect()
         };
         let (pa, pb) = (close(a, b), close(b, a));
@@ -365,7 +395,8 @@ mod tests {
             (h >> 11) as f64 / (1u64 << 53) as f64
         };
         // Sparse random points in a 4 m × 4 m × 1 m box: many components of every size near r = 0.1 m.
-        let pts: Vec<[f64; 3]> = (0..3000).map(|_| [500_000.0 + 4.0 * f(), 6_600_000.0 + 4.0 * f(), 150.0 + f()]).collect();
+        let pts: Vec<[f64; 3]> =
+            (0..3000).map(|_| [500_000.0 + 4.0 * f(), 6_600_000.0 + 4.0 * f(), 150.0 + f()]).collect();
         let c = PointCloud::from_world(&pts).unwrap();
         for (r, n) in [(0.1, 5), (0.2, 50), (0.05, 2)] {
             assert_eq!(min_cluster(&c, r, n), min_cluster_tree(&c, r, n), "r = {r}, n = {n}");

@@ -30,7 +30,9 @@
 use super::knn::{Index, dist2};
 use super::normals::{self, Normal};
 use crate::error::Result;
-use nalgebra::{DMatrix, DVector, Isometry3, Point3, SMatrix, SVector, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Point3, SMatrix, SVector, SymmetricEigen, Translation3, UnitQuaternion, Vector3,
+};
 use rayon::prelude::*;
 
 pub type V3 = Vector3<f64>;
@@ -96,7 +98,8 @@ impl Surface {
                 }
             });
         }
-        let planar: Vec<bool> = normals.iter().map(|n| n.variation < MAX_VARIATION && n.spread > MIN_SPREAD_RATIO).collect();
+        let planar: Vec<bool> =
+            normals.iter().map(|n| n.variation < MAX_VARIATION && n.spread > MIN_SPREAD_RATIO).collect();
         let samples = (0..points.len() as u32).filter(|&i| planar[i as usize]).collect();
         let lo = points.iter().fold(V3::repeat(f64::INFINITY), |m, p| m.inf(&V3::from(*p)));
         let hi = points.iter().fold(V3::repeat(f64::NEG_INFINITY), |m, p| m.sup(&V3::from(*p)));
@@ -108,7 +111,16 @@ impl Surface {
         let points: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 1e3, 0.0, 0.0]).collect();
         let index = Index::new(&points, [0.0; 3]).expect("ten points");
         let normals = vec![Normal::NONE; points.len()];
-        Surface { points, normals, index, samples: Vec::new(), planar: vec![false; 10], oriented: false, lo: V3::zeros(), hi: V3::zeros() }
+        Surface {
+            points,
+            normals,
+            index,
+            samples: Vec::new(),
+            planar: vec![false; 10],
+            oriented: false,
+            lo: V3::zeros(),
+            hi: V3::zeros(),
+        }
     }
 
     /// World-axis box of the body box placed by `pose`, grown by `margin`.
@@ -197,7 +209,12 @@ fn tried(src: &Surface, scan: usize) -> Vec<u32> {
 }
 
 fn matches(src: &Surface, pi: &Iso, dst: &Surface, pj: &Iso, samples: &[u32], max_d: f64) -> Vec<Match> {
-    samples.par_iter().with_min_len(256).map_init(Vec::new, |buf, &s| pair_up(src, pi, dst, pj, s, max_d, buf)).flatten().collect()
+    samples
+        .par_iter()
+        .with_min_len(256)
+        .map_init(Vec::new, |buf, &s| pair_up(src, pi, dst, pj, s, max_d, buf))
+        .flatten()
+        .collect()
 }
 
 /// Tukey biweight.
@@ -306,12 +323,22 @@ fn pairs(surfaces: &[&Surface], poses: &[Iso], active: &[bool], free: &[bool], m
 /// Iterates one level until the largest update is below 1/400 of the voxel size (0.1 mm at 4 cm;
 /// rotations at [`LEVER`]) or `max_iterations`. `active` stations take part, `free` ones move
 /// (free ⊆ active); the poses are updated in place.
-pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active: &[bool], free: &[bool], sch: Schedule) -> Result<LevelRun> {
+pub fn run_level(
+    surfaces: &[&Surface],
+    ties: &[Tie],
+    poses: &mut [Iso],
+    active: &[bool],
+    free: &[bool],
+    sch: Schedule,
+) -> Result<LevelRun> {
     let n = surfaces.len();
     let level = sch.level;
     let pairs = pairs(surfaces, poses, active, free, level.max_distance);
     let scan = OVERLAP_SCAN * sch.pair_samples.max(1);
-    let full: Vec<Vec<u32>> = pairs.iter().map(|&(i, j)| overlap(surfaces[i], &poses[i], surfaces[j], &poses[j], level.max_distance, scan)).collect();
+    let full: Vec<Vec<u32>> = pairs
+        .iter()
+        .map(|&(i, j)| overlap(surfaces[i], &poses[i], surfaces[j], &poses[j], level.max_distance, scan))
+        .collect();
     let mut fits = overlap_fits(n, surfaces, active, &pairs, &full, scan);
     let thinned: Vec<Vec<u32>> = full
         .into_iter()
@@ -325,7 +352,11 @@ pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active:
     let tolerance = level.voxel / 400.0;
     while iterations < sch.max_iterations {
         iterations += 1;
-        let found: Vec<Vec<Match>> = pairs.iter().zip(&thinned).map(|(&(i, j), s)| matches(surfaces[i], &poses[i], surfaces[j], &poses[j], s, level.max_distance)).collect();
+        let found: Vec<Vec<Match>> = pairs
+            .iter()
+            .zip(&thinned)
+            .map(|(&(i, j), s)| matches(surfaces[i], &poses[i], surfaces[j], &poses[j], s, level.max_distance))
+            .collect();
         let mut abs: Vec<f64> = found.iter().flatten().map(|m| m.r.abs()).collect();
         let tied: Vec<&Tie> = ties.iter().filter(|t| active[t.a] && active[t.b] && (free[t.a] || free[t.b])).collect();
         if abs.is_empty() && tied.is_empty() {
@@ -333,13 +364,19 @@ pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active:
         }
         // Targets alone (no surface matches) still place a station; the scale then only sets the
         // degeneracy threshold, at a scanner's noise.
-        let sigma = if abs.is_empty() { TIES_ONLY_SIGMA } else { (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA) };
+        let sigma = if abs.is_empty() {
+            TIES_ONLY_SIGMA
+        } else {
+            (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA)
+        };
         let c = (4.685 * sigma).min(level.max_distance);
         residuals(&mut fits, &pairs, &found, c);
         let mut blocks: Vec<Block> = pairs
             .par_iter()
             .zip(&found)
-            .map(|(&(i, j), ms)| accumulate(ms, poses[i].translation.vector, poses[j].translation.vector, |m| tukey(m.r, c)))
+            .map(|(&(i, j), ms)| {
+                accumulate(ms, poses[i].translation.vector, poses[j].translation.vector, |m| tukey(m.r, c))
+            })
             .collect();
         let mut all_pairs = pairs.clone();
         for t in tied {
@@ -364,7 +401,14 @@ pub fn run_level(surfaces: &[&Surface], ties: &[Tie], poses: &mut [Iso], active:
 }
 
 /// Per active station: the planar samples tried and how many found a partner in some other station.
-fn overlap_fits(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usize, usize)], full: &[Vec<u32>], scan: usize) -> Vec<Fit> {
+fn overlap_fits(
+    n: usize,
+    surfaces: &[&Surface],
+    active: &[bool],
+    pairs: &[(usize, usize)],
+    full: &[Vec<u32>],
+    scan: usize,
+) -> Vec<Fit> {
     let mut hit: Vec<Vec<bool>> = surfaces.iter().map(|s| vec![false; s.points.len()]).collect();
     for (&(i, _), s) in pairs.iter().zip(full) {
         for &k in s {
@@ -372,7 +416,17 @@ fn overlap_fits(n: usize, surfaces: &[&Surface], active: &[bool], pairs: &[(usiz
         }
     }
     (0..n)
-        .map(|i| if active[i] { Fit { samples: tried(surfaces[i], scan).len(), matched: hit[i].iter().filter(|&&h| h).count(), ..Fit::default() } } else { Fit::default() })
+        .map(|i| {
+            if active[i] {
+                Fit {
+                    samples: tried(surfaces[i], scan).len(),
+                    matched: hit[i].iter().filter(|&&h| h).count(),
+                    ..Fit::default()
+                }
+            } else {
+                Fit::default()
+            }
+        })
         .collect()
 }
 
@@ -411,7 +465,9 @@ fn accumulate(ms: &[Match], ci: V3, cj: V3, weight: impl Fn(&Match) -> f64) -> B
         }
         let a = (m.p - ci).cross(&m.n);
         let b = (m.q - cj).cross(&m.n);
-        let j = SVector::<f64, 12>::from_column_slice(&[a.x, a.y, a.z, m.n.x, m.n.y, m.n.z, -b.x, -b.y, -b.z, -m.n.x, -m.n.y, -m.n.z]);
+        let j = SVector::<f64, 12>::from_column_slice(&[
+            a.x, a.y, a.z, m.n.x, m.n.y, m.n.z, -b.x, -b.y, -b.z, -m.n.x, -m.n.y, -m.n.z,
+        ]);
         h.ger(w, &j, &j, 1.0);
         g.axpy(w * m.r, &j, 1.0);
     }
@@ -422,10 +478,23 @@ type Steps = Vec<Option<(V3, V3)>>;
 
 /// Assembles and solves the joint system; per station `Some((ω, v))` for the free ones, and the
 /// directions left out as undetermined (standard error σ/√λ above [`MAX_STD`]).
-fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block], sigma: f64) -> Option<(Steps, Vec<Degenerate>)> {
+fn solve(
+    n: usize,
+    free: &[bool],
+    pairs: &[(usize, usize)],
+    blocks: &[Block],
+    sigma: f64,
+) -> Option<(Steps, Vec<Degenerate>)> {
     let slot: Vec<Option<usize>> = {
         let mut k = 0;
-        free.iter().map(|&f| f.then(|| { k += 1; k - 1 })).collect()
+        free.iter()
+            .map(|&f| {
+                f.then(|| {
+                    k += 1;
+                    k - 1
+                })
+            })
+            .collect()
     };
     let f = slot.iter().flatten().count();
     if f == 0 {
@@ -466,12 +535,27 @@ fn solve(n: usize, free: &[bool], pairs: &[(usize, usize)], blocks: &[Block], si
             continue;
         }
         let parts = (0..n)
-            .filter_map(|i| slot[i].map(|a| (i, V3::new(v[6 * a], v[6 * a + 1], v[6 * a + 2]), V3::new(v[6 * a + 3], v[6 * a + 4], v[6 * a + 5]))))
+            .filter_map(|i| {
+                slot[i].map(|a| {
+                    (
+                        i,
+                        V3::new(v[6 * a], v[6 * a + 1], v[6 * a + 2]),
+                        V3::new(v[6 * a + 3], v[6 * a + 4], v[6 * a + 5]),
+                    )
+                })
+            })
             .collect();
         held.push(Degenerate { std: if lambda > 0.0 { sigma / lambda.sqrt() } else { f64::INFINITY }, parts });
     }
     let steps = (0..n)
-        .map(|i| slot[i].map(|a| (V3::new(y[6 * a], y[6 * a + 1], y[6 * a + 2]) / LEVER, V3::new(y[6 * a + 3], y[6 * a + 4], y[6 * a + 5]))))
+        .map(|i| {
+            slot[i].map(|a| {
+                (
+                    V3::new(y[6 * a], y[6 * a + 1], y[6 * a + 2]) / LEVER,
+                    V3::new(y[6 * a + 3], y[6 * a + 4], y[6 * a + 5]),
+                )
+            })
+        })
         .collect();
     Some((steps, held))
 }
@@ -492,9 +576,19 @@ mod tests {
         let b = Surface::build(plane(100.0, 0.0), 8, None).unwrap();
         let targets = [V3::new(40.0, 5.0, 1.0), V3::new(50.0, -6.0, 2.0), V3::new(60.0, 4.0, 0.5)];
         let truth = Iso::identity();
-        let start = Iso::from_parts(Translation3::new(0.03, -0.02, 0.01), UnitQuaternion::from_euler_angles(2e-4, -3e-4, 5e-4));
+        let start =
+            Iso::from_parts(Translation3::new(0.03, -0.02, 0.01), UnitQuaternion::from_euler_angles(2e-4, -3e-4, 5e-4));
         // Station b's body frame is the world moved by its true pose (identity): centres as b measured them.
-        let ties: Vec<Tie> = targets.iter().map(|c| Tie { a: 0, b: 1, in_a: *c, in_b: truth.inverse_transform_point(&Point3::from(*c)).coords, weight: 1.0 }).collect();
+        let ties: Vec<Tie> = targets
+            .iter()
+            .map(|c| Tie {
+                a: 0,
+                b: 1,
+                in_a: *c,
+                in_b: truth.inverse_transform_point(&Point3::from(*c)).coords,
+                weight: 1.0,
+            })
+            .collect();
         let mut poses = vec![Iso::identity(), start];
         let sch = Schedule { level: Level { voxel: 0.1, max_distance: 0.25 }, pair_samples: 1000, max_iterations: 20 };
         let run = run_level(&[&a, &b], &ties, &mut poses, &[true, true], &[false, true], sch).unwrap();

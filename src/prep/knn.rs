@@ -8,8 +8,8 @@
 //! recomputed in `f64` from the exact coordinates. A tie broken differently by 15 µm changes nothing
 //! measurable, and `f32` halves the tree's memory and makes queries faster than `f64`.
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use super::sieve::sieve;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 use std::num::NonZero;
 
@@ -54,7 +54,14 @@ impl Index {
     #[inline]
     pub fn knn(&self, p: [f64; 3], k: usize) -> Vec<usize> {
         let k = NonZero::new(k.max(1)).expect("k ≥ 1");
-        self.tree.query(&self.q(p)).nearest_n::<D>(k).unsorted().execute().into_iter().map(|n| n.item as usize).collect()
+        self.tree
+            .query(&self.q(p))
+            .nearest_n::<D>(k)
+            .unsorted()
+            .execute()
+            .into_iter()
+            .map(|n| n.item as usize)
+            .collect()
     }
 
     /// How many points lie within `radius` of `p`, counting at most `cap`.
@@ -196,7 +203,8 @@ impl Grid {
             return None;
         }
         let lo = points.iter().fold([f64::INFINITY; 3], |m, p| [0, 1, 2].map(|k| m[k].min(p[k])));
-        let rel: Vec<[i64; 3]> = points.par_iter().map(|p| [0, 1, 2].map(|k| ((p[k] - lo[k]) / quantum).round() as i64)).collect();
+        let rel: Vec<[i64; 3]> =
+            points.par_iter().map(|p| [0, 1, 2].map(|k| ((p[k] - lo[k]) / quantum).round() as i64)).collect();
         Self::from_offsets(rel.len(), |i| rel[i], quantum)
     }
 
@@ -221,7 +229,8 @@ impl Grid {
         }
         let bits = 64 - (hi as u64).leading_zeros();
         let shift = bits.saturating_sub(BITS);
-        let mut keyed: Vec<(u64, u32)> = (0..len).into_par_iter().map(|i| (morton(rel(i).map(|v| (v as u64) >> shift)), i as u32)).collect();
+        let mut keyed: Vec<(u64, u32)> =
+            (0..len).into_par_iter().map(|i| (morton(rel(i).map(|v| (v as u64) >> shift)), i as u32)).collect();
         keyed.par_sort_unstable();
         let pts = keyed.par_iter().map(|&(_, i)| rel(i as usize).map(|v| v as i32)).collect();
         let (keys, order) = keyed.into_par_iter().unzip();
@@ -379,7 +388,14 @@ impl Grid {
     }
 
     /// The k nearest of every point of one leaf (sorted or not), handed to `emit`.
-    fn leaf_knn<C: Candidate>(&self, leaf: Leaf, k: usize, sorted: bool, s: &mut Scratch<C>, emit: &mut impl FnMut(usize, &[C])) {
+    fn leaf_knn<C: Candidate>(
+        &self,
+        leaf: Leaf,
+        k: usize,
+        sorted: bool,
+        s: &mut Scratch<C>,
+        emit: &mut impl FnMut(usize, &[C]),
+    ) {
         let (start, end) = (leaf.start as usize, leaf.end as usize);
         s.pending.clear();
         s.pending.extend(start..end);
@@ -657,7 +673,9 @@ mod tests {
 
     /// A fingerprint of a neighbour list (FNV-1a over distances and indices, in order).
     fn print(nb: &[Neighbour]) -> (usize, u64) {
-        let h = nb.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &(d, i)| ((h ^ d).wrapping_mul(0x100_0000_01b3) ^ i as u64).wrapping_mul(0x100_0000_01b3));
+        let h = nb.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &(d, i)| {
+            ((h ^ d).wrapping_mul(0x100_0000_01b3) ^ i as u64).wrapping_mul(0x100_0000_01b3)
+        });
         (nb.len(), h)
     }
 

@@ -46,7 +46,9 @@ pub fn estimate(points: &[[f64; 3]], index: &Index, k: usize) -> Vec<Normal> {
 /// cannot hold the points.
 pub fn estimate_on_grid(points: &[[f64; 3]], k: usize) -> Option<Vec<Normal>> {
     let grid = Grid::from_points_finest(points)?;
-    Some(grid.map_knn_unordered(k.saturating_sub(1), |i, nb| fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))))
+    Some(grid.map_knn_unordered(k.saturating_sub(1), |i, nb| {
+        fit_iter(points, std::iter::once(i).chain(nb.iter().map(|n| n.1 as usize)))
+    }))
 }
 
 /// The PCA normal of the points `idx` of `points`; a degenerate neighbourhood gets variation 1.
@@ -102,7 +104,8 @@ fn smallest_eigen(c: [f64; 6]) -> ([f64; 3], [f64; 3]) {
         let hi = q + 2.0 * p * phi.cos();
         let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
         let mid = 3.0 * q - hi - lo;
-        let rows = [Vector3::new(a00 - lo, a01, a02), Vector3::new(a01, a11 - lo, a12), Vector3::new(a02, a12, a22 - lo)];
+        let rows =
+            [Vector3::new(a00 - lo, a01, a02), Vector3::new(a01, a11 - lo, a12), Vector3::new(a02, a12, a22 - lo)];
         let cands = [rows[0].cross(&rows[1]), rows[0].cross(&rows[2]), rows[1].cross(&rows[2])];
         let best = cands.iter().max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared())).expect("three");
         // |best| ≈ (λ₁ − λ₀)(λ₂ − λ₀): trusted while λ₁ − λ₀ is more than 10⁻⁶ of the spread.
@@ -188,7 +191,8 @@ mod tests {
             let axes = nalgebra::Rotation3::from_scaled_axis(Vector3::new(rnd(), rnd(), rnd()) * 6.0);
             let pts: Vec<[f64; 3]> = (0..12)
                 .map(|_| {
-                    let v = axes * Vector3::new(rnd() * spreads[0], rnd() * spreads[1], rnd() * spreads[2]) + Vector3::new(40.0, -25.0, 3.0);
+                    let v = axes * Vector3::new(rnd() * spreads[0], rnd() * spreads[1], rnd() * spreads[2])
+                        + Vector3::new(40.0, -25.0, 3.0);
                     [v.x, v.y, v.z]
                 })
                 .collect();
@@ -198,7 +202,14 @@ mod tests {
             let mut c = [0.0; 6];
             for p in &pts {
                 let d = Vector3::from(*p) - m;
-                c = [c[0] + d.x * d.x, c[1] + d.x * d.y, c[2] + d.x * d.z, c[3] + d.y * d.y, c[4] + d.y * d.z, c[5] + d.z * d.z];
+                c = [
+                    c[0] + d.x * d.x,
+                    c[1] + d.x * d.y,
+                    c[2] + d.x * d.z,
+                    c[3] + d.y * d.y,
+                    c[4] + d.y * d.z,
+                    c[5] + d.z * d.z,
+                ];
             }
             let (l, n) = iterative(c);
             let sum = l.iter().sum::<f64>();

@@ -38,8 +38,8 @@
 //! from the truth. Shared targets fix both: with them every synthetic station, the deck stations too,
 //! comes back within 0.2 mm and 0.001° (dade and small presets, `tests/prep_register.rs`).
 
-use super::icp::{self, Iso, Level, Surface, V3};
 use super::Pose;
+use super::icp::{self, Iso, Level, Surface, V3};
 use crate::cloud::{Frame, PointCloud};
 use crate::error::{Error, Result};
 use nalgebra::{Point3, Rotation3, Translation3, UnitQuaternion};
@@ -157,10 +157,13 @@ fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
     let q = |v: i32| v as f64 * crate::cloud::QUANTUM;
     let (lo, hi) = (lo.map(q), hi.map(q));
     let centre: [f64; 3] = [0, 1, 2].map(|k| (lo[k] + hi[k]) / 2.0);
-    let pts: Vec<[f64; 3]> = (0..cloud.len()).into_par_iter().map(|i| {
-        let p = cloud.local(i);
-        [0, 1, 2].map(|k| p[k] - centre[k])
-    }).collect();
+    let pts: Vec<[f64; 3]> = (0..cloud.len())
+        .into_par_iter()
+        .map(|i| {
+            let p = cloud.local(i);
+            [0, 1, 2].map(|k| p[k] - centre[k])
+        })
+        .collect();
     let o = cloud.frame().origin();
     let anchor = V3::new(o[0] + centre[0], o[1] + centre[1], o[2] + centre[2]);
     let body_box = (V3::from([0, 1, 2].map(|k| lo[k] - centre[k])), V3::from([0, 1, 2].map(|k| hi[k] - centre[k])));
@@ -171,9 +174,12 @@ fn body(cloud: &PointCloud, opts: &RegisterOptions) -> Result<Body> {
         let c = super::voxel::centroids(sets.last().map_or(&pts, |f| f), level.voxel)?;
         sets.push(c);
     }
-    let mut levels: Vec<Option<Surface>> = sets.into_par_iter().map(|c| Surface::build(c, opts.normal_k, viewpoint)).collect();
+    let mut levels: Vec<Option<Surface>> =
+        sets.into_par_iter().map(|c| Surface::build(c, opts.normal_k, viewpoint)).collect();
     levels.reverse();
-    let targets = opts.target_radius.map_or_else(Vec::new, |r| super::targets::detect(&pts, viewpoint, r).into_iter().map(|s| s.centre).collect());
+    let targets = opts
+        .target_radius
+        .map_or_else(Vec::new, |r| super::targets::detect(&pts, viewpoint, r).into_iter().map(|s| s.centre).collect());
     Ok(Body { anchor, levels, targets })
 }
 
@@ -187,17 +193,25 @@ fn scanner((lo, hi): (V3, V3), origin: V3) -> Option<V3> {
 /// Per-axis minimum and maximum of integer offsets (zeros for none).
 fn quanta_box(raw: &[[i32; 3]]) -> ([i32; 3], [i32; 3]) {
     let first = raw.first().copied().unwrap_or([0; 3]);
-    raw.par_iter().fold(|| (first, first), |(lo, hi), p| ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))).reduce(
-        || (first, first),
-        |a, b| ([0, 1, 2].map(|k| a.0[k].min(b.0[k])), [0, 1, 2].map(|k| a.1[k].max(b.1[k]))),
-    )
+    raw.par_iter()
+        .fold(|| (first, first), |(lo, hi), p| ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k]))))
+        .reduce(
+            || (first, first),
+            |a, b| ([0, 1, 2].map(|k| a.0[k].min(b.0[k])), [0, 1, 2].map(|k| a.1[k].max(b.1[k]))),
+        )
 }
 
 /// A pose's rotation as a unit quaternion, re-orthonormalised (poses come from text files).
 fn unit_rotation(p: &Pose, what: usize) -> Result<UnitQuaternion<f64>> {
     let m = p.matrix();
-    if !m.iter().all(|v| v.is_finite()) || (m.determinant() - 1.0).abs() > 1e-3 || !p.translation.iter().all(|v| v.is_finite()) {
-        return Err(Error::Usage(format!("register: the initial pose of station {} is not a rotation and a translation", what + 1)));
+    if !m.iter().all(|v| v.is_finite())
+        || (m.determinant() - 1.0).abs() > 1e-3
+        || !p.translation.iter().all(|v| v.is_finite())
+    {
+        return Err(Error::Usage(format!(
+            "register: the initial pose of station {} is not a rotation and a translation",
+            what + 1
+        )));
     }
     Ok(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&m)))
 }
@@ -234,17 +248,26 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     let bodies: Vec<Body> = stations.par_iter().map(|c| body(c, opts)).collect::<Result<_>>()?;
     let r0 = unit_rotation(&initial[opts.reference], opts.reference)?;
     let world0 = r0 * bodies[opts.reference].anchor + V3::from(initial[opts.reference].translation);
-    let origin = V3::from(Frame::around([world0.x, world0.y, world0.z]).ok_or_else(|| Error::Usage("register: reference pose out of range".into()))?.origin());
+    let origin = V3::from(
+        Frame::around([world0.x, world0.y, world0.z])
+            .ok_or_else(|| Error::Usage("register: reference pose out of range".into()))?
+            .origin(),
+    );
     let start: Vec<Iso> = (0..n).map(|k| to_common(&initial[k], &bodies[k], origin, k)).collect::<Result<_>>()?;
     let mut poses = start.clone();
     let mut iterations = vec![0usize; n];
     let mut warnings = Vec::new();
     let empty = Surface::empty();
-    let level_surfaces = |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref().unwrap_or(&empty)).collect() };
+    let level_surfaces =
+        |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref().unwrap_or(&empty)).collect() };
     let (ties, tie_warnings) = tie_targets(&bodies, &start);
     warnings.extend(tie_warnings);
     let shared: Vec<usize> = (0..n).map(|k| shared_targets(&ties, k)).collect();
-    let schedule = |l: usize| icp::Schedule { level: opts.levels[l], pair_samples: opts.pair_samples, max_iterations: opts.max_iterations };
+    let schedule = |l: usize| icp::Schedule {
+        level: opts.levels[l],
+        pair_samples: opts.pair_samples,
+        max_iterations: opts.max_iterations,
+    };
 
     // Placement: each station against the union of those placed before it, over the coarser levels.
     let coarse = opts.levels.len().saturating_sub(opts.global_levels).max(1);
@@ -255,7 +278,8 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         active[next] = true;
         let free: Vec<bool> = (0..n).map(|k| k == next).collect();
         for l in 0..coarse {
-            iterations[next] += icp::run_level(&level_surfaces(l), &ties, &mut poses, &active, &free, schedule(l))?.iterations;
+            iterations[next] +=
+                icp::run_level(&level_surfaces(l), &ties, &mut poses, &active, &free, schedule(l))?.iterations;
         }
         placed[next] = true;
     }
@@ -279,7 +303,9 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         // Weak stations are found at the first global level; they go back to their initial pose and the
         // level runs again from where it started without them moving. Three shared targets fix a station
         // whatever its surfaces overlap.
-        let weak: Vec<usize> = (0..n).filter(|&k| free[k] && shared[k] < 3 && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP)).collect();
+        let weak: Vec<usize> = (0..n)
+            .filter(|&k| free[k] && shared[k] < 3 && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP))
+            .collect();
         if l == first && !weak.is_empty() {
             for &k in &weak {
                 free[k] = false;
@@ -383,7 +409,15 @@ fn tie_targets(bodies: &[Body], start: &[Iso]) -> (Vec<icp::Tie>, Vec<String>) {
 fn shared_targets(ties: &[icp::Tie], k: usize) -> usize {
     let mut mine: Vec<[u64; 3]> = ties
         .iter()
-        .filter_map(|t| if t.a == k { Some(t.in_a) } else if t.b == k { Some(t.in_b) } else { None })
+        .filter_map(|t| {
+            if t.a == k {
+                Some(t.in_a)
+            } else if t.b == k {
+                Some(t.in_b)
+            } else {
+                None
+            }
+        })
         .map(|v| [v.x, v.y, v.z].map(f64::to_bits))
         .collect();
     mine.sort();
@@ -393,7 +427,8 @@ fn shared_targets(ties: &[icp::Tie], k: usize) -> usize {
 
 /// RMS of the gaps of station `k`'s ties at `poses`, m; `None` without ties.
 fn tie_rms(ties: &[icp::Tie], poses: &[Iso], k: usize) -> Option<f64> {
-    let gaps: Vec<f64> = ties.iter().filter(|t| t.a == k || t.b == k).map(|t| icp::tie_gap(t, poses).norm_squared()).collect();
+    let gaps: Vec<f64> =
+        ties.iter().filter(|t| t.a == k || t.b == k).map(|t| icp::tie_gap(t, poses).norm_squared()).collect();
     (!gaps.is_empty()).then(|| (gaps.iter().sum::<f64>() / gaps.len() as f64).sqrt())
 }
 
@@ -407,7 +442,11 @@ fn degeneracy_warnings(held: &[icp::Degenerate]) -> Vec<String> {
     let mut out = Vec::new();
     for d in held {
         for (k, w, v) in d.parts.iter().filter(|(_, w, v)| w.norm_squared() + v.norm_squared() > 0.1) {
-            let (what, axis) = if v.norm() >= w.norm() { ("translation along", v.normalize()) } else { ("rotation about", w.normalize()) };
+            let (what, axis) = if v.norm() >= w.norm() {
+                ("translation along", v.normalize())
+            } else {
+                ("rotation about", w.normalize())
+            };
             let std = if d.std.is_finite() { format!("±{:.0} mm", d.std * 1e3) } else { "nothing".into() };
             out.push(format!(
                 "station {}: its overlap does not determine the {what} ({:.2}, {:.2}, {:.2}) (it would fix it to {std}); kept at the initial pose in that direction",
@@ -434,11 +473,19 @@ fn next_station(bodies: &[Body], poses: &[Iso], placed: &[bool]) -> Option<usize
             Some((lo, hi))
         })
         .collect();
-    let overlap = |a: &(V3, V3), b: &(V3, V3)| (0..3).map(|k| (a.1[k].min(b.1[k]) - a.0[k].max(b.0[k])).max(0.0)).product::<f64>();
+    let overlap = |a: &(V3, V3), b: &(V3, V3)| {
+        (0..3).map(|k| (a.1[k].min(b.1[k]) - a.0[k].max(b.0[k])).max(0.0)).product::<f64>()
+    };
     (0..bodies.len())
         .filter(|&k| !placed[k])
         .map(|k| {
-            let v = boxes[k].as_ref().map_or(0.0, |bk| (0..bodies.len()).filter(|&j| placed[j]).filter_map(|j| boxes[j].as_ref()).map(|bj| overlap(bk, bj)).sum());
+            let v = boxes[k].as_ref().map_or(0.0, |bk| {
+                (0..bodies.len())
+                    .filter(|&j| placed[j])
+                    .filter_map(|j| boxes[j].as_ref())
+                    .map(|bj| overlap(bk, bj))
+                    .sum()
+            });
             (k, v)
         })
         .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
@@ -453,7 +500,9 @@ pub fn register(stations: Vec<PointCloud>, initial: Vec<Pose>, opts: &RegisterOp
     let frame = Frame::around(r0.apply(c0)).ok_or_else(|| Error::Usage("register: result out of range".into()))?;
     let mut merged = PointCloud::empty(frame);
     for (k, (cloud, rep)) in stations.iter().zip(&alignment.stations).enumerate() {
-        let mut moved = transformed(cloud, &rep.pose, frame).ok_or_else(|| Error::Usage(format!("register: station {} lands beyond the ±21 km reach of the merged frame", k + 1)))?;
+        let mut moved = transformed(cloud, &rep.pose, frame).ok_or_else(|| {
+            Error::Usage(format!("register: station {} lands beyond the ±21 km reach of the merged frame", k + 1))
+        })?;
         moved.set_scalar("station", vec![k as f32; moved.len()]);
         merged.append(&moved).map_err(|_| Error::Usage(format!("register: station {} out of reach", k + 1)))?;
     }

@@ -111,7 +111,8 @@ mod tests {
                 })
                 .collect();
             for q in [[0, 0, 0], [top, top, top], [1000, 1000, 1000], [0, top, 5]] {
-                let all: Vec<u64> = pts.iter().map(|p| (0..3).map(|a| (p[a] as i64 - q[a] as i64).pow(2) as u64).sum()).collect();
+                let all: Vec<u64> =
+                    pts.iter().map(|p| (0..3).map(|a| (p[a] as i64 - q[a] as i64).pow(2) as u64).sum()).collect();
                 let mut worsts = vec![0, u64::MAX, 1_000_000];
                 worsts.extend(all.iter().take(3).copied());
                 for worst in worsts {

@@ -63,7 +63,13 @@ pub fn detect(points: &[[f64; 3]], viewpoint: Option<V3>, radius: f64) -> Vec<Sp
         }
         let (p, n) = (V3::from(*p), V3::from(n.n));
         let sides: &[f64] = match viewpoint {
-            Some(v) => if n.dot(&(v - p)) >= 0.0 { &[1.0] } else { &[-1.0] },
+            Some(v) => {
+                if n.dot(&(v - p)) >= 0.0 {
+                    &[1.0]
+                } else {
+                    &[-1.0]
+                }
+            }
             None => &[1.0, -1.0],
         };
         for s in sides {
@@ -75,7 +81,8 @@ pub fn detect(points: &[[f64; 3]], viewpoint: Option<V3>, radius: f64) -> Vec<Sp
     }
     let candidates = peaks(&votes);
     let near = nearby(points, &candidates, radius + 0.02);
-    let mut found: Vec<Sphere> = candidates.par_iter().zip(near).filter_map(|(c0, idx)| fit(points, &idx, *c0, radius)).collect();
+    let mut found: Vec<Sphere> =
+        candidates.par_iter().zip(near).filter_map(|(c0, idx)| fit(points, &idx, *c0, radius)).collect();
     found.sort_by(|a, b| b.points.cmp(&a.points).then(a.centre.x.total_cmp(&b.centre.x)));
     let mut kept: Vec<Sphere> = Vec::new();
     for s in found {
@@ -83,7 +90,13 @@ pub fn detect(points: &[[f64; 3]], viewpoint: Option<V3>, radius: f64) -> Vec<Sp
             kept.push(s);
         }
     }
-    kept.sort_by(|a, b| a.centre.x.total_cmp(&b.centre.x).then(a.centre.y.total_cmp(&b.centre.y)).then(a.centre.z.total_cmp(&b.centre.z)));
+    kept.sort_by(|a, b| {
+        a.centre
+            .x
+            .total_cmp(&b.centre.x)
+            .then(a.centre.y.total_cmp(&b.centre.y))
+            .then(a.centre.z.total_cmp(&b.centre.z))
+    });
     kept
 }
 

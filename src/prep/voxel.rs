@@ -89,7 +89,8 @@ pub fn representatives(cloud: &PointCloud, size: f64) -> Result<Vec<usize>> {
             let s = run.iter().fold([0.0; 3], |a, &(_, i)| [0, 1, 2].map(|k| a[k] + at(i)[k]));
             let c = s.map(|v| v / run.len() as f64);
             // Runs are sorted by index within a key, so `min_by` keeps the lowest index among ties.
-            let best = run.iter().min_by(|a, b| super::knn::dist2(at(a.1), c).total_cmp(&super::knn::dist2(at(b.1), c)));
+            let best =
+                run.iter().min_by(|a, b| super::knn::dist2(at(a.1), c).total_cmp(&super::knn::dist2(at(b.1), c)));
             best.map_or(0, |&(_, i)| i as usize)
         })
         .collect();

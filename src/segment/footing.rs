@@ -37,9 +37,15 @@ pub fn fit(candidates: &[P2], foot: &Hull, seed: u64) -> Option<Cylinder> {
     let c = foot.centroid();
     let inside = (c[0] - f.centre[0]).hypot(c[1] - f.centre[1]) < f.radius;
     let band = (3.0 * f.rms).clamp(0.01, 0.05);
-    let on = candidates.iter().filter(|p| ((p[0] - f.centre[0]).hypot(p[1] - f.centre[1]) - f.radius).abs() <= band).count();
+    let on =
+        candidates.iter().filter(|p| ((p[0] - f.centre[0]).hypot(p[1] - f.centre[1]) - f.radius).abs() <= band).count();
     let angles = angular_cover(candidates, f.centre, f.radius, band);
-    (inside && on >= 50 && on * 5 >= candidates.len() && angles >= 0.2).then_some(Cylinder { centre: f.centre, radius: f.radius, top: f64::NAN, band })
+    (inside && on >= 50 && on * 5 >= candidates.len() && angles >= 0.2).then_some(Cylinder {
+        centre: f.centre,
+        radius: f.radius,
+        top: f64::NAN,
+        band,
+    })
 }
 
 /// Share of 10° sectors around the circle holding mantle points.

@@ -12,7 +12,8 @@ use rayon::prelude::*;
 /// Cells of the girder footprint: the largest (by points) plan-connected region of cells with at least
 /// three high points, closed by one cell and with its holes (pier tops, occlusion) filled.
 pub fn footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bool>> {
-    let count: Vec<usize> = g.per_cell(|pts| pts.iter().filter(|&&i| cand[i as usize] && h[i as usize] >= high).count());
+    let count: Vec<usize> =
+        g.per_cell(|pts| pts.iter().filter(|&&i| cand[i as usize] && h[i as usize] >= high).count());
     let on: Vec<bool> = count.iter().map(|&k| k >= 3).collect();
     let (id, m) = grid::components(&on, g.nx, g.ny);
     let mut weight = vec![0usize; m];
@@ -46,7 +47,9 @@ pub fn footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bo
 /// Robust principal direction of the footprint cells (local origin, unit direction with a positive x
 /// component — east in a projected frame).
 pub fn axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
-    let centres = (0..g.len()).filter(|&c| in_f[c]).map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
+    let centres = (0..g.len())
+        .filter(|&c| in_f[c])
+        .map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
     let (o, d) = crate::fit::robust::footprint_direction(centres, g.cell)?;
     let d = if d[0] < 0.0 || (d[0] == 0.0 && d[1] < 0.0) { [-d[0], -d[1]] } else { d };
     Some((o, d))
@@ -61,16 +64,31 @@ const SOFFIT_LAYER: f64 = 0.1;
 /// section swept along it, so at one station the soffit is flat or cross-sloped, while along the axis it
 /// kinks over the piers (haunches), where an isotropic fill would lift it.
 #[allow(clippy::too_many_arguments)]
-pub fn soffit_raster(g: &Grid, xyz: &[[f64; 3]], h: &[f64], cand: &[bool], in_f: &[bool], pier: &[bool], low: f64, axis: Option<&([f64; 2], [f64; 2])>) -> Vec<f64> {
+pub fn soffit_raster(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    h: &[f64],
+    cand: &[bool],
+    in_f: &[bool],
+    pier: &[bool],
+    low: f64,
+    axis: Option<&([f64; 2], [f64; 2])>,
+) -> Vec<f64> {
     let at_pier: Vec<bool> = g.per_cell(|pts| pts.iter().any(|&i| pier[i as usize]));
-    let near_pier: Vec<bool> = (0..g.len()).map(|c| at_pier[c] || grid::neighbours(c, g.nx, g.ny).any(|m| at_pier[m])).collect();
+    let near_pier: Vec<bool> =
+        (0..g.len()).map(|c| at_pier[c] || grid::neighbours(c, g.nx, g.ny).any(|m| at_pier[m])).collect();
     let raw: Vec<f64> = (0..g.len())
         .into_par_iter()
         .map(|c| {
             if !in_f[c] || near_pier[c] {
                 return f64::NAN;
             }
-            let z: Vec<f64> = g.points(c).iter().filter(|&&i| cand[i as usize] && h[i as usize] >= low && !pier[i as usize]).map(|&i| xyz[i as usize][2]).collect();
+            let z: Vec<f64> = g
+                .points(c)
+                .iter()
+                .filter(|&&i| cand[i as usize] && h[i as usize] >= low && !pier[i as usize])
+                .map(|&i| xyz[i as usize][2])
+                .collect();
             let lo = z.iter().copied().fold(f64::NAN, f64::min);
             let (s, k) = z.iter().filter(|&&v| v <= lo + SOFFIT_LAYER).fold((0.0, 0), |(s, k), v| (s + v, k + 1));
             if k > 0 { s / k as f64 } else { f64::NAN }
@@ -131,11 +149,22 @@ fn fill_across(g: &Grid, s: &[f64], c: usize, across: [f64; 2]) -> Option<f64> {
 }
 
 /// Cells (dilated by one) where deck furniture rises more than `lamp_height` over the deck.
-pub fn tall_furniture(g: &Grid, xyz: &[[f64; 3]], girder: &[bool], deck: &[f64], clutter: f64, lamp_height: f64) -> Vec<bool> {
+pub fn tall_furniture(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    girder: &[bool],
+    deck: &[f64],
+    clutter: f64,
+    lamp_height: f64,
+) -> Vec<bool> {
     let tall: Vec<bool> = (0..g.len())
         .into_par_iter()
-        .map(|c| !deck[c].is_nan() && g.points(c).iter().any(|&i| girder[i as usize] && xyz[i as usize][2] > deck[c] + lamp_height.max(clutter)))
+        .map(|c| {
+            !deck[c].is_nan()
+                && g.points(c)
+                    .iter()
+                    .any(|&i| girder[i as usize] && xyz[i as usize][2] > deck[c] + lamp_height.max(clutter))
+        })
         .collect();
     (0..g.len()).map(|c| tall[c] || grid::neighbours(c, g.nx, g.ny).any(|m| tall[m])).collect()
 }
-

@@ -79,7 +79,8 @@ impl Grid {
     /// Cell of a plan position, `None` outside the grid.
     pub fn cell_at(&self, x: f64, y: f64) -> Option<usize> {
         let (i, j) = ((x - self.x0) / self.cell, (y - self.y0) / self.cell);
-        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then(|| j as usize * self.nx + i as usize)
+        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny)
+            .then(|| j as usize * self.nx + i as usize)
     }
 
     /// Cells of the plan box `[x0, x1] × [y0, y1]` (clipped to the grid).
@@ -124,7 +125,16 @@ pub fn extreme_filter(r: &[f64], nx: usize, ny: usize, radius: usize, max: bool)
 
 /// One separable pass of [`extreme_filter`] over `n_lines` lines of `len` cells.
 #[allow(clippy::too_many_arguments)]
-fn filter_lines(src: &[f64], n_lines: usize, len: usize, stride_line: usize, stride_el: usize, radius: usize, max: bool, empty: f64) -> Vec<f64> {
+fn filter_lines(
+    src: &[f64],
+    n_lines: usize,
+    len: usize,
+    stride_line: usize,
+    stride_el: usize,
+    radius: usize,
+    max: bool,
+    empty: f64,
+) -> Vec<f64> {
     let pick = |a: f64, b: f64| if max { a.max(b) } else { a.min(b) };
     let w = 2 * radius + 1;
     let lines: Vec<Vec<f64>> = (0..n_lines)
@@ -180,7 +190,8 @@ pub fn opening(r: &[f64], nx: usize, ny: usize, radius: usize) -> Vec<f64> {
 /// Fills NaN cells where `fill` allows, ring by ring from the valid cells inwards (breadth first), each
 /// with the mean of its already valid 8-neighbours: deterministic and linear in the cell count.
 pub fn fill_holes(r: &mut [f64], nx: usize, ny: usize, fill: impl Fn(usize) -> bool) {
-    let mut front: Vec<usize> = (0..r.len()).filter(|&c| r[c].is_nan() && fill(c) && neighbours(c, nx, ny).any(|n| !r[n].is_nan())).collect();
+    let mut front: Vec<usize> =
+        (0..r.len()).filter(|&c| r[c].is_nan() && fill(c) && neighbours(c, nx, ny).any(|n| !r[n].is_nan())).collect();
     let mut queued = vec![false; r.len()];
     for &c in &front {
         queued[c] = true;
@@ -189,7 +200,8 @@ pub fn fill_holes(r: &mut [f64], nx: usize, ny: usize, fill: impl Fn(usize) -> b
         let values: Vec<f64> = front
             .iter()
             .map(|&c| {
-                let (s, n) = neighbours(c, nx, ny).filter(|&n| !r[n].is_nan()).fold((0.0, 0), |(s, k), n| (s + r[n], k + 1));
+                let (s, n) =
+                    neighbours(c, nx, ny).filter(|&n| !r[n].is_nan()).fold((0.0, 0), |(s, k), n| (s + r[n], k + 1));
                 s / n as f64
             })
             .collect();
@@ -214,7 +226,8 @@ pub fn fill_holes(r: &mut [f64], nx: usize, ny: usize, fill: impl Fn(usize) -> b
 pub fn neighbours(c: usize, nx: usize, ny: usize) -> impl Iterator<Item = usize> {
     let (i, j) = ((c % nx) as i64, (c / nx) as i64);
     (-1i64..=1).flat_map(move |dj| (-1i64..=1).map(move |di| (i + di, j + dj))).filter_map(move |(a, b)| {
-        (a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny && (a, b) != (i, j)).then(|| b as usize * nx + a as usize)
+        (a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny && (a, b) != (i, j))
+            .then(|| b as usize * nx + a as usize)
     })
 }
 

@@ -153,7 +153,8 @@ impl Segmentation {
     /// The element clouds `asbuilt fit` reads, in order: girder, pier_1…pier_K, foundation (or
     /// foundation_k for several), terrain; empty ones are left out. Points carry the segmentation's label.
     pub fn element_clouds(&self, cloud: &PointCloud) -> Vec<(String, PointCloud)> {
-        let mut names: Vec<(String, Box<dyn Fn(u8) -> bool>)> = vec![("girder".into(), Box::new(|c| c == code::GIRDER))];
+        let mut names: Vec<(String, Box<dyn Fn(u8) -> bool>)> =
+            vec![("girder".into(), Box::new(|c| c == code::GIRDER))];
         for k in 1..=self.report.piers.len() {
             names.push((format!("pier_{k}"), Box::new(move |c| c == code::pier(k))));
         }
@@ -232,7 +233,10 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     let above: Vec<u32> = (0..n as u32).filter(|&i| labels[i as usize] == 0).collect();
     let voxel = noise::voxel_for(&xyz, &above, opts.noise_voxel, opts.noise_min_neighbours);
     if voxel > opts.noise_voxel {
-        warnings.push(format!("sparse scan: isolated points tested on {voxel:.3} m voxels (segment.noise_voxel = {})", opts.noise_voxel));
+        warnings.push(format!(
+            "sparse scan: isolated points tested on {voxel:.3} m voxels (segment.noise_voxel = {})",
+            opts.noise_voxel
+        ));
     }
     let iso = noise::isolated(&xyz, &above, voxel, opts.noise_min_neighbours);
     for (&i, &b) in above.iter().zip(&iso) {
@@ -258,7 +262,13 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     // Typical clearance under the girder: a low quantile of the lowest high point per footprint cell.
     let mut lowest: Vec<f64> = (0..g.len())
         .filter(|&c| in_f[c])
-        .map(|c| g.points(c).iter().filter(|&&i| cand[i as usize] && h[i as usize] >= high).map(|&i| h[i as usize]).fold(f64::NAN, f64::min))
+        .map(|c| {
+            g.points(c)
+                .iter()
+                .filter(|&&i| cand[i as usize] && h[i as usize] >= high)
+                .map(|&i| h[i as usize])
+                .fold(f64::NAN, f64::min)
+        })
         .filter(|v| !v.is_nan())
         .collect();
     let clearance = crate::fit::robust::quantile(&mut lowest, 0.25);
@@ -266,17 +276,27 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
 
     // Piers.
     let seed_ok: Vec<bool> = (0..n).map(|i| cand[i] && in_f[g.cell_of[i] as usize]).collect();
-    let seeds = pier::seeds(&g, &xyz, &h, &seed_ok, SEED_BAND[0] * clearance, SEED_BAND[1] * clearance, opts.slice, SEED_CELL);
+    let seeds =
+        pier::seeds(&g, &xyz, &h, &seed_ok, SEED_BAND[0] * clearance, SEED_BAND[1] * clearance, opts.slice, SEED_CELL);
     let mut taken = vec![false; n];
     let mut tracked = Vec::new();
     for s in &seeds {
         let hull = pier::Hull::of(s.iter().map(|&i| [xyz[i as usize][0], xyz[i as usize][1]]));
         let (lo, hi) = hull.bbox();
         let e = (0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1])).max(2.0);
-        let pool: Vec<u32> = g.cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e]).flat_map(|c| g.points(c).iter().copied()).filter(|&i| cand[i as usize]).collect();
+        let pool: Vec<u32> = g
+            .cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e])
+            .flat_map(|c| g.points(c).iter().copied())
+            .filter(|&i| cand[i as usize])
+            .collect();
         let t = pier::track(&xyz, s, &pool, &taken, opts.slice, opts.pier_margin);
         if t.points.len() < opts.min_pier_points {
-            warnings.push(format!("a vertical cluster of {} points near ({:.1}, {:.1}) is too small for a pier", t.points.len(), hull.centroid()[0], hull.centroid()[1]));
+            warnings.push(format!(
+                "a vertical cluster of {} points near ({:.1}, {:.1}) is too small for a pier",
+                t.points.len(),
+                hull.centroid()[0],
+                hull.centroid()[1]
+            ));
             continue;
         }
         for &i in &t.points {
@@ -295,9 +315,13 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     let tol_s = opts.surface_tolerance;
     let girder_cand: Vec<bool> = (0..n)
         .into_par_iter()
-        .map(|i| cand[i] && in_f[g.cell_of[i] as usize] && xyz[i][2] >= g.bilinear(&soffit, xyz[i][0], xyz[i][1]) - tol_s)
+        .map(|i| {
+            cand[i] && in_f[g.cell_of[i] as usize] && xyz[i][2] >= g.bilinear(&soffit, xyz[i][0], xyz[i][1]) - tol_s
+        })
         .collect();
-    let top: Vec<f64> = g.per_cell(|pts| pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max));
+    let top: Vec<f64> = g.per_cell(|pts| {
+        pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max)
+    });
     let deck = grid::opening(&top, g.nx, g.ny, 2);
     let lamp_cells = girder::tall_furniture(&g, &xyz, &girder_cand, &deck, opts.deck_clutter_height, LAMP_HEIGHT);
     for i in 0..n {
@@ -347,7 +371,10 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         }
         let (lo, hi) = t.bottom_hull.bbox();
         let e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
-        let region: Vec<u32> = g.cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e]).flat_map(|c| g.points(c).iter().copied()).collect();
+        let region: Vec<u32> = g
+            .cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e])
+            .flat_map(|c| g.points(c).iter().copied())
+            .collect();
         let pts: Vec<[f64; 2]> = region
             .iter()
             .filter(|&&i| labels[i as usize] == 0 && xyz[i as usize][2] < t.bottom_z + opts.slice)
@@ -359,7 +386,11 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
                 on_footing[k] = Some(cylinders.len());
                 cylinders.push(f);
             }
-            None => warnings.push(format!("pier {} ends {:.2} m above the ground and no footing was found under it", k + 1, t.bottom_z - ground_z)),
+            None => warnings.push(format!(
+                "pier {} ends {:.2} m above the ground and no footing was found under it",
+                k + 1,
+                t.bottom_z - ground_z
+            )),
         }
     }
     let mut footing_points = vec![0usize; cylinders.len()];
@@ -367,7 +398,8 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         let r = f.radius + f.band;
         let t_low = local_ground_threshold(&g, &xyz, &h, &labels, f, tol);
         let z_low = ground_outside(&g, &xyz, f).map_or(f64::INFINITY, |(z, s)| z + (4.0 * s + 0.005).clamp(0.01, tol));
-        for c in g.cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r]).collect::<Vec<_>>() {
+        for c in g.cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r]).collect::<Vec<_>>()
+        {
             for &i in g.points(c) {
                 let i = i as usize;
                 let p = [xyz[i][0], xyz[i][1]];
@@ -402,7 +434,8 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         })
         .collect();
     if cylinders.len() > 1 {
-        warnings.push(format!("{} footings found: all are labelled foundation and written to one cloud", cylinders.len()));
+        warnings
+            .push(format!("{} footings found: all are labelled foundation and written to one cloud", cylinders.len()));
     }
     if tracked.is_empty() {
         warnings.push("no piers found".into());
@@ -427,7 +460,19 @@ fn finish(
     for &l in &labels {
         *classes.entry(code::name(l)).or_insert(0) += 1;
     }
-    Segmentation { report: Report { points: cloud.len(), classes, axis, piers, footings, warnings, options: opts.clone(), truth: None }, labels }
+    Segmentation {
+        report: Report {
+            points: cloud.len(),
+            classes,
+            axis,
+            piers,
+            footings,
+            warnings,
+            options: opts.clone(),
+            truth: None,
+        },
+        labels,
+    }
 }
 
 /// Station and left offset of a local plan point along the axis.
@@ -481,7 +526,14 @@ fn ground_outside(g: &Grid, xyz: &[[f64; 3]], f: &footing::Cylinder) -> Option<(
 /// A footing under a pier whose foot the ground surface reaches (the surface ran over the pad's top): a
 /// mantle fitted to the points around the foot that are not yet an element, accepted when the ground
 /// outside it lies more than [`ON_GROUND`] below the foot.
-fn footing_on_seeming_ground(g: &Grid, xyz: &[[f64; 3]], labels: &[u8], t: &pier::TrackedPier, k: usize, slice: f64) -> Option<footing::Cylinder> {
+fn footing_on_seeming_ground(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    labels: &[u8],
+    t: &pier::TrackedPier,
+    k: usize,
+    slice: f64,
+) -> Option<footing::Cylinder> {
     let (lo, hi) = t.bottom_hull.bbox();
     let e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
     let pts: Vec<[f64; 2]> = g
@@ -499,7 +551,14 @@ fn footing_on_seeming_ground(g: &Grid, xyz: &[[f64; 3]], labels: &[u8], t: &pier
 
 /// Threshold above the ground for the foot of a footing: four robust σ of the ground heights in a 1 m
 /// ring around it (plus 5 mm), between 1 cm and the ground tolerance.
-fn local_ground_threshold(g: &Grid, xyz: &[[f64; 3]], h: &[f64], labels: &[u8], f: &footing::Cylinder, tol: f64) -> f64 {
+fn local_ground_threshold(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    h: &[f64],
+    labels: &[u8],
+    f: &footing::Cylinder,
+    tol: f64,
+) -> f64 {
     let r = f.radius + f.band + 1.0;
     let hs: Vec<f64> = g
         .cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r])
@@ -522,15 +581,31 @@ fn local_ground_threshold(g: &Grid, xyz: &[[f64; 3]], h: &[f64], labels: &[u8], 
 
 /// Gives terrain points just above the ground under a pier's foot outline back to the pier.
 #[allow(clippy::too_many_arguments)]
-fn give_back_feet(g: &Grid, xyz: &[[f64; 3]], h: &[f64], labels: &mut [u8], foot: &pier::Hull, z_max: f64, code: u8, tol: f64) {
+fn give_back_feet(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    h: &[f64],
+    labels: &mut [u8],
+    foot: &pier::Hull,
+    z_max: f64,
+    code: u8,
+    tol: f64,
+) {
     let (lo, hi) = foot.bbox();
     let cells: Vec<usize> = g.cells_in([lo[0] - 0.1, lo[1] - 0.1], [hi[0] + 0.1, hi[1] + 0.1]).collect();
     let near = |i: usize| foot.outside([xyz[i][0], xyz[i][1]]) <= 0.03;
-    let ring: Vec<f64> = cells.iter().flat_map(|&c| g.points(c).iter().copied()).map(|i| i as usize).filter(|&i| labels[i] == code::TERRAIN && !near(i)).map(|i| h[i]).collect();
+    let ring: Vec<f64> = cells
+        .iter()
+        .flat_map(|&c| g.points(c).iter().copied())
+        .map(|i| i as usize)
+        .filter(|&i| labels[i] == code::TERRAIN && !near(i))
+        .map(|i| h[i])
+        .collect();
     let t_low = if ring.len() >= 20 {
         let mut v = ring.clone();
         let med = crate::fit::robust::median(&mut v);
-        (med + 4.0 * crate::fit::robust::mad_sigma(&ring.iter().map(|x| x - med).collect::<Vec<_>>()) + 0.005).clamp(0.01, tol)
+        (med + 4.0 * crate::fit::robust::mad_sigma(&ring.iter().map(|x| x - med).collect::<Vec<_>>()) + 0.005)
+            .clamp(0.01, tol)
     } else {
         tol
     };
@@ -563,7 +638,13 @@ fn label_objects(labels: &mut [u8], h: &[f64], cand: &[bool], girder_low: f64) {
     }
 }
 
-fn pier_reports(cloud: &PointCloud, piers: &[pier::TrackedPier], axis: Option<&([f64; 2], [f64; 2])>, on_footing: &[Option<usize>], labels: &[u8]) -> Vec<PierReport> {
+fn pier_reports(
+    cloud: &PointCloud,
+    piers: &[pier::TrackedPier],
+    axis: Option<&([f64; 2], [f64; 2])>,
+    on_footing: &[Option<usize>],
+    labels: &[u8],
+) -> Vec<PierReport> {
     let o = cloud.frame().origin();
     let mut counts = vec![0usize; piers.len()];
     for &l in labels {

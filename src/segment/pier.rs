@@ -55,7 +55,8 @@ impl Hull {
 
     pub fn area(&self) -> f64 {
         let h = &self.0;
-        (0..h.len()).map(|k| h[k][0] * h[(k + 1) % h.len()][1] - h[(k + 1) % h.len()][0] * h[k][1]).sum::<f64>().abs() / 2.0
+        (0..h.len()).map(|k| h[k][0] * h[(k + 1) % h.len()][1] - h[(k + 1) % h.len()][0] * h[k][1]).sum::<f64>().abs()
+            / 2.0
     }
 
     pub fn centroid(&self) -> P2 {
@@ -87,7 +88,16 @@ pub struct TrackedPier {
 /// the band `[lo, hi]` of height above ground, whose points cover most of the band's height (a pier spans
 /// it; junk in the air does not). The cells are finer than the main grid so that two piers a metre apart
 /// stay apart even when mixed pixels hang between them.
-pub fn seeds(grid: &Grid, xyz: &[[f64; 3]], h: &[f64], candidate: &[bool], lo: f64, hi: f64, slice: f64, cell: f64) -> Vec<Vec<u32>> {
+pub fn seeds(
+    grid: &Grid,
+    xyz: &[[f64; 3]],
+    h: &[f64],
+    candidate: &[bool],
+    lo: f64,
+    hi: f64,
+    slice: f64,
+    cell: f64,
+) -> Vec<Vec<u32>> {
     let band: Vec<u32> = (0..grid.len())
         .flat_map(|c| grid.points(c).iter().copied())
         .filter(|&i| candidate[i as usize] && h[i as usize] >= lo && h[i as usize] <= hi)
@@ -214,13 +224,16 @@ fn join_fragments(xyz: &[[f64; 3]], members: Vec<Vec<u32>>) -> Vec<Vec<u32>> {
 pub fn track(xyz: &[[f64; 3]], seed: &[u32], pool: &[u32], taken: &[bool], slice: f64, margin: f64) -> TrackedPier {
     let xy = |i: u32| [xyz[i as usize][0], xyz[i as usize][1]];
     let seed_hull = Hull::of(seed.iter().map(|&i| xy(i)));
-    let (zlo, zhi) = seed.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(xyz[i as usize][2]), b.max(xyz[i as usize][2])));
+    let (zlo, zhi) = seed
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(xyz[i as usize][2]), b.max(xyz[i as usize][2])));
     let mut pool: Vec<u32> = pool.iter().copied().filter(|&i| !taken[i as usize]).collect();
     pool.sort_by(|&a, &b| xyz[a as usize][2].total_cmp(&xyz[b as usize][2]).then(a.cmp(&b)));
     let z_of = |i: u32| xyz[i as usize][2];
     let lo_idx = pool.partition_point(|&i| z_of(i) < zlo);
     let hi_idx = pool.partition_point(|&i| z_of(i) <= zhi);
-    let mut points: Vec<u32> = pool[lo_idx..hi_idx].iter().copied().filter(|&i| seed_hull.outside(xy(i)) <= margin).collect();
+    let mut points: Vec<u32> =
+        pool[lo_idx..hi_idx].iter().copied().filter(|&i| seed_hull.outside(xy(i)) <= margin).collect();
     let seed_count = points.len().max(1) as f64;
     let per_slice = seed_count * slice / (zhi - zlo).max(slice);
     let min_count = (0.05 * per_slice).max(3.0) as usize;

@@ -72,7 +72,10 @@ fn samples(s: &Synthetic, mesh: &super::Mesh, step: f64) -> Vec<[f64; 3]> {
 /// Occupied cells of edge [`VISIBLE`] of the scan points with truth label `code`, in `cloud`'s frame.
 fn occupied(cloud: &PointCloud, code: u8) -> HashSet<[i64; 3]> {
     let labels = cloud.label().unwrap_or(&[]);
-    (0..cloud.len()).filter(|&i| labels.get(i) == Some(&code)).map(|i| cloud.local(i).map(|v| (v / VISIBLE).floor() as i64)).collect()
+    (0..cloud.len())
+        .filter(|&i| labels.get(i) == Some(&code))
+        .map(|i| cloud.local(i).map(|v| (v / VISIBLE).floor() as i64))
+        .collect()
 }
 
 /// Whether a scan point may lie within [`VISIBLE`] of `p` (local): its cell or a neighbouring one is occupied.
@@ -88,7 +91,12 @@ fn other_solids(s: &Synthetic, name: &str, origin: [f64; 3]) -> Reference {
         .iter()
         .filter(|(n, _)| n != name && class_of(n).is_some_and(|(c, _)| c != ElementClass::Terrain))
         .map(|(n, m)| {
-            let vertices = m.vertices.iter().map(|v| s.truth.placement.to_world(v)).map(|w| [0, 1, 2].map(|k| w[k] - origin[k])).collect();
+            let vertices = m
+                .vertices
+                .iter()
+                .map(|v| s.truth.placement.to_world(v))
+                .map(|w| [0, 1, 2].map(|k| w[k] - origin[k]))
+                .collect();
             let mesh = crate::model::mesh::Mesh { vertices, triangles: m.triangles.clone() };
             Element { id: n.clone(), name: n.clone(), class: class_of(n).map_or(ElementClass::Girder, |c| c.0), mesh }
         })
@@ -115,8 +123,10 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Vec<SurfaceError> {
         let Some((class, code)) = class_of(name) else { continue };
         let cells = occupied(&s.merged, code);
         let o = frame.origin();
-        let visible: Vec<[f64; 3]> =
-            samples(s, mesh, spacing(class)).into_iter().filter(|w| near_scan(&cells, [w[0] - o[0], w[1] - o[1], w[2] - o[2]])).collect();
+        let visible: Vec<[f64; 3]> = samples(s, mesh, spacing(class))
+            .into_iter()
+            .filter(|w| near_scan(&cells, [w[0] - o[0], w[1] - o[1], w[2] - o[2]]))
+            .collect();
         let Ok(near) = PointCloud::from_world(&visible) else { continue };
         let hidden = inside(&other_solids(s, name, o), &near);
         let visible: Vec<[f64; 3]> = visible.into_iter().zip(hidden).filter(|(_, h)| !h).map(|(w, _)| w).collect();
@@ -140,7 +150,15 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Vec<SurfaceError> {
             e.sort_by(f64::total_cmp);
             let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
             let p99 = e.get(((e.len() as f64 * 0.99) as usize).min(e.len().saturating_sub(1))).copied().unwrap_or(0.0);
-            SurfaceError { class, samples: e.len() + missing, missing, rms_mm: rms * 1e3, p99_mm: p99 * 1e3, max_mm: e.last().copied().unwrap_or(0.0) * 1e3, worst_at }
+            SurfaceError {
+                class,
+                samples: e.len() + missing,
+                missing,
+                rms_mm: rms * 1e3,
+                p99_mm: p99 * 1e3,
+                max_mm: e.last().copied().unwrap_or(0.0) * 1e3,
+                worst_at,
+            }
         })
         .collect()
 }

@@ -175,7 +175,11 @@ impl Valley {
     fn shape(&self, x: f64, y: f64) -> f64 {
         let xi = (x - self.length / 2.0) / (self.length / 2.0);
         let k = self.flattening;
-        let bumps: f64 = self.bumps.iter().map(|[bx, by, a, s]| a * (-((x - bx).powi(2) + (y - by).powi(2)) / (2.0 * s * s)).exp()).sum();
+        let bumps: f64 = self
+            .bumps
+            .iter()
+            .map(|[bx, by, a, s]| a * (-((x - bx).powi(2) + (y - by).powi(2)) / (2.0 * s * s)).exp())
+            .sum();
         let [a, wl, dir, ph] = self.ripple;
         let wave = a * (std::f64::consts::TAU * (x * dir.cos() + y * dir.sin()) / wl + ph).sin();
         self.rise * xi * xi * (1.0 + k) / (1.0 + k * xi * xi) + self.cross_slope * y + bumps + wave
@@ -309,8 +313,22 @@ impl BridgeParams {
     /// The reference bridge's scale (figures.md): 130 m, 33.5 m deck, 3.2–6.7 m deep girder, 6 piers with
     /// the mid-span pair flaring on a 5.5 m cylindrical foundation.
     pub fn dade() -> BridgeParams {
-        let end_pier = |station, offset| PierParams { station, offset, along: [2.2; 2], across: [5.9; 2], on_foundation: false, flare_exponent: None };
-        let mid_pier = |offset| PierParams { station: 65.0, offset, along: [5.0, 8.0], across: [2.2; 2], on_foundation: true, flare_exponent: None };
+        let end_pier = |station, offset| PierParams {
+            station,
+            offset,
+            along: [2.2; 2],
+            across: [5.9; 2],
+            on_foundation: false,
+            flare_exponent: None,
+        };
+        let mid_pier = |offset| PierParams {
+            station: 65.0,
+            offset,
+            along: [5.0, 8.0],
+            across: [2.2; 2],
+            on_foundation: true,
+            flare_exponent: None,
+        };
         BridgeParams {
             length: 130.0,
             section: SectionParams {
@@ -326,7 +344,14 @@ impl BridgeParams {
                 depth_peak: 65.0,
                 haunch_length: 55.0,
             },
-            piers: vec![end_pier(5.0, 7.0), end_pier(5.0, -7.0), mid_pier(3.0), mid_pier(-3.0), end_pier(125.0, 7.0), end_pier(125.0, -7.0)],
+            piers: vec![
+                end_pier(5.0, 7.0),
+                end_pier(5.0, -7.0),
+                mid_pier(3.0),
+                mid_pier(-3.0),
+                end_pier(125.0, 7.0),
+                end_pier(125.0, -7.0),
+            ],
             foundation: Some(FoundationParams { station: 65.0, offset: 0.0, radius: 5.5, height: 4.0, embed: 0.5 }),
             terrain: TerrainParams {
                 margin_along: 40.0,
@@ -369,7 +394,14 @@ impl BridgeParams {
 
     /// A 30 m, 2-pier bridge with every element kind, for fast tests.
     pub fn small() -> BridgeParams {
-        let pier = |offset| PierParams { station: 15.0, offset, along: [2.4, 3.6], across: [1.0; 2], on_foundation: true, flare_exponent: None };
+        let pier = |offset| PierParams {
+            station: 15.0,
+            offset,
+            along: [2.4, 3.6],
+            across: [1.0; 2],
+            on_foundation: true,
+            flare_exponent: None,
+        };
         BridgeParams {
             length: 30.0,
             section: SectionParams {
@@ -433,7 +465,10 @@ impl BridgeParams {
             _ => {
                 let (a, b) = (p.along[0] / 2.0, p.across[0] / 2.0);
                 let corners = [(-a, -b), (a, -b), (a, b), (-a, b)];
-                corners.iter().map(|(dx, dy)| self.terrain.height(p.station + dx, p.offset + dy)).fold(f64::INFINITY, f64::min)
+                corners
+                    .iter()
+                    .map(|(dx, dy)| self.terrain.height(p.station + dx, p.offset + dy))
+                    .fold(f64::INFINITY, f64::min)
                     - PIER_EMBED
             }
         }
@@ -538,7 +573,10 @@ pub fn pier_extent(p: &BridgeParams, pier: &PierParams) -> PierExtent {
 /// show above the soffit height at its centre towards its ends.
 pub fn highest_soffit(p: &BridgeParams, pier: &PierParams) -> f64 {
     let [half_along, _] = pier.size_at(1.0).map(|v| v / 2.0);
-    [-half_along, 0.0, half_along].iter().map(|dx| p.section.soffit(pier.station + dx)).fold(f64::NEG_INFINITY, f64::max)
+    [-half_along, 0.0, half_along]
+        .iter()
+        .map(|dx| p.section.soffit(pier.station + dx))
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// A pier solid: filleted plan rectangles from its bottom up into the girder.
@@ -549,7 +587,10 @@ pub fn pier_mesh(p: &BridgeParams, pier: &PierParams) -> Mesh {
         .into_iter()
         .map(|z| {
             let t = (z - e.bottom) / (e.top - e.bottom);
-            fillet(&pier.corners_at(t), p.fillet_radius, FILLET_SEGMENTS).into_iter().map(|[x, y]| V3::new(x, y, z)).collect()
+            fillet(&pier.corners_at(t), p.fillet_radius, FILLET_SEGMENTS)
+                .into_iter()
+                .map(|[x, y]| V3::new(x, y, z))
+                .collect()
         })
         .collect();
     p.plan().carry_mesh(pier.station, Mesh::loft(&rings))
@@ -560,7 +601,8 @@ pub const FOUNDATION_SEGMENTS: usize = 180;
 
 pub fn foundation_mesh(p: &BridgeParams, f: &FoundationParams) -> Mesh {
     let z0 = p.foundation_bottom(f);
-    p.plan().carry_mesh(f.station, Mesh::cylinder([f.station, f.offset], f.radius, z0, z0 + f.height, FOUNDATION_SEGMENTS))
+    p.plan()
+        .carry_mesh(f.station, Mesh::cylinder([f.station, f.offset], f.radius, z0, z0 + f.height, FOUNDATION_SEGMENTS))
 }
 
 /// The terrain extent in local (x, y): `[x0, x1, y0, y1]`.
@@ -603,10 +645,16 @@ pub fn deck_furniture(p: &BridgeParams) -> (Mesh, Mesh) {
         if c.railings {
             let posts = stations(0.25, p.length - 0.25, c.post_spacing);
             for (k, &x) in posts.iter().enumerate() {
-                rails.append(&Mesh::cuboid(V3::new(x - 0.04, y - 0.04, z), V3::new(x + 0.04, y + 0.04, z + c.rail_height)));
+                rails.append(&Mesh::cuboid(
+                    V3::new(x - 0.04, y - 0.04, z),
+                    V3::new(x + 0.04, y + 0.04, z + c.rail_height),
+                ));
                 if let Some(&next) = posts.get(k + 1) {
                     for h in [c.rail_height / 2.0, c.rail_height - 0.03] {
-                        rails.append(&Mesh::cuboid(V3::new(x, y - 0.03, z + h - 0.03), V3::new(next, y + 0.03, z + h + 0.03)));
+                        rails.append(&Mesh::cuboid(
+                            V3::new(x, y - 0.03, z + h - 0.03),
+                            V3::new(next, y + 0.03, z + h + 0.03),
+                        ));
                     }
                 }
             }
@@ -621,7 +669,10 @@ pub fn deck_furniture(p: &BridgeParams) -> (Mesh, Mesh) {
                 let (ya, yb) = if inward < 0.0 { (y + inward, y) } else { (y, y + inward) };
                 lamps.append(&Mesh::cuboid(V3::new(x - 0.05, ya, top - 0.1), V3::new(x + 0.05, yb, top)));
                 let yh = y + inward;
-                lamps.append(&Mesh::cuboid(V3::new(x - 0.25, yh - 0.15, top - 0.3), V3::new(x + 0.25, yh + 0.15, top - 0.1)));
+                lamps.append(&Mesh::cuboid(
+                    V3::new(x - 0.25, yh - 0.15, top - 0.3),
+                    V3::new(x + 0.25, yh + 0.15, top - 0.1),
+                ));
                 x += c.lamp_spacing;
             }
         }
@@ -677,7 +728,10 @@ pub fn vehicle(p: &BridgeParams) -> Mesh {
     let mut m = Mesh::cuboid(V3::new(x - 2.4, y - 0.95, g + 0.35), V3::new(x + 2.4, y + 0.95, g + 1.4));
     m.append(&Mesh::cuboid(V3::new(x - 2.4, y - 0.9, g + 1.4), V3::new(x + 0.6, y + 0.9, g + 2.1)));
     for (dx, dy) in [(-1.6, -0.7), (1.6, -0.7), (-1.6, 0.7), (1.6, 0.7)] {
-        m.append(&Mesh::cuboid(V3::new(x + dx - 0.33, y + dy - 0.12, g - 0.05), V3::new(x + dx + 0.33, y + dy + 0.12, g + 0.6)));
+        m.append(&Mesh::cuboid(
+            V3::new(x + dx - 0.33, y + dy - 0.12, g - 0.05),
+            V3::new(x + dx + 0.33, y + dy + 0.12, g + 0.6),
+        ));
     }
     p.plan().carry_mesh(x, m)
 }
@@ -766,7 +820,8 @@ mod tests {
             let ip = p.section.sharp_points(s);
             (0..9).map(|i| ip[i][0] * ip[(i + 1) % 9][1] - ip[(i + 1) % 9][0] * ip[i][1]).sum::<f64>().abs() / 2.0
         };
-        let sharp: f64 = stations(0.0, 30.0, 0.5).windows(2).map(|w| (area(w[0]) + area(w[1])) / 2.0 * (w[1] - w[0])).sum();
+        let sharp: f64 =
+            stations(0.0, 30.0, 0.5).windows(2).map(|w| (area(w[0]) + area(w[1])) / 2.0 * (w[1] - w[0])).sum();
         let v = g.signed_volume();
         assert!(v > 0.0 && (v - sharp).abs() / sharp < 0.01, "{v} vs {sharp}");
         for pier in &p.piers {

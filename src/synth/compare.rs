@@ -33,15 +33,13 @@ fn point_segment(p: World, a: World, b: World) -> f64 {
 
 /// Distance from `p` to the nearest of the polylines.
 fn nearest_polyline(p: World, lines: &[Vec<World>]) -> f64 {
-    lines
-        .iter()
-        .flat_map(|l| l.windows(2).map(move |w| point_segment(p, w[0], w[1])))
-        .fold(f64::INFINITY, f64::min)
+    lines.iter().flat_map(|l| l.windows(2).map(move |w| point_segment(p, w[0], w[1]))).fold(f64::INFINITY, f64::min)
 }
 
 /// The polylines of every sharp point of the girder (9) and of every pier corner (4 per pier).
 fn truth_lines(truth: &Truth) -> (Vec<Vec<World>>, Vec<Vec<World>>) {
-    let girder = (0..9).map(|k| truth.girder.sections.iter().filter_map(|s| s.points.get(k).copied()).collect()).collect();
+    let girder =
+        (0..9).map(|k| truth.girder.sections.iter().filter_map(|s| s.points.get(k).copied()).collect()).collect();
     let piers = truth
         .piers
         .iter()
@@ -68,12 +66,16 @@ pub fn errors(set: &ElementSet, truth: &Truth) -> Vec<ClassError> {
         match &e.geometry {
             Geometry::GirderSegment(g) => {
                 for v in g.sections.iter().flat_map(|s| s.points.iter()) {
-                    by.entry((ElementClass::Girder, status(v.status))).or_default().push(nearest_polyline(v.p, &girder_lines));
+                    by.entry((ElementClass::Girder, status(v.status)))
+                        .or_default()
+                        .push(nearest_polyline(v.p, &girder_lines));
                 }
             }
             Geometry::Pier(p) => {
                 for v in p.sections.iter().flat_map(|s| s.corners.iter()) {
-                    by.entry((ElementClass::Pier, status(v.status))).or_default().push(nearest_polyline(v.p, &pier_lines));
+                    by.entry((ElementClass::Pier, status(v.status)))
+                        .or_default()
+                        .push(nearest_polyline(v.p, &pier_lines));
                 }
             }
             Geometry::Footing(f) => {

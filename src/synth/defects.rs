@@ -38,15 +38,25 @@ impl std::str::FromStr for Defect {
     fn from_str(s: &str) -> std::result::Result<Defect, String> {
         let parts: Vec<&str> = s.split(':').collect();
         let num = |k: usize, what: &str| -> std::result::Result<f64, String> {
-            let v: f64 = parts.get(k).ok_or(format!("'{s}': {what} missing"))?.parse().map_err(|_| format!("'{s}': {what} is not a number"))?;
+            let v: f64 = parts
+                .get(k)
+                .ok_or(format!("'{s}': {what} missing"))?
+                .parse()
+                .map_err(|_| format!("'{s}': {what} is not a number"))?;
             if v.is_finite() { Ok(v) } else { Err(format!("'{s}': {what} is not finite")) }
         };
-        let want = |n: usize, form: &str| if parts.len() == n { Ok(()) } else { Err(format!("'{s}': expected {form}")) };
+        let want =
+            |n: usize, form: &str| if parts.len() == n { Ok(()) } else { Err(format!("'{s}': expected {form}")) };
         let d = match parts[0] {
             "spall" | "bulge" => {
                 want(6, &format!("{}:ELEMENT:FACE:AT:AREA_M2:MM", parts[0]))?;
-                let (element, face, at, area_m2, mm) = (parts[1].to_string(), parts[2].to_string(), num(3, "AT")?, num(4, "AREA")?, num(5, "MM")?);
-                if parts[0] == "spall" { Defect::Spall { element, face, at, area_m2, depth_mm: mm } } else { Defect::Bulge { element, face, at, area_m2, height_mm: mm } }
+                let (element, face, at, area_m2, mm) =
+                    (parts[1].to_string(), parts[2].to_string(), num(3, "AT")?, num(4, "AREA")?, num(5, "MM")?);
+                if parts[0] == "spall" {
+                    Defect::Spall { element, face, at, area_m2, depth_mm: mm }
+                } else {
+                    Defect::Bulge { element, face, at, area_m2, height_mm: mm }
+                }
             }
             "railing" => {
                 want(4, "railing:SIDE:FROM:LENGTH")?;
@@ -126,7 +136,11 @@ fn bad(s: String) -> Error {
 
 /// Scene changes made before scanning (missing railing, settled pier); the scene is re-indexed when
 /// anything changed. Returns the truth of those defects.
-pub fn edit_scene(defects: &[Defect], scene: Scene, to_world: impl Fn(V3) -> [f64; 3]) -> Result<(Scene, Vec<Planted>)> {
+pub fn edit_scene(
+    defects: &[Defect],
+    scene: Scene,
+    to_world: impl Fn(V3) -> [f64; 3],
+) -> Result<(Scene, Vec<Planted>)> {
     if !defects.iter().any(|d| matches!(d, Defect::Railing { .. } | Defect::Settle { .. })) {
         return Ok((scene, Vec::new()));
     }
@@ -135,23 +149,49 @@ pub fn edit_scene(defects: &[Defect], scene: Scene, to_world: impl Fn(V3) -> [f6
     for d in defects {
         match d {
             Defect::Railing { side, from, length } => {
-                let e = elements.iter_mut().find(|e| e.label == label::RAILING).ok_or_else(|| bad("railing: this bridge has no railings".into()))?;
+                let e = elements
+                    .iter_mut()
+                    .find(|e| e.label == label::RAILING)
+                    .ok_or_else(|| bad("railing: this bridge has no railings".into()))?;
                 let want_left = side == "left";
-                let (kept, removed, centre) = drop_pieces(&e.mesh, |lo, hi| lo.x >= *from && hi.x <= from + length && ((lo.y + hi.y > 0.0) == want_left));
+                let (kept, removed, centre) = drop_pieces(&e.mesh, |lo, hi| {
+                    lo.x >= *from && hi.x <= from + length && ((lo.y + hi.y > 0.0) == want_left)
+                });
                 if removed == 0 {
-                    return Err(bad(format!("railing:{side}:{from}:{length}: no railing piece lies wholly in that range")));
+                    return Err(bad(format!(
+                        "railing:{side}:{from}:{length}: no railing piece lies wholly in that range"
+                    )));
                 }
                 e.mesh = kept;
-                planted.push(Planted { defect: d.clone(), element: "railings".into(), area_m2: 0.0, depth_mm: 0.0, centre: to_world(centre), normal: [0.0; 3], count: removed as u64 });
+                planted.push(Planted {
+                    defect: d.clone(),
+                    element: "railings".into(),
+                    area_m2: 0.0,
+                    depth_mm: 0.0,
+                    centre: to_world(centre),
+                    normal: [0.0; 3],
+                    count: removed as u64,
+                });
             }
             Defect::Settle { pier, offset_mm } => {
-                let e = elements.iter_mut().find(|e| e.kind == Kind::Pier && &e.name == pier).ok_or_else(|| bad(format!("settle: no pier '{pier}'")))?;
+                let e = elements
+                    .iter_mut()
+                    .find(|e| e.kind == Kind::Pier && &e.name == pier)
+                    .ok_or_else(|| bad(format!("settle: no pier '{pier}'")))?;
                 for v in &mut e.mesh.vertices {
                     v.z -= offset_mm * 1e-3;
                 }
                 let n = e.mesh.vertices.len().max(1) as f64;
                 let c = e.mesh.vertices.iter().fold(V3::zeros(), |a, v| a + v) / n;
-                planted.push(Planted { defect: d.clone(), element: pier.clone(), area_m2: 0.0, depth_mm: -offset_mm, centre: to_world(c), normal: [0.0; 3], count: e.mesh.triangles.len() as u64 });
+                planted.push(Planted {
+                    defect: d.clone(),
+                    element: pier.clone(),
+                    area_m2: 0.0,
+                    depth_mm: -offset_mm,
+                    centre: to_world(c),
+                    normal: [0.0; 3],
+                    count: e.mesh.triangles.len() as u64,
+                });
             }
             _ => {}
         }
@@ -195,7 +235,8 @@ fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
 fn locate(e: &Element, face: &str, at: f64) -> Option<(V3, V3, V3, V3)> {
     let f = face_dir(face)?;
     let axis = if e.kind == Kind::Girder { V3::x() } else { V3::z() };
-    let base = if e.kind == Kind::Girder { 0.0 } else { e.mesh.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min) };
+    let base =
+        if e.kind == Kind::Girder { 0.0 } else { e.mesh.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min) };
     let target = base + at;
     // The largest triangle facing that way whose span along the axis holds the position: the web or
     // the pier face, not a chamfer or a cantilever edge.
@@ -205,7 +246,10 @@ fn locate(e: &Element, face: &str, at: f64) -> Option<(V3, V3, V3, V3)> {
         let cr = (b - a).cross(&(c - a));
         let area = cr.norm() / 2.0;
         let Some(n) = cr.try_normalize(0.0) else { continue };
-        let (lo, hi) = ([a, b, c].iter().map(|v| v.dot(&axis)).fold(f64::INFINITY, f64::min), [a, b, c].iter().map(|v| v.dot(&axis)).fold(f64::NEG_INFINITY, f64::max));
+        let (lo, hi) = (
+            [a, b, c].iter().map(|v| v.dot(&axis)).fold(f64::INFINITY, f64::min),
+            [a, b, c].iter().map(|v| v.dot(&axis)).fold(f64::NEG_INFINITY, f64::max),
+        );
         if n.dot(&f) >= 0.5 && lo <= target && target <= hi && best.is_none_or(|(ba, _, _)| area > ba) {
             best = Some((area, (a + b + c) / 3.0, n));
         }
@@ -221,7 +265,13 @@ fn locate(e: &Element, face: &str, at: f64) -> Option<(V3, V3, V3, V3)> {
 const MIN_COS: f64 = 0.2;
 
 /// Moves the returns of every spall and bulge patch (after scanning, per station) and gives their truth.
-pub fn apply(defects: &[Defect], scene: &Scene, stations: &[Station], raws: &mut [RawScan], to_world: impl Fn(V3) -> [f64; 3]) -> Result<Vec<Planted>> {
+pub fn apply(
+    defects: &[Defect],
+    scene: &Scene,
+    stations: &[Station],
+    raws: &mut [RawScan],
+    to_world: impl Fn(V3) -> [f64; 3],
+) -> Result<Vec<Planted>> {
     let mut planted = Vec::new();
     for d in defects {
         let (element, face, at, area, signed_mm) = match d {
@@ -229,7 +279,11 @@ pub fn apply(defects: &[Defect], scene: &Scene, stations: &[Station], raws: &mut
             Defect::Bulge { element, face, at, area_m2, height_mm } => (element, face, *at, *area_m2, *height_mm),
             _ => continue,
         };
-        let e = scene.elements.iter().find(|e| &e.name == element && e.kind != Kind::Clutter && e.kind != Kind::Terrain).ok_or_else(|| bad(format!("{element}: no such structural element (girder, pier_K, foundation)")))?;
+        let e = scene
+            .elements
+            .iter()
+            .find(|e| &e.name == element && e.kind != Kind::Clutter && e.kind != Kind::Terrain)
+            .ok_or_else(|| bad(format!("{element}: no such structural element (girder, pier_K, foundation)")))?;
         let (c, n, u, w) = locate(e, face, at).ok_or_else(|| bad(format!("{element}: no {face} face at {at} m")))?;
         let half = area.sqrt() / 2.0;
         let shift = signed_mm * 1e-3;
@@ -265,9 +319,19 @@ pub fn apply(defects: &[Defect], scene: &Scene, stations: &[Station], raws: &mut
             }
         }
         if moved == 0 {
-            return Err(bad(format!("{element}:{face}:{at}: no scan return falls on the patch (not seen from any station?)")));
+            return Err(bad(format!(
+                "{element}:{face}:{at}: no scan return falls on the patch (not seen from any station?)"
+            )));
         }
-        planted.push(Planted { defect: d.clone(), element: element.clone(), area_m2: area, depth_mm: signed_mm, centre: to_world(c), normal: n.into(), count: moved });
+        planted.push(Planted {
+            defect: d.clone(),
+            element: element.clone(),
+            area_m2: area,
+            depth_mm: signed_mm,
+            centre: to_world(c),
+            normal: n.into(),
+            count: moved,
+        });
     }
     Ok(planted)
 }

@@ -78,7 +78,11 @@ pub fn apply(p: &mut BridgeParams, f: &Phenomena, seed: u64) {
         let g = p.stations.ground_offset;
         // Instrument heights of a tripod set-up; the elevation window of a full-dome scanner (the
         // tripod and base hide the steepest 30° below).
-        p.stations.dome = Some(Dome { ground_offset: [1.2 * g, 3.0 * g], instrument_height: [1.5, 1.8], elevation_deg: [-60.0, 90.0] });
+        p.stations.dome = Some(Dome {
+            ground_offset: [1.2 * g, 3.0 * g],
+            instrument_height: [1.5, 1.8],
+            elevation_deg: [-60.0, 90.0],
+        });
     }
     if f.van {
         van(p, seed);
@@ -149,7 +153,10 @@ fn twin_walls(p: &mut BridgeParams, seed: u64) {
     let fits = 2.0 * 0.95 * (r * r - outer * outer).max(0.0).sqrt();
     let bottom = (r * rng.range(1.1, 1.4)).min(fits);
     // …and the top under the bottom flange, clear of its fillets.
-    let flange = [f.station - outer, f.station + outer].map(|s| p.section.sharp_points(s)[0][0]).into_iter().fold(f64::INFINITY, f64::min);
+    let flange = [f.station - outer, f.station + outer]
+        .map(|s| p.section.sharp_points(s)[0][0])
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
     let top = (bottom * rng.range(1.2, 1.9)).min(1.8 * flange).max(bottom);
     let exponent = rng.range(1.5, 2.5);
     let wall = |station: f64| bridge::PierParams {
@@ -198,7 +205,9 @@ fn van(p: &mut BridgeParams, seed: u64) {
         let d = hr + VAN_HALF_DIAGONAL + rng.range(1.0, 6.0);
         let (x, y) = (hx + d * a.cos(), hy + d * a.sin());
         let heading = rng.range(0.0, 360.0);
-        let under = y.abs() + VAN_HALF_DIAGONAL <= p.section.half_width && x >= VAN_HALF_DIAGONAL && x <= p.length - VAN_HALF_DIAGONAL;
+        let under = y.abs() + VAN_HALF_DIAGONAL <= p.section.half_width
+            && x >= VAN_HALF_DIAGONAL
+            && x <= p.length - VAN_HALF_DIAGONAL;
         let clear = hosts.iter().all(|&(ox, oy, or)| (x - ox).hypot(y - oy) >= or + VAN_HALF_DIAGONAL + 0.5);
         if under && clear {
             p.clutter.van = Some([x, y, heading]);
@@ -215,7 +224,11 @@ pub fn van_mesh(p: &BridgeParams) -> Mesh {
     let (s, c) = heading.to_radians().sin_cos();
     let wheels = [(-1.6, -0.7), (1.6, -0.7), (-1.6, 0.7), (1.6, 0.7)];
     let at = |dx: f64, dy: f64| (x + c * dx - s * dy, y + s * dx + c * dy);
-    let g = wheels.iter().map(|&(dx, dy)| at(dx, dy)).map(|(wx, wy)| p.terrain.height(wx, wy)).fold(f64::INFINITY, f64::min);
+    let g = wheels
+        .iter()
+        .map(|&(dx, dy)| at(dx, dy))
+        .map(|(wx, wy)| p.terrain.height(wx, wy))
+        .fold(f64::INFINITY, f64::min);
     let mut m = Mesh::cuboid(V3::new(-2.4, -0.95, g + 0.35), V3::new(2.4, 0.95, g + 1.4));
     m.append(&Mesh::cuboid(V3::new(-2.4, -0.9, g + 1.4), V3::new(0.6, 0.9, g + 2.1)));
     for (dx, dy) in wheels {

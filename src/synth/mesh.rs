@@ -133,7 +133,8 @@ pub fn triangulate_polygon(poly: &[V3]) -> Vec<[usize; 3]> {
     };
     let p: Vec<[f64; 2]> = poly.iter().map(|q| [q[u], q[v]]).collect();
     let sign = if normal[3 - u - v] >= 0.0 { 1.0 } else { -1.0 };
-    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| sign * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+    let cross =
+        |a: [f64; 2], b: [f64; 2], c: [f64; 2]| sign * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
     let mut idx: Vec<usize> = (0..n).collect();
     let mut out = Vec::with_capacity(n.saturating_sub(2));
     while idx.len() > 3 {
@@ -142,7 +143,12 @@ pub fn triangulate_polygon(poly: &[V3]) -> Vec<[usize; 3]> {
             let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
             cross(p[a], p[b], p[c]) > 0.0
                 && idx.iter().all(|&o| {
-                    o == a || o == b || o == c || !(cross(p[a], p[b], p[o]) >= 0.0 && cross(p[b], p[c], p[o]) >= 0.0 && cross(p[c], p[a], p[o]) >= 0.0)
+                    o == a
+                        || o == b
+                        || o == c
+                        || !(cross(p[a], p[b], p[o]) >= 0.0
+                            && cross(p[b], p[c], p[o]) >= 0.0
+                            && cross(p[c], p[a], p[o]) >= 0.0)
                 })
         });
         // A degenerate remainder (collinear points) has no strict ear: clip the first corner anyway.
@@ -204,7 +210,9 @@ mod tests {
     fn non_convex_caps_cover_exactly_the_polygon() {
         // An L-shaped prism: area 3 (a 2×2 square less a 1×1 corner), height 2.
         let l = |z: f64| {
-            [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]].map(|[x, y]| V3::new(x, y, z)).to_vec()
+            [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]]
+                .map(|[x, y]| V3::new(x, y, z))
+                .to_vec()
         };
         let m = Mesh::loft(&[l(0.0), l(2.0)]);
         assert!((m.signed_volume() - 6.0).abs() < 1e-12);

@@ -21,15 +21,15 @@
 //! ```
 //! Same options (seed included) → byte-identical files.
 
+pub mod accuracy;
 pub mod bridge;
 pub mod bvh;
-pub mod accuracy;
 pub mod compare;
 pub mod defects;
 pub mod field;
 pub mod mesh;
-pub mod plan;
 mod output;
+pub mod plan;
 pub use crate::rng;
 pub mod scanner;
 pub mod scene;
@@ -280,7 +280,10 @@ impl SynthOptions {
         if !(1.0..=2000.0).contains(&self.max_range) {
             return bad(&format!("maximum range {} m is outside 1–2000 m", self.max_range));
         }
-        if ![self.origin_e, self.origin_n, self.origin_h, self.azimuth_deg].iter().all(|v| v.is_finite() && v.abs() < 1e8) {
+        if ![self.origin_e, self.origin_n, self.origin_h, self.azimuth_deg]
+            .iter()
+            .all(|v| v.is_finite() && v.abs() < 1e8)
+        {
             return bad("origin and azimuth must be finite numbers below 10⁸");
         }
         check_bridge(&p).or_else(|why| bad(&format!("bridge: {why}")))
@@ -316,7 +319,9 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
         return Err("need terrain.half_width > section.half_width > section.web_top_half".into());
     }
     if !(s.depth_min > s.edge_depth + s.cantilever_drop + s.cross_slope * s.half_width && s.depth_max >= s.depth_min) {
-        return Err("the girder depth must reach below the cantilevers (depth_max ≥ depth_min > edge and cantilever)".into());
+        return Err(
+            "the girder depth must reach below the cantilevers (depth_max ≥ depth_min > edge and cantilever)".into()
+        );
     }
     for (k, q) in p.piers.iter().enumerate() {
         if !q.along.iter().chain(&q.across).all(|v| v.is_finite() && *v > 0.0) {
@@ -430,7 +435,10 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let params = opts.bridge_params();
     let placement = opts.placement();
     let target_centres = if opts.targets { targets::place(&params) } else { Vec::new() };
-    let (scene, mut planted) = defects::edit_scene(&opts.defects, scene::build(&params, opts.seed, &target_centres), |v| placement.to_world(&v))?;
+    let (scene, mut planted) =
+        defects::edit_scene(&opts.defects, scene::build(&params, opts.seed, &target_centres), |v| {
+            placement.to_world(&v)
+        })?;
     let stations = scanner::layout(&params, &scene, opts.seed);
     let section = &params.section;
     let mut settings = ScanSettings {
@@ -464,7 +472,8 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     bar.finish_and_clear();
     planted.extend(defects::apply(&opts.defects, &scene, &stations, &mut raws, |v| placement.to_world(&v))?);
 
-    let world_frame = Frame::around(placement.origin).ok_or_else(|| Error::Usage("synth: origin out of range".into()))?;
+    let world_frame =
+        Frame::around(placement.origin).ok_or_else(|| Error::Usage("synth: origin out of range".into()))?;
     let mut merged = PointCloud::empty(world_frame);
     let mut records = Vec::new();
     let mut station_clouds = Vec::new();
@@ -548,7 +557,11 @@ fn place_station(
         Ok(c)
     };
     let world_cloud = to_cloud(world_frame, &world)?;
-    let own_cloud = if opts.misregister { to_cloud(Frame::around([0.0; 3]).unwrap_or(world_frame), &own)? } else { world_cloud.clone() };
+    let own_cloud = if opts.misregister {
+        to_cloud(Frame::around([0.0; 3]).unwrap_or(world_frame), &own)?
+    } else {
+        world_cloud.clone()
+    };
     let record = StationRecord {
         station: st.clone(),
         file: format!("stations/station_{}.{}", st.index, opts.part_format().name()),

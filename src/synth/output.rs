@@ -1,8 +1,8 @@
 //! Writing a synthetic survey to a folder (layout in the [module docs](super)).
 
 use super::{Synthetic, label};
-use crate::cloud::io::{self, WriteOptions, atomic};
 use crate::cloud::PointCloud;
+use crate::cloud::io::{self, WriteOptions, atomic};
 use crate::error::{Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -31,7 +31,13 @@ pub fn write_outputs(s: &Synthetic, out_dir: &Path) -> Result<Vec<PathBuf>> {
         stations: &s.stations,
     };
     written.push(json(&out_dir.join("stations.json"), &stations_json)?);
-    let truth_file = TruthFile { options: &s.options, params: &s.params, angular_step_deg: s.angular_step_deg, scan: summary(s), truth: &s.truth };
+    let truth_file = TruthFile {
+        options: &s.options,
+        params: &s.params,
+        angular_step_deg: s.angular_step_deg,
+        scan: summary(s),
+        truth: &s.truth,
+    };
     written.push(json(&out_dir.join("truth.json"), &truth_file)?);
     let pl = s.truth.placement;
     for (name, mesh) in &s.meshes {
@@ -76,7 +82,11 @@ fn summary(s: &Synthetic) -> ScanSummary {
         counts[l as usize] += 1;
     }
     let names = label::table(s.params.piers.len());
-    let points_per_label = names.into_iter().filter(|n| counts[n.code as usize] > 0).map(|n| (n.code, n.name, counts[n.code as usize])).collect();
+    let points_per_label = names
+        .into_iter()
+        .filter(|n| counts[n.code as usize] > 0)
+        .map(|n| (n.code, n.name, counts[n.code as usize]))
+        .collect();
     ScanSummary { points: s.merged.len(), points_per_label }
 }
 
@@ -116,7 +126,10 @@ const PREVIEW_WIDTH: usize = 1600;
 fn preview(s: &Synthetic, view: View, path: &Path) -> Result<()> {
     let pl = s.truth.placement;
     let [x0, x1, y0, y1] = super::field::roi(&s.params).unwrap_or_else(|| super::bridge::terrain_extent(&s.params));
-    let (z0, z1) = (s.truth.terrain.min_z - pl.origin[2] - 1.0, s.params.section.crown_height + s.params.clutter.lamp_height + 2.0);
+    let (z0, z1) = (
+        s.truth.terrain.min_z - pl.origin[2] - 1.0,
+        s.params.section.crown_height + s.params.clutter.lamp_height + 2.0,
+    );
     let (v0, v1) = match view {
         View::Top => (y0, y1),
         View::Side => (z0, z1),

@@ -217,7 +217,9 @@ struct Return {
 
 /// Scans the scene from one station.
 pub fn scan(scene: &Scene, st: &Station, s: &ScanSettings) -> RawScan {
-    scan_window(scene, st, s, &Window::station(st, s.step_deg), |c, r, rows| Rng::stream(s.seed, 0x5CA4, ((st.index as u64) << 40) | (c * rows + r) as u64))
+    scan_window(scene, st, s, &Window::station(st, s.step_deg), |c, r, rows| {
+        Rng::stream(s.seed, 0x5CA4, ((st.index as u64) << 40) | (c * rows + r) as u64)
+    })
 }
 
 /// Point spacing of a target scan on the target, m: a few hundred returns on a 145 mm sphere.
@@ -243,14 +245,22 @@ pub fn scan_targets(scene: &Scene, st: &Station, s: &ScanSettings, targets: &[V3
         }
         let half = (radius / range).asin().to_degrees() * 1.5;
         let w = Window::around(d, half, (TARGET_SPACING / range).to_degrees());
-        let part = scan_window(scene, st, s, &w, |c, r, rows| Rng::stream(s.seed, 0x7A26, ((st.index as u64) << 40) | ((k as u64) << 24) | (c * rows + r) as u64));
+        let part = scan_window(scene, st, s, &w, |c, r, rows| {
+            Rng::stream(s.seed, 0x7A26, ((st.index as u64) << 40) | ((k as u64) << 24) | (c * rows + r) as u64)
+        });
         all.append(part);
     }
     all
 }
 
 /// Scans one window; `rng(col, row, rows)` gives every ray its own random stream.
-fn scan_window(scene: &Scene, st: &Station, s: &ScanSettings, w: &Window, rng: impl Fn(usize, usize, usize) -> Rng + Sync) -> RawScan {
+fn scan_window(
+    scene: &Scene,
+    st: &Station,
+    s: &ScanSettings,
+    w: &Window,
+    rng: impl Fn(usize, usize, usize) -> Rng + Sync,
+) -> RawScan {
     let (cols, rows) = (w.cols, w.rows);
     let origin = V3::from(st.position);
     // Pass 1: first returns on the whole grid (a column is one turn of the scanner's mirror).
@@ -293,7 +303,15 @@ fn scan_window(scene: &Scene, st: &Station, s: &ScanSettings, w: &Window, rng: i
 
 /// The measured point of one return: noisy range, or a mixed pixel, or an outlier; `None` if the
 /// return falls in the missing region.
-fn measure(scene: &Scene, st: &Station, s: &ScanSettings, d: V3, ret: Return, neighbours: &[Option<Return>; 2], rng: &mut Rng) -> Option<(V3, u8, f32)> {
+fn measure(
+    scene: &Scene,
+    st: &Station,
+    s: &ScanSettings,
+    d: V3,
+    ret: Return,
+    neighbours: &[Option<Return>; 2],
+    rng: &mut Rng,
+) -> Option<(V3, u8, f32)> {
     let origin = V3::from(st.position);
     let true_label = scene.tri_label[ret.tri as usize];
     if let (Some([x0, x1, y0, y1]), label::GIRDER) = (s.missing, true_label) {

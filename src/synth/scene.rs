@@ -41,7 +41,8 @@ pub struct Scene {
 /// Builds every element of the bridge, and registration targets at `targets` (local frame, may be none);
 /// `seed` places the vegetation.
 pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
-    let mut elements = vec![Element { name: "girder".into(), kind: Kind::Girder, label: label::GIRDER, mesh: bridge::girder_mesh(p) }];
+    let mut elements =
+        vec![Element { name: "girder".into(), kind: Kind::Girder, label: label::GIRDER, mesh: bridge::girder_mesh(p) }];
     for (k, pier) in p.piers.iter().enumerate() {
         elements.push(Element {
             name: format!("pier_{}", k + 1),
@@ -51,9 +52,19 @@ pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
         });
     }
     if let Some(f) = &p.foundation {
-        elements.push(Element { name: "foundation".into(), kind: Kind::Foundation, label: label::FOUNDATION, mesh: bridge::foundation_mesh(p, f) });
+        elements.push(Element {
+            name: "foundation".into(),
+            kind: Kind::Foundation,
+            label: label::FOUNDATION,
+            mesh: bridge::foundation_mesh(p, f),
+        });
     }
-    elements.push(Element { name: "terrain".into(), kind: Kind::Terrain, label: label::TERRAIN, mesh: bridge::terrain_mesh(p) });
+    elements.push(Element {
+        name: "terrain".into(),
+        kind: Kind::Terrain,
+        label: label::TERRAIN,
+        mesh: bridge::terrain_mesh(p),
+    });
     let (rails, lamps) = bridge::deck_furniture(p);
     let mut rng = Rng::stream(seed, 0x5CE2E, 0);
     let clutter = [
@@ -92,5 +103,11 @@ pub(crate) fn index(elements: Vec<Element>) -> Scene {
             }
         }
     }
-    Scene { elements, bvh: Bvh::build(tris), tri_label, tri_normal, structure_box: ([lo.x, hi.x, lo.y, hi.y], [lo.z, hi.z]) }
+    Scene {
+        elements,
+        bvh: Bvh::build(tris),
+        tri_label,
+        tri_normal,
+        structure_box: ([lo.x, hi.x, lo.y, hi.y], [lo.z, hi.z]),
+    }
 }

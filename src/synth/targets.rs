@@ -77,16 +77,43 @@ const LEVELS: usize = 5;
 fn icosphere(levels: usize) -> Mesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut vertices: Vec<V3> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|v| V3::from(*v).normalize())
     .collect();
     let mut triangles: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
@@ -118,7 +145,11 @@ mod tests {
         assert_eq!(m.triangles.len(), 20 * 4usize.pow(LEVELS as u32));
         assert!(m.vertices.iter().all(|v| (v.norm() - 1.0).abs() < 1e-12));
         // The deepest point of a facet is near its centre: within 0.05 mm of a 72.5 mm sphere.
-        let deepest = m.triangles.iter().map(|t| 1.0 - t.iter().map(|&i| m.vertices[i as usize]).sum::<V3>().norm() / 3.0).fold(0.0, f64::max);
+        let deepest = m
+            .triangles
+            .iter()
+            .map(|t| 1.0 - t.iter().map(|&i| m.vertices[i as usize]).sum::<V3>().norm() / 3.0)
+            .fold(0.0, f64::max);
         assert!(deepest * RADIUS < 5e-5, "{deepest}");
         // An inscribed polyhedron: a little under 4/3 π, within the facets' chord error.
         let v = m.signed_volume();

@@ -143,7 +143,10 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
                 .into_iter()
                 .map(|z| {
                     let t = (z - e.bottom) / (e.top - e.bottom);
-                    PierSection { z: z + pl.origin[2], corners: pier.corners_at(t).iter().map(|&[x, y]| carried(pier.station, x, y, z)).collect() }
+                    PierSection {
+                        z: z + pl.origin[2],
+                        corners: pier.corners_at(t).iter().map(|&[x, y]| carried(pier.station, x, y, z)).collect(),
+                    }
                 })
                 .collect();
             let c = w(pier.station, pier.offset, 0.0);
@@ -174,17 +177,21 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
     });
     let [x0, x1, y0, y1] = bridge::terrain_extent(p);
     let mesh = bridge::terrain_mesh(p);
-    let (min_z, max_z) = mesh.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v.z), hi.max(v.z)));
+    let (min_z, max_z) =
+        mesh.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v.z), hi.max(v.z)));
     let terrain = TerrainTruth {
         label: label::TERRAIN,
         outline: {
             // A bent terrain's long sides are arcs: sampled every 5 m.
             let along = if plan.is_straight() { vec![x0, x1] } else { bridge::stations(x0, x1, 5.0) };
             let side = |y: f64| along.clone().into_iter().map(move |x| (x, y));
-            side(y0).chain(side(y1).rev()).map(|(x, y)| {
-                let c = w(x, y, 0.0);
-                [c[0], c[1]]
-            }).collect()
+            side(y0)
+                .chain(side(y1).rev())
+                .map(|(x, y)| {
+                    let c = w(x, y, 0.0);
+                    [c[0], c[1]]
+                })
+                .collect()
         },
         min_z: min_z + pl.origin[2],
         max_z: max_z + pl.origin[2],
@@ -197,7 +204,10 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
         piers,
         foundation,
         terrain,
-        targets: targets.iter().map(|c| TargetTruth { centre: pl.to_world(c), radius: super::targets::RADIUS }).collect(),
+        targets: targets
+            .iter()
+            .map(|c| TargetTruth { centre: pl.to_world(c), radius: super::targets::RADIUS })
+            .collect(),
         defects: Vec::new(),
     }
 }

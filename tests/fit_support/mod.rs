@@ -172,7 +172,11 @@ pub fn girder_cloud(g: &Girder, scan: &GirderScan) -> Vec<[f64; 3]> {
     }
     let n_out = (out.len() as f64 * scan.outliers) as usize;
     for _ in 0..n_out {
-        let p = [uniform(&mut rng) * g.length, (uniform(&mut rng) - 0.5) * 2.0 * g.half_width, g.crown - 7.0 + 9.0 * uniform(&mut rng)];
+        let p = [
+            uniform(&mut rng) * g.length,
+            (uniform(&mut rng) - 0.5) * 2.0 * g.half_width,
+            g.crown - 7.0 + 9.0 * uniform(&mut rng),
+        ];
         out.push(place.to_world(p));
     }
     out
@@ -214,7 +218,8 @@ impl PierShape {
         let a = (self.along[0] + (self.along[1] - self.along[0]) * z / self.height) / 2.0;
         let b = self.across / 2.0;
         let (s, c) = self.rotation_deg.to_radians().sin_cos();
-        [[-a, -b], [a, -b], [a, b], [-a, b]].map(|[u, v]| [self.centre[0] + u * c - v * s, self.centre[1] + u * s + v * c])
+        [[-a, -b], [a, -b], [a, b], [-a, b]]
+            .map(|[u, v]| [self.centre[0] + u * c - v * s, self.centre[1] + u * s + v * c])
     }
 }
 
@@ -243,7 +248,11 @@ pub fn pier_cloud(p: &PierShape, seed: u64, per_m2: f64, bushes: bool) -> Vec<[f
         }
     }
     for _ in 0..n / 50 {
-        let q = [p.centre[0] + 8.0 * (uniform(&mut rng) - 0.5), p.centre[1] + 8.0 * (uniform(&mut rng) - 0.5), p.height * uniform(&mut rng)];
+        let q = [
+            p.centre[0] + 8.0 * (uniform(&mut rng) - 0.5),
+            p.centre[1] + 8.0 * (uniform(&mut rng) - 0.5),
+            p.height * uniform(&mut rng),
+        ];
         out.push(place.to_world(q));
     }
     out

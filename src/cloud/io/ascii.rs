@@ -72,8 +72,11 @@ pub struct Columns(pub Vec<Column>);
 impl FromStr for Columns {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        let cols: Vec<Column> =
-            s.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|t| !t.is_empty()).map(Column::from_name).collect();
+        let cols: Vec<Column> = s
+            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+            .filter(|t| !t.is_empty())
+            .map(Column::from_name)
+            .collect();
         let columns = Columns(cols);
         columns.validate()?;
         Ok(columns)
@@ -342,7 +345,8 @@ fn decimal_comma_fields(line: &[u8]) -> Option<usize> {
     for t in line.split(|&c| matches!(c, b' ' | b'\t' | b';') || is_eol(c)).filter(|t| !t.is_empty()) {
         let k = t.iter().filter(|&&c| c == b',').count();
         // A decimal comma sits between digits; `1, 2, 3` is a comma-and-space separated line.
-        let between_digits = |i: usize| i > 0 && t[i - 1].is_ascii_digit() && t.get(i + 1).is_some_and(u8::is_ascii_digit);
+        let between_digits =
+            |i: usize| i > 0 && t[i - 1].is_ascii_digit() && t.get(i + 1).is_some_and(u8::is_ascii_digit);
         if k > 1 || (k == 1 && !t.iter().position(|&c| c == b',').is_some_and(between_digits)) {
             return None;
         }
@@ -376,7 +380,13 @@ fn read_prelude(path: &Path, b: &[u8]) -> Result<Option<Prelude>> {
             if let Some(n) = decimal_comma_fields(line_bytes) {
                 let semicolons = line_bytes.contains(&b';');
                 if semicolons || named == Some(n) {
-                    return Ok(Some(Prelude { data_start: pos, first_line: line, ncols: n, header: None, decimal_comma: true }));
+                    return Ok(Some(Prelude {
+                        data_start: pos,
+                        first_line: line,
+                        ncols: n,
+                        header: None,
+                        decimal_comma: true,
+                    }));
                 }
                 if named != Some(toks.len()) {
                     return Err(Error::at_line(
@@ -391,7 +401,11 @@ fn read_prelude(path: &Path, b: &[u8]) -> Result<Option<Prelude>> {
                 }
             }
             if toks.len() < 3 {
-                return Err(Error::at_line(path, line, format!("expected at least 3 columns (x y z), found {}", toks.len())));
+                return Err(Error::at_line(
+                    path,
+                    line,
+                    format!("expected at least 3 columns (x y z), found {}", toks.len()),
+                ));
             }
             let header = candidates.iter().rev().find(|h| h.len() == toks.len()).cloned();
             if header.is_none()
@@ -409,7 +423,13 @@ fn read_prelude(path: &Path, b: &[u8]) -> Result<Option<Prelude>> {
                     ),
                 ));
             }
-            return Ok(Some(Prelude { data_start: pos, first_line: line, ncols: toks.len(), header, decimal_comma: false }));
+            return Ok(Some(Prelude {
+                data_start: pos,
+                first_line: line,
+                ncols: toks.len(),
+                header,
+                decimal_comma: false,
+            }));
         } else if !toks.is_empty() {
             let mut names = toks;
             if let Some(first) = names.first_mut() {
@@ -592,7 +612,10 @@ pub fn read(path: &Path, columns: Option<&Columns>) -> Result<PointCloud> {
 pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<PointCloud> {
     let b = b.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(b);
     let Some(prelude) = read_prelude(path, b)? else {
-        return Err(Error::in_file(path, "no data line (x y z …) in the file: empty, only headers, or not an ASCII point cloud"));
+        return Err(Error::in_file(
+            path,
+            "no data line (x y z …) in the file: empty, only headers, or not an ASCII point cloud",
+        ));
     };
     if prelude.decimal_comma {
         let copy: Vec<u8> = b.iter().map(|&c| if c == b',' { b'.' } else { c }).collect();
@@ -633,7 +656,11 @@ pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<P
                 None => parse_f64(data, &mut i).map(|_| ()),
             };
             if let Err(FieldError::Malformed(t) | FieldError::NonFinite(t)) = r {
-                return Err(Error::at_line(path, prelude.first_line, format!("bad number `{t}` in column {}", col + 1)));
+                return Err(Error::at_line(
+                    path,
+                    prelude.first_line,
+                    format!("bad number `{t}` in column {}", col + 1),
+                ));
             }
         }
     }
@@ -704,7 +731,6 @@ pub fn parse_bytes(path: &Path, b: &[u8], columns: Option<&Columns>) -> Result<P
     Ok(cloud)
 }
 
-
 fn split_by_counts<'a, T>(mut v: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(counts.len());
     for &c in counts {
@@ -731,7 +757,9 @@ fn compact<T: Copy>(v: &mut Vec<T>, capacities: &[usize], used: &[usize]) {
 }
 
 fn assign_extra_columns(cloud: &mut PointCloud, cols: &[Column], mut values: Vec<Vec<f32>>) {
-    let take = |values: &mut Vec<Vec<f32>>, c: &Column| cols.iter().position(|x| x == c).map(|k| std::mem::take(&mut values[k]));
+    let take = |values: &mut Vec<Vec<f32>>, c: &Column| {
+        cols.iter().position(|x| x == c).map(|k| std::mem::take(&mut values[k]))
+    };
     if let Some(i) = take(&mut values, &Column::Intensity) {
         cloud.set_intensity(i);
     }
@@ -922,8 +950,10 @@ mod tests {
 
     #[test]
     fn separators_headers_comments_and_extra_columns() {
-        let c = parse("//X,Y,Z,Intensity,R,G,B\n# comment\n1.5,2.5,3.5,0.25,255,0,128\n\n4;5;6;0.5;0;255;0\r\n7\t8  9 1 1 2 3\n")
-            .unwrap();
+        let c = parse(
+            "//X,Y,Z,Intensity,R,G,B\n# comment\n1.5,2.5,3.5,0.25,255,0,128\n\n4;5;6;0.5;0;255;0\r\n7\t8  9 1 1 2 3\n",
+        )
+        .unwrap();
         assert_eq!(c.len(), 3);
         assert_eq!(c.world(1), [4.0, 5.0, 6.0]);
         assert_eq!(c.intensity().unwrap(), &[0.25, 0.5, 1.0]);
@@ -933,7 +963,12 @@ mod tests {
     #[test]
     fn fast_xyz_lines_equal_the_general_parse() {
         // Plain x y z lines take the word path; the same values with a fourth column take the general one.
-        let lines = ["500000.12345 6600000.5 -12.25", "+500001 6600001.0 -0.00001  ", "500002.1,6600002.22;3.333\r", "500003.75\t6600003\t1e1"];
+        let lines = [
+            "500000.12345 6600000.5 -12.25",
+            "+500001 6600001.0 -0.00001  ",
+            "500002.1,6600002.22;3.333\r",
+            "500003.75\t6600003\t1e1",
+        ];
         let xyz: String = lines.iter().map(|l| format!("{l}\n")).collect();
         let with_extra: String = lines.iter().map(|l| format!("{} 7\n", l.trim_end_matches('\r').trim_end())).collect();
         let (a, b) = (parse(&xyz).unwrap(), parse(&with_extra).unwrap());

@@ -113,7 +113,9 @@ fn input_behind(path: &Path) -> Option<PathBuf> {
 /// Fails if `path` is an input of this run (the same file through any path).
 pub fn check_not_input(path: &Path) -> Result<()> {
     match input_behind(path) {
-        Some(input) if input == path => Err(Error::Usage(format!("refusing to overwrite input file {}", path.display()))),
+        Some(input) if input == path => {
+            Err(Error::Usage(format!("refusing to overwrite input file {}", path.display())))
+        }
         Some(input) => Err(Error::Usage(format!(
             "refusing to overwrite input file {} (the output {} is the same file)",
             input.display(),
@@ -140,7 +142,8 @@ fn remove_stale_partials(path: &Path) {
     let me = unsafe { libc::geteuid() };
     for e in entries.flatten() {
         let file_name = e.file_name();
-        let Some(rest) = file_name.to_str().and_then(|f| f.strip_prefix(&prefix)).and_then(|r| r.strip_suffix(".partial"))
+        let Some(rest) =
+            file_name.to_str().and_then(|f| f.strip_prefix(&prefix)).and_then(|r| r.strip_suffix(".partial"))
         else {
             continue;
         };
@@ -153,7 +156,8 @@ fn remove_stale_partials(path: &Path) {
             continue;
         }
         // SAFETY: signal 0 sends nothing; it only asks whether the process exists.
-        let alive = unsafe { libc::kill(pid, 0) } == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH);
+        let alive =
+            unsafe { libc::kill(pid, 0) } == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH);
         if !alive {
             let _ = std::fs::remove_file(e.path());
         }

@@ -90,7 +90,8 @@ pub fn read(path: &Path) -> Result<PointCloud> {
         }
     }
     progress.finish_and_clear();
-    Ok(merged.unwrap_or_else(|| PointCloud::empty(frame.unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")))))
+    Ok(merged
+        .unwrap_or_else(|| PointCloud::empty(frame.unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")))))
 }
 
 /// Collected columns of one scan.
@@ -129,7 +130,9 @@ fn read_scan<R: Read + Seek>(
             let p = p?;
             let CartesianCoordinate::Valid { x, y, z } = p.cartesian else { continue };
             let w = pose.apply([x, y, z]);
-            let f = *frame.get_or_insert_with(|| Frame::around(w).unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")));
+            let f = *frame.get_or_insert_with(|| {
+                Frame::around(w).unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin"))
+            });
             let Some(local) = f.local_of_world(w) else {
                 return Ok(Some((i, w)));
             };
@@ -191,7 +194,6 @@ impl std::fmt::Display for Failure {
 fn guarded<T>(f: impl FnOnce() -> e57::Result<T>) -> std::result::Result<T, Failure> {
     crate::error::guard_panics(f).map_err(|e| e.map_or(Failure::Panic, Failure::E57))
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -140,7 +140,12 @@ fn le_u16(r: &[u8], at: usize) -> u16 {
 
 impl Decoder {
     /// A decoder for `format` with records of `stride` bytes (format length plus extra bytes).
-    fn new(format: &las::point::Format, stride: usize, transforms: &las::Vector<las::Transform>, frame: Frame) -> Decoder {
+    fn new(
+        format: &las::point::Format,
+        stride: usize,
+        transforms: &las::Vector<las::Transform>,
+        frame: Frame,
+    ) -> Decoder {
         let rgb_at = format.has_color.then_some(if format.is_extended {
             30
         } else if format.has_gps_time {
@@ -165,7 +170,11 @@ impl Decoder {
     }
 
     fn world_quanta(&self, r: &[u8]) -> Option<[Quanta; 3]> {
-        Some([self.axes[0].quanta(le_i32(r, 0))?, self.axes[1].quanta(le_i32(r, 4))?, self.axes[2].quanta(le_i32(r, 8))?])
+        Some([
+            self.axes[0].quanta(le_i32(r, 0))?,
+            self.axes[1].quanta(le_i32(r, 4))?,
+            self.axes[2].quanta(le_i32(r, 8))?,
+        ])
     }
 
     /// World coordinates of a record in metres (for choosing the frame and for messages).
@@ -178,8 +187,11 @@ impl Decoder {
     fn decode_run(&self, bytes: &[u8], out: Columns) -> std::result::Result<Seen, usize> {
         // The common case (every axis exact) skips the per-axis dispatch and the i64 → quanta → local
         // round trip: local = raw × k + (offset − origin), checked once for the i32 range.
-        if let [Axis::Exact { per_unit: kx, offset: ox }, Axis::Exact { per_unit: ky, offset: oy }, Axis::Exact { per_unit: kz, offset: oz }] =
-            self.axes
+        if let [
+            Axis::Exact { per_unit: kx, offset: ox },
+            Axis::Exact { per_unit: ky, offset: oy },
+            Axis::Exact { per_unit: kz, offset: oz },
+        ] = self.axes
         {
             let o = self.frame.origin_quanta();
             let (dx, dy, dz) = (ox - o[0], oy - o[1], oz - o[2]);
@@ -195,10 +207,19 @@ impl Decoder {
     }
 
     #[inline(always)]
-    fn decode_with(&self, bytes: &[u8], out: Columns, local: impl Fn(&[u8]) -> Option<[i32; 3]>) -> std::result::Result<Seen, usize> {
+    fn decode_with(
+        &self,
+        bytes: &[u8],
+        out: Columns,
+        local: impl Fn(&[u8]) -> Option<[i32; 3]>,
+    ) -> std::result::Result<Seen, usize> {
         let mut seen = Seen::default();
         let records = bytes.chunks_exact(self.stride);
-        let zipped = records.zip(out.xyz.iter_mut()).zip(out.intensity.iter_mut()).zip(out.label.iter_mut()).zip(out.rgb.iter_mut());
+        let zipped = records
+            .zip(out.xyz.iter_mut())
+            .zip(out.intensity.iter_mut())
+            .zip(out.label.iter_mut())
+            .zip(out.rgb.iter_mut());
         for (i, ((((r, xyz), intensity), label), rgb)) in zipped.enumerate() {
             *xyz = local(r).ok_or(i)?;
             let it = le_u16(r, 12);
@@ -215,7 +236,12 @@ impl Decoder {
     }
 
     /// Decodes `bytes` into `out` in parallel; on failure the index of the first bad record.
-    fn decode(&self, bytes: &[u8], out: Columns, progress: &indicatif::ProgressBar) -> std::result::Result<Seen, usize> {
+    fn decode(
+        &self,
+        bytes: &[u8],
+        out: Columns,
+        progress: &indicatif::ProgressBar,
+    ) -> std::result::Result<Seen, usize> {
         let results: Vec<std::result::Result<Seen, usize>> = bytes
             .par_chunks(CHUNK * self.stride)
             .zip(out.xyz.par_chunks_mut(CHUNK))
@@ -338,7 +364,9 @@ fn check_raw_header(path: &Path, bytes: &[u8]) -> Result<las::raw::Header> {
         if !fits {
             return Err(Error::in_header(
                 path,
-                format!("the extended variable-length record at byte {start} runs past the end of the file: truncated or corrupt"),
+                format!(
+                    "the extended variable-length record at byte {start} runs past the end of the file: truncated or corrupt"
+                ),
             ));
         }
     }
@@ -371,11 +399,16 @@ fn check_laz_counts(path: &Path, bytes: &[u8], point_data: u64, header: &las::He
             Some(n) => {
                 return Err(Error::in_header(
                     path,
-                    format!("LAZ chunk table claims {n} chunks but {available} bytes of point data hold at most {most_chunks}: corrupt"),
+                    format!(
+                        "LAZ chunk table claims {n} chunks but {available} bytes of point data hold at most {most_chunks}: corrupt"
+                    ),
                 ));
             }
             None => {
-                return Err(Error::in_header(path, format!("LAZ chunk table offset {table} lies past the end of the file: truncated")));
+                return Err(Error::in_header(
+                    path,
+                    format!("LAZ chunk table offset {table} lies past the end of the file: truncated"),
+                ));
             }
         }
     }
@@ -410,7 +443,10 @@ fn check_transforms(path: &Path, header: &las::Header) -> Result<()> {
         if !a.scale.is_finite() || a.scale == 0.0 || !a.offset.is_finite() {
             return Err(Error::in_header(
                 path,
-                format!("{name} scale factor {} with offset {}: a LAS scale must be a finite, non-zero number", a.scale, a.offset),
+                format!(
+                    "{name} scale factor {} with offset {}: a LAS scale must be a finite, non-zero number",
+                    a.scale, a.offset
+                ),
             ));
         }
     }
@@ -453,7 +489,9 @@ fn crs_is_geographic(header: &las::Header) -> Option<bool> {
 fn bounds_in_frame(header: &las::Header, decoder: &Decoder) -> Option<([i64; 3], [i64; 3])> {
     let b = header.bounds();
     let (lo, hi) = ([b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]);
-    if lo.iter().chain(&hi).all(|&v| v == 0.0) || (0..3).any(|k| !(lo[k] <= hi[k]) || !lo[k].is_finite() || !hi[k].is_finite()) {
+    if lo.iter().chain(&hi).all(|&v| v == 0.0)
+        || (0..3).any(|k| !(lo[k] <= hi[k]) || !lo[k].is_finite() || !hi[k].is_finite())
+    {
         return None;
     }
     let t = header.transforms();
@@ -528,7 +566,8 @@ fn framed(path: &Path, header: &las::Header, probe: &Decoder, first: Option<&[u8
 fn extra_fields(path: &Path, header: &las::Header) -> Result<Vec<las_extra::Field>> {
     let format = header.point_format();
     let stride = usize::from(format.len());
-    las_extra::fields(header.vlrs(), stride - usize::from(format.extra_bytes), stride).map_err(|e| Error::in_header(path, e))
+    las_extra::fields(header.vlrs(), stride - usize::from(format.extra_bytes), stride)
+        .map_err(|e| Error::in_header(path, e))
 }
 
 /// Appends the values of every extra-bytes field of the records in `bytes` to its column.
@@ -637,7 +676,10 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
     let raw = check_raw_header(path, map)?;
     let point_data = u64::from(raw.offset_to_point_data);
     if point_data > len {
-        return Err(Error::in_header(path, format!("point data offset {point_data} lies past the end of the {len}-byte file")));
+        return Err(Error::in_header(
+            path,
+            format!("point data offset {point_data} lies past the end of the {len}-byte file"),
+        ));
     }
     let patch = vlr_count_patch(map, &raw);
     let header = las::Header::new(Overlay::new(Cursor::new(map), patch)).map_err(|e| las_err(path, e))?;
@@ -669,7 +711,11 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
 
 /// Reads the points of a LAZ file in batches through the `las` crate's decompressor; the columns grow
 /// with what is actually decoded, never with what the header claims.
-fn read_laz<R: std::io::Read + std::io::Seek + Send + Sync + 'static>(path: &Path, reader_input: R, header: las::Header) -> Result<PointCloud> {
+fn read_laz<R: std::io::Read + std::io::Seek + Send + Sync + 'static>(
+    path: &Path,
+    reader_input: R,
+    header: las::Header,
+) -> Result<PointCloud> {
     let format = *header.point_format();
     let claimed = header.number_of_points();
     let mut reader = crate::error::guard_panics(|| las::Reader::new(reader_input)).map_err(|e| match e {
@@ -716,7 +762,9 @@ fn read_laz<R: std::io::Read + std::io::Seek + Send + Sync + 'static>(path: &Pat
         };
         let start = cols.xyz.len();
         let seen = d.decode(bytes, cols.grow(got as usize), &progress);
-        cols.seen = cols.seen.or(seen.map_err(|i| d.out_of_reach(path, done + i as u64, bytes.get(i * stride..(i + 1) * stride)))?);
+        cols.seen = cols
+            .seen
+            .or(seen.map_err(|i| d.out_of_reach(path, done + i as u64, bytes.get(i * stride..(i + 1) * stride)))?);
         check_bounds(path, &header, d, &cols.xyz[start..], done)?;
         decode_extras(&fields, bytes, stride, &mut extras);
         done += got;
@@ -728,8 +776,6 @@ fn read_laz<R: std::io::Read + std::io::Seek + Send + Sync + 'static>(path: &Pat
     };
     Ok(with_extras(cols.finish(frame, format.has_color), &fields, extras))
 }
-
-
 
 // ---------------------------------------------------------------------------------------------
 // Writing
@@ -779,7 +825,12 @@ fn write_header(format: las::point::Format, cloud: &PointCloud) -> std::result::
 
 /// Encodes points `range` of the cloud as raw records of `format` (on-disk layout, scale 10 µm, offset
 /// the frame origin: X is the local offset itself).
-fn encode(cloud: &PointCloud, intensity: Option<&[u16]>, format: &las::point::Format, range: std::ops::Range<usize>) -> Vec<u8> {
+fn encode(
+    cloud: &PointCloud,
+    intensity: Option<&[u16]>,
+    format: &las::point::Format,
+    range: std::ops::Range<usize>,
+) -> Vec<u8> {
     let stride = usize::from(format.len());
     let probe = Decoder::new(format, stride, &las::Vector::default(), cloud.frame());
     let mut out = vec![0u8; range.len() * stride];
@@ -811,7 +862,8 @@ fn encode(cloud: &PointCloud, intensity: Option<&[u16]>, format: &las::point::Fo
 /// Writes a cloud as LAS 1.4, or LAZ when `compressed`; the file appears only when complete.
 pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
     let format = write_format(cloud, compressed)?;
-    let header = write_header(format, cloud).map_err(|e| Error::Usage(format!("{}: cannot build a LAS header: {e}", path.display())))?;
+    let header = write_header(format, cloud)
+        .map_err(|e| Error::Usage(format!("{}: cannot build a LAS header: {e}", path.display())))?;
     let intensity = cloud.intensity().map(intensity_to_u16);
     let werr = |e: las::Error| match e {
         las::Error::Io(io) => Error::io(path, "write", io),
@@ -819,7 +871,8 @@ pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
     };
     atomic::write_file_with(path, |file| {
         let owned = file.try_clone().map_err(|e| Error::io(path, "write", e))?;
-        let mut writer = las::Writer::new(std::io::BufWriter::with_capacity(1 << 20, owned), header.clone()).map_err(werr)?;
+        let mut writer =
+            las::Writer::new(std::io::BufWriter::with_capacity(1 << 20, owned), header.clone()).map_err(werr)?;
         let progress = crate::progress::bar(cloud.len() as u64, format!("writing {}", super::file_label(path)), false);
         let written = (|| {
             for start in (0..cloud.len()).step_by(CHUNK * 16) {
@@ -840,7 +893,8 @@ pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
         progress.finish_and_clear();
         // The `las` writer closes itself on drop and panics when that fails (a full disk): after an error,
         // and for the closing write itself, the drop runs inside `guard_panics`.
-        let unwritable = || Error::io(path, "write", std::io::Error::other("the LAS writer could not finish the file (disk full?)"));
+        let unwritable =
+            || Error::io(path, "write", std::io::Error::other("the LAS writer could not finish the file (disk full?)"));
         if let Err(e) = written {
             let _ = crate::error::guard_panics(move || {
                 drop(writer);
@@ -848,7 +902,8 @@ pub fn write(path: &Path, cloud: &PointCloud, compressed: bool) -> Result<()> {
             });
             return Err(e);
         }
-        let buffered = crate::error::guard_panics(move || writer.into_inner()).map_err(|e| e.map_or_else(unwritable, werr))?;
+        let buffered =
+            crate::error::guard_panics(move || writer.into_inner()).map_err(|e| e.map_or_else(unwritable, werr))?;
         buffered.into_inner().map_err(|e| Error::io(path, "write", e.into_error()))?;
         Ok(())
     })

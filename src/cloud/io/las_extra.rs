@@ -90,7 +90,11 @@ fn f64_at(d: &[u8], at: usize) -> f64 {
 
 /// The readable fields of the Extra Bytes VLR among `vlrs`, placed after `base` bytes of standard fields;
 /// the error says why the descriptors do not fit records of `stride` bytes.
-pub fn fields<'a>(vlrs: impl IntoIterator<Item = &'a las::Vlr>, base: usize, stride: usize) -> Result<Vec<Field>, String> {
+pub fn fields<'a>(
+    vlrs: impl IntoIterator<Item = &'a las::Vlr>,
+    base: usize,
+    stride: usize,
+) -> Result<Vec<Field>, String> {
     let Some(v) = vlrs.into_iter().find(|v| v.user_id == USER_ID && v.record_id == RECORD_ID) else {
         return Ok(Vec::new());
     };

@@ -127,10 +127,9 @@ pub fn write(path: &Path, cloud: &PointCloud, opts: &WriteOptions) -> Result<()>
         Format::Ply => atomic::write_with(path, |w| ply::write(w, cloud).map_err(atomic::werr(path))),
         Format::Las => las::write(path, cloud, false),
         Format::Laz => las::write(path, cloud, true),
-        Format::Pts | Format::Ptx | Format::E57 => Err(Error::Usage(format!(
-            "writing {} is not supported; write .ply, .las, .laz or .xyz",
-            format.name()
-        ))),
+        Format::Pts | Format::Ptx | Format::E57 => {
+            Err(Error::Usage(format!("writing {} is not supported; write .ply, .las, .laz or .xyz", format.name())))
+        }
     }
 }
 

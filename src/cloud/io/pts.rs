@@ -41,7 +41,6 @@ use std::path::Path;
 /// Lines per parallel work unit of a PTX scan.
 const CHUNK: usize = 1 << 16;
 
-
 /// A cursor over the lines of a text file that knows its 1-based line number.
 struct Lines<'a> {
     b: &'a [u8],
