@@ -283,7 +283,7 @@ impl ElementSet {
     pub fn write(&self, path: &Path) -> Result<()> {
         let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::Usage(format!("elements: {e}")))?;
         text.push('\n');
-        crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
+        crate::base::atomic::write_bytes(path, text.as_bytes())
     }
 
     /// Checks what the types cannot: returns the dotted key of the first problem and the reason.

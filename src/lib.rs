@@ -6,12 +6,12 @@
 //! ```
 //! Every stage is a plain function over plain data, and each has a subcommand of the `asbuilt` binary.
 
+pub mod base;
 pub mod cloud;
 pub mod config;
 pub mod element;
 pub mod error;
 pub mod progress;
-pub mod rng;
 
 pub mod export;
 pub mod fit;

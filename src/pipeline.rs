@@ -105,7 +105,7 @@ pub fn run_segmented(
             )));
         }
         for (_, f) in &jobs {
-            crate::cloud::io::atomic::protect_input(f);
+            crate::base::atomic::protect_input(f);
         }
         let set = crate::fit::fit_files(&jobs, read, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
         let summary = format!("{} elements from {} files", set.elements.len(), jobs.len());
@@ -282,7 +282,7 @@ pub fn write_report(report: &RunReport, out: &Path) -> Result<PathBuf> {
     let path = out.join("run.json");
     let mut text = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(format!("run report: {e}")))?;
     text.push('\n');
-    crate::cloud::io::atomic::write_bytes(&path, text.as_bytes())?;
+    crate::base::atomic::write_bytes(&path, text.as_bytes())?;
     Ok(path)
 }
 
@@ -305,7 +305,7 @@ pub fn run_stations(
     let mut warnings = Vec::new();
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, "create folder", e))?;
     for p in inputs {
-        crate::cloud::io::atomic::protect_input(p);
+        crate::base::atomic::protect_input(p);
     }
     let merged = stage(&mut stages, "register", || {
         let mut clouds = inputs.iter().map(|p| crate::cloud::io::read(p, read)).collect::<Result<Vec<_>>>()?;
@@ -348,7 +348,7 @@ pub fn run_stations(
     drop(cleaned);
     // The fit below reads the segmented clouds back: they must be in place (a segmentation that
     // succeeded is a consistent output of its own; the model files still appear all together).
-    crate::cloud::io::atomic::Transaction::commit_so_far()?;
+    crate::base::atomic::Transaction::commit_so_far()?;
     let (mut report, set, model, inspection) =
         run_segmented(cfg, &crate::cloud::io::ReadOptions::default(), &dir, out)?;
     stages.append(&mut report.stages);

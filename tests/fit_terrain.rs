@@ -3,9 +3,9 @@
 
 mod fit_support;
 
+use asbuilt::base::robust::Rng;
 use asbuilt::config::TerrainFit;
 use asbuilt::element::Geometry;
-use asbuilt::fit::robust::Rng;
 use asbuilt::fit::{
     Fitter, Points,
     terrain::{TerrainFitter, height_at},

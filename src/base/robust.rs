@@ -7,7 +7,7 @@
 //! (MAD), which keeps railing posts, vegetation and mixed pixels out of the result.
 
 /// Deterministic randomness for RANSAC: fits must give the same answer on every run.
-pub use crate::rng::Rng;
+pub use super::rng::Rng;
 
 /// The extent of the dense part of 1-D coordinates: the first and last 0.1 m bin holding at least a
 /// tenth of the median bin's count, so stray points beyond an element's real ends do not stretch it.

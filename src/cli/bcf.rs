@@ -1,7 +1,8 @@
 //! `asbuilt bcf`: the findings of an inspection as a BCF 3.0 or 2.1 archive.
 
 use super::Context;
-use asbuilt::cloud::io::{self, atomic};
+use asbuilt::base::atomic;
+use asbuilt::cloud::io;
 use asbuilt::export::bcf::{self, ModelRef, Version};
 use asbuilt::export::time_stamp;
 use asbuilt::inspect::report::Report;

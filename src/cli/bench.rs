@@ -105,7 +105,7 @@ fn ensure_files(dir: &Path, n: usize) -> Result<[PathBuf; 3]> {
         for f in &files {
             io::write(f, &cloud, &WriteOptions::default())?;
         }
-        io::atomic::write_bytes(&stamp, format!("{n}\n").as_bytes())?;
+        asbuilt::base::atomic::write_bytes(&stamp, format!("{n}\n").as_bytes())?;
     }
     Ok(files)
 }
@@ -186,7 +186,7 @@ type PeerRows = (Vec<(String, String, f64, usize)>, Vec<String>);
 
 fn run_peers(py: &Path, dir: &Path, repeat: usize, files: &[PathBuf; 3]) -> Result<PeerRows> {
     let script = dir.join("bench_peers.py");
-    io::atomic::write_bytes(&script, include_str!("../../scripts/bench_peers.py").as_bytes())?;
+    asbuilt::base::atomic::write_bytes(&script, include_str!("../../scripts/bench_peers.py").as_bytes())?;
     let out = std::process::Command::new(py)
         .arg(&script)
         .arg(repeat.to_string())

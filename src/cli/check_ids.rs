@@ -7,7 +7,7 @@
 //! environment, runs the check and prints the table.
 
 use super::Context;
-use asbuilt::cloud::io::atomic;
+use asbuilt::base::atomic;
 use asbuilt::{Error, Result};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

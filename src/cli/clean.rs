@@ -1,7 +1,8 @@
 //! `asbuilt clean`: outlier filters and voxel downsampling.
 
 use super::{Context, ReadFlags, print_json};
-use asbuilt::cloud::io::{self, WriteOptions, atomic};
+use asbuilt::base::atomic;
+use asbuilt::cloud::io::{self, WriteOptions};
 use asbuilt::prep::{self, CleanOptions};
 use asbuilt::{Error, Result};
 use std::path::PathBuf;

@@ -2,7 +2,8 @@
 
 use super::{Context, ReadFlags};
 use asbuilt::Result;
-use asbuilt::cloud::io::{self, Format, WriteOptions, atomic};
+use asbuilt::base::atomic;
+use asbuilt::cloud::io::{self, Format, WriteOptions};
 use std::path::PathBuf;
 
 /// Convert a point cloud between formats (written all-or-nothing; the input is never overwritten).

@@ -1,7 +1,7 @@
 //! `asbuilt export`: element definitions → solids → IFC4, glTF 2.0 and USD files (format by extension).
 
 use super::Context;
-use asbuilt::cloud::io::atomic;
+use asbuilt::base::atomic;
 use asbuilt::element::ElementSet;
 use asbuilt::export::ModelFormat as Format;
 use asbuilt::export::ifc;

@@ -44,7 +44,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cfg = ctx.config()?.config;
     let files = inputs(&a)?;
     for (_, f) in &files {
-        asbuilt::cloud::io::atomic::protect_input(f);
+        asbuilt::base::atomic::protect_input(f);
     }
     let set = fit::fit_files(&files, &a.read.options(&cfg)?, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
     set.write(&a.out)?;

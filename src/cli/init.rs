@@ -1,6 +1,6 @@
 //! `asbuilt init`: a commented project configuration to start from.
 
-use asbuilt::cloud::io::atomic;
+use asbuilt::base::atomic;
 use asbuilt::config::TEMPLATE;
 use asbuilt::{Error, Result};
 use std::path::PathBuf;

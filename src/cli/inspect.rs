@@ -1,8 +1,9 @@
 //! `asbuilt inspect`: deviation of the scan from the model, with report and coloured clouds.
 
 use super::{Context, ReadFlags, print_json};
+use asbuilt::base::atomic;
 use asbuilt::cloud::PointCloud;
-use asbuilt::cloud::io::{self, atomic};
+use asbuilt::cloud::io;
 use asbuilt::element::ElementSet;
 use asbuilt::export::ifc_read;
 use asbuilt::inspect::{self, Options, Reference, Slab};

@@ -110,7 +110,7 @@ pub fn main() -> ExitCode {
     );
     let result = Overrides::parse(&cli.set).and_then(|overrides| {
         let ctx = Context { config_path: cli.config, overrides };
-        let tx = if transactional { Some(asbuilt::cloud::io::atomic::Transaction::begin()?) } else { None };
+        let tx = if transactional { Some(asbuilt::base::atomic::Transaction::begin()?) } else { None };
         let result = match cli.command {
             Command::Demo(a) => demo::run(&ctx, a),
             Command::Run(a) => run::run(&ctx, a),

@@ -1,7 +1,8 @@
 //! `asbuilt register`: station scans into one frame, merged.
 
 use super::{Context, ReadFlags, print_json};
-use asbuilt::cloud::io::{self, WriteOptions, atomic};
+use asbuilt::base::atomic;
+use asbuilt::cloud::io::{self, WriteOptions};
 use asbuilt::prep::{self, Pose, RegisterOptions};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};

@@ -1,6 +1,6 @@
 //! `asbuilt schema`: the JSON schemas of asbuilt's files.
 
-use asbuilt::cloud::io::atomic;
+use asbuilt::base::atomic;
 use asbuilt::{Error, Result};
 use std::path::PathBuf;
 

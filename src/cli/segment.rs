@@ -52,7 +52,7 @@ struct Summary<'a> {
 
 pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let cfg = ctx.config()?.config;
-    asbuilt::cloud::io::atomic::protect_input(&a.input);
+    asbuilt::base::atomic::protect_input(&a.input);
     let cloud = asbuilt::cloud::io::read(&a.input, &a.read.options(&cfg)?)?;
     let truth_labels = match (a.truth_labels, cloud.label()) {
         (true, Some(l)) => Some(l.to_vec()),

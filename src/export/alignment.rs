@@ -5,8 +5,8 @@
 //! IFC4X3 writes it as IfcAlignment (the business layout) with its IfcCompositeCurve / IfcGradientCurve
 //! geometry, and sweeps each girder segment's fitted cross-sections along it (IfcSectionedSolidHorizontal).
 //! Plan: the section centroids in girder order are split greedily into the longest runs that one line
-//! ([`crate::fit::robust::tls_line`]) or one circle (Kåsa, then orthogonal distance:
-//! [`crate::fit::robust::geometric_circle`]) passes within [`PLAN_TOLERANCE`] of, a line preferred where
+//! ([`crate::base::robust::tls_line`]) or one circle (Kåsa, then orthogonal distance:
+//! [`crate::base::robust::geometric_circle`]) passes within [`PLAN_TOLERANCE`] of, a line preferred where
 //! both fit. A straight girder is one LINE, a girder curved on one radius one CIRCULARARC. After the first
 //! piece, each one starts at the end of the one before — tangentially where a line on its heading or the
 //! tangent arc of best curvature fits, else as the best arc through that point — so the layout is
@@ -15,7 +15,7 @@
 //! Height: the crown (highest vertex of each section), least squares over a linear spline whose knots are
 //! the girder segment junctions, so each segment gets one gradient and the profile stays continuous.
 
-use crate::fit::robust::{geometric_circle, kasa, tls_line};
+use crate::base::robust::{geometric_circle, kasa, tls_line};
 use crate::model::Solid;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;

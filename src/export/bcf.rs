@@ -64,7 +64,7 @@ impl ModelRef {
     /// only, one instance per line.
     pub fn from_ifc(path: &Path, bridge: &str, guids: &[String]) -> Result<ModelRef> {
         let text =
-            std::fs::read_to_string(crate::cloud::io::atomic::pending(path)).map_err(|e| Error::io(path, "read", e))?;
+            std::fs::read_to_string(crate::base::atomic::pending(path)).map_err(|e| Error::io(path, "read", e))?;
         let conv = text
             .lines()
             .find_map(|l| l.split_once("=IFCMAPCONVERSION(").map(|(_, rest)| rest.trim_end_matches(");").to_string()));
@@ -407,7 +407,7 @@ pub fn write(
         }
         zip.finish().map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))?;
     }
-    crate::cloud::io::atomic::write_bytes(path, &buf.into_inner())?;
+    crate::base::atomic::write_bytes(path, &buf.into_inner())?;
     Ok(topics)
 }
 

@@ -85,9 +85,9 @@ impl Exporter for Gltf {
     }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         let bytes = self.bytes(model, path)?;
-        crate::cloud::io::atomic::write_bytes(path, &bytes)?;
+        crate::base::atomic::write_bytes(path, &bytes)?;
         if let Some(layer) = self.deviation_bytes(model, path)? {
-            crate::cloud::io::atomic::write_bytes(&deviation_path(path), &layer)?;
+            crate::base::atomic::write_bytes(&deviation_path(path), &layer)?;
         }
         Ok(())
     }

@@ -139,7 +139,7 @@ fn export_file(schema: Schema, options: &Options, model: &Model, path: &Path) ->
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let (text, _) = document(schema, options, model, &name)
         .map_err(|e| Error::Usage(format!("{}: cannot encode IFC: {e}", path.display())))?;
-    crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
+    crate::base::atomic::write_bytes(path, text.as_bytes())
 }
 
 impl Exporter for Ifc4 {

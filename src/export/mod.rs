@@ -26,7 +26,7 @@ pub trait Exporter {
     fn format(&self) -> &'static str;
     /// File name extension, without the dot.
     fn extension(&self) -> &'static str;
-    /// Writes `model` to `path`, all or nothing (through [`crate::cloud::io::atomic`]).
+    /// Writes `model` to `path`, all or nothing (through [`crate::base::atomic`]).
     fn export(&self, model: &Model, path: &Path) -> Result<()>;
 }
 

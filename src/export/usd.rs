@@ -39,7 +39,7 @@ impl Exporter for Usd {
     }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         let text = self.text(model, path)?;
-        crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
+        crate::base::atomic::write_bytes(path, text.as_bytes())
     }
 }
 

@@ -9,7 +9,7 @@
 //! same 9-point section as on a straight one.
 
 use super::girder::AxisFrame;
-use super::robust::{self, P2};
+use crate::base::robust::{self, P2};
 
 /// An axis that bends less than this from its chord over the girder is straight: far below what a curved
 /// alignment bends (a 5 mm sagitta over 130 m is a 400 km radius) and above the noise of the section

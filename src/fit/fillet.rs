@@ -2,7 +2,7 @@
 //! corner (an arc tangent to both face lines, straight faces beyond the tangent points) fits the points
 //! best, found by golden-section search with residuals capped so stray points cannot steer it.
 
-use super::robust::P2;
+use crate::base::robust::P2;
 
 fn unit(a: P2) -> Option<P2> {
     let n = a[0].hypot(a[1]);
@@ -48,7 +48,7 @@ pub fn corner_radius(pts: &[P2], prev: P2, v: P2, next: P2, r_max: f64) -> Optio
         return None;
     }
     let cost = |r: f64| near.iter().map(|&p| rounded_distance(p, v, u1, u2, half, r).min(0.02).powi(2)).sum::<f64>();
-    Some(super::robust::golden_min(cost, 0.0, r_max, 40))
+    Some(crate::base::robust::golden_min(cost, 0.0, r_max, 40))
 }
 
 #[cfg(test)]

@@ -2,8 +2,8 @@
 //! then an orthogonal-distance (geometric) refinement with Tukey weights that rejects the outliers —
 //! with centre, radius and residual per slice, and the height range of the points on the cylinder.
 
-use super::robust::{self, P2, Rng};
 use super::{Fitter, Points};
+use crate::base::robust::{self, P2, Rng};
 use crate::config::FoundationFit;
 use crate::element::*;
 

@@ -9,9 +9,9 @@
 //! fixes the numbering for any orientation.
 
 use super::centreline::Centreline;
-use super::robust::{self, Line2, P2, Rng};
 use super::section::{polygon, vertex_faces};
 use super::{Fitter, Points};
+use crate::base::robust::{self, Line2, P2, Rng};
 use crate::config::GirderFit;
 use crate::element::*;
 use rayon::prelude::*;

@@ -13,8 +13,8 @@
 //! slices polluted by vegetation fall out as outliers instead of bending the face.
 
 use super::fillet::{corner_radius, rounded_distance};
-use super::robust::{self, Line2, P2};
 use super::section::{SliceFit, polygon};
+use crate::base::robust::{self, Line2, P2};
 
 /// Residual cap of the rounded-corner fit, m: about eight times the range noise of a survey scanner.
 const CAP: f64 = 0.01;

@@ -13,7 +13,6 @@ pub mod footing;
 pub mod girder;
 pub mod hidden_face;
 pub mod pier;
-pub mod robust;
 pub mod section;
 pub mod table;
 pub mod terrain;

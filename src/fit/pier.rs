@@ -7,9 +7,9 @@
 //! with fewer than two measured faces is dropped as damaged. Each slice is fitted on its own, so faces
 //! that flare (mid-span piers) are followed.
 
-use super::robust::{self, Line2, P2};
 use super::section::{SliceFit, neighbour_line, polygon, track};
 use super::{Fitter, Points, hidden_face};
+use crate::base::robust::{self, Line2, P2};
 use crate::config::PierFit;
 use crate::element::*;
 

@@ -2,7 +2,7 @@
 //! face lines; points are partitioned by the nearest face (corners left out), every face is refitted
 //! robustly, and a face without enough well-spread points is reported as not measured.
 
-use super::robust::{self, Line2, LineFit, P2};
+use crate::base::robust::{self, Line2, LineFit, P2};
 
 /// Fewest inlier points for a face to count as measured in a slice.
 const MIN_FACE_POINTS: usize = 6;
@@ -191,7 +191,7 @@ pub fn extrapolated_line<const M: usize>(
     };
     let mut scatter: Vec<f64> =
         measured.iter().take(4 * TREND_SLICES).filter_map(|&j| kept[j].fits[k].as_ref().map(|f| f.rms)).collect();
-    let tol = 3.0 * super::robust::median(&mut scatter).max(1e-4);
+    let tol = 3.0 * crate::base::robust::median(&mut scatter).max(1e-4);
     let mut best: Option<Line2> = None;
     let mut samples: Vec<(f64, f64, f64)> = Vec::new();
     for (n, &j) in measured.iter().enumerate() {
@@ -290,7 +290,7 @@ pub fn track<const M: usize>(
 #[cfg(test)]
 mod trend_tests {
     use super::*;
-    use crate::fit::robust::LineFit;
+    use crate::base::robust::LineFit;
 
     /// A slice measuring one face, a horizontal line at height `z` (`measured`), at `station`.
     fn slice(station: f64, z: f64, measured: bool) -> SliceFit<1> {

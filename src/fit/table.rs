@@ -66,7 +66,7 @@ fn save(path: &Path, wb: XlsxResult<rust_xlsxwriter::Workbook>) -> Result<()> {
         wb.save_to_buffer()
     };
     let bytes = wb.and_then(fixed).map_err(|x| Error::Usage(format!("{}: {x}", path.display())))?;
-    crate::cloud::io::atomic::write_bytes(path, &bytes)
+    crate::base::atomic::write_bytes(path, &bytes)
 }
 
 /// Writes one element's characteristic values as an XLSX workbook; None for kinds without sections.
@@ -171,7 +171,7 @@ pub fn write_workbook(path: &Path, set: &ElementSet) -> Result<bool> {
 /// Writes every sectioned element's vertices as one CSV table (long form, metres, full precision).
 pub fn write_csv(path: &Path, set: &ElementSet) -> Result<()> {
     let io = |e: std::io::Error| Error::io(path, "write", e);
-    crate::cloud::io::atomic::write_with(path, |w| {
+    crate::base::atomic::write_with(path, |w| {
         writeln!(w, "element,point,slice,station_m,x_m,y_m,z_m,status").map_err(io)?;
         for e in &set.elements {
             let stations: Vec<f64> = match &e.geometry {

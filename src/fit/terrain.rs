@@ -107,7 +107,7 @@ const EXTRAPOLATION_POINTS: usize = 16;
 /// flagged as filling a hole.
 fn roi_vertices(p: &[[f64; 3]], origin: [f64; 3], roi: &Roi, cell: f64) -> Vec<[f64; 3]> {
     let xy: Vec<[f64; 2]> = p.iter().map(|q| [q[0], q[1]]).collect();
-    let h: Vec<[f64; 2]> = super::robust::convex_hull(&xy).into_iter().map(|i| xy[i]).collect();
+    let h: Vec<[f64; 2]> = crate::base::robust::convex_hull(&xy).into_iter().map(|i| xy[i]).collect();
     if h.len() < 3 {
         return Vec::new();
     }
@@ -214,7 +214,7 @@ const MAX_ROUNDS: usize = 40;
 /// Convex hull of the points' xy, as indices.
 fn hull(p: &[[f64; 3]]) -> Vec<usize> {
     let xy: Vec<[f64; 2]> = p.iter().map(|q| [q[0], q[1]]).collect();
-    super::robust::convex_hull(&xy)
+    crate::base::robust::convex_hull(&xy)
 }
 
 /// The inner face a position falls in, if any.
@@ -255,7 +255,7 @@ fn ground(p: &[[f64; 3]], cell: f64) -> Vec<[f64; 3]> {
         cells.entry(cell_of([q[0], q[1]], cell)).or_default().push(q[2]);
     }
     let low: HashMap<(i64, i64), f64> =
-        cells.into_iter().map(|(k, mut z)| (k, super::robust::quantile(&mut z, 0.05))).collect();
+        cells.into_iter().map(|(k, mut z)| (k, crate::base::robust::quantile(&mut z, 0.05))).collect();
     p.iter()
         .copied()
         .filter(|q| {

@@ -7,8 +7,8 @@
 use super::report::Cluster;
 use super::stats::{Verdict, verdict};
 use super::{Deviations, Options, Reference, primary};
+use crate::base::sets::Sets;
 use crate::cloud::PointCloud;
-use crate::prep::sets::Sets;
 use std::collections::HashMap;
 
 type Cell = (u32, [i64; 3]);

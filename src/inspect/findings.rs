@@ -37,10 +37,10 @@
 use super::distance::Index;
 use super::report::{Finding, Residue};
 use super::{Deviations, Reference, primary};
+use crate::base::sets::Sets;
 use crate::cloud::PointCloud;
 use crate::config::{FindingRule, Findings};
 use crate::element::ElementClass;
-use crate::prep::sets::Sets;
 use std::collections::{BTreeMap, HashMap, HashSet};
 
 type V = [f64; 3];

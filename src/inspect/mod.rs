@@ -230,8 +230,8 @@ fn spread(v: u64) -> u64 {
 /// not have its whole bridge counted as clutter. `None` otherwise.
 pub fn structural_mask(cloud: &PointCloud, use_labels: bool) -> Option<Vec<bool>> {
     let labels = cloud.label().filter(|_| use_labels)?;
-    let is_structural = |c: u8| crate::synth::label::element_name(c).is_some();
-    let segmented = labels.par_iter().any(|&c| is_structural(c) && c != crate::synth::label::TERRAIN);
+    let is_structural = |c: u8| crate::base::label::element_name(c).is_some();
+    let segmented = labels.par_iter().any(|&c| is_structural(c) && c != crate::base::label::TERRAIN);
     segmented.then(|| labels.par_iter().map(|&c| is_structural(c)).collect())
 }
 

@@ -8,8 +8,9 @@
 
 use super::html;
 use super::{Inspection, Reference, tolerance};
+use crate::base::atomic;
 use crate::cloud::PointCloud;
-use crate::cloud::io::{self, WriteOptions, atomic};
+use crate::cloud::io::{self, WriteOptions};
 use crate::error::{Error, Result};
 use crate::export::gltf::PointLayer;
 use std::path::{Path, PathBuf};

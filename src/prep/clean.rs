@@ -18,8 +18,8 @@
 //! in parallel and results are collected in point order, so the output is the same for any thread count.
 
 use super::knn::{self, Index};
-use super::sets::Sets;
 use super::voxel;
+use crate::base::sets::Sets;
 use crate::cloud::{PointCloud, QUANTUM};
 use crate::error::{Error, Result};
 use rayon::prelude::*;

@@ -367,7 +367,7 @@ pub fn run_level(
         let sigma = if abs.is_empty() {
             TIES_ONLY_SIGMA
         } else {
-            (1.4826 * crate::fit::robust::median(&mut abs)).max(MIN_SIGMA)
+            (1.4826 * crate::base::robust::median(&mut abs)).max(MIN_SIGMA)
         };
         let c = (4.685 * sigma).min(level.max_distance);
         residuals(&mut fits, &pairs, &found, c);

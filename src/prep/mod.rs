@@ -21,12 +21,11 @@ pub mod icp;
 pub mod knn;
 pub mod normals;
 pub mod register;
-pub(crate) mod sets;
 mod sieve;
 pub mod targets;
 pub mod voxel;
 
-pub use crate::synth::Pose;
+pub use crate::base::pose::Pose;
 pub use clean::{CleanOptions, CleanReport, Cleaned, clean};
 pub use register::{Alignment, RegisterOptions, Registered, StationReport, align, register};
 

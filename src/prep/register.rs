@@ -371,7 +371,7 @@ fn tie_targets(bodies: &[Body], start: &[Iso]) -> (Vec<icp::Tie>, Vec<String>) {
         .flat_map(|(k, b)| b.targets.iter().map(move |t| (k, *t, (start[k] * Point3::from(*t)).coords)))
         .collect();
     // Union–find over all detections, linking those of different stations within SAME_TARGET.
-    let mut sets = super::sets::Sets::new(seen.len());
+    let mut sets = crate::base::sets::Sets::new(seen.len());
     for i in 0..seen.len() {
         for j in i + 1..seen.len() {
             if seen[i].0 != seen[j].0 && (seen[i].2 - seen[j].2).norm() < SAME_TARGET {

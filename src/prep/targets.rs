@@ -158,7 +158,7 @@ fn fit(points: &[[f64; 3]], idx: &[usize], c0: V3, r: f64) -> Option<Sphere> {
     for _ in 0..20 {
         let res: Vec<f64> = pts.iter().map(|p| (p - c).norm() - r).collect();
         let mut abs: Vec<f64> = res.iter().map(|x| x.abs()).collect();
-        scale = (1.4826 * crate::fit::robust::median(&mut abs)).clamp(2e-4, 0.02);
+        scale = (1.4826 * crate::base::robust::median(&mut abs)).clamp(2e-4, 0.02);
         let k = 4.685 * scale;
         let (mut h, mut g) = (nalgebra::Matrix3::<f64>::zeros(), V3::zeros());
         for (p, e) in pts.iter().zip(&res) {

@@ -10,7 +10,7 @@
 //! footing; the rest stay clutter.
 
 use super::pier::Hull;
-use crate::fit::robust::{self, P2, Rng};
+use crate::base::robust::{self, P2, Rng};
 
 /// A cylindrical footing found in the scan.
 #[derive(Debug, Clone)]

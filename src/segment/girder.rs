@@ -50,7 +50,7 @@ pub fn axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
     let centres = (0..g.len())
         .filter(|&c| in_f[c])
         .map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
-    let (o, d) = crate::fit::robust::footprint_direction(centres, g.cell)?;
+    let (o, d) = crate::base::robust::footprint_direction(centres, g.cell)?;
     let d = if d[0] < 0.0 || (d[0] == 0.0 && d[1] < 0.0) { [-d[0], -d[1]] } else { d };
     Some((o, d))
 }
@@ -107,7 +107,7 @@ pub fn soffit_raster(
                 .map(|(a, b)| raw[b as usize * g.nx + a as usize])
                 .filter(|v| !v.is_nan())
                 .collect();
-            let med = crate::fit::robust::median(&mut around);
+            let med = crate::base::robust::median(&mut around);
             if raw[c] < med - 0.3 { f64::NAN } else { raw[c] }
         })
         .collect();

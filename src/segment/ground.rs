@@ -68,7 +68,7 @@ fn lift_pits(z: &mut [f64], nx: usize, ny: usize, dh: f64) {
             if n.len() < 3 {
                 return None;
             }
-            let med = crate::fit::robust::median(&mut n);
+            let med = crate::base::robust::median(&mut n);
             (z[c] < med - dh).then_some((c, med))
         })
         .collect();

@@ -37,7 +37,7 @@
 //! | 70 | foundation (footing) |
 //! | 70 + k | pier k (k = 1…185) |
 //!
-//! These are the codes of `asbuilt synth`'s truth labels ([`crate::synth::label`]), so a synthetic scan's
+//! These are the codes of `asbuilt synth`'s truth labels ([`crate::base::label`]), so a synthetic scan's
 //! classification can be compared class by class ([`truth`]).
 
 pub mod footing;
@@ -61,14 +61,14 @@ pub use crate::config::Segment as SegmentOptions;
 /// Label codes written by segmentation (see the module docs): `asbuilt synth`'s truth codes where one
 /// fits, the ASPRS vegetation classes for other objects above ground.
 pub mod code {
-    pub use crate::synth::label::{FOUNDATION, GIRDER, LAMP, MAX_PIERS, RAILING, TERRAIN, pier};
+    pub use crate::base::label::{FOUNDATION, GIRDER, LAMP, MAX_PIERS, RAILING, TERRAIN, pier};
     pub const LOW_OBJECT: u8 = 3;
     pub const MEDIUM_OBJECT: u8 = 4;
     pub const HIGH_OBJECT: u8 = 5;
     /// ASPRS low noise (synth's mixed pixels carry it too).
-    pub const LOW_NOISE: u8 = crate::synth::label::MIXED;
+    pub const LOW_NOISE: u8 = crate::base::label::MIXED;
     /// ASPRS high noise (synth's outliers carry it too).
-    pub const HIGH_NOISE: u8 = crate::synth::label::OUTLIER;
+    pub const HIGH_NOISE: u8 = crate::base::label::OUTLIER;
     /// Pier number of a code, if it is one.
     pub fn pier_of(c: u8) -> Option<usize> {
         (c > FOUNDATION).then(|| (c - FOUNDATION) as usize)
@@ -251,7 +251,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         label_objects(&mut labels, &h, &cand, f64::INFINITY);
         return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
     }
-    let high = 0.5 * crate::fit::robust::median(&mut hs);
+    let high = 0.5 * crate::base::robust::median(&mut hs);
     let footprint = girder::footprint(&g, &h, &cand, high);
     let Some(in_f) = footprint else {
         warnings.push("no girder footprint found".into());
@@ -271,7 +271,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         })
         .filter(|v| !v.is_nan())
         .collect();
-    let clearance = crate::fit::robust::quantile(&mut lowest, 0.25);
+    let clearance = crate::base::robust::quantile(&mut lowest, 0.25);
     let girder_low = high.min(0.5 * clearance);
 
     // Piers.
@@ -519,8 +519,8 @@ fn ground_outside(g: &Grid, xyz: &[[f64; 3]], f: &footing::Cylinder) -> Option<(
     z.sort_by(f64::total_cmp);
     let low = &z[..z.len().div_ceil(2)];
     let mut v = low.to_vec();
-    let med = crate::fit::robust::median(&mut v);
-    Some((med, crate::fit::robust::mad_sigma(&low.iter().map(|x| x - med).collect::<Vec<_>>())))
+    let med = crate::base::robust::median(&mut v);
+    Some((med, crate::base::robust::mad_sigma(&low.iter().map(|x| x - med).collect::<Vec<_>>())))
 }
 
 /// A footing under a pier whose foot the ground surface reaches (the surface ran over the pad's top): a
@@ -574,8 +574,8 @@ fn local_ground_threshold(
         return tol;
     }
     let mut v = hs.clone();
-    let med = crate::fit::robust::median(&mut v);
-    let sigma = crate::fit::robust::mad_sigma(&hs.iter().map(|x| x - med).collect::<Vec<_>>());
+    let med = crate::base::robust::median(&mut v);
+    let sigma = crate::base::robust::mad_sigma(&hs.iter().map(|x| x - med).collect::<Vec<_>>());
     (med + 4.0 * sigma + 0.005).clamp(0.01, tol)
 }
 
@@ -603,8 +603,8 @@ fn give_back_feet(
         .collect();
     let t_low = if ring.len() >= 20 {
         let mut v = ring.clone();
-        let med = crate::fit::robust::median(&mut v);
-        (med + 4.0 * crate::fit::robust::mad_sigma(&ring.iter().map(|x| x - med).collect::<Vec<_>>()) + 0.005)
+        let med = crate::base::robust::median(&mut v);
+        (med + 4.0 * crate::base::robust::mad_sigma(&ring.iter().map(|x| x - med).collect::<Vec<_>>()) + 0.005)
             .clamp(0.01, tol)
     } else {
         tol
@@ -689,7 +689,7 @@ pub fn write_folder(cloud: &PointCloud, seg: &Segmentation, dir: &Path) -> Resul
     written.push(p);
     let p = dir.join("segment.json");
     let text = serde_json::to_string_pretty(&seg.report).map_err(|e| Error::Usage(format!("segment.json: {e}")))?;
-    crate::cloud::io::atomic::write_bytes(&p, format!("{text}\n").as_bytes())?;
+    crate::base::atomic::write_bytes(&p, format!("{text}\n").as_bytes())?;
     written.push(p);
     Ok(written)
 }

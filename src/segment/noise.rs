@@ -80,7 +80,7 @@ pub fn voxel_for(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32)
         .par_iter()
         .map(|&k| ix.knn(pts[k], 2).iter().map(|&j| crate::prep::knn::dist2(pts[k], pts[j])).fold(0.0, f64::max).sqrt())
         .collect();
-    let s = crate::fit::robust::quantile(&mut d, SPACING_QUANTILE);
+    let s = crate::base::robust::quantile(&mut d, SPACING_QUANTILE);
     if s.is_finite() { voxel.max(min_neighbours as f64 * s / 3.0) } else { voxel }
 }
 

@@ -28,7 +28,7 @@ impl Hull {
             q.dedup();
             return Hull(q);
         }
-        Hull(crate::fit::robust::convex_hull(&p).into_iter().map(|i| p[i]).collect())
+        Hull(crate::base::robust::convex_hull(&p).into_iter().map(|i| p[i]).collect())
     }
 
     /// Distance outside the polygon (max over edges of the signed distance; ≤ 0 inside). Slightly under-
@@ -184,7 +184,7 @@ fn join_fragments(xyz: &[[f64; 3]], members: Vec<Vec<u32>>) -> Vec<Vec<u32>> {
                 })
                 .filter(|d| *d > 0.0)
                 .collect();
-            (!d.is_empty()).then(|| crate::fit::robust::median(&mut d))
+            (!d.is_empty()).then(|| crate::base::robust::median(&mut d))
         });
         link.push(spacing.map_or(0.0, |s| s / cos_max));
         let (lo, hi) = m.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), &i| {
@@ -197,7 +197,7 @@ fn join_fragments(xyz: &[[f64; 3]], members: Vec<Vec<u32>>) -> Vec<Vec<u32>> {
     }
     // Clusters too small to be kept as seeds (stray returns, mixed pixels between two piers) bridge nothing.
     let big: Vec<bool> = members.iter().map(|m| m.len() >= MIN_SEED_POINTS).collect();
-    let mut sets = crate::prep::sets::Sets::new(members.len());
+    let mut sets = crate::base::sets::Sets::new(members.len());
     for a in (0..members.len()).filter(|&a| big[a]) {
         for b in (a + 1..members.len()).filter(|&b| big[b]) {
             let d = link[a].max(link[b]);

@@ -1,5 +1,5 @@
 //! Precision and recall of a segmentation against truth labels (the classification of an `asbuilt synth`
-//! scan, [`crate::synth::label`] codes).
+//! scan, [`crate::base::label`] codes).
 //!
 //! Per structural class C (girder, each pier, foundation, terrain): recall = points of truth C labelled C
 //! / points of truth C; precision = points of truth C labelled C / points labelled C, so every clutter point
@@ -8,7 +8,7 @@
 //! shares most points with.
 
 use super::code;
-use crate::synth::label;
+use crate::base::label;
 use serde::Serialize;
 
 /// One row of the table.

@@ -173,8 +173,8 @@ fn intersect(tri: &Tri, o: V3, d: V3, limit: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::base::rng::Rng;
     use crate::synth::mesh::Mesh;
-    use crate::synth::rng::Rng;
 
     fn tris(m: &Mesh) -> Vec<([V3; 3], u32)> {
         m.triangles.iter().enumerate().map(|(i, t)| (t.map(|k| m.vertices[k as usize]), i as u32)).collect()

@@ -202,7 +202,7 @@ pub fn edit_scene(
 /// The mesh without its connected pieces (shared vertices) whose bounding box `drop(lo, hi)` selects;
 /// the number of triangles removed and the centre of what was removed.
 fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
-    let mut sets = crate::prep::sets::Sets::new(m.vertices.len());
+    let mut sets = crate::base::sets::Sets::new(m.vertices.len());
     for t in &m.triangles {
         sets.join(t[0], t[1]);
         sets.join(t[1], t[2]);

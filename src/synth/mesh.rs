@@ -5,7 +5,7 @@
 //! the reference workflow itself models bridge elements, so the truth has the same shape family as the
 //! models fitted from the scan.
 
-use crate::cloud::io::atomic;
+use crate::base::atomic;
 use crate::error::{Error, Result};
 use nalgebra::Vector3;
 use std::io::Write;

@@ -30,7 +30,6 @@ pub mod field;
 pub mod mesh;
 mod output;
 pub mod plan;
-pub use crate::rng;
 pub mod scanner;
 pub mod scene;
 pub mod targets;
@@ -41,51 +40,23 @@ pub use field::Phenomena;
 pub use output::write_outputs;
 pub use truth::Truth;
 
+use crate::base::pose::Pose;
+use crate::base::rng;
 use crate::cloud::io::Format;
 use crate::cloud::{Frame, PointCloud};
 use crate::error::{Error, Result};
 use mesh::{Mesh, V3};
-use nalgebra::{Matrix3, Rotation3, Unit};
+use nalgebra::{Rotation3, Unit};
 use rayon::prelude::*;
 use rng::Rng;
 use scanner::{RawScan, ScanSettings, Station};
 use serde::{Deserialize, Serialize};
 
-/// Truth label codes, written as LAS classification: ASPRS codes where one fits, user codes (≥ 64) else.
+/// Truth label codes ([`crate::base::label`]), with what only the synthetic scanner needs: reflectivity and
+/// the code table of truth.json.
 pub mod label {
     use super::truth::LabelInfo;
-    pub const TERRAIN: u8 = 2;
-    pub const VEGETATION: u8 = 4;
-    /// Mixed pixel: a return between two surfaces at a depth edge (ASPRS "low noise").
-    pub const MIXED: u8 = 7;
-    /// ASPRS "bridge deck".
-    pub const GIRDER: u8 = 17;
-    /// Scattered outlier (ASPRS "high noise").
-    pub const OUTLIER: u8 = 18;
-    pub const RAILING: u8 = 64;
-    pub const LAMP: u8 = 65;
-    pub const VEHICLE: u8 = 66;
-    /// A registration target (sphere), see [`super::targets`].
-    pub const TARGET: u8 = 67;
-    pub const FOUNDATION: u8 = 70;
-    /// Most piers a scene may have (their codes run up to 255).
-    pub const MAX_PIERS: usize = 185;
-
-    /// Code of pier `k` (1-based).
-    pub const fn pier(k: usize) -> u8 {
-        FOUNDATION + k as u8
-    }
-
-    /// Element file name of a structural label (`girder`, `pier_3` …); `None` for clutter and noise.
-    pub fn element_name(code: u8) -> Option<String> {
-        match code {
-            GIRDER => Some("girder".into()),
-            FOUNDATION => Some("foundation".into()),
-            TERRAIN => Some("terrain".into()),
-            c if c > FOUNDATION => Some(format!("pier_{}", c - FOUNDATION)),
-            _ => None,
-        }
-    }
+    pub use crate::base::label::*;
 
     /// Rough diffuse reflectivity per material, for the intensity channel.
     pub fn reflectivity(code: u8) -> f64 {
@@ -354,34 +325,6 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
         return Err(format!("{n} stations (1–100)"));
     }
     Ok(())
-}
-
-/// A rigid transform: `world = rotation · p + translation`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Pose {
-    /// Row-major 3×3 rotation.
-    pub rotation: [[f64; 3]; 3],
-    pub translation: [f64; 3],
-}
-
-impl Pose {
-    fn new(r: &Matrix3<f64>, t: V3) -> Pose {
-        Pose { rotation: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]), translation: [t.x, t.y, t.z] }
-    }
-    /// The rotation as a matrix.
-    pub fn matrix(&self) -> Matrix3<f64> {
-        let r = self.rotation;
-        Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
-    }
-    pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
-        let w = self.matrix() * V3::from(p) + V3::from(self.translation);
-        [w.x, w.y, w.z]
-    }
-    /// The inverse transform applied: world → this pose's frame.
-    pub fn apply_inverse(&self, w: [f64; 3]) -> [f64; 3] {
-        let p = self.matrix().transpose() * (V3::from(w) - V3::from(self.translation));
-        [p.x, p.y, p.z]
-    }
 }
 
 /// The rigid error given to a station by `misregister`.

@@ -1,8 +1,9 @@
 //! Writing a synthetic survey to a folder (layout in the [module docs](super)).
 
 use super::{Synthetic, label};
+use crate::base::atomic;
 use crate::cloud::PointCloud;
-use crate::cloud::io::{self, WriteOptions, atomic};
+use crate::cloud::io::{self, WriteOptions};
 use crate::error::{Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 //! and ragged ends — in projected coordinates, plus the truth to measure fits against.
 #![allow(dead_code)]
 
-use asbuilt::fit::robust::Rng;
+use asbuilt::base::robust::Rng;
 
 pub const SIGMA: f64 = 0.002;
 

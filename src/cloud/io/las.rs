@@ -38,7 +38,8 @@
 //! carries no date, a nil GUID and `asbuilt <version>` as generating software, so the same cloud always
 //! gives the same bytes.
 
-use crate::cloud::io::{atomic, check_claimed_count, las_extra};
+use crate::base::atomic;
+use crate::cloud::io::{check_claimed_count, las_extra};
 use crate::cloud::{Frame, PointCloud, QUANTA_PER_METRE, Quanta, REACH_METRES, metres_to_quanta};
 use crate::error::{Error, Result};
 use rayon::prelude::*;

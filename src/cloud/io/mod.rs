@@ -1,11 +1,10 @@
 //! Reading and writing point clouds.
 //!
 //! The format is chosen by the file extension, or forced with [`ReadOptions::format`] (`--format` on the
-//! command line). Every reader returns a [`PointCloud`]; every writer goes through [`atomic`], so a
+//! command line). Every reader returns a [`PointCloud`]; every writer goes through [`atomic`](crate::base::atomic), so a
 //! failed write never leaves a partial file and an input is never overwritten.
 
 pub mod ascii;
-pub mod atomic;
 pub mod e57;
 pub mod las;
 pub mod las_extra;
@@ -13,6 +12,7 @@ pub mod ply;
 pub mod pts;
 
 use super::PointCloud;
+use crate::base::atomic;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
