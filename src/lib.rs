@@ -15,6 +15,8 @@ pub mod progress;
 
 pub mod export;
 pub mod fit;
+pub mod formats;
+pub mod ifc;
 pub mod inspect;
 pub mod model;
 pub mod pipeline;

@@ -6,7 +6,9 @@
 use crate::config::{Config, OutputFormat};
 use crate::element::ElementSet;
 use crate::error::{Error, Result};
-use crate::export::{Exporter, ModelFormat, gltf, ifc, time_stamp};
+use crate::export::{Exporter, ModelFormat};
+use crate::formats::gltf;
+use crate::ifc::{self, time_stamp};
 use crate::model::{self, Model};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -153,7 +155,7 @@ pub fn run_segmented(
         let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
         files.extend(crate::inspect::output::write_outputs(&reference, &coloured, &ins, &out.join("inspect"))?);
         let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
-        snapshot_points = crate::export::bcf::finding_points(&coloured, &ins.report.findings);
+        snapshot_points = crate::inspect::bcf::finding_points(&coloured, &ins.report.findings);
         let c = &ins.report.counts;
         let summary = match &ins.report.bridge_stats.all {
             Some(st) => format!(
@@ -203,16 +205,13 @@ pub fn run_segmented(
     if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {
         let path = out.join("findings.bcf");
         stage(&mut stages, "bcf", || {
-            let guids: Vec<String> = inspection
-                .findings
-                .iter()
-                .map(|c| crate::export::guid::derive(&inspection.bridge, &c.element))
-                .collect();
-            let model_ref = crate::export::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
+            let guids: Vec<String> =
+                inspection.findings.iter().map(|c| crate::ifc::guid::derive(&inspection.bridge, &c.element)).collect();
+            let model_ref = crate::inspect::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
             let points = |k: usize| snapshot_points.get(k).cloned().unwrap_or_default();
-            let topics = crate::export::bcf::write(
+            let topics = crate::inspect::bcf::write(
                 &path,
-                crate::export::bcf::Version::V3_0,
+                crate::inspect::bcf::Version::V3_0,
                 &inspection,
                 &model_ref,
                 &time_stamp(false),

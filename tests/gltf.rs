@@ -5,8 +5,9 @@
 
 mod common;
 
-use asbuilt::export::gltf::{Container, Gltf, y_up};
-use asbuilt::export::{Exporter, guid, ifc};
+use asbuilt::export::Exporter;
+use asbuilt::formats::gltf::{Container, Gltf, y_up};
+use asbuilt::ifc::{self, guid};
 use asbuilt::model::{self, Model, sample};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -263,7 +264,7 @@ fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
 /// sRGB they are the palette's bytes), the colour scale in the node's extras.
 #[test]
 fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
-    use asbuilt::export::gltf::srgb_to_linear;
+    use asbuilt::formats::gltf::srgb_to_linear;
     use asbuilt::inspect::{self, Reference, html};
     let m = model();
     let reference = Reference::from_model(&m);
@@ -289,7 +290,7 @@ fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
             .all(|p| p.mode() == gltf::mesh::Mode::Triangles)
     );
     assert!(model_glb.nodes().all(|n| n.name() != Some("Deviation (scan)")));
-    assert_eq!(asbuilt::export::gltf::deviation_path(Path::new("out/b.glb")), Path::new("out/b_deviation.glb"));
+    assert_eq!(asbuilt::formats::gltf::deviation_path(Path::new("out/b.glb")), Path::new("out/b_deviation.glb"));
     let glb = exporter.deviation_bytes(&m, Path::new("b.glb")).unwrap().expect("a layer file");
     let doc = gltf::Gltf::from_slice(&glb).unwrap();
     assert_eq!(doc.meshes().count(), 1, "the layer file holds the layer only");
@@ -322,7 +323,7 @@ fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
     }
     assert!(seen.len() > 5, "the layer shows several colours: {seen:?}");
     let bounds = prim.bounding_box();
-    let (lo, hi) = asbuilt::export::scene::bounds(&positions).unwrap();
+    let (lo, hi) = asbuilt::formats::scene::bounds(&positions).unwrap();
     assert_eq!((bounds.min, bounds.max), (lo, hi), "exact accessor bounds");
     let scale = extras(node.extras())["deviationLayer"].clone();
     assert_eq!(scale["units"], "mm");

@@ -2,7 +2,7 @@
 //! georeferencing numbers, refusal of bad input. (IfcOpenShell re-reads the file in tests/python/test_ifc.py.)
 
 use asbuilt::element::ElementSet;
-use asbuilt::export::ifc::{self, Ifc4};
+use asbuilt::ifc::{self, Ifc4};
 use asbuilt::model::{self, Options, sample};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -108,8 +108,8 @@ fn global_ids_are_unique_valid_and_stable() {
     assert!(ids.len() > 40, "{}", ids.len());
     let unique: std::collections::BTreeSet<&str> = ids.iter().copied().collect();
     assert_eq!(unique.len(), ids.len(), "GlobalIds are unique");
-    assert!(ids.iter().all(|g| asbuilt::export::guid::decompress(g).is_some()));
-    assert_eq!(report.elements[3].global_id, asbuilt::export::guid::derive("Sample bridge (Brücke)", "pier_1"));
+    assert!(ids.iter().all(|g| asbuilt::ifc::guid::decompress(g).is_some()));
+    assert_eq!(report.elements[3].global_id, asbuilt::ifc::guid::derive("Sample bridge (Brücke)", "pier_1"));
     let (again, _) = Ifc4 { options: options() }.document(&m, "bridge.ifc").unwrap();
     assert_eq!(again, text, "byte-identical");
 }
@@ -147,8 +147,8 @@ fn aligned_model_writes_the_rotation() {
     assert!((v[0] + 65.0).abs() < 1.0 && v[1].abs() < 1.0, "{v:?}");
     assert!(text.contains(&format!(
         ",{},{},1.);",
-        asbuilt::export::step::real(c).unwrap(),
-        asbuilt::export::step::real(s).unwrap()
+        asbuilt::ifc::step::real(c).unwrap(),
+        asbuilt::ifc::step::real(s).unwrap()
     )));
 }
 

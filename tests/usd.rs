@@ -4,9 +4,10 @@
 
 mod common;
 
-use asbuilt::export::scene::bounds;
-use asbuilt::export::usd::Usd;
-use asbuilt::export::{Exporter, guid, ifc};
+use asbuilt::export::Exporter;
+use asbuilt::formats::scene::bounds;
+use asbuilt::formats::usd::Usd;
+use asbuilt::ifc::{self, guid};
 use asbuilt::model::{self, Model, sample};
 use std::path::Path;
 use std::process::Command;

@@ -3,8 +3,8 @@
 use super::Context;
 use asbuilt::base::atomic;
 use asbuilt::cloud::io;
-use asbuilt::export::bcf::{self, ModelRef, Version};
-use asbuilt::export::time_stamp;
+use asbuilt::ifc::time_stamp;
+use asbuilt::inspect::bcf::{self, ModelRef, Version};
 use asbuilt::inspect::report::Report;
 use asbuilt::{Error, Result};
 use std::path::PathBuf;
@@ -49,7 +49,7 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
     let report: Report =
         serde_json::from_str(&text).map_err(|e| Error::in_file(&a.report, format!("not an inspection report: {e}")))?;
     let guids: Vec<String> =
-        report.findings.iter().map(|c| asbuilt::export::guid::derive(&report.bridge, &c.element)).collect();
+        report.findings.iter().map(|c| asbuilt::ifc::guid::derive(&report.bridge, &c.element)).collect();
     let model = ModelRef::from_ifc(&a.model, &report.bridge, &guids)?;
     let cloud_path =
         a.deviations.clone().or_else(|| a.report.parent().map(|d| d.join("deviation.ply")).filter(|p| p.is_file()));

@@ -43,7 +43,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     let mut cfg = ctx.config()?.config;
     cfg.project.epsg = a.epsg;
     if cfg.project.epsg == 0 {
-        eprintln!("{}", asbuilt::export::ifc::no_crs_warning());
+        eprintln!("{}", asbuilt::ifc::no_crs_warning());
     }
     // The demo shows every model format: USD and the IFC 4.3 file besides the configured ones.
     for f in [asbuilt::config::OutputFormat::Usd, asbuilt::config::OutputFormat::Ifc4x3] {

@@ -4,7 +4,7 @@ use super::Context;
 use asbuilt::base::atomic;
 use asbuilt::element::ElementSet;
 use asbuilt::export::ModelFormat as Format;
-use asbuilt::export::ifc;
+use asbuilt::ifc;
 use asbuilt::model::{self, Options};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};

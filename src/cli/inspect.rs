@@ -5,7 +5,7 @@ use asbuilt::base::atomic;
 use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io;
 use asbuilt::element::ElementSet;
-use asbuilt::export::ifc_read;
+use asbuilt::ifc;
 use asbuilt::inspect::{self, Options, Reference, Slab};
 use asbuilt::model;
 use asbuilt::{Error, Result};
@@ -80,7 +80,7 @@ fn read_scans(files: &[PathBuf], opts: &io::ReadOptions) -> Result<PointCloud> {
 fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(Option<ElementSet>, Reference)> {
     atomic::protect_input(path);
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ifc")) {
-        let loaded = ifc_read::read(path)?;
+        let loaded = ifc::read::read(path)?;
         for w in &loaded.warnings {
             eprintln!("warning: {}: {w}", path.display());
         }

@@ -57,7 +57,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         cfg.project.epsg = epsg;
     }
     if cfg.project.epsg == 0 {
-        eprintln!("{}", asbuilt::export::ifc::no_crs_warning());
+        eprintln!("{}", asbuilt::ifc::no_crs_warning());
     }
     let cfg = &cfg;
     let out = a.out.clone().unwrap_or_else(|| loaded.resolve(&cfg.output.dir));

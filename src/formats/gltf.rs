@@ -22,10 +22,10 @@
 //! deviation colours (float RGB, converted from sRGB to the linear values glTF vertex colours are) — and
 //! the colour scale in the node's extras.
 
-use super::Exporter;
-use super::ifc;
 use super::scene::{self, Element, Scene};
 use crate::element::ElementClass;
+use crate::ifc;
+use crate::model::Exporter;
 use crate::model::Model;
 use crate::{Error, Result};
 use gltf_json as json;
@@ -74,15 +74,6 @@ pub fn srgb_to_linear(c: u8) -> f32 {
 }
 
 impl Exporter for Gltf {
-    fn format(&self) -> &'static str {
-        "gltf2"
-    }
-    fn extension(&self) -> &'static str {
-        match self.container {
-            Container::Glb => "glb",
-            Container::Embedded => "gltf",
-        }
-    }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         let bytes = self.bytes(model, path)?;
         crate::base::atomic::write_bytes(path, &bytes)?;
@@ -208,7 +199,7 @@ fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8
 impl Builder {
     /// The element's node with its mesh.
     fn element(&mut self, e: &Element) -> R<json::Index<json::Node>> {
-        let mesh = super::tin::display_mesh(&e.solid.body);
+        let mesh = crate::model::tin::display_mesh(&e.solid.body);
         let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(|&p| y_up(p)).collect();
         let position = self.positions(&positions)?;
         let indices = self.indices(&mesh.triangles);

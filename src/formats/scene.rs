@@ -5,8 +5,8 @@
 //! element carries the same IFC GlobalId, class and property / quantity sets as in the IFC file. They are
 //! taken from [`Ifc4::document`]'s report rather than recomputed, so the formats cannot drift apart.
 
-use super::ifc::{self, Ifc4};
-use crate::element::ElementClass;
+use crate::ifc::{self, Ifc4};
+pub use crate::model::semantics::{GROUPS, appearance, group_of, linear_to_srgb};
 use crate::model::{Model, Solid};
 use crate::{Error, Result};
 use serde_json::{Value, json};
@@ -37,36 +37,6 @@ pub struct Scene<'a> {
     pub project_global_id: String,
     /// Non-empty groups in the order Superstructure, Substructure, Terrain.
     pub groups: Vec<Group<'a>>,
-}
-
-/// Group names in scene order.
-pub const GROUPS: [&str; 3] = ["Superstructure", "Substructure", "Terrain"];
-
-/// The group an element class belongs to (girders carry the deck; piers and footings hold it up).
-pub fn group_of(class: ElementClass) -> &'static str {
-    match class {
-        ElementClass::Girder => GROUPS[0],
-        ElementClass::Pier | ElementClass::Foundation => GROUPS[1],
-        ElementClass::Terrain => GROUPS[2],
-    }
-}
-
-/// How a class looks in a viewer: material name, linear RGB base colour, and whether both sides are drawn
-/// (terrain is an open surface also seen from below; solids are closed and need only their outside).
-pub fn appearance(class: ElementClass) -> (&'static str, [f32; 3], bool) {
-    match class {
-        ElementClass::Terrain => ("Terrain", [0.30, 0.36, 0.22], true),
-        _ => ("Concrete", [0.55, 0.55, 0.52], false),
-    }
-}
-
-/// The sRGB (display) value of a linear colour component, IEC 61966-2-1: what IFC colours are given in,
-/// so the IFC styles show the glTF / USD materials' colour.
-/// Rounded to 0.001 (finer than an 8-bit channel step), so the file carries short, stable numbers.
-pub fn linear_to_srgb(c: f32) -> f64 {
-    let c = f64::from(c).clamp(0.0, 1.0);
-    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
-    (s * 1e3).round() / 1e3
 }
 
 /// Describes `model` with the IFC exporter's identities and property sets (`options` as for the IFC file,
@@ -160,7 +130,7 @@ mod tests {
             ]
         );
         let pier = &scene.groups[1].elements[0];
-        assert_eq!(pier.global_id, super::super::guid::derive(&m.bridge, "pier_1"));
+        assert_eq!(pier.global_id, crate::ifc::guid::derive(&m.bridge, "pier_1"));
         assert_eq!(pier.ifc_class, "IfcColumn");
         assert_eq!(pier.property_sets["Pset_ColumnCommon"]["LoadBearing"], json!(true));
         assert_eq!(pier.info()["ifcGlobalId"], json!(pier.global_id));

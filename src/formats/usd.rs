@@ -13,10 +13,10 @@
 //! the local frame (metres near the origin), as in the IFC and glTF files. The output is deterministic: the
 //! same model gives the same bytes, and no time stamp is written.
 
-use super::Exporter;
-use super::ifc;
 use super::scene::{self, Element, Group, Scene};
 use crate::Result;
+use crate::ifc;
+use crate::model::Exporter;
 use crate::model::Model;
 use serde_json::Value;
 use std::collections::BTreeSet;
@@ -31,12 +31,6 @@ pub struct Usd {
 }
 
 impl Exporter for Usd {
-    fn format(&self) -> &'static str {
-        "usda"
-    }
-    fn extension(&self) -> &'static str {
-        "usda"
-    }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         let text = self.text(model, path)?;
         crate::base::atomic::write_bytes(path, text.as_bytes())
@@ -71,7 +65,7 @@ fn layer(scene: &Scene) -> String {
         quote(&model.bridge)
     );
     let f = &model.frame;
-    let crs = if model.epsg > 0 { format!("EPSG:{}", model.epsg) } else { super::ifc::NO_CRS.into() };
+    let crs = if model.epsg > 0 { format!("EPSG:{}", model.epsg) } else { ifc::NO_CRS.into() };
     attribute(&mut out, 1, "string", "asbuilt:crs", &quote(&crs));
     attribute(&mut out, 1, "string", "asbuilt:ifcProjectGlobalId", &quote(&scene.project_global_id));
     attribute(
@@ -109,7 +103,7 @@ fn group(out: &mut String, g: &Group) {
 
 fn mesh(out: &mut String, name: &str, e: &Element) {
     let s = e.solid;
-    let m = super::tin::display_mesh(&s.body);
+    let m = crate::model::tin::display_mesh(&s.body);
     let points: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();
     let _ = write!(
         out,

@@ -23,12 +23,12 @@
 //! is reserved) with provenance and fit quality. [`Ifc4::document`] returns the text together with a
 //! [`Report`] of every value written, so tests can read the file back and compare.
 
-use super::Exporter;
 use super::alignment::Alignment;
 use super::entities::*;
 use super::guid;
 use super::step::{Derived, Enum, Header, Id, StepError, StepFile};
 use crate::element::ElementClass;
+use crate::model::Exporter;
 use crate::model::mesh::Kind;
 use crate::model::{Body, Model, Solid};
 use crate::{Error, Result};
@@ -56,7 +56,7 @@ impl Options {
     /// deviations are empty until an inspection fills them.
     pub fn from_config(cfg: &crate::config::Config, source: impl Into<String>, stamp_time: bool) -> Options {
         Options {
-            time_stamp: super::time_stamp(stamp_time),
+            time_stamp: time_stamp(stamp_time),
             concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
             source: source.into(),
             deviations: BTreeMap::new(),
@@ -143,24 +143,12 @@ fn export_file(schema: Schema, options: &Options, model: &Model, path: &Path) ->
 }
 
 impl Exporter for Ifc4 {
-    fn format(&self) -> &'static str {
-        "ifc4"
-    }
-    fn extension(&self) -> &'static str {
-        "ifc"
-    }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         export_file(Schema::Ifc4, &self.options, model, path)
     }
 }
 
 impl Exporter for Ifc4x3 {
-    fn format(&self) -> &'static str {
-        "ifc4x3"
-    }
-    fn extension(&self) -> &'static str {
-        "ifc"
-    }
     fn export(&self, model: &Model, path: &Path) -> Result<()> {
         export_file(Schema::Ifc4x3, &self.options, model, path)
     }
@@ -235,10 +223,10 @@ type Container = (String, Id, Id, f64);
 const ELEMENT_STATUS: [&str; 6] = ["NEW", "EXISTING", "DEMOLISH", "TEMPORARY", "OTHER", "NOTKNOWN"];
 
 /// The instances every element refers to.
-struct Shared {
-    body_context: Id,
+pub(super) struct Shared {
+    pub(super) body_context: Id,
     /// IFC4X3: the 'Axis' subcontext of the alignment curves.
-    axis_context: Option<Id>,
+    pub(super) axis_context: Option<Id>,
     identity: Id,
     z: Id,
     status_enum: Option<Id>,
@@ -247,16 +235,16 @@ struct Shared {
 }
 
 /// One document being written.
-struct Doc<'a> {
-    f: StepFile,
-    model: &'a Model,
-    schema: Schema,
-    shared: Shared,
+pub(super) struct Doc<'a> {
+    pub(super) f: StepFile,
+    pub(super) model: &'a Model,
+    pub(super) schema: Schema,
+    pub(super) shared: Shared,
     /// IFC4X3: the fitted girder alignment and its 3D curve (IfcGradientCurve), once written.
-    alignment: Option<(Alignment, Id)>,
+    pub(super) alignment: Option<(Alignment, Id)>,
 }
 
-type R<T> = std::result::Result<T, StepError>;
+pub(super) type R<T> = std::result::Result<T, StepError>;
 
 /// Adds a spatial structure element of type `$t`: the nine attributes they all share (named, placed, an
 /// ELEMENT composition unless `composition:` says otherwise, no representation), then the type's own.
@@ -279,10 +267,6 @@ macro_rules! spatial {
         spatial!($doc, $t { key: $key, name: $name, object_type: $object_type, placement: $placement, composition: "ELEMENT", $($extra)* })
     };
 }
-
-/// The IFC4X3-only parts: the alignment and the girder segments swept along it.
-#[path = "ifc43.rs"]
-mod ifc43;
 
 impl Ifc4 {
     /// The file text (named `file_name` in its header) and the report of what it holds.
@@ -413,6 +397,19 @@ pub fn iso8601(secs: i64) -> String {
     format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
+/// The header time: SOURCE_DATE_EPOCH when set (reproducible builds), now with `--stamp-time`, else the
+/// Unix epoch — outputs carry no time unless asked, so the same input always gives the same bytes.
+pub fn time_stamp(now: bool) -> String {
+    let secs = match std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
+        Some(secs) => secs,
+        None if now => {
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64)
+        }
+        None => 0,
+    };
+    iso8601(secs)
+}
+
 /// The name written for the project's CRS: `EPSG:n`, or that none is configured.
 fn crs_name(epsg: u32) -> String {
     if epsg > 0 { format!("EPSG:{epsg}") } else { NO_CRS.into() }
@@ -483,11 +480,11 @@ fn ifc_class(c: ElementClass, schema: Schema) -> (&'static str, &'static str, Op
 }
 
 impl Doc<'_> {
-    fn guid(&self, key: &str) -> String {
+    pub(super) fn guid(&self, key: &str) -> String {
         guid::derive(&self.model.bridge, key)
     }
 
-    fn placement(&mut self, relative_to: Option<Id>) -> R<Id> {
+    pub(super) fn placement(&mut self, relative_to: Option<Id>) -> R<Id> {
         let relative_placement = self.shared.identity;
         self.f.add(IfcLocalPlacement { placement_rel_to: relative_to, relative_placement })
     }
@@ -883,7 +880,7 @@ impl Doc<'_> {
         match body {
             Body::Loft(_) | Body::Surface { .. } => {
                 // The terrain without edges under 2 mm or slivers under 1° (Revit drops the former).
-                let mesh = super::tin::display_mesh(body);
+                let mesh = crate::model::tin::display_mesh(body);
                 mesh.check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
                 let coordinates = self.point_list(mesh.vertices.clone())?;
                 let coord_index: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| t.map(|i| i + 1)).collect();
@@ -942,11 +939,11 @@ impl Doc<'_> {
     /// sRGB as IFC colours are), created on first use: rendering with the surface colour, opaque; both sides
     /// for the open terrain surface, the outside for the closed solids.
     fn surface_style(&mut self, class: ElementClass) -> R<Id> {
-        let (name, linear, double_sided) = super::scene::appearance(class);
+        let (name, linear, double_sided) = crate::model::semantics::appearance(class);
         if let Some(&id) = self.shared.styles.get(name) {
             return Ok(id);
         }
-        let [red, green, blue] = linear.map(super::scene::linear_to_srgb);
+        let [red, green, blue] = linear.map(crate::model::semantics::linear_to_srgb);
         let colour = self.f.add(IfcColourRgb { name: Some(name.into()), red, green, blue })?;
         let rendering = self.f.add(IfcSurfaceStyleRendering {
             surface_colour: colour,

@@ -12,10 +12,10 @@
 //! unit direction or an IfcCircle at the origin, placed by an IfcAxis2Placement2D per segment; a gradient segment's length is its run
 //! divided by cos(atan(gradient))), which is what its geometry kernel tessellates.
 
-use super::super::alignment::{Alignment, PlanPiece, wrap};
-use super::super::entities::*;
-use super::super::step::{Enum, Id};
-use super::{Doc, R, Schema};
+use super::alignment::{Alignment, PlanPiece, wrap};
+use super::entities::*;
+use super::ifc4::{Doc, R, Schema};
+use super::step::{Enum, Id};
 use crate::element::ElementClass;
 use crate::model::Solid;
 

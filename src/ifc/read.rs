@@ -1,7 +1,7 @@
 //! Reads asbuilt's own IFC4 back into the inspection [`Reference`] (`asbuilt inspect --model bridge.ifc`).
 //!
 //! The file is parsed by [`super::step_read`]; then every IfcBeam, IfcColumn, IfcFooting and
-//! IfcGeographicElement is resolved the way [`super::ifc`] writes it:
+//! IfcGeographicElement is resolved the way [`super::ifc4`] writes it:
 //! - its IfcLocalPlacement chain (each an IfcAxis2Placement3D: Location, Axis, RefDirection) into one
 //!   rigid transform;
 //! - the items of its 'Body' IfcShapeRepresentation into triangles: IfcTriangulatedFaceSet (an
@@ -18,8 +18,8 @@
 
 use super::step_read::{self, Data, Instance, Value};
 use crate::element::ElementClass;
-use crate::inspect::{Element, Reference};
 use crate::model::mesh::{Mesh, cross, dot, norm};
+use crate::model::reference::{Element, Reference};
 use crate::model::{CIRCLE_SAGITTA, LocalFrame, circle_prism};
 use crate::{Error, Result};
 use std::path::Path;

@@ -252,16 +252,16 @@ macro_rules! entities {
             #[derive(Debug, Clone, PartialEq)]
             pub struct $name { $( $(#[$fdoc])* pub $field: $ty, )* }
 
-            impl $crate::export::step::Entity for $name {
+            impl $crate::ifc::step::Entity for $name {
                 const KEYWORD: &'static str = $keyword;
                 #[allow(unused_assignments, unused_mut, unused_variables)]
-                fn write_attributes(&self, out: &mut String) -> $crate::export::step::Result<()> {
+                fn write_attributes(&self, out: &mut String) -> $crate::ifc::step::Result<()> {
                     let mut first = true;
                     $(
                         if !first { out.push(','); }
                         first = false;
-                        $crate::export::step::ToStep::write_step(&self.$field, out)
-                            .map_err(|e| $crate::export::step::StepError(format!("{}{}", stringify!($field), e.0)))?;
+                        $crate::ifc::step::ToStep::write_step(&self.$field, out)
+                            .map_err(|e| $crate::ifc::step::StepError(format!("{}{}", stringify!($field), e.0)))?;
                     )*
                     Ok(())
                 }

@@ -499,7 +499,7 @@ mod tests {
     fn the_writer_s_strings_read_back() {
         for v in ["Ærø bru", "it's", r"a\b", "🌉 x", "ÅÄ"] {
             let mut s = String::new();
-            super::super::step::string(v, &mut s);
+            crate::ifc::step::string(v, &mut s);
             let i = one(&format!("#7=IFCLABEL({s});\n"));
             assert_eq!(i.attributes[0].text(), Some(v));
         }
@@ -533,7 +533,7 @@ mod tests {
     #[test]
     fn reals_read_back_bit_exact() {
         for x in [0.1 + 0.2, 1e-20, -0.0, 6612345.6789, 1.23456789e-7, 9.87654321e25, f64::MAX, f64::MIN_POSITIVE] {
-            let i = one(&format!("#1=P({});\n", super::super::step::real(x).unwrap()));
+            let i = one(&format!("#1=P({});\n", crate::ifc::step::real(x).unwrap()));
             assert_eq!(i.attributes[0].number().unwrap().to_bits(), x.to_bits());
         }
     }

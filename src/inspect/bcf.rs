@@ -3,16 +3,16 @@
 //!
 //! One topic per finding (report.json `findings`, most severe first; never the raw clusters or the
 //! residue, which are specks): title, a description with the same numbers as the report (region, area,
-//! depth, mean and largest deviation, tolerance, confidence and notes), the element's GlobalId (the same [`super::guid::derive`]
+//! depth, mean and largest deviation, tolerance, confidence and notes), the element's GlobalId (the same [`crate::ifc::guid::derive`]
 //! as the IFC, checked to be in the model file), a perspective viewpoint looking at the cluster from above
 //! and aside, and a snapshot PNG of the cluster's scan points in deviation colours (or of its bounding box
 //! when no deviation cloud is given). Viewpoint coordinates are the IFC's local ones: the world position of
 //! the finding less the IfcMapConversion of the model. Deterministic: topic, viewpoint and comment GUIDs are
 //! UUIDv5 of the bridge, cluster rank and element; CreationDate is the fixed header time
-//! ([`super::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
+//! ([`crate::ifc::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
 
-use super::guid;
-use crate::inspect::report::{Finding, Report};
+use super::report::{Finding, Report};
+use crate::ifc::guid;
 use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::io::Write as _;

@@ -14,6 +14,7 @@
 //!
 //! Sign: positive where the scan lies outside (in front of) the model surface, negative inside / behind.
 
+pub mod bcf;
 pub mod clusters;
 pub mod distance;
 pub mod findings;
@@ -23,45 +24,17 @@ pub mod report;
 pub mod section;
 pub mod stats;
 
-use crate::cloud::{PointCloud, QUANTA_PER_METRE, QUANTUM};
+use crate::cloud::PointCloud;
 use crate::config::{Findings, Tolerances};
 use crate::element::ElementClass;
-use crate::model::mesh::Mesh;
-use crate::model::{LocalFrame, Model};
+pub use crate::model::reference::{Element, Reference};
 use distance::{Index, MeshRef};
 use rayon::prelude::*;
 pub use report::{Report, schema};
 pub use section::Slab;
 
-/// One element to compare against.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Element {
-    pub id: String,
-    pub name: String,
-    pub class: ElementClass,
-    /// Closed outward solid, or an upward open surface (terrain), local coordinates.
-    pub mesh: Mesh,
-}
-
-/// The model surfaces in a local frame near the origin.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Reference {
-    pub bridge: String,
-    pub frame: LocalFrame,
-    pub elements: Vec<Element>,
-}
-
+/// The BVH over a [`Reference`] belongs to inspection, the type to the model (see [`crate::model::reference`]).
 impl Reference {
-    /// The solids of a model (the tessellation of exact cylinders).
-    pub fn from_model(m: &Model) -> Reference {
-        let elements = m
-            .solids
-            .iter()
-            .map(|s| Element { id: s.id.clone(), name: s.name.clone(), class: s.class, mesh: s.body.mesh().clone() })
-            .collect();
-        Reference { bridge: m.bridge.clone(), frame: m.frame, elements }
-    }
-
     /// The search structure over every element.
     pub fn index(&self) -> Index {
         let meshes: Vec<MeshRef> = self
@@ -70,16 +43,6 @@ impl Reference {
             .map(|e| MeshRef { vertices: &e.mesh.vertices, triangles: &e.mesh.triangles })
             .collect();
         Index::build(&meshes)
-    }
-
-    /// Local coordinates of cloud point `i`, exact to f64 rounding: whole-quantum differences first, so
-    /// no projected coordinate (E ≈ 5·10⁵, N ≈ 6.6·10⁶ m) ever meets a float.
-    pub fn local_of(&self, cloud: &PointCloud, i: usize) -> [f64; 3] {
-        let q = cloud.world_quanta(i);
-        let o = self.frame.origin.map(|v| (v * QUANTA_PER_METRE as f64).round() as i64);
-        let d = [0, 1, 2].map(|k| (q[k] - o[k]) as f64 * QUANTUM);
-        let (s, c) = self.frame.rotation.sin_cos();
-        if self.frame.rotation == 0.0 { d } else { [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]] }
     }
 }
 

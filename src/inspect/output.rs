@@ -12,7 +12,7 @@ use crate::base::atomic;
 use crate::cloud::PointCloud;
 use crate::cloud::io::{self, WriteOptions};
 use crate::error::{Error, Result};
-use crate::export::gltf::PointLayer;
+use crate::formats::gltf::PointLayer;
 use std::path::{Path, PathBuf};
 
 /// Name of the per-point deviation property of deviation.ply.

@@ -16,7 +16,10 @@
 
 pub mod loft;
 pub mod mesh;
+pub mod reference;
 pub mod sample;
+pub mod semantics;
+pub mod tin;
 
 use crate::element::{
     Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain,
@@ -699,4 +702,12 @@ fn median_spacing(stations: impl Iterator<Item = f64>) -> Option<f64> {
     let mut d: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
     d.sort_by(f64::total_cmp);
     d.get(d.len() / 2).copied()
+}
+
+/// A file format for models: model in, file out. Implemented by the IFC writers ([`crate::ifc`]) and the
+/// viewer formats ([`crate::formats`]); defined here, upstream of both, so that neither depends on the other
+/// or on the factory that picks one ([`crate::export::ModelFormat`]).
+pub trait Exporter {
+    /// Writes `model` to `path`, all or nothing (through [`crate::base::atomic`]).
+    fn export(&self, model: &Model, path: &std::path::Path) -> crate::Result<()>;
 }

@@ -1,0 +1,11 @@
+//! Viewer formats: glTF 2.0 ([`gltf`], GLB or embedded, with the optional deviation point layer) and USDA
+//! ([`usd`]), over the [`scene`] they share (elements grouped under the bridge, with identities and
+//! property sets). Point-cloud formats are written by [`crate::cloud::io`], characteristic-value tables by
+//! [`crate::fit::table`].
+//!
+//! May use `model`, `element`, `base` and [`crate::ifc`] (the scene still takes GlobalIds and property sets
+//! from the IFC4 writer's report), never inspection: `inspect` builds the [`gltf::PointLayer`] it adds.
+
+pub mod gltf;
+pub mod scene;
+pub mod usd;

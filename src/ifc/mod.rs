@@ -1,0 +1,21 @@
+//! IFC: the typed STEP writer ([`step`], entities in [`entities`]), the IFC4 ADD2 TC1 and IFC4X3 ADD2 writers
+//! ([`ifc4`], one writer with the schema a parameter; the 4.3-only alignment entities in [`ifc43`], the
+//! alignment fitted in [`alignment`]), GlobalIds ([`guid`]), and the reader of asbuilt's own IFC back into
+//! a [`Reference`](crate::model::reference::Reference) for inspection ([`read`], over [`step_read`]).
+//!
+//! Depends on `model`, `element` and `base` only: not on the viewer formats ([`crate::formats`]) nor on
+//! inspection, which both use it.
+
+pub mod alignment;
+pub mod entities;
+pub mod guid;
+pub mod ifc4;
+mod ifc43;
+pub mod read;
+pub mod step;
+pub mod step_read;
+
+pub use ifc4::{
+    AlignmentReport, Crs, Deviation, Ifc4, Ifc4x3, NO_CRS, ObjectReport, Options, Report, Schema, document, exporter,
+    iso8601, no_crs_warning, time_stamp,
+};
