@@ -11,11 +11,11 @@
 //! scan order), pushed off along the normal by N(0, 5 mm), 5 % of them by up to ±0.3 m.
 
 use asbuilt::PointCloud;
+use asbuilt::base::mesh::Mesh;
 use asbuilt::base::rng::Rng;
 use asbuilt::element::ElementClass;
 use asbuilt::inspect::{self, Element, Reference};
 use asbuilt::model::LocalFrame;
-use asbuilt::model::mesh::Mesh;
 use asbuilt::synth::{BridgeParams, scene};
 use rayon::prelude::*;
 use std::time::Instant;

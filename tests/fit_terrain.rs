@@ -111,9 +111,9 @@ fn needles_along_the_outline_are_peeled_without_cracking_the_surface() {
     let worst = t
         .triangles
         .iter()
-        .map(|tr| asbuilt::model::mesh::min_angle_deg(v(tr[0]), v(tr[1]), v(tr[2])))
+        .map(|tr| asbuilt::base::mesh::min_angle_deg(v(tr[0]), v(tr[1]), v(tr[2])))
         .fold(f64::INFINITY, f64::min);
-    assert!(worst >= asbuilt::model::mesh::MIN_ANGLE_DEG, "a needle of {worst}° is left");
+    assert!(worst >= asbuilt::base::mesh::MIN_ANGLE_DEG, "a needle of {worst}° is left");
     assert!(defs[0].quality.warnings.iter().any(|w| w.contains("needle")), "{:?}", defs[0].quality.warnings);
     // No crack: every interior edge still has two triangles, so the area stays close to the patch's.
     let area: f64 = t

@@ -4,11 +4,11 @@
 mod common;
 
 use asbuilt::PointCloud;
+use asbuilt::base::mesh::Mesh;
 use asbuilt::cloud::io;
 use asbuilt::element::ElementClass;
 use asbuilt::inspect::{self, Element, Options, Reference};
 use asbuilt::model::LocalFrame;
-use asbuilt::model::mesh::Mesh;
 use asbuilt::synth::{self, Preset, SynthOptions, label};
 use std::path::Path;
 use std::process::Command;

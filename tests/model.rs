@@ -1,8 +1,8 @@
 //! Modelling: lofted solids are closed and outward, their volumes agree with independent computations,
 //! segments share their junctions, piers reach their extents, footings are exact cylinders or lofts.
 
+use asbuilt::base::mesh::{Kind, polygon_area};
 use asbuilt::element::*;
-use asbuilt::model::mesh::{Kind, polygon_area};
 use asbuilt::model::{self, Body, Options, sample};
 use std::f64::consts::PI;
 

@@ -232,7 +232,7 @@ pub fn can_fillet(ring: &[[f64; 3]], j: usize, radius: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::mesh::{Kind, polygon_area};
+    use crate::base::mesh::{Kind, polygon_area};
 
     fn square(z: f64, a: f64) -> Vec<[f64; 3]> {
         vec![[0.0, 0.0, z], [a, 0.0, z], [a, a, z], [0.0, a, z]]

@@ -3,6 +3,8 @@
 //! - [`robust`]: robust numerics (quantiles, MAD scale, Tukey weights, 2-D lines and circles, RANSAC, hulls);
 //! - [`rng`]: the seeded SplitMix64 generator, so every randomised step gives the same answer on every run;
 //! - [`sets`]: disjoint sets (union–find);
+//! - [`mesh`]: triangle meshes, their checks (closed, outward, no slivers) and the 3-vector helpers;
+//!   [`loft`]: closed solids lofted through rings of sections, with caps and fillets;
 //! - [`label`]: the point label codes (LAS classification) shared by the synthetic scanner, segmentation and
 //!   inspection;
 //! - [`pose`]: rigid station poses (file coordinates → world);
@@ -14,6 +16,8 @@
 
 pub mod atomic;
 pub mod label;
+pub mod loft;
+pub mod mesh;
 pub mod pose;
 pub mod rng;
 pub mod robust;

@@ -9,9 +9,9 @@
 //! ground points fill a hole (under the bridge, pier shadows) and are flagged.
 
 use super::{Fitter, Points};
+use crate::base::mesh::{MIN_ANGLE_DEG, min_angle_deg};
 use crate::config::TerrainFit;
 use crate::element::*;
-use crate::model::mesh::{MIN_ANGLE_DEG, min_angle_deg};
 use spade::{DelaunayTriangulation, HasPosition, Point2, PositionInTriangulation, Triangulation};
 use std::collections::HashMap;
 

@@ -445,6 +445,6 @@ mod tests {
         assert_eq!(y_up([1.0, 2.0, 3.0]), [1.0, 3.0, -2.0]);
         // Right-handed before and after: y_up(x) × y_up(y) = y_up(z), so windings keep their sense.
         let [x, y, z] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|a| y_up(a).map(f64::from));
-        assert_eq!(crate::model::mesh::cross(x, y), z);
+        assert_eq!(crate::base::mesh::cross(x, y), z);
     }
 }

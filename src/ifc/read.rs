@@ -17,8 +17,8 @@
 //! any usable element is an error.
 
 use super::step_read::{self, Data, Instance, Value};
+use crate::base::mesh::{Mesh, cross, dot, norm};
 use crate::element::ElementClass;
-use crate::model::mesh::{Mesh, cross, dot, norm};
 use crate::model::reference::{Element, Reference};
 use crate::model::{CIRCLE_SAGITTA, LocalFrame, circle_prism};
 use crate::{Error, Result};

@@ -76,7 +76,7 @@ fn noise(d: &Deviations, structural: Option<&[bool]>, elements: usize) -> Vec<f6
 }
 
 /// Face normals of a mesh's triangles.
-fn face_normal(m: &crate::model::mesh::Mesh, t: u32) -> V {
+fn face_normal(m: &crate::base::mesh::Mesh, t: u32) -> V {
     let [a, b, c] = m.triangles[t as usize].map(|i| m.vertices[i as usize]);
     let (u, v) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
     let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];

@@ -14,18 +14,16 @@
 //! - Footings are lofted circles, or one exact cylinder when radius and centre are constant within a tolerance.
 //! - Terrain stays an open TIN.
 
-pub mod loft;
-pub mod mesh;
 pub mod reference;
 pub mod sample;
 pub mod semantics;
 pub mod tin;
 
+use crate::base::loft::{self, Cap};
+use crate::base::mesh::{self, Kind, MIN_ANGLE_DEG, Mesh, dot, norm, polygon_area, sub};
 use crate::element::{
     Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain,
 };
-use loft::Cap;
-use mesh::{Kind, MIN_ANGLE_DEG, Mesh, dot, norm, polygon_area, sub};
 
 /// Sections used for the regression that extends a solid beyond its fitted sections (the reference
 /// workflow used the 5 lowest / 3 highest corner points).

@@ -4,8 +4,8 @@
 //! ([`crate::ifc::read`]); kept here, beside the model, so that the IFC reader and the inspection both depend
 //! on it and not on each other. The BVH over it is built by inspection ([`crate::inspect`]).
 
-use super::mesh::Mesh;
 use super::{LocalFrame, Model};
+use crate::base::mesh::Mesh;
 use crate::cloud::{PointCloud, QUANTA_PER_METRE, QUANTUM};
 use crate::element::ElementClass;
 

@@ -97,7 +97,7 @@ fn other_solids(s: &Synthetic, name: &str, origin: [f64; 3]) -> Reference {
                 .map(|v| s.truth.placement.to_world(v))
                 .map(|w| [0, 1, 2].map(|k| w[k] - origin[k]))
                 .collect();
-            let mesh = crate::model::mesh::Mesh { vertices, triangles: m.triangles.clone() };
+            let mesh = crate::base::mesh::Mesh { vertices, triangles: m.triangles.clone() };
             Element { id: n.clone(), name: n.clone(), class: class_of(n).map_or(ElementClass::Girder, |c| c.0), mesh }
         })
         .collect();
