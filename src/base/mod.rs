@@ -16,7 +16,7 @@
 
 pub mod atomic;
 pub mod label;
-pub mod loft;
+pub(crate) mod loft;
 pub mod mesh;
 pub mod pose;
 pub mod rng;

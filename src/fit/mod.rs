@@ -8,12 +8,12 @@
 //! The kind of a file comes from its name ([`Kind::from_path`]), as a hand-segmented folder names them.
 
 pub mod centreline;
-pub mod fillet;
+pub(crate) mod fillet;
 pub mod footing;
 pub mod girder;
-pub mod hidden_face;
+pub(crate) mod hidden_face;
 pub mod pier;
-pub mod section;
+pub(crate) mod section;
 pub mod table;
 pub mod terrain;
 

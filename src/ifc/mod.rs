@@ -6,14 +6,14 @@
 //! Depends on `model`, `element` and `base` only: not on the viewer formats ([`crate::formats`]) nor on
 //! inspection, which both use it.
 
-pub mod alignment;
+pub(crate) mod alignment;
 pub mod entities;
 pub mod guid;
-pub mod ifc4;
+pub(crate) mod ifc4;
 mod ifc43;
 pub mod read;
 pub mod step;
-pub mod step_read;
+pub(crate) mod step_read;
 
 pub use ifc4::{
     AlignmentReport, Crs, Deviation, Ifc4, Ifc4x3, NO_CRS, ObjectReport, Options, Report, Schema, document, exporter,

@@ -15,13 +15,13 @@
 //! Sign: positive where the scan lies outside (in front of) the model surface, negative inside / behind.
 
 pub mod bcf;
-pub mod clusters;
-pub mod distance;
-pub mod findings;
+pub(crate) mod clusters;
+pub(crate) mod distance;
+pub(crate) mod findings;
 pub mod html;
 pub mod output;
 pub mod report;
-pub mod section;
+pub(crate) mod section;
 pub mod stats;
 
 use crate::cloud::PointCloud;

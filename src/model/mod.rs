@@ -16,7 +16,7 @@
 
 pub mod reference;
 pub mod sample;
-pub mod semantics;
+pub(crate) mod semantics;
 pub mod tin;
 
 use crate::base::loft::{self, Cap};

@@ -17,9 +17,9 @@
 //! ```
 
 pub mod clean;
-pub mod icp;
+pub(crate) mod icp;
 pub mod knn;
-pub mod normals;
+pub(crate) mod normals;
 pub mod register;
 mod sieve;
 pub mod targets;

@@ -40,11 +40,11 @@
 //! These are the codes of `asbuilt synth`'s truth labels ([`crate::base::label`]), so a synthetic scan's
 //! classification can be compared class by class ([`truth`]).
 
-pub mod footing;
-pub mod girder;
-pub mod grid;
-pub mod ground;
-pub mod noise;
+pub(crate) mod footing;
+pub(crate) mod girder;
+pub(crate) mod grid;
+pub(crate) mod ground;
+pub(crate) mod noise;
 pub mod pier;
 pub mod truth;
 

@@ -23,16 +23,16 @@
 
 pub mod accuracy;
 pub mod bridge;
-pub mod bvh;
+pub(crate) mod bvh;
 pub mod compare;
 pub mod defects;
-pub mod field;
-pub mod mesh;
+pub(crate) mod field;
+pub(crate) mod mesh;
 mod output;
-pub mod plan;
-pub mod scanner;
+pub(crate) mod plan;
+pub(crate) mod scanner;
 pub mod scene;
-pub mod targets;
+pub(crate) mod targets;
 pub mod truth;
 
 pub use bridge::{BridgeParams, Placement};

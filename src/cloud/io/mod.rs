@@ -4,12 +4,12 @@
 //! command line). Every reader returns a [`PointCloud`]; every writer goes through [`atomic`](crate::base::atomic), so a
 //! failed write never leaves a partial file and an input is never overwritten.
 
-pub mod ascii;
-pub mod e57;
-pub mod las;
-pub mod las_extra;
-pub mod ply;
-pub mod pts;
+pub(crate) mod ascii;
+pub(crate) mod e57;
+pub(crate) mod las;
+pub(crate) mod las_extra;
+pub(crate) mod ply;
+pub(crate) mod pts;
 
 use super::PointCloud;
 use crate::base::atomic;
