@@ -226,7 +226,7 @@ def terrain_quality(path):
 
 def test_terrain_has_no_edge_under_2_mm(cases):
     """No terrain edge under 2 mm (Revit drops edges under 1/32 in). The 1° angle bound is what
-    src/export/tin.rs aims at, but fitted TINs still keep some slivers whose removal would move the surface
+    src/model/tin.rs aims at, but fitted TINs still keep some slivers whose removal would move the surface
     more than 0.5 mm or pinch its boundary: the smallest angle is printed, not asserted (yet)."""
     for name, ifc4, ifc43, _, _, _ in cases:
         for path in (ifc4, ifc43):
