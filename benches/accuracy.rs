@@ -12,6 +12,9 @@
 //! With `ASBUILT_BENCH_OUT=DIR` the fitted elements are written as DIR/scene_K_elements.json.
 //! Girder and pier fillet radii are fitted and modelled (the truth's corners are rounded with the scene's radius).
 
+// Benchmark driver, run by hand on generated data: a failed unwrap stops the run with its message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::config::Fit;
 use asbuilt::element::ElementSet;
 use asbuilt::fit;

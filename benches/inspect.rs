@@ -10,6 +10,9 @@
 //! 4 until there are at least 200k. Points: area-uniform on the surfaces, in random order (no help from
 //! scan order), pushed off along the normal by N(0, 5 mm), 5 % of them by up to ±0.3 m.
 
+// Benchmark driver, run by hand on generated data: a failed unwrap stops the run with its message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::PointCloud;
 use asbuilt::element::ElementClass;
 use asbuilt::inspect::{self, Element, Reference};

@@ -18,6 +18,9 @@
 //!
 //! Open3D runs when `ASBUILT_BENCH_PYTHON` names a Python with open3d and numpy (/work/main/.venv-bench).
 
+// Benchmark driver, run by hand on generated data: a failed unwrap stops the run with its message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::PointCloud;
 use asbuilt::prep::{self, Pose, RegisterOptions};
 use asbuilt::synth::{self, Preset, SynthOptions};

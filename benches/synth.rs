@@ -5,6 +5,9 @@
 //! clouds as XYZ) to look at, previews included; the words `missing-side` and `misregister` among the
 //! arguments turn those options on.
 
+// Benchmark driver, run by hand on generated data: a failed unwrap stops the run with its message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::cloud::io::Format;
 use asbuilt::synth::{self, Preset, SynthOptions};
 use std::time::Instant;

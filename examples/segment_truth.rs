@@ -2,6 +2,9 @@
 //! segment_truth -- [small|dade] [SEEDS...] [segment.KEY=VALUE...]` (default: small, seeds 1 2 3;
 //! `CONFUSION=1` prints found × truth counts).
 
+// Example driver, run by hand on generated data: a failed unwrap stops the run with its message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::segment::{self, SegmentOptions};
 use asbuilt::synth::{self, Preset, SynthOptions};
 use std::time::Instant;

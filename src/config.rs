@@ -417,14 +417,13 @@ impl Overrides {
         for (key, raw) in &self.0 {
             let value = parse_value(raw);
             let mut table = &mut *doc;
-            let parts: Vec<&str> = key.split('.').collect();
-            let (last, parents) = parts.split_last().expect("split yields one part");
-            for p in parents {
-                let entry = table.entry((*p).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let (parents, last) = key.rsplit_once('.').map_or((None, key.as_str()), |(p, l)| (Some(p), l));
+            for p in parents.into_iter().flat_map(|p| p.split('.')) {
+                let entry = table.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
                 table =
                     entry.as_table_mut().ok_or_else(|| Error::Usage(format!("--set {key}: `{p}` is not a section")))?;
             }
-            table.insert((*last).to_string(), value);
+            table.insert(last.to_string(), value);
         }
         Ok(())
     }
@@ -611,7 +610,7 @@ pub const TEMPLATE: &str = include_str!("../templates/asbuilt.toml");
 
 /// The JSON schema of the configuration.
 pub fn schema() -> serde_json::Value {
-    serde_json::to_value(schemars::schema_for!(Config)).expect("schema serialises")
+    schemars::schema_for!(Config).to_value()
 }
 
 #[cfg(test)]

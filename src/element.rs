@@ -281,7 +281,8 @@ impl ElementSet {
 
     /// Writes `elements.json` (pretty, stable key order, all-or-nothing).
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::Usage(format!("elements: {e}")))?;
+        let mut text = serde_json::to_string_pretty(self)
+            .map_err(|e| Error::internal(format!("elements: JSON serialisation: {e}")))?;
         text.push('\n');
         crate::cloud::io::atomic::write_bytes(path, text.as_bytes())
     }
@@ -384,7 +385,7 @@ fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> 
 
 /// The JSON schema of `elements.json`.
 pub fn schema() -> serde_json::Value {
-    serde_json::to_value(schemars::schema_for!(ElementSet)).expect("schema serialises")
+    schemars::schema_for!(ElementSet).to_value()
 }
 
 #[cfg(test)]

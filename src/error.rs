@@ -53,6 +53,11 @@ pub enum Error {
     /// The user asked for something that cannot be done (bad flag combination, unsupported option).
     #[error("{0}")]
     Usage(String),
+    /// An invariant of asbuilt itself broke (a serialiser refused a value it built, an index it made lost
+    /// an entry): a bug to report, not something the user can fix by changing the input. The message says
+    /// which invariant.
+    #[error("internal error (please report): {0}")]
+    Internal(String),
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
@@ -75,6 +80,9 @@ impl Error {
     }
     pub fn in_file(path: &Path, reason: impl Into<String>) -> Self {
         Self::input(path, Location::File, reason)
+    }
+    pub fn internal(what: impl Into<String>) -> Self {
+        Error::Internal(what.into())
     }
 }
 

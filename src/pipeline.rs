@@ -280,7 +280,8 @@ fn merged(files: &[PathBuf], read: &crate::cloud::io::ReadOptions) -> Result<cra
 /// Writes `run.json` (no times, so it is reproducible) into `out`.
 pub fn write_report(report: &RunReport, out: &Path) -> Result<PathBuf> {
     let path = out.join("run.json");
-    let mut text = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(format!("run report: {e}")))?;
+    let mut text = serde_json::to_string_pretty(report)
+        .map_err(|e| Error::internal(format!("run report: JSON serialisation: {e}")))?;
     text.push('\n');
     crate::cloud::io::atomic::write_bytes(&path, text.as_bytes())?;
     Ok(path)

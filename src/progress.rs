@@ -26,7 +26,9 @@ pub fn bar(total: u64, message: impl Into<String>, bytes: bool) -> ProgressBar {
     } else {
         "{msg:24} [{bar:32}] {human_pos}/{human_len} {per_sec} eta {eta}"
     };
-    pb.set_style(ProgressStyle::with_template(template).expect("static template").progress_chars("=> "));
+    // The templates are literals that indicatif accepts; should a version refuse one, a plain bar beats a crash.
+    let style = ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_bar());
+    pb.set_style(style.progress_chars("=> "));
     pb.set_message(message.into());
     pb
 }

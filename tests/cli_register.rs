@@ -1,5 +1,9 @@
 //! `asbuilt register` from the command line: the report, bad input, atomic output, protected inputs.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use asbuilt::cloud::io::{self, WriteOptions};

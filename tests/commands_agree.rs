@@ -3,6 +3,10 @@
 //! configuration used is not the default (`fit.pier.fillets = true`), since a command that builds its own
 //! options drifts on exactly such keys (`export` once ignored it).
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use std::path::Path;

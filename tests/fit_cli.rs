@@ -1,6 +1,10 @@
 //! `asbuilt fit --segmented DIR`: kinds from file names, one element set, pier extents tied to the girder
 //! soffit and the footing, warnings printed.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod fit_support;
 
 use asbuilt::PointCloud;

@@ -1,6 +1,10 @@
 //! Cylindrical footing fitting: centre and radius per slice within 3 mm of the truth, with ground clutter,
 //! outliers and a partly seen mantle.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod fit_support;
 
 use asbuilt::config::FoundationFit;

@@ -4,6 +4,10 @@
 //! Reads `../shared/foreign-scans` beside the crate (or `$ASBUILT_FOREIGN_SCANS`) and skips, saying
 //! why, when it is absent. The girder cloud (1.5 M points) is left out to keep the test fast.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::config::Fit;
 use asbuilt::element::{ElementDef, Geometry};
 use asbuilt::fit::terrain::{Roi, height_at};

@@ -1,6 +1,10 @@
 //! Box-girder fitting against known truth: intersection points of measured and inferred vertices,
 //! occlusion, ragged ends, clutter and automatic segmentation.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod fit_support;
 
 use asbuilt::config::GirderFit;

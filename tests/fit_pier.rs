@@ -1,6 +1,10 @@
 //! Rectangular pier fitting against known corners: constant and flaring piers, bushes at the foot,
 //! outliers, arbitrary orientation.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod fit_support;
 
 use asbuilt::config::PierFit;

@@ -1,6 +1,10 @@
 //! Fitting the `asbuilt synth` small preset's segmented clouds against its truth (sharp intersection
 //! points, pier corners, foundation circle, terrain surface), on several seeds and azimuths.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::config::Fit;
 use asbuilt::element::{ElementDef, Geometry, VertexStatus};
 use asbuilt::fit::{Kind, Points, fit_points};

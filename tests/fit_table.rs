@@ -1,6 +1,10 @@
 //! Characteristic values through XLSX (reference layout) and CSV: exact round trip of fitted vertices and
 //! their status, errors naming sheet and cell.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod fit_support;
 
 use asbuilt::config::PierFit;

@@ -1,6 +1,10 @@
 //! Terrain TIN: accuracy against the truth height field where measured, decimation to the vertical error
 //! bound, hole filling flagged, contour lines on their levels — at projected coordinates.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod fit_support;
 
 use asbuilt::config::TerrainFit;

@@ -3,6 +3,10 @@
 //! Y-up), georeference in the asset extras, .gltf and .glb holding the same data, determinism, and the
 //! CLI choosing formats by extension. (The Khronos validator checks the files in tests/python/test_gltf.py.)
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use asbuilt::export::gltf::{Container, Gltf, y_up};

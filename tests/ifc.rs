@@ -1,6 +1,10 @@
 //! IFC export end to end in Rust: the sample elements file, the written file's structure, determinism,
 //! georeferencing numbers, refusal of bad input. (IfcOpenShell re-reads the file in tests/python/test_ifc.py.)
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::element::ElementSet;
 use asbuilt::export::ifc::{self, Ifc4};
 use asbuilt::model::{self, Options, sample};

@@ -1,6 +1,10 @@
 //! Deviation analysis: hand-computed cases through the public API, agreement with the simulated noise of
 //! a synthetic scan, the command line end to end, and the committed report schema.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use asbuilt::PointCloud;

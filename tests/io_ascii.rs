@@ -1,5 +1,9 @@
 //! ASCII round trips at projected coordinates through the public API.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 

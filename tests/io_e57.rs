@@ -1,5 +1,9 @@
 //! E57 reading through the public API, on files written here with the `e57` crate's writer.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::cloud::io::{ReadOptions, read};
 use e57::{E57Writer, Quaternion, Record, RecordValue, Transform, Translation};
 use std::f64::consts::PI;

@@ -1,5 +1,9 @@
 //! PLY reading and writing through the public API, on real files in a temporary folder.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use std::path::Path;

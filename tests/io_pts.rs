@@ -1,5 +1,9 @@
 //! Leica PTS and PTX reading through the public API, on real files in a temporary folder.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, read};
 use std::fmt::Write as _;

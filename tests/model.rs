@@ -1,6 +1,10 @@
 //! Modelling: lofted solids are closed and outward, their volumes agree with independent computations,
 //! segments share their junctions, piers reach their extents, footings are exact cylinders or lofts.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::element::*;
 use asbuilt::model::mesh::{Kind, polygon_area};
 use asbuilt::model::{self, Body, Options, sample};

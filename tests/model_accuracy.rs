@@ -2,6 +2,10 @@
 //! radii included) and modelled, then the visible truth surfaces measured against the solids. The
 //! reference-scale figures come from `cargo bench --bench accuracy` (dade preset, four scenes).
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::config::Fit;
 use asbuilt::element::{ElementClass, ElementSet};
 use asbuilt::fit::{self, Kind};

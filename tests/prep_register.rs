@@ -13,6 +13,10 @@
 //! off: their shared surfaces (soffit, pier ends) barely fix the across-bridge direction. Both behaviours
 //! are tested.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::cloud::{Frame, PointCloud};
 use asbuilt::prep::{self, Pose, RegisterOptions};
 use asbuilt::synth::{self, Preset, SynthOptions, Synthetic};

@@ -2,6 +2,10 @@
 //! asserts the exit code, that the message names the file (and line, record or key) and the reason, and
 //! that no input file changed.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -250,6 +254,7 @@ fn a_closed_stdout_ends_the_command_without_a_panic() {
 }
 
 #[test]
+#[allow(unsafe_code)] // Command::pre_exec, to set a file-size limit in the child
 fn a_full_disk_while_writing_las_is_an_error_and_leaves_nothing() {
     use std::os::unix::process::CommandExt;
     let d = scratch("robustness", "full");

@@ -1,6 +1,10 @@
 //! Automatic segmentation measured on `asbuilt synth` truth labels (small preset, several seeds, bearings,
 //! outliers), and the segmented folder fed to `asbuilt fit`.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::PointCloud;
 use asbuilt::segment::{self, SegmentOptions, truth};
 use asbuilt::synth::{self, Preset, SynthOptions};

@@ -1,5 +1,9 @@
 //! Synthetic scans: the scene, the scanner and the outputs, checked on the `small` preset.
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use asbuilt::PointCloud;
 use asbuilt::cloud::io::{self, Format, ReadOptions};
 use asbuilt::synth::{self, Preset, SynthOptions, Synthetic, label};

@@ -2,6 +2,10 @@
 //! model, custom attributes with the IFC GlobalIds and typed property values, prim names made valid and
 //! unique, determinism. (usd-core opens and validates the file in tests/python/test_usd.py.)
 
+// Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
+// not in the helpers beside them).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use asbuilt::export::scene::bounds;

@@ -4,7 +4,7 @@
 //! closing notes, while tests assert correctness.
 
 use asbuilt::cloud::io::{self, ReadOptions, WriteOptions};
-use asbuilt::cloud::{Frame, PointCloud};
+use asbuilt::cloud::{Frame, PointCloud, QUANTA_PER_METRE};
 use asbuilt::{Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -63,7 +63,7 @@ struct Report {
 
 /// A deterministic cloud shaped like a scanned bridge surface at projected coordinates, 4 decimals.
 fn generated(n: usize) -> PointCloud {
-    let frame = Frame::around([512345.0, 6612345.0, 250.0]).expect("finite");
+    let frame = Frame::around_quanta([512_345, 6_612_345, 250].map(|m| m * QUANTA_PER_METRE));
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut next = || {
         state ^= state << 13;

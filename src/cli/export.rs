@@ -94,7 +94,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         let ifc_name = formats.iter().find(|(f, _)| *f == Format::Ifc).map_or_else(String::new, |(_, p)| file_name(p));
         let (_, report) =
             ifc::document(a.schema, &options, &model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
-        let mut text = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(format!("report: {e}")))?;
+        let mut text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::internal(format!("report: JSON serialisation: {e}")))?;
         text.push('\n');
         atomic::write_bytes(path, text.as_bytes())?;
     }

@@ -84,6 +84,7 @@ impl Context {
     }
 }
 
+#[allow(unsafe_code)] // libc::signal, to restore SIGPIPE's default
 pub fn main() -> ExitCode {
     asbuilt::error::install_panic_hook();
     // A closed stdout (`asbuilt info f.ply | head -1`) ends the process quietly, as it does every Unix
@@ -143,17 +144,18 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// 2 for bad input or usage, 1 for everything else (I/O failures).
+/// 2 for bad input or usage, 1 for everything else (I/O failures, internal errors).
 fn exit_code(e: &Error) -> u8 {
     match e {
         Error::Input { .. } | Error::Usage(_) => 2,
-        Error::Io { .. } => 1,
+        Error::Io { .. } | Error::Internal(_) => 1,
     }
 }
 
 /// Prints a value as pretty JSON on stdout.
 pub fn print_json<T: serde::Serialize>(v: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).map_err(|e| Error::Usage(format!("JSON output: {e}")))?;
+    let text =
+        serde_json::to_string_pretty(v).map_err(|e| Error::internal(format!("JSON output: serialisation: {e}")))?;
     println!("{text}");
     Ok(())
 }

@@ -31,7 +31,8 @@ pub fn run(a: Args) -> Result<()> {
         Which::Elements => asbuilt::element::schema(),
         Which::Report => asbuilt::inspect::report::schema(),
     };
-    let mut text = serde_json::to_string_pretty(&value).map_err(|e| Error::Usage(e.to_string()))?;
+    let mut text = serde_json::to_string_pretty(&value)
+        .map_err(|e| Error::internal(format!("schema: JSON serialisation: {e}")))?;
     text.push('\n');
     match a.out {
         Some(p) => atomic::write_bytes(&p, text.as_bytes()),

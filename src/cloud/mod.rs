@@ -24,6 +24,7 @@ use serde::Serialize;
 /// Readers write hundreds of megabytes into fresh memory; with 4 KiB pages that is one page fault per
 /// 4 KiB (30 000 for 10 M points), with 2 MiB pages a handful — 12 % of a 10 M-point ASCII read here.
 /// The hint changes nothing but the page size, and is skipped off Linux or for small vectors.
+#[allow(unsafe_code)] // libc::madvise, a page-size hint on the vector's own memory
 pub fn zeroed<T: Copy + Default>(n: usize) -> Vec<T> {
     let mut v = vec![T::default(); n];
     #[cfg(target_os = "linux")]

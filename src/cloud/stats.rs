@@ -26,7 +26,7 @@ pub fn spacing(cloud: &PointCloud, max_sample: usize) -> Option<Spacing> {
     let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&pts).ok()?;
     let step = cloud.len().div_ceil(max_sample.max(1)).max(1);
     let queries: Vec<[f32; 3]> = pts.iter().step_by(step).copied().collect();
-    let two = NonZero::new(2usize).expect("2 > 0");
+    let two = NonZero::<usize>::MIN.saturating_add(1);
     let mut d: Vec<f64> = queries
         .iter()
         .map(|q| {

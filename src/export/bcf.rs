@@ -274,7 +274,7 @@ const SNAPSHOT: (u32, u32) = (320, 240);
 
 /// A PNG of the finding seen along the viewpoint's direction: its scan points in their deviation colour
 /// (2×2 pixels each, farther ones first) or, without points, its bounding box edges.
-pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Vec<u8> {
+pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Result<Vec<u8>> {
     let (_, dir, up) = camera(model, c);
     let right = [dir[1] * up[2] - dir[2] * up[1], dir[2] * up[0] - dir[0] * up[2], dir[0] * up[1] - dir[1] * up[0]];
     let centre = model.to_local(c.centre);
@@ -323,10 +323,11 @@ pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Vec<
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().expect("PNG header into memory");
-        writer.write_image_data(&img).expect("PNG data into memory");
+        let png = |e: png::EncodingError| Error::internal(format!("BCF snapshot: PNG encoding into memory: {e}"));
+        let mut writer = enc.write_header().map_err(png)?;
+        writer.write_image_data(&img).map_err(png)?;
     }
-    out
+    Ok(out)
 }
 
 fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
@@ -364,7 +365,7 @@ pub fn write(
         let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
             zip.start_file(name, opts)
                 .and_then(|_| zip.write_all(bytes).map_err(Into::into))
-                .map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))
+                .map_err(|e| Error::internal(format!("{}: zip into memory: {e}", path.display())))
         };
         put("bcf.version", version_file(version).as_bytes())?;
         if version == Version::V3_0 {
@@ -402,10 +403,10 @@ pub fn write(
                 &format!("{topic_guid}/viewpoint.bcfv"),
                 viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes(),
             )?;
-            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(k)))?;
+            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(k))?)?;
             topics.push(Topic { guid: topic_guid, title, element_guid });
         }
-        zip.finish().map_err(|e| Error::Usage(format!("{}: zip: {e}", path.display())))?;
+        zip.finish().map_err(|e| Error::internal(format!("{}: zip into memory: {e}", path.display())))?;
     }
     crate::cloud::io::atomic::write_bytes(path, &buf.into_inner())?;
     Ok(topics)
@@ -424,11 +425,11 @@ pub fn finding_points(cloud: &crate::cloud::PointCloud, clusters: &[Finding]) ->
     let mut out = vec![Vec::new(); clusters.len()];
     let Some(rgb) = cloud.rgb() else { return out };
     const MARGIN: f64 = 0.5;
-    for i in 0..cloud.len() {
+    for (i, colour) in rgb.iter().enumerate().take(cloud.len()) {
         let w = cloud.world(i);
         for (c, pts) in clusters.iter().zip(out.iter_mut()) {
             if (0..3).all(|k| w[k] >= c.min[k] - MARGIN && w[k] <= c.max[k] + MARGIN) {
-                pts.push((w, rgb[i].map(|v| (v >> 8) as u8)));
+                pts.push((w, colour.map(|v| (v >> 8) as u8)));
             }
         }
     }

@@ -119,7 +119,7 @@ impl Gltf {
         let scene = scene::describe(model, &self.options, path)?;
         let (mut root, bin) = document(&scene, points)
             .map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display())))?;
-        let encode = |e: json::Error| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()));
+        let encode = |e: json::Error| Error::internal(format!("{}: glTF JSON serialisation: {e}", path.display()));
         match self.container {
             Container::Glb => glb(&root.to_vec().map_err(encode)?, &bin)
                 .map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),

@@ -360,11 +360,11 @@ fn class_of(keyword: &str) -> Option<ElementClass> {
 pub fn reference(data: &Data) -> W<Loaded> {
     let mut warnings = Vec::new();
     let (frame, scale) = map_conversion(data, &mut warnings)?;
-    let mut products: Vec<&Instance> = data.instances.values().filter(|i| class_of(&i.keyword).is_some()).collect();
-    products.sort_by_key(|i| i.id);
+    let mut products: Vec<(&Instance, ElementClass)> =
+        data.instances.values().filter_map(|i| class_of(&i.keyword).map(|c| (i, c))).collect();
+    products.sort_by_key(|(i, _)| i.id);
     let mut elements = Vec::new();
-    for p in products {
-        let class = class_of(&p.keyword).expect("filtered above");
+    for (p, class) in products {
         match body(data, p, &mut warnings) {
             Ok(mut mesh) => {
                 if scale != 1.0 {

@@ -112,7 +112,7 @@ pub fn clean(original: &Mesh) -> Cleaned {
             edges.iter().filter(|(_, ts)| ts.len() == 1).flat_map(|(&(a, b), _)| [a, b]).collect();
         let mut touched = vec![false; v.len()];
         // 1. Short edges: collapse v into w (v interior), the removal that moves the surface least.
-        for (&(a, b), _) in &edges {
+        for &(a, b) in edges.keys() {
             if len(sub(v[a as usize], v[b as usize])) >= MIN_EDGE || touched[a as usize] || touched[b as usize] {
                 continue;
             }

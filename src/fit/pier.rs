@@ -37,6 +37,12 @@ impl Frame2 {
     }
 }
 
+/// A pier's sections, the quality of their fit and the corner fillet radii where its corners were seen.
+type Sections = (Vec<PierSection>, FitQuality, Option<[f64; 4]>);
+
+/// Points of one horizontal slice in the pier's plan frame, at its height.
+type Slice = (f64, Vec<P2>);
+
 /// The height range holding the pier: first and last 0.1 m bin with a tenth of the median bin's points.
 fn z_range(pts: &Points) -> Option<(f64, f64)> {
     robust::dense_extent(pts.xyz.iter().map(|p| p[2]).collect(), 100_000)
@@ -44,12 +50,7 @@ fn z_range(pts: &Points) -> Option<(f64, f64)> {
 
 /// The last resort for a scan too sparse for any face fit: the pier as the prism of the robust plan
 /// envelope (2nd–98th percentiles in its frame) of all its points, from `z0` to `z1`, every corner inferred.
-fn envelope(
-    pts: &Points,
-    frame: &Frame2,
-    z0: f64,
-    z1: f64,
-) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
+fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Result<Sections, String> {
     let uv: Vec<P2> = pts.xyz.iter().map(|&p| frame.to_uv(p)).collect();
     let lines =
         initial_rectangle(&uv).ok_or_else(|| format!("too few or too clustered points for a pier ({})", uv.len()))?;
@@ -82,7 +83,7 @@ const SLICE_POINTS: usize = 120;
 /// sparse that the median slice holds fewer than [`SLICE_POINTS`]. Slices at the ends whose points do not
 /// reach both halves of the slab (the pier ends inside it, so their points sit off the slice's height)
 /// are left empty and returned apart. Also returns the half thickness used.
-fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Vec<(f64, Vec<P2>)>, Vec<f64>, f64) {
+fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Vec<Slice>, Vec<f64>, f64) {
     let spacing = cfg.slice_spacing;
     let collect = |half: f64| {
         let mut raw: Vec<(f64, Vec<P2>, [f64; 2])> =
@@ -266,10 +267,10 @@ fn hidden_faces<'a>(
 /// Also returns the pier's corner fillet radii where its corners were seen.
 fn complete(
     fits: &[Option<SliceFit<4>>],
-    raw: &[(f64, Vec<P2>)],
+    raw: &[Slice],
     pts: &Points,
     frame: &Frame2,
-) -> std::result::Result<(Vec<PierSection>, FitQuality, Option<[f64; 4]>), String> {
+) -> std::result::Result<Sections, String> {
     let mut dropped = Vec::new();
     for (i, f) in fits.iter().enumerate() {
         match f {
@@ -415,7 +416,9 @@ fn corners_and_centre(s: &PierSection, c: [f64; 3]) -> impl Iterator<Item = [f64
 /// Height of the girder soffit (bottom flange line IP9–IP1) over a point: interpolated between the
 /// nearest sections on either side of it along the girder (or the nearest one, within a metre).
 fn soffit_above(soffits: &[[World; 2]], c: [f64; 3]) -> Option<f64> {
-    let (mut before, mut after): (Option<(f64, f64)>, Option<(f64, f64)>) = (None, None);
+    // The nearest section on each side: (offset, soffit height).
+    let mut before: Option<(f64, f64)> = None;
+    let mut after: Option<(f64, f64)> = None;
     for [a, b] in soffits {
         let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
         let l2 = ux * ux + uy * uy;

@@ -18,7 +18,10 @@ use std::io::Write;
 use std::path::Path;
 
 /// The sheets of one element: (sheet name, rows of (station, vertex)).
-fn sheets(e: &ElementDef) -> Option<Vec<(String, Vec<Vertex>)>> {
+type Sheets = Vec<(String, Vec<Vertex>)>;
+
+/// The [`Sheets`] of one element, `None` for an element without sections.
+fn sheets(e: &ElementDef) -> Option<Sheets> {
     match &e.geometry {
         Geometry::GirderSegment(g) => {
             Some((0..9).map(|j| (format!("IP{}", j + 1), g.sections.iter().map(|s| s.points[j]).collect())).collect())
@@ -123,8 +126,7 @@ const INDEX_HEAD: [&str; 5] = ["element", "name", "kind", "index", "slices"];
 /// sheet, then the element's sheets in the reference layout. `false` (nothing written) when no element has
 /// sections.
 pub fn write_workbook(path: &Path, set: &ElementSet) -> Result<bool> {
-    let elements: Vec<(&ElementDef, Vec<(String, Vec<Vertex>)>)> =
-        set.elements.iter().filter_map(|e| sheets(e).map(|s| (e, s))).collect();
+    let elements: Vec<(&ElementDef, Sheets)> = set.elements.iter().filter_map(|e| sheets(e).map(|s| (e, s))).collect();
     if elements.is_empty() {
         return Ok(false);
     }
@@ -313,7 +315,11 @@ fn element_from_columns(path: &Path, index: u32, columns: Vec<(String, Vec<Verte
     };
     let check = ElementSet::new("", 0, vec![e]);
     check.validate().map_err(|(k, r)| Error::in_file(path, format!("{k}: {r}")))?;
-    Ok(check.elements.into_iter().next().expect("one element"))
+    check
+        .elements
+        .into_iter()
+        .next()
+        .ok_or_else(|| Error::internal("workbook element: the one-element set came back empty"))
 }
 
 /// Reads a run workbook of [`write_workbook`] back: one element per row of the index sheet, with the id,

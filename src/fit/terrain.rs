@@ -70,12 +70,12 @@ impl Roi {
         (r.s.0.is_finite() && r.t.0.is_finite()).then_some(r)
     }
 
-    fn to_st(&self, p: [f64; 2]) -> (f64, f64) {
+    fn to_st(self, p: [f64; 2]) -> (f64, f64) {
         let (x, y) = (p[0] - self.o[0], p[1] - self.o[1]);
         (x * self.d[0] + y * self.d[1], -x * self.d[1] + y * self.d[0])
     }
 
-    fn to_xy(&self, s: f64, t: f64) -> [f64; 2] {
+    fn to_xy(self, s: f64, t: f64) -> [f64; 2] {
         [self.o[0] + s * self.d[0] - t * self.d[1], self.o[1] + s * self.d[1] + t * self.d[0]]
     }
 
@@ -375,8 +375,11 @@ fn peel_boundary_slivers(v: &[[f64; 3]], triangles: &mut Vec<[u32; 3]>, filled: 
             if alive[k] && sliver(t) && edges(t).iter().any(|e| uses[e] == 1) {
                 alive[k] = false;
                 changed = true;
+                // Every edge of every triangle was counted above.
                 for e in edges(t) {
-                    *uses.get_mut(&e).expect("edge of a triangle") -= 1;
+                    if let Some(u) = uses.get_mut(&e) {
+                        *u -= 1;
+                    }
                 }
             }
         }

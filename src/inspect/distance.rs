@@ -351,10 +351,10 @@ impl Index {
 #[inline]
 fn lower_bound_d2(t: &Tri, p: V) -> f64 {
     let mut s = 0.0;
-    for k in 0..3 {
+    for (k, &pk) in p.iter().enumerate() {
         let lo = t.v[0][k].min(t.v[1][k]).min(t.v[2][k]);
         let hi = t.v[0][k].max(t.v[1][k]).max(t.v[2][k]);
-        let d = (lo - p[k]).max(p[k] - hi).max(0.0);
+        let d = (lo - pk).max(pk - hi).max(0.0);
         s += d * d;
     }
     let h = dot(sub(p, t.v[0]), t.n);
@@ -365,8 +365,8 @@ fn lower_bound_d2(t: &Tri, p: V) -> f64 {
 #[inline]
 fn box_d2(n: &Node, p: V) -> f64 {
     let mut s = 0.0;
-    for k in 0..3 {
-        let d = (n.min[k] - p[k]).max(p[k] - n.max[k]).max(0.0);
+    for (k, &pk) in p.iter().enumerate() {
+        let d = (n.min[k] - pk).max(pk - n.max[k]).max(0.0);
         s += d * d;
     }
     s

@@ -97,7 +97,8 @@ pub fn write_outputs(
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create", e))?;
     let mut written = Vec::new();
     let json = dir.join("report.json");
-    let mut text = serde_json::to_string_pretty(&ins.report).map_err(|e| Error::Usage(format!("report: {e}")))?;
+    let mut text = serde_json::to_string_pretty(&ins.report)
+        .map_err(|e| Error::internal(format!("report: JSON serialisation: {e}")))?;
     text.push('\n');
     atomic::write_bytes(&json, text.as_bytes())?;
     written.push(json);

@@ -206,5 +206,5 @@ pub struct Report {
 
 /// The JSON schema of report.json.
 pub fn schema() -> serde_json::Value {
-    serde_json::to_value(schemars::schema_for!(Report)).expect("schema serialises")
+    schemars::schema_for!(Report).to_value()
 }

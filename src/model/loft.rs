@@ -273,8 +273,8 @@ mod tests {
         let fan = seg as f64 * 0.5 * r * r * step.sin();
         let expect = a * a - 4.0 * r * r + 4.0 * fan;
         assert!((polygon_area(&f) - expect).abs() < 1e-12, "{} vs {expect}", polygon_area(&f));
-        for k in 0..=seg {
-            let d = norm(sub(f[k], [r, r, 0.0]));
+        for (k, &v) in f.iter().enumerate().take(seg + 1) {
+            let d = norm(sub(v, [r, r, 0.0]));
             assert!((d - r).abs() < 1e-12, "arc point {k} at {d} from the centre");
         }
     }

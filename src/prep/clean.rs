@@ -59,16 +59,16 @@ impl CleanOptions {
     /// Refuses parameters no step can work with, naming the step.
     pub fn validate(&self) -> Result<()> {
         let bad = |what: String| Err(Error::Usage(format!("clean: {what}")));
-        if let Some((k, s)) = self.sor {
-            if !(1..=1000).contains(&k) || !(s.is_finite() && s > 0.0) {
-                return bad(format!("statistical filter k = {k} (1–1000), σ multiplier {s} (> 0)"));
-            }
+        if let Some((k, s)) = self.sor
+            && !((1..=1000).contains(&k) && s.is_finite() && s > 0.0)
+        {
+            return bad(format!("statistical filter k = {k} (1–1000), σ multiplier {s} (> 0)"));
         }
         for (what, p) in [("radius filter", self.radius), ("cluster filter", self.min_cluster)] {
-            if let Some((r, n)) = p {
-                if !(r.is_finite() && r > 0.0) || n == 0 || n > 1_000_000 {
-                    return bad(format!("{what} radius {r} m (> 0) and count {n} (1–10⁶)"));
-                }
+            if let Some((r, n)) = p
+                && (!(r.is_finite() && r > 0.0) || n == 0 || n > 1_000_000)
+            {
+                return bad(format!("{what} radius {r} m (> 0) and count {n} (1–10⁶)"));
             }
         }
         if let Some(v) = self.voxel.filter(|v| !(v.is_finite() && *v >= QUANTUM)) {

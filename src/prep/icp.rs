@@ -29,7 +29,7 @@
 
 use super::knn::{Index, dist2};
 use super::normals::{self, Normal};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use nalgebra::{
     DMatrix, DVector, Isometry3, Point3, SMatrix, SVector, SymmetricEigen, Translation3, UnitQuaternion, Vector3,
 };
@@ -107,11 +107,12 @@ impl Surface {
     }
 
     /// A surface with no samples and no points anyone can match (a station too small for a level).
-    pub fn empty() -> Surface {
+    pub fn empty() -> Result<Surface> {
         let points: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 1e3, 0.0, 0.0]).collect();
-        let index = Index::new(&points, [0.0; 3]).expect("ten points");
+        let index = Index::new(&points, [0.0; 3])
+            .ok_or_else(|| Error::internal("registration: no neighbour index of ten distinct points"))?;
         let normals = vec![Normal::NONE; points.len()];
-        Surface {
+        Ok(Surface {
             points,
             normals,
             index,
@@ -120,7 +121,7 @@ impl Surface {
             oriented: false,
             lo: V3::zeros(),
             hi: V3::zeros(),
-        }
+        })
     }
 
     /// World-axis box of the body box placed by `pose`, grown by `margin`.

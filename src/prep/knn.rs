@@ -53,7 +53,7 @@ impl Index {
     /// particular order.
     #[inline]
     pub fn knn(&self, p: [f64; 3], k: usize) -> Vec<usize> {
-        let k = NonZero::new(k.max(1)).expect("k ≥ 1");
+        let k = NonZero::new(k).unwrap_or(NonZero::<usize>::MIN);
         self.tree
             .query(&self.q(p))
             .nearest_n::<D>(k)
@@ -67,7 +67,7 @@ impl Index {
     /// How many points lie within `radius` of `p`, counting at most `cap`.
     #[inline]
     pub fn count_within(&self, p: [f64; 3], radius: f64, cap: usize) -> usize {
-        let cap = NonZero::new(cap.max(1)).expect("cap ≥ 1");
+        let cap = NonZero::new(cap).unwrap_or(NonZero::<usize>::MIN);
         let r2 = (radius * radius) as f32;
         self.tree.query(&self.q(p)).nearest_n::<D>(cap).within(r2).unsorted().execute().len()
     }

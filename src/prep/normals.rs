@@ -107,7 +107,10 @@ fn smallest_eigen(c: [f64; 6]) -> ([f64; 3], [f64; 3]) {
         let rows =
             [Vector3::new(a00 - lo, a01, a02), Vector3::new(a01, a11 - lo, a12), Vector3::new(a02, a12, a22 - lo)];
         let cands = [rows[0].cross(&rows[1]), rows[0].cross(&rows[2]), rows[1].cross(&rows[2])];
-        let best = cands.iter().max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared())).expect("three");
+        // The largest, the last of equals (as `max_by`).
+        let best = cands[1..]
+            .iter()
+            .fold(&cands[0], |m, c| if c.norm_squared().total_cmp(&m.norm_squared()).is_ge() { c } else { m });
         // |best| ≈ (λ₁ − λ₀)(λ₂ − λ₀): trusted while λ₁ − λ₀ is more than 10⁻⁶ of the spread.
         if best.norm_squared() > (1e-6 * 9.0 * p * p).powi(2) {
             let n = best.normalize();

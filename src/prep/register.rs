@@ -257,7 +257,7 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     let mut poses = start.clone();
     let mut iterations = vec![0usize; n];
     let mut warnings = Vec::new();
-    let empty = Surface::empty();
+    let empty = Surface::empty()?;
     let level_surfaces =
         |l: usize| -> Vec<&Surface> { bodies.iter().map(|b| b.levels[l].as_ref().unwrap_or(&empty)).collect() };
     let (ties, tie_warnings) = tie_targets(&bodies, &start);

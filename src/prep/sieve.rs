@@ -10,6 +10,7 @@
 /// to those of `pts` within `worst` (inclusive); how many. Coordinates are non-negative and below 2³¹,
 /// as in the grid. Panics if `out` is shorter than `pts`.
 #[inline]
+#[allow(unsafe_code)] // the AVX-512 kernel's call, behind its feature check
 pub fn sieve(pts: &[[i32; 3]], q: [i32; 3], worst: u64, out: &mut [u64]) -> usize {
     assert!(out.len() >= pts.len(), "sieve: {} slots for {} points", out.len(), pts.len());
     #[cfg(target_arch = "x86_64")]
@@ -32,6 +33,7 @@ fn scalar(pts: &[[i32; 3]], q: [i32; 3], worst: u64, out: &mut [u64]) -> usize {
 }
 
 #[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)] // intrinsics and masked loads/stores through raw pointers: the kernel's substance
 mod avx512 {
     use std::arch::x86_64::*;
 

@@ -17,7 +17,7 @@ pub fn footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bo
     let on: Vec<bool> = count.iter().map(|&k| k >= 3).collect();
     let (id, m) = grid::components(&on, g.nx, g.ny);
     let mut weight = vec![0usize; m];
-    for c in 0..g.len() {
+    for c in 0..g.cell_count() {
         if id[c] != u32::MAX {
             weight[id[c] as usize] += count[c];
         }
@@ -28,26 +28,26 @@ pub fn footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bo
     let dil = grid::extreme_filter(&f, g.nx, g.ny, 1, true);
     let dil: Vec<f64> = dil.iter().map(|v| if v.is_nan() { 0.0 } else { *v }).collect();
     let ero = grid::extreme_filter(&dil, g.nx, g.ny, 1, false);
-    for c in 0..g.len() {
+    for c in 0..g.cell_count() {
         f[c] = if ero[c] >= 1.0 || id[c] == best { 1.0 } else { f64::NAN };
     }
     // Holes: outside cells not connected to the grid border.
     let outside: Vec<bool> = f.iter().map(|v| v.is_nan()).collect();
     let (oid, _) = grid::components(&outside, g.nx, g.ny);
     let mut border = std::collections::BTreeSet::new();
-    for c in 0..g.len() {
+    for c in 0..g.cell_count() {
         let (i, j) = (c % g.nx, c / g.nx);
         if outside[c] && (i == 0 || j == 0 || i == g.nx - 1 || j == g.ny - 1) {
             border.insert(oid[c]);
         }
     }
-    Some((0..g.len()).map(|c| !outside[c] || !border.contains(&oid[c])).collect())
+    Some((0..g.cell_count()).map(|c| !outside[c] || !border.contains(&oid[c])).collect())
 }
 
 /// Robust principal direction of the footprint cells (local origin, unit direction with a positive x
 /// component — east in a projected frame).
 pub fn axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
-    let centres = (0..g.len())
+    let centres = (0..g.cell_count())
         .filter(|&c| in_f[c])
         .map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
     let (o, d) = crate::fit::robust::footprint_direction(centres, g.cell)?;
@@ -76,8 +76,8 @@ pub fn soffit_raster(
 ) -> Vec<f64> {
     let at_pier: Vec<bool> = g.per_cell(|pts| pts.iter().any(|&i| pier[i as usize]));
     let near_pier: Vec<bool> =
-        (0..g.len()).map(|c| at_pier[c] || grid::neighbours(c, g.nx, g.ny).any(|m| at_pier[m])).collect();
-    let raw: Vec<f64> = (0..g.len())
+        (0..g.cell_count()).map(|c| at_pier[c] || grid::neighbours(c, g.nx, g.ny).any(|m| at_pier[m])).collect();
+    let raw: Vec<f64> = (0..g.cell_count())
         .into_par_iter()
         .map(|c| {
             if !in_f[c] || near_pier[c] {
@@ -94,7 +94,7 @@ pub fn soffit_raster(
             if k > 0 { s / k as f64 } else { f64::NAN }
         })
         .collect();
-    let mut s: Vec<f64> = (0..g.len())
+    let mut s: Vec<f64> = (0..g.cell_count())
         .into_par_iter()
         .map(|c| {
             if raw[c].is_nan() {
@@ -113,7 +113,7 @@ pub fn soffit_raster(
         .collect();
     if let Some((_, d)) = axis {
         let across = [-d[1], d[0]];
-        let filled: Vec<(usize, f64)> = (0..g.len())
+        let filled: Vec<(usize, f64)> = (0..g.cell_count())
             .into_par_iter()
             .filter(|&c| in_f[c] && s[c].is_nan())
             .filter_map(|c| fill_across(g, &s, c, across).map(|v| (c, v)))
@@ -157,7 +157,7 @@ pub fn tall_furniture(
     clutter: f64,
     lamp_height: f64,
 ) -> Vec<bool> {
-    let tall: Vec<bool> = (0..g.len())
+    let tall: Vec<bool> = (0..g.cell_count())
         .into_par_iter()
         .map(|c| {
             !deck[c].is_nan()
@@ -166,5 +166,5 @@ pub fn tall_furniture(
                     .any(|&i| girder[i as usize] && xyz[i as usize][2] > deck[c] + lamp_height.max(clutter))
         })
         .collect();
-    (0..g.len()).map(|c| tall[c] || grid::neighbours(c, g.nx, g.ny).any(|m| tall[m])).collect()
+    (0..g.cell_count()).map(|c| tall[c] || grid::neighbours(c, g.nx, g.ny).any(|m| tall[m])).collect()
 }

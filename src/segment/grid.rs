@@ -67,7 +67,8 @@ impl Grid {
         Grid { x0: lo[0], y0: lo[1], cell, nx, ny, start, order, cell_of }
     }
 
-    pub fn len(&self) -> usize {
+    /// Number of cells (`nx × ny`), the range of cell indices.
+    pub fn cell_count(&self) -> usize {
         self.nx * self.ny
     }
 
@@ -109,7 +110,7 @@ impl Grid {
 
     /// A per-cell value computed in parallel from each cell's points.
     pub fn per_cell<T: Send>(&self, f: impl Fn(&[u32]) -> T + Sync) -> Vec<T> {
-        (0..self.len()).into_par_iter().map(|c| f(self.points(c))).collect()
+        (0..self.cell_count()).into_par_iter().map(|c| f(self.points(c))).collect()
     }
 }
 
@@ -225,10 +226,10 @@ pub fn fill_holes(r: &mut [f64], nx: usize, ny: usize, fill: impl Fn(usize) -> b
 /// The 8-neighbours of cell `c`.
 pub fn neighbours(c: usize, nx: usize, ny: usize) -> impl Iterator<Item = usize> {
     let (i, j) = ((c % nx) as i64, (c / nx) as i64);
-    (-1i64..=1).flat_map(move |dj| (-1i64..=1).map(move |di| (i + di, j + dj))).filter_map(move |(a, b)| {
-        (a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny && (a, b) != (i, j))
-            .then(|| b as usize * nx + a as usize)
-    })
+    (-1i64..=1)
+        .flat_map(move |dj| (-1i64..=1).map(move |di| (i + di, j + dj)))
+        .filter(move |&(a, b)| a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny && (a, b) != (i, j))
+        .map(move |(a, b)| b as usize * nx + a as usize)
 }
 
 /// 8-connected components of the cells where `on` holds: a component id per cell (`u32::MAX` off),

@@ -153,8 +153,8 @@ impl Segmentation {
     /// The element clouds `asbuilt fit` reads, in order: girder, pier_1…pier_K, foundation (or
     /// foundation_k for several), terrain; empty ones are left out. Points carry the segmentation's label.
     pub fn element_clouds(&self, cloud: &PointCloud) -> Vec<(String, PointCloud)> {
-        let mut names: Vec<(String, Box<dyn Fn(u8) -> bool>)> =
-            vec![("girder".into(), Box::new(|c| c == code::GIRDER))];
+        type Selects = Box<dyn Fn(u8) -> bool>;
+        let mut names: Vec<(String, Selects)> = vec![("girder".into(), Box::new(|c| c == code::GIRDER))];
         for k in 1..=self.report.piers.len() {
             names.push((format!("pier_{k}"), Box::new(move |c| c == code::pier(k))));
         }
@@ -260,7 +260,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     };
     let axis = girder::axis(&g, &in_f);
     // Typical clearance under the girder: a low quantile of the lowest high point per footprint cell.
-    let mut lowest: Vec<f64> = (0..g.len())
+    let mut lowest: Vec<f64> = (0..g.cell_count())
         .filter(|&c| in_f[c])
         .map(|c| {
             g.points(c)
@@ -276,8 +276,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
 
     // Piers.
     let seed_ok: Vec<bool> = (0..n).map(|i| cand[i] && in_f[g.cell_of[i] as usize]).collect();
-    let seeds =
-        pier::seeds(&g, &xyz, &h, &seed_ok, SEED_BAND[0] * clearance, SEED_BAND[1] * clearance, opts.slice, SEED_CELL);
+    let seeds = pier::seeds(&g, &xyz, &h, &seed_ok, SEED_BAND.map(|f| f * clearance), opts.slice, SEED_CELL);
     let mut taken = vec![false; n];
     let mut tracked = Vec::new();
     for s in &seeds {
@@ -688,7 +687,8 @@ pub fn write_folder(cloud: &PointCloud, seg: &Segmentation, dir: &Path) -> Resul
     crate::cloud::io::write(&p, &labelled, &wo)?;
     written.push(p);
     let p = dir.join("segment.json");
-    let text = serde_json::to_string_pretty(&seg.report).map_err(|e| Error::Usage(format!("segment.json: {e}")))?;
+    let text = serde_json::to_string_pretty(&seg.report)
+        .map_err(|e| Error::internal(format!("segment.json: JSON serialisation: {e}")))?;
     crate::cloud::io::atomic::write_bytes(&p, format!("{text}\n").as_bytes())?;
     written.push(p);
     Ok(written)

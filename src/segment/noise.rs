@@ -29,11 +29,13 @@ pub fn isolated(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32) 
     let mut count: Vec<u32> = Vec::new();
     let mut voxel_of = vec![0u32; idx.len()];
     for &(k, n) in &keyed {
-        if unique.last() != Some(&k) {
-            unique.push(k);
-            count.push(0);
+        match count.last_mut() {
+            Some(c) if unique.last() == Some(&k) => *c += 1,
+            _ => {
+                unique.push(k);
+                count.push(1);
+            }
         }
-        *count.last_mut().expect("pushed") += 1;
         voxel_of[n as usize] = (unique.len() - 1) as u32;
     }
     let total: Vec<u32> = unique

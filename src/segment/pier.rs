@@ -93,12 +93,11 @@ pub fn seeds(
     xyz: &[[f64; 3]],
     h: &[f64],
     candidate: &[bool],
-    lo: f64,
-    hi: f64,
+    [lo, hi]: [f64; 2],
     slice: f64,
     cell: f64,
 ) -> Vec<Vec<u32>> {
-    let band: Vec<u32> = (0..grid.len())
+    let band: Vec<u32> = (0..grid.cell_count())
         .flat_map(|c| grid.points(c).iter().copied())
         .filter(|&i| candidate[i as usize] && h[i as usize] >= lo && h[i as usize] <= hi)
         .collect();

@@ -30,7 +30,7 @@ pub fn compare(truth: &[u8], predicted: &[u8]) -> Vec<ClassScore> {
     assert_eq!(truth.len(), predicted.len(), "one truth label per point");
     let mut pairs: Vec<(u8, u8)> = vec![(label::GIRDER, code::GIRDER)];
     let max_truth_pier =
-        truth.iter().filter_map(|&t| (t > label::FOUNDATION).then(|| t - label::FOUNDATION)).max().unwrap_or(0);
+        truth.iter().filter(|&&t| t > label::FOUNDATION).map(|&t| t - label::FOUNDATION).max().unwrap_or(0);
     let max_pred_pier = predicted.iter().filter_map(|&p| code::pier_of(p)).max().unwrap_or(0);
     // overlap[t][p]: points of truth pier t labelled as found pier p.
     let mut overlap = vec![vec![0usize; max_pred_pier + 1]; max_truth_pier as usize + 1];
@@ -39,9 +39,8 @@ pub fn compare(truth: &[u8], predicted: &[u8]) -> Vec<ClassScore> {
             overlap[(t - label::FOUNDATION) as usize][k] += 1;
         }
     }
-    for t in 1..=max_truth_pier as usize {
-        let best =
-            (1..=max_pred_pier).max_by_key(|&p| (overlap[t][p], std::cmp::Reverse(p))).filter(|&p| overlap[t][p] > 0);
+    for (t, found) in overlap.iter().enumerate().skip(1) {
+        let best = (1..=max_pred_pier).max_by_key(|&p| (found[p], std::cmp::Reverse(p))).filter(|&p| found[p] > 0);
         // A truth pier nothing was found for gets a code nothing carries: recall 0.
         pairs.push((label::pier(t), best.map_or(0, code::pier)));
     }

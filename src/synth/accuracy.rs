@@ -118,7 +118,9 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Vec<SurfaceError> {
     let reference = Reference::from_model(model);
     let index = reference.index();
     let frame = s.merged.frame();
-    let mut by: BTreeMap<ElementClass, (Vec<f64>, usize, (f64, [f64; 3]))> = BTreeMap::new();
+    // Per class: the errors of compared samples, how many were not compared, the worst error and where.
+    type Tally = (Vec<f64>, usize, (f64, [f64; 3]));
+    let mut by: BTreeMap<ElementClass, Tally> = BTreeMap::new();
     for (name, mesh) in &s.meshes {
         let Some((class, code)) = class_of(name) else { continue };
         let cells = occupied(&s.merged, code);
@@ -133,7 +135,7 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Vec<SurfaceError> {
         let Ok(cloud) = PointCloud::from_world(&visible) else { continue };
         let d = deviations(&reference, &index, &cloud, CUTOFF);
         let entry = by.entry(class).or_default();
-        for i in 0..cloud.len() {
+        for (i, &at) in visible.iter().enumerate().take(cloud.len()) {
             if !d.compared(i) {
                 entry.1 += 1;
                 continue;
@@ -141,7 +143,7 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Vec<SurfaceError> {
             let e = d.distance[i].abs();
             entry.0.push(e);
             if e > entry.2.0 {
-                entry.2 = (e, visible[i]);
+                entry.2 = (e, at);
             }
         }
     }

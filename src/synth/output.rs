@@ -91,7 +91,8 @@ fn summary(s: &Synthetic) -> ScanSummary {
 }
 
 fn json(path: &Path, value: &impl Serialize) -> Result<PathBuf> {
-    let mut text = serde_json::to_string_pretty(value).map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::internal(format!("{}: JSON serialisation: {e}", path.display())))?;
     text.push('\n');
     atomic::write_bytes(path, text.as_bytes())?;
     Ok(path.to_path_buf())
@@ -161,7 +162,7 @@ fn preview(s: &Synthetic, view: View, path: &Path) -> Result<()> {
         }
     }
     atomic::write_with(path, |w| {
-        let perr = |e: png::EncodingError| Error::Usage(format!("{}: PNG encoding: {e}", path.display()));
+        let perr = |e: png::EncodingError| Error::internal(format!("{}: PNG encoding: {e}", path.display()));
         let mut enc = png::Encoder::new(w, PREVIEW_WIDTH as u32, height as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);

@@ -600,7 +600,7 @@ fn split_lines(b: &[u8], n: usize) -> Vec<&[u8]> {
 }
 
 fn count_lines(b: &[u8]) -> usize {
-    memchr::memchr_iter(b'\n', b).count() + usize::from(!b.is_empty() && *b.last().unwrap() != b'\n')
+    memchr::memchr_iter(b'\n', b).count() + usize::from(b.last().is_some_and(|&c| c != b'\n'))
 }
 
 /// Reads an ASCII point cloud.

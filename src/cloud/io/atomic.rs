@@ -133,6 +133,7 @@ fn temp_path(path: &Path) -> PathBuf {
 /// Removes `.NAME.PID.partial` files beside `path` left by processes that no longer exist and belonged
 /// to this user (see the module docs). Failures are ignored: a stale file is untidy, not wrong.
 #[cfg(unix)]
+#[allow(unsafe_code)] // libc::geteuid and libc::kill(pid, 0): queries with no memory effect
 fn remove_stale_partials(path: &Path) {
     use std::os::unix::fs::MetadataExt;
     let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else { return };
@@ -190,7 +191,7 @@ impl Transaction {
     pub fn begin() -> Result<Transaction> {
         let mut s = staged();
         if s.is_some() {
-            return Err(Error::Usage("internal: a write transaction is already open".into()));
+            return Err(Error::internal("a write transaction is already open on this thread"));
         }
         *s = Some(Vec::new());
         Ok(Transaction { open: true })

@@ -90,8 +90,7 @@ pub fn read(path: &Path) -> Result<PointCloud> {
         }
     }
     progress.finish_and_clear();
-    Ok(merged
-        .unwrap_or_else(|| PointCloud::empty(frame.unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")))))
+    Ok(merged.unwrap_or_else(|| PointCloud::empty(frame.unwrap_or_else(|| Frame::around_quanta([0; 3])))))
 }
 
 /// Collected columns of one scan.
@@ -130,9 +129,7 @@ fn read_scan<R: Read + Seek>(
             let p = p?;
             let CartesianCoordinate::Valid { x, y, z } = p.cartesian else { continue };
             let w = pose.apply([x, y, z]);
-            let f = *frame.get_or_insert_with(|| {
-                Frame::around(w).unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin"))
-            });
+            let f = *frame.get_or_insert_with(|| Frame::around(w).unwrap_or_else(|| Frame::around_quanta([0; 3])));
             let Some(local) = f.local_of_world(w) else {
                 return Ok(Some((i, w)));
             };
@@ -164,7 +161,7 @@ fn read_scan<R: Read + Seek>(
         }
         Ok(None) => {}
     }
-    let f = frame.unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin"));
+    let f = frame.unwrap_or_else(|| Frame::around_quanta([0; 3]));
     let mut cloud = PointCloud::new(f, cols.xyz);
     if has_intensity {
         cloud.set_intensity(cols.intensity);

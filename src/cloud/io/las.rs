@@ -549,7 +549,7 @@ fn choose_frame(header: &las::Header, decoder: &Decoder, first: Option<&[u8]>) -
 fn probe_decoder(path: &Path, header: &las::Header) -> Result<Decoder> {
     let format = header.point_format();
     let stride = usize::from(format.len());
-    let probe = Decoder::new(format, stride, header.transforms(), Frame::around([0.0; 3]).expect("zero origin"));
+    let probe = Decoder::new(format, stride, header.transforms(), Frame::around_quanta([0; 3]));
     if stride < probe.min_stride() {
         return Err(Error::in_header(path, format!("point record length {stride} is too short for its point format")));
     }
@@ -592,7 +592,7 @@ pub fn read(path: &Path) -> Result<PointCloud> {
         // The LAZ decompressor wants an owned reader, so the file is opened again for it.
         Mapped::Laz(header, patch) => {
             let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-            read_laz(path, Overlay::new(std::io::BufReader::with_capacity(1 << 20, file), patch), header)
+            read_laz(path, Overlay::new(std::io::BufReader::with_capacity(1 << 20, file), patch), *header)
         }
     }
 }
@@ -601,7 +601,8 @@ pub fn read(path: &Path) -> Result<PointCloud> {
 /// (with the header patch the file needs, see [`vlr_count_patch`]).
 enum Mapped {
     Points(PointCloud),
-    Laz(las::Header, Option<Patch>),
+    // Boxed: a header is ~400 bytes, and the enum is returned by value.
+    Laz(Box<las::Header>, Option<Patch>),
 }
 
 /// Four bytes to read in place of the file's at a byte offset.
@@ -689,7 +690,7 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
     let claimed = header.number_of_points();
     if format.is_compressed {
         check_laz_counts(path, map, point_data, &header)?;
-        return Ok(Mapped::Laz(header, patch));
+        return Ok(Mapped::Laz(Box::new(header), patch));
     }
     check_claimed_count(path, "points", claimed, len - point_data, stride as u64)?;
     let n = claimed as usize; // fits: bounded by the file size above.
@@ -772,7 +773,7 @@ fn read_laz<R: std::io::Read + std::io::Seek + Send + Sync + 'static>(
     progress.finish_and_clear();
     let frame = match decoder {
         Some(d) => d.frame,
-        None => choose_frame(&header, &probe, None).unwrap_or_else(|| Frame::around([0.0; 3]).expect("zero origin")),
+        None => choose_frame(&header, &probe, None).unwrap_or_else(|| Frame::around_quanta([0; 3])),
     };
     Ok(with_extras(cols.finish(frame, format.has_color), &fields, extras))
 }

@@ -85,7 +85,12 @@ pub fn encode(cloud: &PointCloud, i: usize, r: &mut [u8], at: usize) {
 }
 
 fn f64_at(d: &[u8], at: usize) -> f64 {
-    f64::from_le_bytes(d[at..at + 8].try_into().expect("8 bytes"))
+    f64::from_le_bytes(word8(&d[at..]))
+}
+
+/// The first 8 bytes of `b` (which indexing checks, as for the shorter fields).
+fn word8(b: &[u8]) -> [u8; 8] {
+    std::array::from_fn(|i| b[i])
 }
 
 /// The readable fields of the Extra Bytes VLR among `vlrs`, placed after `base` bytes of standard fields;
@@ -134,8 +139,8 @@ impl Field {
             4 => f64::from(i16::from_le_bytes([b[0], b[1]])),
             5 => f64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
             6 => f64::from(i32::from_le_bytes([b[0], b[1], b[2], b[3]])),
-            7 => u64::from_le_bytes(b[..8].try_into().expect("8 bytes")) as f64,
-            8 => i64::from_le_bytes(b[..8].try_into().expect("8 bytes")) as f64,
+            7 => u64::from_le_bytes(word8(b)) as f64,
+            8 => i64::from_le_bytes(word8(b)) as f64,
             9 => {
                 let v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
                 if self.scale == 1.0 && self.add == 0.0 {

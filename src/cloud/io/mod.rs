@@ -161,6 +161,7 @@ pub(crate) fn file_label(path: &Path) -> String {
 /// Not pre-faulted: `MAP_POPULATE` maps every page in the calling thread before any work starts, while
 /// demand faults (16 pages at a time with the kernel's fault-around) spread over the parsing threads —
 /// measured 5–10 % faster on a 340 MB file.
+#[allow(unsafe_code)] // memmap2's map is unsafe: see the SAFETY comment
 pub(crate) fn with_bytes<T>(path: &Path, body: impl FnOnce(&[u8]) -> Result<T>) -> Result<T> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
     let len = file.metadata().map_err(|e| Error::io(path, "stat", e))?.len();

@@ -657,7 +657,7 @@ fn decode_all<F: Fields>(
 ) -> Result<PointCloud> {
     let fields = &v.plan.fields;
     let Some(&first_start) = v.starts.first() else {
-        return Ok(Arrays::new(&v.plan, 0).into_cloud(Frame::around([0.0; 3]).expect("zero is finite"), &v.plan));
+        return Ok(Arrays::new(&v.plan, 0).into_cloud(Frame::around_quanta([0; 3]), &v.plan));
     };
     let describe = |(j, p, e): (usize, usize, Bad)| locate(j as u64, reason(&v.plan, p, e));
     let first = decode_vertex(&mut cursor(first_start), fields, |_, _| {}).map_err(|(p, e)| describe((0, p, e)))?;

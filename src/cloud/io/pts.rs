@@ -162,7 +162,7 @@ fn accumulate(path: &Path, acc: &mut Option<PointCloud>, next: PointCloud) -> Re
 }
 
 fn empty_cloud() -> PointCloud {
-    PointCloud::empty(Frame::around([0.0; 3]).expect("zero is finite"))
+    PointCloud::empty(Frame::around_quanta([0; 3]))
 }
 
 // ---------------------------------------------------------------------------------------------
