@@ -236,6 +236,45 @@ impl ElementDef {
     }
 }
 
+/// One piece of the girder's horizontal alignment: a straight line or a circular arc (IfcAlignmentHorizontalSegment
+/// LINE / CIRCULARARC).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct HorizontalSegment {
+    /// World plan position (E, N) where the piece starts, m.
+    pub start: [f64; 2],
+    /// Direction of travel at the start, radians counter-clockwise from grid East.
+    pub heading: f64,
+    /// Length along the piece, m (> 0).
+    pub length: f64,
+    /// Signed radius, m: positive turns left (counter-clockwise), negative right, 0 straight.
+    pub radius: f64,
+}
+
+/// A knot of the girder's vertical alignment: one constant gradient runs between consecutive knots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct VerticalKnot {
+    /// Horizontal distance along the horizontal alignment from its start, m.
+    pub distance: f64,
+    /// Crown height (H), m.
+    pub height: f64,
+}
+
+/// The girder's axis as a road-style alignment, fitted with the girder: lines and circular arcs through the
+/// section centroids in plan, and the crown heights by one constant gradient per girder segment. The IFC 4.3
+/// export writes it as IfcAlignment; editing it here changes that alignment and nothing else.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct AlignmentDef {
+    /// Horizontal layout, first to last girder section, each piece starting where the one before ends.
+    pub horizontal: Vec<HorizontalSegment>,
+    /// Vertical layout: knots at the girder segment junctions, the first at distance 0, the last at the
+    /// horizontal length, distances increasing.
+    pub vertical: Vec<VerticalKnot>,
+    /// Largest plan distance of a section centroid from the horizontal layout when fitted, m.
+    pub plan_residual: f64,
+    /// Largest distance of a section's crown height from the vertical layout when fitted, m.
+    pub height_residual: f64,
+}
+
 /// The content of `elements.json`: a bridge's elements.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ElementSet {
@@ -247,6 +286,10 @@ pub struct ElementSet {
     /// asbuilt version that wrote the file.
     pub tool_version: String,
     pub elements: Vec<ElementDef>,
+    /// The girder alignment fitted with the elements; absent in files written before it was kept here (and
+    /// without girder sections), in which case the IFC 4.3 export fits it from the modelled girder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alignment: Option<AlignmentDef>,
 }
 
 impl ElementSet {
@@ -257,6 +300,7 @@ impl ElementSet {
             epsg,
             tool_version: crate::VERSION.into(),
             elements,
+            alignment: None,
         }
     }
 
@@ -297,6 +341,9 @@ impl ElementSet {
             }
             validate_geometry(&e.geometry).map_err(|(k, r)| (key(&k), r))?;
         }
+        if let Some(a) = &self.alignment {
+            validate_alignment(a).map_err(|(k, r)| (format!("alignment.{k}"), r))?;
+        }
         Ok(())
     }
 }
@@ -328,6 +375,34 @@ fn check_axis(a: &Axis) -> std::result::Result<(), (String, String)> {
             "geometry.axis.direction".into(),
             format!("the axis direction {:?} has no length: it must point along the element", a.direction),
         ));
+    }
+    Ok(())
+}
+
+/// At least one horizontal piece, each of positive length, and at least two knots with increasing
+/// distances; every number finite.
+fn validate_alignment(a: &AlignmentDef) -> std::result::Result<(), (String, String)> {
+    if a.horizontal.is_empty() {
+        return Err(("horizontal".into(), "no horizontal segment".into()));
+    }
+    for (k, h) in a.horizontal.iter().enumerate() {
+        if !(finite(&h.start) && h.heading.is_finite() && h.radius.is_finite()) {
+            return Err((format!("horizontal[{k}]"), "not a finite number".into()));
+        }
+        if !(h.length.is_finite() && h.length > 0.0) {
+            return Err((format!("horizontal[{k}].length"), format!("{} is not a positive length", h.length)));
+        }
+    }
+    if a.vertical.len() < 2 {
+        return Err(("vertical".into(), format!("{} knots; a gradient needs two", a.vertical.len())));
+    }
+    for (k, v) in a.vertical.iter().enumerate() {
+        if !(v.distance.is_finite() && v.height.is_finite()) {
+            return Err((format!("vertical[{k}]"), "not a finite number".into()));
+        }
+        if k > 0 && !(v.distance > a.vertical[k - 1].distance) {
+            return Err((format!("vertical[{k}].distance"), "distances must increase".into()));
+        }
     }
     Ok(())
 }

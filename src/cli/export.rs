@@ -74,6 +74,13 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     let set = ElementSet::read(&a.elements)?;
+    let girder = set.elements.iter().any(|e| e.class() == asbuilt::element::ElementClass::Girder);
+    if set.alignment.is_none() && girder && a.schema == ifc::Schema::Ifc4x3 {
+        eprintln!(
+            "warning: {}: no girder alignment in the element definitions (written before asbuilt kept it there): the IFC 4.3 alignment is fitted from the modelled girder",
+            a.elements.display()
+        );
+    }
     let base = Options::from_config(&cfg);
     let opts = Options {
         smooth_crown: a.smooth_crown,

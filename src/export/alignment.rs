@@ -14,9 +14,15 @@
 //! curves (clothoids) are fitted.
 //! Height: the crown (highest vertex of each section), least squares over a linear spline whose knots are
 //! the girder segment junctions, so each segment gets one gradient and the profile stays continuous.
+//!
+//! `asbuilt fit` fits it once, from the fitted girder sections ([`fit_elements`]), into the element
+//! definitions ([`AlignmentDef`], world coordinates), and the IFC 4.3 writer writes that
+//! ([`Alignment::from_def`]); only a file written before the definitions held it gets one fitted from the
+//! modelled girder at export ([`Alignment::fit`]).
 
+use crate::element::{AlignmentDef, ElementSet, Geometry, HorizontalSegment, VerticalKnot};
 use crate::fit::robust::{geometric_circle, kasa, tls_line};
-use crate::model::Solid;
+use crate::model::{LocalFrame, Solid};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -266,9 +272,17 @@ fn fit_plan(pts: &[[f64; 2]], tol: f64) -> Option<Vec<PlanPiece>> {
 }
 
 impl Alignment {
-    /// Fits the alignment to girder segments given in girder order; `None` without sections to fit to.
+    /// Fits the alignment to the rings of girder segments given in girder order; `None` without sections to
+    /// fit to.
     pub fn fit(girder: &[&Solid]) -> Option<Alignment> {
-        let rings: Vec<&Vec<[f64; 3]>> = girder.iter().flat_map(|s| s.rings.iter()).collect();
+        let segments: Vec<&[Vec<[f64; 3]>]> = girder.iter().map(|s| s.rings.as_slice()).collect();
+        Self::fit_rings(&segments)
+    }
+
+    /// Fits the alignment to the section rings of girder segments (each in girder order, the segments in
+    /// girder order), in a frame near them; `None` without two sections to fit to.
+    pub fn fit_rings(girder: &[&[Vec<[f64; 3]>]]) -> Option<Alignment> {
+        let rings: Vec<&Vec<[f64; 3]>> = girder.iter().flat_map(|s| s.iter()).collect();
         if rings.len() < 2 {
             return None;
         }
@@ -284,7 +298,7 @@ impl Alignment {
         let mut a = Alignment { plan: pieces, length, knots: Vec::new(), plan_residual: 0.0, height_residual: 0.0 };
         a.plan_residual = plan.iter().map(|p| a.locate(*p).2.abs()).fold(0.0, f64::max);
         // Knots at the junctions: the first section of every segment, and the end.
-        let mut knots: Vec<f64> = girder.iter().filter_map(|s| s.rings.first()).map(|r| a.along(centroid(r))).collect();
+        let mut knots: Vec<f64> = girder.iter().filter_map(|s| s.first()).map(|r| a.along(centroid(r))).collect();
         knots.push(a.length);
         knots[0] = 0.0;
         knots.dedup_by(|x, y| (*x - *y).abs() < 1e-6);
@@ -293,6 +307,46 @@ impl Alignment {
         a.knots = knots.into_iter().zip(heights).map(|(s, h)| [s, h]).collect();
         a.height_residual = samples.iter().map(|(s, h)| (a.height(*s) - h).abs()).fold(0.0, f64::max);
         Some(a)
+    }
+
+    /// The alignment of the element definitions in the model's local frame: plan positions and headings
+    /// turned and shifted as the model's vertices are, heights relative to its origin.
+    pub fn from_def(def: &AlignmentDef, frame: &LocalFrame) -> Alignment {
+        let plan: Vec<PlanPiece> = def
+            .horizontal
+            .iter()
+            .map(|h| {
+                let l = frame.to_local([h.start[0], h.start[1], frame.origin[2]]);
+                PlanPiece {
+                    start: [l[0], l[1]],
+                    heading: h.heading - frame.rotation,
+                    length: h.length,
+                    radius: h.radius,
+                }
+            })
+            .collect();
+        let length = plan.iter().map(|p| p.length).sum();
+        let knots = def.vertical.iter().map(|k| [k.distance, k.height - frame.origin[2]]).collect();
+        Alignment { plan, length, knots, plan_residual: def.plan_residual, height_residual: def.height_residual }
+    }
+
+    /// The definition of this alignment, fitted in a frame whose origin is `origin` (world, no rotation).
+    fn to_def(&self, origin: [f64; 3]) -> AlignmentDef {
+        AlignmentDef {
+            horizontal: self
+                .plan
+                .iter()
+                .map(|p| HorizontalSegment {
+                    start: [p.start[0] + origin[0], p.start[1] + origin[1]],
+                    heading: p.heading,
+                    length: p.length,
+                    radius: p.radius,
+                })
+                .collect(),
+            vertical: self.knots.iter().map(|k| VerticalKnot { distance: k[0], height: k[1] + origin[2] }).collect(),
+            plan_residual: self.plan_residual,
+            height_residual: self.height_residual,
+        }
     }
 
     /// Distance along of each piece's start.
@@ -378,6 +432,36 @@ impl Alignment {
         let pts = ring.iter().map(|p| [(p[0] - axis[0]) * l[0] + (p[1] - axis[1]) * l[1], p[2] - axis[2]]).collect();
         (s, pts)
     }
+}
+
+/// The alignment of the girder segments of `set` (by segment index), fitted to their sections' nine
+/// points: what `asbuilt fit` keeps in the element definitions. `None` without two girder sections. The
+/// fit runs in a frame at the whole metre nearest the first section point, so the projected coordinates'
+/// magnitude costs no precision in the circle fits.
+pub fn fit_elements(set: &ElementSet) -> Option<AlignmentDef> {
+    let mut girder: Vec<_> = set
+        .elements
+        .iter()
+        .filter_map(|e| match &e.geometry {
+            Geometry::GirderSegment(g) => Some(g),
+            Geometry::Pier(_) | Geometry::Footing(_) | Geometry::Terrain(_) => None,
+        })
+        .collect();
+    girder.sort_by_key(|g| g.index);
+    let origin = girder.iter().find_map(|g| g.sections.first())?.points[0].p.map(f64::round);
+    let rings: Vec<Vec<Vec<[f64; 3]>>> = girder
+        .iter()
+        .map(|g| {
+            g.sections
+                .iter()
+                .map(|s| {
+                    s.points.iter().map(|v| [v.p[0] - origin[0], v.p[1] - origin[1], v.p[2] - origin[2]]).collect()
+                })
+                .collect()
+        })
+        .collect();
+    let segments: Vec<&[Vec<[f64; 3]>]> = rings.iter().map(Vec::as_slice).collect();
+    Alignment::fit_rings(&segments).map(|a| a.to_def(origin))
 }
 
 /// Least-squares heights at `knots` of the linear spline through `samples` (distance, height).
@@ -488,6 +572,85 @@ mod tests {
                 assert!((d - 2.5 * k as f64).abs() < 1e-6, "{d}");
                 assert!((prof[0][0] + 1.0).abs() < 1e-6 && (prof[1][0] - 1.0).abs() < 1e-6, "{prof:?}");
             }
+        }
+    }
+
+    fn ifc_options() -> crate::export::ifc::Options {
+        crate::export::ifc::Options {
+            time_stamp: "1970-01-01T00:00:00".into(),
+            concrete_class: None,
+            source: "elements.json".into(),
+            deviations: Default::default(),
+        }
+    }
+
+    /// The IFC 4.3 text of `set` and the (length, radius) of every IfcAlignmentHorizontalSegment in it, the
+    /// closing zero-length one left out.
+    fn ifc43_horizontal(set: &ElementSet) -> (String, Vec<(f64, f64)>) {
+        let model = crate::model::build(set, &crate::model::Options::default()).unwrap();
+        let schema = crate::export::ifc::Schema::Ifc4x3;
+        let (text, _) = crate::export::ifc::document(schema, &ifc_options(), &model, "b.ifc").unwrap();
+        let segments = text
+            .lines()
+            .filter_map(|l| l.split_once("=IFCALIGNMENTHORIZONTALSEGMENT(").map(|(_, args)| args))
+            .map(|args| {
+                // (StartTag, EndTag, StartPoint, StartDirection, StartRadius, EndRadius, SegmentLength, …)
+                let a: Vec<&str> = args.split(',').collect();
+                (a[6].parse::<f64>().unwrap(), a[4].parse::<f64>().unwrap())
+            })
+            .filter(|&(length, _)| length > 0.0)
+            .collect();
+        (text, segments)
+    }
+
+    #[test]
+    fn the_fitted_alignment_survives_elements_json() {
+        let mut set = crate::model::sample::small_bridge();
+        let def = fit_elements(&set).unwrap();
+        assert!(!def.horizontal.is_empty() && def.vertical.len() >= 2, "{def:?}");
+        // World coordinates: the sample's projected eastings and northings, not a local frame's.
+        assert!(def.horizontal[0].start[0] > 1e5 && def.horizontal[0].start[1] > 1e6, "{def:?}");
+        set.alignment = Some(def);
+        let dir = std::env::temp_dir().join(format!("asbuilt-alignment-{}", std::process::id()));
+        let path = dir.join("elements.json");
+        set.write(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\"alignment\"") && text.contains("\"horizontal\""));
+        assert_eq!(ElementSet::read(&path).unwrap(), set);
+        // A file without it (written before the definitions held it) still reads, without one.
+        let mut old: serde_json::Value = serde_json::from_str(&text).unwrap();
+        old.as_object_mut().unwrap().remove("alignment");
+        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+        assert_eq!(ElementSet::read(&path).unwrap().alignment, None);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_ifc43_alignment_is_the_one_of_the_definitions() {
+        let mut set = crate::model::sample::small_bridge();
+        let mut def = fit_elements(&set).unwrap();
+        // Edited as a user would: the first piece made a 2 km arc turning right and 0.5 m longer, which no
+        // fit to the sample's straight girder gives.
+        def.horizontal[0].radius = -2000.0;
+        def.horizontal[0].length += 0.5;
+        let want: Vec<(f64, f64)> = def.horizontal.iter().map(|h| (h.length, h.radius)).collect();
+        set.alignment = Some(def);
+        let (text, got) = ifc43_horizontal(&set);
+        assert_eq!(got, want);
+        assert!(text.contains(".CIRCULARARC.") && !text.contains("fitted at export"));
+    }
+
+    #[test]
+    fn definitions_without_an_alignment_still_get_one_fitted_at_export() {
+        let set = crate::model::sample::small_bridge();
+        assert!(set.alignment.is_none());
+        let (text, got) = ifc43_horizontal(&set);
+        assert!(!got.is_empty() && text.contains("IFCALIGNMENT(") && text.contains("fitted at export"));
+        // The export-time fit to the model's rings and the fit to the sections agree on this straight girder.
+        let def = fit_elements(&set).unwrap();
+        assert_eq!(got.len(), def.horizontal.len());
+        for ((length, radius), h) in got.iter().zip(&def.horizontal) {
+            assert!((length - h.length).abs() < 1e-3 && *radius == h.radius, "{got:?} vs {def:?}");
         }
     }
 

@@ -20,15 +20,23 @@ use crate::element::ElementClass;
 use crate::model::Solid;
 
 impl Doc<'_> {
-    /// IFC4X3: fits and writes the girder alignment; returns the IfcAlignment (aggregated to the project by
-    /// the caller, referenced in `site` here). `None` in IFC4 or without girder sections.
+    /// IFC4X3: writes the girder alignment of the element definitions (or, for definitions without one,
+    /// fits it to the modelled girder); returns the IfcAlignment (aggregated to the project by the caller,
+    /// referenced in `site` here). `None` in IFC4 or with neither an alignment nor girder sections.
     pub(super) fn alignment(&mut self, site: Id, placement_rel_to: Id) -> R<Option<Id>> {
         if self.schema != Schema::Ifc4x3 {
             return Ok(None);
         }
-        let mut girder: Vec<&Solid> = self.model.solids.iter().filter(|s| s.class == ElementClass::Girder).collect();
-        girder.sort_by_key(|s| s.index);
-        let Some(a) = Alignment::fit(&girder) else { return Ok(None) };
+        let (a, source) = match &self.model.alignment {
+            Some(def) => (Alignment::from_def(def, &self.model.frame), ""),
+            None => {
+                let mut girder: Vec<&Solid> =
+                    self.model.solids.iter().filter(|s| s.class == ElementClass::Girder).collect();
+                girder.sort_by_key(|s| s.index);
+                let Some(a) = Alignment::fit(&girder) else { return Ok(None) };
+                (a, "; fitted at export: the element definitions hold no alignment")
+            }
+        };
         let (footprint, axis) = self.alignment_curves(&a)?;
         let context = self.shared.axis_context.unwrap_or(self.shared.body_context);
         let axis_rep = self.f.add(IfcShapeRepresentation {
@@ -51,7 +59,7 @@ impl Doc<'_> {
         let placement = self.placement(Some(placement_rel_to))?;
         let arcs = a.plan.iter().filter(|p| p.radius != 0.0).count();
         let description = format!(
-            "Fitted to the girder sections: plan of {} line and {arcs} circular arc pieces through their centroids (largest offset {:.3} m), crown heights by one gradient per girder segment (largest residual {:.3} m)",
+            "Fitted to the girder sections: plan of {} line and {arcs} circular arc pieces through their centroids (largest offset {:.3} m), crown heights by one gradient per girder segment (largest residual {:.3} m){source}",
             a.plan.len() - arcs,
             a.plan_residual,
             a.height_residual

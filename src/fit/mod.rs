@@ -214,7 +214,8 @@ pub fn fit_files(
         }
     }
     pier::attach_extents(&mut elements);
-    let set = ElementSet::new(bridge, epsg, elements);
+    let mut set = ElementSet::new(bridge, epsg, elements);
+    set.alignment = crate::export::alignment::fit_elements(&set);
     set.validate().map_err(|(k, r)| Error::Usage(format!("fitted elements are inconsistent at {k}: {r}")))?;
     Ok(set)
 }

@@ -221,6 +221,8 @@ pub struct Model {
     pub epsg: u32,
     pub frame: LocalFrame,
     pub solids: Vec<Solid>,
+    /// The girder alignment of the element definitions (world coordinates), when they hold one.
+    pub alignment: Option<crate::element::AlignmentDef>,
 }
 
 /// Why an element could not be modelled.
@@ -282,7 +284,13 @@ pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
         };
         solids[i] = Some(made.map_err(err)?);
     }
-    Ok(Model { bridge: set.bridge.clone(), epsg: set.epsg, frame, solids: solids.into_iter().flatten().collect() })
+    Ok(Model {
+        bridge: set.bridge.clone(),
+        epsg: set.epsg,
+        frame,
+        solids: solids.into_iter().flatten().collect(),
+        alignment: set.alignment.clone(),
+    })
 }
 
 /// A whole-metre origin at the centre of the elements in plan and at their lowest point in height, and the
