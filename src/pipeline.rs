@@ -109,7 +109,8 @@ pub fn run_segmented(
         for (_, f) in &jobs {
             crate::base::atomic::protect_input(f);
         }
-        let set = crate::fit::fit_files(&jobs, read, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+        let mut set = crate::fit::fit_files(&jobs, read, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+        set.alignment = crate::ifc::fit_alignment(&set);
         let summary = format!("{} elements from {} files", set.elements.len(), jobs.len());
         Ok((set, summary))
     })?;
@@ -279,7 +280,8 @@ fn merged(files: &[PathBuf], read: &crate::cloud::io::ReadOptions) -> Result<cra
 /// Writes `run.json` (no times, so it is reproducible) into `out`.
 pub fn write_report(report: &RunReport, out: &Path) -> Result<PathBuf> {
     let path = out.join("run.json");
-    let mut text = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(format!("run report: {e}")))?;
+    let mut text = serde_json::to_string_pretty(report)
+        .map_err(|e| Error::internal(format!("run report: JSON serialisation: {e}")))?;
     text.push('\n');
     crate::base::atomic::write_bytes(&path, text.as_bytes())?;
     Ok(path)

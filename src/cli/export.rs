@@ -74,6 +74,13 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     let set = ElementSet::read(&a.elements)?;
+    let girder = set.elements.iter().any(|e| e.class() == asbuilt::element::ElementClass::Girder);
+    if set.alignment.is_none() && girder && a.schema == ifc::Schema::Ifc4x3 {
+        eprintln!(
+            "warning: {}: no girder alignment in the element definitions (written before asbuilt kept it there): the IFC 4.3 alignment is fitted from the modelled girder",
+            a.elements.display()
+        );
+    }
     let base = Options::from_config(&cfg);
     let opts = Options {
         smooth_crown: a.smooth_crown,
@@ -94,7 +101,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         let ifc_name = formats.iter().find(|(f, _)| *f == Format::Ifc).map_or_else(String::new, |(_, p)| file_name(p));
         let (_, report) =
             ifc::document(a.schema, &options, &model, &ifc_name).map_err(|e| Error::Usage(e.to_string()))?;
-        let mut text = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(format!("report: {e}")))?;
+        let mut text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::internal(format!("report: JSON serialisation: {e}")))?;
         text.push('\n');
         atomic::write_bytes(path, text.as_bytes())?;
     }

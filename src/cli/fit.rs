@@ -46,7 +46,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     for (_, f) in &files {
         asbuilt::base::atomic::protect_input(f);
     }
-    let set = fit::fit_files(&files, &a.read.options(&cfg)?, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+    let mut set = fit::fit_files(&files, &a.read.options(&cfg)?, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+    set.alignment = asbuilt::ifc::fit_alignment(&set);
     set.write(&a.out)?;
     if let Some(dir) = &a.xlsx {
         for e in &set.elements {
