@@ -71,7 +71,46 @@ impl AxisFrame {
 /// direction is only a start, as a girder piece can be nearly as wide as it is long, and a curved girder's
 /// axis is found from them ([`Centreline::refined`]); slices cut square to the refined axis.
 fn section_centres(fits: &[Option<SliceFit>]) -> Vec<P2> {
-    fits.iter().flatten().filter_map(|f| Some([f.station, symmetry_axis(f, &polygon(&f.lines)?)?])).collect()
+    let kept: Vec<&SliceFit> = fits.iter().flatten().collect();
+    kept.iter().zip(slice_centres(&kept)).filter_map(|(f, c)| Some([f.station, c?])).collect()
+}
+
+/// The web tops (+side, −side): where each web meets its cantilever's underside.
+const WEB_TOPS: (usize, usize) = (1, 7);
+
+/// Each slice's symmetry axis offset: the midpoint of a symmetric vertex pair it measured on both sides
+/// ([`symmetry_axis`]), else, for a slice that saw one side only, its web top less the web tops' half
+/// distance measured on the two-sided slices. The web tops are the one pair of constant width that
+/// clutter leaves alone: the web feet move with the depth law, and the deck edges carry railing posts
+/// and lamps (on the foreign p1 case a deck edge taken from a lamp put a slice's centre 0.3 m off).
+/// Without this, a girder seen from one side over half its length (the foreign p2 case) had no centres
+/// there, and its axis, extrapolated with its end curvature, drifted 1.2 m off the straight truth.
+fn slice_centres(kept: &[&SliceFit]) -> Vec<Option<f64>> {
+    let polys: Vec<Option<[P2; N]>> = kept.iter().map(|f| polygon(&f.lines)).collect();
+    let seen = |f: &SliceFit, v: usize| {
+        let (a, b) = vertex_faces::<N>(v);
+        f.measured(a) && f.measured(b)
+    };
+    let half_width = |(a, b): (usize, usize)| -> Option<f64> {
+        let mut w: Vec<f64> = kept
+            .iter()
+            .zip(&polys)
+            .filter_map(|(f, p)| (seen(f, a) && seen(f, b)).then(|| p.map(|p| (p[a][0] - p[b][0]) / 2.0)).flatten())
+            .collect();
+        (!w.is_empty()).then(|| robust::median(&mut w))
+    };
+    let (a, b) = WEB_TOPS;
+    let w = half_width(WEB_TOPS);
+    kept.iter()
+        .zip(&polys)
+        .map(|(f, p)| {
+            let p = p.as_ref()?;
+            symmetry_axis(f, p).or_else(|| {
+                let w = w?;
+                if seen(f, a) { Some(p[a][0] - w) } else { seen(f, b).then(|| p[b][0] + w) }
+            })
+        })
+        .collect()
 }
 
 /// Axis from the robust footprint direction, oriented to positive easting, starting at the points' first
@@ -298,33 +337,68 @@ type Located = (f64, String);
 /// guess it was tracked from. Vertices touching such a face are flagged inferred.
 fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<Section2> {
     let kept: Vec<&SliceFit> = fits.iter().flatten().collect();
+    // Only a slice's own two-sided symmetry axis is used to mirror faces within it: a one-sided centre
+    // ([`slice_centres`]) steers the axis well, but mirroring that slice's clutter-prone deck edge about it
+    // put both edges of the foreign p1 girder 0.3 m out over 5 m.
+    let own_axes: Vec<Option<f64>> =
+        kept.iter().map(|f| polygon(&f.lines).and_then(|p| symmetry_axis(f, &p))).collect();
     let mut out = Vec::new();
     for (i, f) in kept.iter().enumerate() {
-        let (mut by_mirror, mut by_neighbours, mut by_guess) = (0usize, 0usize, 0usize);
-        let Some(poly0) = polygon(&f.lines) else {
+        if polygon(&f.lines).is_none() {
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
             continue;
-        };
-        let c = symmetry_axis(f, &poly0);
-        let mut lines = f.lines;
-        for k in (0..N).filter(|&k| !f.measured(k)) {
-            let m = MIRROR[k];
-            if let (true, Some(c)) = (f.measured(m) && m != k, c) {
-                lines[k] = f.lines[m].mirrored(c);
-                by_mirror += 1;
-            // The deck top faces (3, 4) follow the road's grade, straight for tens of metres, and are
-            // carried on along their trend; webs and flanges follow the depth law (haunches), where a
-            // trend ran inferred vertices 58 mm RMS off on the small preset with a missing side.
-            } else if let Some(l) = super::section::neighbour_line(&kept, i, k, k == 3 || k == 4) {
-                lines[k] = l;
-                by_neighbours += 1;
-            } else {
-                // Never measured anywhere: the tracked first guess (envelope-based) stands.
-                by_guess += 1;
-            }
         }
-        let Some(mut v) = polygon(&lines) else {
-            dropped.push(DroppedSlice { station: f.station, reason: "the face lines do not close a section".into() });
+        // A slice that sees too little to place its own symmetry axis takes the nearest slice's: the axis frame follows the girder, so the offset of its plane of symmetry
+        // changes slowly along it.
+        let c = own_axes[i].or_else(|| {
+            (0..kept.len())
+                .filter(|&j| own_axes[j].is_some())
+                .min_by(|&a, &b| {
+                    let d = |j: usize| (kept[j].station - f.station).abs();
+                    d(a).total_cmp(&d(b))
+                })
+                .and_then(|j| own_axes[j])
+        });
+        // The deck top faces (3, 4) follow the road's grade, straight for tens of metres, and are carried
+        // on along their trend; webs and flanges follow the depth law (haunches), where a trend ran
+        // inferred vertices 58 mm RMS off on the small preset with a missing side. A grade moves a face
+        // by centimetres over a gap, so where the trend changes the section's shape instead (crosses it,
+        // or shrinks an edge to under half its length with the nearest lines copied: on the foreign p2
+        // girder, one side unseen, a deck top ran down through the flange underside), the copy is used;
+        // a section that does not close simply even so is dropped, never lofted.
+        let inferred = |trend: bool| {
+            let (mut lines, mut counts) = (f.lines, [0usize; 3]);
+            for k in (0..N).filter(|&k| !f.measured(k)) {
+                let m = MIRROR[k];
+                let (own, mirror) = (nearest_measured(&kept, i, k), nearest_measured(&kept, i, m));
+                let mirror_nearer = m != k && mirror.is_some_and(|dm| own.is_none_or(|d| dm < d));
+                if let (true, Some(c)) = (f.measured(m) && m != k, c) {
+                    lines[k] = f.lines[m].mirrored(c);
+                    counts[0] += 1;
+                } else if let (true, Some(c), Some(l)) =
+                    (mirror_nearer, c, super::section::neighbour_line(&kept, i, m, trend && (m == 3 || m == 4)))
+                {
+                    // The mirror face was seen nearer than this one: the symmetric design is better
+                    // evidence than this face's own line from far away (one girder side unseen over half
+                    // the span, on the foreign p2 case: 42 mm RMS on the unobserved girder, 19 mm so).
+                    lines[k] = l.mirrored(c);
+                    counts[1] += 1;
+                } else if let Some(l) = super::section::neighbour_line(&kept, i, k, trend && (k == 3 || k == 4)) {
+                    lines[k] = l;
+                    counts[1] += 1;
+                } else {
+                    // Never measured anywhere: the tracked first guess (envelope-based) stands.
+                    counts[2] += 1;
+                }
+            }
+            let v = polygon(&lines).filter(|v| robust::is_simple_polygon(v))?;
+            Some((lines, v, counts))
+        };
+        let copied = inferred(false);
+        let trended = inferred(true).filter(|t| copied.as_ref().is_none_or(|c| same_shape(&t.1, &c.1)));
+        let Some((lines, mut v, inferred)) = trended.or(copied) else {
+            let reason = "the face lines do not close a simple section (inferred faces cross)".into();
+            dropped.push(DroppedSlice { station: f.station, reason });
             continue;
         };
         let measured: [bool; N] = std::array::from_fn(|j| {
@@ -337,15 +411,30 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
         {
             v[4] = [c, (za + zb) / 2.0];
         }
-        out.push(Section2 {
-            station: f.station,
-            v,
-            measured,
-            fillets: None,
-            inferred: [by_mirror, by_neighbours, by_guess],
-        });
+        out.push(Section2 { station: f.station, v, measured, fillets: None, inferred });
     }
     out
+}
+
+/// Station distance from slice `i` to the nearest other slice that measured face `k`.
+fn nearest_measured(kept: &[&SliceFit], i: usize, k: usize) -> Option<f64> {
+    kept.iter()
+        .enumerate()
+        .filter(|&(j, f)| j != i && f.measured(k))
+        .map(|(_, f)| (f.station - kept[i].station).abs())
+        .min_by(f64::total_cmp)
+}
+
+/// Whether polygon `a` keeps the shape of `b`, its counterpart with other inferred lines: every edge
+/// points the same way and is at least half as long (a face moved by a grade, not past a corner).
+fn same_shape(a: &[P2; N], b: &[P2; N]) -> bool {
+    (0..N).all(|j| {
+        let k = (j + 1) % N;
+        let (ea, eb) = ([a[k][0] - a[j][0], a[k][1] - a[j][1]], [b[k][0] - b[j][0], b[k][1] - b[j][1]]);
+        let dot = ea[0] * eb[0] + ea[1] * eb[1];
+        let lb = eb[0].hypot(eb[1]);
+        lb < 1e-9 || (dot > 0.0 && ea[0].hypot(ea[1]) >= 0.5 * lb)
+    })
 }
 
 /// A section at the girder's real end, extrapolated by straight regression through up to five kept

@@ -375,6 +375,20 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
     geometric_circle(pts, start)
 }
 
+/// Whether the closed polygon `p` is simple: no two non-adjacent edges cross. Collinear runs (as from
+/// split edges) are fine, and crossings closer than 1e-12 m² in the cross products do not count. A
+/// section ring that fails this cannot be lofted or triangulated, so every stage that builds one checks.
+pub fn is_simple_polygon(p: &[P2]) -> bool {
+    let n = p.len();
+    const EPS: f64 = 1e-12;
+    let cross = |o: P2, a: P2, b: P2| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let opposite = |x: f64, y: f64| (x > EPS && y < -EPS) || (x < -EPS && y > EPS);
+    let hit = |a: P2, b: P2, c: P2, d: P2| {
+        opposite(cross(a, b, c), cross(a, b, d)) && opposite(cross(c, d, a), cross(c, d, b))
+    };
+    (0..n).all(|i| (i + 2..n).all(|j| (i == 0 && j == n - 1) || !hit(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n])))
+}
+
 /// Convex hull (Andrew's monotone chain) of plan points, as indices, counter-clockwise; collinear and
 /// repeated points are left out.
 pub fn convex_hull(p: &[P2]) -> Vec<usize> {

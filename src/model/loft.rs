@@ -152,17 +152,9 @@ fn project(ring: &[[f64; 3]]) -> Result<Vec<[f64; 2]>, String> {
     Ok(ring.iter().map(|p| [dot(*p, e1), dot(*p, e2)]).collect())
 }
 
-/// Whether a ring is a simple polygon in its plane: no two non-adjacent edges cross. (Collinear runs, as
-/// from split edges, are fine; crossings closer than 1e-12 m² in the cross products do not count.)
+/// Whether a ring is a simple polygon in its plane ([`crate::fit::robust::is_simple_polygon`]).
 pub fn is_simple(ring: &[[f64; 3]]) -> bool {
-    let Ok(p) = project(ring) else { return false };
-    let n = p.len();
-    const EPS: f64 = 1e-12;
-    let opposite = |x: f64, y: f64| (x > EPS && y < -EPS) || (x < -EPS && y > EPS);
-    let hit = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
-        opposite(cross2(a, b, c), cross2(a, b, d)) && opposite(cross2(c, d, a), cross2(c, d, b))
-    };
-    (0..n).all(|i| (i + 2..n).all(|j| (i == 0 && j == n - 1) || !hit(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n])))
+    project(ring).is_ok_and(|p| crate::fit::robust::is_simple_polygon(&p))
 }
 
 fn cross2(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
