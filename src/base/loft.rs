@@ -152,9 +152,9 @@ fn project(ring: &[[f64; 3]]) -> Result<Vec<[f64; 2]>, String> {
     Ok(ring.iter().map(|p| [dot(*p, e1), dot(*p, e2)]).collect())
 }
 
-/// Whether a ring is a simple polygon in its plane ([`crate::fit::robust::is_simple_polygon`]).
+/// Whether a ring is a simple polygon in its plane ([`super::robust::is_simple_polygon`]).
 pub fn is_simple(ring: &[[f64; 3]]) -> bool {
-    project(ring).is_ok_and(|p| crate::fit::robust::is_simple_polygon(&p))
+    project(ring).is_ok_and(|p| super::robust::is_simple_polygon(&p))
 }
 
 fn cross2(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
