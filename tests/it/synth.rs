@@ -416,13 +416,8 @@ fn dade_truth_has_the_reference_bridge_scale() {
 #[test]
 fn a_curved_bridge_is_scanned_and_fitted_from_the_command_line() {
     let dir = temp_dir("curved");
-    let run = |args: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt"))
-            .args(args)
-            .current_dir(env!("CARGO_TARGET_TMPDIR"))
-            .output()
-            .unwrap()
-    };
+    let run =
+        |args: &[&str]| crate::common::command().args(args).current_dir(env!("CARGO_TARGET_TMPDIR")).output().unwrap();
     let out = dir.to_str().unwrap();
     let o = run(&["synth", "--preset", "small", "--plan-radius", "-70", "--quiet", "--out", out]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -503,7 +498,7 @@ fn targets_are_fine_scanned_from_every_station_that_sees_them_and_lie_on_their_s
 #[test]
 fn synth_misregister_places_targets_unless_told_not_to() {
     let dir = temp_dir("targets-cli");
-    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(args).output().unwrap();
+    let run = |args: &[&str]| crate::common::command().args(args).output().unwrap();
     let count = |sub: &str| -> usize {
         let out = dir.join(sub);
         let o = run(&[

@@ -3,14 +3,13 @@
 //! Y-up), georeference in the asset extras, .gltf and .glb holding the same data, determinism, and the
 //! CLI choosing formats by extension. (The Khronos validator checks the files in tests/python/test_gltf.py.)
 
-mod common;
+use crate::common;
 
 use asbuilt::export::gltf::{Container, Gltf, y_up};
 use asbuilt::export::{Exporter, guid, ifc};
 use asbuilt::model::{self, Model, sample};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn options() -> ifc::Options {
     ifc::Options {
@@ -183,7 +182,7 @@ fn data() -> PathBuf {
 }
 
 fn bin(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("--quiet").args(args).current_dir(dir).output().unwrap()
+    crate::common::run(args, dir)
 }
 
 #[test]

@@ -3,18 +3,12 @@
 //! configuration used is not the default (`fit.pier.fillets = true`), since a command that builds its own
 //! options drifts on exactly such keys (`export` once ignored it).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
-use std::process::Command;
 
 fn asbuilt(dir: &Path, args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt"))
-        .arg("--quiet")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run asbuilt");
+    let o = crate::common::command().arg("--quiet").args(args).current_dir(dir).output().expect("run asbuilt");
     assert!(o.status.success(), "asbuilt {} failed:\n{}", args.join(" "), String::from_utf8_lossy(&o.stderr));
 }
 

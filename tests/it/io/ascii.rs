@@ -3,7 +3,7 @@
 use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 
-mod common;
+use crate::common;
 use common::{Rng, scratch};
 
 #[test]

@@ -5,7 +5,7 @@ use e57::{E57Writer, Quaternion, Record, RecordValue, Transform, Translation};
 use std::f64::consts::PI;
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::{Rng, scratch};
 
 type Mat = [[f64; 3]; 3];

@@ -2,14 +2,13 @@
 //! model, custom attributes with the IFC GlobalIds and typed property values, prim names made valid and
 //! unique, determinism. (usd-core opens and validates the file in tests/python/test_usd.py.)
 
-mod common;
+use crate::common;
 
 use asbuilt::export::scene::bounds;
 use asbuilt::export::usd::Usd;
 use asbuilt::export::{Exporter, guid, ifc};
 use asbuilt::model::{self, Model, sample};
 use std::path::Path;
-use std::process::Command;
 
 fn options() -> ifc::Options {
     ifc::Options {
@@ -156,7 +155,7 @@ fn output_is_deterministic_and_carries_no_time() {
     let d = common::scratch("usd", "cli");
     let elements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
     let run = |epoch: &str, out: &str| {
-        let o = Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+        let o = crate::common::command()
             .args(["--quiet", "export", "--elements", elements.to_str().unwrap(), "--out", out, "--stamp-time"])
             .current_dir(&d)
             .env("SOURCE_DATE_EPOCH", epoch)

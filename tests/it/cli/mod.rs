@@ -1,24 +1,7 @@
 //! The `asbuilt` binary end to end: exit codes, messages, files written or not written.
 
-use std::path::Path;
-use std::process::{Command, Output};
-
-mod common;
-use common::scratch;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_asbuilt"));
-    c.arg("--quiet");
-    c
-}
-
-fn run(args: &[&str], cwd: &Path) -> Output {
-    bin().args(args).current_dir(cwd).output().expect("binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use crate::common;
+use common::{run, scratch, stderr};
 
 #[test]
 fn info_json_prints_full_projected_coordinates() {
@@ -96,7 +79,7 @@ fn unknown_config_key_is_an_error_naming_file_line_and_key() {
 #[test]
 fn committed_config_schema_is_current() {
     let committed: serde_json::Value =
-        serde_json::from_str(include_str!("../schemas/asbuilt.config.schema.json")).unwrap();
+        serde_json::from_str(include_str!("../../../schemas/asbuilt.config.schema.json")).unwrap();
     assert_eq!(
         committed,
         asbuilt::config::schema(),
@@ -107,7 +90,7 @@ fn committed_config_schema_is_current() {
 #[test]
 fn committed_elements_schema_is_current() {
     let committed: serde_json::Value =
-        serde_json::from_str(include_str!("../schemas/asbuilt.elements.schema.json")).unwrap();
+        serde_json::from_str(include_str!("../../../schemas/asbuilt.elements.schema.json")).unwrap();
     assert_eq!(
         committed,
         asbuilt::element::schema(),
@@ -231,3 +214,5 @@ fn run_from_a_raw_scan_cleans_segments_fits_and_inspects() {
     let o = run(&["run", "--segmented", "s/segmented", "--poses", "s/stations.json", "--out", "o2"], &d);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+mod commands_agree;

@@ -1,13 +1,13 @@
 //! `asbuilt clean` end to end: a real synthetic scan with injected outliers, through the binary.
 
-mod common;
+use crate::common;
 
 use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io::{self, ReadOptions, WriteOptions};
 use asbuilt::synth::{self, Preset, SynthOptions};
 use common::{Rng, scratch};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// Label of the injected outliers (no synth class uses it).
 const INJECTED: u8 = 99;
@@ -32,7 +32,7 @@ fn scan_with_outliers(path: &Path) -> PointCloud {
 }
 
 fn clean(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("clean").args(args).output().unwrap()
+    crate::common::command().arg("clean").args(args).output().unwrap()
 }
 
 fn count(cloud: &PointCloud, f: impl Fn(u8) -> bool) -> usize {

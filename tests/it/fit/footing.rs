@@ -1,12 +1,10 @@
 //! Cylindrical footing fitting: centre and radius per slice within 3 mm of the truth, with ground clutter,
 //! outliers and a partly seen mantle.
 
-mod fit_support;
-
+use super::support::*;
 use asbuilt::config::FoundationFit;
 use asbuilt::element::Geometry;
 use asbuilt::fit::{Fitter, Points, footing::FootingFitter};
-use fit_support::*;
 
 #[test]
 fn footing_circles_match_truth_on_three_seeds() {

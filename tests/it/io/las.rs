@@ -4,7 +4,7 @@ use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::{Rng, scratch};
 
 const CENTRE: [f64; 3] = [512345.6789, 6612345.6789, 250.1234];

@@ -1,12 +1,10 @@
 //! Rectangular pier fitting against known corners: constant and flaring piers, bushes at the foot,
 //! outliers, arbitrary orientation.
 
-mod fit_support;
-
+use super::support::*;
 use asbuilt::config::PierFit;
 use asbuilt::element::{ExtentSource, Geometry, VertexStatus};
 use asbuilt::fit::{Fitter, Points, pier::PierFitter};
-use fit_support::*;
 
 /// Per corner: distance of a fitted corner from the nearest truth corner at its height.
 fn corner_errors(p: &asbuilt::element::Pier, shape: &PierShape, place: &Placement) -> (Vec<f64>, Vec<f64>) {

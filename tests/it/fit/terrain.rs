@@ -1,8 +1,7 @@
 //! Terrain TIN: accuracy against the truth height field where measured, decimation to the vertical error
 //! bound, hole filling flagged, contour lines on their levels — at projected coordinates.
 
-mod fit_support;
-
+use super::support::*;
 use asbuilt::config::TerrainFit;
 use asbuilt::element::Geometry;
 use asbuilt::fit::robust::Rng;
@@ -10,7 +9,6 @@ use asbuilt::fit::{
     Fitter, Points,
     terrain::{TerrainFitter, height_at},
 };
-use fit_support::*;
 
 /// Under the bridge: no ground points here.
 fn in_hole(x: f64, y: f64) -> bool {

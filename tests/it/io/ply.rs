@@ -4,7 +4,7 @@ use asbuilt::PointCloud;
 use asbuilt::cloud::io::{ReadOptions, WriteOptions, read, write};
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::{Rng, scratch};
 
 fn read_ply(path: &Path) -> asbuilt::Result<PointCloud> {

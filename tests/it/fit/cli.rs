@@ -1,14 +1,11 @@
 //! `asbuilt fit --segmented DIR`: kinds from file names, one element set, pier extents tied to the girder
 //! soffit and the footing, warnings printed.
 
-mod fit_support;
-
+use super::support::*;
 use asbuilt::PointCloud;
 use asbuilt::cloud::io::{self, WriteOptions};
 use asbuilt::element::{ElementSet, ExtentSource, Geometry};
-use fit_support::*;
 use std::path::Path;
-use std::process::Command;
 
 fn write(path: &Path, pts: &[[f64; 3]]) {
     let cloud = PointCloud::from_world(pts).expect("finite points");
@@ -48,7 +45,7 @@ fn fit_a_segmented_folder_into_one_element_set() {
     write(&dir.join("railing.xyz"), &[[512345.0, 6612345.0, 260.0]; 3]);
     let out = dir.join("elements.json");
     let xlsx = dir.join("values");
-    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+    let o = crate::common::command()
         .arg("fit")
         .arg("--segmented")
         .arg(&dir)
@@ -103,7 +100,7 @@ fn fit_a_segmented_folder_into_one_element_set() {
 
 #[test]
 fn files_without_a_kind_are_refused_with_the_name() {
-    let o = Command::new(env!("CARGO_BIN_EXE_asbuilt")).args(["fit", "scan_17.xyz"]).output().unwrap();
+    let o = crate::common::command().args(["fit", "scan_17.xyz"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("scan_17.xyz: cannot tell the element kind from the name; use --kind"), "{e}");

@@ -1,7 +1,7 @@
 //! Deviation analysis: hand-computed cases through the public API, agreement with the simulated noise of
 //! a synthetic scan, the command line end to end, and the committed report schema.
 
-mod common;
+use crate::common;
 
 use asbuilt::PointCloud;
 use asbuilt::cloud::io;
@@ -11,7 +11,6 @@ use asbuilt::model::LocalFrame;
 use asbuilt::model::mesh::Mesh;
 use asbuilt::synth::{self, Preset, SynthOptions, label};
 use std::path::Path;
-use std::process::Command;
 
 /// A box [x0, x1] × [y0, y1] × [z0, z1] as 12 outward triangles.
 fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
@@ -275,7 +274,7 @@ fn offset_scan(m: &asbuilt::model::Model) -> (PointCloud, Vec<f64>) {
 }
 
 fn bin(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("--quiet").args(args).current_dir(dir).output().unwrap()
+    crate::common::run(args, dir)
 }
 
 /// The sample bridge's model and [`offset_scan`] of it, written as `dir`/scan.las; the elements file path.

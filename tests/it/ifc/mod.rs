@@ -5,7 +5,6 @@ use asbuilt::element::ElementSet;
 use asbuilt::export::ifc::{self, Ifc4};
 use asbuilt::model::{self, Options, sample};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn data() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json")
@@ -161,7 +160,7 @@ fn time_stamps_are_iso_8601_utc() {
 }
 
 fn bin(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+    crate::common::command()
         .arg("--quiet")
         .args(args)
         .current_dir(dir)

@@ -1,6 +1,6 @@
 //! Cleaning filters on hand-made clouds with known outliers.
 
-mod common;
+use crate::common;
 
 use asbuilt::cloud::PointCloud;
 use asbuilt::prep::{self, CleanOptions};

@@ -1,7 +1,37 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `asbuilt` binary cargo built for this test run, with no arguments yet: the one place that names it.
+pub fn command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_asbuilt"))
+}
+
+/// The binary with progress bars off (`--quiet`), so stderr holds only messages the tests can assert on.
+pub fn bin() -> Command {
+    let mut c = command();
+    c.arg("--quiet");
+    c
+}
+
+/// Runs `asbuilt --quiet ARGS` in `cwd` and returns what it printed and its exit status.
+pub fn run(args: &[&str], cwd: &Path) -> Output {
+    bin().args(args).current_dir(cwd).output().expect("the asbuilt binary runs")
+}
+
+/// `asbuilt --quiet ARGS` in `cwd` that must exit 0 (the assertion shows its stderr); its output.
+pub fn run_ok(args: &[&str], cwd: &Path) -> Output {
+    let o = run(args, cwd);
+    assert!(o.status.success(), "asbuilt {} failed:\n{}", args.join(" "), stderr(&o));
+    o
+}
+
+/// The process's stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
 
 /// A fresh, empty folder for one test of one suite (removed and made again, so reruns start clean), under
 /// cargo's per-target scratch folder (target/tmp): reruns reuse it and nothing piles up in /tmp.

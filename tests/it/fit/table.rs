@@ -1,12 +1,10 @@
 //! Characteristic values through XLSX (reference layout) and CSV: exact round trip of fitted vertices and
 //! their status, errors naming sheet and cell.
 
-mod fit_support;
-
+use super::support::*;
 use asbuilt::config::PierFit;
 use asbuilt::element::{ElementSet, Geometry, VertexStatus};
 use asbuilt::fit::{Fitter, Points, pier::PierFitter, table};
-use fit_support::*;
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("asbuilt-fit-table-{name}"));

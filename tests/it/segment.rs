@@ -4,9 +4,8 @@
 use asbuilt::PointCloud;
 use asbuilt::segment::{self, SegmentOptions, truth};
 use asbuilt::synth::{self, Preset, SynthOptions};
-use std::process::Command;
 
-mod common;
+use crate::common;
 use common::scratch;
 
 /// The scan with its labels taken away, and the truth labels.
@@ -74,8 +73,8 @@ fn segment_cli_folder_fits_with_the_right_pier_count() {
     let d = scratch("segment", "cli");
     let s = synth::generate(&SynthOptions { preset: Preset::Small, seed: 4, ..SynthOptions::default() }).unwrap();
     asbuilt::cloud::io::write(&d.join("scan.las"), &s.merged, &Default::default()).unwrap();
-    let bin = env!("CARGO_BIN_EXE_asbuilt");
-    let o = Command::new(bin)
+
+    let o = crate::common::command()
         .args(["--quiet", "segment", "scan.las", "--out", "seg", "--json", "--truth-labels"])
         .current_dir(&d)
         .output()
@@ -94,7 +93,7 @@ fn segment_cli_folder_fits_with_the_right_pier_count() {
     let labelled = asbuilt::cloud::io::read(&d.join("seg/labelled.las"), &Default::default()).unwrap();
     assert_eq!(labelled.len(), s.merged.len());
     assert!(labelled.label().unwrap().iter().any(|&c| c == segment::code::pier(2)));
-    let o = Command::new(bin)
+    let o = crate::common::command()
         .args(["--quiet", "fit", "--segmented", "seg", "--out", "elements.json"])
         .current_dir(&d)
         .output()
@@ -107,8 +106,11 @@ fn segment_cli_folder_fits_with_the_right_pier_count() {
     assert!(ids.iter().any(|i| i.starts_with("footing_")) && ids.iter().any(|i| i.starts_with("terrain_")), "{ids:?}");
     // Same input, same files.
     let first = std::fs::read(d.join("seg/segment.json")).unwrap();
-    let o =
-        Command::new(bin).args(["--quiet", "segment", "scan.las", "--out", "seg2"]).current_dir(&d).output().unwrap();
+    let o = crate::common::command()
+        .args(["--quiet", "segment", "scan.las", "--out", "seg2"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
     assert!(o.status.success());
     for f in ["girder.ply", "pier_2.ply", "labelled.las"] {
         assert!(

@@ -4,24 +4,10 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 
-mod common;
-use common::{Rng, scratch};
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_asbuilt"));
-    c.arg("--quiet");
-    c
-}
-
-fn run(args: &[&str], cwd: &Path) -> Output {
-    bin().args(args).current_dir(cwd).output().expect("binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use crate::common;
+use common::{Rng, bin, run, scratch, stderr};
 
 /// Every file under `dir` (recursively, links not followed) with its bytes.
 fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {

@@ -1,11 +1,11 @@
 //! `asbuilt register` from the command line: the report, bad input, atomic output, protected inputs.
 
-mod common;
+use crate::common;
 
 use asbuilt::cloud::io::{self, WriteOptions};
 use asbuilt::synth::{self, Preset, SynthOptions};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 /// Small synthetic stations in their scanner frames (sphere targets fine-scanned, as `synth --misregister`
@@ -41,7 +41,7 @@ fn stations() -> &'static (PathBuf, Vec<PathBuf>, PathBuf) {
 }
 
 fn register(args: &[&Path], extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asbuilt")).arg("register").args(args).args(extra).arg("--quiet").output().unwrap()
+    crate::common::command().arg("register").args(args).args(extra).arg("--quiet").output().unwrap()
 }
 
 /// Registers every station with its rough pose into `out`, `--json` and `extra`; the exit must be 0.

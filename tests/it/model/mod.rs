@@ -398,3 +398,5 @@ fn girder_volume_converges_quadratically_with_section_spacing() {
     let ratio = coarse / fine;
     assert!((ratio - 25.0).abs() < 1.0, "error ratio {ratio} for 5× finer sections");
 }
+
+mod accuracy;

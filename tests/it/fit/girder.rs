@@ -1,12 +1,10 @@
 //! Box-girder fitting against known truth: intersection points of measured and inferred vertices,
 //! occlusion, ragged ends, clutter and automatic segmentation.
 
-mod fit_support;
-
+use super::support::*;
 use asbuilt::config::GirderFit;
 use asbuilt::element::{ElementDef, Geometry, VertexStatus};
 use asbuilt::fit::{Fitter, Points, girder::GirderFitter};
-use fit_support::*;
 
 /// Errors (m) of measured and inferred vertices against the truth sharp points at each vertex's station.
 struct Errors {

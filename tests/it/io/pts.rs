@@ -5,7 +5,7 @@ use asbuilt::cloud::io::{ReadOptions, read};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::scratch;
 
 fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {

@@ -1,0 +1,7 @@
+//! Point-cloud readers and writers, one module per format.
+
+mod ascii;
+mod e57;
+mod las;
+mod ply;
+mod pts;
