@@ -7,6 +7,7 @@
 mod common;
 
 mod cli;
+mod e2e;
 mod fit;
 mod gltf;
 mod ifc;

@@ -104,21 +104,27 @@ fn segment_cli_folder_fits_with_the_right_pier_count() {
     let ids: Vec<&str> = set["elements"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap()).collect();
     assert_eq!(ids.iter().filter(|i| i.starts_with("pier_")).count(), 2, "{ids:?}");
     assert!(ids.iter().any(|i| i.starts_with("footing_")) && ids.iter().any(|i| i.starts_with("terrain_")), "{ids:?}");
-    // Same input, same files.
-    let first = std::fs::read(d.join("seg/segment.json")).unwrap();
-    let o = crate::common::command()
-        .args(["--quiet", "segment", "scan.las", "--out", "seg2"])
+    // Same input, same files, whatever the thread count: every file of the folder, byte for byte (the
+    // first run above used the default pool; this one a single thread).
+    let o = crate::common::bin()
+        .args(["segment", "scan.las", "--out", "seg2", "--json", "--truth-labels"])
         .current_dir(&d)
+        .env("RAYON_NUM_THREADS", "1")
         .output()
         .unwrap();
-    assert!(o.status.success());
-    for f in ["girder.ply", "pier_2.ply", "labelled.las"] {
-        assert!(
-            std::fs::read(d.join("seg").join(f)).unwrap() == std::fs::read(d.join("seg2").join(f)).unwrap(),
-            "{f} differs"
-        );
+    assert!(o.status.success(), "{}", crate::common::stderr(&o));
+    let names = |dir: &str| {
+        let mut v: Vec<String> =
+            std::fs::read_dir(d.join(dir)).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names("seg"), names("seg2"));
+    assert!(names("seg").len() >= 7, "{:?}", names("seg"));
+    for f in names("seg") {
+        let (a, b) = (std::fs::read(d.join("seg").join(&f)).unwrap(), std::fs::read(d.join("seg2").join(&f)).unwrap());
+        assert!(!a.is_empty() && a == b, "{f} differs between the two runs");
     }
-    assert!(!first.is_empty());
 }
 
 #[test]

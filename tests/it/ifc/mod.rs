@@ -241,3 +241,5 @@ fn a_broken_mesh_is_refused_before_writing() {
     assert!(err.contains("x.ifc: cannot encode IFC: pier_1: edge "), "{err}");
     assert!(!d.join("x.ifc").exists());
 }
+
+mod pins;

@@ -2,6 +2,7 @@
 
 mod ascii;
 mod e57;
+mod final_line;
 mod las;
 mod ply;
 mod pts;

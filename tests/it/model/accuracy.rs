@@ -8,20 +8,25 @@ use asbuilt::fit::{self, Kind};
 use asbuilt::model;
 use asbuilt::synth::{self, Preset, SynthOptions, accuracy};
 
-/// Fits and models a synthetic scan; the fitted element set and the model's surface errors.
-fn model_errors(opts: &SynthOptions) -> (ElementSet, Vec<accuracy::SurfaceError>) {
+/// Fits and models a synthetic scan: the scan and the model.
+fn fitted_model(opts: &SynthOptions) -> (synth::Synthetic, model::Model) {
     let s = synth::generate(opts).expect("synth");
     let mut cfg = Fit::default();
     cfg.girder.fillets = true;
     cfg.pier.fillets = true;
     let set = ElementSet::new("small", 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
     let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
-    let errors = accuracy::surface_errors(&m, &s);
-    (set, errors)
+    (s, m)
+}
+
+/// Fits and models a synthetic scan; the fitted element set and the model's surface errors.
+fn model_errors(opts: &SynthOptions) -> Vec<accuracy::SurfaceError> {
+    let (s, m) = fitted_model(opts);
+    accuracy::surface_errors(&m, &s)
 }
 
 fn check(opts: SynthOptions) {
-    let (_, errors) = model_errors(&opts);
+    let errors = model_errors(&opts);
     for e in &errors {
         eprintln!(
             "seed {} az {}: {:?} n {} missing {} RMS {:.2} mm p99 {:.2} mm max {:.2} mm at {:.3?}",
@@ -53,6 +58,74 @@ fn another_seed_bearing_and_corner_radius_too() {
         fillet_radius: Some(0.06),
         ..SynthOptions::default()
     });
+}
+
+/// The girder model's signed errors against its own truth-labelled scan points: the mean signed distance
+/// and the vertical offset, in mm. RMS alone cannot see a constant offset of a few millimetres (it adds in
+/// quadrature to the scanner noise: a +4 mm height bias on every girder point took the RMS from 1.7 to
+/// about 4.4 mm, still inside a 5 mm bound); the mean and the vertical offset see nothing else.
+///
+/// The vertical offset is the least-squares `b` of `d ≈ −b·n_z` over points on near-horizontal faces
+/// (|n_z| > 0.5), `n_z` the vertical component of the outward normal, taken as the central difference of
+/// the signed distance along z (±1 cm). A model lifted by `b` puts deck points `b` inside and soffit
+/// points `b` outside: the plain mean cancels the two, the fit does not.
+fn girder_bias_mm(s: &synth::Synthetic, m: &model::Model) -> (f64, f64, usize) {
+    use asbuilt::PointCloud;
+    use asbuilt::inspect::{Reference, deviations};
+    let labels = s.merged.label().expect("truth labels");
+    // Every third girder point: 10⁵ points, a standard error of σ/√n ≈ 0.01 mm.
+    let pts: Vec<[f64; 3]> = (0..s.merged.len())
+        .filter(|&i| labels[i] == synth::label::GIRDER)
+        .step_by(3)
+        .map(|i| s.merged.world(i))
+        .collect();
+    let reference = Reference::from_model(m);
+    let index = reference.index();
+    let at = |dz: f64| {
+        let c = PointCloud::from_world(&pts.iter().map(|p| [p[0], p[1], p[2] + dz]).collect::<Vec<_>>()).unwrap();
+        deviations(&reference, &index, &c, 0.1)
+    };
+    let (d, up, down) = (at(0.0), at(0.01), at(-0.01));
+    let girder = |i: usize| {
+        d.compared(i)
+            && reference.elements[d.element[i] as usize].class == ElementClass::Girder
+            && up.compared(i)
+            && down.compared(i)
+    };
+    let (mut sum, mut n, mut num, mut den, mut flat) = (0.0, 0usize, 0.0, 0.0, 0usize);
+    for i in (0..pts.len()).filter(|&i| girder(i)) {
+        sum += d.distance[i];
+        n += 1;
+        let nz = (up.distance[i] - down.distance[i]) / 0.02;
+        if nz.abs() > 0.5 {
+            num -= d.distance[i] * nz;
+            den += nz * nz;
+            flat += 1;
+        }
+    }
+    assert!(n > 50_000 && flat > 10_000, "{n} girder points compared, {flat} on near-horizontal faces");
+    (sum / n as f64 * 1e3, num / den * 1e3, flat)
+}
+
+/// Bounds: measured on the two scenes below, mean signed error +0.036 / +0.018 mm and vertical offset
+/// +0.027 / +0.023 mm (seed 1 / seed 5, 9·10⁴ points on flat faces each). Allowed: 1 mm, a quarter of the
+/// 4 mm bias that must be caught and over 25 times what was measured, so the bound is about the bug, not
+/// the noise (σ/√n of the 2 mm scanner noise is 0.01 mm here).
+#[test]
+fn the_girder_model_has_no_mean_or_vertical_bias() {
+    for opts in [
+        SynthOptions { preset: Preset::Small, seed: 1, ..SynthOptions::default() },
+        SynthOptions { preset: Preset::Small, seed: 5, azimuth_deg: 203.0, ..SynthOptions::default() },
+    ] {
+        let (s, m) = fitted_model(&opts);
+        let (mean, vertical, flat) = girder_bias_mm(&s, &m);
+        eprintln!(
+            "seed {}: girder mean signed error {mean:+.3} mm, vertical offset {vertical:+.3} mm ({flat} points on flat faces)",
+            opts.seed
+        );
+        assert!(mean.abs() <= 1.0, "seed {}: mean signed error {mean:+.3} mm", opts.seed);
+        assert!(vertical.abs() <= 1.0, "seed {}: vertical offset {vertical:+.3} mm", opts.seed);
+    }
 }
 
 #[test]
