@@ -55,7 +55,11 @@ fn terrain_plan_area_matches_the_surveyed_site() {
     let elements = json(&r.one.join("elements.json"));
     let terrain = elements["elements"].as_array().unwrap().iter().find(|e| e["geometry"]["kind"] == "terrain").unwrap();
     let g = &terrain["geometry"];
-    let v: Vec<[f64; 2]> = g["vertices"].as_array().unwrap().iter().map(|p| [f(&p[0]), f(&p[1])]).collect();
+    // Plan coordinates about the first vertex: shoelace sums of projected coordinates (E ≈ 5·10⁵ m) would
+    // lose the last square centimetres to cancellation.
+    let all = g["vertices"].as_array().unwrap();
+    let o = [f(&all[0][0]), f(&all[0][1])];
+    let v: Vec<[f64; 2]> = all.iter().map(|p| [f(&p[0]) - o[0], f(&p[1]) - o[1]]).collect();
     let tin: f64 = g["triangles"]
         .as_array()
         .unwrap()
@@ -71,6 +75,49 @@ fn terrain_plan_area_matches_the_surveyed_site() {
     let (lo, hi) = (union - band * perimeter, union * 1.001);
     eprintln!("terrain TIN {tin:.2} m² against the site's {union:.2} m² (allowed {lo:.2} … {hi:.2})");
     assert!((lo..=hi).contains(&tin), "TIN plan area {tin:.2} m² outside {lo:.2} … {hi:.2} (site {union:.2} m²)");
+    // No triangle missing inside or along the outline: the TIN is one disc. Every edge has one or two
+    // triangles, the outline's edges (one triangle) form a single closed loop through distinct vertices, and
+    // that loop encloses exactly the triangles' area. A dropped triangle inside leaves a second loop (a
+    // hole); one on the outline pinches it (a vertex on the loop twice) or the area band above catches it.
+    let tris: Vec<[usize; 3]> =
+        g["triangles"].as_array().unwrap().iter().map(|t| [0, 1, 2].map(|k| t[k].as_u64().unwrap() as usize)).collect();
+    let mut edges: std::collections::BTreeMap<(usize, usize), usize> = std::collections::BTreeMap::new();
+    for t in &tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    assert!(edges.values().all(|&n| n <= 2), "an edge with more than two triangles");
+    let mut next: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for (&(a, b), _) in edges.iter().filter(|(_, n)| **n == 1) {
+        next.entry(a).or_default().push(b);
+        next.entry(b).or_default().push(a);
+    }
+    let pinched = next.iter().filter(|(_, v)| v.len() != 2).count();
+    assert_eq!(pinched, 0, "{pinched} outline vertices do not have exactly two outline edges");
+    let start = *next.keys().next().expect("an outline");
+    let (mut loop_, mut prev, mut at) = (vec![start], usize::MAX, start);
+    loop {
+        let n = &next[&at];
+        let step = if n[0] != prev { n[0] } else { n[1] };
+        if step == start {
+            break;
+        }
+        loop_.push(step);
+        (prev, at) = (at, step);
+    }
+    assert_eq!(
+        loop_.len(),
+        next.len(),
+        "the outline is {} loops, not one",
+        if loop_.len() < next.len() { "several" } else { "one" }
+    );
+    let enclosed = area(&loop_.iter().map(|&i| v[i]).collect::<Vec<_>>());
+    assert!(
+        (enclosed - tin).abs() <= 1e-9 * enclosed,
+        "the outline encloses {enclosed:.3} m², the triangles {tin:.3} m²"
+    );
 }
 
 /// Numbers of a BCF viewpoint's `<Tag><X>…</X><Y>…</Y><Z>…</Z></Tag>`.
