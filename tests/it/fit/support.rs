@@ -36,12 +36,12 @@ impl Placement {
         let (s, c) = self.azimuth_deg.to_radians().sin_cos();
         ([s, c], [-c, s])
     }
-    pub fn to_world(&self, p: [f64; 3]) -> [f64; 3] {
+    pub fn to_world(self, p: [f64; 3]) -> [f64; 3] {
         let (d, n) = self.axes();
         let o = self.origin;
         [o[0] + p[0] * d[0] + p[1] * n[0], o[1] + p[0] * d[1] + p[1] * n[1], o[2] + p[2]]
     }
-    pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
+    pub fn to_local(self, w: [f64; 3]) -> [f64; 3] {
         let (d, n) = self.axes();
         let (e, no) = (w[0] - self.origin[0], w[1] - self.origin[1]);
         [e * d[0] + no * d[1], e * n[0] + no * n[1], w[2] - self.origin[2]]
