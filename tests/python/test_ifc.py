@@ -2,7 +2,7 @@
 property sets and quantities against asbuilt's own report, determinism, geometry volumes, georeferencing.
 
 Input: tests/data/elements_small.json (the sample bridge, kept equal to `asbuilt::model::sample` by
-tests/ifc.rs). Not covered here: accuracy against `asbuilt synth` truth (needs the synthetic scans and fitting).
+tests/it/ifc/). Not covered here: accuracy against `asbuilt synth` truth (needs the synthetic scans and fitting).
 """
 import json
 import math
