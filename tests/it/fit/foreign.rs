@@ -2,7 +2,8 @@
 //! p1: an independent simulator's scanner, terrain and vegetation) against that simulator's truth:
 //! the footing's top, the terrain's cover of the region of interest, and where the piers end below.
 //! Reads `../shared/foreign-scans` beside the crate (or `$ASBUILT_FOREIGN_SCANS`) and skips, saying
-//! why, when it is absent. The girder cloud (1.5 M points) is left out to keep the test fast.
+//! why, when it is absent. p1's girder cloud (1.5 M points) is left out to keep the test fast; p2's is fitted,
+//! as it is seen from one side only over half its span.
 
 // Test code: a failed unwrap is a failed test with its message (clippy.toml allows it in #[test]s,
 // not in the helpers beside them).
@@ -114,4 +115,50 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
             "{name}: bottom at {bottom:.3} m, the ground reaches {ground_max:.3} m, the truth solid {buried:.3} m"
         );
     }
+}
+
+/// The truth's girder centreline in plan: its start and unit direction.
+fn truth_axis(truth: &serde_json::Value) -> ([f64; 2], [f64; 2]) {
+    let g = &truth["girder"];
+    let (s, e) = (&g["start_xy"], &g["end_xy"]);
+    let (s, e) = ([num(&s[0]), num(&s[1])], [num(&e[0]), num(&e[1])]);
+    let l = (e[0] - s[0]).hypot(e[1] - s[1]);
+    (s, [(e[0] - s[0]) / l, (e[1] - s[1]) / l])
+}
+
+/// p2's girder is seen from one side only over half its span. Its fitted sections must stay on the
+/// truth's straight axis there: with no section centres over that half, the axis was extrapolated with its
+/// end curvature and the deck drifted 1.2 m aside (and a section crossed itself, so `run` stopped). The
+/// bound is the case's registration error (2–5 cm on 7 stations, its README) with margin; the web tops,
+/// where a web meets its cantilever, are at the same offset from the axis in every truth section.
+#[test]
+fn foreign_p2_one_sided_girder_stays_on_its_axis() {
+    let Some(dir) = case_dir("p2") else { return };
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
+            .expect("truth JSON");
+    let (o, d) = truth_axis(&truth);
+    let lateral = |p: [f64; 3]| -(p[0] - o[0]) * d[1] + (p[1] - o[1]) * d[0];
+    let web_top = lateral(std::array::from_fn(|k| num(&truth["girder"]["slices"][0]["points"][1][k]))).abs();
+    let set = fit_points(Kind::Girder, &points(&dir, "girder"), 1, Path::new("girder"), &Fit::default())
+        .expect("the girder fits");
+    let mut worst = (0.0f64, 0.0f64);
+    for e in &set {
+        let Geometry::GirderSegment(g) = &e.geometry else { continue };
+        for s in &g.sections {
+            let (a, b) = (lateral(s.points[1].p), lateral(s.points[7].p));
+            let centre = (a + b) / 2.0;
+            let half = (a - b).abs() / 2.0;
+            worst = (worst.0.max(centre.abs()), worst.1.max((half - web_top).abs()));
+            assert!(centre.abs() < 0.1, "{}: section at {:.1} m is {centre:.3} m off the axis", e.id, s.station);
+            assert!((half - web_top).abs() < 0.1, "{}: web tops {half:.3} m from the axis, truth {web_top:.3}", e.id);
+        }
+    }
+    // Every section lofts: none crosses itself.
+    let model = asbuilt::model::build(
+        &asbuilt::element::ElementSet::new("p2", 25832, set),
+        &asbuilt::model::Options::default(),
+    );
+    assert!(model.is_ok(), "the fitted girder does not model: {:?}", model.err());
+    eprintln!("p2 girder: worst centre offset {:.3} m, worst web-top half width error {:.3} m", worst.0, worst.1);
 }
