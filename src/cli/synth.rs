@@ -43,6 +43,10 @@ pub struct Args {
     /// Remove one cantilever edge region over half the span from every station (as in the reference scan).
     #[arg(long)]
     missing_side: bool,
+    /// Hide a whole girder side, web and cantilever, over half the span from every station (a river or a
+    /// steep bank beside the bridge); the fit must carry the seen side over.
+    #[arg(long)]
+    unseen_side: bool,
     /// Give each station a small rigid error and write stations in their own frames. The survey then also
     /// places registration targets (145 mm spheres on the railings and on tripods under the spans) and
     /// every station fine-scans the ones it sees, as a surveyor does for set-ups that share little
@@ -125,6 +129,7 @@ fn options(a: &Args) -> Result<SynthOptions> {
     o.points = a.points.or(o.points);
     o.angular_step_deg = a.step.or(o.angular_step_deg);
     o.missing_side |= a.missing_side;
+    o.unseen_side |= a.unseen_side;
     o.misregister |= a.misregister;
     o.targets = (o.targets || a.misregister) && !a.no_targets;
     o.outliers = a.outliers.unwrap_or(o.outliers);

@@ -114,6 +114,11 @@ pub struct SynthOptions {
     pub angular_step_deg: Option<f64>,
     /// Removes one girder side (the cantilever edge region) over half the span from every station.
     pub missing_side: bool,
+    /// Hides a whole girder side, web and cantilever, over half the span from every station: what a
+    /// river, a road or a steep bank beside the bridge does to a survey (the foreign p2 case). The
+    /// girder's axis and its unseen faces must then come from the side that was seen.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub unseen_side: bool,
     /// Gives each station a small rigid error (0.01–0.05°, 1–5 cm) and writes stations in their own frames.
     pub misregister: bool,
     /// Places registration targets (spheres, [`targets`]) and fine-scans them from every station that
@@ -157,6 +162,7 @@ impl Default for SynthOptions {
             points: None,
             angular_step_deg: None,
             missing_side: false,
+            unseen_side: false,
             misregister: false,
             targets: false,
             outliers: 0.0,
@@ -392,10 +398,19 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         mixed_pixels: opts.mixed_pixels,
         outliers: opts.outliers,
         // The outer half of the right cantilever (IP6–IP7 region) over the first half of the span.
-        missing: opts.missing_side.then(|| {
-            let inner = (section.web_top_half + section.half_width) / 2.0;
-            [f64::NEG_INFINITY, params.length / 2.0, f64::NEG_INFINITY, -inner]
-        }),
+        // With `unseen_side`, everything beyond the right web's foot where the web is deepest (so the
+        // whole web, at every depth) over the same half.
+        missing: if opts.unseen_side {
+            let foot = (0..=64)
+                .map(|k| section.sharp_points(params.length * k as f64 / 64.0)[0][0])
+                .fold(f64::INFINITY, f64::min);
+            Some([f64::NEG_INFINITY, params.length / 2.0, f64::NEG_INFINITY, -foot])
+        } else {
+            opts.missing_side.then(|| {
+                let inner = (section.web_top_half + section.half_width) / 2.0;
+                [f64::NEG_INFINITY, params.length / 2.0, f64::NEG_INFINITY, -inner]
+            })
+        },
         plan: params.plan(),
         seed: opts.seed,
     };

@@ -334,6 +334,39 @@ fn missing_side_removes_one_cantilever_edge_over_half_the_span() {
 }
 
 #[test]
+fn unseen_side_hides_the_whole_web_and_cantilever_of_one_side_over_half_the_span() {
+    let s = small();
+    let m = synth::generate(&SynthOptions { unseen_side: true, ..small_opts() }).unwrap();
+    let sec = &s.params.section;
+    // Where the right web is widest apart at its foot (the shallowest section) and where its top is:
+    // returns between them are the web itself, beyond the top the cantilever.
+    let foot = sec.sharp_points(0.0)[0][0];
+    let half = s.params.length / 2.0;
+    let count = |syn: &Synthetic, first_half: bool, band: (f64, f64)| {
+        local_points(syn, &syn.merged)
+            .iter()
+            .filter(|(p, l)| {
+                *l == label::GIRDER
+                    && p.y > band.0
+                    && p.y < band.1
+                    && if first_half { p.x < half - 0.01 } else { p.x > half + 0.01 }
+            })
+            .count()
+    };
+    // 1 cm off the region's edges: range noise moves returns across them.
+    let web = (-sec.web_top_half + 0.01, -foot - 0.01);
+    let cantilever = (f64::NEG_INFINITY, -sec.web_top_half - 0.01);
+    for band in [web, cantilever] {
+        assert_eq!(count(&m, true, band), 0, "band {band:?}");
+        assert!(count(s, true, band) > 500, "the full scan sees band {band:?}: {}", count(s, true, band));
+        assert_eq!(count(&m, false, band), count(s, false, band), "the other half changed in band {band:?}");
+    }
+    // The seen side is untouched.
+    let left = (foot + 0.01, f64::INFINITY);
+    assert_eq!(count(&m, true, left), count(s, true, left));
+}
+
+#[test]
 fn point_target_sets_the_step_and_outliers_are_scattered() {
     let m = synth::generate(&SynthOptions { points: Some(150_000), outliers: 0.01, ..small_opts() }).unwrap();
     let n = m.merged.len() as f64;
