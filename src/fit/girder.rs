@@ -342,6 +342,12 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
     // put both edges of the foreign p1 girder 0.3 m out over 5 m.
     let own_axes: Vec<Option<f64>> =
         kept.iter().map(|f| polygon(&f.lines).and_then(|p| symmetry_axis(f, &p))).collect();
+    // A face no slice measured (p1's deck edges, seen by no station) keeps only each slice's first guess
+    // from its own section envelope, which clutter and thin returns move: 0.3 m inward over 5 m beside a
+    // lamp on p1. The robust trend of those guesses along the girder stands for all of them.
+    let guesses: [Option<(Line2, Line2)>; N] = std::array::from_fn(|k| {
+        (!kept.iter().any(|f| f.measured(k))).then(|| super::section::guess_trend(&kept, k)).flatten()
+    });
     let mut out = Vec::new();
     for (i, f) in kept.iter().enumerate() {
         if polygon(&f.lines).is_none() {
@@ -387,7 +393,10 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
                     lines[k] = l;
                     counts[1] += 1;
                 } else {
-                    // Never measured anywhere: the tracked first guess (envelope-based) stands.
+                    // Never measured anywhere: the trend of the tracked first guesses (envelope-based).
+                    if let Some(l) = guesses[k].as_ref().and_then(|t| super::section::on_trend(t, f.station)) {
+                        lines[k] = l;
+                    }
                     counts[2] += 1;
                 }
             }

@@ -115,6 +115,30 @@ pub fn lerp_line(a: &Line2, b: &Line2, t: f64) -> Line2 {
     from_normal_form(ta + t * turn, ra + t * (rb - ra))
 }
 
+/// The straight trend along the girder of face `k`'s lines in `kept` (normal angle and offset against
+/// station, each a robust line: Tukey weights reject a run of bad slices shorter than half the girder),
+/// for a face no slice measured, whose per-slice lines are first guesses from each slice's own envelope.
+/// A trend, not a median, so a face on a grade keeps its slope.
+pub fn guess_trend<const M: usize>(kept: &[&SliceFit<M>], k: usize) -> Option<(Line2, Line2)> {
+    let (t0, _) = normal_form(&kept.first()?.lines[k]);
+    let (mut angles, mut offsets) = (Vec::with_capacity(kept.len()), Vec::with_capacity(kept.len()));
+    for f in kept {
+        let (mut t, mut r) = normal_form(&f.lines[k]);
+        if (t - t0).cos() < 0.0 {
+            t += std::f64::consts::PI;
+            r = -r;
+        }
+        angles.push([f.station, t0 + (t - t0).sin().atan2((t - t0).cos())]);
+        offsets.push([f.station, r]);
+    }
+    Some((robust::robust_line(&angles, None)?.line, robust::robust_line(&offsets, None)?.line))
+}
+
+/// Face line at `station` on a [`guess_trend`].
+pub fn on_trend(trend: &(Line2, Line2), station: f64) -> Option<Line2> {
+    Some(from_normal_form(trend.0.y_at(station)?, trend.1.y_at(station)?))
+}
+
 /// One slice's fit: a line per face, whether it was measured, and its statistics.
 #[derive(Debug, Clone)]
 pub struct SliceFit<const M: usize> {
