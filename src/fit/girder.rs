@@ -354,8 +354,8 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
             continue;
         }
-        // A slice that sees too little to place its own symmetry axis takes the nearest slice's: the axis frame follows the girder, so the offset of its plane of symmetry
-        // changes slowly along it.
+        // A slice that sees too little to place its own symmetry axis takes the nearest slice's: the axis
+        // frame follows the girder, so the offset of its plane of symmetry changes slowly along it.
         let c = own_axes[i].or_else(|| {
             (0..kept.len())
                 .filter(|&j| own_axes[j].is_some())
@@ -372,17 +372,21 @@ fn complete(fits: &[Option<SliceFit>], dropped: &mut Vec<DroppedSlice>) -> Vec<S
         // or shrinks an edge to under half its length with the nearest lines copied: on the foreign p2
         // girder, one side unseen, a deck top ran down through the flange underside), the copy is used;
         // a section that does not close simply even so is dropped, never lofted.
+        // Whether each face's mirror was seen nearer than the face itself (the same for both inferences).
+        let nearest: [Option<f64>; N] = std::array::from_fn(|k| nearest_measured(&kept, i, k));
+        let mirror_nearer: [bool; N] = std::array::from_fn(|k| {
+            let m = MIRROR[k];
+            m != k && nearest[m].is_some_and(|dm| nearest[k].is_none_or(|d| dm < d))
+        });
         let inferred = |trend: bool| {
             let (mut lines, mut counts) = (f.lines, [0usize; 3]);
             for k in (0..N).filter(|&k| !f.measured(k)) {
                 let m = MIRROR[k];
-                let (own, mirror) = (nearest_measured(&kept, i, k), nearest_measured(&kept, i, m));
-                let mirror_nearer = m != k && mirror.is_some_and(|dm| own.is_none_or(|d| dm < d));
                 if let (true, Some(c)) = (f.measured(m) && m != k, c) {
                     lines[k] = f.lines[m].mirrored(c);
                     counts[0] += 1;
                 } else if let (true, Some(c), Some(l)) =
-                    (mirror_nearer, c, super::section::neighbour_line(&kept, i, m, trend && (m == 3 || m == 4)))
+                    (mirror_nearer[k], c, super::section::neighbour_line(&kept, i, m, trend && (m == 3 || m == 4)))
                 {
                     // The mirror face was seen nearer than this one: the symmetric design is better
                     // evidence than this face's own line from far away (one girder side unseen over half

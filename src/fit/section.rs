@@ -96,6 +96,18 @@ fn normal_form(l: &Line2) -> (f64, f64) {
     (n[1].atan2(n[0]), n[0] * l.p[0] + n[1] * l.p[1])
 }
 
+/// `l`'s normal form with its normal on the side of angle `t0`: the turn from `t0` (within ±π/2) and the
+/// offset. A line's normal may point either way, and lines compared or interpolated in normal form must
+/// agree on it.
+fn normal_form_near(l: &Line2, t0: f64) -> (f64, f64) {
+    let (mut t, mut r) = normal_form(l);
+    if (t - t0).cos() < 0.0 {
+        t += std::f64::consts::PI;
+        r = -r;
+    }
+    ((t - t0).sin().atan2((t - t0).cos()), r)
+}
+
 fn from_normal_form(th: f64, rho: f64) -> Line2 {
     let n = [th.cos(), th.sin()];
     Line2 { p: [n[0] * rho, n[1] * rho], d: [-n[1], n[0]] }
@@ -106,12 +118,8 @@ fn from_normal_form(th: f64, rho: f64) -> Line2 {
 /// through a right angle halfway — which happened to lines through the origin, where a sign convention on
 /// the offset flips the normal between two slices.
 pub fn lerp_line(a: &Line2, b: &Line2, t: f64) -> Line2 {
-    let ((ta, ra), (mut tb, mut rb)) = (normal_form(a), normal_form(b));
-    if (tb - ta).cos() < 0.0 {
-        tb += std::f64::consts::PI;
-        rb = -rb;
-    }
-    let turn = (tb - ta).sin().atan2((tb - ta).cos());
+    let (ta, ra) = normal_form(a);
+    let (turn, rb) = normal_form_near(b, ta);
     from_normal_form(ta + t * turn, ra + t * (rb - ra))
 }
 
@@ -123,12 +131,8 @@ pub fn guess_trend<const M: usize>(kept: &[&SliceFit<M>], k: usize) -> Option<(L
     let (t0, _) = normal_form(&kept.first()?.lines[k]);
     let (mut angles, mut offsets) = (Vec::with_capacity(kept.len()), Vec::with_capacity(kept.len()));
     for f in kept {
-        let (mut t, mut r) = normal_form(&f.lines[k]);
-        if (t - t0).cos() < 0.0 {
-            t += std::f64::consts::PI;
-            r = -r;
-        }
-        angles.push([f.station, t0 + (t - t0).sin().atan2((t - t0).cos())]);
+        let (turn, r) = normal_form_near(&f.lines[k], t0);
+        angles.push([f.station, t0 + turn]);
         offsets.push([f.station, r]);
     }
     Some((robust::robust_line(&angles, None)?.line, robust::robust_line(&offsets, None)?.line))
@@ -205,12 +209,7 @@ pub fn extrapolated_line<const M: usize>(
     // Normal forms aligned with the nearest slice's (a line's normal may point either way).
     let (t0, _) = normal_form(&near.lines[k]);
     let sample = |j: usize| {
-        let (mut t, mut r) = normal_form(&kept[j].lines[k]);
-        if (t - t0).cos() < 0.0 {
-            t += std::f64::consts::PI;
-            r = -r;
-        }
-        let turn = (t - t0).sin().atan2((t - t0).cos());
+        let (turn, r) = normal_form_near(&kept[j].lines[k], t0);
         (kept[j].station, t0 + turn, r)
     };
     let mut scatter: Vec<f64> =
