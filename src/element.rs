@@ -118,6 +118,42 @@ pub struct Pier {
     pub fillet_radii: Option<[f64; 4]>,
 }
 
+/// One horizontal slice of a circular column: the centre of its circle on the column axis and its radius.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ColumnSection {
+    /// Height along the column axis from the axis start, m.
+    pub station: f64,
+    /// Centre of the slice's circle, world; inferred where the slice held too little of the mantle.
+    pub centre: Vertex,
+    /// Radius, m.
+    pub radius: f64,
+}
+
+/// A circular pier column, straight or tapered: a circle per slice along its axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Column {
+    /// 1-based pier number (columns and rectangular piers share one numbering).
+    pub index: u32,
+    pub axis: Axis,
+    pub sections: Vec<ColumnSection>,
+    /// Lower and upper end of the solid (may lie beyond the fitted sections).
+    pub bottom: Extent,
+    pub top: Extent,
+}
+
+/// A rectangular spread footing: a vertical prism over a plan rectangle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PadFooting {
+    pub index: u32,
+    /// Plan corners (E, N), m, counter-clockwise seen from above.
+    pub corners: [[f64; 2]; 4],
+    /// Per corner: measured when both of its faces were fitted on points, else inferred.
+    pub corner_status: [VertexStatus; 4],
+    /// Bottom and top height, m (world).
+    pub z_min: f64,
+    pub z_max: f64,
+}
+
 /// A horizontal circle of a cylindrical footing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Circle {
@@ -166,7 +202,9 @@ pub struct Contour {
 pub enum Geometry {
     GirderSegment(GirderSegment),
     Pier(Pier),
+    Column(Column),
     Footing(Footing),
+    PadFooting(PadFooting),
     Terrain(Terrain),
 }
 
@@ -229,8 +267,8 @@ impl ElementDef {
     pub fn class(&self) -> ElementClass {
         match self.geometry {
             Geometry::GirderSegment(_) => ElementClass::Girder,
-            Geometry::Pier(_) => ElementClass::Pier,
-            Geometry::Footing(_) => ElementClass::Foundation,
+            Geometry::Pier(_) | Geometry::Column(_) => ElementClass::Pier,
+            Geometry::Footing(_) | Geometry::PadFooting(_) => ElementClass::Foundation,
             Geometry::Terrain(_) => ElementClass::Terrain,
         }
     }
@@ -407,6 +445,17 @@ fn validate_alignment(a: &AlignmentDef) -> std::result::Result<(), (String, Stri
     Ok(())
 }
 
+/// The signed area of a plan polygon, positive counter-clockwise.
+fn signed_area(p: &[[f64; 2]]) -> f64 {
+    (0..p.len())
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
 fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> {
     let bad = |k: String| Err((k, "not a finite number".to_string()));
     match g {
@@ -429,6 +478,31 @@ fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> 
                 if sec.corners.iter().any(|v| !finite(&v.p)) {
                     return bad(format!("geometry.sections[{k}].corners"));
                 }
+            }
+        }
+        Geometry::Column(c) => {
+            check_axis(&c.axis)?;
+            check_stations(c.sections.iter().map(|x| x.station), "sections")?;
+            if !(c.top.station > c.bottom.station) {
+                return Err(("geometry.top.station".into(), "top must lie above bottom".into()));
+            }
+            if let Some(k) = c.sections.iter().position(|x| !(x.radius > 0.0) || !finite(&x.centre.p)) {
+                return Err((format!("geometry.sections[{k}]"), "radius must be positive and centre finite".into()));
+            }
+        }
+        Geometry::PadFooting(f) => {
+            if !(f.z_max > f.z_min) {
+                return Err(("geometry.z_max".into(), "z_max must exceed z_min".into()));
+            }
+            if f.corners.iter().any(|c| !finite(c)) {
+                return bad("geometry.corners".into());
+            }
+            let ring: Vec<[f64; 2]> = f.corners.to_vec();
+            if !(crate::base::robust::is_simple_polygon(&ring) && signed_area(&ring) > 0.0) {
+                return Err((
+                    "geometry.corners".into(),
+                    "the corners must go counter-clockwise around the footing without crossing".into(),
+                ));
             }
         }
         Geometry::Footing(f) => {

@@ -124,6 +124,13 @@ fn print_summary(set: &ElementSet) {
             Geometry::Pier(p) => {
                 format!("{} sections, {:.2} m high", p.sections.len(), p.top.station - p.bottom.station)
             }
+            Geometry::Column(c) => format!(
+                "{} circles, r {:.3} m, {:.2} m high",
+                c.sections.len(),
+                c.sections.iter().map(|x| x.radius).sum::<f64>() / c.sections.len() as f64,
+                c.top.station - c.bottom.station
+            ),
+            Geometry::PadFooting(f) => format!("rectangle, {:.2} m high", f.z_max - f.z_min),
             Geometry::Footing(f) => format!(
                 "{} circles, r {:.3} m",
                 f.circles.len(),

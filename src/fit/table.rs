@@ -115,7 +115,9 @@ fn kind_name(e: &ElementDef) -> &'static str {
     match e.geometry {
         Geometry::GirderSegment(_) => "girder_segment",
         Geometry::Pier(_) => "pier",
+        Geometry::Column(_) => "column",
         Geometry::Footing(_) => "footing",
+        Geometry::PadFooting(_) => "pad_footing",
         Geometry::Terrain(_) => "terrain",
     }
 }

@@ -444,7 +444,7 @@ pub fn fit_elements(set: &ElementSet) -> Option<AlignmentDef> {
         .iter()
         .filter_map(|e| match &e.geometry {
             Geometry::GirderSegment(g) => Some(g),
-            Geometry::Pier(_) | Geometry::Footing(_) | Geometry::Terrain(_) => None,
+            _ => None,
         })
         .collect();
     girder.sort_by_key(|g| g.index);

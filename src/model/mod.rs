@@ -22,7 +22,8 @@ pub mod tin;
 use crate::base::loft::{self, Cap};
 use crate::base::mesh::{self, Kind, MIN_ANGLE_DEG, Mesh, dot, norm, polygon_area, sub};
 use crate::element::{
-    Axis, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, Pier, Provenance, Terrain,
+    Axis, Column, ElementClass, ElementDef, ElementSet, FitQuality, Footing, Geometry, GirderSegment, PadFooting, Pier,
+    Provenance, Terrain,
 };
 
 /// Sections used for the regression that extends a solid beyond its fitted sections (the reference
@@ -280,7 +281,9 @@ pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
         let made = match &e.geometry {
             Geometry::GirderSegment(_) => continue,
             Geometry::Pier(p) => pier_solid(e, p, &frame, opts),
+            Geometry::Column(c) => column_solid(e, c, &frame, opts),
             Geometry::Footing(f) => footing_solid(e, f, &frame, opts),
+            Geometry::PadFooting(f) => pad_footing_solid(e, f, &frame),
             Geometry::Terrain(t) => terrain_solid(e, t, &frame),
         };
         solids[i] = Some(made.map_err(err)?);
@@ -327,6 +330,10 @@ fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
     match g {
         Geometry::GirderSegment(s) => s.sections.iter().flat_map(|x| x.points.iter().map(|v| v.p)).collect(),
         Geometry::Pier(p) => p.sections.iter().flat_map(|x| x.corners.iter().map(|v| v.p)).collect(),
+        Geometry::Column(c) => c.sections.iter().map(|x| x.centre.p).collect(),
+        Geometry::PadFooting(f) => {
+            f.corners.iter().flat_map(|c| [[c[0], c[1], f.z_min], [c[0], c[1], f.z_max]]).collect()
+        }
         Geometry::Footing(f) => f
             .circles
             .iter()
@@ -564,6 +571,89 @@ fn pier_solid(e: &ElementDef, p: &Pier, frame: &LocalFrame, opts: &Options) -> R
     let length = p.top.station - p.bottom.station;
     let mut solid = lofted_solid(e, p.index, &secs, Cap::EarClip, |m, secs| beam_quantities(m, secs, length))?;
     solid.slice_spacing = median_spacing(p.sections.iter().map(|s| s.station));
+    Ok(solid)
+}
+
+/// A circular column: an exact cylinder when it is plumb and its circles agree within the cylinder
+/// tolerance over the whole height (IFC writes it as an extruded circle profile), else the loft of its
+/// circles, each with the vertex count that keeps the widest within the sagitta.
+fn column_solid(e: &ElementDef, c: &Column, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
+    let length = c.top.station - c.bottom.station;
+    let at = |s: f64| frame.to_local(std::array::from_fn(|i| c.axis.origin[i] + s * c.axis.direction[i]));
+    let mut solid = match straight_column(c, opts.cylinder_tolerance) {
+        Some(r) => {
+            let base = at(c.bottom.station);
+            let height = at(c.top.station)[2] - base[2];
+            let cylinder = Cylinder { base, radius: r, height };
+            let mesh = cylinder.mesh(opts.circle_sagitta)?;
+            mesh.check(Kind::Solid)?;
+            let area = std::f64::consts::PI * r * r;
+            let lateral = std::f64::consts::TAU * r * height;
+            let quantities = Quantities {
+                length,
+                width: Some(2.0 * r),
+                height: None,
+                cross_section_area: Some(area),
+                section_areas: vec![area, area],
+                outer_surface_area: lateral,
+                gross_surface_area: lateral + 2.0 * area,
+                volume: Some(area * height),
+            };
+            solid_of(e, c.index, Body::Cylinder { cylinder, mesh }, quantities)
+        }
+        None => {
+            let r_max = c.sections.iter().map(|x| x.radius).fold(0.0, f64::max);
+            let n = circle_vertices(r_max, opts.circle_sagitta);
+            let fitted: Vec<Section> = c
+                .sections
+                .iter()
+                .map(|x| Section { s: x.station, ring: circle_ring(frame.to_local(x.centre.p), x.radius, n) })
+                .collect();
+            let secs = sections_between(&fitted, c.bottom.station, c.top.station);
+            lofted_solid(e, c.index, &secs, Cap::Fan, |m, secs| {
+                let mut q = beam_quantities(m, secs, length);
+                q.width = Some(2.0 * r_max);
+                q
+            })?
+        }
+    };
+    solid.slice_spacing = median_spacing(c.sections.iter().map(|s| s.station));
+    Ok(solid)
+}
+
+/// The mean radius of a column whose axis is plumb and whose circles all lie within `tol` of one vertical
+/// cylinder (centre and radius).
+fn straight_column(c: &Column, tol: f64) -> Option<f64> {
+    let plumb = c.axis.direction[2] / c.axis.direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let n = c.sections.len() as f64;
+    let r = c.sections.iter().map(|x| x.radius).sum::<f64>() / n;
+    let cx = c.sections.iter().map(|x| x.centre.p[0]).sum::<f64>() / n;
+    let cy = c.sections.iter().map(|x| x.centre.p[1]).sum::<f64>() / n;
+    let height = c.top.station - c.bottom.station;
+    let ok = (1.0 - plumb) * height < tol
+        && c.sections
+            .iter()
+            .all(|x| (x.radius - r).abs() <= tol && (x.centre.p[0] - cx).hypot(x.centre.p[1] - cy) <= tol);
+    ok.then_some(r)
+}
+
+/// A rectangular spread footing: the prism of its plan rectangle from `z_min` to `z_max`.
+fn pad_footing_solid(e: &ElementDef, f: &PadFooting, frame: &LocalFrame) -> Result<Solid, String> {
+    let ring = |z: f64| -> Vec<[f64; 3]> { f.corners.iter().map(|c| frame.to_local([c[0], c[1], z])).collect() };
+    let height = f.z_max - f.z_min;
+    let side =
+        |k: usize| (f.corners[(k + 1) % 4][0] - f.corners[k][0]).hypot(f.corners[(k + 1) % 4][1] - f.corners[k][1]);
+    let (a, b) = ((side(0) + side(2)) / 2.0, (side(1) + side(3)) / 2.0);
+    let secs = [Section { s: f.z_min, ring: ring(f.z_min) }, Section { s: f.z_max, ring: ring(f.z_max) }];
+    let mut solid = lofted_solid(e, f.index, &secs, Cap::EarClip, |m, secs| {
+        let mut q = beam_quantities(m, secs, height);
+        q.length = a.max(b);
+        q.width = Some(a.min(b));
+        q.height = Some(height);
+        q.cross_section_area = secs.first().map(|s| polygon_area(&s.ring));
+        q
+    })?;
+    solid.slice_spacing = None;
     Ok(solid)
 }
 

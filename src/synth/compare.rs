@@ -88,7 +88,8 @@ pub fn errors(set: &ElementSet, truth: &Truth) -> Vec<ClassError> {
                     }
                 }
             }
-            Geometry::Terrain(_) => {}
+            // The synthetic bridges have no circular columns or rectangular footings yet.
+            Geometry::Column(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => {}
         }
     }
     by.into_iter().filter_map(|((class, what), errs)| stats(class, what, &errs)).collect()
