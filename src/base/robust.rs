@@ -375,6 +375,21 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
     geometric_circle(pts, start)
 }
 
+/// Share of the 36 sectors of 10° around the circle (`c`, `r`) that hold a point within `band` of it: how
+/// much of the circle the points show (a third for a column seen from one side, near 0 for a flat face
+/// that a huge circle happens to fit).
+pub fn arc_cover(pts: &[P2], c: P2, r: f64, band: f64) -> f64 {
+    let mut sectors = [false; 36];
+    for p in pts {
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        if (dx.hypot(dy) - r).abs() <= band {
+            let a = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
+            sectors[((a / std::f64::consts::TAU * 36.0) as usize).min(35)] = true;
+        }
+    }
+    sectors.iter().filter(|&&s| s).count() as f64 / 36.0
+}
+
 /// Whether the closed polygon `p` is simple: no two non-adjacent edges cross. Collinear runs (as from
 /// split edges) are fine, and crossings closer than 1e-12 m² in the cross products do not count. A
 /// section ring that fails this cannot be lofted or triangulated, so every stage that builds one checks.

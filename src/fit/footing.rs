@@ -33,6 +33,9 @@ impl Fitter for FootingFitter<'_> {
         for p in &pts.xyz {
             slabs[(((p[2] - lo) / sp) as usize).min(n - 1)].push([p[0], p[1]]);
         }
+        if !super::column::is_round(&slabs, 11) {
+            return super::pad_footing::fit(pts, index, self.cfg);
+        }
         let mut rng = Rng::new(11);
         let (mut circles, mut dropped) = (Vec::new(), Vec::new());
         for (k, s) in slabs.iter().enumerate() {
@@ -119,7 +122,7 @@ fn z_extent(pts: &Points, circles: &[Circle]) -> (f64, f64) {
 
 /// The median of the heights in the `window`-wide band holding most of them, when that band holds at
 /// least [`MIN_POINTS`] (a face, not a few stray returns). Reorders `z`.
-fn densest_height(z: &mut [f64], window: f64) -> Option<f64> {
+pub(super) fn densest_height(z: &mut [f64], window: f64) -> Option<f64> {
     z.sort_by(f64::total_cmp);
     let (mut best, mut at, mut j) = (0usize, 0usize, 0usize);
     for i in 0..z.len() {

@@ -8,10 +8,12 @@
 //! The kind of a file comes from its name ([`Kind::from_path`]), as a hand-segmented folder names them.
 
 pub mod centreline;
+pub(crate) mod column;
 pub(crate) mod fillet;
 pub mod footing;
 pub mod girder;
 pub(crate) mod hidden_face;
+pub(crate) mod pad_footing;
 pub mod pier;
 pub(crate) mod section;
 pub mod table;

@@ -22,17 +22,17 @@ const CORNER: f64 = 0.15;
 
 /// Horizontal frame of the pier: `u` along its long side, `v` across.
 #[derive(Debug, Clone, Copy)]
-struct Frame2 {
-    o: P2,
-    d: P2,
+pub(super) struct Frame2 {
+    pub(super) o: P2,
+    pub(super) d: P2,
 }
 
 impl Frame2 {
-    fn to_uv(self, p: [f64; 3]) -> P2 {
+    pub(super) fn to_uv(self, p: [f64; 3]) -> P2 {
         let (dx, dy) = (p[0] - self.o[0], p[1] - self.o[1]);
         [dx * self.d[0] + dy * self.d[1], -dx * self.d[1] + dy * self.d[0]]
     }
-    fn to_xy(self, q: P2) -> P2 {
+    pub(super) fn to_xy(self, q: P2) -> P2 {
         [self.o[0] + q[0] * self.d[0] - q[1] * self.d[1], self.o[1] + q[0] * self.d[1] + q[1] * self.d[0]]
     }
 }
@@ -41,10 +41,10 @@ impl Frame2 {
 type Sections = (Vec<PierSection>, FitQuality, Option<[f64; 4]>);
 
 /// Points of one horizontal slice in the pier's plan frame, at its height.
-type Slice = (f64, Vec<P2>);
+pub(super) type Slice = (f64, Vec<P2>);
 
 /// The height range holding the pier: first and last 0.1 m bin with a tenth of the median bin's points.
-fn z_range(pts: &Points) -> Option<(f64, f64)> {
+pub(super) fn z_range(pts: &Points) -> Option<(f64, f64)> {
     robust::dense_extent(pts.xyz.iter().map(|p| p[2]).collect(), 100_000)
 }
 
@@ -83,7 +83,7 @@ const SLICE_POINTS: usize = 120;
 /// sparse that the median slice holds fewer than [`SLICE_POINTS`]. Slices at the ends whose points do not
 /// reach both halves of the slab (the pier ends inside it, so their points sit off the slice's height)
 /// are left empty and returned apart. Also returns the half thickness used.
-fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Vec<Slice>, Vec<f64>, f64) {
+pub(super) fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Vec<Slice>, Vec<f64>, f64) {
     let spacing = cfg.slice_spacing;
     let collect = |half: f64| {
         let mut raw: Vec<(f64, Vec<P2>, [f64; 2])> =
@@ -118,7 +118,7 @@ fn slices(pts: &Points, frame: &Frame2, z0: f64, n: usize, cfg: &PierFit) -> (Ve
 }
 
 /// First guess of the four face lines from the 2nd and 98th percentiles of the slice in the pier frame.
-fn initial_rectangle(pts: &[P2]) -> Option<[Line2; 4]> {
+pub(super) fn initial_rectangle(pts: &[P2]) -> Option<[Line2; 4]> {
     if pts.len() < 16 {
         return None;
     }
@@ -143,6 +143,9 @@ impl Fitter for PierFitter<'_> {
         let cfg = self.cfg;
         if pts.xyz.len() < 50 {
             return Err(format!("a pier needs at least 50 points, the cloud has {}", pts.xyz.len()));
+        }
+        if super::column::is_round(&super::column::plan_slices(pts, cfg), u64::from(index)) {
+            return super::column::fit(pts, index, cfg);
         }
         let (o, d) = robust::footprint_direction(pts.xyz.iter().map(|q| [q[0], q[1]]), 0.05)
             .ok_or("no pier orientation in the footprint")?;
@@ -219,7 +222,7 @@ fn centre(s: &PierSection) -> [f64; 3] {
 
 /// Axis: the least-squares line through the section centres, pointing up, starting at height `z0`
 /// `zb` (the pier's lowest points, world height).
-fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
+pub(super) fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
     let n = c.len() as f64;
     let m: [f64; 3] = std::array::from_fn(|i| c.iter().map(|p| p[i]).sum::<f64>() / n);
     let mut cov = nalgebra::Matrix3::<f64>::zeros();
@@ -364,41 +367,103 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
         })
         .flatten()
         .collect();
-    let footings: Vec<(P2, f64, f64)> = elements
-        .iter()
-        .filter_map(|e| match &e.geometry {
-            Geometry::Footing(f) => f.circles.last().map(|c| (c.centre, c.radius, f.z_max)),
-            _ => None,
-        })
-        .collect();
+    let footings: Vec<Footprint> = elements.iter().filter_map(|e| Footprint::of(&e.geometry)).collect();
     let terrains: Vec<Terrain> = elements
         .iter()
         .filter_map(|e| if let Geometry::Terrain(t) = &e.geometry { Some(t.clone()) } else { None })
         .collect();
     for e in elements.iter_mut() {
-        let Geometry::Pier(p) = &mut e.geometry else { continue };
-        let (Some(first), Some(last)) = (p.sections.first(), p.sections.last()) else { continue };
-        let (cb, ct) = (centre(first), centre(last));
+        let Some(p) = Standing::of(&mut e.geometry) else { continue };
+        let Some(cb) = p.bottom_ring.last().copied() else { continue };
         let dz = p.axis.direction[2];
         // The soffit may rise towards the pier's ends (a haunch peak over the pier): the pier reaches the
         // highest soffit over its top section, so no gap shows under it.
-        let highest = corners_and_centre(last, ct).filter_map(|c| soffit_above(&soffits, c)).reduce(f64::max);
+        let highest = p.top_ring.iter().filter_map(|c| soffit_above(&soffits, *c)).reduce(f64::max);
         if let Some(z) = highest {
             let s = (z - p.axis.origin[2]) / dz;
             if (s - p.top.station).abs() <= NEIGHBOUR_REACH {
-                p.top = Extent { station: s, source: ExtentSource::GirderSoffit };
+                *p.top = Extent { station: s, source: ExtentSource::GirderSoffit };
             }
         }
-        let below = footings
-            .iter()
-            .find(|(c, r, _)| (cb[0] - c[0]).hypot(cb[1] - c[1]) < *r)
-            .map(|f| (f.2, ExtentSource::Foundation))
-            .or_else(|| lowest_ground(&terrains, corners_and_centre(first, cb)).map(|z| (z, ExtentSource::Terrain)));
+        let below =
+            footings.iter().find(|f| f.holds([cb[0], cb[1]])).map(|f| (f.top(), ExtentSource::Foundation)).or_else(
+                || lowest_ground(&terrains, p.bottom_ring.iter().copied()).map(|z| (z, ExtentSource::Terrain)),
+            );
         if let Some((z, source)) = below {
             let s = (z - p.axis.origin[2]) / dz;
             if (s - p.bottom.station).abs() <= NEIGHBOUR_REACH && s < p.top.station {
-                p.bottom = Extent { station: s, source };
+                *p.bottom = Extent { station: s, source };
             }
+        }
+    }
+}
+
+/// The plan outline and top height of a footing, which a pier foot inside it stands on.
+enum Footprint {
+    Circle { centre: P2, radius: f64, top: f64 },
+    Polygon { corners: [P2; 4], top: f64 },
+}
+
+impl Footprint {
+    fn of(g: &Geometry) -> Option<Footprint> {
+        match g {
+            Geometry::Footing(f) => {
+                f.circles.last().map(|c| Footprint::Circle { centre: c.centre, radius: c.radius, top: f.z_max })
+            }
+            Geometry::PadFooting(f) => Some(Footprint::Polygon { corners: f.corners, top: f.z_max }),
+            _ => None,
+        }
+    }
+    fn top(&self) -> f64 {
+        match self {
+            Footprint::Circle { top, .. } | Footprint::Polygon { top, .. } => *top,
+        }
+    }
+    fn holds(&self, p: P2) -> bool {
+        match self {
+            Footprint::Circle { centre, radius, .. } => (p[0] - centre[0]).hypot(p[1] - centre[1]) < *radius,
+            Footprint::Polygon { corners, .. } => (0..4).all(|k| {
+                let (a, b) = (corners[k], corners[(k + 1) % 4]);
+                (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0.0
+            }),
+        }
+    }
+}
+
+/// A pier or column as [`attach_extents`] sees it: its axis, its extents to set, and the positions to look
+/// up neighbours at over its bottom and top section (the corners or points around the circle, the centre
+/// last).
+struct Standing<'a> {
+    axis: Axis,
+    bottom: &'a mut Extent,
+    top: &'a mut Extent,
+    bottom_ring: Vec<[f64; 3]>,
+    top_ring: Vec<[f64; 3]>,
+}
+
+impl<'a> Standing<'a> {
+    fn of(g: &'a mut Geometry) -> Option<Standing<'a>> {
+        match g {
+            Geometry::Pier(p) => {
+                let ring = |s: &PierSection| corners_and_centre(s, centre(s)).collect::<Vec<_>>();
+                let (b, t) = (ring(p.sections.first()?), ring(p.sections.last()?));
+                Some(Standing { axis: p.axis, bottom: &mut p.bottom, top: &mut p.top, bottom_ring: b, top_ring: t })
+            }
+            Geometry::Column(c) => {
+                let ring = |s: &ColumnSection| {
+                    let c = s.centre.p;
+                    (0..8)
+                        .map(|k| {
+                            let a = std::f64::consts::TAU * k as f64 / 8.0;
+                            [c[0] + s.radius * a.cos(), c[1] + s.radius * a.sin(), c[2]]
+                        })
+                        .chain(std::iter::once(c))
+                        .collect::<Vec<_>>()
+                };
+                let (b, t) = (ring(c.sections.first()?), ring(c.sections.last()?));
+                Some(Standing { axis: c.axis, bottom: &mut c.bottom, top: &mut c.top, bottom_ring: b, top_ring: t })
+            }
+            _ => None,
         }
     }
 }

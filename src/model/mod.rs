@@ -137,6 +137,9 @@ pub fn circle_ring(c: [f64; 3], r: f64, n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// Longest side band of a circle prism in edge lengths of its polygon.
+const PRISM_ASPECT: f64 = 50.0;
+
 /// The closed, outward prism of the circle of `radius` about the origin in the xy plane swept by `sweep`
 /// (an extrusion): [`circle_vertices`] per ring for the `sagitta`, fan caps from the ring centres. Shared by
 /// the model's cylinders and the IFC reader's extruded circle profiles, so both give the same triangles.
@@ -146,9 +149,19 @@ pub fn circle_prism(radius: f64, sweep: [f64; 3], sagitta: f64) -> Result<Mesh, 
             "a circle prism needs a positive radius and a sweep out of its plane (radius {radius}, sweep {sweep:?})"
         ));
     }
-    let base = circle_ring([0.0; 3], radius, circle_vertices(radius, sagitta));
-    let top: Vec<[f64; 3]> = base.iter().map(|p| mesh::add(*p, sweep)).collect();
-    let mut m = loft::loft(&[base, top], Cap::Fan)?;
+    let n = circle_vertices(radius, sagitta);
+    let base = circle_ring([0.0; 3], radius, n);
+    // A tall prism in one band would have needle side triangles (a 15 m column with 25 mm edges: 0.1°):
+    // intermediate rings keep every side triangle's smallest angle above about 1°.
+    let edge = std::f64::consts::TAU * radius / n as f64;
+    let bands = (norm(sweep) / (PRISM_ASPECT * edge)).ceil().max(1.0) as usize;
+    let rings: Vec<Vec<[f64; 3]>> = (0..=bands)
+        .map(|k| {
+            let t = mesh::scale(sweep, k as f64 / bands as f64);
+            base.iter().map(|p| mesh::add(*p, t)).collect()
+        })
+        .collect();
+    let mut m = loft::loft(&rings, Cap::Fan)?;
     if sweep[2] < 0.0 {
         m.flip();
     }

@@ -39,26 +39,13 @@ pub fn fit(candidates: &[P2], foot: &Hull, seed: u64) -> Option<Cylinder> {
     let band = (3.0 * f.rms).clamp(0.01, 0.05);
     let on =
         candidates.iter().filter(|p| ((p[0] - f.centre[0]).hypot(p[1] - f.centre[1]) - f.radius).abs() <= band).count();
-    let angles = angular_cover(candidates, f.centre, f.radius, band);
+    let angles = robust::arc_cover(candidates, f.centre, f.radius, band);
     (inside && on >= 50 && on * 5 >= candidates.len() && angles >= 0.2).then_some(Cylinder {
         centre: f.centre,
         radius: f.radius,
         top: f64::NAN,
         band,
     })
-}
-
-/// Share of 10° sectors around the circle holding mantle points.
-fn angular_cover(pts: &[P2], c: P2, r: f64, band: f64) -> f64 {
-    let mut sectors = [false; 36];
-    for p in pts {
-        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-        if (dx.hypot(dy) - r).abs() <= band {
-            let a = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
-            sectors[((a / std::f64::consts::TAU * 36.0) as usize).min(35)] = true;
-        }
-    }
-    sectors.iter().filter(|&&s| s).count() as f64 / 36.0
 }
 
 impl Cylinder {

@@ -1,5 +1,5 @@
 //! Fitting hand-segmented clouds of a bridge asbuilt did not generate (the shared foreign-scans case
-//! p1: an independent simulator's scanner, terrain and vegetation) against that simulator's truth:
+//! p1 and p3: an independent simulator's scanner, terrain and vegetation) against that simulator's truth:
 //! the footing's top, the terrain's cover of the region of interest, and where the piers end below.
 //! Reads `../shared/foreign-scans` beside the crate (or `$ASBUILT_FOREIGN_SCANS`) and skips, saying
 //! why, when it is absent. p1's girder cloud (1.5 M points) is left out to keep the test fast; p2's is fitted,
@@ -10,7 +10,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use asbuilt::config::Fit;
-use asbuilt::element::{ElementDef, Geometry};
+use asbuilt::element::{ElementDef, ExtentSource, Geometry};
 use asbuilt::fit::terrain::{Roi, height_at};
 use asbuilt::fit::{Kind, Points, fit_points, fit_points_in, pier};
 use std::path::{Path, PathBuf};
@@ -161,4 +161,70 @@ fn foreign_p2_one_sided_girder_stays_on_its_axis() {
     );
     assert!(model.is_ok(), "the fitted girder does not model: {:?}", model.err());
     eprintln!("p2 girder: worst centre offset {:.3} m, worst web-top half width error {:.3} m", worst.0, worst.1);
+}
+
+/// The truth's pier or footing record named `name`.
+fn truth_named<'a>(truth: &'a serde_json::Value, list: &str, name: &str) -> &'a serde_json::Value {
+    truth[list].as_array().expect("a list").iter().find(|p| p["name"] == name).expect("a truth record")
+}
+
+#[test]
+fn foreign_p3_circular_columns_and_rectangular_footings() {
+    // p3: four spans on mixed supports; three circular columns stand on a rectangular footing, a wall on
+    // another, twin walls on a cylinder. Each pier and footing is told round or rectangular from its own
+    // slices, and the columns stand on the footing's top.
+    let Some(dir) = case_dir("p3") else { return };
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
+            .expect("truth JSON");
+    let cfg = Fit::default();
+    let mut elements: Vec<ElementDef> = Vec::new();
+    for f in truth["foundations"].as_array().expect("foundations") {
+        let name = f["name"].as_str().expect("a name");
+        let index: u32 = name.trim_start_matches("foundation_").parse().expect("a number");
+        let fitted = fit_points(Kind::Footing, &points(&dir, name), index, Path::new(name), &cfg).expect("a footing");
+        let top = num(&f["zmax"]);
+        match (&fitted[0].geometry, f["type"].as_str()) {
+            (Geometry::Footing(c), Some("cylinder")) => {
+                let r = c.circles.iter().map(|c| c.radius).sum::<f64>() / c.circles.len() as f64;
+                assert!((r - num(&f["radius"])).abs() < 0.005, "{name}: radius {r:.4} m, truth {}", f["radius"]);
+                assert!((c.z_max - top).abs() < 0.005, "{name}: top {:.4} m, truth {top:.4} m", c.z_max);
+            }
+            (Geometry::PadFooting(p), Some("rect")) => {
+                for t in f["corners_xy"].as_array().expect("corners") {
+                    let (x, y) = (num(&t[0]), num(&t[1]));
+                    let d = p.corners.iter().map(|c| (c[0] - x).hypot(c[1] - y)).fold(f64::INFINITY, f64::min);
+                    assert!(d < 0.01, "{name}: the nearest fitted corner is {:.1} mm from the truth's", d * 1e3);
+                }
+                assert!((p.z_max - top).abs() < 0.005, "{name}: top {:.4} m, truth {top:.4} m", p.z_max);
+            }
+            (g, kind) => panic!("{name}: a {kind:?} footing fitted as {}", serde_json::to_value(g).unwrap()["kind"]),
+        }
+        elements.extend(fitted);
+    }
+    for p in truth["piers"].as_array().expect("piers") {
+        let name = p["name"].as_str().expect("a pier name");
+        let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
+        elements.extend(fit_points(Kind::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
+    }
+    pier::attach_extents(&mut elements);
+    for e in elements.iter().filter(|e| e.id.starts_with("pier_")) {
+        let t = truth_named(&truth, "piers", &e.id);
+        match (&e.geometry, t["shape"].as_str()) {
+            (Geometry::Column(c), Some("circle")) => {
+                let (r, centre) = (num(&t["radius"]), [num(&t["centre_xy"][0]), num(&t["centre_xy"][1])]);
+                for s in &c.sections {
+                    let off = (s.centre.p[0] - centre[0]).hypot(s.centre.p[1] - centre[1]);
+                    assert!(off < 0.005, "{}: a circle centre {:.1} mm off the truth axis", e.id, off * 1e3);
+                    assert!((s.radius - r).abs() < 0.003, "{}: radius {:.4} m, truth {r:.4} m", e.id, s.radius);
+                }
+                let bottom = c.axis.origin[2] + c.bottom.station * c.axis.direction[2];
+                let footing = num(&truth_named(&truth, "foundations", t["foundation"].as_str().unwrap())["zmax"]);
+                assert_eq!(c.bottom.source, ExtentSource::Foundation, "{}", e.id);
+                assert!((bottom - footing).abs() < 0.005, "{}: foot {bottom:.4} m, footing top {footing:.4} m", e.id);
+            }
+            (Geometry::Pier(_), Some("rect")) => {}
+            (g, shape) => panic!("{}: a {shape:?} pier fitted as {}", e.id, serde_json::to_value(g).unwrap()["kind"]),
+        }
+    }
 }

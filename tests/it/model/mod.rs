@@ -404,3 +404,86 @@ fn girder_volume_converges_quadratically_with_section_spacing() {
 }
 
 mod accuracy;
+
+/// A plumb column of `height` m at projected coordinates, its radius `r(t)` for `t` from 0 (foot) to 1.
+fn column(height: f64, r: impl Fn(f64) -> f64) -> ElementDef {
+    let o = [512345.678, 6612345.678, 250.0];
+    let n = 21;
+    let sections = (0..n)
+        .map(|k| {
+            let t = k as f64 / (n - 1) as f64;
+            let p = [o[0], o[1], o[2] + t * height];
+            ColumnSection { station: t * height, centre: Vertex { p, status: VertexStatus::Measured }, radius: r(t) }
+        })
+        .collect();
+    ElementDef {
+        id: "pier_5".into(),
+        name: "Pier 5".into(),
+        geometry: Geometry::Column(Column {
+            index: 5,
+            axis: Axis { origin: o, direction: [0.0, 0.0, 1.0] },
+            sections,
+            bottom: Extent { station: 0.0, source: ExtentSource::Foundation },
+            top: Extent { station: height, source: ExtentSource::GirderSoffit },
+        }),
+        quality: FitQuality::default(),
+        provenance: Provenance::default(),
+    }
+}
+
+#[test]
+fn columns_are_exact_cylinders_or_lofted_frustums_without_needles() {
+    // A tall straight column is one exact cylinder whose tessellation has no needle triangles (a 15 m
+    // mantle in one band of 25 mm edges would have 0.1° ones); a tapered one is lofted and holds the
+    // frustum's volume.
+    let straight = model::build(&ElementSet::new("T", 0, vec![column(15.0, |_| 0.8)]), &Options::default()).unwrap();
+    let s = solid(&straight, "pier_5");
+    let Body::Cylinder { cylinder, mesh } = &s.body else { panic!("not a cylinder: {:?}", s.body) };
+    assert!((cylinder.radius - 0.8).abs() < 1e-12 && (cylinder.height - 15.0).abs() < 1e-9);
+    assert_eq!(mesh.check(Kind::Solid), Ok(()));
+    assert!(mesh.min_angle() >= 0.3, "smallest angle {:.3}°", mesh.min_angle());
+    assert!(rel(s.quantities.volume.unwrap(), PI * 0.64 * 15.0) < 1e-12);
+    assert_eq!(s.class, ElementClass::Pier);
+
+    let tapered =
+        model::build(&ElementSet::new("T", 0, vec![column(12.0, |t| 0.9 - 0.2 * t)]), &Options::default()).unwrap();
+    let s = solid(&tapered, "pier_5");
+    assert!(matches!(s.body, Body::Loft(_)), "a tapered column is lofted");
+    // The inscribed polygons stay within the 0.1 mm sagitta of the circles: 2 × 0.1 mm / 0.7 m of the area.
+    let frustum = PI * 12.0 / 3.0 * (0.81 + 0.9 * 0.7 + 0.49);
+    assert!(rel(s.quantities.volume.unwrap(), frustum) < 3e-4, "{} vs {frustum}", s.quantities.volume.unwrap());
+}
+
+#[test]
+fn a_pad_footing_is_the_box_of_its_rectangle() {
+    let (a, b, h) = (6.3, 12.0, 1.5);
+    let (o, d) = ([512345.678, 6612345.678], [0.6f64, 0.8f64]);
+    let at = |u: f64, v: f64| [o[0] + u * d[0] - v * d[1], o[1] + u * d[1] + v * d[0]];
+    let pad = ElementDef {
+        id: "footing_2".into(),
+        name: "Footing 2".into(),
+        geometry: Geometry::PadFooting(PadFooting {
+            index: 2,
+            corners: [at(0.0, 0.0), at(a, 0.0), at(a, b), at(0.0, b)],
+            corner_status: [VertexStatus::Measured; 4],
+            z_min: 120.0,
+            z_max: 120.0 + h,
+        }),
+        quality: FitQuality::default(),
+        provenance: Provenance::default(),
+    };
+    let set = ElementSet::new("T", 0, vec![pad]);
+    assert_eq!(set.validate(), Ok(()));
+    let m = model::build(&set, &Options::default()).unwrap();
+    let s = solid(&m, "footing_2");
+    assert_eq!(s.class, ElementClass::Foundation);
+    assert_eq!(s.body.mesh().check(Kind::Solid), Ok(()));
+    assert!(rel(s.quantities.volume.unwrap(), a * b * h) < 1e-9);
+    assert!((s.quantities.length - b).abs() < 1e-9 && (s.quantities.width.unwrap() - a).abs() < 1e-9);
+    // Corners going clockwise are refused with the key named.
+    let mut cw = set.clone();
+    if let Geometry::PadFooting(p) = &mut cw.elements[0].geometry {
+        p.corners.reverse();
+    }
+    assert_eq!(cw.validate().unwrap_err().0, "elements[0].geometry.corners");
+}
