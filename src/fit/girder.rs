@@ -255,6 +255,66 @@ fn slices(sec: &[[f64; 3]], s_range: (f64, f64), cfg: &GirderFit) -> (Vec<(f64, 
     (out, half)
 }
 
+/// A face measured in fewer than this share of the fitted slices is looked for in thicker slabs.
+const THIN_FACE_SHARE: f64 = 0.5;
+/// Lengths of those slabs, in slice spacings: the face is taken from the thinnest that measures it.
+const THICK_SLABS: [usize; 2] = [2, 4];
+
+/// Faces too small for the slices' points (the edge faces of a wide deck: a few decimetres high, seen at a
+/// grazing angle, a handful of points in a slice that holds a thousand) are fitted in thicker slabs that
+/// tile the girder (one or two metres long, each point in one): such a face runs straight along the
+/// girder, so a slab of a metre or two measures it where one of ten centimetres sees only noise. Each
+/// slice takes the fit of the slab it lies in. Only faces that most slices left unmeasured are taken
+/// from the thick slabs; every other face keeps its thin-slice fit (a haunch's soffit changes too fast
+/// along the girder for a thick slab). On the foreign p3 deck (34 m wide) this measures the edges that
+/// were inferred 0.2-1.7 m off.
+fn thin_faces_from_thick_slabs(
+    sec: &[[f64; 3]],
+    raw: &[(f64, Vec<P2>)],
+    fits: &mut [Option<SliceFit>],
+    cfg: &GirderFit,
+) {
+    let Some(&(s0, _)) = raw.first() else { return };
+    for m in THICK_SLABS {
+        let fitted = fits.iter().flatten().count();
+        let thin: Vec<usize> = (0..N)
+            .filter(|&k| {
+                (fits.iter().flatten().filter(|f| f.measured(k)).count() as f64) < THIN_FACE_SHARE * fitted as f64
+            })
+            .collect();
+        if thin.is_empty() || fitted == 0 {
+            return;
+        }
+        let length = m as f64 * cfg.slice_spacing;
+        let thick = fit_slices(&tiling_slabs(sec, s0, length, raw.len().div_ceil(m) + 1), cfg.corner_exclusion);
+        for (i, f) in fits.iter_mut().enumerate() {
+            let (Some(f), Some(Some(t))) = (f.as_mut(), thick.get((i as f64 / m as f64).round() as usize)) else {
+                continue;
+            };
+            for &k in &thin {
+                if f.measured(k) || !t.measured(k) {
+                    continue;
+                }
+                f.lines[k] = t.lines[k];
+                f.fits[k] = t.fits[k];
+            }
+        }
+    }
+}
+
+/// `n` slabs of `length` centred every `length` from station `s0` (section coordinates), each point in
+/// the one nearest it.
+fn tiling_slabs(sec: &[[f64; 3]], s0: f64, length: f64, n: usize) -> Vec<(f64, Vec<P2>)> {
+    let mut out: Vec<(f64, Vec<P2>)> = (0..n).map(|k| (s0 + k as f64 * length, Vec::new())).collect();
+    for p in sec {
+        let k = ((p[0] - s0) / length).round();
+        if k >= 0.0 && (k as usize) < n {
+            out[k as usize].1.push([p[1], p[2]]);
+        }
+    }
+    out
+}
+
 /// The girder's real ends along the axis: the first and last 0.1 m station bin holding at least a tenth
 /// of the median bin's points, so stray points beyond the ends do not stretch it.
 fn station_range(sec: &[[f64; 3]]) -> Option<(f64, f64)> {
@@ -615,6 +675,7 @@ fn sectioned(pts: &Points, frame: AxisFrame, cfg: &GirderFit) -> std::result::Re
         let fits = fit_slices(&raw, cfg.corner_exclusion);
         (raw, half, fits)
     });
+    thin_faces_from_thick_slabs(&sec, &raw, &mut fits, cfg);
     let stations: Vec<f64> = raw.iter().map(|r| r.0).collect();
     let mut dropped = Vec::new();
     trim_ragged(&mut fits, &mut dropped, &stations);

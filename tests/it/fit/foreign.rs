@@ -228,3 +228,37 @@ fn foreign_p3_circular_columns_and_rectangular_footings() {
         }
     }
 }
+
+#[test]
+fn foreign_p3_wide_deck_edges_are_measured_where_they_are() {
+    // p3's deck is 34 m wide: its 0.39 m edge faces get a handful of points in a 0.1 m slice of a thousand,
+    // too few to fit, and were inferred 0.2-1.7 m inside the edge. Thicker slabs measure them.
+    let Some(dir) = case_dir("p3") else { return };
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
+            .expect("truth JSON");
+    let (o, d) = truth_axis(&truth);
+    let lateral = |p: [f64; 3]| -(p[0] - o[0]) * d[1] + (p[1] - o[1]) * d[0];
+    let edge = num(&truth["girder"]["deck_width"]) / 2.0;
+    let set = fit_points(Kind::Girder, &points(&dir, "girder"), 1, Path::new("girder"), &Fit::default())
+        .expect("the girder fits");
+    let mut worst = 0.0f64;
+    for e in &set {
+        let Geometry::GirderSegment(g) = &e.geometry else { continue };
+        for s in &g.sections {
+            for k in [2, 3, 5, 6] {
+                let off = lateral(s.points[k].p).abs() - edge;
+                worst = worst.max(off.abs());
+                assert!(
+                    off.abs() < 0.02,
+                    "{}: IP{} at {:.1} m is {:.0} mm off the deck edge",
+                    e.id,
+                    k + 1,
+                    s.station,
+                    off * 1e3
+                );
+            }
+        }
+    }
+    eprintln!("p3 girder: worst deck edge offset {:.1} mm", worst * 1e3);
+}
