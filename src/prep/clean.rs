@@ -214,6 +214,14 @@ pub fn radius(cloud: &PointCloud, r: f64, n: usize) -> Vec<usize> {
 /// within `r`. The cube pairs inside one 3×3×3 block are tested first; the outer ones only when the two
 /// cubes are not already in one component, which on a dense surface is nearly never.
 pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
+    let (keep, found, dropped) = fixed_radius_components(cloud, r, n);
+    let (keep, rescued, still) = rescue_sparse(cloud, keep, r, n);
+    (keep, found - dropped + rescued + still, still)
+}
+
+/// Components linked within the fixed radius `r`: the kept indices (ascending), the number of components
+/// and the number of those under `n` points.
+fn fixed_radius_components(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
     let raw = cloud.raw();
     if raw.is_empty() {
         return (Vec::new(), 0, 0);
@@ -255,6 +263,67 @@ pub fn min_cluster(cloud: &PointCloud, r: f64, n: usize) -> (Vec<usize>, usize, 
         .collect();
     keep.par_sort_unstable();
     (keep, found, dropped)
+}
+
+/// Link radius of a point in sampling spacings (its distance to its [`SPACING_NEIGHBOUR`]-th nearest
+/// neighbour): a surface sampled that coarsely is still one surface.
+const SPARSE_LINK: f64 = 2.0;
+/// The neighbour whose distance measures a point's sampling spacing (the 4th: across a scan grid's diagonal).
+const SPACING_NEIGHBOUR: usize = 4;
+
+/// Gives back the points of small components that are only small because the scan is sparse there: a
+/// fixed link radius cuts a surface far from every station (a pier at 60 m under a 0.19° step is sampled
+/// every 0.2 m) into pieces of a few points each, and would drop it whole (the foreign p3 case lost 621 k
+/// of 2.6 M points, its end piers and walls among them). Each dropped point links within the larger of `r`
+/// and [`SPARSE_LINK`] times its own sampling spacing; a point so linked to a kept point is kept, and
+/// dropped points so linked among themselves are kept when their component reaches `n`. Dense detached
+/// clusters (birds, dust, a passer-by) have a small spacing, keep the radius `r` and still go. Returns
+/// the kept indices (ascending), the number of components of dropped points given back (standing alone
+/// or joined to a kept one) and the number still dropped.
+fn rescue_sparse(cloud: &PointCloud, keep: Vec<usize>, r: f64, n: usize) -> (Vec<usize>, usize, usize) {
+    let raw = cloud.raw();
+    if keep.len() == raw.len() {
+        return (keep, 0, 0);
+    }
+    let Some(tree) = index(cloud) else { return (keep, 0, 0) };
+    let mut kept = vec![false; raw.len()];
+    keep.iter().for_each(|&i| kept[i] = true);
+    let dropped: Vec<usize> = (0..raw.len()).filter(|&i| !kept[i]).collect();
+    let slot: std::collections::HashMap<usize, u32> = dropped.iter().enumerate().map(|(k, &i)| (i, k as u32)).collect();
+    let links: Vec<Vec<u32>> = dropped
+        .par_iter()
+        .map(|&i| {
+            let p = at(raw, i);
+            let spacing = tree.knn(p, SPACING_NEIGHBOUR + 1).last().map_or(0.0, |&j| knn::dist2(p, at(raw, j)).sqrt());
+            let mut out = Vec::new();
+            tree.within(p, r.max(SPARSE_LINK * spacing), &mut out);
+            out
+        })
+        .collect();
+    let mut sets = Sets::new(dropped.len());
+    let mut attached = vec![false; dropped.len()];
+    for (k, js) in links.iter().enumerate() {
+        for &j in js {
+            match slot.get(&(j as usize)) {
+                Some(&m) => sets.join(k as u32, m),
+                None => attached[k] = true,
+            }
+        }
+    }
+    let roots: Vec<u32> = (0..dropped.len() as u32).map(|k| sets.root(k)).collect();
+    let (mut size, mut anchored) = (vec![0usize; dropped.len()], vec![false; dropped.len()]);
+    for (k, &root) in roots.iter().enumerate() {
+        size[root as usize] += 1;
+        anchored[root as usize] |= attached[k];
+    }
+    let back = |k: usize| anchored[roots[k] as usize] || size[roots[k] as usize] >= n;
+    let alone = |k: usize| roots[k] as usize == k && !anchored[k];
+    let rescued = (0..dropped.len()).filter(|&k| alone(k) && size[k] >= n).count();
+    let still = (0..dropped.len()).filter(|&k| alone(k) && size[k] < n).count();
+    let mut out = keep;
+    out.extend((0..dropped.len()).filter(|&k| back(k)).map(|k| dropped[k]));
+    out.par_sort_unstable();
+    (out, rescued, still)
 }
 
 /// Forward offsets (lexicographically after zero) of the (2h+1)³ block.
@@ -399,7 +468,36 @@ mod tests {
             (0..3000).map(|_| [500_000.0 + 4.0 * f(), 6_600_000.0 + 4.0 * f(), 150.0 + f()]).collect();
         let c = PointCloud::from_world(&pts).unwrap();
         for (r, n) in [(0.1, 5), (0.2, 50), (0.05, 2)] {
-            assert_eq!(min_cluster(&c, r, n), min_cluster_tree(&c, r, n), "r = {r}, n = {n}");
+            assert_eq!(fixed_radius_components(&c, r, n), min_cluster_tree(&c, r, n), "r = {r}, n = {n}");
         }
+    }
+
+    #[test]
+    fn sparse_surfaces_stay_and_dense_detached_clusters_go() {
+        // A wall sampled every 0.3 m (a far pier: every point its own component at r = 0.1 m), a dense
+        // plane sampled every 2 cm, and 30 points within 3 cm of each other hanging 1 m in front of it (a
+        // bird): the wall and the plane stay whole, the bird goes.
+        let o = [500_000.0, 6_600_000.0, 150.0];
+        let mut pts: Vec<[f64; 3]> = Vec::new();
+        for i in 0..30 {
+            for j in 0..30 {
+                pts.push([o[0] + 20.0 + 0.3 * i as f64, o[1], o[2] + 0.3 * j as f64]);
+            }
+        }
+        let wall = pts.len();
+        for i in 0..50 {
+            for j in 0..50 {
+                pts.push([o[0] + 0.02 * i as f64, o[1], o[2] + 0.02 * j as f64]);
+            }
+        }
+        let plane = pts.len() - wall;
+        for k in 0..30 {
+            let t = k as f64 / 30.0;
+            pts.push([o[0] + 0.5 + 0.03 * t, o[1] + 1.0, o[2] + 0.5 + 0.03 * (1.0 - t)]);
+        }
+        let c = PointCloud::from_world(&pts).unwrap();
+        let (keep, _, dropped) = min_cluster(&c, 0.1, 50);
+        assert_eq!(keep, (0..wall + plane).collect::<Vec<_>>());
+        assert_eq!(dropped, 1, "the bird is the one component dropped");
     }
 }
