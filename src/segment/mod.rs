@@ -114,8 +114,15 @@ pub struct PierReport {
 pub struct FootingReport {
     pub index: usize,
     pub points: usize,
+    /// World plan position of the outline's centre.
     pub centre: [f64; 2],
+    /// `circle` or `rectangle`.
+    pub shape: &'static str,
+    /// Circle radius, or a rectangle's largest distance from its centre (half its diagonal), m.
     pub radius: f64,
+    /// A rectangle's corners (world plan positions, counter-clockwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub corners: Option<[[f64; 2]; 4]>,
     pub top_z: f64,
 }
 
@@ -158,16 +165,44 @@ impl Segmentation {
         for k in 1..=self.report.piers.len() {
             names.push((format!("pier_{k}"), Box::new(move |c| c == code::pier(k))));
         }
+        let foundation = names.len();
         names.push(("foundation".into(), Box::new(|c| c == code::FOUNDATION)));
         names.push(("terrain".into(), Box::new(|c| c == code::TERRAIN)));
         let mut labelled = cloud.clone();
         labelled.set_label(self.labels.clone());
-        names
+        let mut clouds: Vec<(String, PointCloud)> = names
             .into_iter()
-            .filter_map(|(name, is)| {
+            .enumerate()
+            .flat_map(|(k, (name, is))| {
                 let idx: Vec<usize> = (0..self.labels.len()).filter(|&i| is(self.labels[i])).collect();
-                (!idx.is_empty()).then(|| (name, labelled.select(&idx)))
+                if k == foundation && self.report.footings.len() > 1 {
+                    return self.footing_clouds(&labelled, &idx);
+                }
+                if idx.is_empty() { Vec::new() } else { vec![(name, labelled.select(&idx))] }
             })
+            .collect();
+        clouds.retain(|(_, c)| !c.is_empty());
+        clouds
+    }
+
+    /// Several footings share one label code: each takes the foundation points nearest its centre, as
+    /// `foundation_k` (supports stand metres apart, footings do not touch).
+    fn footing_clouds(&self, cloud: &PointCloud, idx: &[usize]) -> Vec<(String, PointCloud)> {
+        let o = cloud.frame().origin();
+        let mut per: Vec<Vec<usize>> = vec![Vec::new(); self.report.footings.len()];
+        for &i in idx {
+            let p = cloud.local(i);
+            let w = [o[0] + p[0], o[1] + p[1]];
+            let near = |f: &FootingReport| (f.centre[0] - w[0]).hypot(f.centre[1] - w[1]) - f.radius;
+            let k = (0..per.len())
+                .min_by(|&a, &b| near(&self.report.footings[a]).total_cmp(&near(&self.report.footings[b])));
+            if let Some(k) = k {
+                per[k].push(i);
+            }
+        }
+        per.into_iter()
+            .enumerate()
+            .map(|(k, idx)| (format!("foundation_{}", self.report.footings[k].index), cloud.select(&idx)))
             .collect()
     }
 }
@@ -368,18 +403,8 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
             give_back_feet(&g, &xyz, &h, &mut labels, &t.bottom_hull, t.bottom_z + opts.slice, code::pier(k + 1), tol);
             continue;
         }
-        let (lo, hi) = t.bottom_hull.bbox();
-        let e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
-        let region: Vec<u32> = g
-            .cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e])
-            .flat_map(|c| g.points(c).iter().copied())
-            .collect();
-        let pts: Vec<[f64; 2]> = region
-            .iter()
-            .filter(|&&i| labels[i as usize] == 0 && xyz[i as usize][2] < t.bottom_z + opts.slice)
-            .map(|&i| [xyz[i as usize][0], xyz[i as usize][1]])
-            .collect();
-        match footing::fit(&pts, &t.bottom_hull, k as u64 + 1) {
+        let free = |i: usize| labels[i] == 0;
+        match footing_under(&g, &xyz, t, k, free, opts.slice) {
             Some(mut f) => {
                 f.top = t.bottom_z;
                 on_footing[k] = Some(cylinders.len());
@@ -394,7 +419,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     }
     let mut footing_points = vec![0usize; cylinders.len()];
     for (j, f) in cylinders.iter().enumerate() {
-        let r = f.radius + f.band;
+        let r = f.reach() + f.band;
         let t_low = local_ground_threshold(&g, &xyz, &h, &labels, f, tol);
         let z_low = ground_outside(&g, &xyz, f).map_or(f64::INFINITY, |(z, s)| z + (4.0 * s + 0.005).clamp(0.01, tol));
         for c in g.cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r]).collect::<Vec<_>>()
@@ -427,15 +452,16 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
                 index: j + 1,
                 points: footing_points[j],
                 centre: [o[0] + f.centre[0], o[1] + f.centre[1]],
-                radius: f.radius,
+                shape: match f.outline {
+                    footing::Outline::Circle { .. } => "circle",
+                    footing::Outline::Rectangle { .. } => "rectangle",
+                },
+                radius: f.reach(),
+                corners: f.corners().map(|c| c.map(|q| [o[0] + q[0], o[1] + q[1]])),
                 top_z: o[2] + f.top,
             }
         })
         .collect();
-    if cylinders.len() > 1 {
-        warnings
-            .push(format!("{} footings found: all are labelled foundation and written to one cloud", cylinders.len()));
-    }
     if tracked.is_empty() {
         warnings.push("no piers found".into());
     }
@@ -501,14 +527,14 @@ fn number_piers(piers: &mut [pier::TrackedPier], axis: Option<&([f64; 2], [f64; 
 /// Height (local z) and robust σ of the ground in a 1 m ring outside a footing's mantle: the low half of the
 /// points there below the footing's top (bushes and the pier stand above it), `None` with fewer than 20.
 fn ground_outside(g: &Grid, xyz: &[[f64; 3]], f: &footing::Cylinder) -> Option<(f64, f64)> {
-    let r = f.radius + f.band + 1.0;
+    let r = f.reach() + f.band + 1.0;
     let mut z: Vec<f64> = g
         .cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r])
         .flat_map(|c| g.points(c).iter().copied())
         .map(|i| xyz[i as usize])
         .filter(|p| {
-            let d = (p[0] - f.centre[0]).hypot(p[1] - f.centre[1]);
-            d > f.radius + f.band && d <= r && p[2] < f.top
+            let d = f.signed([p[0], p[1]]);
+            d > f.band && d <= f.band + 1.0 && p[2] < f.top
         })
         .map(|p| p[2])
         .collect();
@@ -533,19 +559,53 @@ fn footing_on_seeming_ground(
     k: usize,
     slice: f64,
 ) -> Option<footing::Cylinder> {
-    let (lo, hi) = t.bottom_hull.bbox();
-    let e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
-    let pts: Vec<[f64; 2]> = g
-        .cells_in([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e])
-        .flat_map(|c| g.points(c).iter().copied())
-        .map(|i| i as usize)
-        .filter(|&i| matches!(labels[i], 0 | code::TERRAIN | code::LOW_NOISE) && xyz[i][2] < t.bottom_z + slice)
-        .map(|i| [xyz[i][0], xyz[i][1]])
-        .collect();
-    let mut f = footing::fit(&pts, &t.bottom_hull, k as u64 + 1)?;
+    let near_ground = |i: usize| matches!(labels[i], 0 | code::TERRAIN | code::LOW_NOISE);
+    let mut f = footing_under(g, xyz, t, k, near_ground, slice)?;
     f.top = t.bottom_z;
     let (z, _) = ground_outside(g, xyz, &f)?;
     (t.bottom_z - z > ON_GROUND).then_some(f)
+}
+
+/// Times the search region round a pier's foot is doubled in the search for its footing.
+const FOOTING_REGION_DOUBLINGS: usize = 3;
+
+/// The footing under pier `t` (number `k`), fitted to the points that pass `keep` below its foot within
+/// the foot's own size around it, then in regions doubled [`FOOTING_REGION_DOUBLINGS`] times (a pad shared
+/// by three columns spans the whole support, metres beyond each foot): of the footings that lie inside
+/// their region, the one with most points on its mantle (a part of a pad's outline, found in a small
+/// region, holds fewer than the whole).
+fn footing_under(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    t: &pier::TrackedPier,
+    k: usize,
+    keep: impl Fn(usize) -> bool,
+    slice: f64,
+) -> Option<footing::Cylinder> {
+    let (lo, hi) = t.bottom_hull.bbox();
+    let mut e = (hi[0] - lo[0]).hypot(hi[1] - lo[1]).max(2.0);
+    let mut best: Option<(usize, footing::Cylinder)> = None;
+    for _ in 0..=FOOTING_REGION_DOUBLINGS {
+        let (a, b) = ([lo[0] - e, lo[1] - e], [hi[0] + e, hi[1] + e]);
+        let pts: Vec<[f64; 2]> = g
+            .cells_in(a, b)
+            .flat_map(|c| g.points(c).iter().copied())
+            .map(|i| i as usize)
+            .filter(|&i| keep(i) && xyz[i][2] < t.bottom_z + slice)
+            .map(|i| [xyz[i][0], xyz[i][1]])
+            .collect();
+        if let Some(f) = footing::fit(&pts, &t.bottom_hull, k as u64 + 1) {
+            let r = f.reach() + f.band + 0.5;
+            let inside =
+                f.centre[0] - r > a[0] && f.centre[1] - r > a[1] && f.centre[0] + r < b[0] && f.centre[1] + r < b[1];
+            let on = pts.iter().filter(|p| f.on_mantle(**p)).count();
+            if inside && best.as_ref().is_none_or(|(n, _)| on > *n) {
+                best = Some((on, f));
+            }
+        }
+        e *= 2.0;
+    }
+    best.map(|(_, f)| f)
 }
 
 /// Threshold above the ground for the foot of a footing: four robust σ of the ground heights in a 1 m
@@ -558,14 +618,14 @@ fn local_ground_threshold(
     f: &footing::Cylinder,
     tol: f64,
 ) -> f64 {
-    let r = f.radius + f.band + 1.0;
+    let r = f.reach() + f.band + 1.0;
     let hs: Vec<f64> = g
         .cells_in([f.centre[0] - r, f.centre[1] - r], [f.centre[0] + r, f.centre[1] + r])
         .flat_map(|c| g.points(c).iter().copied())
         .filter(|&i| {
             let p = xyz[i as usize];
-            let d = (p[0] - f.centre[0]).hypot(p[1] - f.centre[1]);
-            labels[i as usize] == code::TERRAIN && d > f.radius + f.band && d <= r
+            let d = f.signed([p[0], p[1]]);
+            labels[i as usize] == code::TERRAIN && d > f.band && d <= f.band + 1.0
         })
         .map(|i| h[i as usize])
         .collect();
