@@ -1,6 +1,6 @@
 //! `asbuilt synth`: a synthetic laser scan of a box-girder bridge with known truth.
 
-use asbuilt::synth::{self, Preset, SynthOptions};
+use asbuilt::synth::{self, LayoutChoice, Preset, SynthOptions};
 use asbuilt::{Error, Result};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -17,7 +17,18 @@ use std::path::PathBuf;
     asbuilt synth --preset small --out synth-small\n  \
     asbuilt synth --preset dade --points 5000000 --missing-side --out dade\n  \
     asbuilt synth --preset dade --misregister --seed 7 --out dade-misregistered\n  \
-    asbuilt synth --preset dade --field --density 0.25 --seed 3 --out dade-field-sparse\n\n\
+    asbuilt synth --preset dade --field --density 0.25 --seed 3 --out dade-field-sparse\n  \
+    asbuilt synth --preset viaduct --points 2000000 --out viaduct\n  \
+    asbuilt synth --layout random --seed 12 --points 1000000 --out random-12\n\n\
+    Layouts: small and dade are two-span bridges (a haunch over twin mid piers on one cylindrical\n\
+    foundation, an end pier pair at each end). three-span, viaduct and mixed4 are multi-span layouts, and\n\
+    --layout random draws one from the seed: 1-8 spans, constant or haunched depth (one haunch per\n\
+    interior support), end pier pairs at both ends and per interior support a single wall (flared or\n\
+    not), twin walls or 1-3 circular columns (straight or tapered) on no footing, a cylinder or a\n\
+    rectangular spread footing. Their stations spread along the whole length: both sides, the deck and\n\
+    under every span. truth.json then lists the supports (pier and footing kind, element names), column\n\
+    circles per slice, and footings (cylinder centre and radius, or pad corners); with several footings\n\
+    they are segmented as foundation_K.\n\n\
     Output: scan.las + scan.xyz (merged, truth label as classification), stations/station_K.ply,\n\
     stations.json (poses, applied errors), segmented/{girder,pier_K,foundation,terrain}.ply, truth.json,\n\
     truth/<element>.ply, preview_top.png, preview_side.png.")]
@@ -25,13 +36,20 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
-    /// Built-in bridge: dade (130 m, 6 piers, the reference's scale) or small (30 m, 2 piers, for tests).
+    /// Built-in bridge: dade (130 m, 6 piers, the reference's scale), small (30 m, 2 piers, for tests),
+    /// three-span (walls on rectangular footings, constant depth), viaduct (5 spans on pairs of tapered
+    /// columns with rectangular footings) or mixed4 (4 haunched spans: twin walls on a cylinder, three
+    /// columns on a pad, a wall on a pad).
     #[arg(long, value_enum, default_value_t = Preset::Dade)]
     preset: Preset,
+    /// random: draw the layout (spans, depth law, pier and footing kind per support, every dimension)
+    /// from --seed instead of using the preset; the same seed gives the same bridge.
+    #[arg(long, value_enum, value_name = "KIND")]
+    layout: Option<LayoutChoice>,
     /// Options as a JSON file (every field of the synth options, e.g. a full custom bridge); flags override it.
     #[arg(long, value_name = "FILE")]
     options: Option<PathBuf>,
-    /// Random seed (noise, clutter, station errors).
+    /// Random seed (noise, clutter, station errors; with --layout random, the bridge too).
     #[arg(long)]
     seed: Option<u64>,
     /// About this many points in the merged scan (sets the angular step).
@@ -125,6 +143,7 @@ fn options(a: &Args) -> Result<SynthOptions> {
     if a.options.is_some() && a.preset != Preset::Dade {
         o.preset = a.preset;
     }
+    o.layout = a.layout.or(o.layout);
     o.seed = a.seed.unwrap_or(o.seed);
     o.points = a.points.or(o.points);
     o.angular_step_deg = a.step.or(o.angular_step_deg);

@@ -44,12 +44,14 @@ fn spacing(class: ElementClass) -> f64 {
 
 /// Class and truth label of a truth mesh by its element name.
 fn class_of(name: &str) -> Option<(ElementClass, u8)> {
-    match name {
-        "girder" => Some((ElementClass::Girder, label::GIRDER)),
-        "foundation" => Some((ElementClass::Foundation, label::FOUNDATION)),
-        "terrain" => Some((ElementClass::Terrain, label::TERRAIN)),
-        n => n.strip_prefix("pier_").and_then(|k| k.parse().ok()).map(|k: usize| (ElementClass::Pier, label::pier(k))),
-    }
+    let code = label::code_of(name)?;
+    let class = match code {
+        label::GIRDER => ElementClass::Girder,
+        label::TERRAIN => ElementClass::Terrain,
+        c if label::is_footing(c) => ElementClass::Foundation,
+        _ => ElementClass::Pier,
+    };
+    Some((class, code))
 }
 
 /// Points on every triangle of a barycentric grid with edges of about `step` (world coordinates).

@@ -59,19 +59,27 @@ pub struct SectionParams {
     pub web_batter: f64,
     /// Depth from crown to soffit away from the haunch.
     pub depth_min: f64,
-    /// Depth from crown to soffit at the haunch peak (over the main piers).
+    /// Depth from crown to soffit at a haunch peak (over an interior support).
     pub depth_max: f64,
-    /// Station of the deepest section.
-    pub depth_peak: f64,
-    /// Distance from the peak over which the depth falls parabolically to `depth_min`.
+    /// Stations of the deepest sections, one per haunch (over each interior support); none for a girder of
+    /// constant depth `depth_min`. One peak is written as a bare number, as files before multi-span
+    /// layouts hold it.
+    #[serde(rename = "depth_peak", with = "super::one_or_many")]
+    pub depth_peaks: Vec<f64>,
+    /// Distance from a peak over which the depth falls parabolically to `depth_min`.
     pub haunch_length: f64,
 }
 
 impl SectionParams {
-    /// Girder depth at station `s`: a parabola with its vertex `haunch_length` from the peak.
+    /// Girder depth at station `s`: the deepest of the haunches there, each a parabola with its vertex
+    /// `haunch_length` from its peak (so every interior support is a local maximum of the depth, and
+    /// neighbouring haunches that overlap meet at a kink rather than adding up).
     pub fn depth(&self, s: f64) -> f64 {
-        let u = ((s - self.depth_peak).abs() / self.haunch_length).min(1.0);
-        self.depth_min + (self.depth_max - self.depth_min) * (1.0 - u) * (1.0 - u)
+        let haunch = |peak: &f64| {
+            let u = ((s - peak).abs() / self.haunch_length).min(1.0);
+            self.depth_min + (self.depth_max - self.depth_min) * (1.0 - u) * (1.0 - u)
+        };
+        self.depth_peaks.iter().map(haunch).fold(self.depth_min, f64::max)
     }
 
     /// The 9 sharp intersection points `(y, z)` at station `s`, IP1 first.
@@ -116,6 +124,26 @@ pub struct PierParams {
     pub flare_exponent: Option<f64>,
 }
 
+/// A circular pier column, vertical, straight or tapered (the radius changes linearly with height).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColumnParams {
+    pub station: f64,
+    pub offset: f64,
+    /// Radius at the bottom and at the top (the soffit); equal for a straight column.
+    pub radius: [f64; 2],
+    /// Stands on its support's footing (else on the terrain, embedded below it).
+    pub on_foundation: bool,
+}
+
+/// A pier: a rectangular wall or column (as in the reference) or a circular column. Written as the
+/// variant's own fields, so files of rectangular piers read and write as before.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Pier {
+    Rect(PierParams),
+    Column(ColumnParams),
+}
+
 /// The cylindrical foundation (the turntable of a swivel-built bridge in the reference).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FoundationParams {
@@ -125,6 +153,43 @@ pub struct FoundationParams {
     /// Full height of the cylinder, of which `embed` is below the terrain.
     pub height: f64,
     pub embed: f64,
+}
+
+/// A rectangular spread footing: a box whose plan sides are parallel and square to the axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PadParams {
+    pub station: f64,
+    pub offset: f64,
+    /// Plan size along the axis and across it.
+    pub length: f64,
+    pub width: f64,
+    /// Full height of the box, of which `embed` is below the terrain at its centre.
+    pub height: f64,
+    pub embed: f64,
+}
+
+/// A footing under a support's piers: a cylinder or a rectangular pad. Written as the variant's own
+/// fields, so files with the one cylindrical foundation read and write as before.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Footing {
+    Cylinder(FoundationParams),
+    Pad(PadParams),
+}
+
+/// One support of a multi-span layout ([`super::layout`]): where it stands, what kind of pier and footing
+/// it has, and which of the bridge's piers and footings are its own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Support {
+    /// Station of the support's centre line.
+    pub station: f64,
+    pub pier_kind: super::layout::PierKind,
+    pub footing_kind: super::layout::FootingKind,
+    /// 1-based numbers of its piers (`pier_k`).
+    pub piers: Vec<usize>,
+    /// Its footing: an index into [`BridgeParams::footings`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub footing: Option<usize>,
 }
 
 /// A smooth terrain height field: plane plus a gentle undulation.
@@ -262,11 +327,19 @@ pub struct StationLayout {
     /// Elevation window of ground stations, degrees (the upper end is cut to what the structure needs).
     pub ground_elevation_deg: [f64; 2],
     pub deck_elevation_deg: [f64; 2],
+    /// Stations on the ground under the deck, on the axis at mid-span (they see the faces the piers
+    /// turn to each other).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub under: usize,
     /// Default angular step of the preset, degrees.
     pub angular_step_deg: f64,
     /// Full-dome set-ups instead of windows aimed at the structure ([`Dome`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dome: Option<Dome>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Full-dome stations (`asbuilt synth --dome`): every set-up scans all round (360° × the elevation
@@ -287,8 +360,11 @@ pub struct Dome {
 pub struct BridgeParams {
     pub length: f64,
     pub section: SectionParams,
-    pub piers: Vec<PierParams>,
-    pub foundation: Option<FoundationParams>,
+    /// Every pier, numbered in this order (`pier_1` …): support by support along the axis.
+    pub piers: Vec<Pier>,
+    /// Every footing, support by support (one: the `foundation` of the reference's layout).
+    #[serde(rename = "foundation", with = "super::one_or_many", default)]
+    pub footings: Vec<Footing>,
     pub terrain: TerrainParams,
     pub clutter: ClutterParams,
     pub stations: StationLayout,
@@ -302,6 +378,10 @@ pub struct BridgeParams {
     /// straight bridge.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan_radius: Option<f64>,
+    /// The supports of a bridge built from a layout ([`super::layout`]), along the axis; none for the
+    /// reference-style presets.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub supports: Vec<Support>,
 }
 
 impl BridgeParams {
@@ -341,18 +421,26 @@ impl BridgeParams {
                 web_batter: 0.25,
                 depth_min: 3.2,
                 depth_max: 6.7,
-                depth_peak: 65.0,
+                depth_peaks: vec![65.0],
                 haunch_length: 55.0,
             },
-            piers: vec![
+            piers: [
                 end_pier(5.0, 7.0),
                 end_pier(5.0, -7.0),
                 mid_pier(3.0),
                 mid_pier(-3.0),
                 end_pier(125.0, 7.0),
                 end_pier(125.0, -7.0),
-            ],
-            foundation: Some(FoundationParams { station: 65.0, offset: 0.0, radius: 5.5, height: 4.0, embed: 0.5 }),
+            ]
+            .map(Pier::Rect)
+            .into(),
+            footings: vec![Footing::Cylinder(FoundationParams {
+                station: 65.0,
+                offset: 0.0,
+                radius: 5.5,
+                height: 4.0,
+                embed: 0.5,
+            })],
             terrain: TerrainParams {
                 margin_along: 40.0,
                 half_width: 62.0,
@@ -382,6 +470,7 @@ impl BridgeParams {
                 instrument_height: 1.5,
                 ground_elevation_deg: [-25.0, 80.0],
                 deck_elevation_deg: [-40.0, 35.0],
+                under: 0,
                 angular_step_deg: 0.1,
                 dome: None,
             },
@@ -389,6 +478,7 @@ impl BridgeParams {
             section_step: 0.5,
             pier_step: 0.25,
             plan_radius: None,
+            supports: Vec::new(),
         }
     }
 
@@ -414,11 +504,17 @@ impl BridgeParams {
                 web_batter: 0.2,
                 depth_min: 1.8,
                 depth_max: 3.0,
-                depth_peak: 15.0,
+                depth_peaks: vec![15.0],
                 haunch_length: 14.0,
             },
-            piers: vec![pier(1.2), pier(-1.2)],
-            foundation: Some(FoundationParams { station: 15.0, offset: 0.0, radius: 2.5, height: 2.0, embed: 0.3 }),
+            piers: vec![Pier::Rect(pier(1.2)), Pier::Rect(pier(-1.2))],
+            footings: vec![Footing::Cylinder(FoundationParams {
+                station: 15.0,
+                offset: 0.0,
+                radius: 2.5,
+                height: 2.0,
+                embed: 0.3,
+            })],
             terrain: TerrainParams {
                 margin_along: 15.0,
                 half_width: 24.0,
@@ -448,6 +544,7 @@ impl BridgeParams {
                 instrument_height: 1.5,
                 ground_elevation_deg: [-25.0, 80.0],
                 deck_elevation_deg: [-40.0, 35.0],
+                under: 0,
                 angular_step_deg: 0.25,
                 dome: None,
             },
@@ -455,27 +552,32 @@ impl BridgeParams {
             section_step: 0.5,
             pier_step: 0.25,
             plan_radius: None,
+            supports: Vec::new(),
         }
     }
 
-    /// Bottom of pier `i`'s solid: the foundation top, or below the lowest terrain under its footprint.
-    pub fn pier_bottom(&self, p: &PierParams) -> f64 {
-        match (&self.foundation, p.on_foundation) {
-            (Some(f), true) => self.foundation_bottom(f) + f.height,
-            _ => {
-                let (a, b) = (p.along[0] / 2.0, p.across[0] / 2.0);
-                let corners = [(-a, -b), (a, -b), (a, b), (-a, b)];
-                corners
-                    .iter()
-                    .map(|(dx, dy)| self.terrain.height(p.station + dx, p.offset + dy))
-                    .fold(f64::INFINITY, f64::min)
-                    - PIER_EMBED
+    /// The footing pier `pier` stands on: its support's, the one nearest in plan; none when it stands on
+    /// the terrain.
+    pub fn footing_of(&self, pier: &Pier) -> Option<&Footing> {
+        let (x, y) = (pier.station(), pier.offset());
+        let distance = |f: &&Footing| (f.station() - x).hypot(f.offset() - y);
+        let nearest = self.footings.iter().min_by(|a, b| distance(a).total_cmp(&distance(b)));
+        nearest.filter(|_| pier.on_foundation())
+    }
+
+    /// Bottom of a pier's solid: its footing's top, or below the lowest terrain under its footprint.
+    pub fn pier_bottom(&self, p: &Pier) -> f64 {
+        match self.footing_of(p) {
+            Some(f) => self.footing_bottom(f) + f.height(),
+            None => {
+                p.foot().iter().map(|[x, y]| self.terrain.height(*x, *y)).fold(f64::INFINITY, f64::min) - PIER_EMBED
             }
         }
     }
 
-    pub fn foundation_bottom(&self, f: &FoundationParams) -> f64 {
-        self.terrain.height(f.station, f.offset) - f.embed
+    /// Bottom of a footing: `embed` below the terrain at its centre.
+    pub fn footing_bottom(&self, f: &Footing) -> f64 {
+        self.terrain.height(f.station(), f.offset()) - f.embed()
     }
 }
 
@@ -500,6 +602,142 @@ impl PierParams {
     /// The 4 sharp corners `(x, y)` at height fraction `t`, counter-clockwise from (−along, −across).
     pub fn corners_at(&self, t: f64) -> [[f64; 2]; 4] {
         let [a, b] = self.size_at(t).map(|v| v / 2.0);
+        let (x, y) = (self.station, self.offset);
+        [[x - a, y - b], [x + a, y - b], [x + a, y + b], [x - a, y + b]]
+    }
+}
+
+impl ColumnParams {
+    /// Radius at height fraction `t` (0 at the bottom, 1 at the soffit): linear.
+    pub fn radius_at(&self, t: f64) -> f64 {
+        self.radius[0] + (self.radius[1] - self.radius[0]) * t
+    }
+}
+
+/// Points round a column's foot the terrain is sampled at (every 30°).
+const COLUMN_FOOT_SAMPLES: usize = 12;
+
+impl Pier {
+    pub fn station(&self) -> f64 {
+        match self {
+            Pier::Rect(q) => q.station,
+            Pier::Column(c) => c.station,
+        }
+    }
+    pub fn offset(&self) -> f64 {
+        match self {
+            Pier::Rect(q) => q.offset,
+            Pier::Column(c) => c.offset,
+        }
+    }
+    pub fn on_foundation(&self) -> bool {
+        match self {
+            Pier::Rect(q) => q.on_foundation,
+            Pier::Column(c) => c.on_foundation,
+        }
+    }
+    /// Plan points of the pier's foot (local x, y): the 4 corners of a rectangle, points round a circle.
+    pub fn foot(&self) -> Vec<[f64; 2]> {
+        match self {
+            Pier::Rect(q) => {
+                let (a, b) = (q.along[0] / 2.0, q.across[0] / 2.0);
+                [(-a, -b), (a, -b), (a, b), (-a, b)].map(|(dx, dy)| [q.station + dx, q.offset + dy]).into()
+            }
+            Pier::Column(c) => (0..COLUMN_FOOT_SAMPLES)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / COLUMN_FOOT_SAMPLES as f64;
+                    [c.station + c.radius[0] * a.cos(), c.offset + c.radius[0] * a.sin()]
+                })
+                .collect(),
+        }
+    }
+    /// Half the pier's size along the axis where it meets the girder.
+    pub fn half_along_top(&self) -> f64 {
+        match self {
+            Pier::Rect(q) => q.size_at(1.0)[0] / 2.0,
+            Pier::Column(c) => c.radius[1],
+        }
+    }
+    /// Radius of the smallest plan circle about the axis holding the pier at every height.
+    pub fn plan_radius(&self) -> f64 {
+        match self {
+            Pier::Rect(q) => q.along[0].max(q.along[1]).hypot(q.across[0].max(q.across[1])) / 2.0,
+            Pier::Column(c) => c.radius[0].max(c.radius[1]),
+        }
+    }
+    pub fn is_column(&self) -> bool {
+        matches!(self, Pier::Column(_))
+    }
+    /// The rectangular pier's parameters; none for a column.
+    pub fn as_rect(&self) -> Option<&PierParams> {
+        match self {
+            Pier::Rect(q) => Some(q),
+            Pier::Column(_) => None,
+        }
+    }
+}
+
+impl Footing {
+    pub fn station(&self) -> f64 {
+        match self {
+            Footing::Cylinder(c) => c.station,
+            Footing::Pad(q) => q.station,
+        }
+    }
+    pub fn offset(&self) -> f64 {
+        match self {
+            Footing::Cylinder(c) => c.offset,
+            Footing::Pad(q) => q.offset,
+        }
+    }
+    pub fn height(&self) -> f64 {
+        match self {
+            Footing::Cylinder(c) => c.height,
+            Footing::Pad(q) => q.height,
+        }
+    }
+    pub fn embed(&self) -> f64 {
+        match self {
+            Footing::Cylinder(c) => c.embed,
+            Footing::Pad(q) => q.embed,
+        }
+    }
+    /// Radius of the smallest plan circle about the centre holding the footing: what shrubs, targets
+    /// and a van keep clear of.
+    pub fn plan_radius(&self) -> f64 {
+        match self {
+            Footing::Cylinder(c) => c.radius,
+            Footing::Pad(q) => q.length.hypot(q.width) / 2.0,
+        }
+    }
+    /// Whether the plan point (x, y) lies inside the footing, `margin` inside its edge.
+    pub fn holds(&self, x: f64, y: f64, margin: f64) -> bool {
+        let (dx, dy) = (x - self.station(), y - self.offset());
+        match self {
+            Footing::Cylinder(c) => dx.hypot(dy) <= c.radius - margin,
+            Footing::Pad(q) => dx.abs() <= q.length / 2.0 - margin && dy.abs() <= q.width / 2.0 - margin,
+        }
+    }
+    /// The cylinder's parameters; none for a pad.
+    pub fn as_cylinder(&self) -> Option<&FoundationParams> {
+        match self {
+            Footing::Cylinder(c) => Some(c),
+            Footing::Pad(_) => None,
+        }
+    }
+    /// Plan corners of a pad; none for a cylinder.
+    pub fn corners(&self) -> Option<[[f64; 2]; 4]> {
+        match self {
+            Footing::Pad(q) => Some(q.corners()),
+            Footing::Cylinder(_) => None,
+        }
+    }
+}
+
+impl PadParams {
+    /// Plan corners, counter-clockwise from (−length, −width).
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        let (a, b) = (self.length / 2.0, self.width / 2.0);
         let (x, y) = (self.station, self.offset);
         [[x - a, y - b], [x + a, y - b], [x + a, y + b], [x - a, y + b]]
     }
@@ -563,46 +801,62 @@ pub struct PierExtent {
     pub top: f64,
 }
 
-pub fn pier_extent(p: &BridgeParams, pier: &PierParams) -> PierExtent {
+pub fn pier_extent(p: &BridgeParams, pier: &Pier) -> PierExtent {
     let bottom = p.pier_bottom(pier);
-    let ground = if pier.on_foundation { bottom } else { p.terrain.height(pier.station, pier.offset) };
-    PierExtent { bottom, ground, top: p.section.soffit(pier.station) }
+    let ground = if pier.on_foundation() { bottom } else { p.terrain.height(pier.station(), pier.offset()) };
+    PierExtent { bottom, ground, top: p.section.soffit(pier.station()) }
 }
 
 /// The highest soffit over a pier's length: the soffit is lowest over the haunch peak, so a pier's faces
 /// show above the soffit height at its centre towards its ends.
-pub fn highest_soffit(p: &BridgeParams, pier: &PierParams) -> f64 {
-    let [half_along, _] = pier.size_at(1.0).map(|v| v / 2.0);
+pub fn highest_soffit(p: &BridgeParams, pier: &Pier) -> f64 {
+    let half_along = pier.half_along_top();
     [-half_along, 0.0, half_along]
         .iter()
-        .map(|dx| p.section.soffit(pier.station + dx))
+        .map(|dx| p.section.soffit(pier.station() + dx))
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// A pier solid: filleted plan rectangles from its bottom up into the girder.
-pub fn pier_mesh(p: &BridgeParams, pier: &PierParams) -> Mesh {
+/// Sides of a circular column: 128 keep the chord error under 0.35 mm up to 1.1 m radius.
+pub const COLUMN_SEGMENTS: usize = 128;
+
+/// A pier solid from its bottom up into the girder: filleted plan rectangles every `pier_step`, or the
+/// two end circles of a column (its taper is linear).
+pub fn pier_mesh(p: &BridgeParams, pier: &Pier) -> Mesh {
     let e = pier_extent(p, pier);
     let top = highest_soffit(p, pier) + PIER_INTO_GIRDER;
-    let rings: Vec<Vec<V3>> = stations(e.bottom, top, p.pier_step)
-        .into_iter()
-        .map(|z| {
-            let t = (z - e.bottom) / (e.top - e.bottom);
-            fillet(&pier.corners_at(t), p.fillet_radius, FILLET_SEGMENTS)
-                .into_iter()
-                .map(|[x, y]| V3::new(x, y, z))
-                .collect()
-        })
-        .collect();
-    p.plan().carry_mesh(pier.station, Mesh::loft(&rings))
+    let fraction = |z: f64| (z - e.bottom) / (e.top - e.bottom);
+    let rings: Vec<Vec<V3>> = match pier {
+        Pier::Rect(q) => stations(e.bottom, top, p.pier_step)
+            .into_iter()
+            .map(|z| {
+                fillet(&q.corners_at(fraction(z)), p.fillet_radius, FILLET_SEGMENTS)
+                    .into_iter()
+                    .map(|[x, y]| V3::new(x, y, z))
+                    .collect()
+            })
+            .collect(),
+        Pier::Column(c) => [e.bottom, top]
+            .map(|z| super::mesh::circle([c.station, c.offset], c.radius_at(fraction(z)), z, COLUMN_SEGMENTS))
+            .into(),
+    };
+    p.plan().carry_mesh(pier.station(), Mesh::loft(&rings))
 }
 
 /// Sides of the foundation cylinder: 180 keeps the chord error under 1 mm at 5.5 m radius.
 pub const FOUNDATION_SEGMENTS: usize = 180;
 
-pub fn foundation_mesh(p: &BridgeParams, f: &FoundationParams) -> Mesh {
-    let z0 = p.foundation_bottom(f);
-    p.plan()
-        .carry_mesh(f.station, Mesh::cylinder([f.station, f.offset], f.radius, z0, z0 + f.height, FOUNDATION_SEGMENTS))
+/// A footing solid: the cylinder, or the box of a pad.
+pub fn footing_mesh(p: &BridgeParams, f: &Footing) -> Mesh {
+    let z0 = p.footing_bottom(f);
+    let mesh = match f {
+        Footing::Cylinder(c) => Mesh::cylinder([c.station, c.offset], c.radius, z0, z0 + c.height, FOUNDATION_SEGMENTS),
+        Footing::Pad(q) => {
+            let [a, b] = [q.length / 2.0, q.width / 2.0];
+            Mesh::cuboid(V3::new(q.station - a, q.offset - b, z0), V3::new(q.station + a, q.offset + b, z0 + q.height))
+        }
+    };
+    p.plan().carry_mesh(f.station(), mesh)
 }
 
 /// The terrain extent in local (x, y): `[x0, x1, y0, y1]`.
@@ -698,7 +952,7 @@ fn bush(centre: V3, radius: f64, rng: &mut Rng) -> Mesh {
     Mesh::loft(&rings)
 }
 
-/// Bushes around the bottom of every pier (around the foundation for piers standing on it).
+/// Bushes around the bottom of every pier (around the footing for piers standing on one).
 pub fn vegetation(p: &BridgeParams, rng: &mut Rng) -> Mesh {
     let mut m = Mesh::default();
     let mut around = |cx: f64, cy: f64, clear: f64, m: &mut Mesh| {
@@ -710,12 +964,15 @@ pub fn vegetation(p: &BridgeParams, rng: &mut Rng) -> Mesh {
             m.append(&bush(V3::new(x, y, p.terrain.height(x, y) + 0.2 * r), r, rng));
         }
     };
-    for pier in p.piers.iter().filter(|q| !q.on_foundation) {
-        let clear = pier.along[0].max(pier.across[0]) / 2.0;
-        around(pier.station, pier.offset, clear, &mut m);
+    for pier in p.piers.iter().filter(|q| !q.on_foundation()) {
+        let clear = match pier {
+            Pier::Rect(q) => q.along[0].max(q.across[0]) / 2.0,
+            Pier::Column(c) => c.radius[0],
+        };
+        around(pier.station(), pier.offset(), clear, &mut m);
     }
-    if let Some(f) = &p.foundation {
-        around(f.station, f.offset, f.radius, &mut m);
+    for f in &p.footings {
+        around(f.station(), f.offset(), f.plan_radius(), &mut m);
     }
     p.plan().bend_mesh(m)
 }

@@ -131,15 +131,18 @@ fn valley(p: &mut BridgeParams, seed: u64) {
         })
         .collect();
     let ripple = [rng.range(0.02, 0.1), rng.range(10.0, 25.0), rng.range(0.0, PI), rng.range(0.0, TAU)];
-    let pad = p.foundation.as_ref().map(|f| [f.station, f.offset, f.radius + rng.range(0.5, 1.5), rng.range(3.0, 8.0)]);
+    let pad = p
+        .footings
+        .first()
+        .map(|f| [f.station(), f.offset(), f.plan_radius() + rng.range(0.5, 1.5), rng.range(3.0, 8.0)]);
     t.valley = Some(Valley { length: l, rise, flattening, cross_slope: rng.range(-0.03, 0.03), bumps, ripple, pad });
 }
 
 /// The piers on the foundation become two walls across the axis, one each side of its centre, with a
 /// gap of about half the foundation radius between them, flaring across the axis towards the girder.
 fn twin_walls(p: &mut BridgeParams, seed: u64) {
-    let Some(f) = p.foundation.clone() else { return };
-    let on: Vec<usize> = (0..p.piers.len()).filter(|&k| p.piers[k].on_foundation).collect();
+    let Some(bridge::Footing::Cylinder(f)) = p.footings.first().cloned() else { return };
+    let on: Vec<usize> = (0..p.piers.len()).filter(|&k| p.piers[k].on_foundation()).collect();
     if on.len() < 2 {
         return;
     }
@@ -159,13 +162,15 @@ fn twin_walls(p: &mut BridgeParams, seed: u64) {
         .fold(f64::INFINITY, f64::min);
     let top = (bottom * rng.range(1.2, 1.9)).min(1.8 * flange).max(bottom);
     let exponent = rng.range(1.5, 2.5);
-    let wall = |station: f64| bridge::PierParams {
-        station,
-        offset: f.offset,
-        along: [thick; 2],
-        across: [bottom, top],
-        on_foundation: true,
-        flare_exponent: Some(exponent),
+    let wall = |station: f64| {
+        bridge::Pier::Rect(bridge::PierParams {
+            station,
+            offset: f.offset,
+            along: [thick; 2],
+            across: [bottom, top],
+            on_foundation: true,
+            flare_exponent: Some(exponent),
+        })
     };
     let (first, second) = (on[0], on[1]);
     p.piers[first] = wall(f.station - centre);
@@ -181,18 +186,8 @@ fn twin_walls(p: &mut BridgeParams, seed: u64) {
 /// Plan circles `(x, y, radius)` of every pier foot and the foundation: what a van or shrub keeps clear
 /// of (a pier's circle is its widest plan section's).
 fn obstacles(p: &BridgeParams) -> Vec<(f64, f64, f64)> {
-    let mut v: Vec<(f64, f64, f64)> = p
-        .piers
-        .iter()
-        .map(|q| {
-            let [a, b] = [q.along[0].max(q.along[1]), q.across[0].max(q.across[1])];
-            (q.station, q.offset, a.hypot(b) / 2.0)
-        })
-        .collect();
-    if let Some(f) = &p.foundation {
-        v.push((f.station, f.offset, f.radius));
-    }
-    v
+    let piers = p.piers.iter().map(|q| (q.station(), q.offset(), q.plan_radius()));
+    piers.chain(p.footings.iter().map(|f| (f.station(), f.offset(), f.plan_radius()))).collect()
 }
 
 /// A van 1–6 m from a pier or the foundation, under the deck, at any heading, clear of every support.
@@ -250,8 +245,13 @@ pub fn shrubs_mesh(p: &BridgeParams, seed: u64) -> Mesh {
     let count = |r: [usize; 2], rng: &mut Rng| r[0] + rng.below(r[1] - r[0] + 1);
     // A crown of radius r whose edge lies `out` from a face at (x, y) with outward normal (nx, ny):
     // from a little inside the face (hidden in the concrete) to half a radius clear of it.
-    for q in p.piers.iter().filter(|q| !q.on_foundation) {
-        let (a, b) = (q.along[0] / 2.0, q.across[0] / 2.0);
+    for q in p.piers.iter().filter(|q| !q.on_foundation()) {
+        let (station, offset) = (q.station(), q.offset());
+        // A column's foot stands in for its square of the same width.
+        let (a, b) = match q {
+            bridge::Pier::Rect(r) => (r.along[0] / 2.0, r.across[0] / 2.0),
+            bridge::Pier::Column(c) => (c.radius[0], c.radius[0]),
+        };
         for _ in 0..count(sh.per_pier, &mut rng) {
             let r = rng.range(sh.radius[0], sh.radius[1]);
             // A point on the foot's perimeter, uniform by length.
@@ -266,15 +266,15 @@ pub fn shrubs_mesh(p: &BridgeParams, seed: u64) -> Mesh {
                 (-a, b - (u - 4.0 * a - 2.0 * b), -1.0, 0.0)
             };
             let out = r * rng.range(0.9, 1.5);
-            m.append(&shrub(p, sh, q.station + fx + nx * out, q.offset + fy + ny * out, r, &mut rng));
+            m.append(&shrub(p, sh, station + fx + nx * out, offset + fy + ny * out, r, &mut rng));
         }
     }
-    if let Some(f) = &p.foundation {
+    for f in &p.footings {
         for _ in 0..count(sh.foundation, &mut rng) {
             let r = rng.range(sh.radius[0], sh.radius[1]);
             let a = rng.range(0.0, TAU);
-            let d = f.radius + r * rng.range(0.9, 1.5);
-            m.append(&shrub(p, sh, f.station + d * a.cos(), f.offset + d * a.sin(), r, &mut rng));
+            let d = f.plan_radius() + r * rng.range(0.9, 1.5);
+            m.append(&shrub(p, sh, f.station() + d * a.cos(), f.offset() + d * a.sin(), r, &mut rng));
         }
     }
     let supports = obstacles(p);

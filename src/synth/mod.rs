@@ -27,7 +27,9 @@ pub(crate) mod bvh;
 pub mod compare;
 pub mod defects;
 pub(crate) mod field;
+pub mod layout;
 pub(crate) mod mesh;
+mod one_or_many;
 mod output;
 pub(crate) mod plan;
 pub(crate) mod scanner;
@@ -70,8 +72,8 @@ pub mod label {
         }
     }
 
-    /// Every code a scene with `piers` piers uses, with its meaning.
-    pub fn table(piers: usize) -> Vec<LabelInfo> {
+    /// Every code a scene with `piers` piers and `footings` footings uses, with its meaning.
+    pub fn table(piers: usize, footings: usize) -> Vec<LabelInfo> {
         let mut t: Vec<(u8, String)> = vec![
             (TERRAIN, "terrain".into()),
             (VEGETATION, "vegetation".into()),
@@ -85,6 +87,9 @@ pub mod label {
             (FOUNDATION, "foundation".into()),
         ];
         t.extend((1..=piers).map(|k| (pier(k), format!("pier_{k}"))));
+        if footings > 1 {
+            t.extend((1..=footings).map(|k| (footing(k), format!("foundation_{k}"))));
+        }
         t.into_iter().map(|(code, name)| LabelInfo { code, name }).collect()
     }
 }
@@ -98,6 +103,37 @@ pub enum Preset {
     Dade,
     /// A 30 m, 2-pier bridge on a foundation, 5 stations: seconds, for tests.
     Small,
+    /// Three spans (32, 42, 32 m) on single walls with rectangular footings, constant depth.
+    #[serde(rename = "three-span")]
+    #[value(name = "three-span")]
+    ThreeSpan,
+    /// Five spans (188 m) on pairs of tapered circular columns with rectangular footings, constant depth.
+    Viaduct,
+    /// Four haunched spans: twin walls on a cylinder, three columns on a pad, a wall on a pad.
+    #[value(name = "mixed4")]
+    Mixed4,
+}
+
+impl Preset {
+    /// The preset's bridge.
+    pub fn bridge(self) -> BridgeParams {
+        match self {
+            Preset::Dade => BridgeParams::dade(),
+            Preset::Small => BridgeParams::small(),
+            Preset::ThreeSpan => layout::named_bridge(layout::Named::ThreeSpan),
+            Preset::Viaduct => layout::named_bridge(layout::Named::Viaduct),
+            Preset::Mixed4 => layout::named_bridge(layout::Named::Mixed4),
+        }
+    }
+}
+
+/// Where the bridge comes from when it is not a preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum LayoutChoice {
+    /// A layout drawn from the seed ([`layout::random`]): 1–8 spans, constant or haunched depth, a pier
+    /// kind and a footing kind per support.
+    Random,
 }
 
 /// Everything `asbuilt synth` can be told.
@@ -105,6 +141,9 @@ pub enum Preset {
 #[serde(default, deny_unknown_fields)]
 pub struct SynthOptions {
     pub preset: Preset,
+    /// A layout drawn from the seed instead of the preset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layout: Option<LayoutChoice>,
     /// A full bridge definition instead of the preset's (a serde config).
     pub bridge: Option<BridgeParams>,
     pub seed: u64,
@@ -157,6 +196,7 @@ impl Default for SynthOptions {
     fn default() -> Self {
         SynthOptions {
             preset: Preset::Dade,
+            layout: None,
             bridge: None,
             seed: 1,
             points: None,
@@ -183,11 +223,12 @@ impl Default for SynthOptions {
 }
 
 impl SynthOptions {
-    /// The bridge these options describe: the custom one or the preset, with overrides applied.
+    /// The bridge these options describe: the custom one, a random layout or the preset, with overrides
+    /// applied.
     pub fn bridge_params(&self) -> BridgeParams {
-        let mut p = self.bridge.clone().unwrap_or_else(|| match self.preset {
-            Preset::Dade => BridgeParams::dade(),
-            Preset::Small => BridgeParams::small(),
+        let mut p = self.bridge.clone().unwrap_or_else(|| match self.layout {
+            Some(LayoutChoice::Random) => layout::random_bridge(self.seed),
+            None => self.preset.bridge(),
         });
         if let Some(r) = self.fillet_radius {
             p.fillet_radius = r;
@@ -301,8 +342,17 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
         );
     }
     for (k, q) in p.piers.iter().enumerate() {
-        if !q.along.iter().chain(&q.across).all(|v| v.is_finite() && *v > 0.0) {
+        let sizes: Vec<f64> = match q {
+            bridge::Pier::Rect(r) => r.along.iter().chain(&r.across).copied().collect(),
+            bridge::Pier::Column(c) => c.radius.to_vec(),
+        };
+        if !sizes.iter().all(|v| v.is_finite() && *v > 0.0) {
             return Err(format!("pier {} needs positive sizes", k + 1));
+        }
+        if let Some(f) = p.footing_of(q) {
+            if !q.foot().iter().all(|[x, y]| f.holds(*x, *y, 0.0)) {
+                return Err(format!("pier {} stands on a footing but its foot reaches beyond it", k + 1));
+            }
         }
         let e = bridge::pier_extent(p, q);
         let height = e.top - e.bottom;
@@ -313,8 +363,23 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
     if p.piers.len() > label::MAX_PIERS {
         return Err(format!("{} piers: at most {} have label codes", p.piers.len(), label::MAX_PIERS));
     }
-    if p.piers.iter().any(|q| q.on_foundation) && p.foundation.is_none() {
+    if p.piers.iter().any(|q| q.on_foundation()) && p.footings.is_empty() {
         return Err("a pier stands on the foundation but there is none".into());
+    }
+    if p.footings.len() > label::MAX_FOOTINGS {
+        return Err(format!("{} footings: at most {} have label codes", p.footings.len(), label::MAX_FOOTINGS));
+    }
+    let footing_sizes = |f: &bridge::Footing| match f {
+        bridge::Footing::Cylinder(c) => vec![c.radius, c.height],
+        bridge::Footing::Pad(q) => vec![q.length, q.width, q.height],
+    };
+    if let Some(k) = p.footings.iter().position(|f| !footing_sizes(f).iter().all(|v| v.is_finite() && *v > 0.0)) {
+        return Err(format!("footing {} needs positive sizes", k + 1));
+    }
+    let numbered = |k: &usize| (1..=p.piers.len()).contains(k);
+    let known = |f: &Option<usize>| f.is_none_or(|i| i < p.footings.len());
+    if !p.supports.iter().all(|s| s.piers.iter().all(numbered) && known(&s.footing)) {
+        return Err("a support names a pier or footing the bridge does not have".into());
     }
     if let Some(r) = p.plan_radius {
         // The terrain is bent with the axis: its far edge must stay on this side of the arc's centre, and
@@ -326,7 +391,7 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
             ));
         }
     }
-    let n = p.stations.ground + p.stations.deck;
+    let n = p.stations.ground + p.stations.deck + p.stations.under;
     if !(1..=100).contains(&n) {
         return Err(format!("{n} stations (1–100)"));
     }
@@ -457,7 +522,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
         records.push(record);
         station_clouds.push(own);
     }
-    let segmented = split_by_element(&merged, params.piers.len())?;
+    let segmented = split_by_element(&merged, params.piers.len(), params.footings.len())?;
     let meshes = scene.elements.into_iter().map(|e| (e.name, e.mesh)).collect();
     Ok(Synthetic {
         options: opts.clone(),
@@ -534,8 +599,9 @@ fn place_station(
 }
 
 /// Splits a labelled cloud by element, as hand segmentation would: structural points by their label,
-/// clutter and noise points to the element of the nearest structural point.
-pub fn split_by_element(cloud: &PointCloud, piers: usize) -> Result<Vec<(String, PointCloud)>> {
+/// clutter and noise points to the element of the nearest structural point. Girder first, then the
+/// `piers` piers, the footings (`foundation`, or `foundation_k` of `footings` several) and the terrain.
+pub fn split_by_element(cloud: &PointCloud, piers: usize, footings: usize) -> Result<Vec<(String, PointCloud)>> {
     use kiddo::{ImmutableKdTree, SquaredEuclidean};
     let Some(labels) = cloud.label() else { return Ok(Vec::new()) };
     let structural: Vec<usize> = (0..cloud.len()).filter(|&i| label::element_name(labels[i]).is_some()).collect();
@@ -559,7 +625,8 @@ pub fn split_by_element(cloud: &PointCloud, piers: usize) -> Result<Vec<(String,
     }
     let mut order = vec![label::GIRDER];
     order.extend((1..=piers).map(label::pier));
-    order.extend([label::FOUNDATION, label::TERRAIN]);
+    order.extend((1..=footings.max(1)).map(|k| label::footing_of(k, footings.max(1))));
+    order.push(label::TERRAIN);
     Ok(order
         .into_iter()
         .filter_map(|code| {

@@ -82,7 +82,7 @@ fn summary(s: &Synthetic) -> ScanSummary {
     for &l in s.merged.label().unwrap_or(&[]) {
         counts[l as usize] += 1;
     }
-    let names = label::table(s.params.piers.len());
+    let names = label::table(s.params.piers.len(), s.params.footings.len());
     let points_per_label = names
         .into_iter()
         .filter(|n| counts[n.code as usize] > 0)
@@ -113,7 +113,7 @@ fn colour(code: u8) -> [f32; 3] {
         label::TERRAIN => [0.55, 0.45, 0.3],
         label::VEGETATION => [0.2, 0.7, 0.2],
         label::GIRDER => [0.75, 0.75, 0.8],
-        label::FOUNDATION => [0.9, 0.6, 0.2],
+        c if label::is_footing(c) => [0.9, 0.6, 0.2],
         label::RAILING | label::LAMP => [0.3, 0.6, 1.0],
         label::VEHICLE => [1.0, 0.2, 0.8],
         label::MIXED | label::OUTLIER => [1.0, 0.1, 0.1],

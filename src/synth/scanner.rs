@@ -43,7 +43,7 @@ const CREASE_COS: f64 = 0.7;
 pub struct Station {
     /// 1-based, as in the output file names.
     pub index: usize,
-    /// `ground` or `deck`.
+    /// `ground`, `deck` or `under` (on the ground under the deck).
     pub kind: String,
     /// Scanner centre in the local bridge frame (in the world: the translation of its pose).
     pub position: [f64; 3],
@@ -97,10 +97,27 @@ pub fn layout(p: &BridgeParams, scene: &Scene, seed: u64) -> Vec<Station> {
         let z = p.section.crown_height + l.instrument_height;
         out.push(aim("deck", p.plan().bend(V3::new(x, 0.0, z)).into(), l.deck_elevation_deg, scene, &mut rng));
     }
+    for (k, x) in under_deck(p).into_iter().enumerate() {
+        // Off the axis, alternating sides: clear of tripod targets on it, and each sees other faces.
+        let y = if k % 2 == 0 { 0.4 } else { -0.4 } * p.section.web_top_half;
+        let z = p.terrain.height(x, y) + l.instrument_height;
+        out.push(aim("under", p.plan().bend(V3::new(x, y, z)).into(), l.ground_elevation_deg, scene, &mut rng));
+    }
     for (i, s) in out.iter_mut().enumerate() {
         s.index = i + 1;
     }
     out
+}
+
+/// Stations of the set-ups under the deck: the middle of every span between consecutive supports (of a
+/// layout), else evenly along the bridge.
+fn under_deck(p: &BridgeParams) -> Vec<f64> {
+    let n = p.stations.under;
+    let mids: Vec<f64> = p.supports.windows(2).map(|w| (w[0].station + w[1].station) / 2.0).collect();
+    if mids.len() == n {
+        return mids;
+    }
+    (0..n).map(|k| p.length * (k as f64 + 0.5) / n as f64).collect()
 }
 
 /// Full-dome set-ups: ground stations on both sides, each in its own stretch of the bridge (jittered

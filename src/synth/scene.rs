@@ -51,12 +51,13 @@ pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
             mesh: bridge::pier_mesh(p, pier),
         });
     }
-    if let Some(f) = &p.foundation {
+    for (k, f) in p.footings.iter().enumerate() {
+        let code = label::footing_of(k + 1, p.footings.len());
         elements.push(Element {
-            name: "foundation".into(),
+            name: label::element_name(code).unwrap_or_default(),
             kind: Kind::Foundation,
-            label: label::FOUNDATION,
-            mesh: bridge::foundation_mesh(p, f),
+            label: code,
+            mesh: bridge::footing_mesh(p, f),
         });
     }
     elements.push(Element {

@@ -38,7 +38,7 @@ pub fn place(p: &BridgeParams) -> Vec<V3> {
         let z = s.deck_top(y) - 0.05 + p.clutter.rail_height + STEM;
         out.extend((0..n).map(|k| V3::new(p.length * (k as f64 + 0.5) / n as f64, y, z)));
     }
-    let mut supports: Vec<f64> = p.piers.iter().map(|q| q.station).chain([0.0, p.length]).collect();
+    let mut supports: Vec<f64> = p.piers.iter().map(|q| q.station()).chain([0.0, p.length]).collect();
     supports.sort_by(f64::total_cmp);
     supports.dedup();
     for w in supports.windows(2) {
@@ -49,7 +49,7 @@ pub fn place(p: &BridgeParams) -> Vec<V3> {
         let m = (span / SPAN_SPACING).ceil() as usize;
         for k in 0..m {
             let x = w[0] + span * (k as f64 + 0.5) / m as f64;
-            let clear = p.foundation.as_ref().is_none_or(|f| (x - f.station).hypot(f.offset) > f.radius + 0.5);
+            let clear = p.footings.iter().all(|f| (x - f.station()).hypot(f.offset()) > f.plan_radius() + 0.5);
             if clear {
                 out.push(V3::new(x, 0.0, p.terrain.height(x, 0.0) + TRIPOD));
             }

@@ -1,7 +1,8 @@
 //! The ground truth of a synthetic scene, in world coordinates: what fitting should recover.
 
-use super::bridge::{self, BridgeParams, Placement};
+use super::bridge::{self, BridgeParams, Footing, Pier, Placement};
 use super::label;
+use super::layout::{FootingKind, PierKind};
 use super::mesh::V3;
 use serde::{Deserialize, Serialize};
 
@@ -51,8 +52,81 @@ pub struct PierTruth {
     pub bottom_meets: String,
     pub top_meets: String,
     /// Sharp corners of the solid from its bottom to the highest soffit over it (faces show above
-    /// `top_z` towards the pier ends where the soffit rises).
+    /// `top_z` towards the pier ends where the soffit rises); none for a circular column.
     pub sections: Vec<PierSection>,
+    /// `rectangle` (corners per slice in `sections`) or `circle` (a circular column: `circles`).
+    #[serde(default, skip_serializing_if = "PierShape::is_rectangle")]
+    pub shape: PierShape,
+    /// A circular column's circles over the same heights as a rectangle's sections.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub circles: Vec<ColumnCircle>,
+}
+
+/// The plan shape of a pier.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PierShape {
+    #[default]
+    Rectangle,
+    Circle,
+}
+
+impl PierShape {
+    fn is_rectangle(&self) -> bool {
+        *self == PierShape::Rectangle
+    }
+}
+
+/// One slice of a circular column.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColumnCircle {
+    /// World height H of the slice.
+    pub z: f64,
+    /// World (E, N, H) of the circle's centre.
+    pub centre: [f64; 3],
+    pub radius: f64,
+}
+
+/// A footing of a multi-span layout.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FootingTruth {
+    /// `foundation` (a bridge's one footing) or `foundation_k`.
+    pub name: String,
+    pub label: u8,
+    /// 0-based index of its support in [`Truth::supports`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<usize>,
+    #[serde(flatten)]
+    pub shape: FootingShape,
+    pub bottom_z: f64,
+    pub top_z: f64,
+    /// Terrain height at the centre.
+    pub ground_z: f64,
+}
+
+/// A footing's plan shape, world (E, N).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum FootingShape {
+    Cylinder {
+        centre: [f64; 2],
+        radius: f64,
+    },
+    /// The four plan corners, counter-clockwise seen from above.
+    Rectangle {
+        corners: [[f64; 2]; 4],
+    },
+}
+
+/// One support of a multi-span layout: what stands there and the names of its elements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SupportTruth {
+    /// Distance along the axis from the girder start (m).
+    pub station: f64,
+    pub pier_kind: PierKind,
+    pub footing_kind: FootingKind,
+    pub piers: Vec<String>,
+    pub footings: Vec<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,8 +164,17 @@ pub struct Truth {
     pub labels: Vec<LabelInfo>,
     pub girder: GirderTruth,
     pub piers: Vec<PierTruth>,
+    /// The footing when a bridge has exactly one and it is a cylinder (the reference's layout, as older
+    /// tooling reads it); `footings` lists every footing of any kind.
     pub foundation: Option<FoundationTruth>,
     pub terrain: TerrainTruth,
+    /// The supports along the axis, for a bridge built from a layout.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub supports: Vec<SupportTruth>,
+    /// Every footing, support by support (written unless it only repeats `foundation`; read
+    /// [`Truth::all_footings`]).
+    #[serde(default, skip_serializing_if = "FootingTruth::only_the_foundation")]
+    pub footings: Vec<FootingTruth>,
     /// Registration target spheres (world), when the survey placed them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub targets: Vec<TargetTruth>,
@@ -110,11 +193,10 @@ pub struct TargetTruth {
 
 /// Computes the truth of a bridge placed in the world, with registration targets at `targets` (local).
 pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
-    // Points that follow the axis are bent with it; a pier's corners are carried with the axis frame at its
-    // station (see `synth::plan`).
+    // Points that follow the axis are bent with it; a pier's corners and a footing are carried with the
+    // axis frame at their station (see `synth::plan`).
     let plan = p.plan();
     let w = |x: f64, y: f64, z: f64| pl.to_world(&plan.bend(V3::new(x, y, z)));
-    let carried = |s0: f64, x: f64, y: f64, z: f64| pl.to_world(&plan.carry(s0, V3::new(x, y, z)));
     let sections = bridge::stations(0.0, p.length, p.section_step)
         .into_iter()
         .map(|s| GirderSection {
@@ -131,50 +213,31 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
         fillet_radius: p.fillet_radius,
         sections,
     };
-    let piers = p
-        .piers
+    let piers = p.piers.iter().enumerate().map(|(k, pier)| pier_truth(p, pl, k, pier)).collect();
+    let footings: Vec<FootingTruth> = p.footings.iter().enumerate().map(|(k, f)| footing_truth(p, pl, k, f)).collect();
+    let foundation = match (p.footings.as_slice(), footings.as_slice()) {
+        ([Footing::Cylinder(c)], [t]) => Some(FoundationTruth {
+            label: label::FOUNDATION,
+            centre: [w(c.station, c.offset, 0.0)[0], w(c.station, c.offset, 0.0)[1]],
+            radius: c.radius,
+            bottom_z: t.bottom_z,
+            top_z: t.top_z,
+            ground_z: t.ground_z,
+        }),
+        _ => None,
+    };
+    let footing_name = |i: usize| footings[i].name.clone();
+    let supports = p
+        .supports
         .iter()
-        .enumerate()
-        .map(|(k, pier)| {
-            let e = bridge::pier_extent(p, pier);
-            // The solid's sharp corners over all of its visible height: from its bottom (below the
-            // ground at its centre where the terrain slopes) to the highest soffit over it.
-            let sections = bridge::stations(e.bottom, bridge::highest_soffit(p, pier), p.pier_step)
-                .into_iter()
-                .map(|z| {
-                    let t = (z - e.bottom) / (e.top - e.bottom);
-                    PierSection {
-                        z: z + pl.origin[2],
-                        corners: pier.corners_at(t).iter().map(|&[x, y]| carried(pier.station, x, y, z)).collect(),
-                    }
-                })
-                .collect();
-            let c = w(pier.station, pier.offset, 0.0);
-            PierTruth {
-                name: format!("pier_{}", k + 1),
-                label: label::pier(k + 1),
-                centre: [c[0], c[1]],
-                bottom_z: e.bottom + pl.origin[2],
-                ground_z: e.ground + pl.origin[2],
-                top_z: e.top + pl.origin[2],
-                bottom_meets: if pier.on_foundation { "foundation" } else { "terrain" }.into(),
-                top_meets: "girder soffit".into(),
-                sections,
-            }
+        .map(|s| SupportTruth {
+            station: s.station,
+            pier_kind: s.pier_kind,
+            footing_kind: s.footing_kind,
+            piers: s.piers.iter().map(|k| format!("pier_{k}")).collect(),
+            footings: s.footing.into_iter().map(footing_name).collect(),
         })
         .collect();
-    let foundation = p.foundation.as_ref().map(|f| {
-        let c = w(f.station, f.offset, 0.0);
-        let bottom = p.foundation_bottom(f);
-        FoundationTruth {
-            label: label::FOUNDATION,
-            centre: [c[0], c[1]],
-            radius: f.radius,
-            bottom_z: bottom + pl.origin[2],
-            top_z: bottom + f.height + pl.origin[2],
-            ground_z: p.terrain.height(f.station, f.offset) + pl.origin[2],
-        }
-    });
     let [x0, x1, y0, y1] = bridge::terrain_extent(p);
     let mesh = bridge::terrain_mesh(p);
     let (min_z, max_z) =
@@ -199,15 +262,116 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
     Truth {
         tool_version: crate::VERSION.into(),
         placement: *pl,
-        labels: label::table(p.piers.len()),
+        labels: label::table(p.piers.len(), p.footings.len()),
         girder,
         piers,
         foundation,
         terrain,
+        supports,
+        footings: footings
+            .into_iter()
+            .enumerate()
+            .map(|(i, f)| FootingTruth { support: p.supports.iter().position(|s| s.footing == Some(i)), ..f })
+            .collect(),
         targets: targets
             .iter()
             .map(|c| TargetTruth { centre: pl.to_world(c), radius: super::targets::RADIUS })
             .collect(),
         defects: Vec::new(),
+    }
+}
+
+/// The truth of pier `k` (0-based): its extents and its sharp section (corners or circle) every
+/// `pier_step` over all of its visible height, from its bottom (below the ground at its centre where the
+/// terrain slopes) to the highest soffit over it.
+fn pier_truth(p: &BridgeParams, pl: &Placement, k: usize, pier: &Pier) -> PierTruth {
+    let plan = p.plan();
+    let carried = |x: f64, y: f64, z: f64| pl.to_world(&plan.carry(pier.station(), V3::new(x, y, z)));
+    let e = bridge::pier_extent(p, pier);
+    let heights = bridge::stations(e.bottom, bridge::highest_soffit(p, pier), p.pier_step);
+    let fraction = |z: f64| (z - e.bottom) / (e.top - e.bottom);
+    let (shape, sections, circles) = match pier {
+        Pier::Rect(q) => {
+            let section = |z: f64| PierSection {
+                z: z + pl.origin[2],
+                corners: q.corners_at(fraction(z)).iter().map(|&[x, y]| carried(x, y, z)).collect(),
+            };
+            (PierShape::Rectangle, heights.into_iter().map(section).collect(), Vec::new())
+        }
+        Pier::Column(c) => {
+            let circle = |z: f64| ColumnCircle {
+                z: z + pl.origin[2],
+                centre: carried(c.station, c.offset, z),
+                radius: c.radius_at(fraction(z)),
+            };
+            (PierShape::Circle, Vec::new(), heights.into_iter().map(circle).collect())
+        }
+    };
+    let c = pl.to_world(&plan.bend(V3::new(pier.station(), pier.offset(), 0.0)));
+    PierTruth {
+        name: format!("pier_{}", k + 1),
+        label: label::pier(k + 1),
+        centre: [c[0], c[1]],
+        bottom_z: e.bottom + pl.origin[2],
+        ground_z: e.ground + pl.origin[2],
+        top_z: e.top + pl.origin[2],
+        bottom_meets: if pier.on_foundation() { "foundation" } else { "terrain" }.into(),
+        top_meets: "girder soffit".into(),
+        sections,
+        shape,
+        circles,
+    }
+}
+
+/// The truth of footing `k` (0-based) of the bridge's footings.
+fn footing_truth(p: &BridgeParams, pl: &Placement, k: usize, f: &Footing) -> FootingTruth {
+    let plan = p.plan();
+    let carried = |x: f64, y: f64| {
+        let c = pl.to_world(&plan.carry(f.station(), V3::new(x, y, 0.0)));
+        [c[0], c[1]]
+    };
+    let shape = match f {
+        Footing::Cylinder(c) => FootingShape::Cylinder { centre: carried(c.station, c.offset), radius: c.radius },
+        Footing::Pad(q) => FootingShape::Rectangle { corners: q.corners().map(|[x, y]| carried(x, y)) },
+    };
+    let count = p.footings.len();
+    let code = label::footing_of(k + 1, count);
+    let bottom = p.footing_bottom(f);
+    FootingTruth {
+        name: label::element_name(code).unwrap_or_default(),
+        label: code,
+        support: None,
+        shape,
+        bottom_z: bottom + pl.origin[2],
+        top_z: bottom + f.height() + pl.origin[2],
+        ground_z: p.terrain.height(f.station(), f.offset()) + pl.origin[2],
+    }
+}
+
+impl FootingTruth {
+    /// True when the list holds nothing `foundation` does not already say: none, or the one cylinder.
+    fn only_the_foundation(list: &[FootingTruth]) -> bool {
+        matches!(list, [] | [FootingTruth { shape: FootingShape::Cylinder { .. }, .. }])
+    }
+}
+
+impl Truth {
+    /// Every footing: `footings`, or in a file that only has the `foundation` cylinder, that one.
+    pub fn all_footings(&self) -> Vec<FootingTruth> {
+        if !self.footings.is_empty() {
+            return self.footings.clone();
+        }
+        self.foundation
+            .iter()
+            .map(|f| FootingTruth {
+                name: "foundation".into(),
+                label: f.label,
+                support: None,
+                shape: FootingShape::Cylinder { centre: f.centre, radius: f.radius },
+                bottom_z: f.bottom_z,
+                top_z: f.top_z,
+                ground_z: f.ground_z,
+            })
+            .collect()
     }
 }
