@@ -155,7 +155,7 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
             Some(Element { id: name.clone(), name: name.clone(), class, mesh })
         })
         .collect();
-    assert_eq!(elements.len(), 2 + s.params.piers.len() + usize::from(s.params.foundation.is_some()));
+    assert_eq!(elements.len(), 2 + s.params.piers.len() + s.params.footings.len());
     // Placement: local x along the bearing (clockwise from north) = 90° − bearing counter-clockwise from east.
     let frame = LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() };
     let reference = Reference { bridge: "small".into(), frame, elements };

@@ -29,6 +29,16 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
+/// A reference-style preset's rectangular pier.
+fn rect(q: &synth::bridge::Pier) -> &synth::bridge::PierParams {
+    q.as_rect().expect("a rectangular pier")
+}
+
+/// A reference-style preset's one cylindrical foundation.
+fn foundation(p: &synth::BridgeParams) -> &synth::bridge::FoundationParams {
+    p.footings.first().and_then(|f| f.as_cylinder()).expect("a cylindrical foundation")
+}
+
 /// Local (bridge-frame) coordinates and labels of a cloud's points.
 fn local_points(s: &Synthetic, c: &PointCloud) -> Vec<(V3, u8)> {
     let labels = c.label().expect("labels");
@@ -169,9 +179,9 @@ fn pier_truth_meets_the_soffit_and_the_foundation_and_the_scan_shows_the_flare()
         let last = p.sections.last().unwrap();
         assert!(
             (along(&p.sections[0]) - 2.4).abs() < 1e-9
-                && (along(last) - s.params.piers[k].size_at(t(last.z))[0]).abs() < 1e-9
+                && (along(last) - rect(&s.params.piers[k]).size_at(t(last.z))[0]).abs() < 1e-9
         );
-        assert!((s.params.piers[k].size_at(t(p.top_z))[0] - 3.6).abs() < 1e-9);
+        assert!((rect(&s.params.piers[k]).size_at(t(p.top_z))[0] - 3.6).abs() < 1e-9);
     }
     // The scanned pier_1 is as wide along the axis as the truth at its bottom and top.
     let (bottom, top) = (f.top_z - s.truth.placement.origin[2], soffit - s.truth.placement.origin[2]);
@@ -181,7 +191,7 @@ fn pier_truth_meets_the_soffit_and_the_foundation_and_the_scan_shows_the_flare()
             .map(|(p, _)| (p.x - 15.0).abs())
             .fold(0.0, f64::max)
     };
-    let half_along = |z: f64| s.params.piers[0].size_at((z - bottom) / (top - bottom))[0] / 2.0;
+    let half_along = |z: f64| rect(&s.params.piers[0]).size_at((z - bottom) / (top - bottom))[0] / 2.0;
     let (lo, hi) = (half_extent(bottom + 0.2, bottom + 0.5), half_extent(top - 0.4, top - 0.1));
     assert!((lo - half_along(bottom + 0.5)).abs() < 0.01, "bottom half-length {lo} vs {}", half_along(bottom + 0.5));
     assert!((hi - half_along(top - 0.1)).abs() < 0.01, "top half-length {hi} vs {}", half_along(top - 0.1));
@@ -403,7 +413,9 @@ fn bad_options_are_refused_with_the_reason() {
         "synth: bridge: plan radius 30 m: |radius| must be at least 48 m (twice the terrain half width) and turn the axis and terrain by at most 90°"
     );
     let mut bridge = synth::BridgeParams::small();
-    bridge.piers[1].across[0] = 0.0;
+    if let synth::bridge::Pier::Rect(q) = &mut bridge.piers[1] {
+        q.across[0] = 0.0;
+    }
     assert_eq!(
         err(SynthOptions { bridge: Some(bridge), ..small_opts() }),
         "synth: bridge: pier 2 needs positive sizes"
@@ -678,8 +690,8 @@ fn field_shrubs_stand_against_pier_feet_and_round_the_foundation() {
         .params
         .piers
         .iter()
-        .filter(|q| !q.on_foundation)
-        .map(|q| veg.iter().filter(|p| near_pier(q, p)).count())
+        .filter(|q| !q.on_foundation())
+        .map(|q| veg.iter().filter(|p| near_pier(rect(q), p)).count())
         .collect();
     assert_eq!(feet.len(), 4);
     // At a 1° step (0.5–1 m between returns at these ranges) a shrub gets a few returns per station.
@@ -687,7 +699,7 @@ fn field_shrubs_stand_against_pier_feet_and_round_the_foundation() {
         feet.iter().all(|&n| n > 0) && feet.iter().sum::<usize>() > 15,
         "vegetation points at the end pier feet: {feet:?}"
     );
-    let f = s.params.foundation.as_ref().unwrap();
+    let f = foundation(&s.params);
     let round = veg.iter().filter(|p| ((p.x - f.station).hypot(p.y - f.offset) - f.radius) < 3.5).count();
     // Under the deck and behind the walls the foundation's shrubs get few returns at a 1° step, but
     // some; their leaves (the mesh) stand round it in thousands.
@@ -719,8 +731,8 @@ fn field_van_parks_under_the_deck_near_a_pier() {
         .params
         .piers
         .iter()
-        .map(|q| (q.station - x).hypot(q.offset - y))
-        .chain(s.params.foundation.iter().map(|f| (f.station - x).hypot(f.offset - y)))
+        .map(|q| (q.station() - x).hypot(q.offset() - y))
+        .chain(s.params.footings.iter().map(|f| (f.station() - x).hypot(f.offset() - y)))
         .fold(f64::INFINITY, f64::min);
     assert!(d < 12.0, "van {d:.1} m from the nearest support");
 }
@@ -728,7 +740,7 @@ fn field_van_parks_under_the_deck_near_a_pier() {
 #[test]
 fn field_twin_walls_stand_close_together_and_flare() {
     let s = small_field(None);
-    let f = s.params.foundation.as_ref().unwrap();
+    let f = foundation(&s.params);
     let walls: Vec<Vec<V3>> = ["pier_1", "pier_2"]
         .iter()
         .map(|n| {
@@ -740,7 +752,7 @@ fn field_twin_walls_stand_close_together_and_flare() {
                 .collect()
         })
         .collect();
-    let (q1, q2) = (&s.params.piers[0], &s.params.piers[1]);
+    let (q1, q2) = (rect(&s.params.piers[0]), rect(&s.params.piers[1]));
     let gap = (q2.station - q1.station) - q1.along[0];
     assert!(gap > 0.4 * f.radius && gap < 0.6 * f.radius, "gap {gap:.2} m on a {} m foundation", f.radius);
     // Measured from the points: the inner faces, facing each other across the gap.
@@ -748,7 +760,7 @@ fn field_twin_walls_stand_close_together_and_flare() {
     let inner2 = walls[1].iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
     assert!(((inner2 - inner1) - gap).abs() < 0.05, "measured gap {:.3} m, truth {gap:.3} m", inner2 - inner1);
     // Walls across the axis, wider at the top than at the foot.
-    let e = synth::bridge::pier_extent(&s.params, q1);
+    let e = synth::bridge::pier_extent(&s.params, &s.params.piers[0]);
     let width = |pts: &[V3], z0: f64, z1: f64| {
         let ys: Vec<f64> = pts.iter().filter(|p| p.z > z0 && p.z < z1).map(|p| p.y).collect();
         ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) - ys.iter().copied().fold(f64::INFINITY, f64::min)
@@ -787,4 +799,189 @@ fn field_density_scales_the_points_and_the_survey_is_repeatable() {
     assert!(!text.contains("field") && !text.contains("density"), "{text}");
     let err = synth::generate(&SynthOptions { density: Some(0.0), ..small_opts() }).err().expect("refused").to_string();
     assert_eq!(err, "synth: density 0 is outside 0.01–16");
+}
+
+// Multi-span layouts (issue 16): the named presets and random layouts.
+
+/// What a layout's truth should hold: spans, rectangular piers, circular columns, cylinders and pads.
+#[derive(Debug, PartialEq)]
+struct Counts {
+    spans: usize,
+    rect_piers: usize,
+    columns: usize,
+    cylinders: usize,
+    pads: usize,
+}
+
+/// The counts a layout spec implies: an end pier pair at both ends, then per interior support its piers
+/// and its footing.
+fn expected(spec: &synth::layout::LayoutSpec) -> Counts {
+    use synth::layout::{FootingKind, PierSpec};
+    let mut c = Counts { spans: spec.spans.len(), rect_piers: 4, columns: 0, cylinders: 0, pads: 0 };
+    for s in &spec.supports {
+        match s.pier {
+            PierSpec::Wall { .. } => c.rect_piers += 1,
+            PierSpec::TwinWalls => c.rect_piers += 2,
+            PierSpec::Columns { count, .. } => c.columns += count,
+        }
+        c.cylinders += usize::from(s.footing == FootingKind::Cylinder);
+        c.pads += usize::from(s.footing == FootingKind::Rectangle);
+    }
+    c
+}
+
+/// The counts the truth of a survey holds.
+fn truth_counts(s: &Synthetic) -> Counts {
+    use synth::truth::{FootingShape, PierShape};
+    let t = &s.truth;
+    let shaped = |shape| t.piers.iter().filter(|p| p.shape == shape).count();
+    let footings = t.all_footings();
+    let cylinders = footings.iter().filter(|f| matches!(f.shape, FootingShape::Cylinder { .. })).count();
+    Counts {
+        spans: t.supports.len() - 1,
+        rect_piers: shaped(PierShape::Rectangle),
+        columns: shaped(PierShape::Circle),
+        cylinders,
+        pads: footings.len() - cylinders,
+    }
+}
+
+/// A coarse survey of a layout: a preset, or a random layout drawn from `seed`.
+fn layout_survey(preset: Preset, random_seed: Option<u64>) -> Synthetic {
+    let opts = SynthOptions {
+        preset,
+        layout: random_seed.map(|_| synth::LayoutChoice::Random),
+        seed: random_seed.unwrap_or(1),
+        points: Some(200_000),
+        ..small_opts()
+    };
+    synth::generate(&opts).expect("layout survey")
+}
+
+/// Scan points of every pier and every footing, points of each column within a few mm of its truth
+/// cylinder, and a haunched girder's soffit deepest over every interior support.
+fn check_layout(s: &Synthetic, want: &Counts, what: &str) {
+    assert_eq!(&truth_counts(s), want, "{what}: truth counts");
+    let t = &s.truth;
+    let labels = s.merged.label().unwrap();
+    let mut per_label = [0usize; 256];
+    for &l in labels {
+        per_label[l as usize] += 1;
+    }
+    let footings = t.all_footings();
+    for (name, code) in t.piers.iter().map(|p| (&p.name, p.label)).chain(footings.iter().map(|f| (&f.name, f.label))) {
+        assert!(per_label[code as usize] >= 20, "{what}: {name} has {} points", per_label[code as usize]);
+        assert!(s.segmented.iter().any(|(n, c)| n == name && !c.is_empty()), "{what}: no segmented {name}");
+        assert_eq!(label::element_name(code).as_deref(), Some(name.as_str()));
+    }
+    // Every support names its own piers and footing.
+    for (k, sup) in t.supports.iter().enumerate() {
+        assert!(!sup.piers.is_empty(), "{what}: support {k} has no pier");
+        let kind = sup.footing_kind != synth::layout::FootingKind::None;
+        assert_eq!(sup.footings.len(), usize::from(kind), "{what}: support {k} footings");
+    }
+    column_points_lie_on_their_cylinders(s, what);
+    if !s.params.section.depth_peaks.is_empty() {
+        soffit_is_deepest_over_every_interior_support(s, what);
+    }
+}
+
+fn column_points_lie_on_their_cylinders(s: &Synthetic, what: &str) {
+    let labels = s.merged.label().unwrap();
+    for p in s.truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Circle) {
+        let errors: Vec<f64> = (0..s.merged.len())
+            .filter(|&i| labels[i] == p.label)
+            .filter_map(|i| {
+                let w = s.merged.world(i);
+                // The circle below and above the point's height, interpolated.
+                let k = p.circles.iter().position(|c| c.z >= w[2])?.max(1);
+                let (a, b) = (&p.circles[k - 1], &p.circles[k]);
+                let f = ((w[2] - a.z) / (b.z - a.z)).clamp(0.0, 1.0);
+                let c = [0, 1].map(|j| a.centre[j] + f * (b.centre[j] - a.centre[j]));
+                let r = a.radius + f * (b.radius - a.radius);
+                Some((w[0] - c[0]).hypot(w[1] - c[1]) - r)
+            })
+            .collect();
+        assert!(errors.len() >= 20, "{what}: {} has {} points", p.name, errors.len());
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        let worst = errors.iter().map(|e| e.abs()).fold(0.0, f64::max);
+        let line =
+            format!("{what}: {} off its cylinder by {:.2} mm RMS, {:.2} mm at worst", p.name, rms * 1e3, worst * 1e3);
+        eprintln!("{line} ({} points)", errors.len());
+        assert!(rms < 0.004 && worst < 0.015, "{line}");
+    }
+}
+
+/// The lowest girder return near each interior support lies well below the lowest return round the
+/// middle of both neighbouring spans: the scan shows a haunch over every interior support.
+fn soffit_is_deepest_over_every_interior_support(s: &Synthetic, what: &str) {
+    let girder: Vec<V3> =
+        local_points(s, &s.merged).into_iter().filter(|(_, l)| *l == label::GIRDER).map(|(p, _)| p).collect();
+    let lowest = |x: f64| {
+        girder.iter().filter(|p| (p.x - x).abs() < 3.0 && p.y.abs() < 1.5).map(|p| p.z).fold(f64::INFINITY, f64::min)
+    };
+    let sup: Vec<f64> = s.params.supports.iter().map(|q| q.station).collect();
+    let rise = 0.3 * (s.params.section.depth_max - s.params.section.depth_min);
+    for w in sup.windows(3) {
+        let (before, over, after) = (lowest((w[0] + w[1]) / 2.0), lowest(w[1]), lowest((w[1] + w[2]) / 2.0));
+        eprintln!(
+            "{what}: lowest girder return {over:.2} m over the support at {:.1} m, {before:.2} / {after:.2} m mid-span",
+            w[1]
+        );
+        assert!(
+            over < before - rise && over < after - rise,
+            "{what}: soffit {over:.2} m over the support at {:.1} m, {before:.2} / {after:.2} m mid-span",
+            w[1]
+        );
+    }
+}
+
+#[test]
+fn synth_three_span_preset_stands_on_walls_on_pads() {
+    let s = layout_survey(Preset::ThreeSpan, None);
+    let want = Counts { spans: 3, rect_piers: 6, columns: 0, cylinders: 0, pads: 2 };
+    check_layout(&s, &want, "three-span");
+    assert!(
+        s.params.section.depth_peaks.is_empty()
+            && s.truth.girder.sections.iter().all(|g| g.depth == s.params.section.depth_min)
+    );
+}
+
+#[test]
+fn synth_viaduct_preset_stands_on_column_pairs_on_pads() {
+    let s = layout_survey(Preset::Viaduct, None);
+    check_layout(&s, &Counts { spans: 5, rect_piers: 4, columns: 8, cylinders: 0, pads: 4 }, "viaduct");
+}
+
+#[test]
+fn synth_mixed4_preset_has_every_support_kind() {
+    let s = layout_survey(Preset::Mixed4, None);
+    check_layout(&s, &Counts { spans: 4, rect_piers: 7, columns: 3, cylinders: 1, pads: 2 }, "mixed4");
+    let names: Vec<&str> = s.segmented.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names.iter().filter(|n| n.starts_with("foundation_")).count(), 3, "{names:?}");
+}
+
+/// A random layout's survey holds what its spec draws.
+fn check_random(seed: u64) {
+    let s = layout_survey(Preset::Small, Some(seed));
+    check_layout(&s, &expected(&synth::layout::random(seed)), &format!("random seed {seed}"));
+}
+
+/// Seven haunched spans: twin walls on nothing, on a pad and on a cylinder, three columns on pads, a wall
+/// on a pad.
+#[test]
+fn synth_random_layout_seed_1() {
+    check_random(1);
+}
+
+/// Two spans of constant depth on two columns on a cylinder.
+#[test]
+fn synth_random_layout_seed_5() {
+    check_random(5);
+}
+
+/// One span between the end pier pairs.
+#[test]
+fn synth_random_layout_seed_9() {
+    check_random(9);
 }
