@@ -1042,6 +1042,19 @@ mod tests {
     }
 
     #[test]
+    fn several_haunches_peak_over_their_supports_and_a_constant_girder_is_flat() {
+        let mut s = BridgeParams::small().section;
+        (s.depth_peaks, s.haunch_length) = (vec![10.0, 20.0], 8.0);
+        assert_eq!([s.depth(10.0), s.depth(20.0)], [s.depth_max; 2]);
+        // Half-way between two overlapping haunches the deeper of the two, not their sum.
+        let between = s.depth_min + (s.depth_max - s.depth_min) * (3.0f64 / 8.0).powi(2);
+        assert!((s.depth(15.0) - between).abs() < 1e-12, "{}", s.depth(15.0));
+        assert!(s.depth(9.0) < s.depth_max && s.depth(11.0) < s.depth_max);
+        s.depth_peaks.clear();
+        assert!([0.0, 10.0, 15.0, 30.0].iter().all(|&x| s.depth(x) == s.depth_min));
+    }
+
+    #[test]
     fn curved_solids_keep_their_volume_and_piers_stay_rectangular() {
         let straight = BridgeParams::small();
         let curved = BridgeParams { plan_radius: Some(-90.0), ..BridgeParams::small() };

@@ -270,8 +270,6 @@ fn footing_geometry(index: u32, f: &FootingTruth) -> Geometry {
 mod tests {
     use super::*;
 
-    use crate::element::{Axis, ElementDef, FitQuality, GirderSection, GirderSegment, Provenance, Vertex};
-
     /// A girder segment whose vertices are the truth's own sharp points, moved by `offset`.
     fn girder_from_truth(truth: &Truth, offset: [f64; 3]) -> ElementSet {
         let sections = truth
@@ -320,5 +318,55 @@ mod tests {
         assert!((nearest_polyline([5.0, 0.003, 0.0], &lines) - 0.003).abs() < 1e-12);
         assert!((nearest_polyline([10.0, 5.0, 0.004], &lines) - 0.004).abs() < 1e-12);
         assert!((nearest_polyline([-3.0, 4.0, 0.0], &lines) - 5.0).abs() < 1e-12);
+    }
+
+    fn truth_of(preset: crate::synth::Preset) -> Truth {
+        let opts = crate::synth::SynthOptions { preset, ..Default::default() };
+        crate::synth::truth::compute(&opts.bridge_params(), &opts.placement(), &[])
+    }
+
+    fn error_of<'a>(errors: &'a [ClassError], what: &str) -> &'a ClassError {
+        errors.iter().find(|e| e.what == what).unwrap_or_else(|| panic!("no {what} in {errors:?}"))
+    }
+
+    #[test]
+    fn truth_of_every_kind_as_elements_scores_zero() {
+        let truth = truth_of(crate::synth::Preset::Mixed4);
+        let errors = errors(&truth_elements(&truth), &truth);
+        for what in ["measured", "column centre measured", "column radius", "circles", "pad corners"] {
+            let e = error_of(&errors, what);
+            assert!(e.count > 0 && e.max_mm < 1e-6, "{e:?}");
+        }
+        // Girder and rectangular piers both score `measured`: one row each, every row exact.
+        assert_eq!(errors.iter().filter(|e| e.what == "measured").count(), 2, "{errors:?}");
+        assert!(errors.iter().all(|e| e.max_mm < 1e-6), "{errors:?}");
+    }
+
+    #[test]
+    fn moved_columns_and_pads_are_measured_by_how_far_they_moved() {
+        let truth = truth_of(crate::synth::Preset::Viaduct);
+        let mut set = truth_elements(&truth);
+        for e in &mut set.elements {
+            match &mut e.geometry {
+                Geometry::Column(c) => {
+                    for s in &mut c.sections {
+                        s.centre.p[0] += 0.005;
+                        s.radius += 0.002;
+                    }
+                }
+                Geometry::PadFooting(f) => {
+                    for c in &mut f.corners {
+                        c[1] -= 0.007;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let errors = errors(&set, &truth);
+        // Columns are vertical: a plan shift is the distance to the axis.
+        for (what, mm) in [("column centre measured", 5.0), ("column radius", 2.0), ("pad corners", 7.0)] {
+            let e = error_of(&errors, what);
+            assert!((e.rms_mm - mm).abs() < 1e-6 && (e.max_mm - mm).abs() < 1e-6, "{e:?}");
+        }
     }
 }

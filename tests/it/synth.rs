@@ -985,3 +985,32 @@ fn synth_random_layout_seed_5() {
 fn synth_random_layout_seed_9() {
     check_random(9);
 }
+
+/// `--layout random --seed N` from the command line: the same seed writes the same bytes in every file,
+/// another seed another bridge; `--help` teaches the presets and the option.
+#[test]
+fn synth_random_layout_is_byte_identical_for_a_seed_and_help_teaches_it() {
+    let (a, b, c) = (temp_dir("layout-a"), temp_dir("layout-b"), temp_dir("layout-c"));
+    for (dir, seed) in [(&a, "5"), (&b, "5"), (&c, "6")] {
+        let out = dir.to_str().unwrap();
+        crate::common::run_ok(
+            &["synth", "--layout", "random", "--seed", seed, "--points", "20000", "--out", out],
+            dir.parent().unwrap(),
+        );
+    }
+    let files = files_under(&a);
+    assert!(files.iter().any(|f| f.ends_with("segmented/foundation.ply")), "seed 5 has one cylinder: {files:?}");
+    for f in &files {
+        let rel = f.strip_prefix(&a).unwrap();
+        assert!(std::fs::read(f).unwrap() == std::fs::read(b.join(rel)).unwrap(), "{} differs", rel.display());
+    }
+    let params = |d: &Path| {
+        let t: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("truth.json")).unwrap()).unwrap();
+        t["params"].clone()
+    };
+    assert_ne!(params(&a), params(&c), "seeds 5 and 6 draw the same bridge");
+    let help = String::from_utf8(crate::common::run_ok(&["synth", "--help"], &a).stdout).unwrap();
+    for word in ["three-span", "viaduct", "mixed4", "--layout", "random", "foundation_K"] {
+        assert!(help.contains(word), "synth --help does not mention {word}");
+    }
+}
