@@ -20,7 +20,8 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "demo-out")]
     out: PathBuf,
-    /// Built-in bridge: dade (130 m, 6 piers, the reference's scale) or small (30 m, 2 piers).
+    /// Built-in bridge: dade (130 m, 6 piers, the reference's scale), small (30 m, 2 piers), or a
+    /// multi-span layout (three-span, viaduct, mixed4; see `asbuilt synth --help`).
     #[arg(long, value_enum, default_value_t = Preset::Dade)]
     preset: Preset,
     /// Random seed of the synthetic scan.

@@ -139,8 +139,13 @@ fn valley(p: &mut BridgeParams, seed: u64) {
 }
 
 /// The piers on the foundation become two walls across the axis, one each side of its centre, with a
-/// gap of about half the foundation radius between them, flaring across the axis towards the girder.
+/// gap of about half the foundation radius between them, flaring across the axis towards the girder
+/// (reference-style bridges only: a multi-span layout draws its own twin walls).
 fn twin_walls(p: &mut BridgeParams, seed: u64) {
+    // A layout's supports have their own twin-wall kind; replacing their piers would break its numbering.
+    if !p.supports.is_empty() {
+        return;
+    }
     let Some(bridge::Footing::Cylinder(f)) = p.footings.first().cloned() else { return };
     let on: Vec<usize> = (0..p.piers.len()).filter(|&k| p.piers[k].on_foundation()).collect();
     if on.len() < 2 {

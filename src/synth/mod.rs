@@ -4,7 +4,10 @@
 //! ([`bridge`]: girder with the 9-point cross-section and parabolic depth, rectangular and flaring piers,
 //! a cylindrical foundation, terrain, clutter) scanned by a simulated terrestrial laser scanner
 //! ([`scanner`]: station grids, first returns through a BVH, range noise, mixed pixels, outliers) —
-//! the embedded default of `asbuilt demo` and the fixture of every accuracy test.
+//! the embedded default of `asbuilt demo` and the fixture of every accuracy test. Besides the two-span
+//! reference-style presets, [`layout`] builds any continuous box-girder layout (1–8 spans, constant or
+//! haunched depth, walls, twin walls or circular columns on no footing, a cylinder or a pad per support):
+//! the named multi-span presets and `--layout random`.
 //! [`field`] adds, on request, what field scans of real sites have and this survey lacks: full-dome
 //! uncropped stations over a wide valley, porous shrubs at pier feet, twin walls close together, a van
 //! by a pier; `density` thins any survey (0.25: a quarter of the points).
@@ -14,7 +17,8 @@
 //! scan.las, scan.xyz            merged scan, truth label per point (LAS classification / label column)
 //! stations/station_K.ply        per-station scans (own scanner frame with --misregister, else world)
 //! stations.json                 station poses, applied registration errors, point counts
-//! segmented/girder.ply …        merged scan split by element; clutter goes to the nearest element
+//! segmented/girder.ply …        merged scan split by element (pier_K, foundation or foundation_K …);
+//!                               clutter goes to the nearest element
 //! truth.json                    all parameters and the sharp truth geometry per element
 //! truth/girder.ply …            truth surfaces (filleted, as scanned) per element, binary PLY meshes
 //! preview_top.png, preview_side.png   plan and elevation of the merged scan, coloured by label
@@ -349,10 +353,10 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
         if !sizes.iter().all(|v| v.is_finite() && *v > 0.0) {
             return Err(format!("pier {} needs positive sizes", k + 1));
         }
-        if let Some(f) = p.footing_of(q) {
-            if !q.foot().iter().all(|[x, y]| f.holds(*x, *y, 0.0)) {
-                return Err(format!("pier {} stands on a footing but its foot reaches beyond it", k + 1));
-            }
+        if let Some(f) = p.footing_of(q)
+            && !q.foot().iter().all(|[x, y]| f.holds(*x, *y, 0.0))
+        {
+            return Err(format!("pier {} stands on a footing but its foot reaches beyond it", k + 1));
         }
         let e = bridge::pier_extent(p, q);
         let height = e.top - e.bottom;
