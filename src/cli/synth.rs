@@ -100,7 +100,7 @@ pub struct Args {
     #[arg(long)]
     dome: bool,
     /// A wide valley (a few bridge lengths each way) rising towards both deck ends and beyond, with
-    /// mounds, a ripple and a levelled pad round the foundation.
+    /// mounds, a ripple and a levelled pad round each footing.
     #[arg(long)]
     valley: bool,
     /// Porous shrubs (leaves filling a crown, so beams reach into it) against the pier feet, round the

@@ -213,11 +213,11 @@ pub struct TerrainParams {
 
 /// A valley across the bridge (`asbuilt synth --valley`): the ground is lowest at mid-length and rises
 /// towards both deck ends and on beyond them, as the slopes of a valley a viaduct spans do, with a cross
-/// fall, gaussian mounds and hollows, a short ripple, and a flat pad round the foundation.
+/// fall, gaussian mounds and hollows, a short ripple, and a flat pad round each footing.
 ///
 /// Height above `base`: `rise·ξ²(1+k)/(1+kξ²) + cross_slope·y + Σ bumps + ripple`, with
 /// `ξ = (x − L/2)/(L/2)` (so exactly `rise` at the deck ends, growing without bound but ever more slowly,
-/// towards `rise·(1+k)/k`, beyond them); inside the pad the ground is the pad centre's height, blended
+/// towards `rise·(1+k)/k`, beyond them); inside a pad the ground is the pad centre's height, blended
 /// back to the valley with a smoothstep over `pad[3]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Valley {
@@ -232,8 +232,10 @@ pub struct Valley {
     pub bumps: Vec<[f64; 4]>,
     /// A plane wave `[amplitude, wavelength, direction (rad from +x), phase]`.
     pub ripple: [f64; 4],
-    /// Levelled pad `[x, y, radius, blend]` (none without a foundation).
-    pub pad: Option<[f64; 4]>,
+    /// Levelled pads `[x, y, radius, blend]`, one round each footing (none without footings); one pad is
+    /// written as a bare `[x, y, radius, blend]`, as files of the one-foundation layout hold it.
+    #[serde(rename = "pad", with = "super::one_or_many", default)]
+    pub pads: Vec<[f64; 4]>,
 }
 
 impl Valley {
@@ -250,13 +252,13 @@ impl Valley {
         self.rise * xi * xi * (1.0 + k) / (1.0 + k * xi * xi) + self.cross_slope * y + bumps + wave
     }
 
-    /// Height above the terrain base at local (x, y).
+    /// Height above the terrain base at local (x, y): the valley, levelled round each pad in turn.
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        let h = self.shape(x, y);
-        let Some([px, py, r, blend]) = self.pad else { return h };
-        let centre = self.shape(px, py);
-        let t = (((x - px).hypot(y - py) - r) / blend).clamp(0.0, 1.0);
-        centre + t * t * (3.0 - 2.0 * t) * (h - centre)
+        self.pads.iter().fold(self.shape(x, y), |h, &[px, py, r, blend]| {
+            let centre = self.shape(px, py);
+            let t = (((x - px).hypot(y - py) - r) / blend).clamp(0.0, 1.0);
+            centre + t * t * (3.0 - 2.0 * t) * (h - centre)
+        })
     }
 }
 

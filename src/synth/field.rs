@@ -131,11 +131,12 @@ fn valley(p: &mut BridgeParams, seed: u64) {
         })
         .collect();
     let ripple = [rng.range(0.02, 0.1), rng.range(10.0, 25.0), rng.range(0.0, PI), rng.range(0.0, TAU)];
-    let pad = p
+    let pads = p
         .footings
-        .first()
-        .map(|f| [f.station(), f.offset(), f.plan_radius() + rng.range(0.5, 1.5), rng.range(3.0, 8.0)]);
-    t.valley = Some(Valley { length: l, rise, flattening, cross_slope: rng.range(-0.03, 0.03), bumps, ripple, pad });
+        .iter()
+        .map(|f| [f.station(), f.offset(), f.plan_radius() + rng.range(0.5, 1.5), rng.range(3.0, 8.0)])
+        .collect();
+    t.valley = Some(Valley { length: l, rise, flattening, cross_slope: rng.range(-0.03, 0.03), bumps, ripple, pads });
 }
 
 /// The piers on the foundation become two walls across the axis, one each side of its centre, with a

@@ -1014,3 +1014,25 @@ fn synth_random_layout_is_byte_identical_for_a_seed_and_help_teaches_it() {
         assert!(help.contains(word), "synth --help does not mention {word}");
     }
 }
+
+/// A valley under a layout is levelled round every footing, so each stands embedded in flat ground and
+/// shows above it all round.
+#[test]
+fn synth_valley_levels_the_ground_round_every_footing_of_a_layout() {
+    let field = synth::Phenomena { valley: true, ..Default::default() };
+    let p = SynthOptions { preset: Preset::Mixed4, field, ..SynthOptions::default() }.bridge_params();
+    assert_eq!(p.footings.len(), 3);
+    for (k, f) in p.footings.iter().enumerate() {
+        let r = f.plan_radius();
+        let (x0, y0) = (f.station(), f.offset());
+        let ground: Vec<f64> = (0..=20)
+            .flat_map(|i| (0..=20).map(move |j| (x0 - r + r * i as f64 / 10.0, y0 - r + r * j as f64 / 10.0)))
+            .filter(|&(x, y)| f.holds(x, y, 0.0))
+            .map(|(x, y)| p.terrain.height(x, y))
+            .collect();
+        let (lo, hi) = ground.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| (a.min(h), b.max(h)));
+        assert!(hi - lo < 1e-6, "footing {}: ground varies by {:.3} m over it", k + 1, hi - lo);
+        let bottom = p.footing_bottom(f);
+        assert!(bottom < lo - 0.2 && bottom + f.height() > hi + 0.3, "footing {} not embedded and showing", k + 1);
+    }
+}
