@@ -420,6 +420,15 @@ fn bad_options_are_refused_with_the_reason() {
         err(SynthOptions { bridge: Some(bridge), ..small_opts() }),
         "synth: bridge: pier 2 needs positive sizes"
     );
+    // A column moved off the pad it stands on.
+    let mut bridge = Preset::Mixed4.bridge();
+    if let synth::bridge::Pier::Column(c) = &mut bridge.piers[4] {
+        c.offset += 20.0;
+    }
+    assert_eq!(
+        err(SynthOptions { bridge: Some(bridge), ..small_opts() }),
+        "synth: bridge: pier 5 stands on a footing but its foot reaches beyond it"
+    );
 }
 
 #[test]
