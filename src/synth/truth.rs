@@ -171,9 +171,9 @@ pub struct Truth {
     /// The supports along the axis, for a bridge built from a layout.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub supports: Vec<SupportTruth>,
-    /// Every footing, support by support (written unless it only repeats `foundation`; read
-    /// [`Truth::all_footings`]).
-    #[serde(default, skip_serializing_if = "FootingTruth::only_the_foundation")]
+    /// Every footing of a bridge built from a layout, support by support; none for the reference-style
+    /// bridges, whose one footing is `foundation` ([`Truth::all_footings`] reads either).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub footings: Vec<FootingTruth>,
     /// Registration target spheres (world), when the survey placed them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -271,6 +271,7 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
         footings: footings
             .into_iter()
             .enumerate()
+            .filter(|_| !p.supports.is_empty())
             .map(|(i, f)| FootingTruth { support: p.supports.iter().position(|s| s.footing == Some(i)), ..f })
             .collect(),
         targets: targets
@@ -348,15 +349,8 @@ fn footing_truth(p: &BridgeParams, pl: &Placement, k: usize, f: &Footing) -> Foo
     }
 }
 
-impl FootingTruth {
-    /// True when the list holds nothing `foundation` does not already say: none, or the one cylinder.
-    fn only_the_foundation(list: &[FootingTruth]) -> bool {
-        matches!(list, [] | [FootingTruth { shape: FootingShape::Cylinder { .. }, .. }])
-    }
-}
-
 impl Truth {
-    /// Every footing: `footings`, or in a file that only has the `foundation` cylinder, that one.
+    /// Every footing: `footings`, or a reference-style bridge's `foundation` cylinder.
     pub fn all_footings(&self) -> Vec<FootingTruth> {
         if !self.footings.is_empty() {
             return self.footings.clone();
