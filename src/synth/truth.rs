@@ -60,6 +60,9 @@ pub struct PierTruth {
     /// A circular column's circles over the same heights as a rectangle's sections.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub circles: Vec<ColumnCircle>,
+    /// 0-based index of its support in [`Truth::supports`] (a bridge built from a layout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<usize>,
 }
 
 /// The plan shape of a pier.
@@ -213,7 +216,13 @@ pub fn compute(p: &BridgeParams, pl: &Placement, targets: &[V3]) -> Truth {
         fillet_radius: p.fillet_radius,
         sections,
     };
-    let piers = p.piers.iter().enumerate().map(|(k, pier)| pier_truth(p, pl, k, pier)).collect();
+    let support_of = |number: usize| p.supports.iter().position(|s| s.piers.contains(&number));
+    let piers = p
+        .piers
+        .iter()
+        .enumerate()
+        .map(|(k, pier)| PierTruth { support: support_of(k + 1), ..pier_truth(p, pl, k, pier) })
+        .collect();
     let footings: Vec<FootingTruth> = p.footings.iter().enumerate().map(|(k, f)| footing_truth(p, pl, k, f)).collect();
     let foundation = match (p.footings.as_slice(), footings.as_slice()) {
         ([Footing::Cylinder(c)], [t]) => Some(FoundationTruth {
@@ -321,6 +330,7 @@ fn pier_truth(p: &BridgeParams, pl: &Placement, k: usize, pier: &Pier) -> PierTr
         sections,
         shape,
         circles,
+        support: None,
     }
 }
 

@@ -883,9 +883,15 @@ fn check_layout(s: &Synthetic, want: &Counts, what: &str) {
         assert!(s.segmented.iter().any(|(n, c)| n == name && !c.is_empty()), "{what}: no segmented {name}");
         assert_eq!(label::element_name(code).as_deref(), Some(name.as_str()));
     }
-    // Every support names its own piers and footing.
+    // Every support names its own piers and footing, and they name it.
     for (k, sup) in t.supports.iter().enumerate() {
         assert!(!sup.piers.is_empty(), "{what}: support {k} has no pier");
+        for name in &sup.piers {
+            assert!(t.piers.iter().any(|p| &p.name == name && p.support == Some(k)), "{what}: {name} of support {k}");
+        }
+        for name in &sup.footings {
+            assert!(footings.iter().any(|f| &f.name == name && f.support == Some(k)), "{what}: {name} of support {k}");
+        }
         let kind = sup.footing_kind != synth::layout::FootingKind::None;
         assert_eq!(sup.footings.len(), usize::from(kind), "{what}: support {k} footings");
     }
