@@ -34,8 +34,8 @@
 //! | 18 | high noise: isolated points, stray returns under the girder |
 //! | 64 | deck furniture up to 1.5 m over the deck: railings |
 //! | 65 | tall deck furniture: lamp posts, signs |
-//! | 70 | foundation (footing) |
-//! | 70 + k | pier k (k = 1…185) |
+//! | 70 | foundation (footings; several are written to `foundation_k`, each taking the points nearest it) |
+//! | 70 + k | pier k (k = 1…150) |
 //!
 //! These are the codes of `asbuilt synth`'s truth labels ([`crate::base::label`]), so a synthetic scan's
 //! classification can be compared class by class ([`truth`]).
@@ -71,7 +71,7 @@ pub mod code {
     pub const HIGH_NOISE: u8 = crate::base::label::OUTLIER;
     /// Pier number of a code, if it is one.
     pub fn pier_of(c: u8) -> Option<usize> {
-        (c > FOUNDATION).then(|| (c - FOUNDATION) as usize)
+        crate::base::label::pier_number(c)
     }
     /// Human name of a code.
     pub fn name(c: u8) -> String {
@@ -86,9 +86,7 @@ pub mod code {
             HIGH_NOISE => "high noise".into(),
             RAILING => "railing".into(),
             LAMP => "lamp post".into(),
-            FOUNDATION => "foundation".into(),
-            c if c > FOUNDATION => format!("pier_{}", c - FOUNDATION),
-            c => format!("code {c}"),
+            c => crate::base::label::element_name(c).unwrap_or_else(|| format!("code {c}")),
         }
     }
 }

@@ -14,7 +14,7 @@ use serde::Serialize;
 /// One row of the table.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClassScore {
-    /// Truth element name (`girder`, `pier_2`, `foundation`, `terrain`).
+    /// Truth element name (`girder`, `pier_2`, `foundation` — every footing —, `terrain`).
     pub class: String,
     /// Code of the class in the segmentation.
     pub code: u8,
@@ -29,14 +29,13 @@ pub struct ClassScore {
 pub fn compare(truth: &[u8], predicted: &[u8]) -> Vec<ClassScore> {
     assert_eq!(truth.len(), predicted.len(), "one truth label per point");
     let mut pairs: Vec<(u8, u8)> = vec![(label::GIRDER, code::GIRDER)];
-    let max_truth_pier =
-        truth.iter().filter(|&&t| t > label::FOUNDATION).map(|&t| t - label::FOUNDATION).max().unwrap_or(0);
+    let max_truth_pier = truth.iter().filter_map(|&t| label::pier_number(t)).max().unwrap_or(0);
     let max_pred_pier = predicted.iter().filter_map(|&p| code::pier_of(p)).max().unwrap_or(0);
     // overlap[t][p]: points of truth pier t labelled as found pier p.
-    let mut overlap = vec![vec![0usize; max_pred_pier + 1]; max_truth_pier as usize + 1];
+    let mut overlap = vec![vec![0usize; max_pred_pier + 1]; max_truth_pier + 1];
     for (&t, &p) in truth.iter().zip(predicted) {
-        if let (true, Some(k)) = (t > label::FOUNDATION, code::pier_of(p)) {
-            overlap[(t - label::FOUNDATION) as usize][k] += 1;
+        if let (Some(t), Some(k)) = (label::pier_number(t), code::pier_of(p)) {
+            overlap[t][k] += 1;
         }
     }
     for (t, found) in overlap.iter().enumerate().skip(1) {
@@ -44,15 +43,18 @@ pub fn compare(truth: &[u8], predicted: &[u8]) -> Vec<ClassScore> {
         // A truth pier nothing was found for gets a code nothing carries: recall 0.
         pairs.push((label::pier(t), best.map_or(0, code::pier)));
     }
+    // Segmentation labels every footing `foundation` (the clouds are split by position afterwards), so
+    // the footings are scored as one class.
     pairs.push((label::FOUNDATION, code::FOUNDATION));
     pairs.push((label::TERRAIN, code::TERRAIN));
+    let same = |t: u8, a: u8| if t == label::FOUNDATION { label::is_footing(a) } else { a == t };
     pairs
         .into_iter()
-        .filter(|&(t, _)| truth.contains(&t))
+        .filter(|&(t, _)| truth.iter().any(|&a| same(t, a)))
         .map(|(t, p)| {
             let (mut nt, mut np, mut ok) = (0, 0, 0);
             for (&a, &b) in truth.iter().zip(predicted) {
-                let (is_t, is_p) = (a == t, p != 0 && b == p);
+                let (is_t, is_p) = (same(t, a), p != 0 && b == p);
                 nt += is_t as usize;
                 np += is_p as usize;
                 ok += (is_t && is_p) as usize;
