@@ -198,3 +198,57 @@ impl Cylinder {
         count.iter().filter(|&&c| c >= SIDE_POINTS).count()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on the outline `at(t)`, t in [0, 1), `n` of them, plus a pad top's interior points and a
+    /// bush beside it.
+    fn scene(outline: impl Fn(f64) -> P2, n: usize, interior: impl Fn(f64, f64) -> P2) -> Vec<P2> {
+        let mut rng = Rng::new(3);
+        let mut pts: Vec<P2> = (0..n).map(|k| outline(k as f64 / n as f64)).collect();
+        pts.extend((0..n / 2).map(|_| interior(rng.uniform(), rng.uniform())));
+        pts.extend((0..n / 10).map(|_| [9.0 + rng.uniform(), 1.0 + rng.uniform()]));
+        pts
+    }
+
+    #[test]
+    fn a_pad_is_a_rectangle_and_a_drum_a_circle() {
+        // A 16 m × 4.3 m pad turned 8.5°, its mantle, top and a bush beside it; a column's foot on it.
+        let (a, b, t) = (8.0, 2.15, 8.5f64.to_radians());
+        let (c, s) = (t.cos(), t.sin());
+        let rot = |u: f64, v: f64| [u * c - v * s, u * s + v * c];
+        let perimeter = |x: f64| {
+            let l = x * 4.0 * (a + b);
+            if l < 2.0 * a {
+                rot(-a + l, -b)
+            } else if l < 2.0 * a + 2.0 * b {
+                rot(a, -b + l - 2.0 * a)
+            } else if l < 4.0 * a + 2.0 * b {
+                rot(a - (l - 2.0 * a - 2.0 * b), b)
+            } else {
+                rot(-a, b - (l - 4.0 * a - 2.0 * b))
+            }
+        };
+        let pts = scene(perimeter, 4000, |x, y| rot((2.0 * x - 1.0) * 0.9 * a, (2.0 * y - 1.0) * 0.9 * b));
+        let foot = Hull::of((0..16).map(|k| {
+            let w = k as f64 / 16.0 * std::f64::consts::TAU;
+            [5.0 + 0.8 * w.cos(), 0.8 * w.sin()]
+        }));
+        let f = fit(&pts, &foot, 1).expect("a footing");
+        let Outline::Rectangle { half, .. } = f.outline else { panic!("not a rectangle: {:?}", f.outline) };
+        assert!((half[0] - a).abs() < 0.02 && (half[1] - b).abs() < 0.02, "half extents {half:?}");
+        assert!(f.centre[0].hypot(f.centre[1]) < 0.02, "centre {:?}", f.centre);
+
+        let r = 5.37;
+        let pts = scene(
+            |x| [r * (x * 6.28318).cos(), r * (x * 6.28318).sin()],
+            4000,
+            |x, y| [0.8 * r * (2.0 * x - 1.0) * 0.7, 0.8 * r * (2.0 * y - 1.0) * 0.7],
+        );
+        let f = fit(&pts, &foot, 1).expect("a footing");
+        let Outline::Circle { radius } = f.outline else { panic!("not a circle: {:?}", f.outline) };
+        assert!((radius - r).abs() < 0.01, "radius {radius}");
+    }
+}

@@ -235,6 +235,11 @@ const ON_GROUND: f64 = 0.5;
 const SEED_BAND: [f64; 2] = [0.4, 0.7];
 /// Plan cell of the pier seed clusters, m: two piers this far apart stay two.
 const SEED_CELL: f64 = 0.2;
+/// A footing's points reach this far above the lowest foot standing on it, m: above, the free points in its
+/// outline are the feet's own (missed by the pier tracking) or clutter, and would lift the footing's top.
+const FOOT_CLEARANCE: f64 = 0.02;
+/// Thinnest deck slab over the underside seen below it (a cantilever's edge, a box's top slab), m.
+const MIN_SLAB: f64 = 0.2;
 /// Tall deck furniture: reaches this far above the deck, m.
 const LAMP_HEIGHT: f64 = 1.5;
 
@@ -351,9 +356,19 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
             cand[i] && in_f[g.cell_of[i] as usize] && xyz[i][2] >= g.bilinear(&soffit, xyz[i][0], xyz[i][1]) - tol_s
         })
         .collect();
-    let top: Vec<f64> = g.per_cell(|pts| {
-        pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max)
-    });
+    // The deck top per cell; a cell whose highest girder point lies less than a slab above the soffit saw
+    // only the underside (the deck top out of every station's sight there), and holds no deck top: left
+    // in, its low value would spread through the opening and lower the deck of its neighbours, whose deck
+    // points would then count as furniture (foreign p3: a 34 m deck seen from the ground, 60 k deck
+    // points taken for lamp posts).
+    let top: Vec<f64> = g
+        .per_cell(|pts| {
+            pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max)
+        })
+        .into_iter()
+        .zip(&soffit)
+        .map(|(t, s)| if t - s > MIN_SLAB { t } else { f64::NAN })
+        .collect();
     let deck = grid::opening(&top, g.nx, g.ny, 2);
     let lamp_cells = girder::tall_furniture(&g, &xyz, &girder_cand, &deck, opts.deck_clutter_height, LAMP_HEIGHT);
     for i in 0..n {
@@ -425,7 +440,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
             for &i in g.points(c) {
                 let i = i as usize;
                 let p = [xyz[i][0], xyz[i][1]];
-                if xyz[i][2] > f.top + opts.slice || !f.holds(p) {
+                if xyz[i][2] > f.top + FOOT_CLEARANCE || !f.holds(p) {
                     continue;
                 }
                 let free = labels[i] == 0;

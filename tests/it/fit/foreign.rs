@@ -262,3 +262,32 @@ fn foreign_p3_wide_deck_edges_are_measured_where_they_are() {
     }
     eprintln!("p3 girder: worst deck edge offset {:.1} mm", worst * 1e3);
 }
+
+#[test]
+fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
+    // p3's merged scan as `run --input` takes it: cleaned with the default filters, then segmented. The
+    // far piers and walls are sampled coarser than the small-cluster filter's link radius, the deck top
+    // is out of sight over most of its 34 m width, and a pad under three columns spans its support:
+    // every one of the 10 piers and 3 footings (two pads and a drum) must come out, each footing with
+    // its shape, as its own cloud.
+    let Some(dir) = case_dir("p3") else { return };
+    let merged = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
+    let cfg = asbuilt::config::Config::default();
+    let cleaned = asbuilt::prep::clean(&merged, &asbuilt::prep::CleanOptions::from_config(&cfg.clean)).expect("clean");
+    let removed = merged.len() - cleaned.cloud.len();
+    assert!(removed * 50 < merged.len(), "cleaning removed {removed} of {} points", merged.len());
+    let seg = asbuilt::segment::segment(&cleaned.cloud, &cfg.segment).expect("segmentation");
+    assert_eq!(seg.report.piers.len(), 10, "piers found: {:?}", seg.report.warnings);
+    let mut shapes: Vec<&str> = seg.report.footings.iter().map(|f| f.shape).collect();
+    shapes.sort_unstable();
+    assert_eq!(shapes, ["circle", "rectangle", "rectangle"], "footings found: {:?}", seg.report.warnings);
+    let on_footings = seg.report.piers.iter().filter(|p| p.footing.is_some()).count();
+    assert_eq!(on_footings, 6, "piers standing on a footing (twin walls, three columns, a wall)");
+    let clouds = seg.element_clouds(&cleaned.cloud);
+    for name in ["foundation_1", "foundation_2", "foundation_3"] {
+        assert!(clouds.iter().any(|(n, c)| n == name && c.len() > 500), "no {name} cloud");
+    }
+    // The deck top is girder, not furniture: lamp posts are a few thousand points, not tens of thousands.
+    let lamps = seg.labels.iter().filter(|&&l| l == asbuilt::segment::code::LAMP).count();
+    assert!(lamps < 15_000, "{lamps} points labelled lamp posts");
+}
