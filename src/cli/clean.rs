@@ -13,7 +13,8 @@ use std::path::PathBuf;
 /// statistical outlier removal (mean distance to the k nearest neighbours beyond mean + σ·std of all
 /// points — scattered returns, mixed pixels), radius outlier removal (fewer than N others within R),
 /// small-cluster removal (connected components of points closer than R with fewer than N points —
-/// birds, dust, passers-by; Geomagic's "filter noise"), voxel downsampling (the measured point nearest
+/// birds, dust, passers-by; Geomagic's "filter noise"; where the scan is sparser than R, far from every
+/// station, a point links over twice its own sampling spacing instead), voxel downsampling (the measured point nearest
 /// each voxel's centroid, so the output is a subset). Each step reports how many points it removed.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \

@@ -8,7 +8,9 @@
 //! 2. **Radius outlier removal**: points with fewer than N other points within R are removed.
 //! 3. **Small-cluster removal** (Geomagic's "filter noise" / disconnected components): connected components
 //!    of the graph linking points closer than R (union-find); components under N points are removed —
-//!    birds, dust, a passing person: dense but detached.
+//!    birds, dust, a passing person: dense but detached. Where the scan is sparser than R (far from every
+//!    station) a removed point links over twice its own sampling spacing and comes back when that joins
+//!    it to a kept point or to N others (`rescue_sparse`).
 //! 4. **Voxel downsampling**: one point per occupied voxel, the measured point nearest the voxel centroid
 //!    ([`super::voxel::representatives`]), so the output is a subset with every attribute kept.
 //!
