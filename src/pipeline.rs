@@ -88,6 +88,17 @@ pub fn run_segmented(
     segmented: &Path,
     out: &Path,
 ) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
+    run_segmented_with(cfg, read, segmented, out, crate::fit::OnFailure::Abort)
+}
+
+/// [`run_segmented`] with a policy for elements that cannot be fitted.
+fn run_segmented_with(
+    cfg: &Config,
+    read: &crate::cloud::io::ReadOptions,
+    segmented: &Path,
+    out: &Path,
+    on_failure: crate::fit::OnFailure,
+) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
     let mut stages = Vec::new();
     let mut files = Vec::new();
     let mut warnings = Vec::new();
@@ -109,7 +120,9 @@ pub fn run_segmented(
         for (_, f) in &jobs {
             crate::base::atomic::protect_input(f);
         }
-        let mut set = crate::fit::fit_files(&jobs, read, &cfg.fit, &cfg.project.name, cfg.project.epsg)?;
+        let project = (cfg.project.name.as_str(), cfg.project.epsg);
+        let (mut set, left_out) = crate::fit::fit_files_with(&jobs, read, &cfg.fit, project, on_failure)?;
+        warnings.extend(left_out);
         set.alignment = crate::ifc::fit_alignment(&set);
         let summary = format!("{} elements from {} files", set.elements.len(), jobs.len());
         Ok((set, summary))
@@ -350,8 +363,13 @@ pub fn run_stations(
     // The fit below reads the segmented clouds back: they must be in place (a segmentation that
     // succeeded is a consistent output of its own; the model files still appear all together).
     crate::base::atomic::Transaction::commit_so_far()?;
-    let (mut report, set, model, inspection) =
-        run_segmented(cfg, &crate::cloud::io::ReadOptions::default(), &dir, out)?;
+    let (mut report, set, model, inspection) = run_segmented_with(
+        cfg,
+        &crate::cloud::io::ReadOptions::default(),
+        &dir,
+        out,
+        crate::fit::OnFailure::LeaveOutPiersAndFootings,
+    )?;
     stages.append(&mut report.stages);
     report.stages = stages;
     warnings.append(&mut report.warnings);

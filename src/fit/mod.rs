@@ -138,12 +138,37 @@ pub struct Item<'a> {
 /// Terrains are fitted last, to cover the region of interest around the girder fitted first
 /// ([`terrain::Roi::around_girder`]).
 fn fit_each(items: &[Item], cfg: &Fit) -> Result<Vec<Vec<ElementDef>>> {
+    fit_each_with(items, cfg, OnFailure::Abort).map(|(out, _)| out)
+}
+
+/// What a failed element fit does to the whole fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnFailure {
+    /// Every failure is the fit's error (hand-segmented input: the user named the file).
+    Abort,
+    /// A pier or footing that cannot be fitted is left out with a warning (clouds an automatic
+    /// segmentation cut: a fragment of clutter taken for a footing must not cost the whole model).
+    LeaveOutPiersAndFootings,
+}
+
+/// [`fit_each`] under a failure policy; also returns the warnings of elements left out.
+fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Vec<Vec<ElementDef>>, Vec<String>)> {
     use rayon::prelude::*;
     let fit = |it: &Item, roi| fit_points_in(it.kind, &Points::from_cloud(it.cloud), it.index, it.source, cfg, roi);
-    let mut out: Vec<Option<Vec<ElementDef>>> = items
-        .par_iter()
-        .map(|it| (it.kind != Kind::Terrain).then(|| fit(it, None)).transpose())
-        .collect::<Result<_>>()?;
+    let mut left_out = Vec::new();
+    let tried: Vec<Option<Result<Vec<ElementDef>>>> =
+        items.par_iter().map(|it| (it.kind != Kind::Terrain).then(|| fit(it, None))).collect();
+    let mut out: Vec<Option<Vec<ElementDef>>> = Vec::with_capacity(items.len());
+    for (it, r) in items.iter().zip(tried) {
+        let spare = matches!(it.kind, Kind::Pier | Kind::Footing) && on_failure == OnFailure::LeaveOutPiersAndFootings;
+        out.push(match r {
+            Some(Err(e)) if spare => {
+                left_out.push(format!("{e}: left out of the model"));
+                Some(Vec::new())
+            }
+            r => r.transpose()?,
+        });
+    }
     let roi = terrain::Roi::around_girder(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>());
     let terrains: Vec<Vec<ElementDef>> =
         items.par_iter().filter(|it| it.kind == Kind::Terrain).map(|it| fit(it, roi)).collect::<Result<_>>()?;
@@ -153,7 +178,7 @@ fn fit_each(items: &[Item], cfg: &Fit) -> Result<Vec<Vec<ElementDef>>> {
             *slot = terrains.next();
         }
     }
-    Ok(out.into_iter().map(Option::unwrap_or_default).collect())
+    Ok((out.into_iter().map(Option::unwrap_or_default).collect(), left_out))
 }
 
 /// Fits element clouds (in parallel, the result in the order of `items`), then ties pier extents to the
@@ -188,6 +213,17 @@ pub fn fit_files(
     bridge: &str,
     epsg: u32,
 ) -> Result<ElementSet> {
+    fit_files_with(files, read, cfg, (bridge, epsg), OnFailure::Abort).map(|(set, _)| set)
+}
+
+/// [`fit_files`] under a failure policy; also returns the warnings of elements left out.
+pub fn fit_files_with(
+    files: &[(Kind, PathBuf)],
+    read: &crate::cloud::io::ReadOptions,
+    cfg: &Fit,
+    (bridge, epsg): (&str, u32),
+    on_failure: OnFailure,
+) -> Result<(ElementSet, Vec<String>)> {
     let mut counters = std::collections::BTreeMap::new();
     let mut ordered: Vec<&(Kind, PathBuf)> = files.iter().collect();
     ordered.sort();
@@ -206,7 +242,8 @@ pub fn fit_files(
     }
     let items: Vec<Item> =
         clouds.iter().map(|(kind, index, source, cloud)| Item { kind: *kind, index: *index, source, cloud }).collect();
-    let mut fitted: Vec<Option<Vec<ElementDef>>> = fit_each(&items, cfg)?.into_iter().map(Some).collect();
+    let (fitted, left_out) = fit_each_with(&items, cfg, on_failure)?;
+    let mut fitted: Vec<Option<Vec<ElementDef>>> = fitted.into_iter().map(Some).collect();
     let mut elements = Vec::new();
     for slot in slots {
         match slot {
@@ -217,7 +254,7 @@ pub fn fit_files(
     pier::attach_extents(&mut elements);
     let set = ElementSet::new(bridge, epsg, elements);
     set.validate().map_err(|(k, r)| Error::Usage(format!("fitted elements are inconsistent at {k}: {r}")))?;
-    Ok(set)
+    Ok((set, left_out))
 }
 
 /// Every point-cloud file of a segmented folder whose name gives its kind, sorted by name; files with

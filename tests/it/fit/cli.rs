@@ -105,3 +105,29 @@ fn files_without_a_kind_are_refused_with_the_name() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("scan_17.xyz: cannot tell the element kind from the name; use --kind"), "{e}");
 }
+
+#[test]
+fn an_unfittable_footing_is_an_error_by_hand_and_left_out_after_automatic_segmentation() {
+    // A hand-segmented folder names its files: a footing cloud of 12 points is the user's error. A folder
+    // an automatic segmentation wrote may hold such a fragment (clutter taken for a footing): the fit
+    // leaves it out with a warning naming it and keeps the rest.
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("asbuilt-fit-leave-out");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let shape = PierShape { centre: [20.0, 0.0], rotation_deg: 0.0, along: [2.2, 2.2], across: 5.9, height: 8.0 };
+    write(&dir.join("pier_1.xyz"), &pier_cloud(&shape, 4, 300.0, false));
+    write(&dir.join("foundation_2.xyz"), &footing_cloud([40.0, 0.0], 5.5, 3.0, 5.0, 5, 12));
+    let files = vec![
+        (asbuilt::fit::Kind::Footing, dir.join("foundation_2.xyz")),
+        (asbuilt::fit::Kind::Pier, dir.join("pier_1.xyz")),
+    ];
+    let (read, cfg) = (Default::default(), asbuilt::config::Fit::default());
+    let e = asbuilt::fit::fit_files(&files, &read, &cfg, "T", 0).unwrap_err().to_string();
+    assert!(e.contains("foundation_2.xyz") && e.contains("at least 20 points"), "{e}");
+    let leave = asbuilt::fit::OnFailure::LeaveOutPiersAndFootings;
+    let (set, left_out) = asbuilt::fit::fit_files_with(&files, &read, &cfg, ("T", 0), leave).unwrap();
+    assert_eq!(set.elements.iter().map(|e| e.id.as_str()).collect::<Vec<_>>(), ["pier_1"]);
+    assert_eq!(left_out.len(), 1);
+    assert!(left_out[0].contains("foundation_2.xyz") && left_out[0].ends_with("left out of the model"), "{left_out:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
