@@ -243,7 +243,7 @@ mod tests {
 
         let r = 5.37;
         let pts = scene(
-            |x| [r * (x * 6.28318).cos(), r * (x * 6.28318).sin()],
+            |x| [r * (x * std::f64::consts::TAU).cos(), r * (x * std::f64::consts::TAU).sin()],
             4000,
             |x, y| [0.8 * r * (2.0 * x - 1.0) * 0.7, 0.8 * r * (2.0 * y - 1.0) * 0.7],
         );
