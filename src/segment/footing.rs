@@ -73,7 +73,7 @@ const FACE_BIN: f64 = 0.02;
 /// A rectangle from its faces: a vertical face gathers its points at one position across it, a sharp
 /// peak in the histogram of that coordinate, while the pad's top, bushes and stray returns spread out.
 /// The orientation is the one whose two histograms have the sharpest peaks (1° steps, then 0.05°), and
-/// the sides are the outermost peaks of each; a side with no peak (a face the scan did not see) is the
+/// the sides are the two strongest peaks of each; a side with no peak (a face the scan did not see) is the
 /// 2nd or 98th percentile of the points.
 fn rectangle(pts: &[P2]) -> Option<Cylinder> {
     let c = pts.iter().fold([0.0; 2], |s, p| [s[0] + p[0], s[1] + p[1]]).map(|v| v / pts.len() as f64);
@@ -96,7 +96,12 @@ fn rectangle(pts: &[P2]) -> Option<Cylinder> {
     let mut hi = [0.0; 2];
     let mut seen = 0;
     for k in 0..2 {
-        let peaks = face_peaks(&uv, k);
+        let mut peaks = face_peaks(&uv, k);
+        // The two faces are the two strongest peaks (a long mantle face gathers more points than a tree
+        // trunk or the edge of a bush beyond it), in order.
+        peaks.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.total_cmp(&b.0)));
+        peaks.truncate(2);
+        peaks.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut v: Vec<f64> = uv.iter().map(|p| p[k]).collect();
         let (q0, q1) = (robust::quantile(&mut v, 0.02), robust::quantile(&mut v, 0.98));
         let (first, last) = (peaks.first().map(|p| p.0), peaks.last().map(|p| p.0));

@@ -281,6 +281,26 @@ fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
     let mut shapes: Vec<&str> = seg.report.footings.iter().map(|f| f.shape).collect();
     shapes.sort_unstable();
     assert_eq!(shapes, ["circle", "rectangle", "rectangle"], "footings found: {:?}", seg.report.warnings);
+    // Each pad's outline lies on its truth corners, though bushes stand beyond some of its faces.
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("JSON");
+    for f in seg.report.footings.iter().filter_map(|f| f.corners) {
+        let c = [(f[0][0] + f[2][0]) / 2.0, (f[0][1] + f[2][1]) / 2.0];
+        let t = truth["foundations"]
+            .as_array()
+            .expect("foundations")
+            .iter()
+            .filter(|t| t["type"] == "rect")
+            .min_by(|a, b| {
+                let d = |t: &&serde_json::Value| (num(&t["centre_xy"][0]) - c[0]).hypot(num(&t["centre_xy"][1]) - c[1]);
+                d(a).total_cmp(&d(b))
+            })
+            .expect("a truth pad");
+        for q in t["corners_xy"].as_array().expect("corners") {
+            let d = f.iter().map(|p| (p[0] - num(&q[0])).hypot(p[1] - num(&q[1]))).fold(f64::INFINITY, f64::min);
+            assert!(d < 0.05, "{}: a pad corner found {:.0} mm from the truth's", t["name"], d * 1e3);
+        }
+    }
     let on_footings = seg.report.piers.iter().filter(|p| p.footing.is_some()).count();
     assert_eq!(on_footings, 6, "piers standing on a footing (twin walls, three columns, a wall)");
     let clouds = seg.element_clouds(&cleaned.cloud);
