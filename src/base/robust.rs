@@ -390,6 +390,14 @@ pub fn arc_cover(pts: &[P2], c: P2, r: f64, band: f64) -> f64 {
     sectors.iter().filter(|&&s| s).count() as f64 / 36.0
 }
 
+/// Whether `q` lies inside (or on) the convex polygon `poly`, whose corners go counter-clockwise.
+pub fn inside_convex(poly: &[P2], q: P2) -> bool {
+    (0..poly.len()).all(|k| {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) >= 0.0
+    })
+}
+
 /// Whether the closed polygon `p` is simple: no two non-adjacent edges cross. Collinear runs (as from
 /// split edges) are fine, and crossings closer than 1e-12 m² in the cross products do not count. A
 /// section ring that fails this cannot be lofted or triangulated, so every stage that builds one checks.

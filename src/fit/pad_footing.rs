@@ -9,7 +9,7 @@ use super::footing::densest_height;
 use super::pier::{Frame2, initial_rectangle};
 use super::section::{polygon, refine};
 use super::{Points, params};
-use crate::base::robust::{self, P2};
+use crate::base::robust;
 use crate::config::FoundationFit;
 use crate::element::*;
 
@@ -43,7 +43,7 @@ pub(super) fn fit(pts: &Points, index: u32, cfg: &FoundationFit) -> std::result:
         .xyz
         .iter()
         .zip(&uv)
-        .filter(|(_, q)| lines.iter().all(|l| l.dist(**q).abs() > INSIDE) && inside(&poly, **q))
+        .filter(|(_, q)| lines.iter().all(|l| l.dist(**q).abs() > INSIDE) && robust::inside_convex(&poly, **q))
         .map(|(p, _)| p[2])
         .collect();
     let top = densest_height(&mut top_face, (4.0 * rms).max(1e-3)).unwrap_or(hi);
@@ -76,12 +76,4 @@ pub(super) fn fit(pts: &Points, index: u32, cfg: &FoundationFit) -> std::result:
             parameters: params(cfg),
         },
     }])
-}
-
-/// Whether `q` lies inside the counter-clockwise polygon `poly`.
-fn inside(poly: &[P2; 4], q: P2) -> bool {
-    (0..4).all(|k| {
-        let (a, b) = (poly[k], poly[(k + 1) % 4]);
-        (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) >= 0.0
-    })
 }

@@ -422,10 +422,7 @@ impl Footprint {
     fn holds(&self, p: P2) -> bool {
         match self {
             Footprint::Circle { centre, radius, .. } => (p[0] - centre[0]).hypot(p[1] - centre[1]) < *radius,
-            Footprint::Polygon { corners, .. } => (0..4).all(|k| {
-                let (a, b) = (corners[k], corners[(k + 1) % 4]);
-                (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0.0
-            }),
+            Footprint::Polygon { corners, .. } => robust::inside_convex(corners, p),
         }
     }
 }

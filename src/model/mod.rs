@@ -597,22 +597,10 @@ fn column_solid(e: &ElementDef, c: &Column, frame: &LocalFrame, opts: &Options) 
         Some(r) => {
             let base = at(c.bottom.station);
             let height = at(c.top.station)[2] - base[2];
-            let cylinder = Cylinder { base, radius: r, height };
-            let mesh = cylinder.mesh(opts.circle_sagitta)?;
-            mesh.check(Kind::Solid)?;
-            let area = std::f64::consts::PI * r * r;
-            let lateral = std::f64::consts::TAU * r * height;
-            let quantities = Quantities {
-                length,
-                width: Some(2.0 * r),
-                height: None,
-                cross_section_area: Some(area),
-                section_areas: vec![area, area],
-                outer_surface_area: lateral,
-                gross_surface_area: lateral + 2.0 * area,
-                volume: Some(area * height),
-            };
-            solid_of(e, c.index, Body::Cylinder { cylinder, mesh }, quantities)
+            let (body, mut quantities) = exact_cylinder(Cylinder { base, radius: r, height }, opts.circle_sagitta)?;
+            // A column's length runs along its axis, and a column has no separate height.
+            (quantities.length, quantities.height) = (length, None);
+            solid_of(e, c.index, body, quantities)
         }
         None => {
             let r_max = c.sections.iter().map(|x| x.radius).fold(0.0, f64::max);
@@ -632,6 +620,27 @@ fn column_solid(e: &ElementDef, c: &Column, frame: &LocalFrame, opts: &Options) 
     };
     solid.slice_spacing = median_spacing(c.sections.iter().map(|s| s.station));
     Ok(solid)
+}
+
+/// The body of an exact cylinder (its tessellation checked) and its quantities as a footing's: length and
+/// width the diameter, the height, areas and volume from the radius.
+fn exact_cylinder(cylinder: Cylinder, sagitta: f64) -> Result<(Body, Quantities), String> {
+    let mesh = cylinder.mesh(sagitta)?;
+    mesh.check(Kind::Solid)?;
+    let (r, height) = (cylinder.radius, cylinder.height);
+    let area = std::f64::consts::PI * r * r;
+    let lateral = std::f64::consts::TAU * r * height;
+    let quantities = Quantities {
+        length: 2.0 * r,
+        width: Some(2.0 * r),
+        height: Some(height),
+        cross_section_area: Some(area),
+        section_areas: vec![area, area],
+        outer_surface_area: lateral,
+        gross_surface_area: lateral + 2.0 * area,
+        volume: Some(area * height),
+    };
+    Ok((Body::Cylinder { cylinder, mesh }, quantities))
 }
 
 /// The mean radius of a column whose axis is plumb and whose circles all lie within `tol` of one vertical
@@ -679,22 +688,7 @@ fn footing_solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options
     let mut solid = match constant_circle(f, frame, opts.cylinder_tolerance) {
         Some((c, r)) => {
             let base = [c[0], c[1], f.z_min - frame.origin[2]];
-            let cylinder = Cylinder { base, radius: r, height };
-            let mesh = cylinder.mesh(opts.circle_sagitta)?;
-            mesh.check(Kind::Solid)?;
-            let area = std::f64::consts::PI * r * r;
-            let lateral = std::f64::consts::TAU * r * height;
-            let quantities = Quantities {
-                length: 2.0 * r,
-                width: Some(2.0 * r),
-                height: Some(height),
-                cross_section_area: Some(area),
-                section_areas: vec![area, area],
-                outer_surface_area: lateral,
-                gross_surface_area: lateral + 2.0 * area,
-                volume: Some(area * height),
-            };
-            let body = Body::Cylinder { cylinder, mesh };
+            let (body, quantities) = exact_cylinder(Cylinder { base, radius: r, height }, opts.circle_sagitta)?;
             solid_of(e, f.index, body, quantities)
         }
         None => {
