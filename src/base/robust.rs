@@ -289,11 +289,19 @@ pub fn kasa(pts: &[P2], w: &[f64]) -> Option<(P2, f64)> {
 
 /// Orthogonal-distance circle by Gauss–Newton with Tukey re-weighting, from a starting circle.
 pub fn geometric_circle(pts: &[P2], init: (P2, f64)) -> Option<CircleFit> {
+    geometric_circle_within(pts, init, f64::INFINITY)
+}
+
+/// [`geometric_circle`] with the residual scale held at or below `sigma_max`. The scale is otherwise the
+/// MAD of all residuals, which is right while most points lie on the circle; when they do not (a slab that
+/// holds a footing's whole top face besides its mantle) it grows to the spread of the clutter, and every
+/// point, a metre off, counts as an inlier of a circle that fits nothing.
+fn geometric_circle_within(pts: &[P2], init: (P2, f64), sigma_max: f64) -> Option<CircleFit> {
     let (mut c, mut r) = init;
     let mut sigma = SIGMA_FLOOR;
     for _ in 0..30 {
         let res: Vec<f64> = pts.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1]) - r).collect();
-        sigma = mad_sigma(&res).max(SIGMA_FLOOR);
+        sigma = mad_sigma(&res).clamp(SIGMA_FLOOR, sigma_max.max(SIGMA_FLOOR));
         let mut jtj = nalgebra::Matrix3::<f64>::zeros();
         let mut jtr = nalgebra::Vector3::<f64>::zeros();
         for (p, &ri) in pts.iter().zip(&res) {
@@ -372,7 +380,8 @@ pub fn robust_circle(pts: &[P2], tol: f64, rng: &mut Rng) -> Option<CircleFit> {
     let inl: Vec<P2> =
         pts.iter().copied().filter(|p| ((p[0] - c0.0[0]).hypot(p[1] - c0.0[1]) - c0.1).abs() <= tol).collect();
     let start = kasa(&inl, &vec![1.0; inl.len()]).unwrap_or(c0);
-    geometric_circle(pts, start)
+    // The consensus band bounds the scale: a circle's inliers are the points RANSAC could call so.
+    geometric_circle_within(pts, start, tol)
 }
 
 /// Share of the 36 sectors of 10° around the circle (`c`, `r`) that hold a point within `band` of it: how
@@ -503,6 +512,22 @@ mod tests {
         }
         let f = robust_circle(&pts, 0.02, &mut rng).unwrap();
         assert!((f.radius - 5.5).abs() < 1e-6 && (f.centre[0] - 512345.0).abs() < 1e-6, "{f:?}");
+    }
+
+    /// A slab through a footing's top holds its rim and, three times as many, the filled face inside: the
+    /// circle counts only the rim as inliers, so a roundness share test sees a quarter, not everything.
+    #[test]
+    fn circle_inliers_stay_within_the_band_when_most_points_are_clutter() {
+        let mut rng = Rng::new(3);
+        let mut pts: Vec<P2> = (0..200)
+            .map(|i| (i as f64 / 200.0 * std::f64::consts::TAU).sin_cos())
+            .map(|(s, c)| [2.0 * c, 2.0 * s])
+            .collect();
+        for _ in 0..600 {
+            pts.push([rng.below(3000) as f64 * 1e-3 - 1.5, rng.below(3000) as f64 * 1e-3 - 1.5]);
+        }
+        let f = robust_circle(&pts, 0.02, &mut rng).unwrap();
+        assert!(f.inliers < 300 && f.rms < 0.03, "{f:?}");
     }
 
     #[test]
