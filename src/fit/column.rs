@@ -50,21 +50,38 @@ fn slice_circle(z: f64, pts: &[P2], rng: &mut Rng) -> Option<SliceCircle> {
     })
 }
 
-/// Whether the element whose horizontal slices are `slices` is round: at least half of up to nine slices
-/// spread over its height (those with enough points to tell) have a measured circle explaining
-/// [`ROUND_SHARE`] of their points. `seed` makes the RANSAC draws repeatable.
+/// Whether the element whose horizontal slices are `slices` is round: at least half of up to nine slabs
+/// spread over its height have a measured circle explaining [`ROUND_SHARE`] of their points. A slab is one
+/// slice, or consecutive slices pooled until they hold enough points to tell ([`pooled`]), so a column
+/// that its neighbours hide to a few dozen points a slice is still told round. `seed` makes the RANSAC
+/// draws repeatable.
 pub(super) fn is_round(slices: &[Vec<P2>], seed: u64) -> bool {
-    let full: Vec<&Vec<P2>> = slices.iter().filter(|s| s.len() >= 2 * MIN_POINTS).collect();
+    let full = pooled(slices, 2 * MIN_POINTS);
     if full.is_empty() {
         return false;
     }
     let picks = full.len().min(9);
     let mut rng = Rng::new(seed);
     let round = (0..picks)
-        .map(|k| full[(2 * k + 1) * full.len() / (2 * picks)])
+        .map(|k| &full[(2 * k + 1) * full.len() / (2 * picks)])
         .filter(|s| slice_circle(0.0, s, &mut rng).is_some_and(|c| c.inliers as f64 >= ROUND_SHARE * s.len() as f64))
         .count();
     2 * round >= picks
+}
+
+/// Consecutive slices joined, bottom up, until each slab holds at least `min` points (a last short slab
+/// is left out). A slice that holds enough stays alone, so a well-seen element
+/// is judged slice by slice as before.
+fn pooled(slices: &[Vec<P2>], min: usize) -> Vec<Vec<P2>> {
+    let mut out: Vec<Vec<P2>> = Vec::new();
+    let mut open: Vec<P2> = Vec::new();
+    for s in slices {
+        open.extend_from_slice(s);
+        if open.len() >= min {
+            out.push(std::mem::take(&mut open));
+        }
+    }
+    out
 }
 
 /// The horizontal slices of a pier cloud in its own plan coordinates (for [`is_round`]).
@@ -214,5 +231,18 @@ mod tests {
         let face: Vec<Vec<P2>> =
             (0..10).map(|_| (0..200).map(|k| [k as f64 * 0.02, 0.0005 * (k % 3) as f64]).collect()).collect();
         assert!(!is_round(&face, 1), "one flat face");
+    }
+
+    /// A column its neighbours hide to 15 points a slice (the middle one of three, seen between the
+    /// others) is still round; a square pier as thinly seen is still not.
+    #[test]
+    fn thinly_seen_slices_are_pooled_before_they_are_judged() {
+        let col: Vec<Vec<P2>> = (0..12)
+            .map(|k| circle(0.6, 0.3, 15).into_iter().map(|p| [p[0] + 1e-4 * k as f64, p[1]]).collect())
+            .collect();
+        assert!(is_round(&col, 1), "a thinly seen column");
+        let rect: Vec<Vec<P2>> = (0..12).map(|_| square(1.0, 15)).collect();
+        assert!(!is_round(&rect, 1), "a thinly seen square pier");
+        assert_eq!(pooled(&col, 40).len(), 4, "15-point slices pool in threes");
     }
 }
