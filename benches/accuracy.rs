@@ -89,17 +89,15 @@ fn main() {
                 e.max_mm
             );
         }
-        for e in accuracy::surface_errors(&m, &s) {
-            println!(
-                "  surface  {:<10} n {:>7} (missing {})  RMS {:6.2} mm  p99 {:6.2} mm  max {:7.2} mm at {:.3?}",
-                format!("{:?}", e.class).to_lowercase(),
-                e.samples,
-                e.missing,
-                e.rms_mm,
-                e.p99_mm,
-                e.max_mm,
-                e.worst_at
-            );
+        let a = accuracy::surface_errors(&m, &s);
+        for e in a.classes.iter().chain(&a.elements) {
+            let part = |s: &accuracy::Stats| {
+                format!(
+                    "n {:>7} (missing {}) RMS {:6.2} p95 {:6.2} max {:7.2} mm at {:.2?}",
+                    s.samples, s.missing, s.rms_mm, s.p95_mm, s.max_mm, s.worst_at
+                )
+            };
+            println!("  surface  {:<13} observed {} | unobserved {}", e.name, part(&e.observed), part(&e.unobserved));
         }
     }
 }

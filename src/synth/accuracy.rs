@@ -1,40 +1,96 @@
-//! The model against the truth surfaces the scanner saw — the accuracy of reverse modelling, measured
-//! where only a synthetic scan can measure it.
+//! The model against every exposed truth surface — the accuracy of reverse modelling as a user judges it,
+//! measured where only a synthetic scan can measure it (issue 22, item 1).
 //!
-//! Every truth surface (filleted, as scanned) is sampled on an even barycentric grid; a sample counts as
-//! *visible* when a scan point of its own element (by truth label, so clutter never stands in for it)
-//! lies within [`VISIBLE`] of it and it does not lie inside another element's truth solid (a pier head
-//! reaching into the girder is no surface) — faces turned away from every station and buried parts are
-//! not what a scan-based model can be held to. Each visible sample's
-//! unsigned distance to the nearest model surface (the inspection's exact point-to-mesh search) is
-//! its error. Samples farther than the cut-off from every element are counted as missing, never dropped.
+//! Every truth surface (filleted, as built) is sampled on an even barycentric grid. A sample is *exposed*
+//! when it is above the truth ground (structure; [`BURIED`] below it is buried), not inside or on another
+//! element's truth solid (a pier head in the girder, a pier foot on its footing: [`CONTACT`]), and, for the
+//! terrain, inside the region of interest (deck footprint + [`ROI_MARGIN`]). An exposed sample is
+//! *observed* when a scan point of its own element (by truth label, so clutter never stands in for it)
+//! lies within [`OBSERVED`]; else it is *unobserved*: a face turned away from every station, a pier foot
+//! in the bushes, ground under the deck. The model is held to both: unobserved surface is where inference
+//! (hidden faces, pier feet taken from the ground, interpolated terrain) fails, and it is what the
+//! independent evaluator of ../shared/foreign-scans scores the same way.
+//!
+//! Each sample's error is its unsigned distance to the nearest model surface (the inspection's exact
+//! point-to-mesh search). Samples farther than [`CUTOFF`] from every element are counted as missing,
+//! never dropped.
 
+use super::field::ROI_MARGIN;
 use super::{Synthetic, label};
 use crate::cloud::PointCloud;
 use crate::element::ElementClass;
 use crate::inspect::{Element, Reference, deviations};
 use crate::model::{LocalFrame, Model};
+use crate::prep::knn::Index;
 use serde::Serialize;
-use std::collections::{BTreeMap, HashSet};
+use std::collections::BTreeMap;
 
-/// A truth sample is visible when a scan point of its element lies this close, m.
-pub const VISIBLE: f64 = 0.03;
-/// Samples farther than this from every model element count as missing, m.
-const CUTOFF: f64 = 0.5;
+/// An exposed truth sample is observed when a scan point of its element lies this close, m (the
+/// evaluator's `--obs-radius`).
+pub const OBSERVED: f64 = 0.25;
+/// Structure more than this below the truth ground is buried, not exposed, m.
+pub const BURIED: f64 = 0.005;
+/// A sample this close to (or inside) another element's truth solid is a contact face, not exposed, m.
+pub const CONTACT: f64 = 0.01;
+/// Half the thickest truth solid, m: a sample inside another solid is at most this far from its surface.
+const DEEPEST: f64 = 5.0;
+/// Samples farther than this from every model element count as missing, m: a gap this size is a missing
+/// element or face, and a search radius that large keeps the distance search cheap.
+pub const CUTOFF: f64 = 2.0;
 
-/// Model error against the visible truth surfaces of one class, in millimetres.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SurfaceError {
-    pub class: ElementClass,
-    /// Visible truth samples compared.
+/// Error statistics of a set of truth samples, in millimetres.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Stats {
+    /// Samples compared (missing ones not included).
     pub samples: usize,
-    /// Visible samples with no model surface within the cut-off (a missing element or face).
+    /// Samples with no model surface within [`CUTOFF`].
     pub missing: usize,
     pub rms_mm: f64,
-    pub p99_mm: f64,
+    pub p95_mm: f64,
     pub max_mm: f64,
     /// Where the largest error is (world coordinates of the truth sample).
     pub worst_at: [f64; 3],
+}
+
+impl Stats {
+    fn of(mut errors: Vec<(f64, [f64; 3])>, missing: usize) -> Stats {
+        errors.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let n = errors.len();
+        let rms = (errors.iter().map(|e| e.0 * e.0).sum::<f64>() / n.max(1) as f64).sqrt();
+        let p95 = errors.get(((n as f64 * 0.95) as usize).min(n.saturating_sub(1))).map_or(0.0, |e| e.0);
+        let (max, worst_at) = errors.last().copied().unwrap_or((0.0, [0.0; 3]));
+        Stats { samples: n, missing, rms_mm: rms * 1e3, p95_mm: p95 * 1e3, max_mm: max * 1e3, worst_at }
+    }
+}
+
+/// The model's error against the exposed truth surfaces of one element or one class.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SurfaceError {
+    /// Element name (`girder`, `pier_3`, `foundation_1`, `terrain`), or the class name for a class total.
+    pub name: String,
+    pub class: ElementClass,
+    /// Every exposed sample.
+    pub all: Stats,
+    /// Exposed samples with a scan point of the element within [`OBSERVED`].
+    pub observed: Stats,
+    /// Exposed samples with none.
+    pub unobserved: Stats,
+}
+
+/// Per element, and per class over its elements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Accuracy {
+    /// One entry per class present, in class order.
+    pub classes: Vec<SurfaceError>,
+    /// One entry per truth element, in the order of the truth meshes.
+    pub elements: Vec<SurfaceError>,
+}
+
+impl Accuracy {
+    /// The class total of `class`, if the truth has that class.
+    pub fn class(&self, class: ElementClass) -> Option<&SurfaceError> {
+        self.classes.iter().find(|c| c.class == class)
+    }
 }
 
 /// Sample spacing on the truth surfaces of a class, m: fine on the structure, coarse on the terrain.
@@ -54,36 +110,83 @@ fn class_of(name: &str) -> Option<(ElementClass, u8)> {
     Some((class, code))
 }
 
-/// Points on every triangle of a barycentric grid with edges of about `step` (world coordinates).
-fn samples(s: &Synthetic, mesh: &super::Mesh, step: f64) -> Vec<[f64; 3]> {
+/// About one point per `step`² of surface on every triangle (truth-local coordinates), spread evenly by
+/// the R2 low-discrepancy sequence folded into the triangle: deterministic, and as dense on a long sliver
+/// (a girder's loft strip) as on a compact triangle, unlike a grid along the longest edge.
+fn samples(mesh: &super::Mesh, step: f64) -> Vec<super::V3> {
+    // The plastic number's R2 sequence (Roberts, 2018): the best-spread 2D additive recurrence.
+    const G: f64 = 1.324_717_957_244_746;
+    let (a1, a2) = (1.0 / G, 1.0 / (G * G));
     let mut out = Vec::new();
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
-        let longest = (b - a).norm().max((c - b).norm()).max((a - c).norm());
-        let m = (longest / step).ceil().max(1.0) as usize;
-        for i in 0..m {
-            for j in 0..m - i {
-                let (u, v) = ((i as f64 + 1.0 / 3.0) / m as f64, (j as f64 + 1.0 / 3.0) / m as f64);
-                out.push(s.truth.placement.to_world(&(a + (b - a) * u + (c - a) * v)));
+        let area = (b - a).cross(&(c - a)).norm() / 2.0;
+        let n = (area / (step * step)).ceil().max(1.0) as usize;
+        for k in 0..n {
+            let (mut u, mut v) = ((0.5 + a1 * k as f64).fract(), (0.5 + a2 * k as f64).fract());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
             }
+            out.push(a + (b - a) * u + (c - a) * v);
         }
     }
     out
 }
 
-/// Occupied cells of edge [`VISIBLE`] of the scan points with truth label `code`, in `cloud`'s frame.
-fn occupied(cloud: &PointCloud, code: u8) -> HashSet<[i64; 3]> {
-    let labels = cloud.label().unwrap_or(&[]);
-    (0..cloud.len())
-        .filter(|&i| labels.get(i) == Some(&code))
-        .map(|i| cloud.local(i).map(|v| (v / VISIBLE).floor() as i64))
-        .collect()
+/// The truth ground's height under a plan point, from the truth terrain mesh (truth-local frame, bent
+/// with the plan as the mesh is): its triangles bucketed by plan cell.
+struct Ground<'a> {
+    mesh: &'a super::Mesh,
+    cell: f64,
+    buckets: BTreeMap<[i64; 2], Vec<u32>>,
 }
 
-/// Whether a scan point may lie within [`VISIBLE`] of `p` (local): its cell or a neighbouring one is occupied.
-fn near_scan(cells: &HashSet<[i64; 3]>, p: [f64; 3]) -> bool {
-    let c = p.map(|v| (v / VISIBLE).floor() as i64);
-    (-1..=1).any(|dx| (-1..=1).any(|dy| (-1..=1).any(|dz| cells.contains(&[c[0] + dx, c[1] + dy, c[2] + dz]))))
+impl<'a> Ground<'a> {
+    /// Bucket edge, m: a few terrain cells, so a bucket holds tens of triangles.
+    const CELL: f64 = 4.0;
+
+    fn new(mesh: &'a super::Mesh) -> Ground<'a> {
+        let mut buckets: BTreeMap<[i64; 2], Vec<u32>> = BTreeMap::new();
+        let key = |v: f64| (v / Self::CELL).floor() as i64;
+        for (k, t) in mesh.triangles.iter().enumerate() {
+            let p = t.map(|i| mesh.vertices[i as usize]);
+            let (x0, x1) = (p[0].x.min(p[1].x).min(p[2].x), p[0].x.max(p[1].x).max(p[2].x));
+            let (y0, y1) = (p[0].y.min(p[1].y).min(p[2].y), p[0].y.max(p[1].y).max(p[2].y));
+            for i in key(x0)..=key(x1) {
+                for j in key(y0)..=key(y1) {
+                    buckets.entry([i, j]).or_default().push(k as u32);
+                }
+            }
+        }
+        Ground { mesh, cell: Self::CELL, buckets }
+    }
+
+    /// Height at plan (x, y), or `None` off the terrain.
+    fn height(&self, x: f64, y: f64) -> Option<f64> {
+        let key = [(x / self.cell).floor() as i64, (y / self.cell).floor() as i64];
+        self.buckets.get(&key)?.iter().find_map(|&k| {
+            let [a, b, c] = self.mesh.triangles[k as usize].map(|i| self.mesh.vertices[i as usize]);
+            let det = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
+            if det.abs() < 1e-12 {
+                return None;
+            }
+            let l1 = ((b.y - c.y) * (x - c.x) + (c.x - b.x) * (y - c.y)) / det;
+            let l2 = ((c.y - a.y) * (x - c.x) + (a.x - c.x) * (y - c.y)) / det;
+            let l3 = 1.0 - l1 - l2;
+            (l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9).then(|| l1 * a.z + l2 * b.z + l3 * c.z)
+        })
+    }
+}
+
+/// Whether a truth sample of class `class` (truth-local) is exposed as far as the ground and the region
+/// of interest say: structure not buried, terrain within the deck footprint + [`ROI_MARGIN`].
+fn exposed_by_site(s: &Synthetic, ground: Option<&Ground>, class: ElementClass, p: &super::V3) -> bool {
+    if class == ElementClass::Terrain {
+        let d = s.params.plan().unbend(*p);
+        let (hw, m) = (s.params.section.half_width, ROI_MARGIN);
+        return (-m..=s.params.length + m).contains(&d.x) && (-(hw + m)..=hw + m).contains(&d.y);
+    }
+    ground.and_then(|g| g.height(p.x, p.y)).is_none_or(|z| p.z >= z - BURIED)
 }
 
 /// The truth solids of every structural element but `name`, as a reference to test samples against.
@@ -106,63 +209,90 @@ fn other_solids(s: &Synthetic, name: &str, origin: [f64; 3]) -> Reference {
     Reference { bridge: String::new(), frame: LocalFrame { origin, rotation: 0.0 }, elements }
 }
 
-/// Whether each point lies inside one of the solids of `others`.
-fn inside(others: &Reference, cloud: &PointCloud) -> Vec<bool> {
+/// Whether each point lies inside, or within [`CONTACT`] of, one of the solids of `others`.
+fn in_contact(others: &Reference, cloud: &PointCloud) -> Vec<bool> {
     if others.elements.is_empty() {
         return vec![false; cloud.len()];
     }
-    let d = deviations(others, &others.index(), cloud, 0.25);
-    (0..cloud.len()).map(|i| d.compared(i) && d.distance[i] < 0.0).collect()
+    // The search reaches the middle of the thickest solid: a pier head deep in the girder is inside too.
+    let d = deviations(others, &others.index(), cloud, DEEPEST);
+    (0..cloud.len()).map(|i| d.compared(i) && d.distance[i] < CONTACT).collect()
 }
 
-/// The model's error against the visible truth surfaces, per class.
-pub fn surface_errors(model: &Model, s: &Synthetic) -> Vec<SurfaceError> {
-    let reference = Reference::from_model(model);
-    let index = reference.index();
-    let frame = s.merged.frame();
-    // Per class: the errors of compared samples, how many were not compared, the worst error and where.
-    type Tally = (Vec<f64>, usize, (f64, [f64; 3]));
-    let mut by: BTreeMap<ElementClass, Tally> = BTreeMap::new();
-    for (name, mesh) in &s.meshes {
-        let Some((class, code)) = class_of(name) else { continue };
-        let cells = occupied(&s.merged, code);
-        let o = frame.origin();
-        let visible: Vec<[f64; 3]> = samples(s, mesh, spacing(class))
-            .into_iter()
-            .filter(|w| near_scan(&cells, [w[0] - o[0], w[1] - o[1], w[2] - o[2]]))
-            .collect();
-        let Ok(near) = PointCloud::from_world(&visible) else { continue };
-        let hidden = inside(&other_solids(s, name, o), &near);
-        let visible: Vec<[f64; 3]> = visible.into_iter().zip(hidden).filter(|(_, h)| !h).map(|(w, _)| w).collect();
-        let Ok(cloud) = PointCloud::from_world(&visible) else { continue };
-        let d = deviations(&reference, &index, &cloud, CUTOFF);
-        let entry = by.entry(class).or_default();
-        for (i, &at) in visible.iter().enumerate().take(cloud.len()) {
-            if !d.compared(i) {
-                entry.1 += 1;
-                continue;
-            }
-            let e = d.distance[i].abs();
-            entry.0.push(e);
-            if e > entry.2.0 {
-                entry.2 = (e, at);
-            }
-        }
-    }
-    by.into_iter()
-        .map(|(class, (mut e, missing, (_, worst_at)))| {
-            e.sort_by(f64::total_cmp);
-            let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
-            let p99 = e.get(((e.len() as f64 * 0.99) as usize).min(e.len().saturating_sub(1))).copied().unwrap_or(0.0);
-            SurfaceError {
-                class,
-                samples: e.len() + missing,
-                missing,
-                rms_mm: rms * 1e3,
-                p99_mm: p99 * 1e3,
-                max_mm: e.last().copied().unwrap_or(0.0) * 1e3,
-                worst_at,
-            }
+/// Exposed samples of one element: (world point, observed).
+fn exposed_samples(s: &Synthetic, ground: Option<&Ground>, name: &str, mesh: &super::Mesh) -> Vec<([f64; 3], bool)> {
+    let Some((class, code)) = class_of(name) else { return Vec::new() };
+    let site: Vec<[f64; 3]> = samples(mesh, spacing(class))
+        .into_iter()
+        .filter(|p| exposed_by_site(s, ground, class, p))
+        .map(|p| s.truth.placement.to_world(&p))
+        .collect();
+    let Ok(cloud) = PointCloud::from_world(&site) else { return Vec::new() };
+    let o = s.merged.frame().origin();
+    let contact = in_contact(&other_solids(s, name, o), &cloud);
+    let labels = s.merged.label().unwrap_or(&[]);
+    let own: Vec<[f64; 3]> =
+        (0..s.merged.len()).filter(|&i| labels.get(i) == Some(&code)).map(|i| s.merged.local(i)).collect();
+    let index = Index::new(&own, [0.0; 3]);
+    let r2 = (OBSERVED * OBSERVED) as f32;
+    site.into_iter()
+        .zip(contact)
+        .filter(|(_, c)| !c)
+        .map(|(w, _)| {
+            let local = [w[0] - o[0], w[1] - o[1], w[2] - o[2]];
+            (w, index.as_ref().is_some_and(|t| t.nearest(local).1 <= r2))
         })
         .collect()
+}
+
+/// The model's error against the exposed truth surfaces, per element and per class, each split into
+/// observed and unobserved.
+pub fn surface_errors(model: &Model, s: &Synthetic) -> Accuracy {
+    let reference = Reference::from_model(model);
+    let index = reference.index();
+    let ground = s.meshes.iter().find(|(n, _)| n == "terrain").map(|(_, m)| Ground::new(m));
+    // Per element: (error, world point, observed) of compared samples, and (missing observed, missing unobserved).
+    type Tally = (ElementClass, Vec<(f64, [f64; 3], bool)>, [usize; 2]);
+    let mut per: Vec<(String, Tally)> = Vec::new();
+    for (name, mesh) in &s.meshes {
+        let Some((class, _)) = class_of(name) else { continue };
+        let exposed = exposed_samples(s, ground.as_ref(), name, mesh);
+        let world: Vec<[f64; 3]> = exposed.iter().map(|e| e.0).collect();
+        let Ok(cloud) = PointCloud::from_world(&world) else { continue };
+        let d = deviations(&reference, &index, &cloud, CUTOFF);
+        let mut tally: Tally = (class, Vec::new(), [0, 0]);
+        for (i, &(w, observed)) in exposed.iter().enumerate() {
+            if d.compared(i) {
+                tally.1.push((d.distance[i].abs(), w, observed));
+            } else {
+                tally.2[usize::from(!observed)] += 1;
+            }
+        }
+        per.push((name.clone(), tally));
+    }
+    let score = |name: String, class: ElementClass, errs: &[(f64, [f64; 3], bool)], missing: [usize; 2]| {
+        let part = |keep: Option<bool>| {
+            errs.iter().filter(|e| keep.is_none_or(|k| e.2 == k)).map(|e| (e.0, e.1)).collect::<Vec<_>>()
+        };
+        SurfaceError {
+            name,
+            class,
+            all: Stats::of(part(None), missing[0] + missing[1]),
+            observed: Stats::of(part(Some(true)), missing[0]),
+            unobserved: Stats::of(part(Some(false)), missing[1]),
+        }
+    };
+    let mut by_class: BTreeMap<ElementClass, (Vec<(f64, [f64; 3], bool)>, [usize; 2])> = BTreeMap::new();
+    for (_, (class, errs, missing)) in &per {
+        let e = by_class.entry(*class).or_default();
+        e.0.extend_from_slice(errs);
+        e.1 = [e.1[0] + missing[0], e.1[1] + missing[1]];
+    }
+    Accuracy {
+        classes: by_class
+            .into_iter()
+            .map(|(class, (errs, missing))| score(format!("{class:?}").to_lowercase(), class, &errs, missing))
+            .collect(),
+        elements: per.into_iter().map(|(name, (class, errs, missing))| score(name, class, &errs, missing)).collect(),
+    }
 }

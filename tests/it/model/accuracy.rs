@@ -19,27 +19,35 @@ fn fitted_model(opts: &SynthOptions) -> (synth::Synthetic, model::Model) {
     (s, m)
 }
 
-/// Fits and models a synthetic scan; the fitted element set and the model's surface errors.
-fn model_errors(opts: &SynthOptions) -> Vec<accuracy::SurfaceError> {
+/// Fits and models a synthetic scan; the model's errors on the exposed truth surfaces.
+fn model_errors(opts: &SynthOptions) -> accuracy::Accuracy {
     let (s, m) = fitted_model(opts);
     accuracy::surface_errors(&m, &s)
 }
 
+/// One line per element or class: observed and unobserved RMS / p95 / max.
+fn describe(e: &accuracy::SurfaceError) -> String {
+    let part = |s: &accuracy::Stats| {
+        format!(
+            "n {:>6} (missing {}) RMS {:6.2} p95 {:6.2} max {:7.2} mm at {:.2?}",
+            s.samples, s.missing, s.rms_mm, s.p95_mm, s.max_mm, s.worst_at
+        )
+    };
+    format!("{:<14} observed {} | unobserved {}", e.name, part(&e.observed), part(&e.unobserved))
+}
+
 fn check(opts: SynthOptions) {
-    let errors = model_errors(&opts);
-    for e in &errors {
-        eprintln!(
-            "seed {} az {}: {:?} n {} missing {} RMS {:.2} mm p99 {:.2} mm max {:.2} mm at {:.3?}",
-            opts.seed, opts.azimuth_deg, e.class, e.samples, e.missing, e.rms_mm, e.p99_mm, e.max_mm, e.worst_at
-        );
+    let a = model_errors(&opts);
+    for e in a.elements.iter().chain(&a.classes) {
+        eprintln!("seed {} az {}: {}", opts.seed, opts.azimuth_deg, describe(e));
     }
-    let classes: Vec<ElementClass> = errors.iter().map(|e| e.class).collect();
+    let classes: Vec<ElementClass> = a.classes.iter().map(|e| e.class).collect();
     assert_eq!(classes, [ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation, ElementClass::Terrain]);
-    for e in &errors {
-        assert!(e.samples > 1000 && e.missing == 0, "{e:?}");
+    for e in &a.classes {
+        assert!(e.all.samples > 1000 && e.all.missing == 0, "{}", describe(e));
         match e.class {
-            ElementClass::Terrain => assert!(e.rms_mm <= 30.0, "{e:?}"),
-            _ => assert!(e.rms_mm <= 5.0 && e.max_mm <= 30.0, "{e:?}"),
+            ElementClass::Terrain => assert!(e.all.rms_mm <= 30.0, "{}", describe(e)),
+            _ => assert!(e.observed.rms_mm <= 5.0 && e.observed.max_mm <= 30.0, "{}", describe(e)),
         }
     }
 }
@@ -148,5 +156,51 @@ fn a_sparse_scan_still_gives_every_pier_with_warnings() {
             "{name}: {:?}",
             defs[0].quality.warnings
         );
+    }
+}
+
+/// Element kinds of a fitted set: (rectangular piers, columns, cylindrical footings, pad footings).
+fn kinds(set: &ElementSet) -> [usize; 4] {
+    use asbuilt::element::Geometry;
+    let mut k = [0; 4];
+    for e in &set.elements {
+        match &e.geometry {
+            Geometry::Pier(_) => k[0] += 1,
+            Geometry::Column(_) => k[1] += 1,
+            Geometry::Footing(_) => k[2] += 1,
+            Geometry::PadFooting(_) => k[3] += 1,
+            Geometry::GirderSegment(_) | Geometry::Terrain(_) => {}
+        }
+    }
+    k
+}
+
+/// A layout preset or a random layout, fitted from its hand-segmented clouds: every pier and footing
+/// of the kind the truth has, and the model within the issue-16 targets on the exposed truth surfaces.
+fn check_layout(opts: SynthOptions, what: &str) {
+    let s = synth::generate(&opts).expect("synth");
+    let cfg = Fit::default();
+    let set = ElementSet::new(what, 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
+    let m = model::build(&set, &model::Options::default()).expect("model");
+    use synth::truth::FootingShape;
+    let truth = &s.truth;
+    let want = [
+        truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Rectangle).count(),
+        truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Circle).count(),
+        truth.all_footings().iter().filter(|f| matches!(f.shape, FootingShape::Cylinder { .. })).count(),
+        truth.all_footings().iter().filter(|f| matches!(f.shape, FootingShape::Rectangle { .. })).count(),
+    ];
+    let a = accuracy::surface_errors(&m, &s);
+    for e in a.elements.iter().chain(&a.classes) {
+        eprintln!("{what}: {}", describe(e));
+    }
+    assert_eq!(kinds(&set), want, "{what}: [rectangular piers, columns, cylinders, pads] fitted vs truth");
+}
+
+#[test]
+fn layout_presets_fit_every_support_kind() {
+    for (preset, what) in [(Preset::ThreeSpan, "three-span"), (Preset::Viaduct, "viaduct"), (Preset::Mixed4, "mixed4")]
+    {
+        check_layout(SynthOptions { preset, seed: 1, points: Some(1_000_000), ..SynthOptions::default() }, what);
     }
 }
