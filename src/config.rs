@@ -30,13 +30,21 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// `[project]`: name, coordinate reference system, material.
     pub project: Project,
+    /// `[input]`: the scan files and how to read them.
     pub input: Input,
+    /// `[tolerances]`: acceptance bands for `inspect`.
     pub tolerances: Tolerances,
+    /// `[findings]`: the smallest deviation regions `inspect` reports as findings.
     pub findings: Findings,
+    /// `[fit]`: fitting options per element kind.
     pub fit: Fit,
+    /// `[segment]`: automatic segmentation of a merged scan.
     pub segment: Segment,
+    /// `[output]`: where and in which formats the model is written.
     pub output: Output,
+    /// `[clean]`: outlier filters and downsampling of `asbuilt clean`.
     pub clean: Clean,
 }
 
@@ -77,12 +85,16 @@ pub struct Input {
 pub struct Tolerances {
     /// Name of the tolerance class, written into reports.
     pub class: String,
+    /// Girder segments, mm.
     #[schemars(range(min = 0.01))]
     pub girder_mm: f64,
+    /// Piers and columns, mm.
     #[schemars(range(min = 0.01))]
     pub pier_mm: f64,
+    /// Drum and pad footings, mm.
     #[schemars(range(min = 0.01))]
     pub foundation_mm: f64,
+    /// Terrain surface, mm.
     #[schemars(range(min = 0.01))]
     pub terrain_mm: f64,
 }
@@ -104,9 +116,13 @@ impl Default for Tolerances {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Findings {
+    /// Smallest finding on girder segments.
     pub girder: FindingRule,
+    /// Smallest finding on piers and columns.
     pub pier: FindingRule,
+    /// Smallest finding on drum and pad footings.
     pub foundation: FindingRule,
+    /// Smallest finding on the terrain.
     pub terrain: FindingRule,
     /// Fewest scan points per m² of a finding's surface: sparser regions are too thinly sampled to tell
     /// a defect from noise.
@@ -164,12 +180,17 @@ impl Findings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Fit {
+    /// `[fit.girder]`: cross-section slices and segmentation of the girder.
     pub girder: GirderFit,
+    /// `[fit.pier]`: slices of piers and columns.
     pub pier: PierFit,
+    /// `[fit.foundation]`: circle slices of drum footings.
     pub foundation: FoundationFit,
+    /// `[fit.terrain]`: the terrain TIN and its contours.
     pub terrain: TerrainFit,
 }
 
+/// How the girder is sliced into cross-sections and cut into segments of piecewise-linear depth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GirderFit {
@@ -211,6 +232,7 @@ impl Default for GirderFit {
     }
 }
 
+/// How piers and columns are sliced along their axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PierFit {
@@ -230,6 +252,7 @@ impl Default for PierFit {
     }
 }
 
+/// How drum footings are sliced into horizontal circles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FoundationFit {
@@ -247,6 +270,7 @@ impl Default for FoundationFit {
     }
 }
 
+/// How the terrain TIN is built from the ground points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TerrainFit {
@@ -364,16 +388,25 @@ impl Default for Clean {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum OutputFormat {
+    /// IFC4 model, `bridge.ifc`.
     Ifc4,
+    /// IFC 4.3 model, `bridge_ifc4x3.ifc`.
     Ifc4x3,
+    /// glTF as JSON with the buffer embedded, `bridge.gltf`.
     Gltf,
+    /// Binary glTF, `bridge.glb`.
     Glb,
+    /// USD in ASCII form, `bridge.usda`.
     Usd,
+    /// Characteristic values workbook, `characteristic_values.xlsx` (written by the fit stage).
     Xlsx,
+    /// Characteristic values table, `characteristic_values.csv` (written by the fit stage).
     Csv,
+    /// `elements.json`, which every run writes anyway.
     Json,
 }
 
+/// Where the model goes and in which formats.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Output {
@@ -443,7 +476,10 @@ pub const DEFAULT_FILE: &str = "asbuilt.toml";
 /// A loaded configuration and where it came from (relative paths in it are relative to that folder).
 #[derive(Debug, Clone)]
 pub struct Loaded {
+    /// The configuration, overrides applied and ranges checked.
     pub config: Config,
+    /// The file it was read from; `None` when no file was named and `./asbuilt.toml` does not exist
+    /// (the defaults; relative paths are then relative to the working folder).
     pub source: Option<PathBuf>,
 }
 

@@ -15,7 +15,12 @@ pub enum Location {
     /// 1-based line number of a text file.
     Line(u64),
     /// 0-based record (point, element, scan) of a binary file, with what kind of record it is.
-    Record { kind: &'static str, index: u64 },
+    Record {
+        /// What a record is in this format ("point", "scan", "element"), for the message.
+        kind: &'static str,
+        /// 0-based index of the record.
+        index: u64,
+    },
     /// The file header.
     Header,
     /// A byte offset into a binary file.
@@ -37,19 +42,30 @@ impl fmt::Display for Location {
     }
 }
 
+/// Every error of the library; its `Display` is the one-line message the binary prints.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The operating system refused an operation on a file.
     #[error("{}: {action}: {source}", path.display())]
     Io {
+        /// The file or folder the operation was on.
         path: PathBuf,
+        /// What was attempted ("read", "write", "create folder", …), for the message.
         action: &'static str,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
     /// The content of an input file is wrong.
     #[error("{}{location}: {reason}", path.display())]
-    Input { path: PathBuf, location: Location, reason: String },
+    Input {
+        /// The input file.
+        path: PathBuf,
+        /// Where in the file.
+        location: Location,
+        /// What is wrong, in words a person can act on.
+        reason: String,
+    },
     /// The user asked for something that cannot be done (bad flag combination, unsupported option).
     #[error("{0}")]
     Usage(String),
@@ -60,27 +76,35 @@ pub enum Error {
     Internal(String),
 }
 
+/// The library's result type, with [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// An [`Error::Io`] for `action` ("read", "write", …) on `path`.
     pub fn io(path: &Path, action: &'static str, source: std::io::Error) -> Self {
         Error::Io { path: path.to_path_buf(), action, source }
     }
+    /// An [`Error::Input`] at `location` of `path`.
     pub fn input(path: &Path, location: Location, reason: impl Into<String>) -> Self {
         Error::Input { path: path.to_path_buf(), location, reason: reason.into() }
     }
+    /// An [`Error::Input`] at 1-based `line` of a text file.
     pub fn at_line(path: &Path, line: u64, reason: impl Into<String>) -> Self {
         Self::input(path, Location::Line(line), reason)
     }
+    /// An [`Error::Input`] at 0-based record `index` (a `kind`: "point", "scan", …) of a binary file.
     pub fn at_record(path: &Path, kind: &'static str, index: u64, reason: impl Into<String>) -> Self {
         Self::input(path, Location::Record { kind, index }, reason)
     }
+    /// An [`Error::Input`] in the header of `path`.
     pub fn in_header(path: &Path, reason: impl Into<String>) -> Self {
         Self::input(path, Location::Header, reason)
     }
+    /// An [`Error::Input`] about `path` as a whole (no line or record to name).
     pub fn in_file(path: &Path, reason: impl Into<String>) -> Self {
         Self::input(path, Location::File, reason)
     }
+    /// An [`Error::Internal`]: `what` names the invariant that broke.
     pub fn internal(what: impl Into<String>) -> Self {
         Error::Internal(what.into())
     }

@@ -84,6 +84,7 @@ impl Frame {
         let r = |v: Quanta| (v as f64 / QUANTA_PER_METRE as f64).round() as i64 * QUANTA_PER_METRE;
         Frame { origin: [r(q[0]), r(q[1]), r(q[2])] }
     }
+    /// The origin in quanta (exact; whole metres).
     pub fn origin_quanta(&self) -> [Quanta; 3] {
         self.origin
     }
@@ -112,7 +113,9 @@ pub const REACH_METRES: f64 = i32::MAX as f64 * QUANTUM;
 /// A named per-point scalar field (extra PLY properties, extra text columns, deviations…).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scalar {
+    /// Field name as in the source file (a PLY property, a column header) or as a stage named it.
     pub name: String,
+    /// One value per point of the cloud, in the field's own unit.
     pub values: Vec<f32>,
 }
 
@@ -133,20 +136,27 @@ pub struct PointCloud {
 /// Which optional attributes a cloud carries.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct AttributeSet {
+    /// The cloud has an intensity per point.
     pub intensity: bool,
+    /// The cloud has a colour per point.
     pub rgb: bool,
+    /// The cloud has a class label per point.
     pub label: bool,
+    /// Names of the named scalar fields, in their order.
     pub scalars: Vec<String>,
 }
 
 /// An axis-aligned box in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Bounds {
+    /// Smallest E, N, H, m.
     pub min: [f64; 3],
+    /// Largest E, N, H, m.
     pub max: [f64; 3],
 }
 
 impl Bounds {
+    /// Extent along E, N, H, m.
     pub fn size(&self) -> [f64; 3] {
         [self.max[0] - self.min[0], self.max[1] - self.min[1], self.max[2] - self.min[2]]
     }
@@ -178,12 +188,15 @@ impl PointCloud {
         Ok(Self::new(frame, xyz))
     }
 
+    /// The frame the local offsets are relative to.
     pub fn frame(&self) -> Frame {
         self.frame
     }
+    /// Number of points.
     pub fn len(&self) -> usize {
         self.xyz.len()
     }
+    /// Whether the cloud has no points.
     pub fn is_empty(&self) -> bool {
         self.xyz.is_empty()
     }
@@ -214,18 +227,24 @@ impl PointCloud {
         self.xyz.iter().map(|p| p.map(|v| (v as f64 * QUANTUM) as f32)).collect()
     }
 
+    /// Intensity per point in the source's own scale (raw LAS counts, Leica −2048…2047, …); `None` when
+    /// the source had none.
     pub fn intensity(&self) -> Option<&[f32]> {
         self.intensity.as_deref()
     }
+    /// Colour per point, 16 bit per channel; `None` when the source had none.
     pub fn rgb(&self) -> Option<&[[u16; 3]]> {
         self.rgb.as_deref()
     }
+    /// Class label per point (LAS classification codes); `None` when unlabelled.
     pub fn label(&self) -> Option<&[u8]> {
         self.label.as_deref()
     }
+    /// The named scalar fields.
     pub fn scalars(&self) -> &[Scalar] {
         &self.scalars
     }
+    /// The values of the scalar field `name`, if the cloud has one.
     pub fn scalar(&self, name: &str) -> Option<&[f32]> {
         self.scalars.iter().find(|s| s.name == name).map(|s| s.values.as_slice())
     }
@@ -273,6 +292,7 @@ impl PointCloud {
         }
     }
 
+    /// Which optional attributes the cloud carries.
     pub fn attributes(&self) -> AttributeSet {
         AttributeSet {
             intensity: self.intensity.is_some(),

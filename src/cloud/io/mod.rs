@@ -59,6 +59,7 @@ impl Format {
         })
     }
 
+    /// The format's lower-case name, as `--format` and `input.format` spell it.
     pub fn name(self) -> &'static str {
         match self {
             Format::Xyz => "xyz",
