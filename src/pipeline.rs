@@ -17,24 +17,34 @@ use std::time::Instant;
 /// What one stage did.
 #[derive(Debug, Clone, Serialize)]
 pub struct Stage {
+    /// `register`, `clean`, `segment`, `fit`, `model`, `inspect`, `export` or `bcf`.
     pub name: &'static str,
     /// Wall time, s. Printed; written into run.json only when asked ([`RunReport::with_timings`]), so
     /// that outputs stay byte-identical run to run.
     #[serde(skip)]
     pub seconds: f64,
+    /// [`seconds`](Self::seconds) rounded to 1 ms as written into run.json; `None` (not written) unless
+    /// [`RunReport::with_timings`] asked for it.
     #[serde(rename = "seconds", skip_serializing_if = "Option::is_none")]
     pub recorded_seconds: Option<f64>,
+    /// One line on what the stage produced ("12 solids, 345.6 m³").
     pub summary: String,
 }
 
 /// The outcome of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
+    /// The asbuilt version ([`crate::VERSION`]).
     pub tool_version: &'static str,
+    /// The folder of element clouds that was fitted (the input of [`run_segmented`], or the `segmented/`
+    /// folder [`run_stations`] wrote).
     pub segmented: PathBuf,
+    /// The stages in the order they ran.
     pub stages: Vec<Stage>,
     /// Files written, in order.
     pub files: Vec<PathBuf>,
+    /// Every stage's warnings (skipped files, left-out elements, fit quality), each a sentence naming what it
+    /// is about.
     pub warnings: Vec<String>,
     /// Sum of the stages' wall times, s, with [`RunReport::with_timings`].
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -4,7 +4,9 @@
 //! channel of its output, and inspection tells structural points from clutter by them; so they live in
 //! the base layer rather than in any one of these.
 
+/// Ground (ASPRS "ground").
 pub const TERRAIN: u8 = 2;
+/// Vegetation (ASPRS "medium vegetation").
 pub const VEGETATION: u8 = 4;
 /// Mixed pixel: a return between two surfaces at a depth edge (ASPRS "low noise").
 pub const MIXED: u8 = 7;
@@ -12,8 +14,11 @@ pub const MIXED: u8 = 7;
 pub const GIRDER: u8 = 17;
 /// Scattered outlier (ASPRS "high noise").
 pub const OUTLIER: u8 = 18;
+/// Deck furniture: railings and parapets (user code).
 pub const RAILING: u8 = 64;
+/// Deck furniture: lamp posts (user code).
 pub const LAMP: u8 = 65;
+/// Vehicles on the deck or under the bridge (user code).
 pub const VEHICLE: u8 = 66;
 /// A registration target (sphere), see `crate::synth::targets`.
 pub const TARGET: u8 = 67;

@@ -16,6 +16,7 @@ pub const DUPLICATE_DISTANCE: f64 = 1e-6;
 /// An indexed triangle mesh in model-local coordinates (metres, near the origin).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Mesh {
+    /// Vertex positions, m.
     pub vertices: Vec<[f64; 3]>,
     /// Vertex indices, counter-clockwise seen from outside (solids) or from above (terrain).
     pub triangles: Vec<[u32; 3]>,
@@ -30,21 +31,27 @@ pub enum Kind {
     Surface,
 }
 
+/// `a − b`.
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+/// `a + b`.
 pub fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
+/// `s · a`.
 pub fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
+/// Dot product `a · b`.
 pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// Cross product `a × b` (right-handed).
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
+/// Euclidean length of `a`.
 pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }

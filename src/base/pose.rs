@@ -13,6 +13,7 @@ type V3 = Vector3<f64>;
 pub struct Pose {
     /// Row-major 3×3 rotation.
     pub rotation: [[f64; 3]; 3],
+    /// World position of the station frame's origin, m.
     pub translation: [f64; 3],
 }
 
@@ -25,6 +26,7 @@ impl Pose {
         let r = self.rotation;
         Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
     }
+    /// The transform applied: this pose's frame → world.
     pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
         let w = self.matrix() * V3::from(p) + V3::from(self.translation);
         [w.x, w.y, w.z]

@@ -21,6 +21,7 @@ fn mix(mut z: u64) -> u64 {
 }
 
 impl Rng {
+    /// A generator seeded with `seed` (the same seed gives the same sequence on every build).
     pub fn new(seed: u64) -> Rng {
         Rng { state: mix(seed ^ GOLDEN) }
     }
@@ -31,6 +32,7 @@ impl Rng {
         Rng::new(mix(mix(seed ^ GOLDEN).wrapping_add(stream)).wrapping_add(index.wrapping_mul(GOLDEN)))
     }
 
+    /// The next 64 uniformly distributed bits.
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(GOLDEN);
         mix(self.state)

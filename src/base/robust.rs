@@ -82,6 +82,7 @@ pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     *x
 }
 
+/// The median of `v` (its 0.5-[`quantile`]); NaN for an empty slice. Reorders `v`.
 pub fn median(v: &mut [f64]) -> f64 {
     quantile(v, 0.5)
 }
@@ -98,6 +99,7 @@ pub(crate) fn tukey(r: f64, c: f64) -> f64 {
     if u.abs() >= 1.0 { 0.0 } else { (1.0 - u * u).powi(2) }
 }
 
+/// A 2-D point or vector, m (a section plane's or the plan's coordinates).
 pub type P2 = [f64; 2];
 
 fn sub(a: P2, b: P2) -> P2 {
@@ -111,11 +113,14 @@ fn cross(a: P2, b: P2) -> f64 {
 /// An infinite 2-D line through `p` with unit direction `d`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Line2 {
+    /// A point on the line.
     pub p: P2,
+    /// Unit direction; positions along the line ([`Line2::along`]) count from `p` in this direction.
     pub d: P2,
 }
 
 impl Line2 {
+    /// The line from `a` towards `b`, or `None` when the two (nearly) coincide.
     pub fn through(a: P2, b: P2) -> Option<Line2> {
         let d = sub(b, a);
         let n = d[0].hypot(d[1]);
@@ -130,6 +135,7 @@ impl Line2 {
         let v = sub(q, self.p);
         v[0] * self.d[0] + v[1] * self.d[1]
     }
+    /// The point at position `t` along the line.
     pub fn at(&self, t: f64) -> P2 {
         [self.p[0] + t * self.d[0], self.p[1] + t * self.d[1]]
     }
@@ -183,11 +189,13 @@ pub fn tls_line(pts: &[P2], w: &[f64]) -> Option<Line2> {
 /// A robust line fit and its statistics.
 #[derive(Debug, Clone, Copy)]
 pub struct LineFit {
+    /// The fitted line.
     pub line: Line2,
     /// Robust scale of the residuals, m.
     pub sigma: f64,
     /// RMS of the inlier residuals, m.
     pub rms: f64,
+    /// Points within 3 σ of the line.
     pub inliers: usize,
     /// Extent of the inliers along the line: first and last position.
     pub span: [f64; 2],
@@ -258,9 +266,13 @@ pub fn ransac_line(pts: &[P2], tol: f64, accept: impl Fn(&Line2) -> bool, rng: &
 /// A fitted circle.
 #[derive(Debug, Clone, Copy)]
 pub struct CircleFit {
+    /// Centre, in the coordinates of the fitted points.
     pub centre: P2,
+    /// Radius, m.
     pub radius: f64,
+    /// RMS of the inlier residuals (distance from the circle), m.
     pub rms: f64,
+    /// Points within 3 σ of the circle.
     pub inliers: usize,
 }
 

@@ -87,7 +87,9 @@ pub struct StepReport {
     pub step: String,
     /// The parameters, readable.
     pub parameters: String,
+    /// Points going into the step.
     pub before: usize,
+    /// Points the step took out (for the voxel step: merged into their voxel's representative).
     pub removed: usize,
     /// For the statistical filter: the distance threshold it derived, m.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -97,14 +99,19 @@ pub struct StepReport {
     pub components: Option<(usize, usize)>,
 }
 
+/// What cleaning did to a cloud, step by step (`asbuilt clean` prints and writes it).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CleanReport {
+    /// Points of the input cloud.
     pub input: usize,
+    /// Points of the cleaned cloud.
     pub output: usize,
+    /// The steps that ran, in order (switched-off steps are absent).
     pub steps: Vec<StepReport>,
 }
 
 impl CleanReport {
+    /// Points removed by all steps together.
     pub fn removed(&self) -> usize {
         self.input - self.output
     }
@@ -113,7 +120,9 @@ impl CleanReport {
 /// A cleaned cloud and what was removed.
 #[derive(Debug, Clone)]
 pub struct Cleaned {
+    /// The kept points, every attribute kept with them.
     pub cloud: PointCloud,
+    /// What each step removed.
     pub report: CleanReport,
 }
 

@@ -242,10 +242,12 @@ impl Grid {
         self.quantum
     }
 
+    /// Number of points in the grid.
     pub fn len(&self) -> usize {
         self.order.len()
     }
 
+    /// Whether the grid holds no points.
     pub fn is_empty(&self) -> bool {
         self.order.is_empty()
     }

@@ -104,6 +104,7 @@ pub struct Correction {
 pub struct StationReport {
     /// 0-based position in the input.
     pub station: usize,
+    /// Points of the station scan.
     pub points: usize,
     /// Held fixed as the datum.
     pub reference: bool,
@@ -117,9 +118,12 @@ pub struct StationReport {
     pub iterations: usize,
     /// Sphere targets found in the station, and how many of them another station saw too.
     pub targets_found: usize,
+    /// Of [`targets_found`](Self::targets_found), those another station saw too (tie points).
     pub targets_shared: usize,
-    /// RMS of the gaps between this station's target centres and the other stations' once registered, mm.
+    /// RMS of the gaps between this station's target centres and the other stations' once registered, mm;
+    /// `None` when it shares no target.
     pub target_rms_mm: Option<f64>,
+    /// How far registration moved the station from its initial pose.
     pub correction: Correction,
     /// The registered pose: station file coordinates → world.
     pub pose: Pose,
@@ -128,8 +132,12 @@ pub struct StationReport {
 /// Registration result without the merged cloud.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Alignment {
+    /// One report per station, in input order.
     pub stations: Vec<StationReport>,
+    /// Stations too weakly overlapping to move, directions the overlap does not fix, targets seen
+    /// twice in one station: each a sentence naming the station.
     pub warnings: Vec<String>,
+    /// The options registration ran with.
     pub options: RegisterOptions,
 }
 
@@ -138,6 +146,7 @@ pub struct Alignment {
 pub struct Registered {
     /// All stations in the world, in input order; scalar `station` holds the 0-based station index.
     pub cloud: PointCloud,
+    /// Poses and statistics per station.
     pub alignment: Alignment,
 }
 
