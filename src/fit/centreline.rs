@@ -205,10 +205,12 @@ impl Curve {
 }
 
 impl Centreline {
+    /// The straight axis `base`.
     pub fn straight(base: AxisFrame) -> Centreline {
         Centreline { base, curve: None }
     }
 
+    /// Whether the axis curves in plan (a spline offset from the base line).
     pub fn is_curved(&self) -> bool {
         self.curve.is_some()
     }

@@ -7,7 +7,9 @@ use crate::base::robust::{self, P2, Rng};
 use crate::config::FoundationFit;
 use crate::element::*;
 
+/// The [`Fitter`] of footings: drums (a circle per slice) and rectangular pads.
 pub struct FootingFitter<'a> {
+    /// The `[fit.foundation]` options.
     pub cfg: &'a FoundationFit,
 }
 

@@ -31,7 +31,9 @@ const BIN: f64 = 0.1;
 /// moves it by 1 mm / angle sideways), so the crown is put on the section's symmetry axis instead.
 const CROWN_MIN_ANGLE_DEG: f64 = 10.0;
 
+/// The [`Fitter`] of box girders: one definition per segment of piecewise-linear depth.
 pub struct GirderFitter<'a> {
+    /// The `[fit.girder]` options.
     pub cfg: &'a GirderFit,
 }
 
@@ -50,6 +52,8 @@ impl AxisFrame {
         let (dx, dy) = (p[0] - self.o[0], p[1] - self.o[1]);
         [dx * self.d[0] + dy * self.d[1], -dx * self.d[1] + dy * self.d[0], p[2]]
     }
+    /// The local point at station `s`, offset `y` to the left and height `z` (inverse of
+    /// [`to_section`](Self::to_section)).
     pub fn to_local(self, s: f64, y: f64, z: f64) -> [f64; 3] {
         [self.o[0] + s * self.d[0] - y * self.d[1], self.o[1] + s * self.d[1] + y * self.d[0], z]
     }

@@ -29,11 +29,14 @@ use std::path::{Path, PathBuf};
 /// the 10 µm quantum, while raw projected coordinates (6.6e6 m) would cost the fits digits.
 #[derive(Debug, Clone)]
 pub struct Points {
+    /// World position of the local origin (whole metres), m.
     pub origin: [f64; 3],
+    /// The points relative to [`origin`](Self::origin), world axes, m.
     pub xyz: Vec<[f64; 3]>,
 }
 
 impl Points {
+    /// The cloud's points in the cloud's own frame (its origin is already on whole metres).
     pub fn from_cloud(cloud: &PointCloud) -> Points {
         Points { origin: cloud.frame().origin(), xyz: (0..cloud.len()).map(|i| cloud.local(i)).collect() }
     }
@@ -53,15 +56,21 @@ impl Points {
 /// A fitter: points of one element in, element definitions out. `Err` is a reason (the caller names the
 /// file); a fitter errs only when the points hold no element of its kind at all.
 pub trait Fitter {
+    /// Fits `points` as element number `index` of the fitter's kind (`pier_2` → 2; it becomes part of
+    /// the definitions' ids).
     fn fit(&self, points: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String>;
 }
 
 /// Element kinds a segmented file can hold.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
 pub enum Kind {
+    /// A box girder, fitted into one definition per segment.
     Girder,
+    /// A pier wall or column.
     Pier,
+    /// A drum or pad footing.
     Footing,
+    /// The terrain surface, fitted into a TIN.
     Terrain,
 }
 
@@ -128,9 +137,13 @@ pub type Job = (Kind, PathBuf);
 
 /// One element cloud to fit: its kind, its number within the kind, and the name of its source.
 pub struct Item<'a> {
+    /// What the cloud holds.
     pub kind: Kind,
+    /// Element number within its kind ([`index_from_name`]).
     pub index: u32,
+    /// Where the cloud came from (a file, or a name for clouds in memory), for provenance and errors.
     pub source: &'a Path,
+    /// The element's points.
     pub cloud: &'a PointCloud,
 }
 

@@ -13,7 +13,9 @@ use crate::base::robust::{self, Line2, P2};
 use crate::config::PierFit;
 use crate::element::*;
 
+/// The [`Fitter`] of piers: rectangular walls with their corners, and round or tapered columns.
 pub struct PierFitter<'a> {
+    /// The `[fit.pier]` options.
     pub cfg: &'a PierFit,
 }
 

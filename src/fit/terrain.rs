@@ -15,7 +15,9 @@ use crate::element::*;
 use spade::{DelaunayTriangulation, HasPosition, Point2, PositionInTriangulation, Triangulation};
 use std::collections::HashMap;
 
+/// The [`Fitter`] of the terrain TIN.
 pub struct TerrainFitter<'a> {
+    /// The `[fit.terrain]` options.
     pub cfg: &'a TerrainFit,
     /// The region the TIN must cover (the girder's footprint and a margin), when a girder was fitted.
     pub roi: Option<Roi>,
@@ -29,9 +31,13 @@ pub const ROI_MARGIN: f64 = 15.0;
 /// along (`s`) and across (`t`, to the left) that axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Roi {
+    /// Origin of the rectangle's axes, world E/N, m.
     pub o: [f64; 2],
+    /// Unit direction of the long axis in plan.
     pub d: [f64; 2],
+    /// Extent along `d` from `o`: (first, last), m.
     pub s: (f64, f64),
+    /// Extent across `d` from `o`, positive to the left: (right-most, left-most), m.
     pub t: (f64, f64),
 }
 

@@ -62,8 +62,11 @@ pub use crate::config::Segment as SegmentOptions;
 /// fits, the ASPRS vegetation classes for other objects above ground.
 pub mod code {
     pub use crate::base::label::{FOUNDATION, GIRDER, LAMP, MAX_PIERS, RAILING, TERRAIN, pier};
+    /// An object above ground lower than 0.5 m (ASPRS low vegetation).
     pub const LOW_OBJECT: u8 = 3;
+    /// An object above ground 0.5–2 m high (ASPRS medium vegetation).
     pub const MEDIUM_OBJECT: u8 = 4;
+    /// An object above ground higher than 2 m (ASPRS high vegetation).
     pub const HIGH_OBJECT: u8 = 5;
     /// ASPRS low noise (synth's mixed pixels carry it too).
     pub const LOW_NOISE: u8 = crate::base::label::MIXED;
@@ -94,23 +97,29 @@ pub mod code {
 /// A pier as found.
 #[derive(Debug, Clone, Serialize)]
 pub struct PierReport {
+    /// Pier number, 1-based, in the order of the module docs (its cloud is `pier_{index}`).
     pub index: usize,
+    /// Points labelled as this pier.
     pub points: usize,
     /// World plan position of the seed outline's centre.
     pub centre: [f64; 2],
-    /// Station along the girder axis and offset to its left, m.
+    /// Station along the girder axis from the axis origin ([`AxisReport::origin`]), m; without an axis
+    /// the local x of the frame.
     pub station: f64,
+    /// Offset to the left of the girder axis, m; without an axis the local y of the frame.
     pub offset: f64,
-    /// World height of the pier's foot.
+    /// World height of the pier's foot, m.
     pub foot_z: f64,
-    /// Index of the footing it stands on, if any.
+    /// Number ([`FootingReport::index`]) of the footing it stands on; `None` on the ground.
     pub footing: Option<usize>,
 }
 
 /// A footing as found.
 #[derive(Debug, Clone, Serialize)]
 pub struct FootingReport {
+    /// Footing number, 1-based, in the order of the piers it was found under.
     pub index: usize,
+    /// Points labelled as this footing.
     pub points: usize,
     /// World plan position of the outline's centre.
     pub centre: [f64; 2],
@@ -121,26 +130,36 @@ pub struct FootingReport {
     /// A rectangle's corners (world plan positions, counter-clockwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub corners: Option<[[f64; 2]; 4]>,
+    /// World height of the footing's top (where its pier stands), m.
     pub top_z: f64,
 }
 
 /// The girder axis in world plan coordinates.
 #[derive(Debug, Clone, Serialize)]
 pub struct AxisReport {
+    /// A point on the axis (the centroid of the girder footprint's cells), world E/N, m.
     pub origin: [f64; 2],
+    /// Unit direction in plan, with a positive east component (north for an axis due north).
     pub direction: [f64; 2],
 }
 
 /// What `segment.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
+    /// Points of the segmented cloud.
     pub points: usize,
     /// Points per class name.
     pub classes: BTreeMap<String, usize>,
+    /// The girder axis; `None` when no girder footprint was found.
     pub axis: Option<AxisReport>,
+    /// The piers, in number order.
     pub piers: Vec<PierReport>,
+    /// The footings, in number order.
     pub footings: Vec<FootingReport>,
+    /// What could not be found or looks wrong ("no piers found", a pier ending above ground without a
+    /// footing), each a sentence.
     pub warnings: Vec<String>,
+    /// The options segmentation ran with.
     pub options: SegmentOptions,
     /// Precision and recall against truth labels, when the caller compared (`--truth-labels`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -150,7 +169,9 @@ pub struct Report {
 /// The result: a label per point (codes of [`code`]) and the report.
 #[derive(Debug, Clone)]
 pub struct Segmentation {
+    /// One label per point of the input cloud, in point order.
     pub labels: Vec<u8>,
+    /// What was found.
     pub report: Report,
 }
 

@@ -13,6 +13,7 @@
 use super::grid::Grid;
 use std::collections::BTreeMap;
 
+/// A plan point in the cloud's local frame, m.
 pub type P2 = [f64; 2];
 
 /// A convex polygon, counter-clockwise.
@@ -53,12 +54,14 @@ impl Hull {
         }
     }
 
+    /// Plan area, m².
     pub fn area(&self) -> f64 {
         let h = &self.0;
         (0..h.len()).map(|k| h[k][0] * h[(k + 1) % h.len()][1] - h[(k + 1) % h.len()][0] * h[k][1]).sum::<f64>().abs()
             / 2.0
     }
 
+    /// Mean of the vertices (not the area centroid: a point inside, for numbering and reports).
     pub fn centroid(&self) -> P2 {
         let n = self.0.len().max(1) as f64;
         [self.0.iter().map(|p| p[0]).sum::<f64>() / n, self.0.iter().map(|p| p[1]).sum::<f64>() / n]
@@ -77,8 +80,9 @@ impl Hull {
 pub struct TrackedPier {
     /// Points (indices into the cloud) of the pier, before the cut at the soffit.
     pub points: Vec<u32>,
-    /// Outline of the lowest slice with points, and that slice's bottom height (local z).
+    /// Outline of the lowest slice with points.
     pub bottom_hull: Hull,
+    /// Bottom height of that slice (local z), m.
     pub bottom_z: f64,
     /// Outline of the seed band, for numbering and reports.
     pub seed_hull: Hull,

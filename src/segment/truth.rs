@@ -18,10 +18,15 @@ pub struct ClassScore {
     pub class: String,
     /// Code of the class in the segmentation.
     pub code: u8,
+    /// Points of the class in the truth.
     pub truth: usize,
+    /// Points the segmentation gave the class.
     pub predicted: usize,
+    /// Points of the class in both.
     pub correct: usize,
+    /// `correct / predicted`, 0–1 (0 when nothing was predicted).
     pub precision: f64,
+    /// `correct / truth`, 0–1.
     pub recall: f64,
 }
 
