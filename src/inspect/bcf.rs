@@ -22,7 +22,9 @@ use uuid::Uuid;
 /// The BCF version written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Version {
+    /// BCF 2.1, for viewers that do not read 3.0 yet.
     V2_1,
+    /// BCF 3.0.
     #[default]
     V3_0,
 }
@@ -39,6 +41,7 @@ impl std::str::FromStr for Version {
 }
 
 impl Version {
+    /// The version as BCF's `VersionId` and `asbuilt bcf --version` spell it ("2.1", "3.0").
     pub fn id(self) -> &'static str {
         match self {
             Version::V2_1 => "2.1",
@@ -52,9 +55,11 @@ impl Version {
 pub struct ModelRef {
     /// File name as referenced from the BCF header.
     pub file_name: String,
+    /// IFC GlobalId of the model's IfcProject.
     pub project_guid: String,
-    /// Local = R(−θ)·(world − offset): the IfcMapConversion eastings, northings, height and x axis.
+    /// Local = R(−θ)·(world − offset): the IfcMapConversion eastings, northings and height, m.
     pub offset: [f64; 3],
+    /// The IfcMapConversion x axis (cos θ, sin θ of the local x axis in world E/N).
     pub x_axis: [f64; 2],
 }
 
@@ -132,8 +137,12 @@ pub type ColouredPoint = ([f64; 3], [u8; 3]);
 /// One topic as written (for the caller's summary and tests).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Topic {
+    /// The topic's UUID (stable for the same bridge and finding).
     pub guid: String,
+    /// The topic title, e.g. "Recess pier_2: left side, 1.2–2.0 m above its base -35 mm over 0.42 m² (out of
+    /// tolerance)".
     pub title: String,
+    /// IFC GlobalId of the element the topic selects.
     pub element_guid: String,
 }
 

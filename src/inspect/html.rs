@@ -141,8 +141,11 @@ fn histogram_svg(h: &Histogram, tol_mm: f64) -> String {
 /// A plan or elevation image: each pixel shows the deviation of largest |d / tolerance| that falls in
 /// it (defects must not be averaged away), grey where only points not compared fall.
 pub struct View {
+    /// Pixels per row.
     pub width: usize,
+    /// Rows.
     pub height: usize,
+    /// 8-bit RGB triples, row by row from the top.
     pub rgb: Vec<u8>,
 }
 

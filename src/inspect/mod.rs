@@ -51,12 +51,15 @@ impl Reference {
 pub struct Options {
     /// Points farther than this from every element are not compared, m.
     pub cutoff: f64,
+    /// Tolerance per class (`[tolerances]`).
     pub tolerances: Tolerances,
     /// Split structural points from clutter by the scan's labels (when it has asbuilt / ASPRS labels).
     pub use_labels: bool,
+    /// Bins of each class histogram (over ± twice the class tolerance).
     pub histogram_bins: usize,
     /// Cell edge of the out-of-tolerance clustering grid, m.
     pub cluster_cell: f64,
+    /// Fewest points a listed cluster has; smaller ones count as scattered.
     pub cluster_min_points: usize,
     /// Most clusters listed (largest gaps first); the rest are counted.
     pub max_clusters: usize,
@@ -105,6 +108,7 @@ pub struct Deviations {
 }
 
 impl Deviations {
+    /// Whether point `i` was within the cut-off of some element.
     pub fn compared(&self, i: usize) -> bool {
         self.element[i] != NONE
     }
@@ -200,9 +204,11 @@ pub fn structural_mask(cloud: &PointCloud, use_labels: bool) -> Option<Vec<bool>
 
 /// Everything `asbuilt inspect` computes.
 pub struct Inspection {
+    /// Signed distance and nearest element of every scan point.
     pub deviations: Deviations,
     /// Per point: structural (true) or clutter, when labels are used.
     pub structural: Option<Vec<bool>>,
+    /// The figures of report.json.
     pub report: Report,
 }
 

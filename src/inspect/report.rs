@@ -31,8 +31,9 @@ pub struct Counts {
     pub compared: u64,
     /// Points farther than the cut-off from every element (railings, clutter, other objects).
     pub not_compared: u64,
-    /// With labels: structural / clutter points among the not compared ones.
+    /// Structural points among the not compared ones; `None` without labels.
     pub not_compared_structural: Option<u64>,
+    /// Clutter points among the not compared ones; `None` without labels.
     pub not_compared_clutter: Option<u64>,
 }
 
@@ -60,19 +61,28 @@ pub struct Parameters {
 /// One element's results.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ElementReport {
+    /// The element's id in elements.json (`girder_segment_1`, `pier_2`, …).
     pub id: String,
+    /// The element's human-readable name.
     pub name: String,
+    /// Its class, which sets its tolerance.
     pub class: ElementClass,
+    /// ± tolerance its points are judged at, mm.
     pub tolerance_mm: f64,
+    /// Statistics of the points nearest to it.
     pub stats: Group,
 }
 
 /// One class's results (girder, pier, foundation, terrain).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ClassReport {
+    /// The class.
     pub class: ElementClass,
+    /// ± tolerance of the class, mm.
     pub tolerance_mm: f64,
+    /// Elements of the class in the model.
     pub elements: usize,
+    /// Statistics of the points of all its elements.
     pub stats: Group,
     /// Of the structural points when labels are used, else of all compared points of the class.
     pub histogram: Histogram,
@@ -81,26 +91,33 @@ pub struct ClassReport {
 /// A point of a 2D compare with a large deviation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Gap {
+    /// Id of the element the point was compared with.
     pub element: String,
+    /// Signed deviation, mm.
     pub deviation_mm: f64,
-    /// World E, N, H.
+    /// World E, N, H, m.
     pub at: [f64; 3],
     /// Position in the section plane, m: horizontal offset from the section origin (right of the normal
-    /// seen along it) and height above it.
+    /// seen along it).
     pub offset_m: f64,
+    /// Position in the section plane, m: height above the section origin, along the plane.
     pub height_m: f64,
 }
 
 /// A 2D compare: the deviations of the points within a thin slab around a plane.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SectionReport {
+    /// What the plane cuts ("girder station 42.000 m", "piers at H 12.500 m").
     pub name: String,
-    /// World E, N, H of a point on the plane, and its unit normal.
+    /// World E, N, H of a point on the plane, m.
     pub origin: [f64; 3],
+    /// Unit normal of the plane, world axes.
     pub normal: [f64; 3],
+    /// Points within this distance of the plane are in the slab, m.
     pub half_width_m: f64,
     /// Classes whose points are used; all when empty.
     pub classes: Vec<ElementClass>,
+    /// Statistics of every point in the slab; `None` when it holds none.
     pub stats: Option<Stats>,
     /// Per element met by the slab.
     pub elements: Vec<(String, Stats)>,
@@ -111,18 +128,25 @@ pub struct SectionReport {
 /// A connected region of out-of-tolerance points on one element.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Cluster {
+    /// Id of the element.
     pub element: String,
+    /// The element's class.
     pub class: ElementClass,
+    /// Out-of-tolerance points in the cluster.
     pub points: u64,
-    /// World E, N, H: mean position and bounding box.
+    /// Mean position of the points, world E, N, H, m.
     pub centre: [f64; 3],
+    /// Lowest corner of the points' bounding box (taken in the model frame), world E, N, H, m.
     pub min: [f64; 3],
+    /// Highest corner of the points' bounding box (taken in the model frame), world E, N, H, m.
     pub max: [f64; 3],
     /// Bounding-box size in the model frame, m.
     pub extent_m: [f64; 3],
-    /// The deviation of largest magnitude, with its sign, and where it is.
+    /// The deviation of largest magnitude, with its sign, mm.
     pub max_gap_mm: f64,
+    /// Where [`max_gap_mm`](Self::max_gap_mm) is, world E, N, H, m.
     pub max_gap_at: [f64; 3],
+    /// Mean signed deviation of the cluster's points, mm.
     pub mean_mm: f64,
 }
 
@@ -132,7 +156,9 @@ pub struct Cluster {
 pub struct Finding {
     /// 1 = most severe.
     pub rank: usize,
+    /// Id of the element.
     pub element: String,
+    /// The element's class.
     pub class: ElementClass,
     /// The face, from the region's mean outward normal in the model frame (x along the axis, y left, z up):
     /// top, underside, left side, right side, start face, end face.
@@ -143,54 +169,77 @@ pub struct Finding {
     pub direction: String,
     /// Surface area of the region, m²: its outline in its own plane grown by half the point spacing.
     pub area_m2: f64,
+    /// Scan points in the region.
     pub points: u64,
+    /// [`points`](Self::points) per m² of [`area_m2`](Self::area_m2).
     pub density_per_m2: f64,
     /// Depth (negative, recess) or height (positive, bulge): the median deviation magnitude, signed, mm.
     pub depth_mm: f64,
+    /// Mean signed deviation of the region's points, mm.
     pub mean_mm: f64,
-    /// The deviation of largest magnitude, with its sign, and where it is (world E, N, H).
+    /// The deviation of largest magnitude, with its sign, mm.
     pub max_mm: f64,
+    /// Where [`max_mm`](Self::max_mm) is, world E, N, H, m.
     pub max_at: [f64; 3],
+    /// ± tolerance of the element, mm.
     pub tolerance_mm: f64,
     /// |depth| / tolerance: the ranking key (then area).
     pub severity: f64,
+    /// |depth| exceeds the tolerance.
     pub out_of_tolerance: bool,
     /// `high`, or `low` where segmentation is unsure (see `notes`).
     pub confidence: String,
+    /// Why the confidence is low: the other elements the region touches.
     pub notes: Vec<String>,
-    /// World E, N, H: mean position and bounding box; bounding-box size in the model frame, m.
+    /// Mean position of the region's points, world E, N, H, m.
     pub centre: [f64; 3],
+    /// Lowest corner of the region's bounding box (taken in the model frame), world E, N, H, m.
     pub min: [f64; 3],
+    /// Highest corner of the region's bounding box (taken in the model frame), world E, N, H, m.
     pub max: [f64; 3],
+    /// Bounding-box size in the model frame, m.
     pub extent_m: [f64; 3],
 }
 
 /// Out-of-tolerance points of one element in no finding: one summary line, never a topic.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Residue {
+    /// Id of the element.
     pub element: String,
+    /// Its out-of-tolerance points outside every finding.
     pub points: u64,
+    /// The largest of their deviations in magnitude, with its sign, mm.
     pub largest_mm: f64,
     /// Candidate points beyond an edge or corner of the element (mixed pixels, grazing returns).
     pub edge_returns: u64,
+    /// The line as the reports print it.
     pub summary: String,
 }
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Report {
+    /// [`SCHEMA_VERSION`] of the layout.
     pub schema_version: u32,
+    /// The asbuilt version that wrote the report.
     pub tool_version: String,
+    /// The bridge's name (`project.name`).
     pub bridge: String,
-    /// The model file (element definitions) and the scan files compared.
+    /// The model file (element definitions) compared.
     pub model: String,
+    /// The scan files compared.
     pub scans: Vec<String>,
+    /// The parameters of the analysis.
     pub parameters: Parameters,
+    /// Points read, compared and not compared.
     pub counts: Counts,
     /// Whole bridge: each point judged at its own element's tolerance.
     pub bridge_stats: Group,
+    /// Per class present in the model, in the order girder, pier, foundation, terrain.
     pub classes: Vec<ClassReport>,
+    /// Per element, in model order.
     pub elements: Vec<ElementReport>,
+    /// The 2D compares asked for, in the order asked.
     pub sections: Vec<SectionReport>,
     /// Out-of-tolerance clusters, largest |gap| first.
     pub clusters: Vec<Cluster>,

@@ -14,11 +14,13 @@ pub const GAPS: usize = 10;
 /// A cross-section plane in world coordinates.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Slab {
+    /// What the plane cuts, for the report ("girder station 42.000 m").
     pub name: String,
     /// World E, N, H of a point on the plane.
     pub origin: [f64; 3],
     /// Normal (normalised on use).
     pub normal: [f64; 3],
+    /// Points within this distance of the plane are in the slab, m.
     pub half_width: f64,
     /// Only points attributed to these classes (all when empty).
     pub classes: Vec<ElementClass>,

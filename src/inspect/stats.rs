@@ -31,7 +31,9 @@ pub struct LoaBands {
 pub struct Stats {
     /// Points compared.
     pub count: u64,
+    /// Smallest signed deviation.
     pub min_mm: f64,
+    /// Largest signed deviation.
     pub max_mm: f64,
     /// Mean signed deviation.
     pub avg_mm: f64,
@@ -45,7 +47,9 @@ pub struct Stats {
     pub pos_avg_mm: f64,
     /// Mean of the negative deviations ("−Avg"; inside / behind); 0 when none.
     pub neg_avg_mm: f64,
+    /// Points with a positive deviation.
     pub pos_count: u64,
+    /// Points with a negative deviation.
     pub neg_count: u64,
     /// Within ± the point's tolerance (boundary included).
     pub in_tol_pct: f64,
@@ -55,24 +59,34 @@ pub struct Stats {
     pub over_tol_pct: f64,
     /// Below − tolerance.
     pub under_tol_pct: f64,
+    /// Points within ± their tolerance.
     pub in_tol_count: u64,
+    /// Points above + their tolerance.
     pub over_tol_count: u64,
+    /// Points below − their tolerance.
     pub under_tol_count: u64,
-    /// Nearest-rank percentiles of the signed deviation.
+    /// 5th nearest-rank percentile of the signed deviation.
     pub p5_mm: f64,
+    /// Median (50th nearest-rank percentile) of the signed deviation.
     pub p50_mm: f64,
+    /// 95th nearest-rank percentile of the signed deviation.
     pub p95_mm: f64,
+    /// 99th nearest-rank percentile of the signed deviation.
     pub p99_mm: f64,
     /// Mean |deviation| (the thesis' "average gap distance" is instead the mean of |+Avg| and |−Avg|).
     pub mean_abs_mm: f64,
+    /// Shares of the points in the USIBD level-of-accuracy bands.
     pub loa: LoaBands,
 }
 
 /// Where a deviation lies against its tolerance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
+    /// Within ± the tolerance (boundary included).
     In,
+    /// Above + the tolerance: the scan in front of the model surface.
     Over,
+    /// Below − the tolerance: the scan behind the model surface.
     Under,
 }
 
@@ -173,13 +187,17 @@ pub fn percentile(v: &mut [f64], q: f64) -> f64 {
 /// A histogram of signed deviations over ± twice the tolerance, with the points beyond counted apart.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Histogram {
+    /// Lower edge of the first bin: − twice the tolerance, mm.
     pub lo_mm: f64,
+    /// Upper edge of the last bin: + twice the tolerance, mm.
     pub hi_mm: f64,
+    /// Width of a bin, mm.
     pub bin_mm: f64,
     /// Points per bin, from `lo_mm` upwards.
     pub counts: Vec<u64>,
-    /// Points below `lo_mm` / above `hi_mm`.
+    /// Points below `lo_mm`.
     pub below: u64,
+    /// Points above `hi_mm`.
     pub above: u64,
 }
 
