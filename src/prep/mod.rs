@@ -1,8 +1,8 @@
 //! Preparation of station scans: registration of stations into one frame and cleaning.
 //!
-//! - [`register`] / [`align`]: multi-station point-to-plane ICP (robust Tukey kernel, voxel pyramid,
-//!   overlap-aware correspondences, joint global refinement) from initial poses ([`register`] module docs).
-//! - [`clean`]: statistical, radius and small-cluster outlier removal, then voxel downsampling; each step
+//! - [`register()`] / [`align`]: multi-station point-to-plane ICP (robust Tukey kernel, voxel pyramid,
+//!   overlap-aware correspondences, joint global refinement) from initial poses ([`register`](mod@register) module docs).
+//! - [`clean()`]: statistical, radius and small-cluster outlier removal, then voxel downsampling; each step
 //!   reports what it removed and every kept point keeps all its attributes.
 //!
 //! Both are plain functions over [`PointCloud`](crate::PointCloud)s, for `asbuilt register`,
