@@ -25,13 +25,17 @@ const CUTOFF: f64 = 0.5;
 /// Model error against the visible truth surfaces of one class, in millimetres.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceError {
+    /// The element class.
     pub class: ElementClass,
     /// Visible truth samples compared.
     pub samples: usize,
     /// Visible samples with no model surface within the cut-off (a missing element or face).
     pub missing: usize,
+    /// RMS of the unsigned errors of the samples a model surface was found for.
     pub rms_mm: f64,
+    /// 99th percentile of those errors.
     pub p99_mm: f64,
+    /// Largest of those errors.
     pub max_mm: f64,
     /// Where the largest error is (world coordinates of the truth sample).
     pub worst_at: [f64; 3],

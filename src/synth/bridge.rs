@@ -110,7 +110,9 @@ impl SectionParams {
 /// A rectangular pier column; its sides are parallel to the axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PierParams {
+    /// Station of the centre along the axis, m.
     pub station: f64,
+    /// Offset of the centre to the left of the axis, m.
     pub offset: f64,
     /// Size along the axis at the bottom and at the top (equal for a constant section).
     pub along: [f64; 2],
@@ -127,7 +129,9 @@ pub struct PierParams {
 /// A circular pier column, vertical, straight or tapered (the radius changes linearly with height).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ColumnParams {
+    /// Station of the centre along the axis, m.
     pub station: f64,
+    /// Offset of the centre to the left of the axis, m.
     pub offset: f64,
     /// Radius at the bottom and at the top (the soffit); equal for a straight column.
     pub radius: [f64; 2],
@@ -140,31 +144,41 @@ pub struct ColumnParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Pier {
+    /// A rectangular wall or column.
     Rect(PierParams),
+    /// A circular column.
     Column(ColumnParams),
 }
 
 /// The cylindrical foundation (the turntable of a swivel-built bridge in the reference).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FoundationParams {
+    /// Station of the centre along the axis, m.
     pub station: f64,
+    /// Offset of the centre to the left of the axis, m.
     pub offset: f64,
+    /// Radius, m.
     pub radius: f64,
-    /// Full height of the cylinder, of which `embed` is below the terrain.
+    /// Full height of the cylinder, m, of which `embed` is below the terrain.
     pub height: f64,
+    /// How deep the cylinder reaches below the terrain at its centre, m.
     pub embed: f64,
 }
 
 /// A rectangular spread footing: a box whose plan sides are parallel and square to the axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PadParams {
+    /// Station of the centre along the axis, m.
     pub station: f64,
+    /// Offset of the centre to the left of the axis, m.
     pub offset: f64,
-    /// Plan size along the axis and across it.
+    /// Plan size along the axis, m.
     pub length: f64,
+    /// Plan size across the axis, m.
     pub width: f64,
-    /// Full height of the box, of which `embed` is below the terrain at its centre.
+    /// Full height of the box, m, of which `embed` is below the terrain at its centre.
     pub height: f64,
+    /// How deep the box reaches below the terrain at its centre, m.
     pub embed: f64,
 }
 
@@ -173,7 +187,9 @@ pub struct PadParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Footing {
+    /// A vertical cylinder.
     Cylinder(FoundationParams),
+    /// A rectangular pad.
     Pad(PadParams),
 }
 
@@ -183,7 +199,9 @@ pub enum Footing {
 pub struct Support {
     /// Station of the support's centre line.
     pub station: f64,
+    /// What stands on the support.
     pub pier_kind: super::layout::PierKind,
+    /// What its piers stand on.
     pub footing_kind: super::layout::FootingKind,
     /// 1-based numbers of its piers (`pier_k`).
     pub piers: Vec<usize>,
@@ -199,10 +217,15 @@ pub struct TerrainParams {
     pub margin_along: f64,
     /// …and this far to each side of the axis.
     pub half_width: f64,
+    /// Height of the terrain plane at the local origin, m.
     pub base: f64,
+    /// Rise of the plane per metre along the axis (m/m).
     pub slope_along: f64,
+    /// Rise of the plane per metre to the left of the axis (m/m).
     pub slope_across: f64,
+    /// Amplitude of the undulation, m.
     pub amplitude: f64,
+    /// Wavelength of the undulation along the axis, m (across it 1/0.7 times as long).
     pub wavelength: f64,
     /// Grid cell of the terrain mesh.
     pub cell: f64,
@@ -227,6 +250,7 @@ pub struct Valley {
     pub rise: f64,
     /// Flattening of the slopes beyond the ends (k above).
     pub flattening: f64,
+    /// Rise of the ground per metre to the left of the axis (m/m).
     pub cross_slope: f64,
     /// Gaussian mounds (+) and hollows (−): `[x, y, amplitude, σ]`.
     pub bumps: Vec<[f64; 4]>,
@@ -263,6 +287,7 @@ impl Valley {
 }
 
 impl TerrainParams {
+    /// Terrain height at local (x, y), m: the valley when there is one, else plane plus undulation.
     pub fn height(&self, x: f64, y: f64) -> f64 {
         if let Some(v) = &self.valley {
             return self.base + v.height(x, y);
@@ -275,11 +300,15 @@ impl TerrainParams {
 /// Things that are not the bridge but stand in the scanner's way.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClutterParams {
+    /// Railings (posts and rails) along both deck edges.
     pub railings: bool,
+    /// Distance between railing posts, m.
     pub post_spacing: f64,
+    /// Height of the top rail above the deck, m.
     pub rail_height: f64,
     /// Lamp posts on both deck edges every this many metres (0: none).
     pub lamp_spacing: f64,
+    /// Height of the lamp posts above the deck, m.
     pub lamp_height: f64,
     /// Bushes around every pier bottom (or the foundation).
     pub bushes_per_pier: usize,
@@ -301,12 +330,14 @@ pub struct ClutterParams {
 /// 1 / (0.5·LAD), about a metre for the 1.5–3 m²/m³ of dense shrubs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Shrubs {
-    /// Shrubs against each pier that stands on the terrain.
+    /// Shrubs against each pier that stands on the terrain (count range, drawn per pier).
     pub per_pier: [usize; 2],
-    /// Shrubs round the foundation.
+    /// Shrubs round the foundation (count range).
     pub foundation: [usize; 2],
-    /// Shrubs scattered over the ground near the bridge (within `spread` m of the deck footprint).
+    /// Shrubs scattered over the ground near the bridge (count range, within `spread` m of the deck
+    /// footprint).
     pub scattered: [usize; 2],
+    /// How far from the deck footprint scattered shrubs stand, m.
     pub spread: f64,
     /// Crown radius range, m.
     pub radius: [f64; 2],
@@ -325,9 +356,11 @@ pub struct StationLayout {
     pub deck: usize,
     /// Distance of the ground stations from the deck edge.
     pub ground_offset: f64,
+    /// Height of the scanner centre above the ground or deck it stands on, m.
     pub instrument_height: f64,
     /// Elevation window of ground stations, degrees (the upper end is cut to what the structure needs).
     pub ground_elevation_deg: [f64; 2],
+    /// Elevation window of deck stations, degrees.
     pub deck_elevation_deg: [f64; 2],
     /// Stations on the ground under the deck, on the axis at mid-span (they see the faces the piers
     /// turn to each other).
@@ -360,15 +393,20 @@ pub struct Dome {
 /// Everything that defines a synthetic bridge scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BridgeParams {
+    /// Length of the girder along the axis, m.
     pub length: f64,
+    /// The girder cross-section and its depth law.
     pub section: SectionParams,
     /// Every pier, numbered in this order (`pier_1` …): support by support along the axis.
     pub piers: Vec<Pier>,
     /// Every footing, support by support (one: the `foundation` of the reference's layout).
     #[serde(rename = "foundation", with = "super::one_or_many", default)]
     pub footings: Vec<Footing>,
+    /// The ground.
     pub terrain: TerrainParams,
+    /// What stands in the scanner's way.
     pub clutter: ClutterParams,
+    /// Where the scanner stands.
     pub stations: StationLayout,
     /// Radius of the rounded corners of girder and piers (the truth's sharp points stay sharp).
     pub fillet_radius: f64,
@@ -620,18 +658,21 @@ impl ColumnParams {
 const COLUMN_FOOT_SAMPLES: usize = 12;
 
 impl Pier {
+    /// Station of the pier's centre along the axis, m.
     pub fn station(&self) -> f64 {
         match self {
             Pier::Rect(q) => q.station,
             Pier::Column(c) => c.station,
         }
     }
+    /// Offset of the pier's centre to the left of the axis, m.
     pub fn offset(&self) -> f64 {
         match self {
             Pier::Rect(q) => q.offset,
             Pier::Column(c) => c.offset,
         }
     }
+    /// Whether it stands on its support's footing (else on the terrain).
     pub fn on_foundation(&self) -> bool {
         match self {
             Pier::Rect(q) => q.on_foundation,
@@ -667,6 +708,7 @@ impl Pier {
             Pier::Column(c) => c.radius[0].max(c.radius[1]),
         }
     }
+    /// Whether it is a circular column.
     pub fn is_column(&self) -> bool {
         matches!(self, Pier::Column(_))
     }
@@ -680,24 +722,28 @@ impl Pier {
 }
 
 impl Footing {
+    /// Station of the footing's centre along the axis, m.
     pub fn station(&self) -> f64 {
         match self {
             Footing::Cylinder(c) => c.station,
             Footing::Pad(q) => q.station,
         }
     }
+    /// Offset of the footing's centre to the left of the axis, m.
     pub fn offset(&self) -> f64 {
         match self {
             Footing::Cylinder(c) => c.offset,
             Footing::Pad(q) => q.offset,
         }
     }
+    /// Full height, m.
     pub fn height(&self) -> f64 {
         match self {
             Footing::Cylinder(c) => c.height,
             Footing::Pad(q) => q.height,
         }
     }
+    /// How deep it reaches below the terrain at its centre, m.
     pub fn embed(&self) -> f64 {
         match self {
             Footing::Cylinder(c) => c.embed,
@@ -798,11 +844,15 @@ pub fn girder_mesh(p: &BridgeParams) -> Mesh {
 /// Truth extents of a pier: solid bottom, where it meets the ground (or foundation) and the soffit.
 #[derive(Debug, Clone, Copy)]
 pub struct PierExtent {
+    /// Local height of the solid's bottom, m.
     pub bottom: f64,
+    /// Local height where it meets the ground, or its footing's top (then equal to `bottom`), m.
     pub ground: f64,
+    /// Local height of the soffit at the pier's station, m.
     pub top: f64,
 }
 
+/// The truth extents of `pier` on bridge `p` (local heights).
 pub fn pier_extent(p: &BridgeParams, pier: &Pier) -> PierExtent {
     let bottom = p.pier_bottom(pier);
     let ground = if pier.on_foundation() { bottom } else { p.terrain.height(pier.station(), pier.offset()) };

@@ -22,13 +22,17 @@ use serde::Serialize;
 /// Error statistics of one element class, in millimetres.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClassError {
+    /// The element class.
     pub class: ElementClass,
     /// Which vertices: `measured` or `inferred` (girder and piers), `column centre measured` / `column
     /// centre inferred` and `column radius` (circular columns), `circles` (cylinder centre and radius),
     /// `pad corners` (rectangular footings).
     pub what: String,
+    /// Errors compared (vertices, circles or corners).
     pub count: usize,
+    /// RMS of the errors.
     pub rms_mm: f64,
+    /// Largest error.
     pub max_mm: f64,
 }
 

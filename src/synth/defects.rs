@@ -27,10 +27,48 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Defect {
-    Spall { element: String, face: String, at: f64, area_m2: f64, depth_mm: f64 },
-    Bulge { element: String, face: String, at: f64, area_m2: f64, height_mm: f64 },
-    Railing { side: String, from: f64, length: f64 },
-    Settle { pier: String, offset_mm: f64 },
+    /// A flat-bottomed recess (`spall:…`).
+    Spall {
+        /// Element name: `girder`, `pier_2`, `foundation`, …
+        element: String,
+        /// `left`, `right`, `underside`, `top`, `start` or `end` (model frame).
+        face: String,
+        /// Centre: chainage (local x, m) on the girder, height above the element's lowest point (m) else.
+        at: f64,
+        /// Area of the square patch, m² (0.001–25).
+        area_m2: f64,
+        /// Depth behind the face, mm (1–500).
+        depth_mm: f64,
+    },
+    /// A raised patch (`bulge:…`).
+    Bulge {
+        /// Element name, as for [`Defect::Spall`].
+        element: String,
+        /// Face, as for [`Defect::Spall`].
+        face: String,
+        /// Centre, as for [`Defect::Spall`].
+        at: f64,
+        /// Area of the square patch, m² (0.001–25).
+        area_m2: f64,
+        /// Height in front of the face, mm (1–500).
+        height_mm: f64,
+    },
+    /// A missing stretch of railing (`railing:…`).
+    Railing {
+        /// `left` or `right` (of the axis, looking along it).
+        side: String,
+        /// Chainage where the gap starts, m.
+        from: f64,
+        /// Length of the gap, m.
+        length: f64,
+    },
+    /// A settled pier (`settle:…`).
+    Settle {
+        /// Pier name: `pier_1` …
+        pier: String,
+        /// How far it sank, mm (0–1000).
+        offset_mm: f64,
+    },
 }
 
 impl std::str::FromStr for Defect {
@@ -103,12 +141,13 @@ impl Defect {
 /// The truth of one planted defect, in truth.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Planted {
+    /// The defect as asked for.
     pub defect: Defect,
     /// Structural element it is on (the pier that settled; `railings` for a railing).
     pub element: String,
-    /// Planted area, m² (spall, bulge), and signed depth, mm: negative recess, positive bulge or rise,
-    /// the settlement negative.
+    /// Planted area, m² (spall, bulge); 0 for a railing or a settlement.
     pub area_m2: f64,
+    /// Signed depth, mm: negative recess, positive bulge or rise, the settlement negative.
     pub depth_mm: f64,
     /// World E, N, H of the patch centre (spall, bulge) or of the element's changed part.
     pub centre: [f64; 3],

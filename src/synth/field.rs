@@ -37,6 +37,7 @@ impl Phenomena {
     /// Every phenomenon on: `asbuilt synth --field`.
     pub const ALL: Phenomena = Phenomena { dome: true, valley: true, shrubs: true, twin_walls: true, van: true };
 
+    /// Whether every phenomenon is off (the survey as the preset defines it).
     pub fn is_off(&self) -> bool {
         *self == Phenomena::default()
     }

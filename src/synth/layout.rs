@@ -5,7 +5,7 @@
 //! A [`LayoutSpec`] says what the bridge is made of; [`build`] turns it into [`BridgeParams`], drawing
 //! every dimension from a seeded range scaled to the spans and the deck (so the piers fit under the
 //! bottom flange, a footing holds its support's piers, and the footing shows above the ground it is
-//! embedded in). The named presets ([`preset`]) are fixed specs with dimensions drawn from a fixed
+//! embedded in). The named presets ([`named`]) are fixed specs with dimensions drawn from a fixed
 //! stream, so they do not change with `--seed`; `--layout random` draws the spec itself from the seed
 //! ([`random`]).
 
@@ -46,12 +46,24 @@ pub enum FootingKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PierSpec {
-    Wall { flared: bool },
+    /// One rectangular wall across the axis.
+    Wall {
+        /// Widening across the axis towards the girder (else a constant section).
+        flared: bool,
+    },
+    /// Two walls across the axis, one behind the other along it, flaring upward.
     TwinWalls,
-    Columns { count: usize, tapered: bool },
+    /// Circular columns across the axis.
+    Columns {
+        /// How many: 1 to 3.
+        count: usize,
+        /// Radius decreasing linearly with height (else straight).
+        tapered: bool,
+    },
 }
 
 impl PierSpec {
+    /// The [`PierKind`] this spec builds.
     pub fn kind(&self) -> PierKind {
         match self {
             PierSpec::Wall { .. } => PierKind::Wall,
@@ -64,7 +76,9 @@ impl PierSpec {
 /// An interior support: its pier and its footing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SupportSpec {
+    /// What stands on the support.
     pub pier: PierSpec,
+    /// What the pier stands on.
     pub footing: FootingKind,
 }
 
@@ -72,8 +86,11 @@ pub struct SupportSpec {
 /// the depth law, and one spec per interior support (one fewer than the spans).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LayoutSpec {
+    /// Span lengths along the axis, m, first span first.
     pub spans: Vec<f64>,
+    /// One haunch (parabolic depth increase) over every interior support; else constant depth.
     pub haunched: bool,
+    /// The interior supports along the axis (one fewer than the spans).
     pub supports: Vec<SupportSpec>,
 }
 

@@ -144,12 +144,14 @@ pub enum LayoutChoice {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SynthOptions {
+    /// The built-in bridge used when neither `layout` nor `bridge` is given.
     pub preset: Preset,
     /// A layout drawn from the seed instead of the preset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub layout: Option<LayoutChoice>,
     /// A full bridge definition instead of the preset's (a serde config).
     pub bridge: Option<BridgeParams>,
+    /// Seed of every random draw (noise, clutter, layouts): the same seed gives byte-identical files.
     pub seed: u64,
     /// About this many points in the merged scan: sets the angular step.
     pub points: Option<u64>,
@@ -177,10 +179,13 @@ pub struct SynthOptions {
     pub azimuth_deg: f64,
     /// Plan radius of the axis, m (positive turns left, negative right; default: the preset's, straight).
     pub plan_radius: Option<f64>,
-    /// World coordinates of the axis start at datum height.
+    /// World easting of the axis start, m.
     pub origin_e: f64,
+    /// World northing of the axis start, m.
     pub origin_n: f64,
+    /// World height of the local datum (z = 0), m.
     pub origin_h: f64,
+    /// Longest range the scanner returns, m (1–2000).
     pub max_range: f64,
     /// Writes every cloud in this format instead of LAS + XYZ (merged) and PLY (stations, segments).
     pub cloud_format: Option<Format>,
@@ -269,6 +274,7 @@ impl SynthOptions {
         self.cloud_format.unwrap_or(Format::Ply)
     }
 
+    /// Where the bridge's local frame stands in the world: `origin_*` and `azimuth_deg`.
     pub fn placement(&self) -> Placement {
         Placement { origin: [self.origin_e, self.origin_n, self.origin_h], azimuth_deg: self.azimuth_deg }
     }
@@ -405,6 +411,7 @@ fn check_bridge(p: &BridgeParams) -> std::result::Result<(), String> {
 /// The rigid error given to a station by `misregister`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PoseError {
+    /// Rotation angle, degrees (0.01–0.05).
     pub rotation_deg: f64,
     /// Unit rotation axis (world), the rotation being about the scanner centre.
     pub axis: [f64; 3],
@@ -415,6 +422,7 @@ pub struct PoseError {
 /// What stations.json says of one station.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StationRecord {
+    /// Where the scanner stood and how it scanned.
     pub station: Station,
     /// The station's cloud, relative to the output folder.
     pub file: String,
@@ -425,17 +433,25 @@ pub struct StationRecord {
     /// The pose a user has from rough registration: scanner frame → world with the error applied; the
     /// merged scan is built with it.
     pub pose: Pose,
+    /// The error applied to [`pose`](Self::pose); `None` without `misregister`.
     pub error: Option<PoseError>,
+    /// Rays the station sent out (its azimuth × elevation grid, target fine scans included).
     pub rays: u64,
+    /// Returns the station recorded.
     pub points: usize,
 }
 
 /// A whole synthetic survey, in memory.
 pub struct Synthetic {
+    /// The options it was made with.
     pub options: SynthOptions,
+    /// The bridge that was scanned (preset or layout, overrides applied).
     pub params: BridgeParams,
+    /// The truth geometry and labels (truth.json).
     pub truth: Truth,
+    /// The angular step every station scanned at, degrees (after `points` and `density`).
     pub angular_step_deg: f64,
+    /// One record per station (stations.json), in station order.
     pub stations: Vec<StationRecord>,
     /// Per-station scans, truth label and intensity per point, in the frame `stations[k].frame` says.
     pub station_clouds: Vec<PointCloud>,

@@ -9,9 +9,13 @@ use super::rng::Rng;
 /// What an element of the scene is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
+    /// The box girder.
     Girder,
+    /// A pier wall or column.
     Pier,
+    /// A footing (cylinder or pad).
     Foundation,
+    /// The ground.
     Terrain,
     /// Not part of the bridge model: railings, lamp posts, vegetation, vehicles.
     Clutter,
@@ -20,14 +24,21 @@ pub enum Kind {
 /// One element: a name (`girder`, `pier_3`, `railings` …), its kind and label, and its surface.
 #[derive(Debug, Clone)]
 pub struct Element {
+    /// Element name as in the truth and the segmented files (`girder`, `pier_3`, `foundation_2`, `railings`).
     pub name: String,
+    /// What the element is.
     pub kind: Kind,
+    /// Truth label code of its returns ([`crate::base::label`]).
     pub label: u8,
+    /// Its surface in the bridge's local frame (filleted, as scanned).
     pub mesh: Mesh,
 }
 
+/// Everything the scanner can hit, in the bridge's local frame.
 pub struct Scene {
+    /// The elements: girder, piers, footings, terrain, then the clutter that has any triangles.
     pub elements: Vec<Element>,
+    /// One BVH over every element's triangles, for the first-hit ray casts.
     pub bvh: Bvh,
     /// Label of every triangle, by the id the BVH reports.
     pub tri_label: Vec<u8>,

@@ -17,15 +17,19 @@ pub struct GirderSection {
     pub points: Vec<[f64; 3]>,
 }
 
+/// The girder: its axis and its sharp cross-sections.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GirderTruth {
+    /// Truth label code of its returns.
     pub label: u8,
     /// World (E, N, H) of the axis start and end at crown height.
     pub axis: [[f64; 3]; 2],
     /// Plan radius of the axis between them (none: straight), m; positive turns left.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan_radius: Option<f64>,
+    /// Radius of the rounded corners the scanner saw, m (the sections' points stay sharp).
     pub fillet_radius: f64,
+    /// Sharp sections every `section_step` along the axis, first to last.
     pub sections: Vec<GirderSection>,
 }
 
@@ -38,18 +42,24 @@ pub struct PierSection {
     pub corners: Vec<[f64; 3]>,
 }
 
+/// One pier: a rectangular wall or a circular column.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PierTruth {
+    /// `pier_k`, 1-based along the axis.
     pub name: String,
+    /// Truth label code of its returns.
     pub label: u8,
     /// World (E, N) of the pier axis.
     pub centre: [f64; 2],
-    /// World heights: bottom of the solid, where it meets the ground or foundation, and the soffit.
+    /// World height of the solid's bottom, m (embedded below the ground for a pier on the terrain).
     pub bottom_z: f64,
+    /// World height where it meets the ground or its footing, m.
     pub ground_z: f64,
+    /// World height of the soffit at the pier's centre, m.
     pub top_z: f64,
     /// `foundation` or `terrain`.
     pub bottom_meets: String,
+    /// `girder soffit`.
     pub top_meets: String,
     /// Sharp corners of the solid from its bottom to the highest soffit over it (faces show above
     /// `top_z` towards the pier ends where the soffit rises); none for a circular column.
@@ -69,8 +79,10 @@ pub struct PierTruth {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PierShape {
+    /// A rectangular wall or column: corners in [`PierTruth::sections`].
     #[default]
     Rectangle,
+    /// A circular column: circles in [`PierTruth::circles`].
     Circle,
 }
 
@@ -87,6 +99,7 @@ pub struct ColumnCircle {
     pub z: f64,
     /// World (E, N, H) of the circle's centre.
     pub centre: [f64; 3],
+    /// Radius, m.
     pub radius: f64,
 }
 
@@ -95,13 +108,17 @@ pub struct ColumnCircle {
 pub struct FootingTruth {
     /// `foundation` (a bridge's one footing) or `foundation_k`.
     pub name: String,
+    /// Truth label code of its returns.
     pub label: u8,
     /// 0-based index of its support in [`Truth::supports`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub support: Option<usize>,
+    /// Its plan shape (written inline, with `kind`).
     #[serde(flatten)]
     pub shape: FootingShape,
+    /// World height of its bottom, m.
     pub bottom_z: f64,
+    /// World height of its top, where the piers stand, m.
     pub top_z: f64,
     /// Terrain height at the centre.
     pub ground_z: f64,
@@ -111,12 +128,16 @@ pub struct FootingTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum FootingShape {
+    /// A vertical cylinder.
     Cylinder {
+        /// World (E, N) of its axis.
         centre: [f64; 2],
+        /// Radius, m.
         radius: f64,
     },
-    /// The four plan corners, counter-clockwise seen from above.
+    /// A rectangular pad.
     Rectangle {
+        /// The four plan corners, counter-clockwise seen from above.
         corners: [[f64; 2]; 4],
     },
 }
@@ -126,50 +147,73 @@ pub enum FootingShape {
 pub struct SupportTruth {
     /// Distance along the axis from the girder start (m).
     pub station: f64,
+    /// What stands on it.
     pub pier_kind: PierKind,
+    /// What its piers stand on.
     pub footing_kind: FootingKind,
+    /// Names of its piers (`pier_k`).
     pub piers: Vec<String>,
+    /// Name of its footing, if it has one (`foundation` or `foundation_k`).
     pub footings: Vec<String>,
 }
 
+/// The one cylindrical footing of a reference-style bridge.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FoundationTruth {
+    /// Truth label code of its returns.
     pub label: u8,
+    /// World (E, N) of the cylinder's axis.
     pub centre: [f64; 2],
+    /// Radius, m.
     pub radius: f64,
+    /// World height of its bottom, m.
     pub bottom_z: f64,
+    /// World height of its top, m.
     pub top_z: f64,
     /// Terrain height at the centre: the visible part of the cylinder starts about here.
     pub ground_z: f64,
 }
 
+/// The terrain's extent and height range (its surface is `truth/terrain.ply`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TerrainTruth {
+    /// Truth label code of its returns.
     pub label: u8,
     /// World (E, N) of the extent's boundary, counter-clockwise: the 4 corners, and points every 5 m along
     /// the long sides of a curved bridge's terrain.
     pub outline: Vec<[f64; 2]>,
+    /// Lowest world height of the terrain mesh, m.
     pub min_z: f64,
+    /// Highest world height of the terrain mesh, m.
     pub max_z: f64,
 }
 
 /// A truth label code and what it stands for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LabelInfo {
+    /// The code, as in the scan's classification.
     pub code: u8,
+    /// What it stands for (`girder`, `pier_2`, `mixed pixel`, …).
     pub name: String,
 }
 
+/// truth.json: the sharp geometry of every element in world coordinates, and the label table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Truth {
+    /// The asbuilt version that made the scene.
     pub tool_version: String,
+    /// Where the bridge's local frame stands in the world.
     pub placement: Placement,
+    /// Every label code the scan uses.
     pub labels: Vec<LabelInfo>,
+    /// The girder.
     pub girder: GirderTruth,
+    /// Every pier, in number order.
     pub piers: Vec<PierTruth>,
     /// The footing when a bridge has exactly one and it is a cylinder (the reference's layout, as older
     /// tooling reads it); `footings` lists every footing of any kind.
     pub foundation: Option<FoundationTruth>,
+    /// The terrain.
     pub terrain: TerrainTruth,
     /// The supports along the axis, for a bridge built from a layout.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -191,6 +235,7 @@ pub struct Truth {
 pub struct TargetTruth {
     /// Centre, world (E, N, H).
     pub centre: [f64; 3],
+    /// Radius, m.
     pub radius: f64,
 }
 
