@@ -45,8 +45,11 @@ pub struct Stats {
     pub samples: usize,
     /// Samples with no model surface within [`CUTOFF`].
     pub missing: usize,
+    /// Root mean square of the unsigned errors, mm (0 with no sample).
     pub rms_mm: f64,
+    /// 95th percentile of the unsigned errors, mm.
     pub p95_mm: f64,
+    /// Largest unsigned error, mm.
     pub max_mm: f64,
     /// Where the largest error is (world coordinates of the truth sample).
     pub worst_at: [f64; 3],
@@ -68,6 +71,7 @@ impl Stats {
 pub struct SurfaceError {
     /// Element name (`girder`, `pier_3`, `foundation_1`, `terrain`), or the class name for a class total.
     pub name: String,
+    /// The element's class, or the class the total is of.
     pub class: ElementClass,
     /// Every exposed sample.
     pub all: Stats,
