@@ -15,6 +15,7 @@
 //! generator ([`crate::synth`], a leaf nothing in production imports).
 
 pub mod atomic;
+pub mod base64;
 pub mod label;
 pub(crate) mod loft;
 pub mod mesh;

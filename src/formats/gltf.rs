@@ -116,7 +116,7 @@ impl Gltf {
                 .map_err(|e| Error::Usage(format!("{}: cannot encode glTF: {e}", path.display()))),
             Container::Embedded => {
                 if let Some(b) = root.buffers.first_mut() {
-                    b.uri = Some(format!("data:application/octet-stream;base64,{}", base64(&bin)));
+                    b.uri = Some(format!("data:application/octet-stream;base64,{}", crate::base::base64::encode(&bin)));
                 }
                 let mut text = root.to_vec_pretty().map_err(encode)?;
                 text.push(b'\n');
@@ -396,38 +396,9 @@ pub fn glb(json: &[u8], bin: &[u8]) -> R<Vec<u8>> {
     Ok(out)
 }
 
-/// Standard base64 with padding (RFC 4648 §4), for the embedded buffer's data URI.
-pub fn base64(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let n = chunk.iter().enumerate().fold(0u32, |n, (i, &b)| n | u32::from(b) << (16 - 8 * i));
-        for i in 0..4 {
-            s.push(if i <= chunk.len() { ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char } else { '=' });
-        }
-    }
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn base64_matches_rfc_4648_vectors() {
-        for (plain, coded) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(plain.as_bytes()), coded);
-        }
-        assert_eq!(base64(&[0xff, 0xfe, 0x00]), "//4A");
-    }
 
     #[test]
     fn glb_chunks_are_padded_and_sized() {
