@@ -3,8 +3,9 @@
 //! property sets). Point-cloud formats are written by [`crate::cloud::io`], characteristic-value tables by
 //! [`crate::fit::table`].
 //!
-//! May use `model`, `element`, `base` and [`crate::ifc`] (the scene still takes GlobalIds and property sets
-//! from the IFC4 writer's report), never inspection: `inspect` builds the [`gltf::PointLayer`] it adds.
+//! May use `model`, `element` and `base`, never [`crate::ifc`] nor inspection: the GlobalIds, classes and
+//! property sets come from the model's semantics (`model::semantics`), which the IFC writers write too, and
+//! `inspect` builds the [`gltf::PointLayer`] it adds.
 
 pub mod gltf;
 pub mod scene;

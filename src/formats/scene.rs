@@ -2,25 +2,33 @@
 //! each with the identity and information the IFC file gives it.
 //!
 //! Viewers and digital-twin platforms must be able to match an object back to the BIM model, so every
-//! element carries the same IFC GlobalId, class and property / quantity sets as in the IFC file. They are
-//! taken from [`Ifc4::document`]'s report rather than recomputed, so the formats cannot drift apart.
+//! element carries the same IFC GlobalId, class and property / quantity sets as in the IFC file. Both take
+//! them from the model's [`semantics`] (IFC4's classes, as the IFC4 file is the one every importer reads),
+//! so the formats cannot drift apart and neither renders the other.
 
-use crate::ifc::{self, Ifc4};
+use crate::base::mesh::Mesh;
+use crate::model::semantics::{self, Options, Schema};
 pub use crate::model::semantics::{GROUPS, appearance, group_of, linear_to_srgb};
 use crate::model::{Model, Solid};
 use crate::{Error, Result};
 use serde_json::{Value, json};
-use std::collections::BTreeMap;
+use std::borrow::Cow;
 use std::path::Path;
 
 /// Property or quantity set name → property → value (as in the IFC report).
-pub type PropertySets = BTreeMap<String, BTreeMap<String, Value>>;
+pub type PropertySets = semantics::PropertyValues;
 
 /// One element of the scene.
 pub struct Element<'a> {
+    /// The modelled solid.
     pub solid: &'a Solid,
+    /// The mesh drawn: the solid's checked display mesh ([`semantics::checked_mesh`]).
+    pub mesh: Cow<'a, Mesh>,
+    /// The IFC GlobalId of the element.
     pub global_id: String,
+    /// The IFC entity ("IfcBeam").
     pub ifc_class: &'static str,
+    /// The IFC property and quantity sets' values.
     pub property_sets: PropertySets,
 }
 
@@ -28,33 +36,39 @@ pub struct Element<'a> {
 pub struct Group<'a> {
     /// "Superstructure", "Substructure" or "Terrain" (the IFC storeys, and the site's terrain).
     pub name: &'static str,
+    /// The group's elements, in model order.
     pub elements: Vec<Element<'a>>,
 }
 
 /// The described model: groups of elements and the project's own GlobalId.
 pub struct Scene<'a> {
+    /// The model the scene shows.
     pub model: &'a Model,
+    /// The IFC project's GlobalId, so a scene points back to its IFC file.
     pub project_global_id: String,
     /// Non-empty groups in the order Superstructure, Substructure, Terrain.
     pub groups: Vec<Group<'a>>,
 }
 
-/// Describes `model` with the IFC exporter's identities and property sets (`options` as for the IFC file,
-/// so the concrete class and provenance are the same). `path` names the output in errors. The IFC exporter
-/// checks every mesh again (closed, outward, no slivers), so a hand-built broken model fails here too.
-pub fn describe<'a>(model: &'a Model, options: &ifc::Options, path: &Path) -> Result<Scene<'a>> {
-    let (_, report) = Ifc4 { options: options.clone() }
-        .document(model, "")
-        .map_err(|e| Error::Usage(format!("{}: cannot describe the model: {e}", path.display())))?;
+/// Describes `model` with the IFC file's identities and property sets (`options` as for the IFC file,
+/// so the concrete class and provenance are the same). `path` names the output in errors. Every mesh is
+/// checked again (closed, outward, no slivers: [`semantics::checked_mesh`]), so a hand-built broken model
+/// fails here as it does in IFC.
+pub fn describe<'a>(model: &'a Model, options: &Options, path: &Path) -> Result<Scene<'a>> {
+    let described = semantics::describe(model, options, Schema::Ifc4);
     let mut groups: Vec<Group> = GROUPS.iter().map(|&name| Group { name, elements: Vec::new() }).collect();
-    for (solid, r) in model.solids.iter().zip(report.elements) {
-        let element = Element { solid, global_id: r.global_id, ifc_class: r.ifc_class, property_sets: r.property_sets };
-        if let Some(g) = groups.iter_mut().find(|g| g.name == group_of(solid.class)) {
+    for e in described.elements {
+        let mesh = semantics::checked_mesh(e.solid)
+            .map_err(|err| Error::Usage(format!("{}: cannot describe the model: {err}", path.display())))?;
+        let property_sets = e.property_values();
+        let element =
+            Element { solid: e.solid, mesh, global_id: e.global_id, ifc_class: e.class.entity, property_sets };
+        if let Some(g) = groups.iter_mut().find(|g| g.name == group_of(e.solid.class)) {
             g.elements.push(element);
         }
     }
     groups.retain(|g| !g.elements.is_empty());
-    Ok(Scene { model, project_global_id: report.project.global_id, groups })
+    Ok(Scene { model, project_global_id: described.project.global_id, groups })
 }
 
 impl Scene<'_> {
@@ -112,7 +126,7 @@ mod tests {
     #[test]
     fn groups_follow_the_ifc_structure_with_its_guids() {
         let m = model::build(&sample::small_bridge(), &model::Options::default()).unwrap();
-        let opts = ifc::Options {
+        let opts = Options {
             time_stamp: String::new(),
             concrete_class: None,
             source: "x.json".into(),
@@ -130,7 +144,7 @@ mod tests {
             ]
         );
         let pier = &scene.groups[1].elements[0];
-        assert_eq!(pier.global_id, crate::ifc::guid::derive(&m.bridge, "pier_1"));
+        assert_eq!(pier.global_id, semantics::guid::derive(&m.bridge, "pier_1"));
         assert_eq!(pier.ifc_class, "IfcColumn");
         assert_eq!(pier.property_sets["Pset_ColumnCommon"]["LoadBearing"], json!(true));
         assert_eq!(pier.info()["ifcGlobalId"], json!(pier.global_id));

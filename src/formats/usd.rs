@@ -15,9 +15,9 @@
 
 use super::scene::{self, Element, Group, Scene};
 use crate::Result;
-use crate::ifc;
 use crate::model::Exporter;
 use crate::model::Model;
+use crate::model::semantics::{self, Options};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -27,7 +27,7 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Usd {
     /// As for the IFC file: the custom attributes are the IFC file's property sets.
-    pub options: ifc::Options,
+    pub options: Options,
 }
 
 impl Exporter for Usd {
@@ -65,7 +65,7 @@ fn layer(scene: &Scene) -> String {
         quote(&model.bridge)
     );
     let f = &model.frame;
-    let crs = if model.epsg > 0 { format!("EPSG:{}", model.epsg) } else { ifc::NO_CRS.into() };
+    let crs = semantics::crs_name(model.epsg);
     attribute(&mut out, 1, "string", "asbuilt:crs", &quote(&crs));
     attribute(&mut out, 1, "string", "asbuilt:ifcProjectGlobalId", &quote(&scene.project_global_id));
     attribute(
@@ -103,7 +103,7 @@ fn group(out: &mut String, g: &Group) {
 
 fn mesh(out: &mut String, name: &str, e: &Element) {
     let s = e.solid;
-    let m = crate::model::tin::display_mesh(&s.body);
+    let m = &e.mesh;
     let points: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();
     let _ = write!(
         out,

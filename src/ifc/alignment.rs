@@ -575,8 +575,8 @@ mod tests {
         }
     }
 
-    fn ifc_options() -> crate::ifc::ifc4::Options {
-        crate::ifc::ifc4::Options {
+    fn ifc_options() -> crate::ifc::Options {
+        crate::ifc::Options {
             time_stamp: "1970-01-01T00:00:00".into(),
             concrete_class: None,
             source: "elements.json".into(),
@@ -588,7 +588,7 @@ mod tests {
     /// closing zero-length one left out.
     fn ifc43_horizontal(set: &ElementSet) -> (String, Vec<(f64, f64)>) {
         let model = crate::model::build(set, &crate::model::Options::default()).unwrap();
-        let schema = crate::ifc::ifc4::Schema::Ifc4x3;
+        let schema = crate::ifc::Schema::Ifc4x3;
         let (text, _) = crate::ifc::ifc4::document(schema, &ifc_options(), &model, "b.ifc").unwrap();
         let segments = text
             .lines()

@@ -3,55 +3,8 @@
 
 use super::step::{Derived, Enum, Id, Result, ToStep, Typed};
 
-/// A typed value of the IfcValue select (property values), written with its type name.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Measure {
-    Label(String),
-    Text(String),
-    Identifier(String),
-    Boolean(bool),
-    Integer(i64),
-    LengthMeasure(f64),
-    PositiveLengthMeasure(f64),
-    AreaMeasure(f64),
-    VolumeMeasure(f64),
-    RatioMeasure(f64),
-    /// In the project's plane angle unit (radians).
-    PlaneAngleMeasure(f64),
-}
-
-impl Measure {
-    pub fn type_name(&self) -> &'static str {
-        match self {
-            Measure::Label(_) => "IFCLABEL",
-            Measure::Text(_) => "IFCTEXT",
-            Measure::Identifier(_) => "IFCIDENTIFIER",
-            Measure::Boolean(_) => "IFCBOOLEAN",
-            Measure::Integer(_) => "IFCINTEGER",
-            Measure::LengthMeasure(_) => "IFCLENGTHMEASURE",
-            Measure::PositiveLengthMeasure(_) => "IFCPOSITIVELENGTHMEASURE",
-            Measure::AreaMeasure(_) => "IFCAREAMEASURE",
-            Measure::VolumeMeasure(_) => "IFCVOLUMEMEASURE",
-            Measure::RatioMeasure(_) => "IFCRATIOMEASURE",
-            Measure::PlaneAngleMeasure(_) => "IFCPLANEANGLEMEASURE",
-        }
-    }
-
-    /// The value as JSON (what IfcOpenShell's `get_psets` reads back).
-    pub fn json(&self) -> serde_json::Value {
-        match self {
-            Measure::Label(s) | Measure::Text(s) | Measure::Identifier(s) => s.clone().into(),
-            Measure::Boolean(b) => (*b).into(),
-            Measure::Integer(i) => (*i).into(),
-            Measure::LengthMeasure(x)
-            | Measure::PositiveLengthMeasure(x)
-            | Measure::AreaMeasure(x)
-            | Measure::VolumeMeasure(x)
-            | Measure::RatioMeasure(x)
-            | Measure::PlaneAngleMeasure(x) => (*x).into(),
-        }
-    }
-}
+/// The typed property values of the model's semantics, written here with their type names.
+pub use crate::model::semantics::Measure;
 
 impl ToStep for Measure {
     fn write_step(&self, out: &mut String) -> Result<()> {

@@ -25,95 +25,18 @@
 
 use super::alignment::Alignment;
 use super::entities::*;
-use super::guid;
 use super::step::{Derived, Enum, Header, Id, StepError, StepFile};
-use crate::base::mesh::Kind;
 use crate::element::ElementClass;
 use crate::model::Exporter;
+use crate::model::semantics::{
+    self, ELEMENT_STATUS, Element, Options, Property, PropertySet, PropertyValues, Quantity, QuantitySet, Schema,
+    Semantics, checked_mesh, guid,
+};
 use crate::model::{Body, Model, Solid};
 use crate::{Error, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
-
-/// What goes into the file besides the model.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Options {
-    /// FILE_NAME time stamp (ISO 8601); fixed by the caller so the same input gives the same bytes.
-    pub time_stamp: String,
-    /// Concrete strength class for Pset_ConcreteElementGeneral; `None` when not known.
-    pub concrete_class: Option<String>,
-    /// The elements file the model came from (project provenance).
-    pub source: String,
-    /// Deviation results by element id, written as 'Asbuilt_Deviation' (empty until inspected).
-    pub deviations: BTreeMap<String, Deviation>,
-}
-
-impl Options {
-    /// What a configuration asks the file to carry besides the model, for the model read from `source`:
-    /// every command that writes IFC (`run`, `export`) builds its options here. `stamp_time` writes the
-    /// current time (else `SOURCE_DATE_EPOCH` or the epoch, so the same input gives the same bytes); the
-    /// deviations are empty until an inspection fills them.
-    pub fn from_config(cfg: &crate::config::Config, source: impl Into<String>, stamp_time: bool) -> Options {
-        Options {
-            time_stamp: time_stamp(stamp_time),
-            concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
-            source: source.into(),
-            deviations: BTreeMap::new(),
-        }
-    }
-}
-
-/// One element's deviation of the scan from the model (`asbuilt inspect`), in metres and ratios.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Deviation {
-    /// Name of the tolerance class ("NPRA R762 class B").
-    pub tolerance_class: String,
-    /// ± tolerance, m.
-    pub tolerance: f64,
-    /// Points compared.
-    pub points: u64,
-    pub mean: f64,
-    pub rms: f64,
-    pub std_dev: f64,
-    pub min: f64,
-    pub max: f64,
-    /// Shares of the compared points within, above and below the tolerance.
-    pub in_tolerance: f64,
-    pub over_tolerance: f64,
-    pub under_tolerance: f64,
-}
-
-/// The IFC schema written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub enum Schema {
-    /// IFC4 ADD2 TC1, Reference View (the default: what every importer reads).
-    #[default]
-    Ifc4,
-    /// IFC4X3 ADD2 (ISO 16739-1:2024), with bridge classes and the alignment.
-    Ifc4x3,
-}
-
-impl Schema {
-    /// The FILE_SCHEMA identifier.
-    pub fn identifier(self) -> &'static str {
-        match self {
-            Schema::Ifc4 => "IFC4",
-            Schema::Ifc4x3 => "IFC4X3_ADD2",
-        }
-    }
-}
-
-impl std::str::FromStr for Schema {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Schema, String> {
-        match s.to_ascii_uppercase().as_str() {
-            "IFC4" => Ok(Schema::Ifc4),
-            "IFC4X3" | "IFC4X3_ADD2" => Ok(Schema::Ifc4x3),
-            _ => Err(format!("unknown IFC schema '{s}' (use IFC4 or IFC4X3)")),
-        }
-    }
-}
 
 /// The IFC4 ADD2 TC1 exporter.
 #[derive(Debug, Clone, PartialEq)]
@@ -189,20 +112,7 @@ pub struct ObjectReport {
     pub representation: String,
     pub volume: Option<f64>,
     /// Property and quantity sets: name → property → value (enumerations as lists).
-    pub property_sets: BTreeMap<String, BTreeMap<String, serde_json::Value>>,
-}
-
-/// A property as written.
-enum Prop {
-    Single(&'static str, Measure),
-    /// Pset_*Common.Status: one value of PEnum_ElementStatus.
-    Status(&'static str),
-}
-
-enum Quantity {
-    Length(&'static str, f64),
-    Area(&'static str, f64),
-    Volume(&'static str, f64),
+    pub property_sets: PropertyValues,
 }
 
 /// The two vertical divisions of the bridge (IFC4 storeys, IFC4X3 bridge parts).
@@ -218,9 +128,6 @@ fn pier_part_name(index: u32) -> String {
 /// A spatial container of elements: name, instance, placement, and the height of that placement in the
 /// local frame (an IFC4 storey is placed at its elevation; its elements are placed back down by as much).
 type Container = (String, Id, Id, f64);
-
-/// PEnum_ElementStatus (IFC4).
-const ELEMENT_STATUS: [&str; 6] = ["NEW", "EXISTING", "DEMOLISH", "TEMPORARY", "OTHER", "NOTKNOWN"];
 
 /// The instances every element refers to.
 pub(super) struct Shared {
@@ -284,29 +191,27 @@ impl Ifc4x3 {
 
 /// The file text of `model` in `schema` and the report of what it holds.
 pub fn document(schema: Schema, options: &Options, model: &Model, file_name: &str) -> R<(String, Report)> {
-    {
-        let view = match schema {
-            Schema::Ifc4 => "ViewDefinition [ReferenceView_V1.2]",
-            Schema::Ifc4x3 => "ViewDefinition [Alignment-basedReferenceView]",
-        };
-        let header = Header {
-            description: vec![view.into()],
-            implementation_level: "2;1".into(),
-            name: file_name.into(),
-            time_stamp: options.time_stamp.clone(),
-            author: vec!["asbuilt".into()],
-            organization: vec![String::new()],
-            preprocessor_version: format!("asbuilt {}", crate::VERSION),
-            originating_system: format!("asbuilt {}", crate::VERSION),
-            authorization: String::new(),
-            schema: vec![schema.identifier().into()],
-        };
-        let mut f = StepFile::new(header);
-        let (context, shared, units) = write_contexts(&mut f, model, schema)?;
-        let mut doc = Doc { f, model, schema, shared, alignment: None };
-        let report = doc.write(options, context, units)?;
-        Ok((doc.f.finish(), report))
-    }
+    let view = match schema {
+        Schema::Ifc4 => "ViewDefinition [ReferenceView_V1.2]",
+        Schema::Ifc4x3 => "ViewDefinition [Alignment-basedReferenceView]",
+    };
+    let header = Header {
+        description: vec![view.into()],
+        implementation_level: "2;1".into(),
+        name: file_name.into(),
+        time_stamp: options.time_stamp.clone(),
+        author: vec!["asbuilt".into()],
+        organization: vec![String::new()],
+        preprocessor_version: format!("asbuilt {}", crate::VERSION),
+        originating_system: format!("asbuilt {}", crate::VERSION),
+        authorization: String::new(),
+        schema: vec![schema.identifier().into()],
+    };
+    let mut f = StepFile::new(header);
+    let (context, shared, units) = write_contexts(&mut f, model, schema)?;
+    let mut doc = Doc { f, model, schema, shared, alignment: None };
+    let report = doc.write(&semantics::describe(model, options, schema), options, context, units)?;
+    Ok((doc.f.finish(), report))
 }
 
 /// Units, the 'Model' context with its 'Body' subcontext, the georeferencing. Returns the context, the
@@ -382,48 +287,12 @@ fn write_contexts(f: &mut StepFile, model: &Model, schema: Schema) -> R<(Id, Sha
     Ok((context, Shared { body_context, axis_context, identity, z, status_enum: None, styles: BTreeMap::new() }, units))
 }
 
-/// ISO 8601 UTC date and time of a Unix time (civil-from-days, proleptic Gregorian).
-pub fn iso8601(secs: i64) -> String {
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
-}
-
-/// The header time: SOURCE_DATE_EPOCH when set (reproducible builds), now with `--stamp-time`, else the
-/// Unix epoch — outputs carry no time unless asked, so the same input always gives the same bytes.
-pub fn time_stamp(now: bool) -> String {
-    let secs = match std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse::<i64>().ok()) {
-        Some(secs) => secs,
-        None if now => {
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() as i64)
-        }
-        None => 0,
-    };
-    iso8601(secs)
-}
-
-/// The name written for the project's CRS: `EPSG:n`, or that none is configured.
-fn crs_name(epsg: u32) -> String {
-    if epsg > 0 { format!("EPSG:{epsg}") } else { NO_CRS.into() }
-}
-
 /// The warning for a model without a CRS (EPSG code 0): what is written instead of a georeference.
 pub fn no_crs_warning() -> String {
     "warning: no coordinate reference system (project.epsg = 0 and none given): the IFC gets no IfcMapConversion; \
      the height goes into IfcSite.RefElevation and the projected origin into 'Asbuilt_Project' (set project.epsg or --epsg)"
         .into()
 }
-
-/// What 'Asbuilt_Project'.CoordinateReferenceSystem says when `project.epsg` is 0.
-pub const NO_CRS: &str = "none configured (project.epsg = 0)";
 
 /// An IfcProjectedCRS as written: the EPSG name, and for the UTM families whose parameters follow from
 /// the code alone (ETRS89 / UTM zone 28N–38N = EPSG:25828–25838, WGS 84 / UTM zone 1N–60N = 32601–32660,
@@ -462,20 +331,6 @@ impl Crs {
                 map_zone: None,
             },
         })
-    }
-}
-
-/// IFC class, predefined type and (for USERDEFINED) object type of a solid. IFC4 has no girder segment
-/// or pier stem; 4.3 does. A cylindrical foundation under the piers is a PAD_FOOTING in both ("transfers
-/// the load of a single column or pier"; CAISSON_FOUNDATION is deprecated in 4.3).
-fn ifc_class(c: ElementClass, schema: Schema) -> (&'static str, &'static str, Option<&'static str>) {
-    match (c, schema) {
-        (ElementClass::Girder, Schema::Ifc4) => ("IfcBeam", "USERDEFINED", Some("GIRDER_SEGMENT")),
-        (ElementClass::Girder, Schema::Ifc4x3) => ("IfcBeam", "GIRDER_SEGMENT", None),
-        (ElementClass::Pier, Schema::Ifc4) => ("IfcColumn", "COLUMN", None),
-        (ElementClass::Pier, Schema::Ifc4x3) => ("IfcColumn", "PIERSTEM", None),
-        (ElementClass::Foundation, _) => ("IfcFooting", "PAD_FOOTING", None),
-        (ElementClass::Terrain, _) => ("IfcGeographicElement", "TERRAIN", None),
     }
 }
 
@@ -541,13 +396,14 @@ impl Doc<'_> {
         Ok(())
     }
 
-    fn write(&mut self, opts: &Options, context: Id, units: Id) -> R<Report> {
+    /// The document of the `described` model (with `opts`' concrete class for the material) in the
+    /// context and units written before; the report of what it holds.
+    fn write(&mut self, described: &Semantics, opts: &Options, context: Id, units: Id) -> R<Report> {
         let model = self.model;
-        let project_guid = self.guid("project");
         let project = self.f.add(IfcProject {
-            global_id: project_guid.clone(),
+            global_id: described.project.global_id.clone(),
             owner_history: None,
-            name: Some(model.bridge.clone()),
+            name: Some(described.project.name.into()),
             description: Some("As-built model from terrestrial laser scans".into()),
             object_type: None,
             long_name: None,
@@ -587,14 +443,14 @@ impl Doc<'_> {
         let mut contained: BTreeMap<String, Vec<Id>> = BTreeMap::new();
         let mut concrete = Vec::new();
         let mut elements = Vec::new();
-        for solid in &model.solids {
-            let container = self.container_name(solid);
+        for element in &described.elements {
+            let container = self.container_name(element.solid);
             let (structure_placement, height) =
                 containers.iter().find(|c| c.0 == container).map_or((site_placement, 0.0), |c| (c.2, c.3));
-            let (id, mut report) = self.element(solid, structure_placement, height, opts)?;
+            let (id, mut report) = self.element(element, structure_placement, height)?;
             report.container = container.clone();
             contained.entry(container).or_default().push(id);
-            if solid.class != ElementClass::Terrain {
+            if element.solid.class != ElementClass::Terrain {
                 concrete.push(id);
             }
             elements.push(report);
@@ -634,29 +490,18 @@ impl Doc<'_> {
                 relating_material: material,
             })?;
         }
-        let mut project_report = ObjectReport {
+        let project_set = &described.project.property_set;
+        self.property_set("project", project, project_set)?;
+        let project_report = ObjectReport {
             id: "project".into(),
-            name: model.bridge.clone(),
+            name: described.project.name.into(),
             ifc_class: "IfcProject",
-            global_id: project_guid,
+            global_id: described.project.global_id.clone(),
             container: String::new(),
             representation: String::new(),
             volume: None,
-            property_sets: BTreeMap::new(),
+            property_sets: described.project.property_values(),
         };
-        let project_props = vec![
-            Prop::Single("ToolVersion", Measure::Label(crate::VERSION.into())),
-            Prop::Single("ElementsFile", Measure::Text(opts.source.clone())),
-            Prop::Single("ElementCount", Measure::Integer(model.solids.len() as i64)),
-            Prop::Single("CoordinateReferenceSystem", Measure::Label(crs_name(model.epsg))),
-            // The local origin in projected coordinates: also in IfcMapConversion when a CRS is known, and the
-            // only record of the horizontal offset when none is.
-            Prop::Single("LocalOriginEastings", Measure::LengthMeasure(model.frame.origin[0])),
-            Prop::Single("LocalOriginNorthings", Measure::LengthMeasure(model.frame.origin[1])),
-            Prop::Single("LocalOriginHeight", Measure::LengthMeasure(model.frame.origin[2])),
-            Prop::Single("LocalRotation", Measure::PlaneAngleMeasure(model.frame.rotation)),
-        ];
-        self.property_set("project", project, "Asbuilt_Project", project_props, &mut project_report)?;
         let o = model.frame.origin;
         let (sin, cos) = model.frame.rotation.sin_cos();
         let alignment = self
@@ -668,7 +513,7 @@ impl Doc<'_> {
             schema,
             project: project_report,
             map_conversion: [o[0], o[1], o[2], cos, sin],
-            crs: crs_name(model.epsg),
+            crs: semantics::crs_name(model.epsg),
             elements,
             alignment,
         })
@@ -804,15 +649,10 @@ impl Doc<'_> {
 
     /// The element with its body, placement (back at the local origin from a container placed `height` up)
     /// and property sets.
-    fn element(
-        &mut self,
-        solid: &Solid,
-        container_placement: Id,
-        height: f64,
-        opts: &Options,
-    ) -> R<(Id, ObjectReport)> {
+    fn element(&mut self, element: &Element, container_placement: Id, height: f64) -> R<(Id, ObjectReport)> {
+        let solid = element.solid;
         let placement = self.placement_up(Some(container_placement), -height)?;
-        let (item, representation) = self.body(&solid.id, &solid.body)?;
+        let (item, representation) = self.body(solid)?;
         let style = self.surface_style(solid.class)?;
         self.f.add(IfcStyledItem { item: Some(item), styles: vec![style], name: None })?;
         let rep = self.f.add(IfcShapeRepresentation {
@@ -825,16 +665,15 @@ impl Doc<'_> {
         // and web-ifc 0.0.81 (measured), so a product would be drawn twice (see ifc43.rs on the sweep).
         let representations = vec![rep];
         let shape = self.f.add(IfcProductDefinitionShape { name: None, description: None, representations })?;
-        let (class, predefined, object_type) = ifc_class(solid.class, self.schema);
-        let global_id = self.guid(&solid.id);
-        let name = Some(solid.name.clone());
-        let object_type = object_type.map(String::from);
-        let predefined_type = Some(Enum(predefined));
+        let class = element.class;
+        let name = Some(element.name.to_string());
+        let object_type = class.object_type.map(String::from);
+        let predefined_type = Some(Enum(class.predefined_type));
         let (object_placement, representation_id, tag) = (Some(placement), Some(shape), Some(solid.id.clone()));
         macro_rules! product {
             ($t:ident) => {
                 self.f.add($t {
-                    global_id: global_id.clone(),
+                    global_id: element.global_id.clone(),
                     owner_history: None,
                     name,
                     description: None,
@@ -852,36 +691,33 @@ impl Doc<'_> {
             ElementClass::Foundation => product!(IfcFooting),
             ElementClass::Terrain => product!(IfcGeographicElement),
         };
-        let mut report = ObjectReport {
+        for set in &element.property_sets {
+            self.property_set(&solid.id, id, set)?;
+        }
+        if let Some(set) = &element.quantity_set {
+            self.quantity_set(&solid.id, id, set)?;
+        }
+        let report = ObjectReport {
             id: solid.id.clone(),
-            name: solid.name.clone(),
-            ifc_class: class,
-            global_id,
+            name: element.name.into(),
+            ifc_class: class.entity,
+            global_id: element.global_id.clone(),
             container: String::new(),
             representation: representation.into(),
             volume: solid.quantities.volume,
-            property_sets: BTreeMap::new(),
+            property_sets: element.property_values(),
         };
-        for (name, props) in property_sets(solid, opts, self.schema) {
-            self.property_set(&solid.id, id, name, props, &mut report)?;
-        }
-        if let Some((name, quantities)) = quantity_set(solid) {
-            self.quantity_set(&solid.id, id, name, quantities, &mut report)?;
-        }
         Ok((id, report))
     }
 
-    /// The body item and its representation type. Meshes are checked again here (closed and outward,
-    /// no slivers or duplicates): a [`Model`] can be built by hand, and IfcOpenShell reports 0 m³ for a
-    /// mixed-orientation shell without any error.
-    fn body(&mut self, id: &str, body: &Body) -> R<(Id, &'static str)> {
-        let kind = if matches!(body, Body::Surface { .. }) { Kind::Surface } else { Kind::Solid };
-        body.mesh().check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
+    /// The body item and its representation type. Meshes are checked again here ([`checked_mesh`]): a
+    /// [`Model`] can be built by hand.
+    fn body(&mut self, solid: &Solid) -> R<(Id, &'static str)> {
+        let mesh = checked_mesh(solid).map_err(StepError)?;
+        let body = &solid.body;
         match body {
             Body::Loft(_) | Body::Surface { .. } => {
                 // The terrain without edges under 2 mm or slivers under 1° (Revit drops the former).
-                let mesh = crate::model::tin::display_mesh(body);
-                mesh.check(kind).map_err(|e| StepError(format!("{id}: {e}")))?;
                 let coordinates = self.point_list(mesh.vertices.clone())?;
                 let coord_index: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| t.map(|i| i + 1)).collect();
                 let closed = Some(matches!(body, Body::Loft(_)));
@@ -976,107 +812,80 @@ impl Doc<'_> {
         Ok(id)
     }
 
-    fn property_set(
-        &mut self,
-        owner_key: &str,
-        owner: Id,
-        name: &str,
-        props: Vec<Prop>,
-        report: &mut ObjectReport,
-    ) -> R<()> {
-        let mut ids = Vec::with_capacity(props.len());
-        let values = report.property_sets.entry(name.into()).or_default();
-        for p in props {
+    /// Writes `set` as an IfcPropertySet of the object `owner` (GlobalIds keyed by `owner_key`).
+    fn property_set(&mut self, owner_key: &str, owner: Id, set: &PropertySet) -> R<()> {
+        let mut ids = Vec::with_capacity(set.properties.len());
+        for p in &set.properties {
             let id = match p {
-                Prop::Single(n, v) => {
-                    values.insert(n.into(), v.json());
-                    self.f.add(IfcPropertySingleValue {
-                        name: n.into(),
-                        description: None,
-                        nominal_value: Some(v),
-                        unit: None,
-                    })?
-                }
-                Prop::Status(v) => {
-                    values.insert("Status".into(), serde_json::json!([v]));
+                Property::Single(n, v) => self.f.add(IfcPropertySingleValue {
+                    name: (*n).into(),
+                    description: None,
+                    nominal_value: Some(v.clone()),
+                    unit: None,
+                })?,
+                Property::Status(v) => {
                     let reference = self.status_enumeration()?;
                     self.f.add(IfcPropertyEnumeratedValue {
                         name: "Status".into(),
                         description: None,
-                        enumeration_values: Some(vec![Measure::Label(v.into())]),
+                        enumeration_values: Some(vec![Measure::Label((*v).into())]),
                         enumeration_reference: Some(reference),
                     })?
                 }
             };
             ids.push(id);
         }
-        let global_id = self.guid(&format!("{owner_key}/pset/{name}"));
-        let set = self.f.add(IfcPropertySet {
+        let global_id = self.guid(&format!("{owner_key}/pset/{}", set.name));
+        let id = self.f.add(IfcPropertySet {
             global_id,
             owner_history: None,
-            name: Some(name.into()),
+            name: Some(set.name.into()),
             description: None,
             has_properties: ids,
         })?;
-        self.define(owner_key, owner, name, set)
+        self.define(owner_key, owner, set.name, id)
     }
 
-    fn quantity_set(
-        &mut self,
-        owner_key: &str,
-        owner: Id,
-        name: &str,
-        quantities: Vec<Quantity>,
-        report: &mut ObjectReport,
-    ) -> R<()> {
-        let mut ids = Vec::with_capacity(quantities.len());
-        let values = report.property_sets.entry(name.into()).or_default();
-        for q in quantities {
-            let id = match q {
-                Quantity::Length(n, v) => {
-                    values.insert(n.into(), v.into());
-                    self.f.add(IfcQuantityLength {
-                        name: n.into(),
-                        description: None,
-                        unit: None,
-                        length_value: v,
-                        formula: None,
-                    })?
-                }
-                Quantity::Area(n, v) => {
-                    values.insert(n.into(), v.into());
-                    self.f.add(IfcQuantityArea {
-                        name: n.into(),
-                        description: None,
-                        unit: None,
-                        area_value: v,
-                        formula: None,
-                    })?
-                }
-                Quantity::Volume(n, v) => {
-                    values.insert(n.into(), v.into());
-                    self.f.add(IfcQuantityVolume {
-                        name: n.into(),
-                        description: None,
-                        unit: None,
-                        volume_value: v,
-                        formula: None,
-                    })?
-                }
+    /// Writes `set` as an IfcElementQuantity of the element `owner` (GlobalIds keyed by `owner_key`).
+    fn quantity_set(&mut self, owner_key: &str, owner: Id, set: &QuantitySet) -> R<()> {
+        let mut ids = Vec::with_capacity(set.quantities.len());
+        for q in &set.quantities {
+            let id = match *q {
+                Quantity::Length(n, v) => self.f.add(IfcQuantityLength {
+                    name: n.into(),
+                    description: None,
+                    unit: None,
+                    length_value: v,
+                    formula: None,
+                })?,
+                Quantity::Area(n, v) => self.f.add(IfcQuantityArea {
+                    name: n.into(),
+                    description: None,
+                    unit: None,
+                    area_value: v,
+                    formula: None,
+                })?,
+                Quantity::Volume(n, v) => self.f.add(IfcQuantityVolume {
+                    name: n.into(),
+                    description: None,
+                    unit: None,
+                    volume_value: v,
+                    formula: None,
+                })?,
             };
             ids.push(id);
         }
-        let global_id = self.guid(&format!("{owner_key}/qto/{name}"));
+        let global_id = self.guid(&format!("{owner_key}/qto/{}", set.name));
         let method_of_measurement = Some("Computed by asbuilt from the modelled solid".into());
-        let set = self.f.add(IfcElementQuantity {
+        let id = self.f.add(IfcElementQuantity {
             global_id,
             owner_history: None,
-            name: Some(name.into()),
+            name: Some(set.name.into()),
             description: None,
             method_of_measurement,
             quantities: ids,
         })?;
-        self.define(owner_key, owner, name, set)
+        self.define(owner_key, owner, set.name, id)
     }
 
     fn define(&mut self, owner_key: &str, owner: Id, name: &str, set: Id) -> R<()> {
@@ -1091,135 +900,4 @@ impl Doc<'_> {
         })?;
         Ok(())
     }
-}
-
-/// Standard and asbuilt property sets of a solid.
-fn property_sets(s: &Solid, opts: &Options, schema: Schema) -> Vec<(&'static str, Vec<Prop>)> {
-    let common = |load_bearing: bool| {
-        vec![
-            Prop::Single("Reference", Measure::Identifier(s.id.clone())),
-            Prop::Status("EXISTING"),
-            Prop::Single("LoadBearing", Measure::Boolean(load_bearing)),
-            Prop::Single("IsExternal", Measure::Boolean(true)),
-        ]
-    };
-    let mut sets = Vec::new();
-    match s.class {
-        ElementClass::Girder => sets.push(("Pset_BeamCommon", common(true))),
-        ElementClass::Pier => sets.push(("Pset_ColumnCommon", common(true))),
-        ElementClass::Foundation => {
-            let mut c = common(true);
-            c.pop(); // Pset_FootingCommon has no IsExternal
-            sets.push(("Pset_FootingCommon", c));
-        }
-        ElementClass::Terrain => {}
-    }
-    if s.class != ElementClass::Terrain
-        && let Some(class) = opts.concrete_class.as_ref().filter(|c| !c.is_empty())
-    {
-        sets.push(("Pset_ConcreteElementGeneral", vec![Prop::Single("StrengthClass", Measure::Label(class.clone()))]));
-    }
-    sets.push(("Asbuilt_Fit", fit_properties(s)));
-    if let Some(d) = opts.deviations.get(&s.id) {
-        sets.push(("Asbuilt_Deviation", deviation_properties(d)));
-        // The acceptance tolerance the element was judged by (Pset_Tolerance applies to IfcProduct in 4.3).
-        if schema == Schema::Ifc4x3 && d.tolerance > 0.0 {
-            sets.push((
-                "Pset_Tolerance",
-                vec![
-                    Prop::Single(
-                        "ToleranceDescription",
-                        Measure::Text(format!(
-                            "{}: \u{b1}{} mm about the model surface",
-                            d.tolerance_class,
-                            d.tolerance * 1e3
-                        )),
-                    ),
-                    Prop::Single("OverallTolerance", Measure::PositiveLengthMeasure(d.tolerance)),
-                ],
-            ));
-        }
-    }
-    sets
-}
-
-/// The deviation results of an inspected element.
-fn deviation_properties(d: &Deviation) -> Vec<Prop> {
-    vec![
-        Prop::Single("ToleranceClass", Measure::Label(d.tolerance_class.clone())),
-        Prop::Single("Tolerance", Measure::LengthMeasure(d.tolerance)),
-        Prop::Single("PointsCompared", Measure::Integer(d.points as i64)),
-        Prop::Single("MeanDeviation", Measure::LengthMeasure(d.mean)),
-        Prop::Single("RmsDeviation", Measure::LengthMeasure(d.rms)),
-        Prop::Single("StdDevDeviation", Measure::LengthMeasure(d.std_dev)),
-        Prop::Single("MinDeviation", Measure::LengthMeasure(d.min)),
-        Prop::Single("MaxDeviation", Measure::LengthMeasure(d.max)),
-        Prop::Single("InToleranceShare", Measure::RatioMeasure(d.in_tolerance)),
-        Prop::Single("OverToleranceShare", Measure::RatioMeasure(d.over_tolerance)),
-        Prop::Single("UnderToleranceShare", Measure::RatioMeasure(d.under_tolerance)),
-    ]
-}
-
-/// Provenance and fit quality: where the element came from and how well it was fitted.
-fn fit_properties(s: &Solid) -> Vec<Prop> {
-    let q = &s.quality;
-    let sources: Vec<String> = s.provenance.sources.iter().map(|p| p.display().to_string()).collect();
-    let mut props = vec![
-        Prop::Single("SourceFiles", Measure::Text(sources.join("; "))),
-        Prop::Single("FitMethod", Measure::Text(s.provenance.method.clone())),
-        Prop::Single("PointsUsed", Measure::Integer(q.points_used as i64)),
-        Prop::Single("ResidualRms", Measure::LengthMeasure(q.residual_rms)),
-    ];
-    if s.class != ElementClass::Terrain {
-        props.extend([
-            Prop::Single("SlicesTotal", Measure::Integer(q.slices_total.into())),
-            Prop::Single("SlicesUsed", Measure::Integer(q.slices_used.into())),
-            Prop::Single("SlicesDropped", Measure::Integer(q.dropped.len() as i64)),
-            Prop::Single("InferredVertexShare", Measure::RatioMeasure(q.inferred_share)),
-        ]);
-    }
-    if let Some(spacing) = s.slice_spacing.filter(|d| *d > 0.0) {
-        props.push(Prop::Single("SliceSpacing", Measure::PositiveLengthMeasure(spacing)));
-    }
-    if let Body::Surface { filled, .. } = &s.body {
-        let share = filled.iter().filter(|f| **f).count() as f64 / filled.len().max(1) as f64;
-        props.push(Prop::Single("FilledTriangleShare", Measure::RatioMeasure(share)));
-        props.push(Prop::Single("SurfaceArea", Measure::AreaMeasure(s.quantities.gross_surface_area)));
-    }
-    if !q.dropped.is_empty() {
-        let d: Vec<String> = q.dropped.iter().map(|d| format!("{:.3} m: {}", d.station, d.reason)).collect();
-        props.push(Prop::Single("DroppedSlices", Measure::Text(d.join("; "))));
-    }
-    if !q.warnings.is_empty() {
-        props.push(Prop::Single("Warnings", Measure::Text(q.warnings.join("; "))));
-    }
-    props
-}
-
-/// Qto_*BaseQuantities from the solid (none for terrain).
-fn quantity_set(s: &Solid) -> Option<(&'static str, Vec<Quantity>)> {
-    let q = &s.quantities;
-    let volume = q.volume?;
-    let mut items = vec![Quantity::Length("Length", q.length)];
-    let name = match s.class {
-        ElementClass::Girder => "Qto_BeamBaseQuantities",
-        ElementClass::Pier => "Qto_ColumnBaseQuantities",
-        ElementClass::Foundation => "Qto_FootingBaseQuantities",
-        ElementClass::Terrain => return None,
-    };
-    if let (Some(w), Some(h)) = (q.width, q.height) {
-        items.push(Quantity::Length("Width", w));
-        items.push(Quantity::Length("Height", h));
-    }
-    if let Some(a) = q.cross_section_area {
-        items.push(Quantity::Area("CrossSectionArea", a));
-    }
-    items.push(Quantity::Area("OuterSurfaceArea", q.outer_surface_area));
-    items.push(Quantity::Area("GrossSurfaceArea", q.gross_surface_area));
-    if s.class != ElementClass::Foundation {
-        items.push(Quantity::Area("NetSurfaceArea", q.gross_surface_area));
-    }
-    items.push(Quantity::Volume("GrossVolume", volume));
-    items.push(Quantity::Volume("NetVolume", volume));
-    Some((name, items))
 }

@@ -14,10 +14,11 @@
 
 use super::alignment::{Alignment, PlanPiece, wrap};
 use super::entities::*;
-use super::ifc4::{Doc, R, Schema};
+use super::ifc4::{Doc, R};
 use super::step::{Enum, Id};
 use crate::element::ElementClass;
 use crate::model::Solid;
+use crate::model::semantics::Schema;
 
 impl Doc<'_> {
     /// IFC4X3: writes the girder alignment of the element definitions (or, for definitions without one,

@@ -11,14 +11,13 @@ pub(crate) mod alignment;
 /// in `elements.json` (lines, arcs and gradients, which the IFC 4.3 writer then writes as they are).
 pub use alignment::fit_elements as fit_alignment;
 pub mod entities;
-pub mod guid;
+/// GlobalIds: derived in the model's semantics, so that glTF and USD carry the IFC file's.
+pub use crate::model::semantics::guid;
 pub(crate) mod ifc4;
 mod ifc43;
 pub mod read;
 pub mod step;
 pub(crate) mod step_read;
 
-pub use ifc4::{
-    AlignmentReport, Crs, Deviation, Ifc4, Ifc4x3, NO_CRS, ObjectReport, Options, Report, Schema, document, exporter,
-    iso8601, no_crs_warning, time_stamp,
-};
+pub use crate::model::semantics::{Deviation, NO_CRS, Options, Schema, iso8601, time_stamp};
+pub use ifc4::{AlignmentReport, Crs, Ifc4, Ifc4x3, ObjectReport, Report, document, exporter, no_crs_warning};

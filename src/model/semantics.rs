@@ -1,6 +1,26 @@
-//! What an element class means to every output format alike: its group in the spatial structure and how it
-//! looks (material name, colour, sidedness). The IFC styles and the glTF / USD materials all draw from here,
-//! so the formats show the same groups and colours without one format's writer consulting another's.
+//! What the model means to every output format alike, computed once so that no format renders another:
+//! - each solid's GlobalId, name, IFC class and property / quantity sets, and the project's ([`describe`],
+//!   over [`guid`], [`IfcClass`] and the sets of `property`), with what the [`Options`] add besides the
+//!   model (concrete class, provenance, the inspection's deviations);
+//! - the checked mesh every format draws a solid with ([`checked_mesh`]);
+//! - its group in the spatial structure and how it looks (material name, colour, sidedness).
+//!
+//! The IFC4 and IFC 4.3 writers write these as entities; the glTF / USD scene carries the same GlobalIds,
+//! classes and values and the same groups and colours, without consulting the IFC writer.
+
+pub mod guid;
+
+mod class;
+mod describe;
+mod options;
+mod property;
+
+pub use class::Schema;
+pub use describe::{Element, Semantics, checked_mesh, describe};
+pub use options::{Deviation, Options, iso8601, time_stamp};
+pub use property::{
+    ELEMENT_STATUS, Measure, NO_CRS, Property, PropertySet, PropertyValues, Quantity, QuantitySet, crs_name,
+};
 
 use crate::element::ElementClass;
 
