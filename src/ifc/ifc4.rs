@@ -24,13 +24,14 @@
 //! [`Report`] of every value written, so tests can read the file back and compare.
 
 use super::alignment::Alignment;
+use super::doc::{Doc, R, Shared};
 use super::entities::*;
 use super::step::{Derived, Enum, Header, Id, StepError, StepFile};
 use crate::element::ElementClass;
 use crate::model::Exporter;
 use crate::model::semantics::{
     self, ELEMENT_STATUS, Element, Options, Property, PropertySet, PropertyValues, Quantity, QuantitySet, Schema,
-    Semantics, checked_mesh, guid,
+    Semantics, checked_mesh,
 };
 use crate::model::{Body, Model, Solid};
 use crate::{Error, Result};
@@ -128,30 +129,6 @@ fn pier_part_name(index: u32) -> String {
 /// A spatial container of elements: name, instance, placement, and the height of that placement in the
 /// local frame (an IFC4 storey is placed at its elevation; its elements are placed back down by as much).
 type Container = (String, Id, Id, f64);
-
-/// The instances every element refers to.
-pub(super) struct Shared {
-    pub(super) body_context: Id,
-    /// IFC4X3: the 'Axis' subcontext of the alignment curves.
-    pub(super) axis_context: Option<Id>,
-    identity: Id,
-    z: Id,
-    status_enum: Option<Id>,
-    /// IfcSurfaceStyle per appearance name ("Concrete", "Terrain"), created on first use.
-    styles: BTreeMap<&'static str, Id>,
-}
-
-/// One document being written.
-pub(super) struct Doc<'a> {
-    pub(super) f: StepFile,
-    pub(super) model: &'a Model,
-    pub(super) schema: Schema,
-    pub(super) shared: Shared,
-    /// IFC4X3: the fitted girder alignment and its 3D curve (IfcGradientCurve), once written.
-    pub(super) alignment: Option<(Alignment, Id)>,
-}
-
-pub(super) type R<T> = std::result::Result<T, StepError>;
 
 /// Adds a spatial structure element of type `$t`: the nine attributes they all share (named, placed, an
 /// ELEMENT composition unless `composition:` says otherwise, no representation), then the type's own.
@@ -335,25 +312,6 @@ impl Crs {
 }
 
 impl Doc<'_> {
-    pub(super) fn guid(&self, key: &str) -> String {
-        guid::derive(&self.model.bridge, key)
-    }
-
-    pub(super) fn placement(&mut self, relative_to: Option<Id>) -> R<Id> {
-        let relative_placement = self.shared.identity;
-        self.f.add(IfcLocalPlacement { placement_rel_to: relative_to, relative_placement })
-    }
-
-    /// A placement `dz` above (below, when negative) the one it is relative to; the identity for 0.
-    fn placement_up(&mut self, relative_to: Option<Id>, dz: f64) -> R<Id> {
-        if dz == 0.0 {
-            return self.placement(relative_to);
-        }
-        let location = self.f.add(IfcCartesianPoint { coordinates: vec![0.0, 0.0, dz] })?;
-        let relative_placement = self.f.add(IfcAxis2Placement3D { location, axis: None, ref_direction: None })?;
-        self.f.add(IfcLocalPlacement { placement_rel_to: relative_to, relative_placement })
-    }
-
     /// The storey elevation of the container `name`: the lowest point of the elements in it (local frame,
     /// m above the IfcMapConversion height, rounded to the millimetre as levels are given); 0 when empty.
     fn elevation_of(&self, name: &str) -> f64 {
@@ -365,35 +323,6 @@ impl Doc<'_> {
             .flat_map(|s| s.body.mesh().vertices.iter().map(|v| v[2]).collect::<Vec<_>>())
             .fold(f64::INFINITY, f64::min);
         if low.is_finite() { (low * 1e3).round() / 1e3 } else { 0.0 }
-    }
-
-    fn aggregate(&mut self, key: &str, parent: Id, children: Vec<Id>) -> R<()> {
-        let global_id = self.guid(&format!("rel/aggregates/{key}"));
-        self.f.add(IfcRelAggregates {
-            global_id,
-            owner_history: None,
-            name: None,
-            description: None,
-            relating_object: parent,
-            related_objects: children,
-        })?;
-        Ok(())
-    }
-
-    fn contain(&mut self, key: &str, structure: Id, elements: Vec<Id>) -> R<()> {
-        if elements.is_empty() {
-            return Ok(());
-        }
-        let global_id = self.guid(&format!("rel/contained/{key}"));
-        self.f.add(IfcRelContainedInSpatialStructure {
-            global_id,
-            owner_history: None,
-            name: None,
-            description: None,
-            related_elements: elements,
-            relating_structure: structure,
-        })?;
-        Ok(())
     }
 
     /// The document of the `described` model (with `opts`' concrete class for the material) in the
@@ -480,15 +409,7 @@ impl Doc<'_> {
                 representations: vec![representation],
                 represented_material: material,
             })?;
-            let global_id = self.guid("rel/material/concrete");
-            self.f.add(IfcRelAssociatesMaterial {
-                global_id,
-                owner_history: None,
-                name: None,
-                description: None,
-                related_objects: concrete,
-                relating_material: material,
-            })?;
+            self.associate_material("concrete", concrete, material)?;
         }
         let project_set = &described.project.property_set;
         self.property_set("project", project, project_set)?;
@@ -886,18 +807,5 @@ impl Doc<'_> {
             quantities: ids,
         })?;
         self.define(owner_key, owner, set.name, id)
-    }
-
-    fn define(&mut self, owner_key: &str, owner: Id, name: &str, set: Id) -> R<()> {
-        let global_id = self.guid(&format!("{owner_key}/rel/{name}"));
-        self.f.add(IfcRelDefinesByProperties {
-            global_id,
-            owner_history: None,
-            name: None,
-            description: None,
-            related_objects: vec![owner],
-            relating_property_definition: set,
-        })?;
-        Ok(())
     }
 }

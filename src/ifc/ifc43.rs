@@ -13,8 +13,8 @@
 //! divided by cos(atan(gradient))), which is what its geometry kernel tessellates.
 
 use super::alignment::{Alignment, PlanPiece, wrap};
+use super::doc::{Doc, R};
 use super::entities::*;
-use super::ifc4::{Doc, R};
 use super::step::{Enum, Id};
 use crate::element::ElementClass;
 use crate::model::Solid;
@@ -78,30 +78,9 @@ impl Doc<'_> {
         let horizontal = self.horizontal_layout(&a)?;
         let vertical = self.vertical_layout(&a)?;
         self.nest("alignment", alignment, vec![horizontal, vertical])?;
-        let global_id = self.guid("rel/referenced/alignment");
-        self.f.add(IfcRelReferencedInSpatialStructure {
-            global_id,
-            owner_history: None,
-            name: None,
-            description: None,
-            related_elements: vec![alignment],
-            relating_structure: site,
-        })?;
+        self.reference("alignment", site, vec![alignment])?;
         self.alignment = Some((a, axis));
         Ok(Some(alignment))
-    }
-
-    fn nest(&mut self, key: &str, parent: Id, children: Vec<Id>) -> R<()> {
-        let global_id = self.guid(&format!("rel/nests/{key}"));
-        self.f.add(IfcRelNests {
-            global_id,
-            owner_history: None,
-            name: None,
-            description: None,
-            relating_object: parent,
-            related_objects: children,
-        })?;
-        Ok(())
     }
 
     fn point_2d(&mut self, p: [f64; 2]) -> R<Id> {

@@ -7,6 +7,7 @@
 //! inspection, which both use it.
 
 pub(crate) mod alignment;
+mod doc;
 /// The girder alignment fitted from the element definitions' girder sections, as `fit` and `run` store it
 /// in `elements.json` (lines, arcs and gradients, which the IFC 4.3 writer then writes as they are).
 pub use alignment::fit_elements as fit_alignment;
