@@ -1,8 +1,31 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+use asbuilt::ifc;
+use asbuilt::model::{self, Model, sample};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+/// tests/data/elements_small.json: the sample bridge's element definitions (the sample builder's output).
+pub fn sample_elements() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json")
+}
+
+/// The sample bridge modelled with the default options.
+pub fn sample_model() -> Model {
+    model::build(&sample::small_bridge(), &model::Options::default()).unwrap()
+}
+
+/// What the model files of the sample carry besides the model, as the default configuration gives it for
+/// elements_small.json (concrete class C35/45, not inspected), stamped `time_stamp`.
+pub fn export_options(time_stamp: &str) -> ifc::Options {
+    ifc::Options {
+        time_stamp: time_stamp.into(),
+        concrete_class: Some("C35/45".into()),
+        source: "elements_small.json".into(),
+        deviations: Default::default(),
+    }
+}
 
 /// The `asbuilt` binary cargo built for this test run, with no arguments yet: the one place that names it.
 pub fn command() -> Command {

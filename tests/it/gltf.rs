@@ -10,19 +10,10 @@ use asbuilt::formats::gltf::{Container, Gltf, y_up};
 use asbuilt::ifc::{self, guid};
 use asbuilt::model::{self, Model, sample};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn options() -> ifc::Options {
-    ifc::Options {
-        time_stamp: "1970-01-01T00:00:00".into(),
-        concrete_class: Some("C35/45".into()),
-        source: "elements_small.json".into(),
-        deviations: Default::default(),
-    }
-}
-
-fn model() -> Model {
-    model::build(&sample::small_bridge(), &model::Options::default()).unwrap()
+    common::export_options("1970-01-01T00:00:00")
 }
 
 fn bytes(m: &Model, container: Container) -> Vec<u8> {
@@ -35,7 +26,7 @@ fn extras(e: &gltf::json::Extras) -> Value {
 
 #[test]
 fn node_tree_names_and_extras() {
-    let m = model();
+    let m = common::sample_model();
     let g = gltf::Gltf::from_slice(&bytes(&m, Container::Glb)).unwrap();
     let scene = g.default_scene().expect("default scene");
     let roots: Vec<_> = scene.nodes().collect();
@@ -76,9 +67,15 @@ fn node_tree_names_and_extras() {
     assert!(terrain.double_sided());
 }
 
+/// The first vertex of the first mesh, as stored (Y-up local frame).
+fn first_position(g: &gltf::Gltf) -> [f32; 3] {
+    let primitive = g.meshes().next().unwrap().primitives().next().unwrap();
+    primitive.reader(|_| g.blob.as_deref()).read_positions().unwrap().next().unwrap()
+}
+
 #[test]
 fn geometry_is_the_model_turned_y_up_near_the_origin() {
-    let m = model();
+    let m = common::sample_model();
     let g = gltf::Gltf::from_slice(&bytes(&m, Container::Glb)).unwrap();
     let blob = g.blob.as_deref().expect("BIN chunk");
     let asset = extras(&g.document.as_json().asset.extras);
@@ -112,18 +109,7 @@ fn geometry_is_the_model_turned_y_up_near_the_origin() {
     // f32 near the origin: ≤ 4 µm off the f64 model (well under the 0.1 mm the model promises).
     assert!(worst < 4e-6, "worst vertex error {worst} m");
     // Back to projected coordinates: the first girder vertex is IP1 of its first fitted section.
-    let q = g
-        .meshes()
-        .next()
-        .unwrap()
-        .primitives()
-        .next()
-        .unwrap()
-        .reader(|_| Some(blob))
-        .read_positions()
-        .unwrap()
-        .next()
-        .unwrap();
+    let q = first_position(&g);
     let world = m.frame.to_world([q[0] as f64, -q[2] as f64, q[1] as f64]);
     let set = sample::small_bridge();
     let asbuilt::element::Geometry::GirderSegment(s) = &set.elements[0].geometry else { panic!() };
@@ -147,7 +133,7 @@ fn unbase64(s: &str) -> Vec<u8> {
 
 #[test]
 fn embedded_gltf_holds_the_glb_data_and_output_is_deterministic() {
-    let m = model();
+    let m = common::sample_model();
     let glb = bytes(&m, Container::Glb);
     assert!(glb == bytes(&m, Container::Glb), "byte-identical");
     let from_glb = gltf::Gltf::from_slice(&glb).unwrap();
@@ -166,7 +152,7 @@ fn embedded_gltf_holds_the_glb_data_and_output_is_deterministic() {
 
 #[test]
 fn a_broken_mesh_is_refused_before_writing() {
-    let mut m = model();
+    let mut m = common::sample_model();
     if let model::Body::Loft(mesh) = &mut m.solids[3].body {
         mesh.triangles[0].swap(1, 2);
     }
@@ -178,10 +164,6 @@ fn a_broken_mesh_is_refused_before_writing() {
     assert!(!path.exists());
 }
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json")
-}
-
 fn bin(dir: &Path, args: &[&str]) -> std::process::Output {
     crate::common::run(args, dir)
 }
@@ -189,7 +171,7 @@ fn bin(dir: &Path, args: &[&str]) -> std::process::Output {
 #[test]
 fn cli_writes_every_format_by_extension() {
     let d = common::scratch("gltf", "cli");
-    let elements = data();
+    let elements = common::sample_elements();
     let e = elements.to_str().unwrap();
     let o =
         bin(&d, &["export", "--elements", e, "--out", "b.ifc", "--out", "b.glb", "--out", "b.gltf", "--out", "b.usda"]);
@@ -203,13 +185,13 @@ fn cli_writes_every_format_by_extension() {
     let gltf_text: Value = serde_json::from_slice(&std::fs::read(d.join("b.gltf")).unwrap()).unwrap();
     assert_eq!(gltf_text["asset"]["version"], "2.0");
     // The CLI's glTF is the library's for the same options (the default configuration's concrete class C35/45).
-    assert!(glb == bytes(&model(), Container::Glb), "CLI and library output differ");
+    assert!(glb == bytes(&common::sample_model(), Container::Glb), "CLI and library output differ");
 }
 
 #[test]
 fn cli_refuses_unknown_extensions_and_writes_nothing() {
     let d = common::scratch("gltf", "ext");
-    let e = data();
+    let e = common::sample_elements();
     let e = e.to_str().unwrap();
     let o = bin(&d, &["export", "--elements", e, "--out", "b.glb", "--out", "b.obj"]);
     assert_eq!(o.status.code(), Some(2));
@@ -236,18 +218,7 @@ fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
     assert!((angle - 30.0).abs() < 1e-9, "{angle}");
     let origin: Vec<f64> = geo["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
     // What the note in the extras says: world = origin + Rz(rotation) · local, local = (x, -z, y) of glTF.
-    let q = g
-        .meshes()
-        .next()
-        .unwrap()
-        .primitives()
-        .next()
-        .unwrap()
-        .reader(|_| g.blob.as_deref())
-        .read_positions()
-        .unwrap()
-        .next()
-        .unwrap();
+    let q = first_position(&g);
     let local = [q[0] as f64, -q[2] as f64, q[1] as f64];
     let (s, c) = angle.to_radians().sin_cos();
     let world =
@@ -265,7 +236,7 @@ fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
 fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
     use asbuilt::formats::gltf::srgb_to_linear;
     use asbuilt::inspect::{self, Reference, html};
-    let m = model();
+    let m = common::sample_model();
     let reference = Reference::from_model(&m);
     // Points on and off the model: vertices of every element pushed up by 0 … 80 mm.
     let mut world = Vec::new();

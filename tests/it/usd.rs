@@ -8,20 +8,11 @@ use asbuilt::export::Exporter;
 use asbuilt::formats::scene::bounds;
 use asbuilt::formats::usd::Usd;
 use asbuilt::ifc::{self, guid};
-use asbuilt::model::{self, Model, sample};
+use asbuilt::model::{self, Model};
 use std::path::Path;
 
 fn options() -> ifc::Options {
-    ifc::Options {
-        time_stamp: "1970-01-01T00:00:00".into(),
-        concrete_class: Some("C35/45".into()),
-        source: "elements_small.json".into(),
-        deviations: Default::default(),
-    }
-}
-
-fn model() -> Model {
-    model::build(&sample::small_bridge(), &model::Options::default()).unwrap()
+    common::export_options("1970-01-01T00:00:00")
 }
 
 fn text(m: &Model) -> String {
@@ -65,7 +56,7 @@ where
 
 #[test]
 fn stage_metadata_and_prim_tree() {
-    let t = text(&model());
+    let t = text(&common::sample_model());
     assert!(t.starts_with("#usda 1.0\n(\n    defaultPrim = \"Bridge\"\n    doc = \"As-built model of Sample bridge (Brücke), written by asbuilt "), "{}", &t[..200]);
     assert!(t.contains("\n    metersPerUnit = 1\n    upAxis = \"Z\"\n)\n"));
     let p = |d: usize, k: &str, n: &str| (d, k.to_string(), n.to_string());
@@ -96,7 +87,7 @@ fn stage_metadata_and_prim_tree() {
 
 #[test]
 fn meshes_hold_the_model_geometry_and_its_bounds() {
-    let m = model();
+    let m = common::sample_model();
     let t = text(&m);
     for s in &m.solids {
         let b = block(&t, &s.id);
@@ -125,7 +116,7 @@ fn meshes_hold_the_model_geometry_and_its_bounds() {
 
 #[test]
 fn property_sets_become_typed_custom_attributes() {
-    let m = model();
+    let m = common::sample_model();
     let t = text(&m);
     let b = block(&t, "girder_segment_2");
     assert!(b.contains("custom string asbuilt:ifcClass = \"IfcBeam\"\n"));
@@ -142,7 +133,7 @@ fn property_sets_become_typed_custom_attributes() {
 
 #[test]
 fn prim_names_are_valid_and_unique() {
-    let mut m = model();
+    let mut m = common::sample_model();
     m.solids[3].id = "1 pier".into();
     m.solids[4].id = "1/pier".into();
     let t = text(&m);
@@ -154,7 +145,7 @@ fn prim_names_are_valid_and_unique() {
 #[test]
 fn output_is_deterministic_and_carries_no_time() {
     let d = common::scratch("usd", "cli");
-    let elements = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
+    let elements = common::sample_elements();
     let run = |epoch: &str, out: &str| {
         let o = crate::common::command()
             .args(["--quiet", "export", "--elements", elements.to_str().unwrap(), "--out", out, "--stamp-time"])
@@ -168,10 +159,10 @@ fn output_is_deterministic_and_carries_no_time() {
     let a = run("0", "a.usda");
     let b = run("1700000000", "b.usda");
     assert!(a == b, "the time must not reach the USD layer");
-    assert!(a == text(&model()), "CLI and library output differ");
+    assert!(a == text(&common::sample_model()), "CLI and library output differ");
     let e = Usd { options: options() }.export(
         &{
-            let mut m = model();
+            let mut m = common::sample_model();
             if let model::Body::Loft(mesh) = &mut m.solids[0].body {
                 mesh.triangles.pop();
             }

@@ -5,21 +5,11 @@
 // not in the helpers beside them).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use crate::common::{sample_elements as data, scratch};
 use asbuilt::element::ElementSet;
 use asbuilt::ifc::{self, Ifc4};
 use asbuilt::model::{self, Options, sample};
-use std::path::{Path, PathBuf};
-
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json")
-}
-
-fn tempdir(name: &str) -> PathBuf {
-    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("asbuilt-ifc-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::path::Path;
 
 /// tests/data/elements_small.json is the sample builder's output; `ASBUILT_REGENERATE=1` rewrites it.
 #[test]
@@ -33,12 +23,7 @@ fn sample_elements_file_equals_the_builder() {
 }
 
 fn options() -> ifc::Options {
-    ifc::Options {
-        time_stamp: "2026-01-02T03:04:05".into(),
-        concrete_class: Some("C35/45".into()),
-        source: "elements_small.json".into(),
-        deviations: Default::default(),
-    }
+    crate::common::export_options("2026-01-02T03:04:05")
 }
 
 fn document(opts: &Options) -> (model::Model, String, ifc::Report) {
@@ -175,7 +160,7 @@ fn bin(dir: &Path, args: &[&str]) -> std::process::Output {
 
 #[test]
 fn cli_export_writes_the_file_and_report() {
-    let d = tempdir("cli");
+    let d = scratch("ifc", "cli");
     std::fs::copy(data(), d.join("elements.json")).unwrap();
     let o = bin(
         &d,
@@ -195,7 +180,7 @@ fn cli_export_writes_the_file_and_report() {
 
 #[test]
 fn cli_export_refuses_bad_input_and_writes_nothing() {
-    let d = tempdir("bad");
+    let d = scratch("ifc", "bad");
     let mut set = sample::small_bridge();
     if let asbuilt::element::Geometry::Pier(p) = &mut set.elements[4].geometry {
         p.sections[0].corners.swap(0, 1);
@@ -239,7 +224,7 @@ fn a_broken_mesh_is_refused_before_writing() {
     }
     let e = Ifc4 { options: options() }.document(&m, "x.ifc").unwrap_err();
     assert!(e.0.starts_with("pier_1: edge ") && e.0.ends_with("not manifold or not consistently oriented"), "{}", e.0);
-    let d = tempdir("broken");
+    let d = scratch("ifc", "broken");
     let err =
         asbuilt::export::Exporter::export(&Ifc4 { options: options() }, &m, &d.join("x.ifc")).unwrap_err().to_string();
     assert!(err.contains("x.ifc: cannot encode IFC: pier_1: edge "), "{err}");

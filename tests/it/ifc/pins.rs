@@ -6,12 +6,11 @@
 
 use crate::common::{run_ok, scratch};
 use std::collections::HashSet;
-use std::path::Path;
 
 /// Export of tests/data/elements_small.json ("Sample bridge (Brücke)", EPSG:25832) in `schema`.
 fn export(schema: &str) -> String {
     let d = scratch("ifc-pins", schema);
-    let e = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/elements_small.json");
+    let e = crate::common::sample_elements();
     run_ok(&["export", "--elements", e.to_str().unwrap(), "--out", "b.ifc", "--schema", schema], &d);
     std::fs::read_to_string(d.join("b.ifc")).unwrap()
 }
