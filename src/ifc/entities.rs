@@ -18,7 +18,6 @@ impl ToStep for Measure {
             Measure::LengthMeasure(x)
             | Measure::PositiveLengthMeasure(x)
             | Measure::AreaMeasure(x)
-            | Measure::VolumeMeasure(x)
             | Measure::RatioMeasure(x)
             | Measure::PlaneAngleMeasure(x) => Typed { type_name, value: *x }.write_step(out),
         }
@@ -167,22 +166,11 @@ pub fn length_measure(value: f64) -> Typed<f64> {
     Typed { type_name: "IFCLENGTHMEASURE", value }
 }
 
-/// A segment of an IfcIndexedPolyCurve (IfcSegmentIndexSelect): straight pieces through 1-based indices.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LineIndex(pub Vec<u32>);
-
-impl ToStep for LineIndex {
-    fn write_step(&self, out: &mut String) -> Result<()> {
-        Typed { type_name: "IFCLINEINDEX", value: &self.0 }.write_step(out)
-    }
-}
-
 // IFC4X3_ADD2 only, or where 4.3 adds an attribute (checked against the IFC4X3_ADD2 schema compiled into
 // IfcOpenShell 0.9: `ifcopenshell_wrapper.schema_by_name("IFC4X3_ADD2").declaration_by_name(..)`).
 crate::entities! {
     /// 4.3 adds TagList to the point lists.
     IfcCartesianPointList3DX3 = "IFCCARTESIANPOINTLIST3D" { coord_list: Vec<[f64; 3]>, tag_list: Option<Vec<String>> }
-    IfcCartesianPointList2DX3 = "IFCCARTESIANPOINTLIST2D" { coord_list: Vec<[f64; 2]>, tag_list: Option<Vec<String>> }
     IfcBridge = "IFCBRIDGE" {
         global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
         object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, long_name: Option<String>,
@@ -240,11 +228,4 @@ crate::entities! {
     IfcCurveSegment = "IFCCURVESEGMENT" { transition: Enum, placement: Id, segment_start: Typed<f64>, segment_length: Typed<f64>, parent_curve: Id }
     IfcCompositeCurve = "IFCCOMPOSITECURVE" { segments: Vec<Id>, self_intersect: bool }
     IfcGradientCurve = "IFCGRADIENTCURVE" { segments: Vec<Id>, self_intersect: bool, base_curve: Id, end_point: Option<Id> }
-    IfcIndexedPolyCurve = "IFCINDEXEDPOLYCURVE" { points: Id, segments: Option<Vec<LineIndex>>, self_intersect: Option<bool> }
-    IfcArbitraryClosedProfileDef = "IFCARBITRARYCLOSEDPROFILEDEF" { profile_type: Enum, profile_name: Option<String>, outer_curve: Id }
-    IfcPointByDistanceExpression = "IFCPOINTBYDISTANCEEXPRESSION" {
-        distance_along: Typed<f64>, offset_lateral: Option<f64>, offset_vertical: Option<f64>, offset_longitudinal: Option<f64>, basis_curve: Id,
-    }
-    IfcAxis2PlacementLinear = "IFCAXIS2PLACEMENTLINEAR" { location: Id, axis: Option<Id>, ref_direction: Option<Id> }
-    IfcSectionedSolidHorizontal = "IFCSECTIONEDSOLIDHORIZONTAL" { directrix: Id, cross_sections: Vec<Id>, cross_section_positions: Vec<Id> }
 }

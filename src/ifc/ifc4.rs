@@ -20,7 +20,7 @@
 //! ('SweptSolid') for an exact cylinder; every mesh has passed the model checks (closed, outward, no
 //! slivers or duplicates). Information: Pset_*Common, Pset_ConcreteElementGeneral, Qto_*BaseQuantities from
 //! the solids, IfcMaterial 'Concrete', and the 'Asbuilt_Fit' / 'Asbuilt_Project' sets (not `Pset_`, which
-//! is reserved) with provenance and fit quality. [`Ifc4::document`] returns the text together with a
+//! is reserved) with provenance and fit quality. [`document`] returns the text together with a
 //! [`Report`] of every value written, so tests can read the file back and compare.
 
 use super::alignment::Alignment;
@@ -150,20 +150,6 @@ macro_rules! spatial {
     ($doc:ident, $t:ident { key: $key:expr, name: $name:expr, object_type: $object_type:expr, placement: $placement:expr, $($extra:tt)* }) => {
         spatial!($doc, $t { key: $key, name: $name, object_type: $object_type, placement: $placement, composition: "ELEMENT", $($extra)* })
     };
-}
-
-impl Ifc4 {
-    /// The file text (named `file_name` in its header) and the report of what it holds.
-    pub fn document(&self, model: &Model, file_name: &str) -> R<(String, Report)> {
-        document(Schema::Ifc4, &self.options, model, file_name)
-    }
-}
-
-impl Ifc4x3 {
-    /// The file text (named `file_name` in its header) and the report of what it holds.
-    pub fn document(&self, model: &Model, file_name: &str) -> R<(String, Report)> {
-        document(Schema::Ifc4x3, &self.options, model, file_name)
-    }
 }
 
 /// The file text of `model` in `schema` and the report of what it holds.

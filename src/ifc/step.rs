@@ -33,12 +33,6 @@ pub type Result<T> = std::result::Result<T, StepError>;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Id(u32);
 
-impl Id {
-    pub fn number(self) -> u32 {
-        self.0
-    }
-}
-
 /// An enumeration value, written `.NAME.`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Enum(pub &'static str);
@@ -310,15 +304,6 @@ impl StepFile {
         Ok(id)
     }
 
-    /// Instances written so far.
-    pub fn len(&self) -> usize {
-        self.count as usize
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.count == 0
-    }
-
     /// The whole file text.
     pub fn finish(self) -> String {
         let h = &self.header;
@@ -429,10 +414,10 @@ mod tests {
                 index: vec![[1, 2, 3]],
             })
             .unwrap();
-        assert_eq!((p.number(), t.number()), (1, 2));
+        assert_eq!((p.0, t.0), (1, 2));
         let e = f.add(TestPoint { coordinates: vec![0.0, f64::NAN] }).unwrap_err();
         assert_eq!(e.0, "IFCCARTESIANPOINT.coordinates[1]: NaN is not a finite number");
-        assert_eq!(f.len(), 2, "a refused entity takes no id");
+        assert_eq!(f.count, 2, "a refused entity takes no id");
         let text = f.finish();
         assert!(text.contains("FILE_DESCRIPTION(('ViewDefinition [ReferenceView_V1.2]'),'2;1');\n"));
         assert!(

@@ -29,8 +29,6 @@ pub enum Measure {
     PositiveLengthMeasure(f64),
     /// IfcAreaMeasure, m².
     AreaMeasure(f64),
-    /// IfcVolumeMeasure, m³.
-    VolumeMeasure(f64),
     /// IfcRatioMeasure (shares, 0–1).
     RatioMeasure(f64),
     /// In the project's plane angle unit (radians).
@@ -49,7 +47,6 @@ impl Measure {
             Measure::LengthMeasure(_) => "IFCLENGTHMEASURE",
             Measure::PositiveLengthMeasure(_) => "IFCPOSITIVELENGTHMEASURE",
             Measure::AreaMeasure(_) => "IFCAREAMEASURE",
-            Measure::VolumeMeasure(_) => "IFCVOLUMEMEASURE",
             Measure::RatioMeasure(_) => "IFCRATIOMEASURE",
             Measure::PlaneAngleMeasure(_) => "IFCPLANEANGLEMEASURE",
         }
@@ -64,7 +61,6 @@ impl Measure {
             Measure::LengthMeasure(x)
             | Measure::PositiveLengthMeasure(x)
             | Measure::AreaMeasure(x)
-            | Measure::VolumeMeasure(x)
             | Measure::RatioMeasure(x)
             | Measure::PlaneAngleMeasure(x) => (*x).into(),
         }

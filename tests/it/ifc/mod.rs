@@ -7,7 +7,7 @@
 
 use crate::common::{sample_elements as data, scratch};
 use asbuilt::element::ElementSet;
-use asbuilt::ifc::{self, Ifc4};
+use asbuilt::ifc::{self, Ifc4, Schema};
 use asbuilt::model::{self, Options, sample};
 use std::path::Path;
 
@@ -28,7 +28,7 @@ fn options() -> ifc::Options {
 
 fn document(opts: &Options) -> (model::Model, String, ifc::Report) {
     let m = model::build(&sample::small_bridge(), opts).unwrap();
-    let (text, report) = Ifc4 { options: options() }.document(&m, "bridge.ifc").unwrap();
+    let (text, report) = ifc::document(Schema::Ifc4, &options(), &m, "bridge.ifc").unwrap();
     (m, text, report)
 }
 
@@ -98,7 +98,7 @@ fn global_ids_are_unique_valid_and_stable() {
     assert_eq!(unique.len(), ids.len(), "GlobalIds are unique");
     assert!(ids.iter().all(|g| asbuilt::ifc::guid::decompress(g).is_some()));
     assert_eq!(report.elements[3].global_id, asbuilt::ifc::guid::derive("Sample bridge (Brücke)", "pier_1"));
-    let (again, _) = Ifc4 { options: options() }.document(&m, "bridge.ifc").unwrap();
+    let (again, _) = ifc::document(Schema::Ifc4, &options(), &m, "bridge.ifc").unwrap();
     assert_eq!(again, text, "byte-identical");
 }
 
@@ -222,7 +222,7 @@ fn a_broken_mesh_is_refused_before_writing() {
     if let model::Body::Loft(mesh) = &mut m.solids[3].body {
         mesh.triangles[0].swap(1, 2);
     }
-    let e = Ifc4 { options: options() }.document(&m, "x.ifc").unwrap_err();
+    let e = ifc::document(Schema::Ifc4, &options(), &m, "x.ifc").unwrap_err();
     assert!(e.0.starts_with("pier_1: edge ") && e.0.ends_with("not manifold or not consistently oriented"), "{}", e.0);
     let d = scratch("ifc", "broken");
     let err =
