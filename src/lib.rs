@@ -19,10 +19,11 @@
 //! prep              registration and cleaning of station scans
 //! segment           girder, piers, foundation, terrain, clutter out of one cloud
 //! fit               characteristic parameters per element, and their XLSX/CSV tables
-//! model             solids from element definitions, the inspection Reference, class semantics
-//!                   (groups, colours), the Exporter trait
-//! ifc               STEP writer and reader, IFC4 and IFC 4.3 writers, IFC reader, GlobalIds, alignment
-//! formats           viewer formats: glTF, USD over their shared scene
+//! model             solids from element definitions, the inspection Reference, the semantics every
+//!                   format writes (GlobalIds, IFC classes, property sets, groups, colours), the
+//!                   Exporter trait
+//! ifc               STEP writer and reader, IFC4 and IFC 4.3 writers, IFC reader, alignment
+//! formats           viewer formats: glTF, USD over their shared scene (from the model's semantics)
 //! export            the model-format factory (file extension → Exporter)
 //! inspect           deviations, statistics, findings, report.json/html, BCF
 //! pipeline          the chained run (`asbuilt run`, `asbuilt demo`)

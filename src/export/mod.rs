@@ -11,9 +11,13 @@ use std::path::Path;
 /// A model file format, chosen by the file name extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelFormat {
+    /// `.ifc`: IFC4 or IFC 4.3 ([`crate::ifc`]), the BIM model.
     Ifc,
+    /// `.glb`: binary glTF 2.0 ([`gltf`]), for web viewers.
     Glb,
+    /// `.gltf`: glTF 2.0 JSON with the buffer embedded ([`gltf`]), readable text.
     Gltf,
+    /// `.usda`: a USD text layer ([`usd`]), for digital-twin platforms.
     Usda,
 }
 

@@ -48,6 +48,7 @@ pub enum Container {
 pub struct Gltf {
     /// As for the IFC file: the property sets in `extras` are the IFC file's.
     pub options: Options,
+    /// GLB or one .gltf with the buffer embedded.
     pub container: Container,
     /// The scan coloured by deviation, written as a POINTS layer in its own file ([`deviation_path`]) when
     /// given.

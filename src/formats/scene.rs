@@ -3,8 +3,8 @@
 //!
 //! Viewers and digital-twin platforms must be able to match an object back to the BIM model, so every
 //! element carries the same IFC GlobalId, class and property / quantity sets as in the IFC file. Both take
-//! them from the model's [`semantics`] (IFC4's classes, as the IFC4 file is the one every importer reads),
-//! so the formats cannot drift apart and neither renders the other.
+//! them from the model's semantics (`model::semantics`; IFC4's classes, as the IFC4 file is the one every
+//! importer reads), so the formats cannot drift apart and neither renders the other.
 
 use crate::base::mesh::Mesh;
 use crate::model::semantics::{self, Options, Schema};
@@ -22,7 +22,7 @@ pub type PropertySets = semantics::PropertyValues;
 pub struct Element<'a> {
     /// The modelled solid.
     pub solid: &'a Solid,
-    /// The mesh drawn: the solid's checked display mesh ([`semantics::checked_mesh`]).
+    /// The mesh drawn: the solid's checked display mesh (`model::semantics::checked_mesh`).
     pub mesh: Cow<'a, Mesh>,
     /// The IFC GlobalId of the element.
     pub global_id: String,
@@ -52,8 +52,8 @@ pub struct Scene<'a> {
 
 /// Describes `model` with the IFC file's identities and property sets (`options` as for the IFC file,
 /// so the concrete class and provenance are the same). `path` names the output in errors. Every mesh is
-/// checked again (closed, outward, no slivers: [`semantics::checked_mesh`]), so a hand-built broken model
-/// fails here as it does in IFC.
+/// checked again (closed, outward, no slivers: `model::semantics::checked_mesh`), so a hand-built broken
+/// model fails here as it does in IFC.
 pub fn describe<'a>(model: &'a Model, options: &Options, path: &Path) -> Result<Scene<'a>> {
     let described = semantics::describe(model, options, Schema::Ifc4);
     let mut groups: Vec<Group> = GROUPS.iter().map(|&name| Group { name, elements: Vec::new() }).collect();

@@ -39,6 +39,7 @@ const STRAIGHT_RADIUS: f64 = 1.0e6;
 pub struct PlanPiece {
     /// Plan position where the piece starts and the heading there (from the local x axis, counter-clockwise).
     pub start: [f64; 2],
+    /// The heading at the start, rad (from the local x axis, counter-clockwise).
     pub heading: f64,
     /// Length along the piece.
     pub length: f64,
@@ -114,8 +115,11 @@ pub struct Alignment {
 /// A constant-gradient piece of the vertical layout.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gradient {
+    /// Distance along the plan where the piece starts, m.
     pub start: f64,
+    /// Horizontal length (run) of the piece, m.
     pub length: f64,
+    /// Height at the start, m (local frame).
     pub height: f64,
     /// Rise over horizontal run.
     pub gradient: f64,

@@ -49,7 +49,9 @@ pub(super) struct Doc<'a> {
 /// owner history, name or description), then the type's own.
 macro_rules! relation {
     ($doc:ident, $key:expr, $t:ident { $($extra:tt)* }) => {
-        $doc.f.add($t { global_id: $doc.guid(&$key), owner_history: None, name: None, description: None, $($extra)* }).map(drop)
+        $doc.f
+            .add($t { global_id: $doc.guid(&$key), owner_history: None, name: None, description: None, $($extra)* })
+            .map(drop)
     };
 }
 

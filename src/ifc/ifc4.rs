@@ -18,10 +18,11 @@
 //!
 //! Bodies are IfcTriangulatedFaceSet ('Tessellation'), or an IfcExtrudedAreaSolid of an IfcCircleProfileDef
 //! ('SweptSolid') for an exact cylinder; every mesh has passed the model checks (closed, outward, no
-//! slivers or duplicates). Information: Pset_*Common, Pset_ConcreteElementGeneral, Qto_*BaseQuantities from
-//! the solids, IfcMaterial 'Concrete', and the 'Asbuilt_Fit' / 'Asbuilt_Project' sets (not `Pset_`, which
-//! is reserved) with provenance and fit quality. [`document`] returns the text together with a
-//! [`Report`] of every value written, so tests can read the file back and compare.
+//! slivers or duplicates). Information: IfcMaterial 'Concrete', and each element's and the project's
+//! GlobalId, class and property and quantity sets (Pset_*Common, Pset_ConcreteElementGeneral,
+//! Qto_*BaseQuantities, 'Asbuilt_Fit' / 'Asbuilt_Deviation' / 'Asbuilt_Project') as the model's semantics
+//! describe them ([`semantics::describe`]), the same values glTF and USD carry. [`document`] returns the
+//! text together with a [`Report`] of every value written, so tests can read the file back and compare.
 
 use super::alignment::Alignment;
 use super::doc::{Doc, R, Shared};
@@ -42,12 +43,14 @@ use std::path::Path;
 /// The IFC4 ADD2 TC1 exporter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ifc4 {
+    /// What the file carries besides the model.
     pub options: Options,
 }
 
 /// The IFC4X3 ADD2 exporter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ifc4x3 {
+    /// What the file carries besides the model.
     pub options: Options,
 }
 
@@ -83,10 +86,13 @@ impl Exporter for Ifc4x3 {
 pub struct Report {
     /// FILE_SCHEMA ("IFC4", "IFC4X3_ADD2").
     pub schema: &'static str,
+    /// The IfcProject, with 'Asbuilt_Project'.
     pub project: ObjectReport,
     /// Eastings, northings, orthogonal height, x axis abscissa and ordinate of IfcMapConversion.
     pub map_conversion: [f64; 5],
+    /// 'Asbuilt_Project'.CoordinateReferenceSystem: `EPSG:n`, or [`NO_CRS`](super::NO_CRS).
     pub crs: String,
+    /// One per solid, in model order.
     pub elements: Vec<ObjectReport>,
     /// IFC4X3: the girder alignment written.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -96,21 +102,29 @@ pub struct Report {
 /// The alignment as written (local coordinates, m).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AlignmentReport {
+    /// The IfcAlignment's GlobalId.
     pub global_id: String,
+    /// Its plan pieces and gradients, as written.
     #[serde(flatten)]
     pub alignment: Alignment,
 }
 
+/// One object as written: its identity, where it is, its body and its sets.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectReport {
+    /// The element id ("pier_1"; "project" for the project), the key of its GlobalIds; also the element's Tag.
     pub id: String,
+    /// Its Name.
     pub name: String,
+    /// Its entity ("IfcColumn").
     pub ifc_class: &'static str,
+    /// Its GlobalId.
     pub global_id: String,
     /// Containing storey or site.
     pub container: String,
     /// Body representation type ('Tessellation', 'SweptSolid').
     pub representation: String,
+    /// The solid's volume, m³ (none for terrain and the project).
     pub volume: Option<f64>,
     /// Property and quantity sets: name → property → value (enumerations as lists).
     pub property_sets: PropertyValues,
@@ -262,10 +276,15 @@ pub fn no_crs_warning() -> String {
 /// 1S–60S = 32701–32760) the datum, projection and zone; other codes carry the name only.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Crs {
+    /// "EPSG:25832".
     pub name: String,
+    /// "ETRS89 / UTM zone 32N", or a generic description for codes not decoded here.
     pub description: String,
+    /// "ETRS89", "WGS 84"; `None` when not decoded.
     pub geodetic_datum: Option<String>,
+    /// "UTM"; `None` when not decoded.
     pub map_projection: Option<String>,
+    /// "32N"; `None` when not decoded.
     pub map_zone: Option<String>,
 }
 

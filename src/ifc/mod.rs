@@ -1,10 +1,15 @@
 //! IFC: the typed STEP writer ([`step`], entities in [`entities`]), the IFC4 ADD2 TC1 and IFC4X3 ADD2 writers
 //! ([`ifc4`], one writer with the schema a parameter; the 4.3-only alignment entities in [`ifc43`], the
-//! alignment fitted in [`alignment`]), GlobalIds ([`guid`]), and the reader of asbuilt's own IFC back into
-//! a [`Reference`](crate::model::reference::Reference) for inspection ([`read`], over [`step_read`]).
+//! alignment fitted in [`alignment`]; the document both add to and its relationships in `doc`), and the
+//! reader of asbuilt's own IFC back into a [`Reference`](crate::model::reference::Reference) for inspection
+//! ([`read`], over [`step_read`]).
+//!
+//! What the file says about each element — GlobalId ([`guid`]), name, class, property and quantity sets —
+//! comes from the model's semantics (`model::semantics`, re-exported here where callers name it: [`Options`],
+//! [`Schema`], [`Deviation`]), which glTF and USD carry too; this module writes it as IFC entities.
 //!
 //! Depends on `model`, `element` and `base` only: not on the viewer formats ([`crate::formats`]) nor on
-//! inspection, which both use it.
+//! inspection.
 
 pub(crate) mod alignment;
 mod doc;

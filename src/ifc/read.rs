@@ -27,7 +27,9 @@ use std::path::Path;
 /// The model read from an IFC file, and what was left out.
 #[derive(Debug, Clone)]
 pub struct Loaded {
+    /// The elements' meshes and the frame, as inspection compares them with the scan.
     pub reference: Reference,
+    /// What was left out or assumed (a body item that could not be read, no IfcMapConversion), for the user.
     pub warnings: Vec<String>,
 }
 

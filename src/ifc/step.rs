@@ -27,6 +27,7 @@ impl std::fmt::Display for StepError {
     }
 }
 
+/// What encoding returns: the value, or which attribute could not be written and why.
 pub type Result<T> = std::result::Result<T, StepError>;
 
 /// An entity instance name (`#n`), handed out by [`StepFile::add`].
@@ -46,11 +47,13 @@ pub struct Derived;
 pub struct Typed<T> {
     /// The EXPRESS type name, upper case (`IFCLABEL`).
     pub type_name: &'static str,
+    /// The value, written inside the type name's parentheses.
     pub value: T,
 }
 
 /// Something that can be written as a STEP attribute value.
 pub trait ToStep {
+    /// Appends the value's STEP encoding to `out`; an error names what cannot be encoded (NaN, infinities).
     fn write_step(&self, out: &mut String) -> Result<()>;
 }
 
@@ -232,19 +235,30 @@ pub fn string(s: &str, out: &mut String) {
 
 /// An entity type: its keyword and its attributes in schema order.
 pub trait Entity {
+    /// The upper-case entity name written before the attributes (`IFCBEAM`).
     const KEYWORD: &'static str;
     /// Writes the attributes, comma separated, without the parentheses.
     fn write_attributes(&self, out: &mut String) -> Result<()>;
 }
 
-/// Declares entity structs: fields are the attributes in schema order, each of a [`ToStep`] type.
+/// Declares entity structs: fields are the attributes in schema order, each of a [`ToStep`] type. Each
+/// struct and field is documented as the entity or attribute it writes (the schema says what they mean),
+/// followed by the declaration's own doc comments.
 #[macro_export]
 macro_rules! entities {
     ($( $(#[$doc:meta])* $name:ident = $keyword:literal { $( $(#[$fdoc:meta])* $field:ident : $ty:ty ),* $(,)? } )*) => {
         $(
+            #[doc = concat!("The entity `", $keyword, "`, its attributes in schema order.")]
+            #[doc = ""]
             $(#[$doc])*
             #[derive(Debug, Clone, PartialEq)]
-            pub struct $name { $( $(#[$fdoc])* pub $field: $ty, )* }
+            pub struct $name {
+                $(
+                    #[doc = concat!("The attribute `", stringify!($field), "`.")]
+                    $(#[$fdoc])*
+                    pub $field: $ty,
+                )*
+            }
 
             impl $crate::ifc::step::Entity for $name {
                 const KEYWORD: &'static str = $keyword;
@@ -267,16 +281,25 @@ macro_rules! entities {
 /// The HEADER section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Header {
+    /// FILE_DESCRIPTION.description: the view definition ("ViewDefinition [ReferenceView_V1.2]").
     pub description: Vec<String>,
+    /// FILE_DESCRIPTION.implementation_level ("2;1").
     pub implementation_level: String,
+    /// FILE_NAME.name: the file's own name.
     pub name: String,
     /// ISO 8601 date and time.
     pub time_stamp: String,
+    /// FILE_NAME.author.
     pub author: Vec<String>,
+    /// FILE_NAME.organization.
     pub organization: Vec<String>,
+    /// FILE_NAME.preprocessor_version: the software that encoded the file.
     pub preprocessor_version: String,
+    /// FILE_NAME.originating_system: the software the data came from.
     pub originating_system: String,
+    /// FILE_NAME.authorization.
     pub authorization: String,
+    /// FILE_SCHEMA: the schema identifiers ("IFC4").
     pub schema: Vec<String>,
 }
 
@@ -289,6 +312,7 @@ pub struct StepFile {
 }
 
 impl StepFile {
+    /// An empty file with `header`.
     pub fn new(header: Header) -> Self {
         StepFile { header, data: String::new(), count: 0 }
     }

@@ -17,8 +17,11 @@ pub enum Value {
     Null,
     /// `*`: derived in a subtype.
     Derived,
+    /// An integer, written without a '.'.
     Integer(i64),
+    /// A real, written with a '.'.
     Real(f64),
+    /// A string with its escapes decoded.
     String(String),
     /// `.NAME.` without the dots (booleans are `T` / `F`).
     Enum(String),
@@ -26,6 +29,7 @@ pub enum Value {
     Binary(String),
     /// `#n`.
     Ref(u32),
+    /// `( … )`: an aggregate (list, set or array).
     List(Vec<Value>),
     /// A select value written with its type: `IFCLABEL('x')`.
     Typed(String, Box<Value>),
@@ -40,9 +44,11 @@ impl Value {
             _ => None,
         }
     }
+    /// The instance id of a reference `#n`.
     pub fn reference(&self) -> Option<u32> {
         if let Value::Ref(r) = self { Some(*r) } else { None }
     }
+    /// The items of a list.
     pub fn list(&self) -> Option<&[Value]> {
         if let Value::List(v) = self { Some(v) } else { None }
     }
@@ -59,9 +65,11 @@ impl Value {
 /// One entity instance of the DATA section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Instance {
+    /// The instance id `n` of `#n=`.
     pub id: u32,
     /// Upper case entity name (`IFCBEAM`).
     pub keyword: String,
+    /// The attribute values, in schema order.
     pub attributes: Vec<Value>,
     /// 1-based line of the `#n=`.
     pub line: u64,
@@ -70,7 +78,9 @@ pub struct Instance {
 /// A syntax error: where and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParseError {
+    /// The 1-based line of the error.
     pub line: u64,
+    /// What is wrong there.
     pub reason: String,
 }
 
@@ -83,10 +93,12 @@ impl std::fmt::Display for ParseError {
 /// The DATA section, by instance id.
 #[derive(Debug, Clone, Default)]
 pub struct Data {
+    /// Every instance, by its id.
     pub instances: HashMap<u32, Instance>,
 }
 
 impl Data {
+    /// The instance `#id`, if there is one.
     pub fn get(&self, id: u32) -> Option<&Instance> {
         self.instances.get(&id)
     }

@@ -1,7 +1,7 @@
 //! What the model means to every output format alike, computed once so that no format renders another:
 //! - each solid's GlobalId, name, IFC class and property / quantity sets, and the project's ([`describe`],
-//!   over [`guid`], [`IfcClass`] and the sets of `property`), with what the [`Options`] add besides the
-//!   model (concrete class, provenance, the inspection's deviations);
+//!   over [`guid`], `class` and `property`), with what the [`Options`] add besides the model (concrete
+//!   class, provenance, the inspection's deviations);
 //! - the checked mesh every format draws a solid with ([`checked_mesh`]);
 //! - its group in the spatial structure and how it looks (material name, colour, sidedness).
 //!

@@ -88,10 +88,10 @@ impl Element<'_> {
 }
 
 /// The mesh every format draws `solid` with ([`crate::model::tin::display_mesh`]: the cleaned TIN for
-/// terrain, the body's own mesh otherwise), once the body's mesh and (where it differs) the drawn one have passed the checks (closed and
-/// outward for solids, upward for surfaces, no slivers or duplicates). The error names the solid. A
-/// [`Model`] can be built by hand, and IfcOpenShell reports 0 m³ for a mixed-orientation shell without
-/// any error, so no format writes a mesh unchecked.
+/// terrain, the body's own mesh otherwise), once the body's mesh and, where it differs, the drawn one have
+/// passed the checks (closed and outward for solids, upward for surfaces, no slivers or duplicates). The
+/// error names the solid. A [`Model`] can be built by hand, and IfcOpenShell reports 0 m³ for a
+/// mixed-orientation shell without any error, so no format writes a mesh unchecked.
 pub fn checked_mesh(solid: &Solid) -> Result<Cow<'_, Mesh>, String> {
     let kind = if matches!(solid.body, Body::Surface { .. }) { Kind::Surface } else { Kind::Solid };
     let fail = |e: String| format!("{}: {e}", solid.id);
