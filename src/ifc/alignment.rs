@@ -39,6 +39,7 @@ const STRAIGHT_RADIUS: f64 = 1.0e6;
 pub struct PlanPiece {
     /// Plan position where the piece starts and the heading there (from the local x axis, counter-clockwise).
     pub start: [f64; 2],
+    /// The heading at the start, rad (from the local x axis, counter-clockwise).
     pub heading: f64,
     /// Length along the piece.
     pub length: f64,
@@ -114,8 +115,11 @@ pub struct Alignment {
 /// A constant-gradient piece of the vertical layout.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gradient {
+    /// Distance along the plan where the piece starts, m.
     pub start: f64,
+    /// Horizontal length (run) of the piece, m.
     pub length: f64,
+    /// Height at the start, m (local frame).
     pub height: f64,
     /// Rise over horizontal run.
     pub gradient: f64,
@@ -575,8 +579,8 @@ mod tests {
         }
     }
 
-    fn ifc_options() -> crate::ifc::ifc4::Options {
-        crate::ifc::ifc4::Options {
+    fn ifc_options() -> crate::ifc::Options {
+        crate::ifc::Options {
             time_stamp: "1970-01-01T00:00:00".into(),
             concrete_class: None,
             source: "elements.json".into(),
@@ -588,7 +592,7 @@ mod tests {
     /// closing zero-length one left out.
     fn ifc43_horizontal(set: &ElementSet) -> (String, Vec<(f64, f64)>) {
         let model = crate::model::build(set, &crate::model::Options::default()).unwrap();
-        let schema = crate::ifc::ifc4::Schema::Ifc4x3;
+        let schema = crate::ifc::Schema::Ifc4x3;
         let (text, _) = crate::ifc::ifc4::document(schema, &ifc_options(), &model, "b.ifc").unwrap();
         let segments = text
             .lines()
