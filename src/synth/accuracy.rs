@@ -255,8 +255,6 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Accuracy {
     let reference = Reference::from_model(model);
     let index = reference.index();
     let ground = s.meshes.iter().find(|(n, _)| n == "terrain").map(|(_, m)| Ground::new(m));
-    // Per element: (error, world point, observed) of compared samples, and (missing observed, missing unobserved).
-    type Tally = (ElementClass, Vec<(f64, [f64; 3], bool)>, [usize; 2]);
     let mut per: Vec<(String, Tally)> = Vec::new();
     for (name, mesh) in &s.meshes {
         let Some((class, _)) = class_of(name) else { continue };
@@ -264,39 +262,48 @@ pub fn surface_errors(model: &Model, s: &Synthetic) -> Accuracy {
         let world: Vec<[f64; 3]> = exposed.iter().map(|e| e.0).collect();
         let Ok(cloud) = PointCloud::from_world(&world) else { continue };
         let d = deviations(&reference, &index, &cloud, CUTOFF);
-        let mut tally: Tally = (class, Vec::new(), [0, 0]);
+        let mut tally = Tally { class, errors: Vec::new(), missing: [0, 0] };
         for (i, &(w, observed)) in exposed.iter().enumerate() {
             if d.compared(i) {
-                tally.1.push((d.distance[i].abs(), w, observed));
+                tally.errors.push((d.distance[i].abs(), w, observed));
             } else {
-                tally.2[usize::from(!observed)] += 1;
+                tally.missing[usize::from(!observed)] += 1;
             }
         }
         per.push((name.clone(), tally));
     }
-    let score = |name: String, class: ElementClass, errs: &[(f64, [f64; 3], bool)], missing: [usize; 2]| {
+    let mut by_class: BTreeMap<ElementClass, Tally> = BTreeMap::new();
+    for (_, t) in &per {
+        let e =
+            by_class.entry(t.class).or_insert_with(|| Tally { class: t.class, errors: Vec::new(), missing: [0, 0] });
+        e.errors.extend_from_slice(&t.errors);
+        e.missing = [e.missing[0] + t.missing[0], e.missing[1] + t.missing[1]];
+    }
+    Accuracy {
+        classes: by_class.into_values().map(|t| t.score(format!("{:?}", t.class).to_lowercase())).collect(),
+        elements: per.into_iter().map(|(name, t)| t.score(name)).collect(),
+    }
+}
+
+/// The compared samples of an element or class: (error m, world point, observed), and how many were
+/// missing among the observed and the unobserved ones.
+struct Tally {
+    class: ElementClass,
+    errors: Vec<(f64, [f64; 3], bool)>,
+    missing: [usize; 2],
+}
+
+impl Tally {
+    fn score(&self, name: String) -> SurfaceError {
         let part = |keep: Option<bool>| {
-            errs.iter().filter(|e| keep.is_none_or(|k| e.2 == k)).map(|e| (e.0, e.1)).collect::<Vec<_>>()
+            self.errors.iter().filter(|e| keep.is_none_or(|k| e.2 == k)).map(|e| (e.0, e.1)).collect::<Vec<_>>()
         };
         SurfaceError {
             name,
-            class,
-            all: Stats::of(part(None), missing[0] + missing[1]),
-            observed: Stats::of(part(Some(true)), missing[0]),
-            unobserved: Stats::of(part(Some(false)), missing[1]),
+            class: self.class,
+            all: Stats::of(part(None), self.missing[0] + self.missing[1]),
+            observed: Stats::of(part(Some(true)), self.missing[0]),
+            unobserved: Stats::of(part(Some(false)), self.missing[1]),
         }
-    };
-    let mut by_class: BTreeMap<ElementClass, (Vec<(f64, [f64; 3], bool)>, [usize; 2])> = BTreeMap::new();
-    for (_, (class, errs, missing)) in &per {
-        let e = by_class.entry(*class).or_default();
-        e.0.extend_from_slice(errs);
-        e.1 = [e.1[0] + missing[0], e.1[1] + missing[1]];
-    }
-    Accuracy {
-        classes: by_class
-            .into_iter()
-            .map(|(class, (errs, missing))| score(format!("{class:?}").to_lowercase(), class, &errs, missing))
-            .collect(),
-        elements: per.into_iter().map(|(name, (class, errs, missing))| score(name, class, &errs, missing)).collect(),
     }
 }

@@ -195,6 +195,14 @@ fn check_layout(opts: SynthOptions, what: &str) {
         eprintln!("{what}: {}", describe(e));
     }
     assert_eq!(kinds(&set), want, "{what}: [rectangular piers, columns, cylinders, pads] fitted vs truth");
+    // Columns and footings meet the issue-16 targets already; rectangular end piers whose outer face no
+    // station sees, the girder over mixed4's supports and the terrain do not yet (see issue 16's notes).
+    let columns: Vec<&str> =
+        truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Circle).map(|p| p.name.as_str()).collect();
+    for e in a.elements.iter().filter(|e| e.class == ElementClass::Foundation || columns.contains(&e.name.as_str())) {
+        assert!(e.observed.samples > 100 && e.observed.rms_mm <= 3.0, "{what}: {}", describe(e));
+        assert!(e.unobserved.rms_mm <= 10.0, "{what}: {}", describe(e));
+    }
 }
 
 #[test]
