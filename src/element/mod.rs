@@ -12,6 +12,20 @@
 //! JSON numbers are written with the shortest representation that reads back to the same `f64`, so
 //! projected coordinates survive the file exactly.
 
+mod column;
+mod footing;
+mod girder;
+mod pad_footing;
+mod pier;
+mod terrain;
+
+pub use column::{Column, ColumnSection};
+pub use footing::{Circle, Footing};
+pub use girder::{GirderSection, GirderSegment};
+pub use pad_footing::PadFooting;
+pub use pier::{Pier, PierSection};
+pub use terrain::{Contour, Terrain};
+
 use crate::error::{Error, Location, Result};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -39,27 +53,6 @@ pub struct Vertex {
     /// World coordinates, m.
     pub p: World,
     pub status: VertexStatus,
-}
-
-/// A girder cross-section: the nine intersection points in the reference numbering (IP1 bottom-flange/web
-/// corner, IP2 web/cantilever underside, IP3 cantilever underside/edge, IP4 edge/deck top, IP5 crown, IP6–IP9
-/// the mirror of IP4–IP1), going around the section.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct GirderSection {
-    /// Distance along the girder axis from the axis start, m.
-    pub station: f64,
-    pub points: [Vertex; 9],
-    /// Corner fillet radii in the same order as `points`, m, where fitted.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fillet_radii: Option<[f64; 9]>,
-}
-
-/// A pier cross-section: the four corners, going around the section.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct PierSection {
-    /// Height along the pier axis from the axis start, m.
-    pub station: f64,
-    pub corners: [Vertex; 4],
 }
 
 /// How the end of an element was found.
@@ -91,109 +84,6 @@ pub struct Extent {
 pub struct Axis {
     pub origin: World,
     pub direction: [f64; 3],
-}
-
-/// A box-girder segment: consecutive segments share their boundary section.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct GirderSegment {
-    /// 1-based position along the girder.
-    pub index: u32,
-    pub axis: Axis,
-    pub sections: Vec<GirderSection>,
-}
-
-/// A rectangular pier column.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Pier {
-    /// 1-based pier number.
-    pub index: u32,
-    pub axis: Axis,
-    pub sections: Vec<PierSection>,
-    /// Lower and upper end of the solid (may lie beyond the fitted sections).
-    pub bottom: Extent,
-    pub top: Extent,
-    /// Corner fillet radius per corner (in the order of the section corners), m, where fitted: one radius
-    /// per corner over the pier's height (a formwork's rounding does not change along a column).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fillet_radii: Option<[f64; 4]>,
-}
-
-/// One horizontal slice of a circular column: the centre of its circle on the column axis and its radius.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct ColumnSection {
-    /// Height along the column axis from the axis start, m.
-    pub station: f64,
-    /// Centre of the slice's circle, world; inferred where the slice held too little of the mantle.
-    pub centre: Vertex,
-    /// Radius, m.
-    pub radius: f64,
-}
-
-/// A circular pier column, straight or tapered: a circle per slice along its axis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Column {
-    /// 1-based pier number (columns and rectangular piers share one numbering).
-    pub index: u32,
-    pub axis: Axis,
-    pub sections: Vec<ColumnSection>,
-    /// Lower and upper end of the solid (may lie beyond the fitted sections).
-    pub bottom: Extent,
-    pub top: Extent,
-}
-
-/// A rectangular spread footing: a vertical prism over a plan rectangle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct PadFooting {
-    pub index: u32,
-    /// Plan corners (E, N), m, counter-clockwise seen from above.
-    pub corners: [[f64; 2]; 4],
-    /// Per corner: measured when both of its faces were fitted on points, else inferred.
-    pub corner_status: [VertexStatus; 4],
-    /// Bottom and top height, m (world).
-    pub z_min: f64,
-    pub z_max: f64,
-}
-
-/// A horizontal circle of a cylindrical footing.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Circle {
-    /// Height of the slice, m (world).
-    pub z: f64,
-    /// Centre (E, N), m.
-    pub centre: [f64; 2],
-    pub radius: f64,
-    /// RMS of the point-to-circle distances of the slice, m.
-    pub residual_rms: f64,
-    pub points: u64,
-}
-
-/// A cylindrical foundation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Footing {
-    pub index: u32,
-    pub circles: Vec<Circle>,
-    /// Bottom and top height, m (world).
-    pub z_min: f64,
-    pub z_max: f64,
-}
-
-/// A terrain surface as a TIN.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Terrain {
-    pub vertices: Vec<World>,
-    /// Counter-clockwise seen from above.
-    pub triangles: Vec<[u32; 3]>,
-    /// Per triangle: true where it fills a hole (no scan points: under the bridge, pier shadows).
-    pub filled: Vec<bool>,
-    /// Contour lines: height and polyline vertices.
-    #[serde(default)]
-    pub contours: Vec<Contour>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Contour {
-    pub z: f64,
-    pub points: Vec<World>,
 }
 
 /// What an element is, with its geometry.
@@ -390,7 +280,15 @@ fn finite(p: &[f64]) -> bool {
     p.iter().all(|v| v.is_finite())
 }
 
-fn check_stations(stations: impl Iterator<Item = f64>, what: &str) -> std::result::Result<(), (String, String)> {
+/// The outcome of a check: the dotted key of the first problem (below the element) and the reason.
+type Check = std::result::Result<(), (String, String)>;
+
+/// The problem of a value that is not a finite number, at `key`.
+fn not_finite(key: String) -> Check {
+    Err((key, "not a finite number".to_string()))
+}
+
+fn check_stations(stations: impl Iterator<Item = f64>, what: &str) -> Check {
     let s: Vec<f64> = stations.collect();
     if s.len() < 2 {
         return Err((format!("geometry.{what}"), format!("needs at least 2 {what}, has {}", s.len())));
@@ -403,7 +301,7 @@ fn check_stations(stations: impl Iterator<Item = f64>, what: &str) -> std::resul
 
 /// An axis must have a finite origin and a direction of non-zero length: a zero direction cannot be
 /// normalised, and the solids and quantities built along it would be invalid (a negative IfcQuantityLength).
-fn check_axis(a: &Axis) -> std::result::Result<(), (String, String)> {
+fn check_axis(a: &Axis) -> Check {
     let len = a.direction.iter().map(|v| v * v).sum::<f64>().sqrt();
     if !finite(&a.origin) {
         return Err(("geometry.axis.origin".into(), "not a finite number".into()));
@@ -417,9 +315,25 @@ fn check_axis(a: &Axis) -> std::result::Result<(), (String, String)> {
     Ok(())
 }
 
+/// An element's solid runs from its bottom extent up to its top one.
+fn check_ends(bottom: &Extent, top: &Extent) -> Check {
+    if !(top.station > bottom.station) {
+        return Err(("geometry.top.station".into(), "top must lie above bottom".into()));
+    }
+    Ok(())
+}
+
+/// A prism or drum runs from its bottom height `z_min` up to its top `z_max`.
+fn check_heights(z_min: f64, z_max: f64) -> Check {
+    if !(z_max > z_min) {
+        return Err(("geometry.z_max".into(), "z_max must exceed z_min".into()));
+    }
+    Ok(())
+}
+
 /// At least one horizontal piece, each of positive length, and at least two knots with increasing
 /// distances; every number finite.
-fn validate_alignment(a: &AlignmentDef) -> std::result::Result<(), (String, String)> {
+fn validate_alignment(a: &AlignmentDef) -> Check {
     if a.horizontal.is_empty() {
         return Err(("horizontal".into(), "no horizontal segment".into()));
     }
@@ -445,91 +359,16 @@ fn validate_alignment(a: &AlignmentDef) -> std::result::Result<(), (String, Stri
     Ok(())
 }
 
-/// The signed area of a plan polygon, positive counter-clockwise.
-fn signed_area(p: &[[f64; 2]]) -> f64 {
-    (0..p.len())
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        / 2.0
-}
-
-fn validate_geometry(g: &Geometry) -> std::result::Result<(), (String, String)> {
-    let bad = |k: String| Err((k, "not a finite number".to_string()));
+/// Each kind checks its own geometry.
+fn validate_geometry(g: &Geometry) -> Check {
     match g {
-        Geometry::GirderSegment(s) => {
-            check_axis(&s.axis)?;
-            check_stations(s.sections.iter().map(|x| x.station), "sections")?;
-            for (k, sec) in s.sections.iter().enumerate() {
-                if sec.points.iter().any(|v| !finite(&v.p)) {
-                    return bad(format!("geometry.sections[{k}].points"));
-                }
-            }
-        }
-        Geometry::Pier(p) => {
-            check_axis(&p.axis)?;
-            check_stations(p.sections.iter().map(|x| x.station), "sections")?;
-            if !(p.top.station > p.bottom.station) {
-                return Err(("geometry.top.station".into(), "top must lie above bottom".into()));
-            }
-            for (k, sec) in p.sections.iter().enumerate() {
-                if sec.corners.iter().any(|v| !finite(&v.p)) {
-                    return bad(format!("geometry.sections[{k}].corners"));
-                }
-            }
-        }
-        Geometry::Column(c) => {
-            check_axis(&c.axis)?;
-            check_stations(c.sections.iter().map(|x| x.station), "sections")?;
-            if !(c.top.station > c.bottom.station) {
-                return Err(("geometry.top.station".into(), "top must lie above bottom".into()));
-            }
-            if let Some(k) = c.sections.iter().position(|x| !(x.radius > 0.0) || !finite(&x.centre.p)) {
-                return Err((format!("geometry.sections[{k}]"), "radius must be positive and centre finite".into()));
-            }
-        }
-        Geometry::PadFooting(f) => {
-            if !(f.z_max > f.z_min) {
-                return Err(("geometry.z_max".into(), "z_max must exceed z_min".into()));
-            }
-            if f.corners.iter().any(|c| !finite(c)) {
-                return bad("geometry.corners".into());
-            }
-            let ring: Vec<[f64; 2]> = f.corners.to_vec();
-            if !(crate::base::robust::is_simple_polygon(&ring) && signed_area(&ring) > 0.0) {
-                return Err((
-                    "geometry.corners".into(),
-                    "the corners must go counter-clockwise around the footing without crossing".into(),
-                ));
-            }
-        }
-        Geometry::Footing(f) => {
-            if f.circles.is_empty() {
-                return Err(("geometry.circles".into(), "needs at least 1 circle".into()));
-            }
-            if !(f.z_max > f.z_min) {
-                return Err(("geometry.z_max".into(), "z_max must exceed z_min".into()));
-            }
-            if let Some(k) = f.circles.iter().position(|c| !(c.radius > 0.0) || !finite(&c.centre)) {
-                return Err((format!("geometry.circles[{k}]"), "radius must be positive and centre finite".into()));
-            }
-        }
-        Geometry::Terrain(t) => {
-            let n = t.vertices.len() as u32;
-            if let Some(k) = t.triangles.iter().position(|tri| tri.iter().any(|&v| v >= n)) {
-                return Err((
-                    format!("geometry.triangles[{k}]"),
-                    format!("vertex index out of range (have {n} vertices)"),
-                ));
-            }
-            if t.filled.len() != t.triangles.len() {
-                return Err(("geometry.filled".into(), "needs one flag per triangle".into()));
-            }
-        }
+        Geometry::GirderSegment(s) => s.validate(),
+        Geometry::Pier(p) => p.validate(),
+        Geometry::Column(c) => c.validate(),
+        Geometry::Footing(f) => f.validate(),
+        Geometry::PadFooting(f) => f.validate(),
+        Geometry::Terrain(t) => t.validate(),
     }
-    Ok(())
 }
 
 /// The JSON schema of `elements.json`.

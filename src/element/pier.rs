@@ -1,0 +1,46 @@
+//! The rectangular pier: four-corner cross-sections along an axis between two extents, and their
+//! validation.
+
+use super::{Axis, Check, Extent, Vertex, check_axis, check_ends, check_stations, finite, not_finite};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// A pier cross-section: the four corners, going around the section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PierSection {
+    /// Height along the pier axis from the axis start, m.
+    pub station: f64,
+    pub corners: [Vertex; 4],
+}
+
+/// A rectangular pier column.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Pier {
+    /// 1-based pier number.
+    pub index: u32,
+    pub axis: Axis,
+    pub sections: Vec<PierSection>,
+    /// Lower and upper end of the solid (may lie beyond the fitted sections).
+    pub bottom: Extent,
+    pub top: Extent,
+    /// Corner fillet radius per corner (in the order of the section corners), m, where fitted: one radius
+    /// per corner over the pier's height (a formwork's rounding does not change along a column).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fillet_radii: Option<[f64; 4]>,
+}
+
+impl Pier {
+    /// A usable axis, at least two sections at increasing stations, the top above the bottom, every corner
+    /// finite.
+    pub(super) fn validate(&self) -> Check {
+        check_axis(&self.axis)?;
+        check_stations(self.sections.iter().map(|x| x.station), "sections")?;
+        check_ends(&self.bottom, &self.top)?;
+        for (k, sec) in self.sections.iter().enumerate() {
+            if sec.corners.iter().any(|v| !finite(&v.p)) {
+                return not_finite(format!("geometry.sections[{k}].corners"));
+            }
+        }
+        Ok(())
+    }
+}
