@@ -433,6 +433,18 @@ pub fn is_simple_polygon(p: &[P2]) -> bool {
     (0..n).all(|i| (i + 2..n).all(|j| (i == 0 && j == n - 1) || !hit(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n])))
 }
 
+/// The signed area of the plan polygon `p` (shoelace formula), m²: positive when its corners go
+/// counter-clockwise seen from above, negative clockwise.
+pub fn signed_area(p: &[P2]) -> f64 {
+    (0..p.len())
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
 /// Convex hull (Andrew's monotone chain) of plan points, as indices, counter-clockwise; collinear and
 /// repeated points are left out.
 pub fn convex_hull(p: &[P2]) -> Vec<usize> {
@@ -487,6 +499,15 @@ pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn signed_area_is_positive_counter_clockwise() {
+        let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]];
+        assert_eq!(signed_area(&square), 2.0);
+        let mut clockwise = square;
+        clockwise.reverse();
+        assert_eq!(signed_area(&clockwise), -2.0);
+    }
 
     #[test]
     fn dense_extent_ends_on_the_points_not_on_a_bin_edge() {

@@ -1,6 +1,7 @@
 //! The rectangular pad footing: a vertical prism over a plan rectangle, and its validation.
 
 use super::{Check, VertexStatus, check_heights, finite, not_finite};
+use crate::base::robust::{is_simple_polygon, signed_area};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -26,7 +27,7 @@ impl PadFooting {
             return not_finite("geometry.corners".into());
         }
         let ring: Vec<[f64; 2]> = self.corners.to_vec();
-        if !(crate::base::robust::is_simple_polygon(&ring) && signed_area(&ring) > 0.0) {
+        if !(is_simple_polygon(&ring) && signed_area(&ring) > 0.0) {
             return Err((
                 "geometry.corners".into(),
                 "the corners must go counter-clockwise around the footing without crossing".into(),
@@ -34,15 +35,4 @@ impl PadFooting {
         }
         Ok(())
     }
-}
-
-/// The signed area of a plan polygon, positive counter-clockwise.
-fn signed_area(p: &[[f64; 2]]) -> f64 {
-    (0..p.len())
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        / 2.0
 }

@@ -76,15 +76,7 @@ pub fn section_yz(u: f64) -> [[f64; 2]; 9] {
 
 /// Exact cross-section area at station `u` (shoelace formula on [`section_yz`]).
 pub fn section_area(u: f64) -> f64 {
-    let p = section_yz(u);
-    (0..9)
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % 9]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        .abs()
-        / 2.0
+    crate::base::robust::signed_area(&section_yz(u)).abs()
 }
 
 fn vertex(p: [f64; 3], status: VertexStatus) -> Vertex {
