@@ -153,6 +153,20 @@ pub struct ElementDef {
     pub provenance: Provenance,
 }
 
+impl Geometry {
+    /// The girder segment this geometry is, if it is one (what the girder's neighbours look up).
+    pub fn girder_segment(&self) -> Option<&GirderSegment> {
+        match self {
+            Geometry::GirderSegment(s) => Some(s),
+            Geometry::Pier(_)
+            | Geometry::Column(_)
+            | Geometry::Footing(_)
+            | Geometry::PadFooting(_)
+            | Geometry::Terrain(_) => None,
+        }
+    }
+}
+
 impl ElementDef {
     pub fn class(&self) -> ElementClass {
         match self.geometry {

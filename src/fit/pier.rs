@@ -359,21 +359,7 @@ const NEIGHBOUR_REACH: f64 = 1.5;
 /// A neighbour counts when it lies within [`NEIGHBOUR_REACH`] of the pier's own extreme points (which
 /// stop short where the scanner could not see, or reach past the joint through mixed pixels).
 pub fn attach_extents(elements: &mut [ElementDef]) {
-    let soffits: Vec<[World; 2]> = elements
-        .iter()
-        .filter_map(|e| match &e.geometry {
-            Geometry::GirderSegment(g) => {
-                Some(g.sections.iter().map(|s| [s.points[8].p, s.points[0].p]).collect::<Vec<_>>())
-            }
-            _ => None,
-        })
-        .flatten()
-        .collect();
-    let footings: Vec<Footprint> = elements.iter().filter_map(|e| Footprint::of(&e.geometry)).collect();
-    let terrains: Vec<Terrain> = elements
-        .iter()
-        .filter_map(|e| if let Geometry::Terrain(t) = &e.geometry { Some(t.clone()) } else { None })
-        .collect();
+    let Neighbours { soffits, footings, terrains } = Neighbours::of(elements);
     for e in elements.iter_mut() {
         let Some(p) = Standing::of(&mut e.geometry) else { continue };
         let Some(cb) = p.bottom_ring.last().copied() else { continue };
@@ -400,6 +386,39 @@ pub fn attach_extents(elements: &mut [ElementDef]) {
     }
 }
 
+/// What piers stand between, in element order: the girder's soffit edges (IP9 and IP1 of every section),
+/// the footings and the terrains.
+#[derive(Default)]
+struct Neighbours {
+    soffits: Vec<[World; 2]>,
+    footings: Vec<Footprint>,
+    terrains: Vec<Terrain>,
+}
+
+impl Neighbours {
+    /// One exhaustive match over the kinds, so a new kind has to say what it is to a pier.
+    fn of(elements: &[ElementDef]) -> Neighbours {
+        let mut n = Neighbours::default();
+        for e in elements {
+            match &e.geometry {
+                Geometry::GirderSegment(g) => {
+                    n.soffits.extend(g.sections.iter().map(|s| [s.points[8].p, s.points[0].p]))
+                }
+                Geometry::Footing(f) => n.footings.extend(f.circles.last().map(|c| Footprint::Circle {
+                    centre: c.centre,
+                    radius: c.radius,
+                    top: f.z_max,
+                })),
+                Geometry::PadFooting(f) => n.footings.push(Footprint::Polygon { corners: f.corners, top: f.z_max }),
+                Geometry::Terrain(t) => n.terrains.push(t.clone()),
+                // The standing elements themselves.
+                Geometry::Pier(_) | Geometry::Column(_) => {}
+            }
+        }
+        n
+    }
+}
+
 /// The plan outline and top height of a footing, which a pier foot inside it stands on.
 enum Footprint {
     Circle { centre: P2, radius: f64, top: f64 },
@@ -407,15 +426,6 @@ enum Footprint {
 }
 
 impl Footprint {
-    fn of(g: &Geometry) -> Option<Footprint> {
-        match g {
-            Geometry::Footing(f) => {
-                f.circles.last().map(|c| Footprint::Circle { centre: c.centre, radius: c.radius, top: f.z_max })
-            }
-            Geometry::PadFooting(f) => Some(Footprint::Polygon { corners: f.corners, top: f.z_max }),
-            _ => None,
-        }
-    }
     fn top(&self) -> f64 {
         match self {
             Footprint::Circle { top, .. } | Footprint::Polygon { top, .. } => *top,
@@ -462,7 +472,7 @@ impl<'a> Standing<'a> {
                 let (b, t) = (ring(c.sections.first()?), ring(c.sections.last()?));
                 Some(Standing { axis: c.axis, bottom: &mut c.bottom, top: &mut c.top, bottom_ring: b, top_ring: t })
             }
-            _ => None,
+            Geometry::GirderSegment(_) | Geometry::Footing(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => None,
         }
     }
 }

@@ -20,16 +20,42 @@ use std::path::Path;
 /// The sheets of one element: (sheet name, rows of (station, vertex)).
 type Sheets = Vec<(String, Vec<Vertex>)>;
 
-/// The [`Sheets`] of one element, `None` for an element without sections.
-fn sheets(e: &ElementDef) -> Option<Sheets> {
+/// What the tables hold of one sectioned element.
+struct Tabled {
+    /// The element's number within its kind.
+    number: u32,
+    /// The station of each slice, in the order of the sheets' rows.
+    stations: Vec<f64>,
+    /// One sheet per point of the sections.
+    sheets: Sheets,
+}
+
+/// The tables of one element; `None` for the kinds the reference layout has no sheets for.
+fn tabled(e: &ElementDef) -> Option<Tabled> {
     match &e.geometry {
-        Geometry::GirderSegment(g) => {
-            Some((0..9).map(|j| (format!("IP{}", j + 1), g.sections.iter().map(|s| s.points[j]).collect())).collect())
+        Geometry::GirderSegment(g) => Some(Tabled::of(g.index, &g.sections, |s| s.station, |s| &s.points, "IP")),
+        Geometry::Pier(p) => Some(Tabled::of(p.index, &p.sections, |s| s.station, |s| &s.corners, "P")),
+        Geometry::Column(_) | Geometry::Footing(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => None,
+    }
+}
+
+impl Tabled {
+    /// The tables of element `number`'s `sections` of `N` points each: one sheet per point, named
+    /// `<prefix>1` … `<prefix>N`, one row per section.
+    fn of<S, const N: usize>(
+        number: u32,
+        sections: &[S],
+        station: impl Fn(&S) -> f64,
+        points: impl Fn(&S) -> &[Vertex; N],
+        prefix: &str,
+    ) -> Tabled {
+        Tabled {
+            number,
+            stations: sections.iter().map(station).collect(),
+            sheets: (0..N)
+                .map(|j| (format!("{prefix}{}", j + 1), sections.iter().map(|s| points(s)[j]).collect()))
+                .collect(),
         }
-        Geometry::Pier(p) => {
-            Some((0..4).map(|j| (format!("P{}", j + 1), p.sections.iter().map(|s| s.corners[j]).collect())).collect())
-        }
-        _ => None,
     }
 }
 
@@ -74,7 +100,7 @@ fn save(path: &Path, wb: XlsxResult<rust_xlsxwriter::Workbook>) -> Result<()> {
 
 /// Writes one element's characteristic values as an XLSX workbook; None for kinds without sections.
 pub fn write_xlsx(path: &Path, e: &ElementDef) -> Result<Option<()>> {
-    let Some(sheets) = sheets(e) else { return Ok(None) };
+    let Some(Tabled { sheets, .. }) = tabled(e) else { return Ok(None) };
     let wb = (|| {
         let mut wb = rust_xlsxwriter::Workbook::new();
         for (name, rows) in &sheets {
@@ -128,14 +154,14 @@ const INDEX_HEAD: [&str; 5] = ["element", "name", "kind", "index", "slices"];
 /// sheet, then the element's sheets in the reference layout. `false` (nothing written) when no element has
 /// sections.
 pub fn write_workbook(path: &Path, set: &ElementSet) -> Result<bool> {
-    let elements: Vec<(&ElementDef, Sheets)> = set.elements.iter().filter_map(|e| sheets(e).map(|s| (e, s))).collect();
+    let elements: Vec<(&ElementDef, Tabled)> = set.elements.iter().filter_map(|e| tabled(e).map(|t| (e, t))).collect();
     if elements.is_empty() {
         return Ok(false);
     }
     let mut taken = Vec::new();
     let named: Vec<Vec<(String, &Vec<Vertex>)>> = elements
         .iter()
-        .map(|(e, sheets)| sheets.iter().map(|(point, rows)| (sheet_name(&e.id, point, &mut taken), rows)).collect())
+        .map(|(e, t)| t.sheets.iter().map(|(point, rows)| (sheet_name(&e.id, point, &mut taken), rows)).collect())
         .collect();
     let wb = (|| {
         let mut wb = rust_xlsxwriter::Workbook::new();
@@ -148,17 +174,12 @@ pub fn write_workbook(path: &Path, set: &ElementSet) -> Result<bool> {
         for k in 0..max_sheets {
             index.write_string(0, (INDEX_HEAD.len() + k) as u16, format!("sheet {}", k + 1))?;
         }
-        for (r, ((e, _), sheets)) in elements.iter().zip(&named).enumerate() {
+        for (r, ((e, t), sheets)) in elements.iter().zip(&named).enumerate() {
             let row = r as u32 + 1;
-            let number = match &e.geometry {
-                Geometry::GirderSegment(g) => g.index,
-                Geometry::Pier(p) => p.index,
-                _ => 0,
-            };
             index.write_string(row, 0, &e.id)?;
             index.write_string(row, 1, &e.name)?;
             index.write_string(row, 2, kind_name(e))?;
-            index.write_number(row, 3, f64::from(number))?;
+            index.write_number(row, 3, f64::from(t.number))?;
             index.write_number(row, 4, sheets.first().map_or(0, |s| s.1.len()) as f64)?;
             for (k, (name, _)) in sheets.iter().enumerate() {
                 index.write_string(row, (INDEX_HEAD.len() + k) as u16, name)?;
@@ -178,12 +199,8 @@ pub fn write_csv(path: &Path, set: &ElementSet) -> Result<()> {
     crate::base::atomic::write_with(path, |w| {
         writeln!(w, "element,point,slice,station_m,x_m,y_m,z_m,status").map_err(io)?;
         for e in &set.elements {
-            let stations: Vec<f64> = match &e.geometry {
-                Geometry::GirderSegment(g) => g.sections.iter().map(|s| s.station).collect(),
-                Geometry::Pier(p) => p.sections.iter().map(|s| s.station).collect(),
-                _ => continue,
-            };
-            for (name, rows) in sheets(e).unwrap_or_default() {
+            let Some(Tabled { stations, sheets, .. }) = tabled(e) else { continue };
+            for (name, rows) in sheets {
                 for (r, v) in rows.iter().enumerate() {
                     let [x, y, z] = v.p;
                     writeln!(w, "{},{name},{},{},{x},{y},{z},{}", e.id, r + 1, stations[r], status_name(v.status))

@@ -45,14 +45,10 @@ impl Roi {
     /// The girder's footprint (every section point of every girder segment, in the frame of the chord
     /// from the first to the last section centre) grown by [`ROI_MARGIN`]; `None` without a girder.
     pub fn around_girder(elements: &[ElementDef]) -> Option<Roi> {
-        let pts: Vec<[f64; 2]> = elements
+        let segs: Vec<&GirderSegment> = elements.iter().filter_map(|e| e.geometry.girder_segment()).collect();
+        let pts: Vec<[f64; 2]> = segs
             .iter()
-            .filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None })
             .flat_map(|g| g.sections.iter().flat_map(|s| s.points.iter().map(|v| [v.p[0], v.p[1]])))
-            .collect();
-        let segs: Vec<&GirderSegment> = elements
-            .iter()
-            .filter_map(|e| if let Geometry::GirderSegment(g) = &e.geometry { Some(g) } else { None })
             .collect();
         let centre = |s: &GirderSection| {
             let n = s.points.len().max(1) as f64;

@@ -41,7 +41,7 @@ pub fn group_of(class: ElementClass) -> &'static str {
 pub fn appearance(class: ElementClass) -> (&'static str, [f32; 3], bool) {
     match class {
         ElementClass::Terrain => ("Terrain", [0.30, 0.36, 0.22], true),
-        _ => ("Concrete", [0.55, 0.55, 0.52], false),
+        ElementClass::Girder | ElementClass::Pier | ElementClass::Foundation => ("Concrete", [0.55, 0.55, 0.52], false),
     }
 }
 

@@ -30,7 +30,7 @@ pub const MAX_SHIFT: f64 = 0.0005;
 pub fn display_mesh(body: &Body) -> std::borrow::Cow<'_, Mesh> {
     match body {
         Body::Surface { mesh, .. } => std::borrow::Cow::Owned(clean(mesh).mesh),
-        _ => std::borrow::Cow::Borrowed(body.mesh()),
+        Body::Loft(_) | Body::Cylinder { .. } => std::borrow::Cow::Borrowed(body.mesh()),
     }
 }
 
