@@ -1,5 +1,5 @@
 //! The terrain TIN as the model files carry it: no edge shorter than [`MIN_EDGE`], no triangle with an
-//! angle below [`MIN_ANGLE_DEG`], and the surface within [`MAX_SHIFT`] of the fitted one.
+//! angle below [`DISPLAY_MIN_ANGLE_DEG`], and the surface within [`MAX_SHIFT`] of the fitted one.
 //!
 //! Why: Revit drops curves shorter than its short-curve tolerance (1/32 in = 0.79 mm) on import, and a
 //! fitted TIN had edges of 0.78 mm; slivers shade badly and trip the same import checks. 2 mm is 2.5 times
@@ -21,8 +21,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 /// Shortest edge kept, m (see the module doc).
 pub const MIN_EDGE: f64 = 0.002;
-/// Smallest triangle angle kept, degrees.
-pub const MIN_ANGLE_DEG: f64 = 1.0;
+/// Smallest triangle angle kept, degrees: stricter than the mesh check's own sliver limit
+/// ([`crate::base::mesh::MIN_ANGLE_DEG`]), which every body passes already.
+pub const DISPLAY_MIN_ANGLE_DEG: f64 = 1.0;
 /// Largest vertical change of the surface allowed, m.
 pub const MAX_SHIFT: f64 = 0.0005;
 
@@ -157,7 +158,7 @@ pub fn clean(original: &Mesh) -> Cleaned {
         for k in 0..tris.len() {
             let Some(t) = tris[k] else { continue };
             let p = t.map(|i| v[i as usize]);
-            if min_angle_deg(p[0], p[1], p[2]) >= MIN_ANGLE_DEG || t.iter().any(|&i| touched[i as usize]) {
+            if min_angle_deg(p[0], p[1], p[2]) >= DISPLAY_MIN_ANGLE_DEG || t.iter().any(|&i| touched[i as usize]) {
                 continue;
             }
             // The longest edge (e, e+1), opposite vertex e+2.
@@ -241,7 +242,7 @@ fn collapse_shift(v: &[[f64; 3]], tris: &[Option<[u32; 3]>], star: &[usize], fro
         }
         let moved = t.map(|i| v[if i == from { to } else { i } as usize]);
         let area = plan_area2(moved[0], moved[1], moved[2]);
-        if area <= 0.0 || min_angle_deg(moved[0], moved[1], moved[2]) < MIN_ANGLE_DEG {
+        if area <= 0.0 || min_angle_deg(moved[0], moved[1], moved[2]) < DISPLAY_MIN_ANGLE_DEG {
             return None;
         }
         if contains(moved[0], moved[1], moved[2], [p[0], p[1]]) {
@@ -405,7 +406,7 @@ mod tests {
         let c = clean(&m);
         let (short, angle) = quality(&c.mesh);
         assert!(short >= MIN_EDGE, "shortest edge {short}");
-        assert!(angle >= MIN_ANGLE_DEG, "smallest angle {angle}");
+        assert!(angle >= DISPLAY_MIN_ANGLE_DEG, "smallest angle {angle}");
         assert!(c.collapsed >= 1);
         assert!(c.max_shift <= MAX_SHIFT && surface_shift(&m, &c.mesh) <= MAX_SHIFT);
         // Still an open surface with every triangle counter-clockwise from above.
