@@ -20,10 +20,13 @@ pub struct ColumnSection {
 pub struct Column {
     /// 1-based pier number (columns and rectangular piers share one numbering).
     pub index: u32,
+    /// The column's axis, pointing up through the circle centres; stations are measured along it.
     pub axis: Axis,
+    /// Fitted slices at increasing stations, at least two.
     pub sections: Vec<ColumnSection>,
-    /// Lower and upper end of the solid (may lie beyond the fitted sections).
+    /// Lower end of the solid (may lie below the fitted sections).
     pub bottom: Extent,
+    /// Upper end of the solid, above `bottom` (may lie above the fitted sections).
     pub top: Extent,
 }
 

@@ -11,19 +11,24 @@ pub struct Circle {
     pub z: f64,
     /// Centre (E, N), m.
     pub centre: [f64; 2],
+    /// Radius, m (> 0).
     pub radius: f64,
     /// RMS of the point-to-circle distances of the slice, m.
     pub residual_rms: f64,
+    /// Points of the slice on the circle (the fit's inliers).
     pub points: u64,
 }
 
-/// A cylindrical foundation.
+/// A cylindrical (drum) footing: a horizontal circle per slice between two heights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Footing {
+    /// 1-based footing number (drum and pad footings share one numbering).
     pub index: u32,
+    /// The fitted slices, at least one; a solid of one radius when they agree within the cylinder tolerance.
     pub circles: Vec<Circle>,
-    /// Bottom and top height, m (world).
+    /// Bottom height, m (world).
     pub z_min: f64,
+    /// Top height, m (world), above `z_min`.
     pub z_max: f64,
 }
 

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 pub struct GirderSection {
     /// Distance along the girder axis from the axis start, m.
     pub station: f64,
+    /// IP1–IP9, in that order.
     pub points: [Vertex; 9],
     /// Corner fillet radii in the same order as `points`, m, where fitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -22,7 +23,9 @@ pub struct GirderSection {
 pub struct GirderSegment {
     /// 1-based position along the girder.
     pub index: u32,
+    /// The segment's straight, horizontal axis (along its chord, at the crown); stations are measured along it.
     pub axis: Axis,
+    /// Cross-sections at increasing stations, at least two.
     pub sections: Vec<GirderSection>,
 }
 

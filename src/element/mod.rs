@@ -52,6 +52,7 @@ pub enum VertexStatus {
 pub struct Vertex {
     /// World coordinates, m.
     pub p: World,
+    /// Whether the point was measured or inferred.
     pub status: VertexStatus,
 }
 
@@ -76,13 +77,16 @@ pub enum ExtentSource {
 pub struct Extent {
     /// Station along the element axis, m.
     pub station: f64,
+    /// What the end was found from.
     pub source: ExtentSource,
 }
 
 /// An element axis: a start point and a unit direction in world coordinates; stations are measured along it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Axis {
+    /// Station 0, world.
     pub origin: World,
+    /// Unit direction in which stations increase, world.
     pub direction: [f64; 3],
 }
 
@@ -90,11 +94,17 @@ pub struct Axis {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Geometry {
+    /// A segment of the box girder.
     GirderSegment(GirderSegment),
+    /// A rectangular pier.
     Pier(Pier),
+    /// A circular pier column.
     Column(Column),
+    /// A cylindrical (drum) footing.
     Footing(Footing),
+    /// A rectangular pad footing.
     PadFooting(PadFooting),
+    /// The terrain surface.
     Terrain(Terrain),
 }
 
@@ -102,16 +112,22 @@ pub enum Geometry {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ElementClass {
+    /// Girder segments.
     Girder,
+    /// Piers of either section: rectangular piers and circular columns.
     Pier,
+    /// Footings of either shape: drum and pad footings.
     Foundation,
+    /// The terrain.
     Terrain,
 }
 
 /// A slice left out of a fit, and why.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct DroppedSlice {
+    /// Where the slice lay, m: its station along the element axis, or its height for a slice cut by height.
     pub station: f64,
+    /// Why it was left out, in words.
     pub reason: String,
 }
 
@@ -122,12 +138,15 @@ pub struct FitQuality {
     pub points_used: u64,
     /// RMS distance of those points to their fitted faces, m.
     pub residual_rms: f64,
-    /// Slices tried and kept.
+    /// Slices tried.
     pub slices_total: u32,
+    /// Slices kept, of `slices_total`.
     pub slices_used: u32,
+    /// Slices left out, each with its reason.
     pub dropped: Vec<DroppedSlice>,
     /// Share of vertices flagged inferred, 0–1.
     pub inferred_share: f64,
+    /// What a person should look at, in words (a sparse scan, inferred slices, a varying radius).
     pub warnings: Vec<String>,
 }
 
@@ -138,6 +157,7 @@ pub struct Provenance {
     pub sources: Vec<PathBuf>,
     /// The fitter and the parameters it used.
     pub method: String,
+    /// The fitter's parameters (its configuration), by name.
     pub parameters: serde_json::Map<String, serde_json::Value>,
 }
 
@@ -148,8 +168,11 @@ pub struct ElementDef {
     pub id: String,
     /// Name people recognise ("Girder segment 3", "Pier 2").
     pub name: String,
+    /// What the element is, and its shape.
     pub geometry: Geometry,
+    /// How well it was fitted.
     pub quality: FitQuality,
+    /// Where it came from.
     pub provenance: Provenance,
 }
 
@@ -168,6 +191,7 @@ impl Geometry {
 }
 
 impl ElementDef {
+    /// The class of the element's kind, which its tolerances, statistics, IFC class and group follow.
     pub fn class(&self) -> ElementClass {
         match self.geometry {
             Geometry::GirderSegment(_) => ElementClass::Girder,
@@ -220,6 +244,7 @@ pub struct AlignmentDef {
 /// The content of `elements.json`: a bridge's elements.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ElementSet {
+    /// Layout version, [`SCHEMA_VERSION`]; a file of another version is refused.
     pub schema_version: u32,
     /// Bridge name.
     pub bridge: String,
@@ -227,6 +252,7 @@ pub struct ElementSet {
     pub epsg: u32,
     /// asbuilt version that wrote the file.
     pub tool_version: String,
+    /// The elements, each id once.
     pub elements: Vec<ElementDef>,
     /// The girder alignment fitted with the elements; absent in files written before it was kept here (and
     /// without girder sections), in which case the IFC 4.3 export fits it from the modelled girder.
@@ -235,6 +261,8 @@ pub struct ElementSet {
 }
 
 impl ElementSet {
+    /// The set of `elements` of `bridge`, coordinates in EPSG `epsg` (0: unknown), stamped with this
+    /// layout and tool version; without an alignment.
     pub fn new(bridge: impl Into<String>, epsg: u32, elements: Vec<ElementDef>) -> Self {
         ElementSet {
             schema_version: SCHEMA_VERSION,
@@ -290,6 +318,7 @@ impl ElementSet {
     }
 }
 
+/// Whether every number of `p` is finite.
 fn finite(p: &[f64]) -> bool {
     p.iter().all(|v| v.is_finite())
 }
@@ -302,6 +331,7 @@ fn not_finite(key: String) -> Check {
     Err((key, "not a finite number".to_string()))
 }
 
+/// At least two `what` (sections), their stations increasing.
 fn check_stations(stations: impl Iterator<Item = f64>, what: &str) -> Check {
     let s: Vec<f64> = stations.collect();
     if s.len() < 2 {

@@ -8,13 +8,15 @@ use serde::{Deserialize, Serialize};
 /// A rectangular spread footing: a vertical prism over a plan rectangle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PadFooting {
+    /// 1-based footing number (drum and pad footings share one numbering).
     pub index: u32,
     /// Plan corners (E, N), m, counter-clockwise seen from above.
     pub corners: [[f64; 2]; 4],
     /// Per corner: measured when both of its faces were fitted on points, else inferred.
     pub corner_status: [VertexStatus; 4],
-    /// Bottom and top height, m (world).
+    /// Bottom height, m (world).
     pub z_min: f64,
+    /// Top height, m (world), above `z_min`.
     pub z_max: f64,
 }
 

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 pub struct PierSection {
     /// Height along the pier axis from the axis start, m.
     pub station: f64,
+    /// P1–P4 (the names of their table sheets), in order around the section.
     pub corners: [Vertex; 4],
 }
 
@@ -18,10 +19,13 @@ pub struct PierSection {
 pub struct Pier {
     /// 1-based pier number.
     pub index: u32,
+    /// The pier's axis, pointing up through the section centres; stations are measured along it.
     pub axis: Axis,
+    /// Fitted cross-sections at increasing stations, at least two.
     pub sections: Vec<PierSection>,
-    /// Lower and upper end of the solid (may lie beyond the fitted sections).
+    /// Lower end of the solid (may lie below the fitted sections).
     pub bottom: Extent,
+    /// Upper end of the solid, above `bottom` (may lie above the fitted sections).
     pub top: Extent,
     /// Corner fillet radius per corner (in the order of the section corners), m, where fitted: one radius
     /// per corner over the pier's height (a formwork's rounding does not change along a column).

@@ -7,8 +7,9 @@ use serde::{Deserialize, Serialize};
 /// A terrain surface as a TIN.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Terrain {
+    /// TIN vertices, world.
     pub vertices: Vec<World>,
-    /// Counter-clockwise seen from above.
+    /// Indices into `vertices`, three per triangle, counter-clockwise seen from above.
     pub triangles: Vec<[u32; 3]>,
     /// Per triangle: true where it fills a hole (no scan points: under the bridge, pier shadows).
     pub filled: Vec<bool>,
@@ -17,9 +18,12 @@ pub struct Terrain {
     pub contours: Vec<Contour>,
 }
 
+/// A contour line of the terrain: one polyline at one height.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Contour {
+    /// Height of the line, m (world).
     pub z: f64,
+    /// The polyline's vertices in order along it, world.
     pub points: Vec<World>,
 }
 

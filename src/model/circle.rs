@@ -14,7 +14,9 @@ pub const CIRCLE_SAGITTA: f64 = 1e-4;
 pub struct Cylinder {
     /// Centre of the bottom face.
     pub base: [f64; 3],
+    /// Radius, m.
     pub radius: f64,
+    /// Height of the top face above the base, m.
     pub height: f64,
 }
 

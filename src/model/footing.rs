@@ -8,6 +8,8 @@ use crate::base::loft::Cap;
 use crate::base::mesh::polygon_area;
 use crate::element::{ElementDef, Footing};
 
+/// A drum footing: [`constant_circle`]'s exact cylinder, else its circles (in height order, each with the
+/// vertex count that keeps the widest within the sagitta) lofted from `z_min` to `z_max`.
 pub(super) fn solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
     let r_max = f.circles.iter().map(|c| c.radius).fold(0.0, f64::max);
     let n = circle_vertices(r_max, opts.circle_sagitta);

@@ -16,11 +16,13 @@ pub struct LocalFrame {
 }
 
 impl LocalFrame {
+    /// A world point (projected E, N, H) in local coordinates.
     pub fn to_local(&self, w: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.rotation.sin_cos();
         let d = sub(w, self.origin);
         [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]]
     }
+    /// A local point in world coordinates: the inverse of [`to_local`](Self::to_local).
     pub fn to_world(&self, l: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.rotation.sin_cos();
         [self.origin[0] + c * l[0] - s * l[1], self.origin[1] + s * l[0] + c * l[1], self.origin[2] + l[2]]
@@ -71,6 +73,7 @@ fn girder_heading(g: &Geometry) -> Option<f64> {
     }
 }
 
+/// The world points that span an element, for the frame's origin.
 fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
     match g {
         Geometry::GirderSegment(s) => s.sections.iter().flat_map(|x| x.points.iter().map(|v| v.p)).collect(),
@@ -88,6 +91,7 @@ fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
     }
 }
 
+/// An axis in the local frame, its direction normalised (vertical if it has none).
 pub(super) fn local_axis(a: &Axis, frame: &LocalFrame) -> Axis {
     let d = frame.dir_to_local(a.direction);
     let len = norm(d);

@@ -91,10 +91,13 @@ impl Options {
 /// The modelled bridge in a local frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
+    /// Bridge name.
     pub bridge: String,
     /// EPSG code of the projected coordinates; 0 when unknown.
     pub epsg: u32,
+    /// The frame every solid's coordinates are local to.
     pub frame: LocalFrame,
+    /// One per element, in the order of the element set.
     pub solids: Vec<Solid>,
     /// The girder alignment of the element definitions (world coordinates), when they hold one.
     pub alignment: Option<crate::element::AlignmentDef>,
@@ -105,7 +108,9 @@ pub struct Model {
 pub struct BuildError {
     /// Position in the element set.
     pub element: usize,
+    /// The element's id.
     pub id: String,
+    /// Why its solid could not be built.
     pub reason: String,
 }
 

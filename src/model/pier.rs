@@ -7,6 +7,7 @@ use super::{LocalFrame, Options, Solid};
 use crate::base::loft::Cap;
 use crate::element::{ElementDef, Pier};
 
+/// A rectangular pier: its sections (filleted where asked and fitted) lofted from its bottom extent to its top.
 pub(super) fn solid(e: &ElementDef, p: &Pier, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
     let fitted: Vec<Section> = p
         .sections

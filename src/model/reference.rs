@@ -12,8 +12,11 @@ use crate::element::ElementClass;
 /// One element to compare against.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Element {
+    /// The solid's stable id.
     pub id: String,
+    /// The solid's name people recognise.
     pub name: String,
+    /// The solid's class, which its tolerances and statistics follow.
     pub class: ElementClass,
     /// Closed outward solid, or an upward open surface (terrain), local coordinates.
     pub mesh: Mesh,
@@ -22,8 +25,11 @@ pub struct Element {
 /// The model surfaces in a local frame near the origin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reference {
+    /// Bridge name.
     pub bridge: String,
+    /// The frame the meshes are local to.
     pub frame: LocalFrame,
+    /// One per modelled element.
     pub elements: Vec<Element>,
 }
 

@@ -16,26 +16,35 @@ use crate::element::*;
 pub const MID: [f64; 3] = [512345.6789, 6612345.4321, 267.7];
 /// Bearing of the girder axis from grid East, degrees.
 pub const BEARING_DEG: f64 = 30.0;
+/// Length of the girder axis, m.
 pub const GIRDER_LENGTH: f64 = 130.0;
 /// Segment boundaries along the girder, m.
 pub const SEGMENT_ENDS: [f64; 4] = [0.0, 40.0, 90.0, 130.0];
 /// Section spacing of the sample (a real fit uses 0.5 m; coarser keeps the file small).
 pub const SECTION_SPACING: f64 = 2.5;
+/// Half the deck width, crown to deck edge, m.
 pub const DECK_HALF_WIDTH: f64 = 16.75;
+/// Fall of the deck from the crown to its edges (2.5 %).
 pub const CROSSFALL: f64 = 0.025;
+/// Height of the cantilevers' edge face, m.
 pub const EDGE_FACE: f64 = 0.35;
-/// Half width at the web top (IP2) and cantilever thickness there.
+/// Half width at the web top (IP2), m.
 pub const WEB_TOP_HALF: f64 = 7.5;
+/// Cantilever thickness at the web top (IP2), m.
 pub const CANTILEVER_ROOT: f64 = 0.6;
 /// Web inclination, horizontal per vertical.
 pub const WEB_BATTER: f64 = 1.0 / 6.0;
+/// Girder depth (crown to soffit) at the ends, m.
 pub const DEPTH_END: f64 = 3.2;
+/// Girder depth (crown to soffit) at mid-span, m.
 pub const DEPTH_MID: f64 = 6.7;
 /// Pier plan size: along the girder, across it.
 pub const PIER_SIZE: [f64; 2] = [2.2, 5.9];
 /// Pier centres along the girder, m.
 pub const PIER_STATIONS: [f64; 2] = [62.5, 67.5];
+/// Radius of the cylindrical footing under both piers, m.
 pub const FOOTING_RADIUS: f64 = 5.515;
+/// Bottom and top height of the footing, m (world).
 pub const FOOTING_Z: [f64; 2] = [248.5, 251.0];
 
 /// Unit vectors along the girder and to its left (in plan).

@@ -77,10 +77,13 @@ pub(super) fn line_fit(pts: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
     (my - b * mx, b)
 }
 
+/// The mean of a ring's vertices.
 pub(super) fn centroid(ring: &[[f64; 3]]) -> [f64; 3] {
     mesh::scale(ring.iter().fold([0.0; 3], |s, p| mesh::add(s, *p)), 1.0 / ring.len() as f64)
 }
 
+/// The median (the upper one of an even count) of the positive gaps between consecutive stations; none
+/// without one.
 pub(super) fn median_spacing(stations: impl Iterator<Item = f64>) -> Option<f64> {
     let s: Vec<f64> = stations.collect();
     let mut d: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();

@@ -13,12 +13,23 @@ pub enum Body {
     /// A closed lofted mesh.
     Loft(Mesh),
     /// An exact cylinder; `mesh` is its tessellation (checked like any solid, used by inspection).
-    Cylinder { cylinder: Cylinder, mesh: Mesh },
+    Cylinder {
+        /// The cylinder itself (IFC writes it as an extruded circle profile).
+        cylinder: Cylinder,
+        /// Its closed tessellation.
+        mesh: Mesh,
+    },
     /// An open surface (terrain); `filled` flags triangles that fill scan holes.
-    Surface { mesh: Mesh, filled: Vec<bool> },
+    Surface {
+        /// The TIN, triangles counter-clockwise seen from above.
+        mesh: Mesh,
+        /// Per triangle of `mesh`: whether it fills a hole in the scan.
+        filled: Vec<bool>,
+    },
 }
 
 impl Body {
+    /// The triangles of the body, whatever its shape (a cylinder's tessellation).
     pub fn mesh(&self) -> &Mesh {
         match self {
             Body::Loft(m) | Body::Cylinder { mesh: m, .. } | Body::Surface { mesh: m, .. } => m,
@@ -29,11 +40,13 @@ impl Body {
 /// Quantities computed from the body (m, m², m³).
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct Quantities {
-    /// Along the axis (girder, pier); the diameter for a footing.
+    /// Along the axis for girders, piers and columns; a footing's longer plan extent (a drum's diameter, a
+    /// pad's longer side); 0 for the terrain.
     pub length: f64,
-    /// Footing: diameter across; terrain: none.
+    /// Across a column or footing: its (largest) diameter, a pad's shorter side; none for girders, piers and
+    /// the terrain.
     pub width: Option<f64>,
-    /// Footing height.
+    /// A footing's height, bottom to top; none otherwise.
     pub height: Option<f64>,
     /// Mean cross-section area (volume / length for beams and columns, the base area for footings).
     pub cross_section_area: Option<f64>,
@@ -43,6 +56,7 @@ pub struct Quantities {
     pub outer_surface_area: f64,
     /// Whole surface.
     pub gross_surface_area: f64,
+    /// Enclosed volume; none for the terrain (an open surface).
     pub volume: Option<f64>,
 }
 
@@ -51,13 +65,19 @@ pub struct Quantities {
 pub struct Solid {
     /// The element's stable id (key of derived GUIDs).
     pub id: String,
+    /// The element's name people recognise.
     pub name: String,
+    /// The element's class.
     pub class: ElementClass,
     /// 1-based number within its class.
     pub index: u32,
+    /// Its shape, local coordinates.
     pub body: Body,
+    /// Its quantities, computed from `body`.
     pub quantities: Quantities,
+    /// The definition's fit quality (with a warning added where modelling left triangles out).
     pub quality: FitQuality,
+    /// Where the definition came from.
     pub provenance: Provenance,
     /// Median distance between fitted sections / slices, m (none for terrain).
     pub slice_spacing: Option<f64>,
@@ -88,6 +108,8 @@ pub(super) fn lofted_solid(
     Ok(solid)
 }
 
+/// The solid of element `e` with `body` and its `quantities`, number `index` within its class; no slice
+/// spacing and no rings until the caller sets them.
 pub(super) fn solid_of(e: &ElementDef, index: u32, body: Body, quantities: Quantities) -> Solid {
     Solid {
         id: e.id.clone(),

@@ -5,6 +5,8 @@ use super::{Body, LocalFrame, Quantities, Solid};
 use crate::base::mesh::{Kind, MIN_ANGLE_DEG, Mesh};
 use crate::element::{ElementDef, Terrain};
 
+/// The terrain: its TIN in the local frame, sliver triangles under the mesh check's limit peeled off the
+/// outline (and said so in a warning), as an open surface.
 pub(super) fn solid(e: &ElementDef, t: &Terrain, frame: &LocalFrame) -> Result<Solid, String> {
     let mut mesh =
         Mesh { vertices: t.vertices.iter().map(|p| frame.to_local(*p)).collect(), triangles: t.triangles.clone() };

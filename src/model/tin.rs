@@ -38,9 +38,13 @@ pub fn display_mesh(body: &Body) -> std::borrow::Cow<'_, Mesh> {
 /// What [`clean`] did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cleaned {
+    /// The cleaned TIN (the fitted one when cleaning would have moved the surface too far).
     pub mesh: Mesh,
+    /// Short edges collapsed.
     pub collapsed: usize,
+    /// Sliver edges flipped.
     pub flipped: usize,
+    /// Boundary slivers cut off.
     pub cut: usize,
     /// Largest vertical distance of an original vertex from the new surface, m.
     pub max_shift: f64,
