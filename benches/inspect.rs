@@ -16,7 +16,6 @@
 use asbuilt::PointCloud;
 use asbuilt::base::mesh::Mesh;
 use asbuilt::base::rng::Rng;
-use asbuilt::element::ElementClass;
 use asbuilt::inspect::{self, Element, Reference};
 use asbuilt::model::LocalFrame;
 use asbuilt::synth::{BridgeParams, scene};
@@ -51,13 +50,7 @@ fn subdivide(m: &Mesh) -> Mesh {
 fn model() -> Reference {
     let p = BridgeParams::dade();
     let sc = scene::build(&p, 1, &[]);
-    let class = |name: &str| match name {
-        "girder" => Some(ElementClass::Girder),
-        "foundation" => Some(ElementClass::Foundation),
-        "terrain" => Some(ElementClass::Terrain),
-        n if n.starts_with("pier_") => Some(ElementClass::Pier),
-        _ => None,
-    };
+    let class = asbuilt::synth::accuracy::element_class;
     let mut elements: Vec<Element> = sc
         .elements
         .iter()

@@ -7,8 +7,8 @@
 //! either explains few points (it crosses the faces) or is a huge circle along one flat face (it covers
 //! almost none of its own circumference).
 
+use super::Points;
 use super::pier::{self, Frame2};
-use super::{Points, params};
 use crate::base::robust::{self, P2, Rng};
 use crate::config::PierFit;
 use crate::element::*;
@@ -178,24 +178,9 @@ pub(super) fn fit(pts: &Points, index: u32, cfg: &PierFit) -> std::result::Resul
         inferred_share: inferred as f64 / secs.len() as f64,
         warnings,
     };
-    let top = (pts.world([0.0, 0.0, z1])[2] - axis.origin[2]) / axis.direction[2];
-    Ok(vec![ElementDef {
-        id: format!("pier_{index}"),
-        name: format!("Pier {index}"),
-        geometry: Geometry::Column(Column {
-            index,
-            axis,
-            sections: secs,
-            bottom: Extent { station: 0.0, source: ExtentSource::CloudExtreme },
-            top: Extent { station: top, source: ExtentSource::CloudExtreme },
-        }),
-        quality,
-        provenance: Provenance {
-            sources: Vec::new(),
-            method: "circular column: RANSAC, Kåsa, geometric circle per slice".into(),
-            parameters: params(cfg),
-        },
-    }])
+    let [bottom, top] = pier::cloud_extents(pts, &axis, z1);
+    let geometry = Geometry::Column(Column { index, axis, sections: secs, bottom, top });
+    Ok(vec![pier::pier_def(index, geometry, quality, "circular column: RANSAC, Kåsa, geometric circle per slice", cfg)])
 }
 
 fn median_rms(c: &[SliceCircle]) -> f64 {

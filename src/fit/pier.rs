@@ -195,26 +195,16 @@ impl Fitter for PierFitter<'_> {
                 s
             })
             .collect();
-        let top_w = pts.world([0.0, 0.0, z1]);
-        let top = (top_w[2] - axis.origin[2]) / axis.direction[2];
-        Ok(vec![ElementDef {
-            id: format!("pier_{index}"),
-            name: format!("Pier {index}"),
-            geometry: Geometry::Pier(Pier {
-                index,
-                axis,
-                sections: secs,
-                bottom: Extent { station: 0.0, source: ExtentSource::CloudExtreme },
-                top: Extent { station: top, source: ExtentSource::CloudExtreme },
-                fillet_radii: radii.filter(|_| cfg.fillets),
-            }),
-            quality: q,
-            provenance: Provenance {
-                sources: Vec::new(),
-                method: "rectangular pier: 4 robust face lines per slice".into(),
-                parameters: super::params(cfg),
-            },
-        }])
+        let [bottom, top] = cloud_extents(pts, &axis, z1);
+        let geometry = Geometry::Pier(Pier {
+            index,
+            axis,
+            sections: secs,
+            bottom,
+            top,
+            fillet_radii: radii.filter(|_| cfg.fillets),
+        });
+        Ok(vec![pier_def(index, geometry, q, "rectangular pier: 4 robust face lines per slice", cfg)])
     }
 }
 
@@ -514,5 +504,27 @@ fn soffit_above(soffits: &[[World; 2]], c: [f64; 3]) -> Option<f64> {
         (Some((da, za)), Some((db, zb))) if da + db > 1e-9 => Some(za + (zb - za) * da / (da + db)),
         (Some((d, z)), _) | (_, Some((d, z))) if d <= 1.0 => Some(z),
         _ => None,
+    }
+}
+
+/// A standing element's extents along `axis` as its cloud gives them: from the axis origin (the
+/// cloud's foot) to the cloud's top at local height `z1`. [`attach_extents`] later replaces each with the
+/// soffit, footing or terrain the element meets.
+pub(super) fn cloud_extents(pts: &Points, axis: &Axis, z1: f64) -> [Extent; 2] {
+    let top = (pts.world([0.0, 0.0, z1])[2] - axis.origin[2]) / axis.direction[2];
+    [
+        Extent { station: 0.0, source: ExtentSource::CloudExtreme },
+        Extent { station: top, source: ExtentSource::CloudExtreme },
+    ]
+}
+
+/// The definition of pier number `index` (rectangular or a column: the same numbering and names).
+pub(super) fn pier_def(index: u32, geometry: Geometry, quality: FitQuality, method: &str, cfg: &PierFit) -> ElementDef {
+    ElementDef {
+        id: format!("pier_{index}"),
+        name: format!("Pier {index}"),
+        geometry,
+        quality,
+        provenance: Provenance { sources: Vec::new(), method: method.into(), parameters: super::params(cfg) },
     }
 }

@@ -103,6 +103,12 @@ fn spacing(class: ElementClass) -> f64 {
 }
 
 /// Class and truth label of a truth mesh by its element name.
+/// The class of a truth element by its name (`girder`, `pier_K`, `foundation`, `foundation_K`,
+/// `terrain`); `None` for clutter meshes (railings, lamp posts, vegetation, vehicles).
+pub fn element_class(name: &str) -> Option<ElementClass> {
+    class_of(name).map(|c| c.0)
+}
+
 fn class_of(name: &str) -> Option<(ElementClass, u8)> {
     let code = label::code_of(name)?;
     let class = match code {

@@ -138,13 +138,7 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
     let opts = SynthOptions { preset: Preset::Small, angular_step_deg: Some(0.4), ..SynthOptions::default() };
     let s = synth::generate(&opts).unwrap();
     let pl = s.truth.placement;
-    let structural = |name: &str| match name {
-        "girder" => Some(ElementClass::Girder),
-        "foundation" => Some(ElementClass::Foundation),
-        "terrain" => Some(ElementClass::Terrain),
-        n if n.starts_with("pier_") => Some(ElementClass::Pier),
-        _ => None,
-    };
+    let structural = synth::accuracy::element_class;
     let elements: Vec<Element> = s
         .meshes
         .iter()
@@ -465,13 +459,7 @@ fn ground_classified_scans_are_not_split_by_label() {
 
 /// The truth surfaces of a synthetic survey (as scanned: with any settled pier moved) as the reference.
 fn truth_reference(s: &synth::Synthetic) -> Reference {
-    let class = |name: &str| match name {
-        "girder" => Some(ElementClass::Girder),
-        "foundation" => Some(ElementClass::Foundation),
-        "terrain" => Some(ElementClass::Terrain),
-        n if n.starts_with("pier_") => Some(ElementClass::Pier),
-        _ => None,
-    };
+    let class = synth::accuracy::element_class;
     let elements = s
         .meshes
         .iter()
