@@ -21,7 +21,7 @@
 //! modelled girder at export ([`Alignment::fit`]).
 
 use crate::base::robust::{geometric_circle, kasa, tls_line};
-use crate::element::{AlignmentDef, ElementSet, Geometry, HorizontalSegment, VerticalKnot};
+use crate::element::{AlignmentDef, ElementSet, HorizontalSegment, VerticalKnot};
 use crate::model::{LocalFrame, Solid};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
@@ -443,14 +443,7 @@ impl Alignment {
 /// fit runs in a frame at the whole metre nearest the first section point, so the projected coordinates'
 /// magnitude costs no precision in the circle fits.
 pub fn fit_elements(set: &ElementSet) -> Option<AlignmentDef> {
-    let mut girder: Vec<_> = set
-        .elements
-        .iter()
-        .filter_map(|e| match &e.geometry {
-            Geometry::GirderSegment(g) => Some(g),
-            _ => None,
-        })
-        .collect();
+    let mut girder: Vec<_> = set.elements.iter().filter_map(|e| e.geometry.girder_segment()).collect();
     girder.sort_by_key(|g| g.index);
     let origin = girder.iter().find_map(|g| g.sections.first())?.points[0].p.map(f64::round);
     let rings: Vec<Vec<Vec<[f64; 3]>>> = girder

@@ -410,7 +410,9 @@ fn describe(
     let region = match el.class {
         ElementClass::Girder => format!("{face}, chainage {:.1}–{:.1} m", lo[0] - emin[0], hi[0] - emin[0]),
         ElementClass::Terrain => format!("x {:.1}–{:.1} m, y {:.1}–{:.1} m", lo[0], hi[0], lo[1], hi[1]),
-        _ => format!("{face}, {:.1}–{:.1} m above its base", lo[2] - emin[2], hi[2] - emin[2]),
+        ElementClass::Pier | ElementClass::Foundation => {
+            format!("{face}, {:.1}–{:.1} m above its base", lo[2] - emin[2], hi[2] - emin[2])
+        }
     };
     // Segmentation is unsure where the region comes within a cell of another element.
     let mut notes = Vec::new();

@@ -5,7 +5,7 @@
 use super::report::{Gap, SectionReport};
 use super::{Deviations, Reference, primary, stats};
 use crate::cloud::PointCloud;
-use crate::element::{ElementClass, ElementSet, Geometry};
+use crate::element::{ElementClass, ElementSet};
 use serde::{Deserialize, Serialize};
 
 /// Largest gaps listed per section.
@@ -77,14 +77,8 @@ const TANGENT_BASE: f64 = 10.0;
 fn centre_line(set: &ElementSet) -> Vec<(f64, [f64; 3])> {
     // Segments of the girder the first segment belongs to: ids `<girder>_segment_<k>`.
     let girder_of = |id: &str| id.rsplit_once("_segment_").map(|(g, _)| g.to_string());
-    let mut segs: Vec<(&str, &crate::element::GirderSegment)> = set
-        .elements
-        .iter()
-        .filter_map(|e| match &e.geometry {
-            Geometry::GirderSegment(g) => Some((e.id.as_str(), g)),
-            _ => None,
-        })
-        .collect();
+    let mut segs: Vec<(&str, &crate::element::GirderSegment)> =
+        set.elements.iter().filter_map(|e| e.geometry.girder_segment().map(|g| (e.id.as_str(), g))).collect();
     let Some(first) = segs.iter().min_by_key(|(id, g)| (girder_of(id), g.index)).map(|(id, _)| girder_of(id)) else {
         return Vec::new();
     };
@@ -180,6 +174,7 @@ pub fn compare(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::element::Geometry;
     use crate::model::sample;
 
     #[test]
