@@ -8,7 +8,9 @@
 //!   foundation, largest ≤ 30 mm; terrain RMS ≤ 30 mm);
 //! - the time to fit all elements of a ≈5 M-point scan (issue 4: under 10 s).
 //!
-//! `cargo bench --bench accuracy` runs all scenes; `cargo bench --bench accuracy -- 2` only scene 2.
+//! `cargo bench --bench accuracy` runs all scenes; `cargo bench --bench accuracy -- 2` only scene 2;
+//! `cargo bench --bench accuracy -- layouts` the layout presets (three-span, viaduct, mixed4) on three seeds
+//! each instead (issue 16): element kinds against the truth's, and each class's exposed-surface errors.
 //! With `ASBUILT_BENCH_OUT=DIR` the fitted elements are written as DIR/scene_K_elements.json.
 //! Girder and pier fillet radii are fitted and modelled (the truth's corners are rounded with the scene's radius).
 
@@ -46,6 +48,9 @@ fn main() {
     let mut cfg = Fit::default();
     cfg.girder.fillets = true;
     cfg.pier.fillets = true;
+    if std::env::args().any(|a| a == "layouts") {
+        return layouts(&cfg);
+    }
     for (k, sc) in SCENES.iter().enumerate().filter(|(k, _)| only.is_none_or(|o| o == k + 1)) {
         let opts = SynthOptions {
             preset: Preset::Dade,
@@ -98,6 +103,62 @@ fn main() {
                 )
             };
             println!("  surface  {:<13} observed {} | unobserved {}", e.name, part(&e.observed), part(&e.unobserved));
+        }
+    }
+}
+
+/// Observed ; unobserved RMS / max of one score, mm (a table cell).
+fn brief(e: &accuracy::SurfaceError) -> String {
+    let part = |s: &accuracy::Stats| {
+        if s.samples == 0 { "–".to_string() } else { format!("{:.2} / {:.1}", s.rms_mm, s.max_mm) }
+    };
+    format!("{} ; {}", part(&e.observed), part(&e.unobserved))
+}
+
+/// The layout presets on seeds 1–3 at 1 M points: fitted element kinds against the truth's (rectangular
+/// piers, columns, drum footings, pads) and per class, observed | unobserved RMS / max in mm.
+fn layouts(cfg: &Fit) {
+    use asbuilt::element::Geometry;
+    use synth::truth::{FootingShape, PierShape};
+    println!("| preset | seed | kinds fitted / truth | girder | piers | footings | terrain |");
+    println!("|---|---|---|---|---|---|---|");
+    for preset in [Preset::ThreeSpan, Preset::Viaduct, Preset::Mixed4] {
+        for seed in 1..=3 {
+            let opts = SynthOptions { preset, seed, points: Some(1_000_000), ..SynthOptions::default() };
+            let s = synth::generate(&opts).expect("synth");
+            let set = ElementSet::new("layout", 0, fit::fit_named(&s.segmented, cfg).expect("fit"));
+            let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
+            let mut got = [0usize; 4];
+            for e in &set.elements {
+                match &e.geometry {
+                    Geometry::Pier(_) => got[0] += 1,
+                    Geometry::Column(_) => got[1] += 1,
+                    Geometry::Footing(_) => got[2] += 1,
+                    Geometry::PadFooting(_) => got[3] += 1,
+                    Geometry::GirderSegment(_) | Geometry::Terrain(_) => {}
+                }
+            }
+            let t = &s.truth;
+            let footings = t.all_footings();
+            let want = [
+                t.piers.iter().filter(|p| p.shape == PierShape::Rectangle).count(),
+                t.piers.iter().filter(|p| p.shape == PierShape::Circle).count(),
+                footings.iter().filter(|f| matches!(f.shape, FootingShape::Cylinder { .. })).count(),
+                footings.iter().filter(|f| matches!(f.shape, FootingShape::Rectangle { .. })).count(),
+            ];
+            let a = accuracy::surface_errors(&m, &s);
+            let class = |c| a.class(c).map_or("–".to_string(), brief);
+            use asbuilt::element::ElementClass as C;
+            println!(
+                "| {preset:?} | {seed} | {got:?} / {want:?} | {} | {} | {} | {} |",
+                class(C::Girder),
+                class(C::Pier),
+                class(C::Foundation),
+                class(C::Terrain)
+            );
+            for e in a.elements.iter().filter(|e| e.class == C::Pier) {
+                eprintln!("  {preset:?} seed {seed} {:<10} {}", e.name, brief(e));
+            }
         }
     }
 }
