@@ -31,6 +31,20 @@ pub enum Kind {
     Surface,
 }
 
+/// Height at plan point `xy` of the triangle `a b c` (any orientation), if `xy` lies in its plan
+/// projection (with a 1e-9 barycentric tolerance, so a point on a shared edge finds either triangle);
+/// `None` outside or for a triangle degenerate in plan.
+pub fn height_in_triangle(a: [f64; 3], b: [f64; 3], c: [f64; 3], xy: [f64; 2]) -> Option<f64> {
+    let det = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1]);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let l1 = ((b[1] - c[1]) * (xy[0] - c[0]) + (c[0] - b[0]) * (xy[1] - c[1])) / det;
+    let l2 = ((c[1] - a[1]) * (xy[0] - c[0]) + (a[0] - c[0]) * (xy[1] - c[1])) / det;
+    let l3 = 1.0 - l1 - l2;
+    (l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9).then(|| l1 * a[2] + l2 * b[2] + l3 * c[2])
+}
+
 /// `a − b`.
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]

@@ -548,14 +548,6 @@ fn chain_segments(segs: &[[(u32, u32); 2]]) -> Vec<Vec<(u32, u32)>> {
 pub fn height_at(t: &Terrain, xy: [f64; 2]) -> Option<f64> {
     t.triangles.iter().find_map(|tri| {
         let [a, b, c] = tri.map(|i| t.vertices.get(i as usize).copied());
-        let (a, b, c) = (a?, b?, c?);
-        let det = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1]);
-        if det.abs() < 1e-12 {
-            return None;
-        }
-        let l1 = ((b[1] - c[1]) * (xy[0] - c[0]) + (c[0] - b[0]) * (xy[1] - c[1])) / det;
-        let l2 = ((c[1] - a[1]) * (xy[0] - c[0]) + (a[0] - c[0]) * (xy[1] - c[1])) / det;
-        let l3 = 1.0 - l1 - l2;
-        (l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9).then(|| l1 * a[2] + l2 * b[2] + l3 * c[2])
+        crate::base::mesh::height_in_triangle(a?, b?, c?, xy)
     })
 }

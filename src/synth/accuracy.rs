@@ -176,14 +176,8 @@ impl<'a> Ground<'a> {
         let key = [(x / self.cell).floor() as i64, (y / self.cell).floor() as i64];
         self.buckets.get(&key)?.iter().find_map(|&k| {
             let [a, b, c] = self.mesh.triangles[k as usize].map(|i| self.mesh.vertices[i as usize]);
-            let det = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
-            if det.abs() < 1e-12 {
-                return None;
-            }
-            let l1 = ((b.y - c.y) * (x - c.x) + (c.x - b.x) * (y - c.y)) / det;
-            let l2 = ((c.y - a.y) * (x - c.x) + (a.x - c.x) * (y - c.y)) / det;
-            let l3 = 1.0 - l1 - l2;
-            (l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9).then(|| l1 * a.z + l2 * b.z + l3 * c.z)
+            let v = |p: super::V3| [p.x, p.y, p.z];
+            crate::base::mesh::height_in_triangle(v(a), v(b), v(c), [x, y])
         })
     }
 }
