@@ -118,8 +118,6 @@ fn brief(e: &accuracy::SurfaceError) -> String {
 /// The layout presets on seeds 1–3 at 1 M points: fitted element kinds against the truth's (rectangular
 /// piers, columns, drum footings, pads) and per class, observed | unobserved RMS / max in mm.
 fn layouts(cfg: &Fit) {
-    use asbuilt::element::Geometry;
-    use synth::truth::{FootingShape, PierShape};
     println!("| preset | seed | kinds fitted / truth | girder | piers | footings | terrain |");
     println!("|---|---|---|---|---|---|---|");
     for preset in [Preset::ThreeSpan, Preset::Viaduct, Preset::Mixed4] {
@@ -128,24 +126,7 @@ fn layouts(cfg: &Fit) {
             let s = synth::generate(&opts).expect("synth");
             let set = ElementSet::new("layout", 0, fit::fit_named(&s.segmented, cfg).expect("fit"));
             let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
-            let mut got = [0usize; 4];
-            for e in &set.elements {
-                match &e.geometry {
-                    Geometry::Pier(_) => got[0] += 1,
-                    Geometry::Column(_) => got[1] += 1,
-                    Geometry::Footing(_) => got[2] += 1,
-                    Geometry::PadFooting(_) => got[3] += 1,
-                    Geometry::GirderSegment(_) | Geometry::Terrain(_) => {}
-                }
-            }
-            let t = &s.truth;
-            let footings = t.all_footings();
-            let want = [
-                t.piers.iter().filter(|p| p.shape == PierShape::Rectangle).count(),
-                t.piers.iter().filter(|p| p.shape == PierShape::Circle).count(),
-                footings.iter().filter(|f| matches!(f.shape, FootingShape::Cylinder { .. })).count(),
-                footings.iter().filter(|f| matches!(f.shape, FootingShape::Rectangle { .. })).count(),
-            ];
+            let (got, want) = (compare::fitted_kinds(&set), compare::truth_kinds(&s.truth));
             let a = accuracy::surface_errors(&m, &s);
             let class = |c| a.class(c).map_or("–".to_string(), brief);
             use asbuilt::element::ElementClass as C;

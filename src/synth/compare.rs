@@ -270,6 +270,37 @@ fn footing_geometry(index: u32, f: &FootingTruth) -> Geometry {
     }
 }
 
+/// How many elements of each structural kind: rectangular piers, circular columns, drum footings and
+/// pad footings, in that order. Segmentation and fitting must tell each kind from the points alone, so
+/// the fitted counts are compared with the truth's ([`truth_kinds`]).
+pub type KindCounts = [usize; 4];
+
+/// The kind counts of a fitted element set.
+pub fn fitted_kinds(set: &ElementSet) -> KindCounts {
+    let mut k = [0; 4];
+    for e in &set.elements {
+        match &e.geometry {
+            Geometry::Pier(_) => k[0] += 1,
+            Geometry::Column(_) => k[1] += 1,
+            Geometry::Footing(_) => k[2] += 1,
+            Geometry::PadFooting(_) => k[3] += 1,
+            Geometry::GirderSegment(_) | Geometry::Terrain(_) => {}
+        }
+    }
+    k
+}
+
+/// The kind counts of the truth.
+pub fn truth_kinds(t: &Truth) -> KindCounts {
+    let footings = t.all_footings();
+    [
+        t.piers.iter().filter(|p| p.shape == PierShape::Rectangle).count(),
+        t.piers.iter().filter(|p| p.shape == PierShape::Circle).count(),
+        footings.iter().filter(|f| matches!(f.shape, FootingShape::Cylinder { .. })).count(),
+        footings.iter().filter(|f| matches!(f.shape, FootingShape::Rectangle { .. })).count(),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -159,22 +159,6 @@ fn a_sparse_scan_still_gives_every_pier_with_warnings() {
     }
 }
 
-/// Element kinds of a fitted set: (rectangular piers, columns, cylindrical footings, pad footings).
-fn kinds(set: &ElementSet) -> [usize; 4] {
-    use asbuilt::element::Geometry;
-    let mut k = [0; 4];
-    for e in &set.elements {
-        match &e.geometry {
-            Geometry::Pier(_) => k[0] += 1,
-            Geometry::Column(_) => k[1] += 1,
-            Geometry::Footing(_) => k[2] += 1,
-            Geometry::PadFooting(_) => k[3] += 1,
-            Geometry::GirderSegment(_) | Geometry::Terrain(_) => {}
-        }
-    }
-    k
-}
-
 /// A layout preset or a random layout, fitted from its hand-segmented clouds: every pier and footing
 /// of the kind the truth has, and the model within the issue-16 targets on the exposed truth surfaces.
 fn check_layout(opts: SynthOptions, what: &str) {
@@ -182,19 +166,17 @@ fn check_layout(opts: SynthOptions, what: &str) {
     let cfg = Fit::default();
     let set = ElementSet::new(what, 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
     let m = model::build(&set, &model::Options::default()).expect("model");
-    use synth::truth::FootingShape;
     let truth = &s.truth;
-    let want = [
-        truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Rectangle).count(),
-        truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Circle).count(),
-        truth.all_footings().iter().filter(|f| matches!(f.shape, FootingShape::Cylinder { .. })).count(),
-        truth.all_footings().iter().filter(|f| matches!(f.shape, FootingShape::Rectangle { .. })).count(),
-    ];
+    let want = synth::compare::truth_kinds(truth);
     let a = accuracy::surface_errors(&m, &s);
     for e in a.elements.iter().chain(&a.classes) {
         eprintln!("{what}: {}", describe(e));
     }
-    assert_eq!(kinds(&set), want, "{what}: [rectangular piers, columns, cylinders, pads] fitted vs truth");
+    assert_eq!(
+        synth::compare::fitted_kinds(&set),
+        want,
+        "{what}: [rectangular piers, columns, cylinders, pads] fitted vs truth"
+    );
     // Columns and footings meet the issue-16 targets already; rectangular end piers whose outer face no
     // station sees, the girder over mixed4's supports and the terrain do not yet (see issue 16's notes).
     let columns: Vec<&str> =
