@@ -69,9 +69,9 @@ pub(super) fn is_round(slices: &[Vec<P2>], seed: u64) -> bool {
     2 * round >= picks
 }
 
-/// Consecutive slices joined, bottom up, until each slab holds at least `min` points (a last short slab
-/// is left out). A slice that holds enough stays alone, so a well-seen element
-/// is judged slice by slice as before.
+/// Consecutive slices joined, bottom up, until each slab holds at least `min` points; a last short slab
+/// is left out. A slice that holds enough on its own, with no short slice pending below it, stays alone,
+/// so a well-seen element is judged slice by slice as before.
 fn pooled(slices: &[Vec<P2>], min: usize) -> Vec<Vec<P2>> {
     let mut out: Vec<Vec<P2>> = Vec::new();
     let mut open: Vec<P2> = Vec::new();

@@ -47,7 +47,12 @@ fn check(opts: SynthOptions) {
         assert!(e.all.samples > 1000 && e.all.missing == 0, "{}", describe(e));
         match e.class {
             ElementClass::Terrain => assert!(e.all.rms_mm <= 30.0, "{}", describe(e)),
-            _ => assert!(e.observed.rms_mm <= 5.0 && e.observed.max_mm <= 30.0, "{}", describe(e)),
+            // Unobserved structure is held to issue 22's 10 mm too (measured 0.2–1.0 mm on both scenes).
+            _ => assert!(
+                e.observed.rms_mm <= 5.0 && e.observed.max_mm <= 30.0 && e.unobserved.rms_mm <= 10.0,
+                "{}",
+                describe(e)
+            ),
         }
     }
 }
