@@ -71,7 +71,8 @@ fn main() {
                 .expect("write elements");
         }
         let t = Instant::now();
-        let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
+        let m = model::build(&set, &model::ModelOptions { fillets: true, ..model::ModelOptions::default() })
+            .expect("model");
         let model_s = t.elapsed().as_secs_f64();
         println!(
             "scene {}: seed {} bearing {}° fillet r {} m{}{}: {} points, fit {fit_s:.2} s on {} threads, model {model_s:.2} s",
@@ -125,7 +126,8 @@ fn layouts(cfg: &Fit) {
             let opts = SynthOptions { preset, seed, points: Some(1_000_000), ..SynthOptions::default() };
             let s = synth::generate(&opts).expect("synth");
             let set = ElementSet::new("layout", 0, fit::fit_named(&s.segmented, cfg).expect("fit"));
-            let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
+            let m = model::build(&set, &model::ModelOptions { fillets: true, ..model::ModelOptions::default() })
+                .expect("model");
             let (got, want) = (compare::fitted_kinds(&set), compare::truth_kinds(&s.truth));
             let a = accuracy::surface_errors(&m, &s);
             let class = |c| a.class(c).map_or("–".to_string(), brief);

@@ -16,7 +16,7 @@
 use asbuilt::PointCloud;
 use asbuilt::base::mesh::Mesh;
 use asbuilt::base::rng::Rng;
-use asbuilt::inspect::{self, Element, Reference};
+use asbuilt::inspect::{self, Reference, ReferenceSolid};
 use asbuilt::model::LocalFrame;
 use asbuilt::synth::{BridgeParams, scene};
 use rayon::prelude::*;
@@ -51,7 +51,7 @@ fn model() -> Reference {
     let p = BridgeParams::dade();
     let sc = scene::build(&p, 1, &[]);
     let class = asbuilt::synth::accuracy::element_class;
-    let mut elements: Vec<Element> = sc
+    let mut elements: Vec<ReferenceSolid> = sc
         .elements
         .iter()
         .filter_map(|e| {
@@ -60,12 +60,12 @@ fn model() -> Reference {
                 vertices: e.mesh.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(),
                 triangles: e.mesh.triangles.clone(),
             };
-            Some(Element { id: e.name.clone(), name: e.name.clone(), class: c, mesh })
+            Some(ReferenceSolid { id: e.name.clone(), name: e.name.clone(), class: c, mesh })
         })
         .collect();
     // Split the element with the fewest triangles per square metre first, until there are enough.
     while elements.iter().map(|e| e.mesh.triangles.len()).sum::<usize>() < MIN_TRIANGLES {
-        let density = |e: &Element| e.mesh.triangles.len() as f64 / e.mesh.area().max(1e-9);
+        let density = |e: &ReferenceSolid| e.mesh.triangles.len() as f64 / e.mesh.area().max(1e-9);
         let Some(e) = elements.iter_mut().min_by(|a, b| density(a).total_cmp(&density(b))) else { break };
         e.mesh = subdivide(&e.mesh);
     }

@@ -157,7 +157,7 @@ fn run_segmented_with(
 
     let model = stage(&mut stages, "model", || {
         let mut m =
-            model::build(&set, &model::Options::from_config(cfg)).map_err(|e| e.at(&out.join("elements.json")))?;
+            model::build(&set, &model::ModelOptions::from_config(cfg)).map_err(|e| e.at(&out.join("elements.json")))?;
         m.epsg = cfg.project.epsg;
         let volume: f64 = m.solids.iter().filter_map(|s| s.quantities.volume).sum();
         let summary = format!("{} solids, {volume:.1} m³", m.solids.len());
@@ -169,10 +169,10 @@ fn run_segmented_with(
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
         cfg.findings.check().map_err(crate::Error::Usage)?;
-        let opts = crate::inspect::Options {
+        let opts = crate::inspect::InspectOptions {
             tolerances: cfg.tolerances.clone(),
             findings: cfg.findings.clone(),
-            ..crate::inspect::Options::default()
+            ..crate::inspect::InspectOptions::default()
         };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
@@ -194,9 +194,9 @@ fn run_segmented_with(
 
     let outputs = model_outputs(cfg, out);
     stage(&mut stages, "export", || {
-        let options = ifc::Options {
+        let options = ifc::ExportOptions {
             deviations: deviations(&inspection, &cfg.tolerances.class),
-            ..ifc::Options::from_config(cfg, "elements.json", false)
+            ..ifc::ExportOptions::from_config(cfg, "elements.json", false)
         };
         for (format, schema, path) in &outputs {
             let container = match format {

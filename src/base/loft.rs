@@ -224,7 +224,7 @@ pub fn can_fillet(ring: &[[f64; 3]], j: usize, radius: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::base::mesh::{Kind, polygon_area};
+    use crate::base::mesh::{Topology, polygon_area};
 
     fn square(z: f64, a: f64) -> Vec<[f64; 3]> {
         vec![[0.0, 0.0, z], [a, 0.0, z], [a, a, z], [0.0, a, z]]
@@ -233,7 +233,7 @@ mod tests {
     #[test]
     fn box_loft_is_exact_and_clean() {
         let m = loft(&[square(0.0, 2.0), square(1.5, 2.0), square(4.0, 2.0)], Cap::EarClip).unwrap();
-        assert_eq!(m.check(Kind::Solid), Ok(()));
+        assert_eq!(m.check(Topology::Solid), Ok(()));
         assert!((m.volume() - 16.0).abs() < 1e-12);
         assert!((m.area() - (2.0 * 4.0 + 4.0 * 8.0)).abs() < 1e-12);
         // Reversed ring order gives the same outward solid.

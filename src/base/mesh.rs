@@ -22,9 +22,9 @@ pub struct Mesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
-/// What a mesh must be.
+/// What a mesh must be, topologically: a closed solid or an open surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
+pub enum Topology {
     /// A closed solid: every edge shared by exactly two triangles in opposite directions, positive volume.
     Solid,
     /// An open surface (terrain): every edge in at most two triangles, consistently oriented, normals up.
@@ -168,7 +168,7 @@ impl Mesh {
     }
 
     /// Checks the mesh is fit to be written; the error says what is wrong and where.
-    pub fn check(&self, kind: Kind) -> std::result::Result<(), String> {
+    pub fn check(&self, kind: Topology) -> std::result::Result<(), String> {
         if self.triangles.is_empty() {
             return Err("mesh has no triangles".into());
         }
@@ -183,8 +183,10 @@ impl Mesh {
         self.check_triangles()?;
         self.check_edges(kind)?;
         match kind {
-            Kind::Solid if self.volume() <= 0.0 => Err(format!("solid is inside out (volume {:.6} m³)", self.volume())),
-            Kind::Surface => self.check_upward(),
+            Topology::Solid if self.volume() <= 0.0 => {
+                Err(format!("solid is inside out (volume {:.6} m³)", self.volume()))
+            }
+            Topology::Surface => self.check_upward(),
             _ => Ok(()),
         }
     }
@@ -222,7 +224,7 @@ impl Mesh {
 
     /// Every directed edge at most once (consistent orientation, manifold); for a solid every edge also in
     /// the opposite direction (closed).
-    fn check_edges(&self, kind: Kind) -> std::result::Result<(), String> {
+    fn check_edges(&self, kind: Topology) -> std::result::Result<(), String> {
         let mut directed: HashMap<(u32, u32), usize> = HashMap::with_capacity(self.triangles.len() * 3);
         for (k, t) in self.triangles.iter().enumerate() {
             for e in 0..3 {
@@ -235,7 +237,7 @@ impl Mesh {
                 }
             }
         }
-        if kind == Kind::Solid
+        if kind == Topology::Solid
             && let Some(((a, b), k)) = directed.iter().find(|(e, _)| !directed.contains_key(&(e.1, e.0)))
         {
             return Err(format!("edge {a}–{b} of triangle {k} is on an open boundary: the solid is not closed"));
@@ -281,30 +283,30 @@ mod tests {
         let m = cuboid();
         assert!((m.volume() - 24.0).abs() < 1e-12);
         assert!((m.area() - 2.0 * (6.0 + 8.0 + 12.0)).abs() < 1e-12);
-        assert_eq!(m.check(Kind::Solid), Ok(()));
+        assert_eq!(m.check(Topology::Solid), Ok(()));
     }
 
     #[test]
     fn defects_are_named() {
         let mut m = cuboid();
         m.flip();
-        assert!(m.check(Kind::Solid).unwrap_err().starts_with("solid is inside out"));
+        assert!(m.check(Topology::Solid).unwrap_err().starts_with("solid is inside out"));
         let mut m = cuboid();
         m.triangles[0].swap(1, 2);
-        assert!(m.check(Kind::Solid).unwrap_err().contains("not consistently oriented"));
+        assert!(m.check(Topology::Solid).unwrap_err().contains("not consistently oriented"));
         let mut m = cuboid();
         m.triangles.pop();
-        assert!(m.check(Kind::Solid).unwrap_err().contains("the solid is not closed"));
+        assert!(m.check(Topology::Solid).unwrap_err().contains("the solid is not closed"));
         let mut m = cuboid();
         m.vertices.push([2.0, 3.0, 4.0]);
-        assert_eq!(m.check(Kind::Solid).unwrap_err(), "vertices 6 and 8 are the same point [2.0, 3.0, 4.0]");
+        assert_eq!(m.check(Topology::Solid).unwrap_err(), "vertices 6 and 8 are the same point [2.0, 3.0, 4.0]");
         let mut m = cuboid();
         m.triangles[0] = [0, 0, 2];
-        assert_eq!(m.check(Kind::Solid).unwrap_err(), "triangle 0 repeats a vertex [0, 0, 2]");
+        assert_eq!(m.check(Topology::Solid).unwrap_err(), "triangle 0 repeats a vertex [0, 0, 2]");
         let mut m = cuboid();
         let t = m.triangles[0];
         m.triangles.push([t[1], t[2], t[0]]);
-        assert!(m.check(Kind::Solid).unwrap_err().contains("triangles 0 and 12 are the same"));
+        assert!(m.check(Topology::Solid).unwrap_err().contains("triangles 0 and 12 are the same"));
     }
 
     #[test]
@@ -325,14 +327,14 @@ mod tests {
     fn slivers_are_refused() {
         let m =
             Mesh { vertices: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [5.0, 0.02, 0.0]], triangles: vec![[0, 1, 2]] };
-        let e = m.check(Kind::Surface).unwrap_err();
+        let e = m.check(Topology::Surface).unwrap_err();
         assert!(e.starts_with("triangle 0 is a sliver (smallest angle 0.229°"), "{e}");
         let ok =
             Mesh { vertices: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [5.0, 0.05, 0.0]], triangles: vec![[0, 1, 2]] };
-        assert_eq!(ok.check(Kind::Surface), Ok(()));
+        assert_eq!(ok.check(Topology::Surface), Ok(()));
         let mut down = ok.clone();
         down.flip();
-        assert!(down.check(Kind::Surface).unwrap_err().contains("faces down"));
+        assert!(down.check(Topology::Surface).unwrap_err().contains("faces down"));
     }
 
     #[test]

@@ -53,7 +53,7 @@ struct Row {
 }
 
 #[derive(Serialize)]
-struct Report {
+struct BenchReport {
     points: usize,
     files: Vec<(String, u64)>,
     rows: Vec<Row>,
@@ -146,7 +146,7 @@ pub fn run(a: Args) -> Result<()> {
         missing = miss;
     }
     let ratios = ratios(&rows);
-    let report = Report {
+    let report = BenchReport {
         points: a.points,
         files: files.iter().map(|f| (f.display().to_string(), size(f))).collect(),
         rows,

@@ -5,7 +5,7 @@ use asbuilt::base::atomic;
 use asbuilt::element::ElementSet;
 use asbuilt::export::ModelFormat as Format;
 use asbuilt::ifc;
-use asbuilt::model::{self, Options};
+use asbuilt::model::{self, ModelOptions};
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -81,8 +81,8 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
             a.elements.display()
         );
     }
-    let base = Options::from_config(&cfg);
-    let opts = Options {
+    let base = ModelOptions::from_config(&cfg);
+    let opts = ModelOptions {
         smooth_crown: a.smooth_crown,
         fillets: a.fillets || base.fillets,
         align_to_girder: a.align_to_girder,
@@ -93,7 +93,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     if model.epsg == 0 {
         eprintln!("{}", ifc::no_crs_warning());
     }
-    let options = ifc::Options::from_config(&cfg, file_name(&a.elements), a.stamp_time);
+    let options = ifc::ExportOptions::from_config(&cfg, file_name(&a.elements), a.stamp_time);
     for (format, path) in &formats {
         format.exporter_in(&options, a.schema).export(&model, path)?;
     }

@@ -1,8 +1,9 @@
 //! `asbuilt fit`: element points → element definitions (`elements.json`).
 
 use super::{Context, ReadFlags};
+use asbuilt::element::ElementClass;
 use asbuilt::element::{ElementSet, Geometry};
-use asbuilt::fit::{self, Kind};
+use asbuilt::fit;
 use asbuilt::{Error, Result};
 use std::path::PathBuf;
 
@@ -10,8 +11,9 @@ use std::path::PathBuf;
 /// segmented element clouds and write them as element definitions with their fit quality.
 #[derive(clap::Args)]
 #[command(
-    after_help = "The kind of each file comes from its name (case-insensitive prefix): girder*/box* → box girder,\n\
-    pier* → rectangular pier, foundation*/footing* → cylindrical footing, terrain*/ground* → terrain TIN.\n\n\
+    after_help = "The class of each file comes from its name (case-insensitive prefix): girder*/box* → box girder,\n\
+    pier* → pier wall or circular column, foundation*/footing* → drum or pad footing, terrain*/ground* → terrain TIN.\n\
+    Within a class the fitter tells the kind from the points. `--kind footing` is accepted for `foundation`.\n\n\
     Examples:\n  asbuilt fit --segmented segmented/ --out elements.json\n  asbuilt fit girder.las pier_1.las pier_2.las --out elements.json\n  asbuilt fit --kind pier column.e57 --out pier.json"
 )]
 pub struct Args {
@@ -20,9 +22,9 @@ pub struct Args {
     segmented: Option<PathBuf>,
     /// Element clouds (instead of --segmented).
     files: Vec<PathBuf>,
-    /// Kind of every given file, instead of the file-name prefix.
+    /// Class of every given file, instead of the file-name prefix.
     #[arg(long, value_enum)]
-    kind: Option<Kind>,
+    kind: Option<ElementClass>,
     /// Output element definitions.
     #[arg(long, default_value = "elements.json")]
     out: PathBuf,
@@ -89,7 +91,7 @@ fn print_truth_errors(set: &asbuilt::element::ElementSet, path: &std::path::Path
 }
 
 /// The (kind, file) pairs to fit: the folder's recognised files, or the listed files with their kind.
-fn inputs(a: &Args) -> Result<Vec<(Kind, PathBuf)>> {
+fn inputs(a: &Args) -> Result<Vec<(ElementClass, PathBuf)>> {
     if let Some(dir) = &a.segmented {
         let (known, other) = fit::scan_folder(dir)?;
         for o in &other {
@@ -109,7 +111,7 @@ fn inputs(a: &Args) -> Result<Vec<(Kind, PathBuf)>> {
     a.files
         .iter()
         .map(|f| {
-            a.kind.or_else(|| Kind::from_path(f)).map(|k| (k, f.clone())).ok_or_else(|| {
+            a.kind.or_else(|| fit::class_from_path(f)).map(|k| (k, f.clone())).ok_or_else(|| {
                 Error::Usage(format!("{}: cannot tell the element kind from the name; use --kind", f.display()))
             })
         })
@@ -131,7 +133,7 @@ fn print_summary(set: &ElementSet) {
                 c.top.station - c.bottom.station
             ),
             Geometry::PadFooting(f) => format!("rectangle, {:.2} m high", f.z_max - f.z_min),
-            Geometry::Footing(f) => format!(
+            Geometry::DrumFooting(f) => format!(
                 "{} circles, r {:.3} m",
                 f.circles.len(),
                 f.circles.iter().map(|c| c.radius).sum::<f64>() / f.circles.len() as f64

@@ -6,7 +6,7 @@ use asbuilt::cloud::PointCloud;
 use asbuilt::cloud::io;
 use asbuilt::element::ElementSet;
 use asbuilt::ifc;
-use asbuilt::inspect::{self, Options, Reference, Slab};
+use asbuilt::inspect::{self, InspectOptions, Reference, Slab};
 use asbuilt::model;
 use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -87,7 +87,7 @@ fn reference(path: &Path, cfg: &asbuilt::config::Config) -> Result<(Option<Eleme
         return Ok((None, loaded.reference));
     }
     let set = ElementSet::read(path)?;
-    let m = model::build(&set, &model::Options::from_config(cfg)).map_err(|e| e.at(path))?;
+    let m = model::build(&set, &model::ModelOptions::from_config(cfg)).map_err(|e| e.at(path))?;
     Ok((Some(set), Reference::from_model(&m)))
 }
 
@@ -120,13 +120,13 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     }
     slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
     cfg.findings.check().map_err(Error::Usage)?;
-    let opts = Options {
+    let opts = InspectOptions {
         cutoff: a.cutoff,
         tolerances: cfg.tolerances.clone(),
         findings: cfg.findings.clone(),
         use_labels: !a.no_labels,
         slabs,
-        ..Options::default()
+        ..InspectOptions::default()
     };
     let scans: Vec<String> = a.scan.iter().map(|p| name(p)).collect();
     let ins = inspect::inspect(&reference, &cloud, &opts, &name(&a.model), &scans);

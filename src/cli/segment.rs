@@ -45,7 +45,7 @@ pub struct Args {
 
 #[derive(Serialize)]
 struct Summary<'a> {
-    report: &'a segment::Report,
+    report: &'a segment::SegmentReport,
     truth: Option<&'a [truth::ClassScore]>,
     files: Vec<PathBuf>,
 }

@@ -21,7 +21,7 @@ pub struct Circle {
 
 /// A cylindrical (drum) footing: a horizontal circle per slice between two heights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Footing {
+pub struct DrumFooting {
     /// 1-based footing number (drum and pad footings share one numbering).
     pub index: u32,
     /// The fitted slices, at least one; a solid of one radius when they agree within the cylinder tolerance.
@@ -32,7 +32,7 @@ pub struct Footing {
     pub z_max: f64,
 }
 
-impl Footing {
+impl DrumFooting {
     /// At least one circle, the top above the bottom, every radius positive and every centre finite.
     pub(super) fn validate(&self) -> Check {
         if self.circles.is_empty() {

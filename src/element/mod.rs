@@ -20,7 +20,7 @@ mod pier;
 mod terrain;
 
 pub use column::{Column, ColumnSection};
-pub use footing::{Circle, Footing};
+pub use footing::{Circle, DrumFooting};
 pub use girder::{GirderSection, GirderSegment};
 pub use pad_footing::PadFooting;
 pub use pier::{Pier, PierSection};
@@ -100,8 +100,10 @@ pub enum Geometry {
     Pier(Pier),
     /// A circular pier column.
     Column(Column),
-    /// A cylindrical (drum) footing.
-    Footing(Footing),
+    /// A cylindrical (drum) footing (`"kind": "footing"` in elements.json, its name before pad footings
+    /// came, kept so that existing files still read).
+    #[serde(rename = "footing")]
+    DrumFooting(DrumFooting),
     /// A rectangular pad footing.
     PadFooting(PadFooting),
     /// The terrain surface.
@@ -109,7 +111,11 @@ pub enum Geometry {
 }
 
 /// The class an element belongs to, for tolerances and statistics.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
+// Also the class a segmented file holds (`asbuilt fit --kind`, hence `ValueEnum`), where `footing` is
+// accepted for `foundation`, the name a hand-segmented folder often uses.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ElementClass {
     /// Girder segments.
@@ -117,6 +123,7 @@ pub enum ElementClass {
     /// Piers of either section: rectangular piers and circular columns.
     Pier,
     /// Footings of either shape: drum and pad footings.
+    #[value(alias = "footing")]
     Foundation,
     /// The terrain.
     Terrain,
@@ -183,7 +190,7 @@ impl Geometry {
             Geometry::GirderSegment(s) => Some(s),
             Geometry::Pier(_)
             | Geometry::Column(_)
-            | Geometry::Footing(_)
+            | Geometry::DrumFooting(_)
             | Geometry::PadFooting(_)
             | Geometry::Terrain(_) => None,
         }
@@ -196,7 +203,7 @@ impl ElementDef {
         match self.geometry {
             Geometry::GirderSegment(_) => ElementClass::Girder,
             Geometry::Pier(_) | Geometry::Column(_) => ElementClass::Pier,
-            Geometry::Footing(_) | Geometry::PadFooting(_) => ElementClass::Foundation,
+            Geometry::DrumFooting(_) | Geometry::PadFooting(_) => ElementClass::Foundation,
             Geometry::Terrain(_) => ElementClass::Terrain,
         }
     }
@@ -409,7 +416,7 @@ fn validate_geometry(g: &Geometry) -> Check {
         Geometry::GirderSegment(s) => s.validate(),
         Geometry::Pier(p) => p.validate(),
         Geometry::Column(c) => c.validate(),
-        Geometry::Footing(f) => f.validate(),
+        Geometry::DrumFooting(f) => f.validate(),
         Geometry::PadFooting(f) => f.validate(),
         Geometry::Terrain(t) => t.validate(),
     }

@@ -44,12 +44,12 @@ impl ModelFormat {
     }
 
     /// The exporter that writes this format (IFC as IFC4).
-    pub fn exporter(self, options: &ifc::Options) -> Box<dyn Exporter> {
+    pub fn exporter(self, options: &ifc::ExportOptions) -> Box<dyn Exporter> {
         self.exporter_in(options, ifc::Schema::Ifc4)
     }
 
     /// The exporter that writes this format, IFC in `schema`.
-    pub fn exporter_in(self, options: &ifc::Options, schema: ifc::Schema) -> Box<dyn Exporter> {
+    pub fn exporter_in(self, options: &ifc::ExportOptions, schema: ifc::Schema) -> Box<dyn Exporter> {
         let options = options.clone();
         match self {
             ModelFormat::Ifc => ifc::exporter(schema, options),

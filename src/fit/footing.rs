@@ -84,7 +84,7 @@ impl Fitter for FootingFitter<'_> {
         Ok(vec![ElementDef {
             id: format!("footing_{index}"),
             name: format!("Footing {index}"),
-            geometry: Geometry::Footing(Footing { index, circles, z_min, z_max }),
+            geometry: Geometry::DrumFooting(DrumFooting { index, circles, z_min, z_max }),
             quality,
             provenance: Provenance {
                 sources: Vec::new(),

@@ -5,7 +5,7 @@
 //! per segment). Fitters never assume anything about the bridge's position, orientation or size beyond the
 //! element kind; they find axes, faces and extents from the points, and collect what they had to guess
 //! (inferred vertices, dropped slices, low coverage) into [`FitQuality`](crate::element::FitQuality).
-//! The kind of a file comes from its name ([`Kind::from_path`]), as a hand-segmented folder names them.
+//! The kind of a file comes from its name ([`class_from_path`]), as a hand-segmented folder names them.
 
 pub mod centreline;
 pub(crate) mod column;
@@ -21,7 +21,7 @@ pub mod terrain;
 
 use crate::cloud::PointCloud;
 use crate::config::Fit;
-use crate::element::{ElementDef, ElementSet, World};
+use crate::element::{ElementClass, ElementDef, ElementSet, World};
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -61,44 +61,30 @@ pub trait Fitter {
     fn fit(&self, points: &Points, index: u32) -> std::result::Result<Vec<ElementDef>, String>;
 }
 
-/// Element kinds a segmented file can hold.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
-pub enum Kind {
-    /// A box girder, fitted into one definition per segment.
-    Girder,
-    /// A pier wall or column.
-    Pier,
-    /// A drum or pad footing.
-    Footing,
-    /// The terrain surface, fitted into a TIN.
-    Terrain,
+/// The class of element a segmented file holds, from its name (case-insensitive prefix): girder/box,
+/// pier, foundation/footing, terrain/ground. The fitter picks the kind within the class (a pier wall or
+/// a column, a drum or a pad) from the points.
+pub fn class_from_path(path: &Path) -> Option<ElementClass> {
+    let name = path.file_name()?.to_string_lossy().to_lowercase();
+    const PREFIXES: [(&str, ElementClass); 7] = [
+        ("girder", ElementClass::Girder),
+        ("box", ElementClass::Girder),
+        ("pier", ElementClass::Pier),
+        ("foundation", ElementClass::Foundation),
+        ("footing", ElementClass::Foundation),
+        ("terrain", ElementClass::Terrain),
+        ("ground", ElementClass::Terrain),
+    ];
+    PREFIXES.iter().find(|(p, _)| name.starts_with(p)).map(|&(_, k)| k)
 }
 
-impl Kind {
-    /// Kind from the file-name prefix (case-insensitive): girder/box, pier, foundation/footing, terrain/ground.
-    pub fn from_path(path: &Path) -> Option<Kind> {
-        let name = path.file_name()?.to_string_lossy().to_lowercase();
-        const PREFIXES: [(&str, Kind); 7] = [
-            ("girder", Kind::Girder),
-            ("box", Kind::Girder),
-            ("pier", Kind::Pier),
-            ("foundation", Kind::Footing),
-            ("footing", Kind::Footing),
-            ("terrain", Kind::Terrain),
-            ("ground", Kind::Terrain),
-        ];
-        PREFIXES.iter().find(|(p, _)| name.starts_with(p)).map(|&(_, k)| k)
-    }
-
-    /// Fitting order within a folder: piers and footings look up their neighbours afterwards. `roi`:
-    /// the region a terrain must cover (see [`terrain::Roi`]).
-    fn fitter<'a>(self, cfg: &'a Fit, roi: Option<terrain::Roi>) -> Box<dyn Fitter + 'a> {
-        match self {
-            Kind::Girder => Box::new(girder::GirderFitter { cfg: &cfg.girder }),
-            Kind::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
-            Kind::Footing => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
-            Kind::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, roi }),
-        }
+/// The fitter of a class. `roi`: the region a terrain must cover (see [`terrain::Roi`]).
+fn fitter<'a>(class: ElementClass, cfg: &'a Fit, roi: Option<terrain::Roi>) -> Box<dyn Fitter + 'a> {
+    match class {
+        ElementClass::Girder => Box::new(girder::GirderFitter { cfg: &cfg.girder }),
+        ElementClass::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
+        ElementClass::Foundation => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
+        ElementClass::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, roi }),
     }
 }
 
@@ -112,20 +98,26 @@ pub fn index_from_name(path: &Path, fallback: u32) -> u32 {
 
 /// Fits one element's points; the error names the file. A terrain fitted this way covers its points'
 /// extent only (see [`fit_points_in`]).
-pub fn fit_points(kind: Kind, points: &Points, index: u32, source: &Path, cfg: &Fit) -> Result<Vec<ElementDef>> {
-    fit_points_in(kind, points, index, source, cfg, None)
+pub fn fit_points(
+    class: ElementClass,
+    points: &Points,
+    index: u32,
+    source: &Path,
+    cfg: &Fit,
+) -> Result<Vec<ElementDef>> {
+    fit_points_in(class, points, index, source, cfg, None)
 }
 
 /// [`fit_points`], a terrain covering `roi` as well (its outline beyond the ground extrapolated).
 pub fn fit_points_in(
-    kind: Kind,
+    class: ElementClass,
     points: &Points,
     index: u32,
     source: &Path,
     cfg: &Fit,
     roi: Option<terrain::Roi>,
 ) -> Result<Vec<ElementDef>> {
-    let mut defs = kind.fitter(cfg, roi).fit(points, index).map_err(|r| Error::in_file(source, r))?;
+    let mut defs = fitter(class, cfg, roi).fit(points, index).map_err(|r| Error::in_file(source, r))?;
     for d in &mut defs {
         d.provenance.sources = vec![source.to_path_buf()];
     }
@@ -133,12 +125,12 @@ pub fn fit_points_in(
 }
 
 /// A file to fit and the kind of element it holds.
-pub type Job = (Kind, PathBuf);
+pub type Job = (ElementClass, PathBuf);
 
 /// One element cloud to fit: its kind, its number within the kind, and the name of its source.
 pub struct Item<'a> {
-    /// What the cloud holds.
-    pub kind: Kind,
+    /// The class of element the cloud holds.
+    pub class: ElementClass,
     /// Element number within its kind ([`index_from_name`]).
     pub index: u32,
     /// Where the cloud came from (a file, or a name for clouds in memory), for provenance and errors.
@@ -167,13 +159,14 @@ pub enum OnFailure {
 /// [`fit_each`] under a failure policy; also returns the warnings of elements left out.
 fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Vec<Vec<ElementDef>>, Vec<String>)> {
     use rayon::prelude::*;
-    let fit = |it: &Item, roi| fit_points_in(it.kind, &Points::from_cloud(it.cloud), it.index, it.source, cfg, roi);
+    let fit = |it: &Item, roi| fit_points_in(it.class, &Points::from_cloud(it.cloud), it.index, it.source, cfg, roi);
     let mut left_out = Vec::new();
     let tried: Vec<Option<Result<Vec<ElementDef>>>> =
-        items.par_iter().map(|it| (it.kind != Kind::Terrain).then(|| fit(it, None))).collect();
+        items.par_iter().map(|it| (it.class != ElementClass::Terrain).then(|| fit(it, None))).collect();
     let mut out: Vec<Option<Vec<ElementDef>>> = Vec::with_capacity(items.len());
     for (it, r) in items.iter().zip(tried) {
-        let spare = matches!(it.kind, Kind::Pier | Kind::Footing) && on_failure == OnFailure::LeaveOutPiersAndFootings;
+        let spare = matches!(it.class, ElementClass::Pier | ElementClass::Foundation)
+            && on_failure == OnFailure::LeaveOutPiersAndFootings;
         out.push(match r {
             Some(Err(e)) if spare => {
                 left_out.push(format!("{e}: left out of the model"));
@@ -183,11 +176,14 @@ fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Ve
         });
     }
     let roi = terrain::Roi::around_girder(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>());
-    let terrains: Vec<Vec<ElementDef>> =
-        items.par_iter().filter(|it| it.kind == Kind::Terrain).map(|it| fit(it, roi)).collect::<Result<_>>()?;
+    let terrains: Vec<Vec<ElementDef>> = items
+        .par_iter()
+        .filter(|it| it.class == ElementClass::Terrain)
+        .map(|it| fit(it, roi))
+        .collect::<Result<_>>()?;
     let mut terrains = terrains.into_iter();
     for (slot, it) in out.iter_mut().zip(items) {
-        if it.kind == Kind::Terrain {
+        if it.class == ElementClass::Terrain {
             *slot = terrains.next();
         }
     }
@@ -205,13 +201,13 @@ pub fn fit_clouds(items: &[Item], cfg: &Fit) -> Result<Vec<ElementDef>> {
 /// Fits named element clouds (`girder`, `pier_2`, `foundation` … — kind and number from the name, as in
 /// a segmented folder, e.g. `asbuilt synth`'s in memory); names of no element kind are left out.
 pub fn fit_named(clouds: &[(String, PointCloud)], cfg: &Fit) -> Result<Vec<ElementDef>> {
-    let named: Vec<(Kind, PathBuf, &PointCloud)> = clouds
+    let named: Vec<(ElementClass, PathBuf, &PointCloud)> = clouds
         .iter()
-        .filter_map(|(name, cloud)| Kind::from_path(Path::new(name)).map(|k| (k, PathBuf::from(name), cloud)))
+        .filter_map(|(name, cloud)| class_from_path(Path::new(name)).map(|k| (k, PathBuf::from(name), cloud)))
         .collect();
     let items: Vec<Item> = named
         .iter()
-        .map(|(kind, source, cloud)| Item { kind: *kind, index: index_from_name(source, 1), source, cloud })
+        .map(|(kind, source, cloud)| Item { class: *kind, index: index_from_name(source, 1), source, cloud })
         .collect();
     fit_clouds(&items, cfg)
 }
@@ -220,7 +216,7 @@ pub fn fit_named(clouds: &[(String, PointCloud)], cfg: &Fit) -> Result<Vec<Eleme
 /// read as characteristic values, point clouds fitted in parallel; pier extents are then tied to the
 /// girder soffit and the footing or terrain they meet.
 pub fn fit_files(
-    files: &[(Kind, PathBuf)],
+    files: &[(ElementClass, PathBuf)],
     read: &crate::cloud::io::ReadOptions,
     cfg: &Fit,
     bridge: &str,
@@ -231,14 +227,14 @@ pub fn fit_files(
 
 /// [`fit_files`] under a failure policy; also returns the warnings of elements left out.
 pub fn fit_files_with(
-    files: &[(Kind, PathBuf)],
+    files: &[(ElementClass, PathBuf)],
     read: &crate::cloud::io::ReadOptions,
     cfg: &Fit,
     (bridge, epsg): (&str, u32),
     on_failure: OnFailure,
 ) -> Result<(ElementSet, Vec<String>)> {
     let mut counters = std::collections::BTreeMap::new();
-    let mut ordered: Vec<&(Kind, PathBuf)> = files.iter().collect();
+    let mut ordered: Vec<&(ElementClass, PathBuf)> = files.iter().collect();
     ordered.sort();
     // Per file: the element read from a table, or the position of its cloud among those to fit.
     let (mut slots, mut clouds) = (Vec::new(), Vec::new());
@@ -254,7 +250,7 @@ pub fn fit_files_with(
         }
     }
     let items: Vec<Item> =
-        clouds.iter().map(|(kind, index, source, cloud)| Item { kind: *kind, index: *index, source, cloud }).collect();
+        clouds.iter().map(|(kind, index, source, cloud)| Item { class: *kind, index: *index, source, cloud }).collect();
     let (fitted, left_out) = fit_each_with(&items, cfg, on_failure)?;
     let mut fitted: Vec<Option<Vec<ElementDef>>> = fitted.into_iter().map(Some).collect();
     let mut elements = Vec::new();
@@ -279,7 +275,7 @@ pub fn scan_folder(dir: &Path) -> Result<(Vec<Job>, Vec<PathBuf>)> {
     let (mut known, mut other) = (Vec::new(), Vec::new());
     for p in paths {
         let is_cloud = crate::cloud::io::Format::from_path(&p).is_ok() || is_xlsx(&p);
-        match Kind::from_path(&p) {
+        match class_from_path(&p) {
             // A folder named like an element cloud (`girder.ply/`) is kept, so that reading it fails
             // loudly instead of the bridge being built without that element.
             Some(k) if is_cloud => known.push((k, p)),
@@ -309,11 +305,11 @@ mod tests {
 
     #[test]
     fn kind_and_index_come_from_the_file_name() {
-        assert_eq!(Kind::from_path(Path::new("seg/Girder_all.las")), Some(Kind::Girder));
-        assert_eq!(Kind::from_path(Path::new("BOX.xyz")), Some(Kind::Girder));
-        assert_eq!(Kind::from_path(Path::new("Foundation.e57")), Some(Kind::Footing));
-        assert_eq!(Kind::from_path(Path::new("ground-points.ply")), Some(Kind::Terrain));
-        assert_eq!(Kind::from_path(Path::new("railing.las")), None);
+        assert_eq!(class_from_path(Path::new("seg/Girder_all.las")), Some(ElementClass::Girder));
+        assert_eq!(class_from_path(Path::new("BOX.xyz")), Some(ElementClass::Girder));
+        assert_eq!(class_from_path(Path::new("Foundation.e57")), Some(ElementClass::Foundation));
+        assert_eq!(class_from_path(Path::new("ground-points.ply")), Some(ElementClass::Terrain));
+        assert_eq!(class_from_path(Path::new("railing.las")), None);
         assert_eq!(index_from_name(Path::new("pier_12.las"), 1), 12);
         assert_eq!(index_from_name(Path::new("pier3b.las"), 1), 3);
         assert_eq!(index_from_name(Path::new("pier.las"), 4), 4);

@@ -394,7 +394,7 @@ impl Neighbours {
                 Geometry::GirderSegment(g) => {
                     n.soffits.extend(g.sections.iter().map(|s| [s.points[8].p, s.points[0].p]))
                 }
-                Geometry::Footing(f) => n.footings.extend(f.circles.last().map(|c| Footprint::Circle {
+                Geometry::DrumFooting(f) => n.footings.extend(f.circles.last().map(|c| Footprint::Circle {
                     centre: c.centre,
                     radius: c.radius,
                     top: f.z_max,
@@ -462,7 +462,9 @@ impl<'a> Standing<'a> {
                 let (b, t) = (ring(c.sections.first()?), ring(c.sections.last()?));
                 Some(Standing { axis: c.axis, bottom: &mut c.bottom, top: &mut c.top, bottom_ring: b, top_ring: t })
             }
-            Geometry::GirderSegment(_) | Geometry::Footing(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => None,
+            Geometry::GirderSegment(_) | Geometry::DrumFooting(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => {
+                None
+            }
         }
     }
 }

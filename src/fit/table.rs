@@ -35,7 +35,7 @@ fn tabled(e: &ElementDef) -> Option<Tabled> {
     match &e.geometry {
         Geometry::GirderSegment(g) => Some(Tabled::of(g.index, &g.sections, |s| s.station, |s| &s.points, "IP")),
         Geometry::Pier(p) => Some(Tabled::of(p.index, &p.sections, |s| s.station, |s| &s.corners, "P")),
-        Geometry::Column(_) | Geometry::Footing(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => None,
+        Geometry::Column(_) | Geometry::DrumFooting(_) | Geometry::PadFooting(_) | Geometry::Terrain(_) => None,
     }
 }
 
@@ -142,7 +142,7 @@ fn kind_name(e: &ElementDef) -> &'static str {
         Geometry::GirderSegment(_) => "girder_segment",
         Geometry::Pier(_) => "pier",
         Geometry::Column(_) => "column",
-        Geometry::Footing(_) => "footing",
+        Geometry::DrumFooting(_) => "footing",
         Geometry::PadFooting(_) => "pad_footing",
         Geometry::Terrain(_) => "terrain",
     }

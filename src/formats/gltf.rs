@@ -22,11 +22,11 @@
 //! deviation colours (float RGB, converted from sRGB to the linear values glTF vertex colours are) — and
 //! the colour scale in the node's extras.
 
-use super::scene::{self, Element, Scene};
+use super::scene::{self, Scene, SceneNode};
 use crate::element::ElementClass;
 use crate::model::Exporter;
 use crate::model::Model;
-use crate::model::semantics::Options;
+use crate::model::semantics::ExportOptions;
 use crate::{Error, Result};
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
@@ -47,7 +47,7 @@ pub enum Container {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gltf {
     /// As for the IFC file: the property sets in `extras` are the IFC file's.
-    pub options: Options,
+    pub options: ExportOptions,
     /// GLB or one .gltf with the buffer embedded.
     pub container: Container,
     /// The scan coloured by deviation, written as a POINTS layer in its own file ([`deviation_path`]) when
@@ -199,7 +199,7 @@ fn document(scene: &Scene, points: Option<&PointLayer>) -> R<(json::Root, Vec<u8
 
 impl Builder {
     /// The element's node with its mesh.
-    fn element(&mut self, e: &Element) -> R<json::Index<json::Node>> {
+    fn element(&mut self, e: &SceneNode) -> R<json::Index<json::Node>> {
         let mesh = &e.mesh;
         let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(|&p| y_up(p)).collect();
         let position = self.positions(&positions)?;

@@ -7,7 +7,7 @@
 //! importer reads), so the formats cannot drift apart and neither renders the other.
 
 use crate::base::mesh::Mesh;
-use crate::model::semantics::{self, Options, Schema};
+use crate::model::semantics::{self, ExportOptions, Schema};
 pub use crate::model::semantics::{GROUPS, appearance, group_of, linear_to_srgb};
 use crate::model::{Model, Solid};
 use crate::{Error, Result};
@@ -19,7 +19,7 @@ use std::path::Path;
 pub type PropertySets = semantics::PropertyValues;
 
 /// One element of the scene.
-pub struct Element<'a> {
+pub struct SceneNode<'a> {
     /// The modelled solid.
     pub solid: &'a Solid,
     /// The mesh drawn: the solid's checked display mesh (`model::semantics::checked_mesh`).
@@ -37,7 +37,7 @@ pub struct Group<'a> {
     /// "Superstructure", "Substructure" or "Terrain" (the IFC storeys, and the site's terrain).
     pub name: &'static str,
     /// The group's elements, in model order.
-    pub elements: Vec<Element<'a>>,
+    pub elements: Vec<SceneNode<'a>>,
 }
 
 /// The described model: groups of elements and the project's own GlobalId.
@@ -54,7 +54,7 @@ pub struct Scene<'a> {
 /// so the concrete class and provenance are the same). `path` names the output in errors. Every mesh is
 /// checked again (closed, outward, no slivers: `model::semantics::checked_mesh`), so a hand-built broken
 /// model fails here as it does in IFC.
-pub fn describe<'a>(model: &'a Model, options: &Options, path: &Path) -> Result<Scene<'a>> {
+pub fn describe<'a>(model: &'a Model, options: &ExportOptions, path: &Path) -> Result<Scene<'a>> {
     let described = semantics::describe(model, options, Schema::Ifc4);
     let mut groups: Vec<Group> = GROUPS.iter().map(|&name| Group { name, elements: Vec::new() }).collect();
     for e in described.elements {
@@ -62,7 +62,7 @@ pub fn describe<'a>(model: &'a Model, options: &Options, path: &Path) -> Result<
             .map_err(|err| Error::Usage(format!("{}: cannot describe the model: {err}", path.display())))?;
         let property_sets = e.property_values();
         let element =
-            Element { solid: e.solid, mesh, global_id: e.global_id, ifc_class: e.class.entity, property_sets };
+            SceneNode { solid: e.solid, mesh, global_id: e.global_id, ifc_class: e.class.entity, property_sets };
         if let Some(g) = groups.iter_mut().find(|g| g.name == group_of(e.solid.class)) {
             g.elements.push(element);
         }
@@ -86,7 +86,7 @@ impl Scene<'_> {
     }
 }
 
-impl Element<'_> {
+impl SceneNode<'_> {
     /// Identity and information of the element as one JSON object (glTF extras, USD custom data).
     pub fn info(&self) -> Value {
         let s = self.solid;
@@ -125,8 +125,8 @@ mod tests {
 
     #[test]
     fn groups_follow_the_ifc_structure_with_its_guids() {
-        let m = model::build(&sample::small_bridge(), &model::Options::default()).unwrap();
-        let opts = Options {
+        let m = model::build(&sample::small_bridge(), &model::ModelOptions::default()).unwrap();
+        let opts = ExportOptions {
             time_stamp: String::new(),
             concrete_class: None,
             source: "x.json".into(),

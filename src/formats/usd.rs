@@ -13,11 +13,11 @@
 //! the local frame (metres near the origin), as in the IFC and glTF files. The output is deterministic: the
 //! same model gives the same bytes, and no time stamp is written.
 
-use super::scene::{self, Element, Group, Scene};
+use super::scene::{self, Group, Scene, SceneNode};
 use crate::Result;
 use crate::model::Exporter;
 use crate::model::Model;
-use crate::model::semantics::{self, Options};
+use crate::model::semantics::{self, ExportOptions};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -27,7 +27,7 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Usd {
     /// As for the IFC file: the custom attributes are the IFC file's property sets.
-    pub options: Options,
+    pub options: ExportOptions,
 }
 
 impl Exporter for Usd {
@@ -101,7 +101,7 @@ fn group(out: &mut String, g: &Group) {
     out.push_str("    }\n");
 }
 
-fn mesh(out: &mut String, name: &str, e: &Element) {
+fn mesh(out: &mut String, name: &str, e: &SceneNode) {
     let s = e.solid;
     let m = &e.mesh;
     let points: Vec<[f32; 3]> = m.vertices.iter().map(|p| p.map(|c| c as f32)).collect();

@@ -485,7 +485,7 @@ mod tests {
 
     fn solid(rings: Vec<Vec<[f64; 3]>>) -> Solid {
         let model =
-            crate::model::build(&crate::model::sample::small_bridge(), &crate::model::Options::default()).unwrap();
+            crate::model::build(&crate::model::sample::small_bridge(), &crate::model::ModelOptions::default()).unwrap();
         let mut s = model.solids.into_iter().next().unwrap();
         s.rings = rings;
         s
@@ -572,8 +572,8 @@ mod tests {
         }
     }
 
-    fn ifc_options() -> crate::ifc::Options {
-        crate::ifc::Options {
+    fn ifc_options() -> crate::ifc::ExportOptions {
+        crate::ifc::ExportOptions {
             time_stamp: "1970-01-01T00:00:00".into(),
             concrete_class: None,
             source: "elements.json".into(),
@@ -584,7 +584,7 @@ mod tests {
     /// The IFC 4.3 text of `set` and the (length, radius) of every IfcAlignmentHorizontalSegment in it, the
     /// closing zero-length one left out.
     fn ifc43_horizontal(set: &ElementSet) -> (String, Vec<(f64, f64)>) {
-        let model = crate::model::build(set, &crate::model::Options::default()).unwrap();
+        let model = crate::model::build(set, &crate::model::ModelOptions::default()).unwrap();
         let schema = crate::ifc::Schema::Ifc4x3;
         let (text, _) = crate::ifc::ifc4::document(schema, &ifc_options(), &model, "b.ifc").unwrap();
         let segments = text

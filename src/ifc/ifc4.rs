@@ -22,7 +22,7 @@
 //! GlobalId, class and property and quantity sets (Pset_*Common, Pset_ConcreteElementGeneral,
 //! Qto_*BaseQuantities, 'Asbuilt_Fit' / 'Asbuilt_Deviation' / 'Asbuilt_Project') as the model's semantics
 //! describe them ([`semantics::describe`]), the same values glTF and USD carry. [`document`] returns the
-//! text together with a [`Report`] of every value written, so tests can read the file back and compare.
+//! text together with an [`IfcReport`] of every value written, so tests can read the file back and compare.
 
 use super::alignment::Alignment;
 use super::doc::{Doc, R, Shared};
@@ -31,8 +31,8 @@ use super::step::{Derived, Enum, Header, Id, StepError, StepFile};
 use crate::element::ElementClass;
 use crate::model::Exporter;
 use crate::model::semantics::{
-    self, ELEMENT_STATUS, Element, Options, Property, PropertySet, PropertyValues, Quantity, QuantitySet, Schema,
-    Semantics, checked_mesh,
+    self, DescribedSolid, ELEMENT_STATUS, ExportOptions, Property, PropertySet, PropertyValues, Quantity, QuantitySet,
+    Schema, Semantics, checked_mesh,
 };
 use crate::model::{Body, Model, Solid};
 use crate::{Error, Result};
@@ -44,25 +44,25 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ifc4 {
     /// What the file carries besides the model.
-    pub options: Options,
+    pub options: ExportOptions,
 }
 
 /// The IFC4X3 ADD2 exporter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ifc4x3 {
     /// What the file carries besides the model.
-    pub options: Options,
+    pub options: ExportOptions,
 }
 
 /// The exporter of `schema`.
-pub fn exporter(schema: Schema, options: Options) -> Box<dyn Exporter> {
+pub fn exporter(schema: Schema, options: ExportOptions) -> Box<dyn Exporter> {
     match schema {
         Schema::Ifc4 => Box::new(Ifc4 { options }),
         Schema::Ifc4x3 => Box::new(Ifc4x3 { options }),
     }
 }
 
-fn export_file(schema: Schema, options: &Options, model: &Model, path: &Path) -> Result<()> {
+fn export_file(schema: Schema, options: &ExportOptions, model: &Model, path: &Path) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let (text, _) = document(schema, options, model, &name)
         .map_err(|e| Error::Usage(format!("{}: cannot encode IFC: {e}", path.display())))?;
@@ -83,7 +83,7 @@ impl Exporter for Ifc4x3 {
 
 /// Every value written per object, as IfcOpenShell reads it back.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Report {
+pub struct IfcReport {
     /// FILE_SCHEMA ("IFC4", "IFC4X3_ADD2").
     pub schema: &'static str,
     /// The IfcProject, with 'Asbuilt_Project'.
@@ -167,7 +167,7 @@ macro_rules! spatial {
 }
 
 /// The file text of `model` in `schema` and the report of what it holds.
-pub fn document(schema: Schema, options: &Options, model: &Model, file_name: &str) -> R<(String, Report)> {
+pub fn document(schema: Schema, options: &ExportOptions, model: &Model, file_name: &str) -> R<(String, IfcReport)> {
     let view = match schema {
         Schema::Ifc4 => "ViewDefinition [ReferenceView_V1.2]",
         Schema::Ifc4x3 => "ViewDefinition [Alignment-basedReferenceView]",
@@ -332,7 +332,7 @@ impl Doc<'_> {
 
     /// The document of the `described` model (with `opts`' concrete class for the material) in the
     /// context and units written before; the report of what it holds.
-    fn write(&mut self, described: &Semantics, opts: &Options, context: Id, units: Id) -> R<Report> {
+    fn write(&mut self, described: &Semantics, opts: &ExportOptions, context: Id, units: Id) -> R<IfcReport> {
         let model = self.model;
         let project = self.f.add(IfcProject {
             global_id: described.project.global_id.clone(),
@@ -435,7 +435,7 @@ impl Doc<'_> {
             .as_ref()
             .map(|(a, _)| AlignmentReport { global_id: self.guid("alignment"), alignment: a.clone() });
         let schema = self.schema.identifier();
-        Ok(Report {
+        Ok(IfcReport {
             schema,
             project: project_report,
             map_conversion: [o[0], o[1], o[2], cos, sin],
@@ -575,7 +575,7 @@ impl Doc<'_> {
 
     /// The element with its body, placement (back at the local origin from a container placed `height` up)
     /// and property sets.
-    fn element(&mut self, element: &Element, container_placement: Id, height: f64) -> R<(Id, ObjectReport)> {
+    fn element(&mut self, element: &DescribedSolid, container_placement: Id, height: f64) -> R<(Id, ObjectReport)> {
         let solid = element.solid;
         let placement = self.placement_up(Some(container_placement), -height)?;
         let (item, representation) = self.body(solid)?;

@@ -5,7 +5,7 @@
 //! ([`read`], over [`step_read`]).
 //!
 //! What the file says about each element — GlobalId ([`guid`]), name, class, property and quantity sets —
-//! comes from the model's semantics (`model::semantics`, re-exported here where callers name it: [`Options`],
+//! comes from the model's semantics (`model::semantics`, re-exported here where callers name it: [`ExportOptions`],
 //! [`Schema`], [`Deviation`]), which glTF and USD carry too; this module writes it as IFC entities.
 //!
 //! Depends on `model`, `element` and `base` only: not on the viewer formats ([`crate::formats`]) nor on
@@ -25,5 +25,5 @@ pub mod read;
 pub mod step;
 pub(crate) mod step_read;
 
-pub use crate::model::semantics::{Deviation, NO_CRS, Options, Schema, iso8601, time_stamp};
-pub use ifc4::{AlignmentReport, Crs, Ifc4, Ifc4x3, ObjectReport, Report, document, exporter, no_crs_warning};
+pub use crate::model::semantics::{Deviation, ExportOptions, NO_CRS, Schema, iso8601, time_stamp};
+pub use ifc4::{AlignmentReport, Crs, Ifc4, Ifc4x3, IfcReport, ObjectReport, document, exporter, no_crs_warning};

@@ -19,7 +19,7 @@
 use super::step_read::{self, Data, Instance, Value};
 use crate::base::mesh::{Mesh, cross, dot, norm};
 use crate::element::ElementClass;
-use crate::model::reference::{Element, Reference};
+use crate::model::reference::{Reference, ReferenceSolid};
 use crate::model::{CIRCLE_SAGITTA, LocalFrame, circle_prism};
 use crate::{Error, Result};
 use std::path::Path;
@@ -374,7 +374,7 @@ pub fn reference(data: &Data) -> W<Loaded> {
                 }
                 let name = text_at(p, 2).unwrap_or_default();
                 let id = text_at(p, 7).or_else(|| text_at(p, 0)).unwrap_or_else(|| format!("#{}", p.id));
-                elements.push(Element { id, name, class, mesh });
+                elements.push(ReferenceSolid { id, name, class, mesh });
             }
             Err(e) => {
                 warnings.push(format!("#{} {} '{}' left out: {e}", p.id, p.keyword, text_at(p, 2).unwrap_or_default()))

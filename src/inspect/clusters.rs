@@ -6,7 +6,7 @@
 
 use super::report::Cluster;
 use super::stats::{Verdict, verdict};
-use super::{Deviations, Options, Reference, primary};
+use super::{Deviations, InspectOptions, Reference, primary};
 use crate::base::sets::Sets;
 use crate::cloud::PointCloud;
 use std::collections::HashMap;
@@ -21,7 +21,7 @@ pub fn find(
     d: &Deviations,
     structural: Option<&[bool]>,
     tol: &[f64],
-    opts: &Options,
+    opts: &InspectOptions,
 ) -> (Vec<Cluster>, u64) {
     let out: Vec<usize> = (0..cloud.len())
         .filter(|&i| primary(d, structural, i) && verdict(d.distance[i], tol[d.element[i] as usize]) != Verdict::In)

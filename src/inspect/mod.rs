@@ -27,7 +27,7 @@ pub mod stats;
 use crate::cloud::PointCloud;
 use crate::config::{Findings, Tolerances};
 use crate::element::ElementClass;
-pub use crate::model::reference::{Element, Reference};
+pub use crate::model::reference::{Reference, ReferenceSolid};
 use distance::{Index, MeshRef};
 use rayon::prelude::*;
 pub use report::{Report, schema};
@@ -48,7 +48,7 @@ impl Reference {
 
 /// Analysis options.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Options {
+pub struct InspectOptions {
     /// Points farther than this from every element are not compared, m.
     pub cutoff: f64,
     /// Tolerance per class (`[tolerances]`).
@@ -69,9 +69,9 @@ pub struct Options {
     pub findings: Findings,
 }
 
-impl Default for Options {
+impl Default for InspectOptions {
     fn default() -> Self {
-        Options {
+        InspectOptions {
             cutoff: 0.5,
             tolerances: Tolerances::default(),
             use_labels: true,
@@ -213,7 +213,13 @@ pub struct Inspection {
 }
 
 /// Compares `cloud` with `reference` and computes the report. `model` and `scans` name the inputs.
-pub fn inspect(reference: &Reference, cloud: &PointCloud, opts: &Options, model: &str, scans: &[String]) -> Inspection {
+pub fn inspect(
+    reference: &Reference,
+    cloud: &PointCloud,
+    opts: &InspectOptions,
+    model: &str,
+    scans: &[String],
+) -> Inspection {
     let index = reference.index();
     let deviations = deviations(reference, &index, cloud, opts.cutoff);
     let structural = structural_mask(cloud, opts.use_labels);
@@ -265,7 +271,7 @@ pub fn analyse(
     cloud: &PointCloud,
     d: &Deviations,
     structural: Option<&[bool]>,
-    opts: &Options,
+    opts: &InspectOptions,
     model: &str,
     scans: &[String],
 ) -> Report {

@@ -3,7 +3,7 @@
 
 use super::{Body, Quantities};
 use crate::base::loft::{self, Cap};
-use crate::base::mesh::{self, Kind, Mesh, norm};
+use crate::base::mesh::{self, Mesh, Topology, norm};
 
 /// Default largest gap between a circle and the polygon that stands for it (sagitta), m: 0.1 mm, so the
 /// tessellation of a footing biases the deviation analysis by less than a tenth of a millimetre.
@@ -83,7 +83,7 @@ pub fn circle_prism(radius: f64, sweep: [f64; 3], sagitta: f64) -> Result<Mesh, 
 /// width the diameter, the height, areas and volume from the radius.
 pub(super) fn exact_cylinder(cylinder: Cylinder, sagitta: f64) -> Result<(Body, Quantities), String> {
     let mesh = cylinder.mesh(sagitta)?;
-    mesh.check(Kind::Solid)?;
+    mesh.check(Topology::Solid)?;
     let (r, height) = (cylinder.radius, cylinder.height);
     let area = std::f64::consts::PI * r * r;
     let lateral = std::f64::consts::TAU * r * height;

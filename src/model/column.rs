@@ -3,14 +3,14 @@
 use super::circle::{Cylinder, circle_ring, circle_vertices, exact_cylinder};
 use super::section::{Section, median_spacing, sections_between};
 use super::solid::{beam_quantities, lofted_solid, solid_of};
-use super::{LocalFrame, Options, Solid};
+use super::{LocalFrame, ModelOptions, Solid};
 use crate::base::loft::Cap;
 use crate::element::{Column, ElementDef};
 
 /// A circular column: an exact cylinder when it is plumb and its circles agree within the cylinder
 /// tolerance over the whole height (IFC writes it as an extruded circle profile), else the loft of its
 /// circles, each with the vertex count that keeps the widest within the sagitta.
-pub(super) fn solid(e: &ElementDef, c: &Column, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
+pub(super) fn solid(e: &ElementDef, c: &Column, frame: &LocalFrame, opts: &ModelOptions) -> Result<Solid, String> {
     let length = c.top.station - c.bottom.station;
     let at = |s: f64| frame.to_local(std::array::from_fn(|i| c.axis.origin[i] + s * c.axis.direction[i]));
     let mut solid = match straight_column(c, opts.cylinder_tolerance) {

@@ -3,14 +3,14 @@
 use super::circle::{Cylinder, circle_ring, circle_vertices, exact_cylinder};
 use super::section::{Section, median_spacing, sections_between};
 use super::solid::{beam_quantities, lofted_solid, solid_of};
-use super::{LocalFrame, Options, Solid};
+use super::{LocalFrame, ModelOptions, Solid};
 use crate::base::loft::Cap;
 use crate::base::mesh::polygon_area;
-use crate::element::{ElementDef, Footing};
+use crate::element::{DrumFooting, ElementDef};
 
 /// A drum footing: [`constant_circle`]'s exact cylinder, else its circles (in height order, each with the
 /// vertex count that keeps the widest within the sagitta) lofted from `z_min` to `z_max`.
-pub(super) fn solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
+pub(super) fn solid(e: &ElementDef, f: &DrumFooting, frame: &LocalFrame, opts: &ModelOptions) -> Result<Solid, String> {
     let r_max = f.circles.iter().map(|c| c.radius).fold(0.0, f64::max);
     let n = circle_vertices(r_max, opts.circle_sagitta);
     let centre = |c: &crate::element::Circle| frame.to_local([c.centre[0], c.centre[1], c.z]);
@@ -43,7 +43,7 @@ pub(super) fn solid(e: &ElementDef, f: &Footing, frame: &LocalFrame, opts: &Opti
 }
 
 /// Mean centre (local) and radius when every circle lies within `tol` of them.
-fn constant_circle(f: &Footing, frame: &LocalFrame, tol: f64) -> Option<([f64; 3], f64)> {
+fn constant_circle(f: &DrumFooting, frame: &LocalFrame, tol: f64) -> Option<([f64; 3], f64)> {
     let n = f.circles.len() as f64;
     let r = f.circles.iter().map(|c| c.radius).sum::<f64>() / n;
     let cx = f.circles.iter().map(|c| c.centre[0]).sum::<f64>() / n;

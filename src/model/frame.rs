@@ -2,7 +2,7 @@
 //! vertical, so that f64 geometry near the origin keeps sub-micrometre precision and the IFC file can put
 //! the large offset into IfcMapConversion; and the choice of that frame for an element set.
 
-use super::Options;
+use super::ModelOptions;
 use crate::base::mesh::{self, norm, sub};
 use crate::element::{Axis, ElementSet, Geometry};
 
@@ -36,7 +36,7 @@ impl LocalFrame {
 
 /// A whole-metre origin at the centre of the elements in plan and at their lowest point in height, and the
 /// rotation of the first girder segment when asked for.
-pub(super) fn choose(set: &ElementSet, opts: &Options) -> LocalFrame {
+pub(super) fn choose(set: &ElementSet, opts: &ModelOptions) -> LocalFrame {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for e in &set.elements {
@@ -67,7 +67,7 @@ fn girder_heading(g: &Geometry) -> Option<f64> {
         Geometry::GirderSegment(s) => Some(s.axis.direction[1].atan2(s.axis.direction[0])),
         Geometry::Pier(_)
         | Geometry::Column(_)
-        | Geometry::Footing(_)
+        | Geometry::DrumFooting(_)
         | Geometry::PadFooting(_)
         | Geometry::Terrain(_) => None,
     }
@@ -82,7 +82,7 @@ fn world_points(g: &Geometry) -> Vec<[f64; 3]> {
         Geometry::PadFooting(f) => {
             f.corners.iter().flat_map(|c| [[c[0], c[1], f.z_min], [c[0], c[1], f.z_max]]).collect()
         }
-        Geometry::Footing(f) => f
+        Geometry::DrumFooting(f) => f
             .circles
             .iter()
             .flat_map(|c| [[c.centre[0], c.centre[1], f.z_min], [c.centre[0], c.centre[1], f.z_max]])

@@ -5,7 +5,7 @@ use super::fillet::apply_fillets;
 use super::frame::local_axis;
 use super::section::{Section, centroid, line_fit, min_gap};
 use super::solid::{beam_quantities, lofted_solid};
-use super::{BuildError, LocalFrame, Options, Solid};
+use super::{BuildError, LocalFrame, ModelOptions, Solid};
 use crate::base::loft::Cap;
 use crate::base::mesh::{self, dot, sub};
 use crate::element::{Axis, ElementDef, GirderSegment};
@@ -15,7 +15,7 @@ pub(super) fn solids(
     elements: &[ElementDef],
     mut segments: Vec<(usize, &GirderSegment)>,
     frame: &LocalFrame,
-    opts: &Options,
+    opts: &ModelOptions,
 ) -> Result<Vec<(usize, Solid)>, BuildError> {
     segments.sort_by_key(|(_, s)| s.index);
     let err = |i: usize, reason: String| BuildError::of(elements, i, reason);

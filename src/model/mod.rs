@@ -47,7 +47,7 @@ use crate::element::{ElementDef, ElementSet, Geometry};
 
 /// Modelling options.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Options {
+pub struct ModelOptions {
     /// Replace the crown points (IP5) by a straight regression line along the girder (off: keep deformations).
     pub smooth_crown: bool,
     /// Model fitted corner fillets as arcs of extra polygon vertices.
@@ -62,9 +62,9 @@ pub struct Options {
     pub align_to_girder: bool,
 }
 
-impl Default for Options {
+impl Default for ModelOptions {
     fn default() -> Self {
-        Options {
+        ModelOptions {
             smooth_crown: false,
             fillets: false,
             fillet_segments: 4,
@@ -75,15 +75,15 @@ impl Default for Options {
     }
 }
 
-impl Options {
+impl ModelOptions {
     /// The modelling options a configuration asks for. Every command that builds solids (`run`, `export`,
     /// `inspect`) starts from these, so one `elements.json` gives the same solids whichever command reads it;
     /// only `export`'s own flags (`--smooth-crown`, `--align-to-girder`, `--fillets`) may add to them.
-    pub fn from_config(cfg: &crate::config::Config) -> Options {
-        Options {
+    pub fn from_config(cfg: &crate::config::Config) -> ModelOptions {
+        ModelOptions {
             fillets: cfg.fit.girder.fillets || cfg.fit.pier.fillets,
             cylinder_tolerance: cfg.fit.foundation.cylinder_tolerance,
-            ..Options::default()
+            ..ModelOptions::default()
         }
     }
 }
@@ -137,7 +137,7 @@ impl std::fmt::Display for BuildError {
 }
 
 /// Models every element of `set`.
-pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
+pub fn build(set: &ElementSet, opts: &ModelOptions) -> Result<Model, BuildError> {
     let frame = frame::choose(set, opts);
     let mut segments = Vec::new();
     let mut made: Vec<Option<Result<Solid, String>>> = Vec::with_capacity(set.elements.len());
@@ -150,7 +150,7 @@ pub fn build(set: &ElementSet, opts: &Options) -> Result<Model, BuildError> {
             }
             Geometry::Pier(p) => Some(pier::solid(e, p, &frame, opts)),
             Geometry::Column(c) => Some(column::solid(e, c, &frame, opts)),
-            Geometry::Footing(f) => Some(footing::solid(e, f, &frame, opts)),
+            Geometry::DrumFooting(f) => Some(footing::solid(e, f, &frame, opts)),
             Geometry::PadFooting(f) => Some(pad_footing::solid(e, f, &frame)),
             Geometry::Terrain(t) => Some(terrain::solid(e, t, &frame)),
         });

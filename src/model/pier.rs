@@ -3,12 +3,12 @@
 use super::fillet::apply_fillets;
 use super::section::{Section, median_spacing, sections_between};
 use super::solid::{beam_quantities, lofted_solid};
-use super::{LocalFrame, Options, Solid};
+use super::{LocalFrame, ModelOptions, Solid};
 use crate::base::loft::Cap;
 use crate::element::{ElementDef, Pier};
 
 /// A rectangular pier: its sections (filleted where asked and fitted) lofted from its bottom extent to its top.
-pub(super) fn solid(e: &ElementDef, p: &Pier, frame: &LocalFrame, opts: &Options) -> Result<Solid, String> {
+pub(super) fn solid(e: &ElementDef, p: &Pier, frame: &LocalFrame, opts: &ModelOptions) -> Result<Solid, String> {
     let fitted: Vec<Section> = p
         .sections
         .iter()

@@ -11,7 +11,7 @@ use crate::element::ElementClass;
 
 /// One element to compare against.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Element {
+pub struct ReferenceSolid {
     /// The solid's stable id.
     pub id: String,
     /// The solid's name people recognise.
@@ -30,7 +30,7 @@ pub struct Reference {
     /// The frame the meshes are local to.
     pub frame: LocalFrame,
     /// One per modelled element.
-    pub elements: Vec<Element>,
+    pub elements: Vec<ReferenceSolid>,
 }
 
 impl Reference {
@@ -39,7 +39,12 @@ impl Reference {
         let elements = m
             .solids
             .iter()
-            .map(|s| Element { id: s.id.clone(), name: s.name.clone(), class: s.class, mesh: s.body.mesh().clone() })
+            .map(|s| ReferenceSolid {
+                id: s.id.clone(),
+                name: s.name.clone(),
+                class: s.class,
+                mesh: s.body.mesh().clone(),
+            })
             .collect();
         Reference { bridge: m.bridge.clone(), frame: m.frame, elements }
     }

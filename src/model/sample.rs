@@ -199,7 +199,7 @@ fn footing() -> ElementDef {
     ElementDef {
         id: "foundation_1".into(),
         name: "Foundation".into(),
-        geometry: Geometry::Footing(Footing { index: 1, circles, z_min: FOOTING_Z[0], z_max: FOOTING_Z[1] }),
+        geometry: Geometry::DrumFooting(DrumFooting { index: 1, circles, z_min: FOOTING_Z[0], z_max: FOOTING_Z[1] }),
         quality: quality(45_000, 0.0042, 5, 0.0, false),
         provenance: provenance("foundation.laz", "cylinder: Kåsa circle per 0.5 m slice"),
     }

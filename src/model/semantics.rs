@@ -1,6 +1,6 @@
 //! What the model means to every output format alike, computed once so that no format renders another:
 //! - each solid's GlobalId, name, IFC class and property / quantity sets, and the project's ([`describe`],
-//!   over [`guid`], `class` and `property`), with what the [`Options`] add besides the model (concrete
+//!   over [`guid`], `class` and `property`), with what the [`ExportOptions`] add besides the model (concrete
 //!   class, provenance, the inspection's deviations);
 //! - the checked mesh every format draws a solid with ([`checked_mesh`]);
 //! - its group in the spatial structure and how it looks (material name, colour, sidedness).
@@ -16,8 +16,8 @@ mod options;
 mod property;
 
 pub use class::Schema;
-pub use describe::{Element, Semantics, checked_mesh, describe};
-pub use options::{Deviation, Options, iso8601, time_stamp};
+pub use describe::{DescribedSolid, Semantics, checked_mesh, describe};
+pub use options::{Deviation, ExportOptions, iso8601, time_stamp};
 pub use property::{
     ELEMENT_STATUS, Measure, NO_CRS, Property, PropertySet, PropertyValues, Quantity, QuantitySet, crs_name,
 };

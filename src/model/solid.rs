@@ -4,7 +4,7 @@
 use super::circle::Cylinder;
 use super::section::{Section, median_spacing};
 use crate::base::loft::{self, Cap};
-use crate::base::mesh::{Kind, Mesh, polygon_area};
+use crate::base::mesh::{Mesh, Topology, polygon_area};
 use crate::element::{ElementClass, ElementDef, FitQuality, Provenance};
 
 /// The shape of a solid.
@@ -100,7 +100,7 @@ pub(super) fn lofted_solid(
     }
     let rings: Vec<Vec<[f64; 3]>> = secs.iter().map(|s| s.ring.clone()).collect();
     let mesh = loft::loft(&rings, cap)?;
-    mesh.check(Kind::Solid)?;
+    mesh.check(Topology::Solid)?;
     let q = quantities(&mesh, secs);
     let mut solid = solid_of(e, index, Body::Loft(mesh), q);
     solid.slice_spacing = median_spacing(secs.iter().map(|s| s.s));

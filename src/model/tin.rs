@@ -228,7 +228,7 @@ pub fn clean(original: &Mesh) -> Cleaned {
     let max_shift = surface_shift(original, &mesh);
     // The fitted TIN as it was when the result moves the surface too far or is not a valid open surface
     // (the model checks: manifold, no duplicates) — never a worse TIN than the fitted one.
-    if max_shift > MAX_SHIFT || mesh.check(crate::base::mesh::Kind::Surface).is_err() {
+    if max_shift > MAX_SHIFT || mesh.check(crate::base::mesh::Topology::Surface).is_err() {
         return Cleaned { mesh: original.clone(), collapsed: 0, flipped: 0, cut: 0, max_shift: 0.0 };
     }
     Cleaned { mesh, collapsed, flipped, cut, max_shift }
@@ -414,7 +414,7 @@ mod tests {
         assert!(c.collapsed >= 1);
         assert!(c.max_shift <= MAX_SHIFT && surface_shift(&m, &c.mesh) <= MAX_SHIFT);
         // Still an open surface with every triangle counter-clockwise from above.
-        c.mesh.check(crate::base::mesh::Kind::Surface).unwrap();
+        c.mesh.check(crate::base::mesh::Topology::Surface).unwrap();
         assert!(c.mesh.triangles.iter().all(|t| {
             let p = t.map(|i| c.mesh.vertices[i as usize]);
             plan_area2(p[0], p[1], p[2]) > 0.0

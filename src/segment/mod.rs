@@ -145,7 +145,7 @@ pub struct AxisReport {
 
 /// What `segment.json` holds.
 #[derive(Debug, Clone, Serialize)]
-pub struct Report {
+pub struct SegmentReport {
     /// Points of the segmented cloud.
     pub points: usize,
     /// Points per class name.
@@ -172,7 +172,7 @@ pub struct Segmentation {
     /// One label per point of the input cloud, in point order.
     pub labels: Vec<u8>,
     /// What was found.
-    pub report: Report,
+    pub report: SegmentReport,
 }
 
 impl Segmentation {
@@ -520,7 +520,7 @@ fn finish(
         *classes.entry(code::name(l)).or_insert(0) += 1;
     }
     Segmentation {
-        report: Report {
+        report: SegmentReport {
             points: cloud.len(),
             classes,
             axis,

@@ -19,7 +19,7 @@ use super::field::ROI_MARGIN;
 use super::{Synthetic, label};
 use crate::cloud::PointCloud;
 use crate::element::ElementClass;
-use crate::inspect::{Element, Reference, deviations};
+use crate::inspect::{Reference, ReferenceSolid, deviations};
 use crate::model::{LocalFrame, Model};
 use crate::prep::knn::Index;
 use serde::Serialize;
@@ -207,7 +207,12 @@ fn other_solids(s: &Synthetic, name: &str, origin: [f64; 3]) -> Reference {
                 .map(|w| [0, 1, 2].map(|k| w[k] - origin[k]))
                 .collect();
             let mesh = crate::base::mesh::Mesh { vertices, triangles: m.triangles.clone() };
-            Element { id: n.clone(), name: n.clone(), class: class_of(n).map_or(ElementClass::Girder, |c| c.0), mesh }
+            ReferenceSolid {
+                id: n.clone(),
+                name: n.clone(),
+                class: class_of(n).map_or(ElementClass::Girder, |c| c.0),
+                mesh,
+            }
         })
         .collect();
     Reference { bridge: String::new(), frame: LocalFrame { origin, rotation: 0.0 }, elements }

@@ -13,9 +13,9 @@
 
 use super::truth::{ColumnCircle, FootingShape, FootingTruth, PierShape, PierTruth, Truth};
 use crate::element::{
-    Axis, Circle, Column, ColumnSection, ElementClass, ElementDef, ElementSet, Extent, ExtentSource, FitQuality,
-    Footing, Geometry, GirderSection, GirderSegment, PadFooting, Pier, PierSection, Provenance, Vertex, VertexStatus,
-    World,
+    Axis, Circle, Column, ColumnSection, DrumFooting, ElementClass, ElementDef, ElementSet, Extent, ExtentSource,
+    FitQuality, Geometry, GirderSection, GirderSegment, PadFooting, Pier, PierSection, Provenance, Vertex,
+    VertexStatus, World,
 };
 use serde::Serialize;
 
@@ -150,7 +150,7 @@ pub fn errors(set: &ElementSet, truth: &Truth) -> Vec<ClassError> {
                     by.entry((ElementClass::Pier, "column radius")).or_default().push((s.radius - radius).abs());
                 }
             }
-            Geometry::Footing(f) => {
+            Geometry::DrumFooting(f) => {
                 let list = by.entry((ElementClass::Foundation, "circles")).or_default();
                 for c in &f.circles {
                     let nearest = cylinders
@@ -254,7 +254,7 @@ pub fn truth_elements(truth: &Truth) -> ElementSet {
 
 fn footing_geometry(index: u32, f: &FootingTruth) -> Geometry {
     match f.shape {
-        FootingShape::Cylinder { centre, radius } => Geometry::Footing(Footing {
+        FootingShape::Cylinder { centre, radius } => Geometry::DrumFooting(DrumFooting {
             index,
             circles: [f.bottom_z, f.top_z].map(|z| Circle { z, centre, radius, residual_rms: 0.0, points: 0 }).to_vec(),
             z_min: f.bottom_z,
@@ -282,7 +282,7 @@ pub fn fitted_kinds(set: &ElementSet) -> KindCounts {
         match &e.geometry {
             Geometry::Pier(_) => k[0] += 1,
             Geometry::Column(_) => k[1] += 1,
-            Geometry::Footing(_) => k[2] += 1,
+            Geometry::DrumFooting(_) => k[2] += 1,
             Geometry::PadFooting(_) => k[3] += 1,
             Geometry::GirderSegment(_) | Geometry::Terrain(_) => {}
         }

@@ -19,7 +19,8 @@
 use super::label;
 use super::mesh::{Mesh, V3};
 use super::scanner::{RawScan, Station};
-use super::scene::{Element, Kind, Scene};
+use super::scene::{Element, Scene};
+use crate::element::ElementClass;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -215,7 +216,7 @@ pub fn edit_scene(
             Defect::Settle { pier, offset_mm } => {
                 let e = elements
                     .iter_mut()
-                    .find(|e| e.kind == Kind::Pier && &e.name == pier)
+                    .find(|e| e.class == Some(ElementClass::Pier) && &e.name == pier)
                     .ok_or_else(|| bad(format!("settle: no pier '{pier}'")))?;
                 for v in &mut e.mesh.vertices {
                     v.z -= offset_mm * 1e-3;
@@ -273,9 +274,12 @@ fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
 /// Where a spall or bulge goes: the centre on the face, the outward normal and two in-plane axes.
 fn locate(e: &Element, face: &str, at: f64) -> Option<(V3, V3, V3, V3)> {
     let f = face_dir(face)?;
-    let axis = if e.kind == Kind::Girder { V3::x() } else { V3::z() };
-    let base =
-        if e.kind == Kind::Girder { 0.0 } else { e.mesh.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min) };
+    let axis = if e.class == Some(ElementClass::Girder) { V3::x() } else { V3::z() };
+    let base = if e.class == Some(ElementClass::Girder) {
+        0.0
+    } else {
+        e.mesh.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min)
+    };
     let target = base + at;
     // The largest triangle facing that way whose span along the axis holds the position: the web or
     // the pier face, not a chamfer or a cantilever edge.
@@ -321,7 +325,7 @@ pub fn apply(
         let e = scene
             .elements
             .iter()
-            .find(|e| &e.name == element && e.kind != Kind::Clutter && e.kind != Kind::Terrain)
+            .find(|e| &e.name == element && e.class.is_some_and(|c| c != ElementClass::Terrain))
             .ok_or_else(|| bad(format!("{element}: no such structural element (girder, pier_K, foundation)")))?;
         let (c, n, u, w) = locate(e, face, at).ok_or_else(|| bad(format!("{element}: no {face} face at {at} m")))?;
         let half = area.sqrt() / 2.0;

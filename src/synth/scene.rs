@@ -5,29 +5,16 @@ use super::bvh::Bvh;
 use super::label;
 use super::mesh::{Mesh, V3};
 use super::rng::Rng;
+use crate::element::ElementClass;
 
-/// What an element of the scene is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// The box girder.
-    Girder,
-    /// A pier wall or column.
-    Pier,
-    /// A footing (cylinder or pad).
-    Foundation,
-    /// The ground.
-    Terrain,
-    /// Not part of the bridge model: railings, lamp posts, vegetation, vehicles.
-    Clutter,
-}
-
-/// One element: a name (`girder`, `pier_3`, `railings` …), its kind and label, and its surface.
+/// One element: a name (`girder`, `pier_3`, `railings` …), its model class and label, and its surface.
 #[derive(Debug, Clone)]
 pub struct Element {
     /// Element name as in the truth and the segmented files (`girder`, `pier_3`, `foundation_2`, `railings`).
     pub name: String,
-    /// What the element is.
-    pub kind: Kind,
+    /// The model class of the element; `None` for what is not part of the bridge model (railings, lamp
+    /// posts, vegetation, vehicles).
+    pub class: Option<ElementClass>,
     /// Truth label code of its returns ([`crate::base::label`]).
     pub label: u8,
     /// Its surface in the bridge's local frame (filleted, as scanned).
@@ -52,12 +39,16 @@ pub struct Scene {
 /// Builds every element of the bridge, and registration targets at `targets` (local frame, may be none);
 /// `seed` places the vegetation.
 pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
-    let mut elements =
-        vec![Element { name: "girder".into(), kind: Kind::Girder, label: label::GIRDER, mesh: bridge::girder_mesh(p) }];
+    let mut elements = vec![Element {
+        name: "girder".into(),
+        class: Some(ElementClass::Girder),
+        label: label::GIRDER,
+        mesh: bridge::girder_mesh(p),
+    }];
     for (k, pier) in p.piers.iter().enumerate() {
         elements.push(Element {
             name: format!("pier_{}", k + 1),
-            kind: Kind::Pier,
+            class: Some(ElementClass::Pier),
             label: label::pier(k + 1),
             mesh: bridge::pier_mesh(p, pier),
         });
@@ -66,14 +57,14 @@ pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
         let code = label::footing_of(k + 1, p.footings.len());
         elements.push(Element {
             name: label::element_name(code).unwrap_or_default(),
-            kind: Kind::Foundation,
+            class: Some(ElementClass::Foundation),
             label: code,
             mesh: bridge::footing_mesh(p, f),
         });
     }
     elements.push(Element {
         name: "terrain".into(),
-        kind: Kind::Terrain,
+        class: Some(ElementClass::Terrain),
         label: label::TERRAIN,
         mesh: bridge::terrain_mesh(p),
     });
@@ -90,7 +81,7 @@ pub fn build(p: &BridgeParams, seed: u64, targets: &[V3]) -> Scene {
     ];
     for (name, label, mesh) in clutter {
         if !mesh.triangles.is_empty() {
-            elements.push(Element { name: name.into(), kind: Kind::Clutter, label, mesh });
+            elements.push(Element { name: name.into(), class: None, label, mesh });
         }
     }
     index(elements)
@@ -107,7 +98,7 @@ pub(crate) fn index(elements: Vec<Element>) -> Scene {
             tris.push((c, tris.len() as u32));
             tri_label.push(e.label);
             tri_normal.push((c[1] - c[0]).cross(&(c[2] - c[0])).try_normalize(0.0).unwrap_or(V3::z()));
-            if e.kind != Kind::Terrain {
+            if e.class != Some(ElementClass::Terrain) {
                 for v in c {
                     lo = lo.inf(&v);
                     hi = hi.sup(&v);

@@ -13,13 +13,13 @@ pub fn sample_elements() -> PathBuf {
 
 /// The sample bridge modelled with the default options.
 pub fn sample_model() -> Model {
-    model::build(&sample::small_bridge(), &model::Options::default()).unwrap()
+    model::build(&sample::small_bridge(), &model::ModelOptions::default()).unwrap()
 }
 
 /// What the model files of the sample carry besides the model, as the default configuration gives it for
 /// elements_small.json (concrete class C35/45, not inspected), stamped `time_stamp`.
-pub fn export_options(time_stamp: &str) -> ifc::Options {
-    ifc::Options {
+pub fn export_options(time_stamp: &str) -> ifc::ExportOptions {
+    ifc::ExportOptions {
         time_stamp: time_stamp.into(),
         concrete_class: Some("C35/45".into()),
         source: "elements_small.json".into(),

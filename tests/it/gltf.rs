@@ -12,7 +12,7 @@ use asbuilt::model::{self, Model, sample};
 use serde_json::Value;
 use std::path::Path;
 
-fn options() -> ifc::Options {
+fn options() -> ifc::ExportOptions {
     common::export_options("1970-01-01T00:00:00")
 }
 
@@ -209,9 +209,11 @@ fn cli_refuses_unknown_extensions_and_writes_nothing() {
 
 #[test]
 fn the_asset_extras_put_an_aligned_model_back_into_projected_coordinates() {
-    let m =
-        model::build(&sample::small_bridge(), &model::Options { align_to_girder: true, ..model::Options::default() })
-            .unwrap();
+    let m = model::build(
+        &sample::small_bridge(),
+        &model::ModelOptions { align_to_girder: true, ..model::ModelOptions::default() },
+    )
+    .unwrap();
     let g = gltf::Gltf::from_slice(&bytes(&m, Container::Glb)).unwrap();
     let geo = extras(&g.document.as_json().asset.extras)["georeference"].clone();
     let angle = geo["rotationDegrees"].as_f64().unwrap();
@@ -246,7 +248,7 @@ fn deviation_layer_is_a_points_primitive_in_the_report_colours() {
         }
     }
     let cloud = asbuilt::cloud::PointCloud::from_world(&world).unwrap();
-    let ins = inspect::inspect(&reference, &cloud, &inspect::Options::default(), "m", &[]);
+    let ins = inspect::inspect(&reference, &cloud, &inspect::InspectOptions::default(), "m", &[]);
     let limit = 700;
     let layer = inspect::output::gltf_layer(&reference, &cloud, &ins, limit).expect("a layer");
     assert!(inspect::output::gltf_layer(&reference, &cloud, &ins, 0).is_none(), "0 = off");

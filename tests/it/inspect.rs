@@ -7,7 +7,7 @@ use asbuilt::PointCloud;
 use asbuilt::base::mesh::Mesh;
 use asbuilt::cloud::io;
 use asbuilt::element::ElementClass;
-use asbuilt::inspect::{self, Element, Options, Reference};
+use asbuilt::inspect::{self, InspectOptions, Reference, ReferenceSolid};
 use asbuilt::model::LocalFrame;
 use asbuilt::synth::{self, Preset, SynthOptions, label};
 use std::path::Path;
@@ -25,7 +25,7 @@ fn box_reference() -> Reference {
     Reference {
         bridge: "Box".into(),
         frame: LocalFrame { origin: [512_000.0, 6_612_000.0, 250.0], rotation: 0.0 },
-        elements: vec![Element {
+        elements: vec![ReferenceSolid {
             id: "pier_1".into(),
             name: "Pier 1".into(),
             class: ElementClass::Pier,
@@ -64,7 +64,7 @@ fn hand_computed_points_around_a_box_at_projected_coordinates() {
             assert!((got - w).abs() < 1e-9, "point {k}: {got} vs {w}");
         }
     }
-    let rep = inspect::analyse(&r, &cloud, &d, None, &Options::default(), "box", &[]);
+    let rep = inspect::analyse(&r, &cloud, &d, None, &InspectOptions::default(), "box", &[]);
     assert_eq!((rep.counts.total, rep.counts.compared, rep.counts.not_compared), (9, 8, 1));
     let s = rep.elements[0].stats.all.as_ref().unwrap();
     assert_eq!((s.in_tol_count, s.over_tol_count, s.under_tol_count), (5, 2, 1));
@@ -92,7 +92,7 @@ fn labels_split_structural_points_from_clutter_and_clusters_locate_a_bulge() {
     }
     let mut cloud = cloud_at(&r, &pts);
     cloud.set_label(labels);
-    let opts = Options { cluster_min_points: 5, ..Options::default() };
+    let opts = InspectOptions { cluster_min_points: 5, ..InspectOptions::default() };
     let ins = inspect::inspect(&r, &cloud, &opts, "box", &[]);
     let g = &ins.report.bridge_stats;
     let (s, c) = (g.structural.as_ref().unwrap(), g.clutter.as_ref().unwrap());
@@ -120,7 +120,7 @@ fn section_slab_lists_the_largest_gaps() {
     // H = 252.5 (local z = 2.5) takes only the points within ±5 cm of it.
     let pts: Vec<[f64; 3]> = (0..7).map(|k| [if k == 4 { 2.06 } else { 2.0 }, 0.5, 0.5 + 0.5 * k as f64]).collect();
     let cloud = cloud_at(&r, &pts);
-    let opts = Options { slabs: vec![inspect::Slab::pier_height(252.5, 0.05)], ..Options::default() };
+    let opts = InspectOptions { slabs: vec![inspect::Slab::pier_height(252.5, 0.05)], ..InspectOptions::default() };
     let ins = inspect::inspect(&r, &cloud, &opts, "box", &[]);
     let sec = &ins.report.sections[0];
     assert_eq!(sec.stats.as_ref().unwrap().count, 1);
@@ -139,21 +139,21 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
     let s = synth::generate(&opts).unwrap();
     let pl = s.truth.placement;
     let structural = synth::accuracy::element_class;
-    let elements: Vec<Element> = s
+    let elements: Vec<ReferenceSolid> = s
         .meshes
         .iter()
         .filter_map(|(name, m)| {
             let class = structural(name)?;
             let mesh =
                 Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
-            Some(Element { id: name.clone(), name: name.clone(), class, mesh })
+            Some(ReferenceSolid { id: name.clone(), name: name.clone(), class, mesh })
         })
         .collect();
     assert_eq!(elements.len(), 2 + s.params.piers.len() + s.params.footings.len());
     // Placement: local x along the bearing (clockwise from north) = 90° − bearing counter-clockwise from east.
     let frame = LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() };
     let reference = Reference { bridge: "small".into(), frame, elements };
-    let ins = inspect::inspect(&reference, &s.merged, &Options::default(), "truth", &["synth".into()]);
+    let ins = inspect::inspect(&reference, &s.merged, &InspectOptions::default(), "truth", &["synth".into()]);
     let d = &ins.deviations;
     let labels = s.merged.label().unwrap();
     // Station of every point: the merged scan is the stations in order.
@@ -466,7 +466,7 @@ fn truth_reference(s: &synth::Synthetic) -> Reference {
         .filter_map(|(name, m)| {
             let mesh =
                 Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
-            Some(Element { id: name.clone(), name: name.clone(), class: class(name)?, mesh })
+            Some(ReferenceSolid { id: name.clone(), name: name.clone(), class: class(name)?, mesh })
         })
         .collect();
     let pl = s.truth.placement;
@@ -506,7 +506,8 @@ fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
             };
             let s = synth::generate(&opts).unwrap();
             let reference = truth_reference(&s);
-            let r = inspect::inspect(&reference, &s.merged, &Options::default(), "truth", &["synth".into()]).report;
+            let r =
+                inspect::inspect(&reference, &s.merged, &InspectOptions::default(), "truth", &["synth".into()]).report;
             let summary: Vec<String> = r
                 .findings
                 .iter()

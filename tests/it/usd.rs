@@ -11,7 +11,7 @@ use asbuilt::ifc::{self, guid};
 use asbuilt::model::{self, Model};
 use std::path::Path;
 
-fn options() -> ifc::Options {
+fn options() -> ifc::ExportOptions {
     common::export_options("1970-01-01T00:00:00")
 }
 

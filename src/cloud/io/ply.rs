@@ -93,8 +93,9 @@ impl Ty {
     }
 }
 
+/// A PLY property: one scalar, or a list with its count and item types (the header's `property list`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
+enum PropertyType {
     Scalar(Ty),
     List { count: Ty, item: Ty },
 }
@@ -102,7 +103,7 @@ enum Kind {
 #[derive(Debug, Clone)]
 struct Property {
     name: String,
-    kind: Kind,
+    kind: PropertyType,
 }
 
 #[derive(Debug, Clone)]
@@ -115,15 +116,15 @@ struct Element {
 impl Element {
     /// Bytes per binary record when it has no list property.
     fn fixed_size(&self) -> Option<usize> {
-        self.props.iter().map(|p| if let Kind::Scalar(t) = p.kind { Some(t.size()) } else { None }).sum()
+        self.props.iter().map(|p| if let PropertyType::Scalar(t) = p.kind { Some(t.size()) } else { None }).sum()
     }
     /// The fewest bytes one binary record can take (lists empty).
     fn min_size(&self) -> usize {
         self.props
             .iter()
             .map(|p| match p.kind {
-                Kind::Scalar(t) => t.size(),
-                Kind::List { count, .. } => count.size(),
+                PropertyType::Scalar(t) => t.size(),
+                PropertyType::List { count, .. } => count.size(),
             })
             .sum()
     }
@@ -216,9 +217,9 @@ fn parse_property(words: &[&str]) -> std::result::Result<Property, String> {
             if count.is_float() {
                 return Err(format!("list property `{name}` has a floating-point count type"));
             }
-            Ok(Property { name: name.to_string(), kind: Kind::List { count, item: ty(item)? } })
+            Ok(Property { name: name.to_string(), kind: PropertyType::List { count, item: ty(item)? } })
         }
-        [t, name] => Ok(Property { name: name.to_string(), kind: Kind::Scalar(ty(t)?) }),
+        [t, name] => Ok(Property { name: name.to_string(), kind: PropertyType::Scalar(ty(t)?) }),
         _ => Err(format!("malformed property line `property {}`", words.join(" "))),
     }
 }
@@ -266,7 +267,7 @@ fn role_of(name: &str) -> Role {
 /// How each vertex property is decoded and which attributes the cloud gets.
 #[derive(Debug)]
 struct Plan {
-    fields: Vec<(Kind, Dest)>,
+    fields: Vec<(PropertyType, Dest)>,
     names: Vec<String>,
     intensity: bool,
     rgb: bool,
@@ -276,7 +277,7 @@ struct Plan {
 
 impl Plan {
     fn of(path: &Path, vertex: &Element) -> Result<Plan> {
-        let scalar_ty = |p: &Property| if let Kind::Scalar(t) = p.kind { Some(t) } else { None };
+        let scalar_ty = |p: &Property| if let PropertyType::Scalar(t) = p.kind { Some(t) } else { None };
         let mut coords = [None; 3];
         let mut rgb = [None; 3];
         let (mut intensity, mut label) = (None, None);
@@ -317,8 +318,8 @@ impl Plan {
             .enumerate()
             .map(|(i, p)| {
                 let dest = match p.kind {
-                    Kind::List { .. } => Dest::Skip,
-                    Kind::Scalar(t) => {
+                    PropertyType::List { .. } => Dest::Skip,
+                    PropertyType::Scalar(t) => {
                         if let Some(k) = coords.iter().position(|&c| c == Some(i)) {
                             Dest::Coord(k)
                         } else if let Some(k) = rgb.iter().position(|&c| c == Some(i)).filter(|_| has_rgb) {
@@ -482,11 +483,11 @@ fn list_len<F: Fields>(f: &mut F, count: Ty) -> std::result::Result<u64, Bad> {
 }
 
 /// Skips one record of any element. The error carries the index of the property where it happened.
-fn skip_record<F: Fields>(f: &mut F, props: &[Kind]) -> std::result::Result<(), (usize, Bad)> {
+fn skip_record<F: Fields>(f: &mut F, props: &[PropertyType]) -> std::result::Result<(), (usize, Bad)> {
     for (i, kind) in props.iter().enumerate() {
         let r = match *kind {
-            Kind::Scalar(t) => f.skip(1, t),
-            Kind::List { count, item } => list_len(f, count).and_then(|n| f.skip(n, item)),
+            PropertyType::Scalar(t) => f.skip(1, t),
+            PropertyType::List { count, item } => list_len(f, count).and_then(|n| f.skip(n, item)),
         };
         r.map_err(|e| (i, e))?;
     }
@@ -497,18 +498,18 @@ fn skip_record<F: Fields>(f: &mut F, props: &[Kind]) -> std::result::Result<(), 
 #[inline]
 fn decode_vertex<F: Fields>(
     f: &mut F,
-    fields: &[(Kind, Dest)],
+    fields: &[(PropertyType, Dest)],
     mut put: impl FnMut(Dest, f64),
 ) -> std::result::Result<[f64; 3], (usize, Bad)> {
     let mut xyz = [0.0; 3];
     for (i, &(kind, dest)) in fields.iter().enumerate() {
         let r = match kind {
-            Kind::Scalar(t) => f.value(t).map(|v| match dest {
+            PropertyType::Scalar(t) => f.value(t).map(|v| match dest {
                 Dest::Coord(k) => xyz[k] = v,
                 Dest::Skip => {}
                 other => put(other, v),
             }),
-            Kind::List { count, item } => list_len(f, count).and_then(|n| f.skip(n, item)),
+            PropertyType::List { count, item } => list_len(f, count).and_then(|n| f.skip(n, item)),
         };
         r.map_err(|e| (i, e))?;
     }
@@ -611,7 +612,7 @@ fn store(out: &mut Out, j: usize, dest: Dest, v: f64) {
 /// Decodes the vertices of one chunk, starting with a cursor at its first record.
 fn decode_chunk<F: Fields>(
     f: &mut F,
-    fields: &[(Kind, Dest)],
+    fields: &[(PropertyType, Dest)],
     frame: Frame,
     out: &mut Out,
 ) -> std::result::Result<(), (usize, usize, Bad)> {
@@ -711,7 +712,7 @@ fn locate_binary<F: Fields>(
 ) -> Result<VertexData> {
     let mut pos = 0usize;
     for e in &header.elements {
-        let kinds: Vec<Kind> = e.props.iter().map(|p| p.kind).collect();
+        let kinds: Vec<PropertyType> = e.props.iter().map(|p| p.kind).collect();
         let left = (body.len() - pos) as u64;
         if e.name == "vertex" {
             let plan = Plan::of(path, e)?;
@@ -769,7 +770,7 @@ type WalkFailure = (u64, usize, Bad);
 /// Walks `count` variable-size records sequentially; returns the end offset and every chunk's start.
 fn walk_records<F: Fields>(
     count: u64,
-    kinds: &[Kind],
+    kinds: &[PropertyType],
     mut f: F,
     pos_of: impl Fn(&F) -> usize,
 ) -> std::result::Result<(usize, Vec<usize>), WalkFailure> {

@@ -5,9 +5,9 @@
 
 use super::class::{IfcClass, Schema};
 use super::guid;
-use super::options::Options;
+use super::options::ExportOptions;
 use super::property::{self, PropertySet, PropertyValues, QuantitySet};
-use crate::base::mesh::{Kind, Mesh};
+use crate::base::mesh::{Mesh, Topology};
 use crate::model::{Body, Model, Solid};
 use std::borrow::Cow;
 
@@ -17,7 +17,7 @@ pub struct Semantics<'a> {
     /// The project (the bridge).
     pub project: Project<'a>,
     /// One per solid of the model, in the same order.
-    pub elements: Vec<Element<'a>>,
+    pub elements: Vec<DescribedSolid<'a>>,
 }
 
 /// The project: the bridge as a whole.
@@ -33,7 +33,7 @@ pub struct Project<'a> {
 
 /// One solid as every format names and describes it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Element<'a> {
+pub struct DescribedSolid<'a> {
     /// The solid described.
     pub solid: &'a Solid,
     /// Its GlobalId, derived from the project name and the element id (stable across runs and formats).
@@ -50,7 +50,7 @@ pub struct Element<'a> {
 
 /// Describes `model` as written in `schema` (IFC classes and Pset_Tolerance differ), with what `options`
 /// add besides the model (concrete class, provenance, deviations).
-pub fn describe<'a>(model: &'a Model, options: &Options, schema: Schema) -> Semantics<'a> {
+pub fn describe<'a>(model: &'a Model, options: &ExportOptions, schema: Schema) -> Semantics<'a> {
     let project = Project {
         global_id: guid::derive(&model.bridge, "project"),
         name: &model.bridge,
@@ -59,7 +59,7 @@ pub fn describe<'a>(model: &'a Model, options: &Options, schema: Schema) -> Sema
     let elements = model
         .solids
         .iter()
-        .map(|solid| Element {
+        .map(|solid| DescribedSolid {
             solid,
             global_id: guid::derive(&model.bridge, &solid.id),
             name: &solid.name,
@@ -78,7 +78,7 @@ impl Project<'_> {
     }
 }
 
-impl Element<'_> {
+impl DescribedSolid<'_> {
     /// Every property and quantity set's values, as JSON.
     pub fn property_values(&self) -> PropertyValues {
         let properties = self.property_sets.iter().map(|s| (s.name.to_string(), s.values()));
@@ -93,7 +93,7 @@ impl Element<'_> {
 /// error names the solid. A [`Model`] can be built by hand, and IfcOpenShell reports 0 m³ for a
 /// mixed-orientation shell without any error, so no format writes a mesh unchecked.
 pub fn checked_mesh(solid: &Solid) -> Result<Cow<'_, Mesh>, String> {
-    let kind = if matches!(solid.body, Body::Surface { .. }) { Kind::Surface } else { Kind::Solid };
+    let kind = if matches!(solid.body, Body::Surface { .. }) { Topology::Surface } else { Topology::Solid };
     let fail = |e: String| format!("{}: {e}", solid.id);
     solid.body.mesh().check(kind).map_err(fail)?;
     let mesh = crate::model::tin::display_mesh(&solid.body);

@@ -1,12 +1,12 @@
 //! What the output files carry besides the model: the concrete class, the elements file the model came
 //! from, the inspection's deviations, and the time the file says it was written. Every model format takes
-//! the same [`Options`], so the property sets in glTF and USD are the IFC file's.
+//! the same [`ExportOptions`], so the property sets in glTF and USD are the IFC file's.
 
 use std::collections::BTreeMap;
 
 /// What goes into the files besides the model.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Options {
+pub struct ExportOptions {
     /// FILE_NAME time stamp of the IFC header (ISO 8601); fixed by the caller so the same input gives the
     /// same bytes. glTF and USD write no time.
     pub time_stamp: String,
@@ -18,13 +18,13 @@ pub struct Options {
     pub deviations: BTreeMap<String, Deviation>,
 }
 
-impl Options {
+impl ExportOptions {
     /// What a configuration asks the file to carry besides the model, for the model read from `source`:
     /// every command that writes IFC (`run`, `export`) builds its options here. `stamp_time` writes the
     /// current time (else `SOURCE_DATE_EPOCH` or the epoch, so the same input gives the same bytes); the
     /// deviations are empty until an inspection fills them.
-    pub fn from_config(cfg: &crate::config::Config, source: impl Into<String>, stamp_time: bool) -> Options {
-        Options {
+    pub fn from_config(cfg: &crate::config::Config, source: impl Into<String>, stamp_time: bool) -> ExportOptions {
+        ExportOptions {
             time_stamp: time_stamp(stamp_time),
             concrete_class: Some(cfg.project.concrete_class.clone()).filter(|c| !c.is_empty()),
             source: source.into(),

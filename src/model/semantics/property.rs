@@ -5,7 +5,7 @@
 //! values ([`PropertySet::values`]), so a viewer shows what the IFC file holds.
 
 use super::class::Schema;
-use super::options::{Deviation, Options};
+use super::options::{Deviation, ExportOptions};
 use crate::element::ElementClass;
 use crate::model::{Body, Model, Solid};
 use std::collections::BTreeMap;
@@ -146,7 +146,7 @@ impl QuantitySet {
 }
 
 /// 'Asbuilt_Project': tool version, elements file, element count and the georeference.
-pub(super) fn project_set(model: &Model, opts: &Options) -> PropertySet {
+pub(super) fn project_set(model: &Model, opts: &ExportOptions) -> PropertySet {
     let properties = vec![
         Property::Single("ToolVersion", Measure::Label(crate::VERSION.into())),
         Property::Single("ElementsFile", Measure::Text(opts.source.clone())),
@@ -163,7 +163,7 @@ pub(super) fn project_set(model: &Model, opts: &Options) -> PropertySet {
 }
 
 /// Standard and asbuilt property sets of a solid, in the order written.
-pub(super) fn property_sets(s: &Solid, opts: &Options, schema: Schema) -> Vec<PropertySet> {
+pub(super) fn property_sets(s: &Solid, opts: &ExportOptions, schema: Schema) -> Vec<PropertySet> {
     let common = |load_bearing: bool| {
         vec![
             Property::Single("Reference", Measure::Identifier(s.id.clone())),

@@ -1,5 +1,5 @@
 //! One `elements.json`, one configuration, the same solids whichever command builds them: `run`, `export`
-//! and `inspect` take their modelling options from one place (`model::Options::from_config`). The
+//! and `inspect` take their modelling options from one place (`model::ModelOptions::from_config`). The
 //! configuration used is not the default (`fit.pier.fillets = true`), since a command that builds its own
 //! options drifts on exactly such keys (`export` once ignored it).
 

@@ -118,8 +118,8 @@ fn an_unfittable_footing_is_an_error_by_hand_and_left_out_after_automatic_segmen
     write(&dir.join("pier_1.xyz"), &pier_cloud(&shape, 4, 300.0, false));
     write(&dir.join("foundation_2.xyz"), &footing_cloud([40.0, 0.0], 5.5, 3.0, 5.0, 5, 12));
     let files = vec![
-        (asbuilt::fit::Kind::Footing, dir.join("foundation_2.xyz")),
-        (asbuilt::fit::Kind::Pier, dir.join("pier_1.xyz")),
+        (asbuilt::element::ElementClass::Foundation, dir.join("foundation_2.xyz")),
+        (asbuilt::element::ElementClass::Pier, dir.join("pier_1.xyz")),
     ];
     let (read, cfg) = (Default::default(), asbuilt::config::Fit::default());
     let e = asbuilt::fit::fit_files(&files, &read, &cfg, "T", 0).unwrap_err().to_string();

@@ -14,7 +14,7 @@ fn footing_circles_match_truth_on_three_seeds() {
         let cloud = footing_cloud(centre, radius, height, arc, seed, 40_000);
         let cfg = FoundationFit::default();
         let defs = FootingFitter { cfg: &cfg }.fit(&Points::from_world(&cloud), 1).expect("footing fits");
-        let Geometry::Footing(f) = &defs[0].geometry else { panic!("footing") };
+        let Geometry::DrumFooting(f) = &defs[0].geometry else { panic!("footing") };
         let truth = place.to_world([centre[0], centre[1], 0.0]);
         let (mut worst_c, mut worst_r) = (0.0f64, 0.0f64);
         for c in &f.circles {

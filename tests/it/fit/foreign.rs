@@ -10,9 +10,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use asbuilt::config::Fit;
+use asbuilt::element::ElementClass;
 use asbuilt::element::{ElementDef, ExtentSource, Geometry};
 use asbuilt::fit::terrain::{Roi, height_at};
-use asbuilt::fit::{Kind, Points, fit_points, fit_points_in, pier};
+use asbuilt::fit::{Points, fit_points, fit_points_in, pier};
 use std::path::{Path, PathBuf};
 
 fn case_dir(case: &str) -> Option<PathBuf> {
@@ -67,16 +68,16 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
     let mut elements: Vec<ElementDef> = Vec::new();
 
     // Footing: its top face at the truth's, though vegetation and stray returns lie above it.
-    let f =
-        fit_points(Kind::Footing, &points(&dir, "foundation"), 1, Path::new("foundation"), &cfg).expect("a footing");
-    let Geometry::Footing(fd) = &f[0].geometry else { panic!("not a footing") };
+    let f = fit_points(ElementClass::Foundation, &points(&dir, "foundation"), 1, Path::new("foundation"), &cfg)
+        .expect("a footing");
+    let Geometry::DrumFooting(fd) = &f[0].geometry else { panic!("not a footing") };
     let top = num(&truth["foundation"]["zmax"]);
     assert!((fd.z_max - top).abs() < 0.005, "footing top {:.4} m, truth {top:.4} m", fd.z_max);
     elements.extend(f);
 
     // Terrain: the TIN covers the whole region of interest, the parts no ground point reached included.
     let roi = truth_roi(&truth);
-    let t = fit_points_in(Kind::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, Some(roi))
+    let t = fit_points_in(ElementClass::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, Some(roi))
         .expect("a terrain");
     let Geometry::Terrain(tin) = &t[0].geometry else { panic!("not a terrain") };
     let (mut inside, mut covered) = (0usize, 0usize);
@@ -101,7 +102,8 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
     for p in truth["piers"].as_array().expect("piers") {
         let name = p["name"].as_str().expect("a pier name");
         let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
-        elements.extend(fit_points(Kind::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
+        elements
+            .extend(fit_points(ElementClass::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
     }
     pier::attach_extents(&mut elements);
     for p in truth["piers"].as_array().expect("piers") {
@@ -140,7 +142,7 @@ fn foreign_p2_one_sided_girder_stays_on_its_axis() {
     let (o, d) = truth_axis(&truth);
     let lateral = |p: [f64; 3]| -(p[0] - o[0]) * d[1] + (p[1] - o[1]) * d[0];
     let web_top = lateral(std::array::from_fn(|k| num(&truth["girder"]["slices"][0]["points"][1][k]))).abs();
-    let set = fit_points(Kind::Girder, &points(&dir, "girder"), 1, Path::new("girder"), &Fit::default())
+    let set = fit_points(ElementClass::Girder, &points(&dir, "girder"), 1, Path::new("girder"), &Fit::default())
         .expect("the girder fits");
     let mut worst = (0.0f64, 0.0f64);
     for e in &set {
@@ -157,7 +159,7 @@ fn foreign_p2_one_sided_girder_stays_on_its_axis() {
     // Every section lofts: none crosses itself.
     let model = asbuilt::model::build(
         &asbuilt::element::ElementSet::new("p2", 25832, set),
-        &asbuilt::model::Options::default(),
+        &asbuilt::model::ModelOptions::default(),
     );
     assert!(model.is_ok(), "the fitted girder does not model: {:?}", model.err());
     eprintln!("p2 girder: worst centre offset {:.3} m, worst web-top half width error {:.3} m", worst.0, worst.1);
@@ -182,10 +184,11 @@ fn foreign_p3_circular_columns_and_rectangular_footings() {
     for f in truth["foundations"].as_array().expect("foundations") {
         let name = f["name"].as_str().expect("a name");
         let index: u32 = name.trim_start_matches("foundation_").parse().expect("a number");
-        let fitted = fit_points(Kind::Footing, &points(&dir, name), index, Path::new(name), &cfg).expect("a footing");
+        let fitted =
+            fit_points(ElementClass::Foundation, &points(&dir, name), index, Path::new(name), &cfg).expect("a footing");
         let top = num(&f["zmax"]);
         match (&fitted[0].geometry, f["type"].as_str()) {
-            (Geometry::Footing(c), Some("cylinder")) => {
+            (Geometry::DrumFooting(c), Some("cylinder")) => {
                 let r = c.circles.iter().map(|c| c.radius).sum::<f64>() / c.circles.len() as f64;
                 assert!((r - num(&f["radius"])).abs() < 0.005, "{name}: radius {r:.4} m, truth {}", f["radius"]);
                 assert!((c.z_max - top).abs() < 0.005, "{name}: top {:.4} m, truth {top:.4} m", c.z_max);
@@ -205,7 +208,8 @@ fn foreign_p3_circular_columns_and_rectangular_footings() {
     for p in truth["piers"].as_array().expect("piers") {
         let name = p["name"].as_str().expect("a pier name");
         let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
-        elements.extend(fit_points(Kind::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
+        elements
+            .extend(fit_points(ElementClass::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
     }
     pier::attach_extents(&mut elements);
     for e in elements.iter().filter(|e| e.id.starts_with("pier_")) {
@@ -240,7 +244,7 @@ fn foreign_p3_wide_deck_edges_are_measured_where_they_are() {
     let (o, d) = truth_axis(&truth);
     let lateral = |p: [f64; 3]| -(p[0] - o[0]) * d[1] + (p[1] - o[1]) * d[0];
     let edge = num(&truth["girder"]["deck_width"]) / 2.0;
-    let set = fit_points(Kind::Girder, &points(&dir, "girder"), 1, Path::new("girder"), &Fit::default())
+    let set = fit_points(ElementClass::Girder, &points(&dir, "girder"), 1, Path::new("girder"), &Fit::default())
         .expect("the girder fits");
     let mut worst = 0.0f64;
     for e in &set {

@@ -6,8 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use asbuilt::config::Fit;
+use asbuilt::element::ElementClass;
 use asbuilt::element::{ElementDef, Geometry, VertexStatus};
-use asbuilt::fit::{Kind, Points, fit_points};
+use asbuilt::fit::{Points, fit_points};
 use asbuilt::synth::{self, Preset, SynthOptions, Synthetic};
 use std::path::Path;
 
@@ -19,7 +20,7 @@ fn max(v: &[f64]) -> f64 {
     v.iter().copied().fold(0.0, f64::max)
 }
 
-fn fit(s: &Synthetic, name: &str, kind: Kind) -> Vec<ElementDef> {
+fn fit(s: &Synthetic, name: &str, kind: ElementClass) -> Vec<ElementDef> {
     let (_, cloud) = s.segmented.iter().find(|(n, _)| n == name).expect("segmented element");
     fit_points(kind, &Points::from_cloud(cloud), 1, Path::new(name), &Fit::default()).expect("fits")
 }
@@ -97,7 +98,7 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<
             ..SynthOptions::default()
         };
         let s = synth::generate(&opts).expect("small preset");
-        let girder = fit(&s, "girder", Kind::Girder);
+        let girder = fit(&s, "girder", ElementClass::Girder);
         let (gm, gi) = girder_errors(&s, &girder);
         eprintln!(
             "seed {seed} az {azimuth} missing {missing_side} plan radius {plan_radius:?}: girder measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
@@ -111,7 +112,7 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<
         let mut all = girder;
         for k in 0..s.truth.piers.len() {
             let name = &s.truth.piers[k].name;
-            let pier = fit(&s, name, Kind::Pier).remove(0);
+            let pier = fit(&s, name, ElementClass::Pier).remove(0);
             let (pm, pi) = pier_errors(&s, k, &pier);
             eprintln!(
                 "  {name}: measured n={} rms {:.2} max {:.2} mm; inferred n={} rms {:.2} mm",
@@ -125,8 +126,8 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<
             all.push(ElementDef { id: format!("pier_{}", k + 1), ..pier });
         }
         let ft = s.truth.foundation.as_ref().expect("small preset has a foundation");
-        let footing = fit(&s, "foundation", Kind::Footing).remove(0);
-        let Geometry::Footing(f) = &footing.geometry else { panic!() };
+        let footing = fit(&s, "foundation", ElementClass::Foundation).remove(0);
+        let Geometry::DrumFooting(f) = &footing.geometry else { panic!() };
         let dc = f
             .circles
             .iter()
@@ -164,7 +165,7 @@ fn check_scene(seed: u64, azimuth: f64, missing_side: bool, plan_radius: Option<
             assert!((z(p.top.station) - top).abs() < 0.02 && (z(p.bottom.station) - t.ground_z).abs() < 0.03);
         }
         // Terrain: the TIN against the truth height field at the ground points' positions.
-        let terrain = fit(&s, "terrain", Kind::Terrain).remove(0);
+        let terrain = fit(&s, "terrain", ElementClass::Terrain).remove(0);
         let Geometry::Terrain(t) = &terrain.geometry else { panic!() };
         let (_, ground) = s.segmented.iter().find(|(n, _)| n == "terrain").unwrap();
         let mut errs = Vec::new();

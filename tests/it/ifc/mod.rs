@@ -8,7 +8,7 @@
 use crate::common::{sample_elements as data, scratch};
 use asbuilt::element::ElementSet;
 use asbuilt::ifc::{self, Ifc4, Schema};
-use asbuilt::model::{self, Options, sample};
+use asbuilt::model::{self, ModelOptions, sample};
 use std::path::Path;
 
 /// tests/data/elements_small.json is the sample builder's output; `ASBUILT_REGENERATE=1` rewrites it.
@@ -22,11 +22,11 @@ fn sample_elements_file_equals_the_builder() {
     assert_eq!(read, built, "regenerate with ASBUILT_REGENERATE=1 cargo test --test ifc");
 }
 
-fn options() -> ifc::Options {
+fn options() -> ifc::ExportOptions {
     crate::common::export_options("2026-01-02T03:04:05")
 }
 
-fn document(opts: &Options) -> (model::Model, String, ifc::Report) {
+fn document(opts: &ModelOptions) -> (model::Model, String, ifc::IfcReport) {
     let m = model::build(&sample::small_bridge(), opts).unwrap();
     let (text, report) = ifc::document(Schema::Ifc4, &options(), &m, "bridge.ifc").unwrap();
     (m, text, report)
@@ -47,7 +47,7 @@ fn count(text: &str, keyword: &str) -> usize {
 
 #[test]
 fn document_has_the_bridge_structure() {
-    let (_, text, report) = document(&Options::default());
+    let (_, text, report) = document(&ModelOptions::default());
     for (keyword, n) in [
         ("IFCPROJECT", 1),
         ("IFCSITE", 1),
@@ -91,7 +91,7 @@ fn document_has_the_bridge_structure() {
 
 #[test]
 fn global_ids_are_unique_valid_and_stable() {
-    let (m, text, report) = document(&Options::default());
+    let (m, text, report) = document(&ModelOptions::default());
     let ids = global_ids(&text);
     assert!(ids.len() > 40, "{}", ids.len());
     let unique: std::collections::BTreeSet<&str> = ids.iter().copied().collect();
@@ -104,7 +104,7 @@ fn global_ids_are_unique_valid_and_stable() {
 
 #[test]
 fn geometry_is_local_and_the_offset_is_in_the_map_conversion() {
-    let (m, text, report) = document(&Options::default());
+    let (m, text, report) = document(&ModelOptions::default());
     assert!(text.contains("=IFCMAPCONVERSION(#10,#12,512346.,6612345.,248.,1.,0.,1.);"), "{}", &text[..2000]);
     assert!(text.contains("=IFCPROJECTEDCRS('EPSG:25832',"));
     assert_eq!(report.map_conversion, [512346.0, 6612345.0, 248.0, 1.0, 0.0]);
@@ -126,7 +126,7 @@ fn geometry_is_local_and_the_offset_is_in_the_map_conversion() {
 
 #[test]
 fn aligned_model_writes_the_rotation() {
-    let (m, text, report) = document(&Options { align_to_girder: true, ..Options::default() });
+    let (m, text, report) = document(&ModelOptions { align_to_girder: true, ..ModelOptions::default() });
     let (s, c) = 30f64.to_radians().sin_cos();
     assert!((report.map_conversion[3] - c).abs() < 1e-15 && (report.map_conversion[4] - s).abs() < 1e-15);
     assert!((m.frame.rotation - 30f64.to_radians()).abs() < 1e-15);
@@ -218,7 +218,7 @@ fn cli_export_refuses_bad_input_and_writes_nothing() {
 
 #[test]
 fn a_broken_mesh_is_refused_before_writing() {
-    let mut m = model::build(&sample::small_bridge(), &Options::default()).unwrap();
+    let mut m = model::build(&sample::small_bridge(), &ModelOptions::default()).unwrap();
     if let model::Body::Loft(mesh) = &mut m.solids[3].body {
         mesh.triangles[0].swap(1, 2);
     }

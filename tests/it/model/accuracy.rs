@@ -4,7 +4,7 @@
 
 use asbuilt::config::Fit;
 use asbuilt::element::{ElementClass, ElementSet};
-use asbuilt::fit::{self, Kind};
+use asbuilt::fit;
 use asbuilt::model;
 use asbuilt::synth::{self, Preset, SynthOptions, accuracy};
 
@@ -15,7 +15,8 @@ fn fitted_model(opts: &SynthOptions) -> (synth::Synthetic, model::Model) {
     cfg.girder.fillets = true;
     cfg.pier.fillets = true;
     let set = ElementSet::new("small", 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
-    let m = model::build(&set, &model::Options { fillets: true, ..model::Options::default() }).expect("model");
+    let m =
+        model::build(&set, &model::ModelOptions { fillets: true, ..model::ModelOptions::default() }).expect("model");
     (s, m)
 }
 
@@ -153,7 +154,7 @@ fn a_sparse_scan_still_gives_every_pier_with_warnings() {
     .expect("synth");
     for (name, cloud) in s.segmented.iter().filter(|(n, _)| n.starts_with("pier")) {
         let pts = fit::Points::from_cloud(cloud);
-        let defs = fit::fit_points(Kind::Pier, &pts, 1, std::path::Path::new(name), &Fit::default())
+        let defs = fit::fit_points(ElementClass::Pier, &pts, 1, std::path::Path::new(name), &Fit::default())
             .expect("a sparse pier still fits");
         assert_eq!(defs.len(), 1);
         assert!(
@@ -170,7 +171,7 @@ fn check_layout(opts: SynthOptions, what: &str) {
     let s = synth::generate(&opts).expect("synth");
     let cfg = Fit::default();
     let set = ElementSet::new(what, 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
-    let m = model::build(&set, &model::Options::default()).expect("model");
+    let m = model::build(&set, &model::ModelOptions::default()).expect("model");
     let truth = &s.truth;
     let want = synth::compare::truth_kinds(truth);
     let a = accuracy::surface_errors(&m, &s);

@@ -5,9 +5,9 @@
 // not in the helpers beside them).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use asbuilt::base::mesh::{Kind, polygon_area};
+use asbuilt::base::mesh::{Topology, polygon_area};
 use asbuilt::element::*;
-use asbuilt::model::{self, Body, Options, sample};
+use asbuilt::model::{self, Body, ModelOptions, sample};
 use std::f64::consts::PI;
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -42,11 +42,11 @@ fn exact_girder_volume(a: f64, b: f64) -> f64 {
 #[test]
 fn sample_bridge_models_into_checked_solids() {
     let set = sample::small_bridge();
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     assert_eq!(m.solids.len(), 7);
     assert_eq!(m.frame.origin, [512346.0, 6612345.0, 248.0]);
     for s in &m.solids {
-        let kind = if s.class == ElementClass::Terrain { Kind::Surface } else { Kind::Solid };
+        let kind = if s.class == ElementClass::Terrain { Topology::Surface } else { Topology::Solid };
         assert_eq!(s.body.mesh().check(kind), Ok(()), "{}", s.id);
         assert!(s.body.mesh().min_angle() >= 0.3, "{}", s.id);
     }
@@ -54,7 +54,7 @@ fn sample_bridge_models_into_checked_solids() {
 
 #[test]
 fn girder_volumes_match_the_exact_section_integral() {
-    let m = model::build(&sample::small_bridge(), &Options::default()).unwrap();
+    let m = model::build(&sample::small_bridge(), &ModelOptions::default()).unwrap();
     let mut total = 0.0;
     for k in 0..3 {
         let s = solid(&m, &format!("girder_segment_{}", k + 1));
@@ -81,7 +81,7 @@ fn girder_volumes_match_the_exact_section_integral() {
 
 #[test]
 fn consecutive_segments_share_their_boundary_section() {
-    let m = model::build(&sample::small_bridge(), &Options::default()).unwrap();
+    let m = model::build(&sample::small_bridge(), &ModelOptions::default()).unwrap();
     let ring = |id: &str, last: bool| {
         let mesh = solid(&m, id).body.mesh();
         let n = mesh.vertices.len();
@@ -98,7 +98,7 @@ fn a_gap_between_segments_is_closed_by_the_previous_segment() {
     if let Geometry::GirderSegment(g) = &mut set.elements[0].geometry {
         g.sections.truncate(g.sections.len() - 2);
     }
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let s1 = solid(&m, "girder_segment_1");
     assert!((s1.quantities.length - 40.0).abs() < 1e-9, "{}", s1.quantities.length);
     // The gap is lofted straight from the section at 35 m to segment 2's first section at 40 m.
@@ -128,7 +128,7 @@ fn mid_area(a: f64, b: f64) -> f64 {
 
 #[test]
 fn piers_run_from_foundation_to_soffit_and_are_exact_boxes() {
-    let m = model::build(&sample::small_bridge(), &Options::default()).unwrap();
+    let m = model::build(&sample::small_bridge(), &ModelOptions::default()).unwrap();
     for (k, u) in sample::PIER_STATIONS.iter().enumerate() {
         let s = solid(&m, &format!("pier_{}", k + 1));
         let height = sample::MID[2] - sample::depth(*u) - sample::FOOTING_Z[1];
@@ -177,7 +177,7 @@ fn tapered_pier_is_extended_by_regression() {
         quality: FitQuality::default(),
         provenance: Provenance::default(),
     };
-    let m = model::build(&ElementSet::new("T", 0, vec![pier]), &Options::default()).unwrap();
+    let m = model::build(&ElementSet::new("T", 0, vec![pier]), &ModelOptions::default()).unwrap();
     let q = &m.solids[0].quantities;
     let area = |s: f64| size(s).0 * size(s).1;
     let prismatoid = 10.0 / 6.0 * (area(0.0) + 4.0 * area(5.0) + area(10.0));
@@ -189,7 +189,7 @@ fn tapered_pier_is_extended_by_regression() {
 
 #[test]
 fn constant_footing_is_an_exact_cylinder() {
-    let m = model::build(&sample::small_bridge(), &Options::default()).unwrap();
+    let m = model::build(&sample::small_bridge(), &ModelOptions::default()).unwrap();
     let s = solid(&m, "foundation_1");
     let Body::Cylinder { cylinder, mesh } = &s.body else { panic!("cylinder expected") };
     let (r, h) = (sample::FOOTING_RADIUS, sample::FOOTING_Z[1] - sample::FOOTING_Z[0]);
@@ -206,14 +206,14 @@ fn constant_footing_is_an_exact_cylinder() {
 #[test]
 fn varying_footing_is_lofted_circles() {
     let mut set = sample::small_bridge();
-    let Geometry::Footing(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
+    let Geometry::DrumFooting(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
     for (k, c) in f.circles.iter_mut().enumerate() {
         c.radius = 5.5 + 0.01 * k as f64; // 5.50 … 5.54 m: beyond the 10 mm tolerance
     }
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let s = solid(&m, "foundation_1");
     assert!(matches!(s.body, Body::Loft(_)));
-    assert_eq!(s.body.mesh().check(Kind::Solid), Ok(()));
+    assert_eq!(s.body.mesh().check(Topology::Solid), Ok(()));
     // Radius linear in z (5.5 at z 248.75, +0.02 / m), extrapolated to both ends: a conical frustum.
     let r = |z: f64| 5.5 + 0.02 * (z - 248.75);
     let (z0, z1) = (sample::FOOTING_Z[0], sample::FOOTING_Z[1]);
@@ -225,11 +225,11 @@ fn varying_footing_is_lofted_circles() {
 #[test]
 fn terrain_is_an_open_upward_tin() {
     let set = sample::small_bridge();
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let s = solid(&m, "terrain");
     let Body::Surface { mesh, filled } = &s.body else { panic!("surface expected") };
-    assert_eq!(mesh.check(Kind::Surface), Ok(()));
-    assert!(mesh.check(Kind::Solid).unwrap_err().contains("not closed"));
+    assert_eq!(mesh.check(Topology::Surface), Ok(()));
+    assert!(mesh.check(Topology::Solid).unwrap_err().contains("not closed"));
     // Cells whose centre lies within 12 m of the foundation: centres (0 | ±10, ±5), 2 triangles each.
     assert_eq!(filled.iter().filter(|f| **f).count(), 12);
     assert!(s.quantities.volume.is_none());
@@ -245,12 +245,12 @@ fn crown_smoothing_straightens_ip5_and_is_off_by_default() {
     }
     let crown_z =
         |m: &model::Model| solid(m, "girder_segment_2").body.mesh().vertices[4 * 9 + 4][2] + m.frame.origin[2];
-    let kept = model::build(&set, &Options::default()).unwrap();
+    let kept = model::build(&set, &ModelOptions::default()).unwrap();
     assert!((crown_z(&kept) - (sample::MID[2] + 0.02)).abs() < 1e-9);
-    let smooth = model::build(&set, &Options { smooth_crown: true, ..Options::default() }).unwrap();
+    let smooth = model::build(&set, &ModelOptions { smooth_crown: true, ..ModelOptions::default() }).unwrap();
     assert!((crown_z(&smooth) - sample::MID[2]).abs() < 0.002, "{}", crown_z(&smooth) - sample::MID[2]);
     for s in &smooth.solids {
-        let kind = if s.class == ElementClass::Terrain { Kind::Surface } else { Kind::Solid };
+        let kind = if s.class == ElementClass::Terrain { Topology::Surface } else { Topology::Solid };
         assert_eq!(s.body.mesh().check(kind), Ok(()));
     }
 }
@@ -280,8 +280,8 @@ fn crown_smoothing_follows_a_girder_curved_in_plan() {
         let body = solid(m, "girder_segment_2").body.mesh();
         (0..4).map(|k| body.vertices[k * 9 + 4]).collect()
     };
-    let kept = model::build(&set, &Options::default()).unwrap();
-    let smooth = model::build(&set, &Options { smooth_crown: true, ..Options::default() }).unwrap();
+    let kept = model::build(&set, &ModelOptions::default()).unwrap();
+    let smooth = model::build(&set, &ModelOptions { smooth_crown: true, ..ModelOptions::default() }).unwrap();
     for (a, b) in crowns(&kept).iter().zip(crowns(&smooth)) {
         let moved = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
         assert!(moved < 0.001, "the crown of an exactly curved girder moved {moved} m");
@@ -298,11 +298,11 @@ fn fillets_add_arc_vertices_and_reduce_the_section() {
             }
         }
     }
-    let sharp = model::build(&set, &Options::default()).unwrap();
-    let round = model::build(&set, &Options { fillets: true, ..Options::default() }).unwrap();
+    let sharp = model::build(&set, &ModelOptions::default()).unwrap();
+    let round = model::build(&set, &ModelOptions { fillets: true, ..ModelOptions::default() }).unwrap();
     for id in ["girder_segment_1", "girder_segment_2", "girder_segment_3"] {
         let (a, b) = (solid(&sharp, id), solid(&round, id));
-        assert_eq!(b.body.mesh().check(Kind::Solid), Ok(()), "{id}");
+        assert_eq!(b.body.mesh().check(Topology::Solid), Ok(()), "{id}");
         // 8 rounded corners (not the crown): 4 pieces at IP1/IP9 (r 0.3 m), 3 at IP2/IP8 (r 0.2 m), one
         // (a chamfer) at the 50 mm edge corners, whose 4-piece arcs would be slivers against the 2.5 m
         // section spacing; then edges over 2 m split.
@@ -324,7 +324,7 @@ fn bad_sections_are_refused_with_the_element_named() {
     if let Geometry::Pier(p) = &mut set.elements[3].geometry {
         p.sections[3].corners.swap(1, 2); // a bow-tie section
     }
-    let e = model::build(&set, &Options::default()).unwrap_err();
+    let e = model::build(&set, &ModelOptions::default()).unwrap_err();
     assert_eq!((e.element, e.id.as_str()), (3, "pier_1"));
     assert_eq!(e.reason, "the section at station 2.000 m intersects itself (corners out of order?)");
     let reason = e.reason.clone();
@@ -340,7 +340,7 @@ fn pier_cut_inside_its_fitted_sections_keeps_only_the_inner_ones() {
     let Geometry::Pier(p) = &mut set.elements[3].geometry else { panic!("pier at 3") };
     p.bottom.station = 1.2; // a damaged base cut above the first fitted slices
     p.top.station = 8.3;
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let s = solid(&m, "pier_1");
     let exact = sample::PIER_SIZE[0] * sample::PIER_SIZE[1] * 7.1;
     assert!(rel(s.quantities.volume.unwrap(), exact) < 1e-9);
@@ -351,7 +351,7 @@ fn pier_cut_inside_its_fitted_sections_keeps_only_the_inner_ones() {
 #[test]
 fn overlapping_segment_is_trimmed_at_the_next_segments_first_section() {
     let mut set = sample::small_bridge();
-    let reference = model::build(&set, &Options::default()).unwrap();
+    let reference = model::build(&set, &ModelOptions::default()).unwrap();
     if let Geometry::GirderSegment(g) = &mut set.elements[0].geometry {
         // Segment 1 fitted 5 m into segment 2 (with the segment-2 geometry there).
         for station in [42.5, 45.0] {
@@ -363,7 +363,7 @@ fn overlapping_segment_is_trimmed_at_the_next_segments_first_section() {
             g.sections.push(GirderSection { station, points, fillet_radii: None });
         }
     }
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let (a, b) = (solid(&m, "girder_segment_1"), solid(&reference, "girder_segment_1"));
     assert_eq!(a.body.mesh(), b.body.mesh());
     assert_eq!(a.quantities, b.quantities);
@@ -372,18 +372,18 @@ fn overlapping_segment_is_trimmed_at_the_next_segments_first_section() {
 #[test]
 fn footing_slices_in_any_order_and_repeated_heights_loft_cleanly() {
     let mut set = sample::small_bridge();
-    let Geometry::Footing(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
+    let Geometry::DrumFooting(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
     for (k, c) in f.circles.iter_mut().enumerate() {
         c.radius = 5.5 + 0.01 * k as f64;
     }
-    let sorted = model::build(&set, &Options::default()).unwrap();
-    let Geometry::Footing(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
+    let sorted = model::build(&set, &ModelOptions::default()).unwrap();
+    let Geometry::DrumFooting(f) = &mut set.elements[5].geometry else { panic!("footing at 5") };
     f.circles.reverse();
     let twice = f.circles[2];
     f.circles.push(twice);
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let (a, b) = (solid(&sorted, "foundation_1"), solid(&m, "foundation_1"));
-    assert_eq!(b.body.mesh().check(Kind::Solid), Ok(()));
+    assert_eq!(b.body.mesh().check(Topology::Solid), Ok(()));
     assert!(rel(a.quantities.volume.unwrap(), b.quantities.volume.unwrap()) < 1e-12);
 }
 
@@ -392,7 +392,7 @@ fn footing_slices_in_any_order_and_repeated_heights_loft_cleanly() {
 #[test]
 fn girder_volume_converges_quadratically_with_section_spacing() {
     let err = |spacing: f64| {
-        let m = model::build(&sample::bridge(spacing), &Options::default()).unwrap();
+        let m = model::build(&sample::bridge(spacing), &ModelOptions::default()).unwrap();
         let v: f64 =
             m.solids.iter().filter(|s| s.class == ElementClass::Girder).map(|s| s.quantities.volume.unwrap()).sum();
         rel(v, exact_girder_volume(0.0, 130.0))
@@ -436,17 +436,19 @@ fn columns_are_exact_cylinders_or_lofted_frustums_without_needles() {
     // A tall straight column is one exact cylinder whose tessellation has no needle triangles (a 15 m
     // mantle in one band of 25 mm edges would have 0.1° ones); a tapered one is lofted and holds the
     // frustum's volume.
-    let straight = model::build(&ElementSet::new("T", 0, vec![column(15.0, |_| 0.8)]), &Options::default()).unwrap();
+    let straight =
+        model::build(&ElementSet::new("T", 0, vec![column(15.0, |_| 0.8)]), &ModelOptions::default()).unwrap();
     let s = solid(&straight, "pier_5");
     let Body::Cylinder { cylinder, mesh } = &s.body else { panic!("not a cylinder: {:?}", s.body) };
     assert!((cylinder.radius - 0.8).abs() < 1e-12 && (cylinder.height - 15.0).abs() < 1e-9);
-    assert_eq!(mesh.check(Kind::Solid), Ok(()));
+    assert_eq!(mesh.check(Topology::Solid), Ok(()));
     assert!(mesh.min_angle() >= 0.3, "smallest angle {:.3}°", mesh.min_angle());
     assert!(rel(s.quantities.volume.unwrap(), PI * 0.64 * 15.0) < 1e-12);
     assert_eq!(s.class, ElementClass::Pier);
 
     let tapered =
-        model::build(&ElementSet::new("T", 0, vec![column(12.0, |t| 0.9 - 0.2 * t)]), &Options::default()).unwrap();
+        model::build(&ElementSet::new("T", 0, vec![column(12.0, |t| 0.9 - 0.2 * t)]), &ModelOptions::default())
+            .unwrap();
     let s = solid(&tapered, "pier_5");
     assert!(matches!(s.body, Body::Loft(_)), "a tapered column is lofted");
     // The inscribed polygons stay within the 0.1 mm sagitta of the circles: 2 × 0.1 mm / 0.7 m of the area.
@@ -474,10 +476,10 @@ fn a_pad_footing_is_the_box_of_its_rectangle() {
     };
     let set = ElementSet::new("T", 0, vec![pad]);
     assert_eq!(set.validate(), Ok(()));
-    let m = model::build(&set, &Options::default()).unwrap();
+    let m = model::build(&set, &ModelOptions::default()).unwrap();
     let s = solid(&m, "footing_2");
     assert_eq!(s.class, ElementClass::Foundation);
-    assert_eq!(s.body.mesh().check(Kind::Solid), Ok(()));
+    assert_eq!(s.body.mesh().check(Topology::Solid), Ok(()));
     assert!(rel(s.quantities.volume.unwrap(), a * b * h) < 1e-9);
     assert!((s.quantities.length - b).abs() < 1e-9 && (s.quantities.width.unwrap() - a).abs() < 1e-9);
     // Corners going clockwise are refused with the key named.
