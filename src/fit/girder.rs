@@ -328,7 +328,7 @@ fn station_range(sec: &[[f64; 3]]) -> Option<(f64, f64)> {
 /// Fits every slice, tracked outward from the middle; the envelope guess starts the first slice.
 fn fit_slices(raw: &[(f64, Vec<P2>)], corner: f64) -> Vec<Option<SliceFit>> {
     let mut rng = Rng::new(4);
-    super::section::track(raw, corner, N - 1, |pts| initial_lines(pts, &mut rng))
+    super::section::track(raw, corner, N - 1, super::section::Refind::WhileShort, |pts| initial_lines(pts, &mut rng))
 }
 
 /// Drops slices at either end whose section is incomplete compared with the slices inside them

@@ -7,7 +7,7 @@
 //! with fewer than two measured faces is dropped as damaged. Each slice is fitted on its own, so faces
 //! that flare (mid-span piers) are followed.
 
-use super::section::{SliceFit, neighbour_line, polygon, track};
+use super::section::{Refind, SliceFit, neighbour_line, polygon, track};
 use super::{Fitter, Points, hidden_face};
 use crate::base::robust::{self, Line2, P2};
 use crate::config::PierFit;
@@ -159,7 +159,7 @@ impl Fitter for PierFitter<'_> {
         let (partial, half, (sections, mut q, radii)) = loop {
             let n = ((z1 - z0) / spaced.slice_spacing).floor() as usize + 1;
             let (raw, partial, half) = slices(pts, &frame, z0, n, &spaced);
-            let fits = track(&raw, CORNER, 4, initial_rectangle);
+            let fits = track(&raw, CORNER, 4, Refind::OnLoss, initial_rectangle);
             match complete(&fits, &raw, pts, &frame) {
                 Ok(done) => break (partial, half, done),
                 Err(_) if n <= 3 => break (Vec::new(), spaced.slice_half_width, envelope(pts, &frame, z0, z1)?),

@@ -253,12 +253,41 @@ fn trend_at(samples: &[(f64, f64, f64)], station: f64) -> Option<(Line2, f64)> {
     Some((from_normal_form(th(station), rho(station)), worst))
 }
 
+/// Start lines for refitting a slice that lost faces: the faces the tracked fit measured keep its lines,
+/// the others take the fresh guess's (so re-finding a lost face never trades a face already found for a
+/// guess that clutter or a neighbouring wall moved). With no tracked fit, the guess.
+fn with_lost_faces<const M: usize>(tracked: Option<&SliceFit<M>>, guess: [Line2; M]) -> [Line2; M] {
+    match tracked {
+        Some(f) => std::array::from_fn(|k| if f.measured(k) { f.lines[k] } else { guess[k] }),
+        None => guess,
+    }
+}
+
+/// When [`track`] looks for faces afresh (a guess from the slice's own envelope) instead of only
+/// following the lines of the slice before.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refind {
+    /// In every slice that measures fewer faces than the anchor. Along a girder a face hidden over a
+    /// support (the soffit behind twin walls or a pier head) is seen again in the next span, where it
+    /// may lie far from where it was lost: out of a haunch, the mixed4 preset's soffit rises 1.3 m, and
+    /// tracking alone carried the haunch's soffit through the whole end span (312–337 mm RMS over the
+    /// inferred girder points on seeds 2 and 3; 7 mm with refinding).
+    WhileShort,
+    /// Only in a slice that measures fewer faces than the slice before. A pier's face lost near its foot
+    /// is lost to the bushes and the ground around it, where a fresh guess takes clutter for a face
+    /// (612 mm on an end pier of mixed4 seed 1 when refinding there).
+    OnLoss,
+}
+
 /// Fits every slice, tracking the face lines outward from the middle slice (which the envelope guess
-/// starts, the first slice whose fit measures at least `min_first` faces), so a slice at a ragged end or with a missing face starts from its neighbour's lines.
+/// starts, the first slice whose fit measures at least `min_first` faces), so a slice at a ragged end or
+/// with a missing face starts from its neighbour's lines; `refind` says when lost faces are looked for
+/// afresh.
 pub fn track<const M: usize>(
     raw: &[(f64, Vec<P2>)],
     corner: f64,
     min_first: usize,
+    refind: Refind,
     mut initial: impl FnMut(&[P2]) -> Option<[Line2; M]>,
 ) -> Vec<Option<SliceFit<M>>> {
     let n = raw.len();
@@ -287,6 +316,7 @@ pub fn track<const M: usize>(
     let anchor = anchor.filter(|(_, f)| 2 * f.measured_count() >= M);
     let Some((a, first)) = anchor else { return out };
     let start = first.lines;
+    let full = first.measured_count();
     out[a] = Some(first);
     let forward: Vec<usize> = (a + 1..n).collect();
     let backward: Vec<usize> = (0..a).rev().collect();
@@ -294,9 +324,15 @@ pub fn track<const M: usize>(
         let (mut seed, mut had) = (start, M);
         for i in dir {
             let mut best = fit_from(i, seed);
-            // A face lost while tracking may just have moved out of the band: a fresh guess may find it.
-            if best.as_ref().is_none_or(|f| f.measured_count() < had)
-                && let Some(g) = initial(&raw[i].1).and_then(|s| fit_from(i, s))
+            // A face lost while tracking may just have moved out of the band, or (`Refind::WhileShort`) be
+            // hidden here and seen again further on: a fresh guess from this slice's envelope may find it.
+            let short = match refind {
+                Refind::WhileShort => full,
+                Refind::OnLoss => had,
+            };
+            if best.as_ref().is_none_or(|f| f.measured_count() < short)
+                && let Some(guess) = initial(&raw[i].1)
+                && let Some(g) = fit_from(i, with_lost_faces(best.as_ref(), guess))
                 && best.as_ref().is_none_or(|f| g.measured_count() > f.measured_count())
             {
                 best = Some(g);
@@ -345,5 +381,61 @@ mod trend_tests {
         let kept: Vec<&SliceFit<1>> = fits.iter().collect();
         let z = neighbour_line(&kept, 0, 0, true).and_then(|l| l.y_at(0.0)).expect("a line");
         assert!(z.abs() < 1e-6, "carried-on height {z}, the flat part is at 0");
+    }
+}
+
+#[cfg(test)]
+mod track_tests {
+    use super::*;
+
+    /// Points every 2 cm along the faces of the rectangle [0, 4] × [bottom, 2]; the bottom face only
+    /// when `with_bottom`.
+    fn slice_points(bottom: f64, with_bottom: bool) -> Vec<P2> {
+        let mut pts = Vec::new();
+        for k in 0..=200 {
+            let t = k as f64 / 200.0;
+            pts.push([4.0, bottom + t * (2.0 - bottom)]);
+            pts.push([0.0, bottom + t * (2.0 - bottom)]);
+            pts.push([4.0 * t, 2.0]);
+            if with_bottom {
+                pts.push([4.0 * t, bottom]);
+            }
+        }
+        pts
+    }
+
+    /// The bounding box of the points as four face lines (bottom, right, top, left).
+    fn envelope(pts: &[P2]) -> Option<[Line2; 4]> {
+        let (x0, x1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[0]), b.max(p[0])));
+        let (y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+        let h = |y: f64, d: f64| Line2 { p: [0.0, y], d: [d, 0.0] };
+        let v = |x: f64, d: f64| Line2 { p: [x, 0.0], d: [0.0, d] };
+        Some([h(y0, 1.0), v(x1, 1.0), h(y1, -1.0), v(x0, -1.0)])
+    }
+
+    #[test]
+    fn a_face_hidden_over_a_stretch_is_found_again_where_it_lies_far_off() {
+        // Slices 0–2: the bottom face at 0; 3–5: hidden; 6–10: at −1 (a metre off, far outside the band
+        // tracking refits within). The anchor is slice 6, the first from the middle with four faces.
+        let raw: Vec<(f64, Vec<P2>)> = (0..=10)
+            .map(|i| {
+                let bottom = if i <= 5 { 0.0 } else { -1.0 };
+                (i as f64, slice_points(bottom, !(3..=5).contains(&i)))
+            })
+            .collect();
+        let bottom_at = |fits: &[Option<SliceFit<4>>], i: usize| {
+            fits[i].as_ref().filter(|f| f.measured(0)).and_then(|f| f.lines[0].y_at(2.0))
+        };
+        let refound = track(&raw, 0.05, 4, Refind::WhileShort, envelope);
+        for i in 0..=2 {
+            let z = bottom_at(&refound, i).expect("bottom face found again");
+            assert!(z.abs() < 1e-3, "slice {i}: bottom at {z}, truth 0");
+        }
+        // Following only, the face lost at slice 5 stays lost: this is what refinding is for.
+        let followed = track(&raw, 0.05, 4, Refind::OnLoss, envelope);
+        assert!((0..=2).all(|i| bottom_at(&followed, i).is_none()));
+        for fits in [&refound, &followed] {
+            assert!((6..=10).all(|i| bottom_at(fits, i).is_some_and(|z| (z + 1.0).abs() < 1e-3)));
+        }
     }
 }

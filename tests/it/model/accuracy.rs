@@ -183,8 +183,14 @@ fn check_layout(opts: SynthOptions, what: &str) {
         want,
         "{what}: [rectangular piers, columns, cylinders, pads] fitted vs truth"
     );
+    // The girder: where no station sees it, within issue 22's 10 mm RMS; and no face lost over a support
+    // (before faces were looked for afresh along the girder, mixed4 kept the haunch's soffit over its first
+    // span, 474 mm off on this seed and 1.3 m on seeds 2 and 3; 39 mm at most now, 93 mm on the viaduct).
+    let girder = a.class(ElementClass::Girder).expect("a girder");
+    assert!(girder.unobserved.rms_mm <= 10.0 && girder.unobserved.max_mm <= 150.0, "{what}: {}", describe(girder));
     // Columns and footings meet the issue-16 targets already; rectangular end piers whose outer face no
-    // station sees, the girder over mixed4's supports and the terrain do not yet (see issue 16's notes).
+    // station sees, the girder's observed faces over mixed4's supports and the terrain do not yet (see
+    // issue 16's notes).
     let columns: Vec<&str> =
         truth.piers.iter().filter(|p| p.shape == synth::truth::PierShape::Circle).map(|p| p.name.as_str()).collect();
     for e in a.elements.iter().filter(|e| e.class == ElementClass::Foundation || columns.contains(&e.name.as_str())) {
