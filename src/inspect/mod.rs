@@ -9,13 +9,14 @@
 //!   2D compares ([`section`]) and clusters ([`clusters`]).
 //! - [`findings`]: the regions an inspector acts on (area, depth, consistency, no clutter or edge
 //!   returns), ranked by severity; the rest of the out-of-tolerance points as one line per element.
-//! - [`output`]: report.json, report.html, and the scan coloured by deviation (PLY with `scalar_deviation`,
+//! - [`output`]: report.json, report.html, statistics.csv, and the scan coloured by deviation (PLY with `scalar_deviation`,
 //!   LAS with the extra bytes field `deviation`).
 //!
 //! Sign: positive where the scan lies outside (in front of) the model surface, negative inside / behind.
 
 pub mod bcf;
 pub(crate) mod clusters;
+pub(crate) mod csv;
 pub(crate) mod distance;
 pub(crate) mod findings;
 pub mod html;
@@ -253,6 +254,16 @@ fn group(idx: &[u32], d: &Deviations, tol: &[f64], structural: Option<&[bool]>) 
 pub const CLASSES: [ElementClass; 4] =
     [ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation, ElementClass::Terrain];
 
+/// The name of a class in the reports (as report.json spells it).
+pub fn class_name(c: ElementClass) -> &'static str {
+    match c {
+        ElementClass::Girder => "girder",
+        ElementClass::Pier => "pier",
+        ElementClass::Foundation => "foundation",
+        ElementClass::Terrain => "terrain",
+    }
+}
+
 /// The "primary" points of figures that show one population (histograms, clusters, 2D compares, views):
 /// structural points when labels are used, else every compared point.
 pub fn primary(d: &Deviations, structural: Option<&[bool]>, i: usize) -> bool {
@@ -271,17 +282,25 @@ pub fn analyse(
 ) -> Report {
     let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&opts.tolerances, e.class)).collect();
     let by = points_by_element(d, reference.elements.len());
+    let found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
+    let out_of_tolerance = |keep: &dyn Fn(&report::Finding) -> bool| {
+        found.findings.iter().filter(|f| f.out_of_tolerance && keep(f)).count()
+    };
     let elements: Vec<report::ElementReport> = reference
         .elements
         .iter()
         .zip(&by)
         .zip(&tol)
-        .map(|((e, idx), &t)| report::ElementReport {
-            id: e.id.clone(),
-            name: e.name.clone(),
-            class: e.class,
-            tolerance_mm: t * 1e3,
-            stats: group(idx, d, &tol, structural),
+        .map(|((e, idx), &t)| {
+            let stats = group(idx, d, &tol, structural);
+            report::ElementReport {
+                id: e.id.clone(),
+                name: e.name.clone(),
+                class: e.class,
+                tolerance_mm: t * 1e3,
+                verdict: report::Verdict::of(&stats, out_of_tolerance(&|f| f.element == e.id)),
+                stats,
+            }
         })
         .collect();
     let classes = CLASSES
@@ -298,12 +317,14 @@ pub fn analyse(
             let t = tolerance(&opts.tolerances, c);
             let primary_d =
                 idx.iter().map(|&i| i as usize).filter(|&i| primary(d, structural, i)).map(|i| d.distance[i]);
+            let stats = group(&idx, d, &tol, structural);
             report::ClassReport {
                 class: c,
                 tolerance_mm: t * 1e3,
                 elements: reference.elements.iter().filter(|e| e.class == c).count(),
                 histogram: stats::histogram(primary_d, t, opts.histogram_bins),
-                stats: group(&idx, d, &tol, structural),
+                verdict: report::Verdict::of(&stats, out_of_tolerance(&|f| f.class == c)),
+                stats,
             }
         })
         .collect();
@@ -318,7 +339,6 @@ pub fn analyse(
         not_compared_clutter: not(false),
     };
     let (clusters, scattered) = clusters::find(reference, cloud, d, structural, &tol, opts);
-    let found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
     let sections = opts.slabs.iter().map(|s| section::compare(s, reference, cloud, d, structural, &tol)).collect();
     Report {
         schema_version: report::SCHEMA_VERSION,
@@ -334,6 +354,7 @@ pub fn analyse(
             cluster_cell_m: opts.cluster_cell,
             cluster_min_points: opts.cluster_min_points,
             findings: opts.findings.clone(),
+            pass_in_tol_pct: report::PASS_IN_TOL_PCT,
             sign: "positive: scan outside / in front of the model surface; negative: inside / behind".into(),
         },
         counts,

@@ -1,4 +1,6 @@
-//! The files of `asbuilt inspect`: report.json, report.html, and the scan coloured by deviation.
+//! The files of `asbuilt inspect`: report.json, statistics.csv (its tables), report.html, and the scan
+//! coloured by deviation. Each goes through [`atomic`], so within a command's transaction they appear
+//! together or not at all.
 //!
 //! - deviation.ply: every scan point with `scalar_deviation` (signed, metres like the coordinates, NaN
 //!   where not compared — CloudCompare's "invalid" value) and the colour of the report's palette.
@@ -103,11 +105,14 @@ pub fn write_outputs(
     text.push('\n');
     atomic::write_bytes(&json, text.as_bytes())?;
     written.push(json);
+    let csv = dir.join("statistics.csv");
+    atomic::write_bytes(&csv, super::csv::statistics(&ins.report).as_bytes())?;
+    written.push(csv);
     let tol: Vec<f64> =
         reference.elements.iter().map(|e| tolerance(&ins.report.parameters.tolerances, e.class)).collect();
-    let views = html::views(reference, coloured, &ins.deviations, ins.structural.as_deref(), &tol);
+    let figures = html::figures(reference, coloured, &ins.deviations, ins.structural.as_deref(), &tol, &ins.report);
     let page = dir.join("report.html");
-    atomic::write_bytes(&page, html::render(&ins.report, &views).as_bytes())?;
+    atomic::write_bytes(&page, html::render(&ins.report, &figures).as_bytes())?;
     written.push(page);
     for name in ["deviation.ply", "deviation.las"] {
         let p = dir.join(name);

@@ -10,6 +10,10 @@ use serde::{Deserialize, Serialize};
 /// Version of the report layout; raised when a field changes meaning.
 pub const SCHEMA_VERSION: u32 = 2;
 
+/// Share of a class's or element's points within ± its tolerance that a pass needs, percent: the 95 %
+/// confidence the USIBD level of accuracy is stated at (2σ), so a verdict and an LOA band read alike.
+pub const PASS_IN_TOL_PCT: f64 = 95.0;
+
 /// Statistics of one scope, for every compared point and, when the scan carries segmentation labels,
 /// for structural points and clutter apart (clutter inside the cut-off would otherwise inflate every figure).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -54,8 +58,36 @@ pub struct Parameters {
     pub cluster_min_points: usize,
     /// What makes a region a finding (`[findings]` of the configuration).
     pub findings: Findings,
+    /// Share of points within tolerance a class or element needs to pass, percent ([`PASS_IN_TOL_PCT`]).
+    pub pass_in_tol_pct: f64,
     /// Sign convention of the deviations.
     pub sign: String,
+}
+
+/// How a class or an element measures up against its tolerance, judged on its primary points
+/// (structural ones when labels are used, else every compared point).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Verdict {
+    /// At least [`Parameters::pass_in_tol_pct`] % of the points within ± the tolerance, and no finding out
+    /// of tolerance: a share alone would pass a girder with one real spall, which holds few of its points.
+    pub pass: bool,
+    /// Findings out of tolerance on it.
+    pub findings_out_of_tolerance: usize,
+    /// The USIBD level of accuracy its points reach at 95 % confidence: the finest band (`LOA50` … `LOA10`)
+    /// whose upper limit covers 95 % of the |deviations|.
+    pub loa: String,
+}
+
+impl Verdict {
+    /// The verdict on statistics `stats`, with `findings_out` out-of-tolerance findings on the same scope.
+    pub fn of(stats: &Group, findings_out: usize) -> Option<Verdict> {
+        let s = stats.primary()?;
+        Some(Verdict {
+            pass: s.in_tol_pct >= PASS_IN_TOL_PCT && findings_out == 0,
+            findings_out_of_tolerance: findings_out,
+            loa: s.loa.level().into(),
+        })
+    }
 }
 
 /// One element's results.
@@ -71,6 +103,8 @@ pub struct ElementReport {
     pub tolerance_mm: f64,
     /// Statistics of the points nearest to it.
     pub stats: Group,
+    /// Pass or fail against its tolerance; `None` when no point was compared with it.
+    pub verdict: Option<Verdict>,
 }
 
 /// One class's results (girder, pier, foundation, terrain).
@@ -86,6 +120,8 @@ pub struct ClassReport {
     pub stats: Group,
     /// Of the structural points when labels are used, else of all compared points of the class.
     pub histogram: Histogram,
+    /// Pass or fail against its tolerance; `None` when no point was compared with the class.
+    pub verdict: Option<Verdict>,
 }
 
 /// A point of a 2D compare with a large deviation.
@@ -214,6 +250,23 @@ pub struct Residue {
     pub edge_returns: u64,
     /// The line as the reports print it.
     pub summary: String,
+}
+
+impl Group {
+    /// The populations present, each with its name: `all`, then `structural` and `clutter` when labels
+    /// split them (the tables' rows, in this order).
+    pub fn populations(&self) -> impl Iterator<Item = (&'static str, &Stats)> {
+        [("all", &self.all), ("structural", &self.structural), ("clutter", &self.clutter)]
+            .into_iter()
+            .filter_map(|(name, s)| s.as_ref().map(|s| (name, s)))
+    }
+
+    /// The statistics a verdict, a card or a histogram speaks of ([`super::primary`]): the structural
+    /// points when labels split them (none when all its points are clutter), else every compared point.
+    pub fn primary(&self) -> Option<&Stats> {
+        let split = self.structural.is_some() || self.clutter.is_some();
+        if split { self.structural.as_ref() } else { self.all.as_ref() }
+    }
 }
 
 /// report.json.

@@ -26,6 +26,22 @@ pub struct LoaBands {
     pub loa10_pct: f64,
 }
 
+impl LoaBands {
+    /// The level of accuracy these shares reach at 95 % confidence (USIBD states LOA at 2σ): the finest
+    /// band whose upper limit covers at least 95 % of the points.
+    pub fn level(&self) -> &'static str {
+        let shares = [self.loa50_pct, self.loa40_pct, self.loa30_pct, self.loa20_pct];
+        let mut covered = 0.0;
+        for (share, name) in shares.iter().zip(["LOA50", "LOA40", "LOA30", "LOA20"]) {
+            covered += share;
+            if covered >= 95.0 - 1e-9 {
+                return name;
+            }
+        }
+        "LOA10"
+    }
+}
+
 /// Statistics of a set of compared points, millimetres unless named otherwise.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Stats {
@@ -78,6 +94,43 @@ pub struct Stats {
     /// Shares of the points in the USIBD level-of-accuracy bands.
     pub loa: LoaBands,
 }
+
+/// One column of the statistics tables, the page's appendix and statistics.csv alike, so the two list the
+/// same figures in the same order.
+pub struct Column {
+    /// The heading people read (the reference report's wording).
+    pub heading: &'static str,
+    /// The CSV column: the report.json field.
+    pub field: &'static str,
+    /// The figure.
+    pub value: fn(&Stats) -> f64,
+}
+
+/// The columns after the point count, in the reference report's order, then percentiles and LOA bands.
+pub const COLUMNS: [Column; 22] = [
+    Column { heading: "Min", field: "min_mm", value: |s| s.min_mm },
+    Column { heading: "Max", field: "max_mm", value: |s| s.max_mm },
+    Column { heading: "Avg", field: "avg_mm", value: |s| s.avg_mm },
+    Column { heading: "RMS", field: "rms_mm", value: |s| s.rms_mm },
+    Column { heading: "Std Dev", field: "std_dev_mm", value: |s| s.std_dev_mm },
+    Column { heading: "Var (mm²)", field: "var_mm2", value: |s| s.var_mm2 },
+    Column { heading: "+Avg", field: "pos_avg_mm", value: |s| s.pos_avg_mm },
+    Column { heading: "−Avg", field: "neg_avg_mm", value: |s| s.neg_avg_mm },
+    Column { heading: "In Tol %", field: "in_tol_pct", value: |s| s.in_tol_pct },
+    Column { heading: "Out Tol %", field: "out_tol_pct", value: |s| s.out_tol_pct },
+    Column { heading: "Over Tol %", field: "over_tol_pct", value: |s| s.over_tol_pct },
+    Column { heading: "Under Tol %", field: "under_tol_pct", value: |s| s.under_tol_pct },
+    Column { heading: "p5", field: "p5_mm", value: |s| s.p5_mm },
+    Column { heading: "p50", field: "p50_mm", value: |s| s.p50_mm },
+    Column { heading: "p95", field: "p95_mm", value: |s| s.p95_mm },
+    Column { heading: "p99", field: "p99_mm", value: |s| s.p99_mm },
+    Column { heading: "mean |d|", field: "mean_abs_mm", value: |s| s.mean_abs_mm },
+    Column { heading: "LOA50 %", field: "loa50_pct", value: |s| s.loa.loa50_pct },
+    Column { heading: "LOA40 %", field: "loa40_pct", value: |s| s.loa.loa40_pct },
+    Column { heading: "LOA30 %", field: "loa30_pct", value: |s| s.loa.loa30_pct },
+    Column { heading: "LOA20 %", field: "loa20_pct", value: |s| s.loa.loa20_pct },
+    Column { heading: "LOA10 %", field: "loa10_pct", value: |s| s.loa.loa10_pct },
+];
 
 /// Where a deviation lies against its tolerance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -255,6 +308,20 @@ mod tests {
                 && close(s.loa.loa20_pct, 200.0 / 6.0)
                 && close(s.loa.loa10_pct, 100.0 / 6.0)
         );
+    }
+
+    #[test]
+    fn loa_level_is_the_finest_band_covering_95_percent() {
+        let bands = |b: [f64; 5]| LoaBands {
+            loa50_pct: b[0],
+            loa40_pct: b[1],
+            loa30_pct: b[2],
+            loa20_pct: b[3],
+            loa10_pct: b[4],
+        };
+        assert_eq!(bands([95.0, 5.0, 0.0, 0.0, 0.0]).level(), "LOA50");
+        assert_eq!(bands([60.0, 34.0, 6.0, 0.0, 0.0]).level(), "LOA30");
+        assert_eq!(bands([0.0, 0.0, 0.0, 94.0, 6.0]).level(), "LOA10");
     }
 
     #[test]

@@ -355,6 +355,30 @@ fn command_line_writes_report_and_deviation_clouds() {
             && !html.contains("href=\"http")
     );
     assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
+    // The summary comes first: each class's verdict before any full table.
+    let (summary, appendix) = (html.find("id=\"summary\"").unwrap(), html.find("id=\"appendix\"").unwrap());
+    assert!(summary < appendix && html[..appendix].matches("<span class=\"pass\">").count() >= 4);
+    for c in &report.classes {
+        let v = c.verdict.as_ref().expect("every class has points");
+        assert!(v.pass && v.findings_out_of_tolerance == 0 && v.loa.starts_with("LOA"), "{c:?}");
+    }
+
+    // statistics.csv: report.json's rows, one per scope and population, every line as wide as the header.
+    let csv = std::fs::read_to_string(dir.join("out/statistics.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == rows[0].len()), "{csv}");
+    let col = |name: &str| rows[0].iter().position(|h| *h == name).unwrap();
+    let girder = rows.iter().find(|r| r[0] == "class" && r[1] == "girder" && r[col("population")] == "structural");
+    let want = report.classes[0].stats.structural.as_ref().unwrap();
+    let girder = girder.expect("the girder class's structural row");
+    assert_eq!(girder[col("rms_mm")].parse::<f64>().unwrap(), want.rms_mm);
+    assert_eq!((girder[col("verdict")], girder[col("count")]), ("pass", want.count.to_string().as_str()));
+    let populations = |g: &inspect::report::Group| g.populations().count();
+    let scopes = populations(&report.bridge_stats)
+        + report.classes.iter().map(|c| populations(&c.stats)).sum::<usize>()
+        + report.elements.iter().map(|e| populations(&e.stats)).sum::<usize>()
+        + report.sections.iter().map(|s| s.stats.iter().count() + s.elements.len()).sum::<usize>();
+    assert_eq!(rows.len(), 1 + scopes);
 }
 
 /// The same synthetic scan compared with elements.json and with the bridge.ifc exported from it gives the

@@ -3,16 +3,14 @@
 //   node tests/js/render.mjs glb FILE.glb OUT.png   (three.js GLTFLoader)
 // Everything is served from local files through Playwright's request routing (a made-up origin that never
 // reaches the network): the page, three.js and web-ifc from tests/js/node_modules (pinned in
-// package-lock.json), the model file. Chromium is Debian's (/usr/bin/chromium, or $CHROMIUM), started with
-// no GPU, no network services and a fresh profile. The camera looks across the bridge (perpendicular to
-// its longer horizontal extent) from 8° above the horizon, framed on the structure (terrain left out of
-// the framing), +Y up. Prints a JSON line: the number of meshes drawn and the framing box. Exits 2 on
+// package-lock.json), the model file, in Chromium as browser.mjs starts it. The camera looks across the
+// bridge (perpendicular to its longer horizontal extent) from 8° above the horizon, framed on the
+// structure (terrain left out of the framing), +Y up. Prints a JSON line: the number of meshes drawn and the framing box. Exits 2 on
 // failure.
-import { readFile, mkdtemp, rm } from "node:fs/promises";
-import { tmpdir } from "node:os";
+import { readFile } from "node:fs/promises";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
-import { chromium } from "playwright-core";
+import { withPage } from "./browser.mjs";
 
 const [kind, file, out] = process.argv.slice(2);
 if (!["ifc", "glb"].includes(kind) || !file || !out) {
@@ -125,41 +123,28 @@ function local(pathname) {
   return null;
 }
 
-const profile = await mkdtemp(path.join(tmpdir(), "asbuilt-chromium-"));
-let browser;
 try {
-  browser = await chromium.launchPersistentContext(profile, {
-    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-    headless: true,
-    viewport: { width: 960, height: 540 },
-    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-      "--disable-component-update", "--disable-sync", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+  await withPage({ width: 960, height: 540 }, async (page, { errors }) => {
+    await page.route("**/*", async (route) => {
+      const url = new URL(route.request().url());
+      if (url.origin !== ORIGIN) return route.abort();
+      if (url.pathname === "/index.html") return route.fulfill({ status: 200, contentType: "text/html", body: PAGE });
+      const hit = local(url.pathname);
+      if (!hit) return route.fulfill({ status: 404, body: "not found" });
+      try {
+        return route.fulfill({ status: 200, contentType: hit[1], body: await readFile(hit[0]) });
+      } catch {
+        return route.fulfill({ status: 404, body: "not found" });
+      }
+    });
+    await page.goto(`${ORIGIN}/index.html#${kind}`);
+    await page.waitForFunction(() => window.rendered !== undefined, null, { timeout: 120000 });
+    const rendered = await page.evaluate(() => window.rendered);
+    if (rendered.error || errors.length) throw new Error(rendered.error ?? errors.join("\n"));
+    await page.locator("canvas").screenshot({ path: out });
+    console.log(JSON.stringify(rendered));
   });
-  const page = browser.pages()[0] ?? (await browser.newPage());
-  const errors = [];
-  page.on("pageerror", (e) => errors.push(String(e)));
-  await page.route("**/*", async (route) => {
-    const url = new URL(route.request().url());
-    if (url.origin !== ORIGIN) return route.abort();
-    if (url.pathname === "/index.html") return route.fulfill({ status: 200, contentType: "text/html", body: PAGE });
-    const hit = local(url.pathname);
-    if (!hit) return route.fulfill({ status: 404, body: "not found" });
-    try {
-      return route.fulfill({ status: 200, contentType: hit[1], body: await readFile(hit[0]) });
-    } catch {
-      return route.fulfill({ status: 404, body: "not found" });
-    }
-  });
-  await page.goto(`${ORIGIN}/index.html#${kind}`);
-  await page.waitForFunction(() => window.rendered !== undefined, null, { timeout: 120000 });
-  const rendered = await page.evaluate(() => window.rendered);
-  if (rendered.error || errors.length) throw new Error(rendered.error ?? errors.join("\n"));
-  await page.locator("canvas").screenshot({ path: out });
-  console.log(JSON.stringify(rendered));
 } catch (e) {
   console.error(`${file}: ${e?.stack ?? e}`);
   process.exitCode = 2;
-} finally {
-  await browser?.close();
-  await rm(profile, { recursive: true, force: true });
 }

@@ -2,17 +2,22 @@
 //! inline SVG histograms and deviation-coloured plan and elevation as embedded PNG images — no scripts,
 //! no fonts, nothing fetched, so it opens the same from a USB stick on a site laptop.
 
+mod cards;
 mod charts;
+mod figures;
 mod palette;
 mod raster;
+mod summary;
 mod tables;
 
+pub use figures::{Figures, Marked, figures};
 pub use palette::{COLOUR_STOPS, GREY, colour};
-pub use raster::{View, png, views};
+pub use raster::{View, png};
 
+use super::class_name;
 use super::report::Report;
 use charts::{histogram_svg, legend};
-use tables::{clusters_html, group_rows, sections_html, table};
+use tables::{clusters_html, group_rows, num, residue_html, sections_html, table};
 
 /// The page template; `{{name}}` placeholders are filled by [`render`].
 pub const TEMPLATE: &str = include_str!("../../../templates/report.html");
@@ -22,47 +27,41 @@ pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// The filled page.
-pub fn render(r: &Report, views: &[View; 2]) -> String {
-    let p = &r.parameters;
-    let mut classes = String::new();
-    let mut histograms = String::new();
-    for c in &r.classes {
-        let name = format!("{:?}", c.class).to_lowercase();
-        classes.push_str(&group_rows(&format!("{name} (±{} mm)", c.tolerance_mm), &c.stats));
-        histograms.push_str(&format!(
-            "<figure><figcaption>{name}, ±{} mm</figcaption>{}</figure>",
-            c.tolerance_mm,
-            histogram_svg(&c.histogram, c.tolerance_mm)
-        ));
-    }
-    let elements: String =
-        r.elements.iter().map(|e| group_rows(&format!("{} (±{} mm)", e.name, e.tolerance_mm), &e.stats)).collect();
-    let img = |v: &View, alt: &str| {
-        format!(
-            "<img alt=\"{alt}\" width=\"{}\" height=\"{}\" src=\"data:image/png;base64,{}\">",
-            v.width,
-            v.height,
-            crate::base::base64::encode(&png(v))
-        )
-    };
+/// A picture as a data URI (PNG, base64).
+fn image_uri(v: &View) -> String {
+    format!("data:image/png;base64,{}", crate::base::base64::encode(&png(v)))
+}
+
+/// A picture as an `<img>`.
+fn img(v: &View, alt: &str) -> String {
+    format!("<img alt=\"{alt}\" width=\"{}\" height=\"{}\" src=\"{}\">", v.width, v.height, image_uri(v))
+}
+
+/// The line under the title: points read, compared, not compared.
+fn counts(r: &Report) -> String {
     let c = &r.counts;
-    let counts = format!(
+    format!(
         "{} points read; {} compared; {} not compared (farther than {} m from every element){}.",
         c.total,
         c.compared,
         c.not_compared,
-        p.cutoff_m,
+        r.parameters.cutoff_m,
         match (c.not_compared_structural, c.not_compared_clutter) {
             (Some(s), Some(k)) => format!(": {s} structural, {k} clutter by label"),
             _ => String::new(),
         }
-    );
+    )
+}
+
+/// The parameters of the analysis, as a list.
+fn parameters(r: &Report) -> String {
+    let p = &r.parameters;
     let t = &p.tolerances;
-    let parameters = format!(
+    format!(
         "<ul><li>Tolerance class: {} — girder ±{} mm, piers ±{} mm, foundation ±{} mm, terrain ±{} mm</li>\
          <li>Cut-off: {} m</li><li>Labels split structural points from clutter: {}</li><li>Sign: {}</li>\
-         <li>Clusters: {} m cells, at least {} points</li><li>Scans: {}</li><li>Model: {}</li><li>asbuilt {}</li></ul>",
+         <li>Clusters: {} m cells, at least {} points</li><li>Pass: at least {} % within tolerance, no finding out of tolerance</li>\
+         <li>Scans: {}</li><li>Model: {}</li><li>asbuilt {}</li></ul>",
         escape(&t.class),
         t.girder_mm,
         t.pier_mm,
@@ -73,23 +72,47 @@ pub fn render(r: &Report, views: &[View; 2]) -> String {
         escape(&p.sign),
         p.cluster_cell_m,
         p.cluster_min_points,
+        p.pass_in_tol_pct,
         escape(&r.scans.join(", ")),
         escape(&r.model),
         escape(&r.tool_version)
-    );
+    )
+}
+
+/// The filled page.
+pub fn render(r: &Report, f: &Figures) -> String {
+    let mut classes = String::new();
+    let mut histograms = String::new();
+    for c in &r.classes {
+        let name = class_name(c.class);
+        classes.push_str(&group_rows(&format!("{name} (±{} mm)", c.tolerance_mm), &c.stats));
+        histograms.push_str(&format!(
+            "<figure><figcaption>{name}, ±{} mm</figcaption>{}</figure>",
+            c.tolerance_mm,
+            histogram_svg(&c.histogram, c.tolerance_mm)
+        ));
+    }
+    let elements: String =
+        r.elements.iter().map(|e| group_rows(&format!("{} (±{} mm)", e.name, e.tolerance_mm), &e.stats)).collect();
     let notes: String = r.notes.iter().map(|n| format!("<li>{}</li>", escape(n))).collect();
     TEMPLATE
         .replace("{{title}}", &escape(&format!("Deviation report — {}", r.bridge)))
-        .replace("{{counts}}", &escape(&counts))
-        .replace("{{summary}}", &table(group_rows("whole bridge", &r.bridge_stats)))
+        .replace("{{counts}}", &escape(&counts(r)))
+        .replace("{{verdicts}}", &summary::verdicts(r))
+        .replace("{{thumbnail}}", &summary::thumbnail(&f.thumbnail, "the bridge coloured by deviation"))
+        .replace("{{legend}}", &legend())
+        .replace("{{findings}}", &summary::findings(&r.findings))
+        .replace("{{cluster_list}}", &summary::clusters(&r.clusters, r.scattered_out_of_tolerance))
+        .replace("{{histograms}}", &histograms)
+        .replace("{{sections}}", &sections_html(&r.sections))
+        .replace("{{cards}}", &cards::cards(r, &f.elements))
+        .replace("{{bridge_table}}", &table(group_rows("whole bridge", &r.bridge_stats)))
         .replace("{{classes}}", &table(classes))
         .replace("{{elements}}", &table(elements))
-        .replace("{{histograms}}", &histograms)
-        .replace("{{legend}}", &legend())
-        .replace("{{top_view}}", &img(&views[0], "plan coloured by deviation"))
-        .replace("{{side_view}}", &img(&views[1], "elevation coloured by deviation"))
-        .replace("{{sections}}", &sections_html(&r.sections))
+        .replace("{{top_view}}", &img(&f.plan, "plan coloured by deviation"))
+        .replace("{{side_view}}", &img(&f.elevation, "elevation coloured by deviation"))
         .replace("{{clusters}}", &clusters_html(&r.clusters, r.scattered_out_of_tolerance))
-        .replace("{{parameters}}", &parameters)
+        .replace("{{residue}}", &residue_html(&r.residue))
+        .replace("{{parameters}}", &parameters(r))
         .replace("{{notes}}", &notes)
 }

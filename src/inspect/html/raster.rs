@@ -1,14 +1,10 @@
-//! Deviation-coloured rasters of the scan (plan, elevation), embedded in the page as PNG images.
+//! Deviation-coloured rasters of the scan (plan, elevation, the summary's thumbnail, the element cards'
+//! pictures), embedded in the page as PNG images.
 
 use super::palette::{GREY, colour};
-use crate::cloud::PointCloud;
-use crate::inspect::{Deviations, Reference, primary};
 
-/// Width of the plan and elevation images, px.
-const VIEW_WIDTH: usize = 1000;
-
-/// A plan or elevation image: each pixel shows the deviation of largest |d / tolerance| that falls in
-/// it (defects must not be averaged away), grey where only points not compared fall.
+/// A picture of the scan: each pixel shows the deviation of largest |d / tolerance| that falls in it
+/// (defects must not be averaged away), grey where only points not compared (or clutter) fall.
 pub struct View {
     /// Pixels per row.
     pub width: usize,
@@ -18,12 +14,18 @@ pub struct View {
     pub rgb: Vec<u8>,
 }
 
-/// Horizontal unit direction of the largest spread of the points (the bridge axis, whatever its bearing).
-fn principal_direction(pts: &[[f64; 3]]) -> [f64; 2] {
-    let n = pts.len().max(1) as f64;
-    let (mx, my) = (pts.iter().map(|p| p[0]).sum::<f64>() / n, pts.iter().map(|p| p[1]).sum::<f64>() / n);
+/// Horizontal unit direction of the largest spread of points `idx` (the bridge axis, whatever its bearing;
+/// a wall's length).
+pub fn principal_direction(local: &[[f64; 3]], idx: &[u32]) -> [f64; 2] {
+    let n = idx.len().max(1) as f64;
+    let (mut mx, mut my) = (0.0, 0.0);
+    for &i in idx {
+        mx += local[i as usize][0] / n;
+        my += local[i as usize][1] / n;
+    }
     let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for p in pts {
+    for &i in idx {
+        let p = local[i as usize];
         let (dx, dy) = (p[0] - mx, p[1] - my);
         sxx += dx * dx;
         sxy += dx * dy;
@@ -33,66 +35,99 @@ fn principal_direction(pts: &[[f64; 3]]) -> [f64; 2] {
     [angle.cos(), angle.sin()]
 }
 
-/// Plan (along × across) and elevation (along × height) of the scan coloured by deviation.
-pub fn views(
-    reference: &Reference,
-    cloud: &PointCloud,
-    d: &Deviations,
-    structural: Option<&[bool]>,
-    tol: &[f64],
-) -> [View; 2] {
-    let pts: Vec<[f64; 3]> = (0..cloud.len()).map(|i| reference.local_of(cloud, i)).collect();
-    // The girder's points give the bridge axis (the terrain around it may spread wider the other way).
-    let of_class = |want: Option<crate::element::ElementClass>| -> Vec<[f64; 3]> {
-        let keep = |i: usize| {
-            primary(d, structural, i) && want.is_none_or(|c| reference.elements[d.element[i] as usize].class == c)
-        };
-        pts.iter().enumerate().filter(|&(i, _)| keep(i)).map(|(_, p)| *p).collect()
-    };
-    let girder = of_class(Some(crate::element::ElementClass::Girder));
-    let axis_points = if girder.len() >= 2 { girder } else { of_class(None) };
-    let [cx, cy] = principal_direction(if axis_points.len() < 2 { &pts } else { &axis_points });
-    let along = |p: &[f64; 3]| p[0] * cx + p[1] * cy;
-    let across = |p: &[f64; 3]| -p[0] * cy + p[1] * cx;
-    let top = raster(&pts, d, structural, tol, &along, &across);
-    let side = raster(&pts, d, structural, tol, &along, &|p: &[f64; 3]| p[2]);
-    [top, side]
+/// A picture's map from its plane (metres along two axes) to pixels, kept so that marks can be drawn over it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placement {
+    u0: f64,
+    v0: f64,
+    su: f64,
+    sv: f64,
+    width: usize,
+    height: usize,
 }
 
-fn raster(
-    pts: &[[f64; 3]],
-    d: &Deviations,
-    structural: Option<&[bool]>,
-    tol: &[f64],
-    u: &dyn Fn(&[f64; 3]) -> f64,
-    v: &dyn Fn(&[f64; 3]) -> f64,
-) -> View {
-    let (mut ulo, mut uhi, mut vlo, mut vhi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for p in pts {
-        ulo = ulo.min(u(p));
-        uhi = uhi.max(u(p));
-        vlo = vlo.min(v(p));
-        vhi = vhi.max(v(p));
+impl Placement {
+    /// The pixel (column, row from the top) of a plane position, unclamped: outside the picture it lies
+    /// off the image.
+    pub fn pixel(&self, u: f64, v: f64) -> [f64; 2] {
+        [(u - self.u0) * self.su, self.height as f64 - (v - self.v0) * self.sv]
     }
-    let width = VIEW_WIDTH;
-    let scale = width as f64 / (uhi - ulo).max(1e-6);
-    let height = (((vhi - vlo) * scale).ceil() as usize).clamp(40, 600);
-    let vscale = (height as f64 / (vhi - vlo).max(1e-6)).min(scale);
+
+    /// Whether a pixel lies on the picture.
+    pub fn holds(&self, px: [f64; 2]) -> bool {
+        (0.0..=self.width as f64).contains(&px[0]) && (0.0..=self.height as f64).contains(&px[1])
+    }
+}
+
+/// A plane to draw on: two horizontal directions (`across` unused by an elevation) and whether the
+/// vertical axis is height (elevation) or across (plan).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    along: [f64; 2],
+    elevation: bool,
+}
+
+impl Plane {
+    /// Plan (along × across) over `along`.
+    pub fn plan(along: [f64; 2]) -> Plane {
+        Plane { along, elevation: false }
+    }
+
+    /// Elevation (along × height) over `along`.
+    pub fn elevation(along: [f64; 2]) -> Plane {
+        Plane { along, elevation: true }
+    }
+
+    /// Position on the plane of a local point, m.
+    pub fn uv(&self, p: &[f64; 3]) -> [f64; 2] {
+        let [cx, cy] = self.along;
+        let u = p[0] * cx + p[1] * cy;
+        [u, if self.elevation { p[2] } else { -p[0] * cy + p[1] * cx }]
+    }
+}
+
+/// The largest picture size: pictures keep the plane's aspect within it, but never get thinner than
+/// `min` pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Most pixels per row.
+    pub width: usize,
+    /// Most rows.
+    pub height: usize,
+    /// Fewest pixels either way.
+    pub min: usize,
+}
+
+/// The picture of points `idx` on `plane`: each pixel shows the deviation of largest |t| that falls into it
+/// (`t`: the deviation in tolerances, NaN where the point is drawn grey), white where no point falls.
+pub fn raster(local: &[[f64; 3]], t: &[f64], idx: &[u32], plane: Plane, frame: Frame) -> (View, Placement) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for &i in idx {
+        let q = plane.uv(&local[i as usize]);
+        for k in 0..2 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    let span = [0, 1].map(|k| (hi[k] - lo[k]).max(1e-6));
+    let scale = (frame.width as f64 / span[0]).min(frame.height as f64 / span[1]);
+    let size = |k: usize, most: usize| ((span[k] * scale).ceil() as usize).clamp(frame.min.min(most), most);
+    let (width, height) = (size(0, frame.width), size(1, frame.height));
+    let place = Placement { u0: lo[0], v0: lo[1], su: scale, sv: scale, width, height };
     let mut best = vec![f64::NAN; width * height];
     let mut seen = vec![false; width * height];
-    for (i, p) in pts.iter().enumerate() {
-        if !(u(p).is_finite() && v(p).is_finite()) {
+    for &i in idx {
+        let [u, v] = plane.uv(&local[i as usize]);
+        if !(u.is_finite() && v.is_finite()) {
             continue;
         }
-        let x = (((u(p) - ulo) * scale) as usize).min(width - 1);
-        let y = height - 1 - (((v(p) - vlo) * vscale) as usize).min(height - 1);
+        let x = (((u - lo[0]) * scale) as usize).min(width - 1);
+        let y = height - 1 - (((v - lo[1]) * scale) as usize).min(height - 1);
         let k = y * width + x;
         seen[k] = true;
-        if primary(d, structural, i) {
-            let t = d.distance[i] / tol[d.element[i] as usize];
-            if best[k].is_nan() || t.abs() > best[k].abs() {
-                best[k] = t;
-            }
+        let ti = t[i as usize];
+        if !ti.is_nan() && (best[k].is_nan() || ti.abs() > best[k].abs()) {
+            best[k] = ti;
         }
     }
     let rgb = best
@@ -108,7 +143,7 @@ fn raster(
             }
         })
         .collect();
-    View { width, height, rgb }
+    (View { width, height, rgb }, place)
 }
 
 /// PNG bytes of a view.
