@@ -56,7 +56,7 @@ pub struct Options {
     pub tolerances: Tolerances,
     /// Split structural points from clutter by the scan's labels (when it has asbuilt / ASPRS labels).
     pub use_labels: bool,
-    /// Bins of each class histogram (over ± twice the class tolerance).
+    /// Bins of each class histogram (over a range that follows the data: [`stats::histogram`]).
     pub histogram_bins: usize,
     /// Cell edge of the out-of-tolerance clustering grid, m.
     pub cluster_cell: f64,
@@ -315,14 +315,14 @@ pub fn analyse(
                 .flat_map(|(_, v)| v.iter().copied())
                 .collect();
             let t = tolerance(&opts.tolerances, c);
-            let primary_d =
-                idx.iter().map(|&i| i as usize).filter(|&i| primary(d, structural, i)).map(|i| d.distance[i]);
+            let mut primary_d: Vec<f64> =
+                idx.iter().map(|&i| i as usize).filter(|&i| primary(d, structural, i)).map(|i| d.distance[i]).collect();
             let stats = group(&idx, d, &tol, structural);
             report::ClassReport {
                 class: c,
                 tolerance_mm: t * 1e3,
                 elements: reference.elements.iter().filter(|e| e.class == c).count(),
-                histogram: stats::histogram(primary_d, t, opts.histogram_bins),
+                histogram: stats::histogram(&mut primary_d, t, opts.histogram_bins),
                 verdict: report::Verdict::of(&stats, out_of_tolerance(&|f| f.class == c)),
                 stats,
             }

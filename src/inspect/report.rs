@@ -7,8 +7,9 @@ use crate::element::ElementClass;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-/// Version of the report layout; raised when a field changes meaning.
-pub const SCHEMA_VERSION: u32 = 2;
+/// Version of the report layout; raised when a field changes meaning (3: histograms over a range that
+/// follows the data, no longer ± twice the tolerance).
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Share of a class's or element's points within ± its tolerance that a pass needs, percent: the 95 %
 /// confidence the USIBD level of accuracy is stated at (2σ), so a verdict and an LOA band read alike.
@@ -50,7 +51,7 @@ pub struct Parameters {
     pub tolerances: Tolerances,
     /// Whether the scan's labels split structural points from clutter.
     pub labels_used: bool,
-    /// Bins of each class histogram (over ± twice the class tolerance).
+    /// Bins of each class histogram (over a range that follows the data, on round bin edges).
     pub histogram_bins: usize,
     /// Edge of the grid cells that connect out-of-tolerance points into clusters, m.
     pub cluster_cell_m: f64,

@@ -237,14 +237,16 @@ pub fn percentile(v: &mut [f64], q: f64) -> f64 {
     *v.select_nth_unstable_by(k.min(v.len() - 1), f64::total_cmp).1
 }
 
-/// A histogram of signed deviations over ± twice the tolerance, with the points beyond counted apart.
+/// A histogram of signed deviations over a range that follows the data, with the points beyond counted
+/// apart: bins spanning ± twice the tolerance put a scan whose deviations lie within ±3 mm into one or
+/// two bars, so the range is set by the data ([`histogram`]) and the tolerance is marked on it instead.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Histogram {
-    /// Lower edge of the first bin: − twice the tolerance, mm.
+    /// Lower edge of the first bin, mm: at or below the 0.5th percentile and 0, on a multiple of the bin.
     pub lo_mm: f64,
-    /// Upper edge of the last bin: + twice the tolerance, mm.
+    /// Upper edge of the last bin, mm: at or above the 99.5th percentile and 0.
     pub hi_mm: f64,
-    /// Width of a bin, mm.
+    /// Width of a bin, mm: 1, 2, 2.5 or 5 times a power of ten.
     pub bin_mm: f64,
     /// Points per bin, from `lo_mm` upwards.
     pub counts: Vec<u64>,
@@ -254,19 +256,43 @@ pub struct Histogram {
     pub above: u64,
 }
 
-/// Histogram of `deviations` (m) in `bins` bins over ±2·`tol` (m).
-pub fn histogram(deviations: impl Iterator<Item = f64>, tol: f64, bins: usize) -> Histogram {
+/// Share of the points in each tail that the histogram's range may leave out, percent: robust limits, so
+/// a few mixed pixels 400 mm off do not squeeze the noise into one bar.
+const TAIL_PCT: f64 = 0.5;
+
+/// The smallest round step (1, 2, 2.5 or 5 × 10^k) of at least `w`: bin widths, axis ticks.
+pub(crate) fn round_step(w: f64) -> f64 {
+    let decade = 10f64.powi(w.log10().floor() as i32);
+    [1.0, 2.0, 2.5, 5.0, 10.0].iter().map(|m| m * decade).find(|&b| b >= w * (1.0 - 1e-12)).unwrap_or(10.0 * decade)
+}
+
+/// Histogram of `deviations` (m; reordered) in `bins` bins: from the 0.5th to the 99.5th percentile and
+/// 0, widened by a tenth each way, centred, on round bin edges. Without points, ± twice `tol` (m).
+pub fn histogram(deviations: &mut [f64], tol: f64, bins: usize) -> Histogram {
     let bins = bins.max(1);
-    let (lo, hi) = (-2.0 * tol * 1000.0, 2.0 * tol * 1000.0);
-    let width = (hi - lo) / bins as f64;
-    let mut h = Histogram { lo_mm: lo, hi_mm: hi, bin_mm: width, counts: vec![0; bins], below: 0, above: 0 };
-    for d in deviations.map(|d| d * 1000.0) {
-        if d < lo {
+    let (lo, hi) = if deviations.is_empty() {
+        (-2.0 * tol, 2.0 * tol)
+    } else {
+        (percentile(deviations, TAIL_PCT).min(0.0), percentile(deviations, 100.0 - TAIL_PCT).max(0.0))
+    };
+    let (lo, hi) = (lo * 1000.0, hi * 1000.0);
+    let pad = 0.1 * (hi - lo).max(0.01);
+    // Centred on the data, on a multiple of the bin; the next round width when that misses an end.
+    let mid = (lo + hi) / 2.0;
+    let mut width = round_step((hi - lo + 2.0 * pad) / bins as f64);
+    let starts = |w: f64| ((mid - bins as f64 * w / 2.0) / w).round() * w;
+    while starts(width) > lo - pad || starts(width) + bins as f64 * width < hi + pad {
+        width = round_step(width * 1.01);
+    }
+    let (first, last) = (starts(width), starts(width) + bins as f64 * width);
+    let mut h = Histogram { lo_mm: first, hi_mm: last, bin_mm: width, counts: vec![0; bins], below: 0, above: 0 };
+    for d in deviations.iter().map(|d| d * 1000.0) {
+        if d < first {
             h.below += 1;
-        } else if d > hi {
+        } else if d > last {
             h.above += 1;
         } else {
-            let k = (((d - lo) / width) as usize).min(bins - 1);
+            let k = (((d - first) / width) as usize).min(bins - 1);
             h.counts[k] += 1;
         }
     }
@@ -337,10 +363,19 @@ mod tests {
     }
 
     #[test]
-    fn histogram_bins_and_tails() {
-        let h = histogram([-0.1, -0.06, -0.0001, 0.0, 0.0299, 0.06, 0.2].into_iter(), 0.030, 4);
-        assert_eq!((h.lo_mm, h.hi_mm, h.bin_mm), (-60.0, 60.0, 30.0));
-        assert_eq!(h.counts, vec![1, 1, 2, 1]);
-        assert_eq!((h.below, h.above), (1, 1));
+    fn histogram_range_follows_the_data_on_round_edges() {
+        // 1000 points within ±3 mm and 2 mixed pixels 400 mm off: the range follows the 1000, not the two
+        // nor the ±30 mm tolerance, and the two are counted beyond it.
+        let mut d: Vec<f64> = (0..1000).map(|k| (k as f64 / 999.0 - 0.5) * 0.006).collect();
+        d.extend([-0.4, 0.4]);
+        let h = histogram(&mut d, 0.030, 40);
+        assert!(close(h.lo_mm, -4.0) && close(h.hi_mm, 4.0) && close(h.bin_mm, 0.2), "{h:?}");
+        assert_eq!((h.counts.iter().sum::<u64>(), h.below, h.above), (1000, 1, 1));
+        // The range holds 0 even when every point is off to one side, and an empty histogram spans ±2 tol.
+        let h = histogram(&mut [0.040, 0.050, 0.060], 0.030, 4);
+        assert!(h.lo_mm <= 0.0 && h.hi_mm >= 60.0 && h.above == 0, "{h:?}");
+        let h = histogram(&mut [], 0.030, 4);
+        assert!(h.lo_mm <= -60.0 && h.hi_mm >= 60.0 && h.counts == vec![0; 4], "{h:?}");
+        assert_eq!([0.17, 0.2, 0.21, 0.3, 4.0].map(round_step), [0.2, 0.2, 0.25, 0.5, 5.0]);
     }
 }

@@ -108,9 +108,11 @@ fn labels_split_structural_points_from_clutter_and_clusters_locate_a_bulge() {
     let centre = r.frame.to_world([0.9, 0.45, 4.08]);
     assert!((0..3).all(|k| (cl.centre[k] - centre[k]).abs() < 1e-6), "{:?} vs {centre:?}", cl.centre);
     assert!((cl.extent_m[0] - 0.4).abs() < 1e-6 && (cl.extent_m[1] - 0.2).abs() < 1e-6);
-    // The histogram holds the structural points only: 91 in the zero bin, 9 above +60 mm (2 × tolerance).
+    // The histogram holds the structural points only, its range following them: 91 at 0, the 9 at +80 mm
+    // within it too (the clutter at +200 mm is not in it).
     let h = &ins.report.classes[0].histogram;
-    assert_eq!((h.counts.iter().sum::<u64>(), h.above, h.below), (91, 9, 0));
+    assert_eq!((h.counts.iter().sum::<u64>(), h.above, h.below), (100, 0, 0));
+    assert!(h.lo_mm <= 0.0 && (80.0..120.0).contains(&h.hi_mm), "{h:?}");
 }
 
 #[test]
