@@ -169,9 +169,11 @@ fn run_segmented_with(
         let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
         cfg.findings.check().map_err(crate::Error::Usage)?;
+        let slabs = crate::inspect::Slab::defaults(Some(&set), &reference, crate::inspect::Slab::HALF_WIDTH);
         let opts = crate::inspect::Options {
             tolerances: cfg.tolerances.clone(),
             findings: cfg.findings.clone(),
+            slabs,
             ..crate::inspect::Options::default()
         };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();

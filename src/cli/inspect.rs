@@ -12,7 +12,8 @@ use asbuilt::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// Compare scans with the model: signed distance of every point to its nearest element, statistics per
-/// element, class and bridge against the tolerances, 2D compares, out-of-tolerance clusters.
+/// element, class and bridge against the tolerances, 2D compares (each girder segment at its mid-station
+/// and each pier at its mid-height, and those asked for), out-of-tolerance clusters.
 ///
 /// Distances are exact (f64, point to triangle over a BVH, sign from angle-weighted pseudo-normals):
 /// positive where the scan lies outside the model surface, negative inside. Points farther than the
@@ -42,14 +43,16 @@ pub struct Args {
     /// Points farther than this from every element are not compared, m.
     #[arg(long, default_value_t = 0.5, value_name = "M")]
     cutoff: f64,
-    /// 2D compare of the girder cross-section at this station along the first segment's axis, m (repeatable).
+    /// 2D compare of the girder cross-section at this station along the first segment's axis, m (repeatable;
+    /// every report also shows each segment's mid-station).
     #[arg(long, value_name = "M")]
     station: Vec<f64>,
-    /// 2D compare of the piers at this world height H, m (repeatable).
+    /// 2D compare of the piers at this world height H, m (repeatable; every report also shows each pier's
+    /// mid-height).
     #[arg(long, value_name = "H")]
     height: Vec<f64>,
     /// Half thickness of the 2D compare slabs, m.
-    #[arg(long, default_value_t = 0.05, value_name = "M")]
+    #[arg(long, default_value_t = Slab::HALF_WIDTH, value_name = "M")]
     slab: f64,
     /// Ignore the scan's labels (no structural / clutter split).
     #[arg(long)]
@@ -119,6 +122,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
         })?);
     }
     slabs.extend(a.height.iter().map(|&h| Slab::pier_height(h, a.slab)));
+    slabs.extend(Slab::defaults(set.as_ref(), &reference, a.slab));
     cfg.findings.check().map_err(Error::Usage)?;
     let opts = Options {
         cutoff: a.cutoff,

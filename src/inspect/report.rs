@@ -154,6 +154,8 @@ pub struct SectionReport {
     pub half_width_m: f64,
     /// Classes whose points are used; all when empty.
     pub classes: Vec<ElementClass>,
+    /// Only this element's points are used, when given (the default pier sections).
+    pub element: Option<String>,
     /// Statistics of every point in the slab; `None` when it holds none.
     pub stats: Option<Stats>,
     /// Per element met by the slab.
@@ -293,7 +295,8 @@ pub struct Report {
     pub classes: Vec<ClassReport>,
     /// Per element, in model order.
     pub elements: Vec<ElementReport>,
-    /// The 2D compares asked for, in the order asked.
+    /// The 2D compares asked for (`--station`, `--height`), in the order asked, then the ones every report
+    /// shows: each girder segment at its mid-station, each pier at its mid-height ([`super::Slab::defaults`]).
     pub sections: Vec<SectionReport>,
     /// Out-of-tolerance clusters, largest |gap| first.
     pub clusters: Vec<Cluster>,

@@ -325,7 +325,18 @@ fn command_line_writes_report_and_deviation_clouds() {
         );
     }
     assert_eq!(report.elements.len(), model.solids.len());
-    assert_eq!(report.sections.len(), 2);
+    // The two asked for, then each girder segment at its mid-station and each pier at its mid-height.
+    let girders = model.solids.iter().filter(|s| s.class == asbuilt::element::ElementClass::Girder).count();
+    let piers: Vec<&str> = model
+        .solids
+        .iter()
+        .filter(|s| s.class == asbuilt::element::ElementClass::Pier)
+        .map(|s| s.id.as_str())
+        .collect();
+    assert_eq!(report.sections.len(), 2 + girders + piers.len());
+    let defaults = &report.sections[2 + girders..];
+    assert!(defaults.iter().zip(&piers).all(|(s, p)| s.element.as_deref() == Some(*p) && s.stats.is_some()));
+    assert!(defaults.iter().all(|s| s.largest_gaps.iter().all(|g| Some(&g.element) == s.element.as_ref())));
     let girder_section = &report.sections[0];
     assert!((girder_section.stats.as_ref().unwrap().p50_mm - 5.0).abs() < 0.01, "{girder_section:?}");
     assert!(report.clusters.is_empty(), "all offsets are within tolerance: {:?}", report.clusters);
@@ -357,6 +368,7 @@ fn command_line_writes_report_and_deviation_clouds() {
             && !html.contains("href=\"http")
     );
     assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
+    assert_eq!(html.matches("<figure class=\"section\">").count(), report.sections.len(), "a figure per 2D compare");
     // The summary comes first: each class's verdict before any full table.
     let (summary, appendix) = (html.find("id=\"summary\"").unwrap(), html.find("id=\"appendix\"").unwrap());
     assert!(summary < appendix && html[..appendix].matches("<span class=\"pass\">").count() >= 4);

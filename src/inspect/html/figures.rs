@@ -2,6 +2,7 @@
 //! in units of its element's tolerance are computed here and shared by every picture.
 
 use super::raster::{Frame, Placement, Plane, View, principal_direction, raster};
+use super::section_plot::{self, SectionPlot};
 use crate::cloud::PointCloud;
 use crate::element::ElementClass;
 use crate::inspect::report::Report;
@@ -29,6 +30,8 @@ pub struct Figures {
     /// the bridge, a pier or footing in elevation along its own largest spread (a wall's face), the
     /// terrain in plan.
     pub elements: Vec<View>,
+    /// One 2D compare figure per section of the report, in its order.
+    pub sections: Vec<SectionPlot>,
 }
 
 /// The overview pictures' size.
@@ -124,7 +127,9 @@ pub fn figures(
             drawn.raster(idx, plane, CARD).0
         })
         .collect();
-    Figures { plan, elevation, thumbnail, elements }
+    let sections =
+        report.sections.iter().map(|s| section_plot::plot(s, reference, &drawn.local, &drawn.t, d)).collect();
+    Figures { plan, elevation, thumbnail, elements, sections }
 }
 
 /// The bridge in elevation over the length of its structure (the ground beyond left out), its clusters

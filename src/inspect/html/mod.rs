@@ -7,6 +7,7 @@ mod charts;
 mod figures;
 mod palette;
 mod raster;
+mod section_plot;
 mod summary;
 mod tables;
 
@@ -79,6 +80,21 @@ fn parameters(r: &Report) -> String {
     )
 }
 
+/// The 2D compare figures, side by side.
+fn section_figures(r: &Report, f: &Figures) -> String {
+    if r.sections.is_empty() {
+        return "<p>No 2D compare: the model has no girder stations (an IFC model holds none) and no piers; \
+                <code>--station</code> and <code>--height</code> ask for more.</p>"
+            .into();
+    }
+    let figures: String = r.sections.iter().zip(&f.sections).map(|(s, p)| section_plot::svg(s, p)).collect();
+    format!(
+        "<p class=\"note\">Each girder segment at its mid-station and each pier at its mid-height, then those asked for: \
+         the points within the slab coloured by deviation, the model's section in black, whiskers square to it \
+         as long as the deviation times the factor given; the ring marks the largest gap.</p><div class=\"sections\">{figures}</div>"
+    )
+}
+
 /// The filled page.
 pub fn render(r: &Report, f: &Figures) -> String {
     let mut classes = String::new();
@@ -104,7 +120,8 @@ pub fn render(r: &Report, f: &Figures) -> String {
         .replace("{{findings}}", &summary::findings(&r.findings))
         .replace("{{cluster_list}}", &summary::clusters(&r.clusters, r.scattered_out_of_tolerance))
         .replace("{{histograms}}", &histograms)
-        .replace("{{sections}}", &sections_html(&r.sections))
+        .replace("{{sections}}", &section_figures(r, f))
+        .replace("{{section_tables}}", &sections_html(&r.sections))
         .replace("{{cards}}", &cards::cards(r, &f.elements))
         .replace("{{bridge_table}}", &table(group_rows("whole bridge", &r.bridge_stats)))
         .replace("{{classes}}", &table(classes))

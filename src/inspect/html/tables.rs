@@ -35,7 +35,7 @@ pub(super) fn table(rows: String) -> String {
 
 pub(super) fn sections_html(sections: &[SectionReport]) -> String {
     if sections.is_empty() {
-        return "<p>No sections asked for (<code>--station</code>, <code>--height</code>).</p>".into();
+        return "<p>No 2D compare.</p>".into();
     }
     sections
         .iter()
