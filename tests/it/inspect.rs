@@ -361,11 +361,14 @@ fn command_line_writes_report_and_deviation_clouds() {
         html.contains("data:image/png;base64,iVBOR") && html.contains("<svg"),
         "embedded plan/elevation and histograms"
     );
+    // Self-contained: the 3D view's script and data are inline, nothing is loaded from anywhere.
     assert!(
         !html.contains("{{")
-            && !html.contains("<script")
+            && !html.contains("<script src")
             && !html.contains("src=\"http")
             && !html.contains("href=\"http")
+            && !html.contains("import(")
+            && html.contains("<div id=\"view3d\"")
     );
     assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
     assert_eq!(html.matches("<figure class=\"section\">").count(), report.sections.len(), "a figure per 2D compare");

@@ -2,6 +2,7 @@
 //! in units of its element's tolerance are computed here and shared by every picture.
 
 use super::raster::{Frame, Placement, Plane, View, principal_direction, raster};
+use super::scene::{self, Scene};
 use super::section_plot::{self, SectionPlot};
 use crate::cloud::PointCloud;
 use crate::element::ElementClass;
@@ -32,6 +33,8 @@ pub struct Figures {
     pub elements: Vec<View>,
     /// One 2D compare figure per section of the report, in its order.
     pub sections: Vec<SectionPlot>,
+    /// The 3D view's data.
+    pub scene: Scene,
 }
 
 /// The overview pictures' size.
@@ -129,7 +132,8 @@ pub fn figures(
         .collect();
     let sections =
         report.sections.iter().map(|s| section_plot::plot(s, reference, &drawn.local, &drawn.t, d)).collect();
-    Figures { plan, elevation, thumbnail, elements, sections }
+    let scene = scene::scene(reference, report, &drawn.local, &drawn.t, d);
+    Figures { plan, elevation, thumbnail, elements, sections, scene }
 }
 
 /// The bridge in elevation over the length of its structure (the ground beyond left out), its clusters

@@ -1,12 +1,15 @@
-//! report.html: the report for people, from `templates/report.html`. One self-contained page: tables,
-//! inline SVG histograms and deviation-coloured plan and elevation as embedded PNG images — no scripts,
-//! no fonts, nothing fetched, so it opens the same from a USB stick on a site laptop.
+//! report.html: the report for people, from `templates/report.html`. One self-contained page — a summary
+//! first (verdicts, the bridge coloured by deviation, findings, clusters), an interactive 3D view
+//! (templates/viewer.js, inlined with its data), histograms, 2D compares, element cards, the full tables
+//! in an appendix — with nothing fetched (no fonts, no libraries, images as data URIs), so it opens the
+//! same from a USB stick on a site laptop. The same input gives the same bytes: no time, no randomness.
 
 mod cards;
 mod charts;
 mod figures;
 mod palette;
 mod raster;
+mod scene;
 mod section_plot;
 mod summary;
 mod tables;
@@ -119,6 +122,7 @@ pub fn render(r: &Report, f: &Figures) -> String {
         .replace("{{legend}}", &legend())
         .replace("{{findings}}", &summary::findings(&r.findings))
         .replace("{{cluster_list}}", &summary::clusters(&r.clusters, r.scattered_out_of_tolerance))
+        .replace("{{view3d}}", &scene::html(&f.scene))
         .replace("{{histograms}}", &histograms)
         .replace("{{sections}}", &section_figures(r, f))
         .replace("{{section_tables}}", &sections_html(&r.sections))

@@ -83,7 +83,7 @@ pub(super) fn thumbnail(m: &Marked, alt: &str) -> String {
         .iter()
         .map(|(k, [x, y])| {
             format!(
-                "<a href=\"#cluster-{k}\"><circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"7\" fill=\"none\" stroke=\"#000\" stroke-width=\"1.5\"/>\
+                "<a href=\"#view3d\" data-flag=\"{k}\"><circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"7\" fill=\"none\" stroke=\"#000\" stroke-width=\"1.5\"/>\
                  <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">{k}</text></a>",
                 x + 8.0,
                 y - 8.0
@@ -97,7 +97,7 @@ pub(super) fn thumbnail(m: &Marked, alt: &str) -> String {
     )
 }
 
-/// The most severe clusters, each linked to its place.
+/// The most severe clusters, each linked to its flag in the 3D view (and its row in the appendix).
 pub(super) fn clusters(c: &[Cluster], scattered: u64) -> String {
     if c.is_empty() {
         return format!("<p>No out-of-tolerance cluster ({scattered} out-of-tolerance points scattered).</p>");
@@ -108,14 +108,16 @@ pub(super) fn clusters(c: &[Cluster], scattered: u64) -> String {
         .take(SUMMARY_CLUSTERS)
         .map(|(k, c)| {
             format!(
-                "<li><a href=\"#cluster-{}\">{} {}</a>: largest gap {:+.1} mm, {} points over {:.2} × {:.2} m</li>",
+                "<li><a href=\"#view3d\" data-flag=\"{}\">{} {}</a>: largest gap {:+.1} mm, {} points over {:.2} × {:.2} m \
+                 (<a href=\"#cluster-{}\">row</a>)</li>",
                 k + 1,
                 k + 1,
                 escape(&c.element),
                 c.max_gap_mm,
                 c.points,
                 c.extent_m[0],
-                c.extent_m[1]
+                c.extent_m[1],
+                k + 1
             )
         })
         .collect();
