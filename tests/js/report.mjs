@@ -4,8 +4,9 @@
 // Every request that is not the file itself is refused and counted: the report must need nothing from a
 // network. Measures the load time (navigation start to the 3D view's first drawn frame, or to the load
 // event for a page without one), screenshots the summary (OUT_DIR/summary.png), the 3D view's canvas
-// (view3d.png) and the first section (section.png), then clicks the first flag of the 3D view and reads
-// the panel it opens. Prints one JSON line; exits 2 on failure.
+// (view3d.png) and the first section (section.png), then clicks the first flag in sight in the 3D view
+// (after the summary's link to cluster 1 when none is) and reads the panel it opens. Prints one JSON
+// line; exits 2 on failure.
 import { mkdir } from "node:fs/promises";
 import path from "node:path";
 import { pathToFileURL } from "node:url";
@@ -40,7 +41,13 @@ try {
     const out = { loadMs, wallMs, viewer, refused, errors: seen.errors, console: seen.console };
     if (viewer) {
       await page.locator("#view3d canvas").screenshot({ path: path.join(outDir, "view3d.png") });
-      const flag = page.locator("#view3d .flag").first();
+      // The first flag in sight; when none is, the summary's link to cluster 1 brings it into view.
+      let flag = page.locator("#view3d .flag:visible").first();
+      if (!(await flag.count()) && (await page.locator("a[data-flag]").count())) {
+        await page.locator("a[data-flag]").first().click();
+        await page.waitForTimeout(200);
+        flag = page.locator("#view3d .flag:visible").first();
+      }
       if (await flag.count()) {
         await flag.click();
         out.flag = { label: await flag.getAttribute("data-label"), info: await page.locator("#view3d .info").innerText() };

@@ -24,16 +24,8 @@ KIND = {"bcf.version": "version", "extensions.xml": "extensions", "markup.bcf": 
 
 
 @pytest.fixture(scope="module")
-def run_out(asbuilt_bin, tmp_path_factory):
-    d = tmp_path_factory.mktemp("bcf")
-    # Planted defects (a girder spall, a pier bulge) become findings; the sound rest of the bridge does not.
-    for args in (["synth", "--preset", "small", "--step", "0.3", "--out", d / "s",
-                  "--defect", "spall:girder:left:8:0.4:40", "--defect", "bulge:pier_1:left:2:0.3:30"],
-                 # The synthetic scan's CRS (ETRS89 / UTM 32N): the delivery IDS asks for georeferencing.
-                 ["--set", 'output.formats=["ifc4","ifc4x3"]', "run", "--epsg", "25832", "--segmented", d / "s" / "segmented", "--out", d / "out"]):
-        p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
-        assert p.returncode == 0, p.stderr
-    return d / "out"
+def run_out(defects_run_out):
+    return defects_run_out
 
 
 def bcf(asbuilt_bin, out, model, path, version, check=True):

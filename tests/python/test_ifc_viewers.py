@@ -14,12 +14,8 @@ node is there but `npm ci` was not run in tests/js (scripts/test does both).
 """
 import json
 import math
-import os
 import pathlib
-import shutil
-import struct
 import subprocess
-import zlib
 
 import numpy as np
 import pytest
@@ -29,13 +25,11 @@ import ifcopenshell.geom
 import ifcopenshell.util.element as ue
 import ifcopenshell.util.shape as us
 
+from browser import JS, NODE, chromium_installed, node_installed, read_png
 from ifc_checks import validation_issues
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ELEMENTS = ROOT / "tests" / "data" / "elements_small.json"
-JS = ROOT / "tests" / "js"
-NODE = shutil.which("node")
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 
 
 def srgb(c):
@@ -65,14 +59,6 @@ def cases(asbuilt_bin, run_out, tmp_path_factory):
             assert json.loads((k / "r4.json").read_text())["elements"][0]["global_id"] in ifc4.read_text()
         out.append((name, ifc4 or k / "b4.ifc", k / "b43.ifc", glb or k / "b.glb", json.loads((k / "r4.json").read_text()), json.loads((k / "r43.json").read_text())))
     return out
-
-
-def node_installed():
-    if NODE is None:
-        pytest.skip("node is not installed: web-ifc and the browser tests run on node")
-    for pkg in ["web-ifc", "three", "playwright-core"]:
-        if not (JS / "node_modules" / pkg / "package.json").exists():
-            pytest.fail(f"{pkg} is not installed: run `npm ci` in {JS} (scripts/test does)")
 
 
 # web-ifc's CIRCLE_SEGMENTS for the volume checks: a regular n-gon holds n sin(2π/n) / 2π of the circle's
@@ -235,46 +221,6 @@ def test_terrain_has_no_edge_under_2_mm(cases):
             assert shortest >= 0.002, (name, path.name)
 
 
-def read_png(path):
-    """RGB pixels of an 8-bit, non-interlaced PNG (what Chromium writes)."""
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos, idat, header = 8, b"", None
-    while pos < len(data):
-        length, kind = struct.unpack_from(">I4s", data, pos)
-        body = data[pos + 8:pos + 8 + length]
-        if kind == b"IHDR":
-            header = struct.unpack(">IIBBBBB", body)
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + length
-    w, h, depth, colour, _, _, interlace = header
-    assert depth == 8 and interlace == 0 and colour in (2, 6)
-    n = 3 if colour == 2 else 4
-    raw = zlib.decompress(idat)
-    stride = w * n
-    out = np.zeros((h, stride), dtype=np.int64)
-    prev = np.zeros(stride, dtype=np.int64)
-    for y in range(h):
-        f, line = raw[y * (stride + 1)], np.frombuffer(raw, dtype=np.uint8, count=stride, offset=y * (stride + 1) + 1).astype(np.int64)
-        cur = line.copy()
-        if f == 1:
-            for x in range(n, stride):
-                cur[x] = (cur[x] + cur[x - n]) & 255
-        elif f == 2:
-            cur = (line + prev) & 255
-        elif f == 3:
-            for x in range(stride):
-                cur[x] = (line[x] + ((cur[x - n] if x >= n else 0) + prev[x]) // 2) & 255
-        elif f == 4:
-            for x in range(stride):
-                a, b, c = (cur[x - n] if x >= n else 0), prev[x], (prev[x - n] if x >= n else 0)
-                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
-                cur[x] = (line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
-        out[y], prev = cur, cur
-    return out.reshape(h, w, n)[:, :, :3]
-
-
 def classify(img):
     """Masks of concrete pixels (grey: channels within 12 of each other, not background white) and terrain
     pixels (earth: green above red above blue by at least 4 each)."""
@@ -288,8 +234,7 @@ def classify(img):
 @pytest.mark.parametrize("kind", ["ifc4", "ifc43", "glb"])
 def test_screenshot_shows_the_bridge_in_its_colours_upright(cases, kind, tmp_path):
     node_installed()
-    if not pathlib.Path(CHROMIUM).exists():
-        pytest.skip(f"{CHROMIUM} not found: install Debian's chromium (scripts/test does)")
+    chromium_installed()
     for name, ifc4, ifc43, glb, _, _ in cases:
         path = {"ifc4": ifc4, "ifc43": ifc43, "glb": glb}[kind]
         png = tmp_path / f"{name.replace(' ', '_')}_{kind}.png"
