@@ -37,7 +37,8 @@ impl Slab {
     /// The 2D compares every report shows (`--station` and `--height` add more): each segment's
     /// cross-section at its mid-station, on the first girder of `set` (the element definitions hold the
     /// stations; an IFC model has none), and each pier's horizontal section at its mid-height, of that
-    /// pier's points only. Girder segments first, in index order, then piers in model order.
+    /// pier's points only. Girder segments first, in index order, then piers in model order. Their names
+    /// hold no comma, so statistics.csv needs no quotes for them.
     pub fn defaults(set: Option<&ElementSet>, reference: &Reference, half_width: f64) -> Vec<Slab> {
         let mut out = Vec::new();
         if let Some(set) = set {
@@ -45,7 +46,7 @@ impl Slab {
                 let (Some(a), Some(b)) = (g.sections.first(), g.sections.last()) else { continue };
                 let station = offset + (a.station + b.station) / 2.0;
                 if let Some(mut slab) = Slab::girder_station(set, station, half_width) {
-                    slab.name = format!("{id} mid-station, girder station {station:.3} m");
+                    slab.name = format!("{id} at mid-station: girder station {station:.3} m");
                     out.push(slab);
                 }
             }
@@ -61,7 +62,7 @@ impl Slab {
             }
             let h = reference.frame.to_world([0.0, 0.0, (lo + hi) / 2.0])[2];
             out.push(Slab {
-                name: format!("{} mid-height, H {h:.3} m", e.id),
+                name: format!("{} at mid-height: H {h:.3} m", e.id),
                 element: Some(e.id.clone()),
                 ..Slab::pier_height(h, half_width)
             });
