@@ -108,9 +108,11 @@ fn labels_split_structural_points_from_clutter_and_clusters_locate_a_bulge() {
     let centre = r.frame.to_world([0.9, 0.45, 4.08]);
     assert!((0..3).all(|k| (cl.centre[k] - centre[k]).abs() < 1e-6), "{:?} vs {centre:?}", cl.centre);
     assert!((cl.extent_m[0] - 0.4).abs() < 1e-6 && (cl.extent_m[1] - 0.2).abs() < 1e-6);
-    // The histogram holds the structural points only: 91 in the zero bin, 9 above +60 mm (2 × tolerance).
+    // The histogram holds the structural points only, its range following them: 91 at 0, the 9 at +80 mm
+    // within it too (the clutter at +200 mm is not in it).
     let h = &ins.report.classes[0].histogram;
-    assert_eq!((h.counts.iter().sum::<u64>(), h.above, h.below), (91, 9, 0));
+    assert_eq!((h.counts.iter().sum::<u64>(), h.above, h.below), (100, 0, 0));
+    assert!(h.lo_mm <= 0.0 && (80.0..120.0).contains(&h.hi_mm), "{h:?}");
 }
 
 #[test]
@@ -323,7 +325,18 @@ fn command_line_writes_report_and_deviation_clouds() {
         );
     }
     assert_eq!(report.elements.len(), model.solids.len());
-    assert_eq!(report.sections.len(), 2);
+    // The two asked for, then each girder segment at its mid-station and each pier at its mid-height.
+    let girders = model.solids.iter().filter(|s| s.class == asbuilt::element::ElementClass::Girder).count();
+    let piers: Vec<&str> = model
+        .solids
+        .iter()
+        .filter(|s| s.class == asbuilt::element::ElementClass::Pier)
+        .map(|s| s.id.as_str())
+        .collect();
+    assert_eq!(report.sections.len(), 2 + girders + piers.len());
+    let defaults = &report.sections[2 + girders..];
+    assert!(defaults.iter().zip(&piers).all(|(s, p)| s.element.as_deref() == Some(*p) && s.stats.is_some()));
+    assert!(defaults.iter().all(|s| s.largest_gaps.iter().all(|g| Some(&g.element) == s.element.as_ref())));
     let girder_section = &report.sections[0];
     assert!((girder_section.stats.as_ref().unwrap().p50_mm - 5.0).abs() < 0.01, "{girder_section:?}");
     assert!(report.clusters.is_empty(), "all offsets are within tolerance: {:?}", report.clusters);
@@ -348,13 +361,41 @@ fn command_line_writes_report_and_deviation_clouds() {
         html.contains("data:image/png;base64,iVBOR") && html.contains("<svg"),
         "embedded plan/elevation and histograms"
     );
+    // Self-contained: the 3D view's script and data are inline, nothing is loaded from anywhere.
     assert!(
         !html.contains("{{")
-            && !html.contains("<script")
+            && !html.contains("<script src")
             && !html.contains("src=\"http")
             && !html.contains("href=\"http")
+            && !html.contains("import(")
+            && html.contains("<div id=\"view3d\"")
     );
     assert!(html.contains("NPRA R762 class B") && html.contains("Girder segment 1"));
+    assert_eq!(html.matches("<figure class=\"section\">").count(), report.sections.len(), "a figure per 2D compare");
+    // The summary comes first: each class's verdict before any full table.
+    let (summary, appendix) = (html.find("id=\"summary\"").unwrap(), html.find("id=\"appendix\"").unwrap());
+    assert!(summary < appendix && html[..appendix].matches("<span class=\"pass\">").count() >= 4);
+    for c in &report.classes {
+        let v = c.verdict.as_ref().expect("every class has points");
+        assert!(v.pass && v.findings_out_of_tolerance == 0 && v.loa.starts_with("LOA"), "{c:?}");
+    }
+
+    // statistics.csv: report.json's rows, one per scope and population, every line as wide as the header.
+    let csv = std::fs::read_to_string(dir.join("out/statistics.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == rows[0].len()), "{csv}");
+    let col = |name: &str| rows[0].iter().position(|h| *h == name).unwrap();
+    let girder = rows.iter().find(|r| r[0] == "class" && r[1] == "girder" && r[col("population")] == "structural");
+    let want = report.classes[0].stats.structural.as_ref().unwrap();
+    let girder = girder.expect("the girder class's structural row");
+    assert_eq!(girder[col("rms_mm")].parse::<f64>().unwrap(), want.rms_mm);
+    assert_eq!((girder[col("verdict")], girder[col("count")]), ("pass", want.count.to_string().as_str()));
+    let populations = |g: &inspect::report::Group| g.populations().count();
+    let scopes = populations(&report.bridge_stats)
+        + report.classes.iter().map(|c| populations(&c.stats)).sum::<usize>()
+        + report.elements.iter().map(|e| populations(&e.stats)).sum::<usize>()
+        + report.sections.iter().map(|s| s.stats.iter().count() + s.elements.len()).sum::<usize>();
+    assert_eq!(rows.len(), 1 + scopes);
 }
 
 /// The same synthetic scan compared with elements.json and with the bridge.ifc exported from it gives the
