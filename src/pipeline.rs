@@ -97,7 +97,7 @@ pub fn run_segmented(
     read: &crate::cloud::io::ReadOptions,
     segmented: &Path,
     out: &Path,
-) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
+) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::InspectReport)> {
     run_segmented_with(cfg, read, segmented, out, crate::fit::OnFailure::Abort)
 }
 
@@ -108,7 +108,7 @@ fn run_segmented_with(
     segmented: &Path,
     out: &Path,
     on_failure: crate::fit::OnFailure,
-) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
+) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::InspectReport)> {
     let mut stages = Vec::new();
     let mut files = Vec::new();
     let mut warnings = Vec::new();
@@ -262,7 +262,7 @@ fn run_segmented_with(
 /// Per element, the deviation results that go into the IFC: of the structural points where the scan has
 /// labels, else of all compared points.
 fn deviations(
-    r: &crate::inspect::report::Report,
+    r: &crate::inspect::report::InspectReport,
     tolerance_class: &str,
 ) -> std::collections::BTreeMap<String, ifc::Deviation> {
     r.elements
@@ -325,7 +325,7 @@ pub fn run_stations(
     inputs: &[PathBuf],
     poses: Option<Vec<crate::prep::Pose>>,
     out: &Path,
-) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::Report)> {
+) -> Result<(RunReport, ElementSet, Model, crate::inspect::report::InspectReport)> {
     use crate::prep;
     let mut stages = Vec::new();
     let mut warnings = Vec::new();

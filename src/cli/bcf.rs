@@ -5,7 +5,7 @@ use asbuilt::base::atomic;
 use asbuilt::cloud::io;
 use asbuilt::ifc::time_stamp;
 use asbuilt::inspect::bcf::{self, ModelRef, Version};
-use asbuilt::inspect::report::Report;
+use asbuilt::inspect::report::InspectReport;
 use asbuilt::{Error, Result};
 use std::path::PathBuf;
 
@@ -46,7 +46,7 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
     }
     atomic::check_not_input(&a.out)?;
     let text = std::fs::read_to_string(&a.report).map_err(|e| Error::io(&a.report, "read", e))?;
-    let report: Report =
+    let report: InspectReport =
         serde_json::from_str(&text).map_err(|e| Error::in_file(&a.report, format!("not an inspection report: {e}")))?;
     let guids: Vec<String> =
         report.findings.iter().map(|c| asbuilt::ifc::guid::derive(&report.bridge, &c.element)).collect();

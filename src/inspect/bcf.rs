@@ -11,7 +11,7 @@
 //! UUIDv5 of the bridge, cluster rank and element; CreationDate is the fixed header time
 //! ([`crate::ifc::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
 
-use super::report::{Finding, Report};
+use super::report::{Finding, InspectReport};
 use crate::ifc::guid;
 use crate::{Error, Result};
 use std::fmt::Write as _;
@@ -156,7 +156,7 @@ fn esc(s: &str) -> String {
 }
 
 /// The topic text: the finding's figures as report.json has them.
-fn description(report: &Report, f: &Finding) -> String {
+fn description(report: &InspectReport, f: &Finding) -> String {
     let mut d = format!(
         "Finding {} of {}: {} on {}, {} ({} points, {:.0} points/m²). Area {:.2} m²; depth {:+.1} mm (median), mean {:+.1} mm, largest {:+.1} mm at E {:.3} N {:.3} H {:.3}; tolerance ±{:.0} mm ({}), {}; severity {:.2}; confidence {}.",
         f.rank,
@@ -358,7 +358,7 @@ fn box_edges(lo: [f64; 3], hi: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
 pub fn write(
     path: &Path,
     version: Version,
-    report: &Report,
+    report: &InspectReport,
     model: &ModelRef,
     date: &str,
     points: impl Fn(usize) -> Vec<ColouredPoint>,

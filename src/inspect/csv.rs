@@ -5,7 +5,7 @@
 //! ([`super::stats::COLUMNS`]), at full precision.
 
 use super::class_name;
-use super::report::{Group, Report, Verdict};
+use super::report::{Group, InspectReport, Verdict};
 use super::stats::COLUMNS;
 
 /// The columns before the figures.
@@ -50,7 +50,7 @@ fn lines(out: &mut String, s: &Scope, g: &Group) {
 }
 
 /// The text of statistics.csv.
-pub fn statistics(r: &Report) -> String {
+pub fn statistics(r: &InspectReport) -> String {
     let fields: String = COLUMNS.iter().map(|c| format!(",{}", c.field)).collect();
     let mut out = format!("{HEAD}{fields},verdict,loa\n");
     let bridge = Scope { scope: "bridge", id: "", name: &r.bridge, class: "", tolerance_mm: None, verdict: None };

@@ -31,7 +31,7 @@ use crate::element::ElementClass;
 pub use crate::model::reference::{Reference, ReferenceSolid};
 use distance::{Index, MeshRef};
 use rayon::prelude::*;
-pub use report::{Report, schema};
+pub use report::{InspectReport, schema};
 pub use section::Slab;
 
 /// The BVH over a [`Reference`] belongs to inspection, the type to the model (see [`crate::model::reference`]).
@@ -210,7 +210,7 @@ pub struct Inspection {
     /// Per point: structural (true) or clutter, when labels are used.
     pub structural: Option<Vec<bool>>,
     /// The figures of report.json.
-    pub report: Report,
+    pub report: InspectReport,
 }
 
 /// Compares `cloud` with `reference` and computes the report. `model` and `scans` name the inputs.
@@ -285,7 +285,7 @@ pub fn analyse(
     opts: &InspectOptions,
     model: &str,
     scans: &[String],
-) -> Report {
+) -> InspectReport {
     let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&opts.tolerances, e.class)).collect();
     let by = points_by_element(d, reference.elements.len());
     let found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
@@ -346,7 +346,7 @@ pub fn analyse(
     };
     let (clusters, scattered) = clusters::find(reference, cloud, d, structural, &tol, opts);
     let sections = opts.slabs.iter().map(|s| section::compare(s, reference, cloud, d, structural, &tol)).collect();
-    Report {
+    InspectReport {
         schema_version: report::SCHEMA_VERSION,
         tool_version: crate::VERSION.into(),
         bridge: reference.bridge.clone(),

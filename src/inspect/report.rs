@@ -274,7 +274,7 @@ impl Group {
 
 /// report.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct Report {
+pub struct InspectReport {
     /// [`SCHEMA_VERSION`] of the layout.
     pub schema_version: u32,
     /// The asbuilt version that wrote the report.
@@ -312,5 +312,5 @@ pub struct Report {
 
 /// The JSON schema of report.json.
 pub fn schema() -> serde_json::Value {
-    schemars::schema_for!(Report).to_value()
+    schemars::schema_for!(InspectReport).to_value()
 }

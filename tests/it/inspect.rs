@@ -307,7 +307,7 @@ fn command_line_writes_report_and_deviation_clouds() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["counts"]["total"], cloud.len());
-    let report: inspect::Report =
+    let report: inspect::InspectReport =
         serde_json::from_str(&std::fs::read_to_string(dir.join("out/report.json")).unwrap()).unwrap();
     assert_eq!(report.counts.not_compared, 50);
     assert_eq!((report.counts.not_compared_structural, report.counts.not_compared_clutter), (Some(0), Some(50)));
@@ -413,7 +413,7 @@ fn command_line_reads_the_exported_ifc_as_the_model() {
         let o = bin(args, &dir);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let report = |model: &str, out: &str| -> inspect::Report {
+    let report = |model: &str, out: &str| -> inspect::InspectReport {
         let o = bin(&["inspect", "--model", model, "--scan", "scan.las", "--out", out, "--height", "252"], &dir);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(o.stderr.is_empty(), "no warnings: {}", String::from_utf8_lossy(&o.stderr));
@@ -430,7 +430,7 @@ fn command_line_reads_the_exported_ifc_as_the_model() {
             assert_eq!(g.count, w.count, "{ifc} {:?}", w);
             assert!((g.rms_mm - w.rms_mm).abs() < 0.01 && (g.avg_mm - w.avg_mm).abs() < 0.01, "{ifc}: {g:?} vs {w:?}");
         }
-        let ids = |r: &inspect::Report| {
+        let ids = |r: &inspect::InspectReport| {
             r.elements.iter().map(|e| (e.id.clone(), e.name.clone(), e.class)).collect::<Vec<_>>()
         };
         assert_eq!(ids(&got), ids(&want), "{ifc}: ids, names and classes recovered");

@@ -5,10 +5,10 @@ use super::raster::View;
 use super::summary::badge;
 use super::{escape, image_uri, num};
 use crate::inspect::class_name;
-use crate::inspect::report::{ElementReport, Report};
+use crate::inspect::report::{ElementReport, InspectReport};
 
 /// The card of element `e`.
-fn card(r: &Report, e: &ElementReport, picture: &View) -> String {
+fn card(r: &InspectReport, e: &ElementReport, picture: &View) -> String {
     let figures = match e.stats.primary() {
         Some(s) => format!(
             "<dl><dt>Points</dt><dd>{}</dd><dt>RMS</dt><dd>{} mm</dd><dt>Mean</dt><dd>{} mm</dd>\
@@ -55,7 +55,7 @@ fn card(r: &Report, e: &ElementReport, picture: &View) -> String {
 }
 
 /// Every element's card, in model order.
-pub(super) fn cards(r: &Report, pictures: &[View]) -> String {
+pub(super) fn cards(r: &InspectReport, pictures: &[View]) -> String {
     let cards: String = r.elements.iter().zip(pictures).map(|(e, p)| card(r, e, p)).collect();
     format!("<div class=\"cards\">{cards}</div>")
 }

@@ -6,7 +6,7 @@ use super::scene::{self, Scene};
 use super::section_plot::{self, SectionPlot};
 use crate::cloud::PointCloud;
 use crate::element::ElementClass;
-use crate::inspect::report::Report;
+use crate::inspect::report::InspectReport;
 use crate::inspect::{Deviations, Reference, primary};
 use rayon::prelude::*;
 
@@ -102,7 +102,7 @@ pub fn figures(
     d: &Deviations,
     structural: Option<&[bool]>,
     tol: &[f64],
-    report: &Report,
+    report: &InspectReport,
 ) -> Figures {
     let drawn = Drawn::new(reference, cloud, d, structural, tol);
     let all: Vec<u32> = (0..cloud.len() as u32).collect();
@@ -138,7 +138,13 @@ pub fn figures(
 
 /// The bridge in elevation over the length of its structure (the ground beyond left out), its clusters
 /// marked.
-fn thumbnail(reference: &Reference, drawn: &Drawn, compared: &[u32], along: [f64; 2], report: &Report) -> Marked {
+fn thumbnail(
+    reference: &Reference,
+    drawn: &Drawn,
+    compared: &[u32],
+    along: [f64; 2],
+    report: &InspectReport,
+) -> Marked {
     let plane = Plane::elevation(along);
     let structure = drawn.of_classes(reference, &[ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation]);
     let (lo, hi) = structure

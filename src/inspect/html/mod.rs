@@ -19,7 +19,7 @@ pub use palette::{COLOUR_STOPS, GREY, colour};
 pub use raster::{View, png};
 
 use super::class_name;
-use super::report::Report;
+use super::report::InspectReport;
 use charts::{histogram_svg, legend};
 use tables::{clusters_html, group_rows, num, residue_html, sections_html, table};
 
@@ -42,7 +42,7 @@ fn img(v: &View, alt: &str) -> String {
 }
 
 /// The line under the title: points read, compared, not compared.
-fn counts(r: &Report) -> String {
+fn counts(r: &InspectReport) -> String {
     let c = &r.counts;
     format!(
         "{} points read; {} compared; {} not compared (farther than {} m from every element){}.",
@@ -58,7 +58,7 @@ fn counts(r: &Report) -> String {
 }
 
 /// The parameters of the analysis, as a list.
-fn parameters(r: &Report) -> String {
+fn parameters(r: &InspectReport) -> String {
     let p = &r.parameters;
     let t = &p.tolerances;
     format!(
@@ -84,7 +84,7 @@ fn parameters(r: &Report) -> String {
 }
 
 /// The 2D compare figures, side by side.
-fn section_figures(r: &Report, f: &Figures) -> String {
+fn section_figures(r: &InspectReport, f: &Figures) -> String {
     if r.sections.is_empty() {
         return "<p>No 2D compare: the model has no girder stations (an IFC model holds none) and no piers; \
                 <code>--station</code> and <code>--height</code> ask for more.</p>"
@@ -99,7 +99,7 @@ fn section_figures(r: &Report, f: &Figures) -> String {
 }
 
 /// The filled page.
-pub fn render(r: &Report, f: &Figures) -> String {
+pub fn render(r: &InspectReport, f: &Figures) -> String {
     let mut classes = String::new();
     let mut histograms = String::new();
     for c in &r.classes {

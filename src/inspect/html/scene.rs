@@ -9,7 +9,7 @@
 
 use super::escape;
 use crate::element::ElementClass;
-use crate::inspect::report::Report;
+use crate::inspect::report::InspectReport;
 use crate::inspect::{CLASSES, Deviations, Reference, class_name};
 use std::collections::HashMap;
 
@@ -73,7 +73,7 @@ fn select(local: &[[f64; 3]], t: &[f64], d: &Deviations) -> Vec<u32> {
 }
 
 /// The 3D view of `report`: `local` and `t` as the pictures have them (t NaN for clutter).
-pub fn scene(reference: &Reference, report: &Report, local: &[[f64; 3]], t: &[f64], d: &Deviations) -> Scene {
+pub fn scene(reference: &Reference, report: &InspectReport, local: &[[f64; 3]], t: &[f64], d: &Deviations) -> Scene {
     let shown = select(local, t, d);
     let structural = |i: u32| !t[i as usize].is_nan();
     let (mut vertices, mut indices, mut ranges) = (Vec::new(), Vec::new(), Vec::new());

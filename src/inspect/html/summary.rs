@@ -4,7 +4,7 @@
 use super::figures::Marked;
 use super::{escape, image_uri, num};
 use crate::inspect::class_name;
-use crate::inspect::report::{Cluster, Finding, Report, Verdict};
+use crate::inspect::report::{Cluster, Finding, InspectReport, Verdict};
 
 /// Clusters listed on the summary; the appendix lists them all.
 const SUMMARY_CLUSTERS: usize = 12;
@@ -19,7 +19,7 @@ pub(super) fn badge(v: Option<&Verdict>) -> String {
 }
 
 /// The verdict table, one row per class, and the line above it that says whether all pass.
-pub(super) fn verdicts(r: &Report) -> String {
+pub(super) fn verdicts(r: &InspectReport) -> String {
     let failed: Vec<&str> =
         r.classes.iter().filter(|c| c.verdict.as_ref().is_some_and(|v| !v.pass)).map(|c| class_name(c.class)).collect();
     let overall = if failed.is_empty() {
