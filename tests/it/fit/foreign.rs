@@ -99,12 +99,7 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
 
     // Piers: each reaches down to the ground or the footing it stands on (no gap under it), and not
     // below where the truth buries it.
-    for p in truth["piers"].as_array().expect("piers") {
-        let name = p["name"].as_str().expect("a pier name");
-        let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
-        elements
-            .extend(fit_points(ElementClass::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
-    }
+    elements.extend(fit_truth_piers(&dir, &truth, &cfg));
     pier::attach_extents(&mut elements);
     for p in truth["piers"].as_array().expect("piers") {
         let name = p["name"].as_str().expect("a pier name");
@@ -166,6 +161,17 @@ fn foreign_p2_one_sided_girder_stays_on_its_axis() {
 }
 
 /// The truth's pier or footing record named `name`.
+/// Every pier the truth lists, fitted from its hand-segmented cloud.
+fn fit_truth_piers(dir: &Path, truth: &serde_json::Value, cfg: &Fit) -> Vec<ElementDef> {
+    let mut out = Vec::new();
+    for p in truth["piers"].as_array().expect("piers") {
+        let name = p["name"].as_str().expect("a pier name");
+        let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
+        out.extend(fit_points(ElementClass::Pier, &points(dir, name), index, Path::new(name), cfg).expect("a pier"));
+    }
+    out
+}
+
 fn truth_named<'a>(truth: &'a serde_json::Value, list: &str, name: &str) -> &'a serde_json::Value {
     truth[list].as_array().expect("a list").iter().find(|p| p["name"] == name).expect("a truth record")
 }
@@ -205,12 +211,7 @@ fn foreign_p3_circular_columns_and_rectangular_footings() {
         }
         elements.extend(fitted);
     }
-    for p in truth["piers"].as_array().expect("piers") {
-        let name = p["name"].as_str().expect("a pier name");
-        let index: u32 = name.trim_start_matches("pier_").parse().expect("a pier number");
-        elements
-            .extend(fit_points(ElementClass::Pier, &points(&dir, name), index, Path::new(name), &cfg).expect("a pier"));
-    }
+    elements.extend(fit_truth_piers(&dir, &truth, &cfg));
     pier::attach_extents(&mut elements);
     for e in elements.iter().filter(|e| e.id.starts_with("pier_")) {
         let t = truth_named(&truth, "piers", &e.id);
