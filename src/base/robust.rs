@@ -469,11 +469,9 @@ pub fn convex_hull(p: &[P2]) -> Vec<usize> {
     h
 }
 
-/// Principal direction of a horizontal footprint, robust to density and clutter: points are counted in
-/// `cell`-sized cells, cells holding less than a twentieth of the 99th-percentile count (stray returns,
-/// vegetation, outliers) are left out, and every remaining cell counts once, so the dense deck top near
-/// a scanner does not tilt the axis; a second pass trims cells far off the main band (lamp posts).
-pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P2, P2)> {
+/// Centres of the `cell`-sized cells of a footprint that hold at least a twentieth of the 99th-percentile
+/// count (stray returns, vegetation and outliers left out), sorted.
+fn dense_cells(xy: impl Iterator<Item = P2>, cell: f64) -> Vec<P2> {
     let mut cells: std::collections::HashMap<(i64, i64), u32> = std::collections::HashMap::new();
     for p in xy {
         *cells.entry(((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)).or_default() += 1;
@@ -486,6 +484,46 @@ pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P
         .map(|((i, j), _)| [(i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell])
         .collect();
     c.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    c
+}
+
+/// Side direction of the smallest-area rectangle around a footprint's dense cells ([`dense_cells`]),
+/// found by rotating calipers over their convex hull (one side of that rectangle lies on a hull edge),
+/// with the centroid of the cells. Why beside [`footprint_direction`]: the principal axis of a nearly
+/// square pad turns with whatever part of it the scan saw (columns standing on it shadow its top and
+/// sides), while its outline, and so the rectangle around it, keeps the pad's own directions.
+pub fn min_rect_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P2, P2)> {
+    let c = dense_cells(xy, cell);
+    let hull: Vec<P2> = convex_hull(&c).into_iter().map(|i| c[i]).collect();
+    let mut best: Option<(f64, P2)> = None;
+    for (k, &a) in hull.iter().enumerate() {
+        let b = hull[(k + 1) % hull.len()];
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if !(len > 0.0) {
+            continue;
+        }
+        let d = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+        let (mut u, mut v) = ((f64::INFINITY, f64::NEG_INFINITY), (f64::INFINITY, f64::NEG_INFINITY));
+        for q in &hull {
+            let (s, t) = (q[0] * d[0] + q[1] * d[1], -q[0] * d[1] + q[1] * d[0]);
+            (u, v) = ((u.0.min(s), u.1.max(s)), (v.0.min(t), v.1.max(t)));
+        }
+        let area = (u.1 - u.0) * (v.1 - v.0);
+        if best.is_none_or(|(a, _)| area < a) {
+            best = Some((area, d));
+        }
+    }
+    let n = c.len() as f64;
+    let centre = [c.iter().map(|q| q[0]).sum::<f64>() / n, c.iter().map(|q| q[1]).sum::<f64>() / n];
+    best.map(|(_, d)| (centre, d))
+}
+
+/// Principal direction of a horizontal footprint, robust to density and clutter: points are counted in
+/// `cell`-sized cells, cells holding less than a twentieth of the 99th-percentile count (stray returns,
+/// vegetation, outliers) are left out, and every remaining cell counts once, so the dense deck top near
+/// a scanner does not tilt the axis; a second pass trims cells far off the main band (lamp posts).
+pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P2, P2)> {
+    let c = dense_cells(xy, cell);
     let mut line = tls_line(&c, &vec![1.0; c.len()])?;
     for _ in 0..2 {
         let mut d: Vec<f64> = c.iter().map(|&q| line.dist(q).abs()).collect();
@@ -499,6 +537,22 @@ pub fn footprint_direction(xy: impl Iterator<Item = P2>, cell: f64) -> Option<(P
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn min_rect_direction_keeps_a_pads_sides_where_a_shadow_turns_its_principal_axis() {
+        // A 5 × 7 m pad at 30°, its top seen on a 1 cm grid except a shadowed corner block of 3 × 4 m.
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let pts: Vec<P2> = (0..500)
+            .flat_map(|i| (0..700).map(move |j| (i as f64 * 0.01, j as f64 * 0.01)))
+            .filter(|&(u, v)| !(u > 2.0 && v > 3.0))
+            .map(|(u, v)| [u * c - v * s, u * s + v * c])
+            .collect();
+        let angle = |d: P2| d[1].atan2(d[0]).to_degrees().rem_euclid(90.0);
+        let (_, principal) = footprint_direction(pts.iter().copied(), 0.05).expect("an axis");
+        let (_, rect) = min_rect_direction(pts.iter().copied(), 0.05).expect("a rectangle");
+        assert!((angle(principal) - 30.0).abs() > 2.0, "the shadow turns the principal axis: {}", angle(principal));
+        assert!((angle(rect) - 30.0).abs() < 0.5, "the rectangle keeps the sides: {}°", angle(rect));
+    }
 
     #[test]
     fn signed_area_is_positive_counter_clockwise() {

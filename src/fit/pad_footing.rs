@@ -9,7 +9,7 @@ use super::footing::densest_height;
 use super::pier::{Frame2, initial_rectangle};
 use super::section::{polygon, refine};
 use super::{Points, params};
-use crate::base::robust;
+use crate::base::robust::{self, Line2, LineFit, P2};
 use crate::config::FoundationFit;
 use crate::element::*;
 
@@ -19,16 +19,84 @@ const CORNER: f64 = 0.2;
 /// rounding and its mixed pixels), m.
 const INSIDE: f64 = 0.1;
 
+/// The side faces fitted in one plan frame.
+struct Trial {
+    frame: Frame2,
+    /// The points in the frame.
+    uv: Vec<P2>,
+    /// The envelope rectangle the faces were refined from.
+    start: [Line2; 4],
+    lines: [Line2; 4],
+    fits: [Option<LineFit>; 4],
+}
+
+/// The side faces fitted in the frame of each orientation estimate, the footprint's principal axis
+/// and its smallest enclosing rectangle ([`robust::min_rect_direction`]), keeping the one that measures
+/// more faces (the principal axis on a tie). On a nearly square pad with columns on it the principal
+/// axis turned 16° off (mixed4 seeds 2 and 3), no face fitted in that frame, and the envelope put the
+/// corners 1.1–1.9 m off; the rectangle's direction was within 3°.
+///
+/// Where only some faces were measured, the frame is then turned to the measured faces' own direction
+/// (a rectangle's sides are parallel or square to each other) and the faces fitted again, so the unseen
+/// sides follow the seen ones rather than the estimate (viaduct seed 3: a pad estimated 5.5° off).
+fn best_trial(pts: &Points) -> std::result::Result<Trial, String> {
+    let xy = || pts.xyz.iter().map(|p| [p[0], p[1]]);
+    let estimates = [robust::footprint_direction(xy(), 0.05), robust::min_rect_direction(xy(), 0.05)];
+    let mut best: Option<Trial> = None;
+    for (o, d) in estimates.into_iter().flatten() {
+        let Some(t) = trial(pts, Frame2 { o, d }) else { continue };
+        if best.as_ref().is_none_or(|b| measured_count(&t) > measured_count(b)) {
+            best = Some(t);
+        }
+    }
+    let mut best = best.ok_or_else(|| format!("no footing rectangle fits its {} points", pts.xyz.len()))?;
+    for _ in 0..2 {
+        let Some(turn) = (measured_count(&best) < 4).then(|| measured_turn(&best)).flatten() else { break };
+        let (c, s) = (turn.cos(), turn.sin());
+        let d = [best.frame.d[0] * c - best.frame.d[1] * s, best.frame.d[0] * s + best.frame.d[1] * c];
+        match trial(pts, Frame2 { o: best.frame.o, d }) {
+            Some(t) if measured_count(&t) >= measured_count(&best) => best = t,
+            _ => break,
+        }
+    }
+    Ok(best)
+}
+
+/// The side faces fitted in `frame`, from the envelope rectangle of the points in it.
+fn trial(pts: &Points, frame: Frame2) -> Option<Trial> {
+    let uv: Vec<P2> = pts.xyz.iter().map(|&p| frame.to_uv(p)).collect();
+    let start = initial_rectangle(&uv)?;
+    let (lines, fits) = refine(&uv, start, CORNER)?;
+    Some(Trial { frame, uv, start, lines, fits })
+}
+
+fn measured_count(t: &Trial) -> usize {
+    t.fits.iter().flatten().count()
+}
+
+/// How far the measured faces turn from the frame, radians (their inlier-weighted mean, each face's
+/// direction less its quarter turn: bottom along u, right along v, top against u, left against v);
+/// `None` when no face was measured or the turn is below 0.01°.
+fn measured_turn(t: &Trial) -> Option<f64> {
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for (k, f) in t.fits.iter().enumerate() {
+        let Some(f) = f else { continue };
+        let off = f.line.d[1].atan2(f.line.d[0]) - quarter * k as f64;
+        // Into (−45°, 45°]: a side's direction is known up to quarter turns.
+        let off = off - quarter * (off / quarter).round();
+        sum += off * f.inliers as f64;
+        weight += f.inliers as f64;
+    }
+    let turn = sum / weight;
+    (weight > 0.0 && turn.abs() > 0.01_f64.to_radians()).then_some(turn)
+}
+
 /// Fits a rectangular footing to its points.
 pub(super) fn fit(pts: &Points, index: u32, cfg: &FoundationFit) -> std::result::Result<Vec<ElementDef>, String> {
     let mut z: Vec<f64> = pts.xyz.iter().map(|p| p[2]).collect();
     let (lo, hi) = (robust::quantile(&mut z, 0.0005), robust::quantile(&mut z, 0.9995));
-    let xy = pts.xyz.iter().map(|p| [p[0], p[1]]);
-    let (o, d) = robust::footprint_direction(xy.clone(), 0.05).ok_or("no footing orientation in the footprint")?;
-    let frame = Frame2 { o, d };
-    let uv: Vec<_> = pts.xyz.iter().map(|&p| frame.to_uv(p)).collect();
-    let start = initial_rectangle(&uv).ok_or_else(|| format!("too few points for a footing ({})", uv.len()))?;
-    let (lines, fits) = refine(&uv, start, CORNER).ok_or("the footing's faces do not meet")?;
+    let Trial { frame, uv, start, lines, fits } = best_trial(pts)?;
     let measured: [bool; 4] = std::array::from_fn(|k| fits[k].is_some());
     let lines: [_; 4] = std::array::from_fn(|k| if measured[k] { lines[k] } else { start[k] });
     let poly = polygon(&lines).ok_or("the footing's faces do not meet")?;

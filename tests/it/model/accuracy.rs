@@ -201,8 +201,14 @@ fn check_layout(opts: SynthOptions, what: &str) {
 
 #[test]
 fn layout_presets_fit_every_support_kind() {
-    for (preset, what) in [(Preset::ThreeSpan, "three-span"), (Preset::Viaduct, "viaduct"), (Preset::Mixed4, "mixed4")]
-    {
-        check_layout(SynthOptions { preset, seed: 1, points: Some(1_000_000), ..SynthOptions::default() }, what);
+    // Viaduct seed 3 holds a pad whose principal axis turned 5.5° off and whose unseen sides then
+    // followed that estimate (corners 1.5 m off); mixed4 seeds 2 and 3 have the like, 16° off.
+    for (preset, seed, what) in [
+        (Preset::ThreeSpan, 1, "three-span"),
+        (Preset::Viaduct, 1, "viaduct"),
+        (Preset::Viaduct, 3, "viaduct seed 3"),
+        (Preset::Mixed4, 1, "mixed4"),
+    ] {
+        check_layout(SynthOptions { preset, seed, points: Some(1_000_000), ..SynthOptions::default() }, what);
     }
 }
