@@ -70,6 +70,59 @@ pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// `a + s · b`.
+pub fn add_scaled(a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s]
+}
+
+/// Which part of a triangle a closest point lies on: a signed distance needs the feature's pseudo-normal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    /// Inside the face.
+    Face,
+    /// Edge `k` runs from corner `k` to corner `(k + 1) % 3`.
+    Edge(u8),
+    /// Corner `k`.
+    Vertex(u8),
+}
+
+/// The closest point of triangle `abc` to `p`, and the feature it lies on (Ericson, *Real-Time Collision
+/// Detection* §5.1.5): exact, closed form. Inspection measures scan points with it, the terrain cleaning
+/// ([`crate::model::tin`]) how far a cleaned TIN lies from the fitted one.
+pub fn closest_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> ([f64; 3], Feature) {
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, Feature::Vertex(0));
+    }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (add_scaled(a, ab, d1 / (d1 - d3)), Feature::Edge(0));
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (add_scaled(a, ac, d2 / (d2 - d6)), Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (add_scaled(b, sub(c, b), w), Feature::Edge(1));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    (add_scaled(add_scaled(a, ab, v), ac, w), Feature::Face)
+}
+
 /// Newell's normal of a closed polygon: its direction follows the winding, its length is twice the area.
 /// Robust for slightly non-planar polygons such as fitted sections.
 pub fn newell_normal(ring: &[[f64; 3]]) -> [f64; 3] {

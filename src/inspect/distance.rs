@@ -13,6 +13,8 @@
 //! edges and corners, where a plain face normal gets it wrong. For an open surface (terrain) the same rule
 //! gives "above" as positive; a boundary edge keeps its single face normal.
 
+use crate::base::mesh::add_scaled;
+pub use crate::base::mesh::{Feature, closest_on_triangle};
 use std::collections::HashMap;
 
 type V = [f64; 3];
@@ -25,60 +27,12 @@ fn sub(a: V, b: V) -> V {
 fn dot(a: V, b: V) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
-#[inline]
-fn add_scaled(a: V, b: V, s: f64) -> V {
-    [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s]
-}
 fn cross(a: V, b: V) -> V {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 fn normalized(a: V) -> V {
     let n = dot(a, a).sqrt();
     if n > 0.0 { [a[0] / n, a[1] / n, a[2] / n] } else { a }
-}
-
-/// Which part of a triangle a closest point lies on: the sign needs the feature's pseudo-normal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Feature {
-    Face,
-    /// Edge `k` runs from corner `k` to corner `(k + 1) % 3`.
-    Edge(u8),
-    Vertex(u8),
-}
-
-/// The closest point of triangle `abc` to `p`, and the feature it lies on.
-pub fn closest_on_triangle(p: V, a: V, b: V, c: V) -> (V, Feature) {
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, Feature::Vertex(0));
-    }
-    let bp = sub(p, b);
-    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return (b, Feature::Vertex(1));
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return (add_scaled(a, ab, d1 / (d1 - d3)), Feature::Edge(0));
-    }
-    let cp = sub(p, c);
-    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return (c, Feature::Vertex(2));
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return (add_scaled(a, ac, d2 / (d2 - d6)), Feature::Edge(2));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (add_scaled(b, sub(c, b), w), Feature::Edge(1));
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * denom, vc * denom);
-    (add_scaled(add_scaled(a, ab, v), ac, w), Feature::Face)
 }
 
 /// A mesh to index: vertices and counter-clockwise (outward / upward) triangles, local coordinates.
