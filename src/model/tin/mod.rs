@@ -7,24 +7,51 @@
 //! TIN itself ([`crate::fit`]) is left alone: this is done when the model is written, the same for IFC, glTF
 //! and USD ([`display_mesh`]).
 //!
-//! How: only original vertices are kept (none moved), so the result is a piecewise-linear surface through a
-//! subset of the fitted points. Short edges are collapsed into the endpoint whose removal changes the
-//! surface least; slivers with a long edge shared by two triangles get that edge flipped; boundary slivers
-//! whose apex lies within [`MAX_SHIFT`] of the boundary edge are cut off. Each step is taken only when it
-//! keeps every triangle counter-clockwise in plan. At the end every original vertex is measured against
-//! the new surface (vertical distance); if any is farther than [`MAX_SHIFT`], or the result fails the model's
-//! surface checks, the fitted TIN is returned unchanged instead — the surface never moves more than that.
+//! How, without moving a vertex (the result is a piecewise-linear surface through fitted points):
+//! 1. Walls go: triangles with no plan extent, the vertical steps a fitted TIN has along nearly collinear
+//!    outline points ([`edit`]). They cover no plan area, so nothing is uncovered or moved.
+//! 2. Rounds of edits, none two in a round sharing a vertex: an end of each edge under [`MIN_EDGE`] is
+//!    taken out and its hole filled with the best triangulation of its neighbours ([`polygon`]); then each
+//!    sliver gets the flip of one of its edges or the removal of one of its corners that leaves no sliver,
+//!    else (on the outline) is cut off, else gets the flip or removal that improves it most.
+//! 3. What no edit could fix is left out where it is narrow (see below), and the rounds go on.
+//!
+//! Every edit but a cut is measured against the fitted surface, both ways, before it is made, and refused
+//! if any point of either surface would lie more than [`MAX_SHIFT`] from the other ([`measure`]: exact
+//! vertical bounds over the plan overlay, and bounds in space where the TIN is near-vertical). The fitted
+//! vertices all stay in the TIN but those an edit took out, and each of those was measured too.
+//!
+//! What the plan may lose ([`Cut`]): walls, and triangles no wider in plan (apex to longest edge) than sin
+//! 1° of their longest edge or than [`MIN_EDGE`] — slivers in plan, and the near-vertical slivers of a
+//! step — and outline corners of a removed vertex within the same bound of the chord that replaces them.
+//! Why that bound: a triangle that narrow is what the 1° rule forbids (sin 1° is 1.75 % of its length), or
+//! narrower than the 2 mm the written TIN resolves anyway; it holds no fitted vertex but its corners,
+//! which all stay (the surface over the rest is unchanged); and nothing wider goes. On the outline the TIN
+//! ends at a chord between scan points either way; inside it leaves a slit that narrow where Delaunay had
+//! a sliver whose every edit would have moved the surface more than [`MAX_SHIFT`].
+//!
+//! The result is checked as every written mesh is (manifold, upward, no duplicates); if it failed, or an
+//! edit had moved the surface too far, the fitted TIN would be written as it is.
 
-use crate::base::mesh::Mesh;
+mod edit;
+mod measure;
+mod polygon;
+
+pub use measure::{VertexShift, plan_area, vertex_shift};
+
+use crate::base::mesh::{Mesh, min_angle_deg, norm, sub};
 use crate::model::Body;
-use std::collections::{BTreeMap, BTreeSet};
+pub use edit::Cut;
+use edit::{Edits, Tin};
+use measure::Fitted;
 
 /// Shortest edge kept, m (see the module doc).
 pub const MIN_EDGE: f64 = 0.002;
 /// Smallest triangle angle kept, degrees: stricter than the mesh check's own sliver limit
 /// ([`crate::base::mesh::MIN_ANGLE_DEG`]), which every body passes already.
 pub const DISPLAY_MIN_ANGLE_DEG: f64 = 1.0;
-/// Largest vertical change of the surface allowed, m.
+/// Largest change of the surface allowed, m: vertically, or in space on a near-vertical face of the TIN
+/// (see [`measure`]).
 pub const MAX_SHIFT: f64 = 0.0005;
 
 /// The mesh a body is written with: the cleaned TIN for a terrain surface, the body's own mesh otherwise.
@@ -40,238 +67,68 @@ pub fn display_mesh(body: &Body) -> std::borrow::Cow<'_, Mesh> {
 pub struct Cleaned {
     /// The cleaned TIN (the fitted one when cleaning would have moved the surface too far).
     pub mesh: Mesh,
-    /// Short edges collapsed.
-    pub collapsed: usize,
+    /// Walls (triangles with no plan extent) taken out.
+    pub walls: usize,
+    /// Vertices taken out (an end of a short edge or a corner of a sliver).
+    pub removed: usize,
     /// Sliver edges flipped.
     pub flipped: usize,
-    /// Boundary slivers cut off.
-    pub cut: usize,
-    /// Largest vertical distance of an original vertex from the new surface, m.
+    /// Slivers no edit could fix, left out (a slit where they were).
+    pub left_out: usize,
+    /// The plan left uncovered: each wall, each sliver cut off the outline or left out, and each outline
+    /// corner a removed vertex took with it.
+    pub cuts: Vec<Cut>,
+    /// A bound of the distance between the new surface and the fitted one over the new one's plan, m
+    /// (vertical, or in space where the TIN is near-vertical).
     pub max_shift: f64,
+    /// Plan area the new surface no longer covers, m².
+    pub removed_area: f64,
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn len(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-/// Twice the signed plan area (positive = counter-clockwise from above).
-fn plan_area2(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-}
-
-/// The triangle's smallest angle, degrees (3D).
-pub fn min_angle_deg(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let angle = |p: [f64; 3], q: [f64; 3], r: [f64; 3]| {
-        let (u, v) = (sub(q, p), sub(r, p));
-        let cos = (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) / (len(u) * len(v)).max(f64::MIN_POSITIVE);
-        cos.clamp(-1.0, 1.0).acos().to_degrees()
-    };
-    angle(a, b, c).min(angle(b, c, a)).min(angle(c, a, b))
-}
-
-/// Height of the plane through a, b, c at plan point p (`None` for a triangle degenerate in plan).
-fn height_at(a: [f64; 3], b: [f64; 3], c: [f64; 3], p: [f64; 2]) -> Option<f64> {
-    let d = plan_area2(a, b, c);
-    if d.abs() < 1e-18 {
-        return None;
-    }
-    let q = [p[0], p[1], 0.0];
-    let (wa, wb) = (plan_area2(q, b, c) / d, plan_area2(a, q, c) / d);
-    Some(wa * a[2] + wb * b[2] + (1.0 - wa - wb) * c[2])
-}
-
-/// Barycentric containment in plan, with a small tolerance.
-fn contains(a: [f64; 3], b: [f64; 3], c: [f64; 3], p: [f64; 2]) -> bool {
-    let d = plan_area2(a, b, c);
-    if d <= 0.0 {
-        return false;
-    }
-    let q = [p[0], p[1], 0.0];
-    let eps = -1e-9 * d;
-    plan_area2(q, b, c) >= eps && plan_area2(a, q, c) >= eps && plan_area2(a, b, q) >= eps
-}
+/// Rounds of edits at most; each round makes every edit it can that shares no vertex with another.
+const MAX_ROUNDS: usize = 32;
 
 /// Cleans a terrain TIN (see the module doc).
 pub fn clean(original: &Mesh) -> Cleaned {
-    let v = &original.vertices;
-    let mut tris: Vec<Option<[u32; 3]>> = original.triangles.iter().copied().map(Some).collect();
-    let (mut collapsed, mut flipped, mut cut) = (0, 0, 0);
-    for _round in 0..8 {
-        let mut changed = false;
-        // Vertex → triangles and edge → triangles, rebuilt each round.
-        let mut star: Vec<Vec<usize>> = vec![Vec::new(); v.len()];
-        let mut edges: BTreeMap<(u32, u32), Vec<usize>> = BTreeMap::new();
-        for (k, t) in tris.iter().enumerate() {
-            let Some(t) = t else { continue };
-            for e in 0..3 {
-                star[t[e] as usize].push(k);
-                let (a, b) = (t[e], t[(e + 1) % 3]);
-                edges.entry((a.min(b), a.max(b))).or_default().push(k);
+    let fitted = Fitted::new(original);
+    let mut tin = Tin::new(original);
+    let walls = tin.drop_walls();
+    let mut edits = Edits::default();
+    let mut left_out = 0;
+    for _round in 0..MAX_ROUNDS {
+        let e = tin.round(&fitted);
+        if e == Edits::default() {
+            // What no edit could fix is left out, where narrow; the outline that opens may take edits.
+            let n = tin.leave_out();
+            if n == 0 {
+                break;
             }
+            left_out += n;
         }
-        let boundary: BTreeSet<u32> =
-            edges.iter().filter(|(_, ts)| ts.len() == 1).flat_map(|(&(a, b), _)| [a, b]).collect();
-        let mut touched = vec![false; v.len()];
-        // 1. Short edges: collapse v into w (v interior), the removal that moves the surface least.
-        for &(a, b) in edges.keys() {
-            if len(sub(v[a as usize], v[b as usize])) >= MIN_EDGE || touched[a as usize] || touched[b as usize] {
-                continue;
-            }
-            let mut best: Option<(f64, u32, u32)> = None;
-            for (from, to) in [(a, b), (b, a)] {
-                if boundary.contains(&from) {
-                    continue;
-                }
-                if let Some(shift) = collapse_shift(v, &tris, &star[from as usize], from, to)
-                    && shift <= MAX_SHIFT
-                    && best.is_none_or(|b| shift < b.0)
-                {
-                    best = Some((shift, from, to));
-                }
-            }
-            if let Some((_, from, to)) = best {
-                for &k in &star[from as usize] {
-                    if let Some(t) = tris[k] {
-                        if t.contains(&to) {
-                            tris[k] = None;
-                        } else {
-                            tris[k] = Some(t.map(|i| if i == from { to } else { i }));
-                        }
-                    }
-                }
-                for &k in star[from as usize].iter().chain(&star[to as usize]) {
-                    if let Some(t) = tris[k] {
-                        for i in t {
-                            touched[i as usize] = true;
-                        }
-                    }
-                }
-                touched[from as usize] = true;
-                collapsed += 1;
-                changed = true;
-            }
-        }
-        if changed {
-            continue;
-        }
-        // 2. Slivers: flip the longest edge, or cut a boundary sliver off.
-        for k in 0..tris.len() {
-            let Some(t) = tris[k] else { continue };
-            let p = t.map(|i| v[i as usize]);
-            if min_angle_deg(p[0], p[1], p[2]) >= DISPLAY_MIN_ANGLE_DEG || t.iter().any(|&i| touched[i as usize]) {
-                continue;
-            }
-            // The longest edge (e, e+1), opposite vertex e+2.
-            let e = (0..3)
-                .max_by(|&i, &j| len(sub(p[i], p[(i + 1) % 3])).total_cmp(&len(sub(p[j], p[(j + 1) % 3]))))
-                .unwrap_or(0);
-            let (a, b, c) = (t[e], t[(e + 1) % 3], t[(e + 2) % 3]);
-            let shared = &edges[&(a.min(b), a.max(b))];
-            if shared.len() == 1 {
-                // Boundary sliver: the apex within MAX_SHIFT of the boundary edge, and not itself on the
-                // boundary (else cutting it would pinch the surface at one vertex).
-                let (pa, pb, pc) = (v[a as usize], v[b as usize], v[c as usize]);
-                let ab = sub(pb, pa);
-                let cross = |u: [f64; 3], w: [f64; 3]| {
-                    [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]]
-                };
-                let dist = len(cross(ab, sub(pc, pa))) / len(ab).max(f64::MIN_POSITIVE);
-                if dist <= MAX_SHIFT && !boundary.contains(&c) {
-                    tris[k] = None;
-                    for i in t {
-                        touched[i as usize] = true;
-                    }
-                    cut += 1;
-                    changed = true;
-                }
-                continue;
-            }
-            let Some(&other) = shared.iter().find(|&&o| o != k) else { continue };
-            let Some(o) = tris[other] else { continue };
-            let Some(d) = o.iter().copied().find(|&i| i != a && i != b) else { continue };
-            if touched[d as usize] {
-                continue;
-            }
-            let (pa, pb, pc, pd) = (v[a as usize], v[b as usize], v[c as usize], v[d as usize]);
-            // New triangles (c, a, d) and (d, b, c) must be counter-clockwise in plan and better.
-            if plan_area2(pc, pa, pd) <= 0.0 || plan_area2(pd, pb, pc) <= 0.0 {
-                continue;
-            }
-            let before = min_angle_deg(pa, pb, pc).min(min_angle_deg(pb, pa, pd));
-            let after = min_angle_deg(pc, pa, pd).min(min_angle_deg(pd, pb, pc));
-            if after <= before {
-                continue;
-            }
-            // The surface change of a flip is largest where the diagonals cross.
-            let Some(shift) = flip_shift(pa, pb, pc, pd) else { continue };
-            if shift > MAX_SHIFT {
-                continue;
-            }
-            tris[k] = Some([c, a, d]);
-            tris[other] = Some([d, b, c]);
-            for i in [a, b, c, d] {
-                touched[i as usize] = true;
-            }
-            flipped += 1;
-            changed = true;
-        }
-        if !changed {
-            break;
-        }
+        edits.removed += e.removed;
+        edits.flipped += e.flipped;
+        edits.cut += e.cut;
     }
-    let kept: Vec<[u32; 3]> = tris.into_iter().flatten().collect();
-    let mesh = compact(v, &kept);
-    let max_shift = surface_shift(original, &mesh);
-    // The fitted TIN as it was when the result moves the surface too far or is not a valid open surface
-    // (the model checks: manifold, no duplicates) — never a worse TIN than the fitted one.
+    let max_shift = tin.max_shift();
+    let mesh = compact(&original.vertices, &tin.triangles());
+    // The fitted TIN as it was when the result is not a valid open surface (the model checks: manifold,
+    // no duplicates) or moved too far — never a worse TIN than the fitted one.
     if max_shift > MAX_SHIFT || mesh.check(crate::base::mesh::Kind::Surface).is_err() {
-        return Cleaned { mesh: original.clone(), collapsed: 0, flipped: 0, cut: 0, max_shift: 0.0 };
+        let mesh = original.clone();
+        return Cleaned {
+            mesh,
+            walls: 0,
+            removed: 0,
+            flipped: 0,
+            left_out: 0,
+            cuts: Vec::new(),
+            max_shift: 0.0,
+            removed_area: 0.0,
+        };
     }
-    Cleaned { mesh, collapsed, flipped, cut, max_shift }
-}
-
-/// The vertical distance of `from` from the surface once it is merged into `to`, or `None` when a
-/// triangle of its star would turn over or degenerate in plan.
-fn collapse_shift(v: &[[f64; 3]], tris: &[Option<[u32; 3]>], star: &[usize], from: u32, to: u32) -> Option<f64> {
-    let p = v[from as usize];
-    let mut shift = None;
-    for &k in star {
-        let t = tris[k]?;
-        if t.contains(&to) {
-            continue;
-        }
-        let moved = t.map(|i| v[if i == from { to } else { i } as usize]);
-        let area = plan_area2(moved[0], moved[1], moved[2]);
-        if area <= 0.0 || min_angle_deg(moved[0], moved[1], moved[2]) < DISPLAY_MIN_ANGLE_DEG {
-            return None;
-        }
-        if contains(moved[0], moved[1], moved[2], [p[0], p[1]]) {
-            shift = Some((height_at(moved[0], moved[1], moved[2], [p[0], p[1]])? - p[2]).abs());
-        }
-    }
-    shift
-}
-
-/// The vertical difference at the diagonals' crossing between triangles (a, b, c), (b, a, d) and the
-/// flipped (c, a, d), (d, b, c).
-fn flip_shift(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Option<f64> {
-    // Crossing of ab and cd in plan: a + s (b − a) = c + u (d − c).
-    let (r, q) = ([b[0] - a[0], b[1] - a[1]], [d[0] - c[0], d[1] - c[1]]);
-    let den = r[0] * q[1] - r[1] * q[0];
-    if den.abs() < 1e-18 {
-        return None;
-    }
-    let w = [c[0] - a[0], c[1] - a[1]];
-    let s = (w[0] * q[1] - w[1] * q[0]) / den;
-    let u = (w[0] * r[1] - w[1] * r[0]) / den;
-    if !(0.0..=1.0).contains(&s) || !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    Some(((a[2] + s * (b[2] - a[2])) - (c[2] + u * (d[2] - c[2]))).abs())
+    let removed_area = plan_area(original) - plan_area(&mesh);
+    let Edits { removed, flipped, cut: _ } = edits;
+    Cleaned { mesh, walls, removed, flipped, left_out, cuts: tin.cuts().to_vec(), max_shift, removed_area }
 }
 
 /// The vertices the triangles use, renumbered in their original order.
@@ -288,77 +145,6 @@ fn compact(v: &[[f64; 3]], tris: &[[u32; 3]]) -> Mesh {
     Mesh { vertices, triangles: tris.iter().map(|t| t.map(|i| index[i as usize])).collect() }
 }
 
-/// The largest vertical distance between the two surfaces where they can differ: at every vertex of
-/// either (measured on the other) and where their edges cross, sampled at the midpoints of the new
-/// edges. Points outside the other surface's plan (a cut boundary sliver) are measured to the edge they
-/// were cut from, which [`clean`] bounds when cutting.
-pub fn surface_shift(a: &Mesh, b: &Mesh) -> f64 {
-    let mut worst: f64 = 0.0;
-    let mut probe = |from: &Mesh, on: &Mesh, extra_midpoints: bool| {
-        let grid = Grid::new(on);
-        let mut points: Vec<[f64; 3]> = from.vertices.clone();
-        if extra_midpoints {
-            for t in &from.triangles {
-                for e in 0..3 {
-                    let (p, q) = (from.vertices[t[e] as usize], from.vertices[t[(e + 1) % 3] as usize]);
-                    points.push([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]);
-                }
-            }
-        }
-        for p in points {
-            if let Some(z) = grid.height(on, [p[0], p[1]]) {
-                worst = worst.max((z - p[2]).abs());
-            }
-        }
-    };
-    probe(a, b, false);
-    probe(b, a, true);
-    worst
-}
-
-/// Triangles bucketed by their plan bounding boxes, to find the one under a point.
-struct Grid {
-    cell: f64,
-    origin: [f64; 2],
-    cells: BTreeMap<(i64, i64), Vec<usize>>,
-}
-
-impl Grid {
-    fn new(m: &Mesh) -> Grid {
-        let lengths: Vec<f64> =
-            m.triangles.iter().map(|t| len(sub(m.vertices[t[0] as usize], m.vertices[t[1] as usize]))).collect();
-        let mean = lengths.iter().sum::<f64>() / lengths.len().max(1) as f64;
-        let cell = mean.max(1e-3) * 2.0;
-        let origin = m.vertices.first().map_or([0.0, 0.0], |p| [p[0], p[1]]);
-        let mut cells: BTreeMap<(i64, i64), Vec<usize>> = BTreeMap::new();
-        for (k, t) in m.triangles.iter().enumerate() {
-            let p = t.map(|i| m.vertices[i as usize]);
-            let lo = |a: usize| ((p[0][a].min(p[1][a]).min(p[2][a]) - origin[a]) / cell).floor() as i64;
-            let hi = |a: usize| ((p[0][a].max(p[1][a]).max(p[2][a]) - origin[a]) / cell).floor() as i64;
-            for i in lo(0)..=hi(0) {
-                for j in lo(1)..=hi(1) {
-                    cells.entry((i, j)).or_default().push(k);
-                }
-            }
-        }
-        Grid { cell, origin, cells }
-    }
-
-    fn height(&self, m: &Mesh, p: [f64; 2]) -> Option<f64> {
-        let key = (
-            ((p[0] - self.origin[0]) / self.cell).floor() as i64,
-            ((p[1] - self.origin[1]) / self.cell).floor() as i64,
-        );
-        for &k in self.cells.get(&key)? {
-            let t = m.triangles[k].map(|i| m.vertices[i as usize]);
-            if contains(t[0], t[1], t[2], p) {
-                return height_at(t[0], t[1], t[2], p);
-            }
-        }
-        None
-    }
-}
-
 /// The shortest edge and the smallest angle (degrees) of a mesh.
 pub fn quality(m: &Mesh) -> (f64, f64) {
     let mut shortest = f64::INFINITY;
@@ -366,78 +152,180 @@ pub fn quality(m: &Mesh) -> (f64, f64) {
     for t in &m.triangles {
         let p = t.map(|i| m.vertices[i as usize]);
         for e in 0..3 {
-            shortest = shortest.min(len(sub(p[e], p[(e + 1) % 3])));
+            shortest = shortest.min(norm(sub(p[e], p[(e + 1) % 3])));
         }
         smallest = smallest.min(min_angle_deg(p[0], p[1], p[2]));
     }
     (shortest, smallest)
 }
 
+/// The bounds [`clean`] keeps, as the tests check them on a fitted and a cleaned TIN: no edge under
+/// [`MIN_EDGE`], no angle under [`DISPLAY_MIN_ANGLE_DEG`], every covered fitted vertex within
+/// [`MAX_SHIFT`] of the cleaned surface vertically (the shift bound of the edits holds in space, see
+/// [`measure`]), and every [`Cut`] within its [`Cut::bound`], their area adding up to what the plan lost.
+/// The message says which bound failed and by how much.
+pub fn check_bounds(fitted: &Mesh, c: &Cleaned) -> Result<(), String> {
+    let (shortest, smallest) = quality(&c.mesh);
+    let shift = vertex_shift(fitted, &c.mesh);
+    let widest = c.cuts.iter().map(|k| k.width - k.bound()).fold(f64::NEG_INFINITY, f64::max);
+    let bound: f64 = c.cuts.iter().map(Cut::area).sum();
+    // Sums of thousands of triangle areas round to about 1e-12 of the whole each.
+    let rounding = 1e-9 * plan_area(fitted).max(1.0);
+    let checks = [
+        (shortest >= MIN_EDGE, format!("an edge of {:.2} mm", shortest * 1e3)),
+        (smallest >= DISPLAY_MIN_ANGLE_DEG, format!("an angle of {smallest:.3}°")),
+        (c.max_shift <= MAX_SHIFT, format!("an edit moved the surface {:.3} mm", c.max_shift * 1e3)),
+        (shift.vertical <= MAX_SHIFT, format!("a fitted vertex {:.3} mm off vertically", shift.vertical * 1e3)),
+        (widest <= 1e-12, format!("a cut {:.3} mm wider than its bound", widest * 1e3)),
+        ((c.removed_area - bound).abs() <= rounding, format!("{} m² lost, the cuts hold {bound} m²", c.removed_area)),
+    ];
+    match checks.into_iter().find(|(ok, _)| !ok) {
+        Some((_, why)) => Err(why),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A 1 m grid of gently sloping terrain with one vertex 1 mm from a neighbour and a flat sliver.
-    fn terrain() -> Mesh {
-        let n = 6;
-        let z = |x: f64, y: f64| 0.02 * x + 0.01 * y;
+    const N: usize = 6;
+
+    fn id(i: usize, j: usize) -> u32 {
+        (j * N + i) as u32
+    }
+
+    fn z(x: f64, y: f64) -> f64 {
+        0.02 * x + 0.01 * y
+    }
+
+    /// A 1 m grid of gently sloping terrain, 5 × 5 m.
+    fn grid() -> Mesh {
         let mut vertices = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
+        for j in 0..N {
+            for i in 0..N {
                 let (x, y) = (i as f64, j as f64);
                 vertices.push([x, y, z(x, y)]);
             }
         }
-        let id = |i: usize, j: usize| (j * n + i) as u32;
         let mut triangles = Vec::new();
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
+        for j in 0..N - 1 {
+            for i in 0..N - 1 {
                 triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
                 triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
             }
         }
-        // Interior vertex (2, 2) moved 1 mm from (3, 2)'s side: pulled to x = 2.999.
-        let k = id(2, 2) as usize;
-        vertices[k] = [2.999, 2.0, z(2.999, 2.0)];
         Mesh { vertices, triangles }
+    }
+
+    /// The grid with interior vertex (2, 2) pulled 1 mm from (3, 2): a short edge and slivers around it.
+    fn terrain() -> Mesh {
+        let mut m = grid();
+        m.vertices[id(2, 2) as usize] = [2.999, 2.0, z(2.999, 2.0)];
+        m
+    }
+
+    /// The grid with a point 4 mm inside each edge of the bottom row, `dz` off the plane: Delaunay's caps
+    /// on the outline (angles of 0.46° at the corners of the edge).
+    fn hull_slivers(dz: f64) -> Mesh {
+        let mut m = grid();
+        for i in 0..N - 1 {
+            let (x, y) = (i as f64 + 0.5, 0.004);
+            let p = m.vertices.len() as u32;
+            m.vertices.push([x, y, z(x, y) + dz]);
+            // The grid's triangle on that edge, split at the point.
+            let (a, b, c) = (id(i, 0), id(i + 1, 0), id(i + 1, 1));
+            m.triangles.retain(|t| *t != [a, b, c]);
+            m.triangles.extend([[a, b, p], [b, c, p], [c, a, p]]);
+        }
+        m
     }
 
     #[test]
     fn short_edges_and_slivers_go_and_the_surface_stays() {
         let m = terrain();
-        let (short, _) = quality(&m);
-        assert!(short < MIN_EDGE, "the test mesh has a short edge: {short}");
+        assert!(quality(&m).0 < MIN_EDGE, "the test mesh has a short edge");
         let c = clean(&m);
-        let (short, angle) = quality(&c.mesh);
-        assert!(short >= MIN_EDGE, "shortest edge {short}");
-        assert!(angle >= DISPLAY_MIN_ANGLE_DEG, "smallest angle {angle}");
-        assert!(c.collapsed >= 1);
-        assert!(c.max_shift <= MAX_SHIFT && surface_shift(&m, &c.mesh) <= MAX_SHIFT);
+        check_bounds(&m, &c).unwrap();
+        assert!(c.removed >= 1 && c.cuts.is_empty(), "{c:?}");
         // Still an open surface with every triangle counter-clockwise from above.
         c.mesh.check(crate::base::mesh::Kind::Surface).unwrap();
-        assert!(c.mesh.triangles.iter().all(|t| {
-            let p = t.map(|i| c.mesh.vertices[i as usize]);
-            plan_area2(p[0], p[1], p[2]) > 0.0
-        }));
     }
 
     #[test]
-    fn a_collapse_that_would_move_the_surface_is_refused() {
-        // The short edge's vertex is a 5 mm spike: merging it would move the surface 5 mm.
+    fn a_vertex_whose_removal_would_move_the_surface_stays() {
+        // The short edge's vertex is a 5 mm spike: taking it out would move the surface 5 mm.
         let mut m = terrain();
-        let k = 2 * 6 + 2;
-        m.vertices[k][2] += 0.005;
+        m.vertices[id(2, 2) as usize][2] += 0.005;
         let c = clean(&m);
-        assert!(surface_shift(&m, &c.mesh) <= MAX_SHIFT);
+        assert!(vertex_shift(&m, &c.mesh).vertical <= MAX_SHIFT && c.max_shift <= MAX_SHIFT, "{c:?}");
         assert!(c.mesh.vertices.iter().any(|v| (v[0] - 2.999).abs() < 1e-12), "the spike is kept");
     }
 
     #[test]
+    fn outline_slivers_on_the_plane_go_with_their_apex() {
+        // On the plane, taking the apex out moves nothing and leaves the grid's own triangles.
+        let m = hull_slivers(0.0);
+        assert!(quality(&m).1 < 0.5);
+        let c = clean(&m);
+        check_bounds(&m, &c).unwrap();
+        assert_eq!((c.removed, c.cuts.len(), c.mesh.triangles.len()), (N - 1, 0, grid().triangles.len()), "{c:?}");
+    }
+
+    #[test]
+    fn outline_slivers_off_the_plane_are_cut_within_their_bound() {
+        // 2 mm off the plane, the apexes must stay: the caps are cut off the outline instead, each 4 mm
+        // wide on its 1 m edge (the bound: sin 1° of it, 17 mm), the apexes now on the outline.
+        let m = hull_slivers(0.002);
+        let c = clean(&m);
+        check_bounds(&m, &c).unwrap();
+        assert_eq!((c.removed, c.cuts.len()), (0, N - 1), "{c:?}");
+        for k in &c.cuts {
+            assert!((k.width - 0.004).abs() < 1e-9 && (k.length - 1.0).abs() < 1e-9, "{k:?}");
+        }
+        assert!((c.removed_area - (N - 1) as f64 * 0.002).abs() < 1e-9, "{}", c.removed_area);
+        assert_eq!(vertex_shift(&m, &c.mesh).uncovered, 0, "every fitted vertex still on the surface");
+    }
+
+    #[test]
+    fn a_wall_goes_and_uncovers_nothing() {
+        // A vertical triangle on the outline, its apex 1e-9 m off the edge in plan and 50 mm up: no plan
+        // area, so it goes whatever its height.
+        let mut m = grid();
+        let (a, b) = (id(3, N - 1), id(2, N - 1));
+        let top = m.vertices.len() as u32;
+        m.vertices.push([2.5, (N - 1) as f64 + 1e-9, z(2.5, 5.0) + 0.05]);
+        m.triangles.push([b, a, top]);
+        let c = clean(&m);
+        check_bounds(&m, &c).unwrap();
+        assert_eq!(
+            (c.walls, c.mesh.triangles.len(), c.removed_area.abs() < 1e-9),
+            (1, grid().triangles.len(), true),
+            "{c:?}"
+        );
+        assert_eq!(vertex_shift(&m, &c.mesh).uncovered, 1, "the wall's top is not on the surface");
+    }
+
+    #[test]
+    fn a_sliver_across_a_long_edge_is_flipped() {
+        // Two triangles on a plane sharing a 2 m edge, one a cap 1 cm high: the other diagonal makes two
+        // right-angled ones, and moves nothing.
+        let p = |x: f64, y: f64| [x, y, z(x, y)];
+        let m = Mesh {
+            vertices: vec![p(-1.0, 0.0), p(1.0, 0.0), p(0.0, 0.01), p(0.0, -1.0)],
+            triangles: vec![[0, 1, 2], [1, 0, 3]],
+        };
+        let c = clean(&m);
+        check_bounds(&m, &c).unwrap();
+        assert_eq!((c.flipped, c.removed, c.cuts.len()), (1, 0, 0), "{c:?}");
+        assert!(quality(&c.mesh).1 > 40.0);
+    }
+
+    #[test]
     fn a_clean_mesh_is_unchanged() {
-        let mut m = terrain();
-        m.vertices[2 * 6 + 2] = [2.0, 2.0, 0.02 * 2.0 + 0.01 * 2.0];
+        let m = grid();
         let c = clean(&m);
         assert_eq!(c.mesh, m);
-        assert_eq!((c.collapsed, c.flipped, c.cut), (0, 0, 0));
+        assert_eq!((c.walls, c.removed, c.flipped, c.left_out, c.cuts.len()), (0, 0, 0, 0, 0));
     }
 }

@@ -404,6 +404,7 @@ fn girder_volume_converges_quadratically_with_section_spacing() {
 }
 
 mod accuracy;
+mod tin;
 
 /// A plumb column of `height` m at projected coordinates, its radius `r(t)` for `t` from 0 (foot) to 1.
 fn column(height: f64, r: impl Fn(f64) -> f64) -> ElementDef {
