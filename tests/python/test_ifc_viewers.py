@@ -6,7 +6,7 @@ For the sample elements and for a small-preset `asbuilt run`, in IFC4 and IFC 4.
 - both engines mesh every product exactly once, closed (solids), with the volume asbuilt wrote (0.1 %);
 - web-ifc gives every product its style's colour: concrete grey, terrain earth, the glTF materials' colour;
 - georeferencing: a real CRS or none (never 'unknown'), no height counted twice, storeys at their level;
-- the terrain has no edge under 2 mm;
+- the terrain has no edge under 2 mm and no angle under 1°;
 - a screenshot of each file shows the bridge, in its colours, upright.
 
 The web-ifc and browser tests skip (with the reason) only when node or chromium is absent, and fail when
@@ -51,19 +51,27 @@ def run(*args):
 
 @pytest.fixture(scope="module")
 def cases(asbuilt_bin, run_out, tmp_path_factory):
-    """(name, IFC4 file, IFC 4.3 file, GLB file, report of IFC4, report of IFC 4.3) for the sample elements
-    and for the small-preset run (its bridge.ifc and bridge.glb; the 4.3 file exported from its elements)."""
+    """(name, IFC4 file, IFC 4.3 file, GLB file, report of IFC4, report of IFC 4.3) for the sample elements,
+    for the small-preset run (its bridge.ifc and bridge.glb; the 4.3 file exported from its elements) and,
+    when ASBUILT_DEMO_OUT names the folder `asbuilt demo` wrote, for the demo's own three files (a demo run
+    takes minutes in a debug build, so CI leaves it to that variable)."""
     d = tmp_path_factory.mktemp("viewers")
+    runs = [("sample", ELEMENTS, None, None, None), ("small run", run_out / "elements.json", run_out / "bridge.ifc", None, run_out / "bridge.glb")]
+    demo = os.environ.get("ASBUILT_DEMO_OUT")
+    if demo:
+        demo = pathlib.Path(demo)
+        runs.append(("demo", demo / "elements.json", demo / "bridge.ifc", demo / "bridge_ifc4x3.ifc", demo / "bridge.glb"))
     out = []
-    for name, elements, ifc4, glb in [("sample", ELEMENTS, None, None), ("small run", run_out / "elements.json", run_out / "bridge.ifc", run_out / "bridge.glb")]:
+    for name, elements, ifc4, ifc43, glb in runs:
         k = d / name.replace(" ", "_")
         k.mkdir()
         run(asbuilt_bin, "--quiet", "export", "--elements", elements, "--out", k / "b4.ifc", "--out", k / "b.glb", "--report", k / "r4.json", "--epsg", "25832")
         run(asbuilt_bin, "--quiet", "export", "--elements", elements, "--out", k / "b43.ifc", "--schema", "IFC4X3", "--report", k / "r43.json", "--epsg", "25832")
-        if ifc4 is not None:
-            # The run's own files: the same model (same elements), the deviation results added.
-            assert json.loads((k / "r4.json").read_text())["elements"][0]["global_id"] in ifc4.read_text()
-        out.append((name, ifc4 or k / "b4.ifc", k / "b43.ifc", glb or k / "b.glb", json.loads((k / "r4.json").read_text()), json.loads((k / "r43.json").read_text())))
+        for own in (ifc4, ifc43):
+            if own is not None:
+                # The run's own files: the same model (same elements), the deviation results added.
+                assert json.loads((k / "r4.json").read_text())["elements"][0]["global_id"] in own.read_text()
+        out.append((name, ifc4 or k / "b4.ifc", ifc43 or k / "b43.ifc", glb or k / "b.glb", json.loads((k / "r4.json").read_text()), json.loads((k / "r43.json").read_text())))
     return out
 
 
@@ -224,15 +232,16 @@ def terrain_quality(path):
     return shortest, float(np.min(angles)), len(t)
 
 
-def test_terrain_has_no_edge_under_2_mm(cases):
-    """No terrain edge under 2 mm (Revit drops edges under 1/32 in). The 1° angle bound is what
-    src/model/tin.rs aims at, but fitted TINs still keep some slivers whose removal would move the surface
-    more than 0.5 mm or pinch its boundary: the smallest angle is printed, not asserted (yet)."""
+def test_terrain_has_no_edge_under_2_mm_and_no_angle_under_1_degree(cases):
+    """No terrain edge under 2 mm (Revit drops edges under 1/32 in) and no triangle angle under 1° (slivers
+    shade badly and trip the same import checks): src/model/tin/ cleans the fitted TIN when it is written,
+    the surface held within 0.5 mm (its Rust tests check that bound and what the plan may lose)."""
     for name, ifc4, ifc43, _, _, _ in cases:
         for path in (ifc4, ifc43):
             shortest, angle, n = terrain_quality(path)
-            print(f"{name} {path.name}: {n} terrain triangles, shortest edge {shortest * 1e3:.2f} mm, smallest angle {angle:.2f}°")
-            assert shortest >= 0.002, (name, path.name)
+            print(f"{name} {path.name}: {n} terrain triangles, shortest edge {shortest * 1e3:.2f} mm, smallest angle {angle:.3f}°")
+            assert shortest >= 0.002, (name, path.name, shortest)
+            assert angle >= 1.0, (name, path.name, angle)
 
 
 def read_png(path):
