@@ -14,6 +14,7 @@ node is there but `npm ci` was not run in tests/js (scripts/test does both).
 """
 import json
 import math
+import os
 import pathlib
 import subprocess
 
