@@ -20,8 +20,9 @@
 use asbuilt::config::Fit;
 use asbuilt::element::ElementSet;
 use asbuilt::fit;
+use asbuilt::fit::truth as compare;
 use asbuilt::model;
-use asbuilt::synth::{self, Preset, SynthOptions, accuracy, compare};
+use asbuilt::synth::{self, Preset, SynthOptions, accuracy};
 use std::time::Instant;
 
 struct Scene {
@@ -85,7 +86,7 @@ fn main() {
             s.merged.len(),
             rayon::current_num_threads()
         );
-        for e in compare::errors(&set, &s.truth) {
+        for e in compare::errors(&set, &s.truth.elements()) {
             println!(
                 "  points   {:<10} {:<9} n {:>6}  RMS {:6.2} mm  max {:7.2} mm",
                 format!("{:?}", e.class).to_lowercase(),
@@ -128,7 +129,7 @@ fn layouts(cfg: &Fit) {
             let set = ElementSet::new("layout", 0, fit::fit_named(&s.segmented, cfg).expect("fit"));
             let m = model::build(&set, &model::ModelOptions { fillets: true, ..model::ModelOptions::default() })
                 .expect("model");
-            let (got, want) = (compare::fitted_kinds(&set), compare::truth_kinds(&s.truth));
+            let (got, want) = (compare::fitted_kinds(&set), compare::truth_kinds(&s.truth.elements()));
             let a = accuracy::surface_errors(&m, &s);
             let class = |c| a.class(c).map_or("–".to_string(), brief);
             use asbuilt::element::ElementClass as C;

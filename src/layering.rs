@@ -12,8 +12,8 @@ const ORDER: [&str; 16] = [
 ];
 
 /// The commands of the binary (`src/cli/`) that may use `synth`: the ones that generate a synthetic survey
-/// or compare a result with its truth.
-const SYNTH_COMMANDS: [&str; 3] = ["synth.rs", "demo.rs", "fit.rs"];
+/// (`fit --truth` reads a truth record through `fit::truth`, which needs no generator).
+const SYNTH_COMMANDS: [&str; 2] = ["synth.rs", "demo.rs"];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();

@@ -18,7 +18,8 @@
 //! element           element definitions, elements.json: the editable pivot between fit and model
 //! prep              registration and cleaning of station scans
 //! segment           girder, piers, foundation, terrain, clutter out of one cloud
-//! fit               characteristic parameters per element, and their XLSX/CSV tables
+//! fit               characteristic parameters per element, their XLSX/CSV tables, and their error
+//!                   against an element truth record (`fit --truth`)
 //! model             solids from element definitions, the inspection Reference, the semantics every
 //!                   format writes (GlobalIds, IFC classes, property sets, groups, colours), the
 //!                   Exporter trait
@@ -31,7 +32,7 @@
 //! ```
 //! **Dependency rule:** a module imports only modules above it in this list (so imports follow the
 //! pipeline and form no cycle); `synth` is imported by nothing in the library and, of the binary, only by
-//! `cli/synth.rs`, `cli/demo.rs` and `cli/fit.rs` (the synth-facing commands). The `layering` unit tests
+//! `cli/synth.rs` and `cli/demo.rs` (the commands that generate a survey). The `layering` unit tests
 //! check this on the sources.
 
 pub mod base;

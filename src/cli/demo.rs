@@ -86,7 +86,7 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     println!(
         "\nError of the fitted characteristic points against the synthetic truth (known only because the scan is synthetic):"
     );
-    for e in synth::compare::errors(&set, &s.truth) {
+    for e in asbuilt::fit::truth::errors(&set, &s.truth.elements()) {
         println!(
             "  {:<10} {:<8} {:>6} values  RMS {:>6.1} mm  max {:>6.1} mm",
             format!("{:?}", e.class).to_lowercase(),

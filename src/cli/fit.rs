@@ -74,10 +74,10 @@ fn print_truth_errors(set: &asbuilt::element::ElementSet, path: &std::path::Path
     // synth writes the truth inside a record of the options and parameters that made it.
     let mut doc: serde_json::Value = serde_json::from_str(&text).map_err(bad)?;
     let doc = doc.get_mut("truth").map(serde_json::Value::take).unwrap_or(doc);
-    let truth: asbuilt::synth::truth::Truth =
-        serde_json::from_value(doc).map_err(|e| Error::in_file(path, format!("not a synth truth: {e}")))?;
+    let truth: fit::truth::ElementTruth = serde_json::from_value(doc)
+        .map_err(|e| Error::in_file(path, format!("not an element truth (girder, piers, footings): {e}")))?;
     println!("error against {}:", path.display());
-    for e in asbuilt::synth::compare::errors(set, &truth) {
+    for e in fit::truth::errors(set, &truth) {
         println!(
             "  {:<10} {:<8} {:>6} values  RMS {:>6.2} mm  max {:>6.2} mm",
             format!("{:?}", e.class).to_lowercase(),

@@ -18,6 +18,7 @@ pub mod pier;
 pub(crate) mod section;
 pub mod table;
 pub mod terrain;
+pub mod truth;
 
 use crate::cloud::PointCloud;
 use crate::config::Fit;

@@ -28,7 +28,6 @@
 pub mod accuracy;
 pub mod bridge;
 pub(crate) mod bvh;
-pub mod compare;
 pub mod defects;
 pub(crate) mod field;
 pub mod layout;

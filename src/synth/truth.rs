@@ -1,146 +1,16 @@
-//! The ground truth of a synthetic scene, in world coordinates: what fitting should recover.
+//! The ground truth of a synthetic scene, in world coordinates: what fitting should recover. The
+//! elements' sharp geometry is [`crate::fit::truth`]'s (what `fit --truth` reads back); this adds what only
+//! a synthetic scene knows: its placement, labels, supports, terrain, targets and planted defects.
 
 use super::bridge::{self, BridgeParams, Footing, Pier, Placement};
 use super::label;
 use super::layout::{FootingKind, PierKind};
 use super::mesh::V3;
+pub use crate::fit::truth::{
+    ColumnCircle, ElementTruth, FootingShape, FootingTruth, FoundationTruth, GirderSection, GirderTruth, PierSection,
+    PierShape, PierTruth,
+};
 use serde::{Deserialize, Serialize};
-
-/// One girder cross-section: the 9 sharp intersection points (IP1…IP9) at a station.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GirderSection {
-    /// Distance along the axis from the girder start (m).
-    pub station: f64,
-    /// Crown-to-soffit depth (m).
-    pub depth: f64,
-    /// World (E, N, H) of IP1…IP9.
-    pub points: Vec<[f64; 3]>,
-}
-
-/// The girder: its axis and its sharp cross-sections.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GirderTruth {
-    /// Truth label code of its returns.
-    pub label: u8,
-    /// World (E, N, H) of the axis start and end at crown height.
-    pub axis: [[f64; 3]; 2],
-    /// Plan radius of the axis between them (none: straight), m; positive turns left.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plan_radius: Option<f64>,
-    /// Radius of the rounded corners the scanner saw, m (the sections' points stay sharp).
-    pub fillet_radius: f64,
-    /// Sharp sections every `section_step` along the axis, first to last.
-    pub sections: Vec<GirderSection>,
-}
-
-/// One pier section: the 4 sharp corners at a height.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PierSection {
-    /// World height H of the section.
-    pub z: f64,
-    /// World (E, N, H) of the corners, counter-clockwise seen from above.
-    pub corners: Vec<[f64; 3]>,
-}
-
-/// One pier: a rectangular wall or a circular column.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PierTruth {
-    /// `pier_k`, 1-based along the axis.
-    pub name: String,
-    /// Truth label code of its returns.
-    pub label: u8,
-    /// World (E, N) of the pier axis.
-    pub centre: [f64; 2],
-    /// World height of the solid's bottom, m (embedded below the ground for a pier on the terrain).
-    pub bottom_z: f64,
-    /// World height where it meets the ground or its footing, m.
-    pub ground_z: f64,
-    /// World height of the soffit at the pier's centre, m.
-    pub top_z: f64,
-    /// `foundation` or `terrain`.
-    pub bottom_meets: String,
-    /// `girder soffit`.
-    pub top_meets: String,
-    /// Sharp corners of the solid from its bottom to the highest soffit over it (faces show above
-    /// `top_z` towards the pier ends where the soffit rises); none for a circular column.
-    pub sections: Vec<PierSection>,
-    /// `rectangle` (corners per slice in `sections`) or `circle` (a circular column: `circles`).
-    #[serde(default, skip_serializing_if = "PierShape::is_rectangle")]
-    pub shape: PierShape,
-    /// A circular column's circles over the same heights as a rectangle's sections.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub circles: Vec<ColumnCircle>,
-    /// 0-based index of its support in [`Truth::supports`] (a bridge built from a layout).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<usize>,
-}
-
-/// The plan shape of a pier.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PierShape {
-    /// A rectangular wall or column: corners in [`PierTruth::sections`].
-    #[default]
-    Rectangle,
-    /// A circular column: circles in [`PierTruth::circles`].
-    Circle,
-}
-
-impl PierShape {
-    fn is_rectangle(&self) -> bool {
-        *self == PierShape::Rectangle
-    }
-}
-
-/// One slice of a circular column.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ColumnCircle {
-    /// World height H of the slice.
-    pub z: f64,
-    /// World (E, N, H) of the circle's centre.
-    pub centre: [f64; 3],
-    /// Radius, m.
-    pub radius: f64,
-}
-
-/// A footing of a multi-span layout.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FootingTruth {
-    /// `foundation` (a bridge's one footing) or `foundation_k`.
-    pub name: String,
-    /// Truth label code of its returns.
-    pub label: u8,
-    /// 0-based index of its support in [`Truth::supports`].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<usize>,
-    /// Its plan shape (written inline, with `kind`).
-    #[serde(flatten)]
-    pub shape: FootingShape,
-    /// World height of its bottom, m.
-    pub bottom_z: f64,
-    /// World height of its top, where the piers stand, m.
-    pub top_z: f64,
-    /// Terrain height at the centre.
-    pub ground_z: f64,
-}
-
-/// A footing's plan shape, world (E, N).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase")]
-pub enum FootingShape {
-    /// A vertical cylinder.
-    Cylinder {
-        /// World (E, N) of its axis.
-        centre: [f64; 2],
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A rectangular pad.
-    Rectangle {
-        /// The four plan corners, counter-clockwise seen from above.
-        corners: [[f64; 2]; 4],
-    },
-}
 
 /// One support of a multi-span layout: what stands there and the names of its elements.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -155,23 +25,6 @@ pub struct SupportTruth {
     pub piers: Vec<String>,
     /// Name of its footing, if it has one (`foundation` or `foundation_k`).
     pub footings: Vec<String>,
-}
-
-/// The one cylindrical footing of a reference-style bridge.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FoundationTruth {
-    /// Truth label code of its returns.
-    pub label: u8,
-    /// World (E, N) of the cylinder's axis.
-    pub centre: [f64; 2],
-    /// Radius, m.
-    pub radius: f64,
-    /// World height of its bottom, m.
-    pub bottom_z: f64,
-    /// World height of its top, m.
-    pub top_z: f64,
-    /// Terrain height at the centre: the visible part of the cylinder starts about here.
-    pub ground_z: f64,
 }
 
 /// The terrain's extent and height range (its surface is `truth/terrain.ply`).
@@ -405,22 +258,121 @@ fn footing_truth(p: &BridgeParams, pl: &Placement, k: usize, f: &Footing) -> Foo
 }
 
 impl Truth {
+    /// The elements' sharp geometry: what a fit is scored against ([`crate::fit::truth::errors`]).
+    pub fn elements(&self) -> ElementTruth {
+        ElementTruth {
+            girder: self.girder.clone(),
+            piers: self.piers.clone(),
+            foundation: self.foundation.clone(),
+            footings: self.footings.clone(),
+        }
+    }
+
     /// Every footing: `footings`, or a reference-style bridge's `foundation` cylinder.
     pub fn all_footings(&self) -> Vec<FootingTruth> {
-        if !self.footings.is_empty() {
-            return self.footings.clone();
-        }
-        self.foundation
+        crate::fit::truth::all_footings(&self.footings, self.foundation.as_ref())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The generator's truth scored by `fit::truth`: exact against itself, and a known move measured as such.
+    use super::*;
+    use crate::element::{
+        Axis, ElementDef, ElementSet, FitQuality, Geometry, GirderSection as Section, GirderSegment, Provenance,
+        Vertex, VertexStatus,
+    };
+    use crate::fit::truth::{ClassError, errors, truth_elements};
+
+    /// A girder segment whose vertices are the truth's own sharp points, moved by `offset`.
+    fn girder_from_truth(truth: &ElementTruth, offset: [f64; 3]) -> ElementSet {
+        let sections = truth
+            .girder
+            .sections
             .iter()
-            .map(|f| FootingTruth {
-                name: "foundation".into(),
-                label: f.label,
-                support: None,
-                shape: FootingShape::Cylinder { centre: f.centre, radius: f.radius },
-                bottom_z: f.bottom_z,
-                top_z: f.top_z,
-                ground_z: f.ground_z,
+            .map(|s| Section {
+                station: s.station,
+                points: std::array::from_fn(|k| Vertex {
+                    p: [s.points[k][0] + offset[0], s.points[k][1] + offset[1], s.points[k][2] + offset[2]],
+                    status: VertexStatus::Measured,
+                }),
+                fillet_radii: None,
             })
-            .collect()
+            .collect();
+        let e = ElementDef {
+            id: "girder_segment_1".into(),
+            name: "Girder segment 1".into(),
+            geometry: Geometry::GirderSegment(GirderSegment {
+                index: 1,
+                axis: Axis { origin: truth.girder.axis[0], direction: [1.0, 0.0, 0.0] },
+                sections,
+            }),
+            quality: FitQuality::default(),
+            provenance: Provenance::default(),
+        };
+        ElementSet::new("t", 0, vec![e])
+    }
+
+    #[test]
+    fn truth_against_itself_is_exact_and_an_offset_is_measured() {
+        let opts = crate::synth::SynthOptions { preset: crate::synth::Preset::Small, ..Default::default() };
+        let truth = compute(&opts.bridge_params(), &opts.placement(), &[]).elements();
+        let exact = errors(&girder_from_truth(&truth, [0.0; 3]), &truth);
+        assert_eq!(exact.len(), 1);
+        assert!(exact[0].max_mm < 1e-6, "{exact:?}");
+        let moved = errors(&girder_from_truth(&truth, [0.0, 0.0, 0.004]), &truth);
+        // A vertical 4 mm shift: no sharp-point line of the section is closer than 4 mm along the
+        // vertical except through the horizontal faces' neighbours, so the error is 4 mm or a bit less.
+        assert!(moved[0].rms_mm > 3.0 && moved[0].rms_mm <= 4.0 + 1e-9, "{moved:?}");
+    }
+
+    fn truth_of(preset: crate::synth::Preset) -> ElementTruth {
+        let opts = crate::synth::SynthOptions { preset, ..Default::default() };
+        compute(&opts.bridge_params(), &opts.placement(), &[]).elements()
+    }
+
+    fn error_of<'a>(errors: &'a [ClassError], what: &str) -> &'a ClassError {
+        errors.iter().find(|e| e.what == what).unwrap_or_else(|| panic!("no {what} in {errors:?}"))
+    }
+
+    #[test]
+    fn truth_of_every_kind_as_elements_scores_zero() {
+        let truth = truth_of(crate::synth::Preset::Mixed4);
+        let errors = errors(&truth_elements(&truth), &truth);
+        for what in ["measured", "column centre measured", "column radius", "circles", "pad corners"] {
+            let e = error_of(&errors, what);
+            assert!(e.count > 0 && e.max_mm < 1e-6, "{e:?}");
+        }
+        // Girder and rectangular piers both score `measured`: one row each, every row exact.
+        assert_eq!(errors.iter().filter(|e| e.what == "measured").count(), 2, "{errors:?}");
+        assert!(errors.iter().all(|e| e.max_mm < 1e-6), "{errors:?}");
+    }
+
+    #[test]
+    fn moved_columns_and_pads_are_measured_by_how_far_they_moved() {
+        let truth = truth_of(crate::synth::Preset::Viaduct);
+        let mut set = truth_elements(&truth);
+        for e in &mut set.elements {
+            match &mut e.geometry {
+                Geometry::Column(c) => {
+                    for s in &mut c.sections {
+                        s.centre.p[0] += 0.005;
+                        s.radius += 0.002;
+                    }
+                }
+                Geometry::PadFooting(f) => {
+                    for c in &mut f.corners {
+                        c[1] -= 0.007;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let errors = errors(&set, &truth);
+        // Columns are vertical: a plan shift is the distance to the axis.
+        for (what, mm) in [("column centre measured", 5.0), ("column radius", 2.0), ("pad corners", 7.0)] {
+            let e = error_of(&errors, what);
+            assert!((e.rms_mm - mm).abs() < 1e-6 && (e.max_mm - mm).abs() < 1e-6, "{e:?}");
+        }
     }
 }

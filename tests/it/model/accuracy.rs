@@ -173,13 +173,13 @@ fn check_layout(opts: SynthOptions, what: &str) {
     let set = ElementSet::new(what, 0, fit::fit_named(&s.segmented, &cfg).expect("fit"));
     let m = model::build(&set, &model::ModelOptions::default()).expect("model");
     let truth = &s.truth;
-    let want = synth::compare::truth_kinds(truth);
+    let want = fit::truth::truth_kinds(&truth.elements());
     let a = accuracy::surface_errors(&m, &s);
     for e in a.elements.iter().chain(&a.classes) {
         eprintln!("{what}: {}", describe(e));
     }
     assert_eq!(
-        synth::compare::fitted_kinds(&set),
+        fit::truth::fitted_kinds(&set),
         want,
         "{what}: [rectangular piers, columns, cylinders, pads] fitted vs truth"
     );

@@ -1,4 +1,4 @@
-//! Fitted element definitions against the synthetic truth: the error no real job can measure.
+//! Fitted element definitions against the truth: the error only a scene with known geometry can measure.
 //!
 //! Girder and pier vertices are compared with the truth's sharp-point lines: IPk of consecutive truth
 //! sections (every 0.5 m) joined into a polyline, likewise each pier corner up the pier. A fitted vertex's
@@ -11,7 +11,7 @@
 //!
 //! [`truth_elements`] writes the truth itself as element definitions: what a perfect fit would give.
 
-use super::truth::{ColumnCircle, FootingShape, FootingTruth, PierShape, PierTruth, Truth};
+use super::{ColumnCircle, ElementTruth, FootingShape, FootingTruth, PierShape, PierTruth};
 use crate::element::{
     Axis, Circle, Column, ColumnSection, DrumFooting, ElementClass, ElementDef, ElementSet, Extent, ExtentSource,
     FitQuality, Geometry, GirderSection, GirderSegment, PadFooting, Pier, PierSection, Provenance, Vertex,
@@ -61,7 +61,7 @@ fn plan_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// The polylines of every sharp point of the girder (9) and of every rectangular pier corner (4 per pier).
-fn truth_lines(truth: &Truth) -> (Vec<Vec<World>>, Vec<Vec<World>>) {
+fn truth_lines(truth: &ElementTruth) -> (Vec<Vec<World>>, Vec<Vec<World>>) {
     let girder =
         (0..9).map(|k| truth.girder.sections.iter().filter_map(|s| s.points.get(k).copied()).collect()).collect();
     let piers = truth
@@ -73,7 +73,7 @@ fn truth_lines(truth: &Truth) -> (Vec<Vec<World>>, Vec<Vec<World>>) {
 }
 
 /// The truth column nearest a point (by distance to its axis), with that distance.
-fn nearest_column(p: World, truth: &Truth) -> Option<(&PierTruth, f64)> {
+fn nearest_column(p: World, truth: &ElementTruth) -> Option<(&PierTruth, f64)> {
     let axis = |q: &PierTruth| q.circles.iter().map(|c| c.centre).collect::<Vec<World>>();
     truth
         .piers
@@ -103,7 +103,7 @@ fn stats(class: ElementClass, what: &str, errors: &[f64]) -> Option<ClassError> 
 }
 
 /// Error of fitted elements against the truth, per class and vertex status.
-pub fn errors(set: &ElementSet, truth: &Truth) -> Vec<ClassError> {
+pub fn errors(set: &ElementSet, truth: &ElementTruth) -> Vec<ClassError> {
     let (girder_lines, pier_lines) = truth_lines(truth);
     let footings = truth.all_footings();
     let cylinders: Vec<([f64; 2], f64)> = footings
@@ -179,7 +179,7 @@ pub fn errors(set: &ElementSet, truth: &Truth) -> Vec<ClassError> {
 /// The truth as element definitions, every vertex measured: the girder as one segment, each pier as a
 /// rectangular pier or a circular column (sections at the truth's slices, up to the soffit at its
 /// centre), each footing as a cylinder (its bottom and top circle) or a pad.
-pub fn truth_elements(truth: &Truth) -> ElementSet {
+pub fn truth_elements(truth: &ElementTruth) -> ElementSet {
     let measured = |p: World| Vertex { p, status: VertexStatus::Measured };
     let element = |id: String, name: String, geometry| ElementDef {
         id,
@@ -291,7 +291,7 @@ pub fn fitted_kinds(set: &ElementSet) -> KindCounts {
 }
 
 /// The kind counts of the truth.
-pub fn truth_kinds(t: &Truth) -> KindCounts {
+pub fn truth_kinds(t: &ElementTruth) -> KindCounts {
     let footings = t.all_footings();
     [
         t.piers.iter().filter(|p| p.shape == PierShape::Rectangle).count(),
@@ -305,103 +305,11 @@ pub fn truth_kinds(t: &Truth) -> KindCounts {
 mod tests {
     use super::*;
 
-    /// A girder segment whose vertices are the truth's own sharp points, moved by `offset`.
-    fn girder_from_truth(truth: &Truth, offset: [f64; 3]) -> ElementSet {
-        let sections = truth
-            .girder
-            .sections
-            .iter()
-            .map(|s| GirderSection {
-                station: s.station,
-                points: std::array::from_fn(|k| Vertex {
-                    p: [s.points[k][0] + offset[0], s.points[k][1] + offset[1], s.points[k][2] + offset[2]],
-                    status: VertexStatus::Measured,
-                }),
-                fillet_radii: None,
-            })
-            .collect();
-        let e = ElementDef {
-            id: "girder_segment_1".into(),
-            name: "Girder segment 1".into(),
-            geometry: Geometry::GirderSegment(GirderSegment {
-                index: 1,
-                axis: Axis { origin: truth.girder.axis[0], direction: [1.0, 0.0, 0.0] },
-                sections,
-            }),
-            quality: FitQuality::default(),
-            provenance: Provenance::default(),
-        };
-        ElementSet::new("t", 0, vec![e])
-    }
-
-    #[test]
-    fn truth_against_itself_is_exact_and_an_offset_is_measured() {
-        let opts = crate::synth::SynthOptions { preset: crate::synth::Preset::Small, ..Default::default() };
-        let truth = crate::synth::truth::compute(&opts.bridge_params(), &opts.placement(), &[]);
-        let exact = errors(&girder_from_truth(&truth, [0.0; 3]), &truth);
-        assert_eq!(exact.len(), 1);
-        assert!(exact[0].max_mm < 1e-6, "{exact:?}");
-        let moved = errors(&girder_from_truth(&truth, [0.0, 0.0, 0.004]), &truth);
-        // A vertical 4 mm shift: no sharp-point line of the section is closer than 4 mm along the
-        // vertical except through the horizontal faces' neighbours, so the error is 4 mm or a bit less.
-        assert!(moved[0].rms_mm > 3.0 && moved[0].rms_mm <= 4.0 + 1e-9, "{moved:?}");
-    }
-
     #[test]
     fn distances_to_polylines() {
         let lines = vec![vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [10.0, 10.0, 0.0]]];
         assert!((nearest_polyline([5.0, 0.003, 0.0], &lines) - 0.003).abs() < 1e-12);
         assert!((nearest_polyline([10.0, 5.0, 0.004], &lines) - 0.004).abs() < 1e-12);
         assert!((nearest_polyline([-3.0, 4.0, 0.0], &lines) - 5.0).abs() < 1e-12);
-    }
-
-    fn truth_of(preset: crate::synth::Preset) -> Truth {
-        let opts = crate::synth::SynthOptions { preset, ..Default::default() };
-        crate::synth::truth::compute(&opts.bridge_params(), &opts.placement(), &[])
-    }
-
-    fn error_of<'a>(errors: &'a [ClassError], what: &str) -> &'a ClassError {
-        errors.iter().find(|e| e.what == what).unwrap_or_else(|| panic!("no {what} in {errors:?}"))
-    }
-
-    #[test]
-    fn truth_of_every_kind_as_elements_scores_zero() {
-        let truth = truth_of(crate::synth::Preset::Mixed4);
-        let errors = errors(&truth_elements(&truth), &truth);
-        for what in ["measured", "column centre measured", "column radius", "circles", "pad corners"] {
-            let e = error_of(&errors, what);
-            assert!(e.count > 0 && e.max_mm < 1e-6, "{e:?}");
-        }
-        // Girder and rectangular piers both score `measured`: one row each, every row exact.
-        assert_eq!(errors.iter().filter(|e| e.what == "measured").count(), 2, "{errors:?}");
-        assert!(errors.iter().all(|e| e.max_mm < 1e-6), "{errors:?}");
-    }
-
-    #[test]
-    fn moved_columns_and_pads_are_measured_by_how_far_they_moved() {
-        let truth = truth_of(crate::synth::Preset::Viaduct);
-        let mut set = truth_elements(&truth);
-        for e in &mut set.elements {
-            match &mut e.geometry {
-                Geometry::Column(c) => {
-                    for s in &mut c.sections {
-                        s.centre.p[0] += 0.005;
-                        s.radius += 0.002;
-                    }
-                }
-                Geometry::PadFooting(f) => {
-                    for c in &mut f.corners {
-                        c[1] -= 0.007;
-                    }
-                }
-                _ => {}
-            }
-        }
-        let errors = errors(&set, &truth);
-        // Columns are vertical: a plan shift is the distance to the axis.
-        for (what, mm) in [("column centre measured", 5.0), ("column radius", 2.0), ("pad corners", 7.0)] {
-            let e = error_of(&errors, what);
-            assert!((e.rms_mm - mm).abs() < 1e-6 && (e.max_mm - mm).abs() < 1e-6, "{e:?}");
-        }
     }
 }
