@@ -53,3 +53,20 @@ def defects_run_out(asbuilt_bin, tmp_path_factory):
         p = subprocess.run([str(asbuilt_bin), "--quiet", *map(str, args)], capture_output=True, text=True)
         assert p.returncode == 0, p.stderr
     return d / "out"
+
+
+@pytest.fixture(scope="session")
+def demo_out(asbuilt_bin, tmp_path_factory):
+    """The folder `asbuilt demo` wrote: the main job on its embedded default (5 M points from 8 stations), its
+    files as a user gets them. ASBUILT_DEMO_OUT may name a demo folder already written (the same binary
+    writes the same bytes); otherwise the demo runs here, about 100 s with the debug binary on 2 cores."""
+    given = os.environ.get("ASBUILT_DEMO_OUT")
+    if given:
+        d = pathlib.Path(given)
+        if not (d / "run.json").is_file():
+            pytest.fail(f"ASBUILT_DEMO_OUT={given} holds no run.json: not a folder `asbuilt demo` wrote")
+        return d
+    d = tmp_path_factory.mktemp("demo") / "out"
+    p = subprocess.run([str(asbuilt_bin), "--quiet", "demo", "--out", d], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    return d

@@ -2,7 +2,7 @@
 viewers, npm, pinned in tests/js/package-lock.json) beside IfcOpenShell, and a real browser (Debian's
 headless Chromium) drawing the IFC with web-ifc + three.js and the GLB with three.js.
 
-For the sample elements and for a small-preset `asbuilt run`, in IFC4 and IFC 4.3:
+For the sample elements, a small-preset `asbuilt run` and `asbuilt demo`, in IFC4 and IFC 4.3:
 - both engines mesh every product exactly once, closed (solids), with the volume asbuilt wrote (0.1 %);
 - web-ifc gives every product its style's colour: concrete grey, terrain earth, the glTF materials' colour;
 - georeferencing: a real CRS or none (never 'unknown'), no height counted twice, storeys at their level;
@@ -45,17 +45,13 @@ def run(*args):
 
 
 @pytest.fixture(scope="module")
-def cases(asbuilt_bin, run_out, tmp_path_factory):
+def cases(asbuilt_bin, run_out, demo_out, tmp_path_factory):
     """(name, IFC4 file, IFC 4.3 file, GLB file, report of IFC4, report of IFC 4.3) for the sample elements,
-    for the small-preset run (its bridge.ifc and bridge.glb; the 4.3 file exported from its elements) and,
-    when ASBUILT_DEMO_OUT names the folder `asbuilt demo` wrote, for the demo's own three files (a demo run
-    takes minutes in a debug build, so CI leaves it to that variable)."""
+    for the small-preset run (its bridge.ifc and bridge.glb; the 4.3 file exported from its elements) and for
+    `asbuilt demo` (its own three files, as a user opens them)."""
     d = tmp_path_factory.mktemp("viewers")
-    runs = [("sample", ELEMENTS, None, None, None), ("small run", run_out / "elements.json", run_out / "bridge.ifc", None, run_out / "bridge.glb")]
-    demo = os.environ.get("ASBUILT_DEMO_OUT")
-    if demo:
-        demo = pathlib.Path(demo)
-        runs.append(("demo", demo / "elements.json", demo / "bridge.ifc", demo / "bridge_ifc4x3.ifc", demo / "bridge.glb"))
+    runs = [("sample", ELEMENTS, None, None, None), ("small run", run_out / "elements.json", run_out / "bridge.ifc", None, run_out / "bridge.glb"),
+            ("demo", demo_out / "elements.json", demo_out / "bridge.ifc", demo_out / "bridge_ifc4x3.ifc", demo_out / "bridge.glb")]
     out = []
     for name, elements, ifc4, ifc43, glb in runs:
         k = d / name.replace(" ", "_")
