@@ -35,8 +35,9 @@ def test_report_opens_offline_draws_the_bridge_and_flags_its_clusters(run, reque
     size = page.stat().st_size
     print(f"{run}: report.html {size / 1e6:.1f} MB, 3D view ready {got['loadMs']:.0f} ms after navigation start ({got['wallMs']} ms from goto to ready)")
     assert got["refused"] == [] and got["errors"] == [] and got["console"] == [], got
-    # Both clocks: the page's own (navigation start to the first frame) and the wall clock around it.
-    assert got["viewer"] and max(got["loadMs"], got["wallMs"]) < LOAD_LIMIT_MS and size < SIZE_LIMIT, (got, size)
+    # The page's own clock, navigation start to the 3D view's first frame: what opening the file costs. The
+    # wall clock around it adds the driver's round trips and whatever else loads the machine (printed only).
+    assert got["viewer"] and got["loadMs"] < LOAD_LIMIT_MS and size < SIZE_LIMIT, (got, size)
 
     html = page.read_text()
     assert html.index('id="summary"') < html.index('id="view3d"') < html.index('id="appendix"')
