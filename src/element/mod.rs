@@ -450,6 +450,7 @@ mod tests {
                 bottom: Extent { station: -0.5, source: ExtentSource::Terrain },
                 top: Extent { station: 1.0, source: ExtentSource::GirderSoffit },
                 fillet_radii: None,
+                unseen_faces: [false; 4],
             }),
             quality: FitQuality::default(),
             provenance: Provenance::default(),

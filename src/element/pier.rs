@@ -31,9 +31,18 @@ pub struct Pier {
     /// per corner over the pier's height (a formwork's rounding does not change along a column).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fillet_radii: Option<[f64; 4]>,
+    /// Per face (face k runs from corner k to corner k + 1), whether no station saw it: such a face is
+    /// placed from where its neighbouring faces' points end, at least that far out and maybe farther.
+    #[serde(default, skip_serializing_if = "Pier::all_seen")]
+    pub unseen_faces: [bool; 4],
 }
 
 impl Pier {
+    /// Whether every face was seen (nothing to write).
+    fn all_seen(unseen: &[bool; 4]) -> bool {
+        !unseen.iter().any(|&u| u)
+    }
+
     /// A usable axis, at least two sections at increasing stations, the top above the bottom, every corner
     /// finite.
     pub(super) fn validate(&self) -> Check {

@@ -32,21 +32,61 @@ fn unit(a: P2) -> Option<P2> {
 
 /// Corner fillet radii of a pier: per corner, the median of the radii fitted in the kept slices where
 /// both of its faces were measured; a corner never seen whole takes the median over the other corners
-/// (one formwork made them all). `None` when no corner was seen whole in any slice.
+/// (one formwork made them all). Where no slice holds enough points at any corner for a fit of its own
+/// (a sparse scan: a few points a face per slice), each corner's points are pooled over the slices
+/// that saw it whole, in the corner's own frame, and fitted once. `None` when no corner was seen whole.
 pub fn corner_radii<'a>(kept: &[&SliceFit<4>], slice_points: impl Fn(f64) -> Option<&'a [P2]>) -> Option<[f64; 4]> {
     let mut per: [Vec<f64>; 4] = Default::default();
+    let mut pooled: [Vec<(P2, f64)>; 4] = Default::default();
     for f in kept {
         let (Some(poly), Some(pts)) = (polygon(&f.lines), slice_points(f.station)) else { continue };
         for j in (0..4).filter(|&j| f.measured((j + 3) % 4) && f.measured(j)) {
-            per[j].extend(corner_radius(pts, poly[(j + 3) % 4], poly[j], poly[(j + 1) % 4], R_MAX));
+            let (prev, v, next) = (poly[(j + 3) % 4], poly[j], poly[(j + 1) % 4]);
+            per[j].extend(corner_radius(pts, prev, v, next, R_MAX));
+            pooled[j].extend(in_corner_frame(pts, prev, v, next));
         }
     }
     let mut all: Vec<f64> = per.iter().flatten().copied().collect();
+    if all.is_empty() {
+        for (j, corner) in pooled.iter().enumerate() {
+            per[j].extend(pooled_radius(corner));
+        }
+        all = per.iter().flatten().copied().collect();
+    }
     if all.is_empty() {
         return None;
     }
     let overall = robust::median(&mut all);
     Some(per.map(|mut r| if r.is_empty() { overall } else { robust::median(&mut r) }))
+}
+
+/// The points of a slice in the frame of its corner `v`: the face towards `prev` along +x, the other face
+/// on the +y side, each with the corner's angle, so that the corners of many slices overlay.
+fn in_corner_frame(pts: &[P2], prev: P2, v: P2, next: P2) -> Vec<(P2, f64)> {
+    let (Some(x), Some(n)) = (unit([prev[0] - v[0], prev[1] - v[1]]), unit([next[0] - v[0], next[1] - v[1]])) else {
+        return Vec::new();
+    };
+    let side = (x[0] * n[1] - x[1] * n[0]).signum();
+    let y = [-x[1] * side, x[0] * side];
+    let angle = (x[0] * n[0] + x[1] * n[1]).clamp(-1.0, 1.0).acos();
+    pts.iter()
+        .map(|q| {
+            let w = [q[0] - v[0], q[1] - v[1]];
+            ([w[0] * x[0] + w[1] * x[1], w[0] * y[0] + w[1] * y[1]], angle)
+        })
+        .collect()
+}
+
+/// The fillet radius of one corner from its points pooled over slices ([`in_corner_frame`]), at the
+/// median corner angle.
+fn pooled_radius(corner: &[(P2, f64)]) -> Option<f64> {
+    if corner.is_empty() {
+        return None;
+    }
+    let mut angles: Vec<f64> = corner.iter().map(|c| c.1).collect();
+    let angle = robust::median(&mut angles);
+    let pts: Vec<P2> = corner.iter().map(|c| c.0).collect();
+    corner_radius(&pts, [1.0, 0.0], [0.0, 0.0], [angle.cos(), angle.sin()], R_MAX)
 }
 
 /// The radius a hidden corner is fitted with: the median of the pier's corner radii (0 without any).
@@ -70,7 +110,7 @@ fn shifted(opp: &Line2, normal: P2, a: f64) -> Line2 {
 /// `k`'s own line only a placeholder), from the rounded corners at the ends of the two side faces (a
 /// radius beyond their straight points where too few points show them). `None` when the side faces
 /// show too little of their far ends.
-pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Option<f64> {
+pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Option<(f64, Placed)> {
     let (opp, normal) = opposite(lines, k);
     let sides = [lines[(k + 3) % 4], lines[(k + 1) % 4]];
     let reach = |q: P2| (q[0] - opp.p[0]) * normal[0] + (q[1] - opp.p[1]) * normal[1];
@@ -87,7 +127,7 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     // (a centimetre from it costs a tenth of one point off its arc) that any arc seen outweighs it.
     let prior = reach_extent(pts, &sides, STRAIGHT, reach).unwrap_or(far) + radius;
     if near.len() < 12 {
-        return Some(prior);
+        return Some((prior, Placed::BeyondStraightEnd));
     }
     let cost = |a: f64| {
         let line = shifted(&opp, normal, a);
@@ -123,14 +163,27 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     let n = ((hi - lo) / STEP).ceil() as usize;
     let cost = |a: f64| cost(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
     let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
-    Some(robust::golden_min(cost, best - STEP, best + STEP, 30))
+    Some((robust::golden_min(cost, best - STEP, best + STEP, 30), Placed::FromArcs))
 }
 
-/// Where the side faces' points within `band` of their lines end, towards the hidden face: the last point whose 2 cm neighbourhood
-/// still holds a third of the typical density (mixed pixels behind the silhouette run on sparsely).
+/// How a slice placed its hidden face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Placed {
+    /// From the rounded corners its side points show: an estimate either way.
+    FromArcs,
+    /// A radius beyond where its straight side points end, too few to show an arc: a lower bound, short
+    /// wherever they stop before the corner ([`OffsetModel::reaching`]).
+    BeyondStraightEnd,
+}
+
+/// Where the side faces' points within `band` of their lines end, towards the hidden face ([`dense_end`]).
 fn reach_extent(pts: &[P2], sides: &[Line2; 2], band: f64, reach: impl Fn(P2) -> f64) -> Option<f64> {
-    let mut r: Vec<f64> =
-        pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < band)).map(|&q| reach(q)).collect();
+    dense_end(pts.iter().filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < band)).map(|&q| reach(q)).collect())
+}
+
+/// The far end of a run of positions: the last whose 2 cm neighbourhood still holds a third of the typical
+/// density (mixed pixels behind the silhouette run on sparsely). `None` for fewer than 8.
+fn dense_end(mut r: Vec<f64>) -> Option<f64> {
     if r.len() < 8 {
         return None;
     }
@@ -141,6 +194,10 @@ fn reach_extent(pts: &[P2], sides: &[Line2; 2], band: f64, reach: impl Fn(P2) ->
     let end = (0..r.len()).rev().find(|&i| density[i] as f64 >= 0.3 * typical)?;
     Some(r[end])
 }
+
+/// One kept slice as the hidden-face model sees it: its height, its points, and its four face lines (the
+/// faces it measured, the others carried over from neighbouring slices; the hidden face's a placeholder).
+pub type SliceLines<'a> = (f64, &'a [P2], [Line2; 4]);
 
 /// The hidden face's offset over the pier's height: a robust straight line through the per-slice
 /// offsets, or their median when fewer than three slices gave one (or the line is not a function of
@@ -172,6 +229,36 @@ impl OffsetModel {
 
     pub fn at(&self, z: f64) -> f64 {
         self.line.and_then(|l| l.y_at(z)).unwrap_or(self.median)
+    }
+
+    /// The model moved out where it falls short of the side faces: a radius beyond the far end of their
+    /// straight points pooled over `slices`, those that placed the face [`Placed::BeyondStraightEnd`]. Such
+    /// a slice's offset is only a lower bound where its side points stop short of the corner, as they do
+    /// in a sparse scan (a few points a side face per slice, one side or none in many): each slice's far
+    /// end falls somewhere along the last stretch, the line through them runs through the middle of that
+    /// stretch, and only the pooled points show where the face really ends. (Slices that show the arcs
+    /// place the face from them; pooled, their arcs' first millimetres off the line would read as reach.)
+    /// Never moved in: the face lies beyond every straight side point.
+    pub fn reaching(self, slices: &[SliceLines], k: usize, radius: f64) -> OffsetModel {
+        let mut excess = Vec::new();
+        for (z, pts, lines) in slices {
+            let (opp, normal) = opposite(lines, k);
+            let sides = [lines[(k + 3) % 4], lines[(k + 1) % 4]];
+            let a = self.at(*z);
+            let reach = |q: P2| (q[0] - opp.p[0]) * normal[0] + (q[1] - opp.p[1]) * normal[1];
+            excess.extend(
+                pts.iter()
+                    .filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < STRAIGHT))
+                    .map(|&q| reach(q) + radius - a),
+            );
+        }
+        match dense_end(excess) {
+            Some(e) if e > 0.0 => OffsetModel {
+                line: self.line.map(|l| Line2 { p: [l.p[0], l.p[1] + e], d: l.d }),
+                median: self.median + e,
+            },
+            _ => self,
+        }
     }
 }
 
@@ -221,7 +308,8 @@ mod tests {
     fn a_hidden_face_is_placed_from_the_rounded_corners_of_its_neighbours() {
         for r in [0.05, 0.1, 0.2] {
             let (pts, lines) = section(r);
-            let a = slice_offset(&pts, &lines, 1, r).unwrap();
+            let (a, placed) = slice_offset(&pts, &lines, 1, r).unwrap();
+            assert_eq!(placed, Placed::FromArcs);
             // Offset from the left face (x = 0) to the right face (x = 2).
             assert!((a - 2.0).abs() < 0.002, "r {r}: offset {a}");
             // Where the straight points end is a radius short: the error this module exists to remove.
@@ -237,7 +325,8 @@ mod tests {
         let (mut pts, lines) = section(r);
         pts.retain(|q| (q[1].abs() < 1e-9 || (q[1] - 1.0).abs() < 1e-9) && q[0] <= 2.0 - r);
         pts = pts.into_iter().enumerate().filter(|(i, _)| i % 66 == 0).map(|(_, q)| q).collect();
-        let a = slice_offset(&pts, &lines, 1, r).unwrap();
+        let (a, placed) = slice_offset(&pts, &lines, 1, r).unwrap();
+        assert_eq!(placed, Placed::BeyondStraightEnd);
         assert!((a - 2.0).abs() < 0.07, "offset {a}");
         let end = pts.iter().map(|q| q[0]).fold(0.0, f64::max);
         assert!(a > end + 0.5 * r, "offset {a}, points end at {end}");

@@ -19,6 +19,7 @@ pub(crate) mod section;
 pub mod table;
 pub mod terrain;
 pub mod truth;
+pub(crate) mod twin_piers;
 
 use crate::cloud::PointCloud;
 use crate::config::Fit;
@@ -191,10 +192,12 @@ fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Ve
     Ok((out.into_iter().map(Option::unwrap_or_default).collect(), left_out))
 }
 
-/// Fits element clouds (in parallel, the result in the order of `items`), then ties pier extents to the
-/// girder soffit and the footing or terrain they meet.
+/// Fits element clouds (in parallel, the result in the order of `items`), then thickens twin piers across
+/// their unseen faces ([`twin_piers`]) and ties pier extents to the girder soffit and the footing or
+/// terrain they meet.
 pub fn fit_clouds(items: &[Item], cfg: &Fit) -> Result<Vec<ElementDef>> {
     let mut elements: Vec<ElementDef> = fit_each(items, cfg)?.into_iter().flatten().collect();
+    twin_piers::thicken_unseen_faces(&mut elements);
     pier::attach_extents(&mut elements);
     Ok(elements)
 }
@@ -261,6 +264,7 @@ pub fn fit_files_with(
             Err(table) => elements.push(table),
         }
     }
+    twin_piers::thicken_unseen_faces(&mut elements);
     pier::attach_extents(&mut elements);
     let set = ElementSet::new(bridge, epsg, elements);
     set.validate().map_err(|(k, r)| Error::Usage(format!("fitted elements are inconsistent at {k}: {r}")))?;

@@ -39,8 +39,14 @@ impl Frame2 {
     }
 }
 
-/// A pier's sections, the quality of their fit and the corner fillet radii where its corners were seen.
-type Sections = (Vec<PierSection>, FitQuality, Option<[f64; 4]>);
+/// A pier's sections, the quality of their fit, the corner fillet radii where its corners were seen, and
+/// which faces no slice measured ([`Pier::unseen_faces`]).
+struct Sections {
+    sections: Vec<PierSection>,
+    quality: FitQuality,
+    radii: Option<[f64; 4]>,
+    unseen: [bool; 4],
+}
 
 /// Points of one horizontal slice in the pier's plan frame, at its height.
 pub(super) type Slice = (f64, Vec<P2>);
@@ -74,7 +80,7 @@ fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Resu
         ],
         ..FitQuality::default()
     };
-    Ok((vec![section(z0), section(z1)], q, None))
+    Ok(Sections { sections: vec![section(z0), section(z1)], quality: q, radii: None, unseen: [false; 4] })
 }
 
 /// Fewest points a slice should hold on average; thinner scans get thicker slices.
@@ -156,7 +162,7 @@ impl Fitter for PierFitter<'_> {
         // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
         // at all: the spacing doubles until at least two slices hold a section.
         let mut spaced = cfg.clone();
-        let (partial, half, (sections, mut q, radii)) = loop {
+        let (partial, half, Sections { sections, quality: mut q, radii, unseen }) = loop {
             let n = ((z1 - z0) / spaced.slice_spacing).floor() as usize + 1;
             let (raw, partial, half) = slices(pts, &frame, z0, n, &spaced);
             let fits = track(&raw, CORNER, 4, Refind::OnLoss, initial_rectangle);
@@ -203,6 +209,7 @@ impl Fitter for PierFitter<'_> {
             bottom,
             top,
             fillet_radii: radii.filter(|_| cfg.fillets),
+            unseen_faces: unseen,
         });
         Ok(vec![pier_def(index, geometry, q, "rectangular pier: 4 robust face lines per slice", cfg)])
     }
@@ -237,23 +244,27 @@ pub(super) fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
 }
 
 /// For every face that no kept slice measured, its offset from the opposite face as a function of the
-/// slice height (see [`hidden_face`]).
-fn hidden_faces<'a>(
+/// slice height (see [`hidden_face`]), from the kept slices with their other faces completed.
+fn hidden_faces(
     kept: &[&SliceFit<4>],
-    slice_points: impl Fn(f64) -> Option<&'a [P2]> + Copy,
+    slices: &[hidden_face::SliceLines],
     radius: f64,
 ) -> [Option<hidden_face::OffsetModel>; 4] {
     std::array::from_fn(|k| {
         if kept.iter().any(|f| f.measured(k)) {
             return None;
         }
-        let samples: Vec<(f64, f64)> = kept
+        let placed: Vec<_> =
+            slices.iter().map(|(_, pts, lines)| hidden_face::slice_offset(pts, lines, k, radius)).collect();
+        let samples: Vec<(f64, f64)> =
+            slices.iter().zip(&placed).filter_map(|(s, p)| p.map(|(a, _)| (s.0, a))).collect();
+        let lower_bounds: Vec<hidden_face::SliceLines> = slices
             .iter()
-            .filter_map(|f| {
-                hidden_face::slice_offset(slice_points(f.station)?, &f.lines, k, radius).map(|a| (f.station, a))
-            })
+            .zip(&placed)
+            .filter(|(_, p)| p.is_some_and(|(_, how)| how == hidden_face::Placed::BeyondStraightEnd))
+            .map(|(s, _)| *s)
             .collect();
-        hidden_face::OffsetModel::fit(&samples)
+        hidden_face::OffsetModel::fit(&samples).map(|m| m.reaching(&lower_bounds, k, radius))
     })
 }
 
@@ -285,13 +296,28 @@ fn complete(
     let mut sections = Vec::new();
     let slice_points = |z: f64| raw.iter().find(|r| r.0 == z).map(|r| &r.1[..]);
     let radii = hidden_face::corner_radii(&kept, slice_points);
-    let hidden = hidden_faces(&kept, slice_points, hidden_face::hidden_corner_radius(radii));
+    // Each slice's faces that it did not measure but a neighbouring slice did, carried over; a face no
+    // kept slice measured is hidden, placed from its completed neighbours.
+    let carried: Vec<[Line2; 4]> = (0..kept.len())
+        .map(|i| {
+            std::array::from_fn(|k| {
+                let f = kept[i];
+                if f.measured(k) { f.lines[k] } else { neighbour_line(&kept, i, k, false).unwrap_or(f.lines[k]) }
+            })
+        })
+        .collect();
+    let slices: Vec<hidden_face::SliceLines> = kept
+        .iter()
+        .zip(&carried)
+        .filter_map(|(f, lines)| Some((f.station, slice_points(f.station)?, *lines)))
+        .collect();
+    let hidden = hidden_faces(&kept, &slices, hidden_face::hidden_corner_radius(radii));
     for (i, f) in kept.iter().enumerate() {
-        let mut lines = f.lines;
-        for k in (0..4).filter(|&k| !f.measured(k)) {
-            lines[k] = neighbour_line(&kept, i, k, false)
-                .or_else(|| hidden[k].map(|m| hidden_face::line_at(&f.lines, k, m.at(f.station))))
-                .unwrap_or(f.lines[k]);
+        let mut lines = carried[i];
+        for (k, m) in hidden.iter().enumerate() {
+            if let Some(m) = m {
+                lines[k] = hidden_face::line_at(&carried[i], k, m.at(f.station));
+            }
         }
         let Some(poly) = polygon(&lines) else {
             dropped.push(DroppedSlice { station: f.station, reason: "face lines do not intersect".into() });
@@ -338,7 +364,7 @@ fn complete(
             .collect(),
         warnings,
     };
-    Ok((sections, q, radii))
+    Ok(Sections { sections, quality: q, radii, unseen: hidden.map(|m| m.is_some()) })
 }
 
 /// How far from a pier's own extreme points a neighbour surface may be to end the pier, m.

@@ -316,3 +316,47 @@ fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
     let lamps = seg.labels.iter().filter(|&&l| l == asbuilt::segment::code::LAMP).count();
     assert!(lamps < 15_000, "{lamps} points labelled lamp posts");
 }
+
+/// p4 (a quarter of p1's density): no station sees the abutment-side face of an end pier, and its side
+/// faces show only to 0.12-0.36 m short of it. Each end pier is fitted as thick along the axis as the
+/// truth within 0.1 m, never thicker by more than 30 mm: the hidden face is placed from the side points
+/// pooled over all slices (each slice's a lower bound), then as far out as its twin's. Before, the end piers
+/// came out 0.31-0.37 m thin (each slice's side points end somewhere along the last stretch; the line
+/// through them ran through its middle, and no twin was consulted).
+#[test]
+fn foreign_p4_end_piers_are_as_thick_as_the_truth_across_their_unseen_faces() {
+    let Some(dir) = case_dir("p4") else { return };
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
+            .expect("truth JSON");
+    let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
+    let clouds: Vec<(String, asbuilt::PointCloud)> = truth["piers"]
+        .as_array()
+        .expect("piers")
+        .iter()
+        .map(|p| {
+            let name = p["name"].as_str().expect("a pier name").to_string();
+            let cloud =
+                asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default())
+                    .expect("a readable cloud");
+            (name, cloud)
+        })
+        .collect();
+    let fitted = asbuilt::fit::fit_named(&clouds, &Fit::default()).expect("the piers fit");
+    let mut checked = 0;
+    for p in truth["piers"].as_array().expect("piers").iter().filter(|p| p["type"] == "end") {
+        let name = p["name"].as_str().expect("a name");
+        let want = num(&p["thickness_along_axis"]);
+        let e = fitted.iter().find(|e| e.id == name).expect("a fitted pier");
+        let Geometry::Pier(g) = &e.geometry else { panic!("{name} is not a rectangular pier") };
+        let s = &g.sections[g.sections.len() / 2];
+        let along: Vec<f64> = s.corners.iter().map(|v| v.p[0] * axis[0] + v.p[1] * axis[1]).collect();
+        let got = along.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - along.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!("p4 {name}: {got:.3} m thick along the axis, truth {want:.3} m; unseen faces {:?}", g.unseen_faces);
+        assert!(g.unseen_faces.iter().any(|&u| u), "{name}: no face unseen");
+        assert!(got > want - 0.1 && got < want + 0.03, "{name}: {got:.3} m thick along the axis, truth {want:.3} m");
+        checked += 1;
+    }
+    assert_eq!(checked, 4, "p4 has two end supports of two piers each");
+}
