@@ -80,13 +80,13 @@ pub fn class_from_path(path: &Path) -> Option<ElementClass> {
     PREFIXES.iter().find(|(p, _)| name.starts_with(p)).map(|&(_, k)| k)
 }
 
-/// The fitter of a class. `roi`: the region a terrain must cover (see [`terrain::Roi`]).
-fn fitter<'a>(class: ElementClass, cfg: &'a Fit, roi: Option<terrain::Roi>) -> Box<dyn Fitter + 'a> {
+/// The fitter of a class. `around`: what a terrain meets (see [`terrain::Surroundings`]).
+fn fitter<'a>(class: ElementClass, cfg: &'a Fit, around: &'a terrain::Surroundings) -> Box<dyn Fitter + 'a> {
     match class {
         ElementClass::Girder => Box::new(girder::GirderFitter { cfg: &cfg.girder }),
         ElementClass::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
         ElementClass::Foundation => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
-        ElementClass::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, roi }),
+        ElementClass::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, around }),
     }
 }
 
@@ -107,7 +107,7 @@ pub fn fit_points(
     source: &Path,
     cfg: &Fit,
 ) -> Result<Vec<ElementDef>> {
-    fit_points_in(class, points, index, source, cfg, None)
+    fit_points_among(class, points, index, source, cfg, &terrain::Surroundings::default())
 }
 
 /// [`fit_points`], a terrain covering `roi` as well (its outline beyond the ground extrapolated).
@@ -119,7 +119,20 @@ pub fn fit_points_in(
     cfg: &Fit,
     roi: Option<terrain::Roi>,
 ) -> Result<Vec<ElementDef>> {
-    let mut defs = fitter(class, cfg, roi).fit(points, index).map_err(|r| Error::in_file(source, r))?;
+    fit_points_among(class, points, index, source, cfg, &terrain::Surroundings { roi, ground_lines: Vec::new() })
+}
+
+/// [`fit_points`], a terrain meeting what is `around` it as well: covering its region of interest, and
+/// at the height of each footing's bottom along its outline.
+pub fn fit_points_among(
+    class: ElementClass,
+    points: &Points,
+    index: u32,
+    source: &Path,
+    cfg: &Fit,
+    around: &terrain::Surroundings,
+) -> Result<Vec<ElementDef>> {
+    let mut defs = fitter(class, cfg, around).fit(points, index).map_err(|r| Error::in_file(source, r))?;
     for d in &mut defs {
         d.provenance.sources = vec![source.to_path_buf()];
     }
@@ -161,10 +174,13 @@ pub enum OnFailure {
 /// [`fit_each`] under a failure policy; also returns the warnings of elements left out.
 fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Vec<Vec<ElementDef>>, Vec<String>)> {
     use rayon::prelude::*;
-    let fit = |it: &Item, roi| fit_points_in(it.class, &Points::from_cloud(it.cloud), it.index, it.source, cfg, roi);
+    let fit = |it: &Item, around: &terrain::Surroundings| {
+        fit_points_among(it.class, &Points::from_cloud(it.cloud), it.index, it.source, cfg, around)
+    };
+    let alone = terrain::Surroundings::default();
     let mut left_out = Vec::new();
     let tried: Vec<Option<Result<Vec<ElementDef>>>> =
-        items.par_iter().map(|it| (it.class != ElementClass::Terrain).then(|| fit(it, None))).collect();
+        items.par_iter().map(|it| (it.class != ElementClass::Terrain).then(|| fit(it, &alone))).collect();
     let mut out: Vec<Option<Vec<ElementDef>>> = Vec::with_capacity(items.len());
     for (it, r) in items.iter().zip(tried) {
         let spare = matches!(it.class, ElementClass::Pier | ElementClass::Foundation)
@@ -177,11 +193,11 @@ fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Ve
             r => r.transpose()?,
         });
     }
-    let roi = terrain::Roi::around_girder(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>());
+    let around = terrain::Surroundings::of(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>(), cfg);
     let terrains: Vec<Vec<ElementDef>> = items
         .par_iter()
         .filter(|it| it.class == ElementClass::Terrain)
-        .map(|it| fit(it, roi))
+        .map(|it| fit(it, &around))
         .collect::<Result<_>>()?;
     let mut terrains = terrains.into_iter();
     for (slot, it) in out.iter_mut().zip(items) {

@@ -19,8 +19,55 @@ use std::collections::HashMap;
 pub struct TerrainFitter<'a> {
     /// The `[fit.terrain]` options.
     pub cfg: &'a TerrainFit,
+    /// What the terrain meets: the region it must cover, the footings standing on it.
+    pub around: &'a Surroundings,
+}
+
+/// What a terrain meets besides its own ground points, from the other fitted elements of the bridge.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Surroundings {
     /// The region the TIN must cover (the girder's footprint and a margin), when a girder was fitted.
     pub roi: Option<Roi>,
+    /// World points where the ground meets a footing: its outline at its fitted bottom, every grid cell.
+    /// A footing hides the ground beside it from every station in the shadow of its own wall, so without
+    /// them the TIN bridges that ring from ground points farther out, up the valley's sides: 0.3-0.8 m
+    /// above the ground at the footings of the foreign scans. Its fitted bottom is where its visible wall
+    /// ends, on the ground (within 15 mm of the truth's ground level on the four foreign scans).
+    pub ground_lines: Vec<World>,
+}
+
+impl Surroundings {
+    /// From the fitted elements other than terrain: the region around the girder ([`Roi::around_girder`])
+    /// and each footing's ground line (its bottom outline, a vertex every `[fit.terrain] cell`).
+    pub fn of(elements: &[ElementDef], cfg: &crate::config::Fit) -> Surroundings {
+        let step = cfg.terrain.cell;
+        let mut ground_lines = Vec::new();
+        for e in elements {
+            match &e.geometry {
+                Geometry::DrumFooting(f) => {
+                    let Some(c) = f.circles.iter().min_by(|a, b| a.z.total_cmp(&b.z)) else { continue };
+                    let n = ((std::f64::consts::TAU * c.radius / step).ceil() as usize).clamp(8, 100_000);
+                    ground_lines.extend((0..n).map(|k| {
+                        let a = std::f64::consts::TAU * k as f64 / n as f64;
+                        [c.centre[0] + c.radius * a.cos(), c.centre[1] + c.radius * a.sin(), f.z_min]
+                    }));
+                }
+                Geometry::PadFooting(f) => {
+                    for k in 0..4 {
+                        let (a, b) = (f.corners[k], f.corners[(k + 1) % 4]);
+                        let n = (((b[0] - a[0]).hypot(b[1] - a[1]) / step).ceil() as usize).clamp(1, 100_000);
+                        ground_lines.extend((0..n).map(|i| {
+                            let t = i as f64 / n as f64;
+                            [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), f.z_min]
+                        }));
+                    }
+                }
+                // What stands on the footings or spans over the ground: no ground line of its own.
+                Geometry::GirderSegment(_) | Geometry::Pier(_) | Geometry::Column(_) | Geometry::Terrain(_) => {}
+            }
+        }
+        Surroundings { roi: Roi::around_girder(elements), ground_lines }
+    }
 }
 
 /// How far beyond the deck's footprint the terrain is modelled, m: the region of interest of issue 22
@@ -407,8 +454,12 @@ impl Fitter for TerrainFitter<'_> {
             return Err(format!("a terrain needs at least 3 points, the cloud has {}", pts.xyz.len()));
         }
         let ground = ground(&pts.xyz, cfg.cell);
-        let cover = self.roi.map(|r| roi_vertices(&ground, pts.origin, &r, cfg.cell)).unwrap_or_default();
-        let (tin, worst, residual) = build(&ground, &cover, cfg);
+        let cover = self.around.roi.map(|r| roi_vertices(&ground, pts.origin, &r, cfg.cell)).unwrap_or_default();
+        let o = pts.origin;
+        let meets: Vec<[f64; 3]> =
+            self.around.ground_lines.iter().map(|w| [w[0] - o[0], w[1] - o[1], w[2] - o[2]]).collect();
+        let fixed: Vec<[f64; 3]> = cover.iter().chain(&meets).copied().collect();
+        let (tin, worst, residual) = build(&ground, &fixed, cfg);
         let occupied: std::collections::HashSet<(i64, i64)> =
             ground.iter().map(|p| cell_of([p[0], p[1]], cfg.cell)).collect();
         if tin.num_inner_faces() == 0 {
@@ -443,6 +494,12 @@ impl Fitter for TerrainFitter<'_> {
             warnings.push(format!(
                 "{} vertices on the outline of the region of interest (deck footprint + {ROI_MARGIN:.0} m) beyond the ground points, heights extrapolated from the nearest ground; the triangles they span are flagged filled",
                 cover.len()
+            ));
+        }
+        if !meets.is_empty() {
+            warnings.push(format!(
+                "{} vertices where the ground meets the footings (their outlines at their fitted bottoms)",
+                meets.len()
             ));
         }
         let n_filled = filled.iter().filter(|&&f| f).count();

@@ -12,8 +12,8 @@
 use asbuilt::config::Fit;
 use asbuilt::element::ElementClass;
 use asbuilt::element::{ElementDef, ExtentSource, Geometry};
-use asbuilt::fit::terrain::{Roi, height_at};
-use asbuilt::fit::{Points, fit_points, fit_points_in, pier};
+use asbuilt::fit::terrain::{Roi, Surroundings, height_at};
+use asbuilt::fit::{Points, fit_points, fit_points_among, pier};
 use std::path::{Path, PathBuf};
 
 fn case_dir(case: &str) -> Option<PathBuf> {
@@ -75,11 +75,25 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
     assert!((fd.z_max - top).abs() < 0.005, "footing top {:.4} m, truth {top:.4} m", fd.z_max);
     elements.extend(f);
 
-    // Terrain: the TIN covers the whole region of interest, the parts no ground point reached included.
+    // Terrain: the TIN covers the whole region of interest, the parts no ground point reached included,
+    // and meets the footing at the ground, though the footing's own wall hides the ground beside it
+    // from most stations.
     let roi = truth_roi(&truth);
-    let t = fit_points_in(ElementClass::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, Some(roi))
+    let around = Surroundings { roi: Some(roi), ground_lines: Surroundings::of(&elements, &cfg).ground_lines };
+    let t = fit_points_among(ElementClass::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, &around)
         .expect("a terrain");
     let Geometry::Terrain(tin) = &t[0].geometry else { panic!("not a terrain") };
+    let (centre, radius) = (&truth["foundation"]["centre_xy"], num(&truth["foundation"]["radius"]));
+    let ground = num(&truth["foundation"]["ground_level"]);
+    let worst = (0..36)
+        .filter_map(|k| {
+            let a = (k as f64 * 10.0).to_radians();
+            let r = radius + 0.01;
+            height_at(tin, [num(&centre[0]) + r * a.cos(), num(&centre[1]) + r * a.sin()]).map(|z| (z - ground).abs())
+        })
+        .fold(0.0, f64::max);
+    eprintln!("p1 terrain beside the footing: up to {:.0} mm off the ground level", worst * 1e3);
+    assert!(worst < 0.03, "the terrain beside the footing lies up to {:.0} mm off the ground level", worst * 1e3);
     let (mut inside, mut covered) = (0usize, 0usize);
     let step = 2.0;
     let (ns, nt) = (((roi.s.1 - roi.s.0) / step) as usize, ((roi.t.1 - roi.t.0) / step) as usize);

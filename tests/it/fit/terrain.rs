@@ -27,7 +27,9 @@ fn terrain_tin_is_accurate_decimated_and_flags_its_holes() {
         }
     }
     let cfg = TerrainFit::default();
-    let defs = TerrainFitter { cfg: &cfg, roi: None }.fit(&Points::from_world(&cloud), 1).expect("terrain fits");
+    let defs = TerrainFitter { cfg: &cfg, around: &Default::default() }
+        .fit(&Points::from_world(&cloud), 1)
+        .expect("terrain fits");
     let Geometry::Terrain(t) = &defs[0].geometry else { panic!("terrain") };
     // Where measured: the TIN against the truth surface.
     let (mut ss, mut n, mut worst) = (0.0, 0, 0.0f64);
@@ -103,7 +105,9 @@ fn needles_along_the_outline_are_peeled_without_cracking_the_surface() {
         cloud.push(place.to_world([x, 0.002 * (x * 0.7).sin(), 0.0]));
     }
     let cfg = TerrainFit { max_error: 0.001, ..TerrainFit::default() };
-    let defs = TerrainFitter { cfg: &cfg, roi: None }.fit(&Points::from_world(&cloud), 1).expect("terrain fits");
+    let defs = TerrainFitter { cfg: &cfg, around: &Default::default() }
+        .fit(&Points::from_world(&cloud), 1)
+        .expect("terrain fits");
     let Geometry::Terrain(t) = &defs[0].geometry else { panic!("terrain") };
     let v = |i: u32| t.vertices[i as usize];
     let worst = t
