@@ -32,6 +32,11 @@ fn case_dir(case: &str) -> Option<PathBuf> {
     }
 }
 
+/// The case's truth.json.
+fn truth_of(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("truth JSON")
+}
+
 fn points(dir: &Path, name: &str) -> Points {
     let cloud = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default())
         .expect("a readable cloud");
@@ -61,9 +66,7 @@ fn truth_roi(truth: &serde_json::Value) -> Roi {
 #[test]
 fn foreign_p1_footing_terrain_and_pier_feet() {
     let Some(dir) = case_dir("p1") else { return };
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
-            .expect("truth JSON");
+    let truth = truth_of(&dir);
     let cfg = Fit::default();
     let mut elements: Vec<ElementDef> = Vec::new();
 
@@ -145,9 +148,7 @@ fn truth_axis(truth: &serde_json::Value) -> ([f64; 2], [f64; 2]) {
 #[test]
 fn foreign_p2_one_sided_girder_stays_on_its_axis() {
     let Some(dir) = case_dir("p2") else { return };
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
-            .expect("truth JSON");
+    let truth = truth_of(&dir);
     let (o, d) = truth_axis(&truth);
     let lateral = |p: [f64; 3]| -(p[0] - o[0]) * d[1] + (p[1] - o[1]) * d[0];
     let web_top = lateral(std::array::from_fn(|k| num(&truth["girder"]["slices"][0]["points"][1][k]))).abs();
@@ -196,9 +197,7 @@ fn foreign_p3_circular_columns_and_rectangular_footings() {
     // another, twin walls on a cylinder. Each pier and footing is told round or rectangular from its own
     // slices, and the columns stand on the footing's top.
     let Some(dir) = case_dir("p3") else { return };
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
-            .expect("truth JSON");
+    let truth = truth_of(&dir);
     let cfg = Fit::default();
     let mut elements: Vec<ElementDef> = Vec::new();
     for f in truth["foundations"].as_array().expect("foundations") {
@@ -253,9 +252,7 @@ fn foreign_p3_wide_deck_edges_are_measured_where_they_are() {
     // p3's deck is 34 m wide: its 0.39 m edge faces get a handful of points in a 0.1 m slice of a thousand,
     // too few to fit, and were inferred 0.2-1.7 m inside the edge. Thicker slabs measure them.
     let Some(dir) = case_dir("p3") else { return };
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
-            .expect("truth JSON");
+    let truth = truth_of(&dir);
     let (o, d) = truth_axis(&truth);
     let lateral = |p: [f64; 3]| -(p[0] - o[0]) * d[1] + (p[1] - o[1]) * d[0];
     let edge = num(&truth["girder"]["deck_width"]) / 2.0;
@@ -301,8 +298,7 @@ fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
     shapes.sort_unstable();
     assert_eq!(shapes, ["circle", "rectangle", "rectangle"], "footings found: {:?}", seg.report.warnings);
     // Each pad's outline lies on its truth corners, though bushes stand beyond some of its faces.
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("JSON");
+    let truth: serde_json::Value = truth_of(&dir);
     for f in seg.report.footings.iter().filter_map(|f| f.corners) {
         let c = [(f[0][0] + f[2][0]) / 2.0, (f[0][1] + f[2][1]) / 2.0];
         let t = truth["foundations"]
@@ -340,9 +336,7 @@ fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
 #[test]
 fn foreign_p4_end_piers_are_as_thick_as_the_truth_across_their_unseen_faces() {
     let Some(dir) = case_dir("p4") else { return };
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json"))
-            .expect("truth JSON");
+    let truth = truth_of(&dir);
     let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
     let clouds: Vec<(String, asbuilt::PointCloud)> = truth["piers"]
         .as_array()
