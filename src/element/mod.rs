@@ -23,7 +23,7 @@ pub use column::{Column, ColumnSection};
 pub use footing::{Circle, DrumFooting};
 pub use girder::{GirderSection, GirderSegment};
 pub use pad_footing::PadFooting;
-pub use pier::{Pier, PierSection};
+pub use pier::{FaceSight, Pier, PierSection};
 pub use terrain::{Contour, Terrain};
 
 use crate::error::{Error, Location, Result};
@@ -450,7 +450,7 @@ mod tests {
                 bottom: Extent { station: -0.5, source: ExtentSource::Terrain },
                 top: Extent { station: 1.0, source: ExtentSource::GirderSoffit },
                 fillet_radii: None,
-                unseen_faces: [false; 4],
+                faces: Default::default(),
             }),
             quality: FitQuality::default(),
             provenance: Provenance::default(),

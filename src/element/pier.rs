@@ -31,16 +31,30 @@ pub struct Pier {
     /// per corner over the pier's height (a formwork's rounding does not change along a column).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fillet_radii: Option<[f64; 4]>,
-    /// Per face (face k runs from corner k to corner k + 1), whether no station saw it: such a face is
-    /// placed from where its neighbouring faces' points end, at least that far out and maybe farther.
+    /// How each face was found (face k runs from corner k to corner k + 1): seen, or placed from its
+    /// neighbouring faces where no station saw it. Left out when every face was seen.
     #[serde(default, skip_serializing_if = "Pier::all_seen")]
-    pub unseen_faces: [bool; 4],
+    pub faces: [FaceSight; 4],
+}
+
+/// How a pier face was found.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FaceSight {
+    /// Measured in at least one slice.
+    #[default]
+    Seen,
+    /// No station saw it; placed from the rounded corners its neighbouring faces show: an estimate.
+    UnseenFromCorners,
+    /// No station saw it, and its neighbouring faces show no corner: placed a fillet radius beyond where
+    /// their points end, so at least that far out, farther wherever the view was blocked short of it.
+    UnseenAtLeast,
 }
 
 impl Pier {
     /// Whether every face was seen (nothing to write).
-    fn all_seen(unseen: &[bool; 4]) -> bool {
-        !unseen.iter().any(|&u| u)
+    fn all_seen(faces: &[FaceSight; 4]) -> bool {
+        faces.iter().all(|&f| f == FaceSight::Seen)
     }
 
     /// A usable axis, at least two sections at increasing stations, the top above the bottom, every corner

@@ -40,12 +40,12 @@ impl Frame2 {
 }
 
 /// A pier's sections, the quality of their fit, the corner fillet radii where its corners were seen, and
-/// which faces no slice measured ([`Pier::unseen_faces`]).
+/// how each face was found ([`Pier::faces`]).
 struct Sections {
     sections: Vec<PierSection>,
     quality: FitQuality,
     radii: Option<[f64; 4]>,
-    unseen: [bool; 4],
+    faces: [FaceSight; 4],
 }
 
 /// Points of one horizontal slice in the pier's plan frame, at its height.
@@ -80,7 +80,7 @@ fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Resu
         ],
         ..FitQuality::default()
     };
-    Ok(Sections { sections: vec![section(z0), section(z1)], quality: q, radii: None, unseen: [false; 4] })
+    Ok(Sections { sections: vec![section(z0), section(z1)], quality: q, radii: None, faces: Default::default() })
 }
 
 /// Fewest points a slice should hold on average; thinner scans get thicker slices.
@@ -162,7 +162,7 @@ impl Fitter for PierFitter<'_> {
         // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
         // at all: the spacing doubles until at least two slices hold a section.
         let mut spaced = cfg.clone();
-        let (partial, half, Sections { sections, quality: mut q, radii, unseen }) = loop {
+        let (partial, half, Sections { sections, quality: mut q, radii, faces }) = loop {
             let n = ((z1 - z0) / spaced.slice_spacing).floor() as usize + 1;
             let (raw, partial, half) = slices(pts, &frame, z0, n, &spaced);
             let fits = track(&raw, CORNER, 4, Refind::OnLoss, initial_rectangle);
@@ -209,7 +209,7 @@ impl Fitter for PierFitter<'_> {
             bottom,
             top,
             fillet_radii: radii.filter(|_| cfg.fillets),
-            unseen_faces: unseen,
+            faces,
         });
         Ok(vec![pier_def(index, geometry, q, "rectangular pier: 4 robust face lines per slice", cfg)])
     }
@@ -244,12 +244,13 @@ pub(super) fn axis_through(c: &[[f64; 3]], zb: f64) -> Option<Axis> {
 }
 
 /// For every face that no kept slice measured, its offset from the opposite face as a function of the
-/// slice height (see [`hidden_face`]), from the kept slices with their other faces completed.
+/// slice height (see [`hidden_face`]), from the kept slices with their other faces completed; and how it
+/// was placed: from the corners, or at least where its neighbours end when most slices showed no corner.
 fn hidden_faces(
     kept: &[&SliceFit<4>],
     slices: &[hidden_face::SliceLines],
     radius: f64,
-) -> [Option<hidden_face::OffsetModel>; 4] {
+) -> [Option<(hidden_face::OffsetModel, FaceSight)>; 4] {
     std::array::from_fn(|k| {
         if kept.iter().any(|f| f.measured(k)) {
             return None;
@@ -264,7 +265,12 @@ fn hidden_faces(
             .filter(|(_, p)| p.is_some_and(|(_, how)| how == hidden_face::Placed::BeyondStraightEnd))
             .map(|(s, _)| *s)
             .collect();
-        hidden_face::OffsetModel::fit(&samples).map(|m| m.reaching(&lower_bounds, k, radius))
+        let sight = if 2 * lower_bounds.len() > samples.len() {
+            FaceSight::UnseenAtLeast
+        } else {
+            FaceSight::UnseenFromCorners
+        };
+        hidden_face::OffsetModel::fit(&samples).map(|m| (m.reaching(&lower_bounds, k, radius), sight))
     })
 }
 
@@ -315,7 +321,7 @@ fn complete(
     for (i, f) in kept.iter().enumerate() {
         let mut lines = carried[i];
         for (k, m) in hidden.iter().enumerate() {
-            if let Some(m) = m {
+            if let Some((m, _)) = m {
                 lines[k] = hidden_face::line_at(&carried[i], k, m.at(f.station));
             }
         }
@@ -364,7 +370,8 @@ fn complete(
             .collect(),
         warnings,
     };
-    Ok(Sections { sections, quality: q, radii, unseen: hidden.map(|m| m.is_some()) })
+    let faces = hidden.map(|m| m.map_or(FaceSight::Seen, |(_, sight)| sight));
+    Ok(Sections { sections, quality: q, radii, faces })
 }
 
 /// How far from a pier's own extreme points a neighbour surface may be to end the pier, m.

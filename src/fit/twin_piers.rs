@@ -1,13 +1,16 @@
 //! Twin piers: rectangular piers that stand side by side at one support (an end support's pair of walls)
 //! are one design, cast in one formwork, so they share one section. A face no station saw is placed
-//! where its neighbouring faces' points end ([`Pier::unseen_faces`]): at least that far out, and farther
-//! wherever the view was blocked before the corner. On the foreign p4 scan an end pier's side faces were
+//! from its neighbouring faces ([`Pier::faces`]); where they show no rounded corner, a radius beyond
+//! where their points end: at least that far out ([`FaceSight::UnseenAtLeast`]), and farther wherever the
+//! view was blocked before the corner. On the foreign p4 scan an end pier's side faces were
 //! seen to 0.36 m short of its abutment-side face, its twin's to 0.12 m short. So across an unseen face a
 //! pier is made as thick as its twin is across the same face, when the twin is thicker; never thinner,
-//! because the unseen face's own placement is a lower bound.
+//! because the unseen face's own placement is a lower bound. A face placed from the corners its
+//! neighbours show is an estimate either way, and stays (on the dense synthetic scans, taking the
+//! thicker twin there made the inferred corners worse: 5.2 to 5.7 mm RMS on the demo).
 
 use crate::base::robust::P2;
-use crate::element::{ElementDef, Geometry, Pier, PierSection, VertexStatus};
+use crate::element::{ElementDef, FaceSight, Geometry, Pier, PierSection, VertexStatus};
 
 /// Faces of twins point the same way within this angle, degrees.
 const PARALLEL_DEG: f64 = 3.0;
@@ -31,7 +34,7 @@ struct Standing {
     at: usize,
     centre: P2,
     faces: [PlanFace; 4],
-    unseen: [bool; 4],
+    sight: [FaceSight; 4],
 }
 
 fn plan(c: [f64; 3]) -> P2 {
@@ -73,7 +76,7 @@ fn standing(at: usize, e: &ElementDef) -> Option<Standing> {
     let Geometry::Pier(p) = &e.geometry else { return None };
     let mid = p.sections.get(p.sections.len() / 2)?;
     let (centre, faces) = plan_faces(mid)?;
-    Some(Standing { at, centre, faces, unseen: p.unseen_faces })
+    Some(Standing { at, centre, faces, sight: p.faces })
 }
 
 /// Whether face `m` of `b` is the twin of face `k` of `a`: pointing the same way, at the same station
@@ -110,13 +113,13 @@ fn move_face(p: &mut Pier, k: usize, by: f64) {
     p.axis.origin[1] += shift[1];
 }
 
-/// Across every unseen face, each rectangular pier as thick as its thickest twin there (see the module
-/// docs); says so in the pier's warnings.
+/// Across every face placed as a lower bound, each rectangular pier as thick as its thickest twin there
+/// (see the module docs); says so in the pier's warnings.
 pub fn thicken_unseen_faces(elements: &mut [ElementDef]) {
     let piers: Vec<Standing> = elements.iter().enumerate().filter_map(|(i, e)| standing(i, e)).collect();
     let mut moves = Vec::new();
     for a in &piers {
-        for k in (0..4).filter(|&k| a.unseen[k]) {
+        for k in (0..4).filter(|&k| a.sight[k] == FaceSight::UnseenAtLeast) {
             let twin = piers
                 .iter()
                 .filter(|b| b.at != a.at)
@@ -147,9 +150,9 @@ mod tests {
     use super::*;
     use crate::element::{Axis, Extent, ExtentSource, FitQuality, Provenance, Vertex};
 
-    /// A pier `thick` × 6 m in plan centred at (x, y), faces 0…3 pointing −y, +x, +y, −x, face 1 unseen
-    /// when `unseen`.
-    fn pier(id: &str, x: f64, y: f64, thick: f64, unseen: bool) -> ElementDef {
+    /// A pier `thick` × 6 m in plan centred at (x, y), faces 0…3 pointing −y, +x, +y, −x, face 1 seen
+    /// as `sight`.
+    fn pier(id: &str, x: f64, y: f64, thick: f64, sight: FaceSight) -> ElementDef {
         let section = |z: f64| PierSection {
             station: z,
             corners: [[-thick / 2.0, -3.0], [thick / 2.0, -3.0], [thick / 2.0, 3.0], [-thick / 2.0, 3.0]]
@@ -165,7 +168,7 @@ mod tests {
                 bottom: Extent { station: 0.0, source: ExtentSource::Terrain },
                 top: Extent { station: 10.0, source: ExtentSource::GirderSoffit },
                 fillet_radii: None,
-                unseen_faces: [false, unseen, false, false],
+                faces: [FaceSight::Seen, sight, FaceSight::Seen, FaceSight::Seen],
             }),
             quality: FitQuality::default(),
             provenance: Provenance::default(),
@@ -180,7 +183,8 @@ mod tests {
     #[test]
     fn an_unseen_face_takes_its_twins_thickness_and_never_thins() {
         // An end support's pair 12 m apart across the axis, both +x faces unseen: the thinner is thickened.
-        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, true), pier("pier_2", 0.0, 12.0, 2.45, true)];
+        let at_least = FaceSight::UnseenAtLeast;
+        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, at_least), pier("pier_2", 0.0, 12.0, 2.45, at_least)];
         thicken_unseen_faces(&mut e);
         assert!((thickness(&e[0]) - 2.45).abs() < 1e-9 && (thickness(&e[1]) - 2.45).abs() < 1e-9);
         let Geometry::Pier(p) = &e[0].geometry else { panic!() };
@@ -190,11 +194,14 @@ mod tests {
         );
         assert!((p.axis.origin[0] - 0.125).abs() < 1e-9);
         assert_eq!(e[0].quality.warnings.len(), 1, "{:?}", e[0].quality.warnings);
-        // Seen faces keep their place, whatever the twin; a pier at another station is no twin.
-        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, false), pier("pier_2", 0.0, 12.0, 2.45, true)];
-        thicken_unseen_faces(&mut e);
-        assert!((thickness(&e[0]) - 2.2).abs() < 1e-9 && (thickness(&e[1]) - 2.45).abs() < 1e-9);
-        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, true), pier("pier_3", 5.0, 12.0, 2.45, false)];
+        // Faces seen or placed from corners keep their place, whatever the twin; a pier at another
+        // station is no twin.
+        for sight in [FaceSight::Seen, FaceSight::UnseenFromCorners] {
+            let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, sight), pier("pier_2", 0.0, 12.0, 2.45, at_least)];
+            thicken_unseen_faces(&mut e);
+            assert!((thickness(&e[0]) - 2.2).abs() < 1e-9 && (thickness(&e[1]) - 2.45).abs() < 1e-9);
+        }
+        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, at_least), pier("pier_3", 5.0, 12.0, 2.45, FaceSight::Seen)];
         thicken_unseen_faces(&mut e);
         assert!((thickness(&e[0]) - 2.2).abs() < 1e-9);
     }

@@ -179,7 +179,7 @@ fn pier(index: u32) -> ElementDef {
             bottom: Extent { station: 0.0, source: ExtentSource::Foundation },
             top: Extent { station: top, source: ExtentSource::GirderSoffit },
             fillet_radii: None,
-            unseen_faces: [false; 4],
+            faces: Default::default(),
         }),
         quality: quality(48_000, 0.0024, 18, 0.0, false),
         provenance: provenance(&format!("pier_{index}.laz"), "rectangular pier: 4 face lines per slice"),

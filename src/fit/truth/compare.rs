@@ -230,7 +230,7 @@ pub fn truth_elements(truth: &ElementTruth) -> ElementSet {
                 bottom,
                 top,
                 fillet_radii: None,
-                unseen_faces: [false; 4],
+                faces: Default::default(),
             }),
             PierShape::Circle => Geometry::Column(Column {
                 index,

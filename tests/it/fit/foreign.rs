@@ -11,7 +11,7 @@
 
 use asbuilt::config::Fit;
 use asbuilt::element::ElementClass;
-use asbuilt::element::{ElementDef, ExtentSource, Geometry};
+use asbuilt::element::{ElementDef, ExtentSource, FaceSight, Geometry};
 use asbuilt::fit::terrain::{Roi, Surroundings, height_at};
 use asbuilt::fit::{Points, fit_points, fit_points_among, pier};
 use std::path::{Path, PathBuf};
@@ -361,8 +361,8 @@ fn foreign_p4_end_piers_are_as_thick_as_the_truth_across_their_unseen_faces() {
         let along: Vec<f64> = s.corners.iter().map(|v| v.p[0] * axis[0] + v.p[1] * axis[1]).collect();
         let got = along.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - along.iter().copied().fold(f64::INFINITY, f64::min);
-        eprintln!("p4 {name}: {got:.3} m thick along the axis, truth {want:.3} m; unseen faces {:?}", g.unseen_faces);
-        assert!(g.unseen_faces.iter().any(|&u| u), "{name}: no face unseen");
+        eprintln!("p4 {name}: {got:.3} m thick along the axis, truth {want:.3} m; faces {:?}", g.faces);
+        assert!(g.faces.contains(&FaceSight::UnseenAtLeast), "{name}: no face placed as a lower bound");
         assert!(got > want - 0.1 && got < want + 0.03, "{name}: {got:.3} m thick along the axis, truth {want:.3} m");
         checked += 1;
     }
