@@ -97,6 +97,9 @@ pub struct Tolerances {
     /// Terrain surface, mm.
     #[schemars(range(min = 0.01))]
     pub terrain_mm: f64,
+    /// Any other element of a model another tool wrote (railings, bearings, proxies), mm.
+    #[schemars(range(min = 0.01))]
+    pub other_mm: f64,
 }
 
 impl Default for Tolerances {
@@ -108,6 +111,7 @@ impl Default for Tolerances {
             pier_mm: 30.0,
             foundation_mm: 100.0,
             terrain_mm: 100.0,
+            other_mm: 30.0,
         }
     }
 }
@@ -124,6 +128,8 @@ pub struct Findings {
     pub foundation: FindingRule,
     /// Smallest finding on the terrain.
     pub terrain: FindingRule,
+    /// Smallest finding on any other element of a model another tool wrote.
+    pub other: FindingRule,
     /// Fewest scan points per m² of a finding's surface: sparser regions are too thinly sampled to tell
     /// a defect from noise.
     pub min_density_per_m2: f64,
@@ -147,7 +153,8 @@ impl Default for Findings {
         Findings {
             girder: concrete.clone(),
             pier: concrete.clone(),
-            foundation: concrete,
+            foundation: concrete.clone(),
+            other: concrete,
             terrain: FindingRule { min_area_m2: 2.0, min_depth_mm: 100.0 },
             min_density_per_m2: 100.0,
         }
@@ -162,6 +169,7 @@ impl Findings {
             ("pier", &self.pier),
             ("foundation", &self.foundation),
             ("terrain", &self.terrain),
+            ("other", &self.other),
         ];
         for (name, r) in rules {
             if !(r.min_area_m2.is_finite() && r.min_area_m2 > 0.0 && r.min_depth_mm.is_finite() && r.min_depth_mm > 0.0)

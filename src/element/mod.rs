@@ -127,6 +127,10 @@ pub enum ElementClass {
     Foundation,
     /// The terrain.
     Terrain,
+    /// Any other element of a model another tool wrote (a railing, a bearing, a proxy): compared under its
+    /// own name with the `other` tolerance. asbuilt fits and writes none.
+    #[value(skip)]
+    Other,
 }
 
 /// A slice left out of a fit, and why.

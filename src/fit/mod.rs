@@ -86,6 +86,16 @@ fn fitter<'a>(class: ElementClass, cfg: &'a Fit, roi: Option<terrain::Roi>) -> B
         ElementClass::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
         ElementClass::Foundation => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
         ElementClass::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, roi }),
+        ElementClass::Other => Box::new(NoFitter),
+    }
+}
+
+/// The "other" class (elements of a model another tool wrote, read for inspection) has nothing to fit.
+struct NoFitter;
+
+impl Fitter for NoFitter {
+    fn fit(&self, _: &Points, _: u32) -> std::result::Result<Vec<ElementDef>, String> {
+        Err("asbuilt fits girders, piers, foundations and terrain, no 'other' element".into())
     }
 }
 

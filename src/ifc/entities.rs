@@ -97,6 +97,12 @@ crate::entities! {
         object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, tag: Option<String>,
         predefined_type: Option<Enum>,
     }
+    /// An element of no other class.
+    IfcBuildingElementProxy = "IFCBUILDINGELEMENTPROXY" {
+        global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,
+        object_type: Option<String>, object_placement: Option<Id>, representation: Option<Id>, tag: Option<String>,
+        predefined_type: Option<Enum>,
+    }
     /// The terrain (TERRAIN).
     IfcGeographicElement = "IFCGEOGRAPHICELEMENT" {
         global_id: String, owner_history: Option<Id>, name: Option<String>, description: Option<String>,

@@ -452,7 +452,7 @@ impl Doc<'_> {
             (ElementClass::Pier | ElementClass::Foundation, Schema::Ifc4) => STRUCTURES[1].into(),
             (ElementClass::Pier, Schema::Ifc4x3) => pier_part_name(solid.index),
             (ElementClass::Foundation, Schema::Ifc4x3) => FOUNDATION_PART.into(),
-            (ElementClass::Terrain, _) => "Site".into(),
+            (ElementClass::Terrain | ElementClass::Other, _) => "Site".into(),
         }
     }
 
@@ -616,6 +616,7 @@ impl Doc<'_> {
             ElementClass::Pier => product!(IfcColumn),
             ElementClass::Foundation => product!(IfcFooting),
             ElementClass::Terrain => product!(IfcGeographicElement),
+            ElementClass::Other => product!(IfcBuildingElementProxy),
         };
         for set in &element.property_sets {
             self.property_set(&solid.id, id, set)?;

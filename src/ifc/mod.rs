@@ -1,8 +1,9 @@
 //! IFC: the typed STEP writer ([`step`], entities in [`entities`]), the IFC4 ADD2 TC1 and IFC4X3 ADD2 writers
 //! ([`ifc4`], one writer with the schema a parameter; the 4.3-only alignment entities in [`ifc43`], the
 //! alignment fitted in [`alignment`]; the document both add to and its relationships in `doc`), and the
-//! reader of asbuilt's own IFC back into a [`Reference`](crate::model::reference::Reference) for inspection
-//! ([`read`], over [`step_read`]).
+//! reader of an IFC file — asbuilt's own, or one another tool wrote — back into a
+//! [`Reference`](crate::model::reference::Reference) for inspection ([`read`], over [`step_read`], with the
+//! file's units from [`units`] and the geometry other tools write meshed by [`kernel`]).
 //!
 //! What the file says about each element — GlobalId ([`guid`]), name, class, property and quantity sets —
 //! comes from the model's semantics (`model::semantics`, re-exported here where callers name it: [`ExportOptions`],
@@ -21,9 +22,11 @@ pub mod entities;
 pub use crate::model::semantics::guid;
 pub(crate) mod ifc4;
 mod ifc43;
+pub mod kernel;
 pub mod read;
 pub mod step;
 pub(crate) mod step_read;
+pub mod units;
 
 pub use crate::model::semantics::{Deviation, ExportOptions, NO_CRS, Schema, iso8601, time_stamp};
 pub use ifc4::{AlignmentReport, Crs, Ifc4, Ifc4x3, IfcReport, ObjectReport, document, exporter, no_crs_warning};

@@ -1,22 +1,30 @@
-//! Reads asbuilt's own IFC4 back into the inspection [`Reference`] (`asbuilt inspect --model bridge.ifc`).
+//! Reads an IFC file back into the inspection [`Reference`] (`asbuilt inspect --model bridge.ifc`): asbuilt's
+//! own IFC4 / IFC 4.3, or a model another tool wrote (Revit, Bonsai, Tekla, GeometryGym, an IFC opened in one
+//! of them and exported again).
 //!
-//! The file is parsed by [`super::step_read`]; then every IfcBeam, IfcColumn, IfcFooting and
-//! IfcGeographicElement is resolved the way [`super::ifc4`] writes it:
-//! - its IfcLocalPlacement chain (each an IfcAxis2Placement3D: Location, Axis, RefDirection) into one
-//!   rigid transform;
-//! - the items of its 'Body' IfcShapeRepresentation into triangles: IfcTriangulatedFaceSet (an
+//! The file is parsed by [`super::step_read`]; its units by [`super::units`]. Every physical element
+//! (see [`class_of`]: beams, members, slabs and plates are compared as girder; columns, walls and piers as
+//! pier; footings and piles as foundation; geographic elements and earthworks as terrain; every other
+//! element class as "other", named in the report) is resolved:
+//! - the items asbuilt writes are read here, to the very triangles the model built: the IfcLocalPlacement
+//!   chain (each an IfcAxis2Placement3D) into one rigid transform; IfcTriangulatedFaceSet (an
 //!   IfcCartesianPointList3D and 1-based CoordIndex) and IfcExtrudedAreaSolid of an IfcCircleProfileDef,
-//!   tessellated by [`crate::model::circle_prism`] with the model's [`CIRCLE_SAGITTA`] (0.1 mm: the chord
-//!   error stays under a tenth of a millimetre, and the triangles are the very ones the model built);
-//! - the local coordinates are put in the frame of the IfcMapConversion (Eastings, Northings,
-//!   OrthogonalHeight, rotation from XAxisAbscissa / XAxisOrdinate; Scale applied to the local
-//!   coordinates), which is the frame the writer took them from.
+//!   tessellated by [`crate::model::circle_prism`] with the model's [`CIRCLE_SAGITTA`] (0.1 mm);
+//! - a product with any other body item, or with openings, is meshed by the geometry kernel
+//!   ([`super::kernel`]: extruded and revolved profiles of every kind, face sets, breps, mapped items,
+//!   booleans, alignment-based sections);
+//! - lengths are put in metres by the file's length unit (SI prefix or conversion-based unit), and the
+//!   model coordinates in the frame of the IfcMapConversion (Eastings, Northings, OrthogonalHeight in the
+//!   IfcProjectedCRS's MapUnit, rotation from XAxisAbscissa / XAxisOrdinate, Scale from the file's length unit
+//!   to the map unit), which is the frame the writer took them from.
 //!
-//! The element id is the Tag (the writer's element id), the name the Name, the class the entity type.
-//! An element or item it does not understand is left out with a warning naming its `#id`; a file without
-//! any usable element is an error.
+//! The element id is the Tag (the writer's element id), else the GlobalId; the name the Name, the class
+//! follows the entity type. An element that cannot be read is left out with a warning naming its `#id`,
+//! class, representation type and the items or profiles that stopped it; a file without any usable element
+//! is an error that lists them all.
 
 use super::step_read::{self, Data, Instance, Value};
+use super::{kernel, units};
 use crate::base::mesh::{Mesh, cross, dot, norm};
 use crate::element::ElementClass;
 use crate::model::reference::{Reference, ReferenceSolid};
@@ -38,7 +46,7 @@ pub fn read(path: &Path) -> Result<Loaded> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, "read", e))?;
     let text = String::from_utf8_lossy(&bytes);
     let data = step_read::parse(&text).map_err(|e| Error::at_line(path, e.line, e.reason))?;
-    reference(&data).map_err(|reason| Error::in_file(path, reason))
+    reference(&data, &text).map_err(|reason| Error::in_file(path, reason))
 }
 
 /// A rigid transform: `p ↦ origin + x·p₀ + y·p₁ + z·p₂`.
@@ -172,16 +180,29 @@ fn local_placement(data: &Data, id: u32) -> W<Placement> {
     Ok(chain.iter().rev().fold(IDENTITY, |outer, inner| outer.then(inner)))
 }
 
-/// The triangles of one representation item in its own coordinates.
-fn item_mesh(data: &Data, id: u32) -> W<Mesh> {
+/// The triangles of one representation item in its own coordinates, where it is one of the two items
+/// asbuilt writes (`None` otherwise: the geometry kernel meshes it).
+fn item_mesh(data: &Data, id: u32) -> W<Option<Mesh>> {
     let i = data.get(id).ok_or_else(|| format!("#{id} is referenced but not defined"))?;
     match i.keyword.as_str() {
-        "IFCTRIANGULATEDFACESET" => face_set(data, i),
-        "IFCEXTRUDEDAREASOLID" => extruded_circle(data, i),
-        other => Err(format!(
-            "#{id}: {other} is not a body item asbuilt reads (IfcTriangulatedFaceSet, IfcExtrudedAreaSolid)"
-        )),
+        "IFCTRIANGULATEDFACESET" if face_set_is_plain(i) => face_set(data, i).map(Some),
+        "IFCEXTRUDEDAREASOLID" if swept_circle(data, i) => extruded_circle(data, i).map(Some),
+        _ => Ok(None),
     }
+}
+
+/// An IfcTriangulatedFaceSet as asbuilt writes it: no PnIndex remapping the points.
+fn face_set_is_plain(i: &Instance) -> bool {
+    matches!(i.attributes.get(4), None | Some(Value::Null))
+}
+
+/// An IfcExtrudedAreaSolid of an IfcCircleProfileDef, the profile asbuilt writes.
+fn swept_circle(data: &Data, i: &Instance) -> bool {
+    i.attributes
+        .first()
+        .and_then(Value::reference)
+        .and_then(|p| data.get(p))
+        .is_some_and(|p| p.keyword == "IFCCIRCLEPROFILEDEF")
 }
 
 fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
@@ -269,8 +290,8 @@ fn transform(mesh: &mut Mesh, p: &Placement) {
     }
 }
 
-/// The 'Body' representation of a product (or its only one), as one mesh in model coordinates.
-fn body(data: &Data, product: &Instance, warnings: &mut Vec<String>) -> W<Mesh> {
+/// The 'Body' shape representation of a product (or its only one).
+fn body_representation<'a>(data: &'a Data, product: &Instance) -> W<&'a Instance> {
     let shape = reference_at(product, 6)?.ok_or("it has no Representation")?;
     let shape = entity(data, shape, &["IFCPRODUCTDEFINITIONSHAPE"])?;
     let reps: Vec<&Instance> = attr(shape, 2)?
@@ -280,37 +301,76 @@ fn body(data: &Data, product: &Instance, warnings: &mut Vec<String>) -> W<Mesh> 
         .filter_map(Value::reference)
         .map(|r| entity(data, r, &["IFCSHAPEREPRESENTATION"]))
         .collect::<W<_>>()?;
-    let rep = match reps.iter().find(|r| text_at(r, 1).as_deref() == Some("Body")) {
-        Some(r) => *r,
-        None if reps.len() == 1 => reps[0],
-        None => return Err(format!("#{} has no 'Body' shape representation", shape.id)),
-    };
-    let placement = reference_at(product, 5)?.map(|p| local_placement(data, p)).transpose()?.unwrap_or(IDENTITY);
-    let mut mesh = Mesh::default();
-    for item in attr(rep, 3)?
+    match reps.iter().find(|r| text_at(r, 1).as_deref() == Some("Body")) {
+        Some(r) => Ok(*r),
+        None if reps.len() == 1 => Ok(reps[0]),
+        None => Err(format!("#{} has no 'Body' shape representation", shape.id)),
+    }
+}
+
+fn items(rep: &Instance) -> W<Vec<u32>> {
+    Ok(attr(rep, 3)?
         .list()
         .ok_or_else(|| format!("#{} Items should be a list", rep.id))?
         .iter()
         .filter_map(Value::reference)
-    {
-        match item_mesh(data, item) {
-            Ok(mut m) => {
-                transform(&mut m, &placement);
-                let base = mesh.vertices.len() as u32;
-                mesh.vertices.extend(m.vertices);
-                mesh.triangles.extend(m.triangles.iter().map(|t| t.map(|k| k + base)));
-            }
-            Err(e) => warnings.push(format!("#{} {}: body item left out: {e}", product.id, product.keyword)),
-        }
-    }
-    if mesh.triangles.is_empty() {
-        return Err(format!("#{} has no body item asbuilt reads", rep.id));
-    }
-    Ok(mesh)
+        .collect())
 }
 
-/// The georeferencing: frame of the first IfcMapConversion and its scale (identity without one).
-fn map_conversion(data: &Data, warnings: &mut Vec<String>) -> W<(LocalFrame, f64)> {
+/// What a body holds, for the messages: its RepresentationType and each item's type, with the profile of
+/// a swept solid and the source of a mapped item (`'SweptSolid' #40 IFCEXTRUDEDAREASOLID of
+/// IFCISHAPEPROFILEDEF`).
+fn describe(data: &Data, rep: &Instance) -> String {
+    let kind = text_at(rep, 2).map_or_else(|| "no RepresentationType".into(), |t| format!("'{t}'"));
+    let items: Vec<String> = items(rep).unwrap_or_default().iter().map(|&i| describe_item(data, i, 0)).collect();
+    format!("body #{} {kind}: {}", rep.id, items.join(", "))
+}
+
+fn describe_item(data: &Data, id: u32, depth: usize) -> String {
+    let Some(i) = data.get(id) else { return format!("#{id} (undefined)") };
+    let of = |k: usize| i.attributes.get(k).and_then(Value::reference).and_then(|r| data.get(r));
+    match i.keyword.as_str() {
+        "IFCMAPPEDITEM" if depth < 4 => {
+            let source = of(0).and_then(|m| m.attributes.get(1)).and_then(Value::reference).and_then(|r| data.get(r));
+            let inner = source.map(|r| items(r).unwrap_or_default()).unwrap_or_default();
+            let inner: Vec<String> = inner.iter().map(|&k| describe_item(data, k, depth + 1)).collect();
+            format!("#{id} IFCMAPPEDITEM of ({})", inner.join(", "))
+        }
+        k if k.ends_with("AREASOLID") || k.ends_with("AREASOLIDTAPERED") => match of(0) {
+            Some(p) => format!("#{id} {k} of {}", p.keyword),
+            None => format!("#{id} {k}"),
+        },
+        k => format!("#{id} {k}"),
+    }
+}
+
+/// The body of a product in model coordinates (file units), where every item is one asbuilt writes and it
+/// has no opening; `None` when the geometry kernel is needed.
+fn own_body(data: &Data, product: &Instance, rep: &Instance) -> W<Option<Mesh>> {
+    let mut meshes = Vec::new();
+    for item in items(rep)? {
+        match item_mesh(data, item)? {
+            Some(m) => meshes.push(m),
+            None => return Ok(None),
+        }
+    }
+    let placement = reference_at(product, 5)?.map(|p| local_placement(data, p)).transpose()?.unwrap_or(IDENTITY);
+    let mut mesh = Mesh::default();
+    for mut m in meshes {
+        transform(&mut m, &placement);
+        let base = mesh.vertices.len() as u32;
+        mesh.vertices.extend(m.vertices);
+        mesh.triangles.extend(m.triangles.iter().map(|t| t.map(|k| k + base)));
+    }
+    if mesh.triangles.is_empty() {
+        return Err(format!("body #{} has no item", rep.id));
+    }
+    Ok(Some(mesh))
+}
+
+/// The georeferencing: frame of the first IfcMapConversion in metres, and the factor from the file's
+/// model coordinates (metres, by its length unit) to that frame (identity without one).
+fn map_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>) -> W<(LocalFrame, f64)> {
     let mut ids: Vec<u32> = data.instances.values().filter(|i| i.keyword == "IFCMAPCONVERSION").map(|i| i.id).collect();
     ids.sort_unstable();
     let Some(&id) = ids.first() else {
@@ -320,7 +380,10 @@ fn map_conversion(data: &Data, warnings: &mut Vec<String>) -> W<(LocalFrame, f64
                 .values()
                 .filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name))
                 .find_map(|i| match i.attributes.get(2) {
-                    Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
+                    Some(Value::Typed(t, v)) => {
+                        let unit = if t == "IFCLENGTHMEASURE" { units.length } else { 1.0 };
+                        v.number().filter(|x| x.is_finite()).map(|x| x * unit)
+                    }
                     _ => None,
                 })
         };
@@ -340,56 +403,155 @@ fn map_conversion(data: &Data, warnings: &mut Vec<String>) -> W<(LocalFrame, f64
     if a == 0.0 && o == 0.0 {
         return Err(format!("#{id} IfcMapConversion: XAxisAbscissa and XAxisOrdinate are both 0"));
     }
-    let scale = number_at(m, 7)?.unwrap_or(1.0);
-    if !(scale > 0.0) {
-        return Err(format!("#{id} IfcMapConversion: Scale {scale} is not positive"));
-    }
-    Ok((LocalFrame { origin, rotation: o.atan2(a) }, scale))
+    // The map unit: the target CRS's MapUnit, else the project's length unit (IFC4 IfcProjectedCRS).
+    let crs = reference_at(m, 1)?.and_then(|c| data.get(c)).filter(|c| c.keyword == "IFCPROJECTEDCRS");
+    let map_unit = crs.map(|c| units::map_unit(data, c)).transpose()?.flatten().unwrap_or(units.length);
+    // Scale takes model coordinates (file units) to map units. A file that leaves it out while its units
+    // differ (millimetres to a metre grid, as some exporters write) means the unit ratio, not 1000 times.
+    let scale = match number_at(m, 7)? {
+        Some(s) if s > 0.0 => s,
+        Some(s) => return Err(format!("#{id} IfcMapConversion: Scale {s} is not positive")),
+        None if (units.length / map_unit - 1.0).abs() > 1e-9 => {
+            warnings.push(format!(
+                "#{id} IfcMapConversion has no Scale while the length unit ({}) is not the map unit: \
+                 the unit ratio {} is taken as the Scale",
+                units.length_name,
+                units.length / map_unit
+            ));
+            units.length / map_unit
+        }
+        None => 1.0,
+    };
+    // Model metres → map metres: divide out the length unit, apply Scale (to map units), then the map unit.
+    let factor = scale * map_unit / units.length;
+    Ok((LocalFrame { origin: origin.map(|c| c * map_unit), rotation: o.atan2(a) }, factor))
 }
 
-/// Element classes by entity type.
-fn class_of(keyword: &str) -> Option<ElementClass> {
-    match keyword {
-        "IFCBEAM" => Some(ElementClass::Girder),
-        "IFCCOLUMN" => Some(ElementClass::Pier),
-        "IFCFOOTING" => Some(ElementClass::Foundation),
-        "IFCGEOGRAPHICELEMENT" => Some(ElementClass::Terrain),
-        _ => None,
+/// The inspection class of an entity type; `None` for what is not a physical element (spatial structure,
+/// openings, annotations, grids, alignments, ports, virtual elements).
+///
+/// Bridges exported by other tools name their parts in many ways: girders and deck slabs as IfcBeam,
+/// IfcMember, IfcSlab or IfcPlate; piers and abutment walls as IfcColumn or IfcWall; footings and piles as
+/// IfcFooting, IfcPile, IfcDeepFoundation, IfcCaissonFoundation; the ground as IfcGeographicElement or
+/// IfcEarthworksFill. Every other element (a railing, a bearing, a proxy) is compared as "other", under
+/// its own name, and an entity type the schema does not know but that carries a shape too.
+fn class_of(keyword: &str, has_shape: bool) -> Option<ElementClass> {
+    use ifc_lite_core::IfcType as T;
+    let t = T::from_str(keyword);
+    if matches!(t, T::Unknown(_)) {
+        return has_shape.then_some(ElementClass::Other);
     }
+    let is = |parents: &[T]| parents.iter().any(|p| t.is_subtype_of(p.clone()));
+    if !is(&[T::IfcElement]) || is(&[T::IfcFeatureElementSubtraction, T::IfcVirtualElement]) {
+        return None;
+    }
+    Some(if is(&[T::IfcBeam, T::IfcMember, T::IfcSlab, T::IfcPlate]) {
+        ElementClass::Girder
+    } else if is(&[T::IfcColumn, T::IfcWall]) {
+        ElementClass::Pier
+    } else if is(&[T::IfcFooting, T::IfcPile, T::IfcDeepFoundation, T::IfcCaissonFoundation]) {
+        ElementClass::Foundation
+    } else if is(&[T::IfcGeographicElement, T::IfcEarthworksFill]) {
+        ElementClass::Terrain
+    } else {
+        ElementClass::Other
+    })
 }
 
-/// The reference held by parsed IFC data; the error says why nothing could be used.
-pub fn reference(data: &Data) -> W<Loaded> {
+/// A product to read, and how.
+struct Product<'a> {
+    instance: &'a Instance,
+    class: ElementClass,
+    body: W<Body>,
+}
+
+enum Body {
+    /// Read here, in file units.
+    Own(Mesh),
+    /// Left to the geometry kernel; what it holds, for the message if that fails too.
+    Kernel(String),
+}
+
+fn label(p: &Instance) -> String {
+    format!("#{} {} '{}'", p.id, p.keyword, text_at(p, 2).unwrap_or_default())
+}
+
+/// The reference held by parsed IFC data (`text` the file it was parsed from, for the geometry kernel);
+/// the error says why nothing could be used, element by element.
+pub fn reference(data: &Data, text: &str) -> W<Loaded> {
     let mut warnings = Vec::new();
-    let (frame, scale) = map_conversion(data, &mut warnings)?;
-    let mut products: Vec<(&Instance, ElementClass)> =
-        data.instances.values().filter_map(|i| class_of(&i.keyword).map(|c| (i, c))).collect();
-    products.sort_by_key(|(i, _)| i.id);
+    let units = units::units(data, &mut warnings)?;
+    let (frame, factor) = map_conversion(data, &units, &mut warnings)?;
+    let hosts: std::collections::HashSet<u32> = data
+        .instances
+        .values()
+        .filter(|i| i.keyword == "IFCRELVOIDSELEMENT")
+        .filter_map(|i| i.attributes.get(4).and_then(Value::reference))
+        .collect();
+    let mut instances: Vec<&Instance> = data.instances.values().collect();
+    instances.sort_by_key(|i| i.id);
+    let mut products = Vec::new();
+    for i in instances {
+        let has_shape = i
+            .attributes
+            .get(6)
+            .and_then(Value::reference)
+            .and_then(|r| data.get(r))
+            .is_some_and(|s| s.keyword == "IFCPRODUCTDEFINITIONSHAPE");
+        let Some(class) = class_of(&i.keyword, has_shape) else { continue };
+        if !has_shape && matches!(i.attributes.get(6), Some(Value::Null)) {
+            continue; // an element with no shape (an assembly whose parts carry it): nothing to compare
+        }
+        let body = body_representation(data, i).and_then(|rep| match own_body(data, i, rep)? {
+            Some(m) if !hosts.contains(&i.id) => Ok(Body::Own(m)),
+            _ => Ok(Body::Kernel(describe(data, rep))),
+        });
+        products.push(Product { instance: i, class, body });
+    }
+    let for_kernel: Vec<u32> =
+        products.iter().filter(|p| matches!(p.body, Ok(Body::Kernel(_)))).map(|p| p.instance.id).collect();
+    let mut kernel_meshes = kernel::meshes(text, &for_kernel).into_iter();
     let mut elements = Vec::new();
-    for (p, class) in products {
-        match body(data, p, &mut warnings) {
-            Ok(mut mesh) => {
-                if scale != 1.0 {
-                    mesh.vertices.iter_mut().for_each(|v| *v = v.map(|c| c * scale));
+    let mut left_out = Vec::new();
+    for p in products {
+        let mesh = match p.body {
+            Ok(Body::Own(mut m)) => {
+                let k = factor * units.length;
+                if k != 1.0 {
+                    m.vertices.iter_mut().for_each(|v| *v = v.map(|c| c * k));
                 }
-                let name = text_at(p, 2).unwrap_or_default();
-                let id = text_at(p, 7).or_else(|| text_at(p, 0)).unwrap_or_else(|| format!("#{}", p.id));
-                elements.push(ReferenceSolid { id, name, class, mesh });
+                Ok(m)
             }
-            Err(e) => {
-                warnings.push(format!("#{} {} '{}' left out: {e}", p.id, p.keyword, text_at(p, 2).unwrap_or_default()))
+            Ok(Body::Kernel(what)) => match kernel_meshes.next() {
+                Some(Ok(mut m)) => {
+                    if factor != 1.0 {
+                        m.vertices.iter_mut().for_each(|v| *v = v.map(|c| c * factor));
+                    }
+                    Ok(m)
+                }
+                Some(Err(e)) => Err(format!("{what}: {e}")),
+                None => Err(format!("{what}: not meshed")),
+            },
+            Err(e) => Err(e),
+        };
+        match mesh {
+            Ok(mesh) => {
+                let i = p.instance;
+                let name = text_at(i, 2).unwrap_or_default();
+                let id = text_at(i, 7).or_else(|| text_at(i, 0)).unwrap_or_else(|| format!("#{}", i.id));
+                elements.push(ReferenceSolid { id, name, class: p.class, mesh });
             }
+            Err(e) => left_out.push(format!("{} left out: {e}", label(p.instance))),
         }
     }
     if elements.is_empty() {
-        let mut reason =
-            "no usable element (IfcBeam, IfcColumn, IfcFooting or IfcGeographicElement with a body asbuilt reads)"
-                .to_string();
-        if !warnings.is_empty() {
-            reason = format!("{reason}: {}", warnings.join("; "));
+        let mut reason = "no usable element (no physical element whose body could be meshed)".to_string();
+        if !left_out.is_empty() || !warnings.is_empty() {
+            reason = format!("{reason}: {}", left_out.iter().chain(&warnings).cloned().collect::<Vec<_>>().join("; "));
         }
         return Err(reason);
     }
+    warnings.extend(left_out);
     let mut projects: Vec<&Instance> = data.instances.values().filter(|i| i.keyword == "IFCPROJECT").collect();
     projects.sort_by_key(|i| i.id);
     let bridge = projects.first().and_then(|p| text_at(p, 2)).unwrap_or_default();

@@ -52,6 +52,7 @@ pub fn rule(f: &Findings, class: ElementClass) -> &FindingRule {
         ElementClass::Pier => &f.pier,
         ElementClass::Foundation => &f.foundation,
         ElementClass::Terrain => &f.terrain,
+        ElementClass::Other => &f.other,
     }
 }
 
@@ -410,7 +411,7 @@ fn describe(
     let region = match el.class {
         ElementClass::Girder => format!("{face}, chainage {:.1}–{:.1} m", lo[0] - emin[0], hi[0] - emin[0]),
         ElementClass::Terrain => format!("x {:.1}–{:.1} m, y {:.1}–{:.1} m", lo[0], hi[0], lo[1], hi[1]),
-        ElementClass::Pier | ElementClass::Foundation => {
+        ElementClass::Pier | ElementClass::Foundation | ElementClass::Other => {
             format!("{face}, {:.1}–{:.1} m above its base", lo[2] - emin[2], hi[2] - emin[2])
         }
     };

@@ -93,6 +93,7 @@ pub fn tolerance(t: &Tolerances, class: ElementClass) -> f64 {
         ElementClass::Pier => t.pier_mm,
         ElementClass::Foundation => t.foundation_mm,
         ElementClass::Terrain => t.terrain_mm,
+        ElementClass::Other => t.other_mm,
     }
 }
 
@@ -257,8 +258,8 @@ fn group(idx: &[u32], d: &Deviations, tol: &[f64], structural: Option<&[bool]>) 
 }
 
 /// The classes in report order.
-pub const CLASSES: [ElementClass; 4] =
-    [ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation, ElementClass::Terrain];
+pub const CLASSES: [ElementClass; 5] =
+    [ElementClass::Girder, ElementClass::Pier, ElementClass::Foundation, ElementClass::Terrain, ElementClass::Other];
 
 /// The name of a class in the reports (as report.json spells it).
 pub fn class_name(c: ElementClass) -> &'static str {
@@ -267,6 +268,7 @@ pub fn class_name(c: ElementClass) -> &'static str {
         ElementClass::Pier => "pier",
         ElementClass::Foundation => "foundation",
         ElementClass::Terrain => "terrain",
+        ElementClass::Other => "other",
     }
 }
 

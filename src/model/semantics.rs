@@ -31,7 +31,7 @@ pub const GROUPS: [&str; 3] = ["Superstructure", "Substructure", "Terrain"];
 pub fn group_of(class: ElementClass) -> &'static str {
     match class {
         ElementClass::Girder => GROUPS[0],
-        ElementClass::Pier | ElementClass::Foundation => GROUPS[1],
+        ElementClass::Pier | ElementClass::Foundation | ElementClass::Other => GROUPS[1],
         ElementClass::Terrain => GROUPS[2],
     }
 }
@@ -41,7 +41,9 @@ pub fn group_of(class: ElementClass) -> &'static str {
 pub fn appearance(class: ElementClass) -> (&'static str, [f32; 3], bool) {
     match class {
         ElementClass::Terrain => ("Terrain", [0.30, 0.36, 0.22], true),
-        ElementClass::Girder | ElementClass::Pier | ElementClass::Foundation => ("Concrete", [0.55, 0.55, 0.52], false),
+        ElementClass::Girder | ElementClass::Pier | ElementClass::Foundation | ElementClass::Other => {
+            ("Concrete", [0.55, 0.55, 0.52], false)
+        }
     }
 }
 

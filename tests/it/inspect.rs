@@ -215,12 +215,14 @@ fn offset_scan(m: &asbuilt::model::Model) -> (PointCloud, Vec<f64>) {
         ElementClass::Pier => -0.008,
         ElementClass::Foundation => 0.020,
         ElementClass::Terrain => 0.040,
+        ElementClass::Other => unreachable!("the sample model has no 'other' element"),
     };
     let code = |c: ElementClass| match c {
         ElementClass::Girder => label::GIRDER,
         ElementClass::Pier => label::pier(1),
         ElementClass::Foundation => label::FOUNDATION,
         ElementClass::Terrain => label::TERRAIN,
+        ElementClass::Other => unreachable!("the sample model has no 'other' element"),
     };
     let mut rng = common::Rng(7);
     let (mut world, mut labels, mut want) = (Vec::new(), Vec::new(), Vec::new());

@@ -123,7 +123,7 @@ pub fn figures(
                 ElementClass::Terrain => Plane::plan(along),
                 // A segment is wider than long: its own spread would show the cross-section.
                 ElementClass::Girder => Plane::elevation(along),
-                ElementClass::Pier | ElementClass::Foundation => {
+                ElementClass::Pier | ElementClass::Foundation | ElementClass::Other => {
                     Plane::elevation(principal_direction(&drawn.local, idx))
                 }
             };

@@ -62,7 +62,7 @@ fn parameters(r: &InspectReport) -> String {
     let p = &r.parameters;
     let t = &p.tolerances;
     format!(
-        "<ul><li>Tolerance class: {} — girder ±{} mm, piers ±{} mm, foundation ±{} mm, terrain ±{} mm</li>\
+        "<ul><li>Tolerance class: {} — girder ±{} mm, piers ±{} mm, foundation ±{} mm, terrain ±{} mm, other ±{} mm</li>\
          <li>Cut-off: {} m</li><li>Labels split structural points from clutter: {}</li><li>Sign: {}</li>\
          <li>Clusters: {} m cells, at least {} points</li><li>Pass: at least {} % within tolerance, no finding out of tolerance</li>\
          <li>Scans: {}</li><li>Model: {}</li><li>asbuilt {}</li></ul>",
@@ -71,6 +71,7 @@ fn parameters(r: &InspectReport) -> String {
         t.pier_mm,
         t.foundation_mm,
         t.terrain_mm,
+        t.other_mm,
         p.cutoff_m,
         if p.labels_used { "yes" } else { "no" },
         escape(&p.sign),

@@ -38,6 +38,7 @@ fn layer_of(class: ElementClass) -> u8 {
         ElementClass::Pier => 1,
         ElementClass::Foundation => 2,
         ElementClass::Terrain => 3,
+        ElementClass::Other => 4,
     }
 }
 

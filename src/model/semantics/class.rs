@@ -59,6 +59,7 @@ impl IfcClass {
             (ElementClass::Pier, Schema::Ifc4x3) => ("IfcColumn", "PIERSTEM", None),
             (ElementClass::Foundation, _) => ("IfcFooting", "PAD_FOOTING", None),
             (ElementClass::Terrain, _) => ("IfcGeographicElement", "TERRAIN", None),
+            (ElementClass::Other, _) => ("IfcBuildingElementProxy", "NOTDEFINED", None),
         };
         IfcClass { entity, predefined_type, object_type }
     }

@@ -182,7 +182,7 @@ pub(super) fn property_sets(s: &Solid, opts: &ExportOptions, schema: Schema) -> 
             c.pop(); // Pset_FootingCommon has no IsExternal
             push("Pset_FootingCommon", c);
         }
-        ElementClass::Terrain => {}
+        ElementClass::Terrain | ElementClass::Other => {}
     }
     if s.class != ElementClass::Terrain
         && let Some(class) = opts.concrete_class.as_ref().filter(|c| !c.is_empty())
@@ -271,7 +271,7 @@ pub(super) fn quantity_set(s: &Solid) -> Option<QuantitySet> {
         ElementClass::Girder => "Qto_BeamBaseQuantities",
         ElementClass::Pier => "Qto_ColumnBaseQuantities",
         ElementClass::Foundation => "Qto_FootingBaseQuantities",
-        ElementClass::Terrain => return None,
+        ElementClass::Terrain | ElementClass::Other => return None,
     };
     if let (Some(w), Some(h)) = (q.width, q.height) {
         items.push(Quantity::Length("Width", w));
