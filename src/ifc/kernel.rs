@@ -24,14 +24,18 @@ use ifc_lite_geometry::{GeometryRouter, TessellationQuality, void_index_from_con
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// The mesh of each product `ids` names, in the order given, or why the kernel could not mesh it.
-pub fn meshes(text: &str, ids: &[u32]) -> Vec<Result<Mesh, String>> {
+/// `metres_per_unit` is the file's length unit ([`super::units::Units::length`]).
+pub fn meshes(text: &str, ids: &[u32], metres_per_unit: f64) -> Vec<Result<Mesh, String>> {
     if ids.is_empty() {
         return Vec::new();
     }
     let run = || {
         let index = build_entity_index(text);
         let mut decoder = EntityDecoder::with_index(text, index);
-        let mut router = GeometryRouter::with_units(text, &mut decoder);
+        // Each mesh relative to its own centre (f64 origin, f32 offsets): without it IFClite keeps absolute
+        // f32 positions, 0.5 m apart at the projected coordinates some files place their products at
+        // (measured on buildingSMART's linear-placement-of-signal.ifc, N ≈ 4.5e6).
+        let mut router = GeometryRouter::with_scale_and_local_frame(metres_per_unit, true);
         // The finest curve tessellation: a scan is compared to the millimetre, a viewer's default facets
         // an arc of a revolved or composite profile by centimetres.
         router.set_tessellation_quality(TessellationQuality::Highest);

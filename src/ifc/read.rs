@@ -510,7 +510,7 @@ pub fn reference(data: &Data, text: &str) -> W<Loaded> {
     }
     let for_kernel: Vec<u32> =
         products.iter().filter(|p| matches!(p.body, Ok(Body::Kernel(_)))).map(|p| p.instance.id).collect();
-    let mut kernel_meshes = kernel::meshes(text, &for_kernel).into_iter();
+    let mut kernel_meshes = kernel::meshes(text, &for_kernel, units.length).into_iter();
     let mut elements = Vec::new();
     let mut left_out = Vec::new();
     for p in products {

@@ -32,6 +32,10 @@ FILES = {
     "csg-primitive.ifc": "IFC 4.3, a boolean result of CSG primitives",
     "mapped-shape-with-transformation.ifc": "IFC 4.3, mapped items with a transformation",
     "mapped-shape-with-multiple-items.ifc": "IFC 4.3, a mapped representation of several items",
+    "linear-placement-of-signal.ifc": "IFC 4.3, signals placed along an alignment (IfcLinearPlacement), "
+                                      "georeferenced (IfcMapConversion, N ≈ 4.5e6 m)",
+    "revit-wall-door-column-feet.ifc": "IFC 4.3 exported by Revit 2026, in feet (a wall, a door, a column)",
+    "revit-4walls1floor-mm.ifc": "IFC2X3 exported by Revit 2014, in millimetres (four walls and a slab)",
     "polygonal-faces-mm.ifc": "IFC4 in millimetres, IfcPolygonalFaceSet (IfcOpenShell's unit fixture)",
     "hello-wall.ifc": "IFC4 from Bonsai: a wall with two windows in openings",
 }
