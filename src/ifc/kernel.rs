@@ -16,7 +16,10 @@
 //! copyleft, which a dependency used unmodified satisfies.
 //!
 //! Every product is meshed in the file's engineering frame (its placements applied, openings cut, lengths
-//! in metres by the file's unit assignment); the map conversion is applied by the caller.
+//! in metres by the file's unit assignment), each mesh relative to its own centre so that f32 positions keep
+//! their precision at projected coordinates; the map conversion is applied by the caller. Where it facets
+//! more coarsely than a scan is compared (revolutions, IfcArcIndex arcs of at most 16 chords, sections swept
+//! every 0.5° of a curved alignment), README "Inspecting against IFC from other tools" gives the measured error.
 
 use crate::base::mesh::Mesh;
 use ifc_lite_core::{EntityDecoder, build_entity_index};

@@ -612,3 +612,126 @@ fn defect_specs_parse_or_say_why_not() {
     };
     assert!(synth::generate(&opts).err().unwrap().to_string().contains("pier_9"));
 }
+
+/// A model another tool might write, in `unit` (metres per file unit, with its IFC unit entity): an IfcBeam
+/// extruded from an IfcRectangleProfileDef (400 × 800 mm, 5 m long, at x = 10 m: meshed by the geometry
+/// kernel) and an IfcRailing as a 1 m IfcTriangulatedFaceSet cube at y = 5 m (read by asbuilt itself),
+/// georeferenced by an IfcMapConversion in metres turned 30°, whose Scale takes the file unit to the metre.
+fn foreign_ifc(unit: f64, unit_entity: &str) -> String {
+    let u = |mm: f64| asbuilt::ifc::step::real(mm * 1e-3 / unit).unwrap();
+    let cube: Vec<String> = (0..8)
+        .map(|k| {
+            format!(
+                "({},{},{})",
+                u(1000.0 * (k & 1) as f64),
+                u(5000.0 + 1000.0 * (k >> 1 & 1) as f64),
+                u(1000.0 * (k >> 2) as f64)
+            )
+        })
+        .collect();
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    format!(
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('f.ifc','',(''),(''),'','','');\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n\
+         #1={unit_entity}\n#2=IFCSIUNIT(*,.PLANEANGLEUNIT.,$,.RADIAN.);\n#3=IFCUNITASSIGNMENT((#1,#2));\n\
+         #4=IFCCARTESIANPOINT((0.,0.,0.));\n#5=IFCAXIS2PLACEMENT3D(#4,$,$);\n\
+         #6=IFCGEOMETRICREPRESENTATIONCONTEXT($,'Model',3,1.E-05,#5,$);\n\
+         #7=IFCPROJECT('0aBCdEfGhIjKlMnOpQrSt0',$,'Foreign bridge',$,$,$,$,(#6),#3);\n\
+         #8=IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);\n#9=IFCPROJECTEDCRS('EPSG:25832',$,$,$,$,$,#8);\n\
+         #10=IFCMAPCONVERSION(#6,#9,512345.678,6612345.432,100.,{c},{s},{scale});\n\
+         #20=IFCCARTESIANPOINT(({x},0.,0.));\n#21=IFCAXIS2PLACEMENT3D(#20,$,$);\n#22=IFCLOCALPLACEMENT($,#21);\n\
+         #23=IFCRECTANGLEPROFILEDEF(.AREA.,$,$,{w},{h});\n#24=IFCDIRECTION((0.,0.,1.));\n\
+         #25=IFCEXTRUDEDAREASOLID(#23,$,#24,{d});\n#26=IFCSHAPEREPRESENTATION(#6,'Body','SweptSolid',(#25));\n\
+         #27=IFCPRODUCTDEFINITIONSHAPE($,$,(#26));\n#28=IFCBEAM('1aBCdEfGhIjKlMnOpQrSt1',$,'Main girder',$,$,#22,#27,'G1',$);\n\
+         #30=IFCCARTESIANPOINTLIST3D(({cube}),$);\n\
+         #31=IFCTRIANGULATEDFACESET(#30,$,.T.,((1,3,2),(2,3,4),(5,6,7),(6,8,7),(1,2,5),(2,6,5),(3,7,4),(4,7,8),(1,5,3),(3,5,7),(2,4,6),(4,8,6)),$);\n\
+         #32=IFCSHAPEREPRESENTATION(#6,'Body','Tessellation',(#31));\n#33=IFCPRODUCTDEFINITIONSHAPE($,$,(#32));\n\
+         #34=IFCLOCALPLACEMENT($,#5);\n#35=IFCRAILING('1aBCdEfGhIjKlMnOpQrSt2',$,'Parapet',$,$,#34,#33,$,$);\n\
+         ENDSEC;\nEND-ISO-10303-21;\n",
+        scale = asbuilt::ifc::step::real(unit).unwrap(),
+        x = u(10000.0),
+        w = u(400.0),
+        h = u(800.0),
+        d = u(5000.0),
+        cube = cube.join(","),
+    )
+}
+
+/// Scan points `out` metres off the beam's top and the cube's top, in map coordinates (the 30° turn and the
+/// false origin applied here by hand), as XYZ text.
+fn foreign_scan(out_beam: f64, out_cube: f64) -> String {
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let mut text = String::new();
+    let mut put = |x: f64, y: f64, z: f64| {
+        text += &format!("{:.5} {:.5} {:.5}\n", 512345.678 + c * x - s * y, 6612345.432 + s * x + c * y, 100.0 + z);
+    };
+    for i in 0..20 {
+        for j in 0..20 {
+            let (a, b) = (i as f64 / 19.0, j as f64 / 19.0);
+            put(9.85 + 0.3 * a, -0.35 + 0.7 * b, 5.0 + out_beam);
+            put(0.05 + 0.9 * a, 5.05 + 0.9 * b, 1.0 + out_cube);
+        }
+    }
+    text
+}
+
+/// A model in millimetres and the same in inches, extruded profile and face set, georeferenced with a Scale
+/// to the map's metres, give the deviations planted in the scan (5 mm over the beam, −3 mm into the cube),
+/// with the beam compared as a girder and the railing as "other".
+#[test]
+fn foreign_ifc_in_millimetres_and_inches_reads_in_its_units() {
+    let dir = common::scratch("inspect", "foreign_units");
+    std::fs::write(dir.join("scan.xyz"), foreign_scan(0.005, -0.003)).unwrap();
+    let models = [
+        ("mm.ifc", 1e-3, "IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);".to_string()),
+        (
+            "inch.ifc",
+            0.0254,
+            "IFCCONVERSIONBASEDUNIT(#40,.LENGTHUNIT.,'INCH',#41);\n#40=IFCDIMENSIONALEXPONENTS(1,0,0,0,0,0,0);\n\
+             #41=IFCMEASUREWITHUNIT(IFCLENGTHMEASURE(0.0254),#8);"
+                .to_string(),
+        ),
+    ];
+    for (name, unit, entity) in models {
+        std::fs::write(dir.join(name), foreign_ifc(unit, &entity)).unwrap();
+        let out = format!("out_{name}");
+        let o = bin(&["inspect", "--model", name, "--scan", "scan.xyz", "--out", &out, "--cutoff", "0.05"], &dir);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.stderr.is_empty(), "{name}: no warnings: {}", String::from_utf8_lossy(&o.stderr));
+        let r: inspect::InspectReport =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(&out).join("report.json")).unwrap()).unwrap();
+        assert_eq!(r.counts.compared, 800, "{name}");
+        let by: Vec<(&str, ElementClass, f64, f64)> = r
+            .elements
+            .iter()
+            .map(|e| {
+                (e.id.as_str(), e.class, e.stats.all.as_ref().unwrap().avg_mm, e.stats.all.as_ref().unwrap().std_dev_mm)
+            })
+            .collect();
+        assert_eq!(by.len(), 2, "{name}: {by:?}");
+        let (beam, rail) = (by[0], by[1]);
+        assert_eq!((beam.0, beam.1), ("G1", ElementClass::Girder), "{name}");
+        assert_eq!((rail.0, rail.1), ("1aBCdEfGhIjKlMnOpQrSt2", ElementClass::Other), "{name}");
+        assert!((beam.2 - 5.0).abs() < 0.01 && beam.3 < 0.01, "{name}: beam {beam:?}");
+        assert!((rail.2 + 3.0).abs() < 0.01 && rail.3 < 0.01, "{name}: railing {rail:?}");
+        assert!(r.classes.iter().any(|c| c.class == ElementClass::Other), "{name}: the 'other' class is reported");
+    }
+}
+
+/// What the geometry kernel cannot mesh is named: the element, its body's representation type, the item and
+/// its profile (buildingSMART's fixed-reference-swept-area-solid.ifc, an IfcFixedReferenceSweptAreaSolid of an
+/// IfcDerivedProfileDef along an alignment).
+#[test]
+fn foreign_ifc_names_what_could_not_be_read() {
+    let dir = common::scratch("inspect", "foreign_unread");
+    std::fs::write(dir.join("a.xyz"), "1 2 3\n").unwrap();
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/foreign/fixed-reference-swept-area-solid.ifc");
+    let o = bin(&["inspect", "--model", model.to_str().unwrap(), "--scan", "a.xyz", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("no usable element")
+            && e.contains("#107 IFCBUILTELEMENT 'SimpleProfile' left out: body #122 'AdvancedSweptSolid': #113 IFCFIXEDREFERENCESWEPTAREASOLID of IFCDERIVEDPROFILEDEF"),
+        "{e}"
+    );
+    assert!(!dir.join("out").exists());
+}

@@ -50,9 +50,9 @@ DISAGREE = {
     "beam-revolved-solid.ifc": (1.5, 1.0),
     # IFClite facets IfcIndexedPolyCurve arcs (IfcArcIndex) by chords of ~16 mm sagitta: 4.1 mm RMS.
     "slab-openings.ifc": (5.0, 1.0),
-    # The kernels sweep the alignment's sections differently: 9.8 mm RMS, 25 of 20000 points up to 451 mm
-    # off (IfcOpenShell 0.9 also leaves this solid open).
-    "sectioned-solid-horizontal.ifc": (12.0, 0.998),
+    # IFClite's vertices lie on the true sections, but it steps every 0.5° of the R = 500 m arc: 2.45 mm RMS
+    # over the points within 5 cm; 25 of 20000 lie farther (IfcOpenShell 0.9 also leaves this solid open).
+    "sectioned-solid-horizontal.ifc": (3.0, 0.998),
 }
 
 POINTS_PER_M2 = 400
