@@ -224,7 +224,7 @@
     // The model a little behind the points on it, so the scan shows on its surface.
     gl.enable(gl.POLYGON_OFFSET_FILL);
     gl.polygonOffset(2, 4);
-    const colours = { girder: [0.78, 0.78, 0.76], pier: [0.72, 0.72, 0.70], foundation: [0.66, 0.66, 0.64], terrain: [0.80, 0.74, 0.62] };
+    const colours = { girder: [0.78, 0.78, 0.76], pier: [0.72, 0.72, 0.70], foundation: [0.66, 0.66, 0.64], terrain: [0.80, 0.74, 0.62], other: [0.70, 0.68, 0.74] };
     for (const e of meta.elements) {
       if ((state.model >> e.layer) & 1) continue;
       gl.uniform3fv(U(meshProg, "colour"), colours[e.class]);
@@ -298,7 +298,7 @@
     const e = meta.elements[element[best]];
     const dev = deviation[best];
     info.innerHTML = "<b>" + (dev > 0 ? "+" : "") + dev.toFixed(1) + " mm</b> from " + e.name + " (" + e.id + ", " + e.class + ", ±" + meta.tolerances_mm[e.layer] + " mm)" +
-      (layer[best] === 4 ? " — clutter by label" : "") + "; at E, N, H " + fmt([points[3 * best], points[3 * best + 1], points[3 * best + 2]]);
+      (layer[best] === meta.classes.length ? " — clutter by label" : "") + "; at E, N, H " + fmt([points[3 * best], points[3 * best + 1], points[3 * best + 2]]);
   }
 
   window.asbuiltViewer = { ready: false, readyAt: null, webgl: true, focus, flags: meta.flags.length, points: n };

@@ -16,8 +16,9 @@ use std::collections::HashMap;
 /// Most scan points the 3D view shows.
 pub const POINTS: usize = 250_000;
 
-/// Layer of a shown point: its element's class (0–3, [`CLASSES`] order), or clutter.
-const CLUTTER_LAYER: u8 = 4;
+/// Layer of a shown point: its element's class (its place in [`CLASSES`]), or clutter (the one after them;
+/// the page reads it as `meta.classes.length`).
+const CLUTTER_LAYER: u8 = CLASSES.len() as u8;
 
 /// The 3D view's data, ready for the page.
 pub struct Scene {
