@@ -16,7 +16,8 @@
 //! - lengths are put in metres by the file's length unit (SI prefix or conversion-based unit), and the
 //!   model coordinates in the frame of the IfcMapConversion (Eastings, Northings, OrthogonalHeight in the
 //!   IfcProjectedCRS's MapUnit, rotation from XAxisAbscissa / XAxisOrdinate, Scale from the file's length unit
-//!   to the map unit), which is the frame the writer took them from.
+//!   to the map unit; in IFC2X3 the property sets ePSet_MapConversion and ePSet_ProjectedCRS), which is the
+//!   frame the writer took them from.
 //!
 //! The element id is the Tag (the writer's element id), else the GlobalId; the name the Name, the class
 //! follows the entity type. An element that cannot be read is left out with a warning naming its `#id`,
@@ -368,52 +369,187 @@ fn own_body(data: &Data, product: &Instance, rep: &Instance) -> W<Option<Mesh>> 
     Ok(Some(mesh))
 }
 
-/// The georeferencing: frame of the first IfcMapConversion in metres, and the factor from the file's
-/// model coordinates (metres, by its length unit) to that frame (identity without one).
-fn map_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>) -> W<(LocalFrame, f64)> {
-    let mut ids: Vec<u32> = data.instances.values().filter(|i| i.keyword == "IFCMAPCONVERSION").map(|i| i.id).collect();
-    ids.sort_unstable();
-    let Some(&id) = ids.first() else {
-        // asbuilt writes no IfcMapConversion without a CRS; the local origin is then in 'Asbuilt_Project'.
-        let property = |name: &str| {
-            data.instances
-                .values()
-                .filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name))
-                .find_map(|i| match i.attributes.get(2) {
-                    Some(Value::Typed(t, v)) => {
-                        let unit = if t == "IFCLENGTHMEASURE" { units.length } else { 1.0 };
-                        v.number().filter(|x| x.is_finite()).map(|x| x * unit)
-                    }
-                    _ => None,
-                })
-        };
-        if let (Some(e), Some(n), Some(h)) =
-            (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight"))
-        {
-            warnings.push("no IfcMapConversion (no CRS): the local origin is taken from 'Asbuilt_Project'".into());
-            return Ok((LocalFrame { origin: [e, n, h], rotation: property("LocalRotation").unwrap_or(0.0) }, 1.0));
-        }
-        warnings.push("no IfcMapConversion: the model coordinates are taken as projected coordinates".into());
-        return Ok((LocalFrame { origin: [0.0; 3], rotation: 0.0 }, 1.0));
+/// The parameters of a map conversion as written, in file and map units.
+struct Conversion {
+    /// What it was read from, for messages (`#12 IfcMapConversion`, `ePSet_MapConversion #40`).
+    source: String,
+    origin: [f64; 3],
+    abscissa: f64,
+    ordinate: f64,
+    scale: Option<f64>,
+    /// IfcMapConversionScaled's FactorX, FactorY, FactorZ (else 1): the grid's scale per axis.
+    factors: [f64; 3],
+    /// Metres per map unit, where the CRS names one.
+    map_unit: Option<f64>,
+}
+
+/// The target CRS's map unit (metres per unit), where it is an IfcProjectedCRS naming one.
+fn target_map_unit(data: &Data, operation: &Instance) -> W<Option<f64>> {
+    let crs = reference_at(operation, 1)?.and_then(|c| data.get(c)).filter(|c| c.keyword == "IFCPROJECTEDCRS");
+    Ok(crs.map(|c| units::map_unit(data, c)).transpose()?.flatten())
+}
+
+/// The first coordinate operation (IFC4, IFC 4.3): IfcMapConversion, IfcMapConversionScaled, or an
+/// IfcRigidOperation in lengths (one in angles goes to a geographic CRS: no projected frame, `None`).
+fn map_conversion_entity(data: &Data, warnings: &mut Vec<String>) -> W<Option<Conversion>> {
+    const OPERATIONS: [&str; 3] = ["IFCMAPCONVERSION", "IFCMAPCONVERSIONSCALED", "IFCRIGIDOPERATION"];
+    let Some(m) = data.instances.values().filter(|i| OPERATIONS.contains(&i.keyword.as_str())).min_by_key(|i| i.id)
+    else {
+        return Ok(None);
     };
-    let m = &data.instances[&id];
+    let id = m.id;
+    if m.keyword == "IFCRIGIDOPERATION" {
+        let length = |k: usize| match m.attributes.get(k) {
+            Some(Value::Typed(t, v)) if t == "IFCLENGTHMEASURE" => v.number(),
+            Some(v) => v.number(),
+            None => None,
+        };
+        let (Some(e), Some(n)) = (length(2), length(3)) else {
+            warnings.push(format!(
+                "#{id} IfcRigidOperation gives geographic angles, not a projected frame: the model coordinates \
+                 are taken as projected coordinates"
+            ));
+            return Ok(None);
+        };
+        return Ok(Some(Conversion {
+            source: format!("#{id} IfcRigidOperation"),
+            origin: [e, n, number_at(m, 4)?.unwrap_or(0.0)],
+            abscissa: 1.0,
+            ordinate: 0.0,
+            scale: Some(1.0),
+            factors: [1.0; 3],
+            map_unit: target_map_unit(data, m)?,
+        }));
+    }
     let need = |k: usize, what: &str| number_at(m, k)?.ok_or_else(|| format!("#{id} IfcMapConversion has no {what}"));
     let origin = [need(2, "Eastings")?, need(3, "Northings")?, need(4, "OrthogonalHeight")?];
-    let (a, o) = (number_at(m, 5)?.unwrap_or(1.0), number_at(m, 6)?.unwrap_or(0.0));
-    if a == 0.0 && o == 0.0 {
-        return Err(format!("#{id} IfcMapConversion: XAxisAbscissa and XAxisOrdinate are both 0"));
+    let factors = if m.keyword == "IFCMAPCONVERSIONSCALED" {
+        let f = [number_at(m, 8)?, number_at(m, 9)?, number_at(m, 10)?].map(|x| x.unwrap_or(1.0));
+        if f.iter().any(|x| !(*x > 0.0)) {
+            return Err(format!("#{id} IfcMapConversionScaled: FactorX, FactorY, FactorZ must be positive"));
+        }
+        f
+    } else {
+        [1.0; 3]
+    };
+    Ok(Some(Conversion {
+        source: format!("#{id} {}", if factors == [1.0; 3] { "IfcMapConversion" } else { "IfcMapConversionScaled" }),
+        origin,
+        abscissa: number_at(m, 5)?.unwrap_or(1.0),
+        ordinate: number_at(m, 6)?.unwrap_or(0.0),
+        scale: number_at(m, 7)?,
+        factors,
+        map_unit: target_map_unit(data, m)?,
+    }))
+}
+
+/// The single values of the first property set named `name`, by property name.
+fn property_set(data: &Data, name: &str) -> Option<(u32, std::collections::HashMap<String, Value>)> {
+    let set = data
+        .instances
+        .values()
+        .filter(|i| i.keyword == "IFCPROPERTYSET" && text_at(i, 2).as_deref() == Some(name))
+        .min_by_key(|i| i.id)?;
+    let values = set
+        .attributes
+        .get(4)
+        .and_then(Value::list)
+        .unwrap_or_default()
+        .iter()
+        .filter_map(Value::reference)
+        .filter_map(|r| data.get(r))
+        .filter(|p| p.keyword == "IFCPROPERTYSINGLEVALUE")
+        .filter_map(|p| Some((text_at(p, 0)?, p.attributes.get(2)?.clone())))
+        .collect();
+    Some((set.id, values))
+}
+
+/// IFC2X3's georeferencing (buildingSMART's "User Guide for Geo-referencing in IFC", as Revit writes it):
+/// the property sets ePSet_MapConversion and ePSet_ProjectedCRS (MapUnit a unit name such as METRE).
+fn map_conversion_pset(data: &Data) -> W<Option<Conversion>> {
+    let Some((id, p)) = property_set(data, "ePSet_MapConversion") else { return Ok(None) };
+    let number = |k: &str| match p.get(k) {
+        Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
+        Some(v) => v.number().filter(|x| x.is_finite()),
+        None => None,
+    };
+    let need = |k: &str| number(k).ok_or_else(|| format!("ePSet_MapConversion #{id} has no number {k}"));
+    let map_unit = property_set(data, "ePSet_ProjectedCRS").and_then(|(crs, q)| {
+        let name = q.get("MapUnit").and_then(Value::text)?.to_ascii_uppercase().replace(['_', ' '], "");
+        let f = match name.as_str() {
+            "METRE" | "METER" | "M" => 1.0,
+            "MILLIMETRE" | "MILLIMETER" | "MM" => 1e-3,
+            "CENTIMETRE" | "CENTIMETER" | "CM" => 1e-2,
+            "FOOT" | "FEET" | "FT" => 0.3048,
+            "USSURVEYFOOT" => 1200.0 / 3937.0,
+            _ => {
+                return Some(Err(format!(
+                    "ePSet_ProjectedCRS #{crs}: MapUnit '{name}' is not a length unit asbuilt knows"
+                )));
+            }
+        };
+        Some(Ok(f))
+    });
+    Ok(Some(Conversion {
+        source: format!("ePSet_MapConversion #{id}"),
+        origin: [need("Eastings")?, need("Northings")?, need("OrthogonalHeight")?],
+        abscissa: number("XAxisAbscissa").unwrap_or(1.0),
+        ordinate: number("XAxisOrdinate").unwrap_or(0.0),
+        scale: number("Scale"),
+        factors: [1.0; 3],
+        map_unit: map_unit.transpose()?,
+    }))
+}
+
+/// The frame of the file without georeferencing: asbuilt's 'Asbuilt_Project' origin (written when there is
+/// no CRS), else the model coordinates as they are.
+fn no_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>) -> (LocalFrame, [f64; 3]) {
+    let property = |name: &str| {
+        data.instances
+            .values()
+            .filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name))
+            .find_map(|i| match i.attributes.get(2) {
+                Some(Value::Typed(t, v)) => {
+                    let unit = if t == "IFCLENGTHMEASURE" { units.length } else { 1.0 };
+                    v.number().filter(|x| x.is_finite()).map(|x| x * unit)
+                }
+                _ => None,
+            })
+    };
+    if let (Some(e), Some(n), Some(h)) =
+        (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight"))
+    {
+        warnings.push("no IfcMapConversion (no CRS): the local origin is taken from 'Asbuilt_Project'".into());
+        return (LocalFrame { origin: [e, n, h], rotation: property("LocalRotation").unwrap_or(0.0) }, [1.0; 3]);
     }
-    // The map unit: the target CRS's MapUnit, else the project's length unit (IFC4 IfcProjectedCRS).
-    let crs = reference_at(m, 1)?.and_then(|c| data.get(c)).filter(|c| c.keyword == "IFCPROJECTEDCRS");
-    let map_unit = crs.map(|c| units::map_unit(data, c)).transpose()?.flatten().unwrap_or(units.length);
+    warnings.push("no IfcMapConversion: the model coordinates are taken as projected coordinates".into());
+    (LocalFrame { origin: [0.0; 3], rotation: 0.0 }, [1.0; 3])
+}
+
+/// The georeferencing: the frame of the map conversion in metres, and the factors (per model axis) from the
+/// file's model coordinates (metres, by its length unit) to that frame (identity without one).
+fn map_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>) -> W<(LocalFrame, [f64; 3])> {
+    let conversion = match map_conversion_entity(data, warnings)? {
+        Some(c) => c,
+        None => match map_conversion_pset(data)? {
+            Some(c) => c,
+            None => return Ok(no_conversion(data, units, warnings)),
+        },
+    };
+    let Conversion { source, origin, abscissa: a, ordinate: o, scale, factors, map_unit } = conversion;
+    if a == 0.0 && o == 0.0 {
+        return Err(format!("{source}: XAxisAbscissa and XAxisOrdinate are both 0"));
+    }
+    // Without a MapUnit the map is in the project's length unit.
+    let map_unit = map_unit.unwrap_or(units.length);
     // Scale takes model coordinates (file units) to map units. A file that leaves it out while its units
     // differ (millimetres to a metre grid, as some exporters write) means the unit ratio, not 1000 times.
-    let scale = match number_at(m, 7)? {
+    let scale = match scale {
         Some(s) if s > 0.0 => s,
-        Some(s) => return Err(format!("#{id} IfcMapConversion: Scale {s} is not positive")),
+        Some(s) => return Err(format!("{source}: Scale {s} is not positive")),
         None if (units.length / map_unit - 1.0).abs() > 1e-9 => {
             warnings.push(format!(
-                "#{id} IfcMapConversion has no Scale while the length unit ({}) is not the map unit: \
+                "{source} has no Scale while the length unit ({}) is not the map unit: \
                  the unit ratio {} is taken as the Scale",
                 units.length_name,
                 units.length / map_unit
@@ -424,7 +560,7 @@ fn map_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>)
     };
     // Model metres → map metres: divide out the length unit, apply Scale (to map units), then the map unit.
     let factor = scale * map_unit / units.length;
-    Ok((LocalFrame { origin: origin.map(|c| c * map_unit), rotation: o.atan2(a) }, factor))
+    Ok((LocalFrame { origin: origin.map(|c| c * map_unit), rotation: o.atan2(a) }, factors.map(|f| f * factor)))
 }
 
 /// The inspection class of an entity type; `None` for what is not a physical element (spatial structure,
@@ -472,6 +608,13 @@ enum Body {
     Kernel(String),
 }
 
+/// Scales each vertex coordinate by its axis's factor (bit for bit unchanged by factors of 1).
+fn scale_axes(mesh: &mut Mesh, k: [f64; 3]) {
+    if k != [1.0; 3] {
+        mesh.vertices.iter_mut().for_each(|v| *v = [v[0] * k[0], v[1] * k[1], v[2] * k[2]]);
+    }
+}
+
 fn label(p: &Instance) -> String {
     format!("#{} {} '{}'", p.id, p.keyword, text_at(p, 2).unwrap_or_default())
 }
@@ -516,17 +659,12 @@ pub fn reference(data: &Data, text: &str) -> W<Loaded> {
     for p in products {
         let mesh = match p.body {
             Ok(Body::Own(mut m)) => {
-                let k = factor * units.length;
-                if k != 1.0 {
-                    m.vertices.iter_mut().for_each(|v| *v = v.map(|c| c * k));
-                }
+                scale_axes(&mut m, factor.map(|f| f * units.length));
                 Ok(m)
             }
             Ok(Body::Kernel(what)) => match kernel_meshes.next() {
                 Some(Ok(mut m)) => {
-                    if factor != 1.0 {
-                        m.vertices.iter_mut().for_each(|v| *v = v.map(|c| c * factor));
-                    }
+                    scale_axes(&mut m, factor);
                     Ok(m)
                 }
                 Some(Err(e)) => Err(format!("{what}: {e}")),

@@ -659,6 +659,11 @@ fn foreign_ifc(unit: f64, unit_entity: &str) -> String {
 /// Scan points `out` metres off the beam's top and the cube's top, in map coordinates (the 30° turn and the
 /// false origin applied here by hand), as XYZ text.
 fn foreign_scan(out_beam: f64, out_cube: f64) -> String {
+    foreign_scan_scaled(out_beam, out_cube, 1.0)
+}
+
+/// [`foreign_scan`] for a map whose heights are `fz` times the model's (IfcMapConversionScaled.FactorZ).
+fn foreign_scan_scaled(out_beam: f64, out_cube: f64, fz: f64) -> String {
     let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
     let mut text = String::new();
     let mut put = |x: f64, y: f64, z: f64| {
@@ -667,8 +672,8 @@ fn foreign_scan(out_beam: f64, out_cube: f64) -> String {
     for i in 0..20 {
         for j in 0..20 {
             let (a, b) = (i as f64 / 19.0, j as f64 / 19.0);
-            put(9.85 + 0.3 * a, -0.35 + 0.7 * b, 5.0 + out_beam);
-            put(0.05 + 0.9 * a, 5.05 + 0.9 * b, 1.0 + out_cube);
+            put(9.85 + 0.3 * a, -0.35 + 0.7 * b, 5.0 * fz + out_beam);
+            put(0.05 + 0.9 * a, 5.05 + 0.9 * b, fz + out_cube);
         }
     }
     text
@@ -734,4 +739,69 @@ fn foreign_ifc_names_what_could_not_be_read() {
         "{e}"
     );
     assert!(!dir.join("out").exists());
+}
+
+/// IFC2X3 has no IfcMapConversion: Revit and the buildingSMART georeferencing guide write the property sets
+/// ePSet_MapConversion and ePSet_ProjectedCRS on the project instead. The same beam in millimetres, so
+/// georeferenced, gives the same +5 mm.
+#[test]
+fn foreign_ifc2x3_reads_the_map_conversion_property_set() {
+    let dir = common::scratch("inspect", "foreign_2x3");
+    std::fs::write(dir.join("scan.xyz"), foreign_scan(0.005, -0.003)).unwrap();
+    let ifc4 = foreign_ifc(1e-3, "IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);");
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let pset = format!(
+        "#9=IFCPROPERTYSINGLEVALUE('MapUnit',$,IFCLABEL('METRE'),$);\n\
+         #11=IFCPROPERTYSET('1aBCdEfGhIjKlMnOpQrSt4',$,'ePSet_ProjectedCRS',$,(#9,#12));\n\
+         #12=IFCPROPERTYSINGLEVALUE('Name',$,IFCLABEL('EPSG:25832'),$);\n\
+         #13=IFCPROPERTYSINGLEVALUE('Eastings',$,IFCLENGTHMEASURE(512345.678),$);\n\
+         #14=IFCPROPERTYSINGLEVALUE('Northings',$,IFCLENGTHMEASURE(6612345.432),$);\n\
+         #15=IFCPROPERTYSINGLEVALUE('OrthogonalHeight',$,IFCLENGTHMEASURE(100.),$);\n\
+         #16=IFCPROPERTYSINGLEVALUE('XAxisAbscissa',$,IFCREAL({c}),$);\n\
+         #17=IFCPROPERTYSINGLEVALUE('XAxisOrdinate',$,IFCREAL({s}),$);\n\
+         #18=IFCPROPERTYSINGLEVALUE('Scale',$,IFCREAL(0.001),$);\n\
+         #19=IFCPROPERTYSET('1aBCdEfGhIjKlMnOpQrSt5',$,'ePSet_MapConversion',$,(#13,#14,#15,#16,#17,#18));\n\
+         #36=IFCRELDEFINESBYPROPERTIES('1aBCdEfGhIjKlMnOpQrSt6',$,$,$,(#7),#19);\n"
+    );
+    let text: String = ifc4
+        .replace("FILE_SCHEMA(('IFC4'))", "FILE_SCHEMA(('IFC2X3'))")
+        .lines()
+        .filter(|l| {
+            !l.starts_with("#9=") && !l.starts_with("#10=") && !(30..=35).any(|k| l.starts_with(&format!("#{k}=")))
+        })
+        .map(String::from)
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace("#20=", &format!("{pset}#20="));
+    assert!(!text.contains("IFCMAPCONVERSION") && !text.contains("IFCTRIANGULATEDFACESET"));
+    std::fs::write(dir.join("m.ifc"), text).unwrap();
+    let o = bin(&["inspect", "--model", "m.ifc", "--scan", "scan.xyz", "--out", "out", "--cutoff", "0.05"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "no warnings: {}", String::from_utf8_lossy(&o.stderr));
+    let r: inspect::InspectReport =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out").join("report.json")).unwrap()).unwrap();
+    // The cube's points are 5 m from the beam, beyond the cut-off.
+    assert_eq!((r.counts.compared, r.elements.len()), (400, 1));
+    let beam = r.elements[0].stats.all.as_ref().unwrap();
+    assert!((beam.avg_mm - 5.0).abs() < 0.01 && beam.std_dev_mm < 0.01, "{beam:?}");
+}
+
+/// IfcMapConversionScaled (IFC 4.3) scales the grid per axis: with FactorZ 1.001 the beam's top is 5 mm higher
+/// in the map than its model height, and the scan planted 5 mm over that reads +5 mm (0 if the factor were lost).
+#[test]
+fn foreign_ifc_map_conversion_scaled_applies_its_factors() {
+    let dir = common::scratch("inspect", "foreign_scaled");
+    std::fs::write(dir.join("scan.xyz"), foreign_scan_scaled(0.005, -0.003, 1.001)).unwrap();
+    let text = foreign_ifc(1e-3, "IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);")
+        .replace("FILE_SCHEMA(('IFC4'))", "FILE_SCHEMA(('IFC4X3_ADD2'))");
+    let line = text.lines().find(|l| l.starts_with("#10=IFCMAPCONVERSION(")).unwrap();
+    let scaled = line.replace("IFCMAPCONVERSION(", "IFCMAPCONVERSIONSCALED(").replace(");", ",1.,1.,1.001);");
+    std::fs::write(dir.join("m.ifc"), text.replace(line, &scaled)).unwrap();
+    let o = bin(&["inspect", "--model", "m.ifc", "--scan", "scan.xyz", "--out", "out", "--cutoff", "0.05"], &dir);
+    assert!(o.status.success() && o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: inspect::InspectReport =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out").join("report.json")).unwrap()).unwrap();
+    assert_eq!(r.counts.compared, 800);
+    let avg: Vec<f64> = r.elements.iter().map(|e| e.stats.all.as_ref().unwrap().avg_mm).collect();
+    assert!((avg[0] - 5.0).abs() < 0.01 && (avg[1] + 3.0).abs() < 0.01, "{avg:?}");
 }
