@@ -608,6 +608,22 @@ enum Body {
     Kernel(String),
 }
 
+/// What a file without a physical element holds instead: its products with a shape, by entity type.
+fn shaped_products(data: &Data) -> String {
+    let mut by_type = std::collections::BTreeMap::<&str, usize>::new();
+    for i in data.instances.values() {
+        let shaped = i.attributes.get(6).and_then(Value::reference).and_then(|r| data.get(r));
+        if shaped.is_some_and(|s| s.keyword == "IFCPRODUCTDEFINITIONSHAPE") {
+            *by_type.entry(i.keyword.as_str()).or_default() += 1;
+        }
+    }
+    if by_type.is_empty() {
+        return "the file holds no product with a shape representation".into();
+    }
+    let list: Vec<String> = by_type.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    format!("the file holds no physical element (IfcElement) with a shape, only {}", list.join(", "))
+}
+
 /// Scales each vertex coordinate by its axis's factor (bit for bit unchanged by factors of 1).
 fn scale_axes(mesh: &mut Mesh, k: [f64; 3]) {
     if k != [1.0; 3] {
@@ -683,10 +699,11 @@ pub fn reference(data: &Data, text: &str) -> W<Loaded> {
         }
     }
     if elements.is_empty() {
-        let mut reason = "no usable element (no physical element whose body could be meshed)".to_string();
-        if !left_out.is_empty() || !warnings.is_empty() {
-            reason = format!("{reason}: {}", left_out.iter().chain(&warnings).cloned().collect::<Vec<_>>().join("; "));
-        }
+        let reason = if left_out.is_empty() {
+            format!("no usable element: {}", shaped_products(data))
+        } else {
+            format!("no usable element: {}", left_out.join("; "))
+        };
         return Err(reason);
     }
     warnings.extend(left_out);

@@ -739,6 +739,16 @@ fn foreign_ifc_names_what_could_not_be_read() {
         "{e}"
     );
     assert!(!dir.join("out").exists());
+    // A file whose shapes are all on non-elements says what it holds.
+    let spaces = foreign_ifc(1.0, "IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);")
+        .replace("IFCBEAM(", "IFCSPACE(")
+        .replace("IFCRAILING(", "IFCANNOTATION(");
+    std::fs::write(dir.join("spaces.ifc"), spaces).unwrap();
+    let o = bin(&["inspect", "--model", "spaces.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("no physical element (IfcElement) with a shape, only 1 IFCANNOTATION, 1 IFCSPACE"), "{e}");
+    assert!(!dir.join("out").exists());
 }
 
 /// IFC2X3 has no IfcMapConversion: Revit and the buildingSMART georeferencing guide write the property sets
