@@ -9,7 +9,8 @@
 //! - the items asbuilt writes are read here, to the very triangles the model built: the IfcLocalPlacement
 //!   chain (each an IfcAxis2Placement3D) into one rigid transform; IfcTriangulatedFaceSet (an
 //!   IfcCartesianPointList3D and 1-based CoordIndex) and IfcExtrudedAreaSolid of an IfcCircleProfileDef,
-//!   tessellated by [`crate::model::circle_prism`] with the model's [`CIRCLE_SAGITTA`] (0.1 mm);
+//!   tessellated by [`crate::model::circle_prism`] with the model's [`CIRCLE_SAGITTA`] (0.1 mm, in the
+//!   file's length unit, so that a model re-exported in millimetres gives the very same polygon);
 //! - a product with any other body item, or with openings, is meshed by the geometry kernel
 //!   ([`super::kernel`]: extruded and revolved profiles of every kind, face sets, breps, mapped items,
 //!   booleans, alignment-based sections);
@@ -183,11 +184,11 @@ fn local_placement(data: &Data, id: u32) -> W<Placement> {
 
 /// The triangles of one representation item in its own coordinates, where it is one of the two items
 /// asbuilt writes (`None` otherwise: the geometry kernel meshes it).
-fn item_mesh(data: &Data, id: u32) -> W<Option<Mesh>> {
+fn item_mesh(data: &Data, id: u32, metres_per_unit: f64) -> W<Option<Mesh>> {
     let i = data.get(id).ok_or_else(|| format!("#{id} is referenced but not defined"))?;
     match i.keyword.as_str() {
         "IFCTRIANGULATEDFACESET" if face_set_is_plain(i) => face_set(data, i).map(Some),
-        "IFCEXTRUDEDAREASOLID" if swept_circle(data, i) => extruded_circle(data, i).map(Some),
+        "IFCEXTRUDEDAREASOLID" if swept_circle(data, i) => extruded_circle(data, i, metres_per_unit).map(Some),
         _ => Ok(None),
     }
 }
@@ -253,7 +254,7 @@ fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
 }
 
 /// IfcExtrudedAreaSolid of an IfcCircleProfileDef (optionally placed in its plane), in the solid's Position.
-fn extruded_circle(data: &Data, i: &Instance) -> W<Mesh> {
+fn extruded_circle(data: &Data, i: &Instance, metres_per_unit: f64) -> W<Mesh> {
     let profile = entity(
         data,
         reference_at(i, 0)?.ok_or_else(|| format!("#{} has no SweptArea", i.id))?,
@@ -274,7 +275,8 @@ fn extruded_circle(data: &Data, i: &Instance) -> W<Mesh> {
     let dir = direction(data, reference_at(i, 2)?.ok_or_else(|| format!("#{} has no ExtrudedDirection", i.id))?)?;
     let depth = number_at(i, 3)?.filter(|d| *d > 0.0).ok_or_else(|| format!("#{} has no positive Depth", i.id))?;
     let sweep = dir.map(|c| c * depth);
-    let mut mesh = circle_prism(radius, sweep, CIRCLE_SAGITTA).map_err(|e| format!("#{}: {e}", i.id))?;
+    let sagitta = CIRCLE_SAGITTA / metres_per_unit;
+    let mut mesh = circle_prism(radius, sweep, sagitta).map_err(|e| format!("#{}: {e}", i.id))?;
     transform(&mut mesh, &position.then(&in_plane));
     Ok(mesh)
 }
@@ -347,10 +349,10 @@ fn describe_item(data: &Data, id: u32, depth: usize) -> String {
 
 /// The body of a product in model coordinates (file units), where every item is one asbuilt writes and it
 /// has no opening; `None` when the geometry kernel is needed.
-fn own_body(data: &Data, product: &Instance, rep: &Instance) -> W<Option<Mesh>> {
+fn own_body(data: &Data, product: &Instance, rep: &Instance, metres_per_unit: f64) -> W<Option<Mesh>> {
     let mut meshes = Vec::new();
     for item in items(rep)? {
-        match item_mesh(data, item)? {
+        match item_mesh(data, item, metres_per_unit)? {
             Some(m) => meshes.push(m),
             None => return Ok(None),
         }
@@ -661,7 +663,7 @@ pub fn reference(data: &Data, text: &str) -> W<Loaded> {
         if !has_shape && matches!(i.attributes.get(6), Some(Value::Null)) {
             continue; // an element with no shape (an assembly whose parts carry it): nothing to compare
         }
-        let body = body_representation(data, i).and_then(|rep| match own_body(data, i, rep)? {
+        let body = body_representation(data, i).and_then(|rep| match own_body(data, i, rep, units.length)? {
             Some(m) if !hosts.contains(&i.id) => Ok(Body::Own(m)),
             _ => Ok(Body::Kernel(describe(data, rep))),
         });

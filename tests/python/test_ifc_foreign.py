@@ -7,7 +7,7 @@ Each test meshes the file with IfcOpenShell (the reference implementation), samp
 on them and asserts that every element is found, compared and within 0.5 mm RMS: asbuilt reads the same
 surfaces, in the same place, in the same units. The round trip takes asbuilt's own IFC, converts it to
 millimetres with IfcOpenShell's API (as a user who opened it in another tool and exported it would) and
-asserts the report equals the original's to 0.1 mm."""
+asserts the report equals the original's to 0.1 mm (0.02 here)."""
 import json
 import pathlib
 
@@ -153,7 +153,7 @@ def test_classes_follow_the_entity_types(asbuilt, tmp_path):
 
 def test_round_trip_through_ifcopenshell_in_millimetres(asbuilt, tmp_path):
     """asbuilt's IFC, converted to millimetres by IfcOpenShell (IfcMapConversion's Scale follows), inspects
-    like the original to 0.1 mm."""
+    like the original to 0.1 mm (0.02 asserted)."""
     bridge = tmp_path / "bridge.ifc"
     asbuilt("export", "--elements", ELEMENTS, "--out", bridge)
     mm = tmp_path / "bridge_mm.ifc"
@@ -169,4 +169,6 @@ def test_round_trip_through_ifcopenshell_in_millimetres(asbuilt, tmp_path):
     for g, w in zip(got["elements"], want["elements"]):
         assert (g["id"], g["class"]) == (w["id"], w["class"])
         for k in ("avg_mm", "rms_mm", "min_mm", "max_mm"):
-            assert abs(g["stats"]["all"][k] - w["stats"]["all"][k]) <= 0.1, (g["id"], k, g["stats"], w["stats"])
+            # The issue asks 0.1 mm; measured 0.009 mm. 0.02 catches a footing whose circle is tessellated
+            # anew in the file's unit (0.095 mm, the chord error of the original's polygon).
+            assert abs(g["stats"]["all"][k] - w["stats"]["all"][k]) <= 0.02, (g["id"], k, g["stats"], w["stats"])
