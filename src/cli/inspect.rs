@@ -28,8 +28,10 @@ use std::path::{Path, PathBuf};
     deviation.ply (scalar_deviation in m, NaN = not compared, colour), deviation.las (the same as the\n\
     LAS 1.4 extra bytes field `deviation`, and colour). Tolerances come from [tolerances] of the configuration.")]
 pub struct Args {
-    /// The model: elements.json (asbuilt's element definitions) or an IFC file written by asbuilt
-    /// (bridge.ifc; its girder segments, piers, footings and terrain are read back as surfaces).
+    /// The model: elements.json (asbuilt's element definitions) or an IFC file, asbuilt's own (bridge.ifc)
+    /// or one another tool wrote or re-exported (IFC2X3, IFC4, IFC 4.3; any length unit; every physical
+    /// element: beams, members, slabs and plates as girder, columns and walls as pier, footings and piles as
+    /// foundation, geographic elements as terrain, the rest as "other").
     #[arg(long, value_name = "FILE")]
     model: PathBuf,
     /// Scan files (any supported format); several are merged.

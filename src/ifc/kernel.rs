@@ -13,7 +13,8 @@
 //! differ where IfcOpenShell itself is wrong or open (a boolean it turns inside out, a sectioned solid it
 //! leaves open) or on advanced B-spline breps; it meshes all 50 files in 0.03 s where IfcOpenShell takes 6 s.
 //! It is pure Rust (no C++ toolchain, unlike the OpenCascade-based IfcOpenShell), and MPL-2.0 is file-level
-//! copyleft, which a dependency used unmodified satisfies.
+//! copyleft, which a dependency used unmodified satisfies. The other crates.io candidates were not measured:
+//! `ifc-geometry` (openbimrs) is AGPL-3.0-or-later, copyleft over the whole program; `ifc_rs` is a 0.1 alpha.
 //!
 //! Every product is meshed in the file's engineering frame (its placements applied, openings cut, lengths
 //! in metres by the file's unit assignment), each mesh relative to its own centre so that f32 positions keep
