@@ -23,7 +23,8 @@
 //! model             solids from element definitions, the inspection Reference, the semantics every
 //!                   format writes (GlobalIds, IFC classes, property sets, groups, colours), the
 //!                   Exporter trait
-//! ifc               STEP writer and reader, IFC4 and IFC 4.3 writers, IFC reader, alignment
+//! ifc               STEP writer and reader, IFC4 and IFC 4.3 writers, IFC reader (asbuilt's and other
+//!                   tools' IFC, their units; other tools' geometry meshed by IFClite), alignment
 //! formats           viewer formats: glTF, USD over their shared scene (from the model's semantics)
 //! export            the model-format factory (file extension → Exporter)
 //! inspect           deviations, statistics, findings, report.json/html, BCF
