@@ -1,22 +1,32 @@
-//! Reads asbuilt's own IFC4 back into the inspection [`Reference`] (`asbuilt inspect --model bridge.ifc`).
+//! Reads an IFC file back into the inspection [`Reference`] (`asbuilt inspect --model bridge.ifc`): asbuilt's
+//! own IFC4 / IFC 4.3, or a model another tool wrote (Revit, Bonsai, Tekla, GeometryGym, an IFC opened in one
+//! of them and exported again).
 //!
-//! The file is parsed by [`super::step_read`]; then every IfcBeam, IfcColumn, IfcFooting and
-//! IfcGeographicElement is resolved the way [`super::ifc4`] writes it:
-//! - its IfcLocalPlacement chain (each an IfcAxis2Placement3D: Location, Axis, RefDirection) into one
-//!   rigid transform;
-//! - the items of its 'Body' IfcShapeRepresentation into triangles: IfcTriangulatedFaceSet (an
+//! The file is parsed by [`super::step_read`]; its units by [`super::units`]. Every physical element
+//! (see [`class_of`]: beams, members, slabs and plates are compared as girder; columns, walls and piers as
+//! pier; footings and piles as foundation; geographic elements and earthworks as terrain; every other
+//! element class as "other", named in the report) is resolved:
+//! - the items asbuilt writes are read here, to the very triangles the model built: the IfcLocalPlacement
+//!   chain (each an IfcAxis2Placement3D) into one rigid transform; IfcTriangulatedFaceSet (an
 //!   IfcCartesianPointList3D and 1-based CoordIndex) and IfcExtrudedAreaSolid of an IfcCircleProfileDef,
-//!   tessellated by [`crate::model::circle_prism`] with the model's [`CIRCLE_SAGITTA`] (0.1 mm: the chord
-//!   error stays under a tenth of a millimetre, and the triangles are the very ones the model built);
-//! - the local coordinates are put in the frame of the IfcMapConversion (Eastings, Northings,
-//!   OrthogonalHeight, rotation from XAxisAbscissa / XAxisOrdinate; Scale applied to the local
-//!   coordinates), which is the frame the writer took them from.
+//!   tessellated by [`crate::model::circle_prism`] with the model's [`CIRCLE_SAGITTA`] (0.1 mm, in the
+//!   file's length unit, so that a model re-exported in millimetres gives the very same polygon);
+//! - a product with any other body item, or with openings, is meshed by the geometry kernel
+//!   ([`super::kernel`]: extruded and revolved profiles of every kind, face sets, breps, mapped items,
+//!   booleans, alignment-based sections);
+//! - lengths are put in metres by the file's length unit (SI prefix or conversion-based unit), and the
+//!   model coordinates in the frame of the IfcMapConversion (Eastings, Northings, OrthogonalHeight in the
+//!   IfcProjectedCRS's MapUnit, rotation from XAxisAbscissa / XAxisOrdinate, Scale from the file's length unit
+//!   to the map unit; in IFC2X3 the property sets ePSet_MapConversion and ePSet_ProjectedCRS), which is the
+//!   frame the writer took them from.
 //!
-//! The element id is the Tag (the writer's element id), the name the Name, the class the entity type.
-//! An element or item it does not understand is left out with a warning naming its `#id`; a file without
-//! any usable element is an error.
+//! The element id is the Tag (the writer's element id), else the GlobalId; the name the Name, the class
+//! follows the entity type. An element that cannot be read is left out with a warning naming its `#id`,
+//! class, representation type and the items or profiles that stopped it; a file without any usable element
+//! is an error that lists them all.
 
 use super::step_read::{self, Data, Instance, Value};
+use super::{kernel, units};
 use crate::base::mesh::{Mesh, cross, dot, norm};
 use crate::element::ElementClass;
 use crate::model::reference::{Reference, ReferenceSolid};
@@ -38,7 +48,7 @@ pub fn read(path: &Path) -> Result<Loaded> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, "read", e))?;
     let text = String::from_utf8_lossy(&bytes);
     let data = step_read::parse(&text).map_err(|e| Error::at_line(path, e.line, e.reason))?;
-    reference(&data).map_err(|reason| Error::in_file(path, reason))
+    reference(&data, &text).map_err(|reason| Error::in_file(path, reason))
 }
 
 /// A rigid transform: `p ↦ origin + x·p₀ + y·p₁ + z·p₂`.
@@ -172,16 +182,29 @@ fn local_placement(data: &Data, id: u32) -> W<Placement> {
     Ok(chain.iter().rev().fold(IDENTITY, |outer, inner| outer.then(inner)))
 }
 
-/// The triangles of one representation item in its own coordinates.
-fn item_mesh(data: &Data, id: u32) -> W<Mesh> {
+/// The triangles of one representation item in its own coordinates, where it is one of the two items
+/// asbuilt writes (`None` otherwise: the geometry kernel meshes it).
+fn item_mesh(data: &Data, id: u32, metres_per_unit: f64) -> W<Option<Mesh>> {
     let i = data.get(id).ok_or_else(|| format!("#{id} is referenced but not defined"))?;
     match i.keyword.as_str() {
-        "IFCTRIANGULATEDFACESET" => face_set(data, i),
-        "IFCEXTRUDEDAREASOLID" => extruded_circle(data, i),
-        other => Err(format!(
-            "#{id}: {other} is not a body item asbuilt reads (IfcTriangulatedFaceSet, IfcExtrudedAreaSolid)"
-        )),
+        "IFCTRIANGULATEDFACESET" if face_set_is_plain(i) => face_set(data, i).map(Some),
+        "IFCEXTRUDEDAREASOLID" if swept_circle(data, i) => extruded_circle(data, i, metres_per_unit).map(Some),
+        _ => Ok(None),
     }
+}
+
+/// An IfcTriangulatedFaceSet as asbuilt writes it: no PnIndex remapping the points.
+fn face_set_is_plain(i: &Instance) -> bool {
+    matches!(i.attributes.get(4), None | Some(Value::Null))
+}
+
+/// An IfcExtrudedAreaSolid of an IfcCircleProfileDef, the profile asbuilt writes.
+fn swept_circle(data: &Data, i: &Instance) -> bool {
+    i.attributes
+        .first()
+        .and_then(Value::reference)
+        .and_then(|p| data.get(p))
+        .is_some_and(|p| p.keyword == "IFCCIRCLEPROFILEDEF")
 }
 
 fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
@@ -231,7 +254,7 @@ fn face_set(data: &Data, i: &Instance) -> W<Mesh> {
 }
 
 /// IfcExtrudedAreaSolid of an IfcCircleProfileDef (optionally placed in its plane), in the solid's Position.
-fn extruded_circle(data: &Data, i: &Instance) -> W<Mesh> {
+fn extruded_circle(data: &Data, i: &Instance, metres_per_unit: f64) -> W<Mesh> {
     let profile = entity(
         data,
         reference_at(i, 0)?.ok_or_else(|| format!("#{} has no SweptArea", i.id))?,
@@ -252,7 +275,8 @@ fn extruded_circle(data: &Data, i: &Instance) -> W<Mesh> {
     let dir = direction(data, reference_at(i, 2)?.ok_or_else(|| format!("#{} has no ExtrudedDirection", i.id))?)?;
     let depth = number_at(i, 3)?.filter(|d| *d > 0.0).ok_or_else(|| format!("#{} has no positive Depth", i.id))?;
     let sweep = dir.map(|c| c * depth);
-    let mut mesh = circle_prism(radius, sweep, CIRCLE_SAGITTA).map_err(|e| format!("#{}: {e}", i.id))?;
+    let sagitta = CIRCLE_SAGITTA / metres_per_unit;
+    let mut mesh = circle_prism(radius, sweep, sagitta).map_err(|e| format!("#{}: {e}", i.id))?;
     transform(&mut mesh, &position.then(&in_plane));
     Ok(mesh)
 }
@@ -269,8 +293,8 @@ fn transform(mesh: &mut Mesh, p: &Placement) {
     }
 }
 
-/// The 'Body' representation of a product (or its only one), as one mesh in model coordinates.
-fn body(data: &Data, product: &Instance, warnings: &mut Vec<String>) -> W<Mesh> {
+/// The 'Body' shape representation of a product (or its only one).
+fn body_representation<'a>(data: &'a Data, product: &Instance) -> W<&'a Instance> {
     let shape = reference_at(product, 6)?.ok_or("it has no Representation")?;
     let shape = entity(data, shape, &["IFCPRODUCTDEFINITIONSHAPE"])?;
     let reps: Vec<&Instance> = attr(shape, 2)?
@@ -280,116 +304,411 @@ fn body(data: &Data, product: &Instance, warnings: &mut Vec<String>) -> W<Mesh> 
         .filter_map(Value::reference)
         .map(|r| entity(data, r, &["IFCSHAPEREPRESENTATION"]))
         .collect::<W<_>>()?;
-    let rep = match reps.iter().find(|r| text_at(r, 1).as_deref() == Some("Body")) {
-        Some(r) => *r,
-        None if reps.len() == 1 => reps[0],
-        None => return Err(format!("#{} has no 'Body' shape representation", shape.id)),
-    };
-    let placement = reference_at(product, 5)?.map(|p| local_placement(data, p)).transpose()?.unwrap_or(IDENTITY);
-    let mut mesh = Mesh::default();
-    for item in attr(rep, 3)?
+    match reps.iter().find(|r| text_at(r, 1).as_deref() == Some("Body")) {
+        Some(r) => Ok(*r),
+        None if reps.len() == 1 => Ok(reps[0]),
+        None => Err(format!("#{} has no 'Body' shape representation", shape.id)),
+    }
+}
+
+fn items(rep: &Instance) -> W<Vec<u32>> {
+    Ok(attr(rep, 3)?
         .list()
         .ok_or_else(|| format!("#{} Items should be a list", rep.id))?
         .iter()
         .filter_map(Value::reference)
-    {
-        match item_mesh(data, item) {
-            Ok(mut m) => {
-                transform(&mut m, &placement);
-                let base = mesh.vertices.len() as u32;
-                mesh.vertices.extend(m.vertices);
-                mesh.triangles.extend(m.triangles.iter().map(|t| t.map(|k| k + base)));
-            }
-            Err(e) => warnings.push(format!("#{} {}: body item left out: {e}", product.id, product.keyword)),
+        .collect())
+}
+
+/// What a body holds, for the messages: its RepresentationType and each item's type, with the profile of
+/// a swept solid and the source of a mapped item (`'SweptSolid' #40 IFCEXTRUDEDAREASOLID of
+/// IFCISHAPEPROFILEDEF`).
+fn describe(data: &Data, rep: &Instance) -> String {
+    let kind = text_at(rep, 2).map_or_else(|| "no RepresentationType".into(), |t| format!("'{t}'"));
+    let items: Vec<String> = items(rep).unwrap_or_default().iter().map(|&i| describe_item(data, i, 0)).collect();
+    format!("body #{} {kind}: {}", rep.id, items.join(", "))
+}
+
+fn describe_item(data: &Data, id: u32, depth: usize) -> String {
+    let Some(i) = data.get(id) else { return format!("#{id} (undefined)") };
+    let of = |k: usize| i.attributes.get(k).and_then(Value::reference).and_then(|r| data.get(r));
+    match i.keyword.as_str() {
+        "IFCMAPPEDITEM" if depth < 4 => {
+            let source = of(0).and_then(|m| m.attributes.get(1)).and_then(Value::reference).and_then(|r| data.get(r));
+            let inner = source.map(|r| items(r).unwrap_or_default()).unwrap_or_default();
+            let inner: Vec<String> = inner.iter().map(|&k| describe_item(data, k, depth + 1)).collect();
+            format!("#{id} IFCMAPPEDITEM of ({})", inner.join(", "))
         }
+        k if k.ends_with("AREASOLID") || k.ends_with("AREASOLIDTAPERED") => match of(0) {
+            Some(p) => format!("#{id} {k} of {}", p.keyword),
+            None => format!("#{id} {k}"),
+        },
+        k => format!("#{id} {k}"),
+    }
+}
+
+/// The body of a product in model coordinates (file units), where every item is one asbuilt writes and it
+/// has no opening; `None` when the geometry kernel is needed.
+fn own_body(data: &Data, product: &Instance, rep: &Instance, metres_per_unit: f64) -> W<Option<Mesh>> {
+    let mut meshes = Vec::new();
+    for item in items(rep)? {
+        match item_mesh(data, item, metres_per_unit)? {
+            Some(m) => meshes.push(m),
+            None => return Ok(None),
+        }
+    }
+    let placement = reference_at(product, 5)?.map(|p| local_placement(data, p)).transpose()?.unwrap_or(IDENTITY);
+    let mut mesh = Mesh::default();
+    for mut m in meshes {
+        transform(&mut m, &placement);
+        let base = mesh.vertices.len() as u32;
+        mesh.vertices.extend(m.vertices);
+        mesh.triangles.extend(m.triangles.iter().map(|t| t.map(|k| k + base)));
     }
     if mesh.triangles.is_empty() {
-        return Err(format!("#{} has no body item asbuilt reads", rep.id));
+        return Err(format!("body #{} has no item", rep.id));
     }
-    Ok(mesh)
+    Ok(Some(mesh))
 }
 
-/// The georeferencing: frame of the first IfcMapConversion and its scale (identity without one).
-fn map_conversion(data: &Data, warnings: &mut Vec<String>) -> W<(LocalFrame, f64)> {
-    let mut ids: Vec<u32> = data.instances.values().filter(|i| i.keyword == "IFCMAPCONVERSION").map(|i| i.id).collect();
-    ids.sort_unstable();
-    let Some(&id) = ids.first() else {
-        // asbuilt writes no IfcMapConversion without a CRS; the local origin is then in 'Asbuilt_Project'.
-        let property = |name: &str| {
-            data.instances
-                .values()
-                .filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name))
-                .find_map(|i| match i.attributes.get(2) {
-                    Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
-                    _ => None,
-                })
-        };
-        if let (Some(e), Some(n), Some(h)) =
-            (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight"))
-        {
-            warnings.push("no IfcMapConversion (no CRS): the local origin is taken from 'Asbuilt_Project'".into());
-            return Ok((LocalFrame { origin: [e, n, h], rotation: property("LocalRotation").unwrap_or(0.0) }, 1.0));
-        }
-        warnings.push("no IfcMapConversion: the model coordinates are taken as projected coordinates".into());
-        return Ok((LocalFrame { origin: [0.0; 3], rotation: 0.0 }, 1.0));
+/// The parameters of a map conversion as written, in file and map units.
+struct Conversion {
+    /// What it was read from, for messages (`#12 IfcMapConversion`, `ePSet_MapConversion #40`).
+    source: String,
+    origin: [f64; 3],
+    abscissa: f64,
+    ordinate: f64,
+    scale: Option<f64>,
+    /// IfcMapConversionScaled's FactorX, FactorY, FactorZ (else 1): the grid's scale per axis.
+    factors: [f64; 3],
+    /// Metres per map unit, where the CRS names one.
+    map_unit: Option<f64>,
+}
+
+/// The target CRS's map unit (metres per unit), where it is an IfcProjectedCRS naming one.
+fn target_map_unit(data: &Data, operation: &Instance) -> W<Option<f64>> {
+    let crs = reference_at(operation, 1)?.and_then(|c| data.get(c)).filter(|c| c.keyword == "IFCPROJECTEDCRS");
+    Ok(crs.map(|c| units::map_unit(data, c)).transpose()?.flatten())
+}
+
+/// The first coordinate operation (IFC4, IFC 4.3): IfcMapConversion, IfcMapConversionScaled, or an
+/// IfcRigidOperation in lengths (one in angles goes to a geographic CRS: no projected frame, `None`).
+fn map_conversion_entity(data: &Data, warnings: &mut Vec<String>) -> W<Option<Conversion>> {
+    const OPERATIONS: [&str; 3] = ["IFCMAPCONVERSION", "IFCMAPCONVERSIONSCALED", "IFCRIGIDOPERATION"];
+    let Some(m) = data.instances.values().filter(|i| OPERATIONS.contains(&i.keyword.as_str())).min_by_key(|i| i.id)
+    else {
+        return Ok(None);
     };
-    let m = &data.instances[&id];
+    let id = m.id;
+    if m.keyword == "IFCRIGIDOPERATION" {
+        let length = |k: usize| match m.attributes.get(k) {
+            Some(Value::Typed(t, v)) if t == "IFCLENGTHMEASURE" => v.number(),
+            Some(v) => v.number(),
+            None => None,
+        };
+        let (Some(e), Some(n)) = (length(2), length(3)) else {
+            warnings.push(format!(
+                "#{id} IfcRigidOperation gives geographic angles, not a projected frame: the model coordinates \
+                 are taken as projected coordinates"
+            ));
+            return Ok(None);
+        };
+        return Ok(Some(Conversion {
+            source: format!("#{id} IfcRigidOperation"),
+            origin: [e, n, number_at(m, 4)?.unwrap_or(0.0)],
+            abscissa: 1.0,
+            ordinate: 0.0,
+            scale: Some(1.0),
+            factors: [1.0; 3],
+            map_unit: target_map_unit(data, m)?,
+        }));
+    }
     let need = |k: usize, what: &str| number_at(m, k)?.ok_or_else(|| format!("#{id} IfcMapConversion has no {what}"));
     let origin = [need(2, "Eastings")?, need(3, "Northings")?, need(4, "OrthogonalHeight")?];
-    let (a, o) = (number_at(m, 5)?.unwrap_or(1.0), number_at(m, 6)?.unwrap_or(0.0));
-    if a == 0.0 && o == 0.0 {
-        return Err(format!("#{id} IfcMapConversion: XAxisAbscissa and XAxisOrdinate are both 0"));
-    }
-    let scale = number_at(m, 7)?.unwrap_or(1.0);
-    if !(scale > 0.0) {
-        return Err(format!("#{id} IfcMapConversion: Scale {scale} is not positive"));
-    }
-    Ok((LocalFrame { origin, rotation: o.atan2(a) }, scale))
+    let factors = if m.keyword == "IFCMAPCONVERSIONSCALED" {
+        let f = [number_at(m, 8)?, number_at(m, 9)?, number_at(m, 10)?].map(|x| x.unwrap_or(1.0));
+        if f.iter().any(|x| !(*x > 0.0)) {
+            return Err(format!("#{id} IfcMapConversionScaled: FactorX, FactorY, FactorZ must be positive"));
+        }
+        f
+    } else {
+        [1.0; 3]
+    };
+    Ok(Some(Conversion {
+        source: format!("#{id} {}", if factors == [1.0; 3] { "IfcMapConversion" } else { "IfcMapConversionScaled" }),
+        origin,
+        abscissa: number_at(m, 5)?.unwrap_or(1.0),
+        ordinate: number_at(m, 6)?.unwrap_or(0.0),
+        scale: number_at(m, 7)?,
+        factors,
+        map_unit: target_map_unit(data, m)?,
+    }))
 }
 
-/// Element classes by entity type.
-fn class_of(keyword: &str) -> Option<ElementClass> {
-    match keyword {
-        "IFCBEAM" => Some(ElementClass::Girder),
-        "IFCCOLUMN" => Some(ElementClass::Pier),
-        "IFCFOOTING" => Some(ElementClass::Foundation),
-        "IFCGEOGRAPHICELEMENT" => Some(ElementClass::Terrain),
-        _ => None,
-    }
+/// The single values of the first property set named `name`, by property name.
+fn property_set(data: &Data, name: &str) -> Option<(u32, std::collections::HashMap<String, Value>)> {
+    let set = data
+        .instances
+        .values()
+        .filter(|i| i.keyword == "IFCPROPERTYSET" && text_at(i, 2).as_deref() == Some(name))
+        .min_by_key(|i| i.id)?;
+    let values = set
+        .attributes
+        .get(4)
+        .and_then(Value::list)
+        .unwrap_or_default()
+        .iter()
+        .filter_map(Value::reference)
+        .filter_map(|r| data.get(r))
+        .filter(|p| p.keyword == "IFCPROPERTYSINGLEVALUE")
+        .filter_map(|p| Some((text_at(p, 0)?, p.attributes.get(2)?.clone())))
+        .collect();
+    Some((set.id, values))
 }
 
-/// The reference held by parsed IFC data; the error says why nothing could be used.
-pub fn reference(data: &Data) -> W<Loaded> {
-    let mut warnings = Vec::new();
-    let (frame, scale) = map_conversion(data, &mut warnings)?;
-    let mut products: Vec<(&Instance, ElementClass)> =
-        data.instances.values().filter_map(|i| class_of(&i.keyword).map(|c| (i, c))).collect();
-    products.sort_by_key(|(i, _)| i.id);
-    let mut elements = Vec::new();
-    for (p, class) in products {
-        match body(data, p, &mut warnings) {
-            Ok(mut mesh) => {
-                if scale != 1.0 {
-                    mesh.vertices.iter_mut().for_each(|v| *v = v.map(|c| c * scale));
+/// IFC2X3's georeferencing (buildingSMART's "User Guide for Geo-referencing in IFC", as Revit writes it):
+/// the property sets ePSet_MapConversion and ePSet_ProjectedCRS (MapUnit a unit name such as METRE).
+fn map_conversion_pset(data: &Data) -> W<Option<Conversion>> {
+    let Some((id, p)) = property_set(data, "ePSet_MapConversion") else { return Ok(None) };
+    let number = |k: &str| match p.get(k) {
+        Some(Value::Typed(_, v)) => v.number().filter(|x| x.is_finite()),
+        Some(v) => v.number().filter(|x| x.is_finite()),
+        None => None,
+    };
+    let need = |k: &str| number(k).ok_or_else(|| format!("ePSet_MapConversion #{id} has no number {k}"));
+    let map_unit = property_set(data, "ePSet_ProjectedCRS").and_then(|(crs, q)| {
+        let name = q.get("MapUnit").and_then(Value::text)?.to_ascii_uppercase().replace(['_', ' '], "");
+        let f = match name.as_str() {
+            "METRE" | "METER" | "M" => 1.0,
+            "MILLIMETRE" | "MILLIMETER" | "MM" => 1e-3,
+            "CENTIMETRE" | "CENTIMETER" | "CM" => 1e-2,
+            "FOOT" | "FEET" | "FT" => 0.3048,
+            "USSURVEYFOOT" => 1200.0 / 3937.0,
+            _ => {
+                return Some(Err(format!(
+                    "ePSet_ProjectedCRS #{crs}: MapUnit '{name}' is not a length unit asbuilt knows"
+                )));
+            }
+        };
+        Some(Ok(f))
+    });
+    Ok(Some(Conversion {
+        source: format!("ePSet_MapConversion #{id}"),
+        origin: [need("Eastings")?, need("Northings")?, need("OrthogonalHeight")?],
+        abscissa: number("XAxisAbscissa").unwrap_or(1.0),
+        ordinate: number("XAxisOrdinate").unwrap_or(0.0),
+        scale: number("Scale"),
+        factors: [1.0; 3],
+        map_unit: map_unit.transpose()?,
+    }))
+}
+
+/// The frame of the file without georeferencing: asbuilt's 'Asbuilt_Project' origin (written when there is
+/// no CRS), else the model coordinates as they are.
+fn no_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>) -> (LocalFrame, [f64; 3]) {
+    let property = |name: &str| {
+        data.instances
+            .values()
+            .filter(|i| i.keyword == "IFCPROPERTYSINGLEVALUE" && text_at(i, 0).as_deref() == Some(name))
+            .find_map(|i| match i.attributes.get(2) {
+                Some(Value::Typed(t, v)) => {
+                    let unit = if t == "IFCLENGTHMEASURE" { units.length } else { 1.0 };
+                    v.number().filter(|x| x.is_finite()).map(|x| x * unit)
                 }
-                let name = text_at(p, 2).unwrap_or_default();
-                let id = text_at(p, 7).or_else(|| text_at(p, 0)).unwrap_or_else(|| format!("#{}", p.id));
-                elements.push(ReferenceSolid { id, name, class, mesh });
+                _ => None,
+            })
+    };
+    if let (Some(e), Some(n), Some(h)) =
+        (property("LocalOriginEastings"), property("LocalOriginNorthings"), property("LocalOriginHeight"))
+    {
+        warnings.push("no IfcMapConversion (no CRS): the local origin is taken from 'Asbuilt_Project'".into());
+        return (LocalFrame { origin: [e, n, h], rotation: property("LocalRotation").unwrap_or(0.0) }, [1.0; 3]);
+    }
+    warnings.push("no IfcMapConversion: the model coordinates are taken as projected coordinates".into());
+    (LocalFrame { origin: [0.0; 3], rotation: 0.0 }, [1.0; 3])
+}
+
+/// The georeferencing: the frame of the map conversion in metres, and the factors (per model axis) from the
+/// file's model coordinates (metres, by its length unit) to that frame (identity without one).
+fn map_conversion(data: &Data, units: &units::Units, warnings: &mut Vec<String>) -> W<(LocalFrame, [f64; 3])> {
+    let conversion = match map_conversion_entity(data, warnings)? {
+        Some(c) => c,
+        None => match map_conversion_pset(data)? {
+            Some(c) => c,
+            None => return Ok(no_conversion(data, units, warnings)),
+        },
+    };
+    let Conversion { source, origin, abscissa: a, ordinate: o, scale, factors, map_unit } = conversion;
+    if a == 0.0 && o == 0.0 {
+        return Err(format!("{source}: XAxisAbscissa and XAxisOrdinate are both 0"));
+    }
+    // Without a MapUnit the map is in the project's length unit.
+    let map_unit = map_unit.unwrap_or(units.length);
+    // Scale takes model coordinates (file units) to map units. A file that leaves it out while its units
+    // differ (millimetres to a metre grid, as some exporters write) means the unit ratio, not 1000 times.
+    let scale = match scale {
+        Some(s) if s > 0.0 => s,
+        Some(s) => return Err(format!("{source}: Scale {s} is not positive")),
+        None if (units.length / map_unit - 1.0).abs() > 1e-9 => {
+            warnings.push(format!(
+                "{source} has no Scale while the length unit ({}) is not the map unit: \
+                 the unit ratio {} is taken as the Scale",
+                units.length_name,
+                units.length / map_unit
+            ));
+            units.length / map_unit
+        }
+        None => 1.0,
+    };
+    // Model metres → map metres: divide out the length unit, apply Scale (to map units), then the map unit.
+    let factor = scale * map_unit / units.length;
+    Ok((LocalFrame { origin: origin.map(|c| c * map_unit), rotation: o.atan2(a) }, factors.map(|f| f * factor)))
+}
+
+/// The inspection class of an entity type; `None` for what is not a physical element (spatial structure,
+/// openings, annotations, grids, alignments, ports, virtual elements).
+///
+/// Bridges exported by other tools name their parts in many ways: girders and deck slabs as IfcBeam,
+/// IfcMember, IfcSlab or IfcPlate; piers and abutment walls as IfcColumn or IfcWall; footings and piles as
+/// IfcFooting, IfcPile, IfcDeepFoundation, IfcCaissonFoundation; the ground as IfcGeographicElement or
+/// IfcEarthworksFill. Every other element (a railing, a bearing, a proxy) is compared as "other", under
+/// its own name, and an entity type the schema does not know but that carries a shape too.
+fn class_of(keyword: &str, has_shape: bool) -> Option<ElementClass> {
+    use ifc_lite_core::IfcType as T;
+    let t = T::from_str(keyword);
+    if matches!(t, T::Unknown(_)) {
+        return has_shape.then_some(ElementClass::Other);
+    }
+    let is = |parents: &[T]| parents.iter().any(|p| t.is_subtype_of(p.clone()));
+    if !is(&[T::IfcElement]) || is(&[T::IfcFeatureElementSubtraction, T::IfcVirtualElement]) {
+        return None;
+    }
+    Some(if is(&[T::IfcBeam, T::IfcMember, T::IfcSlab, T::IfcPlate]) {
+        ElementClass::Girder
+    } else if is(&[T::IfcColumn, T::IfcWall]) {
+        ElementClass::Pier
+    } else if is(&[T::IfcFooting, T::IfcPile, T::IfcDeepFoundation, T::IfcCaissonFoundation]) {
+        ElementClass::Foundation
+    } else if is(&[T::IfcGeographicElement, T::IfcEarthworksFill]) {
+        ElementClass::Terrain
+    } else {
+        ElementClass::Other
+    })
+}
+
+/// A product to read, and how.
+struct Product<'a> {
+    instance: &'a Instance,
+    class: ElementClass,
+    body: W<Body>,
+}
+
+enum Body {
+    /// Read here, in file units.
+    Own(Mesh),
+    /// Left to the geometry kernel; what it holds, for the message if that fails too.
+    Kernel(String),
+}
+
+/// What a file without a physical element holds instead: its products with a shape, by entity type.
+fn shaped_products(data: &Data) -> String {
+    let mut by_type = std::collections::BTreeMap::<&str, usize>::new();
+    for i in data.instances.values() {
+        let shaped = i.attributes.get(6).and_then(Value::reference).and_then(|r| data.get(r));
+        if shaped.is_some_and(|s| s.keyword == "IFCPRODUCTDEFINITIONSHAPE") {
+            *by_type.entry(i.keyword.as_str()).or_default() += 1;
+        }
+    }
+    if by_type.is_empty() {
+        return "the file holds no product with a shape representation".into();
+    }
+    let list: Vec<String> = by_type.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    format!("the file holds no physical element (IfcElement) with a shape, only {}", list.join(", "))
+}
+
+/// Scales each vertex coordinate by its axis's factor (bit for bit unchanged by factors of 1).
+fn scale_axes(mesh: &mut Mesh, k: [f64; 3]) {
+    if k != [1.0; 3] {
+        mesh.vertices.iter_mut().for_each(|v| *v = [v[0] * k[0], v[1] * k[1], v[2] * k[2]]);
+    }
+}
+
+fn label(p: &Instance) -> String {
+    format!("#{} {} '{}'", p.id, p.keyword, text_at(p, 2).unwrap_or_default())
+}
+
+/// The reference held by parsed IFC data (`text` the file it was parsed from, for the geometry kernel);
+/// the error says why nothing could be used, element by element.
+pub fn reference(data: &Data, text: &str) -> W<Loaded> {
+    let mut warnings = Vec::new();
+    let units = units::units(data, &mut warnings)?;
+    let (frame, factor) = map_conversion(data, &units, &mut warnings)?;
+    let hosts: std::collections::HashSet<u32> = data
+        .instances
+        .values()
+        .filter(|i| i.keyword == "IFCRELVOIDSELEMENT")
+        .filter_map(|i| i.attributes.get(4).and_then(Value::reference))
+        .collect();
+    let mut instances: Vec<&Instance> = data.instances.values().collect();
+    instances.sort_by_key(|i| i.id);
+    let mut products = Vec::new();
+    for i in instances {
+        let has_shape = i
+            .attributes
+            .get(6)
+            .and_then(Value::reference)
+            .and_then(|r| data.get(r))
+            .is_some_and(|s| s.keyword == "IFCPRODUCTDEFINITIONSHAPE");
+        let Some(class) = class_of(&i.keyword, has_shape) else { continue };
+        if !has_shape && matches!(i.attributes.get(6), Some(Value::Null)) {
+            continue; // an element with no shape (an assembly whose parts carry it): nothing to compare
+        }
+        let body = body_representation(data, i).and_then(|rep| match own_body(data, i, rep, units.length)? {
+            Some(m) if !hosts.contains(&i.id) => Ok(Body::Own(m)),
+            _ => Ok(Body::Kernel(describe(data, rep))),
+        });
+        products.push(Product { instance: i, class, body });
+    }
+    let for_kernel: Vec<u32> =
+        products.iter().filter(|p| matches!(p.body, Ok(Body::Kernel(_)))).map(|p| p.instance.id).collect();
+    let mut kernel_meshes = kernel::meshes(text, &for_kernel, units.length).into_iter();
+    let mut elements = Vec::new();
+    let mut left_out = Vec::new();
+    for p in products {
+        let mesh = match p.body {
+            Ok(Body::Own(mut m)) => {
+                scale_axes(&mut m, factor.map(|f| f * units.length));
+                Ok(m)
             }
-            Err(e) => {
-                warnings.push(format!("#{} {} '{}' left out: {e}", p.id, p.keyword, text_at(p, 2).unwrap_or_default()))
+            Ok(Body::Kernel(what)) => match kernel_meshes.next() {
+                Some(Ok(mut m)) => {
+                    scale_axes(&mut m, factor);
+                    Ok(m)
+                }
+                Some(Err(e)) => Err(format!("{what}: {e}")),
+                None => Err(format!("{what}: not meshed")),
+            },
+            Err(e) => Err(e),
+        };
+        match mesh {
+            Ok(mesh) => {
+                let i = p.instance;
+                let name = text_at(i, 2).unwrap_or_default();
+                let id = text_at(i, 7).or_else(|| text_at(i, 0)).unwrap_or_else(|| format!("#{}", i.id));
+                elements.push(ReferenceSolid { id, name, class: p.class, mesh });
             }
+            Err(e) => left_out.push(format!("{} left out: {e}", label(p.instance))),
         }
     }
     if elements.is_empty() {
-        let mut reason =
-            "no usable element (IfcBeam, IfcColumn, IfcFooting or IfcGeographicElement with a body asbuilt reads)"
-                .to_string();
-        if !warnings.is_empty() {
-            reason = format!("{reason}: {}", warnings.join("; "));
-        }
+        let reason = if left_out.is_empty() {
+            format!("no usable element: {}", shaped_products(data))
+        } else {
+            format!("no usable element: {}", left_out.join("; "))
+        };
         return Err(reason);
     }
+    warnings.extend(left_out);
     let mut projects: Vec<&Instance> = data.instances.values().filter(|i| i.keyword == "IFCPROJECT").collect();
     projects.sort_by_key(|i| i.id);
     let bridge = projects.first().and_then(|p| text_at(p, 2)).unwrap_or_default();

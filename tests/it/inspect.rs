@@ -215,12 +215,14 @@ fn offset_scan(m: &asbuilt::model::Model) -> (PointCloud, Vec<f64>) {
         ElementClass::Pier => -0.008,
         ElementClass::Foundation => 0.020,
         ElementClass::Terrain => 0.040,
+        ElementClass::Other => unreachable!("the sample model has no 'other' element"),
     };
     let code = |c: ElementClass| match c {
         ElementClass::Girder => label::GIRDER,
         ElementClass::Pier => label::pier(1),
         ElementClass::Foundation => label::FOUNDATION,
         ElementClass::Terrain => label::TERRAIN,
+        ElementClass::Other => unreachable!("the sample model has no 'other' element"),
     };
     let mut rng = common::Rng(7);
     let (mut world, mut labels, mut want) = (Vec::new(), Vec::new(), Vec::new());
@@ -609,4 +611,207 @@ fn defect_specs_parse_or_say_why_not() {
         ..SynthOptions::default()
     };
     assert!(synth::generate(&opts).err().unwrap().to_string().contains("pier_9"));
+}
+
+/// A model another tool might write, in `unit` (metres per file unit, with its IFC unit entity): an IfcBeam
+/// extruded from an IfcRectangleProfileDef (400 × 800 mm, 5 m long, at x = 10 m: meshed by the geometry
+/// kernel) and an IfcRailing as a 1 m IfcTriangulatedFaceSet cube at y = 5 m (read by asbuilt itself),
+/// georeferenced by an IfcMapConversion in metres turned 30°, whose Scale takes the file unit to the metre.
+fn foreign_ifc(unit: f64, unit_entity: &str) -> String {
+    let u = |mm: f64| asbuilt::ifc::step::real(mm * 1e-3 / unit).unwrap();
+    let cube: Vec<String> = (0..8)
+        .map(|k| {
+            format!(
+                "({},{},{})",
+                u(1000.0 * (k & 1) as f64),
+                u(5000.0 + 1000.0 * (k >> 1 & 1) as f64),
+                u(1000.0 * (k >> 2) as f64)
+            )
+        })
+        .collect();
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    format!(
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('f.ifc','',(''),(''),'','','');\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n\
+         #1={unit_entity}\n#2=IFCSIUNIT(*,.PLANEANGLEUNIT.,$,.RADIAN.);\n#3=IFCUNITASSIGNMENT((#1,#2));\n\
+         #4=IFCCARTESIANPOINT((0.,0.,0.));\n#5=IFCAXIS2PLACEMENT3D(#4,$,$);\n\
+         #6=IFCGEOMETRICREPRESENTATIONCONTEXT($,'Model',3,1.E-05,#5,$);\n\
+         #7=IFCPROJECT('0aBCdEfGhIjKlMnOpQrSt0',$,'Foreign bridge',$,$,$,$,(#6),#3);\n\
+         #8=IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);\n#9=IFCPROJECTEDCRS('EPSG:25832',$,$,$,$,$,#8);\n\
+         #10=IFCMAPCONVERSION(#6,#9,512345.678,6612345.432,100.,{c},{s},{scale});\n\
+         #20=IFCCARTESIANPOINT(({x},0.,0.));\n#21=IFCAXIS2PLACEMENT3D(#20,$,$);\n#22=IFCLOCALPLACEMENT($,#21);\n\
+         #23=IFCRECTANGLEPROFILEDEF(.AREA.,$,$,{w},{h});\n#24=IFCDIRECTION((0.,0.,1.));\n\
+         #25=IFCEXTRUDEDAREASOLID(#23,$,#24,{d});\n#26=IFCSHAPEREPRESENTATION(#6,'Body','SweptSolid',(#25));\n\
+         #27=IFCPRODUCTDEFINITIONSHAPE($,$,(#26));\n#28=IFCBEAM('1aBCdEfGhIjKlMnOpQrSt1',$,'Main girder',$,$,#22,#27,'G1',$);\n\
+         #30=IFCCARTESIANPOINTLIST3D(({cube}),$);\n\
+         #31=IFCTRIANGULATEDFACESET(#30,$,.T.,((1,3,2),(2,3,4),(5,6,7),(6,8,7),(1,2,5),(2,6,5),(3,7,4),(4,7,8),(1,5,3),(3,5,7),(2,4,6),(4,8,6)),$);\n\
+         #32=IFCSHAPEREPRESENTATION(#6,'Body','Tessellation',(#31));\n#33=IFCPRODUCTDEFINITIONSHAPE($,$,(#32));\n\
+         #34=IFCLOCALPLACEMENT($,#5);\n#35=IFCRAILING('1aBCdEfGhIjKlMnOpQrSt2',$,'Parapet',$,$,#34,#33,$,$);\n\
+         ENDSEC;\nEND-ISO-10303-21;\n",
+        scale = asbuilt::ifc::step::real(unit).unwrap(),
+        x = u(10000.0),
+        w = u(400.0),
+        h = u(800.0),
+        d = u(5000.0),
+        cube = cube.join(","),
+    )
+}
+
+/// Scan points `out` metres off the beam's top and the cube's top, in map coordinates (the 30° turn and the
+/// false origin applied here by hand), as XYZ text.
+fn foreign_scan(out_beam: f64, out_cube: f64) -> String {
+    foreign_scan_scaled(out_beam, out_cube, 1.0)
+}
+
+/// [`foreign_scan`] for a map whose heights are `fz` times the model's (IfcMapConversionScaled.FactorZ).
+fn foreign_scan_scaled(out_beam: f64, out_cube: f64, fz: f64) -> String {
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let mut text = String::new();
+    let mut put = |x: f64, y: f64, z: f64| {
+        text += &format!("{:.5} {:.5} {:.5}\n", 512345.678 + c * x - s * y, 6612345.432 + s * x + c * y, 100.0 + z);
+    };
+    for i in 0..20 {
+        for j in 0..20 {
+            let (a, b) = (i as f64 / 19.0, j as f64 / 19.0);
+            put(9.85 + 0.3 * a, -0.35 + 0.7 * b, 5.0 * fz + out_beam);
+            put(0.05 + 0.9 * a, 5.05 + 0.9 * b, fz + out_cube);
+        }
+    }
+    text
+}
+
+/// A model in millimetres and the same in inches, extruded profile and face set, georeferenced with a Scale
+/// to the map's metres, give the deviations planted in the scan (5 mm over the beam, −3 mm into the cube),
+/// with the beam compared as a girder and the railing as "other".
+#[test]
+fn foreign_ifc_in_millimetres_and_inches_reads_in_its_units() {
+    let dir = common::scratch("inspect", "foreign_units");
+    std::fs::write(dir.join("scan.xyz"), foreign_scan(0.005, -0.003)).unwrap();
+    let models = [
+        ("mm.ifc", 1e-3, "IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);".to_string()),
+        (
+            "inch.ifc",
+            0.0254,
+            "IFCCONVERSIONBASEDUNIT(#40,.LENGTHUNIT.,'INCH',#41);\n#40=IFCDIMENSIONALEXPONENTS(1,0,0,0,0,0,0);\n\
+             #41=IFCMEASUREWITHUNIT(IFCLENGTHMEASURE(0.0254),#8);"
+                .to_string(),
+        ),
+    ];
+    for (name, unit, entity) in models {
+        std::fs::write(dir.join(name), foreign_ifc(unit, &entity)).unwrap();
+        let out = format!("out_{name}");
+        let o = bin(&["inspect", "--model", name, "--scan", "scan.xyz", "--out", &out, "--cutoff", "0.05"], &dir);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.stderr.is_empty(), "{name}: no warnings: {}", String::from_utf8_lossy(&o.stderr));
+        let r: inspect::InspectReport =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(&out).join("report.json")).unwrap()).unwrap();
+        assert_eq!(r.counts.compared, 800, "{name}");
+        let by: Vec<(&str, ElementClass, f64, f64)> = r
+            .elements
+            .iter()
+            .map(|e| {
+                (e.id.as_str(), e.class, e.stats.all.as_ref().unwrap().avg_mm, e.stats.all.as_ref().unwrap().std_dev_mm)
+            })
+            .collect();
+        assert_eq!(by.len(), 2, "{name}: {by:?}");
+        let (beam, rail) = (by[0], by[1]);
+        assert_eq!((beam.0, beam.1), ("G1", ElementClass::Girder), "{name}");
+        assert_eq!((rail.0, rail.1), ("1aBCdEfGhIjKlMnOpQrSt2", ElementClass::Other), "{name}");
+        assert!((beam.2 - 5.0).abs() < 0.01 && beam.3 < 0.01, "{name}: beam {beam:?}");
+        assert!((rail.2 + 3.0).abs() < 0.01 && rail.3 < 0.01, "{name}: railing {rail:?}");
+        assert!(r.classes.iter().any(|c| c.class == ElementClass::Other), "{name}: the 'other' class is reported");
+    }
+}
+
+/// What the geometry kernel cannot mesh is named: the element, its body's representation type, the item and
+/// its profile (buildingSMART's fixed-reference-swept-area-solid.ifc, an IfcFixedReferenceSweptAreaSolid of an
+/// IfcDerivedProfileDef along an alignment).
+#[test]
+fn foreign_ifc_names_what_could_not_be_read() {
+    let dir = common::scratch("inspect", "foreign_unread");
+    std::fs::write(dir.join("a.xyz"), "1 2 3\n").unwrap();
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/foreign/fixed-reference-swept-area-solid.ifc");
+    let o = bin(&["inspect", "--model", model.to_str().unwrap(), "--scan", "a.xyz", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("no usable element")
+            && e.contains("#107 IFCBUILTELEMENT 'SimpleProfile' left out: body #122 'AdvancedSweptSolid': #113 IFCFIXEDREFERENCESWEPTAREASOLID of IFCDERIVEDPROFILEDEF"),
+        "{e}"
+    );
+    assert!(!dir.join("out").exists());
+    // A file whose shapes are all on non-elements says what it holds.
+    let spaces = foreign_ifc(1.0, "IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);")
+        .replace("IFCBEAM(", "IFCSPACE(")
+        .replace("IFCRAILING(", "IFCANNOTATION(");
+    std::fs::write(dir.join("spaces.ifc"), spaces).unwrap();
+    let o = bin(&["inspect", "--model", "spaces.ifc", "--scan", "a.xyz", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("no physical element (IfcElement) with a shape, only 1 IFCANNOTATION, 1 IFCSPACE"), "{e}");
+    assert!(!dir.join("out").exists());
+}
+
+/// IFC2X3 has no IfcMapConversion: Revit and the buildingSMART georeferencing guide write the property sets
+/// ePSet_MapConversion and ePSet_ProjectedCRS on the project instead. The same beam in millimetres, so
+/// georeferenced, gives the same +5 mm.
+#[test]
+fn foreign_ifc2x3_reads_the_map_conversion_property_set() {
+    let dir = common::scratch("inspect", "foreign_2x3");
+    std::fs::write(dir.join("scan.xyz"), foreign_scan(0.005, -0.003)).unwrap();
+    let ifc4 = foreign_ifc(1e-3, "IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);");
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let pset = format!(
+        "#9=IFCPROPERTYSINGLEVALUE('MapUnit',$,IFCLABEL('METRE'),$);\n\
+         #11=IFCPROPERTYSET('1aBCdEfGhIjKlMnOpQrSt4',$,'ePSet_ProjectedCRS',$,(#9,#12));\n\
+         #12=IFCPROPERTYSINGLEVALUE('Name',$,IFCLABEL('EPSG:25832'),$);\n\
+         #13=IFCPROPERTYSINGLEVALUE('Eastings',$,IFCLENGTHMEASURE(512345.678),$);\n\
+         #14=IFCPROPERTYSINGLEVALUE('Northings',$,IFCLENGTHMEASURE(6612345.432),$);\n\
+         #15=IFCPROPERTYSINGLEVALUE('OrthogonalHeight',$,IFCLENGTHMEASURE(100.),$);\n\
+         #16=IFCPROPERTYSINGLEVALUE('XAxisAbscissa',$,IFCREAL({c}),$);\n\
+         #17=IFCPROPERTYSINGLEVALUE('XAxisOrdinate',$,IFCREAL({s}),$);\n\
+         #18=IFCPROPERTYSINGLEVALUE('Scale',$,IFCREAL(0.001),$);\n\
+         #19=IFCPROPERTYSET('1aBCdEfGhIjKlMnOpQrSt5',$,'ePSet_MapConversion',$,(#13,#14,#15,#16,#17,#18));\n\
+         #36=IFCRELDEFINESBYPROPERTIES('1aBCdEfGhIjKlMnOpQrSt6',$,$,$,(#7),#19);\n"
+    );
+    let text: String = ifc4
+        .replace("FILE_SCHEMA(('IFC4'))", "FILE_SCHEMA(('IFC2X3'))")
+        .lines()
+        .filter(|l| {
+            !l.starts_with("#9=") && !l.starts_with("#10=") && !(30..=35).any(|k| l.starts_with(&format!("#{k}=")))
+        })
+        .map(String::from)
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace("#20=", &format!("{pset}#20="));
+    assert!(!text.contains("IFCMAPCONVERSION") && !text.contains("IFCTRIANGULATEDFACESET"));
+    std::fs::write(dir.join("m.ifc"), text).unwrap();
+    let o = bin(&["inspect", "--model", "m.ifc", "--scan", "scan.xyz", "--out", "out", "--cutoff", "0.05"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "no warnings: {}", String::from_utf8_lossy(&o.stderr));
+    let r: inspect::InspectReport =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out").join("report.json")).unwrap()).unwrap();
+    // The cube's points are 5 m from the beam, beyond the cut-off.
+    assert_eq!((r.counts.compared, r.elements.len()), (400, 1));
+    let beam = r.elements[0].stats.all.as_ref().unwrap();
+    assert!((beam.avg_mm - 5.0).abs() < 0.01 && beam.std_dev_mm < 0.01, "{beam:?}");
+}
+
+/// IfcMapConversionScaled (IFC 4.3) scales the grid per axis: with FactorZ 1.001 the beam's top is 5 mm higher
+/// in the map than its model height, and the scan planted 5 mm over that reads +5 mm (0 if the factor were lost).
+#[test]
+fn foreign_ifc_map_conversion_scaled_applies_its_factors() {
+    let dir = common::scratch("inspect", "foreign_scaled");
+    std::fs::write(dir.join("scan.xyz"), foreign_scan_scaled(0.005, -0.003, 1.001)).unwrap();
+    let text = foreign_ifc(1e-3, "IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);")
+        .replace("FILE_SCHEMA(('IFC4'))", "FILE_SCHEMA(('IFC4X3_ADD2'))");
+    let line = text.lines().find(|l| l.starts_with("#10=IFCMAPCONVERSION(")).unwrap();
+    let scaled = line.replace("IFCMAPCONVERSION(", "IFCMAPCONVERSIONSCALED(").replace(");", ",1.,1.,1.001);");
+    std::fs::write(dir.join("m.ifc"), text.replace(line, &scaled)).unwrap();
+    let o = bin(&["inspect", "--model", "m.ifc", "--scan", "scan.xyz", "--out", "out", "--cutoff", "0.05"], &dir);
+    assert!(o.status.success() && o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: inspect::InspectReport =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out").join("report.json")).unwrap()).unwrap();
+    assert_eq!(r.counts.compared, 800);
+    let avg: Vec<f64> = r.elements.iter().map(|e| e.stats.all.as_ref().unwrap().avg_mm).collect();
+    assert!((avg[0] - 5.0).abs() < 0.01 && (avg[1] + 3.0).abs() < 0.01, "{avg:?}");
 }
