@@ -1,5 +1,7 @@
-//! Twin piers: rectangular piers that stand side by side at one support (an end support's pair of walls)
-//! are one design, cast in one formwork, so they share one section. A face no station saw is placed
+//! Twin piers: rectangular piers whose corresponding faces line up (pointing the same way, at the same
+//! station along that direction, of the same length) are taken for one design, cast in one formwork, so
+//! they share that dimension: an end support's pair of walls across their thickness, and the end piers at
+//! the two ends of a bridge on the same side across their width. A face no station saw is placed
 //! from its neighbouring faces ([`Pier::faces`]); where they show no rounded corner, a radius beyond
 //! where their points end: at least that far out ([`FaceSight::UnseenAtLeast`]), and farther wherever the
 //! view was blocked before the corner. On the foreign p4 scan an end pier's side faces were
