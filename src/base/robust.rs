@@ -102,8 +102,14 @@ pub(crate) fn tukey(r: f64, c: f64) -> f64 {
 /// A 2-D point or vector, m (a section plane's or the plan's coordinates).
 pub type P2 = [f64; 2];
 
-fn sub(a: P2, b: P2) -> P2 {
+/// `a − b`.
+pub(crate) fn sub(a: P2, b: P2) -> P2 {
     [a[0] - b[0], a[1] - b[1]]
+}
+
+/// The dot product of two plan vectors.
+pub(crate) fn dot(a: P2, b: P2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
 }
 
 fn cross(a: P2, b: P2) -> f64 {

@@ -11,7 +11,7 @@
 //! neighbours show is an estimate either way, and stays (on the dense synthetic scans, taking the
 //! thicker twin there made the inferred corners worse: 5.2 to 5.7 mm RMS on the demo).
 
-use crate::base::robust::P2;
+use crate::base::robust::{P2, dot, sub};
 use crate::element::{ElementDef, FaceSight, Geometry, Pier, PierSection, VertexStatus};
 
 /// Faces of twins point the same way within this angle, degrees.
@@ -41,14 +41,6 @@ struct Standing {
 
 fn plan(c: [f64; 3]) -> P2 {
     [c[0], c[1]]
-}
-
-fn sub(a: P2, b: P2) -> P2 {
-    [a[0] - b[0], a[1] - b[1]]
-}
-
-fn dot(a: P2, b: P2) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
 }
 
 /// The plan faces of a section: face k runs from corner k to corner k + 1.
