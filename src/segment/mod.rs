@@ -334,8 +334,9 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     let girder_low = high.min(0.5 * clearance);
 
     // Piers.
-    let seed_ok: Vec<bool> = (0..n).map(|i| cand[i] && in_f[g.cell_of[i] as usize]).collect();
-    let seeds = pier::seeds(&g, &xyz, &h, &seed_ok, SEED_BAND.map(|f| f * clearance), opts.slice, SEED_CELL);
+    let under_girder: Vec<bool> = (0..n).map(|i| in_f[g.cell_of[i] as usize]).collect();
+    let seeds =
+        pier::seeds(&g, &xyz, &h, &cand, &under_girder, SEED_BAND.map(|f| f * clearance), opts.slice, SEED_CELL);
     let mut taken = vec![false; n];
     let mut tracked = Vec::new();
     for s in &seeds {

@@ -90,13 +90,23 @@ pub struct TrackedPier {
 
 /// Seed clusters: plan-connected cells (of `cell` metres, at least three points each) holding points of
 /// the band `[lo, hi]` of height above ground, whose points cover most of the band's height (a pier spans
-/// it; junk in the air does not). The cells are finer than the main grid so that two piers a metre apart
-/// stay apart even when mixed pixels hang between them.
+/// it; junk in the air does not), and of which at least [`MIN_SEED_POINTS`] are `anchored` (under the
+/// girder's footprint). The cells are finer than the main grid so that two piers a metre apart stay apart
+/// even when mixed pixels hang between them.
+///
+/// Why clusters are anchored rather than cut at the footprint: the footprint holds the cells where the
+/// girder was seen from below or above, and over an end pier the girder's end is seen from neither (the
+/// pier hides the soffit, the embankment or the parapet the deck top). On foreign p1 the footprint stopped
+/// 1.2 m short of an end pier's outer face, and seeds cut there left the pier 0.55–0.9 m short of that face
+/// in segmentation. A cluster that stands under the girder is kept whole; one that never reaches under it
+/// (a tree, a lamp post beside the bridge) is no pier.
+#[allow(clippy::too_many_arguments)] // the grid, per-point inputs and the band: one call site, all distinct
 pub fn seeds(
     grid: &Grid,
     xyz: &[[f64; 3]],
     h: &[f64],
     candidate: &[bool],
+    anchored: &[bool],
     [lo, hi]: [f64; 2],
     slice: f64,
     cell: f64,
@@ -142,7 +152,9 @@ pub fn seeds(
             for &i in m {
                 occupied[(((h[i as usize] - lo) / slice) as usize).min(bins - 1)] = true;
             }
-            m.len() >= MIN_SEED_POINTS && occupied.iter().filter(|&&b| b).count() as f64 >= 0.6 * bins as f64
+            m.len() >= MIN_SEED_POINTS
+                && occupied.iter().filter(|&&b| b).count() as f64 >= 0.6 * bins as f64
+                && m.iter().filter(|&&i| anchored[i as usize]).count() >= MIN_SEED_POINTS
         })
         .map(|mut m| {
             m.sort_unstable();

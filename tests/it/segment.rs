@@ -238,5 +238,53 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
         eprintln!("{name:<10} → {best:<10} precision {:6.2} %  recall {:6.2} %", 100.0 * precision, 100.0 * recall);
         assert!(precision >= 0.97 && recall >= 0.75, "{name}: precision {precision:.4} recall {recall:.4}");
     }
+    // Each pier's reach along the girder (its thickness; these are walls across the bridge) against the
+    // truth's faces. An end pier's outer half stands beyond the girder's footprint (the deck end over it is
+    // seen from nowhere), and seeds cut at the footprint left pier_5 and pier_6 0.55 and 0.9 m short of
+    // their outer faces. The hand clouds cannot judge this: they keep the bushes beside the piers.
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("JSON");
+    let num = |v: &serde_json::Value| v.as_f64().expect("a number");
+    let f = &truth["frame"];
+    let (o, d) = ([num(&f["X0"]), num(&f["Y0"])], [num(&f["axis_direction_xy"][0]), num(&f["axis_direction_xy"][1])]);
+    let along = |w: [f64; 3]| (w[0] - o[0]) * d[0] + (w[1] - o[1]) * d[1];
+    for p in seg.report.piers.iter() {
+        let code = segment::code::pier(p.index);
+        let mut u: Vec<f64> =
+            (0..cloud.len()).filter(|&i| seg.labels[i] == code).map(|i| along(cloud.world(i))).collect();
+        u.sort_by(f64::total_cmp);
+        // A face seen at grazing incidence holds few points: the third from either end, not a percentile;
+        // within the tracking margin (0.15 m) of the face, where the defect fell 0.55–0.9 m short.
+        let mine = [u[2], u[u.len() - 3]];
+        let t = truth["piers"]
+            .as_array()
+            .expect("piers")
+            .iter()
+            .min_by(|a, b| {
+                let gap = |t: &serde_json::Value| {
+                    (num(&t["centre_xy"][0]) - p.centre[0]).hypot(num(&t["centre_xy"][1]) - p.centre[1])
+                };
+                gap(a).total_cmp(&gap(b))
+            })
+            .expect("a truth pier");
+        let (c, half) = (num(&t["local_uv"][0]), num(&t["thickness_along_axis"]) / 2.0);
+        eprintln!(
+            "pier_{} ({}): {:.3}..{:.3} m along the axis, truth faces {:.3}..{:.3}",
+            p.index,
+            t["name"],
+            mine[0],
+            mine[1],
+            c - half,
+            c + half
+        );
+        assert!(
+            (mine[0] - (c - half)).abs() <= 0.15 && (mine[1] - (c + half)).abs() <= 0.15,
+            "pier_{} ({}): {mine:?} m along the axis, truth faces at {:.3} and {:.3} m",
+            p.index,
+            t["name"],
+            c - half,
+            c + half
+        );
+    }
     eprintln!("p1 scored in {:.1} s", t.elapsed().as_secs_f64());
 }
