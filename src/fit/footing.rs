@@ -57,6 +57,7 @@ impl Fitter for FootingFitter<'_> {
                 }),
             }
         }
+        drop_off_drum(&mut circles, &mut dropped, self.cfg.cylinder_tolerance);
         if circles.is_empty() {
             return Err(format!("no circle could be fitted in any of {n} slices"));
         }
@@ -68,7 +69,7 @@ impl Fitter for FootingFitter<'_> {
             warnings.push(format!("radius varies by {:.1} mm over the height", (rmax - rmin) * 1000.0));
         }
         if !dropped.is_empty() {
-            warnings.push(format!("{} slices without a circle", dropped.len()));
+            warnings.push(format!("{} slices dropped (no circle, or one off the drum)", dropped.len()));
         }
         let used: u64 = circles.iter().map(|c| c.points).sum();
         let ss: f64 = circles.iter().map(|c| c.residual_rms.powi(2) * c.points as f64).sum();
@@ -93,6 +94,38 @@ impl Fitter for FootingFitter<'_> {
             },
         }])
     }
+}
+
+/// Slice circles far off the drum the others agree on are no part of it, and are dropped with a reason.
+///
+/// A slice holding only a short arc of the mantle (a sparse scan's top slice where the footing meets the
+/// ground, or clutter against it) admits a circle of any radius through that arc: on foreign p4 from the
+/// raw stations, the top slice's circle came out at r = 10.9 km beside six at 5.436 m, and its sliver
+/// facets stopped the model. A slice is off the drum when its circle lies farther from the median circle
+/// (radius difference plus centre distance) than both ten cylinder tolerances and five robust sigmas of
+/// that distance over the slices: a drum's slices agree to millimetres, a wrong arc misses by metres.
+fn drop_off_drum(circles: &mut Vec<Circle>, dropped: &mut Vec<DroppedSlice>, cylinder_tolerance: f64) {
+    if circles.len() < 3 {
+        return;
+    }
+    let med = |f: &dyn Fn(&Circle) -> f64| robust::median(&mut circles.iter().map(f).collect::<Vec<_>>());
+    let (r, cx, cy) = (med(&|c| c.radius), med(&|c| c.centre[0]), med(&|c| c.centre[1]));
+    let off: Vec<f64> =
+        circles.iter().map(|c| (c.radius - r).abs() + (c.centre[0] - cx).hypot(c.centre[1] - cy)).collect();
+    let limit = (10.0 * cylinder_tolerance).max(5.0 * robust::mad_sigma(&off));
+    let mut k = 0;
+    circles.retain(|c| {
+        let d = off[k];
+        k += 1;
+        if d <= limit {
+            return true;
+        }
+        dropped.push(DroppedSlice {
+            station: c.z,
+            reason: format!("circle r {:.3} m lies {d:.3} m off the drum's median circle (r {r:.3} m)", c.radius),
+        });
+        false
+    });
 }
 
 /// Height range of the points on or inside the cylinder of the median circle (its mantle and top face),
@@ -136,4 +169,33 @@ pub(super) fn densest_height(z: &mut [f64], window: f64) -> Option<f64> {
         }
     }
     (best >= MIN_POINTS).then(|| z[at + best / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(z: f64, radius: f64, dx: f64) -> Circle {
+        Circle { z, centre: [500_000.0 + dx, 6_600_000.0], radius, residual_rms: 0.001, points: 100 }
+    }
+
+    #[test]
+    fn a_slice_circle_through_a_short_arc_is_dropped_and_the_drum_kept() {
+        // Foreign p4 from the raw stations: six slices on the drum, the top one a 10.9 km circle.
+        let mut c: Vec<Circle> =
+            (0..6).map(|k| circle(k as f64 * 0.5, 5.436 + 0.001 * (k % 3) as f64, 0.002)).collect();
+        c.push(circle(3.0, 10_924.0, 10_900.0));
+        let mut dropped = Vec::new();
+        drop_off_drum(&mut c, &mut dropped, 0.01);
+        assert_eq!(c.len(), 6);
+        assert_eq!(dropped.len(), 1);
+        assert_eq!(dropped[0].station, 3.0);
+        assert!(dropped[0].reason.contains("off the drum"), "{}", dropped[0].reason);
+        // A drum whose slices scatter by millimetres, or one bulging by 5 cm over a slice, keeps them all.
+        let mut c: Vec<Circle> =
+            (0..8).map(|k| circle(k as f64 * 0.5, 5.0 + 0.003 * ((k * 7) % 5) as f64, 0.0)).collect();
+        c[3].radius += 0.05;
+        drop_off_drum(&mut c, &mut dropped, 0.01);
+        assert_eq!((c.len(), dropped.len()), (8, 1));
+    }
 }
