@@ -247,14 +247,17 @@ pub fn track(xyz: &[[f64; 3]], seed: &[u32], pool: &[u32], taken: &[bool], slice
     let z_of = |i: u32| xyz[i as usize][2];
     let lo_idx = pool.partition_point(|&i| z_of(i) < zlo);
     let hi_idx = pool.partition_point(|&i| z_of(i) <= zhi);
-    let mut points: Vec<u32> =
-        pool[lo_idx..hi_idx].iter().copied().filter(|&i| seed_hull.outside(xy(i)) <= margin).collect();
-    let seed_count = points.len().max(1) as f64;
+    let seed_count = pool[lo_idx..hi_idx].iter().filter(|&&i| seed_hull.outside(xy(i)) <= margin).count().max(1) as f64;
     let per_slice = seed_count * slice / (zhi - zlo).max(slice);
     let min_count = (0.05 * per_slice).max(3.0) as usize;
-    // Upwards: the outline may grow by the whole margin per slice (flare towards the girder).
+    // Upwards from the seed band's bottom: the outline may grow by the whole margin per slice (flare towards
+    // the girder). The band is followed slice by slice too, not taken against the seed's outline at once:
+    // the band is a height above the ground, so over sloping ground it spans metres of height, and a wall
+    // flaring within it leaves the seed outline (foreign p1's mid walls: the end faces 0.1–1.1 m outside
+    // it over their top 3 m, those points left as noise). Within the band a thin slice never ends the pier.
+    let mut points = Vec::new();
     let mut hull = seed_hull.clone();
-    let mut k = hi_idx;
+    let mut k = lo_idx;
     let mut misses = 0;
     while k < pool.len() && misses < 2 {
         let z0 = z_of(pool[k]);
@@ -263,7 +266,7 @@ pub fn track(xyz: &[[f64; 3]], seed: &[u32], pool: &[u32], taken: &[bool], slice
         if got.len() >= min_count {
             hull = Hull::of(got.iter().map(|&i| xy(i)).chain(hull.0.iter().copied()));
             misses = 0;
-        } else {
+        } else if end > hi_idx {
             misses += 1;
         }
         points.extend(got);

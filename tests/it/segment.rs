@@ -238,24 +238,21 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
         eprintln!("{name:<10} → {best:<10} precision {:6.2} %  recall {:6.2} %", 100.0 * precision, 100.0 * recall);
         assert!(precision >= 0.97 && recall >= 0.75, "{name}: precision {precision:.4} recall {recall:.4}");
     }
-    // Each pier's reach along the girder (its thickness; these are walls across the bridge) against the
-    // truth's faces. An end pier's outer half stands beyond the girder's footprint (the deck end over it is
-    // seen from nowhere), and seeds cut at the footprint left pier_5 and pier_6 0.55 and 0.9 m short of
-    // their outer faces. The hand clouds cannot judge this: they keep the bushes beside the piers.
+    // Each pier's reach against the truth's faces, both ways:
+    // - along the girder (its thickness; these are walls across the bridge). An end pier's outer half stands
+    //   beyond the girder's footprint (the deck end over it is seen from nowhere), and seeds cut at the
+    //   footprint left pier_5 and pier_6 0.55 and 0.9 m short of their outer faces;
+    // - across it (its width, the flared walls' widest at the top): the walls flare within the seed band,
+    //   and taking the band against the seed's outline left their end faces 0.1–1.1 m out as noise (wall
+    //   widths 10.6 m for 11.8 m).
+    // A face seen at grazing incidence holds few points, so the third point from either end counts, not a
+    // percentile; within the tracking margin (0.15 m). The hand clouds cannot judge this: they keep the
+    // bushes beside the piers.
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("JSON");
     let num = |v: &serde_json::Value| v.as_f64().expect("a number");
-    let f = &truth["frame"];
-    let (o, d) = ([num(&f["X0"]), num(&f["Y0"])], [num(&f["axis_direction_xy"][0]), num(&f["axis_direction_xy"][1])]);
-    let along = |w: [f64; 3]| (w[0] - o[0]) * d[0] + (w[1] - o[1]) * d[1];
+    let (x0, y0) = (num(&truth["frame"]["X0"]), num(&truth["frame"]["Y0"]));
     for p in seg.report.piers.iter() {
-        let code = segment::code::pier(p.index);
-        let mut u: Vec<f64> =
-            (0..cloud.len()).filter(|&i| seg.labels[i] == code).map(|i| along(cloud.world(i))).collect();
-        u.sort_by(f64::total_cmp);
-        // A face seen at grazing incidence holds few points: the third from either end, not a percentile;
-        // within the tracking margin (0.15 m) of the face, where the defect fell 0.55–0.9 m short.
-        let mine = [u[2], u[u.len() - 3]];
         let t = truth["piers"]
             .as_array()
             .expect("piers")
@@ -267,24 +264,34 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
                 gap(a).total_cmp(&gap(b))
             })
             .expect("a truth pier");
-        let (c, half) = (num(&t["local_uv"][0]), num(&t["thickness_along_axis"]) / 2.0);
-        eprintln!(
-            "pier_{} ({}): {:.3}..{:.3} m along the axis, truth faces {:.3}..{:.3}",
-            p.index,
-            t["name"],
-            mine[0],
-            mine[1],
-            c - half,
-            c + half
-        );
-        assert!(
-            (mine[0] - (c - half)).abs() <= 0.15 && (mine[1] - (c + half)).abs() <= 0.15,
-            "pier_{} ({}): {mine:?} m along the axis, truth faces at {:.3} and {:.3} m",
-            p.index,
-            t["name"],
-            c - half,
-            c + half
-        );
+        let code = segment::code::pier(p.index);
+        let extent = |d: [f64; 2], centre: f64| {
+            let mut u: Vec<f64> = (0..cloud.len())
+                .filter(|&i| seg.labels[i] == code)
+                .map(|i| {
+                    let w = cloud.world(i);
+                    (w[0] - x0) * d[0] + (w[1] - y0) * d[1] - centre
+                })
+                .collect();
+            u.sort_by(f64::total_cmp);
+            [u[2], u[u.len() - 3]]
+        };
+        let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
+        let side = [num(&t["long_side_direction_xy"][0]), num(&t["long_side_direction_xy"][1])];
+        let c = [num(&t["centre_xy"][0]) - x0, num(&t["centre_xy"][1]) - y0];
+        let at = |d: [f64; 2]| c[0] * d[0] + c[1] * d[1];
+        let width = num(&t["width_bottom"]).max(num(&t["width_top"]));
+        for (what, d, size) in [("thickness", axis, num(&t["thickness_along_axis"])), ("width", side, width)] {
+            let e = extent(d, at(d));
+            eprintln!("pier_{} ({}) {what}: {:.3}..{:.3} m, truth ±{:.3}", p.index, t["name"], e[0], e[1], size / 2.0);
+            assert!(
+                (e[0] + size / 2.0).abs() <= 0.15 && (e[1] - size / 2.0).abs() <= 0.15,
+                "pier_{} ({}) {what}: {e:?} m from its centre, truth faces at ±{:.3} m",
+                p.index,
+                t["name"],
+                size / 2.0
+            );
+        }
     }
     eprintln!("p1 scored in {:.1} s", t.elapsed().as_secs_f64());
 }
