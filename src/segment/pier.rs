@@ -96,9 +96,9 @@ pub struct TrackedPier {
 ///
 /// Why clusters are anchored rather than cut at the footprint: the footprint holds the cells where the
 /// girder was seen from below or above, and over an end pier the girder's end is seen from neither (the
-/// pier hides the soffit, the embankment or the parapet the deck top). On foreign p1 the footprint stopped
-/// 1.2 m short of an end pier's outer face, and seeds cut there left the pier 0.55–0.9 m short of that face
-/// in segmentation. A cluster that stands under the girder is kept whole; one that never reaches under it
+/// pier itself hides the soffit above it, and no station sees the deck top there). On foreign p1 the
+/// footprint stopped 1.2 m short of an end pier's outer face, and seeds cut there left the pier 0.55–0.9 m
+/// short of that face in segmentation. A cluster that stands under the girder is kept whole; one that never reaches under it
 /// (a tree, a lamp post beside the bridge) is no pier.
 #[allow(clippy::too_many_arguments)] // the grid, per-point inputs and the band: one call site, all distinct
 pub fn seeds(
