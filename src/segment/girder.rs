@@ -129,8 +129,15 @@ pub fn soffit_raster(
 /// Farthest a gap in the soffit raster is bridged across the axis, m.
 const ACROSS_REACH: f64 = 30.0;
 
-/// The soffit at cell `c` interpolated linearly between the nearest valid cells on both sides across the
-/// axis (one side's value if only one has data).
+/// The soffit at cell `c` from the nearest valid cells on both sides across the axis: the lower of the two
+/// (one side's value if only one has data).
+///
+/// Why the lower rather than a linear blend: a box section's bottom slab is its lowest face and the
+/// cantilevers' undersides stand higher, so a gap between the two (the web, where it stands over a pier
+/// and the cells round the pier are left out) blends to nearly the cantilever's height and cuts the web
+/// off the girder. On foreign p1 from the raw stations the girder's web over both end piers went to noise
+/// that way, and the fitted girder ended 0.34 and 0.6 m short. Where the sides agree (a flat or cross-
+/// falling bottom slab over a wall) the two differ by centimetres.
 fn fill_across(g: &Grid, s: &[f64], c: usize, across: [f64; 2]) -> Option<f64> {
     let (x, y) = (g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell);
     let side = |sign: f64| {
@@ -142,7 +149,7 @@ fn fill_across(g: &Grid, s: &[f64], c: usize, across: [f64; 2]) -> Option<f64> {
         })
     };
     match (side(1.0), side(-1.0)) {
-        (Some((t1, v1)), Some((t2, v2))) => Some((v1 * t2 + v2 * t1) / (t1 + t2)),
+        (Some((_, v1)), Some((_, v2))) => Some(v1.min(v2)),
         (Some((_, v)), None) | (None, Some((_, v))) => Some(v),
         (None, None) => None,
     }

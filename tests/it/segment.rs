@@ -293,5 +293,28 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
             );
         }
     }
+    // The girder's webs and bottom slab over the end piers: the soffit raster leaves the cells round a pier
+    // out and fills them across the axis; blended towards the cantilevers' undersides it cut the webs off
+    // the girder as noise. Counted within 1 m of each end, below the cantilever underside, against the
+    // hand cloud: 9 % and 15 % before, 28 % now (the rest is still lost as noise: issue 22).
+    let girder = asbuilt::cloud::io::read(&dir.join("segmented").join("girder.laz"), &Default::default())
+        .expect("hand girder cloud");
+    let slices = truth["girder"]["slices"].as_array().expect("girder slices");
+    let half_length = num(&truth["girder"]["length"]) / 2.0;
+    let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
+    for (end, slice) in [(-1.0, slices.first()), (1.0, slices.last())] {
+        let slice = slice.expect("a slice");
+        let underside = num(&slice["points"][1][2]).min(num(&slice["points"][7][2]));
+        let near_end =
+            |w: [f64; 3]| end * ((w[0] - x0) * axis[0] + (w[1] - y0) * axis[1]) > half_length - 1.0 && w[2] < underside;
+        let hand = (0..girder.len()).filter(|&i| near_end(girder.world(i))).count();
+        let mine =
+            (0..cloud.len()).filter(|&i| seg.labels[i] == segment::code::GIRDER && near_end(cloud.world(i))).count();
+        eprintln!("girder end {end:+}: {mine} web and soffit points within 1 m of the end, hand {hand}");
+        assert!(
+            hand > 100 && mine as f64 >= 0.25 * hand as f64,
+            "girder end {end:+}: {mine} of the hand cloud's {hand}"
+        );
+    }
     eprintln!("p1 scored in {:.1} s", t.elapsed().as_secs_f64());
 }
