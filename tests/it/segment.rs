@@ -252,6 +252,7 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).expect("truth.json")).expect("JSON");
     let num = |v: &serde_json::Value| v.as_f64().expect("a number");
     let (x0, y0) = (num(&truth["frame"]["X0"]), num(&truth["frame"]["Y0"]));
+    let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
     for p in seg.report.piers.iter() {
         let t = truth["piers"]
             .as_array()
@@ -276,7 +277,6 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
             u.sort_by(f64::total_cmp);
             [u[2], u[u.len() - 3]]
         };
-        let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
         let side = [num(&t["long_side_direction_xy"][0]), num(&t["long_side_direction_xy"][1])];
         let c = [num(&t["centre_xy"][0]) - x0, num(&t["centre_xy"][1]) - y0];
         let at = |d: [f64; 2]| c[0] * d[0] + c[1] * d[1];
@@ -301,7 +301,6 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
         .expect("hand girder cloud");
     let slices = truth["girder"]["slices"].as_array().expect("girder slices");
     let half_length = num(&truth["girder"]["length"]) / 2.0;
-    let axis = [num(&truth["frame"]["axis_direction_xy"][0]), num(&truth["frame"]["axis_direction_xy"][1])];
     for (end, slice) in [(-1.0, slices.first()), (1.0, slices.last())] {
         let slice = slice.expect("a slice");
         let underside = num(&slice["points"][1][2]).min(num(&slice["points"][7][2]));
