@@ -55,14 +55,49 @@ pub fn axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
     Some((o, d))
 }
 
+/// The footprint spanned across the axis: every cell between the leftmost and the rightmost footprint cell
+/// of its station (stations binned at the cell size) joins it.
+///
+/// Why: the girder is one section swept along the axis, so at any station it covers one interval across.
+/// Its cells are those where its high points were seen, and over an end pier little of it is: the pier
+/// hides the soffit above it from the ground stations, and none sees the deck top. What remains there is
+/// the cantilevers' edges, seen from the side, so the footprint ends in two prongs, open towards the
+/// deck end (the hole fill leaves such a gap alone: it reaches the border). On foreign p4 (a quarter of
+/// the reference density) both prongs ran 9 m beyond the interior cells at each end, and the end piers
+/// stood wholly outside the footprint: their seed clusters (350–510 points) were dropped as unanchored.
+pub fn span_across(g: &Grid, in_f: &[bool], (o, d): &([f64; 2], [f64; 2])) -> Vec<bool> {
+    let centre = |c: usize| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell];
+    let station_offset = |c: usize| {
+        let p = centre(c);
+        let (x, y) = (p[0] - o[0], p[1] - o[1]);
+        ((x * d[0] + y * d[1]) / g.cell, -x * d[1] + y * d[0])
+    };
+    let mut span: std::collections::BTreeMap<i64, (f64, f64)> = std::collections::BTreeMap::new();
+    for c in (0..g.cell_count()).filter(|&c| in_f[c]) {
+        let (s, t) = station_offset(c);
+        let e = span.entry(s.floor() as i64).or_insert((t, t));
+        *e = (e.0.min(t), e.1.max(t));
+    }
+    (0..g.cell_count())
+        .into_par_iter()
+        .map(|c| {
+            in_f[c] || {
+                let (s, t) = station_offset(c);
+                span.get(&(s.floor() as i64)).is_some_and(|&(lo, hi)| t >= lo && t <= hi)
+            }
+        })
+        .collect()
+}
+
 /// Thickness of the bottom layer of a cell whose mean height stands for the soffit there, m.
 const SOFFIT_LAYER: f64 = 0.1;
 
 /// Per footprint cell the girder's underside: the mean height of the bottom 10 cm of its high points
 /// (unbiased on a sloping soffit, unlike the minimum), cells at piers left out, dips (mixed pixels,
-/// stray returns) rejected against the 5×5 median. Gaps are filled across the axis — the girder is a
-/// section swept along it, so at one station the soffit is flat or cross-sloped, while along the axis it
-/// kinks over the piers (haunches), where an isotropic fill would lift it.
+/// stray returns) rejected against the 5×5 median. Gaps take the lowest of the nearest values across and
+/// along the axis ([`fill_gap`]) — the girder is a section swept along it, so at one station the soffit is
+/// flat or cross-sloped, while along the axis it kinks over the piers (haunches), where an interpolating
+/// fill would lift it.
 #[allow(clippy::too_many_arguments)]
 pub fn soffit_raster(
     g: &Grid,
@@ -112,11 +147,10 @@ pub fn soffit_raster(
         })
         .collect();
     if let Some((_, d)) = axis {
-        let across = [-d[1], d[0]];
         let filled: Vec<(usize, f64)> = (0..g.cell_count())
             .into_par_iter()
             .filter(|&c| in_f[c] && s[c].is_nan())
-            .filter_map(|c| fill_across(g, &s, c, across).map(|v| (c, v)))
+            .filter_map(|c| fill_gap(g, &s, c, *d).map(|v| (c, v)))
             .collect();
         for (c, v) in filled {
             s[c] = v;
@@ -126,33 +160,39 @@ pub fn soffit_raster(
     s
 }
 
-/// Farthest a gap in the soffit raster is bridged across the axis, m.
-const ACROSS_REACH: f64 = 30.0;
+/// Farthest a gap in the soffit raster is bridged, m.
+const GAP_REACH: f64 = 30.0;
 
-/// The soffit at cell `c` from the nearest valid cells on both sides across the axis: the lower of the two
-/// (one side's value if only one has data).
+/// The soffit at cell `c` from the nearest valid cells on both sides across the axis and on both sides
+/// along it: the lowest of those found.
 ///
-/// Why the lower rather than a linear blend: a box section's bottom slab is its lowest face and the
+/// Why the lowest rather than a blend: a box section's bottom slab is its lowest face and the
 /// cantilevers' undersides stand higher, so a gap between the two (the web, where it stands over a pier
 /// and the cells round the pier are left out) blends to nearly the cantilever's height and cuts the web
 /// off the girder. On foreign p1 from the raw stations the girder's web over both end piers went to noise
 /// that way, and the fitted girder ended 0.34 and 0.6 m short. Where the sides agree (a flat or cross-
 /// falling bottom slab over a wall) the two differ by centimetres.
-fn fill_across(g: &Grid, s: &[f64], c: usize, across: [f64; 2]) -> Option<f64> {
+///
+/// Why along the axis too: over an end pier the bottom slab is hidden at every cell across (the pier
+/// under it, the deck end beyond it), and the only sides across are the cantilevers' edges; the slab seen
+/// in the span beside the pier is the nearest evidence of its height. Along the axis the soffit kinks over
+/// the piers (haunches), but a nearest value, unlike an interpolation, never lifts it there: over a wall,
+/// the lowest neighbour is the slab beside it, at the haunch's foot.
+fn fill_gap(g: &Grid, s: &[f64], c: usize, along: [f64; 2]) -> Option<f64> {
     let (x, y) = (g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell);
-    let side = |sign: f64| {
-        let steps = (ACROSS_REACH / (0.5 * g.cell)) as usize;
+    let across = [-along[1], along[0]];
+    let side = |dir: [f64; 2], sign: f64| {
+        let steps = (GAP_REACH / (0.5 * g.cell)) as usize;
         (1..=steps).find_map(|k| {
             let t = k as f64 * 0.5 * g.cell;
-            let cell = g.cell_at(x + sign * t * across[0], y + sign * t * across[1])?;
-            (!s[cell].is_nan()).then(|| (t, s[cell]))
+            let cell = g.cell_at(x + sign * t * dir[0], y + sign * t * dir[1])?;
+            (!s[cell].is_nan()).then_some(s[cell])
         })
     };
-    match (side(1.0), side(-1.0)) {
-        (Some((_, v1)), Some((_, v2))) => Some(v1.min(v2)),
-        (Some((_, v)), None) | (None, Some((_, v))) => Some(v),
-        (None, None) => None,
-    }
+    [(across, 1.0), (across, -1.0), (along, 1.0), (along, -1.0)]
+        .into_iter()
+        .filter_map(|(dir, sign)| side(dir, sign))
+        .reduce(f64::min)
 }
 
 /// Cells (dilated by one) where deck furniture rises more than `lamp_height` over the deck.
@@ -174,4 +214,27 @@ pub fn tall_furniture(
         })
         .collect();
     (0..g.cell_count()).map(|c| tall[c] || grid::neighbours(c, g.nx, g.ny).any(|m| tall[m])).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deck 20 m long along x, 12 m wide, whose last 4 m at x > 16 were seen only along its two edges
+    /// (the prongs an end pier leaves): spanned across, the prongs' stations are whole, and nothing is added
+    /// beyond the deck's end or outside its edges.
+    #[test]
+    fn a_footprint_spans_between_its_edges_at_each_station() {
+        let xyz: Vec<[f64; 3]> =
+            (0..=40).flat_map(|i| (0..=24).map(move |j| [i as f64 * 0.5, j as f64 * 0.5, 0.0])).collect();
+        let g = Grid::new(&xyz, 0.5);
+        let centre = |c: usize| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell];
+        let deck = |p: [f64; 2]| p[0] < 18.0 && (1.0..11.0).contains(&p[1]);
+        let seen = |p: [f64; 2]| deck(p) && (p[0] < 16.0 || p[1] < 2.0 || p[1] > 10.0);
+        let in_f: Vec<bool> = (0..g.cell_count()).map(|c| seen(centre(c))).collect();
+        let spanned = span_across(&g, &in_f, &([0.0, 6.0], [1.0, 0.0]));
+        for (c, &s) in spanned.iter().enumerate() {
+            assert_eq!(s, deck(centre(c)), "cell at {:?}", centre(c));
+        }
+    }
 }

@@ -312,15 +312,15 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     }
     let high = 0.5 * crate::base::robust::median(&mut hs);
     let footprint = girder::footprint(&g, &h, &cand, high);
-    let Some(in_f) = footprint else {
+    let Some(seen) = footprint else {
         warnings.push("no girder footprint found".into());
         label_objects(&mut labels, &h, &cand, f64::INFINITY);
         return Ok(finish(cloud, labels, None, Vec::new(), Vec::new(), warnings, opts));
     };
-    let axis = girder::axis(&g, &in_f);
+    let axis = girder::axis(&g, &seen);
     // Typical clearance under the girder: a low quantile of the lowest high point per footprint cell.
     let mut lowest: Vec<f64> = (0..g.cell_count())
-        .filter(|&c| in_f[c])
+        .filter(|&c| seen[c])
         .map(|c| {
             g.points(c)
                 .iter()
@@ -332,6 +332,8 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         .collect();
     let clearance = crate::base::robust::quantile(&mut lowest, 0.25);
     let girder_low = high.min(0.5 * clearance);
+    // The clearance is measured where the girder was seen; from here on the girder spans its stations.
+    let in_f = axis.as_ref().map_or_else(|| seen.clone(), |a| girder::span_across(&g, &seen, a));
 
     // Piers.
     let under_girder: Vec<bool> = (0..n).map(|i| in_f[g.cell_of[i] as usize]).collect();
@@ -382,14 +384,17 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
     // only the underside (the deck top out of every station's sight there), and holds no deck top: left
     // in, its low value would spread through the opening and lower the deck of its neighbours, whose deck
     // points would then count as furniture (foreign p3: a 34 m deck seen from the ground, 60 k deck
-    // points taken for lamp posts).
+    // points taken for lamp posts). Only cells where the girder was seen hold a deck top, for the same
+    // reason: a cell the footprint only spans (between the cantilevers' edges over an end pier) saw the
+    // web or the end face at most, whose top edge is no deck.
     let top: Vec<f64> = g
         .per_cell(|pts| {
             pts.iter().filter(|&&i| girder_cand[i as usize]).map(|&i| xyz[i as usize][2]).fold(f64::NAN, f64::max)
         })
         .into_iter()
         .zip(&soffit)
-        .map(|(t, s)| if t - s > MIN_SLAB { t } else { f64::NAN })
+        .zip(&seen)
+        .map(|((t, s), &seen)| if seen && t - s > MIN_SLAB { t } else { f64::NAN })
         .collect();
     let deck = grid::opening(&top, g.nx, g.ny, 2);
     let lamp_cells = girder::tall_furniture(&g, &xyz, &girder_cand, &deck, opts.deck_clutter_height, LAMP_HEIGHT);

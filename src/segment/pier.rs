@@ -174,23 +174,58 @@ const MAX_INCIDENCE_DEG: f64 = 80.0;
 /// Joins seed clusters that are scan columns of one face. A wall seen at a grazing angle is sampled in
 /// columns farther apart than the seed cell, each its own cluster; the gap a face can show between its
 /// columns follows from the sampling, which each cluster measures for itself: the median spacing of its
-/// points (along a column) over cos [`MAX_INCIDENCE_DEG`]. Two clusters whose plan distance is below the
-/// larger of their two gaps are one element. Distinct piers stand further apart than that: their gap is
-/// empty at every height, while a face's columns are a fraction of the sampling apart. The link is
-/// measured, so a denser scan joins over shorter gaps and a sparse one over longer.
+/// points (along a column) over cos [`MAX_INCIDENCE_DEG`]. Two seed-sized clusters are one element when
+/// the larger of their two gaps bridges them, directly or through a chain of clusters (of any size) that
+/// lie within their joint plan outline, each step of the chain shorter than that gap. Distinct piers stand
+/// further apart than that: their gap is empty at every height, while a face's columns are a fraction of
+/// the sampling apart. The link is measured, so a denser scan joins over shorter gaps and a sparse one
+/// over longer.
+///
+/// Why chains: at a quarter of the reference density (foreign p4) a wall's two narrow end faces, seen
+/// square on, are the only seed-sized clusters, and each long face between them returns columns of 3–13
+/// points half a metre apart: one wall came out as two piers 8 m apart. Why within the pair's outline,
+/// and stepped at the pair's gap: a small cluster measures its spacing from a handful of points spread
+/// over the band's height (links up to 7 m on p4), so it sets no gap of its own, and a chain free to
+/// wander would join twin walls through any strays between them.
 fn join_fragments(xyz: &[[f64; 3]], members: Vec<Vec<u32>>) -> Vec<Vec<u32>> {
     if members.len() < 2 {
         return members;
     }
-    let cos_max = MAX_INCIDENCE_DEG.to_radians().cos();
-    let flat = |i: u32| [xyz[i as usize][0], xyz[i as usize][1], 0.0];
-    let mut link = Vec::with_capacity(members.len());
-    let mut boxes = Vec::with_capacity(members.len());
-    let mut plans = Vec::with_capacity(members.len());
-    for m in &members {
+    let frags: Vec<Fragment> = members.iter().map(|m| Fragment::of(xyz, m)).collect();
+    let big: Vec<usize> = (0..members.len()).filter(|&a| members[a].len() >= MIN_SEED_POINTS).collect();
+    let mut sets = crate::base::sets::Sets::new(members.len());
+    for (n, &a) in big.iter().enumerate() {
+        for &b in &big[n + 1..] {
+            let d = frags[a].link.max(frags[b].link);
+            if d > 0.0 && sets.root(a as u32) != sets.root(b as u32) && chained(&frags, a, b, d) {
+                sets.join(a as u32, b as u32);
+            }
+        }
+    }
+    let mut joined: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    for (k, m) in members.into_iter().enumerate() {
+        joined.entry(sets.root(k as u32)).or_default().extend(m);
+    }
+    joined.into_values().collect()
+}
+
+/// What [`join_fragments`] needs of one seed cluster.
+struct Fragment {
+    /// Plan points (z = 0).
+    plan: Vec<[f64; 3]>,
+    /// Widest gap between scan columns of the face it samples, m (0 when unmeasurable).
+    link: f64,
+    /// Plan bounding box.
+    lo: P2,
+    hi: P2,
+    /// Plan k-d tree.
+    index: Option<crate::prep::knn::Index>,
+}
+
+impl Fragment {
+    fn of(xyz: &[[f64; 3]], m: &[u32]) -> Fragment {
         let pts: Vec<[f64; 3]> = m.iter().map(|&i| xyz[i as usize]).collect();
-        let centre = crate::prep::knn::box_centre(&pts);
-        let spacing = crate::prep::knn::Index::new(&pts, centre).and_then(|ix| {
+        let spacing = crate::prep::knn::Index::new(&pts, crate::prep::knn::box_centre(&pts)).and_then(|ix| {
             let mut d: Vec<f64> = pts
                 .iter()
                 .map(|&p| {
@@ -201,37 +236,57 @@ fn join_fragments(xyz: &[[f64; 3]], members: Vec<Vec<u32>>) -> Vec<Vec<u32>> {
                 .collect();
             (!d.is_empty()).then(|| crate::base::robust::median(&mut d))
         });
-        link.push(spacing.map_or(0.0, |s| s / cos_max));
-        let (lo, hi) = m.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), &i| {
-            let p = xyz[i as usize];
+        let plan: Vec<[f64; 3]> = pts.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let (lo, hi) = plan.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
             ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
         });
-        boxes.push((lo, hi));
-        let plan: Vec<[f64; 3]> = m.iter().map(|&i| flat(i)).collect();
-        plans.push(crate::prep::knn::Index::new(&plan, crate::prep::knn::box_centre(&plan)));
+        let index = crate::prep::knn::Index::new(&plan, crate::prep::knn::box_centre(&plan));
+        let link = spacing.map_or(0.0, |s| s / MAX_INCIDENCE_DEG.to_radians().cos());
+        Fragment { plan, link, lo, hi, index }
     }
-    // Clusters too small to be kept as seeds (stray returns, mixed pixels between two piers) bridge nothing.
-    let big: Vec<bool> = members.iter().map(|m| m.len() >= MIN_SEED_POINTS).collect();
-    let mut sets = crate::base::sets::Sets::new(members.len());
-    for a in (0..members.len()).filter(|&a| big[a]) {
-        for b in (a + 1..members.len()).filter(|&b| big[b]) {
-            let d = link[a].max(link[b]);
-            let ((la, ha), (lb, hb)) = (boxes[a], boxes[b]);
-            if d <= 0.0 || la[0] > hb[0] + d || lb[0] > ha[0] + d || la[1] > hb[1] + d || lb[1] > ha[1] + d {
-                continue;
-            }
-            let Some(ix) = &plans[a] else { continue };
-            let near = members[b].iter().any(|&i| (ix.nearest(flat(i)).1 as f64) < d * d);
-            if near {
-                sets.join(a as u32, b as u32);
-            }
+
+    /// Some point of `other` lies within `d` of this fragment in plan.
+    fn near(&self, other: &Fragment, d: f64) -> bool {
+        let apart = self.lo[0] > other.hi[0] + d
+            || other.lo[0] > self.hi[0] + d
+            || self.lo[1] > other.hi[1] + d
+            || other.lo[1] > self.hi[1] + d;
+        if apart {
+            return false;
         }
+        let (ix, pts) =
+            if self.plan.len() >= other.plan.len() { (&self.index, &other.plan) } else { (&other.index, &self.plan) };
+        ix.as_ref().is_some_and(|ix| pts.iter().any(|&p| (ix.nearest(p).1 as f64) < d * d))
     }
-    let mut joined: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
-    for (k, m) in members.into_iter().enumerate() {
-        joined.entry(sets.root(k as u32)).or_default().extend(m);
+}
+
+/// Fragments `a` and `b` are linked by steps shorter than `d` through fragments lying within `d / 2` of
+/// their joint plan outline (the direct step included).
+fn chained(frags: &[Fragment], a: usize, b: usize, d: f64) -> bool {
+    if frags[a].near(&frags[b], d) {
+        return true;
     }
-    joined.into_values().collect()
+    let outline = Hull::of(frags[a].plan.iter().chain(&frags[b].plan).map(|p| [p[0], p[1]]));
+    let (lo, hi) = outline.bbox();
+    let inside = |k: usize| {
+        let f = &frags[k];
+        f.lo[0] >= lo[0] - d
+            && f.hi[0] <= hi[0] + d
+            && f.lo[1] >= lo[1] - d
+            && f.hi[1] <= hi[1] + d
+            && f.plan.iter().all(|p| outline.outside([p[0], p[1]]) <= 0.5 * d)
+    };
+    let mut open: Vec<usize> = (0..frags.len()).filter(|&k| k != a && (k == b || inside(k))).collect();
+    let mut front = vec![a];
+    while let Some(k) = front.pop() {
+        let (reached, rest): (Vec<usize>, Vec<usize>) = open.into_iter().partition(|&j| frags[k].near(&frags[j], d));
+        if reached.contains(&b) {
+            return true;
+        }
+        front.extend(reached);
+        open = rest;
+    }
+    false
 }
 
 /// Follows one pier from its seed through slices of height `slice`, taking points of `pool` (not yet
@@ -300,6 +355,51 @@ pub fn track(xyz: &[[f64; 3]], seed: &[u32], pool: &[u32], taken: &[bool], slice
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Plan points of a wall face or end in the seed band (heights 5–9 m), as one seed cluster.
+    fn column(xyz: &mut Vec<[f64; 3]>, plan: &[[f64; 2]], heights: &[f64]) -> Vec<u32> {
+        let first = xyz.len() as u32;
+        for p in plan {
+            for &z in heights {
+                xyz.push([p[0], p[1], z]);
+            }
+        }
+        (first..xyz.len() as u32).collect()
+    }
+
+    /// Two twin walls 3 m apart across x, each 1.9 m thick and 8 m wide: their ends (seen square on, 0.1 m
+    /// spacing) are the seed-sized clusters, and their long faces return columns of five points every
+    /// 0.5 m, too few points to measure a gap of their own. Each wall's ends join through its faces; the
+    /// walls stay apart although a stray three-point cluster hangs in the gap between them.
+    #[test]
+    fn wall_ends_join_through_face_columns_and_twin_walls_stay_apart() {
+        let mut xyz = Vec::new();
+        let dense: Vec<f64> = (0..=40).map(|k| 5.0 + 0.1 * k as f64).collect();
+        let sparse = [5.0, 5.8, 6.6, 7.4, 8.2];
+        let mut members = Vec::new();
+        let mut ends = Vec::new();
+        for (u0, u1) in [(-3.4, -1.5), (1.5, 3.4)] {
+            let mut wall = Vec::new();
+            for v in [-4.0, 4.0] {
+                let plan: Vec<[f64; 2]> = (0..=19).map(|k| [u0 + (u1 - u0) * k as f64 / 19.0, v]).collect();
+                wall.push(members.len());
+                members.push(column(&mut xyz, &plan, &dense));
+            }
+            for u in [u0, u1] {
+                for k in 0..16 {
+                    members.push(column(&mut xyz, &[[u, -3.75 + 0.5 * k as f64]], &sparse));
+                }
+            }
+            ends.push(wall);
+        }
+        members.push(column(&mut xyz, &[[0.0, 0.0], [0.05, 0.1], [0.1, 0.0]], &[7.0]));
+        let first: Vec<u32> = members.iter().map(|m| m[0]).collect();
+        let joined = join_fragments(&xyz, members);
+        let set_of = |k: usize| joined.iter().position(|m| m.contains(&first[k])).expect("every point kept");
+        assert_eq!(set_of(ends[0][0]), set_of(ends[0][1]), "the first wall's ends join");
+        assert_eq!(set_of(ends[1][0]), set_of(ends[1][1]), "the second wall's ends join");
+        assert_ne!(set_of(ends[0][0]), set_of(ends[1][0]), "the twin walls stay apart");
+    }
 
     #[test]
     fn hull_and_distance() {
