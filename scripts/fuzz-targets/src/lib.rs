@@ -34,7 +34,7 @@ pub fn run(target: &str, data: &[u8]) {
         "las" => cloud("las"),
         "laz" => cloud("laz"),
         "e57" => cloud("e57"),
-        "ifc" => through_file("ifc", data, asbuilt::export::ifc_read::read),
+        "ifc" => through_file("ifc", data, asbuilt::ifc::read::read),
         "elements" => through_file("json", data, asbuilt::element::ElementSet::read),
         "config" => {
             if let Ok(text) = std::str::from_utf8(data) {
