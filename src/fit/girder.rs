@@ -319,10 +319,62 @@ fn tiling_slabs(sec: &[[f64; 3]], s0: f64, length: f64, n: usize) -> Vec<(f64, V
     out
 }
 
-/// The girder's real ends along the axis: the first and last 0.1 m station bin holding at least a tenth
-/// of the median bin's points, so stray points beyond the ends do not stretch it.
+/// The dense part of the girder along the axis: the first and last 0.1 m station bin holding at least a
+/// tenth of the median bin's points ([`robust::dense_extent`]), so stray points beyond the ends do not
+/// stretch it. The slices are laid out over it; [`girder_ends`] then finds where the girder ends.
 fn station_range(sec: &[[f64; 3]]) -> Option<(f64, f64)> {
     robust::dense_extent(sec.iter().map(|p| p[0]).collect(), 1_000_000)
+}
+
+/// The girder's ends: each end of its dense part `range` carried outward while the next 0.1 m holds at
+/// least a tenth of the median bin of the [`END_WINDOW`] inside the end (and [`END_MIN_POINTS`]), to the
+/// outermost point of the last such bin. The end sections are placed there.
+///
+/// Why: the stations see a girder's ends obliquely and few of them see them at all, so its last metres
+/// hold a fraction of the points per metre of its middle, where the deck top and soffit are seen square
+/// on. Measured against the whole girder, the end is lost: on foreign p2 from the raw stations the last
+/// half metre held 1/6 to 1/17 of the median bin, and the fitted girder ended 0.39 m short of its end face.
+/// Measured against the metres just inside it, the end is where the points stop. Why not slice over the
+/// carried range too: the slices would shift with it, and on the hand-segmented p2 girder a shift of 13 mm
+/// of the slice grid moved its largest truth error from 83 to 427 mm (a slice's fit, not the end).
+fn girder_ends(sec: &[[f64; 3]], (a, b): (f64, f64)) -> (f64, f64) {
+    let mut s: Vec<f64> = sec.iter().map(|p| p[0]).collect();
+    s.sort_by(f64::total_cmp);
+    (carry_end(&s, a, false), carry_end(&s, b, true))
+}
+
+/// Length inside a girder end whose density the points beyond it are held to, m.
+const END_WINDOW: f64 = 3.0;
+/// Fewest points of a 0.1 m bin that carries a girder end outward.
+const END_MIN_POINTS: usize = 3;
+
+/// [`girder_ends`]' outward step for one end: `s` sorted, `end` a station in it, `up` for the high end.
+fn carry_end(s: &[f64], mut end: f64, up: bool) -> f64 {
+    const BIN: f64 = 0.1;
+    let sign = if up { 1.0 } else { -1.0 };
+    // Points with station in (x, x + BIN] for the high end, [x - BIN, x) for the low one: indices lo..hi.
+    let beyond = |x: f64| {
+        if up {
+            (s.partition_point(|&v| v <= x), s.partition_point(|&v| v <= x + BIN))
+        } else {
+            (s.partition_point(|&v| v < x - BIN), s.partition_point(|&v| v < x))
+        }
+    };
+    let bins = (END_WINDOW / BIN).round() as usize;
+    let mut inside: Vec<f64> = (1..=bins)
+        .map(|k| {
+            let (lo, hi) = beyond(end - sign * k as f64 * BIN);
+            (hi - lo) as f64
+        })
+        .collect();
+    let need = (0.1 * robust::median(&mut inside)).max(END_MIN_POINTS as f64);
+    loop {
+        let (lo, hi) = beyond(end);
+        if ((hi - lo) as f64) < need {
+            return end;
+        }
+        end = if up { s[hi - 1] } else { s[lo] };
+    }
 }
 
 /// Fits every slice, tracked outward from the middle; the envelope guess starts the first slice.
@@ -640,7 +692,7 @@ fn quality(
 /// The girder's fitted sections along its axis, and what they came from.
 struct Sectioned {
     axis: Centreline,
-    /// The girder's extent along the axis.
+    /// The girder's ends along the axis ([`girder_ends`]).
     range: (f64, f64),
     raw: Vec<(f64, Vec<P2>)>,
     fits: Vec<Option<SliceFit>>,
@@ -692,7 +744,7 @@ fn sectioned(pts: &Points, frame: AxisFrame, cfg: &GirderFit) -> std::result::Re
     if secs.len() < 2 {
         return Err(format!("no girder cross-section could be fitted in {} slices", raw.len()));
     }
-    Ok(Sectioned { axis, range, raw, fits, secs, dropped, half })
+    Ok(Sectioned { axis, range: girder_ends(&sec, range), raw, fits, secs, dropped, half })
 }
 
 /// Fewest slices along a girder: a sparse scan is fitted with fewer, longer-spaced slices, but no fewer.
@@ -844,6 +896,28 @@ fn segment_def(
 mod tests {
     use super::super::section::lerp_line;
     use super::*;
+
+    /// A girder 50 m long whose points per 0.1 m fall from 200 in its middle to 60 over 45–48 m and to 15
+    /// over its last 2 m (the ends seen obliquely), with strays beyond its end: the range reaches the end,
+    /// though the last 2 m hold less than a tenth of the median bin, and the strays do not stretch it.
+    #[test]
+    fn the_girder_range_reaches_an_end_seen_at_a_fraction_of_the_density() {
+        let mut sec = Vec::new();
+        for bin in 0..500 {
+            let per = match bin {
+                0..450 => 200,
+                450..480 => 60,
+                _ => 15,
+            };
+            for k in 0..per {
+                sec.push([(bin as f64 + (k as f64 + 0.5) / per as f64) * 0.1, 0.0, 0.0]);
+            }
+        }
+        sec.extend((1..=5).map(|k| [50.0 + 0.3 * k as f64, 0.0, 0.0]));
+        let (a, b) = girder_ends(&sec, station_range(&sec).expect("a range"));
+        assert!(a.abs() < 0.01, "start {a}");
+        assert!((b - 50.0).abs() < 0.01, "end {b}");
+    }
 
     #[test]
     fn lines_interpolate_in_normal_form() {
