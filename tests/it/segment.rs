@@ -175,31 +175,22 @@ fn key(c: &PointCloud, i: usize) -> [i64; 3] {
     c.world(i).map(|v| (v * 1e4).round() as i64)
 }
 
-/// p1 of the foreign scans (an independent simulator: twin flared mid walls on a cylindrical footing, end
-/// piers in bushes, full-dome stations merged and cropped): segmentation finds the six piers and the
-/// footing, and each is scored against the surveyor's hand segmentation, matched point by point. The hand
-/// clouds keep the vegetation touching a pier or the footing (up to 11 % of a pier's points), which
-/// segmentation separates on purpose, so recall is held to what the structure alone gives; precision is
-/// not diluted that way and is held to 97 %. Measured: piers precision ≥ 99.4 %, recall 79–96 %,
-/// foundation 97.4 / 82.1 % (girder, by scripts/score_segment.py: 100.0 / 99.6 %).
-#[test]
-fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
-    let Some(dir) = foreign("p1") else { return };
-    let t = std::time::Instant::now();
-    let cloud = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
-    let seg = segment::segment(&cloud, &SegmentOptions::default()).expect("segments");
-    assert_eq!(
-        seg.report.piers.len(),
-        6,
-        "piers found: {:?}",
-        seg.report.piers.iter().map(|p| p.points).collect::<Vec<_>>()
-    );
-    assert_eq!(seg.report.footings.len(), 1, "footings found");
+/// The hand clouds of a foreign case's piers and footing.
+const HAND_PIERS_AND_FOOTING: [&str; 7] = ["pier_1", "pier_2", "pier_3", "pier_4", "pier_5", "pier_6", "foundation"];
+
+/// Each hand cloud of `names` paired with the segmented element holding most of its points (each element
+/// paired once), matched point by point: (hand name, element, precision, recall), printed as it goes.
+fn hand_scores(
+    dir: &std::path::Path,
+    cloud: &PointCloud,
+    seg: &segment::Segmentation,
+    names: &[&str],
+) -> Vec<(String, String, f64, f64)> {
     // Only points segmentation did not give the girder need looking up: a hand pier or footing point
     // missing from the map was taken for the girder, which is no share of any pier or the footing.
     let row: std::collections::HashMap<[i64; 3], usize> = (0..cloud.len())
         .filter(|&i| !matches!(seg.labels[i], segment::code::GIRDER | segment::code::RAILING | segment::code::LAMP))
-        .map(|i| (key(&cloud, i), i))
+        .map(|i| (key(cloud, i), i))
         .collect();
     let element = |c: u8| -> Option<String> {
         use segment::code;
@@ -216,7 +207,8 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
         }
     }
     let mut paired = std::collections::BTreeSet::new();
-    for name in ["pier_1", "pier_2", "pier_3", "pier_4", "pier_5", "pier_6", "foundation"] {
+    let mut scores = Vec::new();
+    for &name in names {
         let hand = asbuilt::cloud::io::read(&dir.join("segmented").join(format!("{name}.laz")), &Default::default())
             .expect("hand cloud");
         let mut shared: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
@@ -236,8 +228,37 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
         assert!(paired.insert(best.clone()), "{name}: {best} already stands for another hand element");
         let (precision, recall) = (n as f64 / found[&best] as f64, n as f64 / hand.len() as f64);
         eprintln!("{name:<10} → {best:<10} precision {:6.2} %  recall {:6.2} %", 100.0 * precision, 100.0 * recall);
+        scores.push((name.to_string(), best, precision, recall));
+    }
+    scores
+}
+
+/// A two-span case's merged scan, segmented: six piers and one footing found, each matched to its hand
+/// cloud with precision ≥ 97 % and recall ≥ 75 %. The hand clouds keep the vegetation touching a pier or
+/// the footing (up to 11 % of a pier's points), which segmentation separates on purpose, so recall is held
+/// to what the structure alone gives; precision is not diluted that way.
+fn six_piers_on_one_footing(dir: &std::path::Path) -> (PointCloud, segment::Segmentation) {
+    let cloud = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
+    let seg = segment::segment(&cloud, &SegmentOptions::default()).expect("segments");
+    let sizes: Vec<usize> = seg.report.piers.iter().map(|p| p.points).collect();
+    assert_eq!(sizes.len(), 6, "piers found: {sizes:?}");
+    assert_eq!(seg.report.footings.len(), 1, "footings found");
+    for (name, _, precision, recall) in hand_scores(dir, &cloud, &seg, &HAND_PIERS_AND_FOOTING) {
         assert!(precision >= 0.97 && recall >= 0.75, "{name}: precision {precision:.4} recall {recall:.4}");
     }
+    (cloud, seg)
+}
+
+/// p1 of the foreign scans (an independent simulator: twin flared mid walls on a cylindrical footing, end
+/// piers in bushes, full-dome stations merged and cropped): segmentation finds the six piers and the
+/// footing, and each is scored against the surveyor's hand segmentation, matched point by point
+/// ([`six_piers_on_one_footing`]). Measured: piers precision ≥ 99.7 %, recall 88–97 %, foundation
+/// 100 / 76.5 % (girder, by scripts/score_segment.py: 100.0 / 99.7 %).
+#[test]
+fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
+    let Some(dir) = foreign("p1") else { return };
+    let t = std::time::Instant::now();
+    let (cloud, seg) = six_piers_on_one_footing(&dir);
     // Each pier's reach against the truth's faces, both ways:
     // - along the girder (its thickness; these are walls across the bridge). An end pier's outer half stands
     //   beyond the girder's footprint (the deck end over it is seen from nowhere), and seeds cut at the
@@ -296,7 +317,8 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
     // The girder's webs and bottom slab over the end piers: the soffit raster leaves the cells round a pier
     // out and fills them across the axis; blended towards the cantilevers' undersides it cut the webs off
     // the girder as noise. Counted within 1 m of each end, below the cantilever underside, against the
-    // hand cloud: 9 % and 15 % before, 28 % now (the rest is still lost as noise: issue 22).
+    // hand cloud: 9 % and 15 % before, 28 % with the lower side taken, 85 % and 69 % since the gap also
+    // takes the lowest value along the axis (the slab seen in the span beside the pier).
     let girder = asbuilt::cloud::io::read(&dir.join("segmented").join("girder.laz"), &Default::default())
         .expect("hand girder cloud");
     let slices = truth["girder"]["slices"].as_array().expect("girder slices");
@@ -311,9 +333,38 @@ fn foreign_p1_finds_six_piers_and_the_footing_matching_the_hand_segmentation() {
             (0..cloud.len()).filter(|&i| seg.labels[i] == segment::code::GIRDER && near_end(cloud.world(i))).count();
         eprintln!("girder end {end:+}: {mine} web and soffit points within 1 m of the end, hand {hand}");
         assert!(
-            hand > 100 && mine as f64 >= 0.25 * hand as f64,
+            hand > 100 && mine as f64 >= 0.6 * hand as f64,
             "girder end {end:+}: {mine} of the hand cloud's {hand}"
         );
     }
     eprintln!("p1 scored in {:.1} s", t.elapsed().as_secs_f64());
+}
+
+/// p2 of the foreign scans (scanner-frame stations with rough poses, registered and merged): its twin mid
+/// walls are seen only along their narrow ends at mid-height, so one of them came out as two piers. Its
+/// ends join through the columns its long faces return (`pier::join_fragments`). Measured: piers precision
+/// ≥ 99.9 %, recall 88–99 %; foundation 99.97 / 89.3 %.
+#[test]
+fn foreign_p2_keeps_each_twin_wall_whole() {
+    let Some(dir) = foreign("p2") else { return };
+    six_piers_on_one_footing(&dir);
+}
+
+/// p4 of the foreign scans, at a quarter of p1's density: over the end piers the girder is seen only along
+/// the cantilevers' edges, so its footprint ended in two prongs and all four end piers stood outside it,
+/// dropped as unanchored (4 of 6 piers found, the walls' halves). Spanned across its stations, the footprint
+/// holds them. Measured: end piers precision 100 %, recall 71–82 %; foundation 100 / 83 %. One twin wall is
+/// still found in two halves (its face columns are 1.28 m apart, more than its ends' 1.11 m gap: issue 22),
+/// so the walls are not scored here.
+#[test]
+fn foreign_p4_at_a_quarter_density_finds_the_end_piers() {
+    let Some(dir) = foreign("p4") else { return };
+    let cloud = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
+    let seg = segment::segment(&cloud, &SegmentOptions::default()).expect("segments");
+    assert_eq!(seg.report.footings.len(), 1, "footings found");
+    for (name, _, precision, recall) in
+        hand_scores(&dir, &cloud, &seg, &["pier_1", "pier_2", "pier_5", "pier_6", "foundation"])
+    {
+        assert!(precision >= 0.97 && recall >= 0.65, "{name}: precision {precision:.4} recall {recall:.4}");
+    }
 }
