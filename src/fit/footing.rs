@@ -171,12 +171,130 @@ pub(super) fn densest_height(z: &mut [f64], window: f64) -> Option<f64> {
     (best >= MIN_POINTS).then(|| z[at + best / 2])
 }
 
+/// How far outside a footing's outline the ground it stands in is looked up, m.
+const GROUND_RING: f64 = 0.3;
+/// Farthest a footing's bottom is taken down to the ground around it, m (as far as a pier's foot is,
+/// [`super::pier::attach_extents`]).
+const GROUND_REACH: f64 = 1.5;
+
+/// Takes each footing's bottom down to the lowest terrain just outside its outline, where its points stop
+/// above that ground, and says so in its warnings.
+///
+/// Why: a footing stands on or in the ground, but the last decimetres of its mantle are the part a scan
+/// loses first: bushes and the slope round it hide them, and the ground filter takes what returns from
+/// there for terrain. The bottom of its points is then no bottom of the footing, and the mantle between it
+/// and the ground shows as a gap in the model. On foreign p1 from the raw stations the drum's points
+/// stopped 0.23 m above the ground (the evaluator's largest footing error, 245 mm there; 18 mm from the
+/// hand-segmented cloud, which keeps those returns). A footing whose points reach the ground is left as it
+/// is, and one buried deeper than it shows is not guessed at.
+pub fn reach_ground(elements: &mut [ElementDef]) {
+    let terrains: Vec<Terrain> = elements
+        .iter()
+        .filter_map(|e| match &e.geometry {
+            Geometry::Terrain(t) => Some(t.clone()),
+            _ => None,
+        })
+        .collect();
+    if terrains.is_empty() {
+        return;
+    }
+    let ground = |ring: Vec<[f64; 2]>| {
+        ring.into_iter().filter_map(|p| terrains.iter().find_map(|t| super::terrain::height_at(t, p))).reduce(f64::min)
+    };
+    for e in elements.iter_mut() {
+        let (ring, z_min, z_max) = match &mut e.geometry {
+            Geometry::DrumFooting(f) => {
+                let Some(c) = f.circles.first() else { continue };
+                let r = c.radius + GROUND_RING;
+                let ring = (0..16)
+                    .map(|k| {
+                        let a = k as f64 * std::f64::consts::TAU / 16.0;
+                        [c.centre[0] + r * a.cos(), c.centre[1] + r * a.sin()]
+                    })
+                    .collect();
+                (ring, &mut f.z_min, f.z_max)
+            }
+            Geometry::PadFooting(f) => {
+                let m = [0, 1].map(|k| f.corners.iter().map(|c| c[k]).sum::<f64>() / 4.0);
+                let ring = f
+                    .corners
+                    .iter()
+                    .map(|c| {
+                        let (dx, dy) = (c[0] - m[0], c[1] - m[1]);
+                        let l = dx.hypot(dy).max(1e-9);
+                        [c[0] + GROUND_RING * dx / l, c[1] + GROUND_RING * dy / l]
+                    })
+                    .collect();
+                (ring, &mut f.z_min, f.z_max)
+            }
+            Geometry::GirderSegment(_) | Geometry::Pier(_) | Geometry::Column(_) | Geometry::Terrain(_) => continue,
+        };
+        if let Some(g) = ground(ring)
+            && g < *z_min
+            && *z_min - g <= GROUND_REACH
+            && g < z_max
+        {
+            e.quality.warnings.push(format!(
+                "bottom taken down {:.3} m to the ground around it: its points stop above that ground",
+                *z_min - g
+            ));
+            *z_min = g;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn circle(z: f64, radius: f64, dx: f64) -> Circle {
         Circle { z, centre: [500_000.0 + dx, 6_600_000.0], radius, residual_rms: 0.001, points: 100 }
+    }
+
+    /// A drum of radius 5 m whose points stop at 101.0 m, in ground sloping 1 % from 100.5 m at its
+    /// centre: its bottom goes down to the lowest ground 0.3 m outside it, with a warning. Ground above its
+    /// bottom (a buried drum) or 2 m below it (beyond the reach) leaves it as it is.
+    #[test]
+    fn a_footing_bottom_is_taken_down_to_the_ground_around_it() {
+        let (e0, n0) = (500_000.0, 6_600_000.0);
+        let drum = ElementDef {
+            id: "footing_1".into(),
+            name: "Footing 1".into(),
+            geometry: Geometry::DrumFooting(DrumFooting {
+                index: 1,
+                circles: vec![circle(101.5, 5.0, 0.0), circle(102.5, 5.0, 0.0)],
+                z_min: 101.0,
+                z_max: 103.0,
+            }),
+            quality: FitQuality::default(),
+            provenance: Provenance::default(),
+        };
+        let ground = |z0: f64| ElementDef {
+            id: "terrain_1".into(),
+            name: "Terrain 1".into(),
+            geometry: Geometry::Terrain(Terrain {
+                vertices: [[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]]
+                    .map(|[x, y]| [e0 + x, n0 + y, z0 + 0.01 * x])
+                    .to_vec(),
+                triangles: vec![[0, 1, 2], [0, 2, 3]],
+                filled: vec![false, false],
+                contours: Vec::new(),
+            }),
+            quality: FitQuality::default(),
+            provenance: Provenance::default(),
+        };
+        let bottom = |z0: f64| {
+            let mut els = vec![drum.clone(), ground(z0)];
+            reach_ground(&mut els);
+            let Geometry::DrumFooting(f) = &els[0].geometry else { panic!("a drum") };
+            (f.z_min, els[0].quality.warnings.clone())
+        };
+        let (z, warnings) = bottom(100.5);
+        assert!((z - (100.5 - 0.01 * 5.3)).abs() < 1e-9, "bottom {z}");
+        assert_eq!(warnings.len(), 1);
+        assert!(warnings[0].contains("taken down 0.553 m"), "{}", warnings[0]);
+        assert_eq!(bottom(101.5), (101.0, Vec::new()));
+        assert_eq!(bottom(99.0), (101.0, Vec::new()));
     }
 
     #[test]

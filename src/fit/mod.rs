@@ -218,13 +218,20 @@ fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Ve
     Ok((out.into_iter().map(Option::unwrap_or_default).collect(), left_out))
 }
 
-/// Fits element clouds (in parallel, the result in the order of `items`), then thickens twin piers across
-/// their unseen faces ([`twin_piers`]) and ties pier extents to the girder soffit and the footing or
-/// terrain they meet.
+/// What each fitted element takes from the others: twin piers are thickened across their unseen faces
+/// ([`twin_piers`]), footings taken down to the ground around them ([`footing::reach_ground`]), and pier
+/// extents tied to the girder soffit and the footing or terrain they meet ([`pier::attach_extents`]).
+fn meet_neighbours(elements: &mut [ElementDef]) {
+    twin_piers::thicken_unseen_faces(elements);
+    footing::reach_ground(elements);
+    pier::attach_extents(elements);
+}
+
+/// Fits element clouds (in parallel, the result in the order of `items`), then lets them meet their
+/// neighbours ([`meet_neighbours`]).
 pub fn fit_clouds(items: &[Item], cfg: &Fit) -> Result<Vec<ElementDef>> {
     let mut elements: Vec<ElementDef> = fit_each(items, cfg)?.into_iter().flatten().collect();
-    twin_piers::thicken_unseen_faces(&mut elements);
-    pier::attach_extents(&mut elements);
+    meet_neighbours(&mut elements);
     Ok(elements)
 }
 
@@ -290,8 +297,7 @@ pub fn fit_files_with(
             Err(table) => elements.push(table),
         }
     }
-    twin_piers::thicken_unseen_faces(&mut elements);
-    pier::attach_extents(&mut elements);
+    meet_neighbours(&mut elements);
     let set = ElementSet::new(bridge, epsg, elements);
     set.validate().map_err(|(k, r)| Error::Usage(format!("fitted elements are inconsistent at {k}: {r}")))?;
     Ok((set, left_out))
