@@ -47,9 +47,7 @@ pub fn footprint(g: &Grid, h: &[f64], cand: &[bool], high: f64) -> Option<Vec<bo
 /// Robust principal direction of the footprint cells (local origin, unit direction with a positive x
 /// component — east in a projected frame).
 pub fn axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
-    let centres = (0..g.cell_count())
-        .filter(|&c| in_f[c])
-        .map(|c| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell]);
+    let centres = (0..g.cell_count()).filter(|&c| in_f[c]).map(|c| g.centre(c));
     let (o, d) = crate::base::robust::footprint_direction(centres, g.cell)?;
     let d = if d[0] < 0.0 || (d[0] == 0.0 && d[1] < 0.0) { [-d[0], -d[1]] } else { d };
     Some((o, d))
@@ -66,9 +64,8 @@ pub fn axis(g: &Grid, in_f: &[bool]) -> Option<([f64; 2], [f64; 2])> {
 /// the reference density) both prongs ran 9 m beyond the interior cells at each end, and the end piers
 /// stood wholly outside the footprint: their seed clusters (350–510 points) were dropped as unanchored.
 pub fn span_across(g: &Grid, in_f: &[bool], (o, d): &([f64; 2], [f64; 2])) -> Vec<bool> {
-    let centre = |c: usize| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell];
     let station_offset = |c: usize| {
-        let p = centre(c);
+        let p = g.centre(c);
         let (x, y) = (p[0] - o[0], p[1] - o[1]);
         ((x * d[0] + y * d[1]) / g.cell, -x * d[1] + y * d[0])
     };
@@ -179,7 +176,7 @@ const GAP_REACH: f64 = 30.0;
 /// the piers (haunches), but a nearest value, unlike an interpolation, never lifts it there: over a wall,
 /// the lowest neighbour is the slab beside it, at the haunch's foot.
 fn fill_gap(g: &Grid, s: &[f64], c: usize, along: [f64; 2]) -> Option<f64> {
-    let (x, y) = (g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell);
+    let [x, y] = g.centre(c);
     let across = [-along[1], along[0]];
     let side = |dir: [f64; 2], sign: f64| {
         let steps = (GAP_REACH / (0.5 * g.cell)) as usize;
@@ -228,13 +225,12 @@ mod tests {
         let xyz: Vec<[f64; 3]> =
             (0..=40).flat_map(|i| (0..=24).map(move |j| [i as f64 * 0.5, j as f64 * 0.5, 0.0])).collect();
         let g = Grid::new(&xyz, 0.5);
-        let centre = |c: usize| [g.x0 + ((c % g.nx) as f64 + 0.5) * g.cell, g.y0 + ((c / g.nx) as f64 + 0.5) * g.cell];
         let deck = |p: [f64; 2]| p[0] < 18.0 && (1.0..11.0).contains(&p[1]);
         let seen = |p: [f64; 2]| deck(p) && (p[0] < 16.0 || p[1] < 2.0 || p[1] > 10.0);
-        let in_f: Vec<bool> = (0..g.cell_count()).map(|c| seen(centre(c))).collect();
+        let in_f: Vec<bool> = (0..g.cell_count()).map(|c| seen(g.centre(c))).collect();
         let spanned = span_across(&g, &in_f, &([0.0, 6.0], [1.0, 0.0]));
         for (c, &s) in spanned.iter().enumerate() {
-            assert_eq!(s, deck(centre(c)), "cell at {:?}", centre(c));
+            assert_eq!(s, deck(g.centre(c)), "cell at {:?}", g.centre(c));
         }
     }
 }

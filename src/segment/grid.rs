@@ -77,6 +77,11 @@ impl Grid {
         &self.order[self.start[c] as usize..self.start[c + 1] as usize]
     }
 
+    /// Plan centre of cell `c`.
+    pub fn centre(&self, c: usize) -> [f64; 2] {
+        [self.x0 + ((c % self.nx) as f64 + 0.5) * self.cell, self.y0 + ((c / self.nx) as f64 + 0.5) * self.cell]
+    }
+
     /// Cell of a plan position, `None` outside the grid.
     pub fn cell_at(&self, x: f64, y: f64) -> Option<usize> {
         let (i, j) = ((x - self.x0) / self.cell, (y - self.y0) / self.cell);
