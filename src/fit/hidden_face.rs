@@ -10,7 +10,9 @@
 //! mixed pixels trailing off the silhouette and bushes at the foot cannot steer it). A face nobody saw
 //! can only be inferred as the simplest shape its neighbours allow, so the per-slice offsets are then
 //! replaced by one robust straight line over the pier's height (a plane, tapering if the data says so):
-//! slices polluted by vegetation fall out as outliers instead of bending the face.
+//! slices polluted by vegetation fall out as outliers instead of bending the face. Where most slices are
+//! too sparse to show an arc of their own, their points are pooled over the height and the line is
+//! shifted to the corners they show together ([`OffsetModel::reaching`]).
 
 use super::fillet::{corner_radius, rounded_distance};
 use super::section::{SliceFit, polygon};
@@ -117,11 +119,7 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     // The side faces' points from where they end back to a radius and 0.5 m before it, straight or
     // bending away from their line towards the hidden face.
     let far = reach_extent(pts, &sides, 0.02, reach)?;
-    let near: Vec<P2> = pts
-        .iter()
-        .copied()
-        .filter(|&q| reach(q) > far - radius - 0.5 && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03))
-        .collect();
+    let near = corner_points(pts, &sides, reach, far - radius - 0.5, f64::INFINITY, radius);
     // Where the side faces show no arc (seen at grazing angles, sparsely), their straight points end at
     // the tangent point: the face lies a radius beyond. That is also the prior of the fit below, so weak
     // (a centimetre from it costs a tenth of one point off its arc) that any arc seen outweighs it.
@@ -129,41 +127,55 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     if near.len() < 12 {
         return Some((prior, Placed::BeyondStraightEnd));
     }
-    let cost = |a: f64| {
-        let line = shifted(&opp, normal, a);
-        let corners: Vec<(P2, P2, P2, f64)> = sides
-            .iter()
-            .enumerate()
-            .filter_map(|(j, s)| {
-                let v = s.intersect(&line)?;
-                let foot = s.intersect(&opp)?;
-                let back = unit([foot[0] - v[0], foot[1] - v[1]])?;
-                let other = sides[1 - j].intersect(&line)?;
-                let across = unit([other[0] - v[0], other[1] - v[1]])?;
-                let half = (back[0] * across[0] + back[1] * across[1]).clamp(-1.0, 1.0).acos() / 2.0;
-                Some((v, back, across, half))
-            })
-            .collect();
-        if corners.len() < 2 {
-            return f64::INFINITY;
-        }
-        near.iter()
-            .map(|&q| {
-                corners
-                    .iter()
-                    .map(|&(v, u1, u2, half)| rounded_distance(q, v, u1, u2, half, radius))
-                    .fold(f64::INFINITY, f64::min)
-                    .min(CAP)
-                    .powi(2)
-            })
-            .sum::<f64>()
-    };
+    let cost = |a: f64| arc_cost(&near, &opp, normal, &sides, a, radius);
     // The face lies at or beyond the dense end of the side points, by up to a radius and a bit.
     let (lo, hi) = (far - 0.03, far + radius + 0.05);
     let n = ((hi - lo) / STEP).ceil() as usize;
     let cost = |a: f64| cost(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
     let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
     Some((robust::golden_min(cost, best - STEP, best + STEP, 30), Placed::FromArcs))
+}
+
+/// The points of a slice that can lie on its side faces' ends or the rounded corners there: within a
+/// radius and a bit of a side line, and reaching from `from` to `to` towards the hidden face.
+fn corner_points(
+    pts: &[P2],
+    sides: &[Line2; 2],
+    reach: impl Fn(P2) -> f64,
+    from: f64,
+    to: f64,
+    radius: f64,
+) -> Vec<P2> {
+    pts.iter()
+        .copied()
+        .filter(|&q| (from..to).contains(&reach(q)) && sides.iter().any(|l| l.dist(q).abs() <= radius + 0.03))
+        .collect()
+}
+
+/// How badly the side points `near` miss the two rounded corners (radius `radius`) that face `k` makes
+/// with its side faces `sides` when it lies at offset `a` from its opposite face `opp` (unit `normal`
+/// towards it): the sum of squared distances, each capped at [`CAP`] so strays cannot steer it.
+fn arc_cost(near: &[P2], opp: &Line2, normal: P2, sides: &[Line2; 2], a: f64, radius: f64) -> f64 {
+    let line = shifted(opp, normal, a);
+    let corner = |j: usize| {
+        let v = sides[j].intersect(&line)?;
+        let foot = sides[j].intersect(opp)?;
+        let back = unit([foot[0] - v[0], foot[1] - v[1]])?;
+        let other = sides[1 - j].intersect(&line)?;
+        let across = unit([other[0] - v[0], other[1] - v[1]])?;
+        let half = (back[0] * across[0] + back[1] * across[1]).clamp(-1.0, 1.0).acos() / 2.0;
+        Some((v, back, across, half))
+    };
+    let (Some(c0), Some(c1)) = (corner(0), corner(1)) else { return f64::INFINITY };
+    // Each point is measured against the corner of its nearer side only: seen from the other corner, the
+    // hidden face runs on as an unbounded ray, right through this corner's arc, and points caught on the
+    // arc (a silhouette's tangent points, 1–2 cm in from the side) would fit a face placed through them.
+    near.iter()
+        .map(|&q| {
+            let (v, u1, u2, half) = if sides[0].dist(q).abs() <= sides[1].dist(q).abs() { c0 } else { c1 };
+            rounded_distance(q, v, u1, u2, half, radius).min(CAP).powi(2)
+        })
+        .sum::<f64>()
 }
 
 /// How a slice placed its hidden face.
@@ -208,6 +220,22 @@ pub struct OffsetModel {
     median: f64,
 }
 
+/// A slice as [`OffsetModel::reaching`] pools it: the model's offset `a` at its height, its opposite
+/// face, the unit normal from that face towards the hidden one, and the two side faces.
+struct SliceFrame {
+    a: f64,
+    opp: Line2,
+    normal: P2,
+    sides: [Line2; 2],
+}
+
+impl SliceFrame {
+    /// How far `q` lies from the opposite face, towards the hidden one.
+    fn reach(&self, q: P2) -> f64 {
+        (q[0] - self.opp.p[0]) * self.normal[0] + (q[1] - self.opp.p[1]) * self.normal[1]
+    }
+}
+
 impl OffsetModel {
     /// From `(height, offset)` samples; `None` without any.
     pub fn fit(samples: &[(f64, f64)]) -> Option<OffsetModel> {
@@ -231,34 +259,61 @@ impl OffsetModel {
         self.line.and_then(|l| l.y_at(z)).unwrap_or(self.median)
     }
 
-    /// The model moved out where it falls short of the side faces: a radius beyond the far end of their
-    /// straight points pooled over `slices`, those that placed the face [`Placed::BeyondStraightEnd`]. Such
-    /// a slice's offset is only a lower bound where its side points stop short of the corner, as they do
-    /// in a sparse scan (a few points a side face per slice, one side or none in many): each slice's far
-    /// end falls somewhere along the last stretch, the line through them runs through the middle of that
-    /// stretch, and only the pooled points show where the face really ends. (Slices that show the arcs
-    /// place the face from them; pooled, their arcs' first millimetres off the line would read as reach.)
-    /// Never moved in: the face lies beyond every straight side point.
+    /// The model shifted to where the corners pooled over `slices` put it: the slices that placed the face
+    /// [`Placed::BeyondStraightEnd`], each too sparse to show an arc of its own. Such a slice's offset, a
+    /// radius beyond where its straight side points end, is biased both ways. It falls short where the side
+    /// points stop before the corner, as they do in a sparse scan (a few points a side face per slice, one
+    /// side or none in many): each slice's far end falls somewhere along the last stretch, and the line
+    /// through them runs through its middle. It runs long where the arc's first millimetres still lie in
+    /// the straight band: an arc of radius r stays within δ of its tangent line for √(2rδ), 24 mm at
+    /// r = 0.1 m and δ = 3 mm, which put the abutment faces of the foreign p1 end piers 17 mm out (and their
+    /// twins with them). Pooled, in each slice's own frame, the points show the arc wherever some slices
+    /// caught part of it, and the straight points past the model's tangent where it falls short; the shift
+    /// is fitted to them with the arc cost of [`slice_offset`] and the same weak pull towards the slices'
+    /// own placement, which decides only where the pooled points show neither.
     pub fn reaching(self, slices: &[SliceLines], k: usize, radius: f64) -> OffsetModel {
-        let mut excess = Vec::new();
-        for (z, pts, lines) in slices {
-            let (opp, normal) = opposite(lines, k);
-            let sides = [lines[(k + 3) % 4], lines[(k + 1) % 4]];
-            let a = self.at(*z);
-            let reach = |q: P2| (q[0] - opp.p[0]) * normal[0] + (q[1] - opp.p[1]) * normal[1];
-            excess.extend(
+        let frames: Vec<SliceFrame> = slices
+            .iter()
+            .map(|(z, _, lines)| {
+                let (opp, normal) = opposite(lines, k);
+                SliceFrame { a: self.at(*z), opp, normal, sides: [lines[(k + 3) % 4], lines[(k + 1) % 4]] }
+            })
+            .collect();
+        // How far the pooled straight points run past the model: the search reaches that far out.
+        let straight_excess: Vec<f64> = slices
+            .iter()
+            .zip(&frames)
+            .flat_map(|((_, pts, _), f)| {
                 pts.iter()
-                    .filter(|&&q| sides.iter().any(|l| l.dist(q).abs() < STRAIGHT))
-                    .map(|&q| reach(q) + radius - a),
-            );
+                    .filter(|&&q| f.sides.iter().any(|l| l.dist(q).abs() < STRAIGHT))
+                    .map(move |&q| f.reach(q) + radius - f.a)
+            })
+            .collect();
+        let out = dense_end(straight_excess).unwrap_or(0.0).max(0.0);
+        let pooled: Vec<(&SliceFrame, Vec<P2>)> = slices
+            .iter()
+            .zip(&frames)
+            .map(|((_, pts, _), f)| {
+                let (from, to) = (f.a - 2.0 * radius - 0.5, f.a + out + radius + 0.05);
+                (f, corner_points(pts, &f.sides, |q| f.reach(q), from, to, radius))
+            })
+            .collect();
+        if pooled.iter().all(|p| p.1.is_empty()) {
+            return self;
         }
-        match dense_end(excess) {
-            Some(e) if e > 0.0 => OffsetModel {
-                line: self.line.map(|l| Line2 { p: [l.p[0], l.p[1] + e], d: l.d }),
-                median: self.median + e,
-            },
-            _ => self,
-        }
+        // The weak pull of [`slice_offset`], towards a radius beyond where the pooled straight points end
+        // (never inside the slices' own placement): it decides only where the points show no arc.
+        let cost = |e: f64| {
+            pooled.iter().map(|(f, near)| arc_cost(near, &f.opp, f.normal, &f.sides, f.a + e, radius)).sum::<f64>()
+                + 0.1 * (CAP * (e - out) / 0.01).powi(2)
+        };
+        let (lo, hi) = (-radius - 0.03, out + radius + 0.05);
+        let n = ((hi - lo) / STEP).ceil() as usize;
+        let Some(best) = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b))) else {
+            return self;
+        };
+        let e = robust::golden_min(cost, best - STEP, best + STEP, 30);
+        OffsetModel { line: self.line.map(|l| Line2 { p: [l.p[0], l.p[1] + e], d: l.d }), median: self.median + e }
     }
 }
 
@@ -340,5 +395,39 @@ mod tests {
         s[4].1 += 0.4;
         let m = OffsetModel::fit(&s).unwrap();
         assert!((m.at(0.75) - 5.9).abs() < 0.003 && (m.at(9.0) - 5.9).abs() < 0.003, "{} {}", m.at(0.75), m.at(9.0));
+    }
+    #[test]
+    fn silhouette_points_on_a_corner_arc_place_the_face_beyond_them() {
+        // A scanner sees a rounded corner only where its rays graze the arc: one tangent point a slice,
+        // here 57 mm short of the hidden face and 10 mm in from the side, with the side's straight points
+        // stopping well short of the corner (a sparse scan). Seen from the other corner, the hidden face
+        // runs on through this one, so those points must not be taken for the face itself.
+        let r = 0.1;
+        let (mut pts, lines) = section(r);
+        pts.retain(|q| q[0] <= 1.75);
+        let a = 0.43f64.asin();
+        for _ in 0..15 {
+            pts.push([2.0 - r + r * a.sin(), r - r * a.cos()]);
+            pts.push([2.0 - r + r * a.sin(), 1.0 - r + r * a.cos()]);
+        }
+        let (offset, placed) = slice_offset(&pts, &lines, 1, r).unwrap();
+        assert_eq!(placed, Placed::FromArcs);
+        assert!((offset - 2.0).abs() < 0.003, "offset {offset}");
+    }
+
+    #[test]
+    fn pooled_slices_correct_an_arc_read_as_straight() {
+        // Twenty sparse slices of a pier whose far face is hidden: each side face shows a few straight
+        // points and the arc's first millimetres, which lie within the straight band and carry the
+        // slices' own placement (a radius beyond where they end) 20 mm too far out; a few slices also
+        // caught one tangent point on the arc. Pooled, the points put the face back.
+        let r = 0.1;
+        let (full, lines) = section(r);
+        let sparse: Vec<P2> = full.iter().copied().enumerate().filter(|(i, _)| i % 7 == 0).map(|(_, q)| q).collect();
+        let slices: Vec<(f64, Vec<P2>)> = (0..20).map(|i| (i as f64 * 0.25, sparse.clone())).collect();
+        let views: Vec<SliceLines> = slices.iter().map(|(z, p)| (*z, &p[..], lines)).collect();
+        let model = OffsetModel::fit(&views.iter().map(|v| (v.0, 2.02)).collect::<Vec<_>>()).unwrap();
+        let placed = model.reaching(&views, 1, r);
+        assert!((placed.at(2.0) - 2.0).abs() < 0.003, "offset {}", placed.at(2.0));
     }
 }
