@@ -174,6 +174,19 @@ fn geographic_and_zero_scale_las_are_refused() {
     case(&d, &["info", "zero.las"], 2, &["zero.las: header: x scale factor 0", "finite, non-zero"]);
 }
 
+/// Found by fuzzing (scripts/fuzz las): a scale of 10⁵ m a unit made the exact integer path multiply a
+/// raw i32 by 10¹⁰ quanta, which overflows i64 (a panic in debug builds, a wrapped coordinate in release).
+#[test]
+fn a_huge_scale_las_is_refused_without_overflow() {
+    let d = scratch("robustness", "las-scale");
+    las_with(&d.join("huge.las"), 0.001, [0.0; 3], &[[i32::MAX, 1, 2], [i32::MIN, 3, 4]]);
+    let mut bytes = std::fs::read(d.join("huge.las")).unwrap();
+    // The x scale factor: f64 at byte 131 of the public header block.
+    bytes[131..139].copy_from_slice(&1.0e5f64.to_le_bytes());
+    std::fs::write(d.join("huge.las"), bytes).unwrap();
+    case(&d, &["info", "huge.las"], 2, &["huge.las: point 0: coordinates", "split the file"]);
+}
+
 #[test]
 fn config_values_out_of_range_name_the_key() {
     let d = scratch("robustness", "config");

@@ -52,6 +52,10 @@ use std::path::Path;
 /// compress to over 100 per byte).
 const MIN_RECORD: u64 = 20;
 
+/// Largest quanta per raw unit of an exact axis ([`Axis::new`]): 10⁹ (a 10 km scale), so that
+/// 2³¹ × 10⁹ plus any offset below 10¹⁴ quanta fits i64 with room to spare.
+const MAX_EXACT_PER_UNIT: f64 = 1.0e9;
+
 /// Points decoded per parallel work unit (and per LAZ batch ÷ 16).
 const CHUNK: usize = 1 << 16;
 
@@ -73,7 +77,10 @@ impl Axis {
         let per_unit = t.scale * QUANTA_PER_METRE as f64;
         let offset = t.offset * QUANTA_PER_METRE as f64;
         let whole = |v: f64, tol: f64| v.is_finite() && (v - v.round()).abs() <= tol && v.abs() < 9.0e13;
-        if per_unit >= 0.5 && whole(per_unit, 1e-9 * per_unit) && whole(offset, 1e-6) {
+        // Exact only while raw × per_unit + offset stays inside i64 for every i32 raw value: a scale of up to
+        // 10 km a unit (no real file comes near; a hostile one goes to the float path, whose range check
+        // refuses it instead of overflowing).
+        if (0.5..=MAX_EXACT_PER_UNIT).contains(&per_unit) && whole(per_unit, 1e-9 * per_unit) && whole(offset, 1e-6) {
             Axis::Exact { per_unit: per_unit.round() as i64, offset: offset.round() as i64 }
         } else {
             Axis::Float { scale: t.scale, offset: t.offset }
