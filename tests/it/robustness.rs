@@ -187,6 +187,32 @@ fn a_huge_scale_las_is_refused_without_overflow() {
     case(&d, &["info", "huge.las"], 2, &["huge.las: point 0: coordinates", "split the file"]);
 }
 
+/// Found by fuzzing (scripts/fuzz laz): a LAZ file of five points whose fixed chunk size was corrupted to
+/// 4 × 10⁹ points made the laz crate's parallel decompressor ask for a buffer of the whole chunk (80 GB),
+/// and the process aborted. Its points are one chunk whatever the chunk size, so they read as they are.
+#[test]
+fn a_laz_chunk_size_beyond_its_points_reads_without_a_huge_allocation() {
+    let d = scratch("robustness", "laz-chunk");
+    las_with(
+        &d.join("five.las"),
+        0.001,
+        [500000.0, 6600000.0, 0.0],
+        &[[1, 2, 3], [4, 5, 6], [7, 8, 9], [9, 8, 7], [6, 5, 4]],
+    );
+    case(&d, &["convert", "five.las", "five.laz"], 0, &[]);
+    let mut bytes = std::fs::read(d.join("five.laz")).unwrap();
+    // The LASzip VLR: its user id follows 2 reserved bytes; the chunk size is the u32 at byte 12 of the
+    // data, which starts 54 bytes after the VLR.
+    let user_id = bytes.windows(14).position(|w| w == b"laszip encoded").unwrap();
+    let at = user_id - 2 + 54 + 12;
+    assert_eq!(u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()), 50_000, "not the chunk size");
+    bytes[at..at + 4].copy_from_slice(&4_000_000_000u32.to_le_bytes());
+    std::fs::write(d.join("five.laz"), bytes).unwrap();
+    let o = case(&d, &["info", "--json", "five.laz"], 0, &[]);
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info[0]["points"], 5, "{info}");
+}
+
 #[test]
 fn config_values_out_of_range_name_the_key() {
     let d = scratch("robustness", "config");

@@ -18,8 +18,9 @@
 //!   time, returns and scan angle are ignored.
 //! - **Bad input**: a header claiming more points than the file can hold is refused before anything is
 //!   allocated (for LAZ, whose records have no fixed size, a count beyond what its chunks can hold is
-//!   refused, see [`MIN_RECORD`], and nothing is ever pre-allocated from the header). Errors name the file
-//!   and the point.
+//!   refused, see [`MIN_RECORD`], and nothing is ever pre-allocated from the header; a fixed chunk size
+//!   beyond the point count is read as the count, see [`laz_chunk_patch`]). Errors name the file and the
+//!   point.
 //! - **Plausibility**: LAZ carries no checksum, so a flipped byte in the compressed points decodes to other,
 //!   wrong points without any error from the decompressor. Every decoded point must lie within the
 //!   header's bounds, widened by three scale steps (writers round the bounds from scaled or unscaled
@@ -598,19 +599,19 @@ pub fn read(path: &Path) -> Result<PointCloud> {
     match super::with_bytes(path, |map| read_mapped(path, map))? {
         Mapped::Points(cloud) => Ok(cloud),
         // The LAZ decompressor wants an owned reader, so the file is opened again for it.
-        Mapped::Laz(header, patch) => {
+        Mapped::Laz(header, patches) => {
             let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", e))?;
-            read_laz(path, Overlay::new(std::io::BufReader::with_capacity(1 << 20, file), patch), *header)
+            read_laz(path, Overlay::new(std::io::BufReader::with_capacity(1 << 20, file), patches), *header)
         }
     }
 }
 
 /// What the mapped file gave: the points (uncompressed LAS), or a checked header to decompress from
-/// (with the header patch the file needs, see [`vlr_count_patch`]).
+/// (with the header patches the file needs, see [`vlr_count_patch`] and [`laz_chunk_patch`]).
 enum Mapped {
     Points(PointCloud),
     // Boxed: a header is ~400 bytes, and the enum is returned by value.
-    Laz(Box<las::Header>, Option<Patch>),
+    Laz(Box<las::Header>, Vec<Patch>),
 }
 
 /// Four bytes to read in place of the file's at a byte offset.
@@ -637,27 +638,52 @@ fn vlr_count_patch(bytes: &[u8], raw: &las::raw::Header) -> Option<Patch> {
     (fit < raw.number_of_variable_length_records).then_some((VLR_COUNT_AT, fit.to_le_bytes()))
 }
 
+/// Byte of the chunk size within the data of the LASzip VLR (after compressor, coder, version and
+/// options).
+const LAZ_CHUNK_SIZE_AT: usize = 12;
+
+/// The patch for a LAZ file whose fixed chunk size exceeds its point count: the count. All its points
+/// are then one chunk either way, so decoding is unchanged, but the `laz` crate's parallel decompressor
+/// sizes a buffer for the whole last chunk, and a corrupt chunk size of 3.9 × 10⁹ points in a 536-byte
+/// file (found by fuzzing) asked for 78 GB.
+fn laz_chunk_patch(bytes: &[u8], raw: &las::raw::Header, header: &las::Header) -> Option<Patch> {
+    let vlr = header.laz_vlr().ok()?;
+    let claimed = header.number_of_points();
+    if vlr.uses_variable_size_chunks() || u64::from(vlr.chunk_size()) <= claimed.max(1) {
+        return None;
+    }
+    let end = usize::try_from(raw.offset_to_point_data).ok()?.min(bytes.len());
+    let mut pos = usize::from(raw.header_size);
+    while pos + 54 <= end {
+        let record_id = u16::from_le_bytes([bytes[pos + 18], bytes[pos + 19]]);
+        let len = usize::from(u16::from_le_bytes([bytes[pos + 20], bytes[pos + 21]]));
+        if bytes[pos + 2..pos + 18].starts_with(b"laszip encoded") && record_id == 22204 {
+            let at = pos + 54 + LAZ_CHUNK_SIZE_AT;
+            return (at + 4 <= end).then(|| (at as u64, (claimed.max(1) as u32).to_le_bytes()));
+        }
+        pos += 54 + len;
+    }
+    None
+}
+
 /// A reader that shows [`Patch`] bytes in place of the underlying ones.
 #[derive(Debug)]
 struct Overlay<R> {
     inner: R,
     pos: u64,
-    patch: Option<Patch>,
+    patches: Vec<Patch>,
 }
 
 impl<R> Overlay<R> {
-    fn new(inner: R, patch: Option<Patch>) -> Self {
-        Overlay { inner, pos: 0, patch }
+    fn new(inner: R, patches: Vec<Patch>) -> Self {
+        Overlay { inner, pos: 0, patches }
     }
 }
 
 impl<R: std::io::Read> std::io::Read for Overlay<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let n = self.inner.read(buf)?;
-        if let Some((at, bytes)) = self.patch
-            && self.pos < at + 4
-            && self.pos + n as u64 > at
-        {
+        for &(at, bytes) in self.patches.iter().filter(|(at, _)| self.pos < at + 4 && self.pos + n as u64 > *at) {
             for (k, b) in buf[..n].iter_mut().enumerate() {
                 let p = self.pos + k as u64;
                 if (at..at + 4).contains(&p) {
@@ -690,15 +716,21 @@ fn read_mapped(path: &Path, map: &[u8]) -> Result<Mapped> {
             format!("point data offset {point_data} lies past the end of the {len}-byte file"),
         ));
     }
-    let patch = vlr_count_patch(map, &raw);
-    let header = las::Header::new(Overlay::new(Cursor::new(map), patch)).map_err(|e| las_err(path, e))?;
+    let mut patches: Vec<Patch> = vlr_count_patch(map, &raw).into_iter().collect();
+    let mut header = las::Header::new(Overlay::new(Cursor::new(map), patches.clone())).map_err(|e| las_err(path, e))?;
+    if header.point_format().is_compressed
+        && let Some(p) = laz_chunk_patch(map, &raw, &header)
+    {
+        patches.push(p);
+        header = las::Header::new(Overlay::new(Cursor::new(map), patches.clone())).map_err(|e| las_err(path, e))?;
+    }
     check_transforms(path, &header)?;
     let format = *header.point_format();
     let stride = usize::from(format.len());
     let claimed = header.number_of_points();
     if format.is_compressed {
         check_laz_counts(path, map, point_data, &header)?;
-        return Ok(Mapped::Laz(Box::new(header), patch));
+        return Ok(Mapped::Laz(Box::new(header), patches));
     }
     check_claimed_count(path, "points", claimed, len - point_data, stride as u64)?;
     let n = claimed as usize; // fits: bounded by the file size above.
