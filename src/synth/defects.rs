@@ -9,11 +9,11 @@
 //!   chainage FROM: every post and rail piece wholly inside is taken out of the scene before scanning.
 //! - `settle:PIER:MM` — pier PIER (`pier_1` …) sunk by MM mm: its solid moved down before scanning.
 //!
-//! Spalls and bulges move the returns of the patch, after scanning, along their own rays onto the plane
-//! DEPTH behind (or HEIGHT in front of) the face: exactly where the beam would meet a recessed or raised
-//! flat surface, so the deviation of every moved point from the face is the planted depth plus the
-//! scanner's noise. Returns more grazing than 78° (|cos| < 0.2) to the face are dropped: the rim of a
-//! recess (the flank of a bulge) would hide or catch them. The flanks themselves are not simulated.
+//! Spalls and bulges move the returns near the patch, after scanning, along their own rays to where the
+//! beam would meet a box-shaped recess DEPTH deep (or a box HEIGHT proud of the face): the recess's floor
+//! or far wall, the box's top or sides. The deviation of a floor or top return from the face is the planted
+//! depth plus the scanner's noise; a slanting station leaves part of the floor in the shadow of the near
+//! wall, and catches the far wall at depths between 0 and DEPTH, as on a real spall.
 //! Every defect's truth (where, how large, how many returns it moved) goes into truth.json `defects`.
 
 use super::label;
@@ -304,8 +304,42 @@ fn locate(e: &Element, face: &str, at: f64) -> Option<(V3, V3, V3, V3)> {
     Some((centre, n, u, w))
 }
 
-/// Most grazing return kept on a displaced patch: |cos| of the incidence angle (78°).
-const MIN_COS: f64 = 0.2;
+/// Where a ray that met the face at `q` (patch coordinates: `a`, `b` in the face's plane from the patch
+/// centre, `c` along the outward normal, `q.c` = 0) meets a patch of half side `half` displaced by `shift`
+/// along the normal, travelling `dir` (`dir.c` < 0, toward the face): the distance along the ray from `q`
+/// (negative: before the face), or `None` where the patch does not change the return.
+///
+/// A recess (`shift` < 0) is a box-shaped cavity: a ray entering its opening runs on to the floor, or
+/// first to the cavity's far wall when it comes in at a slant; a ray meeting the face outside the opening
+/// is unchanged. A raised patch (`shift` > 0) is a solid box on the face: a ray meets its top or, coming
+/// in at a slant, one of its sides, whether or not it would have met the face inside the patch, and the
+/// rays it does not cross are unchanged. So a slanting scanner leaves the floor in the shadow of the near
+/// wall and catches the far wall, and the moved returns stay within the patch's outline, as on a real
+/// spall or bulge.
+fn patch_hit(q: [f64; 3], dir: [f64; 3], half: f64, shift: f64) -> Option<f64> {
+    let inside = |x: f64| x.abs() <= half;
+    // The distance along the ray within which it lies over the patch's outline, per in-plane axis.
+    let span = |k: usize| -> (f64, f64) {
+        if dir[k] == 0.0 {
+            return if inside(q[k]) { (f64::NEG_INFINITY, f64::INFINITY) } else { (f64::INFINITY, f64::NEG_INFINITY) };
+        }
+        let (s1, s2) = ((-half - q[k]) / dir[k], (half - q[k]) / dir[k]);
+        (s1.min(s2), s1.max(s2))
+    };
+    let ((a0, a1), (b0, b1)) = (span(0), span(1));
+    if shift < 0.0 {
+        // Into the cavity: the floor at depth |shift|, or the wall where the ray leaves the outline.
+        if !(inside(q[0]) && inside(q[1])) {
+            return None;
+        }
+        return Some((shift / dir[2]).min(a1).min(b1));
+    }
+    // Onto the box: where the ray, before the face, enters the slab of heights 0..shift and the outline.
+    let (c0, c1) = (shift / dir[2], 0.0);
+    let enter = a0.max(b0).max(c0);
+    let leave = a1.min(b1).min(c1);
+    (enter <= leave).then_some(enter)
+}
 
 /// Moves the returns of every spall and bulge patch (after scanning, per station) and gives their truth.
 pub fn apply(
@@ -330,35 +364,33 @@ pub fn apply(
         let (c, n, u, w) = locate(e, face, at).ok_or_else(|| bad(format!("{element}: no {face} face at {at} m")))?;
         let half = area.sqrt() / 2.0;
         let shift = signed_mm * 1e-3;
+        // A slanting ray can meet a raised patch's side well outside its outline: ten heights covers
+        // incidences up to 84°.
+        let reach = half + if shift > 0.0 { 10.0 * shift } else { 0.0 };
         let mut moved = 0u64;
         for (st, raw) in stations.iter().zip(raws.iter_mut()) {
             let o = V3::from(st.position);
-            let mut keep = vec![true; raw.points.len()];
             for (k, p) in raw.points.iter_mut().enumerate() {
                 if raw.labels[k] != e.label {
                     continue;
                 }
                 let r = *p - c;
-                if r.dot(&n).abs() > 0.05 || r.dot(&u).abs() > half || r.dot(&w).abs() > half {
+                if r.dot(&n).abs() > 0.05 || r.dot(&u).abs() > reach || r.dot(&w).abs() > reach {
                     continue;
                 }
                 let ray = (*p - o).normalize();
                 let cos = ray.dot(&n);
-                if cos > -MIN_COS {
-                    keep[k] = false;
+                if cos >= 0.0 {
                     continue;
                 }
-                // Along the ray onto the plane `shift` in front of the face: (p + s·ray − p)·n = shift.
-                *p += ray * (shift / cos);
-                moved += 1;
-            }
-            if keep.iter().any(|k| !k) {
-                let mut j = 0;
-                raw.points.retain(|_| (keep[j], j += 1).0);
-                j = 0;
-                raw.labels.retain(|_| (keep[j], j += 1).0);
-                j = 0;
-                raw.intensity.retain(|_| (keep[j], j += 1).0);
+                // The noiseless meeting with the face plane; the return keeps its range error along the ray.
+                let face_at = *p - ray * (r.dot(&n) / cos);
+                let q = face_at - c;
+                let local = |v: V3| [v.dot(&u), v.dot(&w), v.dot(&n)];
+                if let Some(s) = patch_hit(local(q), local(ray), half, shift) {
+                    *p += ray * s;
+                    moved += 1;
+                }
             }
         }
         if moved == 0 {
@@ -377,4 +409,40 @@ pub fn apply(
         });
     }
     Ok(planted)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::patch_hit;
+
+    const S: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+    #[test]
+    fn a_recess_takes_a_slanting_ray_to_its_floor_or_its_far_wall() {
+        // Straight in at the centre: the floor, 25 mm behind the face.
+        assert!((patch_hit([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], 0.25, -0.025).unwrap() - 0.025).abs() < 1e-12);
+        // At 45°, 0.2 m from the centre: 25 mm in along the face before the floor, within the outline.
+        let s = patch_hit([0.2, 0.0, 0.0], [S, 0.0, -S], 0.25, -0.025).unwrap();
+        assert!((s * S - 0.025).abs() < 1e-12);
+        // 10 mm from the far edge: the far wall, 10 mm deep.
+        let s = patch_hit([0.24, 0.0, 0.0], [S, 0.0, -S], 0.25, -0.025).unwrap();
+        assert!((s * S - 0.01).abs() < 1e-12);
+        // Outside the opening the face is unchanged.
+        assert_eq!(patch_hit([0.26, 0.0, 0.0], [S, 0.0, -S], 0.25, -0.025), None);
+    }
+
+    #[test]
+    fn a_raised_patch_catches_slanting_rays_on_its_top_and_sides() {
+        // Straight in: the top, 30 mm before the face.
+        assert!((patch_hit([0.1, 0.0, 0.0], [0.0, 0.0, -1.0], 0.25, 0.03).unwrap() + 0.03).abs() < 1e-12);
+        // A ray meeting the face 20 mm past the far edge came over the patch: its top caught it (the face
+        // there lies in the patch's shadow).
+        let s = patch_hit([0.27, 0.0, 0.0], [S, 0.0, -S], 0.25, 0.03).unwrap();
+        assert!((-s * S - 0.03).abs() < 1e-12, "{s}");
+        // The same ray from the other side passes clear of it.
+        assert_eq!(patch_hit([-0.27, 0.0, 0.0], [S, 0.0, -S], 0.25, 0.03), None);
+        // Within the outline, 10 mm from the edge it comes in over: it meets that side, 10 mm up.
+        let s = patch_hit([-0.24, 0.0, 0.0], [S, 0.0, -S], 0.25, 0.03).unwrap();
+        assert!((-s * S - 0.01).abs() < 1e-12, "{s}");
+    }
 }
