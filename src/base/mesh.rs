@@ -10,6 +10,12 @@ use std::collections::HashMap;
 /// Smallest triangle angle a mesh may have, degrees (Revit breaks on triangles under ~0.3°).
 pub const MIN_ANGLE_DEG: f64 = 0.3;
 
+/// Smallest angle, degrees, a girder section may make with its widest face from a neighbouring section
+/// (the tangent of it times the section's widest edge is their least distance apart): twice
+/// [`MIN_ANGLE_DEG`], so the loft's side triangles between them stay clear of slivers. The fitter spaces
+/// the sections it adds at kinks so, and the model keeps every section that far from a segment junction.
+pub const MIN_SECTION_ANGLE_DEG: f64 = 2.0 * MIN_ANGLE_DEG;
+
 /// Vertices closer than this (in every coordinate) count as the same point, m.
 pub const DUPLICATE_DISTANCE: f64 = 1e-6;
 

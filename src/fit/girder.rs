@@ -791,6 +791,7 @@ impl Fitter for GirderFitter<'_> {
             fit_fillets(&mut secs, &raw, cfg.corner_exclusion * 2.0);
         }
         extend_to_ends(&mut secs, range, &mut warnings);
+        add_kink_sections(&mut secs);
         dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
         let bounds = segment_bounds(&secs, cfg);
         let defs = bounds
@@ -851,6 +852,117 @@ fn extend_to_ends(secs: &mut Vec<Section2>, range: (f64, f64), warnings: &mut Ve
             .push((range.1, format!("end section extrapolated {:.2} m beyond the last fitted slice", range.1 - last)));
         secs.push(s);
     }
+}
+
+/// Sections on each side of a gap that locate a kink in it.
+const KINK_WINDOW: usize = 4;
+/// Smallest loft error at a kink worth a section of its own, m: below the noise of a fitted vertex.
+const KINK_MIN_ERROR: f64 = 0.002;
+
+/// A section where a vertex's path along the girder turns sharply between two fitted sections: the loft
+/// runs straight from section to section, so it cuts the corner of such a kink. A haunch meets the constant
+/// depth of a pier block or of the mid-span with a sudden change of slope, and the slice spacing can put the
+/// kink anywhere between two slices: on the foreign p3 the loft passed 23 mm inside the soffit there. For each
+/// gap and each vertex coordinate, a line through the `KINK_WINDOW` sections on either side; where the two
+/// lines meet inside the gap, and the loft between the gap's sections passes that meeting point by more than
+/// four times the coordinate's noise (from its second differences along the girder) and by more than
+/// `KINK_MIN_ERROR`, a section goes there, its every vertex where the two lines of its coordinates meet it.
+/// Only vertices measured in every section of both windows are looked at.
+fn add_kink_sections(secs: &mut Vec<Section2>) {
+    let n = secs.len();
+    if n < 2 * KINK_WINDOW {
+        return;
+    }
+    let value = |i: usize, j: usize, c: usize| secs[i].v[j][c];
+    // Noise of each coordinate: second differences of white noise have six times its variance.
+    let noise: Vec<[f64; 2]> = (0..N)
+        .map(|j| {
+            std::array::from_fn(|c| {
+                let mut d: Vec<f64> = (1..n - 1)
+                    .map(|i| {
+                        let (a, b) = (secs[i].station - secs[i - 1].station, secs[i + 1].station - secs[i].station);
+                        let mid = value(i - 1, j, c) + (value(i + 1, j, c) - value(i - 1, j, c)) * a / (a + b);
+                        (value(i, j, c) - mid).abs()
+                    })
+                    .collect();
+                1.4826 * robust::median(&mut d) / 1.5f64.sqrt()
+            })
+        })
+        .collect();
+    let line = |range: std::ops::Range<usize>, j: usize, c: usize| -> (f64, f64) {
+        let xs: Vec<(f64, f64)> = range.map(|i| (secs[i].station, value(i, j, c))).collect();
+        let (a, b) = (regress_at(&xs, 0.0), regress_at(&xs, 1.0));
+        (a, b - a)
+    };
+    let mut added = Vec::new();
+    for i in KINK_WINDOW - 1..n - KINK_WINDOW {
+        let (s0, s1) = (secs[i].station, secs[i + 1].station);
+        let mut best: Option<(f64, f64)> = None;
+        for (j, noise_j) in noise.iter().enumerate() {
+            // A kink is seen, not inferred: a vertex interpolated or mirrored from elsewhere has no kink
+            // of its own to follow.
+            if !(i + 1 - KINK_WINDOW..i + 1 + KINK_WINDOW).all(|k| secs[k].measured[j]) {
+                continue;
+            }
+            for (c, &noise_c) in noise_j.iter().enumerate() {
+                let (la, lb) = line(i + 1 - KINK_WINDOW..i + 1, j, c);
+                let (ra, rb) = line(i + 1..i + 1 + KINK_WINDOW, j, c);
+                if (lb - rb).abs() < 1e-9 {
+                    continue;
+                }
+                let at = (ra - la) / (lb - rb);
+                let margin = 0.05 * (s1 - s0);
+                if !(s0 + margin < at && at < s1 - margin) {
+                    continue;
+                }
+                let loft = value(i, j, c) + (value(i + 1, j, c) - value(i, j, c)) * (at - s0) / (s1 - s0);
+                let error = (la + lb * at - loft).abs();
+                if error > KINK_MIN_ERROR.max(4.0 * noise_c) && best.is_none_or(|b| error > b.1) {
+                    best = Some((at, error));
+                }
+            }
+        }
+        let Some((at, _)) = best else { continue };
+        let v = std::array::from_fn(|j| {
+            std::array::from_fn(|c| {
+                let (la, lb) = line(i + 1 - KINK_WINDOW..i + 1, j, c);
+                let (ra, rb) = line(i + 1..i + 1 + KINK_WINDOW, j, c);
+                (la + lb * at + ra + rb * at) / 2.0
+            })
+        });
+        let measured = std::array::from_fn(|j| secs[i].measured[j] && secs[i + 1].measured[j]);
+        let sec = Section2 { station: at, v, measured, fillets: secs[i].fillets, inferred: [0; 3] };
+        // A section too near another would make sliver triangles of the loft between them (its faces
+        // span the widest face of the section): the nearer section moves to the kink instead.
+        let widest = (0..N)
+            .map(|j| {
+                let (a, b) = (secs[i].v[j], secs[i].v[(j + 1) % N]);
+                (a[0] - b[0]).hypot(a[1] - b[1])
+            })
+            .fold(0.0, f64::max);
+        let near = widest * crate::base::mesh::MIN_SECTION_ANGLE_DEG.to_radians().tan();
+        let place = if at - s0 >= near && s1 - at >= near {
+            Kink::Between(i + 1)
+        } else if at - s0 < s1 - at {
+            Kink::Replace(i)
+        } else {
+            Kink::Replace(i + 1)
+        };
+        added.push((place, sec));
+    }
+    // Last first, so the indices of those before stay valid.
+    for (place, sec) in added.into_iter().rev() {
+        match place {
+            Kink::Between(k) => secs.insert(k, sec),
+            Kink::Replace(k) => secs[k] = sec,
+        }
+    }
+}
+
+/// Where a kink's section goes: between two sections (before index k), or in place of section k.
+enum Kink {
+    Between(usize),
+    Replace(usize),
 }
 
 fn segment_def(
@@ -917,6 +1029,46 @@ mod tests {
         let (a, b) = girder_ends(&sec, station_range(&sec).expect("a range"));
         assert!(a.abs() < 0.01, "start {a}");
         assert!((b - 50.0).abs() < 0.01, "end {b}");
+    }
+
+    /// Sections every 0.5 m over 10 m whose bottom vertices (first and last) follow `bottom(s)` in height and
+    /// whose other vertices stay put, 12 m wide, with ±0.3 mm of alternating noise.
+    fn profile(bottom: impl Fn(f64) -> f64, measured: bool) -> Vec<Section2> {
+        (0..=20)
+            .map(|k| {
+                let s = 0.5 * k as f64;
+                let e = if k % 2 == 0 { 3e-4 } else { -3e-4 };
+                let v = std::array::from_fn(|j| {
+                    let y = 6.0 - 12.0 * j as f64 / (N - 1) as f64;
+                    let z = if j == 0 || j == N - 1 { bottom(s) } else { 0.5 * (1.0 - (y / 6.0).abs()) };
+                    [y, z + e]
+                });
+                Section2 { station: s, v, measured: [measured; N], fillets: None, inferred: [0; 3] }
+            })
+            .collect()
+    }
+
+    /// A soffit that turns down at 5.2 m with a slope of 0.25, between the sections at 5.0 and 5.5 m, which
+    /// the loft would cut by 25 mm: a section goes to the kink, on it. A smooth haunch, or a kink in
+    /// vertices nothing measured, gets none.
+    #[test]
+    fn a_kink_between_sections_gets_a_section_of_its_own() {
+        let kinked = |s: f64| -3.0 - 0.25 * (s - 5.2).max(0.0);
+        let mut secs = profile(kinked, true);
+        add_kink_sections(&mut secs);
+        assert_eq!(secs.len(), 22);
+        let k = secs.iter().position(|x| x.station > 5.0 && x.station < 5.5).expect("a section at the kink");
+        assert!((secs[k].station - 5.2).abs() < 0.01, "at {}", secs[k].station);
+        assert!((secs[k].v[0][1] + 3.0).abs() < 1e-3 && (secs[k].v[N - 1][1] + 3.0).abs() < 1e-3);
+        assert!(secs.windows(2).all(|w| w[0].station < w[1].station));
+
+        for (bottom, measured) in
+            [(Box::new(|s: f64| -3.0 - 0.01 * s * s) as Box<dyn Fn(f64) -> f64>, true), (Box::new(kinked), false)]
+        {
+            let mut secs = profile(bottom, measured);
+            add_kink_sections(&mut secs);
+            assert_eq!(secs.len(), 21, "measured {measured}");
+        }
     }
 
     #[test]

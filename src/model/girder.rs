@@ -3,7 +3,7 @@
 
 use super::fillet::apply_fillets;
 use super::frame::local_axis;
-use super::section::{Section, centroid, line_fit, min_gap};
+use super::section::{Section, centroid, line_fit, longest_edge};
 use super::solid::{beam_quantities, lofted_solid};
 use super::{BuildError, LocalFrame, ModelOptions, Solid};
 use crate::base::loft::Cap;
@@ -35,7 +35,9 @@ pub(super) fn solids(
         let axis = local_axis(&next.axis, frame);
         let boundary = sections[k][0].clone();
         let prev = &mut sections[k - 1];
-        let gap = min_gap(&boundary.ring);
+        // Leave out the previous segment's own copy of the boundary, and any section too near it for the
+        // loft (sections are at least this far apart where the fitter placed them).
+        let gap = longest_edge(&boundary.ring) * mesh::MIN_SECTION_ANGLE_DEG.to_radians().tan();
         let t_b = dot(centroid(&boundary.ring), axis.direction);
         prev.retain(|s| dot(centroid(&s.ring), axis.direction) < t_b - gap);
         if prev.is_empty() {

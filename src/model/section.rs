@@ -61,8 +61,12 @@ fn ring_at(sections: &[Section], s: f64) -> Vec<[f64; 3]> {
 
 /// Smallest distance between two lofted sections that keeps side triangles above [`MIN_GAP_ANGLE_DEG`].
 pub(super) fn min_gap(ring: &[[f64; 3]]) -> f64 {
-    let longest = (0..ring.len()).map(|j| norm(sub(ring[(j + 1) % ring.len()], ring[j]))).fold(0.0, f64::max);
-    longest * MIN_GAP_ANGLE_DEG.to_radians().tan()
+    longest_edge(ring) * MIN_GAP_ANGLE_DEG.to_radians().tan()
+}
+
+/// The longest edge of a closed ring.
+pub(super) fn longest_edge(ring: &[[f64; 3]]) -> f64 {
+    (0..ring.len()).map(|j| norm(sub(ring[(j + 1) % ring.len()], ring[j]))).fold(0.0, f64::max)
 }
 
 /// Least-squares line y = a + b·x; a constant when all x coincide.
