@@ -74,6 +74,7 @@ fn model() -> Reference {
         bridge: "dade".into(),
         frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() },
         elements,
+        alignment: None,
     }
 }
 

@@ -712,7 +712,7 @@ pub fn reference(data: &Data, text: &str) -> W<Loaded> {
     let mut projects: Vec<&Instance> = data.instances.values().filter(|i| i.keyword == "IFCPROJECT").collect();
     projects.sort_by_key(|i| i.id);
     let bridge = projects.first().and_then(|p| text_at(p, 2)).unwrap_or_default();
-    Ok(Loaded { reference: Reference { bridge, frame, elements }, warnings })
+    Ok(Loaded { reference: Reference { bridge, frame, elements, alignment: None }, warnings })
 }
 
 #[cfg(test)]

@@ -29,6 +29,14 @@
 //!    the cell edge (a third of the smallest finding's side): a strip a few centimetres wide along a
 //!    corner is the fillet the model does not have, not a spall.
 //!
+//! 6. **Not a rounded corner.** A recessed strip along one of the model's sharp corners whose depth follows
+//!    the arc of a single radius, and that reaches no further from the corner than that radius, is the
+//!    structure's rounded corner the model leaves sharp ([`rounded_corner`]): counted in the residue.
+//!
+//! Where a region lies is said in the bridge's terms: its chainage along the girder alignment and its face
+//! (left or right side, start or end face, top, underside) from its normal in the alignment's directions
+//! ([`bridge_axis`]), whatever the model frame's orientation.
+//!
 //! Regions that touch an element of another class (within a cell edge of its bounding box) are flagged: that is
 //! where segmentation decides which element a point belongs to, so it may have decided wrong. Out-of-
 //! tolerance points in no finding become one residue line per element. Findings rank by severity: depth
@@ -41,6 +49,7 @@ use crate::base::sets::Sets;
 use crate::cloud::PointCloud;
 use crate::config::{FindingRule, Findings};
 use crate::element::ElementClass;
+use crate::ifc::alignment::{Alignment, PlanPiece};
 use std::collections::{BTreeMap, HashMap, HashSet};
 
 type V = [f64; 3];
@@ -74,6 +83,61 @@ fn noise(d: &Deviations, structural: Option<&[bool]>, elements: usize) -> Vec<f6
             1.4826 * super::stats::percentile(&mut dev, 50.0)
         })
         .collect()
+}
+
+/// The bridge's axis in the model's local frame, which findings name their chainage and face along: the
+/// girder's alignment when the model holds one; else a straight axis through the girder's surfaces (an IFC
+/// from another tool); else the local x axis. The frame's own axes will not do: a model frame is rarely
+/// turned to the bridge (asbuilt's is not unless asked), and chainage along grid East on a bridge heading
+/// north-east is a third short.
+fn bridge_axis(reference: &Reference) -> Alignment {
+    if let Some(def) = reference.alignment.as_ref().filter(|a| !a.horizontal.is_empty()) {
+        return Alignment::from_def(def, &reference.frame);
+    }
+    let plan = |class: Option<ElementClass>| -> Vec<[f64; 2]> {
+        reference
+            .elements
+            .iter()
+            .filter(|o| class.is_none_or(|c| o.class == c) && o.class != ElementClass::Terrain)
+            .flat_map(|o| o.mesh.vertices.iter().map(|v| [v[0], v[1]]))
+            .collect()
+    };
+    let mut pts = plan(Some(ElementClass::Girder));
+    if pts.is_empty() {
+        pts = plan(None);
+    }
+    let straight = |start: [f64; 2], heading: f64, length: f64| Alignment {
+        plan: vec![PlanPiece { start, heading, length, radius: 0.0 }],
+        length,
+        knots: Vec::new(),
+        plan_residual: 0.0,
+        height_residual: 0.0,
+    };
+    if pts.is_empty() {
+        return straight([0.0; 2], 0.0, 0.0);
+    }
+    let n = pts.len() as f64;
+    let m = pts.iter().fold([0.0; 2], |m, p| [m[0] + p[0] / n, m[1] + p[1] / n]);
+    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
+    for p in &pts {
+        let (dx, dy) = (p[0] - m[0], p[1] - m[1]);
+        cxx += dx * dx;
+        cyy += dy * dy;
+        cxy += dx * dy;
+    }
+    // The direction of largest spread, turned to point east of the north-south line in the world (north
+    // on it), so that the same surfaces give the same chainage in any frame.
+    let mut heading = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+    let world = heading + reference.frame.rotation;
+    let (ws, wc) = world.sin_cos();
+    if wc < -1e-12 || (wc.abs() <= 1e-12 && ws < 0.0) {
+        heading += std::f64::consts::PI;
+    }
+    let (sn, cs) = heading.sin_cos();
+    let t = |p: &[f64; 2]| (p[0] - m[0]) * cs + (p[1] - m[1]) * sn;
+    let lo = pts.iter().map(t).fold(f64::INFINITY, f64::min);
+    let hi = pts.iter().map(t).fold(f64::NEG_INFINITY, f64::max);
+    straight([m[0] + lo * cs, m[1] + lo * sn], heading, hi - lo)
 }
 
 /// Face normals of a mesh's triangles.
@@ -115,6 +179,7 @@ pub fn find(
     rules: &Findings,
 ) -> Result {
     let ne = reference.elements.len();
+    let axis = bridge_axis(reference);
     let sigma = noise(d, structural, ne);
     let rule_of: Vec<&FindingRule> = reference.elements.iter().map(|e| rule(rules, e.class)).collect();
     let threshold: Vec<f64> = (0..ne).map(|e| (0.5e-3 * rule_of[e].min_depth_mm).max(3.0 * sigma[e])).collect();
@@ -238,9 +303,10 @@ pub fn find(
     }
     let mut findings = Vec::new();
     let mut in_finding: HashSet<usize> = HashSet::new();
+    let mut rounded = vec![0u64; ne];
     for ks in regions.values() {
         let e = d.element[kept[ks[0]].point] as usize;
-        let r = describe(reference, d, &kept, ks, e, sigma[e], tol[e], cell[e]);
+        let r = describe(reference, &axis, d, &kept, ks, e, sigma[e], tol[e], cell[e]);
         let depth_ok = r.depth_mm.abs() >= rule_of[e].min_depth_mm - 2e3 * sigma[e];
         if r.clutter
             || !depth_ok
@@ -248,6 +314,10 @@ pub fn find(
             || r.area_m2 < rule_of[e].min_area_m2
             || r.density_per_m2 < rules.min_density_per_m2
         {
+            continue;
+        }
+        if r.finding.depth_mm < 0.0 && rounded_corner(&reference.elements[e].mesh, d, &kept, ks, sigma[e]) {
+            rounded[e] += 1;
             continue;
         }
         in_finding.extend(ks.iter().map(|&k| kept[k].point));
@@ -263,7 +333,7 @@ pub fn find(
     for (k, f) in findings.iter_mut().enumerate() {
         f.rank = k + 1;
     }
-    let residue = residue(reference, d, structural, tol, &in_finding, &findings, &edge_returns);
+    let residue = residue(reference, d, structural, tol, &in_finding, &findings, &edge_returns, &rounded);
     Result { findings, residue }
 }
 
@@ -309,8 +379,8 @@ fn hull_area(mut p: Vec<[f64; 2]>) -> (f64, f64) {
     (a.abs() / 2.0, per)
 }
 
-/// The face of an element a region lies on, from its mean outward normal (model frame: x along the axis,
-/// y to the left, z up).
+/// The face of an element a region lies on, from its mean outward normal in the bridge's directions (x along
+/// its axis, y to the left, z up).
 fn face_name(n: V) -> &'static str {
     if n[2] > 0.7 {
         "top"
@@ -328,6 +398,7 @@ fn face_name(n: V) -> &'static str {
 #[allow(clippy::too_many_arguments)]
 fn describe(
     reference: &Reference,
+    axis: &Alignment,
     d: &Deviations,
     kept: &[Kept],
     ks: &[usize],
@@ -351,8 +422,14 @@ fn describe(
     }
     let nl = dot(nsum, nsum).sqrt().max(1e-12);
     let normal = nsum.map(|v| v / nl);
-    // In-plane axes: u along the element axis (x) where the face allows, else y.
-    let seed = if normal[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    // The bridge's directions where the region lies: along the axis, to its left, up.
+    let centre = sum.map(|v| v / n as f64);
+    let s_centre = axis.along(centre);
+    let left = axis.left(s_centre);
+    let (along, left) = ([left[1], -left[0], 0.0], [left[0], left[1], 0.0]);
+    let bridge_normal = [dot(normal, along), dot(normal, left), normal[2]];
+    // In-plane axes: u along the bridge where the face allows, else across it.
+    let seed = if bridge_normal[0].abs() < 0.9 { along } else { left };
     let s = dot(seed, normal);
     let u0 = [seed[0] - s * normal[0], seed[1] - s * normal[1], seed[2] - s * normal[2]];
     let ul = dot(u0, u0).sqrt();
@@ -397,19 +474,22 @@ fn describe(
         .copied()
         .max_by(|&a, &b| d.distance[kept[a].point].abs().total_cmp(&d.distance[kept[b].point].abs()))
         .unwrap_or(ks[0]);
-    let cnt = [0, 1, 2].map(|a| sum[a] / n as f64);
+    let cnt = centre;
     let wld = |p: V| reference.frame.to_world(p);
-    // Where: chainage from the start of the element along x for the girder, height for the others.
-    // (The girder's chainage counts from the start of its first segment: segments are one girder.)
+    // Where: chainage along the bridge axis for the girder, height above the element's base for the others.
+    let (s_lo, s_hi) = ks
+        .iter()
+        .map(|&k| axis.along(kept[k].local))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| (a.min(s), b.max(s)));
     let emin = reference
         .elements
         .iter()
-        .filter(|o| if el.class == ElementClass::Girder { o.class == ElementClass::Girder } else { o.id == el.id })
+        .filter(|o| o.id == el.id)
         .flat_map(|o| o.mesh.vertices.iter())
         .fold([f64::INFINITY; 3], |m, v| [m[0].min(v[0]), m[1].min(v[1]), m[2].min(v[2])]);
-    let face = face_name(normal);
+    let face = face_name(bridge_normal);
     let region = match el.class {
-        ElementClass::Girder => format!("{face}, chainage {:.1}–{:.1} m", lo[0] - emin[0], hi[0] - emin[0]),
+        ElementClass::Girder => format!("{face}, chainage {s_lo:.1}–{s_hi:.1} m"),
         ElementClass::Terrain => format!("x {:.1}–{:.1} m, y {:.1}–{:.1} m", lo[0], hi[0], lo[1], hi[1]),
         ElementClass::Pier | ElementClass::Foundation | ElementClass::Other => {
             format!("{face}, {:.1}–{:.1} m above its base", lo[2] - emin[2], hi[2] - emin[2])
@@ -463,7 +543,70 @@ fn describe(
     Described { finding, depth_mm: depth * 1e3, area_m2: area, density_per_m2: density, width, clutter }
 }
 
+/// Cosine of the smallest turn from a point's own face to the other face of a corner (45°).
+const CORNER_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// Whether a recessed region is a rounded corner that the model leaves sharp, not a defect: every point
+/// lies within the radius of a corner, and its depth below its face follows the arc of one radius better
+/// than it does the flat floor of a spall.
+///
+/// On a rounded corner of radius r, a point x from the other face of the corner (measured square to that
+/// face, as far as the point is from it) lies r − √(r² − (r − x)²) below its own face, from 0.29 r deep where
+/// the arc is at 45° to nothing where it meets the face at x = r. A flat-floored recess along a corner is as
+/// deep at every x. The radius is fitted to the region (from its largest depth up, so the deepest point lies
+/// on the arc); the arc explains the region when its median residual is at most half a flat floor's, or
+/// within the element's noise (a station looking at the corner's apex sees only points near 45°, where arc
+/// and floor agree), and three quarters of the points lie no further from the corner than the radius; a
+/// flat-floored spall that reaches further from the corner than an arc as deep could does not fit. On the
+/// foreign p2's flared walls (fillet 0.10 m) the strips were 14-18 points at 30-41 mm from the corner and
+/// 25-28 mm deep, with two or three fringe points 0.12-0.19 m out. Scanned rounded corners of the foreign piers (radius 0.13 m)
+/// gave strips 7 cm wide and 38 mm deep at most, exactly r(1 − 1/√2).
+fn rounded_corner(mesh: &crate::base::mesh::Mesh, d: &Deviations, kept: &[Kept], ks: &[usize], sigma: f64) -> bool {
+    // For each point: its depth and its distance from the nearest face turned at least 45° from its own.
+    // At most 256 of the points, evenly through the region: each is measured against the whole mesh.
+    let step = ks.len().div_ceil(256).max(1);
+    let mut pairs: Vec<(f64, f64)> = Vec::with_capacity(ks.len() / step + 1);
+    for &k in ks.iter().step_by(step) {
+        let (p, n) = (kept[k].local, kept[k].normal);
+        let mut other = f64::INFINITY;
+        for t in 0..mesh.triangles.len() {
+            if dot(face_normal(mesh, t as u32), n) > CORNER_COS {
+                continue;
+            }
+            let [a, b, c] = mesh.triangles[t].map(|i| mesh.vertices[i as usize]);
+            let (q, _) = crate::base::mesh::closest_on_triangle(p, a, b, c);
+            let off = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+            other = other.min(dot(off, off).sqrt());
+        }
+        if !other.is_finite() {
+            return false;
+        }
+        pairs.push((other, d.distance[kept[k].point].abs()));
+    }
+    let deepest = pairs.iter().map(|p| p.1).fold(0.0, f64::max);
+    let arc = |r: f64, x: f64| if x >= r { 0.0 } else { (r - (r * r - (r - x) * (r - x)).sqrt()).min(x) };
+    // Median residuals: a region's fringe can hold a few points off the corner (a speck, a mixed pixel).
+    let misfit = |f: &dyn Fn(f64) -> f64| {
+        let mut res: Vec<f64> = pairs.iter().map(|&(x, y)| (y - f(x)).abs()).collect();
+        crate::inspect::stats::percentile(&mut res, 50.0)
+    };
+    let mut depths: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+    let floor = crate::inspect::stats::percentile(&mut depths, 50.0);
+    let flat = misfit(&|_| floor);
+    // Radii from the one whose 45° point is the deepest point, up to four times that, in 1 % steps.
+    let r0 = deepest / (1.0 - CORNER_COS);
+    let (r, fit) = (0..=140)
+        .map(|k| r0 * 1.01f64.powi(k))
+        .map(|r| (r, misfit(&|x| arc(r, x))))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((r0, f64::INFINITY));
+    let mut xs: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+    let reach = crate::inspect::stats::percentile(&mut xs, 75.0);
+    fit <= (0.5 * flat).max(2.5 * sigma) && reach <= r + 3.0 * sigma.max(0.002)
+}
+
 /// One line per element with out-of-tolerance points outside every finding.
+#[allow(clippy::too_many_arguments)]
 fn residue(
     reference: &Reference,
     d: &Deviations,
@@ -472,6 +615,7 @@ fn residue(
     in_finding: &HashSet<usize>,
     findings: &[Finding],
     edge_returns: &[u64],
+    rounded: &[u64],
 ) -> Vec<Residue> {
     let ne = reference.elements.len();
     let (mut count, mut worst) = (vec![0u64; ne], vec![0.0f64; ne]);
@@ -488,7 +632,7 @@ fn residue(
         }
     }
     (0..ne)
-        .filter(|&e| count[e] > 0)
+        .filter(|&e| count[e] > 0 || rounded[e] > 0)
         .map(|e| {
             let id = &reference.elements[e].id;
             let n_find = findings.iter().filter(|f| &f.element == id).count();
@@ -497,13 +641,19 @@ fn residue(
                 points: count[e],
                 largest_mm: worst[e] * 1e3,
                 edge_returns: edge_returns[e],
+                rounded_corners: rounded[e],
                 summary: format!(
-                    "{id}: {} scan points out of tolerance (±{:.0} mm) outside {} finding(s), largest {:+.0} mm; {} edge returns; specks, mixed pixels or clutter, not findings",
+                    "{id}: {} scan points out of tolerance (±{:.0} mm) outside {} finding(s), largest {:+.0} mm; {} edge returns; specks, mixed pixels or clutter, not findings{}",
                     count[e],
                     tol[e] * 1e3,
                     n_find,
                     worst[e] * 1e3,
-                    edge_returns[e]
+                    edge_returns[e],
+                    if rounded[e] > 0 {
+                        format!("; {} strip(s) along sharp corners of the model where the structure's corners are rounded", rounded[e])
+                    } else {
+                        String::new()
+                    }
                 ),
             }
         })

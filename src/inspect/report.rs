@@ -251,6 +251,10 @@ pub struct Residue {
     pub largest_mm: f64,
     /// Candidate points beyond an edge or corner of the element (mixed pixels, grazing returns).
     pub edge_returns: u64,
+    /// Recessed strips along the model's sharp corners that a rounded corner of that radius explains
+    /// (the structure's corners are rounded where the model's are not): not findings.
+    #[serde(default)]
+    pub rounded_corners: u64,
     /// The line as the reports print it.
     pub summary: String,
 }

@@ -7,7 +7,7 @@
 use super::{LocalFrame, Model};
 use crate::base::mesh::Mesh;
 use crate::cloud::{PointCloud, QUANTA_PER_METRE, QUANTUM};
-use crate::element::ElementClass;
+use crate::element::{AlignmentDef, ElementClass};
 
 /// One element to compare against.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +31,9 @@ pub struct Reference {
     pub frame: LocalFrame,
     /// One per modelled element.
     pub elements: Vec<ReferenceSolid>,
+    /// The girder alignment (world coordinates), when the model holds one: findings name their chainage
+    /// along it. Without it they take a straight axis through the girder's surfaces.
+    pub alignment: Option<AlignmentDef>,
 }
 
 impl Reference {
@@ -46,7 +49,7 @@ impl Reference {
                 mesh: s.body.mesh().clone(),
             })
             .collect();
-        Reference { bridge: m.bridge.clone(), frame: m.frame, elements }
+        Reference { bridge: m.bridge.clone(), frame: m.frame, elements, alignment: m.alignment.clone() }
     }
 
     /// Local coordinates of cloud point `i`, exact to f64 rounding: whole-quantum differences first, so

@@ -215,7 +215,7 @@ fn other_solids(s: &Synthetic, name: &str, origin: [f64; 3]) -> Reference {
             }
         })
         .collect();
-    Reference { bridge: String::new(), frame: LocalFrame { origin, rotation: 0.0 }, elements }
+    Reference { bridge: String::new(), frame: LocalFrame { origin, rotation: 0.0 }, elements, alignment: None }
 }
 
 /// Whether each point lies inside, or within [`CONTACT`] of, one of the solids of `others`.

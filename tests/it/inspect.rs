@@ -31,6 +31,7 @@ fn box_reference() -> Reference {
             class: ElementClass::Pier,
             mesh: cuboid([0.0; 3], [2.0, 1.0, 4.0]),
         }],
+        alignment: None,
     }
 }
 
@@ -115,6 +116,61 @@ fn labels_split_structural_points_from_clutter_and_clusters_locate_a_bulge() {
     assert!(h.lo_mm <= 0.0 && (80.0..120.0).contains(&h.hi_mm), "{h:?}");
 }
 
+/// Points on the box's start face (x = 0) from its vertical edge at y = 0 across 0.8 m, z 1–3 m, `step` apart
+/// (across, up), with ±5 mm of deterministic noise; `corner(y, z)` moves the point at (y, z), where it returns one. The side
+/// face beyond the edge is not seen (from a station in front of the start face).
+fn corner_scan(step: [f64; 2], corner: impl Fn(f64, f64) -> Option<[f64; 3]>) -> Vec<[f64; 3]> {
+    let mut state = 12345u64;
+    let mut noise = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.01
+    };
+    let mut pts = Vec::new();
+    for k in 0..=(2.0 / step[1]).round() as usize {
+        let z = 1.0 + step[1] * k as f64;
+        for j in 0..=(0.8 / step[0]).round() as usize {
+            let y = step[0] * j as f64;
+            pts.push(corner(y, z).unwrap_or([0.0, y, z]));
+        }
+    }
+    pts.iter().map(|p| [p[0] + noise(), p[1] + noise(), p[2]]).collect()
+}
+
+/// The structure's corner rounded (radius 0.2 m) where the model's is sharp: a strip along the edge up to 59 mm
+/// deep, 2 m long (the foreign p3's rounded pier corners made such strips, 38 mm deep). It is no finding (a rounded corner follows the arc); a flat-floored spall of the same
+/// corner, 40 mm deep over 0.35 × 0.6 m, is one.
+#[test]
+fn a_rounded_corner_the_model_leaves_sharp_is_no_finding_but_a_corner_spall_is() {
+    let r = box_reference();
+    let radius = 0.2;
+    // On the arc: the start face's points within the radius of the edge, moved onto it toward its centre
+    // (radius, radius), which spreads them from the arc's 45° point to where it meets the face.
+    let arc = |p: [f64; 3]| -> [f64; 3] {
+        let (cx, cy) = (radius, radius);
+        let (dx, dy) = (p[0] - cx, p[1] - cy);
+        let l = dx.hypot(dy);
+        [cx + dx / l * radius, cy + dy / l * radius, p[2]]
+    };
+    // Sparse and noisy, as the foreign strips were (14 points over 0.1 m²): densely sampled with little
+    // noise, the arc's depth changes too much within a cell of the region, which is then taken for clutter.
+    let step = [0.03, 0.08];
+    let rounded: Vec<[f64; 3]> = corner_scan(step, |_, _| None)
+        .into_iter()
+        .map(|p| if p[0] < radius && p[1] < radius { arc(p) } else { p })
+        .collect();
+    let ins = inspect::inspect(&r, &cloud_at(&r, &rounded), &InspectOptions::default(), "box", &[]);
+    assert!(ins.report.findings.is_empty(), "{:#?}", ins.report.findings);
+    let line = ins.report.residue.iter().find(|l| l.element == "pier_1").expect("a residue line for the corner");
+    assert!(line.rounded_corners >= 1 && line.summary.contains("rounded"), "{line:?}");
+
+    let spall = corner_scan(step, |y, z| (y <= 0.35 && (1.5..=2.1).contains(&z)).then_some([0.04, y, z]));
+    let ins = inspect::inspect(&r, &cloud_at(&r, &spall), &InspectOptions::default(), "box", &[]);
+    let f = &ins.report.findings;
+    assert_eq!(f.len(), 1, "{f:#?}");
+    assert_eq!((f[0].direction.as_str(), f[0].face.as_str()), ("recess", "start face"));
+    assert!((f[0].depth_mm + 40.0).abs() < 2.0 && (f[0].area_m2 / 0.21 - 1.0).abs() < 0.3, "{:?}", f[0]);
+}
+
 #[test]
 fn section_slab_lists_the_largest_gaps() {
     let r = box_reference();
@@ -154,7 +210,7 @@ fn synthetic_scan_deviations_agree_with_the_simulated_noise() {
     assert_eq!(elements.len(), 2 + s.params.piers.len() + s.params.footings.len());
     // Placement: local x along the bearing (clockwise from north) = 90° − bearing counter-clockwise from east.
     let frame = LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() };
-    let reference = Reference { bridge: "small".into(), frame, elements };
+    let reference = Reference { bridge: "small".into(), frame, elements, alignment: None };
     let ins = inspect::inspect(&reference, &s.merged, &InspectOptions::default(), "truth", &["synth".into()]);
     let d = &ins.deviations;
     let labels = s.merged.label().unwrap();
@@ -501,22 +557,32 @@ fn ground_classified_scans_are_not_split_by_label() {
 }
 
 /// The truth surfaces of a synthetic survey (as scanned: with any settled pier moved) as the reference.
+/// The truth meshes of a synthetic survey as the reference, in a frame that is not turned to the bridge
+/// (asbuilt's models are not, unless asked): local x is grid East, so the bridge (bearing 48°) runs across it.
 fn truth_reference(s: &synth::Synthetic) -> Reference {
     let class = synth::accuracy::element_class;
+    let pl = s.truth.placement;
     let elements = s
         .meshes
         .iter()
         .filter_map(|(name, m)| {
-            let mesh =
-                Mesh { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+            let vertices = m
+                .vertices
+                .iter()
+                .map(|v| {
+                    let w = pl.to_world(v);
+                    [0, 1, 2].map(|k| w[k] - pl.origin[k])
+                })
+                .collect();
+            let mesh = Mesh { vertices, triangles: m.triangles.clone() };
             Some(ReferenceSolid { id: name.clone(), name: name.clone(), class: class(name)?, mesh })
         })
         .collect();
-    let pl = s.truth.placement;
     Reference {
         bridge: "small".into(),
-        frame: LocalFrame { origin: pl.origin, rotation: (90.0 - pl.azimuth_deg).to_radians() },
+        frame: LocalFrame { origin: pl.origin, rotation: 0.0 },
         elements,
+        alignment: None,
     }
 }
 
@@ -585,6 +651,31 @@ fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
                     p.depth_mm
                 );
                 assert!(f.confidence == "high" && f.severity > 0.0);
+                // Named in the bridge's terms, though the frame runs at 42° to the bridge: the planted face,
+                // and on the girder a chainage range holding the planted centre.
+                let (face, at) = match &p.defect {
+                    synth::defects::Defect::Spall { face, at, .. } | synth::defects::Defect::Bulge { face, at, .. } => {
+                        (face.as_str(), *at)
+                    }
+                    _ => unreachable!("only spalls and bulges have an area"),
+                };
+                let named = match face {
+                    "left" | "right" => format!("{face} side"),
+                    "start" | "end" => format!("{face} face"),
+                    f => f.to_string(),
+                };
+                assert_eq!(f.face, named, "seed {seed}: {}", f.region);
+                if p.element == "girder" {
+                    let range = f.region.rsplit("chainage ").next().unwrap().trim_end_matches(" m");
+                    let (a, b) = range.split_once('–').unwrap();
+                    let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
+                    let half = p.area_m2.sqrt() / 2.0;
+                    assert!(
+                        a < at && at < b && (a - (at - half)).abs() < 0.2 && (b - (at + half)).abs() < 0.2,
+                        "seed {seed}: {} for a patch at {at} m",
+                        f.region
+                    );
+                }
             }
             // Ranked by severity; the residue is one line per element.
             assert!(r.findings.windows(2).all(|w| w[0].severity >= w[1].severity));
