@@ -133,6 +133,9 @@ pub struct Findings {
     /// Fewest scan points per m² of a finding's surface: sparser regions are too thinly sampled to tell
     /// a defect from noise.
     pub min_density_per_m2: f64,
+    /// Shortest stretch of a deck edge without railing returns, where the edge itself was seen, that is a
+    /// missing railing, m (posts are 1.5–2.5 m apart, but the rails between them return all along).
+    pub railing_min_gap_m: f64,
 }
 
 /// The smallest defect worth a finding on one element class.
@@ -157,6 +160,7 @@ impl Default for Findings {
             other: concrete,
             terrain: FindingRule { min_area_m2: 2.0, min_depth_mm: 100.0 },
             min_density_per_m2: 100.0,
+            railing_min_gap_m: 1.0,
         }
     }
 }
@@ -179,6 +183,9 @@ impl Findings {
         }
         if !(self.min_density_per_m2.is_finite() && self.min_density_per_m2 >= 0.0) {
             return Err("findings.min_density_per_m2 must be a number ≥ 0".into());
+        }
+        if !(self.railing_min_gap_m.is_finite() && self.railing_min_gap_m > 0.0) {
+            return Err("findings.railing_min_gap_m must be a number > 0".into());
         }
         Ok(())
     }

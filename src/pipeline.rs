@@ -177,7 +177,15 @@ fn run_segmented_with(
             ..crate::inspect::InspectOptions::default()
         };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
-        let ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
+        let mut ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
+        // The railing check needs the deck furniture, which the element clouds leave out: segmentation's
+        // labelled.las holds every point with its label.
+        let labelled = segmented.join("labelled.las");
+        if labelled.is_file() {
+            let all = crate::cloud::io::read(&labelled, read)?;
+            let railing = crate::inspect::railings::find(&reference, &all, cfg.findings.railing_min_gap_m);
+            (ins.report.railing_gaps, ins.report.railing_unseen) = (railing.gaps, railing.unseen);
+        }
         let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
         files.extend(crate::inspect::output::write_outputs(&reference, &coloured, &ins, &out.join("inspect"))?);
         let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);
@@ -190,6 +198,11 @@ fn run_segmented_with(
             ),
             None => format!("none of {} points within the cut-off", c.total),
         };
+        let summary = format!(
+            "{summary}; {} findings, {} railing gaps",
+            ins.report.findings.len(),
+            ins.report.railing_gaps.len()
+        );
         Ok(((ins.report, layer), summary))
     })?;
     let (inspection, layer) = inspection;
@@ -231,8 +244,10 @@ fn run_segmented_with(
     if let Some((_, _, ifc)) = outputs.iter().find(|(f, _, _)| *f == ModelFormat::Ifc) {
         let path = out.join("findings.bcf");
         stage(&mut stages, "bcf", || {
-            let guids: Vec<String> =
-                inspection.findings.iter().map(|c| crate::ifc::guid::derive(&inspection.bridge, &c.element)).collect();
+            let guids: Vec<String> = crate::inspect::bcf::topic_elements(&inspection)
+                .iter()
+                .map(|e| crate::ifc::guid::derive(&inspection.bridge, e))
+                .collect();
             let model_ref = crate::inspect::bcf::ModelRef::from_ifc(ifc, &inspection.bridge, &guids)?;
             let points = |k: usize| snapshot_points.get(k).cloned().unwrap_or_default();
             let topics = crate::inspect::bcf::write(

@@ -49,7 +49,7 @@ pub fn run(_ctx: &Context, a: Args) -> Result<()> {
     let report: InspectReport =
         serde_json::from_str(&text).map_err(|e| Error::in_file(&a.report, format!("not an inspection report: {e}")))?;
     let guids: Vec<String> =
-        report.findings.iter().map(|c| asbuilt::ifc::guid::derive(&report.bridge, &c.element)).collect();
+        bcf::topic_elements(&report).iter().map(|e| asbuilt::ifc::guid::derive(&report.bridge, e)).collect();
     let model = ModelRef::from_ifc(&a.model, &report.bridge, &guids)?;
     let cloud_path =
         a.deviations.clone().or_else(|| a.report.parent().map(|d| d.join("deviation.ply")).filter(|p| p.is_file()));

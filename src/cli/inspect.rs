@@ -18,7 +18,9 @@ use std::path::{Path, PathBuf};
 /// Distances are exact (f64, point to triangle over a BVH, sign from angle-weighted pseudo-normals):
 /// positive where the scan lies outside the model surface, negative inside. Points farther than the
 /// cut-off from every element are counted as not compared. Where the scan carries segmentation labels
-/// (asbuilt / ASPRS codes), structural points and clutter get separate figures.
+/// (asbuilt / ASPRS codes), structural points and clutter get separate figures, and the railing returns
+/// (codes 64, 65) are followed along each deck edge: a stretch without them where the edge below was
+/// seen is a missing railing (report.json `railing_gaps`; give `segmented/labelled.las` as the scan).
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt inspect --model out/elements.json --scan out/scan.las --out out/inspect\n  \

@@ -390,6 +390,12 @@ impl Alignment {
         self.locate([p[0], p[1]]).1
     }
 
+    /// Horizontal distance along the alignment of the foot of `p`, and `p`'s signed offset to the left.
+    pub fn station_offset(&self, p: [f64; 3]) -> (f64, f64) {
+        let (_, s, offset) = self.locate([p[0], p[1]]);
+        (s, offset)
+    }
+
     /// Plan unit vector to the left of the direction of travel at distance `s`.
     pub fn left(&self, s: f64) -> [f64; 2] {
         let (piece, t) = self.piece_at(s);

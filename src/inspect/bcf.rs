@@ -1,8 +1,9 @@
 //! BCF (BIM Collaboration Format) 3.0 and 2.1 archives of the findings of an inspection, so inspectors
 //! see them in their BIM viewer, on the elements of the IFC delivery.
 //!
-//! One topic per finding (report.json `findings`, most severe first; never the raw clusters or the
-//! residue, which are specks): title, a description with the same numbers as the report (region, area,
+//! One topic per missing stretch of railing (report.json `railing_gaps`: a hazard to people, so first
+//! and of high priority; it selects the girder the railing stands on), then one per finding (report.json
+//! `findings`, most severe first; never the raw clusters or the residue, which are specks): title, a description with the same numbers as the report (region, area,
 //! depth, mean and largest deviation, tolerance, confidence and notes), the element's GlobalId (the same [`crate::ifc::guid::derive`]
 //! as the IFC, checked to be in the model file), a perspective viewpoint looking at the cluster from above
 //! and aside, and a snapshot PNG of the cluster's scan points in deviation colours (or of its bounding box
@@ -11,7 +12,7 @@
 //! UUIDv5 of the bridge, cluster rank and element; CreationDate is the fixed header time
 //! ([`crate::ifc::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
 
-use super::report::{Finding, InspectReport};
+use super::report::{Finding, InspectReport, RailingGap};
 use crate::ifc::guid;
 use crate::{Error, Result};
 use std::fmt::Write as _;
@@ -185,10 +186,64 @@ fn description(report: &InspectReport, f: &Finding) -> String {
     d
 }
 
-/// The camera: from above and aside of the finding, far enough to see all of it.
-fn camera(model: &ModelRef, c: &Finding) -> ([f64; 3], [f64; 3], [f64; 3]) {
+/// What a topic's viewpoint and snapshot look at: a centre and a box, world E, N, H.
+pub struct Focus {
+    /// What the camera looks at.
+    pub centre: [f64; 3],
+    /// Largest side of the box, m.
+    pub size: f64,
+    /// Lowest corner of the box.
+    pub min: [f64; 3],
+    /// Highest corner of the box.
+    pub max: [f64; 3],
+}
+
+impl From<&Finding> for Focus {
+    fn from(f: &Finding) -> Focus {
+        Focus { centre: f.centre, size: f.extent_m.iter().fold(0.0f64, |m, v| m.max(*v)), min: f.min, max: f.max }
+    }
+}
+
+/// Height of the box a railing gap's snapshot outlines, m: a railing's.
+const RAILING_HEIGHT: f64 = 1.1;
+
+impl From<&RailingGap> for Focus {
+    fn from(g: &RailingGap) -> Focus {
+        let min = [0, 1, 2].map(|k| g.from[k].min(g.to[k]));
+        let mut max = [0, 1, 2].map(|k| g.from[k].max(g.to[k]));
+        max[2] += RAILING_HEIGHT;
+        Focus { centre: g.centre, size: g.length_m, min, max }
+    }
+}
+
+/// The ids of the elements the topics select, in topic order: the first girder element for each railing
+/// gap (the railing stands on it), then each finding's element.
+pub fn topic_elements(report: &InspectReport) -> Vec<String> {
+    let girder = report.elements.iter().find(|e| e.class == crate::element::ElementClass::Girder);
+    let gaps = girder.map(|g| vec![g.id.clone(); report.railing_gaps.len()]).unwrap_or_default();
+    gaps.into_iter().chain(report.findings.iter().map(|f| f.element.clone())).collect()
+}
+
+/// The text of a railing gap's topic.
+fn railing_description(report: &InspectReport, k: usize, g: &RailingGap) -> String {
+    format!(
+        "Railing gap {} of {}: no railing on the {}, {:.2} m long, from E {:.3} N {:.3} to E {:.3} N {:.3}; the deck edge below was seen along {:.0} % of it, so the railing would have been seen.",
+        k + 1,
+        report.railing_gaps.len(),
+        g.region,
+        g.length_m,
+        g.from[0],
+        g.from[1],
+        g.to[0],
+        g.to[1],
+        g.deck_edge_seen_pct
+    )
+}
+
+/// The camera: from above and aside of the focus, far enough to see all of it.
+fn camera(model: &ModelRef, c: &Focus) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let target = model.to_local(c.centre);
-    let size = c.extent_m.iter().fold(0.0f64, |m, v| m.max(*v));
+    let size = c.size;
     let dist = 2.0 * size + 8.0;
     let from: [f64; 3] = [-0.55, -0.65, 0.52];
     let n = (from[0] * from[0] + from[1] * from[1] + from[2] * from[2]).sqrt();
@@ -222,7 +277,9 @@ struct TopicXml<'a> {
     date: &'a str,
     element_class: &'a str,
     viewpoint_guid: &'a str,
-    rank: usize,
+    /// Position in the archive, 1 = first.
+    index: usize,
+    high_priority: bool,
 }
 
 fn markup(version: Version, model: &ModelRef, date: &str, t: &TopicXml) -> String {
@@ -251,9 +308,9 @@ fn markup(version: Version, model: &ModelRef, date: &str, t: &TopicXml) -> Strin
     };
     let head = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Markup>\n{file}  <Topic Guid=\"{g}\" TopicType=\"Issue\" TopicStatus=\"Open\">\n    <Title>{title}</Title>\n    <Priority>{}</Priority>\n",
-        if t.rank == 1 { "High" } else { "Normal" }
+        if t.high_priority { "High" } else { "Normal" }
     );
-    let index = if version == Version::V2_1 { format!("    <Index>{}</Index>\n", t.rank) } else { String::new() };
+    let index = if version == Version::V2_1 { format!("    <Index>{}</Index>\n", t.index) } else { String::new() };
     let body = format!(
         "{labels}    <CreationDate>{}</CreationDate>\n    <CreationAuthor>asbuilt</CreationAuthor>\n    <Description>{desc}</Description>\n",
         t.date
@@ -275,7 +332,7 @@ fn version_file(version: Version) -> String {
 }
 
 fn extensions() -> String {
-    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Extensions>\n  <TopicTypes><TopicType>Issue</TopicType></TopicTypes>\n  <TopicStatuses><TopicStatus>Open</TopicStatus><TopicStatus>Closed</TopicStatus></TopicStatuses>\n  <Priorities><Priority>High</Priority><Priority>Normal</Priority></Priorities>\n  <TopicLabels><TopicLabel>asbuilt</TopicLabel><TopicLabel>girder</TopicLabel><TopicLabel>pier</TopicLabel><TopicLabel>foundation</TopicLabel><TopicLabel>terrain</TopicLabel></TopicLabels>\n  <Users><User>asbuilt</User></Users>\n  <SnippetTypes/>\n  <Stages/>\n</Extensions>\n".into()
+    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Extensions>\n  <TopicTypes><TopicType>Issue</TopicType></TopicTypes>\n  <TopicStatuses><TopicStatus>Open</TopicStatus><TopicStatus>Closed</TopicStatus></TopicStatuses>\n  <Priorities><Priority>High</Priority><Priority>Normal</Priority></Priorities>\n  <TopicLabels><TopicLabel>asbuilt</TopicLabel><TopicLabel>girder</TopicLabel><TopicLabel>pier</TopicLabel><TopicLabel>foundation</TopicLabel><TopicLabel>terrain</TopicLabel><TopicLabel>railing</TopicLabel></TopicLabels>\n  <Users><User>asbuilt</User></Users>\n  <SnippetTypes/>\n  <Stages/>\n</Extensions>\n".into()
 }
 
 /// Snapshot size, pixels.
@@ -283,7 +340,7 @@ const SNAPSHOT: (u32, u32) = (320, 240);
 
 /// A PNG of the finding seen along the viewpoint's direction: its scan points in their deviation colour
 /// (2×2 pixels each, farther ones first) or, without points, its bounding box edges.
-pub fn snapshot(model: &ModelRef, c: &Finding, points: &[ColouredPoint]) -> Result<Vec<u8>> {
+pub fn snapshot(model: &ModelRef, c: &Focus, points: &[ColouredPoint]) -> Result<Vec<u8>> {
     let (_, dir, up) = camera(model, c);
     let right = [dir[1] * up[2] - dir[2] * up[1], dir[2] * up[0] - dir[0] * up[2], dir[0] * up[1] - dir[1] * up[0]];
     let centre = model.to_local(c.centre);
@@ -380,12 +437,44 @@ pub fn write(
         if version == Version::V3_0 {
             put("extensions.xml", extensions().as_bytes())?;
         }
-        for (k, c) in report.findings.iter().enumerate() {
-            let rank = c.rank;
-            let key = format!("finding/{rank}/{}", c.element);
+        let elements = topic_elements(report);
+        let mut topic = |key: String,
+                         title: String,
+                         desc: String,
+                         element: &str,
+                         class: &str,
+                         focus: Focus,
+                         pts: &[ColouredPoint]| {
             let topic_guid = uuid(&report.bridge, &key);
             let vp_guid = uuid(&report.bridge, &format!("{key}/viewpoint"));
-            let element_guid = guid::derive(&report.bridge, &c.element);
+            let element_guid = guid::derive(&report.bridge, element);
+            let index = topics.len() + 1;
+            let t = TopicXml {
+                guid: &topic_guid,
+                title: &title,
+                description: &desc,
+                date: &date,
+                element_class: class,
+                viewpoint_guid: &vp_guid,
+                index,
+                high_priority: index == 1 || key.starts_with("railing/"),
+            };
+            let (eye, dir, up) = camera(model, &focus);
+            put(&format!("{topic_guid}/markup.bcf"), markup(version, model, &date, &t).as_bytes())?;
+            put(
+                &format!("{topic_guid}/viewpoint.bcfv"),
+                viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes(),
+            )?;
+            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, &focus, pts)?)?;
+            topics.push(Topic { guid: topic_guid, title, element_guid });
+            Ok::<(), Error>(())
+        };
+        for (k, (g, element)) in report.railing_gaps.iter().zip(&elements).enumerate() {
+            let title = format!("Missing railing: {}, {:.1} m", g.region, g.length_m);
+            let key = format!("railing/{}/{:.3}", g.side, g.from_chainage);
+            topic(key, title, railing_description(report, k, g), element, "railing", Focus::from(g), &[])?;
+        }
+        for (k, c) in report.findings.iter().enumerate() {
             let title = format!(
                 "{} {}: {} {:+.0} mm over {:.2} m² ({})",
                 capital(&c.direction),
@@ -395,25 +484,9 @@ pub fn write(
                 c.area_m2,
                 if c.out_of_tolerance { "out of tolerance" } else { "within tolerance" }
             );
-            let desc = description(report, c);
+            let key = format!("finding/{}/{}", c.rank, c.element);
             let class = format!("{:?}", c.class).to_lowercase();
-            let t = TopicXml {
-                guid: &topic_guid,
-                title: &title,
-                description: &desc,
-                date: &date,
-                element_class: &class,
-                viewpoint_guid: &vp_guid,
-                rank,
-            };
-            let (eye, dir, up) = camera(model, c);
-            put(&format!("{topic_guid}/markup.bcf"), markup(version, model, &date, &t).as_bytes())?;
-            put(
-                &format!("{topic_guid}/viewpoint.bcfv"),
-                viewpoint(version, &vp_guid, &element_guid, eye, dir, up).as_bytes(),
-            )?;
-            put(&format!("{topic_guid}/snapshot.png"), &snapshot(model, c, &points(k))?)?;
-            topics.push(Topic { guid: topic_guid, title, element_guid });
+            topic(key, title, description(report, c), &c.element, &class, Focus::from(c), &points(k))?;
         }
         zip.finish().map_err(|e| Error::internal(format!("{}: zip into memory: {e}", path.display())))?;
     }

@@ -90,7 +90,7 @@ fn noise(d: &Deviations, structural: Option<&[bool]>, elements: usize) -> Vec<f6
 /// from another tool); else the local x axis. The frame's own axes will not do: a model frame is rarely
 /// turned to the bridge (asbuilt's is not unless asked), and chainage along grid East on a bridge heading
 /// north-east is a third short.
-fn bridge_axis(reference: &Reference) -> Alignment {
+pub(super) fn bridge_axis(reference: &Reference) -> Alignment {
     if let Some(def) = reference.alignment.as_ref().filter(|a| !a.horizontal.is_empty()) {
         return Alignment::from_def(def, &reference.frame);
     }

@@ -21,6 +21,7 @@ pub(crate) mod distance;
 pub(crate) mod findings;
 pub mod html;
 pub mod output;
+pub(crate) mod railings;
 pub mod report;
 pub(crate) mod section;
 pub mod stats;
@@ -291,6 +292,7 @@ pub fn analyse(
     let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&opts.tolerances, e.class)).collect();
     let by = points_by_element(d, reference.elements.len());
     let found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
+    let railing = railings::find(reference, cloud, opts.findings.railing_min_gap_m);
     let out_of_tolerance = |keep: &dyn Fn(&report::Finding) -> bool| {
         found.findings.iter().filter(|f| f.out_of_tolerance && keep(f)).count()
     };
@@ -374,6 +376,8 @@ pub fn analyse(
         scattered_out_of_tolerance: scattered,
         findings: found.findings,
         residue: found.residue,
+        railing_gaps: railing.gaps,
+        railing_unseen: railing.unseen,
         notes: vec![
             "`asbuilt run` writes each element's results into bridge.ifc as the property set 'Asbuilt_Deviation'.".into(),
             "The signed deviation per point, m (NaN = not compared): `scalar_deviation` in deviation.ply, the LAS 1.4 extra bytes field `deviation` (f32) in deviation.las.".into(),

@@ -240,6 +240,30 @@ pub struct Finding {
     pub extent_m: [f64; 3],
 }
 
+/// A stretch of one side's railing without railing returns, between runs of them ([`crate::inspect`]'s
+/// railing check).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct RailingGap {
+    /// `left` or `right` of the bridge axis, looking along increasing chainage.
+    pub side: String,
+    /// Where, e.g. "left railing, chainage 50.2–56.1 m".
+    pub region: String,
+    /// Chainage of the last railing return before the gap, m.
+    pub from_chainage: f64,
+    /// Chainage of the first railing return after it, m.
+    pub to_chainage: f64,
+    /// Length of the gap, m.
+    pub length_m: f64,
+    /// Share of the gap's length along which the deck edge under the railing was seen, %.
+    pub deck_edge_seen_pct: f64,
+    /// The railing line's foot at the gap's start, world E, N, H, m.
+    pub from: [f64; 3],
+    /// The railing line's foot at the gap's end, world E, N, H, m.
+    pub to: [f64; 3],
+    /// The railing line's foot half-way, world E, N, H, m.
+    pub centre: [f64; 3],
+}
+
 /// Out-of-tolerance points of one element in no finding: one summary line, never a topic.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Residue {
@@ -310,6 +334,14 @@ pub struct InspectReport {
     pub findings: Vec<Finding>,
     /// One line per element for its out-of-tolerance points outside every finding.
     pub residue: Vec<Residue>,
+    /// Stretches of a deck edge where the railing is missing (the deck edge below seen): findings of their
+    /// own, BCF topics before the surface findings. Empty without labels or railing returns.
+    #[serde(default)]
+    pub railing_gaps: Vec<RailingGap>,
+    /// Stretches without railing returns that are not judged: the deck edge below was not seen either
+    /// (`deck_edge_seen_pct` under 80), or returns of another label stand where the railing would.
+    #[serde(default)]
+    pub railing_unseen: Vec<RailingGap>,
     /// What this analysis does not (yet) do, so nobody mistakes an absence for a result.
     pub notes: Vec<String>,
 }

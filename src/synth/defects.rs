@@ -156,6 +156,10 @@ pub struct Planted {
     pub normal: [f64; 3],
     /// Returns moved (spall, bulge) or scene triangles removed / moved (railing, settle).
     pub count: u64,
+    /// Length of railing taken out: the extent along the bridge of the pieces removed (the asked-for
+    /// stretch less the posts and rails that reach out of it), m; 0 for the other defects.
+    #[serde(default)]
+    pub length_m: f64,
 }
 
 fn face_dir(f: &str) -> Option<V3> {
@@ -194,7 +198,7 @@ pub fn edit_scene(
                     .find(|e| e.label == label::RAILING)
                     .ok_or_else(|| bad("railing: this bridge has no railings".into()))?;
                 let want_left = side == "left";
-                let (kept, removed, centre) = drop_pieces(&e.mesh, |lo, hi| {
+                let (kept, removed, centre, length_m) = drop_pieces(&e.mesh, |lo, hi| {
                     lo.x >= *from && hi.x <= from + length && ((lo.y + hi.y > 0.0) == want_left)
                 });
                 if removed == 0 {
@@ -211,6 +215,7 @@ pub fn edit_scene(
                     centre: to_world(centre),
                     normal: [0.0; 3],
                     count: removed as u64,
+                    length_m,
                 });
             }
             Defect::Settle { pier, offset_mm } => {
@@ -231,6 +236,7 @@ pub fn edit_scene(
                     centre: to_world(c),
                     normal: [0.0; 3],
                     count: e.mesh.triangles.len() as u64,
+                    length_m: 0.0,
                 });
             }
             _ => {}
@@ -240,8 +246,8 @@ pub fn edit_scene(
 }
 
 /// The mesh without its connected pieces (shared vertices) whose bounding box `drop(lo, hi)` selects;
-/// the number of triangles removed and the centre of what was removed.
-fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
+/// the number of triangles removed, the centre of what was removed and its extent along x.
+fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3, f64) {
     let mut sets = crate::base::sets::Sets::new(m.vertices.len());
     for t in &m.triangles {
         sets.join(t[0], t[1]);
@@ -255,6 +261,7 @@ fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
     }
     let mut out = Mesh::default();
     let (mut removed, mut sum, mut n) = (0, V3::zeros(), 0.0);
+    let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut keep_tris = Vec::new();
     for t in &m.triangles {
         let (lo, hi) = boxes[&sets.root(t[0])];
@@ -262,13 +269,14 @@ fn drop_pieces(m: &Mesh, drop: impl Fn(V3, V3) -> bool) -> (Mesh, usize, V3) {
             removed += 1;
             sum += (lo + hi) / 2.0;
             n += 1.0;
+            (x0, x1) = (x0.min(lo.x), x1.max(hi.x));
         } else {
             keep_tris.push(*t);
         }
     }
     out.vertices = m.vertices.clone();
     out.triangles = keep_tris;
-    (out, removed, if n > 0.0 { sum / n } else { V3::zeros() })
+    (out, removed, if n > 0.0 { sum / n } else { V3::zeros() }, if n > 0.0 { x1 - x0 } else { 0.0 })
 }
 
 /// Where a spall or bulge goes: the centre on the face, the outward normal and two in-plane axes.
@@ -406,6 +414,7 @@ pub fn apply(
             centre: to_world(c),
             normal: n.into(),
             count: moved,
+            length_m: 0.0,
         });
     }
     Ok(planted)

@@ -589,8 +589,8 @@ fn truth_reference(s: &synth::Synthetic) -> Reference {
 /// Findings on the small synthetic bridge against its truth surfaces, three seeds: none without defects
 /// (mixed pixels at every edge, railings, lamp posts, bushes and a vehicle in the scan), and with planted
 /// defects each spall and bulge of ≥ 0.1 m² and ≥ 20 mm found once on its element, with its direction,
-/// area within 30 % and depth within 5 mm, and nothing else (a missing railing is clutter; a settled
-/// pier moves parallel to its faces and is no surface deviation).
+/// area within 30 % and depth within 5 mm, and nothing else (a settled pier moves parallel to its faces
+/// and is no surface deviation); the missing railing found as a railing gap where it was taken out.
 #[test]
 fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
     let t0 = std::time::Instant::now();
@@ -676,6 +676,30 @@ fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
                         f.region
                     );
                 }
+            }
+            // The missing railing: one gap, on its side, where the pieces wholly inside the asked-for stretch
+            // were taken out, as long as they reached.
+            let railing: Vec<_> =
+                s.truth.defects.iter().filter(|p| matches!(p.defect, synth::defects::Defect::Railing { .. })).collect();
+            let gaps: Vec<String> = r.railing_gaps.iter().map(|g| g.region.clone()).collect();
+            eprintln!(
+                "  railing gaps {gaps:?}, unseen {:?}",
+                r.railing_unseen.iter().map(|g| &g.region).collect::<Vec<_>>()
+            );
+            assert_eq!(r.railing_gaps.len(), railing.len(), "seed {seed}: {gaps:?}");
+            for p in railing {
+                let synth::defects::Defect::Railing { side, .. } = &p.defect else { unreachable!() };
+                let g = &r.railing_gaps[0];
+                let off = (0..2).map(|k| (g.centre[k] - p.centre[k]).powi(2)).sum::<f64>().sqrt();
+                assert_eq!(&g.side, side, "seed {seed}: {}", g.region);
+                assert!(off < 0.3, "seed {seed}: {} is {off:.2} m from the removed stretch's centre", g.region);
+                assert!(
+                    (g.length_m - p.length_m).abs() < 0.3,
+                    "seed {seed}: {} for {:.2} m taken out",
+                    g.region,
+                    p.length_m
+                );
+                assert!(g.deck_edge_seen_pct >= 80.0);
             }
             // Ranked by severity; the residue is one line per element.
             assert!(r.findings.windows(2).all(|w| w[0].severity >= w[1].severity));

@@ -138,6 +138,47 @@ def test_many_clusters_validate_and_open(asbuilt_bin, run_out, tmp_path):
             assert len(topics) == 60 and len({t.topic.guid for t in topics}) == 60
 
 
+def test_a_railing_gap_is_a_topic_of_its_own_first_on_the_girder(asbuilt_bin, run_out, tmp_path):
+    """A missing stretch of railing (report.json `railing_gaps`; here one added along the left deck edge of
+    the report's girder) is the archive's first topic, of high priority, selecting the girder the railing
+    stands on and looking at the gap; both versions validate and open with bcf-client, and the findings'
+    topics follow unchanged."""
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    girder = next(e for e in report["elements"] if e["class"] == "girder")
+    f0 = report["findings"][0]
+    a, b = [f0["centre"][0] - 1.0, f0["centre"][1], f0["min"][2]], [f0["centre"][0] + 1.0, f0["centre"][1], f0["min"][2]]
+    centre = [(a[k] + b[k]) / 2 for k in range(3)]
+    report["railing_gaps"] = [{"side": "left", "region": "left railing, chainage 20.0–22.0 m", "from_chainage": 20.0,
+                               "to_chainage": 22.0, "length_m": 2.0, "deck_edge_seen_pct": 100.0,
+                               "from": a, "to": b, "centre": centre}]
+    path = tmp_path / "railing.json"
+    path.write_text(json.dumps(report))
+    model = run_out / "bridge_ifc4x3.ifc"
+    f = ifcopenshell.open(str(model))
+    guid = {e.Tag: e.GlobalId for e in f.by_type("IfcElement")}[girder["id"]]
+    for version in ["3.0", "2.1"]:
+        out = tmp_path / f"railing{version}.bcf"
+        p = subprocess.run([str(asbuilt_bin), "--quiet", "bcf", "--report", path, "--model", model, "--out", out, "--version", version], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        assert validate_archive(version, out) == 2 * (len(report["findings"]) + 1) + 1 + (version == "3.0")
+        with bcfxml.load(str(out)) as bx:
+            topics = list(bx.topics.values())
+            assert len(topics) == len(report["findings"]) + 1
+            (rail,) = [t for t in topics if t.topic.title.startswith("Missing railing: left railing, chainage 20.0–22.0 m")]
+            assert rail.topic.priority == "High" and "2.00 m long" in rail.topic.description
+            (vp,) = rail.viewpoints.values()
+            assert [c.ifc_guid for c in vp.visualization_info.components.selection.component] == [guid]
+            cam = vp.visualization_info.perspective_camera
+            eye = np.array([cam.camera_view_point.x, cam.camera_view_point.y, cam.camera_view_point.z])
+            d = np.array([cam.camera_direction.x, cam.camera_direction.y, cam.camera_direction.z])
+            to = np.array(geo.auto_enh2xyz(f, *centre)) - eye
+            assert np.linalg.norm(np.cross(to, d)) / np.linalg.norm(to) < 1e-6 and to @ d > 0
+        if version == "2.1":
+            with zipfile.ZipFile(out) as z:
+                (markup,) = [z.read(n).decode() for n in z.namelist() if n.endswith("markup.bcf") and b"Missing railing" in z.read(n)]
+            assert "<Index>1</Index>" in markup
+
+
 def test_byte_identical_and_model_mismatch_refused(asbuilt_bin, run_out, tmp_path):
     a, b = tmp_path / "a.bcf", tmp_path / "b.bcf"
     for p in (a, b):

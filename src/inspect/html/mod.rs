@@ -121,7 +121,7 @@ pub fn render(r: &InspectReport, f: &Figures) -> String {
         .replace("{{verdicts}}", &summary::verdicts(r))
         .replace("{{thumbnail}}", &summary::thumbnail(&f.thumbnail, "the bridge coloured by deviation"))
         .replace("{{legend}}", &legend())
-        .replace("{{findings}}", &summary::findings(&r.findings))
+        .replace("{{findings}}", &summary::findings(r))
         .replace("{{cluster_list}}", &summary::clusters(&r.clusters, r.scattered_out_of_tolerance))
         .replace("{{view3d}}", &scene::html(&f.scene))
         .replace("{{histograms}}", &histograms)

@@ -4,7 +4,7 @@
 use super::figures::Marked;
 use super::{escape, image_uri, num};
 use crate::inspect::class_name;
-use crate::inspect::report::{Cluster, Finding, InspectReport, Verdict};
+use crate::inspect::report::{Cluster, Finding, InspectReport, RailingGap, Verdict};
 
 /// Clusters listed on the summary; the appendix lists them all.
 const SUMMARY_CLUSTERS: usize = 12;
@@ -126,8 +126,31 @@ pub(super) fn clusters(c: &[Cluster], scattered: u64) -> String {
     format!("<ol class=\"clusters\">{items}</ol>{tail}")
 }
 
-/// The findings, most severe first.
-pub(super) fn findings(f: &[Finding]) -> String {
+/// Missing railings first (a hazard to people), then the findings, most severe first; stretches of railing
+/// nobody saw are named, not judged.
+pub(super) fn findings(r: &InspectReport) -> String {
+    let gap = |g: &RailingGap| {
+        format!(
+            "<li>{} ({:.1} m; deck edge below seen along {:.0} %)</li>",
+            escape(&g.region),
+            g.length_m,
+            g.deck_edge_seen_pct
+        )
+    };
+    let mut out = String::new();
+    if !r.railing_gaps.is_empty() {
+        let items: String = r.railing_gaps.iter().map(gap).collect();
+        out += &format!("<p><b>Missing railing</b></p><ul>{items}</ul>");
+    }
+    out += &surface_findings(&r.findings);
+    if !r.railing_unseen.is_empty() {
+        let items: String = r.railing_unseen.iter().map(gap).collect();
+        out += &format!("<p>Railing not seen, and the deck edge below it not either (not judged):</p><ul>{items}</ul>");
+    }
+    out
+}
+
+fn surface_findings(f: &[Finding]) -> String {
     if f.is_empty() {
         return "<p>No findings: no region of any element is displaced as far and as wide as the findings' rules ask.</p>"
             .into();

@@ -188,7 +188,7 @@ fn run_chains_fit_model_export_and_inspect_on_a_synthetic_scan() {
 #[test]
 fn run_from_a_raw_scan_cleans_segments_fits_and_inspects() {
     let d = scratch("cli", "run-input");
-    let o = run(&["synth", "--preset", "small", "--step", "0.3", "--out", "s"], &d);
+    let o = run(&["synth", "--preset", "small", "--step", "0.3", "--out", "s", "--defect", "railing:right:8:5"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
     let o = run(&["run", "--input", "s/scan.las", "--out", "out", "--json"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -210,6 +210,23 @@ fn run_from_a_raw_scan_cleans_segments_fits_and_inspects() {
     let piers = set.elements.iter().filter(|e| e.class() == asbuilt::element::ElementClass::Pier).count();
     let footings = set.elements.iter().filter(|e| e.class() == asbuilt::element::ElementClass::Foundation).count();
     assert_eq!((piers, footings), (2, 1));
+    // The missing stretch of railing, from segmentation's labels: one gap, where its pieces were taken
+    // out, and a BCF topic of its own.
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("s/truth.json")).unwrap()).unwrap();
+    let planted = &truth["truth"]["defects"][0];
+    let inspection: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("out/inspect/report.json")).unwrap()).unwrap();
+    let gaps = inspection["railing_gaps"].as_array().unwrap();
+    assert_eq!(gaps.len(), 1, "{gaps:?}");
+    let xy = |v: &serde_json::Value| [0, 1].map(|k| v[k].as_f64().unwrap());
+    let (found, want) = (xy(&gaps[0]["centre"]), xy(&planted["centre"]));
+    let off = (found[0] - want[0]).hypot(found[1] - want[1]);
+    let length = gaps[0]["length_m"].as_f64().unwrap();
+    assert!(gaps[0]["side"] == "right" && off < 0.5, "{} is {off:.2} m off", gaps[0]["region"]);
+    assert!((length - planted["length_m"].as_f64().unwrap()).abs() < 0.5, "{length} m for {planted}");
+    let bcf = report["stages"].as_array().unwrap().iter().find(|s| s["name"] == "bcf").unwrap()["summary"].clone();
+    let topics = format!("{} topics", inspection["findings"].as_array().unwrap().len() + 1);
+    assert!(bcf.as_str().unwrap().starts_with(&topics), "{bcf} for {topics}");
     // Poses given for a run from one scan must match it, and --poses needs --input.
     let o = run(&["run", "--segmented", "s/segmented", "--poses", "s/stations.json", "--out", "o2"], &d);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
