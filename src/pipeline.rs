@@ -166,9 +166,19 @@ fn run_segmented_with(
 
     let mut snapshot_points = Vec::new();
     let inspection = stage(&mut stages, "inspect", || {
-        let cloud = merged(&job_files, read)?;
         let reference = crate::inspect::Reference::from_model(&model);
         cfg.findings.check().map_err(crate::Error::Usage)?;
+        // The railing check needs the deck furniture, which the element clouds leave out: segmentation's
+        // labelled.las holds every point with its label. Read and let go before the element clouds, so
+        // the two are never held at once.
+        let labelled = segmented.join("labelled.las");
+        let railing = if labelled.is_file() {
+            let all = crate::cloud::io::read(&labelled, read)?;
+            crate::inspect::railings::find(&reference, &all, cfg.findings.railing_min_gap_m)
+        } else {
+            crate::inspect::railings::Gaps::default()
+        };
+        let cloud = merged(&job_files, read)?;
         let slabs = crate::inspect::Slab::defaults(Some(&set), &reference, crate::inspect::Slab::HALF_WIDTH);
         let opts = crate::inspect::InspectOptions {
             tolerances: cfg.tolerances.clone(),
@@ -178,14 +188,7 @@ fn run_segmented_with(
         };
         let scans: Vec<String> = job_files.iter().map(|p| p.display().to_string()).collect();
         let mut ins = crate::inspect::inspect(&reference, &cloud, &opts, "elements.json", &scans);
-        // The railing check needs the deck furniture, which the element clouds leave out: segmentation's
-        // labelled.las holds every point with its label.
-        let labelled = segmented.join("labelled.las");
-        if labelled.is_file() {
-            let all = crate::cloud::io::read(&labelled, read)?;
-            let railing = crate::inspect::railings::find(&reference, &all, cfg.findings.railing_min_gap_m);
-            (ins.report.railing_gaps, ins.report.railing_unseen) = (railing.gaps, railing.unseen);
-        }
+        (ins.report.railing_gaps, ins.report.railing_unseen) = (railing.gaps, railing.unseen);
         let coloured = crate::inspect::output::deviation_cloud(&reference, &cloud, &ins);
         files.extend(crate::inspect::output::write_outputs(&reference, &coloured, &ins, &out.join("inspect"))?);
         let layer = crate::inspect::output::gltf_layer(&reference, &cloud, &ins, cfg.output.deviation_points);

@@ -39,6 +39,7 @@ const EDGE_BAND: f64 = 0.6;
 const EDGE_DEPTH: f64 = 2.5;
 
 /// Railing gaps found, and stretches without railing returns that are not judged.
+#[derive(Default)]
 pub struct Gaps {
     pub gaps: Vec<RailingGap>,
     pub unseen: Vec<RailingGap>,
@@ -91,7 +92,7 @@ impl Line {
 /// The railing gaps of a labelled scan, along the bridge axis of `reference`; none without labels,
 /// girder or railing returns.
 pub fn find(reference: &Reference, cloud: &PointCloud, min_gap: f64) -> Gaps {
-    let mut out = Gaps { gaps: Vec::new(), unseen: Vec::new() };
+    let mut out = Gaps::default();
     let Some(labels) = cloud.label() else { return out };
     if !reference.elements.iter().any(|e| e.class == ElementClass::Girder) {
         return out;
