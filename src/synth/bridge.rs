@@ -875,22 +875,80 @@ pub const COLUMN_SEGMENTS: usize = 128;
 /// A pier solid from its bottom up into the girder: filleted plan rectangles every `pier_step`, or the
 /// two end circles of a column (its taper is linear).
 pub fn pier_mesh(p: &BridgeParams, pier: &Pier) -> Mesh {
+    pier_solid(p, pier, None)
+}
+
+/// A pier that has sunk `offset` m (`synth --defect settle:…`): the solid as built, moved down, so that its
+/// top (which was cast against the soffit) now follows the soffit `offset` below it, and a slot that high
+/// opens between them.
+pub fn settled_pier_mesh(p: &BridgeParams, pier: &Pier, offset: f64) -> Mesh {
+    pier_solid(p, pier, Some(offset))
+}
+
+/// Longest edge of a settled pier's top ring, m: the ring follows a haunched soffit along the pier.
+const SETTLED_RING_EDGE: f64 = 0.1;
+
+fn pier_solid(p: &BridgeParams, pier: &Pier, settled: Option<f64>) -> Mesh {
     let e = pier_extent(p, pier);
-    let top = highest_soffit(p, pier) + PIER_INTO_GIRDER;
     let fraction = |z: f64| (z - e.bottom) / (e.top - e.bottom);
-    let rings: Vec<Vec<V3>> = match pier {
-        Pier::Rect(q) => stations(e.bottom, top, p.pier_step)
-            .into_iter()
-            .map(|z| {
-                fillet(&q.corners_at(fraction(z)), p.fillet_radius, FILLET_SEGMENTS)
+    let plan_at = |z: f64| -> Vec<[f64; 2]> {
+        match pier {
+            Pier::Rect(q) => fillet(&q.corners_at(fraction(z)), p.fillet_radius, FILLET_SEGMENTS),
+            Pier::Column(c) => {
+                super::mesh::circle([c.station, c.offset], c.radius_at(fraction(z)), 0.0, COLUMN_SEGMENTS)
                     .into_iter()
-                    .map(|[x, y]| V3::new(x, y, z))
+                    .map(|v| [v.x, v.y])
                     .collect()
-            })
+            }
+        }
+    };
+    let heights = |top: f64| match pier {
+        Pier::Rect(_) => stations(e.bottom, top, p.pier_step),
+        Pier::Column(_) => vec![e.bottom, top],
+    };
+    let rings: Vec<Vec<V3>> = match settled {
+        None => heights(highest_soffit(p, pier) + PIER_INTO_GIRDER)
+            .into_iter()
+            .map(|z| plan_at(z).into_iter().map(|[x, y]| V3::new(x, y, z)).collect())
             .collect(),
-        Pier::Column(c) => [e.bottom, top]
-            .map(|z| super::mesh::circle([c.station, c.offset], c.radius_at(fraction(z)), z, COLUMN_SEGMENTS))
-            .into(),
+        Some(offset) => {
+            // Every ring split alike (the loft pairs their vertices), finely enough that the top ring
+            // follows the soffit along the pier; the rings end under the lowest soffit less the offset,
+            // and the top ring meets the soffit less the offset over each of its vertices.
+            let parts: Vec<usize> = {
+                let r = plan_at(e.top);
+                (0..r.len())
+                    .map(|i| {
+                        let (a, b) = (r[i], r[(i + 1) % r.len()]);
+                        ((a[0] - b[0]).hypot(a[1] - b[1]) / SETTLED_RING_EDGE).ceil().max(1.0) as usize
+                    })
+                    .collect()
+            };
+            let split = |r: Vec<[f64; 2]>| -> Vec<[f64; 2]> {
+                (0..r.len())
+                    .flat_map(|i| {
+                        let (a, b) = (r[i], r[(i + 1) % r.len()]);
+                        let n = parts[i];
+                        (0..n).map(move |k| {
+                            let t = k as f64 / n as f64;
+                            [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+                        })
+                    })
+                    .collect()
+            };
+            let lowest = split(plan_at(e.top)).iter().map(|v| p.section.soffit(v[0])).fold(f64::INFINITY, f64::min);
+            let flat_top = lowest - offset - 0.05;
+            let mut rings: Vec<Vec<V3>> = heights(flat_top)
+                .into_iter()
+                .map(|z| split(plan_at(z)).into_iter().map(|[x, y]| V3::new(x, y, z)).collect())
+                .collect();
+            let top: Vec<V3> = split(plan_at(flat_top))
+                .into_iter()
+                .map(|[x, y]| V3::new(x, y, p.section.soffit(x) - offset))
+                .collect();
+            rings.push(top);
+            rings
+        }
     };
     p.plan().carry_mesh(pier.station(), Mesh::loft(&rings))
 }
@@ -1148,6 +1206,33 @@ mod tests {
         assert!(v > 0.0 && (v - sharp).abs() / sharp < 0.01, "{v} vs {sharp}");
         for pier in &p.piers {
             assert!(pier_mesh(&p, pier).signed_volume() > 0.0);
+        }
+    }
+
+    #[test]
+    fn a_settled_pier_stops_its_offset_under_the_soffit_all_round() {
+        // A haunch peaking over the first pier: the soffit rises along it either way.
+        let mut p = BridgeParams::small();
+        (p.section.depth_peaks, p.section.haunch_length) = (vec![p.piers[0].station()], 8.0);
+        for pier in &p.piers {
+            let (built, settled) = (pier_mesh(&p, pier), settled_pier_mesh(&p, pier, 0.03));
+            assert!(settled.signed_volume() > 0.0);
+            // Built, it reaches into the girder; settled, its highest points lie 30 mm under the soffit
+            // over them, wherever they are along the pier.
+            let under = |m: &Mesh| m.vertices.iter().map(|v| p.section.soffit(v.x) - v.z).fold(f64::INFINITY, f64::min);
+            assert!(under(&built) < -0.2, "{}", under(&built));
+            assert!((under(&settled) - 0.03).abs() < 1e-9, "{}", under(&settled));
+            let top = settled.vertices.iter().map(|v| v.z).fold(f64::NEG_INFINITY, f64::max);
+            let s0 = p.section.soffit(pier.station());
+            let rising = p.section.soffit(pier.station() - 0.5) > s0 && p.section.soffit(pier.station() + 0.5) > s0;
+            assert!(
+                rising || pier.station() != p.piers[0].station(),
+                "the case needs a soffit that rises from the pier"
+            );
+            // Below the top it is the pier as built.
+            let bottom = |m: &Mesh| m.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+            assert_eq!(bottom(&built), bottom(&settled));
+            assert!(top < highest_soffit(&p, pier));
         }
     }
 }

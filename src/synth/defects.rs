@@ -7,7 +7,8 @@
 //! - `bulge:ELEMENT:FACE:AT:AREA:HEIGHT` — the same standing HEIGHT mm proud of the face.
 //! - `railing:SIDE:FROM:LENGTH` — the railing on SIDE (`left`, `right`) missing over LENGTH m from
 //!   chainage FROM: every post and rail piece wholly inside is taken out of the scene before scanning.
-//! - `settle:PIER:MM` — pier PIER (`pier_1` …) sunk by MM mm: its solid moved down before scanning.
+//! - `settle:PIER:MM` — pier PIER (`pier_1` …) sunk by MM mm: its solid moved down before scanning, so its
+//!   top (cast against the soffit) follows the soffit MM mm below it, and a slot that high opens there.
 //!
 //! Spalls and bulges move the returns near the patch, after scanning, along their own rays to where the
 //! beam would meet a box-shaped recess DEPTH deep (or a box HEIGHT proud of the face): the recess's floor
@@ -182,6 +183,7 @@ fn bad(s: String) -> Error {
 /// anything changed. Returns the truth of those defects.
 pub fn edit_scene(
     defects: &[Defect],
+    params: &super::bridge::BridgeParams,
     scene: Scene,
     to_world: impl Fn(V3) -> [f64; 3],
 ) -> Result<(Scene, Vec<Planted>)> {
@@ -223,9 +225,12 @@ pub fn edit_scene(
                     .iter_mut()
                     .find(|e| e.class == Some(ElementClass::Pier) && &e.name == pier)
                     .ok_or_else(|| bad(format!("settle: no pier '{pier}'")))?;
-                for v in &mut e.mesh.vertices {
-                    v.z -= offset_mm * 1e-3;
-                }
+                let built = pier
+                    .strip_prefix("pier_")
+                    .and_then(|k| k.parse::<usize>().ok())
+                    .and_then(|k| params.piers.get(k.wrapping_sub(1)))
+                    .ok_or_else(|| bad(format!("settle: no pier '{pier}'")))?;
+                e.mesh = super::bridge::settled_pier_mesh(params, built, offset_mm * 1e-3);
                 let n = e.mesh.vertices.len().max(1) as f64;
                 let c = e.mesh.vertices.iter().fold(V3::zeros(), |a, v| a + v) / n;
                 planted.push(Planted {

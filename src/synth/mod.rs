@@ -469,7 +469,7 @@ pub fn generate(opts: &SynthOptions) -> Result<Synthetic> {
     let placement = opts.placement();
     let target_centres = if opts.targets { targets::place(&params) } else { Vec::new() };
     let (scene, mut planted) =
-        defects::edit_scene(&opts.defects, scene::build(&params, opts.seed, &target_centres), |v| {
+        defects::edit_scene(&opts.defects, &params, scene::build(&params, opts.seed, &target_centres), |v| {
             placement.to_world(&v)
         })?;
     let stations = scanner::layout(&params, &scene, opts.seed);
