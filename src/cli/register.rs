@@ -42,7 +42,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
     /// Initial poses (file coordinates → world), one per station in the order given: the stations.json of
-    /// `asbuilt synth` (its `pose` entries), stations whose `pose` is a 4 × 4 row-major matrix (PTX,
+    /// `asbuilt synth` (its `pose` entries; a station whose `frame` is `world` is already registered and starts at
+    /// identity), stations whose `pose` is a 4 × 4 row-major matrix (PTX,
     /// CloudCompare, Cyclone), or a JSON list of either form ({"rotation": 3×3 rows, "translation": [E, N, H]}).
     /// Without it every station starts at identity (files already in one frame).
     #[arg(long, value_name = "JSON")]
@@ -79,6 +80,30 @@ enum PoseFile {
 #[derive(serde::Deserialize)]
 struct SynthStation {
     pose: PoseSpec,
+    /// Which frame the station's file is written in: `asbuilt synth` writes registered files (`world`)
+    /// unless `--misregister`, and still records each scanner's pose; applying that pose to a file
+    /// already in world coordinates would place it twice.
+    #[serde(default)]
+    frame: StationFrame,
+}
+
+#[derive(serde::Deserialize, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+enum StationFrame {
+    /// File coordinates are the scanner's own: the pose maps them to world.
+    #[default]
+    Station,
+    /// File coordinates are world coordinates already: the initial pose is identity.
+    World,
+}
+
+impl SynthStation {
+    fn initial_pose(self) -> PoseSpec {
+        match self.frame {
+            StationFrame::Station => self.pose,
+            StationFrame::World => PoseSpec::Parts(prep::identity()),
+        }
+    }
 }
 
 /// A pose as written: asbuilt's {"rotation", "translation"}, or a 4 × 4 row-major homogeneous matrix
@@ -119,7 +144,7 @@ pub(crate) fn read_poses(path: &Path, n: usize) -> Result<Vec<Pose>> {
     atomic::protect_input(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
     let specs = match serde_json::from_str::<PoseFile>(&text) {
-        Ok(PoseFile::Synth { stations }) => stations.into_iter().map(|s| s.pose).collect::<Vec<_>>(),
+        Ok(PoseFile::Synth { stations }) => stations.into_iter().map(SynthStation::initial_pose).collect::<Vec<_>>(),
         Ok(PoseFile::List(p)) => p,
         Err(e) => {
             return Err(Error::in_file(

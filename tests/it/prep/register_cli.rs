@@ -210,3 +210,35 @@ fn four_by_four_matrices_register_as_the_same_poses_and_a_projective_one_is_refu
     assert!(stderr.contains("column_major.json") && stderr.contains("last row"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `asbuilt synth` without `--misregister` writes each station in world coordinates (`frame: world`) and
+/// still records its scanner pose: registering them with that stations.json starts each at identity, so
+/// the corrections are the noise's, not the scanner pose applied a second time.
+#[test]
+fn synth_stations_already_in_world_start_at_identity() {
+    let dir = common::scratch("cli_register", "world_frame");
+    let sy = common::bin()
+        .args(["synth", "--preset", "small", "--points", "200000", "--seed", "4", "--out"])
+        .arg(dir.join("sy"))
+        .output()
+        .unwrap();
+    assert!(sy.status.success(), "{}", String::from_utf8_lossy(&sy.stderr));
+    let frames = serde_json::from_slice::<serde_json::Value>(&std::fs::read(dir.join("sy/stations.json")).unwrap())
+        .unwrap()["stations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["frame"].as_str().unwrap().to_owned())
+        .collect::<Vec<_>>();
+    assert!(frames.len() >= 2 && frames.iter().all(|f| f == "world"), "{frames:?}");
+    let files: Vec<PathBuf> = (1..=frames.len()).map(|k| dir.join(format!("sy/stations/station_{k}.ply"))).collect();
+    let mut args: Vec<&Path> = files.iter().map(|f| f.as_path()).collect();
+    let (poses, out) = (dir.join("sy/stations.json"), dir.join("merged.ply"));
+    args.extend([Path::new("--poses"), poses.as_path(), Path::new("--out"), out.as_path(), Path::new("--json")]);
+    let o = register(&args, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for s in v["stations"].as_array().unwrap() {
+        assert!(s["correction"]["distance_mm"].as_f64().unwrap() < 10.0, "{s}");
+    }
+}
