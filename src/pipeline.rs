@@ -202,9 +202,10 @@ fn run_segmented_with(
             None => format!("none of {} points within the cut-off", c.total),
         };
         let summary = format!(
-            "{summary}; {} findings, {} railing gaps",
+            "{summary}; {} findings, {} railing gaps, {} piers clear of the soffit",
             ins.report.findings.len(),
-            ins.report.railing_gaps.len()
+            ins.report.railing_gaps.len(),
+            crate::inspect::bcf::clear_piers(&ins.report).count()
         );
         Ok(((ins.report, layer), summary))
     })?;

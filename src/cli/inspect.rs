@@ -21,6 +21,9 @@ use std::path::{Path, PathBuf};
 /// (asbuilt / ASPRS codes), structural points and clutter get separate figures, and the railing returns
 /// (codes 64, 65) are followed along each deck edge: a stretch without them where the edge below was
 /// seen is a missing railing (report.json `railing_gaps`; give `segmented/labelled.las` as the scan).
+/// Each pier's faces are followed up to the girder's soffit: a pier whose face returns stop short of it by
+/// the pier rule's depth (`findings.pier.min_depth_mm`) stands clear of the soffit, settled (report.json
+/// `pier_tops`).
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     asbuilt inspect --model out/elements.json --scan out/scan.las --out out/inspect\n  \
@@ -188,6 +191,12 @@ pub fn run(ctx: &Context, a: Args) -> Result<()> {
     }
     for l in &r.residue {
         println!("  residue: {}", l.summary);
+    }
+    for p in asbuilt::inspect::bcf::clear_piers(r) {
+        println!("  {} stands {:.0} mm clear of the soffit (settled?)", p.name, p.gap_mm.unwrap_or(0.0));
+    }
+    for g in &r.railing_gaps {
+        println!("  missing railing: {} ({:.1} m)", g.region, g.length_m);
     }
     Ok(())
 }

@@ -2,7 +2,9 @@
 //! see them in their BIM viewer, on the elements of the IFC delivery.
 //!
 //! One topic per missing stretch of railing (report.json `railing_gaps`: a hazard to people, so first
-//! and of high priority; it selects the girder the railing stands on), then one per finding (report.json
+//! and of high priority; it selects the girder the railing stands on), then one per pier standing clear
+//! of the soffit (report.json `pier_tops` with `clear`: a settled pier, high priority; it selects the
+//! pier), then one per finding (report.json
 //! `findings`, most severe first; never the raw clusters or the residue, which are specks): title, a description with the same numbers as the report (region, area,
 //! depth, mean and largest deviation, tolerance, confidence and notes), the element's GlobalId (the same [`crate::ifc::guid::derive`]
 //! as the IFC, checked to be in the model file), a perspective viewpoint looking at the cluster from above
@@ -12,7 +14,7 @@
 //! UUIDv5 of the bridge, cluster rank and element; CreationDate is the fixed header time
 //! ([`crate::ifc::time_stamp`]); zip entries are stored in order with the DOS epoch as their time.
 
-use super::report::{Finding, InspectReport, RailingGap};
+use super::report::{Finding, InspectReport, PierTop, RailingGap};
 use crate::ifc::guid;
 use crate::{Error, Result};
 use std::fmt::Write as _;
@@ -216,12 +218,40 @@ impl From<&RailingGap> for Focus {
     }
 }
 
+impl From<&PierTop> for Focus {
+    fn from(p: &PierTop) -> Focus {
+        let size = (0..2).map(|k| (p.max[k] - p.min[k]).abs()).fold(0.0f64, f64::max);
+        Focus { centre: p.centre, size, min: p.min, max: p.max }
+    }
+}
+
+/// The piers that stand clear of the soffit, in report order.
+pub fn clear_piers(report: &InspectReport) -> impl Iterator<Item = &PierTop> {
+    report.pier_tops.iter().filter(|p| p.clear)
+}
+
 /// The ids of the elements the topics select, in topic order: the first girder element for each railing
-/// gap (the railing stands on it), then each finding's element.
+/// gap (the railing stands on it), each pier clear of the soffit, then each finding's element.
 pub fn topic_elements(report: &InspectReport) -> Vec<String> {
     let girder = report.elements.iter().find(|e| e.class == crate::element::ElementClass::Girder);
     let gaps = girder.map(|g| vec![g.id.clone(); report.railing_gaps.len()]).unwrap_or_default();
-    gaps.into_iter().chain(report.findings.iter().map(|f| f.element.clone())).collect()
+    gaps.into_iter()
+        .chain(clear_piers(report).map(|p| p.element.clone()))
+        .chain(report.findings.iter().map(|f| f.element.clone()))
+        .collect()
+}
+
+/// The text of a pier-top topic.
+fn pier_description(p: &PierTop) -> String {
+    let sides: Vec<String> = p.sides.iter().map(|s| format!("{} {:.0} mm", s.face, s.gap_mm)).collect();
+    format!(
+        "{} stands {:.0} mm clear of the soffit (median of the sides measured: {}); a pier built into the girder runs up into it. Settled, or the girder lifted off it: check the bearing area and the levels. Gaps under {:.0} mm cannot be told from none in this scan.{}",
+        p.name,
+        p.gap_mm.unwrap_or(0.0),
+        sides.join(", "),
+        p.resolution_mm,
+        p.folded_note()
+    )
 }
 
 /// The text of a railing gap's topic.
@@ -457,7 +487,7 @@ pub fn write(
                 element_class: class,
                 viewpoint_guid: &vp_guid,
                 index,
-                high_priority: index == 1 || key.starts_with("railing/"),
+                high_priority: index == 1 || key.starts_with("railing/") || key.starts_with("pier-top/"),
             };
             let (eye, dir, up) = camera(model, &focus);
             put(&format!("{topic_guid}/markup.bcf"), markup(version, model, &date, &t).as_bytes())?;
@@ -473,6 +503,11 @@ pub fn write(
             let title = format!("Missing railing: {}, {:.1} m", g.region, g.length_m);
             let key = format!("railing/{}/{:.3}", g.side, g.from_chainage);
             topic(key, title, railing_description(report, k, g), element, "railing", Focus::from(g), &[])?;
+        }
+        let piers = clear_piers(report).zip(&elements[report.railing_gaps.len()..]);
+        for (p, element) in piers {
+            let title = format!("Pier clear of the soffit: {}, {:.0} mm", p.name, p.gap_mm.unwrap_or(0.0));
+            topic(format!("pier-top/{}", p.element), title, pier_description(p), element, "pier", Focus::from(p), &[])?;
         }
         for (k, c) in report.findings.iter().enumerate() {
             let title = format!(

@@ -381,7 +381,7 @@ fn hull_area(mut p: Vec<[f64; 2]>) -> (f64, f64) {
 
 /// The face of an element a region lies on, from its mean outward normal in the bridge's directions (x along
 /// its axis, y to the left, z up).
-fn face_name(n: V) -> &'static str {
+pub(super) fn face_name(n: V) -> &'static str {
     if n[2] > 0.7 {
         "top"
     } else if n[2] < -0.7 {

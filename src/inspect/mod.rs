@@ -21,6 +21,7 @@ pub(crate) mod distance;
 pub(crate) mod findings;
 pub mod html;
 pub mod output;
+pub(crate) mod pier_tops;
 pub(crate) mod railings;
 pub mod report;
 pub(crate) mod section;
@@ -291,8 +292,10 @@ pub fn analyse(
 ) -> InspectReport {
     let tol: Vec<f64> = reference.elements.iter().map(|e| tolerance(&opts.tolerances, e.class)).collect();
     let by = points_by_element(d, reference.elements.len());
-    let found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
+    let mut found = findings::find(reference, cloud, d, structural, &tol, &opts.findings);
     let railing = railings::find(reference, cloud, opts.findings.railing_min_gap_m);
+    let mut pier_tops = pier_tops::measure(reference, cloud, d, 1e-3 * opts.findings.pier.min_depth_mm);
+    pier_tops::fold_findings(&mut pier_tops, &mut found.findings);
     let out_of_tolerance = |keep: &dyn Fn(&report::Finding) -> bool| {
         found.findings.iter().filter(|f| f.out_of_tolerance && keep(f)).count()
     };
@@ -378,6 +381,7 @@ pub fn analyse(
         residue: found.residue,
         railing_gaps: railing.gaps,
         railing_unseen: railing.unseen,
+        pier_tops,
         notes: vec![
             "`asbuilt run` writes each element's results into bridge.ifc as the property set 'Asbuilt_Deviation'.".into(),
             "The signed deviation per point, m (NaN = not compared): `scalar_deviation` in deviation.ply, the LAS 1.4 extra bytes field `deviation` (f32) in deviation.las.".into(),

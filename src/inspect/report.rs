@@ -264,6 +264,70 @@ pub struct RailingGap {
     pub centre: [f64; 3],
 }
 
+/// One pier's top against the soffit above it ([`crate::inspect`]'s pier-top check): how far below the
+/// soffit the pier's face returns stop, side by side. A pier built into the girder runs up into it; one
+/// that stops short has settled (or the girder lifted off it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PierTop {
+    /// Id of the pier.
+    pub element: String,
+    /// Its name.
+    pub name: String,
+    /// Median over the judged sides of the gap between the top of the face returns and the soffit, mm;
+    /// `None` when no side could be measured (too few face returns below the soffit, or no soffit seen).
+    pub gap_mm: Option<f64>,
+    /// The smallest gap the scan can tell from none, mm: the soffit's returns reach this far below it.
+    pub resolution_mm: f64,
+    /// The gap is at least the pier rule's depth (`findings.pier.min_depth_mm`) and above the resolution:
+    /// a finding, and a BCF topic.
+    pub clear: bool,
+    /// The sides measured, in the bridge's directions.
+    pub sides: Vec<PierSide>,
+    /// Middle of the pier's top, world E, N, H, m.
+    pub centre: [f64; 3],
+    /// Lowest corner of the band under the soffit that was looked at, world E, N, H, m.
+    pub min: [f64; 3],
+    /// Highest corner of that band, world E, N, H, m.
+    pub max: [f64; 3],
+    /// Surface findings on this pier within the band under the soffit, folded into this one when the pier
+    /// is clear: the slot's mixed returns (beams split between the face's new top edge and the soffit
+    /// behind it) read as a recess there, a symptom of the gap, not a defect of their own.
+    #[serde(default)]
+    pub folded_findings: u64,
+}
+
+impl PierTop {
+    /// A sentence on the surface findings folded into this one, or nothing.
+    pub fn folded_note(&self) -> String {
+        match self.folded_findings {
+            0 => String::new(),
+            n => format!(
+                " {n} surface finding{} just under the soffit (the slot's mixed returns, a recess) {} folded into this one.",
+                if n == 1 { "" } else { "s" },
+                if n == 1 { "is" } else { "are" }
+            ),
+        }
+    }
+}
+
+/// One side of a pier's top.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PierSide {
+    /// `left side`, `right side`, `start face` or `end face` (of the bridge, looking along its chainage).
+    pub face: String,
+    /// Gap between the top of this side's face returns and the soffit, mm (no smaller than the resolution).
+    pub gap_mm: f64,
+    /// Face returns within the band under the soffit.
+    pub face_returns: u64,
+    /// Soffit returns outside this side.
+    pub soffit_returns: u64,
+    /// Soffit returns behind this side's face, seen through a slot over the pier (none at a sound joint).
+    pub slot_returns: u64,
+    /// Whether the side counts towards the pier's gap: it meets the soffit, or its gap shows soffit returns
+    /// through the slot. A gap without them is a face hidden near the top, not judged.
+    pub judged: bool,
+}
+
 /// Out-of-tolerance points of one element in no finding: one summary line, never a topic.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Residue {
@@ -342,6 +406,10 @@ pub struct InspectReport {
     /// (`deck_edge_seen_pct` under 80), or returns of another label stand where the railing would.
     #[serde(default)]
     pub railing_unseen: Vec<RailingGap>,
+    /// Every pier's top against the soffit; those `clear` of it are findings of their own, BCF topics after
+    /// the railing gaps. Empty without piers or girder in the model.
+    #[serde(default)]
+    pub pier_tops: Vec<PierTop>,
     /// What this analysis does not (yet) do, so nobody mistakes an absence for a result.
     pub notes: Vec<String>,
 }

@@ -701,6 +701,21 @@ fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
                 );
                 assert!(g.deck_edge_seen_pct >= 80.0);
             }
+            // The settled pier stands clear of the soffit by what it sank; every other pier meets it.
+            let settled: Vec<_> =
+                s.truth.defects.iter().filter(|p| matches!(p.defect, synth::defects::Defect::Settle { .. })).collect();
+            let tops: Vec<String> =
+                r.pier_tops.iter().map(|t| format!("{} {:?} mm clear {}", t.element, t.gap_mm, t.clear)).collect();
+            eprintln!("  pier tops {tops:?}");
+            assert_eq!(r.pier_tops.len(), 2, "seed {seed}: {tops:?}");
+            for t in &r.pier_tops {
+                let sank = settled.iter().find(|p| p.element == t.element);
+                assert_eq!(t.clear, sank.is_some(), "seed {seed}: {tops:?}");
+                if let Some(p) = sank {
+                    let gap = t.gap_mm.unwrap();
+                    assert!((gap + p.depth_mm).abs() <= 5.0, "seed {seed}: {gap:.1} mm for {} mm", -p.depth_mm);
+                }
+            }
             // Ranked by severity; the residue is one line per element.
             assert!(r.findings.windows(2).all(|w| w[0].severity >= w[1].severity));
             let mut ids: Vec<&str> = r.residue.iter().map(|l| l.element.as_str()).collect();

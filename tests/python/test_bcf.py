@@ -138,6 +138,32 @@ def test_many_clusters_validate_and_open(asbuilt_bin, run_out, tmp_path):
             assert len(topics) == 60 and len({t.topic.guid for t in topics}) == 60
 
 
+def extra_topic(asbuilt_bin, report, model, out, version, findings, title, f, guid, centre):
+    """Writes the BCF of `report` (the findings plus one topic of another kind, titled `title`…), checks it
+    validates and opens, that the extra topic is first, of high priority, selects `guid` and looks at
+    `centre` (world E, N, H), and returns it."""
+    p = subprocess.run([str(asbuilt_bin), "--quiet", "bcf", "--report", report, "--model", model, "--out", out, "--version", version], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert validate_archive(version, out) == 2 * (findings + 1) + 1 + (version == "3.0")
+    with bcfxml.load(str(out)) as bx:
+        topics = list(bx.topics.values())
+        assert len(topics) == findings + 1
+        (extra,) = [t for t in topics if t.topic.title.startswith(title)]
+        assert extra.topic.priority == "High"
+        (vp,) = extra.viewpoints.values()
+        assert [c.ifc_guid for c in vp.visualization_info.components.selection.component] == [guid]
+        cam = vp.visualization_info.perspective_camera
+        eye = np.array([cam.camera_view_point.x, cam.camera_view_point.y, cam.camera_view_point.z])
+        d = np.array([cam.camera_direction.x, cam.camera_direction.y, cam.camera_direction.z])
+        to = np.array(geo.auto_enh2xyz(f, *centre)) - eye
+        assert np.linalg.norm(np.cross(to, d)) / np.linalg.norm(to) < 1e-6 and to @ d > 0
+    if version == "2.1":
+        with zipfile.ZipFile(out) as z:
+            (markup,) = [z.read(n).decode() for n in z.namelist() if n.endswith("markup.bcf") and title.encode() in z.read(n)]
+        assert "<Index>1</Index>" in markup
+    return extra
+
+
 def test_a_railing_gap_is_a_topic_of_its_own_first_on_the_girder(asbuilt_bin, run_out, tmp_path):
     """A missing stretch of railing (report.json `railing_gaps`; here one added along the left deck edge of
     the report's girder) is the archive's first topic, of high priority, selecting the girder the railing
@@ -157,26 +183,31 @@ def test_a_railing_gap_is_a_topic_of_its_own_first_on_the_girder(asbuilt_bin, ru
     f = ifcopenshell.open(str(model))
     guid = {e.Tag: e.GlobalId for e in f.by_type("IfcElement")}[girder["id"]]
     for version in ["3.0", "2.1"]:
-        out = tmp_path / f"railing{version}.bcf"
-        p = subprocess.run([str(asbuilt_bin), "--quiet", "bcf", "--report", path, "--model", model, "--out", out, "--version", version], capture_output=True, text=True)
-        assert p.returncode == 0, p.stderr
-        assert validate_archive(version, out) == 2 * (len(report["findings"]) + 1) + 1 + (version == "3.0")
-        with bcfxml.load(str(out)) as bx:
-            topics = list(bx.topics.values())
-            assert len(topics) == len(report["findings"]) + 1
-            (rail,) = [t for t in topics if t.topic.title.startswith("Missing railing: left railing, chainage 20.0–22.0 m")]
-            assert rail.topic.priority == "High" and "2.00 m long" in rail.topic.description
-            (vp,) = rail.viewpoints.values()
-            assert [c.ifc_guid for c in vp.visualization_info.components.selection.component] == [guid]
-            cam = vp.visualization_info.perspective_camera
-            eye = np.array([cam.camera_view_point.x, cam.camera_view_point.y, cam.camera_view_point.z])
-            d = np.array([cam.camera_direction.x, cam.camera_direction.y, cam.camera_direction.z])
-            to = np.array(geo.auto_enh2xyz(f, *centre)) - eye
-            assert np.linalg.norm(np.cross(to, d)) / np.linalg.norm(to) < 1e-6 and to @ d > 0
-        if version == "2.1":
-            with zipfile.ZipFile(out) as z:
-                (markup,) = [z.read(n).decode() for n in z.namelist() if n.endswith("markup.bcf") and b"Missing railing" in z.read(n)]
-            assert "<Index>1</Index>" in markup
+        rail = extra_topic(asbuilt_bin, path, model, tmp_path / f"railing{version}.bcf", version, len(report["findings"]),
+                           "Missing railing: left railing, chainage 20.0–22.0 m", f, guid, centre)
+        assert "2.00 m long" in rail.topic.description
+
+
+def test_a_pier_clear_of_the_soffit_is_a_topic_of_its_own_on_the_pier(asbuilt_bin, run_out, tmp_path):
+    """A pier standing clear of the soffit (report.json `pier_tops` with `clear`; here the first pier's entry
+    made so: 30 mm on two sides) is a topic of its own after the railing gaps and before the findings, of high
+    priority, selecting that pier and looking at its top; it opens with bcf-client in both versions."""
+    report = json.loads((run_out / "inspect" / "report.json").read_text())
+    assert report["pier_tops"] and not any(t["clear"] for t in report["pier_tops"]), report["pier_tops"]
+    top = report["pier_tops"][0]
+    top.update(gap_mm=30.0, clear=True, sides=[
+        {"face": "end face", "gap_mm": 30.0, "face_returns": 900, "soffit_returns": 600, "slot_returns": 20, "judged": True},
+        {"face": "left side", "gap_mm": 29.0, "face_returns": 300, "soffit_returns": 200, "slot_returns": 8, "judged": True}])
+    path = tmp_path / "pier.json"
+    path.write_text(json.dumps(report))
+    model = run_out / "bridge_ifc4x3.ifc"
+    f = ifcopenshell.open(str(model))
+    guid = {e.Tag: e.GlobalId for e in f.by_type("IfcElement")}[top["element"]]
+    for version in ["3.0", "2.1"]:
+        pier = extra_topic(asbuilt_bin, path, model, tmp_path / f"pier{version}.bcf", version, len(report["findings"]),
+                           "Pier clear of the soffit: ", f, guid, top["centre"])
+        assert "30 mm clear of the soffit" in pier.topic.description
+        assert "end face 30 mm, left side 29 mm" in pier.topic.description
 
 
 def test_byte_identical_and_model_mismatch_refused(asbuilt_bin, run_out, tmp_path):

@@ -4,7 +4,7 @@
 use super::figures::Marked;
 use super::{escape, image_uri, num};
 use crate::inspect::class_name;
-use crate::inspect::report::{Cluster, Finding, InspectReport, RailingGap, Verdict};
+use crate::inspect::report::{Cluster, Finding, InspectReport, PierTop, RailingGap, Verdict};
 
 /// Clusters listed on the summary; the appendix lists them all.
 const SUMMARY_CLUSTERS: usize = 12;
@@ -142,10 +142,48 @@ pub(super) fn findings(r: &InspectReport) -> String {
         let items: String = r.railing_gaps.iter().map(gap).collect();
         out += &format!("<p><b>Missing railing</b></p><ul>{items}</ul>");
     }
+    out += &pier_tops(&r.pier_tops);
     out += &surface_findings(&r.findings);
     if !r.railing_unseen.is_empty() {
         let items: String = r.railing_unseen.iter().map(gap).collect();
         out += &format!("<p>Railing not seen, and the deck edge below it not either (not judged):</p><ul>{items}</ul>");
+    }
+    out
+}
+
+/// Piers standing clear of the soffit (a settled pier), then one line on the others.
+fn pier_tops(p: &[PierTop]) -> String {
+    if p.is_empty() {
+        return String::new();
+    }
+    let side =
+        |t: &PierTop| t.sides.iter().map(|s| format!("{} {:.0} mm", s.face, s.gap_mm)).collect::<Vec<_>>().join(", ");
+    let clear: String = p
+        .iter()
+        .filter(|t| t.clear)
+        .map(|t| {
+            format!(
+                "<li>{} stands {:.0} mm clear of the soffit ({}).{}</li>",
+                escape(&t.name),
+                t.gap_mm.unwrap_or(0.0),
+                escape(&side(t)),
+                escape(&t.folded_note())
+            )
+        })
+        .collect();
+    let mut out = String::new();
+    if !clear.is_empty() {
+        out +=
+            &format!("<p><b>Pier clear of the soffit</b> (settled, or the girder lifted off it)</p><ul>{clear}</ul>");
+    }
+    let meets = p.iter().filter(|t| !t.clear && t.gap_mm.is_some()).count();
+    let unmeasured: Vec<String> = p.iter().filter(|t| t.gap_mm.is_none()).map(|t| escape(&t.name)).collect();
+    let worst = p.iter().filter(|t| !t.clear).filter_map(|t| t.gap_mm).fold(0.0f64, f64::max);
+    if meets > 0 {
+        out += &format!("<p>{meets} pier top(s) meet the soffit (largest gap {worst:.0} mm).</p>");
+    }
+    if !unmeasured.is_empty() {
+        out += &format!("<p>Pier tops not measured (too few returns under the soffit): {}.</p>", unmeasured.join(", "));
     }
     out
 }
