@@ -90,8 +90,10 @@ struct SynthStation {
 #[derive(serde::Deserialize, Default, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 enum StationFrame {
-    /// File coordinates are the scanner's own: the pose maps them to world.
+    /// File coordinates are the scanner's own: the pose maps them to world (`scanner` in other simulators'
+    /// station lists).
     #[default]
+    #[serde(alias = "scanner")]
     Station,
     /// File coordinates are world coordinates already: the initial pose is identity.
     World,

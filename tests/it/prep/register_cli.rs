@@ -167,12 +167,13 @@ fn four_by_four_matrices_register_as_the_same_poses_and_a_projective_one_is_refu
     let list: Vec<asbuilt::prep::Pose> = serde_json::from_str(&std::fs::read_to_string(poses).unwrap()).unwrap();
     let dir = common::scratch("cli_register", "matrices");
     let (reference, _) = register_all_json(&dir.join("ref.ply"), &[]);
-    // Stations with a `pose` matrix (the foreign scans' stations.json form) and a bare list of matrices.
+    // Stations with a `pose` matrix in their scanner frame (the foreign scans' stations.json form) and a bare
+    // list of matrices.
     let stations_file = dir.join("stations.json");
     let st: Vec<serde_json::Value> = list
         .iter()
         .enumerate()
-        .map(|(k, p)| serde_json::json!({"name": format!("station_{}", k + 1), "pose": matrix(p)}))
+        .map(|(k, p)| serde_json::json!({"name": format!("station_{}", k + 1), "frame": "scanner", "pose": matrix(p)}))
         .collect();
     std::fs::write(&stations_file, serde_json::to_string(&serde_json::json!({ "stations": st })).unwrap()).unwrap();
     let list_file = dir.join("matrices.json");
