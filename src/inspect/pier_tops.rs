@@ -266,7 +266,7 @@ fn one_pier(
         .collect();
     let soffit_off: Vec<f64> = ring.iter().map(|r| r.2).collect();
     let mut sides: Vec<PierSide> = Vec::new();
-    let mut resolution = f64::NAN;
+    let mut resolution: Option<f64> = None;
     let face: Vec<(&Near, f64)> =
         near.iter().filter(|n| !n.girder).filter_map(|n| underside.above(plan(n)).map(|z| (n, z - n.p[2]))).collect();
     let low: Vec<f64> = face.iter().filter(|(_, h)| *h > WINDOW / 2.0 && *h <= WINDOW).map(|(n, _)| n.dist).collect();
@@ -277,7 +277,7 @@ fn one_pier(
         // top cannot be told from the soffit closer than that.
         let offset = robust::median(&mut soffit_off.clone());
         let margin = (offset.abs() + 3.0 * robust::mad_sigma(&soffit_off).max(face_sigma)).max(MIN_BAND);
-        resolution = margin;
+        resolution = Some(margin);
         // Sides: runs of outline edges facing the same way in the bridge's directions.
         let name_of = |edge: usize| {
             let n = o.normals[edge];
@@ -330,7 +330,7 @@ fn one_pier(
     }
     let mut gaps: Vec<f64> = sides.iter().filter(|s| s.judged).map(|s| s.gap_mm).collect();
     let gap_mm = if gaps.is_empty() { None } else { Some(robust::median(&mut gaps)) };
-    let clear = gap_mm.is_some_and(|g| g >= min_gap * 1e3 && resolution * 1e3 < g);
+    let clear = gap_mm.zip(resolution).is_some_and(|(g, r)| g >= min_gap * 1e3 && r * 1e3 < g);
     let (lo, hi) = o.bounds(0.0);
     let top = |p: [f64; 2], dz: f64| reference.frame.to_world([p[0], p[1], o.top + dz]);
     let centre = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
@@ -338,7 +338,7 @@ fn one_pier(
         element: el.id.clone(),
         name: el.name.clone(),
         gap_mm,
-        resolution_mm: if resolution.is_finite() { resolution * 1e3 } else { 0.0 },
+        resolution_mm: resolution.map(|r| r * 1e3),
         clear,
         sides,
         centre: top(centre, 0.0),
@@ -397,7 +397,7 @@ mod tests {
             element: element.into(),
             name: element.into(),
             gap_mm: Some(if clear { 30.0 } else { 5.0 }),
-            resolution_mm: 5.0,
+            resolution_mm: Some(5.0),
             clear,
             sides: Vec::new(),
             centre: [101.0, 201.0, 10.0],

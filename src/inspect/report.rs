@@ -276,8 +276,9 @@ pub struct PierTop {
     /// Median over the judged sides of the gap between the top of the face returns and the soffit, mm;
     /// `None` when no side could be measured (too few face returns below the soffit, or no soffit seen).
     pub gap_mm: Option<f64>,
-    /// The smallest gap the scan can tell from none, mm: the soffit's returns reach this far below it.
-    pub resolution_mm: f64,
+    /// The smallest gap the scan can tell from none, mm: the soffit's returns reach this far below it;
+    /// `None` when the pier's top was not measured (too few soffit returns around it, or face returns under it).
+    pub resolution_mm: Option<f64>,
     /// The gap is at least the pier rule's depth (`findings.pier.min_depth_mm`) and above the resolution:
     /// a finding, and a BCF topic.
     pub clear: bool,

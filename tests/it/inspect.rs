@@ -714,6 +714,9 @@ fn planted_defects_are_found_and_a_sound_bridge_has_no_findings() {
                 if let Some(p) = sank {
                     let gap = t.gap_mm.unwrap();
                     assert!((gap + p.depth_mm).abs() <= 5.0, "seed {seed}: {gap:.1} mm for {} mm", -p.depth_mm);
+                    // A clear pier was measured: the scan's soffit says how small a gap it can tell.
+                    let res = t.resolution_mm.unwrap();
+                    assert!(res >= 5.0 && res < gap, "seed {seed}: resolution {res:.1} mm for a {gap:.1} mm gap");
                 }
             }
             // Ranked by severity; the residue is one line per element.
