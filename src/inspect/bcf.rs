@@ -243,12 +243,11 @@ pub fn topic_elements(report: &InspectReport) -> Vec<String> {
 
 /// The text of a pier-top topic.
 fn pier_description(p: &PierTop) -> String {
-    let sides: Vec<String> = p.sides.iter().map(|s| format!("{} {:.0} mm", s.face, s.gap_mm)).collect();
     format!(
         "{} stands {:.0} mm clear of the soffit (median of the sides measured: {}); a pier built into the girder runs up into it. Settled, or the girder lifted off it: check the bearing area and the levels.{}{}",
         p.name,
         p.gap_mm.unwrap_or(0.0),
-        sides.join(", "),
+        p.sides_text(),
         p.resolution_mm
             .map_or(String::new(), |r| format!(" Gaps under {r:.0} mm cannot be told from none in this scan.")),
         p.folded_note()

@@ -298,6 +298,10 @@ pub struct PierTop {
 }
 
 impl PierTop {
+    /// Each measured side's gap, e.g. "end face 30 mm, left side 29 mm".
+    pub fn sides_text(&self) -> String {
+        self.sides.iter().map(|s| format!("{} {:.0} mm", s.face, s.gap_mm)).collect::<Vec<_>>().join(", ")
+    }
     /// A sentence on the surface findings folded into this one, or nothing.
     pub fn folded_note(&self) -> String {
         match self.folded_findings {

@@ -138,6 +138,18 @@ def test_many_clusters_validate_and_open(asbuilt_bin, run_out, tmp_path):
             assert len(topics) == 60 and len({t.topic.guid for t in topics}) == 60
 
 
+def extra_topics(asbuilt_bin, run_out, tmp_path, name, report, element, title, centre):
+    """Writes `report` (the findings plus one topic of another kind, titled `title`…, on `element`), then the
+    BCF of each version from it, and checks each with `extra_topic`; returns the extra topic of each."""
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps(report))
+    model = run_out / "bridge_ifc4x3.ifc"
+    f = ifcopenshell.open(str(model))
+    guid = {e.Tag: e.GlobalId for e in f.by_type("IfcElement")}[element]
+    return [extra_topic(asbuilt_bin, path, model, tmp_path / f"{name}{version}.bcf", version, len(report["findings"]),
+                        title, f, guid, centre) for version in ["3.0", "2.1"]]
+
+
 def extra_topic(asbuilt_bin, report, model, out, version, findings, title, f, guid, centre):
     """Writes the BCF of `report` (the findings plus one topic of another kind, titled `title`…), checks it
     validates and opens, that the extra topic is first, of high priority, selects `guid` and looks at
@@ -177,14 +189,8 @@ def test_a_railing_gap_is_a_topic_of_its_own_first_on_the_girder(asbuilt_bin, ru
     report["railing_gaps"] = [{"side": "left", "region": "left railing, chainage 20.0–22.0 m", "from_chainage": 20.0,
                                "to_chainage": 22.0, "length_m": 2.0, "deck_edge_seen_pct": 100.0,
                                "from": a, "to": b, "centre": centre}]
-    path = tmp_path / "railing.json"
-    path.write_text(json.dumps(report))
-    model = run_out / "bridge_ifc4x3.ifc"
-    f = ifcopenshell.open(str(model))
-    guid = {e.Tag: e.GlobalId for e in f.by_type("IfcElement")}[girder["id"]]
-    for version in ["3.0", "2.1"]:
-        rail = extra_topic(asbuilt_bin, path, model, tmp_path / f"railing{version}.bcf", version, len(report["findings"]),
-                           "Missing railing: left railing, chainage 20.0–22.0 m", f, guid, centre)
+    for rail in extra_topics(asbuilt_bin, run_out, tmp_path, "railing", report, girder["id"],
+                             "Missing railing: left railing, chainage 20.0–22.0 m", centre):
         assert "2.00 m long" in rail.topic.description
 
 
@@ -198,14 +204,8 @@ def test_a_pier_clear_of_the_soffit_is_a_topic_of_its_own_on_the_pier(asbuilt_bi
     top.update(gap_mm=30.0, clear=True, sides=[
         {"face": "end face", "gap_mm": 30.0, "face_returns": 900, "soffit_returns": 600, "slot_returns": 20, "judged": True},
         {"face": "left side", "gap_mm": 29.0, "face_returns": 300, "soffit_returns": 200, "slot_returns": 8, "judged": True}])
-    path = tmp_path / "pier.json"
-    path.write_text(json.dumps(report))
-    model = run_out / "bridge_ifc4x3.ifc"
-    f = ifcopenshell.open(str(model))
-    guid = {e.Tag: e.GlobalId for e in f.by_type("IfcElement")}[top["element"]]
-    for version in ["3.0", "2.1"]:
-        pier = extra_topic(asbuilt_bin, path, model, tmp_path / f"pier{version}.bcf", version, len(report["findings"]),
-                           "Pier clear of the soffit: ", f, guid, top["centre"])
+    for pier in extra_topics(asbuilt_bin, run_out, tmp_path, "pier", report, top["element"],
+                             "Pier clear of the soffit: ", top["centre"]):
         assert "30 mm clear of the soffit" in pier.topic.description
         assert "end face 30 mm, left side 29 mm" in pier.topic.description
 

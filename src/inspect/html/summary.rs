@@ -156,8 +156,6 @@ fn pier_tops(p: &[PierTop]) -> String {
     if p.is_empty() {
         return String::new();
     }
-    let side =
-        |t: &PierTop| t.sides.iter().map(|s| format!("{} {:.0} mm", s.face, s.gap_mm)).collect::<Vec<_>>().join(", ");
     let clear: String = p
         .iter()
         .filter(|t| t.clear)
@@ -166,7 +164,7 @@ fn pier_tops(p: &[PierTop]) -> String {
                 "<li>{} stands {:.0} mm clear of the soffit ({}).{}</li>",
                 escape(&t.name),
                 t.gap_mm.unwrap_or(0.0),
-                escape(&side(t)),
+                escape(&t.sides_text()),
                 escape(&t.folded_note())
             )
         })
