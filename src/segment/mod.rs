@@ -298,6 +298,13 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
         ));
     }
     let iso = noise::isolated(&xyz, &above, voxel, opts.noise_min_neighbours);
+    let (iso, sparse) = noise::on_sparse_surface(&xyz, &above, &iso, voxel, opts.noise_min_neighbours);
+    if sparse > 0 {
+        warnings.push(format!(
+            "{sparse} points kept as sparse surface though their voxels hold fewer than {} points (far or grazing views)",
+            opts.noise_min_neighbours
+        ));
+    }
     for (&i, &b) in above.iter().zip(&iso) {
         if b {
             labels[i as usize] = code::HIGH_NOISE;

@@ -5,6 +5,11 @@
 //! return hanging in the air almost none; counting voxels is linear in the point count and needs no k-d
 //! tree, which matters at 10⁷ points. Voxel keys are sorted (in parallel) rather than hashed: a voxel's
 //! 27-neighbourhood is then nine runs of at most three consecutive keys, each found by one binary search.
+//!
+//! A fixed voxel judges every point against one density, though a scan's density falls with range and
+//! incidence: a wall seen far off or at a grazing angle returns a point or two per square metre, and its
+//! points fail the count like strays. [`on_sparse_surface`] therefore judges the points the count flags
+//! once more, against the density of their own neighbourhood.
 
 use rayon::prelude::*;
 
@@ -80,10 +85,122 @@ pub fn voxel_for(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32)
         .step_by(step)
         .collect::<Vec<_>>()
         .par_iter()
-        .map(|&k| ix.knn(pts[k], 2).iter().map(|&j| crate::prep::knn::dist2(pts[k], pts[j])).fold(0.0, f64::max).sqrt())
+        .map(|&k| kth_distance(&ix, &pts, pts[k], 1))
         .collect();
     let s = crate::base::robust::quantile(&mut d, SPACING_QUANTILE);
     if s.is_finite() { voxel.max(min_neighbours as f64 * s / 3.0) } else { voxel }
+}
+
+/// Distance from `p` to its `k`-th nearest other point of `pts` (indexed by `ix`, `p` among them), m;
+/// infinite when there are not that many.
+fn kth_distance(ix: &crate::prep::knn::Index, pts: &[[f64; 3]], p: [f64; 3], k: usize) -> f64 {
+    let nn = ix.knn(p, k + 1);
+    if nn.len() <= k {
+        return f64::INFINITY;
+    }
+    nn.iter().map(|&j| crate::prep::knn::dist2(p, pts[j])).fold(0.0, f64::max).sqrt()
+}
+
+/// How many voxels away a flagged point's neighbours are looked for: farther than that, a point is
+/// isolated at any density worth surveying (2 m at the default 0.25 m voxel).
+const REACH_VOXELS: f64 = 8.0;
+
+/// How far off its neighbours' surface a point on it may lie, as a share of its distance to the k-th of
+/// them: range noise and curvature are a small fraction of even a sparse scan's spacing.
+const OFF_SURFACE: f64 = 0.25;
+
+/// Most surface variation (λ₀ / Σλ of the neighbourhood's covariance) of a sampled surface: a plane or a
+/// scan column is near 0 (noise and curvature only), a pier's corner about 0.05, and a handful of
+/// scattered strays, which may stand as evenly apart as a sparse face's points, about 0.1.
+const PLANARITY: f64 = 0.01;
+
+/// Whether `p` lies on the surface sampled by `nb` (its nearest neighbours, itself among them): they are
+/// flat ([`PLANARITY`]) and `p` lies within `off` of their plane.
+fn on_their_surface(pts: &[[f64; 3]], nb: &[usize], p: [f64; 3], off: f64) -> bool {
+    let n = crate::prep::normals::fit(pts, nb);
+    if nb.len() < 3 || n.variation > PLANARITY {
+        return false;
+    }
+    let m = nb.iter().fold([0.0; 3], |a, &j| [a[0] + pts[j][0], a[1] + pts[j][1], a[2] + pts[j][2]]);
+    let m = m.map(|c| c / nb.len() as f64);
+    ((p[0] - m[0]) * n.n[0] + (p[1] - m[1]) * n.n[1] + (p[2] - m[2]) * n.n[2]).abs() <= off
+}
+
+/// How much farther than its neighbours' own a point's k-th neighbour may lie while the point still
+/// samples their surface. Within a surface sampled evenly the ratio is about 1; at the edge of a face,
+/// where half or three quarters of the neighbourhood is empty, it grows to √2–2; a stray return beside a
+/// surface of spacing s at a distance D has a ratio of about D / s.
+const DENSITY_RATIO: f64 = 3.0;
+
+/// The isolated-point flags `iso` of `idx` (from [`isolated`] at voxel edge `voxel`), with the points
+/// that lie on a sparse surface cleared: those whose `min_neighbours`-th nearest neighbour is within
+/// [`REACH_VOXELS`] voxels and no more than [`DENSITY_RATIO`] times as far as their neighbours' own, and
+/// whose twice as many nearest neighbours are flat, with the point on their plane ([`on_their_surface`]):
+/// strays scattered evenly enough to pass the density test do not line up in a plane.
+/// Returns the flags and how many were cleared.
+///
+/// Why: the voxel count is absolute. On foreign p4 (a quarter of the reference density) it took 29 % of
+/// one twin wall's returns and a third of the other's for strays, and the wall behind came apart into two
+/// piers. Judged against its neighbours, a point of an evenly sampled surface is like them at any density;
+/// a stray is not, however sparse the scan. Only flagged points are judged, so a dense scan pays for the
+/// few it flags (their neighbourhood is indexed, not the whole cloud).
+pub fn on_sparse_surface(
+    xyz: &[[f64; 3]],
+    idx: &[u32],
+    iso: &[bool],
+    voxel: f64,
+    min_neighbours: u32,
+) -> (Vec<bool>, usize) {
+    let flagged: Vec<usize> = (0..idx.len()).filter(|&n| iso[n]).collect();
+    if flagged.is_empty() {
+        return (iso.to_vec(), 0);
+    }
+    let reach = REACH_VOXELS * voxel;
+    let cell = |p: [f64; 3]| p.map(|c| (c / reach).floor() as i64);
+    let mut near: std::collections::HashSet<[i64; 3]> = std::collections::HashSet::new();
+    for &n in &flagged {
+        let c = cell(xyz[idx[n] as usize]);
+        for d in 0..27 {
+            near.insert([c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1]);
+        }
+    }
+    // Every point within `reach` of a flagged one (and those a little farther, which serve as the
+    // neighbours' neighbours; one at the edge of this set sees its own k-th neighbour a little too far,
+    // which only errs towards keeping).
+    let pts: Vec<[f64; 3]> = idx.iter().map(|&i| xyz[i as usize]).filter(|&p| near.contains(&cell(p))).collect();
+    let Some(ix) = crate::prep::knn::Index::new(&pts, crate::prep::knn::box_centre(&pts)) else {
+        return (iso.to_vec(), 0);
+    };
+    let k = min_neighbours.max(1) as usize;
+    let keep: Vec<bool> = flagged
+        .par_iter()
+        .map(|&n| {
+            let p = xyz[idx[n] as usize];
+            let own = kth_distance(&ix, &pts, p, k);
+            if own > reach {
+                return false;
+            }
+            let nb = ix.knn(p, 2 * k + 1);
+            if !on_their_surface(&pts, &nb, p, OFF_SURFACE * own) {
+                return false;
+            }
+            let mut theirs: Vec<f64> = nb
+                .iter()
+                .filter(|&&j| crate::prep::knn::dist2(p, pts[j]) > 0.0)
+                .map(|&j| kth_distance(&ix, &pts, pts[j], k))
+                .collect();
+            !theirs.is_empty() && own <= DENSITY_RATIO * crate::base::robust::median(&mut theirs)
+        })
+        .collect();
+    let mut out = iso.to_vec();
+    let mut cleared = 0;
+    for (&n, &kept) in flagged.iter().zip(&keep) {
+        if kept {
+            out[n] = false;
+            cleared += 1;
+        }
+    }
+    (out, cleared)
 }
 
 #[cfg(test)]
@@ -98,5 +215,26 @@ mod tests {
         let iso = isolated(&xyz, &idx, 0.25, 4);
         assert!(iso[400]);
         assert_eq!(iso.iter().filter(|&&b| b).count(), 1);
+    }
+
+    /// A wall sampled every 0.6 m (a far or grazing view of a sparse scan) fails the 0.25 m voxel count
+    /// everywhere; judged against its neighbours every one of its points is kept, while a stray 1.5 m in
+    /// front of it and one 0.6 m over a dense 2 cm plane stay flagged.
+    #[test]
+    fn a_sparse_wall_is_kept_and_strays_beside_surfaces_are_not() {
+        let mut xyz: Vec<[f64; 3]> = (0..150).map(|k| [(k % 15) as f64 * 0.6, 0.0, (k / 15) as f64 * 0.6]).collect();
+        xyz.push([4.0, 1.5, 2.0]);
+        let dense = xyz.len();
+        xyz.extend((0..2500).map(|k| [20.0 + (k % 50) as f64 * 0.02, (k / 50) as f64 * 0.02, 0.0]));
+        xyz.push([20.5, 0.5, 0.6]);
+        let idx: Vec<u32> = (0..xyz.len() as u32).collect();
+        let iso = isolated(&xyz, &idx, 0.25, 4);
+        assert!(iso[..150].iter().all(|&b| b), "every wall point fails the voxel count");
+        let (kept, cleared) = on_sparse_surface(&xyz, &idx, &iso, 0.25, 4);
+        assert!(kept[..150].iter().all(|&b| !b), "the wall is kept");
+        assert!(kept[150], "the stray in front of the wall stays flagged");
+        assert!(kept[xyz.len() - 1], "the stray over the dense plane stays flagged");
+        assert!(kept[dense..xyz.len() - 1].iter().all(|&b| !b));
+        assert_eq!(cleared, 150);
     }
 }
