@@ -464,6 +464,7 @@ pub fn segment(cloud: &PointCloud, opts: &SegmentOptions) -> Result<Segmentation
             )),
         }
     }
+    drop_feet_off_footings(&g, &xyz, &mut labels, &mut tracked, &on_footing, &mut cylinders, opts.slice);
     let mut footing_points = vec![0usize; cylinders.len()];
     for (j, f) in cylinders.iter().enumerate() {
         let r = f.reach() + f.band;
@@ -568,6 +569,80 @@ fn number_piers(piers: &mut [pier::TrackedPier], axis: Option<&([f64; 2], [f64; 
         let end = (k..piers.len()).take_while(|&j| key(&piers[j]).0 - s0 < 1.0).last().unwrap_or(k) + 1;
         piers[k..end].sort_by(|a, b| key(b).1.total_cmp(&key(a).1));
         k = end;
+    }
+}
+
+/// Slices above a pier's foot whose points outline the foot: one slice of a sparse scan holds a few
+/// points of a face, too few for an outline, and a wall flares by millimetres over a metre.
+const FOOT_OUTLINE_SLICES: f64 = 4.0;
+
+/// Frees the points a pier took off its footing's mantle (or beside it) below the pier's lowest point
+/// inside the footing's outline, takes the unclaimed points under that foot's outline (down to the
+/// footing; free, or taken for terrain where the ground surface ran over the footing's top) into the pier, and sets each footing's top at the lowest foot standing on it again.
+///
+/// Why: a wall flaring up from its footing is followed down in its outline at the seed band, wider than
+/// its foot, and that outline overhangs the footing's edge. On foreign p4 (a quarter of the reference
+/// density) both twin walls took returns off the drum's mantle there, down to 0.7 m below its top; the
+/// footing's top, set at the lowest foot, then lay 0.21 m low, and the footing's own top returns, above
+/// it, stayed terrain: the footing lost its top and the TIN climbed onto it. Below its footing's top a
+/// pier has no points outside the footing's outline, so its lowest point inside is where it starts, and
+/// the footing's mantle points are the footing's to claim. Under that point the sparse slices that ended
+/// the tracking still hold the wall's last returns, down to its base; inside the foot's outline nothing
+/// but the pier stands there (the footing is solid below its top), so they are the pier's.
+fn drop_feet_off_footings(
+    g: &Grid,
+    xyz: &[[f64; 3]],
+    labels: &mut [u8],
+    tracked: &mut [pier::TrackedPier],
+    on_footing: &[Option<usize>],
+    cylinders: &mut [footing::Cylinder],
+    slice: f64,
+) {
+    let xy = |i: u32| [xyz[i as usize][0], xyz[i as usize][1]];
+    for (k, t) in tracked.iter_mut().enumerate() {
+        let Some(f) = on_footing[k].map(|j| &cylinders[j]) else { continue };
+        let inside = |i: u32| f.signed(xy(i)) < -f.band;
+        let foot = t.points.iter().filter(|&&i| inside(i)).map(|&i| xyz[i as usize][2]).fold(f64::INFINITY, f64::min);
+        if !foot.is_finite() || foot <= t.bottom_z {
+            continue;
+        }
+        t.points.retain(|&i| {
+            let keep = inside(i) || xyz[i as usize][2] >= foot;
+            if !keep && labels[i as usize] == code::pier(k + 1) {
+                labels[i as usize] = 0;
+            }
+            keep
+        });
+        let hull = pier::Hull::of(
+            t.points
+                .iter()
+                .filter(|&&i| inside(i) && xyz[i as usize][2] < foot + FOOT_OUTLINE_SLICES * slice)
+                .map(|&i| xy(i)),
+        );
+        let (lo, hi) = hull.bbox();
+        let under: Vec<u32> = g
+            .cells_in([lo[0] - 0.1, lo[1] - 0.1], [hi[0] + 0.1, hi[1] + 0.1])
+            .flat_map(|c| g.points(c).iter().copied())
+            .filter(|&i| {
+                matches!(labels[i as usize], 0 | code::TERRAIN)
+                    && xyz[i as usize][2] < foot
+                    && inside(i)
+                    && hull.outside(xy(i)) <= 0.03
+            })
+            .collect();
+        for &i in &under {
+            labels[i as usize] = code::pier(k + 1);
+        }
+        t.points.extend(&under);
+        t.points.sort_unstable();
+        t.bottom_z = under.iter().map(|&i| xyz[i as usize][2]).fold(foot, f64::min);
+        t.bottom_hull = hull;
+    }
+    for (j, f) in cylinders.iter_mut().enumerate() {
+        let feet = tracked.iter().zip(on_footing).filter(|(_, on)| **on == Some(j)).map(|(t, _)| t.bottom_z);
+        if let Some(top) = feet.reduce(f64::min) {
+            f.top = top;
+        }
     }
 }
 
@@ -799,4 +874,59 @@ pub fn write_folder(cloud: &PointCloud, seg: &Segmentation, dir: &Path) -> Resul
     crate::base::atomic::write_bytes(&p, format!("{text}\n").as_bytes())?;
     written.push(p);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A drum of radius 5 m with its top at 3.0 m, and a wall on it that tracking followed down past that
+    /// top: it took four returns off the drum's mantle (2.3–2.8 m) and missed its own last returns above
+    /// the top (3.0–3.15 m), which the ground surface made terrain. The mantle returns go free, the wall's
+    /// foot returns are its own again, the wall stands at 3.0 m and so does the drum's top; the drum's top
+    /// returns beside the wall stay as they were.
+    #[test]
+    fn a_pier_followed_past_its_footing_gives_back_the_mantle_and_takes_its_foot() {
+        let mut xyz = Vec::new();
+        let mut labels = Vec::new();
+        let mut wall = Vec::new();
+        let push = |xyz: &mut Vec<[f64; 3]>, labels: &mut Vec<u8>, p: [f64; 3], l: u8| {
+            xyz.push(p);
+            labels.push(l);
+            (xyz.len() - 1) as u32
+        };
+        let corners = [[1.5, -3.0], [3.3, -3.0], [3.3, 3.0], [1.5, 3.0]];
+        for k in 0..40 {
+            let [x, y] = corners[k % 4];
+            wall.push(push(&mut xyz, &mut labels, [x, y, 3.2 + 0.2 * k as f64], code::pier(1)));
+        }
+        let mantle: Vec<u32> = (0..4)
+            .map(|k| {
+                let a = 0.8 + 0.05 * k as f64;
+                push(&mut xyz, &mut labels, [5.0 * a.cos(), 5.0 * a.sin(), 2.3 + 0.15 * k as f64], code::pier(1))
+            })
+            .collect();
+        wall.extend(&mantle);
+        let foot: Vec<u32> = (0..4)
+            .map(|k| push(&mut xyz, &mut labels, [2.0 + 0.3 * k as f64, 0.5, 3.0 + 0.05 * k as f64], code::TERRAIN))
+            .collect();
+        let top: Vec<u32> =
+            (0..4).map(|k| push(&mut xyz, &mut labels, [-2.0, -1.0 + 0.5 * k as f64, 3.0], code::TERRAIN)).collect();
+        let hull = pier::Hull::of(wall.iter().map(|&i| [xyz[i as usize][0], xyz[i as usize][1]]));
+        let mut tracked =
+            vec![pier::TrackedPier { points: wall.clone(), bottom_hull: hull.clone(), bottom_z: 2.3, seed_hull: hull }];
+        let mut drum = vec![footing::Cylinder {
+            centre: [0.0, 0.0],
+            outline: footing::Outline::Circle { radius: 5.0 },
+            top: 2.3,
+            band: 0.02,
+        }];
+        let g = Grid::new(&xyz, 0.5);
+        drop_feet_off_footings(&g, &xyz, &mut labels, &mut tracked, &[Some(0)], &mut drum, 0.25);
+        assert!(mantle.iter().all(|&i| labels[i as usize] == 0 && !tracked[0].points.contains(&i)));
+        assert!(foot.iter().all(|&i| labels[i as usize] == code::pier(1) && tracked[0].points.contains(&i)));
+        assert!(top.iter().all(|&i| labels[i as usize] == code::TERRAIN));
+        assert!((tracked[0].bottom_z - 3.0).abs() < 1e-9, "foot at {}", tracked[0].bottom_z);
+        assert!((drum[0].top - 3.0).abs() < 1e-9, "top at {}", drum[0].top);
+    }
 }
