@@ -353,18 +353,13 @@ fn foreign_p2_keeps_each_twin_wall_whole() {
 /// p4 of the foreign scans, at a quarter of p1's density: over the end piers the girder is seen only along
 /// the cantilevers' edges, so its footprint ended in two prongs and all four end piers stood outside it,
 /// dropped as unanchored (4 of 6 piers found, the walls' halves). Spanned across its stations, the footprint
-/// holds them. Measured: end piers precision 100 %, recall 71–82 %; foundation 100 / 83 %. One twin wall is
-/// still found in two halves (its face columns are 1.28 m apart, more than its ends' 1.11 m gap: issue 22),
-/// so the walls are not scored here.
+/// holds them. The twin walls' faces return a point or two per square metre there, which the fixed voxel
+/// count took for strays (29 % and a third of the walls' returns), and one wall came out as two halves;
+/// judged against their own neighbourhood (`noise::on_sparse_surface`) they stay whole, and the footing
+/// gets its top back (`drop_feet_off_footings`). Measured: piers precision ≥ 99.9 %, recall 81.6–93.8 %;
+/// foundation 99.8 / 92.5 % (before: end piers 71–82 % recall, foundation 83 %, walls not scored).
 #[test]
-fn foreign_p4_at_a_quarter_density_finds_the_end_piers() {
+fn foreign_p4_at_a_quarter_density_finds_six_piers_and_the_footing() {
     let Some(dir) = foreign("p4") else { return };
-    let cloud = asbuilt::cloud::io::read(&dir.join("merged.laz"), &Default::default()).expect("merged.laz");
-    let seg = segment::segment(&cloud, &SegmentOptions::default()).expect("segments");
-    assert_eq!(seg.report.footings.len(), 1, "footings found");
-    for (name, _, precision, recall) in
-        hand_scores(&dir, &cloud, &seg, &["pier_1", "pier_2", "pier_5", "pier_6", "foundation"])
-    {
-        assert!(precision >= 0.97 && recall >= 0.65, "{name}: precision {precision:.4} recall {recall:.4}");
-    }
+    six_piers_on_one_footing(&dir);
 }
