@@ -110,9 +110,11 @@ const REACH_VOXELS: f64 = 8.0;
 const OFF_SURFACE: f64 = 0.25;
 
 /// Most surface variation (λ₀ / Σλ of the neighbourhood's covariance) of a sampled surface: a plane or a
-/// scan column is near 0 (noise and curvature only), a pier's corner about 0.05, and a handful of
-/// scattered strays, which may stand as evenly apart as a sparse face's points, about 0.1.
-const PLANARITY: f64 = 0.01;
+/// scan column is near 0 (noise and curvature only), a neighbourhood reaching round a face's edge a few
+/// hundredths, a pier's corner about 0.05, and a handful of scattered strays, which may stand as evenly
+/// apart as a sparse face's points, about 0.1. At 0.01 foreign p4's end pier lost 17 of its 1044 face
+/// returns, enough to tip its fit into the plan envelope (0.65 m off).
+const PLANARITY: f64 = 0.03;
 
 /// Whether `p` lies on the surface sampled by `nb` (its nearest neighbours, itself among them): they are
 /// flat ([`PLANARITY`]) and `p` lies within `off` of their plane.
