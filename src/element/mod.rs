@@ -454,6 +454,7 @@ mod tests {
                 bottom: Extent { station: -0.5, source: ExtentSource::Terrain },
                 top: Extent { station: 1.0, source: ExtentSource::GirderSoffit },
                 fillet_radii: None,
+                told_fillet: None,
                 faces: Default::default(),
             }),
             quality: FitQuality::default(),

@@ -31,6 +31,13 @@ pub struct Pier {
     /// per corner over the pier's height (a formwork's rounding does not change along a column).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fillet_radii: Option<[f64; 4]>,
+    /// The fillet radius the pier's own corners told (the median over its corners), m, whether or not
+    /// the model rounds them (`[fit.pier] fillets`): what the fit hands on to the bridge's piers whose
+    /// corners do not tell theirs ([`crate::fit::terrain::Surroundings::pier_fillet`]). Not written: a
+    /// fit's working figure, not part of the definition.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub told_fillet: Option<f64>,
     /// How each face was found (face k runs from corner k to corner k + 1): seen, or placed from its
     /// neighbouring faces where no station saw it. Left out when every face was seen.
     #[serde(default, skip_serializing_if = "Pier::all_seen")]

@@ -35,7 +35,8 @@ pub fn rounded_distance(p: P2, v: P2, u1: P2, u2: P2, half: f64, r: f64) -> f64 
 }
 
 /// Fillet radius (m, 0 … `r_max`) of the corner `v` whose faces run towards `prev` and `next`, from the
-/// section points within the corner region; None for a nearly straight corner (over 160°) or too few points.
+/// section points within the corner region; None for a nearly straight corner (over 160°), too few points,
+/// or points that do not tell the radius ([`determined`]).
 pub fn corner_radius(pts: &[P2], prev: P2, v: P2, next: P2, r_max: f64) -> Option<f64> {
     let (u1, u2) = (unit([prev[0] - v[0], prev[1] - v[1]])?, unit([next[0] - v[0], next[1] - v[1]])?);
     let half = (u1[0] * u2[0] + u1[1] * u2[1]).clamp(-1.0, 1.0).acos() / 2.0;
@@ -48,7 +49,32 @@ pub fn corner_radius(pts: &[P2], prev: P2, v: P2, next: P2, r_max: f64) -> Optio
         return None;
     }
     let cost = |r: f64| near.iter().map(|&p| rounded_distance(p, v, u1, u2, half, r).min(0.02).powi(2)).sum::<f64>();
-    Some(crate::base::robust::golden_min(cost, 0.0, r_max, 40))
+    let best = crate::base::robust::golden_min(cost, 0.0, r_max, 40);
+    determined(cost, best, r_max)
+}
+
+/// Grid step of [`determined`]'s look round the best radius, m.
+const RADIUS_STEP: f64 = 0.002;
+/// How much worse than the best a radius may fit and still be as good as it: two points a section's
+/// noise (2 mm) farther off.
+const AS_GOOD: f64 = 2.0 * 0.002 * 0.002;
+/// Widest spread of radii that fit as well as the best for a corner to tell its radius, m.
+const TELLS: f64 = 0.02;
+
+/// `best` if the corner's points tell its radius: no radius more than [`TELLS`] from it fits within
+/// [`AS_GOOD`] of it. Points that stop short of the corner (a sparse scan's columns, one or two a face
+/// near the corner) fit every radius up to where they begin equally well; the search then returns
+/// whichever end it happens to converge to (0 on the foreign p4 piers, whose fillets are 87 mm), and
+/// such a corner says only that the radius is at most that.
+fn determined(cost: impl Fn(f64) -> f64, best: f64, r_max: f64) -> Option<f64> {
+    let limit = cost(best) + AS_GOOD;
+    let n = (r_max / RADIUS_STEP).ceil() as usize;
+    let spread = (0..=n)
+        .map(|i| (i as f64 * RADIUS_STEP).min(r_max))
+        .filter(|&r| cost(r) <= limit)
+        .map(|r| (r - best).abs())
+        .fold(0.0, f64::max);
+    (spread <= TELLS).then_some(best)
 }
 
 #[cfg(test)]
@@ -71,5 +97,22 @@ mod tests {
         let r = corner_radius(&pts, [1.0, 0.0], [0.0, 0.0], [0.0, 1.0], 0.3).unwrap();
         assert!((r - 0.1).abs() < 1e-4, "{r}");
         assert!(corner_radius(&pts, [1.0, 0.0], [0.0, 0.0], [-1.0, 0.001], 0.3).is_none());
+    }
+
+    #[test]
+    fn points_that_stop_short_of_the_corner_tell_no_radius() {
+        // A sparse scan's columns on both faces, none nearer the corner than 0.12 m: every radius up to
+        // that fits them alike, so the corner tells none, whatever the search converges to.
+        let pts: Vec<P2> =
+            (0..6).flat_map(|i| [[0.12 + 0.06 * i as f64, 0.0], [0.0, 0.12 + 0.06 * i as f64]]).collect();
+        assert_eq!(corner_radius(&pts, [1.0, 0.0], [0.0, 0.0], [0.0, 1.0], 0.3), None);
+        // One column on each arc tells it again.
+        let mut told = pts.clone();
+        let r = 0.09;
+        for a in [0.3f64, 0.5, 0.7, 1.0, 1.2] {
+            told.push([r - r * a.cos(), r - r * a.sin()]);
+        }
+        let got = corner_radius(&told, [1.0, 0.0], [0.0, 0.0], [0.0, 1.0], 0.3).expect("told");
+        assert!((got - r).abs() < 1e-3, "{got}");
     }
 }

@@ -255,6 +255,21 @@ impl OffsetModel {
         Some(OffsetModel { line, median })
     }
 
+    /// From `(height, offset)` samples that are each only a lower bound (slices [`Placed::BeyondStraightEnd`]):
+    /// a constant offset, their median, for [`OffsetModel::reaching`] to shift out to where the pooled
+    /// side points end. The face's lean cannot be told from such bounds: a slice's side points end at
+    /// the last scan column it caught, and in a sparse scan that falls anywhere along the side's last
+    /// stretch. On foreign p4 from the raw stations one end pier's slices ended 1.77, 2.03, 2.20 or
+    /// 2.42 m from its far face in no order over its height, the line through them leant 0.35 m over
+    /// 7 m, and, shifted out to the pooled ends, put the hidden face 0.3 m out at the foot (the line
+    /// through each few slices' largest bound fared no better where one slice's bound ran 0.3 m long).
+    /// The simplest shape the evidence allows is the one kept: as thick across the hidden face all the
+    /// way up as at the median slice, the hidden face following the opposite one.
+    pub fn fit_lower_bounds(samples: &[(f64, f64)]) -> Option<OffsetModel> {
+        let mut a: Vec<f64> = samples.iter().map(|s| s.1).collect();
+        (!a.is_empty()).then(|| OffsetModel { line: None, median: robust::median(&mut a) })
+    }
+
     pub fn at(&self, z: f64) -> f64 {
         self.line.and_then(|l| l.y_at(z)).unwrap_or(self.median)
     }
@@ -396,6 +411,44 @@ mod tests {
         let m = OffsetModel::fit(&s).unwrap();
         assert!((m.at(0.75) - 5.9).abs() < 0.003 && (m.at(9.0) - 5.9).abs() < 0.003, "{} {}", m.at(0.75), m.at(9.0));
     }
+    #[test]
+    fn lower_bounds_scattered_over_the_height_give_an_upright_face() {
+        // Twenty sparse slices of the hidden-face section: each side shows a point every 132 mm, ending at
+        // whichever column it caught last (0, 0.1, 0.25 or 0.4 m before its tangent point), the short
+        // ends gathered towards the top. The face stands at 2 m all the way up.
+        let r = 0.1;
+        let (_, lines) = section(r);
+        let short =
+            [0.0, 0.0, 0.1, 0.0, 0.0, 0.25, 0.0, 0.1, 0.0, 0.25, 0.1, 0.4, 0.0, 0.25, 0.4, 0.1, 0.4, 0.25, 0.0, 0.4];
+        let slices: Vec<(f64, Vec<P2>)> = short
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let end = 2.0 - r - c;
+                let pts =
+                    (0..10).flat_map(|j| [[end - 0.132 * j as f64, 0.0], [end - 0.132 * j as f64, 1.0]]).collect();
+                (i as f64 * 0.25, pts)
+            })
+            .collect();
+        let views: Vec<SliceLines> = slices.iter().map(|(z, p)| (*z, &p[..], lines)).collect();
+        let samples: Vec<(f64, f64)> = views
+            .iter()
+            .map(|(z, p, l)| {
+                let (a, placed) = slice_offset(p, l, 1, r).unwrap();
+                assert_eq!(placed, Placed::BeyondStraightEnd);
+                (*z, a)
+            })
+            .collect();
+        let (bottom, top) = (0.0, 4.75);
+        let upright = OffsetModel::fit_lower_bounds(&samples).unwrap().reaching(&views, 1, r);
+        for z in [bottom, top] {
+            assert!((upright.at(z) - 2.0).abs() < 0.005, "at {z}: {:.3}", upright.at(z));
+        }
+        // The line through the bounds' middle leans, and shifted out to the pooled ends, overshoots below.
+        let leaning = OffsetModel::fit(&samples).unwrap().reaching(&views, 1, r);
+        assert!(leaning.at(bottom) - 2.0 > 0.1, "leaning: {:.3} at the foot", leaning.at(bottom));
+    }
+
     #[test]
     fn silhouette_points_on_a_corner_arc_place_the_face_beyond_them() {
         // A scanner sees a rounded corner only where its rays graze the arc: one tangent point a slice,

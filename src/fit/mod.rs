@@ -23,7 +23,7 @@ pub(crate) mod twin_piers;
 
 use crate::cloud::PointCloud;
 use crate::config::Fit;
-use crate::element::{ElementClass, ElementDef, ElementSet, World};
+use crate::element::{ElementClass, ElementDef, ElementSet, FaceSight, Geometry, World};
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -84,7 +84,7 @@ pub fn class_from_path(path: &Path) -> Option<ElementClass> {
 fn fitter<'a>(class: ElementClass, cfg: &'a Fit, around: &'a terrain::Surroundings) -> Box<dyn Fitter + 'a> {
     match class {
         ElementClass::Girder => Box::new(girder::GirderFitter { cfg: &cfg.girder }),
-        ElementClass::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier }),
+        ElementClass::Pier => Box::new(pier::PierFitter { cfg: &cfg.pier, prior_fillet: around.pier_fillet }),
         ElementClass::Foundation => Box::new(footing::FootingFitter { cfg: &cfg.foundation }),
         ElementClass::Terrain => Box::new(terrain::TerrainFitter { cfg: &cfg.terrain, around }),
         ElementClass::Other => Box::new(NoFitter),
@@ -129,7 +129,7 @@ pub fn fit_points_in(
     cfg: &Fit,
     roi: Option<terrain::Roi>,
 ) -> Result<Vec<ElementDef>> {
-    fit_points_among(class, points, index, source, cfg, &terrain::Surroundings { roi, ground_lines: Vec::new() })
+    fit_points_among(class, points, index, source, cfg, &terrain::Surroundings { roi, ..Default::default() })
 }
 
 /// [`fit_points`], a terrain meeting what is `around` it as well: covering its region of interest, and
@@ -204,6 +204,7 @@ fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Ve
         });
     }
     let around = terrain::Surroundings::of(&out.iter().flatten().flatten().cloned().collect::<Vec<_>>(), cfg);
+    refit_unrounded_piers(items, &mut out, &around, cfg, &fit);
     let terrains: Vec<Vec<ElementDef>> = items
         .par_iter()
         .filter(|it| it.class == ElementClass::Terrain)
@@ -216,6 +217,37 @@ fn fit_each_with(items: &[Item], cfg: &Fit, on_failure: OnFailure) -> Result<(Ve
         }
     }
     Ok((out.into_iter().map(Option::unwrap_or_default).collect(), left_out))
+}
+
+/// Fits again, with the fillet radius the other piers showed ([`terrain::Surroundings::pier_fillet`]),
+/// every rectangular pier whose own corners did not tell theirs and that uses the radius: its hidden
+/// faces lie a fillet radius beyond where its side faces' straight points end, and where `[fit.pier]
+/// fillets` asks for them its model corners are rounded. A re-fit that fails keeps the first.
+fn refit_unrounded_piers(
+    items: &[Item],
+    out: &mut [Option<Vec<ElementDef>>],
+    around: &terrain::Surroundings,
+    cfg: &Fit,
+    fit: &(impl Fn(&Item, &terrain::Surroundings) -> Result<Vec<ElementDef>> + Sync),
+) {
+    use rayon::prelude::*;
+    if around.pier_fillet.is_none() {
+        return;
+    }
+    let unrounded = |defs: &Option<Vec<ElementDef>>| {
+        defs.as_ref()
+            .is_some_and(|d| d.iter().any(|e| matches!(&e.geometry, Geometry::Pier(p) if p.told_fillet.is_none() && (cfg.pier.fillets || p.faces.iter().any(|&f| f != FaceSight::Seen)))))
+    };
+    let again: Vec<(usize, Vec<ElementDef>)> = items
+        .par_iter()
+        .zip(out.par_iter())
+        .enumerate()
+        .filter(|(_, (it, defs))| it.class == ElementClass::Pier && unrounded(defs))
+        .filter_map(|(i, (it, _))| fit(it, around).ok().map(|d| (i, d)))
+        .collect();
+    for (i, defs) in again {
+        out[i] = Some(defs);
+    }
 }
 
 /// What each fitted element takes from the others: twin piers are thickened across their unseen faces

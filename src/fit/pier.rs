@@ -17,6 +17,9 @@ use crate::element::*;
 pub struct PierFitter<'a> {
     /// The `[fit.pier]` options.
     pub cfg: &'a PierFit,
+    /// The corner fillet radius to take where the pier's own corners do not tell theirs (the bridge's
+    /// other piers', [`super::terrain::Surroundings::pier_fillet`]), m.
+    pub prior_fillet: Option<f64>,
 }
 
 /// Points this close to a pier corner stay out of the face fits, m.
@@ -45,6 +48,8 @@ struct Sections {
     sections: Vec<PierSection>,
     quality: FitQuality,
     radii: Option<[f64; 4]>,
+    /// The median of the radii the pier's own corners told, where they told any.
+    told: Option<f64>,
     faces: [FaceSight; 4],
 }
 
@@ -80,7 +85,13 @@ fn envelope(pts: &Points, frame: &Frame2, z0: f64, z1: f64) -> std::result::Resu
         ],
         ..FitQuality::default()
     };
-    Ok(Sections { sections: vec![section(z0), section(z1)], quality: q, radii: None, faces: Default::default() })
+    Ok(Sections {
+        sections: vec![section(z0), section(z1)],
+        quality: q,
+        radii: None,
+        told: None,
+        faces: Default::default(),
+    })
 }
 
 /// Fewest points a slice should hold on average; thinner scans get thicker slices.
@@ -162,11 +173,11 @@ impl Fitter for PierFitter<'_> {
         // A scan too sparse for the configured slices is fitted with fewer, thicker ones rather than not
         // at all: the spacing doubles until at least two slices hold a section.
         let mut spaced = cfg.clone();
-        let (partial, half, Sections { sections, quality: mut q, radii, faces }) = loop {
+        let (partial, half, Sections { sections, quality: mut q, radii, told, faces }) = loop {
             let n = ((z1 - z0) / spaced.slice_spacing).floor() as usize + 1;
             let (raw, partial, half) = slices(pts, &frame, z0, n, &spaced);
             let fits = track(&raw, CORNER, 4, Refind::OnLoss, initial_rectangle);
-            match complete(&fits, &raw, pts, &frame) {
+            match complete(&fits, &raw, pts, &frame, self.prior_fillet) {
                 Ok(done) => break (partial, half, done),
                 Err(_) if n <= 3 => break (Vec::new(), spaced.slice_half_width, envelope(pts, &frame, z0, z1)?),
                 Err(_) => {
@@ -209,6 +220,7 @@ impl Fitter for PierFitter<'_> {
             bottom,
             top,
             fillet_radii: radii.filter(|_| cfg.fillets),
+            told_fillet: told,
             faces,
         });
         Ok(vec![pier_def(index, geometry, q, "rectangular pier: 4 robust face lines per slice", cfg)])
@@ -270,18 +282,23 @@ fn hidden_faces(
         } else {
             FaceSight::UnseenFromCorners
         };
-        hidden_face::OffsetModel::fit(&samples).map(|m| (m.reaching(&lower_bounds, k, radius), sight))
+        let model = match sight {
+            FaceSight::UnseenAtLeast => hidden_face::OffsetModel::fit_lower_bounds(&samples),
+            FaceSight::UnseenFromCorners | FaceSight::Seen => hidden_face::OffsetModel::fit(&samples),
+        };
+        model.map(|m| (m.reaching(&lower_bounds, k, radius), sight))
     })
 }
 
 /// Completes the kept slices (inferring faces from neighbouring slices), converts corners to world
 /// coordinates and collects the fit quality. Sections get provisional stations (their height).
-/// Also returns the pier's corner fillet radii where its corners were seen.
+/// Also returns the pier's corner fillet radii where its corners tell them, else `prior_fillet`.
 fn complete(
     fits: &[Option<SliceFit<4>>],
     raw: &[Slice],
     pts: &Points,
     frame: &Frame2,
+    prior_fillet: Option<f64>,
 ) -> std::result::Result<Sections, String> {
     let mut dropped = Vec::new();
     for (i, f) in fits.iter().enumerate() {
@@ -301,7 +318,8 @@ fn complete(
     let (mut used, mut ss, mut inferred) = (0u64, 0.0, 0usize);
     let mut sections = Vec::new();
     let slice_points = |z: f64| raw.iter().find(|r| r.0 == z).map(|r| &r.1[..]);
-    let radii = hidden_face::corner_radii(&kept, slice_points);
+    let own = hidden_face::corner_radii(&kept, slice_points);
+    let radii = own.or(prior_fillet.map(|r| [r; 4]));
     // Each slice's faces that it did not measure but a neighbouring slice did, carried over; a face no
     // kept slice measured is hidden, placed from its completed neighbours.
     let carried: Vec<[Line2; 4]> = (0..kept.len())
@@ -355,6 +373,12 @@ fn complete(
     if !dropped.is_empty() {
         warnings.push(format!("{} damaged or empty slices dropped", dropped.len()));
     }
+    if let (None, Some(r)) = (own, prior_fillet) {
+        warnings.push(format!(
+            "corner fillets of {:.0} mm taken from the other piers: its own corners do not tell theirs",
+            r * 1e3
+        ));
+    }
     let q = FitQuality {
         points_used: used,
         residual_rms: if used > 0 { (ss / used as f64).sqrt() } else { 0.0 },
@@ -371,7 +395,8 @@ fn complete(
         warnings,
     };
     let faces = hidden.map(|m| m.map_or(FaceSight::Seen, |(_, sight)| sight));
-    Ok(Sections { sections, quality: q, radii, faces })
+    let told = own.map(|mut r| robust::median(&mut r));
+    Ok(Sections { sections, quality: q, radii, told, faces })
 }
 
 /// How far from a pier's own extreme points a neighbour surface may be to end the pier, m.

@@ -424,6 +424,7 @@ fn pier_from_rows(n: usize, row: &dyn Fn(usize) -> Vec<Vertex>, index: u32) -> G
         bottom: Extent { station: 0.0, source: ExtentSource::CloudExtreme },
         top: Extent { station: top, source: ExtentSource::CloudExtreme },
         fillet_radii: None,
+        told_fillet: None,
         faces: Default::default(),
     })
 }

@@ -23,7 +23,8 @@ pub struct TerrainFitter<'a> {
     pub around: &'a Surroundings,
 }
 
-/// What a terrain meets besides its own ground points, from the other fitted elements of the bridge.
+/// What an element takes from the other fitted elements of the bridge: for the terrain, what it meets
+/// besides its own ground points; for a pier, the fillet radius its own corners do not tell.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Surroundings {
     /// The region the TIN must cover (the girder's footprint and a margin), when a girder was fitted.
@@ -34,6 +35,12 @@ pub struct Surroundings {
     /// above the ground at the footings of the foreign scans. Its fitted bottom is where its visible wall
     /// ends, on the ground (within 15 mm of the truth's ground level on the four foreign scans).
     pub ground_lines: Vec<World>,
+    /// The corner fillet radius of the piers whose corners told one (the median over them), m. One
+    /// formwork practice rounds a bridge's pier corners alike, and a sparse scan's columns often stop
+    /// short of a pier's corners: on the foreign p4 scan (a quarter of the reference density) one end
+    /// pier's corners fitted every radius up to 0.12 m equally well and the search returned 0, which put
+    /// its hidden abutment face where its side points end, a fillet radius (87 mm) short of the truth.
+    pub pier_fillet: Option<f64>,
 }
 
 impl Surroundings {
@@ -66,8 +73,20 @@ impl Surroundings {
                 Geometry::GirderSegment(_) | Geometry::Pier(_) | Geometry::Column(_) | Geometry::Terrain(_) => {}
             }
         }
-        Surroundings { roi: Roi::around_girder(elements), ground_lines }
+        Surroundings { roi: Roi::around_girder(elements), ground_lines, pier_fillet: pier_fillet(elements) }
     }
+}
+
+/// The median over the rectangular piers whose corners told their fillet radius ([`Pier::told_fillet`]).
+fn pier_fillet(elements: &[ElementDef]) -> Option<f64> {
+    let mut per: Vec<f64> = elements
+        .iter()
+        .filter_map(|e| match &e.geometry {
+            Geometry::Pier(p) => p.told_fillet,
+            _ => None,
+        })
+        .collect();
+    (!per.is_empty()).then(|| crate::base::robust::median(&mut per))
 }
 
 /// How far beyond the deck's footprint the terrain is modelled, m: the region of interest of issue 22

@@ -162,6 +162,7 @@ mod tests {
                 bottom: Extent { station: 0.0, source: ExtentSource::Terrain },
                 top: Extent { station: 10.0, source: ExtentSource::GirderSoffit },
                 fillet_radii: None,
+                told_fillet: None,
                 faces: [FaceSight::Seen, sight, FaceSight::Seen, FaceSight::Seen],
             }),
             quality: FitQuality::default(),

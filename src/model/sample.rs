@@ -179,6 +179,7 @@ fn pier(index: u32) -> ElementDef {
             bottom: Extent { station: 0.0, source: ExtentSource::Foundation },
             top: Extent { station: top, source: ExtentSource::GirderSoffit },
             fillet_radii: None,
+            told_fillet: None,
             faces: Default::default(),
         }),
         quality: quality(48_000, 0.0024, 18, 0.0, false),

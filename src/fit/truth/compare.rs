@@ -230,6 +230,7 @@ pub fn truth_elements(truth: &ElementTruth) -> ElementSet {
                 bottom,
                 top,
                 fillet_radii: None,
+                told_fillet: None,
                 faces: Default::default(),
             }),
             PierShape::Circle => Geometry::Column(Column {

@@ -82,7 +82,7 @@ fn foreign_p1_footing_terrain_and_pier_feet() {
     // and meets the footing at the ground, though the footing's own wall hides the ground beside it
     // from most stations.
     let roi = truth_roi(&truth);
-    let around = Surroundings { roi: Some(roi), ground_lines: Surroundings::of(&elements, &cfg).ground_lines };
+    let around = Surroundings { roi: Some(roi), ..Surroundings::of(&elements, &cfg) };
     let t = fit_points_among(ElementClass::Terrain, &points(&dir, "terrain"), 1, Path::new("terrain"), &cfg, &around)
         .expect("a terrain");
     let Geometry::Terrain(tin) = &t[0].geometry else { panic!("not a terrain") };
@@ -332,7 +332,9 @@ fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
 /// truth within 0.1 m, never thicker by more than 30 mm: the hidden face is placed from the side points
 /// pooled over all slices (each slice's a lower bound), then as far out as its twin's. Before, the end piers
 /// came out 0.31-0.37 m thin (each slice's side points end somewhere along the last stretch; the line
-/// through them ran through its middle, and no twin was consulted).
+/// through them ran through its middle, and no twin was consulted). The fillet radius that puts the face
+/// beyond the side points' ends is the other piers' where a pier's own corners do not tell it: pier_5's
+/// fitted 0, and it came out 77 mm thin.
 #[test]
 fn foreign_p4_end_piers_are_as_thick_as_the_truth_across_their_unseen_faces() {
     let Some(dir) = case_dir("p4") else { return };

@@ -27,7 +27,7 @@ fn rms(v: &[f64]) -> f64 {
 fn fit(shape: &PierShape, seed: u64, bushes: bool) -> asbuilt::element::Pier {
     let cloud = pier_cloud(shape, seed, 400.0, bushes);
     let cfg = PierFit::default();
-    let defs = PierFitter { cfg: &cfg }.fit(&Points::from_world(&cloud), 2).expect("pier fits");
+    let defs = PierFitter { cfg: &cfg, prior_fillet: None }.fit(&Points::from_world(&cloud), 2).expect("pier fits");
     assert_eq!(defs.len(), 1);
     assert_eq!(defs[0].id, "pier_2");
     let Geometry::Pier(p) = defs[0].geometry.clone() else { panic!("pier") };
@@ -85,7 +85,7 @@ fn a_face_hidden_over_the_lower_part_is_inferred() {
         !(l[2] < 4.0 && off.abs() < 0.05)
     });
     let cfg = PierFit::default();
-    let defs = PierFitter { cfg: &cfg }.fit(&Points::from_world(&cloud), 1).expect("pier fits");
+    let defs = PierFitter { cfg: &cfg, prior_fillet: None }.fit(&Points::from_world(&cloud), 1).expect("pier fits");
     let Geometry::Pier(p) = &defs[0].geometry else { panic!() };
     let low: Vec<_> = p.sections.iter().filter(|s| place.to_local(s.corners[0].p)[2] < 3.8).collect();
     assert!(!low.is_empty());
@@ -97,4 +97,84 @@ fn a_face_hidden_over_the_lower_part_is_inferred() {
     eprintln!("hidden face: measured rms {:.2} mm, inferred n={} rms {:.2} mm", rms(&m) * 1e3, i.len(), rms(&i) * 1e3);
     assert!(rms(&i) <= 0.020 && rms(&m) <= 0.005);
     assert!(defs[0].quality.inferred_share > 0.1 && !defs[0].quality.warnings.is_empty());
+}
+
+/// Half sizes (m) and corner fillet radius of the end pier of [`scanned_end_pier`], as on foreign p4.
+const END_PIER: (f64, f64, f64) = (1.25, 3.15, 0.09);
+
+/// An end pier 2.5 × 6.3 m with corners rounded at 90 mm, centred `dx` along x, its +x face turned to an
+/// abutment and unseen, scanned as a terrestrial scanner samples a vertical face: along vertical columns
+/// (a point every 50 mm up 8 m, 1 mm noise). `dense`: a column every 10 mm over the seen faces and the
+/// arcs of the corners between them (the corners tell their radius). Otherwise a column every 0.2 m, none
+/// on an arc: the side faces' columns stop at their tangent points at the hidden corners, as on the p4 end
+/// pier whose last column stood there, and 30 mm short of the seen corners.
+fn scanned_end_pier(dx: f64, dense: bool, seed: u64) -> Vec<[f64; 3]> {
+    let (a, b, r) = END_PIER;
+    let mut rng = asbuilt::base::robust::Rng::new(seed);
+    let mut plan: Vec<[f64; 2]> = Vec::new();
+    let (step, back) = if dense { (0.01, 0.0) } else { (0.2, 0.03) };
+    // The side faces y = ±b from the hidden corner's tangent point back to the seen corner's.
+    let mut x = a - r;
+    while x >= -a + r + back {
+        plan.extend([[x, b], [x, -b]]);
+        x -= step;
+    }
+    // The seen face x = -a.
+    let mut y = b - r - back;
+    while y >= -b + r + back {
+        plan.push([-a, y]);
+        y -= step;
+    }
+    if dense {
+        for i in 0..=15 {
+            let t = std::f64::consts::FRAC_PI_2 * i as f64 / 15.0;
+            plan.extend([[-a + r - r * t.cos(), b - r + r * t.sin()], [-a + r - r * t.cos(), -b + r - r * t.sin()]]);
+        }
+    }
+    let place = Placement::new(0.0);
+    let mut out = Vec::new();
+    for q in plan {
+        for k in 0..=160 {
+            let p = [dx + q[0], q[1], k as f64 * 0.05].map(|c| c + 0.001 * gauss(&mut rng));
+            out.push(place.to_world(p));
+        }
+    }
+    out
+}
+
+/// How far the hidden face (+x) of a fitted end pier lies out from the truth's, m (largest corner x).
+fn hidden_face_error(p: &asbuilt::element::Pier, dx: f64) -> f64 {
+    let place = Placement::new(0.0);
+    let x = p.sections.iter().flat_map(|s| s.corners.iter().map(|v| place.to_local(v.p)[0])).fold(f64::MIN, f64::max);
+    x - (dx + END_PIER.0)
+}
+
+#[test]
+fn a_pier_whose_corners_do_not_tell_their_radius_takes_the_other_piers() {
+    let cfg = asbuilt::config::Fit::default();
+    let sparse = scanned_end_pier(40.0, false, 2);
+    let alone = PierFitter { cfg: &cfg.pier, prior_fillet: None }.fit(&Points::from_world(&sparse), 2).expect("fits");
+    let Geometry::Pier(p) = &alone[0].geometry else { panic!("pier") };
+    // Alone, the corners fit every radius up to where the columns begin: none is told, and the hidden
+    // face lies where the side columns end, a fillet radius short.
+    assert_eq!(p.told_fillet, None);
+    let short = hidden_face_error(p, 40.0);
+    assert!((short + END_PIER.2).abs() < 0.01, "alone, the hidden face lies {:.1} mm out", short * 1e3);
+
+    let cloud = |pts: Vec<[f64; 3]>| asbuilt::cloud::PointCloud::from_world(&pts).expect("cloud");
+    let named =
+        vec![("pier_1".to_string(), cloud(scanned_end_pier(0.0, true, 1))), ("pier_2".to_string(), cloud(sparse))];
+    let set = asbuilt::fit::fit_named(&named, &cfg).expect("fit");
+    let pier = |id: &str| match set.iter().find(|e| e.id == id).map(|e| &e.geometry) {
+        Some(Geometry::Pier(p)) => p.clone(),
+        _ => panic!("{id}"),
+    };
+    let told = pier("pier_1").told_fillet.expect("the dense pier's corners tell their radius");
+    assert!((told - END_PIER.2).abs() < 0.005, "told {:.1} mm", told * 1e3);
+    let e = hidden_face_error(&pier("pier_2"), 40.0);
+    eprintln!("hidden face: alone {:.1} mm, with the other pier's radius {:.1} mm", short * 1e3, e * 1e3);
+    assert!(e.abs() < 0.006, "with the other pier's radius, the hidden face lies {:.1} mm out", e * 1e3);
+    let warned =
+        set.iter().find(|e| e.id == "pier_2").unwrap().quality.warnings.iter().any(|w| w.contains("other piers"));
+    assert!(warned, "the borrowed radius is named in the warnings");
 }

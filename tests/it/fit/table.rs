@@ -17,8 +17,10 @@ fn tmp(name: &str) -> std::path::PathBuf {
 fn pier_values_round_trip_through_xlsx_and_csv() {
     let shape = PierShape { centre: [3.0, -2.0], rotation_deg: 30.0, along: [5.9, 5.9], across: 2.2, height: 6.0 };
     let cfg = PierFit::default();
-    let mut e =
-        PierFitter { cfg: &cfg }.fit(&Points::from_world(&pier_cloud(&shape, 3, 300.0, false)), 2).unwrap().remove(0);
+    let mut e = PierFitter { cfg: &cfg, prior_fillet: None }
+        .fit(&Points::from_world(&pier_cloud(&shape, 3, 300.0, false)), 2)
+        .unwrap()
+        .remove(0);
     if let Geometry::Pier(p) = &mut e.geometry {
         p.sections[1].corners[2].status = VertexStatus::Inferred;
     }

@@ -173,6 +173,7 @@ fn tapered_pier_is_extended_by_regression() {
             bottom: Extent { station: 0.0, source: ExtentSource::Terrain },
             top: Extent { station: 10.0, source: ExtentSource::GirderSoffit },
             fillet_radii: None,
+            told_fillet: None,
             faces: Default::default(),
         }),
         quality: FitQuality::default(),
