@@ -578,7 +578,8 @@ const FOOT_OUTLINE_SLICES: f64 = 4.0;
 
 /// Frees the points a pier took off its footing's mantle (or beside it) below the pier's lowest point
 /// inside the footing's outline, takes the unclaimed points under that foot's outline (down to the
-/// footing; free, or taken for terrain where the ground surface ran over the footing's top) into the pier, and sets each footing's top at the lowest foot standing on it again.
+/// footing; free, or taken for terrain where the ground surface ran over the footing's top) into the
+/// pier, and sets each footing's top at the lowest foot standing on it again.
 ///
 /// Why: a wall flaring up from its footing is followed down in its outline at the seed band, wider than
 /// its foot, and that outline overhangs the footing's edge. On foreign p4 (a quarter of the reference

@@ -94,11 +94,18 @@ pub fn voxel_for(xyz: &[[f64; 3]], idx: &[u32], voxel: f64, min_neighbours: u32)
 /// Distance from `p` to its `k`-th nearest other point of `pts` (indexed by `ix`, `p` among them), m;
 /// infinite when there are not that many.
 fn kth_distance(ix: &crate::prep::knn::Index, pts: &[[f64; 3]], p: [f64; 3], k: usize) -> f64 {
-    let nn = ix.knn(p, k + 1);
+    kth_of(pts, &ix.knn(p, k + 1), p, k)
+}
+
+/// The distance from `p` to the k-th nearest of `nn` after the nearest (`p` itself where it is one of
+/// `pts`); infinite when `nn` holds no more than `k`.
+fn kth_of(pts: &[[f64; 3]], nn: &[usize], p: [f64; 3], k: usize) -> f64 {
     if nn.len() <= k {
         return f64::INFINITY;
     }
-    nn.iter().map(|&j| crate::prep::knn::dist2(p, pts[j])).fold(0.0, f64::max).sqrt()
+    let mut d: Vec<f64> = nn.iter().map(|&j| crate::prep::knn::dist2(p, pts[j])).collect();
+    d.select_nth_unstable_by(k, f64::total_cmp);
+    d[k].sqrt()
 }
 
 /// How many voxels away a flagged point's neighbours are looked for: farther than that, a point is
@@ -119,8 +126,9 @@ const PLANARITY: f64 = 0.03;
 /// Whether `p` lies on the surface sampled by `nb` (its nearest neighbours, itself among them): they are
 /// flat ([`PLANARITY`]) and `p` lies within `off` of their plane.
 fn on_their_surface(pts: &[[f64; 3]], nb: &[usize], p: [f64; 3], off: f64) -> bool {
+    // Fewer than 3 neighbours give no plane: `Normal::NONE`, whose variation of 1 fails the bound.
     let n = crate::prep::normals::fit(pts, nb);
-    if nb.len() < 3 || n.variation > PLANARITY {
+    if n.variation > PLANARITY {
         return false;
     }
     let m = nb.iter().fold([0.0; 3], |a, &j| [a[0] + pts[j][0], a[1] + pts[j][1], a[2] + pts[j][2]]);
@@ -178,11 +186,12 @@ pub fn on_sparse_surface(
         .par_iter()
         .map(|&n| {
             let p = xyz[idx[n] as usize];
-            let own = kth_distance(&ix, &pts, p, k);
+            // One query serves both: the k-th distance (the point itself first, at 0) and the plane.
+            let nb = ix.knn(p, 2 * k + 1);
+            let own = kth_of(&pts, &nb, p, k);
             if own > reach {
                 return false;
             }
-            let nb = ix.knn(p, 2 * k + 1);
             if !on_their_surface(&pts, &nb, p, OFF_SURFACE * own) {
                 return false;
             }
