@@ -234,20 +234,23 @@ fn refit_unrounded_piers(
     if around.pier_fillet.is_none() {
         return;
     }
-    let unrounded = |defs: &Option<Vec<ElementDef>>| {
-        defs.as_ref()
-            .is_some_and(|d| d.iter().any(|e| matches!(&e.geometry, Geometry::Pier(p) if p.told_fillet.is_none() && (cfg.pier.fillets || p.faces.iter().any(|&f| f != FaceSight::Seen)))))
-    };
     let again: Vec<(usize, Vec<ElementDef>)> = items
         .par_iter()
         .zip(out.par_iter())
         .enumerate()
-        .filter(|(_, (it, defs))| it.class == ElementClass::Pier && unrounded(defs))
+        .filter(|(_, (_, defs))| defs.iter().flatten().any(|e| wants_a_fillet(e, cfg.pier.fillets)))
         .filter_map(|(i, (it, _))| fit(it, around).ok().map(|d| (i, d)))
         .collect();
     for (i, defs) in again {
         out[i] = Some(defs);
     }
+}
+
+/// Whether `e` is a rectangular pier whose corners told no fillet radius though its fit uses one: to
+/// place a hidden face, or (`fillets`) to round the model's corners.
+fn wants_a_fillet(e: &ElementDef, fillets: bool) -> bool {
+    let Geometry::Pier(p) = &e.geometry else { return false };
+    p.told_fillet.is_none() && (fillets || p.faces.iter().any(|&f| f != FaceSight::Seen))
 }
 
 /// What each fitted element takes from the others: twin piers are thickened across their unseen faces
