@@ -55,11 +55,14 @@ pub fn corner_radius(pts: &[P2], prev: P2, v: P2, next: P2, r_max: f64) -> Optio
 
 /// Grid step of [`determined`]'s look round the best radius, m.
 const RADIUS_STEP: f64 = 0.002;
-/// How much worse than the best a radius may fit and still be as good as it: two points a section's
-/// noise (2 mm) farther off.
-const AS_GOOD: f64 = 2.0 * 0.002 * 0.002;
+/// How much worse than the best a radius may fit and still be as good as it: one point 5 mm (a few
+/// times a survey scanner's range noise) farther off. A dip any smaller is one stray point's doing: on
+/// a sparse end pier whose columns stop short of the corner, one point a few millimetres off a face line
+/// made a 0.21 m arc fit 10⁻⁵ m² better than every radius from 0 to 0.18 m (the fillet is 90 mm),
+/// while the corners that tell their radius on foreign p4 rise 10⁻⁴ m² or more a radius step away.
+pub(super) const AS_GOOD: f64 = 0.005 * 0.005;
 /// Widest spread of radii that fit as well as the best for a corner to tell its radius, m.
-const TELLS: f64 = 0.02;
+pub(super) const TELLS: f64 = 0.02;
 
 /// `best` if the corner's points tell its radius: no radius more than [`TELLS`] from it fits within
 /// [`AS_GOOD`] of it. Points that stop short of the corner (a sparse scan's columns, one or two a face

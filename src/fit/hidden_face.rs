@@ -14,7 +14,7 @@
 //! too sparse to show an arc of their own, their points are pooled over the height and the line is
 //! shifted to the corners they show together ([`OffsetModel::reaching`]).
 
-use super::fillet::{corner_radius, rounded_distance};
+use super::fillet::{AS_GOOD, TELLS, corner_radius, rounded_distance};
 use super::section::{SliceFit, polygon};
 use crate::base::robust::{self, Line2, P2};
 
@@ -127,13 +127,32 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
     if near.len() < 12 {
         return Some((prior, Placed::BeyondStraightEnd));
     }
-    let cost = |a: f64| arc_cost(&near, &opp, normal, &sides, a, radius);
+    let arcs = |a: f64| arc_cost(&near, &opp, normal, &sides, a, radius);
     // The face lies at or beyond the dense end of the side points, by up to a radius and a bit.
     let (lo, hi) = (far - 0.03, far + radius + 0.05);
     let n = ((hi - lo) / STEP).ceil() as usize;
-    let cost = |a: f64| cost(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
+    let cost = |a: f64| arcs(a) + 0.1 * (CAP * (a - prior) / 0.01).powi(2);
     let best = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
-    Some((robust::golden_min(cost, best - STEP, best + STEP, 30), Placed::FromArcs))
+    let best = robust::golden_min(cost, best - STEP, best + STEP, 30);
+    let placed = if bounded_outward(arcs, best, hi) { Placed::FromArcs } else { Placed::BeyondStraightEnd };
+    Some((best, placed))
+}
+
+/// Whether the points' arc cost bounds a hidden face placed at `best` from outside: every offset more
+/// than [`TELLS`] beyond it, up to `hi`, fits worse by more than [`AS_GOOD`]. Side points that stop
+/// short of their corners fit a face anywhere beyond them alike, however many there are (a scan's
+/// columns dense up the face, the last one 0.27 m before the corner on a foreign p4 end pier): such a
+/// placement is only a lower bound.
+fn bounded_outward(arcs: impl Fn(f64) -> f64, best: f64, hi: f64) -> bool {
+    let limit = arcs(best) + AS_GOOD;
+    let mut a = best + TELLS;
+    while a <= hi {
+        if arcs(a) <= limit {
+            return false;
+        }
+        a += STEP;
+    }
+    true
 }
 
 /// The points of a slice that can lie on its side faces' ends or the rounded corners there: within a
@@ -183,8 +202,9 @@ fn arc_cost(near: &[P2], opp: &Line2, normal: P2, sides: &[Line2; 2], a: f64, ra
 pub enum Placed {
     /// From the rounded corners its side points show: an estimate either way.
     FromArcs,
-    /// A radius beyond where its straight side points end, too few to show an arc: a lower bound, short
-    /// wherever they stop before the corner ([`OffsetModel::reaching`]).
+    /// A radius beyond where its straight side points end, which show no arc that bounds it from
+    /// outside (too few, or stopping short of the corner): a lower bound, short wherever they stop
+    /// before the corner ([`OffsetModel::reaching`]).
     BeyondStraightEnd,
 }
 
@@ -286,7 +306,10 @@ impl OffsetModel {
     /// caught part of it, and the straight points past the model's tangent where it falls short; the shift
     /// is fitted to them with the arc cost of [`slice_offset`] and the same weak pull towards the slices'
     /// own placement, which decides only where the pooled points show neither.
-    pub fn reaching(self, slices: &[SliceLines], k: usize, radius: f64) -> OffsetModel {
+    ///
+    /// Also says whether the pooled points bound the shifted face from outside ([`bounded_outward`]);
+    /// where they do not, it is still a lower bound.
+    pub fn reaching(self, slices: &[SliceLines], k: usize, radius: f64) -> (OffsetModel, bool) {
         let frames: Vec<SliceFrame> = slices
             .iter()
             .map(|(z, _, lines)| {
@@ -314,21 +337,23 @@ impl OffsetModel {
             })
             .collect();
         if pooled.iter().all(|p| p.1.is_empty()) {
-            return self;
+            return (self, false);
         }
+        let arcs = |e: f64| {
+            pooled.iter().map(|(f, near)| arc_cost(near, &f.opp, f.normal, &f.sides, f.a + e, radius)).sum::<f64>()
+        };
         // The weak pull of [`slice_offset`], towards a radius beyond where the pooled straight points end
         // (never inside the slices' own placement): it decides only where the points show no arc.
-        let cost = |e: f64| {
-            pooled.iter().map(|(f, near)| arc_cost(near, &f.opp, f.normal, &f.sides, f.a + e, radius)).sum::<f64>()
-                + 0.1 * (CAP * (e - out) / 0.01).powi(2)
-        };
+        let cost = |e: f64| arcs(e) + 0.1 * (CAP * (e - out) / 0.01).powi(2);
         let (lo, hi) = (-radius - 0.03, out + radius + 0.05);
         let n = ((hi - lo) / STEP).ceil() as usize;
         let Some(best) = (0..=n).map(|i| lo + i as f64 * STEP).min_by(|&a, &b| cost(a).total_cmp(&cost(b))) else {
-            return self;
+            return (self, false);
         };
         let e = robust::golden_min(cost, best - STEP, best + STEP, 30);
-        OffsetModel { line: self.line.map(|l| Line2 { p: [l.p[0], l.p[1] + e], d: l.d }), median: self.median + e }
+        let shifted =
+            OffsetModel { line: self.line.map(|l| Line2 { p: [l.p[0], l.p[1] + e], d: l.d }), median: self.median + e };
+        (shifted, bounded_outward(arcs, e, hi))
     }
 }
 
@@ -403,6 +428,18 @@ mod tests {
     }
 
     #[test]
+    fn dense_side_faces_that_stop_short_of_their_corners_give_a_lower_bound() {
+        // A point every 2 mm along both side faces, ending 0.27 m before the tangent points: however
+        // many, they fit a face anywhere beyond them alike, so the placement is only a lower bound.
+        let r = 0.09;
+        let (mut pts, lines) = section(r);
+        pts.retain(|q| (q[1].abs() < 1e-9 || (q[1] - 1.0).abs() < 1e-9) && q[0] <= 2.0 - r - 0.27);
+        let (a, placed) = slice_offset(&pts, &lines, 1, r).unwrap();
+        assert_eq!(placed, Placed::BeyondStraightEnd, "offset {a}");
+        assert!((a - (2.0 - 0.27)).abs() < 0.01, "offset {a}");
+    }
+
+    #[test]
     fn the_offset_line_over_the_height_ignores_polluted_slices() {
         let mut s: Vec<(f64, f64)> =
             (0..40).map(|i| (i as f64 * 0.25, 5.9 + 0.001 * ((i * 7 % 5) as f64 - 2.0))).collect();
@@ -440,12 +477,12 @@ mod tests {
             })
             .collect();
         let (bottom, top) = (0.0, 4.75);
-        let upright = OffsetModel::fit_lower_bounds(&samples).unwrap().reaching(&views, 1, r);
+        let upright = OffsetModel::fit_lower_bounds(&samples).unwrap().reaching(&views, 1, r).0;
         for z in [bottom, top] {
             assert!((upright.at(z) - 2.0).abs() < 0.005, "at {z}: {:.3}", upright.at(z));
         }
         // The line through the bounds' middle leans, and shifted out to the pooled ends, overshoots below.
-        let leaning = OffsetModel::fit(&samples).unwrap().reaching(&views, 1, r);
+        let leaning = OffsetModel::fit(&samples).unwrap().reaching(&views, 1, r).0;
         assert!(leaning.at(bottom) - 2.0 > 0.1, "leaning: {:.3} at the foot", leaning.at(bottom));
     }
 
@@ -480,7 +517,7 @@ mod tests {
         let slices: Vec<(f64, Vec<P2>)> = (0..20).map(|i| (i as f64 * 0.25, sparse.clone())).collect();
         let views: Vec<SliceLines> = slices.iter().map(|(z, p)| (*z, &p[..], lines)).collect();
         let model = OffsetModel::fit(&views.iter().map(|v| (v.0, 2.02)).collect::<Vec<_>>()).unwrap();
-        let placed = model.reaching(&views, 1, r);
+        let placed = model.reaching(&views, 1, r).0;
         assert!((placed.at(2.0) - 2.0).abs() < 0.003, "offset {}", placed.at(2.0));
     }
 }

@@ -286,7 +286,10 @@ fn hidden_faces(
             FaceSight::UnseenAtLeast => hidden_face::OffsetModel::fit_lower_bounds(&samples),
             FaceSight::UnseenFromCorners | FaceSight::Seen => hidden_face::OffsetModel::fit(&samples),
         };
-        model.map(|m| (m.reaching(&lower_bounds, k, radius), sight))
+        let (model, bounded) = model?.reaching(&lower_bounds, k, radius);
+        // Lower bounds whose pooled points show the corners that bound the face are bounds no longer.
+        let sight = if bounded { FaceSight::UnseenFromCorners } else { sight };
+        Some((model, sight))
     })
 }
 

@@ -1,15 +1,19 @@
 //! Twin piers: rectangular piers whose corresponding faces line up (pointing the same way, at the same
 //! station along that direction, of the same length) are taken for one design, cast in one formwork, so
 //! they share that dimension: an end support's pair of walls across their thickness, and the end piers at
-//! the two ends of a bridge on the same side across their width. A face no station saw is placed
+//! the two ends of a bridge on the same side across their width. Mirrored piers are one design set the
+//! other way round: faces of the same length pointing away from each other, as the end supports of a
+//! symmetric bridge turn their abutment faces to opposite ends, and an end support's two walls their
+//! outer sides to opposite edges of the deck. A face no station saw is placed
 //! from its neighbouring faces ([`Pier::faces`]); where they show no rounded corner, a radius beyond
 //! where their points end: at least that far out ([`FaceSight::UnseenAtLeast`]), and farther wherever the
 //! view was blocked before the corner. On the foreign p4 scan an end pier's side faces were
-//! seen to 0.36 m short of its abutment-side face, its twin's to 0.12 m short. So across an unseen face a
-//! pier is made as thick as its twin is across the same face, when the twin is thicker; never thinner,
-//! because the unseen face's own placement is a lower bound. A face placed from the corners its
-//! neighbours show is an estimate either way, and stays (on the dense synthetic scans, taking the
-//! thicker twin there made the inferred corners worse: 5.2 to 5.7 mm RMS on the demo).
+//! seen to 0.36 m short of its abutment-side face, its twin's to 0.12 m short, and at the other end of
+//! the bridge the mirrored pair's to 0.27 m and 0.01 m short. So across an unseen face a pier is made
+//! as thick as the thickest of its twins and mirrors is across the same face, when that one is thicker;
+//! never thinner, because the unseen face's own placement is a lower bound. A face placed from the
+//! corners its neighbours show is an estimate either way, and stays (on the dense synthetic scans,
+//! taking the thicker twin there made the inferred corners worse: 5.2 to 5.7 mm RMS on the demo).
 
 use crate::base::robust::{P2, dot, sub};
 use crate::element::{ElementDef, FaceSight, Geometry, Pier, PierSection, VertexStatus};
@@ -73,13 +77,16 @@ fn standing(at: usize, e: &ElementDef) -> Option<Standing> {
     Some(Standing { at, centre, faces, sight: p.faces })
 }
 
-/// Whether face `m` of `b` is the twin of face `k` of `a`: pointing the same way, at the same station
-/// along it (centres apart by less than half the thickness), and of the same length.
-fn twin_face(a: &Standing, k: usize, b: &Standing, m: usize) -> bool {
+/// Whether face `m` of `b` is the twin of face `k` of `a` (pointing the same way, at the same station
+/// along it: centres apart by less than half the thickness) or its mirror (pointing the opposite way,
+/// each pier behind the other's face), and of the same length.
+fn alike_face(a: &Standing, k: usize, b: &Standing, m: usize) -> bool {
     let (fa, fb) = (a.faces[k], b.faces[m]);
-    dot(fa.normal, fb.normal) > PARALLEL_DEG.to_radians().cos()
-        && dot(sub(b.centre, a.centre), fa.normal).abs() < 0.5 * fa.thickness.max(fb.thickness)
-        && (fa.length - fb.length).abs() <= SAME_LENGTH * fa.length.max(fb.length)
+    let parallel = PARALLEL_DEG.to_radians().cos();
+    let along = dot(sub(b.centre, a.centre), fa.normal);
+    let twin = dot(fa.normal, fb.normal) > parallel && along.abs() < 0.5 * fa.thickness.max(fb.thickness);
+    let mirror = dot(fa.normal, fb.normal) < -parallel && along < 0.0;
+    (twin || mirror) && (fa.length - fb.length).abs() <= SAME_LENGTH * fa.length.max(fb.length)
 }
 
 /// Moves face `k` of every section of `p` out by `by` along its normal: its two corners slide along the
@@ -107,19 +114,19 @@ fn move_face(p: &mut Pier, k: usize, by: f64) {
     p.axis.origin[1] += shift[1];
 }
 
-/// Across every face placed as a lower bound, each rectangular pier as thick as its thickest twin there
-/// (see the module docs); says so in the pier's warnings.
+/// Across every face placed as a lower bound, each rectangular pier as thick as its thickest twin or
+/// mirror there (see the module docs); says so in the pier's warnings.
 pub fn thicken_unseen_faces(elements: &mut [ElementDef]) {
     let piers: Vec<Standing> = elements.iter().enumerate().filter_map(|(i, e)| standing(i, e)).collect();
     let mut moves = Vec::new();
     for a in &piers {
         for k in (0..4).filter(|&k| a.sight[k] == FaceSight::UnseenAtLeast) {
-            let twin = piers
+            let alike = piers
                 .iter()
                 .filter(|b| b.at != a.at)
-                .flat_map(|b| (0..4).filter(move |&m| twin_face(a, k, b, m)).map(move |m| (b, b.faces[m].thickness)))
+                .flat_map(|b| (0..4).filter(move |&m| alike_face(a, k, b, m)).map(move |m| (b, b.faces[m].thickness)))
                 .max_by(|x, y| x.1.total_cmp(&y.1));
-            if let Some((b, thickness)) = twin {
+            if let Some((b, thickness)) = alike {
                 let by = thickness - a.faces[k].thickness;
                 if by > 0.0 {
                     moves.push((a.at, k, by, elements[b.at].id.clone()));
@@ -127,12 +134,12 @@ pub fn thicken_unseen_faces(elements: &mut [ElementDef]) {
             }
         }
     }
-    for (at, k, by, twin) in moves {
+    for (at, k, by, alike) in moves {
         let e = &mut elements[at];
         if let Geometry::Pier(p) = &mut e.geometry {
             move_face(p, k, by);
             e.quality.warnings.push(format!(
-                "unseen face {k} placed {:.0} mm farther out: as thick across it as its twin {twin}",
+                "unseen face {k} placed {:.0} mm farther out: as thick across it as {alike}, alike in plan",
                 by * 1e3
             ));
         }
@@ -199,5 +206,19 @@ mod tests {
         let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, at_least), pier("pier_3", 5.0, 12.0, 2.45, FaceSight::Seen)];
         thicken_unseen_faces(&mut e);
         assert!((thickness(&e[0]) - 2.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_unseen_face_takes_the_thickness_of_its_mirror_at_the_other_end() {
+        // The end pier 70 m behind this one's unseen +x face turns its −x face the other way: the same
+        // face of the same design. One 70 m ahead would face this one: no mirror.
+        let at_least = FaceSight::UnseenAtLeast;
+        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, at_least), pier("pier_5", -70.0, 0.0, 2.45, FaceSight::Seen)];
+        thicken_unseen_faces(&mut e);
+        assert!((thickness(&e[0]) - 2.45).abs() < 1e-9, "{}", thickness(&e[0]));
+        assert!(e[0].quality.warnings[0].contains("pier_5"), "{:?}", e[0].quality.warnings);
+        let mut e = vec![pier("pier_1", 0.0, 0.0, 2.2, at_least), pier("pier_5", 70.0, 0.0, 2.45, FaceSight::Seen)];
+        thicken_unseen_faces(&mut e);
+        assert!((thickness(&e[0]) - 2.2).abs() < 1e-9, "{}", thickness(&e[0]));
     }
 }

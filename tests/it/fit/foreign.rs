@@ -328,13 +328,14 @@ fn foreign_p3_merged_scan_segments_into_every_pier_and_footing() {
 }
 
 /// p4 (a quarter of p1's density): no station sees the abutment-side face of an end pier, and its side
-/// faces show only to 0.12-0.36 m short of it. Each end pier is fitted as thick along the axis as the
-/// truth within 0.1 m, never thicker by more than 30 mm: the hidden face is placed from the side points
-/// pooled over all slices (each slice's a lower bound), then as far out as its twin's. Before, the end piers
-/// came out 0.31-0.37 m thin (each slice's side points end somewhere along the last stretch; the line
-/// through them ran through its middle, and no twin was consulted). The fillet radius that puts the face
-/// beyond the side points' ends is the other piers' where a pier's own corners do not tell it: pier_5's
-/// fitted 0, and it came out 77 mm thin.
+/// faces show only to 0.01-0.36 m short of it. Each end pier is fitted as thick along the axis as the
+/// truth within 10 mm: the hidden face is placed from the side points pooled over all slices (each
+/// slice's a lower bound), then as far out as its twin's or its mirror's at the other end of the bridge.
+/// Before, the end piers came out 0.31-0.37 m thin (each slice's side points end somewhere along the
+/// last stretch; the line through them ran through its middle, and no twin was consulted), then the pair
+/// at one end 87 mm thin (both pairs' side points stop short; only the other end's show the corner). The
+/// fillet radius that puts the face beyond the side points' ends is the other piers' where a pier's own
+/// corners do not tell it: pier_5's fitted 0, and it came out 77 mm thin.
 #[test]
 fn foreign_p4_end_piers_are_as_thick_as_the_truth_across_their_unseen_faces() {
     let Some(dir) = case_dir("p4") else { return };
@@ -364,8 +365,9 @@ fn foreign_p4_end_piers_are_as_thick_as_the_truth_across_their_unseen_faces() {
         let got = along.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - along.iter().copied().fold(f64::INFINITY, f64::min);
         eprintln!("p4 {name}: {got:.3} m thick along the axis, truth {want:.3} m; faces {:?}", g.faces);
-        assert!(g.faces.contains(&FaceSight::UnseenAtLeast), "{name}: no face placed as a lower bound");
-        assert!(got > want - 0.1 && got < want + 0.03, "{name}: {got:.3} m thick along the axis, truth {want:.3} m");
+        let unseen = g.faces.iter().any(|f| matches!(f, FaceSight::UnseenAtLeast | FaceSight::UnseenFromCorners));
+        assert!(unseen, "{name}: no face placed unseen");
+        assert!((got - want).abs() < 0.01, "{name}: {got:.3} m thick along the axis, truth {want:.3} m");
         checked += 1;
     }
     assert_eq!(checked, 4, "p4 has two end supports of two piers each");

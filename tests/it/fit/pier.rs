@@ -102,19 +102,32 @@ fn a_face_hidden_over_the_lower_part_is_inferred() {
 /// Half sizes (m) and corner fillet radius of the end pier of [`scanned_end_pier`], as on foreign p4.
 const END_PIER: (f64, f64, f64) = (1.25, 3.15, 0.09);
 
-/// An end pier 2.5 × 6.3 m with corners rounded at 90 mm, centred `dx` along x, its +x face turned to an
-/// abutment and unseen, scanned as a terrestrial scanner samples a vertical face: along vertical columns
-/// (a point every 50 mm up 8 m, 1 mm noise). `dense`: a column every 10 mm over the seen faces and the
-/// arcs of the corners between them (the corners tell their radius). Otherwise a column every 0.2 m, none
-/// on an arc: the side faces' columns stop at their tangent points at the hidden corners, as on the p4 end
-/// pier whose last column stood there, and 30 mm short of the seen corners.
-fn scanned_end_pier(dx: f64, dense: bool, seed: u64) -> Vec<[f64; 3]> {
+/// How a scanner sampled an end pier's faces: along vertical columns (a point every 50 mm up 8 m, 1 mm
+/// noise).
+#[derive(Clone, Copy)]
+enum Columns {
+    /// A column every 10 mm over the seen faces and the arcs of the corners between them (the corners
+    /// tell their radius).
+    Dense,
+    /// A column every 0.2 m, none on an arc: the side faces' columns stop `short` before their tangent
+    /// points at the hidden corners (0 where the last column stood there, as on one p4 end pier; 0.27 m
+    /// on its mirror at the other end), and 30 mm short of the seen corners.
+    Sparse { short: f64 },
+}
+
+/// An end pier 2.5 × 6.3 m with corners rounded at 90 mm, centred `dx` along x, its face towards
+/// `facing` x (±1) turned to an abutment and unseen, scanned along `columns`.
+fn scanned_end_pier(dx: f64, facing: f64, columns: Columns, seed: u64) -> Vec<[f64; 3]> {
     let (a, b, r) = END_PIER;
     let mut rng = asbuilt::base::robust::Rng::new(seed);
     let mut plan: Vec<[f64; 2]> = Vec::new();
-    let (step, back) = if dense { (0.01, 0.0) } else { (0.2, 0.03) };
-    // The side faces y = ±b from the hidden corner's tangent point back to the seen corner's.
-    let mut x = a - r;
+    let (step, back, short) = match columns {
+        Columns::Dense => (0.01, 0.0, 0.0),
+        Columns::Sparse { short } => (0.2, 0.03, short),
+    };
+    // The side faces y = ±b from the hidden corner's tangent point (less `short`) back to the seen
+    // corner's.
+    let mut x = a - r - short;
     while x >= -a + r + back {
         plan.extend([[x, b], [x, -b]]);
         x -= step;
@@ -125,7 +138,7 @@ fn scanned_end_pier(dx: f64, dense: bool, seed: u64) -> Vec<[f64; 3]> {
         plan.push([-a, y]);
         y -= step;
     }
-    if dense {
+    if matches!(columns, Columns::Dense) {
         for i in 0..=15 {
             let t = std::f64::consts::FRAC_PI_2 * i as f64 / 15.0;
             plan.extend([[-a + r - r * t.cos(), b - r + r * t.sin()], [-a + r - r * t.cos(), -b + r - r * t.sin()]]);
@@ -135,46 +148,88 @@ fn scanned_end_pier(dx: f64, dense: bool, seed: u64) -> Vec<[f64; 3]> {
     let mut out = Vec::new();
     for q in plan {
         for k in 0..=160 {
-            let p = [dx + q[0], q[1], k as f64 * 0.05].map(|c| c + 0.001 * gauss(&mut rng));
+            let p = [dx + facing * q[0], q[1], k as f64 * 0.05].map(|c| c + 0.001 * gauss(&mut rng));
             out.push(place.to_world(p));
         }
     }
     out
 }
 
-/// How far the hidden face (+x) of a fitted end pier lies out from the truth's, m (largest corner x).
-fn hidden_face_error(p: &asbuilt::element::Pier, dx: f64) -> f64 {
+/// How far out of the truth a fitted end pier ([`scanned_end_pier`] at `dx`, `facing`) puts its hidden
+/// face, m (negative: short).
+fn hidden_face_error(p: &asbuilt::element::Pier, dx: f64, facing: f64) -> f64 {
     let place = Placement::new(0.0);
-    let x = p.sections.iter().flat_map(|s| s.corners.iter().map(|v| place.to_local(v.p)[0])).fold(f64::MIN, f64::max);
-    x - (dx + END_PIER.0)
+    let x = p
+        .sections
+        .iter()
+        .flat_map(|s| s.corners.iter().map(|v| facing * place.to_local(v.p)[0]))
+        .fold(f64::MIN, f64::max);
+    x - (facing * dx + END_PIER.0)
+}
+
+/// Fits named pier clouds together as `fit` does a bridge's, and returns the piers by id.
+fn fit_piers_together(named: Vec<(&str, Vec<[f64; 3]>)>) -> Vec<asbuilt::element::ElementDef> {
+    let cloud = |pts: &[[f64; 3]]| asbuilt::cloud::PointCloud::from_world(pts).expect("cloud");
+    let named: Vec<_> = named.iter().map(|(id, pts)| (id.to_string(), cloud(pts))).collect();
+    asbuilt::fit::fit_named(&named, &asbuilt::config::Fit::default()).expect("fit")
+}
+
+fn pier_of<'a>(set: &'a [asbuilt::element::ElementDef], id: &str) -> (&'a asbuilt::element::Pier, &'a [String]) {
+    match set.iter().find(|e| e.id == id) {
+        Some(e) => match &e.geometry {
+            Geometry::Pier(p) => (p, &e.quality.warnings),
+            _ => panic!("{id} is no pier"),
+        },
+        None => panic!("no {id}"),
+    }
 }
 
 #[test]
 fn a_pier_whose_corners_do_not_tell_their_radius_takes_the_other_piers() {
     let cfg = asbuilt::config::Fit::default();
-    let sparse = scanned_end_pier(40.0, false, 2);
+    let sparse = scanned_end_pier(40.0, 1.0, Columns::Sparse { short: 0.0 }, 2);
     let alone = PierFitter { cfg: &cfg.pier, prior_fillet: None }.fit(&Points::from_world(&sparse), 2).expect("fits");
     let Geometry::Pier(p) = &alone[0].geometry else { panic!("pier") };
     // Alone, the corners fit every radius up to where the columns begin: none is told, and the hidden
     // face lies where the side columns end, a fillet radius short.
     assert_eq!(p.told_fillet, None);
-    let short = hidden_face_error(p, 40.0);
+    let short = hidden_face_error(p, 40.0, 1.0);
     assert!((short + END_PIER.2).abs() < 0.01, "alone, the hidden face lies {:.1} mm out", short * 1e3);
 
-    let cloud = |pts: Vec<[f64; 3]>| asbuilt::cloud::PointCloud::from_world(&pts).expect("cloud");
-    let named =
-        vec![("pier_1".to_string(), cloud(scanned_end_pier(0.0, true, 1))), ("pier_2".to_string(), cloud(sparse))];
-    let set = asbuilt::fit::fit_named(&named, &cfg).expect("fit");
-    let pier = |id: &str| match set.iter().find(|e| e.id == id).map(|e| &e.geometry) {
-        Some(Geometry::Pier(p)) => p.clone(),
-        _ => panic!("{id}"),
-    };
-    let told = pier("pier_1").told_fillet.expect("the dense pier's corners tell their radius");
+    let set = fit_piers_together(vec![("pier_1", scanned_end_pier(0.0, 1.0, Columns::Dense, 1)), ("pier_2", sparse)]);
+    let told = pier_of(&set, "pier_1").0.told_fillet.expect("the dense pier's corners tell their radius");
     assert!((told - END_PIER.2).abs() < 0.005, "told {:.1} mm", told * 1e3);
-    let e = hidden_face_error(&pier("pier_2"), 40.0);
+    let (p2, warnings) = pier_of(&set, "pier_2");
+    let e = hidden_face_error(p2, 40.0, 1.0);
     eprintln!("hidden face: alone {:.1} mm, with the other pier's radius {:.1} mm", short * 1e3, e * 1e3);
     assert!(e.abs() < 0.006, "with the other pier's radius, the hidden face lies {:.1} mm out", e * 1e3);
-    let warned =
-        set.iter().find(|e| e.id == "pier_2").unwrap().quality.warnings.iter().any(|w| w.contains("other piers"));
-    assert!(warned, "the borrowed radius is named in the warnings");
+    assert!(warnings.iter().any(|w| w.contains("other piers")), "the borrowed radius is named in the warnings");
+}
+
+#[test]
+fn an_end_pier_seen_short_of_its_abutment_face_is_as_thick_as_its_mirror() {
+    // The end piers of the two ends turn their abutment faces away from each other, 80 m apart. The
+    // near one's side columns reach the hidden corners; the far one's stop 0.27 m before them.
+    let cfg = asbuilt::config::Fit::default();
+    let short = scanned_end_pier(-40.0, -1.0, Columns::Sparse { short: 0.27 }, 4);
+    let alone = PierFitter { cfg: &cfg.pier, prior_fillet: Some(END_PIER.2) }
+        .fit(&Points::from_world(&short), 4)
+        .expect("fits");
+    let Geometry::Pier(p) = &alone[0].geometry else { panic!("pier") };
+    let by_itself = hidden_face_error(p, -40.0, -1.0);
+    assert!(by_itself < -0.25, "alone, the hidden face lies {:.1} mm out", by_itself * 1e3);
+
+    let set = fit_piers_together(vec![
+        ("pier_1", scanned_end_pier(-40.0, -1.0, Columns::Sparse { short: 0.27 }, 4)),
+        ("pier_5", scanned_end_pier(40.0, 1.0, Columns::Sparse { short: 0.0 }, 5)),
+        // A dense pier that tells the corner radius, facing as pier_1 does: no mirror of it.
+        ("pier_3", scanned_end_pier(0.0, -1.0, Columns::Dense, 6)),
+    ]);
+    let (p1, warnings) = pier_of(&set, "pier_1");
+    let e = hidden_face_error(p1, -40.0, -1.0);
+    eprintln!("hidden face: alone {:.1} mm, beside its mirror {:.1} mm", by_itself * 1e3, e * 1e3);
+    assert!(e.abs() < 0.006, "beside its mirror, the hidden face lies {:.1} mm out", e * 1e3);
+    assert!(warnings.iter().any(|w| w.contains("pier_5")), "the mirror is named: {warnings:?}");
+    let e5 = hidden_face_error(pier_of(&set, "pier_5").0, 40.0, 1.0);
+    assert!(e5.abs() < 0.006, "the mirror's own hidden face lies {:.1} mm out", e5 * 1e3);
 }
