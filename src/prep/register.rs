@@ -294,9 +294,10 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
     }
     // Global refinement: all stations but the reference free, the finer levels again, jointly. The
     // directions a station's overlap does not determine keep their initial value and are reported. A
-    // station whose planar samples find partners in the others too rarely (a deck station sharing only
-    // lamp posts with the ground stations) and shares fewer than three targets with them is not trusted
-    // to move at all: it goes back to its initial pose, held, and the refinement runs again without it.
+    // station whose planar samples find partners in the others too rarely, both as a share of its own and
+    // beside a typical station (a deck station sharing only lamp posts with the ground stations), and
+    // that shares fewer than three targets with them is not trusted to move at all: it goes back to its
+    // initial pose, held, and the refinement runs again without it.
     let mut free: Vec<bool> = (0..n).map(|k| k != opts.reference).collect();
     let mut last = None;
     let first = opts.levels.len().saturating_sub(opts.global_levels.max(1));
@@ -312,16 +313,18 @@ pub fn align(stations: &[PointCloud], initial: &[Pose], opts: &RegisterOptions) 
         // Weak stations are found at the first global level; they go back to their initial pose and the
         // level runs again from where it started without them moving. Three shared targets fix a station
         // whatever its surfaces overlap.
+        let typical = typical_partners(&run.fits);
         let weak: Vec<usize> = (0..n)
-            .filter(|&k| free[k] && shared[k] < 3 && run.fits.get(k).is_some_and(|f| f.overlap() < MIN_OVERLAP))
+            .filter(|&k| free[k] && shared[k] < 3 && run.fits.get(k).is_some_and(|f| weak_overlap(f, typical)))
             .collect();
         if l == first && !weak.is_empty() {
             for &k in &weak {
                 free[k] = false;
                 warnings.push(format!(
-                    "station {}: only {:.1} % of its planar samples overlap the other stations, too little to register it; kept at its initial pose",
+                    "station {}: only {:.1} % of its planar samples ({}, against {typical:.0} for a typical station) overlap the other stations, too little to register it; kept at its initial pose",
                     k + 1,
-                    run.fits[k].overlap() * 100.0
+                    run.fits[k].overlap() * 100.0,
+                    run.fits[k].matched
                 ));
             }
             poses = (0..n).map(|k| if free[k] || k == opts.reference { before[k] } else { start[k] }).collect();
@@ -444,6 +447,24 @@ fn tie_rms(ties: &[icp::Tie], poses: &[Iso], k: usize) -> Option<f64> {
 /// Share of a station's planar samples that must find partners in the other stations for it to be moved;
 /// well-overlapping ground stations reach 0.6–0.7 on the synthetic scans, deck stations 0.01–0.07.
 const MIN_OVERLAP: f64 = 0.2;
+/// Or the share of a typical station's partners ([`typical_partners`]) it must find. An uncropped
+/// full-dome station's samples are mostly far valley no other station sees at that spacing: on the
+/// foreign scans ground stations matched 10–28 % of theirs, one of them 13 % and 11 k samples, and
+/// held at its rough pose for that it stood 44 mm off; deck stations there found 0.06–0.13 of a
+/// typical station's partners.
+const MIN_PARTNERS: f64 = 0.25;
+
+/// The median count of planar samples with partners over the stations of a level.
+fn typical_partners(fits: &[icp::Fit]) -> f64 {
+    let mut m: Vec<f64> = fits.iter().map(|f| f.matched as f64).collect();
+    if m.is_empty() { 0.0 } else { crate::base::robust::median(&mut m) }
+}
+
+/// Whether a station's overlap is too weak to move it: both a small share of its own samples and few
+/// partners beside a typical station's.
+fn weak_overlap(fit: &icp::Fit, typical: f64) -> bool {
+    fit.overlap() < MIN_OVERLAP && (fit.matched as f64) < MIN_PARTNERS * typical
+}
 
 /// One warning per station taking part in a direction the overlap does not determine: which way (world
 /// axes), how well the overlap would fix it, and that it kept its initial value.
@@ -537,4 +558,29 @@ pub fn transformed(cloud: &PointCloud, pose: &Pose, frame: Frame) -> Option<Poin
         })
         .collect();
     Some(cloud.with_coordinates(frame, xyz?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fit(matched: usize, samples: usize) -> icp::Fit {
+        icp::Fit { matched, samples, ..Default::default() }
+    }
+
+    #[test]
+    fn a_full_dome_station_with_a_typical_overlap_is_not_weak_for_its_small_share() {
+        // Foreign p2's first global level: ground stations match 16–29 k of 53–96 k samples, one of
+        // them 11 k of 85 k (13 %); the deck stations 2.6 k of 70 k.
+        let fits: Vec<icp::Fit> = [(16179, 53038), (22073, 55022), (11309, 84713), (26363, 65060), (28608, 60164)]
+            .into_iter()
+            .chain([(20053, 95512), (2649, 71652), (2651, 68144)])
+            .map(|(m, s)| fit(m, s))
+            .collect();
+        let typical = typical_partners(&fits);
+        let weak: Vec<usize> = (0..fits.len()).filter(|&k| weak_overlap(&fits[k], typical)).collect();
+        assert_eq!(weak, vec![6, 7], "typical {typical}");
+        // A station whose share is large is never weak, however few its samples.
+        assert!(!weak_overlap(&fit(300, 1000), typical));
+    }
 }
