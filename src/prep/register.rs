@@ -448,9 +448,9 @@ fn tie_rms(ties: &[icp::Tie], poses: &[Iso], k: usize) -> Option<f64> {
 /// well-overlapping ground stations reach 0.6–0.7 on the synthetic scans, deck stations 0.01–0.07.
 const MIN_OVERLAP: f64 = 0.2;
 /// Or the share of a typical station's partners ([`typical_partners`]) it must find. An uncropped
-/// full-dome station's samples are mostly far valley no other station sees at that spacing: on the
-/// foreign scans ground stations matched 10–28 % of theirs, one of them 13 % and 11 k samples, and
-/// held at its rough pose for that it stood 44 mm off; deck stations there found 0.06–0.13 of a
+/// full-dome station's samples are mostly far valley that no other station sees at that spacing: on the
+/// foreign scans the ground stations matched 13–48 % of theirs; the one at 13 % (11 k samples) was held
+/// at its rough pose for that share and stood 44 mm off. The deck stations there found 0.06–0.13 of a
 /// typical station's partners.
 const MIN_PARTNERS: f64 = 0.25;
 
@@ -570,13 +570,11 @@ mod tests {
 
     #[test]
     fn a_full_dome_station_with_a_typical_overlap_is_not_weak_for_its_small_share() {
-        // Foreign p2's first global level: ground stations match 16–29 k of 53–96 k samples, one of
-        // them 11 k of 85 k (13 %); the deck stations 2.6 k of 70 k.
-        let fits: Vec<icp::Fit> = [(16179, 53038), (22073, 55022), (11309, 84713), (26363, 65060), (28608, 60164)]
-            .into_iter()
-            .chain([(20053, 95512), (2649, 71652), (2651, 68144)])
-            .map(|(m, s)| fit(m, s))
-            .collect();
+        // Foreign p2's first global level: the ground stations match 16–29 k of 53–96 k samples, one of
+        // them only 11 k of 85 k (13 %); the two deck stations 2.6 k of 70 k.
+        let ground = [(16179, 53038), (22073, 55022), (11309, 84713), (26363, 65060), (28608, 60164), (20053, 95512)];
+        let deck = [(2649, 71652), (2651, 68144)];
+        let fits: Vec<icp::Fit> = ground.into_iter().chain(deck).map(|(m, s)| fit(m, s)).collect();
         let typical = typical_partners(&fits);
         let weak: Vec<usize> = (0..fits.len()).filter(|&k| weak_overlap(&fits[k], typical)).collect();
         assert_eq!(weak, vec![6, 7], "typical {typical}");
