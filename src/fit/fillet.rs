@@ -60,7 +60,7 @@ const RADIUS_STEP: f64 = 0.002;
 /// a sparse end pier whose columns stop short of the corner, one point a few millimetres off a face line
 /// made a 0.21 m arc fit 10⁻⁵ m² better than every radius from 0 to 0.18 m (the fillet is 90 mm),
 /// while the corners that tell their radius on foreign p4 rise 10⁻⁴ m² or more a radius step away.
-pub(super) const AS_GOOD: f64 = 0.005 * 0.005;
+const AS_GOOD: f64 = 0.005 * 0.005;
 /// Widest spread of radii that fit as well as the best for a corner to tell its radius, m.
 pub(super) const TELLS: f64 = 0.02;
 
@@ -70,14 +70,16 @@ pub(super) const TELLS: f64 = 0.02;
 /// whichever end it happens to converge to (0 on the foreign p4 piers, whose fillets are 87 mm), and
 /// such a corner says only that the radius is at most that.
 fn determined(cost: impl Fn(f64) -> f64, best: f64, r_max: f64) -> Option<f64> {
-    let limit = cost(best) + AS_GOOD;
     let n = (r_max / RADIUS_STEP).ceil() as usize;
-    let spread = (0..=n)
-        .map(|i| (i as f64 * RADIUS_STEP).min(r_max))
-        .filter(|&r| cost(r) <= limit)
-        .map(|r| (r - best).abs())
-        .fold(0.0, f64::max);
-    (spread <= TELLS).then_some(best)
+    let far = (0..=n).map(|i| (i as f64 * RADIUS_STEP).min(r_max)).filter(|&r| (r - best).abs() > TELLS);
+    (!fits_as_well(cost, best, far)).then_some(best)
+}
+
+/// Whether any of `candidates` fits within [`AS_GOOD`] of `best` by `cost`: then the points do not tell
+/// `best` from it (a corner's radius here, a hidden face's offset in [`super::hidden_face`]).
+pub(super) fn fits_as_well(cost: impl Fn(f64) -> f64, best: f64, mut candidates: impl Iterator<Item = f64>) -> bool {
+    let limit = cost(best) + AS_GOOD;
+    candidates.any(|x| cost(x) <= limit)
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@
 //! too sparse to show an arc of their own, their points are pooled over the height and the line is
 //! shifted to the corners they show together ([`OffsetModel::reaching`]).
 
-use super::fillet::{AS_GOOD, TELLS, corner_radius, rounded_distance};
+use super::fillet::{TELLS, corner_radius, fits_as_well, rounded_distance};
 use super::section::{SliceFit, polygon};
 use crate::base::robust::{self, Line2, P2};
 
@@ -139,20 +139,13 @@ pub fn slice_offset(pts: &[P2], lines: &[Line2; 4], k: usize, radius: f64) -> Op
 }
 
 /// Whether the points' arc cost bounds a hidden face placed at `best` from outside: every offset more
-/// than [`TELLS`] beyond it, up to `hi`, fits worse by more than [`AS_GOOD`]. Side points that stop
+/// than [`TELLS`] beyond it, up to `hi`, fits worse ([`fits_as_well`]). Side points that stop
 /// short of their corners fit a face anywhere beyond them alike, however many there are (a scan's
 /// columns dense up the face, the last one 0.27 m before the corner on a foreign p4 end pier): such a
 /// placement is only a lower bound.
 fn bounded_outward(arcs: impl Fn(f64) -> f64, best: f64, hi: f64) -> bool {
-    let limit = arcs(best) + AS_GOOD;
-    let mut a = best + TELLS;
-    while a <= hi {
-        if arcs(a) <= limit {
-            return false;
-        }
-        a += STEP;
-    }
-    true
+    let farther = std::iter::successors(Some(best + TELLS), |a| Some(a + STEP)).take_while(|&a| a <= hi);
+    !fits_as_well(arcs, best, farther)
 }
 
 /// The points of a slice that can lie on its side faces' ends or the rounded corners there: within a
